@@ -1,0 +1,43 @@
+cmake_minimum_required(VERSION 3.25)
+project(regbench VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+# The hot paths are written for the vector units of the machine they run on; results are still
+# bit-identical across thread counts because no reduction order depends on the thread count.
+option(REGBENCH_NATIVE "Compile for the host CPU (-march=native)" ON)
+option(REGBENCH_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(REGBENCH_BUILD_BENCH "Build the Google Benchmark executables" ON)
+
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+list(APPEND CMAKE_MODULE_PATH /usr/share/cmake/geographiclib)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Ceres REQUIRED)
+find_package(NLopt REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(GeographicLib REQUIRED)
+find_package(Threads REQUIRED)
+find_package(Pagmo QUIET)
+
+add_library(regbench_warnings INTERFACE)
+target_compile_options(regbench_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
+  -Wno-sign-conversion)
+if(REGBENCH_NATIVE)
+  target_compile_options(regbench_warnings INTERFACE -march=native)
+endif()
+
+add_subdirectory(core)
+add_subdirectory(methods)
+add_subdirectory(scenarios)
+add_subdirectory(bench)
+if(REGBENCH_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,69 @@
+#pragma once
+// Time registration (the paper's §2.2, Eq. 7).
+//
+// Per target, only the window where every sensor that sees it has data is used. Every sensor keeps
+// its own time nodes; the other sensors' measurements are interpolated onto them by cubic splines
+// (per sensor, per coordinate, azimuth unwrapped across 0°/360°), so with M_i nodes of sensor i in
+// the window there are M = Σ M_i aligned epochs. Nothing is extrapolated. A sensor is marked absent
+// at an epoch whose bracketing node interval is longer than `max_gap_s` (missed detections), and an
+// epoch with fewer than two sensors present is dropped.
+//
+// A free clock offset b_t means the sensor's value at true time τ is its spline at τ + b_t. The
+// window is shrunk by the time bounds so that no evaluation inside the bounds ever extrapolates.
+#include <string>
+#include <vector>
+
+#include "regbench/core/sensor.hpp"
+#include "regbench/core/spline.hpp"
+
+namespace regbench {
+
+struct AlignmentOptions {
+  double max_gap_s = 60.0;  // longest node interval a spline may bridge
+  int min_nodes = 2;        // a sensor with fewer nodes in a window does not take part in it
+};
+
+// One sensor's splines on one target's window (time in that sensor's own clock).
+struct TrackSplines {
+  bool active = false;
+  CubicSpline range_m, azimuth_deg, elevation_deg;  // azimuth unwrapped
+};
+
+struct TargetWindow {
+  int target = 0;
+  double start_s = 0.0, end_s = 0.0;
+  std::vector<int> sensors;  // sensors taking part
+  int first_epoch = 0;       // epochs [first_epoch, first_epoch + num_epochs)
+  int num_epochs = 0;
+};
+
+// Structure-of-arrays samples of one sensor at every aligned epoch. The sines and cosines of the
+// measured angles are precomputed here once, so that objectives need no trigonometry per point.
+struct SensorSamples {
+  std::vector<double> range_m, azimuth_deg, elevation_deg;  // measured, at the epoch time
+  std::vector<double> sin_az, cos_az, sin_el, cos_el;
+  std::vector<double> present;  // 1.0 where the sensor has a value at the epoch, else 0.0
+};
+
+struct AlignedData {
+  int dimension = 2;
+  int num_sensors = 0;
+  std::vector<double> time_s;  // epoch time
+  std::vector<int> window;     // epoch → index into windows
+  std::vector<int> owner;      // epoch → the sensor whose node it is
+  std::vector<int> num_present;
+  // Information weight 1 / num_present: each raw plot contributes to num_present epochs on
+  // average, so the Fisher information and the ML residuals count every plot once.
+  std::vector<double> info_weight;
+  std::vector<SensorSamples> sensors;
+  std::vector<TargetWindow> windows;
+  std::vector<std::vector<TrackSplines>> splines;  // [window][sensor]
+  std::vector<std::string> notes;  // what was skipped and why, for reports
+
+  int num_epochs() const { return static_cast<int>(time_s.size()); }
+};
+
+// Throws InputError when no target has a window shared by two or more sensors.
+AlignedData align(const Dataset& data, const AlignmentOptions& options = {});
+
+}  // namespace regbench

@@ -1,0 +1,78 @@
+#pragma once
+// The method interface. A method is a small object with its own options (pagmo2's algorithms); it
+// receives the model (Problem) and solves it. All methods return biases in the one convention of
+// DESIGN.md §2 (measured = true + bias) and are charged the same budget, counted in objective
+// evaluations on the Problem.
+#include <Eigen/Core>
+#include <cstdint>
+#include <limits>
+#include <optional>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "regbench/core/problem.hpp"
+
+namespace regbench {
+
+// The one random engine of regbench: the same seed gives the same stream on every platform.
+using Rng = std::mt19937_64;
+
+struct Budget {
+  long max_evaluations = 10000;  // objective evaluations, as counted by Problem::evaluations()
+  int threads = 1;               // a method may evaluate in parallel; results must not change
+};
+
+// One point of the anytime trace: the best objective so far and its parameters, at log-spaced
+// evaluation counts (1, 2, 5, 10, 20, 50, ...). The harness turns params into bias errors.
+struct TracePoint {
+  long evaluations = 0;
+  double objective = 0.0;
+  std::vector<double> params;
+};
+
+struct Result {
+  std::vector<double> params;  // layout order, interface units
+  Biases biases;               // the same, per sensor (fixed components zero)
+  std::optional<Eigen::MatrixXd> covariance;  // of params, where the method gives one
+  double objective = std::numeric_limits<double>::quiet_NaN();  // in the method's own objective
+  long evaluations = 0;
+  double seconds = 0.0;
+  bool converged = false;
+  std::string message;
+  std::vector<TracePoint> trace;
+};
+
+class Method {
+ public:
+  virtual ~Method() = default;
+  virtual std::string name() const = 0;
+  // Solves the problem. Implementations must stay within budget.max_evaluations (counted on the
+  // problem), keep params within the layout's bounds, and be deterministic in (problem, rng state)
+  // whatever budget.threads is.
+  virtual Result solve(const Problem& problem, const Budget& budget, Rng& rng) = 0;
+  // How close to the truth this method promises to land on a noise-free, well-posed problem, per
+  // parameter (interface units). Exact solvers keep the default; the GA states its encoding step.
+  virtual std::vector<double> stated_resolution(const Problem& problem) const;
+};
+
+// Records the anytime trace at log-spaced evaluation counts.
+class TraceRecorder {
+ public:
+  // Offers the best-so-far after `evaluations` evaluations; recorded when a checkpoint was passed.
+  void offer(long evaluations, double best_objective, const std::vector<double>& best_params);
+  // Records the final point unconditionally (if it is not the last one already).
+  void finish(long evaluations, double best_objective, const std::vector<double>& best_params);
+  std::vector<TracePoint> take() { return std::move(points_); }
+
+ private:
+  long next_ = 1;
+  int step_ = 0;  // 1, 2, 5 × 10^k
+  std::vector<TracePoint> points_;
+};
+
+// Fills biases from params, copies wall time and evaluations: the bookkeeping every method repeats.
+void finalise_result(const Problem& problem, Result& result, long evaluations_at_start,
+                     double seconds);
+
+}  // namespace regbench

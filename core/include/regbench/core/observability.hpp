@@ -1,0 +1,55 @@
+#pragma once
+// What can be known at all (DESIGN.md §3).
+//
+// Fisher information of the free biases with the unknown target positions as nuisance, by the
+// Schur complement over each epoch's target:
+//     J_b = Σ_k w_k E_kᵀ (R⁻¹ − R⁻¹ H_k (H_kᵀ R⁻¹ H_k)⁻¹ H_kᵀ R⁻¹) E_k,
+// H_k = ∂z/∂x_k and E_k = ∂z/∂b stacked over the sensors present at epoch k, R the block diagonal of
+// their noise covariances, w_k the epoch's information weight (every raw plot counted once). J_b is
+// in parameter units (m, °, 1, s). Rank and condition are judged on the Jacobi-scaled matrix
+// D^{-1/2} J_b D^{-1/2} (D = diag J_b) so that mixing metres and degrees does not decide them. Where
+// J_b is full rank, CRLB = J_b⁻¹ and each free component gets σ_CRLB = √(CRLB_kk).
+// The derivatives are taken at `at` biases with each epoch's target at the fused corrected point.
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "regbench/core/problem.hpp"
+
+namespace regbench {
+
+struct ObservabilityOptions {
+  double rank_tolerance = 1e-9;  // eigenvalue of the scaled J_b below tol·λ_max counts as zero
+  double weak_ratio = 1e-4;      // directions with λ/λ_max below this are reported as weak
+};
+
+struct Direction {
+  Eigen::VectorXd vector;  // unit vector in parameter space (layout order)
+  double eigenvalue = 0.0; // of the scaled information matrix; 0 for a null direction
+  double sigma = 0.0;      // CRLB σ along the (unscaled) direction; +inf for a null direction
+  std::string words;       // "the common range offset of A and B"
+};
+
+struct Observability {
+  int num_parameters = 0;
+  int rank = 0;
+  bool full_rank = false;
+  double condition = 0.0;              // λ_max / λ_min of the scaled J_b (inf when singular)
+  Eigen::MatrixXd fisher;              // J_b
+  Eigen::MatrixXd crlb;                // J_b⁻¹ when full rank, else the pseudo-inverse
+  std::vector<double> crlb_sigma;      // per parameter; NaN where not full rank
+  Eigen::MatrixXd observable_basis;    // orthonormal columns spanning the observable subspace
+  std::vector<Direction> unobservable; // a simple (sparse) basis of the null space, in words
+  std::vector<Direction> weak;         // weakest observable directions, in words
+  std::vector<std::string> summary() const;  // one line each for reports
+};
+
+Observability analyse_observability(const Problem& problem, const Biases& at,
+                                    const ObservabilityOptions& options = {});
+
+// Describes a parameter-space direction in words, e.g. "the common range offset of A and B",
+// "the range offset difference A − B", or a weighted sum for anything else.
+std::string describe_direction(const BiasLayout& layout, const std::vector<Sensor>& sensors,
+                               const Eigen::VectorXd& v);
+
+}  // namespace regbench

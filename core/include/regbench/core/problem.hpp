@@ -1,0 +1,52 @@
+#pragma once
+// Problem: the model every method sees. It is built once from a Dataset (validated, placed in one
+// frame, time-aligned) and owns the parameter layout. Solving is a separate step (method.hpp).
+//
+// Objective evaluations are counted here, on the problem, so that a method cannot under-report them
+// and every searcher is charged the same way.
+#include <atomic>
+#include <memory>
+
+#include "regbench/core/alignment.hpp"
+#include "regbench/core/bias.hpp"
+
+namespace regbench {
+
+class Problem {
+ public:
+  Problem(Dataset data, AlignmentOptions options = {});
+  Problem(const Problem& other);
+  Problem& operator=(const Problem&) = delete;
+
+  const Dataset& dataset() const { return data_; }
+  const std::vector<Sensor>& sensors() const { return data_.sensors; }
+  const std::vector<SensorPlacement>& placements() const { return placements_; }
+  const AlignedData& aligned() const { return aligned_; }
+  const BiasLayout& layout() const { return layout_; }
+  const AlignmentOptions& alignment_options() const { return options_; }
+  int dimension() const { return data_.dimension; }
+  int num_sensors() const { return static_cast<int>(data_.sensors.size()); }
+  int num_epochs() const { return aligned_.num_epochs(); }
+  int num_parameters() const { return layout_.size(); }
+
+  // Common-frame position of sensor i's measurement at epoch k corrected by bias b (direct
+  // formula; uses the shifted spline when b.time_s() != 0). Requires the sensor present at k.
+  Vec3 corrected_point(int sensor, int epoch, const SensorBias& b) const;
+  // Mean of the corrected points of the sensors present at epoch k: the target estimate used as
+  // linearisation point by the bound and by initialisations.
+  Vec3 fused_point(int epoch, const Biases& b) const;
+
+  long evaluations() const { return evaluations_->load(std::memory_order_relaxed); }
+  void count_evaluations(long n) const { evaluations_->fetch_add(n, std::memory_order_relaxed); }
+  void reset_evaluations() const { evaluations_->store(0); }
+
+ private:
+  Dataset data_;
+  AlignmentOptions options_;
+  std::vector<SensorPlacement> placements_;
+  AlignedData aligned_;
+  BiasLayout layout_;
+  std::unique_ptr<std::atomic<long>> evaluations_;
+};
+
+}  // namespace regbench

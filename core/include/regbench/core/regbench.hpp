@@ -1,0 +1,16 @@
+#pragma once
+// Everything of the core in one include.
+#include "regbench/core/alignment.hpp"
+#include "regbench/core/bias.hpp"
+#include "regbench/core/error.hpp"
+#include "regbench/core/geometry.hpp"
+#include "regbench/core/measurement_model.hpp"
+#include "regbench/core/method.hpp"
+#include "regbench/core/metrics.hpp"
+#include "regbench/core/objectives.hpp"
+#include "regbench/core/observability.hpp"
+#include "regbench/core/problem.hpp"
+#include "regbench/core/registry.hpp"
+#include "regbench/core/sensor.hpp"
+#include "regbench/core/spline.hpp"
+#include "regbench/core/units.hpp"

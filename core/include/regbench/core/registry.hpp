@@ -1,0 +1,65 @@
+#pragma once
+// The method registry: a name (plus JSON options) → a method instance. Methods register themselves
+// from their own translation unit with REGBENCH_REGISTER_METHOD, so a new method is listed by
+// `regbench methods`, reachable from every front end and stamped into the conformance suite the
+// moment it is compiled in.
+#include <functional>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "regbench/core/method.hpp"
+
+namespace regbench {
+
+struct MethodInfo {
+  std::string name;
+  std::string description;   // one line: what it is and where it comes from
+  std::string options_help;  // one line per option: "name (default): meaning"
+  std::function<std::unique_ptr<Method>(const nlohmann::json& options)> make;
+};
+
+class MethodRegistry {
+ public:
+  static MethodRegistry& instance();
+  bool add(MethodInfo info);
+  // Throws InputError("unknown method 'x'; known: ...") or the method's own option errors.
+  std::unique_ptr<Method> create(const std::string& name,
+                                 const nlohmann::json& options = nlohmann::json::object()) const;
+  const MethodInfo* find(const std::string& name) const;
+  std::vector<const MethodInfo*> list() const;  // sorted by name
+  std::vector<std::string> names() const;
+
+ private:
+  std::vector<MethodInfo> methods_;
+};
+
+// Reads a method's JSON options and refuses what it does not know, with the method and key named.
+class OptionReader {
+ public:
+  OptionReader(std::string method, const nlohmann::json& options);
+  double number(const std::string& key, double fallback);
+  long integer(const std::string& key, long fallback);
+  bool boolean(const std::string& key, bool fallback);
+  std::string text(const std::string& key, const std::string& fallback);
+  // Throws if a key was given that was never read, or a number lies outside [lo, hi].
+  void finish() const;
+  static void require_range(const std::string& method, const std::string& key, double v, double lo,
+                            double hi);
+
+ private:
+  const nlohmann::json* get(const std::string& key);
+  std::string method_;
+  nlohmann::json options_;
+  std::vector<std::string> read_;
+};
+
+}  // namespace regbench
+
+#define REGBENCH_CONCAT_INNER(a, b) a##b
+#define REGBENCH_CONCAT(a, b) REGBENCH_CONCAT_INNER(a, b)
+// REGBENCH_REGISTER_METHOD(MethodInfo{...}); at namespace scope in the method's .cpp.
+#define REGBENCH_REGISTER_METHOD(...)                                   \
+  [[maybe_unused]] static const bool REGBENCH_CONCAT(regbench_registered_, __LINE__) = \
+      ::regbench::MethodRegistry::instance().add(__VA_ARGS__)

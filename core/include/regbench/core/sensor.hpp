@@ -1,0 +1,92 @@
+#pragma once
+// Sensors and their plots: the raw input of a registration problem.
+#include <array>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "regbench/core/geometry.hpp"
+
+namespace regbench {
+
+// The systematic-error components of one sensor (DESIGN.md §2), in interface units:
+//   kRange      b_r  metres        r_meas = (1 + g)·r_true + b_r
+//   kAzimuth    b_θ  degrees       θ_meas = θ_true + b_θ
+//   kElevation  b_φ  degrees       φ_meas = φ_true + b_φ
+//   kRangeGain  g    dimensionless
+//   kTime       b_t  seconds       t_meas = t_true + b_t
+// Convention: bias, i.e. measured = true + bias. The paper's Δ is the correction, Δ = −bias.
+enum class BiasComponent : int { kRange = 0, kAzimuth = 1, kElevation = 2, kRangeGain = 3, kTime = 4 };
+inline constexpr int kNumBiasComponents = 5;
+inline constexpr std::array<BiasComponent, kNumBiasComponents> kAllBiasComponents = {
+    BiasComponent::kRange, BiasComponent::kAzimuth, BiasComponent::kElevation,
+    BiasComponent::kRangeGain, BiasComponent::kTime};
+
+// "range", "azimuth", "elevation", "range_gain", "time" — the names used in files and options.
+std::string_view component_name(BiasComponent c);
+// "range_m", "azimuth_deg", "elevation_deg", "range_gain", "time_s" — the names of result fields.
+std::string_view component_field(BiasComponent c);
+std::string_view component_unit(BiasComponent c);
+// Parses a component name; throws InputError naming the unknown word.
+BiasComponent parse_component(std::string_view name);
+
+struct Bounds {
+  double lower = 0.0;
+  double upper = 0.0;
+};
+
+// Default search bounds per component: the paper's ±500 m and ±2°, ±2° for elevation, ±1e-3 for the
+// range gain (ten times the typical 1e-4 of DESIGN.md §6), ±2 s for the clock offset.
+Bounds default_bounds(BiasComponent c);
+
+struct NoiseSigma {
+  double range_m = 50.0;
+  double azimuth_deg = 0.05;
+  double elevation_deg = 0.05;
+};
+
+struct Sensor {
+  std::string id;
+  Site site;
+  NoiseSigma sigma;
+  // Which components are estimated; fixed ones are held at zero.
+  std::array<bool, kNumBiasComponents> free = {true, true, false, false, false};
+  std::array<Bounds, kNumBiasComponents> bounds = {
+      default_bounds(BiasComponent::kRange), default_bounds(BiasComponent::kAzimuth),
+      default_bounds(BiasComponent::kElevation), default_bounds(BiasComponent::kRangeGain),
+      default_bounds(BiasComponent::kTime)};
+  // A reference sensor (ADS-B, a surveyed radar) is unbiased: all its components are fixed at zero.
+  bool reference = false;
+
+  bool is_free(BiasComponent c) const { return !reference && free[static_cast<int>(c)]; }
+  const Bounds& bound(BiasComponent c) const { return bounds[static_cast<int>(c)]; }
+  double sigma_of(BiasComponent c) const;  // σ of the measured coordinate c (range, az, el), else 0
+};
+
+// One detection: times in seconds, range in metres, angles in degrees.
+struct Plot {
+  int sensor = 0;  // index into Dataset::sensors
+  int target = 0;  // target id: plots of one target across sensors are associated already
+  double time_s = 0.0;
+  double range_m = 0.0;
+  double azimuth_deg = 0.0;
+  double elevation_deg = 0.0;
+};
+
+// The raw input: sensors, their plots, the frame and the dimension.
+struct Dataset {
+  int dimension = 2;  // 2: plane (elevation 0, sites' heights ignored), 3: full slant geometry
+  FrameKind frame = FrameKind::kFlatEnu;
+  bool has_common_origin = false;  // WGS-84 only: use `common_origin` instead of the first site
+  Geodetic common_origin;
+  std::vector<Sensor> sensors;
+  std::vector<Plot> plots;
+
+  // Throws InputError for: <2 sensors, duplicate ids, non-finite values, a plot naming a sensor that
+  // does not exist, 2-D with WGS-84, a negative range, bounds with lower > upper.
+  void validate() const;
+  std::vector<SensorPlacement> placements() const;
+  int sensor_index(std::string_view id) const;  // −1 when absent
+};
+
+}  // namespace regbench

@@ -1,0 +1,8 @@
+# scenarios: scenario specs, the simulator, the Monte Carlo driver, recorded-data I/O and reports.
+file(GLOB REGBENCH_SCENARIO_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+add_library(regbench_scenarios STATIC ${REGBENCH_SCENARIO_SOURCES})
+add_library(regbench::scenarios ALIAS regbench_scenarios)
+target_include_directories(regbench_scenarios PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(regbench_scenarios PUBLIC regbench::core PRIVATE regbench_warnings)
+target_compile_definitions(regbench_scenarios PUBLIC
+  REGBENCH_PRESET_DIR="${CMAKE_CURRENT_SOURCE_DIR}/presets")
