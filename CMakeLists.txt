@@ -20,7 +20,9 @@ list(APPEND CMAKE_MODULE_PATH /usr/share/cmake/geographiclib)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Ceres REQUIRED)
-find_package(NLopt REQUIRED)
+# Debian ships two configs named NLopt (C and C++); the C++ one provides NLopt::nlopt_cxx.
+find_package(NLopt REQUIRED CONFIG
+  HINTS /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/nlopt_cxx /usr/lib/cmake/nlopt_cxx)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(GeographicLib REQUIRED)
 find_package(Threads REQUIRED)
@@ -28,7 +30,10 @@ find_package(Pagmo QUIET)
 
 add_library(regbench_warnings INTERFACE)
 target_compile_options(regbench_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
-  -Wno-sign-conversion)
+  -Wno-sign-conversion
+  # GCC 12 reports Eigen's AVX-512 packet code as maybe-uninitialized / out of bounds (known false
+  # positives of the middle end on inlined intrinsics).
+  -Wno-maybe-uninitialized -Wno-array-bounds)
 if(REGBENCH_NATIVE)
   target_compile_options(regbench_warnings INTERFACE -march=native)
 endif()

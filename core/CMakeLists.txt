@@ -8,4 +8,4 @@ target_link_libraries(regbench_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann
   PRIVATE ${GeographicLib_LIBRARIES} regbench_warnings)
 # The objective's inner loops: sqrt must vectorise (no errno), nothing else is relaxed.
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/objectives.cpp PROPERTIES
-  COMPILE_OPTIONS "-O3;-fno-math-errno")
+  COMPILE_OPTIONS "-O3;-fno-math-errno;-fopenmp-simd")

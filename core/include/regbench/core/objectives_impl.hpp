@@ -10,8 +10,7 @@ template <class T>
 void measurement_at(const Problem& problem, int sensor, int epoch, const T& time_bias, T* z) {
   const AlignedData& a = problem.aligned();
   const SensorSamples& s = a.sensors[sensor];
-  if (!problem.layout().any_free(BiasComponent::kTime) ||
-      problem.layout().index_of(sensor, BiasComponent::kTime) < 0) {
+  if (problem.layout().index_of(sensor, BiasComponent::kTime) < 0) {
     z[0] = T(s.range_m[epoch]);
     z[1] = T(s.azimuth_deg[epoch]);
     z[2] = T(s.elevation_deg[epoch]);

@@ -1,0 +1,450 @@
+#include "regbench/core/objectives.hpp"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+
+namespace regbench {
+namespace {
+
+constexpr int kBlock = 256;  // epochs per partial sum: fixes the summation order
+
+// Per-sensor quantities of one evaluation: the bias enters through these only.
+struct SensorCoefficients {
+  double bias[kNumBiasComponents];
+  double inv_gain;      // 1 / (1 + g)
+  double cos_az, sin_az;  // of b_θ
+  double cos_el, sin_el;  // of b_φ
+  bool shifted;         // b_t ≠ 0: take the direct path
+};
+
+SensorCoefficients coefficients(const BiasLayout& layout, int sensor, const double* x) {
+  SensorCoefficients c{};
+  for (BiasComponent comp : kAllBiasComponents) {
+    const int k = layout.index_of(sensor, comp);
+    c.bias[static_cast<int>(comp)] = k < 0 ? 0.0 : x[k];
+  }
+  c.inv_gain = 1.0 / (1.0 + c.bias[3]);
+  c.cos_az = std::cos(deg_to_rad(c.bias[1]));
+  c.sin_az = std::sin(deg_to_rad(c.bias[1]));
+  c.cos_el = std::cos(deg_to_rad(c.bias[2]));
+  c.sin_el = std::sin(deg_to_rad(c.bias[2]));
+  c.shifted = c.bias[4] != 0.0;
+  return c;
+}
+
+// Corrected common-frame points of one sensor for epochs [k0, k0 + len): the trig-free kernel.
+template <int Dim, bool Rotate>
+void corrected_block(const SensorSamples& s, const SensorPlacement& pl, const SensorCoefficients& c,
+                     int k0, int len, double* __restrict X, double* __restrict Y, double* __restrict Z) {
+  const double* __restrict r = s.range_m.data() + k0;
+  const double* __restrict saz = s.sin_az.data() + k0;
+  const double* __restrict caz = s.cos_az.data() + k0;
+  const double* __restrict sel = s.sin_el.data() + k0;
+  const double* __restrict cel = s.cos_el.data() + k0;
+  const double br = c.bias[0], ig = c.inv_gain, cb = c.cos_az, sb = c.sin_az;
+  const double ceb = c.cos_el, seb = c.sin_el;
+  const double ox = pl.origin[0], oy = pl.origin[1], oz = pl.origin[2];
+  const Mat3& R = pl.rotation;
+  const double r00 = R(0, 0), r01 = R(0, 1), r02 = R(0, 2), r10 = R(1, 0), r11 = R(1, 1),
+               r12 = R(1, 2), r20 = R(2, 0), r21 = R(2, 1), r22 = R(2, 2);
+#pragma omp simd
+  for (int k = 0; k < len; ++k) {
+    const double rho = (r[k] - br) * ig;
+    const double sa = saz[k] * cb - caz[k] * sb;  // sin(θ − b_θ)
+    const double ca = caz[k] * cb + saz[k] * sb;  // cos(θ − b_θ)
+    double lx, ly, lz = 0.0;
+    if constexpr (Dim == 3) {
+      const double se = sel[k] * ceb - cel[k] * seb;  // sin(φ − b_φ)
+      const double ce = cel[k] * ceb + sel[k] * seb;  // cos(φ − b_φ)
+      const double h = rho * ce;
+      lx = h * sa;
+      ly = h * ca;
+      lz = rho * se;
+    } else {
+      lx = rho * sa;
+      ly = rho * ca;
+    }
+    if constexpr (Rotate) {
+      X[k] = r00 * lx + r01 * ly + r02 * lz + ox;
+      Y[k] = r10 * lx + r11 * ly + r12 * lz + oy;
+      Z[k] = r20 * lx + r21 * ly + r22 * lz + oz;
+    } else {
+      X[k] = lx + ox;
+      Y[k] = ly + oy;
+      Z[k] = lz + oz;
+    }
+  }
+}
+
+void corrected_block_dispatch(const Problem& p, int sensor, const SensorCoefficients& c, int k0,
+                              int len, double* X, double* Y, double* Z) {
+  const SensorSamples& s = p.aligned().sensors[sensor];
+  const SensorPlacement& pl = p.placements()[sensor];
+  if (c.shifted) {  // the clock offset moves the sample off the node: spline + trig per point
+    for (int k = 0; k < len; ++k) {
+      if (s.present[k0 + k] == 0.0) {
+        X[k] = Y[k] = Z[k] = 0.0;
+        continue;
+      }
+      double z[3];
+      measurement_at(p, sensor, k0 + k, c.bias[4], z);
+      const Vec3 q = corrected_point_direct(pl, p.dimension(), z[0], z[1], z[2], c.bias);
+      X[k] = q[0];
+      Y[k] = q[1];
+      Z[k] = q[2];
+    }
+    return;
+  }
+  const bool rot = !pl.identity_rotation;
+  if (p.dimension() == 3) {
+    rot ? corrected_block<3, true>(s, pl, c, k0, len, X, Y, Z)
+        : corrected_block<3, false>(s, pl, c, k0, len, X, Y, Z);
+  } else {
+    corrected_block<2, false>(s, pl, c, k0, len, X, Y, Z);
+  }
+}
+
+template <int Dim>
+double pair_distance_sum(const double* __restrict Xi, const double* __restrict Yi,
+                         const double* __restrict Zi, const double* __restrict Xj,
+                         const double* __restrict Yj, const double* __restrict Zj,
+                         const double* __restrict wi, const double* __restrict wj, int len) {
+  double acc = 0.0;
+#pragma omp simd reduction(+ : acc)
+  for (int k = 0; k < len; ++k) {
+    const double dx = Xi[k] - Xj[k];
+    const double dy = Yi[k] - Yj[k];
+    double d2 = dx * dx + dy * dy;
+    if constexpr (Dim == 3) {
+      const double dz = Zi[k] - Zj[k];
+      d2 += dz * dz;
+    }
+    acc += wi[k] * wj[k] * std::sqrt(d2);
+  }
+  return acc;
+}
+
+// Jacobian of a corrected local point with respect to the measured (r, θ°, φ°) and the five bias
+// components, in the common frame. dim 2 keeps the z row zero.
+struct PointJacobian {
+  Vec3 p;
+  Eigen::Matrix<double, 3, 3> d_meas;  // ∂p/∂(r, θ, φ)
+  Eigen::Matrix<double, 3, 5> d_bias;  // ∂p/∂(b_r, b_θ, b_φ, g, b_t)
+};
+
+PointJacobian point_jacobian(const Problem& p, int sensor, int epoch, const double* bias) {
+  const AlignedData& a = p.aligned();
+  const SensorPlacement& pl = p.placements()[sensor];
+  const int dim = p.dimension();
+  double z[3];
+  measurement_at(p, sensor, epoch, bias[4], z);
+  const double ig = 1.0 / (1.0 + bias[3]);
+  const double rho = (z[0] - bias[0]) * ig;
+  const double az = deg_to_rad(z[1] - bias[1]);
+  const double el = dim == 3 ? deg_to_rad(z[2] - bias[2]) : 0.0;
+  const double sa = std::sin(az), ca = std::cos(az), se = std::sin(el), ce = std::cos(el);
+  const Vec3 u(ce * sa, ce * ca, se);
+  Vec3 d_az(rho * ce * ca * kRadPerDeg, -rho * ce * sa * kRadPerDeg, 0.0);  // ∂l/∂θ (per °)
+  Vec3 d_el(-rho * se * sa * kRadPerDeg, -rho * se * ca * kRadPerDeg, rho * ce * kRadPerDeg);
+  Vec3 d_r = u * ig;
+  if (dim == 2) {
+    d_el.setZero();
+    d_r.z() = 0.0;
+  }
+  PointJacobian J;
+  Vec3 local = rho * u;
+  if (dim == 2) local.z() = 0.0;
+  J.d_meas.col(0) = d_r;
+  J.d_meas.col(1) = d_az;
+  J.d_meas.col(2) = d_el;
+  J.d_bias.col(0) = -d_r;
+  J.d_bias.col(1) = -d_az;
+  J.d_bias.col(2) = -d_el;
+  J.d_bias.col(3) = -rho * ig * u;
+  if (dim == 2) J.d_bias(2, 3) = 0.0;
+  J.d_bias.col(4).setZero();
+  if (p.layout().index_of(sensor, BiasComponent::kTime) >= 0) {
+    const TrackSplines& sp = a.splines[a.window[epoch]][sensor];
+    const double t = a.time_s[epoch] + bias[4];
+    const Vec3 rate(sp.range_m.derivative(t), sp.azimuth_deg.derivative(t),
+                    dim == 3 ? sp.elevation_deg.derivative(t) : 0.0);
+    J.d_bias.col(4) = J.d_meas * rate;
+  }
+  if (!pl.identity_rotation) {
+    J.d_meas = pl.rotation * J.d_meas;
+    J.d_bias = pl.rotation * J.d_bias;
+    local = pl.rotation * local;
+  }
+  J.p = local + pl.origin;
+  return J;
+}
+
+std::vector<double> full_bias(const BiasLayout& layout, int sensor, const double* x) {
+  std::vector<double> b(kNumBiasComponents, 0.0);
+  for (BiasComponent c : kAllBiasComponents) {
+    const int k = layout.index_of(sensor, c);
+    if (k >= 0) b[static_cast<int>(c)] = x[k];
+  }
+  return b;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+PaperObjective::PaperObjective(const Problem& problem) : problem_(problem) {
+  for (int n : problem.aligned().num_present) total_pairs_ += 0.5 * n * (n - 1);
+}
+
+double PaperObjective::mean_distance(const double* x) const {
+  problem_.count_evaluations(1);
+  const int n = problem_.num_sensors();
+  const int m = problem_.num_epochs();
+  const AlignedData& a = problem_.aligned();
+  std::vector<SensorCoefficients> c(n);
+  for (int i = 0; i < n; ++i) c[i] = coefficients(problem_.layout(), i, x);
+  thread_local std::vector<double> buffer;
+  buffer.resize(static_cast<std::size_t>(3 * n * kBlock));
+  double total = 0.0;
+  for (int k0 = 0; k0 < m; k0 += kBlock) {
+    const int len = std::min(kBlock, m - k0);
+    for (int i = 0; i < n; ++i) {
+      double* base = buffer.data() + 3 * i * kBlock;
+      corrected_block_dispatch(problem_, i, c[i], k0, len, base, base + kBlock, base + 2 * kBlock);
+    }
+    double block = 0.0;
+    for (int i = 0; i < n; ++i) {
+      const double* bi = buffer.data() + 3 * i * kBlock;
+      for (int j = i + 1; j < n; ++j) {
+        const double* bj = buffer.data() + 3 * j * kBlock;
+        const double* wi = a.sensors[i].present.data() + k0;
+        const double* wj = a.sensors[j].present.data() + k0;
+        block += problem_.dimension() == 3
+                     ? pair_distance_sum<3>(bi, bi + kBlock, bi + 2 * kBlock, bj, bj + kBlock,
+                                            bj + 2 * kBlock, wi, wj, len)
+                     : pair_distance_sum<2>(bi, bi + kBlock, bi + 2 * kBlock, bj, bj + kBlock,
+                                            bj + 2 * kBlock, wi, wj, len);
+      }
+    }
+    total += block;
+  }
+  return total / total_pairs_;
+}
+
+double PaperObjective::mean_distance_direct(const double* x) const {
+  problem_.count_evaluations(1);
+  const int n = problem_.num_sensors();
+  const AlignedData& a = problem_.aligned();
+  std::vector<SensorBias> b = problem_.layout().to_biases(x);
+  double total = 0.0;
+  std::vector<Vec3> p(n);
+  for (int k = 0; k < problem_.num_epochs(); ++k) {
+    for (int i = 0; i < n; ++i)
+      if (a.sensors[i].present[k] != 0.0) p[i] = problem_.corrected_point(i, k, b[i]);
+    for (int i = 0; i < n; ++i)
+      for (int j = i + 1; j < n; ++j)
+        if (a.sensors[i].present[k] != 0.0 && a.sensors[j].present[k] != 0.0)
+          total += (p[i] - p[j]).norm();
+  }
+  return total / total_pairs_;
+}
+
+// ---------------------------------------------------------------------------------------------
+PairwiseResiduals::PairwiseResiduals(const Problem& problem, Options options)
+    : problem_(problem), options_(options) {
+  const AlignedData& a = problem.aligned();
+  const int m = problem.num_epochs();
+  const int n = problem.num_sensors();
+  const int dim = problem.dimension();
+  offsets_.resize(m + 1);
+  whitening_offset_.resize(m + 1);
+  std::vector<double> zero(problem.num_parameters(), 0.0);
+  for (int k = 0; k < m; ++k) {
+    offsets_[k] = num_residuals_;
+    whitening_offset_[k] = static_cast<int>(whitening_.size());
+    const int np = a.num_present[k];
+    if (!options_.whiten) {
+      num_residuals_ += dim * np;
+      continue;
+    }
+    num_residuals_ += dim * np * (np - 1) / 2;
+    std::vector<Eigen::Matrix3d> cov(n);
+    for (int i = 0; i < n; ++i) {
+      if (a.sensors[i].present[k] == 0.0) continue;
+      const Sensor& s = problem.sensors()[i];
+      const std::vector<double> b = full_bias(problem.layout(), i, zero.data());
+      const PointJacobian J = point_jacobian(problem, i, k, b.data());
+      const Eigen::Vector3d var(s.sigma.range_m * s.sigma.range_m,
+                                s.sigma.azimuth_deg * s.sigma.azimuth_deg,
+                                dim == 3 ? s.sigma.elevation_deg * s.sigma.elevation_deg : 0.0);
+      cov[i] = J.d_meas * var.asDiagonal() * J.d_meas.transpose();
+    }
+    for (int i = 0; i < n; ++i)
+      for (int j = i + 1; j < n; ++j) {
+        if (a.sensors[i].present[k] == 0.0 || a.sensors[j].present[k] == 0.0) continue;
+        Eigen::Matrix3d C = cov[i] + cov[j];
+        if (dim == 2) C(2, 2) = 1.0;  // the z row is identically zero in 2-D
+        Eigen::LLT<Eigen::Matrix3d> llt(C);
+        Eigen::Matrix3d L = llt.matrixL();
+        whitening_.push_back(L.inverse());
+      }
+  }
+  offsets_[m] = num_residuals_;
+  whitening_offset_[m] = static_cast<int>(whitening_.size());
+}
+
+void PairwiseResiduals::evaluate_epoch(int k, const double* x, double* r, double* jac) const {
+  const AlignedData& a = problem_.aligned();
+  const int n = problem_.num_sensors();
+  const int dim = problem_.dimension();
+  const int np_params = problem_.num_parameters();
+  const BiasLayout& layout = problem_.layout();
+  std::vector<PointJacobian> J(n);
+  std::vector<int> present;
+  for (int i = 0; i < n; ++i) {
+    if (a.sensors[i].present[k] == 0.0) continue;
+    present.push_back(i);
+    const std::vector<double> b = full_bias(layout, i, x);
+    J[i] = point_jacobian(problem_, i, k, b.data());
+  }
+  const int rows = epoch_size(k);
+  if (jac) std::fill(jac, jac + static_cast<std::size_t>(rows) * np_params, 0.0);
+  // Adds coef · ∂p_i/∂x into the rows [row, row + dim) of the Jacobian, through the matrix W.
+  auto add_jacobian = [&](int row, int i, double coef, const Eigen::Matrix3d& W) {
+    if (!jac) return;
+    for (BiasComponent c : kAllBiasComponents) {
+      const int col = layout.index_of(i, c);
+      if (col < 0) continue;
+      const Vec3 d = W * J[i].d_bias.col(static_cast<int>(c)) * coef;
+      for (int q = 0; q < dim; ++q) jac[static_cast<std::size_t>(row + q) * np_params + col] += d[q];
+    }
+  };
+  const double npres = static_cast<double>(present.size());
+  if (!options_.whiten) {
+    Vec3 mean = Vec3::Zero();
+    for (int i : present) mean += J[i].p;
+    mean /= npres;
+    const double s = std::sqrt(npres);
+    const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();
+    int row = 0;
+    for (int i : present) {
+      const Vec3 d = s * (J[i].p - mean);
+      for (int q = 0; q < dim; ++q) r[row + q] = d[q];
+      add_jacobian(row, i, s, I);
+      for (int j : present) add_jacobian(row, j, -s / npres, I);
+      row += dim;
+    }
+    return;
+  }
+  int row = 0, w = whitening_offset_[k];
+  for (std::size_t ii = 0; ii < present.size(); ++ii)
+    for (std::size_t jj = ii + 1; jj < present.size(); ++jj, ++w) {
+      const int i = present[ii], j = present[jj];
+      const Eigen::Matrix3d& W = whitening_[w];
+      const Vec3 d = W * (J[i].p - J[j].p);
+      for (int q = 0; q < dim; ++q) r[row + q] = d[q];
+      add_jacobian(row, i, 1.0, W);
+      add_jacobian(row, j, -1.0, W);
+      row += dim;
+    }
+}
+
+void PairwiseResiduals::evaluate(const double* x, double* residuals, double* jacobian) const {
+  problem_.count_evaluations(1);
+  const int np = problem_.num_parameters();
+  for (int k = 0; k < problem_.num_epochs(); ++k)
+    evaluate_epoch(k, x, residuals + offsets_[k],
+                   jacobian ? jacobian + static_cast<std::size_t>(offsets_[k]) * np : nullptr);
+}
+
+double PairwiseResiduals::sum_of_squares(const double* x) const {
+  problem_.count_evaluations(1);
+  std::vector<double> r(12 * static_cast<std::size_t>(problem_.num_sensors() * problem_.num_sensors()));
+  double total = 0.0;
+  for (int k0 = 0; k0 < problem_.num_epochs(); k0 += kBlock) {
+    double block = 0.0;
+    for (int k = k0; k < std::min(problem_.num_epochs(), k0 + kBlock); ++k) {
+      evaluate_epoch(k, x, r.data(), nullptr);
+      for (int q = 0; q < epoch_size(k); ++q) block += r[q] * r[q];
+    }
+    total += block;
+  }
+  return total;
+}
+
+// ---------------------------------------------------------------------------------------------
+MlResiduals::MlResiduals(const Problem& problem) : problem_(problem) {}
+int MlResiduals::measurement_size() const { return problem_.dimension(); }
+int MlResiduals::target_size() const { return problem_.dimension(); }
+
+double MlResiduals::sum_of_squares(const double* params, const std::vector<double>& targets) const {
+  problem_.count_evaluations(1);
+  const int n = problem_.num_sensors();
+  const int d = target_size();
+  std::vector<std::vector<double>> bias(n);
+  for (int i = 0; i < n; ++i) bias[i] = full_bias(problem_.layout(), i, params);
+  double total = 0.0;
+  for (int k = 0; k < problem_.num_epochs(); ++k)
+    for (int i = 0; i < n; ++i) {
+      if (problem_.aligned().sensors[i].present[k] == 0.0) continue;
+      double r[3] = {0, 0, 0};
+      residual(i, k, targets.data() + static_cast<std::size_t>(k) * d, bias[i].data(), r);
+      total += r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
+    }
+  return total;
+}
+
+double MlResiduals::profile_sum_of_squares(const double* params) const {
+  problem_.count_evaluations(1);
+  const int n = problem_.num_sensors();
+  const int d = target_size();
+  const Biases b = problem_.layout().to_biases(params);
+  std::vector<std::vector<double>> bias(n);
+  for (int i = 0; i < n; ++i) bias[i] = full_bias(problem_.layout(), i, params);
+  double total = 0.0;
+  const double h = 1e-3;  // metres: central differences of the whitened residual in x
+  for (int k = 0; k < problem_.num_epochs(); ++k) {
+    Vec3 x = problem_.fused_point(k, b);
+    double cost = 0.0;
+    for (int iter = 0; iter < 4; ++iter) {
+      Eigen::MatrixXd A = Eigen::MatrixXd::Zero(d, d);
+      Eigen::VectorXd g = Eigen::VectorXd::Zero(d);
+      cost = 0.0;
+      for (int i = 0; i < n; ++i) {
+        if (problem_.aligned().sensors[i].present[k] == 0.0) continue;
+        double r0[3] = {0, 0, 0};
+        residual(i, k, x.data(), bias[i].data(), r0);
+        cost += r0[0] * r0[0] + r0[1] * r0[1] + r0[2] * r0[2];
+        Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
+        for (int c = 0; c < d; ++c) {
+          Vec3 xp = x, xm = x;
+          xp[c] += h;
+          xm[c] -= h;
+          double rp[3] = {0, 0, 0}, rm[3] = {0, 0, 0};
+          residual(i, k, xp.data(), bias[i].data(), rp);
+          residual(i, k, xm.data(), bias[i].data(), rm);
+          for (int q = 0; q < 3; ++q) H(q, c) = (rp[q] - rm[q]) / (2 * h);
+        }
+        const Eigen::Map<const Eigen::Vector3d> rv(r0);
+        A += H.topLeftCorner(3, d).transpose() * H.topLeftCorner(3, d);
+        g += H.topLeftCorner(3, d).transpose() * rv;
+      }
+      const Eigen::VectorXd step = A.ldlt().solve(-g);
+      if (!step.allFinite()) break;
+      for (int c = 0; c < d; ++c) x[c] += step[c];
+      if (step.norm() < 1e-6) break;
+    }
+    double fin = 0.0;
+    for (int i = 0; i < n; ++i) {
+      if (problem_.aligned().sensors[i].present[k] == 0.0) continue;
+      double r0[3] = {0, 0, 0};
+      residual(i, k, x.data(), bias[i].data(), r0);
+      fin += r0[0] * r0[0] + r0[1] * r0[1] + r0[2] * r0[2];
+    }
+    total += std::min(fin, cost);
+  }
+  return total;
+}
+
+}  // namespace regbench

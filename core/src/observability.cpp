@@ -1,0 +1,250 @@
+#include "regbench/core/observability.hpp"
+
+#include <Eigen/Dense>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "regbench/core/objectives.hpp"
+
+namespace regbench {
+namespace {
+
+// ∂z/∂x (rows r, θ°, φ°) of a sensor for a target at common-frame x, and the predicted range ρ.
+Eigen::Matrix3d target_jacobian(const SensorPlacement& pl, int dim, const Vec3& x, double gain,
+                                double* rho_out) {
+  Vec3 d = x - pl.origin;
+  if (dim == 2) d.z() = 0.0;
+  const Vec3 l = pl.identity_rotation ? d : Vec3(pl.rotation.transpose() * d);
+  const double h2 = l.x() * l.x() + l.y() * l.y();
+  const double h = std::sqrt(h2);
+  const double rho = dim == 2 ? h : l.norm();
+  *rho_out = rho;
+  Eigen::Matrix3d J = Eigen::Matrix3d::Zero();  // with respect to local
+  if (dim == 2) {
+    J.row(0) << l.x() / h, l.y() / h, 0.0;
+  } else {
+    J.row(0) = l.transpose() / rho;
+  }
+  J.row(0) *= 1.0 + gain;
+  J.row(1) << l.y() / h2 * kDegPerRad, -l.x() / h2 * kDegPerRad, 0.0;
+  if (dim == 3) {
+    const double r2 = rho * rho;
+    J.row(2) << -l.x() * l.z() / (r2 * h) * kDegPerRad, -l.y() * l.z() / (r2 * h) * kDegPerRad,
+        h / r2 * kDegPerRad;
+  }
+  if (!pl.identity_rotation) J = J * pl.rotation.transpose();
+  return J;
+}
+
+// Reduced row echelon form of the rows of M (in place), for a sparse basis of a subspace.
+void rref(Eigen::MatrixXd& M) {
+  int lead = 0;
+  const int rows = static_cast<int>(M.rows()), cols = static_cast<int>(M.cols());
+  for (int r = 0; r < rows && lead < cols; ++r, ++lead) {
+    int best = r;
+    while (true) {
+      for (int i = r; i < rows; ++i)
+        if (std::abs(M(i, lead)) > std::abs(M(best, lead))) best = i;
+      if (std::abs(M(best, lead)) > 1e-9) break;
+      if (++lead == cols) return;
+      best = r;
+    }
+    M.row(r).swap(M.row(best));
+    M.row(r) /= M(r, lead);
+    for (int i = 0; i < rows; ++i)
+      if (i != r) M.row(i) -= M(i, lead) * M.row(r);
+  }
+}
+
+std::string component_phrase(BiasComponent c) {
+  switch (c) {
+    case BiasComponent::kRange: return "range offset";
+    case BiasComponent::kAzimuth: return "azimuth offset (a common rotation)";
+    case BiasComponent::kElevation: return "elevation offset";
+    case BiasComponent::kRangeGain: return "range gain";
+    case BiasComponent::kTime: return "clock offset";
+  }
+  return "?";
+}
+
+std::string join_ids(const std::vector<std::string>& ids) {
+  std::string s;
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    if (i > 0) s += i + 1 == ids.size() ? " and " : ", ";
+    s += ids[i];
+  }
+  return s;
+}
+
+}  // namespace
+
+std::string describe_direction(const BiasLayout& layout, const std::vector<Sensor>& sensors,
+                               const Eigen::VectorXd& v_in) {
+  const double peak = v_in.cwiseAbs().maxCoeff();
+  if (!(peak > 0.0)) return "(zero direction)";
+  const Eigen::VectorXd v = v_in / peak;
+  std::vector<int> sig;
+  for (int k = 0; k < v.size(); ++k)
+    if (std::abs(v[k]) > 0.05) sig.push_back(k);
+  bool one_component = true;
+  for (int k : sig) one_component &= layout.parameter(k).component == layout.parameter(sig[0]).component;
+  if (one_component) {
+    const BiasComponent c = layout.parameter(sig[0]).component;
+    std::vector<std::string> ids;
+    for (int k : sig) ids.push_back(sensors[layout.parameter(k).sensor].id);
+    if (sig.size() == 1) return "the " + component_phrase(c) + " of " + ids[0];
+    bool equal = true;
+    for (int k : sig) equal &= std::abs(v[k] - v[sig[0]]) < 0.1;
+    if (equal) return "the common " + component_phrase(c) + " of " + join_ids(ids);
+    if (sig.size() == 2 && std::abs(v[sig[0]] + v[sig[1]]) < 0.1)
+      return "the " + component_phrase(c) + " difference " + ids[0] + " − " + ids[1];
+  }
+  // Anything else: a weighted sum, largest terms first.
+  std::vector<int> order = sig;
+  std::sort(order.begin(), order.end(), [&](int a, int b) { return std::abs(v[a]) > std::abs(v[b]); });
+  std::ostringstream os;
+  os.precision(2);
+  for (std::size_t i = 0; i < order.size(); ++i) {
+    const double c = v[order[i]];
+    if (i > 0) os << (c < 0 ? " − " : " + ");
+    else if (c < 0) os << "−";
+    os << std::abs(c) << "·" << layout.parameter(order[i]).name;
+  }
+  return os.str();
+}
+
+Observability analyse_observability(const Problem& problem, const Biases& at,
+                                    const ObservabilityOptions& options) {
+  const int P = problem.num_parameters();
+  const int n = problem.num_sensors();
+  const int dim = problem.dimension();
+  const AlignedData& a = problem.aligned();
+  const BiasLayout& layout = problem.layout();
+  Observability obs;
+  obs.num_parameters = P;
+  obs.fisher = Eigen::MatrixXd::Zero(P, P);
+  if (P == 0) {
+    obs.full_rank = true;
+    obs.crlb = Eigen::MatrixXd::Zero(0, 0);
+    obs.observable_basis = Eigen::MatrixXd::Zero(0, 0);
+    return obs;
+  }
+  for (int k = 0; k < problem.num_epochs(); ++k) {
+    const Vec3 x = problem.fused_point(k, at);
+    std::vector<int> present;
+    for (int i = 0; i < n; ++i)
+      if (a.sensors[i].present[k] != 0.0) present.push_back(i);
+    const int rows = dim * static_cast<int>(present.size());
+    Eigen::MatrixXd H = Eigen::MatrixXd::Zero(rows, dim);
+    Eigen::MatrixXd E = Eigen::MatrixXd::Zero(rows, P);
+    Eigen::VectorXd W(rows);
+    for (std::size_t s = 0; s < present.size(); ++s) {
+      const int i = present[s];
+      const Sensor& sensor = problem.sensors()[i];
+      const int r0 = dim * static_cast<int>(s);
+      double rho = 0.0;
+      const Eigen::Matrix3d Hi = target_jacobian(problem.placements()[i], dim, x, at[i].range_gain(), &rho);
+      H.block(r0, 0, dim, dim) = Hi.topLeftCorner(dim, dim);
+      W[r0] = 1.0 / (sensor.sigma.range_m * sensor.sigma.range_m);
+      W[r0 + 1] = 1.0 / (sensor.sigma.azimuth_deg * sensor.sigma.azimuth_deg);
+      if (dim == 3) W[r0 + 2] = 1.0 / (sensor.sigma.elevation_deg * sensor.sigma.elevation_deg);
+      auto col = [&](BiasComponent c) { return layout.index_of(i, c); };
+      if (int c = col(BiasComponent::kRange); c >= 0) E(r0, c) = 1.0;
+      if (int c = col(BiasComponent::kAzimuth); c >= 0) E(r0 + 1, c) = 1.0;
+      if (int c = col(BiasComponent::kElevation); c >= 0 && dim == 3) E(r0 + 2, c) = 1.0;
+      if (int c = col(BiasComponent::kRangeGain); c >= 0) E(r0, c) = rho;
+      if (int c = col(BiasComponent::kTime); c >= 0) {
+        // t_meas = t_true + b_t: the stamped value at τ + b_t is the truth at τ, so
+        // ∂z_pred/∂b_t = −ż, the measured rate.
+        const TrackSplines& sp = a.splines[a.window[k]][i];
+        const double t = a.time_s[k] + at[i].time_s();
+        E(r0, c) = -sp.range_m.derivative(t);
+        E(r0 + 1, c) = -sp.azimuth_deg.derivative(t);
+        if (dim == 3) E(r0 + 2, c) = -sp.elevation_deg.derivative(t);
+      }
+    }
+    const Eigen::MatrixXd WH = W.asDiagonal() * H;
+    const Eigen::MatrixXd WE = W.asDiagonal() * E;
+    const Eigen::MatrixXd HtWH = H.transpose() * WH;
+    const Eigen::MatrixXd HtWE = H.transpose() * WE;
+    obs.fisher += a.info_weight[k] *
+                  (E.transpose() * WE - HtWE.transpose() * HtWH.ldlt().solve(HtWE));
+  }
+  obs.fisher = 0.5 * (obs.fisher + obs.fisher.transpose());
+
+  Eigen::VectorXd scale(P);
+  for (int k = 0; k < P; ++k) scale[k] = obs.fisher(k, k) > 0.0 ? 1.0 / std::sqrt(obs.fisher(k, k)) : 1.0;
+  const Eigen::MatrixXd S = scale.asDiagonal() * obs.fisher * scale.asDiagonal();
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(S);
+  const Eigen::VectorXd lambda = eig.eigenvalues();  // ascending
+  const double lmax = std::max(lambda.maxCoeff(), 0.0);
+  std::vector<int> null_idx;
+  for (int k = 0; k < P; ++k)
+    if (!(lambda[k] > options.rank_tolerance * lmax)) null_idx.push_back(k);
+  obs.rank = P - static_cast<int>(null_idx.size());
+  obs.full_rank = obs.rank == P;
+  obs.condition = obs.full_rank ? lmax / lambda[0] : std::numeric_limits<double>::infinity();
+
+  if (obs.full_rank) {
+    obs.crlb = obs.fisher.inverse();
+    for (int k = 0; k < P; ++k) obs.crlb_sigma.push_back(std::sqrt(obs.crlb(k, k)));
+    obs.observable_basis = Eigen::MatrixXd::Identity(P, P);
+  } else {
+    Eigen::MatrixXd pinv = Eigen::MatrixXd::Zero(P, P);
+    for (int k = 0; k < P; ++k)
+      if (lambda[k] > options.rank_tolerance * lmax)
+        pinv += eig.eigenvectors().col(k) * eig.eigenvectors().col(k).transpose() / lambda[k];
+    obs.crlb = scale.asDiagonal() * pinv * scale.asDiagonal();
+    obs.crlb_sigma.assign(P, std::numeric_limits<double>::quiet_NaN());
+    // Null directions in parameter space: v = D^{-1/2} u; a sparse basis by row reduction.
+    Eigen::MatrixXd N(null_idx.size(), P);
+    for (std::size_t r = 0; r < null_idx.size(); ++r)
+      N.row(static_cast<int>(r)) = (scale.asDiagonal() * eig.eigenvectors().col(null_idx[r])).transpose();
+    rref(N);
+    for (int r = 0; r < N.rows(); ++r) {
+      Direction d;
+      d.vector = N.row(r).transpose().normalized();
+      d.eigenvalue = 0.0;
+      d.sigma = std::numeric_limits<double>::infinity();
+      d.words = describe_direction(layout, problem.sensors(), d.vector);
+      obs.unobservable.push_back(d);
+    }
+    // Observable subspace: the orthogonal complement of the null space in parameter coordinates.
+    Eigen::MatrixXd Nt = N.transpose();
+    Eigen::HouseholderQR<Eigen::MatrixXd> qr(Nt);
+    const Eigen::MatrixXd Q = qr.householderQ() * Eigen::MatrixXd::Identity(P, P);
+    obs.observable_basis = Q.rightCols(P - static_cast<int>(N.rows()));
+  }
+  // The weakest observable directions: the smallest eigenvalue always, and any below weak_ratio.
+  for (int k = 0; k < P; ++k) {
+    if (!(lambda[k] > options.rank_tolerance * lmax)) continue;
+    const bool weakest = k == static_cast<int>(null_idx.size());
+    if (!weakest && lambda[k] >= options.weak_ratio * lmax) continue;
+    Direction d;
+    d.vector = (scale.asDiagonal() * eig.eigenvectors().col(k)).normalized();
+    d.eigenvalue = lambda[k];
+    d.sigma = std::sqrt(d.vector.dot(obs.crlb * d.vector));
+    d.words = describe_direction(layout, problem.sensors(), d.vector);
+    obs.weak.push_back(d);
+  }
+  return obs;
+}
+
+std::vector<std::string> Observability::summary() const {
+  std::vector<std::string> out;
+  std::ostringstream os;
+  os << "rank " << rank << " of " << num_parameters << ", condition number ";
+  if (std::isfinite(condition)) os << condition; else os << "inf";
+  out.push_back(os.str());
+  for (const auto& d : unobservable) out.push_back("unobservable: " + d.words);
+  for (const auto& d : weak) {
+    std::ostringstream w;
+    w.precision(3);
+    w << "weakest observable direction: " << d.words << " (CRLB sigma " << d.sigma << " along it)";
+    out.push_back(w.str());
+  }
+  return out;
+}
+
+}  // namespace regbench

@@ -1,0 +1,37 @@
+#include "regbench/core/problem.hpp"
+
+#include "regbench/core/objectives.hpp"
+
+namespace regbench {
+
+Problem::Problem(Dataset data, AlignmentOptions options)
+    : data_(std::move(data)), options_(options), evaluations_(std::make_unique<std::atomic<long>>(0)) {
+  data_.validate();
+  placements_ = data_.placements();
+  aligned_ = align(data_, options_);
+  layout_ = BiasLayout(data_.sensors);
+}
+
+Problem::Problem(const Problem& other)
+    : data_(other.data_), options_(other.options_), placements_(other.placements_),
+      aligned_(other.aligned_), layout_(other.layout_),
+      evaluations_(std::make_unique<std::atomic<long>>(0)) {}
+
+Vec3 Problem::corrected_point(int sensor, int epoch, const SensorBias& b) const {
+  double z[3];
+  measurement_at(*this, sensor, epoch, b.time_s(), z);
+  return corrected_point_direct(placements_[sensor], dimension(), z[0], z[1], z[2], b.value.data());
+}
+
+Vec3 Problem::fused_point(int epoch, const Biases& b) const {
+  Vec3 sum = Vec3::Zero();
+  int n = 0;
+  for (int i = 0; i < num_sensors(); ++i) {
+    if (aligned_.sensors[i].present[epoch] == 0.0) continue;
+    sum += corrected_point(i, epoch, b[i]);
+    ++n;
+  }
+  return sum / static_cast<double>(n);
+}
+
+}  // namespace regbench

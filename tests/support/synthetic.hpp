@@ -1,0 +1,111 @@
+#pragma once
+// Small synthetic problems for the tests, written without the scenario library so that core tests
+// depend on core only: radars at given sites, straight-line targets, scans at a period and phase,
+// plots made from the truth through the core's own geometry with a given bias and Gaussian noise.
+#include <random>
+#include <vector>
+
+#include "regbench/core/regbench.hpp"
+
+namespace regbench::synth {
+
+struct SyntheticTarget {
+  Vec3 start;     // common-frame position at t = 0 (m)
+  Vec3 velocity;  // m/s
+};
+
+struct SyntheticSpec {
+  int dimension = 2;
+  std::vector<Sensor> sensors;
+  std::vector<SensorBias> truth;  // per sensor
+  std::vector<SyntheticTarget> targets;
+  std::vector<double> period_s;   // per sensor (default 10 s)
+  std::vector<double> phase_s;    // per sensor (default 0)
+  double duration_s = 1000.0;
+  double noise_scale = 0.0;       // 0: noise-free; 1: the sensors' sigmas
+  unsigned long seed = 1;
+};
+
+inline Dataset make_dataset(const SyntheticSpec& spec) {
+  Dataset d;
+  d.dimension = spec.dimension;
+  d.sensors = spec.sensors;
+  const auto placements = d.placements();
+  std::mt19937_64 rng(spec.seed);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  for (std::size_t i = 0; i < spec.sensors.size(); ++i) {
+    const double period = i < spec.period_s.size() ? spec.period_s[i] : 10.0;
+    const double phase = i < spec.phase_s.size() ? spec.phase_s[i] : 0.0;
+    const SensorBias& b = spec.truth[i];
+    const Sensor& s = spec.sensors[i];
+    for (std::size_t t = 0; t < spec.targets.size(); ++t) {
+      for (double tt = phase; tt <= spec.duration_s + 1e-9; tt += period) {
+        Vec3 x = spec.targets[t].start + tt * spec.targets[t].velocity;
+        if (spec.dimension == 2) x.z() = 0.0;
+        Vec3 local = placements[i].rotation.transpose() * (x - placements[i].origin);
+        if (spec.dimension == 2) local.z() = 0.0;
+        const Polar p = enu_to_polar(local);
+        Plot plot;
+        plot.sensor = static_cast<int>(i);
+        plot.target = static_cast<int>(t);
+        plot.time_s = tt + b.time_s();
+        plot.range_m = (1.0 + b.range_gain()) * p.range_m + b.range_m() +
+                       spec.noise_scale * s.sigma.range_m * gauss(rng);
+        plot.azimuth_deg = wrap_deg_360(p.azimuth_deg + b.azimuth_deg() +
+                                        spec.noise_scale * s.sigma.azimuth_deg * gauss(rng));
+        plot.elevation_deg = spec.dimension == 3 ? p.elevation_deg + b.elevation_deg() +
+                                                       spec.noise_scale * s.sigma.elevation_deg * gauss(rng)
+                                                 : 0.0;
+        d.plots.push_back(plot);
+      }
+    }
+  }
+  return d;
+}
+
+inline Sensor radar(const std::string& id, Vec3 site, double sigma_r = 50.0, double sigma_az = 0.1,
+                    double sigma_el = 0.1) {
+  Sensor s;
+  s.id = id;
+  s.site.enu = site;
+  s.sigma = {sigma_r, sigma_az, sigma_el};
+  return s;
+}
+
+// Two radars 100 km apart (A at the origin, B 100 km east), one target crossing the baseline
+// north-south at 200 m/s, 100 scans of 10 s: DESIGN's standard crossing geometry.
+inline SyntheticSpec crossing_spec(double noise_scale, unsigned long seed) {
+  SyntheticSpec s;
+  s.dimension = 2;
+  s.sensors = {radar("A", {0, 0, 0}), radar("B", {100e3, 0, 0})};
+  s.truth.resize(2);
+  s.truth[0][BiasComponent::kRange] = 300.0;
+  s.truth[0][BiasComponent::kAzimuth] = 0.5;
+  s.truth[1][BiasComponent::kRange] = -200.0;
+  s.truth[1][BiasComponent::kAzimuth] = -0.3;
+  s.targets = {{{50e3, -100e3, 0}, {0, 200, 0}}};
+  s.duration_s = 990.0;
+  s.noise_scale = noise_scale;
+  s.seed = seed;
+  return s;
+}
+
+// Three radars, the first a reference, two crossing targets: a well-posed noise-free problem with a
+// unique answer, used by the conformance suite.
+inline SyntheticSpec conformance_spec() {
+  SyntheticSpec s;
+  s.dimension = 2;
+  s.sensors = {radar("REF", {0, 0, 0}, 30.0, 0.05), radar("B", {80e3, 10e3, 0}),
+               radar("C", {30e3, 90e3, 0})};
+  s.sensors[0].reference = true;
+  s.truth.resize(3);
+  s.truth[1][BiasComponent::kRange] = 180.0;
+  s.truth[1][BiasComponent::kAzimuth] = 0.6;
+  s.truth[2][BiasComponent::kRange] = -250.0;
+  s.truth[2][BiasComponent::kAzimuth] = -0.45;
+  s.targets = {{{40e3, -60e3, 0}, {0, 220, 0}}, {{-50e3, 40e3, 0}, {230, 0, 0}}};
+  s.duration_s = 600.0;
+  return s;
+}
+
+}  // namespace regbench::synth
