@@ -3,6 +3,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Dense>
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 namespace regbench {
@@ -181,8 +182,8 @@ PointJacobian point_jacobian(const Problem& p, int sensor, int epoch, const doub
   return J;
 }
 
-std::vector<double> full_bias(const BiasLayout& layout, int sensor, const double* x) {
-  std::vector<double> b(kNumBiasComponents, 0.0);
+std::array<double, kNumBiasComponents> full_bias(const BiasLayout& layout, int sensor, const double* x) {
+  std::array<double, kNumBiasComponents> b{};
   for (BiasComponent c : kAllBiasComponents) {
     const int k = layout.index_of(sensor, c);
     if (k >= 0) b[static_cast<int>(c)] = x[k];
@@ -273,7 +274,7 @@ PairwiseResiduals::PairwiseResiduals(const Problem& problem, Options options)
     for (int i = 0; i < n; ++i) {
       if (a.sensors[i].present[k] == 0.0) continue;
       const Sensor& s = problem.sensors()[i];
-      const std::vector<double> b = full_bias(problem.layout(), i, zero.data());
+      const auto b = full_bias(problem.layout(), i, zero.data());
       const PointJacobian J = point_jacobian(problem, i, k, b.data());
       const Eigen::Vector3d var(s.sigma.range_m * s.sigma.range_m,
                                 s.sigma.azimuth_deg * s.sigma.azimuth_deg,
@@ -300,12 +301,14 @@ void PairwiseResiduals::evaluate_epoch(int k, const double* x, double* r, double
   const int dim = problem_.dimension();
   const int np_params = problem_.num_parameters();
   const BiasLayout& layout = problem_.layout();
-  std::vector<PointJacobian> J(n);
-  std::vector<int> present;
+  thread_local std::vector<PointJacobian> J;
+  thread_local std::vector<int> present;
+  J.resize(n);
+  present.clear();
   for (int i = 0; i < n; ++i) {
     if (a.sensors[i].present[k] == 0.0) continue;
     present.push_back(i);
-    const std::vector<double> b = full_bias(layout, i, x);
+    const auto b = full_bias(layout, i, x);
     J[i] = point_jacobian(problem_, i, k, b.data());
   }
   const int rows = epoch_size(k);
@@ -360,13 +363,70 @@ void PairwiseResiduals::evaluate(const double* x, double* residuals, double* jac
 
 double PairwiseResiduals::sum_of_squares(const double* x) const {
   problem_.count_evaluations(1);
-  std::vector<double> r(12 * static_cast<std::size_t>(problem_.num_sensors() * problem_.num_sensors()));
+  if (options_.whiten) {
+    std::vector<double> r(12 * static_cast<std::size_t>(problem_.num_sensors() * problem_.num_sensors()));
+    double total = 0.0;
+    for (int k0 = 0; k0 < problem_.num_epochs(); k0 += kBlock) {
+      double block = 0.0;
+      for (int k = k0; k < std::min(problem_.num_epochs(), k0 + kBlock); ++k) {
+        evaluate_epoch(k, x, r.data(), nullptr);
+        for (int q = 0; q < epoch_size(k); ++q) block += r[q] * r[q];
+      }
+      total += block;
+    }
+    return total;
+  }
+  // Unwhitened: the trig-free kernel of the paper objective, then per epoch
+  // Σ_{i<j} ‖p_i − p_j‖² = n Σ_i ‖p_i − p̄‖², O(N) per epoch.
+  const int n = problem_.num_sensors();
+  const int m = problem_.num_epochs();
+  const AlignedData& a = problem_.aligned();
+  std::vector<SensorCoefficients> c(n);
+  for (int i = 0; i < n; ++i) c[i] = coefficients(problem_.layout(), i, x);
+  thread_local std::vector<double> buffer;
+  buffer.resize(static_cast<std::size_t>(3 * n * kBlock + 4 * kBlock));
+  double* sx = buffer.data() + 3 * n * kBlock;
+  double* sy = sx + kBlock;
+  double* sz = sy + kBlock;
+  double* cnt = sz + kBlock;
   double total = 0.0;
-  for (int k0 = 0; k0 < problem_.num_epochs(); k0 += kBlock) {
+  for (int k0 = 0; k0 < m; k0 += kBlock) {
+    const int len = std::min(kBlock, m - k0);
+    std::fill(sx, sx + 4 * kBlock, 0.0);
+    for (int i = 0; i < n; ++i) {
+      double* X = buffer.data() + 3 * i * kBlock;
+      double* Y = X + kBlock;
+      double* Z = Y + kBlock;
+      corrected_block_dispatch(problem_, i, c[i], k0, len, X, Y, Z);
+      const double* w = a.sensors[i].present.data() + k0;
+#pragma omp simd
+      for (int k = 0; k < len; ++k) {
+        sx[k] += w[k] * X[k];
+        sy[k] += w[k] * Y[k];
+        sz[k] += w[k] * Z[k];
+        cnt[k] += w[k];
+      }
+    }
+#pragma omp simd
+    for (int k = 0; k < len; ++k) {
+      const double inv = 1.0 / cnt[k];
+      sx[k] *= inv;
+      sy[k] *= inv;
+      sz[k] *= inv;
+    }
     double block = 0.0;
-    for (int k = k0; k < std::min(problem_.num_epochs(), k0 + kBlock); ++k) {
-      evaluate_epoch(k, x, r.data(), nullptr);
-      for (int q = 0; q < epoch_size(k); ++q) block += r[q] * r[q];
+    for (int i = 0; i < n; ++i) {
+      const double* X = buffer.data() + 3 * i * kBlock;
+      const double* Y = X + kBlock;
+      const double* Z = Y + kBlock;
+      const double* w = a.sensors[i].present.data() + k0;
+      double acc = 0.0;
+#pragma omp simd reduction(+ : acc)
+      for (int k = 0; k < len; ++k) {
+        const double dx = X[k] - sx[k], dy = Y[k] - sy[k], dz = Z[k] - sz[k];
+        acc += w[k] * cnt[k] * (dx * dx + dy * dy + dz * dz);
+      }
+      block += acc;
     }
     total += block;
   }
@@ -382,7 +442,7 @@ double MlResiduals::sum_of_squares(const double* params, const std::vector<doubl
   problem_.count_evaluations(1);
   const int n = problem_.num_sensors();
   const int d = target_size();
-  std::vector<std::vector<double>> bias(n);
+  std::vector<std::array<double, kNumBiasComponents>> bias(n);
   for (int i = 0; i < n; ++i) bias[i] = full_bias(problem_.layout(), i, params);
   double total = 0.0;
   for (int k = 0; k < problem_.num_epochs(); ++k)
@@ -400,7 +460,7 @@ double MlResiduals::profile_sum_of_squares(const double* params) const {
   const int n = problem_.num_sensors();
   const int d = target_size();
   const Biases b = problem_.layout().to_biases(params);
-  std::vector<std::vector<double>> bias(n);
+  std::vector<std::array<double, kNumBiasComponents>> bias(n);
   for (int i = 0; i < n; ++i) bias[i] = full_bias(problem_.layout(), i, params);
   double total = 0.0;
   const double h = 1e-3;  // metres: central differences of the whitened residual in x
