@@ -1,0 +1,843 @@
+// The paper's genetic algorithm (Tang & Ling 2021, §2.3), methods `paper-ga` and `paper-ga+polish`.
+// See regbench/methods/paper_ga.hpp for the encoding and the operators, and DESIGN.md §1.
+//
+// One generation:
+//   1. evaluate the individuals whose genes changed (fitness = PaperObjective::fitness = 1/D̄);
+//   2. rank by fitness (ties: lower population index first), eliminate by Eq. 16;
+//   3. refill the eliminated places (Options::replacement), crossing with crossover_probability;
+//   4. mutate each individual with mutation_probability (n genes, each to a different digit).
+// The best `elitism` individuals are exempt from 2–4. Evaluations may run on several threads; all
+// random draws happen on the calling thread, and results are consumed in population order, so a
+// run depends on the seed only.
+//
+// paper-ga+polish: the same GA, then a Ceres trust-region (Levenberg–Marquardt) polish of the
+// least-squares pairwise objective (PairwiseResiduals) from the GA's answer, within the layout's
+// bounds. The polish has a reserve of the budget; the GA runs on the rest and whatever it leaves
+// unused goes to the polish too.
+#include "regbench/methods/paper_ga.hpp"
+
+#include <ceres/ceres.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <functional>
+#include <limits>
+#include <mutex>
+#include <numeric>
+#include <sstream>
+#include <stdexcept>
+#include <thread>
+
+#include "regbench/core/error.hpp"
+#include "regbench/core/geometry.hpp"
+#include "regbench/core/objectives.hpp"
+#include "regbench/core/registry.hpp"
+#include "regbench/core/units.hpp"
+
+namespace regbench::paper_ga {
+
+// ---------------------------------------------------------------------------------------------
+// Random draws (portable: raw engine output only).
+
+std::uint64_t uniform_below(Rng& rng, std::uint64_t n) {
+  if (n <= 1) return 0;
+  // Largest multiple of n that fits: accept draws below it (unbiased).
+  const std::uint64_t limit = std::numeric_limits<std::uint64_t>::max() -
+                              (std::numeric_limits<std::uint64_t>::max() % n);
+  for (;;) {
+    const std::uint64_t v = rng();
+    if (v < limit) return v % n;
+  }
+}
+
+double uniform01(Rng& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
+
+// ---------------------------------------------------------------------------------------------
+// Encoding.
+
+namespace {
+
+constexpr int kMaxDigits = 15;  // 10^15 − 1 < 2^53: the integer of the digits is exact in a double
+
+std::uint64_t pow10(int n) {
+  std::uint64_t p = 1;
+  for (int i = 0; i < n; ++i) p *= 10;
+  return p;
+}
+
+}  // namespace
+
+double GeneSpan::step() const {
+  return (upper - lower) / static_cast<double>(pow10(digits) - 1);
+}
+
+int DigitsPerComponent::of(BiasComponent c) const {
+  switch (c) {
+    case BiasComponent::kRange: return range;
+    case BiasComponent::kAzimuth: return azimuth;
+    case BiasComponent::kElevation: return elevation;
+    case BiasComponent::kRangeGain: return range_gain;
+    case BiasComponent::kTime: return time;
+  }
+  return range;
+}
+
+Encoding::Encoding(const std::vector<double>& lower, const std::vector<double>& upper,
+                   const std::vector<int>& digits) {
+  if (lower.size() != upper.size() || lower.size() != digits.size()) {
+    throw std::invalid_argument("paper_ga::Encoding: lower, upper and digits differ in size");
+  }
+  int offset = 0;
+  for (std::size_t p = 0; p < lower.size(); ++p) {
+    if (digits[p] < 1 || digits[p] > kMaxDigits) {
+      throw std::invalid_argument("paper_ga::Encoding: digits must lie in [1, 15]");
+    }
+    if (!(lower[p] <= upper[p]) || !std::isfinite(lower[p]) || !std::isfinite(upper[p])) {
+      throw std::invalid_argument("paper_ga::Encoding: bounds must be finite with lower <= upper");
+    }
+    GeneSpan s;
+    s.offset = offset;
+    s.digits = digits[p];
+    s.lower = lower[p];
+    s.upper = upper[p];
+    spans_.push_back(s);
+    denominator_.push_back(static_cast<double>(pow10(digits[p]) - 1));
+    offset += digits[p];
+  }
+  num_genes_ = offset;
+}
+
+Encoding Encoding::from_layout(const BiasLayout& layout, const DigitsPerComponent& digits) {
+  std::vector<double> lo, hi;
+  std::vector<int> d;
+  for (const auto& p : layout.parameters()) {
+    lo.push_back(p.bounds.lower);
+    hi.push_back(p.bounds.upper);
+    d.push_back(digits.of(p.component));
+  }
+  return Encoding(lo, hi, d);
+}
+
+std::uint64_t Encoding::integer(const Digit* genes, int p) const {
+  const GeneSpan& s = spans_[p];
+  std::uint64_t v = 0;
+  for (int k = 0; k < s.digits; ++k) v = v * 10 + genes[s.offset + k];
+  return v;
+}
+
+void Encoding::decode(const Digit* genes, double* x) const {
+  for (int p = 0; p < num_parameters(); ++p) {
+    const GeneSpan& s = spans_[p];
+    // int ÷ (10^L − 1) as in Eq. 10 (a division, so that all 9s give exactly 1).
+    const double frac = static_cast<double>(integer(genes, p)) / denominator_[p];
+    // Eq. 10–12 about the centre: frac·2v − v + c. With c = 0 and v = hi this is the paper's
+    // formula to the bit (frac·2 is exact, and lo + a = a − v).
+    const double v = s.half_range();
+    const double value = s.centre() == 0.0 ? frac * 2.0 * v - v : s.lower + frac * (s.upper - s.lower);
+    x[p] = std::clamp(value, s.lower, s.upper);
+  }
+}
+
+std::vector<double> Encoding::decode(const Genome& genes) const {
+  if (static_cast<int>(genes.size()) != num_genes_) {
+    throw std::invalid_argument("paper_ga::Encoding::decode: wrong number of genes");
+  }
+  std::vector<double> x(spans_.size());
+  decode(genes.data(), x.data());
+  return x;
+}
+
+Genome Encoding::encode(const std::vector<double>& x) const {
+  if (static_cast<int>(x.size()) != num_parameters()) {
+    throw std::invalid_argument("paper_ga::Encoding::encode: wrong number of parameters");
+  }
+  Genome g(static_cast<std::size_t>(num_genes_), 0);
+  for (int p = 0; p < num_parameters(); ++p) {
+    const GeneSpan& s = spans_[p];
+    const double max_int = static_cast<double>(pow10(s.digits) - 1);
+    const double width = s.upper - s.lower;
+    double frac = width > 0.0 ? (std::clamp(x[p], s.lower, s.upper) - s.lower) / width : 0.0;
+    auto v = static_cast<std::uint64_t>(std::llround(std::clamp(frac, 0.0, 1.0) * max_int));
+    for (int k = s.digits - 1; k >= 0; --k) {
+      g[static_cast<std::size_t>(s.offset + k)] = static_cast<Digit>(v % 10);
+      v /= 10;
+    }
+  }
+  return g;
+}
+
+Genome Encoding::random(Rng& rng) const {
+  Genome g(static_cast<std::size_t>(num_genes_));
+  for (auto& d : g) d = static_cast<Digit>(uniform_below(rng, 10));
+  return g;
+}
+
+std::vector<double> Encoding::steps() const {
+  std::vector<double> s;
+  for (const auto& span : spans_) s.push_back(span.step());
+  return s;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Operators.
+
+std::vector<bool> eliminate_by_rank(int population, Rng& rng) {
+  std::vector<bool> out(static_cast<std::size_t>(std::max(population, 0)), false);
+  const double n = static_cast<double>(population);
+  for (int r = 1; r <= population; ++r) {
+    // P(eliminated) = (R − 1)/N: u·N < R − 1 with u uniform in [0, 1).
+    out[static_cast<std::size_t>(r - 1)] = uniform01(rng) * n < static_cast<double>(r - 1);
+  }
+  return out;
+}
+
+void crossover_at(Digit* a, Digit* b, int num_genes, int cut) {
+  if (cut < 1 || cut >= num_genes) {
+    throw std::invalid_argument("paper_ga::crossover_at: cut must lie in [1, L-1]");
+  }
+  std::swap_ranges(a + cut, a + num_genes, b + cut);
+}
+
+void crossover_at(Genome& a, Genome& b, int cut) {
+  if (a.size() != b.size()) throw std::invalid_argument("paper_ga::crossover_at: lengths differ");
+  crossover_at(a.data(), b.data(), static_cast<int>(a.size()), cut);
+}
+
+int crossover(Digit* a, Digit* b, int num_genes, Rng& rng) {
+  if (num_genes < 2) return 0;
+  const int cut = 1 + static_cast<int>(uniform_below(rng, static_cast<std::uint64_t>(num_genes - 1)));
+  crossover_at(a, b, num_genes, cut);
+  return cut;
+}
+
+int crossover(Genome& a, Genome& b, Rng& rng) {
+  if (a.size() != b.size()) throw std::invalid_argument("paper_ga::crossover: lengths differ");
+  return crossover(a.data(), b.data(), static_cast<int>(a.size()), rng);
+}
+
+std::vector<int> mutate(Digit* genes, int num_genes, int n, Rng& rng) {
+  const int count = std::clamp(n, 0, num_genes);
+  // Partial Fisher–Yates over the positions: `count` distinct positions, uniformly.
+  std::vector<int> positions(static_cast<std::size_t>(num_genes));
+  std::iota(positions.begin(), positions.end(), 0);
+  std::vector<int> chosen;
+  chosen.reserve(static_cast<std::size_t>(count));
+  for (int i = 0; i < count; ++i) {
+    const int j = i + static_cast<int>(uniform_below(rng, static_cast<std::uint64_t>(num_genes - i)));
+    std::swap(positions[static_cast<std::size_t>(i)], positions[static_cast<std::size_t>(j)]);
+    const int pos = positions[static_cast<std::size_t>(i)];
+    // A different digit, uniformly among the other nine.
+    genes[pos] = static_cast<Digit>((genes[pos] + 1 + uniform_below(rng, 9)) % 10);
+    chosen.push_back(pos);
+  }
+  return chosen;
+}
+
+std::vector<int> mutate(Genome& genes, int n, Rng& rng) {
+  return mutate(genes.data(), static_cast<int>(genes.size()), n, rng);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Parallel evaluation: a pool that lives for one run. Workers take individuals by an atomic
+// counter; each writes only its own slot, so the outcome does not depend on the schedule.
+
+namespace {
+
+class EvaluationPool {
+ public:
+  explicit EvaluationPool(int threads) {
+    for (int t = 1; t < threads; ++t) workers_.emplace_back([this] { work(); });
+  }
+  ~EvaluationPool() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      stop_ = true;
+    }
+    wake_.notify_all();
+    for (auto& w : workers_) w.join();
+  }
+  EvaluationPool(const EvaluationPool&) = delete;
+  EvaluationPool& operator=(const EvaluationPool&) = delete;
+
+  void run(int n, const std::function<void(int)>& job) {
+    if (workers_.empty() || n <= 1) {
+      for (int i = 0; i < n; ++i) job(i);
+      return;
+    }
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      job_ = &job;
+      n_ = n;
+      next_.store(0);
+      busy_ = static_cast<int>(workers_.size());
+      ++round_;
+    }
+    wake_.notify_all();
+    drain(job, n);
+    std::unique_lock<std::mutex> lock(mutex_);
+    done_.wait(lock, [this] { return busy_ == 0; });
+    job_ = nullptr;
+    if (error_) {
+      auto e = error_;
+      error_ = nullptr;
+      std::rethrow_exception(e);
+    }
+  }
+
+ private:
+  void drain(const std::function<void(int)>& job, int n) {
+    for (;;) {
+      const int i = next_.fetch_add(1);
+      if (i >= n) return;
+      try {
+        job(i);
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (!error_) error_ = std::current_exception();
+      }
+    }
+  }
+  void work() {
+    long seen = 0;
+    for (;;) {
+      const std::function<void(int)>* job = nullptr;
+      int n = 0;
+      {
+        std::unique_lock<std::mutex> lock(mutex_);
+        wake_.wait(lock, [&] { return stop_ || round_ != seen; });
+        if (stop_) return;
+        seen = round_;
+        job = job_;
+        n = n_;
+      }
+      drain(*job, n);
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        if (--busy_ == 0) done_.notify_one();
+      }
+    }
+  }
+
+  std::vector<std::thread> workers_;
+  std::mutex mutex_;
+  std::condition_variable wake_, done_;
+  const std::function<void(int)>* job_ = nullptr;
+  int n_ = 0;
+  int busy_ = 0;
+  long round_ = 0;
+  bool stop_ = false;
+  std::atomic<int> next_{0};
+  std::exception_ptr error_;
+};
+
+// Fitness order: higher fitness first, NaN (not evaluated / failed) last, ties by index.
+bool better(double fa, int ia, double fb, int ib) {
+  const bool na = std::isnan(fa), nb = std::isnan(fb);
+  if (na != nb) return nb;
+  if (!na && fa != fb) return fa > fb;
+  return ia < ib;
+}
+
+double to_mean_distance(double fitness) {
+  return std::isnan(fitness) ? std::numeric_limits<double>::quiet_NaN() : 1.0 / fitness;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// The GA.
+
+RunOutput run(const Problem& problem, const Options& options, long max_evaluations, int threads,
+              Rng& rng, TraceRecorder* trace, long evaluations_at_start) {
+  const Encoding enc = Encoding::from_layout(problem.layout(), options.digits);
+  const PaperObjective objective(problem);
+  const int npop = options.population;
+  const int L = enc.num_genes();
+  const int P = enc.num_parameters();
+  const auto uL = static_cast<std::size_t>(L);
+  const long start = problem.evaluations();
+  const int elite = std::clamp(options.elitism, 0, npop);
+  const bool clone_mode = options.replacement == "clone";
+  const bool mutate_offspring_only = options.mutation_scope == "offspring";
+
+  // Population: genes flat (npop × L), fitness per individual (NaN = not evaluated).
+  std::vector<Digit> genes(static_cast<std::size_t>(npop) * uL);
+  std::vector<double> fitness(static_cast<std::size_t>(npop), std::numeric_limits<double>::quiet_NaN());
+  std::vector<char> evaluated(static_cast<std::size_t>(npop), 0);
+  for (int i = 0; i < npop; ++i) {
+    for (std::size_t g = 0; g < uL; ++g) {
+      genes[static_cast<std::size_t>(i) * uL + g] = static_cast<Digit>(uniform_below(rng, 10));
+    }
+  }
+  auto individual = [&](std::vector<Digit>& pop, int i) { return pop.data() + static_cast<std::size_t>(i) * uL; };
+
+  RunOutput out;
+  out.best_ever_mean_distance = std::numeric_limits<double>::quiet_NaN();
+  out.mean_distance = std::numeric_limits<double>::quiet_NaN();
+  double best_ever_fitness = std::numeric_limits<double>::quiet_NaN();
+  std::vector<double> best_ever(static_cast<std::size_t>(P), 0.0);
+  std::vector<double> decoded(static_cast<std::size_t>(npop) * static_cast<std::size_t>(P));
+  std::vector<int> pending;
+  std::vector<double> pending_fitness;
+  EvaluationPool pool(std::max(threads, 1));
+
+  std::vector<Digit> next_genes(genes.size());
+  std::vector<double> next_fitness(fitness.size());
+  std::vector<char> next_evaluated(evaluated.size());
+  std::vector<int> order(static_cast<std::size_t>(npop));
+  std::vector<int> survivors;
+
+  for (int generation = 0;; ++generation) {
+    // 1. Evaluate what changed, within the budget.
+    pending.clear();
+    for (int i = 0; i < npop; ++i) {
+      if (!evaluated[static_cast<std::size_t>(i)]) pending.push_back(i);
+    }
+    const long used = problem.evaluations() - start;
+    const long remaining = std::max(0L, max_evaluations - used);
+    if (static_cast<long>(pending.size()) > remaining) {
+      // Not enough budget for the whole population: evaluate what fits and stop with it; the
+      // individuals left unevaluated take no part in the answer.
+      pending.resize(static_cast<std::size_t>(remaining));
+      out.budget_exhausted = true;
+    }
+    for (int i : pending) enc.decode(individual(genes, i), decoded.data() + static_cast<std::size_t>(i) * P);
+    pending_fitness.assign(pending.size(), 0.0);
+    pool.run(static_cast<int>(pending.size()), [&](int j) {
+      const int i = pending[static_cast<std::size_t>(j)];
+      pending_fitness[static_cast<std::size_t>(j)] =
+          objective.fitness(decoded.data() + static_cast<std::size_t>(i) * P);
+    });
+    long counted = used;
+    for (std::size_t j = 0; j < pending.size(); ++j) {
+      const int i = pending[j];
+      double f = pending_fitness[j];
+      if (std::isnan(f) || f < 0.0) f = std::numeric_limits<double>::quiet_NaN();
+      fitness[static_cast<std::size_t>(i)] = f;
+      evaluated[static_cast<std::size_t>(i)] = 1;
+      ++counted;
+      if (!std::isnan(f) && (std::isnan(best_ever_fitness) || f > best_ever_fitness)) {
+        best_ever_fitness = f;
+        std::copy_n(decoded.data() + static_cast<std::size_t>(i) * P, P, best_ever.begin());
+      }
+      if (trace != nullptr && !std::isnan(best_ever_fitness)) {
+        trace->offer(start - evaluations_at_start + counted, to_mean_distance(best_ever_fitness),
+                     best_ever);
+      }
+    }
+    out.generations = generation + 1;
+    if (out.budget_exhausted || out.generations >= options.generations) break;
+
+    // 2. Rank and eliminate (Eq. 16); the elite always survives.
+    std::iota(order.begin(), order.end(), 0);
+    std::sort(order.begin(), order.end(), [&](int a, int b) {
+      return better(fitness[static_cast<std::size_t>(a)], a, fitness[static_cast<std::size_t>(b)], b);
+    });
+    const std::vector<bool> eliminated = eliminate_by_rank(npop, rng);
+    survivors.clear();
+    for (int r = 0; r < npop; ++r) {
+      if (r < elite || !eliminated[static_cast<std::size_t>(r)]) survivors.push_back(order[static_cast<std::size_t>(r)]);
+    }
+
+    // 3. The next population: survivors first, in rank order (so the elite are places 0 … e−1).
+    int size = 0;
+    auto copy_in = [&](int from) {
+      std::copy_n(individual(genes, from), L, individual(next_genes, size));
+      next_fitness[static_cast<std::size_t>(size)] = fitness[static_cast<std::size_t>(from)];
+      next_evaluated[static_cast<std::size_t>(size)] = evaluated[static_cast<std::size_t>(from)];
+      ++size;
+    };
+    for (int s : survivors) copy_in(s);
+    const auto ns = static_cast<std::uint64_t>(survivors.size());
+    const int num_survivors = size;
+    if (!clone_mode) {
+      while (size < npop) {
+        const auto ia = static_cast<std::size_t>(uniform_below(rng, ns));
+        std::size_t ib = ia;
+        if (ns > 1) {
+          ib = static_cast<std::size_t>(uniform_below(rng, ns - 1));
+          if (ib >= ia) ++ib;
+        }
+        const int pa = survivors[ia], pb = survivors[ib];
+        Genome ca(individual(genes, pa), individual(genes, pa) + L);
+        Genome cb(individual(genes, pb), individual(genes, pb) + L);
+        if (uniform01(rng) < options.crossover_probability) crossover(ca, cb, rng);
+        for (int c = 0; c < 2 && size < npop; ++c) {
+          const Genome& child = c == 0 ? ca : cb;
+          const int parent = c == 0 ? pa : pb;
+          std::copy(child.begin(), child.end(), individual(next_genes, size));
+          // A child equal to its parent keeps the parent's fitness (no new evaluation).
+          const bool same = std::equal(child.begin(), child.end(), individual(genes, parent));
+          next_fitness[static_cast<std::size_t>(size)] = same ? fitness[static_cast<std::size_t>(parent)]
+                                                              : std::numeric_limits<double>::quiet_NaN();
+          next_evaluated[static_cast<std::size_t>(size)] = same ? evaluated[static_cast<std::size_t>(parent)] : 0;
+          ++size;
+        }
+      }
+    } else {
+      while (size < npop) copy_in(survivors[static_cast<std::size_t>(uniform_below(rng, ns))]);
+      // Pair the non-elite places at random and cross each pair with crossover_probability.
+      std::vector<int> places(static_cast<std::size_t>(npop - elite));
+      std::iota(places.begin(), places.end(), elite);
+      for (std::size_t i = places.size(); i > 1; --i) {
+        std::swap(places[i - 1], places[static_cast<std::size_t>(uniform_below(rng, i))]);
+      }
+      for (std::size_t k = 0; k + 1 < places.size(); k += 2) {
+        if (uniform01(rng) >= options.crossover_probability) continue;
+        Digit* a = individual(next_genes, places[k]);
+        Digit* b = individual(next_genes, places[k + 1]);
+        const Genome a0(a, a + L), b0(b, b + L);
+        crossover(a, b, L, rng);
+        // A child equal to what was in its place (equal tails) keeps that fitness.
+        if (!std::equal(a, a + L, a0.begin())) next_evaluated[static_cast<std::size_t>(places[k])] = 0;
+        if (!std::equal(b, b + L, b0.begin())) next_evaluated[static_cast<std::size_t>(places[k + 1])] = 0;
+      }
+    }
+
+    // 4. Mutation with mutation_probability: of every non-elite individual, or of the new ones only.
+    for (int i = mutate_offspring_only ? num_survivors : elite; i < npop; ++i) {
+      if (uniform01(rng) < options.mutation_probability) {
+        mutate(individual(next_genes, i), L, options.mutation_genes, rng);
+        if (options.mutation_genes > 0 && L > 0) next_evaluated[static_cast<std::size_t>(i)] = 0;
+      }
+    }
+    for (int i = 0; i < npop; ++i) {
+      if (!next_evaluated[static_cast<std::size_t>(i)]) next_fitness[static_cast<std::size_t>(i)] = std::numeric_limits<double>::quiet_NaN();
+    }
+    genes.swap(next_genes);
+    fitness.swap(next_fitness);
+    evaluated.swap(next_evaluated);
+  }
+
+  // The answer.
+  out.evaluations = problem.evaluations() - start;
+  out.best_ever_params = best_ever;
+  out.best_ever_mean_distance = to_mean_distance(best_ever_fitness);
+  int best = -1;
+  for (int i = 0; i < npop; ++i) {
+    if (!evaluated[static_cast<std::size_t>(i)] || std::isnan(fitness[static_cast<std::size_t>(i)])) continue;
+    if (best < 0 || better(fitness[static_cast<std::size_t>(i)], i, fitness[static_cast<std::size_t>(best)], best)) best = i;
+  }
+  if (options.answer == "best_ever" && !std::isnan(best_ever_fitness)) {
+    out.params = best_ever;
+    out.mean_distance = out.best_ever_mean_distance;
+  } else if (best >= 0) {
+    out.params = enc.decode(Genome(individual(genes, best), individual(genes, best) + L));
+    out.mean_distance = to_mean_distance(fitness[static_cast<std::size_t>(best)]);
+  } else {
+    // Nothing could be evaluated (zero budget): the centre of the bounds, unevaluated.
+    out.params = problem.layout().centre();
+    problem.layout().clamp(out.params);
+  }
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Encoding quantum (the basis of stated_resolution).
+
+std::vector<double> encoding_quantum(const Problem& problem, const Encoding& encoding) {
+  const AlignedData& a = problem.aligned();
+  double sum_r = 0.0, sum_h = 0.0;
+  long n = 0;
+  for (int s = 0; s < a.num_sensors; ++s) {
+    const SensorSamples& ss = a.sensors[static_cast<std::size_t>(s)];
+    for (int k = 0; k < a.num_epochs(); ++k) {
+      if (ss.present[static_cast<std::size_t>(k)] == 0.0) continue;
+      const double r = ss.range_m[static_cast<std::size_t>(k)];
+      sum_r += r;
+      sum_h += problem.dimension() == 3 ? r * ss.cos_el[static_cast<std::size_t>(k)] : r;
+      ++n;
+    }
+  }
+  const double mean_r = n > 0 ? sum_r / static_cast<double>(n) : 1.0;
+  const double mean_h = n > 0 ? sum_h / static_cast<double>(n) : 1.0;
+  // Mean target speed, for a clock offset: consecutive epochs of one window, both present.
+  double sum_v = 0.0;
+  long nv = 0;
+  if (problem.layout().any_free(BiasComponent::kTime)) {
+    for (int s = 0; s < a.num_sensors; ++s) {
+      const SensorSamples& ss = a.sensors[static_cast<std::size_t>(s)];
+      for (int k = 0; k + 1 < a.num_epochs(); ++k) {
+        const auto uk = static_cast<std::size_t>(k);
+        if (a.window[uk] != a.window[uk + 1] || ss.present[uk] == 0.0 || ss.present[uk + 1] == 0.0) continue;
+        const double dt = a.time_s[uk + 1] - a.time_s[uk];
+        if (!(dt > 0.0)) continue;
+        const Vec3 p0 = polar_to_enu(ss.range_m[uk], ss.azimuth_deg[uk], ss.elevation_deg[uk]);
+        const Vec3 p1 = polar_to_enu(ss.range_m[uk + 1], ss.azimuth_deg[uk + 1], ss.elevation_deg[uk + 1]);
+        sum_v += (p1 - p0).norm() / dt;
+        ++nv;
+      }
+    }
+  }
+  const double mean_v = nv > 0 ? sum_v / static_cast<double>(nv) : 0.0;
+
+  const auto& params = problem.layout().parameters();
+  std::vector<double> sensitivity(params.size(), 1.0);
+  for (std::size_t p = 0; p < params.size(); ++p) {
+    switch (params[p].component) {
+      case BiasComponent::kRange: sensitivity[p] = 1.0; break;
+      case BiasComponent::kAzimuth: sensitivity[p] = mean_h * kRadPerDeg; break;
+      case BiasComponent::kElevation: sensitivity[p] = mean_r * kRadPerDeg; break;
+      case BiasComponent::kRangeGain: sensitivity[p] = mean_r; break;
+      case BiasComponent::kTime: sensitivity[p] = mean_v; break;
+    }
+  }
+  const std::vector<double> step = encoding.steps();
+  double q = 0.0;  // the coarsest step in metres
+  for (std::size_t p = 0; p < step.size(); ++p) q = std::max(q, step[p] * sensitivity[p]);
+  std::vector<double> out(step.size());
+  for (std::size_t p = 0; p < step.size(); ++p) {
+    out[p] = sensitivity[p] > 0.0 ? std::max(step[p], q / sensitivity[p]) : step[p];
+    // A parameter with no measurable effect (a clock offset on a target at rest) is bounded only
+    // by its bounds.
+    if (!(sensitivity[p] > 0.0)) out[p] = std::max(step[p], encoding.span(static_cast<int>(p)).upper - encoding.span(static_cast<int>(p)).lower);
+  }
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// The methods.
+
+namespace {
+
+struct PolishOptions {
+  long evaluations = 100;  // the polish's reserve of the budget (at most half of it)
+  int iterations = 50;     // Ceres max_num_iterations
+};
+
+// All pairwise residuals as one Ceres cost block; refuses to evaluate beyond the budget.
+class PairwiseCost final : public ceres::CostFunction {
+ public:
+  PairwiseCost(const PairwiseResiduals& residuals, long limit)
+      : residuals_(residuals), limit_(limit) {
+    set_num_residuals(residuals.num_residuals());
+    mutable_parameter_block_sizes()->push_back(residuals.num_parameters());
+  }
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+    if (residuals_.problem().evaluations() >= limit_) return false;  // budget spent
+    residuals_.evaluate(parameters[0], residuals, jacobians != nullptr ? jacobians[0] : nullptr);
+    return true;
+  }
+
+ private:
+  const PairwiseResiduals& residuals_;
+  long limit_;  // absolute value of the problem's counter not to reach
+};
+
+class BudgetCallback final : public ceres::IterationCallback {
+ public:
+  BudgetCallback(const Problem& problem, long limit) : problem_(problem), limit_(limit) {}
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary&) override {
+    // An iteration costs one evaluation with and at most one without the Jacobian.
+    return problem_.evaluations() + 2 > limit_ ? ceres::SOLVER_TERMINATE_SUCCESSFULLY
+                                               : ceres::SOLVER_CONTINUE;
+  }
+
+ private:
+  const Problem& problem_;
+  long limit_;
+};
+
+class PaperGa final : public Method {
+ public:
+  PaperGa(Options options, bool polish, PolishOptions polish_options)
+      : options_(std::move(options)), polish_(polish), polish_options_(polish_options) {}
+
+  std::string name() const override { return polish_ ? "paper-ga+polish" : "paper-ga"; }
+
+  std::vector<double> stated_resolution(const Problem& problem) const override {
+    // The polished answer is the least-squares optimum: exact on noise-free data.
+    if (polish_) return Method::stated_resolution(problem);
+    std::vector<double> q = encoding_quantum(problem, Encoding::from_layout(problem.layout(), options_.digits));
+    for (double& v : q) v *= options_.resolution_factor;
+    return q;
+  }
+
+  Result solve(const Problem& problem, const Budget& budget, Rng& rng) override {
+    const auto t0 = std::chrono::steady_clock::now();
+    const long start = problem.evaluations();
+    const long max_evals = std::max(0L, budget.max_evaluations);
+    const long reserve = polish_ ? std::min(polish_options_.evaluations, max_evals / 2) : 0;
+    TraceRecorder trace;
+    const RunOutput ga = run(problem, options_, max_evals - reserve, budget.threads, rng, &trace, start);
+
+    Result result;
+    result.params = ga.params;
+    result.objective = ga.mean_distance;
+    result.converged = !ga.budget_exhausted;
+    std::ostringstream msg;
+    msg << "GA: " << ga.generations << " of " << options_.generations << " generations, "
+        << ga.evaluations << " evaluations, answer " << options_.answer << " D=" << ga.mean_distance
+        << " m (best ever " << ga.best_ever_mean_distance << " m)";
+    if (ga.budget_exhausted) msg << "; stopped by the evaluation budget";
+
+    if (polish_ && problem.num_parameters() > 0) {
+      // One evaluation is kept back to report the polished answer's D̄.
+      const long limit = start + max_evals - 1;
+      std::vector<double> x = result.params;
+      const PairwiseResiduals residuals(problem);
+      ceres::Problem cp;
+      cp.AddResidualBlock(new PairwiseCost(residuals, limit), nullptr, x.data());
+      const std::vector<double> lo = problem.layout().lower(), hi = problem.layout().upper();
+      for (int p = 0; p < problem.num_parameters(); ++p) {
+        if (lo[static_cast<std::size_t>(p)] < hi[static_cast<std::size_t>(p)]) {
+          cp.SetParameterLowerBound(x.data(), p, lo[static_cast<std::size_t>(p)]);
+          cp.SetParameterUpperBound(x.data(), p, hi[static_cast<std::size_t>(p)]);
+        }
+      }
+      BudgetCallback callback(problem, limit);
+      ceres::Solver::Options so;
+      so.minimizer_type = ceres::TRUST_REGION;
+      so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+      so.linear_solver_type = ceres::DENSE_QR;
+      so.max_num_iterations = polish_options_.iterations;
+      so.num_threads = 1;
+      so.logging_type = ceres::SILENT;
+      so.minimizer_progress_to_stdout = false;
+      so.callbacks.push_back(&callback);
+      ceres::Solver::Summary summary;
+      if (problem.evaluations() < limit) ceres::Solve(so, &cp, &summary);
+      const bool usable = summary.IsSolutionUsable() && summary.num_successful_steps >= 0 &&
+                          summary.termination_type != ceres::FAILURE;
+      problem.layout().clamp(x);
+      if (usable) {
+        result.params = x;
+        result.converged = summary.termination_type == ceres::CONVERGENCE;
+        if (problem.evaluations() - start < max_evals) {
+          const PaperObjective objective(problem);
+          result.objective = objective.mean_distance(x);
+        } else {
+          result.objective = std::numeric_limits<double>::quiet_NaN();
+        }
+        msg << "; Ceres polish: " << summary.iterations.size() << " iterations, "
+            << ceres::TerminationTypeToString(summary.termination_type) << ", D=" << result.objective << " m";
+      } else {
+        result.converged = false;
+        msg << "; Ceres polish not usable (" << (summary.message.empty() ? "no budget" : summary.message)
+            << "), GA answer kept";
+      }
+    }
+    const long total = problem.evaluations() - start;
+    if (!result.params.empty() && !std::isnan(result.objective)) {
+      // The last trace point: the answer (with `answer: final` it may lie above the best ever D̄;
+      // the polished answer minimises the squared distances, not D̄).
+      trace.offer(total, ga.best_ever_mean_distance, ga.best_ever_params);
+      if (polish_) {
+        trace.finish(total, result.objective, result.params);
+      } else {
+        trace.finish(total, ga.best_ever_mean_distance, ga.best_ever_params);
+      }
+    }
+    result.trace = trace.take();
+    result.message = msg.str();
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    finalise_result(problem, result, start, seconds);
+    return result;
+  }
+
+ private:
+  Options options_;
+  bool polish_;
+  PolishOptions polish_options_;
+};
+
+std::string options_help(bool polish) {
+  std::string s =
+      "population (50): individuals per generation\n"
+      "generations (200): populations evaluated, the random initial one included (50 x 200 = at most "
+      "10,000 evaluations; unchanged individuals are not re-evaluated)\n"
+      "crossover_probability (0.9): probability that a pair of parents is crossed at one random cut\n"
+      "mutation_probability (1.0): probability that an individual is mutated, per generation\n"
+      "mutation_genes (1): n, the genes a mutation replaces, each by a different random digit\n"
+      "mutation_scope (all): 'all' = every non-elite individual may mutate; 'offspring' = only "
+      "the individuals made to fill the eliminated places (survivors pass on unchanged)\n"
+      "replacement (offspring): 'offspring' = eliminated places are filled with children of two "
+      "random survivors; 'clone' = filled with copies of random survivors, then the whole "
+      "population is paired and crossed\n"
+      "elitism (5): the best k individuals are exempt from elimination, crossover and mutation "
+      "(the paper names none; elitism 0 with mutation_probability 0.2 is the literal reading)\n"
+      "answer (final): 'final' = best individual of the final population (the paper); "
+      "'best_ever' = best individual evaluated (the same when elitism >= 1)\n"
+      "digits_range (5), digits_azimuth (3), digits_elevation (3), digits_range_gain (4), "
+      "digits_time (4): decimal digits per component (1-15); bounds from the problem, "
+      "asymmetric bounds about their centre\n"
+      "resolution_factor (4): stated resolution = factor x encoding quantum";
+  if (polish) {
+    s +=
+        "\npolish_evaluations (100): evaluations reserved for the Ceres polish (at most half the "
+        "budget; the GA runs on the rest and leaves the polish what it does not use)\n"
+        "polish_iterations (50): Ceres trust-region (Levenberg-Marquardt) iterations at most";
+  }
+  return s;
+}
+
+std::unique_ptr<Method> make(const nlohmann::json& json, bool polish) {
+  const std::string name = polish ? "paper-ga+polish" : "paper-ga";
+  OptionReader r(name, json);
+  Options o;
+  auto integer = [&](const std::string& key, long fallback, long lo, long hi) {
+    const long v = r.integer(key, fallback);
+    OptionReader::require_range(name, key, static_cast<double>(v), static_cast<double>(lo),
+                                static_cast<double>(hi));
+    return static_cast<int>(v);
+  };
+  auto number = [&](const std::string& key, double fallback, double lo, double hi) {
+    const double v = r.number(key, fallback);
+    OptionReader::require_range(name, key, v, lo, hi);
+    return v;
+  };
+  o.population = integer("population", o.population, 2, 1000000);
+  o.generations = integer("generations", o.generations, 1, 100000000);
+  o.crossover_probability = number("crossover_probability", o.crossover_probability, 0.0, 1.0);
+  o.mutation_probability = number("mutation_probability", o.mutation_probability, 0.0, 1.0);
+  o.mutation_genes = integer("mutation_genes", o.mutation_genes, 0, 100000);
+  o.elitism = integer("elitism", std::min(o.elitism, o.population - 1), 0, o.population - 1);
+  o.replacement = r.text("replacement", o.replacement);
+  if (o.replacement != "offspring" && o.replacement != "clone") {
+    throw InputError(name + ": option 'replacement' must be 'offspring' or 'clone', not '" +
+                     o.replacement + "'");
+  }
+  o.mutation_scope = r.text("mutation_scope", o.mutation_scope);
+  if (o.mutation_scope != "all" && o.mutation_scope != "offspring") {
+    throw InputError(name + ": option 'mutation_scope' must be 'all' or 'offspring', not '" +
+                     o.mutation_scope + "'");
+  }
+  o.answer = r.text("answer", o.answer);
+  if (o.answer != "final" && o.answer != "best_ever") {
+    throw InputError(name + ": option 'answer' must be 'final' or 'best_ever', not '" + o.answer + "'");
+  }
+  o.digits.range = integer("digits_range", o.digits.range, 1, 15);
+  o.digits.azimuth = integer("digits_azimuth", o.digits.azimuth, 1, 15);
+  o.digits.elevation = integer("digits_elevation", o.digits.elevation, 1, 15);
+  o.digits.range_gain = integer("digits_range_gain", o.digits.range_gain, 1, 15);
+  o.digits.time = integer("digits_time", o.digits.time, 1, 15);
+  o.resolution_factor = number("resolution_factor", o.resolution_factor, 0.0, 1e6);
+  PolishOptions p;
+  if (polish) {
+    p.evaluations = integer("polish_evaluations", p.evaluations, 1, 100000000);
+    p.iterations = integer("polish_iterations", p.iterations, 1, 100000);
+  }
+  r.finish();
+  return std::make_unique<PaperGa>(std::move(o), polish, p);
+}
+
+}  // namespace
+
+REGBENCH_REGISTER_METHOD(MethodInfo{
+    "paper-ga",
+    "The paper's genetic algorithm (Tang & Ling 2021, Sec. 2.3): decimal encoding Eq. 9-12, "
+    "fitness 1/mean distance Eq. 13-15, rank elimination Eq. 16, single-point crossover, n-gene "
+    "mutation; population 50, 200 generations",
+    options_help(false), [](const nlohmann::json& o) { return make(o, false); }});
+
+REGBENCH_REGISTER_METHOD(MethodInfo{
+    "paper-ga+polish",
+    "paper-ga followed by a Ceres trust-region polish of the pairwise least-squares objective "
+    "from the GA's answer, within the bounds (shows how much of the GA's error is encoding and "
+    "search)",
+    options_help(true), [](const nlohmann::json& o) { return make(o, true); }});
+
+}  // namespace regbench::paper_ga
