@@ -1,0 +1,149 @@
+#pragma once
+// The Monte Carlo driver: trials × methods × grid points (a spec's sweep).
+//
+// Jobs. One job is one (grid point g, trial t), numbered j = g·trials + t. Its seed is
+// derive_seed(base seed, g, t) (simulate.hpp) and nothing else, so a job gives the same rows
+// whatever the thread count, the shard or the order of execution. A job simulates the trial,
+// builds the core Problem, analyses observability at the true biases (the CRLB), then runs every
+// method on the same problem with its own Rng seeded by method_seed(trial seed, method label) — by
+// label rather than position, so that `--methods a` reproduces a's rows of `--methods a,b` — and
+// a budget of max_evaluations objective evaluations and one thread (parallelism is over jobs).
+//
+// Shards. `shard K/N` runs the jobs with j % N == K − 1; `merge_runs` joins the shards' directories
+// into one, identical (timing columns aside) to a run of all jobs in one process.
+//
+// Files in the output directory (run.json is written first; everything else at the end):
+//   run.json            the configuration: canonical scenario JSON, methods with options, trials,
+//                       seed, budget, shard. `resume` refuses a directory whose run.json differs
+//                       (other than trials and threads).
+//   trials.partial.csv  the journal: one row per (job, method), appended and flushed as each job
+//   trace.partial.csv   finishes (rows of one job written together), in completion order. An
+//                       interrupted run leaves them and nothing else; `resume` reads them, keeps
+//                       the complete jobs (a torn last record is dropped), and runs the rest.
+//   trials.csv          at the end: the journal sorted by (grid point, trial, method order),
+//   trace.csv           written atomically, then the journal files are removed; likewise the
+//   summary.json/.md    summary (report.hpp). A finished directory has no *.partial.csv; a
+//                       `resume` of a finished run re-opens its trials.csv as the journal (so
+//                       more trials can be added by a larger --trials).
+// Timing columns (timing_columns()) are the only cells that differ between two runs of the same
+// configuration; compare_runs() ignores exactly those.
+#include <cstdint>
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "regbench/core/method.hpp"
+#include "regbench/core/observability.hpp"
+#include "regbench/core/problem.hpp"
+#include "regbench/scenarios/csv_table.hpp"
+#include "regbench/scenarios/scenario.hpp"
+#include "regbench/scenarios/simulate.hpp"
+#include "regbench/scenarios/sweep.hpp"
+
+namespace regbench::scenarios {
+
+struct MethodSpec {
+  std::string name;                                   // registry name
+  nlohmann::json options = nlohmann::json::object();  // the method's options
+  std::string label;                                  // column value; default: name
+  const std::string& id() const { return label.empty() ? name : label; }
+};
+
+// "a,b,c" → methods with default options. Every name must be registered (InputError otherwise).
+std::vector<MethodSpec> parse_method_list(const std::string& list);
+// JSON: ["a", {"name": "b", "options": {...}, "label": "b-fast"}]. `field` names it in errors.
+std::vector<MethodSpec> parse_method_json(const nlohmann::json& j, const std::string& file,
+                                          const std::string& field);
+// Every registered method with default options, sorted by name.
+std::vector<MethodSpec> all_methods();
+
+struct RunConfig {
+  ScenarioSpec spec;
+  std::string scenario_source;  // the file or preset it came from (for run.json and messages)
+  std::vector<MethodSpec> methods;
+  int trials = 20;
+  std::uint64_t seed = 1;
+  long max_evaluations = 10000;  // per method per trial (the paper's GA: 50 × 200)
+  int threads = 1;
+  int shard_index = 1;  // K of K/N, 1-based
+  int shard_count = 1;  // N
+  bool resume = false;
+  bool overwrite = false;  // replace a finished or interrupted run in out_dir instead of refusing
+  std::string out_dir;
+  int progress = -1;  // −1: a bar when stderr is a terminal; 0: never; 1: always
+  bool write_summary = true;
+};
+
+// Applies a spec's "run" section: {"trials", "seed", "methods", "max_evaluations"} (all optional).
+// Unknown keys are an InputError naming spec.file and "run.<key>".
+void apply_run_section(RunConfig& config);
+// Parses "K/N" (1 ≤ K ≤ N). InputError otherwise.
+void parse_shard(const std::string& text, int& k, int& n);
+
+struct RunStats {
+  long jobs_total = 0;    // jobs of this shard
+  long jobs_skipped = 0;  // already in the journal (resume)
+  long jobs_run = 0;
+  long failures = 0;      // method rows with status error or not converged
+  double seconds = 0.0;
+};
+
+// Runs (a shard of) the experiment into config.out_dir. Method names and options are checked
+// before anything is written. Throws InputError on bad input.
+RunStats run_monte_carlo(const RunConfig& config);
+
+// Joins the directories of shards (or of any runs of the same configuration) into out_dir: rows
+// are unioned (a job present in several is taken once, from the first), sorted, and the summary is
+// recomputed. Throws InputError when the configurations differ or a directory is incomplete.
+// Returns the number of jobs missing from the union (0 when all shards were given).
+long merge_runs(const std::string& out_dir, const std::vector<std::string>& run_dirs);
+
+// The columns that hold wall-clock times: the only ones allowed to differ between runs.
+const std::vector<std::string>& timing_columns();
+
+struct Comparison {
+  bool identical = true;
+  std::vector<std::string> differences;  // the first few, in words
+};
+// Compares trials.csv and trace.csv of two finished run directories cell by cell, except the
+// timing columns.
+Comparison compare_runs(const std::string& dir_a, const std::string& dir_b);
+
+// ---- the pieces of one job, public for the CLI (`paper`, `solve`) and the tests ----------------
+
+// The seed of method `label` in the trial with seed `trial_seed`.
+std::uint64_t method_seed(std::uint64_t trial_seed, const std::string& label);
+
+// Per-parameter scale used for the normalised error: the CRLB σ where finite, else the sensor's
+// measurement σ of the component (range, azimuth, elevation), 1e-4 for a gain, 0.1 s for time.
+std::vector<double> error_scales(const Problem& problem, const std::vector<double>& crlb_sigma);
+// sqrt(mean_k (e_k / scale_k)²).
+double normalised_error(const std::vector<double>& error, const std::vector<double>& scales);
+
+struct MethodRun {
+  std::string label;
+  bool ok = false;  // false: the method threw (message says what)
+  Result result;
+  double wall_s = 0.0;
+};
+// Creates and runs one method on a problem (problem.reset_evaluations() first), catching what it
+// throws.
+MethodRun run_method(const Problem& problem, const MethodSpec& method, long max_evaluations,
+                     std::uint64_t trial_seed);
+
+// The columns of trials.csv for a parameter layout (names "A.range", …), in order.
+std::vector<std::string> trial_columns(const BiasLayout& layout);
+std::vector<std::string> trace_columns(const BiasLayout& layout);
+
+// The rows of one job (all methods), as CSV text for trials.csv and trace.csv.
+struct JobRows {
+  std::string trials;
+  std::string trace;
+  long failures = 0;
+};
+JobRows run_job(const GridPoint& point, int trial, const RunConfig& config,
+                const BiasLayout& layout);
+
+}  // namespace regbench::scenarios

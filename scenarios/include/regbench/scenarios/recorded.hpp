@@ -1,0 +1,83 @@
+#pragma once
+// Recorded data: SENSORS.json + PLOTS.csv → regbench::Dataset, and back (scenarios/FORMAT.md).
+//
+// SENSORS.json
+//   {"dimension": 2|3, "frame": "enu"|"wgs84", "origin": {lat_deg, lon_deg, height_m} (optional,
+//    WGS-84 only), "sensors": [{"id": "A", "site": [x, y, z] | {"lat_deg", "lon_deg", "height_m"},
+//    "sigma": {"range_m", "azimuth_deg", "elevation_deg" (3-D)}, "estimate": ["range", "azimuth",
+//    "elevation", "range_gain", "time"], "bounds": {"range": [lo, hi], …}, "reference": false}]}
+//   `estimate` defaults to range and azimuth, plus elevation in 3-D; `bounds` default to the
+//   core's default_bounds (±500 m, ±2°, ±1e-3, ±2 s).
+// PLOTS.csv
+//   header sensor,target,time_s,range_m,azimuth_deg[,elevation_deg] (columns in any order), one
+//   plot a row, rows in any order. Target ids are integers or arbitrary strings; strings are mapped
+//   to 0, 1, … in order of first appearance (target_names keeps the original spelling).
+//
+// Every error is an InputError naming the file, the line (CSV) and the field.
+#include <iosfwd>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "regbench/core/bias.hpp"
+#include "regbench/core/sensor.hpp"
+#include "regbench/scenarios/json_fields.hpp"
+
+namespace regbench::scenarios {
+
+// The contents of a SENSORS.json: a Dataset without plots.
+struct SensorsFile {
+  int dimension = 2;
+  FrameKind frame = FrameKind::kFlatEnu;
+  bool has_origin = false;
+  Geodetic origin;
+  std::vector<Sensor> sensors;
+};
+
+SensorsFile parse_sensors_json(const nlohmann::json& j, const std::string& file);
+SensorsFile read_sensors_json(const std::string& path);
+
+struct PlotsFile {
+  std::vector<Plot> plots;                 // in file order; Plot::sensor indexes the sensors
+  std::map<int, std::string> target_names; // target id → its spelling in the file
+  bool has_elevation = false;
+};
+
+// Parses PLOTS.csv text against the sensors (ids resolve to indices). 3-D needs elevation_deg.
+PlotsFile parse_plots_csv(std::istream& in, const std::string& file, const std::vector<Sensor>& sensors,
+                          int dimension);
+PlotsFile read_plots_csv(const std::string& path, const std::vector<Sensor>& sensors, int dimension);
+
+struct RecordedData {
+  Dataset dataset;  // validated
+  std::map<int, std::string> target_names;
+};
+
+// Reads both files and validates the Dataset. (A dataset whose sensors never overlap in time is
+// valid here; building a Problem from it throws.)
+RecordedData read_recorded(const std::string& sensors_json_path, const std::string& plots_csv_path);
+
+// Writers. Numbers are written in shortest round-trip form, so reading back gives the same
+// doubles. Files are written atomically (never half-written).
+nlohmann::json sensors_to_json(const Dataset& data);
+void write_sensors_json(const Dataset& data, const std::string& path);
+// target_names: optional spelling of target ids (default: the integer id).
+void write_plots_csv(const Dataset& data, std::ostream& out,
+                     const std::map<int, std::string>* target_names = nullptr);
+void write_plots_csv(const Dataset& data, const std::string& path,
+                     const std::map<int, std::string>* target_names = nullptr);
+
+// Biases as JSON, per sensor id: {"A": {"range_m": .., "azimuth_deg": .., "elevation_deg": ..,
+// "range_gain": .., "time_s": ..}, …} (convention measured = true + bias).
+nlohmann::json biases_to_json(const std::vector<Sensor>& sensors, const Biases& biases);
+
+// The sensor keys shared by SENSORS.json and scenario specs: id, site, sigma, estimate, bounds,
+// reference. Reads them from the object `r` (leaving other keys for the caller, who calls
+// r.done()).
+Sensor parse_sensor_fields(FieldReader& r, int dimension, FrameKind frame);
+nlohmann::json sensor_fields_to_json(const Sensor& s, int dimension, FrameKind frame);
+
+// Shortest round-trip decimal form of a double ("0.1", "-715.12", "1e-05").
+std::string format_number(double v);
+
+}  // namespace regbench::scenarios

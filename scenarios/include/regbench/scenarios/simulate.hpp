@@ -1,0 +1,100 @@
+#pragma once
+// The simulator: a scenario spec and a trial seed → a Dataset plus the truth behind it.
+//
+// Model (all in one common frame, DESIGN.md §2):
+//  - Sensor i scans at true times t = phase_i + k·period_i (k = 0, 1, …, t < duration). At each
+//    scan every target alive at t (its [start_s, end_s]) is detected with probability Pd_i.
+//  - The true polar coordinates come from the target's common-frame position x through the core's
+//    geometry: local = R_iᵀ (x − o_i) (Dataset::placements()), enu_to_polar(local). In 2-D the
+//    plane is flat (z = 0, range horizontal).
+//  - Plots beyond max_range_m, or below the horizon in 3-D (true elevation < 0), are not produced.
+//  - measured = true + bias + noise: r = (1 + g)·r_true + b_r + σ_r·n, θ = θ_true + b_θ + σ_θ·n,
+//    φ = φ_true + b_φ + σ_φ·n, t_meas = t_true + b_t; n standard normal.
+//  - With probability outliers.fraction a detected plot is replaced by a gross outlier, uniform in
+//    the box ±range_m, ±azimuth_deg (, ±elevation_deg) around the true polar position (no bias,
+//    no noise). A plot whose measured range would be ≤ 0 is dropped.
+//
+// Determinism: everything is drawn from one regbench::Rng (std::mt19937_64) seeded with the trial
+// seed, in a fixed order: per sensor its bias components (range, azimuth, elevation, gain, time)
+// then its scan phase; per target (groups in order) x, y, altitude, speed, heading, turn rate,
+// climb; then per sensor, per scan, per alive target exactly eight numbers (detection, outlier,
+// three noises, three outlier offsets) whether or not they are used, so that a plot's noise does not
+// depend on whether an earlier plot was detected. Fixed values draw nothing. Uniform and normal
+// variates are computed here from the engine's raw 64-bit outputs (not with the standard library's
+// distributions), so the same seed gives the same dataset with every standard library.
+#include <cstdint>
+#include <vector>
+
+#include "regbench/core/bias.hpp"
+#include "regbench/core/method.hpp"  // regbench::Rng
+#include "regbench/core/sensor.hpp"
+#include "regbench/scenarios/scenario.hpp"
+
+namespace regbench::scenarios {
+
+// ---- random numbers -------------------------------------------------------------------------
+double uniform01(Rng& rng);                       // [0, 1), 53 random bits, one engine output
+double uniform(Rng& rng, double lo, double hi);   // [lo, hi)
+double standard_normal(Rng& rng);                 // Box–Muller, exactly two engine outputs
+double draw(const Drawn& d, Rng& rng);            // fixed: none; uniform: one; ±: one or two
+
+// ---- seeds ----------------------------------------------------------------------------------
+std::uint64_t splitmix64(std::uint64_t x);
+// The seed of one trial: a SplitMix64 mix of (base seed, grid point, trial). Depends on nothing
+// else (not on thread count, shard or order of execution).
+std::uint64_t derive_seed(std::uint64_t base_seed, std::uint64_t grid_point, std::uint64_t trial);
+
+// ---- truth ----------------------------------------------------------------------------------
+// One realised target: its drawn parameters and its trajectory.
+struct TargetTruth {
+  int id = 0;     // Plot::target
+  int group = 0;  // index into ScenarioSpec::targets
+  Motion motion = Motion::kConstantVelocity;
+  double start_s = 0.0, end_s = 0.0;  // alive in [start_s, end_s]
+  Vec3 start = Vec3::Zero();          // CV/CT: x, y (common ENU) and altitude at start_s
+  double speed_mps = 0.0;             // horizontal speed (CV/CT); along the path (waypoints)
+  double heading_deg = 0.0;
+  double turn_rate_deg_s = 0.0;
+  double climb_mps = 0.0;
+  std::vector<Vec3> waypoints;        // x, y, altitude
+  std::vector<double> waypoint_times; // arrival time at each waypoint
+  // How altitude maps to the common frame.
+  int dimension = 2;
+  bool wgs84 = false;
+  Geodetic origin;
+
+  // x, y in the common ENU frame and the altitude, at time t (clamped to [start_s, end_s]).
+  Vec3 horizontal_state(double t) const;
+  // Common-frame position at time t: z = altitude in flat ENU, the point at height `altitude`
+  // above the ellipsoid in WGS-84, z = 0 in 2-D.
+  Vec3 position(double t) const;
+};
+
+// Truth behind one plot (parallel to Dataset::plots).
+struct PlotTruth {
+  double time_s = 0.0;          // true detection time (measured time − b_t)
+  Vec3 position = Vec3::Zero(); // target in the common frame
+  Polar polar;                  // true polar coordinates in the sensor's local frame
+  bool outlier = false;
+};
+
+struct Simulation {
+  std::uint64_t seed = 0;
+  Dataset dataset;                    // sensors as the spec says, plots sorted by sensor and time
+  Biases biases;                      // the true biases, one per sensor
+  std::vector<PlotTruth> truth;       // one per plot
+  std::vector<TargetTruth> targets;   // one per target id
+  std::vector<double> scan_phase_s;   // per sensor, as drawn
+
+  int num_outliers() const;
+  // Plots per sensor.
+  std::vector<int> plots_per_sensor() const;
+};
+
+// The Dataset of a spec without plots (sensors, frame, dimension, origin).
+Dataset dataset_skeleton(const ScenarioSpec& spec);
+
+// Simulates one trial. Throws InputError when the spec is invalid.
+Simulation simulate(const ScenarioSpec& spec, std::uint64_t trial_seed);
+
+}  // namespace regbench::scenarios

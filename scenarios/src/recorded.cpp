@@ -1,0 +1,490 @@
+#include "regbench/scenarios/recorded.hpp"
+
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+#include <tuple>
+
+#include "regbench/core/error.hpp"
+
+namespace regbench::scenarios {
+
+std::string format_number(double v) {
+  char buf[64];
+  auto res = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, res.ptr);
+}
+
+namespace {
+
+// The message of an InputError without the "file:line: field 'x': " prefix.
+std::string bare_message(const InputError& e) {
+  std::string w = e.what();
+  if (!e.field().empty()) {
+    const std::string tag = "field '" + e.field() + "': ";
+    const auto at = w.find(tag);
+    if (at != std::string::npos) return w.substr(at + tag.size());
+  }
+  return w;
+}
+
+Site parse_site(FieldReader r, int dimension, FrameKind frame) {
+  Site site;
+  if (frame == FrameKind::kFlatEnu) {
+    if (!r.json().is_array())
+      r.fail("frame is enu: the site must be [x, y] or [x, y, z] in metres, got " + r.json().dump());
+    const auto v = r.as_numbers();
+    if (v.size() == 2 && dimension == 2) {
+      site.enu = Vec3(v[0], v[1], 0.0);
+    } else if (v.size() == 3) {
+      site.enu = Vec3(v[0], v[1], v[2]);
+    } else {
+      r.fail(dimension == 2 ? "expected [x, y] or [x, y, z]" : "3-D needs [x, y, z]");
+    }
+  } else {
+    if (!r.is_object())
+      r.fail("frame is wgs84: the site must be {\"lat_deg\", \"lon_deg\", \"height_m\"}, got " +
+             r.json().dump());
+    {
+      FieldReader f = r.at("lat_deg");
+      site.geodetic.lat_deg = f.as_number();
+      if (std::abs(site.geodetic.lat_deg) > 90.0) f.fail("latitude outside [-90, 90]");
+    }
+    {
+      FieldReader f = r.at("lon_deg");
+      site.geodetic.lon_deg = f.as_number();
+      if (site.geodetic.lon_deg < -180.0 || site.geodetic.lon_deg > 360.0)
+        f.fail("longitude outside [-180, 360]");
+    }
+    site.geodetic.height_m = r.value_or("height_m", 0.0);
+    r.done();
+  }
+  return site;
+}
+
+Geodetic parse_geodetic(FieldReader r) {
+  if (!r.is_object()) r.fail("expected {\"lat_deg\", \"lon_deg\", \"height_m\"}");
+  Site s = parse_site(r, 3, FrameKind::kWgs84);
+  return s.geodetic;
+}
+
+}  // namespace
+
+Sensor parse_sensor_fields(FieldReader& r, int dimension, FrameKind frame) {
+  if (!r.is_object()) r.fail("expected a sensor object");
+  Sensor s;
+  {
+    FieldReader f = r.at("id");
+    s.id = f.as_string();
+    if (s.id.empty()) f.fail("is empty");
+    if (s.id.find_first_of(",\"\n\r") != std::string::npos)
+      f.fail("a sensor id must not contain a comma, a quote or a line break");
+  }
+  s.site = parse_site(r.at("site"), dimension, frame);
+  {
+    FieldReader sig = r.at("sigma");
+    if (!sig.is_object()) sig.fail("expected {\"range_m\", \"azimuth_deg\", \"elevation_deg\"}");
+    s.sigma.range_m = sig.at("range_m").as_positive();
+    s.sigma.azimuth_deg = sig.at("azimuth_deg").as_positive();
+    if (dimension == 3) {
+      s.sigma.elevation_deg = sig.at("elevation_deg").as_positive();
+    } else if (auto e = sig.find("elevation_deg")) {
+      s.sigma.elevation_deg = e->as_positive();
+    }
+    sig.done();
+  }
+  s.reference = r.value_or("reference", false);
+  s.free = {true, true, dimension == 3, false, false};
+  if (auto est = r.find("estimate")) {
+    if (s.reference) est->fail("a reference sensor is unbiased: it estimates nothing");
+    s.free = {false, false, false, false, false};
+    for (const FieldReader& e : est->items()) {
+      BiasComponent c;
+      try {
+        c = parse_component(e.as_string());
+      } catch (const InputError& err) {
+        e.fail(bare_message(err));
+      }
+      if (s.free[static_cast<int>(c)]) e.fail("component '" + e.as_string() + "' listed twice");
+      if (c == BiasComponent::kElevation && dimension == 2)
+        e.fail("elevation cannot be estimated in 2-D");
+      s.free[static_cast<int>(c)] = true;
+    }
+  }
+  if (auto b = r.find("bounds")) {
+    if (!b->is_object()) b->fail("expected {\"range\": [lo, hi], …}");
+    for (auto it = b->json().begin(); it != b->json().end(); ++it) {
+      FieldReader f(it.value(), r.file(), b->child_path(it.key()));
+      BiasComponent c;
+      try {
+        c = parse_component(it.key());
+      } catch (const InputError& err) {
+        f.fail(bare_message(err));
+      }
+      const auto [lo, hi] = f.as_interval(true);
+      s.bounds[static_cast<int>(c)] = {lo, hi};
+    }
+  }
+  return s;
+}
+
+nlohmann::json sensor_fields_to_json(const Sensor& s, int dimension, FrameKind frame) {
+  nlohmann::json j;
+  j["id"] = s.id;
+  if (frame == FrameKind::kFlatEnu) {
+    j["site"] = {s.site.enu.x(), s.site.enu.y(), s.site.enu.z()};
+  } else {
+    j["site"] = {{"lat_deg", s.site.geodetic.lat_deg},
+                 {"lon_deg", s.site.geodetic.lon_deg},
+                 {"height_m", s.site.geodetic.height_m}};
+  }
+  j["sigma"] = {{"range_m", s.sigma.range_m}, {"azimuth_deg", s.sigma.azimuth_deg}};
+  if (dimension == 3 || s.sigma.elevation_deg != NoiseSigma{}.elevation_deg)
+    j["sigma"]["elevation_deg"] = s.sigma.elevation_deg;
+  j["reference"] = s.reference;
+  if (!s.reference) {
+    nlohmann::json est = nlohmann::json::array();
+    for (BiasComponent c : kAllBiasComponents)
+      if (s.free[static_cast<int>(c)]) est.push_back(std::string(component_name(c)));
+    j["estimate"] = est;
+  }
+  nlohmann::json bounds = nlohmann::json::object();
+  for (BiasComponent c : kAllBiasComponents) {
+    const Bounds& b = s.bound(c);
+    bounds[std::string(component_name(c))] = {b.lower, b.upper};
+  }
+  j["bounds"] = bounds;
+  return j;
+}
+
+SensorsFile parse_sensors_json(const nlohmann::json& j, const std::string& file) {
+  FieldReader root(j, file);
+  if (!root.is_object()) root.fail("SENSORS.json must hold an object {\"dimension\", \"frame\", \"sensors\"}");
+  SensorsFile out;
+  {
+    FieldReader f = root.at("dimension");
+    out.dimension = f.as_int();
+    if (out.dimension != 2 && out.dimension != 3) f.fail("must be 2 or 3");
+  }
+  {
+    FieldReader f = root.at("frame");
+    const std::string frame = f.as_string();
+    if (frame == "enu") {
+      out.frame = FrameKind::kFlatEnu;
+    } else if (frame == "wgs84") {
+      out.frame = FrameKind::kWgs84;
+      if (out.dimension == 2)
+        f.fail("WGS-84 sites need dimension 3 (a 2-D problem lives in one flat ENU plane)");
+    } else {
+      f.fail("must be \"enu\" or \"wgs84\" (got \"" + frame + "\")");
+    }
+  }
+  if (auto o = root.find("origin")) {
+    if (out.frame != FrameKind::kWgs84) o->fail("a common origin is only used with frame wgs84");
+    out.has_origin = true;
+    out.origin = parse_geodetic(*o);
+  }
+  FieldReader sensors = root.at("sensors");
+  std::set<std::string> ids;
+  for (FieldReader s : sensors.items()) {
+    Sensor sensor = parse_sensor_fields(s, out.dimension, out.frame);
+    s.done();
+    if (!ids.insert(sensor.id).second)
+      throw InputError(file, 0, s.child_path("id"), "duplicate sensor id '" + sensor.id + "'");
+    out.sensors.push_back(std::move(sensor));
+  }
+  root.done();
+  if (out.sensors.size() < 2) sensors.fail("registration needs at least two sensors");
+  return out;
+}
+
+SensorsFile read_sensors_json(const std::string& path) {
+  return parse_sensors_json(read_json_file(path), path);
+}
+
+// ---------------------------------------------------------------------------------------------
+// PLOTS.csv
+
+namespace {
+
+std::string trim(std::string_view s) {
+  std::size_t a = 0, b = s.size();
+  while (a < b && (s[a] == ' ' || s[a] == '\t')) ++a;
+  while (b > a && (s[b - 1] == ' ' || s[b - 1] == '\t' || s[b - 1] == '\r')) --b;
+  return std::string(s.substr(a, b - a));
+}
+
+// Splits one CSV line; fields may be double-quoted ("" inside quotes is a quote).
+std::vector<std::string> split_csv(const std::string& line, const std::string& file, long line_no) {
+  std::vector<std::string> out;
+  std::string cur;
+  bool quoted = false, was_quoted = false;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const char ch = line[i];
+    if (quoted) {
+      if (ch == '"') {
+        if (i + 1 < line.size() && line[i + 1] == '"') {
+          cur += '"';
+          ++i;
+        } else {
+          quoted = false;
+        }
+      } else {
+        cur += ch;
+      }
+    } else if (ch == '"') {
+      if (!trim(cur).empty()) throw InputError(file, line_no, "", "stray quote inside a field");
+      cur.clear();
+      quoted = was_quoted = true;
+    } else if (ch == ',') {
+      out.push_back(was_quoted ? cur : trim(cur));
+      cur.clear();
+      was_quoted = false;
+    } else {
+      if (was_quoted && ch != ' ' && ch != '\t' && ch != '\r')
+        throw InputError(file, line_no, "", "text after a closing quote");
+      if (!was_quoted) cur += ch;
+    }
+  }
+  if (quoted) throw InputError(file, line_no, "", "unterminated quote");
+  out.push_back(was_quoted ? cur : trim(cur));
+  return out;
+}
+
+double parse_double(const std::string& text, const std::string& file, long line, const std::string& field) {
+  if (text.empty()) throw InputError(file, line, field, "empty value (expected a number)");
+  double v = 0.0;
+  const char* first = text.data();
+  if (*first == '+') ++first;
+  auto res = std::from_chars(first, text.data() + text.size(), v);
+  if (res.ec == std::errc::result_out_of_range)
+    throw InputError(file, line, field, "number out of range: '" + text + "'");
+  if (res.ec != std::errc() || res.ptr != text.data() + text.size())
+    throw InputError(file, line, field, "not a number: '" + text + "'");
+  if (!std::isfinite(v)) throw InputError(file, line, field, "not a finite number: '" + text + "'");
+  return v;
+}
+
+bool parse_int_exact(const std::string& text, long& out) {
+  if (text.empty()) return false;
+  const char* first = text.data();
+  auto res = std::from_chars(first, text.data() + text.size(), out);
+  return res.ec == std::errc() && res.ptr == text.data() + text.size() &&
+         out >= -2147483647L && out <= 2147483647L;
+}
+
+}  // namespace
+
+PlotsFile parse_plots_csv(std::istream& in, const std::string& file, const std::vector<Sensor>& sensors,
+                          int dimension) {
+  static const char* kColumns[] = {"sensor", "target", "time_s", "range_m", "azimuth_deg",
+                                   "elevation_deg"};
+  enum { kSensor, kTarget, kTime, kRange, kAzimuth, kElevation, kNumColumns };
+  std::string line;
+  long line_no = 0;
+  std::vector<int> col(kNumColumns, -1);
+  std::size_t num_fields = 0;
+  bool have_header = false;
+
+  struct Row {
+    long line;
+    int sensor;
+    std::string target;
+    double t, r, az, el;
+  };
+  std::vector<Row> rows;
+  std::map<std::string, int> sensor_of;
+  for (std::size_t i = 0; i < sensors.size(); ++i) sensor_of[sensors[i].id] = static_cast<int>(i);
+
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (line_no == 1 && line.size() >= 3 && line.compare(0, 3, "\xEF\xBB\xBF") == 0) line.erase(0, 3);
+    if (trim(line).empty()) continue;
+    std::vector<std::string> fields = split_csv(line, file, line_no);
+    if (!have_header) {
+      have_header = true;
+      num_fields = fields.size();
+      for (std::size_t k = 0; k < fields.size(); ++k) {
+        int which = -1;
+        for (int c = 0; c < kNumColumns; ++c)
+          if (fields[k] == kColumns[c]) which = c;
+        if (which < 0)
+          throw InputError(file, line_no, fields[k].empty() ? "header" : fields[k],
+                           "unknown column (expected sensor,target,time_s,range_m,azimuth_deg"
+                           "[,elevation_deg])");
+        if (col[which] >= 0) throw InputError(file, line_no, fields[k], "column appears twice");
+        col[which] = static_cast<int>(k);
+      }
+      for (int c = 0; c < kElevation; ++c)
+        if (col[c] < 0) throw InputError(file, line_no, kColumns[c], "missing column in the header");
+      if (dimension == 3 && col[kElevation] < 0)
+        throw InputError(file, line_no, "elevation_deg",
+                         "missing column in the header (the sensors are 3-D)");
+      continue;
+    }
+    if (fields.size() != num_fields)
+      throw InputError(file, line_no, "",
+                       "malformed row: expected " + std::to_string(num_fields) + " fields, got " +
+                           std::to_string(fields.size()));
+    Row row;
+    row.line = line_no;
+    const std::string& id = fields[col[kSensor]];
+    auto it = sensor_of.find(id);
+    if (it == sensor_of.end()) {
+      std::string known;
+      for (const Sensor& s : sensors) known += (known.empty() ? "" : ", ") + s.id;
+      throw InputError(file, line_no, "sensor", "unknown sensor id '" + id + "' (known: " + known + ")");
+    }
+    row.sensor = it->second;
+    row.target = fields[col[kTarget]];
+    if (row.target.empty()) throw InputError(file, line_no, "target", "empty target id");
+    row.t = parse_double(fields[col[kTime]], file, line_no, "time_s");
+    row.r = parse_double(fields[col[kRange]], file, line_no, "range_m");
+    if (row.r < 0.0) throw InputError(file, line_no, "range_m", "negative range");
+    row.az = parse_double(fields[col[kAzimuth]], file, line_no, "azimuth_deg");
+    row.el = 0.0;
+    if (col[kElevation] >= 0) {
+      row.el = parse_double(fields[col[kElevation]], file, line_no, "elevation_deg");
+      if (std::abs(row.el) > 90.0) throw InputError(file, line_no, "elevation_deg", "outside [-90, 90]");
+    }
+    rows.push_back(std::move(row));
+  }
+  if (!have_header) throw InputError(file, line_no, "header", "empty file: no header line");
+  if (in.bad()) throw InputError(file, line_no, "", "read error");
+
+  PlotsFile out;
+  out.has_elevation = col[kElevation] >= 0;
+  // Target ids: keep integers when every id is one, else number the strings by first appearance.
+  bool all_int = true;
+  for (const Row& r : rows) {
+    long v;
+    if (!parse_int_exact(r.target, v)) {
+      all_int = false;
+      break;
+    }
+  }
+  std::map<std::string, int> target_of;
+  std::map<std::tuple<int, int, double>, long> seen;
+  out.plots.reserve(rows.size());
+  for (const Row& r : rows) {
+    int target;
+    if (all_int) {
+      long v = 0;
+      parse_int_exact(r.target, v);
+      target = static_cast<int>(v);
+      out.target_names.emplace(target, r.target);  // the first spelling wins ("7" vs "07")
+    } else {
+      auto [pos, inserted] = target_of.emplace(r.target, static_cast<int>(target_of.size()));
+      target = pos->second;
+      if (inserted) out.target_names[target] = r.target;
+    }
+    auto [prev, fresh] = seen.emplace(std::make_tuple(r.sensor, target, r.t), r.line);
+    if (!fresh)
+      throw InputError(file, r.line, "time_s",
+                       "duplicate plot: sensor '" + sensors[r.sensor].id + "', target '" + r.target +
+                           "' already has a plot at this time (line " + std::to_string(prev->second) + ")");
+    Plot p;
+    p.sensor = r.sensor;
+    p.target = target;
+    p.time_s = r.t;
+    p.range_m = r.r;
+    p.azimuth_deg = r.az;
+    p.elevation_deg = r.el;
+    out.plots.push_back(p);
+  }
+  return out;
+}
+
+PlotsFile read_plots_csv(const std::string& path, const std::vector<Sensor>& sensors, int dimension) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path, 0, "", "cannot open file");
+  return parse_plots_csv(in, path, sensors, dimension);
+}
+
+RecordedData read_recorded(const std::string& sensors_json_path, const std::string& plots_csv_path) {
+  SensorsFile sf = read_sensors_json(sensors_json_path);
+  PlotsFile pf = read_plots_csv(plots_csv_path, sf.sensors, sf.dimension);
+  RecordedData out;
+  out.dataset.dimension = sf.dimension;
+  out.dataset.frame = sf.frame;
+  out.dataset.has_common_origin = sf.has_origin;
+  out.dataset.common_origin = sf.origin;
+  out.dataset.sensors = std::move(sf.sensors);
+  out.dataset.plots = std::move(pf.plots);
+  out.target_names = std::move(pf.target_names);
+  try {
+    out.dataset.validate();
+  } catch (const InputError& e) {
+    const bool about_plots = e.field().rfind("plots", 0) == 0;
+    throw InputError(about_plots ? plots_csv_path : sensors_json_path, 0, e.field(), bare_message(e));
+  }
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Writers
+
+nlohmann::json sensors_to_json(const Dataset& data) {
+  nlohmann::json j;
+  j["dimension"] = data.dimension;
+  j["frame"] = data.frame == FrameKind::kWgs84 ? "wgs84" : "enu";
+  if (data.frame == FrameKind::kWgs84 && data.has_common_origin)
+    j["origin"] = {{"lat_deg", data.common_origin.lat_deg},
+                   {"lon_deg", data.common_origin.lon_deg},
+                   {"height_m", data.common_origin.height_m}};
+  j["sensors"] = nlohmann::json::array();
+  for (const Sensor& s : data.sensors) j["sensors"].push_back(sensor_fields_to_json(s, data.dimension, data.frame));
+  return j;
+}
+
+void write_sensors_json(const Dataset& data, const std::string& path) {
+  // nlohmann writes doubles in shortest round-trip form.
+  write_file_atomically(path, sensors_to_json(data).dump(2) + "\n");
+}
+
+namespace {
+std::string csv_field(const std::string& s) {
+  if (s.find_first_of(",\"\n\r") == std::string::npos && trim(s) == s) return s;
+  std::string q = "\"";
+  for (char c : s) q += (c == '"') ? std::string("\"\"") : std::string(1, c);
+  return q + "\"";
+}
+}  // namespace
+
+void write_plots_csv(const Dataset& data, std::ostream& out, const std::map<int, std::string>* target_names) {
+  const bool el = data.dimension == 3;
+  out << "sensor,target,time_s,range_m,azimuth_deg" << (el ? ",elevation_deg" : "") << "\n";
+  for (const Plot& p : data.plots) {
+    std::string target = std::to_string(p.target);
+    if (target_names) {
+      auto it = target_names->find(p.target);
+      if (it != target_names->end()) target = it->second;
+    }
+    out << csv_field(data.sensors.at(p.sensor).id) << ',' << csv_field(target) << ','
+        << format_number(p.time_s) << ',' << format_number(p.range_m) << ','
+        << format_number(p.azimuth_deg);
+    if (el) out << ',' << format_number(p.elevation_deg);
+    out << '\n';
+  }
+}
+
+void write_plots_csv(const Dataset& data, const std::string& path, const std::map<int, std::string>* target_names) {
+  std::ostringstream ss;
+  write_plots_csv(data, ss, target_names);
+  write_file_atomically(path, ss.str());
+}
+
+nlohmann::json biases_to_json(const std::vector<Sensor>& sensors, const Biases& biases) {
+  nlohmann::json j = nlohmann::json::object();
+  for (std::size_t i = 0; i < sensors.size() && i < biases.size(); ++i) {
+    nlohmann::json b;
+    for (BiasComponent c : kAllBiasComponents) b[std::string(component_field(c))] = biases[i][c];
+    j[sensors[i].id] = b;
+  }
+  return j;
+}
+
+}  // namespace regbench::scenarios

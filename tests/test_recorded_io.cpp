@@ -1,0 +1,307 @@
+// Recorded data: SENSORS.json + PLOTS.csv → Dataset, the writers, and the error paths.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "regbench/core/error.hpp"
+#include "regbench/core/problem.hpp"
+#include "regbench/scenarios/recorded.hpp"
+#include "regbench/scenarios/scenario.hpp"
+#include "regbench/scenarios/simulate.hpp"
+
+using namespace regbench;
+using namespace regbench::scenarios;
+namespace fs = std::filesystem;
+
+namespace {
+
+class TempDir {
+ public:
+  TempDir() {
+    path_ = fs::temp_directory_path() /
+            ("regbench_recorded_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) + "_" +
+             ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(path_);
+    fs::create_directories(path_);
+  }
+  ~TempDir() { fs::remove_all(path_); }
+  std::string file(const std::string& name, const std::string& text) const {
+    const fs::path p = path_ / name;
+    std::ofstream out(p, std::ios::binary);
+    out << text;
+    return p.string();
+  }
+  std::string path(const std::string& name) const { return (path_ / name).string(); }
+
+ private:
+  fs::path path_;
+};
+
+const char* kSensors2d = R"({
+  "dimension": 2, "frame": "enu",
+  "sensors": [
+    {"id": "A", "site": [0, 0, 0], "sigma": {"range_m": 50, "azimuth_deg": 0.05}},
+    {"id": "B", "site": [60000, 0, 0], "sigma": {"range_m": 80, "azimuth_deg": 0.1},
+     "estimate": ["range", "azimuth", "time"], "bounds": {"range": [-800, 800], "time": [-1, 1]}}
+  ]
+})";
+
+const char* kPlotsHeader = "sensor,target,time_s,range_m,azimuth_deg\n";
+
+// Reads the pair and returns the InputError (fails when nothing is thrown).
+InputError read_error(const std::string& sensors, const std::string& plots) {
+  try {
+    read_recorded(sensors, plots);
+  } catch (const InputError& e) {
+    return e;
+  }
+  ADD_FAILURE() << "no InputError";
+  return InputError("none");
+}
+
+void expect_same_dataset(const Dataset& a, const Dataset& b) {
+  EXPECT_EQ(a.dimension, b.dimension);
+  EXPECT_EQ(a.frame, b.frame);
+  EXPECT_EQ(a.has_common_origin, b.has_common_origin);
+  if (a.has_common_origin) {
+    EXPECT_EQ(a.common_origin.lat_deg, b.common_origin.lat_deg);
+    EXPECT_EQ(a.common_origin.lon_deg, b.common_origin.lon_deg);
+  }
+  ASSERT_EQ(a.sensors.size(), b.sensors.size());
+  for (std::size_t i = 0; i < a.sensors.size(); ++i) {
+    const Sensor &s = a.sensors[i], &t = b.sensors[i];
+    EXPECT_EQ(s.id, t.id);
+    EXPECT_EQ(s.reference, t.reference);
+    EXPECT_EQ(s.free, t.free);
+    EXPECT_EQ(s.sigma.range_m, t.sigma.range_m);
+    EXPECT_EQ(s.sigma.azimuth_deg, t.sigma.azimuth_deg);
+    if (a.dimension == 3) {
+      EXPECT_EQ(s.sigma.elevation_deg, t.sigma.elevation_deg);
+    }
+    if (a.frame == FrameKind::kFlatEnu) {
+      EXPECT_EQ(s.site.enu, t.site.enu);
+    } else {
+      EXPECT_EQ(s.site.geodetic.lat_deg, t.site.geodetic.lat_deg);
+      EXPECT_EQ(s.site.geodetic.lon_deg, t.site.geodetic.lon_deg);
+      EXPECT_EQ(s.site.geodetic.height_m, t.site.geodetic.height_m);
+    }
+    for (int c = 0; c < kNumBiasComponents; ++c) {
+      EXPECT_EQ(s.bounds[c].lower, t.bounds[c].lower);
+      EXPECT_EQ(s.bounds[c].upper, t.bounds[c].upper);
+    }
+  }
+  ASSERT_EQ(a.plots.size(), b.plots.size());
+  for (std::size_t k = 0; k < a.plots.size(); ++k) {
+    const Plot &p = a.plots[k], &q = b.plots[k];
+    ASSERT_EQ(p.sensor, q.sensor) << k;
+    ASSERT_EQ(p.target, q.target) << k;
+    ASSERT_EQ(p.time_s, q.time_s) << k;
+    ASSERT_EQ(p.range_m, q.range_m) << k;
+    ASSERT_EQ(p.azimuth_deg, q.azimuth_deg) << k;
+    if (a.dimension == 3) {
+      ASSERT_EQ(p.elevation_deg, q.elevation_deg) << k;
+    }
+  }
+}
+
+}  // namespace
+
+TEST(RecordedIo, ReadsSensorsAndPlots) {
+  TempDir dir;
+  const std::string sensors = dir.file("SENSORS.json", kSensors2d);
+  // Any row order, string target ids, CRLF endings, a quoted field, a blank line.
+  const std::string plots = dir.file(
+      "PLOTS.csv",
+      "sensor,target,time_s,range_m,azimuth_deg\r\n"
+      "B,AF123,5,91000.5,300.25\r\n"
+      "A,AF123,0,80000,10.5\r\n"
+      "\r\n"
+      "\"A\",BA7,0,70000,20\r\n"
+      "A,AF123,10,80100,10.6\r\n");
+  const RecordedData r = read_recorded(sensors, plots);
+  const Dataset& d = r.dataset;
+  EXPECT_EQ(d.dimension, 2);
+  ASSERT_EQ(d.sensors.size(), 2u);
+  EXPECT_TRUE(d.sensors[0].is_free(BiasComponent::kRange));
+  EXPECT_TRUE(d.sensors[0].is_free(BiasComponent::kAzimuth));
+  EXPECT_FALSE(d.sensors[0].is_free(BiasComponent::kTime));
+  EXPECT_TRUE(d.sensors[1].is_free(BiasComponent::kTime));
+  EXPECT_EQ(d.sensors[1].bound(BiasComponent::kRange).upper, 800.0);
+  EXPECT_EQ(d.sensors[1].bound(BiasComponent::kAzimuth).upper, default_bounds(BiasComponent::kAzimuth).upper);
+  ASSERT_EQ(d.plots.size(), 4u);
+  EXPECT_EQ(d.plots[0].sensor, 1);
+  EXPECT_EQ(d.plots[0].target, 0);  // AF123 first seen
+  EXPECT_EQ(d.plots[2].target, 1);  // BA7
+  EXPECT_EQ(d.plots[0].range_m, 91000.5);
+  EXPECT_EQ(d.plots[0].azimuth_deg, 300.25);
+  EXPECT_EQ(r.target_names.at(0), "AF123");
+  EXPECT_EQ(r.target_names.at(1), "BA7");
+}
+
+TEST(RecordedIo, IntegerTargetIdsAreKept) {
+  TempDir dir;
+  const std::string sensors = dir.file("SENSORS.json", kSensors2d);
+  const std::string plots = dir.file("PLOTS.csv", std::string(kPlotsHeader) + "A,17,0,1000,1\nB,4,0,1000,1\n");
+  const RecordedData r = read_recorded(sensors, plots);
+  EXPECT_EQ(r.dataset.plots[0].target, 17);
+  EXPECT_EQ(r.dataset.plots[1].target, 4);
+}
+
+TEST(RecordedIo, ThreeDimensionalDefaults) {
+  TempDir dir;
+  const std::string sensors = dir.file("SENSORS.json", R"({
+    "dimension": 3, "frame": "wgs84", "origin": {"lat_deg": 47, "lon_deg": 8, "height_m": 0},
+    "sensors": [
+      {"id": "A", "site": {"lat_deg": 47.0, "lon_deg": 7.0, "height_m": 500},
+       "sigma": {"range_m": 50, "azimuth_deg": 0.02, "elevation_deg": 0.05}},
+      {"id": "ADSB", "site": {"lat_deg": 47.5, "lon_deg": 8.0},
+       "sigma": {"range_m": 15, "azimuth_deg": 0.01, "elevation_deg": 0.01}, "reference": true}
+    ]})");
+  const std::string plots = dir.file("PLOTS.csv",
+                                     "target,sensor,time_s,range_m,azimuth_deg,elevation_deg\n"
+                                     "1,A,0,100000,45,3.5\n");
+  const RecordedData r = read_recorded(sensors, plots);
+  EXPECT_TRUE(r.dataset.has_common_origin);
+  EXPECT_TRUE(r.dataset.sensors[0].is_free(BiasComponent::kElevation));
+  EXPECT_TRUE(r.dataset.sensors[1].reference);
+  EXPECT_FALSE(r.dataset.sensors[1].is_free(BiasComponent::kRange));
+  EXPECT_EQ(r.dataset.sensors[1].site.geodetic.height_m, 0.0);
+  EXPECT_EQ(r.dataset.plots[0].elevation_deg, 3.5);
+}
+
+TEST(RecordedIo, CsvErrorsNameFileLineAndField) {
+  TempDir dir;
+  const std::string sensors = dir.file("SENSORS.json", kSensors2d);
+  struct Case {
+    std::string csv;
+    long line;
+    std::string field;
+    std::string what;
+  };
+  const std::string h = kPlotsHeader;
+  const std::vector<Case> cases = {
+      {h + "A,1,0,1000,1\nA,1,10,1000\n", 3, "", "expected 5 fields, got 4"},
+      {h + "A,1,0,1000,1,7\n", 2, "", "expected 5 fields, got 6"},
+      {h + "A,1,0,10x00,1\n", 2, "range_m", "not a number"},
+      {h + "A,1,0,,1\n", 2, "range_m", "empty"},
+      {h + "A,1,nan,1000,1\n", 2, "time_s", "finite"},
+      {h + "A,1,0,1000,inf\n", 2, "azimuth_deg", "finite"},
+      {h + "A,1,0,1000,1\nC,1,0,1000,1\n", 3, "sensor", "unknown sensor id 'C'"},
+      {h + "A,1,0,-5,1\n", 2, "range_m", "negative"},
+      {h + "A,1,0,1000,1\nA,1,0,1001,1\n", 3, "time_s", "duplicate plot"},
+      {"sensor,target,time_s,range_m\nA,1,0,1000\n", 1, "azimuth_deg", "missing column"},
+      {"sensor,target,time_s,range_m,azimuth_deg,snr\n", 1, "snr", "unknown column"},
+      {"sensor,target,time_s,time_s,range_m,azimuth_deg\n", 1, "time_s", "twice"},
+      {h + "A,1,0,1000,1\n\"A,1,0,1000,1\n", 3, "", "unterminated quote"},
+      {"", 0, "header", "empty file"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.csv);
+    const std::string plots = dir.file("PLOTS.csv", c.csv);
+    const InputError e = read_error(sensors, plots);
+    EXPECT_EQ(e.file(), plots);
+    EXPECT_EQ(e.line(), c.line) << e.what();
+    EXPECT_EQ(e.field(), c.field) << e.what();
+    EXPECT_NE(std::string(e.what()).find(c.what), std::string::npos) << e.what();
+  }
+  // 3-D needs the elevation column.
+  const std::string s3 = dir.file("S3.json", R"({"dimension": 3, "frame": "enu", "sensors": [
+      {"id": "A", "site": [0, 0, 0], "sigma": {"range_m": 50, "azimuth_deg": 0.05, "elevation_deg": 0.05}},
+      {"id": "B", "site": [1, 0, 0], "sigma": {"range_m": 50, "azimuth_deg": 0.05, "elevation_deg": 0.05}}]})");
+  const InputError e = read_error(s3, dir.file("P3.csv", h + "A,1,0,1000,1\n"));
+  EXPECT_EQ(e.field(), "elevation_deg");
+  EXPECT_EQ(e.line(), 1);
+  EXPECT_EQ(read_error(s3, dir.file("P4.csv", "sensor,target,time_s,range_m,azimuth_deg,elevation_deg\nA,1,0,1000,1,95\n"))
+                .field(),
+            "elevation_deg");
+  // A file that does not exist.
+  EXPECT_EQ(read_error(sensors, dir.path("missing.csv")).file(), dir.path("missing.csv"));
+}
+
+TEST(RecordedIo, SensorsJsonErrorsNameTheField) {
+  TempDir dir;
+  const std::string plots = dir.file("PLOTS.csv", std::string(kPlotsHeader) + "A,1,0,1000,1\n");
+  auto err = [&](const std::string& json) { return read_error(dir.file("SENSORS.json", json), plots); };
+  const std::string a = R"({"id": "A", "site": [0, 0, 0], "sigma": {"range_m": 50, "azimuth_deg": 0.05}})";
+  const std::string wrap1 = R"({"dimension": 2, "frame": "enu", "sensors": [)";
+  struct Case {
+    std::string json;
+    std::string field;
+    std::string what;
+  };
+  const std::vector<Case> cases = {
+      {wrap1 + a + "," + a + "]}", "sensors[1].id", "duplicate"},
+      {wrap1 + a + R"(, {"id": "B", "site": [0, 0], "sigma": {"range_m": 50, "azimuth_deg": 0.05}, "colour": 1}]})",
+       "sensors[1].colour", "unknown key"},
+      {wrap1 + a + R"(, {"id": "B", "site": [0, 0], "sigma": {"range_m": 0, "azimuth_deg": 0.05}}]})",
+       "sensors[1].sigma.range_m", "> 0"},
+      {wrap1 + a + R"(, {"id": "B", "site": [0, 0], "sigma": {"azimuth_deg": 0.05}}]})", "sensors[1].sigma.range_m",
+       "missing"},
+      {wrap1 + a + R"(, {"id": "B", "site": {"lat_deg": 1, "lon_deg": 2}, "sigma": {"range_m": 5, "azimuth_deg": 0.05}}]})",
+       "sensors[1].site", "frame is enu"},
+      {wrap1 + a + R"(, {"id": "B", "site": [0, 0], "sigma": {"range_m": 5, "azimuth_deg": 0.05}, "estimate": ["range", "rnage"]}]})",
+       "sensors[1].estimate[1]", "rnage"},
+      {wrap1 + a + R"(, {"id": "B", "site": [0, 0], "sigma": {"range_m": 5, "azimuth_deg": 0.05}, "bounds": {"range": [5, -5]}}]})",
+       "sensors[1].bounds.range", "lo < hi"},
+      {wrap1 + a + R"(, {"id": "B", "site": [0, 0], "sigma": {"range_m": 5, "azimuth_deg": 0.05}, "reference": "yes"}]})",
+       "sensors[1].reference", "true or false"},
+      {wrap1 + a + "]}", "sensors", "at least two"},
+      {R"({"dimension": 2, "frame": "wgs84", "sensors": []})", "frame", "dimension 3"},
+      {R"({"dimension": 2, "frame": "enu", "sensors": [], "version": 1})", "version", "unknown key"},
+      {R"({"frame": "enu", "sensors": []})", "dimension", "missing"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.json);
+    const InputError e = err(c.json);
+    EXPECT_EQ(e.file(), dir.path("SENSORS.json"));
+    EXPECT_EQ(e.field(), c.field) << e.what();
+    EXPECT_NE(std::string(e.what()).find(c.what), std::string::npos) << e.what();
+  }
+  // JSON syntax errors name the line.
+  const InputError e = err("{\n  \"dimension\": 2,\n  \"frame\": enu\n}\n");
+  EXPECT_EQ(e.line(), 3) << e.what();
+}
+
+TEST(RecordedIo, RoundTripOfSimulatedScenarios) {
+  TempDir dir;
+  for (const std::string& name : {std::string("paper-table1"), std::string("network-3d"), std::string("adsb-reference")}) {
+    SCOPED_TRACE(name);
+    const Simulation sim = simulate(load_preset(name), derive_seed(5, 0, 1));
+    const std::string sj = dir.path(name + "_SENSORS.json"), pc = dir.path(name + "_PLOTS.csv");
+    write_sensors_json(sim.dataset, sj);
+    write_plots_csv(sim.dataset, pc);
+    const RecordedData back = read_recorded(sj, pc);
+    expect_same_dataset(sim.dataset, back.dataset);
+    // Writing what was read gives the same bytes.
+    const std::string pc2 = dir.path(name + "_PLOTS2.csv");
+    write_plots_csv(back.dataset, pc2, &back.target_names);
+    std::ifstream f1(pc), f2(pc2);
+    std::stringstream s1, s2;
+    s1 << f1.rdbuf();
+    s2 << f2.rdbuf();
+    EXPECT_EQ(s1.str(), s2.str());
+  }
+  // String target names survive a round trip.
+  Dataset d = simulate(load_preset("paper-table1"), 1).dataset;
+  std::map<int, std::string> names = {{0, "KLM, 1234 \"heavy\""}};
+  const std::string pc = dir.path("names.csv"), sj = dir.path("names.json");
+  write_plots_csv(d, pc, &names);
+  write_sensors_json(d, sj);
+  const RecordedData back = read_recorded(sj, pc);
+  EXPECT_EQ(back.target_names.at(0), names.at(0));
+  expect_same_dataset(d, back.dataset);
+}
+
+TEST(RecordedIo, NoTimeOverlapIsAnErrorWhenBuildingTheProblem) {
+  TempDir dir;
+  const std::string sensors = dir.file("SENSORS.json", kSensors2d);
+  std::string csv = kPlotsHeader;
+  for (int k = 0; k < 10; ++k) csv += "A,1," + std::to_string(10 * k) + ",80000,10\n";
+  for (int k = 0; k < 10; ++k) csv += "B,1," + std::to_string(500 + 10 * k) + ",90000,300\n";
+  const std::string plots = dir.file("PLOTS.csv", csv);
+  const RecordedData r = read_recorded(sensors, plots);  // valid as data
+  EXPECT_EQ(r.dataset.plots.size(), 20u);
+  EXPECT_THROW({ Problem p(r.dataset); }, InputError);
+}
