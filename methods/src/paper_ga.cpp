@@ -218,22 +218,32 @@ int crossover(Genome& a, Genome& b, Rng& rng) {
   return crossover(a.data(), b.data(), static_cast<int>(a.size()), rng);
 }
 
-std::vector<int> mutate(Digit* genes, int num_genes, int n, Rng& rng) {
+namespace {
+
+// Mutation without allocation: `scratch` holds the positions (size ≥ L); the first `count`
+// entries are the positions changed, in the order drawn.
+int mutate_into(Digit* genes, int num_genes, int n, Rng& rng, std::vector<int>& scratch) {
   const int count = std::clamp(n, 0, num_genes);
+  if (static_cast<int>(scratch.size()) < num_genes) scratch.resize(static_cast<std::size_t>(num_genes));
   // Partial Fisher–Yates over the positions: `count` distinct positions, uniformly.
-  std::vector<int> positions(static_cast<std::size_t>(num_genes));
-  std::iota(positions.begin(), positions.end(), 0);
-  std::vector<int> chosen;
-  chosen.reserve(static_cast<std::size_t>(count));
+  std::iota(scratch.begin(), scratch.begin() + num_genes, 0);
   for (int i = 0; i < count; ++i) {
     const int j = i + static_cast<int>(uniform_below(rng, static_cast<std::uint64_t>(num_genes - i)));
-    std::swap(positions[static_cast<std::size_t>(i)], positions[static_cast<std::size_t>(j)]);
-    const int pos = positions[static_cast<std::size_t>(i)];
+    std::swap(scratch[static_cast<std::size_t>(i)], scratch[static_cast<std::size_t>(j)]);
+    const int pos = scratch[static_cast<std::size_t>(i)];
     // A different digit, uniformly among the other nine.
     genes[pos] = static_cast<Digit>((genes[pos] + 1 + uniform_below(rng, 9)) % 10);
-    chosen.push_back(pos);
   }
-  return chosen;
+  return count;
+}
+
+}  // namespace
+
+std::vector<int> mutate(Digit* genes, int num_genes, int n, Rng& rng) {
+  std::vector<int> scratch;
+  const int count = mutate_into(genes, num_genes, n, rng, scratch);
+  scratch.resize(static_cast<std::size_t>(count));
+  return scratch;
 }
 
 std::vector<int> mutate(Genome& genes, int n, Rng& rng) {
@@ -388,7 +398,8 @@ RunOutput run(const Problem& problem, const Options& options, long max_evaluatio
   std::vector<double> next_fitness(fitness.size());
   std::vector<char> next_evaluated(evaluated.size());
   std::vector<int> order(static_cast<std::size_t>(npop));
-  std::vector<int> survivors;
+  std::vector<int> survivors, places, scratch(uL);
+  std::vector<Digit> spare(uL);
 
   for (int generation = 0;; ++generation) {
     // 1. Evaluate what changed, within the budget.
@@ -462,15 +473,17 @@ RunOutput run(const Problem& problem, const Options& options, long max_evaluatio
           if (ib >= ia) ++ib;
         }
         const int pa = survivors[ia], pb = survivors[ib];
-        Genome ca(individual(genes, pa), individual(genes, pa) + L);
-        Genome cb(individual(genes, pb), individual(genes, pb) + L);
-        if (uniform01(rng) < options.crossover_probability) crossover(ca, cb, rng);
+        // Children are made in place; a second child with no place left goes to a scratch buffer.
+        Digit* ca = individual(next_genes, size);
+        Digit* cb = size + 1 < npop ? individual(next_genes, size + 1) : spare.data();
+        std::copy_n(individual(genes, pa), L, ca);
+        std::copy_n(individual(genes, pb), L, cb);
+        if (uniform01(rng) < options.crossover_probability) crossover(ca, cb, L, rng);
         for (int c = 0; c < 2 && size < npop; ++c) {
-          const Genome& child = c == 0 ? ca : cb;
+          const Digit* child = c == 0 ? ca : cb;
           const int parent = c == 0 ? pa : pb;
-          std::copy(child.begin(), child.end(), individual(next_genes, size));
           // A child equal to its parent keeps the parent's fitness (no new evaluation).
-          const bool same = std::equal(child.begin(), child.end(), individual(genes, parent));
+          const bool same = std::equal(child, child + L, individual(genes, parent));
           next_fitness[static_cast<std::size_t>(size)] = same ? fitness[static_cast<std::size_t>(parent)]
                                                               : std::numeric_limits<double>::quiet_NaN();
           next_evaluated[static_cast<std::size_t>(size)] = same ? evaluated[static_cast<std::size_t>(parent)] : 0;
@@ -480,7 +493,7 @@ RunOutput run(const Problem& problem, const Options& options, long max_evaluatio
     } else {
       while (size < npop) copy_in(survivors[static_cast<std::size_t>(uniform_below(rng, ns))]);
       // Pair the non-elite places at random and cross each pair with crossover_probability.
-      std::vector<int> places(static_cast<std::size_t>(npop - elite));
+      places.resize(static_cast<std::size_t>(npop - elite));
       std::iota(places.begin(), places.end(), elite);
       for (std::size_t i = places.size(); i > 1; --i) {
         std::swap(places[i - 1], places[static_cast<std::size_t>(uniform_below(rng, i))]);
@@ -489,18 +502,19 @@ RunOutput run(const Problem& problem, const Options& options, long max_evaluatio
         if (uniform01(rng) >= options.crossover_probability) continue;
         Digit* a = individual(next_genes, places[k]);
         Digit* b = individual(next_genes, places[k + 1]);
-        const Genome a0(a, a + L), b0(b, b + L);
-        crossover(a, b, L, rng);
+        const int cut = crossover(a, b, L, rng);
         // A child equal to what was in its place (equal tails) keeps that fitness.
-        if (!std::equal(a, a + L, a0.begin())) next_evaluated[static_cast<std::size_t>(places[k])] = 0;
-        if (!std::equal(b, b + L, b0.begin())) next_evaluated[static_cast<std::size_t>(places[k + 1])] = 0;
+        if (cut > 0 && !std::equal(a + cut, a + L, b + cut)) {
+          next_evaluated[static_cast<std::size_t>(places[k])] = 0;
+          next_evaluated[static_cast<std::size_t>(places[k + 1])] = 0;
+        }
       }
     }
 
     // 4. Mutation with mutation_probability: of every non-elite individual, or of the new ones only.
     for (int i = mutate_offspring_only ? num_survivors : elite; i < npop; ++i) {
       if (uniform01(rng) < options.mutation_probability) {
-        mutate(individual(next_genes, i), L, options.mutation_genes, rng);
+        mutate_into(individual(next_genes, i), L, options.mutation_genes, rng, scratch);
         if (options.mutation_genes > 0 && L > 0) next_evaluated[static_cast<std::size_t>(i)] = 0;
       }
     }
