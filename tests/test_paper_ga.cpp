@@ -440,6 +440,27 @@ TEST(PaperGaMethod, RecoversNoiseFree3DWithReferenceAndPolishIsExact) {
   EXPECT_LT(p.objective, 1e-3) << p.message;
 }
 
+// Two biased radars 80 km apart and a target far off the baseline: a long, weak valley
+// (condition ≈ 1e3). Whatever the GA leaves, the least-squares polish from it reaches the truth.
+TEST(PaperGaMethod, PolishReachesTheFloorOfAnIllConditionedValley) {
+  const std::vector<SensorBias> b = {bias(123.4, 0.41), bias(-315.27, 0.8159)};
+  const Problem problem(make_dataset(2, 150, b, {Vec3(0, 0, 0), Vec3(80e3, 0, 0)}, false,
+                                     {true, true, false, false, false}));
+  const std::vector<double> truth = {123.4, 0.41, -315.27, 0.8159};
+  auto ga = MethodRegistry::instance().create("paper-ga");
+  auto polish = MethodRegistry::instance().create("paper-ga+polish");
+  Rng rng(2), rng2(2);
+  const Result g = ga->solve(problem, Budget{}, rng);
+  const Result p = polish->solve(problem, Budget{}, rng2);
+  for (std::size_t i = 0; i < truth.size(); ++i) {
+    EXPECT_NEAR(p.params[i], truth[i], 1e-5 * (1 + std::abs(truth[i]))) << p.message;
+  }
+  EXPECT_LT(p.objective, g.objective);
+  EXPECT_LT(p.objective, 1e-3);
+  EXPECT_TRUE(p.converged) << p.message;
+  EXPECT_LE(p.evaluations, 10000);
+}
+
 TEST(PaperGaMethod, DeterministicWhateverTheThreads) {
   const std::vector<SensorBias> b = {bias(100, 0.3, 0.1), bias(-250, -0.7, -0.2)};
   const Problem problem(make_dataset(3, 100, b, {Vec3(0, 0, 0), Vec3(60e3, 30e3, 0)}, false,

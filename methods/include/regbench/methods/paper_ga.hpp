@@ -130,15 +130,19 @@ struct Options {
   // crossover and mutation. The paper names no elitism (Eq. 16 alone never eliminates the best,
   // but mutation may change it); 0 and mutation_probability 0.2 is the most literal reading.
   // The defaults (elitism 5, mutation_probability 1.0, n = 1, crossover 0.9, offspring) were
-  // chosen by a sweep over four well-posed noise-free problems × 30 seeds: all 120 runs landed
+  // chosen by a sweep over four well-posed noise-free problems (2-D and 3-D with a reference, the
+  // conformance and the crossing geometries of tests/support) × 30 seeds: all 120 runs landed
   // within 0.6 encoding quanta, while elitism 0 with mutation_probability 0.2 missed by more than
-  // 4 quanta in about one run of five (premature convergence at a "Hamming cliff" of the decimal
-  // code, e.g. 699 → 704 needs three digits at once).
-  int elitism = 5;
+  // 4 quanta in 32 of 120 (premature convergence at a "Hamming cliff" of the decimal code: 699 →
+  // 704 needs three digits at once).
+  int elitism = 5;  // at most population − 1 (a smaller population lowers the default)
   // "final": the best individual of the final population (the paper); "best_ever": the best
   // individual evaluated during the run (the same whenever elitism ≥ 1).
   std::string answer = "final";
-  // stated_resolution = resolution_factor × the encoding's quantum per parameter (see the .cpp).
+  // stated_resolution = resolution_factor × encoding_quantum() per parameter. It is a promise for
+  // noise-free, well-posed problems; in an ill-conditioned valley (e.g. two radars with both
+  // biased and a target far off the baseline, condition ~1e3) the GA alone stops on the valley's
+  // side tens of metres of D̄ above the floor, and paper-ga+polish reaches the floor.
   double resolution_factor = 4.0;
 };
 
