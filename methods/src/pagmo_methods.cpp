@@ -1,0 +1,503 @@
+// pagmo2 (ESA's parallel global multiobjective optimiser, Debian's libpagmo-dev) as a peer of the
+// paper's GA: methods `pagmo-sga`, `pagmo-de`, `pagmo-cmaes` and `pagmo-pso`.
+//
+// Same problem as `paper-ga`: the same objective (PaperObjective::mean_distance D̄, minimised; or the
+// pairwise least-squares sum with objective "ls"), the same bounds (the layout's lower/upper) and
+// the same budget in objective evaluations, counted on the Problem by the objective itself.
+//
+// Budget: every one of these algorithms evaluates the initial population once (pagmo::population's
+// constructor) and then `population` new individuals per generation, so a run costs at most
+// population × (generations + 1) evaluations. The population defaults per algorithm (below); the
+// generations default to the most the budget allows, floor(budget / population) − 1. DE and CMA-ES
+// stop earlier on their own ftol/xtol criteria. A fitness call that would exceed the budget is
+// refused (it returns +max without evaluating), which none of the chosen sizes ever triggers.
+//
+// Determinism: pagmo's own engines (std::mt19937 in pagmo) are seeded with two 32-bit draws from
+// the caller's Rng (population, then algorithm), and individuals are evaluated serially on the
+// calling thread (no batch evaluator), so a seed gives the same run whatever Budget::threads is.
+// The anytime trace (best so far) is recorded from inside the fitness.
+#include <pagmo/algorithm.hpp>
+#include <pagmo/algorithms/cmaes.hpp>
+#include <pagmo/algorithms/de.hpp>
+#include <pagmo/algorithms/pso.hpp>
+#include <pagmo/algorithms/sga.hpp>
+#include <pagmo/population.hpp>
+#include <pagmo/problem.hpp>
+#include <pagmo/types.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <limits>
+#include <memory>
+#include <new>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "regbench/core/error.hpp"
+#include "regbench/core/objectives.hpp"
+#include "regbench/core/registry.hpp"
+#include "regbench/methods/stopwatch.hpp"
+
+// ---------------------------------------------------------------------------------------------
+// pagmo::cmaes keeps its adapted state in Eigen members that its evolve() (compiled into
+// libpagmo, built for baseline x86-64: 16-byte Eigen alignment, plain malloc) allocates, while the
+// object is destroyed by the inline destructor instantiated here, compiled with -march=native
+// (AVX-512: 64-byte alignment, Eigen's hand-made aligned free, which reads a header that malloc'd
+// blocks do not have) — a crash. So, after every evolve, those buffers are handed back to the
+// allocator that made them (std::free) and the members reset to empty, which both builds destroy
+// alike. The private members are reached through explicit instantiation, where C++ waives access
+// checks ([temp.spec]/6).
+namespace regbench::pagmo_detail {
+
+template <class Tag>
+struct Member {
+  static inline typename Tag::type pointer = nullptr;
+};
+template <class Tag, typename Tag::type M>
+struct Expose {
+  static inline const bool done = (Member<Tag>::pointer = M, true);
+};
+
+struct VecTag { using type = Eigen::VectorXd pagmo::cmaes::*; };
+struct VecTag2 { using type = Eigen::VectorXd pagmo::cmaes::*; };
+struct VecTag3 { using type = Eigen::VectorXd pagmo::cmaes::*; };
+struct VecTag4 { using type = Eigen::VectorXd pagmo::cmaes::*; };
+struct MatTag { using type = Eigen::MatrixXd pagmo::cmaes::*; };
+struct MatTag2 { using type = Eigen::MatrixXd pagmo::cmaes::*; };
+struct MatTag3 { using type = Eigen::MatrixXd pagmo::cmaes::*; };
+struct MatTag4 { using type = Eigen::MatrixXd pagmo::cmaes::*; };
+struct PopTag { using type = std::vector<Eigen::VectorXd> pagmo::cmaes::*; };
+
+template struct Expose<VecTag, &pagmo::cmaes::mean>;
+template struct Expose<VecTag2, &pagmo::cmaes::variation>;
+template struct Expose<VecTag3, &pagmo::cmaes::pc>;
+template struct Expose<VecTag4, &pagmo::cmaes::ps>;
+template struct Expose<MatTag, &pagmo::cmaes::B>;
+template struct Expose<MatTag2, &pagmo::cmaes::D>;
+template struct Expose<MatTag3, &pagmo::cmaes::C>;
+template struct Expose<MatTag4, &pagmo::cmaes::invsqrtC>;
+template struct Expose<PopTag, &pagmo::cmaes::newpop>;
+
+template <class M>
+void give_back(M& m) {
+  std::free(m.data());
+  new (&m) M();  // the old object's storage is reused; its destructor has nothing left to do
+}
+
+// Frees the Eigen state of a cmaes whose evolve() ran inside libpagmo.
+inline void release_cmaes_state(const pagmo::cmaes& c) {
+  auto& m = const_cast<pagmo::cmaes&>(c);
+  give_back(m.*Member<VecTag>::pointer);
+  give_back(m.*Member<VecTag2>::pointer);
+  give_back(m.*Member<VecTag3>::pointer);
+  give_back(m.*Member<VecTag4>::pointer);
+  give_back(m.*Member<MatTag>::pointer);
+  give_back(m.*Member<MatTag2>::pointer);
+  give_back(m.*Member<MatTag3>::pointer);
+  give_back(m.*Member<MatTag4>::pointer);
+  for (auto& v : m.*Member<PopTag>::pointer) give_back(v);
+}
+
+}  // namespace regbench::pagmo_detail
+
+namespace regbench {
+namespace {
+
+enum class Algo { kSga, kDe, kCmaes, kPso };
+
+// What the fitness shares with the method across pagmo's copies of the problem.
+struct FitnessState {
+  const Problem* problem = nullptr;
+  std::unique_ptr<PaperObjective> paper;
+  std::unique_ptr<PairwiseResiduals> ls;
+  long start = 0;  // problem evaluations when the run began
+  long limit = 0;  // budget of this run
+  long refused = 0;
+  double best = std::numeric_limits<double>::infinity();
+  std::vector<double> best_x;
+  TraceRecorder trace;
+};
+
+// The pagmo user-defined problem: a thin view on FitnessState (pagmo copies UDPs freely).
+struct RegistrationUdp {
+  std::shared_ptr<FitnessState> state;
+  pagmo::vector_double lower, upper;
+
+  pagmo::vector_double fitness(const pagmo::vector_double& x) const {
+    FitnessState& s = *state;
+    if (s.problem->evaluations() - s.start >= s.limit) {
+      ++s.refused;
+      return {std::numeric_limits<double>::max()};
+    }
+    const double f = s.ls ? s.ls->sum_of_squares(x.data()) : s.paper->mean_distance(x.data());
+    const double v = std::isfinite(f) ? f : std::numeric_limits<double>::max();
+    if (v < s.best || s.best_x.empty()) {
+      s.best = v;
+      s.best_x.assign(x.begin(), x.end());
+    }
+    s.trace.offer(s.problem->evaluations() - s.start, s.best, s.best_x);
+    return {v};
+  }
+  std::pair<pagmo::vector_double, pagmo::vector_double> get_bounds() const { return {lower, upper}; }
+  std::string get_name() const { return "regbench registration"; }
+};
+
+struct PagmoOptions {
+  std::string objective = "paper";  // paper | ls
+  long population = 0;              // 0: the algorithm's default
+  long generations = 0;             // 0: as many as the budget allows
+  // sga
+  double cr = 0.9, eta_c = 1.0, m = 0.0, param_m = 20.0;  // m 0: 1 / parameters
+  long param_s = 2;
+  std::string crossover = "exponential", mutation = "polynomial", selection = "tournament";
+  // de
+  double F = 0.8, CR = 0.9;
+  long variant = 2;
+  // de, cmaes
+  double ftol = 1e-6, xtol = 1e-6;
+  // cmaes
+  double sigma0 = 0.5;
+  // pso
+  double omega = 0.7298, eta1 = 2.05, eta2 = 2.05, max_vel = 0.5;
+  long pso_variant = 5, neighb_type = 2, neighb_param = 4;
+};
+
+const char* algo_name(Algo a) {
+  switch (a) {
+    case Algo::kSga: return "pagmo-sga";
+    case Algo::kDe: return "pagmo-de";
+    case Algo::kCmaes: return "pagmo-cmaes";
+    case Algo::kPso: return "pagmo-pso";
+  }
+  return "pagmo";
+}
+
+// Smallest population each algorithm accepts (pagmo throws below it).
+long minimum_population(Algo a) {
+  switch (a) {
+    case Algo::kSga: return 2;
+    case Algo::kDe: return 7;  // variants 4, 5, 9, 10 draw five distinct others
+    case Algo::kCmaes: return 5;
+    case Algo::kPso: return 2;
+  }
+  return 2;
+}
+
+// Default population for d free parameters.
+long default_population(Algo a, int d) {
+  switch (a) {
+    case Algo::kSga: return 50;  // the paper's GA population
+    case Algo::kDe: return std::clamp(10L * d, 20L, 60L);  // Storn & Price: 10·D
+    case Algo::kCmaes:  // Hansen's λ = 4 + ⌊3 ln D⌋, at least 8 on a box-bounded cone
+      return std::max(8L, 4L + static_cast<long>(std::floor(3.0 * std::log(std::max(d, 1)))));
+    case Algo::kPso: return 20;
+  }
+  return 20;
+}
+
+class PagmoMethod : public Method {
+ public:
+  PagmoMethod(Algo algo, PagmoOptions options) : algo_(algo), o_(std::move(options)) {}
+  std::string name() const override { return algo_name(algo_); }
+
+  Result solve(const Problem& problem, const Budget& budget, Rng& rng) override {
+    const Stopwatch clock;
+    const long at_start = problem.evaluations();
+    Result result;
+    const int d = problem.num_parameters();
+    const auto state = std::make_shared<FitnessState>();
+    state->problem = &problem;
+    if (o_.objective == "ls") {
+      state->ls = std::make_unique<PairwiseResiduals>(problem);
+    } else {
+      state->paper = std::make_unique<PaperObjective>(problem);
+    }
+    state->start = at_start;
+    state->limit = std::max(0L, budget.max_evaluations);
+
+    // Both seeds are drawn whatever happens next, so the caller's stream advances the same way.
+    const auto pop_seed = static_cast<unsigned>(rng() >> 32);
+    const auto algo_seed = static_cast<unsigned>(rng() >> 32);
+
+    const long pop = std::min(o_.population > 0 ? o_.population : default_population(algo_, d),
+                              state->limit);
+    if (d == 0 || pop < minimum_population(algo_)) {
+      result.params = problem.layout().centre();
+      if (d > 0 && state->limit > 0) {
+        result.objective = state->ls ? state->ls->sum_of_squares(result.params.data())
+                                     : state->paper->mean_distance(result.params.data());
+      }
+      result.message = d == 0 ? "no free parameters"
+                              : "budget below the minimum population of " +
+                                    std::to_string(minimum_population(algo_)) + ": bounds' centre";
+      finalise_result(problem, result, at_start, clock.seconds());
+      return result;
+    }
+    const long max_gens = state->limit / pop - 1;
+    const long gens = o_.generations > 0 ? std::min(o_.generations, max_gens) : max_gens;
+    const auto ugens = static_cast<unsigned>(gens);
+
+    RegistrationUdp udp;
+    udp.state = state;
+    udp.lower = problem.layout().lower();
+    udp.upper = problem.layout().upper();
+    // pagmo refuses equal bounds; a parameter with lower == upper is held by a hair's width.
+    for (int k = 0; k < d; ++k)
+      if (!(udp.upper[k] > udp.lower[k])) udp.upper[k] = std::nextafter(udp.lower[k], 1e300);
+
+    pagmo::algorithm algo = make_algorithm(ugens, algo_seed, d);
+    pagmo::population population(pagmo::problem(udp), static_cast<pagmo::population::size_type>(pop),
+                                 pop_seed);
+    try {
+      population = algo.evolve(population);
+    } catch (...) {
+      if (const auto* c = algo.extract<pagmo::cmaes>()) pagmo_detail::release_cmaes_state(*c);
+      throw;
+    }
+    if (const auto* c = algo.extract<pagmo::cmaes>()) pagmo_detail::release_cmaes_state(*c);
+
+    result.params = state->best_x;
+    problem.layout().clamp(result.params);
+    result.objective = state->best;
+    const long used = problem.evaluations() - at_start;
+    // Stopped before the budget (DE's and CMA-ES's own tolerances) or with generations set.
+    result.converged = gens < max_gens || used < pop * (max_gens + 1);
+    result.message = std::string(algo_name(algo_)) + ": population " + std::to_string(pop) +
+                     ", generations " + std::to_string(gens) + ", objective " + o_.objective +
+                     (state->refused > 0 ? ", " + std::to_string(state->refused) + " calls refused"
+                                         : "");
+    finalise_result(problem, result, at_start, clock.seconds());
+    state->trace.finish(result.evaluations, result.objective, result.params);
+    result.trace = state->trace.take();
+    return result;
+  }
+
+  // What these searchers reach on a noise-free, well-posed 4-parameter problem in 10,000
+  // evaluations, with a margin. Measured on the conformance problem and the noise-free crossing,
+  // seeds 1–20, worst case over seeds and parameters:
+  //   pagmo-cmaes  1e-5 m,  7e-9°  (stops on ftol/xtol after ~1,270 evaluations)
+  //   pagmo-de     2e-5 m,  7e-9°
+  //   pagmo-pso    1e-11 m, 3e-14°
+  //   pagmo-sga    0.32 m,  8e-4°  (real-coded; polynomial mutation is its only fine-scale move)
+  // The range gain and the clock offset get the range figure turned into a gain at 100 km and a
+  // time at 100 m/s.
+  std::vector<double> stated_resolution(const Problem& problem) const override {
+    double range = 1e-3, angle = 1e-6;
+    switch (algo_) {
+      case Algo::kCmaes: range = 1e-3; angle = 1e-6; break;
+      case Algo::kDe: range = 1e-3; angle = 1e-6; break;
+      case Algo::kPso: range = 1e-4; angle = 1e-7; break;
+      case Algo::kSga: range = 2.0; angle = 5e-3; break;
+    }
+    std::vector<double> res;
+    for (const auto& p : problem.layout().parameters()) {
+      switch (p.component) {
+        case BiasComponent::kRange: res.push_back(range); break;
+        case BiasComponent::kAzimuth:
+        case BiasComponent::kElevation: res.push_back(angle); break;
+        case BiasComponent::kRangeGain: res.push_back(range / 1e5); break;
+        case BiasComponent::kTime: res.push_back(range / 100.0); break;
+      }
+    }
+    return res;
+  }
+
+ private:
+  pagmo::algorithm make_algorithm(unsigned gens, unsigned seed, int d) const {
+    switch (algo_) {
+      case Algo::kSga:
+        return pagmo::algorithm(pagmo::sga(gens, o_.cr, o_.eta_c,
+                                           o_.m > 0.0 ? o_.m : 1.0 / std::max(1, d), o_.param_m,
+                                           static_cast<unsigned>(o_.param_s), o_.crossover,
+                                           o_.mutation, o_.selection, seed));
+      case Algo::kDe:
+        return pagmo::algorithm(pagmo::de(gens, o_.F, o_.CR, static_cast<unsigned>(o_.variant),
+                                          o_.ftol, o_.xtol, seed));
+      case Algo::kCmaes:
+        // force_bounds: the fitness is never called outside the layout's bounds.
+        return pagmo::algorithm(pagmo::cmaes(gens, -1, -1, -1, -1, o_.sigma0, o_.ftol, o_.xtol,
+                                             false, true, seed));
+      case Algo::kPso:
+        return pagmo::algorithm(pagmo::pso(gens, o_.omega, o_.eta1, o_.eta2, o_.max_vel,
+                                           static_cast<unsigned>(o_.pso_variant),
+                                           static_cast<unsigned>(o_.neighb_type),
+                                           static_cast<unsigned>(o_.neighb_param), false, seed));
+    }
+    return pagmo::algorithm{};
+  }
+
+  Algo algo_;
+  PagmoOptions o_;
+};
+
+PagmoOptions read_common(OptionReader& r, const std::string& method) {
+  PagmoOptions o;
+  o.objective = r.text("objective", o.objective);
+  if (o.objective != "paper" && o.objective != "ls")
+    throw InputError("", 0, method + ".objective", "must be \"paper\" or \"ls\"");
+  o.population = r.integer("population", o.population);
+  OptionReader::require_range(method, "population", static_cast<double>(o.population), 0, 1e6);
+  o.generations = r.integer("generations", o.generations);
+  OptionReader::require_range(method, "generations", static_cast<double>(o.generations), 0, 1e8);
+  return o;
+}
+
+void check_text(const std::string& method, const std::string& key, const std::string& v,
+                const std::vector<std::string>& allowed) {
+  if (std::find(allowed.begin(), allowed.end(), v) != allowed.end()) return;
+  std::string list;
+  for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+  throw InputError("", 0, method + "." + key, "'" + v + "' is not one of " + list);
+}
+
+std::unique_ptr<Method> make_sga(const nlohmann::json& j) {
+  const std::string n = "pagmo-sga";
+  OptionReader r(n, j);
+  PagmoOptions o = read_common(r, n);
+  o.cr = r.number("cr", o.cr);
+  OptionReader::require_range(n, "cr", o.cr, 0, 1);
+  o.eta_c = r.number("eta_c", o.eta_c);
+  OptionReader::require_range(n, "eta_c", o.eta_c, 1, 100);
+  o.m = r.number("m", o.m);
+  OptionReader::require_range(n, "m", o.m, 0, 1);
+  o.param_m = r.number("param_m", o.param_m);
+  o.param_s = r.integer("param_s", o.param_s);
+  OptionReader::require_range(n, "param_s", static_cast<double>(o.param_s), 1, 1e6);
+  o.crossover = r.text("crossover", o.crossover);
+  check_text(n, "crossover", o.crossover, {"exponential", "binomial", "single", "sbx"});
+  o.mutation = r.text("mutation", o.mutation);
+  check_text(n, "mutation", o.mutation, {"polynomial", "gaussian", "uniform"});
+  if (o.mutation == "polynomial") {
+    OptionReader::require_range(n, "param_m", o.param_m, 1, 100);
+  } else {
+    OptionReader::require_range(n, "param_m", o.param_m, 0, 1);
+  }
+  o.selection = r.text("selection", o.selection);
+  check_text(n, "selection", o.selection, {"tournament", "truncated"});
+  r.finish();
+  return std::make_unique<PagmoMethod>(Algo::kSga, o);
+}
+
+std::unique_ptr<Method> make_de(const nlohmann::json& j) {
+  const std::string n = "pagmo-de";
+  OptionReader r(n, j);
+  PagmoOptions o = read_common(r, n);
+  o.F = r.number("F", o.F);
+  OptionReader::require_range(n, "F", o.F, 0, 1);
+  o.CR = r.number("CR", o.CR);
+  OptionReader::require_range(n, "CR", o.CR, 0, 1);
+  o.variant = r.integer("variant", o.variant);
+  OptionReader::require_range(n, "variant", static_cast<double>(o.variant), 1, 10);
+  o.ftol = r.number("ftol", o.ftol);
+  OptionReader::require_range(n, "ftol", o.ftol, 0, 1e300);
+  o.xtol = r.number("xtol", o.xtol);
+  OptionReader::require_range(n, "xtol", o.xtol, 0, 1e300);
+  r.finish();
+  return std::make_unique<PagmoMethod>(Algo::kDe, o);
+}
+
+std::unique_ptr<Method> make_cmaes(const nlohmann::json& j) {
+  const std::string n = "pagmo-cmaes";
+  OptionReader r(n, j);
+  PagmoOptions o = read_common(r, n);
+  o.sigma0 = r.number("sigma0", o.sigma0);
+  OptionReader::require_range(n, "sigma0", o.sigma0, 1e-12, 1);
+  o.ftol = r.number("ftol", o.ftol);
+  OptionReader::require_range(n, "ftol", o.ftol, 0, 1e300);
+  o.xtol = r.number("xtol", o.xtol);
+  OptionReader::require_range(n, "xtol", o.xtol, 0, 1e300);
+  r.finish();
+  return std::make_unique<PagmoMethod>(Algo::kCmaes, o);
+}
+
+std::unique_ptr<Method> make_pso(const nlohmann::json& j) {
+  const std::string n = "pagmo-pso";
+  OptionReader r(n, j);
+  PagmoOptions o = read_common(r, n);
+  o.omega = r.number("omega", o.omega);
+  OptionReader::require_range(n, "omega", o.omega, 0, 1);
+  o.eta1 = r.number("eta1", o.eta1);
+  OptionReader::require_range(n, "eta1", o.eta1, 0, 4);
+  o.eta2 = r.number("eta2", o.eta2);
+  OptionReader::require_range(n, "eta2", o.eta2, 0, 4);
+  o.max_vel = r.number("max_vel", o.max_vel);
+  OptionReader::require_range(n, "max_vel", o.max_vel, 1e-12, 1);
+  o.pso_variant = r.integer("variant", o.pso_variant);
+  OptionReader::require_range(n, "variant", static_cast<double>(o.pso_variant), 1, 6);
+  o.neighb_type = r.integer("neighb_type", o.neighb_type);
+  OptionReader::require_range(n, "neighb_type", static_cast<double>(o.neighb_type), 1, 4);
+  o.neighb_param = r.integer("neighb_param", o.neighb_param);
+  OptionReader::require_range(n, "neighb_param", static_cast<double>(o.neighb_param), 1, 1e6);
+  r.finish();
+  return std::make_unique<PagmoMethod>(Algo::kPso, o);
+}
+
+const std::string kCommonHelp =
+    "objective (paper): \"paper\" minimises the paper's mean distance D̄ (as paper-ga), \"ls\" the "
+    "pairwise least-squares sum\n"
+    "population (0): 0 picks the default below\n"
+    "generations (0): 0 uses the whole budget, floor(budget / population) - 1 (the initial "
+    "population counts)\n";
+
+}  // namespace
+
+REGBENCH_REGISTER_METHOD(MethodInfo{
+    "pagmo-sga",
+    "pagmo2's simple genetic algorithm (real-coded, tournament selection, elitist reinsertion) on "
+    "the paper-ga objective, bounds and budget",
+    kCommonHelp +
+        "  default population 50 (the paper's)\n"
+        "cr (0.9): crossover probability\n"
+        "eta_c (1): SBX distribution index\n"
+        "m (0): mutation probability per gene; 0 means 1 / parameters (pagmo's own default 0.02 "
+        "leaves it 10-40x coarser on these problems)\n"
+        "param_m (20): polynomial distribution index [1, 100] (Deb's 20; pagmo's default 1 is far "
+        "coarser), or gaussian width / inactive [0, 1]\n"
+        "param_s (2): tournament size, or the number kept by truncated selection\n"
+        "crossover (exponential): exponential | binomial | single | sbx\n"
+        "mutation (polynomial): polynomial | gaussian | uniform\n"
+        "selection (tournament): tournament | truncated",
+    make_sga});
+
+REGBENCH_REGISTER_METHOD(MethodInfo{
+    "pagmo-de",
+    "pagmo2's differential evolution (Storn & Price 1997) on the paper-ga objective, bounds and "
+    "budget",
+    kCommonHelp +
+        "  default population 10 x parameters, in [20, 60]\n"
+        "F (0.8): differential weight\n"
+        "CR (0.9): crossover probability\n"
+        "variant (2): 1 best/1/exp, 2 rand/1/exp, ... 10 rand/2/bin (pagmo's numbering)\n"
+        "ftol (1e-6): stop when the population's objective spread falls below this\n"
+        "xtol (1e-6): stop when the population's parameter spread falls below this",
+    make_de});
+
+REGBENCH_REGISTER_METHOD(MethodInfo{
+    "pagmo-cmaes",
+    "pagmo2's covariance matrix adaptation evolution strategy (Hansen) with bounds enforced, on the "
+    "paper-ga objective, bounds and budget",
+    kCommonHelp +
+        "  default population max(8, 4 + floor(3 ln parameters))\n"
+        "sigma0 (0.5): initial step size, as a fraction of the bounds' width\n"
+        "ftol (1e-6): stop when the objective changes less than this\n"
+        "xtol (1e-6): stop when the step falls below this",
+    make_cmaes});
+
+REGBENCH_REGISTER_METHOD(MethodInfo{
+    "pagmo-pso",
+    "pagmo2's particle swarm optimisation (canonical constriction variant, lbest ring) on the "
+    "paper-ga objective, bounds and budget",
+    kCommonHelp +
+        "  default population 20\n"
+        "omega (0.7298): inertia weight or constriction factor\n"
+        "eta1 (2.05): pull towards a particle's own best\n"
+        "eta2 (2.05): pull towards the neighbourhood's best\n"
+        "max_vel (0.5): maximum velocity as a fraction of the bounds' width\n"
+        "variant (5): pagmo's variant 1 ... 6\n"
+        "neighb_type (2): 1 gbest, 2 lbest, 3 von Neumann, 4 adaptive random\n"
+        "neighb_param (4): neighbourhood size (lbest, adaptive random)",
+    make_pso});
+
+}  // namespace regbench
