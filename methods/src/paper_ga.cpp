@@ -6,14 +6,18 @@
 //   2. rank by fitness (ties: lower population index first), eliminate by Eq. 16;
 //   3. refill the eliminated places (Options::replacement), crossing with crossover_probability;
 //   4. mutate each individual with mutation_probability (n genes, each to a different digit).
-// The best `elitism` individuals are exempt from 2–4. Evaluations may run on several threads; all
-// random draws happen on the calling thread, and results are consumed in population order, so a
-// run depends on the seed only.
+// The best `elitism` individuals are exempt from 2–4. An individual whose genes did not change
+// keeps its fitness (no new evaluation). Evaluations may run on several threads; all random draws
+// happen on the calling thread, and results are consumed in population order, so a run depends on
+// the seed only. Result::objective is the answer's D̄ in metres (the GA maximises 1/D̄); the trace
+// holds the best D̄ so far.
 //
 // paper-ga+polish: the same GA, then a Ceres trust-region (Levenberg–Marquardt) polish of the
 // least-squares pairwise objective (PairwiseResiduals) from the GA's answer, within the layout's
 // bounds. The polish has a reserve of the budget; the GA runs on the rest and whatever it leaves
-// unused goes to the polish too.
+// unused goes to the polish too; one evaluation is kept to report the polished answer's D̄, which
+// is the trace's last point (on noisy data it can lie above the GA's best D̄: the polish
+// minimises squared distances, not mean distances).
 #include "regbench/methods/paper_ga.hpp"
 
 #include <ceres/ceres.h>
@@ -714,8 +718,7 @@ class PaperGa final : public Method {
       so.callbacks.push_back(&callback);
       ceres::Solver::Summary summary;
       if (problem.evaluations() < limit) ceres::Solve(so, &cp, &summary);
-      const bool usable = summary.IsSolutionUsable() && summary.num_successful_steps >= 0 &&
-                          summary.termination_type != ceres::FAILURE;
+      const bool usable = summary.IsSolutionUsable();
       problem.layout().clamp(x);
       if (usable) {
         result.params = x;
@@ -776,9 +779,12 @@ std::string options_help(bool polish) {
       "literal reading)\n"
       "answer (final): 'final' = best individual of the final population (the paper); "
       "'best_ever' = best individual evaluated (the same when elitism >= 1)\n"
-      "digits_range (5), digits_azimuth (3), digits_elevation (3), digits_range_gain (4), "
-      "digits_time (4): decimal digits per component (1-15); bounds from the problem, "
-      "asymmetric bounds about their centre\n"
+      "digits_range (5): decimal digits of a range offset (1-15; on +-500 m: 0.01 m)\n"
+      "digits_azimuth (3): decimal digits of an azimuth offset (on +-2 deg: 0.004 deg)\n"
+      "digits_elevation (3): decimal digits of an elevation offset (on +-2 deg: 0.004 deg)\n"
+      "digits_range_gain (4): decimal digits of a range gain (on +-1e-3: 2e-7)\n"
+      "digits_time (4): decimal digits of a clock offset (on +-2 s: 0.4 ms); every component "
+      "spans its bounds from the problem, asymmetric bounds about their centre\n"
       "resolution_factor (4): stated resolution = factor x encoding quantum";
   if (polish) {
     s +=
