@@ -1,0 +1,210 @@
+// Every registered method's solve, and the end-to-end cost of one Monte Carlo trial (issue 6).
+// Benchmarks are registered at run time from MethodRegistry::instance().names(), so a new method is
+// benchmarked the moment it is compiled in.
+//
+//   Solve/<method>/<problem>      one solve, budget 2,000 evaluations, 1 thread, seed 1, on one
+//                                 simulated trial of the `crossing` and `network-3d` presets
+//                                 (scenarios::simulate, trial seed 1). Counters: evaluations,
+//                                 range_err_m / angle_err_deg (RMS over the free parameters of
+//                                 that component, estimate − truth), M (aligned epochs).
+//   CeresOnTwoRadars3D/<method>   each registered ceres-* method, default budget, on two radars ×
+//                                 2,000 epochs in 3-D (bench_problems.hpp: two_radars_3d). Target
+//                                 for ceres-ml: ≤ 20 ms.
+//   GaVsPagmoSga/<method>/<evals> paper-ga against pagmo-sga at equal evaluation budgets on the
+//                                 crossing trial; the error counters are means over solver seeds
+//                                 1–10 (computed before the timed loop, which uses seed 1).
+//   MonteCarloTrial/<preset>      one trial end to end: simulate, align (Problem), solve with every
+//                                 registered method (budget 2,000 each). Counter: methods.
+//
+//   build-perf/bin/bench_methods --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "regbench/core/regbench.hpp"
+#include "regbench/scenarios/scenario.hpp"
+#include "regbench/scenarios/simulate.hpp"
+#include "support/bench_problems.hpp"
+
+namespace regbench::bench {
+namespace {
+
+constexpr long kBudget = 2000;
+
+struct Case {
+  std::string name;
+  std::unique_ptr<Problem> problem;
+  std::vector<double> truth;  // layout order
+};
+
+Case make_case(const std::string& name, Dataset data, const Biases& truth) {
+  Case c;
+  c.name = name;
+  c.problem = std::make_unique<Problem>(std::move(data));
+  c.truth = c.problem->layout().to_params(truth);
+  return c;
+}
+
+const Case& preset_case(const std::string& preset) {
+  static std::map<std::string, Case> cases;
+  auto it = cases.find(preset);
+  if (it == cases.end()) {
+    const scenarios::Simulation sim = scenarios::simulate(scenarios::load_preset(preset), 1);
+    it = cases.emplace(preset, make_case(preset, sim.dataset, sim.biases)).first;
+  }
+  return it->second;
+}
+
+const Case& two_radars_case() {
+  static const Case c = [] {
+    Synthetic s = two_radars_3d(2000);
+    return make_case("two-radars-3d", std::move(s.data), s.truth);
+  }();
+  return c;
+}
+
+struct Errors {
+  double range_m = 0.0, angle_deg = 0.0;
+};
+
+// RMS over the free range parameters and over the free angle parameters of estimate − truth.
+Errors errors_of(const Problem& p, const std::vector<double>& est, const std::vector<double>& truth) {
+  double sr = 0, sa = 0;
+  int nr = 0, na = 0;
+  for (int k = 0; k < p.num_parameters(); ++k) {
+    const double e = est[static_cast<std::size_t>(k)] - truth[static_cast<std::size_t>(k)];
+    switch (p.layout().parameter(k).component) {
+      case BiasComponent::kRange: sr += e * e; ++nr; break;
+      case BiasComponent::kAzimuth:
+      case BiasComponent::kElevation: sa += e * e; ++na; break;
+      default: break;
+    }
+  }
+  return {nr ? std::sqrt(sr / nr) : 0.0, na ? std::sqrt(sa / na) : 0.0};
+}
+
+void solve_once(benchmark::State& state, const std::string& method, const Case& c, long budget) {
+  auto m = MethodRegistry::instance().create(method);
+  Result r;
+  for (auto _ : state) {
+    Rng rng(1);
+    c.problem->reset_evaluations();
+    r = m->solve(*c.problem, Budget{budget, 1}, rng);
+    benchmark::DoNotOptimize(r.params.data());
+  }
+  const Errors e = errors_of(*c.problem, r.params, c.truth);
+  state.counters["evaluations"] = static_cast<double>(r.evaluations);
+  state.counters["range_err_m"] = e.range_m;
+  state.counters["angle_err_deg"] = e.angle_deg;
+  state.counters["M"] = c.problem->num_epochs();
+}
+
+void ga_vs_sga(benchmark::State& state, const std::string& method, long budget) {
+  const Case& c = preset_case("crossing");
+  auto m = MethodRegistry::instance().create(method);
+  Errors mean;
+  double objective = 0.0;
+  constexpr int kSeeds = 10;
+  for (int seed = 1; seed <= kSeeds; ++seed) {
+    Rng rng(static_cast<unsigned long>(seed));
+    c.problem->reset_evaluations();
+    const Result r = m->solve(*c.problem, Budget{budget, 1}, rng);
+    const Errors e = errors_of(*c.problem, r.params, c.truth);
+    mean.range_m += e.range_m / kSeeds;
+    mean.angle_deg += e.angle_deg / kSeeds;
+    objective += PaperObjective(*c.problem).mean_distance(r.params) / kSeeds;
+  }
+  long evaluations = 0;
+  for (auto _ : state) {
+    Rng rng(1);
+    c.problem->reset_evaluations();
+    const Result r = m->solve(*c.problem, Budget{budget, 1}, rng);
+    evaluations = r.evaluations;
+    benchmark::DoNotOptimize(r.params.data());
+  }
+  state.counters["evaluations"] = static_cast<double>(evaluations);
+  state.counters["range_err_m"] = mean.range_m;
+  state.counters["angle_err_deg"] = mean.angle_deg;
+  state.counters["mean_distance_m"] = objective;
+}
+
+// One trial end to end: simulate → Problem (validation, placement, time alignment) → every method.
+void monte_carlo_trial(benchmark::State& state, const std::string& preset) {
+  const scenarios::ScenarioSpec spec = scenarios::load_preset(preset);
+  const std::vector<std::string> names = MethodRegistry::instance().names();
+  std::vector<std::unique_ptr<Method>> methods;
+  for (const auto& n : names) methods.push_back(MethodRegistry::instance().create(n));
+  std::uint64_t trial = 0;
+  int epochs = 0;
+  for (auto _ : state) {
+    const std::uint64_t t = trial++ % 8;  // eight trials in turn, so that repetitions agree
+    const scenarios::Simulation sim = scenarios::simulate(spec, scenarios::derive_seed(1, 0, t));
+    const Problem problem(sim.dataset);
+    epochs = problem.num_epochs();
+    for (auto& m : methods) {
+      Rng rng(scenarios::derive_seed(2, 0, t));
+      problem.reset_evaluations();
+      const Result r = m->solve(problem, Budget{kBudget, 1}, rng);
+      benchmark::DoNotOptimize(r.params.data());
+    }
+  }
+  state.counters["methods"] = static_cast<double>(methods.size());
+  state.counters["M"] = epochs;
+}
+
+void register_all() {
+  const std::vector<std::string> names = MethodRegistry::instance().names();
+  for (const char* preset : {"crossing", "network-3d"}) {
+    for (const auto& n : names) {
+      benchmark::RegisterBenchmark(("Solve/" + n + "/" + preset).c_str(),
+                                   [n, p = std::string(preset)](benchmark::State& s) {
+                                     solve_once(s, n, preset_case(p), kBudget);
+                                   })
+          ->Unit(benchmark::kMillisecond)
+          ->MinTime(0.05);
+    }
+  }
+  for (const auto& n : names) {
+    if (n.rfind("ceres", 0) != 0) continue;
+    benchmark::RegisterBenchmark(("CeresOnTwoRadars3D/" + n).c_str(),
+                                 [n](benchmark::State& s) {
+                                   solve_once(s, n, two_radars_case(), Budget{}.max_evaluations);
+                                 })
+        ->Unit(benchmark::kMillisecond)
+        ->MinTime(0.1);
+  }
+  for (const char* m : {"paper-ga", "pagmo-sga"}) {
+    if (!MethodRegistry::instance().find(m)) continue;
+    for (long budget : {2000L, 10000L}) {
+      benchmark::RegisterBenchmark(
+          ("GaVsPagmoSga/" + std::string(m) + "/evals:" + std::to_string(budget)).c_str(),
+          [n = std::string(m), budget](benchmark::State& s) { ga_vs_sga(s, n, budget); })
+          ->Unit(benchmark::kMillisecond)
+          ->MinTime(0.1);
+    }
+  }
+  for (const char* preset : {"crossing", "network-3d"}) {
+    benchmark::RegisterBenchmark(("MonteCarloTrial/" + std::string(preset)).c_str(),
+                                 [p = std::string(preset)](benchmark::State& s) {
+                                   monte_carlo_trial(s, p);
+                                 })
+        ->Unit(benchmark::kMillisecond)
+        ->MinTime(0.2);
+  }
+}
+
+}  // namespace
+}  // namespace regbench::bench
+
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  regbench::bench::register_all();
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
