@@ -32,7 +32,7 @@ const Problem& bench_problem() {
     const Vec3 sites[2] = {Vec3(0, 0, 0), Vec3(80e3, 10e3, 200)};
     for (int i = 0; i < 2; ++i) {
       Sensor s;
-      s.id = i == 0 ? "A" : "B";
+      s.id = std::string(1, static_cast<char>('A' + i));
       s.site.enu = sites[i];
       s.free = {true, true, true, false, false};
       s.sigma = {50.0, 0.05, 0.05};
