@@ -461,6 +461,38 @@ TEST(PaperGaMethod, PolishReachesTheFloorOfAnIllConditionedValley) {
   EXPECT_LE(p.evaluations, 10000);
 }
 
+// Range gain and clock offset free too, with asymmetric range bounds: the encoding quantum covers
+// components the paper does not have (gain via the mean range, clock via the mean target speed).
+TEST(PaperGaMethod, RecoversGainAndClockOffsetWithAsymmetricBounds) {
+  Scene scene;
+  scene.sites = {Vec3(0, 0, 0), Vec3(100e3, 0, 0)};
+  SensorBias b = bias(-200.0, -0.3);
+  b[BiasComponent::kRangeGain] = 2e-4;
+  scene.biases = {bias(0, 0), b};
+  scene.reference_first = true;
+  scene.free = {true, true, false, true, false};
+  scene.start = Vec3(50e3, -100e3, 0);
+  scene.velocity = Vec3(0, 200, 0);
+  scene.scan_s = 10.0;
+  scene.scans = 100;
+  Dataset d = make_dataset(scene);
+  d.sensors[1].free[static_cast<int>(BiasComponent::kTime)] = true;
+  d.sensors[1].bounds[0] = {-300.0, 600.0};
+  for (Plot& p : d.plots) {
+    if (p.sensor == 1) p.time_s += 0.7;  // B's clock runs 0.7 s ahead
+  }
+  const Problem problem(std::move(d));
+  ASSERT_EQ(problem.num_parameters(), 4);
+  const std::vector<double> truth = {-200.0, -0.3, 2e-4, 0.7};
+  auto method = MethodRegistry::instance().create("paper-ga");
+  Rng rng(0);
+  const Result r = method->solve(problem, Budget{}, rng);
+  expect_within_resolution(problem, *method, r, truth);
+  const auto q = paper_ga::encoding_quantum(problem, Encoding::from_layout(problem.layout(), {}));
+  EXPECT_NEAR(q[0], 0.004 * kRadPerDeg * 100e3, 0.004 * kRadPerDeg * 60e3) << "azimuth step in metres";
+  EXPECT_GT(q[2], 2e-3 / 9999);  // the gain's own step is finer than the coupled quantum
+}
+
 TEST(PaperGaMethod, DeterministicWhateverTheThreads) {
   const std::vector<SensorBias> b = {bias(100, 0.3, 0.1), bias(-250, -0.7, -0.2)};
   const Problem problem(make_dataset(3, 100, b, {Vec3(0, 0, 0), Vec3(60e3, 30e3, 0)}, false,
