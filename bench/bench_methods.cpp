@@ -13,6 +13,9 @@
 //   GaVsPagmoSga/<method>/<evals> paper-ga against pagmo-sga at equal evaluation budgets on the
 //                                 crossing trial; the error counters are means over solver seeds
 //                                 1–10 (computed before the timed loop, which uses seed 1).
+//   Scaling/<method>/N:n/M:m      one solve (budget 1,000, seed 1) on the synthetic 3-D problem of
+//                                 bench_objectives (scaled()) at N = 2 with M = 500, 2,000, 8,000
+//                                 and at M = 2,000 with N = 4: time against M and N per method.
 //   MonteCarloTrial/<preset>      one trial end to end: simulate, align (Problem), solve with every
 //                                 registered method (budget 2,000 each). Counter: methods.
 //
@@ -103,6 +106,16 @@ void solve_once(benchmark::State& state, const std::string& method, const Case& 
   state.counters["M"] = c.problem->num_epochs();
 }
 
+const Case& scaled_case(int n, long m) {
+  static std::map<std::pair<int, long>, Case> cases;
+  auto it = cases.find({n, m});
+  if (it == cases.end()) {
+    Synthetic s = scaled(n, 3, m);
+    it = cases.emplace(std::make_pair(n, m), make_case("scaled", std::move(s.data), s.truth)).first;
+  }
+  return it->second;
+}
+
 void ga_vs_sga(benchmark::State& state, const std::string& method, long budget) {
   const Case& c = preset_case("crossing");
   auto m = MethodRegistry::instance().create(method);
@@ -185,6 +198,18 @@ void register_all() {
           [n = std::string(m), budget](benchmark::State& s) { ga_vs_sga(s, n, budget); })
           ->Unit(benchmark::kMillisecond)
           ->MinTime(0.1);
+    }
+  }
+  // N = 8 (24 parameters) is left out: ceres-ls's covariance (Ceres's dense SVD, BDCSVD above 16
+  // parameters) crashes there in this build — see results/perf/README.md.
+  const std::pair<int, long> sizes[] = {{2, 500}, {2, 2000}, {2, 8000}, {4, 2000}};
+  for (const auto& n : names) {
+    for (const auto& [ns, ms] : sizes) {
+      benchmark::RegisterBenchmark(
+          ("Scaling/" + n + "/N:" + std::to_string(ns) + "/M:" + std::to_string(ms)).c_str(),
+          [n, ns = ns, ms = ms](benchmark::State& s) { solve_once(s, n, scaled_case(ns, ms), 1000); })
+          ->Unit(benchmark::kMillisecond)
+          ->MinTime(0.02);
     }
   }
   for (const char* preset : {"crossing", "network-3d"}) {
