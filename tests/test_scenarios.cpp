@@ -736,13 +736,14 @@ TEST(Presets, PaperTable1BeforeFiguresReproduceThePaper) {
     EXPECT_EQ(ss.sensor.bound(BiasComponent::kRange).lower, -500.0);
     EXPECT_EQ(ss.sensor.bound(BiasComponent::kAzimuth).upper, 2.0);
   }
-  std::vector<double> range_core, az_core, range_own, az_own;
+  std::vector<double> range_core, az_core, az_mean_core, range_own, az_own;
   for (int trial = 0; trial < 20; ++trial) {
     const Simulation sim = simulate(s, derive_seed(2021, 0, trial));
     const Problem p(sim.dataset, s.alignment);
     const PairFigures f = pair_figures(p, Biases(2));
     range_core.push_back(f.range_mean_m);
     az_core.push_back(f.azimuth_rms_deg);
+    az_mean_core.push_back(f.azimuth_mean_deg);
 
     // Independent cross-check without the core's alignment: at every plot time of either radar,
     // both radars' measurements of the true target (biased, plus this plot's noise for the owner,
@@ -774,11 +775,13 @@ TEST(Presets, PaperTable1BeforeFiguresReproduceThePaper) {
   }
   const double r_core = median(range_core), a_core = median(az_core);
   const double r_own = median(range_own), a_own = median(az_own);
-  std::printf("paper-table1 before registration (median of 20 trials): core pair_figures %.2f m, %.4f deg;"
-              " own cross-check %.2f m, %.4f deg; paper -715.12 m, 0.8159 deg\n",
-              r_core, a_core, r_own, a_own);
+  std::printf("paper-table1 before registration (median of 20 trials): core pair_figures %.2f m, RMS %.4f deg"
+              " (signed mean %.4f deg); own cross-check %.2f m, %.4f deg; paper -715.12 m, 0.8159 deg\n",
+              r_core, a_core, median(az_mean_core), r_own, a_own);
   EXPECT_NEAR(r_core, -715.12, 0.02 * 715.12);
   EXPECT_NEAR(a_core, 0.8159, 0.02 * 0.8159);
+  // Read as a signed mean (like the range figure) the azimuth figure matches within 2 % too.
+  EXPECT_NEAR(median(az_mean_core), 0.8159, 0.02 * 0.8159);
   EXPECT_NEAR(r_own, -715.12, 0.02 * 715.12);
   EXPECT_NEAR(a_own, 0.8159, 0.02 * 0.8159);
 }
