@@ -1,0 +1,215 @@
+// The linearised registration model (see regbench/methods/linearised.hpp): point Jacobians by
+// automatic differentiation of the core's measurement model, per-epoch contrast systems, normal
+// equations, a rank-revealing minimum-norm solve and consecutive-epoch windows.
+#include "regbench/methods/linearised.hpp"
+
+#include <ceres/jet.h>
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "regbench/core/measurement_model.hpp"
+#include "regbench/core/objectives.hpp"
+#include "regbench/core/observability.hpp"
+
+namespace regbench::linearised {
+
+namespace {
+constexpr int kJetSize = kNumBiasComponents + 3;  // five bias components and (r, θ, φ)
+using Jet = ceres::Jet<double, kJetSize>;
+}  // namespace
+
+PointJacobian linearise_point(const Problem& problem, int sensor, int epoch, const SensorBias& b) {
+  Jet bias[kNumBiasComponents];
+  for (int c = 0; c < kNumBiasComponents; ++c) bias[c] = Jet(b.value[c], c);
+  Jet z[3];
+  measurement_at(problem, sensor, epoch, bias[4], z);
+  for (int c = 0; c < 3; ++c) z[c] += Jet(0.0, kNumBiasComponents + c);
+  const Vec3T<Jet> p = corrected_point_direct(problem.placements()[sensor], problem.dimension(),
+                                              z[0], z[1], z[2], bias);
+  PointJacobian out;
+  for (int r = 0; r < 3; ++r) {
+    out.point[r] = p[r].a;
+    for (int c = 0; c < kNumBiasComponents; ++c) out.d_bias(r, c) = p[r].v[c];
+    for (int c = 0; c < 3; ++c) out.d_measurement(r, c) = p[r].v[kNumBiasComponents + c];
+  }
+  return out;
+}
+
+EpochSystem epoch_system(const Problem& problem, int epoch, const Biases& b, Contrasts contrasts,
+                         bool with_covariance) {
+  const AlignedData& a = problem.aligned();
+  const BiasLayout& layout = problem.layout();
+  const int dim = problem.dimension() == 2 ? 2 : 3;
+  const int n = layout.size();
+  std::vector<int> present;
+  for (int i = 0; i < problem.num_sensors(); ++i)
+    if (a.sensors[i].present[epoch] != 0.0) present.push_back(i);
+
+  // Per present sensor: point, the parameter Jacobian (dim × n) and the point covariance.
+  const int np = static_cast<int>(present.size());
+  std::vector<Vec3> point(np);
+  std::vector<Eigen::MatrixXd> jac(np, Eigen::MatrixXd::Zero(dim, n));
+  std::vector<Eigen::MatrixXd> cov(np);
+  for (int s = 0; s < np; ++s) {
+    const int i = present[s];
+    const PointJacobian pj = linearise_point(problem, i, epoch, b[i]);
+    point[s] = pj.point;
+    for (BiasComponent c : kAllBiasComponents) {
+      const int col = layout.index_of(i, c);
+      if (col < 0) continue;
+      jac[s].col(col) = pj.d_bias.col(static_cast<int>(c)).head(dim);
+    }
+    if (with_covariance) {
+      const Sensor& sensor = problem.sensors()[i];
+      Eigen::Vector3d var(sensor.sigma.range_m * sensor.sigma.range_m,
+                          sensor.sigma.azimuth_deg * sensor.sigma.azimuth_deg,
+                          problem.dimension() == 3
+                              ? sensor.sigma.elevation_deg * sensor.sigma.elevation_deg
+                              : 0.0);
+      const Eigen::Matrix3d D = pj.d_measurement;
+      const Eigen::Matrix3d C = D * var.asDiagonal() * D.transpose();
+      cov[s] = C.topLeftCorner(dim, dim);
+    }
+  }
+
+  EpochSystem out;
+  out.epoch = epoch;
+  out.weight = a.info_weight[epoch];
+  std::vector<std::pair<int, int>> local;  // indices into present
+  if (contrasts == Contrasts::kAllPairs) {
+    for (int s = 0; s < np; ++s)
+      for (int t = s + 1; t < np; ++t) local.emplace_back(s, t);
+  } else {
+    for (int t = 1; t < np; ++t) local.emplace_back(0, t);
+  }
+  const int m = static_cast<int>(local.size()) * dim;
+  out.d.resize(m);
+  out.G.resize(m, n);
+  for (std::size_t c = 0; c < local.size(); ++c) {
+    const auto [s, t] = local[c];
+    out.pairs.emplace_back(present[s], present[t]);
+    const int row = static_cast<int>(c) * dim;
+    out.d.segment(row, dim) = (point[s] - point[t]).head(dim);
+    out.G.middleRows(row, dim) = jac[s] - jac[t];
+  }
+  if (with_covariance) {
+    out.covariance = Eigen::MatrixXd::Zero(m, m);
+    for (std::size_t c = 0; c < local.size(); ++c) {
+      for (std::size_t e = 0; e < local.size(); ++e) {
+        const auto [i, j] = local[c];
+        const auto [k, l] = local[e];
+        Eigen::MatrixXd block = Eigen::MatrixXd::Zero(dim, dim);
+        if (i == k) block += cov[i];
+        if (i == l) block -= cov[i];
+        if (j == k) block -= cov[j];
+        if (j == l) block += cov[j];
+        out.covariance.block(static_cast<int>(c) * dim, static_cast<int>(e) * dim, dim, dim) = block;
+      }
+    }
+  }
+  return out;
+}
+
+Normal::Normal(int n)
+    : N(Eigen::MatrixXd::Zero(n, n)), g(Eigen::VectorXd::Zero(n)) {}
+
+void Normal::add(const Eigen::VectorXd& d, const Eigen::MatrixXd& G, const Eigen::MatrixXd& W) {
+  if (W.size() == 0) {
+    N.noalias() += G.transpose() * G;
+    g.noalias() += G.transpose() * d;
+    cost += d.squaredNorm();
+  } else {
+    const Eigen::MatrixXd WG = W * G;
+    N.noalias() += G.transpose() * WG;
+    g.noalias() += WG.transpose() * d;
+    cost += d.dot(W * d);
+  }
+  equations += d.size();
+}
+
+NormalSolution solve_normal(const Eigen::MatrixXd& N, const Eigen::VectorXd& g, double tolerance) {
+  const int n = static_cast<int>(N.rows());
+  NormalSolution out;
+  out.step = Eigen::VectorXd::Zero(n);
+  out.pinv = Eigen::MatrixXd::Zero(n, n);
+  if (n == 0) return out;
+  Eigen::VectorXd s(n);
+  for (int p = 0; p < n; ++p) s[p] = N(p, p) > 0.0 ? std::sqrt(N(p, p)) : 1.0;
+  const Eigen::VectorXd inv_s = s.cwiseInverse();
+  const Eigen::MatrixXd scaled = inv_s.asDiagonal() * N * inv_s.asDiagonal();
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(0.5 * (scaled + scaled.transpose()));
+  if (eig.info() != Eigen::Success) {
+    out.step.setConstant(std::numeric_limits<double>::quiet_NaN());
+    return out;
+  }
+  const Eigen::VectorXd& lambda = eig.eigenvalues();  // ascending
+  const double lmax = lambda[n - 1];
+  Eigen::MatrixXd pinv_scaled = Eigen::MatrixXd::Zero(n, n);
+  double lmin_kept = 0.0;
+  for (int q = 0; q < n; ++q) {
+    const Eigen::VectorXd v = eig.eigenvectors().col(q);
+    if (lmax > 0.0 && lambda[q] > tolerance * lmax) {
+      pinv_scaled.noalias() += v * v.transpose() / lambda[q];
+      if (out.rank == 0) lmin_kept = lambda[q];
+      ++out.rank;
+    } else {
+      // Null direction of the scaled matrix, back in parameter units.
+      Eigen::VectorXd u = inv_s.asDiagonal() * v;
+      out.null_directions.push_back(u / u.norm());
+    }
+  }
+  out.condition = out.rank == n && lmin_kept > 0.0 ? lmax / lmin_kept
+                                                   : std::numeric_limits<double>::infinity();
+  out.pinv = inv_s.asDiagonal() * pinv_scaled * inv_s.asDiagonal();
+  out.step = -(out.pinv * g);
+  return out;
+}
+
+std::vector<std::pair<int, int>> epoch_windows(const Problem& problem, int length) {
+  std::vector<std::pair<int, int>> out;
+  const int len = std::max(1, length);
+  for (const TargetWindow& w : problem.aligned().windows) {
+    const int end = w.first_epoch + w.num_epochs;
+    const std::size_t first_of_target = out.size();
+    for (int begin = w.first_epoch; begin < end; begin += len) {
+      const int stop = std::min(end, begin + len);
+      if (stop - begin < (len + 1) / 2 && out.size() > first_of_target) {
+        out.back().second = stop;  // a short remainder joins the previous window
+      } else {
+        out.emplace_back(begin, stop);
+      }
+    }
+  }
+  return out;
+}
+
+std::string describe_rank(const Problem& problem, const NormalSolution& s) {
+  std::ostringstream os;
+  os << "rank " << s.rank << " of " << problem.num_parameters();
+  if (!s.null_directions.empty()) {
+    os << " (unobservable: ";
+    for (std::size_t q = 0; q < s.null_directions.size(); ++q) {
+      os << (q ? "; " : "")
+         << describe_direction(problem.layout(), problem.sensors(), s.null_directions[q]);
+    }
+    os << ")";
+  }
+  return os.str();
+}
+
+std::string parameters_at_bounds(const BiasLayout& layout, const std::vector<double>& x) {
+  std::string out;
+  for (int p = 0; p < layout.size(); ++p) {
+    const auto& par = layout.parameter(p);
+    const double tol = 1e-12 * std::max(1.0, par.bounds.upper - par.bounds.lower);
+    if (x[p] <= par.bounds.lower + tol || x[p] >= par.bounds.upper - tol)
+      out += (out.empty() ? "" : ", ") + par.name;
+  }
+  return out;
+}
+
+}  // namespace regbench::linearised

@@ -1,0 +1,272 @@
+// `median`: a robust registration estimator (DESIGN.md §4, "Median (robust)").
+//
+// The aligned epochs are split into windows of `window` epochs. On each window the biases are
+// estimated by a small linearised generalised least squares (the `gls` model of closed_form.cpp
+// restricted to the window, relinearised `iterations` times from zero). A gross error in one plot
+// spoils the epochs that use it; to keep one bad plot from spoiling its whole window, each window
+// fit is followed by a χ² gate: while the largest per-epoch statistic dᵀ Cov⁻¹ d (at the window's
+// estimate) exceeds the Wilson–Hilferty χ² quantile at the standard-normal level `gate`, that epoch
+// is dropped and the window refitted from zero, at most max_drop_fraction of its epochs (gate = 0
+// turns the gate off). The answer is the component-wise median of the window estimates whose
+// normal equations are full rank: up to half of the windows may be arbitrarily wrong without
+// moving it, where one gross outlier moves a least-squares estimate in proportion to its size.
+//
+// Windows (option `windows`):
+//  - "interleaved" (default): with W = M / window windows, window w takes epochs w, w + W, w + 2W,
+//    ... — every window sees the whole geometry, so each window estimate is a GLS estimate on 1/W
+//    of the data and the median costs only the median's efficiency (2/π asymptotically): measured
+//    on the crossing scenario (σ 50 m / 0.1°, 10 trials) 14 m RMSE against GLS's 12 m.
+//  - "consecutive": runs of `window` consecutive epochs of one target (a short arc each; the
+//    classic form, which also survives bursts of bad plots). Each short arc sees almost nothing of
+//    the common modes, so the window estimates are poor: 285 m RMSE on the same trials.
+//
+// Cost: every window pass over its epochs is charged as a fraction of one full pass over the
+// problem; the total (rounded up) is counted on the problem, plus one pass for the objective (the
+// GLS cost of all epochs at the answer).
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include <Eigen/Cholesky>
+#include <Eigen/QR>
+
+#include "regbench/core/error.hpp"
+#include "regbench/core/registry.hpp"
+#include "regbench/methods/linearised.hpp"
+#include "regbench/methods/stopwatch.hpp"
+
+namespace regbench {
+namespace {
+
+using namespace linearised;
+
+struct MedianOptions {
+  int window = 10;
+  int iterations = 5;
+  double gate = 3.5;
+  double max_drop_fraction = 0.5;
+  bool interleaved = true;
+};
+
+struct Whitened {
+  Eigen::MatrixXd W;  // w · Cov⁻¹
+  double chi2 = 0.0;  // dᵀ Cov⁻¹ d (without w)
+};
+
+Whitened whiten(const EpochSystem& sys) {
+  Eigen::MatrixXd inv;
+  Eigen::LDLT<Eigen::MatrixXd> ldlt(sys.covariance);
+  if (ldlt.info() == Eigen::Success && ldlt.isPositive() &&
+      ldlt.vectorD().minCoeff() > 1e-12 * ldlt.vectorD().maxCoeff()) {
+    inv = ldlt.solve(Eigen::MatrixXd::Identity(sys.covariance.rows(), sys.covariance.cols()));
+  } else {
+    inv = sys.covariance.completeOrthogonalDecomposition().pseudoInverse();
+  }
+  Whitened out;
+  out.chi2 = sys.d.dot(inv * sys.d);
+  out.W = sys.weight * inv;
+  return out;
+}
+
+// Wilson–Hilferty approximation of the χ² quantile with `dof` degrees of freedom at the
+// standard-normal level z.
+double chi2_quantile(int dof, double z) {
+  const double k = static_cast<double>(dof);
+  const double a = 2.0 / (9.0 * k);
+  const double c = 1.0 - a + z * std::sqrt(a);
+  return k * c * c * c;
+}
+
+double median_of(std::vector<double> v) {
+  const std::size_t n = v.size();
+  std::sort(v.begin(), v.end());
+  return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+class MedianMethod : public Method {
+ public:
+  explicit MedianMethod(MedianOptions o) : o_(o) {}
+  std::string name() const override { return "median"; }
+
+  Result solve(const Problem& problem, const Budget& budget, Rng& /*deterministic*/) override {
+    const Stopwatch clock;
+    const long start = problem.evaluations();
+    const BiasLayout& layout = problem.layout();
+    const int n = layout.size();
+    const double M = static_cast<double>(std::max(1, problem.num_epochs()));
+    Result result;
+
+    // Windows as lists of epochs: interleaved (the default: window w of W takes epochs w, w + W,
+    // w + 2W, ..., each window spread over the whole geometry), or consecutive.
+    std::vector<std::vector<int>> windows;
+    if (o_.interleaved) {
+      const int count = std::max(1, problem.num_epochs() / std::max(1, o_.window));
+      windows.resize(static_cast<std::size_t>(count));
+      for (int k = 0; k < problem.num_epochs(); ++k) windows[static_cast<std::size_t>(k % count)].push_back(k);
+    } else {
+      for (const auto& [begin, end] : epoch_windows(problem, o_.window)) {
+        windows.emplace_back();
+        for (int k = begin; k < end; ++k) windows.back().push_back(k);
+      }
+    }
+    // Budget: a window costs at most (iterations + 1)·drops + iterations passes over its epochs
+    // (every gated round a fit and a gate pass, the last one a fit), so all windows together at
+    // most that many full passes; one more pass for the objective at the answer.
+    const long limit = std::max<long>(1, budget.max_evaluations);
+    int iterations = o_.iterations;
+    int max_drops = o_.gate > 0.0 ? static_cast<int>(std::floor(o_.max_drop_fraction * o_.window)) : 0;
+    auto worst = [&] { return static_cast<long>(iterations + 1) * max_drops + iterations + 1; };
+    while (worst() > limit && max_drops > 0) --max_drops;
+    while (worst() > limit && iterations > 1) --iterations;
+    const bool final_pass = worst() <= limit;
+
+    std::vector<double> x0(static_cast<std::size_t>(n), 0.0);
+    layout.clamp(x0);
+    double epoch_passes = 0.0;  // Σ (epochs in a pass) over all window passes
+    std::vector<std::vector<double>> full_rank, deficient;
+    int dropped_total = 0, windows_gated = 0;
+    for (const auto& window : windows) {
+      std::vector<int> active = window;
+      GaussNewton gn;
+      int drops = 0;
+      while (true) {
+        auto assemble = [&](const std::vector<double>& x) {
+          epoch_passes += static_cast<double>(active.size());
+          const Biases b = biases_of(problem, x);
+          Normal normal(n);
+          for (int k : active) {
+            const EpochSystem sys = epoch_system(problem, k, b, Contrasts::kFirst, true);
+            if (sys.d.size() == 0) continue;
+            normal.add(sys.d, sys.G, whiten(sys).W);
+          }
+          return normal;
+        };
+        gn = gauss_newton(layout, x0, iterations, assemble);
+        if (max_drops == 0 || drops >= max_drops) break;
+        // The gate, at the window's estimate.
+        epoch_passes += static_cast<double>(active.size());
+        const Biases b = biases_of(problem, gn.x);
+        double worst_ratio = 0.0;
+        std::size_t worst_at = 0;
+        for (std::size_t a = 0; a < active.size(); ++a) {
+          const EpochSystem sys = epoch_system(problem, active[a], b, Contrasts::kFirst, true);
+          if (sys.d.size() == 0) continue;
+          const double ratio =
+              whiten(sys).chi2 / chi2_quantile(static_cast<int>(sys.d.size()), o_.gate);
+          if (ratio > worst_ratio) {
+            worst_ratio = ratio;
+            worst_at = a;
+          }
+        }
+        if (worst_ratio <= 1.0) break;
+        active.erase(active.begin() + static_cast<long>(worst_at));
+        ++drops;
+      }
+      if (drops > 0) ++windows_gated;
+      dropped_total += drops;
+      if (gn.solution.rank == n && gn.passes > 0) {
+        full_rank.push_back(gn.x);
+      } else {
+        deficient.push_back(gn.x);
+      }
+    }
+    const long charged = static_cast<long>(std::ceil(epoch_passes / M - 1e-9));
+    problem.count_evaluations(charged);
+
+    std::ostringstream msg;
+    msg << "median of " << full_rank.size() << " full-rank window estimates (" << windows.size()
+        << (o_.interleaved ? " interleaved" : "") << " windows of " << o_.window << " epochs; "
+        << iterations << " passes each";
+    if (o_.gate > 0.0) {
+      msg << "; gate z=" << o_.gate << " dropped " << dropped_total << " epochs in " << windows_gated
+          << " windows";
+    }
+    msg << ")";
+    const auto& pool = full_rank.empty() ? deficient : full_rank;
+    result.params.assign(static_cast<std::size_t>(n), 0.0);
+    if (pool.empty()) {
+      result.params = x0;
+      msg << "; no window could be fitted, the start point is returned";
+    } else {
+      for (int p = 0; p < n; ++p) {
+        std::vector<double> v;
+        for (const auto& x : pool) v.push_back(x[p]);
+        result.params[p] = median_of(std::move(v));
+      }
+      if (full_rank.empty()) {
+        msg << "; every window is rank-deficient: median of minimum-norm window estimates";
+      }
+    }
+    const bool clamped = layout.clamp(result.params);
+    result.converged = !full_rank.empty();
+
+    if (final_pass) {
+      // Objective: the GLS cost of all epochs at the answer, and the rank of the whole problem.
+      problem.count_evaluations(1);
+      const Biases b = biases_of(problem, result.params);
+      Normal normal(n);
+      for (int k = 0; k < problem.num_epochs(); ++k) {
+        const EpochSystem sys = epoch_system(problem, k, b, Contrasts::kFirst, true);
+        if (sys.d.size() == 0) continue;
+        normal.add(sys.d, sys.G, whiten(sys).W);
+      }
+      result.objective = normal.cost;
+      const NormalSolution s = solve_normal(normal.N, normal.g);
+      msg << "; whole problem " << describe_rank(problem, s);
+    }
+    const std::string at_bounds = parameters_at_bounds(layout, result.params);
+    if (clamped || !at_bounds.empty()) msg << "; clamped to the bounds: " << at_bounds;
+    result.message = msg.str();
+    TraceRecorder trace;
+    trace.finish(problem.evaluations() - start, result.objective, result.params);
+    result.trace = trace.take();
+    finalise_result(problem, result, start, clock.seconds());
+    return result;
+  }
+
+ private:
+  MedianOptions o_;
+};
+
+std::unique_ptr<Method> make(const nlohmann::json& json) {
+  const std::string name = "median";
+  OptionReader r(name, json);
+  MedianOptions o;
+  const long w = r.integer("window", o.window);
+  OptionReader::require_range(name, "window", static_cast<double>(w), 1, 1e9);
+  o.window = static_cast<int>(w);
+  const long it = r.integer("iterations", o.iterations);
+  OptionReader::require_range(name, "iterations", static_cast<double>(it), 1, 1000);
+  o.iterations = static_cast<int>(it);
+  o.gate = r.number("gate", o.gate);
+  OptionReader::require_range(name, "gate", o.gate, 0.0, 100.0);
+  o.max_drop_fraction = r.number("max_drop_fraction", o.max_drop_fraction);
+  const std::string windows = r.text("windows", "interleaved");
+  if (windows != "consecutive" && windows != "interleaved") {
+    throw InputError("", 0, name + ".windows",
+                     "must be 'consecutive' or 'interleaved', not '" + windows + "'");
+  }
+  o.interleaved = windows == "interleaved";
+  OptionReader::require_range(name, "max_drop_fraction", o.max_drop_fraction, 0.0, 0.9);
+  r.finish();
+  return std::make_unique<MedianMethod>(o);
+}
+
+}  // namespace
+
+REGBENCH_REGISTER_METHOD(MethodInfo{
+    "median",
+    "Robust registration: linearised GLS on small windows of epochs (chi-square gate on gross "
+    "errors), then the component-wise median of the window estimates (DESIGN.md 4)",
+    "window (10): epochs per window estimate\n"
+    "iterations (5): linearisation passes per window fit\n"
+    "gate (3.5): standard-normal level of the per-epoch chi-square gate (Wilson-Hilferty); 0 = off\n"
+    "max_drop_fraction (0.5): at most this fraction of a window's epochs is dropped by the gate\n"
+    "windows (interleaved): 'interleaved' = window w of W takes every W-th epoch, so that every "
+    "window sees the whole geometry; 'consecutive' = runs of consecutive epochs of one target "
+    "(robust to bursts of outliers, but each window sees a short arc: about 20 times the GLS "
+    "error on the crossing scenario)",
+    [](const nlohmann::json& o) { return make(o); }});
+
+}  // namespace regbench

@@ -1,0 +1,362 @@
+// Tests of the linearised model and the closed-form classics (methods/src/linearised.cpp,
+// closed_form.cpp) and of the robust median (median.cpp): exact noise-free recovery in 2-D and 3-D,
+// the classic 2-D matrix A_k, the one-shot versus relinearised estimate, the GLS covariance against
+// the core's CRLB, rank-deficient (co-located) problems, budgets, determinism and the median's
+// robustness to gross outliers.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "regbench/core/regbench.hpp"
+#include "regbench/methods/linearised.hpp"
+#include "support/synthetic.hpp"
+
+namespace regbench {
+namespace {
+
+const std::vector<std::string> kMethods = {"rtqc", "ls-linear", "gls", "median"};
+
+Result run(const std::string& name, const Problem& problem, long budget = 10000,
+           const nlohmann::json& options = nlohmann::json::object(), int threads = 1) {
+  auto method = MethodRegistry::instance().create(name, options);
+  Rng rng(42);
+  problem.reset_evaluations();
+  return method->solve(problem, Budget{budget, threads}, rng);
+}
+
+std::vector<double> truth_of(const Problem& p, const synth::SyntheticSpec& spec) {
+  return p.layout().to_params(spec.truth);
+}
+
+double max_error(const std::vector<double>& a, const std::vector<double>& b, const BiasLayout& layout,
+                 BiasComponent c) {
+  double e = 0.0;
+  for (int k = 0; k < layout.size(); ++k)
+    if (layout.parameter(k).component == c) e = std::max(e, std::abs(a[k] - b[k]));
+  return e;
+}
+
+// A 3-D problem: three radars (one reference) at different heights, two climbing targets, range,
+// azimuth and elevation free.
+synth::SyntheticSpec spec_3d() {
+  synth::SyntheticSpec s;
+  s.dimension = 3;
+  s.sensors = {synth::radar("REF", {0, 0, 50}), synth::radar("B", {70e3, 20e3, 300}),
+               synth::radar("C", {20e3, 80e3, 800})};
+  s.sensors[0].reference = true;
+  for (auto& sensor : s.sensors) sensor.free[static_cast<int>(BiasComponent::kElevation)] = true;
+  s.truth.resize(3);
+  s.truth[1][BiasComponent::kRange] = 150.0;
+  s.truth[1][BiasComponent::kAzimuth] = 0.4;
+  s.truth[1][BiasComponent::kElevation] = 0.2;
+  s.truth[2][BiasComponent::kRange] = -220.0;
+  s.truth[2][BiasComponent::kAzimuth] = -0.35;
+  s.truth[2][BiasComponent::kElevation] = -0.15;
+  s.targets = {{{40e3, -50e3, 6000}, {0, 220, 2}}, {{-40e3, 40e3, 9000}, {230, 0, -3}}};
+  s.duration_s = 500.0;
+  return s;
+}
+
+// ---------------------------------------------------------------------------------------------
+// The linearised model.
+
+TEST(Linearised, TwoDJacobianIsTheClassicMatrixA) {
+  // With zero biases and no rotation, ∂p_i/∂(b_r, b_θ) = −[[sinθ, r cosθ], [cosθ, −r sinθ]]·(1, π/180):
+  // the classic A_k of Leung 1994 / Dana 1990 up to the sign (corrected = measured − bias).
+  const Problem p(synth::make_dataset(synth::crossing_spec(0.0, 1)));
+  const int k = 17;
+  for (int i = 0; i < 2; ++i) {
+    const auto pj = linearised::linearise_point(p, i, k, SensorBias{});
+    const double r = p.aligned().sensors[i].range_m[k];
+    const double th = deg_to_rad(p.aligned().sensors[i].azimuth_deg[k]);
+    EXPECT_NEAR(pj.d_bias(0, 0), -std::sin(th), 1e-12);
+    EXPECT_NEAR(pj.d_bias(1, 0), -std::cos(th), 1e-12);
+    EXPECT_NEAR(pj.d_bias(0, 1), -r * std::cos(th) * kRadPerDeg, 1e-9);
+    EXPECT_NEAR(pj.d_bias(1, 1), r * std::sin(th) * kRadPerDeg, 1e-9);
+    EXPECT_NEAR(pj.d_measurement(0, 0), std::sin(th), 1e-12);
+  }
+}
+
+TEST(Linearised, JacobianMatchesFiniteDifferencesIn3DWithGainAndClock) {
+  synth::SyntheticSpec s = spec_3d();
+  s.sensors[1].free[static_cast<int>(BiasComponent::kRangeGain)] = true;
+  s.sensors[1].free[static_cast<int>(BiasComponent::kTime)] = true;
+  s.period_s = {10.0, 7.0, 12.0};
+  const Problem p(synth::make_dataset(s));
+  SensorBias b;
+  b[BiasComponent::kRange] = 20;
+  b[BiasComponent::kAzimuth] = 0.1;
+  b[BiasComponent::kElevation] = 0.05;
+  b[BiasComponent::kRangeGain] = 1e-4;
+  b[BiasComponent::kTime] = 0.3;
+  const int k = p.num_epochs() / 2;
+  ASSERT_NE(p.aligned().sensors[1].present[k], 0.0);
+  const auto pj = linearised::linearise_point(p, 1, k, b);
+  const double h[5] = {1e-3, 1e-6, 1e-6, 1e-9, 1e-5};
+  for (int c = 0; c < 5; ++c) {
+    SensorBias bp = b, bm = b;
+    bp.value[c] += h[c];
+    bm.value[c] -= h[c];
+    const Vec3 fd = (p.corrected_point(1, k, bp) - p.corrected_point(1, k, bm)) / (2 * h[c]);
+    for (int r = 0; r < 3; ++r)
+      EXPECT_NEAR(pj.d_bias(r, c), fd[r], 1e-5 * (1.0 + std::abs(fd[r]))) << "component " << c;
+  }
+  EXPECT_LT((pj.point - p.corrected_point(1, k, b)).norm(), 1e-9);
+}
+
+TEST(Linearised, WindowsCoverEveryEpochOnce) {
+  const Problem p(synth::make_dataset(synth::conformance_spec()));
+  for (int len : {1, 7, 10, 1000}) {
+    const auto w = linearised::epoch_windows(p, len);
+    std::vector<int> seen(static_cast<std::size_t>(p.num_epochs()), 0);
+    for (const auto& [b, e] : w) {
+      EXPECT_LT(b, e);
+      EXPECT_EQ(p.aligned().window[b], p.aligned().window[e - 1]) << "never across targets";
+      for (int k = b; k < e; ++k) ++seen[k];
+    }
+    for (int v : seen) EXPECT_EQ(v, 1);
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Noise-free recovery.
+
+TEST(ClosedForm, RecoverTheNoiseFreeCrossingAndConformanceProblems) {
+  for (const auto& spec : {synth::crossing_spec(0.0, 1), synth::conformance_spec()}) {
+    const Problem p(synth::make_dataset(spec));
+    const auto truth = truth_of(p, spec);
+    for (const auto& name : kMethods) {
+      const Result r = run(name, p);
+      EXPECT_LT(max_error(r.params, truth, p.layout(), BiasComponent::kRange), 1e-4)
+          << name << ": " << r.message;
+      EXPECT_LT(max_error(r.params, truth, p.layout(), BiasComponent::kAzimuth), 1e-8)
+          << name << ": " << r.message;
+      EXPECT_TRUE(r.converged) << name;
+      EXPECT_LE(r.evaluations, 10000);
+      EXPECT_EQ(r.evaluations, p.evaluations());
+    }
+  }
+}
+
+TEST(ClosedForm, RecoverTheNoiseFree3DProblem) {
+  const auto spec = spec_3d();
+  const Problem p(synth::make_dataset(spec));
+  const auto truth = truth_of(p, spec);
+  ASSERT_EQ(p.num_parameters(), 6);
+  for (const auto& name : kMethods) {
+    const Result r = run(name, p);
+    EXPECT_LT(max_error(r.params, truth, p.layout(), BiasComponent::kRange), 1e-4) << name << ": " << r.message;
+    EXPECT_LT(max_error(r.params, truth, p.layout(), BiasComponent::kAzimuth), 1e-8) << name;
+    EXPECT_LT(max_error(r.params, truth, p.layout(), BiasComponent::kElevation), 1e-8) << name;
+  }
+}
+
+TEST(ClosedForm, OneShotIsTheClassicApproximationAndRelinearisingMakesItExact) {
+  const auto spec = synth::crossing_spec(0.0, 1);
+  const Problem p(synth::make_dataset(spec));
+  const auto truth = truth_of(p, spec);
+  const Result one = run("ls-linear", p, 10000, {{"iterations", 1}});
+  const Result five = run("ls-linear", p, 10000, {{"iterations", 5}});
+  const double e1 = max_error(one.params, truth, p.layout(), BiasComponent::kRange);
+  const double e5 = max_error(five.params, truth, p.layout(), BiasComponent::kRange);
+  std::printf("ls-linear range error: one-shot %.3g m, 5 iterations %.3g m\n", e1, e5);
+  EXPECT_GT(e1, 1e-2) << "the one-shot linearisation at the measured points is not exact";
+  EXPECT_LT(e1, 100.0) << "but it is close";
+  EXPECT_LT(e5, 1e-4);
+  EXPECT_EQ(one.evaluations, 2);  // one pass, one more for the objective at the answer
+}
+
+TEST(ClosedForm, PairsOptionsAgreeWithoutNoise) {
+  const auto spec = synth::conformance_spec();
+  const Problem p(synth::make_dataset(spec));
+  const auto truth = truth_of(p, spec);
+  for (const auto& name : {"ls-linear", "rtqc"}) {
+    const Result r = run(name, p, 10000, {{"pairs", "first"}});
+    EXPECT_LT(max_error(r.params, truth, p.layout(), BiasComponent::kRange), 1e-4) << name;
+  }
+  EXPECT_THROW(MethodRegistry::instance().create("ls-linear", {{"pairs", "some"}}), InputError);
+  EXPECT_THROW(MethodRegistry::instance().create("gls", {{"pairs", "all"}}), InputError);
+  EXPECT_THROW(MethodRegistry::instance().create("rtqc", {{"window", 0}}), InputError);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Noise: the GLS covariance is the first-order CRLB, and GLS is not worse than LS.
+
+TEST(ClosedForm, GlsCovarianceMatchesTheCrlbAndLsSandwichIsLarger) {
+  const auto spec = synth::crossing_spec(1.0, 3);
+  const Problem p(synth::make_dataset(spec));
+  const Result gls = run("gls", p);
+  const Result ls = run("ls-linear", p);
+  ASSERT_TRUE(gls.covariance.has_value()) << gls.message;
+  ASSERT_TRUE(ls.covariance.has_value()) << ls.message;
+  const Observability obs = analyse_observability(p, gls.biases);
+  ASSERT_TRUE(obs.full_rank);
+  for (int k = 0; k < p.num_parameters(); ++k) {
+    const double sg = std::sqrt((*gls.covariance)(k, k));
+    const double sc = obs.crlb_sigma[k];
+    EXPECT_NEAR(sg / sc, 1.0, 0.05) << p.layout().parameter(k).name << ": gls " << sg << ", crlb " << sc;
+    // The sandwich of unweighted LS is never below the GLS bound (Gauss–Markov).
+    EXPECT_GE(std::sqrt((*ls.covariance)(k, k)), sg * (1 - 1e-6)) << p.layout().parameter(k).name;
+  }
+}
+
+TEST(ClosedForm, MonteCarloSpreadOfGlsAgreesWithItsCovariance) {
+  // 40 noisy trials of the crossing scenario: empirical RMSE against the reported σ.
+  const int trials = 40;
+  std::vector<double> sum2(4, 0.0), var(4, 0.0);
+  for (int t = 0; t < trials; ++t) {
+    const auto spec = synth::crossing_spec(1.0, 1000 + static_cast<unsigned long>(t));
+    const Problem p(synth::make_dataset(spec));
+    const auto truth = truth_of(p, spec);
+    const Result r = run("gls", p);
+    ASSERT_TRUE(r.covariance.has_value());
+    for (int k = 0; k < 4; ++k) {
+      sum2[k] += (r.params[k] - truth[k]) * (r.params[k] - truth[k]);
+      var[k] += (*r.covariance)(k, k);
+    }
+  }
+  for (int k = 0; k < 4; ++k) {
+    const double ratio = std::sqrt(sum2[k] / var[k]);
+    std::printf("gls parameter %d: empirical RMSE / reported sigma = %.3f\n", k, ratio);
+    // 40 trials: the χ² spread of the ratio is about ±0.2 (2σ); the model (interpolated epochs,
+    // information weights) is first order.
+    EXPECT_GT(ratio, 0.6);
+    EXPECT_LT(ratio, 1.5);
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Rank deficiency, bounds, budgets, determinism.
+
+TEST(ClosedForm, CoLocatedRadarsReturnMinimumNormAndSaySo) {
+  synth::SyntheticSpec spec = synth::crossing_spec(0.0, 1);
+  spec.sensors[1].site.enu = spec.sensors[0].site.enu;  // co-located
+  const Problem p(synth::make_dataset(spec));
+  const auto truth = truth_of(p, spec);
+  for (const auto& name : kMethods) {
+    const Result r = run(name, p);
+    ASSERT_EQ(r.params.size(), 4u) << name;
+    for (double v : r.params) EXPECT_TRUE(std::isfinite(v)) << name;
+    EXPECT_TRUE(p.layout().within_bounds(r.params, 1e-9)) << name;
+    EXPECT_NE(r.message.find("rank 2 of 4"), std::string::npos) << name << ": " << r.message;
+    EXPECT_NE(r.message.find("unobservable"), std::string::npos) << name << ": " << r.message;
+    EXPECT_FALSE(r.covariance.has_value()) << name;
+    // Only the differences are identifiable, and those are recovered exactly.
+    EXPECT_NEAR(r.params[0] - r.params[2], truth[0] - truth[2], 1e-4) << name;
+    EXPECT_NEAR(r.params[1] - r.params[3], truth[1] - truth[3], 1e-8) << name;
+  }
+}
+
+TEST(ClosedForm, ClampsToBoundsThatExcludeTheTruthAndSaysSo) {
+  synth::SyntheticSpec spec = synth::conformance_spec();
+  spec.sensors[1].bounds[static_cast<int>(BiasComponent::kRange)] = {-100.0, 100.0};
+  const Problem p(synth::make_dataset(spec));
+  for (const auto& name : kMethods) {
+    const Result r = run(name, p);
+    EXPECT_TRUE(p.layout().within_bounds(r.params, 0.0)) << name;
+    EXPECT_NE(r.message.find("clamped to the bounds: B.range"), std::string::npos) << name << ": " << r.message;
+  }
+}
+
+TEST(ClosedForm, RespectTinyBudgets) {
+  const Problem p(synth::make_dataset(synth::conformance_spec()));
+  for (const auto& name : kMethods) {
+    for (long budget : {1L, 2L, 3L, 7L, 200L}) {
+      const Result r = run(name, p, budget);
+      EXPECT_LE(p.evaluations(), budget) << name;
+      EXPECT_EQ(r.evaluations, p.evaluations()) << name;
+      for (double v : r.params) EXPECT_TRUE(std::isfinite(v)) << name;
+    }
+  }
+}
+
+TEST(ClosedForm, DeterministicWhateverTheThreads) {
+  const Problem p(synth::make_dataset(synth::crossing_spec(1.0, 9)));
+  for (const auto& name : kMethods) {
+    const Result a = run(name, p, 10000, nlohmann::json::object(), 1);
+    const Result b = run(name, p, 10000, nlohmann::json::object(), 2);
+    EXPECT_EQ(a.params, b.params) << name;
+    EXPECT_EQ(a.evaluations, b.evaluations) << name;
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The median's robustness.
+
+// Replaces `fraction` of the plots (chosen by the seed) by gross outliers: ±5 km in range and ±3° in
+// azimuth, signs at random.
+Dataset with_outliers(Dataset d, double fraction, unsigned long seed) {
+  Rng rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  int replaced = 0;
+  for (auto& plot : d.plots) {
+    if (u(rng) >= fraction) continue;
+    plot.range_m += u(rng) < 0.5 ? 5000.0 : -5000.0;
+    plot.azimuth_deg = wrap_deg_360(plot.azimuth_deg + (u(rng) < 0.5 ? 3.0 : -3.0));
+    ++replaced;
+  }
+  EXPECT_GT(replaced, 0);
+  return d;
+}
+
+TEST(Median, KeepsItsEstimateUnderGrossOutliersWhereLeastSquaresDoesNot) {
+  // 10 % of the plots of the crossing scenario replaced by gross outliers (±5 km, ±3°).
+  for (double noise : {0.0, 1.0}) {
+    const auto spec = synth::crossing_spec(noise, 5);
+    const Problem p(with_outliers(synth::make_dataset(spec), 0.10, 77));
+    const auto truth = truth_of(p, spec);
+    for (const std::string windows : {"interleaved", "consecutive"}) {
+      const Result med = run("median", p, 10000, {{"windows", windows}});
+      const Result ls = run("ls-linear", p);
+      const Result gls = run("gls", p);
+      const double mr = max_error(med.params, truth, p.layout(), BiasComponent::kRange);
+      const double ma = max_error(med.params, truth, p.layout(), BiasComponent::kAzimuth);
+      const double lr = max_error(ls.params, truth, p.layout(), BiasComponent::kRange);
+      const double la = max_error(ls.params, truth, p.layout(), BiasComponent::kAzimuth);
+      const double gr = max_error(gls.params, truth, p.layout(), BiasComponent::kRange);
+      const double ga = max_error(gls.params, truth, p.layout(), BiasComponent::kAzimuth);
+      std::printf("10%% gross outliers, noise %.0f, %s windows: max |error| median %.3g m / %.3g deg, "
+                  "ls-linear %.3g m / %.3g deg, gls %.3g m / %.3g deg\n  (%s)\n",
+                  noise, windows.c_str(), mr, ma, lr, la, gr, ga, med.message.c_str());
+      EXPECT_GT(lr, 150.0) << "least squares is moved by the outliers";
+      EXPECT_GT(gr, 150.0) << "so is GLS";
+      EXPECT_GT(la, 0.1);
+      if (noise == 0.0) {
+        // Without noise the gated window fits are exact, and so is their median.
+        EXPECT_LT(mr, 1e-3) << windows;
+        EXPECT_LT(ma, 1e-7) << windows;
+      } else if (windows == "interleaved") {
+        // With σ = 50 m / 0.1° (the GLS CRLB is about 12 m / 0.012° here): the median is a few
+        // CRLB σ off, the least-squares estimates ten times more.
+        EXPECT_LT(mr, 50.0);
+        EXPECT_LT(ma, 0.05);
+      }
+    }
+  }
+}
+
+TEST(Median, WithoutTheGateTheMedianAloneNeedsCleanWindows) {
+  // With the gate off the answer is the plain median of window estimates: still exact when fewer
+  // than half the windows hold an outlier (1 % of the plots here), which the LS estimate is not.
+  const auto spec = synth::crossing_spec(0.0, 5);
+  const Problem p(with_outliers(synth::make_dataset(spec), 0.01, 3));
+  const auto truth = truth_of(p, spec);
+  const Result med = run("median", p, 10000, {{"gate", 0.0}});
+  const Result ls = run("ls-linear", p);
+  EXPECT_LT(max_error(med.params, truth, p.layout(), BiasComponent::kRange), 1e-3) << med.message;
+  EXPECT_GT(max_error(ls.params, truth, p.layout(), BiasComponent::kRange), 1.0);
+}
+
+TEST(Median, WindowOptionChangesTheWindows) {
+  const Problem p(synth::make_dataset(synth::crossing_spec(1.0, 2)));
+  const Result a = run("median", p, 10000, {{"window", 10}});
+  const Result b = run("median", p, 10000, {{"window", 20}});
+  EXPECT_NE(a.message, b.message);
+  EXPECT_NE(a.params, b.params);
+  EXPECT_THROW(MethodRegistry::instance().create("median", {{"window", 0}}), InputError);
+  EXPECT_THROW(MethodRegistry::instance().create("median", {{"gate", -1.0}}), InputError);
+}
+
+}  // namespace
+}  // namespace regbench
