@@ -1,0 +1,66 @@
+#pragma once
+// Shared pieces of the two Kalman methods (`ekf-bias`, methods/src/ekf_bias.cpp, and `askf`,
+// methods/src/askf.cpp), exposed for their tests: the Gaussian prior on the biases derived from the
+// bounds, and the directions in which a filter's posterior has learnt (almost) nothing.
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "regbench/core/problem.hpp"
+
+namespace regbench::kalman {
+
+// How the bounds become a Gaussian prior N(mean, diag(σ²)) on the free biases.
+//   kUniform     σ² = (upper − lower)² / 12: the variance of the uniform distribution on the bounds
+//                (σ = 289 m and 1.15° for the default ±500 m, ±2°). The default: it claims no more
+//                than the bounds do.
+//   kThreeSigma  σ = (upper − lower) / 6: the bounds read as ±3σ (σ = 167 m, 0.67°).
+// The mean is zero (no bias expected) clamped into the bounds.
+enum class PriorKind { kUniform, kThreeSigma };
+
+// "uniform" or "three-sigma"; throws InputError naming the method and the option otherwise.
+PriorKind parse_prior_kind(const std::string& method, const std::string& word);
+
+struct BiasPrior {
+  Eigen::VectorXd mean;   // layout order, interface units
+  Eigen::VectorXd sigma;  // prior standard deviations (> 0)
+};
+
+// scale multiplies every σ (prior_scale option).
+BiasPrior make_bias_prior(const BiasLayout& layout, PriorKind kind, double scale = 1.0);
+
+// A direction of parameter space along which the posterior variance is still a large fraction of the
+// prior's: the data said (almost) nothing there (DESIGN.md §3: an unobservable direction keeps its
+// prior uncertainty in a filter).
+struct UnresolvedDirection {
+  Eigen::VectorXd vector;      // unit vector in parameter space (layout order)
+  double variance_ratio = 0.0; // posterior / prior variance along it, in prior-whitened coordinates
+  std::string words;           // describe_direction()
+};
+
+// Eigen-decomposes W = D⁻¹ P D⁻¹ (D = diag(prior σ)); every eigenvalue ≥ min_ratio is a direction
+// the data did not resolve. The returned vectors are a sparse basis of that eigenspace (row-reduced,
+// mapped back by D), described in words, ordered as the row reduction leaves them.
+std::vector<UnresolvedDirection> unresolved_directions(const Problem& problem,
+                                                       const BiasPrior& prior,
+                                                       const Eigen::MatrixXd& posterior,
+                                                       double min_ratio = 0.5);
+
+// What a filter with this prior promises on noise-free data (Method::stated_resolution). A Bayesian
+// filter returns the posterior mean, not the truth: linearised, its noise-free error is
+// −C·P0⁻¹·(truth − prior mean), C = (J_b + P0⁻¹)⁻¹ the posterior covariance and J_b the bias Fisher
+// information (analyse_observability at zero bias); in prior-whitened coordinates the fraction
+// 1/(1 + λ_i) of the offset survives along each eigenvector of the whitened information, and all of
+// it along directions with λ_i < 1e-4 λ_max (nearly unobservable: the linearised picture does not
+// hold there). Over every truth within the bounds that is at most
+// Σ_j |shrink_kj| · max(|lower_j − mean_j|, |upper_j − mean_j|) for parameter k. The promise is the
+// exact solvers' default resolution plus `factor` times that worst case (factor > 1 covers the
+// linearisation and, for askf, the difference between its own information and J_b's). Where a
+// direction is unobservable the promise is about the half-range of the bounds: nothing is promised.
+std::vector<double> prior_shrinkage_resolution(const Problem& problem, const BiasPrior& prior,
+                                               const std::vector<double>& base, double factor);
+
+// One line for Result::message: "unresolved by the data (posterior/prior variance ≥ 0.5): ...".
+std::string describe_unresolved(const std::vector<UnresolvedDirection>& directions);
+
+}  // namespace regbench::kalman

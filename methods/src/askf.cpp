@@ -1,0 +1,380 @@
+// `askf`: the augmented-state Kalman filter on the raw, unaligned plots — every target's kinematic
+// state and all free biases in one state vector, updated plot by plot in time order (Okello &
+// Ristic 2003, "Maximum likelihood registration for multiple dissimilar sensors", IEEE T-AES 39(3),
+// whose sequential form is this filter; Lin, Bar-Shalom & Kirubarajan 2004, "Exact multisensor
+// dynamic bias estimation with local tracks", IEEE T-AES 40(2)). It needs no spline alignment: the
+// target dynamics carry each plot to the others' times.
+//
+// State  s = [x_1, …, x_T, b]: for each target (Dataset plot target ids, ascending) a
+// constant-velocity state x_t = (position, velocity) in the common frame (2-D: east, north; 3-D:
+// east, north, up), then the free biases b in BiasLayout order (interface units).
+// Each target's state lives at the time of its last plot and is propagated lazily when its next plot
+// arrives — exact, since the targets' dynamics are independent: x_t ← F x_t, with
+//     F = [I  Δt·I; 0  I],   Q = q [Δt³/3·I  Δt²/2·I; Δt²/2·I  Δt·I]
+// (continuous white-noise acceleration, Bar-Shalom, Li & Kirubarajan 2001 §6.2.2; q = accel_noise²
+// in m²/s³), applied to the target's rows and columns of P (cross-covariances included). Biases are
+// constant.
+//
+// Prior on b: as ekf-bias (kalman.hpp): zero mean clamped into the bounds, σ0² = range²/12 by default.
+//
+// Plots are processed in order of their recorded time (stable: ties keep the dataset order).
+// Initialisation (first plot of target t, from sensor i): the plot's corrected point with the current
+// bias estimate, p = g(z, b̂_i) (corrected_point_direct), velocity zero with σ_v = init_speed_sigma
+// per axis. The new block is a function of (b, the plot's noise e, the unknown velocity v), so it is
+// appended with its exact linearised covariance:
+//     P_tt = G_b P_bb G_bᵀ + G_z Σ_i G_zᵀ + (b̂_t σ_v)² I,   P_t,· = G_b P_b,·,
+// G_b = ∂p/∂b_i, G_z = ∂p/∂z = −∂p/∂(b_r, b_θ, b_φ) (Jets), and the position at the recorded time
+// τ = τ_true + b_t being p + b_t·v. The first plot of a target teaches nothing about the biases; the
+// later plots of every sensor do.
+// Update, per plot z = (r, θ[, φ]) of sensor i at recorded time τ: the target was at its state's
+// position at true time τ − b_t, i.e. at x_pos − b_t·x_vel (exact for constant velocity), so
+//     h(s) = predict_measurement(placement_i, pos − b_t·vel, b_i)   (measurement_model.hpp),
+// the azimuth innovation wrapped by azimuth_difference, R = diag(σ_r², σ_θ², σ_φ²) of the sensor.
+// With a free clock offset ∂h/∂b_t = −H_pos·vel = −(the measurement rate): supported. H by
+// forward-mode AD (ceres::Jet) over (position, velocity, five bias components). Iterated EKF
+// (`iterations`, default 3): s_{j+1} = s⁻ + K_j (z ⊖ h(s_j) − H_j (s⁻ − s_j)), then
+// P = P⁻ − K S Kᵀ with the last linearisation (symmetrised; O(n²) per plot, n = 2dT + P).
+//
+// Output: params = the bias block of s, clamped into the bounds; covariance = the bias block of P;
+// objective = mean NIS per degree of freedom over the update plots (taken at the first
+// linearisation); the message names the bias directions still at ≥ half their prior variance.
+// Trace: TracePoint{evaluations = plots processed, objective = running mean NIS/dof, params = the
+// bias estimate} after every plot (`trace = every`, default) or at log-spaced counts (`trace = log`).
+// Evaluations: one per plot processed (initialisations included); with a budget smaller than the
+// number of plots the filter stops there and says so.
+//
+// Stated resolution, coarser than the exact solvers' and said so: the prior (on the biases and on
+// the new targets' velocities) is informative, so even on noise-free data the estimate is the
+// posterior mean, the truth shrunk towards the prior by about C·P0⁻¹·(truth − prior mean) (7–10 cm
+// and 6e-5° on the conformance problem), and the process noise, which a straight-line truth does not
+// need, discards information that would shrink it further. stated_resolution() promises the default
+// resolution plus 3 × the worst-case shrinkage over the bounds computed from the aligned problem's
+// Fisher information (kalman::prior_shrinkage_resolution); the factor 3 (1.5 for ekf-bias) covers
+// the difference between the filter's own information (raw plots, CV dynamics with process noise)
+// and the per-epoch Schur information J_b.
+#include <ceres/jet.h>
+
+#include <Eigen/Cholesky>
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <numeric>
+#include <sstream>
+
+#include "regbench/core/error.hpp"
+#include "regbench/core/measurement_model.hpp"
+#include "regbench/core/registry.hpp"
+#include "regbench/methods/kalman.hpp"
+#include "regbench/methods/stopwatch.hpp"
+
+namespace regbench::kalman {
+namespace {
+
+using Jet11 = ceres::Jet<double, 11>;  // position (3), velocity (3), bias (5)
+using Jet5 = ceres::Jet<double, 5>;
+
+struct AskfOptions {
+  PriorKind prior = PriorKind::kUniform;
+  double prior_scale = 1.0;
+  double accel_noise = 1.0;        // √q, m/s²/√Hz
+  double init_speed_sigma = 500.0; // m/s per axis
+  int iterations = 3;
+  bool trace_every = true;
+};
+
+class Askf final : public Method {
+ public:
+  explicit Askf(AskfOptions o) : o_(o) {}
+  std::string name() const override { return "askf"; }
+  Result solve(const Problem& problem, const Budget& budget, Rng& rng) override;
+  std::vector<double> stated_resolution(const Problem& problem) const override;
+
+ private:
+  AskfOptions o_;
+};
+
+std::vector<double> Askf::stated_resolution(const Problem& problem) const {
+  return prior_shrinkage_resolution(problem,
+                                    make_bias_prior(problem.layout(), o_.prior, o_.prior_scale),
+                                    Method::stated_resolution(problem), 3.0);
+}
+
+Result Askf::solve(const Problem& problem, const Budget& budget, Rng& /*rng*/) {
+  const Stopwatch clock;
+  const long evals0 = problem.evaluations();
+  const Dataset& data = problem.dataset();
+  const BiasLayout& layout = problem.layout();
+  const auto& placements = problem.placements();
+  const int d = problem.dimension();
+  const int bs = 2 * d;  // target block size
+  const int P = layout.size();
+  const int ns = problem.num_sensors();
+
+  // Targets and plot order.
+  std::map<int, int> block_of;  // target id → block index
+  for (const Plot& p : data.plots) block_of.emplace(p.target, 0);
+  int T = 0;
+  for (auto& [id, b] : block_of) b = T++;
+  const int B = T * bs;  // offset of the bias block
+  const int n = B + P;
+  std::vector<int> order(data.plots.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](int i, int j) {
+    return data.plots[i].time_s < data.plots[j].time_s;
+  });
+
+  const BiasPrior prior = make_bias_prior(layout, o_.prior, o_.prior_scale);
+  Eigen::VectorXd s = Eigen::VectorXd::Zero(n);
+  Eigen::MatrixXd Pm = Eigen::MatrixXd::Zero(n, n);
+  s.tail(P) = prior.mean;
+  Pm.bottomRightCorner(P, P) = prior.sigma.array().square().matrix().asDiagonal();
+  std::vector<double> target_time(T, 0.0);
+  std::vector<char> started(T, 0);
+
+  std::vector<std::array<int, 5>> col(ns);
+  for (int i = 0; i < ns; ++i)
+    for (int c = 0; c < 5; ++c) col[i][c] = layout.index_of(i, static_cast<BiasComponent>(c));
+
+  auto bias5 = [&](const Eigen::VectorXd& state, int sensor) {
+    std::array<double, 5> v = {0, 0, 0, 0, 0};
+    for (int c = 0; c < 5; ++c)
+      if (col[sensor][c] >= 0) v[c] = state[B + col[sensor][c]];
+    return v;
+  };
+  auto clamped_bias = [&](const Eigen::VectorXd& state) {
+    std::vector<double> p(state.data() + B, state.data() + n);
+    layout.clamp(p);
+    return p;
+  };
+
+  Result result;
+  TraceRecorder recorder;
+  const long limit = std::max(0L, budget.max_evaluations);
+  long processed = 0, updates = 0, skipped = 0;
+  double nis_sum = 0.0;
+  long dof_sum = 0;
+  bool stopped_by_budget = false;
+  const double q = o_.accel_noise * o_.accel_noise;
+
+  for (int pi : order) {
+    if (processed >= limit) {
+      stopped_by_budget = true;
+      break;
+    }
+    const Plot& plot = data.plots[pi];
+    const int i = plot.sensor;
+    const Sensor& sensor = problem.sensors()[i];
+    const int t = block_of.at(plot.target);
+    const int t0 = t * bs;
+    double sig2[3] = {sensor.sigma.range_m * sensor.sigma.range_m,
+                      sensor.sigma.azimuth_deg * sensor.sigma.azimuth_deg,
+                      sensor.sigma.elevation_deg * sensor.sigma.elevation_deg};
+
+    if (!started[t]) {
+      // Initialise the target's block from this plot (see the header comment).
+      const std::array<double, 5> bv = bias5(s, i);
+      Jet5 b[5];
+      for (int c = 0; c < 5; ++c) b[c] = Jet5(bv[c], c);
+      const Vec3T<Jet5> p = corrected_point_direct(placements[i], d, Jet5(plot.range_m),
+                                                   Jet5(plot.azimuth_deg),
+                                                   Jet5(plot.elevation_deg), b);
+      Eigen::MatrixXd Gb = Eigen::MatrixXd::Zero(bs, P);  // wrt the bias block
+      Eigen::MatrixXd Gz = Eigen::MatrixXd::Zero(bs, d);  // wrt the plot's measured coordinates
+      for (int r = 0; r < d; ++r) {
+        s[t0 + r] = p[r].a;
+        s[t0 + d + r] = 0.0;
+        for (int c = 0; c < 5; ++c)
+          if (col[i][c] >= 0) Gb(r, col[i][c]) = p[r].v[c];
+        for (int c = 0; c < d; ++c) Gz(r, c) = -p[r].v[c];
+      }
+      const Eigen::MatrixXd GbP = Gb * Pm.bottomRows(P);  // bs × n: covariance with everything
+      Pm.middleRows(t0, bs) = GbP;
+      Pm.middleCols(t0, bs) = GbP.transpose();
+      Eigen::MatrixXd Ptt = Gb * GbP.rightCols(P).transpose();
+      Eigen::VectorXd sz(d);
+      for (int c = 0; c < d; ++c) sz[c] = sig2[c];
+      Ptt += Gz * sz.asDiagonal() * Gz.transpose();
+      const double sv2 = o_.init_speed_sigma * o_.init_speed_sigma;
+      const double bt = bv[4];
+      for (int r = 0; r < d; ++r) {
+        Ptt(r, r) += bt * bt * sv2;
+        Ptt(r, d + r) += bt * sv2;
+        Ptt(d + r, r) += bt * sv2;
+        Ptt(d + r, d + r) += sv2;
+      }
+      Pm.block(t0, t0, bs, bs) = 0.5 * (Ptt + Ptt.transpose());
+      started[t] = 1;
+      target_time[t] = plot.time_s;
+    } else {
+      // Propagate the target's block to this plot's time.
+      const double dt = plot.time_s - target_time[t];
+      if (dt > 0.0) {
+        for (int r = 0; r < d; ++r) s[t0 + r] += dt * s[t0 + d + r];
+        // P ← F P Fᵀ on the block's rows and columns: rows first, then columns.
+        for (int r = 0; r < d; ++r) Pm.row(t0 + r) += dt * Pm.row(t0 + d + r);
+        for (int r = 0; r < d; ++r) Pm.col(t0 + r) += dt * Pm.col(t0 + d + r);
+        const double q11 = q * dt * dt * dt / 3.0, q12 = q * dt * dt / 2.0, q22 = q * dt;
+        for (int r = 0; r < d; ++r) {
+          Pm(t0 + r, t0 + r) += q11;
+          Pm(t0 + r, t0 + d + r) += q12;
+          Pm(t0 + d + r, t0 + r) += q12;
+          Pm(t0 + d + r, t0 + d + r) += q22;
+        }
+        target_time[t] = plot.time_s;
+      }
+      // Columns the measurement depends on: the target's block and sensor i's free biases.
+      std::vector<int> cols;
+      for (int c = 0; c < bs; ++c) cols.push_back(t0 + c);
+      for (int c = 0; c < 5; ++c)
+        if (col[i][c] >= 0) cols.push_back(B + col[i][c]);
+      const int nc = static_cast<int>(cols.size());
+      const int m = d;  // (r, θ) or (r, θ, φ)
+      Eigen::MatrixXd Pc(n, nc);
+      for (int c = 0; c < nc; ++c) Pc.col(c) = Pm.col(cols[c]);
+      Eigen::MatrixXd Pcc(nc, nc);
+      for (int c = 0; c < nc; ++c) Pcc.row(c) = Pc.row(cols[c]);
+      Eigen::MatrixXd R = Eigen::MatrixXd::Zero(m, m);
+      for (int c = 0; c < m; ++c) R(c, c) = sig2[c];
+      const double zmeas[3] = {plot.range_m, plot.azimuth_deg, plot.elevation_deg};
+
+      const Eigen::VectorXd s_prior = s;
+      Eigen::VectorXd sj = s;
+      Eigen::MatrixXd Hl(m, nc), K(n, m), S(m, m);
+      bool ok = true;
+      for (int it = 0; it < std::max(1, o_.iterations); ++it) {
+        Jet11 x[3], v[3], b[5];
+        for (int r = 0; r < 3; ++r) {
+          x[r] = Jet11(r < d ? sj[t0 + r] : 0.0, r);
+          v[r] = Jet11(r < d ? sj[t0 + d + r] : 0.0, 3 + r);
+        }
+        const std::array<double, 5> bv = bias5(sj, i);
+        for (int c = 0; c < 5; ++c) b[c] = Jet11(bv[c], 6 + c);
+        Jet11 xe[3];
+        for (int r = 0; r < 3; ++r) xe[r] = x[r] - b[4] * v[r];
+        Jet11 h[3];
+        predict_measurement(placements[i], d, xe, b, h);
+        Eigen::VectorXd resid(m);
+        resid[0] = zmeas[0] - h[0].a;
+        resid[1] = azimuth_difference(zmeas[1], h[1].a);
+        if (m == 3) resid[2] = zmeas[2] - h[2].a;
+        Hl.setZero();
+        for (int r = 0; r < m; ++r) {
+          for (int c = 0; c < d; ++c) {
+            Hl(r, c) = h[r].v[c];
+            Hl(r, d + c) = h[r].v[3 + c];
+          }
+          int k = bs;
+          for (int c = 0; c < 5; ++c)
+            if (col[i][c] >= 0) Hl(r, k++) = h[r].v[6 + c];
+        }
+        Eigen::VectorXd dl(nc);  // (s⁻ − s_j) on the measurement's columns
+        for (int c = 0; c < nc; ++c) dl[c] = s_prior[cols[c]] - sj[cols[c]];
+        const Eigen::VectorXd nu = resid - Hl * dl;
+        S = Hl * Pcc * Hl.transpose() + R;
+        S = 0.5 * (S + S.transpose());
+        Eigen::LLT<Eigen::MatrixXd> llt(S);
+        if (llt.info() != Eigen::Success) {
+          ok = false;
+          break;
+        }
+        const Eigen::MatrixXd PHt = Pc * Hl.transpose();
+        K = llt.solve(PHt.transpose()).transpose();
+        if (it == 0) {
+          nis_sum += nu.dot(llt.solve(nu));
+          dof_sum += m;
+        }
+        const Eigen::VectorXd s_next = s_prior + K * nu;
+        double step = 0.0;
+        for (int c = 0; c < P; ++c)
+          step = std::max(step, std::abs(s_next[B + c] - sj[B + c]) / prior.sigma[c]);
+        for (int c = 0; c < B; ++c) step = std::max(step, std::abs(s_next[c] - sj[c]) * 1e-3);
+        sj = s_next;
+        if (step < 1e-9) break;
+      }
+      if (ok) {
+        s = sj;
+        Pm -= K * S * K.transpose();
+        Pm = 0.5 * (Pm + Pm.transpose());
+        ++updates;
+      } else {
+        ++skipped;
+      }
+    }
+    problem.count_evaluations(1);
+    ++processed;
+    const double mean_nis = dof_sum > 0 ? nis_sum / static_cast<double>(dof_sum) : 0.0;
+    if (o_.trace_every) {
+      result.trace.push_back({processed, mean_nis, clamped_bias(s)});
+    } else {
+      recorder.offer(processed, mean_nis, clamped_bias(s));
+    }
+  }
+  const double mean_nis = dof_sum > 0 ? nis_sum / static_cast<double>(dof_sum)
+                                      : std::numeric_limits<double>::quiet_NaN();
+  if (!o_.trace_every) {
+    recorder.finish(processed, mean_nis, clamped_bias(s));
+    result.trace = recorder.take();
+  }
+
+  result.params = clamped_bias(s);
+  const std::vector<double> raw(s.data() + B, s.data() + n);
+  const Eigen::MatrixXd Pb = Pm.bottomRightCorner(P, P);
+  result.covariance = Pb;
+  result.objective = mean_nis;
+  result.converged = !stopped_by_budget && skipped == 0 && updates > 0;
+  std::ostringstream msg;
+  msg << "processed " << processed << " of " << data.plots.size() << " plots (" << T
+      << " target(s), " << updates << " updates)";
+  if (stopped_by_budget)
+    msg << " (stopped: budget of " << budget.max_evaluations << " evaluations reached)";
+  msg << "; mean NIS/dof " << mean_nis;
+  if (skipped > 0) msg << "; " << skipped << " plot(s) skipped: innovation covariance not positive";
+  if (raw != result.params) msg << "; estimate clamped into the bounds";
+  const std::string unresolved = describe_unresolved(unresolved_directions(problem, prior, Pb));
+  if (!unresolved.empty()) msg << "; " << unresolved;
+  result.message = msg.str();
+  finalise_result(problem, result, evals0, clock.seconds());
+  return result;
+}
+
+std::string askf_options_help() {
+  return "prior (uniform): bias prior from the bounds, 'uniform' sigma = range/sqrt(12) or "
+         "'three-sigma' sigma = range/6, zero mean\n"
+         "prior_scale (1): multiplies the prior sigmas\n"
+         "accel_noise (1): white-acceleration intensity sqrt(q), m/s^2/sqrt(Hz), of each target's "
+         "constant-velocity model\n"
+         "init_speed_sigma (500): prior sigma of a new target's velocity per axis, m/s\n"
+         "iterations (3): iterated-EKF relinearisations per plot (1 = plain EKF)\n"
+         "trace (every): 'every' plot or 'log'-spaced plots";
+}
+
+std::unique_ptr<Method> make_askf(const nlohmann::json& options) {
+  OptionReader r("askf", options);
+  AskfOptions o;
+  o.prior = parse_prior_kind("askf", r.text("prior", "uniform"));
+  o.prior_scale = r.number("prior_scale", 1.0);
+  OptionReader::require_range("askf", "prior_scale", o.prior_scale, 1e-6, 1e6);
+  o.accel_noise = r.number("accel_noise", 1.0);
+  OptionReader::require_range("askf", "accel_noise", o.accel_noise, 0.0, 1e3);
+  o.init_speed_sigma = r.number("init_speed_sigma", 500.0);
+  OptionReader::require_range("askf", "init_speed_sigma", o.init_speed_sigma, 1e-3, 1e5);
+  o.iterations = static_cast<int>(r.integer("iterations", 3));
+  OptionReader::require_range("askf", "iterations", o.iterations, 1, 100);
+  const std::string trace = r.text("trace", "every");
+  if (trace != "every" && trace != "log")
+    throw InputError("", 0, "trace", "askf: unknown trace '" + trace + "'; known: every, log");
+  o.trace_every = trace == "every";
+  r.finish();
+  return std::make_unique<Askf>(o);
+}
+
+}  // namespace
+
+REGBENCH_REGISTER_METHOD(MethodInfo{
+    "askf",
+    "Augmented-state iterated EKF on the raw plots in time order (Okello & Ristic 2003; Lin, "
+    "Bar-Shalom & Kirubarajan 2004): constant-velocity state per target plus all biases, no "
+    "spline alignment",
+    askf_options_help(), make_askf});
+
+}  // namespace regbench::kalman

@@ -1,0 +1,488 @@
+// `ekf-bias`: a sequential (iterated) extended Kalman filter over the bias vector alone, on the
+// aligned epochs — the bias-only registration filter of Nabaa & Bishop (1999, "Solution to a
+// multisensor tracking problem with sensor registration errors", IEEE T-AES 35(1)) and Helmick &
+// Rice (1993, "Removal of alignment errors in an integrated system of two 3-D sensors", IEEE T-AES
+// 29(4)), in which the measurement is the difference of two sensors' corrected positions of one
+// target, so the target itself never enters the state.
+//
+// State: b, the free biases in BiasLayout order (interface units m, °, 1, s). Constant: no process
+// noise by default; `process_noise` q adds a random walk Q = (q·σ0)² Δt per parameter (σ0 the prior
+// σ, Δt the time since the previous epoch in seconds).
+//
+// Prior (see kalman.hpp): b ~ N(0 clamped into the bounds, diag σ0²), σ0² = range²/12 (the uniform
+// variance of the bounds) by default or (range/6)² (`prior = three-sigma`); `prior_scale` scales σ0.
+//
+// Order: all aligned epochs sorted by their time (stable, so the epochs of one time stamp keep the
+// alignment's order: window, then owner sensor).
+//
+// Measurement at epoch k with sensors S_k present: one sensor ρ ∈ S_k is the pivot (a reference
+// sensor if one is present, else the first present in dataset order), and
+//     y_k = [p_i(b_i) − p_ρ(b_ρ)]_{i ∈ S_k \ ρ} = 0 + v_k,
+// p_i the corrected common-frame point of sensor i (Problem::corrected_point: the measurement — the
+// spline at t + b_t when the clock offset is free — corrected by b_i and placed in the common frame);
+// d = 2 rows per pair in 2-D (east, north), 3 in 3-D. Differences against one pivot carry all the
+// information of the epoch: the other pairs are linear combinations of these (an all-pairs stack with
+// its exact covariance is singular), and eliminating the target position by differencing gives, to
+// first order, exactly the Schur-complement information of DESIGN.md §3.
+// H_k = ∂y/∂b from the per-sensor Jacobian ∂p_i/∂b_i, taken by forward-mode automatic
+// differentiation (ceres::Jet) through the core's templated corrected_point_direct / measurement_at.
+// Since p_i depends on the measurement z_i = (r, θ, φ) only through z_i − b_i (range through
+// (r − b_r)/(1 + g)), ∂p_i/∂z_i = −∂p_i/∂(b_r, b_θ, b_φ) (per degree), and the noise covariance is
+//     R_k = G_k Σ G_kᵀ / w_k,   G_k = ∂y/∂[z_i]_{i∈S_k},   Σ = blockdiag_i diag(σ_r², σ_θ², σ_φ²),
+// which correlates the pairs through the shared pivot. w_k = 1/|S_k| is the alignment's information
+// weight: aligned epochs are interpolated onto every sensor's nodes, so each raw plot enters |S_k|
+// epochs; dividing R by w_k counts every plot once and keeps the filter from being overconfident
+// (`inflate = false` turns it off; then P is too small by about that factor).
+//
+// Update (iterated EKF, Bell & Cathey 1993): with b⁻, P⁻ the state before the epoch, iterate
+//     H_j, R_j at b_j;  S = H_j P⁻ H_jᵀ + R_j;  K = P⁻ H_jᵀ S⁻¹;  b_{j+1} = b⁻ + K (0 − y(b_j) − H_j (b⁻ − b_j))
+// from b_0 = b⁻, `iterations` times (1 = the plain EKF) or until the step is below 1e-9 prior σ;
+// then P = (I − K H) P⁻ (I − K H)ᵀ + K R Kᵀ (Joseph form) with the last linearisation.
+//
+// Output: params = the final estimate clamped into the bounds (the covariance is the filter's, not
+// adjusted by the clamp), covariance = the final P, objective = the mean normalised innovation
+// squared per degree of freedom over the processed epochs (≈ 1 for a consistent filter; the NIS of
+// each epoch is taken at the first linearisation, b_0 = b⁻, against H P⁻ Hᵀ + G Σ Gᵀ, i.e. the
+// epoch's own noise without the information-weight inflation). The message names the directions in
+// which the posterior variance is still ≥ half the prior's: unobservable or very weak directions,
+// where the filter has kept its prior (e.g. the common range offset and common rotation of two
+// co-located radars).
+// Stated resolution: a Bayesian filter returns the posterior mean, which on noise-free data is the
+// truth shrunk towards the prior mean by about C·P0⁻¹·truth (C the posterior covariance): with the
+// default prior and the conformance problem that is 7–10 cm in range and 6e-5° in azimuth, more
+// than an exact solver's 5 cm. stated_resolution() therefore promises the default resolution plus
+// 1.5 × the worst case of that shrinkage over the bounds, computed from the problem's Fisher
+// information (kalman::prior_shrinkage_resolution); a wider prior (prior_scale) shrinks it as 1/s².
+// Trace: TracePoint{evaluations = epochs processed, objective = running mean NIS per dof,
+// params = the estimate (clamped)} after every epoch (`trace = every`, the default: one small vector
+// per epoch) or at the log-spaced checkpoints of TraceRecorder (`trace = log`).
+// Evaluations: one per epoch processed (each is one evaluation of the measurement model and its
+// Jacobian at up to `iterations` linearisation points). When the budget is smaller than the number
+// of epochs the filter stops there and says so.
+#include "regbench/methods/kalman.hpp"
+
+#include <ceres/jet.h>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <sstream>
+
+#include "regbench/core/error.hpp"
+#include "regbench/core/measurement_model.hpp"
+#include "regbench/core/objectives.hpp"
+#include "regbench/core/observability.hpp"
+#include "regbench/core/registry.hpp"
+#include "regbench/methods/stopwatch.hpp"
+
+namespace regbench::kalman {
+
+// ---------------------------------------------------------------------------------------------
+// Shared with askf.cpp (declared in kalman.hpp).
+
+PriorKind parse_prior_kind(const std::string& method, const std::string& word) {
+  if (word == "uniform") return PriorKind::kUniform;
+  if (word == "three-sigma") return PriorKind::kThreeSigma;
+  throw InputError("", 0, "prior",
+                   method + ": unknown prior '" + word + "'; known: uniform, three-sigma");
+}
+
+BiasPrior make_bias_prior(const BiasLayout& layout, PriorKind kind, double scale) {
+  const int P = layout.size();
+  BiasPrior prior;
+  prior.mean = Eigen::VectorXd::Zero(P);
+  prior.sigma = Eigen::VectorXd::Zero(P);
+  for (int k = 0; k < P; ++k) {
+    const Bounds& b = layout.parameter(k).bounds;
+    const double range = b.upper - b.lower;
+    double sigma = kind == PriorKind::kUniform ? range / std::sqrt(12.0) : range / 6.0;
+    sigma *= scale;
+    // Degenerate bounds (lower == upper) pin the parameter: a tiny positive σ keeps P invertible.
+    if (!(sigma > 0.0)) sigma = 1e-12 * std::max(1.0, std::abs(b.lower));
+    prior.sigma[k] = sigma;
+    prior.mean[k] = std::clamp(0.0, b.lower, b.upper);
+  }
+  return prior;
+}
+
+namespace {
+
+// Reduced row echelon form in place (partial pivoting): a sparse basis of the row space.
+void row_reduce(Eigen::MatrixXd& m) {
+  int lead = 0;
+  const int rows = static_cast<int>(m.rows()), cols = static_cast<int>(m.cols());
+  for (int r = 0; r < rows && lead < cols; ++r, ++lead) {
+    int best = r;
+    for (;;) {
+      for (int i = r; i < rows; ++i)
+        if (std::abs(m(i, lead)) > std::abs(m(best, lead))) best = i;
+      if (std::abs(m(best, lead)) > 1e-9 * std::max(1.0, m.cwiseAbs().maxCoeff())) break;
+      if (++lead == cols) return;
+      best = r;
+    }
+    m.row(r).swap(m.row(best));
+    m.row(r) /= m(r, lead);
+    for (int i = 0; i < rows; ++i)
+      if (i != r) m.row(i) -= m(i, lead) * m.row(r);
+  }
+}
+
+}  // namespace
+
+std::vector<UnresolvedDirection> unresolved_directions(const Problem& problem,
+                                                       const BiasPrior& prior,
+                                                       const Eigen::MatrixXd& posterior,
+                                                       double min_ratio) {
+  std::vector<UnresolvedDirection> out;
+  const int P = static_cast<int>(prior.sigma.size());
+  if (P == 0 || posterior.rows() != P) return out;
+  const Eigen::VectorXd inv = prior.sigma.cwiseInverse();
+  const Eigen::MatrixXd W = inv.asDiagonal() * posterior * inv.asDiagonal();
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(0.5 * (W + W.transpose()));
+  std::vector<int> idx;
+  for (int k = 0; k < P; ++k)
+    if (eig.eigenvalues()[k] >= min_ratio) idx.push_back(k);
+  if (idx.empty()) return out;
+  // A sparse basis of the eigenspace: row reduction in prior-whitened coordinates (so that metres
+  // and degrees weigh alike), then mapped back to parameter space by D.
+  Eigen::MatrixXd Nw(static_cast<int>(idx.size()), P);
+  for (std::size_t r = 0; r < idx.size(); ++r)
+    Nw.row(static_cast<int>(r)) = eig.eigenvectors().col(idx[r]).transpose();
+  row_reduce(Nw);
+  for (int r = 0; r < Nw.rows(); ++r) {
+    const Eigen::VectorXd v = prior.sigma.asDiagonal() * Nw.row(r).transpose();
+    if (!(v.norm() > 0.0)) continue;
+    UnresolvedDirection d;
+    d.vector = v.normalized();
+    const Eigen::VectorXd u = Nw.row(r).transpose().normalized();
+    d.variance_ratio = u.dot(W * u);
+    d.words = describe_direction(problem.layout(), problem.sensors(), d.vector);
+    out.push_back(std::move(d));
+  }
+  return out;
+}
+
+std::vector<double> prior_shrinkage_resolution(const Problem& problem, const BiasPrior& prior,
+                                               const std::vector<double>& base, double factor) {
+  const int P = problem.num_parameters();
+  std::vector<double> res = base;
+  if (P == 0) return res;
+  const Observability obs = analyse_observability(problem, Biases(problem.num_sensors()));
+  // In prior-whitened coordinates (D = diag σ0) the data information is D J_b D with eigenpairs
+  // (λ_i, u_i), and the posterior mean keeps the fraction 1/(1 + λ_i) of the prior mean's offset
+  // along u_i. Directions whose information is below 1e-4 of the strongest (the observability
+  // analysis's weak ratio) are nearly unobservable: there the linearised picture does not hold (a
+  // filter may wander along the valley), so nothing is promised (fraction 1).
+  const Eigen::MatrixXd Jw = prior.sigma.asDiagonal() * obs.fisher * prior.sigma.asDiagonal();
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(0.5 * (Jw + Jw.transpose()));
+  const double lmax = std::max(eig.eigenvalues().maxCoeff(), 0.0);
+  Eigen::VectorXd keep(P);
+  for (int i = 0; i < P; ++i) {
+    const double l = std::max(eig.eigenvalues()[i], 0.0);
+    keep[i] = l < 1e-4 * lmax ? 1.0 : 1.0 / (1.0 + l);
+  }
+  const Eigen::MatrixXd Sw = eig.eigenvectors() * keep.asDiagonal() * eig.eigenvectors().transpose();
+  const Eigen::MatrixXd shrink =
+      prior.sigma.asDiagonal() * Sw * prior.sigma.cwiseInverse().asDiagonal();
+  for (int k = 0; k < P; ++k) {
+    double worst = 0.0;
+    for (int j = 0; j < P; ++j) {
+      const Bounds& b = problem.layout().parameter(j).bounds;
+      const double reach = std::max(std::abs(b.lower - prior.mean[j]), std::abs(b.upper - prior.mean[j]));
+      worst += std::abs(shrink(k, j)) * reach;
+    }
+    res[static_cast<std::size_t>(k)] += factor * worst;
+  }
+  return res;
+}
+
+std::string describe_unresolved(const std::vector<UnresolvedDirection>& directions) {
+  if (directions.empty()) return "";
+  std::ostringstream os;
+  os.precision(3);
+  os << "not resolved by the data (posterior/prior variance >= 0.5): ";
+  for (std::size_t i = 0; i < directions.size(); ++i) {
+    if (i > 0) os << "; ";
+    os << directions[i].words << " (ratio " << directions[i].variance_ratio << ")";
+  }
+  return os.str();
+}
+
+// ---------------------------------------------------------------------------------------------
+// ekf-bias
+
+namespace {
+
+using Jet5 = ceres::Jet<double, 5>;
+
+struct EkfOptions {
+  PriorKind prior = PriorKind::kUniform;
+  double prior_scale = 1.0;
+  int iterations = 3;
+  bool inflate = true;
+  double process_noise = 0.0;
+  bool trace_every = true;
+};
+
+// Corrected common-frame point of sensor i at epoch k and its Jacobian wrt the five bias components.
+struct PointJacobian {
+  Eigen::Vector3d p;
+  Eigen::Matrix<double, 3, 5> J;
+};
+
+PointJacobian point_with_jacobian(const Problem& problem, int sensor, int epoch,
+                                  const SensorBias& b) {
+  Jet5 bias[5];
+  for (int c = 0; c < 5; ++c) bias[c] = Jet5(b.value[c], c);
+  Jet5 z[3];
+  measurement_at(problem, sensor, epoch, bias[4], z);
+  const Vec3T<Jet5> p = corrected_point_direct(problem.placements()[sensor], problem.dimension(),
+                                               z[0], z[1], z[2], bias);
+  PointJacobian out;
+  for (int r = 0; r < 3; ++r) {
+    out.p[r] = p[r].a;
+    out.J.row(r) = p[r].v.transpose();
+  }
+  return out;
+}
+
+class EkfBias final : public Method {
+ public:
+  explicit EkfBias(EkfOptions o) : o_(o) {}
+  std::string name() const override { return "ekf-bias"; }
+  Result solve(const Problem& problem, const Budget& budget, Rng& rng) override;
+  // The posterior mean's noise-free error, see kalman.hpp (factor 1.5 for the linearisation).
+  std::vector<double> stated_resolution(const Problem& problem) const override {
+    return prior_shrinkage_resolution(problem,
+                                      make_bias_prior(problem.layout(), o_.prior, o_.prior_scale),
+                                      Method::stated_resolution(problem), 1.5);
+  }
+
+ private:
+  EkfOptions o_;
+};
+
+Result EkfBias::solve(const Problem& problem, const Budget& budget, Rng& /*rng*/) {
+  const Stopwatch clock;
+  const long evals0 = problem.evaluations();
+  const BiasLayout& layout = problem.layout();
+  const AlignedData& a = problem.aligned();
+  const int P = layout.size();
+  const int d = problem.dimension();  // rows per pair
+  const int dz = d;                   // measured coordinates per sensor: (r, θ) or (r, θ, φ)
+  const int n = problem.num_sensors();
+  const int M = problem.num_epochs();
+
+  const BiasPrior prior = make_bias_prior(layout, o_.prior, o_.prior_scale);
+  Eigen::VectorXd x = prior.mean;
+  Eigen::MatrixXd Pm = prior.sigma.array().square().matrix().asDiagonal();
+
+  std::vector<int> order(static_cast<std::size_t>(M));
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(),
+                   [&](int i, int j) { return a.time_s[i] < a.time_s[j]; });
+
+  Result result;
+  TraceRecorder recorder;
+  auto clamped = [&](const Eigen::VectorXd& v) {
+    std::vector<double> p(v.data(), v.data() + v.size());
+    layout.clamp(p);
+    return p;
+  };
+
+  // Per-sensor: which of the five components have a column in x.
+  std::vector<std::array<int, 5>> col(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i)
+    for (int c = 0; c < 5; ++c) col[i][c] = layout.index_of(i, static_cast<BiasComponent>(c));
+
+  double nis_sum = 0.0;
+  long dof_sum = 0;
+  long processed = 0;
+  long skipped = 0;
+  const long limit = std::max(0L, budget.max_evaluations);
+  double last_time = M > 0 ? a.time_s[order[0]] : 0.0;
+  bool stopped_by_budget = false;
+
+  std::vector<int> present;
+  std::vector<PointJacobian> pj;
+  for (int k : order) {
+    if (processed >= limit) {
+      stopped_by_budget = true;
+      break;
+    }
+    present.clear();
+    for (int i = 0; i < n; ++i)
+      if (a.sensors[i].present[k] != 0.0) present.push_back(i);
+    const int np = static_cast<int>(present.size());
+    if (np < 2 || P == 0) {  // nothing to learn (alignment drops such epochs; kept for safety)
+      problem.count_evaluations(1);
+      ++processed;
+      continue;
+    }
+    // Pivot: a reference sensor if present, else the first present.
+    int pivot = present[0];
+    for (int i : present)
+      if (problem.sensors()[i].reference) {
+        pivot = i;
+        break;
+      }
+
+    if (o_.process_noise > 0.0) {
+      const double dt = std::max(0.0, a.time_s[k] - last_time);
+      for (int c = 0; c < P; ++c) {
+        const double q = o_.process_noise * prior.sigma[c];
+        Pm(c, c) += q * q * dt;
+      }
+    }
+    last_time = a.time_s[k];
+
+    const int m = d * (np - 1);
+    const Eigen::VectorXd x_prior = x;
+    Eigen::VectorXd xj = x;
+    Eigen::MatrixXd H(m, P), G(m, dz * np), R(m, m), K(P, m);
+    Eigen::VectorXd h(m), sig2(dz * np);
+    for (int s = 0; s < np; ++s) {
+      const Sensor& sen = problem.sensors()[present[s]];
+      sig2[dz * s] = sen.sigma.range_m * sen.sigma.range_m;
+      sig2[dz * s + 1] = sen.sigma.azimuth_deg * sen.sigma.azimuth_deg;
+      if (dz == 3) sig2[dz * s + 2] = sen.sigma.elevation_deg * sen.sigma.elevation_deg;
+    }
+    const double inflation = o_.inflate ? 1.0 / a.info_weight[k] : 1.0;
+    bool ok = true;
+    for (int it = 0; it < std::max(1, o_.iterations); ++it) {
+      const Biases b = layout.to_biases(xj.data());
+      pj.resize(static_cast<std::size_t>(np));
+      int pivot_slot = 0;
+      for (int s = 0; s < np; ++s) {
+        pj[s] = point_with_jacobian(problem, present[s], k, b[present[s]]);
+        if (present[s] == pivot) pivot_slot = s;
+      }
+      H.setZero();
+      G.setZero();
+      int row = 0;
+      for (int s = 0; s < np; ++s) {
+        if (s == pivot_slot) continue;
+        const int i = present[s];
+        h.segment(row, d) = (pj[s].p - pj[pivot_slot].p).head(d);
+        for (int c = 0; c < 5; ++c) {
+          if (col[i][c] >= 0) H.block(row, col[i][c], d, 1) += pj[s].J.block(0, c, d, 1);
+          if (col[pivot][c] >= 0)
+            H.block(row, col[pivot][c], d, 1) -= pj[pivot_slot].J.block(0, c, d, 1);
+        }
+        // ∂y/∂z_i = −∂p_i/∂b_i(r, θ, φ); ∂y/∂z_pivot = +∂p_pivot/∂b_pivot(r, θ, φ).
+        G.block(row, dz * s, d, dz) = -pj[s].J.block(0, 0, d, dz);
+        G.block(row, dz * pivot_slot, d, dz) = pj[pivot_slot].J.block(0, 0, d, dz);
+        row += d;
+      }
+      R = inflation * (G * sig2.asDiagonal() * G.transpose());
+      const Eigen::MatrixXd PHt = Pm * H.transpose();
+      Eigen::MatrixXd S = H * PHt + R;
+      S = 0.5 * (S + S.transpose());
+      Eigen::LLT<Eigen::MatrixXd> llt(S);
+      if (llt.info() != Eigen::Success) {
+        ok = false;
+        break;
+      }
+      K = llt.solve(PHt.transpose()).transpose();
+      const Eigen::VectorXd nu = -h - H * (x_prior - xj);
+      if (it == 0) {
+        // NIS against the uninflated noise (one epoch's own statistics): ≈ 1 per dof if consistent.
+        Eigen::MatrixXd S1 = S - R + R / inflation;
+        S1 = 0.5 * (S1 + S1.transpose());
+        Eigen::LLT<Eigen::MatrixXd> llt1(S1);
+        nis_sum += llt1.info() == Eigen::Success ? nu.dot(llt1.solve(nu)) : nu.dot(llt.solve(nu));
+        dof_sum += m;
+      }
+      const Eigen::VectorXd x_next = x_prior + K * nu;
+      const double step = ((x_next - xj).array() / prior.sigma.array()).abs().maxCoeff();
+      xj = x_next;
+      if (step < 1e-9) break;
+    }
+    problem.count_evaluations(1);
+    ++processed;
+    if (!ok) {
+      ++skipped;
+      x = x_prior;
+    } else {
+      x = xj;
+      const Eigen::MatrixXd IKH = Eigen::MatrixXd::Identity(P, P) - K * H;
+      Pm = IKH * Pm * IKH.transpose() + K * R * K.transpose();
+      Pm = 0.5 * (Pm + Pm.transpose());
+    }
+    const double mean_nis = dof_sum > 0 ? nis_sum / static_cast<double>(dof_sum) : 0.0;
+    if (o_.trace_every) {
+      result.trace.push_back({processed, mean_nis, clamped(x)});
+    } else {
+      recorder.offer(processed, mean_nis, clamped(x));
+    }
+  }
+  const double mean_nis = dof_sum > 0 ? nis_sum / static_cast<double>(dof_sum)
+                                      : std::numeric_limits<double>::quiet_NaN();
+  if (!o_.trace_every) {
+    recorder.finish(processed, mean_nis, clamped(x));
+    result.trace = recorder.take();
+  }
+
+  result.params = clamped(x);
+  std::vector<double> raw(x.data(), x.data() + x.size());
+  const bool was_clamped = raw != result.params;
+  result.covariance = Pm;
+  result.objective = mean_nis;
+  result.converged = !stopped_by_budget && skipped == 0 && processed > 0;
+  std::ostringstream msg;
+  msg << "processed " << processed << " of " << M << " epochs";
+  if (stopped_by_budget)
+    msg << " (stopped: budget of " << budget.max_evaluations << " evaluations reached)";
+  msg << "; mean NIS/dof " << mean_nis;
+  if (skipped > 0) msg << "; " << skipped << " epoch(s) skipped: innovation covariance not positive";
+  if (was_clamped) msg << "; estimate clamped into the bounds";
+  const std::string unresolved = describe_unresolved(unresolved_directions(problem, prior, Pm));
+  if (!unresolved.empty()) msg << "; " << unresolved;
+  result.message = msg.str();
+  finalise_result(problem, result, evals0, clock.seconds());
+  return result;
+}
+
+std::string ekf_options_help() {
+  return "prior (uniform): bias prior from the bounds, 'uniform' sigma = range/sqrt(12) or "
+         "'three-sigma' sigma = range/6, zero mean\n"
+         "prior_scale (1): multiplies the prior sigmas\n"
+         "iterations (3): iterated-EKF relinearisations per epoch (1 = plain EKF)\n"
+         "inflate (true): divide the measurement covariance by the epoch's information weight "
+         "1/num_present (interpolated epochs reuse every plot)\n"
+         "process_noise (0): random walk on the biases, sigma per sqrt(s) as a fraction of the "
+         "prior sigma\n"
+         "trace (every): 'every' epoch or 'log'-spaced epochs";
+}
+
+std::unique_ptr<Method> make_ekf(const nlohmann::json& options) {
+  OptionReader r("ekf-bias", options);
+  EkfOptions o;
+  o.prior = parse_prior_kind("ekf-bias", r.text("prior", "uniform"));
+  o.prior_scale = r.number("prior_scale", 1.0);
+  OptionReader::require_range("ekf-bias", "prior_scale", o.prior_scale, 1e-6, 1e6);
+  o.iterations = static_cast<int>(r.integer("iterations", 3));
+  OptionReader::require_range("ekf-bias", "iterations", o.iterations, 1, 100);
+  o.inflate = r.boolean("inflate", true);
+  o.process_noise = r.number("process_noise", 0.0);
+  OptionReader::require_range("ekf-bias", "process_noise", o.process_noise, 0.0, 1e3);
+  const std::string trace = r.text("trace", "every");
+  if (trace != "every" && trace != "log")
+    throw InputError("", 0, "trace", "ekf-bias: unknown trace '" + trace + "'; known: every, log");
+  o.trace_every = trace == "every";
+  r.finish();
+  return std::make_unique<EkfBias>(o);
+}
+
+}  // namespace
+
+REGBENCH_REGISTER_METHOD(MethodInfo{
+    "ekf-bias",
+    "Bias-only iterated EKF over the aligned epochs in time order (Nabaa & Bishop 1999; Helmick & "
+    "Rice 1993): measurement = corrected position differences against one sensor, noise from the "
+    "measurement Jacobians, prior from the bounds",
+    ekf_options_help(), make_ekf});
+
+}  // namespace regbench::kalman
