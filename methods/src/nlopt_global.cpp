@@ -1,0 +1,410 @@
+// NLopt global search (Johnson, The NLopt nonlinear-optimization package; DESIGN.md §4): one adapter
+// for five derivative-free global algorithms on the same objective, bounds and evaluation budget as
+// the paper's GA:
+//   nlopt-direct-l  GN_DIRECT_L  locally biased DIRECT (Gablonsky & Kelley 2001), deterministic;
+//   nlopt-crs2-lm   GN_CRS2_LM   controlled random search with local mutation (Kaelo & Ali 2006);
+//   nlopt-isres     GN_ISRES     improved stochastic ranking evolution strategy (Runarsson & Yao 2005);
+//   nlopt-esch      GN_ESCH      evolutionary strategy (da Silva Santos et al. 2010);
+//   nlopt-mlsl-lds  G_MLSL_LDS   multi-level single-linkage on a Sobol sequence (Kan & Timmer 1987)
+//                               with a local optimiser (LN_BOBYQA by default).
+//
+// Objective (option `objective`): "paper" = the paper's mean distance D̄ of Eq. 13–15
+// (PaperObjective::mean_distance, minimised; the GA maximises 1/D̄, the same optimum), "ls" = the
+// pairwise least squares Σ‖p_i − p_j‖² (PairwiseResiduals::sum_of_squares), "ml" = the profile
+// likelihood (MlResiduals::profile_sum_of_squares). Every call of the objective is one evaluation on
+// the problem; the callback refuses to evaluate beyond Budget::max_evaluations (it stops NLopt with
+// forced_stop), so the budget holds whatever NLopt's own counting does (MLSL's local runs included).
+// The answer is the best point evaluated, tracked by the callback, which also feeds the anytime
+// trace.
+//
+// Optional `polish`: a local LN_BOBYQA run from the global answer on a smooth objective (the pairwise
+// least squares when the objective is "paper", whose minimum is a cone at zero noise; else the
+// objective itself), on `polish_share` of the budget reserved before the global search; with
+// objective "paper" one more evaluation gives D̄ at the polished point.
+//
+// Randomness: NLopt's generator is seeded with nlopt::srand from the Rng passed to solve. That
+// generator is global to NLopt but thread-local in this build (the shared library keeps it in TLS,
+// checked by tests/test_nlopt_methods.cpp running two solves concurrently), and it is seeded in the
+// solving thread right before optimize, so parallel solves do not interfere. NLopt evaluates
+// serially: Budget::threads does not change the result.
+//
+// Resolution on a noise-free problem: not every global searcher reaches the exact solvers'
+// 0.05 m / 5e-5° in 10,000 evaluations. stated_resolution() is the default scaled by per-algorithm
+// factors measured on the conformance problem (the table above the AlgorithmSpecs below); with
+// polish the default.
+#include <nlopt.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <sstream>
+
+#include "regbench/core/error.hpp"
+#include "regbench/core/objectives.hpp"
+#include "regbench/core/registry.hpp"
+#include "regbench/methods/stopwatch.hpp"
+
+namespace regbench {
+namespace {
+
+enum class ObjectiveKind { kPaper, kLs, kMl };
+
+struct AlgorithmSpec {
+  const char* name;
+  nlopt::algorithm algorithm;
+  const char* description;
+  // stated_resolution = factor × the core default (0.05 m, 5e-5°), measured (see below): one
+  // factor for range offsets, one for angles; the range gain and clock offset take the larger.
+  double range_factor;
+  double angle_factor;
+};
+
+// Evaluates the chosen objective within the budget and tracks the best point.
+struct Evaluator {
+  const Problem* problem = nullptr;
+  ObjectiveKind kind = ObjectiveKind::kPaper;
+  const PaperObjective* paper = nullptr;
+  const PairwiseResiduals* ls = nullptr;
+  const MlResiduals* ml = nullptr;
+  long* used = nullptr;  // shared by the global and the polish phase
+  long limit = 0;        // this phase stops when *used reaches it
+  long start = 0;        // problem evaluations at the start of solve
+  TraceRecorder* trace = nullptr;  // null: not traced (the polish on another objective)
+  bool budget_hit = false;
+  double best = std::numeric_limits<double>::infinity();
+  std::vector<double> best_x;
+  std::vector<double> scratch;
+
+  double value(const double* x) const {
+    switch (kind) {
+      case ObjectiveKind::kPaper: return paper->mean_distance(x);
+      case ObjectiveKind::kLs: return ls->sum_of_squares(x);
+      case ObjectiveKind::kMl: return ml->profile_sum_of_squares(x);
+    }
+    return std::numeric_limits<double>::quiet_NaN();
+  }
+};
+
+double objective_callback(unsigned n, const double* x, double* grad, void* data) {
+  auto* e = static_cast<Evaluator*>(data);
+  if (grad) std::fill(grad, grad + n, 0.0);  // derivative-free algorithms never ask
+  if (*e->used >= e->limit) {
+    e->budget_hit = true;
+    throw nlopt::forced_stop();
+  }
+  e->scratch.assign(x, x + n);
+  e->problem->layout().clamp(e->scratch);  // NLopt keeps to the bounds; this only guards roundoff
+  double f = e->value(e->scratch.data());
+  ++*e->used;
+  if (!std::isfinite(f)) f = std::numeric_limits<double>::max();
+  if (f < e->best) {
+    e->best = f;
+    e->best_x = e->scratch;
+  }
+  if (e->trace) e->trace->offer(e->problem->evaluations() - e->start, e->best, e->best_x);
+  return f;
+}
+
+std::string result_name(nlopt::result r) {
+  switch (r) {
+    case nlopt::SUCCESS: return "success";
+    case nlopt::STOPVAL_REACHED: return "stopval reached";
+    case nlopt::FTOL_REACHED: return "ftol reached";
+    case nlopt::XTOL_REACHED: return "xtol reached";
+    case nlopt::MAXEVAL_REACHED: return "maxeval reached";
+    case nlopt::MAXTIME_REACHED: return "maxtime reached";
+    default: return "code " + std::to_string(static_cast<int>(r));
+  }
+}
+
+// Runs opt from x; returns a one-line account. Never throws NLopt's exceptions.
+std::string run(nlopt::opt& opt, std::vector<double> x, const Evaluator& e) {
+  double f = 0.0;
+  try {
+    const nlopt::result r = opt.optimize(x, f);
+    return result_name(r);
+  } catch (const nlopt::forced_stop&) {
+    return e.budget_hit ? "stopped at the evaluation budget" : "forced stop";
+  } catch (const nlopt::roundoff_limited&) {
+    return "roundoff-limited (best point so far kept)";
+  } catch (const std::exception& ex) {
+    return std::string("NLopt error: ") + ex.what() + " (best point so far kept)";
+  }
+}
+
+struct NloptOptions {
+  ObjectiveKind objective = ObjectiveKind::kPaper;
+  std::string objective_name = "paper";
+  int population = 0;  // 0: NLopt's default
+  nlopt::algorithm local = nlopt::LN_BOBYQA;
+  std::string local_name = "bobyqa";
+  double local_xtol_rel = 1e-10;
+  bool polish = false;
+  double polish_share = 0.2;
+};
+
+class NloptGlobal : public Method {
+ public:
+  NloptGlobal(const AlgorithmSpec& spec, NloptOptions o) : spec_(spec), o_(std::move(o)) {}
+  std::string name() const override { return spec_.name; }
+
+  std::vector<double> stated_resolution(const Problem& problem) const override {
+    std::vector<double> r = Method::stated_resolution(problem);
+    if (!o_.polish) {
+      const auto& params = problem.layout().parameters();
+      for (std::size_t k = 0; k < r.size(); ++k) {
+        const BiasComponent c = params[k].component;
+        r[k] *= c == BiasComponent::kRange ? spec_.range_factor
+                : (c == BiasComponent::kAzimuth || c == BiasComponent::kElevation)
+                    ? spec_.angle_factor
+                    : std::max(spec_.range_factor, spec_.angle_factor);
+      }
+    }
+    return r;
+  }
+
+  Result solve(const Problem& problem, const Budget& budget, Rng& rng) override {
+    const Stopwatch clock;
+    const long start = problem.evaluations();
+    const BiasLayout& layout = problem.layout();
+    const unsigned n = static_cast<unsigned>(layout.size());
+    const long limit = std::max<long>(1, budget.max_evaluations);
+    Result result;
+    TraceRecorder trace;
+    std::ostringstream msg;
+
+    // Objectives (constructed once; each call counts one evaluation).
+    std::unique_ptr<PaperObjective> paper;
+    std::unique_ptr<PairwiseResiduals> ls;
+    std::unique_ptr<MlResiduals> ml;
+    auto make_objective = [&](ObjectiveKind k) {
+      if (k == ObjectiveKind::kPaper && !paper) paper = std::make_unique<PaperObjective>(problem);
+      if (k == ObjectiveKind::kLs && !ls) ls = std::make_unique<PairwiseResiduals>(problem);
+      if (k == ObjectiveKind::kMl && !ml) ml = std::make_unique<MlResiduals>(problem);
+    };
+    make_objective(o_.objective);
+    const ObjectiveKind polish_kind =
+        o_.objective == ObjectiveKind::kPaper ? ObjectiveKind::kLs : o_.objective;
+    const bool final_eval = o_.polish && polish_kind != o_.objective;
+
+    // The polish's share: BOBYQA needs 2n + 1 points for its first model; below that, no polish.
+    long reserve = 0;
+    if (o_.polish) {
+      reserve = std::max<long>(static_cast<long>(std::llround(o_.polish_share * static_cast<double>(limit))),
+                               2 * static_cast<long>(n) + 2 + (final_eval ? 1 : 0));
+      if (reserve > limit / 2) reserve = 0;
+    }
+    long used = 0;
+    Evaluator ev;
+    ev.problem = &problem;
+    ev.kind = o_.objective;
+    ev.paper = paper.get();
+    ev.ls = ls.get();
+    ev.ml = ml.get();
+    ev.used = &used;
+    ev.limit = limit - reserve;
+    ev.start = start;
+    ev.trace = &trace;
+
+    // NLopt's generator: seeded here, in the solving thread (thread-local in NLopt).
+    const unsigned long seed = static_cast<unsigned long>(rng());
+    nlopt::srand(seed);
+    std::vector<double> x0 = layout.centre();
+    try {
+      nlopt::opt opt(spec_.algorithm, n);
+      opt.set_lower_bounds(layout.lower());
+      opt.set_upper_bounds(layout.upper());
+      opt.set_min_objective(objective_callback, &ev);
+      opt.set_maxeval(static_cast<int>(std::min<long>(ev.limit, std::numeric_limits<int>::max())));
+      if (o_.population > 0) opt.set_population(static_cast<unsigned>(o_.population));
+      if (spec_.algorithm == nlopt::G_MLSL_LDS) {
+        nlopt::opt local(o_.local, n);
+        local.set_xtol_rel(o_.local_xtol_rel);
+        local.set_ftol_abs(0.0);
+        opt.set_local_optimizer(local);
+      }
+      msg << spec_.name << " (" << opt.get_algorithm_name() << ") on objective '"
+          << o_.objective_name << "': " << run(opt, x0, ev) << ", " << used << " evaluations";
+    } catch (const std::exception& ex) {  // set-up errors (e.g. invalid arguments)
+      msg << spec_.name << ": NLopt set-up failed: " << ex.what();
+    }
+    if (ev.best_x.empty()) {
+      // Nothing evaluated (no budget or set-up failure): the centre of the bounds.
+      result.params = x0;
+      msg << "; no evaluation, centre of the bounds returned";
+    } else {
+      result.params = ev.best_x;
+      result.objective = ev.best;
+    }
+    result.converged = !ev.best_x.empty();
+
+    if (o_.polish) {
+      if (reserve == 0) {
+        msg << "; polish skipped (budget too small)";
+      } else if (!ev.best_x.empty()) {
+        make_objective(polish_kind);
+        Evaluator pe;
+        pe.problem = &problem;
+        pe.kind = polish_kind;
+        pe.paper = paper.get();
+        pe.ls = ls.get();
+        pe.ml = ml.get();
+        pe.used = &used;
+        pe.limit = limit - (final_eval ? 1 : 0);
+        pe.start = start;
+        pe.trace = final_eval ? nullptr : &trace;
+        if (!final_eval) {  // the same objective: continue from the global best
+          pe.best = ev.best;
+          pe.best_x = ev.best_x;
+        }
+        std::string account;
+        try {
+          nlopt::opt local(nlopt::LN_BOBYQA, n);
+          local.set_lower_bounds(layout.lower());
+          local.set_upper_bounds(layout.upper());
+          local.set_min_objective(objective_callback, &pe);
+          local.set_maxeval(static_cast<int>(std::min<long>(pe.limit - used, std::numeric_limits<int>::max())));
+          local.set_xtol_rel(1e-12);
+          std::vector<double> step(n);
+          const auto lo = layout.lower(), hi = layout.upper();
+          for (unsigned p = 0; p < n; ++p) step[p] = 1e-3 * (hi[p] - lo[p]);
+          local.set_initial_step(step);
+          account = run(local, ev.best_x, pe);
+        } catch (const std::exception& ex) {
+          account = std::string("set-up failed: ") + ex.what();
+        }
+        msg << "; BOBYQA polish on '" << (polish_kind == ObjectiveKind::kLs ? "ls" : o_.objective_name)
+            << "': " << account;
+        if (!pe.best_x.empty()) {
+          result.params = pe.best_x;
+          if (final_eval) {
+            ev.limit = limit;
+            ev.trace = nullptr;
+            result.objective = ev.value(result.params.data());
+            ++used;
+          } else {
+            result.objective = pe.best;
+          }
+        }
+      }
+    }
+    msg << "; " << used << " evaluations in all";
+    layout.clamp(result.params);
+    if (!ev.best_x.empty()) trace.finish(problem.evaluations() - start, result.objective, result.params);
+    result.trace = trace.take();
+    result.message = msg.str();
+    finalise_result(problem, result, start, clock.seconds());
+    return result;
+  }
+
+ private:
+  AlgorithmSpec spec_;
+  NloptOptions o_;
+};
+
+std::unique_ptr<Method> make(const AlgorithmSpec& spec, const nlohmann::json& json) {
+  const std::string name = spec.name;
+  OptionReader r(name, json);
+  NloptOptions o;
+  o.objective_name = r.text("objective", "paper");
+  if (o.objective_name == "paper") {
+    o.objective = ObjectiveKind::kPaper;
+  } else if (o.objective_name == "ls") {
+    o.objective = ObjectiveKind::kLs;
+  } else if (o.objective_name == "ml") {
+    o.objective = ObjectiveKind::kMl;
+  } else {
+    throw InputError("", 0, name + ".objective",
+                     "must be 'paper', 'ls' or 'ml', not '" + o.objective_name + "'");
+  }
+  const long pop = r.integer("population", 0);
+  OptionReader::require_range(name, "population", static_cast<double>(pop), 0, 1e7);
+  o.population = static_cast<int>(pop);
+  o.polish = r.boolean("polish", false);
+  o.polish_share = r.number("polish_share", o.polish_share);
+  OptionReader::require_range(name, "polish_share", o.polish_share, 0.0, 0.5);
+  if (spec.algorithm == nlopt::G_MLSL_LDS) {
+    o.local_name = r.text("local", "bobyqa");
+    if (o.local_name == "bobyqa") {
+      o.local = nlopt::LN_BOBYQA;
+    } else if (o.local_name == "neldermead") {
+      o.local = nlopt::LN_NELDERMEAD;
+    } else if (o.local_name == "sbplx") {
+      o.local = nlopt::LN_SBPLX;
+    } else {
+      throw InputError("", 0, name + ".local",
+                       "must be 'bobyqa', 'neldermead' or 'sbplx', not '" + o.local_name + "'");
+    }
+    o.local_xtol_rel = r.number("local_xtol_rel", o.local_xtol_rel);
+    OptionReader::require_range(name, "local_xtol_rel", o.local_xtol_rel, 0.0, 1.0);
+  }
+  r.finish();
+  return std::make_unique<NloptGlobal>(spec, std::move(o));
+}
+
+std::string options_help(bool mlsl) {
+  std::string s =
+      "objective (paper): 'paper' = mean distance D of Eq. 13-15 (the GA's objective), 'ls' = "
+      "pairwise least squares, 'ml' = profile likelihood\n"
+      "population (0): population / initial points of CRS2, ISRES, ESCH, MLSL (0 = NLopt's "
+      "default)\n"
+      "polish (false): local BOBYQA from the global answer (on 'ls' when the objective is 'paper')\n"
+      "polish_share (0.2): share of the budget reserved for the polish (at most 0.5)";
+  if (mlsl) {
+    s +=
+        "\nlocal (bobyqa): MLSL's local optimiser, 'bobyqa', 'neldermead' or 'sbplx'\n"
+        "local_xtol_rel (1e-10): relative x tolerance of each local run";
+  }
+  return s;
+}
+
+// Resolution factors (× the core default 0.05 m, 5e-5°), measured on the conformance problem
+// (tests/support/synthetic.hpp conformance_spec: 4 free parameters, ±500 m, ±2°, noise-free) with
+// the default budget of 10,000 evaluations and objective "paper", as the largest error over seeds
+// 1-30, then doubled (tests/test_nlopt_methods.cpp prints the seed-42 figures):
+//   DIRECT-L  1.03 m, 2.5e-10° (deterministic; the angles fell on its grid) → ×40 both (2 m, 0.002°)
+//   CRS2-LM   3.6e-12 m, 1.1e-14°                                           → ×1 (the default)
+//   ISRES     5.4 m, 0.0050°                                                → ×200 (10 m, 0.01°)
+//   ESCH      7.0 m, 0.038°                                                 → ×300 m, ×1500 angles
+//                                                                              (15 m, 0.075°)
+//   MLSL-LDS  9.8e-9 m, 1.1e-11° (local BOBYQA runs)                        → ×1 (the default)
+// With polish = true every algorithm promises the default (BOBYQA finishes the job).
+const AlgorithmSpec kDirectL{"nlopt-direct-l", nlopt::GN_DIRECT_L,
+                             "NLopt DIRECT-L (Gablonsky & Kelley 2001), deterministic global search "
+                             "over the bounds on the GA's objective and budget; noise-free it reaches "
+                             "~1 m / 0.001 deg in 10,000 evaluations (polish for more)",
+                             40.0, 40.0};
+const AlgorithmSpec kCrs2{"nlopt-crs2-lm", nlopt::GN_CRS2_LM,
+                          "NLopt CRS2-LM, controlled random search with local mutation (Kaelo & Ali "
+                          "2006), on the GA's objective and budget; reaches the exact solution",
+                          1.0, 1.0};
+const AlgorithmSpec kIsres{"nlopt-isres", nlopt::GN_ISRES,
+                           "NLopt ISRES, stochastic ranking evolution strategy (Runarsson & Yao "
+                           "2005), on the GA's objective and budget; noise-free ~5 m / 0.005 deg in "
+                           "10,000 evaluations",
+                           200.0, 200.0};
+const AlgorithmSpec kEsch{"nlopt-esch", nlopt::GN_ESCH,
+                          "NLopt ESCH evolutionary strategy (da Silva Santos et al. 2010), on the "
+                          "GA's objective and budget; noise-free ~7 m / 0.04 deg in 10,000 "
+                          "evaluations",
+                          300.0, 1500.0};
+const AlgorithmSpec kMlsl{"nlopt-mlsl-lds", nlopt::G_MLSL_LDS,
+                          "NLopt MLSL on a Sobol sequence (Kan & Timmer 1987) with local BOBYQA runs, "
+                          "on the GA's objective and budget; reaches the exact solution",
+                          1.0, 1.0};
+
+}  // namespace
+
+REGBENCH_REGISTER_METHOD(MethodInfo{kDirectL.name, kDirectL.description, options_help(false),
+                                    [](const nlohmann::json& o) { return make(kDirectL, o); }});
+REGBENCH_REGISTER_METHOD(MethodInfo{kCrs2.name, kCrs2.description, options_help(false),
+                                    [](const nlohmann::json& o) { return make(kCrs2, o); }});
+REGBENCH_REGISTER_METHOD(MethodInfo{kIsres.name, kIsres.description, options_help(false),
+                                    [](const nlohmann::json& o) { return make(kIsres, o); }});
+REGBENCH_REGISTER_METHOD(MethodInfo{kEsch.name, kEsch.description, options_help(false),
+                                    [](const nlohmann::json& o) { return make(kEsch, o); }});
+REGBENCH_REGISTER_METHOD(MethodInfo{kMlsl.name, kMlsl.description, options_help(true),
+                                    [](const nlohmann::json& o) { return make(kMlsl, o); }});
+
+}  // namespace regbench
