@@ -323,3 +323,26 @@ TEST(KalmanMethods, WorkInThreeDimensions) {
     }
   }
 }
+
+TEST(KalmanMethods, ProcessNoiseOptionsWidenTheCovariance) {
+  const synth::SyntheticSpec spec = synth::crossing_spec(0.0, 1);
+  const Problem p(synth::make_dataset(spec));
+  const std::vector<double> truth = truth_of(p, spec);
+  struct Case {
+    const char* name;
+    nlohmann::json less, more;
+  };
+  const Case cases[] = {{"ekf-bias", {{"process_noise", 0.0}}, {{"process_noise", 1e-3}}},
+                        {"askf", {{"accel_noise", 0.0}}, {{"accel_noise", 5.0}}}};
+  for (const Case& c : cases) {
+    const Result a = run(c.name, p, 10000, c.less);
+    const Result b = run(c.name, p, 10000, c.more);
+    for (int k = 0; k < p.num_parameters(); ++k) {
+      EXPECT_GT((*b.covariance)(k, k), (*a.covariance)(k, k)) << c.name << " " << k;
+      // Noise-free, the estimate stays near the truth either way (within a CRLB σ: 12 m, 0.011°).
+      const bool range = p.layout().parameter(k).component == BiasComponent::kRange;
+      EXPECT_NEAR(b.params[static_cast<std::size_t>(k)], truth[static_cast<std::size_t>(k)], range ? 12.0 : 0.011)
+          << c.name << " " << k;
+    }
+  }
+}
