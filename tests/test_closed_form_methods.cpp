@@ -37,6 +37,8 @@ double max_error(const std::vector<double>& a, const std::vector<double>& b, con
   return e;
 }
 
+using SyntheticTargetList = std::vector<synth::SyntheticTarget>;
+
 // A 3-D problem: three radars (one reference) at different heights, two climbing targets, range,
 // azimuth and elevation free.
 synth::SyntheticSpec spec_3d() {
@@ -149,6 +151,61 @@ TEST(ClosedForm, RecoverTheNoiseFree3DProblem) {
     EXPECT_LT(max_error(r.params, truth, p.layout(), BiasComponent::kRange), 1e-4) << name << ": " << r.message;
     EXPECT_LT(max_error(r.params, truth, p.layout(), BiasComponent::kAzimuth), 1e-8) << name;
     EXPECT_LT(max_error(r.params, truth, p.layout(), BiasComponent::kElevation), 1e-8) << name;
+  }
+}
+
+// WGS-84: three radars 60-90 km apart, each with its own local ENU rotation, one reference.
+Dataset wgs84_dataset(std::vector<double>* truth_params) {
+  Dataset d;
+  d.dimension = 3;
+  d.frame = FrameKind::kWgs84;
+  const Geodetic sites[3] = {{48.0, 11.0, 500.0}, {48.6, 11.5, 300.0}, {47.7, 12.0, 900.0}};
+  const char* ids[3] = {"REF", "B", "C"};
+  for (int i = 0; i < 3; ++i) {
+    Sensor s = synth::radar(ids[i], Vec3::Zero());
+    s.site.geodetic = sites[i];
+    s.free[static_cast<int>(BiasComponent::kElevation)] = true;
+    d.sensors.push_back(s);
+  }
+  d.sensors[0].reference = true;
+  Biases truth(3);
+  truth[1][BiasComponent::kRange] = 120.0;
+  truth[1][BiasComponent::kAzimuth] = 0.3;
+  truth[1][BiasComponent::kElevation] = 0.1;
+  truth[2][BiasComponent::kRange] = -160.0;
+  truth[2][BiasComponent::kAzimuth] = -0.25;
+  truth[2][BiasComponent::kElevation] = -0.12;
+  const auto placements = d.placements();
+  const SyntheticTargetList targets = {{{10e3, -40e3, 8000}, {0, 200, 0}}, {{-30e3, 20e3, 10000}, {210, 30, 0}}};
+  for (int i = 0; i < 3; ++i) {
+    for (std::size_t t = 0; t < targets.size(); ++t) {
+      for (double tt = 0.0; tt <= 400.0; tt += 10.0) {
+        const Vec3 x = targets[t].start + tt * targets[t].velocity;
+        const Polar p = enu_to_polar(placements[i].rotation.transpose() * (x - placements[i].origin));
+        Plot plot;
+        plot.sensor = i;
+        plot.target = static_cast<int>(t);
+        plot.time_s = tt;
+        plot.range_m = p.range_m + truth[i].range_m();
+        plot.azimuth_deg = wrap_deg_360(p.azimuth_deg + truth[i].azimuth_deg());
+        plot.elevation_deg = p.elevation_deg + truth[i].elevation_deg();
+        d.plots.push_back(plot);
+      }
+    }
+  }
+  *truth_params = BiasLayout(d.sensors).to_params(truth);
+  return d;
+}
+
+TEST(ClosedForm, RecoverTheNoiseFreeWgs84Problem) {
+  std::vector<double> truth;
+  const Problem p(wgs84_dataset(&truth));
+  ASSERT_FALSE(p.placements()[1].identity_rotation);
+  for (const auto& name : kMethods) {
+    const Result r = run(name, p);
+    EXPECT_LT(max_error(r.params, truth, p.layout(), BiasComponent::kRange), 1e-3) << name << ": " << r.message;
+    EXPECT_LT(max_error(r.params, truth, p.layout(), BiasComponent::kAzimuth), 1e-7) << name;
+    EXPECT_LT(max_error(r.params, truth, p.layout(), BiasComponent::kElevation), 1e-7) << name;
   }
 }
 

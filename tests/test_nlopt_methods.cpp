@@ -76,6 +76,20 @@ TEST(Nlopt, PolishReachesTheExactSolversResolution) {
   }
 }
 
+TEST(Nlopt, MlslLocalOptimiserOption) {
+  const Problem& p = conformance();
+  const auto truth = p.layout().to_params(synth::conformance_spec().truth);
+  for (const std::string local : {"bobyqa", "neldermead", "sbplx"}) {
+    const Result r = run("nlopt-mlsl-lds", p, 5000, {{"local", local}});
+    double worst = 0.0;
+    for (std::size_t k = 0; k < truth.size(); ++k) worst = std::max(worst, std::abs(r.params[k] - truth[k]));
+    std::printf("nlopt-mlsl-lds local %-10s max |error| %.3g (m or deg), D=%.3g m\n", local.c_str(),
+                worst, r.objective);
+    EXPECT_LT(worst, 1.0) << local << ": " << r.message;
+    EXPECT_LE(r.evaluations, 5000);
+  }
+}
+
 TEST(Nlopt, RespectsSmallBudgetsAlsoWithPolishAndLocalRuns) {
   const Problem& p = conformance();
   for (const auto& name : kAlgorithms) {

@@ -3,7 +3,7 @@
 // at one epoch, d = p_i − p_j, is linear in the biases to first order, d(b̂ + δ) ≈ d(b̂) + G δ. In
 // the classic 2-D two-radar case this is x′₁ − x′₂ ≈ A_k β (Leung 1994; Dana 1990).
 //
-//  - `ls-linear` (Leung, Hu & Blanchette 1994, "Least squares fusion of multiple radar data"):
+//  - `ls-linear` (Leung et al. 1994, "Least squares fusion of multiple radar data"):
 //    unweighted least squares over the contrasts of every pair (option pairs = all) or of every
 //    sensor against the first one present (pairs = first), δ = −(GᵀG)⁻¹Gᵀd. iterations = 1 is the
 //    classic one-shot estimate with A_k at the measured points; more iterations relinearise about
@@ -15,7 +15,7 @@
 //    sensor present with their full covariance, so the estimate does not depend on which sensor is
 //    first), times the epoch's information weight w_k. Iterated like ls-linear. Covariance
 //    (Σ_k w_k Gᵀ R_k⁻¹ G)⁻¹, the first-order CRLB of the problem.
-//  - `rtqc` (real-time quality control, Burke; as described by Leung et al. 1994): averaged
+//  - `rtqc` (the FAA's real-time quality control routine, as compared by Leung et al. 1994): averaged
 //    position differences. Our exact formulation: the epochs of each target are cut into windows of
 //    `window` consecutive epochs; per window and sensor pair the contrasts d and their Jacobians G
 //    are averaged over the epochs where both sensors are present; the biases solve the unweighted
@@ -236,8 +236,8 @@ const std::string kPairsHelp =
 
 REGBENCH_REGISTER_METHOD(MethodInfo{
     "ls-linear",
-    "Linearised least squares of the pairwise position differences x'1 - x'2 = A_k b (Leung, Hu & "
-    "Blanchette 1994), N sensors, 2-D/3-D, relinearised (Gauss-Newton); sandwich covariance",
+    "Linearised least squares of the pairwise position differences x'1 - x'2 = A_k b (Leung et al. "
+    "1994), N sensors, 2-D/3-D, relinearised (Gauss-Newton); sandwich covariance",
     kIterationsHelp + "\n" + kPairsHelp,
     [](const nlohmann::json& o) { return make(Kind::kLs, "ls-linear", o); }});
 
@@ -250,8 +250,8 @@ REGBENCH_REGISTER_METHOD(MethodInfo{
 
 REGBENCH_REGISTER_METHOD(MethodInfo{
     "rtqc",
-    "Real-time quality control (Burke; Leung et al. 1994): least squares on position differences "
-    "and Jacobians averaged over windows of consecutive epochs, relinearised",
+    "Real-time quality control (FAA RTQC, as compared by Leung et al. 1994): least squares on "
+    "position differences and Jacobians averaged over windows of consecutive epochs, relinearised",
     kIterationsHelp + "\n" + kPairsHelp +
         "\nwindow (10): consecutive epochs (of one target) averaged into one equation per sensor pair",
     [](const nlohmann::json& o) { return make(Kind::kRtqc, "rtqc", o); }});
