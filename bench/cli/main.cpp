@@ -1,29 +1,54 @@
-// regbench — the command-line front end. Subcommands are added by the harness.
-#include <cstdio>
+// regbench — the command-line front end: the paper's table, Monte Carlo runs, shards and merging,
+// recorded-data registration, the method list. Bad input is an InputError: printed as
+// "regbench: <file:line: field 'x': what>" on stderr, exit status 2, nothing half-written.
+#include <exception>
 #include <iostream>
 #include <string>
 
-#include "regbench/core/registry.hpp"
+#include "cli.hpp"
+#include "regbench/core/error.hpp"
 
 namespace {
-void print_usage() {
-  std::cout << "usage: regbench <command> [options]\n\n"
-               "commands:\n"
-               "  methods    list the registered registration methods\n";
+void print_usage(std::ostream& out) {
+  out << "usage: regbench <command> [options]   (regbench <command> --help for its options)\n\n"
+         "commands:\n"
+         "  paper      reproduce the paper's Table 1 (preset paper-table1, the paper's GA settings)\n"
+         "             and write results/paper/ (tables, CSV, figures)\n"
+         "  run        Monte Carlo run of a scenario (trials x methods x grid points)\n"
+         "  merge      join the directories of shards (--shard K/N) into one run\n"
+         "  compare    compare two run directories cell by cell, timing columns excepted\n"
+         "  solve      register recorded data: SENSORS.json + PLOTS.csv -> RESULT.json\n"
+         "  methods    list the registered registration methods\n"
+         "  help       regbench help METHOD: a method's description and options\n";
 }
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc < 2 || std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h") {
-    print_usage();
-    return argc < 2 ? 2 : 0;
+  using namespace regbench::cli;
+  if (argc < 2) {
+    print_usage(std::cerr);
+    return 2;
   }
   const std::string cmd = argv[1];
-  if (cmd == "methods") {
-    for (const auto* m : regbench::MethodRegistry::instance().list())
-      std::cout << m->name << "\t" << m->description << "\n";
-    return 0;
+  try {
+    if (cmd == "--help" || cmd == "-h") {
+      print_usage(std::cout);
+      return 0;
+    }
+    if (cmd == "methods") return cmd_methods(argc, argv);
+    if (cmd == "help") return cmd_help(argc, argv);
+    if (cmd == "run") return cmd_run(argc, argv);
+    if (cmd == "merge") return cmd_merge(argc, argv);
+    if (cmd == "compare") return cmd_compare(argc, argv);
+    if (cmd == "paper") return cmd_paper(argc, argv);
+    if (cmd == "solve") return cmd_solve(argc, argv);
+    std::cerr << "regbench: unknown command '" << cmd << "' (see regbench --help)\n";
+    return 2;
+  } catch (const regbench::InputError& e) {
+    std::cerr << "regbench: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "regbench: " << e.what() << "\n";
+    return 1;
   }
-  std::cerr << "regbench: unknown command '" << cmd << "' (see regbench --help)\n";
-  return 2;
 }

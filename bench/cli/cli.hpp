@@ -1,0 +1,49 @@
+#pragma once
+// Shared pieces of the regbench command-line front end: option parsing, errors, helpers.
+#include <map>
+#include <string>
+#include <vector>
+
+namespace regbench::cli {
+
+struct OptionDef {
+  std::string name;       // "--trials"
+  bool takes_value = false;
+  bool repeatable = false;
+};
+
+struct Args {
+  std::vector<std::string> positional;
+  std::map<std::string, std::vector<std::string>> values;  // option → its values ("" for flags)
+  bool help = false;
+
+  bool has(const std::string& name) const { return values.count(name) != 0; }
+  std::string get(const std::string& name, const std::string& fallback = "") const;
+  std::vector<std::string> all(const std::string& name) const;
+  long integer(const std::string& name, long fallback, long lo, long hi) const;
+  unsigned long long unsigned_integer(const std::string& name, unsigned long long fallback) const;
+};
+
+// Parses argv[first…]; "--name value" and "--name=value"; "-h"/"--help" set help. An unknown
+// option or a missing value is an InputError naming the option.
+Args parse_args(int argc, char** argv, int first, const std::vector<OptionDef>& defs);
+
+// The directory of the plotting scripts: $REGBENCH_SCRIPT_DIR, else the source tree's scripts/.
+std::string script_directory();
+// Whether /usr/bin/python3 can import matplotlib (checked once).
+bool have_matplotlib();
+// Runs /usr/bin/python3 SCRIPT ARGS...; returns its exit status (−1 when it could not run).
+int run_python(const std::string& script, const std::vector<std::string>& args);
+std::string shell_quote(const std::string& s);
+int default_threads();
+
+// Subcommands: each returns the exit status.
+int cmd_methods(int argc, char** argv);
+int cmd_help(int argc, char** argv);
+int cmd_run(int argc, char** argv);
+int cmd_merge(int argc, char** argv);
+int cmd_compare(int argc, char** argv);
+int cmd_paper(int argc, char** argv);
+int cmd_solve(int argc, char** argv);
+
+}  // namespace regbench::cli

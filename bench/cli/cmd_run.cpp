@@ -1,0 +1,126 @@
+// regbench run / merge / compare.
+#include <filesystem>
+#include <iostream>
+
+#include "cli.hpp"
+#include "regbench/core/error.hpp"
+#include "regbench/scenarios/montecarlo.hpp"
+#include "regbench/scenarios/scenario.hpp"
+
+namespace regbench::cli {
+
+using namespace regbench::scenarios;
+
+namespace {
+
+void plot_run(const std::string& dir, bool quiet) {
+  const std::string script = script_directory() + "/plot_run.py";
+  if (!std::filesystem::exists(script)) {
+    if (!quiet) std::cerr << "regbench: no plots: " << script << " not found\n";
+    return;
+  }
+  if (!have_matplotlib()) {
+    if (!quiet) std::cerr << "regbench: no plots: /usr/bin/python3 with matplotlib not found\n";
+    return;
+  }
+  if (run_python(script, {dir}) != 0) std::cerr << "regbench: the plot script failed (" << script << ")\n";
+}
+
+}  // namespace
+
+int cmd_run(int argc, char** argv) {
+  const Args a = parse_args(argc, argv, 2,
+                            {{"--methods", true}, {"--trials", true}, {"--seed", true},
+                             {"--threads", true}, {"--shard", true}, {"--resume", false},
+                             {"--force", false}, {"--out", true}, {"--max-evaluations", true},
+                             {"--progress", false}, {"--no-progress", false}, {"--no-plots", false}});
+  if (a.help) {
+    std::cout <<
+        "usage: regbench run SCENARIO [--methods a,b,...] [--trials N] [--seed S] [--threads T]\n"
+        "                    [--shard K/N] [--resume] [--force] [--out DIR] [--max-evaluations E]\n"
+        "                    [--progress|--no-progress] [--no-plots]\n\n"
+        "SCENARIO is a scenario JSON file or the name of a preset (scenarios/presets/*.json).\n"
+        "Runs trials x methods x grid points (the scenario's sweep). Trial t of grid point g has the seed\n"
+        "derive_seed(S, g, t): results do not depend on --threads or --shard.\n\n"
+        "  --methods LIST       comma-separated method names, or 'all' (default: the scenario's\n"
+        "                       run.methods, else all registered methods)\n"
+        "  --trials N           trials per grid point (default: run.trials, else 20)\n"
+        "  --seed S             base seed (default: run.seed, else 1)\n"
+        "  --max-evaluations E  objective evaluations per method and trial (default: run.max_evaluations,\n"
+        "                       else 10000 = the paper's 50 x 200)\n"
+        "  --threads T          worker threads over trials (default: the number of cores)\n"
+        "  --shard K/N          run only the jobs j with j % N == K-1 (j = grid point x trials + trial);\n"
+        "                       join the shards' directories with regbench merge\n"
+        "  --out DIR            output directory (default runs/<scenario name>)\n"
+        "  --resume             continue an interrupted run in DIR (or add trials to a finished one)\n"
+        "  --force              replace a run already in DIR\n"
+        "  --no-plots           do not call scripts/plot_run.py at the end\n\n"
+        "Files: run.json; trials.partial.csv + trace.partial.csv (the journal, appended and flushed as\n"
+        "each trial finishes; kept when interrupted, read by --resume); at the end trials.csv, trace.csv,\n"
+        "summary.json, summary.md (each written atomically) and plots.\n";
+    return 0;
+  }
+  if (a.positional.size() != 1)
+    throw InputError("", 0, "SCENARIO", "give exactly one scenario file or preset name (see --help)");
+  RunConfig c;
+  c.scenario_source = a.positional[0];
+  c.spec = resolve_scenario(a.positional[0]);
+  apply_run_section(c);
+  if (c.methods.empty()) c.methods = all_methods();
+  if (a.has("--methods")) c.methods = parse_method_list(a.get("--methods"));
+  c.trials = static_cast<int>(a.integer("--trials", c.trials, 1, 100000000));
+  c.seed = a.unsigned_integer("--seed", c.seed);
+  c.max_evaluations = a.integer("--max-evaluations", c.max_evaluations, 1, 1L << 40);
+  c.threads = static_cast<int>(a.integer("--threads", default_threads(), 1, 4096));
+  if (a.has("--shard")) parse_shard(a.get("--shard"), c.shard_index, c.shard_count);
+  c.resume = a.has("--resume");
+  c.overwrite = a.has("--force");
+  c.out_dir = a.get("--out", "runs/" + (c.spec.name.empty() ? std::string("run") : c.spec.name));
+  c.progress = a.has("--progress") ? 1 : a.has("--no-progress") ? 0 : -1;
+  const RunStats s = run_monte_carlo(c);
+  std::cerr << "regbench: " << s.jobs_run << " trials run";
+  if (s.jobs_skipped) std::cerr << ", " << s.jobs_skipped << " already done";
+  std::cerr << " (shard " << c.shard_index << "/" << c.shard_count << ", " << c.methods.size()
+            << " methods, " << s.failures << " failed method runs) in " << s.seconds << " s -> "
+            << c.out_dir << "\n";
+  if (!a.has("--no-plots") && c.shard_count == 1) plot_run(c.out_dir, false);
+  return 0;
+}
+
+int cmd_merge(int argc, char** argv) {
+  const Args a = parse_args(argc, argv, 2, {{"--no-plots", false}});
+  if (a.help) {
+    std::cout << "usage: regbench merge OUT_DIR RUN_DIR... [--no-plots]\n\n"
+                 "Joins finished run directories of one experiment (the shards of a --shard K/N run, or\n"
+                 "runs of disjoint trials) into OUT_DIR: rows are unioned, sorted, and the summary is\n"
+                 "recomputed. Refuses directories of different experiments.\n";
+    return 0;
+  }
+  if (a.positional.size() < 2) throw InputError("", 0, "merge", "give OUT_DIR and at least one RUN_DIR");
+  const std::vector<std::string> dirs(a.positional.begin() + 1, a.positional.end());
+  const long missing = merge_runs(a.positional[0], dirs);
+  if (missing > 0)
+    std::cerr << "regbench: warning: " << missing << " trials are in none of the directories\n";
+  std::cerr << "regbench: merged " << dirs.size() << " directories -> " << a.positional[0] << "\n";
+  if (!a.has("--no-plots")) plot_run(a.positional[0], true);
+  return 0;
+}
+
+int cmd_compare(int argc, char** argv) {
+  const Args a = parse_args(argc, argv, 2, {});
+  if (a.help || a.positional.size() != 2) {
+    std::cout << "usage: regbench compare RUN_DIR_A RUN_DIR_B\n\n"
+                 "Compares trials.csv and trace.csv of two finished runs cell by cell, except the timing\n"
+                 "columns (wall_s). Exit status 0 when identical, 1 when not.\n";
+    return a.help ? 0 : 2;
+  }
+  const Comparison c = compare_runs(a.positional[0], a.positional[1]);
+  if (c.identical) {
+    std::cout << "identical (timing columns excepted)\n";
+    return 0;
+  }
+  for (const auto& d : c.differences) std::cout << d << "\n";
+  return 1;
+}
+
+}  // namespace regbench::cli

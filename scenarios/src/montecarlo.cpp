@@ -1,0 +1,800 @@
+#include "regbench/scenarios/montecarlo.hpp"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <exception>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <mutex>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include "regbench/core/error.hpp"
+#include "regbench/core/metrics.hpp"
+#include "regbench/core/registry.hpp"
+#include "regbench/scenarios/json_fields.hpp"
+#include "regbench/scenarios/recorded.hpp"
+#include "regbench/scenarios/report.hpp"
+
+namespace regbench::scenarios {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+std::uint64_t fnv1a(const std::string& s) {
+  std::uint64_t h = 1469598103934665603ULL;
+  for (unsigned char c : s) {
+    h ^= c;
+    h *= 1099511628211ULL;
+  }
+  return h;
+}
+
+const char* kTrialsCsv = "trials.csv";
+const char* kTraceCsv = "trace.csv";
+const char* kTrialsJournal = "trials.partial.csv";
+const char* kTraceJournal = "trace.partial.csv";
+const char* kRunJson = "run.json";
+const char* kSummaryJson = "summary.json";
+const char* kSummaryMd = "summary.md";
+
+std::string path_in(const std::string& dir, const char* name) { return (fs::path(dir) / name).string(); }
+
+// Fixed columns of trials.csv, before the per-parameter ones.
+const std::vector<std::string>& fixed_trial_columns() {
+  static const std::vector<std::string> c = {
+      "grid_point", "trial", "seed", "method", "status", "converged", "evaluations", "wall_s",
+      "objective", "rank", "full_rank", "condition", "norm_error", "obs_norm_error",
+      "residual_rms_before_m", "residual_rms_after_m", "residual_rms_truth_m", "pair_epochs",
+      "before_range_mean_m", "before_range_rms_m", "before_azimuth_mean_deg",
+      "before_azimuth_rms_deg", "after_range_mean_m", "after_range_rms_m", "after_azimuth_mean_deg",
+      "after_azimuth_rms_deg"};
+  return c;
+}
+
+std::vector<std::string> param_names(const BiasLayout& layout) {
+  std::vector<std::string> n;
+  for (const auto& p : layout.parameters()) n.push_back(p.name);
+  return n;
+}
+
+nlohmann::json methods_to_json(const std::vector<MethodSpec>& methods) {
+  nlohmann::json a = nlohmann::json::array();
+  for (const auto& m : methods)
+    a.push_back({{"name", m.name}, {"label", m.id()}, {"options", m.options}});
+  return a;
+}
+
+std::vector<std::string> labels_of(const nlohmann::json& run) {
+  std::vector<std::string> l;
+  for (const auto& m : run.at("methods")) l.push_back(m.at("label").get<std::string>());
+  return l;
+}
+
+// The parts of run.json that must agree for two directories to hold the same experiment.
+nlohmann::json identity_of(const nlohmann::json& run) {
+  return {{"scenario", run.at("scenario")}, {"methods", run.at("methods")},
+          {"seed", run.at("seed")}, {"max_evaluations", run.at("max_evaluations")}};
+}
+
+BiasLayout layout_of(const ScenarioSpec& spec) { return BiasLayout(dataset_skeleton(spec).sensors); }
+
+// The layout shared by every grid point (a sweep may not change which components are estimated).
+BiasLayout common_layout(const std::vector<GridPoint>& grid, const std::string& file) {
+  BiasLayout layout = layout_of(grid.front().spec);
+  for (const auto& g : grid) {
+    if (param_names(layout_of(g.spec)) != param_names(layout))
+      throw InputError(file, 0, "sweep",
+                       "grid point '" + g.label + "' changes the estimated components");
+  }
+  return layout;
+}
+
+nlohmann::json grid_json(const std::vector<GridPoint>& grid) {
+  nlohmann::json a = nlohmann::json::array();
+  for (const auto& g : grid) {
+    nlohmann::json values = nlohmann::json::array();
+    for (const auto& [p, v] : g.values) values.push_back({{"parameter", p}, {"value", v}});
+    a.push_back({{"index", g.index}, {"label", g.label}, {"values", values}});
+  }
+  return a;
+}
+
+nlohmann::json run_json_of(const RunConfig& c, const std::vector<GridPoint>& grid,
+                           const BiasLayout& layout) {
+  nlohmann::json j;
+  j["scenario_source"] = c.scenario_source;
+  j["scenario"] = to_json(c.spec);
+  j["methods"] = methods_to_json(c.methods);
+  j["trials"] = c.trials;
+  j["seed"] = c.seed;
+  j["max_evaluations"] = c.max_evaluations;
+  j["shard"] = std::to_string(c.shard_index) + "/" + std::to_string(c.shard_count);
+  j["parameters"] = param_names(layout);
+  j["grid_points"] = grid_json(grid);
+  j["reference_method"] = kReferenceMethod;
+  return j;
+}
+
+// Observability at the truth of trial 0 of every grid point, for the summary.
+std::vector<nlohmann::json> observability_json(const std::vector<GridPoint>& grid,
+                                               std::uint64_t seed) {
+  std::vector<nlohmann::json> out;
+  for (const auto& g : grid) {
+    nlohmann::json o;
+    try {
+      const Simulation sim = simulate(g.spec, derive_seed(seed, static_cast<std::uint64_t>(g.index), 0));
+      const Problem problem(sim.dataset, g.spec.alignment);
+      const Observability obs = analyse_observability(problem, sim.biases);
+      o["rank"] = obs.rank;
+      o["parameters"] = obs.num_parameters;
+      o["full_rank"] = obs.full_rank;
+      o["condition"] = std::isfinite(obs.condition) ? nlohmann::json(obs.condition) : nlohmann::json("inf");
+      nlohmann::json un = nlohmann::json::array(), weak = nlohmann::json::array();
+      for (const auto& d : obs.unobservable) un.push_back(d.words);
+      for (const auto& d : obs.weak) weak.push_back(d.words);
+      o["unobservable"] = un;
+      o["weak"] = weak;
+      o["epochs"] = problem.num_epochs();
+      o["plots"] = sim.dataset.plots.size();
+    } catch (const std::exception& e) {
+      o["error"] = e.what();
+    }
+    out.push_back(o);
+  }
+  return out;
+}
+
+struct JobKey {
+  int grid = 0;
+  int trial = 0;
+  bool operator<(const JobKey& o) const { return grid != o.grid ? grid < o.grid : trial < o.trial; }
+};
+
+// Sorts rows by (grid point, trial, method order[, evaluations]); stable.
+void sort_rows(CsvTable& t, const std::vector<std::string>& labels, bool by_evaluations,
+               const std::string& file) {
+  const int cg = t.require_column("grid_point", file), ct = t.require_column("trial", file),
+            cm = t.require_column("method", file);
+  const int ce = by_evaluations ? t.require_column("evaluations", file) : -1;
+  std::map<std::string, int> order;
+  for (std::size_t i = 0; i < labels.size(); ++i) order[labels[i]] = static_cast<int>(i);
+  auto key = [&](const std::vector<std::string>& r) {
+    auto it = order.find(r[cm]);
+    return std::make_tuple(parse_long_cell(r[cg]), parse_long_cell(r[ct]),
+                           it == order.end() ? 1 << 30 : it->second,
+                           ce >= 0 ? parse_long_cell(r[ce]) : 0L);
+  };
+  std::stable_sort(t.rows.begin(), t.rows.end(),
+                   [&](const auto& a, const auto& b) { return key(a) < key(b); });
+}
+
+// Jobs whose rows hold every method exactly once.
+std::set<JobKey> complete_jobs(const CsvTable& t, const std::vector<std::string>& labels,
+                               const std::string& file) {
+  const int cg = t.require_column("grid_point", file), ct = t.require_column("trial", file),
+            cm = t.require_column("method", file);
+  std::map<JobKey, std::set<std::string>> seen;
+  for (const auto& r : t.rows)
+    seen[{static_cast<int>(parse_long_cell(r[cg])), static_cast<int>(parse_long_cell(r[ct]))}].insert(r[cm]);
+  const std::set<std::string> want(labels.begin(), labels.end());
+  std::set<JobKey> done;
+  for (const auto& [k, s] : seen)
+    if (s == want) done.insert(k);
+  return done;
+}
+
+void keep_jobs(CsvTable& t, const std::set<JobKey>& jobs, const std::string& file) {
+  const int cg = t.require_column("grid_point", file), ct = t.require_column("trial", file);
+  std::vector<std::vector<std::string>> kept;
+  for (auto& r : t.rows)
+    if (jobs.count({static_cast<int>(parse_long_cell(r[cg])), static_cast<int>(parse_long_cell(r[ct]))}))
+      kept.push_back(std::move(r));
+  t.rows = std::move(kept);
+}
+
+// Writes the finished files of a run directory from its (complete) rows.
+void finish_directory(const std::string& dir, const nlohmann::json& run, CsvTable trials,
+                      CsvTable trace, bool write_summary) {
+  const auto labels = labels_of(run);
+  sort_rows(trials, labels, false, path_in(dir, kTrialsCsv));
+  sort_rows(trace, labels, true, path_in(dir, kTraceCsv));
+  write_file_atomically(path_in(dir, kTrialsCsv), trials.text());
+  write_file_atomically(path_in(dir, kTraceCsv), trace.text());
+  if (write_summary) {
+    const ScenarioSpec spec = parse_scenario(run.at("scenario"), path_in(dir, kRunJson));
+    const auto obs = observability_json(expand_sweep(spec), run.at("seed").get<std::uint64_t>());
+    const nlohmann::json summary = summarise(trials, trace, run, obs);
+    write_file_atomically(path_in(dir, kSummaryJson), summary.dump(2) + "\n");
+    write_file_atomically(path_in(dir, kSummaryMd), summary_markdown(summary));
+  }
+  std::error_code ec;
+  fs::remove(path_in(dir, kTrialsJournal), ec);
+  fs::remove(path_in(dir, kTraceJournal), ec);
+}
+
+// A progress bar on stderr: done/total, rate, time left. Redrawn at most 10 times a second.
+class Progress {
+ public:
+  Progress(long total, long already, bool enabled)
+      : total_(total), done_(already), start_done_(already), enabled_(enabled),
+        start_(std::chrono::steady_clock::now()) {
+    if (enabled_) draw(true);
+  }
+  void step() {
+    ++done_;
+    if (enabled_) draw(done_ == total_);
+  }
+  void finish() {
+    if (enabled_) std::fputc('\n', stderr);
+  }
+
+ private:
+  static std::string clock(double s) {
+    if (!std::isfinite(s)) return "--:--";
+    const long t = std::lround(s);
+    char buf[32];
+    if (t >= 3600)
+      std::snprintf(buf, sizeof buf, "%ld:%02ld:%02ld", t / 3600, (t / 60) % 60, t % 60);
+    else
+      std::snprintf(buf, sizeof buf, "%ld:%02ld", t / 60, t % 60);
+    return buf;
+  }
+  void draw(bool force) {
+    const auto now = std::chrono::steady_clock::now();
+    if (!force && now - last_ < std::chrono::milliseconds(100)) return;
+    last_ = now;
+    const double elapsed = std::chrono::duration<double>(now - start_).count();
+    const double rate = elapsed > 0 ? static_cast<double>(done_ - start_done_) / elapsed : 0.0;
+    const double left = rate > 0 ? static_cast<double>(total_ - done_) / rate : kNaN;
+    const int width = 30;
+    const int filled = total_ > 0 ? static_cast<int>(width * done_ / total_) : width;
+    std::string bar(static_cast<std::size_t>(filled), '#');
+    bar.resize(width, '.');
+    std::fprintf(stderr, "\r[%s] %ld/%ld trials  %.2f/s  elapsed %s  left %s ", bar.c_str(), done_,
+                 total_, rate, clock(elapsed).c_str(), clock(left).c_str());
+    std::fflush(stderr);
+  }
+  long total_, done_, start_done_;
+  bool enabled_;
+  std::chrono::steady_clock::time_point start_, last_{};
+};
+
+}  // namespace
+
+// ---- methods ------------------------------------------------------------------------------------
+
+std::vector<MethodSpec> parse_method_list(const std::string& list) {
+  std::vector<MethodSpec> out;
+  std::stringstream ss(list);
+  std::string name;
+  while (std::getline(ss, name, ',')) {
+    const auto b = name.find_first_not_of(' '), e = name.find_last_not_of(' ');
+    if (b == std::string::npos) continue;
+    name = name.substr(b, e - b + 1);
+    if (name == "all") {
+      for (auto& m : all_methods()) out.push_back(m);
+      continue;
+    }
+    if (!MethodRegistry::instance().find(name)) MethodRegistry::instance().create(name);  // throws
+    out.push_back({name, nlohmann::json::object(), ""});
+  }
+  if (out.empty()) throw InputError("", 0, "--methods", "no method named");
+  return out;
+}
+
+std::vector<MethodSpec> parse_method_json(const nlohmann::json& j, const std::string& file,
+                                          const std::string& field) {
+  if (!j.is_array()) throw InputError(file, 0, field, "must be an array of method names or objects");
+  std::vector<MethodSpec> out;
+  for (std::size_t i = 0; i < j.size(); ++i) {
+    const std::string f = field + "[" + std::to_string(i) + "]";
+    MethodSpec m;
+    if (j[i].is_string()) {
+      m.name = j[i].get<std::string>();
+    } else if (j[i].is_object()) {
+      for (auto it = j[i].begin(); it != j[i].end(); ++it)
+        if (it.key() != "name" && it.key() != "options" && it.key() != "label")
+          throw InputError(file, 0, f + "." + it.key(), "unknown key (name, options, label)");
+      if (!j[i].contains("name") || !j[i]["name"].is_string())
+        throw InputError(file, 0, f + ".name", "missing method name");
+      m.name = j[i]["name"].get<std::string>();
+      if (j[i].contains("options")) {
+        if (!j[i]["options"].is_object()) throw InputError(file, 0, f + ".options", "must be an object");
+        m.options = j[i]["options"];
+      }
+      if (j[i].contains("label")) m.label = j[i]["label"].get<std::string>();
+    } else {
+      throw InputError(file, 0, f, "must be a method name or an object");
+    }
+    if (!MethodRegistry::instance().find(m.name)) {
+      try {
+        MethodRegistry::instance().create(m.name);
+      } catch (const InputError& e) {
+        throw InputError(file, 0, f, e.what());
+      }
+    }
+    out.push_back(m);
+  }
+  return out;
+}
+
+std::vector<MethodSpec> all_methods() {
+  std::vector<MethodSpec> out;
+  for (const auto* m : MethodRegistry::instance().list()) out.push_back({m->name, nlohmann::json::object(), ""});
+  return out;
+}
+
+void apply_run_section(RunConfig& c) {
+  const nlohmann::json& run = c.spec.run;
+  if (run.is_null()) return;
+  const std::string& file = c.spec.file;
+  if (!run.is_object()) throw InputError(file, 0, "run", "must be an object");
+  for (auto it = run.begin(); it != run.end(); ++it) {
+    const std::string& k = it.key();
+    const std::string field = "run." + k;
+    const auto& v = it.value();
+    if (k == "trials") {
+      if (!v.is_number_integer() || v.get<long>() < 1) throw InputError(file, 0, field, "must be an integer >= 1");
+      c.trials = v.get<int>();
+    } else if (k == "seed") {
+      if (!v.is_number_unsigned()) throw InputError(file, 0, field, "must be a non-negative integer");
+      c.seed = v.get<std::uint64_t>();
+    } else if (k == "max_evaluations") {
+      if (!v.is_number_integer() || v.get<long>() < 1) throw InputError(file, 0, field, "must be an integer >= 1");
+      c.max_evaluations = v.get<long>();
+    } else if (k == "methods") {
+      c.methods = parse_method_json(v, file, field);
+    } else {
+      throw InputError(file, 0, field, "unknown key (trials, seed, max_evaluations, methods)");
+    }
+  }
+}
+
+void parse_shard(const std::string& text, int& k, int& n) {
+  const auto slash = text.find('/');
+  auto bad = [&] { return InputError("", 0, "--shard", "must be K/N with 1 <= K <= N, not '" + text + "'"); };
+  if (slash == std::string::npos) throw bad();
+  try {
+    std::size_t p1 = 0, p2 = 0;
+    k = std::stoi(text.substr(0, slash), &p1);
+    n = std::stoi(text.substr(slash + 1), &p2);
+    if (p1 != slash || p2 != text.size() - slash - 1) throw bad();
+  } catch (const std::logic_error&) {
+    throw bad();
+  }
+  if (n < 1 || k < 1 || k > n) throw bad();
+}
+
+// ---- one job --------------------------------------------------------------------------------------
+
+std::uint64_t method_seed(std::uint64_t trial_seed, const std::string& label) {
+  return derive_seed(trial_seed, fnv1a(label), 0x6d6574686f64ULL);
+}
+
+std::vector<double> error_scales(const Problem& problem, const std::vector<double>& crlb_sigma) {
+  std::vector<double> s;
+  const auto& layout = problem.layout();
+  for (int k = 0; k < layout.size(); ++k) {
+    const auto& p = layout.parameter(k);
+    double v = k < static_cast<int>(crlb_sigma.size()) ? crlb_sigma[k] : kNaN;
+    if (!(std::isfinite(v) && v > 0)) {
+      const Sensor& sensor = problem.sensors()[p.sensor];
+      switch (p.component) {
+        case BiasComponent::kRange: v = sensor.sigma.range_m; break;
+        case BiasComponent::kAzimuth: v = sensor.sigma.azimuth_deg; break;
+        case BiasComponent::kElevation: v = sensor.sigma.elevation_deg; break;
+        case BiasComponent::kRangeGain: v = 1e-4; break;
+        case BiasComponent::kTime: v = 0.1; break;
+      }
+      if (!(v > 0)) v = 1.0;
+    }
+    s.push_back(v);
+  }
+  return s;
+}
+
+double normalised_error(const std::vector<double>& error, const std::vector<double>& scales) {
+  if (error.empty()) return 0.0;
+  double sum = 0.0;
+  for (std::size_t k = 0; k < error.size(); ++k) sum += (error[k] / scales[k]) * (error[k] / scales[k]);
+  return std::sqrt(sum / static_cast<double>(error.size()));
+}
+
+MethodRun run_method(const Problem& problem, const MethodSpec& method, long max_evaluations,
+                     std::uint64_t trial_seed) {
+  MethodRun run;
+  run.label = method.id();
+  const auto t0 = std::chrono::steady_clock::now();
+  try {
+    auto m = MethodRegistry::instance().create(method.name, method.options);
+    Budget budget;
+    budget.max_evaluations = max_evaluations;
+    budget.threads = 1;
+    Rng rng(method_seed(trial_seed, run.label));
+    problem.reset_evaluations();
+    run.result = m->solve(problem, budget, rng);
+    if (static_cast<int>(run.result.params.size()) != problem.num_parameters())
+      throw std::runtime_error("returned " + std::to_string(run.result.params.size()) +
+                               " parameters, expected " + std::to_string(problem.num_parameters()));
+    if (run.result.biases.size() != static_cast<std::size_t>(problem.num_sensors()))
+      run.result.biases = problem.layout().to_biases(run.result.params);
+    run.ok = true;
+  } catch (const std::exception& e) {
+    run.ok = false;
+    run.result = Result{};
+    run.result.message = e.what();
+  }
+  run.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return run;
+}
+
+std::vector<std::string> trial_columns(const BiasLayout& layout) {
+  std::vector<std::string> c = fixed_trial_columns();
+  for (const auto& p : layout.parameters())
+    for (const char* pre : {"true_", "est_", "err_", "obs_err_", "crlb_sigma_", "sd_"})
+      c.push_back(pre + p.name);
+  c.push_back("message");
+  return c;
+}
+
+std::vector<std::string> trace_columns(const BiasLayout& layout) {
+  std::vector<std::string> c = {"grid_point", "trial", "method", "evaluations", "objective",
+                                "norm_error", "obs_norm_error"};
+  for (const auto& p : layout.parameters()) c.push_back("err_" + p.name);
+  return c;
+}
+
+const std::vector<std::string>& timing_columns() {
+  static const std::vector<std::string> c = {"wall_s"};
+  return c;
+}
+
+JobRows run_job(const GridPoint& point, int trial, const RunConfig& config, const BiasLayout& layout) {
+  JobRows out;
+  const std::uint64_t seed =
+      derive_seed(config.seed, static_cast<std::uint64_t>(point.index), static_cast<std::uint64_t>(trial));
+  const int np = layout.size();
+  const std::vector<double> nan_params(static_cast<std::size_t>(np), kNaN);
+
+  // Everything that does not depend on the method; stays NaN when the trial cannot be set up.
+  std::optional<Problem> problem;
+  std::string setup_error;
+  std::vector<double> truth = nan_params, crlb = nan_params, scales;
+  std::optional<Observability> obs;
+  double rms_before = kNaN, rms_truth = kNaN;
+  PairFigures before;
+  try {
+    Simulation sim = simulate(point.spec, seed);
+    problem.emplace(std::move(sim.dataset), point.spec.alignment);
+    truth = problem->layout().to_params(sim.biases);
+    obs = analyse_observability(*problem, sim.biases);
+    crlb = obs->crlb_sigma;
+    scales = error_scales(*problem, crlb);
+    const Biases zero(static_cast<std::size_t>(problem->num_sensors()));
+    rms_before = residual_rms(*problem, zero);
+    rms_truth = residual_rms(*problem, sim.biases);
+    if (problem->num_sensors() >= 2) before = pair_figures(*problem, zero, 0, 1);
+  } catch (const std::exception& e) {
+    problem.reset();
+    setup_error = std::string("trial set-up failed: ") + e.what();
+  }
+
+  for (const MethodSpec& m : config.methods) {
+    std::vector<std::string> row;
+    row.reserve(fixed_trial_columns().size() + static_cast<std::size_t>(6 * np) + 1);
+    MethodRun run;
+    run.label = m.id();
+    if (problem) {
+      run = run_method(*problem, m, config.max_evaluations, seed);
+    } else {
+      run.result.message = setup_error;
+    }
+    const bool ok = run.ok;
+    const Result& r = run.result;
+    std::vector<double> est = ok ? r.params : nan_params;
+    std::vector<double> err = nan_params, oerr = nan_params, sd = nan_params;
+    double norm = kNaN, onorm = kNaN, rms_after = kNaN;
+    PairFigures after;
+    bool have_after = false;
+    if (ok) {
+      err = parameter_error(est, truth);
+      oerr = observable_error(*obs, err);
+      norm = normalised_error(err, scales);
+      onorm = normalised_error(oerr, scales);
+      rms_after = residual_rms(*problem, r.biases);
+      if (problem->num_sensors() >= 2) {
+        after = pair_figures(*problem, r.biases, 0, 1);
+        have_after = true;
+      }
+      if (r.covariance && r.covariance->rows() == np && r.covariance->cols() == np)
+        for (int k = 0; k < np; ++k) sd[k] = std::sqrt(std::max(0.0, (*r.covariance)(k, k)));
+    }
+    if (!ok || !r.converged) ++out.failures;
+    auto num = [&](double v) { row.push_back(cell(v)); };
+    row.push_back(cell(point.index));
+    row.push_back(cell(trial));
+    row.push_back(cell(seed));
+    row.push_back(run.label);
+    row.push_back(ok ? "ok" : "error");
+    row.push_back(cell(ok && r.converged));
+    row.push_back(cell(ok ? r.evaluations : 0L));
+    num(run.wall_s);
+    num(ok ? r.objective : kNaN);
+    row.push_back(obs ? cell(obs->rank) : "nan");
+    row.push_back(obs ? cell(obs->full_rank) : "nan");
+    num(obs ? obs->condition : kNaN);
+    num(norm);
+    num(onorm);
+    num(rms_before);
+    num(rms_after);
+    num(rms_truth);
+    row.push_back(cell(before.epochs));
+    num(problem ? before.range_mean_m : kNaN);
+    num(problem ? before.range_rms_m : kNaN);
+    num(problem ? before.azimuth_mean_deg : kNaN);
+    num(problem ? before.azimuth_rms_deg : kNaN);
+    num(have_after ? after.range_mean_m : kNaN);
+    num(have_after ? after.range_rms_m : kNaN);
+    num(have_after ? after.azimuth_mean_deg : kNaN);
+    num(have_after ? after.azimuth_rms_deg : kNaN);
+    for (int k = 0; k < np; ++k) {
+      num(truth[k]);
+      num(est[k]);
+      num(err[k]);
+      num(oerr[k]);
+      num(crlb[k]);
+      num(sd[k]);
+    }
+    std::string msg = r.message;
+    std::replace(msg.begin(), msg.end(), '\n', ' ');
+    row.push_back(msg);
+    out.trials += csv_line(row);
+
+    if (ok) {
+      for (const TracePoint& tp : r.trace) {
+        if (static_cast<int>(tp.params.size()) != np) continue;
+        const auto te = parameter_error(tp.params, truth);
+        const auto to = observable_error(*obs, te);
+        std::vector<std::string> t = {cell(point.index), cell(trial), run.label, cell(tp.evaluations),
+                                      cell(tp.objective), cell(normalised_error(te, scales)),
+                                      cell(normalised_error(to, scales))};
+        for (double e : te) t.push_back(cell(e));
+        out.trace += csv_line(t);
+      }
+    }
+  }
+  return out;
+}
+
+// ---- the driver -----------------------------------------------------------------------------------
+
+RunStats run_monte_carlo(const RunConfig& config) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::string& dir = config.out_dir;
+  if (dir.empty()) throw InputError("", 0, "--out", "no output directory");
+  if (config.methods.empty()) throw InputError("", 0, "--methods", "no method to run");
+  if (config.trials < 1) throw InputError("", 0, "--trials", "must be >= 1");
+  if (config.threads < 1) throw InputError("", 0, "--threads", "must be >= 1");
+  if (config.max_evaluations < 1) throw InputError("", 0, "max_evaluations", "must be >= 1");
+  if (config.shard_count < 1 || config.shard_index < 1 || config.shard_index > config.shard_count)
+    throw InputError("", 0, "--shard", "must be K/N with 1 <= K <= N");
+  {
+    std::set<std::string> labels;
+    for (const auto& m : config.methods) {
+      MethodRegistry::instance().create(m.name, m.options);  // option errors before any file
+      if (!labels.insert(m.id()).second)
+        throw InputError("", 0, "--methods", "method '" + m.id() + "' named twice (give a label)");
+    }
+  }
+  const std::vector<GridPoint> grid = expand_sweep(config.spec);
+  const BiasLayout layout = common_layout(grid, config.spec.file);
+  const nlohmann::json run = run_json_of(config, grid, layout);
+  const std::vector<std::string> labels = labels_of(run);
+  const auto tcols = trial_columns(layout), rcols = trace_columns(layout);
+
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec || !fs::is_directory(dir)) throw InputError(dir, 0, "--out", "cannot create the directory");
+  const std::string run_path = path_in(dir, kRunJson);
+  const std::string tj = path_in(dir, kTrialsJournal), rj = path_in(dir, kTraceJournal);
+  const bool has_journal = fs::exists(tj), has_finished = fs::exists(path_in(dir, kTrialsCsv));
+
+  CsvTable trials_done, trace_done;
+  trials_done.header = tcols;
+  trace_done.header = rcols;
+  if ((has_journal || has_finished) && !config.resume && !config.overwrite)
+    throw InputError(dir, 0, "--out",
+                     "already holds a run; use --resume to continue it or --force to replace it");
+  if (config.resume && (has_journal || has_finished)) {
+    if (!fs::exists(run_path)) throw InputError(run_path, 0, "", "missing: cannot resume");
+    const nlohmann::json old = read_json_file(run_path);
+    if (identity_of(old) != identity_of(run))
+      throw InputError(run_path, 0, "",
+                       "the directory holds a different experiment (scenario, methods, seed or "
+                       "budget differ); cannot resume it");
+    const std::string tsrc = has_journal ? tj : path_in(dir, kTrialsCsv);
+    const std::string rsrc = has_journal ? rj : path_in(dir, kTraceCsv);
+    CsvTable t = read_csv_file(tsrc, true);
+    if (t.header != tcols) throw InputError(tsrc, 1, "", "columns differ from this run's; cannot resume");
+    CsvTable r;
+    if (fs::exists(rsrc)) {
+      r = read_csv_file(rsrc, true);
+      if (r.header != rcols) throw InputError(rsrc, 1, "", "columns differ from this run's; cannot resume");
+    } else {
+      r.header = rcols;
+    }
+    const auto done = complete_jobs(t, labels, tsrc);
+    keep_jobs(t, done, tsrc);
+    keep_jobs(r, done, rsrc);
+    trials_done = std::move(t);
+    trace_done = std::move(r);
+  } else {
+    for (const char* f : {kTrialsCsv, kTraceCsv, kTrialsJournal, kTraceJournal, kSummaryJson, kSummaryMd})
+      fs::remove(path_in(dir, f), ec);
+  }
+  write_file_atomically(run_path, run.dump(2) + "\n");
+  // The journal: what was complete, then appended job by job.
+  write_file_atomically(tj, trials_done.text());
+  write_file_atomically(rj, trace_done.text());
+  if (has_finished && config.resume) {
+    fs::remove(path_in(dir, kTrialsCsv), ec);
+    fs::remove(path_in(dir, kTraceCsv), ec);
+    fs::remove(path_in(dir, kSummaryJson), ec);
+    fs::remove(path_in(dir, kSummaryMd), ec);
+  }
+  const std::set<JobKey> done = complete_jobs(trials_done, labels, tj);
+
+  std::vector<JobKey> pending;
+  RunStats stats;
+  const long total = static_cast<long>(grid.size()) * config.trials;
+  for (long j = 0; j < total; ++j) {
+    if (j % config.shard_count != config.shard_index - 1) continue;
+    ++stats.jobs_total;
+    const JobKey key{static_cast<int>(j / config.trials), static_cast<int>(j % config.trials)};
+    if (done.count(key)) {
+      ++stats.jobs_skipped;
+      continue;
+    }
+    pending.push_back(key);
+  }
+
+  std::ofstream tout(tj, std::ios::app | std::ios::binary), rout(rj, std::ios::app | std::ios::binary);
+  if (!tout || !rout) throw InputError(tj, 0, "", "cannot append to the journal");
+  const bool show = config.progress == 1 || (config.progress < 0 && ::isatty(fileno(stderr)));
+  Progress progress(stats.jobs_total, stats.jobs_skipped, show);
+  std::mutex mutex;
+  std::atomic<std::size_t> next{0};
+  std::exception_ptr failure;
+  std::atomic<bool> stop{false};
+  auto worker = [&] {
+    for (;;) {
+      if (stop.load()) return;
+      const std::size_t i = next.fetch_add(1);
+      if (i >= pending.size()) return;
+      try {
+        const JobRows rows = run_job(grid[static_cast<std::size_t>(pending[i].grid)], pending[i].trial, config, layout);
+        std::lock_guard<std::mutex> lock(mutex);
+        rout << rows.trace;  // trace first: a job counts as done once its trial rows are in
+        rout.flush();
+        tout << rows.trials;
+        tout.flush();
+        if (!tout || !rout) throw InputError(tj, 0, "", "write to the journal failed");
+        stats.failures += rows.failures;
+        ++stats.jobs_run;
+        progress.step();
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(mutex);
+        if (!failure) failure = std::current_exception();
+        stop = true;
+        return;
+      }
+    }
+  };
+  const int nthreads = std::max(1, std::min<int>(config.threads, static_cast<int>(pending.size())));
+  if (nthreads == 1) {
+    worker();
+  } else {
+    std::vector<std::thread> pool;
+    for (int t = 0; t < nthreads; ++t) pool.emplace_back(worker);
+    for (auto& t : pool) t.join();
+  }
+  progress.finish();
+  tout.close();
+  rout.close();
+  if (failure) std::rethrow_exception(failure);  // the journal stays for --resume
+
+  finish_directory(dir, run, read_csv_file(tj), read_csv_file(rj), config.write_summary);
+  stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return stats;
+}
+
+long merge_runs(const std::string& out_dir, const std::vector<std::string>& run_dirs) {
+  if (run_dirs.empty()) throw InputError("", 0, "merge", "no run directory given");
+  nlohmann::json run;
+  CsvTable trials, trace;
+  std::set<JobKey> have;
+  std::vector<std::string> labels;
+  for (const auto& d : run_dirs) {
+    const std::string rp = path_in(d, kRunJson);
+    if (!fs::exists(rp)) throw InputError(rp, 0, "", "missing: not a run directory");
+    const nlohmann::json r = read_json_file(rp);
+    if (fs::exists(path_in(d, kTrialsJournal)) || !fs::exists(path_in(d, kTrialsCsv)))
+      throw InputError(d, 0, "", "the run is not finished (resume it first)");
+    if (run.is_null()) {
+      run = r;
+      labels = labels_of(run);
+    } else if (identity_of(r) != identity_of(run)) {
+      throw InputError(rp, 0, "", "a different experiment from " + run_dirs.front() +
+                                      " (scenario, methods, seed or budget differ)");
+    }
+    run["trials"] = std::max(run["trials"].get<int>(), r.at("trials").get<int>());
+    CsvTable t = read_csv_file(path_in(d, kTrialsCsv));
+    CsvTable tr = read_csv_file(path_in(d, kTraceCsv));
+    if (trials.header.empty()) {
+      trials.header = t.header;
+      trace.header = tr.header;
+    } else if (t.header != trials.header || tr.header != trace.header) {
+      throw InputError(path_in(d, kTrialsCsv), 1, "", "columns differ between the run directories");
+    }
+    auto jobs = complete_jobs(t, labels, path_in(d, kTrialsCsv));
+    std::set<JobKey> fresh;
+    for (const auto& k : jobs)
+      if (!have.count(k)) fresh.insert(k);
+    keep_jobs(t, fresh, path_in(d, kTrialsCsv));
+    keep_jobs(tr, fresh, path_in(d, kTraceCsv));
+    for (auto& row : t.rows) trials.rows.push_back(std::move(row));
+    for (auto& row : tr.rows) trace.rows.push_back(std::move(row));
+    have.insert(fresh.begin(), fresh.end());
+  }
+  run["shard"] = "1/1";
+  std::error_code ec;
+  fs::create_directories(out_dir, ec);
+  if (!fs::is_directory(out_dir)) throw InputError(out_dir, 0, "", "cannot create the directory");
+  write_file_atomically(path_in(out_dir, kRunJson), run.dump(2) + "\n");
+  finish_directory(out_dir, run, std::move(trials), std::move(trace), true);
+  const long total = static_cast<long>(run.at("grid_points").size()) * run.at("trials").get<long>();
+  return total - static_cast<long>(have.size());
+}
+
+Comparison compare_runs(const std::string& dir_a, const std::string& dir_b) {
+  Comparison c;
+  const auto& timing = timing_columns();
+  for (const char* f : {kTrialsCsv, kTraceCsv}) {
+    const CsvTable a = read_csv_file(path_in(dir_a, f)), b = read_csv_file(path_in(dir_b, f));
+    auto note = [&](const std::string& s) {
+      c.identical = false;
+      if (c.differences.size() < 20) c.differences.push_back(std::string(f) + ": " + s);
+    };
+    if (a.header != b.header) {
+      note("columns differ");
+      continue;
+    }
+    if (a.rows.size() != b.rows.size()) {
+      note(std::to_string(a.rows.size()) + " rows against " + std::to_string(b.rows.size()));
+      continue;
+    }
+    std::vector<bool> skip(a.header.size(), false);
+    for (std::size_t k = 0; k < a.header.size(); ++k)
+      skip[k] = std::find(timing.begin(), timing.end(), a.header[k]) != timing.end();
+    for (std::size_t r = 0; r < a.rows.size(); ++r)
+      for (std::size_t k = 0; k < a.header.size(); ++k)
+        if (!skip[k] && a.rows[r][k] != b.rows[r][k])
+          note("row " + std::to_string(r + 2) + " column " + a.header[k] + ": '" + a.rows[r][k] +
+               "' against '" + b.rows[r][k] + "'");
+  }
+  return c;
+}
+
+}  // namespace regbench::scenarios

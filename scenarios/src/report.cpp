@@ -1,0 +1,467 @@
+#include "regbench/scenarios/report.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "regbench/core/error.hpp"
+#include "regbench/core/method.hpp"
+#include "regbench/scenarios/simulate.hpp"
+
+namespace regbench::scenarios {
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+nlohmann::json num(double v) {
+  if (std::isnan(v)) return nullptr;
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  return v;
+}
+
+std::uint64_t fnv1a(const std::string& s) {
+  std::uint64_t h = 1469598103934665603ULL;
+  for (unsigned char c : s) {
+    h ^= c;
+    h *= 1099511628211ULL;
+  }
+  return h;
+}
+
+std::vector<double> finite(const std::vector<double>& v) {
+  std::vector<double> out;
+  for (double x : v)
+    if (std::isfinite(x)) out.push_back(x);
+  return out;
+}
+
+double mean(const std::vector<double>& v) {
+  if (v.empty()) return kNaN;
+  double s = 0.0;
+  for (double x : v) s += x;
+  return s / static_cast<double>(v.size());
+}
+
+// Rows of one table, accessed by column name.
+struct Rows {
+  const CsvTable& table;
+  std::string file;
+  double number(const std::vector<std::string>& row, const std::string& col) const {
+    return parse_double_cell(row[static_cast<std::size_t>(table.require_column(col, file))]);
+  }
+  const std::string& text(const std::vector<std::string>& row, const std::string& col) const {
+    return row[static_cast<std::size_t>(table.require_column(col, file))];
+  }
+};
+
+std::string fmt(double v, int digits = 4) {
+  if (std::isnan(v)) return "–";
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  char buf[64];
+  const double a = std::fabs(v);
+  if (a != 0.0 && (a < 1e-3 || a >= 1e6))
+    std::snprintf(buf, sizeof buf, "%.*e", digits - 1, v);
+  else
+    std::snprintf(buf, sizeof buf, "%.*g", digits, v);
+  return buf;
+}
+
+double jnum(const nlohmann::json& j) {
+  if (j.is_number()) return j.get<double>();
+  if (j.is_string()) {
+    const auto s = j.get<std::string>();
+    if (s == "inf") return std::numeric_limits<double>::infinity();
+    if (s == "-inf") return -std::numeric_limits<double>::infinity();
+  }
+  return kNaN;
+}
+
+}  // namespace
+
+// ---- statistics ---------------------------------------------------------------------------------
+
+double quantile(std::vector<double> v, double q) {
+  if (v.empty()) return kNaN;
+  std::sort(v.begin(), v.end());
+  const double h = q * static_cast<double>(v.size() - 1);
+  const auto lo = static_cast<std::size_t>(std::floor(h));
+  const std::size_t hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (h - static_cast<double>(lo)) * (v[hi] - v[lo]);
+}
+
+double median(std::vector<double> v) { return quantile(std::move(v), 0.5); }
+
+double rms(const std::vector<double>& v) {
+  if (v.empty()) return kNaN;
+  double s = 0.0;
+  for (double x : v) s += x * x;
+  return std::sqrt(s / static_cast<double>(v.size()));
+}
+
+Interval bootstrap_rms_interval(const std::vector<double>& values, std::uint64_t seed, int resamples,
+                                double alpha) {
+  Interval iv{kNaN, kNaN};
+  if (values.empty() || resamples < 1) return iv;
+  Rng rng(seed);
+  const auto n = static_cast<std::uint64_t>(values.size());
+  std::vector<double> stats;
+  stats.reserve(static_cast<std::size_t>(resamples));
+  for (int b = 0; b < resamples; ++b) {
+    double s = 0.0;
+    for (std::uint64_t i = 0; i < n; ++i) {
+      // Index uniform in [0, n) from 53 random bits (portable: raw engine output only).
+      const auto k = static_cast<std::size_t>(uniform01(rng) * static_cast<double>(n));
+      const double x = values[std::min<std::size_t>(k, values.size() - 1)];
+      s += x * x;
+    }
+    stats.push_back(std::sqrt(s / static_cast<double>(n)));
+  }
+  iv.lo = quantile(stats, alpha / 2);
+  iv.hi = quantile(stats, 1 - alpha / 2);
+  return iv;
+}
+
+SignedRankTest wilcoxon_signed_rank(const std::vector<double>& differences) {
+  SignedRankTest t;
+  std::vector<double> d;
+  for (double x : differences) {
+    if (!std::isfinite(x)) continue;
+    if (x == 0.0) {
+      ++t.zeros;
+      continue;
+    }
+    d.push_back(x);
+  }
+  t.n = static_cast<int>(d.size());
+  if (t.n == 0) return t;
+  std::vector<std::size_t> order(d.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::sort(order.begin(), order.end(),
+            [&](std::size_t a, std::size_t b) { return std::fabs(d[a]) < std::fabs(d[b]); });
+  // Doubled average ranks (integers), with the tie groups for the variance correction.
+  std::vector<long> rank2(d.size());
+  double tie_term = 0.0;
+  for (std::size_t i = 0; i < order.size();) {
+    std::size_t j = i;
+    while (j + 1 < order.size() && std::fabs(d[order[j + 1]]) == std::fabs(d[order[i]])) ++j;
+    const long r2 = static_cast<long>(i + 1 + j + 1);  // 2 × average of ranks i+1 … j+1
+    for (std::size_t k = i; k <= j; ++k) rank2[order[k]] = r2;
+    const double tsize = static_cast<double>(j - i + 1);
+    tie_term += tsize * tsize * tsize - tsize;
+    i = j + 1;
+  }
+  long w2 = 0, total2 = 0;
+  for (std::size_t i = 0; i < d.size(); ++i) {
+    total2 += rank2[i];
+    if (d[i] > 0) w2 += rank2[i];
+  }
+  t.w_plus = static_cast<double>(w2) / 2.0;
+  const double n = t.n;
+  if (t.n <= 50) {
+    // Exact: distribution of the doubled positive-rank sum over the 2^n sign patterns.
+    std::vector<double> count(static_cast<std::size_t>(total2 + 1), 0.0);
+    count[0] = 1.0;
+    long reach = 0;
+    for (long r : rank2) {
+      for (long s = reach; s >= 0; --s)
+        if (count[static_cast<std::size_t>(s)] != 0.0) count[static_cast<std::size_t>(s + r)] += count[static_cast<std::size_t>(s)];
+      reach += r;
+    }
+    const double all = std::ldexp(1.0, t.n);
+    double lower = 0.0, upper = 0.0;
+    for (long s = 0; s <= total2; ++s) {
+      if (s <= w2) lower += count[static_cast<std::size_t>(s)];
+      if (s >= w2) upper += count[static_cast<std::size_t>(s)];
+    }
+    t.p_value = std::min(1.0, 2.0 * std::min(lower, upper) / all);
+    t.exact = true;
+  } else {
+    const double mu = n * (n + 1) / 4.0;
+    const double var = n * (n + 1) * (2 * n + 1) / 24.0 - tie_term / 48.0;
+    if (var <= 0) return t;
+    double diff = t.w_plus - mu;
+    diff = diff > 0 ? std::max(0.0, diff - 0.5) : std::min(0.0, diff + 0.5);
+    const double z = diff / std::sqrt(var);
+    t.p_value = std::min(1.0, std::erfc(std::fabs(z) / std::sqrt(2.0)));
+  }
+  return t;
+}
+
+// ---- summary ------------------------------------------------------------------------------------
+
+nlohmann::json summarise(const CsvTable& trials, const CsvTable& trace, const nlohmann::json& run,
+                         const std::vector<nlohmann::json>& observability) {
+  const Rows T{trials, "trials.csv"}, R{trace, "trace.csv"};
+  std::vector<std::string> labels;
+  for (const auto& m : run.at("methods")) labels.push_back(m.at("label").get<std::string>());
+  std::vector<std::string> params = run.at("parameters").get<std::vector<std::string>>();
+  const std::string reference = run.value("reference_method", std::string(kReferenceMethod));
+  const bool has_reference = std::find(labels.begin(), labels.end(), reference) != labels.end();
+
+  // Rows grouped by (grid point, method).
+  std::map<std::pair<long, std::string>, std::vector<const std::vector<std::string>*>> groups;
+  for (const auto& r : trials.rows)
+    groups[{parse_long_cell(T.text(r, "grid_point")), T.text(r, "method")}].push_back(&r);
+  std::map<std::pair<long, std::string>, std::vector<const std::vector<std::string>*>> tgroups;
+  for (const auto& r : trace.rows)
+    tgroups[{parse_long_cell(R.text(r, "grid_point")), R.text(r, "method")}].push_back(&r);
+
+  nlohmann::json out;
+  out["scenario"] = run.at("scenario").value("name", std::string());
+  out["scenario_source"] = run.value("scenario_source", std::string());
+  out["trials"] = run.at("trials");
+  out["seed"] = run.at("seed");
+  out["max_evaluations"] = run.at("max_evaluations");
+  out["methods"] = labels;
+  out["parameters"] = params;
+  out["reference_method"] = has_reference ? nlohmann::json(reference) : nlohmann::json(nullptr);
+  out["notes"] = {
+      "RMSE over trials whose method did not throw; CI: 95 % percentile bootstrap (2000 resamples, "
+      "fixed seed)",
+      "crlb_sigma: sqrt of the mean over trials of the CRLB variance at the true biases; "
+      "efficiency = RMSE / crlb_sigma",
+      "failure_rate: fraction of trials where the method threw or did not report convergence",
+      "paired comparison on obs_norm_error (per-trial total normalised error on the observable "
+      "subspace; scale = CRLB sigma, else the sensor's measurement sigma): win_rate = fraction of "
+      "trials where the method's error is below the reference's (ties 1/2), Wilcoxon signed-rank "
+      "two-sided p-value (exact for n <= 50)",
+      "pair figures: the paper's Eq. 19-20 for sensors 0 and 1 about sensor 0's site; "
+      "range_mean_m / azimuth_mean_deg are signed means, *_rms the RMS"};
+  nlohmann::json points = nlohmann::json::array();
+  const auto& grid = run.at("grid_points");
+  for (std::size_t gi = 0; gi < grid.size(); ++gi) {
+    const long g = grid[gi].at("index").get<long>();
+    nlohmann::json gp;
+    gp["index"] = g;
+    gp["label"] = grid[gi].at("label");
+    gp["values"] = grid[gi].at("values");
+    if (gi < observability.size()) gp["observability"] = observability[gi];
+    // Per-trial normalised errors of the reference, for the paired comparison.
+    std::map<long, double> ref_error;
+    if (has_reference)
+      for (const auto* r : groups[{g, reference}])
+        if (T.text(*r, "status") == "ok") ref_error[parse_long_cell(T.text(*r, "trial"))] = T.number(*r, "obs_norm_error");
+
+    nlohmann::json methods = nlohmann::json::array();
+    for (const auto& label : labels) {
+      const auto& rows = groups[{g, label}];
+      nlohmann::json m;
+      m["method"] = label;
+      m["trials"] = rows.size();
+      long errors = 0, not_converged = 0;
+      std::vector<const std::vector<std::string>*> ok;
+      for (const auto* r : rows) {
+        if (T.text(*r, "status") != "ok") {
+          ++errors;
+          continue;
+        }
+        ok.push_back(r);
+        if (T.number(*r, "converged") != 1.0) ++not_converged;
+      }
+      m["errors"] = errors;
+      m["not_converged"] = not_converged;
+      m["failure_rate"] = rows.empty() ? nlohmann::json(nullptr)
+                                       : nlohmann::json(static_cast<double>(errors + not_converged) /
+                                                        static_cast<double>(rows.size()));
+      auto column = [&](const std::string& col) {
+        std::vector<double> v;
+        for (const auto* r : ok) v.push_back(T.number(*r, col));
+        return v;
+      };
+      bool any_deficient = false;
+      for (const auto* r : ok)
+        if (T.number(*r, "full_rank") == 0.0) any_deficient = true;
+      nlohmann::json pj = nlohmann::json::array();
+      for (const auto& p : params) {
+        const auto err = finite(column("err_" + p));
+        const auto crlb = finite(column("crlb_sigma_" + p));
+        const auto sd = finite(column("sd_" + p));
+        nlohmann::json e;
+        e["parameter"] = p;
+        e["n"] = err.size();
+        const double rmse = rms(err);
+        e["rmse"] = num(rmse);
+        const Interval ci = bootstrap_rms_interval(
+            err, derive_seed(0xB0075712A9ULL, static_cast<std::uint64_t>(g), fnv1a(label + "|" + p)));
+        e["rmse_ci95"] = {num(ci.lo), num(ci.hi)};
+        e["mean_error"] = num(mean(err));
+        double crlb_sigma = kNaN;
+        if (!crlb.empty()) {
+          double s = 0.0;
+          for (double c : crlb) s += c * c;
+          crlb_sigma = std::sqrt(s / static_cast<double>(crlb.size()));
+        }
+        e["crlb_sigma"] = num(crlb_sigma);
+        e["efficiency"] = num(rmse / crlb_sigma);
+        if (any_deficient) e["observable_rmse"] = num(rms(finite(column("obs_err_" + p))));
+        e["method_sigma_median"] = num(median(sd));
+        pj.push_back(e);
+      }
+      m["parameters"] = pj;
+      m["norm_error_median"] = num(median(finite(column("norm_error"))));
+      m["obs_norm_error_median"] = num(median(finite(column("obs_norm_error"))));
+      m["residual_rms_m"] = {{"before", num(median(finite(column("residual_rms_before_m"))))},
+                             {"after", num(median(finite(column("residual_rms_after_m"))))},
+                             {"truth", num(median(finite(column("residual_rms_truth_m"))))}};
+      nlohmann::json pf;
+      for (const char* stage : {"before", "after"}) {
+        nlohmann::json s, a;
+        for (const char* f : {"range_mean_m", "range_rms_m", "azimuth_mean_deg", "azimuth_rms_deg"}) {
+          const auto v = finite(column(std::string(stage) + "_" + f));
+          std::vector<double> absv;
+          for (double x : v) absv.push_back(std::fabs(x));
+          s[f] = num(median(v));
+          a[f] = num(median(absv));
+        }
+        pf[stage] = s;
+        pf[std::string(stage) + "_abs"] = a;
+      }
+      m["pair_figures_median"] = pf;
+      const auto wall = finite(column("wall_s"));
+      m["runtime_s"] = {{"median", num(median(wall))}, {"q1", num(quantile(wall, 0.25))},
+                        {"q3", num(quantile(wall, 0.75))}};
+      const auto evals = finite(column("evaluations"));
+      m["evaluations"] = {{"median", num(median(evals))},
+                          {"max", evals.empty() ? nlohmann::json(nullptr)
+                                                : nlohmann::json(*std::max_element(evals.begin(), evals.end()))}};
+      // Paired comparison with the reference.
+      if (has_reference && label != reference) {
+        std::vector<double> diffs;
+        double wins = 0.0;
+        for (const auto* r : ok) {
+          auto it = ref_error.find(parse_long_cell(T.text(*r, "trial")));
+          const double e = T.number(*r, "obs_norm_error");
+          if (it == ref_error.end() || !std::isfinite(e) || !std::isfinite(it->second)) continue;
+          diffs.push_back(e - it->second);
+          wins += e < it->second ? 1.0 : (e == it->second ? 0.5 : 0.0);
+        }
+        const SignedRankTest w = wilcoxon_signed_rank(diffs);
+        m["vs_reference"] = {
+            {"reference", reference},
+            {"pairs", diffs.size()},
+            {"win_rate", diffs.empty() ? nlohmann::json(nullptr) : nlohmann::json(wins / static_cast<double>(diffs.size()))},
+            {"median_difference", num(median(diffs))},
+            {"wilcoxon_w_plus", w.w_plus},
+            {"wilcoxon_n", w.n},
+            {"wilcoxon_p", w.p_value},
+            {"wilcoxon_exact", w.exact}};
+      }
+      // Anytime curve: best-so-far normalised error at log-spaced evaluation counts.
+      {
+        const auto& trows = tgroups[{g, label}];
+        std::map<long, std::vector<std::pair<long, double>>> per_trial;
+        long max_eval = 0;
+        for (const auto* r : trows) {
+          const long e = parse_long_cell(R.text(*r, "evaluations"));
+          per_trial[parse_long_cell(R.text(*r, "trial"))].push_back({e, R.number(*r, "obs_norm_error")});
+          max_eval = std::max(max_eval, e);
+        }
+        nlohmann::json curve = nlohmann::json::array();
+        if (!per_trial.empty()) {
+          std::vector<long> checkpoints;
+          for (long decade = 1; decade <= max_eval; decade *= 10)
+            for (long s : {1L, 2L, 5L})
+              if (s * decade <= max_eval) checkpoints.push_back(s * decade);
+          if (checkpoints.empty() || checkpoints.back() != max_eval) checkpoints.push_back(max_eval);
+          for (long c : checkpoints) {
+            std::vector<double> v;
+            for (const auto& [trial, pts] : per_trial) {
+              double last = kNaN;
+              for (const auto& [e, err] : pts)
+                if (e <= c) last = err;
+              if (std::isfinite(last)) v.push_back(last);
+            }
+            if (v.empty()) continue;
+            curve.push_back({{"evaluations", c}, {"median_obs_norm_error", median(v)},
+                             {"q1", quantile(v, 0.25)}, {"q3", quantile(v, 0.75)}, {"trials", v.size()}});
+          }
+        }
+        m["anytime"] = curve;
+      }
+      methods.push_back(m);
+    }
+    gp["methods"] = methods;
+    points.push_back(gp);
+  }
+  out["grid_points"] = points;
+  return out;
+}
+
+std::string summary_markdown(const nlohmann::json& s) {
+  std::ostringstream md;
+  md << "# Monte Carlo summary: " << s.value("scenario", std::string()) << "\n\n";
+  md << "Source `" << s.value("scenario_source", std::string()) << "`, " << s.at("trials")
+     << " trials per grid point, base seed " << s.at("seed") << ", budget "
+     << s.at("max_evaluations") << " objective evaluations per method and trial.\n\n";
+  md << "Errors are estimate − truth (bias convention measured = true + bias). RMSE with a 95 % "
+        "bootstrap interval; CRLB σ at the true biases; efficiency = RMSE / CRLB σ (1 = "
+        "efficient).";
+  if (!s.at("reference_method").is_null())
+    md << " Paired comparison with `" << s.at("reference_method").get<std::string>()
+       << "` on the per-trial normalised observable error: win rate (the method better) and the "
+          "Wilcoxon signed-rank p-value.";
+  md << "\n";
+  const auto params = s.at("parameters").get<std::vector<std::string>>();
+  for (const auto& gp : s.at("grid_points")) {
+    const std::string label = gp.at("label").get<std::string>();
+    md << "\n## Grid point " << gp.at("index") << (label.empty() ? "" : ": " + label) << "\n\n";
+    if (gp.contains("observability")) {
+      const auto& o = gp["observability"];
+      if (o.contains("error")) {
+        md << "Observability (trial 0): " << o["error"].get<std::string>() << "\n\n";
+      } else {
+        md << "Observability at the truth of trial 0: rank " << o.at("rank") << " of "
+           << o.at("parameters") << ", condition " << fmt(jnum(o.at("condition"))) << ", "
+           << o.at("epochs") << " aligned epochs.";
+        for (const auto& w : o.at("unobservable")) md << " Unobservable: " << w.get<std::string>() << ".";
+        for (const auto& w : o.at("weak")) md << " Weak: " << w.get<std::string>() << ".";
+        md << "\n\n";
+      }
+    }
+    md << "| method |";
+    for (const auto& p : params) md << " " << p << " RMSE [95 % CI] (eff.) |";
+    md << "\n|---|";
+    for (std::size_t k = 0; k < params.size(); ++k) md << "---|";
+    md << "\n";
+    bool first = true;
+    for (const auto& m : gp.at("methods")) {
+      if (first) {
+        md << "| CRLB σ |";
+        for (const auto& p : m.at("parameters")) md << " " << fmt(jnum(p.at("crlb_sigma"))) << " |";
+        md << "\n";
+        first = false;
+      }
+      md << "| " << m.at("method").get<std::string>() << " |";
+      for (const auto& p : m.at("parameters")) {
+        md << " " << fmt(jnum(p.at("rmse"))) << " [" << fmt(jnum(p.at("rmse_ci95")[0]), 3) << ", "
+           << fmt(jnum(p.at("rmse_ci95")[1]), 3) << "] (" << fmt(jnum(p.at("efficiency")), 3) << ")";
+        if (p.contains("observable_rmse")) md << " obs. " << fmt(jnum(p.at("observable_rmse")));
+        md << " |";
+      }
+      md << "\n";
+    }
+    md << "\n| method | failures | residual RMS after (m) | runtime median [IQR] (s) | evaluations | "
+          "win rate vs ref. | Wilcoxon p |\n|---|---|---|---|---|---|---|\n";
+    for (const auto& m : gp.at("methods")) {
+      md << "| " << m.at("method").get<std::string>() << " | " << fmt(100 * jnum(m.at("failure_rate")), 3)
+         << " % | " << fmt(jnum(m.at("residual_rms_m").at("after"))) << " | "
+         << fmt(jnum(m.at("runtime_s").at("median")), 3) << " [" << fmt(jnum(m.at("runtime_s").at("q1")), 3)
+         << ", " << fmt(jnum(m.at("runtime_s").at("q3")), 3) << "] | "
+         << fmt(jnum(m.at("evaluations").at("median")), 6) << " | ";
+      if (m.contains("vs_reference")) {
+        const auto& v = m["vs_reference"];
+        md << fmt(jnum(v.at("win_rate")), 3) << " | " << fmt(jnum(v.at("wilcoxon_p")), 3) << " |\n";
+      } else {
+        md << "– | – |\n";
+      }
+    }
+  }
+  return md.str();
+}
+
+}  // namespace regbench::scenarios
