@@ -67,6 +67,8 @@ def main():
                 ax.plot(xs, ys, ms=3, label=m)
             crlb = [num(g["methods"][0]["parameters"][pi]["crlb_sigma"]) for g in grid]
             ax.plot(xs, crlb, "k--", lw=2, label="CRLB σ")
+            if min(xs) > 0 and max(xs) / min(xs) >= 10:
+                ax.set_xscale("log")
             ax.set_xlabel(sweep_name)
             ax.set_ylabel(f"RMSE of {p}")
             ax.set_yscale("log")
