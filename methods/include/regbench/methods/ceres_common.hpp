@@ -1,0 +1,122 @@
+#pragma once
+// Shared plumbing of the Ceres methods `ceres-ls` and `ceres-ml` (methods/src/ceres_ls.cpp,
+// methods/src/ceres_ml.cpp): robust-loss selection, the evaluation budget, bounds and the start
+// point, and the rank check of a covariance.
+//
+// Evaluation budget. Every full residual pass Ceres makes over the problem — with or without
+// Jacobians, at a trial point, in a line search or for ceres::Covariance — passes through one
+// ceres::EvaluationCallback, which counts one evaluation on the regbench Problem. A pass that would
+// take the count beyond the limit is refused (the cost functions then return false, which Ceres
+// treats as a failed step or a failed evaluation), so the counted evaluations never exceed the
+// budget. The same object is an IterationCallback that stops the solver while there is still room
+// for one more iteration (a trial cost pass plus a Jacobian pass), and it records the last accepted
+// iterate, so that a solve ended by a refused pass still returns the last accepted point.
+//
+// Threads. Ceres sums cost and gradient over residual blocks per thread and the Schur eliminator
+// accumulates the reduced system across threads, so results are not bit-identical between thread
+// counts; the methods always run Ceres on one thread and ignore Budget::threads.
+#include <ceres/ceres.h>
+
+#include <Eigen/Core>
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "regbench/core/method.hpp"
+#include "regbench/core/problem.hpp"
+
+namespace regbench::ceres_methods {
+
+enum class LossKind { kNone, kHuber, kCauchy };
+
+// "none" | "huber" | "cauchy"; throws InputError naming the method and the word.
+LossKind parse_loss(const std::string& method, const std::string& word);
+std::string_view loss_name(LossKind kind);
+
+// Robust losses for residual blocks whose residuals are premultiplied by √w (the epoch's information
+// weight). With ρ_a the loss of scale a on the unweighted squared norm s, Huber and Cauchy satisfy
+// ρ_{a√w}(w·s) = w·ρ_a(s), so the block gets the loss of scale a·√w: the threshold stays a in
+// units of the unweighted residual and the weight multiplies the loss, as it multiplies s without
+// a loss. Owns the loss objects (one per distinct weight); give Ceres DO_NOT_TAKE_OWNERSHIP.
+class LossFactory {
+ public:
+  LossFactory(LossKind kind, double scale) : kind_(kind), scale_(scale) {}
+  // nullptr (plain squares) when the kind is kNone.
+  ceres::LossFunction* for_weight(double weight);
+  LossKind kind() const { return kind_; }
+  double scale() const { return scale_; }
+
+ private:
+  LossKind kind_;
+  double scale_;
+  std::map<double, std::unique_ptr<ceres::LossFunction>> cache_;
+};
+
+// Counts Ceres' residual passes on the Problem and keeps them within [start, limit].
+class EvaluationBudget final : public ceres::EvaluationCallback, public ceres::IterationCallback {
+ public:
+  // limit: the absolute value of problem.evaluations() never to exceed.
+  EvaluationBudget(const Problem& problem, long limit) : problem_(problem), limit_(limit) {}
+
+  void PrepareForEvaluation(bool evaluate_jacobians, bool new_evaluation_point) override;
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary& summary) override;
+
+  // Whether the current pass was admitted; cost functions return false when not.
+  bool admitted() const { return admitted_; }
+  long passes() const { return passes_; }
+  long refused() const { return refused_; }
+  bool stopped_by_budget() const { return stopped_; }
+  int iterations_seen() const { return iterations_; }
+  void set_limit(long limit) { limit_ = limit; }
+  // Admits (and counts) one pass that the caller makes itself, outside Ceres' evaluator (e.g. a
+  // Jacobian pass for the covariance); false when it would exceed the limit.
+  bool admit_manual();
+  long limit() const { return limit_; }
+  // Called at the end of every iteration with the accepted iterate already in the user's
+  // parameter blocks (needs Solver::Options::update_state_every_iteration = true) and its cost.
+  std::function<void(const ceres::IterationSummary&)> on_iteration;
+
+ private:
+  const Problem& problem_;
+  long limit_;
+  bool admitted_ = true;
+  long passes_ = 0;
+  long refused_ = 0;
+  bool stopped_ = false;
+  int iterations_ = 0;
+};
+
+// Solver options shared by both methods: trust region (Levenberg–Marquardt), one thread, silent.
+ceres::Solver::Options base_solver_options(int max_iterations, double function_tolerance,
+                                           double parameter_tolerance);
+
+// Iterations that fit a budget of `evaluations` passes: iteration 0 costs one pass (cost and
+// Jacobian), every further iteration at most two (a trial cost pass, and a Jacobian pass when the
+// step is accepted). Line searches of the bounded trust region may need more; the callback and the
+// refusal cover those.
+int iterations_for_budget(long evaluations, int max_iterations);
+
+// The start point: zero bias (no registration) for every free component, clamped into the bounds
+// (the centre of the bounds where zero lies outside them).
+std::vector<double> start_point(const BiasLayout& layout);
+
+// Rank check of a covariance (or any symmetric PSD matrix) on its Jacobi-scaled form
+// D^{-1/2} C D^{-1/2}: true when finite, with positive diagonal and condition number below
+// `max_condition`. *condition receives the condition number (inf when not positive definite).
+bool well_conditioned(const Eigen::MatrixXd& covariance, double max_condition, double* condition);
+
+// "the common range offset of A and B; the common azimuth offset ... of A and B" from the core's
+// observability analysis at `at`, for messages about rank-deficient problems; empty when the
+// analysis finds the problem full rank.
+std::string unobservable_words(const Problem& problem, const Biases& at);
+
+// "on bounds: A.range (upper), ..." for parameters within 1e-9 (relative) of a bound; empty if none.
+std::string on_bounds_words(const BiasLayout& layout, const std::vector<double>& x);
+
+// Writes summary words: "<n> iterations, <termination>, <passes> evaluations".
+std::string summary_words(const ceres::Solver::Summary& summary, const EvaluationBudget& budget);
+
+}  // namespace regbench::ceres_methods

@@ -1,0 +1,168 @@
+// Shared plumbing of the Ceres methods; see regbench/methods/ceres_common.hpp.
+#include "regbench/methods/ceres_common.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "regbench/core/error.hpp"
+#include "regbench/core/observability.hpp"
+
+namespace regbench::ceres_methods {
+
+LossKind parse_loss(const std::string& method, const std::string& word) {
+  if (word == "none") return LossKind::kNone;
+  if (word == "huber") return LossKind::kHuber;
+  if (word == "cauchy") return LossKind::kCauchy;
+  throw InputError(method + ": option 'loss': unknown loss '" + word + "' (none, huber, cauchy)");
+}
+
+std::string_view loss_name(LossKind kind) {
+  switch (kind) {
+    case LossKind::kNone: return "none";
+    case LossKind::kHuber: return "huber";
+    case LossKind::kCauchy: return "cauchy";
+  }
+  return "?";
+}
+
+ceres::LossFunction* LossFactory::for_weight(double weight) {
+  if (kind_ == LossKind::kNone) return nullptr;
+  auto it = cache_.find(weight);
+  if (it != cache_.end()) return it->second.get();
+  const double a = scale_ * std::sqrt(weight);
+  std::unique_ptr<ceres::LossFunction> loss;
+  if (kind_ == LossKind::kHuber) {
+    loss = std::make_unique<ceres::HuberLoss>(a);
+  } else {
+    loss = std::make_unique<ceres::CauchyLoss>(a);
+  }
+  ceres::LossFunction* raw = loss.get();
+  cache_.emplace(weight, std::move(loss));
+  return raw;
+}
+
+void EvaluationBudget::PrepareForEvaluation(bool /*evaluate_jacobians*/,
+                                            bool /*new_evaluation_point*/) {
+  if (problem_.evaluations() < limit_) {
+    problem_.count_evaluations(1);
+    ++passes_;
+    admitted_ = true;
+  } else {
+    ++refused_;
+    admitted_ = false;
+  }
+}
+
+bool EvaluationBudget::admit_manual() {
+  PrepareForEvaluation(true, false);
+  return admitted_;
+}
+
+ceres::CallbackReturnType EvaluationBudget::operator()(const ceres::IterationSummary& summary) {
+  ++iterations_;
+  if (on_iteration) on_iteration(summary);
+  // The next iteration needs a trial pass and, if accepted, a Jacobian pass.
+  if (problem_.evaluations() + 2 > limit_) {
+    stopped_ = true;
+    return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
+  }
+  return ceres::SOLVER_CONTINUE;
+}
+
+ceres::Solver::Options base_solver_options(int max_iterations, double function_tolerance,
+                                           double parameter_tolerance) {
+  ceres::Solver::Options so;
+  so.minimizer_type = ceres::TRUST_REGION;
+  so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+  so.max_num_iterations = max_iterations;
+  so.function_tolerance = function_tolerance;
+  so.parameter_tolerance = parameter_tolerance;
+  so.gradient_tolerance = 1e-14;
+  so.num_threads = 1;
+  so.logging_type = ceres::SILENT;
+  so.minimizer_progress_to_stdout = false;
+  so.update_state_every_iteration = true;
+  // Bounds: a projected Levenberg–Marquardt step (ParameterBlock::Plus clamps into the box). The
+  // projected line search Ceres adds on bounded problems would cost one more Jacobian pass per
+  // iteration and is switched off.
+  so.max_num_line_search_step_size_iterations = 0;
+  // The problems are nearly linear near the answer: start close to Gauss–Newton.
+  so.initial_trust_region_radius = 1e8;
+  return so;
+}
+
+int iterations_for_budget(long evaluations, int max_iterations) {
+  if (evaluations <= 1) return 0;
+  const long fit = (evaluations - 1) / 2;
+  return static_cast<int>(std::min<long>(fit, max_iterations));
+}
+
+std::vector<double> start_point(const BiasLayout& layout) {
+  std::vector<double> x(static_cast<std::size_t>(layout.size()), 0.0);
+  const std::vector<double> centre = layout.centre();
+  for (int p = 0; p < layout.size(); ++p) {
+    const Bounds& b = layout.parameter(p).bounds;
+    if (!(b.lower <= 0.0 && 0.0 <= b.upper)) x[static_cast<std::size_t>(p)] = centre[static_cast<std::size_t>(p)];
+  }
+  return x;
+}
+
+bool well_conditioned(const Eigen::MatrixXd& c, double max_condition, double* condition) {
+  *condition = std::numeric_limits<double>::infinity();
+  if (c.rows() == 0) {
+    *condition = 1.0;
+    return true;
+  }
+  if (!c.allFinite()) return false;
+  const Eigen::VectorXd d = c.diagonal();
+  if ((d.array() <= 0.0).any()) return false;
+  const Eigen::VectorXd s = d.cwiseSqrt().cwiseInverse();
+  const Eigen::MatrixXd scaled = s.asDiagonal() * c * s.asDiagonal();
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(scaled, Eigen::EigenvaluesOnly);
+  if (eig.info() != Eigen::Success) return false;
+  const double lo = eig.eigenvalues().minCoeff(), hi = eig.eigenvalues().maxCoeff();
+  if (!(lo > 0.0)) return false;
+  *condition = hi / lo;
+  return *condition < max_condition;
+}
+
+std::string unobservable_words(const Problem& problem, const Biases& at) {
+  const Observability obs = analyse_observability(problem, at);
+  if (obs.full_rank) return {};
+  std::ostringstream os;
+  os << "information rank " << obs.rank << " of " << obs.num_parameters;
+  if (!obs.unobservable.empty()) {
+    os << ", unobservable: ";
+    for (std::size_t i = 0; i < obs.unobservable.size(); ++i)
+      os << (i > 0 ? "; " : "") << obs.unobservable[i].words;
+  }
+  return os.str();
+}
+
+std::string on_bounds_words(const BiasLayout& layout, const std::vector<double>& x) {
+  std::string s;
+  for (int p = 0; p < layout.size(); ++p) {
+    const Bounds& b = layout.parameter(p).bounds;
+    const double v = x[static_cast<std::size_t>(p)];
+    const double tol = 1e-9 * std::max({1.0, std::abs(b.lower), std::abs(b.upper)});
+    const char* side = std::abs(v - b.lower) <= tol ? "lower" : std::abs(v - b.upper) <= tol ? "upper" : nullptr;
+    if (side == nullptr || b.lower == b.upper) continue;
+    s += (s.empty() ? "on bounds: " : ", ") + layout.parameter(p).name + " (" + side + ")";
+  }
+  return s;
+}
+
+std::string summary_words(const ceres::Solver::Summary& summary, const EvaluationBudget& budget) {
+  std::ostringstream os;
+  os << summary.iterations.size() << " iterations ("
+     << summary.num_successful_steps << " successful), "
+     << ceres::TerminationTypeToString(summary.termination_type) << ", " << budget.passes()
+     << " evaluations";
+  if (budget.stopped_by_budget() || budget.refused() > 0) os << "; stopped by the evaluation budget";
+  return os.str();
+}
+
+}  // namespace regbench::ceres_methods

@@ -1,0 +1,327 @@
+// ceres-ls: pairwise least-squares bias registration over corrected Cartesian points, solved with
+// Ceres (the classical "minimise the disagreement between sensors" formulation, e.g. Leung,
+// Blanchette & Zhou 1994 in its nonlinear form; with whitening it is the GLS form of Dana 1990).
+//
+// Objective (DESIGN.md §4, core PairwiseResiduals): Σ_k w_k Σ_{i<j} ‖p_ik − p_jk‖² over the aligned
+// epochs, p_ik sensor i's measurement at epoch k corrected by its bias and placed in the common
+// frame. Option `whiten` (GLS) premultiplies each pair difference by L⁻¹ with L Lᵀ = C_ik + C_jk,
+// the measurement covariances propagated to the common frame. w_k = 1/num_present is the core's
+// information weight: with synchronous sensors every scan appears once per sensor as an epoch, and
+// w_k counts each raw plot once. It changes nothing in the estimate when the same sensors are present
+// at every epoch, and makes the reported covariance count the data once.
+//
+// One Ceres residual block per epoch (PairwiseResiduals::evaluate_epoch, analytic Jacobian) on one
+// parameter block, the free biases in layout order, with the layout's bounds
+// (SetParameterLowerBound/UpperBound; trust-region Levenberg–Marquardt, DENSE_QR). Robust losses
+// (Huber, Cauchy) act on each epoch's block.
+//
+// Start: zero bias (no registration; the bound's centre where zero lies outside the bounds).
+//
+// Covariance: ceres::Covariance (DENSE_SVD, which refuses a rank-deficient Jacobian) of the
+// parameter block, then the Jacobi-scaled condition check of ceres_common.hpp. Whitened residuals
+// are in σ units and (JᵀJ)⁻¹ is used as it is. Unwhitened residuals are in metres, so (JᵀJ)⁻¹ is
+// scaled by the residual variance s² = Σ ρ(r²) / (Σ_k w_k·dim·(n_k − 1) − P): the number of
+// independent pair differences, less the parameters — an isotropic-noise approximation (the true
+// position errors are far from isotropic: range and cross-range σ differ), so prefer `whiten` when
+// the covariance matters. A rank-deficient problem (co-located radars: the common modes are
+// unobservable; the core's observability analysis at the estimate decides) gets no covariance and
+// the message names the unobservable directions. Note that the pairwise objective is not flat along
+// them: a common range offset shrinks all corrected points towards a shared site and with it every
+// distance, so on co-located radars the estimate runs to the bounds of the common modes.
+//
+// Evaluations: every Ceres residual pass over all epochs counts one (ceres_common.hpp). Ceres runs
+// on one thread whatever Budget::threads says.
+#include <ceres/ceres.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <sstream>
+
+#include "regbench/core/error.hpp"
+#include "regbench/core/objectives.hpp"
+#include "regbench/core/registry.hpp"
+#include "regbench/core/units.hpp"
+#include "regbench/methods/ceres_common.hpp"
+
+namespace regbench {
+namespace {
+
+using ceres_methods::EvaluationBudget;
+using ceres_methods::LossFactory;
+using ceres_methods::LossKind;
+
+class EpochCost final : public ceres::CostFunction {
+ public:
+  EpochCost(const PairwiseResiduals& residuals, const EvaluationBudget& budget, int epoch,
+            double sqrt_weight)
+      : residuals_(residuals), budget_(budget), epoch_(epoch), sqrt_weight_(sqrt_weight) {
+    set_num_residuals(residuals.epoch_size(epoch));
+    mutable_parameter_block_sizes()->push_back(residuals.num_parameters());
+  }
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+    if (!budget_.admitted()) return false;
+    double* jac = jacobians != nullptr ? jacobians[0] : nullptr;
+    residuals_.evaluate_epoch(epoch_, parameters[0], residuals, jac);
+    const int rows = num_residuals();
+    for (int q = 0; q < rows; ++q) residuals[q] *= sqrt_weight_;
+    if (jac != nullptr) {
+      const int size = rows * residuals_.num_parameters();
+      for (int q = 0; q < size; ++q) jac[q] *= sqrt_weight_;
+    }
+    return true;
+  }
+
+ private:
+  const PairwiseResiduals& residuals_;
+  const EvaluationBudget& budget_;
+  int epoch_;
+  double sqrt_weight_;
+};
+
+struct LsOptions {
+  bool whiten = false;
+  LossKind loss = LossKind::kNone;
+  double loss_scale = 0.0;  // 0: automatic (see auto_loss_scale)
+  int max_iterations = 100;
+  bool covariance = true;
+  double function_tolerance = 1e-12;
+  double parameter_tolerance = 1e-12;
+  double max_condition = 1e12;
+};
+
+// The automatic robust-loss threshold: 3 × the typical root of an epoch block's expected squared
+// norm under the noise model. Whitened, each pair difference has unit covariance per coordinate,
+// so E‖r‖² = dim · pairs; unwhitened, E Σ_{i<j}‖p_i − p_j‖² = (n − 1) Σ_i tr C_i with
+// tr C_i ≈ σ_r² + (ρ σ_θ)² (+ (ρ σ_φ)² in 3-D) at the measured range ρ. The median over epochs.
+double auto_loss_scale(const Problem& problem, bool whiten) {
+  const AlignedData& a = problem.aligned();
+  const int d = problem.dimension();
+  std::vector<double> e;
+  e.reserve(static_cast<std::size_t>(problem.num_epochs()));
+  for (int k = 0; k < problem.num_epochs(); ++k) {
+    const int np = a.num_present[k];
+    if (whiten) {
+      e.push_back(d * 0.5 * np * (np - 1));
+      continue;
+    }
+    double tr = 0.0;
+    for (int i = 0; i < problem.num_sensors(); ++i) {
+      if (a.sensors[i].present[k] == 0.0) continue;
+      const Sensor& s = problem.sensors()[i];
+      const double rho = a.sensors[i].range_m[k];
+      const double st = rho * deg_to_rad(s.sigma.azimuth_deg);
+      tr += s.sigma.range_m * s.sigma.range_m + st * st;
+      if (d == 3) {
+        const double sp = rho * deg_to_rad(s.sigma.elevation_deg);
+        tr += sp * sp;
+      }
+    }
+    e.push_back((np - 1) * tr);
+  }
+  if (e.empty()) return 1.0;
+  std::nth_element(e.begin(), e.begin() + static_cast<long>(e.size() / 2), e.end());
+  return 3.0 * std::sqrt(std::max(e[e.size() / 2], 1e-12));
+}
+
+class CeresLs final : public Method {
+ public:
+  explicit CeresLs(LsOptions options) : options_(options) {}
+  std::string name() const override { return "ceres-ls"; }
+
+  Result solve(const Problem& problem, const Budget& budget, Rng& /*rng*/) override {
+    const auto t0 = std::chrono::steady_clock::now();
+    const long start = problem.evaluations();
+    const long max_evals = std::max(0L, budget.max_evaluations);
+    const long limit = start + max_evals;
+    const BiasLayout& layout = problem.layout();
+    const int P = layout.size();
+    const int m = problem.num_epochs();
+    const int d = problem.dimension();
+    const AlignedData& a = problem.aligned();
+
+    Result result;
+    result.params = ceres_methods::start_point(layout);
+    auto finish = [&](Result& r) {
+      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      finalise_result(problem, r, start, s);
+      return r;
+    };
+    if (P == 0) {
+      result.converged = true;
+      result.message = "no free bias components: nothing to estimate";
+      return finish(result);
+    }
+    if (max_evals < 1) {
+      result.message = "evaluation budget 0: start point returned";
+      return finish(result);
+    }
+
+    const PairwiseResiduals residuals(problem, PairwiseResiduals::Options{options_.whiten});
+    const long reserve = options_.covariance && max_evals >= 4 ? 1 : 0;
+    EvaluationBudget counter(problem, limit - reserve);
+    const double scale = options_.loss_scale > 0.0 ? options_.loss_scale
+                                                   : auto_loss_scale(problem, options_.whiten);
+    LossFactory losses(options_.loss, scale);
+
+    std::vector<double> x = result.params;
+    ceres::Problem::Options po;
+    po.cost_function_ownership = ceres::TAKE_OWNERSHIP;
+    po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    po.evaluation_callback = &counter;
+    ceres::Problem cp(po);
+    for (int k = 0; k < m; ++k) {
+      if (residuals.epoch_size(k) == 0) continue;
+      const double w = a.info_weight[k];
+      cp.AddResidualBlock(new EpochCost(residuals, counter, k, std::sqrt(w)), losses.for_weight(w),
+                          x.data());
+    }
+    if (cp.NumResidualBlocks() == 0) {
+      result.message = "no epoch with two sensors: start point returned";
+      return finish(result);
+    }
+    const std::vector<double> lo = layout.lower(), hi = layout.upper();
+    for (int p = 0; p < P; ++p) {
+      const auto q = static_cast<std::size_t>(p);
+      if (lo[q] < hi[q]) {
+        cp.SetParameterLowerBound(x.data(), p, lo[q]);
+        cp.SetParameterUpperBound(x.data(), p, hi[q]);
+      }
+    }
+
+    std::vector<double> best = x;
+    double best_cost = std::numeric_limits<double>::quiet_NaN();
+    TraceRecorder trace;
+    counter.on_iteration = [&](const ceres::IterationSummary& it) {
+      best = x;
+      best_cost = 2.0 * it.cost;
+      trace.offer(problem.evaluations() - start, best_cost, best);
+    };
+
+    ceres::Solver::Options so = ceres_methods::base_solver_options(
+        ceres_methods::iterations_for_budget(max_evals - reserve, options_.max_iterations),
+        options_.function_tolerance, options_.parameter_tolerance);
+    so.linear_solver_type = ceres::DENSE_QR;
+    so.callbacks.push_back(&counter);
+    ceres::Solver::Summary summary;
+    ceres::Solve(so, &cp, &summary);
+
+    const bool usable = summary.IsSolutionUsable() && counter.iterations_seen() > 0;
+    if (usable) {
+      best = x;
+      best_cost = 2.0 * summary.final_cost;
+    } else {
+      x = best;
+    }
+    result.params = best;
+    layout.clamp(result.params);
+    result.objective = best_cost;
+    result.converged = summary.termination_type == ceres::CONVERGENCE;
+
+    std::ostringstream msg;
+    msg << "Ceres LM, DENSE_QR, " << (options_.whiten ? "whitened (GLS)" : "unwhitened")
+        << ", loss " << ceres_methods::loss_name(options_.loss);
+    if (options_.loss != LossKind::kNone) msg << " (scale " << scale << ")";
+    msg << ": " << ceres_methods::summary_words(summary, counter);
+    if (!usable) msg << "; solution not usable (" << summary.message << "), last accepted iterate kept";
+
+    if (const std::string on = ceres_methods::on_bounds_words(layout, result.params); !on.empty())
+      msg << "; " << on;
+
+    if (options_.covariance) {
+      counter.set_limit(limit);
+      // The pairwise objective is not rank deficient where the problem is: along an unobservable
+      // direction (e.g. the common range offset of co-located radars, which shrinks every point
+      // towards the site) it can still slope, and its minimum there is an artefact. The core's
+      // observability analysis decides, and no covariance is given for such a problem.
+      const std::string unobservable =
+          ceres_methods::unobservable_words(problem, layout.to_biases(result.params));
+      if (!unobservable.empty()) {
+        msg << "; covariance: not available, the problem is rank deficient (" << unobservable
+            << "); the estimate along those directions is an artefact of the objective";
+      } else if (problem.evaluations() >= limit) {
+        msg << "; covariance: skipped, evaluation budget spent";
+      } else {
+        ceres::Covariance::Options co;
+        co.algorithm_type = ceres::DENSE_SVD;
+        co.null_space_rank = 0;
+        co.num_threads = 1;
+        co.apply_loss_function = true;
+        ceres::Covariance cov(co);
+        std::vector<std::pair<const double*, const double*>> pairs = {{x.data(), x.data()}};
+        std::string why;
+        if (cov.Compute(pairs, &cp)) {
+          Eigen::MatrixXd C(P, P);
+          Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> rm(P, P);
+          cov.GetCovarianceBlock(x.data(), x.data(), rm.data());
+          C = rm;
+          C = 0.5 * (C + C.transpose()).eval();
+          // The rank check is made on (JᵀJ)⁻¹ itself: a perfect fit (s² = 0) is not rank deficient.
+          double cond = 0.0;
+          if (ceres_methods::well_conditioned(C, options_.max_condition, &cond)) {
+            if (!options_.whiten) {
+              double dof = -P;
+              for (int k = 0; k < m; ++k) dof += a.info_weight[k] * d * (a.num_present[k] - 1);
+              const double s2 = dof > 0.0 ? best_cost / dof : std::numeric_limits<double>::quiet_NaN();
+              C *= s2;
+            }
+            result.covariance = std::move(C);
+            msg << "; covariance: ceres::Covariance DENSE_SVD" << (options_.whiten ? "" : " × residual variance")
+                << " (scaled condition " << cond << ")";
+          } else {
+            why = "rank deficient or not finite (Jacobi-scaled condition " + std::to_string(cond) + ")";
+          }
+        } else {
+          why = "rank deficient (ceres::Covariance DENSE_SVD refused the Jacobian)";
+        }
+        if (!result.covariance) msg << "; covariance: not available, " << why;
+      }
+    }
+    result.message = msg.str();
+    const long total = problem.evaluations() - start;
+    if (!std::isnan(result.objective)) trace.finish(total, result.objective, result.params);
+    result.trace = trace.take();
+    return finish(result);
+  }
+
+ private:
+  LsOptions options_;
+};
+
+std::unique_ptr<Method> make_ceres_ls(const nlohmann::json& json) {
+  OptionReader r("ceres-ls", json);
+  LsOptions o;
+  o.whiten = r.boolean("whiten", o.whiten);
+  o.loss = ceres_methods::parse_loss("ceres-ls", r.text("loss", "none"));
+  o.loss_scale = r.number("loss_scale", o.loss_scale);
+  OptionReader::require_range("ceres-ls", "loss_scale", o.loss_scale, 0.0, 1e12);
+  o.max_iterations = static_cast<int>(r.integer("max_iterations", o.max_iterations));
+  OptionReader::require_range("ceres-ls", "max_iterations", o.max_iterations, 1, 100000);
+  o.covariance = r.boolean("covariance", o.covariance);
+  o.function_tolerance = r.number("function_tolerance", o.function_tolerance);
+  OptionReader::require_range("ceres-ls", "function_tolerance", o.function_tolerance, 0.0, 1.0);
+  o.parameter_tolerance = r.number("parameter_tolerance", o.parameter_tolerance);
+  OptionReader::require_range("ceres-ls", "parameter_tolerance", o.parameter_tolerance, 0.0, 1.0);
+  r.finish();
+  return std::make_unique<CeresLs>(o);
+}
+
+}  // namespace
+
+REGBENCH_REGISTER_METHOD(MethodInfo{
+    "ceres-ls",
+    "pairwise least squares over corrected Cartesian points (Leung 1994 nonlinear form; GLS-whitened "
+    "as Dana 1990 with whiten=true), Ceres LM within the bounds, covariance from ceres::Covariance",
+    "whiten (false): GLS, whiten each pair difference by its propagated measurement covariance\n"
+    "loss (none): robust loss on each epoch's residual block: none, huber, cauchy\n"
+    "loss_scale (0 = auto): robust-loss threshold in residual units (m unwhitened, sigma whitened); "
+    "auto is 3x the median expected block norm under the noise model\n"
+    "max_iterations (100): Levenberg-Marquardt iterations at most (also capped by the budget)\n"
+    "covariance (true): compute the covariance with ceres::Covariance (one evaluation)\n"
+    "function_tolerance (1e-12): Ceres relative cost-change tolerance\n"
+    "parameter_tolerance (1e-12): Ceres relative step tolerance",
+    make_ceres_ls});
+
+}  // namespace regbench
