@@ -28,6 +28,12 @@ find_package(GeographicLib REQUIRED)
 find_package(Threads REQUIRED)
 find_package(Pagmo QUIET)
 
+# Debian's libceres.a is built for the baseline x86-64 ABI, where Eigen aligns to 16 bytes. With
+# -march=native (AVX-512) our Eigen would align to 64 bytes, and the linker keeps one copy of Eigen's
+# weak template functions for both: memory allocated one way is freed the other. One alignment for
+# every translation unit avoids that; the hot loops are plain arrays and still vectorise fully.
+add_compile_definitions(EIGEN_MAX_ALIGN_BYTES=16 EIGEN_MAX_STATIC_ALIGN_BYTES=16)
+
 add_library(regbench_warnings INTERFACE)
 target_compile_options(regbench_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
   -Wno-sign-conversion
