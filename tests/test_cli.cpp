@@ -113,7 +113,7 @@ const std::string kGaSmall = "--options 'paper-ga={\"population\": 16, \"generat
 TEST(Cli, HelpForEveryCommand) {
   const Outcome top = run("--help");
   EXPECT_EQ(top.status, 0);
-  for (const char* c : {"paper", "run", "merge", "compare", "solve", "methods", "help"}) {
+  for (const char* c : {"paper", "run", "merge", "compare", "solve", "simulate", "methods", "help"}) {
     EXPECT_NE(top.out.find(c), std::string::npos) << c;
     const Outcome h = run(std::string(c) + " --help");
     EXPECT_EQ(h.status, 0) << c << ": " << h.err;

@@ -45,5 +45,6 @@ int cmd_merge(int argc, char** argv);
 int cmd_compare(int argc, char** argv);
 int cmd_paper(int argc, char** argv);
 int cmd_solve(int argc, char** argv);
+int cmd_simulate(int argc, char** argv);
 
 }  // namespace regbench::cli

@@ -18,6 +18,7 @@ void print_usage(std::ostream& out) {
          "  merge      join the directories of shards (--shard K/N) into one run\n"
          "  compare    compare two run directories cell by cell, timing columns excepted\n"
          "  solve      register recorded data: SENSORS.json + PLOTS.csv -> RESULT.json\n"
+         "  simulate   write one simulated trial as recorded data (SENSORS.json, PLOTS.csv, TRUTH.json)\n"
          "  methods    list the registered registration methods\n"
          "  help       regbench help METHOD: a method's description and options\n";
 }
@@ -42,6 +43,7 @@ int main(int argc, char** argv) {
     if (cmd == "compare") return cmd_compare(argc, argv);
     if (cmd == "paper") return cmd_paper(argc, argv);
     if (cmd == "solve") return cmd_solve(argc, argv);
+    if (cmd == "simulate") return cmd_simulate(argc, argv);
     std::cerr << "regbench: unknown command '" << cmd << "' (see regbench --help)\n";
     return 2;
   } catch (const regbench::InputError& e) {

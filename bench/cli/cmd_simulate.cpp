@@ -1,0 +1,52 @@
+// regbench simulate: one simulated trial written as recorded data (SENSORS.json, PLOTS.csv) plus
+// its truth, so that `regbench solve` can be tried on data whose answer is known.
+#include <iostream>
+
+#include "cli.hpp"
+#include "regbench/core/error.hpp"
+#include "regbench/scenarios/json_fields.hpp"
+#include "regbench/scenarios/recorded.hpp"
+#include "regbench/scenarios/scenario.hpp"
+#include "regbench/scenarios/simulate.hpp"
+#include "regbench/scenarios/sweep.hpp"
+
+namespace regbench::cli {
+
+using namespace regbench::scenarios;
+
+int cmd_simulate(int argc, char** argv) {
+  const Args a = parse_args(argc, argv, 2,
+                            {{"--trial", true}, {"--seed", true}, {"--grid-point", true}, {"--out", true}});
+  if (a.help) {
+    std::cout <<
+        "usage: regbench simulate SCENARIO [--seed S] [--trial T] [--grid-point G] --out DIR\n\n"
+        "Writes trial T of grid point G (defaults 0, 0; base seed S, default 1: the same trial as\n"
+        "`regbench run SCENARIO --seed S`) as recorded data: DIR/SENSORS.json, DIR/PLOTS.csv and\n"
+        "DIR/TRUTH.json (the true biases per sensor, convention measured = true + bias, and the seed).\n"
+        "Then: regbench solve --sensors DIR/SENSORS.json --plots DIR/PLOTS.csv\n";
+    return 0;
+  }
+  if (a.positional.size() != 1) throw InputError("", 0, "SCENARIO", "give one scenario file or preset name");
+  if (!a.has("--out")) throw InputError("", 0, "--out", "missing");
+  const ScenarioSpec spec = resolve_scenario(a.positional[0]);
+  const std::vector<GridPoint> grid = expand_sweep(spec);
+  const long g = a.integer("--grid-point", 0, 0, static_cast<long>(grid.size()) - 1);
+  const long t = a.integer("--trial", 0, 0, 1L << 40);
+  const std::uint64_t base = a.unsigned_integer("--seed", 1);
+  const std::uint64_t seed = derive_seed(base, static_cast<std::uint64_t>(g), static_cast<std::uint64_t>(t));
+  const Simulation sim = simulate(grid[static_cast<std::size_t>(g)].spec, seed);
+  const std::string dir = a.get("--out");
+  write_sensors_json(sim.dataset, dir + "/SENSORS.json");
+  write_plots_csv(sim.dataset, dir + "/PLOTS.csv");
+  nlohmann::json truth = {{"scenario", spec.name}, {"grid_point", g}, {"grid_label", grid[static_cast<std::size_t>(g)].label},
+                          {"trial", t}, {"base_seed", base}, {"trial_seed", seed},
+                          {"convention", "measured = true + bias"},
+                          {"biases", biases_to_json(sim.dataset.sensors, sim.biases)},
+                          {"plots", sim.dataset.plots.size()}, {"outliers", sim.num_outliers()}};
+  write_file_atomically(dir + "/TRUTH.json", truth.dump(2) + "\n");
+  std::cerr << "regbench: wrote " << dir << "/SENSORS.json, PLOTS.csv (" << sim.dataset.plots.size()
+            << " plots), TRUTH.json\n";
+  return 0;
+}
+
+}  // namespace regbench::cli
