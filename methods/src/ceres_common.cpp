@@ -89,8 +89,11 @@ ceres::Solver::Options base_solver_options(int max_iterations, double function_t
   // projected line search Ceres adds on bounded problems would cost one more Jacobian pass per
   // iteration and is switched off.
   so.max_num_line_search_step_size_iterations = 0;
-  // The problems are nearly linear near the answer: start close to Gauss–Newton.
+  // The problems are nearly linear near the answer: start close to Gauss–Newton, and allow
+  // non-monotonic steps, which cross the long valleys of weakly observable directions (3-D common
+  // elevation and range) in fewer iterations (3-D, 2,000 epochs: 9 instead of 12 iterations).
   so.initial_trust_region_radius = 1e8;
+  so.use_nonmonotonic_steps = true;
   return so;
 }
 

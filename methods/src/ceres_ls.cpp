@@ -1,6 +1,7 @@
 // ceres-ls: pairwise least-squares bias registration over corrected Cartesian points, solved with
-// Ceres (the classical "minimise the disagreement between sensors" formulation, e.g. Leung,
-// Blanchette & Zhou 1994 in its nonlinear form; with whitening it is the GLS form of Dana 1990).
+// Ceres: the classical "minimise the disagreement between sensors" formulation, the nonlinear
+// counterpart of the linearised LS of Leung, Blanchette & Zhou (1994) and, whitened, of the GLS of
+// Dana (1990) (those two are `ls-linear` and `gls`).
 //
 // Objective (DESIGN.md §4, core PairwiseResiduals): Σ_k w_k Σ_{i<j} ‖p_ik − p_jk‖² over the aligned
 // epochs, p_ik sensor i's measurement at epoch k corrected by its bias and placed in the common
@@ -194,10 +195,17 @@ class CeresLs final : public Method {
     std::vector<double> best = x;
     double best_cost = std::numeric_limits<double>::quiet_NaN();
     TraceRecorder trace;
+    double trace_best = std::numeric_limits<double>::infinity();
+    std::vector<double> trace_params;
     counter.on_iteration = [&](const ceres::IterationSummary& it) {
       best = x;
       best_cost = 2.0 * it.cost;
-      trace.offer(problem.evaluations() - start, best_cost, best);
+      // Non-monotonic steps may raise the cost for a while: the trace keeps the best so far.
+      if (!(best_cost >= trace_best)) {
+        trace_best = best_cost;
+        trace_params = best;
+      }
+      trace.offer(problem.evaluations() - start, trace_best, trace_params);
     };
 
     ceres::Solver::Options so = ceres_methods::base_solver_options(
@@ -312,8 +320,9 @@ std::unique_ptr<Method> make_ceres_ls(const nlohmann::json& json) {
 
 REGBENCH_REGISTER_METHOD(MethodInfo{
     "ceres-ls",
-    "pairwise least squares over corrected Cartesian points (Leung 1994 nonlinear form; GLS-whitened "
-    "as Dana 1990 with whiten=true), Ceres LM within the bounds, covariance from ceres::Covariance",
+    "pairwise least squares over corrected Cartesian points, the nonlinear counterpart of Leung 1994's "
+    "LS (and, with whiten=true, of Dana 1990's GLS); Ceres LM within the bounds, covariance from "
+    "ceres::Covariance",
     "whiten (false): GLS, whiten each pair difference by its propagated measurement covariance\n"
     "loss (none): robust loss on each epoch's residual block: none, huber, cauchy\n"
     "loss_scale (0 = auto): robust-loss threshold in residual units (m unwhitened, sigma whitened); "
