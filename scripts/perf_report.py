@@ -455,6 +455,10 @@ def main():
             lines.append(f"| {n.split('/')[1]} | {e['methods']:.0f} | {e['M']:.0f} | {fmt(ms(e))} | "
                          f"{fmt(ms(e, 'real_time'))} |")
         lines.append("")
+    notes = os.path.join(d, "notes.md")
+    if os.path.exists(notes):
+        with open(notes) as f:
+            lines += [f.read().rstrip(), ""]
     with open(os.path.join(d, "README.md"), "w") as f:
         f.write("\n".join(lines))
     print(f"wrote {os.path.join(d, 'README.md')}")
