@@ -95,6 +95,29 @@ TEST(PaperObjective, TrigFreeHotPathEqualsDirectFormula) {
     EXPECT_NEAR(fast, direct, 1e-9 * direct) << trial;
   }
   EXPECT_EQ(p.evaluations(), 40);
+  // The fused two-sensor kernel: sensors 1 and 2 only, with the common origin at a third place so
+  // that both sensors' frames are rotated.
+  Dataset d2 = d;
+  d2.sensors = {d.sensors[1], d.sensors[2]};
+  d2.has_common_origin = true;
+  d2.common_origin = d.sensors[0].site.geodetic;
+  d2.plots.clear();
+  for (const Plot& pl2 : d.plots)
+    if (pl2.sensor == 1 || pl2.sensor == 2) {
+      Plot q = pl2;
+      q.sensor -= 1;
+      d2.plots.push_back(q);
+    }
+  Problem p2(d2);
+  ASSERT_FALSE(p2.placements()[0].identity_rotation);
+  ASSERT_FALSE(p2.placements()[1].identity_rotation);
+  PaperObjective f2(p2);
+  for (int trial = 0; trial < 10; ++trial) {
+    std::vector<double> x;
+    for (const auto& par : p2.layout().parameters())
+      x.push_back(par.bounds.lower + (par.bounds.upper - par.bounds.lower) * 0.5 * (1 + u(rng)));
+    EXPECT_NEAR(f2.mean_distance(x), f2.mean_distance_direct(x.data()), 1e-9 * f2.mean_distance(x));
+  }
 }
 
 TEST(PaperObjective, ShiftedClockOffsetPathEqualsDirectFormula) {

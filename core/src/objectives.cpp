@@ -191,6 +191,103 @@ std::array<double, kNumBiasComponents> full_bias(const BiasLayout& layout, int s
   return b;
 }
 
+// Two sensors, no clock offset: every epoch has both present (an epoch needs two), so the distance
+// is computed in one fused loop straight from the samples, with no block buffer and no presence
+// weights. Summed in the same fixed blocks as the general path.
+template <int Dim, bool Rotate0, bool Rotate1>
+double two_sensor_distance_sum(const Problem& p, const SensorCoefficients& c0,
+                               const SensorCoefficients& c1) {
+  const SensorSamples& s0 = p.aligned().sensors[0];
+  const SensorSamples& s1 = p.aligned().sensors[1];
+  const SensorPlacement& p0 = p.placements()[0];
+  const SensorPlacement& p1 = p.placements()[1];
+  const Mat3& R0 = p0.rotation;
+  const Mat3& R1 = p1.rotation;
+  const double a00 = R0(0, 0), a01 = R0(0, 1), a02 = R0(0, 2), a10 = R0(1, 0), a11 = R0(1, 1),
+               a12 = R0(1, 2), a20 = R0(2, 0), a21 = R0(2, 1), a22 = R0(2, 2);
+  const double b00 = R1(0, 0), b01 = R1(0, 1), b02 = R1(0, 2), b10 = R1(1, 0), b11 = R1(1, 1),
+               b12 = R1(1, 2), b20 = R1(2, 0), b21 = R1(2, 1), b22 = R1(2, 2);
+  const Vec3 d0 = p0.origin - p1.origin;  // the sites' offset, folded into one constant
+  const double ox = d0[0], oy = d0[1], oz = d0[2];
+  const double br0 = c0.bias[0], ig0 = c0.inv_gain, cb0 = c0.cos_az, sb0 = c0.sin_az,
+               ce0 = c0.cos_el, se0 = c0.sin_el;
+  const double br1 = c1.bias[0], ig1 = c1.inv_gain, cb1 = c1.cos_az, sb1 = c1.sin_az,
+               ce1 = c1.cos_el, se1 = c1.sin_el;
+  const int m = p.num_epochs();
+  double total = 0.0;
+  for (int k0 = 0; k0 < m; k0 += kBlock) {
+    const int len = std::min(kBlock, m - k0);
+    const double* __restrict r0 = s0.range_m.data() + k0;
+    const double* __restrict sa0 = s0.sin_az.data() + k0;
+    const double* __restrict ca0 = s0.cos_az.data() + k0;
+    const double* __restrict sl0 = s0.sin_el.data() + k0;
+    const double* __restrict cl0 = s0.cos_el.data() + k0;
+    const double* __restrict r1 = s1.range_m.data() + k0;
+    const double* __restrict sa1 = s1.sin_az.data() + k0;
+    const double* __restrict ca1 = s1.cos_az.data() + k0;
+    const double* __restrict sl1 = s1.sin_el.data() + k0;
+    const double* __restrict cl1 = s1.cos_el.data() + k0;
+    double acc = 0.0;
+#pragma omp simd reduction(+ : acc)
+    for (int k = 0; k < len; ++k) {
+      const double rho0 = (r0[k] - br0) * ig0;
+      const double rho1 = (r1[k] - br1) * ig1;
+      const double s0a = sa0[k] * cb0 - ca0[k] * sb0, c0a = ca0[k] * cb0 + sa0[k] * sb0;
+      const double s1a = sa1[k] * cb1 - ca1[k] * sb1, c1a = ca1[k] * cb1 + sa1[k] * sb1;
+      double x0, y0, z0 = 0.0, x1, y1, z1 = 0.0;
+      if constexpr (Dim == 3) {
+        const double s0e = sl0[k] * ce0 - cl0[k] * se0, c0e = cl0[k] * ce0 + sl0[k] * se0;
+        const double s1e = sl1[k] * ce1 - cl1[k] * se1, c1e = cl1[k] * ce1 + sl1[k] * se1;
+        const double h0 = rho0 * c0e, h1 = rho1 * c1e;
+        x0 = h0 * s0a;
+        y0 = h0 * c0a;
+        z0 = rho0 * s0e;
+        x1 = h1 * s1a;
+        y1 = h1 * c1a;
+        z1 = rho1 * s1e;
+      } else {
+        x0 = rho0 * s0a;
+        y0 = rho0 * c0a;
+        x1 = rho1 * s1a;
+        y1 = rho1 * c1a;
+      }
+      if constexpr (Rotate0) {
+        const double u = a00 * x0 + a01 * y0 + a02 * z0, v = a10 * x0 + a11 * y0 + a12 * z0,
+                     w = a20 * x0 + a21 * y0 + a22 * z0;
+        x0 = u;
+        y0 = v;
+        z0 = w;
+      }
+      if constexpr (Rotate1) {
+        const double u = b00 * x1 + b01 * y1 + b02 * z1, v = b10 * x1 + b11 * y1 + b12 * z1,
+                     w = b20 * x1 + b21 * y1 + b22 * z1;
+        x1 = u;
+        y1 = v;
+        z1 = w;
+      }
+      const double dx = x0 - x1 + ox, dy = y0 - y1 + oy;
+      double d2 = dx * dx + dy * dy;
+      if constexpr (Dim == 3) {
+        const double dz = z0 - z1 + oz;
+        d2 += dz * dz;
+      }
+      acc += std::sqrt(d2);
+    }
+    total += acc;
+  }
+  return total;
+}
+
+double two_sensor_dispatch(const Problem& p, const SensorCoefficients& c0,
+                           const SensorCoefficients& c1) {
+  if (p.dimension() == 2) return two_sensor_distance_sum<2, false, false>(p, c0, c1);
+  const bool r0 = !p.placements()[0].identity_rotation, r1 = !p.placements()[1].identity_rotation;
+  if (r0 && r1) return two_sensor_distance_sum<3, true, true>(p, c0, c1);
+  if (r0) return two_sensor_distance_sum<3, true, false>(p, c0, c1);
+  if (r1) return two_sensor_distance_sum<3, false, true>(p, c0, c1);
+  return two_sensor_distance_sum<3, false, false>(p, c0, c1);
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
@@ -205,6 +302,8 @@ double PaperObjective::mean_distance(const double* x) const {
   const AlignedData& a = problem_.aligned();
   std::vector<SensorCoefficients> c(n);
   for (int i = 0; i < n; ++i) c[i] = coefficients(problem_.layout(), i, x);
+  if (n == 2 && !c[0].shifted && !c[1].shifted)
+    return two_sensor_dispatch(problem_, c[0], c[1]) / total_pairs_;
   thread_local std::vector<double> buffer;
   buffer.resize(static_cast<std::size_t>(3 * n * kBlock));
   double total = 0.0;
