@@ -61,7 +61,7 @@ class PairwiseResiduals {
 
   int num_residuals() const { return num_residuals_; }
   int num_parameters() const { return problem_.num_parameters(); }
-  // Residual block of epoch k: its offset and size (3 per residual triple, 2-D keeps z = 0 rows).
+  // Residual block of epoch k: its offset and size (dimension rows per point difference).
   int epoch_offset(int k) const { return offsets_[k]; }
   int epoch_size(int k) const { return offsets_[k + 1] - offsets_[k]; }
 
