@@ -261,9 +261,9 @@ class PagmoMethod : public Method {
     result.params = state->best_x;
     problem.layout().clamp(result.params);
     result.objective = state->best;
-    const long used = problem.evaluations() - at_start;
-    // Stopped before the budget (DE's and CMA-ES's own tolerances) or with generations set.
-    result.converged = gens < max_gens || used < pop * (max_gens + 1);
+    // Like paper-ga: converged means the planned evolution ran to its end (its generations, or
+    // the algorithm's own tolerances) without a call refused by the budget.
+    result.converged = state->refused == 0;
     result.message = std::string(algo_name(algo_)) + ": population " + std::to_string(pop) +
                      ", generations " + std::to_string(gens) + ", objective " + o_.objective +
                      (state->refused > 0 ? ", " + std::to_string(state->refused) + " calls refused"
