@@ -356,3 +356,38 @@ TEST(CsvTable, RoundTripsQuotesAndNumbers) {
     EXPECT_EQ(e.file(), "bad.csv");
   }
 }
+
+TEST(CsvReader, GivesEachRecordItsLineAndBytes) {
+  // The journal is re-ordered by copying byte ranges, so the ranges must be exact, also for a
+  // quoted field that spans lines and for CRLF line ends.
+  const std::string text = "a,b\r\n1,\"two\nlines\"\r\n\n3,4\n5,\"x\"\"y\"\n";
+  std::istringstream in(text);
+  CsvReader reader(in, "j.csv");
+  EXPECT_EQ(reader.header(), (std::vector<std::string>{"a", "b"}));
+  std::vector<std::string> row;
+  std::vector<std::string> bytes;
+  std::vector<long> lines;
+  std::vector<std::vector<std::string>> rows;
+  while (reader.next(row)) {
+    rows.push_back(row);
+    bytes.push_back(text.substr(reader.record_begin(), reader.record_end() - reader.record_begin()));
+    lines.push_back(reader.record_line());
+  }
+  EXPECT_EQ(bytes, (std::vector<std::string>{"1,\"two\nlines\"\r\n", "3,4\n", "5,\"x\"\"y\"\n"}));
+  EXPECT_EQ(lines, (std::vector<long>{2, 5, 6}));
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_EQ(rows[0], (std::vector<std::string>{"1", "two\nlines"}));
+  EXPECT_EQ(rows[2], (std::vector<std::string>{"5", "x\"y"}));
+  EXPECT_FALSE(reader.dropped_tail());
+  EXPECT_EQ(reader.require_column("b"), 1);
+  EXPECT_THROW(reader.require_column("c"), InputError);
+}
+
+TEST(CsvReader, NamesTheFileOfAMissingOne) {
+  try {
+    CsvReader reader("/nonexistent/trials.csv");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), "/nonexistent/trials.csv");
+  }
+}

@@ -49,101 +49,139 @@ std::string CsvTable::text() const {
   return s;
 }
 
-CsvTable parse_csv(const std::string& text, const std::string& file, bool tolerate_truncated_tail) {
-  CsvTable t;
-  std::vector<std::vector<std::string>> records;
-  std::vector<long> record_lines;
+CsvReader::CsvReader(const std::string& path, bool tolerate_truncated_tail)
+    : owned_(std::make_unique<std::ifstream>(path, std::ios::binary)), in_(owned_.get()),
+      name_(path), tolerate_(tolerate_truncated_tail) {
+  if (!*owned_) throw InputError(path, 0, "", "cannot open file");
+  open();
+}
+
+CsvReader::CsvReader(std::istream& in, std::string name, bool tolerate_truncated_tail)
+    : in_(&in), name_(std::move(name)), tolerate_(tolerate_truncated_tail) {
+  open();
+}
+
+void CsvReader::open() {
   std::vector<std::string> fields;
+  for (;;) {
+    const Read r = read_record(fields);
+    if (r != Read::kRecord) throw InputError(name_, 1, "", "empty CSV file (no header)");
+    if (!(fields.size() == 1 && fields[0].empty())) break;  // leading blank lines
+  }
+  header_ = std::move(fields);
+}
+
+int CsvReader::column(const std::string& name) const {
+  for (std::size_t i = 0; i < header_.size(); ++i)
+    if (header_[i] == name) return static_cast<int>(i);
+  return -1;
+}
+
+int CsvReader::require_column(const std::string& name) const {
+  const int c = column(name);
+  if (c < 0) throw InputError(name_, 1, name, "missing column");
+  return c;
+}
+
+// One record, RFC 4180: quoted fields may hold commas, doubled quotes and line breaks; a \r before
+// a line break is ignored outside quotes.
+CsvReader::Read CsvReader::read_record(std::vector<std::string>& fields) {
+  std::streambuf* sb = in_->rdbuf();
+  using Traits = std::char_traits<char>;
+  fields.clear();
   std::string field;
-  bool quoted = false, field_started = false, record_open = false;
-  long line = 1, record_line = 1;
-  std::size_t i = 0;
-  auto end_field = [&] {
-    fields.push_back(std::move(field));
-    field.clear();
-    field_started = false;
-  };
-  auto end_record = [&] {
-    end_field();
-    records.push_back(std::move(fields));
-    record_lines.push_back(record_line);
-    fields.clear();
-    record_open = false;
-  };
-  while (i < text.size()) {
-    const char c = text[i];
-    if (!record_open) {
-      record_open = true;
-      record_line = line;
-    }
+  bool quoted = false, field_started = false;
+  record_begin_ = pos_;
+  record_line_ = line_;
+  int ch = sb->sbumpc();
+  if (ch == Traits::eof()) return Read::kEnd;
+  for (; ch != Traits::eof(); ch = sb->sbumpc()) {
+    ++pos_;
+    const char c = static_cast<char>(ch);
     if (quoted) {
       if (c == '"') {
-        if (i + 1 < text.size() && text[i + 1] == '"') {
+        if (sb->sgetc() == '"') {
+          sb->sbumpc();
+          ++pos_;
           field += '"';
-          i += 2;
           continue;
         }
         quoted = false;
       } else {
-        if (c == '\n') ++line;
+        if (c == '\n') ++line_;
         field += c;
       }
-      ++i;
       continue;
     }
     if (c == '"') {
       if (field_started && !field.empty())
-        throw InputError(file, line, "", "a quote inside an unquoted CSV field");
+        throw InputError(name_, line_, "", "a quote inside an unquoted CSV field");
       quoted = true;
       field_started = true;
     } else if (c == ',') {
-      end_field();
+      fields.push_back(std::move(field));
+      field.clear();
+      field_started = false;
     } else if (c == '\n') {
-      ++line;
-      end_record();
-    } else if (c == '\r') {
-      // tolerated before \n
-    } else {
+      ++line_;
+      fields.push_back(std::move(field));
+      record_end_ = pos_;
+      return Read::kRecord;
+    } else if (c != '\r') {
       field += c;
       field_started = true;
     }
-    ++i;
   }
-  bool truncated = false;
-  if (quoted || record_open) {  // no final line break
-    if (!tolerate_truncated_tail && !quoted) {
-      end_record();
-    } else if (!tolerate_truncated_tail) {
-      throw InputError(file, record_line, "", "unterminated quoted CSV field");
-    } else {
-      truncated = true;
+  // The input ended inside the record: no final line break.
+  record_end_ = pos_;
+  if (tolerate_) return Read::kTruncated;
+  if (quoted) throw InputError(name_, record_line_, "", "unterminated quoted CSV field");
+  fields.push_back(std::move(field));
+  return Read::kRecord;
+}
+
+bool CsvReader::next(std::vector<std::string>& fields) {
+  for (;;) {
+    const Read r = read_record(fields);
+    if (r == Read::kEnd) return false;
+    if (r == Read::kTruncated) {
+      dropped_tail_ = true;
+      return false;
     }
-  }
-  if (records.empty()) throw InputError(file, 1, "", "empty CSV file (no header)");
-  t.header = records.front();
-  for (std::size_t r = 1; r < records.size(); ++r) {
-    if (records[r].size() == 1 && records[r][0].empty()) continue;  // blank line
-    if (records[r].size() != t.header.size()) {
-      if (tolerate_truncated_tail && r + 1 == records.size()) {
-        truncated = true;
-        continue;
+    if (fields.size() == 1 && fields[0].empty()) continue;  // blank line
+    if (fields.size() != header_.size()) {
+      if (tolerate_ && in_->rdbuf()->sgetc() == std::char_traits<char>::eof()) {
+        dropped_tail_ = true;
+        return false;
       }
-      throw InputError(file, record_lines[r], "",
-                       "expected " + std::to_string(t.header.size()) + " fields, found " +
-                           std::to_string(records[r].size()));
+      throw InputError(name_, record_line_, "",
+                       "expected " + std::to_string(header_.size()) + " fields, found " +
+                           std::to_string(fields.size()));
     }
-    t.rows.push_back(std::move(records[r]));
+    return true;
   }
-  t.dropped_tail = truncated;
+}
+
+namespace {
+CsvTable read_all(CsvReader& reader) {
+  CsvTable t;
+  t.header = reader.header();
+  std::vector<std::string> row;
+  while (reader.next(row)) t.rows.push_back(row);
+  t.dropped_tail = reader.dropped_tail();
   return t;
+}
+}  // namespace
+
+CsvTable parse_csv(const std::string& text, const std::string& file, bool tolerate_truncated_tail) {
+  std::istringstream in(text);
+  CsvReader reader(in, file, tolerate_truncated_tail);
+  return read_all(reader);
 }
 
 CsvTable read_csv_file(const std::string& path, bool tolerate_truncated_tail) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, 0, "", "cannot open file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return parse_csv(ss.str(), path, tolerate_truncated_tail);
+  CsvReader reader(path, tolerate_truncated_tail);
+  return read_all(reader);
 }
 
 std::string cell(double v) { return format_number(v); }

@@ -162,60 +162,112 @@ struct JobKey {
   bool operator<(const JobKey& o) const { return grid != o.grid ? grid < o.grid : trial < o.trial; }
 };
 
-// Sorts rows by (grid point, trial, method order[, evaluations]); stable.
-void sort_rows(CsvTable& t, const std::vector<std::string>& labels, bool by_evaluations,
-               const std::string& file) {
-  const int cg = t.require_column("grid_point", file), ct = t.require_column("trial", file),
-            cm = t.require_column("method", file);
-  const int ce = by_evaluations ? t.require_column("evaluations", file) : -1;
-  std::map<std::string, int> order;
-  for (std::size_t i = 0; i < labels.size(); ++i) order[labels[i]] = static_cast<int>(i);
-  auto key = [&](const std::vector<std::string>& r) {
-    auto it = order.find(r[cm]);
-    return std::make_tuple(parse_long_cell(r[cg]), parse_long_cell(r[ct]),
-                           it == order.end() ? 1 << 30 : it->second,
-                           ce >= 0 ? parse_long_cell(r[ce]) : 0L);
-  };
-  std::stable_sort(t.rows.begin(), t.rows.end(),
-                   [&](const auto& a, const auto& b) { return key(a) < key(b); });
+// Where the records of each job lie in a set of CSV files of one header (the journal, or the
+// finished files of run directories): byte ranges of consecutive records of the job. A job's rows
+// are written together, so each job has one range per file, and the finished files are written
+// by copying those ranges in job order — the rows are never held in memory, only this index
+// (about 100 bytes per job).
+struct Span {
+  std::size_t file = 0;
+  std::uint64_t begin = 0, end = 0;
+};
+struct JobRecords {
+  std::vector<Span> trials, trace;
+  std::vector<int> rows_per_method;  // trials rows per method label; complete when all are 1
+  bool unknown_method = false;
+};
+using JobIndex = std::map<JobKey, JobRecords>;
+
+bool complete(const JobRecords& r) {
+  if (r.unknown_method) return false;
+  for (int n : r.rows_per_method)
+    if (n != 1) return false;
+  return true;
 }
 
-// Jobs whose rows hold every method exactly once.
-std::set<JobKey> complete_jobs(const CsvTable& t, const std::vector<std::string>& labels,
-                               const std::string& file) {
-  const int cg = t.require_column("grid_point", file), ct = t.require_column("trial", file),
-            cm = t.require_column("method", file);
-  std::map<JobKey, std::set<std::string>> seen;
-  for (const auto& r : t.rows)
-    seen[{static_cast<int>(parse_long_cell(r[cg])), static_cast<int>(parse_long_cell(r[ct]))}].insert(r[cm]);
-  const std::set<std::string> want(labels.begin(), labels.end());
-  std::set<JobKey> done;
-  for (const auto& [k, s] : seen)
-    if (s == want) done.insert(k);
-  return done;
+void extend(std::vector<Span>& spans, std::size_t file, std::uint64_t begin, std::uint64_t end) {
+  if (!spans.empty() && spans.back().file == file && spans.back().end == begin)
+    spans.back().end = end;
+  else
+    spans.push_back({file, begin, end});
 }
 
-void keep_jobs(CsvTable& t, const std::set<JobKey>& jobs, const std::string& file) {
-  const int cg = t.require_column("grid_point", file), ct = t.require_column("trial", file);
-  std::vector<std::vector<std::string>> kept;
-  for (auto& r : t.rows)
-    if (jobs.count({static_cast<int>(parse_long_cell(r[cg])), static_cast<int>(parse_long_cell(r[ct]))}))
-      kept.push_back(std::move(r));
-  t.rows = std::move(kept);
+// Adds the records of `path` (file number `file`) to `index`: trials rows when `trials`, else
+// trace rows. The header must be `columns`.
+void index_file(JobIndex& index, std::size_t file, const std::string& path, bool trials,
+                const std::vector<std::string>& columns, const std::vector<std::string>& labels,
+                bool tolerate_truncated_tail) {
+  CsvReader in(path, tolerate_truncated_tail);
+  if (in.header() != columns)
+    throw InputError(path, 1, "", "columns differ from this run's (another version or experiment)");
+  const int cg = in.require_column("grid_point"), ct = in.require_column("trial"),
+            cm = in.require_column("method");
+  std::map<std::string, std::size_t> label_index;
+  for (std::size_t i = 0; i < labels.size(); ++i) label_index[labels[i]] = i;
+  std::vector<std::string> row;
+  while (in.next(row)) {
+    const JobKey key{static_cast<int>(parse_long_cell(row[cg])), static_cast<int>(parse_long_cell(row[ct]))};
+    JobRecords& r = index[key];
+    if (trials) {
+      if (r.rows_per_method.empty()) r.rows_per_method.assign(labels.size(), 0);
+      const auto it = label_index.find(row[cm]);
+      if (it == label_index.end())
+        r.unknown_method = true;
+      else
+        ++r.rows_per_method[it->second];
+    }
+    extend(trials ? r.trials : r.trace, file, in.record_begin(), in.record_end());
+  }
 }
 
-// Writes the finished files of a run directory from its (complete) rows.
-void finish_directory(const std::string& dir, const nlohmann::json& run, CsvTable trials,
-                      CsvTable trace, bool write_summary) {
-  const auto labels = labels_of(run);
-  sort_rows(trials, labels, false, path_in(dir, kTrialsCsv));
-  sort_rows(trace, labels, true, path_in(dir, kTraceCsv));
-  write_file_atomically(path_in(dir, kTrialsCsv), trials.text());
-  write_file_atomically(path_in(dir, kTraceCsv), trace.text());
+// Keeps the complete jobs only.
+void drop_incomplete(JobIndex& index) {
+  for (auto it = index.begin(); it != index.end();)
+    it = complete(it->second) ? std::next(it) : index.erase(it);
+}
+
+// Writes header + the jobs' records (trials or trace) in job order to `path`, atomically.
+void write_in_job_order(const std::string& path, const std::vector<std::string>& header,
+                        const JobIndex& index, const std::vector<std::string>& sources, bool trials) {
+  std::vector<std::ifstream> in;
+  for (const auto& s : sources) {
+    in.emplace_back(s, std::ios::binary);
+    if (!in.back()) throw InputError(s, 0, "", "cannot open file");
+  }
+  AtomicFile out(path);
+  out.stream() << csv_line(header);
+  std::vector<char> buffer(1 << 16);
+  for (const auto& [key, records] : index) {
+    for (const Span& sp : trials ? records.trials : records.trace) {
+      std::ifstream& src = in[sp.file];
+      src.clear();
+      src.seekg(static_cast<std::streamoff>(sp.begin));
+      for (std::uint64_t left = sp.end - sp.begin; left > 0;) {
+        const auto n = static_cast<std::streamsize>(std::min<std::uint64_t>(left, buffer.size()));
+        if (!src.read(buffer.data(), n)) throw InputError(sources[sp.file], 0, "", "read failed");
+        out.stream().write(buffer.data(), n);
+        left -= static_cast<std::uint64_t>(n);
+      }
+    }
+  }
+  out.commit();
+}
+
+// Writes the finished files of a run directory from the complete jobs of `index` (records in
+// trials_sources / trace_sources), then removes the journal.
+void finish_directory(const std::string& dir, const nlohmann::json& run, JobIndex index,
+                      const std::vector<std::string>& trials_sources,
+                      const std::vector<std::string>& trace_sources,
+                      const std::vector<std::string>& trial_header,
+                      const std::vector<std::string>& trace_header, bool write_summary) {
+  write_in_job_order(path_in(dir, kTraceCsv), trace_header, index, trace_sources, false);
+  write_in_job_order(path_in(dir, kTrialsCsv), trial_header, index, trials_sources, true);
+  index = JobIndex{};  // the summary's samples need the memory
   if (write_summary) {
     const ScenarioSpec spec = parse_scenario(run.at("scenario"), path_in(dir, kRunJson));
     const auto obs = observability_json(expand_sweep(spec), run.at("seed").get<std::uint64_t>());
-    const nlohmann::json summary = summarise(trials, trace, run, obs);
+    const nlohmann::json summary =
+        summarise(path_in(dir, kTrialsCsv), path_in(dir, kTraceCsv), run, obs);
     write_file_atomically(path_in(dir, kSummaryJson), summary.dump(2) + "\n");
     write_file_atomically(path_in(dir, kSummaryMd), summary_markdown(summary));
   }
@@ -563,7 +615,14 @@ JobRows run_job(const GridPoint& point, int trial, const RunConfig& config, cons
     out.trials += csv_line(row);
 
     if (ok) {
-      for (const TracePoint& tp : r.trace) {
+      // In order of evaluations (stable), as the finished trace.csv promises.
+      std::vector<const TracePoint*> trace;
+      for (const TracePoint& tp : r.trace) trace.push_back(&tp);
+      std::stable_sort(trace.begin(), trace.end(), [](const TracePoint* a, const TracePoint* b) {
+        return a->evaluations < b->evaluations;
+      });
+      for (const TracePoint* in_order : trace) {
+        const TracePoint& tp = *in_order;
         if (static_cast<int>(tp.params.size()) != np) continue;
         const auto te = parameter_error(tp.params, truth);
         const auto to = observable_error(*obs, te);
@@ -611,12 +670,11 @@ RunStats run_monte_carlo(const RunConfig& config) {
   const std::string tj = path_in(dir, kTrialsJournal), rj = path_in(dir, kTraceJournal);
   const bool has_journal = fs::exists(tj), has_finished = fs::exists(path_in(dir, kTrialsCsv));
 
-  CsvTable trials_done, trace_done;
-  trials_done.header = tcols;
-  trace_done.header = rcols;
   if ((has_journal || has_finished) && !config.resume && !config.overwrite)
     throw InputError(dir, 0, "--out",
                      "already holds a run; use --resume to continue it or --force to replace it");
+  // The journal starts with the complete jobs of what is there (resume), in job order.
+  JobIndex done_index;
   if (config.resume && (has_journal || has_finished)) {
     if (!fs::exists(run_path)) throw InputError(run_path, 0, "", "missing: cannot resume");
     const nlohmann::json old = read_json_file(run_path);
@@ -626,35 +684,32 @@ RunStats run_monte_carlo(const RunConfig& config) {
                        "budget differ); cannot resume it");
     const std::string tsrc = has_journal ? tj : path_in(dir, kTrialsCsv);
     const std::string rsrc = has_journal ? rj : path_in(dir, kTraceCsv);
-    CsvTable t = read_csv_file(tsrc, true);
-    if (t.header != tcols) throw InputError(tsrc, 1, "", "columns differ from this run's; cannot resume");
-    CsvTable r;
-    if (fs::exists(rsrc)) {
-      r = read_csv_file(rsrc, true);
-      if (r.header != rcols) throw InputError(rsrc, 1, "", "columns differ from this run's; cannot resume");
-    } else {
-      r.header = rcols;
-    }
-    const auto done = complete_jobs(t, labels, tsrc);
-    keep_jobs(t, done, tsrc);
-    keep_jobs(r, done, rsrc);
-    trials_done = std::move(t);
-    trace_done = std::move(r);
+    index_file(done_index, 0, tsrc, true, tcols, labels, true);
+    if (fs::exists(rsrc)) index_file(done_index, 0, rsrc, false, rcols, labels, true);
+    drop_incomplete(done_index);
+    write_file_atomically(run_path, run.dump(2) + "\n");
+    // Trace first: a job counts as done once its trial rows are in the journal.
+    if (fs::exists(rsrc))
+      write_in_job_order(rj, rcols, done_index, {rsrc}, false);
+    else
+      write_file_atomically(rj, csv_line(rcols));
+    write_in_job_order(tj, tcols, done_index, {tsrc}, true);
   } else {
     for (const char* f : {kTrialsCsv, kTraceCsv, kTrialsJournal, kTraceJournal, kSummaryJson, kSummaryMd})
       fs::remove(path_in(dir, f), ec);
+    write_file_atomically(run_path, run.dump(2) + "\n");
+    write_file_atomically(rj, csv_line(rcols));
+    write_file_atomically(tj, csv_line(tcols));
   }
-  write_file_atomically(run_path, run.dump(2) + "\n");
-  // The journal: what was complete, then appended job by job.
-  write_file_atomically(tj, trials_done.text());
-  write_file_atomically(rj, trace_done.text());
   if (has_finished && config.resume) {
     fs::remove(path_in(dir, kTrialsCsv), ec);
     fs::remove(path_in(dir, kTraceCsv), ec);
     fs::remove(path_in(dir, kSummaryJson), ec);
     fs::remove(path_in(dir, kSummaryMd), ec);
   }
-  const std::set<JobKey> done = complete_jobs(trials_done, labels, tj);
+  std::set<JobKey> done;
+  for (const auto& [key, records] : done_index) done.insert(key);
+  done_index.clear();
 
   std::vector<JobKey> pending;
   RunStats stats;
@@ -715,7 +770,11 @@ RunStats run_monte_carlo(const RunConfig& config) {
   rout.close();
   if (failure) std::rethrow_exception(failure);  // the journal stays for --resume
 
-  finish_directory(dir, run, read_csv_file(tj), read_csv_file(rj), config.write_summary);
+  JobIndex index;
+  index_file(index, 0, tj, true, tcols, labels, false);
+  index_file(index, 0, rj, false, rcols, labels, false);
+  drop_incomplete(index);
+  finish_directory(dir, run, std::move(index), {tj}, {rj}, tcols, rcols, config.write_summary);
   stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return stats;
 }
@@ -723,76 +782,81 @@ RunStats run_monte_carlo(const RunConfig& config) {
 long merge_runs(const std::string& out_dir, const std::vector<std::string>& run_dirs) {
   if (run_dirs.empty()) throw InputError("", 0, "merge", "no run directory given");
   nlohmann::json run;
-  CsvTable trials, trace;
-  std::set<JobKey> have;
-  std::vector<std::string> labels;
+  std::vector<std::string> labels, trial_header, trace_header, trials_sources, trace_sources;
+  JobIndex index;  // the union: each job from the first directory that holds it complete
   for (const auto& d : run_dirs) {
     const std::string rp = path_in(d, kRunJson);
     if (!fs::exists(rp)) throw InputError(rp, 0, "", "missing: not a run directory");
     const nlohmann::json r = read_json_file(rp);
     if (fs::exists(path_in(d, kTrialsJournal)) || !fs::exists(path_in(d, kTrialsCsv)))
       throw InputError(d, 0, "", "the run is not finished (resume it first)");
+    const std::string tp = path_in(d, kTrialsCsv), rq = path_in(d, kTraceCsv);
     if (run.is_null()) {
       run = r;
       labels = labels_of(run);
+      trial_header = CsvReader(tp).header();
+      trace_header = CsvReader(rq).header();
     } else if (identity_of(r) != identity_of(run)) {
       throw InputError(rp, 0, "", "a different experiment from " + run_dirs.front() +
                                       " (scenario, methods, seed or budget differ)");
     }
     run["trials"] = std::max(run["trials"].get<int>(), r.at("trials").get<int>());
-    CsvTable t = read_csv_file(path_in(d, kTrialsCsv));
-    CsvTable tr = read_csv_file(path_in(d, kTraceCsv));
-    if (trials.header.empty()) {
-      trials.header = t.header;
-      trace.header = tr.header;
-    } else if (t.header != trials.header || tr.header != trace.header) {
-      throw InputError(path_in(d, kTrialsCsv), 1, "", "columns differ between the run directories");
-    }
-    auto jobs = complete_jobs(t, labels, path_in(d, kTrialsCsv));
-    std::set<JobKey> fresh;
-    for (const auto& k : jobs)
-      if (!have.count(k)) fresh.insert(k);
-    keep_jobs(t, fresh, path_in(d, kTrialsCsv));
-    keep_jobs(tr, fresh, path_in(d, kTraceCsv));
-    for (auto& row : t.rows) trials.rows.push_back(std::move(row));
-    for (auto& row : tr.rows) trace.rows.push_back(std::move(row));
-    have.insert(fresh.begin(), fresh.end());
+    JobIndex here;
+    const std::size_t file = trials_sources.size();
+    index_file(here, file, tp, true, trial_header, labels, false);
+    index_file(here, file, rq, false, trace_header, labels, false);
+    drop_incomplete(here);
+    index.merge(here);  // keeps what `index` already has
+    trials_sources.push_back(tp);
+    trace_sources.push_back(rq);
   }
   run["shard"] = "1/1";
   std::error_code ec;
   fs::create_directories(out_dir, ec);
   if (!fs::is_directory(out_dir)) throw InputError(out_dir, 0, "", "cannot create the directory");
   write_file_atomically(path_in(out_dir, kRunJson), run.dump(2) + "\n");
-  finish_directory(out_dir, run, std::move(trials), std::move(trace), true);
-  const long total = static_cast<long>(run.at("grid_points").size()) * run.at("trials").get<long>();
-  return total - static_cast<long>(have.size());
+  const long missing = static_cast<long>(run.at("grid_points").size()) * run.at("trials").get<long>() -
+                       static_cast<long>(index.size());
+  finish_directory(out_dir, run, std::move(index), trials_sources, trace_sources, trial_header, trace_header, true);
+  return missing;
 }
 
 Comparison compare_runs(const std::string& dir_a, const std::string& dir_b) {
   Comparison c;
   const auto& timing = timing_columns();
+  auto count_rows = [](const std::string& path) {
+    CsvReader in(path);
+    std::vector<std::string> row;
+    std::size_t n = 0;
+    while (in.next(row)) ++n;
+    return n;
+  };
   for (const char* f : {kTrialsCsv, kTraceCsv}) {
-    const CsvTable a = read_csv_file(path_in(dir_a, f)), b = read_csv_file(path_in(dir_b, f));
+    const std::string pa = path_in(dir_a, f), pb = path_in(dir_b, f);
+    CsvReader a(pa), b(pb);
     auto note = [&](const std::string& s) {
       c.identical = false;
       if (c.differences.size() < 20) c.differences.push_back(std::string(f) + ": " + s);
     };
-    if (a.header != b.header) {
+    if (a.header() != b.header()) {
       note("columns differ");
       continue;
     }
-    if (a.rows.size() != b.rows.size()) {
-      note(std::to_string(a.rows.size()) + " rows against " + std::to_string(b.rows.size()));
+    const std::size_t na = count_rows(pa), nb = count_rows(pb);
+    if (na != nb) {
+      note(std::to_string(na) + " rows against " + std::to_string(nb));
       continue;
     }
-    std::vector<bool> skip(a.header.size(), false);
-    for (std::size_t k = 0; k < a.header.size(); ++k)
-      skip[k] = std::find(timing.begin(), timing.end(), a.header[k]) != timing.end();
-    for (std::size_t r = 0; r < a.rows.size(); ++r)
-      for (std::size_t k = 0; k < a.header.size(); ++k)
-        if (!skip[k] && a.rows[r][k] != b.rows[r][k])
-          note("row " + std::to_string(r + 2) + " column " + a.header[k] + ": '" + a.rows[r][k] +
-               "' against '" + b.rows[r][k] + "'");
+    const auto& header = a.header();
+    std::vector<bool> skip(header.size(), false);
+    for (std::size_t k = 0; k < header.size(); ++k)
+      skip[k] = std::find(timing.begin(), timing.end(), header[k]) != timing.end();
+    std::vector<std::string> ra, rb;
+    for (std::size_t r = 0; a.next(ra) && b.next(rb); ++r)
+      for (std::size_t k = 0; k < header.size(); ++k)
+        if (!skip[k] && ra[k] != rb[k])
+          note("row " + std::to_string(r + 2) + " column " + header[k] + ": '" + ra[k] +
+               "' against '" + rb[k] + "'");
   }
   return c;
 }

@@ -47,18 +47,6 @@ double mean(const std::vector<double>& v) {
   return s / static_cast<double>(v.size());
 }
 
-// Rows of one table, accessed by column name.
-struct Rows {
-  const CsvTable& table;
-  std::string file;
-  double number(const std::vector<std::string>& row, const std::string& col) const {
-    return parse_double_cell(row[static_cast<std::size_t>(table.require_column(col, file))]);
-  }
-  const std::string& text(const std::vector<std::string>& row, const std::string& col) const {
-    return row[static_cast<std::size_t>(table.require_column(col, file))];
-  }
-};
-
 std::string fmt(double v, int digits = 4) {
   if (std::isnan(v)) return "–";
   if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
@@ -194,22 +182,142 @@ SignedRankTest wilcoxon_signed_rank(const std::vector<double>& differences) {
 
 // ---- summary ------------------------------------------------------------------------------------
 
-nlohmann::json summarise(const CsvTable& trials, const CsvTable& trace, const nlohmann::json& run,
-                         const std::vector<nlohmann::json>& observability) {
-  const Rows T{trials, "trials.csv"}, R{trace, "trace.csv"};
+namespace {
+
+// Checkpoints of the anytime curve: 1, 2, 5, 10, 20, 50, … evaluations.
+const std::vector<long>& standard_checkpoints() {
+  static const std::vector<long> c = [] {
+    std::vector<long> v;
+    for (long decade = 1; decade <= 1000000000000000000L / 5; decade *= 10)
+      for (long s : {1L, 2L, 5L}) v.push_back(s * decade);
+    return v;
+  }();
+  return c;
+}
+
+// One trial's best-so-far curve, built as its trace rows stream by (in order of evaluations):
+// at[k] is the error of the last point with evaluations ≤ standard_checkpoints()[k], recorded once
+// a later point passes that checkpoint; beyond the trial's last point the value is `last`.
+struct TrialCurve {
+  std::vector<double> at;
+  double last = kNaN;
+  long max_evaluations = 0;
+
+  void add(long evaluations, double error) {
+    const auto& c = standard_checkpoints();
+    while (at.size() < c.size() && c[at.size()] < evaluations) at.push_back(last);
+    last = error;
+    max_evaluations = evaluations;
+  }
+  // The value at `checkpoint`, the k-th of standard_checkpoints() unless it lies at or beyond the
+  // trial's last point (the curve's final checkpoint is the largest evaluation count of any trial).
+  double value(long checkpoint, std::size_t k) const {
+    return checkpoint >= max_evaluations ? last : at[k];
+  }
+};
+
+// Σx² and the count of the finite values of a column, summed in row order.
+struct SumOfSquares {
+  double sum = 0.0;
+  long n = 0;
+  void add(double x) {
+    if (!std::isfinite(x)) return;
+    sum += x * x;
+    ++n;
+  }
+  double rms() const { return n == 0 ? kNaN : std::sqrt(sum / static_cast<double>(n)); }
+};
+
+// What the summary keeps of one (grid point, method): counts, running sums where a mean of squares
+// is all a statistic needs, and for each trial whose method did not throw the cells that medians,
+// bootstrap intervals and the paired test need as samples: (2P + 15) doubles per trial, against the
+// ~1 KB of its CSV row.
+struct MethodSamples {
+  long rows = 0, errors = 0, not_converged = 0;
+  bool any_deficient = false;
+  std::vector<long> trial;
+  std::vector<std::vector<double>> columns;  // [sample column][ok row]
+  std::vector<SumOfSquares> crlb, observable_error;  // per parameter
+  std::map<long, TrialCurve> curves;                  // by trial, from trace.csv
+};
+
+}  // namespace
+
+nlohmann::json summarise(const std::string& trials_csv, const std::string& trace_csv,
+                         const nlohmann::json& run, const std::vector<nlohmann::json>& observability) {
   std::vector<std::string> labels;
   for (const auto& m : run.at("methods")) labels.push_back(m.at("label").get<std::string>());
   std::vector<std::string> params = run.at("parameters").get<std::vector<std::string>>();
   const std::string reference = run.value("reference_method", std::string(kReferenceMethod));
   const bool has_reference = std::find(labels.begin(), labels.end(), reference) != labels.end();
 
-  // Rows grouped by (grid point, method).
-  std::map<std::pair<long, std::string>, std::vector<const std::vector<std::string>*>> groups;
-  for (const auto& r : trials.rows)
-    groups[{parse_long_cell(T.text(r, "grid_point")), T.text(r, "method")}].push_back(&r);
-  std::map<std::pair<long, std::string>, std::vector<const std::vector<std::string>*>> tgroups;
-  for (const auto& r : trace.rows)
-    tgroups[{parse_long_cell(R.text(r, "grid_point")), R.text(r, "method")}].push_back(&r);
+  // The columns kept per trial.
+  std::vector<std::string> sample_names;
+  for (const auto& p : params)
+    for (const char* pre : {"err_", "sd_"}) sample_names.push_back(pre + p);
+  for (const char* c : {"norm_error", "obs_norm_error", "residual_rms_before_m", "residual_rms_after_m",
+                        "residual_rms_truth_m", "wall_s", "evaluations"})
+    sample_names.push_back(c);
+  for (const char* stage : {"before", "after"})
+    for (const char* f : {"range_mean_m", "range_rms_m", "azimuth_mean_deg", "azimuth_rms_deg"})
+      sample_names.push_back(std::string(stage) + "_" + f);
+  std::map<std::string, std::size_t> sample_index;
+  for (std::size_t k = 0; k < sample_names.size(); ++k) sample_index[sample_names[k]] = k;
+
+  std::map<std::pair<long, std::string>, MethodSamples> groups;
+  {
+    CsvReader in(trials_csv);
+    const int cg = in.require_column("grid_point"), ct = in.require_column("trial"),
+              cm = in.require_column("method"), cs = in.require_column("status"),
+              cc = in.require_column("converged"), cf = in.require_column("full_rank");
+    std::vector<int> sample_cols, crlb_cols, observable_cols;
+    for (const auto& n : sample_names) sample_cols.push_back(in.require_column(n));
+    for (const auto& p : params) {
+      crlb_cols.push_back(in.require_column("crlb_sigma_" + p));
+      observable_cols.push_back(in.require_column("obs_err_" + p));
+    }
+    const auto trials_per_point = static_cast<std::size_t>(std::max(0, run.at("trials").get<int>()));
+    std::vector<std::string> row;
+    while (in.next(row)) {
+      MethodSamples& g = groups[{parse_long_cell(row[cg]), row[cm]}];
+      if (g.columns.empty()) {
+        g.columns.resize(sample_names.size());
+        for (auto& c : g.columns) c.reserve(trials_per_point);
+        g.trial.reserve(trials_per_point);
+        g.crlb.resize(params.size());
+        g.observable_error.resize(params.size());
+      }
+      ++g.rows;
+      if (row[cs] != "ok") {
+        ++g.errors;
+        continue;
+      }
+      if (parse_double_cell(row[cc]) != 1.0) ++g.not_converged;
+      if (parse_double_cell(row[cf]) == 0.0) g.any_deficient = true;
+      g.trial.push_back(parse_long_cell(row[ct]));
+      for (std::size_t k = 0; k < sample_cols.size(); ++k)
+        g.columns[k].push_back(parse_double_cell(row[sample_cols[k]]));
+      for (std::size_t k = 0; k < params.size(); ++k) {
+        g.crlb[k].add(parse_double_cell(row[crlb_cols[k]]));
+        g.observable_error[k].add(parse_double_cell(row[observable_cols[k]]));
+      }
+    }
+  }
+  {
+    CsvReader in(trace_csv);
+    const int cg = in.require_column("grid_point"), ct = in.require_column("trial"),
+              cm = in.require_column("method"), ce = in.require_column("evaluations"),
+              cn = in.require_column("obs_norm_error");
+    std::vector<std::string> row;
+    while (in.next(row)) {
+      TrialCurve& c = groups[{parse_long_cell(row[cg]), row[cm]}].curves[parse_long_cell(row[ct])];
+      const long e = parse_long_cell(row[ce]);
+      if (e < c.max_evaluations)
+        throw InputError(trace_csv, in.record_line(), "evaluations",
+                         "the trace of a trial must be in order of evaluations");
+      c.add(e, parse_double_cell(row[cn]));
+    }
+  }
 
   nlohmann::json out;
   out["scenario"] = run.at("scenario").value("name", std::string());
@@ -243,43 +351,37 @@ nlohmann::json summarise(const CsvTable& trials, const CsvTable& trace, const nl
     if (gi < observability.size()) gp["observability"] = observability[gi];
     // Per-trial normalised errors of the reference, for the paired comparison.
     std::map<long, double> ref_error;
-    if (has_reference)
-      for (const auto* r : groups[{g, reference}])
-        if (T.text(*r, "status") == "ok") ref_error[parse_long_cell(T.text(*r, "trial"))] = T.number(*r, "obs_norm_error");
+    if (has_reference) {
+      const MethodSamples& ref = groups[{g, reference}];
+      if (!ref.columns.empty())
+        for (std::size_t i = 0; i < ref.trial.size(); ++i)
+          ref_error[ref.trial[i]] = ref.columns[sample_index.at("obs_norm_error")][i];
+    }
 
     nlohmann::json methods = nlohmann::json::array();
     for (const auto& label : labels) {
-      const auto& rows = groups[{g, label}];
+      MethodSamples& group = groups[{g, label}];
+      if (group.columns.empty()) {
+        group.columns.resize(sample_names.size());
+        group.crlb.resize(params.size());
+        group.observable_error.resize(params.size());
+      }
       nlohmann::json m;
       m["method"] = label;
-      m["trials"] = rows.size();
-      long errors = 0, not_converged = 0;
-      std::vector<const std::vector<std::string>*> ok;
-      for (const auto* r : rows) {
-        if (T.text(*r, "status") != "ok") {
-          ++errors;
-          continue;
-        }
-        ok.push_back(r);
-        if (T.number(*r, "converged") != 1.0) ++not_converged;
-      }
-      m["errors"] = errors;
-      m["not_converged"] = not_converged;
-      m["failure_rate"] = rows.empty() ? nlohmann::json(nullptr)
-                                       : nlohmann::json(static_cast<double>(errors + not_converged) /
-                                                        static_cast<double>(rows.size()));
-      auto column = [&](const std::string& col) {
-        std::vector<double> v;
-        for (const auto* r : ok) v.push_back(T.number(*r, col));
-        return v;
+      m["trials"] = group.rows;
+      m["errors"] = group.errors;
+      m["not_converged"] = group.not_converged;
+      m["failure_rate"] = group.rows == 0 ? nlohmann::json(nullptr)
+                                          : nlohmann::json(static_cast<double>(group.errors + group.not_converged) /
+                                                           static_cast<double>(group.rows));
+      auto column = [&](const std::string& col) -> const std::vector<double>& {
+        return group.columns[sample_index.at(col)];
       };
-      bool any_deficient = false;
-      for (const auto* r : ok)
-        if (T.number(*r, "full_rank") == 0.0) any_deficient = true;
+      const bool any_deficient = group.any_deficient;
       nlohmann::json pj = nlohmann::json::array();
-      for (const auto& p : params) {
+      for (std::size_t pk = 0; pk < params.size(); ++pk) {
+        const std::string& p = params[pk];
         const auto err = finite(column("err_" + p));
-        const auto crlb = finite(column("crlb_sigma_" + p));
         const auto sd = finite(column("sd_" + p));
         nlohmann::json e;
         e["parameter"] = p;
@@ -290,15 +392,10 @@ nlohmann::json summarise(const CsvTable& trials, const CsvTable& trace, const nl
             err, derive_seed(0xB0075712A9ULL, static_cast<std::uint64_t>(g), fnv1a(label + "|" + p)));
         e["rmse_ci95"] = {num(ci.lo), num(ci.hi)};
         e["mean_error"] = num(mean(err));
-        double crlb_sigma = kNaN;
-        if (!crlb.empty()) {
-          double s = 0.0;
-          for (double c : crlb) s += c * c;
-          crlb_sigma = std::sqrt(s / static_cast<double>(crlb.size()));
-        }
+        const double crlb_sigma = group.crlb[pk].rms();
         e["crlb_sigma"] = num(crlb_sigma);
         e["efficiency"] = num(rmse / crlb_sigma);
-        if (any_deficient) e["observable_rmse"] = num(rms(finite(column("obs_err_" + p))));
+        if (any_deficient) e["observable_rmse"] = num(group.observable_error[pk].rms());
         e["method_sigma_median"] = num(median(sd));
         pj.push_back(e);
       }
@@ -333,9 +430,10 @@ nlohmann::json summarise(const CsvTable& trials, const CsvTable& trace, const nl
       if (has_reference && label != reference) {
         std::vector<double> diffs;
         double wins = 0.0;
-        for (const auto* r : ok) {
-          auto it = ref_error.find(parse_long_cell(T.text(*r, "trial")));
-          const double e = T.number(*r, "obs_norm_error");
+        const auto& own_error = column("obs_norm_error");
+        for (std::size_t i = 0; i < group.trial.size(); ++i) {
+          auto it = ref_error.find(group.trial[i]);
+          const double e = own_error[i];
           if (it == ref_error.end() || !std::isfinite(e) || !std::isfinite(it->second)) continue;
           diffs.push_back(e - it->second);
           wins += e < it->second ? 1.0 : (e == it->second ? 0.5 : 0.0);
@@ -353,14 +451,9 @@ nlohmann::json summarise(const CsvTable& trials, const CsvTable& trace, const nl
       }
       // Anytime curve: best-so-far normalised error at log-spaced evaluation counts.
       {
-        const auto& trows = tgroups[{g, label}];
-        std::map<long, std::vector<std::pair<long, double>>> per_trial;
+        const auto& per_trial = group.curves;
         long max_eval = 0;
-        for (const auto* r : trows) {
-          const long e = parse_long_cell(R.text(*r, "evaluations"));
-          per_trial[parse_long_cell(R.text(*r, "trial"))].push_back({e, R.number(*r, "obs_norm_error")});
-          max_eval = std::max(max_eval, e);
-        }
+        for (const auto& [trial, c] : per_trial) max_eval = std::max(max_eval, c.max_evaluations);
         nlohmann::json curve = nlohmann::json::array();
         if (!per_trial.empty()) {
           std::vector<long> checkpoints;
@@ -368,12 +461,11 @@ nlohmann::json summarise(const CsvTable& trials, const CsvTable& trace, const nl
             for (long s : {1L, 2L, 5L})
               if (s * decade <= max_eval) checkpoints.push_back(s * decade);
           if (checkpoints.empty() || checkpoints.back() != max_eval) checkpoints.push_back(max_eval);
-          for (long c : checkpoints) {
+          for (std::size_t k = 0; k < checkpoints.size(); ++k) {
+            const long c = checkpoints[k];
             std::vector<double> v;
-            for (const auto& [trial, pts] : per_trial) {
-              double last = kNaN;
-              for (const auto& [e, err] : pts)
-                if (e <= c) last = err;
+            for (const auto& [trial, curve_of_trial] : per_trial) {
+              const double last = curve_of_trial.value(c, k);
               if (std::isfinite(last)) v.push_back(last);
             }
             if (v.empty()) continue;

@@ -11,6 +11,7 @@
 //   double d = root.value_or("duration_s", 600.0);
 //   for (FieldReader s : root.at("sensors").items()) { ...; s.done(); }
 //   root.done();
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <memory>
 #include <optional>
@@ -83,5 +84,23 @@ long line_of_offset(const std::string& text, std::size_t offset);
 // Writes `text` to `path` atomically (a temporary file in the same directory, then rename), so an
 // interrupted or failed write never leaves a half-written file. Throws InputError on failure.
 void write_file_atomically(const std::string& path, const std::string& text);
+
+// The same for a file written in pieces (a large CSV): the text goes to a temporary file in the
+// target's directory, and commit() renames it into place. Destroyed without commit() (an error on
+// the way), the temporary file is removed and the target is untouched.
+class AtomicFile {
+ public:
+  explicit AtomicFile(std::string path);
+  ~AtomicFile();
+  AtomicFile(const AtomicFile&) = delete;
+  AtomicFile& operator=(const AtomicFile&) = delete;
+  std::ostream& stream() { return out_; }
+  void commit();  // InputError when a write or the rename failed
+
+ private:
+  std::string path_, tmp_;
+  std::ofstream out_;
+  bool committed_ = false;
+};
 
 }  // namespace regbench::scenarios

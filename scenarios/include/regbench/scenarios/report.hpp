@@ -51,10 +51,12 @@ struct SignedRankTest {
 SignedRankTest wilcoxon_signed_rank(const std::vector<double>& differences);
 
 // ---- summary ------------------------------------------------------------------------------------
-// run: the run.json object (methods, trials, seed, grid points). observability: per grid point an
-// object written into the summary as is (may be empty).
-nlohmann::json summarise(const CsvTable& trials, const CsvTable& trace, const nlohmann::json& run,
-                         const std::vector<nlohmann::json>& observability);
+// trials_csv, trace_csv: a run directory's finished files (trace rows of a trial in order of
+// evaluations), read one record at a time; of each trial only the cells the statistics use are
+// kept. run: the run.json object (methods, trials, seed, grid points). observability: per grid
+// point an object written into the summary as is (may be empty).
+nlohmann::json summarise(const std::string& trials_csv, const std::string& trace_csv,
+                         const nlohmann::json& run, const std::vector<nlohmann::json>& observability);
 std::string summary_markdown(const nlohmann::json& summary);
 
 // Reference method of the paired comparison.
