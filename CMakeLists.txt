@@ -28,11 +28,17 @@ find_package(GeographicLib REQUIRED)
 find_package(Threads REQUIRED)
 find_package(Pagmo QUIET)
 
-# Debian's libceres.a is built for the baseline x86-64 ABI, where Eigen aligns to 16 bytes. With
-# -march=native (AVX-512) our Eigen would align to 64 bytes, and the linker keeps one copy of Eigen's
-# weak template functions for both: memory allocated one way is freed the other. One alignment for
-# every translation unit avoids that; the hot loops are plain arrays and still vectorise fully.
+# Debian's libceres.a is built for baseline x86-64, where Eigen aligns to 16 bytes and takes heap
+# blocks straight from malloc. Eigen's allocation functions are inline, so the linker keeps one copy
+# for the whole program; every file of ours must therefore allocate as libceres.a does, or a matrix
+# allocated by one copy is freed by the other (a crash whose place moves with unrelated edits).
+# EIGEN_MAX_ALIGN_BYTES=16 fixes the alignment; with -march=native, Eigen would still switch to its
+# own over-aligning allocator, so there it also gets EIGEN_DONT_VECTORIZE. Our hot loops are plain
+# arrays that GCC vectorises for the host either way. regbench/core/eigen_abi.hpp checks it.
 add_compile_definitions(EIGEN_MAX_ALIGN_BYTES=16 EIGEN_MAX_STATIC_ALIGN_BYTES=16)
+if(REGBENCH_NATIVE)
+  add_compile_definitions(EIGEN_DONT_VECTORIZE)
+endif()
 
 add_library(regbench_warnings INTERFACE)
 target_compile_options(regbench_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion

@@ -200,9 +200,7 @@ void register_all() {
           ->MinTime(0.1);
     }
   }
-  // N = 8 (24 parameters) is left out: ceres-ls's covariance (Ceres's dense SVD, BDCSVD above 16
-  // parameters) crashes there in this build — see results/perf/README.md.
-  const std::pair<int, long> sizes[] = {{2, 500}, {2, 2000}, {2, 8000}, {4, 2000}};
+  const std::pair<int, long> sizes[] = {{2, 500}, {2, 2000}, {2, 8000}, {4, 2000}, {8, 2000}};
   for (const auto& n : names) {
     for (const auto& [ns, ms] : sizes) {
       benchmark::RegisterBenchmark(

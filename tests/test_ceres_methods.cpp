@@ -306,5 +306,42 @@ TEST(CeresCommon, StartPointIsZeroOrCentre) {
   EXPECT_EQ(x, (std::vector<double>{0.0, 0.0, 200.0, 0.0}));
 }
 
+
+// Eight radars in 3-D: 21 free parameters, where Ceres's dense covariance switches to Eigen's
+// BDCSVD (above 16). Objects of ours compiled for AVX-512 once brought their own Eigen heap
+// allocator into that code path (free() of a malloc chunk header: a crash, see
+// core/include/regbench/core/eigen_abi.hpp); this is the size that exposed it.
+TEST(CeresMethods, CovarianceOfEightRadarsIn3D) {
+  synth::SyntheticSpec s;
+  s.dimension = 3;
+  for (int i = 0; i < 8; ++i) {
+    const double a = 2.0 * kPi * i / 8.0;
+    s.sensors.push_back(synth::radar(std::string(1, static_cast<char>('A' + i)),
+                                     {60e3 * std::cos(a), 60e3 * std::sin(a), 0.0}, 50.0, 0.05, 0.05));
+    s.sensors.back().free[static_cast<int>(BiasComponent::kElevation)] = true;
+  }
+  s.sensors[0].reference = true;
+  s.truth.resize(8);
+  for (int i = 1; i < 8; ++i) {
+    s.truth[i][BiasComponent::kRange] = 40.0 * i - 150.0;
+    s.truth[i][BiasComponent::kAzimuth] = 0.05 * i - 0.2;
+    s.truth[i][BiasComponent::kElevation] = 0.02 * i - 0.08;
+  }
+  s.targets = {{{-40e3, -50e3, 9000}, {0, 220, 0}}, {{-50e3, 30e3, 10000}, {230, 0, 0}},
+               {{30e3, -45e3, 8000}, {-120, 180, 0}}};
+  s.duration_s = 450.0;
+  s.noise_scale = 1.0;
+  s.seed = 11;
+  const Problem p(synth::make_dataset(s));
+  ASSERT_EQ(p.num_parameters(), 21);
+  for (const char* method : {"ceres-ls", "ceres-ml"}) {
+    const Result r = run(method, p);
+    ASSERT_TRUE(r.covariance.has_value()) << method << ": " << r.message;
+    ASSERT_EQ(r.covariance->rows(), 21);
+    for (int k = 0; k < 21; ++k) EXPECT_GT((*r.covariance)(k, k), 0.0) << method;
+    EXPECT_TRUE(r.covariance->allFinite()) << method;
+  }
+}
+
 }  // namespace
 }  // namespace regbench

@@ -103,6 +103,30 @@ int iterations_for_budget(long evaluations, int max_iterations) {
   return static_cast<int>(std::min<long>(fit, max_iterations));
 }
 
+SolveFrame::SolveFrame(const Problem& problem, const Budget& budget)
+    : start(problem.evaluations()), max_evaluations(std::max(0L, budget.max_evaluations)),
+      limit(start + max_evaluations), problem_(problem) {
+  result.params = start_point(problem.layout());
+}
+
+bool SolveFrame::trivial() {
+  if (problem_.num_parameters() == 0) {
+    result.converged = true;
+    result.message = "no free bias components: nothing to estimate";
+    return true;
+  }
+  if (max_evaluations < 1) {
+    result.message = "evaluation budget 0: start point returned";
+    return true;
+  }
+  return false;
+}
+
+Result SolveFrame::finish(Result& r) const {
+  finalise_result(problem_, r, start, clock_.seconds());
+  return r;
+}
+
 std::vector<double> start_point(const BiasLayout& layout) {
   std::vector<double> x(static_cast<std::size_t>(layout.size()), 0.0);
   const std::vector<double> centre = layout.centre();

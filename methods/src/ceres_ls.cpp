@@ -35,7 +35,6 @@
 #include <ceres/ceres.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -133,32 +132,16 @@ class CeresLs final : public Method {
   std::string name() const override { return "ceres-ls"; }
 
   Result solve(const Problem& problem, const Budget& budget, Rng& /*rng*/) override {
-    const auto t0 = std::chrono::steady_clock::now();
-    const long start = problem.evaluations();
-    const long max_evals = std::max(0L, budget.max_evaluations);
-    const long limit = start + max_evals;
+    ceres_methods::SolveFrame frame(problem, budget);
+    if (frame.trivial()) return frame.finish(frame.result);
+    const long start = frame.start, max_evals = frame.max_evaluations, limit = frame.limit;
+    auto finish = [&frame](Result& r) { return frame.finish(r); };
+    Result& result = frame.result;
     const BiasLayout& layout = problem.layout();
     const int P = layout.size();
     const int m = problem.num_epochs();
     const int d = problem.dimension();
     const AlignedData& a = problem.aligned();
-
-    Result result;
-    result.params = ceres_methods::start_point(layout);
-    auto finish = [&](Result& r) {
-      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      finalise_result(problem, r, start, s);
-      return r;
-    };
-    if (P == 0) {
-      result.converged = true;
-      result.message = "no free bias components: nothing to estimate";
-      return finish(result);
-    }
-    if (max_evals < 1) {
-      result.message = "evaluation budget 0: start point returned";
-      return finish(result);
-    }
 
     const PairwiseResiduals residuals(problem, PairwiseResiduals::Options{options_.whiten});
     const long reserve = options_.covariance && max_evals >= 4 ? 1 : 0;

@@ -40,7 +40,6 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <array>
-#include <chrono>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -134,33 +133,17 @@ class CeresMl final : public Method {
   std::string name() const override { return "ceres-ml"; }
 
   Result solve(const Problem& problem, const Budget& budget, Rng& /*rng*/) override {
-    const auto t0 = std::chrono::steady_clock::now();
-    const long start = problem.evaluations();
-    const long max_evals = std::max(0L, budget.max_evaluations);
-    const long limit = start + max_evals;
+    ceres_methods::SolveFrame frame(problem, budget);
+    if (frame.trivial()) return frame.finish(frame.result);
+    const long start = frame.start, max_evals = frame.max_evaluations, limit = frame.limit;
+    auto finish = [&frame](Result& r) { return frame.finish(r); };
+    Result& result = frame.result;
     const BiasLayout& layout = problem.layout();
     const int P = layout.size();
     const int n = problem.num_sensors();
     const int m = problem.num_epochs();
     const int d = problem.dimension();
     const AlignedData& a = problem.aligned();
-
-    Result result;
-    result.params = ceres_methods::start_point(layout);
-    auto finish = [&](Result& r) {
-      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      finalise_result(problem, r, start, s);
-      return r;
-    };
-    if (P == 0) {
-      result.converged = true;
-      result.message = "no free bias components: nothing to estimate";
-      return finish(result);
-    }
-    if (max_evals < 1) {
-      result.message = "evaluation budget 0: start point returned";
-      return finish(result);
-    }
 
     // Parameter blocks.
     const Biases b0 = layout.to_biases(result.params);

@@ -24,7 +24,6 @@
 
 #include <algorithm>
 #include <atomic>
-#include <chrono>
 #include <cmath>
 #include <condition_variable>
 #include <functional>
@@ -40,6 +39,7 @@
 #include "regbench/core/objectives.hpp"
 #include "regbench/core/registry.hpp"
 #include "regbench/core/units.hpp"
+#include "regbench/methods/stopwatch.hpp"
 
 namespace regbench::paper_ga {
 
@@ -675,7 +675,7 @@ class PaperGa final : public Method {
   }
 
   Result solve(const Problem& problem, const Budget& budget, Rng& rng) override {
-    const auto t0 = std::chrono::steady_clock::now();
+    const Stopwatch clock;
     const long start = problem.evaluations();
     const long max_evals = std::max(0L, budget.max_evaluations);
     const long reserve = polish_ ? std::min(polish_options_.evaluations, max_evals / 2) : 0;
@@ -750,8 +750,7 @@ class PaperGa final : public Method {
     }
     result.trace = trace.take();
     result.message = msg.str();
-    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    finalise_result(problem, result, start, seconds);
+    finalise_result(problem, result, start, clock.seconds());
     return result;
   }
 

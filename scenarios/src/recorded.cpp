@@ -20,17 +20,6 @@ std::string format_number(double v) {
 
 namespace {
 
-// The message of an InputError without the "file:line: field 'x': " prefix.
-std::string bare_message(const InputError& e) {
-  std::string w = e.what();
-  if (!e.field().empty()) {
-    const std::string tag = "field '" + e.field() + "': ";
-    const auto at = w.find(tag);
-    if (at != std::string::npos) return w.substr(at + tag.size());
-  }
-  return w;
-}
-
 Site parse_site(FieldReader r, int dimension, FrameKind frame) {
   Site site;
   if (frame == FrameKind::kFlatEnu) {
@@ -106,7 +95,7 @@ Sensor parse_sensor_fields(FieldReader& r, int dimension, FrameKind frame) {
       try {
         c = parse_component(e.as_string());
       } catch (const InputError& err) {
-        e.fail(bare_message(err));
+        e.fail(err.message());
       }
       if (s.free[static_cast<int>(c)]) e.fail("component '" + e.as_string() + "' listed twice");
       if (c == BiasComponent::kElevation && dimension == 2)
@@ -122,7 +111,7 @@ Sensor parse_sensor_fields(FieldReader& r, int dimension, FrameKind frame) {
       try {
         c = parse_component(it.key());
       } catch (const InputError& err) {
-        f.fail(bare_message(err));
+        f.fail(err.message());
       }
       const auto [lo, hi] = f.as_interval(true);
       s.bounds[static_cast<int>(c)] = {lo, hi};
@@ -419,7 +408,7 @@ RecordedData read_recorded(const std::string& sensors_json_path, const std::stri
     out.dataset.validate();
   } catch (const InputError& e) {
     const bool about_plots = e.field().rfind("plots", 0) == 0;
-    throw InputError(about_plots ? plots_csv_path : sensors_json_path, 0, e.field(), bare_message(e));
+    throw InputError(about_plots ? plots_csv_path : sensors_json_path, 0, e.field(), e.message());
   }
   return out;
 }

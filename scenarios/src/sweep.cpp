@@ -9,16 +9,6 @@ namespace regbench::scenarios {
 
 namespace {
 
-std::string bare(const InputError& e) {
-  std::string w = e.what();
-  if (!e.field().empty()) {
-    const std::string tag = "field '" + e.field() + "': ";
-    const auto at = w.find(tag);
-    if (at != std::string::npos) return w.substr(at + tag.size());
-  }
-  return w;
-}
-
 double number_of(const ScenarioSpec& spec, const nlohmann::json& v, const std::string& field,
                  const std::string& parameter) {
   if (!v.is_number()) throw InputError(spec.file, 0, field, parameter + " needs a number, got " + v.dump());
@@ -249,7 +239,7 @@ std::vector<GridPoint> expand_sweep(const ScenarioSpec& spec) {
       try {
         apply_parameter(p.spec, axes[a].parameter, axes[a].values[idx[a]], field);
       } catch (const InputError& e) {
-        throw InputError(e.file(), e.line(), e.field(), "at sweep point " + std::to_string(g) + " (" + p.label + "): " + bare(e));
+        throw InputError(e.file(), e.line(), e.field(), "at sweep point " + std::to_string(g) + " (" + p.label + "): " + e.message());
       }
     }
     out.push_back(std::move(p));

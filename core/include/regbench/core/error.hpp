@@ -10,12 +10,14 @@ class InputError : public std::runtime_error {
  public:
   InputError(std::string file, long line, std::string field, const std::string& what)
       : std::runtime_error(format(file, line, field, what)),
-        file_(std::move(file)), line_(line), field_(std::move(field)) {}
+        file_(std::move(file)), line_(line), field_(std::move(field)), message_(what) {}
   explicit InputError(const std::string& what) : InputError("", 0, "", what) {}
 
   const std::string& file() const { return file_; }
   long line() const { return line_; }  // 0 when not applicable
   const std::string& field() const { return field_; }
+  // What is wrong, without the "file:line: field 'x': " prefix (to re-throw it elsewhere).
+  const std::string& message() const { return message_; }
 
  private:
   static std::string format(const std::string& file, long line, const std::string& field,
@@ -30,6 +32,7 @@ class InputError : public std::runtime_error {
   std::string file_;
   long line_;
   std::string field_;
+  std::string message_;
 };
 
 }  // namespace regbench

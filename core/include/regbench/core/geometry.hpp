@@ -12,7 +12,7 @@
 //    rotates a site's local ENU into ECEF (GeographicLib's LocalCartesian rotation), and o_i is the
 //    site's position in the common ENU frame. Refraction and the Earth's curvature along the ray are
 //    not modelled: a plot is a straight line of sight in its own local ENU.
-#include <Eigen/Core>
+#include "regbench/core/eigen_abi.hpp"
 #include <string>
 #include <vector>
 

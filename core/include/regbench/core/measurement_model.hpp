@@ -7,7 +7,7 @@
 // Forward (truth → measurement):  r = (1 + g)·ρ + b_r,  θ = θ_true + b_θ,  φ = φ_true + b_φ.
 // Inverse (measurement → corrected): ρ = (r − b_r)/(1 + g),  θ_true = θ − b_θ,  φ_true = φ − b_φ.
 // In 2-D the elevation is zero and only the horizontal components take part.
-#include <Eigen/Core>
+#include "regbench/core/eigen_abi.hpp"
 #include <cmath>
 
 #include "regbench/core/geometry.hpp"

@@ -3,7 +3,7 @@
 // receives the model (Problem) and solves it. All methods return biases in the one convention of
 // DESIGN.md §2 (measured = true + bias) and are charged the same budget, counted in objective
 // evaluations on the Problem.
-#include <Eigen/Core>
+#include "regbench/core/eigen_abi.hpp"
 #include <cstdint>
 #include <limits>
 #include <optional>

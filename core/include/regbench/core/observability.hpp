@@ -10,7 +10,7 @@
 // D^{-1/2} J_b D^{-1/2} (D = diag J_b) so that mixing metres and degrees does not decide them. Where
 // J_b is full rank, CRLB = J_b⁻¹ and each free component gets σ_CRLB = √(CRLB_kk).
 // The derivatives are taken at `at` biases with each epoch's target at the fused corrected point.
-#include <Eigen/Core>
+#include "regbench/core/eigen_abi.hpp"
 #include <string>
 #include <vector>
 

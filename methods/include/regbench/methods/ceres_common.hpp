@@ -27,6 +27,7 @@
 
 #include "regbench/core/method.hpp"
 #include "regbench/core/problem.hpp"
+#include "regbench/methods/stopwatch.hpp"
 
 namespace regbench::ceres_methods {
 
@@ -87,6 +88,27 @@ class EvaluationBudget final : public ceres::EvaluationCallback, public ceres::I
   long refused_ = 0;
   bool stopped_ = false;
   int iterations_ = 0;
+};
+
+// The frame every Ceres method's solve() shares: the clock, the evaluation window
+// [start, start + max_evaluations], the start point in `result`, and the two cases that need no
+// solver at all (nothing free to estimate; a budget of zero evaluations).
+class SolveFrame {
+ public:
+  SolveFrame(const Problem& problem, const Budget& budget);
+  // True, with `result` filled in, when the solver need not run.
+  bool trivial();
+  // Fills r's biases, evaluations since `start` and wall time, and returns it.
+  Result finish(Result& r) const;
+
+  const long start;            // problem.evaluations() on entry
+  const long max_evaluations;  // the budget, ≥ 0
+  const long limit;            // the evaluation count never to exceed
+  Result result;               // params: start_point(layout)
+
+ private:
+  const Problem& problem_;
+  Stopwatch clock_;
 };
 
 // Solver options shared by both methods: trust region (Levenberg–Marquardt), one thread, silent.

@@ -18,13 +18,18 @@
 //                       (other than trials and threads).
 //   trials.partial.csv  the journal: one row per (job, method), appended and flushed as each job
 //   trace.partial.csv   finishes (rows of one job written together), in completion order. An
-//                       interrupted run leaves them and nothing else; `resume` reads them, keeps
-//                       the complete jobs (a torn last record is dropped), and runs the rest.
-//   trials.csv          at the end: the journal sorted by (grid point, trial, method order),
-//   trace.csv           written atomically, then the journal files are removed; likewise the
-//   summary.json/.md    summary (report.hpp). A finished directory has no *.partial.csv; a
-//                       `resume` of a finished run re-opens its trials.csv as the journal (so
-//                       more trials can be added by a larger --trials).
+//                       interrupted run leaves them and nothing else; `resume` rewrites them with
+//                       the complete jobs only (a torn last record is dropped), and runs the rest.
+//   trials.csv          at the end: the journal's complete jobs in job order (grid point, trial;
+//   trace.csv           methods in the run's order, trace points by evaluations), written
+//   summary.json/.md    atomically, then the journal files are removed; likewise the summary
+//                       (report.hpp). A finished directory has no *.partial.csv; a `resume` of a
+//                       finished run re-opens its trials.csv as the journal (so more trials can
+//                       be added by a larger --trials).
+// Memory. Rows stream to the journal while jobs run; the finish re-orders the journal by copying
+// each job's byte ranges (an index of ~100 bytes per job, dropped before the summary), and the
+// summary keeps of each trial only the numbers its medians, bootstrap intervals and paired tests
+// need (~0.35 KB per trial and method). Nothing holds the CSV text of the run.
 // Timing columns (timing_columns()) are the only cells that differ between two runs of the same
 // configuration; compare_runs() ignores exactly those.
 #include <cstdint>
