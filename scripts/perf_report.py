@@ -12,7 +12,8 @@ Reads the JSON of bench_objectives, bench_alignment and bench_methods (run with
 
 Usage:
   /usr/bin/python3 scripts/perf_report.py [--dir results/perf]
-The JSON files are <dir>/bench_objectives.json, <dir>/bench_alignment.json, <dir>/bench_methods.json;
+The JSON files are <dir>/bench_objectives.json, <dir>/bench_alignment.json, <dir>/bench_methods.json,
+and <dir>/harness.json from scripts/perf_harness.sh (noise-sweep time, peak memory against trials);
 a missing file leaves its sections out.
 """
 import argparse
@@ -282,12 +283,12 @@ def main():
         "machine's 2 cores are shared, so wall time is also given where it matters). Regenerate with:",
         "",
         "```sh",
-        "cmake -S . -B build-perf -DCMAKE_BUILD_TYPE=Release && \\",
-        "  cmake --build build-perf -j2 --target bench_objectives bench_alignment bench_methods",
+        "scripts/build.sh",
         "for b in objectives alignment methods; do",
-        "  build-perf/bin/bench_$b --benchmark_repetitions=5 --benchmark_report_aggregates_only=true \\",
+        "  build/bin/bench_$b --benchmark_repetitions=5 --benchmark_report_aggregates_only=true \\",
         "    --benchmark_format=json --benchmark_out=results/perf/bench_$b.json > /dev/null",
         "done",
+        "scripts/perf_harness.sh results/perf   # noise sweep time, peak memory at 1,000 / 10,000 trials",
         "/usr/bin/python3 scripts/perf_report.py --dir results/perf",
         "```",
         "",
@@ -332,6 +333,24 @@ def main():
         v = ms(e)
         targets.append(("ceres-ml, 2 radars × 2,000 epochs, 3-D", "≤ 20 ms",
                         f"{v:.3g} ms CPU ({ms(e, 'real_time'):.3g} ms wall)", "met" if v <= 20 else "**missed**"))
+    harness_path = os.path.join(d, "harness.json")
+    if os.path.exists(harness_path):
+        with open(harness_path) as f:
+            h = json.load(f)
+        sw = h["noise_sweep"]
+        targets.append(("standard noise sweep, all methods, 2 threads (`scripts/perf_harness.sh`)",
+                        "< 2 min", f"{sw['wall_s']:.3g} s wall, peak {sw['peak_kb'] / 1024:.0f} MB",
+                        "met" if sw["wall_s"] < 120 else "**missed**"))
+        runs = sorted(h["memory"]["runs"], key=lambda r: r["trials"])
+        if len(runs) >= 2:
+            a, b = runs[0], runs[-1]
+            per_trial = (b["peak_kb"] - a["peak_kb"]) * 1024 / (b["trials"] - a["trials"])
+            ratio = b["peak_kb"] / a["peak_kb"]
+            targets.append(("peak memory flat in trials (`scripts/perf_harness.sh`)",
+                            f"same peak at {a['trials']:,} and {b['trials']:,} trials",
+                            f"{a['peak_kb'] / 1024:.1f} MB / {b['peak_kb'] / 1024:.1f} MB (×{ratio:.2f}; "
+                            f"{per_trial:.0f} bytes per extra trial, the summary's samples)",
+                            "met" if ratio <= 1.25 else "**missed**"))
     if targets:
         lines += ["## Targets", "", "| target | wanted | measured (median) | |", "|---|---|---|---|"]
         lines += [f"| {a} | {b} | {c} | {s} |" for a, b, c, s in targets]
