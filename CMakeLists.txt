@@ -35,7 +35,10 @@ find_package(Pagmo QUIET)
 # EIGEN_MAX_ALIGN_BYTES=16 fixes the alignment; with -march=native, Eigen would still switch to its
 # own over-aligning allocator, so there it also gets EIGEN_DONT_VECTORIZE. Our hot loops are plain
 # arrays that GCC vectorises for the host either way. regbench/core/eigen_abi.hpp checks it.
-add_compile_definitions(EIGEN_MAX_ALIGN_BYTES=16 EIGEN_MAX_STATIC_ALIGN_BYTES=16)
+# EIGEN_MALLOC_ALREADY_ALIGNED=1 says so explicitly (glibc's malloc is 16-byte aligned on x86-64);
+# Eigen would otherwise turn it off under AddressSanitizer and bring the clash back there.
+add_compile_definitions(EIGEN_MAX_ALIGN_BYTES=16 EIGEN_MAX_STATIC_ALIGN_BYTES=16
+  EIGEN_MALLOC_ALREADY_ALIGNED=1)
 if(REGBENCH_NATIVE)
   add_compile_definitions(EIGEN_DONT_VECTORIZE)
 endif()
