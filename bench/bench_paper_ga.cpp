@@ -122,7 +122,8 @@ BENCHMARK(BM_PaperGaDefaultRun)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
-void BM_MeanDistance(benchmark::State& state) {
+// One evaluation of `evaluate` (a PaperObjective member) per iteration, at a new point each time.
+void time_objective(benchmark::State& state, double (PaperObjective::*evaluate)(const double*) const) {
   const Problem& problem = bench_problem();
   const PaperObjective objective(problem);
   const double pairs = point_pairs(problem);
@@ -131,26 +132,17 @@ void BM_MeanDistance(benchmark::State& state) {
   const double t0 = now_s(false);
   for (auto _ : state) {
     x[0] += 1e-9;  // a new point each time
-    benchmark::DoNotOptimize(objective.mean_distance(x));
+    benchmark::DoNotOptimize((objective.*evaluate)(x.data()));
     evaluations += 1.0;
   }
   set_pair_counters(state, now_s(false) - t0, evaluations, pairs);
 }
+
+void BM_MeanDistance(benchmark::State& state) { time_objective(state, &PaperObjective::mean_distance); }
 BENCHMARK(BM_MeanDistance)->Unit(benchmark::kMicrosecond);
 
 void BM_MeanDistanceDirect(benchmark::State& state) {
-  const Problem& problem = bench_problem();
-  const PaperObjective objective(problem);
-  const double pairs = point_pairs(problem);
-  std::vector<double> x = {110.0, 0.41, 0.09, -220.0, -0.61, 0.21};
-  double evaluations = 0.0;
-  const double t0 = now_s(false);
-  for (auto _ : state) {
-    x[0] += 1e-9;
-    benchmark::DoNotOptimize(objective.mean_distance_direct(x.data()));
-    evaluations += 1.0;
-  }
-  set_pair_counters(state, now_s(false) - t0, evaluations, pairs);
+  time_objective(state, &PaperObjective::mean_distance_direct);
 }
 BENCHMARK(BM_MeanDistanceDirect)->Unit(benchmark::kMicrosecond);
 

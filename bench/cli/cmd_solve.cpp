@@ -1,5 +1,4 @@
 // regbench solve: register recorded data (SENSORS.json + PLOTS.csv) with one or more methods.
-#include <chrono>
 #include <cmath>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -138,26 +137,7 @@ int cmd_solve(int argc, char** argv) {
     r["method"] = m.id();
     if (!m.options.empty()) r["options"] = m.options;
     // threads > 1 lets a method evaluate in parallel; methods promise the same result.
-    MethodRun run;
-    {
-      run.label = m.id();
-      const auto t0 = std::chrono::steady_clock::now();
-      try {
-        auto method = MethodRegistry::instance().create(m.name, m.options);
-        Budget b;
-        b.max_evaluations = budget;
-        b.threads = threads;
-        Rng rng(method_seed(seed, m.id()));
-        P.reset_evaluations();
-        run.result = method->solve(P, b, rng);
-        if (run.result.biases.size() != static_cast<std::size_t>(P.num_sensors()))
-          run.result.biases = P.layout().to_biases(run.result.params);
-        run.ok = true;
-      } catch (const std::exception& e) {
-        run.result.message = e.what();
-      }
-      run.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    }
+    const MethodRun run = run_method(P, m, budget, seed, threads);
     const Result& res = run.result;
     r["ok"] = run.ok;
     r["message"] = res.message;

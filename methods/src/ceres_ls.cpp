@@ -177,18 +177,11 @@ class CeresLs final : public Method {
 
     std::vector<double> best = x;
     double best_cost = std::numeric_limits<double>::quiet_NaN();
-    TraceRecorder trace;
-    double trace_best = std::numeric_limits<double>::infinity();
-    std::vector<double> trace_params;
+    ceres_methods::BestSoFarTrace trace;
     counter.on_iteration = [&](const ceres::IterationSummary& it) {
       best = x;
       best_cost = 2.0 * it.cost;
-      // Non-monotonic steps may raise the cost for a while: the trace keeps the best so far.
-      if (!(best_cost >= trace_best)) {
-        trace_best = best_cost;
-        trace_params = best;
-      }
-      trace.offer(problem.evaluations() - start, trace_best, trace_params);
+      trace.offer_iterate(problem.evaluations() - start, best_cost, best);
     };
 
     ceres::Solver::Options so = ceres_methods::base_solver_options(

@@ -229,20 +229,13 @@ class CeresMl final : public Method {
     std::vector<double> best_targets = targets;
     std::vector<std::array<double, kNumBiasComponents>> best_bias = bias;
     double best_cost = std::numeric_limits<double>::quiet_NaN();
-    TraceRecorder trace;
-    double trace_best = std::numeric_limits<double>::infinity();
-    std::vector<double> trace_params;
+    ceres_methods::BestSoFarTrace trace;
     counter.on_iteration = [&](const ceres::IterationSummary& it) {
       best_params = to_params();
       best_targets = targets;
       best_bias = bias;
       best_cost = 2.0 * it.cost;
-      // Non-monotonic steps may raise the cost for a while: the trace keeps the best so far.
-      if (!(best_cost >= trace_best)) {
-        trace_best = best_cost;
-        trace_params = best_params;
-      }
-      trace.offer(problem.evaluations() - start, trace_best, trace_params);
+      trace.offer_iterate(problem.evaluations() - start, best_cost, best_params);
     };
 
     ceres::Solver::Options so = ceres_methods::base_solver_options(

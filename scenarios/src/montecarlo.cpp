@@ -465,7 +465,7 @@ double normalised_error(const std::vector<double>& error, const std::vector<doub
 }
 
 MethodRun run_method(const Problem& problem, const MethodSpec& method, long max_evaluations,
-                     std::uint64_t trial_seed) {
+                     std::uint64_t trial_seed, int threads) {
   MethodRun run;
   run.label = method.id();
   const auto t0 = std::chrono::steady_clock::now();
@@ -473,7 +473,7 @@ MethodRun run_method(const Problem& problem, const MethodSpec& method, long max_
     auto m = MethodRegistry::instance().create(method.name, method.options);
     Budget budget;
     budget.max_evaluations = max_evaluations;
-    budget.threads = 1;
+    budget.threads = threads;
     Rng rng(method_seed(trial_seed, run.label));
     problem.reset_evaluations();
     run.result = m->solve(problem, budget, rng);

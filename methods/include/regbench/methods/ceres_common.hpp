@@ -19,6 +19,7 @@
 
 #include <Eigen/Core>
 #include <functional>
+#include <limits>
 #include <map>
 #include <memory>
 #include <string>
@@ -109,6 +110,23 @@ class SolveFrame {
  private:
   const Problem& problem_;
   Stopwatch clock_;
+};
+
+// The anytime trace of a Ceres solve, offered every accepted iterate. The trust region's
+// non-monotonic steps may raise the cost for a while, so each offer records the best so far.
+class BestSoFarTrace : public TraceRecorder {
+ public:
+  void offer_iterate(long evaluations, double cost, const std::vector<double>& params) {
+    if (!(cost >= best_cost_)) {
+      best_cost_ = cost;
+      best_params_ = params;
+    }
+    offer(evaluations, best_cost_, best_params_);
+  }
+
+ private:
+  double best_cost_ = std::numeric_limits<double>::infinity();
+  std::vector<double> best_params_;
 };
 
 // Solver options shared by both methods: trust region (Levenberg–Marquardt), one thread, silent.

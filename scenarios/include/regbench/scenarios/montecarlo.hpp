@@ -133,10 +133,10 @@ struct MethodRun {
   Result result;
   double wall_s = 0.0;
 };
-// Creates and runs one method on a problem (problem.reset_evaluations() first), catching what it
-// throws.
+// Creates and runs one method on a problem (problem.reset_evaluations() first, Budget::threads =
+// threads), catching what it throws; a result with the wrong number of parameters is an error.
 MethodRun run_method(const Problem& problem, const MethodSpec& method, long max_evaluations,
-                     std::uint64_t trial_seed);
+                     std::uint64_t trial_seed, int threads = 1);
 
 // The columns of trials.csv for a parameter layout (names "A.range", …), in order.
 std::vector<std::string> trial_columns(const BiasLayout& layout);
