@@ -86,7 +86,7 @@ TEST_P(NoiseFree, RecoversCrossing2D) {
     const double tol = p.layout().parameter(static_cast<int>(q)).component == BiasComponent::kRange ? 1e-3 : 1e-6;
     EXPECT_NEAR(r.params[q], t[q], tol) << p.layout().parameter(static_cast<int>(q)).name << " " << r.message;
   }
-  EXPECT_TRUE(r.converged) << r.message;
+  EXPECT_EQ(r.termination, Termination::kConverged) << r.message;
   EXPECT_LE(r.evaluations, 10000);
   EXPECT_LT(r.objective, 1e-6) << r.message;
 }
@@ -172,7 +172,7 @@ TEST(CeresMl, EfficientAndConsistentOnCrossingScenario) {
     const auto spec = synth::crossing_spec(1.0, 1000 + static_cast<unsigned long>(t));
     const Problem p(synth::make_dataset(spec));
     const Result r = run("ceres-ml", p);
-    ASSERT_TRUE(r.converged) << r.message;
+    ASSERT_EQ(r.termination, Termination::kConverged) << r.message;
     ASSERT_TRUE(r.covariance.has_value()) << r.message;
     for (int q = 0; q < P; ++q) {
       const double e = r.params[q] - truth[q];

@@ -161,7 +161,7 @@ TEST(Cli, SolveRegistersARecordedDataset) {
       EXPECT_LE(std::abs(ra), 500.0);
       EXPECT_LE(std::abs(ab), 2.0);
     }
-    for (const char* k : {"evaluations", "seconds", "converged", "residual_rms_after_m", "sigma"})
+    for (const char* k : {"evaluations", "seconds", "termination", "residual_rms_after_m", "sigma"})
       EXPECT_TRUE(m.contains(k)) << k;
     EXPECT_LT(m["residual_rms_after_m"].get<double>(), r["residual_rms_before_m"].get<double>());
   }

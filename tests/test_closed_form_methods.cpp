@@ -134,7 +134,7 @@ TEST(ClosedForm, RecoverTheNoiseFreeCrossingAndConformanceProblems) {
           << name << ": " << r.message;
       EXPECT_LT(max_error(r.params, truth, p.layout(), BiasComponent::kAzimuth), 1e-8)
           << name << ": " << r.message;
-      EXPECT_TRUE(r.converged) << name;
+      EXPECT_EQ(r.termination, Termination::kConverged) << name;
       EXPECT_LE(r.evaluations, 10000);
       EXPECT_EQ(r.evaluations, p.evaluations());
     }

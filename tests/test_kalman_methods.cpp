@@ -117,7 +117,7 @@ TEST(KalmanMethods, RecoverTheNoiseFreeCasesWithinTheirStatedResolution) {
         EXPECT_LT(res[k], p.layout().parameter(static_cast<int>(k)).component == BiasComponent::kRange
                               ? 5.0 : 0.01);
       }
-      EXPECT_TRUE(r.converged) << r.message;
+      EXPECT_EQ(r.termination, Termination::kConverged) << r.message;
       EXPECT_EQ(r.evaluations, p.evaluations());
     }
   }
@@ -236,7 +236,7 @@ TEST(KalmanMethods, StopAtTheBudgetAndSaySo) {
     const Result r = run(name, p, 50);
     EXPECT_EQ(p.evaluations(), 50) << name;
     EXPECT_EQ(r.evaluations, 50) << name;
-    EXPECT_FALSE(r.converged);
+    EXPECT_EQ(r.termination, Termination::kBudget);
     EXPECT_NE(r.message.find("stopped: budget of 50"), std::string::npos) << r.message;
     EXPECT_TRUE(p.layout().within_bounds(r.params));
     const Result none = run(name, p, 0);

@@ -388,7 +388,7 @@ TEST(PaperGaMethod, RecoversNoiseFree2DWithReference) {
   const Result r = method->solve(problem, Budget{}, rng);
   expect_within_resolution(problem, *method, r, {-315.27, 0.8159});
   EXPECT_LE(r.evaluations, 10000);
-  EXPECT_TRUE(r.converged);
+  EXPECT_EQ(r.termination, Termination::kBudget);  // a fixed-length search
   EXPECT_FALSE(r.trace.empty());
 }
 
@@ -457,7 +457,7 @@ TEST(PaperGaMethod, PolishReachesTheFloorOfAnIllConditionedValley) {
   }
   EXPECT_LT(p.objective, g.objective);
   EXPECT_LT(p.objective, 1e-3);
-  EXPECT_TRUE(p.converged) << p.message;
+  EXPECT_EQ(p.termination, Termination::kConverged) << p.message;
   EXPECT_LE(p.evaluations, 10000);
 }
 
@@ -544,7 +544,7 @@ TEST(PaperGaMethod, RespectsTheBudgetAndTheBounds) {
         EXPECT_TRUE(problem.layout().within_bounds(r.params)) << name;
         EXPECT_EQ(static_cast<int>(r.params.size()), problem.num_parameters());
         if (name == "paper-ga") {
-          EXPECT_FALSE(r.converged) << max << ": stopped by the budget";
+          EXPECT_EQ(r.termination, Termination::kBudget) << max << ": stopped by the budget";
         }
         for (std::size_t k = 1; k < r.trace.size(); ++k) {
           EXPECT_GT(r.trace[k].evaluations, r.trace[k - 1].evaluations);
@@ -604,7 +604,7 @@ TEST(PaperGaMethod, CachingSavesEvaluationsButNotTheDefaultGenerations) {
   auto m = MethodRegistry::instance().create("paper-ga");
   Rng rng(1);
   const Result r = m->solve(problem, Budget{}, rng);
-  EXPECT_TRUE(r.converged);
+  EXPECT_EQ(r.termination, Termination::kBudget);
   EXPECT_GT(r.evaluations, 50 + 199 * 20);
   EXPECT_LT(r.evaluations, 10000);
   EXPECT_NE(r.message.find("200 of 200 generations"), std::string::npos) << r.message;

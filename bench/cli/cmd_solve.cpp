@@ -63,7 +63,7 @@ int cmd_solve(int argc, char** argv) {
         "--options 'paper-ga={\"generations\": 400}'. Without --out the result is printed.\n\n"
         "RESULT.json: per method the biases per sensor (range_m, azimuth_deg, elevation_deg,\n"
         "range_gain, time_s; convention measured = true + bias, so corrected = measured - bias), their\n"
-        "standard deviations where the method gives a covariance, evaluations, seconds, converged,\n"
+        "standard deviations where the method gives a covariance, evaluations, seconds, termination,\n"
         "the residual RMS after; once: the residual RMS before, the observability (rank, condition,\n"
         "unobservable and weak directions in words) and the CRLB sigma per sensor and component,\n"
         "evaluated at the first successful method's estimate (at zero biases when every method failed).\n"
@@ -150,7 +150,7 @@ int cmd_solve(int argc, char** argv) {
       r["sigma"] = per_sensor(P, sd);
       r["evaluations"] = res.evaluations;
       r["seconds"] = res.seconds > 0 ? res.seconds : run.wall_s;
-      r["converged"] = res.converged;
+      r["termination"] = termination_name(res.termination);
       r["objective"] = num(res.objective);
       r["residual_rms_after_m"] = residual_rms(P, res.biases);
       if (P.num_sensors() >= 2) r["pair_figures_after"] = figures_json(pair_figures(P, res.biases, 0, 1));
@@ -161,8 +161,12 @@ int cmd_solve(int argc, char** argv) {
     }
     mj.push_back(r);
   }
-  out["methods"] = mj;
   const Observability obs = analyse_observability(P, first_estimate ? *first_estimate : zero);
+  // On a rank-deficient problem an answer holds on the observable subspace only: say so per method.
+  if (!obs.full_rank)
+    for (auto& r : mj)
+      if (r.at("ok").get<bool>()) r["termination"] = termination_name(Termination::kRankDeficient);
+  out["methods"] = mj;
   nlohmann::json oj;
   oj["rank"] = obs.rank;
   oj["parameters"] = obs.num_parameters;

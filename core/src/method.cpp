@@ -1,5 +1,7 @@
 #include "regbench/core/method.hpp"
 
+#include <cmath>
+
 namespace regbench {
 
 std::vector<double> Method::stated_resolution(const Problem& problem) const {
@@ -39,8 +41,29 @@ void TraceRecorder::finish(long evaluations, double best_objective,
   points_.push_back({evaluations, best_objective, best_params});
 }
 
+const char* termination_name(Termination t) {
+  switch (t) {
+    case Termination::kConverged: return "converged";
+    case Termination::kBudget: return "budget";
+    case Termination::kStalled: return "stalled";
+    case Termination::kRankDeficient: return "rank_deficient";
+    case Termination::kFailed: return "failed";
+  }
+  return "failed";
+}
+
 void finalise_result(const Problem& problem, Result& result, long evaluations_at_start,
                      double seconds) {
+  bool finite = static_cast<int>(result.params.size()) == problem.num_parameters();
+  for (double v : result.params) finite = finite && std::isfinite(v);
+  if (!finite) {
+    result.termination = Termination::kFailed;
+    result.message += result.message.empty() ? "" : "; ";
+    result.message += "non-finite or missing parameters";
+  } else if (result.covariance && !result.covariance->allFinite()) {
+    result.covariance.reset();
+    result.message += "; covariance not finite, dropped";
+  }
   result.biases = problem.layout().to_biases(result.params);
   result.evaluations = problem.evaluations() - evaluations_at_start;
   result.seconds = seconds;

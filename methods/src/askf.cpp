@@ -321,7 +321,10 @@ Result Askf::solve(const Problem& problem, const Budget& budget, Rng& /*rng*/) {
   const Eigen::MatrixXd Pb = Pm.bottomRightCorner(P, P);
   result.covariance = Pb;
   result.objective = mean_nis;
-  result.converged = !stopped_by_budget && skipped == 0 && updates > 0;
+  result.termination = updates == 0        ? Termination::kFailed
+                       : stopped_by_budget ? Termination::kBudget
+                       : skipped > 0       ? Termination::kStalled
+                                           : Termination::kConverged;
   std::ostringstream msg;
   msg << "processed " << processed << " of " << data.plots.size() << " plots (" << T
       << " target(s), " << updates << " updates)";

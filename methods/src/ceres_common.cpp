@@ -109,13 +109,22 @@ SolveFrame::SolveFrame(const Problem& problem, const Budget& budget)
   result.params = start_point(problem.layout());
 }
 
+Termination termination_of(const ceres::Solver::Summary& summary, const EvaluationBudget& budget) {
+  if (summary.termination_type == ceres::CONVERGENCE) return Termination::kConverged;
+  if (budget.stopped_by_budget() || summary.termination_type == ceres::NO_CONVERGENCE ||
+      summary.termination_type == ceres::USER_SUCCESS)
+    return Termination::kBudget;
+  return summary.IsSolutionUsable() ? Termination::kStalled : Termination::kFailed;
+}
+
 bool SolveFrame::trivial() {
   if (problem_.num_parameters() == 0) {
-    result.converged = true;
+    result.termination = Termination::kConverged;
     result.message = "no free bias components: nothing to estimate";
     return true;
   }
   if (max_evaluations < 1) {
+    result.termination = Termination::kBudget;
     result.message = "evaluation budget 0: start point returned";
     return true;
   }

@@ -202,7 +202,7 @@ class CeresLs final : public Method {
     result.params = best;
     layout.clamp(result.params);
     result.objective = best_cost;
-    result.converged = summary.termination_type == ceres::CONVERGENCE;
+    result.termination = ceres_methods::termination_of(summary, counter);
 
     std::ostringstream msg;
     msg << "Ceres LM, DENSE_QR, " << (options_.whiten ? "whitened (GLS)" : "unwhitened")

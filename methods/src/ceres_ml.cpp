@@ -259,7 +259,7 @@ class CeresMl final : public Method {
     result.params = best_params;
     layout.clamp(result.params);
     result.objective = best_cost;
-    result.converged = summary.termination_type == ceres::CONVERGENCE;
+    result.termination = ceres_methods::termination_of(summary, counter);
 
     std::ostringstream msg;
     msg << "Ceres LM, " << ceres::LinearSolverTypeToString(options_.linear_solver) << ", loss "

@@ -120,7 +120,7 @@ class LinearMethod : public Method {
     }
     result.params = gn.x;
     result.objective = final_at_answer ? final_normal.cost : std::numeric_limits<double>::quiet_NaN();
-    result.converged = gn.converged;
+    result.termination = gn.converged ? Termination::kConverged : Termination::kBudget;
     msg << "; normal equations " << describe_rank(problem, final_solution);
     if (final_solution.rank < n) {
       msg << "; rank-deficient: minimum-norm solution, no covariance";

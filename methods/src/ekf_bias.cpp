@@ -430,7 +430,10 @@ Result EkfBias::solve(const Problem& problem, const Budget& budget, Rng& /*rng*/
   const bool was_clamped = raw != result.params;
   result.covariance = Pm;
   result.objective = mean_nis;
-  result.converged = !stopped_by_budget && skipped == 0 && processed > 0;
+  result.termination = processed == 0      ? Termination::kFailed
+                       : stopped_by_budget ? Termination::kBudget
+                       : skipped > 0       ? Termination::kStalled
+                                           : Termination::kConverged;
   std::ostringstream msg;
   msg << "processed " << processed << " of " << M << " epochs";
   if (stopped_by_budget)

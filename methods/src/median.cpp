@@ -199,7 +199,7 @@ class MedianMethod : public Method {
       }
     }
     const bool clamped = layout.clamp(result.params);
-    result.converged = !full_rank.empty();
+    result.termination = full_rank.empty() ? Termination::kRankDeficient : Termination::kConverged;
 
     if (final_pass) {
       // Objective: the GLS cost of all epochs at the answer, and the rank of the whole problem.

@@ -118,17 +118,35 @@ std::string result_name(nlopt::result r) {
   }
 }
 
-// Runs opt from x; returns a one-line account. Never throws NLopt's exceptions.
-std::string run(nlopt::opt& opt, std::vector<double> x, const Evaluator& e) {
+// NLopt's return code in regbench's vocabulary: its tolerances → converged; its evaluation or
+// time limit → budget.
+Termination termination_of(nlopt::result r) {
+  switch (r) {
+    case nlopt::SUCCESS:
+    case nlopt::STOPVAL_REACHED:
+    case nlopt::FTOL_REACHED:
+    case nlopt::XTOL_REACHED: return Termination::kConverged;
+    case nlopt::MAXEVAL_REACHED:
+    case nlopt::MAXTIME_REACHED: return Termination::kBudget;
+    default: return Termination::kStalled;
+  }
+}
+
+// Runs opt from x; returns a one-line account and sets *t. Never throws NLopt's exceptions.
+std::string run(nlopt::opt& opt, std::vector<double> x, const Evaluator& e, Termination* t) {
   double f = 0.0;
   try {
     const nlopt::result r = opt.optimize(x, f);
+    *t = termination_of(r);
     return result_name(r);
   } catch (const nlopt::forced_stop&) {
+    *t = e.budget_hit ? Termination::kBudget : Termination::kStalled;
     return e.budget_hit ? "stopped at the evaluation budget" : "forced stop";
   } catch (const nlopt::roundoff_limited&) {
+    *t = Termination::kStalled;
     return "roundoff-limited (best point so far kept)";
   } catch (const std::exception& ex) {
+    *t = Termination::kStalled;
     return std::string("NLopt error: ") + ex.what() + " (best point so far kept)";
   }
 }
@@ -225,7 +243,7 @@ class NloptGlobal : public Method {
         opt.set_local_optimizer(local);
       }
       msg << spec_.name << " (" << opt.get_algorithm_name() << ") on objective '"
-          << o_.objective_name << "': " << run(opt, x0, ev) << ", " << used << " evaluations";
+          << o_.objective_name << "': " << run(opt, x0, ev, &result.termination) << ", " << used << " evaluations";
     } catch (const std::exception& ex) {  // set-up errors (e.g. invalid arguments)
       msg << spec_.name << ": NLopt set-up failed: " << ex.what();
     }
@@ -237,7 +255,7 @@ class NloptGlobal : public Method {
       result.params = ev.best_x;
       result.objective = ev.best;
     }
-    result.converged = !ev.best_x.empty();
+    if (ev.best_x.empty()) result.termination = Termination::kBudget;
 
     if (o_.polish) {
       if (reserve == 0) {
@@ -270,7 +288,7 @@ class NloptGlobal : public Method {
           const auto lo = layout.lower(), hi = layout.upper();
           for (unsigned p = 0; p < n; ++p) step[p] = 1e-3 * (hi[p] - lo[p]);
           local.set_initial_step(step);
-          account = run(local, ev.best_x, pe);
+          account = run(local, ev.best_x, pe, &result.termination);
         } catch (const std::exception& ex) {
           account = std::string("set-up failed: ") + ex.what();
         }

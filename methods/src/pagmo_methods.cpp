@@ -261,9 +261,8 @@ class PagmoMethod : public Method {
     result.params = state->best_x;
     problem.layout().clamp(result.params);
     result.objective = state->best;
-    // Like paper-ga: converged means the planned evolution ran to its end (its generations, or
-    // the algorithm's own tolerances) without a call refused by the budget.
-    result.converged = state->refused == 0;
+    // A fixed-length evolution: it ends at its generations or at the evaluation budget.
+    result.termination = Termination::kBudget;
     result.message = std::string(algo_name(algo_)) + ": population " + std::to_string(pop) +
                      ", generations " + std::to_string(gens) + ", objective " + o_.objective +
                      (state->refused > 0 ? ", " + std::to_string(state->refused) + " calls refused"

@@ -685,7 +685,8 @@ class PaperGa final : public Method {
     Result result;
     result.params = ga.params;
     result.objective = ga.mean_distance;
-    result.converged = !ga.budget_exhausted;
+    // A fixed-length search: it ends at its generations or at the evaluation budget.
+    result.termination = Termination::kBudget;
     std::ostringstream msg;
     msg << "GA: " << ga.generations << " of " << options_.generations << " generations, "
         << ga.evaluations << " evaluations, answer " << options_.answer << " D=" << ga.mean_distance
@@ -722,7 +723,8 @@ class PaperGa final : public Method {
       problem.layout().clamp(x);
       if (usable) {
         result.params = x;
-        result.converged = summary.termination_type == ceres::CONVERGENCE;
+        result.termination = summary.termination_type == ceres::CONVERGENCE ? Termination::kConverged
+                             : Termination::kBudget;
         if (problem.evaluations() - start < max_evals) {
           const PaperObjective objective(problem);
           result.objective = objective.mean_distance(x);
@@ -732,7 +734,7 @@ class PaperGa final : public Method {
         msg << "; Ceres polish: " << summary.iterations.size() << " iterations, "
             << ceres::TerminationTypeToString(summary.termination_type) << ", D=" << result.objective << " m";
       } else {
-        result.converged = false;
+        result.termination = Termination::kStalled;
         msg << "; Ceres polish not usable (" << (summary.message.empty() ? "no budget" : summary.message)
             << "), GA answer kept";
       }

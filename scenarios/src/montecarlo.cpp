@@ -54,7 +54,7 @@ std::string path_in(const std::string& dir, const char* name) { return (fs::path
 // Fixed columns of trials.csv, before the per-parameter ones.
 const std::vector<std::string>& fixed_trial_columns() {
   static const std::vector<std::string> c = {
-      "grid_point", "trial", "seed", "method", "status", "converged", "evaluations", "wall_s",
+      "grid_point", "trial", "seed", "method", "status", "termination", "evaluations", "wall_s",
       "objective", "rank", "full_rank", "condition", "norm_error", "obs_norm_error",
       "residual_rms_before_m", "residual_rms_after_m", "residual_rms_truth_m", "pair_epochs",
       "before_range_mean_m", "before_range_rms_m", "before_azimuth_mean_deg",
@@ -465,7 +465,7 @@ double normalised_error(const std::vector<double>& error, const std::vector<doub
 }
 
 MethodRun run_method(const Problem& problem, const MethodSpec& method, long max_evaluations,
-                     std::uint64_t trial_seed, int threads) {
+                     std::uint64_t trial_seed, int threads, const Observability* observability) {
   MethodRun run;
   run.label = method.id();
   const auto t0 = std::chrono::steady_clock::now();
@@ -482,10 +482,15 @@ MethodRun run_method(const Problem& problem, const MethodSpec& method, long max_
                                " parameters, expected " + std::to_string(problem.num_parameters()));
     if (run.result.biases.size() != static_cast<std::size_t>(problem.num_sensors()))
       run.result.biases = problem.layout().to_biases(run.result.params);
-    run.ok = true;
+    for (double v : run.result.params)
+      if (!std::isfinite(v)) run.result.termination = Termination::kFailed;
+    run.ok = is_ok(run.result.termination);
+    if (run.ok && observability && !observability->full_rank)
+      run.result.termination = Termination::kRankDeficient;
   } catch (const std::exception& e) {
     run.ok = false;
     run.result = Result{};
+    run.result.termination = Termination::kFailed;
     run.result.message = e.what();
   }
   run.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -549,7 +554,7 @@ JobRows run_job(const GridPoint& point, int trial, const RunConfig& config, cons
     MethodRun run;
     run.label = m.id();
     if (problem) {
-      run = run_method(*problem, m, config.max_evaluations, seed);
+      run = run_method(*problem, m, config.max_evaluations, seed, 1, &*obs);
     } else {
       run.result.message = setup_error;
     }
@@ -573,14 +578,14 @@ JobRows run_job(const GridPoint& point, int trial, const RunConfig& config, cons
       if (r.covariance && r.covariance->rows() == np && r.covariance->cols() == np)
         for (int k = 0; k < np; ++k) sd[k] = std::sqrt(std::max(0.0, (*r.covariance)(k, k)));
     }
-    if (!ok || !r.converged) ++out.failures;
+    if (!ok) ++out.failures;
     auto num = [&](double v) { row.push_back(cell(v)); };
     row.push_back(cell(point.index));
     row.push_back(cell(trial));
     row.push_back(cell(seed));
     row.push_back(run.label);
     row.push_back(ok ? "ok" : "error");
-    row.push_back(cell(ok && r.converged));
+    row.push_back(termination_name(ok ? r.termination : Termination::kFailed));
     row.push_back(cell(ok ? r.evaluations : 0L));
     num(run.wall_s);
     num(ok ? r.objective : kNaN);

@@ -233,7 +233,8 @@ struct SumOfSquares {
 // bootstrap intervals and the paired test need as samples: (2P + 15) doubles per trial, against the
 // ~1 KB of its CSV row.
 struct MethodSamples {
-  long rows = 0, errors = 0, not_converged = 0;
+  long rows = 0, errors = 0;
+  std::map<std::string, long> terminations;  // by name; errors are `failed`
   bool any_deficient = false;
   std::vector<long> trial;
   std::vector<std::vector<double>> columns;  // [sample column][ok row]
@@ -269,7 +270,7 @@ nlohmann::json summarise(const std::string& trials_csv, const std::string& trace
     CsvReader in(trials_csv);
     const int cg = in.require_column("grid_point"), ct = in.require_column("trial"),
               cm = in.require_column("method"), cs = in.require_column("status"),
-              cc = in.require_column("converged"), cf = in.require_column("full_rank");
+              cc = in.require_column("termination"), cf = in.require_column("full_rank");
     std::vector<int> sample_cols, crlb_cols, observable_cols;
     for (const auto& n : sample_names) sample_cols.push_back(in.require_column(n));
     for (const auto& p : params) {
@@ -288,11 +289,11 @@ nlohmann::json summarise(const std::string& trials_csv, const std::string& trace
         g.observable_error.resize(params.size());
       }
       ++g.rows;
+      ++g.terminations[row[cs] == "ok" ? row[cc] : std::string("failed")];
       if (row[cs] != "ok") {
         ++g.errors;
         continue;
       }
-      if (parse_double_cell(row[cc]) != 1.0) ++g.not_converged;
       if (parse_double_cell(row[cf]) == 0.0) g.any_deficient = true;
       g.trial.push_back(parse_long_cell(row[ct]));
       for (std::size_t k = 0; k < sample_cols.size(); ++k)
@@ -333,7 +334,7 @@ nlohmann::json summarise(const std::string& trials_csv, const std::string& trace
       "fixed seed)",
       "crlb_sigma: sqrt of the mean over trials of the CRLB variance at the true biases; "
       "efficiency = RMSE / crlb_sigma",
-      "failure_rate: fraction of trials where the method threw or did not report convergence",
+      "failure_rate: fraction of trials whose termination is failed (no usable answer); termination: count of each of converged, budget, stalled, rank_deficient, failed",
       "paired comparison on obs_norm_error (per-trial total normalised error on the observable "
       "subspace; scale = CRLB sigma, else the sensor's measurement sigma): win_rate = fraction of "
       "trials where the method's error is below the reference's (ties 1/2), Wilcoxon signed-rank "
@@ -370,9 +371,15 @@ nlohmann::json summarise(const std::string& trials_csv, const std::string& trace
       m["method"] = label;
       m["trials"] = group.rows;
       m["errors"] = group.errors;
-      m["not_converged"] = group.not_converged;
+      nlohmann::json terms = nlohmann::json::object();
+      for (const char* t : {"converged", "budget", "stalled", "rank_deficient", "failed"}) {
+        const auto it = group.terminations.find(t);
+        terms[t] = it == group.terminations.end() ? 0L : it->second;
+      }
+      m["termination"] = terms;
+      // Failure = no usable answer (termination `failed`); the other four are reported above.
       m["failure_rate"] = group.rows == 0 ? nlohmann::json(nullptr)
-                                          : nlohmann::json(static_cast<double>(group.errors + group.not_converged) /
+                                          : nlohmann::json(static_cast<double>(group.errors) /
                                                            static_cast<double>(group.rows));
       auto column = [&](const std::string& col) -> const std::vector<double>& {
         return group.columns[sample_index.at(col)];
@@ -537,11 +544,14 @@ std::string summary_markdown(const nlohmann::json& s) {
       }
       md << "\n";
     }
-    md << "\n| method | failures | residual RMS after (m) | runtime median [IQR] (s) | evaluations | "
-          "win rate vs ref. | Wilcoxon p |\n|---|---|---|---|---|---|---|\n";
+    md << "\n| method | failed | termination (converged / budget / stalled / rank-deficient) | "
+          "residual RMS after (m) | runtime median [IQR] (s) | evaluations | "
+          "win rate vs ref. | Wilcoxon p |\n|---|---|---|---|---|---|---|---|\n";
     for (const auto& m : gp.at("methods")) {
+      const auto& t = m.at("termination");
       md << "| " << m.at("method").get<std::string>() << " | " << fmt(100 * jnum(m.at("failure_rate")), 3)
-         << " % | " << fmt(jnum(m.at("residual_rms_m").at("after"))) << " | "
+         << " % | " << t.at("converged").get<long>() << " / " << t.at("budget").get<long>() << " / "
+         << t.at("stalled").get<long>() << " / " << t.at("rank_deficient").get<long>() << " | " << fmt(jnum(m.at("residual_rms_m").at("after"))) << " | "
          << fmt(jnum(m.at("runtime_s").at("median")), 3) << " [" << fmt(jnum(m.at("runtime_s").at("q1")), 3)
          << ", " << fmt(jnum(m.at("runtime_s").at("q3")), 3) << "] | "
          << fmt(jnum(m.at("evaluations").at("median")), 6) << " | ";

@@ -31,6 +31,24 @@ struct TracePoint {
   std::vector<double> params;
 };
 
+// Why a method stopped: one vocabulary, one meaning for every method (README "Termination").
+//   kConverged     the method's own convergence test held: a step, gradient or objective tolerance
+//                  of an iterative solver, a closed form or Gauss-Newton on a full-rank system, a
+//                  filter that used every epoch, a population whose spread fell below tolerance.
+//   kBudget        it stopped at the evaluation budget, or at its own iteration or generation limit,
+//                  before a convergence test held (the normal end of a fixed-length search).
+//   kStalled       it stopped with budget left and no convergence test met: no step could be
+//                  taken, a line search failed, data it needed was skipped.
+//   kRankDeficient the information about the biases is singular (the problem's or the method's own
+//                  system): the numbers hold on the observable subspace only, the unobservable part
+//                  sits at the method's stated point.
+//   kFailed        no usable answer: it threw, or produced non-finite numbers.
+// A result is `ok` exactly when it is not kFailed; ok results have finite parameters.
+enum class Termination : int { kConverged = 0, kBudget, kStalled, kRankDeficient, kFailed };
+// "converged", "budget", "stalled", "rank_deficient", "failed".
+const char* termination_name(Termination t);
+inline bool is_ok(Termination t) { return t != Termination::kFailed; }
+
 struct Result {
   std::vector<double> params;  // layout order, interface units
   Biases biases;               // the same, per sensor (fixed components zero)
@@ -38,7 +56,7 @@ struct Result {
   double objective = std::numeric_limits<double>::quiet_NaN();  // in the method's own objective
   long evaluations = 0;
   double seconds = 0.0;
-  bool converged = false;
+  Termination termination = Termination::kFailed;  // set by every method
   std::string message;
   std::vector<TracePoint> trace;
 };
@@ -72,6 +90,7 @@ class TraceRecorder {
 };
 
 // Fills biases from params, copies wall time and evaluations: the bookkeeping every method repeats.
+// A result whose parameters or covariance are not finite becomes kFailed (the message says why).
 void finalise_result(const Problem& problem, Result& result, long evaluations_at_start,
                      double seconds);
 

@@ -156,6 +156,11 @@ std::string unobservable_words(const Problem& problem, const Biases& at);
 // "on bounds: A.range (upper), ..." for parameters within 1e-9 (relative) of a bound; empty if none.
 std::string on_bounds_words(const BiasLayout& layout, const std::vector<double>& x);
 
+// The termination of a Ceres solve in regbench's vocabulary: CONVERGENCE → converged; stopped by
+// the evaluation budget or the iteration limit → budget; a failure with a usable iterate →
+// stalled; no usable solution → failed.
+Termination termination_of(const ceres::Solver::Summary& summary, const EvaluationBudget& budget);
+
 // Writes summary words: "<n> iterations, <termination>, <passes> evaluations".
 std::string summary_words(const ceres::Solver::Summary& summary, const EvaluationBudget& budget);
 

@@ -91,7 +91,7 @@ struct RunStats {
   long jobs_total = 0;    // jobs of this shard
   long jobs_skipped = 0;  // already in the journal (resume)
   long jobs_run = 0;
-  long failures = 0;      // method rows with status error or not converged
+  long failures = 0;      // method rows whose termination is `failed`
   double seconds = 0.0;
 };
 
@@ -129,14 +129,17 @@ double normalised_error(const std::vector<double>& error, const std::vector<doub
 
 struct MethodRun {
   std::string label;
-  bool ok = false;  // false: the method threw (message says what)
+  bool ok = false;  // false: the method threw or its termination is `failed` (message says why)
   Result result;
   double wall_s = 0.0;
 };
 // Creates and runs one method on a problem (problem.reset_evaluations() first, Budget::threads =
-// threads), catching what it throws; a result with the wrong number of parameters is an error.
+// threads), catching what it throws; a result with the wrong number of parameters, or with
+// non-finite ones, is `failed`. Where `observability` says the problem is rank deficient, an ok
+// result's termination becomes `rank_deficient` (its numbers hold on the observable subspace).
 MethodRun run_method(const Problem& problem, const MethodSpec& method, long max_evaluations,
-                     std::uint64_t trial_seed, int threads = 1);
+                     std::uint64_t trial_seed, int threads = 1,
+                     const Observability* observability = nullptr);
 
 // The columns of trials.csv for a parameter layout (names "A.range", …), in order.
 std::vector<std::string> trial_columns(const BiasLayout& layout);
