@@ -11,3 +11,10 @@ foreach(src ${REGBENCH_TEST_SOURCES})
     REGBENCH_BINARY_DIR="${CMAKE_BINARY_DIR}")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 endforeach()
+
+# regbench-mpi against a one-process run, under mpirun -n 2 (when MPI was found).
+if(TARGET regbench-mpi AND MPIEXEC_EXECUTABLE)
+  add_test(NAME Mpi.EqualsLocalRunAndResumes
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi/mpi_equals_local.sh ${CMAKE_BINARY_DIR}/bin ${MPIEXEC_EXECUTABLE})
+  set_tests_properties(Mpi.EqualsLocalRunAndResumes PROPERTIES TIMEOUT 900)
+endif()

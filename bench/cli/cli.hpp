@@ -4,6 +4,8 @@
 #include <string>
 #include <vector>
 
+#include "regbench/scenarios/montecarlo.hpp"
+
 namespace regbench::cli {
 
 struct OptionDef {
@@ -46,5 +48,11 @@ int cmd_compare(int argc, char** argv);
 int cmd_paper(int argc, char** argv);
 int cmd_solve(int argc, char** argv);
 int cmd_simulate(int argc, char** argv);
+
+// `regbench run` with its jobs executed by `executor` (null: threads in this process); the
+// configuration every process of an MPI run builds alike from the same arguments.
+int cmd_run_with(int argc, char** argv, scenarios::JobExecutor* executor);
+Args parse_run_args(int argc, char** argv);
+scenarios::RunConfig run_config_from(const Args& args);
 
 }  // namespace regbench::cli

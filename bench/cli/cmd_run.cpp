@@ -28,12 +28,10 @@ void plot_run(const std::string& dir, bool quiet) {
 
 }  // namespace
 
-int cmd_run(int argc, char** argv) {
-  const Args a = parse_args(argc, argv, 2,
-                            {{"--methods", true}, {"--trials", true}, {"--seed", true},
-                             {"--threads", true}, {"--shard", true}, {"--resume", false},
-                             {"--force", false}, {"--out", true}, {"--max-evaluations", true},
-                             {"--progress", false}, {"--no-progress", false}, {"--no-plots", false}});
+int cmd_run(int argc, char** argv) { return cmd_run_with(argc, argv, nullptr); }
+
+int cmd_run_with(int argc, char** argv, JobExecutor* executor) {
+  const Args a = parse_run_args(argc, argv);
   if (a.help) {
     std::cout <<
         "usage: regbench run SCENARIO [--methods a,b,...] [--trials N] [--seed S] [--threads T]\n"
@@ -60,6 +58,19 @@ int cmd_run(int argc, char** argv) {
         "summary.json, summary.md (each written atomically) and plots.\n";
     return 0;
   }
+  RunConfig c = run_config_from(a);
+  c.executor = executor;
+  const RunStats s = run_monte_carlo(c);
+  std::cerr << "regbench: " << s.jobs_run << " trials run";
+  if (s.jobs_skipped) std::cerr << ", " << s.jobs_skipped << " already done";
+  std::cerr << " (shard " << c.shard_index << "/" << c.shard_count << ", " << c.methods.size()
+            << " methods, " << s.failures << " failed method runs) in " << s.seconds << " s -> "
+            << c.out_dir << "\n";
+  if (!a.has("--no-plots") && c.shard_count == 1) plot_run(c.out_dir, false);
+  return 0;
+}
+
+RunConfig run_config_from(const Args& a) {
   if (a.positional.size() != 1)
     throw InputError("", 0, "SCENARIO", "give exactly one scenario file or preset name (see --help)");
   RunConfig c;
@@ -77,14 +88,15 @@ int cmd_run(int argc, char** argv) {
   c.overwrite = a.has("--force");
   c.out_dir = a.get("--out", "runs/" + (c.spec.name.empty() ? std::string("run") : c.spec.name));
   c.progress = a.has("--progress") ? 1 : a.has("--no-progress") ? 0 : -1;
-  const RunStats s = run_monte_carlo(c);
-  std::cerr << "regbench: " << s.jobs_run << " trials run";
-  if (s.jobs_skipped) std::cerr << ", " << s.jobs_skipped << " already done";
-  std::cerr << " (shard " << c.shard_index << "/" << c.shard_count << ", " << c.methods.size()
-            << " methods, " << s.failures << " failed method runs) in " << s.seconds << " s -> "
-            << c.out_dir << "\n";
-  if (!a.has("--no-plots") && c.shard_count == 1) plot_run(c.out_dir, false);
-  return 0;
+  return c;
+}
+
+Args parse_run_args(int argc, char** argv) {
+  return parse_args(argc, argv, 2,
+                    {{"--methods", true}, {"--trials", true}, {"--seed", true},
+                     {"--threads", true}, {"--shard", true}, {"--resume", false},
+                     {"--force", false}, {"--out", true}, {"--max-evaluations", true},
+                     {"--progress", false}, {"--no-progress", false}, {"--no-plots", false}});
 }
 
 int cmd_merge(int argc, char** argv) {

@@ -644,6 +644,60 @@ JobRows run_job(const GridPoint& point, int trial, const RunConfig& config, cons
 
 // ---- the driver -----------------------------------------------------------------------------------
 
+namespace {
+
+// The default executor: `threads` threads take the pending jobs in order; the first error stops
+// them all and is rethrown.
+class ThreadExecutor final : public JobExecutor {
+ public:
+  explicit ThreadExecutor(int threads) : threads_(threads) {}
+  void execute(const std::vector<long>& pending, const std::function<JobRows(long)>& run,
+               const std::function<void(const JobRows&)>& sink) override {
+    std::mutex mutex;
+    std::atomic<std::size_t> next{0};
+    std::exception_ptr failure;
+    std::atomic<bool> stop{false};
+    auto worker = [&] {
+      while (!stop.load()) {
+        const std::size_t i = next.fetch_add(1);
+        if (i >= pending.size()) return;
+        try {
+          sink(run(pending[i]));
+        } catch (...) {
+          std::lock_guard<std::mutex> lock(mutex);
+          if (!failure) failure = std::current_exception();
+          stop = true;
+        }
+      }
+    };
+    const int n = std::max(1, std::min<int>(threads_, static_cast<int>(pending.size())));
+    if (n == 1) {
+      worker();
+    } else {
+      std::vector<std::thread> pool;
+      for (int t = 0; t < n; ++t) pool.emplace_back(worker);
+      for (auto& t : pool) t.join();
+    }
+    if (failure) std::rethrow_exception(failure);
+  }
+
+ private:
+  int threads_;
+};
+
+}  // namespace
+
+JobRunner::JobRunner(const RunConfig& config)
+    : config_(config), grid_(expand_sweep(config.spec)), layout_(common_layout(grid_, config.spec.file)) {
+  config_.executor = nullptr;
+}
+
+JobRows JobRunner::operator()(long job) const {
+  if (job < 0 || job >= num_jobs()) throw std::out_of_range("job " + std::to_string(job) + " out of range");
+  return run_job(grid_[static_cast<std::size_t>(job / config_.trials)], static_cast<int>(job % config_.trials),
+                 config_, layout_);
+}
+
 RunStats run_monte_carlo(const RunConfig& config) {
   const auto t0 = std::chrono::steady_clock::now();
   const std::string& dir = config.out_dir;
@@ -716,7 +770,7 @@ RunStats run_monte_carlo(const RunConfig& config) {
   for (const auto& [key, records] : done_index) done.insert(key);
   done_index.clear();
 
-  std::vector<JobKey> pending;
+  std::vector<long> pending;
   RunStats stats;
   const long total = static_cast<long>(grid.size()) * config.trials;
   for (long j = 0; j < total; ++j) {
@@ -727,7 +781,7 @@ RunStats run_monte_carlo(const RunConfig& config) {
       ++stats.jobs_skipped;
       continue;
     }
-    pending.push_back(key);
+    pending.push_back(j);
   }
 
   std::ofstream tout(tj, std::ios::app | std::ios::binary), rout(rj, std::ios::app | std::ios::binary);
@@ -735,45 +789,31 @@ RunStats run_monte_carlo(const RunConfig& config) {
   const bool show = config.progress == 1 || (config.progress < 0 && ::isatty(fileno(stderr)));
   Progress progress(stats.jobs_total, stats.jobs_skipped, show);
   std::mutex mutex;
-  std::atomic<std::size_t> next{0};
-  std::exception_ptr failure;
-  std::atomic<bool> stop{false};
-  auto worker = [&] {
-    for (;;) {
-      if (stop.load()) return;
-      const std::size_t i = next.fetch_add(1);
-      if (i >= pending.size()) return;
-      try {
-        const JobRows rows = run_job(grid[static_cast<std::size_t>(pending[i].grid)], pending[i].trial, config, layout);
-        std::lock_guard<std::mutex> lock(mutex);
-        rout << rows.trace;  // trace first: a job counts as done once its trial rows are in
-        rout.flush();
-        tout << rows.trials;
-        tout.flush();
-        if (!tout || !rout) throw InputError(tj, 0, "", "write to the journal failed");
-        stats.failures += rows.failures;
-        ++stats.jobs_run;
-        progress.step();
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(mutex);
-        if (!failure) failure = std::current_exception();
-        stop = true;
-        return;
-      }
-    }
+  auto sink = [&](const JobRows& rows) {
+    std::lock_guard<std::mutex> lock(mutex);
+    rout << rows.trace;  // trace first: a job counts as done once its trial rows are in
+    rout.flush();
+    tout << rows.trials;
+    tout.flush();
+    if (!tout || !rout) throw InputError(tj, 0, "", "write to the journal failed");
+    stats.failures += rows.failures;
+    ++stats.jobs_run;
+    progress.step();
   };
-  const int nthreads = std::max(1, std::min<int>(config.threads, static_cast<int>(pending.size())));
-  if (nthreads == 1) {
-    worker();
-  } else {
-    std::vector<std::thread> pool;
-    for (int t = 0; t < nthreads; ++t) pool.emplace_back(worker);
-    for (auto& t : pool) t.join();
+  auto run_one = [&](long j) {
+    return run_job(grid[static_cast<std::size_t>(j / config.trials)], static_cast<int>(j % config.trials),
+                   config, layout);
+  };
+  ThreadExecutor threads(config.threads);
+  try {
+    (config.executor ? *config.executor : static_cast<JobExecutor&>(threads)).execute(pending, run_one, sink);
+  } catch (...) {
+    progress.finish();
+    throw;  // the journal stays for --resume
   }
   progress.finish();
   tout.close();
   rout.close();
-  if (failure) std::rethrow_exception(failure);  // the journal stays for --resume
 
   JobIndex index;
   index_file(index, 0, tj, true, tcols, labels, false);

@@ -64,6 +64,20 @@ std::vector<MethodSpec> parse_method_json(const nlohmann::json& j, const std::st
 // Every registered method with default options, sorted by name.
 std::vector<MethodSpec> all_methods();
 
+struct JobRows;
+
+// Where the pending jobs of a run are executed. run_monte_carlo keeps the journal, resume and the
+// finish; an executor only decides who computes each job. `run(j)` computes job j (j = grid point
+// × trials + trial) on the calling thread; every result must be handed to `sink` exactly once, from
+// any thread (sink is thread-safe). If sink throws, the executor stops and rethrows. The default
+// executor runs the jobs on RunConfig::threads threads; regbench-mpi hands them out to MPI ranks.
+class JobExecutor {
+ public:
+  virtual ~JobExecutor() = default;
+  virtual void execute(const std::vector<long>& pending, const std::function<JobRows(long)>& run,
+                       const std::function<void(const JobRows&)>& sink) = 0;
+};
+
 struct RunConfig {
   ScenarioSpec spec;
   std::string scenario_source;  // the file or preset it came from (for run.json and messages)
@@ -79,6 +93,7 @@ struct RunConfig {
   std::string out_dir;
   int progress = -1;  // −1: a bar when stderr is a terminal; 0: never; 1: always
   bool write_summary = true;
+  JobExecutor* executor = nullptr;  // null: threads in this process
 };
 
 // Applies a spec's "run" section: {"trials", "seed", "methods", "max_evaluations"} (all optional).
@@ -153,5 +168,19 @@ struct JobRows {
 };
 JobRows run_job(const GridPoint& point, int trial, const RunConfig& config,
                 const BiasLayout& layout);
+
+// Job j of a configuration, as run_monte_carlo computes it (for executors that run jobs in other
+// processes: every process builds one from the same configuration).
+class JobRunner {
+ public:
+  explicit JobRunner(const RunConfig& config);
+  JobRows operator()(long job) const;
+  long num_jobs() const { return static_cast<long>(grid_.size()) * config_.trials; }
+
+ private:
+  RunConfig config_;
+  std::vector<GridPoint> grid_;
+  BiasLayout layout_;
+};
 
 }  // namespace regbench::scenarios
