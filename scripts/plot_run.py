@@ -5,9 +5,12 @@ usage: /usr/bin/python3 scripts/plot_run.py RUN_DIR
 
 Writes into RUN_DIR:
   rmse_vs_<parameter>.png  (with a sweep) RMSE of each bias component against the swept value, one
-                           line per method, with the CRLB sigma curve (dashed black)
-  bias_rmse.png            (without a sweep) RMSE per method and component, the CRLB sigma marked
-  runtime.png              runtime per method (median and IQR over trials; log scale)
+                           line per method with its 95 % bootstrap interval, and the CRLB sigma
+                           curve (dashed black)
+  bias_rmse.png            (without a sweep) RMSE per method and component as dots with their 95 %
+                           bootstrap interval, the CRLB sigma marked
+  runtime.png              runtime per method (median and IQR over trials, dots on a log scale)
+Methods are grouped by family (one hue per family) in every figure, in the same order.
   anytime.png              median best-so-far normalised error against objective evaluations
 """
 import json
@@ -19,13 +22,51 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-from cycler import cycler  # noqa: E402
 
-# Up to 20 methods distinguishable: 20 colours, and line styles / markers cycling independently.
-plt.rcParams["axes.prop_cycle"] = (
-    cycler(color=[plt.cm.tab20(i) for i in range(20)])
-    + cycler(linestyle=["-", "--", "-.", ":"] * 5)
-    + cycler(marker=["o", "s", "^", "v", "D"] * 4))
+# Methods are grouped by family; a family has one hue, its members shades of it and their own
+# marker, so that twenty lines stay readable and a method keeps its colour in every figure.
+FAMILIES = [
+    ("paper GA", ("paper-ga", "paper-objective"), plt.cm.Reds),
+    ("pagmo2", ("pagmo-",), plt.cm.Oranges),
+    ("NLopt", ("nlopt-",), plt.cm.Greens),
+    ("Ceres LS / ML", ("ceres-", "ml-track"), plt.cm.Blues),
+    ("linearised", ("rtqc", "ls-linear", "gls", "median"), plt.cm.Purples),
+    ("Kalman", ("ekf-", "askf"), plt.cm.Greys),
+]
+MARKERS = ["o", "s", "^", "v", "D", "P", "X"]
+LINESTYLES = ["-", "--", "-.", ":"]
+
+
+def family_of(method):
+    for i, (_, prefixes, _) in enumerate(FAMILIES):
+        if method.startswith(prefixes):
+            return i
+    return len(FAMILIES)
+
+
+def method_styles(methods):
+    """Colour, marker and line style per method, by family and rank within the family."""
+    members = {}
+    for m in sorted(methods, key=lambda m: (family_of(m), m)):
+        members.setdefault(family_of(m), []).append(m)
+    styles = {}
+    for f, ms in members.items():
+        cmap = FAMILIES[f][2] if f < len(FAMILIES) else plt.cm.copper
+        for k, m in enumerate(ms):
+            shade = 0.9 - 0.45 * k / max(1, len(ms) - 1) if len(ms) > 1 else 0.7
+            styles[m] = {"color": cmap(shade), "marker": MARKERS[k % len(MARKERS)],
+                         "linestyle": LINESTYLES[k % len(LINESTYLES)]}
+    return styles
+
+
+def ordered(methods):
+    """Methods in family order (the order of every legend and axis)."""
+    return sorted(range(len(methods)), key=lambda i: (family_of(methods[i]), methods[i]))
+
+
+def unit_of(parameter):
+    c = parameter.split(".")[-1]
+    return {"range": "m", "azimuth": "°", "elevation": "°", "range_gain": "1", "time": "s"}.get(c, "")
 
 
 def num(v):
@@ -59,18 +100,28 @@ def main():
     params = s["parameters"]
     sweep_name, xs = swept_values(grid)
 
+    styles = method_styles(methods)
+    order = ordered(methods)
     if sweep_name is not None and len(grid) > 1:
         for pi, p in enumerate(params):
-            fig, ax = plt.subplots(figsize=(7, 5))
-            for mi, m in enumerate(methods):
+            fig, ax = plt.subplots(figsize=(8, 5.5))
+            logx = min(xs) > 0 and max(xs) / min(xs) >= 10
+            for rank, mi in enumerate(order):
+                m = methods[mi]
+                # A small sideways offset per method keeps the intervals apart.
+                off = (rank - (len(order) - 1) / 2) * 0.006
+                xm = [x * 10 ** off for x in xs] if logx else [x + off * (max(xs) - min(xs)) for x in xs]
                 ys = [num(g["methods"][mi]["parameters"][pi]["rmse"]) for g in grid]
-                ax.plot(xs, ys, ms=3, label=m)
+                ci = [g["methods"][mi]["parameters"][pi].get("rmse_ci95") or [None, None] for g in grid]
+                lo = [max(0.0, y - num(c[0])) if math.isfinite(num(c[0])) else 0.0 for y, c in zip(ys, ci)]
+                hi = [max(0.0, num(c[1]) - y) if math.isfinite(num(c[1])) else 0.0 for y, c in zip(ys, ci)]
+                ax.errorbar(xm, ys, yerr=[lo, hi], ms=3, lw=1, capsize=2, label=m, **styles[m])
             crlb = [num(g["methods"][0]["parameters"][pi]["crlb_sigma"]) for g in grid]
             ax.plot(xs, crlb, "k--", lw=2, label="CRLB σ")
-            if min(xs) > 0 and max(xs) / min(xs) >= 10:
+            if logx:
                 ax.set_xscale("log")
             ax.set_xlabel(sweep_name)
-            ax.set_ylabel(f"RMSE of {p}")
+            ax.set_ylabel(f"RMSE of {p} ({unit_of(p)}), 95 % bootstrap interval")
             ax.set_yscale("log")
             ax.grid(True, which="both", alpha=0.3)
             ax.legend(fontsize=7, ncol=2)
@@ -80,45 +131,49 @@ def main():
             plt.close(fig)
     else:
         g = grid[0]
-        fig, axes = plt.subplots(1, len(params), figsize=(4 * len(params), 5), squeeze=False)
+        rows = list(range(len(order)))
+        fig, axes = plt.subplots(1, len(params), figsize=(4 * len(params), 0.32 * len(methods) + 2),
+                                 squeeze=False)
         for pi, p in enumerate(params):
             ax = axes[0][pi]
-            ys = [num(m["parameters"][pi]["rmse"]) for m in g["methods"]]
-            lo = [num(m["parameters"][pi]["rmse_ci95"][0]) for m in g["methods"]]
-            hi = [num(m["parameters"][pi]["rmse_ci95"][1]) for m in g["methods"]]
-            err = [[max(0.0, y - l) if math.isfinite(l) else 0.0 for y, l in zip(ys, lo)],
-                   [max(0.0, h - y) if math.isfinite(h) else 0.0 for y, h in zip(ys, hi)]]
-            ax.barh(range(len(methods)), ys, xerr=err, color="tab:blue", alpha=0.7)
+            for row, mi in zip(rows, order):
+                m = g["methods"][mi]
+                y = num(m["parameters"][pi]["rmse"])
+                ci = m["parameters"][pi].get("rmse_ci95") or [None, None]
+                lo, hi = num(ci[0]), num(ci[1])
+                err = [[max(0.0, y - lo) if math.isfinite(lo) else 0.0], [max(0.0, hi - y) if math.isfinite(hi) else 0.0]]
+                st = styles[methods[mi]]
+                ax.errorbar([y], [row], xerr=err, fmt=st["marker"], color=st["color"], ms=5, capsize=2)
             c = num(g["methods"][0]["parameters"][pi]["crlb_sigma"])
             if math.isfinite(c):
                 ax.axvline(c, color="k", ls="--", label="CRLB σ")
                 ax.legend(fontsize=8)
-            ax.set_yticks(range(len(methods)))
-            ax.set_yticklabels(methods if pi == 0 else [""] * len(methods), fontsize=8)
+            ax.set_yticks(rows)
+            ax.set_yticklabels([methods[mi] for mi in order] if pi == 0 else [""] * len(rows), fontsize=8)
+            ax.invert_yaxis()
+            # Dots on a log axis: a bar's length would depend on where the axis is cut.
             ax.set_xscale("log")
-            ax.set_title(f"RMSE {p}")
+            ax.set_xlabel(f"RMSE ({unit_of(p)})")
+            ax.set_title(p)
             ax.grid(True, which="both", axis="x", alpha=0.3)
-        fig.suptitle(f"{s['scenario']}: bias RMSE per method (95 % bootstrap CI)")
+        fig.suptitle(f"{s['scenario']}: bias RMSE per method (dots, 95 % bootstrap interval)")
         fig.tight_layout()
         fig.savefig(os.path.join(d, "bias_rmse.png"), dpi=110)
         plt.close(fig)
 
-    # Runtime per method: median and IQR over every grid point's trials (first grid point when many).
-    fig, ax = plt.subplots(figsize=(7, 0.35 * len(methods) + 1.5))
-    med, q1, q3 = [], [], []
-    for mi in range(len(methods)):
-        vals = [num(g["methods"][mi]["runtime_s"]["median"]) for g in grid]
-        vals = [v for v in vals if math.isfinite(v)]
-        med.append(sorted(vals)[len(vals) // 2] if vals else math.nan)
-        q1.append(num(grid[0]["methods"][mi]["runtime_s"]["q1"]))
-        q3.append(num(grid[0]["methods"][mi]["runtime_s"]["q3"]))
-    err = [[max(0.0, m - a) if math.isfinite(a) else 0 for m, a in zip(med, q1)],
-           [max(0.0, b - m) if math.isfinite(b) else 0 for m, b in zip(med, q3)]]
-    ax.barh(range(len(methods)), med, xerr=err, color="tab:orange", alpha=0.8)
-    ax.set_yticks(range(len(methods)))
-    ax.set_yticklabels(methods, fontsize=8)
+    # Runtime per method: median and IQR over the first grid point's trials, as dots on a log axis.
+    fig, ax = plt.subplots(figsize=(7, 0.32 * len(methods) + 1.5))
+    for row, mi in enumerate(order):
+        rt = grid[0]["methods"][mi]["runtime_s"]
+        med, q1, q3 = num(rt["median"]), num(rt["q1"]), num(rt["q3"])
+        err = [[max(0.0, med - q1) if math.isfinite(q1) else 0.0], [max(0.0, q3 - med) if math.isfinite(q3) else 0.0]]
+        st = styles[methods[mi]]
+        ax.errorbar([med], [row], xerr=err, fmt=st["marker"], color=st["color"], ms=5, capsize=2)
+    ax.set_yticks(range(len(order)))
+    ax.set_yticklabels([methods[mi] for mi in order], fontsize=8)
+    ax.invert_yaxis()
     ax.set_xscale("log")
-    ax.set_xlabel("wall time per trial (s), median and IQR")
+    ax.set_xlabel("wall time per trial (s): median, whiskers the interquartile range")
     ax.set_title(f"{s['scenario']}: runtime per method")
     ax.grid(True, which="both", axis="x", alpha=0.3)
     fig.tight_layout()
@@ -128,12 +183,13 @@ def main():
     # Anytime convergence at the first grid point (the middle one for a sweep).
     g = grid[len(grid) // 2]
     fig, ax = plt.subplots(figsize=(7, 5))
-    for m in g["methods"]:
+    for mi in order:
+        m = g["methods"][mi]
         curve = m.get("anytime", [])
         if len(curve) < 2:
             continue
         ax.plot([c["evaluations"] for c in curve], [c["median_obs_norm_error"] for c in curve],
-                ms=3, label=m["method"])
+                ms=3, label=m["method"], **styles[m["method"]])
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel("objective evaluations")

@@ -75,4 +75,14 @@ sacct -j "$merge" -n -o State 2>/dev/null | head -1 || true
 
 "$regbench" run "$scenario" --trials "$trials" --threads 1 --out "$work/local" --no-plots --no-progress
 "$regbench" compare "$work/out/merged" "$work/local"
-echo "Slurm run ($shards shards) = local run: $work"
+echo "Slurm array ($shards shards) = local run"
+
+# The MPI job script, on the same node.
+export REGBENCH_MPI=$root/build/bin/regbench-mpi OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+if [ -x "$REGBENCH_MPI" ]; then
+  mpi=$(sbatch --parsable --ntasks="$cpus" "$root/scripts/slurm/mpi.sbatch" "$scenario" "$work/mpi" --trials "$trials")
+  while squeue -h -j "$mpi" 2>/dev/null | grep -q .; do sleep 2; done
+  "$regbench" compare "$work/mpi" "$work/local"
+  echo "Slurm MPI job ($cpus ranks) = local run"
+fi
+echo "all in $work"
