@@ -12,7 +12,13 @@ Writes into RUN_DIR:
   runtime.png              runtime per method (median and IQR over trials, dots on a log scale)
 Methods are grouped by family (one hue per family) in every figure, in the same order.
   anytime.png              median best-so-far normalised error against objective evaluations
+  ert.png, ecdf.png        (from trace.csv) the expected running time to reach an error of tau
+                           CRLB sigma, against tau; and the ECDF over runs and targets
+                           tau in [1, 100] against evaluations (IOHanalyzer's fixed-target and
+                           fixed-budget views). As in IOHanalyzer, a run's error is its best so
+                           far, at the trace's log-spaced checkpoints.
 """
+import csv
 import json
 import math
 import os
@@ -202,7 +208,95 @@ def main():
     fig.tight_layout()
     fig.savefig(os.path.join(d, "anytime.png"), dpi=110)
     plt.close(fig)
+
+    runs = read_runs(os.path.join(d, "trace.csv"), grid.index(g))
+    if runs:
+        plot_ert_ecdf(d, runs, [methods[mi] for mi in order], styles, lbl, s.get("max_evaluations"))
     return 0
+
+
+def read_runs(path, grid_point):
+    """{method: [(evaluations list, best-so-far error list) per trial]} of one grid point."""
+    if not os.path.exists(path):
+        return {}
+    runs = {}
+    with open(path, newline="") as f:
+        for row in csv.DictReader(f):
+            if int(row["grid_point"]) != grid_point:
+                continue
+            try:
+                y = float(row["obs_norm_error"])
+            except ValueError:
+                continue
+            if not math.isfinite(y):
+                continue
+            trials = runs.setdefault(row["method"], {})
+            ev, err = trials.setdefault(row["trial"], ([], []))
+            ev.append(int(row["evaluations"]))
+            err.append(min(y, err[-1]) if err else y)
+    return {m: list(t.values()) for m, t in runs.items()}
+
+
+def first_hit(ev, err, tau):
+    for e, y in zip(ev, err):
+        if y <= tau:
+            return e
+    return None
+
+
+def plot_ert_ecdf(d, runs, methods, styles, label, budget):
+    taus = [10 ** (k / 8) for k in range(0, 17)]  # 1 … 100 CRLB σ
+    fig, ax = plt.subplots(figsize=(7, 5))
+    for m in methods:
+        if m not in runs:
+            continue
+        ert = []
+        for tau in taus:
+            hits = [first_hit(ev, err, tau) for ev, err in runs[m]]
+            spent = sum(h if h is not None else ev[-1] for h, (ev, _) in zip(hits, runs[m]))
+            n = sum(h is not None for h in hits)
+            ert.append(spent / n if n else math.nan)
+        ax.plot(taus, ert, ms=3, label=m, **styles[m])
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.invert_xaxis()
+    ax.set_xlabel("target: normalised error τ (CRLB σ units), harder to the right")
+    ax.set_ylabel("expected running time (objective evaluations)")
+    ax.set_title(f"ERT to reach τ ({label})")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    fig.savefig(os.path.join(d, "ert.png"), dpi=110)
+    plt.close(fig)
+
+    top = max(e for m in runs for ev, _ in runs[m] for e in ev)
+    budgets = sorted({max(1, round(10 ** (k / 10))) for k in range(0, int(10 * math.log10(top)) + 2)})
+    fig, ax = plt.subplots(figsize=(7, 5))
+    for m in methods:
+        if m not in runs:
+            continue
+        frac = []
+        for b in budgets:
+            hit = 0
+            for ev, err in runs[m]:
+                best = math.inf
+                for e, y in zip(ev, err):
+                    if e <= b:
+                        best = y
+                hit += sum(best <= tau for tau in taus)
+            frac.append(hit / (len(runs[m]) * len(taus)))
+        ax.step(budgets, frac, where="post", label=m, color=styles[m]["color"],
+                linestyle=styles[m]["linestyle"])
+    ax.set_xscale("log")
+    ax.set_ylim(0, 1.02)
+    ax.set_xlabel("objective evaluations" + (f" (budget {budget})" if budget else ""))
+    ax.set_ylabel("fraction of (run, τ) pairs reached, τ in [1, 100] CRLB σ")
+    ax.set_title(f"ECDF of the anytime error ({label})")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    fig.savefig(os.path.join(d, "ecdf.png"), dpi=110)
+    plt.close(fig)
 
 
 if __name__ == "__main__":

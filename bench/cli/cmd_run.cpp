@@ -4,6 +4,7 @@
 
 #include "cli.hpp"
 #include "regbench/core/error.hpp"
+#include "regbench/scenarios/ioh.hpp"
 #include "regbench/scenarios/montecarlo.hpp"
 #include "regbench/scenarios/scenario.hpp"
 
@@ -36,7 +37,7 @@ int cmd_run_with(int argc, char** argv, JobExecutor* executor) {
     std::cout <<
         "usage: regbench run SCENARIO [--methods a,b,...] [--trials N] [--seed S] [--threads T]\n"
         "                    [--shard K/N] [--resume] [--force] [--out DIR] [--max-evaluations E]\n"
-        "                    [--progress|--no-progress] [--no-plots]\n\n"
+        "                    [--progress|--no-progress] [--no-plots] [--ioh DIR]\n\n"
         "SCENARIO is a scenario JSON file or the name of a preset (scenarios/presets/*.json).\n"
         "Runs trials x methods x grid points (the scenario's sweep). Trial t of grid point g has the seed\n"
         "derive_seed(S, g, t): results do not depend on --threads or --shard.\n\n"
@@ -52,7 +53,10 @@ int cmd_run_with(int argc, char** argv, JobExecutor* executor) {
         "  --out DIR            output directory (default runs/<scenario name>)\n"
         "  --resume             continue an interrupted run in DIR (or add trials to a finished one)\n"
         "  --force              replace a run already in DIR\n"
-        "  --no-plots           do not call scripts/plot_run.py at the end\n\n"
+        "  --no-plots           do not call scripts/plot_run.py at the end\n"
+        "  --ioh DIR            also write the run as IOHprofiler files for IOHanalyzer (one algorithm\n"
+        "                       per method, one function per grid point, raw_y = the anytime error in\n"
+        "                       CRLB sigma units); with --shard, export the merged run instead\n\n"
         "Files: run.json; trials.partial.csv + trace.partial.csv (the journal, appended and flushed as\n"
         "each trial finishes; kept when interrupted, read by --resume); at the end trials.csv, trace.csv,\n"
         "summary.json, summary.md (each written atomically) and plots.\n";
@@ -66,6 +70,13 @@ int cmd_run_with(int argc, char** argv, JobExecutor* executor) {
   std::cerr << " (shard " << c.shard_index << "/" << c.shard_count << ", " << c.methods.size()
             << " methods, " << s.failures << " failed method runs) in " << s.seconds << " s -> "
             << c.out_dir << "\n";
+  if (a.has("--ioh") && c.shard_count == 1) {
+    const IohSummary ioh = write_ioh(c.out_dir, a.get("--ioh"), c.overwrite);
+    std::cerr << "regbench: IOHprofiler files of " << ioh.algorithms << " methods x " << ioh.functions
+              << " grid points (" << ioh.runs << " runs";
+    if (ioh.skipped_runs) std::cerr << ", " << ioh.skipped_runs << " failed runs left out";
+    std::cerr << ") -> " << a.get("--ioh") << "\n";
+  }
   if (!a.has("--no-plots") && c.shard_count == 1) plot_run(c.out_dir, false);
   return 0;
 }
@@ -96,13 +107,14 @@ Args parse_run_args(int argc, char** argv) {
                     {{"--methods", true}, {"--trials", true}, {"--seed", true},
                      {"--threads", true}, {"--shard", true}, {"--resume", false},
                      {"--force", false}, {"--out", true}, {"--max-evaluations", true},
-                     {"--progress", false}, {"--no-progress", false}, {"--no-plots", false}});
+                     {"--progress", false}, {"--no-progress", false}, {"--no-plots", false},
+                     {"--ioh", true}});
 }
 
 int cmd_merge(int argc, char** argv) {
-  const Args a = parse_args(argc, argv, 2, {{"--no-plots", false}});
+  const Args a = parse_args(argc, argv, 2, {{"--no-plots", false}, {"--ioh", true}, {"--force", false}});
   if (a.help) {
-    std::cout << "usage: regbench merge OUT_DIR RUN_DIR... [--no-plots]\n\n"
+    std::cout << "usage: regbench merge OUT_DIR RUN_DIR... [--no-plots] [--ioh DIR [--force]]\n\n"
                  "Joins finished run directories of one experiment (the shards of a --shard K/N run, or\n"
                  "runs of disjoint trials) into OUT_DIR: rows are unioned, sorted, and the summary is\n"
                  "recomputed. Refuses directories of different experiments.\n";
@@ -114,6 +126,10 @@ int cmd_merge(int argc, char** argv) {
   if (missing > 0)
     std::cerr << "regbench: warning: " << missing << " trials are in none of the directories\n";
   std::cerr << "regbench: merged " << dirs.size() << " directories -> " << a.positional[0] << "\n";
+  if (a.has("--ioh")) {
+    const IohSummary ioh = write_ioh(a.positional[0], a.get("--ioh"), a.has("--force"));
+    std::cerr << "regbench: IOHprofiler files (" << ioh.runs << " runs) -> " << a.get("--ioh") << "\n";
+  }
   if (!a.has("--no-plots")) plot_run(a.positional[0], true);
   return 0;
 }
