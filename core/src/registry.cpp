@@ -1,31 +1,88 @@
 #include "regbench/core/registry.hpp"
 
+#include <dlfcn.h>
+
 #include <algorithm>
+#include <filesystem>
+#include <stdexcept>
+#include <system_error>
 
 #include "regbench/core/error.hpp"
+#include "regbench/core/locations.hpp"
 
 namespace regbench {
+
+namespace fs = std::filesystem;
 
 MethodRegistry& MethodRegistry::instance() {
   static MethodRegistry registry;
   return registry;
 }
 
+MethodRegistry::Entry* MethodRegistry::entry(const std::string& name) {
+  for (auto& e : methods_)
+    if (e.info.name == name) return &e;
+  return nullptr;
+}
+
 bool MethodRegistry::add(MethodInfo info) {
-  if (find(info.name)) return false;
-  methods_.push_back(std::move(info));
+  const std::lock_guard lock(mutex_);
+  if (Entry* e = entry(info.name)) {
+    if (e->module.empty() || e->info.make || !info.make) return false;
+    e->info.make = std::move(info.make);  // the module registering the method its placeholder lists
+    if (e->info.description != info.description || e->info.options_help != info.options_help)
+      stale_.push_back(info.name);
+    return true;
+  }
+  methods_.push_back({std::move(info), ""});
+  return true;
+}
+
+bool MethodRegistry::add_placeholder(MethodInfo info, std::string module) {
+  const std::lock_guard lock(mutex_);
+  if (entry(info.name)) return false;
+  info.make = nullptr;
+  methods_.push_back({std::move(info), std::move(module)});
   return true;
 }
 
 const MethodInfo* MethodRegistry::find(const std::string& name) const {
-  for (const auto& m : methods_)
-    if (m.name == name) return &m;
+  const std::lock_guard lock(mutex_);
+  for (const auto& e : methods_)
+    if (e.info.name == name) return &e.info;
   return nullptr;
 }
 
+std::vector<std::string> MethodRegistry::stale_listings() const {
+  const std::lock_guard lock(mutex_);
+  return stale_;
+}
+
+void MethodRegistry::load_module(const std::string& name) const {
+  const std::lock_guard lock(mutex_);
+  if (std::find(loaded_modules_.begin(), loaded_modules_.end(), name) != loaded_modules_.end()) return;
+  std::string searched;
+  for (const auto& dir : module_directories()) {
+    const fs::path file = fs::path(dir) / (name + ".so");
+    searched += (searched.empty() ? "" : ", ") + file.string();
+    std::error_code ec;
+    if (!fs::is_regular_file(file, ec)) continue;
+    // Never closed: the methods it makes, their vtables and their code live in it.
+    if (!dlopen(file.c_str(), RTLD_NOW | RTLD_LOCAL)) {
+      const char* why = dlerror();
+      throw std::runtime_error("cannot load module " + file.string() + ": " + (why ? why : "?"));
+    }
+    loaded_modules_.push_back(name);
+    return;
+  }
+  throw std::runtime_error("module " + name + " not found (looked for " + searched +
+                           "; set REGBENCH_MODULE_DIR to its directory)");
+}
+
 std::vector<const MethodInfo*> MethodRegistry::list() const {
+  const std::lock_guard lock(mutex_);
   std::vector<const MethodInfo*> out;
-  for (const auto& m : methods_) out.push_back(&m);
+  for (const auto& e : methods_) out.push_back(&e.info);
   std::sort(out.begin(), out.end(), [](auto* a, auto* b) { return a->name < b->name; });
   return out;
 }
@@ -38,7 +95,9 @@ std::vector<std::string> MethodRegistry::names() const {
 
 std::unique_ptr<Method> MethodRegistry::create(const std::string& name,
                                                const nlohmann::json& options) const {
-  const MethodInfo* info = find(name);
+  std::unique_lock lock(mutex_);
+  const Entry* e = const_cast<MethodRegistry*>(this)->entry(name);
+  const MethodInfo* info = e ? &e->info : nullptr;
   if (!info) {
     std::string known;
     for (const auto& n : names()) known += (known.empty() ? "" : ", ") + n;
@@ -46,7 +105,12 @@ std::unique_ptr<Method> MethodRegistry::create(const std::string& name,
   }
   if (!options.is_null() && !options.is_object())
     throw InputError("", 0, "method " + name, "options must be a JSON object");
-  return info->make(options.is_null() ? nlohmann::json::object() : options);
+  if (!info->make && !e->module.empty()) load_module(e->module);
+  if (!info->make)
+    throw std::runtime_error("method " + name + ": module " + e->module + " did not register it");
+  const auto make = info->make;  // made outside the lock: a method may create others
+  lock.unlock();
+  return make(options.is_null() ? nlohmann::json::object() : options);
 }
 
 OptionReader::OptionReader(std::string method, const nlohmann::json& options)

@@ -3,8 +3,16 @@
 // from their own translation unit with REGBENCH_REGISTER_METHOD, so a new method is listed by
 // `regbench methods`, reachable from every front end and stamped into the conformance suite the
 // moment it is compiled in.
+//
+// Methods whose library is costly to load (pagmo: its static initialisation dominates a short
+// command's run time) live in a loadable module. The registry lists them from a placeholder entry
+// (name, description, options help; no `make`) naming its module; the first create() of such a
+// method dlopen()s the module from module_directories() (locations.hpp), whose own registrations
+// fill in `make`.
 #include <functional>
 #include <memory>
+#include <deque>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -23,7 +31,12 @@ struct MethodInfo {
 class MethodRegistry {
  public:
   static MethodRegistry& instance();
+  // A new name is appended. A name already present as a module's placeholder gets this entry's
+  // `make` (the module registering itself); its description and help differing from the
+  // placeholder's are recorded in stale_listings(). Any other repeat is refused (returns false).
   bool add(MethodInfo info);
+  // Lists a method made by the loadable module `module` (file <module>.so); info.make is ignored.
+  bool add_placeholder(MethodInfo info, std::string module);
   // Throws InputError("unknown method 'x'; known: ...") or the method's own option errors.
   std::unique_ptr<Method> create(const std::string& name,
                                  const nlohmann::json& options = nlohmann::json::object()) const;
@@ -31,9 +44,24 @@ class MethodRegistry {
   std::vector<const MethodInfo*> list() const;  // sorted by name
   std::vector<std::string> names() const;
 
+  // Loads module `name` (idempotent; thread-safe). Throws std::runtime_error naming the
+  // directories searched, or dlopen's message, when it cannot.
+  void load_module(const std::string& name) const;
+  // Names whose module registered a description or options help other than the placeholder's.
+  std::vector<std::string> stale_listings() const;
+
  private:
-  std::vector<MethodInfo> methods_;
+  struct Entry {
+    MethodInfo info;
+    std::string module;  // non-empty: a placeholder until the module fills in info.make
+  };
+  Entry* entry(const std::string& name);
+  std::deque<Entry> methods_;  // a deque: entries keep their address as modules add more
+  std::vector<std::string> stale_;
+  mutable std::vector<std::string> loaded_modules_;
+  mutable std::recursive_mutex mutex_;  // recursive: a module's registrations run inside dlopen
 };
+
 
 // Reads a method's JSON options and refuses what it does not know, with the method and key named.
 class OptionReader {
