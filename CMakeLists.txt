@@ -61,3 +61,71 @@ if(REGBENCH_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
+
+# Position-independent code throughout: the core is a shared library and the static archives also
+# go into the Python module. -fno-semantic-interposition keeps the inlining of -fPIE (a public
+# function may still be inlined within its file), so the code, and every result, stays as it was.
+set_target_properties(regbench_methods_archive regbench_scenarios PROPERTIES
+  POSITION_INDEPENDENT_CODE ON)
+foreach(t regbench_core regbench_methods_archive regbench_scenarios)
+  target_compile_options(${t} PRIVATE -fno-semantic-interposition)
+endforeach()
+if(TARGET regbench_pagmo)
+  add_dependencies(regbench regbench_pagmo)
+endif()
+
+# ---------------------------------------------------------------------------------------------
+# Run-time data and installation. The build tree mirrors the installed layout: build/bin,
+# build/lib (+ lib/regbench/ for modules) and build/share/regbench/{presets,scripts}, the latter
+# links to the sources, so that every piece is found relative to the core library in both.
+include(GNUInstallDirs)
+file(RELATIVE_PATH REGBENCH_LIB_TO_DATA ${CMAKE_INSTALL_FULL_LIBDIR}
+  ${CMAKE_INSTALL_FULL_DATADIR}/regbench)
+file(RELATIVE_PATH REGBENCH_BIN_TO_LIB ${CMAKE_INSTALL_FULL_BINDIR} ${CMAKE_INSTALL_FULL_LIBDIR})
+target_compile_definitions(regbench_core PRIVATE REGBENCH_LIB_TO_DATA="${REGBENCH_LIB_TO_DATA}")
+file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/share/regbench)
+file(CREATE_LINK ${CMAKE_SOURCE_DIR}/scenarios/presets ${CMAKE_BINARY_DIR}/share/regbench/presets
+  SYMBOLIC)
+file(CREATE_LINK ${CMAKE_SOURCE_DIR}/scripts ${CMAKE_BINARY_DIR}/share/regbench/scripts SYMBOLIC)
+
+# An outside project compiles regbench's headers with the Eigen settings libceres.a needs (above).
+target_compile_definitions(regbench_core INTERFACE
+  $<INSTALL_INTERFACE:EIGEN_MAX_ALIGN_BYTES=16;EIGEN_MAX_STATIC_ALIGN_BYTES=16;EIGEN_MALLOC_ALREADY_ALIGNED=1>)
+if(REGBENCH_NATIVE)
+  target_compile_definitions(regbench_core INTERFACE $<INSTALL_INTERFACE:EIGEN_DONT_VECTORIZE>)
+endif()
+set_target_properties(regbench_core PROPERTIES EXPORT_NAME core)
+set_target_properties(regbench_methods_archive PROPERTIES EXPORT_NAME methods_archive)
+set_target_properties(regbench_methods PROPERTIES EXPORT_NAME methods)
+set_target_properties(regbench_scenarios PROPERTIES EXPORT_NAME scenarios)
+set_target_properties(regbench_warnings PROPERTIES EXPORT_NAME warnings)
+set_target_properties(regbench PROPERTIES INSTALL_RPATH "$ORIGIN/${REGBENCH_BIN_TO_LIB}")
+install(TARGETS regbench_core regbench_methods_archive regbench_methods regbench_scenarios
+    regbench_warnings EXPORT regbenchTargets
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(TARGETS regbench RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+set(REGBENCH_HAVE_PAGMO OFF)
+if(TARGET regbench_pagmo)
+  set(REGBENCH_HAVE_PAGMO ON)
+  install(TARGETS regbench_pagmo LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/regbench)
+endif()
+install(DIRECTORY core/include/ methods/include/ scenarios/include/
+  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY scenarios/presets DESTINATION ${CMAKE_INSTALL_DATADIR}/regbench)
+file(GLOB REGBENCH_PLOT_SCRIPTS ${CMAKE_SOURCE_DIR}/scripts/*.py)
+install(FILES ${REGBENCH_PLOT_SCRIPTS} DESTINATION ${CMAKE_INSTALL_DATADIR}/regbench/scripts)
+install(FILES LICENSE DESTINATION ${CMAKE_INSTALL_DATADIR}/doc/regbench)
+install(EXPORT regbenchTargets NAMESPACE regbench::
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/regbench)
+include(CMakePackageConfigHelpers)
+configure_file(cmake/regbenchConfig.cmake.in ${CMAKE_BINARY_DIR}/regbenchConfig.cmake @ONLY)
+write_basic_package_version_file(${CMAKE_BINARY_DIR}/regbenchConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_BINARY_DIR}/regbenchConfig.cmake ${CMAKE_BINARY_DIR}/regbenchConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/regbench)
+
+option(REGBENCH_BUILD_PYTHON "Build the Python package (pybind11)" ON)
+if(REGBENCH_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()

@@ -6,7 +6,6 @@ if(NOT REGBENCH_SCENARIO_SOURCES)  # while the library is being written
 endif()
 add_library(regbench_scenarios STATIC ${REGBENCH_SCENARIO_SOURCES})
 add_library(regbench::scenarios ALIAS regbench_scenarios)
-target_include_directories(regbench_scenarios PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(regbench_scenarios PUBLIC regbench::core PRIVATE regbench_warnings)
-target_compile_definitions(regbench_scenarios PUBLIC
-  REGBENCH_PRESET_DIR="${CMAKE_CURRENT_SOURCE_DIR}/presets")
+target_include_directories(regbench_scenarios PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

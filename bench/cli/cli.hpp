@@ -28,7 +28,7 @@ struct Args {
 // option or a missing value is an InputError naming the option.
 Args parse_args(int argc, char** argv, int first, const std::vector<OptionDef>& defs);
 
-// The directory of the plotting scripts: $REGBENCH_SCRIPT_DIR, else the source tree's scripts/.
+// The directory of the plotting scripts: $REGBENCH_SCRIPT_DIR, else <data dir>/scripts.
 std::string script_directory();
 // Whether /usr/bin/python3 can import matplotlib (checked once).
 bool have_matplotlib();

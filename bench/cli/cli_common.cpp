@@ -6,6 +6,7 @@
 #include <thread>
 
 #include "cli.hpp"
+#include "regbench/core/locations.hpp"
 #include "regbench/core/error.hpp"
 
 namespace regbench::cli {
@@ -90,11 +91,8 @@ Args parse_args(int argc, char** argv, int first, const std::vector<OptionDef>& 
 
 std::string script_directory() {
   if (const char* d = std::getenv("REGBENCH_SCRIPT_DIR")) return d;
-#ifdef REGBENCH_PRESET_DIR
-  return (std::filesystem::path(REGBENCH_PRESET_DIR) / ".." / ".." / "scripts").lexically_normal().string();
-#else
-  return "scripts";
-#endif
+  const std::string data = data_directory();
+  return data.empty() ? "scripts" : data + "/scripts";
 }
 
 std::string shell_quote(const std::string& s) {

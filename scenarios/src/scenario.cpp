@@ -7,6 +7,7 @@
 #include <set>
 
 #include "regbench/core/error.hpp"
+#include "regbench/core/locations.hpp"
 #include "regbench/scenarios/json_fields.hpp"
 #include "regbench/scenarios/recorded.hpp"
 
@@ -493,11 +494,8 @@ nlohmann::json to_json(const ScenarioSpec& s) {
 
 std::string preset_directory() {
   if (const char* env = std::getenv("REGBENCH_PRESET_DIR"); env && *env) return env;
-#ifdef REGBENCH_PRESET_DIR
-  return REGBENCH_PRESET_DIR;
-#else
-  return "scenarios/presets";
-#endif
+  const std::string data = data_directory();
+  return data.empty() ? "scenarios/presets" : data + "/presets";
 }
 
 std::vector<std::string> preset_names() {

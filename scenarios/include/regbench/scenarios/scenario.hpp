@@ -145,8 +145,8 @@ void validate_scenario(const ScenarioSpec& spec);
 // equal spec. Sweep paths refer to this layout.
 nlohmann::json to_json(const ScenarioSpec& spec);
 
-// Presets shipped in scenarios/presets/*.json (directory: $REGBENCH_PRESET_DIR when set, else the
-// source tree's, compiled in).
+// Presets shipped in scenarios/presets/*.json (directory: $REGBENCH_PRESET_DIR when set, else
+// <data dir>/presets, found relative to the core library: regbench/core/locations.hpp).
 std::string preset_directory();
 std::vector<std::string> preset_names();  // sorted, without ".json"
 ScenarioSpec load_preset(std::string_view name);
