@@ -3,7 +3,8 @@
 # checks (well under a second); otherwise it runs apt-get update once and installs what is missing.
 set -euo pipefail
 packages=(build-essential cmake libeigen3-dev libceres-dev libnlopt-cxx-dev nlohmann-json3-dev
-  libgeographiclib-dev libgtest-dev libbenchmark-dev libpagmo-dev python3-matplotlib python3-numpy)
+  libgeographiclib-dev libgtest-dev libbenchmark-dev libpagmo-dev python3-matplotlib python3-numpy
+  pybind11-dev python3-dev python3-pandas python3-pytest)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -13,40 +13,11 @@
 #include "regbench/scenarios/json_fields.hpp"
 #include "regbench/scenarios/montecarlo.hpp"
 #include "regbench/scenarios/recorded.hpp"
+#include "regbench/scenarios/solve.hpp"
 
 namespace regbench::cli {
 
 using namespace regbench::scenarios;
-
-namespace {
-
-nlohmann::json num(double v) {
-  if (std::isnan(v)) return nullptr;
-  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
-  return v;
-}
-
-// Per sensor id, per free component field: values from a parameter vector (null where NaN).
-nlohmann::json per_sensor(const Problem& problem, const std::vector<double>& values) {
-  nlohmann::json j = nlohmann::json::object();
-  const auto& layout = problem.layout();
-  for (int i = 0; i < problem.num_sensors(); ++i) {
-    nlohmann::json s = nlohmann::json::object();
-    for (BiasComponent c : kAllBiasComponents) {
-      const int k = layout.index_of(i, c);
-      if (k >= 0) s[std::string(component_field(c))] = num(values[static_cast<std::size_t>(k)]);
-    }
-    j[problem.sensors()[i].id] = s;
-  }
-  return j;
-}
-
-nlohmann::json figures_json(const PairFigures& f) {
-  return {{"epochs", f.epochs}, {"range_mean_m", f.range_mean_m}, {"range_rms_m", f.range_rms_m},
-          {"azimuth_mean_deg", f.azimuth_mean_deg}, {"azimuth_rms_deg", f.azimuth_rms_deg}};
-}
-
-}  // namespace
 
 int cmd_solve(int argc, char** argv) {
   const Args a = parse_args(argc, argv, 2,
@@ -104,85 +75,10 @@ int cmd_solve(int argc, char** argv) {
   const std::string sensors_path = a.get("--sensors"), plots_path = a.get("--plots");
 
   RecordedData rec = read_recorded(sensors_path, plots_path);
-  const std::size_t num_plots = rec.dataset.plots.size();
-  std::optional<Problem> problem;
-  try {
-    problem.emplace(std::move(rec.dataset));
-  } catch (const InputError& e) {
-    throw InputError(plots_path, e.line(), e.field(), e.what());
-  }
-  const Problem& P = *problem;
-  const Biases zero(static_cast<std::size_t>(P.num_sensors()));
-
-  nlohmann::json out;
-  out["sensors_file"] = sensors_path;
-  out["plots_file"] = plots_path;
-  out["convention"] = "bias: measured = true + bias; corrected = measured - bias (the paper's Delta = -bias)";
-  out["dimension"] = P.dimension();
-  out["plots"] = num_plots;
-  out["aligned_epochs"] = P.num_epochs();
-  out["alignment_notes"] = P.aligned().notes;
-  nlohmann::json names = nlohmann::json::array();
-  for (const auto& p : P.layout().parameters()) names.push_back(p.name);
-  out["parameters"] = names;
-  out["residual_rms_before_m"] = residual_rms(P, zero);
-  if (P.num_sensors() >= 2) out["pair_figures_before"] = figures_json(pair_figures(P, zero, 0, 1));
-
-  nlohmann::json mj = nlohmann::json::array();
-  std::optional<Biases> first_estimate;
-  std::string crlb_at = "zero biases (every method failed)";
-  bool any_ok = false;
-  for (const auto& m : methods) {
-    nlohmann::json r;
-    r["method"] = m.id();
-    if (!m.options.empty()) r["options"] = m.options;
-    // threads > 1 lets a method evaluate in parallel; methods promise the same result.
-    const MethodRun run = run_method(P, m, budget, seed, threads);
-    const Result& res = run.result;
-    r["ok"] = run.ok;
-    r["message"] = res.message;
-    if (run.ok) {
-      any_ok = true;
-      r["biases"] = biases_to_json(P.sensors(), res.biases);
-      std::vector<double> sd(static_cast<std::size_t>(P.num_parameters()), std::nan(""));
-      if (res.covariance && res.covariance->rows() == P.num_parameters())
-        for (int k = 0; k < P.num_parameters(); ++k) sd[static_cast<std::size_t>(k)] = std::sqrt(std::max(0.0, (*res.covariance)(k, k)));
-      r["sigma"] = per_sensor(P, sd);
-      r["evaluations"] = res.evaluations;
-      r["seconds"] = res.seconds > 0 ? res.seconds : run.wall_s;
-      r["termination"] = termination_name(res.termination);
-      r["objective"] = num(res.objective);
-      r["residual_rms_after_m"] = residual_rms(P, res.biases);
-      if (P.num_sensors() >= 2) r["pair_figures_after"] = figures_json(pair_figures(P, res.biases, 0, 1));
-      if (!first_estimate) {
-        first_estimate = res.biases;
-        crlb_at = "the estimate of " + m.id() + " (the first method that succeeded)";
-      }
-    }
-    mj.push_back(r);
-  }
-  const Observability obs = analyse_observability(P, first_estimate ? *first_estimate : zero);
-  // On a rank-deficient problem an answer holds on the observable subspace only: say so per method.
-  if (!obs.full_rank)
-    for (auto& r : mj)
-      if (r.at("ok").get<bool>()) r["termination"] = termination_name(Termination::kRankDeficient);
-  out["methods"] = mj;
-  nlohmann::json oj;
-  oj["rank"] = obs.rank;
-  oj["parameters"] = obs.num_parameters;
-  oj["full_rank"] = obs.full_rank;
-  oj["condition"] = num(obs.condition);
-  nlohmann::json un = nlohmann::json::array(), weak = nlohmann::json::array();
-  for (const auto& d : obs.unobservable) un.push_back(d.words);
-  for (const auto& d : obs.weak) weak.push_back({{"direction", d.words}, {"crlb_sigma", num(d.sigma)}});
-  oj["unobservable"] = un;
-  oj["weak"] = weak;
-  oj["summary"] = obs.summary();
-  out["observability"] = oj;
-  out["crlb"] = {{"at", crlb_at},
-                 {"note", obs.full_rank ? "sigma = sqrt(diag J_b^-1), the Cramer-Rao bound of each free component"
-                                        : "J_b is rank-deficient: no per-component bound (null); see observability"},
-                 {"sigma", per_sensor(P, obs.crlb_sigma)}};
+  const SolveOutcome solved = solve_recorded(std::move(rec.dataset),
+                                             {methods, budget, seed, threads, sensors_path, plots_path});
+  const nlohmann::json& out = solved.result;
+  const bool any_ok = solved.any_ok;
   const std::string text = out.dump(2) + "\n";
   if (a.has("--out")) {
     write_file_atomically(a.get("--out"), text);

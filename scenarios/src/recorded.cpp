@@ -396,6 +396,11 @@ PlotsFile read_plots_csv(const std::string& path, const std::vector<Sensor>& sen
 RecordedData read_recorded(const std::string& sensors_json_path, const std::string& plots_csv_path) {
   SensorsFile sf = read_sensors_json(sensors_json_path);
   PlotsFile pf = read_plots_csv(plots_csv_path, sf.sensors, sf.dimension);
+  return assemble_recorded(std::move(sf), std::move(pf), sensors_json_path, plots_csv_path);
+}
+
+RecordedData assemble_recorded(SensorsFile sf, PlotsFile pf, const std::string& sensors_json_path,
+                               const std::string& plots_csv_path) {
   RecordedData out;
   out.dataset.dimension = sf.dimension;
   out.dataset.frame = sf.frame;

@@ -56,6 +56,9 @@ struct RecordedData {
 // Reads both files and validates the Dataset. (A dataset whose sensors never overlap in time is
 // valid here; building a Problem from it throws.)
 RecordedData read_recorded(const std::string& sensors_json_path, const std::string& plots_csv_path);
+// The same from parsed contents (errors name the two given file names).
+RecordedData assemble_recorded(SensorsFile sensors, PlotsFile plots, const std::string& sensors_json_path,
+                               const std::string& plots_csv_path);
 
 // Writers. Numbers are written in shortest round-trip form, so reading back gives the same
 // doubles. Files are written atomically (never half-written).

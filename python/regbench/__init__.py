@@ -1,0 +1,137 @@
+"""regbench: multi-sensor radar bias registration, from Python.
+
+The same library as the ``regbench`` command line, so results agree with it exactly:
+
+    import regbench
+    regbench.methods()                          # names of the registered methods
+    print(regbench.method_help("paper-ga"))     # description and options
+    sensors, plots, truth = regbench.simulate("crossing", seed=1, trial=0)
+    result = regbench.solve(sensors, plots, methods=["ceres-ml", "paper-ga"],
+                            options={"paper-ga": {"generations": 100}})
+    trials, summary = regbench.run("crossing", trials=10, threads=2)
+
+Conventions as everywhere in regbench: metres, seconds, degrees; every figure is a bias,
+measured = true + bias. Bad input raises ``regbench.InputError`` (a ``ValueError``) whose message is
+the CLI's ``file:line: field: what``, with attributes ``file``, ``line``, ``field``, ``message``.
+Methods run with the GIL released.
+"""
+import io
+import json
+import os
+import tempfile
+
+import pandas as pd
+
+from . import _regbench
+from ._regbench import InputError
+
+__all__ = ["InputError", "method_help", "methods", "presets", "run", "simulate", "solve"]
+
+
+def methods():
+    """The names of the registered methods, sorted."""
+    return list(_regbench.methods())
+
+
+def method_help(name):
+    """A method's description and its options (JSON keys, defaults in brackets), as text."""
+    return _regbench.method_help(name)
+
+
+def presets():
+    """The names of the shipped scenario presets."""
+    return list(_regbench.preset_names())
+
+
+def _is_path(x):
+    return isinstance(x, (str, os.PathLike))
+
+
+def _sensors_source(sensors):
+    if _is_path(sensors):
+        return True, os.fspath(sensors), os.fspath(sensors)
+    if isinstance(sensors, dict):
+        return False, json.dumps(sensors), "<sensors>"
+    raise TypeError("sensors: a SENSORS.json path or its content as a dict")
+
+
+def _plots_csv(frame):
+    # repr() of a float is its shortest round-trip form, so the C++ side reads the same doubles.
+    return frame.to_csv(index=False, float_format=None)
+
+
+def _plots_source(plots):
+    if _is_path(plots):
+        return True, os.fspath(plots), os.fspath(plots)
+    if isinstance(plots, pd.DataFrame):
+        return False, _plots_csv(plots), "<plots>"
+    if isinstance(plots, dict):
+        return False, _plots_csv(pd.DataFrame({k: list(v) if not hasattr(v, "dtype") else v
+                                               for k, v in plots.items()})), "<plots>"
+    raise TypeError("plots: a PLOTS.csv path, a pandas DataFrame with its columns, "
+                    "or a dict of arrays")
+
+
+def solve(sensors, plots, methods=None, options=None, max_evaluations=10000, seed=1, threads=1):
+    """Registers recorded data, as ``regbench solve`` does; returns the RESULT.json content.
+
+    sensors: the SENSORS.json content as a dict, or its path.
+    plots: a pandas DataFrame with the PLOTS.csv columns (sensor, target, time_s, range_m,
+        azimuth_deg[, elevation_deg]), a dict of such arrays, or a PLOTS.csv path.
+    methods: method names (default ["paper-ga"]); options: {method name: {option: value}}.
+    """
+    if isinstance(methods, str):
+        methods = [methods]
+    s_is_path, s_value, s_name = _sensors_source(sensors)
+    p_is_path, p_value, p_name = _plots_source(plots)
+    text = _regbench.solve(s_is_path, s_value, s_name, p_is_path, p_value, p_name,
+                           list(methods or []), json.dumps(options or {}), int(max_evaluations),
+                           int(seed), int(threads))
+    return json.loads(text)
+
+
+def _scenario(preset_or_spec):
+    if isinstance(preset_or_spec, dict):
+        return True, json.dumps(preset_or_spec)
+    if _is_path(preset_or_spec):
+        return False, os.fspath(preset_or_spec)
+    raise TypeError("a preset name, a scenario file path, or a scenario spec as a dict")
+
+
+def simulate(preset_or_spec, seed=1, trial=0, grid_point=0):
+    """One simulated trial, as ``regbench simulate`` writes it: (sensors, plots, truth).
+
+    sensors: the SENSORS.json content (dict); plots: a DataFrame with the PLOTS.csv columns;
+    truth: the TRUTH.json content (true biases per sensor, seeds). The trial is the one
+    ``regbench run`` runs for the same seed, trial and grid point.
+    """
+    is_json, value = _scenario(preset_or_spec)
+    sensors, csv, truth = _regbench.simulate(is_json, value, int(seed), int(trial), int(grid_point))
+    plots = pd.read_csv(io.StringIO(csv), float_precision="round_trip", dtype={"sensor": str})
+    return json.loads(sensors), plots, json.loads(truth)
+
+
+def run(preset_or_spec, trials=None, threads=None, methods=None, seed=None, max_evaluations=None,
+        out=None):
+    """A Monte Carlo run, as ``regbench run`` (without plots): (trials DataFrame, summary dict).
+
+    Defaults come from the scenario's run section, else 20 trials, every method, seed 1, 10,000
+    evaluations; threads default to the number of cores. out: keep the run directory there
+    (replaced if present); otherwise a temporary one is used and removed.
+    """
+    if isinstance(methods, str):
+        methods = [methods]
+    is_json, value = _scenario(preset_or_spec)
+
+    def go(directory):
+        _regbench.run(is_json, value, trials, threads, list(methods) if methods else None, seed,
+                      max_evaluations, directory)
+        with open(os.path.join(directory, "summary.json")) as f:
+            summary = json.load(f)
+        frame = pd.read_csv(os.path.join(directory, "trials.csv"), float_precision="round_trip")
+        return frame, summary
+
+    if out is not None:
+        return go(os.fspath(out))
+    with tempfile.TemporaryDirectory(prefix="regbench-run-") as tmp:
+        return go(os.path.join(tmp, "run"))

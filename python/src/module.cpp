@@ -1,0 +1,188 @@
+// The C++ half of the `regbench` Python package (python/regbench/__init__.py is the other): thin
+// bindings over the same library functions the CLI calls, exchanging JSON and CSV text, so that a
+// result from Python is the CLI's byte for byte. Bad input raises regbench.InputError (a
+// ValueError) carrying the CLI's "file:line: field: what" message and its parts; the GIL is
+// released while methods run.
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "regbench/core/error.hpp"
+#include "regbench/core/registry.hpp"
+#include "regbench/scenarios/json_fields.hpp"
+#include "regbench/scenarios/montecarlo.hpp"
+#include "regbench/scenarios/recorded.hpp"
+#include "regbench/scenarios/scenario.hpp"
+#include "regbench/scenarios/simulate.hpp"
+#include "regbench/scenarios/solve.hpp"
+#include "regbench/scenarios/sweep.hpp"
+
+namespace py = pybind11;
+using namespace regbench;
+using namespace regbench::scenarios;
+
+namespace {
+
+// Text as given: a path to read, or the content itself under a name for messages.
+struct Source {
+  bool is_path = false;
+  std::string value;  // the path, or the content
+  std::string name;   // what results and errors call it
+};
+
+nlohmann::json parse_json_text(const std::string& text, const std::string& name) {
+  try {
+    return nlohmann::json::parse(text);
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(name, 0, "", std::string("not JSON: ") + e.what());
+  }
+}
+
+// The CLI's --method / --options handling (regbench solve).
+std::vector<MethodSpec> solve_methods(const std::vector<std::string>& names, const std::string& options_json) {
+  std::vector<MethodSpec> methods;
+  for (const auto& n : names)
+    for (const auto& m : parse_method_list(n)) methods.push_back(m);
+  if (methods.empty()) methods.push_back({"paper-ga", nlohmann::json::object(), ""});
+  const nlohmann::json options = parse_json_text(options_json, "options");
+  if (!options.is_object()) throw InputError("", 0, "options", "must be a dict of method name → options");
+  for (const auto& [name, j] : options.items()) {
+    if (!j.is_object()) throw InputError("", 0, "options", name + ": must be a JSON object");
+    bool found = false;
+    for (auto& m : methods)
+      if (m.name == name) {
+        m.options = j;
+        found = true;
+      }
+    if (!found) throw InputError("", 0, "options", "no method named '" + name + "'");
+  }
+  for (const auto& m : methods) MethodRegistry::instance().create(m.name, m.options);  // option errors
+  return methods;
+}
+
+std::string solve(const Source& sensors, const Source& plots, const std::vector<std::string>& method_names,
+                  const std::string& options_json, long max_evaluations, std::uint64_t seed, int threads) {
+  if (max_evaluations < 1) throw InputError("", 0, "max_evaluations", "must be at least 1");
+  if (threads < 1) throw InputError("", 0, "threads", "must be at least 1");
+  const std::vector<MethodSpec> methods = solve_methods(method_names, options_json);
+  SensorsFile sf = sensors.is_path ? read_sensors_json(sensors.value)
+                                   : parse_sensors_json(parse_json_text(sensors.value, sensors.name), sensors.name);
+  PlotsFile pf;
+  if (plots.is_path) {
+    pf = read_plots_csv(plots.value, sf.sensors, sf.dimension);
+  } else {
+    std::istringstream in(plots.value);
+    pf = parse_plots_csv(in, plots.name, sf.sensors, sf.dimension);
+  }
+  RecordedData rec = assemble_recorded(std::move(sf), std::move(pf), sensors.name, plots.name);
+  SolveOutcome solved;
+  {
+    py::gil_scoped_release release;
+    solved = solve_recorded(std::move(rec.dataset),
+                            {methods, max_evaluations, seed, threads, sensors.name, plots.name});
+  }
+  return solved.result.dump(2) + "\n";
+}
+
+ScenarioSpec scenario_from(bool is_json, const std::string& value) {
+  return is_json ? parse_scenario(parse_json_text(value, "<spec>"), "<spec>") : resolve_scenario(value);
+}
+
+// One trial as `regbench simulate` writes it: SENSORS.json, PLOTS.csv and TRUTH.json contents.
+py::tuple simulate_trial(bool is_json, const std::string& value, std::uint64_t base, long trial, long grid_point) {
+  const ScenarioSpec spec = scenario_from(is_json, value);
+  const std::vector<GridPoint> grid = expand_sweep(spec);
+  if (grid_point < 0 || grid_point >= static_cast<long>(grid.size()))
+    throw InputError("", 0, "grid_point", "must lie in [0, " + std::to_string(grid.size() - 1) + "]");
+  if (trial < 0) throw InputError("", 0, "trial", "must be at least 0");
+  const GridPoint& point = grid[static_cast<std::size_t>(grid_point)];
+  const std::uint64_t seed = derive_seed(base, static_cast<std::uint64_t>(grid_point), static_cast<std::uint64_t>(trial));
+  const Simulation sim = simulate(point.spec, seed);
+  std::ostringstream csv;
+  write_plots_csv(sim.dataset, csv);
+  const nlohmann::json truth = {{"scenario", spec.name}, {"grid_point", grid_point}, {"grid_label", point.label},
+                                {"trial", trial}, {"base_seed", base}, {"trial_seed", seed},
+                                {"convention", "measured = true + bias"},
+                                {"biases", biases_to_json(sim.dataset.sensors, sim.biases)},
+                                {"plots", sim.dataset.plots.size()}, {"outliers", sim.num_outliers()}};
+  return py::make_tuple(sensors_to_json(sim.dataset).dump(), csv.str(), truth.dump());
+}
+
+// `regbench run` into out_dir (the Python side reads trials.csv and summary.json back).
+void run(bool is_json, const std::string& value, std::optional<int> trials, std::optional<int> threads,
+         std::optional<std::vector<std::string>> methods, std::optional<std::uint64_t> seed,
+         std::optional<long> max_evaluations, const std::string& out_dir) {
+  RunConfig c;
+  c.scenario_source = is_json ? "<spec>" : value;
+  c.spec = scenario_from(is_json, value);
+  apply_run_section(c);
+  if (c.methods.empty()) c.methods = all_methods();
+  if (methods) {
+    c.methods.clear();
+    for (const auto& n : *methods)
+      for (const auto& m : parse_method_list(n)) c.methods.push_back(m);
+  }
+  if (trials) c.trials = *trials;
+  if (seed) c.seed = *seed;
+  if (max_evaluations) c.max_evaluations = *max_evaluations;
+  const unsigned hw = std::thread::hardware_concurrency();
+  c.threads = threads ? *threads : (hw == 0 ? 1 : static_cast<int>(hw));
+  if (c.trials < 1) throw InputError("", 0, "trials", "must be at least 1");
+  if (c.threads < 1) throw InputError("", 0, "threads", "must be at least 1");
+  if (c.max_evaluations < 1) throw InputError("", 0, "max_evaluations", "must be at least 1");
+  c.overwrite = true;
+  c.out_dir = out_dir;
+  c.progress = 0;
+  py::gil_scoped_release release;
+  run_monte_carlo(c);
+}
+
+std::string method_help(const std::string& name) {
+  const MethodInfo* m = MethodRegistry::instance().find(name);
+  if (!m) MethodRegistry::instance().create(name);  // throws "unknown method ...; known: ..."
+  return m->description + "\n\noptions (JSON keys, default in brackets):\n" +
+         (m->options_help.empty() ? "(none)\n" : m->options_help + "\n");
+}
+
+}  // namespace
+
+PYBIND11_MODULE(_regbench, m) {
+  m.doc() = "regbench's C++ core (use the regbench package)";
+  static py::handle input_error =
+      PyErr_NewExceptionWithDoc("regbench.InputError",
+                                "Bad input: message 'file:line: field: what'; attributes file, line, field, "
+                                "message (the CLI's exit status 2).",
+                                PyExc_ValueError, nullptr);
+  m.attr("InputError") = input_error;
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const InputError& e) {
+      py::object err = py::reinterpret_borrow<py::object>(input_error)(e.what());
+      err.attr("file") = e.file();
+      err.attr("line") = e.line();
+      err.attr("field") = e.field();
+      err.attr("message") = e.message();
+      PyErr_SetObject(input_error.ptr(), err.ptr());
+    }
+  });
+  m.def("methods", [] { return MethodRegistry::instance().names(); });
+  m.def("method_help", &method_help, py::arg("name"));
+  m.def(
+      "solve",
+      [](bool sensors_is_path, const std::string& sensors, const std::string& sensors_name, bool plots_is_path,
+         const std::string& plots, const std::string& plots_name, const std::vector<std::string>& methods,
+         const std::string& options_json, long max_evaluations, std::uint64_t seed, int threads) {
+        return solve({sensors_is_path, sensors, sensors_name}, {plots_is_path, plots, plots_name}, methods,
+                     options_json, max_evaluations, seed, threads);
+      });
+  m.def("simulate", &simulate_trial);
+  m.def("run", &run);
+  m.def("preset_names", &preset_names);
+}

@@ -1,0 +1,38 @@
+#pragma once
+// Registration of recorded data: a Dataset (SENSORS.json + PLOTS.csv) → the RESULT.json content.
+// One function for every front end (regbench solve, the Python module), so that they agree.
+//
+// Every method runs on the same time-aligned problem (scenarios::run_method: its own seed derived
+// from `seed` and its label, `threads` for its evaluations). The result holds, per method, the
+// biases per sensor (convention measured = true + bias), their standard deviations where the
+// method gives a covariance, evaluations, seconds, termination and the residual RMS after; once:
+// the residual RMS before, the observability and the CRLB sigma per sensor and component,
+// evaluated at the first successful method's estimate (at zero biases when every method failed).
+#include <cstdint>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "regbench/core/sensor.hpp"
+#include "regbench/scenarios/montecarlo.hpp"
+
+namespace regbench::scenarios {
+
+struct SolveRequest {
+  std::vector<MethodSpec> methods;  // each created once beforehand by the caller, for option errors
+  long max_evaluations = 10000;
+  std::uint64_t seed = 1;
+  int threads = 1;
+  std::string sensors_file;  // written into the result, and named by errors about the plots
+  std::string plots_file;
+};
+
+struct SolveOutcome {
+  nlohmann::json result;  // the RESULT.json content
+  bool any_ok = false;    // some method succeeded
+};
+
+// Throws InputError (naming request.plots_file) when no problem can be built from the data.
+SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request);
+
+}  // namespace regbench::scenarios
