@@ -18,8 +18,10 @@ target_link_libraries(regbench_methods_archive PUBLIC regbench::core Ceres::cere
 
 add_library(regbench_methods INTERFACE)
 add_library(regbench::methods ALIAS regbench_methods)
+# (Export does not rename targets inside $<LINK_LIBRARY>: the installed name is spelled out.)
 target_link_libraries(regbench_methods INTERFACE
-  "$<LINK_LIBRARY:WHOLE_ARCHIVE,regbench_methods_archive>")
+  "$<BUILD_INTERFACE:$<LINK_LIBRARY:WHOLE_ARCHIVE,regbench_methods_archive>>"
+  "$<INSTALL_INTERFACE:$<LINK_LIBRARY:WHOLE_ARCHIVE,regbench::methods_archive>>")
 
 if(Pagmo_FOUND)
   add_library(regbench_pagmo MODULE ${CMAKE_CURRENT_SOURCE_DIR}/src/pagmo_methods.cpp)
