@@ -73,6 +73,9 @@ endforeach()
 if(TARGET regbench_pagmo)
   add_dependencies(regbench regbench_pagmo)
 endif()
+# The tests check geometry against GeographicLib directly; a shared core no longer passes its
+# private link on, so the build tree's users get it here (an installed core needs no such link).
+target_link_libraries(regbench_core INTERFACE $<BUILD_INTERFACE:${GeographicLib_LIBRARIES}>)
 
 # ---------------------------------------------------------------------------------------------
 # Run-time data and installation. The build tree mirrors the installed layout: build/bin,
