@@ -4,6 +4,7 @@
 
 #include "cli.hpp"
 #include "regbench/core/error.hpp"
+#include "regbench/scenarios/ioh.hpp"
 #include "regbench/scenarios/montecarlo.hpp"
 #include "regbench/scenarios/scenario.hpp"
 
@@ -33,7 +34,8 @@ int cmd_run(int argc, char** argv) {
                             {{"--methods", true}, {"--trials", true}, {"--seed", true},
                              {"--threads", true}, {"--shard", true}, {"--resume", false},
                              {"--force", false}, {"--out", true}, {"--max-evaluations", true},
-                             {"--progress", false}, {"--no-progress", false}, {"--no-plots", false}});
+                             {"--progress", false}, {"--no-progress", false}, {"--no-plots", false},
+                             {"--ioh", true}});
   if (a.help) {
     std::cout <<
         "usage: regbench run SCENARIO [--methods a,b,...] [--trials N] [--seed S] [--threads T]\n"
@@ -54,7 +56,10 @@ int cmd_run(int argc, char** argv) {
         "  --out DIR            output directory (default runs/<scenario name>)\n"
         "  --resume             continue an interrupted run in DIR (or add trials to a finished one)\n"
         "  --force              replace a run already in DIR\n"
-        "  --no-plots           do not call scripts/plot_run.py at the end\n\n"
+        "  --no-plots           do not call scripts/plot_run.py at the end\n"
+        "  --ioh DIR            also write the anytime traces as IOHprofiler files into DIR, for\n"
+        "                       IOHanalyzer: one function per grid point, one algorithm per method,\n"
+        "                       raw_y = the bias error in units of the bound\n\n"
         "Files: run.json; trials.partial.csv + trace.partial.csv (the journal, appended and flushed as\n"
         "each trial finishes; kept when interrupted, read by --resume); at the end trials.csv, trace.csv,\n"
         "summary.json, summary.md (each written atomically) and plots.\n";
@@ -83,6 +88,9 @@ int cmd_run(int argc, char** argv) {
   std::cerr << " (shard " << c.shard_index << "/" << c.shard_count << ", " << c.methods.size()
             << " methods, " << s.failures << " failed method runs) in " << s.seconds << " s -> "
             << c.out_dir << "\n";
+  if (a.has("--ioh"))
+    std::cerr << "regbench: wrote " << write_ioh(c.out_dir, a.get("--ioh")) << " IOHprofiler runs -> "
+              << a.get("--ioh") << "\n";
   if (!a.has("--no-plots") && c.shard_count == 1) plot_run(c.out_dir, false);
   return 0;
 }
