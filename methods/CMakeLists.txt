@@ -29,6 +29,8 @@ if(Pagmo_FOUND)
     LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib/regbench INSTALL_RPATH "$ORIGIN/..")
   target_include_directories(regbench_pagmo PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include)
   target_link_libraries(regbench_pagmo PRIVATE regbench::core Pagmo::pagmo regbench_warnings)
+  # A symbol the module needs but does not link is a build error here, not a dlopen error later.
+  target_link_options(regbench_pagmo PRIVATE -Wl,--no-undefined)
 
   # The listing: the module's own registrations, written out as placeholders.
   add_executable(regbench_list_module tools/list_module.cpp)
