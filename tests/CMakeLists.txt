@@ -18,3 +18,5 @@ if(TARGET regbench-mpi AND MPIEXEC_EXECUTABLE)
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi/mpi_equals_local.sh ${CMAKE_BINARY_DIR}/bin ${MPIEXEC_EXECUTABLE})
   set_tests_properties(Mpi.EqualsLocalRunAndResumes PROPERTIES TIMEOUT 900)
 endif()
+
+add_subdirectory(install)
