@@ -1,5 +1,6 @@
 # scenarios: scenario specs, the simulator, the Monte Carlo driver, recorded-data I/O and reports.
-file(GLOB REGBENCH_SCENARIO_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+file(GLOB REGBENCH_SCENARIO_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/asterix/*.cpp)
 if(NOT REGBENCH_SCENARIO_SOURCES)  # while the library is being written
   set(REGBENCH_SCENARIO_SOURCES ${CMAKE_CURRENT_BINARY_DIR}/empty.cpp)
   file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/empty.cpp "")

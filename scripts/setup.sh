@@ -2,7 +2,7 @@
 # Installs the Debian packages regbench needs. Idempotent: when every package is present it only
 # checks (well under a second); otherwise it runs apt-get update once and installs what is missing.
 set -euo pipefail
-packages=(build-essential cmake libeigen3-dev libceres-dev libnlopt-cxx-dev nlohmann-json3-dev
+packages=(build-essential cmake libeigen3-dev libceres-dev libnlopt-cxx-dev nlohmann-json3-dev tshark
   libgeographiclib-dev libgtest-dev libbenchmark-dev libpagmo-dev python3-matplotlib python3-numpy)
 missing=()
 for p in "${packages[@]}"; do

@@ -46,5 +46,17 @@ int cmd_compare(int argc, char** argv);
 int cmd_paper(int argc, char** argv);
 int cmd_solve(int argc, char** argv);
 int cmd_simulate(int argc, char** argv);
+int cmd_import(int argc, char** argv);
+}  // namespace regbench::cli
+
+namespace regbench::scenarios {
+struct Simulation;
+struct ScenarioSpec;
+}  // namespace regbench::scenarios
+
+namespace regbench::cli {
+// `regbench simulate … --asterix FILE`: writes FILE and DIR/SITES.json (cmd_import.cpp).
+void write_simulation_asterix(const Args& a, const scenarios::Simulation& sim, const scenarios::ScenarioSpec& spec,
+                              const std::string& dir);
 
 }  // namespace regbench::cli

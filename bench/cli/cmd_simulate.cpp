@@ -16,14 +16,20 @@ using namespace regbench::scenarios;
 
 int cmd_simulate(int argc, char** argv) {
   const Args a = parse_args(argc, argv, 2,
-                            {{"--trial", true}, {"--seed", true}, {"--grid-point", true}, {"--out", true}});
+                            {{"--trial", true}, {"--seed", true}, {"--grid-point", true}, {"--out", true},
+                             {"--asterix", true}, {"--asterix-container", true}, {"--time-of-day", true}});
   if (a.help) {
     std::cout <<
         "usage: regbench simulate SCENARIO [--seed S] [--trial T] [--grid-point G] --out DIR\n\n"
         "Writes trial T of grid point G (defaults 0, 0; base seed S, default 1: the same trial as\n"
         "`regbench run SCENARIO --seed S`) as recorded data: DIR/SENSORS.json, DIR/PLOTS.csv and\n"
         "DIR/TRUTH.json (the true biases per sensor, convention measured = true + bias, and the seed).\n"
-        "Then: regbench solve --sensors DIR/SENSORS.json --plots DIR/PLOTS.csv\n";
+        "Then: regbench solve --sensors DIR/SENSORS.json --plots DIR/PLOTS.csv\n\n"
+        "--asterix FILE also writes the trial as an ASTERIX recording (CAT048 plots, CAT034 north\n"
+        "markers, CAT021 for reference sensors; 3-D WGS-84 scenarios) and its sites as\n"
+        "DIR/SITES.json, for `regbench import asterix FILE --sites DIR/SITES.json`.\n"
+        "--asterix-container raw|pcap|gps (default raw); --time-of-day S: the time of day of t = 0\n"
+        "(default 0).\n";
     return 0;
   }
   if (a.positional.size() != 1) throw InputError("", 0, "SCENARIO", "give one scenario file or preset name");
@@ -36,6 +42,7 @@ int cmd_simulate(int argc, char** argv) {
   const std::uint64_t seed = derive_seed(base, static_cast<std::uint64_t>(g), static_cast<std::uint64_t>(t));
   const Simulation sim = simulate(grid[static_cast<std::size_t>(g)].spec, seed);
   const std::string dir = a.get("--out");
+  if (a.has("--asterix")) write_simulation_asterix(a, sim, grid[static_cast<std::size_t>(g)].spec, dir);
   write_sensors_json(sim.dataset, dir + "/SENSORS.json");
   write_plots_csv(sim.dataset, dir + "/PLOTS.csv");
   nlohmann::json truth = {{"scenario", spec.name}, {"grid_point", g}, {"grid_label", grid[static_cast<std::size_t>(g)].label},

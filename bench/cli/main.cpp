@@ -19,6 +19,7 @@ void print_usage(std::ostream& out) {
          "  compare    compare two run directories cell by cell, timing columns excepted\n"
          "  solve      register recorded data: SENSORS.json + PLOTS.csv -> RESULT.json\n"
          "  simulate   write one simulated trial as recorded data (SENSORS.json, PLOTS.csv, TRUTH.json)\n"
+         "  import     ASTERIX recordings (raw, pcap, GPS recorder) -> SENSORS.json + PLOTS.csv\n"
          "  methods    list the registered registration methods\n"
          "  help       regbench help METHOD: a method's description and options\n";
 }
@@ -44,6 +45,7 @@ int main(int argc, char** argv) {
     if (cmd == "paper") return cmd_paper(argc, argv);
     if (cmd == "solve") return cmd_solve(argc, argv);
     if (cmd == "simulate") return cmd_simulate(argc, argv);
+    if (cmd == "import") return cmd_import(argc, argv);
     std::cerr << "regbench: unknown command '" << cmd << "' (see regbench --help)\n";
     return 2;
   } catch (const regbench::InputError& e) {

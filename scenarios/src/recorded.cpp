@@ -270,8 +270,9 @@ bool parse_int_exact(const std::string& text, long& out) {
 PlotsFile parse_plots_csv(std::istream& in, const std::string& file, const std::vector<Sensor>& sensors,
                           int dimension) {
   static const char* kColumns[] = {"sensor", "target", "time_s", "range_m", "azimuth_deg",
-                                   "elevation_deg"};
-  enum { kSensor, kTarget, kTime, kRange, kAzimuth, kElevation, kNumColumns };
+                                   "elevation_deg", "flight_level", "ground_speed_mps", "heading_deg"};
+  enum { kSensor, kTarget, kTime, kRange, kAzimuth, kElevation, kFlightLevel, kGroundSpeed, kHeading,
+         kNumColumns };
   std::string line;
   long line_no = 0;
   std::vector<int> col(kNumColumns, -1);
@@ -283,6 +284,7 @@ PlotsFile parse_plots_csv(std::istream& in, const std::string& file, const std::
     int sensor;
     std::string target;
     double t, r, az, el;
+    PlotKinematics kin;
   };
   std::vector<Row> rows;
   std::map<std::string, int> sensor_of;
@@ -303,7 +305,7 @@ PlotsFile parse_plots_csv(std::istream& in, const std::string& file, const std::
         if (which < 0)
           throw InputError(file, line_no, fields[k].empty() ? "header" : fields[k],
                            "unknown column (expected sensor,target,time_s,range_m,azimuth_deg"
-                           "[,elevation_deg])");
+                           "[,elevation_deg][,flight_level,ground_speed_mps,heading_deg])");
         if (col[which] >= 0) throw InputError(file, line_no, fields[k], "column appears twice");
         col[which] = static_cast<int>(k);
       }
@@ -339,6 +341,16 @@ PlotsFile parse_plots_csv(std::istream& in, const std::string& file, const std::
       row.el = parse_double(fields[col[kElevation]], file, line_no, "elevation_deg");
       if (std::abs(row.el) > 90.0) throw InputError(file, line_no, "elevation_deg", "outside [-90, 90]");
     }
+    // Optional kinematic columns: empty where absent.
+    auto optional_cell = [&](int c) -> std::optional<double> {
+      if (col[c] < 0 || fields[col[c]].empty()) return std::nullopt;
+      return parse_double(fields[col[c]], file, line_no, kColumns[c]);
+    };
+    row.kin.flight_level = optional_cell(kFlightLevel);
+    row.kin.ground_speed_mps = optional_cell(kGroundSpeed);
+    row.kin.heading_deg = optional_cell(kHeading);
+    if (row.kin.ground_speed_mps && *row.kin.ground_speed_mps < 0.0)
+      throw InputError(file, line_no, "ground_speed_mps", "negative speed");
     rows.push_back(std::move(row));
   }
   if (!have_header) throw InputError(file, line_no, "header", "empty file: no header line");
@@ -346,6 +358,7 @@ PlotsFile parse_plots_csv(std::istream& in, const std::string& file, const std::
 
   PlotsFile out;
   out.has_elevation = col[kElevation] >= 0;
+  out.has_kinematics = col[kFlightLevel] >= 0 || col[kGroundSpeed] >= 0 || col[kHeading] >= 0;
   // Target ids: keep integers when every id is one, else number the strings by first appearance.
   bool all_int = true;
   for (const Row& r : rows) {
@@ -383,6 +396,7 @@ PlotsFile parse_plots_csv(std::istream& in, const std::string& file, const std::
     p.azimuth_deg = r.az;
     p.elevation_deg = r.el;
     out.plots.push_back(p);
+    if (out.has_kinematics) out.kinematics.push_back(r.kin);
   }
   return out;
 }

@@ -10,12 +10,14 @@
 //   core's default_bounds (±500 m, ±2°, ±1e-3, ±2 s).
 // PLOTS.csv
 //   header sensor,target,time_s,range_m,azimuth_deg[,elevation_deg] (columns in any order), one
-//   plot a row, rows in any order. Target ids are integers or arbitrary strings; strings are mapped
+//   plot a row, rows in any order. Optional columns flight_level, ground_speed_mps, heading_deg
+//   (cells may be empty) are read into PlotsFile::kinematics. Target ids are integers or arbitrary strings; strings are mapped
 //   to 0, 1, … in order of first appearance (target_names keeps the original spelling).
 //
 // Every error is an InputError naming the file, the line (CSV) and the field.
 #include <iosfwd>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -37,10 +39,20 @@ struct SensorsFile {
 SensorsFile parse_sensors_json(const nlohmann::json& j, const std::string& file);
 SensorsFile read_sensors_json(const std::string& path);
 
+// The optional kinematic columns of PLOTS.csv (flight_level, ground_speed_mps, heading_deg),
+// empty cells absent: what a recorded (ASTERIX) plot reports besides its position.
+struct PlotKinematics {
+  std::optional<double> flight_level;
+  std::optional<double> ground_speed_mps;
+  std::optional<double> heading_deg;
+};
+
 struct PlotsFile {
   std::vector<Plot> plots;                 // in file order; Plot::sensor indexes the sensors
   std::map<int, std::string> target_names; // target id → its spelling in the file
   bool has_elevation = false;
+  bool has_kinematics = false;             // any of the optional kinematic columns present
+  std::vector<PlotKinematics> kinematics;  // parallel to plots when has_kinematics
 };
 
 // Parses PLOTS.csv text against the sensors (ids resolve to indices). 3-D needs elevation_deg.

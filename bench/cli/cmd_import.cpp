@@ -1,0 +1,129 @@
+// regbench import asterix: ASTERIX recordings (raw blocks, pcap, GPS recorder) → SENSORS.json,
+// PLOTS.csv and IMPORT.json (what was read, kept and why not). Nothing is written when a file
+// does not decode (exit 2), unless --skip-bad-blocks.
+#include <cmath>
+#include <cstdlib>
+#include <iostream>
+
+#include "cli.hpp"
+#include "regbench/core/error.hpp"
+#include "regbench/scenarios/asterix/import.hpp"
+#include "regbench/scenarios/asterix/simulation_export.hpp"
+#include "regbench/scenarios/json_fields.hpp"
+
+namespace regbench::cli {
+
+using namespace regbench::scenarios::asterix;
+
+namespace {
+
+double number_option(const Args& a, const std::string& name, double fallback, double lo) {
+  if (!a.has(name)) return fallback;
+  const std::string s = a.get(name);
+  char* end = nullptr;
+  const double v = std::strtod(s.c_str(), &end);
+  if (s.empty() || *end != '\0' || !std::isfinite(v)) throw InputError("", 0, name, "not a number: '" + s + "'");
+  if (v < lo) throw InputError("", 0, name, "must be >= " + std::to_string(lo));
+  return v;
+}
+
+void print_help() {
+  std::cout <<
+      "usage: regbench import asterix FILE... --sites SITES.json --out DIR\n"
+      "         [--container auto|raw|pcap|gps] [--skip-bad-blocks]\n"
+      "         [--sigma-range-m 50] [--sigma-azimuth-deg 0.05] [--sigma-elevation-deg 0.1]\n"
+      "         [--gate-speed-mps 400] [--gate-distance-m 3000] [--gate-window-s 60]\n"
+      "         [--height-window-s 30] [--geoid-m 0]\n\n"
+      "Decodes ASTERIX CAT048 (+ CAT034 north markers, CAT021 ADS-B; CAT001/002 are decoded and\n"
+      "counted) and writes DIR/SENSORS.json and DIR/PLOTS.csv in the formats `regbench solve`\n"
+      "reads (WGS-84, 3-D), and DIR/IMPORT.json: what was read, kept and why not.\n"
+      "Sensor id = the site's id (SAC/SIC looked up in SITES.json); radars without a site are left\n"
+      "out with a warning. Target = Mode S address (6 hex digits), else A<Mode 3/A>/T<track>@<site>.\n"
+      "Elevation is derived from the flight level (ISA, + geoid-m) and not estimated. ADS-B becomes\n"
+      "a reference sensor. A plot inconsistent with most of its aircraft's other plots within the\n"
+      "gate window (distance > speed * dt + distance allowance) is rejected and counted.\n"
+      "A truncated or corrupt block is an error naming the file and byte offset; --skip-bad-blocks\n"
+      "skips such blocks and counts them. See scenarios/FORMAT.md.\n";
+}
+
+}  // namespace
+
+int cmd_import(int argc, char** argv) {
+  const Args a = parse_args(argc, argv, 2,
+                            {{"--sites", true}, {"--out", true}, {"--container", true}, {"--skip-bad-blocks", false},
+                             {"--sigma-range-m", true}, {"--sigma-azimuth-deg", true}, {"--sigma-elevation-deg", true},
+                             {"--gate-speed-mps", true}, {"--gate-distance-m", true}, {"--gate-window-s", true},
+                             {"--height-window-s", true}, {"--geoid-m", true}});
+  if (a.help) {
+    print_help();
+    return 0;
+  }
+  if (a.positional.empty() || a.positional[0] != "asterix")
+    throw InputError("", 0, "FORMAT", "the only import format is 'asterix' (regbench import asterix FILE...)");
+  if (a.positional.size() < 2) throw InputError("", 0, "FILE", "give at least one ASTERIX file");
+  if (!a.has("--sites")) throw InputError("", 0, "--sites", "missing");
+  if (!a.has("--out")) throw InputError("", 0, "--out", "missing");
+  ReadOptions ro;
+  ro.container = parse_container(a.get("--container", "auto"));
+  ro.skip_bad_blocks = a.has("--skip-bad-blocks");
+  ImportOptions io;
+  io.sigma_range_m = number_option(a, "--sigma-range-m", io.sigma_range_m, 1e-9);
+  io.sigma_azimuth_deg = number_option(a, "--sigma-azimuth-deg", io.sigma_azimuth_deg, 1e-12);
+  io.sigma_elevation_deg = number_option(a, "--sigma-elevation-deg", io.sigma_elevation_deg, 1e-12);
+  io.gate_speed_mps = number_option(a, "--gate-speed-mps", io.gate_speed_mps, 0.0);
+  io.gate_distance_m = number_option(a, "--gate-distance-m", io.gate_distance_m, 0.0);
+  io.gate_window_s = number_option(a, "--gate-window-s", io.gate_window_s, 0.0);
+  io.height_window_s = number_option(a, "--height-window-s", io.height_window_s, 0.0);
+  io.geoid_m = number_option(a, "--geoid-m", io.geoid_m, -1000.0);
+
+  const std::vector<RadarSite> sites = read_sites_json(a.get("--sites"));
+  std::vector<FileContents> files;
+  for (std::size_t k = 1; k < a.positional.size(); ++k) files.push_back(read_asterix_file(a.positional[k], ro));
+  const ImportResult r = import_reports(files, sites, io);
+  if (r.dataset.plots.empty()) throw InputError(a.positional[1], 0, "", "no plot could be imported (see the reasons above)");
+  const std::string dir = a.get("--out");
+  write_import(r, dir);
+
+  for (const std::string& w : r.warnings) std::cerr << "regbench: warning: " << w << "\n";
+  for (const FileContents& fc : files)
+    std::cerr << "regbench: " << fc.file << ": " << container_name(fc.container) << ", " << fc.stats.blocks
+              << " blocks" << (fc.stats.bad_blocks_skipped ? ", " + std::to_string(fc.stats.bad_blocks_skipped) +
+                                                                 " bad blocks skipped (" + std::to_string(fc.stats.bytes_skipped) + " bytes)"
+                                                           : std::string()) << "\n";
+  const auto& s = r.summary;
+  std::cerr << "regbench: " << s["reports"]["cat048"] << " CAT048, " << s["reports"]["cat021"] << " CAT021, "
+            << s["reports"]["cat034"] << " CAT034 reports; kept " << s["kept_plots"] << " plots of "
+            << s["targets"] << " targets on " << r.dataset.sensors.size() << " sensors ("
+            << s["mode_s_addresses_seen_by_two_or_more_radars"] << " addresses seen by two or more radars); gate rejected "
+            << s["gate"]["rejected"] << "\n";
+  for (const auto& [why, n] : s["left_out"].items()) std::cerr << "regbench:   left out " << n << ": " << why << "\n";
+  std::cerr << "regbench: wrote " << dir << "/SENSORS.json, PLOTS.csv, IMPORT.json\n";
+  return 0;
+}
+
+void write_simulation_asterix(const Args& a, const scenarios::Simulation& sim, const scenarios::ScenarioSpec& spec,
+                              const std::string& dir) {
+  ExportOptions eo;
+  eo.base_time_of_day_s = number_option(a, "--time-of-day", 0.0, 0.0);
+  if (eo.base_time_of_day_s >= 86400.0) throw InputError("", 0, "--time-of-day", "must be < 86400");
+  const Container c = parse_container(a.get("--asterix-container", "raw"));
+  const ExportResult ex = export_simulation(sim, spec, eo);
+  std::vector<std::uint8_t> bytes;
+  if (c == Container::kPcap) {
+    bytes = make_pcap(ex.blocks, 8600);
+  } else if (c == Container::kGps) {
+    bytes = make_gps(ex.blocks);
+  } else {
+    for (const auto& b : ex.blocks) bytes.insert(bytes.end(), b.begin(), b.end());
+  }
+  const std::string path = a.get("--asterix");
+  scenarios::write_file_atomically(path, std::string(bytes.begin(), bytes.end()));
+  scenarios::write_file_atomically(
+      dir + "/SITES.json",
+      sites_to_json(ex.sites, "sites of simulated scenario '" + spec.name + "' (regbench simulate --asterix)").dump(1) + "\n");
+  std::cerr << "regbench: wrote " << path << " (" << container_name(c) << ": " << ex.cat048 << " CAT048, "
+            << ex.cat034 << " CAT034, " << ex.cat021 << " CAT021 records; " << ex.not_encodable
+            << " plots beyond the items' ranges not encoded) and " << dir << "/SITES.json\n";
+}
+
+}  // namespace regbench::cli

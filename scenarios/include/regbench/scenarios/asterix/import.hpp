@@ -1,0 +1,105 @@
+#pragma once
+// ASTERIX reports → recorded data (SENSORS.json + PLOTS.csv, WGS-84, 3-D) with association by
+// Mode S address and a kinematic gate, and a summary of what was read, kept and why not.
+//
+// Sensors. Every radar (SAC/SIC) with a site in the sites file becomes a sensor whose id is the
+// site's id, at the site's latitude and longitude and height ground_height_m + antenna_height_m;
+// it estimates range and azimuth. Radars without a site are left out with a warning. ADS-B
+// (CAT021) becomes one reference sensor per ground station (`reference: true`), whose plots are
+// the reported WGS-84 positions expressed as slant range, azimuth and elevation about the
+// station's site (its site from the sites file, else the first radar's site): an exact change of
+// coordinates, so that `regbench solve` reads them as an unbiased sensor.
+//
+// Plots. Every CAT048 report with a measured position (I048/040), a time of day (I048/140) and a
+// data source is a candidate; reports of TYP 0 (no detection) and simulated ones (SIM) are not.
+// time_s = the time of day unrolled over midnight (each time is taken nearest to the previous one
+// of the stream, so 86399.9 → 0.1 continues as 86400.1). Target = the Mode S address (six hex
+// digits), else "A<Mode 3/A octal>/T<track number>@<site>", else the report has no identity.
+//
+// Height. A radar measures no elevation. The core's 3-D model needs one, so the elevation is
+// derived from the aircraft's height: the flight level (Mode C, I048/090, valid and not garbled)
+// taken as pressure altitude in the ICAO standard atmosphere (height = FL · 30.48 m, no QNH or
+// temperature correction) plus `geoid_m`, and the elevation is the angle at which the straight
+// line of slant range r from the antenna reaches that ellipsoidal height (the core's geometry:
+// straight lines, no refraction). A report without a valid flight level takes the one of the
+// same aircraft nearest in time (any radar, or ADS-B) within height_window_s; else it is left out
+// (issue 12 item 3, altitude-aided measurements, will lift this). The elevation is not estimated
+// (sigma_elevation_deg expresses the height's uncertainty as an angle).
+//
+// Gate. For each target, plots (all sensors) closer in time than gate_window_s are compared: two
+// are consistent when their distance ≤ gate_speed_mps · |Δt| + gate_distance_m (the allowance
+// covers the radars' biases and the height's error). A plot consistent with fewer than half of
+// its neighbours is rejected (garbled plot, wrong address); a plot without neighbours is kept.
+//
+// Duplicates (one sensor, one target, one time) keep the first.
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "regbench/core/sensor.hpp"
+#include "regbench/scenarios/asterix/container.hpp"
+#include "regbench/scenarios/recorded.hpp"
+
+namespace regbench::scenarios::asterix {
+
+struct RadarSite {
+  std::string id;
+  int sac = 0, sic = 0;
+  double lat_deg = 0.0, lon_deg = 0.0;
+  double ground_height_m = 0.0, antenna_height_m = 0.0;
+  double rotation_period_s = 0.0;  // 0 when not given
+  std::string type;
+  Geodetic antenna() const { return {lat_deg, lon_deg, ground_height_m + antenna_height_m}; }
+};
+
+// The sites file (/work/shared/realdata/sites.json layout): {"note": "…", "sites": [{"id",
+// "sac", "sic", "lat_deg", "lon_deg", "ground_height_m", "antenna_height_m",
+// "rotation_period_s" (optional), "type" (optional)}]}. Strict: unknown keys are errors.
+std::vector<RadarSite> parse_sites_json(const nlohmann::json& j, const std::string& file);
+std::vector<RadarSite> read_sites_json(const std::string& path);
+nlohmann::json sites_to_json(const std::vector<RadarSite>& sites, const std::string& note);
+
+struct ImportOptions {
+  double sigma_range_m = 50.0;
+  double sigma_azimuth_deg = 0.05;
+  double sigma_elevation_deg = 0.1;
+  double adsb_sigma_range_m = 20.0;
+  double adsb_sigma_azimuth_deg = 0.01;
+  double adsb_sigma_elevation_deg = 0.01;
+  double geoid_m = 0.0;
+  double height_window_s = 30.0;
+  double gate_speed_mps = 400.0;
+  double gate_distance_m = 3000.0;
+  double gate_window_s = 60.0;
+};
+
+// The optional kinematic columns of PLOTS.csv (recorded.hpp): flight level (Mode C, or ADS-B
+// I021/145), ground speed and heading (I048/200, or the track angle of I021/160).
+using PlotExtras = PlotKinematics;
+
+struct ImportResult {
+  Dataset dataset;                           // 3-D, WGS-84; plots sorted by time
+  std::vector<PlotExtras> extras;            // parallel to dataset.plots
+  std::map<int, std::string> target_names;   // target id → address or identity
+  nlohmann::json summary;                    // IMPORT.json
+  std::vector<std::string> warnings;
+};
+
+ImportResult import_reports(const std::vector<FileContents>& files, const std::vector<RadarSite>& sites,
+                            const ImportOptions& options);
+
+// The elevation (degrees) at which a straight line of slant range r from `site`, at azimuth θ,
+// reaches ellipsoidal height h; false when no elevation in [−90°, 90°] does.
+bool elevation_for_height(const Geodetic& site, double range_m, double azimuth_deg, double height_m,
+                          double& elevation_deg);
+
+// PLOTS.csv with the columns sensor,target,time_s,range_m,azimuth_deg,elevation_deg,
+// flight_level,ground_speed_mps,heading_deg.
+void write_import_plots_csv(const ImportResult& r, const std::string& path);
+// DIR/SENSORS.json, DIR/PLOTS.csv, DIR/IMPORT.json.
+void write_import(const ImportResult& r, const std::string& dir);
+
+}  // namespace regbench::scenarios::asterix
