@@ -284,7 +284,7 @@ std::string identification(const Span& s) {
     if (x >= 1 && x <= 26) out += static_cast<char>('A' + x - 1);
     else if (x == 32) out += ' ';
     else if (x >= 48 && x <= 57) out += static_cast<char>('0' + x - 48);
-    else out += '?';
+    else out += ' ';  // outside the 6-bit character set (the padding is 0 or 32)
   }
   return out;
 }
