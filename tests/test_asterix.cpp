@@ -1,0 +1,474 @@
+// ASTERIX: the decoder on hand-made records (every item format, skipping, what cannot be skipped),
+// errors naming byte offsets, the containers, midnight rollover, the import (sites, identities,
+// height, gate) and the round trip simulate → encode → decode → import within the items' LSBs.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <sys/wait.h>
+#include <set>
+#include <sstream>
+
+#include "regbench/core/error.hpp"
+#include "regbench/scenarios/asterix/container.hpp"
+#include "regbench/scenarios/asterix/encoder.hpp"
+#include "regbench/scenarios/asterix/import.hpp"
+#include "regbench/scenarios/asterix/simulation_export.hpp"
+#include "regbench/scenarios/recorded.hpp"
+#include "regbench/scenarios/scenario.hpp"
+
+using namespace regbench;
+using namespace regbench::scenarios;
+using namespace regbench::scenarios::asterix;
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::string kData = std::string(REGBENCH_SOURCE_DIR) + "/scenarios/data/realdata/";
+const std::string kBinary = std::string(REGBENCH_BINARY_DIR) + "/bin/regbench";
+
+Bytes hex(const std::string& s) {
+  Bytes out;
+  for (std::size_t i = 0; i + 1 < s.size();) {
+    if (s[i] == ' ' || s[i] == ':') { ++i; continue; }
+    out.push_back(static_cast<std::uint8_t>(std::stoul(s.substr(i, 2), nullptr, 16)));
+    i += 2;
+  }
+  return out;
+}
+
+Bytes operator+(Bytes a, const Bytes& b) {
+  a.insert(a.end(), b.begin(), b.end());
+  return a;
+}
+
+Bytes block_of(int cat, const Bytes& records) {
+  Bytes b = {static_cast<std::uint8_t>(cat), 0, 0};
+  b.insert(b.end(), records.begin(), records.end());
+  b[1] = static_cast<std::uint8_t>(b.size() >> 8);
+  b[2] = static_cast<std::uint8_t>(b.size());
+  return b;
+}
+
+// Decodes and returns the DecodeError it throws ({} when none).
+std::optional<DecodeError> decode_error(const Bytes& b) {
+  try {
+    decode_block(b.data(), b.size(), 100);
+  } catch (const DecodeError& e) {
+    return e;
+  }
+  return std::nullopt;
+}
+
+std::string input_error(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+// A record of the recording, worked out by hand from the specification's layouts.
+TEST(AsterixDecoder, Cat048RecordByHand) {
+  const Bytes b = hex("30 00 2d ff b7 02 14 04 3a 9f ce a8 50 90 a6 5f 0a 28 01 1c e0 10 03 c3 34 30 85 01 10 01 06 "
+                      "00 26 00 00 10 00 79 03 da d1 8f 46 20 16");
+  const DecodedBlock d = decode_block(b.data(), b.size());
+  ASSERT_EQ(d.records, 1);
+  const Cat048Report& r = d.cat048[0];
+  EXPECT_EQ(r.source->sac, 0x14);
+  EXPECT_EQ(r.source->sic, 0x04);
+  EXPECT_DOUBLE_EQ(*r.time_of_day_s, 0x3a9fce / 128.0);
+  EXPECT_EQ(r.typ(), 0xa8 >> 5);
+  EXPECT_DOUBLE_EQ(r.position->rho_nm, 0x5090 / 256.0);
+  EXPECT_DOUBLE_EQ(r.position->theta_deg, 0xa65f * 360.0 / 65536.0);
+  EXPECT_EQ(mode3a_octal(r.mode3a->code), "5050");  // 0x0a28 → octal 5050
+  EXPECT_DOUBLE_EQ(r.flight_level->fl, 0x011c / 4.0);
+  ASSERT_TRUE(r.plot);  // primary e0: SRL, SRR, SAM
+  EXPECT_DOUBLE_EQ(*r.plot->srl_deg, 0x10 * 360.0 / 8192.0);
+  EXPECT_EQ(*r.plot->srr, 3);
+  EXPECT_EQ(*r.plot->sam_dbm, static_cast<int>(static_cast<std::int8_t>(0xc3)));
+  EXPECT_EQ(address_hex(*r.address), "343085");
+  ASSERT_EQ(r.mode_s_mb.size(), 1u);
+  EXPECT_EQ(r.mode_s_mb[0][7], 0x10);
+  EXPECT_EQ(*r.track_number, 0x79);
+  EXPECT_DOUBLE_EQ(r.velocity->ground_speed_nm_s, 0x03da / 16384.0);
+  EXPECT_DOUBLE_EQ(r.velocity->heading_deg, 0xd18f * 360.0 / 65536.0);
+  EXPECT_EQ(r.track_status, Bytes{0x46});
+  EXPECT_EQ(r.comms->com, 1);
+  EXPECT_EQ(r.comms->b1b, 6);
+}
+
+// Items the decoder does not interpret are skipped by their format: fixed (I048/210), extended
+// (I048/030), compound with a repetitive subfield (I048/120), explicit (SP); the item after them
+// (I048/230) and the next record are read correctly.
+TEST(AsterixDecoder, SkipsUninterpretedItemsByTheirLength) {
+  // FSPEC: FRN 1, 4 | none | FRN 15, 16, 20, 21 | FRN 27 (SP)
+  const Bytes rec = hex("91 01 c7 04") + hex("14 09") + hex("12 34 56 78") + hex("aa bb cc dd") + hex("03 05 00") +
+                    hex("40 02 11 11 11 11 11 11 22 22 22 22 22 22") + hex("20 56") + hex("04 de ad be");
+  const Bytes second = hex("90") + hex("14 0a") + hex("00 80 40 00");
+  const Bytes b = block_of(48, rec + second);
+  const DecodedBlock d = decode_block(b.data(), b.size());
+  ASSERT_EQ(d.records, 2);
+  EXPECT_EQ(d.cat048[0].source->sic, 9);
+  EXPECT_DOUBLE_EQ(d.cat048[0].position->rho_nm, 0x1234 / 256.0);
+  EXPECT_EQ(d.cat048[0].comms->com, 1);  // 0x2056: COM 001, STAT 000, …, B1B 6
+  EXPECT_EQ(d.cat048[0].comms->b1b, 6);
+  EXPECT_EQ(d.cat048[1].source->sic, 10);
+  EXPECT_DOUBLE_EQ(d.cat048[1].position->rho_nm, 0.5);
+  EXPECT_DOUBLE_EQ(d.cat048[1].position->theta_deg, 90.0);
+}
+
+TEST(AsterixDecoder, NegativeValuesAreTwosComplement) {
+  Cat048Report r;
+  r.flight_level = FlightLevel{false, false, -12.25};
+  r.cartesian_nm = std::array<double, 2>{-1.5, -200.0};
+  const Bytes b = make_block(48, {encode_record(r)});
+  const Cat048Report d = decode_block(b.data(), b.size()).cat048.at(0);
+  EXPECT_DOUBLE_EQ(d.flight_level->fl, -12.25);
+  EXPECT_DOUBLE_EQ((*d.cartesian_nm)[0], -1.5);
+  EXPECT_DOUBLE_EQ((*d.cartesian_nm)[1], -200.0);
+  Cat021Report a;
+  a.position_deg = std::array<double, 2>{-33.5, -70.25};
+  a.geometric_height_ft = -125.0;
+  a.barometric_vertical_rate_ft_min = -1500.0;
+  const Bytes c = make_block(21, {encode_record(a)});
+  const Cat021Report e = decode_block(c.data(), c.size()).cat021.at(0);
+  EXPECT_NEAR((*e.position_deg)[0], -33.5, 0.5 * 180.0 / 8388608.0);  // half the LSB
+  EXPECT_NEAR((*e.position_deg)[1], -70.25, 0.5 * 180.0 / 8388608.0);
+  EXPECT_LT((*e.position_deg)[0], -33.4);
+  EXPECT_DOUBLE_EQ(*e.geometric_height_ft, -125.0);
+  EXPECT_DOUBLE_EQ(*e.barometric_vertical_rate_ft_min, -1500.0);
+}
+
+// What cannot be skipped is an error naming the offset: an FRN the UAP does not define, a spare
+// compound subfield, RFS; and every kind of truncation.
+TEST(AsterixDecoder, WhatCannotBeSkippedIsAnError) {
+  // CAT034 has 14 FRNs: FRN 15 (third FSPEC octet, first bit) is undefined.
+  auto e = decode_error(block_of(34, hex("81 01 80") + hex("14 04")));
+  ASSERT_TRUE(e);
+  EXPECT_NE(e->what.find("undefined"), std::string::npos);
+  EXPECT_EQ(e->field, "CAT034 FRN 15");
+  // CAT001 plot UAP: FRN 16 is spare.
+  e = decode_error(block_of(1, hex("01 01 40") + hex("00")));
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->field, "CAT001 FRN 16");
+  // I034/050 subfield 2 is spare.
+  e = decode_error(block_of(34, hex("04") + hex("40 00")));
+  ASSERT_TRUE(e);
+  EXPECT_NE(e->what.find("subfield 2"), std::string::npos);
+  EXPECT_EQ(e->offset, 104u);
+  // CAT002 RFS (FRN 14).
+  e = decode_error(block_of(2, hex("01 02") + hex("01")));
+  ASSERT_TRUE(e);
+  EXPECT_NE(e->what.find("Random Field Sequencing"), std::string::npos);
+  // A fixed item cut by the block's end: I048/040 needs 4 octets.
+  e = decode_error(block_of(48, hex("10") + hex("12 34 56")));
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->field, "I048/040");
+  EXPECT_EQ(e->offset, 104u);
+  // An extended item without its last octet, a repetitive item short of its elements, an FSPEC
+  // without end, an explicit length of 0.
+  EXPECT_TRUE(decode_error(block_of(48, hex("20") + hex("01 01"))));
+  EXPECT_TRUE(decode_error(block_of(48, hex("01 20") + hex("02") + Bytes(9, 0))));
+  EXPECT_TRUE(decode_error(block_of(48, hex("01 01 01"))));
+  EXPECT_TRUE(decode_error(block_of(48, hex("01 01 01 02") + hex("00"))));
+  // The block header: LEN < 3, LEN beyond the data.
+  EXPECT_TRUE(decode_error(hex("30 00 02")));
+  EXPECT_TRUE(decode_error(hex("30 00 09 80 14")));
+}
+
+TEST(AsterixDecoder, Cat001PicksItsUapByTyp) {
+  // Plot: I001/010, I001/020 (TYP 0), I001/040 (LSB 1/128 NM), I001/141.
+  const Bytes plot = hex("e2") + hex("14 02") + hex("20") + hex("0c 41 ad f8") + hex("40 d4");
+  // Track: I001/010, 020 (TYP 1), 161, 040, 200.
+  const Bytes track = hex("f4") + hex("08 18") + hex("a0") + hex("01 23") + hex("02 dc 49 80") + hex("00 80 40 00");
+  const Bytes b = block_of(1, plot + track);
+  const DecodedBlock d = decode_block(b.data(), b.size());
+  ASSERT_EQ(d.cat001.size(), 2u);
+  EXPECT_FALSE(d.cat001[0].track);
+  EXPECT_DOUBLE_EQ(d.cat001[0].position->rho_nm, 0x0c41 / 128.0);
+  EXPECT_DOUBLE_EQ(*d.cat001[0].truncated_time_s, 0x40d4 / 128.0);
+  EXPECT_TRUE(d.cat001[1].track);
+  EXPECT_EQ(*d.cat001[1].track_number, 0x123);
+  EXPECT_DOUBLE_EQ(d.cat001[1].position->rho_nm, 0x02dc / 128.0);
+  EXPECT_DOUBLE_EQ(d.cat001[1].velocity->heading_deg, 90.0);
+}
+
+TEST(AsterixContainers, SameBlocksInEveryContainer) {
+  std::vector<Bytes> blocks;
+  for (int k = 0; k < 70; ++k) {
+    Cat048Report r;
+    r.source = DataSource{20, 4};
+    r.time_of_day_s = 1000.0 + k;
+    r.position = PolarPosition{10.0 + k, 3.0 * k};
+    blocks.push_back(make_block(48, {encode_record(r)}));
+  }
+  Bytes raw;
+  for (const Bytes& b : blocks) raw.insert(raw.end(), b.begin(), b.end());
+  const std::vector<std::pair<Bytes, Container>> files = {
+      {raw, Container::kRaw}, {make_gps(blocks), Container::kGps},
+      {make_pcap(blocks, 4000), Container::kPcap}, {make_pcap(blocks, 21001, true), Container::kPcap}};
+  for (const auto& [bytes, kind] : files) {
+    EXPECT_EQ(detect_container(bytes), kind);
+    const FileContents fc = decode_bytes(bytes, "f", {});
+    ASSERT_EQ(fc.blocks.size(), blocks.size());
+    for (std::size_t k = 0; k < blocks.size(); ++k)
+      EXPECT_DOUBLE_EQ(*fc.blocks[k].cat048.at(0).time_of_day_s, 1000.0 + static_cast<double>(k));
+  }
+  // The recordings are GPS files.
+  EXPECT_EQ(detect_container(read_file_bytes(kData + "068test_rrd3.gps")), Container::kGps);
+  EXPECT_EQ(detect_container(read_file_bytes(kData + "068test_bds30.gps")), Container::kGps);
+  // pcapng is named.
+  EXPECT_NE(input_error([] { decode_bytes(hex("0a 0d 0d 0a 00 00 00 00"), "x.pcapng", {}); }).find("pcapng"), std::string::npos);
+}
+
+TEST(AsterixContainers, TruncationNamesTheByteOffsetAndSkippingCounts) {
+  const Bytes full = read_file_bytes(kData + "068test_rrd3.gps");
+  const FileContents all = decode_bytes(full, "rrd3", {});
+  // Cut in the middle of the 100th block.
+  const DecodedBlock& b100 = all.blocks.at(100);
+  const Bytes cut(full.begin(), full.begin() + static_cast<long>(b100.offset + b100.length / 2));
+  const std::string msg = input_error([&] { decode_bytes(cut, "cut.gps", {}); });
+  EXPECT_NE(msg.find("cut.gps"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("byte offset " + std::to_string(b100.offset)), std::string::npos) << msg;
+  ReadOptions skip;
+  skip.skip_bad_blocks = true;
+  const FileContents part = decode_bytes(cut, "cut.gps", skip);
+  EXPECT_EQ(part.blocks.size(), 100u);
+  EXPECT_EQ(part.stats.bad_blocks_skipped, 1);
+  EXPECT_EQ(part.stats.bytes_skipped, static_cast<long>(cut.size() - b100.offset));
+  // A corrupt record inside a block (an FSPEC naming an undefined FRN): the block is skipped by
+  // its LEN and the following ones are read.
+  Bytes bad = full;
+  std::size_t i50 = 50;
+  while (all.blocks.at(i50).category != 48) ++i50;
+  const DecodedBlock& b50 = all.blocks.at(i50);
+  bad[b50.offset + 3] = 0x01;  // FSPEC: FX only …
+  bad[b50.offset + 4] = 0x01;
+  bad[b50.offset + 5] = 0x01;
+  bad[b50.offset + 6] = 0x03;  // … FRN 27 set in the 4th octet, then FX → a 5th octet: FRN 29+
+  bad[b50.offset + 7] = 0x80;
+  EXPECT_NE(input_error([&] { decode_bytes(bad, "bad.gps", {}); }).find("byte offset"), std::string::npos);
+  const FileContents rest = decode_bytes(bad, "bad.gps", skip);
+  EXPECT_EQ(rest.blocks.size(), all.blocks.size() - 1);
+  EXPECT_EQ(rest.stats.bad_blocks_skipped, 1);
+  EXPECT_EQ(rest.stats.bytes_skipped, static_cast<long>(b50.length));
+}
+
+// The CLI: a truncated recording is exit status 2, the offset named, nothing written.
+TEST(AsterixCli, TruncatedRecordingWritesNothing) {
+  const fs::path dir = fs::temp_directory_path() / "regbench_asterix_cli";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const Bytes full = read_file_bytes(kData + "068test_rrd3.gps");
+  {
+    std::ofstream o(dir / "cut.gps", std::ios::binary);
+    o.write(reinterpret_cast<const char*>(full.data()), 50000);
+  }
+  const std::string cmd = kBinary + " import asterix " + (dir / "cut.gps").string() + " --sites " + kData +
+                          "sites.json --out " + (dir / "out").string() + " 2>" + (dir / "err").string();
+  const int rc = std::system(cmd.c_str());
+  ASSERT_TRUE(WIFEXITED(rc));
+  EXPECT_EQ(WEXITSTATUS(rc), 2);
+  std::ifstream e(dir / "err");
+  const std::string err((std::istreambuf_iterator<char>(e)), std::istreambuf_iterator<char>());
+  EXPECT_NE(err.find("cut.gps"), std::string::npos) << err;
+  EXPECT_NE(err.find("byte offset"), std::string::npos) << err;
+  EXPECT_FALSE(fs::exists(dir / "out" / "PLOTS.csv"));
+  EXPECT_FALSE(fs::exists(dir / "out" / "SENSORS.json"));
+  const int rc2 = std::system((kBinary + " import asterix " + (dir / "cut.gps").string() + " --sites " + kData +
+                               "sites.json --skip-bad-blocks --out " + (dir / "out").string() + " 2>/dev/null").c_str());
+  EXPECT_EQ(WEXITSTATUS(rc2), 0);
+  EXPECT_TRUE(fs::exists(dir / "out" / "PLOTS.csv"));
+  fs::remove_all(dir);
+}
+
+namespace {
+
+std::vector<RadarSite> two_sites() {
+  RadarSite a{"north", 20, 1, 41.0, -3.0, 700.0, 20.0, 5.0, "ModeS"};
+  RadarSite b{"south", 20, 2, 40.0, -3.5, 600.0, 10.0, 4.0, "ModeS"};
+  return {a, b};
+}
+
+// A CAT048 report of the aircraft at geodetic g seen from site s at time t.
+Cat048Report report_of(const RadarSite& s, const Geodetic& g, double t, std::uint32_t address, double fl) {
+  const Polar p = enu_to_polar(geodetic_to_common_enu(s.antenna(), g));
+  Cat048Report r;
+  r.source = DataSource{s.sac, s.sic};
+  r.time_of_day_s = std::fmod(t, 86400.0);
+  r.descriptor = {0xA0};
+  r.position = PolarPosition{p.range_m / 1852.0, p.azimuth_deg};
+  r.address = address;
+  r.flight_level = FlightLevel{false, false, fl};
+  return r;
+}
+
+FileContents contents_of(const std::vector<Cat048Report>& reports) {
+  std::vector<Bytes> blocks;
+  for (const Cat048Report& r : reports) blocks.push_back(make_block(48, {encode_record(r)}));
+  return decode_bytes(make_gps(blocks), "synthetic.gps", {});
+}
+
+}  // namespace
+
+// Midnight, identities, sites, height borrowing and the gate on a hand-made feed.
+TEST(AsterixImport, MidnightGateHeightsAndSites) {
+  const auto sites = two_sites();
+  std::vector<Cat048Report> reports;
+  // An aircraft flying east at 200 m/s at FL 300, seen by both radars around midnight.
+  for (int k = 0; k < 12; ++k) {
+    const double t = 86380.0 + 4.0 * k;
+    const Geodetic g{40.5, -3.2 + 200.0 * 4.0 * k / 85000.0, 300 * 30.48};
+    reports.push_back(report_of(sites[static_cast<std::size_t>(k % 2)], g, t, 0x3C660C, 300.0));
+  }
+  // A garbled plot of the same address 40 km away, a report without Mode C (height borrowed), a
+  // report of an unknown radar, a report without identity.
+  reports.push_back(report_of(sites[0], {40.9, -3.2, 9144.0}, 86402.0, 0x3C660C, 300.0));
+  Cat048Report no_fl = report_of(sites[1], {40.5, -3.2 + 200.0 * 22.0 / 85000.0, 9144.0}, 86402.0 + 0.25, 0x3C660C, 0);
+  no_fl.flight_level.reset();
+  reports.push_back(no_fl);
+  Cat048Report unknown = reports[0];
+  unknown.source = DataSource{20, 7};
+  reports.push_back(unknown);
+  Cat048Report anonymous = reports[1];
+  anonymous.address.reset();
+  reports.push_back(anonymous);
+  const ImportResult r = import_reports({contents_of(reports)}, sites, {});
+  EXPECT_EQ(r.summary["gate"]["rejected"], 1);
+  EXPECT_EQ(r.summary["height"]["from_another_report_of_the_aircraft"], 1);
+  EXPECT_EQ(r.summary["left_out"]["radar without a site"], 1);
+  EXPECT_EQ(r.summary["left_out"]["no identity (no Mode S address, no track number)"], 1);
+  ASSERT_EQ(r.dataset.plots.size(), 13u);
+  ASSERT_EQ(r.warnings.size(), 1u);
+  EXPECT_NE(r.warnings[0].find("SIC 7"), std::string::npos);
+  EXPECT_EQ(r.summary["time"]["midnight_rollovers"], 1);
+  // Times continue over midnight, increasing; every plot of target 3C660C.
+  for (std::size_t k = 1; k < r.dataset.plots.size(); ++k) EXPECT_GT(r.dataset.plots[k].time_s, r.dataset.plots[k - 1].time_s);
+  EXPECT_NEAR(r.dataset.plots.back().time_s, 86380.0 + 44.0, 1.0 / 256.0);
+  EXPECT_EQ(r.target_names.at(0), "3C660C");
+  EXPECT_EQ(r.dataset.sensors.size(), 2u);
+  EXPECT_EQ(r.dataset.sensors[0].id, "north");
+  // Each plot, put back through the core's geometry, is at the aircraft's height (the FL quantum
+  // is exact here: FL 300) and near its true position.
+  for (std::size_t k = 0; k < r.dataset.plots.size(); ++k) {
+    const Plot& p = r.dataset.plots[k];
+    const Geodetic site = r.dataset.sensors[static_cast<std::size_t>(p.sensor)].site.geodetic;
+    const Geodetic g = ecef_to_geodetic(geodetic_to_ecef(site) + enu_to_ecef_rotation(site) *
+                                                                   polar_to_enu(p.range_m, p.azimuth_deg, p.elevation_deg));
+    EXPECT_NEAR(g.height_m, 9144.0, 1e-3);
+    EXPECT_NEAR(g.lat_deg, 40.5, 1e-4);
+  }
+}
+
+TEST(AsterixImport, RealRecordingsReadBackAsRecordedData) {
+  const std::vector<RadarSite> sites = read_sites_json(kData + "sites.json");
+  const fs::path dir = fs::temp_directory_path() / "regbench_asterix_real";
+  for (const char* name : {"068test_rrd3.gps", "068test_bds30.gps"}) {
+    const FileContents fc = read_asterix_file(kData + name, {});
+    const ImportResult r = import_reports({fc}, sites, {});
+    // Every report with a position is accounted for: kept or left out for a reason.
+    for (const auto& s : r.summary["sources"]) {
+      long left = 0;
+      for (const auto& [why, n] : s["left_out"].items()) left += n.get<long>();
+      EXPECT_EQ(s["with_position"].get<long>(), s["kept"].get<long>() + left) << name;
+    }
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    write_import(r, dir.string());
+    if (r.dataset.sensors.size() < 2) {  // the one-radar recording: said so
+      EXPECT_NE(r.warnings.back().find("at least two"), std::string::npos);
+      continue;
+    }
+    const SensorsFile sf = read_sensors_json((dir / "SENSORS.json").string());
+    const RecordedData back = read_recorded((dir / "SENSORS.json").string(), (dir / "PLOTS.csv").string());
+    ASSERT_EQ(back.dataset.plots.size(), r.dataset.plots.size());
+    const PlotsFile pf = read_plots_csv((dir / "PLOTS.csv").string(), sf.sensors, 3);
+    EXPECT_TRUE(pf.has_kinematics);
+    long with_fl = 0;
+    for (const auto& k : pf.kinematics) with_fl += k.flight_level.has_value();
+    EXPECT_GT(with_fl, 0);
+    // The five-radar recording: SIC 7 has no site.
+    bool warned = false;
+    for (const auto& w : r.warnings) warned = warned || w.find("SIC 7") != std::string::npos;
+    EXPECT_TRUE(warned);
+  }
+  fs::remove_all(dir);
+}
+
+// Simulate → encode → GPS container → decode → import: the same plots within the LSBs (range
+// 1/256 NM, azimuth 360/2^16 °, time 1/128 s: half a step each, rounding), across midnight; the
+// reference sensor's CAT021 positions come back within their LSBs (180/2^30 °, 6.25 ft).
+TEST(AsterixRoundTrip, SimulateEncodeImport) {
+  nlohmann::json spec_json = to_json(load_preset("network-3d"));
+  // A reference sensor (ADS-B) at the first site.
+  nlohmann::json ref = spec_json["sensors"][0];
+  ref["id"] = "ADSB";
+  ref["reference"] = true;
+  ref.erase("bias");
+  ref.erase("estimate");
+  ref.erase("bounds");
+  ref["scan_period_s"] = 2.0;
+  ref["sigma"] = {{"range_m", 15.0}, {"azimuth_deg", 0.01}, {"elevation_deg", 0.01}};
+  spec_json["sensors"].push_back(ref);
+  const ScenarioSpec spec = parse_scenario(spec_json, "roundtrip");
+  const Simulation sim = simulate(spec, 7);
+  ExportOptions eo;
+  eo.base_time_of_day_s = 86400.0 - 100.0;
+  const ExportResult ex = export_simulation(sim, spec, eo);
+  ASSERT_EQ(ex.not_encodable, 0);
+  const FileContents fc = decode_bytes(make_gps(ex.blocks), "sim.gps", {});
+  const ImportResult r = import_reports({fc}, ex.sites, {});
+  ASSERT_EQ(r.dataset.plots.size(), sim.dataset.plots.size());
+  EXPECT_EQ(r.summary["gate"]["rejected"], 0);
+  EXPECT_EQ(r.dataset.sensors.back().id, "ADSB");
+  EXPECT_TRUE(r.dataset.sensors.back().reference);
+  // Match by (sensor id, address, time).
+  std::map<std::tuple<std::string, std::string, long>, const Plot*> imported;
+  for (const Plot& p : r.dataset.plots)
+    imported[{r.dataset.sensors[static_cast<std::size_t>(p.sensor)].id, r.target_names.at(p.target),
+              std::lround(p.time_s * 128.0)}] = &p;
+  const double range_tol = 1852.0 / 256.0 / 2.0 + 1e-6, az_tol = 360.0 / 65536.0 / 2.0 + 1e-9;
+  const double time_tol = 1.0 / 256.0 + 1e-9;
+  const Geodetic origin =
+      sim.dataset.has_common_origin ? sim.dataset.common_origin : sim.dataset.sensors.front().site.geodetic;
+  for (std::size_t k = 0; k < sim.dataset.plots.size(); ++k) {
+    const Plot& p = sim.dataset.plots[k];
+    const Sensor& s = sim.dataset.sensors[static_cast<std::size_t>(p.sensor)];
+    const double t = eo.base_time_of_day_s + p.time_s;
+    auto it = imported.find({s.id, address_hex(simulated_address(p.target)), std::lround(t * 128.0)});
+    ASSERT_NE(it, imported.end()) << s.id << " plot " << k;
+    const Plot& q = *it->second;
+    EXPECT_NEAR(q.time_s, t, time_tol);
+    double daz = std::remainder(q.azimuth_deg - p.azimuth_deg, 360.0);
+    if (!s.reference) {
+      EXPECT_NEAR(q.range_m, p.range_m, range_tol);
+      EXPECT_NEAR(daz, 0.0, az_tol);
+      // The derived elevation puts the plot at the encoded flight level: the true height within
+      // the FL step's half (0.125 FL = 3.81 m).
+      const Geodetic site = s.site.geodetic;
+      const double h = ecef_to_geodetic(geodetic_to_ecef(site) + enu_to_ecef_rotation(site) *
+                                                                    polar_to_enu(q.range_m, q.azimuth_deg, q.elevation_deg)).height_m;
+      const double true_h = common_enu_to_geodetic(origin, sim.truth[k].position).height_m;
+      EXPECT_NEAR(h, true_h, 0.125 * 30.48 + 1e-3);
+    } else {
+      // Position steps: 180/2^30 ° (< 2.1 cm) horizontally, height 6.25 ft / 2 = 0.95 m.
+      const double pos_tol = 0.021 + 0.9525 + 1e-3;
+      EXPECT_NEAR(q.range_m, p.range_m, pos_tol);
+      EXPECT_NEAR(daz * M_PI / 180.0 * p.range_m * std::cos(p.elevation_deg * M_PI / 180.0), 0.0, pos_tol);
+      EXPECT_NEAR((q.elevation_deg - p.elevation_deg) * M_PI / 180.0 * p.range_m, 0.0, pos_tol);
+    }
+  }
+  EXPECT_EQ(r.summary["time"]["midnight_rollovers"], 1);
+  // The north markers: one per scan of each radar.
+  long markers = 0;
+  for (const auto& s : r.summary["sources"]) markers += s.value("north_markers", 0L);
+  EXPECT_EQ(markers, ex.cat034);
+  EXPECT_GT(markers, 0);
+}
