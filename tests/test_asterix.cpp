@@ -45,13 +45,7 @@ Bytes operator+(Bytes a, const Bytes& b) {
   return a;
 }
 
-Bytes block_of(int cat, const Bytes& records) {
-  Bytes b = {static_cast<std::uint8_t>(cat), 0, 0};
-  b.insert(b.end(), records.begin(), records.end());
-  b[1] = static_cast<std::uint8_t>(b.size() >> 8);
-  b[2] = static_cast<std::uint8_t>(b.size());
-  return b;
-}
+Bytes block_of(int cat, const Bytes& records) { return make_block(cat, {records}); }
 
 // Decodes and returns the DecodeError it throws ({} when none).
 std::optional<DecodeError> decode_error(const Bytes& b) {

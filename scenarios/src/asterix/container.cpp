@@ -228,7 +228,7 @@ FileContents decode_bytes(const std::vector<std::uint8_t>& bytes, const std::str
         DecodedBlock b = decode_block(bytes.data() + pos, end - pos, pos);
         ++fc.stats.blocks;
         ++fc.stats.blocks_per_category[b.category];
-        fc.stats.records_per_category[b.category] += b.records;
+        if (b.known_category) fc.stats.records_per_category[b.category] += b.records;
         pos += b.length;
         fc.blocks.push_back(std::move(b));
       } catch (const DecodeError& e) {
@@ -273,7 +273,7 @@ std::vector<std::uint8_t> make_pcap(const std::vector<std::vector<std::uint8_t>>
     const std::size_t total = 20 + 8 + p.size();
     f.push_back(0x45); f.push_back(0); be16(total); be16(n & 0xFFFF); be16(0);
     f.push_back(64); f.push_back(17); be16(0);
-    for (std::uint8_t a : {10, 0, 0, 1, 10, 0, 0, 2}) f.push_back(a);
+    for (int a : {10, 0, 0, 1, 10, 0, 0, 2}) f.push_back(static_cast<std::uint8_t>(a));
     std::uint32_t sum = 0;
     for (std::size_t k = 0; k < 20; k += 2) sum += (static_cast<std::uint32_t>(f[ip + k]) << 8) | f[ip + k + 1];
     while (sum >> 16) sum = (sum & 0xFFFF) + (sum >> 16);

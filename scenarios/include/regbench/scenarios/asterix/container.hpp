@@ -40,7 +40,7 @@ struct ReadStats {
   long bytes = 0;
   long blocks = 0;                            // decoded (known or unknown category)
   std::map<int, long> blocks_per_category;
-  std::map<int, long> records_per_category;
+  std::map<int, long> records_per_category;   // of the categories decoded here
   long bad_blocks_skipped = 0;                // with skip_bad_blocks
   long bytes_skipped = 0;                     // in skipped blocks and unsynchronisable tails
   std::vector<std::string> skipped_reasons;   // the first few, "byte offset N: what"
