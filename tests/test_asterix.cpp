@@ -466,3 +466,49 @@ TEST(AsterixRoundTrip, SimulateEncodeImport) {
   EXPECT_EQ(markers, ex.cat034);
   EXPECT_GT(markers, 0);
 }
+
+// The optional kinematic columns of PLOTS.csv: empty cells allowed, numbers checked, old files valid.
+TEST(AsterixPlotsCsv, OptionalKinematicColumns) {
+  Sensor a, b;
+  a.id = "A";
+  b.id = "B";
+  const std::vector<Sensor> sensors = {a, b};
+  std::istringstream in(
+      "sensor,target,time_s,range_m,azimuth_deg,flight_level,ground_speed_mps,heading_deg\n"
+      "A,3C660C,1,1000,10,350.25,231.5,90\n"
+      "B,3C660C,2,2000,20,,,\n");
+  const PlotsFile f = parse_plots_csv(in, "P.csv", sensors, 2);
+  ASSERT_TRUE(f.has_kinematics);
+  ASSERT_EQ(f.kinematics.size(), 2u);
+  EXPECT_DOUBLE_EQ(*f.kinematics[0].flight_level, 350.25);
+  EXPECT_DOUBLE_EQ(*f.kinematics[0].heading_deg, 90.0);
+  EXPECT_FALSE(f.kinematics[1].ground_speed_mps);
+  std::istringstream bad("sensor,target,time_s,range_m,azimuth_deg,flight_level\nA,X,1,1000,10,FL350\n");
+  const std::string msg = input_error([&] { parse_plots_csv(bad, "P.csv", sensors, 2); });
+  EXPECT_NE(msg.find("P.csv:2: field 'flight_level'"), std::string::npos) << msg;
+  std::istringstream neg("sensor,target,time_s,range_m,azimuth_deg,ground_speed_mps\nA,X,1,1000,10,-3\n");
+  EXPECT_NE(input_error([&] { parse_plots_csv(neg, "P.csv", sensors, 2); }).find("ground_speed_mps"), std::string::npos);
+  std::istringstream old("sensor,target,time_s,range_m,azimuth_deg\nA,X,1,1000,10\n");
+  EXPECT_FALSE(parse_plots_csv(old, "P.csv", sensors, 2).has_kinematics);
+}
+
+// simulate --asterix (pcap) → import → solve through the CLI; a flat scenario cannot be encoded.
+TEST(AsterixCli, SimulateImportSolve) {
+  const fs::path dir = fs::temp_directory_path() / "regbench_asterix_sim";
+  fs::remove_all(dir);
+  auto run = [&](const std::string& args) {
+    const int rc = std::system((kBinary + " " + args + " >/dev/null 2>" + (dir / "err").string()).c_str());
+    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+  };
+  fs::create_directories(dir);
+  const std::string d = dir.string();
+  ASSERT_EQ(run("simulate network-3d --out " + d + "/sim --asterix " + d + "/sim.pcap --asterix-container pcap"), 0);
+  ASSERT_EQ(run("import asterix " + d + "/sim.pcap --sites " + d + "/sim/SITES.json --out " + d + "/imp"), 0);
+  EXPECT_EQ(run("solve --sensors " + d + "/imp/SENSORS.json --plots " + d + "/imp/PLOTS.csv --method ls-linear --out " +
+                d + "/imp/RESULT.json"), 0);
+  EXPECT_TRUE(fs::exists(dir / "imp" / "RESULT.json"));
+  EXPECT_EQ(run("simulate crossing --out " + d + "/flat --asterix " + d + "/flat.ast"), 2);
+  EXPECT_FALSE(fs::exists(dir / "flat.ast"));
+  EXPECT_FALSE(fs::exists(dir / "flat" / "PLOTS.csv"));
+  fs::remove_all(dir);
+}
