@@ -320,13 +320,17 @@ Tally compare_blocks(const std::vector<std::vector<std::uint8_t>>& blocks, const
   return t;
 }
 
-std::vector<std::vector<std::uint8_t>> recording_blocks(const std::string& file) {
-  const auto bytes = read_file_bytes(std::string(REGBENCH_SOURCE_DIR) + "/scenarios/data/realdata/" + file);
-  const FileContents fc = decode_bytes(bytes, file, {});
+std::vector<std::vector<std::uint8_t>> file_blocks(const std::string& path) {
+  const auto bytes = read_file_bytes(path);
+  const FileContents fc = decode_bytes(bytes, path, {});
   std::vector<std::vector<std::uint8_t>> out;
   for (const DecodedBlock& b : fc.blocks)
     out.emplace_back(bytes.begin() + static_cast<long>(b.offset), bytes.begin() + static_cast<long>(b.offset + b.length));
   return out;
+}
+
+std::vector<std::vector<std::uint8_t>> recording_blocks(const std::string& file) {
+  return file_blocks(std::string(REGBENCH_SOURCE_DIR) + "/scenarios/data/realdata/" + file);
 }
 
 void report(const Tally& t, const std::string& name) {
@@ -419,5 +423,17 @@ TEST(AsterixTshark, EncodedReports) {
   const Tally t = compare_blocks(blocks, "encoded");
   report(t, "encoded reports");
   EXPECT_EQ(t.reports, 24);
+  EXPECT_EQ(t.mismatches, 0);
+}
+
+// Any recording (raw, pcap or GPS; e.g. one the project does not have):
+// REGBENCH_ASTERIX_FILE=path build/bin/test_asterix_tshark --gtest_filter='*AnyFile*'
+TEST(AsterixTshark, AnyFileFromTheEnvironment) {
+  const char* path = std::getenv("REGBENCH_ASTERIX_FILE");
+  if (!path) GTEST_SKIP() << "REGBENCH_ASTERIX_FILE is not set";
+  if (!have_tshark()) GTEST_SKIP() << "tshark is not installed";
+  const Tally t = compare_blocks(file_blocks(path), "file");
+  report(t, path);
+  EXPECT_GT(t.reports, 0);
   EXPECT_EQ(t.mismatches, 0);
 }

@@ -22,7 +22,11 @@
 // cannot be parsed: that is an error like a truncated block. Blocks of categories without a UAP
 // here are skipped whole by their LEN.
 //
-// CAT001 has two UAPs, chosen by the TYP bit of I001/020 (0 plot, 1 track).
+// CAT001 has two UAPs, chosen by the TYP bit of I001/020 (0 plot, 1 track). CAT021 is read with
+// the UAP of edition 2.x (2.1–2.6); the older 0.2x editions differ and are not read.
+//
+// Octets of value 0 filling a block after its last record are accepted as padding (an FSPEC
+// cannot be 0). I048/240 and I021/170 characters outside the 6-bit ICAO set read as spaces.
 //
 // Units: as the specifications give them (NM, degrees, seconds of the day, flight levels, NM/s);
 // conversion to metres happens in the importer. Time of day is seconds since midnight UTC, in
