@@ -17,6 +17,7 @@
 #include "regbench/scenarios/asterix/encoder.hpp"
 #include "regbench/scenarios/asterix/import.hpp"
 #include "regbench/scenarios/asterix/simulation_export.hpp"
+#include "regbench/scenarios/json_fields.hpp"
 #include "regbench/scenarios/recorded.hpp"
 #include "regbench/scenarios/scenario.hpp"
 
@@ -510,5 +511,24 @@ TEST(AsterixCli, SimulateImportSolve) {
   EXPECT_EQ(run("simulate crossing --out " + d + "/flat --asterix " + d + "/flat.ast"), 2);
   EXPECT_FALSE(fs::exists(dir / "flat.ast"));
   EXPECT_FALSE(fs::exists(dir / "flat" / "PLOTS.csv"));
+  fs::remove_all(dir);
+}
+
+// `regbench solve` accepts the imported five-radar recording (its tracks are one or two plots per
+// radar: the spline alignment keeps only the targets with at least two plots on two radars).
+TEST(AsterixCli, SolveAcceptsTheFiveRadarRecording) {
+  const fs::path dir = fs::temp_directory_path() / "regbench_asterix_rrd3";
+  fs::remove_all(dir);
+  const std::string d = dir.string();
+  auto run = [&](const std::string& args) {
+    const int rc = std::system((kBinary + " " + args + " >/dev/null 2>/dev/null").c_str());
+    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+  };
+  ASSERT_EQ(run("import asterix " + kData + "068test_rrd3.gps --sites " + kData + "sites.json --out " + d), 0);
+  ASSERT_EQ(run("solve --sensors " + d + "/SENSORS.json --plots " + d + "/PLOTS.csv --method ceres-ml --out " + d +
+                "/RESULT.json"), 0);
+  const nlohmann::json r = read_json_file((dir / "RESULT.json").string());
+  EXPECT_EQ(r["methods"][0]["biases"].size(), 4u);  // four radars with sites
+  EXPECT_GT(r["aligned_epochs"].get<long>(), 0);
   fs::remove_all(dir);
 }
