@@ -4,7 +4,7 @@
 set -euo pipefail
 packages=(build-essential cmake libeigen3-dev libceres-dev libnlopt-cxx-dev nlohmann-json3-dev
   libgeographiclib-dev libgtest-dev libbenchmark-dev libpagmo-dev python3-matplotlib python3-numpy
-  libopenmpi-dev openmpi-bin pybind11-dev python3-dev python3-pandas python3-pytest)
+  libopenmpi-dev openmpi-bin pybind11-dev python3-dev python3-pandas python3-pytest tshark)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -48,6 +48,18 @@ int cmd_compare(int argc, char** argv);
 int cmd_paper(int argc, char** argv);
 int cmd_solve(int argc, char** argv);
 int cmd_simulate(int argc, char** argv);
+int cmd_import(int argc, char** argv);
+}  // namespace regbench::cli
+
+namespace regbench::scenarios {
+struct Simulation;
+struct ScenarioSpec;
+}  // namespace regbench::scenarios
+
+namespace regbench::cli {
+// `regbench simulate … --asterix FILE`: writes FILE and DIR/SITES.json (cmd_import.cpp).
+void write_simulation_asterix(const Args& a, const scenarios::Simulation& sim, const scenarios::ScenarioSpec& spec,
+                              const std::string& dir);
 
 // `regbench run` with its jobs executed by `executor` (null: threads in this process); the
 // configuration every process of an MPI run builds alike from the same arguments.
