@@ -6,36 +6,10 @@
 #include <sstream>
 
 #include "regbench/core/objectives.hpp"
+#include "regbench/core/raw_plots.hpp"
 
 namespace regbench {
 namespace {
-
-// ∂z/∂x (rows r, θ°, φ°) of a sensor for a target at common-frame x, and the predicted range ρ.
-Eigen::Matrix3d target_jacobian(const SensorPlacement& pl, int dim, const Vec3& x, double gain,
-                                double* rho_out) {
-  Vec3 d = x - pl.origin;
-  if (dim == 2) d.z() = 0.0;
-  const Vec3 l = pl.identity_rotation ? d : Vec3(pl.rotation.transpose() * d);
-  const double h2 = l.x() * l.x() + l.y() * l.y();
-  const double h = std::sqrt(h2);
-  const double rho = dim == 2 ? h : l.norm();
-  *rho_out = rho;
-  Eigen::Matrix3d J = Eigen::Matrix3d::Zero();  // with respect to local
-  if (dim == 2) {
-    J.row(0) << l.x() / h, l.y() / h, 0.0;
-  } else {
-    J.row(0) = l.transpose() / rho;
-  }
-  J.row(0) *= 1.0 + gain;
-  J.row(1) << l.y() / h2 * kDegPerRad, -l.x() / h2 * kDegPerRad, 0.0;
-  if (dim == 3) {
-    const double r2 = rho * rho;
-    J.row(2) << -l.x() * l.z() / (r2 * h) * kDegPerRad, -l.y() * l.z() / (r2 * h) * kDegPerRad,
-        h / r2 * kDegPerRad;
-  }
-  if (!pl.identity_rotation) J = J * pl.rotation.transpose();
-  return J;
-}
 
 // Reduced row echelon form of the rows of M (in place), for a sparse basis of a subspace.
 void rref(Eigen::MatrixXd& M) {
@@ -144,7 +118,7 @@ Observability analyse_observability(const Problem& problem, const Biases& at,
       const Sensor& sensor = problem.sensors()[i];
       const int r0 = dim * static_cast<int>(s);
       double rho = 0.0;
-      const Eigen::Matrix3d Hi = target_jacobian(problem.placements()[i], dim, x, at[i].range_gain(), &rho);
+      const Eigen::Matrix3d Hi = measurement_jacobian(problem.placements()[i], dim, x, at[i].range_gain(), &rho);
       H.block(r0, 0, dim, dim) = Hi.topLeftCorner(dim, dim);
       W[r0] = 1.0 / (sensor.sigma.range_m * sensor.sigma.range_m);
       W[r0 + 1] = 1.0 / (sensor.sigma.azimuth_deg * sensor.sigma.azimuth_deg);
@@ -171,7 +145,22 @@ Observability analyse_observability(const Problem& problem, const Biases& at,
     obs.fisher += a.info_weight[k] *
                   (E.transpose() * WE - HtWE.transpose() * HtWH.ldlt().solve(HtWE));
   }
-  obs.fisher = 0.5 * (obs.fisher + obs.fisher.transpose());
+  return analyse_information(std::move(obs.fisher), layout, problem.sensors(), options);
+}
+
+Observability analyse_information(Eigen::MatrixXd fisher, const BiasLayout& layout,
+                                  const std::vector<Sensor>& sensors,
+                                  const ObservabilityOptions& options) {
+  const int P = static_cast<int>(fisher.rows());
+  Observability obs;
+  obs.num_parameters = P;
+  obs.fisher = 0.5 * (fisher + fisher.transpose());
+  if (P == 0) {
+    obs.full_rank = true;
+    obs.crlb = Eigen::MatrixXd::Zero(0, 0);
+    obs.observable_basis = Eigen::MatrixXd::Zero(0, 0);
+    return obs;
+  }
 
   Eigen::VectorXd scale(P);
   for (int k = 0; k < P; ++k) scale[k] = obs.fisher(k, k) > 0.0 ? 1.0 / std::sqrt(obs.fisher(k, k)) : 1.0;
@@ -207,7 +196,7 @@ Observability analyse_observability(const Problem& problem, const Biases& at,
       d.vector = N.row(r).transpose().normalized();
       d.eigenvalue = 0.0;
       d.sigma = std::numeric_limits<double>::infinity();
-      d.words = describe_direction(layout, problem.sensors(), d.vector);
+      d.words = describe_direction(layout, sensors, d.vector);
       obs.unobservable.push_back(d);
     }
     // Observable subspace: the orthogonal complement of the null space in parameter coordinates.
@@ -225,7 +214,7 @@ Observability analyse_observability(const Problem& problem, const Biases& at,
     d.vector = (scale.asDiagonal() * eig.eigenvectors().col(k)).normalized();
     d.eigenvalue = lambda[k];
     d.sigma = std::sqrt(d.vector.dot(obs.crlb * d.vector));
-    d.words = describe_direction(layout, problem.sensors(), d.vector);
+    d.words = describe_direction(layout, sensors, d.vector);
     obs.weak.push_back(d);
   }
   return obs;

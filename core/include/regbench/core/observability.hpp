@@ -44,8 +44,16 @@ struct Observability {
   std::vector<std::string> summary() const;  // one line each for reports
 };
 
+// The epoch model's bound (the header comment): exact only when every sensor measures the target at
+// the same epochs; on asynchronous scans it is below the raw-plot bound (raw_plot_bound.hpp).
 Observability analyse_observability(const Problem& problem, const Biases& at,
                                     const ObservabilityOptions& options = {});
+
+// Rank, condition, CRLB, null and weak directions of a given Fisher information of the free biases
+// (any model's), judged as above on the Jacobi-scaled matrix.
+Observability analyse_information(Eigen::MatrixXd fisher, const BiasLayout& layout,
+                                  const std::vector<Sensor>& sensors,
+                                  const ObservabilityOptions& options = {});
 
 // Describes a parameter-space direction in words, e.g. "the common range offset of A and B",
 // "the range offset difference A − B", or a weighted sum for anything else.

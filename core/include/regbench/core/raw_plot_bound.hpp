@@ -1,0 +1,99 @@
+#pragma once
+// The raw-plot bound (DESIGN.md §3): the Fisher information of the free biases b from the raw plots,
+// with every target's trajectory parameters θ_t as nuisance.
+//
+// With the whitened residuals e_j of raw_plots.hpp (unit Gaussian noise), F_b = ∂e/∂b and
+// F_t = ∂e/∂θ_t stacked over the plots of target t, the full information is block-arrowhead: the
+// targets' θ blocks touch each other nowhere, so the Schur complement separates per target,
+//     J_b = Σ_t ( F_bᵀF_b − F_bᵀF_t (F_tᵀF_t)⁻¹ F_tᵀF_b ),
+// summed over every raw plot once (no interpolation, no epochs). The derivatives are taken at the
+// given biases and trajectories (the bound of a nonlinear model is local). Rank, condition, CRLB
+// and the words for null and weak directions come from observability.hpp (analyse_information).
+//
+// Why the epoch model's bound (observability.hpp) is not a bound on asynchronous scans: its epochs
+// interpolate each plot into several aligned samples, and its 1/n_present weight counts each plot
+// once only when all sensors scan at the same epochs; with unequal rates the interpolated samples
+// are also correlated, so its information is that of a pseudo-likelihood, not of the data.
+//
+// A plot with no trajectory (its target missing from `trajectories`) is left out. Directions of θ
+// that no plot determines (a spline interval without plots) carry no bias information; a relative
+// ridge of 1e-12 on the Jacobi-scaled F_tᵀF_t keeps them from breaking the solve.
+#include "regbench/core/eigen_abi.hpp"
+#include <string>
+#include <vector>
+
+#include "regbench/core/observability.hpp"
+#include "regbench/core/problem.hpp"
+#include "regbench/core/trajectory.hpp"
+
+namespace regbench {
+
+// One target's trajectory: its model and the parameters the derivatives are taken at.
+struct TargetTrajectory {
+  int target = 0;  // Plot::target
+  TrajectoryModel model;
+  std::vector<double> params;
+};
+
+struct RawPlotBound {
+  Observability information;               // J_b and everything derived from it
+  std::vector<TargetTrajectory> trajectories;
+  int plots_used = 0;
+  std::string model;                       // in words, e.g. the knot rule
+};
+
+// J_b of the raw plots of `data` (placements from data.placements()) under `trajectories`.
+Eigen::MatrixXd raw_plot_information(const Dataset& data, const std::vector<SensorPlacement>& placements,
+                                     const BiasLayout& layout, const Biases& at,
+                                     const std::vector<TargetTrajectory>& trajectories,
+                                     int* plots_used = nullptr);
+
+RawPlotBound raw_plot_bound(const Problem& problem, const Biases& at,
+                            std::vector<TargetTrajectory> trajectories, std::string model_words,
+                            const ObservabilityOptions& options = {});
+
+// Each target's plots, corrected by `at` (range, angles, gain and the clock offset: true time
+// t − b_t), in the common frame: the data a trajectory is fitted to.
+struct CorrectedTrack {
+  int target = 0;
+  std::vector<std::vector<double>> times_by_sensor;  // true times per sensor (for the knot rule)
+  std::vector<double> times;
+  std::vector<Vec3> points;
+};
+std::vector<CorrectedTrack> corrected_tracks(const Problem& problem, const Biases& at);
+
+// A cubic B-spline per target with the knot rule of trajectory.hpp, fitted by linear least squares
+// to the target's corrected plots. knot_spacing_s > 0 overrides the rule.
+std::vector<TargetTrajectory> fitted_spline_trajectories(const Problem& problem, const Biases& at,
+                                                         const KnotRule& rule = {},
+                                                         double knot_spacing_s = 0.0);
+// The words for the knot rule and the spacings chosen, for reports.
+std::string describe_spline_trajectories(const std::vector<TargetTrajectory>& trajectories,
+                                         const KnotRule& rule, double knot_spacing_s = 0.0);
+
+// The raw-plot bound under the fitted spline model (what `regbench solve` reports as `crlb`).
+RawPlotBound spline_raw_plot_bound(const Problem& problem, const Biases& at, const KnotRule& rule = {},
+                                   double knot_spacing_s = 0.0, const ObservabilityOptions& options = {});
+
+// Gauss–Newton on one target's raw-plot residuals with the biases fixed at `at`, from tr.params;
+// returns the whitened residual sum of squares Σ‖e‖² at the end and sets *rows to the residual count.
+double refine_trajectory(const Problem& problem, const Biases& at, TargetTrajectory& tr, int* rows,
+                         int iterations = 8);
+
+// The sparsest trajectory model the data do not reject, per target (model selection by the
+// residual χ² at `at`): constant velocity first, then cubic B-splines of 1, 2, 4, … intervals up to
+// the knot rule's density; the first whose Σ‖e‖² is below the χ² quantile `acceptance` for its
+// degrees of freedom (rows − parameters) is taken, else the knot rule's spline. Every candidate
+// contains the previous one's motion, so a denser choice only widens the bound. The words say what
+// was chosen per target and why.
+struct ModelSelection {
+  KnotRule knots;
+  double acceptance = 0.99;
+};
+std::vector<TargetTrajectory> selected_trajectories(const Problem& problem, const Biases& at,
+                                                    const ModelSelection& selection, std::string* words);
+RawPlotBound selected_raw_plot_bound(const Problem& problem, const Biases& at,
+                                     const ModelSelection& selection = {},
+                                     const ObservabilityOptions& options = {});
+
+}  // namespace regbench

@@ -1,0 +1,58 @@
+#pragma once
+// The raw-plot measurement model: one plot z_j = (r, θ, φ) of sensor s stamped at measured time t_j,
+// of a target whose common-frame trajectory is x(τ; θ) (trajectory.hpp), with the sensor's five
+// bias components b = (b_r, b_θ, b_φ, g, b_t):
+//     τ_j = t_j − b_t                                   (t_meas = t_true + b_t)
+//     z_j = h_s(x(τ_j; θ), b) + noise,   noise ~ N(0, diag(σ_r², σ_θ², σ_φ²)),
+// h_s as in measurement_model.hpp (predict_measurement). The whitened residual is
+//     e_j = ((r_j − ĥ_r)/σ_r, wrap(θ_j − ĥ_θ)/σ_θ, (φ_j − ĥ_φ)/σ_φ)      (2-D: first two rows),
+// and the Gaussian log-likelihood is −½ Σ_j ‖e_j‖² + const. Its Jacobians, with H = ∂h/∂x:
+//     ∂e/∂b_r = −e_r/σ,  ∂e/∂b_θ = −e_θ/σ,  ∂e/∂b_φ = −e_φ/σ,  ∂e/∂g = −ρ e_r/σ,
+//     ∂e/∂b_t = +W^{½} H ẋ(τ)        (the true time moves back by b_t),
+//     ∂e/∂c_{i,k} = −W^{½} H_{:,k} w_i(τ)   (position linear in the trajectory's points).
+// The bound (raw_plot_bound.hpp) and the estimator ml-track use exactly these functions.
+#include "regbench/core/eigen_abi.hpp"
+#include <Eigen/Core>
+
+#include "regbench/core/measurement_model.hpp"
+#include "regbench/core/sensor.hpp"
+#include "regbench/core/trajectory.hpp"
+
+namespace regbench {
+
+// ∂h/∂x (rows r in m, θ in °, φ in °; columns the common frame) of a sensor for a target at x, with
+// range gain g; *rho_out receives the true range ρ (horizontal in 2-D). Row 2 is zero in 2-D.
+Eigen::Matrix3d measurement_jacobian(const SensorPlacement& placement, int dimension, const Vec3& x,
+                                     double gain, double* rho_out);
+
+// The whitened residual of one plot, templated for automatic differentiation. `points` are the
+// trajectory's parameters (all of them), `bias` the sensor's five components.
+template <class T>
+void raw_plot_residual(const SensorPlacement& placement, int dimension, const Plot& plot,
+                       const NoiseSigma& sigma, const TrajectoryModel& model, const T* points,
+                       const T* bias, T* residual) {
+  const T tau = T(plot.time_s) - bias[4];
+  T x[3];
+  model.evaluate(points, tau, x);
+  T z[3];
+  predict_measurement(placement, dimension, x, bias, z);
+  residual[0] = (T(plot.range_m) - z[0]) / T(sigma.range_m);
+  residual[1] = azimuth_difference(T(plot.azimuth_deg), z[1]) / T(sigma.azimuth_deg);
+  if (dimension == 3) residual[2] = (T(plot.elevation_deg) - z[2]) / T(sigma.elevation_deg);
+}
+
+// The residual and its analytic Jacobians at one plot.
+struct RawPlotLinearisation {
+  int rows = 2;                          // the dimension: 2 or 3
+  Eigen::Vector3d residual = Eigen::Vector3d::Zero();
+  Eigen::Matrix<double, 3, 5> d_bias;    // ∂e/∂(b_r, b_θ, b_φ, g, b_t)
+  Eigen::Matrix<double, 3, 12> d_points; // ∂e/∂(point first + j, coordinate k), column j·dim + k
+  int first_point = 0;                   // first trajectory point the plot depends on
+  int support = 2;                       // how many points it depends on
+};
+
+void linearise_raw_plot(const SensorPlacement& placement, int dimension, const Plot& plot,
+                        const NoiseSigma& sigma, const TrajectoryModel& model, const double* points,
+                        const double* bias, RawPlotLinearisation* out);
+
+}  // namespace regbench

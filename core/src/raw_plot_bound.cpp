@@ -1,0 +1,265 @@
+#include "regbench/core/raw_plot_bound.hpp"
+
+#include <Eigen/Dense>
+#include <map>
+#include <cmath>
+#include <sstream>
+
+#include "regbench/core/raw_plots.hpp"
+
+namespace regbench {
+namespace {
+
+// The sensor's five components as the measurement model wants them.
+std::array<double, kNumBiasComponents> components(const SensorBias& b) { return b.value; }
+
+// Accumulates one target's blocks F_bᵀF_b, F_θᵀF_b, F_θᵀF_θ.
+struct TargetBlocks {
+  Eigen::MatrixXd bb, tb, tt;
+  TargetBlocks(int P, int p) : bb(Eigen::MatrixXd::Zero(P, P)), tb(Eigen::MatrixXd::Zero(p, P)),
+                               tt(Eigen::MatrixXd::Zero(p, p)) {}
+
+  Eigen::MatrixXd schur() const {
+    const int p = static_cast<int>(tt.rows());
+    if (p == 0) return bb;
+    Eigen::VectorXd s(p);
+    for (int i = 0; i < p; ++i) s[i] = tt(i, i) > 0.0 ? 1.0 / std::sqrt(tt(i, i)) : 1.0;
+    Eigen::MatrixXd T = s.asDiagonal() * tt * s.asDiagonal();
+    T.diagonal().array() += 1e-12;
+    const Eigen::MatrixXd B = s.asDiagonal() * tb;
+    return bb - B.transpose() * T.ldlt().solve(B);
+  }
+};
+
+}  // namespace
+
+Eigen::MatrixXd raw_plot_information(const Dataset& data, const std::vector<SensorPlacement>& placements,
+                                     const BiasLayout& layout, const Biases& at,
+                                     const std::vector<TargetTrajectory>& trajectories, int* plots_used) {
+  const int P = layout.size();
+  const int dim = data.dimension;
+  std::map<int, std::size_t> index;
+  for (std::size_t t = 0; t < trajectories.size(); ++t) index[trajectories[t].target] = t;
+  std::vector<TargetBlocks> blocks;
+  for (const auto& tr : trajectories) blocks.emplace_back(P, tr.model.num_parameters());
+  int used = 0;
+  RawPlotLinearisation lin;
+  Eigen::MatrixXd E(3, P), G(3, 12);
+  for (const Plot& plot : data.plots) {
+    const auto it = index.find(plot.target);
+    if (it == index.end()) continue;
+    const TargetTrajectory& tr = trajectories[it->second];
+    const Sensor& sensor = data.sensors[static_cast<std::size_t>(plot.sensor)];
+    const auto b = components(at[static_cast<std::size_t>(plot.sensor)]);
+    linearise_raw_plot(placements[static_cast<std::size_t>(plot.sensor)], dim, plot, sensor.sigma,
+                       tr.model, tr.params.data(), b.data(), &lin);
+    ++used;
+    E.setZero();
+    for (BiasComponent c : kAllBiasComponents) {
+      const int col = layout.index_of(plot.sensor, c);
+      if (col >= 0) E.col(col) = lin.d_bias.col(static_cast<int>(c));
+    }
+    const int d = tr.model.dimension;
+    const int width = lin.support * d;
+    const int off = lin.first_point * d;
+    const auto F = lin.d_points.leftCols(width).topRows(dim);
+    const auto Eb = E.topRows(dim);
+    TargetBlocks& blk = blocks[it->second];
+    blk.bb.noalias() += Eb.transpose() * Eb;
+    blk.tb.middleRows(off, width).noalias() += F.transpose() * Eb;
+    blk.tt.block(off, off, width, width).noalias() += F.transpose() * F;
+  }
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(P, P);
+  for (const auto& blk : blocks) J += blk.schur();
+  if (plots_used) *plots_used = used;
+  return 0.5 * (J + J.transpose());
+}
+
+RawPlotBound raw_plot_bound(const Problem& problem, const Biases& at,
+                            std::vector<TargetTrajectory> trajectories, std::string model_words,
+                            const ObservabilityOptions& options) {
+  RawPlotBound out;
+  Eigen::MatrixXd J = raw_plot_information(problem.dataset(), problem.placements(), problem.layout(), at,
+                                           trajectories, &out.plots_used);
+  out.information = analyse_information(std::move(J), problem.layout(), problem.sensors(), options);
+  out.trajectories = std::move(trajectories);
+  out.model = std::move(model_words);
+  return out;
+}
+
+std::vector<CorrectedTrack> corrected_tracks(const Problem& problem, const Biases& at) {
+  const Dataset& data = problem.dataset();
+  std::map<int, CorrectedTrack> tracks;
+  for (const Plot& plot : data.plots) {
+    CorrectedTrack& tr = tracks[plot.target];
+    tr.target = plot.target;
+    tr.times_by_sensor.resize(data.sensors.size());
+    const auto b = components(at[static_cast<std::size_t>(plot.sensor)]);
+    const double t = plot.time_s - b[4];
+    tr.times_by_sensor[static_cast<std::size_t>(plot.sensor)].push_back(t);
+    tr.times.push_back(t);
+    tr.points.push_back(corrected_point_direct(problem.placements()[static_cast<std::size_t>(plot.sensor)],
+                                               data.dimension, plot.range_m, plot.azimuth_deg,
+                                               plot.elevation_deg, b.data()));
+  }
+  std::vector<CorrectedTrack> out;
+  for (auto& [id, tr] : tracks) out.push_back(std::move(tr));
+  return out;
+}
+
+std::vector<TargetTrajectory> fitted_spline_trajectories(const Problem& problem, const Biases& at,
+                                                         const KnotRule& rule, double knot_spacing_s) {
+  std::vector<TargetTrajectory> out;
+  for (const CorrectedTrack& tr : corrected_tracks(problem, at)) {
+    if (tr.times.empty()) continue;
+    const auto [lo, hi] = std::minmax_element(tr.times.begin(), tr.times.end());
+    const double spacing = knot_spacing_s > 0.0 ? knot_spacing_s : choose_knot_spacing(tr.times_by_sensor, rule);
+    TargetTrajectory t;
+    t.target = tr.target;
+    t.model = TrajectoryModel::cubic_spline(problem.dimension(), *lo, *hi, spacing);
+    t.params = fit_trajectory(t.model, tr.times, tr.points);
+    out.push_back(std::move(t));
+  }
+  return out;
+}
+
+std::string describe_spline_trajectories(const std::vector<TargetTrajectory>& trajectories,
+                                         const KnotRule& rule, double knot_spacing_s) {
+  std::ostringstream os;
+  os.precision(4);
+  os << "uniform cubic B-spline per target (the trajectory as nuisance); knot spacing ";
+  if (knot_spacing_s > 0.0)
+    os << "given: " << knot_spacing_s << " s";
+  else
+    os << "by the knot rule: every sensor that sees the target has on average at least "
+       << rule.min_plots_per_interval << " plots per knot interval (spacing = "
+       << rule.min_plots_per_interval << " x the largest mean plot interval), at most the track's span";
+  os << "; chosen:";
+  for (const auto& t : trajectories)
+    os << " target " << t.target << " " << t.model.knot_spacing << " s x " << t.model.num_intervals << ";";
+  return os.str();
+}
+
+RawPlotBound spline_raw_plot_bound(const Problem& problem, const Biases& at, const KnotRule& rule,
+                                   double knot_spacing_s, const ObservabilityOptions& options) {
+  auto trajectories = fitted_spline_trajectories(problem, at, rule, knot_spacing_s);
+  std::string words = describe_spline_trajectories(trajectories, rule, knot_spacing_s);
+  return raw_plot_bound(problem, at, std::move(trajectories), std::move(words), options);
+}
+
+}  // namespace regbench
+
+namespace regbench {
+namespace {
+
+// Wilson–Hilferty approximation of the χ² quantile for `dof` degrees of freedom at normal z.
+double chi2_quantile(double dof, double z) {
+  if (dof <= 0) return 0.0;
+  const double a = 2.0 / (9.0 * dof);
+  const double c = 1.0 - a + z * std::sqrt(a);
+  return dof * c * c * c;
+}
+
+// The normal quantile of p.
+double normal_quantile(double p) {
+  // Bisection on erfc: exact to 1e-10, a few dozen evaluations.
+  double lo = -10, hi = 10;
+  for (int i = 0; i < 80; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (0.5 * std::erfc(-mid / std::sqrt(2.0)) < p ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
+}  // namespace
+
+double refine_trajectory(const Problem& problem, const Biases& at, TargetTrajectory& tr, int* rows,
+                         int iterations) {
+  const Dataset& data = problem.dataset();
+  const int dim = data.dimension, p = tr.model.num_parameters(), d = tr.model.dimension;
+  RawPlotLinearisation lin;
+  double chi2 = 0.0;
+  for (int it = 0; it <= iterations; ++it) {
+    Eigen::MatrixXd A = Eigen::MatrixXd::Zero(p, p);
+    Eigen::VectorXd g = Eigen::VectorXd::Zero(p);
+    chi2 = 0.0;
+    int n = 0;
+    for (const Plot& plot : data.plots) {
+      if (plot.target != tr.target) continue;
+      const auto b = components(at[static_cast<std::size_t>(plot.sensor)]);
+      linearise_raw_plot(problem.placements()[static_cast<std::size_t>(plot.sensor)], dim, plot,
+                         data.sensors[static_cast<std::size_t>(plot.sensor)].sigma, tr.model,
+                         tr.params.data(), b.data(), &lin);
+      const int w = lin.support * d, off = lin.first_point * d;
+      const auto F = lin.d_points.leftCols(w).topRows(dim);
+      const auto e = lin.residual.head(dim);
+      chi2 += e.squaredNorm();
+      n += dim;
+      A.block(off, off, w, w).noalias() += F.transpose() * F;
+      g.segment(off, w).noalias() += F.transpose() * e;
+    }
+    if (rows) *rows = n;
+    if (it == iterations || n == 0) break;
+    A.diagonal().array() += 1e-12 * std::max(1.0, A.diagonal().maxCoeff());
+    const Eigen::VectorXd step = -A.ldlt().solve(g);  // e(θ + δ) ≈ e + Fδ
+    for (int k = 0; k < p; ++k) tr.params[static_cast<std::size_t>(k)] += step[k];
+    if (step.norm() < 1e-9 * (1.0 + Eigen::Map<Eigen::VectorXd>(tr.params.data(), p).norm())) {
+      iterations = it + 1;  // one more pass for χ² at the final point
+    }
+  }
+  return chi2;
+}
+
+std::vector<TargetTrajectory> selected_trajectories(const Problem& problem, const Biases& at,
+                                                    const ModelSelection& selection, std::string* words) {
+  const double z = normal_quantile(selection.acceptance);
+  const int dim = problem.dimension();
+  std::ostringstream os;
+  os.precision(4);
+  os << "per target the sparsest model the plots do not reject (residual chi-square at the "
+     << selection.acceptance << " quantile): constant velocity, else cubic B-splines of 1, 2, 4, ... "
+     << "intervals up to the knot rule (>= " << selection.knots.min_plots_per_interval
+     << " plots of every sensor per interval); chosen:";
+  std::vector<TargetTrajectory> out;
+  for (const CorrectedTrack& ct : corrected_tracks(problem, at)) {
+    if (ct.times.size() < 2) continue;
+    const auto [lo, hi] = std::minmax_element(ct.times.begin(), ct.times.end());
+    const double rule = choose_knot_spacing(ct.times_by_sensor, selection.knots);
+    const int max_intervals = std::max(1, static_cast<int>(std::ceil((*hi - *lo) / rule - 1e-9)));
+    std::vector<TrajectoryModel> candidates = {TrajectoryModel::constant_velocity(dim, *lo)};
+    for (int L = 1; L < max_intervals; L *= 2)
+      candidates.push_back(TrajectoryModel::cubic_spline(dim, *lo, *hi, (*hi - *lo) / L));
+    candidates.push_back(TrajectoryModel::cubic_spline(dim, *lo, *hi, rule));
+    TargetTrajectory chosen;
+    double chi2 = 0.0, limit = 0.0;
+    for (std::size_t c = 0; c < candidates.size(); ++c) {
+      TargetTrajectory tr;
+      tr.target = ct.target;
+      tr.model = candidates[c];
+      tr.params = fit_trajectory(tr.model, ct.times, ct.points);
+      int rows = 0;
+      chi2 = refine_trajectory(problem, at, tr, &rows);
+      limit = chi2_quantile(rows - tr.model.num_parameters(), z);
+      chosen = std::move(tr);
+      if (chi2 <= limit) break;
+    }
+    os << " target " << ct.target << ": "
+       << (chosen.model.kind == TrajectoryKind::kConstantVelocity
+               ? std::string("constant velocity")
+               : "cubic B-spline, " + std::to_string(chosen.model.num_intervals) + " intervals of " +
+                     std::to_string(chosen.model.knot_spacing) + " s")
+       << " (chi-square " << chi2 << " against " << limit << ");";
+    out.push_back(std::move(chosen));
+  }
+  if (words) *words = os.str();
+  return out;
+}
+
+RawPlotBound selected_raw_plot_bound(const Problem& problem, const Biases& at,
+                                     const ModelSelection& selection, const ObservabilityOptions& options) {
+  std::string words;
+  auto trajectories = selected_trajectories(problem, at, selection, &words);
+  return raw_plot_bound(problem, at, std::move(trajectories), std::move(words), options);
+}
+
+}  // namespace regbench

@@ -1,0 +1,374 @@
+// The raw-plot bound against an independent computation: the Fisher information of the raw-plot
+// Gaussian likelihood as J = FᵀF of the stacked whitened residual vector, F by central differences
+// over every parameter (biases and each target's CV position and velocity), the trajectories then
+// eliminated by a Schur complement. Nothing of raw_plots.hpp or raw_plot_bound.hpp is used for it:
+// the residual is written out here from DESIGN.md §2 (measured = true + bias, t_meas = t_true + b_t,
+// r = (1 + g)ρ + b_r), with the placements of geometry.hpp for the frames only.
+//
+// Tolerance. The plots are noise-free, the residual is smooth; central differences with steps h
+// have truncation error ~ (h/L)² (L ≥ 10 km for positions and for the distance a 1 ms clock step moves the target: ≤ 1e-9 relative) and
+// rounding ~ ε·|z|/(h·σ) (≤ 1e-9 relative). An element's relative error ε_J then reaches the CRLB σ
+// amplified at most by the condition number κ of the Jacobi-scaled full information, so the test
+// asserts κ·1e-9 ≤ 1e-4 and compares σ to 1e-4 relative.
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <cmath>
+#include <random>
+
+#include "regbench/core/regbench.hpp"
+#include "regbench/core/raw_plot_bound.hpp"
+
+using namespace regbench;
+
+namespace {
+
+struct CvTarget {
+  int id;
+  Vec3 p0, v;  // common frame, at t0 = 0
+  double t_end;
+  Vec3 a = Vec3::Zero();  // an acceleration, for the model-selection test only
+};
+
+struct Case {
+  int dimension = 2;
+  FrameKind frame = FrameKind::kFlatEnu;
+  std::vector<Sensor> sensors;
+  std::vector<double> periods, phases;
+  std::vector<SensorBias> truth;
+  std::vector<CvTarget> targets;
+  int drop_every = 0;  // Pd < 1: every drop_every-th scan of a sensor misses the target
+  unsigned noise_seed = 0;  // 0: noise-free plots
+};
+
+Sensor radar(const std::string& id, Vec3 enu, double sr, double sa) {
+  Sensor s;
+  s.id = id;
+  s.site.enu = enu;
+  s.sigma = {sr, sa, sa};
+  return s;
+}
+
+// The independent measurement: polar of a common-frame point in the sensor's local frame, biased.
+Eigen::Vector3d measure(const SensorPlacement& pl, int dim, const Vec3& x, const double* b) {
+  Vec3 d = x - pl.origin;
+  Vec3 l = pl.rotation.transpose() * d;
+  if (dim == 2) l.z() = 0.0;
+  const double horiz = std::hypot(l.x(), l.y());
+  const double rho = std::sqrt(horiz * horiz + l.z() * l.z());
+  const double deg = 180.0 / M_PI;
+  return {(1.0 + b[3]) * rho + b[0], std::atan2(l.x(), l.y()) * deg + b[1],
+          std::atan2(l.z(), horiz) * deg + b[2]};
+}
+
+Dataset make_data(const Case& c) {
+  Dataset d;
+  d.dimension = c.dimension;
+  d.frame = c.frame;
+  d.sensors = c.sensors;
+  const auto pl = d.placements();
+  std::mt19937_64 rng(c.noise_seed);
+  std::normal_distribution<double> n01;
+  auto noise = [&](double sigma) { return c.noise_seed ? sigma * n01(rng) : 0.0; };
+  for (std::size_t s = 0; s < c.sensors.size(); ++s)
+    for (const CvTarget& tg : c.targets) {
+      int k = 0;
+      for (double tau = c.phases[s]; tau <= tg.t_end; tau += c.periods[s], ++k) {
+        if (c.drop_every > 0 && k % c.drop_every == c.drop_every - 1) continue;
+        const Vec3 x = tg.p0 + tau * tg.v + 0.5 * tau * tau * tg.a;
+        Eigen::Vector3d z = measure(pl[s], c.dimension, x, c.truth[s].value.data());
+        z += Eigen::Vector3d(noise(c.sensors[s].sigma.range_m), noise(c.sensors[s].sigma.azimuth_deg),
+                             noise(c.sensors[s].sigma.elevation_deg));
+        Plot p;
+        p.sensor = static_cast<int>(s);
+        p.target = tg.id;
+        p.time_s = tau + c.truth[s].time_s();
+        p.range_m = z[0];
+        p.azimuth_deg = z[1] < 0 ? z[1] + 360.0 : z[1];
+        p.elevation_deg = c.dimension == 3 ? z[2] : 0.0;
+        d.plots.push_back(p);
+      }
+    }
+  return d;
+}
+
+// Stacked whitened residuals for all plots at parameters (biases in layout order, then per target
+// p0 and v in the model's coordinates).
+Eigen::VectorXd residuals(const Dataset& d, const BiasLayout& layout, const std::vector<CvTarget>& tg,
+                          const Eigen::VectorXd& x) {
+  const auto pl = d.placements();
+  const int dim = d.dimension, P = layout.size();
+  Biases b = layout.to_biases(std::vector<double>(x.data(), x.data() + P));
+  Eigen::VectorXd e(static_cast<int>(d.plots.size()) * dim);
+  for (std::size_t j = 0; j < d.plots.size(); ++j) {
+    const Plot& p = d.plots[j];
+    std::size_t t = 0;
+    while (tg[t].id != p.target) ++t;
+    const int off = P + static_cast<int>(t) * 2 * dim;
+    Vec3 p0 = Vec3::Zero(), v = Vec3::Zero();
+    for (int k = 0; k < dim; ++k) {
+      p0[k] = x[off + k];
+      v[k] = x[off + dim + k];
+    }
+    const SensorBias& sb = b[static_cast<std::size_t>(p.sensor)];
+    const double tau = p.time_s - sb.time_s();
+    const Eigen::Vector3d z = measure(pl[static_cast<std::size_t>(p.sensor)], dim, p0 + tau * v, sb.value.data());
+    const NoiseSigma& s = d.sensors[static_cast<std::size_t>(p.sensor)].sigma;
+    double daz = p.azimuth_deg - z[1];
+    daz -= 360.0 * std::round(daz / 360.0);
+    const int r = static_cast<int>(j) * dim;
+    e[r] = (p.range_m - z[0]) / s.range_m;
+    e[r + 1] = daz / s.azimuth_deg;
+    if (dim == 3) e[r + 2] = (p.elevation_deg - z[2]) / s.elevation_deg;
+  }
+  return e;
+}
+
+double step_for(const BiasLayout::Parameter& p) {
+  switch (p.component) {
+    case BiasComponent::kRange: return 0.1;
+    case BiasComponent::kAzimuth:
+    case BiasComponent::kElevation: return 1e-4;
+    case BiasComponent::kRangeGain: return 1e-7;
+    case BiasComponent::kTime: return 1e-3;
+  }
+  return 1e-4;
+}
+
+struct Independent {
+  Eigen::MatrixXd Jb;
+  double kappa;  // condition of the Jacobi-scaled full information
+};
+
+Independent finite_difference_information(const Dataset& d, const BiasLayout& layout, const Case& c) {
+  const int P = layout.size(), dim = c.dimension;
+  const int n = P + static_cast<int>(c.targets.size()) * 2 * dim;
+  Eigen::VectorXd x(n), h(n);
+  const auto tb = layout.to_params(c.truth);
+  for (int k = 0; k < P; ++k) {
+    x[k] = tb[static_cast<std::size_t>(k)];
+    h[k] = step_for(layout.parameter(k));
+  }
+  for (std::size_t t = 0; t < c.targets.size(); ++t)
+    for (int k = 0; k < dim; ++k) {
+      const int off = P + static_cast<int>(t) * 2 * dim;
+      x[off + k] = c.targets[t].p0[k];
+      h[off + k] = 0.1;
+      x[off + dim + k] = c.targets[t].v[k];
+      h[off + dim + k] = 1e-3;
+    }
+  Eigen::MatrixXd F(static_cast<int>(d.plots.size()) * dim, n);
+  for (int k = 0; k < n; ++k) {
+    Eigen::VectorXd xp = x, xm = x;
+    xp[k] += h[k];
+    xm[k] -= h[k];
+    F.col(k) = (residuals(d, layout, c.targets, xp) - residuals(d, layout, c.targets, xm)) / (2 * h[k]);
+  }
+  const Eigen::MatrixXd J = F.transpose() * F;
+  const Eigen::VectorXd s = J.diagonal().cwiseSqrt().cwiseInverse();
+  const Eigen::MatrixXd Js = s.asDiagonal() * J * s.asDiagonal();
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(Js);
+  Independent out;
+  out.kappa = eig.eigenvalues().maxCoeff() / eig.eigenvalues().minCoeff();
+  const int q = n - P;
+  out.Jb = J.topLeftCorner(P, P) -
+           J.topRightCorner(P, q) * J.bottomRightCorner(q, q).ldlt().solve(J.bottomLeftCorner(q, P));
+  return out;
+}
+
+std::vector<TargetTrajectory> cv_trajectories(const Case& c) {
+  std::vector<TargetTrajectory> out;
+  for (const CvTarget& tg : c.targets) {
+    TargetTrajectory t;
+    t.target = tg.id;
+    t.model = TrajectoryModel::constant_velocity(c.dimension, 0.0);
+    for (const Vec3* q : {&tg.p0, &tg.v})
+      for (int k = 0; k < c.dimension; ++k) t.params.push_back((*q)[k]);
+    out.push_back(t);
+  }
+  return out;
+}
+
+// The spline model over each target's true-time span, fitted to the true CV positions (which it
+// reproduces exactly).
+std::vector<TargetTrajectory> spline_trajectories(const Case& c, const Dataset& d, double spacing) {
+  std::vector<TargetTrajectory> out;
+  for (const CvTarget& tg : c.targets) {
+    double lo = INFINITY, hi = -INFINITY;
+    for (const Plot& p : d.plots)
+      if (p.target == tg.id) {
+        const double tau = p.time_s - c.truth[static_cast<std::size_t>(p.sensor)].time_s();
+        lo = std::min(lo, tau);
+        hi = std::max(hi, tau);
+      }
+    TargetTrajectory t;
+    t.target = tg.id;
+    t.model = TrajectoryModel::cubic_spline(c.dimension, lo, hi, spacing);
+    std::vector<double> times;
+    std::vector<Vec3> pts;
+    for (double tau = lo; tau <= hi; tau += 1.0) {
+      times.push_back(tau);
+      pts.push_back(tg.p0 + tau * tg.v);
+    }
+    t.params = fit_trajectory(t.model, times, pts);
+    out.push_back(t);
+  }
+  return out;
+}
+
+std::vector<double> sigmas(const Eigen::MatrixXd& J) {
+  const Eigen::MatrixXd C = J.inverse();
+  std::vector<double> s;
+  for (int k = 0; k < C.rows(); ++k) s.push_back(std::sqrt(C(k, k)));
+  return s;
+}
+
+void check_against_finite_differences(const Case& c) {
+  const Dataset d = make_data(c);
+  const BiasLayout layout(d.sensors);
+  const Independent ind = finite_difference_information(d, layout, c);
+  ASSERT_LT(ind.kappa * 1e-9, 1e-4) << "finite differences not accurate enough for this geometry";
+  const Eigen::MatrixXd J = raw_plot_information(d, d.placements(), layout, c.truth, cv_trajectories(c));
+  const auto s_ref = sigmas(ind.Jb), s = sigmas(J);
+  for (int k = 0; k < layout.size(); ++k)
+    EXPECT_NEAR(s[k] / s_ref[k], 1.0, 1e-4) << layout.parameter(k).name;
+  // The spline contains the CV motion: its information is never above the CV model's.
+  const Eigen::MatrixXd Js =
+      raw_plot_information(d, d.placements(), layout, c.truth, spline_trajectories(c, d, 60.0));
+  Eigen::VectorXd scale = J.diagonal().cwiseSqrt().cwiseInverse();
+  const Eigen::MatrixXd diff = scale.asDiagonal() * (J - Js) * scale.asDiagonal();
+  const double lowest = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(diff).eigenvalues().minCoeff();
+  EXPECT_GE(lowest, -1e-9) << "spline bound below the CV bound";
+}
+
+Case two_radars_2d(double period_a, double period_b) {
+  Case c;
+  c.sensors = {radar("A", {0, 0, 0}, 50, 0.05), radar("B", {40000, 5000, 0}, 80, 0.08)};
+  c.periods = {period_a, period_b};
+  c.phases = {0.0, 1.3};
+  c.truth.resize(2);
+  c.truth[0][BiasComponent::kRange] = 300;
+  c.truth[0][BiasComponent::kAzimuth] = 0.4;
+  c.truth[1][BiasComponent::kRange] = -150;
+  c.truth[1][BiasComponent::kAzimuth] = -0.2;
+  c.targets = {{7, {-30000, 70000, 0}, {180, -40, 0}, 600.0}};
+  return c;
+}
+
+void free_gain_and_clock(Case& c, int sensor) {
+  c.sensors[sensor].free[static_cast<int>(BiasComponent::kRangeGain)] = true;
+  c.sensors[sensor].free[static_cast<int>(BiasComponent::kTime)] = true;
+  c.truth[sensor][BiasComponent::kRangeGain] = 2e-4;
+  c.truth[sensor][BiasComponent::kTime] = 0.8;
+}
+
+Case three_radars_3d() {
+  Case c;
+  c.dimension = 3;
+  c.sensors = {radar("A", {0, 0, 0}, 50, 0.05), radar("B", {50000, 0, 100}, 60, 0.06),
+               radar("C", {20000, 45000, 300}, 70, 0.05)};
+  for (auto& s : c.sensors) s.free[static_cast<int>(BiasComponent::kElevation)] = true;
+  c.periods = {5.0, 8.0, 10.0};
+  c.phases = {0.0, 2.1, 4.7};
+  c.truth.resize(3);
+  c.truth[0][BiasComponent::kRange] = 200;
+  c.truth[1][BiasComponent::kAzimuth] = 0.3;
+  c.truth[2][BiasComponent::kElevation] = 0.2;
+  c.targets = {{1, {-20000, 60000, 9000}, {150, -60, 2}, 700.0},
+               {2, {70000, 30000, 7000}, {-120, 90, -1}, 500.0}};
+  return c;
+}
+
+}  // namespace
+
+TEST(RawPlotBound, MatchesFiniteDifferences2dEqualRates) { check_against_finite_differences(two_radars_2d(5, 5)); }
+
+TEST(RawPlotBound, MatchesFiniteDifferences2dUnequalRatesWithPdBelowOne) {
+  Case c = two_radars_2d(5, 8);
+  c.drop_every = 7;
+  check_against_finite_differences(c);
+}
+
+TEST(RawPlotBound, MatchesFiniteDifferences2dGainAndClockFree) {
+  Case c = two_radars_2d(4, 10);
+  free_gain_and_clock(c, 1);
+  check_against_finite_differences(c);
+}
+
+TEST(RawPlotBound, MatchesFiniteDifferences3dThreeRadarsGainAndClockFree) {
+  Case c = three_radars_3d();
+  free_gain_and_clock(c, 2);
+  check_against_finite_differences(c);
+}
+
+TEST(RawPlotBound, MatchesFiniteDifferencesWgs84) {
+  Case c;
+  c.dimension = 3;
+  c.frame = FrameKind::kWgs84;
+  c.sensors = {radar("A", {}, 50, 0.05), radar("B", {}, 60, 0.05), radar("C", {}, 60, 0.06)};
+  c.sensors[0].site.geodetic = {48.0, 11.0, 500};
+  c.sensors[1].site.geodetic = {48.3, 11.6, 300};
+  c.sensors[2].site.geodetic = {47.7, 11.5, 800};
+  for (auto& s : c.sensors) s.free[static_cast<int>(BiasComponent::kElevation)] = true;
+  c.periods = {4.0, 10.0, 5.0};
+  c.phases = {0.0, 3.0, 1.0};
+  c.truth.resize(3);
+  c.truth[0][BiasComponent::kRange] = 250;
+  c.truth[1][BiasComponent::kAzimuth] = -0.3;
+  c.truth[2][BiasComponent::kElevation] = 0.1;
+  free_gain_and_clock(c, 1);
+  c.targets = {{3, {-20000, 50000, 10000}, {200, -50, 0}, 600.0}};
+  check_against_finite_differences(c);
+}
+
+// The bug being fixed: on 4 s / 10 s scans the epoch model's bound is below the raw plots' bound
+// (it claims more information than the plots hold). Same plots, same truth.
+TEST(RawPlotBound, EpochModelBoundIsBelowTheRawPlotBoundOnUnequalRates) {
+  Case c = two_radars_2d(4, 10);
+  c.targets[0].t_end = 900.0;
+  const Dataset d = make_data(c);
+  Problem problem(d);
+  const Observability epoch = analyse_observability(problem, c.truth);
+  const RawPlotBound raw = raw_plot_bound(problem, c.truth, cv_trajectories(c), "CV");
+  ASSERT_TRUE(epoch.full_rank && raw.information.full_rank);
+  bool any_below = false;
+  for (int k = 0; k < problem.num_parameters(); ++k) {
+    // The epoch model frees the target at every epoch; it is below a bound with less nuisance.
+    any_below |= epoch.crlb_sigma[k] < 0.97 * raw.information.crlb_sigma[k];
+  }
+  EXPECT_TRUE(any_below) << "the epoch model's figure is expected below the raw-plot bound here";
+}
+
+// Model selection (what `solve` reports): on noisy straight targets the plots do not reject constant
+// velocity, so the reported bound is the CV bound; with an acceleration CV is rejected and a spline
+// chosen, whose bound is wider than the (wrong) CV figure.
+TEST(RawPlotBound, SelectedModelIsCvOnStraightTargetsAndASplineOnAcceleratingOnes) {
+  Case c = three_radars_3d();
+  c.noise_seed = 11;
+  Problem straight(make_data(c));
+  const RawPlotBound cv = raw_plot_bound(straight, c.truth, cv_trajectories(c), "CV");
+  const RawPlotBound sel = selected_raw_plot_bound(straight, c.truth);
+  for (const auto& t : sel.trajectories) EXPECT_EQ(t.model.kind, TrajectoryKind::kConstantVelocity) << sel.model;
+  // Same model, linearised at the fitted instead of the true trajectory: the noise moves it by
+  // ~σ/√n relative to a range of ~50 km, far below a per cent.
+  for (int k = 0; k < straight.num_parameters(); ++k)
+    EXPECT_NEAR(sel.information.crlb_sigma[k] / cv.information.crlb_sigma[k], 1.0, 0.01);
+
+  c.targets[0].a = Vec3(0.5, 0.3, 0.0);  // a gentle manoeuvre: 0.06 g
+  Problem turning(make_data(c));
+  const RawPlotBound sel2 = selected_raw_plot_bound(turning, c.truth);
+  bool any_spline = false;
+  for (const auto& t : sel2.trajectories) any_spline |= t.model.kind == TrajectoryKind::kCubicSpline;
+  EXPECT_TRUE(any_spline) << sel2.model;
+}
+
+// The knot rule's spline is never tighter than CV on a straight target (it contains CV).
+TEST(RawPlotBound, KnotRuleSplineBoundIsNeverBelowTheCvBound) {
+  Case c = three_radars_3d();
+  const Dataset d = make_data(c);
+  Problem problem(d);
+  const RawPlotBound cv = raw_plot_bound(problem, c.truth, cv_trajectories(c), "CV");
+  const RawPlotBound sp = spline_raw_plot_bound(problem, c.truth);
+  for (int k = 0; k < problem.num_parameters(); ++k)
+    EXPECT_GE(sp.information.crlb_sigma[k], cv.information.crlb_sigma[k] * (1 - 1e-9));
+}
