@@ -18,6 +18,7 @@
 
 #include "regbench/core/regbench.hpp"
 #include "regbench/core/raw_plot_bound.hpp"
+#include "regbench/scenarios/truth_bound.hpp"
 
 using namespace regbench;
 
@@ -371,4 +372,29 @@ TEST(RawPlotBound, KnotRuleSplineBoundIsNeverBelowTheCvBound) {
   const RawPlotBound sp = spline_raw_plot_bound(problem, c.truth);
   for (int k = 0; k < problem.num_parameters(); ++k)
     EXPECT_GE(sp.information.crlb_sigma[k], cv.information.crlb_sigma[k] * (1 - 1e-9));
+}
+
+// The simulator's motion as a function (truth_bound.hpp) gives the CV bound for a CV target: the
+// function form (finite differences over start, speed, heading, climb) against the linear model.
+TEST(RawPlotBound, TruthFunctionFormOfACvTargetGivesTheCvBound) {
+  Case c = three_radars_3d();
+  c.targets.resize(1);
+  const Dataset d = make_data(c);
+  const BiasLayout layout(d.sensors);
+  scenarios::TargetTruth t;
+  t.id = c.targets[0].id;
+  t.motion = scenarios::Motion::kConstantVelocity;
+  t.start_s = 0.0;
+  t.end_s = c.targets[0].t_end;
+  t.start = c.targets[0].p0;
+  const Vec3 v = c.targets[0].v;
+  t.speed_mps = std::hypot(v.x(), v.y());
+  t.heading_deg = std::atan2(v.x(), v.y()) * 180.0 / M_PI;
+  t.climb_mps = v.z();
+  t.dimension = 3;
+  const Eigen::MatrixXd Jcv = raw_plot_information(d, d.placements(), layout, c.truth, cv_trajectories(c));
+  const Eigen::MatrixXd Jfn =
+      raw_plot_information(d, d.placements(), layout, c.truth, {}, {scenarios::truth_trajectory(t)});
+  const auto a = sigmas(Jcv), b = sigmas(Jfn);
+  for (int k = 0; k < layout.size(); ++k) EXPECT_NEAR(b[k] / a[k], 1.0, 1e-4) << layout.parameter(k).name;
 }

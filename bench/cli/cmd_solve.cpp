@@ -9,6 +9,7 @@
 #include "regbench/core/metrics.hpp"
 #include "regbench/core/observability.hpp"
 #include "regbench/core/problem.hpp"
+#include "regbench/core/raw_plot_bound.hpp"
 #include "regbench/core/registry.hpp"
 #include "regbench/scenarios/json_fields.hpp"
 #include "regbench/scenarios/montecarlo.hpp"
@@ -46,6 +47,27 @@ nlohmann::json figures_json(const PairFigures& f) {
           {"azimuth_mean_deg", f.azimuth_mean_deg}, {"azimuth_rms_deg", f.azimuth_rms_deg}};
 }
 
+// One bound as RESULT.json reports it: σ per sensor and component, the model in words, and the
+// components whose σ exceeds their search half-width (an efficiency against it would mean nothing).
+nlohmann::json bound_json(const Problem& problem, const Observability& obs, const std::string& at,
+                          const std::string& model) {
+  nlohmann::json j = {{"at", at}, {"model", model}, {"rank", obs.rank}, {"full_rank", obs.full_rank},
+                      {"note", obs.full_rank ? "sigma = sqrt(diag J_b^-1), the Cramer-Rao bound of each free component"
+                                             : "J_b is rank-deficient: no per-component bound (null); see observability"},
+                      {"sigma", per_sensor(problem, obs.crlb_sigma)}};
+  nlohmann::json wide = nlohmann::json::array();
+  for (int k = 0; k < problem.num_parameters(); ++k) {
+    const auto& p = problem.layout().parameter(k);
+    const double half = 0.5 * (p.bounds.upper - p.bounds.lower);
+    if (k < static_cast<int>(obs.crlb_sigma.size()) && obs.crlb_sigma[static_cast<std::size_t>(k)] > half)
+      wide.push_back(p.name + ": bound " + std::to_string(obs.crlb_sigma[static_cast<std::size_t>(k)]) +
+                     " exceeds the search half-width " + std::to_string(half) +
+                     "; the data cannot place it inside the interval, no efficiency figure");
+  }
+  if (!wide.empty()) j["exceeds_search_interval"] = wide;
+  return j;
+}
+
 }  // namespace
 
 int cmd_solve(int argc, char** argv) {
@@ -65,7 +87,8 @@ int cmd_solve(int argc, char** argv) {
         "range_gain, time_s; convention measured = true + bias, so corrected = measured - bias), their\n"
         "standard deviations where the method gives a covariance, evaluations, seconds, termination,\n"
         "the residual RMS after; once: the residual RMS before, the observability (rank, condition,\n"
-        "unobservable and weak directions in words) and the CRLB sigma per sensor and component,\n"
+        "unobservable and weak directions in words) and the CRLB sigma per sensor and component\n"
+        "(crlb: raw plots, trajectories as nuisance; crlb_knot_rule_spline; epoch_crlb: the epoch model),\n"
         "evaluated at the first successful method's estimate (at zero biases when every method failed).\n"
         "On bad input: 'regbench: file:line: field: what', exit status 2, no RESULT.json written.\n";
     return 0;
@@ -161,7 +184,13 @@ int cmd_solve(int argc, char** argv) {
     }
     mj.push_back(r);
   }
-  const Observability obs = analyse_observability(P, first_estimate ? *first_estimate : zero);
+  const Biases& at = first_estimate ? *first_estimate : zero;
+  // The bound of the raw plots with each target's trajectory as nuisance (raw_plot_bound.hpp), under
+  // the sparsest model the plots do not reject; beside it the knot rule's spline and the epoch model.
+  const RawPlotBound raw = selected_raw_plot_bound(P, at);
+  const RawPlotBound spline = spline_raw_plot_bound(P, at);
+  const Observability epoch = analyse_observability(P, at);
+  const Observability& obs = raw.information;
   // On a rank-deficient problem an answer holds on the observable subspace only: say so per method.
   if (!obs.full_rank)
     for (auto& r : mj)
@@ -179,10 +208,15 @@ int cmd_solve(int argc, char** argv) {
   oj["weak"] = weak;
   oj["summary"] = obs.summary();
   out["observability"] = oj;
-  out["crlb"] = {{"at", crlb_at},
-                 {"note", obs.full_rank ? "sigma = sqrt(diag J_b^-1), the Cramer-Rao bound of each free component"
-                                        : "J_b is rank-deficient: no per-component bound (null); see observability"},
-                 {"sigma", per_sensor(P, obs.crlb_sigma)}};
+  out["crlb"] = bound_json(P, obs, crlb_at, "raw plots, every plot once, trajectories as nuisance: " + raw.model);
+  out["crlb_knot_rule_spline"] =
+      bound_json(P, spline.information, crlb_at,
+                 "raw plots under the knot rule's cubic B-spline (never below crlb when the motion is "
+                 "CV): " + spline.model);
+  out["epoch_crlb"] = bound_json(P, epoch, crlb_at,
+                                 "the epoch model (aligned epochs, a free target position per epoch, "
+                                 "1/n_present weights): a pseudo-likelihood's figure, below the "
+                                 "raw-plot bound on asynchronous scans; for comparison only");
   const std::string text = out.dump(2) + "\n";
   if (a.has("--out")) {
     write_file_atomically(a.get("--out"), text);

@@ -36,35 +36,64 @@ struct TargetBlocks {
 Eigen::MatrixXd raw_plot_information(const Dataset& data, const std::vector<SensorPlacement>& placements,
                                      const BiasLayout& layout, const Biases& at,
                                      const std::vector<TargetTrajectory>& trajectories, int* plots_used) {
+  return raw_plot_information(data, placements, layout, at, trajectories, {}, plots_used);
+}
+
+Eigen::MatrixXd raw_plot_information(const Dataset& data, const std::vector<SensorPlacement>& placements,
+                                     const BiasLayout& layout, const Biases& at,
+                                     const std::vector<TargetTrajectory>& trajectories,
+                                     const std::vector<LocalTrajectory>& local, int* plots_used) {
   const int P = layout.size();
   const int dim = data.dimension;
+  // Block index per target: spline/CV models first, then the functions (which win).
   std::map<int, std::size_t> index;
-  for (std::size_t t = 0; t < trajectories.size(); ++t) index[trajectories[t].target] = t;
   std::vector<TargetBlocks> blocks;
-  for (const auto& tr : trajectories) blocks.emplace_back(P, tr.model.num_parameters());
+  for (std::size_t t = 0; t < trajectories.size(); ++t) {
+    index[trajectories[t].target] = blocks.size();
+    blocks.emplace_back(P, trajectories[t].model.num_parameters());
+  }
+  std::map<int, std::size_t> local_index;
+  for (std::size_t t = 0; t < local.size(); ++t) {
+    local_index[local[t].target] = t;
+    index[local[t].target] = blocks.size();
+    blocks.emplace_back(P, local[t].num_parameters);
+  }
+  std::map<int, std::size_t> model_index;
+  for (std::size_t t = 0; t < trajectories.size(); ++t) model_index[trajectories[t].target] = t;
   int used = 0;
   RawPlotLinearisation lin;
-  Eigen::MatrixXd E(3, P), G(3, 12);
+  Eigen::MatrixXd E(3, P), F;
+  Eigen::MatrixXd dx;
   for (const Plot& plot : data.plots) {
     const auto it = index.find(plot.target);
     if (it == index.end()) continue;
-    const TargetTrajectory& tr = trajectories[it->second];
     const Sensor& sensor = data.sensors[static_cast<std::size_t>(plot.sensor)];
+    const SensorPlacement& pl = placements[static_cast<std::size_t>(plot.sensor)];
     const auto b = components(at[static_cast<std::size_t>(plot.sensor)]);
-    linearise_raw_plot(placements[static_cast<std::size_t>(plot.sensor)], dim, plot, sensor.sigma,
-                       tr.model, tr.params.data(), b.data(), &lin);
+    TargetBlocks& blk = blocks[it->second];
+    int off = 0;
+    if (const auto li = local_index.find(plot.target); li != local_index.end()) {
+      const LocalTrajectory& tr = local[li->second];
+      Vec3 x, v;
+      tr.at(plot.time_s - b[4], &x, &v, &dx);
+      Eigen::Matrix3d WH;
+      raw_plot_bias_jacobian(pl, dim, sensor.sigma, x, v, b.data(), &lin.d_bias, &WH);
+      F = -(WH * dx).topRows(dim);
+    } else {
+      const TargetTrajectory& tr = trajectories[model_index.at(plot.target)];
+      linearise_raw_plot(pl, dim, plot, sensor.sigma, tr.model, tr.params.data(), b.data(), &lin);
+      const int d = tr.model.dimension;
+      F = lin.d_points.leftCols(lin.support * d).topRows(dim);
+      off = lin.first_point * d;
+    }
     ++used;
     E.setZero();
     for (BiasComponent c : kAllBiasComponents) {
       const int col = layout.index_of(plot.sensor, c);
       if (col >= 0) E.col(col) = lin.d_bias.col(static_cast<int>(c));
     }
-    const int d = tr.model.dimension;
-    const int width = lin.support * d;
-    const int off = lin.first_point * d;
-    const auto F = lin.d_points.leftCols(width).topRows(dim);
     const auto Eb = E.topRows(dim);
-    TargetBlocks& blk = blocks[it->second];
+    const int width = static_cast<int>(F.cols());
     blk.bb.noalias() += Eb.transpose() * Eb;
     blk.tb.middleRows(off, width).noalias() += F.transpose() * Eb;
     blk.tt.block(off, off, width, width).noalias() += F.transpose() * F;
@@ -77,10 +106,10 @@ Eigen::MatrixXd raw_plot_information(const Dataset& data, const std::vector<Sens
 
 RawPlotBound raw_plot_bound(const Problem& problem, const Biases& at,
                             std::vector<TargetTrajectory> trajectories, std::string model_words,
-                            const ObservabilityOptions& options) {
+                            const ObservabilityOptions& options, const std::vector<LocalTrajectory>& local) {
   RawPlotBound out;
   Eigen::MatrixXd J = raw_plot_information(problem.dataset(), problem.placements(), problem.layout(), at,
-                                           trajectories, &out.plots_used);
+                                           trajectories, local, &out.plots_used);
   out.information = analyse_information(std::move(J), problem.layout(), problem.sensors(), options);
   out.trajectories = std::move(trajectories);
   out.model = std::move(model_words);

@@ -30,17 +30,9 @@ Eigen::Matrix3d measurement_jacobian(const SensorPlacement& pl, int dim, const V
   return J;
 }
 
-void linearise_raw_plot(const SensorPlacement& placement, int dim, const Plot& plot,
-                        const NoiseSigma& sigma, const TrajectoryModel& model, const double* points,
-                        const double* bias, RawPlotLinearisation* out) {
-  out->rows = dim;
-  raw_plot_residual(placement, dim, plot, sigma, model, points, bias, out->residual.data());
-  const double tau = plot.time_s - bias[4];
-  double w[4], dw[4];
-  out->first_point = model.basis(tau, w, dw);
-  out->support = model.support();
-  Vec3 x, v;
-  model.evaluate(points, tau, x.data(), v.data());
+void raw_plot_bias_jacobian(const SensorPlacement& placement, int dim, const NoiseSigma& sigma,
+                            const Vec3& x, const Vec3& v, const double* bias,
+                            Eigen::Matrix<double, 3, 5>* d_bias, Eigen::Matrix3d* whitened_h) {
   double rho = 0.0;
   const Eigen::Matrix3d H = measurement_jacobian(placement, dim, x, bias[3], &rho);
   const Vec3 inv_sigma(1.0 / sigma.range_m, 1.0 / sigma.azimuth_deg,
@@ -52,10 +44,25 @@ void linearise_raw_plot(const SensorPlacement& placement, int dim, const Plot& p
   if (dim == 3) dh(2, 2) = 1.0;
   dh(0, 3) = rho;
   dh.col(4) = -H * v;
-  out->d_bias = -(inv_sigma.asDiagonal() * dh);
-  if (dim == 2) out->d_bias.row(2).setZero();
+  *d_bias = -(inv_sigma.asDiagonal() * dh);
+  if (dim == 2) d_bias->row(2).setZero();
+  *whitened_h = inv_sigma.asDiagonal() * H;
+}
+
+void linearise_raw_plot(const SensorPlacement& placement, int dim, const Plot& plot,
+                        const NoiseSigma& sigma, const TrajectoryModel& model, const double* points,
+                        const double* bias, RawPlotLinearisation* out) {
+  out->rows = dim;
+  raw_plot_residual(placement, dim, plot, sigma, model, points, bias, out->residual.data());
+  const double tau = plot.time_s - bias[4];
+  double w[4], dw[4];
+  out->first_point = model.basis(tau, w, dw);
+  out->support = model.support();
+  Vec3 x, v;
+  model.evaluate(points, tau, x.data(), v.data());
+  Eigen::Matrix3d WH;
+  raw_plot_bias_jacobian(placement, dim, sigma, x, v, bias, &out->d_bias, &WH);
   out->d_points.setZero();
-  const Eigen::Matrix3d WH = inv_sigma.asDiagonal() * H;
   for (int j = 0; j < out->support; ++j)
     for (int k = 0; k < model.dimension; ++k) out->d_points.col(j * model.dimension + k) = -w[j] * WH.col(k);
 }

@@ -23,6 +23,7 @@
 #include "regbench/scenarios/json_fields.hpp"
 #include "regbench/scenarios/recorded.hpp"
 #include "regbench/scenarios/report.hpp"
+#include "regbench/scenarios/truth_bound.hpp"
 
 namespace regbench::scenarios {
 
@@ -127,7 +128,9 @@ nlohmann::json run_json_of(const RunConfig& c, const std::vector<GridPoint>& gri
   return j;
 }
 
-// Observability at the truth of trial 0 of every grid point, for the summary.
+// Observability at the truth of trial 0 of every grid point, for the summary: that of the raw-plot
+// bound under the simulated motion (truth_bound.hpp), with its model in words, and each
+// parameter's search half-width (a bound wider than it gives no efficiency figure).
 std::vector<nlohmann::json> observability_json(const std::vector<GridPoint>& grid,
                                                std::uint64_t seed) {
   std::vector<nlohmann::json> out;
@@ -136,7 +139,13 @@ std::vector<nlohmann::json> observability_json(const std::vector<GridPoint>& gri
     try {
       const Simulation sim = simulate(g.spec, derive_seed(seed, static_cast<std::uint64_t>(g.index), 0));
       const Problem problem(sim.dataset, g.spec.alignment);
-      const Observability obs = analyse_observability(problem, sim.biases);
+      const RawPlotBound bound = truth_raw_plot_bound(problem, sim);
+      const Observability& obs = bound.information;
+      o["bound_model"] = bound.model;
+      nlohmann::json half = nlohmann::json::object();
+      for (const auto& p : problem.layout().parameters())
+        half[p.name] = 0.5 * (p.bounds.upper - p.bounds.lower);
+      o["search_half_width"] = half;
       o["rank"] = obs.rank;
       o["parameters"] = obs.num_parameters;
       o["full_rank"] = obs.full_rank;
@@ -500,7 +509,7 @@ MethodRun run_method(const Problem& problem, const MethodSpec& method, long max_
 std::vector<std::string> trial_columns(const BiasLayout& layout) {
   std::vector<std::string> c = fixed_trial_columns();
   for (const auto& p : layout.parameters())
-    for (const char* pre : {"true_", "est_", "err_", "obs_err_", "crlb_sigma_", "sd_"})
+    for (const char* pre : {"true_", "est_", "err_", "obs_err_", "crlb_sigma_", "epoch_crlb_sigma_", "sd_"})
       c.push_back(pre + p.name);
   c.push_back("message");
   return c;
@@ -528,7 +537,8 @@ JobRows run_job(const GridPoint& point, int trial, const RunConfig& config, cons
   // Everything that does not depend on the method; stays NaN when the trial cannot be set up.
   std::optional<Problem> problem;
   std::string setup_error;
-  std::vector<double> truth = nan_params, crlb = nan_params, scales;
+  // crlb: the raw-plot bound under the simulated motion; epoch_crlb: the epoch model's figure.
+  std::vector<double> truth = nan_params, crlb = nan_params, epoch_crlb = nan_params, scales;
   std::optional<Observability> obs;
   double rms_before = kNaN, rms_truth = kNaN;
   PairFigures before;
@@ -536,8 +546,9 @@ JobRows run_job(const GridPoint& point, int trial, const RunConfig& config, cons
     Simulation sim = simulate(point.spec, seed);
     problem.emplace(std::move(sim.dataset), point.spec.alignment);
     truth = problem->layout().to_params(sim.biases);
-    obs = analyse_observability(*problem, sim.biases);
+    obs = truth_raw_plot_bound(*problem, sim).information;
     crlb = obs->crlb_sigma;
+    epoch_crlb = analyse_observability(*problem, sim.biases).crlb_sigma;
     scales = error_scales(*problem, crlb);
     const Biases zero(static_cast<std::size_t>(problem->num_sensors()));
     rms_before = residual_rms(*problem, zero);
@@ -550,7 +561,7 @@ JobRows run_job(const GridPoint& point, int trial, const RunConfig& config, cons
 
   for (const MethodSpec& m : config.methods) {
     std::vector<std::string> row;
-    row.reserve(fixed_trial_columns().size() + static_cast<std::size_t>(6 * np) + 1);
+    row.reserve(fixed_trial_columns().size() + static_cast<std::size_t>(7 * np) + 1);
     MethodRun run;
     run.label = m.id();
     if (problem) {
@@ -612,6 +623,7 @@ JobRows run_job(const GridPoint& point, int trial, const RunConfig& config, cons
       num(err[k]);
       num(oerr[k]);
       num(crlb[k]);
+      num(epoch_crlb[k]);
       num(sd[k]);
     }
     std::string msg = r.message;

@@ -238,9 +238,16 @@ struct MethodSamples {
   bool any_deficient = false;
   std::vector<long> trial;
   std::vector<std::vector<double>> columns;  // [sample column][ok row]
-  std::vector<SumOfSquares> crlb, observable_error;  // per parameter
+  std::vector<SumOfSquares> crlb, epoch_crlb, observable_error;  // per parameter
   std::map<long, TrialCurve> curves;                  // by trial, from trace.csv
 };
+
+// The search half-width of parameter p recorded with the grid point's observability (+inf if absent).
+double half_width(const nlohmann::json& observability, const std::string& p) {
+  if (!observability.is_object() || !observability.contains("search_half_width")) return INFINITY;
+  const auto& h = observability.at("search_half_width");
+  return h.contains(p) ? h.at(p).get<double>() : INFINITY;
+}
 
 }  // namespace
 
@@ -271,10 +278,11 @@ nlohmann::json summarise(const std::string& trials_csv, const std::string& trace
     const int cg = in.require_column("grid_point"), ct = in.require_column("trial"),
               cm = in.require_column("method"), cs = in.require_column("status"),
               cc = in.require_column("termination"), cf = in.require_column("full_rank");
-    std::vector<int> sample_cols, crlb_cols, observable_cols;
+    std::vector<int> sample_cols, crlb_cols, epoch_crlb_cols, observable_cols;
     for (const auto& n : sample_names) sample_cols.push_back(in.require_column(n));
     for (const auto& p : params) {
       crlb_cols.push_back(in.require_column("crlb_sigma_" + p));
+      epoch_crlb_cols.push_back(in.column("epoch_crlb_sigma_" + p));  // absent in older runs
       observable_cols.push_back(in.require_column("obs_err_" + p));
     }
     const auto trials_per_point = static_cast<std::size_t>(std::max(0, run.at("trials").get<int>()));
@@ -286,6 +294,7 @@ nlohmann::json summarise(const std::string& trials_csv, const std::string& trace
         for (auto& c : g.columns) c.reserve(trials_per_point);
         g.trial.reserve(trials_per_point);
         g.crlb.resize(params.size());
+        g.epoch_crlb.resize(params.size());
         g.observable_error.resize(params.size());
       }
       ++g.rows;
@@ -300,6 +309,7 @@ nlohmann::json summarise(const std::string& trials_csv, const std::string& trace
         g.columns[k].push_back(parse_double_cell(row[sample_cols[k]]));
       for (std::size_t k = 0; k < params.size(); ++k) {
         g.crlb[k].add(parse_double_cell(row[crlb_cols[k]]));
+        if (epoch_crlb_cols[k] >= 0) g.epoch_crlb[k].add(parse_double_cell(row[epoch_crlb_cols[k]]));
         g.observable_error[k].add(parse_double_cell(row[observable_cols[k]]));
       }
     }
@@ -332,8 +342,14 @@ nlohmann::json summarise(const std::string& trials_csv, const std::string& trace
   out["notes"] = {
       "RMSE over trials whose method did not throw; CI: 95 % percentile bootstrap (2000 resamples, "
       "fixed seed)",
-      "crlb_sigma: sqrt of the mean over trials of the CRLB variance at the true biases; "
-      "efficiency = RMSE / crlb_sigma",
+      "crlb_sigma: sqrt of the mean over trials of the CRLB variance at the true biases, the "
+      "raw-plot bound: every raw plot once, each target's simulated motion as nuisance (CV "
+      "parameters for straight targets in a flat frame, else a cubic B-spline following the truth; "
+      "observability.bound_model says which); efficiency = RMSE / crlb_sigma, null where the bound "
+      "exceeds the search half-width",
+      "epoch_crlb_sigma: the same mean of the epoch model's figure (aligned epochs, one free target "
+      "position per epoch, 1/n_present weights): a pseudo-likelihood's, below the raw-plot bound on "
+      "asynchronous scans, shown for comparison only",
       "failure_rate: fraction of trials whose termination is failed (no usable answer); termination: count of each of converged, budget, stalled, rank_deficient, failed",
       "paired comparison on obs_norm_error (per-trial total normalised error on the observable "
       "subspace; scale = CRLB sigma, else the sensor's measurement sigma): win_rate = fraction of "
@@ -365,6 +381,7 @@ nlohmann::json summarise(const std::string& trials_csv, const std::string& trace
       if (group.columns.empty()) {
         group.columns.resize(sample_names.size());
         group.crlb.resize(params.size());
+        group.epoch_crlb.resize(params.size());
         group.observable_error.resize(params.size());
       }
       nlohmann::json m;
@@ -401,7 +418,16 @@ nlohmann::json summarise(const std::string& trials_csv, const std::string& trace
         e["mean_error"] = num(mean(err));
         const double crlb_sigma = group.crlb[pk].rms();
         e["crlb_sigma"] = num(crlb_sigma);
-        e["efficiency"] = num(rmse / crlb_sigma);
+        e["epoch_crlb_sigma"] = num(group.epoch_crlb[pk].rms());
+        // A bound wider than the search interval says nothing about an estimate held inside it.
+        const double half = half_width(gi < observability.size() ? observability[gi] : nlohmann::json(), p);
+        if (crlb_sigma > half) {
+          e["efficiency"] = nullptr;
+          e["efficiency_note"] = "the bound exceeds the search half-width (" + std::to_string(half) +
+                                 "): no efficiency figure";
+        } else {
+          e["efficiency"] = num(rmse / crlb_sigma);
+        }
         if (any_deficient) e["observable_rmse"] = num(group.observable_error[pk].rms());
         e["method_sigma_median"] = num(median(sd));
         pj.push_back(e);
@@ -519,6 +545,7 @@ std::string summary_markdown(const nlohmann::json& s) {
            << o.at("epochs") << " aligned epochs.";
         for (const auto& w : o.at("unobservable")) md << " Unobservable: " << w.get<std::string>() << ".";
         for (const auto& w : o.at("weak")) md << " Weak: " << w.get<std::string>() << ".";
+        if (o.contains("bound_model")) md << " Bound: " << o["bound_model"].get<std::string>();
         md << "\n\n";
       }
     }
@@ -530,8 +557,11 @@ std::string summary_markdown(const nlohmann::json& s) {
     bool first = true;
     for (const auto& m : gp.at("methods")) {
       if (first) {
-        md << "| CRLB σ |";
+        md << "| CRLB σ (raw plots) |";
         for (const auto& p : m.at("parameters")) md << " " << fmt(jnum(p.at("crlb_sigma"))) << " |";
+        md << "\n| epoch-model σ |";
+        for (const auto& p : m.at("parameters"))
+          md << " " << (p.contains("epoch_crlb_sigma") ? fmt(jnum(p.at("epoch_crlb_sigma"))) : std::string("-")) << " |";
         md << "\n";
         first = false;
       }

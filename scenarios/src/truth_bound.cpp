@@ -1,101 +1,92 @@
 #include "regbench/scenarios/truth_bound.hpp"
 
 #include <algorithm>
-#include <cmath>
-#include <map>
+#include <memory>
 #include <sstream>
 
 namespace regbench::scenarios {
 namespace {
 
-struct TrackTimes {
-  std::vector<std::vector<double>> by_sensor;
-  double lo = INFINITY, hi = -INFINITY;
+// A parameter of the truth, a way to change it and the central-difference step.
+struct Knob {
+  std::function<double&(TargetTruth&)> ref;
+  double step;
 };
 
-// The true times of each target's plots (measured time − true b_t).
-std::map<int, TrackTimes> true_plot_times(const Problem& problem, const Biases& truth) {
-  std::map<int, TrackTimes> out;
-  for (const Plot& p : problem.dataset().plots) {
-    TrackTimes& tt = out[p.target];
-    tt.by_sensor.resize(problem.sensors().size());
-    const double t = p.time_s - truth[static_cast<std::size_t>(p.sensor)].time_s();
-    tt.by_sensor[static_cast<std::size_t>(p.sensor)].push_back(t);
-    tt.lo = std::min(tt.lo, t);
-    tt.hi = std::max(tt.hi, t);
+std::vector<Knob> knobs(const TargetTruth& t) {
+  std::vector<Knob> k;
+  const bool three = t.dimension == 3;
+  if (t.motion == Motion::kWaypoints) {
+    for (std::size_t w = 0; w < t.waypoints.size(); ++w)
+      for (int c = 0; c < (three ? 3 : 2); ++c)
+        k.push_back({[w, c](TargetTruth& x) -> double& { return x.waypoints[w][c]; }, 1.0});
+  } else {
+    for (int c = 0; c < (three ? 3 : 2); ++c)
+      k.push_back({[c](TargetTruth& x) -> double& { return x.start[c]; }, 1.0});
+    k.push_back({[](TargetTruth& x) -> double& { return x.speed_mps; }, 1e-2});
+    k.push_back({[](TargetTruth& x) -> double& { return x.heading_deg; }, 1e-4});
+    if (t.motion == Motion::kCoordinatedTurn && t.turn_rate_deg_s != 0.0)
+      k.push_back({[](TargetTruth& x) -> double& { return x.turn_rate_deg_s; }, 1e-6});
   }
-  return out;
-}
-
-double largest_mean_interval(const TrackTimes& tt) {
-  double g = 0.0;
-  for (const auto& t : tt.by_sensor)
-    if (t.size() >= 2) {
-      const auto [mn, mx] = std::minmax_element(t.begin(), t.end());
-      g = std::max(g, (*mx - *mn) / static_cast<double>(t.size() - 1));
-    }
-  return g;
-}
-
-// A spline following the truth; returns whether it follows within `tolerance`.
-bool follow_truth(const TargetTruth& truth, const TrackTimes& tt, int dim, double spacing, double tolerance,
-                  TargetTrajectory* out) {
-  std::vector<double> times;
-  for (const auto& t : tt.by_sensor) times.insert(times.end(), t.begin(), t.end());
-  for (double t = tt.lo; t <= tt.hi; t += 1.0) times.push_back(t);
-  std::vector<Vec3> points;
-  for (double t : times) points.push_back(truth.position(t));
-  out->model = TrajectoryModel::cubic_spline(dim, tt.lo, tt.hi, spacing);
-  out->params = fit_trajectory(out->model, times, points);
-  double worst = 0.0;
-  for (std::size_t j = 0; j < times.size(); ++j) {
-    Vec3 x;
-    out->model.evaluate(out->params.data(), times[j], x.data());
-    worst = std::max(worst, (x - points[j]).norm());
-  }
-  return worst <= tolerance;
+  if (three) k.push_back({[](TargetTruth& x) -> double& { return x.climb_mps; }, 1e-3});
+  return k;
 }
 
 }  // namespace
 
-RawPlotBound truth_raw_plot_bound(const Problem& problem, const Simulation& sim,
-                                  const TruthBoundOptions& options) {
+LocalTrajectory truth_trajectory(const TargetTruth& truth) {
+  auto base = std::make_shared<const TargetTruth>(truth);
+  auto ks = std::make_shared<const std::vector<Knob>>(knobs(truth));
+  LocalTrajectory out;
+  out.target = truth.id;
+  out.num_parameters = static_cast<int>(ks->size());
+  out.at = [base, ks](double tau, Vec3* x, Vec3* v, Eigen::MatrixXd* d) {
+    const TargetTruth& t = *base;
+    *x = t.position(tau);
+    // One-sided at the ends, where TargetTruth clamps the time.
+    const double h = 1e-3;
+    const double hi = std::min(tau + h, t.end_s), lo = std::max(tau - h, t.start_s);
+    *v = hi > lo ? Vec3((t.position(hi) - t.position(lo)) / (hi - lo)) : Vec3::Zero();
+    d->resize(3, static_cast<Eigen::Index>(ks->size()));
+    TargetTruth m = t;
+    for (std::size_t k = 0; k < ks->size(); ++k) {
+      double& p = (*ks)[k].ref(m);
+      const double p0 = p, s = (*ks)[k].step;
+      p = p0 + s;
+      const Vec3 plus = m.position(tau);
+      p = p0 - s;
+      const Vec3 minus = m.position(tau);
+      p = p0;
+      d->col(static_cast<Eigen::Index>(k)) = (plus - minus) / (2.0 * s);
+    }
+  };
+  return out;
+}
+
+RawPlotBound truth_raw_plot_bound(const Problem& problem, const Simulation& sim) {
   const int dim = problem.dimension();
-  double sigma_r = INFINITY;
-  for (const Sensor& s : problem.sensors()) sigma_r = std::min(sigma_r, s.sigma.range_m);
-  const double tolerance = options.follow_fraction * sigma_r;
-  std::vector<TargetTrajectory> trajectories;
+  std::vector<TargetTrajectory> linear;
+  std::vector<LocalTrajectory> local;
   std::ostringstream words;
-  words.precision(4);
   words << "raw plots with the simulated motion as nuisance:";
-  for (const auto& [id, tt] : true_plot_times(problem, sim.biases)) {
-    const auto it = std::find_if(sim.targets.begin(), sim.targets.end(),
-                                 [id = id](const TargetTruth& t) { return t.id == id; });
-    if (it == sim.targets.end()) continue;
-    TargetTrajectory tr;
-    tr.target = id;
-    if (it->motion == Motion::kConstantVelocity && !it->wgs84) {
-      tr.model = TrajectoryModel::constant_velocity(dim, it->start_s);
-      const double span = std::max(it->end_s - it->start_s, 1.0);
-      const Vec3 p = it->position(it->start_s), v = (it->position(it->start_s + span) - p) / span;
+  for (const TargetTruth& t : sim.targets) {
+    if (t.motion == Motion::kConstantVelocity && !t.wgs84) {
+      TargetTrajectory tr;
+      tr.target = t.id;
+      tr.model = TrajectoryModel::constant_velocity(dim, t.start_s);
+      const double span = std::max(t.end_s - t.start_s, 1.0);
+      const Vec3 p = t.position(t.start_s), v = (t.position(t.start_s + span) - p) / span;
       for (const Vec3* q : {&p, &v})
         for (int k = 0; k < dim; ++k) tr.params.push_back((*q)[k]);
-      words << " target " << id << " CV;";
+      linear.push_back(std::move(tr));
+      words << " target " << t.id << " CV;";
     } else {
-      const double floor = std::max(largest_mean_interval(tt), 1e-3);
-      double spacing = choose_knot_spacing(tt.by_sensor, options.knots);
-      bool follows = follow_truth(*it, tt, dim, spacing, tolerance, &tr);
-      while (!follows && spacing / 2.0 >= floor) {
-        spacing /= 2.0;
-        follows = follow_truth(*it, tt, dim, spacing, tolerance, &tr);
-      }
-      words << " target " << id << " cubic B-spline, knots " << tr.model.knot_spacing << " s"
-            << (follows ? " (follows the truth)" : " (densest the data support; does not follow the truth within tolerance)")
-            << ";";
+      local.push_back(truth_trajectory(t));
+      words << " target " << t.id << " " << motion_name(t.motion) << (t.wgs84 ? " (WGS-84)" : "")
+            << ", its " << local.back().num_parameters << " simulated parameters;";
     }
-    trajectories.push_back(std::move(tr));
   }
-  return raw_plot_bound(problem, sim.biases, std::move(trajectories), words.str());
+  return raw_plot_bound(problem, sim.biases, std::move(linear), words.str(), {}, local);
 }
 
 }  // namespace regbench::scenarios

@@ -19,6 +19,7 @@
 // that no plot determines (a spline interval without plots) carry no bias information; a relative
 // ridge of 1e-12 on the Jacobi-scaled F_tᵀF_t keeps them from breaking the solve.
 #include "regbench/core/eigen_abi.hpp"
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -35,6 +36,14 @@ struct TargetTrajectory {
   std::vector<double> params;
 };
 
+// A trajectory known only as a function x(τ; θ) (the simulator's own motion models), for the bound:
+// at a true time τ it gives the position, the velocity and ∂x/∂θ (3 × num_parameters).
+struct LocalTrajectory {
+  int target = 0;
+  int num_parameters = 0;
+  std::function<void(double tau, Vec3* x, Vec3* velocity, Eigen::MatrixXd* d_params)> at;
+};
+
 struct RawPlotBound {
   Observability information;               // J_b and everything derived from it
   std::vector<TargetTrajectory> trajectories;
@@ -48,9 +57,16 @@ Eigen::MatrixXd raw_plot_information(const Dataset& data, const std::vector<Sens
                                      const std::vector<TargetTrajectory>& trajectories,
                                      int* plots_used = nullptr);
 
+// The same for trajectories given as functions; a target in both lists is taken from `local`.
+Eigen::MatrixXd raw_plot_information(const Dataset& data, const std::vector<SensorPlacement>& placements,
+                                     const BiasLayout& layout, const Biases& at,
+                                     const std::vector<TargetTrajectory>& trajectories,
+                                     const std::vector<LocalTrajectory>& local, int* plots_used = nullptr);
+
 RawPlotBound raw_plot_bound(const Problem& problem, const Biases& at,
                             std::vector<TargetTrajectory> trajectories, std::string model_words,
-                            const ObservabilityOptions& options = {});
+                            const ObservabilityOptions& options = {},
+                            const std::vector<LocalTrajectory>& local = {});
 
 // Each target's plots, corrected by `at` (range, angles, gain and the clock offset: true time
 // t − b_t), in the common frame: the data a trajectory is fitted to.

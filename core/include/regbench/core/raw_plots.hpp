@@ -51,6 +51,12 @@ struct RawPlotLinearisation {
   int support = 2;                       // how many points it depends on
 };
 
+// The bias Jacobian ∂e/∂b and W^{½}H (so that ∂e/∂x = −W^{½}H) of a plot whose target is at x
+// with velocity v at its true time, under any trajectory model.
+void raw_plot_bias_jacobian(const SensorPlacement& placement, int dimension, const NoiseSigma& sigma,
+                            const Vec3& x, const Vec3& v, const double* bias,
+                            Eigen::Matrix<double, 3, 5>* d_bias, Eigen::Matrix3d* whitened_h);
+
 void linearise_raw_plot(const SensorPlacement& placement, int dimension, const Plot& plot,
                         const NoiseSigma& sigma, const TrajectoryModel& model, const double* points,
                         const double* bias, RawPlotLinearisation* out);
