@@ -1,0 +1,418 @@
+// ml-track: maximum likelihood on the raw plots with a smooth trajectory per target.
+//
+// Model (core raw_plots.hpp): every raw plot j of sensor s, stamped t_j, of target t,
+//     e_j = W^{½} (z_j − h_s(x_t(t_j − b_t; θ_t), b_s))      (azimuth wrapped),
+// minimised jointly over every free bias component (range, azimuth, elevation, gain, clock offset)
+// and every target's trajectory parameters θ_t: Σ_j ρ(‖e_j‖²). No alignment, no interpolation,
+// every plot once. The trajectory model (core trajectory.hpp) is a uniform cubic B-spline or
+// constant velocity per target, chosen by `trajectory`:
+//  - auto (default): stage 1 with constant velocity for every target (few parameters, well
+//    conditioned, fast), then at its estimate the sparsest model the plots do not reject (core
+//    raw_plot_bound.hpp, selected_trajectories: CV, then splines of 1, 2, 4, … intervals up to the
+//    knot rule, every sensor ≥ `min_plots_per_interval` plots per interval; residual χ² at the
+//    0.99 quantile); where that is not CV for every target, stage 2 re-solves under it from
+//    stage 1's answer;
+//  - spline: the knot rule's spline only (`knot_spacing_s` overrides the rule);
+//  - cv: constant velocity for every target.
+// Ceres: one parameter block per target (all of its points), one per sensor (five components,
+// fixed ones held by a SubsetManifold, the free ones bounded by the layout); one residual block per
+// plot with the analytic Jacobians of raw_plots.hpp (the position is linear in the points, so the
+// Jacobian is the basis weights times ∂h/∂x). Every residual touches one target block, which
+// Ceres eliminates first (DENSE_SCHUR by default; SPARSE_SCHUR, ITERATIVE_SCHUR as options).
+// Start: biases at the start point (zero, clamped), each trajectory the linear least-squares fit of
+// its model to the target's plots converted to Cartesian at those biases, then Gauss–Newton on its
+// raw plots with the biases held.
+//
+// Covariance: the inverse of the raw-plot Fisher information of the biases with the trajectories
+// as nuisance (per-target Schur complement, raw_plot_bound.hpp) at the estimate, under the final
+// model — which is also the method's bound (the raw-plot bound under its own model); the message
+// names the model. With a robust loss it is the plain-Gaussian figure (no IRLS weights). Refused
+// (none) when the Jacobi-scaled covariance has condition > 1e12.
+// Evaluations: every Ceres residual pass is counted on the Problem (ceres_common.hpp); the
+// covariance costs one more pass.
+#include <ceres/ceres.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <memory>
+#include <sstream>
+
+#include "regbench/core/error.hpp"
+#include "regbench/core/raw_plot_bound.hpp"
+#include "regbench/core/raw_plots.hpp"
+#include "regbench/core/registry.hpp"
+#include "regbench/methods/ceres_common.hpp"
+
+namespace regbench {
+namespace {
+
+using ceres_methods::EvaluationBudget;
+using ceres_methods::LossKind;
+
+enum class TrajectoryChoice { kAuto, kSpline, kCv };
+
+struct TrackOptions {
+  TrajectoryChoice trajectory = TrajectoryChoice::kAuto;
+  KnotRule knots;
+  double knot_spacing_s = 0.0;  // > 0: overrides the knot rule
+  LossKind loss = LossKind::kNone;
+  double loss_scale = 3.0;
+  int max_iterations = 100;
+  ceres::LinearSolverType linear_solver = ceres::DENSE_SCHUR;
+  double function_tolerance = 1e-10;
+  double parameter_tolerance = 1e-10;
+  double max_condition = 1e12;
+};
+
+// One plot's residual with the analytic Jacobians, blocks (target points, sensor's five biases).
+class PlotCost final : public ceres::CostFunction {
+ public:
+  PlotCost(const Problem& problem, const Plot& plot, const TrajectoryModel& model,
+           const EvaluationBudget& budget)
+      : placement_(problem.placements()[static_cast<std::size_t>(plot.sensor)]),
+        sigma_(problem.sensors()[static_cast<std::size_t>(plot.sensor)].sigma),
+        plot_(plot), model_(model), budget_(budget), dim_(problem.dimension()) {
+    set_num_residuals(dim_);
+    mutable_parameter_block_sizes()->push_back(model.num_parameters());
+    mutable_parameter_block_sizes()->push_back(kNumBiasComponents);
+  }
+
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+    if (!budget_.admitted()) return false;
+    RawPlotLinearisation lin;
+    if (jacobians == nullptr) {
+      raw_plot_residual(placement_, dim_, plot_, sigma_, model_, parameters[0], parameters[1], residuals);
+      return true;
+    }
+    linearise_raw_plot(placement_, dim_, plot_, sigma_, model_, parameters[0], parameters[1], &lin);
+    for (int i = 0; i < dim_; ++i) residuals[i] = lin.residual[i];
+    const int p = model_.num_parameters(), d = model_.dimension;
+    if (jacobians[0] != nullptr) {
+      std::fill(jacobians[0], jacobians[0] + dim_ * p, 0.0);
+      const int off = lin.first_point * d, width = lin.support * d;
+      for (int i = 0; i < dim_; ++i)
+        for (int c = 0; c < width; ++c) jacobians[0][i * p + off + c] = lin.d_points(i, c);
+    }
+    if (jacobians[1] != nullptr)
+      for (int i = 0; i < dim_; ++i)
+        for (int c = 0; c < kNumBiasComponents; ++c) jacobians[1][i * kNumBiasComponents + c] = lin.d_bias(i, c);
+    return true;
+  }
+
+ private:
+  const SensorPlacement& placement_;
+  const NoiseSigma& sigma_;
+  const Plot& plot_;
+  const TrajectoryModel& model_;
+  const EvaluationBudget& budget_;
+  int dim_;
+};
+
+struct Stage {
+  ceres::Solver::Summary summary;
+  Termination termination = Termination::kFailed;
+  std::string words;
+  bool usable = false;
+};
+
+class MlTrack final : public Method {
+ public:
+  explicit MlTrack(TrackOptions o) : o_(o) {}
+  std::string name() const override { return "ml-track"; }
+
+  Result solve(const Problem& problem, const Budget& budget, Rng& /*rng*/) override {
+    ceres_methods::SolveFrame frame(problem, budget);
+    if (frame.trivial()) return frame.finish(frame.result);
+    Result& result = frame.result;
+    const BiasLayout& layout = problem.layout();
+    const int n = problem.num_sensors();
+    std::vector<std::array<double, kNumBiasComponents>> bias(static_cast<std::size_t>(n));
+    {
+      const Biases b0 = layout.to_biases(result.params);
+      for (int i = 0; i < n; ++i) bias[static_cast<std::size_t>(i)] = b0[static_cast<std::size_t>(i)].value;
+    }
+    const long reserve = frame.max_evaluations >= 4 ? 1 : 0;  // the covariance's pass
+    ceres_methods::BestSoFarTrace trace;
+    std::vector<TargetTrajectory> tracks = initial_trajectories(problem, layout.to_biases(result.params));
+    std::ostringstream msg;
+    msg << "raw-plot ML, Ceres LM " << ceres::LinearSolverTypeToString(o_.linear_solver) << ", loss "
+        << ceres_methods::loss_name(o_.loss) << ": ";
+    Stage st = run_stage(problem, tracks, bias, frame, frame.limit - reserve, trace);
+    msg << "stage 1 (" << model_words(tracks) << ") " << st.words;
+    if (o_.trajectory == TrajectoryChoice::kAuto && st.usable) second_stage(problem, tracks, bias, frame, reserve, trace, st, msg);
+    result.params = to_params(layout, bias);
+    layout.clamp(result.params);
+    result.termination = st.termination;
+    result.objective = 2.0 * st.summary.final_cost;
+    if (const std::string on = ceres_methods::on_bounds_words(layout, result.params); !on.empty()) msg << "; " << on;
+    covariance(problem, tracks, frame.limit, result, msg);
+    result.message = msg.str();
+    if (std::isfinite(result.objective)) trace.finish(problem.evaluations() - frame.start, result.objective, result.params);
+    result.trace = trace.take();
+    return frame.finish(result);
+  }
+
+ private:
+  // At stage 1's estimate, the sparsest model the plots do not reject per target; where that is not
+  // CV for every target, a second solve under it from stage 1's answer (kept if usable).
+  void second_stage(const Problem& problem, std::vector<TargetTrajectory>& tracks,
+                    std::vector<std::array<double, kNumBiasComponents>>& bias,
+                    const ceres_methods::SolveFrame& frame, long reserve, ceres_methods::BestSoFarTrace& trace,
+                    Stage& st, std::ostringstream& msg) const {
+    const BiasLayout& layout = problem.layout();
+    std::string why;
+    std::vector<TargetTrajectory> chosen =
+        selected_trajectories(problem, to_biases(layout, bias), ModelSelection{o_.knots, 0.99}, &why);
+    const bool all_cv = std::all_of(chosen.begin(), chosen.end(), [](const TargetTrajectory& t) {
+      return t.model.kind == TrajectoryKind::kConstantVelocity;
+    });
+    if (all_cv) {
+      msg << "; the plots do not reject constant velocity for any target: no second stage";
+      return;
+    }
+    if (problem.evaluations() >= frame.limit - reserve) {
+      msg << "; CV rejected for some target but no budget left for a second stage";
+      return;
+    }
+    const auto backup_bias = bias;
+    auto backup_tracks = tracks;
+    tracks = std::move(chosen);
+    Stage st2 = run_stage(problem, tracks, bias, frame, frame.limit - reserve, trace);
+    msg << "; stage 2 (" << model_words(tracks) << ") " << st2.words;
+    if (st2.usable) {
+      st = st2;
+    } else {
+      bias = backup_bias;
+      tracks = std::move(backup_tracks);
+      msg << "; stage 2 not usable, stage 1 kept";
+    }
+  }
+
+  std::vector<TargetTrajectory> initial_trajectories(const Problem& problem, const Biases& at) const {
+    std::vector<TargetTrajectory> tracks;
+    if (o_.trajectory != TrajectoryChoice::kSpline) {
+      for (const CorrectedTrack& ct : corrected_tracks(problem, at)) {
+        TargetTrajectory t;
+        t.target = ct.target;
+        t.model = TrajectoryModel::constant_velocity(problem.dimension(),
+                                                     *std::min_element(ct.times.begin(), ct.times.end()));
+        t.params = fit_trajectory(t.model, ct.times, ct.points);
+        tracks.push_back(std::move(t));
+      }
+    } else {
+      tracks = fitted_spline_trajectories(problem, at, o_.knots, o_.knot_spacing_s);
+    }
+    for (auto& t : tracks) refine_trajectory(problem, at, t, nullptr, 4);
+    return tracks;
+  }
+
+  static Biases to_biases(const BiasLayout& layout,
+                          const std::vector<std::array<double, kNumBiasComponents>>& bias) {
+    Biases b(bias.size());
+    for (std::size_t i = 0; i < bias.size(); ++i) b[i].value = bias[i];
+    (void)layout;
+    return b;
+  }
+
+  static std::vector<double> to_params(const BiasLayout& layout,
+                                       const std::vector<std::array<double, kNumBiasComponents>>& bias) {
+    std::vector<double> x(static_cast<std::size_t>(layout.size()));
+    for (int p = 0; p < layout.size(); ++p) {
+      const auto& par = layout.parameter(p);
+      x[static_cast<std::size_t>(p)] = bias[static_cast<std::size_t>(par.sensor)][static_cast<int>(par.component)];
+    }
+    return x;
+  }
+
+  static std::string model_words(const std::vector<TargetTrajectory>& tracks) {
+    int cv = 0, spline = 0;
+    for (const auto& t : tracks) (t.model.kind == TrajectoryKind::kConstantVelocity ? cv : spline) += 1;
+    std::ostringstream os;
+    os << cv << " CV, " << spline << " spline";
+    if (spline > 0) {
+      os << " (knots";
+      for (const auto& t : tracks)
+        if (t.model.kind == TrajectoryKind::kCubicSpline) os << " " << std::lround(t.model.knot_spacing) << " s";
+      os << ")";
+    }
+    return os.str();
+  }
+
+  // Builds the Ceres problem over `tracks` and `bias` (both updated in place) and solves it.
+  Stage run_stage(const Problem& problem, std::vector<TargetTrajectory>& tracks,
+                  std::vector<std::array<double, kNumBiasComponents>>& bias,
+                  const ceres_methods::SolveFrame& frame, long limit, ceres_methods::BestSoFarTrace& trace) const {
+    const BiasLayout& layout = problem.layout();
+    const int n = problem.num_sensors();
+    EvaluationBudget counter(problem, limit);
+    ceres_methods::LossFactory losses(o_.loss, o_.loss_scale);
+    ceres::Problem::Options po;
+    po.cost_function_ownership = ceres::TAKE_OWNERSHIP;
+    po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    po.manifold_ownership = ceres::TAKE_OWNERSHIP;
+    po.evaluation_callback = &counter;
+    ceres::Problem cp(po);
+    // All trajectory blocks in one buffer, in target order: Ceres orders the blocks of an
+    // elimination group by address, so separate allocations would make the summation order (and
+    // the last bits of the answer) depend on the heap.
+    std::vector<std::size_t> offset(tracks.size() + 1, 0);
+    for (std::size_t t = 0; t < tracks.size(); ++t) offset[t + 1] = offset[t] + tracks[t].params.size();
+    std::vector<double> pool(offset.back());
+    auto gather = [&] {
+      for (std::size_t t = 0; t < tracks.size(); ++t)
+        std::copy(tracks[t].params.begin(), tracks[t].params.end(), pool.begin() + static_cast<long>(offset[t]));
+    };
+    auto scatter = [&] {
+      for (std::size_t t = 0; t < tracks.size(); ++t)
+        std::copy(pool.begin() + static_cast<long>(offset[t]), pool.begin() + static_cast<long>(offset[t + 1]),
+                  tracks[t].params.begin());
+    };
+    gather();
+    std::map<int, std::size_t> index;
+    for (std::size_t t = 0; t < tracks.size(); ++t) index[tracks[t].target] = t;
+    std::vector<bool> used(static_cast<std::size_t>(n), false);
+    for (const Plot& plot : problem.dataset().plots) {
+      const auto it = index.find(plot.target);
+      if (it == index.end()) continue;
+      TargetTrajectory& tr = tracks[it->second];
+      cp.AddResidualBlock(new PlotCost(problem, plot, tr.model, counter), losses.for_weight(1.0),
+                          pool.data() + offset[it->second], bias[static_cast<std::size_t>(plot.sensor)].data());
+      used[static_cast<std::size_t>(plot.sensor)] = true;
+    }
+    for (int i = 0; i < n; ++i) {
+      if (!used[static_cast<std::size_t>(i)]) continue;
+      double* b = bias[static_cast<std::size_t>(i)].data();
+      std::vector<int> fixed;
+      for (BiasComponent c : kAllBiasComponents) {
+        const int p = layout.index_of(i, c);
+        if (p < 0) {
+          fixed.push_back(static_cast<int>(c));
+          continue;
+        }
+        const Bounds& bd = layout.parameter(p).bounds;
+        if (bd.lower < bd.upper) {
+          cp.SetParameterLowerBound(b, static_cast<int>(c), bd.lower);
+          cp.SetParameterUpperBound(b, static_cast<int>(c), bd.upper);
+        }
+      }
+      if (static_cast<int>(fixed.size()) == kNumBiasComponents)
+        cp.SetParameterBlockConstant(b);
+      else if (!fixed.empty())
+        cp.SetManifold(b, new ceres::SubsetManifold(kNumBiasComponents, fixed));
+    }
+    auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+    for (std::size_t t = 0; t < tracks.size(); ++t)
+      if (cp.HasParameterBlock(pool.data() + offset[t])) ordering->AddElementToGroup(pool.data() + offset[t], 0);
+    for (int i = 0; i < n; ++i)
+      if (used[static_cast<std::size_t>(i)]) ordering->AddElementToGroup(bias[static_cast<std::size_t>(i)].data(), 1);
+
+    auto best_bias = bias;
+    auto best_pool = pool;
+    counter.on_iteration = [&](const ceres::IterationSummary& it) {
+      best_bias = bias;
+      best_pool = pool;
+      trace.offer_iterate(problem.evaluations() - frame.start, 2.0 * it.cost, to_params(layout, bias));
+    };
+    ceres::Solver::Options so = ceres_methods::base_solver_options(
+        ceres_methods::iterations_for_budget(limit - problem.evaluations(), o_.max_iterations),
+        o_.function_tolerance, o_.parameter_tolerance);
+    so.linear_solver_type = o_.linear_solver;
+    so.linear_solver_ordering = ordering;
+    so.callbacks.push_back(&counter);
+    Stage st;
+    ceres::Solve(so, &cp, &st.summary);
+    st.usable = st.summary.IsSolutionUsable() && counter.iterations_seen() > 0;
+    if (!st.usable) {
+      bias = best_bias;
+      pool = best_pool;
+    }
+    scatter();
+    st.termination = ceres_methods::termination_of(st.summary, counter);
+    st.words = ceres_methods::summary_words(st.summary, counter);
+    return st;
+  }
+
+  // The bias covariance: the inverse raw-plot information under the final model (one counted pass).
+  void covariance(const Problem& problem, const std::vector<TargetTrajectory>& tracks, long limit,
+                  Result& result, std::ostringstream& msg) const {
+    if (problem.evaluations() >= limit) {
+      msg << "; covariance: skipped, evaluation budget spent";
+      return;
+    }
+    problem.count_evaluations(1);
+    const Biases at = problem.layout().to_biases(result.params);
+    const Observability info = analyse_information(
+        raw_plot_information(problem.dataset(), problem.placements(), problem.layout(), at, tracks),
+        problem.layout(), problem.sensors());
+    double cond = 0.0;
+    if (info.full_rank && ceres_methods::well_conditioned(info.crlb, o_.max_condition, &cond)) {
+      result.covariance = info.crlb;
+      msg << "; covariance and bound: the raw-plot information under the final trajectory model, "
+             "trajectories marginalised per target (scaled condition "
+          << cond << ")";
+      return;
+    }
+    msg << "; covariance: not available, rank deficient";
+    for (const auto& d : info.unobservable) msg << "; unobservable: " << d.words;
+    if (is_ok(result.termination)) result.termination = Termination::kRankDeficient;
+  }
+
+  TrackOptions o_;
+};
+
+ceres::LinearSolverType parse_solver(const std::string& word) {
+  if (word == "dense_schur") return ceres::DENSE_SCHUR;
+  if (word == "sparse_schur") return ceres::SPARSE_SCHUR;
+  if (word == "iterative_schur") return ceres::ITERATIVE_SCHUR;
+  throw InputError("ml-track: option 'linear_solver': unknown solver '" + word +
+                   "' (dense_schur, sparse_schur, iterative_schur)");
+}
+
+std::unique_ptr<Method> make_ml_track(const nlohmann::json& json) {
+  OptionReader r("ml-track", json);
+  TrackOptions o;
+  const std::string traj = r.text("trajectory", "auto");
+  if (traj == "auto") o.trajectory = TrajectoryChoice::kAuto;
+  else if (traj == "spline") o.trajectory = TrajectoryChoice::kSpline;
+  else if (traj == "cv") o.trajectory = TrajectoryChoice::kCv;
+  else throw InputError("ml-track: option 'trajectory': unknown model '" + traj + "' (auto, spline, cv)");
+  o.knots.min_plots_per_interval = static_cast<int>(r.integer("min_plots_per_interval", o.knots.min_plots_per_interval));
+  OptionReader::require_range("ml-track", "min_plots_per_interval", o.knots.min_plots_per_interval, 1, 100000);
+  o.knot_spacing_s = r.number("knot_spacing_s", 0.0);
+  OptionReader::require_range("ml-track", "knot_spacing_s", o.knot_spacing_s, 0.0, 1e9);
+  o.loss = ceres_methods::parse_loss("ml-track", r.text("loss", "none"));
+  o.loss_scale = r.number("loss_scale", o.loss_scale);
+  OptionReader::require_range("ml-track", "loss_scale", o.loss_scale, 1e-9, 1e9);
+  o.max_iterations = static_cast<int>(r.integer("max_iterations", o.max_iterations));
+  OptionReader::require_range("ml-track", "max_iterations", o.max_iterations, 1, 100000);
+  o.linear_solver = parse_solver(r.text("linear_solver", "dense_schur"));
+  o.function_tolerance = r.number("function_tolerance", o.function_tolerance);
+  OptionReader::require_range("ml-track", "function_tolerance", o.function_tolerance, 0.0, 1.0);
+  o.parameter_tolerance = r.number("parameter_tolerance", o.parameter_tolerance);
+  OptionReader::require_range("ml-track", "parameter_tolerance", o.parameter_tolerance, 0.0, 1.0);
+  r.finish();
+  return std::make_unique<MlTrack>(o);
+}
+
+}  // namespace
+
+REGBENCH_REGISTER_METHOD(MethodInfo{
+    "ml-track",
+    "maximum likelihood on the raw plots with a trajectory per target (constant velocity or a "
+    "uniform cubic B-spline, chosen by the data) as nuisance: every bias component including gain "
+    "and clock offset, no alignment or interpolation; Ceres LM with the trajectories Schur-eliminated; "
+    "covariance = the raw-plot bound under its own model",
+    "trajectory (auto): auto = CV first, then the sparsest model the plots do not reject "
+    "(CV, then splines of 1, 2, 4, ... intervals up to the knot rule) and a second solve where it is "
+    "not CV; spline = the knot rule's spline only; cv\n"
+    "min_plots_per_interval (8): knot rule: plots of every sensor per knot interval, on average\n"
+    "knot_spacing_s (0): > 0 overrides the knot rule\n"
+    "loss (none): robust loss on each plot's whitened residual: none, huber, cauchy\n"
+    "loss_scale (3): robust-loss threshold in sigma units\n"
+    "max_iterations (100): Levenberg-Marquardt iterations per stage at most (also capped by the budget)\n"
+    "linear_solver (dense_schur): dense_schur, sparse_schur or iterative_schur (trajectories eliminated)\n"
+    "function_tolerance (1e-10), parameter_tolerance (1e-10): Ceres tolerances",
+    make_ml_track});
+
+}  // namespace regbench
