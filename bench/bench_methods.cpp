@@ -10,6 +10,9 @@
 //   CeresOnTwoRadars3D/<method>   each registered ceres-* method, default budget, on two radars ×
 //                                 2,000 epochs in 3-D (bench_problems.hpp: two_radars_3d). Target
 //                                 for ceres-ml: ≤ 20 ms.
+//   TwoRadars2000Plots3D/<method> ml-track and ceres-ml, default budget, on two radars × 2,000 raw
+//                                 plots each in 3-D (bench_problems.hpp: scaled(2, 3, 4000), two
+//                                 targets, 1 s scans). Target for ml-track: ≤ 20 ms. Counter: plots.
 //   GaVsPagmoSga/<method>/<evals> paper-ga against pagmo-sga at equal evaluation budgets on the
 //                                 crossing trial; the error counters are means over solver seeds
 //                                 1–10 (computed before the timed loop, which uses seed 1).
@@ -66,6 +69,14 @@ const Case& two_radars_case() {
   static const Case c = [] {
     Synthetic s = two_radars_3d(2000);
     return make_case("two-radars-3d", std::move(s.data), s.truth);
+  }();
+  return c;
+}
+
+const Case& two_radars_2000_plots_case() {
+  static const Case c = [] {
+    Synthetic s = scaled(2, 3, 4000);
+    return make_case("two-radars-2000-plots-3d", std::move(s.data), s.truth);
   }();
   return c;
 }
@@ -186,6 +197,17 @@ void register_all() {
     benchmark::RegisterBenchmark(("CeresOnTwoRadars3D/" + n).c_str(),
                                  [n](benchmark::State& s) {
                                    solve_once(s, n, two_radars_case(), Budget{}.max_evaluations);
+                                 })
+        ->Unit(benchmark::kMillisecond)
+        ->MinTime(0.1);
+  }
+  for (const char* m : {"ml-track", "ceres-ml"}) {
+    if (!MethodRegistry::instance().find(m)) continue;
+    benchmark::RegisterBenchmark(("TwoRadars2000Plots3D/" + std::string(m)).c_str(),
+                                 [n = std::string(m)](benchmark::State& s) {
+                                   const Case& c = two_radars_2000_plots_case();
+                                   solve_once(s, n, c, Budget{}.max_evaluations);
+                                   s.counters["plots"] = static_cast<double>(c.problem->dataset().plots.size());
                                  })
         ->Unit(benchmark::kMillisecond)
         ->MinTime(0.1);

@@ -14,6 +14,7 @@
 
 #include <Eigen/Dense>
 #include <cmath>
+#include <iostream>
 #include <random>
 
 #include "regbench/core/regbench.hpp"
@@ -233,13 +234,16 @@ void check_against_finite_differences(const Case& c) {
   const auto s_ref = sigmas(ind.Jb), s = sigmas(J);
   for (int k = 0; k < layout.size(); ++k)
     EXPECT_NEAR(s[k] / s_ref[k], 1.0, 1e-4) << layout.parameter(k).name;
-  // The spline contains the CV motion: its information is never above the CV model's.
-  const Eigen::MatrixXd Js =
-      raw_plot_information(d, d.placements(), layout, c.truth, spline_trajectories(c, d, 60.0));
-  Eigen::VectorXd scale = J.diagonal().cwiseSqrt().cwiseInverse();
-  const Eigen::MatrixXd diff = scale.asDiagonal() * (J - Js) * scale.asDiagonal();
-  const double lowest = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(diff).eigenvalues().minCoeff();
-  EXPECT_GE(lowest, -1e-9) << "spline bound below the CV bound";
+  // The spline contains the CV motion: its information is never above the CV model's (60 s knots:
+  // the dense Schur path; 4 s knots: over 120 trajectory parameters, the sparse path).
+  for (double spacing : {60.0, 4.0}) {
+    const Eigen::MatrixXd Js =
+        raw_plot_information(d, d.placements(), layout, c.truth, spline_trajectories(c, d, spacing));
+    Eigen::VectorXd scale = J.diagonal().cwiseSqrt().cwiseInverse();
+    const Eigen::MatrixXd diff = scale.asDiagonal() * (J - Js) * scale.asDiagonal();
+    const double lowest = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(diff).eigenvalues().minCoeff();
+    EXPECT_GE(lowest, -1e-9) << "spline bound below the CV bound, knots " << spacing << " s";
+  }
 }
 
 Case two_radars_2d(double period_a, double period_b) {
@@ -334,8 +338,11 @@ TEST(RawPlotBound, EpochModelBoundIsBelowTheRawPlotBoundOnUnequalRates) {
   ASSERT_TRUE(epoch.full_rank && raw.information.full_rank);
   bool any_below = false;
   for (int k = 0; k < problem.num_parameters(); ++k) {
-    // The epoch model frees the target at every epoch; it is below a bound with less nuisance.
+    // The epoch model frees the target at every epoch — more nuisance than CV, so an honest figure
+    // would be at or above the CV bound in every component; on unequal rates it is below in some.
     any_below |= epoch.crlb_sigma[k] < 0.97 * raw.information.crlb_sigma[k];
+    std::cout << "  " << problem.layout().parameter(k).name << " epoch / raw-plot bound "
+              << epoch.crlb_sigma[k] / raw.information.crlb_sigma[k] << "\n";
   }
   EXPECT_TRUE(any_below) << "the epoch model's figure is expected below the raw-plot bound here";
 }

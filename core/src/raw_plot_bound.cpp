@@ -1,6 +1,7 @@
 #include "regbench/core/raw_plot_bound.hpp"
 
 #include <Eigen/Dense>
+#include <Eigen/SparseCholesky>
 #include <map>
 #include <cmath>
 #include <sstream>
@@ -13,21 +14,52 @@ namespace {
 // The sensor's five components as the measurement model wants them.
 std::array<double, kNumBiasComponents> components(const SensorBias& b) { return b.value; }
 
-// Accumulates one target's blocks F_bᵀF_b, F_θᵀF_b, F_θᵀF_θ.
+// Accumulates one target's blocks F_bᵀF_b, F_θᵀF_b, F_θᵀF_θ. F_θᵀF_θ of a spline is banded (a plot
+// touches four consecutive points), so long splines keep it sparse and factor it by a sparse LDLᵀ.
 struct TargetBlocks {
+  static constexpr int kDenseLimit = 120;  // parameters up to which F_θᵀF_θ is stored dense
   Eigen::MatrixXd bb, tb, tt;
-  TargetBlocks(int P, int p) : bb(Eigen::MatrixXd::Zero(P, P)), tb(Eigen::MatrixXd::Zero(p, P)),
-                               tt(Eigen::MatrixXd::Zero(p, p)) {}
+  std::vector<Eigen::Triplet<double>> triplets;
+  int p;
+  TargetBlocks(int P, int p_) : bb(Eigen::MatrixXd::Zero(P, P)), tb(Eigen::MatrixXd::Zero(p_, P)), p(p_) {
+    if (p <= kDenseLimit) tt = Eigen::MatrixXd::Zero(p, p);
+  }
+
+  template <class FT, class EB>
+  void add(int off, const FT& F, const EB& Eb) {
+    const int width = static_cast<int>(F.cols());
+    bb.noalias() += Eb.transpose() * Eb;
+    tb.middleRows(off, width).noalias() += F.transpose() * Eb;
+    if (p <= kDenseLimit) {
+      tt.block(off, off, width, width).noalias() += F.transpose() * F;
+      return;
+    }
+    const Eigen::MatrixXd G = F.transpose() * F;
+    for (int i = 0; i < width; ++i)
+      for (int j = 0; j < width; ++j) triplets.emplace_back(off + i, off + j, G(i, j));
+  }
 
   Eigen::MatrixXd schur() const {
-    const int p = static_cast<int>(tt.rows());
     if (p == 0) return bb;
+    if (p <= kDenseLimit) {
+      Eigen::VectorXd s(p);
+      for (int i = 0; i < p; ++i) s[i] = tt(i, i) > 0.0 ? 1.0 / std::sqrt(tt(i, i)) : 1.0;
+      Eigen::MatrixXd T = s.asDiagonal() * tt * s.asDiagonal();
+      T.diagonal().array() += 1e-12;
+      const Eigen::MatrixXd B = s.asDiagonal() * tb;
+      return bb - B.transpose() * T.ldlt().solve(B);
+    }
+    Eigen::SparseMatrix<double> T(p, p);
+    T.setFromTriplets(triplets.begin(), triplets.end());
     Eigen::VectorXd s(p);
-    for (int i = 0; i < p; ++i) s[i] = tt(i, i) > 0.0 ? 1.0 / std::sqrt(tt(i, i)) : 1.0;
-    Eigen::MatrixXd T = s.asDiagonal() * tt * s.asDiagonal();
-    T.diagonal().array() += 1e-12;
+    for (int i = 0; i < p; ++i) s[i] = T.coeff(i, i) > 0.0 ? 1.0 / std::sqrt(T.coeff(i, i)) : 1.0;
+    T = s.asDiagonal() * T * s.asDiagonal();
+    Eigen::SparseMatrix<double> I(p, p);
+    I.setIdentity();
+    T += 1e-12 * I;
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(T);
     const Eigen::MatrixXd B = s.asDiagonal() * tb;
-    return bb - B.transpose() * T.ldlt().solve(B);
+    return bb - B.transpose() * ldlt.solve(B);
   }
 };
 
@@ -92,11 +124,7 @@ Eigen::MatrixXd raw_plot_information(const Dataset& data, const std::vector<Sens
       const int col = layout.index_of(plot.sensor, c);
       if (col >= 0) E.col(col) = lin.d_bias.col(static_cast<int>(c));
     }
-    const auto Eb = E.topRows(dim);
-    const int width = static_cast<int>(F.cols());
-    blk.bb.noalias() += Eb.transpose() * Eb;
-    blk.tb.middleRows(off, width).noalias() += F.transpose() * Eb;
-    blk.tt.block(off, off, width, width).noalias() += F.transpose() * F;
+    blk.add(off, F, E.topRows(dim));
   }
   Eigen::MatrixXd J = Eigen::MatrixXd::Zero(P, P);
   for (const auto& blk : blocks) J += blk.schur();
