@@ -273,40 +273,51 @@ std::vector<TargetTrajectory> selected_trajectories(const Problem& problem, cons
   const int dim = problem.dimension();
   std::ostringstream os;
   os.precision(4);
-  os << "per target the sparsest model the plots do not reject (residual chi-square at the "
-     << selection.acceptance << " quantile): constant velocity, else cubic B-splines of 1, 2, 4, ... "
-     << "intervals up to the knot rule (>= " << selection.knots.min_plots_per_interval
-     << " plots of every sensor per interval); chosen:";
+  os << "per target the sparsest of constant velocity and cubic B-splines of 1, 2, 4, ... intervals "
+     << "(down to " << selection.densest_plots_per_interval << " plots of every sensor per interval) "
+     << "that the plots do not reject (residual chi-square) and that the next denser one does not "
+     << "improve significantly (likelihood ratio), both at the " << selection.acceptance << " quantile; chosen:";
   std::vector<TargetTrajectory> out;
   for (const CorrectedTrack& ct : corrected_tracks(problem, at)) {
     if (ct.times.size() < 2) continue;
     const auto [lo, hi] = std::minmax_element(ct.times.begin(), ct.times.end());
-    const double rule = choose_knot_spacing(ct.times_by_sensor, selection.knots);
-    const int max_intervals = std::max(1, static_cast<int>(std::ceil((*hi - *lo) / rule - 1e-9)));
+    const double densest = choose_knot_spacing(ct.times_by_sensor, KnotRule{selection.densest_plots_per_interval});
+    const int max_intervals = std::max(1, static_cast<int>(std::floor((*hi - *lo) / densest + 1e-9)));
     std::vector<TrajectoryModel> candidates = {TrajectoryModel::constant_velocity(dim, *lo)};
-    for (int L = 1; L < max_intervals; L *= 2)
+    for (int L = 1; L <= max_intervals; L *= 2)
       candidates.push_back(TrajectoryModel::cubic_spline(dim, *lo, *hi, (*hi - *lo) / L));
-    candidates.push_back(TrajectoryModel::cubic_spline(dim, *lo, *hi, rule));
-    TargetTrajectory chosen;
-    double chi2 = 0.0, limit = 0.0;
-    for (std::size_t c = 0; c < candidates.size(); ++c) {
-      TargetTrajectory tr;
-      tr.target = ct.target;
-      tr.model = candidates[c];
-      tr.params = fit_trajectory(tr.model, ct.times, ct.points);
-      int rows = 0;
-      chi2 = refine_trajectory(problem, at, tr, &rows);
-      limit = chi2_quantile(rows - tr.model.num_parameters(), z);
-      chosen = std::move(tr);
-      if (chi2 <= limit) break;
+    // Fits candidate c (memoised): the trajectory and its residual χ² with the biases held at `at`.
+    std::vector<TargetTrajectory> fit(candidates.size());
+    std::vector<double> chi2(candidates.size(), -1.0);
+    std::vector<int> rows(candidates.size(), 0);
+    auto fitted = [&](std::size_t c) {
+      if (chi2[c] < 0.0) {
+        fit[c].target = ct.target;
+        fit[c].model = candidates[c];
+        fit[c].params = fit_trajectory(fit[c].model, ct.times, ct.points);
+        chi2[c] = refine_trajectory(problem, at, fit[c], &rows[c]);
+      }
+      return chi2[c];
+    };
+    std::size_t chosen = candidates.size() - 1;
+    for (std::size_t c = 0; c + 1 < candidates.size(); ++c) {
+      const double x2 = fitted(c);
+      if (x2 > chi2_quantile(rows[c] - candidates[c].num_parameters(), z)) continue;  // rejected
+      const double gain = x2 - fitted(c + 1);
+      const double dp = candidates[c + 1].num_parameters() - candidates[c].num_parameters();
+      if (gain <= chi2_quantile(dp, z)) {  // the denser model explains nothing more
+        chosen = c;
+        break;
+      }
     }
+    fitted(chosen);
     os << " target " << ct.target << ": "
-       << (chosen.model.kind == TrajectoryKind::kConstantVelocity
+       << (candidates[chosen].kind == TrajectoryKind::kConstantVelocity
                ? std::string("constant velocity")
-               : "cubic B-spline, " + std::to_string(chosen.model.num_intervals) + " intervals of " +
-                     std::to_string(chosen.model.knot_spacing) + " s")
-       << " (chi-square " << chi2 << " against " << limit << ");";
-    out.push_back(std::move(chosen));
+               : "cubic B-spline, " + std::to_string(candidates[chosen].num_intervals) + " intervals of " +
+                     std::to_string(candidates[chosen].knot_spacing) + " s")
+       << " (chi-square " << chi2[chosen] << ", " << rows[chosen] - candidates[chosen].num_parameters() << " dof);";
+    out.push_back(std::move(fit[chosen]));
   }
   if (words) *words = os.str();
   return out;

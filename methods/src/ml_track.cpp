@@ -7,11 +7,10 @@
 // every plot once. The trajectory model (core trajectory.hpp) is a uniform cubic B-spline or
 // constant velocity per target, chosen by `trajectory`:
 //  - auto (default): stage 1 with constant velocity for every target (few parameters, well
-//    conditioned, fast), then at its estimate the sparsest model the plots do not reject (core
-//    raw_plot_bound.hpp, selected_trajectories: CV, then splines of 1, 2, 4, … intervals up to the
-//    knot rule, every sensor ≥ `min_plots_per_interval` plots per interval; residual χ² at the
-//    0.99 quantile); where that is not CV for every target, stage 2 re-solves under it from
-//    stage 1's answer;
+//    conditioned, fast); then, at the estimate, the model the data select per target (core
+//    raw_plot_bound.hpp, selected_trajectories: CV ⊂ splines of 1, 2, 4, … intervals, the first
+//    not rejected by its residual χ² and not improved significantly by the next denser one), and
+//    while that selection changes, another solve under it from the current answer (≤ 4 stages);
 //  - spline: the knot rule's spline only (`knot_spacing_s` overrides the rule);
 //  - cv: constant velocity for every target.
 // Ceres: one parameter block per target (all of its points), one per sensor (five components,
@@ -140,7 +139,7 @@ class MlTrack final : public Method {
         << ceres_methods::loss_name(o_.loss) << ": ";
     Stage st = run_stage(problem, tracks, bias, frame, frame.limit - reserve, trace);
     msg << "stage 1 (" << model_words(tracks) << ") " << st.words;
-    if (o_.trajectory == TrajectoryChoice::kAuto && st.usable) second_stage(problem, tracks, bias, frame, reserve, trace, st, msg);
+    if (o_.trajectory == TrajectoryChoice::kAuto && st.usable) further_stages(problem, tracks, bias, frame, reserve, trace, st, msg);
     result.params = to_params(layout, bias);
     layout.clamp(result.params);
     result.termination = st.termination;
@@ -154,38 +153,48 @@ class MlTrack final : public Method {
   }
 
  private:
-  // At stage 1's estimate, the sparsest model the plots do not reject per target; where that is not
-  // CV for every target, a second solve under it from stage 1's answer (kept if usable).
-  void second_stage(const Problem& problem, std::vector<TargetTrajectory>& tracks,
-                    std::vector<std::array<double, kNumBiasComponents>>& bias,
-                    const ceres_methods::SolveFrame& frame, long reserve, ceres_methods::BestSoFarTrace& trace,
-                    Stage& st, std::ostringstream& msg) const {
+  static bool same_models(const std::vector<TargetTrajectory>& a, const std::vector<TargetTrajectory>& b) {
+    if (a.size() != b.size()) return false;
+    for (std::size_t t = 0; t < a.size(); ++t)
+      if (a[t].target != b[t].target || a[t].model.kind != b[t].model.kind ||
+          a[t].model.num_parameters() != b[t].model.num_parameters())
+        return false;
+    return true;
+  }
+
+  // Re-selects the trajectory models at the current estimate (core selected_trajectories) and, when
+  // they change, solves again under them from the current answer; at most kMaxStages solves in all,
+  // a stage whose solve is not usable is dropped (the previous answer kept).
+  void further_stages(const Problem& problem, std::vector<TargetTrajectory>& tracks,
+                      std::vector<std::array<double, kNumBiasComponents>>& bias,
+                      const ceres_methods::SolveFrame& frame, long reserve, ceres_methods::BestSoFarTrace& trace,
+                      Stage& st, std::ostringstream& msg) const {
+    constexpr int kMaxStages = 4;
     const BiasLayout& layout = problem.layout();
-    std::string why;
-    std::vector<TargetTrajectory> chosen =
-        selected_trajectories(problem, to_biases(layout, bias), ModelSelection{o_.knots, 0.99}, &why);
-    const bool all_cv = std::all_of(chosen.begin(), chosen.end(), [](const TargetTrajectory& t) {
-      return t.model.kind == TrajectoryKind::kConstantVelocity;
-    });
-    if (all_cv) {
-      msg << "; the plots do not reject constant velocity for any target: no second stage";
-      return;
-    }
-    if (problem.evaluations() >= frame.limit - reserve) {
-      msg << "; CV rejected for some target but no budget left for a second stage";
-      return;
-    }
-    const auto backup_bias = bias;
-    auto backup_tracks = tracks;
-    tracks = std::move(chosen);
-    Stage st2 = run_stage(problem, tracks, bias, frame, frame.limit - reserve, trace);
-    msg << "; stage 2 (" << model_words(tracks) << ") " << st2.words;
-    if (st2.usable) {
-      st = st2;
-    } else {
-      bias = backup_bias;
-      tracks = std::move(backup_tracks);
-      msg << "; stage 2 not usable, stage 1 kept";
+    ModelSelection selection;
+    selection.knots = o_.knots;
+    for (int stage = 2; stage <= kMaxStages; ++stage) {
+      std::vector<TargetTrajectory> chosen = selected_trajectories(problem, to_biases(layout, bias), selection, nullptr);
+      if (same_models(chosen, tracks)) {
+        msg << "; models confirmed at the estimate";
+        return;
+      }
+      if (problem.evaluations() >= frame.limit - reserve) {
+        msg << "; models changed at the estimate but no budget left for another stage";
+        return;
+      }
+      const auto backup_bias = bias;
+      auto backup_tracks = tracks;
+      tracks = std::move(chosen);
+      Stage next = run_stage(problem, tracks, bias, frame, frame.limit - reserve, trace);
+      msg << "; stage " << stage << " (" << model_words(tracks) << ") " << next.words;
+      if (!next.usable) {
+        bias = backup_bias;
+        tracks = std::move(backup_tracks);
+        msg << "; not usable, the previous stage kept";
+        return;
+      }
+      st = next;
     }
   }
 
@@ -403,9 +412,9 @@ REGBENCH_REGISTER_METHOD(MethodInfo{
     "uniform cubic B-spline, chosen by the data) as nuisance: every bias component including gain "
     "and clock offset, no alignment or interpolation; Ceres LM with the trajectories Schur-eliminated; "
     "covariance = the raw-plot bound under its own model",
-    "trajectory (auto): auto = CV first, then the sparsest model the plots do not reject "
-    "(CV, then splines of 1, 2, 4, ... intervals up to the knot rule) and a second solve where it is "
-    "not CV; spline = the knot rule's spline only; cv\n"
+    "trajectory (auto): auto = CV first, then per target the model the data select at the estimate "
+    "(CV or splines of 1, 2, 4, ... intervals: chi-square and likelihood-ratio tests) and further "
+    "solves while the selection changes (at most 4); spline = the knot rule's spline only; cv\n"
     "min_plots_per_interval (8): knot rule: plots of every sensor per knot interval, on average\n"
     "knot_spacing_s (0): > 0 overrides the knot rule\n"
     "loss (none): robust loss on each plot's whitened residual: none, huber, cauchy\n"

@@ -96,14 +96,19 @@ RawPlotBound spline_raw_plot_bound(const Problem& problem, const Biases& at, con
 double refine_trajectory(const Problem& problem, const Biases& at, TargetTrajectory& tr, int* rows,
                          int iterations = 8);
 
-// The sparsest trajectory model the data do not reject, per target (model selection by the
-// residual χ² at `at`): constant velocity first, then cubic B-splines of 1, 2, 4, … intervals up to
-// the knot rule's density; the first whose Σ‖e‖² is below the χ² quantile `acceptance` for its
-// degrees of freedom (rows − parameters) is taken, else the knot rule's spline. Every candidate
-// contains the previous one's motion, so a denser choice only widens the bound. The words say what
-// was chosen per target and why.
+// The trajectory model per target by the data (model selection with the biases held at `at`):
+// among the nested candidates constant velocity ⊂ cubic B-spline of 1 interval ⊂ 2 ⊂ 4 ⊂ … (halving
+// the knot spacing keeps the old knots, so each contains the previous), down to
+// `densest_plots_per_interval` plots of every sensor per interval, the first that
+//   (a) the plots do not reject: residual Σ‖e‖² ≤ χ²_{rows − params}(acceptance), and
+//   (b) the next denser candidate does not improve significantly: the drop of Σ‖e‖² ≤
+//       χ²_{Δparams}(acceptance) (the likelihood-ratio test of nested Gaussian models),
+// else the densest. (b) keeps a manoeuvre's systematic misfit, which (a) alone can miss on long
+// tracks, out of the biases. Each candidate's fit: the linear least-squares fit to the corrected
+// plots, then Gauss–Newton on the raw plots (refine_trajectory). The words say what was chosen.
 struct ModelSelection {
-  KnotRule knots;
+  KnotRule knots;                      // the knot rule (for reports)
+  int densest_plots_per_interval = 2;  // the densest candidate: every sensor ≥ this per interval
   double acceptance = 0.99;
 };
 std::vector<TargetTrajectory> selected_trajectories(const Problem& problem, const Biases& at,
