@@ -24,8 +24,9 @@
 // each sensor on its own, the spline cannot follow one sensor's noise, and the extra freedom costs
 // the biases little information. It is no sparser than the track: Δ ≤ the track's span (one
 // interval at least). The rule assumes the acceleration changes little over Δ; manoeuvring targets
-// need denser knots — pass a smaller spacing (the Monte Carlo harness halves Δ until the spline
-// follows the simulated truth, scenarios/truth_bound.hpp).
+// need denser knots — pass a smaller spacing, or let the data choose (raw_plot_bound.hpp,
+// selected_trajectories: nested CV and spline candidates down to 2 plots of every sensor per
+// interval, chosen by χ² and likelihood-ratio tests).
 #include "regbench/core/eigen_abi.hpp"
 #include <algorithm>
 #include <cmath>
