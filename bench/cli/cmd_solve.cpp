@@ -36,7 +36,8 @@ int cmd_solve(int argc, char** argv) {
         "range_gain, time_s; convention measured = true + bias, so corrected = measured - bias), their\n"
         "standard deviations where the method gives a covariance, evaluations, seconds, termination,\n"
         "the residual RMS after; once: the residual RMS before, the observability (rank, condition,\n"
-        "unobservable and weak directions in words) and the CRLB sigma per sensor and component,\n"
+        "unobservable and weak directions in words) and the CRLB sigma per sensor and component\n"
+        "(crlb: raw plots, trajectories as nuisance; crlb_knot_rule_spline; epoch_crlb: the epoch model),\n"
         "evaluated at the first successful method's estimate (at zero biases when every method failed).\n"
         "On bad input: 'regbench: file:line: field: what', exit status 2, no RESULT.json written.\n";
     return 0;

@@ -7,6 +7,7 @@
 #include "regbench/core/error.hpp"
 #include "regbench/core/metrics.hpp"
 #include "regbench/core/observability.hpp"
+#include "regbench/core/raw_plot_bound.hpp"
 #include "regbench/core/problem.hpp"
 #include "regbench/scenarios/json_fields.hpp"
 #include "regbench/scenarios/recorded.hpp"
@@ -33,6 +34,27 @@ nlohmann::json per_sensor(const Problem& problem, const std::vector<double>& val
     }
     j[problem.sensors()[i].id] = s;
   }
+  return j;
+}
+
+// One bound as RESULT.json reports it: σ per sensor and component, the model in words, and the
+// components whose σ exceeds their search half-width (an efficiency against it would mean nothing).
+nlohmann::json bound_json(const Problem& problem, const Observability& obs, const std::string& at,
+                          const std::string& model) {
+  nlohmann::json j = {{"at", at}, {"model", model}, {"rank", obs.rank}, {"full_rank", obs.full_rank},
+                      {"note", obs.full_rank ? "sigma = sqrt(diag J_b^-1), the Cramer-Rao bound of each free component"
+                                             : "J_b is rank-deficient: no per-component bound (null); see observability"},
+                      {"sigma", per_sensor(problem, obs.crlb_sigma)}};
+  nlohmann::json wide = nlohmann::json::array();
+  for (int k = 0; k < problem.num_parameters(); ++k) {
+    const auto& p = problem.layout().parameter(k);
+    const double half = 0.5 * (p.bounds.upper - p.bounds.lower);
+    if (k < static_cast<int>(obs.crlb_sigma.size()) && obs.crlb_sigma[static_cast<std::size_t>(k)] > half)
+      wide.push_back(p.name + ": bound " + std::to_string(obs.crlb_sigma[static_cast<std::size_t>(k)]) +
+                     " exceeds the search half-width " + std::to_string(half) +
+                     "; the data cannot place it inside the interval, no efficiency figure");
+  }
+  if (!wide.empty()) j["exceeds_search_interval"] = wide;
   return j;
 }
 
@@ -101,7 +123,13 @@ SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request) {
     }
     mj.push_back(r);
   }
-  const Observability obs = analyse_observability(P, first_estimate ? *first_estimate : zero);
+  const Biases& at = first_estimate ? *first_estimate : zero;
+  // The bound of the raw plots with each target's trajectory as nuisance (raw_plot_bound.hpp), under
+  // the sparsest model the plots do not reject; beside it the knot rule's spline and the epoch model.
+  const RawPlotBound raw = selected_raw_plot_bound(P, at);
+  const RawPlotBound spline = spline_raw_plot_bound(P, at);
+  const Observability epoch = analyse_observability(P, at);
+  const Observability& obs = raw.information;
   // On a rank-deficient problem an answer holds on the observable subspace only: say so per method.
   if (!obs.full_rank)
     for (auto& r : mj)
@@ -119,10 +147,15 @@ SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request) {
   oj["weak"] = weak;
   oj["summary"] = obs.summary();
   out["observability"] = oj;
-  out["crlb"] = {{"at", crlb_at},
-                 {"note", obs.full_rank ? "sigma = sqrt(diag J_b^-1), the Cramer-Rao bound of each free component"
-                                        : "J_b is rank-deficient: no per-component bound (null); see observability"},
-                 {"sigma", per_sensor(P, obs.crlb_sigma)}};
+  out["crlb"] = bound_json(P, obs, crlb_at, "raw plots, every plot once, trajectories as nuisance: " + raw.model);
+  out["crlb_knot_rule_spline"] =
+      bound_json(P, spline.information, crlb_at,
+                 "raw plots under the knot rule's cubic B-spline (never below crlb when the motion is "
+                 "CV): " + spline.model);
+  out["epoch_crlb"] = bound_json(P, epoch, crlb_at,
+                                 "the epoch model (aligned epochs, a free target position per epoch, "
+                                 "1/n_present weights): a pseudo-likelihood's figure, below the "
+                                 "raw-plot bound on asynchronous scans; for comparison only");
   return {out, any_ok};
 }
 
