@@ -26,7 +26,7 @@ find_package(NLopt REQUIRED CONFIG
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(GeographicLib REQUIRED)
 find_package(Threads REQUIRED)
-find_package(Pagmo QUIET)
+find_package(Pagmo REQUIRED)
 
 # Debian's libceres.a is built for baseline x86-64, where Eigen aligns to 16 bytes and takes heap
 # blocks straight from malloc. Eigen's allocation functions are inline, so the linker keeps one copy

@@ -356,16 +356,20 @@ void expect_within_resolution(const Problem& problem, Method& method, const Resu
 }
 
 TEST(PaperGaMethod, RegisteredWithHelpAndStrictOptions) {
-  for (const std::string name : {"paper-ga", "paper-ga+polish"}) {
+  // The literal reading is the default; the tuned set is its own method.
+  const std::vector<const char*> literal = {
+      "population (50)", "generations (200)", "crossover_probability (1)", "mutation_probability (0.1)",
+      "mutation_genes (1)", "mutation_scope (offspring)", "replacement (offspring)", "elitism (0)",
+      "answer (final)", "digits_range (5)", "digits_azimuth (3)", "digits_elevation (3)",
+      "digits_range_gain (4)", "digits_time (4)", "resolution_factor (0)", "9850 here"};
+  const std::vector<const char*> tuned = {"generations (200)", "crossover_probability (0.9)",
+                                          "mutation_probability (1)", "mutation_scope (all)",
+                                          "elitism (5)", "resolution_factor (4)", "9050 here"};
+  for (const std::string name : {"paper-ga", "paper-ga-tuned", "paper-ga+polish"}) {
     const MethodInfo* info = MethodRegistry::instance().find(name);
     ASSERT_NE(info, nullptr) << name;
-    for (const char* key : {"population (50)", "generations (200)", "crossover_probability (0.9)",
-                            "mutation_probability (1.0)", "mutation_genes (1)", "mutation_scope (all)",
-                            "replacement (offspring)", "elitism (5)", "answer (final)",
-                            "digits_range (5)", "digits_azimuth (3)", "digits_elevation (3)",
-                            "digits_range_gain (4)", "digits_time (4)", "resolution_factor (4)"}) {
+    for (const char* key : name == "paper-ga-tuned" ? tuned : literal)
       EXPECT_NE(info->options_help.find(key), std::string::npos) << name << " lacks " << key;
-    }
     EXPECT_EQ(MethodRegistry::instance().create(name)->name(), name);
     EXPECT_THROW(MethodRegistry::instance().create(name, {{"populaton", 10}}), InputError);
     EXPECT_THROW(MethodRegistry::instance().create(name, {{"answer", "best"}}), InputError);
@@ -376,6 +380,21 @@ TEST(PaperGaMethod, RegisteredWithHelpAndStrictOptions) {
   EXPECT_THROW(MethodRegistry::instance().create("paper-ga", {{"polish_evaluations", 10}}), InputError);
 }
 
+// The worst case of a run: the initial population, then every individual but those sure to keep
+// their genes. Literal: survivors unchanged and the best never eliminated (Eq. 16), so one is
+// kept: 50 + 200 × 49. Tuned: the 5 elite: 50 + 200 × 45.
+TEST(PaperGaMethod, PlannedEvaluationsFollowFromTheOperators) {
+  paper_ga::Options literal;
+  EXPECT_EQ(paper_ga::kept_per_generation(literal), 1);
+  EXPECT_EQ(paper_ga::planned_evaluations(literal), 50 + 200 * 49);
+  const paper_ga::Options tuned = paper_ga::tuned_options();
+  EXPECT_EQ(paper_ga::kept_per_generation(tuned), 5);
+  EXPECT_EQ(paper_ga::planned_evaluations(tuned), 50 + 200 * 45);
+  paper_ga::Options clone = literal;
+  clone.replacement = "clone";  // survivors are crossed too: nothing is sure to be kept
+  EXPECT_EQ(paper_ga::planned_evaluations(clone), 50 + 200 * 50);
+}
+
 // The paper's 2-D form with a reference: A unbiased, B with range and azimuth offsets. The truth
 // is off the encoding grid; the GA lands within its stated resolution.
 TEST(PaperGaMethod, RecoversNoiseFree2DWithReference) {
@@ -383,7 +402,7 @@ TEST(PaperGaMethod, RecoversNoiseFree2DWithReference) {
   const Problem problem(make_dataset(2, 150, b, {Vec3(0, 0, 0), Vec3(80e3, 0, 0)}, true,
                                      {true, true, false, false, false}));
   ASSERT_EQ(problem.num_parameters(), 2);
-  auto method = MethodRegistry::instance().create("paper-ga");
+  auto method = MethodRegistry::instance().create("paper-ga-tuned");
   Rng rng(42);
   const Result r = method->solve(problem, Budget{}, rng);
   expect_within_resolution(problem, *method, r, {-315.27, 0.8159});
@@ -406,7 +425,7 @@ TEST(PaperGaMethod, RecoversNoiseFree2DBothBiasedOnGrid) {
   scene.scan_s = 10.0;
   scene.scans = 100;
   const Problem problem(make_dataset(scene));
-  auto method = MethodRegistry::instance().create("paper-ga");
+  auto method = MethodRegistry::instance().create("paper-ga-tuned");
   Rng rng(5);
   const Result r = method->solve(problem, Budget{}, rng);
   expect_within_resolution(problem, *method, r, truth);
@@ -424,7 +443,7 @@ TEST(PaperGaMethod, RecoversNoiseFree3DWithReferenceAndPolishIsExact) {
                                      {true, true, true, false, false}));
   ASSERT_EQ(problem.num_parameters(), 3);
   const std::vector<double> truth = {212.3, -0.52, 0.231};
-  auto ga = MethodRegistry::instance().create("paper-ga");
+  auto ga = MethodRegistry::instance().create("paper-ga-tuned");
   Rng rng(9);
   const Result r = ga->solve(problem, Budget{}, rng);
   expect_within_resolution(problem, *ga, r, truth);
@@ -447,7 +466,7 @@ TEST(PaperGaMethod, PolishReachesTheFloorOfAnIllConditionedValley) {
   const Problem problem(make_dataset(2, 150, b, {Vec3(0, 0, 0), Vec3(80e3, 0, 0)}, false,
                                      {true, true, false, false, false}));
   const std::vector<double> truth = {123.4, 0.41, -315.27, 0.8159};
-  auto ga = MethodRegistry::instance().create("paper-ga");
+  auto ga = MethodRegistry::instance().create("paper-ga-tuned");
   auto polish = MethodRegistry::instance().create("paper-ga+polish");
   Rng rng(2), rng2(2);
   const Result g = ga->solve(problem, Budget{}, rng);
@@ -484,7 +503,7 @@ TEST(PaperGaMethod, RecoversGainAndClockOffsetWithAsymmetricBounds) {
   const Problem problem(std::move(d));
   ASSERT_EQ(problem.num_parameters(), 4);
   const std::vector<double> truth = {-200.0, -0.3, 2e-4, 0.7};
-  auto method = MethodRegistry::instance().create("paper-ga");
+  auto method = MethodRegistry::instance().create("paper-ga-tuned");
   Rng rng(0);
   const Result r = method->solve(problem, Budget{}, rng);
   expect_within_resolution(problem, *method, r, truth);
@@ -497,7 +516,7 @@ TEST(PaperGaMethod, DeterministicWhateverTheThreads) {
   const std::vector<SensorBias> b = {bias(100, 0.3, 0.1), bias(-250, -0.7, -0.2)};
   const Problem problem(make_dataset(3, 100, b, {Vec3(0, 0, 0), Vec3(60e3, 30e3, 0)}, false,
                                      {true, true, true, false, false}));
-  for (const std::string name : {"paper-ga", "paper-ga+polish"}) {
+  for (const std::string name : {"paper-ga", "paper-ga-tuned", "paper-ga+polish"}) {
     std::vector<Result> results;
     for (int threads : {1, 2, 3}) {
       auto m = MethodRegistry::instance().create(name, {{"generations", 40}});
@@ -523,14 +542,40 @@ TEST(PaperGaMethod, DeterministicWhateverTheThreads) {
   }
 }
 
-TEST(PaperGaMethod, RespectsTheBudgetAndTheBounds) {
+// Options that need more evaluations than the budget are refused with a message naming both;
+// options that fit run within the budget, whatever the replacement.
+TEST(PaperGaMethod, RefusesOptionsBeyondTheBudgetAndKeepsWithinItOtherwise) {
   const std::vector<SensorBias> b = {bias(100, 0.3), bias(-250, -0.7)};
   const Problem problem(make_dataset(2, 60, b, {Vec3(0, 0, 0), Vec3(60e3, 30e3, 0)}, false,
                                      {true, true, false, false, false}));
-  for (const std::string name : {"paper-ga", "paper-ga+polish"}) {
-    for (long max : {0L, 1L, 7L, 49L, 50L, 51L, 333L, 1000L}) {
+  for (const std::string name : {"paper-ga", "paper-ga-tuned", "paper-ga+polish"}) {
+    {
+      auto m = MethodRegistry::instance().create(name);
+      Rng rng(1);
+      Budget small;
+      small.max_evaluations = 9000;  // below both default plans (9,850 and 9,050)
+      try {
+        m->solve(problem, small, rng);
+        ADD_FAILURE() << name << ": ran with options beyond the budget";
+      } catch (const InputError& e) {
+        const std::string what = e.what();
+        EXPECT_NE(what.find("9000"), std::string::npos) << what;
+        EXPECT_NE(what.find(name == "paper-ga-tuned" ? "9050" : "9850"), std::string::npos) << what;
+      }
+    }
+    for (long max : {20L, 49L, 50L, 51L, 333L, 1000L}) {
       for (const char* replacement : {"offspring", "clone"}) {
-        auto m = MethodRegistry::instance().create(name, {{"replacement", replacement}});
+        // Population 10; as many generations as the plan allows (polish: its reserve taken off).
+        paper_ga::Options o = name == "paper-ga-tuned" ? paper_ga::tuned_options() : paper_ga::Options{};
+        o.population = 10;
+        o.elitism = std::min(o.elitism, 9);
+        o.replacement = replacement;
+        const long ga_budget = name == "paper-ga+polish" ? max - std::min(100L, max / 2) : max;
+        const long per = 10 - paper_ga::kept_per_generation(o);
+        const long generations = (ga_budget - 10) / per;
+        auto m = MethodRegistry::instance().create(
+            name, {{"population", 10}, {"generations", generations}, {"replacement", replacement},
+                   {"elitism", o.elitism}});
         const long before = problem.evaluations();
         Rng rng(static_cast<std::uint64_t>(max));
         Budget budget;
@@ -538,13 +583,12 @@ TEST(PaperGaMethod, RespectsTheBudgetAndTheBounds) {
         const Result r = m->solve(problem, budget, rng);
         EXPECT_EQ(r.evaluations, problem.evaluations() - before);
         EXPECT_LE(r.evaluations, max) << name << " " << replacement;
-        if (max >= 50) {
-          EXPECT_GE(r.evaluations, max / 2) << name << ": the budget should be used";
-        }
         EXPECT_TRUE(problem.layout().within_bounds(r.params)) << name;
         EXPECT_EQ(static_cast<int>(r.params.size()), problem.num_parameters());
-        if (name == "paper-ga") {
-          EXPECT_EQ(r.termination, Termination::kBudget) << max << ": stopped by the budget";
+        if (name != "paper-ga+polish") {
+          EXPECT_EQ(r.termination, Termination::kBudget) << "its generations end: " << r.message;
+          EXPECT_NE(r.message.find(std::to_string(generations + 1) + " populations"), std::string::npos)
+              << r.message;
         }
         for (std::size_t k = 1; k < r.trace.size(); ++k) {
           EXPECT_GT(r.trace[k].evaluations, r.trace[k - 1].evaluations);
@@ -564,7 +608,7 @@ TEST(PaperGaMethod, AnswerFinalAndBestEverAndTrace) {
     // A high mutation rate makes the final population's best differ from the best ever.
     auto m = MethodRegistry::instance().create(
         "paper-ga", {{"answer", answer}, {"elitism", 0}, {"mutation_probability", 1.0},
-                     {"mutation_genes", 3}, {"generations", 30}});
+                     {"mutation_genes", 3}, {"mutation_scope", "all"}, {"generations", 30}});
     Rng rng(77);
     const Result r = m->solve(problem, Budget{}, rng);
     ASSERT_FALSE(r.trace.empty());
@@ -597,17 +641,30 @@ TEST(PaperGaMethod, AnswerFinalAndBestEverAndTrace) {
   EXPECT_EQ(r.params, r.trace.back().params);
 }
 
-TEST(PaperGaMethod, CachingSavesEvaluationsButNotTheDefaultGenerations) {
+// The tuned set mutates every non-elite individual (n = 1 always changes a gene), so it evaluates
+// exactly its plan; the literal reading evaluates only what changed among the offspring, never
+// more than its plan. Both run all 201 populations.
+TEST(PaperGaMethod, EvaluatesWhatChangedWithinThePlan) {
   const std::vector<SensorBias> b = {bias(100, 0.3), bias(-250, -0.7)};
   const Problem problem(make_dataset(2, 60, b, {Vec3(0, 0, 0), Vec3(60e3, 30e3, 0)}, false,
                                      {true, true, false, false, false}));
-  auto m = MethodRegistry::instance().create("paper-ga");
+  auto tuned = MethodRegistry::instance().create("paper-ga-tuned");
   Rng rng(1);
-  const Result r = m->solve(problem, Budget{}, rng);
-  EXPECT_EQ(r.termination, Termination::kBudget);
-  EXPECT_GT(r.evaluations, 50 + 199 * 20);
-  EXPECT_LT(r.evaluations, 10000);
-  EXPECT_NE(r.message.find("200 of 200 generations"), std::string::npos) << r.message;
+  const Result t = tuned->solve(problem, Budget{}, rng);
+  EXPECT_EQ(t.termination, Termination::kBudget);
+  EXPECT_EQ(t.evaluations, paper_ga::planned_evaluations(paper_ga::tuned_options()));
+  EXPECT_NE(t.message.find("201 populations"), std::string::npos) << t.message;
+  auto literal = MethodRegistry::instance().create("paper-ga");
+  Rng rng2(1);
+  const Result l = literal->solve(problem, Budget{}, rng2);
+  EXPECT_EQ(l.termination, Termination::kBudget);
+  EXPECT_LE(l.evaluations, paper_ga::planned_evaluations(paper_ga::Options{}));
+  EXPECT_GT(l.evaluations, 50);
+  EXPECT_NE(l.message.find("201 populations"), std::string::npos) << l.message;
+  // No iterations: the initial population alone.
+  auto zero = MethodRegistry::instance().create("paper-ga", {{"generations", 0}});
+  Rng rng3(1);
+  EXPECT_EQ(zero->solve(problem, Budget{}, rng3).evaluations, 50);
 }
 
 }  // namespace

@@ -321,6 +321,169 @@ class NloptGlobal : public Method {
   NloptOptions o_;
 };
 
+// paper-objective-exact: the exact minimiser of the paper's own objective D̄, the reference that
+// splits a method's error into objective error (this minimiser against the truth) and search error
+// (the method against this minimiser). Multistart local minimisation: from each start, BOBYQA and
+// Nelder–Mead in turn (BOBYQA's quadratic model is fast on the smooth bowl; Nelder–Mead does not
+// rely on smoothness where distances vanish), each from the other's answer, until a round no
+// longer lowers D̄; the best point over all starts is the answer. Starts, in order: the answer of
+// `gls` (a consistent estimator, so the start lies in the basin of the minimiser nearest the
+// truth), the bounds' centre, then `random_starts` points drawn uniformly in the bounds. Every
+// evaluation, gls's included, is charged to the budget.
+struct ExactOptions {
+  int random_starts = 4;
+  int rounds = 6;           // BOBYQA + Nelder–Mead rounds per start at most
+  double xtol_rel = 1e-12;  // of each local run
+  std::string start_method = "gls";
+};
+
+class PaperObjectiveExact : public Method {
+ public:
+  explicit PaperObjectiveExact(ExactOptions o) : o_(std::move(o)) {}
+  std::string name() const override { return "paper-objective-exact"; }
+
+  Result solve(const Problem& problem, const Budget& budget, Rng& rng) override {
+    const Stopwatch clock;
+    const long start = problem.evaluations();
+    const long limit = std::max<long>(1, budget.max_evaluations);
+    const BiasLayout& layout = problem.layout();
+    const PaperObjective paper(problem);
+    TraceRecorder trace;
+    long used = 0;
+    Evaluator ev;
+    ev.problem = &problem;
+    ev.kind = ObjectiveKind::kPaper;
+    ev.paper = &paper;
+    ev.used = &used;
+    ev.limit = limit;
+    ev.start = start;
+    ev.trace = &trace;
+
+    std::ostringstream msg;
+    std::vector<std::vector<double>> starts = start_points(problem, budget, rng, msg);
+    Termination best_end = Termination::kBudget;
+    double best_before = std::numeric_limits<double>::infinity();
+    int runs = 0;
+    for (const auto& x0 : starts) {
+      used = problem.evaluations() - start;
+      if (used >= limit) break;
+      const Termination t = descend(problem, x0, ev);
+      ++runs;
+      if (ev.best < best_before) best_end = t;  // this start found the best point so far
+      best_before = ev.best;
+    }
+    Result result;
+    if (ev.best_x.empty()) {
+      result.params = layout.centre();
+      result.termination = Termination::kBudget;
+      msg << "; no evaluation, centre of the bounds returned";
+    } else {
+      result.params = ev.best_x;
+      result.objective = ev.best;
+      result.termination = ev.budget_hit ? Termination::kBudget : best_end;
+    }
+    layout.clamp(result.params);
+    msg << "; " << runs << " of " << starts.size() << " starts descended, best D=" << result.objective
+        << " m, " << problem.evaluations() - start << " evaluations";
+    if (!ev.best_x.empty()) trace.finish(problem.evaluations() - start, result.objective, result.params);
+    result.trace = trace.take();
+    result.message = "paper-objective-exact: " + msg.str();
+    finalise_result(problem, result, start, clock.seconds());
+    return result;
+  }
+
+ private:
+  std::vector<std::vector<double>> start_points(const Problem& problem, const Budget& budget, Rng& rng,
+                                                std::ostringstream& msg) const {
+    const BiasLayout& layout = problem.layout();
+    std::vector<std::vector<double>> starts;
+    const auto lo = layout.lower(), hi = layout.upper();
+    if (!o_.start_method.empty()) {
+      try {
+        auto m = MethodRegistry::instance().create(o_.start_method);
+        Budget b = budget;
+        b.max_evaluations = std::max<long>(1, budget.max_evaluations / 10);
+        Rng start_rng(rng());
+        const Result r = m->solve(problem, b, start_rng);
+        if (is_ok(r.termination)) {
+          starts.push_back(r.params);
+          msg << "start from " << o_.start_method << " (" << termination_name(r.termination) << ")";
+        }
+      } catch (const std::exception& e) {
+        msg << o_.start_method << " start failed (" << e.what() << ")";
+      }
+    }
+    starts.push_back(layout.centre());
+    for (int k = 0; k < o_.random_starts; ++k) {
+      std::vector<double> x(lo.size());
+      for (std::size_t p = 0; p < x.size(); ++p)
+        x[p] = lo[p] + static_cast<double>(rng() >> 11) * 0x1.0p-53 * (hi[p] - lo[p]);
+      starts.push_back(x);
+    }
+    for (auto& x : starts) layout.clamp(x);
+    return starts;
+  }
+
+  // BOBYQA and Nelder–Mead in turn from x0 until a round does not lower the best D̄; returns how
+  // the last local run ended.
+  Termination descend(const Problem& problem, std::vector<double> x, Evaluator& ev) const {
+    const BiasLayout& layout = problem.layout();
+    const unsigned n = static_cast<unsigned>(layout.size());
+    const auto lo = layout.lower(), hi = layout.upper();
+    Termination t = Termination::kStalled;
+    double level = std::numeric_limits<double>::infinity();  // this start's best D̄
+    double here = level;
+    for (int round = 0; round < o_.rounds && !ev.budget_hit; ++round) {
+      for (const nlopt::algorithm a : {nlopt::LN_BOBYQA, nlopt::LN_NELDERMEAD}) {
+        if (*ev.used >= ev.limit) break;
+        nlopt::opt local(a, n);
+        local.set_lower_bounds(lo);
+        local.set_upper_bounds(hi);
+        local.set_min_objective(objective_callback, &ev);
+        local.set_maxeval(static_cast<int>(std::min<long>(ev.limit - *ev.used, std::numeric_limits<int>::max())));
+        local.set_xtol_rel(o_.xtol_rel);
+        std::vector<double> step(n);
+        const double scale = round == 0 ? 1e-2 : 1e-4;  // a fresh simplex / trust region each run
+        for (unsigned p = 0; p < n; ++p) step[p] = std::max(scale * (hi[p] - lo[p]), 1e-12);
+        local.set_initial_step(step);
+        double f = std::numeric_limits<double>::infinity();
+        try {
+          t = termination_of(local.optimize(x, f));
+          here = std::min(here, f);
+        } catch (const nlopt::forced_stop&) {
+          t = Termination::kBudget;
+        } catch (const std::exception&) {
+          t = Termination::kStalled;
+        }
+        layout.clamp(x);
+      }
+      if (!(here < level)) break;  // a whole round without a lower D̄: the minimum is found
+      level = here;
+    }
+    return t;
+  }
+
+  ExactOptions o_;
+};
+
+std::unique_ptr<Method> make_exact(const nlohmann::json& json) {
+  const std::string name = "paper-objective-exact";
+  OptionReader r(name, json);
+  ExactOptions o;
+  const long starts = r.integer("random_starts", o.random_starts);
+  OptionReader::require_range(name, "random_starts", static_cast<double>(starts), 0, 1000);
+  o.random_starts = static_cast<int>(starts);
+  const long rounds = r.integer("rounds", o.rounds);
+  OptionReader::require_range(name, "rounds", static_cast<double>(rounds), 1, 1000);
+  o.rounds = static_cast<int>(rounds);
+  o.xtol_rel = r.number("xtol_rel", o.xtol_rel);
+  OptionReader::require_range(name, "xtol_rel", o.xtol_rel, 0.0, 1.0);
+  o.start_method = r.text("start_method", o.start_method);
+  if (o.start_method == "none") o.start_method.clear();
+  r.finish();
+  return std::make_unique<PaperObjectiveExact>(std::move(o));
+}
+
 std::unique_ptr<Method> make(const AlgorithmSpec& spec, const nlohmann::json& json) {
   const std::string name = spec.name;
   OptionReader r(name, json);
@@ -413,6 +576,18 @@ const AlgorithmSpec kMlsl{"nlopt-mlsl-lds", nlopt::G_MLSL_LDS,
                           1.0, 1.0};
 
 }  // namespace
+
+REGBENCH_REGISTER_METHOD(MethodInfo{
+    "paper-objective-exact",
+    "The exact minimiser of the paper's objective D (Eq. 13-15): multistart BOBYQA / Nelder-Mead "
+    "from a consistent estimator's answer (gls), the bounds' centre and random points; the best "
+    "point kept. The reference that splits a method's error into objective error and search error",
+    "random_starts (4): uniformly drawn starts after the gls answer and the bounds' centre\n"
+    "rounds (6): BOBYQA + Nelder-Mead rounds per start at most (stops when a round does not lower D)\n"
+    "xtol_rel (1e-12): relative x tolerance of each local run\n"
+    "start_method (gls): the consistent estimator whose answer is the first start (gets a tenth "
+    "of the budget), or 'none'",
+    make_exact});
 
 REGBENCH_REGISTER_METHOD(MethodInfo{kDirectL.name, kDirectL.description, options_help(false),
                                     [](const nlohmann::json& o) { return make(kDirectL, o); }});

@@ -27,10 +27,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 #include <limits>
 #include <memory>
-#include <new>
 #include <string>
 #include <utility>
 #include <vector>
@@ -39,68 +37,6 @@
 #include "regbench/core/objectives.hpp"
 #include "regbench/core/registry.hpp"
 #include "regbench/methods/stopwatch.hpp"
-
-// ---------------------------------------------------------------------------------------------
-// pagmo::cmaes keeps its adapted state in Eigen members that its evolve() (compiled into
-// libpagmo, built for baseline x86-64: 16-byte Eigen alignment, plain malloc) allocates, while the
-// object is destroyed by the inline destructor instantiated here, compiled with -march=native
-// (AVX-512: 64-byte alignment, Eigen's hand-made aligned free, which reads a header that malloc'd
-// blocks do not have) — a crash. So, after every evolve, those buffers are handed back to the
-// allocator that made them (std::free) and the members reset to empty, which both builds destroy
-// alike. The private members are reached through explicit instantiation, where C++ waives access
-// checks ([temp.spec]/6).
-namespace regbench::pagmo_detail {
-
-template <class Tag>
-struct Member {
-  static inline typename Tag::type pointer = nullptr;
-};
-template <class Tag, typename Tag::type M>
-struct Expose {
-  static inline const bool done = (Member<Tag>::pointer = M, true);
-};
-
-struct VecTag { using type = Eigen::VectorXd pagmo::cmaes::*; };
-struct VecTag2 { using type = Eigen::VectorXd pagmo::cmaes::*; };
-struct VecTag3 { using type = Eigen::VectorXd pagmo::cmaes::*; };
-struct VecTag4 { using type = Eigen::VectorXd pagmo::cmaes::*; };
-struct MatTag { using type = Eigen::MatrixXd pagmo::cmaes::*; };
-struct MatTag2 { using type = Eigen::MatrixXd pagmo::cmaes::*; };
-struct MatTag3 { using type = Eigen::MatrixXd pagmo::cmaes::*; };
-struct MatTag4 { using type = Eigen::MatrixXd pagmo::cmaes::*; };
-struct PopTag { using type = std::vector<Eigen::VectorXd> pagmo::cmaes::*; };
-
-template struct Expose<VecTag, &pagmo::cmaes::mean>;
-template struct Expose<VecTag2, &pagmo::cmaes::variation>;
-template struct Expose<VecTag3, &pagmo::cmaes::pc>;
-template struct Expose<VecTag4, &pagmo::cmaes::ps>;
-template struct Expose<MatTag, &pagmo::cmaes::B>;
-template struct Expose<MatTag2, &pagmo::cmaes::D>;
-template struct Expose<MatTag3, &pagmo::cmaes::C>;
-template struct Expose<MatTag4, &pagmo::cmaes::invsqrtC>;
-template struct Expose<PopTag, &pagmo::cmaes::newpop>;
-
-template <class M>
-void give_back(M& m) {
-  std::free(m.data());
-  new (&m) M();  // the old object's storage is reused; its destructor has nothing left to do
-}
-
-// Frees the Eigen state of a cmaes whose evolve() ran inside libpagmo.
-inline void release_cmaes_state(const pagmo::cmaes& c) {
-  auto& m = const_cast<pagmo::cmaes&>(c);
-  give_back(m.*Member<VecTag>::pointer);
-  give_back(m.*Member<VecTag2>::pointer);
-  give_back(m.*Member<VecTag3>::pointer);
-  give_back(m.*Member<VecTag4>::pointer);
-  give_back(m.*Member<MatTag>::pointer);
-  give_back(m.*Member<MatTag2>::pointer);
-  give_back(m.*Member<MatTag3>::pointer);
-  give_back(m.*Member<MatTag4>::pointer);
-  for (auto& v : m.*Member<PopTag>::pointer) give_back(v);
-}
-
-}  // namespace regbench::pagmo_detail
 
 namespace regbench {
 namespace {
@@ -250,13 +186,7 @@ class PagmoMethod : public Method {
     pagmo::algorithm algo = make_algorithm(ugens, algo_seed, d);
     pagmo::population population(pagmo::problem(udp), static_cast<pagmo::population::size_type>(pop),
                                  pop_seed);
-    try {
-      population = algo.evolve(population);
-    } catch (...) {
-      if (const auto* c = algo.extract<pagmo::cmaes>()) pagmo_detail::release_cmaes_state(*c);
-      throw;
-    }
-    if (const auto* c = algo.extract<pagmo::cmaes>()) pagmo_detail::release_cmaes_state(*c);
+    population = algo.evolve(population);
 
     result.params = state->best_x;
     problem.layout().clamp(result.params);

@@ -364,193 +364,255 @@ double to_mean_distance(double fitness) {
 // ---------------------------------------------------------------------------------------------
 // The GA.
 
-RunOutput run(const Problem& problem, const Options& options, long max_evaluations, int threads,
-              Rng& rng, TraceRecorder* trace, long evaluations_at_start) {
-  const Encoding enc = Encoding::from_layout(problem.layout(), options.digits);
-  const PaperObjective objective(problem);
-  const int npop = options.population;
-  const int L = enc.num_genes();
-  const int P = enc.num_parameters();
-  const auto uL = static_cast<std::size_t>(L);
-  const long start = problem.evaluations();
-  const int elite = std::clamp(options.elitism, 0, npop);
-  const bool clone_mode = options.replacement == "clone";
-  const bool mutate_offspring_only = options.mutation_scope == "offspring";
+long planned_evaluations(const Options& options) {
+  const long n = options.population;
+  return n + static_cast<long>(options.generations) * (n - kept_per_generation(options));
+}
 
-  // Population: genes flat (npop × L), fitness per individual (NaN = not evaluated).
-  std::vector<Digit> genes(static_cast<std::size_t>(npop) * uL);
-  std::vector<double> fitness(static_cast<std::size_t>(npop), std::numeric_limits<double>::quiet_NaN());
-  std::vector<char> evaluated(static_cast<std::size_t>(npop), 0);
-  for (int i = 0; i < npop; ++i) {
-    for (std::size_t g = 0; g < uL; ++g) {
-      genes[static_cast<std::size_t>(i) * uL + g] = static_cast<Digit>(uniform_below(rng, 10));
-    }
+int kept_per_generation(const Options& options) {
+  const int elite = std::clamp(options.elitism, 0, options.population);
+  // With survivors passed on unchanged, the best (never eliminated by Eq. 16) keeps its fitness;
+  // "clone" crosses survivors too, so only the elite are sure to.
+  if (options.replacement == "offspring" && options.mutation_scope == "offspring") return std::max(elite, 1);
+  return elite;
+}
+
+namespace {
+
+constexpr double kNotEvaluated = std::numeric_limits<double>::quiet_NaN();
+
+// One run of the GA: the population, its fitness and the steps of a generation.
+class GaRun {
+ public:
+  GaRun(const Problem& problem, const Options& options, long max_evaluations, int threads,
+        TraceRecorder* trace, long evaluations_at_start)
+      : problem_(problem), options_(options), enc_(Encoding::from_layout(problem.layout(), options.digits)),
+        objective_(problem), npop_(options.population), L_(enc_.num_genes()), P_(enc_.num_parameters()),
+        elite_(std::clamp(options.elitism, 0, options.population)), start_(problem.evaluations()),
+        max_evaluations_(max_evaluations), trace_(trace), evaluations_at_start_(evaluations_at_start),
+        pool_(std::max(threads, 1)) {
+    const auto n = static_cast<std::size_t>(npop_);
+    genes_.resize(n * static_cast<std::size_t>(L_));
+    next_genes_.resize(genes_.size());
+    fitness_.assign(n, kNotEvaluated);
+    next_fitness_.assign(n, kNotEvaluated);
+    evaluated_.assign(n, 0);
+    next_evaluated_.assign(n, 0);
+    decoded_.resize(n * static_cast<std::size_t>(P_));
+    order_.resize(n);
+    scratch_.resize(static_cast<std::size_t>(L_));
+    spare_.resize(static_cast<std::size_t>(L_));
+    best_ever_.assign(static_cast<std::size_t>(P_), 0.0);
   }
-  auto individual = [&](std::vector<Digit>& pop, int i) { return pop.data() + static_cast<std::size_t>(i) * uL; };
 
-  RunOutput out;
-  out.best_ever_mean_distance = std::numeric_limits<double>::quiet_NaN();
-  out.mean_distance = std::numeric_limits<double>::quiet_NaN();
-  double best_ever_fitness = std::numeric_limits<double>::quiet_NaN();
-  std::vector<double> best_ever(static_cast<std::size_t>(P), 0.0);
-  std::vector<double> decoded(static_cast<std::size_t>(npop) * static_cast<std::size_t>(P));
-  std::vector<int> pending;
-  std::vector<double> pending_fitness;
-  EvaluationPool pool(std::max(threads, 1));
-
-  std::vector<Digit> next_genes(genes.size());
-  std::vector<double> next_fitness(fitness.size());
-  std::vector<char> next_evaluated(evaluated.size());
-  std::vector<int> order(static_cast<std::size_t>(npop));
-  std::vector<int> survivors, places, scratch(uL);
-  std::vector<Digit> spare(uL);
-
-  for (int generation = 0;; ++generation) {
-    // 1. Evaluate what changed, within the budget.
-    pending.clear();
-    for (int i = 0; i < npop; ++i) {
-      if (!evaluated[static_cast<std::size_t>(i)]) pending.push_back(i);
+  RunOutput run(Rng& rng) {
+    for (auto& d : genes_) d = static_cast<Digit>(uniform_below(rng, 10));
+    // The initial population, then `generations` iterations, each ending in an evaluation.
+    for (int generation = 0;; ++generation) {
+      evaluate_changed();
+      out_.generations = generation + 1;
+      if (out_.budget_exhausted || generation >= options_.generations) break;
+      const int survivors = select(rng);
+      if (options_.replacement == "clone") {
+        refill_by_clones(rng);
+      } else {
+        refill_by_offspring(rng);
+      }
+      mutate(survivors, rng);
+      genes_.swap(next_genes_);
+      fitness_.swap(next_fitness_);
+      evaluated_.swap(next_evaluated_);
     }
-    const long used = problem.evaluations() - start;
-    const long remaining = std::max(0L, max_evaluations - used);
-    if (static_cast<long>(pending.size()) > remaining) {
-      // Not enough budget for the whole population: evaluate what fits and stop with it; the
-      // individuals left unevaluated take no part in the answer.
-      pending.resize(static_cast<std::size_t>(remaining));
-      out.budget_exhausted = true;
+    return answer();
+  }
+
+ private:
+  Digit* individual(std::vector<Digit>& pop, int i) const {
+    return pop.data() + static_cast<std::size_t>(i) * static_cast<std::size_t>(L_);
+  }
+  double* decoded(int i) { return decoded_.data() + static_cast<std::size_t>(i) * static_cast<std::size_t>(P_); }
+
+  // Evaluates the individuals whose genes changed, in parallel, within the budget; the results
+  // are taken in population order, so neither the best-so-far nor the trace depends on threads.
+  void evaluate_changed() {
+    pending_.clear();
+    for (int i = 0; i < npop_; ++i)
+      if (!evaluated_[static_cast<std::size_t>(i)]) pending_.push_back(i);
+    const long used = problem_.evaluations() - start_;
+    const long remaining = std::max(0L, max_evaluations_ - used);
+    if (static_cast<long>(pending_.size()) > remaining) {
+      // Not enough budget for the whole population (only through the library call: the methods
+      // refuse such options up front): evaluate what fits and stop.
+      pending_.resize(static_cast<std::size_t>(remaining));
+      out_.budget_exhausted = true;
     }
-    for (int i : pending) enc.decode(individual(genes, i), decoded.data() + static_cast<std::size_t>(i) * P);
-    pending_fitness.assign(pending.size(), 0.0);
-    pool.run(static_cast<int>(pending.size()), [&](int j) {
-      const int i = pending[static_cast<std::size_t>(j)];
-      pending_fitness[static_cast<std::size_t>(j)] =
-          objective.fitness(decoded.data() + static_cast<std::size_t>(i) * P);
+    for (int i : pending_) enc_.decode(individual(genes_, i), decoded(i));
+    pending_fitness_.assign(pending_.size(), 0.0);
+    pool_.run(static_cast<int>(pending_.size()), [&](int j) {
+      pending_fitness_[static_cast<std::size_t>(j)] = objective_.fitness(decoded(pending_[static_cast<std::size_t>(j)]));
     });
     long counted = used;
-    for (std::size_t j = 0; j < pending.size(); ++j) {
-      const int i = pending[j];
-      double f = pending_fitness[j];
-      if (std::isnan(f) || f < 0.0) f = std::numeric_limits<double>::quiet_NaN();
-      fitness[static_cast<std::size_t>(i)] = f;
-      evaluated[static_cast<std::size_t>(i)] = 1;
+    for (std::size_t j = 0; j < pending_.size(); ++j) {
+      const auto i = static_cast<std::size_t>(pending_[j]);
+      double f = pending_fitness_[j];
+      if (std::isnan(f) || f < 0.0) f = kNotEvaluated;
+      fitness_[i] = f;
+      evaluated_[i] = 1;
       ++counted;
-      if (!std::isnan(f) && (std::isnan(best_ever_fitness) || f > best_ever_fitness)) {
-        best_ever_fitness = f;
-        std::copy_n(decoded.data() + static_cast<std::size_t>(i) * P, P, best_ever.begin());
+      if (!std::isnan(f) && (std::isnan(best_ever_fitness_) || f > best_ever_fitness_)) {
+        best_ever_fitness_ = f;
+        std::copy_n(decoded(pending_[j]), P_, best_ever_.begin());
       }
-      if (trace != nullptr && !std::isnan(best_ever_fitness)) {
-        trace->offer(start - evaluations_at_start + counted, to_mean_distance(best_ever_fitness),
-                     best_ever);
-      }
+      if (trace_ != nullptr && !std::isnan(best_ever_fitness_))
+        trace_->offer(start_ - evaluations_at_start_ + counted, 1.0 / best_ever_fitness_, best_ever_);
     }
-    out.generations = generation + 1;
-    if (out.budget_exhausted || out.generations >= options.generations) break;
+  }
 
-    // 2. Rank and eliminate (Eq. 16); the elite always survives.
-    std::iota(order.begin(), order.end(), 0);
-    std::sort(order.begin(), order.end(), [&](int a, int b) {
-      return better(fitness[static_cast<std::size_t>(a)], a, fitness[static_cast<std::size_t>(b)], b);
+  // Ranks by fitness and eliminates by Eq. 16 (the elite always survive); the survivors are copied
+  // into the next population first, in rank order, so that the elite are places 0 … e−1.
+  // Returns the number of survivors.
+  int select(Rng& rng) {
+    std::iota(order_.begin(), order_.end(), 0);
+    std::sort(order_.begin(), order_.end(), [&](int a, int b) {
+      return better(fitness_[static_cast<std::size_t>(a)], a, fitness_[static_cast<std::size_t>(b)], b);
     });
-    const std::vector<bool> eliminated = eliminate_by_rank(npop, rng);
-    survivors.clear();
-    for (int r = 0; r < npop; ++r) {
-      if (r < elite || !eliminated[static_cast<std::size_t>(r)]) survivors.push_back(order[static_cast<std::size_t>(r)]);
-    }
+    const std::vector<bool> eliminated = eliminate_by_rank(npop_, rng);
+    survivors_.clear();
+    for (int r = 0; r < npop_; ++r)
+      if (r < elite_ || !eliminated[static_cast<std::size_t>(r)]) survivors_.push_back(order_[static_cast<std::size_t>(r)]);
+    size_ = 0;
+    for (int s : survivors_) copy_in(s);
+    return size_;
+  }
 
-    // 3. The next population: survivors first, in rank order (so the elite are places 0 … e−1).
-    int size = 0;
-    auto copy_in = [&](int from) {
-      std::copy_n(individual(genes, from), L, individual(next_genes, size));
-      next_fitness[static_cast<std::size_t>(size)] = fitness[static_cast<std::size_t>(from)];
-      next_evaluated[static_cast<std::size_t>(size)] = evaluated[static_cast<std::size_t>(from)];
-      ++size;
-    };
-    for (int s : survivors) copy_in(s);
-    const auto ns = static_cast<std::uint64_t>(survivors.size());
-    const int num_survivors = size;
-    if (!clone_mode) {
-      while (size < npop) {
-        const auto ia = static_cast<std::size_t>(uniform_below(rng, ns));
-        std::size_t ib = ia;
-        if (ns > 1) {
-          ib = static_cast<std::size_t>(uniform_below(rng, ns - 1));
-          if (ib >= ia) ++ib;
-        }
-        const int pa = survivors[ia], pb = survivors[ib];
-        // Children are made in place; a second child with no place left goes to a scratch buffer.
-        Digit* ca = individual(next_genes, size);
-        Digit* cb = size + 1 < npop ? individual(next_genes, size + 1) : spare.data();
-        std::copy_n(individual(genes, pa), L, ca);
-        std::copy_n(individual(genes, pb), L, cb);
-        if (uniform01(rng) < options.crossover_probability) crossover(ca, cb, L, rng);
-        for (int c = 0; c < 2 && size < npop; ++c) {
-          const Digit* child = c == 0 ? ca : cb;
-          const int parent = c == 0 ? pa : pb;
-          // A child equal to its parent keeps the parent's fitness (no new evaluation).
-          const bool same = std::equal(child, child + L, individual(genes, parent));
-          next_fitness[static_cast<std::size_t>(size)] = same ? fitness[static_cast<std::size_t>(parent)]
-                                                              : std::numeric_limits<double>::quiet_NaN();
-          next_evaluated[static_cast<std::size_t>(size)] = same ? evaluated[static_cast<std::size_t>(parent)] : 0;
-          ++size;
-        }
+  void copy_in(int from) {
+    std::copy_n(individual(genes_, from), L_, individual(next_genes_, size_));
+    next_fitness_[static_cast<std::size_t>(size_)] = fitness_[static_cast<std::size_t>(from)];
+    next_evaluated_[static_cast<std::size_t>(size_)] = evaluated_[static_cast<std::size_t>(from)];
+    ++size_;
+  }
+
+  // "offspring": the eliminated places are filled by children of two distinct random survivors,
+  // crossed with crossover_probability; a child equal to its parent keeps the parent's fitness.
+  void refill_by_offspring(Rng& rng) {
+    const auto ns = static_cast<std::uint64_t>(survivors_.size());
+    while (size_ < npop_) {
+      const auto ia = static_cast<std::size_t>(uniform_below(rng, ns));
+      std::size_t ib = ia;
+      if (ns > 1) {
+        ib = static_cast<std::size_t>(uniform_below(rng, ns - 1));
+        if (ib >= ia) ++ib;
       }
+      const int pa = survivors_[ia], pb = survivors_[ib];
+      // Children are made in place; a second child with no place left goes to a scratch buffer.
+      Digit* ca = individual(next_genes_, size_);
+      Digit* cb = size_ + 1 < npop_ ? individual(next_genes_, size_ + 1) : spare_.data();
+      std::copy_n(individual(genes_, pa), L_, ca);
+      std::copy_n(individual(genes_, pb), L_, cb);
+      if (uniform01(rng) < options_.crossover_probability) crossover(ca, cb, L_, rng);
+      for (int c = 0; c < 2 && size_ < npop_; ++c) {
+        const Digit* child = c == 0 ? ca : cb;
+        const int parent = c == 0 ? pa : pb;
+        const bool same = std::equal(child, child + L_, individual(genes_, parent));
+        next_fitness_[static_cast<std::size_t>(size_)] = same ? fitness_[static_cast<std::size_t>(parent)] : kNotEvaluated;
+        next_evaluated_[static_cast<std::size_t>(size_)] = same ? evaluated_[static_cast<std::size_t>(parent)] : 0;
+        ++size_;
+      }
+    }
+  }
+
+  // "clone": the eliminated places are filled by copies of random survivors, then the non-elite
+  // places are paired at random and each pair is crossed with crossover_probability.
+  void refill_by_clones(Rng& rng) {
+    const auto ns = static_cast<std::uint64_t>(survivors_.size());
+    while (size_ < npop_) copy_in(survivors_[static_cast<std::size_t>(uniform_below(rng, ns))]);
+    places_.resize(static_cast<std::size_t>(npop_ - elite_));
+    std::iota(places_.begin(), places_.end(), elite_);
+    for (std::size_t i = places_.size(); i > 1; --i)
+      std::swap(places_[i - 1], places_[static_cast<std::size_t>(uniform_below(rng, i))]);
+    for (std::size_t k = 0; k + 1 < places_.size(); k += 2) {
+      if (uniform01(rng) >= options_.crossover_probability) continue;
+      Digit* a = individual(next_genes_, places_[k]);
+      Digit* b = individual(next_genes_, places_[k + 1]);
+      const int cut = crossover(a, b, L_, rng);
+      // A child equal to what was in its place (equal tails) keeps that fitness.
+      if (cut > 0 && !std::equal(a + cut, a + L_, b + cut)) {
+        next_evaluated_[static_cast<std::size_t>(places_[k])] = 0;
+        next_evaluated_[static_cast<std::size_t>(places_[k + 1])] = 0;
+      }
+    }
+  }
+
+  // Mutation with mutation_probability, of every non-elite individual ("all") or of the new ones
+  // only ("offspring": the survivors pass on unchanged).
+  void mutate(int num_survivors, Rng& rng) {
+    const int first = options_.mutation_scope == "offspring" ? num_survivors : elite_;
+    for (int i = first; i < npop_; ++i) {
+      if (uniform01(rng) < options_.mutation_probability) {
+        mutate_into(individual(next_genes_, i), L_, options_.mutation_genes, rng, scratch_);
+        if (options_.mutation_genes > 0 && L_ > 0) next_evaluated_[static_cast<std::size_t>(i)] = 0;
+      }
+    }
+    for (int i = 0; i < npop_; ++i)
+      if (!next_evaluated_[static_cast<std::size_t>(i)]) next_fitness_[static_cast<std::size_t>(i)] = kNotEvaluated;
+  }
+
+  // Options::answer: the best of the final population (the paper), or the best ever evaluated.
+  RunOutput answer() {
+    out_.evaluations = problem_.evaluations() - start_;
+    out_.best_ever_params = best_ever_;
+    out_.best_ever_mean_distance = to_mean_distance(best_ever_fitness_);
+    int best = -1;
+    for (int i = 0; i < npop_; ++i) {
+      const auto ui = static_cast<std::size_t>(i);
+      if (!evaluated_[ui] || std::isnan(fitness_[ui])) continue;
+      if (best < 0 || better(fitness_[ui], i, fitness_[static_cast<std::size_t>(best)], best)) best = i;
+    }
+    if (options_.answer == "best_ever" && !std::isnan(best_ever_fitness_)) {
+      out_.params = best_ever_;
+      out_.mean_distance = out_.best_ever_mean_distance;
+    } else if (best >= 0) {
+      out_.params = enc_.decode(Genome(individual(genes_, best), individual(genes_, best) + L_));
+      out_.mean_distance = to_mean_distance(fitness_[static_cast<std::size_t>(best)]);
     } else {
-      while (size < npop) copy_in(survivors[static_cast<std::size_t>(uniform_below(rng, ns))]);
-      // Pair the non-elite places at random and cross each pair with crossover_probability.
-      places.resize(static_cast<std::size_t>(npop - elite));
-      std::iota(places.begin(), places.end(), elite);
-      for (std::size_t i = places.size(); i > 1; --i) {
-        std::swap(places[i - 1], places[static_cast<std::size_t>(uniform_below(rng, i))]);
-      }
-      for (std::size_t k = 0; k + 1 < places.size(); k += 2) {
-        if (uniform01(rng) >= options.crossover_probability) continue;
-        Digit* a = individual(next_genes, places[k]);
-        Digit* b = individual(next_genes, places[k + 1]);
-        const int cut = crossover(a, b, L, rng);
-        // A child equal to what was in its place (equal tails) keeps that fitness.
-        if (cut > 0 && !std::equal(a + cut, a + L, b + cut)) {
-          next_evaluated[static_cast<std::size_t>(places[k])] = 0;
-          next_evaluated[static_cast<std::size_t>(places[k + 1])] = 0;
-        }
-      }
+      // Nothing could be evaluated (zero budget): the centre of the bounds, unevaluated.
+      out_.params = problem_.layout().centre();
+      problem_.layout().clamp(out_.params);
     }
-
-    // 4. Mutation with mutation_probability: of every non-elite individual, or of the new ones only.
-    for (int i = mutate_offspring_only ? num_survivors : elite; i < npop; ++i) {
-      if (uniform01(rng) < options.mutation_probability) {
-        mutate_into(individual(next_genes, i), L, options.mutation_genes, rng, scratch);
-        if (options.mutation_genes > 0 && L > 0) next_evaluated[static_cast<std::size_t>(i)] = 0;
-      }
-    }
-    for (int i = 0; i < npop; ++i) {
-      if (!next_evaluated[static_cast<std::size_t>(i)]) next_fitness[static_cast<std::size_t>(i)] = std::numeric_limits<double>::quiet_NaN();
-    }
-    genes.swap(next_genes);
-    fitness.swap(next_fitness);
-    evaluated.swap(next_evaluated);
+    return out_;
   }
 
-  // The answer.
-  out.evaluations = problem.evaluations() - start;
-  out.best_ever_params = best_ever;
-  out.best_ever_mean_distance = to_mean_distance(best_ever_fitness);
-  int best = -1;
-  for (int i = 0; i < npop; ++i) {
-    if (!evaluated[static_cast<std::size_t>(i)] || std::isnan(fitness[static_cast<std::size_t>(i)])) continue;
-    if (best < 0 || better(fitness[static_cast<std::size_t>(i)], i, fitness[static_cast<std::size_t>(best)], best)) best = i;
-  }
-  if (options.answer == "best_ever" && !std::isnan(best_ever_fitness)) {
-    out.params = best_ever;
-    out.mean_distance = out.best_ever_mean_distance;
-  } else if (best >= 0) {
-    out.params = enc.decode(Genome(individual(genes, best), individual(genes, best) + L));
-    out.mean_distance = to_mean_distance(fitness[static_cast<std::size_t>(best)]);
-  } else {
-    // Nothing could be evaluated (zero budget): the centre of the bounds, unevaluated.
-    out.params = problem.layout().centre();
-    problem.layout().clamp(out.params);
-  }
-  return out;
+  const Problem& problem_;
+  const Options& options_;
+  const Encoding enc_;
+  const PaperObjective objective_;
+  const int npop_, L_, P_, elite_;
+  const long start_, max_evaluations_;
+  TraceRecorder* trace_;
+  const long evaluations_at_start_;
+  EvaluationPool pool_;
+
+  // Populations: genes flat (population × L), fitness per individual (NaN = not evaluated).
+  std::vector<Digit> genes_, next_genes_;
+  std::vector<double> fitness_, next_fitness_;
+  std::vector<char> evaluated_, next_evaluated_;
+  std::vector<double> decoded_;
+  std::vector<int> order_, survivors_, places_, pending_, scratch_;
+  std::vector<double> pending_fitness_;
+  std::vector<Digit> spare_;
+  int size_ = 0;  // places of the next population filled so far
+
+  RunOutput out_{{}, kNotEvaluated, {}, kNotEvaluated, 0, 0, false};
+  double best_ever_fitness_ = kNotEvaluated;
+  std::vector<double> best_ever_;
+};
+
+}  // namespace
+
+RunOutput run(const Problem& problem, const Options& options, long max_evaluations, int threads,
+              Rng& rng, TraceRecorder* trace, long evaluations_at_start) {
+  GaRun ga(problem, options, max_evaluations, threads, trace, evaluations_at_start);
+  return ga.run(rng);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -659,18 +721,34 @@ class BudgetCallback final : public ceres::IterationCallback {
   long limit_;
 };
 
+// The three registered forms of the GA.
+enum class Variant { kLiteral, kTuned, kPolish };
+
+const char* variant_name(Variant v) {
+  switch (v) {
+    case Variant::kLiteral: return "paper-ga";
+    case Variant::kTuned: return "paper-ga-tuned";
+    case Variant::kPolish: return "paper-ga+polish";
+  }
+  return "paper-ga";
+}
+
 class PaperGa final : public Method {
  public:
-  PaperGa(Options options, bool polish, PolishOptions polish_options)
-      : options_(std::move(options)), polish_(polish), polish_options_(polish_options) {}
+  PaperGa(Variant variant, Options options, PolishOptions polish_options)
+      : variant_(variant), options_(std::move(options)), polish_options_(polish_options) {}
 
-  std::string name() const override { return polish_ ? "paper-ga+polish" : "paper-ga"; }
+  std::string name() const override { return variant_name(variant_); }
 
   std::vector<double> stated_resolution(const Problem& problem) const override {
     // The polished answer is the least-squares optimum: exact on noise-free data.
-    if (polish_) return Method::stated_resolution(problem);
-    std::vector<double> q = encoding_quantum(problem, Encoding::from_layout(problem.layout(), options_.digits));
-    for (double& v : q) v *= options_.resolution_factor;
+    if (polishes()) return Method::stated_resolution(problem);
+    const Encoding enc = Encoding::from_layout(problem.layout(), options_.digits);
+    std::vector<double> q = encoding_quantum(problem, enc);
+    for (std::size_t p = 0; p < q.size(); ++p) {
+      const GeneSpan& s = enc.span(static_cast<int>(p));
+      q[p] = options_.resolution_factor > 0.0 ? options_.resolution_factor * q[p] : s.upper - s.lower;
+    }
     return q;
   }
 
@@ -678,73 +756,29 @@ class PaperGa final : public Method {
     const Stopwatch clock;
     const long start = problem.evaluations();
     const long max_evals = std::max(0L, budget.max_evaluations);
-    const long reserve = polish_ ? std::min(polish_options_.evaluations, max_evals / 2) : 0;
+    const long reserve = polishes() ? std::min(polish_options_.evaluations, max_evals / 2) : 0;
+    require_budget(max_evals - reserve, reserve);
     TraceRecorder trace;
     const RunOutput ga = run(problem, options_, max_evals - reserve, budget.threads, rng, &trace, start);
 
     Result result;
     result.params = ga.params;
     result.objective = ga.mean_distance;
-    // A fixed-length search: it ends at its generations or at the evaluation budget.
+    // A fixed-length search with no convergence test: it ends at its generations.
     result.termination = Termination::kBudget;
     std::ostringstream msg;
-    msg << "GA: " << ga.generations << " of " << options_.generations << " generations, "
-        << ga.evaluations << " evaluations, answer " << options_.answer << " D=" << ga.mean_distance
-        << " m (best ever " << ga.best_ever_mean_distance << " m)";
+    msg << name() << ": " << ga.generations << " populations (" << options_.generations
+        << " iterations after the initial one), " << ga.evaluations << " evaluations, answer "
+        << options_.answer << " D=" << ga.mean_distance << " m (best ever " << ga.best_ever_mean_distance << " m)";
     if (ga.budget_exhausted) msg << "; stopped by the evaluation budget";
+    if (polishes() && problem.num_parameters() > 0) polish(problem, start + max_evals, result, msg);
 
-    if (polish_ && problem.num_parameters() > 0) {
-      // One evaluation is kept back to report the polished answer's D̄.
-      const long limit = start + max_evals - 1;
-      std::vector<double> x = result.params;
-      const PairwiseResiduals residuals(problem);
-      ceres::Problem cp;
-      cp.AddResidualBlock(new PairwiseCost(residuals, limit), nullptr, x.data());
-      const std::vector<double> lo = problem.layout().lower(), hi = problem.layout().upper();
-      for (int p = 0; p < problem.num_parameters(); ++p) {
-        if (lo[static_cast<std::size_t>(p)] < hi[static_cast<std::size_t>(p)]) {
-          cp.SetParameterLowerBound(x.data(), p, lo[static_cast<std::size_t>(p)]);
-          cp.SetParameterUpperBound(x.data(), p, hi[static_cast<std::size_t>(p)]);
-        }
-      }
-      BudgetCallback callback(problem, limit);
-      ceres::Solver::Options so;
-      so.minimizer_type = ceres::TRUST_REGION;
-      so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
-      so.linear_solver_type = ceres::DENSE_QR;
-      so.max_num_iterations = polish_options_.iterations;
-      so.num_threads = 1;
-      so.logging_type = ceres::SILENT;
-      so.minimizer_progress_to_stdout = false;
-      so.callbacks.push_back(&callback);
-      ceres::Solver::Summary summary;
-      if (problem.evaluations() < limit) ceres::Solve(so, &cp, &summary);
-      const bool usable = summary.IsSolutionUsable();
-      problem.layout().clamp(x);
-      if (usable) {
-        result.params = x;
-        result.termination = summary.termination_type == ceres::CONVERGENCE ? Termination::kConverged
-                             : Termination::kBudget;
-        if (problem.evaluations() - start < max_evals) {
-          const PaperObjective objective(problem);
-          result.objective = objective.mean_distance(x);
-        } else {
-          result.objective = std::numeric_limits<double>::quiet_NaN();
-        }
-        msg << "; Ceres polish: " << summary.iterations.size() << " iterations, "
-            << ceres::TerminationTypeToString(summary.termination_type) << ", D=" << result.objective << " m";
-      } else {
-        result.termination = Termination::kStalled;
-        msg << "; Ceres polish not usable (" << (summary.message.empty() ? "no budget" : summary.message)
-            << "), GA answer kept";
-      }
-    }
     const long total = problem.evaluations() - start;
     if (!result.params.empty() && !std::isnan(result.objective)) {
       // The last trace point: the answer (with `answer: final` it may lie above the best ever D̄;
       // the polished answer minimises the squared distances, not D̄).
       trace.offer(total, ga.best_ever_mean_distance, ga.best_ever_params);
-      if (polish_) {
+      if (polishes()) {
         trace.finish(total, result.objective, result.params);
       } else {
         trace.finish(total, ga.best_ever_mean_distance, ga.best_ever_params);
@@ -757,49 +791,122 @@ class PaperGa final : public Method {
   }
 
  private:
+  bool polishes() const { return variant_ == Variant::kPolish; }
+
+  // Options that ask for more evaluations than the budget are an error, not a silent cut: the
+  // generations are part of the method's definition (the paper's 200), so a run that could not
+  // finish them would not be the method it names.
+  void require_budget(long ga_budget, long reserve) const {
+    const long planned = planned_evaluations(options_);
+    if (planned <= ga_budget) return;
+    std::ostringstream m;
+    m << name() << ": population " << options_.population << " and generations " << options_.generations
+      << " need up to " << planned << " evaluations, more than the budget of " << ga_budget + reserve;
+    if (reserve > 0) m << " less the polish's " << reserve;
+    m << "; raise max_evaluations or lower generations or population";
+    throw InputError(m.str());
+  }
+
+  // A Ceres trust-region polish of pairwise least squares from the GA's answer, within the bounds
+  // and the absolute evaluation count `end`; one evaluation is kept to report the answer's D̄.
+  void polish(const Problem& problem, long end, Result& result, std::ostringstream& msg) const {
+    const long limit = end - 1;
+    std::vector<double> x = result.params;
+    const PairwiseResiduals residuals(problem);
+    ceres::Problem cp;
+    cp.AddResidualBlock(new PairwiseCost(residuals, limit), nullptr, x.data());
+    const std::vector<double> lo = problem.layout().lower(), hi = problem.layout().upper();
+    for (int p = 0; p < problem.num_parameters(); ++p) {
+      const auto up = static_cast<std::size_t>(p);
+      if (lo[up] < hi[up]) {
+        cp.SetParameterLowerBound(x.data(), p, lo[up]);
+        cp.SetParameterUpperBound(x.data(), p, hi[up]);
+      }
+    }
+    BudgetCallback callback(problem, limit);
+    ceres::Solver::Options so;
+    so.minimizer_type = ceres::TRUST_REGION;
+    so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+    so.linear_solver_type = ceres::DENSE_QR;
+    so.max_num_iterations = polish_options_.iterations;
+    so.num_threads = 1;
+    so.logging_type = ceres::SILENT;
+    so.minimizer_progress_to_stdout = false;
+    so.callbacks.push_back(&callback);
+    ceres::Solver::Summary summary;
+    if (problem.evaluations() < limit) ceres::Solve(so, &cp, &summary);
+    problem.layout().clamp(x);
+    if (!summary.IsSolutionUsable()) {
+      result.termination = Termination::kStalled;
+      msg << "; Ceres polish not usable (" << (summary.message.empty() ? "no budget" : summary.message)
+          << "), GA answer kept";
+      return;
+    }
+    result.params = x;
+    result.termination = summary.termination_type == ceres::CONVERGENCE ? Termination::kConverged
+                                                                        : Termination::kBudget;
+    result.objective = problem.evaluations() < end ? PaperObjective(problem).mean_distance(x)
+                                                   : std::numeric_limits<double>::quiet_NaN();
+    msg << "; Ceres polish: " << summary.iterations.size() << " iterations, "
+        << ceres::TerminationTypeToString(summary.termination_type) << ", D=" << result.objective << " m";
+  }
+
+  Variant variant_;
   Options options_;
-  bool polish_;
   PolishOptions polish_options_;
 };
 
-std::string options_help(bool polish) {
-  std::string s =
-      "population (50): individuals per generation\n"
-      "generations (200): populations evaluated, the random initial one included (50 x 200 = at most "
-      "10,000 evaluations; unchanged individuals are not re-evaluated)\n"
-      "crossover_probability (0.9): probability that a pair of parents is crossed at one random cut\n"
-      "mutation_probability (1.0): probability that an individual is mutated, per generation\n"
-      "mutation_genes (1): n, the genes a mutation replaces, each by a different random digit\n"
-      "mutation_scope (all): 'all' = every non-elite individual may mutate; 'offspring' = only "
-      "the individuals made to fill the eliminated places (survivors pass on unchanged)\n"
-      "replacement (offspring): 'offspring' = eliminated places are filled with children of two "
-      "random survivors; 'clone' = filled with copies of random survivors, then the whole "
-      "population is paired and crossed\n"
-      "elitism (5): the best k individuals are exempt from elimination, crossover and mutation "
-      "(at most population-1; the paper names none; elitism 0 with mutation_probability 0.2 is the "
-      "literal reading)\n"
-      "answer (final): 'final' = best individual of the final population (the paper); "
-      "'best_ever' = best individual evaluated (the same when elitism >= 1)\n"
-      "digits_range (5): decimal digits of a range offset (1-15; on +-500 m: 0.01 m)\n"
-      "digits_azimuth (3): decimal digits of an azimuth offset (on +-2 deg: 0.004 deg)\n"
-      "digits_elevation (3): decimal digits of an elevation offset (on +-2 deg: 0.004 deg)\n"
-      "digits_range_gain (4): decimal digits of a range gain (on +-1e-3: 2e-7)\n"
-      "digits_time (4): decimal digits of a clock offset (on +-2 s: 0.4 ms); every component "
-      "spans its bounds from the problem, asymmetric bounds about their centre\n"
-      "resolution_factor (4): stated resolution = factor x encoding quantum";
-  if (polish) {
-    s +=
-        "\npolish_evaluations (100): evaluations reserved for the Ceres polish (at most half the "
-        "budget; the GA runs on the rest and leaves the polish what it does not use)\n"
-        "polish_iterations (50): Ceres trust-region (Levenberg-Marquardt) iterations at most";
+std::string options_help(Variant variant) {
+  const Options o = variant == Variant::kTuned ? tuned_options() : Options{};
+  std::ostringstream s;
+  s << "population (" << o.population << "): individuals per generation\n"
+    << "generations (" << o.generations << "): iterations after the random initial population ("
+    << o.generations + 1 << " populations; at most population + generations x (population - kept) "
+       "evaluations, " << planned_evaluations(o) << " here: unchanged individuals are not "
+       "re-evaluated). Options that need more than the budget are an error\n"
+    << "crossover_probability (" << o.crossover_probability << "): probability that a pair of "
+       "parents is crossed at one random cut\n"
+    << "mutation_probability (" << o.mutation_probability << "): probability that an individual in "
+       "the mutation scope is mutated, per generation\n"
+    << "mutation_genes (" << o.mutation_genes << "): n, the genes a mutation replaces, each by a "
+       "different random digit\n"
+    << "mutation_scope (" << o.mutation_scope << "): 'offspring' = only the individuals made to fill "
+       "the eliminated places (survivors pass on unchanged); 'all' = every non-elite individual\n"
+    << "replacement (" << o.replacement << "): 'offspring' = eliminated places are filled with "
+       "children of two random survivors; 'clone' = filled with copies of random survivors, then "
+       "the whole population is paired and crossed\n"
+    << "elitism (" << o.elitism << "): the best k individuals are exempt from elimination, crossover "
+       "and mutation (at most population-1; the paper names none)\n"
+    << "answer (" << o.answer << "): 'final' = best individual of the final population (the paper); "
+       "'best_ever' = best individual evaluated\n"
+    << "digits_range (5): decimal digits of a range offset (1-15; on +-500 m: 0.01 m)\n"
+    << "digits_azimuth (3): decimal digits of an azimuth offset (on +-2 deg: 0.004 deg)\n"
+    << "digits_elevation (3): decimal digits of an elevation offset (on +-2 deg: 0.004 deg)\n"
+    << "digits_range_gain (4): decimal digits of a range gain (on +-1e-3: 2e-7)\n"
+    << "digits_time (4): decimal digits of a clock offset (on +-2 s: 0.4 ms); every component "
+       "spans its bounds from the problem, asymmetric bounds about their centre\n"
+    << "resolution_factor (" << o.resolution_factor << "): stated resolution = factor x encoding "
+       "quantum; 0 = the bounds' width (no promise)";
+  if (variant == Variant::kPolish) {
+    s << "\npolish_evaluations (100): evaluations reserved for the Ceres polish (at most half the "
+         "budget; the GA runs on the rest and leaves the polish what it does not use)\n"
+         "polish_iterations (50): Ceres trust-region (Levenberg-Marquardt) iterations at most";
   }
-  return s;
+  return s.str();
 }
 
-std::unique_ptr<Method> make(const nlohmann::json& json, bool polish) {
-  const std::string name = polish ? "paper-ga+polish" : "paper-ga";
+std::string read_choice(OptionReader& r, const std::string& method, const std::string& key,
+                        const std::string& fallback, const std::string& a, const std::string& b) {
+  const std::string v = r.text(key, fallback);
+  if (v != a && v != b)
+    throw InputError(method + ": option '" + key + "' must be '" + a + "' or '" + b + "', not '" + v + "'");
+  return v;
+}
+
+std::unique_ptr<Method> make(const nlohmann::json& json, Variant variant) {
+  const std::string name = variant_name(variant);
   OptionReader r(name, json);
-  Options o;
+  Options o = variant == Variant::kTuned ? tuned_options() : Options{};
   auto integer = [&](const std::string& key, long fallback, long lo, long hi) {
     const long v = r.integer(key, fallback);
     OptionReader::require_range(name, key, static_cast<double>(v), static_cast<double>(lo),
@@ -812,25 +919,14 @@ std::unique_ptr<Method> make(const nlohmann::json& json, bool polish) {
     return v;
   };
   o.population = integer("population", o.population, 2, 1000000);
-  o.generations = integer("generations", o.generations, 1, 100000000);
+  o.generations = integer("generations", o.generations, 0, 100000000);
   o.crossover_probability = number("crossover_probability", o.crossover_probability, 0.0, 1.0);
   o.mutation_probability = number("mutation_probability", o.mutation_probability, 0.0, 1.0);
   o.mutation_genes = integer("mutation_genes", o.mutation_genes, 0, 100000);
   o.elitism = integer("elitism", std::min(o.elitism, o.population - 1), 0, o.population - 1);
-  o.replacement = r.text("replacement", o.replacement);
-  if (o.replacement != "offspring" && o.replacement != "clone") {
-    throw InputError(name + ": option 'replacement' must be 'offspring' or 'clone', not '" +
-                     o.replacement + "'");
-  }
-  o.mutation_scope = r.text("mutation_scope", o.mutation_scope);
-  if (o.mutation_scope != "all" && o.mutation_scope != "offspring") {
-    throw InputError(name + ": option 'mutation_scope' must be 'all' or 'offspring', not '" +
-                     o.mutation_scope + "'");
-  }
-  o.answer = r.text("answer", o.answer);
-  if (o.answer != "final" && o.answer != "best_ever") {
-    throw InputError(name + ": option 'answer' must be 'final' or 'best_ever', not '" + o.answer + "'");
-  }
+  o.replacement = read_choice(r, name, "replacement", o.replacement, "offspring", "clone");
+  o.mutation_scope = read_choice(r, name, "mutation_scope", o.mutation_scope, "all", "offspring");
+  o.answer = read_choice(r, name, "answer", o.answer, "final", "best_ever");
   o.digits.range = integer("digits_range", o.digits.range, 1, 15);
   o.digits.azimuth = integer("digits_azimuth", o.digits.azimuth, 1, 15);
   o.digits.elevation = integer("digits_elevation", o.digits.elevation, 1, 15);
@@ -838,28 +934,46 @@ std::unique_ptr<Method> make(const nlohmann::json& json, bool polish) {
   o.digits.time = integer("digits_time", o.digits.time, 1, 15);
   o.resolution_factor = number("resolution_factor", o.resolution_factor, 0.0, 1e6);
   PolishOptions p;
-  if (polish) {
+  if (variant == Variant::kPolish) {
     p.evaluations = integer("polish_evaluations", p.evaluations, 1, 100000000);
     p.iterations = integer("polish_iterations", p.iterations, 1, 100000);
   }
   r.finish();
-  return std::make_unique<PaperGa>(std::move(o), polish, p);
+  return std::make_unique<PaperGa>(variant, std::move(o), p);
 }
 
 }  // namespace
 
+Options tuned_options() {
+  Options o;
+  o.elitism = 5;
+  o.mutation_probability = 1.0;
+  o.mutation_scope = "all";
+  o.crossover_probability = 0.9;
+  o.resolution_factor = 4.0;
+  return o;
+}
+
 REGBENCH_REGISTER_METHOD(MethodInfo{
     "paper-ga",
-    "The paper's genetic algorithm (Tang & Ling 2021, Sec. 2.3): decimal encoding Eq. 9-12, "
-    "fitness 1/mean distance Eq. 13-15, rank elimination Eq. 16, single-point crossover, n-gene "
-    "mutation; population 50, 200 generations",
-    options_help(false), [](const nlohmann::json& o) { return make(o, false); }});
+    "The paper's genetic algorithm read literally (Tang & Ling 2021, Sec. 2.3): decimal encoding "
+    "Eq. 9-12, fitness 1/mean distance Eq. 13-15, rank elimination Eq. 16, survivors passed on "
+    "unchanged, single-point crossover of survivors, n-gene mutation by a mutation probability; "
+    "population 50, 200 iterations after the initial population",
+    options_help(Variant::kLiteral), [](const nlohmann::json& o) { return make(o, Variant::kLiteral); }});
+
+REGBENCH_REGISTER_METHOD(MethodInfo{
+    "paper-ga-tuned",
+    "paper-ga with the operator settings tuned on noise-free problems (elitism 5, every non-elite "
+    "individual mutated, crossover 0.9): the same encoding, fitness, selection, population and "
+    "generations",
+    options_help(Variant::kTuned), [](const nlohmann::json& o) { return make(o, Variant::kTuned); }});
 
 REGBENCH_REGISTER_METHOD(MethodInfo{
     "paper-ga+polish",
     "paper-ga followed by a Ceres trust-region polish of the pairwise least-squares objective "
-    "from the GA's answer, within the bounds (shows how much of the GA's error is encoding and "
-    "search)",
-    options_help(true), [](const nlohmann::json& o) { return make(o, true); }});
+    "from the GA's answer, within the bounds (it switches objective: it shows what the GA leaves "
+    "to least squares, not the GA's search error on its own objective)",
+    options_help(Variant::kPolish), [](const nlohmann::json& o) { return make(o, Variant::kPolish); }});
 
 }  // namespace regbench::paper_ga

@@ -102,14 +102,31 @@ int crossover(Digit* a, Digit* b, int num_genes, Rng& rng);
 std::vector<int> mutate(Genome& genes, int n, Rng& rng);
 std::vector<int> mutate(Digit* genes, int num_genes, int n, Rng& rng);
 
-// Everything the paper leaves open, with the defaults used by `paper-ga`.
+// Everything the paper leaves open, with the defaults of `paper-ga`: the paper's literal reading.
+// §2.3 4) says: selection passes the fit individuals *directly* to the next generation
+// ("直接遗传到下一代"); crossover of two parents makes two new individuals; mutation changes n genes
+// of individuals chosen *by a mutation probability* ("按变异概率选中种群中的某些个体"); the answer is
+// the best individual of the final population; population 50, "最大迭代次数 200". Read literally:
+//  - survivors pass on unchanged: mutation_scope "offspring" (only the individuals made to fill the
+//    eliminated places may mutate), replacement "offspring" (eliminated places are filled by
+//    children of surviving parents);
+//  - crossover_probability 1: the paper gives a probability for mutation and none for crossover,
+//    and it makes new individuals by crossing; every pair of parents is crossed;
+//  - mutation_probability 0.1: the paper names a mutation probability without a value; 0.1 is the
+//    top of the textbook range (0.001–0.1), n = 1 gene (the smallest n);
+//  - elitism 0: the paper names none. Eq. 16 never eliminates the best (P = 0 at rank 1) and
+//    survivors are not mutated, so the best is kept anyway — that is all the elitism there is;
+//  - generations 200: iterations after the random initial population, so 201 populations are
+//    evaluated; answer "final".
+// `paper-ga-tuned` (tuned_options()) is the set chosen by a sweep on noise-free problems before the
+// literal reading became the default: elitism 5, every non-elite individual mutated (probability
+// 1, scope "all"), crossover 0.9.
 struct Options {
   DigitsPerComponent digits;
   int population = 50;
-  // Number of populations whose fitness is evaluated, the random initial one included: the
-  // default 200 × 50 costs at most 10,000 evaluations. An individual whose genes did not change
-  // keeps its fitness and is not evaluated again (the fitness is deterministic), so a run costs
-  // fewer evaluations than population × generations.
+  // Iterations after the random initial population: generations + 1 populations are evaluated.
+  // An individual whose genes did not change keeps its fitness and is not evaluated again (the
+  // fitness is deterministic), so a run costs at most planned_evaluations(options).
   int generations = 200;
   // replacement "offspring": eliminated individuals are replaced by children of two distinct
   // survivors drawn uniformly; with crossover_probability the pair is crossed at a random cut,
@@ -118,33 +135,39 @@ struct Options {
   // survivors; then the whole population is paired at random and each pair is crossed with
   // crossover_probability (the textbook generational GA).
   std::string replacement = "offspring";
-  double crossover_probability = 0.9;
-  // Each individual of the new population (elite excepted) is mutated with this probability.
-  double mutation_probability = 1.0;
+  double crossover_probability = 1.0;
+  // Each individual in the mutation scope is mutated with this probability.
+  double mutation_probability = 0.1;
   int mutation_genes = 1;  // n
-  // mutation_scope "all": every non-elite individual of the new population may mutate;
-  // "offspring": only the individuals made this generation to fill the eliminated places, so that
-  // survivors pass to the next generation unchanged ("直接遗传到下一代", §2.3 4)).
-  std::string mutation_scope = "all";
+  // mutation_scope "offspring": only the individuals made this generation to fill the eliminated
+  // places, so that survivors pass to the next generation unchanged; "all": every non-elite
+  // individual of the new population may mutate.
+  std::string mutation_scope = "offspring";
   // The best `elitism` individuals of the previous generation are exempt from elimination,
-  // crossover and mutation. The paper names no elitism (Eq. 16 alone never eliminates the best,
-  // but mutation may change it); 0 and mutation_probability 0.2 is the most literal reading.
-  // The defaults (elitism 5, mutation_probability 1.0, n = 1, crossover 0.9, offspring) were
-  // chosen by a sweep over four well-posed noise-free problems (2-D and 3-D with a reference, the
-  // conformance and the crossing geometries of tests/support) × 30 seeds: all 120 runs landed
-  // within 0.6 encoding quanta, while elitism 0 with mutation_probability 0.2 missed by more than
-  // 4 quanta in 32 of 120 (premature convergence at a "Hamming cliff" of the decimal code: 699 →
-  // 704 needs three digits at once).
-  int elitism = 5;  // at most population − 1 (a smaller population lowers the default)
+  // crossover and mutation (at most population − 1).
+  int elitism = 0;
   // "final": the best individual of the final population (the paper); "best_ever": the best
-  // individual evaluated during the run (the same whenever elitism ≥ 1).
+  // individual evaluated during the run (the same whenever the best cannot be lost: elitism ≥ 1,
+  // or survivors unchanged).
   std::string answer = "final";
-  // stated_resolution = resolution_factor × encoding_quantum() per parameter. It is a promise for
-  // noise-free, well-posed problems; in an ill-conditioned valley (e.g. two radars with both
-  // biased and a target far off the baseline, condition ~1e3) the GA alone stops on the valley's
-  // side tens of metres of D̄ above the floor, and paper-ga+polish reaches the floor.
-  double resolution_factor = 4.0;
+  // stated_resolution = resolution_factor × encoding_quantum() per parameter: a promise for
+  // noise-free, well-posed problems. The decimal code has "Hamming cliffs" (699 → 704 changes
+  // three digits): a run whose best sits next to one can only leave it by a multi-digit jump, so
+  // the promise belongs to the tuned set (every individual mutated, an elite kept); the literal
+  // reading promises no more than the bounds (resolution_factor 0: the bounds' width).
+  double resolution_factor = 0.0;
 };
+
+// The tuned set (`paper-ga-tuned`): elitism 5, mutation_probability 1, mutation_scope "all",
+// crossover_probability 0.9, resolution_factor 4; the rest as Options.
+Options tuned_options();
+
+// The most evaluations a run can make: the initial population, then per iteration every
+// individual but those sure to keep their genes (kept_per_generation).
+long planned_evaluations(const Options& options);
+// Individuals sure to pass unchanged each generation: the elite, and with survivors unchanged at
+// least the best (Eq. 16 never eliminates it).
+int kept_per_generation(const Options& options);
 
 // The GA's outcome before it becomes a Result (used by both methods and by tests).
 struct RunOutput {
@@ -152,7 +175,7 @@ struct RunOutput {
   double mean_distance = 0.0;  // its D̄ (m)
   std::vector<double> best_ever_params;
   double best_ever_mean_distance = 0.0;
-  int generations = 0;         // populations evaluated
+  int generations = 0;         // populations evaluated (the initial one included)
   long evaluations = 0;        // made by this run
   bool budget_exhausted = false;
 };
