@@ -1,13 +1,19 @@
 // The conformance suite: one set of promises stamped over every registered method (manif-style), so
 // a method is tested the moment it is registered.
-//   - noise-free recovery within the method's own stated resolution;
-//   - the evaluation budget, counted on the Problem, is respected (large and small budgets);
+//   - noise-free recovery within the method's own stated resolution, on the conformance problem
+//     and on a second problem no stated resolution was measured on (3-D, asynchronous scans);
+//   - termination: one of the five, and neither failed nor rank-deficient on well-posed problems;
+//   - the evaluation budget, counted on the Problem, is respected (large and small budgets), or
+//     options that cannot keep to it are refused with an InputError naming the budget;
 //   - the answer lies within the bounds, also when the truth lies outside them;
-//   - the same seed gives bit-identical results with 1 and 2 threads;
+//   - the same seed gives the same result; the methods that evaluate in parallel
+//     (kParallelMethods) give bit-identical results with 1, 2 and 3 threads;
 //   - Result::biases is the layout's decoding of Result::params.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <set>
 
 #include "regbench/core/regbench.hpp"
 #include "support/synthetic.hpp"
@@ -15,6 +21,13 @@
 using namespace regbench;
 
 namespace {
+
+// The methods that evaluate their population on Budget::threads threads (the README lists the
+// same). The others evaluate serially: NLopt's algorithms call the objective one point at a time,
+// pagmo's sga, de, cmaes and pso evaluate inside libpagmo's evolve() (pagmo 2.19 batch-evaluates
+// only in gaco, maco, nsga2, nspso and pso_gen), and the least-squares, closed-form and filter
+// methods are sequential by nature.
+const std::set<std::string> kParallelMethods = {"paper-ga", "paper-ga-tuned", "paper-ga+polish"};
 
 const Problem& conformance_problem() {
   static const Problem problem(synth::make_dataset(synth::conformance_spec()));
@@ -25,6 +38,36 @@ std::vector<double> conformance_truth() {
   return conformance_problem().layout().to_params(synth::conformance_spec().truth);
 }
 
+// A second well-posed problem that no stated resolution was measured on: 3-D, a reference and two
+// biased radars with range, azimuth and elevation free, asynchronous scans (10, 7 and 13 s), two
+// targets climbing across the network.
+synth::SyntheticSpec second_spec(double noise_scale) {
+  synth::SyntheticSpec s;
+  s.dimension = 3;
+  s.sensors = {synth::radar("REF", {0, 0, 50}, 30.0, 0.05, 0.05), synth::radar("B", {70e3, -20e3, 300}),
+               synth::radar("C", {20e3, 80e3, 150})};
+  s.sensors[0].reference = true;
+  for (int i : {1, 2}) s.sensors[static_cast<std::size_t>(i)].free[static_cast<int>(BiasComponent::kElevation)] = true;
+  s.truth.resize(3);
+  s.truth[1][BiasComponent::kRange] = -137.0;
+  s.truth[1][BiasComponent::kAzimuth] = 0.83;
+  s.truth[1][BiasComponent::kElevation] = 0.21;
+  s.truth[2][BiasComponent::kRange] = 312.5;
+  s.truth[2][BiasComponent::kAzimuth] = -0.37;
+  s.truth[2][BiasComponent::kElevation] = -0.16;
+  s.targets = {{{30e3, -70e3, 8000}, {20, 210, 5}}, {{-60e3, 30e3, 10000}, {220, 10, -4}}};
+  s.period_s = {10.0, 7.0, 13.0};
+  s.phase_s = {0.0, 2.5, 5.0};
+  s.duration_s = 650.0;
+  s.noise_scale = noise_scale;
+  return s;
+}
+
+const Problem& second_problem() {
+  static const Problem problem(synth::make_dataset(second_spec(0.0)));
+  return problem;
+}
+
 Result solve(const std::string& name, const Problem& problem, long budget, int threads,
              unsigned long seed) {
   auto method = MethodRegistry::instance().create(name);
@@ -33,13 +76,9 @@ Result solve(const std::string& name, const Problem& problem, long budget, int t
   return method->solve(problem, Budget{budget, threads}, rng);
 }
 
-class Conformance : public ::testing::TestWithParam<std::string> {};
-
-TEST_P(Conformance, RecoversTheNoiseFreeCaseWithinItsStatedResolution) {
-  const Problem& p = conformance_problem();
-  const Result r = solve(GetParam(), p, 10000, 1, 42);
-  const std::vector<double> truth = conformance_truth();
-  const std::vector<double> res = MethodRegistry::instance().create(GetParam())->stated_resolution(p);
+void expect_recovery(const std::string& name, const Problem& p, const std::vector<double>& truth) {
+  const Result r = solve(name, p, 10000, 1, 42);
+  const std::vector<double> res = MethodRegistry::instance().create(name)->stated_resolution(p);
   ASSERT_EQ(r.params.size(), truth.size());
   ASSERT_EQ(res.size(), truth.size());
   for (std::size_t k = 0; k < truth.size(); ++k)
@@ -48,13 +87,42 @@ TEST_P(Conformance, RecoversTheNoiseFreeCaseWithinItsStatedResolution) {
         << ", truth " << truth[k] << " (" << r.message << ")";
 }
 
+class Conformance : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(Conformance, RecoversTheNoiseFreeCaseWithinItsStatedResolution) {
+  expect_recovery(GetParam(), conformance_problem(), conformance_truth());
+}
+
+TEST_P(Conformance, RecoversASecondNoiseFree3DAsynchronousProblemWithinItsStatedResolution) {
+  expect_recovery(GetParam(), second_problem(), second_problem().layout().to_params(second_spec(0.0).truth));
+}
+
+TEST_P(Conformance, TerminatesWithOneOfTheFiveAndNotFailedOnWellPosedProblems) {
+  const std::set<std::string> five = {"converged", "budget", "stalled", "rank_deficient", "failed"};
+  const Problem noisy(synth::make_dataset(second_spec(1.0)));
+  for (const Problem* p : {&conformance_problem(), &second_problem(), &noisy}) {
+    const Result r = solve(GetParam(), *p, 10000, 1, 13);
+    EXPECT_EQ(five.count(termination_name(r.termination)), 1u) << static_cast<int>(r.termination);
+    EXPECT_NE(r.termination, Termination::kFailed) << r.message;
+    EXPECT_NE(r.termination, Termination::kRankDeficient) << "full rank: " << r.message;
+  }
+}
+
 TEST_P(Conformance, RespectsTheEvaluationBudget) {
   const Problem& p = conformance_problem();
   for (long budget : {10000L, 200L}) {
-    const Result r = solve(GetParam(), p, budget, 1, 7);
-    EXPECT_LE(p.evaluations(), budget) << "counted on the problem";
-    EXPECT_LE(r.evaluations, budget) << "reported";
-    EXPECT_EQ(r.evaluations, p.evaluations()) << "the reported count is the counted one";
+    try {
+      const Result r = solve(GetParam(), p, budget, 1, 7);
+      EXPECT_LE(p.evaluations(), budget) << "counted on the problem";
+      EXPECT_LE(r.evaluations, budget) << "reported";
+      EXPECT_EQ(r.evaluations, p.evaluations()) << "the reported count is the counted one";
+    } catch (const InputError& e) {
+      // Refusing options that need more than the budget is allowed, with the budget named and
+      // nothing evaluated; refusing the default budget is not.
+      EXPECT_NE(budget, 10000L) << e.what();
+      EXPECT_NE(std::string(e.what()).find(std::to_string(budget)), std::string::npos) << e.what();
+      EXPECT_EQ(p.evaluations(), 0);
+    }
   }
 }
 
@@ -72,23 +140,35 @@ TEST_P(Conformance, StaysWithinTheBounds) {
       << "B.range = " << rn.params[narrow.layout().index_of(1, BiasComponent::kRange)];
 }
 
-TEST_P(Conformance, IsBitIdenticalForTheSameSeedWithOneAndTwoThreads) {
-  const Problem& p = conformance_problem();
+TEST_P(Conformance, IsDeterministicForTheSameSeed) {
   synth::SyntheticSpec spec = synth::conformance_spec();
   spec.noise_scale = 1.0;  // with noise, so that the answer is not just the truth
   const Problem noisy(synth::make_dataset(spec));
-  for (const Problem* prob : {&p, &noisy}) {
-    const Result a = solve(GetParam(), *prob, 3000, 1, 11);
-    const Result b = solve(GetParam(), *prob, 3000, 2, 11);
-    ASSERT_EQ(a.params.size(), b.params.size());
-    for (std::size_t k = 0; k < a.params.size(); ++k) EXPECT_EQ(a.params[k], b.params[k]) << k;
-    EXPECT_EQ(a.evaluations, b.evaluations);
+  const Result a = solve(GetParam(), noisy, 10000, 1, 11);
+  const Result b = solve(GetParam(), noisy, 10000, 1, 11);
+  EXPECT_EQ(a.params, b.params);
+  EXPECT_EQ(a.evaluations, b.evaluations);
+}
+
+class ParallelConformance : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(ParallelConformance, IsBitIdenticalForTheSameSeedWithOneTwoAndThreeThreads) {
+  ASSERT_NE(MethodRegistry::instance().find(GetParam()), nullptr) << "listed but not registered";
+  const Problem noisy(synth::make_dataset(second_spec(1.0)));
+  for (const Problem* prob : {&conformance_problem(), &noisy}) {
+    const Result a = solve(GetParam(), *prob, 10000, 1, 11);
+    for (int threads : {2, 3}) {
+      const Result b = solve(GetParam(), *prob, 10000, threads, 11);
+      EXPECT_EQ(a.params, b.params) << threads;
+      EXPECT_EQ(a.objective, b.objective) << threads;
+      EXPECT_EQ(a.evaluations, b.evaluations) << threads;
+    }
   }
 }
 
 TEST_P(Conformance, ReportsBiasesAsTheLayoutDecodingOfItsParameters) {
   const Problem& p = conformance_problem();
-  const Result r = solve(GetParam(), p, 2000, 1, 5);
+  const Result r = solve(GetParam(), p, 10000, 1, 5);
   const Biases decoded = p.layout().to_biases(r.params);
   ASSERT_EQ(r.biases.size(), decoded.size());
   for (std::size_t i = 0; i < decoded.size(); ++i)
@@ -112,6 +192,10 @@ std::string test_name(const ::testing::TestParamInfo<std::string>& info) {
 
 INSTANTIATE_TEST_SUITE_P(AllRegisteredMethods, Conformance,
                          ::testing::ValuesIn(MethodRegistry::instance().names()), test_name);
+INSTANTIATE_TEST_SUITE_P(ParallelMethods, ParallelConformance,
+                         ::testing::ValuesIn(std::vector<std::string>(kParallelMethods.begin(),
+                                                                      kParallelMethods.end())),
+                         test_name);
 
 TEST(Registry, ListsMethodsAndRefusesUnknownNamesAndOptions) {
   EXPECT_FALSE(MethodRegistry::instance().names().empty());

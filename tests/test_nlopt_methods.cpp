@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "regbench/core/regbench.hpp"
+#include "regbench/methods/search_resolution.hpp"
 #include "support/synthetic.hpp"
 
 namespace regbench {
@@ -79,13 +80,13 @@ TEST(Nlopt, PolishReachesTheExactSolversResolution) {
 TEST(Nlopt, MlslLocalOptimiserOption) {
   const Problem& p = conformance();
   const auto truth = p.layout().to_params(synth::conformance_spec().truth);
+  // Whatever the local optimiser, the search error stays below the statistical error of the same
+  // data at the sensors' noise (the CRLB σ): the scale of regbench/methods/search_resolution.hpp.
+  const auto scale = crlb_fraction_resolution(*MethodRegistry::instance().create("nlopt-mlsl-lds"), p, 1.0);
   for (const std::string local : {"bobyqa", "neldermead", "sbplx"}) {
     const Result r = run("nlopt-mlsl-lds", p, 5000, {{"local", local}});
-    double worst = 0.0;
-    for (std::size_t k = 0; k < truth.size(); ++k) worst = std::max(worst, std::abs(r.params[k] - truth[k]));
-    std::printf("nlopt-mlsl-lds local %-10s max |error| %.3g (m or deg), D=%.3g m\n", local.c_str(),
-                worst, r.objective);
-    EXPECT_LT(worst, 1.0) << local << ": " << r.message;
+    for (std::size_t k = 0; k < truth.size(); ++k)
+      EXPECT_LE(std::abs(r.params[k] - truth[k]), scale[k]) << local << " " << k << ": " << r.message;
     EXPECT_LE(r.evaluations, 5000);
   }
 }
@@ -176,14 +177,20 @@ TEST(Nlopt, CoLocatedRadarsReturnWithoutCrashing) {
   spec.sensors[1].site.enu = spec.sensors[0].site.enu;
   const Problem p(synth::make_dataset(spec));
   const auto truth = p.layout().to_params(spec.truth);
+  const Observability obs = analyse_observability(p, spec.truth);
+  ASSERT_FALSE(obs.full_rank);
+  const Eigen::MatrixXd& c = obs.crlb;  // the pseudo-inverse: exact on the observable subspace
+  const double difference_sigma = std::sqrt(c(1, 1) + c(3, 3) - 2.0 * c(1, 3));
+  ASSERT_TRUE(difference_sigma > 0.0 && difference_sigma < 0.1) << difference_sigma;
   for (const auto& name : kAlgorithms) {
     const Result r = run(name, p, 2000, {{"polish", true}});
     ASSERT_EQ(r.params.size(), 4u);
     for (double v : r.params) EXPECT_TRUE(std::isfinite(v)) << name;
     EXPECT_TRUE(p.layout().within_bounds(r.params, 1e-12)) << name;
     EXPECT_LE(r.evaluations, 2000);
-    // The identifiable difference is found (the common mode is anywhere in its valley).
-    EXPECT_NEAR(r.params[1] - r.params[3], truth[1] - truth[3], 0.05) << name << ": " << r.message;
+    // The identifiable difference is found (the common mode is anywhere in its valley), within
+    // the CRLB σ of that difference (the bound on the observable subspace, noise at the sensors' σ).
+    EXPECT_NEAR(r.params[1] - r.params[3], truth[1] - truth[3], difference_sigma) << name << ": " << r.message;
   }
 }
 

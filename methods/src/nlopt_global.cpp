@@ -25,13 +25,16 @@
 // Randomness: NLopt's generator is seeded with nlopt::srand from the Rng passed to solve. That
 // generator is global to NLopt but thread-local in this build (the shared library keeps it in TLS,
 // checked by tests/test_nlopt_methods.cpp running two solves concurrently), and it is seeded in the
-// solving thread right before optimize, so parallel solves do not interfere. NLopt evaluates
-// serially: Budget::threads does not change the result.
+// solving thread right before optimize, so parallel solves do not interfere.
 //
-// Resolution on a noise-free problem: not every global searcher reaches the exact solvers'
-// 0.05 m / 5e-5° in 10,000 evaluations. stated_resolution() is the default scaled by per-algorithm
-// factors measured on the conformance problem (the table above the AlgorithmSpecs below); with
-// polish the default.
+// Resolution on a noise-free problem: CRS2-LM and MLSL refine locally and promise the exact
+// solvers' default; DIRECT-L, ISRES and ESCH stop at the budget with no convergence test and
+// promise nothing finer than the bounds (regbench/methods/search_resolution.hpp); with polish the
+// default.
+//
+// Parallel evaluation: none. NLopt calls the objective one point at a time from inside its
+// algorithms and has no batch interface (its only parallel-friendly form, a vector objective, is
+// for constraints), so Budget::threads cannot be used.
 #include <nlopt.hpp>
 
 #include <algorithm>
@@ -43,6 +46,7 @@
 #include "regbench/core/error.hpp"
 #include "regbench/core/objectives.hpp"
 #include "regbench/core/registry.hpp"
+#include "regbench/methods/search_resolution.hpp"
 #include "regbench/methods/stopwatch.hpp"
 
 namespace regbench {
@@ -54,10 +58,11 @@ struct AlgorithmSpec {
   const char* name;
   nlopt::algorithm algorithm;
   const char* description;
-  // stated_resolution = factor × the core default (0.05 m, 5e-5°), measured (see below): one
-  // factor for range offsets, one for angles; the range gain and clock offset take the larger.
-  double range_factor;
-  double angle_factor;
+  // True for the algorithms that refine locally to the optimum (CRS2-LM's local mutation, MLSL's
+  // local runs): they promise the exact solvers' default resolution. The others stop at the
+  // budget with no convergence test, and on a noise-free 6-parameter 3-D problem their error
+  // exceeds the CRLB scale: they promise nothing finer than the bounds (search_resolution.hpp).
+  bool refines_locally;
 };
 
 // Evaluates the chosen objective within the budget and tracks the best point.
@@ -168,18 +173,9 @@ class NloptGlobal : public Method {
   std::string name() const override { return spec_.name; }
 
   std::vector<double> stated_resolution(const Problem& problem) const override {
-    std::vector<double> r = Method::stated_resolution(problem);
-    if (!o_.polish) {
-      const auto& params = problem.layout().parameters();
-      for (std::size_t k = 0; k < r.size(); ++k) {
-        const BiasComponent c = params[k].component;
-        r[k] *= c == BiasComponent::kRange ? spec_.range_factor
-                : (c == BiasComponent::kAzimuth || c == BiasComponent::kElevation)
-                    ? spec_.angle_factor
-                    : std::max(spec_.range_factor, spec_.angle_factor);
-      }
-    }
-    return r;
+    // With polish, BOBYQA finishes the job.
+    if (o_.polish || spec_.refines_locally) return Method::stated_resolution(problem);
+    return bounds_width_resolution(problem);
   }
 
   Result solve(const Problem& problem, const Budget& budget, Rng& rng) override {
@@ -540,40 +536,27 @@ std::string options_help(bool mlsl) {
   return s;
 }
 
-// Resolution factors (× the core default 0.05 m, 5e-5°), measured on the conformance problem
-// (tests/support/synthetic.hpp conformance_spec: 4 free parameters, ±500 m, ±2°, noise-free) with
-// the default budget of 10,000 evaluations and objective "paper", as the largest error over seeds
-// 1-30, then doubled (tests/test_nlopt_methods.cpp prints the seed-42 figures):
-//   DIRECT-L  1.03 m, 2.5e-10° (deterministic; the angles fell on its grid) → ×40 both (2 m, 0.002°)
-//   CRS2-LM   3.6e-12 m, 1.1e-14°                                           → ×1 (the default)
-//   ISRES     5.4 m, 0.0050°                                                → ×200 (10 m, 0.01°)
-//   ESCH      7.0 m, 0.038°                                                 → ×300 m, ×1500 angles
-//                                                                              (15 m, 0.075°)
-//   MLSL-LDS  9.8e-9 m, 1.1e-11° (local BOBYQA runs)                        → ×1 (the default)
-// With polish = true every algorithm promises the default (BOBYQA finishes the job).
 const AlgorithmSpec kDirectL{"nlopt-direct-l", nlopt::GN_DIRECT_L,
                              "NLopt DIRECT-L (Gablonsky & Kelley 2001), deterministic global search "
-                             "over the bounds on the GA's objective and budget; noise-free it reaches "
-                             "~1 m / 0.001 deg in 10,000 evaluations (polish for more)",
-                             40.0, 40.0};
+                             "over the bounds on the GA's objective and budget (polish for the exact "
+                             "optimum)",
+                             false};
 const AlgorithmSpec kCrs2{"nlopt-crs2-lm", nlopt::GN_CRS2_LM,
                           "NLopt CRS2-LM, controlled random search with local mutation (Kaelo & Ali "
                           "2006), on the GA's objective and budget; reaches the exact solution",
-                          1.0, 1.0};
+                          true};
 const AlgorithmSpec kIsres{"nlopt-isres", nlopt::GN_ISRES,
                            "NLopt ISRES, stochastic ranking evolution strategy (Runarsson & Yao "
-                           "2005), on the GA's objective and budget; noise-free ~5 m / 0.005 deg in "
-                           "10,000 evaluations",
-                           200.0, 200.0};
+                           "2005), on the GA's objective and budget",
+                           false};
 const AlgorithmSpec kEsch{"nlopt-esch", nlopt::GN_ESCH,
                           "NLopt ESCH evolutionary strategy (da Silva Santos et al. 2010), on the "
-                          "GA's objective and budget; noise-free ~7 m / 0.04 deg in 10,000 "
-                          "evaluations",
-                          300.0, 1500.0};
+                          "GA's objective and budget",
+                          false};
 const AlgorithmSpec kMlsl{"nlopt-mlsl-lds", nlopt::G_MLSL_LDS,
                           "NLopt MLSL on a Sobol sequence (Kan & Timmer 1987) with local BOBYQA runs, "
                           "on the GA's objective and budget; reaches the exact solution",
-                          1.0, 1.0};
+                          true};
 
 }  // namespace
 

@@ -13,8 +13,15 @@
 // refused (it returns +max without evaluating), which none of the chosen sizes ever triggers.
 //
 // Determinism: pagmo's own engines (std::mt19937 in pagmo) are seeded with two 32-bit draws from
-// the caller's Rng (population, then algorithm), and individuals are evaluated serially on the
-// calling thread (no batch evaluator), so a seed gives the same run whatever Budget::threads is.
+// the caller's Rng (population, then algorithm). Parallel evaluation: none. sga, de, cmaes and pso
+// evaluate inside libpagmo's evolve(), one individual at a time; pagmo 2.19 offers a batch
+// evaluator only to gaco, maco, nsga2, nspso and pso_gen. So Budget::threads is not used and a
+// seed gives the same run.
+//
+// pagmo::cmaes keeps Eigen members that libpagmo's evolve() allocates and this file's inline
+// destructor frees: both must use one allocator, which the project's Eigen settings guarantee
+// (core/include/regbench/core/eigen_abi.hpp); tests/test_pagmo_methods.cpp runs CMA-ES under the
+// sanitizer build (scripts/test_sanitized.sh) to catch a mismatch.
 // The anytime trace (best so far) is recorded from inside the fitness.
 #include <pagmo/algorithm.hpp>
 #include <pagmo/algorithms/cmaes.hpp>
@@ -36,6 +43,7 @@
 #include "regbench/core/error.hpp"
 #include "regbench/core/objectives.hpp"
 #include "regbench/core/registry.hpp"
+#include "regbench/methods/search_resolution.hpp"
 #include "regbench/methods/stopwatch.hpp"
 
 namespace regbench {
@@ -203,34 +211,12 @@ class PagmoMethod : public Method {
     return result;
   }
 
-  // What these searchers reach on a noise-free, well-posed 4-parameter problem in 10,000
-  // evaluations, with a margin. Measured on the conformance problem and the noise-free crossing,
-  // seeds 1–20, worst case over seeds and parameters:
-  //   pagmo-cmaes  1e-5 m,  7e-9°  (stops on ftol/xtol after ~1,270 evaluations)
-  //   pagmo-de     2e-5 m,  7e-9°
-  //   pagmo-pso    1e-11 m, 3e-14°
-  //   pagmo-sga    0.32 m,  8e-4°  (real-coded; polynomial mutation is its only fine-scale move)
-  // The range gain and the clock offset get the range figure turned into a gain at 100 km and a
-  // time at 100 m/s.
+  // CMA-ES stops on its own ftol/xtol tests and promises the exact solvers' default; DE, PSO and
+  // SGA stop at the budget (DE's tolerances rarely hold first) and promise the CRLB scale
+  // (regbench/methods/search_resolution.hpp).
   std::vector<double> stated_resolution(const Problem& problem) const override {
-    double range = 1e-3, angle = 1e-6;
-    switch (algo_) {
-      case Algo::kCmaes: range = 1e-3; angle = 1e-6; break;
-      case Algo::kDe: range = 1e-3; angle = 1e-6; break;
-      case Algo::kPso: range = 1e-4; angle = 1e-7; break;
-      case Algo::kSga: range = 2.0; angle = 5e-3; break;
-    }
-    std::vector<double> res;
-    for (const auto& p : problem.layout().parameters()) {
-      switch (p.component) {
-        case BiasComponent::kRange: res.push_back(range); break;
-        case BiasComponent::kAzimuth:
-        case BiasComponent::kElevation: res.push_back(angle); break;
-        case BiasComponent::kRangeGain: res.push_back(range / 1e5); break;
-        case BiasComponent::kTime: res.push_back(range / 100.0); break;
-      }
-    }
-    return res;
+    if (algo_ == Algo::kCmaes) return Method::stated_resolution(problem);
+    return crlb_fraction_resolution(*this, problem, 1.0);
   }
 
  private:

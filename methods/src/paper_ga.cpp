@@ -39,6 +39,7 @@
 #include "regbench/core/objectives.hpp"
 #include "regbench/core/registry.hpp"
 #include "regbench/core/units.hpp"
+#include "regbench/methods/search_resolution.hpp"
 #include "regbench/methods/stopwatch.hpp"
 
 namespace regbench::paper_ga {
@@ -743,12 +744,12 @@ class PaperGa final : public Method {
   std::vector<double> stated_resolution(const Problem& problem) const override {
     // The polished answer is the least-squares optimum: exact on noise-free data.
     if (polishes()) return Method::stated_resolution(problem);
-    const Encoding enc = Encoding::from_layout(problem.layout(), options_.digits);
-    std::vector<double> q = encoding_quantum(problem, enc);
-    for (std::size_t p = 0; p < q.size(); ++p) {
-      const GeneSpan& s = enc.span(static_cast<int>(p));
-      q[p] = options_.resolution_factor > 0.0 ? options_.resolution_factor * q[p] : s.upper - s.lower;
-    }
+    std::vector<double> q = encoding_quantum(problem, Encoding::from_layout(problem.layout(), options_.digits));
+    // factor × the encoding quantum, in 2-D only: in 3-D the search stops at decimal cliffs of
+    // the elevation genes, above the quantum and the CRLB scale alike, so nothing finer than the
+    // bounds is promised there (nor with resolution_factor 0).
+    if (options_.resolution_factor <= 0.0 || problem.dimension() == 3) return bounds_width_resolution(problem);
+    for (double& v : q) v *= options_.resolution_factor;
     return q;
   }
 

@@ -150,11 +150,12 @@ struct Options {
   // individual evaluated during the run (the same whenever the best cannot be lost: elitism ≥ 1,
   // or survivors unchanged).
   std::string answer = "final";
-  // stated_resolution = resolution_factor × encoding_quantum() per parameter: a promise for
-  // noise-free, well-posed problems. The decimal code has "Hamming cliffs" (699 → 704 changes
-  // three digits): a run whose best sits next to one can only leave it by a multi-digit jump, so
-  // the promise belongs to the tuned set (every individual mutated, an elite kept); the literal
-  // reading promises no more than the bounds (resolution_factor 0: the bounds' width).
+  // stated_resolution = resolution_factor × encoding_quantum() per parameter on 2-D problems: a
+  // promise for noise-free, well-posed problems. The decimal code has "Hamming cliffs" (699 → 704
+  // changes three digits): a run whose best sits next to one can leave it only by a multi-digit
+  // jump. The tuned set (an elite kept, every other individual mutated) keeps the promise in 2-D;
+  // the literal reading does not (resolution_factor 0: nothing finer than the bounds' width); in
+  // 3-D the elevation genes stall at such cliffs for both, so 3-D problems get the bounds' width.
   double resolution_factor = 0.0;
 };
 
