@@ -1,0 +1,50 @@
+#!/usr/bin/env bash
+# Regenerates every committed results directory from the Release build in build/ (or
+# $REGBENCH_BUILD_DIR): results/paper, results/noise-sweep, results/crossing-3d, results/triad-3d
+# and results/bias-sweep, each with its README. results/perf (benchmarks, ~10 minutes, needs a
+# quiet machine) only with --perf, by the commands of results/perf/README.md.
+# Usage: scripts/results.sh [--perf]     (builds first; 2 threads, a few minutes in all)
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+build=${REGBENCH_BUILD_DIR:-$root/build}
+cd "$root"
+"$root/scripts/build.sh" >/dev/null
+regbench="$build/bin/regbench"
+py=/usr/bin/python3
+now() { date +%s.%N; }
+since() { awk -v a="$1" -v b="$(now)" 'BEGIN { printf "%.1f", b - a }'; }
+
+echo "results/paper"
+"$regbench" paper --threads 2
+
+echo "results/noise-sweep"
+t0=$(now)
+"$regbench" run noise-sweep --threads 2 --out results/noise-sweep --force --no-progress
+"$py" scripts/sweep_readme.py results/noise-sweep --wall-s "$(since "$t0")"
+
+# The 3-D comparisons and the bias-level sweep: every registered method.
+run_preset() {  # name trials
+  local name=$1 trials=$2 t0 cmd
+  echo "results/$name"
+  cmd="build/bin/regbench run $name --methods all --trials $trials --threads 2 --out results/$name --force"
+  t0=$(now)
+  "$regbench" run "$name" --methods all --trials "$trials" --threads 2 --out "results/$name" --force \
+    --no-progress
+  rm -f "results/$name/trace.csv"  # large; the command re-creates it, summary.json has the curves
+  "$py" scripts/results_readme.py "results/$name" --preset "$name" --command "$cmd" \
+    --wall-s "$(since "$t0")"
+}
+run_preset crossing-3d 30
+run_preset triad-3d 30
+run_preset bias-sweep 20
+
+if [[ "${1:-}" == "--perf" ]]; then
+  echo "results/perf"
+  for b in objectives alignment methods; do
+    "$build/bin/bench_$b" --benchmark_repetitions=5 --benchmark_report_aggregates_only=true \
+      --benchmark_format=json --benchmark_out="results/perf/bench_$b.json" >/dev/null
+  done
+  "$root/scripts/perf_harness.sh" results/perf
+  "$py" scripts/perf_report.py --dir results/perf
+fi
+echo "done: git status results/ shows what moved"
