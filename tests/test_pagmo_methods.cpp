@@ -127,6 +127,35 @@ std::string peer_name(const ::testing::TestParamInfo<std::string>& param) {
 
 INSTANTIATE_TEST_SUITE_P(Pagmo, PagmoPeer, ::testing::ValuesIn(kPagmo), peer_name);
 
+// Termination follows what stopped the run: CMA-ES stops on its ftol/xtol tests well inside the
+// budget on a noise-free problem (converged, fewer evaluations than planned); SGA and PSO have no
+// convergence test (budget, all planned evaluations); a budget below the minimum population
+// returns the bounds' centre (budget), never failed.
+TEST(PagmoTermination, ConvergedOnlyWhereATestHeld) {
+  const Problem& p = crossing();
+  const Result c = run("pagmo-cmaes", p, 10000, 1, 4);
+  EXPECT_EQ(c.termination, Termination::kConverged) << c.message;
+  EXPECT_LT(c.evaluations, 10000);
+  for (const char* name : {"pagmo-sga", "pagmo-pso"}) {
+    const Result r = run(name, p, 10000, 1, 4);
+    EXPECT_EQ(r.termination, Termination::kBudget) << name << ": " << r.message;
+  }
+  const Result tiny = run("pagmo-de", p, 5, 1, 4);
+  EXPECT_EQ(tiny.termination, Termination::kBudget) << tiny.message;
+  EXPECT_LE(tiny.evaluations, 1);  // the centre's objective, for the report
+}
+
+// CMA-ES's Eigen state is allocated inside libpagmo and freed by the destructor compiled here: run
+// it several times in a row; the sanitizer build (scripts/test_sanitized.sh) turns
+// an allocator mismatch into a report, the native build into a crash.
+TEST(PagmoTermination, CmaesRunsRepeatedlyWithoutAllocatorClash) {
+  const Problem& p = crossing();
+  for (unsigned long seed = 1; seed <= 5; ++seed) {
+    const Result r = run("pagmo-cmaes", p, 3000, 1, seed);
+    EXPECT_EQ(r.params.size(), 4u);
+  }
+}
+
 TEST(PagmoSpecificOptions, AreCheckedAgainstPagmosRanges) {
   auto& reg = MethodRegistry::instance();
   EXPECT_THROW(reg.create("pagmo-sga", {{"crossover", "two-point"}}), InputError);

@@ -181,23 +181,11 @@ class NloptGlobal : public Method {
   Result solve(const Problem& problem, const Budget& budget, Rng& rng) override {
     const Stopwatch clock;
     const long start = problem.evaluations();
-    const BiasLayout& layout = problem.layout();
-    const unsigned n = static_cast<unsigned>(layout.size());
     const long limit = std::max<long>(1, budget.max_evaluations);
     Result result;
     TraceRecorder trace;
     std::ostringstream msg;
-
-    // Objectives (constructed once; each call counts one evaluation).
-    std::unique_ptr<PaperObjective> paper;
-    std::unique_ptr<PairwiseResiduals> ls;
-    std::unique_ptr<MlResiduals> ml;
-    auto make_objective = [&](ObjectiveKind k) {
-      if (k == ObjectiveKind::kPaper && !paper) paper = std::make_unique<PaperObjective>(problem);
-      if (k == ObjectiveKind::kLs && !ls) ls = std::make_unique<PairwiseResiduals>(problem);
-      if (k == ObjectiveKind::kMl && !ml) ml = std::make_unique<MlResiduals>(problem);
-    };
-    make_objective(o_.objective);
+    Objectives objectives(problem);
     const ObjectiveKind polish_kind =
         o_.objective == ObjectiveKind::kPaper ? ObjectiveKind::kLs : o_.objective;
     const bool final_eval = o_.polish && polish_kind != o_.objective;
@@ -205,26 +193,79 @@ class NloptGlobal : public Method {
     // The polish's share: BOBYQA needs 2n + 1 points for its first model; below that, no polish.
     long reserve = 0;
     if (o_.polish) {
+      const long n = static_cast<long>(problem.layout().size());
       reserve = std::max<long>(static_cast<long>(std::llround(o_.polish_share * static_cast<double>(limit))),
-                               2 * static_cast<long>(n) + 2 + (final_eval ? 1 : 0));
+                               2 * n + 2 + (final_eval ? 1 : 0));
       if (reserve > limit / 2) reserve = 0;
     }
     long used = 0;
-    Evaluator ev;
-    ev.problem = &problem;
-    ev.kind = o_.objective;
-    ev.paper = paper.get();
-    ev.ls = ls.get();
-    ev.ml = ml.get();
-    ev.used = &used;
-    ev.limit = limit - reserve;
-    ev.start = start;
-    ev.trace = &trace;
+    Evaluator ev = objectives.evaluator(o_.objective, &used, limit - reserve, start, &trace);
+    global_search(problem, ev, rng, result, msg);
 
+    if (o_.polish && reserve == 0) {
+      msg << "; polish skipped (budget too small)";
+    } else if (o_.polish && !ev.best_x.empty()) {
+      Evaluator pe = objectives.evaluator(polish_kind, &used, limit - (final_eval ? 1 : 0), start,
+                                          final_eval ? nullptr : &trace);
+      if (!final_eval) {  // the same objective: continue from the global best
+        pe.best = ev.best;
+        pe.best_x = ev.best_x;
+      }
+      polish(problem, ev.best_x, pe, result, msg);
+      if (!pe.best_x.empty()) {
+        result.params = pe.best_x;
+        if (final_eval) {  // D̄ at the point polished on least squares
+          result.objective = ev.value(result.params.data());
+          ++used;
+        } else {
+          result.objective = pe.best;
+        }
+      }
+    }
+    msg << "; " << used << " evaluations in all";
+    problem.layout().clamp(result.params);
+    if (!ev.best_x.empty()) trace.finish(problem.evaluations() - start, result.objective, result.params);
+    result.trace = trace.take();
+    result.message = msg.str();
+    finalise_result(problem, result, start, clock.seconds());
+    return result;
+  }
+
+ private:
+  // The objectives of one solve, each constructed when first asked for (each call counts one
+  // evaluation on the problem).
+  struct Objectives {
+    explicit Objectives(const Problem& p) : problem(p) {}
+    Evaluator evaluator(ObjectiveKind k, long* used, long limit, long start, TraceRecorder* trace) {
+      if (k == ObjectiveKind::kPaper && !paper) paper = std::make_unique<PaperObjective>(problem);
+      if (k == ObjectiveKind::kLs && !ls) ls = std::make_unique<PairwiseResiduals>(problem);
+      if (k == ObjectiveKind::kMl && !ml) ml = std::make_unique<MlResiduals>(problem);
+      Evaluator e;
+      e.problem = &problem;
+      e.kind = k;
+      e.paper = paper.get();
+      e.ls = ls.get();
+      e.ml = ml.get();
+      e.used = used;
+      e.limit = limit;
+      e.start = start;
+      e.trace = trace;
+      return e;
+    }
+    const Problem& problem;
+    std::unique_ptr<PaperObjective> paper;
+    std::unique_ptr<PairwiseResiduals> ls;
+    std::unique_ptr<MlResiduals> ml;
+  };
+
+  // The global algorithm from the bounds' centre; its best point (or the centre) into result.
+  void global_search(const Problem& problem, Evaluator& ev, Rng& rng, Result& result,
+                     std::ostringstream& msg) const {
+    const BiasLayout& layout = problem.layout();
+    const auto n = static_cast<unsigned>(layout.size());
     // NLopt's generator: seeded here, in the solving thread (thread-local in NLopt).
-    const unsigned long seed = static_cast<unsigned long>(rng());
-    nlopt::srand(seed);
-    std::vector<double> x0 = layout.centre();
+    nlopt::srand(static_cast<unsigned long>(rng()));
+    const std::vector<double> x0 = layout.centre();
     try {
       nlopt::opt opt(spec_.algorithm, n);
       opt.set_lower_bounds(layout.lower());
@@ -238,78 +279,45 @@ class NloptGlobal : public Method {
         local.set_ftol_abs(0.0);
         opt.set_local_optimizer(local);
       }
-      msg << spec_.name << " (" << opt.get_algorithm_name() << ") on objective '"
-          << o_.objective_name << "': " << run(opt, x0, ev, &result.termination) << ", " << used << " evaluations";
+      msg << spec_.name << " (" << opt.get_algorithm_name() << ") on objective '" << o_.objective_name
+          << "': " << run(opt, x0, ev, &result.termination) << ", " << *ev.used << " evaluations";
     } catch (const std::exception& ex) {  // set-up errors (e.g. invalid arguments)
       msg << spec_.name << ": NLopt set-up failed: " << ex.what();
     }
     if (ev.best_x.empty()) {
       // Nothing evaluated (no budget or set-up failure): the centre of the bounds.
       result.params = x0;
+      result.termination = Termination::kBudget;
       msg << "; no evaluation, centre of the bounds returned";
     } else {
       result.params = ev.best_x;
       result.objective = ev.best;
     }
-    if (ev.best_x.empty()) result.termination = Termination::kBudget;
+  }
 
-    if (o_.polish) {
-      if (reserve == 0) {
-        msg << "; polish skipped (budget too small)";
-      } else if (!ev.best_x.empty()) {
-        make_objective(polish_kind);
-        Evaluator pe;
-        pe.problem = &problem;
-        pe.kind = polish_kind;
-        pe.paper = paper.get();
-        pe.ls = ls.get();
-        pe.ml = ml.get();
-        pe.used = &used;
-        pe.limit = limit - (final_eval ? 1 : 0);
-        pe.start = start;
-        pe.trace = final_eval ? nullptr : &trace;
-        if (!final_eval) {  // the same objective: continue from the global best
-          pe.best = ev.best;
-          pe.best_x = ev.best_x;
-        }
-        std::string account;
-        try {
-          nlopt::opt local(nlopt::LN_BOBYQA, n);
-          local.set_lower_bounds(layout.lower());
-          local.set_upper_bounds(layout.upper());
-          local.set_min_objective(objective_callback, &pe);
-          local.set_maxeval(static_cast<int>(std::min<long>(pe.limit - used, std::numeric_limits<int>::max())));
-          local.set_xtol_rel(1e-12);
-          std::vector<double> step(n);
-          const auto lo = layout.lower(), hi = layout.upper();
-          for (unsigned p = 0; p < n; ++p) step[p] = 1e-3 * (hi[p] - lo[p]);
-          local.set_initial_step(step);
-          account = run(local, ev.best_x, pe, &result.termination);
-        } catch (const std::exception& ex) {
-          account = std::string("set-up failed: ") + ex.what();
-        }
-        msg << "; BOBYQA polish on '" << (polish_kind == ObjectiveKind::kLs ? "ls" : o_.objective_name)
-            << "': " << account;
-        if (!pe.best_x.empty()) {
-          result.params = pe.best_x;
-          if (final_eval) {
-            ev.limit = limit;
-            ev.trace = nullptr;
-            result.objective = ev.value(result.params.data());
-            ++used;
-          } else {
-            result.objective = pe.best;
-          }
-        }
-      }
+  // A local BOBYQA run from x on pe's objective; sets result.termination.
+  void polish(const Problem& problem, const std::vector<double>& x, Evaluator& pe, Result& result,
+              std::ostringstream& msg) const {
+    const BiasLayout& layout = problem.layout();
+    const auto n = static_cast<unsigned>(layout.size());
+    std::string account;
+    try {
+      nlopt::opt local(nlopt::LN_BOBYQA, n);
+      local.set_lower_bounds(layout.lower());
+      local.set_upper_bounds(layout.upper());
+      local.set_min_objective(objective_callback, &pe);
+      local.set_maxeval(static_cast<int>(std::min<long>(pe.limit - *pe.used, std::numeric_limits<int>::max())));
+      local.set_xtol_rel(1e-12);
+      std::vector<double> step(n);
+      const auto lo = layout.lower(), hi = layout.upper();
+      for (unsigned p = 0; p < n; ++p) step[p] = 1e-3 * (hi[p] - lo[p]);
+      local.set_initial_step(step);
+      account = run(local, x, pe, &result.termination);
+    } catch (const std::exception& ex) {
+      account = std::string("set-up failed: ") + ex.what();
     }
-    msg << "; " << used << " evaluations in all";
-    layout.clamp(result.params);
-    if (!ev.best_x.empty()) trace.finish(problem.evaluations() - start, result.objective, result.params);
-    result.trace = trace.take();
-    result.message = msg.str();
-    finalise_result(problem, result, start, clock.seconds());
-    return result;
+    msg << "; BOBYQA polish on '" << (pe.kind == ObjectiveKind::kLs ? "ls" : o_.objective_name)
+        << "': " << account;
   }
 
  private:

@@ -176,6 +176,7 @@ class PagmoMethod : public Method {
       result.message = d == 0 ? "no free parameters"
                               : "budget below the minimum population of " +
                                     std::to_string(minimum_population(algo_)) + ": bounds' centre";
+      result.termination = d == 0 ? Termination::kConverged : Termination::kBudget;
       finalise_result(problem, result, at_start, clock.seconds());
       return result;
     }
@@ -199,8 +200,13 @@ class PagmoMethod : public Method {
     result.params = state->best_x;
     problem.layout().clamp(result.params);
     result.objective = state->best;
-    // A fixed-length evolution: it ends at its generations or at the evaluation budget.
-    result.termination = Termination::kBudget;
+    // DE and CMA-ES stop early when their ftol/xtol tests hold (fewer evaluations than the plan);
+    // otherwise the evolution ran its generations (SGA and PSO have no convergence test).
+    const long planned = pop * (gens + 1);
+    const long used = problem.evaluations() - at_start;
+    const bool tolerance_met = (algo_ == Algo::kDe || algo_ == Algo::kCmaes) && used < planned &&
+                               state->refused == 0;
+    result.termination = tolerance_met ? Termination::kConverged : Termination::kBudget;
     result.message = std::string(algo_name(algo_)) + ": population " + std::to_string(pop) +
                      ", generations " + std::to_string(gens) + ", objective " + o_.objective +
                      (state->refused > 0 ? ", " + std::to_string(state->refused) + " calls refused"
