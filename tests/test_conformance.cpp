@@ -23,11 +23,13 @@ using namespace regbench;
 namespace {
 
 // The methods that evaluate their population on Budget::threads threads (the README lists the
-// same). The others evaluate serially: NLopt's algorithms call the objective one point at a time,
-// pagmo's sga, de, cmaes and pso evaluate inside libpagmo's evolve() (pagmo 2.19 batch-evaluates
-// only in gaco, maco, nsga2, nspso and pso_gen), and the least-squares, closed-form and filter
-// methods are sequential by nature.
-const std::set<std::string> kParallelMethods = {"paper-ga", "paper-ga-tuned", "paper-ga+polish"};
+// same): the paper's GA in its three forms and pagmo's generational PSO (pso_gen, the one pagmo
+// algorithm here that takes a batch evaluator). The others evaluate serially: NLopt's algorithms
+// call the objective one point at a time, pagmo's sga, de, cmaes and pso evaluate inside libpagmo's
+// evolve(), paper-objective-exact runs its local searches one after another, and the
+// least-squares, closed-form and filter methods are sequential by nature.
+const std::set<std::string> kParallelMethods = {"paper-ga", "paper-ga-tuned", "paper-ga+polish",
+                                                 "pagmo-pso-gen"};
 
 const Problem& conformance_problem() {
   static const Problem problem(synth::make_dataset(synth::conformance_spec()));

@@ -12,7 +12,7 @@ using namespace regbench;
 
 namespace {
 
-const std::vector<std::string> kPagmo = {"pagmo-cmaes", "pagmo-de", "pagmo-pso", "pagmo-sga"};
+const std::vector<std::string> kPagmo = {"pagmo-cmaes", "pagmo-de", "pagmo-pso", "pagmo-pso-gen", "pagmo-sga"};
 
 const Problem& crossing() {
   static const Problem p(synth::make_dataset(synth::crossing_spec(0.0, 1)));

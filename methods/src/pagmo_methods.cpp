@@ -13,10 +13,11 @@
 // refused (it returns +max without evaluating), which none of the chosen sizes ever triggers.
 //
 // Determinism: pagmo's own engines (std::mt19937 in pagmo) are seeded with two 32-bit draws from
-// the caller's Rng (population, then algorithm). Parallel evaluation: none. sga, de, cmaes and pso
-// evaluate inside libpagmo's evolve(), one individual at a time; pagmo 2.19 offers a batch
-// evaluator only to gaco, maco, nsga2, nspso and pso_gen. So Budget::threads is not used and a
-// seed gives the same run.
+// the caller's Rng (population, then algorithm). Parallel evaluation: sga, de, cmaes and pso
+// evaluate inside libpagmo's evolve(), one individual at a time (pagmo 2.19 offers a batch
+// evaluator only to gaco, maco, nsga2, nspso and pso_gen), so they do not use Budget::threads;
+// `pagmo-pso-gen` (pso_gen) evaluates each generation as one batch on Budget::threads threads
+// (ParallelBfe), bit-identical to one thread.
 //
 // pagmo::cmaes keeps Eigen members that libpagmo's evolve() allocates and this file's inline
 // destructor frees: both must use one allocator, which the project's Eigen settings guarantee
@@ -27,6 +28,8 @@
 #include <pagmo/algorithms/cmaes.hpp>
 #include <pagmo/algorithms/de.hpp>
 #include <pagmo/algorithms/pso.hpp>
+#include <pagmo/algorithms/pso_gen.hpp>
+#include <pagmo/bfe.hpp>
 #include <pagmo/algorithms/sga.hpp>
 #include <pagmo/population.hpp>
 #include <pagmo/problem.hpp>
@@ -43,13 +46,14 @@
 #include "regbench/core/error.hpp"
 #include "regbench/core/objectives.hpp"
 #include "regbench/core/registry.hpp"
+#include "regbench/methods/evaluation_pool.hpp"
 #include "regbench/methods/search_resolution.hpp"
 #include "regbench/methods/stopwatch.hpp"
 
 namespace regbench {
 namespace {
 
-enum class Algo { kSga, kDe, kCmaes, kPso };
+enum class Algo { kSga, kDe, kCmaes, kPso, kPsoGen };
 
 // What the fitness shares with the method across pagmo's copies of the problem.
 struct FitnessState {
@@ -75,17 +79,46 @@ struct RegistrationUdp {
       ++s.refused;
       return {std::numeric_limits<double>::max()};
     }
-    const double f = s.ls ? s.ls->sum_of_squares(x.data()) : s.paper->mean_distance(x.data());
+    return {record(x.data(), value(x.data()), s.problem->evaluations() - s.start)};
+  }
+  // The objective alone: thread-safe (one evaluation, counted atomically on the problem).
+  double value(const double* x) const {
+    return state->ls ? state->ls->sum_of_squares(x) : state->paper->mean_distance(x);
+  }
+  // Best-so-far and trace after the evaluation numbered `count`; on the calling thread only.
+  double record(const double* x, double f, long count) const {
+    FitnessState& s = *state;
     const double v = std::isfinite(f) ? f : std::numeric_limits<double>::max();
     if (v < s.best || s.best_x.empty()) {
       s.best = v;
-      s.best_x.assign(x.begin(), x.end());
+      s.best_x.assign(x, x + lower.size());
     }
-    s.trace.offer(s.problem->evaluations() - s.start, s.best, s.best_x);
-    return {v};
+    s.trace.offer(count, s.best, s.best_x);
+    return v;
   }
   std::pair<pagmo::vector_double, pagmo::vector_double> get_bounds() const { return {lower, upper}; }
   std::string get_name() const { return "regbench registration"; }
+};
+
+// A batch evaluator for pagmo's algorithms that accept one (pso_gen here): the batch is evaluated
+// on Budget::threads threads, each value into its own slot, then recorded in batch order, so the
+// best-so-far, the trace and the refusals beyond the budget are those of a serial run.
+struct ParallelBfe {
+  std::shared_ptr<EvaluationPool> pool;
+  pagmo::vector_double operator()(const pagmo::problem& p, const pagmo::vector_double& dvs) const {
+    const auto* udp = p.extract<RegistrationUdp>();
+    FitnessState& s = *udp->state;
+    const std::size_t dim = p.get_nx(), n = dim > 0 ? dvs.size() / dim : 0;
+    const long used = s.problem->evaluations() - s.start;
+    const auto allowed = static_cast<std::size_t>(std::clamp<long>(s.limit - used, 0, static_cast<long>(n)));
+    pagmo::vector_double f(n, std::numeric_limits<double>::max());
+    pool->run(static_cast<int>(allowed), [&](int i) { f[static_cast<std::size_t>(i)] = udp->value(dvs.data() + static_cast<std::size_t>(i) * dim); });
+    for (std::size_t i = 0; i < allowed; ++i)
+      f[i] = udp->record(dvs.data() + i * dim, f[i], used + static_cast<long>(i) + 1);
+    s.refused += static_cast<long>(n - allowed);
+    return f;
+  }
+  std::string get_name() const { return "regbench parallel batch evaluator"; }
 };
 
 struct PagmoOptions {
@@ -114,6 +147,7 @@ const char* algo_name(Algo a) {
     case Algo::kDe: return "pagmo-de";
     case Algo::kCmaes: return "pagmo-cmaes";
     case Algo::kPso: return "pagmo-pso";
+    case Algo::kPsoGen: return "pagmo-pso-gen";
   }
   return "pagmo";
 }
@@ -124,7 +158,8 @@ long minimum_population(Algo a) {
     case Algo::kSga: return 2;
     case Algo::kDe: return 7;  // variants 4, 5, 9, 10 draw five distinct others
     case Algo::kCmaes: return 5;
-    case Algo::kPso: return 2;
+    case Algo::kPso:
+    case Algo::kPsoGen: return 2;
   }
   return 2;
 }
@@ -136,7 +171,8 @@ long default_population(Algo a, int d) {
     case Algo::kDe: return std::clamp(10L * d, 20L, 60L);  // Storn & Price: 10·D
     case Algo::kCmaes:  // Hansen's λ = 4 + ⌊3 ln D⌋, at least 8 on a box-bounded cone
       return std::max(8L, 4L + static_cast<long>(std::floor(3.0 * std::log(std::max(d, 1)))));
-    case Algo::kPso: return 20;
+    case Algo::kPso:
+    case Algo::kPsoGen: return 20;
   }
   return 20;
 }
@@ -192,10 +228,21 @@ class PagmoMethod : public Method {
     for (int k = 0; k < d; ++k)
       if (!(udp.upper[k] > udp.lower[k])) udp.upper[k] = std::nextafter(udp.lower[k], 1e300);
 
-    pagmo::algorithm algo = make_algorithm(ugens, algo_seed, d);
-    pagmo::population population(pagmo::problem(udp), static_cast<pagmo::population::size_type>(pop),
-                                 pop_seed);
-    population = algo.evolve(population);
+    const auto size = static_cast<pagmo::population::size_type>(pop);
+    if (algo_ == Algo::kPsoGen) {
+      // Batch evaluation on Budget::threads threads: the initial population and every generation.
+      const pagmo::bfe bfe(ParallelBfe{std::make_shared<EvaluationPool>(std::max(1, budget.threads))});
+      pagmo::pso_gen pso(ugens, o_.omega, o_.eta1, o_.eta2, o_.max_vel, static_cast<unsigned>(o_.pso_variant),
+                         static_cast<unsigned>(o_.neighb_type), static_cast<unsigned>(o_.neighb_param), false,
+                         algo_seed);
+      pso.set_bfe(bfe);
+      pagmo::population population(pagmo::problem(udp), bfe, size, pop_seed);
+      population = pagmo::algorithm(pso).evolve(population);
+    } else {
+      pagmo::algorithm algo = make_algorithm(ugens, algo_seed, d);
+      pagmo::population population(pagmo::problem(udp), size, pop_seed);
+      population = algo.evolve(population);
+    }
 
     result.params = state->best_x;
     problem.layout().clamp(result.params);
@@ -241,6 +288,7 @@ class PagmoMethod : public Method {
         return pagmo::algorithm(pagmo::cmaes(gens, -1, -1, -1, -1, o_.sigma0, o_.ftol, o_.xtol,
                                              false, true, seed));
       case Algo::kPso:
+      case Algo::kPsoGen:  // built in solve, with its batch evaluator
         return pagmo::algorithm(pagmo::pso(gens, o_.omega, o_.eta1, o_.eta2, o_.max_vel,
                                            static_cast<unsigned>(o_.pso_variant),
                                            static_cast<unsigned>(o_.neighb_type),
@@ -333,8 +381,8 @@ std::unique_ptr<Method> make_cmaes(const nlohmann::json& j) {
   return std::make_unique<PagmoMethod>(Algo::kCmaes, o);
 }
 
-std::unique_ptr<Method> make_pso(const nlohmann::json& j) {
-  const std::string n = "pagmo-pso";
+std::unique_ptr<Method> make_pso_variant(const nlohmann::json& j, Algo algo) {
+  const std::string n = algo_name(algo);
   OptionReader r(n, j);
   PagmoOptions o = read_common(r, n);
   o.omega = r.number("omega", o.omega);
@@ -352,8 +400,11 @@ std::unique_ptr<Method> make_pso(const nlohmann::json& j) {
   o.neighb_param = r.integer("neighb_param", o.neighb_param);
   OptionReader::require_range(n, "neighb_param", static_cast<double>(o.neighb_param), 1, 1e6);
   r.finish();
-  return std::make_unique<PagmoMethod>(Algo::kPso, o);
+  return std::make_unique<PagmoMethod>(algo, o);
 }
+
+std::unique_ptr<Method> make_pso(const nlohmann::json& j) { return make_pso_variant(j, Algo::kPso); }
+std::unique_ptr<Method> make_pso_gen(const nlohmann::json& j) { return make_pso_variant(j, Algo::kPsoGen); }
 
 const std::string kCommonHelp =
     "objective (paper): \"paper\" minimises the paper's mean distance D̄ (as paper-ga), \"ls\" the "
@@ -420,5 +471,15 @@ REGBENCH_REGISTER_METHOD(MethodInfo{
         "neighb_type (2): 1 gbest, 2 lbest, 3 von Neumann, 4 adaptive random\n"
         "neighb_param (4): neighbourhood size (lbest, adaptive random)",
     make_pso});
+
+REGBENCH_REGISTER_METHOD(MethodInfo{
+    "pagmo-pso-gen",
+    "pagmo2's generational particle swarm (pso_gen: the whole swarm moves, then is evaluated as one "
+    "batch, on Budget::threads threads) on the paper-ga objective, bounds and budget",
+    kCommonHelp +
+        "  default population 20\n"
+        "omega (0.7298), eta1 (2.05), eta2 (2.05), max_vel (0.5), variant (5), neighb_type (2), "
+        "neighb_param (4): as pagmo-pso",
+    make_pso_gen});
 
 }  // namespace regbench
