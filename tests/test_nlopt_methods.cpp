@@ -194,5 +194,49 @@ TEST(Nlopt, CoLocatedRadarsReturnWithoutCrashing) {
   }
 }
 
+
+// paper-objective-exact is the reference of the objective/search split, so it must be the lowest
+// D̄ any searcher finds on the same data: checked against independent searchers on a noisy 3-D
+// two-radar problem (6 parameters, a weak common mode), and against a local probe of its answer
+// (no coordinate step of 1e-6 of the bounds' width lowers D̄).
+TEST(PaperObjectiveExact, IsTheLowestDAnySearcherFindsAndALocalMinimum) {
+  synth::SyntheticSpec spec;
+  spec.dimension = 3;
+  spec.sensors = {synth::radar("A", {0, 0, 100}, 50.0, 0.02, 0.05), synth::radar("B", {100e3, 0, 300}, 50.0, 0.02, 0.05)};
+  for (auto& sensor : spec.sensors) sensor.free[static_cast<int>(BiasComponent::kElevation)] = true;
+  spec.truth.resize(2);
+  spec.truth[0][BiasComponent::kRange] = 230.0;
+  spec.truth[0][BiasComponent::kAzimuth] = 0.4;
+  spec.truth[0][BiasComponent::kElevation] = 0.2;
+  spec.truth[1][BiasComponent::kRange] = -180.0;
+  spec.truth[1][BiasComponent::kAzimuth] = -0.7;
+  spec.truth[1][BiasComponent::kElevation] = 0.25;
+  spec.targets = {{{50e3, -80e3, 10000}, {0, 160, 0}}};
+  spec.duration_s = 1000.0;
+  spec.noise_scale = 1.0;
+  spec.seed = 3;
+  const Problem p(synth::make_dataset(spec));
+  ASSERT_EQ(p.num_parameters(), 6);
+  const Result exact = run("paper-objective-exact", p, 10000);
+  EXPECT_NE(exact.termination, Termination::kFailed) << exact.message;
+  EXPECT_LE(exact.evaluations, 10000);
+  const PaperObjective obj(p);
+  EXPECT_DOUBLE_EQ(obj.mean_distance(exact.params), exact.objective);
+  for (const std::string other : {"nlopt-crs2-lm", "nlopt-mlsl-lds", "pagmo-cmaes", "pagmo-de", "paper-ga",
+                                  "paper-ga-tuned"}) {
+    const Result r = run(other, p, 10000);
+    EXPECT_LE(exact.objective, r.objective * (1.0 + 1e-12)) << other << ": " << r.message;
+  }
+  const auto lo = p.layout().lower(), hi = p.layout().upper();
+  for (std::size_t k = 0; k < exact.params.size(); ++k) {
+    for (double sign : {-1.0, 1.0}) {
+      std::vector<double> x = exact.params;
+      x[k] += sign * 1e-6 * (hi[k] - lo[k]);
+      p.layout().clamp(x);
+      EXPECT_GE(obj.mean_distance(x), exact.objective * (1.0 - 1e-12)) << k << " " << sign;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace regbench
