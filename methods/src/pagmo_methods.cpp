@@ -185,65 +185,20 @@ class PagmoMethod : public Method {
   Result solve(const Problem& problem, const Budget& budget, Rng& rng) override {
     const Stopwatch clock;
     const long at_start = problem.evaluations();
-    Result result;
     const int d = problem.num_parameters();
-    const auto state = std::make_shared<FitnessState>();
-    state->problem = &problem;
-    if (o_.objective == "ls") {
-      state->ls = std::make_unique<PairwiseResiduals>(problem);
-    } else {
-      state->paper = std::make_unique<PaperObjective>(problem);
-    }
-    state->start = at_start;
-    state->limit = std::max(0L, budget.max_evaluations);
-
+    const std::shared_ptr<FitnessState> state = make_state(problem, budget);
     // Both seeds are drawn whatever happens next, so the caller's stream advances the same way.
     const auto pop_seed = static_cast<unsigned>(rng() >> 32);
     const auto algo_seed = static_cast<unsigned>(rng() >> 32);
-
     const long pop = std::min(o_.population > 0 ? o_.population : default_population(algo_, d),
                               state->limit);
-    if (d == 0 || pop < minimum_population(algo_)) {
-      result.params = problem.layout().centre();
-      if (d > 0 && state->limit > 0) {
-        result.objective = state->ls ? state->ls->sum_of_squares(result.params.data())
-                                     : state->paper->mean_distance(result.params.data());
-      }
-      result.message = d == 0 ? "no free parameters"
-                              : "budget below the minimum population of " +
-                                    std::to_string(minimum_population(algo_)) + ": bounds' centre";
-      result.termination = d == 0 ? Termination::kConverged : Termination::kBudget;
-      finalise_result(problem, result, at_start, clock.seconds());
-      return result;
-    }
+    if (d == 0 || pop < minimum_population(algo_)) return centre_answer(problem, *state, clock);
     const long max_gens = state->limit / pop - 1;
     const long gens = o_.generations > 0 ? std::min(o_.generations, max_gens) : max_gens;
-    const auto ugens = static_cast<unsigned>(gens);
 
-    RegistrationUdp udp;
-    udp.state = state;
-    udp.lower = problem.layout().lower();
-    udp.upper = problem.layout().upper();
-    // pagmo refuses equal bounds; a parameter with lower == upper is held by a hair's width.
-    for (int k = 0; k < d; ++k)
-      if (!(udp.upper[k] > udp.lower[k])) udp.upper[k] = std::nextafter(udp.lower[k], 1e300);
+    evolve(problem, state, pop, static_cast<unsigned>(gens), pop_seed, algo_seed, budget.threads);
 
-    const auto size = static_cast<pagmo::population::size_type>(pop);
-    if (algo_ == Algo::kPsoGen) {
-      // Batch evaluation on Budget::threads threads: the initial population and every generation.
-      const pagmo::bfe bfe(ParallelBfe{std::make_shared<EvaluationPool>(std::max(1, budget.threads))});
-      pagmo::pso_gen pso(ugens, o_.omega, o_.eta1, o_.eta2, o_.max_vel, static_cast<unsigned>(o_.pso_variant),
-                         static_cast<unsigned>(o_.neighb_type), static_cast<unsigned>(o_.neighb_param), false,
-                         algo_seed);
-      pso.set_bfe(bfe);
-      pagmo::population population(pagmo::problem(udp), bfe, size, pop_seed);
-      population = pagmo::algorithm(pso).evolve(population);
-    } else {
-      pagmo::algorithm algo = make_algorithm(ugens, algo_seed, d);
-      pagmo::population population(pagmo::problem(udp), size, pop_seed);
-      population = algo.evolve(population);
-    }
-
+    Result result;
     result.params = state->best_x;
     problem.layout().clamp(result.params);
     result.objective = state->best;
@@ -273,6 +228,63 @@ class PagmoMethod : public Method {
   }
 
  private:
+  std::shared_ptr<FitnessState> make_state(const Problem& problem, const Budget& budget) const {
+    auto state = std::make_shared<FitnessState>();
+    state->problem = &problem;
+    if (o_.objective == "ls") {
+      state->ls = std::make_unique<PairwiseResiduals>(problem);
+    } else {
+      state->paper = std::make_unique<PaperObjective>(problem);
+    }
+    state->start = problem.evaluations();
+    state->limit = std::max(0L, budget.max_evaluations);
+    return state;
+  }
+
+  // No free parameters, or a budget below the smallest population: the bounds' centre.
+  Result centre_answer(const Problem& problem, const FitnessState& state, const Stopwatch& clock) const {
+    Result result;
+    const int d = problem.num_parameters();
+    result.params = problem.layout().centre();
+    if (d > 0 && state.limit > 0) {
+      result.objective = state.ls ? state.ls->sum_of_squares(result.params.data())
+                                  : state.paper->mean_distance(result.params.data());
+    }
+    result.message = d == 0 ? "no free parameters"
+                            : "budget below the minimum population of " +
+                                  std::to_string(minimum_population(algo_)) + ": bounds' centre";
+    result.termination = d == 0 ? Termination::kConverged : Termination::kBudget;
+    finalise_result(problem, result, state.start, clock.seconds());
+    return result;
+  }
+
+  // One evolution; the fitness records the best point and the trace in `state`.
+  void evolve(const Problem& problem, const std::shared_ptr<FitnessState>& state, long pop, unsigned gens,
+              unsigned pop_seed, unsigned algo_seed, int threads) const {
+    const int d = problem.num_parameters();
+    RegistrationUdp udp;
+    udp.state = state;
+    udp.lower = problem.layout().lower();
+    udp.upper = problem.layout().upper();
+    // pagmo refuses equal bounds; a parameter with lower == upper is held by a hair's width.
+    for (int k = 0; k < d; ++k)
+      if (!(udp.upper[k] > udp.lower[k])) udp.upper[k] = std::nextafter(udp.lower[k], 1e300);
+    const auto size = static_cast<pagmo::population::size_type>(pop);
+    if (algo_ == Algo::kPsoGen) {
+      // Batch evaluation on Budget::threads threads: the initial population and every generation.
+      const pagmo::bfe bfe(ParallelBfe{std::make_shared<EvaluationPool>(std::max(1, threads))});
+      pagmo::pso_gen pso(gens, o_.omega, o_.eta1, o_.eta2, o_.max_vel, static_cast<unsigned>(o_.pso_variant),
+                         static_cast<unsigned>(o_.neighb_type), static_cast<unsigned>(o_.neighb_param), false,
+                         algo_seed);
+      pso.set_bfe(bfe);
+      pagmo::population population(pagmo::problem(udp), bfe, size, pop_seed);
+      population = pagmo::algorithm(pso).evolve(population);
+    } else {
+      pagmo::population population(pagmo::problem(udp), size, pop_seed);
+      population = make_algorithm(gens, algo_seed, d).evolve(population);
+    }
+  }
+
   pagmo::algorithm make_algorithm(unsigned gens, unsigned seed, int d) const {
     switch (algo_) {
       case Algo::kSga:
