@@ -795,7 +795,7 @@ std::string options_help(Variant variant) {
     << "digits_time (4): decimal digits of a clock offset (on +-2 s: 0.4 ms); every component "
        "spans its bounds from the problem, asymmetric bounds about their centre\n"
     << "resolution_factor (" << o.resolution_factor << "): stated resolution = factor x encoding "
-       "quantum; 0 = the bounds' width (no promise)";
+       "quantum, on 2-D problems; 0, and 3-D problems: the bounds' width (no promise)";
   if (variant == Variant::kPolish) {
     s << "\npolish_evaluations (100): evaluations reserved for the Ceres polish (at most half the "
          "budget; the GA runs on the rest and leaves the polish what it does not use)\n"
