@@ -25,13 +25,16 @@
 // Randomness: NLopt's generator is seeded with nlopt::srand from the Rng passed to solve. That
 // generator is global to NLopt but thread-local in this build (the shared library keeps it in TLS,
 // checked by tests/test_nlopt_methods.cpp running two solves concurrently), and it is seeded in the
-// solving thread right before optimize, so parallel solves do not interfere. NLopt evaluates
-// serially: Budget::threads does not change the result.
+// solving thread right before optimize, so parallel solves do not interfere.
 //
-// Resolution on a noise-free problem: not every global searcher reaches the exact solvers'
-// 0.05 m / 5e-5° in 10,000 evaluations. stated_resolution() is the default scaled by per-algorithm
-// factors measured on the conformance problem (the table above the AlgorithmSpecs below); with
-// polish the default.
+// Resolution on a noise-free problem: CRS2-LM and MLSL refine locally and promise the exact
+// solvers' default; DIRECT-L, ISRES and ESCH stop at the budget with no convergence test and
+// promise nothing finer than the bounds (regbench/methods/search_resolution.hpp); with polish the
+// default.
+//
+// Parallel evaluation: none. NLopt calls the objective one point at a time from inside its
+// algorithms and has no batch interface (its only parallel-friendly form, a vector objective, is
+// for constraints), so Budget::threads cannot be used.
 #include <nlopt.hpp>
 
 #include <algorithm>
@@ -43,6 +46,7 @@
 #include "regbench/core/error.hpp"
 #include "regbench/core/objectives.hpp"
 #include "regbench/core/registry.hpp"
+#include "regbench/methods/search_resolution.hpp"
 #include "regbench/methods/stopwatch.hpp"
 
 namespace regbench {
@@ -54,10 +58,11 @@ struct AlgorithmSpec {
   const char* name;
   nlopt::algorithm algorithm;
   const char* description;
-  // stated_resolution = factor × the core default (0.05 m, 5e-5°), measured (see below): one
-  // factor for range offsets, one for angles; the range gain and clock offset take the larger.
-  double range_factor;
-  double angle_factor;
+  // True for the algorithms that refine locally to the optimum (CRS2-LM's local mutation, MLSL's
+  // local runs): they promise the exact solvers' default resolution. The others stop at the
+  // budget with no convergence test, and on a noise-free 6-parameter 3-D problem their error
+  // exceeds the CRLB scale: they promise nothing finer than the bounds (search_resolution.hpp).
+  bool refines_locally;
 };
 
 // Evaluates the chosen objective within the budget and tracks the best point.
@@ -168,40 +173,19 @@ class NloptGlobal : public Method {
   std::string name() const override { return spec_.name; }
 
   std::vector<double> stated_resolution(const Problem& problem) const override {
-    std::vector<double> r = Method::stated_resolution(problem);
-    if (!o_.polish) {
-      const auto& params = problem.layout().parameters();
-      for (std::size_t k = 0; k < r.size(); ++k) {
-        const BiasComponent c = params[k].component;
-        r[k] *= c == BiasComponent::kRange ? spec_.range_factor
-                : (c == BiasComponent::kAzimuth || c == BiasComponent::kElevation)
-                    ? spec_.angle_factor
-                    : std::max(spec_.range_factor, spec_.angle_factor);
-      }
-    }
-    return r;
+    // With polish, BOBYQA finishes the job.
+    if (o_.polish || spec_.refines_locally) return Method::stated_resolution(problem);
+    return bounds_width_resolution(problem);
   }
 
   Result solve(const Problem& problem, const Budget& budget, Rng& rng) override {
     const Stopwatch clock;
     const long start = problem.evaluations();
-    const BiasLayout& layout = problem.layout();
-    const unsigned n = static_cast<unsigned>(layout.size());
     const long limit = std::max<long>(1, budget.max_evaluations);
     Result result;
     TraceRecorder trace;
     std::ostringstream msg;
-
-    // Objectives (constructed once; each call counts one evaluation).
-    std::unique_ptr<PaperObjective> paper;
-    std::unique_ptr<PairwiseResiduals> ls;
-    std::unique_ptr<MlResiduals> ml;
-    auto make_objective = [&](ObjectiveKind k) {
-      if (k == ObjectiveKind::kPaper && !paper) paper = std::make_unique<PaperObjective>(problem);
-      if (k == ObjectiveKind::kLs && !ls) ls = std::make_unique<PairwiseResiduals>(problem);
-      if (k == ObjectiveKind::kMl && !ml) ml = std::make_unique<MlResiduals>(problem);
-    };
-    make_objective(o_.objective);
+    Objectives objectives(problem);
     const ObjectiveKind polish_kind =
         o_.objective == ObjectiveKind::kPaper ? ObjectiveKind::kLs : o_.objective;
     const bool final_eval = o_.polish && polish_kind != o_.objective;
@@ -209,26 +193,79 @@ class NloptGlobal : public Method {
     // The polish's share: BOBYQA needs 2n + 1 points for its first model; below that, no polish.
     long reserve = 0;
     if (o_.polish) {
+      const long n = static_cast<long>(problem.layout().size());
       reserve = std::max<long>(static_cast<long>(std::llround(o_.polish_share * static_cast<double>(limit))),
-                               2 * static_cast<long>(n) + 2 + (final_eval ? 1 : 0));
+                               2 * n + 2 + (final_eval ? 1 : 0));
       if (reserve > limit / 2) reserve = 0;
     }
     long used = 0;
-    Evaluator ev;
-    ev.problem = &problem;
-    ev.kind = o_.objective;
-    ev.paper = paper.get();
-    ev.ls = ls.get();
-    ev.ml = ml.get();
-    ev.used = &used;
-    ev.limit = limit - reserve;
-    ev.start = start;
-    ev.trace = &trace;
+    Evaluator ev = objectives.evaluator(o_.objective, &used, limit - reserve, start, &trace);
+    global_search(problem, ev, rng, result, msg);
 
+    if (o_.polish && reserve == 0) {
+      msg << "; polish skipped (budget too small)";
+    } else if (o_.polish && !ev.best_x.empty()) {
+      Evaluator pe = objectives.evaluator(polish_kind, &used, limit - (final_eval ? 1 : 0), start,
+                                          final_eval ? nullptr : &trace);
+      if (!final_eval) {  // the same objective: continue from the global best
+        pe.best = ev.best;
+        pe.best_x = ev.best_x;
+      }
+      polish(problem, ev.best_x, pe, result, msg);
+      if (!pe.best_x.empty()) {
+        result.params = pe.best_x;
+        if (final_eval) {  // D̄ at the point polished on least squares
+          result.objective = ev.value(result.params.data());
+          ++used;
+        } else {
+          result.objective = pe.best;
+        }
+      }
+    }
+    msg << "; " << used << " evaluations in all";
+    problem.layout().clamp(result.params);
+    if (!ev.best_x.empty()) trace.finish(problem.evaluations() - start, result.objective, result.params);
+    result.trace = trace.take();
+    result.message = msg.str();
+    finalise_result(problem, result, start, clock.seconds());
+    return result;
+  }
+
+ private:
+  // The objectives of one solve, each constructed when first asked for (each call counts one
+  // evaluation on the problem).
+  struct Objectives {
+    explicit Objectives(const Problem& p) : problem(p) {}
+    Evaluator evaluator(ObjectiveKind k, long* used, long limit, long start, TraceRecorder* trace) {
+      if (k == ObjectiveKind::kPaper && !paper) paper = std::make_unique<PaperObjective>(problem);
+      if (k == ObjectiveKind::kLs && !ls) ls = std::make_unique<PairwiseResiduals>(problem);
+      if (k == ObjectiveKind::kMl && !ml) ml = std::make_unique<MlResiduals>(problem);
+      Evaluator e;
+      e.problem = &problem;
+      e.kind = k;
+      e.paper = paper.get();
+      e.ls = ls.get();
+      e.ml = ml.get();
+      e.used = used;
+      e.limit = limit;
+      e.start = start;
+      e.trace = trace;
+      return e;
+    }
+    const Problem& problem;
+    std::unique_ptr<PaperObjective> paper;
+    std::unique_ptr<PairwiseResiduals> ls;
+    std::unique_ptr<MlResiduals> ml;
+  };
+
+  // The global algorithm from the bounds' centre; its best point (or the centre) into result.
+  void global_search(const Problem& problem, Evaluator& ev, Rng& rng, Result& result,
+                     std::ostringstream& msg) const {
+    const BiasLayout& layout = problem.layout();
+    const auto n = static_cast<unsigned>(layout.size());
     // NLopt's generator: seeded here, in the solving thread (thread-local in NLopt).
-    const unsigned long seed = static_cast<unsigned long>(rng());
-    nlopt::srand(seed);
-    std::vector<double> x0 = layout.centre();
+    nlopt::srand(static_cast<unsigned long>(rng()));
+    const std::vector<double> x0 = layout.centre();
     try {
       nlopt::opt opt(spec_.algorithm, n);
       opt.set_lower_bounds(layout.lower());
@@ -242,84 +279,214 @@ class NloptGlobal : public Method {
         local.set_ftol_abs(0.0);
         opt.set_local_optimizer(local);
       }
-      msg << spec_.name << " (" << opt.get_algorithm_name() << ") on objective '"
-          << o_.objective_name << "': " << run(opt, x0, ev, &result.termination) << ", " << used << " evaluations";
+      msg << spec_.name << " (" << opt.get_algorithm_name() << ") on objective '" << o_.objective_name
+          << "': " << run(opt, x0, ev, &result.termination) << ", " << *ev.used << " evaluations";
     } catch (const std::exception& ex) {  // set-up errors (e.g. invalid arguments)
       msg << spec_.name << ": NLopt set-up failed: " << ex.what();
     }
     if (ev.best_x.empty()) {
       // Nothing evaluated (no budget or set-up failure): the centre of the bounds.
       result.params = x0;
+      result.termination = Termination::kBudget;
       msg << "; no evaluation, centre of the bounds returned";
     } else {
       result.params = ev.best_x;
       result.objective = ev.best;
     }
-    if (ev.best_x.empty()) result.termination = Termination::kBudget;
+  }
 
-    if (o_.polish) {
-      if (reserve == 0) {
-        msg << "; polish skipped (budget too small)";
-      } else if (!ev.best_x.empty()) {
-        make_objective(polish_kind);
-        Evaluator pe;
-        pe.problem = &problem;
-        pe.kind = polish_kind;
-        pe.paper = paper.get();
-        pe.ls = ls.get();
-        pe.ml = ml.get();
-        pe.used = &used;
-        pe.limit = limit - (final_eval ? 1 : 0);
-        pe.start = start;
-        pe.trace = final_eval ? nullptr : &trace;
-        if (!final_eval) {  // the same objective: continue from the global best
-          pe.best = ev.best;
-          pe.best_x = ev.best_x;
-        }
-        std::string account;
-        try {
-          nlopt::opt local(nlopt::LN_BOBYQA, n);
-          local.set_lower_bounds(layout.lower());
-          local.set_upper_bounds(layout.upper());
-          local.set_min_objective(objective_callback, &pe);
-          local.set_maxeval(static_cast<int>(std::min<long>(pe.limit - used, std::numeric_limits<int>::max())));
-          local.set_xtol_rel(1e-12);
-          std::vector<double> step(n);
-          const auto lo = layout.lower(), hi = layout.upper();
-          for (unsigned p = 0; p < n; ++p) step[p] = 1e-3 * (hi[p] - lo[p]);
-          local.set_initial_step(step);
-          account = run(local, ev.best_x, pe, &result.termination);
-        } catch (const std::exception& ex) {
-          account = std::string("set-up failed: ") + ex.what();
-        }
-        msg << "; BOBYQA polish on '" << (polish_kind == ObjectiveKind::kLs ? "ls" : o_.objective_name)
-            << "': " << account;
-        if (!pe.best_x.empty()) {
-          result.params = pe.best_x;
-          if (final_eval) {
-            ev.limit = limit;
-            ev.trace = nullptr;
-            result.objective = ev.value(result.params.data());
-            ++used;
-          } else {
-            result.objective = pe.best;
-          }
-        }
-      }
+  // A local BOBYQA run from x on pe's objective; sets result.termination.
+  void polish(const Problem& problem, const std::vector<double>& x, Evaluator& pe, Result& result,
+              std::ostringstream& msg) const {
+    const BiasLayout& layout = problem.layout();
+    const auto n = static_cast<unsigned>(layout.size());
+    std::string account;
+    try {
+      nlopt::opt local(nlopt::LN_BOBYQA, n);
+      local.set_lower_bounds(layout.lower());
+      local.set_upper_bounds(layout.upper());
+      local.set_min_objective(objective_callback, &pe);
+      local.set_maxeval(static_cast<int>(std::min<long>(pe.limit - *pe.used, std::numeric_limits<int>::max())));
+      local.set_xtol_rel(1e-12);
+      std::vector<double> step(n);
+      const auto lo = layout.lower(), hi = layout.upper();
+      for (unsigned p = 0; p < n; ++p) step[p] = 1e-3 * (hi[p] - lo[p]);
+      local.set_initial_step(step);
+      account = run(local, x, pe, &result.termination);
+    } catch (const std::exception& ex) {
+      account = std::string("set-up failed: ") + ex.what();
     }
-    msg << "; " << used << " evaluations in all";
-    layout.clamp(result.params);
-    if (!ev.best_x.empty()) trace.finish(problem.evaluations() - start, result.objective, result.params);
-    result.trace = trace.take();
-    result.message = msg.str();
-    finalise_result(problem, result, start, clock.seconds());
-    return result;
+    msg << "; BOBYQA polish on '" << (pe.kind == ObjectiveKind::kLs ? "ls" : o_.objective_name)
+        << "': " << account;
   }
 
  private:
   AlgorithmSpec spec_;
   NloptOptions o_;
 };
+
+// paper-objective-exact: the exact minimiser of the paper's own objective D̄, the reference that
+// splits a method's error into objective error (this minimiser against the truth) and search error
+// (the method against this minimiser). Multistart local minimisation: from each start, BOBYQA and
+// Nelder–Mead in turn (BOBYQA's quadratic model is fast on the smooth bowl; Nelder–Mead does not
+// rely on smoothness where distances vanish), each from the other's answer, until a round no
+// longer lowers D̄; the best point over all starts is the answer. Starts, in order: the answer of
+// `gls` (a consistent estimator, so the start lies in the basin of the minimiser nearest the
+// truth), the bounds' centre, then `random_starts` points drawn uniformly in the bounds. Every
+// evaluation, gls's included, is charged to the budget.
+struct ExactOptions {
+  int random_starts = 4;
+  int rounds = 6;           // BOBYQA + Nelder–Mead rounds per start at most
+  double xtol_rel = 1e-12;  // of each local run
+  std::string start_method = "gls";
+};
+
+class PaperObjectiveExact : public Method {
+ public:
+  explicit PaperObjectiveExact(ExactOptions o) : o_(std::move(o)) {}
+  std::string name() const override { return "paper-objective-exact"; }
+
+  Result solve(const Problem& problem, const Budget& budget, Rng& rng) override {
+    const Stopwatch clock;
+    const long start = problem.evaluations();
+    const long limit = std::max<long>(1, budget.max_evaluations);
+    const BiasLayout& layout = problem.layout();
+    const PaperObjective paper(problem);
+    TraceRecorder trace;
+    long used = 0;
+    Evaluator ev;
+    ev.problem = &problem;
+    ev.kind = ObjectiveKind::kPaper;
+    ev.paper = &paper;
+    ev.used = &used;
+    ev.limit = limit;
+    ev.start = start;
+    ev.trace = &trace;
+
+    std::ostringstream msg;
+    std::vector<std::vector<double>> starts = start_points(problem, budget, rng, msg);
+    Termination best_end = Termination::kBudget;
+    double best_before = std::numeric_limits<double>::infinity();
+    int runs = 0;
+    for (const auto& x0 : starts) {
+      used = problem.evaluations() - start;
+      if (used >= limit) break;
+      const Termination t = descend(problem, x0, ev);
+      ++runs;
+      if (ev.best < best_before) best_end = t;  // this start found the best point so far
+      best_before = ev.best;
+    }
+    Result result;
+    if (ev.best_x.empty()) {
+      result.params = layout.centre();
+      result.termination = Termination::kBudget;
+      msg << "; no evaluation, centre of the bounds returned";
+    } else {
+      result.params = ev.best_x;
+      result.objective = ev.best;
+      result.termination = ev.budget_hit ? Termination::kBudget : best_end;
+    }
+    layout.clamp(result.params);
+    msg << "; " << runs << " of " << starts.size() << " starts descended, best D=" << result.objective
+        << " m, " << problem.evaluations() - start << " evaluations";
+    if (!ev.best_x.empty()) trace.finish(problem.evaluations() - start, result.objective, result.params);
+    result.trace = trace.take();
+    result.message = "paper-objective-exact: " + msg.str();
+    finalise_result(problem, result, start, clock.seconds());
+    return result;
+  }
+
+ private:
+  std::vector<std::vector<double>> start_points(const Problem& problem, const Budget& budget, Rng& rng,
+                                                std::ostringstream& msg) const {
+    const BiasLayout& layout = problem.layout();
+    std::vector<std::vector<double>> starts;
+    const auto lo = layout.lower(), hi = layout.upper();
+    if (!o_.start_method.empty()) {
+      try {
+        auto m = MethodRegistry::instance().create(o_.start_method);
+        Budget b = budget;
+        b.max_evaluations = std::max<long>(1, budget.max_evaluations / 10);
+        Rng start_rng(rng());
+        const Result r = m->solve(problem, b, start_rng);
+        if (is_ok(r.termination)) {
+          starts.push_back(r.params);
+          msg << "start from " << o_.start_method << " (" << termination_name(r.termination) << ")";
+        }
+      } catch (const std::exception& e) {
+        msg << o_.start_method << " start failed (" << e.what() << ")";
+      }
+    }
+    starts.push_back(layout.centre());
+    for (int k = 0; k < o_.random_starts; ++k) {
+      std::vector<double> x(lo.size());
+      for (std::size_t p = 0; p < x.size(); ++p)
+        x[p] = lo[p] + static_cast<double>(rng() >> 11) * 0x1.0p-53 * (hi[p] - lo[p]);
+      starts.push_back(x);
+    }
+    for (auto& x : starts) layout.clamp(x);
+    return starts;
+  }
+
+  // BOBYQA and Nelder–Mead in turn from x0 until a round does not lower the best D̄; returns how
+  // the last local run ended.
+  Termination descend(const Problem& problem, std::vector<double> x, Evaluator& ev) const {
+    const BiasLayout& layout = problem.layout();
+    const unsigned n = static_cast<unsigned>(layout.size());
+    const auto lo = layout.lower(), hi = layout.upper();
+    Termination t = Termination::kStalled;
+    double level = std::numeric_limits<double>::infinity();  // this start's best D̄
+    double here = level;
+    for (int round = 0; round < o_.rounds && !ev.budget_hit; ++round) {
+      for (const nlopt::algorithm a : {nlopt::LN_BOBYQA, nlopt::LN_NELDERMEAD}) {
+        if (*ev.used >= ev.limit) break;
+        nlopt::opt local(a, n);
+        local.set_lower_bounds(lo);
+        local.set_upper_bounds(hi);
+        local.set_min_objective(objective_callback, &ev);
+        local.set_maxeval(static_cast<int>(std::min<long>(ev.limit - *ev.used, std::numeric_limits<int>::max())));
+        local.set_xtol_rel(o_.xtol_rel);
+        std::vector<double> step(n);
+        const double scale = round == 0 ? 1e-2 : 1e-4;  // a fresh simplex / trust region each run
+        for (unsigned p = 0; p < n; ++p) step[p] = std::max(scale * (hi[p] - lo[p]), 1e-12);
+        local.set_initial_step(step);
+        double f = std::numeric_limits<double>::infinity();
+        try {
+          t = termination_of(local.optimize(x, f));
+          here = std::min(here, f);
+        } catch (const nlopt::forced_stop&) {
+          t = Termination::kBudget;
+        } catch (const std::exception&) {
+          t = Termination::kStalled;
+        }
+        layout.clamp(x);
+      }
+      if (!(here < level)) break;  // a whole round without a lower D̄: the minimum is found
+      level = here;
+    }
+    return t;
+  }
+
+  ExactOptions o_;
+};
+
+std::unique_ptr<Method> make_exact(const nlohmann::json& json) {
+  const std::string name = "paper-objective-exact";
+  OptionReader r(name, json);
+  ExactOptions o;
+  const long starts = r.integer("random_starts", o.random_starts);
+  OptionReader::require_range(name, "random_starts", static_cast<double>(starts), 0, 1000);
+  o.random_starts = static_cast<int>(starts);
+  const long rounds = r.integer("rounds", o.rounds);
+  OptionReader::require_range(name, "rounds", static_cast<double>(rounds), 1, 1000);
+  o.rounds = static_cast<int>(rounds);
+  o.xtol_rel = r.number("xtol_rel", o.xtol_rel);
+  OptionReader::require_range(name, "xtol_rel", o.xtol_rel, 0.0, 1.0);
+  o.start_method = r.text("start_method", o.start_method);
+  if (o.start_method == "none") o.start_method.clear();
+  r.finish();
+  return std::make_unique<PaperObjectiveExact>(std::move(o));
+}
 
 std::unique_ptr<Method> make(const AlgorithmSpec& spec, const nlohmann::json& json) {
   const std::string name = spec.name;
@@ -377,42 +544,41 @@ std::string options_help(bool mlsl) {
   return s;
 }
 
-// Resolution factors (× the core default 0.05 m, 5e-5°), measured on the conformance problem
-// (tests/support/synthetic.hpp conformance_spec: 4 free parameters, ±500 m, ±2°, noise-free) with
-// the default budget of 10,000 evaluations and objective "paper", as the largest error over seeds
-// 1-30, then doubled (tests/test_nlopt_methods.cpp prints the seed-42 figures):
-//   DIRECT-L  1.03 m, 2.5e-10° (deterministic; the angles fell on its grid) → ×40 both (2 m, 0.002°)
-//   CRS2-LM   3.6e-12 m, 1.1e-14°                                           → ×1 (the default)
-//   ISRES     5.4 m, 0.0050°                                                → ×200 (10 m, 0.01°)
-//   ESCH      7.0 m, 0.038°                                                 → ×300 m, ×1500 angles
-//                                                                              (15 m, 0.075°)
-//   MLSL-LDS  9.8e-9 m, 1.1e-11° (local BOBYQA runs)                        → ×1 (the default)
-// With polish = true every algorithm promises the default (BOBYQA finishes the job).
 const AlgorithmSpec kDirectL{"nlopt-direct-l", nlopt::GN_DIRECT_L,
                              "NLopt DIRECT-L (Gablonsky & Kelley 2001), deterministic global search "
-                             "over the bounds on the GA's objective and budget; noise-free it reaches "
-                             "~1 m / 0.001 deg in 10,000 evaluations (polish for more)",
-                             40.0, 40.0};
+                             "over the bounds on the GA's objective and budget (polish for the exact "
+                             "optimum)",
+                             false};
 const AlgorithmSpec kCrs2{"nlopt-crs2-lm", nlopt::GN_CRS2_LM,
                           "NLopt CRS2-LM, controlled random search with local mutation (Kaelo & Ali "
                           "2006), on the GA's objective and budget; reaches the exact solution",
-                          1.0, 1.0};
+                          true};
 const AlgorithmSpec kIsres{"nlopt-isres", nlopt::GN_ISRES,
                            "NLopt ISRES, stochastic ranking evolution strategy (Runarsson & Yao "
-                           "2005), on the GA's objective and budget; noise-free ~5 m / 0.005 deg in "
-                           "10,000 evaluations",
-                           200.0, 200.0};
+                           "2005), on the GA's objective and budget",
+                           false};
 const AlgorithmSpec kEsch{"nlopt-esch", nlopt::GN_ESCH,
                           "NLopt ESCH evolutionary strategy (da Silva Santos et al. 2010), on the "
-                          "GA's objective and budget; noise-free ~7 m / 0.04 deg in 10,000 "
-                          "evaluations",
-                          300.0, 1500.0};
+                          "GA's objective and budget",
+                          false};
 const AlgorithmSpec kMlsl{"nlopt-mlsl-lds", nlopt::G_MLSL_LDS,
                           "NLopt MLSL on a Sobol sequence (Kan & Timmer 1987) with local BOBYQA runs, "
                           "on the GA's objective and budget; reaches the exact solution",
-                          1.0, 1.0};
+                          true};
 
 }  // namespace
+
+REGBENCH_REGISTER_METHOD(MethodInfo{
+    "paper-objective-exact",
+    "The exact minimiser of the paper's objective D (Eq. 13-15): multistart BOBYQA / Nelder-Mead "
+    "from a consistent estimator's answer (gls), the bounds' centre and random points; the best "
+    "point kept. The reference that splits a method's error into objective error and search error",
+    "random_starts (4): uniformly drawn starts after the gls answer and the bounds' centre\n"
+    "rounds (6): BOBYQA + Nelder-Mead rounds per start at most (stops when a round does not lower D)\n"
+    "xtol_rel (1e-12): relative x tolerance of each local run\n"
+    "start_method (gls): the consistent estimator whose answer is the first start (gets a tenth "
+    "of the budget), or 'none'",
+    make_exact});
 
 REGBENCH_REGISTER_METHOD(MethodInfo{kDirectL.name, kDirectL.description, options_help(false),
                                     [](const nlohmann::json& o) { return make(kDirectL, o); }});

@@ -13,13 +13,23 @@
 // refused (it returns +max without evaluating), which none of the chosen sizes ever triggers.
 //
 // Determinism: pagmo's own engines (std::mt19937 in pagmo) are seeded with two 32-bit draws from
-// the caller's Rng (population, then algorithm), and individuals are evaluated serially on the
-// calling thread (no batch evaluator), so a seed gives the same run whatever Budget::threads is.
+// the caller's Rng (population, then algorithm). Parallel evaluation: sga, de, cmaes and pso
+// evaluate inside libpagmo's evolve(), one individual at a time (pagmo 2.19 offers a batch
+// evaluator only to gaco, maco, nsga2, nspso and pso_gen), so they do not use Budget::threads;
+// `pagmo-pso-gen` (pso_gen) evaluates each generation as one batch on Budget::threads threads
+// (ParallelBfe), bit-identical to one thread.
+//
+// pagmo::cmaes keeps Eigen members that libpagmo's evolve() allocates and this file's inline
+// destructor frees: both must use one allocator, which the project's Eigen settings guarantee
+// (core/include/regbench/core/eigen_abi.hpp); tests/test_pagmo_methods.cpp runs CMA-ES under the
+// sanitizer build (scripts/test_sanitized.sh) to catch a mismatch.
 // The anytime trace (best so far) is recorded from inside the fitness.
 #include <pagmo/algorithm.hpp>
 #include <pagmo/algorithms/cmaes.hpp>
 #include <pagmo/algorithms/de.hpp>
 #include <pagmo/algorithms/pso.hpp>
+#include <pagmo/algorithms/pso_gen.hpp>
+#include <pagmo/bfe.hpp>
 #include <pagmo/algorithms/sga.hpp>
 #include <pagmo/population.hpp>
 #include <pagmo/problem.hpp>
@@ -27,10 +37,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 #include <limits>
 #include <memory>
-#include <new>
 #include <string>
 #include <utility>
 #include <vector>
@@ -38,74 +46,14 @@
 #include "regbench/core/error.hpp"
 #include "regbench/core/objectives.hpp"
 #include "regbench/core/registry.hpp"
+#include "regbench/methods/evaluation_pool.hpp"
+#include "regbench/methods/search_resolution.hpp"
 #include "regbench/methods/stopwatch.hpp"
-
-// ---------------------------------------------------------------------------------------------
-// pagmo::cmaes keeps its adapted state in Eigen members that its evolve() (compiled into
-// libpagmo, built for baseline x86-64: 16-byte Eigen alignment, plain malloc) allocates, while the
-// object is destroyed by the inline destructor instantiated here, compiled with -march=native
-// (AVX-512: 64-byte alignment, Eigen's hand-made aligned free, which reads a header that malloc'd
-// blocks do not have) — a crash. So, after every evolve, those buffers are handed back to the
-// allocator that made them (std::free) and the members reset to empty, which both builds destroy
-// alike. The private members are reached through explicit instantiation, where C++ waives access
-// checks ([temp.spec]/6).
-namespace regbench::pagmo_detail {
-
-template <class Tag>
-struct Member {
-  static inline typename Tag::type pointer = nullptr;
-};
-template <class Tag, typename Tag::type M>
-struct Expose {
-  static inline const bool done = (Member<Tag>::pointer = M, true);
-};
-
-struct VecTag { using type = Eigen::VectorXd pagmo::cmaes::*; };
-struct VecTag2 { using type = Eigen::VectorXd pagmo::cmaes::*; };
-struct VecTag3 { using type = Eigen::VectorXd pagmo::cmaes::*; };
-struct VecTag4 { using type = Eigen::VectorXd pagmo::cmaes::*; };
-struct MatTag { using type = Eigen::MatrixXd pagmo::cmaes::*; };
-struct MatTag2 { using type = Eigen::MatrixXd pagmo::cmaes::*; };
-struct MatTag3 { using type = Eigen::MatrixXd pagmo::cmaes::*; };
-struct MatTag4 { using type = Eigen::MatrixXd pagmo::cmaes::*; };
-struct PopTag { using type = std::vector<Eigen::VectorXd> pagmo::cmaes::*; };
-
-template struct Expose<VecTag, &pagmo::cmaes::mean>;
-template struct Expose<VecTag2, &pagmo::cmaes::variation>;
-template struct Expose<VecTag3, &pagmo::cmaes::pc>;
-template struct Expose<VecTag4, &pagmo::cmaes::ps>;
-template struct Expose<MatTag, &pagmo::cmaes::B>;
-template struct Expose<MatTag2, &pagmo::cmaes::D>;
-template struct Expose<MatTag3, &pagmo::cmaes::C>;
-template struct Expose<MatTag4, &pagmo::cmaes::invsqrtC>;
-template struct Expose<PopTag, &pagmo::cmaes::newpop>;
-
-template <class M>
-void give_back(M& m) {
-  std::free(m.data());
-  new (&m) M();  // the old object's storage is reused; its destructor has nothing left to do
-}
-
-// Frees the Eigen state of a cmaes whose evolve() ran inside libpagmo.
-inline void release_cmaes_state(const pagmo::cmaes& c) {
-  auto& m = const_cast<pagmo::cmaes&>(c);
-  give_back(m.*Member<VecTag>::pointer);
-  give_back(m.*Member<VecTag2>::pointer);
-  give_back(m.*Member<VecTag3>::pointer);
-  give_back(m.*Member<VecTag4>::pointer);
-  give_back(m.*Member<MatTag>::pointer);
-  give_back(m.*Member<MatTag2>::pointer);
-  give_back(m.*Member<MatTag3>::pointer);
-  give_back(m.*Member<MatTag4>::pointer);
-  for (auto& v : m.*Member<PopTag>::pointer) give_back(v);
-}
-
-}  // namespace regbench::pagmo_detail
 
 namespace regbench {
 namespace {
 
-enum class Algo { kSga, kDe, kCmaes, kPso };
+enum class Algo { kSga, kDe, kCmaes, kPso, kPsoGen };
 
 // What the fitness shares with the method across pagmo's copies of the problem.
 struct FitnessState {
@@ -131,17 +79,46 @@ struct RegistrationUdp {
       ++s.refused;
       return {std::numeric_limits<double>::max()};
     }
-    const double f = s.ls ? s.ls->sum_of_squares(x.data()) : s.paper->mean_distance(x.data());
+    return {record(x.data(), value(x.data()), s.problem->evaluations() - s.start)};
+  }
+  // The objective alone: thread-safe (one evaluation, counted atomically on the problem).
+  double value(const double* x) const {
+    return state->ls ? state->ls->sum_of_squares(x) : state->paper->mean_distance(x);
+  }
+  // Best-so-far and trace after the evaluation numbered `count`; on the calling thread only.
+  double record(const double* x, double f, long count) const {
+    FitnessState& s = *state;
     const double v = std::isfinite(f) ? f : std::numeric_limits<double>::max();
     if (v < s.best || s.best_x.empty()) {
       s.best = v;
-      s.best_x.assign(x.begin(), x.end());
+      s.best_x.assign(x, x + lower.size());
     }
-    s.trace.offer(s.problem->evaluations() - s.start, s.best, s.best_x);
-    return {v};
+    s.trace.offer(count, s.best, s.best_x);
+    return v;
   }
   std::pair<pagmo::vector_double, pagmo::vector_double> get_bounds() const { return {lower, upper}; }
   std::string get_name() const { return "regbench registration"; }
+};
+
+// A batch evaluator for pagmo's algorithms that accept one (pso_gen here): the batch is evaluated
+// on Budget::threads threads, each value into its own slot, then recorded in batch order, so the
+// best-so-far, the trace and the refusals beyond the budget are those of a serial run.
+struct ParallelBfe {
+  std::shared_ptr<EvaluationPool> pool;
+  pagmo::vector_double operator()(const pagmo::problem& p, const pagmo::vector_double& dvs) const {
+    const auto* udp = p.extract<RegistrationUdp>();
+    FitnessState& s = *udp->state;
+    const std::size_t dim = p.get_nx(), n = dim > 0 ? dvs.size() / dim : 0;
+    const long used = s.problem->evaluations() - s.start;
+    const auto allowed = static_cast<std::size_t>(std::clamp<long>(s.limit - used, 0, static_cast<long>(n)));
+    pagmo::vector_double f(n, std::numeric_limits<double>::max());
+    pool->run(static_cast<int>(allowed), [&](int i) { f[static_cast<std::size_t>(i)] = udp->value(dvs.data() + static_cast<std::size_t>(i) * dim); });
+    for (std::size_t i = 0; i < allowed; ++i)
+      f[i] = udp->record(dvs.data() + i * dim, f[i], used + static_cast<long>(i) + 1);
+    s.refused += static_cast<long>(n - allowed);
+    return f;
+  }
+  std::string get_name() const { return "regbench parallel batch evaluator"; }
 };
 
 struct PagmoOptions {
@@ -170,6 +147,7 @@ const char* algo_name(Algo a) {
     case Algo::kDe: return "pagmo-de";
     case Algo::kCmaes: return "pagmo-cmaes";
     case Algo::kPso: return "pagmo-pso";
+    case Algo::kPsoGen: return "pagmo-pso-gen";
   }
   return "pagmo";
 }
@@ -180,7 +158,8 @@ long minimum_population(Algo a) {
     case Algo::kSga: return 2;
     case Algo::kDe: return 7;  // variants 4, 5, 9, 10 draw five distinct others
     case Algo::kCmaes: return 5;
-    case Algo::kPso: return 2;
+    case Algo::kPso:
+    case Algo::kPsoGen: return 2;
   }
   return 2;
 }
@@ -192,7 +171,8 @@ long default_population(Algo a, int d) {
     case Algo::kDe: return std::clamp(10L * d, 20L, 60L);  // Storn & Price: 10·D
     case Algo::kCmaes:  // Hansen's λ = 4 + ⌊3 ln D⌋, at least 8 on a box-bounded cone
       return std::max(8L, 4L + static_cast<long>(std::floor(3.0 * std::log(std::max(d, 1)))));
-    case Algo::kPso: return 20;
+    case Algo::kPso:
+    case Algo::kPsoGen: return 20;
   }
   return 20;
 }
@@ -205,64 +185,30 @@ class PagmoMethod : public Method {
   Result solve(const Problem& problem, const Budget& budget, Rng& rng) override {
     const Stopwatch clock;
     const long at_start = problem.evaluations();
-    Result result;
     const int d = problem.num_parameters();
-    const auto state = std::make_shared<FitnessState>();
-    state->problem = &problem;
-    if (o_.objective == "ls") {
-      state->ls = std::make_unique<PairwiseResiduals>(problem);
-    } else {
-      state->paper = std::make_unique<PaperObjective>(problem);
-    }
-    state->start = at_start;
-    state->limit = std::max(0L, budget.max_evaluations);
-
+    const std::shared_ptr<FitnessState> state = make_state(problem, budget);
     // Both seeds are drawn whatever happens next, so the caller's stream advances the same way.
     const auto pop_seed = static_cast<unsigned>(rng() >> 32);
     const auto algo_seed = static_cast<unsigned>(rng() >> 32);
-
     const long pop = std::min(o_.population > 0 ? o_.population : default_population(algo_, d),
                               state->limit);
-    if (d == 0 || pop < minimum_population(algo_)) {
-      result.params = problem.layout().centre();
-      if (d > 0 && state->limit > 0) {
-        result.objective = state->ls ? state->ls->sum_of_squares(result.params.data())
-                                     : state->paper->mean_distance(result.params.data());
-      }
-      result.message = d == 0 ? "no free parameters"
-                              : "budget below the minimum population of " +
-                                    std::to_string(minimum_population(algo_)) + ": bounds' centre";
-      finalise_result(problem, result, at_start, clock.seconds());
-      return result;
-    }
+    if (d == 0 || pop < minimum_population(algo_)) return centre_answer(problem, *state, clock);
     const long max_gens = state->limit / pop - 1;
     const long gens = o_.generations > 0 ? std::min(o_.generations, max_gens) : max_gens;
-    const auto ugens = static_cast<unsigned>(gens);
 
-    RegistrationUdp udp;
-    udp.state = state;
-    udp.lower = problem.layout().lower();
-    udp.upper = problem.layout().upper();
-    // pagmo refuses equal bounds; a parameter with lower == upper is held by a hair's width.
-    for (int k = 0; k < d; ++k)
-      if (!(udp.upper[k] > udp.lower[k])) udp.upper[k] = std::nextafter(udp.lower[k], 1e300);
+    evolve(problem, state, pop, static_cast<unsigned>(gens), pop_seed, algo_seed, budget.threads);
 
-    pagmo::algorithm algo = make_algorithm(ugens, algo_seed, d);
-    pagmo::population population(pagmo::problem(udp), static_cast<pagmo::population::size_type>(pop),
-                                 pop_seed);
-    try {
-      population = algo.evolve(population);
-    } catch (...) {
-      if (const auto* c = algo.extract<pagmo::cmaes>()) pagmo_detail::release_cmaes_state(*c);
-      throw;
-    }
-    if (const auto* c = algo.extract<pagmo::cmaes>()) pagmo_detail::release_cmaes_state(*c);
-
+    Result result;
     result.params = state->best_x;
     problem.layout().clamp(result.params);
     result.objective = state->best;
-    // A fixed-length evolution: it ends at its generations or at the evaluation budget.
-    result.termination = Termination::kBudget;
+    // DE and CMA-ES stop early when their ftol/xtol tests hold (fewer evaluations than the plan);
+    // otherwise the evolution ran its generations (SGA and PSO have no convergence test).
+    const long planned = pop * (gens + 1);
+    const long used = problem.evaluations() - at_start;
+    const bool tolerance_met = (algo_ == Algo::kDe || algo_ == Algo::kCmaes) && used < planned &&
+                               state->refused == 0;
+    result.termination = tolerance_met ? Termination::kConverged : Termination::kBudget;
     result.message = std::string(algo_name(algo_)) + ": population " + std::to_string(pop) +
                      ", generations " + std::to_string(gens) + ", objective " + o_.objective +
                      (state->refused > 0 ? ", " + std::to_string(state->refused) + " calls refused"
@@ -273,37 +219,72 @@ class PagmoMethod : public Method {
     return result;
   }
 
-  // What these searchers reach on a noise-free, well-posed 4-parameter problem in 10,000
-  // evaluations, with a margin. Measured on the conformance problem and the noise-free crossing,
-  // seeds 1–20, worst case over seeds and parameters:
-  //   pagmo-cmaes  1e-5 m,  7e-9°  (stops on ftol/xtol after ~1,270 evaluations)
-  //   pagmo-de     2e-5 m,  7e-9°
-  //   pagmo-pso    1e-11 m, 3e-14°
-  //   pagmo-sga    0.32 m,  8e-4°  (real-coded; polynomial mutation is its only fine-scale move)
-  // The range gain and the clock offset get the range figure turned into a gain at 100 km and a
-  // time at 100 m/s.
+  // CMA-ES stops on its own ftol/xtol tests and promises the exact solvers' default; DE, PSO and
+  // SGA stop at the budget (DE's tolerances rarely hold first) and promise the CRLB scale
+  // (regbench/methods/search_resolution.hpp).
   std::vector<double> stated_resolution(const Problem& problem) const override {
-    double range = 1e-3, angle = 1e-6;
-    switch (algo_) {
-      case Algo::kCmaes: range = 1e-3; angle = 1e-6; break;
-      case Algo::kDe: range = 1e-3; angle = 1e-6; break;
-      case Algo::kPso: range = 1e-4; angle = 1e-7; break;
-      case Algo::kSga: range = 2.0; angle = 5e-3; break;
-    }
-    std::vector<double> res;
-    for (const auto& p : problem.layout().parameters()) {
-      switch (p.component) {
-        case BiasComponent::kRange: res.push_back(range); break;
-        case BiasComponent::kAzimuth:
-        case BiasComponent::kElevation: res.push_back(angle); break;
-        case BiasComponent::kRangeGain: res.push_back(range / 1e5); break;
-        case BiasComponent::kTime: res.push_back(range / 100.0); break;
-      }
-    }
-    return res;
+    if (algo_ == Algo::kCmaes) return Method::stated_resolution(problem);
+    return crlb_fraction_resolution(*this, problem, 1.0);
   }
 
  private:
+  std::shared_ptr<FitnessState> make_state(const Problem& problem, const Budget& budget) const {
+    auto state = std::make_shared<FitnessState>();
+    state->problem = &problem;
+    if (o_.objective == "ls") {
+      state->ls = std::make_unique<PairwiseResiduals>(problem);
+    } else {
+      state->paper = std::make_unique<PaperObjective>(problem);
+    }
+    state->start = problem.evaluations();
+    state->limit = std::max(0L, budget.max_evaluations);
+    return state;
+  }
+
+  // No free parameters, or a budget below the smallest population: the bounds' centre.
+  Result centre_answer(const Problem& problem, const FitnessState& state, const Stopwatch& clock) const {
+    Result result;
+    const int d = problem.num_parameters();
+    result.params = problem.layout().centre();
+    if (d > 0 && state.limit > 0) {
+      result.objective = state.ls ? state.ls->sum_of_squares(result.params.data())
+                                  : state.paper->mean_distance(result.params.data());
+    }
+    result.message = d == 0 ? "no free parameters"
+                            : "budget below the minimum population of " +
+                                  std::to_string(minimum_population(algo_)) + ": bounds' centre";
+    result.termination = d == 0 ? Termination::kConverged : Termination::kBudget;
+    finalise_result(problem, result, state.start, clock.seconds());
+    return result;
+  }
+
+  // One evolution; the fitness records the best point and the trace in `state`.
+  void evolve(const Problem& problem, const std::shared_ptr<FitnessState>& state, long pop, unsigned gens,
+              unsigned pop_seed, unsigned algo_seed, int threads) const {
+    const int d = problem.num_parameters();
+    RegistrationUdp udp;
+    udp.state = state;
+    udp.lower = problem.layout().lower();
+    udp.upper = problem.layout().upper();
+    // pagmo refuses equal bounds; a parameter with lower == upper is held by a hair's width.
+    for (int k = 0; k < d; ++k)
+      if (!(udp.upper[k] > udp.lower[k])) udp.upper[k] = std::nextafter(udp.lower[k], 1e300);
+    const auto size = static_cast<pagmo::population::size_type>(pop);
+    if (algo_ == Algo::kPsoGen) {
+      // Batch evaluation on Budget::threads threads: the initial population and every generation.
+      const pagmo::bfe bfe(ParallelBfe{std::make_shared<EvaluationPool>(std::max(1, threads))});
+      pagmo::pso_gen pso(gens, o_.omega, o_.eta1, o_.eta2, o_.max_vel, static_cast<unsigned>(o_.pso_variant),
+                         static_cast<unsigned>(o_.neighb_type), static_cast<unsigned>(o_.neighb_param), false,
+                         algo_seed);
+      pso.set_bfe(bfe);
+      pagmo::population population(pagmo::problem(udp), bfe, size, pop_seed);
+      population = pagmo::algorithm(pso).evolve(population);
+    } else {
+      pagmo::population population(pagmo::problem(udp), size, pop_seed);
+      population = make_algorithm(gens, algo_seed, d).evolve(population);
+    }
+  }
+
   pagmo::algorithm make_algorithm(unsigned gens, unsigned seed, int d) const {
     switch (algo_) {
       case Algo::kSga:
@@ -319,6 +300,7 @@ class PagmoMethod : public Method {
         return pagmo::algorithm(pagmo::cmaes(gens, -1, -1, -1, -1, o_.sigma0, o_.ftol, o_.xtol,
                                              false, true, seed));
       case Algo::kPso:
+      case Algo::kPsoGen:  // built in solve, with its batch evaluator
         return pagmo::algorithm(pagmo::pso(gens, o_.omega, o_.eta1, o_.eta2, o_.max_vel,
                                            static_cast<unsigned>(o_.pso_variant),
                                            static_cast<unsigned>(o_.neighb_type),
@@ -411,8 +393,8 @@ std::unique_ptr<Method> make_cmaes(const nlohmann::json& j) {
   return std::make_unique<PagmoMethod>(Algo::kCmaes, o);
 }
 
-std::unique_ptr<Method> make_pso(const nlohmann::json& j) {
-  const std::string n = "pagmo-pso";
+std::unique_ptr<Method> make_pso_variant(const nlohmann::json& j, Algo algo) {
+  const std::string n = algo_name(algo);
   OptionReader r(n, j);
   PagmoOptions o = read_common(r, n);
   o.omega = r.number("omega", o.omega);
@@ -430,8 +412,11 @@ std::unique_ptr<Method> make_pso(const nlohmann::json& j) {
   o.neighb_param = r.integer("neighb_param", o.neighb_param);
   OptionReader::require_range(n, "neighb_param", static_cast<double>(o.neighb_param), 1, 1e6);
   r.finish();
-  return std::make_unique<PagmoMethod>(Algo::kPso, o);
+  return std::make_unique<PagmoMethod>(algo, o);
 }
+
+std::unique_ptr<Method> make_pso(const nlohmann::json& j) { return make_pso_variant(j, Algo::kPso); }
+std::unique_ptr<Method> make_pso_gen(const nlohmann::json& j) { return make_pso_variant(j, Algo::kPsoGen); }
 
 const std::string kCommonHelp =
     "objective (paper): \"paper\" minimises the paper's mean distance D̄ (as paper-ga), \"ls\" the "
@@ -498,5 +483,15 @@ REGBENCH_REGISTER_METHOD(MethodInfo{
         "neighb_type (2): 1 gbest, 2 lbest, 3 von Neumann, 4 adaptive random\n"
         "neighb_param (4): neighbourhood size (lbest, adaptive random)",
     make_pso});
+
+REGBENCH_REGISTER_METHOD(MethodInfo{
+    "pagmo-pso-gen",
+    "pagmo2's generational particle swarm (pso_gen: the whole swarm moves, then is evaluated as one "
+    "batch, on Budget::threads threads) on the paper-ga objective, bounds and budget",
+    kCommonHelp +
+        "  default population 20\n"
+        "omega (0.7298), eta1 (2.05), eta2 (2.05), max_vel (0.5), variant (5), neighb_type (2), "
+        "neighb_param (4): as pagmo-pso",
+    make_pso_gen});
 
 }  // namespace regbench
