@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "regbench/core/objectives.hpp"
+#include "regbench/core/row_reduce.hpp"
 
 namespace regbench {
 namespace {
@@ -35,26 +36,6 @@ Eigen::Matrix3d target_jacobian(const SensorPlacement& pl, int dim, const Vec3& 
   }
   if (!pl.identity_rotation) J = J * pl.rotation.transpose();
   return J;
-}
-
-// Reduced row echelon form of the rows of M (in place), for a sparse basis of a subspace.
-void rref(Eigen::MatrixXd& M) {
-  int lead = 0;
-  const int rows = static_cast<int>(M.rows()), cols = static_cast<int>(M.cols());
-  for (int r = 0; r < rows && lead < cols; ++r, ++lead) {
-    int best = r;
-    while (true) {
-      for (int i = r; i < rows; ++i)
-        if (std::abs(M(i, lead)) > std::abs(M(best, lead))) best = i;
-      if (std::abs(M(best, lead)) > 1e-9) break;
-      if (++lead == cols) return;
-      best = r;
-    }
-    M.row(r).swap(M.row(best));
-    M.row(r) /= M(r, lead);
-    for (int i = 0; i < rows; ++i)
-      if (i != r) M.row(i) -= M(i, lead) * M.row(r);
-  }
 }
 
 std::string component_phrase(BiasComponent c) {
@@ -201,7 +182,7 @@ Observability analyse_observability(const Problem& problem, const Biases& at,
     Eigen::MatrixXd N(null_idx.size(), P);
     for (std::size_t r = 0; r < null_idx.size(); ++r)
       N.row(static_cast<int>(r)) = (scale.asDiagonal() * eig.eigenvectors().col(null_idx[r])).transpose();
-    rref(N);
+    row_reduce(N);
     for (int r = 0; r < N.rows(); ++r) {
       Direction d;
       d.vector = N.row(r).transpose().normalized();

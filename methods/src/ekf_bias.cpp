@@ -75,6 +75,7 @@
 #include "regbench/core/objectives.hpp"
 #include "regbench/core/observability.hpp"
 #include "regbench/core/registry.hpp"
+#include "regbench/core/row_reduce.hpp"
 #include "regbench/methods/stopwatch.hpp"
 
 namespace regbench::kalman {
@@ -106,30 +107,6 @@ BiasPrior make_bias_prior(const BiasLayout& layout, PriorKind kind, double scale
   }
   return prior;
 }
-
-namespace {
-
-// Reduced row echelon form in place (partial pivoting): a sparse basis of the row space.
-void row_reduce(Eigen::MatrixXd& m) {
-  int lead = 0;
-  const int rows = static_cast<int>(m.rows()), cols = static_cast<int>(m.cols());
-  for (int r = 0; r < rows && lead < cols; ++r, ++lead) {
-    int best = r;
-    for (;;) {
-      for (int i = r; i < rows; ++i)
-        if (std::abs(m(i, lead)) > std::abs(m(best, lead))) best = i;
-      if (std::abs(m(best, lead)) > 1e-9 * std::max(1.0, m.cwiseAbs().maxCoeff())) break;
-      if (++lead == cols) return;
-      best = r;
-    }
-    m.row(r).swap(m.row(best));
-    m.row(r) /= m(r, lead);
-    for (int i = 0; i < rows; ++i)
-      if (i != r) m.row(i) -= m(i, lead) * m.row(r);
-  }
-}
-
-}  // namespace
 
 std::vector<UnresolvedDirection> unresolved_directions(const Problem& problem,
                                                        const BiasPrior& prior,
