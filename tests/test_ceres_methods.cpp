@@ -215,10 +215,9 @@ TEST_P(CoLocated, ReturnsWithMessageAndNoCovariance) {
   EXPECT_NE(r.message.find("not available"), std::string::npos) << r.message;
   EXPECT_TRUE(p.layout().within_bounds(r.params));
   for (double v : r.params) EXPECT_TRUE(std::isfinite(v));
-  if (GetParam().method != "ceres-ml") return;
-  // ML: the observable differences are still estimated, b_A − b_B within a few σ. (The pairwise
-  // objective slopes along the common range offset — shrinking all points towards the shared site
-  // shrinks every distance — so ceres-ls runs to the bounds there; only the message is checked.)
+  // The observable differences are still estimated, b_A − b_B within a few σ (ceres-ls solves on
+  // the observable subspace: its objective slopes along the common range offset, so it may not
+  // follow it; tests/test_rank_deficient.cpp checks every method against the bound).
   const auto t = truth_params(p, spec);
   EXPECT_NEAR(r.params[0] - r.params[2], t[0] - t[2], 30.0) << r.message;
   EXPECT_NEAR(r.params[1] - r.params[3], t[1] - t[3], 0.05) << r.message;

@@ -69,14 +69,14 @@ TEST(Linearised, TwoDJacobianIsTheClassicMatrixA) {
   const Problem p(synth::make_dataset(synth::crossing_spec(0.0, 1)));
   const int k = 17;
   for (int i = 0; i < 2; ++i) {
-    const auto pj = linearised::linearise_point(p, i, k, SensorBias{});
+    const auto pj = point_jacobian(p, i, k, SensorBias{});
     const double r = p.aligned().sensors[i].range_m[k];
     const double th = deg_to_rad(p.aligned().sensors[i].azimuth_deg[k]);
     EXPECT_NEAR(pj.d_bias(0, 0), -std::sin(th), 1e-12);
     EXPECT_NEAR(pj.d_bias(1, 0), -std::cos(th), 1e-12);
     EXPECT_NEAR(pj.d_bias(0, 1), -r * std::cos(th) * kRadPerDeg, 1e-9);
     EXPECT_NEAR(pj.d_bias(1, 1), r * std::sin(th) * kRadPerDeg, 1e-9);
-    EXPECT_NEAR(pj.d_measurement(0, 0), std::sin(th), 1e-12);
+    EXPECT_NEAR(pj.d_meas(0, 0), std::sin(th), 1e-12);
   }
 }
 
@@ -94,7 +94,7 @@ TEST(Linearised, JacobianMatchesFiniteDifferencesIn3DWithGainAndClock) {
   b[BiasComponent::kTime] = 0.3;
   const int k = p.num_epochs() / 2;
   ASSERT_NE(p.aligned().sensors[1].present[k], 0.0);
-  const auto pj = linearised::linearise_point(p, 1, k, b);
+  const auto pj = point_jacobian(p, 1, k, b);
   const double h[5] = {1e-3, 1e-6, 1e-6, 1e-9, 1e-5};
   for (int c = 0; c < 5; ++c) {
     SensorBias bp = b, bm = b;
@@ -104,7 +104,7 @@ TEST(Linearised, JacobianMatchesFiniteDifferencesIn3DWithGainAndClock) {
     for (int r = 0; r < 3; ++r)
       EXPECT_NEAR(pj.d_bias(r, c), fd[r], 1e-5 * (1.0 + std::abs(fd[r]))) << "component " << c;
   }
-  EXPECT_LT((pj.point - p.corrected_point(1, k, b)).norm(), 1e-9);
+  EXPECT_LT((pj.p - p.corrected_point(1, k, b)).norm(), 1e-9);
 }
 
 TEST(Linearised, WindowsCoverEveryEpochOnce) {

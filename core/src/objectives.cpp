@@ -1,5 +1,7 @@
 #include "regbench/core/objectives.hpp"
 
+#include "regbench/core/point_jacobian.hpp"
+
 #include <Eigen/Cholesky>
 #include <Eigen/Dense>
 #include <algorithm>
@@ -125,61 +127,6 @@ double pair_distance_sum(const double* __restrict Xi, const double* __restrict Y
     acc += wi[k] * wj[k] * std::sqrt(d2);
   }
   return acc;
-}
-
-// Jacobian of a corrected local point with respect to the measured (r, θ°, φ°) and the five bias
-// components, in the common frame. dim 2 keeps the z row zero.
-struct PointJacobian {
-  Vec3 p;
-  Eigen::Matrix<double, 3, 3> d_meas;  // ∂p/∂(r, θ, φ)
-  Eigen::Matrix<double, 3, 5> d_bias;  // ∂p/∂(b_r, b_θ, b_φ, g, b_t)
-};
-
-PointJacobian point_jacobian(const Problem& p, int sensor, int epoch, const double* bias) {
-  const AlignedData& a = p.aligned();
-  const SensorPlacement& pl = p.placements()[sensor];
-  const int dim = p.dimension();
-  double z[3];
-  measurement_at(p, sensor, epoch, bias[4], z);
-  const double ig = 1.0 / (1.0 + bias[3]);
-  const double rho = (z[0] - bias[0]) * ig;
-  const double az = deg_to_rad(z[1] - bias[1]);
-  const double el = dim == 3 ? deg_to_rad(z[2] - bias[2]) : 0.0;
-  const double sa = std::sin(az), ca = std::cos(az), se = std::sin(el), ce = std::cos(el);
-  const Vec3 u(ce * sa, ce * ca, se);
-  Vec3 d_az(rho * ce * ca * kRadPerDeg, -rho * ce * sa * kRadPerDeg, 0.0);  // ∂l/∂θ (per °)
-  Vec3 d_el(-rho * se * sa * kRadPerDeg, -rho * se * ca * kRadPerDeg, rho * ce * kRadPerDeg);
-  Vec3 d_r = u * ig;
-  if (dim == 2) {
-    d_el.setZero();
-    d_r.z() = 0.0;
-  }
-  PointJacobian J;
-  Vec3 local = rho * u;
-  if (dim == 2) local.z() = 0.0;
-  J.d_meas.col(0) = d_r;
-  J.d_meas.col(1) = d_az;
-  J.d_meas.col(2) = d_el;
-  J.d_bias.col(0) = -d_r;
-  J.d_bias.col(1) = -d_az;
-  J.d_bias.col(2) = -d_el;
-  J.d_bias.col(3) = -rho * ig * u;
-  if (dim == 2) J.d_bias(2, 3) = 0.0;
-  J.d_bias.col(4).setZero();
-  if (p.layout().index_of(sensor, BiasComponent::kTime) >= 0) {
-    const TrackSplines& sp = a.splines[a.window[epoch]][sensor];
-    const double t = a.time_s[epoch] + bias[4];
-    const Vec3 rate(sp.range_m.derivative(t), sp.azimuth_deg.derivative(t),
-                    dim == 3 ? sp.elevation_deg.derivative(t) : 0.0);
-    J.d_bias.col(4) = J.d_meas * rate;
-  }
-  if (!pl.identity_rotation) {
-    J.d_meas = pl.rotation * J.d_meas;
-    J.d_bias = pl.rotation * J.d_bias;
-    local = pl.rotation * local;
-  }
-  J.p = local + pl.origin;
-  return J;
 }
 
 std::array<double, kNumBiasComponents> full_bias(const BiasLayout& layout, int sensor, const double* x) {
@@ -358,18 +305,19 @@ PairwiseResiduals::PairwiseResiduals(const Problem& problem, Options options)
   const int n = problem.num_sensors();
   const int dim = problem.dimension();
   offsets_.resize(m + 1);
-  whitening_offset_.resize(m + 1);
+  if (options_.whiten) whitening_.resize(m);
   std::vector<double> zero(problem.num_parameters(), 0.0);
   for (int k = 0; k < m; ++k) {
     offsets_[k] = num_residuals_;
-    whitening_offset_[k] = static_cast<int>(whitening_.size());
     const int np = a.num_present[k];
     if (!options_.whiten) {
       num_residuals_ += dim * np;
       continue;
     }
-    num_residuals_ += dim * np * (np - 1) / 2;
-    std::vector<Eigen::Matrix3d> cov(n);
+    // The np − 1 contrasts against the first sensor present, d_t = p_t − p_0, have the joint
+    // covariance Cov(d_t, d_u) = C_0 + δ_tu C_t: one Cholesky factor per epoch.
+    num_residuals_ += dim * (np - 1);
+    std::vector<Eigen::Matrix3d> cov;
     for (int i = 0; i < n; ++i) {
       if (a.sensors[i].present[k] == 0.0) continue;
       const Sensor& s = problem.sensors()[i];
@@ -378,20 +326,20 @@ PairwiseResiduals::PairwiseResiduals(const Problem& problem, Options options)
       const Eigen::Vector3d var(s.sigma.range_m * s.sigma.range_m,
                                 s.sigma.azimuth_deg * s.sigma.azimuth_deg,
                                 dim == 3 ? s.sigma.elevation_deg * s.sigma.elevation_deg : 0.0);
-      cov[i] = J.d_meas * var.asDiagonal() * J.d_meas.transpose();
+      cov.push_back(J.d_meas * var.asDiagonal() * J.d_meas.transpose());
     }
-    for (int i = 0; i < n; ++i)
-      for (int j = i + 1; j < n; ++j) {
-        if (a.sensors[i].present[k] == 0.0 || a.sensors[j].present[k] == 0.0) continue;
-        Eigen::Matrix3d C = cov[i] + cov[j];
-        if (dim == 2) C(2, 2) = 1.0;  // the z row is identically zero in 2-D
-        Eigen::LLT<Eigen::Matrix3d> llt(C);
-        Eigen::Matrix3d L = llt.matrixL();
-        whitening_.push_back(L.inverse());
+    const int rows = dim * (np - 1);
+    Eigen::MatrixXd C(rows, rows);
+    for (int t = 1; t < np; ++t)
+      for (int u = 1; u < np; ++u) {
+        Eigen::Matrix3d block = cov[0];
+        if (t == u) block += cov[static_cast<std::size_t>(t)];
+        C.block(dim * (t - 1), dim * (u - 1), dim, dim) = block.topLeftCorner(dim, dim);
       }
+    Eigen::LLT<Eigen::MatrixXd> llt(C);
+    whitening_[k] = llt.matrixL().solve(Eigen::MatrixXd::Identity(rows, rows));
   }
   offsets_[m] = num_residuals_;
-  whitening_offset_[m] = static_cast<int>(whitening_.size());
 }
 
 void PairwiseResiduals::evaluate_epoch(int k, const double* x, double* r, double* jac) const {
@@ -439,17 +387,23 @@ void PairwiseResiduals::evaluate_epoch(int k, const double* x, double* r, double
     }
     return;
   }
-  int row = 0, w = whitening_offset_[k];
-  for (std::size_t ii = 0; ii < present.size(); ++ii)
-    for (std::size_t jj = ii + 1; jj < present.size(); ++jj, ++w) {
-      const int i = present[ii], j = present[jj];
-      const Eigen::Matrix3d& W = whitening_[w];
-      const Vec3 d = W * (J[i].p - J[j].p);
-      for (int q = 0; q < dim; ++q) r[row + q] = d[q];
-      add_jacobian(row, i, 1.0, W);
-      add_jacobian(row, j, -1.0, W);
-      row += dim;
-    }
+  // Whitened: r = L_k⁻¹ d with d the contrasts against the first sensor present (constructor).
+  const Eigen::MatrixXd& W = whitening_[k];
+  thread_local Eigen::VectorXd d;
+  thread_local Eigen::MatrixXd D;
+  d.resize(rows);
+  for (int t = 1; t < static_cast<int>(present.size()); ++t)
+    d.segment(dim * (t - 1), dim) = (J[present[t]].p - J[present[0]].p).head(dim);
+  Eigen::Map<Eigen::VectorXd>(r, rows) = W * d;
+  if (!jac) return;
+  D.setZero(rows, np_params);
+  for (int t = 1; t < static_cast<int>(present.size()); ++t)
+    for (const auto& [i, sign] : {std::pair{present[t], 1.0}, std::pair{present[0], -1.0}})
+      for (BiasComponent c : kAllBiasComponents) {
+        const int col = layout.index_of(i, c);
+        if (col >= 0) D.block(dim * (t - 1), col, dim, 1) += sign * J[i].d_bias.col(static_cast<int>(c)).head(dim);
+      }
+  Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(jac, rows, np_params) = W * D;
 }
 
 void PairwiseResiduals::evaluate(const double* x, double* residuals, double* jacobian) const {

@@ -201,4 +201,30 @@ std::string summary_words(const ceres::Solver::Summary& summary, const Evaluatio
   return os.str();
 }
 
+bool SubspaceManifold::Plus(const double* x, const double* delta, double* x_plus_delta) const {
+  const Eigen::Index P = basis_.rows(), r = basis_.cols();
+  Eigen::Map<Eigen::VectorXd>(x_plus_delta, P) =
+      Eigen::Map<const Eigen::VectorXd>(x, P) + basis_ * Eigen::Map<const Eigen::VectorXd>(delta, r);
+  return true;
+}
+
+bool SubspaceManifold::PlusJacobian(const double* /*x*/, double* jacobian) const {
+  using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  Eigen::Map<RowMajor>(jacobian, basis_.rows(), basis_.cols()) = basis_;
+  return true;
+}
+
+bool SubspaceManifold::Minus(const double* y, const double* x, double* y_minus_x) const {
+  const Eigen::Index P = basis_.rows(), r = basis_.cols();
+  Eigen::Map<Eigen::VectorXd>(y_minus_x, r) =
+      basis_.transpose() * (Eigen::Map<const Eigen::VectorXd>(y, P) - Eigen::Map<const Eigen::VectorXd>(x, P));
+  return true;
+}
+
+bool SubspaceManifold::MinusJacobian(const double* /*x*/, double* jacobian) const {
+  using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  Eigen::Map<RowMajor>(jacobian, basis_.cols(), basis_.rows()) = basis_.transpose();
+  return true;
+}
+
 }  // namespace regbench::ceres_methods

@@ -5,9 +5,11 @@
 //
 // Objective (DESIGN.md §4, core PairwiseResiduals): Σ_k w_k Σ_{i<j} ‖p_ik − p_jk‖² over the aligned
 // epochs, p_ik sensor i's measurement at epoch k corrected by its bias and placed in the common
-// frame. Option `whiten` (GLS) premultiplies each pair difference by L⁻¹ with L Lᵀ = C_ik + C_jk,
-// the measurement covariances propagated to the common frame. w_k = 1/num_present is the core's
-// information weight: with synchronous sensors every scan appears once per sensor as an epoch, and
+// frame. Option `whiten` (GLS) whitens the n_k − 1 contrasts of an epoch against its first sensor
+// present jointly, r_k = L_k⁻¹ d_k with L_k L_kᵀ their joint covariance from the measurement
+// covariances propagated to the common frame (core PairwiseResiduals): the pairs share plots, so
+// this, not a pair-by-pair whitening, is the GLS of Dana (1990) for any number of sensors.
+// w_k = 1/num_present is the core's information weight: with synchronous sensors every scan appears once per sensor as an epoch, and
 // w_k counts each raw plot once. It changes nothing in the estimate when the same sensors are present
 // at every epoch, and makes the reported covariance count the data once.
 //
@@ -24,11 +26,16 @@
 // scaled by the residual variance s² = Σ ρ(r²) / (Σ_k w_k·dim·(n_k − 1) − P): the number of
 // independent pair differences, less the parameters — an isotropic-noise approximation (the true
 // position errors are far from isotropic: range and cross-range σ differ), so prefer `whiten` when
-// the covariance matters. A rank-deficient problem (co-located radars: the common modes are
-// unobservable; the core's observability analysis at the estimate decides) gets no covariance and
-// the message names the unobservable directions. Note that the pairwise objective is not flat along
-// them: a common range offset shrinks all corrected points towards a shared site and with it every
-// distance, so on co-located radars the estimate runs to the bounds of the common modes.
+// the covariance matters.
+//
+// Rank-deficient problems (co-located radars; the core's observability analysis at the start point
+// decides, observable_subspace.hpp). The pairwise objective is not flat along the unobservable
+// directions: a common range offset shrinks all corrected points towards a shared site and with it
+// every distance, so an unconstrained solve runs to the bounds of the common modes, and Ceres' clamp
+// there moves the observable differences as well. So the parameter block gets a SubspaceManifold:
+// LM steps only along the observable subspace, the unobservable part stays at the start point's
+// (zero bias: the minimum-norm point of the valley), and the answer is moved into the bounds along
+// the null directions afterwards. Termination rank_deficient, no covariance, the directions named.
 //
 // Evaluations: every Ceres residual pass over all epochs counts one (ceres_common.hpp). Ceres runs
 // on one thread whatever Budget::threads says.
@@ -38,6 +45,7 @@
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <sstream>
 
 #include "regbench/core/error.hpp"
@@ -45,6 +53,7 @@
 #include "regbench/core/registry.hpp"
 #include "regbench/core/units.hpp"
 #include "regbench/methods/ceres_common.hpp"
+#include "regbench/methods/observable_subspace.hpp"
 
 namespace regbench {
 namespace {
@@ -126,153 +135,181 @@ double auto_loss_scale(const Problem& problem, bool whiten) {
   return 3.0 * std::sqrt(std::max(e[e.size() / 2], 1e-12));
 }
 
+// Covariance of the parameter block by ceres::Covariance (DENSE_SVD), rank-checked on its
+// Jacobi-scaled form; unwhitened, scaled by the residual variance. Appends what it did to msg.
+std::optional<Eigen::MatrixXd> ls_covariance(const Problem& problem, ceres::Problem& cp,
+                                             std::vector<double>& x, double cost, bool whiten,
+                                             double max_condition, std::ostringstream& msg) {
+  const int P = problem.num_parameters();
+  ceres::Covariance::Options co;
+  co.algorithm_type = ceres::DENSE_SVD;
+  co.null_space_rank = 0;
+  co.num_threads = 1;
+  co.apply_loss_function = true;
+  ceres::Covariance cov(co);
+  std::vector<std::pair<const double*, const double*>> pairs = {{x.data(), x.data()}};
+  if (!cov.Compute(pairs, &cp)) {
+    msg << "; covariance: not available, rank deficient (ceres::Covariance DENSE_SVD refused the "
+           "Jacobian)";
+    return std::nullopt;
+  }
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> rm(P, P);
+  cov.GetCovarianceBlock(x.data(), x.data(), rm.data());
+  Eigen::MatrixXd C = rm;
+  C = 0.5 * (C + C.transpose()).eval();
+  // The rank check is made on (JᵀJ)⁻¹ itself: a perfect fit (s² = 0) is not rank deficient.
+  double cond = 0.0;
+  if (!ceres_methods::well_conditioned(C, max_condition, &cond)) {
+    msg << "; covariance: not available, rank deficient or not finite (Jacobi-scaled condition "
+        << cond << ")";
+    return std::nullopt;
+  }
+  if (!whiten) {
+    const AlignedData& a = problem.aligned();
+    double dof = -P;
+    for (int k = 0; k < problem.num_epochs(); ++k)
+      dof += a.info_weight[k] * problem.dimension() * (a.num_present[k] - 1);
+    C *= dof > 0.0 ? cost / dof : std::numeric_limits<double>::quiet_NaN();
+  }
+  msg << "; covariance: ceres::Covariance DENSE_SVD" << (whiten ? "" : " × residual variance")
+      << " (scaled condition " << cond << ")";
+  return C;
+}
+
 class CeresLs final : public Method {
  public:
   explicit CeresLs(LsOptions options) : options_(options) {}
   std::string name() const override { return "ceres-ls"; }
-
-  Result solve(const Problem& problem, const Budget& budget, Rng& /*rng*/) override {
-    ceres_methods::SolveFrame frame(problem, budget);
-    if (frame.trivial()) return frame.finish(frame.result);
-    const long start = frame.start, max_evals = frame.max_evaluations, limit = frame.limit;
-    auto finish = [&frame](Result& r) { return frame.finish(r); };
-    Result& result = frame.result;
-    const BiasLayout& layout = problem.layout();
-    const int P = layout.size();
-    const int m = problem.num_epochs();
-    const int d = problem.dimension();
-    const AlignedData& a = problem.aligned();
-
-    const PairwiseResiduals residuals(problem, PairwiseResiduals::Options{options_.whiten});
-    const long reserve = options_.covariance && max_evals >= 4 ? 1 : 0;
-    EvaluationBudget counter(problem, limit - reserve);
-    const double scale = options_.loss_scale > 0.0 ? options_.loss_scale
-                                                   : auto_loss_scale(problem, options_.whiten);
-    LossFactory losses(options_.loss, scale);
-
-    std::vector<double> x = result.params;
-    ceres::Problem::Options po;
-    po.cost_function_ownership = ceres::TAKE_OWNERSHIP;
-    po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    po.evaluation_callback = &counter;
-    ceres::Problem cp(po);
-    for (int k = 0; k < m; ++k) {
-      if (residuals.epoch_size(k) == 0) continue;
-      const double w = a.info_weight[k];
-      cp.AddResidualBlock(new EpochCost(residuals, counter, k, std::sqrt(w)), losses.for_weight(w),
-                          x.data());
-    }
-    if (cp.NumResidualBlocks() == 0) {
-      result.message = "no epoch with two sensors: start point returned";
-      return finish(result);
-    }
-    const std::vector<double> lo = layout.lower(), hi = layout.upper();
-    for (int p = 0; p < P; ++p) {
-      const auto q = static_cast<std::size_t>(p);
-      if (lo[q] < hi[q]) {
-        cp.SetParameterLowerBound(x.data(), p, lo[q]);
-        cp.SetParameterUpperBound(x.data(), p, hi[q]);
-      }
-    }
-
-    std::vector<double> best = x;
-    double best_cost = std::numeric_limits<double>::quiet_NaN();
-    ceres_methods::BestSoFarTrace trace;
-    counter.on_iteration = [&](const ceres::IterationSummary& it) {
-      best = x;
-      best_cost = 2.0 * it.cost;
-      trace.offer_iterate(problem.evaluations() - start, best_cost, best);
-    };
-
-    ceres::Solver::Options so = ceres_methods::base_solver_options(
-        ceres_methods::iterations_for_budget(max_evals - reserve, options_.max_iterations),
-        options_.function_tolerance, options_.parameter_tolerance);
-    so.linear_solver_type = ceres::DENSE_QR;
-    so.callbacks.push_back(&counter);
-    ceres::Solver::Summary summary;
-    ceres::Solve(so, &cp, &summary);
-
-    const bool usable = summary.IsSolutionUsable() && counter.iterations_seen() > 0;
-    if (usable) {
-      best = x;
-      best_cost = 2.0 * summary.final_cost;
-    } else {
-      x = best;
-    }
-    result.params = best;
-    layout.clamp(result.params);
-    result.objective = best_cost;
-    result.termination = ceres_methods::termination_of(summary, counter);
-
-    std::ostringstream msg;
-    msg << "Ceres LM, DENSE_QR, " << (options_.whiten ? "whitened (GLS)" : "unwhitened")
-        << ", loss " << ceres_methods::loss_name(options_.loss);
-    if (options_.loss != LossKind::kNone) msg << " (scale " << scale << ")";
-    msg << ": " << ceres_methods::summary_words(summary, counter);
-    if (!usable) msg << "; solution not usable (" << summary.message << "), last accepted iterate kept";
-
-    if (const std::string on = ceres_methods::on_bounds_words(layout, result.params); !on.empty())
-      msg << "; " << on;
-
-    if (options_.covariance) {
-      counter.set_limit(limit);
-      // The pairwise objective is not rank deficient where the problem is: along an unobservable
-      // direction (e.g. the common range offset of co-located radars, which shrinks every point
-      // towards the site) it can still slope, and its minimum there is an artefact. The core's
-      // observability analysis decides, and no covariance is given for such a problem.
-      const std::string unobservable =
-          ceres_methods::unobservable_words(problem, layout.to_biases(result.params));
-      if (!unobservable.empty()) {
-        msg << "; covariance: not available, the problem is rank deficient (" << unobservable
-            << "); the estimate along those directions is an artefact of the objective";
-      } else if (problem.evaluations() >= limit) {
-        msg << "; covariance: skipped, evaluation budget spent";
-      } else {
-        ceres::Covariance::Options co;
-        co.algorithm_type = ceres::DENSE_SVD;
-        co.null_space_rank = 0;
-        co.num_threads = 1;
-        co.apply_loss_function = true;
-        ceres::Covariance cov(co);
-        std::vector<std::pair<const double*, const double*>> pairs = {{x.data(), x.data()}};
-        std::string why;
-        if (cov.Compute(pairs, &cp)) {
-          Eigen::MatrixXd C(P, P);
-          Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> rm(P, P);
-          cov.GetCovarianceBlock(x.data(), x.data(), rm.data());
-          C = rm;
-          C = 0.5 * (C + C.transpose()).eval();
-          // The rank check is made on (JᵀJ)⁻¹ itself: a perfect fit (s² = 0) is not rank deficient.
-          double cond = 0.0;
-          if (ceres_methods::well_conditioned(C, options_.max_condition, &cond)) {
-            if (!options_.whiten) {
-              double dof = -P;
-              for (int k = 0; k < m; ++k) dof += a.info_weight[k] * d * (a.num_present[k] - 1);
-              const double s2 = dof > 0.0 ? best_cost / dof : std::numeric_limits<double>::quiet_NaN();
-              C *= s2;
-            }
-            result.covariance = std::move(C);
-            msg << "; covariance: ceres::Covariance DENSE_SVD" << (options_.whiten ? "" : " × residual variance")
-                << " (scaled condition " << cond << ")";
-          } else {
-            why = "rank deficient or not finite (Jacobi-scaled condition " + std::to_string(cond) + ")";
-          }
-        } else {
-          why = "rank deficient (ceres::Covariance DENSE_SVD refused the Jacobian)";
-        }
-        if (!result.covariance) msg << "; covariance: not available, " << why;
-      }
-    }
-    result.message = msg.str();
-    const long total = problem.evaluations() - start;
-    if (!std::isnan(result.objective)) trace.finish(total, result.objective, result.params);
-    result.trace = trace.take();
-    return finish(result);
-  }
+  Result solve(const Problem& problem, const Budget& budget, Rng& /*rng*/) override;
 
  private:
   LsOptions options_;
 };
+
+// Full rank: the layout's bounds on the block. Rank deficient: the block moves only within the
+// observable subspace (no bounds; the answer is moved into them afterwards).
+void constrain_block(ceres::Problem& cp, std::vector<double>& x, const BiasLayout& layout,
+                     const observable::Subspace& subspace) {
+  if (!subspace.full_rank()) {
+    cp.SetManifold(x.data(), new ceres_methods::SubspaceManifold(subspace.basis));
+    return;
+  }
+  const std::vector<double> lo = layout.lower(), hi = layout.upper();
+  for (int p = 0; p < layout.size(); ++p) {
+    const auto q = static_cast<std::size_t>(p);
+    if (lo[q] < hi[q]) {
+      cp.SetParameterLowerBound(x.data(), p, lo[q]);
+      cp.SetParameterUpperBound(x.data(), p, hi[q]);
+    }
+  }
+}
+
+Result CeresLs::solve(const Problem& problem, const Budget& budget, Rng& /*rng*/) {
+  ceres_methods::SolveFrame frame(problem, budget);
+  if (frame.trivial()) return frame.finish(frame.result);
+  const long start = frame.start, max_evals = frame.max_evaluations, limit = frame.limit;
+  Result& result = frame.result;
+  const BiasLayout& layout = problem.layout();
+  const AlignedData& a = problem.aligned();
+  const observable::Subspace subspace = observable::of_problem(problem, result.params);
+  if (subspace.rank() == 0) {
+    result.termination = Termination::kRankDeficient;
+    result.message = "nothing observable (" + subspace.words + "): start point returned";
+    return frame.finish(result);
+  }
+
+  const PairwiseResiduals residuals(problem, PairwiseResiduals::Options{options_.whiten});
+  const long reserve = options_.covariance && max_evals >= 4 && subspace.full_rank() ? 1 : 0;
+  EvaluationBudget counter(problem, limit - reserve);
+  const double scale = options_.loss_scale > 0.0 ? options_.loss_scale
+                                                 : auto_loss_scale(problem, options_.whiten);
+  LossFactory losses(options_.loss, scale);
+
+  std::vector<double> x = result.params;
+  ceres::Problem::Options po;
+  po.cost_function_ownership = ceres::TAKE_OWNERSHIP;
+  po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  po.evaluation_callback = &counter;
+  ceres::Problem cp(po);
+  for (int k = 0; k < problem.num_epochs(); ++k) {
+    if (residuals.epoch_size(k) == 0) continue;
+    const double w = a.info_weight[k];
+    cp.AddResidualBlock(new EpochCost(residuals, counter, k, std::sqrt(w)), losses.for_weight(w),
+                        x.data());
+  }
+  if (cp.NumResidualBlocks() == 0) {
+    result.termination = Termination::kStalled;
+    result.message = "no epoch with two sensors: start point returned";
+    return frame.finish(result);
+  }
+  constrain_block(cp, x, layout, subspace);
+
+  std::vector<double> best = x;
+  double best_cost = std::numeric_limits<double>::quiet_NaN();
+  ceres_methods::BestSoFarTrace trace;
+  counter.on_iteration = [&](const ceres::IterationSummary& it) {
+    best = x;
+    best_cost = 2.0 * it.cost;
+    trace.offer_iterate(problem.evaluations() - start, best_cost, best);
+  };
+
+  ceres::Solver::Options so = ceres_methods::base_solver_options(
+      ceres_methods::iterations_for_budget(max_evals - reserve, options_.max_iterations),
+      options_.function_tolerance, options_.parameter_tolerance);
+  so.linear_solver_type = ceres::DENSE_QR;
+  so.callbacks.push_back(&counter);
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &cp, &summary);
+
+  const bool usable = summary.IsSolutionUsable() && counter.iterations_seen() > 0;
+  if (usable) {
+    best = x;
+    best_cost = 2.0 * summary.final_cost;
+  } else {
+    x = best;
+  }
+  result.params = best;
+  const observable::BoundsMove moved = observable::into_bounds(layout, subspace, result.params);
+  result.objective = best_cost;
+  result.termination = ceres_methods::termination_of(summary, counter);
+  if (!subspace.full_rank() && is_ok(result.termination))
+    result.termination = Termination::kRankDeficient;
+
+  std::ostringstream msg;
+  msg << "Ceres LM, DENSE_QR, " << (options_.whiten ? "whitened (GLS)" : "unwhitened")
+      << ", loss " << ceres_methods::loss_name(options_.loss);
+  if (options_.loss != LossKind::kNone) msg << " (scale " << scale << ")";
+  msg << ": " << ceres_methods::summary_words(summary, counter);
+  if (!usable) msg << "; solution not usable (" << summary.message << "), last accepted iterate kept";
+  if (!subspace.full_rank()) {
+    // The pairwise objective is not flat where the problem is rank deficient (a common range offset
+    // of co-located radars shrinks every point towards the site, and with it every distance): its
+    // minimum along those directions is an artefact, so the solve stays in the observable subspace.
+    msg << "; the problem is rank " << subspace.rank() << " of " << layout.size()
+        << " (unobservable: " << subspace.words
+        << "): solved on the observable subspace, the unobservable part held at the start point's "
+           "(minimum norm) within the bounds; covariance: not available, the problem is rank deficient";
+  }
+  if (moved.along_null && !moved.clamped) msg << "; moved along the unobservable directions into the bounds";
+  if (moved.clamped) msg << "; clamped into the bounds";
+  if (const std::string on = ceres_methods::on_bounds_words(layout, result.params); !on.empty())
+    msg << "; " << on;
+
+  if (options_.covariance && subspace.full_rank()) {
+    counter.set_limit(limit);
+    if (problem.evaluations() >= limit) {
+      msg << "; covariance: skipped, evaluation budget spent";
+    } else if (auto C = ls_covariance(problem, cp, x, best_cost, options_.whiten,
+                                      options_.max_condition, msg)) {
+      result.covariance = std::move(*C);
+    }
+  }
+  result.message = msg.str();
+  const long total = problem.evaluations() - start;
+  if (!std::isnan(result.objective)) trace.finish(total, result.objective, result.params);
+  result.trace = trace.take();
+  return frame.finish(result);
+}
 
 std::unique_ptr<Method> make_ceres_ls(const nlohmann::json& json) {
   OptionReader r("ceres-ls", json);

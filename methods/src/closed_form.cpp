@@ -22,9 +22,12 @@
 //    least squares of these averaged equations, relinearised like ls-linear. (One average over all
 //    the data gives only 2–3 equations for 2N unknowns, hence the windows.)
 //
-// Rank-deficient normal equations (co-located radars, common modes): minimum-norm solution by a
-// rank-revealing eigen-decomposition of the Jacobi-scaled normal matrix, the null directions named
-// in the message, no covariance. Steps are clamped into the bounds, and the message says so. One
+// Rank-deficient problems (co-located radars, common modes; observable_subspace.hpp): the steps stay
+// in the problem's observable subspace, so the unobservable part stays at the start point (zero),
+// and bounds are met along the null directions where possible; a singular system within that
+// subspace gets the minimum-norm solution of a rank-revealing eigen-decomposition of its
+// Jacobi-scaled normal matrix. Both are named in the message, with termination rank_deficient and
+// no covariance. Whatever is still outside the bounds is clamped, and the message says so. One
 // relinearisation pass over the data counts as one evaluation on the problem.
 #include <Eigen/Cholesky>
 #include <Eigen/QR>
@@ -102,11 +105,12 @@ class LinearMethod : public Method {
 
     std::vector<double> x0(static_cast<std::size_t>(n), 0.0);
     layout.clamp(x0);
+    const observable::Subspace subspace = observable::of_problem(problem, x0);
     const long max_budget = std::max<long>(1, budget.max_evaluations);
     // One pass per iteration, and one more at the end for the objective and the covariance.
     const int steps = static_cast<int>(
         std::min<long>(o_.iterations, max_budget >= 2 ? max_budget - 1 : 1));
-    GaussNewton gn = gauss_newton(layout, x0, steps, assemble);
+    GaussNewton gn = gauss_newton(layout, subspace, x0, steps, assemble);
     std::ostringstream msg;
     msg << name() << ": " << gn.passes << " linearisation pass" << (gn.passes == 1 ? "" : "es")
         << (gn.converged ? " (converged)" : "");
@@ -115,15 +119,18 @@ class LinearMethod : public Method {
     bool final_at_answer = false;
     if (problem.evaluations() - start < max_budget) {
       final_normal = assemble(gn.x);
-      final_solution = solve_normal(final_normal.N, final_normal.g);
+      final_solution = solve_observable(subspace, final_normal);
       final_at_answer = true;
     }
     result.params = gn.x;
     result.objective = final_at_answer ? final_normal.cost : std::numeric_limits<double>::quiet_NaN();
-    result.termination = gn.converged ? Termination::kConverged : Termination::kBudget;
-    msg << "; normal equations " << describe_rank(problem, final_solution);
-    if (final_solution.rank < n) {
-      msg << "; rank-deficient: minimum-norm solution, no covariance";
+    const bool deficient = !subspace.full_rank() || final_solution.rank < subspace.rank();
+    result.termination = deficient      ? Termination::kRankDeficient
+                         : gn.converged ? Termination::kConverged
+                                        : Termination::kBudget;
+    msg << "; normal equations " << describe_rank(problem, subspace, final_solution);
+    if (deficient) {
+      msg << "; rank-deficient: no covariance";
     } else {
       msg << ", condition " << final_solution.condition;
       if (kind_ == Kind::kGls) {
@@ -133,7 +140,9 @@ class LinearMethod : public Method {
       }
     }
     const std::string at_bounds = parameters_at_bounds(layout, result.params);
-    if (gn.clamped || !at_bounds.empty()) msg << "; clamped to the bounds: " << at_bounds;
+    if (gn.ever_clamped || !at_bounds.empty()) msg << "; clamped to the bounds: " << at_bounds;
+    if (gn.bounds.along_null && !gn.bounds.clamped)
+      msg << "; moved along the unobservable directions into the bounds";
     if (!final_at_answer) msg << "; no evaluation left for the objective at the answer";
     result.message = msg.str();
     if (final_at_answer) trace.finish(problem.evaluations() - start, final_normal.cost, result.params);

@@ -1,9 +1,7 @@
-// The linearised registration model (see regbench/methods/linearised.hpp): point Jacobians by
-// automatic differentiation of the core's measurement model, per-epoch contrast systems, normal
-// equations, a rank-revealing minimum-norm solve and consecutive-epoch windows.
+// The linearised registration model (see regbench/methods/linearised.hpp): per-epoch contrast
+// systems from the core's point Jacobians, normal equations, a rank-revealing minimum-norm solve on
+// the observable subspace and consecutive-epoch windows.
 #include "regbench/methods/linearised.hpp"
-
-#include <ceres/jet.h>
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
@@ -16,28 +14,6 @@
 #include "regbench/core/observability.hpp"
 
 namespace regbench::linearised {
-
-namespace {
-constexpr int kJetSize = kNumBiasComponents + 3;  // five bias components and (r, θ, φ)
-using Jet = ceres::Jet<double, kJetSize>;
-}  // namespace
-
-PointJacobian linearise_point(const Problem& problem, int sensor, int epoch, const SensorBias& b) {
-  Jet bias[kNumBiasComponents];
-  for (int c = 0; c < kNumBiasComponents; ++c) bias[c] = Jet(b.value[c], c);
-  Jet z[3];
-  measurement_at(problem, sensor, epoch, bias[4], z);
-  for (int c = 0; c < 3; ++c) z[c] += Jet(0.0, kNumBiasComponents + c);
-  const Vec3T<Jet> p = corrected_point_direct(problem.placements()[sensor], problem.dimension(),
-                                              z[0], z[1], z[2], bias);
-  PointJacobian out;
-  for (int r = 0; r < 3; ++r) {
-    out.point[r] = p[r].a;
-    for (int c = 0; c < kNumBiasComponents; ++c) out.d_bias(r, c) = p[r].v[c];
-    for (int c = 0; c < 3; ++c) out.d_measurement(r, c) = p[r].v[kNumBiasComponents + c];
-  }
-  return out;
-}
 
 EpochSystem epoch_system(const Problem& problem, int epoch, const Biases& b, Contrasts contrasts,
                          bool with_covariance) {
@@ -56,8 +32,8 @@ EpochSystem epoch_system(const Problem& problem, int epoch, const Biases& b, Con
   std::vector<Eigen::MatrixXd> cov(np);
   for (int s = 0; s < np; ++s) {
     const int i = present[s];
-    const PointJacobian pj = linearise_point(problem, i, epoch, b[i]);
-    point[s] = pj.point;
+    const PointJacobian pj = point_jacobian(problem, i, epoch, b[i]);
+    point[s] = pj.p;
     for (BiasComponent c : kAllBiasComponents) {
       const int col = layout.index_of(i, c);
       if (col < 0) continue;
@@ -70,7 +46,7 @@ EpochSystem epoch_system(const Problem& problem, int epoch, const Biases& b, Con
                           problem.dimension() == 3
                               ? sensor.sigma.elevation_deg * sensor.sigma.elevation_deg
                               : 0.0);
-      const Eigen::Matrix3d D = pj.d_measurement;
+      const Eigen::Matrix3d D = pj.d_meas;
       const Eigen::Matrix3d C = D * var.asDiagonal() * D.transpose();
       cov[s] = C.topLeftCorner(dim, dim);
     }
@@ -187,16 +163,36 @@ std::vector<std::pair<int, int>> epoch_windows(const Problem& problem, int lengt
   return out;
 }
 
-std::string describe_rank(const Problem& problem, const NormalSolution& s) {
+NormalSolution solve_observable(const observable::Subspace& subspace, const Normal& normal) {
+  if (subspace.full_rank()) return solve_normal(normal.N, normal.g);
+  const Eigen::MatrixXd& B = subspace.basis;
+  NormalSolution reduced = solve_normal(B.transpose() * normal.N * B, B.transpose() * normal.g);
+  NormalSolution out;
+  out.step = B * reduced.step;
+  out.pinv = B * reduced.pinv * B.transpose();
+  out.rank = reduced.rank;
+  out.condition = reduced.condition;
+  for (const Eigen::VectorXd& v : reduced.null_directions) out.null_directions.push_back((B * v).normalized());
+  return out;
+}
+
+std::string describe_rank(const Problem& problem, const observable::Subspace& subspace,
+                          const NormalSolution& s) {
   std::ostringstream os;
-  os << "rank " << s.rank << " of " << problem.num_parameters();
+  os << "rank " << s.rank << " of " << subspace.rank();
+  if (!subspace.full_rank()) os << " on the observable subspace";
   if (!s.null_directions.empty()) {
-    os << " (unobservable: ";
+    os << " (singular along: ";
     for (std::size_t q = 0; q < s.null_directions.size(); ++q) {
       os << (q ? "; " : "")
          << describe_direction(problem.layout(), problem.sensors(), s.null_directions[q]);
     }
     os << ")";
+  }
+  if (!subspace.full_rank()) {
+    os << "; the problem is rank " << subspace.rank() << " of " << problem.num_parameters()
+       << " (unobservable: " << subspace.words
+       << "), held at the start point's (minimum norm) within the bounds";
   }
   return os.str();
 }

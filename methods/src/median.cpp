@@ -10,6 +10,9 @@
 // turns the gate off). The answer is the component-wise median of the window estimates whose
 // normal equations are full rank: up to half of the windows may be arbitrarily wrong without
 // moving it, where one gross outlier moves a least-squares estimate in proportion to its size.
+// On a rank-deficient problem every window fit steps within the problem's observable subspace and
+// the median is taken in its coordinates (observable_subspace.hpp): the unobservable part stays at
+// zero, the observable part is the median of the window estimates'.
 //
 // Windows (option `windows`):
 //  - "interleaved" (default): with W = M / window windows, window w takes epochs w, w + W, w + 2W,
@@ -84,150 +87,197 @@ double median_of(std::vector<double> v) {
   return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
+// One window's fit: its estimate, whether its own normal equations were full rank on the observable
+// subspace, and the epochs the gate dropped.
+struct WindowFit {
+  std::vector<double> x;
+  bool full_rank = false;
+  int drops = 0;
+};
+
+// The component-wise median of window estimates, taken in the observable subspace's coordinates
+// (the estimates' entries at its pivots, observable_subspace.hpp): where the problem is full rank
+// these are the parameters themselves; where it is not, the median of e.g. A.range (with B's
+// following from the minimum-norm constraint), so that the answer stays in the valley's
+// minimum-norm plane and its unobservable part at the start point's.
+std::vector<double> median_point(const observable::Subspace& s, const std::vector<double>& x0,
+                                 const std::vector<std::vector<double>>& pool) {
+  const int P = static_cast<int>(x0.size());
+  const Eigen::Map<const Eigen::VectorXd> origin(x0.data(), P);
+  Eigen::VectorXd y(static_cast<Eigen::Index>(s.pivots.size()));
+  std::vector<Eigen::VectorXd> coords;
+  for (const auto& x : pool)
+    coords.push_back(s.project(Eigen::Map<const Eigen::VectorXd>(x.data(), P) - origin));
+  for (std::size_t j = 0; j < s.pivots.size(); ++j) {
+    std::vector<double> v;
+    for (const auto& c : coords) v.push_back(c[s.pivots[j]]);
+    y[static_cast<Eigen::Index>(j)] = median_of(std::move(v));
+  }
+  const Eigen::VectorXd x = origin + s.coordinates * y;
+  return std::vector<double>(x.data(), x.data() + P);
+}
+
 class MedianMethod : public Method {
  public:
   explicit MedianMethod(MedianOptions o) : o_(o) {}
   std::string name() const override { return "median"; }
+  Result solve(const Problem& problem, const Budget& budget, Rng& /*deterministic*/) override;
 
-  Result solve(const Problem& problem, const Budget& budget, Rng& /*deterministic*/) override {
-    const Stopwatch clock;
-    const long start = problem.evaluations();
-    const BiasLayout& layout = problem.layout();
-    const int n = layout.size();
-    const double M = static_cast<double>(std::max(1, problem.num_epochs()));
-    Result result;
-
-    // Windows as lists of epochs: interleaved (the default: window w of W takes epochs w, w + W,
-    // w + 2W, ..., each window spread over the whole geometry), or consecutive.
+ private:
+  // Windows as lists of epochs: interleaved (window w of W takes epochs w, w + W, w + 2W, ...,
+  // each window spread over the whole geometry), or consecutive.
+  std::vector<std::vector<int>> windows_of(const Problem& problem) const {
     std::vector<std::vector<int>> windows;
     if (o_.interleaved) {
       const int count = std::max(1, problem.num_epochs() / std::max(1, o_.window));
       windows.resize(static_cast<std::size_t>(count));
-      for (int k = 0; k < problem.num_epochs(); ++k) windows[static_cast<std::size_t>(k % count)].push_back(k);
+      for (int k = 0; k < problem.num_epochs(); ++k)
+        windows[static_cast<std::size_t>(k % count)].push_back(k);
     } else {
       for (const auto& [begin, end] : epoch_windows(problem, o_.window)) {
         windows.emplace_back();
         for (int k = begin; k < end; ++k) windows.back().push_back(k);
       }
     }
-    // Budget: a window costs at most (iterations + 1)·drops + iterations passes over its epochs
-    // (every gated round a fit and a gate pass, the last one a fit), so all windows together at
-    // most that many full passes; one more pass for the objective at the answer.
-    const long limit = std::max<long>(1, budget.max_evaluations);
-    int iterations = o_.iterations;
-    int max_drops = o_.gate > 0.0 ? static_cast<int>(std::floor(o_.max_drop_fraction * o_.window)) : 0;
-    auto worst = [&] { return static_cast<long>(iterations + 1) * max_drops + iterations + 1; };
-    while (worst() > limit && max_drops > 0) --max_drops;
-    while (worst() > limit && iterations > 1) --iterations;
-    const bool final_pass = worst() <= limit;
-
-    std::vector<double> x0(static_cast<std::size_t>(n), 0.0);
-    layout.clamp(x0);
-    double epoch_passes = 0.0;  // Σ (epochs in a pass) over all window passes
-    std::vector<std::vector<double>> full_rank, deficient;
-    int dropped_total = 0, windows_gated = 0;
-    for (const auto& window : windows) {
-      std::vector<int> active = window;
-      GaussNewton gn;
-      int drops = 0;
-      while (true) {
-        auto assemble = [&](const std::vector<double>& x) {
-          epoch_passes += static_cast<double>(active.size());
-          const Biases b = biases_of(problem, x);
-          Normal normal(n);
-          for (int k : active) {
-            const EpochSystem sys = epoch_system(problem, k, b, Contrasts::kFirst, true);
-            if (sys.d.size() == 0) continue;
-            normal.add(sys.d, sys.G, whiten(sys).W);
-          }
-          return normal;
-        };
-        gn = gauss_newton(layout, x0, iterations, assemble);
-        if (max_drops == 0 || drops >= max_drops) break;
-        // The gate, at the window's estimate.
-        epoch_passes += static_cast<double>(active.size());
-        const Biases b = biases_of(problem, gn.x);
-        double worst_ratio = 0.0;
-        std::size_t worst_at = 0;
-        for (std::size_t a = 0; a < active.size(); ++a) {
-          const EpochSystem sys = epoch_system(problem, active[a], b, Contrasts::kFirst, true);
-          if (sys.d.size() == 0) continue;
-          const double ratio =
-              whiten(sys).chi2 / chi2_quantile(static_cast<int>(sys.d.size()), o_.gate);
-          if (ratio > worst_ratio) {
-            worst_ratio = ratio;
-            worst_at = a;
-          }
-        }
-        if (worst_ratio <= 1.0) break;
-        active.erase(active.begin() + static_cast<long>(worst_at));
-        ++drops;
-      }
-      if (drops > 0) ++windows_gated;
-      dropped_total += drops;
-      if (gn.solution.rank == n && gn.passes > 0) {
-        full_rank.push_back(gn.x);
-      } else {
-        deficient.push_back(gn.x);
-      }
-    }
-    const long charged = static_cast<long>(std::ceil(epoch_passes / M - 1e-9));
-    problem.count_evaluations(charged);
-
-    std::ostringstream msg;
-    msg << "median of " << full_rank.size() << " full-rank window estimates (" << windows.size()
-        << (o_.interleaved ? " interleaved" : "") << " windows of " << o_.window << " epochs; "
-        << iterations << " passes each";
-    if (o_.gate > 0.0) {
-      msg << "; gate z=" << o_.gate << " dropped " << dropped_total << " epochs in " << windows_gated
-          << " windows";
-    }
-    msg << ")";
-    const auto& pool = full_rank.empty() ? deficient : full_rank;
-    result.params.assign(static_cast<std::size_t>(n), 0.0);
-    if (pool.empty()) {
-      result.params = x0;
-      msg << "; no window could be fitted, the start point is returned";
-    } else {
-      for (int p = 0; p < n; ++p) {
-        std::vector<double> v;
-        for (const auto& x : pool) v.push_back(x[p]);
-        result.params[p] = median_of(std::move(v));
-      }
-      if (full_rank.empty()) {
-        msg << "; every window is rank-deficient: median of minimum-norm window estimates";
-      }
-    }
-    const bool clamped = layout.clamp(result.params);
-    result.termination = full_rank.empty() ? Termination::kRankDeficient : Termination::kConverged;
-
-    if (final_pass) {
-      // Objective: the GLS cost of all epochs at the answer, and the rank of the whole problem.
-      problem.count_evaluations(1);
-      const Biases b = biases_of(problem, result.params);
-      Normal normal(n);
-      for (int k = 0; k < problem.num_epochs(); ++k) {
-        const EpochSystem sys = epoch_system(problem, k, b, Contrasts::kFirst, true);
-        if (sys.d.size() == 0) continue;
-        normal.add(sys.d, sys.G, whiten(sys).W);
-      }
-      result.objective = normal.cost;
-      const NormalSolution s = solve_normal(normal.N, normal.g);
-      msg << "; whole problem " << describe_rank(problem, s);
-    }
-    const std::string at_bounds = parameters_at_bounds(layout, result.params);
-    if (clamped || !at_bounds.empty()) msg << "; clamped to the bounds: " << at_bounds;
-    result.message = msg.str();
-    TraceRecorder trace;
-    trace.finish(problem.evaluations() - start, result.objective, result.params);
-    result.trace = trace.take();
-    finalise_result(problem, result, start, clock.seconds());
-    return result;
+    return windows;
   }
 
- private:
+  // GLS on the window's epochs from x0, then the χ² gate: drop the worst epoch and refit while its
+  // statistic exceeds the quantile, at most max_drops times. Adds the epochs of every pass to
+  // *epoch_passes (the cost).
+  WindowFit fit_window(const Problem& problem, const observable::Subspace& subspace,
+                       const std::vector<double>& x0, std::vector<int> active, int iterations,
+                       int max_drops, double* epoch_passes) const {
+    const int n = problem.num_parameters();
+    WindowFit fit;
+    GaussNewton gn;
+    while (true) {
+      auto assemble = [&](const std::vector<double>& x) {
+        *epoch_passes += static_cast<double>(active.size());
+        const Biases b = biases_of(problem, x);
+        Normal normal(n);
+        for (int k : active) {
+          const EpochSystem sys = epoch_system(problem, k, b, Contrasts::kFirst, true);
+          if (sys.d.size() == 0) continue;
+          normal.add(sys.d, sys.G, whiten(sys).W);
+        }
+        return normal;
+      };
+      gn = gauss_newton(problem.layout(), subspace, x0, iterations, assemble);
+      if (max_drops == 0 || fit.drops >= max_drops) break;
+      // The gate, at the window's estimate.
+      *epoch_passes += static_cast<double>(active.size());
+      const Biases b = biases_of(problem, gn.x);
+      double worst_ratio = 0.0;
+      std::size_t worst_at = 0;
+      for (std::size_t a = 0; a < active.size(); ++a) {
+        const EpochSystem sys = epoch_system(problem, active[a], b, Contrasts::kFirst, true);
+        if (sys.d.size() == 0) continue;
+        const double ratio =
+            whiten(sys).chi2 / chi2_quantile(static_cast<int>(sys.d.size()), o_.gate);
+        if (ratio > worst_ratio) {
+          worst_ratio = ratio;
+          worst_at = a;
+        }
+      }
+      if (worst_ratio <= 1.0) break;
+      active.erase(active.begin() + static_cast<long>(worst_at));
+      ++fit.drops;
+    }
+    fit.full_rank = gn.solution.rank == subspace.rank() && gn.passes > 0;
+    fit.x = std::move(gn.x);
+    return fit;
+  }
+
+  // The GLS cost of all epochs at x (the objective), and the whole problem's normal equations.
+  NormalSolution whole_problem(const Problem& problem, const observable::Subspace& subspace,
+                               const std::vector<double>& x, double* cost) const {
+    problem.count_evaluations(1);
+    const Biases b = biases_of(problem, x);
+    Normal normal(problem.num_parameters());
+    for (int k = 0; k < problem.num_epochs(); ++k) {
+      const EpochSystem sys = epoch_system(problem, k, b, Contrasts::kFirst, true);
+      if (sys.d.size() == 0) continue;
+      normal.add(sys.d, sys.G, whiten(sys).W);
+    }
+    *cost = normal.cost;
+    return solve_observable(subspace, normal);
+  }
+
   MedianOptions o_;
 };
+
+Result MedianMethod::solve(const Problem& problem, const Budget& budget, Rng& /*deterministic*/) {
+  const Stopwatch clock;
+  const long start = problem.evaluations();
+  const BiasLayout& layout = problem.layout();
+  const int n = layout.size();
+  const double M = static_cast<double>(std::max(1, problem.num_epochs()));
+  Result result;
+  const std::vector<std::vector<int>> windows = windows_of(problem);
+
+  // Budget: a window costs at most (iterations + 1)·drops + iterations passes over its epochs
+  // (every gated round a fit and a gate pass, the last one a fit), so all windows together at
+  // most that many full passes; one more pass for the objective at the answer.
+  const long limit = std::max<long>(1, budget.max_evaluations);
+  int iterations = o_.iterations;
+  int max_drops = o_.gate > 0.0 ? static_cast<int>(std::floor(o_.max_drop_fraction * o_.window)) : 0;
+  auto worst = [&] { return static_cast<long>(iterations + 1) * max_drops + iterations + 1; };
+  while (worst() > limit && max_drops > 0) --max_drops;
+  while (worst() > limit && iterations > 1) --iterations;
+  const bool final_pass = worst() <= limit;
+
+  std::vector<double> x0(static_cast<std::size_t>(n), 0.0);
+  layout.clamp(x0);
+  const observable::Subspace subspace = observable::of_problem(problem, x0);
+  double epoch_passes = 0.0;  // Σ (epochs in a pass) over all window passes
+  std::vector<std::vector<double>> full_rank, deficient;
+  int dropped_total = 0, windows_gated = 0;
+  for (const auto& window : windows) {
+    WindowFit fit = fit_window(problem, subspace, x0, window, iterations, max_drops, &epoch_passes);
+    if (fit.drops > 0) ++windows_gated;
+    dropped_total += fit.drops;
+    (fit.full_rank ? full_rank : deficient).push_back(std::move(fit.x));
+  }
+  problem.count_evaluations(static_cast<long>(std::ceil(epoch_passes / M - 1e-9)));
+
+  std::ostringstream msg;
+  msg << "median of " << full_rank.size() << " full-rank window estimates (" << windows.size()
+      << (o_.interleaved ? " interleaved" : "") << " windows of " << o_.window << " epochs; "
+      << iterations << " passes each";
+  if (o_.gate > 0.0) {
+    msg << "; gate z=" << o_.gate << " dropped " << dropped_total << " epochs in " << windows_gated
+        << " windows";
+  }
+  msg << ")";
+  const auto& pool = full_rank.empty() ? deficient : full_rank;
+  if (pool.empty()) {
+    result.params = x0;
+    msg << "; no window could be fitted, the start point is returned";
+  } else {
+    result.params = median_point(subspace, x0, pool);
+    if (full_rank.empty()) msg << "; every window is rank-deficient: median of minimum-norm window estimates";
+  }
+  const observable::BoundsMove moved = observable::into_bounds(layout, subspace, result.params);
+  result.termination = full_rank.empty() || !subspace.full_rank() ? Termination::kRankDeficient
+                                                                  : Termination::kConverged;
+  if (final_pass) {
+    const NormalSolution s = whole_problem(problem, subspace, result.params, &result.objective);
+    msg << "; whole problem: normal equations " << describe_rank(problem, subspace, s);
+  } else if (!subspace.full_rank()) {
+    msg << "; the problem is rank " << subspace.rank() << " of " << n << " (unobservable: "
+        << subspace.words << "), held at the start point's";
+  }
+  const std::string at_bounds = parameters_at_bounds(layout, result.params);
+  if (moved.clamped || !at_bounds.empty()) msg << "; clamped to the bounds: " << at_bounds;
+  if (moved.along_null && !moved.clamped) msg << "; moved along the unobservable directions into the bounds";
+  result.message = msg.str();
+  TraceRecorder trace;
+  trace.finish(problem.evaluations() - start, result.objective, result.params);
+  result.trace = trace.take();
+  finalise_result(problem, result, start, clock.seconds());
+  return result;
+}
 
 std::unique_ptr<Method> make(const nlohmann::json& json) {
   const std::string name = "median";

@@ -19,9 +19,12 @@
 //
 // PairwiseResiduals — least squares over corrected points, Σ_k Σ_{i<j} ‖p_ik − p_jk‖². Unwhitened,
 // it uses the identity Σ_{i<j}‖p_i − p_j‖² = n Σ_i ‖p_i − p̄‖² (n sensors present) and so costs O(N)
-// per epoch: one residual triple √n (p_ik − p̄_k) per sensor and epoch. Whitened (GLS), each pair's
-// difference is premultiplied by L_ijk⁻¹ with L Lᵀ = C_ik + C_jk, the measurement covariances
-// propagated to the common frame at the measured points (O(N²) per epoch).
+// per epoch: one residual triple √n (p_ik − p̄_k) per sensor and epoch. Whitened (GLS), the n − 1
+// contrasts of an epoch against its first sensor present, d_t = p_t − p_0, are whitened jointly:
+// r_k = L_k⁻¹ d with L_k L_kᵀ their joint covariance (C_0 + δ_tu C_t, C_i the measurement covariance
+// propagated to the common frame at the measured points). The pairs share plots, so whitening them
+// one by one would count every plot n − 1 times; the joint form is the GLS of Dana (1990) for any n
+// and does not depend on which sensor comes first.
 //
 // MlResiduals — exact maximum likelihood with the target position x_k of every epoch a nuisance
 // parameter: r_ik = √w_k · ((z_ik − b_i) − h_i(x_k)) / σ_i, component-wise, azimuth wrapped, w_k the
@@ -54,7 +57,7 @@ class PaperObjective {
 class PairwiseResiduals {
  public:
   struct Options {
-    bool whiten = false;  // GLS: whiten each pair difference by its propagated covariance
+    bool whiten = false;  // GLS: whiten each epoch's contrasts jointly by their propagated covariance
   };
   explicit PairwiseResiduals(const Problem& problem) : PairwiseResiduals(problem, Options{}) {}
   PairwiseResiduals(const Problem& problem, Options options);
@@ -81,8 +84,7 @@ class PairwiseResiduals {
   Options options_;
   int num_residuals_ = 0;
   std::vector<int> offsets_;
-  std::vector<Eigen::Matrix3d> whitening_;  // per (epoch, pair) when whitened: L⁻¹
-  std::vector<int> whitening_offset_;       // per epoch: first index into whitening_
+  std::vector<Eigen::MatrixXd> whitening_;  // per epoch when whitened: L_k⁻¹
 };
 
 class MlResiduals {

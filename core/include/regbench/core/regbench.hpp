@@ -9,6 +9,7 @@
 #include "regbench/core/metrics.hpp"
 #include "regbench/core/objectives.hpp"
 #include "regbench/core/observability.hpp"
+#include "regbench/core/point_jacobian.hpp"
 #include "regbench/core/problem.hpp"
 #include "regbench/core/registry.hpp"
 #include "regbench/core/sensor.hpp"

@@ -161,6 +161,26 @@ std::string on_bounds_words(const BiasLayout& layout, const std::vector<double>&
 // stalled; no usable solution → failed.
 Termination termination_of(const ceres::Solver::Summary& summary, const EvaluationBudget& budget);
 
+// A parameter block that moves only within a subspace: x = x_start + B δ (B: ambient × tangent,
+// orthonormal columns, e.g. observable::Subspace::basis). Ceres then steps only along the
+// observable directions, and the unobservable part of the block stays where it started
+// (observable_subspace.hpp). Ceres clamps to bounds component-wise after Plus, which would move the
+// observable part, so a block with this manifold gets no bounds: the caller moves the answer into
+// them along the null directions afterwards.
+class SubspaceManifold final : public ceres::Manifold {
+ public:
+  explicit SubspaceManifold(Eigen::MatrixXd basis) : basis_(std::move(basis)) {}
+  int AmbientSize() const override { return static_cast<int>(basis_.rows()); }
+  int TangentSize() const override { return static_cast<int>(basis_.cols()); }
+  bool Plus(const double* x, const double* delta, double* x_plus_delta) const override;
+  bool PlusJacobian(const double* x, double* jacobian) const override;
+  bool Minus(const double* y, const double* x, double* y_minus_x) const override;
+  bool MinusJacobian(const double* x, double* jacobian) const override;
+
+ private:
+  Eigen::MatrixXd basis_;
+};
+
 // Writes summary words: "<n> iterations, <termination>, <passes> evaluations".
 std::string summary_words(const ceres::Solver::Summary& summary, const EvaluationBudget& budget);
 

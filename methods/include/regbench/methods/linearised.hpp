@@ -18,6 +18,12 @@
 // linearisation (Gauss–Newton) recovers the noise-free truth exactly; one pass is the classic
 // one-shot estimate, whose Jacobian is evaluated at the measured points.
 //
+// The point and its derivatives are the core's (point_jacobian.hpp).
+//
+// Rank-deficient problems (observable_subspace.hpp): the Gauss–Newton steps are taken within the
+// problem's observable subspace only, so the unobservable part of the estimate stays at the start
+// point's, and bounds are met along the null directions where possible.
+//
 // Noise: ∂p_i/∂z_i (z = measured r, θ, φ) gives each point's covariance C_i = D_i Σ_i D_iᵀ, and the
 // stacked contrasts of one epoch have covariance (K⊗I) blockdiag(C_i) (K⊗I)ᵀ for the contrast
 // matrix K. In 2-D only the horizontal rows (east, north) are used.
@@ -28,16 +34,10 @@
 #include <vector>
 
 #include "regbench/core/method.hpp"
+#include "regbench/core/point_jacobian.hpp"
+#include "regbench/methods/observable_subspace.hpp"
 
 namespace regbench::linearised {
-
-// Corrected common-frame point of one sensor at one epoch and its first derivatives.
-struct PointJacobian {
-  Vec3 point = Vec3::Zero();
-  Eigen::Matrix<double, 3, kNumBiasComponents> d_bias;  // ∂p/∂(b_r, b_θ°, b_φ°, g, b_t)
-  Eigen::Matrix3d d_measurement;                        // ∂p/∂(r, θ°, φ°) measured
-};
-PointJacobian linearise_point(const Problem& problem, int sensor, int epoch, const SensorBias& b);
 
 // Which sensor differences form the equations of one epoch.
 enum class Contrasts {
@@ -87,22 +87,33 @@ NormalSolution solve_normal(const Eigen::MatrixXd& N, const Eigen::VectorXd& g,
 std::vector<std::pair<int, int>> epoch_windows(const Problem& problem, int length);
 
 // Gauss–Newton on an assembled system: `assemble(x)` returns the normal equations at x (one pass
-// over the data). Stops after `max_passes` passes or when every step component is below
-// 1e-9 of its bound width (converged). Each step is clamped into the bounds.
+// over the data). Each step solves the normal equations restricted to the observable subspace
+// (Bᵀ N B δ_y = −Bᵀ g, δ = B δ_y, minimum-norm where even that is singular), then moves into the
+// bounds (observable::into_bounds). Stops after `max_passes` passes or when every step component is
+// below 1e-9 of its bound width (converged).
 struct GaussNewton {
   std::vector<double> x;
   int passes = 0;
   bool converged = false;
-  bool clamped = false;  // the last clamp moved something
-  Normal normal;         // of the last pass (at the point before its step)
-  NormalSolution solution;
+  observable::BoundsMove bounds;  // of the last step
+  bool ever_clamped = false;      // some step was clamped (the observable part moved)
+  Normal normal;                  // of the last pass (at the point before its step)
+  NormalSolution solution;        // of the last pass, on the observable subspace
 };
 template <class Assemble>
-GaussNewton gauss_newton(const BiasLayout& layout, std::vector<double> x, int max_passes,
-                         Assemble&& assemble);
+GaussNewton gauss_newton(const BiasLayout& layout, const observable::Subspace& subspace,
+                         std::vector<double> x, int max_passes, Assemble&& assemble);
 
-// Words for the message: "rank 2 of 4 (...)", listing the null directions.
-std::string describe_rank(const Problem& problem, const NormalSolution& s);
+// The normal equations restricted to the observable subspace: the solution's step is in parameter
+// space (B δ_y), its pinv is B (BᵀNB)⁺ Bᵀ and its rank and null directions are those of BᵀNB
+// (its null directions mapped back to parameter space): the method's own deficiency on top of the
+// problem's.
+NormalSolution solve_observable(const observable::Subspace& subspace, const Normal& normal);
+
+// Words for the message: "rank 2 of 2 on the observable subspace; the problem is rank 2 of 4
+// (unobservable: ...)", listing the method's own singular directions too.
+std::string describe_rank(const Problem& problem, const observable::Subspace& subspace,
+                          const NormalSolution& s);
 // Names of the parameters at (within 1e-12 of) a bound.
 std::string parameters_at_bounds(const BiasLayout& layout, const std::vector<double>& x);
 
@@ -113,14 +124,14 @@ inline Biases biases_of(const Problem& problem, const std::vector<double>& x) {
 
 // ---- template body --------------------------------------------------------------------------
 template <class Assemble>
-GaussNewton gauss_newton(const BiasLayout& layout, std::vector<double> x, int max_passes,
-                         Assemble&& assemble) {
+GaussNewton gauss_newton(const BiasLayout& layout, const observable::Subspace& subspace,
+                         std::vector<double> x, int max_passes, Assemble&& assemble) {
   GaussNewton out;
   const std::vector<double> lo = layout.lower(), hi = layout.upper();
   for (int pass = 0; pass < max_passes; ++pass) {
     out.normal = assemble(x);
     ++out.passes;
-    out.solution = solve_normal(out.normal.N, out.normal.g);
+    out.solution = solve_observable(subspace, out.normal);
     if (!out.solution.step.allFinite()) break;  // non-finite data: keep the last finite point
     bool small = true;
     for (int p = 0; p < layout.size(); ++p) {
@@ -128,7 +139,8 @@ GaussNewton gauss_newton(const BiasLayout& layout, std::vector<double> x, int ma
       if (!(std::abs(step) <= 1e-9 * (hi[p] - lo[p]))) small = false;
       x[p] += step;
     }
-    out.clamped = layout.clamp(x);
+    out.bounds = observable::into_bounds(layout, subspace, x);
+    out.ever_clamped = out.ever_clamped || out.bounds.clamped;
     if (small) {
       out.converged = true;
       break;
