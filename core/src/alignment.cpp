@@ -35,6 +35,43 @@ RawTrack make_track(std::vector<const Plot*> plots, int* dropped) {
   return tr;
 }
 
+// A sensor's usable span on one target: [start, end] of its nodes, shrunk by its clock-offset bounds
+// so that no evaluation inside them extrapolates.
+struct Span {
+  int sensor = 0;
+  double start = 0.0, end = 0.0;
+};
+
+// The largest set of spans with a common window of positive length (ties: the longest window, then
+// the lowest sensor indices): a set of intervals has a common point exactly when its latest start
+// lies before its earliest end, so the candidates are, for every span's start, the spans that
+// contain it.
+std::vector<Span> largest_overlapping(const std::vector<Span>& spans) {
+  std::vector<Span> best;
+  double best_length = 0.0;
+  for (const Span& at : spans) {
+    std::vector<Span> set;
+    double end = INFINITY;
+    for (const Span& s : spans)
+      if (s.start <= at.start && s.end > at.start) {
+        set.push_back(s);
+        end = std::min(end, s.end);
+      }
+    const double length = end - at.start;
+    if (set.size() > best.size() || (set.size() == best.size() && length > best_length)) {
+      best = std::move(set);
+      best_length = length;
+    }
+  }
+  return best;
+}
+
+std::string span_words(const std::vector<Sensor>& sensors, const Span& s) {
+  std::ostringstream os;
+  os << sensors[s.sensor].id << " [" << s.start << ", " << s.end << "] s";
+  return os.str();
+}
+
 }  // namespace
 
 AlignedData align(const Dataset& data, const AlignmentOptions& options) {
@@ -60,38 +97,63 @@ AlignedData align(const Dataset& data, const AlignmentOptions& options) {
   for (auto& [target, per_sensor] : by_target) {
     TargetWindow w;
     w.target = target;
-    w.start_s = -INFINITY;
-    w.end_s = INFINITY;
     std::vector<TrackSplines> splines(n);
     std::vector<std::vector<double>> nodes(n);
+    std::vector<RawTrack> tracks(n);
+    std::vector<Span> spans;
     int dropped = 0;
     for (int i = 0; i < n; ++i) {
       if (static_cast<int>(per_sensor[i].size()) < std::max(2, options.min_nodes)) continue;
-      RawTrack tr = make_track(per_sensor[i], &dropped);
+      tracks[i] = make_track(per_sensor[i], &dropped);
+      const RawTrack& tr = tracks[i];
       if (static_cast<int>(tr.t.size()) < std::max(2, options.min_nodes)) continue;
       const Sensor& s = data.sensors[i];
       const bool time_free = s.is_free(BiasComponent::kTime);
       const double lo = time_free ? s.bound(BiasComponent::kTime).lower : 0.0;
       const double hi = time_free ? s.bound(BiasComponent::kTime).upper : 0.0;
-      w.start_s = std::max(w.start_s, tr.t.front() - std::min(lo, 0.0));
-      w.end_s = std::min(w.end_s, tr.t.back() - std::max(hi, 0.0));
+      spans.push_back({i, tr.t.front() - std::min(lo, 0.0), tr.t.back() - std::max(hi, 0.0)});
+    }
+    if (dropped > 0)
+      out.notes.push_back("target " + std::to_string(target) + ": " + std::to_string(dropped) +
+                          " plot(s) with a repeated time stamp ignored");
+    // A sensor without overlap leaves this target's window, not the target: the window is the
+    // common window of the largest set of sensors that have one.
+    const std::vector<Span> chosen = largest_overlapping(spans);
+    if (chosen.size() < 2) {
+      std::string msg = "target " + std::to_string(target) + ": ";
+      msg += spans.size() < 2 ? "seen by fewer than two sensors"
+                              : "no two sensors that see it share a time window";
+      out.notes.push_back(msg + "; not used");
+      why_none << "\n  " << msg;
+      continue;
+    }
+    w.start_s = -INFINITY;
+    w.end_s = INFINITY;
+    for (const Span& sp : chosen) {
+      w.start_s = std::max(w.start_s, sp.start);
+      w.end_s = std::min(w.end_s, sp.end);
+      w.sensors.push_back(sp.sensor);
+    }
+    std::sort(w.sensors.begin(), w.sensors.end());
+    if (chosen.size() < spans.size()) {
+      std::ostringstream kept, left;
+      for (const Span& sp : chosen) kept << (kept.tellp() > 0 ? ", " : "") << span_words(data.sensors, sp);
+      for (const Span& sp : spans)
+        if (!std::binary_search(w.sensors.begin(), w.sensors.end(), sp.sensor))
+          left << (left.tellp() > 0 ? ", " : "") << span_words(data.sensors, sp);
+      std::ostringstream note;
+      note << "target " << target << ": " << left.str()
+           << " shares no time window with the largest set of sensors that do (" << kept.str()
+           << "); left out of this target's window [" << w.start_s << ", " << w.end_s << "] s";
+      out.notes.push_back(note.str());
+    }
+    for (int i : w.sensors) {
+      RawTrack& tr = tracks[i];
       splines[i].active = true;
       splines[i].range_m = CubicSpline(tr.t, tr.r);
       splines[i].azimuth_deg = CubicSpline(tr.t, tr.az);
       splines[i].elevation_deg = CubicSpline(tr.t, tr.el);
       nodes[i] = std::move(tr.t);
-      w.sensors.push_back(i);
-    }
-    if (dropped > 0)
-      out.notes.push_back("target " + std::to_string(target) + ": " + std::to_string(dropped) +
-                          " plot(s) with a repeated time stamp ignored");
-    if (w.sensors.size() < 2 || !(w.start_s < w.end_s)) {
-      std::string msg = "target " + std::to_string(target) + ": ";
-      msg += w.sensors.size() < 2 ? "seen by fewer than two sensors"
-                                  : "no time window shared by all sensors that see it";
-      out.notes.push_back(msg + "; not used");
-      why_none << "\n  " << msg;
-      continue;
     }
     // Each sensor keeps its own nodes inside the window: M = Σ M_i epochs.
     std::vector<Pending> pending;

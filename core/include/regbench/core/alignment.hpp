@@ -1,7 +1,12 @@
 #pragma once
 // Time registration (the paper's §2.2, Eq. 7).
 //
-// Per target, only the window where every sensor that sees it has data is used. Every sensor keeps
+// Per target, only the window where every sensor taking part has data is used. The sensors taking
+// part are the largest set of those that see the target (with at least min_nodes plots) whose spans
+// share a window of positive length — ties broken by the longer window, then by sensor order. A
+// sensor outside that set leaves this target's window, not the target: the notes name it, its span
+// and the window kept (a third radar that sees the target only after the other two, say). A target
+// is dropped only when no two sensors share a window. Every sensor keeps
 // its own time nodes; the other sensors' measurements are interpolated onto them by cubic splines
 // (per sensor, per coordinate, azimuth unwrapped across 0°/360°), so with M_i nodes of sensor i in
 // the window there are M = Σ M_i aligned epochs. Nothing is extrapolated. A sensor is marked absent
@@ -64,6 +69,7 @@ struct AlignedData {
 };
 
 // Throws InputError when no target has a window shared by two or more sensors.
+// notes says what was left out and why (sensors without overlap, repeated time stamps, gaps).
 AlignedData align(const Dataset& data, const AlignmentOptions& options = {});
 
 }  // namespace regbench
