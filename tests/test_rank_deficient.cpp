@@ -34,9 +34,10 @@ constexpr double kSigmas = 6.0;
 // passes.
 const std::set<std::string> kExcluded = {};
 
-// The methods of issue 10 item 2 that must also say `rank_deficient` themselves.
+// The methods of issue 10 item 2 (and ekf-bias) that must also say `rank_deficient` themselves
+// (the harness says it for every ok result on a rank-deficient problem).
 const std::set<std::string> kMustSayRankDeficient = {"ceres-ls", "gls", "ls-linear", "rtqc",
-                                                     "median"};
+                                                     "median", "ekf-bias"};
 
 struct Case {
   std::string name;

@@ -24,8 +24,7 @@
 // information of the epoch: the other pairs are linear combinations of these (an all-pairs stack with
 // its exact covariance is singular), and eliminating the target position by differencing gives, to
 // first order, exactly the Schur-complement information of DESIGN.md §3.
-// H_k = ∂y/∂b from the per-sensor Jacobian ∂p_i/∂b_i, taken by forward-mode automatic
-// differentiation (ceres::Jet) through the core's templated corrected_point_direct / measurement_at.
+// H_k = ∂y/∂b from the per-sensor Jacobian ∂p_i/∂b_i of the core (point_jacobian.hpp).
 // Since p_i depends on the measurement z_i = (r, θ, φ) only through z_i − b_i (range through
 // (r − b_r)/(1 + g)), ∂p_i/∂z_i = −∂p_i/∂(b_r, b_θ, b_φ) (per degree), and the noise covariance is
 //     R_k = G_k Σ G_kᵀ / w_k,   G_k = ∂y/∂[z_i]_{i∈S_k},   Σ = blockdiag_i diag(σ_r², σ_θ², σ_φ²),
@@ -61,8 +60,6 @@
 // of epochs the filter stops there and says so.
 #include "regbench/methods/kalman.hpp"
 
-#include <ceres/jet.h>
-
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <algorithm>
@@ -74,6 +71,7 @@
 #include "regbench/core/measurement_model.hpp"
 #include "regbench/core/objectives.hpp"
 #include "regbench/core/observability.hpp"
+#include "regbench/core/point_jacobian.hpp"
 #include "regbench/core/registry.hpp"
 #include "regbench/core/row_reduce.hpp"
 #include "regbench/methods/stopwatch.hpp"
@@ -192,8 +190,6 @@ std::string describe_unresolved(const std::vector<UnresolvedDirection>& directio
 
 namespace {
 
-using Jet5 = ceres::Jet<double, 5>;
-
 struct EkfOptions {
   PriorKind prior = PriorKind::kUniform;
   double prior_scale = 1.0;
@@ -203,26 +199,73 @@ struct EkfOptions {
   bool trace_every = true;
 };
 
-// Corrected common-frame point of sensor i at epoch k and its Jacobian wrt the five bias components.
-struct PointJacobian {
-  Eigen::Vector3d p;
-  Eigen::Matrix<double, 3, 5> J;
+// The filter's state between epochs and what it has counted.
+struct FilterState {
+  Eigen::VectorXd x;   // estimate
+  Eigen::MatrixXd Pm;  // covariance
+  double nis_sum = 0.0;
+  long dof_sum = 0;
+  long processed = 0;
+  long skipped = 0;
+  double mean_nis() const {
+    return dof_sum > 0 ? nis_sum / static_cast<double>(dof_sum) : std::numeric_limits<double>::quiet_NaN();
+  }
 };
 
-PointJacobian point_with_jacobian(const Problem& problem, int sensor, int epoch,
-                                  const SensorBias& b) {
-  Jet5 bias[5];
-  for (int c = 0; c < 5; ++c) bias[c] = Jet5(b.value[c], c);
-  Jet5 z[3];
-  measurement_at(problem, sensor, epoch, bias[4], z);
-  const Vec3T<Jet5> p = corrected_point_direct(problem.placements()[sensor], problem.dimension(),
-                                               z[0], z[1], z[2], bias);
-  PointJacobian out;
-  for (int r = 0; r < 3; ++r) {
-    out.p[r] = p[r].a;
-    out.J.row(r) = p[r].v.transpose();
+// One epoch's measurement y = [p_i − p_pivot] (i ≠ pivot) linearised at b: y(b), H = ∂y/∂x and
+// G = ∂y/∂z (z the measured coordinates of the sensors present, dz per sensor).
+struct EpochMeasurement {
+  Eigen::VectorXd h;
+  Eigen::MatrixXd H, G;
+};
+
+EpochMeasurement measure(const Problem& problem, int k, const std::vector<int>& present, int pivot,
+                         const Biases& b) {
+  const BiasLayout& layout = problem.layout();
+  const int d = problem.dimension(), dz = d;
+  const int np = static_cast<int>(present.size());
+  std::vector<PointJacobian> pj(static_cast<std::size_t>(np));
+  int pivot_slot = 0;
+  for (int s = 0; s < np; ++s) {
+    pj[s] = point_jacobian(problem, present[s], k, b[present[s]]);
+    if (present[s] == pivot) pivot_slot = s;
   }
-  return out;
+  EpochMeasurement m;
+  const int rows = d * (np - 1);
+  m.h.resize(rows);
+  m.H = Eigen::MatrixXd::Zero(rows, layout.size());
+  m.G = Eigen::MatrixXd::Zero(rows, dz * np);
+  int row = 0;
+  for (int s = 0; s < np; ++s) {
+    if (s == pivot_slot) continue;
+    const int i = present[s];
+    m.h.segment(row, d) = (pj[s].p - pj[pivot_slot].p).head(d);
+    for (BiasComponent c : kAllBiasComponents) {
+      const int ci = static_cast<int>(c);
+      if (const int col = layout.index_of(i, c); col >= 0)
+        m.H.block(row, col, d, 1) += pj[s].d_bias.block(0, ci, d, 1);
+      if (const int col = layout.index_of(pivot, c); col >= 0)
+        m.H.block(row, col, d, 1) -= pj[pivot_slot].d_bias.block(0, ci, d, 1);
+    }
+    m.G.block(row, dz * s, d, dz) = pj[s].d_meas.block(0, 0, d, dz);
+    m.G.block(row, dz * pivot_slot, d, dz) = -pj[pivot_slot].d_meas.block(0, 0, d, dz);
+    row += d;
+  }
+  return m;
+}
+
+// The sensors present at epoch k, and the pivot: a reference sensor if present, else the first.
+std::vector<int> present_at(const Problem& problem, int k, int* pivot) {
+  std::vector<int> present;
+  for (int i = 0; i < problem.num_sensors(); ++i)
+    if (problem.aligned().sensors[i].present[k] != 0.0) present.push_back(i);
+  *pivot = present.empty() ? -1 : present[0];
+  for (int i : present)
+    if (problem.sensors()[i].reference) {
+      *pivot = i;
+      break;
+    }
+  return present;
 }
 
 class EkfBias final : public Method {
@@ -238,8 +281,59 @@ class EkfBias final : public Method {
   }
 
  private:
+  // The iterated update of one epoch (the header comment's equations). False, with the state
+  // untouched, when the innovation covariance is not positive definite.
+  bool update(const Problem& problem, int k, const std::vector<int>& present, int pivot,
+              const Eigen::VectorXd& prior_sigma, FilterState& f) const;
   EkfOptions o_;
 };
+
+bool EkfBias::update(const Problem& problem, int k, const std::vector<int>& present, int pivot,
+                     const Eigen::VectorXd& prior_sigma, FilterState& f) const {
+  const BiasLayout& layout = problem.layout();
+  const int P = layout.size(), dz = problem.dimension();
+  const int np = static_cast<int>(present.size());
+  Eigen::VectorXd sig2(dz * np);
+  for (int s = 0; s < np; ++s) {
+    const Sensor& sen = problem.sensors()[present[s]];
+    sig2[dz * s] = sen.sigma.range_m * sen.sigma.range_m;
+    sig2[dz * s + 1] = sen.sigma.azimuth_deg * sen.sigma.azimuth_deg;
+    if (dz == 3) sig2[dz * s + 2] = sen.sigma.elevation_deg * sen.sigma.elevation_deg;
+  }
+  const double inflation = o_.inflate ? 1.0 / problem.aligned().info_weight[k] : 1.0;
+  const Eigen::VectorXd x_prior = f.x;
+  Eigen::VectorXd xj = f.x;
+  Eigen::MatrixXd K, H, R;
+  for (int it = 0; it < std::max(1, o_.iterations); ++it) {
+    const EpochMeasurement m = measure(problem, k, present, pivot, layout.to_biases(xj.data()));
+    H = m.H;
+    R = inflation * (m.G * sig2.asDiagonal() * m.G.transpose());
+    const Eigen::MatrixXd PHt = f.Pm * H.transpose();
+    Eigen::MatrixXd S = H * PHt + R;
+    S = 0.5 * (S + S.transpose());
+    Eigen::LLT<Eigen::MatrixXd> llt(S);
+    if (llt.info() != Eigen::Success) return false;
+    K = llt.solve(PHt.transpose()).transpose();
+    const Eigen::VectorXd nu = -m.h - H * (x_prior - xj);
+    if (it == 0) {
+      // NIS against the uninflated noise (one epoch's own statistics): ≈ 1 per dof if consistent.
+      Eigen::MatrixXd S1 = S - R + R / inflation;
+      S1 = 0.5 * (S1 + S1.transpose());
+      Eigen::LLT<Eigen::MatrixXd> llt1(S1);
+      f.nis_sum += llt1.info() == Eigen::Success ? nu.dot(llt1.solve(nu)) : nu.dot(llt.solve(nu));
+      f.dof_sum += H.rows();
+    }
+    const Eigen::VectorXd x_next = x_prior + K * nu;
+    const double step = ((x_next - xj).array() / prior_sigma.array()).abs().maxCoeff();
+    xj = x_next;
+    if (step < 1e-9) break;
+  }
+  f.x = xj;
+  const Eigen::MatrixXd IKH = Eigen::MatrixXd::Identity(P, P) - K * H;
+  f.Pm = IKH * f.Pm * IKH.transpose() + K * R * K.transpose();
+  f.Pm = 0.5 * (f.Pm + f.Pm.transpose());
+  return true;
+}
 
 Result EkfBias::solve(const Problem& problem, const Budget& budget, Rng& /*rng*/) {
   const Stopwatch clock;
@@ -247,15 +341,14 @@ Result EkfBias::solve(const Problem& problem, const Budget& budget, Rng& /*rng*/
   const BiasLayout& layout = problem.layout();
   const AlignedData& a = problem.aligned();
   const int P = layout.size();
-  const int d = problem.dimension();  // rows per pair
-  const int dz = d;                   // measured coordinates per sensor: (r, θ) or (r, θ, φ)
-  const int n = problem.num_sensors();
   const int M = problem.num_epochs();
 
   const BiasPrior prior = make_bias_prior(layout, o_.prior, o_.prior_scale);
-  Eigen::VectorXd x = prior.mean;
-  Eigen::MatrixXd Pm = prior.sigma.array().square().matrix().asDiagonal();
+  FilterState f;
+  f.x = prior.mean;
+  f.Pm = prior.sigma.array().square().matrix().asDiagonal();
 
+  // Epochs in time order (stable: one time stamp keeps the alignment's order).
   std::vector<int> order(static_cast<std::size_t>(M));
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(),
@@ -268,158 +361,60 @@ Result EkfBias::solve(const Problem& problem, const Budget& budget, Rng& /*rng*/
     layout.clamp(p);
     return p;
   };
-
-  // Per-sensor: which of the five components have a column in x.
-  std::vector<std::array<int, 5>> col(static_cast<std::size_t>(n));
-  for (int i = 0; i < n; ++i)
-    for (int c = 0; c < 5; ++c) col[i][c] = layout.index_of(i, static_cast<BiasComponent>(c));
-
-  double nis_sum = 0.0;
-  long dof_sum = 0;
-  long processed = 0;
-  long skipped = 0;
   const long limit = std::max(0L, budget.max_evaluations);
   double last_time = M > 0 ? a.time_s[order[0]] : 0.0;
   bool stopped_by_budget = false;
-
-  std::vector<int> present;
-  std::vector<PointJacobian> pj;
   for (int k : order) {
-    if (processed >= limit) {
+    if (f.processed >= limit) {
       stopped_by_budget = true;
       break;
     }
-    present.clear();
-    for (int i = 0; i < n; ++i)
-      if (a.sensors[i].present[k] != 0.0) present.push_back(i);
-    const int np = static_cast<int>(present.size());
-    if (np < 2 || P == 0) {  // nothing to learn (alignment drops such epochs; kept for safety)
-      problem.count_evaluations(1);
-      ++processed;
-      continue;
-    }
-    // Pivot: a reference sensor if present, else the first present.
-    int pivot = present[0];
-    for (int i : present)
-      if (problem.sensors()[i].reference) {
-        pivot = i;
-        break;
-      }
-
+    int pivot = -1;
+    const std::vector<int> present = present_at(problem, k, &pivot);
+    problem.count_evaluations(1);
+    ++f.processed;
+    if (present.size() < 2 || P == 0) continue;  // nothing to learn (alignment drops such epochs)
     if (o_.process_noise > 0.0) {
       const double dt = std::max(0.0, a.time_s[k] - last_time);
       for (int c = 0; c < P; ++c) {
         const double q = o_.process_noise * prior.sigma[c];
-        Pm(c, c) += q * q * dt;
+        f.Pm(c, c) += q * q * dt;
       }
     }
     last_time = a.time_s[k];
-
-    const int m = d * (np - 1);
-    const Eigen::VectorXd x_prior = x;
-    Eigen::VectorXd xj = x;
-    Eigen::MatrixXd H(m, P), G(m, dz * np), R(m, m), K(P, m);
-    Eigen::VectorXd h(m), sig2(dz * np);
-    for (int s = 0; s < np; ++s) {
-      const Sensor& sen = problem.sensors()[present[s]];
-      sig2[dz * s] = sen.sigma.range_m * sen.sigma.range_m;
-      sig2[dz * s + 1] = sen.sigma.azimuth_deg * sen.sigma.azimuth_deg;
-      if (dz == 3) sig2[dz * s + 2] = sen.sigma.elevation_deg * sen.sigma.elevation_deg;
-    }
-    const double inflation = o_.inflate ? 1.0 / a.info_weight[k] : 1.0;
-    bool ok = true;
-    for (int it = 0; it < std::max(1, o_.iterations); ++it) {
-      const Biases b = layout.to_biases(xj.data());
-      pj.resize(static_cast<std::size_t>(np));
-      int pivot_slot = 0;
-      for (int s = 0; s < np; ++s) {
-        pj[s] = point_with_jacobian(problem, present[s], k, b[present[s]]);
-        if (present[s] == pivot) pivot_slot = s;
-      }
-      H.setZero();
-      G.setZero();
-      int row = 0;
-      for (int s = 0; s < np; ++s) {
-        if (s == pivot_slot) continue;
-        const int i = present[s];
-        h.segment(row, d) = (pj[s].p - pj[pivot_slot].p).head(d);
-        for (int c = 0; c < 5; ++c) {
-          if (col[i][c] >= 0) H.block(row, col[i][c], d, 1) += pj[s].J.block(0, c, d, 1);
-          if (col[pivot][c] >= 0)
-            H.block(row, col[pivot][c], d, 1) -= pj[pivot_slot].J.block(0, c, d, 1);
-        }
-        // ∂y/∂z_i = −∂p_i/∂b_i(r, θ, φ); ∂y/∂z_pivot = +∂p_pivot/∂b_pivot(r, θ, φ).
-        G.block(row, dz * s, d, dz) = -pj[s].J.block(0, 0, d, dz);
-        G.block(row, dz * pivot_slot, d, dz) = pj[pivot_slot].J.block(0, 0, d, dz);
-        row += d;
-      }
-      R = inflation * (G * sig2.asDiagonal() * G.transpose());
-      const Eigen::MatrixXd PHt = Pm * H.transpose();
-      Eigen::MatrixXd S = H * PHt + R;
-      S = 0.5 * (S + S.transpose());
-      Eigen::LLT<Eigen::MatrixXd> llt(S);
-      if (llt.info() != Eigen::Success) {
-        ok = false;
-        break;
-      }
-      K = llt.solve(PHt.transpose()).transpose();
-      const Eigen::VectorXd nu = -h - H * (x_prior - xj);
-      if (it == 0) {
-        // NIS against the uninflated noise (one epoch's own statistics): ≈ 1 per dof if consistent.
-        Eigen::MatrixXd S1 = S - R + R / inflation;
-        S1 = 0.5 * (S1 + S1.transpose());
-        Eigen::LLT<Eigen::MatrixXd> llt1(S1);
-        nis_sum += llt1.info() == Eigen::Success ? nu.dot(llt1.solve(nu)) : nu.dot(llt.solve(nu));
-        dof_sum += m;
-      }
-      const Eigen::VectorXd x_next = x_prior + K * nu;
-      const double step = ((x_next - xj).array() / prior.sigma.array()).abs().maxCoeff();
-      xj = x_next;
-      if (step < 1e-9) break;
-    }
-    problem.count_evaluations(1);
-    ++processed;
-    if (!ok) {
-      ++skipped;
-      x = x_prior;
-    } else {
-      x = xj;
-      const Eigen::MatrixXd IKH = Eigen::MatrixXd::Identity(P, P) - K * H;
-      Pm = IKH * Pm * IKH.transpose() + K * R * K.transpose();
-      Pm = 0.5 * (Pm + Pm.transpose());
-    }
-    const double mean_nis = dof_sum > 0 ? nis_sum / static_cast<double>(dof_sum) : 0.0;
+    if (!update(problem, k, present, pivot, prior.sigma, f)) ++f.skipped;
     if (o_.trace_every) {
-      result.trace.push_back({processed, mean_nis, clamped(x)});
+      result.trace.push_back({f.processed, f.dof_sum > 0 ? f.mean_nis() : 0.0, clamped(f.x)});
     } else {
-      recorder.offer(processed, mean_nis, clamped(x));
+      recorder.offer(f.processed, f.dof_sum > 0 ? f.mean_nis() : 0.0, clamped(f.x));
     }
   }
-  const double mean_nis = dof_sum > 0 ? nis_sum / static_cast<double>(dof_sum)
-                                      : std::numeric_limits<double>::quiet_NaN();
   if (!o_.trace_every) {
-    recorder.finish(processed, mean_nis, clamped(x));
+    recorder.finish(f.processed, f.mean_nis(), clamped(f.x));
     result.trace = recorder.take();
   }
 
-  result.params = clamped(x);
-  std::vector<double> raw(x.data(), x.data() + x.size());
-  const bool was_clamped = raw != result.params;
-  result.covariance = Pm;
-  result.objective = mean_nis;
-  result.termination = processed == 0      ? Termination::kFailed
+  result.params = clamped(f.x);
+  const bool was_clamped = std::vector<double>(f.x.data(), f.x.data() + f.x.size()) != result.params;
+  result.covariance = f.Pm;
+  result.objective = f.mean_nis();
+  const std::vector<UnresolvedDirection> unresolved = unresolved_directions(problem, prior, f.Pm);
+  // The prior makes the filter's own information full rank; whether the data's is, the problem's
+  // Fisher information says (a direction it lacks keeps the prior).
+  const bool deficient = P > 0 && !analyse_observability(problem, layout.to_biases(result.params)).full_rank;
+  result.termination = f.processed == 0    ? Termination::kFailed
                        : stopped_by_budget ? Termination::kBudget
-                       : skipped > 0       ? Termination::kStalled
+                       : f.skipped > 0     ? Termination::kStalled
+                       : deficient         ? Termination::kRankDeficient
                                            : Termination::kConverged;
   std::ostringstream msg;
-  msg << "processed " << processed << " of " << M << " epochs";
+  msg << "processed " << f.processed << " of " << M << " epochs";
   if (stopped_by_budget)
     msg << " (stopped: budget of " << budget.max_evaluations << " evaluations reached)";
-  msg << "; mean NIS/dof " << mean_nis;
-  if (skipped > 0) msg << "; " << skipped << " epoch(s) skipped: innovation covariance not positive";
+  msg << "; mean NIS/dof " << result.objective;
+  if (f.skipped > 0) msg << "; " << f.skipped << " epoch(s) skipped: innovation covariance not positive";
   if (was_clamped) msg << "; estimate clamped into the bounds";
-  const std::string unresolved = describe_unresolved(unresolved_directions(problem, prior, Pm));
-  if (!unresolved.empty()) msg << "; " << unresolved;
+  if (!unresolved.empty()) msg << "; " << describe_unresolved(unresolved);
   result.message = msg.str();
   finalise_result(problem, result, evals0, clock.seconds());
   return result;
