@@ -5,6 +5,7 @@
 // robustness to gross outliers.
 #include <gtest/gtest.h>
 
+#include <Eigen/LU>
 #include <cmath>
 #include <nlohmann/json.hpp>
 
@@ -357,6 +358,38 @@ Dataset with_outliers(Dataset d, double fraction, unsigned long seed) {
   return d;
 }
 
+// The standard deviation of the median of the consecutive window estimates, per parameter, from
+// the windows' information alone: window j's GLS estimate has covariance (Σ_k w_k G_kᵀ R_k⁻¹ G_k)⁻¹
+// over its epochs (linearised at the truth), so its component p is ≈ N(truth, σ_jp²); for W
+// independent such estimates the sample median has variance 1 / (4 W f(0)²), f(0) = (1/W) Σ_j
+// φ(0)/σ_jp the density of their mixture at the truth. Windows whose system is singular are left out,
+// as the median leaves them out.
+std::vector<double> median_sigma_of_window_estimates(const Problem& p, const synth::SyntheticSpec& spec,
+                                                     int length) {
+  using namespace linearised;
+  const int n = p.num_parameters();
+  std::vector<double> density(static_cast<std::size_t>(n), 0.0);
+  int count = 0;
+  for (const auto& [begin, end] : epoch_windows(p, length)) {
+    Normal normal(n);
+    for (int k = begin; k < end; ++k) {
+      const EpochSystem sys = epoch_system(p, k, spec.truth, Contrasts::kFirst, true);
+      if (sys.d.size() == 0) continue;
+      normal.add(sys.d, sys.G, sys.weight * sys.covariance.inverse());
+    }
+    const NormalSolution s = solve_normal(normal.N, normal.g);
+    if (s.rank < n) continue;
+    ++count;
+    for (int q = 0; q < n; ++q) density[static_cast<std::size_t>(q)] += 1.0 / std::sqrt(2.0 * M_PI * s.pinv(q, q));
+  }
+  std::vector<double> sd(static_cast<std::size_t>(n));
+  for (int q = 0; q < n; ++q) {
+    const double f0 = density[static_cast<std::size_t>(q)] / count;
+    sd[static_cast<std::size_t>(q)] = 1.0 / (2.0 * f0 * std::sqrt(static_cast<double>(count)));
+  }
+  return sd;
+}
+
 TEST(Median, KeepsItsEstimateUnderGrossOutliersWhereLeastSquaresDoesNot) {
   // 10 % of the plots of the crossing scenario replaced by gross outliers (±5 km, ±3°).
   for (double noise : {0.0, 1.0}) {
@@ -390,6 +423,33 @@ TEST(Median, KeepsItsEstimateUnderGrossOutliersWhereLeastSquaresDoesNot) {
         EXPECT_LT(ma, 0.05);
       }
     }
+  }
+}
+
+TEST(Median, ConsecutiveWindowsAreAsGoodAsTheirOwnInformationAllows) {
+  // Consecutive windows (10 epochs of one target: a 50 s arc of the crossing track) each see
+  // almost nothing of the geometry, so every window estimate is poor and so is their median
+  // (hundreds of metres with σ = 50 m / 0.1°, where the interleaved windows give 14 m). That is the
+  // windows' information, not a fault of the median: its error stays within 4 σ of the median of
+  // estimates with the windows' own GLS covariances (median_sigma_of_window_estimates). The bounds
+  // are widened so that they cannot make the check vacuous (4 σ is well inside them), and 10 % of
+  // the plots are gross outliers, as above.
+  auto spec = synth::crossing_spec(1.0, 5);
+  for (auto& sensor : spec.sensors) {
+    sensor.bounds[static_cast<int>(BiasComponent::kRange)] = {-5000.0, 5000.0};
+    sensor.bounds[static_cast<int>(BiasComponent::kAzimuth)] = {-5.0, 5.0};
+  }
+  const Problem p(with_outliers(synth::make_dataset(spec), 0.10, 77));
+  const auto truth = truth_of(p, spec);
+  const Result med = run("median", p, 10000, {{"windows", "consecutive"}});
+  const std::vector<double> sd = median_sigma_of_window_estimates(p, spec, 10);
+  for (int k = 0; k < p.num_parameters(); ++k) {
+    const double e = std::abs(med.params[k] - truth[k]);
+    const auto& par = p.layout().parameter(k);
+    std::printf("%s: error %.3g, the median's sigma from the window information %.3g\n",
+                par.name.c_str(), e, sd[k]);
+    ASSERT_LT(4.0 * sd[k], 0.5 * (par.bounds.upper - par.bounds.lower)) << "not vacuous";
+    EXPECT_LE(e, 4.0 * sd[k]) << par.name << " (" << med.message << ")";
   }
 }
 

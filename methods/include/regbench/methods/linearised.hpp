@@ -14,11 +14,9 @@
 // current estimate b̂
 //     d(b̂ + δ) ≈ d(b̂) + G δ,   G = ∂p_i/∂b_i − ∂p_j/∂b_j   (free columns of the layout only).
 // At b̂ = 0 this is exactly the classic model (G = −A_k, and d(0) = x′₁ − x′₂). The derivatives are
-// exact (automatic differentiation of the core's own measurement model), so iterating the
+// exact (the core's closed-form point Jacobian, point_jacobian.hpp), so iterating the
 // linearisation (Gauss–Newton) recovers the noise-free truth exactly; one pass is the classic
 // one-shot estimate, whose Jacobian is evaluated at the measured points.
-//
-// The point and its derivatives are the core's (point_jacobian.hpp).
 //
 // Rank-deficient problems (observable_subspace.hpp): the Gauss–Newton steps are taken within the
 // problem's observable subspace only, so the unobservable part of the estimate stays at the start
