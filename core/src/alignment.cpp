@@ -72,6 +72,68 @@ std::string span_words(const std::vector<Sensor>& sensors, const Span& s) {
   return os.str();
 }
 
+// The spans of the sensors with at least min_nodes distinct plots of one target (their tracks in
+// `tracks`); repeated time stamps are counted in *dropped.
+std::vector<Span> usable_spans(const Dataset& data, const std::vector<std::vector<const Plot*>>& per_sensor,
+                               const AlignmentOptions& options, std::vector<RawTrack>& tracks,
+                               int* dropped) {
+  std::vector<Span> spans;
+  const int min_nodes = std::max(2, options.min_nodes);
+  for (int i = 0; i < static_cast<int>(data.sensors.size()); ++i) {
+    if (static_cast<int>(per_sensor[i].size()) < min_nodes) continue;
+    tracks[i] = make_track(per_sensor[i], dropped);
+    const RawTrack& tr = tracks[i];
+    if (static_cast<int>(tr.t.size()) < min_nodes) continue;
+    const Sensor& s = data.sensors[i];
+    const bool time_free = s.is_free(BiasComponent::kTime);
+    const double lo = time_free ? s.bound(BiasComponent::kTime).lower : 0.0;
+    const double hi = time_free ? s.bound(BiasComponent::kTime).upper : 0.0;
+    spans.push_back({i, tr.t.front() - std::min(lo, 0.0), tr.t.back() - std::max(hi, 0.0)});
+  }
+  return spans;
+}
+
+// "target 3: C [600, 1000] s shares no time window with ... (A [..], B [..]); left out of ..."
+std::string left_out_note(const Dataset& data, const TargetWindow& w, const std::vector<Span>& spans,
+                          const std::vector<Span>& chosen) {
+  std::ostringstream kept, left, note;
+  for (const Span& sp : chosen) kept << (kept.tellp() > 0 ? ", " : "") << span_words(data.sensors, sp);
+  for (const Span& sp : spans)
+    if (!std::binary_search(w.sensors.begin(), w.sensors.end(), sp.sensor))
+      left << (left.tellp() > 0 ? ", " : "") << span_words(data.sensors, sp);
+  note << "target " << w.target << ": " << left.str()
+       << " shares no time window with the largest set of sensors that do (" << kept.str()
+       << "); left out of this target's window [" << w.start_s << ", " << w.end_s << "] s";
+  return note.str();
+}
+
+// Appends one aligned epoch: every present sensor's splines evaluated at `time`.
+void append_epoch(AlignedData& out, int dimension, const std::vector<TrackSplines>& splines,
+                  const std::vector<char>& present, int count, double time, int window, int owner) {
+  out.time_s.push_back(time);
+  out.window.push_back(window);
+  out.owner.push_back(owner);
+  out.num_present.push_back(count);
+  out.info_weight.push_back(1.0 / count);
+  for (int j = 0; j < out.num_sensors; ++j) {
+    SensorSamples& s = out.sensors[j];
+    double r = 0.0, az = 0.0, el = 0.0;
+    if (present[j]) {
+      r = splines[j].range_m.evaluate(time);
+      az = splines[j].azimuth_deg.evaluate(time);
+      el = dimension == 3 ? splines[j].elevation_deg.evaluate(time) : 0.0;
+    }
+    s.range_m.push_back(r);
+    s.azimuth_deg.push_back(az);
+    s.elevation_deg.push_back(el);
+    s.sin_az.push_back(std::sin(deg_to_rad(az)));
+    s.cos_az.push_back(std::cos(deg_to_rad(az)));
+    s.sin_el.push_back(std::sin(deg_to_rad(el)));
+    s.cos_el.push_back(std::cos(deg_to_rad(el)));
+    s.present.push_back(present[j] ? 1.0 : 0.0);
+  }
+}
+
 }  // namespace
 
 AlignedData align(const Dataset& data, const AlignmentOptions& options) {
@@ -100,19 +162,8 @@ AlignedData align(const Dataset& data, const AlignmentOptions& options) {
     std::vector<TrackSplines> splines(n);
     std::vector<std::vector<double>> nodes(n);
     std::vector<RawTrack> tracks(n);
-    std::vector<Span> spans;
     int dropped = 0;
-    for (int i = 0; i < n; ++i) {
-      if (static_cast<int>(per_sensor[i].size()) < std::max(2, options.min_nodes)) continue;
-      tracks[i] = make_track(per_sensor[i], &dropped);
-      const RawTrack& tr = tracks[i];
-      if (static_cast<int>(tr.t.size()) < std::max(2, options.min_nodes)) continue;
-      const Sensor& s = data.sensors[i];
-      const bool time_free = s.is_free(BiasComponent::kTime);
-      const double lo = time_free ? s.bound(BiasComponent::kTime).lower : 0.0;
-      const double hi = time_free ? s.bound(BiasComponent::kTime).upper : 0.0;
-      spans.push_back({i, tr.t.front() - std::min(lo, 0.0), tr.t.back() - std::max(hi, 0.0)});
-    }
+    const std::vector<Span> spans = usable_spans(data, per_sensor, options, tracks, &dropped);
     if (dropped > 0)
       out.notes.push_back("target " + std::to_string(target) + ": " + std::to_string(dropped) +
                           " plot(s) with a repeated time stamp ignored");
@@ -135,18 +186,7 @@ AlignedData align(const Dataset& data, const AlignmentOptions& options) {
       w.sensors.push_back(sp.sensor);
     }
     std::sort(w.sensors.begin(), w.sensors.end());
-    if (chosen.size() < spans.size()) {
-      std::ostringstream kept, left;
-      for (const Span& sp : chosen) kept << (kept.tellp() > 0 ? ", " : "") << span_words(data.sensors, sp);
-      for (const Span& sp : spans)
-        if (!std::binary_search(w.sensors.begin(), w.sensors.end(), sp.sensor))
-          left << (left.tellp() > 0 ? ", " : "") << span_words(data.sensors, sp);
-      std::ostringstream note;
-      note << "target " << target << ": " << left.str()
-           << " shares no time window with the largest set of sensors that do (" << kept.str()
-           << "); left out of this target's window [" << w.start_s << ", " << w.end_s << "] s";
-      out.notes.push_back(note.str());
-    }
+    if (chosen.size() < spans.size()) out.notes.push_back(left_out_note(data, w, spans, chosen));
     for (int i : w.sensors) {
       RawTrack& tr = tracks[i];
       splines[i].active = true;
@@ -180,28 +220,7 @@ AlignedData align(const Dataset& data, const AlignmentOptions& options) {
         ++gap_dropped;
         continue;
       }
-      out.time_s.push_back(e.time);
-      out.window.push_back(window_index);
-      out.owner.push_back(e.owner);
-      out.num_present.push_back(count);
-      out.info_weight.push_back(1.0 / count);
-      for (int j = 0; j < n; ++j) {
-        SensorSamples& s = out.sensors[j];
-        double r = 0.0, az = 0.0, el = 0.0;
-        if (present[j]) {
-          r = splines[j].range_m.evaluate(e.time);
-          az = splines[j].azimuth_deg.evaluate(e.time);
-          el = data.dimension == 3 ? splines[j].elevation_deg.evaluate(e.time) : 0.0;
-        }
-        s.range_m.push_back(r);
-        s.azimuth_deg.push_back(az);
-        s.elevation_deg.push_back(el);
-        s.sin_az.push_back(std::sin(deg_to_rad(az)));
-        s.cos_az.push_back(std::cos(deg_to_rad(az)));
-        s.sin_el.push_back(std::sin(deg_to_rad(el)));
-        s.cos_el.push_back(std::cos(deg_to_rad(el)));
-        s.present.push_back(present[j] ? 1.0 : 0.0);
-      }
+      append_epoch(out, data.dimension, splines, present, count, e.time, window_index, e.owner);
     }
     if (gap_dropped > 0)
       out.notes.push_back("target " + std::to_string(target) + ": " + std::to_string(gap_dropped) +
