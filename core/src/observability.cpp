@@ -7,29 +7,10 @@
 
 #include "regbench/core/objectives.hpp"
 #include "regbench/core/raw_plots.hpp"
+#include "regbench/core/row_reduce.hpp"
 
 namespace regbench {
 namespace {
-
-// Reduced row echelon form of the rows of M (in place), for a sparse basis of a subspace.
-void rref(Eigen::MatrixXd& M) {
-  int lead = 0;
-  const int rows = static_cast<int>(M.rows()), cols = static_cast<int>(M.cols());
-  for (int r = 0; r < rows && lead < cols; ++r, ++lead) {
-    int best = r;
-    while (true) {
-      for (int i = r; i < rows; ++i)
-        if (std::abs(M(i, lead)) > std::abs(M(best, lead))) best = i;
-      if (std::abs(M(best, lead)) > 1e-9) break;
-      if (++lead == cols) return;
-      best = r;
-    }
-    M.row(r).swap(M.row(best));
-    M.row(r) /= M(r, lead);
-    for (int i = 0; i < rows; ++i)
-      if (i != r) M.row(i) -= M(i, lead) * M.row(r);
-  }
-}
 
 std::string component_phrase(BiasComponent c) {
   switch (c) {
@@ -190,7 +171,7 @@ Observability analyse_information(Eigen::MatrixXd fisher, const BiasLayout& layo
     Eigen::MatrixXd N(null_idx.size(), P);
     for (std::size_t r = 0; r < null_idx.size(); ++r)
       N.row(static_cast<int>(r)) = (scale.asDiagonal() * eig.eigenvectors().col(null_idx[r])).transpose();
-    rref(N);
+    row_reduce(N);
     for (int r = 0; r < N.rows(); ++r) {
       Direction d;
       d.vector = N.row(r).transpose().normalized();

@@ -36,7 +36,7 @@ def test_ioh_files_are_well_formed_and_hold_the_traces(tmp_path):
     out, ioh = tmp_path / "run", tmp_path / "ioh"
     # noise-sweep: several grid points, hence several functions.
     subprocess.run([CLI, "run", "noise-sweep", "--trials", "2", "--threads", "2", "--methods",
-                    ",".join(methods), "--max-evaluations", "2000", "--no-plots", "--out", str(out),
+                    ",".join(methods), "--max-evaluations", "10000", "--no-plots", "--out", str(out),
                     "--ioh", str(ioh)], check=True, capture_output=True)
     run = json.loads((out / "run.json").read_text())
     trace = pd.read_csv(out / "trace.csv", float_precision="round_trip")
