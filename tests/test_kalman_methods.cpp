@@ -248,7 +248,7 @@ TEST(KalmanMethods, StopAtTheBudgetAndSaySo) {
 TEST(KalmanMethods, TraceTheEstimateAfterEveryEpochOrAtLogSpacedEpochs) {
   const Problem p(synth::make_dataset(synth::crossing_spec(1.0, 3)));
   for (const char* name : kBoth) {
-    const Result r = run(name, p);
+    const Result r = run(name, p, 10000, {{"trace", "every"}});
     ASSERT_EQ(static_cast<long>(r.trace.size()), r.evaluations) << name;
     for (std::size_t k = 0; k < r.trace.size(); ++k) EXPECT_EQ(r.trace[k].evaluations, static_cast<long>(k) + 1);
     EXPECT_EQ(r.trace.back().params, r.params);
@@ -261,6 +261,10 @@ TEST(KalmanMethods, TraceTheEstimateAfterEveryEpochOrAtLogSpacedEpochs) {
     EXPECT_EQ(lg.trace[2].evaluations, 5);
     EXPECT_EQ(lg.trace.back().evaluations, r.evaluations);
     EXPECT_EQ(lg.params, r.params);
+    // askf traces plots, whose number grows with the data: log-spaced unless asked otherwise.
+    if (std::string(name) == "askf") {
+      EXPECT_EQ(run(name, p).trace.size(), lg.trace.size());
+    }
     // The estimate converges: the error after the last epoch is smaller than after the tenth.
     const std::vector<double> truth = truth_of(p, synth::crossing_spec(1.0, 3));
     EXPECT_LT(std::abs(r.trace.back().params[1] - truth[1]), std::abs(r.trace[9].params[1] - truth[1]) + 1e-3);

@@ -39,7 +39,8 @@
 // objective = mean NIS per degree of freedom over the update plots (taken at the first
 // linearisation); the message names the bias directions still at ≥ half their prior variance.
 // Trace: TracePoint{evaluations = plots processed, objective = running mean NIS/dof, params = the
-// bias estimate} after every plot (`trace = every`, default) or at log-spaced counts (`trace = log`).
+// bias estimate} at log-spaced counts (`trace = log`, default, as every other method's TraceRecorder)
+// or after every plot (`trace = every`; a trace that grows with the data).
 // Evaluations: one per plot processed (initialisations included); with a budget smaller than the
 // number of plots the filter stops there and says so.
 //
@@ -56,6 +57,8 @@
 
 #include <Eigen/Cholesky>
 #include <algorithm>
+#include <array>
+#include <limits>
 #include <cmath>
 #include <map>
 #include <numeric>
@@ -79,7 +82,7 @@ struct AskfOptions {
   double accel_noise = 1.0;        // √q, m/s²/√Hz
   double init_speed_sigma = 500.0; // m/s per axis
   int iterations = 3;
-  bool trace_every = true;
+  bool trace_every = false;  // log-spaced by default: a trace per plot grows with the data
 };
 
 class Askf final : public Method {
@@ -99,242 +102,281 @@ std::vector<double> Askf::stated_resolution(const Problem& problem) const {
                                     Method::stated_resolution(problem), 3.0);
 }
 
+// The filter's state over one solve: s = [x_1, …, x_T, b] and its covariance, and the steps that
+// change them (see the header comment for the maths of each).
+class AskfFilter {
+ public:
+  AskfFilter(const Problem& problem, const AskfOptions& o, const BiasPrior& prior, int targets)
+      : problem_(problem), o_(o), prior_(prior), d_(problem.dimension()), bs_(2 * d_),
+        P_(problem.layout().size()), B_(targets * bs_), n_(B_ + P_),
+        s_(Eigen::VectorXd::Zero(n_)), Pm_(Eigen::MatrixXd::Zero(n_, n_)),
+        target_time_(static_cast<std::size_t>(targets), 0.0),
+        started_(static_cast<std::size_t>(targets), 0), col_(problem.num_sensors()) {
+    s_.tail(P_) = prior.mean;
+    Pm_.bottomRightCorner(P_, P_) = prior.sigma.array().square().matrix().asDiagonal();
+    for (int i = 0; i < problem.num_sensors(); ++i)
+      for (int c = 0; c < 5; ++c) col_[i][c] = problem.layout().index_of(i, static_cast<BiasComponent>(c));
+  }
+
+  // Processes one plot of target block t: starts the block or propagates and updates it. False
+  // when the plot was skipped (innovation covariance not positive, or not finite).
+  bool process(const Plot& plot, int t) {
+    if (!started_[t]) return start_target(plot, t);
+    propagate(t, plot.time_s);
+    return update(plot, t);
+  }
+
+  bool started(int t) const { return started_[t] != 0; }
+  std::vector<double> clamped_bias() const {
+    std::vector<double> p(s_.data() + B_, s_.data() + n_);
+    problem_.layout().clamp(p);
+    return p;
+  }
+  std::vector<double> raw_bias() const { return {s_.data() + B_, s_.data() + n_}; }
+  Eigen::MatrixXd bias_covariance() const { return Pm_.bottomRightCorner(P_, P_); }
+  bool finite() const { return s_.allFinite() && Pm_.allFinite(); }
+  double mean_nis() const {
+    return dof_sum_ > 0 ? nis_sum_ / static_cast<double>(dof_sum_) : std::numeric_limits<double>::quiet_NaN();
+  }
+
+ private:
+  std::array<double, 5> bias5(const Eigen::VectorXd& state, int sensor) const {
+    std::array<double, 5> v = {0, 0, 0, 0, 0};
+    for (int c = 0; c < 5; ++c)
+      if (col_[sensor][c] >= 0) v[c] = state[B_ + col_[sensor][c]];
+    return v;
+  }
+  std::array<double, 3> noise_variances(int sensor) const {
+    const Sensor& sensor_ = problem_.sensors()[sensor];
+    return {sensor_.sigma.range_m * sensor_.sigma.range_m,
+            sensor_.sigma.azimuth_deg * sensor_.sigma.azimuth_deg,
+            sensor_.sigma.elevation_deg * sensor_.sigma.elevation_deg};
+  }
+
+  // Initialises the target's block from this plot (corrected point, exact linearised covariance).
+  bool start_target(const Plot& plot, int t) {
+    const int i = plot.sensor, t0 = t * bs_, d = d_;
+    const std::array<double, 3> sig2 = noise_variances(i);
+    const std::array<double, 5> bv = bias5(s_, i);
+    Jet5 b[5];
+    for (int c = 0; c < 5; ++c) b[c] = Jet5(bv[c], c);
+    const Vec3T<Jet5> p = corrected_point_direct(problem_.placements()[i], d, Jet5(plot.range_m),
+                                                 Jet5(plot.azimuth_deg), Jet5(plot.elevation_deg), b);
+    Eigen::MatrixXd Gb = Eigen::MatrixXd::Zero(bs_, P_);  // wrt the bias block
+    Eigen::MatrixXd Gz = Eigen::MatrixXd::Zero(bs_, d);   // wrt the plot's measured coordinates
+    Eigen::VectorXd x0 = Eigen::VectorXd::Zero(bs_);
+    for (int r = 0; r < d; ++r) {
+      x0[r] = p[r].a;
+      for (int c = 0; c < 5; ++c)
+        if (col_[i][c] >= 0) Gb(r, col_[i][c]) = p[r].v[c];
+      for (int c = 0; c < d; ++c) Gz(r, c) = -p[r].v[c];
+    }
+    if (!x0.allFinite() || !Gb.allFinite() || !Gz.allFinite()) return false;  // try the next plot
+    s_.segment(t0, bs_) = x0;
+    const Eigen::MatrixXd GbP = Gb * Pm_.bottomRows(P_);  // bs × n: covariance with everything
+    Pm_.middleRows(t0, bs_) = GbP;
+    Pm_.middleCols(t0, bs_) = GbP.transpose();
+    Eigen::MatrixXd Ptt = Gb * GbP.rightCols(P_).transpose();
+    Eigen::VectorXd sz(d);
+    for (int c = 0; c < d; ++c) sz[c] = sig2[c];
+    Ptt += Gz * sz.asDiagonal() * Gz.transpose();
+    const double sv2 = o_.init_speed_sigma * o_.init_speed_sigma;
+    const double bt = bv[4];
+    for (int r = 0; r < d; ++r) {
+      Ptt(r, r) += bt * bt * sv2;
+      Ptt(r, d + r) += bt * sv2;
+      Ptt(d + r, r) += bt * sv2;
+      Ptt(d + r, d + r) += sv2;
+    }
+    Pm_.block(t0, t0, bs_, bs_) = 0.5 * (Ptt + Ptt.transpose());
+    started_[t] = 1;
+    target_time_[t] = plot.time_s;
+    return true;
+  }
+
+  // x_t ← F x_t and P ← F P Fᵀ + Q on the target's rows and columns, to time `time_s`.
+  void propagate(int t, double time_s) {
+    const double dt = time_s - target_time_[t];
+    if (!(dt > 0.0)) return;
+    const int t0 = t * bs_, d = d_;
+    for (int r = 0; r < d; ++r) s_[t0 + r] += dt * s_[t0 + d + r];
+    for (int r = 0; r < d; ++r) Pm_.row(t0 + r) += dt * Pm_.row(t0 + d + r);
+    for (int r = 0; r < d; ++r) Pm_.col(t0 + r) += dt * Pm_.col(t0 + d + r);
+    const double q = o_.accel_noise * o_.accel_noise;
+    const double q11 = q * dt * dt * dt / 3.0, q12 = q * dt * dt / 2.0, q22 = q * dt;
+    for (int r = 0; r < d; ++r) {
+      Pm_(t0 + r, t0 + r) += q11;
+      Pm_(t0 + r, t0 + d + r) += q12;
+      Pm_(t0 + d + r, t0 + r) += q12;
+      Pm_(t0 + d + r, t0 + d + r) += q22;
+    }
+    target_time_[t] = time_s;
+  }
+
+  // The iterated-EKF update with one plot; false (state untouched) when the innovation covariance
+  // is not positive definite or the linearisation is not finite.
+  bool update(const Plot& plot, int t) {
+    const int i = plot.sensor, t0 = t * bs_, d = d_, m = d_;  // m: (r, θ) or (r, θ, φ)
+    // Columns the measurement depends on: the target's block and sensor i's free biases.
+    std::vector<int> cols;
+    for (int c = 0; c < bs_; ++c) cols.push_back(t0 + c);
+    for (int c = 0; c < 5; ++c)
+      if (col_[i][c] >= 0) cols.push_back(B_ + col_[i][c]);
+    const int nc = static_cast<int>(cols.size());
+    Eigen::MatrixXd Pc(n_, nc);
+    for (int c = 0; c < nc; ++c) Pc.col(c) = Pm_.col(cols[c]);
+    Eigen::MatrixXd Pcc(nc, nc);
+    for (int c = 0; c < nc; ++c) Pcc.row(c) = Pc.row(cols[c]);
+    const std::array<double, 3> sig2 = noise_variances(i);
+    Eigen::MatrixXd R = Eigen::MatrixXd::Zero(m, m);
+    for (int c = 0; c < m; ++c) R(c, c) = sig2[c];
+    const double zmeas[3] = {plot.range_m, plot.azimuth_deg, plot.elevation_deg};
+
+    const Eigen::VectorXd& s_prior = s_;
+    Eigen::VectorXd sj = s_;
+    Eigen::MatrixXd Hl(m, nc), K(n_, m), S(m, m);
+    double nis_first = 0.0;
+    for (int it = 0; it < std::max(1, o_.iterations); ++it) {
+      Jet11 x[3], v[3], b[5];
+      for (int r = 0; r < 3; ++r) {
+        x[r] = Jet11(r < d ? sj[t0 + r] : 0.0, r);
+        v[r] = Jet11(r < d ? sj[t0 + d + r] : 0.0, 3 + r);
+      }
+      const std::array<double, 5> bv = bias5(sj, i);
+      for (int c = 0; c < 5; ++c) b[c] = Jet11(bv[c], 6 + c);
+      Jet11 xe[3];
+      for (int r = 0; r < 3; ++r) xe[r] = x[r] - b[4] * v[r];
+      Jet11 h[3];
+      predict_measurement(problem_.placements()[i], d, xe, b, h);
+      Eigen::VectorXd resid(m);
+      resid[0] = zmeas[0] - h[0].a;
+      resid[1] = azimuth_difference(zmeas[1], h[1].a);
+      if (m == 3) resid[2] = zmeas[2] - h[2].a;
+      Hl.setZero();
+      for (int r = 0; r < m; ++r) {
+        for (int c = 0; c < d; ++c) {
+          Hl(r, c) = h[r].v[c];
+          Hl(r, d + c) = h[r].v[3 + c];
+        }
+        int k = bs_;
+        for (int c = 0; c < 5; ++c)
+          if (col_[i][c] >= 0) Hl(r, k++) = h[r].v[6 + c];
+      }
+      Eigen::VectorXd dl(nc);  // (s⁻ − s_j) on the measurement's columns
+      for (int c = 0; c < nc; ++c) dl[c] = s_prior[cols[c]] - sj[cols[c]];
+      const Eigen::VectorXd nu = resid - Hl * dl;
+      S = Hl * Pcc * Hl.transpose() + R;
+      S = 0.5 * (S + S.transpose());
+      if (!S.allFinite() || !nu.allFinite()) return false;
+      Eigen::LLT<Eigen::MatrixXd> llt(S);
+      if (llt.info() != Eigen::Success) return false;
+      const Eigen::MatrixXd PHt = Pc * Hl.transpose();
+      K = llt.solve(PHt.transpose()).transpose();
+      if (it == 0) nis_first = nu.dot(llt.solve(nu));
+      const Eigen::VectorXd s_next = s_prior + K * nu;
+      double step = 0.0;
+      for (int c = 0; c < P_; ++c)
+        step = std::max(step, std::abs(s_next[B_ + c] - sj[B_ + c]) / prior_.sigma[c]);
+      for (int c = 0; c < B_; ++c) step = std::max(step, std::abs(s_next[c] - sj[c]) * 1e-3);
+      sj = s_next;
+      if (step < 1e-9) break;
+    }
+    if (!sj.allFinite() || !K.allFinite()) return false;
+    nis_sum_ += nis_first;
+    dof_sum_ += m;
+    s_ = sj;
+    Pm_ -= K * S * K.transpose();
+    Pm_ = 0.5 * (Pm_ + Pm_.transpose());
+    return true;
+  }
+
+  const Problem& problem_;
+  const AskfOptions& o_;
+  const BiasPrior& prior_;
+  const int d_, bs_, P_, B_, n_;  // dimension, target block size, biases, bias offset, state size
+  Eigen::VectorXd s_;
+  Eigen::MatrixXd Pm_;
+  std::vector<double> target_time_;
+  std::vector<char> started_;
+  std::vector<std::array<int, 5>> col_;  // per sensor and component: layout index or −1
+  double nis_sum_ = 0.0;
+  long dof_sum_ = 0;
+};
+
 Result Askf::solve(const Problem& problem, const Budget& budget, Rng& /*rng*/) {
   const Stopwatch clock;
   const long evals0 = problem.evaluations();
   const Dataset& data = problem.dataset();
-  const BiasLayout& layout = problem.layout();
-  const auto& placements = problem.placements();
-  const int d = problem.dimension();
-  const int bs = 2 * d;  // target block size
-  const int P = layout.size();
-  const int ns = problem.num_sensors();
 
-  // Targets and plot order.
+  // Targets (one state block each, ascending id) and the plots in time order.
   std::map<int, int> block_of;  // target id → block index
   for (const Plot& p : data.plots) block_of.emplace(p.target, 0);
   int T = 0;
   for (auto& [id, b] : block_of) b = T++;
-  const int B = T * bs;  // offset of the bias block
-  const int n = B + P;
   std::vector<int> order(data.plots.size());
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(), [&](int i, int j) {
     return data.plots[i].time_s < data.plots[j].time_s;
   });
 
-  const BiasPrior prior = make_bias_prior(layout, o_.prior, o_.prior_scale);
-  Eigen::VectorXd s = Eigen::VectorXd::Zero(n);
-  Eigen::MatrixXd Pm = Eigen::MatrixXd::Zero(n, n);
-  s.tail(P) = prior.mean;
-  Pm.bottomRightCorner(P, P) = prior.sigma.array().square().matrix().asDiagonal();
-  std::vector<double> target_time(T, 0.0);
-  std::vector<char> started(T, 0);
-
-  std::vector<std::array<int, 5>> col(ns);
-  for (int i = 0; i < ns; ++i)
-    for (int c = 0; c < 5; ++c) col[i][c] = layout.index_of(i, static_cast<BiasComponent>(c));
-
-  auto bias5 = [&](const Eigen::VectorXd& state, int sensor) {
-    std::array<double, 5> v = {0, 0, 0, 0, 0};
-    for (int c = 0; c < 5; ++c)
-      if (col[sensor][c] >= 0) v[c] = state[B + col[sensor][c]];
-    return v;
-  };
-  auto clamped_bias = [&](const Eigen::VectorXd& state) {
-    std::vector<double> p(state.data() + B, state.data() + n);
-    layout.clamp(p);
-    return p;
-  };
-
+  const BiasPrior prior = make_bias_prior(problem.layout(), o_.prior, o_.prior_scale);
+  AskfFilter filter(problem, o_, prior, T);
   Result result;
   TraceRecorder recorder;
   const long limit = std::max(0L, budget.max_evaluations);
   long processed = 0, updates = 0, skipped = 0;
-  double nis_sum = 0.0;
-  long dof_sum = 0;
   bool stopped_by_budget = false;
-  const double q = o_.accel_noise * o_.accel_noise;
-
   for (int pi : order) {
     if (processed >= limit) {
       stopped_by_budget = true;
       break;
     }
     const Plot& plot = data.plots[pi];
-    const int i = plot.sensor;
-    const Sensor& sensor = problem.sensors()[i];
     const int t = block_of.at(plot.target);
-    const int t0 = t * bs;
-    double sig2[3] = {sensor.sigma.range_m * sensor.sigma.range_m,
-                      sensor.sigma.azimuth_deg * sensor.sigma.azimuth_deg,
-                      sensor.sigma.elevation_deg * sensor.sigma.elevation_deg};
-
-    if (!started[t]) {
-      // Initialise the target's block from this plot (see the header comment).
-      const std::array<double, 5> bv = bias5(s, i);
-      Jet5 b[5];
-      for (int c = 0; c < 5; ++c) b[c] = Jet5(bv[c], c);
-      const Vec3T<Jet5> p = corrected_point_direct(placements[i], d, Jet5(plot.range_m),
-                                                   Jet5(plot.azimuth_deg),
-                                                   Jet5(plot.elevation_deg), b);
-      Eigen::MatrixXd Gb = Eigen::MatrixXd::Zero(bs, P);  // wrt the bias block
-      Eigen::MatrixXd Gz = Eigen::MatrixXd::Zero(bs, d);  // wrt the plot's measured coordinates
-      for (int r = 0; r < d; ++r) {
-        s[t0 + r] = p[r].a;
-        s[t0 + d + r] = 0.0;
-        for (int c = 0; c < 5; ++c)
-          if (col[i][c] >= 0) Gb(r, col[i][c]) = p[r].v[c];
-        for (int c = 0; c < d; ++c) Gz(r, c) = -p[r].v[c];
-      }
-      const Eigen::MatrixXd GbP = Gb * Pm.bottomRows(P);  // bs × n: covariance with everything
-      Pm.middleRows(t0, bs) = GbP;
-      Pm.middleCols(t0, bs) = GbP.transpose();
-      Eigen::MatrixXd Ptt = Gb * GbP.rightCols(P).transpose();
-      Eigen::VectorXd sz(d);
-      for (int c = 0; c < d; ++c) sz[c] = sig2[c];
-      Ptt += Gz * sz.asDiagonal() * Gz.transpose();
-      const double sv2 = o_.init_speed_sigma * o_.init_speed_sigma;
-      const double bt = bv[4];
-      for (int r = 0; r < d; ++r) {
-        Ptt(r, r) += bt * bt * sv2;
-        Ptt(r, d + r) += bt * sv2;
-        Ptt(d + r, r) += bt * sv2;
-        Ptt(d + r, d + r) += sv2;
-      }
-      Pm.block(t0, t0, bs, bs) = 0.5 * (Ptt + Ptt.transpose());
-      started[t] = 1;
-      target_time[t] = plot.time_s;
+    const bool an_update = filter.started(t);
+    if (filter.process(plot, t)) {
+      updates += an_update ? 1 : 0;
     } else {
-      // Propagate the target's block to this plot's time.
-      const double dt = plot.time_s - target_time[t];
-      if (dt > 0.0) {
-        for (int r = 0; r < d; ++r) s[t0 + r] += dt * s[t0 + d + r];
-        // P ← F P Fᵀ on the block's rows and columns: rows first, then columns.
-        for (int r = 0; r < d; ++r) Pm.row(t0 + r) += dt * Pm.row(t0 + d + r);
-        for (int r = 0; r < d; ++r) Pm.col(t0 + r) += dt * Pm.col(t0 + d + r);
-        const double q11 = q * dt * dt * dt / 3.0, q12 = q * dt * dt / 2.0, q22 = q * dt;
-        for (int r = 0; r < d; ++r) {
-          Pm(t0 + r, t0 + r) += q11;
-          Pm(t0 + r, t0 + d + r) += q12;
-          Pm(t0 + d + r, t0 + r) += q12;
-          Pm(t0 + d + r, t0 + d + r) += q22;
-        }
-        target_time[t] = plot.time_s;
-      }
-      // Columns the measurement depends on: the target's block and sensor i's free biases.
-      std::vector<int> cols;
-      for (int c = 0; c < bs; ++c) cols.push_back(t0 + c);
-      for (int c = 0; c < 5; ++c)
-        if (col[i][c] >= 0) cols.push_back(B + col[i][c]);
-      const int nc = static_cast<int>(cols.size());
-      const int m = d;  // (r, θ) or (r, θ, φ)
-      Eigen::MatrixXd Pc(n, nc);
-      for (int c = 0; c < nc; ++c) Pc.col(c) = Pm.col(cols[c]);
-      Eigen::MatrixXd Pcc(nc, nc);
-      for (int c = 0; c < nc; ++c) Pcc.row(c) = Pc.row(cols[c]);
-      Eigen::MatrixXd R = Eigen::MatrixXd::Zero(m, m);
-      for (int c = 0; c < m; ++c) R(c, c) = sig2[c];
-      const double zmeas[3] = {plot.range_m, plot.azimuth_deg, plot.elevation_deg};
-
-      const Eigen::VectorXd s_prior = s;
-      Eigen::VectorXd sj = s;
-      Eigen::MatrixXd Hl(m, nc), K(n, m), S(m, m);
-      bool ok = true;
-      for (int it = 0; it < std::max(1, o_.iterations); ++it) {
-        Jet11 x[3], v[3], b[5];
-        for (int r = 0; r < 3; ++r) {
-          x[r] = Jet11(r < d ? sj[t0 + r] : 0.0, r);
-          v[r] = Jet11(r < d ? sj[t0 + d + r] : 0.0, 3 + r);
-        }
-        const std::array<double, 5> bv = bias5(sj, i);
-        for (int c = 0; c < 5; ++c) b[c] = Jet11(bv[c], 6 + c);
-        Jet11 xe[3];
-        for (int r = 0; r < 3; ++r) xe[r] = x[r] - b[4] * v[r];
-        Jet11 h[3];
-        predict_measurement(placements[i], d, xe, b, h);
-        Eigen::VectorXd resid(m);
-        resid[0] = zmeas[0] - h[0].a;
-        resid[1] = azimuth_difference(zmeas[1], h[1].a);
-        if (m == 3) resid[2] = zmeas[2] - h[2].a;
-        Hl.setZero();
-        for (int r = 0; r < m; ++r) {
-          for (int c = 0; c < d; ++c) {
-            Hl(r, c) = h[r].v[c];
-            Hl(r, d + c) = h[r].v[3 + c];
-          }
-          int k = bs;
-          for (int c = 0; c < 5; ++c)
-            if (col[i][c] >= 0) Hl(r, k++) = h[r].v[6 + c];
-        }
-        Eigen::VectorXd dl(nc);  // (s⁻ − s_j) on the measurement's columns
-        for (int c = 0; c < nc; ++c) dl[c] = s_prior[cols[c]] - sj[cols[c]];
-        const Eigen::VectorXd nu = resid - Hl * dl;
-        S = Hl * Pcc * Hl.transpose() + R;
-        S = 0.5 * (S + S.transpose());
-        Eigen::LLT<Eigen::MatrixXd> llt(S);
-        if (llt.info() != Eigen::Success) {
-          ok = false;
-          break;
-        }
-        const Eigen::MatrixXd PHt = Pc * Hl.transpose();
-        K = llt.solve(PHt.transpose()).transpose();
-        if (it == 0) {
-          nis_sum += nu.dot(llt.solve(nu));
-          dof_sum += m;
-        }
-        const Eigen::VectorXd s_next = s_prior + K * nu;
-        double step = 0.0;
-        for (int c = 0; c < P; ++c)
-          step = std::max(step, std::abs(s_next[B + c] - sj[B + c]) / prior.sigma[c]);
-        for (int c = 0; c < B; ++c) step = std::max(step, std::abs(s_next[c] - sj[c]) * 1e-3);
-        sj = s_next;
-        if (step < 1e-9) break;
-      }
-      if (ok) {
-        s = sj;
-        Pm -= K * S * K.transpose();
-        Pm = 0.5 * (Pm + Pm.transpose());
-        ++updates;
-      } else {
-        ++skipped;
-      }
+      ++skipped;
     }
     problem.count_evaluations(1);
     ++processed;
-    const double mean_nis = dof_sum > 0 ? nis_sum / static_cast<double>(dof_sum) : 0.0;
+    const double nis = filter.mean_nis();
     if (o_.trace_every) {
-      result.trace.push_back({processed, mean_nis, clamped_bias(s)});
+      result.trace.push_back({processed, std::isnan(nis) ? 0.0 : nis, filter.clamped_bias()});
     } else {
-      recorder.offer(processed, mean_nis, clamped_bias(s));
+      recorder.offer(processed, std::isnan(nis) ? 0.0 : nis, filter.clamped_bias());
     }
   }
-  const double mean_nis = dof_sum > 0 ? nis_sum / static_cast<double>(dof_sum)
-                                      : std::numeric_limits<double>::quiet_NaN();
+  const double mean_nis = filter.mean_nis();
   if (!o_.trace_every) {
-    recorder.finish(processed, mean_nis, clamped_bias(s));
+    recorder.finish(processed, mean_nis, filter.clamped_bias());
     result.trace = recorder.take();
   }
-
-  result.params = clamped_bias(s);
-  const std::vector<double> raw(s.data() + B, s.data() + n);
-  const Eigen::MatrixXd Pb = Pm.bottomRightCorner(P, P);
-  result.covariance = Pb;
+  const bool finite = filter.finite();
+  result.params = filter.clamped_bias();
+  const Eigen::MatrixXd Pb = filter.bias_covariance();
+  if (finite) result.covariance = Pb;
   result.objective = mean_nis;
-  result.termination = updates == 0        ? Termination::kFailed
-                       : stopped_by_budget ? Termination::kBudget
-                       : skipped > 0       ? Termination::kStalled
-                                           : Termination::kConverged;
+  result.termination = updates == 0 || !finite ? Termination::kFailed
+                       : stopped_by_budget     ? Termination::kBudget
+                       : skipped > 0           ? Termination::kStalled
+                                               : Termination::kConverged;
   std::ostringstream msg;
   msg << "processed " << processed << " of " << data.plots.size() << " plots (" << T
       << " target(s), " << updates << " updates)";
   if (stopped_by_budget)
     msg << " (stopped: budget of " << budget.max_evaluations << " evaluations reached)";
   msg << "; mean NIS/dof " << mean_nis;
-  if (skipped > 0) msg << "; " << skipped << " plot(s) skipped: innovation covariance not positive";
-  if (raw != result.params) msg << "; estimate clamped into the bounds";
-  const std::string unresolved = describe_unresolved(unresolved_directions(problem, prior, Pb));
-  if (!unresolved.empty()) msg << "; " << unresolved;
+  if (skipped > 0)
+    msg << "; " << skipped
+        << " plot(s) skipped: innovation covariance not positive, or linearisation not finite";
+  if (!finite) msg << "; filter state not finite";
+  if (filter.raw_bias() != result.params) msg << "; estimate clamped into the bounds";
+  if (finite) {
+    const std::string unresolved = describe_unresolved(unresolved_directions(problem, prior, Pb));
+    if (!unresolved.empty()) msg << "; " << unresolved;
+  }
   result.message = msg.str();
   finalise_result(problem, result, evals0, clock.seconds());
   return result;
@@ -348,7 +390,7 @@ std::string askf_options_help() {
          "constant-velocity model\n"
          "init_speed_sigma (500): prior sigma of a new target's velocity per axis, m/s\n"
          "iterations (3): iterated-EKF relinearisations per plot (1 = plain EKF)\n"
-         "trace (every): 'every' plot or 'log'-spaced plots";
+         "trace (log): 'log'-spaced plots (TraceRecorder, as the other methods) or 'every' plot";
 }
 
 std::unique_ptr<Method> make_askf(const nlohmann::json& options) {
@@ -363,7 +405,7 @@ std::unique_ptr<Method> make_askf(const nlohmann::json& options) {
   OptionReader::require_range("askf", "init_speed_sigma", o.init_speed_sigma, 1e-3, 1e5);
   o.iterations = static_cast<int>(r.integer("iterations", 3));
   OptionReader::require_range("askf", "iterations", o.iterations, 1, 100);
-  const std::string trace = r.text("trace", "every");
+  const std::string trace = r.text("trace", "log");
   if (trace != "every" && trace != "log")
     throw InputError("", 0, "trace", "askf: unknown trace '" + trace + "'; known: every, log");
   o.trace_every = trace == "every";

@@ -44,6 +44,13 @@ ceres::LossFunction* LossFactory::for_weight(double weight) {
   return raw;
 }
 
+bool all_plausible(const Eigen::MatrixXd& m) {
+  for (Eigen::Index c = 0; c < m.cols(); ++c)
+    for (Eigen::Index r = 0; r < m.rows(); ++r)
+      if (!plausible(m(r, c))) return false;
+  return true;
+}
+
 void EvaluationBudget::PrepareForEvaluation(bool /*evaluate_jacobians*/,
                                             bool /*new_evaluation_point*/) {
   if (problem_.evaluations() < limit_) {

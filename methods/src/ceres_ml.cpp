@@ -5,7 +5,8 @@
 // Model (DESIGN.md §4, core MlResiduals): for every epoch k and every sensor i present at k, the
 // whitened residual r_ik = √w_k · ((z_ik − b_i) − h_i(x_k)) / σ_i (range, azimuth wrapped, and in
 // 3-D elevation), w_k = 1/num_present the core's information weight (every raw plot counted once).
-// One ceres::AutoDiffCostFunction per (epoch, sensor present) wraps MlResiduals::residual<T>; its
+// One residual block per (epoch, sensor present) (MlBlockCost: MlResiduals::residual<T> with
+// forward-mode Jets; the blocks are held in one deque, not owned by Ceres one by one); its
 // parameter blocks are the epoch's target position (2 or 3 numbers) and the sensor's five bias
 // components (b_r, b_θ, b_φ, g, b_t). Components the layout fixes are held at zero by a
 // ceres::SubsetManifold, a sensor without free components (a reference) is a constant block, and
@@ -41,6 +42,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <deque>
 #include <limits>
 #include <memory>
 #include <sstream>
@@ -57,25 +59,54 @@ using ceres_methods::EvaluationBudget;
 using ceres_methods::LossFactory;
 using ceres_methods::LossKind;
 
+// The residual block of sensor `sensor` at epoch `epoch`: D whitened residuals of the target block
+// (D numbers) and the sensor's five bias components, differentiated with Jets (forward mode, as
+// AutoDiffCostFunction does). The blocks live in one std::deque owned by the solve (Ceres does not
+// own them), so a block costs no heap allocation of its own besides its size vector; the
+// epoch and sensor it needs are kept in it. Refuses a pass the budget refused, and a point whose
+// residuals or Jacobian are not plausible (ceres_common: all_plausible), which Ceres treats as a
+// failed evaluation.
 template <int D>
-struct MlFunctor {
-  const MlResiduals* ml;
-  const EvaluationBudget* budget;
-  int sensor;
-  int epoch;
-  template <class T>
-  bool operator()(const T* x, const T* bias, T* r) const {
-    if (!budget->admitted()) return false;
-    ml->residual(sensor, epoch, x, bias, r);
+class MlBlockCost final : public ceres::SizedCostFunction<D, D, kNumBiasComponents> {
+ public:
+  MlBlockCost(const MlResiduals& ml, const EvaluationBudget& budget, int sensor, int epoch,
+              ceres::LossFunction* loss)
+      : ml_(&ml), budget_(&budget), loss_(loss), sensor_(sensor), epoch_(epoch) {}
+
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+    if (!budget_->admitted()) return false;
+    const bool want_x = jacobians != nullptr && jacobians[0] != nullptr;
+    const bool want_b = jacobians != nullptr && jacobians[1] != nullptr;
+    if (!want_x && !want_b) {
+      ml_->residual(sensor_, epoch_, parameters[0], parameters[1], residuals);
+      return ceres_methods::all_plausible(residuals, D);
+    }
+    using J = ceres::Jet<double, D + kNumBiasComponents>;
+    J x[D], b[kNumBiasComponents], r[D];
+    for (int c = 0; c < D; ++c) x[c] = J(parameters[0][c], c);
+    for (int c = 0; c < kNumBiasComponents; ++c) b[c] = J(parameters[1][c], D + c);
+    ml_->residual(sensor_, epoch_, x, b, r);
+    if (!ceres_methods::all_plausible(r, D)) return false;
+    for (int i = 0; i < D; ++i) {
+      residuals[i] = r[i].a;
+      if (want_x)
+        for (int c = 0; c < D; ++c) jacobians[0][i * D + c] = r[i].v[c];
+      if (want_b)
+        for (int c = 0; c < kNumBiasComponents; ++c) jacobians[1][i * kNumBiasComponents + c] = r[i].v[D + c];
+    }
     return true;
   }
-};
 
-struct BlockRef {
-  ceres::CostFunction* cost;
-  ceres::LossFunction* loss;
-  int epoch;
-  int sensor;
+  int sensor() const { return sensor_; }
+  int epoch() const { return epoch_; }
+  ceres::LossFunction* loss() const { return loss_; }
+
+ private:
+  const MlResiduals* ml_;
+  const EvaluationBudget* budget_;
+  ceres::LossFunction* loss_;
+  int sensor_;
+  int epoch_;
 };
 
 // r = L (b − b̂) over the stacked five-component bias blocks: a quadratic with information LᵀL.
@@ -120,12 +151,30 @@ struct MlOptions {
   double max_condition = 1e12;  // Jacobi-scaled covariance condition above which it is refused
 };
 
+using BiasBlock = std::array<double, kNumBiasComponents>;
+
+// The Ceres problem of one solve: its parameter blocks (biases per sensor, a target position per
+// epoch), its residual blocks (one per epoch and sensor present, in epoch order) and which
+// sensors' blocks are used, and the components each holds fixed.
 template <int D>
-ceres::CostFunction* make_cost(const MlResiduals& ml, const EvaluationBudget& budget, int sensor,
-                               int epoch) {
-  return new ceres::AutoDiffCostFunction<MlFunctor<D>, D, D, kNumBiasComponents>(
-      new MlFunctor<D>{&ml, &budget, sensor, epoch});
-}
+struct MlModel {
+  std::vector<BiasBlock> bias;
+  std::vector<double> targets;  // epoch k at [D k, D k + D)
+  std::deque<MlBlockCost<D>> costs;
+  std::vector<bool> used;
+  std::vector<std::vector<int>> fixed_of;
+  bool all_free_used = true;  // every sensor with free components has a residual block
+
+  double* target(int k) { return targets.data() + static_cast<std::size_t>(k) * D; }
+  std::vector<double> params(const BiasLayout& layout) const {
+    std::vector<double> x(static_cast<std::size_t>(layout.size()));
+    for (int p = 0; p < layout.size(); ++p) {
+      const auto& par = layout.parameter(p);
+      x[static_cast<std::size_t>(p)] = bias[par.sensor][static_cast<int>(par.component)];
+    }
+    return x;
+  }
+};
 
 class CeresMl final : public Method {
  public:
@@ -133,27 +182,17 @@ class CeresMl final : public Method {
   std::string name() const override { return "ceres-ml"; }
 
   Result solve(const Problem& problem, const Budget& budget, Rng& /*rng*/) override {
+    return problem.dimension() == 3 ? solve_in<3>(problem, budget) : solve_in<2>(problem, budget);
+  }
+
+ private:
+  template <int D>
+  Result solve_in(const Problem& problem, const Budget& budget) const {
     ceres_methods::SolveFrame frame(problem, budget);
     if (frame.trivial()) return frame.finish(frame.result);
     const long start = frame.start, max_evals = frame.max_evaluations, limit = frame.limit;
-    auto finish = [&frame](Result& r) { return frame.finish(r); };
     Result& result = frame.result;
     const BiasLayout& layout = problem.layout();
-    const int P = layout.size();
-    const int n = problem.num_sensors();
-    const int m = problem.num_epochs();
-    const int d = problem.dimension();
-    const AlignedData& a = problem.aligned();
-
-    // Parameter blocks.
-    const Biases b0 = layout.to_biases(result.params);
-    std::vector<std::array<double, kNumBiasComponents>> bias(static_cast<std::size_t>(n));
-    for (int i = 0; i < n; ++i) bias[i] = b0[i].value;
-    std::vector<double> targets(static_cast<std::size_t>(m) * d);
-    for (int k = 0; k < m; ++k) {
-      const Vec3 x = problem.fused_point(k, b0);
-      for (int c = 0; c < d; ++c) targets[static_cast<std::size_t>(k) * d + c] = x[c];
-    }
 
     // One pass is held back for the covariance's Jacobian when there is room for it.
     const long reserve = options_.covariance != CovarianceMethod::kNone && max_evals >= 4 ? 1 : 0;
@@ -162,78 +201,25 @@ class CeresMl final : public Method {
     const MlResiduals ml(problem);
 
     ceres::Problem::Options po;
-    po.cost_function_ownership = ceres::TAKE_OWNERSHIP;
-    po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;  // model.costs owns them
+    po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;  // `losses` owns them
     po.manifold_ownership = ceres::TAKE_OWNERSHIP;
+    po.disable_all_safety_checks = true;  // the blocks are built here, distinct by construction
     po.evaluation_callback = &counter;
     ceres::Problem cp(po);
-    std::vector<bool> used(static_cast<std::size_t>(n), false);
-    std::vector<BlockRef> refs;
-    refs.reserve(static_cast<std::size_t>(m) * 2);
-    for (int k = 0; k < m; ++k) {
-      double* x = targets.data() + static_cast<std::size_t>(k) * d;
-      for (int i = 0; i < n; ++i) {
-        if (a.sensors[i].present[k] == 0.0) continue;
-        ceres::CostFunction* cost = d == 3 ? make_cost<3>(ml, counter, i, k) : make_cost<2>(ml, counter, i, k);
-        ceres::LossFunction* loss = losses.for_weight(a.info_weight[k]);
-        cp.AddResidualBlock(cost, loss, x, bias[i].data());
-        refs.push_back({cost, loss, k, i});
-        used[i] = true;
-      }
-    }
-    bool all_free_used = true;
-    std::vector<std::vector<int>> fixed_of(static_cast<std::size_t>(n));
-    for (int i = 0; i < n; ++i) {
-      if (!used[i]) {
-        for (BiasComponent c : kAllBiasComponents) all_free_used &= layout.index_of(i, c) < 0;
-        continue;
-      }
-      std::vector<int> fixed;
-      for (BiasComponent c : kAllBiasComponents) {
-        const int p = layout.index_of(i, c);
-        const int ci = static_cast<int>(c);
-        if (p < 0) {
-          fixed.push_back(ci);
-          continue;
-        }
-        const Bounds& bd = layout.parameter(p).bounds;
-        if (bd.lower < bd.upper) {
-          cp.SetParameterLowerBound(bias[i].data(), ci, bd.lower);
-          cp.SetParameterUpperBound(bias[i].data(), ci, bd.upper);
-        }
-      }
-      fixed_of[i] = fixed;
-      if (static_cast<int>(fixed.size()) == kNumBiasComponents) {
-        cp.SetParameterBlockConstant(bias[i].data());
-      } else if (!fixed.empty()) {
-        cp.SetManifold(bias[i].data(), new ceres::SubsetManifold(kNumBiasComponents, fixed));
-      }
-    }
-
-    auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
-    for (int k = 0; k < m; ++k) ordering->AddElementToGroup(targets.data() + static_cast<std::size_t>(k) * d, 0);
-    for (int i = 0; i < n; ++i)
-      if (used[i]) ordering->AddElementToGroup(bias[i].data(), 1);
-
-    auto to_params = [&]() {
-      std::vector<double> x(static_cast<std::size_t>(P));
-      for (int p = 0; p < P; ++p) {
-        const auto& par = layout.parameter(p);
-        x[static_cast<std::size_t>(p)] = bias[par.sensor][static_cast<int>(par.component)];
-      }
-      return x;
-    };
+    MlModel<D> model;
+    const auto ordering = build_model(problem, result.params, ml, counter, losses, cp, model);
 
     // The last accepted iterate (biases and targets), and the anytime trace.
     std::vector<double> best_params = result.params;
-    std::vector<double> best_targets = targets;
-    std::vector<std::array<double, kNumBiasComponents>> best_bias = bias;
+    std::vector<double> best_targets = model.targets;
+    std::vector<BiasBlock> best_bias = model.bias;
     double best_cost = std::numeric_limits<double>::quiet_NaN();
     ceres_methods::BestSoFarTrace trace;
     counter.on_iteration = [&](const ceres::IterationSummary& it) {
-      best_params = to_params();
-      best_targets = targets;
-      best_bias = bias;
+      best_params = model.params(layout);
+      best_targets = model.targets;
+      best_bias = model.bias;
       best_cost = 2.0 * it.cost;
       trace.offer_iterate(problem.evaluations() - start, best_cost, best_params);
     };
@@ -249,13 +235,14 @@ class CeresMl final : public Method {
 
     const bool usable = summary.IsSolutionUsable() && counter.iterations_seen() > 0;
     if (usable) {
-      best_params = to_params();
+      best_params = model.params(layout);
       best_cost = 2.0 * summary.final_cost;
     } else {
       // Put the last accepted iterate back (the blocks may hold a refused trial point).
-      bias = best_bias;
-      targets = best_targets;
+      model.bias = best_bias;
+      model.targets = best_targets;
     }
+    best_targets = {};
     result.params = best_params;
     layout.clamp(result.params);
     result.objective = best_cost;
@@ -266,58 +253,122 @@ class CeresMl final : public Method {
         << ceres_methods::loss_name(options_.loss) << ": "
         << ceres_methods::summary_words(summary, counter);
     if (!usable) msg << "; solution not usable (" << summary.message << "), last accepted iterate kept";
-
     if (const std::string on = ceres_methods::on_bounds_words(layout, result.params); !on.empty())
       msg << "; " << on;
-
-    // Covariance of the biases.
     if (options_.covariance != CovarianceMethod::kNone) {
       counter.set_limit(limit);
-      const bool schur = options_.covariance == CovarianceMethod::kSchur;
-      if (!all_free_used) {
-        msg << "; covariance: not available, a sensor with free components has no plots in the "
-               "aligned window (rank deficient)";
-      } else if (problem.evaluations() >= limit) {
-        msg << "; covariance: skipped, evaluation budget spent";
-      } else {
-        std::string why;
-        std::optional<Eigen::MatrixXd> C =
-            schur ? schur_covariance(refs, targets, bias, used, fixed_of, layout, d, counter, &why)
-                  : full_covariance(cp, bias, used, layout, &why);
-        if (C) {
-          double cond = 0.0;
-          if (ceres_methods::well_conditioned(*C, options_.max_condition, &cond)) {
-            result.covariance = std::move(*C);
-            msg << "; covariance: ceres::Covariance "
-                << (schur ? "DENSE_SVD on the Schur-reduced bias information" : "SPARSE_QR on the full problem")
-                << " (scaled condition " << cond << ")";
-          } else {
-            why = "rank deficient (Jacobi-scaled condition " + std::to_string(cond) + ")";
-          }
-        }
-        if (!result.covariance) {
-          const std::string words = ceres_methods::unobservable_words(problem, layout.to_biases(result.params));
-          msg << "; covariance: not available, " << why;
-          if (!words.empty()) msg << "; " << words;
-        }
-      }
+      msg << "; covariance: " << covariance_of(problem, result, model, cp, counter);
     }
     result.message = msg.str();
     const long total = problem.evaluations() - start;
     if (!std::isnan(result.objective)) trace.finish(total, result.objective, result.params);
     result.trace = trace.take();
-    return finish(result);
+    return frame.finish(result);
   }
 
- private:
+  // Adds the parameter blocks (start: biases at `params`, every target at the fused point of its
+  // epoch), one residual block per epoch and sensor present, the bounds and the manifolds of the
+  // fixed components; returns the Schur ordering (targets group 0, biases group 1).
+  template <int D>
+  std::shared_ptr<ceres::ParameterBlockOrdering> build_model(
+      const Problem& problem, const std::vector<double>& params, const MlResiduals& ml,
+      const EvaluationBudget& counter, LossFactory& losses, ceres::Problem& cp,
+      MlModel<D>& model) const {
+    const BiasLayout& layout = problem.layout();
+    const int n = problem.num_sensors(), m = problem.num_epochs();
+    const AlignedData& a = problem.aligned();
+    const Biases b0 = layout.to_biases(params);
+    model.bias.resize(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) model.bias[i] = b0[i].value;
+    model.targets.resize(static_cast<std::size_t>(m) * D);
+    for (int k = 0; k < m; ++k) {
+      const Vec3 x = problem.fused_point(k, b0);
+      for (int c = 0; c < D; ++c) model.target(k)[c] = x[c];
+    }
+    model.used.assign(static_cast<std::size_t>(n), false);
+    for (int k = 0; k < m; ++k)
+      for (int i = 0; i < n; ++i) {
+        if (a.sensors[i].present[k] == 0.0) continue;
+        ceres::LossFunction* loss = losses.for_weight(a.info_weight[k]);
+        model.costs.emplace_back(ml, counter, i, k, loss);
+        cp.AddResidualBlock(&model.costs.back(), loss, model.target(k), model.bias[i].data());
+        model.used[i] = true;
+      }
+    model.fixed_of.assign(static_cast<std::size_t>(n), {});
+    for (int i = 0; i < n; ++i) {
+      if (!model.used[i]) {
+        for (BiasComponent c : kAllBiasComponents) model.all_free_used &= layout.index_of(i, c) < 0;
+        continue;
+      }
+      std::vector<int>& fixed = model.fixed_of[i];
+      for (BiasComponent c : kAllBiasComponents) {
+        const int p = layout.index_of(i, c);
+        const int ci = static_cast<int>(c);
+        if (p < 0) {
+          fixed.push_back(ci);
+          continue;
+        }
+        const Bounds& bd = layout.parameter(p).bounds;
+        if (bd.lower < bd.upper) {
+          cp.SetParameterLowerBound(model.bias[i].data(), ci, bd.lower);
+          cp.SetParameterUpperBound(model.bias[i].data(), ci, bd.upper);
+        }
+      }
+      if (static_cast<int>(fixed.size()) == kNumBiasComponents) {
+        cp.SetParameterBlockConstant(model.bias[i].data());
+      } else if (!fixed.empty()) {
+        cp.SetManifold(model.bias[i].data(), new ceres::SubsetManifold(kNumBiasComponents, fixed));
+      }
+    }
+    auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+    for (int k = 0; k < m; ++k) ordering->AddElementToGroup(model.target(k), 0);
+    for (int i = 0; i < n; ++i)
+      if (model.used[i]) ordering->AddElementToGroup(model.bias[i].data(), 1);
+    return ordering;
+  }
+
+  // Fills result.covariance where it can be had, and returns the words for the message.
+  template <int D>
+  std::string covariance_of(const Problem& problem, Result& result, MlModel<D>& model,
+                            ceres::Problem& cp, EvaluationBudget& counter) const {
+    const BiasLayout& layout = problem.layout();
+    if (!model.all_free_used)
+      return "not available, a sensor with free components has no plots in the aligned window "
+             "(rank deficient)";
+    if (result.termination == Termination::kFailed) return "not computed, the solve failed";
+    if (problem.evaluations() >= counter.limit()) return "skipped, evaluation budget spent";
+    const bool schur = options_.covariance == CovarianceMethod::kSchur;
+    std::string why;
+    std::optional<Eigen::MatrixXd> C = schur ? schur_covariance(model, layout, counter, &why)
+                                             : full_covariance(cp, model, layout, &why);
+    if (C) {
+      double cond = 0.0;
+      if (ceres_methods::well_conditioned(*C, options_.max_condition, &cond)) {
+        result.covariance = std::move(*C);
+        std::ostringstream w;
+        w << "ceres::Covariance "
+          << (schur ? "DENSE_SVD on the Schur-reduced bias information" : "SPARSE_QR on the full problem")
+          << " (scaled condition " << cond << ")";
+        return w.str();
+      }
+      why = "rank deficient (Jacobi-scaled condition " + std::to_string(cond) + ")";
+    }
+    std::string words = "not available, " + why;
+    if (const std::string un = ceres_methods::unobservable_words(problem, layout.to_biases(result.params));
+        !un.empty())
+      words += "; " + un;
+    return words;
+  }
+
   // Bias covariance in layout order from ceres::Covariance (SPARSE_QR) on the bias blocks of the
-  // full problem (targets included), or nullopt.
-  static std::optional<Eigen::MatrixXd> full_covariance(
-      ceres::Problem& cp, const std::vector<std::array<double, kNumBiasComponents>>& bias,
-      const std::vector<bool>& used, const BiasLayout& layout, std::string* why) {
+  // full problem (targets included), or nullopt. The cost functions refuse an implausible Jacobian
+  // (MlBlockCost), so ceres::Covariance fails instead of factorising one.
+  template <int D>
+  static std::optional<Eigen::MatrixXd> full_covariance(ceres::Problem& cp, MlModel<D>& model,
+                                                        const BiasLayout& layout, std::string* why) {
     std::vector<int> blocks;  // sensors with free components
-    for (int i = 0; i < static_cast<int>(bias.size()); ++i) {
-      if (!used[i]) continue;
+    for (int i = 0; i < static_cast<int>(model.bias.size()); ++i) {
+      if (!model.used[i]) continue;
       bool any = false;
       for (BiasComponent c : kAllBiasComponents) any |= layout.index_of(i, c) >= 0;
       if (any) blocks.push_back(i);
@@ -330,13 +381,13 @@ class CeresMl final : public Method {
     std::vector<std::pair<const double*, const double*>> pairs;
     for (std::size_t u = 0; u < blocks.size(); ++u)
       for (std::size_t v = u; v < blocks.size(); ++v)
-        pairs.emplace_back(bias[blocks[u]].data(), bias[blocks[v]].data());
+        pairs.emplace_back(model.bias[blocks[u]].data(), model.bias[blocks[v]].data());
     if (!cov.Compute(pairs, &cp)) {
-      *why = "rank deficient (ceres::Covariance SPARSE_QR refused the Jacobian)";
+      *why = "rank deficient or not finite (ceres::Covariance SPARSE_QR refused the Jacobian)";
       return std::nullopt;
     }
     std::vector<double*> ptrs;
-    for (int i : blocks) ptrs.push_back(const_cast<double*>(bias[i].data()));
+    for (int i : blocks) ptrs.push_back(model.bias[i].data());
     return tangent_blocks(cov, ptrs, blocks, layout, why);
   }
 
@@ -347,16 +398,14 @@ class CeresMl final : public Method {
   // block's rows by √ρ′(‖r‖²) (IRLS weights). S is then handed to ceres::Covariance as one residual
   // block r = L (b − b̂) with LᵀL = S on copies of the bias blocks (same manifolds): DENSE_SVD refuses
   // a rank-deficient S (reciprocal condition below 1e-14) and returns S⁻¹ on the free components.
-  static std::optional<Eigen::MatrixXd> schur_covariance(
-      const std::vector<BlockRef>& refs, std::vector<double>& targets,
-      std::vector<std::array<double, kNumBiasComponents>>& bias, const std::vector<bool>& used,
-      const std::vector<std::vector<int>>& fixed_of, const BiasLayout& layout, int d,
-      EvaluationBudget& counter, std::string* why) {
+  // An S that is not plausible (ceres_common: all_plausible) is refused before any factorisation.
+  template <int D>
+  static std::optional<Eigen::MatrixXd> schur_covariance(MlModel<D>& model, const BiasLayout& layout,
+                                                         EvaluationBudget& counter, std::string* why) {
     constexpr int B5 = kNumBiasComponents;
-    const int n = static_cast<int>(bias.size());
-    std::vector<int> slot(static_cast<std::size_t>(n), -1), sensors;
-    for (int i = 0; i < n; ++i) {
-      if (!used[i] || static_cast<int>(fixed_of[i].size()) == B5) continue;
+    std::vector<int> slot(model.bias.size(), -1), sensors;
+    for (int i = 0; i < static_cast<int>(model.bias.size()); ++i) {
+      if (!model.used[i] || static_cast<int>(model.fixed_of[i].size()) == B5) continue;
       slot[i] = static_cast<int>(sensors.size());
       sensors.push_back(i);
     }
@@ -365,63 +414,24 @@ class CeresMl final : public Method {
       *why = "evaluation budget spent";
       return std::nullopt;
     }
-    Eigen::MatrixXd S = Eigen::MatrixXd::Zero(B5 * U, B5 * U);
-    const int D = d;  // residuals per block = target size = dimension
-    Eigen::MatrixXd A, Bm;
-    double res[3], jx[9], jb[15];
-    std::size_t r = 0;
-    while (r < refs.size()) {
-      std::size_t e = r;
-      while (e < refs.size() && refs[e].epoch == refs[r].epoch) ++e;
-      const int rows = D * static_cast<int>(e - r);
-      A.setZero(rows, d);
-      Bm.setZero(rows, B5 * U);
-      double* x = targets.data() + static_cast<std::size_t>(refs[r].epoch) * d;
-      for (std::size_t q = r; q < e; ++q) {
-        const BlockRef& br = refs[q];
-        const double* params[2] = {x, bias[br.sensor].data()};
-        double* jac[2] = {jx, jb};
-        if (!br.cost->Evaluate(params, res, jac)) {
-          *why = "a residual block failed to evaluate";
-          return std::nullopt;
-        }
-        double w = 1.0;
-        if (br.loss != nullptr) {
-          double s2 = 0.0, rho[3];
-          for (int c = 0; c < D; ++c) s2 += res[c] * res[c];
-          br.loss->Evaluate(s2, rho);
-          w = std::sqrt(std::max(rho[1], 0.0));
-        }
-        const int row = D * static_cast<int>(q - r);
-        for (int i = 0; i < D; ++i) {
-          for (int c = 0; c < d; ++c) A(row + i, c) = w * jx[i * d + c];
-          if (slot[br.sensor] >= 0)
-            for (int c = 0; c < B5; ++c) Bm(row + i, B5 * slot[br.sensor] + c) = w * jb[i * B5 + c];
-        }
-      }
-      const Eigen::MatrixXd AtB = A.transpose() * Bm;
-      const Eigen::LDLT<Eigen::MatrixXd> AtA(A.transpose() * A);
-      S.noalias() += Bm.transpose() * Bm;
-      S.noalias() -= AtB.transpose() * AtA.solve(AtB);
-      r = e;
-    }
-    S = 0.5 * (S + S.transpose()).eval();
-    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(S);
+    std::optional<Eigen::MatrixXd> S = schur_information(model, slot, U, why);
+    if (!S) return std::nullopt;
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(*S);
     const Eigen::VectorXd lambda = eig.eigenvalues().cwiseMax(0.0);
     const Eigen::MatrixXd L = lambda.cwiseSqrt().asDiagonal() * eig.eigenvectors().transpose();
 
     // The reduced problem: copies of the bias blocks, one information residual block.
-    std::vector<std::array<double, B5>> copy(static_cast<std::size_t>(U));
+    std::vector<BiasBlock> copy(static_cast<std::size_t>(U));
     std::vector<double*> blocks;
     for (int u = 0; u < U; ++u) {
-      copy[u] = bias[sensors[u]];
+      copy[u] = model.bias[sensors[u]];
       blocks.push_back(copy[u].data());
     }
     ceres::Problem reduced;
     reduced.AddResidualBlock(new InformationCost(L, copy), nullptr, blocks);
     for (int u = 0; u < U; ++u)
-      if (!fixed_of[sensors[u]].empty())
-        reduced.SetManifold(blocks[u], new ceres::SubsetManifold(B5, fixed_of[sensors[u]]));
+      if (!model.fixed_of[sensors[u]].empty())
+        reduced.SetManifold(blocks[u], new ceres::SubsetManifold(B5, model.fixed_of[sensors[u]]));
     ceres::Covariance::Options co;
     co.algorithm_type = ceres::DENSE_SVD;
     co.null_space_rank = 0;
@@ -436,6 +446,60 @@ class CeresMl final : public Method {
       return std::nullopt;
     }
     return tangent_blocks(cov, blocks, sensors, layout, why);
+  }
+
+  // S = Σ_k S_k (see schur_covariance) over the used sensors with free components (slot ≥ 0), in
+  // stacked five-component blocks; nullopt when a block fails to evaluate or S is not plausible.
+  template <int D>
+  static std::optional<Eigen::MatrixXd> schur_information(MlModel<D>& model, const std::vector<int>& slot,
+                                                          int U, std::string* why) {
+    constexpr int B5 = kNumBiasComponents;
+    Eigen::MatrixXd S = Eigen::MatrixXd::Zero(B5 * U, B5 * U);
+    Eigen::MatrixXd A, Bm;
+    double res[D], jx[D * D], jb[D * B5];
+    const auto& costs = model.costs;
+    std::size_t r = 0;
+    while (r < costs.size()) {
+      std::size_t e = r;
+      while (e < costs.size() && costs[e].epoch() == costs[r].epoch()) ++e;
+      const int rows = D * static_cast<int>(e - r);
+      A.setZero(rows, D);
+      Bm.setZero(rows, B5 * U);
+      double* x = model.target(costs[r].epoch());
+      for (std::size_t q = r; q < e; ++q) {
+        const MlBlockCost<D>& cost = costs[q];
+        const double* params[2] = {x, model.bias[cost.sensor()].data()};
+        double* jac[2] = {jx, jb};
+        if (!cost.Evaluate(params, res, jac)) {
+          *why = "a residual block failed to evaluate (not finite, or beyond the plausible range)";
+          return std::nullopt;
+        }
+        double w = 1.0;
+        if (cost.loss() != nullptr) {
+          double s2 = 0.0, rho[3];
+          for (int c = 0; c < D; ++c) s2 += res[c] * res[c];
+          cost.loss()->Evaluate(s2, rho);
+          w = std::sqrt(std::max(rho[1], 0.0));
+        }
+        const int row = D * static_cast<int>(q - r);
+        for (int i = 0; i < D; ++i) {
+          for (int c = 0; c < D; ++c) A(row + i, c) = w * jx[i * D + c];
+          if (slot[cost.sensor()] >= 0)
+            for (int c = 0; c < B5; ++c) Bm(row + i, B5 * slot[cost.sensor()] + c) = w * jb[i * B5 + c];
+        }
+      }
+      const Eigen::MatrixXd AtB = A.transpose() * Bm;
+      const Eigen::LDLT<Eigen::MatrixXd> AtA(A.transpose() * A);
+      S.noalias() += Bm.transpose() * Bm;
+      S.noalias() -= AtB.transpose() * AtA.solve(AtB);
+      r = e;
+    }
+    S = 0.5 * (S + S.transpose()).eval();
+    if (!ceres_methods::all_plausible(S)) {
+      *why = "the bias information is not finite (or beyond the plausible range)";
+      return std::nullopt;
+    }
+    return S;
   }
 
   // Assembles the layout-order covariance from the tangent-space blocks of `blocks` (sensor

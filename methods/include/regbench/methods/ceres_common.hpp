@@ -18,6 +18,7 @@
 #include <ceres/ceres.h>
 
 #include <Eigen/Core>
+#include <cmath>
 #include <functional>
 #include <limits>
 #include <map>
@@ -128,6 +129,32 @@ class BestSoFarTrace : public TraceRecorder {
   double best_cost_ = std::numeric_limits<double>::infinity();
   std::vector<double> best_params_;
 };
+
+// Finiteness guard of what a covariance is computed from. ceres::Covariance and every dense
+// factorisation of JᵀJ square the Jacobian's entries; an entry beyond ~1e154 (a site at 1e155 m,
+// a σ of 1e-150) makes JᵀJ infinite and its SVD NaN, and Ceres' SVD then crashes. An entry is
+// plausible when finite and of magnitude ≤ kMaxPlausibleEntry: the sum of squares of up to 1e8
+// such entries stays finite (1e8 · 1e299 < 1e308). The guard looks at values and, for Jets, at
+// every derivative part, so a cost function that returns `all_plausible(r, n)` refuses such a
+// point (Ceres treats it as a failed evaluation: the solver shrinks its step, ceres::Covariance
+// returns false instead of crashing).
+inline constexpr double kMaxPlausibleEntry = 1e149;
+inline bool plausible(double v) { return std::abs(v) <= kMaxPlausibleEntry; }  // false for NaN
+template <int N>
+bool plausible(const ceres::Jet<double, N>& j) {
+  if (!plausible(j.a)) return false;
+  for (int c = 0; c < N; ++c)
+    if (!plausible(j.v[c])) return false;
+  return true;
+}
+template <class T>
+bool all_plausible(const T* values, int n) {
+  for (int c = 0; c < n; ++c)
+    if (!plausible(values[c])) return false;
+  return true;
+}
+// The same test on a matrix handed to a factorisation (an information matrix, a Jacobian).
+bool all_plausible(const Eigen::MatrixXd& m);
 
 // Solver options shared by both methods: trust region (Levenberg–Marquardt), one thread, silent.
 ceres::Solver::Options base_solver_options(int max_iterations, double function_tolerance,
