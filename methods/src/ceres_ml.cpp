@@ -1,10 +1,17 @@
-// ceres-ml: exact maximum-likelihood bias registration with the target position of every aligned
+// ceres-ml: maximum-likelihood-type bias registration with the target position of every aligned
 // epoch as a nuisance parameter (Zhou, Leung & Blanchette 1997; Okello & Ristic 2003), solved with
-// Ceres as a bundle adjustment.
+// Ceres as a bundle adjustment. It is a pseudo-likelihood: the aligned epochs are interpolated
+// (cubic splines of each sensor's plots at the other sensors' nodes), so they reuse and correlate
+// the raw plots, and its likelihood is exact only when every sensor measures at the same epochs
+// (DESIGN.md §3). Its curvature (the stated covariance) ignores that correlation; on asynchronous
+// scans the spread over trials can exceed it somewhat. The ML on the raw plots is `ml-track`.
 //
 // Model (DESIGN.md §4, core MlResiduals): for every epoch k and every sensor i present at k, the
 // whitened residual r_ik = √w_k · ((z_ik − b_i) − h_i(x_k)) / σ_i (range, azimuth wrapped, and in
 // 3-D elevation), w_k = 1/num_present the core's information weight (every raw plot counted once).
+// A free clock offset b_t moves the target, not the samples (clock_residual: z_ik ⊖ h_i(x_k −
+// b_t·v_k), v_k from a local straight-line fit; option `clock: spline` keeps MlResiduals' spline
+// re-evaluation at τ + b_t, whose σ comes from the noise's slope — see clock_residual).
 // One residual block per (epoch, sensor present) (MlBlockCost: MlResiduals::residual<T> with
 // forward-mode Jets; the blocks are held in one deque, not owned by Ceres one by one); its
 // parameter blocks are the epoch's target position (2 or 3 numbers) and the sensor's five bias
@@ -48,6 +55,7 @@
 #include <sstream>
 
 #include "regbench/core/error.hpp"
+#include "regbench/core/measurement_model.hpp"
 #include "regbench/core/objectives.hpp"
 #include "regbench/core/registry.hpp"
 #include "regbench/methods/ceres_common.hpp"
@@ -59,6 +67,68 @@ using ceres_methods::EvaluationBudget;
 using ceres_methods::LossFactory;
 using ceres_methods::LossKind;
 
+// The clock-offset model. MlResiduals evaluates a sensor with a free clock offset on its spline at
+// τ_k + b_t, so that b_t re-interpolates the sensor's own noisy samples: the objective then moves
+// with the noise between the nodes (interpolated samples have a smaller variance than the nodes,
+// so it prefers offsets far from them) and its slope in b_t is the interpolant's slope, which
+// carries the noise's slope (σ/scan period per sample) — curvature that no geometry provides.
+// With b_t nearly traded against a common rotation (a straight track), that spurious term
+// decides the estimate and its stated σ. Here instead every sensor keeps its stored sample at the
+// epoch (the spline at τ_k in its own clock, as without a clock offset), which it took at true
+// time τ_k − b_t, when the target was at x_k − b_t·v_k (exact for constant velocity):
+//     r_ik = √w_k · (z_ik ⊖ h_i(x_k − b_t,i · v_k, b_i)) / σ_i,
+// with v_k the target's velocity at the epoch from a local straight-line fit of the fused points
+// (epoch_velocities), so that ∂r/∂b_t = −H·v_k is geometry alone.
+template <class T>
+void clock_residual(const Problem& problem, int sensor, int epoch, const double* velocity, const T* x,
+                    const T* bias5, T* r) {
+  const Sensor& s = problem.sensors()[sensor];
+  const SensorSamples& z = problem.aligned().sensors[sensor];
+  const int dim = problem.dimension();
+  T xt[3];
+  for (int c = 0; c < 3; ++c) xt[c] = c < dim ? x[c] - bias5[4] * velocity[c] : T(0.0);
+  T h[3];
+  predict_measurement(problem.placements()[sensor], dim, xt, bias5, h);
+  const double w = std::sqrt(problem.aligned().info_weight[epoch]);
+  r[0] = (T(z.range_m[epoch]) - h[0]) * T(w / s.sigma.range_m);
+  r[1] = azimuth_difference(T(z.azimuth_deg[epoch]), h[1]) * T(w / s.sigma.azimuth_deg);
+  if (dim == 3) r[2] = (T(z.elevation_deg[epoch]) - h[2]) * T(w / s.sigma.elevation_deg);
+}
+
+// Per epoch (D numbers each, into v) the target velocity: the slope of a straight-line
+// least-squares fit to `points` (D numbers per epoch: the fused points at the start, the fitted
+// targets afterwards) of the epochs of the same window within ±half_window_s. The fit averages
+// the plots' noise out of the velocity; zero where fewer than two distinct times fall in the span.
+void epoch_velocities(const Problem& problem, const std::vector<double>& points, int D,
+                      double half_window_s, std::vector<double>& v) {
+  const AlignedData& a = problem.aligned();
+  const int m = problem.num_epochs();
+  std::vector<Vec3> fused(static_cast<std::size_t>(m), Vec3::Zero());
+  for (int k = 0; k < m; ++k)
+    for (int c = 0; c < D; ++c) fused[k][c] = points[static_cast<std::size_t>(k) * D + c];
+  v.assign(static_cast<std::size_t>(m) * D, 0.0);
+  for (const TargetWindow& w : a.windows) {
+    const int first = w.first_epoch, last = w.first_epoch + w.num_epochs;
+    int lo = first, hi = first;
+    for (int k = first; k < last; ++k) {
+      while (a.time_s[lo] < a.time_s[k] - half_window_s) ++lo;
+      while (hi < last && a.time_s[hi] <= a.time_s[k] + half_window_s) ++hi;
+      double st = 0.0, stt = 0.0;
+      const double n = hi - lo;
+      for (int j = lo; j < hi; ++j) st += a.time_s[j] - a.time_s[k];
+      const double mean_t = st / n;
+      Vec3 sx = Vec3::Zero();
+      for (int j = lo; j < hi; ++j) {
+        const double dt = a.time_s[j] - a.time_s[k] - mean_t;
+        stt += dt * dt;
+        sx += dt * fused[j];
+      }
+      if (!(stt > 0.0)) continue;
+      for (int c = 0; c < D; ++c) v[static_cast<std::size_t>(k) * D + c] = sx[c] / stt;
+    }
+  }
+}
+
 // The residual block of sensor `sensor` at epoch `epoch`: D whitened residuals of the target block
 // (D numbers) and the sensor's five bias components, differentiated with Jets (forward mode, as
 // AutoDiffCostFunction does). The blocks live in one std::deque owned by the solve (Ceres does not
@@ -69,23 +139,25 @@ using ceres_methods::LossKind;
 template <int D>
 class MlBlockCost final : public ceres::SizedCostFunction<D, D, kNumBiasComponents> {
  public:
+  // velocity: the epoch's target velocity (D numbers) for the clock-offset model of ClockResidual,
+  // or nullptr for MlResiduals (no free clock offset in the problem).
   MlBlockCost(const MlResiduals& ml, const EvaluationBudget& budget, int sensor, int epoch,
-              ceres::LossFunction* loss)
-      : ml_(&ml), budget_(&budget), loss_(loss), sensor_(sensor), epoch_(epoch) {}
+              ceres::LossFunction* loss, const double* velocity)
+      : ml_(&ml), budget_(&budget), loss_(loss), velocity_(velocity), sensor_(sensor), epoch_(epoch) {}
 
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
     if (!budget_->admitted()) return false;
     const bool want_x = jacobians != nullptr && jacobians[0] != nullptr;
     const bool want_b = jacobians != nullptr && jacobians[1] != nullptr;
     if (!want_x && !want_b) {
-      ml_->residual(sensor_, epoch_, parameters[0], parameters[1], residuals);
+      residual(parameters[0], parameters[1], residuals);
       return ceres_methods::all_plausible(residuals, D);
     }
     using J = ceres::Jet<double, D + kNumBiasComponents>;
     J x[D], b[kNumBiasComponents], r[D];
     for (int c = 0; c < D; ++c) x[c] = J(parameters[0][c], c);
     for (int c = 0; c < kNumBiasComponents; ++c) b[c] = J(parameters[1][c], D + c);
-    ml_->residual(sensor_, epoch_, x, b, r);
+    residual(x, b, r);
     if (!ceres_methods::all_plausible(r, D)) return false;
     for (int i = 0; i < D; ++i) {
       residuals[i] = r[i].a;
@@ -102,9 +174,19 @@ class MlBlockCost final : public ceres::SizedCostFunction<D, D, kNumBiasComponen
   ceres::LossFunction* loss() const { return loss_; }
 
  private:
+  template <class T>
+  void residual(const T* x, const T* bias5, T* r) const {
+    if (velocity_ == nullptr) {
+      ml_->residual(sensor_, epoch_, x, bias5, r);
+    } else {
+      clock_residual(ml_->problem(), sensor_, epoch_, velocity_, x, bias5, r);
+    }
+  }
+
   const MlResiduals* ml_;
   const EvaluationBudget* budget_;
   ceres::LossFunction* loss_;
+  const double* velocity_;
   int sensor_;
   int epoch_;
 };
@@ -149,6 +231,10 @@ struct MlOptions {
   double function_tolerance = 1e-8;
   double parameter_tolerance = 1e-10;
   double max_condition = 1e12;  // Jacobi-scaled covariance condition above which it is refused
+  // Free clock offsets: true → clock_residual (stored samples, target moved by b_t·v); false →
+  // MlResiduals (the sensor's spline re-evaluated at τ + b_t; kept to compare).
+  bool clock_by_velocity = true;
+  double velocity_half_window_s = 60.0;  // span of the local fit of epoch_velocities
 };
 
 using BiasBlock = std::array<double, kNumBiasComponents>;
@@ -160,6 +246,7 @@ template <int D>
 struct MlModel {
   std::vector<BiasBlock> bias;
   std::vector<double> targets;  // epoch k at [D k, D k + D)
+  std::vector<double> velocity;  // epoch k at [D k, D k + D); empty without the clock model
   std::deque<MlBlockCost<D>> costs;
   std::vector<bool> used;
   std::vector<std::vector<int>> fixed_of;
@@ -232,6 +319,16 @@ class CeresMl final : public Method {
     so.callbacks.push_back(&counter);
     ceres::Solver::Summary summary;
     ceres::Solve(so, &cp, &summary);
+    // With the clock model, the velocities came from the fused points at the start biases; a
+    // second solve from the answer uses the velocities of the fitted targets instead.
+    const bool refit = !model.velocity.empty() && summary.IsSolutionUsable() &&
+                       counter.iterations_seen() > 0 && problem.evaluations() + 2 < counter.limit();
+    if (refit) {
+      epoch_velocities(problem, model.targets, D, options_.velocity_half_window_s, model.velocity);
+      so.max_num_iterations = ceres_methods::iterations_for_budget(
+          counter.limit() - problem.evaluations(), options_.max_iterations);
+      ceres::Solve(so, &cp, &summary);
+    }
 
     const bool usable = summary.IsSolutionUsable() && counter.iterations_seen() > 0;
     if (usable) {
@@ -252,6 +349,7 @@ class CeresMl final : public Method {
     msg << "Ceres LM, " << ceres::LinearSolverTypeToString(options_.linear_solver) << ", loss "
         << ceres_methods::loss_name(options_.loss) << ": "
         << ceres_methods::summary_words(summary, counter);
+    if (refit) msg << " (second solve, velocities of the fitted targets)";
     if (!usable) msg << "; solution not usable (" << summary.message << "), last accepted iterate kept";
     if (const std::string on = ceres_methods::on_bounds_words(layout, result.params); !on.empty())
       msg << "; " << on;
@@ -285,12 +383,17 @@ class CeresMl final : public Method {
       const Vec3 x = problem.fused_point(k, b0);
       for (int c = 0; c < D; ++c) model.target(k)[c] = x[c];
     }
+    bool clock_free = false;
+    for (int i = 0; i < n; ++i) clock_free |= layout.index_of(i, BiasComponent::kTime) >= 0;
+    if (clock_free && options_.clock_by_velocity)
+      epoch_velocities(problem, model.targets, D, options_.velocity_half_window_s, model.velocity);
     model.used.assign(static_cast<std::size_t>(n), false);
     for (int k = 0; k < m; ++k)
       for (int i = 0; i < n; ++i) {
         if (a.sensors[i].present[k] == 0.0) continue;
         ceres::LossFunction* loss = losses.for_weight(a.info_weight[k]);
-        model.costs.emplace_back(ml, counter, i, k, loss);
+        const double* v = model.velocity.empty() ? nullptr : model.velocity.data() + static_cast<std::size_t>(k) * D;
+        model.costs.emplace_back(ml, counter, i, k, loss, v);
         cp.AddResidualBlock(&model.costs.back(), loss, model.target(k), model.bias[i].data());
         model.used[i] = true;
       }
@@ -344,11 +447,11 @@ class CeresMl final : public Method {
     if (C) {
       double cond = 0.0;
       if (ceres_methods::well_conditioned(*C, options_.max_condition, &cond)) {
-        result.covariance = std::move(*C);
         std::ostringstream w;
         w << "ceres::Covariance "
           << (schur ? "DENSE_SVD on the Schur-reduced bias information" : "SPARSE_QR on the full problem")
-          << " (scaled condition " << cond << ")";
+          << " (scaled condition " << cond << ")" << wider_than_bounds_words(layout, *C);
+        result.covariance = std::move(*C);
         return w.str();
       }
       why = "rank deficient (Jacobi-scaled condition " + std::to_string(cond) + ")";
@@ -358,6 +461,24 @@ class CeresMl final : public Method {
         !un.empty())
       words += "; " + un;
     return words;
+  }
+
+  // "; σ beyond the search interval: B.time (σ 9.2, half-width 2): not determined by the data"
+  // for every free component whose stated σ exceeds half the width of its bounds: there the
+  // estimate is the bounds' choice, and σ is the curvature of an objective the bounds cut off.
+  static std::string wider_than_bounds_words(const BiasLayout& layout, const Eigen::MatrixXd& C) {
+    std::ostringstream w;
+    int count = 0;
+    for (int p = 0; p < layout.size(); ++p) {
+      const auto& par = layout.parameter(p);
+      const double half = 0.5 * (par.bounds.upper - par.bounds.lower);
+      const double sigma = std::sqrt(C(p, p));
+      if (!(sigma > half)) continue;
+      w << (count++ == 0 ? "; sigma beyond the search interval: " : ", ") << par.name
+        << " (sigma " << sigma << ", half-width " << half << ")";
+    }
+    if (count > 0) w << ": not determined by the data";
+    return w.str();
   }
 
   // Bias covariance in layout order from ceres::Covariance (SPARSE_QR) on the bias blocks of the
@@ -569,6 +690,12 @@ std::unique_ptr<Method> make_ceres_ml(const nlohmann::json& json) {
   OptionReader::require_range("ceres-ml", "function_tolerance", o.function_tolerance, 0.0, 1.0);
   o.parameter_tolerance = r.number("parameter_tolerance", o.parameter_tolerance);
   OptionReader::require_range("ceres-ml", "parameter_tolerance", o.parameter_tolerance, 0.0, 1.0);
+  const std::string clock = r.text("clock", "velocity");
+  if (clock != "velocity" && clock != "spline")
+    throw InputError("ceres-ml: option 'clock': unknown model '" + clock + "' (velocity, spline)");
+  o.clock_by_velocity = clock == "velocity";
+  o.velocity_half_window_s = r.number("velocity_half_window_s", o.velocity_half_window_s);
+  OptionReader::require_range("ceres-ml", "velocity_half_window_s", o.velocity_half_window_s, 1.0, 1e5);
   r.finish();
   return std::make_unique<CeresMl>(o);
 }
@@ -577,9 +704,11 @@ std::unique_ptr<Method> make_ceres_ml(const nlohmann::json& json) {
 
 REGBENCH_REGISTER_METHOD(MethodInfo{
     "ceres-ml",
-    "exact maximum-likelihood registration (Zhou/Leung 1997, Okello/Ristic 2003): per-epoch target "
-    "positions as nuisance blocks, sigma-whitened polar residuals, Ceres LM with Schur elimination "
-    "(bundle-adjustment structure), bias covariance from ceres::Covariance",
+    "pseudo-likelihood on aligned (interpolated) epochs (the ML of Zhou/Leung 1997, Okello/Ristic "
+    "2003 where all sensors share epochs): per-epoch target positions as nuisance blocks, "
+    "sigma-whitened polar residuals, a free clock offset moving the target by b_t times its "
+    "velocity, Ceres LM with Schur elimination (bundle-adjustment structure), bias covariance from "
+    "ceres::Covariance (the pseudo-likelihood's curvature)",
     "loss (none): robust loss on each (epoch, sensor) residual block: none, huber, cauchy\n"
     "loss_scale (3): robust-loss threshold in sigma units of the whitened residual block\n"
     "max_iterations (50): Levenberg-Marquardt iterations at most (also capped by the budget)\n"
@@ -588,7 +717,12 @@ REGBENCH_REGISTER_METHOD(MethodInfo{
     "information with the targets marginalised (fast, one evaluation), full = SPARSE_QR on the whole "
     "problem (slow, one evaluation), none\n"
     "function_tolerance (1e-8): Ceres relative cost-change tolerance\n"
-    "parameter_tolerance (1e-10): Ceres relative step tolerance",
+    "parameter_tolerance (1e-10): Ceres relative step tolerance\n"
+    "clock (velocity): model of a free clock offset: velocity = each sensor keeps its stored "
+    "samples and the target moves by b_t times its velocity (local straight-line fit, refitted "
+    "after a first solve); spline = the sensor's spline re-evaluated at t + b_t (its sigma comes "
+    "from the noise's slope between the nodes and is too small)\n"
+    "velocity_half_window_s (60): half-span of the local velocity fit, s",
     make_ceres_ml});
 
 }  // namespace regbench
