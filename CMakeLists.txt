@@ -14,6 +14,12 @@ endif()
 option(REGBENCH_NATIVE "Compile for the host CPU (-march=native)" ON)
 option(REGBENCH_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(REGBENCH_BUILD_BENCH "Build the Google Benchmark executables" ON)
+# Sanitizers for every file and executable of the build, a list: "address;undefined" for ASan and
+# UBSan (scripts/test_sanitized.sh), empty for none.
+set(REGBENCH_SANITIZE "" CACHE STRING "Sanitizers of the whole build, e.g. address;undefined")
+# libFuzzer targets of tests/fuzz (clang only; scripts/fuzz.sh): every file gets the fuzzer's
+# coverage instrumentation, and a sanitizer report aborts (so that libFuzzer records it).
+option(REGBENCH_FUZZ "Build the libFuzzer targets in tests/fuzz (clang)" OFF)
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 list(APPEND CMAKE_MODULE_PATH /usr/share/cmake/geographiclib)
@@ -43,12 +49,24 @@ if(REGBENCH_NATIVE)
   add_compile_definitions(EIGEN_DONT_VECTORIZE)
 endif()
 
+if(REGBENCH_SANITIZE)
+  list(JOIN REGBENCH_SANITIZE "," regbench_sanitizers)
+  add_compile_options(-fsanitize=${regbench_sanitizers} -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=${regbench_sanitizers})
+endif()
+if(REGBENCH_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "REGBENCH_FUZZ needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link -fno-sanitize-recover=all)
+endif()
+
 add_library(regbench_warnings INTERFACE)
 target_compile_options(regbench_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
   -Wno-sign-conversion
   # GCC 12 reports Eigen's AVX-512 packet code as maybe-uninitialized / out of bounds (known false
   # positives of the middle end on inlined intrinsics).
-  -Wno-maybe-uninitialized -Wno-array-bounds)
+  $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized> -Wno-array-bounds)
 if(REGBENCH_NATIVE)
   target_compile_options(regbench_warnings INTERFACE -march=native)
 endif()
@@ -60,4 +78,7 @@ add_subdirectory(bench)
 if(REGBENCH_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(REGBENCH_BUILD_TESTS OR REGBENCH_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

@@ -4,6 +4,8 @@
 set -euo pipefail
 packages=(build-essential cmake libeigen3-dev libceres-dev libnlopt-cxx-dev nlohmann-json3-dev
   libgeographiclib-dev libgtest-dev libbenchmark-dev libpagmo-dev python3-matplotlib python3-numpy)
+# --fuzz (scripts/fuzz.sh only): clang and its libFuzzer/sanitizer runtimes, not needed otherwise.
+if [ "${1:-}" = "--fuzz" ]; then packages+=(clang libclang-rt-14-dev); fi
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

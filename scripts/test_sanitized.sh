@@ -7,8 +7,7 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 build=${REGBENCH_ASAN_DIR:-$root/build-asan}
 "$root/scripts/setup.sh"
 cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DREGBENCH_BUILD_BENCH=OFF \
-  -DCMAKE_CXX_FLAGS="-fsanitize=address,undefined -fno-omit-frame-pointer" \
-  -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" >/dev/null
+  -DREGBENCH_SANITIZE="address;undefined" >/dev/null
 cmake --build "$build" -j"$(nproc)"
 export ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1
 (cd "$build" && ctest -j"$(nproc)" --timeout 900 --output-on-failure)
