@@ -172,6 +172,16 @@ nlohmann::json read_json_file(const std::string& path) {
     const auto colon = what.find("parse error");
     throw InputError(path, line_of_offset(text, at), "",
                      "invalid JSON: " + (colon == std::string::npos ? what : what.substr(colon)));
+  } catch (const nlohmann::json::out_of_range& e) {
+    // A number beyond the range of a double (out_of_range.406, "number overflow parsing '1e999'"):
+    // the exception names the literal but not its place, so find the literal for the line.
+    std::string what = e.what();
+    const auto q0 = what.find('\''), q1 = what.rfind('\'');
+    const std::size_t at = q0 != std::string::npos && q1 > q0 ? text.find(what.substr(q0 + 1, q1 - q0 - 1))
+                                                              : std::string::npos;
+    const auto colon = what.find("number overflow");
+    throw InputError(path, at == std::string::npos ? 0 : line_of_offset(text, at), "",
+                     "invalid JSON: " + (colon == std::string::npos ? what : what.substr(colon)));
   }
 }
 
