@@ -51,7 +51,8 @@ for name in "${targets[@]}"; do
     "$work" "$root/tests/fuzz/corpus/$name" "$regressions") >"$log" 2>&1
   set -e
   ran=$(($(date +%s) - start))
-  execs=$(cat "$log" "$build"/fuzz-*.log 2>/dev/null | awk '/stat::number_of_executed_units/ {s += $2} END {print s + 0}')
+  execs=$({ cat "$log"; cat "$build"/fuzz-*.log 2>/dev/null || true; } |
+    awk '/stat::number_of_executed_units/ {s += $2} END {print s + 0}')
   n=0
   for f in "$artifacts"/*; do
     [ -f "$f" ] || continue
