@@ -1,11 +1,19 @@
-// ceres-ml: exact maximum-likelihood bias registration with the target position of every aligned
+// ceres-ml: maximum-likelihood-type bias registration with the target position of every aligned
 // epoch as a nuisance parameter (Zhou, Leung & Blanchette 1997; Okello & Ristic 2003), solved with
-// Ceres as a bundle adjustment.
+// Ceres as a bundle adjustment. It is a pseudo-likelihood: the aligned epochs are interpolated
+// (cubic splines of each sensor's plots at the other sensors' nodes), so they reuse and correlate
+// the raw plots, and its likelihood is exact only when every sensor measures at the same epochs
+// (DESIGN.md §3). Its curvature (the stated covariance) ignores that correlation; on asynchronous
+// scans the spread over trials can exceed it somewhat. The ML on the raw plots is `ml-track`.
 //
 // Model (DESIGN.md §4, core MlResiduals): for every epoch k and every sensor i present at k, the
 // whitened residual r_ik = √w_k · ((z_ik − b_i) − h_i(x_k)) / σ_i (range, azimuth wrapped, and in
 // 3-D elevation), w_k = 1/num_present the core's information weight (every raw plot counted once).
-// One ceres::AutoDiffCostFunction per (epoch, sensor present) wraps MlResiduals::residual<T>; its
+// A free clock offset b_t moves the target, not the samples (clock_residual: z_ik ⊖ h_i(x_k −
+// b_t·v_k), v_k from a local straight-line fit; option `clock: spline` keeps MlResiduals' spline
+// re-evaluation at τ + b_t, whose σ comes from the noise's slope — see clock_residual).
+// One residual block per (epoch, sensor present) (MlBlockCost: MlResiduals::residual<T> with
+// forward-mode Jets; the blocks are held in one deque, not owned by Ceres one by one); its
 // parameter blocks are the epoch's target position (2 or 3 numbers) and the sensor's five bias
 // components (b_r, b_θ, b_φ, g, b_t). Components the layout fixes are held at zero by a
 // ceres::SubsetManifold, a sensor without free components (a reference) is a constant block, and
@@ -41,11 +49,13 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <deque>
 #include <limits>
 #include <memory>
 #include <sstream>
 
 #include "regbench/core/error.hpp"
+#include "regbench/core/measurement_model.hpp"
 #include "regbench/core/objectives.hpp"
 #include "regbench/core/registry.hpp"
 #include "regbench/methods/ceres_common.hpp"
@@ -57,25 +67,128 @@ using ceres_methods::EvaluationBudget;
 using ceres_methods::LossFactory;
 using ceres_methods::LossKind;
 
+// The clock-offset model. MlResiduals evaluates a sensor with a free clock offset on its spline at
+// τ_k + b_t, so that b_t re-interpolates the sensor's own noisy samples: the objective then moves
+// with the noise between the nodes (interpolated samples have a smaller variance than the nodes,
+// so it prefers offsets far from them) and its slope in b_t is the interpolant's slope, which
+// carries the noise's slope (σ/scan period per sample) — curvature that no geometry provides.
+// With b_t nearly traded against a common rotation (a straight track), that spurious term
+// decides the estimate and its stated σ. Here instead every sensor keeps its stored sample at the
+// epoch (the spline at τ_k in its own clock, as without a clock offset), which it took at true
+// time τ_k − b_t, when the target was at x_k − b_t·v_k (exact for constant velocity):
+//     r_ik = √w_k · (z_ik ⊖ h_i(x_k − b_t,i · v_k, b_i)) / σ_i,
+// with v_k the target's velocity at the epoch from a local straight-line fit of the fused points
+// (epoch_velocities), so that ∂r/∂b_t = −H·v_k is geometry alone.
+template <class T>
+void clock_residual(const Problem& problem, int sensor, int epoch, const double* velocity, const T* x,
+                    const T* bias5, T* r) {
+  const Sensor& s = problem.sensors()[sensor];
+  const SensorSamples& z = problem.aligned().sensors[sensor];
+  const int dim = problem.dimension();
+  T xt[3];
+  for (int c = 0; c < 3; ++c) xt[c] = c < dim ? x[c] - bias5[4] * velocity[c] : T(0.0);
+  T h[3];
+  predict_measurement(problem.placements()[sensor], dim, xt, bias5, h);
+  const double w = std::sqrt(problem.aligned().info_weight[epoch]);
+  r[0] = (T(z.range_m[epoch]) - h[0]) * T(w / s.sigma.range_m);
+  r[1] = azimuth_difference(T(z.azimuth_deg[epoch]), h[1]) * T(w / s.sigma.azimuth_deg);
+  if (dim == 3) r[2] = (T(z.elevation_deg[epoch]) - h[2]) * T(w / s.sigma.elevation_deg);
+}
+
+// Per epoch (D numbers each, into v) the target velocity: the slope of a straight-line
+// least-squares fit to `points` (D numbers per epoch: the fused points at the start, the fitted
+// targets afterwards) of the epochs of the same window within ±half_window_s. The fit averages
+// the plots' noise out of the velocity; zero where fewer than two distinct times fall in the span.
+void epoch_velocities(const Problem& problem, const std::vector<double>& points, int D,
+                      double half_window_s, std::vector<double>& v) {
+  const AlignedData& a = problem.aligned();
+  const int m = problem.num_epochs();
+  std::vector<Vec3> fused(static_cast<std::size_t>(m), Vec3::Zero());
+  for (int k = 0; k < m; ++k)
+    for (int c = 0; c < D; ++c) fused[k][c] = points[static_cast<std::size_t>(k) * D + c];
+  v.assign(static_cast<std::size_t>(m) * D, 0.0);
+  for (const TargetWindow& w : a.windows) {
+    const int first = w.first_epoch, last = w.first_epoch + w.num_epochs;
+    int lo = first, hi = first;
+    for (int k = first; k < last; ++k) {
+      while (a.time_s[lo] < a.time_s[k] - half_window_s) ++lo;
+      while (hi < last && a.time_s[hi] <= a.time_s[k] + half_window_s) ++hi;
+      double st = 0.0, stt = 0.0;
+      const double n = hi - lo;
+      for (int j = lo; j < hi; ++j) st += a.time_s[j] - a.time_s[k];
+      const double mean_t = st / n;
+      Vec3 sx = Vec3::Zero();
+      for (int j = lo; j < hi; ++j) {
+        const double dt = a.time_s[j] - a.time_s[k] - mean_t;
+        stt += dt * dt;
+        sx += dt * fused[j];
+      }
+      if (!(stt > 0.0)) continue;
+      for (int c = 0; c < D; ++c) v[static_cast<std::size_t>(k) * D + c] = sx[c] / stt;
+    }
+  }
+}
+
+// The residual block of sensor `sensor` at epoch `epoch`: D whitened residuals of the target block
+// (D numbers) and the sensor's five bias components, differentiated with Jets (forward mode, as
+// AutoDiffCostFunction does). The blocks live in one std::deque owned by the solve (Ceres does not
+// own them), so a block costs no heap allocation of its own besides its size vector; the
+// epoch and sensor it needs are kept in it. Refuses a pass the budget refused, and a point whose
+// residuals or Jacobian are not plausible (ceres_common: all_plausible), which Ceres treats as a
+// failed evaluation.
 template <int D>
-struct MlFunctor {
-  const MlResiduals* ml;
-  const EvaluationBudget* budget;
-  int sensor;
-  int epoch;
-  template <class T>
-  bool operator()(const T* x, const T* bias, T* r) const {
-    if (!budget->admitted()) return false;
-    ml->residual(sensor, epoch, x, bias, r);
+class MlBlockCost final : public ceres::SizedCostFunction<D, D, kNumBiasComponents> {
+ public:
+  // velocity: the epoch's target velocity (D numbers) for the clock-offset model of ClockResidual,
+  // or nullptr for MlResiduals (no free clock offset in the problem).
+  MlBlockCost(const MlResiduals& ml, const EvaluationBudget& budget, int sensor, int epoch,
+              ceres::LossFunction* loss, const double* velocity)
+      : ml_(&ml), budget_(&budget), loss_(loss), velocity_(velocity), sensor_(sensor), epoch_(epoch) {}
+
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+    if (!budget_->admitted()) return false;
+    const bool want_x = jacobians != nullptr && jacobians[0] != nullptr;
+    const bool want_b = jacobians != nullptr && jacobians[1] != nullptr;
+    if (!want_x && !want_b) {
+      residual(parameters[0], parameters[1], residuals);
+      return ceres_methods::all_plausible(residuals, D);
+    }
+    using J = ceres::Jet<double, D + kNumBiasComponents>;
+    J x[D], b[kNumBiasComponents], r[D];
+    for (int c = 0; c < D; ++c) x[c] = J(parameters[0][c], c);
+    for (int c = 0; c < kNumBiasComponents; ++c) b[c] = J(parameters[1][c], D + c);
+    residual(x, b, r);
+    if (!ceres_methods::all_plausible(r, D)) return false;
+    for (int i = 0; i < D; ++i) {
+      residuals[i] = r[i].a;
+      if (want_x)
+        for (int c = 0; c < D; ++c) jacobians[0][i * D + c] = r[i].v[c];
+      if (want_b)
+        for (int c = 0; c < kNumBiasComponents; ++c) jacobians[1][i * kNumBiasComponents + c] = r[i].v[D + c];
+    }
     return true;
   }
-};
 
-struct BlockRef {
-  ceres::CostFunction* cost;
-  ceres::LossFunction* loss;
-  int epoch;
-  int sensor;
+  int sensor() const { return sensor_; }
+  int epoch() const { return epoch_; }
+  ceres::LossFunction* loss() const { return loss_; }
+
+ private:
+  template <class T>
+  void residual(const T* x, const T* bias5, T* r) const {
+    if (velocity_ == nullptr) {
+      ml_->residual(sensor_, epoch_, x, bias5, r);
+    } else {
+      clock_residual(ml_->problem(), sensor_, epoch_, velocity_, x, bias5, r);
+    }
+  }
+
+  const MlResiduals* ml_;
+  const EvaluationBudget* budget_;
+  ceres::LossFunction* loss_;
+  const double* velocity_;
+  int sensor_;
+  int epoch_;
 };
 
 // r = L (b − b̂) over the stacked five-component bias blocks: a quadratic with information LᵀL.
@@ -118,14 +231,37 @@ struct MlOptions {
   double function_tolerance = 1e-8;
   double parameter_tolerance = 1e-10;
   double max_condition = 1e12;  // Jacobi-scaled covariance condition above which it is refused
+  // Free clock offsets: true → clock_residual (stored samples, target moved by b_t·v); false →
+  // MlResiduals (the sensor's spline re-evaluated at τ + b_t; kept to compare).
+  bool clock_by_velocity = true;
+  double velocity_half_window_s = 60.0;  // span of the local fit of epoch_velocities
 };
 
+using BiasBlock = std::array<double, kNumBiasComponents>;
+
+// The Ceres problem of one solve: its parameter blocks (biases per sensor, a target position per
+// epoch), its residual blocks (one per epoch and sensor present, in epoch order) and which
+// sensors' blocks are used, and the components each holds fixed.
 template <int D>
-ceres::CostFunction* make_cost(const MlResiduals& ml, const EvaluationBudget& budget, int sensor,
-                               int epoch) {
-  return new ceres::AutoDiffCostFunction<MlFunctor<D>, D, D, kNumBiasComponents>(
-      new MlFunctor<D>{&ml, &budget, sensor, epoch});
-}
+struct MlModel {
+  std::vector<BiasBlock> bias;
+  std::vector<double> targets;  // epoch k at [D k, D k + D)
+  std::vector<double> velocity;  // epoch k at [D k, D k + D); empty without the clock model
+  std::deque<MlBlockCost<D>> costs;
+  std::vector<bool> used;
+  std::vector<std::vector<int>> fixed_of;
+  bool all_free_used = true;  // every sensor with free components has a residual block
+
+  double* target(int k) { return targets.data() + static_cast<std::size_t>(k) * D; }
+  std::vector<double> params(const BiasLayout& layout) const {
+    std::vector<double> x(static_cast<std::size_t>(layout.size()));
+    for (int p = 0; p < layout.size(); ++p) {
+      const auto& par = layout.parameter(p);
+      x[static_cast<std::size_t>(p)] = bias[par.sensor][static_cast<int>(par.component)];
+    }
+    return x;
+  }
+};
 
 class CeresMl final : public Method {
  public:
@@ -133,27 +269,17 @@ class CeresMl final : public Method {
   std::string name() const override { return "ceres-ml"; }
 
   Result solve(const Problem& problem, const Budget& budget, Rng& /*rng*/) override {
+    return problem.dimension() == 3 ? solve_in<3>(problem, budget) : solve_in<2>(problem, budget);
+  }
+
+ private:
+  template <int D>
+  Result solve_in(const Problem& problem, const Budget& budget) const {
     ceres_methods::SolveFrame frame(problem, budget);
     if (frame.trivial()) return frame.finish(frame.result);
     const long start = frame.start, max_evals = frame.max_evaluations, limit = frame.limit;
-    auto finish = [&frame](Result& r) { return frame.finish(r); };
     Result& result = frame.result;
     const BiasLayout& layout = problem.layout();
-    const int P = layout.size();
-    const int n = problem.num_sensors();
-    const int m = problem.num_epochs();
-    const int d = problem.dimension();
-    const AlignedData& a = problem.aligned();
-
-    // Parameter blocks.
-    const Biases b0 = layout.to_biases(result.params);
-    std::vector<std::array<double, kNumBiasComponents>> bias(static_cast<std::size_t>(n));
-    for (int i = 0; i < n; ++i) bias[i] = b0[i].value;
-    std::vector<double> targets(static_cast<std::size_t>(m) * d);
-    for (int k = 0; k < m; ++k) {
-      const Vec3 x = problem.fused_point(k, b0);
-      for (int c = 0; c < d; ++c) targets[static_cast<std::size_t>(k) * d + c] = x[c];
-    }
 
     // One pass is held back for the covariance's Jacobian when there is room for it.
     const long reserve = options_.covariance != CovarianceMethod::kNone && max_evals >= 4 ? 1 : 0;
@@ -162,78 +288,25 @@ class CeresMl final : public Method {
     const MlResiduals ml(problem);
 
     ceres::Problem::Options po;
-    po.cost_function_ownership = ceres::TAKE_OWNERSHIP;
-    po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;  // model.costs owns them
+    po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;  // `losses` owns them
     po.manifold_ownership = ceres::TAKE_OWNERSHIP;
+    po.disable_all_safety_checks = true;  // the blocks are built here, distinct by construction
     po.evaluation_callback = &counter;
     ceres::Problem cp(po);
-    std::vector<bool> used(static_cast<std::size_t>(n), false);
-    std::vector<BlockRef> refs;
-    refs.reserve(static_cast<std::size_t>(m) * 2);
-    for (int k = 0; k < m; ++k) {
-      double* x = targets.data() + static_cast<std::size_t>(k) * d;
-      for (int i = 0; i < n; ++i) {
-        if (a.sensors[i].present[k] == 0.0) continue;
-        ceres::CostFunction* cost = d == 3 ? make_cost<3>(ml, counter, i, k) : make_cost<2>(ml, counter, i, k);
-        ceres::LossFunction* loss = losses.for_weight(a.info_weight[k]);
-        cp.AddResidualBlock(cost, loss, x, bias[i].data());
-        refs.push_back({cost, loss, k, i});
-        used[i] = true;
-      }
-    }
-    bool all_free_used = true;
-    std::vector<std::vector<int>> fixed_of(static_cast<std::size_t>(n));
-    for (int i = 0; i < n; ++i) {
-      if (!used[i]) {
-        for (BiasComponent c : kAllBiasComponents) all_free_used &= layout.index_of(i, c) < 0;
-        continue;
-      }
-      std::vector<int> fixed;
-      for (BiasComponent c : kAllBiasComponents) {
-        const int p = layout.index_of(i, c);
-        const int ci = static_cast<int>(c);
-        if (p < 0) {
-          fixed.push_back(ci);
-          continue;
-        }
-        const Bounds& bd = layout.parameter(p).bounds;
-        if (bd.lower < bd.upper) {
-          cp.SetParameterLowerBound(bias[i].data(), ci, bd.lower);
-          cp.SetParameterUpperBound(bias[i].data(), ci, bd.upper);
-        }
-      }
-      fixed_of[i] = fixed;
-      if (static_cast<int>(fixed.size()) == kNumBiasComponents) {
-        cp.SetParameterBlockConstant(bias[i].data());
-      } else if (!fixed.empty()) {
-        cp.SetManifold(bias[i].data(), new ceres::SubsetManifold(kNumBiasComponents, fixed));
-      }
-    }
-
-    auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
-    for (int k = 0; k < m; ++k) ordering->AddElementToGroup(targets.data() + static_cast<std::size_t>(k) * d, 0);
-    for (int i = 0; i < n; ++i)
-      if (used[i]) ordering->AddElementToGroup(bias[i].data(), 1);
-
-    auto to_params = [&]() {
-      std::vector<double> x(static_cast<std::size_t>(P));
-      for (int p = 0; p < P; ++p) {
-        const auto& par = layout.parameter(p);
-        x[static_cast<std::size_t>(p)] = bias[par.sensor][static_cast<int>(par.component)];
-      }
-      return x;
-    };
+    MlModel<D> model;
+    const auto ordering = build_model(problem, result.params, ml, counter, losses, cp, model);
 
     // The last accepted iterate (biases and targets), and the anytime trace.
     std::vector<double> best_params = result.params;
-    std::vector<double> best_targets = targets;
-    std::vector<std::array<double, kNumBiasComponents>> best_bias = bias;
+    std::vector<double> best_targets = model.targets;
+    std::vector<BiasBlock> best_bias = model.bias;
     double best_cost = std::numeric_limits<double>::quiet_NaN();
     ceres_methods::BestSoFarTrace trace;
     counter.on_iteration = [&](const ceres::IterationSummary& it) {
-      best_params = to_params();
-      best_targets = targets;
-      best_bias = bias;
+      best_params = model.params(layout);
+      best_targets = model.targets;
+      best_bias = model.bias;
       best_cost = 2.0 * it.cost;
       trace.offer_iterate(problem.evaluations() - start, best_cost, best_params);
     };
@@ -246,16 +319,27 @@ class CeresMl final : public Method {
     so.callbacks.push_back(&counter);
     ceres::Solver::Summary summary;
     ceres::Solve(so, &cp, &summary);
+    // With the clock model, the velocities came from the fused points at the start biases; a
+    // second solve from the answer uses the velocities of the fitted targets instead.
+    const bool refit = !model.velocity.empty() && summary.IsSolutionUsable() &&
+                       counter.iterations_seen() > 0 && problem.evaluations() + 2 < counter.limit();
+    if (refit) {
+      epoch_velocities(problem, model.targets, D, options_.velocity_half_window_s, model.velocity);
+      so.max_num_iterations = ceres_methods::iterations_for_budget(
+          counter.limit() - problem.evaluations(), options_.max_iterations);
+      ceres::Solve(so, &cp, &summary);
+    }
 
     const bool usable = summary.IsSolutionUsable() && counter.iterations_seen() > 0;
     if (usable) {
-      best_params = to_params();
+      best_params = model.params(layout);
       best_cost = 2.0 * summary.final_cost;
     } else {
       // Put the last accepted iterate back (the blocks may hold a refused trial point).
-      bias = best_bias;
-      targets = best_targets;
+      model.bias = best_bias;
+      model.targets = best_targets;
     }
+    best_targets = {};
     result.params = best_params;
     layout.clamp(result.params);
     result.objective = best_cost;
@@ -265,59 +349,147 @@ class CeresMl final : public Method {
     msg << "Ceres LM, " << ceres::LinearSolverTypeToString(options_.linear_solver) << ", loss "
         << ceres_methods::loss_name(options_.loss) << ": "
         << ceres_methods::summary_words(summary, counter);
+    if (refit) msg << " (second solve, velocities of the fitted targets)";
     if (!usable) msg << "; solution not usable (" << summary.message << "), last accepted iterate kept";
-
     if (const std::string on = ceres_methods::on_bounds_words(layout, result.params); !on.empty())
       msg << "; " << on;
-
-    // Covariance of the biases.
     if (options_.covariance != CovarianceMethod::kNone) {
       counter.set_limit(limit);
-      const bool schur = options_.covariance == CovarianceMethod::kSchur;
-      if (!all_free_used) {
-        msg << "; covariance: not available, a sensor with free components has no plots in the "
-               "aligned window (rank deficient)";
-      } else if (problem.evaluations() >= limit) {
-        msg << "; covariance: skipped, evaluation budget spent";
-      } else {
-        std::string why;
-        std::optional<Eigen::MatrixXd> C =
-            schur ? schur_covariance(refs, targets, bias, used, fixed_of, layout, d, counter, &why)
-                  : full_covariance(cp, bias, used, layout, &why);
-        if (C) {
-          double cond = 0.0;
-          if (ceres_methods::well_conditioned(*C, options_.max_condition, &cond)) {
-            result.covariance = std::move(*C);
-            msg << "; covariance: ceres::Covariance "
-                << (schur ? "DENSE_SVD on the Schur-reduced bias information" : "SPARSE_QR on the full problem")
-                << " (scaled condition " << cond << ")";
-          } else {
-            why = "rank deficient (Jacobi-scaled condition " + std::to_string(cond) + ")";
-          }
-        }
-        if (!result.covariance) {
-          const std::string words = ceres_methods::unobservable_words(problem, layout.to_biases(result.params));
-          msg << "; covariance: not available, " << why;
-          if (!words.empty()) msg << "; " << words;
-        }
-      }
+      msg << "; covariance: " << covariance_of(problem, result, model, cp, counter);
     }
     result.message = msg.str();
     const long total = problem.evaluations() - start;
     if (!std::isnan(result.objective)) trace.finish(total, result.objective, result.params);
     result.trace = trace.take();
-    return finish(result);
+    return frame.finish(result);
   }
 
- private:
+  // Adds the parameter blocks (start: biases at `params`, every target at the fused point of its
+  // epoch), one residual block per epoch and sensor present, the bounds and the manifolds of the
+  // fixed components; returns the Schur ordering (targets group 0, biases group 1).
+  template <int D>
+  std::shared_ptr<ceres::ParameterBlockOrdering> build_model(
+      const Problem& problem, const std::vector<double>& params, const MlResiduals& ml,
+      const EvaluationBudget& counter, LossFactory& losses, ceres::Problem& cp,
+      MlModel<D>& model) const {
+    const BiasLayout& layout = problem.layout();
+    const int n = problem.num_sensors(), m = problem.num_epochs();
+    const AlignedData& a = problem.aligned();
+    const Biases b0 = layout.to_biases(params);
+    model.bias.resize(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) model.bias[i] = b0[i].value;
+    model.targets.resize(static_cast<std::size_t>(m) * D);
+    for (int k = 0; k < m; ++k) {
+      const Vec3 x = problem.fused_point(k, b0);
+      for (int c = 0; c < D; ++c) model.target(k)[c] = x[c];
+    }
+    bool clock_free = false;
+    for (int i = 0; i < n; ++i) clock_free |= layout.index_of(i, BiasComponent::kTime) >= 0;
+    if (clock_free && options_.clock_by_velocity)
+      epoch_velocities(problem, model.targets, D, options_.velocity_half_window_s, model.velocity);
+    model.used.assign(static_cast<std::size_t>(n), false);
+    for (int k = 0; k < m; ++k)
+      for (int i = 0; i < n; ++i) {
+        if (a.sensors[i].present[k] == 0.0) continue;
+        ceres::LossFunction* loss = losses.for_weight(a.info_weight[k]);
+        const double* v = model.velocity.empty() ? nullptr : model.velocity.data() + static_cast<std::size_t>(k) * D;
+        model.costs.emplace_back(ml, counter, i, k, loss, v);
+        cp.AddResidualBlock(&model.costs.back(), loss, model.target(k), model.bias[i].data());
+        model.used[i] = true;
+      }
+    model.fixed_of.assign(static_cast<std::size_t>(n), {});
+    for (int i = 0; i < n; ++i) {
+      if (!model.used[i]) {
+        for (BiasComponent c : kAllBiasComponents) model.all_free_used &= layout.index_of(i, c) < 0;
+        continue;
+      }
+      std::vector<int>& fixed = model.fixed_of[i];
+      for (BiasComponent c : kAllBiasComponents) {
+        const int p = layout.index_of(i, c);
+        const int ci = static_cast<int>(c);
+        if (p < 0) {
+          fixed.push_back(ci);
+          continue;
+        }
+        const Bounds& bd = layout.parameter(p).bounds;
+        if (bd.lower < bd.upper) {
+          cp.SetParameterLowerBound(model.bias[i].data(), ci, bd.lower);
+          cp.SetParameterUpperBound(model.bias[i].data(), ci, bd.upper);
+        }
+      }
+      if (static_cast<int>(fixed.size()) == kNumBiasComponents) {
+        cp.SetParameterBlockConstant(model.bias[i].data());
+      } else if (!fixed.empty()) {
+        cp.SetManifold(model.bias[i].data(), new ceres::SubsetManifold(kNumBiasComponents, fixed));
+      }
+    }
+    auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+    for (int k = 0; k < m; ++k) ordering->AddElementToGroup(model.target(k), 0);
+    for (int i = 0; i < n; ++i)
+      if (model.used[i]) ordering->AddElementToGroup(model.bias[i].data(), 1);
+    return ordering;
+  }
+
+  // Fills result.covariance where it can be had, and returns the words for the message.
+  template <int D>
+  std::string covariance_of(const Problem& problem, Result& result, MlModel<D>& model,
+                            ceres::Problem& cp, EvaluationBudget& counter) const {
+    const BiasLayout& layout = problem.layout();
+    if (!model.all_free_used)
+      return "not available, a sensor with free components has no plots in the aligned window "
+             "(rank deficient)";
+    if (result.termination == Termination::kFailed) return "not computed, the solve failed";
+    if (problem.evaluations() >= counter.limit()) return "skipped, evaluation budget spent";
+    const bool schur = options_.covariance == CovarianceMethod::kSchur;
+    std::string why;
+    std::optional<Eigen::MatrixXd> C = schur ? schur_covariance(model, layout, counter, &why)
+                                             : full_covariance(cp, model, layout, &why);
+    if (C) {
+      double cond = 0.0;
+      if (ceres_methods::well_conditioned(*C, options_.max_condition, &cond)) {
+        std::ostringstream w;
+        w << "ceres::Covariance "
+          << (schur ? "DENSE_SVD on the Schur-reduced bias information" : "SPARSE_QR on the full problem")
+          << " (scaled condition " << cond << ")" << wider_than_bounds_words(layout, *C);
+        result.covariance = std::move(*C);
+        return w.str();
+      }
+      why = "rank deficient (Jacobi-scaled condition " + std::to_string(cond) + ")";
+    }
+    std::string words = "not available, " + why;
+    if (const std::string un = ceres_methods::unobservable_words(problem, layout.to_biases(result.params));
+        !un.empty())
+      words += "; " + un;
+    return words;
+  }
+
+  // "; σ beyond the search interval: B.time (σ 9.2, half-width 2): not determined by the data"
+  // for every free component whose stated σ exceeds half the width of its bounds: there the
+  // estimate is the bounds' choice, and σ is the curvature of an objective the bounds cut off.
+  static std::string wider_than_bounds_words(const BiasLayout& layout, const Eigen::MatrixXd& C) {
+    std::ostringstream w;
+    int count = 0;
+    for (int p = 0; p < layout.size(); ++p) {
+      const auto& par = layout.parameter(p);
+      const double half = 0.5 * (par.bounds.upper - par.bounds.lower);
+      const double sigma = std::sqrt(C(p, p));
+      if (!(sigma > half)) continue;
+      w << (count++ == 0 ? "; sigma beyond the search interval: " : ", ") << par.name
+        << " (sigma " << sigma << ", half-width " << half << ")";
+    }
+    if (count > 0) w << ": not determined by the data";
+    return w.str();
+  }
+
   // Bias covariance in layout order from ceres::Covariance (SPARSE_QR) on the bias blocks of the
-  // full problem (targets included), or nullopt.
-  static std::optional<Eigen::MatrixXd> full_covariance(
-      ceres::Problem& cp, const std::vector<std::array<double, kNumBiasComponents>>& bias,
-      const std::vector<bool>& used, const BiasLayout& layout, std::string* why) {
+  // full problem (targets included), or nullopt. The cost functions refuse an implausible Jacobian
+  // (MlBlockCost), so ceres::Covariance fails instead of factorising one.
+  template <int D>
+  static std::optional<Eigen::MatrixXd> full_covariance(ceres::Problem& cp, MlModel<D>& model,
+                                                        const BiasLayout& layout, std::string* why) {
     std::vector<int> blocks;  // sensors with free components
-    for (int i = 0; i < static_cast<int>(bias.size()); ++i) {
-      if (!used[i]) continue;
+    for (int i = 0; i < static_cast<int>(model.bias.size()); ++i) {
+      if (!model.used[i]) continue;
       bool any = false;
       for (BiasComponent c : kAllBiasComponents) any |= layout.index_of(i, c) >= 0;
       if (any) blocks.push_back(i);
@@ -330,13 +502,13 @@ class CeresMl final : public Method {
     std::vector<std::pair<const double*, const double*>> pairs;
     for (std::size_t u = 0; u < blocks.size(); ++u)
       for (std::size_t v = u; v < blocks.size(); ++v)
-        pairs.emplace_back(bias[blocks[u]].data(), bias[blocks[v]].data());
+        pairs.emplace_back(model.bias[blocks[u]].data(), model.bias[blocks[v]].data());
     if (!cov.Compute(pairs, &cp)) {
-      *why = "rank deficient (ceres::Covariance SPARSE_QR refused the Jacobian)";
+      *why = "rank deficient or not finite (ceres::Covariance SPARSE_QR refused the Jacobian)";
       return std::nullopt;
     }
     std::vector<double*> ptrs;
-    for (int i : blocks) ptrs.push_back(const_cast<double*>(bias[i].data()));
+    for (int i : blocks) ptrs.push_back(model.bias[i].data());
     return tangent_blocks(cov, ptrs, blocks, layout, why);
   }
 
@@ -347,16 +519,14 @@ class CeresMl final : public Method {
   // block's rows by √ρ′(‖r‖²) (IRLS weights). S is then handed to ceres::Covariance as one residual
   // block r = L (b − b̂) with LᵀL = S on copies of the bias blocks (same manifolds): DENSE_SVD refuses
   // a rank-deficient S (reciprocal condition below 1e-14) and returns S⁻¹ on the free components.
-  static std::optional<Eigen::MatrixXd> schur_covariance(
-      const std::vector<BlockRef>& refs, std::vector<double>& targets,
-      std::vector<std::array<double, kNumBiasComponents>>& bias, const std::vector<bool>& used,
-      const std::vector<std::vector<int>>& fixed_of, const BiasLayout& layout, int d,
-      EvaluationBudget& counter, std::string* why) {
+  // An S that is not plausible (ceres_common: all_plausible) is refused before any factorisation.
+  template <int D>
+  static std::optional<Eigen::MatrixXd> schur_covariance(MlModel<D>& model, const BiasLayout& layout,
+                                                         EvaluationBudget& counter, std::string* why) {
     constexpr int B5 = kNumBiasComponents;
-    const int n = static_cast<int>(bias.size());
-    std::vector<int> slot(static_cast<std::size_t>(n), -1), sensors;
-    for (int i = 0; i < n; ++i) {
-      if (!used[i] || static_cast<int>(fixed_of[i].size()) == B5) continue;
+    std::vector<int> slot(model.bias.size(), -1), sensors;
+    for (int i = 0; i < static_cast<int>(model.bias.size()); ++i) {
+      if (!model.used[i] || static_cast<int>(model.fixed_of[i].size()) == B5) continue;
       slot[i] = static_cast<int>(sensors.size());
       sensors.push_back(i);
     }
@@ -365,63 +535,24 @@ class CeresMl final : public Method {
       *why = "evaluation budget spent";
       return std::nullopt;
     }
-    Eigen::MatrixXd S = Eigen::MatrixXd::Zero(B5 * U, B5 * U);
-    const int D = d;  // residuals per block = target size = dimension
-    Eigen::MatrixXd A, Bm;
-    double res[3], jx[9], jb[15];
-    std::size_t r = 0;
-    while (r < refs.size()) {
-      std::size_t e = r;
-      while (e < refs.size() && refs[e].epoch == refs[r].epoch) ++e;
-      const int rows = D * static_cast<int>(e - r);
-      A.setZero(rows, d);
-      Bm.setZero(rows, B5 * U);
-      double* x = targets.data() + static_cast<std::size_t>(refs[r].epoch) * d;
-      for (std::size_t q = r; q < e; ++q) {
-        const BlockRef& br = refs[q];
-        const double* params[2] = {x, bias[br.sensor].data()};
-        double* jac[2] = {jx, jb};
-        if (!br.cost->Evaluate(params, res, jac)) {
-          *why = "a residual block failed to evaluate";
-          return std::nullopt;
-        }
-        double w = 1.0;
-        if (br.loss != nullptr) {
-          double s2 = 0.0, rho[3];
-          for (int c = 0; c < D; ++c) s2 += res[c] * res[c];
-          br.loss->Evaluate(s2, rho);
-          w = std::sqrt(std::max(rho[1], 0.0));
-        }
-        const int row = D * static_cast<int>(q - r);
-        for (int i = 0; i < D; ++i) {
-          for (int c = 0; c < d; ++c) A(row + i, c) = w * jx[i * d + c];
-          if (slot[br.sensor] >= 0)
-            for (int c = 0; c < B5; ++c) Bm(row + i, B5 * slot[br.sensor] + c) = w * jb[i * B5 + c];
-        }
-      }
-      const Eigen::MatrixXd AtB = A.transpose() * Bm;
-      const Eigen::LDLT<Eigen::MatrixXd> AtA(A.transpose() * A);
-      S.noalias() += Bm.transpose() * Bm;
-      S.noalias() -= AtB.transpose() * AtA.solve(AtB);
-      r = e;
-    }
-    S = 0.5 * (S + S.transpose()).eval();
-    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(S);
+    std::optional<Eigen::MatrixXd> S = schur_information(model, slot, U, why);
+    if (!S) return std::nullopt;
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(*S);
     const Eigen::VectorXd lambda = eig.eigenvalues().cwiseMax(0.0);
     const Eigen::MatrixXd L = lambda.cwiseSqrt().asDiagonal() * eig.eigenvectors().transpose();
 
     // The reduced problem: copies of the bias blocks, one information residual block.
-    std::vector<std::array<double, B5>> copy(static_cast<std::size_t>(U));
+    std::vector<BiasBlock> copy(static_cast<std::size_t>(U));
     std::vector<double*> blocks;
     for (int u = 0; u < U; ++u) {
-      copy[u] = bias[sensors[u]];
+      copy[u] = model.bias[sensors[u]];
       blocks.push_back(copy[u].data());
     }
     ceres::Problem reduced;
     reduced.AddResidualBlock(new InformationCost(L, copy), nullptr, blocks);
     for (int u = 0; u < U; ++u)
-      if (!fixed_of[sensors[u]].empty())
-        reduced.SetManifold(blocks[u], new ceres::SubsetManifold(B5, fixed_of[sensors[u]]));
+      if (!model.fixed_of[sensors[u]].empty())
+        reduced.SetManifold(blocks[u], new ceres::SubsetManifold(B5, model.fixed_of[sensors[u]]));
     ceres::Covariance::Options co;
     co.algorithm_type = ceres::DENSE_SVD;
     co.null_space_rank = 0;
@@ -436,6 +567,60 @@ class CeresMl final : public Method {
       return std::nullopt;
     }
     return tangent_blocks(cov, blocks, sensors, layout, why);
+  }
+
+  // S = Σ_k S_k (see schur_covariance) over the used sensors with free components (slot ≥ 0), in
+  // stacked five-component blocks; nullopt when a block fails to evaluate or S is not plausible.
+  template <int D>
+  static std::optional<Eigen::MatrixXd> schur_information(MlModel<D>& model, const std::vector<int>& slot,
+                                                          int U, std::string* why) {
+    constexpr int B5 = kNumBiasComponents;
+    Eigen::MatrixXd S = Eigen::MatrixXd::Zero(B5 * U, B5 * U);
+    Eigen::MatrixXd A, Bm;
+    double res[D], jx[D * D], jb[D * B5];
+    const auto& costs = model.costs;
+    std::size_t r = 0;
+    while (r < costs.size()) {
+      std::size_t e = r;
+      while (e < costs.size() && costs[e].epoch() == costs[r].epoch()) ++e;
+      const int rows = D * static_cast<int>(e - r);
+      A.setZero(rows, D);
+      Bm.setZero(rows, B5 * U);
+      double* x = model.target(costs[r].epoch());
+      for (std::size_t q = r; q < e; ++q) {
+        const MlBlockCost<D>& cost = costs[q];
+        const double* params[2] = {x, model.bias[cost.sensor()].data()};
+        double* jac[2] = {jx, jb};
+        if (!cost.Evaluate(params, res, jac)) {
+          *why = "a residual block failed to evaluate (not finite, or beyond the plausible range)";
+          return std::nullopt;
+        }
+        double w = 1.0;
+        if (cost.loss() != nullptr) {
+          double s2 = 0.0, rho[3];
+          for (int c = 0; c < D; ++c) s2 += res[c] * res[c];
+          cost.loss()->Evaluate(s2, rho);
+          w = std::sqrt(std::max(rho[1], 0.0));
+        }
+        const int row = D * static_cast<int>(q - r);
+        for (int i = 0; i < D; ++i) {
+          for (int c = 0; c < D; ++c) A(row + i, c) = w * jx[i * D + c];
+          if (slot[cost.sensor()] >= 0)
+            for (int c = 0; c < B5; ++c) Bm(row + i, B5 * slot[cost.sensor()] + c) = w * jb[i * B5 + c];
+        }
+      }
+      const Eigen::MatrixXd AtB = A.transpose() * Bm;
+      const Eigen::LDLT<Eigen::MatrixXd> AtA(A.transpose() * A);
+      S.noalias() += Bm.transpose() * Bm;
+      S.noalias() -= AtB.transpose() * AtA.solve(AtB);
+      r = e;
+    }
+    S = 0.5 * (S + S.transpose()).eval();
+    if (!ceres_methods::all_plausible(S)) {
+      *why = "the bias information is not finite (or beyond the plausible range)";
+      return std::nullopt;
+    }
+    return S;
   }
 
   // Assembles the layout-order covariance from the tangent-space blocks of `blocks` (sensor
@@ -505,6 +690,12 @@ std::unique_ptr<Method> make_ceres_ml(const nlohmann::json& json) {
   OptionReader::require_range("ceres-ml", "function_tolerance", o.function_tolerance, 0.0, 1.0);
   o.parameter_tolerance = r.number("parameter_tolerance", o.parameter_tolerance);
   OptionReader::require_range("ceres-ml", "parameter_tolerance", o.parameter_tolerance, 0.0, 1.0);
+  const std::string clock = r.text("clock", "velocity");
+  if (clock != "velocity" && clock != "spline")
+    throw InputError("ceres-ml: option 'clock': unknown model '" + clock + "' (velocity, spline)");
+  o.clock_by_velocity = clock == "velocity";
+  o.velocity_half_window_s = r.number("velocity_half_window_s", o.velocity_half_window_s);
+  OptionReader::require_range("ceres-ml", "velocity_half_window_s", o.velocity_half_window_s, 1.0, 1e5);
   r.finish();
   return std::make_unique<CeresMl>(o);
 }
@@ -513,9 +704,11 @@ std::unique_ptr<Method> make_ceres_ml(const nlohmann::json& json) {
 
 REGBENCH_REGISTER_METHOD(MethodInfo{
     "ceres-ml",
-    "exact maximum-likelihood registration (Zhou/Leung 1997, Okello/Ristic 2003): per-epoch target "
-    "positions as nuisance blocks, sigma-whitened polar residuals, Ceres LM with Schur elimination "
-    "(bundle-adjustment structure), bias covariance from ceres::Covariance",
+    "pseudo-likelihood on aligned (interpolated) epochs (the ML of Zhou/Leung 1997, Okello/Ristic "
+    "2003 where all sensors share epochs): per-epoch target positions as nuisance blocks, "
+    "sigma-whitened polar residuals, a free clock offset moving the target by b_t times its "
+    "velocity, Ceres LM with Schur elimination (bundle-adjustment structure), bias covariance from "
+    "ceres::Covariance (the pseudo-likelihood's curvature)",
     "loss (none): robust loss on each (epoch, sensor) residual block: none, huber, cauchy\n"
     "loss_scale (3): robust-loss threshold in sigma units of the whitened residual block\n"
     "max_iterations (50): Levenberg-Marquardt iterations at most (also capped by the budget)\n"
@@ -524,7 +717,12 @@ REGBENCH_REGISTER_METHOD(MethodInfo{
     "information with the targets marginalised (fast, one evaluation), full = SPARSE_QR on the whole "
     "problem (slow, one evaluation), none\n"
     "function_tolerance (1e-8): Ceres relative cost-change tolerance\n"
-    "parameter_tolerance (1e-10): Ceres relative step tolerance",
+    "parameter_tolerance (1e-10): Ceres relative step tolerance\n"
+    "clock (velocity): model of a free clock offset: velocity = each sensor keeps its stored "
+    "samples and the target moves by b_t times its velocity (local straight-line fit, refitted "
+    "after a first solve); spline = the sensor's spline re-evaluated at t + b_t (its sigma comes "
+    "from the noise's slope between the nodes and is too small)\n"
+    "velocity_half_window_s (60): half-span of the local velocity fit, s",
     make_ceres_ml});
 
 }  // namespace regbench
