@@ -196,7 +196,16 @@ Observability analyse_observability(const Problem& problem, const Biases& at,
       if (lambda[k] > options.rank_tolerance * lmax)
         pinv += eig.eigenvectors().col(k) * eig.eigenvectors().col(k).transpose() / lambda[k];
     obs.crlb = scale.asDiagonal() * pinv * scale.asDiagonal();
+    // A single parameter keeps its bound where it is estimable, i.e. its unit vector is orthogonal
+    // to the null space (a sensor without plots leaves only its own parameters unknown); then
+    // e_kᵀ J⁺ e_k is its bound. The null space of J is D·null(S), so e_k ⊥ it iff u_k = 0 for every
+    // null eigenvector u of S.
     obs.crlb_sigma.assign(P, std::numeric_limits<double>::quiet_NaN());
+    for (int k = 0; k < P; ++k) {
+      double leak = 0.0;
+      for (int idx : null_idx) leak = std::max(leak, std::abs(eig.eigenvectors()(k, idx)));
+      if (leak < 1e-6) obs.crlb_sigma[k] = std::sqrt(std::max(0.0, obs.crlb(k, k)));
+    }
     // Null directions in parameter space: v = D^{-1/2} u; a sparse basis by row reduction.
     Eigen::MatrixXd N(null_idx.size(), P);
     for (std::size_t r = 0; r < null_idx.size(); ++r)

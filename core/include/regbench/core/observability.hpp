@@ -37,7 +37,8 @@ struct Observability {
   double condition = 0.0;              // λ_max / λ_min of the scaled J_b (inf when singular)
   Eigen::MatrixXd fisher;              // J_b
   Eigen::MatrixXd crlb;                // J_b⁻¹ when full rank, else the pseudo-inverse
-  std::vector<double> crlb_sigma;      // per parameter; NaN where not full rank
+  std::vector<double> crlb_sigma;      // per parameter; NaN for a parameter the data cannot determine
+                                       // (one not orthogonal to the null space)
   Eigen::MatrixXd observable_basis;    // orthonormal columns spanning the observable subspace
   std::vector<Direction> unobservable; // a simple (sparse) basis of the null space, in words
   std::vector<Direction> weak;         // weakest observable directions, in words
