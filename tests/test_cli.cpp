@@ -1,10 +1,13 @@
 // The regbench CLI, run as a user runs it: exit status, messages naming file, line and field, and
 // nothing half-written on failure.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
+#include <functional>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -161,8 +164,13 @@ TEST(Cli, SolveRegistersARecordedDataset) {
       EXPECT_LE(std::abs(ra), 500.0);
       EXPECT_LE(std::abs(ab), 2.0);
     }
-    for (const char* k : {"evaluations", "seconds", "termination", "residual_rms_after_m", "sigma"})
+    for (const char* k : {"evaluations", "seconds", "termination", "residual_rms_after_m"})
       EXPECT_TRUE(m.contains(k)) << k;
+    // ok goes with finite numbers only: σ where the method gives a covariance, else a note.
+    EXPECT_TRUE(m.contains("sigma") || m.contains("sigma_note")) << m.dump();
+    if (m.contains("sigma"))
+      for (const auto& [id, per] : m["sigma"].items())
+        for (const auto& [k, v] : per.items()) EXPECT_TRUE(v.is_number()) << m["method"] << " " << id << " " << k;
     EXPECT_LT(m["residual_rms_after_m"].get<double>(), r["residual_rms_before_m"].get<double>());
   }
   EXPECT_EQ(r["observability"]["rank"].get<int>(), 4);
@@ -282,6 +290,299 @@ TEST(Cli, RunMergeCompareOnATinyScenario) {
   EXPECT_EQ(u.status, 2);
   EXPECT_NE(u.err.find("no-such-method"), std::string::npos);
   EXPECT_FALSE(fs::exists(dir() / "u"));
+}
+
+namespace {
+
+// The 1-based line of the first occurrence of `needle` in `text` (0 when absent).
+long line_containing(const std::string& text, const std::string& needle) {
+  const auto at = text.find(needle);
+  if (at == std::string::npos) return 0;
+  return 1 + static_cast<long>(std::count(text.begin(), text.begin() + static_cast<long>(at), '\n'));
+}
+
+// SENSORS.json of the tiny dataset with one change, written one key a line (dump(2)).
+fs::path sensors_with(const Recorded& rec, const std::string& name,
+                      const std::function<void(nlohmann::json&)>& change) {
+  nlohmann::json s = nlohmann::json::parse(slurp(rec.sensors));
+  change(s);
+  const fs::path p = dir() / name;
+  std::ofstream(p) << s.dump(2);
+  return p;
+}
+
+struct BadInput {
+  std::string name;
+  fs::path sensors, plots;      // the files given to solve
+  fs::path named;               // the file the message must name
+  std::string line_of;          // a text whose line in `named` the message must name ("" for none)
+  std::vector<std::string> needles;  // the field and what is wrong
+};
+
+}  // namespace
+
+// Hostile inputs through `regbench solve`: exit status 2, a message naming file, line and field
+// (and the value, cut short, and the allowed range), and no RESULT.json or temporary file left.
+TEST(Cli, ImplausibleAndMalformedInputsAreRefusedWithFileLineAndField) {
+  const Recorded rec = tiny_dataset();
+  const fs::path result = dir() / "RESULT_hostile.json";
+  std::vector<BadInput> cases;
+  auto add_sensors = [&](const std::string& name, const std::function<void(nlohmann::json&)>& change,
+                         const std::string& line_of, std::vector<std::string> needles) {
+    const fs::path p = sensors_with(rec, name, change);
+    cases.push_back({name, p, rec.plots, p, line_of, std::move(needles)});
+  };
+  add_sensors("site155.json", [](nlohmann::json& s) { s["sensors"][1]["site"][0] = 1e155; }, "1e+155",
+              {"sensors[1].site[0]", "1e+155", "plausible range [-1e+07, 1e+07] m"});
+  add_sensors("sigma_tiny.json", [](nlohmann::json& s) { s["sensors"][0]["sigma"]["range_m"] = 1e-151; },
+              "1e-151", {"sensors[0].sigma.range_m", "plausible range [0.001, 1e+05] m"});
+  add_sensors("sigma_az_tiny.json", [](nlohmann::json& s) { s["sensors"][1]["sigma"]["azimuth_deg"] = 1e-200; },
+              "1e-200", {"sensors[1].sigma.azimuth_deg", "plausible range"});
+  add_sensors("bounds_huge.json", [](nlohmann::json& s) { s["sensors"][0]["bounds"]["range"] = {-1e300, 1e300}; },
+              "-1e+300", {"sensors[0].bounds.range", "plausible range [-1e+05, 1e+05] m"});
+  {  // a key given twice (nlohmann would keep the last)
+    std::string text = slurp(rec.sensors);
+    text.replace(text.find("\"dimension\": 2,"), 15, "\"dimension\": 2,\n  \"dimension\": 3,");
+    const fs::path p = dir() / "dup_key.json";
+    std::ofstream(p) << text;
+    cases.push_back({"dup_key", p, rec.plots, p, "\"dimension\": 3", {"dimension", "given twice", "first at line"}});
+  }
+  auto add_row = [&](const std::string& name, const std::string& row, std::vector<std::string> needles) {
+    const fs::path p = plots_with_line(rec, 6, row, name);
+    cases.push_back({name, rec.sensors, p, p, row.substr(0, 12), std::move(needles)});
+  };
+  add_row("range_1e20.csv", "A,0,50,1e20,140", {"range_m", "1e20", "plausible range [0, 1e+08] m"});
+  add_row("time_huge.csv", "A,0,1e300,50000,140", {"time_s", "1e300", "plausible range"});
+  add_row("azimuth_huge.csv", "A,0,50,50000,1e155", {"azimuth_deg", "plausible range [-360, 360] deg"});
+  add_row("long_value.csv", "A,0,50," + std::string(200000, '9') + ",140", {"range_m", "(200000 bytes)"});
+  add_row("long_sensor.csv", std::string(200000, 'Z') + ",0,50,50000,140", {"sensor", "(200000 bytes)"});
+  for (const BadInput& c : cases) {
+    SCOPED_TRACE(c.name);
+    const Outcome o = run("solve --sensors " + c.sensors.string() + " --plots " + c.plots.string() +
+                          " --method ls-linear --out " + result.string());
+    std::vector<std::string> needles = c.needles;
+    needles.push_back(c.named.string() + ":" + std::to_string(line_containing(slurp(c.named), c.line_of)) + ": ");
+    expect_input_error(o, needles, result);
+    EXPECT_LT(o.err.size(), 1000u) << "a long value is echoed whole";
+  }
+  {  // the same method twice is an error, not two runs
+    const Outcome o = run("solve --sensors " + rec.sensors.string() + " --plots " + rec.plots.string() +
+                          " --method ls-linear --method ls-linear --out " + result.string());
+    expect_input_error(o, {"--method", "given twice"}, result);
+  }
+}
+
+// Scenario specs that ask for implausible values or for more work than the limit are refused
+// before anything is allocated or written, naming the file, line and field.
+TEST(Cli, ScenarioSizeAndRangesAreCheckedBeforeAnyWork) {
+  const nlohmann::json base = nlohmann::json::parse(slurp(fs::path(REGBENCH_SOURCE_DIR) / "scenarios" / "presets" / "crossing.json"));
+  struct Case {
+    std::string name, pointer;
+    nlohmann::json value;
+    std::string field, what;
+  };
+  const std::vector<Case> cases = {
+      {"duration", "/duration_s", 1e12, "duration_s", "plausible range [0.001, 1e+08] s"},
+      {"period", "/sensors/0/scan_period_s", 1e-9, "sensors[0].scan_period_s", "plausible range"},
+      {"count", "/targets/0/count", 1e9, "targets[0].count", "plausible range [1, 1e+06]"},
+      {"size", "/targets/0/count", 100000, "targets[0].count", "beyond the limit of 1e+07 (--max-plots)"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    nlohmann::json j = base;
+    j[nlohmann::json::json_pointer(c.pointer)] = c.value;
+    const fs::path spec = dir() / ("spec_" + c.name + ".json");
+    const std::string text = j.dump(2);
+    std::ofstream(spec) << text;
+    const std::string key = c.pointer.substr(c.pointer.rfind('/') + 1);
+    const long line = line_containing(text, "\"" + key + "\"");
+    for (const std::string cmd : {"simulate", "run"}) {
+      const fs::path out = dir() / ("out_" + c.name + "_" + cmd);
+      const Outcome o = run(cmd + " " + spec.string() + " --out " + out.string() +
+                            (cmd == "run" ? " --methods ls-linear --no-plots --no-progress" : ""));
+      EXPECT_EQ(o.status, 2) << cmd << ": " << o.err;
+      for (const std::string& needle :
+           {spec.string() + ":" + std::to_string(line) + ": ", "field '" + c.field + "'", c.what})
+        EXPECT_NE(o.err.find(needle), std::string::npos) << cmd << ": '" << needle << "' not in " << o.err;
+      EXPECT_FALSE(fs::exists(out)) << cmd;
+    }
+  }
+  // --max-plots raises the limit: the "size" case runs with a larger one (one trial, one method).
+  nlohmann::json j = base;
+  j["targets"][0]["count"] = 2000;
+  const fs::path spec = dir() / "spec_2000.json";
+  std::ofstream(spec) << j.dump(2);
+  EXPECT_EQ(run("simulate " + spec.string() + " --out " + (dir() / "sim_small_limit").string() + " --max-plots 1000").status, 2);
+  EXPECT_EQ(run("simulate " + spec.string() + " --out " + (dir() / "sim_large_limit").string() + " --max-plots 1e6").status, 0);
+}
+
+// Rows no radar produces are warned about; --gate-implausible drops and counts them. CR-only line
+// endings are accepted.
+TEST(Cli, ImplausibleRowsAreWarnedAboutAndGatedOnRequest) {
+  const Recorded rec = tiny_dataset();
+  const fs::path result = dir() / "RESULT_gate.json";
+  const fs::path far = plots_with_line(rec, 6, "A,0,41,2e6,140", "far.csv");
+  const std::string solve = "solve --sensors " + rec.sensors.string() + " --method ls-linear --out " + result.string();
+  const Outcome warned = run(solve + " --plots " + far.string());
+  ASSERT_EQ(warned.status, 0) << warned.err;
+  EXPECT_NE(warned.err.find("warning: " + far.string() + ":6: field 'range_m'"), std::string::npos) << warned.err;
+  EXPECT_NE(warned.err.find("instrumented range [0, 1e+06] m"), std::string::npos) << warned.err;
+  nlohmann::json r = nlohmann::json::parse(slurp(result));
+  EXPECT_EQ(r["implausible_rows"]["count"], 1);
+  EXPECT_EQ(r["implausible_rows"]["gated"], 0);
+  const long plots_all = r["plots"].get<long>();
+  // Gated: the far row and a row outside the plausible range (otherwise an error) are dropped.
+  std::string text = slurp(far);
+  text += "B,0,55,1e20,10\n";
+  const fs::path both = dir() / "far_and_absurd.csv";
+  std::ofstream(both) << text;
+  EXPECT_EQ(run(solve + " --plots " + both.string()).status, 2);
+  const Outcome gated = run(solve + " --plots " + both.string() + " --gate-implausible");
+  ASSERT_EQ(gated.status, 0) << gated.err;
+  r = nlohmann::json::parse(slurp(result));
+  EXPECT_EQ(r["implausible_rows"]["gated"], 2);
+  EXPECT_EQ(r["plots"].get<long>(), plots_all - 1);  // one more row in the file, two dropped
+  for (const auto& m : r["methods"]) EXPECT_TRUE(m["ok"].get<bool>()) << m.dump();
+  // CR-only line endings (old Mac files) read like LF ones.
+  std::string cr = slurp(rec.plots);
+  std::replace(cr.begin(), cr.end(), '\n', '\r');
+  const fs::path crp = dir() / "cr_only.csv";
+  std::ofstream(crp) << cr;
+  const Outcome o = run(solve + " --plots " + crp.string());
+  ASSERT_EQ(o.status, 0) << o.err;
+  EXPECT_EQ(nlohmann::json::parse(slurp(result))["plots"].get<long>(), plots_all);
+}
+
+// A sensor without plots leaves its own biases unknown, not everyone's.
+TEST(Cli, ASensorWithoutPlotsNullsOnlyItsOwnBound) {
+  const Recorded rec = tiny_dataset();
+  const fs::path three = sensors_with(rec, "three.json", [](nlohmann::json& s) {
+    nlohmann::json c = s["sensors"][1];
+    c["id"] = "C";
+    c["site"] = {30000.0, 50000.0, 0.0};
+    s["sensors"].push_back(c);
+  });
+  const fs::path result = dir() / "RESULT_three.json";
+  const Outcome o = run("solve --sensors " + three.string() + " --plots " + rec.plots.string() +
+                        " --method ls-linear --out " + result.string());
+  ASSERT_EQ(o.status, 0) << o.err;
+  const nlohmann::json r = nlohmann::json::parse(slurp(result));
+  EXPECT_EQ(r["observability"]["rank"], 4);
+  for (const char* id : {"A", "B"})
+    for (const char* k : {"range_m", "azimuth_deg"}) {
+      ASSERT_TRUE(r["crlb"]["sigma"][id][k].is_number()) << id << " " << k << ": " << r["crlb"].dump();
+      EXPECT_GT(r["crlb"]["sigma"][id][k].get<double>(), 0.0);
+    }
+  EXPECT_TRUE(r["crlb"]["sigma"]["C"]["range_m"].is_null());
+  EXPECT_TRUE(r["crlb"]["sigma"]["C"]["azimuth_deg"].is_null());
+  // The two-sensor bound is the same: C adds nothing.
+  const fs::path two = dir() / "RESULT_two.json";
+  ASSERT_EQ(run("solve --sensors " + rec.sensors.string() + " --plots " + rec.plots.string() +
+                " --method ls-linear --out " + two.string()).status, 0);
+  const nlohmann::json r2 = nlohmann::json::parse(slurp(two));
+  EXPECT_NEAR(r["crlb"]["sigma"]["A"]["range_m"].get<double>(), r2["crlb"]["sigma"]["A"]["range_m"].get<double>(),
+              1e-6 * r2["crlb"]["sigma"]["A"]["range_m"].get<double>());
+}
+
+// Outputs destroy nothing: a symbolic link stays a link and its target gets the result, a FIFO gets
+// the bytes, /dev/null stays a device, a directory is refused, "-" is standard output.
+TEST(Cli, OutputsFollowLinksAndNeverReplaceWhatIsNotARegularFile) {
+  const Recorded rec = tiny_dataset();
+  const std::string solve = "solve --sensors " + rec.sensors.string() + " --plots " + rec.plots.string() +
+                            " --method ls-linear --out ";
+  const fs::path target = dir() / "link_target.json", link = dir() / "link.json";
+  std::ofstream(target) << "old";
+  fs::permissions(target, fs::perms::owner_read | fs::perms::owner_write | fs::perms::group_read);
+  fs::remove(link);
+  fs::create_symlink(target.filename(), link);
+  ASSERT_EQ(run(solve + link.string()).status, 0);
+  EXPECT_TRUE(fs::is_symlink(link));
+  EXPECT_EQ(fs::read_symlink(link), target.filename());
+  EXPECT_NO_THROW((void)nlohmann::json::parse(slurp(target)));
+  EXPECT_EQ(fs::status(target).permissions() & fs::perms::all,
+            fs::perms::owner_read | fs::perms::owner_write | fs::perms::group_read);
+  // A dangling link: its target is created, the link stays.
+  const fs::path dangling = dir() / "dangling.json";
+  fs::remove(dangling);
+  fs::create_symlink("made_by_link.json", dangling);
+  ASSERT_EQ(run(solve + dangling.string()).status, 0);
+  EXPECT_TRUE(fs::is_symlink(dangling));
+  EXPECT_TRUE(fs::is_regular_file(dir() / "made_by_link.json"));
+  // /dev/null stays the device.
+  ASSERT_EQ(run(solve + "/dev/null").status, 0);
+  EXPECT_TRUE(fs::is_character_file("/dev/null"));
+  // A FIFO gets the bytes and stays a FIFO.
+  const fs::path fifo = dir() / "out.fifo", got = dir() / "from_fifo.json";
+  fs::remove(fifo);
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  const std::string reader = "cat " + fifo.string() + " > " + got.string() + " &";
+  ASSERT_EQ(std::system(reader.c_str()), 0);
+  ASSERT_EQ(run(solve + fifo.string()).status, 0);
+  for (int i = 0; i < 50 && slurp(got).empty(); ++i) ::usleep(20000);
+  EXPECT_TRUE(fs::is_fifo(fifo));
+  EXPECT_NO_THROW((void)nlohmann::json::parse(slurp(got)));
+  // A directory is refused; "-" is standard output.
+  const fs::path d = dir() / "a_directory";
+  fs::create_directories(d);
+  EXPECT_EQ(run(solve + d.string()).status, 2);
+  EXPECT_TRUE(fs::is_directory(d));
+  const Outcome out = run(solve + "-");
+  ASSERT_EQ(out.status, 0) << out.err;
+  EXPECT_EQ(nlohmann::json::parse(out.out)["methods"][0]["method"], "ls-linear");
+}
+
+// merge refuses to overwrite a finished experiment or one of its inputs without --force; simulate
+// refuses a non-empty directory; resume refuses fewer trials than the directory holds.
+TEST(Cli, MergeSimulateAndResumeRefuseToDestroy) {
+  const std::string run_base = "run crossing --methods ls-linear --no-plots --no-progress --trials 4";
+  const fs::path s1 = dir() / "g_s1", s2 = dir() / "g_s2", m = dir() / "g_m", other = dir() / "g_other";
+  ASSERT_EQ(run(run_base + " --shard 1/2 --out " + s1.string()).status, 0);
+  ASSERT_EQ(run(run_base + " --shard 2/2 --out " + s2.string()).status, 0);
+  ASSERT_EQ(run(run_base + " --seed 9 --out " + other.string()).status, 0);
+  const std::string other_trials = slurp(other / "trials.csv");
+  // Into another finished experiment: refused, untouched.
+  Outcome o = run("merge " + other.string() + " " + s1.string() + " " + s2.string() + " --no-plots");
+  EXPECT_EQ(o.status, 2);
+  EXPECT_NE(o.err.find("--force"), std::string::npos) << o.err;
+  EXPECT_EQ(slurp(other / "trials.csv"), other_trials);
+  // Into one of its own inputs: refused even with --force.
+  const std::string s1_trials = slurp(s1 / "trials.csv");
+  o = run("merge " + s1.string() + " " + s1.string() + " " + s2.string() + " --no-plots --force");
+  EXPECT_EQ(o.status, 2);
+  EXPECT_NE(o.err.find("one of the run directories"), std::string::npos) << o.err;
+  EXPECT_EQ(slurp(s1 / "trials.csv"), s1_trials);
+  ASSERT_EQ(run("merge " + m.string() + " " + s1.string() + " " + s2.string() + " --no-plots").status, 0);
+  EXPECT_EQ(run("merge " + m.string() + " " + s1.string() + " " + s2.string() + " --no-plots").status, 2);
+  EXPECT_EQ(run("merge " + m.string() + " " + s1.string() + " " + s2.string() + " --no-plots --force").status, 0);
+  // simulate into a non-empty directory.
+  o = run("simulate crossing --out " + m.string());
+  EXPECT_EQ(o.status, 2);
+  EXPECT_NE(o.err.find("not empty"), std::string::npos) << o.err;
+  EXPECT_FALSE(fs::exists(m / "PLOTS.csv"));
+  // resume with fewer trials than the directory holds.
+  o = run("run crossing --methods ls-linear --no-plots --no-progress --seed 9 --trials 2 --resume --out " + other.string());
+  EXPECT_EQ(o.status, 2);
+  EXPECT_NE(o.err.find("--trials 4"), std::string::npos) << o.err;
+  EXPECT_EQ(slurp(other / "trials.csv"), other_trials);
+}
+
+// A rethrown error names its field once.
+TEST(Cli, ErrorsNameTheirFieldOnce) {
+  const Recorded rec = tiny_dataset();
+  // Only A's plots: building the problem fails (no overlap) in the core, and the CLI re-throws it
+  // with the file.
+  std::ifstream in(rec.plots);
+  std::string line, text;
+  while (std::getline(in, line))
+    if (line.rfind("B,", 0) != 0) text += line + "\n";
+  const fs::path p = dir() / "only_a.csv";
+  std::ofstream(p) << text;
+  const Outcome o = run("solve --sensors " + rec.sensors.string() + " --plots " + p.string() + " --method ls-linear");
+  EXPECT_NE(o.err.find(p.string() + ": field 'time_s': no time overlap"), std::string::npos) << o.err;
+  EXPECT_EQ(o.status, 2);
+  const auto first = o.err.find("field 'time_s'");
+  ASSERT_NE(first, std::string::npos) << o.err;
+  EXPECT_EQ(o.err.find("field 'time_s'", first + 1), std::string::npos) << o.err;
 }
 
 namespace {

@@ -236,7 +236,7 @@ TEST(RecordedIo, SensorsJsonErrorsNameTheField) {
       {wrap1 + a + R"(, {"id": "B", "site": [0, 0], "sigma": {"range_m": 50, "azimuth_deg": 0.05}, "colour": 1}]})",
        "sensors[1].colour", "unknown key"},
       {wrap1 + a + R"(, {"id": "B", "site": [0, 0], "sigma": {"range_m": 0, "azimuth_deg": 0.05}}]})",
-       "sensors[1].sigma.range_m", "> 0"},
+       "sensors[1].sigma.range_m", "plausible range [0.001, 1e+05] m"},
       {wrap1 + a + R"(, {"id": "B", "site": [0, 0], "sigma": {"azimuth_deg": 0.05}}]})", "sensors[1].sigma.range_m",
        "missing"},
       {wrap1 + a + R"(, {"id": "B", "site": {"lat_deg": 1, "lon_deg": 2}, "sigma": {"range_m": 5, "azimuth_deg": 0.05}}]})",

@@ -1,5 +1,6 @@
 #pragma once
 // Shared pieces of the regbench command-line front end: option parsing, errors, helpers.
+#include <atomic>
 #include <map>
 #include <string>
 #include <vector>
@@ -36,6 +37,21 @@ bool have_matplotlib();
 int run_python(const std::string& script, const std::vector<std::string>& args);
 std::string shell_quote(const std::string& s);
 int default_threads();
+
+// SIGINT and SIGTERM: remove the temporary files of outputs not yet complete, print what was kept
+// and how to go on (the note a command set), exit with 130. Until a command sets a note, the note
+// says that nothing was written.
+void install_interrupt_handler();
+// The note printed on an interrupt: `before`, then (when `counter` is set) its value and `after`.
+// Call before the work starts; the strings are copied.
+void set_interrupt_note(const std::string& before, std::atomic<long>* counter = nullptr,
+                        const std::string& after = "");
+
+// --max-plots P (a positive number, e.g. 2e7), else the default of simulate.hpp.
+double max_plots_option(const Args& a);
+
+// Refuses (InputError naming `option`) a directory that exists and is not empty, unless `force`.
+void require_empty_directory(const std::string& dir, bool force, const std::string& option);
 
 // Subcommands: each returns the exit status.
 int cmd_methods(int argc, char** argv);

@@ -1,12 +1,18 @@
 #include <sys/wait.h>
+#include <unistd.h>
 
+#include <cmath>
+#include <csignal>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <stdexcept>
 #include <thread>
 
 #include "cli.hpp"
 #include "regbench/core/error.hpp"
+#include "regbench/scenarios/json_fields.hpp"
+#include "regbench/scenarios/simulate.hpp"
 
 namespace regbench::cli {
 
@@ -125,6 +131,92 @@ int run_python(const std::string& script, const std::vector<std::string>& args) 
   const int rc = std::system(cmd.c_str());
   if (rc == -1) return -1;
   return WEXITSTATUS(rc);
+}
+
+namespace {
+
+// What the interrupt handler prints; written before the work starts, read only by the handler.
+struct InterruptNote {
+  std::string before = "regbench: interrupted; nothing was written (outputs are written whole or not at all)";
+  std::string after;
+  std::atomic<long>* counter = nullptr;
+};
+InterruptNote g_notes[2];
+std::atomic<int> g_note{0};
+
+void write_all(const char* s, std::size_t n) {
+  while (n > 0) {
+    const ssize_t w = ::write(STDERR_FILENO, s, n);
+    if (w <= 0) return;
+    s += w;
+    n -= static_cast<std::size_t>(w);
+  }
+}
+
+extern "C" void on_interrupt(int) {
+  regbench::scenarios::remove_temporary_files();
+  const InterruptNote& note = g_notes[g_note.load()];
+  write_all("\n", 1);
+  write_all(note.before.data(), note.before.size());
+  if (note.counter) {
+    char digits[24];
+    int n = 0;
+    long v = note.counter->load();
+    if (v < 0) v = 0;
+    do {
+      digits[n++] = static_cast<char>('0' + v % 10);
+      v /= 10;
+    } while (v > 0 && n < 23);
+    char text[24];
+    for (int i = 0; i < n; ++i) text[i] = digits[n - 1 - i];
+    write_all(text, static_cast<std::size_t>(n));
+    write_all(note.after.data(), note.after.size());
+  }
+  write_all("\n", 1);
+  ::_exit(130);
+}
+
+}  // namespace
+
+void install_interrupt_handler() {
+  struct sigaction sa;
+  std::memset(&sa, 0, sizeof sa);
+  sa.sa_handler = on_interrupt;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
+
+void set_interrupt_note(const std::string& before, std::atomic<long>* counter, const std::string& after) {
+  // The handler reads g_notes[g_note]; fill the other slot, then switch.
+  const int next = 1 - g_note.load();
+  g_notes[next].before = before;
+  g_notes[next].after = after;
+  g_notes[next].counter = counter;
+  g_note.store(next);
+}
+
+double max_plots_option(const Args& a) {
+  if (!a.has("--max-plots")) return scenarios::kDefaultMaxPlots;
+  const std::string s = a.get("--max-plots");
+  std::size_t pos = 0;
+  double v = 0.0;
+  try {
+    v = std::stod(s, &pos);
+  } catch (const std::exception&) {
+    pos = 0;
+  }
+  if (pos != s.size() || !(v >= 1.0) || !std::isfinite(v))
+    throw InputError("", 0, "--max-plots", "expected a number >= 1, got '" + excerpt(s) + "'");
+  return v;
+}
+
+void require_empty_directory(const std::string& dir, bool force, const std::string& option) {
+  std::error_code ec;
+  if (force || !std::filesystem::exists(dir, ec)) return;
+  if (!std::filesystem::is_directory(dir, ec)) throw InputError(dir, 0, option, "exists and is not a directory");
+  if (!std::filesystem::is_empty(dir, ec))
+    throw InputError(dir, 0, option, "is not empty; use --force to write into it anyway");
 }
 
 int default_threads() {

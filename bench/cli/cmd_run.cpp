@@ -33,12 +33,13 @@ int cmd_run(int argc, char** argv) {
                             {{"--methods", true}, {"--trials", true}, {"--seed", true},
                              {"--threads", true}, {"--shard", true}, {"--resume", false},
                              {"--force", false}, {"--out", true}, {"--max-evaluations", true},
-                             {"--progress", false}, {"--no-progress", false}, {"--no-plots", false}});
+                             {"--progress", false}, {"--no-progress", false}, {"--no-plots", false},
+                             {"--max-plots", true}});
   if (a.help) {
     std::cout <<
         "usage: regbench run SCENARIO [--methods a,b,...] [--trials N] [--seed S] [--threads T]\n"
         "                    [--shard K/N] [--resume] [--force] [--out DIR] [--max-evaluations E]\n"
-        "                    [--progress|--no-progress] [--no-plots]\n\n"
+        "                    [--progress|--no-progress] [--no-plots] [--max-plots P] [--verbose]\n\n"
         "SCENARIO is a scenario JSON file or the name of a preset (scenarios/presets/*.json).\n"
         "Runs trials x methods x grid points (the scenario's sweep). Trial t of grid point g has the seed\n"
         "derive_seed(S, g, t): results do not depend on --threads or --shard.\n\n"
@@ -54,7 +55,11 @@ int cmd_run(int argc, char** argv) {
         "  --out DIR            output directory (default runs/<scenario name>)\n"
         "  --resume             continue an interrupted run in DIR (or add trials to a finished one)\n"
         "  --force              replace a run already in DIR\n"
-        "  --no-plots           do not call scripts/plot_run.py at the end\n\n"
+        "  --no-plots           do not call scripts/plot_run.py at the end\n"
+        "  --max-plots P        refuse a scenario whose trials would hold more than P plots or scans\n"
+        "                       (default 1e7; the size is estimated before anything is allocated)\n\n"
+        "Interrupted (Ctrl-C), a run keeps the trials finished so far and says how to resume.\n"
+        "--resume with fewer --trials than the directory holds is refused (the summary would mix them).\n\n"
         "Files: run.json; trials.partial.csv + trace.partial.csv (the journal, appended and flushed as\n"
         "each trial finishes; kept when interrupted, read by --resume); at the end trials.csv, trace.csv,\n"
         "summary.json, summary.md (each written atomically) and plots.\n";
@@ -77,6 +82,15 @@ int cmd_run(int argc, char** argv) {
   c.overwrite = a.has("--force");
   c.out_dir = a.get("--out", "runs/" + (c.spec.name.empty() ? std::string("run") : c.spec.name));
   c.progress = a.has("--progress") ? 1 : a.has("--no-progress") ? 0 : -1;
+  c.max_plots = max_plots_option(a);
+  static std::atomic<long> jobs_done{0};
+  c.jobs_done = &jobs_done;
+  std::string again = "regbench run " + shell_quote(c.scenario_source) + " --out " + shell_quote(c.out_dir) + " --resume";
+  for (const char* opt : {"--methods", "--trials", "--seed", "--max-evaluations", "--shard", "--max-plots"})
+    if (a.has(opt)) again += std::string(" ") + opt + " " + shell_quote(a.get(opt));
+  set_interrupt_note("regbench: interrupted: ", &jobs_done,
+                     " trials of this shard are kept in " + c.out_dir +
+                         "/trials.partial.csv (the journal); continue with:\n  " + again);
   const RunStats s = run_monte_carlo(c);
   std::cerr << "regbench: " << s.jobs_run << " trials run";
   if (s.jobs_skipped) std::cerr << ", " << s.jobs_skipped << " already done";
@@ -88,17 +102,20 @@ int cmd_run(int argc, char** argv) {
 }
 
 int cmd_merge(int argc, char** argv) {
-  const Args a = parse_args(argc, argv, 2, {{"--no-plots", false}});
+  const Args a = parse_args(argc, argv, 2, {{"--no-plots", false}, {"--force", false}});
   if (a.help) {
-    std::cout << "usage: regbench merge OUT_DIR RUN_DIR... [--no-plots]\n\n"
+    std::cout << "usage: regbench merge OUT_DIR RUN_DIR... [--force] [--no-plots]\n\n"
                  "Joins finished run directories of one experiment (the shards of a --shard K/N run, or\n"
                  "runs of disjoint trials) into OUT_DIR: rows are unioned, sorted, and the summary is\n"
-                 "recomputed. Refuses directories of different experiments.\n";
+                 "recomputed. Refuses directories of different experiments, an OUT_DIR that already holds\n"
+                 "a run (unless --force) and an OUT_DIR that is one of the RUN_DIRs.\n";
     return 0;
   }
   if (a.positional.size() < 2) throw InputError("", 0, "merge", "give OUT_DIR and at least one RUN_DIR");
   const std::vector<std::string> dirs(a.positional.begin() + 1, a.positional.end());
-  const long missing = merge_runs(a.positional[0], dirs);
+  set_interrupt_note("regbench: interrupted; " + a.positional[0] +
+                     " may hold some of the merged files: run the merge again with --force");
+  const long missing = merge_runs(a.positional[0], dirs, a.has("--force"));
   if (missing > 0)
     std::cerr << "regbench: warning: " << missing << " trials are in none of the directories\n";
   std::cerr << "regbench: merged " << dirs.size() << " directories -> " << a.positional[0] << "\n";

@@ -16,25 +16,31 @@ using namespace regbench::scenarios;
 
 int cmd_simulate(int argc, char** argv) {
   const Args a = parse_args(argc, argv, 2,
-                            {{"--trial", true}, {"--seed", true}, {"--grid-point", true}, {"--out", true}});
+                            {{"--trial", true}, {"--seed", true}, {"--grid-point", true}, {"--out", true},
+                             {"--force", false}, {"--max-plots", true}});
   if (a.help) {
     std::cout <<
-        "usage: regbench simulate SCENARIO [--seed S] [--trial T] [--grid-point G] --out DIR\n\n"
+        "usage: regbench simulate SCENARIO [--seed S] [--trial T] [--grid-point G] --out DIR\n"
+        "                         [--force] [--max-plots P]\n\n"
         "Writes trial T of grid point G (defaults 0, 0; base seed S, default 1: the same trial as\n"
         "`regbench run SCENARIO --seed S`) as recorded data: DIR/SENSORS.json, DIR/PLOTS.csv and\n"
         "DIR/TRUTH.json (the true biases per sensor, convention measured = true + bias, and the seed).\n"
+        "DIR must be new or empty unless --force. A trial of more than P plots (default 1e7) is refused\n"
+        "before anything is allocated.\n"
         "Then: regbench solve --sensors DIR/SENSORS.json --plots DIR/PLOTS.csv\n";
     return 0;
   }
   if (a.positional.size() != 1) throw InputError("", 0, "SCENARIO", "give one scenario file or preset name");
   if (!a.has("--out")) throw InputError("", 0, "--out", "missing");
+  require_empty_directory(a.get("--out"), a.has("--force"), "--out");
+  const double max_plots = max_plots_option(a);
   const ScenarioSpec spec = resolve_scenario(a.positional[0]);
   const std::vector<GridPoint> grid = expand_sweep(spec);
   const long g = a.integer("--grid-point", 0, 0, static_cast<long>(grid.size()) - 1);
   const long t = a.integer("--trial", 0, 0, 1L << 40);
   const std::uint64_t base = a.unsigned_integer("--seed", 1);
   const std::uint64_t seed = derive_seed(base, static_cast<std::uint64_t>(g), static_cast<std::uint64_t>(t));
-  const Simulation sim = simulate(grid[static_cast<std::size_t>(g)].spec, seed);
+  const Simulation sim = simulate(grid[static_cast<std::size_t>(g)].spec, seed, max_plots);
   const std::string dir = a.get("--out");
   write_sensors_json(sim.dataset, dir + "/SENSORS.json");
   write_plots_csv(sim.dataset, dir + "/PLOTS.csv");

@@ -1,6 +1,11 @@
 // regbench — the command-line front end: the paper's table, Monte Carlo runs, shards and merging,
 // recorded-data registration, the method list. Bad input is an InputError: printed as
 // "regbench: <file:line: field 'x': what>" on stderr, exit status 2, nothing half-written.
+// Ceres logs through glog; its messages are silenced unless --verbose is given (anywhere).
+#include <glog/logging.h>
+
+#include <csignal>
+#include <cstring>
 #include <exception>
 #include <iostream>
 #include <string>
@@ -20,12 +25,37 @@ void print_usage(std::ostream& out) {
          "  solve      register recorded data: SENSORS.json + PLOTS.csv -> RESULT.json\n"
          "  simulate   write one simulated trial as recorded data (SENSORS.json, PLOTS.csv, TRUTH.json)\n"
          "  methods    list the registered registration methods\n"
-         "  help       regbench help METHOD: a method's description and options\n";
+         "  help       regbench help METHOD: a method's description and options\n\n"
+         "--verbose (with any command) lets the libraries' own log messages (Ceres, glog) through.\n";
+}
+
+// Removes every "--verbose" from argv; true when there was one.
+bool take_verbose(int& argc, char** argv) {
+  bool verbose = false;
+  int out = 1;
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--verbose") == 0) {
+      verbose = true;
+      continue;
+    }
+    argv[out++] = argv[i];
+  }
+  argc = out;
+  argv[argc] = nullptr;
+  return verbose;
+}
+
+void quiet_libraries(bool verbose) {
+  FLAGS_logtostderr = true;
+  FLAGS_minloglevel = verbose ? google::GLOG_INFO : google::GLOG_FATAL;
+  google::InitGoogleLogging("regbench");
 }
 }  // namespace
 
 int main(int argc, char** argv) {
   using namespace regbench::cli;
+  quiet_libraries(take_verbose(argc, argv));
+  install_interrupt_handler();
   if (argc < 2) {
     print_usage(std::cerr);
     return 2;
@@ -47,10 +77,10 @@ int main(int argc, char** argv) {
     std::cerr << "regbench: unknown command '" << cmd << "' (see regbench --help)\n";
     return 2;
   } catch (const regbench::InputError& e) {
-    std::cerr << "regbench: " << e.what() << "\n";
+    std::cerr << "regbench: " << regbench::excerpt(e.what(), 4000) << "\n";
     return 2;
   } catch (const std::exception& e) {
-    std::cerr << "regbench: " << e.what() << "\n";
+    std::cerr << "regbench: " << regbench::excerpt(e.what(), 4000) << "\n";
     return 1;
   }
 }

@@ -4,6 +4,7 @@
 #include <set>
 
 #include "regbench/core/error.hpp"
+#include "regbench/core/plausible.hpp"
 
 namespace regbench {
 
@@ -72,7 +73,72 @@ namespace {
 void require_finite(double v, const std::string& field) {
   if (!std::isfinite(v)) throw InputError("", 0, field, "value is not a finite number");
 }
+
+void check_site(const Sensor& s, FrameKind frame, const std::string& where) {
+  using namespace plausible;
+  if (frame == FrameKind::kFlatEnu) {
+    for (int k = 0; k < 3; ++k) require_finite(s.site.enu[k], where + ".site");
+    for (int k = 0; k < 2; ++k) require(s.site.enu[k], kSiteHorizontal, where + ".site");
+    require(s.site.enu.z(), kSiteUp, where + ".site");
+  } else {
+    const Geodetic& g = s.site.geodetic;
+    require_finite(g.lat_deg, where + ".site.lat_deg");
+    require_finite(g.lon_deg, where + ".site.lon_deg");
+    require_finite(g.height_m, where + ".site.height_m");
+    require(g.lat_deg, kLatitude, where + ".site.lat_deg");
+    require(g.lon_deg, kLongitude, where + ".site.lon_deg");
+    require(g.height_m, kSiteUp, where + ".site.height_m");
+  }
+}
+
+void check_sigma(const Sensor& s, int dimension, const std::string& where) {
+  const double sig[3] = {s.sigma.range_m, s.sigma.azimuth_deg, s.sigma.elevation_deg};
+  const char* names[3] = {".sigma.range_m", ".sigma.azimuth_deg", ".sigma.elevation_deg"};
+  for (int k = 0; k < (dimension == 3 ? 3 : 2); ++k) {
+    require_finite(sig[k], where + names[k]);
+    if (!(sig[k] > 0.0)) throw InputError("", 0, where + names[k], "noise sigma must be > 0");
+    plausible::require(sig[k], k == 0 ? plausible::kSigmaRange : plausible::kSigmaAngle, where + names[k]);
+  }
+}
+
+void check_bounds(const Sensor& s, const std::string& where) {
+  for (BiasComponent c : kAllBiasComponents) {
+    const Bounds& b = s.bound(c);
+    const std::string f = where + ".bounds." + std::string(component_name(c));
+    require_finite(b.lower, f);
+    require_finite(b.upper, f);
+    plausible::require(b.lower, plausible_bias(c), f);
+    plausible::require(b.upper, plausible_bias(c), f);
+    if (s.is_free(c) && !(b.lower < b.upper)) throw InputError("", 0, f, "lower bound must be < upper bound");
+  }
+}
+
+void check_plot(const Plot& p, std::size_t n_sensors, const std::string& where) {
+  using namespace plausible;
+  if (p.sensor < 0 || p.sensor >= static_cast<int>(n_sensors))
+    throw InputError("", 0, where + ".sensor", "names no known sensor");
+  require_finite(p.time_s, where + ".time_s");
+  require_finite(p.range_m, where + ".range_m");
+  require_finite(p.azimuth_deg, where + ".azimuth_deg");
+  require_finite(p.elevation_deg, where + ".elevation_deg");
+  if (p.range_m < 0.0) throw InputError("", 0, where + ".range_m", "range is negative");
+  require(p.time_s, kPlotTime, where + ".time_s");
+  require(p.range_m, kPlotRange, where + ".range_m");
+  require(p.azimuth_deg, kPlotAzimuth, where + ".azimuth_deg");
+  require(p.elevation_deg, kPlotElevation, where + ".elevation_deg");
+}
 }  // namespace
+
+const plausible::Range& plausible_bias(BiasComponent c) {
+  switch (c) {
+    case BiasComponent::kRange: return plausible::kBiasRange;
+    case BiasComponent::kAzimuth: return plausible::kBiasAzimuth;
+    case BiasComponent::kElevation: return plausible::kBiasElevation;
+    case BiasComponent::kRangeGain: return plausible::kBiasRangeGain;
+    case BiasComponent::kTime: return plausible::kBiasTime;
+  }
+  return plausible::kBiasRange;
+}
 
 void Dataset::validate() const {
   if (dimension != 2 && dimension != 3) throw InputError("", 0, "dimension", "must be 2 or 3");
@@ -80,45 +146,26 @@ void Dataset::validate() const {
     throw InputError("", 0, "frame",
                      "WGS-84 sites need dimension 3 (a 2-D problem lives in one flat ENU plane)");
   if (sensors.size() < 2) throw InputError("", 0, "sensors", "registration needs at least two sensors");
+  if (frame == FrameKind::kWgs84 && has_common_origin) {
+    plausible::require(common_origin.lat_deg, plausible::kLatitude, "origin.lat_deg");
+    plausible::require(common_origin.lon_deg, plausible::kLongitude, "origin.lon_deg");
+    plausible::require(common_origin.height_m, plausible::kSiteUp, "origin.height_m");
+  }
   std::set<std::string> ids;
   for (std::size_t i = 0; i < sensors.size(); ++i) {
     const Sensor& s = sensors[i];
     const std::string where = "sensors[" + std::to_string(i) + "]";
     if (s.id.empty()) throw InputError("", 0, where + ".id", "is empty");
-    if (!ids.insert(s.id).second) throw InputError("", 0, where + ".id", "duplicate sensor id '" + s.id + "'");
-    for (int k = 0; k < 3; ++k) require_finite(s.site.enu[k], where + ".site");
-    require_finite(s.site.geodetic.lat_deg, where + ".site.lat_deg");
-    require_finite(s.site.geodetic.lon_deg, where + ".site.lon_deg");
-    require_finite(s.site.geodetic.height_m, where + ".site.height_m");
-    if (frame == FrameKind::kWgs84 && std::abs(s.site.geodetic.lat_deg) > 90.0)
-      throw InputError("", 0, where + ".site.lat_deg", "latitude outside [-90, 90]");
-    const double sig[3] = {s.sigma.range_m, s.sigma.azimuth_deg, s.sigma.elevation_deg};
-    const char* names[3] = {".sigma.range_m", ".sigma.azimuth_deg", ".sigma.elevation_deg"};
-    for (int k = 0; k < (dimension == 3 ? 3 : 2); ++k) {
-      require_finite(sig[k], where + names[k]);
-      if (!(sig[k] > 0.0)) throw InputError("", 0, where + names[k], "noise sigma must be > 0");
-    }
-    for (BiasComponent c : kAllBiasComponents) {
-      const Bounds& b = s.bound(c);
-      const std::string f = where + ".bounds." + std::string(component_name(c));
-      require_finite(b.lower, f);
-      require_finite(b.upper, f);
-      if (s.is_free(c) && !(b.lower < b.upper)) throw InputError("", 0, f, "lower bound must be < upper bound");
-    }
+    if (!ids.insert(s.id).second)
+      throw InputError("", 0, where + ".id", "duplicate sensor id '" + excerpt(s.id) + "'");
+    check_site(s, frame, where);
+    check_sigma(s, dimension, where);
+    check_bounds(s, where);
     if (dimension == 2 && s.is_free(BiasComponent::kElevation))
       throw InputError("", 0, where + ".estimate", "elevation cannot be estimated in 2-D");
   }
-  for (std::size_t i = 0; i < plots.size(); ++i) {
-    const Plot& p = plots[i];
-    const std::string where = "plots[" + std::to_string(i) + "]";
-    if (p.sensor < 0 || p.sensor >= static_cast<int>(sensors.size()))
-      throw InputError("", 0, where + ".sensor", "names no known sensor");
-    require_finite(p.time_s, where + ".time_s");
-    require_finite(p.range_m, where + ".range_m");
-    require_finite(p.azimuth_deg, where + ".azimuth_deg");
-    require_finite(p.elevation_deg, where + ".elevation_deg");
-    if (p.range_m < 0.0) throw InputError("", 0, where + ".range_m", "range is negative");
-  }
+  for (std::size_t i = 0; i < plots.size(); ++i)
+    check_plot(plots[i], sensors.size(), "plots[" + std::to_string(i) + "]");
 }
 
 std::vector<SensorPlacement> Dataset::placements() const {

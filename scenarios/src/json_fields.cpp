@@ -1,7 +1,10 @@
 #include "regbench/scenarios/json_fields.hpp"
 
+#include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <iostream>
+#include <iterator>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -11,11 +14,29 @@
 
 namespace regbench::scenarios {
 
-FieldReader::FieldReader(const nlohmann::json& value, std::string file, std::string path)
-    : value_(&value), file_(std::move(file)), path_(std::move(path)),
-      used_(std::make_shared<std::set<std::string>>()) {}
+long line_of(const JsonLines* lines, std::string path) {
+  if (!lines) return 0;
+  while (!path.empty()) {
+    auto it = lines->find(path);
+    if (it != lines->end()) return it->second;
+    const auto cut = path.find_last_of(".[");
+    path.resize(cut == std::string::npos ? 0 : cut);
+  }
+  return 0;
+}
 
-void FieldReader::fail(const std::string& what) const { throw InputError(file_, 0, path_, what); }
+FieldReader::FieldReader(const nlohmann::json& value, std::string file, std::string path,
+                         std::shared_ptr<const JsonLines> lines)
+    : value_(&value), file_(std::move(file)), path_(std::move(path)),
+      used_(std::make_shared<std::set<std::string>>()), lines_(std::move(lines)) {}
+
+FieldReader FieldReader::sibling(const nlohmann::json& value, std::string path) const {
+  return FieldReader(value, file_, std::move(path), lines_);
+}
+
+void FieldReader::fail(const std::string& what) const { throw InputError(file_, line(), path_, what); }
+
+std::string FieldReader::shown() const { return excerpt(value_->dump()); }
 
 std::string FieldReader::child_path(std::string_view key) const {
   return path_.empty() ? std::string(key) : path_ + "." + std::string(key);
@@ -33,15 +54,15 @@ bool FieldReader::has(std::string_view key) const {
 }
 
 FieldReader FieldReader::at(std::string_view key) {
-  if (!has(key)) throw InputError(file_, 0, child_path(key), "missing (required)");
+  if (!has(key)) throw InputError(file_, line(), child_path(key), "missing (required)");
   used_->insert(std::string(key));
-  return FieldReader(value_->find(key).value(), file_, child_path(key));
+  return sibling(value_->find(key).value(), child_path(key));
 }
 
 std::optional<FieldReader> FieldReader::find(std::string_view key) {
   if (!has(key)) return std::nullopt;
   used_->insert(std::string(key));
-  return FieldReader(value_->find(key).value(), file_, child_path(key));
+  return sibling(value_->find(key).value(), child_path(key));
 }
 
 double FieldReader::value_or(std::string_view key, double fallback) {
@@ -65,7 +86,8 @@ void FieldReader::done() const {
     if (used_->count(it.key())) continue;
     std::string known;
     for (const auto& k : *used_) known += (known.empty() ? "" : ", ") + k;
-    throw InputError(file_, 0, child_path(it.key()),
+    const std::string field = child_path(it.key());
+    throw InputError(file_, line_of(lines_.get(), field), field,
                      "unknown key" + (known.empty() ? std::string() : " (keys read here: " + known + ")"));
   }
 }
@@ -77,21 +99,31 @@ double FieldReader::as_number() const {
   return v;
 }
 
+double FieldReader::as_number_in(const plausible::Range& range) const {
+  const double v = as_number();
+  try {
+    plausible::require(v, range, path_);
+  } catch (const InputError& e) {
+    fail(e.message());
+  }
+  return v;
+}
+
 double FieldReader::as_positive() const {
   const double v = as_number();
-  if (!(v > 0.0)) fail("must be > 0 (got " + value_->dump() + ")");
+  if (!(v > 0.0)) fail("must be > 0 (got " + shown() + ")");
   return v;
 }
 
 double FieldReader::as_non_negative() const {
   const double v = as_number();
-  if (!(v >= 0.0)) fail("must be >= 0 (got " + value_->dump() + ")");
+  if (!(v >= 0.0)) fail("must be >= 0 (got " + shown() + ")");
   return v;
 }
 
 double FieldReader::as_probability() const {
   const double v = as_number();
-  if (!(v >= 0.0 && v <= 1.0)) fail("must be in [0, 1] (got " + value_->dump() + ")");
+  if (!(v >= 0.0 && v <= 1.0)) fail("must be in [0, 1] (got " + shown() + ")");
   return v;
 }
 
@@ -100,7 +132,7 @@ long FieldReader::as_integer() const {
   if (value_->is_number_float()) {
     const double v = value_->get<double>();
     if (std::isfinite(v) && v == std::floor(v) && std::abs(v) < 9e15) return static_cast<long>(v);
-    fail("expected an integer, got " + value_->dump());
+    fail("expected an integer, got " + shown());
   }
   fail("expected an integer, got " + type_name());
 }
@@ -126,7 +158,7 @@ std::vector<FieldReader> FieldReader::items() const {
   std::vector<FieldReader> out;
   out.reserve(value_->size());
   for (std::size_t i = 0; i < value_->size(); ++i)
-    out.emplace_back((*value_)[i], file_, element_path(i));
+    out.push_back(sibling((*value_)[i], element_path(i)));
   return out;
 }
 
@@ -143,64 +175,269 @@ std::vector<double> FieldReader::as_numbers() const {
 
 std::pair<double, double> FieldReader::as_interval(bool strict) const {
   if (!value_->is_array() || value_->size() != 2)
-    fail("expected an interval [lo, hi], got " + value_->dump());
+    fail("expected an interval [lo, hi], got " + shown());
   const auto v = as_numbers();
   if (strict ? !(v[0] < v[1]) : !(v[0] <= v[1]))
-    fail(std::string("interval needs lo ") + (strict ? "<" : "<=") + " hi (got " + value_->dump() + ")");
+    fail(std::string("interval needs lo ") + (strict ? "<" : "<=") + " hi (got " + shown() + ")");
   return {v[0], v[1]};
 }
 
 long line_of_offset(const std::string& text, std::size_t offset) {
   long line = 1;
   for (std::size_t i = 0; i < offset && i < text.size(); ++i)
-    if (text[i] == '\n') ++line;
+    if (text[i] == '\n' || (text[i] == '\r' && (i + 1 >= text.size() || text[i + 1] != '\n'))) ++line;
   return line;
 }
 
-nlohmann::json read_json_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, 0, "", "cannot open file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  const std::string text = ss.str();
+namespace {
+
+// An input iterator over the text that publishes how far the parser has read, so that the parser
+// callback knows the line of the token it reports.
+struct CountingIterator {
+  using iterator_category = std::input_iterator_tag;
+  using value_type = char;
+  using difference_type = std::ptrdiff_t;
+  using pointer = const char*;
+  using reference = const char&;
+  const char* p = nullptr;
+  const char** cursor = nullptr;
+  reference operator*() const { return *p; }
+  CountingIterator& operator++() {
+    *cursor = ++p;
+    return *this;
+  }
+  CountingIterator operator++(int) {
+    CountingIterator old = *this;
+    ++*this;
+    return old;
+  }
+  bool operator==(const CountingIterator& o) const { return p == o.p; }
+  bool operator!=(const CountingIterator& o) const { return p != o.p; }
+};
+
+// Builds the field paths of FieldReader ("a.b[2].c") while the parser walks the document, records
+// the line of each, and rejects a key given twice in one object.
+class LineRecorder {
+ public:
+  LineRecorder(const std::string& text, const std::string& file, const char** cursor, JsonLines& lines)
+      : text_(text), file_(file), cursor_(cursor), lines_(lines) {}
+
+  bool operator()(int /*depth*/, nlohmann::json::parse_event_t event, nlohmann::json& parsed) {
+    using E = nlohmann::json::parse_event_t;
+    const long line = current_line();
+    switch (event) {
+      case E::object_start:
+      case E::array_start:
+        stack_.push_back(Frame{begin_value(line), event == E::array_start});
+        break;
+      case E::object_end:
+      case E::array_end:
+        stack_.pop_back();
+        break;
+      case E::key: {
+        Frame& f = stack_.back();
+        const std::string key = parsed.get<std::string>();
+        f.key_path = f.path.empty() ? key : f.path + "." + key;
+        auto [it, fresh] = f.key_lines.emplace(key, line);
+        if (!fresh)
+          throw InputError(file_, line, f.key_path,
+                           "key given twice in one object (first at line " + std::to_string(it->second) + ")");
+        lines_.emplace(f.key_path, line);
+        break;
+      }
+      case E::value:
+        begin_value(line);
+        break;
+    }
+    return true;
+  }
+
+ private:
+  struct Frame {
+    std::string path;
+    bool array = false;
+    std::size_t next_index = 0;
+    std::string key_path;
+    std::map<std::string, long> key_lines;
+  };
+  // The path of the value that starts here; array elements get their index and line.
+  std::string begin_value(long line) {
+    if (stack_.empty()) return "";
+    Frame& f = stack_.back();
+    if (!f.array) return f.key_path;
+    const std::string path = f.path + "[" + std::to_string(f.next_index++) + "]";
+    lines_.emplace(path, line);
+    return path;
+  }
+  // The line of the last character the parser reported (the one before its look-ahead).
+  long current_line() {
+    const std::size_t end = static_cast<std::size_t>(*cursor_ - text_.data());
+    const std::size_t upto = end > 0 ? end - 1 : 0;
+    for (; scanned_ < upto; ++scanned_) {
+      const char c = text_[scanned_];
+      if (c == '\n' || (c == '\r' && (scanned_ + 1 >= text_.size() || text_[scanned_ + 1] != '\n'))) ++line_;
+    }
+    return line_;
+  }
+  const std::string& text_;
+  const std::string& file_;
+  const char** cursor_;
+  JsonLines& lines_;
+  std::vector<Frame> stack_;
+  std::size_t scanned_ = 0;
+  long line_ = 1;
+};
+
+}  // namespace
+
+JsonDocument parse_json_document(const std::string& text, const std::string& file) {
+  auto lines = std::make_shared<JsonLines>();
+  const char* cursor = text.data();
+  CountingIterator first{text.data(), &cursor}, last{text.data() + text.size(), &cursor};
+  JsonDocument doc;
+  doc.file = file;
   try {
-    return nlohmann::json::parse(text);
+    doc.value = nlohmann::json::parse(first, last, LineRecorder(text, file, &cursor, *lines));
   } catch (const nlohmann::json::parse_error& e) {
     // e.byte is 1-based: the position of the offending character.
     const std::size_t at = e.byte > 0 ? static_cast<std::size_t>(e.byte - 1) : 0;
     std::string what = e.what();
     const auto colon = what.find("parse error");
-    throw InputError(path, line_of_offset(text, at), "",
-                     "invalid JSON: " + (colon == std::string::npos ? what : what.substr(colon)));
+    if (colon != std::string::npos) what = what.substr(colon);
+    // nlohmann echoes the token it read last: cut it short.
+    const auto last_read = what.find("last read: '");
+    if (last_read != std::string::npos) {
+      const std::size_t b = last_read + 12, q = what.rfind('\'');
+      if (q != std::string::npos && q > b)
+        what = what.substr(0, b) + excerpt(std::string_view(what).substr(b, q - b)) + what.substr(q);
+    }
+    throw InputError(file, line_of_offset(text, at), "", "invalid JSON: " + excerpt(what, 400));
+  }
+  doc.lines = std::move(lines);
+  return doc;
+}
+
+JsonDocument read_json_document(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path, 0, "", "cannot open file");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  if (in.bad()) throw InputError(path, 0, "", "read error");
+  return parse_json_document(ss.str(), path);
+}
+
+nlohmann::json read_json_file(const std::string& path) { return read_json_document(path).value; }
+
+// ---------------------------------------------------------------------------------------------
+// Output files
+
+namespace {
+
+// Temporary files of uncommitted AtomicFiles, for remove_temporary_files() (a signal handler):
+// fixed slots of pointers to NUL-terminated paths, so that the handler neither allocates nor locks.
+constexpr int kTempSlots = 64;
+std::atomic<const char*> g_temp_files[kTempSlots];
+
+int register_temporary(const char* path) {
+  for (int i = 0; i < kTempSlots; ++i) {
+    const char* expected = nullptr;
+    if (g_temp_files[i].compare_exchange_strong(expected, path)) return i;
+  }
+  return -1;  // more open at once than slots: that file is simply not cleaned on an interrupt
+}
+
+void unregister_temporary(int slot) {
+  if (slot >= 0) g_temp_files[slot].store(nullptr);
+}
+
+// Follows symbolic links to the final target (which may not exist yet).
+std::filesystem::path resolve_links(const std::string& path) {
+  namespace fs = std::filesystem;
+  fs::path p(path);
+  for (int hops = 0; hops < 40; ++hops) {
+    std::error_code ec;
+    const fs::file_status st = fs::symlink_status(p, ec);
+    if (ec || !fs::is_symlink(st)) return p;
+    const fs::path link = fs::read_symlink(p, ec);
+    if (ec) throw InputError(path, 0, "", "cannot read the symbolic link " + p.string());
+    p = link.is_absolute() ? link : p.parent_path() / link;
+  }
+  throw InputError(path, 0, "", "too many levels of symbolic links");
+}
+
+std::atomic<unsigned> g_temp_counter{0};
+
+}  // namespace
+
+void remove_temporary_files() noexcept {
+  for (auto& slot : g_temp_files) {
+    const char* p = slot.load();
+    if (p) ::unlink(p);
   }
 }
 
 AtomicFile::AtomicFile(std::string path) : path_(std::move(path)) {
   namespace fs = std::filesystem;
-  const fs::path target(path_);
-  const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
+  if (path_ == "-") {
+    mode_ = Mode::kStdout;
+    target_ = "-";
+    stream_ = &std::cout;
+    return;
+  }
+  const fs::path target = resolve_links(path_);
+  target_ = target.string();
   std::error_code ec;
-  if (!dir.empty()) fs::create_directories(dir, ec);
-  tmp_ = (dir / ("." + target.filename().string() + ".tmp." + std::to_string(::getpid()))).string();
+  const fs::file_status st = fs::status(target, ec);
+  if (fs::is_directory(st)) throw InputError(path_, 0, "", "is a directory, not a file");
+  if (fs::exists(st) && !fs::is_regular_file(st)) {
+    // A device, a FIFO, a socket: never replaced, written into.
+    mode_ = Mode::kStream;
+    out_.open(target_, std::ios::binary | std::ios::out);
+    if (!out_) throw InputError(path_, 0, "", "cannot write to it");
+    return;
+  }
+  had_target_ = fs::exists(st);
+  const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
+  if (!had_target_) fs::create_directories(dir, ec);
+  tmp_ = (dir / ("." + target.filename().string() + ".tmp." + std::to_string(::getpid()) + "." +
+                 std::to_string(g_temp_counter.fetch_add(1))))
+             .string();
   out_.open(tmp_, std::ios::binary | std::ios::trunc);
-  if (!out_) throw InputError(path_, 0, "", "cannot write file");
+  if (!out_) throw InputError(path_, 0, "", "cannot write file (in " + dir.string() + ")");
+  slot_ = register_temporary(tmp_.c_str());
 }
 
 AtomicFile::~AtomicFile() {
-  if (committed_) return;
+  if (committed_ || mode_ != Mode::kReplace) return;
   out_.close();
   std::error_code ec;
   std::filesystem::remove(tmp_, ec);
+  unregister_temporary(slot_);
 }
 
 void AtomicFile::commit() {
-  out_.flush();
-  const bool written = static_cast<bool>(out_);
+  namespace fs = std::filesystem;
+  stream_->flush();
+  const bool written = static_cast<bool>(*stream_);
+  if (mode_ == Mode::kStdout) {
+    if (!written) throw InputError(path_, 0, "", "write to standard output failed");
+    committed_ = true;
+    return;
+  }
   out_.close();
-  if (!written) throw InputError(path_, 0, "", "write failed");
+  if (!written || out_.fail()) throw InputError(path_, 0, "", "write failed");
+  if (mode_ == Mode::kStream) {
+    committed_ = true;
+    return;
+  }
   std::error_code ec;
-  std::filesystem::rename(tmp_, path_, ec);
-  if (ec) throw InputError(path_, 0, "", "cannot rename temporary file into place");
+  if (had_target_) {
+    const fs::perms perms = fs::status(target_, ec).permissions();
+    if (!ec) fs::permissions(tmp_, perms, ec);
+  }
+  fs::rename(tmp_, target_, ec);
+  if (ec) throw InputError(path_, 0, "", "cannot rename temporary file into place: " + ec.message());
+  unregister_temporary(slot_);
   committed_ = true;
 }
 

@@ -124,17 +124,19 @@ nlohmann::json run_json_of(const RunConfig& c, const std::vector<GridPoint>& gri
   j["parameters"] = param_names(layout);
   j["grid_points"] = grid_json(grid);
   j["reference_method"] = kReferenceMethod;
+  j["max_plots"] = c.max_plots;
   return j;
 }
 
 // Observability at the truth of trial 0 of every grid point, for the summary.
 std::vector<nlohmann::json> observability_json(const std::vector<GridPoint>& grid,
-                                               std::uint64_t seed) {
+                                               std::uint64_t seed, double max_plots) {
   std::vector<nlohmann::json> out;
   for (const auto& g : grid) {
     nlohmann::json o;
     try {
-      const Simulation sim = simulate(g.spec, derive_seed(seed, static_cast<std::uint64_t>(g.index), 0));
+      const Simulation sim =
+          simulate(g.spec, derive_seed(seed, static_cast<std::uint64_t>(g.index), 0), max_plots);
       const Problem problem(sim.dataset, g.spec.alignment);
       const Observability obs = analyse_observability(problem, sim.biases);
       o["rank"] = obs.rank;
@@ -265,7 +267,8 @@ void finish_directory(const std::string& dir, const nlohmann::json& run, JobInde
   index = JobIndex{};  // the summary's samples need the memory
   if (write_summary) {
     const ScenarioSpec spec = parse_scenario(run.at("scenario"), path_in(dir, kRunJson));
-    const auto obs = observability_json(expand_sweep(spec), run.at("seed").get<std::uint64_t>());
+    const auto obs = observability_json(expand_sweep(spec), run.at("seed").get<std::uint64_t>(),
+                                        run.value("max_plots", kDefaultMaxPlots));
     const nlohmann::json summary =
         summarise(path_in(dir, kTrialsCsv), path_in(dir, kTraceCsv), run, obs);
     write_file_atomically(path_in(dir, kSummaryJson), summary.dump(2) + "\n");
@@ -484,6 +487,15 @@ MethodRun run_method(const Problem& problem, const MethodSpec& method, long max_
       run.result.biases = problem.layout().to_biases(run.result.params);
     for (double v : run.result.params)
       if (!std::isfinite(v)) run.result.termination = Termination::kFailed;
+    // An infinite objective (D = inf) is no answer; NaN means "not evaluated at the answer" (no
+    // budget left for it). A covariance must be finite where there is one.
+    const bool objective_bad = std::isinf(run.result.objective);
+    const bool covariance_bad = run.result.covariance && !run.result.covariance->allFinite();
+    if (is_ok(run.result.termination) && (objective_bad || covariance_bad)) {
+      run.result.termination = Termination::kFailed;
+      run.result.message += std::string(run.result.message.empty() ? "" : "; ") +
+                            (objective_bad ? "non-finite objective" : "non-finite covariance");
+    }
     run.ok = is_ok(run.result.termination);
     if (run.ok && observability && !observability->full_rank)
       run.result.termination = Termination::kRankDeficient;
@@ -533,7 +545,7 @@ JobRows run_job(const GridPoint& point, int trial, const RunConfig& config, cons
   double rms_before = kNaN, rms_truth = kNaN;
   PairFigures before;
   try {
-    Simulation sim = simulate(point.spec, seed);
+    Simulation sim = simulate(point.spec, seed, config.max_plots);
     problem.emplace(std::move(sim.dataset), point.spec.alignment);
     truth = problem->layout().to_params(sim.biases);
     obs = analyse_observability(*problem, sim.biases);
@@ -663,6 +675,14 @@ RunStats run_monte_carlo(const RunConfig& config) {
     }
   }
   const std::vector<GridPoint> grid = expand_sweep(config.spec);
+  for (const GridPoint& g : grid) {
+    try {
+      check_size(g.spec, config.max_plots);
+    } catch (const InputError& e) {
+      if (g.label.empty()) throw;
+      throw e.context("at sweep point " + std::to_string(g.index) + " (" + excerpt(g.label) + ")");
+    }
+  }
   const BiasLayout layout = common_layout(grid, config.spec.file);
   const nlohmann::json run = run_json_of(config, grid, layout);
   const std::vector<std::string> labels = labels_of(run);
@@ -692,6 +712,14 @@ RunStats run_monte_carlo(const RunConfig& config) {
     index_file(done_index, 0, tsrc, true, tcols, labels, true);
     if (fs::exists(rsrc)) index_file(done_index, 0, rsrc, false, rcols, labels, true);
     drop_incomplete(done_index);
+    // The summary counts the trials of the run; a journal with more would be summarised whole.
+    int trials_held = 0;
+    for (const auto& [key, records] : done_index) trials_held = std::max(trials_held, key.trial + 1);
+    if (trials_held > config.trials)
+      throw InputError(dir, 0, "--trials",
+                       "the directory already holds trials up to " + std::to_string(trials_held) +
+                           " per grid point; resume with --trials " + std::to_string(trials_held) +
+                           " or more (or --force to start again with " + std::to_string(config.trials) + ")");
     write_file_atomically(run_path, run.dump(2) + "\n");
     // Trace first: a job counts as done once its trial rows are in the journal.
     if (fs::exists(rsrc))
@@ -732,6 +760,7 @@ RunStats run_monte_carlo(const RunConfig& config) {
 
   std::ofstream tout(tj, std::ios::app | std::ios::binary), rout(rj, std::ios::app | std::ios::binary);
   if (!tout || !rout) throw InputError(tj, 0, "", "cannot append to the journal");
+  if (config.jobs_done) config.jobs_done->store(stats.jobs_skipped);
   const bool show = config.progress == 1 || (config.progress < 0 && ::isatty(fileno(stderr)));
   Progress progress(stats.jobs_total, stats.jobs_skipped, show);
   std::mutex mutex;
@@ -753,6 +782,7 @@ RunStats run_monte_carlo(const RunConfig& config) {
         if (!tout || !rout) throw InputError(tj, 0, "", "write to the journal failed");
         stats.failures += rows.failures;
         ++stats.jobs_run;
+        if (config.jobs_done) config.jobs_done->store(stats.jobs_skipped + stats.jobs_run);
         progress.step();
       } catch (...) {
         std::lock_guard<std::mutex> lock(mutex);
@@ -784,8 +814,17 @@ RunStats run_monte_carlo(const RunConfig& config) {
   return stats;
 }
 
-long merge_runs(const std::string& out_dir, const std::vector<std::string>& run_dirs) {
+long merge_runs(const std::string& out_dir, const std::vector<std::string>& run_dirs, bool overwrite) {
   if (run_dirs.empty()) throw InputError("", 0, "merge", "no run directory given");
+  for (const auto& d : run_dirs) {
+    std::error_code ec;
+    if (fs::equivalent(out_dir, d, ec))
+      throw InputError(out_dir, 0, "OUT_DIR", "is one of the run directories being merged (" + d +
+                                                  "): merge into a new directory");
+  }
+  if (!overwrite && (fs::exists(path_in(out_dir, kRunJson)) || fs::exists(path_in(out_dir, kTrialsCsv)) ||
+                     fs::exists(path_in(out_dir, kTrialsJournal))))
+    throw InputError(out_dir, 0, "OUT_DIR", "already holds a run; use --force to replace it");
   nlohmann::json run;
   std::vector<std::string> labels, trial_header, trace_header, trials_sources, trace_sources;
   JobIndex index;  // the union: each job from the first directory that holds it complete

@@ -1,6 +1,8 @@
 #include "regbench/scenarios/recorded.hpp"
 
+#include <algorithm>
 #include <charconv>
+#include <limits>
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -9,6 +11,7 @@
 #include <tuple>
 
 #include "regbench/core/error.hpp"
+#include "regbench/core/plausible.hpp"
 
 namespace regbench::scenarios {
 
@@ -24,8 +27,11 @@ Site parse_site(FieldReader r, int dimension, FrameKind frame) {
   Site site;
   if (frame == FrameKind::kFlatEnu) {
     if (!r.json().is_array())
-      r.fail("frame is enu: the site must be [x, y] or [x, y, z] in metres, got " + r.json().dump());
+      r.fail("frame is enu: the site must be [x, y] or [x, y, z] in metres, got " + r.shown());
     const auto v = r.as_numbers();
+    const auto items = r.items();
+    for (std::size_t k = 0; k < items.size() && k < 3; ++k)
+      items[k].as_number_in(k < 2 ? plausible::kSiteHorizontal : plausible::kSiteUp);
     if (v.size() == 2 && dimension == 2) {
       site.enu = Vec3(v[0], v[1], 0.0);
     } else if (v.size() == 3) {
@@ -36,19 +42,10 @@ Site parse_site(FieldReader r, int dimension, FrameKind frame) {
   } else {
     if (!r.is_object())
       r.fail("frame is wgs84: the site must be {\"lat_deg\", \"lon_deg\", \"height_m\"}, got " +
-             r.json().dump());
-    {
-      FieldReader f = r.at("lat_deg");
-      site.geodetic.lat_deg = f.as_number();
-      if (std::abs(site.geodetic.lat_deg) > 90.0) f.fail("latitude outside [-90, 90]");
-    }
-    {
-      FieldReader f = r.at("lon_deg");
-      site.geodetic.lon_deg = f.as_number();
-      if (site.geodetic.lon_deg < -180.0 || site.geodetic.lon_deg > 360.0)
-        f.fail("longitude outside [-180, 360]");
-    }
-    site.geodetic.height_m = r.value_or("height_m", 0.0);
+             r.shown());
+    site.geodetic.lat_deg = r.at("lat_deg").as_number_in(plausible::kLatitude);
+    site.geodetic.lon_deg = r.at("lon_deg").as_number_in(plausible::kLongitude);
+    if (auto h = r.find("height_m")) site.geodetic.height_m = h->as_number_in(plausible::kSiteUp);
     r.done();
   }
   return site;
@@ -76,12 +73,12 @@ Sensor parse_sensor_fields(FieldReader& r, int dimension, FrameKind frame) {
   {
     FieldReader sig = r.at("sigma");
     if (!sig.is_object()) sig.fail("expected {\"range_m\", \"azimuth_deg\", \"elevation_deg\"}");
-    s.sigma.range_m = sig.at("range_m").as_positive();
-    s.sigma.azimuth_deg = sig.at("azimuth_deg").as_positive();
+    s.sigma.range_m = sig.at("range_m").as_number_in(plausible::kSigmaRange);
+    s.sigma.azimuth_deg = sig.at("azimuth_deg").as_number_in(plausible::kSigmaAngle);
     if (dimension == 3) {
-      s.sigma.elevation_deg = sig.at("elevation_deg").as_positive();
+      s.sigma.elevation_deg = sig.at("elevation_deg").as_number_in(plausible::kSigmaAngle);
     } else if (auto e = sig.find("elevation_deg")) {
-      s.sigma.elevation_deg = e->as_positive();
+      s.sigma.elevation_deg = e->as_number_in(plausible::kSigmaAngle);
     }
     sig.done();
   }
@@ -106,7 +103,7 @@ Sensor parse_sensor_fields(FieldReader& r, int dimension, FrameKind frame) {
   if (auto b = r.find("bounds")) {
     if (!b->is_object()) b->fail("expected {\"range\": [lo, hi], …}");
     for (auto it = b->json().begin(); it != b->json().end(); ++it) {
-      FieldReader f(it.value(), r.file(), b->child_path(it.key()));
+      FieldReader f = b->sibling(it.value(), b->child_path(it.key()));
       BiasComponent c;
       try {
         c = parse_component(it.key());
@@ -114,6 +111,7 @@ Sensor parse_sensor_fields(FieldReader& r, int dimension, FrameKind frame) {
         f.fail(err.message());
       }
       const auto [lo, hi] = f.as_interval(true);
+      for (const FieldReader& end : f.items()) end.as_number_in(plausible_bias(c));
       s.bounds[static_cast<int>(c)] = {lo, hi};
     }
   }
@@ -150,7 +148,10 @@ nlohmann::json sensor_fields_to_json(const Sensor& s, int dimension, FrameKind f
 }
 
 SensorsFile parse_sensors_json(const nlohmann::json& j, const std::string& file) {
-  FieldReader root(j, file);
+  return parse_sensors_json(FieldReader(j, file));
+}
+
+SensorsFile parse_sensors_json(FieldReader root) {
   if (!root.is_object()) root.fail("SENSORS.json must hold an object {\"dimension\", \"frame\", \"sensors\"}");
   SensorsFile out;
   {
@@ -168,7 +169,7 @@ SensorsFile parse_sensors_json(const nlohmann::json& j, const std::string& file)
       if (out.dimension == 2)
         f.fail("WGS-84 sites need dimension 3 (a 2-D problem lives in one flat ENU plane)");
     } else {
-      f.fail("must be \"enu\" or \"wgs84\" (got \"" + frame + "\")");
+      f.fail("must be \"enu\" or \"wgs84\" (got \"" + excerpt(frame) + "\")");
     }
   }
   if (auto o = root.find("origin")) {
@@ -182,7 +183,7 @@ SensorsFile parse_sensors_json(const nlohmann::json& j, const std::string& file)
     Sensor sensor = parse_sensor_fields(s, out.dimension, out.frame);
     s.done();
     if (!ids.insert(sensor.id).second)
-      throw InputError(file, 0, s.child_path("id"), "duplicate sensor id '" + sensor.id + "'");
+      s.at("id").fail("duplicate sensor id '" + excerpt(sensor.id) + "'");
     out.sensors.push_back(std::move(sensor));
   }
   root.done();
@@ -191,7 +192,10 @@ SensorsFile parse_sensors_json(const nlohmann::json& j, const std::string& file)
 }
 
 SensorsFile read_sensors_json(const std::string& path) {
-  return parse_sensors_json(read_json_file(path), path);
+  const JsonDocument doc = read_json_document(path);
+  SensorsFile out = parse_sensors_json(doc.root());
+  out.lines = doc.lines;
+  return out;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -250,10 +254,10 @@ double parse_double(const std::string& text, const std::string& file, long line,
   if (*first == '+') ++first;
   auto res = std::from_chars(first, text.data() + text.size(), v);
   if (res.ec == std::errc::result_out_of_range)
-    throw InputError(file, line, field, "number out of range: '" + text + "'");
+    throw InputError(file, line, field, "number out of range: '" + excerpt(text) + "'");
   if (res.ec != std::errc() || res.ptr != text.data() + text.size())
-    throw InputError(file, line, field, "not a number: '" + text + "'");
-  if (!std::isfinite(v)) throw InputError(file, line, field, "not a finite number: '" + text + "'");
+    throw InputError(file, line, field, "not a number: '" + excerpt(text) + "'");
+  if (!std::isfinite(v)) throw InputError(file, line, field, "not a finite number: '" + excerpt(text) + "'");
   return v;
 }
 
@@ -265,30 +269,165 @@ bool parse_int_exact(const std::string& text, long& out) {
          out >= -2147483647L && out <= 2147483647L;
 }
 
+// One line, ended by \n, \r\n or a lone \r (old Mac files); false at the end of the input.
+bool read_line(std::istream& in, std::string& line) {
+  line.clear();
+  std::streambuf* sb = in.rdbuf();
+  using Traits = std::char_traits<char>;
+  int c = sb->sbumpc();
+  if (c == Traits::eof()) {
+    in.setstate(std::ios::eofbit);
+    return false;
+  }
+  for (; c != Traits::eof(); c = sb->sbumpc()) {
+    if (c == '\n') return true;
+    if (c == '\r') {
+      if (sb->sgetc() == '\n') sb->sbumpc();
+      return true;
+    }
+    line.push_back(static_cast<char>(c));
+  }
+  return true;
+}
+
+const char* const kColumns[] = {"sensor", "target", "time_s", "range_m", "azimuth_deg", "elevation_deg"};
+enum { kSensor, kTarget, kTime, kRange, kAzimuth, kElevation, kNumColumns };
+
+std::vector<int> parse_header(const std::vector<std::string>& fields, const std::string& file, long line_no,
+                              int dimension) {
+  std::vector<int> col(kNumColumns, -1);
+  for (std::size_t k = 0; k < fields.size(); ++k) {
+    int which = -1;
+    for (int c = 0; c < kNumColumns; ++c)
+      if (fields[k] == kColumns[c]) which = c;
+    if (which < 0)
+      throw InputError(file, line_no, fields[k].empty() ? "header" : fields[k],
+                       "unknown column (expected sensor,target,time_s,range_m,azimuth_deg"
+                       "[,elevation_deg])");
+    if (col[which] >= 0) throw InputError(file, line_no, fields[k], "column appears twice");
+    col[which] = static_cast<int>(k);
+  }
+  for (int c = 0; c < kElevation; ++c)
+    if (col[c] < 0) throw InputError(file, line_no, kColumns[c], "missing column in the header");
+  if (dimension == 3 && col[kElevation] < 0)
+    throw InputError(file, line_no, "elevation_deg", "missing column in the header (the sensors are 3-D)");
+  return col;
+}
+
+struct Row {
+  long line;
+  int sensor;
+  std::string target;
+  double t, r, az, el;
+  bool drop = false;
+};
+
+// Checks one number of a row against its plausible range (an error, or gated) and its
+// instrumented range (a warning, or gated). Returns false when the row is to be dropped.
+bool check_value(double v, const std::string& text, const plausible::Range& hard, const plausible::Range* soft,
+                 const char* field, long line, const std::string& file, const PlotsReadOptions& options,
+                 std::vector<ImplausibleRow>& out) {
+  if (!hard.contains(v)) {
+    if (!options.gate_implausible) plausible::require(v, hard, field, file, line, text);
+    out.push_back({line, field, excerpt(text), "outside the plausible range " + plausible::describe(hard), true});
+    return false;
+  }
+  if (soft && !soft->contains(v)) {
+    out.push_back({line, field, excerpt(text),
+                   "outside the instrumented range " + plausible::describe(*soft), options.gate_implausible});
+    return !options.gate_implausible;
+  }
+  return true;
+}
+
+Row parse_row(const std::vector<std::string>& fields, const std::vector<int>& col, long line_no,
+              const std::string& file, const std::map<std::string, int>& sensor_of,
+              const std::vector<Sensor>& sensors, const PlotsReadOptions& options,
+              std::vector<ImplausibleRow>& implausible) {
+  Row row;
+  row.line = line_no;
+  const std::string& id = fields[col[kSensor]];
+  auto it = sensor_of.find(id);
+  if (it == sensor_of.end()) {
+    std::string known;
+    for (const Sensor& s : sensors) known += (known.empty() ? "" : ", ") + s.id;
+    throw InputError(file, line_no, "sensor",
+                     "unknown sensor id '" + excerpt(id) + "' (known: " + excerpt(known) + ")");
+  }
+  row.sensor = it->second;
+  row.target = fields[col[kTarget]];
+  if (row.target.empty()) throw InputError(file, line_no, "target", "empty target id");
+  row.t = parse_double(fields[col[kTime]], file, line_no, "time_s");
+  row.r = parse_double(fields[col[kRange]], file, line_no, "range_m");
+  if (row.r < 0.0) throw InputError(file, line_no, "range_m", "negative range");
+  row.az = parse_double(fields[col[kAzimuth]], file, line_no, "azimuth_deg");
+  row.el = 0.0;
+  if (col[kElevation] >= 0) row.el = parse_double(fields[col[kElevation]], file, line_no, "elevation_deg");
+  using namespace plausible;
+  bool keep = check_value(row.t, fields[col[kTime]], kPlotTime, nullptr, "time_s", line_no, file, options, implausible);
+  keep &= check_value(row.r, fields[col[kRange]], kPlotRange, &kInstrumentedRange, "range_m", line_no, file,
+                      options, implausible);
+  keep &= check_value(row.az, fields[col[kAzimuth]], kPlotAzimuth, nullptr, "azimuth_deg", line_no, file,
+                      options, implausible);
+  if (col[kElevation] >= 0)
+    keep &= check_value(row.el, fields[col[kElevation]], kPlotElevation, &kInstrumentedElevation,
+                        "elevation_deg", line_no, file, options, implausible);
+  row.drop = !keep;
+  return row;
+}
+
+// Plots more than kMaxIsolation_s from every other plot of their track (sensor, target): a time
+// stamp that jumped. Reported, and dropped when gating.
+void flag_isolated(std::vector<Row>& rows, const std::vector<Sensor>& sensors, const PlotsReadOptions& options,
+                   std::vector<ImplausibleRow>& implausible) {
+  std::map<std::pair<int, std::string>, std::vector<std::size_t>> tracks;
+  for (std::size_t i = 0; i < rows.size(); ++i)
+    if (!rows[i].drop) tracks[{rows[i].sensor, rows[i].target}].push_back(i);
+  for (auto& [key, idx] : tracks) {
+    if (idx.size() < 2) continue;
+    std::sort(idx.begin(), idx.end(), [&](std::size_t a, std::size_t b) { return rows[a].t < rows[b].t; });
+    for (std::size_t k = 0; k < idx.size(); ++k) {
+      double gap = std::numeric_limits<double>::infinity();
+      if (k > 0) gap = std::min(gap, rows[idx[k]].t - rows[idx[k - 1]].t);
+      if (k + 1 < idx.size()) gap = std::min(gap, rows[idx[k + 1]].t - rows[idx[k]].t);
+      if (!(gap > plausible::kMaxIsolation_s)) continue;
+      Row& r = rows[idx[k]];
+      implausible.push_back({r.line, "time_s", format_number(r.t),
+                             "a time jump: " + format_number(gap) + " s from every other plot of its track (sensor '" +
+                                 excerpt(sensors[r.sensor].id) + "', target '" + excerpt(r.target) + "'; at most " +
+                                 format_number(plausible::kMaxIsolation_s) + " s)",
+                             options.gate_implausible});
+    }
+  }
+  if (options.gate_implausible)
+    for (const auto& w : implausible)
+      if (w.field == "time_s" && w.gated)
+        for (Row& r : rows)
+          if (r.line == w.line) r.drop = true;
+}
+
 }  // namespace
 
+long PlotsFile::gated() const {
+  std::set<long> lines_dropped;
+  for (const auto& r : implausible)
+    if (r.gated) lines_dropped.insert(r.line);
+  return static_cast<long>(lines_dropped.size());
+}
+
 PlotsFile parse_plots_csv(std::istream& in, const std::string& file, const std::vector<Sensor>& sensors,
-                          int dimension) {
-  static const char* kColumns[] = {"sensor", "target", "time_s", "range_m", "azimuth_deg",
-                                   "elevation_deg"};
-  enum { kSensor, kTarget, kTime, kRange, kAzimuth, kElevation, kNumColumns };
+                          int dimension, const PlotsReadOptions& options) {
   std::string line;
   long line_no = 0;
-  std::vector<int> col(kNumColumns, -1);
+  std::vector<int> col;
   std::size_t num_fields = 0;
   bool have_header = false;
-
-  struct Row {
-    long line;
-    int sensor;
-    std::string target;
-    double t, r, az, el;
-  };
+  PlotsFile out;
   std::vector<Row> rows;
   std::map<std::string, int> sensor_of;
   for (std::size_t i = 0; i < sensors.size(); ++i) sensor_of[sensors[i].id] = static_cast<int>(i);
 
-  while (std::getline(in, line)) {
+  while (read_line(in, line)) {
     ++line_no;
     if (line_no == 1 && line.size() >= 3 && line.compare(0, 3, "\xEF\xBB\xBF") == 0) line.erase(0, 3);
     if (trim(line).empty()) continue;
@@ -296,55 +435,21 @@ PlotsFile parse_plots_csv(std::istream& in, const std::string& file, const std::
     if (!have_header) {
       have_header = true;
       num_fields = fields.size();
-      for (std::size_t k = 0; k < fields.size(); ++k) {
-        int which = -1;
-        for (int c = 0; c < kNumColumns; ++c)
-          if (fields[k] == kColumns[c]) which = c;
-        if (which < 0)
-          throw InputError(file, line_no, fields[k].empty() ? "header" : fields[k],
-                           "unknown column (expected sensor,target,time_s,range_m,azimuth_deg"
-                           "[,elevation_deg])");
-        if (col[which] >= 0) throw InputError(file, line_no, fields[k], "column appears twice");
-        col[which] = static_cast<int>(k);
-      }
-      for (int c = 0; c < kElevation; ++c)
-        if (col[c] < 0) throw InputError(file, line_no, kColumns[c], "missing column in the header");
-      if (dimension == 3 && col[kElevation] < 0)
-        throw InputError(file, line_no, "elevation_deg",
-                         "missing column in the header (the sensors are 3-D)");
+      col = parse_header(fields, file, line_no, dimension);
       continue;
     }
     if (fields.size() != num_fields)
       throw InputError(file, line_no, "",
                        "malformed row: expected " + std::to_string(num_fields) + " fields, got " +
                            std::to_string(fields.size()));
-    Row row;
-    row.line = line_no;
-    const std::string& id = fields[col[kSensor]];
-    auto it = sensor_of.find(id);
-    if (it == sensor_of.end()) {
-      std::string known;
-      for (const Sensor& s : sensors) known += (known.empty() ? "" : ", ") + s.id;
-      throw InputError(file, line_no, "sensor", "unknown sensor id '" + id + "' (known: " + known + ")");
-    }
-    row.sensor = it->second;
-    row.target = fields[col[kTarget]];
-    if (row.target.empty()) throw InputError(file, line_no, "target", "empty target id");
-    row.t = parse_double(fields[col[kTime]], file, line_no, "time_s");
-    row.r = parse_double(fields[col[kRange]], file, line_no, "range_m");
-    if (row.r < 0.0) throw InputError(file, line_no, "range_m", "negative range");
-    row.az = parse_double(fields[col[kAzimuth]], file, line_no, "azimuth_deg");
-    row.el = 0.0;
-    if (col[kElevation] >= 0) {
-      row.el = parse_double(fields[col[kElevation]], file, line_no, "elevation_deg");
-      if (std::abs(row.el) > 90.0) throw InputError(file, line_no, "elevation_deg", "outside [-90, 90]");
-    }
-    rows.push_back(std::move(row));
+    rows.push_back(parse_row(fields, col, line_no, file, sensor_of, sensors, options, out.implausible));
   }
   if (!have_header) throw InputError(file, line_no, "header", "empty file: no header line");
   if (in.bad()) throw InputError(file, line_no, "", "read error");
+  flag_isolated(rows, sensors, options, out.implausible);
+  std::sort(out.implausible.begin(), out.implausible.end(),
+            [](const ImplausibleRow& a, const ImplausibleRow& b) { return a.line < b.line; });
 
-  PlotsFile out;
   out.has_elevation = col[kElevation] >= 0;
   // Target ids: keep integers when every id is one, else number the strings by first appearance.
   bool all_int = true;
@@ -370,11 +475,13 @@ PlotsFile parse_plots_csv(std::istream& in, const std::string& file, const std::
       target = pos->second;
       if (inserted) out.target_names[target] = r.target;
     }
+    if (r.drop) continue;
     auto [prev, fresh] = seen.emplace(std::make_tuple(r.sensor, target, r.t), r.line);
     if (!fresh)
       throw InputError(file, r.line, "time_s",
-                       "duplicate plot: sensor '" + sensors[r.sensor].id + "', target '" + r.target +
-                           "' already has a plot at this time (line " + std::to_string(prev->second) + ")");
+                       "duplicate plot: sensor '" + excerpt(sensors[r.sensor].id) + "', target '" +
+                           excerpt(r.target) + "' already has a plot at this time (line " +
+                           std::to_string(prev->second) + ")");
     Plot p;
     p.sensor = r.sensor;
     p.target = target;
@@ -383,19 +490,34 @@ PlotsFile parse_plots_csv(std::istream& in, const std::string& file, const std::
     p.azimuth_deg = r.az;
     p.elevation_deg = r.el;
     out.plots.push_back(p);
+    out.lines.push_back(r.line);
   }
   return out;
 }
 
-PlotsFile read_plots_csv(const std::string& path, const std::vector<Sensor>& sensors, int dimension) {
+PlotsFile read_plots_csv(const std::string& path, const std::vector<Sensor>& sensors, int dimension,
+                         const PlotsReadOptions& options) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path, 0, "", "cannot open file");
-  return parse_plots_csv(in, path, sensors, dimension);
+  return parse_plots_csv(in, path, sensors, dimension, options);
 }
 
-RecordedData read_recorded(const std::string& sensors_json_path, const std::string& plots_csv_path) {
+namespace {
+// "plots[12].range_m" → 12 and "range_m"; false for any other field.
+bool split_plot_field(const std::string& field, std::size_t& index, std::string& rest) {
+  if (field.rfind("plots[", 0) != 0) return false;
+  const auto close = field.find(']');
+  if (close == std::string::npos) return false;
+  index = std::stoul(field.substr(6, close - 6));
+  rest = close + 2 <= field.size() ? field.substr(close + 2) : "";
+  return true;
+}
+}  // namespace
+
+RecordedData read_recorded(const std::string& sensors_json_path, const std::string& plots_csv_path,
+                           const PlotsReadOptions& options) {
   SensorsFile sf = read_sensors_json(sensors_json_path);
-  PlotsFile pf = read_plots_csv(plots_csv_path, sf.sensors, sf.dimension);
+  PlotsFile pf = read_plots_csv(plots_csv_path, sf.sensors, sf.dimension, options);
   RecordedData out;
   out.dataset.dimension = sf.dimension;
   out.dataset.frame = sf.frame;
@@ -404,11 +526,15 @@ RecordedData read_recorded(const std::string& sensors_json_path, const std::stri
   out.dataset.sensors = std::move(sf.sensors);
   out.dataset.plots = std::move(pf.plots);
   out.target_names = std::move(pf.target_names);
+  out.implausible = std::move(pf.implausible);
   try {
     out.dataset.validate();
   } catch (const InputError& e) {
-    const bool about_plots = e.field().rfind("plots", 0) == 0;
-    throw InputError(about_plots ? plots_csv_path : sensors_json_path, 0, e.field(), e.message());
+    std::size_t k = 0;
+    std::string rest;
+    if (split_plot_field(e.field(), k, rest))
+      throw InputError(plots_csv_path, k < pf.lines.size() ? pf.lines[k] : 0, rest, e.message());
+    throw e.at(sensors_json_path, line_of(sf.lines.get(), e.field()));
   }
   return out;
 }

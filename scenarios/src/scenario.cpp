@@ -7,6 +7,7 @@
 #include <set>
 
 #include "regbench/core/error.hpp"
+#include "regbench/core/plausible.hpp"
 #include "regbench/scenarios/json_fields.hpp"
 #include "regbench/scenarios/recorded.hpp"
 
@@ -103,7 +104,7 @@ Drawn parse_drawn(FieldReader r) {
     }
   }
   r.fail("expected a number, [lo, hi], {\"uniform\": [lo, hi]} or {\"plus_minus\": m | [lo, hi]}, got " +
-         j.dump());
+         r.shown());
 }
 
 Drawn drawn_or(FieldReader& r, std::string_view key, Drawn fallback) {
@@ -140,7 +141,7 @@ Motion parse_motion(FieldReader r) {
   const std::string m = r.as_string();
   for (Motion x : {Motion::kConstantVelocity, Motion::kCoordinatedTurn, Motion::kWaypoints})
     if (m == motion_name(x)) return x;
-  r.fail("unknown motion '" + m + "' (expected constant_velocity, coordinated_turn or waypoints)");
+  r.fail("unknown motion '" + excerpt(m) + "' (expected constant_velocity, coordinated_turn or waypoints)");
 }
 
 TargetGroupSpec parse_target_group(FieldReader r, int dimension) {
@@ -233,11 +234,13 @@ std::string stem_of(const std::string& file) {
 
 }  // namespace
 
-ScenarioSpec parse_scenario(const nlohmann::json& j, const std::string& file) {
-  FieldReader root(j, file);
+ScenarioSpec parse_scenario(const nlohmann::json& j, const std::string& file,
+                            std::shared_ptr<const std::map<std::string, long>> lines) {
+  FieldReader root(j, file, "", lines);
   if (!root.is_object()) root.fail("a scenario must be a JSON object");
   ScenarioSpec s;
   s.file = file;
+  s.lines = lines;
   s.name = root.value_or("name", stem_of(file));
   s.description = root.value_or("description", std::string());
   {
@@ -253,7 +256,7 @@ ScenarioSpec parse_scenario(const nlohmann::json& j, const std::string& file) {
       s.frame = FrameKind::kWgs84;
       if (s.dimension == 2) f->fail("WGS-84 sites need dimension 3 (a 2-D problem lives in one flat ENU plane)");
     } else {
-      f->fail("must be \"enu\" or \"wgs84\" (got \"" + frame + "\")");
+      f->fail("must be \"enu\" or \"wgs84\" (got \"" + excerpt(frame) + "\")");
     }
   }
   if (auto o = root.find("origin")) {
@@ -291,7 +294,10 @@ ScenarioSpec parse_scenario(const nlohmann::json& j, const std::string& file) {
   return s;
 }
 
-ScenarioSpec load_scenario(const std::string& path) { return parse_scenario(read_json_file(path), path); }
+ScenarioSpec load_scenario(const std::string& path) {
+  const JsonDocument doc = read_json_document(path);
+  return parse_scenario(doc.value, path, doc.lines);
+}
 
 // ---------------------------------------------------------------------------------------------
 // Validation
@@ -300,11 +306,23 @@ namespace {
 
 struct Checker {
   const std::string& file;
+  const JsonLines* lines;
   [[noreturn]] void fail(const std::string& field, const std::string& what) const {
-    throw InputError(file, 0, field, what);
+    throw InputError(file, line_of(lines, field), field, what);
   }
   void finite(double v, const std::string& field) const {
     if (!std::isfinite(v)) fail(field, "value is not a finite number");
+  }
+  void plausible(double v, const plausible::Range& r, const std::string& field) const {
+    try {
+      plausible::require(v, r, field);
+    } catch (const InputError& e) {
+      fail(field, e.message());
+    }
+  }
+  void drawn_plausible(const Drawn& d, const plausible::Range& r, const std::string& field) const {
+    plausible(d.min_value(), r, field);
+    plausible(d.max_value(), r, field);
   }
   void drawn_finite(const Drawn& d, const std::string& field) const {
     if (!std::isfinite(d.value) || !std::isfinite(d.lo) || !std::isfinite(d.hi))
@@ -319,13 +337,19 @@ std::string fmt(double v) { return format_number(v); }
 }  // namespace
 
 void validate_scenario(const ScenarioSpec& s) {
-  const Checker ck{s.file};
+  const Checker ck{s.file, s.lines.get()};
   if (s.dimension != 2 && s.dimension != 3) ck.fail("dimension", "must be 2 or 3");
   if (s.dimension == 2 && s.frame == FrameKind::kWgs84)
     ck.fail("frame", "WGS-84 sites need dimension 3 (a 2-D problem lives in one flat ENU plane)");
   if (s.has_origin && s.frame != FrameKind::kWgs84) ck.fail("origin", "a common origin is only used with frame wgs84");
   if (s.has_origin && std::abs(s.origin.lat_deg) > 90.0) ck.fail("origin.lat_deg", "latitude outside [-90, 90]");
   if (!(std::isfinite(s.duration_s) && s.duration_s > 0.0)) ck.fail("duration_s", "must be > 0");
+  ck.plausible(s.duration_s, plausible::kDuration, "duration_s");
+  if (s.has_origin) {
+    ck.plausible(s.origin.lat_deg, plausible::kLatitude, "origin.lat_deg");
+    ck.plausible(s.origin.lon_deg, plausible::kLongitude, "origin.lon_deg");
+    ck.plausible(s.origin.height_m, plausible::kSiteUp, "origin.height_m");
+  }
   if (s.sensors.size() < 2) ck.fail("sensors", "registration needs at least two sensors");
   if (s.targets.empty()) ck.fail("targets", "needs at least one target group");
 
@@ -335,19 +359,26 @@ void validate_scenario(const ScenarioSpec& s) {
     const Sensor& sn = ss.sensor;
     const std::string at = "sensors[" + std::to_string(i) + "]";
     if (sn.id.empty()) ck.fail(at + ".id", "is empty");
-    if (!ids.insert(sn.id).second) ck.fail(at + ".id", "duplicate sensor id '" + sn.id + "'");
+    if (!ids.insert(sn.id).second) ck.fail(at + ".id", "duplicate sensor id '" + excerpt(sn.id) + "'");
     if (s.frame == FrameKind::kFlatEnu) {
       for (int k = 0; k < 3; ++k) ck.finite(sn.site.enu[k], at + ".site");
+      for (int k = 0; k < 3; ++k)
+        ck.plausible(sn.site.enu[k], k < 2 ? plausible::kSiteHorizontal : plausible::kSiteUp,
+                     at + ".site[" + std::to_string(k) + "]");
     } else {
       ck.finite(sn.site.geodetic.lat_deg, at + ".site.lat_deg");
       ck.finite(sn.site.geodetic.lon_deg, at + ".site.lon_deg");
       ck.finite(sn.site.geodetic.height_m, at + ".site.height_m");
       if (std::abs(sn.site.geodetic.lat_deg) > 90.0) ck.fail(at + ".site.lat_deg", "latitude outside [-90, 90]");
+      ck.plausible(sn.site.geodetic.lon_deg, plausible::kLongitude, at + ".site.lon_deg");
+      ck.plausible(sn.site.geodetic.height_m, plausible::kSiteUp, at + ".site.height_m");
     }
     const double sig[3] = {sn.sigma.range_m, sn.sigma.azimuth_deg, sn.sigma.elevation_deg};
     const char* sig_names[3] = {".sigma.range_m", ".sigma.azimuth_deg", ".sigma.elevation_deg"};
-    for (int k = 0; k < (s.dimension == 3 ? 3 : 2); ++k)
+    for (int k = 0; k < (s.dimension == 3 ? 3 : 2); ++k) {
       if (!(std::isfinite(sig[k]) && sig[k] > 0.0)) ck.fail(at + sig_names[k], "noise sigma must be > 0");
+      ck.plausible(sig[k], k == 0 ? plausible::kSigmaRange : plausible::kSigmaAngle, at + sig_names[k]);
+    }
     if (s.dimension == 2 && sn.is_free(BiasComponent::kElevation))
       ck.fail(at + ".estimate", "elevation cannot be estimated in 2-D");
     for (BiasComponent c : kAllBiasComponents) {
@@ -358,6 +389,9 @@ void validate_scenario(const ScenarioSpec& s) {
       const Bounds& b = sn.bound(c);
       ck.finite(b.lower, bound_field);
       ck.finite(b.upper, bound_field);
+      ck.plausible(b.lower, plausible_bias(c), bound_field);
+      ck.plausible(b.upper, plausible_bias(c), bound_field);
+      ck.drawn_plausible(d, plausible_bias(c), bias_field);
       if (sn.is_free(c) && !(b.lower < b.upper)) ck.fail(bound_field, "lower bound must be < upper bound");
       if (sn.reference && !d.is_zero())
         ck.fail(bias_field, "a reference sensor is unbiased by definition (remove the bias or the reference flag)");
@@ -370,13 +404,16 @@ void validate_scenario(const ScenarioSpec& s) {
       if (c == BiasComponent::kRangeGain && d.max_abs() >= 0.5) ck.fail(bias_field, "a range gain must be within (-0.5, 0.5)");
     }
     if (!(std::isfinite(ss.scan_period_s) && ss.scan_period_s > 0.0)) ck.fail(at + ".scan_period_s", "must be > 0");
+    ck.plausible(ss.scan_period_s, plausible::kScanPeriod, at + ".scan_period_s");
     ck.drawn_finite(ss.scan_phase_s, at + ".scan_phase_s");
     if (ss.scan_phase_s.min_value() < 0.0) ck.fail(at + ".scan_phase_s", "must be >= 0");
+    ck.drawn_plausible(ss.scan_phase_s, plausible::kScenarioTime, at + ".scan_phase_s");
     if (!(ss.detection_probability > 0.0 && ss.detection_probability <= 1.0))
       ck.fail(at + ".detection_probability", "must be in (0, 1]");
     if (!(ss.outliers.fraction >= 0.0 && ss.outliers.fraction < 1.0))
       ck.fail(at + ".outliers.fraction", "must be in [0, 1)");
     if (!(std::isfinite(ss.outliers.range_m) && ss.outliers.range_m >= 0.0)) ck.fail(at + ".outliers.range_m", "must be >= 0");
+    ck.plausible(ss.outliers.range_m, plausible::kOutlierBox, at + ".outliers.range_m");
     if (!(std::isfinite(ss.outliers.azimuth_deg) && ss.outliers.azimuth_deg >= 0.0 && ss.outliers.azimuth_deg <= 180.0))
       ck.fail(at + ".outliers.azimuth_deg", "must be in [0, 180]");
     if (!(std::isfinite(ss.outliers.elevation_deg) && ss.outliers.elevation_deg >= 0.0 && ss.outliers.elevation_deg <= 90.0))
@@ -388,23 +425,37 @@ void validate_scenario(const ScenarioSpec& s) {
     const TargetGroupSpec& g = s.targets[i];
     const std::string at = "targets[" + std::to_string(i) + "]";
     if (g.count < 1) ck.fail(at + ".count", "must be >= 1");
+    ck.plausible(g.count, plausible::kTargetCount, at + ".count");
     for (const auto& [d, name] : {std::pair{&g.x_m, ".start.x_m"}, {&g.y_m, ".start.y_m"},
                                   {&g.altitude_m, ".altitude_m"}, {&g.speed_mps, ".speed_mps"},
                                   {&g.heading_deg, ".heading_deg"}, {&g.turn_rate_deg_s, ".turn_rate_deg_s"},
                                   {&g.climb_mps, ".climb_mps"}})
       ck.drawn_finite(*d, at + name);
     if (g.speed_mps.min_value() < 0.0) ck.fail(at + ".speed_mps", "must be >= 0");
+    ck.drawn_plausible(g.x_m, plausible::kSiteHorizontal, at + ".start.x_m");
+    ck.drawn_plausible(g.y_m, plausible::kSiteHorizontal, at + ".start.y_m");
+    ck.drawn_plausible(g.altitude_m, plausible::kSiteUp, at + ".altitude_m");
+    ck.drawn_plausible(g.speed_mps, plausible::kSpeed, at + ".speed_mps");
+    ck.drawn_plausible(g.heading_deg, plausible::kHeading, at + ".heading_deg");
+    ck.drawn_plausible(g.turn_rate_deg_s, plausible::kTurnRate, at + ".turn_rate_deg_s");
+    ck.drawn_plausible(g.climb_mps, plausible::kClimb, at + ".climb_mps");
     if (g.motion == Motion::kWaypoints) {
       if (g.waypoints.size() < 2) ck.fail(at + ".waypoints", "needs at least two waypoints");
       if (g.waypoint_has_altitude.size() != g.waypoints.size())
         ck.fail(at + ".waypoints", "waypoint_has_altitude must have one flag per waypoint");
       for (std::size_t k = 0; k < g.waypoints.size(); ++k)
-        for (double v : g.waypoints[k]) ck.finite(v, at + ".waypoints[" + std::to_string(k) + "]");
+        for (int c = 0; c < 3; ++c) {
+          const std::string f = at + ".waypoints[" + std::to_string(k) + "]";
+          ck.finite(g.waypoints[k][c], f);
+          ck.plausible(g.waypoints[k][c], c < 2 ? plausible::kSiteHorizontal : plausible::kSiteUp, f);
+        }
       if (!(g.speed_mps.min_value() > 0.0)) ck.fail(at + ".speed_mps", "waypoints need a speed > 0");
     }
     ck.finite(g.start_s, at + ".start_s");
     if (g.start_s < 0.0) ck.fail(at + ".start_s", "must be >= 0");
+    ck.plausible(g.start_s, plausible::kScenarioTime, at + ".start_s");
     if (g.end_s && !std::isfinite(*g.end_s)) ck.fail(at + ".end_s", "value is not a finite number");
+    if (g.end_s) ck.plausible(*g.end_s, plausible::kScenarioTime, at + ".end_s");
     const double end = std::min(g.end_or(s.duration_s), s.duration_s);
     if (!(end > g.start_s))
       ck.fail(g.end_s ? at + ".end_s" : at + ".start_s",
@@ -413,6 +464,7 @@ void validate_scenario(const ScenarioSpec& s) {
   }
   if (!(std::isfinite(s.alignment.max_gap_s) && s.alignment.max_gap_s > 0.0))
     ck.fail("alignment.max_gap_s", "must be > 0");
+  ck.plausible(s.alignment.max_gap_s, plausible::kDuration, "alignment.max_gap_s");
   if (s.alignment.min_nodes < 2) ck.fail("alignment.min_nodes", "must be >= 2");
   if (s.sweep) {
     if (s.sweep->axes.empty()) ck.fail("sweep", "needs at least one axis");

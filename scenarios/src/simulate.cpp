@@ -5,6 +5,9 @@
 
 #include "regbench/core/geometry.hpp"
 #include "regbench/core/units.hpp"
+#include "regbench/core/error.hpp"
+#include "regbench/scenarios/json_fields.hpp"
+#include "regbench/scenarios/recorded.hpp"
 
 namespace regbench::scenarios {
 
@@ -109,8 +112,51 @@ Dataset dataset_skeleton(const ScenarioSpec& spec) {
   return d;
 }
 
-Simulation simulate(const ScenarioSpec& spec, std::uint64_t trial_seed) {
+namespace {
+std::string num(double v) { return format_number(v); }
+}  // namespace
+
+SizeEstimate estimate_size(const ScenarioSpec& spec) {
+  SizeEstimate e;
+  double largest = -1.0;
+  for (std::size_t i = 0; i < spec.sensors.size(); ++i) {
+    const double period = spec.sensors[i].scan_period_s;
+    e.scans += std::floor(spec.duration_s / period) + 1.0;
+    for (std::size_t g = 0; g < spec.targets.size(); ++g) {
+      const TargetGroupSpec& tg = spec.targets[g];
+      const double end = std::min(tg.end_or(spec.duration_s), spec.duration_s);
+      const double scans = end >= tg.start_s ? std::floor((end - tg.start_s) / period) + 1.0 : 0.0;
+      const double term = scans * tg.count;
+      e.plots += term;
+      if (term <= largest) continue;
+      largest = term;
+      const std::string group = "targets[" + std::to_string(g) + "]";
+      const std::string sensor = "sensors[" + std::to_string(i) + "]";
+      e.field = tg.count >= scans ? group + ".count" : tg.end_s ? group + ".end_s" : "duration_s";
+      e.detail = sensor + " ('" + excerpt(spec.sensors[i].id()) + "'): " + num(scans) + " scans of " +
+                 sensor + ".scan_period_s = " + num(period) + " s over [" + num(tg.start_s) + ", " +
+                 num(end) + "] s (duration_s = " + num(spec.duration_s) + ") x " + group +
+                 ".count = " + std::to_string(tg.count) + " targets";
+    }
+  }
+  return e;
+}
+
+void check_size(const ScenarioSpec& spec, double max_plots) {
+  const SizeEstimate e = estimate_size(spec);
+  if (e.plots > max_plots)
+    throw InputError(spec.file, line_of(spec.lines.get(), e.field), e.field,
+                     "one trial asks for up to " + num(e.plots) + " plots, beyond the limit of " +
+                         num(max_plots) + " (--max-plots); the largest term: " + e.detail);
+  if (e.scans > max_plots)
+    throw InputError(spec.file, line_of(spec.lines.get(), "duration_s"), "duration_s",
+                     "one trial walks through " + num(e.scans) + " scans (duration_s / scan_period_s, summed over "
+                     "the sensors), beyond the limit of " + num(max_plots) + " (--max-plots)");
+}
+
+Simulation simulate(const ScenarioSpec& spec, std::uint64_t trial_seed, double max_plots) {
   validate_scenario(spec);
+  check_size(spec, max_plots);
   Simulation sim;
   sim.seed = trial_seed;
   sim.dataset = dataset_skeleton(spec);

@@ -11,7 +11,7 @@ namespace {
 
 double number_of(const ScenarioSpec& spec, const nlohmann::json& v, const std::string& field,
                  const std::string& parameter) {
-  if (!v.is_number()) throw InputError(spec.file, 0, field, parameter + " needs a number, got " + v.dump());
+  if (!v.is_number()) throw InputError(spec.file, 0, field, parameter + " needs a number, got " + excerpt(v.dump()));
   const double x = v.get<double>();
   if (!std::isfinite(x)) throw InputError(spec.file, 0, field, "value is not a finite number");
   return x;
@@ -21,7 +21,7 @@ long count_of(const ScenarioSpec& spec, const nlohmann::json& v, const std::stri
               const std::string& parameter) {
   const double x = number_of(spec, v, field, parameter);
   if (x != std::floor(x) || x < 1.0 || x > 1e9)
-    throw InputError(spec.file, 0, field, parameter + " needs a positive integer, got " + v.dump());
+    throw InputError(spec.file, 0, field, parameter + " needs a positive integer, got " + excerpt(v.dump()));
   return static_cast<long>(x);
 }
 
@@ -190,7 +190,7 @@ void apply_parameter(ScenarioSpec& spec, const std::string& parameter, const nlo
     if (hits == 0) throw InputError(spec.file, 0, field, "path " + parameter + " matches nothing");
     const std::string name = spec.name;
     const std::string file = spec.file;
-    spec = parse_scenario(j, file);
+    spec = parse_scenario(j, file, spec.lines);
     spec.name = name;
     return;
   }
@@ -239,7 +239,7 @@ std::vector<GridPoint> expand_sweep(const ScenarioSpec& spec) {
       try {
         apply_parameter(p.spec, axes[a].parameter, axes[a].values[idx[a]], field);
       } catch (const InputError& e) {
-        throw InputError(e.file(), e.line(), e.field(), "at sweep point " + std::to_string(g) + " (" + p.label + "): " + e.message());
+        throw e.context("at sweep point " + std::to_string(g) + " (" + excerpt(p.label) + ")");
       }
     }
     out.push_back(std::move(p));

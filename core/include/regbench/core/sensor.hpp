@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "regbench/core/geometry.hpp"
+#include "regbench/core/plausible.hpp"
 
 namespace regbench {
 
@@ -38,6 +39,8 @@ struct Bounds {
 // Default search bounds per component: the paper's ±500 m and ±2°, ±2° for elevation, ±1e-3 for the
 // range gain (ten times the typical 1e-4 of DESIGN.md §6), ±2 s for the clock offset.
 Bounds default_bounds(BiasComponent c);
+// The plausible range of a bias of component c, and of its search bounds (plausible.hpp).
+const plausible::Range& plausible_bias(BiasComponent c);
 
 struct NoiseSigma {
   double range_m = 50.0;
@@ -82,8 +85,10 @@ struct Dataset {
   std::vector<Sensor> sensors;
   std::vector<Plot> plots;
 
-  // Throws InputError for: <2 sensors, duplicate ids, non-finite values, a plot naming a sensor that
-  // does not exist, 2-D with WGS-84, a negative range, bounds with lower > upper.
+  // Throws InputError for: <2 sensors, duplicate ids, non-finite values, a value outside its
+  // plausible range (plausible.hpp: sites, σ, bounds, plot time, range, azimuth, elevation), a plot
+  // naming a sensor that does not exist, 2-D with WGS-84, a negative range, bounds with
+  // lower > upper. Fields are named "sensors[i].sigma.range_m", "plots[k].range_m".
   void validate() const;
   std::vector<SensorPlacement> placements() const;
   int sensor_index(std::string_view id) const;  // −1 when absent

@@ -32,6 +32,7 @@
 // need (~0.35 KB per trial and method). Nothing holds the CSV text of the run.
 // Timing columns (timing_columns()) are the only cells that differ between two runs of the same
 // configuration; compare_runs() ignores exactly those.
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <nlohmann/json.hpp>
@@ -79,6 +80,10 @@ struct RunConfig {
   std::string out_dir;
   int progress = -1;  // −1: a bar when stderr is a terminal; 0: never; 1: always
   bool write_summary = true;
+  double max_plots = kDefaultMaxPlots;  // per trial (check_size, simulate.hpp)
+  // When set, holds the number of this shard's jobs in the journal as the run goes (for a
+  // front end's interrupt message).
+  std::atomic<long>* jobs_done = nullptr;
 };
 
 // Applies a spec's "run" section: {"trials", "seed", "methods", "max_evaluations"} (all optional).
@@ -95,15 +100,17 @@ struct RunStats {
   double seconds = 0.0;
 };
 
-// Runs (a shard of) the experiment into config.out_dir. Method names and options are checked
-// before anything is written. Throws InputError on bad input.
+// Runs (a shard of) the experiment into config.out_dir. Method names and options, and the size of
+// every grid point's trials (check_size), are checked before anything is written. A resume with
+// fewer trials than the directory's journal holds is refused. Throws InputError on bad input.
 RunStats run_monte_carlo(const RunConfig& config);
 
 // Joins the directories of shards (or of any runs of the same configuration) into out_dir: rows
 // are unioned (a job present in several is taken once, from the first), sorted, and the summary is
 // recomputed. Throws InputError when the configurations differ or a directory is incomplete.
-// Returns the number of jobs missing from the union (0 when all shards were given).
-long merge_runs(const std::string& out_dir, const std::vector<std::string>& run_dirs);
+// Returns the number of jobs missing from the union (0 when all shards were given). An out_dir
+// that already holds a run is refused unless `overwrite`; one of the run_dirs as out_dir always.
+long merge_runs(const std::string& out_dir, const std::vector<std::string>& run_dirs, bool overwrite = false);
 
 // The columns that hold wall-clock times: the only ones allowed to differ between runs.
 const std::vector<std::string>& timing_columns();
@@ -135,7 +142,8 @@ struct MethodRun {
 };
 // Creates and runs one method on a problem (problem.reset_evaluations() first, Budget::threads =
 // threads), catching what it throws; a result with the wrong number of parameters, or with
-// non-finite ones, is `failed`. Where `observability` says the problem is rank deficient, an ok
+// non-finite parameters, an infinite objective or a non-finite covariance, is `failed` (an ok
+// result's numbers are finite; a NaN objective means it was not evaluated at the answer). Where `observability` says the problem is rank deficient, an ok
 // result's termination becomes `rank_deficient` (its numbers hold on the observable subspace).
 MethodRun run_method(const Problem& problem, const MethodSpec& method, long max_evaluations,
                      std::uint64_t trial_seed, int threads = 1,

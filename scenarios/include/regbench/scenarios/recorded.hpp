@@ -10,12 +10,17 @@
 //   core's default_bounds (±500 m, ±2°, ±1e-3, ±2 s).
 // PLOTS.csv
 //   header sensor,target,time_s,range_m,azimuth_deg[,elevation_deg] (columns in any order), one
-//   plot a row, rows in any order. Target ids are integers or arbitrary strings; strings are mapped
-//   to 0, 1, … in order of first appearance (target_names keeps the original spelling).
+//   plot a row, rows in any order; lines end in \n, \r\n or a lone \r. Target ids are integers or
+//   arbitrary strings; strings are mapped to 0, 1, … in order of first appearance (target_names
+//   keeps the original spelling).
 //
-// Every error is an InputError naming the file, the line (CSV) and the field.
+// Every error is an InputError naming the file, the line and the field. Values outside their
+// plausible range (core/plausible.hpp) are errors; plot rows that no radar produces (beyond the
+// instrumented range, an elevation below −10°, a plot a day from the rest of its track) are
+// reported in PlotsFile::implausible, and dropped with PlotsReadOptions::gate_implausible.
 #include <iosfwd>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -27,6 +32,7 @@ namespace regbench::scenarios {
 
 // The contents of a SENSORS.json: a Dataset without plots.
 struct SensorsFile {
+  std::shared_ptr<const JsonLines> lines;  // line of each field (when read from a file)
   int dimension = 2;
   FrameKind frame = FrameKind::kFlatEnu;
   bool has_origin = false;
@@ -35,27 +41,50 @@ struct SensorsFile {
 };
 
 SensorsFile parse_sensors_json(const nlohmann::json& j, const std::string& file);
+SensorsFile parse_sensors_json(FieldReader root);
 SensorsFile read_sensors_json(const std::string& path);
+
+struct PlotsReadOptions {
+  // Drop plot rows outside the plausible or instrumented ranges (instead of an error for the
+  // former and a warning for the latter); they are listed in PlotsFile::implausible.
+  bool gate_implausible = false;
+};
+
+// A plot row that no radar can produce.
+struct ImplausibleRow {
+  long line = 0;
+  std::string field;   // "range_m", "elevation_deg", "time_s"
+  std::string value;   // as written (cut short)
+  std::string reason;  // "beyond the instrumented range [0, 1e+06] m", …
+  bool gated = false;  // dropped from the plots
+};
 
 struct PlotsFile {
   std::vector<Plot> plots;                 // in file order; Plot::sensor indexes the sensors
+  std::vector<long> lines;                 // per plot: its line in the file
   std::map<int, std::string> target_names; // target id → its spelling in the file
   bool has_elevation = false;
+  std::vector<ImplausibleRow> implausible; // in line order
+  long gated() const;                      // rows dropped
 };
 
 // Parses PLOTS.csv text against the sensors (ids resolve to indices). 3-D needs elevation_deg.
 PlotsFile parse_plots_csv(std::istream& in, const std::string& file, const std::vector<Sensor>& sensors,
-                          int dimension);
-PlotsFile read_plots_csv(const std::string& path, const std::vector<Sensor>& sensors, int dimension);
+                          int dimension, const PlotsReadOptions& options = {});
+PlotsFile read_plots_csv(const std::string& path, const std::vector<Sensor>& sensors, int dimension,
+                         const PlotsReadOptions& options = {});
 
 struct RecordedData {
   Dataset dataset;  // validated
   std::map<int, std::string> target_names;
+  std::vector<ImplausibleRow> implausible;  // see PlotsFile
 };
 
-// Reads both files and validates the Dataset. (A dataset whose sensors never overlap in time is
-// valid here; building a Problem from it throws.)
-RecordedData read_recorded(const std::string& sensors_json_path, const std::string& plots_csv_path);
+// Reads both files and validates the Dataset; an error of validation names the file and line of
+// the offending field. (A dataset whose sensors never overlap in time is valid here; building a
+// Problem from it throws.)
+RecordedData read_recorded(const std::string& sensors_json_path, const std::string& plots_csv_path,
+                           const PlotsReadOptions& options = {});
 
 // Writers. Numbers are written in shortest round-trip form, so reading back gives the same
 // doubles. Files are written atomically (never half-written).

@@ -10,6 +10,8 @@
 #include <nlohmann/json.hpp>
 #include <array>
 #include <limits>
+#include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -117,6 +119,8 @@ struct ScenarioSpec {
   std::string name;         // default: the file's stem
   std::string description;  // free text (what the scenario tests, which noise it assumes)
   std::string file;         // where it was read from, for messages ("" when built in code)
+  // The line of each field of that file (null when built in code), for messages.
+  std::shared_ptr<const std::map<std::string, long>> lines;
   int dimension = 2;
   FrameKind frame = FrameKind::kFlatEnu;
   bool has_origin = false;  // WGS-84 only: the common origin; default the first sensor's site
@@ -134,12 +138,15 @@ struct ScenarioSpec {
   int sensor_index(std::string_view id) const;  // −1 when absent
 };
 
-// Parses a spec. `file` is used in error messages. Throws InputError.
-ScenarioSpec parse_scenario(const nlohmann::json& j, const std::string& file = "");
+// Parses a spec. `file` (and `lines`, the line of each field) are used in error messages.
+// Throws InputError.
+ScenarioSpec parse_scenario(const nlohmann::json& j, const std::string& file = "",
+                            std::shared_ptr<const std::map<std::string, long>> lines = nullptr);
 // Reads and parses a spec file (JSON syntax errors name the line).
 ScenarioSpec load_scenario(const std::string& path);
 // Checks every constraint of a spec (parse_scenario calls it; call it again after editing a spec
-// in code). Throws InputError naming spec.file and the field.
+// in code), the plausible range of every field included (core/plausible.hpp, scenarios/FORMAT.md).
+// Throws InputError naming spec.file, the line and the field.
 void validate_scenario(const ScenarioSpec& spec);
 // The canonical JSON of a spec: every default written out, re-parsable by parse_scenario to an
 // equal spec. Sweep paths refer to this layout.

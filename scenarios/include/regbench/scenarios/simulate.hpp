@@ -23,6 +23,7 @@
 // variates are computed here from the engine's raw 64-bit outputs (not with the standard library's
 // distributions), so the same seed gives the same dataset with every standard library.
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "regbench/core/bias.hpp"
@@ -94,7 +95,24 @@ struct Simulation {
 // The Dataset of a spec without plots (sensors, frame, dimension, origin).
 Dataset dataset_skeleton(const ScenarioSpec& spec);
 
-// Simulates one trial. Throws InputError when the spec is invalid.
-Simulation simulate(const ScenarioSpec& spec, std::uint64_t trial_seed);
+// ---- size -----------------------------------------------------------------------------------
+// What one trial of a spec asks for, estimated before anything is allocated: an upper bound of its
+// plots, Σ_sensors Σ_groups count × (scans of the sensor within the group's time window), and of
+// the scans the simulator walks through, Σ_sensors (duration / period + 1).
+struct SizeEstimate {
+  double plots = 0.0;
+  double scans = 0.0;
+  std::string field;   // the field that contributes most: "targets[g].count", "duration_s", …
+  std::string detail;  // the largest term in words
+};
+SizeEstimate estimate_size(const ScenarioSpec& spec);
+// The default limit of plots (and scans) per trial; `regbench run|simulate --max-plots` changes it.
+inline constexpr double kDefaultMaxPlots = 1e7;
+// InputError naming the field and the size when a trial of the spec would exceed max_plots.
+void check_size(const ScenarioSpec& spec, double max_plots = kDefaultMaxPlots);
+
+// Simulates one trial. Throws InputError when the spec is invalid, or asks for more than
+// max_plots plots or scans (check_size).
+Simulation simulate(const ScenarioSpec& spec, std::uint64_t trial_seed, double max_plots = kDefaultMaxPlots);
 
 }  // namespace regbench::scenarios
