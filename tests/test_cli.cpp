@@ -168,9 +168,10 @@ TEST(Cli, SolveRegistersARecordedDataset) {
       EXPECT_TRUE(m.contains(k)) << k;
     // ok goes with finite numbers only: σ where the method gives a covariance, else a note.
     EXPECT_TRUE(m.contains("sigma") || m.contains("sigma_note")) << m.dump();
-    if (m.contains("sigma"))
+    if (m.contains("sigma")) {
       for (const auto& [id, per] : m["sigma"].items())
         for (const auto& [k, v] : per.items()) EXPECT_TRUE(v.is_number()) << m["method"] << " " << id << " " << k;
+    }
     EXPECT_LT(m["residual_rms_after_m"].get<double>(), r["residual_rms_before_m"].get<double>());
   }
   EXPECT_EQ(r["observability"]["rank"].get<int>(), 4);
@@ -335,11 +336,11 @@ TEST(Cli, ImplausibleAndMalformedInputsAreRefusedWithFileLineAndField) {
   add_sensors("site155.json", [](nlohmann::json& s) { s["sensors"][1]["site"][0] = 1e155; }, "1e+155",
               {"sensors[1].site[0]", "1e+155", "plausible range [-1e+07, 1e+07] m"});
   add_sensors("sigma_tiny.json", [](nlohmann::json& s) { s["sensors"][0]["sigma"]["range_m"] = 1e-151; },
-              "1e-151", {"sensors[0].sigma.range_m", "plausible range [0.001, 1e+05] m"});
+              "1e-151", {"sensors[0].sigma.range_m", "plausible range [1e-06, 1e+05] m"});
   add_sensors("sigma_az_tiny.json", [](nlohmann::json& s) { s["sensors"][1]["sigma"]["azimuth_deg"] = 1e-200; },
               "1e-200", {"sensors[1].sigma.azimuth_deg", "plausible range"});
   add_sensors("bounds_huge.json", [](nlohmann::json& s) { s["sensors"][0]["bounds"]["range"] = {-1e300, 1e300}; },
-              "-1e+300", {"sensors[0].bounds.range", "plausible range [-1e+05, 1e+05] m"});
+              "\"range\": [", {"sensors[0].bounds.range", "plausible range [-1e+05, 1e+05] m"});
   {  // a key given twice (nlohmann would keep the last)
     std::string text = slurp(rec.sensors);
     text.replace(text.find("\"dimension\": 2,"), 15, "\"dimension\": 2,\n  \"dimension\": 3,");
@@ -498,7 +499,7 @@ TEST(Cli, OutputsFollowLinksAndNeverReplaceWhatIsNotARegularFile) {
   ASSERT_EQ(run(solve + link.string()).status, 0);
   EXPECT_TRUE(fs::is_symlink(link));
   EXPECT_EQ(fs::read_symlink(link), target.filename());
-  EXPECT_NO_THROW((void)nlohmann::json::parse(slurp(target)));
+  EXPECT_TRUE(nlohmann::json::parse(slurp(target)).is_object());
   EXPECT_EQ(fs::status(target).permissions() & fs::perms::all,
             fs::perms::owner_read | fs::perms::owner_write | fs::perms::group_read);
   // A dangling link: its target is created, the link stays.
@@ -520,7 +521,7 @@ TEST(Cli, OutputsFollowLinksAndNeverReplaceWhatIsNotARegularFile) {
   ASSERT_EQ(run(solve + fifo.string()).status, 0);
   for (int i = 0; i < 50 && slurp(got).empty(); ++i) ::usleep(20000);
   EXPECT_TRUE(fs::is_fifo(fifo));
-  EXPECT_NO_THROW((void)nlohmann::json::parse(slurp(got)));
+  EXPECT_TRUE(nlohmann::json::parse(slurp(got)).is_object());
   // A directory is refused; "-" is standard output.
   const fs::path d = dir() / "a_directory";
   fs::create_directories(d);

@@ -236,7 +236,7 @@ TEST(RecordedIo, SensorsJsonErrorsNameTheField) {
       {wrap1 + a + R"(, {"id": "B", "site": [0, 0], "sigma": {"range_m": 50, "azimuth_deg": 0.05}, "colour": 1}]})",
        "sensors[1].colour", "unknown key"},
       {wrap1 + a + R"(, {"id": "B", "site": [0, 0], "sigma": {"range_m": 0, "azimuth_deg": 0.05}}]})",
-       "sensors[1].sigma.range_m", "plausible range [0.001, 1e+05] m"},
+       "sensors[1].sigma.range_m", "> 0"},
       {wrap1 + a + R"(, {"id": "B", "site": [0, 0], "sigma": {"azimuth_deg": 0.05}}]})", "sensors[1].sigma.range_m",
        "missing"},
       {wrap1 + a + R"(, {"id": "B", "site": {"lat_deg": 1, "lon_deg": 2}, "sigma": {"range_m": 5, "azimuth_deg": 0.05}}]})",
@@ -304,4 +304,122 @@ TEST(RecordedIo, NoTimeOverlapIsAnErrorWhenBuildingTheProblem) {
   const RecordedData r = read_recorded(sensors, plots);  // valid as data
   EXPECT_EQ(r.dataset.plots.size(), 20u);
   EXPECT_THROW({ Problem p(r.dataset); }, InputError);
+}
+
+// The strict JSON reader: the line of every field (LF, CRLF or a lone CR), and a key given twice
+// in one object is an error naming both lines.
+TEST(RecordedIo, JsonDocumentsKnowTheLineOfEveryFieldAndRejectDuplicateKeys) {
+  for (const std::string eol : {"\n", "\r\n", "\r"}) {
+    SCOPED_TRACE(eol == "\n" ? "LF" : eol == "\r" ? "CR" : "CRLF");
+    const std::string text = "{" + eol + "  \"a\": 1," + eol + "  \"b\": [" + eol + "    {\"c\": 2}," + eol +
+                             "    3" + eol + "  ]" + eol + "}" + eol;
+    const JsonDocument doc = parse_json_document(text, "x.json");
+    EXPECT_EQ(line_of(doc.lines.get(), "a"), 2);
+    EXPECT_EQ(line_of(doc.lines.get(), "b"), 3);
+    EXPECT_EQ(line_of(doc.lines.get(), "b[0].c"), 4);
+    EXPECT_EQ(line_of(doc.lines.get(), "b[1]"), 5);
+    EXPECT_EQ(line_of(doc.lines.get(), "b[0].nonexistent"), 4);  // the nearest enclosing field
+    FieldReader root = doc.root();
+    try {
+      root.at("b").items()[1].as_string();
+      FAIL() << "no error";
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.line(), 5) << e.what();
+      EXPECT_EQ(e.field(), "b[1]");
+    }
+    try {
+      parse_json_document("{" + eol + "\"a\": 1," + eol + "\"z\": {\"a\": 2}," + eol + "\"a\": 3}", "y.json");
+      FAIL() << "no error";
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.line(), 4) << e.what();
+      EXPECT_EQ(e.field(), "a");
+      EXPECT_NE(std::string(e.what()).find("first at line 2"), std::string::npos) << e.what();
+    }
+  }
+  // The same key in different objects is fine.
+  EXPECT_NO_THROW(parse_json_document(R"({"a": {"k": 1}, "b": {"k": 2}, "c": [{"k": 1}, {"k": 2}]})", "z.json"));
+}
+
+TEST(RecordedIo, LongValuesAreCutInMessages) {
+  const std::string v(200000, 'x');
+  const std::string cut_long = excerpt(v);
+  EXPECT_EQ(cut_long.substr(0, kMaxEcho), v.substr(0, kMaxEcho));
+  EXPECT_NE(cut_long.find("(200000 bytes)"), std::string::npos);
+  EXPECT_LT(cut_long.size(), kMaxEcho + 30);
+  EXPECT_EQ(excerpt("short"), "short");
+  // Never cuts a UTF-8 sequence: 'é' is two bytes.
+  std::string accents = "a";  // then two-byte characters from byte 1: byte kMaxEcho is inside one
+  for (int i = 0; i < 100; ++i) accents += "\xC3\xA9";
+  const std::string cut = excerpt(accents);
+  const auto ellipsis = cut.find("\xE2\x80\xA6");
+  ASSERT_NE(ellipsis, std::string::npos);
+  EXPECT_EQ((ellipsis - 1) % 2, 0u) << "cut inside a character";
+  // The JSON syntax error of a 200 kB token is short too.
+  try {
+    parse_json_document("{\"a\": " + std::string(200000, 't') + "}", "big.json");
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_LT(std::string(e.what()).size(), 600u) << e.what();
+  }
+}
+
+// Plausible ranges are checked where the value is read, with its line; gating drops the rows.
+TEST(RecordedIo, ImplausiblePlotRowsAreErrorsWarningsOrGated) {
+  const std::vector<Sensor> sensors = [] {
+    std::vector<Sensor> s(2);
+    s[0].id = "A";
+    s[1].id = "B";
+    return s;
+  }();
+  const std::string head = "sensor,target,time_s,range_m,azimuth_deg,elevation_deg\n";
+  const std::string good = "A,1,0,50000,10,1\nA,1,10,50000,10,1\nB,1,0,60000,20,1\n";
+  auto parse = [&](const std::string& rows, bool gate) {
+    std::istringstream in(head + good + rows);
+    PlotsReadOptions o;
+    o.gate_implausible = gate;
+    return parse_plots_csv(in, "P.csv", sensors, 3, o);
+  };
+  try {
+    parse("B,1,10,1e20,20,1\n", false);
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.line(), 5);
+    EXPECT_EQ(e.field(), "range_m");
+  }
+  {
+    const PlotsFile f = parse("B,1,10,2e6,20,1\nB,1,20,60000,20,-30\nA,1,200000,50000,10,1\n", false);
+    EXPECT_EQ(f.plots.size(), 6u);  // warned, kept
+    ASSERT_EQ(f.implausible.size(), 3u);
+    EXPECT_EQ(f.implausible[0].field, "range_m");
+    EXPECT_EQ(f.implausible[1].field, "elevation_deg");
+    EXPECT_EQ(f.implausible[2].field, "time_s");  // 199,990 s from the rest of A's track
+    EXPECT_EQ(f.implausible[2].line, 7);
+    EXPECT_EQ(f.gated(), 0);
+  }
+  {
+    const PlotsFile f = parse("B,1,10,2e6,20,1\nB,1,20,60000,20,-30\nA,1,200000,50000,10,1\nB,1,30,1e20,20,1\n", true);
+    EXPECT_EQ(f.plots.size(), 3u);
+    EXPECT_EQ(f.gated(), 4);
+    ASSERT_EQ(f.lines.size(), 3u);
+    EXPECT_EQ(f.lines[2], 4);
+  }
+}
+
+// Outputs: a failed write leaves the target untouched and no temporary file.
+TEST(RecordedIo, AtomicFileLeavesNothingBehindOnFailure) {
+  TempDir dir;
+  const std::string target = dir.path("out.txt");
+  write_file_atomically(target, "old");
+  {
+    AtomicFile f(target);
+    f.stream() << "half";
+  }  // destroyed without commit
+  std::ifstream in(target);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(text, "old");
+  for (const auto& e : fs::directory_iterator(dir.path(".")))
+    EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
+  EXPECT_THROW(write_file_atomically(dir.path("."), "x"), InputError);  // a directory
+  EXPECT_THROW(write_file_atomically("/dev/full", "x"), InputError);    // streamed, and it fails
+  EXPECT_TRUE(fs::is_character_file("/dev/full"));
 }

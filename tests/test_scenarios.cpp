@@ -18,6 +18,7 @@
 #include "regbench/scenarios/scenario.hpp"
 #include "regbench/scenarios/simulate.hpp"
 #include "regbench/scenarios/sweep.hpp"
+#include "regbench/scenarios/json_fields.hpp"
 
 using namespace regbench;
 using namespace regbench::scenarios;
@@ -784,4 +785,74 @@ TEST(Presets, PaperTable1BeforeFiguresReproduceThePaper) {
   EXPECT_NEAR(median(az_mean_core), 0.8159, 0.02 * 0.8159);
   EXPECT_NEAR(r_own, -715.12, 0.02 * 715.12);
   EXPECT_NEAR(a_own, 0.8159, 0.02 * 0.8159);
+}
+
+// ------------------------------------------------------------------------------------------------
+// Plausible ranges and size
+
+TEST(ScenarioParse, ImplausibleValuesAreRefusedWithTheirRange) {
+  struct Case {
+    std::string pointer;
+    json value;
+    std::string field;
+  };
+  const std::vector<Case> cases = {
+      {"/duration_s", 1e12, "duration_s"},
+      {"/sensors/0/scan_period_s", 1e-9, "sensors[0].scan_period_s"},
+      {"/sensors/1/site/0", 1e155, "sensors[1].site[0]"},
+      {"/sensors/0/sigma/range_m", 1e-151, "sensors[0].sigma.range_m"},
+      {"/sensors/1/sigma/azimuth_deg", 20, "sensors[1].sigma.azimuth_deg"},
+      {"/targets/0/count", 1e9, "targets[0].count"},
+      {"/targets/0/speed_mps", 1e6, "targets[0].speed_mps"},
+      {"/targets/0/start/x_m", json::array({0, 1e200}), "targets[0].start.x_m"},
+      {"/sensors/0/bounds", json{{"time", {-1e6, 1e6}}}, "sensors[0].bounds.time"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.pointer);
+    json j = base_spec();
+    j[json::json_pointer(c.pointer)] = c.value;
+    expect_field_error(j, c.field, "plausible range");
+  }
+}
+
+TEST(ScenarioParse, FieldErrorsOfAFileNameTheLine) {
+  const auto path = std::filesystem::temp_directory_path() / "regbench_test_line_scenario.json";
+  json j = base_spec();
+  j["sensors"][1]["sigma"]["range_m"] = 1e-151;
+  const std::string text = j.dump(2);
+  std::ofstream(path) << text;
+  const auto at = text.find("1e-151");
+  const long line = 1 + static_cast<long>(std::count(text.begin(), text.begin() + static_cast<long>(at), '\n'));
+  try {
+    load_scenario(path.string());
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.line(), line) << e.what();
+    EXPECT_EQ(e.field(), "sensors[1].sigma.range_m");
+  }
+  std::filesystem::remove(path);
+}
+
+TEST(Simulate, SizeIsEstimatedBeforeAllocating) {
+  json j = base_spec();
+  ScenarioSpec s = parse_scenario(j, "spec.json");
+  // A: scans at 0, 10, …, 590 (60); B: 3, 15, …, 591 (50) — the estimate counts window / period + 1.
+  const SizeEstimate e = estimate_size(s);
+  EXPECT_EQ(e.plots, 61.0 + 51.0);
+  EXPECT_EQ(e.scans, 61.0 + 51.0);
+  const Simulation sim = simulate(s, 1);
+  EXPECT_LE(static_cast<double>(sim.dataset.plots.size()), e.plots);
+  EXPECT_NO_THROW(check_size(s, e.plots));
+  EXPECT_THROW(check_size(s, e.plots - 1), InputError);
+  EXPECT_THROW(simulate(s, 1, 50.0), InputError);
+  // Many targets: the count is named, with the size.
+  j["targets"][0]["count"] = 100000;
+  s = parse_scenario(j, "spec.json");
+  try {
+    check_size(s);
+    FAIL() << "no error";
+  } catch (const InputError& e2) {
+    EXPECT_EQ(e2.field(), "targets[0].count") << e2.what();
+    EXPECT_NE(std::string(e2.what()).find("11200000 plots"), std::string::npos) << e2.what();
+  }
 }

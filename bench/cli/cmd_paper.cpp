@@ -71,30 +71,8 @@ std::string points_csv(const Problem& p, const Biases& after) {
   return s;
 }
 
-}  // namespace
-
-int cmd_paper(int argc, char** argv) {
-  const Args a = parse_args(argc, argv, 2,
-                            {{"--trials", true}, {"--seed", true}, {"--threads", true},
-                             {"--methods", true}, {"--out", true}, {"--max-evaluations", true},
-                             {"--no-plots", false}, {"--progress", false}, {"--no-progress", false}});
-  if (a.help) {
-    std::cout <<
-        "usage: regbench paper [--trials N] [--seed S] [--threads T] [--methods a,b,...] [--out DIR]\n"
-        "                      [--max-evaluations E] [--no-plots]\n\n"
-        "Reproduces Table 1 of Tang & Ling (2021): preset paper-table1 (two radars, 2-D), the paper's GA\n"
-        "(paper-ga: population 50, 200 generations) and, on the same trials, every other method\n"
-        "(default: all registered). Prints the table (Eq. 19-20 figures of radar A against radar B\n"
-        "about A's site; medians over trials) with the paper's figures beside ours, and writes DIR\n"
-        "(default results/paper): table1.md, table1.json, the run (trials.csv, trace.csv, summary.*),\n"
-        "points.csv (trial 0 before/after paper-ga) and figures (scripts/plot_paper.py, plot_run.py;\n"
-        "needs /usr/bin/python3 with matplotlib).\n\n"
-        "  --trials N           trials (default 20)\n"
-        "  --seed S             base seed (default 1)\n"
-        "  --max-evaluations E  budget per method and trial (default 10000 = 50 x 200)\n"
-        "  --threads T          worker threads (default: the number of cores)\n";
-    return 0;
-  }
+// The paper's experiment: preset paper-table1, the paper's GA settings, every method by default.
+RunConfig paper_config(const Args& a) {
   if (!a.positional.empty()) throw InputError("", 0, a.positional[0], "unexpected argument");
   RunConfig c;
   c.scenario_source = "paper-table1";
@@ -114,11 +92,16 @@ int cmd_paper(int argc, char** argv) {
   c.out_dir = a.get("--out", "results/paper");
   c.overwrite = true;
   c.progress = a.has("--progress") ? 1 : a.has("--no-progress") ? 0 : -1;
-  std::cerr << "regbench paper: " << c.trials << " trials x " << c.methods.size() << " methods on "
-            << c.spec.name << " (" << c.threads << " threads)\n";
-  const RunStats stats = run_monte_carlo(c);
-  const std::string dir = c.out_dir;
-  const nlohmann::json summary = read_json_file(dir + "/summary.json");
+  return c;
+}
+
+struct PaperTable {
+  nlohmann::json json;  // table1.json
+  std::string text;     // the printed table (table1.md, README, stdout)
+};
+
+// Table 1 from the run's summary: the paper's figures beside paper-ga's and every other method's.
+PaperTable paper_table(const nlohmann::json& summary, const RunConfig& c) {
   const auto& gp = summary.at("grid_points").at(0);
 
   // ---- the table ------------------------------------------------------------------------------
@@ -202,59 +185,96 @@ int cmd_paper(int argc, char** argv) {
   t << "The RMS columns are Eq. 19-20 as written; they include the measurement noise (sigma_r = "
     << c.spec.sensors[0].sensor.sigma.range_m << " m, sigma_theta = " << c.spec.sensors[0].sensor.sigma.azimuth_deg
     << "° per radar), which no registration removes.\n";
-  const std::string table = t.str();
+  return {tj, t.str()};
+}
 
-  // ---- files ----------------------------------------------------------------------------------
-  write_file_atomically(dir + "/table1.json", tj.dump(2) + "\n");
-  write_file_atomically(dir + "/table1.md", "# Table 1 of Tang & Ling (2021), reproduced\n\n```\n" + table + "```\n");
-  {
-    // Trial 0 again (deterministic: the same seeds as the run), for the paper's Fig. 4/5.
-    const std::uint64_t trial_seed = derive_seed(c.seed, 0, 0);
-    Simulation sim = simulate(c.spec, trial_seed);
-    const Problem problem(std::move(sim.dataset), c.spec.alignment);
-    MethodSpec gaspec;
-    for (const auto& m : c.methods)
-      if (m.name == "paper-ga") gaspec = m;
-    const MethodRun run = run_method(problem, gaspec, c.max_evaluations, trial_seed);
-    if (!run.ok) throw std::runtime_error("paper-ga failed on trial 0: " + run.result.message);
-    write_file_atomically(dir + "/points.csv", points_csv(problem, run.result.biases));
+// Trial 0 again (deterministic: the same seeds as the run), for the paper's Fig. 4/5.
+void write_points(const RunConfig& c, const std::string& dir) {
+  const std::uint64_t trial_seed = derive_seed(c.seed, 0, 0);
+  Simulation sim = simulate(c.spec, trial_seed);
+  const Problem problem(std::move(sim.dataset), c.spec.alignment);
+  MethodSpec gaspec;
+  for (const auto& m : c.methods)
+    if (m.name == "paper-ga") gaspec = m;
+  const MethodRun run = run_method(problem, gaspec, c.max_evaluations, trial_seed);
+  if (!run.ok) throw std::runtime_error("paper-ga failed on trial 0: " + run.result.message);
+  write_file_atomically(dir + "/points.csv", points_csv(problem, run.result.biases));
+}
+
+void write_readme(const RunConfig& c, const RunStats& stats, const std::string& table, int argc, char** argv,
+                  const std::string& dir) {
+  std::ostringstream cmd;
+  cmd << "regbench";
+  for (int i = 1; i < argc; ++i) cmd << " " << argv[i];
+  std::ostringstream readme;
+  readme << "# results/paper — the paper's Table 1\n\n"
+            "Produced by\n\n```\nbuild/bin/" << cmd.str() << "\n```\n\n"
+            "(" << c.trials << " trials, seed " << c.seed << ", " << c.methods.size() << " methods, "
+         << c.max_evaluations << " evaluations per method and trial; run time "
+         << fixed(stats.seconds, 1) << " s with " << c.threads << " threads).\n\n"
+            "## Table 1\n\n```\n" << table << "```\n\n"
+            "## Files\n\n"
+            "- `table1.md`, `table1.json`: the table above; the JSON also has the per-parameter bias RMSE and CRLB.\n"
+            "- `summary.md`, `summary.json`: the full Monte Carlo summary (RMSE with bootstrap CI, CRLB, efficiency,\n"
+            "  runtime, failure rate, paired comparison against paper-ga).\n"
+            "- `trials.csv` (one row per trial and method), `trace.csv` (anytime traces), `run.json` (configuration).\n"
+            "- `points.csv`: trial 0's time-aligned points before and after paper-ga's registration.\n"
+            "- `fig4_after_time_registration.png`, `fig5_after_spatial_registration.png`: the paper's Fig. 4/5 panels\n"
+            "  (range-azimuth, X-Y, time-range, time-azimuth) from `points.csv`.\n"
+            "- `bias_rmse.png`, `runtime.png`, `anytime.png`: per-method accuracy against the CRLB, runtime,\n"
+            "  and best-so-far error against objective evaluations.\n\n"
+            "![Fig. 4](fig4_after_time_registration.png)\n![Fig. 5](fig5_after_spatial_registration.png)\n"
+            "![bias RMSE](bias_rmse.png)\n![runtime](runtime.png)\n![anytime](anytime.png)\n";
+  write_file_atomically(dir + "/README.md", readme.str());
+}
+
+void paper_figures(const std::string& dir) {
+  const std::string sd = script_directory();
+  if (!have_matplotlib()) {
+    std::cerr << "regbench: no figures: /usr/bin/python3 with matplotlib not found "
+                 "(scripts/setup.sh installs python3-matplotlib)\n";
+  } else {
+    if (run_python(sd + "/plot_paper.py", {dir}) != 0) std::cerr << "regbench: plot_paper.py failed\n";
+    if (run_python(sd + "/plot_run.py", {dir}) != 0) std::cerr << "regbench: plot_run.py failed\n";
   }
-  {
-    std::ostringstream cmd;
-    cmd << "regbench";
-    for (int i = 1; i < argc; ++i) cmd << " " << argv[i];
-    std::ostringstream readme;
-    readme << "# results/paper — the paper's Table 1\n\n"
-              "Produced by\n\n```\nbuild/bin/" << cmd.str() << "\n```\n\n"
-              "(" << c.trials << " trials, seed " << c.seed << ", " << c.methods.size() << " methods, "
-           << c.max_evaluations << " evaluations per method and trial; run time "
-           << fixed(stats.seconds, 1) << " s with " << c.threads << " threads).\n\n"
-              "## Table 1\n\n```\n" << table << "```\n\n"
-              "## Files\n\n"
-              "- `table1.md`, `table1.json`: the table above; the JSON also has the per-parameter bias RMSE and CRLB.\n"
-              "- `summary.md`, `summary.json`: the full Monte Carlo summary (RMSE with bootstrap CI, CRLB, efficiency,\n"
-              "  runtime, failure rate, paired comparison against paper-ga).\n"
-              "- `trials.csv` (one row per trial and method), `trace.csv` (anytime traces), `run.json` (configuration).\n"
-              "- `points.csv`: trial 0's time-aligned points before and after paper-ga's registration.\n"
-              "- `fig4_after_time_registration.png`, `fig5_after_spatial_registration.png`: the paper's Fig. 4/5 panels\n"
-              "  (range-azimuth, X-Y, time-range, time-azimuth) from `points.csv`.\n"
-              "- `bias_rmse.png`, `runtime.png`, `anytime.png`: per-method accuracy against the CRLB, runtime,\n"
-              "  and best-so-far error against objective evaluations.\n\n"
-              "![Fig. 4](fig4_after_time_registration.png)\n![Fig. 5](fig5_after_spatial_registration.png)\n"
-              "![bias RMSE](bias_rmse.png)\n![runtime](runtime.png)\n![anytime](anytime.png)\n";
-    write_file_atomically(dir + "/README.md", readme.str());
+}
+
+}  // namespace
+
+int cmd_paper(int argc, char** argv) {
+  const Args a = parse_args(argc, argv, 2,
+                            {{"--trials", true}, {"--seed", true}, {"--threads", true},
+                             {"--methods", true}, {"--out", true}, {"--max-evaluations", true},
+                             {"--no-plots", false}, {"--progress", false}, {"--no-progress", false}});
+  if (a.help) {
+    std::cout <<
+        "usage: regbench paper [--trials N] [--seed S] [--threads T] [--methods a,b,...] [--out DIR]\n"
+        "                      [--max-evaluations E] [--no-plots]\n\n"
+        "Reproduces Table 1 of Tang & Ling (2021): preset paper-table1 (two radars, 2-D), the paper's GA\n"
+        "(paper-ga: population 50, 200 generations) and, on the same trials, every other method\n"
+        "(default: all registered). Prints the table (Eq. 19-20 figures of radar A against radar B\n"
+        "about A's site; medians over trials) with the paper's figures beside ours, and writes DIR\n"
+        "(default results/paper): table1.md, table1.json, the run (trials.csv, trace.csv, summary.*),\n"
+        "points.csv (trial 0 before/after paper-ga) and figures (scripts/plot_paper.py, plot_run.py;\n"
+        "needs /usr/bin/python3 with matplotlib).\n\n"
+        "  --trials N           trials (default 20)\n"
+        "  --seed S             base seed (default 1)\n"
+        "  --max-evaluations E  budget per method and trial (default 10000 = 50 x 200)\n"
+        "  --threads T          worker threads (default: the number of cores)\n";
+    return 0;
   }
-  if (!a.has("--no-plots")) {
-    const std::string sd = script_directory();
-    if (!have_matplotlib()) {
-      std::cerr << "regbench: no figures: /usr/bin/python3 with matplotlib not found "
-                   "(scripts/setup.sh installs python3-matplotlib)\n";
-    } else {
-      if (run_python(sd + "/plot_paper.py", {dir}) != 0) std::cerr << "regbench: plot_paper.py failed\n";
-      if (run_python(sd + "/plot_run.py", {dir}) != 0) std::cerr << "regbench: plot_run.py failed\n";
-    }
-  }
-  std::cout << table;
+  const RunConfig c = paper_config(a);
+  std::cerr << "regbench paper: " << c.trials << " trials x " << c.methods.size() << " methods on "
+            << c.spec.name << " (" << c.threads << " threads)\n";
+  const RunStats stats = run_monte_carlo(c);
+  const std::string dir = c.out_dir;
+  const PaperTable table = paper_table(read_json_file(dir + "/summary.json"), c);
+  write_file_atomically(dir + "/table1.json", table.json.dump(2) + "\n");
+  write_file_atomically(dir + "/table1.md", "# Table 1 of Tang & Ling (2021), reproduced\n\n```\n" + table.text + "```\n");
+  write_points(c, dir);
+  write_readme(c, stats, table.text, argc, argv, dir);
+  if (!a.has("--no-plots")) paper_figures(dir);
+  std::cout << table.text;
   std::cerr << "regbench paper: wrote " << dir << "/ in " << fixed(stats.seconds, 1) << " s\n";
   return 0;
 }

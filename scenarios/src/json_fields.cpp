@@ -228,7 +228,9 @@ class LineRecorder {
     switch (event) {
       case E::object_start:
       case E::array_start:
-        stack_.push_back(Frame{begin_value(line), event == E::array_start});
+        stack_.emplace_back();
+        stack_.back().array = event == E::array_start;
+        stack_.back().path = begin_value_below(line);
         break;
       case E::object_end:
       case E::array_end:
@@ -260,10 +262,17 @@ class LineRecorder {
     std::string key_path;
     std::map<std::string, long> key_lines;
   };
+  // The path of a container that starts here (its frame is already on the stack).
+  std::string begin_value_below(long line) {
+    if (stack_.size() < 2) return "";
+    return begin_value_in(stack_[stack_.size() - 2], line);
+  }
   // The path of the value that starts here; array elements get their index and line.
   std::string begin_value(long line) {
     if (stack_.empty()) return "";
-    Frame& f = stack_.back();
+    return begin_value_in(stack_.back(), line);
+  }
+  std::string begin_value_in(Frame& f, long line) {
     if (!f.array) return f.key_path;
     const std::string path = f.path + "[" + std::to_string(f.next_index++) + "]";
     lines_.emplace(path, line);

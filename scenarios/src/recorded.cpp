@@ -73,12 +73,16 @@ Sensor parse_sensor_fields(FieldReader& r, int dimension, FrameKind frame) {
   {
     FieldReader sig = r.at("sigma");
     if (!sig.is_object()) sig.fail("expected {\"range_m\", \"azimuth_deg\", \"elevation_deg\"}");
-    s.sigma.range_m = sig.at("range_m").as_number_in(plausible::kSigmaRange);
-    s.sigma.azimuth_deg = sig.at("azimuth_deg").as_number_in(plausible::kSigmaAngle);
+    auto sigma = [](const FieldReader& f, const plausible::Range& range) {
+      f.as_positive();
+      return f.as_number_in(range);
+    };
+    s.sigma.range_m = sigma(sig.at("range_m"), plausible::kSigmaRange);
+    s.sigma.azimuth_deg = sigma(sig.at("azimuth_deg"), plausible::kSigmaAngle);
     if (dimension == 3) {
-      s.sigma.elevation_deg = sig.at("elevation_deg").as_number_in(plausible::kSigmaAngle);
+      s.sigma.elevation_deg = sigma(sig.at("elevation_deg"), plausible::kSigmaAngle);
     } else if (auto e = sig.find("elevation_deg")) {
-      s.sigma.elevation_deg = e->as_number_in(plausible::kSigmaAngle);
+      s.sigma.elevation_deg = sigma(*e, plausible::kSigmaAngle);
     }
     sig.done();
   }
@@ -111,7 +115,12 @@ Sensor parse_sensor_fields(FieldReader& r, int dimension, FrameKind frame) {
         f.fail(err.message());
       }
       const auto [lo, hi] = f.as_interval(true);
-      for (const FieldReader& end : f.items()) end.as_number_in(plausible_bias(c));
+      try {
+        plausible::require(lo, plausible_bias(c), f.path());
+        plausible::require(hi, plausible_bias(c), f.path());
+      } catch (const InputError& e) {
+        f.fail(e.message());
+      }
       s.bounds[static_cast<int>(c)] = {lo, hi};
     }
   }

@@ -42,8 +42,8 @@ inline constexpr Range kSiteHorizontal{-1e7, 1e7, "m"};  // flat ENU x, y: 10,00
 inline constexpr Range kSiteUp{-1e4, 1e5, "m"};          // flat ENU z and WGS-84 height
 inline constexpr Range kLatitude{-90.0, 90.0, "deg"};
 inline constexpr Range kLongitude{-180.0, 360.0, "deg"};
-inline constexpr Range kSigmaRange{1e-3, 1e5, "m"};
-inline constexpr Range kSigmaAngle{1e-6, 10.0, "deg"};   // azimuth and elevation
+inline constexpr Range kSigmaRange{1e-6, 1e5, "m"};
+inline constexpr Range kSigmaAngle{1e-9, 10.0, "deg"};   // azimuth and elevation
 // Search bounds (and true biases of a scenario), per bias component.
 inline constexpr Range kBiasRange{-1e5, 1e5, "m"};
 inline constexpr Range kBiasAzimuth{-180.0, 180.0, "deg"};
@@ -69,9 +69,11 @@ inline std::string number_text(double v) {
   return std::string(buf, res.ptr);
 }
 
+// (Built by appending: GCC 12 warns falsely about "literal" + std::string, PR 105651.)
 inline std::string describe(const Range& r) {
-  std::string s = "[" + number_text(r.lo) + ", " + number_text(r.hi) + "]";
-  if (*r.unit) s += std::string(" ") + r.unit;
+  std::string s = "[";
+  s.append(number_text(r.lo)).append(", ").append(number_text(r.hi)).append("]");
+  if (*r.unit) s.append(" ").append(r.unit);
   return s;
 }
 
@@ -80,10 +82,12 @@ inline std::string describe(const Range& r) {
 inline void require(double v, const Range& r, const std::string& field, const std::string& file = "",
                     long line = 0, const std::string& text = "") {
   if (r.contains(v)) return;
-  const std::string shown = text.empty() ? number_text(v) : excerpt(text);
-  throw InputError(file, line, field,
-                   "value " + shown + " outside the plausible range " + describe(r) +
-                       " (scenarios/FORMAT.md, \"Plausible ranges\")");
+  std::string what = "value ";
+  what.append(text.empty() ? number_text(v) : excerpt(text))
+      .append(" outside the plausible range ")
+      .append(describe(r))
+      .append(" (scenarios/FORMAT.md, \"Plausible ranges\")");
+  throw InputError(file, line, field, what);
 }
 
 }  // namespace regbench::plausible
