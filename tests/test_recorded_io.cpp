@@ -336,6 +336,9 @@ TEST(RecordedIo, JsonDocumentsKnowTheLineOfEveryFieldAndRejectDuplicateKeys) {
       EXPECT_NE(std::string(e.what()).find("first at line 2"), std::string::npos) << e.what();
     }
   }
+  // Nesting is bounded (field paths would cost memory quadratic in the depth).
+  EXPECT_THROW(parse_json_document(std::string(100000, '[') + std::string(100000, ']'), "deep.json"), InputError);
+  EXPECT_NO_THROW(parse_json_document(std::string(20, '[') + std::string(20, ']'), "shallow.json"));
   // The same key in different objects is fine.
   EXPECT_NO_THROW(parse_json_document(R"({"a": {"k": 1}, "b": {"k": 2}, "c": [{"k": 1}, {"k": 2}]})", "z.json"));
 }

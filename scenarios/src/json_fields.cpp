@@ -219,12 +219,17 @@ struct CountingIterator {
 // the line of each, and rejects a key given twice in one object.
 class LineRecorder {
  public:
+  static constexpr int kMaxDepth = 64;
   LineRecorder(const std::string& text, const std::string& file, const char** cursor, JsonLines& lines)
       : text_(text), file_(file), cursor_(cursor), lines_(lines) {}
 
-  bool operator()(int /*depth*/, nlohmann::json::parse_event_t event, nlohmann::json& parsed) {
+  bool operator()(int depth, nlohmann::json::parse_event_t event, nlohmann::json& parsed) {
     using E = nlohmann::json::parse_event_t;
     const long line = current_line();
+    // No input of regbench nests deeper than a few levels; a deeper one would cost memory
+    // quadratic in its depth (the field paths) and a deep recursion when destroyed.
+    if (depth > kMaxDepth)
+      throw InputError(file_, line, "", "JSON nested deeper than " + std::to_string(kMaxDepth) + " levels");
     switch (event) {
       case E::object_start:
       case E::array_start:

@@ -377,7 +377,7 @@ std::vector<MethodSpec> parse_method_json(const nlohmann::json& j, const std::st
       try {
         MethodRegistry::instance().create(m.name);
       } catch (const InputError& e) {
-        throw InputError(file, 0, f, e.what());
+        throw e.at(file).in_field(f);
       }
     }
     out.push_back(m);
@@ -391,7 +391,17 @@ std::vector<MethodSpec> all_methods() {
   return out;
 }
 
+void apply_run_keys(RunConfig& c);
+
 void apply_run_section(RunConfig& c) {
+  try {
+    apply_run_keys(c);
+  } catch (const InputError& e) {
+    throw e.at(c.spec.file, line_of(c.spec.lines.get(), e.field()));  // the line of the field
+  }
+}
+
+void apply_run_keys(RunConfig& c) {
   const nlohmann::json& run = c.spec.run;
   if (run.is_null()) return;
   const std::string& file = c.spec.file;
