@@ -19,75 +19,125 @@ namespace regbench::cli {
 
 using namespace regbench::scenarios;
 
-int cmd_solve(int argc, char** argv) {
-  const Args a = parse_args(argc, argv, 2,
-                            {{"--sensors", true}, {"--plots", true}, {"--method", true, true},
-                             {"--options", true, true}, {"--out", true}, {"--seed", true},
-                             {"--max-evaluations", true}, {"--threads", true}});
-  if (a.help) {
-    std::cout <<
-        "usage: regbench solve --sensors SENSORS.json --plots PLOTS.csv [--method NAME]...\n"
-        "                      [--options NAME=JSON]... [--out RESULT.json] [--seed S]\n"
-        "                      [--max-evaluations E] [--threads T]\n\n"
-        "Registers recorded plots (formats: scenarios/FORMAT.md). Every --method runs on the same\n"
-        "time-aligned problem (default: paper-ga); --options gives a method JSON options, e.g.\n"
-        "--options 'paper-ga={\"generations\": 400}'. Without --out the result is printed.\n\n"
-        "RESULT.json: per method the biases per sensor (range_m, azimuth_deg, elevation_deg,\n"
-        "range_gain, time_s; convention measured = true + bias, so corrected = measured - bias), their\n"
-        "standard deviations where the method gives a covariance, evaluations, seconds, termination,\n"
-        "the residual RMS after; once: the residual RMS before, the observability (rank, condition,\n"
-        "unobservable and weak directions in words) and the CRLB sigma per sensor and component\n"
-        "(crlb: raw plots, trajectories as nuisance; crlb_knot_rule_spline; epoch_crlb: the epoch model),\n"
-        "evaluated at the first successful method's estimate (at zero biases when every method failed).\n"
-        "On bad input: 'regbench: file:line: field: what', exit status 2, no RESULT.json written.\n";
-    return 0;
-  }
-  if (!a.has("--sensors")) throw InputError("", 0, "--sensors", "missing (see --help)");
-  if (!a.has("--plots")) throw InputError("", 0, "--plots", "missing (see --help)");
-  if (!a.positional.empty()) throw InputError("", 0, a.positional[0], "unexpected argument");
+namespace {
+
+struct SolveOptions {
+  std::string sensors_path, plots_path, out;
   std::vector<MethodSpec> methods;
-  for (const auto& n : a.all("--method")) {
-    for (const auto& m : parse_method_list(n)) methods.push_back(m);
-  }
+  std::uint64_t seed = 1;
+  long budget = 10000;
+  int threads = 1;
+  PlotsReadOptions plots;
+};
+
+const char* kSolveHelp =
+    "usage: regbench solve --sensors SENSORS.json --plots PLOTS.csv [--method NAME]...\n"
+    "                      [--options NAME=JSON]... [--out RESULT.json|-] [--seed S]\n"
+    "                      [--max-evaluations E] [--threads T] [--gate-implausible] [--verbose]\n\n"
+    "Registers recorded plots (formats: scenarios/FORMAT.md). Every --method runs on the same\n"
+    "time-aligned problem (default: paper-ga; a method named twice is an error); --options gives a\n"
+    "method JSON options, e.g. --options 'paper-ga={\"generations\": 400}'. Without --out, or with\n"
+    "--out -, the result goes to standard output. --out through a symbolic link writes its target;\n"
+    "onto a device or FIFO it streams; a directory is refused.\n\n"
+    "Values outside their plausible range (scenarios/FORMAT.md) are errors. Plot rows no radar\n"
+    "produces (range beyond 1,000 km, elevation below -10 deg, a plot more than a day from the rest of\n"
+    "its track) are warned about; --gate-implausible drops them, and the rows outside the plausible\n"
+    "ranges too, and RESULT.json counts them (implausible_rows).\n\n"
+    "RESULT.json: per method the biases per sensor (range_m, azimuth_deg, elevation_deg,\n"
+    "range_gain, time_s; convention measured = true + bias, so corrected = measured - bias), their\n"
+    "standard deviations where the method gives a covariance, evaluations, seconds, termination,\n"
+    "the residual RMS after; once: the residual RMS before, the observability (rank, condition,\n"
+    "unobservable and weak directions in words) and the CRLB sigma per sensor and component (null\n"
+    "for a component the data cannot determine; crlb: raw plots, trajectories as nuisance;\n"
+    "crlb_knot_rule_spline; epoch_crlb: the epoch model), evaluated at the first successful method's estimate\n"
+    "(at zero biases when every method failed). `ok: true` only with finite numbers.\n"
+    "On bad input: 'regbench: file:line: field: what', exit status 2, no RESULT.json written.\n";
+
+std::vector<MethodSpec> solve_methods(const Args& a) {
+  std::vector<MethodSpec> methods;
+  for (const auto& n : a.all("--method"))
+    for (const auto& m : parse_method_list(n)) {
+      for (const auto& seen : methods)
+        if (seen.name == m.name)
+          throw InputError("", 0, "--method", "method '" + excerpt(m.name) + "' given twice");
+      methods.push_back(m);
+    }
   if (methods.empty()) methods.push_back({"paper-ga", nlohmann::json::object(), ""});
   for (const auto& o : a.all("--options")) {
     const auto eq = o.find('=');
-    if (eq == std::string::npos) throw InputError("", 0, "--options", "expected NAME=JSON, got '" + o + "'");
+    if (eq == std::string::npos) throw InputError("", 0, "--options", "expected NAME=JSON, got '" + excerpt(o) + "'");
     const std::string name = o.substr(0, eq);
     nlohmann::json j;
     try {
       j = nlohmann::json::parse(o.substr(eq + 1));
     } catch (const nlohmann::json::exception& e) {
-      throw InputError("", 0, "--options", name + ": not JSON: " + e.what());
+      throw InputError("", 0, "--options", excerpt(name) + ": not JSON: " + excerpt(e.what(), 200));
     }
-    if (!j.is_object()) throw InputError("", 0, "--options", name + ": must be a JSON object");
+    if (!j.is_object()) throw InputError("", 0, "--options", excerpt(name) + ": must be a JSON object");
     bool found = false;
     for (auto& m : methods)
       if (m.name == name) {
         m.options = j;
         found = true;
       }
-    if (!found) throw InputError("", 0, "--options", "no --method named '" + name + "'");
+    if (!found) throw InputError("", 0, "--options", "no --method named '" + excerpt(name) + "'");
   }
   for (const auto& m : methods) MethodRegistry::instance().create(m.name, m.options);  // option errors
-  const std::uint64_t seed = a.unsigned_integer("--seed", 1);
-  const long budget = a.integer("--max-evaluations", 10000, 1, 1L << 40);
-  const int threads = static_cast<int>(a.integer("--threads", 1, 1, 4096));
-  const std::string sensors_path = a.get("--sensors"), plots_path = a.get("--plots");
+  return methods;
+}
 
-  RecordedData rec = read_recorded(sensors_path, plots_path);
-  const SolveOutcome solved = solve_recorded(std::move(rec.dataset),
-                                             {methods, budget, seed, threads, sensors_path, plots_path});
-  const nlohmann::json& out = solved.result;
-  const bool any_ok = solved.any_ok;
-  const std::string text = out.dump(2) + "\n";
-  if (a.has("--out")) {
-    write_file_atomically(a.get("--out"), text);
-    std::cerr << "regbench: wrote " << a.get("--out") << "\n";
-  } else {
-    std::cout << text;
+SolveOptions solve_options(const Args& a) {
+  if (!a.has("--sensors")) throw InputError("", 0, "--sensors", "missing (see --help)");
+  if (!a.has("--plots")) throw InputError("", 0, "--plots", "missing (see --help)");
+  if (!a.positional.empty()) throw InputError("", 0, excerpt(a.positional[0]), "unexpected argument");
+  SolveOptions o;
+  o.methods = solve_methods(a);
+  o.seed = a.unsigned_integer("--seed", 1);
+  o.budget = a.integer("--max-evaluations", 10000, 1, 1L << 40);
+  o.threads = static_cast<int>(a.integer("--threads", 1, 1, 4096));
+  o.sensors_path = a.get("--sensors");
+  o.plots_path = a.get("--plots");
+  o.out = a.get("--out", "-");
+  o.plots.gate_implausible = a.has("--gate-implausible");
+  return o;
+}
+
+// Warns about the plot rows no radar produces (the first few, then a count); RESULT.json counts
+// them (implausible_rows).
+void warn_implausible(const std::vector<ImplausibleRow>& rows, const std::string& file, bool gate) {
+  constexpr std::size_t kShown = 10;
+  for (std::size_t i = 0; i < rows.size() && i < kShown; ++i) {
+    const ImplausibleRow& r = rows[i];
+    std::cerr << "regbench: warning: " << file << ":" << r.line << ": field '" << r.field << "': value "
+              << r.value << " " << r.reason << (r.gated ? " (row dropped)" : "") << "\n";
   }
-  return any_ok ? 0 : 1;
+  if (rows.size() > kShown)
+    std::cerr << "regbench: warning: … and " << rows.size() - kShown << " more implausible values\n";
+  if (!rows.empty() && !gate)
+    std::cerr << "regbench: warning: no radar produces such rows; --gate-implausible drops them\n";
+}
+
+}  // namespace
+
+int cmd_solve(int argc, char** argv) {
+  const Args a = parse_args(argc, argv, 2,
+                            {{"--sensors", true}, {"--plots", true}, {"--method", true, true},
+                             {"--options", true, true}, {"--out", true}, {"--seed", true},
+                             {"--max-evaluations", true}, {"--threads", true}, {"--gate-implausible", false}});
+  if (a.help) {
+    std::cout << kSolveHelp;
+    return 0;
+  }
+  const SolveOptions o = solve_options(a);
+  RecordedData rec = read_recorded(o.sensors_path, o.plots_path, o.plots);
+  warn_implausible(rec.implausible, o.plots_path, o.plots.gate_implausible);
+  const SolveOutcome solved = solve_recorded(
+      std::move(rec.dataset), {o.methods, o.budget, o.seed, o.threads, o.sensors_path, o.plots_path, rec.implausible});
+  AtomicFile file(o.out);
+  file.stream() << solved.result.dump(2) << "\n";
+  file.commit();
+  if (o.out != "-") std::cerr << "regbench: wrote " << o.out << "\n";
+  return solved.any_ok ? 0 : 1;
 }
 
 }  // namespace regbench::cli

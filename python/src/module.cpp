@@ -85,7 +85,7 @@ std::string solve(const Source& sensors, const Source& plots, const std::vector<
   {
     py::gil_scoped_release release;
     solved = solve_recorded(std::move(rec.dataset),
-                            {methods, max_evaluations, seed, threads, sensors.name, plots.name});
+                            {methods, max_evaluations, seed, threads, sensors.name, plots.name, rec.implausible});
   }
   return solved.result.dump(2) + "\n";
 }

@@ -58,10 +58,57 @@ nlohmann::json bound_json(const Problem& problem, const Observability& obs, cons
   return j;
 }
 
-nlohmann::json figures_json(const PairFigures& f) {
-  return {{"epochs", f.epochs}, {"range_mean_m", f.range_mean_m}, {"range_rms_m", f.range_rms_m},
-          {"azimuth_mean_deg", f.azimuth_mean_deg}, {"azimuth_rms_deg", f.azimuth_rms_deg}};
+// Plot rows no radar produces: how many, how many were dropped (gated), and the first few.
+nlohmann::json implausible_json(const std::vector<ImplausibleRow>& rows) {
+  constexpr std::size_t kShown = 10;
+  long gated = 0;
+  nlohmann::json first = nlohmann::json::array();
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    gated += rows[i].gated ? 1 : 0;
+    if (i < kShown)
+      first.push_back({{"line", rows[i].line}, {"field", rows[i].field}, {"value", rows[i].value},
+                       {"reason", rows[i].reason}, {"gated", rows[i].gated}});
+  }
+  return {{"count", rows.size()}, {"gated", gated}, {"first", first}};
 }
+
+nlohmann::json figures_json(const PairFigures& f) {
+  return {{"epochs", f.epochs}, {"range_mean_m", num(f.range_mean_m)}, {"range_rms_m", num(f.range_rms_m)},
+          {"azimuth_mean_deg", num(f.azimuth_mean_deg)}, {"azimuth_rms_deg", num(f.azimuth_rms_deg)}};
+}
+
+// One method's entry of RESULT.json. Only finite numbers go with ok: a method without a
+// covariance has no "sigma" (sigma_note says so), one whose objective was not evaluated at the
+// answer has no "objective".
+nlohmann::json method_json(const Problem& P, const MethodSpec& m, const MethodRun& run) {
+  const Result& res = run.result;
+  nlohmann::json r;
+  r["method"] = m.id();
+  if (!m.options.empty()) r["options"] = m.options;
+  r["ok"] = run.ok;
+  r["message"] = res.message;
+  r["termination"] = termination_name(run.ok ? res.termination : Termination::kFailed);
+  if (!run.ok) return r;
+  r["biases"] = biases_to_json(P.sensors(), res.biases);
+  if (res.covariance && res.covariance->rows() == P.num_parameters()) {
+    std::vector<double> sd(static_cast<std::size_t>(P.num_parameters()));
+    for (int k = 0; k < P.num_parameters(); ++k)
+      sd[static_cast<std::size_t>(k)] = std::sqrt(std::max(0.0, (*res.covariance)(k, k)));
+    r["sigma"] = per_sensor(P, sd);
+  } else {
+    r["sigma_note"] = "the method gives no covariance here (see message)";
+  }
+  r["evaluations"] = res.evaluations;
+  r["seconds"] = res.seconds > 0 ? res.seconds : run.wall_s;
+  if (std::isfinite(res.objective))
+    r["objective"] = res.objective;
+  else
+    r["objective_note"] = "not evaluated at the answer (no budget left)";
+  r["residual_rms_after_m"] = num(residual_rms(P, res.biases));
+  if (P.num_sensors() >= 2) r["pair_figures_after"] = figures_json(pair_figures(P, res.biases, 0, 1));
+  return r;
+}
+
 
 }  // namespace
 
@@ -71,7 +118,7 @@ SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request) {
   try {
     problem.emplace(std::move(dataset));
   } catch (const InputError& e) {
-    throw InputError(request.plots_file, e.line(), e.field(), e.what());
+    throw e.at(request.plots_file);
   }
   const Problem& P = *problem;
   const Biases zero(static_cast<std::size_t>(P.num_sensors()));
@@ -87,7 +134,8 @@ SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request) {
   nlohmann::json names = nlohmann::json::array();
   for (const auto& p : P.layout().parameters()) names.push_back(p.name);
   out["parameters"] = names;
-  out["residual_rms_before_m"] = residual_rms(P, zero);
+  out["residual_rms_before_m"] = num(residual_rms(P, zero));
+  out["implausible_rows"] = implausible_json(request.implausible);
   if (P.num_sensors() >= 2) out["pair_figures_before"] = figures_json(pair_figures(P, zero, 0, 1));
 
   nlohmann::json mj = nlohmann::json::array();
@@ -95,33 +143,14 @@ SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request) {
   std::string crlb_at = "zero biases (every method failed)";
   bool any_ok = false;
   for (const auto& m : request.methods) {
-    nlohmann::json r;
-    r["method"] = m.id();
-    if (!m.options.empty()) r["options"] = m.options;
     // threads > 1 lets a method evaluate in parallel; methods promise the same result.
     const MethodRun run = run_method(P, m, request.max_evaluations, request.seed, request.threads);
-    const Result& res = run.result;
-    r["ok"] = run.ok;
-    r["message"] = res.message;
-    if (run.ok) {
+    mj.push_back(method_json(P, m, run));
+    if (run.ok && !first_estimate) {
       any_ok = true;
-      r["biases"] = biases_to_json(P.sensors(), res.biases);
-      std::vector<double> sd(static_cast<std::size_t>(P.num_parameters()), std::nan(""));
-      if (res.covariance && res.covariance->rows() == P.num_parameters())
-        for (int k = 0; k < P.num_parameters(); ++k) sd[static_cast<std::size_t>(k)] = std::sqrt(std::max(0.0, (*res.covariance)(k, k)));
-      r["sigma"] = per_sensor(P, sd);
-      r["evaluations"] = res.evaluations;
-      r["seconds"] = res.seconds > 0 ? res.seconds : run.wall_s;
-      r["termination"] = termination_name(res.termination);
-      r["objective"] = num(res.objective);
-      r["residual_rms_after_m"] = residual_rms(P, res.biases);
-      if (P.num_sensors() >= 2) r["pair_figures_after"] = figures_json(pair_figures(P, res.biases, 0, 1));
-      if (!first_estimate) {
-        first_estimate = res.biases;
-        crlb_at = "the estimate of " + m.id() + " (the first method that succeeded)";
-      }
+      first_estimate = run.result.biases;
+      crlb_at = "the estimate of " + m.id() + " (the first method that succeeded)";
     }
-    mj.push_back(r);
   }
   const Biases& at = first_estimate ? *first_estimate : zero;
   // The bound of the raw plots with each target's trajectory as nuisance (raw_plot_bound.hpp), under

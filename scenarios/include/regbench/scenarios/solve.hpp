@@ -15,6 +15,7 @@
 
 #include "regbench/core/sensor.hpp"
 #include "regbench/scenarios/montecarlo.hpp"
+#include "regbench/scenarios/recorded.hpp"
 
 namespace regbench::scenarios {
 
@@ -25,6 +26,7 @@ struct SolveRequest {
   int threads = 1;
   std::string sensors_file;  // written into the result, and named by errors about the plots
   std::string plots_file;
+  std::vector<ImplausibleRow> implausible;  // the reader's warnings, counted in implausible_rows
 };
 
 struct SolveOutcome {
