@@ -80,7 +80,9 @@ class EpochCost final : public ceres::CostFunction {
       const int size = rows * residuals_.num_parameters();
       for (int q = 0; q < size; ++q) jac[q] *= sqrt_weight_;
     }
-    return true;
+    // A point whose squares overflow is a failed evaluation, never the input of a covariance.
+    return ceres_methods::all_plausible(residuals, rows) &&
+           (jac == nullptr || ceres_methods::all_plausible(jac, rows * residuals_.num_parameters()));
   }
 
  private:
