@@ -164,7 +164,7 @@ PaperTable paper_table(const nlohmann::json& summary, const RunConfig& c) {
   t << pad("azimuth error (°)", w0) << pad(fixed(kPaperBeforeAzimuth, 4), w) << pad(fixed(our_before_a, 4), w)
     << pad(fixed(kPaperAfterAzimuth, 4), w) << fixed(jnum(ga->at("pair_figures_median").at("after").at("azimuth_mean_deg")), 4) << "\n\n";
   t << "After spatial registration, every method on the same trials (medians over trials):\n\n";
-  const std::size_t wm = 20;
+  const std::size_t wm = 23;  // the longest method name (paper-objective-exact) and a space
   t << pad("method", wm) << pad("range err (m)", w) << pad("azimuth err (°)", 17) << pad("|range| (m)", w)
     << pad("|azimuth| (°)", w) << pad("range RMS (m)", w) << pad("az. RMS (°)", w) << "runtime (s)\n";
   t << pad("(paper: GA)", wm) << pad(fixed(kPaperAfterRange, 2), w) << pad(fixed(kPaperAfterAzimuth, 4), 17)

@@ -16,6 +16,17 @@ namespace regbench::scenarios {
 
 namespace {
 
+// The unit of a parameter named "<sensor>.<component>" (trials.csv's names).
+std::string unit_of_parameter(const std::string& name) {
+  const std::string c = name.substr(name.rfind('.') + 1);
+  for (BiasComponent k : kAllBiasComponents)
+    if (component_name(k) == c) {
+      const std::string_view u = component_unit(k);
+      return u.empty() ? std::string("1") : std::string(u);
+    }
+  return "?";
+}
+
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 nlohmann::json num(double v) {
@@ -550,7 +561,7 @@ std::string summary_markdown(const nlohmann::json& s) {
       }
     }
     md << "| method |";
-    for (const auto& p : params) md << " " << p << " RMSE [95 % CI] (eff.) |";
+    for (const auto& p : params) md << " " << p << " RMSE (" << unit_of_parameter(p) << ") [95 % CI] (eff.) |";
     md << "\n|---|";
     for (std::size_t k = 0; k < params.size(); ++k) md << "---|";
     md << "\n";
