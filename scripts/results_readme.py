@@ -123,8 +123,9 @@ def main():
            "Full tables (RMSE per component with bootstrap 95 % CI, CRLB σ, runtime, paired Wilcoxon "
            "test against paper-ga): [summary.md](summary.md), [summary.json](summary.json); per-trial "
            "rows: `trials.csv`; `run.json` is the exact configuration (`trace.csv` is not committed).", "",
-           "Efficiency = RMSE / CRLB σ (1 = efficient; the CRLB is the epoch-model bound at the true "
-           "biases). Split of the error: for each method on the paper's objective D, total = its "
+           "Efficiency = RMSE / CRLB σ (1 = efficient; the CRLB is the bound of the raw plots under the "
+           "simulated motion, each target's trajectory a nuisance, at the true biases — "
+           "`epoch_crlb_sigma_*` in trials.csv is the epoch model's figure, beside it). Split of the error: for each method on the paper's objective D, total = its "
            "error, objective error = `paper-objective-exact`'s error (the exact minimiser of D against "
            "the truth: what D itself costs), search error = the method against that minimiser (what "
            "the search leaves); each the RMS over trials and components of error / CRLB σ. Methods "

@@ -74,7 +74,7 @@ def main():
         vs = e.get("vs_reference", {})
         out.append(f"| {e['method']} | {fmt(e['obs_norm_error_median'])} | {fmt(vs.get('win_rate'))} | "
                    f"{fmt(vs.get('wilcoxon_p'))} | {fmt(e['runtime_s']['median'])} | {fmt(e['failure_rate'])} |")
-    out += ["", "failure rate = the method threw or did not report convergence.", "", "## Figures", ""]
+    out += ["", "failure rate = the fraction of trials whose termination is `failed` (no usable answer); summary.md counts every termination.", "", "## Figures", ""]
     for p in s["parameters"]:
         fn = "rmse_vs_" + p.replace(".", "_") + ".png"
         if os.path.exists(os.path.join(args.dir, fn)):
