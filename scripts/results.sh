@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Regenerates every committed results directory from the Release build in build/ (or
 # $REGBENCH_BUILD_DIR): results/paper, results/noise-sweep, results/crossing-3d, results/triad-3d
-# and results/bias-sweep, each with its README. results/perf (benchmarks, ~10 minutes, needs a
+# results/bias-sweep and results/raw-plot-ml, each with its README. results/perf (benchmarks, ~10 minutes, needs a
 # quiet machine) only with --perf, by the commands of results/perf/README.md.
 # Usage: scripts/results.sh [--perf]     (builds first; 2 threads, a few minutes in all)
 set -euo pipefail
@@ -37,6 +37,17 @@ run_preset() {  # name trials
 run_preset crossing-3d 30
 run_preset triad-3d 30
 run_preset bias-sweep 20
+
+# Raw-plot ML against the raw-plot bound: asynchronous 2-D, gain + clock offset, three 3-D radars.
+echo "results/raw-plot-ml"
+for p in async-5-8 async-4-10 gain-clock triad-3d; do
+  methods=()
+  [ "$p" = triad-3d ] && methods=(--methods ml-track,ceres-ml,gls,ekf-bias,askf,paper-objective-exact)
+  "$regbench" run "$p" "${methods[@]}" --trials 200 --threads 2 --out "results/raw-plot-ml/$p" --force \
+    --no-progress --no-plots
+  rm -f "results/raw-plot-ml/$p/trace.csv"
+done
+"$py" scripts/raw_plot_ml_readme.py results/raw-plot-ml async-5-8 async-4-10 gain-clock triad-3d
 
 if [[ "${1:-}" == "--perf" ]]; then
   echo "results/perf"
