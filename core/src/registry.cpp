@@ -138,6 +138,18 @@ long OptionReader::integer(const std::string& key, long fallback) {
   return v->get<long>();
 }
 
+double OptionReader::number(const std::string& key, double fallback, double lo, double hi) {
+  const double v = number(key, fallback);
+  require_range(method_, key, v, lo, hi);
+  return v;
+}
+
+long OptionReader::integer(const std::string& key, long fallback, double lo, double hi) {
+  const long v = integer(key, fallback);
+  require_range(method_, key, static_cast<double>(v), lo, hi);
+  return v;
+}
+
 bool OptionReader::boolean(const std::string& key, bool fallback) {
   const auto* v = get(key);
   if (!v) return fallback;

@@ -397,14 +397,10 @@ std::unique_ptr<Method> make_askf(const nlohmann::json& options) {
   OptionReader r("askf", options);
   AskfOptions o;
   o.prior = parse_prior_kind("askf", r.text("prior", "uniform"));
-  o.prior_scale = r.number("prior_scale", 1.0);
-  OptionReader::require_range("askf", "prior_scale", o.prior_scale, 1e-6, 1e6);
-  o.accel_noise = r.number("accel_noise", 1.0);
-  OptionReader::require_range("askf", "accel_noise", o.accel_noise, 0.0, 1e3);
-  o.init_speed_sigma = r.number("init_speed_sigma", 500.0);
-  OptionReader::require_range("askf", "init_speed_sigma", o.init_speed_sigma, 1e-3, 1e5);
-  o.iterations = static_cast<int>(r.integer("iterations", 3));
-  OptionReader::require_range("askf", "iterations", o.iterations, 1, 100);
+  o.prior_scale = r.number("prior_scale", 1.0, 1e-6, 1e6);
+  o.accel_noise = r.number("accel_noise", 1.0, 0.0, 1e3);
+  o.init_speed_sigma = r.number("init_speed_sigma", 500.0, 1e-3, 1e5);
+  o.iterations = static_cast<int>(r.integer("iterations", 3, 1, 100));
   const std::string trace = r.text("trace", "log");
   if (trace != "every" && trace != "log")
     throw InputError("", 0, "trace", "askf: unknown trace '" + trace + "'; known: every, log");

@@ -318,15 +318,11 @@ std::unique_ptr<Method> make_ceres_ls(const nlohmann::json& json) {
   LsOptions o;
   o.whiten = r.boolean("whiten", o.whiten);
   o.loss = ceres_methods::parse_loss("ceres-ls", r.text("loss", "none"));
-  o.loss_scale = r.number("loss_scale", o.loss_scale);
-  OptionReader::require_range("ceres-ls", "loss_scale", o.loss_scale, 0.0, 1e12);
-  o.max_iterations = static_cast<int>(r.integer("max_iterations", o.max_iterations));
-  OptionReader::require_range("ceres-ls", "max_iterations", o.max_iterations, 1, 100000);
+  o.loss_scale = r.number("loss_scale", o.loss_scale, 0.0, 1e12);
+  o.max_iterations = static_cast<int>(r.integer("max_iterations", o.max_iterations, 1, 100000));
   o.covariance = r.boolean("covariance", o.covariance);
-  o.function_tolerance = r.number("function_tolerance", o.function_tolerance);
-  OptionReader::require_range("ceres-ls", "function_tolerance", o.function_tolerance, 0.0, 1.0);
-  o.parameter_tolerance = r.number("parameter_tolerance", o.parameter_tolerance);
-  OptionReader::require_range("ceres-ls", "parameter_tolerance", o.parameter_tolerance, 0.0, 1.0);
+  o.function_tolerance = r.number("function_tolerance", o.function_tolerance, 0.0, 1.0);
+  o.parameter_tolerance = r.number("parameter_tolerance", o.parameter_tolerance, 0.0, 1.0);
   r.finish();
   return std::make_unique<CeresLs>(o);
 }

@@ -671,10 +671,8 @@ std::unique_ptr<Method> make_ceres_ml(const nlohmann::json& json) {
   OptionReader r("ceres-ml", json);
   MlOptions o;
   o.loss = ceres_methods::parse_loss("ceres-ml", r.text("loss", "none"));
-  o.loss_scale = r.number("loss_scale", o.loss_scale);
-  OptionReader::require_range("ceres-ml", "loss_scale", o.loss_scale, 1e-9, 1e9);
-  o.max_iterations = static_cast<int>(r.integer("max_iterations", o.max_iterations));
-  OptionReader::require_range("ceres-ml", "max_iterations", o.max_iterations, 1, 100000);
+  o.loss_scale = r.number("loss_scale", o.loss_scale, 1e-9, 1e9);
+  o.max_iterations = static_cast<int>(r.integer("max_iterations", o.max_iterations, 1, 100000));
   o.linear_solver = parse_linear_solver(r.text("linear_solver", "dense_schur"));
   const std::string cov = r.text("covariance", "schur");
   if (cov == "schur") {
@@ -686,16 +684,13 @@ std::unique_ptr<Method> make_ceres_ml(const nlohmann::json& json) {
   } else {
     throw InputError("ceres-ml: option 'covariance': unknown method '" + cov + "' (schur, full, none)");
   }
-  o.function_tolerance = r.number("function_tolerance", o.function_tolerance);
-  OptionReader::require_range("ceres-ml", "function_tolerance", o.function_tolerance, 0.0, 1.0);
-  o.parameter_tolerance = r.number("parameter_tolerance", o.parameter_tolerance);
-  OptionReader::require_range("ceres-ml", "parameter_tolerance", o.parameter_tolerance, 0.0, 1.0);
+  o.function_tolerance = r.number("function_tolerance", o.function_tolerance, 0.0, 1.0);
+  o.parameter_tolerance = r.number("parameter_tolerance", o.parameter_tolerance, 0.0, 1.0);
   const std::string clock = r.text("clock", "velocity");
   if (clock != "velocity" && clock != "spline")
     throw InputError("ceres-ml: option 'clock': unknown model '" + clock + "' (velocity, spline)");
   o.clock_by_velocity = clock == "velocity";
-  o.velocity_half_window_s = r.number("velocity_half_window_s", o.velocity_half_window_s);
-  OptionReader::require_range("ceres-ml", "velocity_half_window_s", o.velocity_half_window_s, 1.0, 1e5);
+  o.velocity_half_window_s = r.number("velocity_half_window_s", o.velocity_half_window_s, 1.0, 1e5);
   r.finish();
   return std::make_unique<CeresMl>(o);
 }

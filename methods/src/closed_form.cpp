@@ -221,13 +221,11 @@ Contrasts parse_pairs(const std::string& method, const std::string& v) {
 std::unique_ptr<Method> make(Kind kind, const std::string& name, const nlohmann::json& json) {
   OptionReader r(name, json);
   LinearOptions o;
-  const long it = r.integer("iterations", o.iterations);
-  OptionReader::require_range(name, "iterations", static_cast<double>(it), 1, 1000);
+  const long it = r.integer("iterations", o.iterations, 1, 1000);
   o.iterations = static_cast<int>(it);
   if (kind != Kind::kGls) o.pairs = parse_pairs(name, r.text("pairs", "all"));
   if (kind == Kind::kRtqc) {
-    const long w = r.integer("window", o.window);
-    OptionReader::require_range(name, "window", static_cast<double>(w), 1, 1e9);
+    const long w = r.integer("window", o.window, 1, 1e9);
     o.window = static_cast<int>(w);
   }
   r.finish();

@@ -436,13 +436,10 @@ std::unique_ptr<Method> make_ekf(const nlohmann::json& options) {
   OptionReader r("ekf-bias", options);
   EkfOptions o;
   o.prior = parse_prior_kind("ekf-bias", r.text("prior", "uniform"));
-  o.prior_scale = r.number("prior_scale", 1.0);
-  OptionReader::require_range("ekf-bias", "prior_scale", o.prior_scale, 1e-6, 1e6);
-  o.iterations = static_cast<int>(r.integer("iterations", 3));
-  OptionReader::require_range("ekf-bias", "iterations", o.iterations, 1, 100);
+  o.prior_scale = r.number("prior_scale", 1.0, 1e-6, 1e6);
+  o.iterations = static_cast<int>(r.integer("iterations", 3, 1, 100));
   o.inflate = r.boolean("inflate", true);
-  o.process_noise = r.number("process_noise", 0.0);
-  OptionReader::require_range("ekf-bias", "process_noise", o.process_noise, 0.0, 1e3);
+  o.process_noise = r.number("process_noise", 0.0, 0.0, 1e3);
   const std::string trace = r.text("trace", "every");
   if (trace != "every" && trace != "log")
     throw InputError("", 0, "trace", "ekf-bias: unknown trace '" + trace + "'; known: every, log");

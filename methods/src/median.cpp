@@ -283,14 +283,11 @@ std::unique_ptr<Method> make(const nlohmann::json& json) {
   const std::string name = "median";
   OptionReader r(name, json);
   MedianOptions o;
-  const long w = r.integer("window", o.window);
-  OptionReader::require_range(name, "window", static_cast<double>(w), 1, 1e9);
+  const long w = r.integer("window", o.window, 1, 1e9);
   o.window = static_cast<int>(w);
-  const long it = r.integer("iterations", o.iterations);
-  OptionReader::require_range(name, "iterations", static_cast<double>(it), 1, 1000);
+  const long it = r.integer("iterations", o.iterations, 1, 1000);
   o.iterations = static_cast<int>(it);
-  o.gate = r.number("gate", o.gate);
-  OptionReader::require_range(name, "gate", o.gate, 0.0, 100.0);
+  o.gate = r.number("gate", o.gate, 0.0, 100.0);
   o.max_drop_fraction = r.number("max_drop_fraction", o.max_drop_fraction);
   const std::string windows = r.text("windows", "interleaved");
   if (windows != "consecutive" && windows != "interleaved") {

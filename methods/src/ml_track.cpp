@@ -386,20 +386,14 @@ std::unique_ptr<Method> make_ml_track(const nlohmann::json& json) {
   else if (traj == "spline") o.trajectory = TrajectoryChoice::kSpline;
   else if (traj == "cv") o.trajectory = TrajectoryChoice::kCv;
   else throw InputError("ml-track: option 'trajectory': unknown model '" + traj + "' (auto, spline, cv)");
-  o.knots.min_plots_per_interval = static_cast<int>(r.integer("min_plots_per_interval", o.knots.min_plots_per_interval));
-  OptionReader::require_range("ml-track", "min_plots_per_interval", o.knots.min_plots_per_interval, 1, 100000);
-  o.knot_spacing_s = r.number("knot_spacing_s", 0.0);
-  OptionReader::require_range("ml-track", "knot_spacing_s", o.knot_spacing_s, 0.0, 1e9);
+  o.knots.min_plots_per_interval = static_cast<int>(r.integer("min_plots_per_interval", o.knots.min_plots_per_interval, 1, 100000));
+  o.knot_spacing_s = r.number("knot_spacing_s", 0.0, 0.0, 1e9);
   o.loss = ceres_methods::parse_loss("ml-track", r.text("loss", "none"));
-  o.loss_scale = r.number("loss_scale", o.loss_scale);
-  OptionReader::require_range("ml-track", "loss_scale", o.loss_scale, 1e-9, 1e9);
-  o.max_iterations = static_cast<int>(r.integer("max_iterations", o.max_iterations));
-  OptionReader::require_range("ml-track", "max_iterations", o.max_iterations, 1, 100000);
+  o.loss_scale = r.number("loss_scale", o.loss_scale, 1e-9, 1e9);
+  o.max_iterations = static_cast<int>(r.integer("max_iterations", o.max_iterations, 1, 100000));
   o.linear_solver = parse_solver(r.text("linear_solver", "dense_schur"));
-  o.function_tolerance = r.number("function_tolerance", o.function_tolerance);
-  OptionReader::require_range("ml-track", "function_tolerance", o.function_tolerance, 0.0, 1.0);
-  o.parameter_tolerance = r.number("parameter_tolerance", o.parameter_tolerance);
-  OptionReader::require_range("ml-track", "parameter_tolerance", o.parameter_tolerance, 0.0, 1.0);
+  o.function_tolerance = r.number("function_tolerance", o.function_tolerance, 0.0, 1.0);
+  o.parameter_tolerance = r.number("parameter_tolerance", o.parameter_tolerance, 0.0, 1.0);
   r.finish();
   return std::make_unique<MlTrack>(o);
 }

@@ -474,14 +474,11 @@ std::unique_ptr<Method> make_exact(const nlohmann::json& json) {
   const std::string name = "paper-objective-exact";
   OptionReader r(name, json);
   ExactOptions o;
-  const long starts = r.integer("random_starts", o.random_starts);
-  OptionReader::require_range(name, "random_starts", static_cast<double>(starts), 0, 1000);
+  const long starts = r.integer("random_starts", o.random_starts, 0, 1000);
   o.random_starts = static_cast<int>(starts);
-  const long rounds = r.integer("rounds", o.rounds);
-  OptionReader::require_range(name, "rounds", static_cast<double>(rounds), 1, 1000);
+  const long rounds = r.integer("rounds", o.rounds, 1, 1000);
   o.rounds = static_cast<int>(rounds);
-  o.xtol_rel = r.number("xtol_rel", o.xtol_rel);
-  OptionReader::require_range(name, "xtol_rel", o.xtol_rel, 0.0, 1.0);
+  o.xtol_rel = r.number("xtol_rel", o.xtol_rel, 0.0, 1.0);
   o.start_method = r.text("start_method", o.start_method);
   if (o.start_method == "none") o.start_method.clear();
   r.finish();
@@ -503,12 +500,10 @@ std::unique_ptr<Method> make(const AlgorithmSpec& spec, const nlohmann::json& js
     throw InputError("", 0, name + ".objective",
                      "must be 'paper', 'ls' or 'ml', not '" + o.objective_name + "'");
   }
-  const long pop = r.integer("population", 0);
-  OptionReader::require_range(name, "population", static_cast<double>(pop), 0, 1e7);
+  const long pop = r.integer("population", 0, 0, 1e7);
   o.population = static_cast<int>(pop);
   o.polish = r.boolean("polish", false);
-  o.polish_share = r.number("polish_share", o.polish_share);
-  OptionReader::require_range(name, "polish_share", o.polish_share, 0.0, 0.5);
+  o.polish_share = r.number("polish_share", o.polish_share, 0.0, 0.5);
   if (spec.algorithm == nlopt::G_MLSL_LDS) {
     o.local_name = r.text("local", "bobyqa");
     if (o.local_name == "bobyqa") {
@@ -521,8 +516,7 @@ std::unique_ptr<Method> make(const AlgorithmSpec& spec, const nlohmann::json& js
       throw InputError("", 0, name + ".local",
                        "must be 'bobyqa', 'neldermead' or 'sbplx', not '" + o.local_name + "'");
     }
-    o.local_xtol_rel = r.number("local_xtol_rel", o.local_xtol_rel);
-    OptionReader::require_range(name, "local_xtol_rel", o.local_xtol_rel, 0.0, 1.0);
+    o.local_xtol_rel = r.number("local_xtol_rel", o.local_xtol_rel, 0.0, 1.0);
   }
   r.finish();
   return std::make_unique<NloptGlobal>(spec, std::move(o));

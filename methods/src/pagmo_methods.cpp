@@ -318,10 +318,8 @@ PagmoOptions read_common(OptionReader& r, const std::string& method) {
   o.objective = r.text("objective", o.objective);
   if (o.objective != "paper" && o.objective != "ls")
     throw InputError("", 0, method + ".objective", "must be \"paper\" or \"ls\"");
-  o.population = r.integer("population", o.population);
-  OptionReader::require_range(method, "population", static_cast<double>(o.population), 0, 1e6);
-  o.generations = r.integer("generations", o.generations);
-  OptionReader::require_range(method, "generations", static_cast<double>(o.generations), 0, 1e8);
+  o.population = r.integer("population", o.population, 0, 1e6);
+  o.generations = r.integer("generations", o.generations, 0, 1e8);
   return o;
 }
 
@@ -337,15 +335,11 @@ std::unique_ptr<Method> make_sga(const nlohmann::json& j) {
   const std::string n = "pagmo-sga";
   OptionReader r(n, j);
   PagmoOptions o = read_common(r, n);
-  o.cr = r.number("cr", o.cr);
-  OptionReader::require_range(n, "cr", o.cr, 0, 1);
-  o.eta_c = r.number("eta_c", o.eta_c);
-  OptionReader::require_range(n, "eta_c", o.eta_c, 1, 100);
-  o.m = r.number("m", o.m);
-  OptionReader::require_range(n, "m", o.m, 0, 1);
+  o.cr = r.number("cr", o.cr, 0, 1);
+  o.eta_c = r.number("eta_c", o.eta_c, 1, 100);
+  o.m = r.number("m", o.m, 0, 1);
   o.param_m = r.number("param_m", o.param_m);
-  o.param_s = r.integer("param_s", o.param_s);
-  OptionReader::require_range(n, "param_s", static_cast<double>(o.param_s), 1, 1e6);
+  o.param_s = r.integer("param_s", o.param_s, 1, 1e6);
   o.crossover = r.text("crossover", o.crossover);
   check_text(n, "crossover", o.crossover, {"exponential", "binomial", "single", "sbx"});
   o.mutation = r.text("mutation", o.mutation);
@@ -365,16 +359,11 @@ std::unique_ptr<Method> make_de(const nlohmann::json& j) {
   const std::string n = "pagmo-de";
   OptionReader r(n, j);
   PagmoOptions o = read_common(r, n);
-  o.F = r.number("F", o.F);
-  OptionReader::require_range(n, "F", o.F, 0, 1);
-  o.CR = r.number("CR", o.CR);
-  OptionReader::require_range(n, "CR", o.CR, 0, 1);
-  o.variant = r.integer("variant", o.variant);
-  OptionReader::require_range(n, "variant", static_cast<double>(o.variant), 1, 10);
-  o.ftol = r.number("ftol", o.ftol);
-  OptionReader::require_range(n, "ftol", o.ftol, 0, 1e300);
-  o.xtol = r.number("xtol", o.xtol);
-  OptionReader::require_range(n, "xtol", o.xtol, 0, 1e300);
+  o.F = r.number("F", o.F, 0, 1);
+  o.CR = r.number("CR", o.CR, 0, 1);
+  o.variant = r.integer("variant", o.variant, 1, 10);
+  o.ftol = r.number("ftol", o.ftol, 0, 1e300);
+  o.xtol = r.number("xtol", o.xtol, 0, 1e300);
   r.finish();
   return std::make_unique<PagmoMethod>(Algo::kDe, o);
 }
@@ -383,12 +372,9 @@ std::unique_ptr<Method> make_cmaes(const nlohmann::json& j) {
   const std::string n = "pagmo-cmaes";
   OptionReader r(n, j);
   PagmoOptions o = read_common(r, n);
-  o.sigma0 = r.number("sigma0", o.sigma0);
-  OptionReader::require_range(n, "sigma0", o.sigma0, 1e-12, 1);
-  o.ftol = r.number("ftol", o.ftol);
-  OptionReader::require_range(n, "ftol", o.ftol, 0, 1e300);
-  o.xtol = r.number("xtol", o.xtol);
-  OptionReader::require_range(n, "xtol", o.xtol, 0, 1e300);
+  o.sigma0 = r.number("sigma0", o.sigma0, 1e-12, 1);
+  o.ftol = r.number("ftol", o.ftol, 0, 1e300);
+  o.xtol = r.number("xtol", o.xtol, 0, 1e300);
   r.finish();
   return std::make_unique<PagmoMethod>(Algo::kCmaes, o);
 }
@@ -397,20 +383,13 @@ std::unique_ptr<Method> make_pso_variant(const nlohmann::json& j, Algo algo) {
   const std::string n = algo_name(algo);
   OptionReader r(n, j);
   PagmoOptions o = read_common(r, n);
-  o.omega = r.number("omega", o.omega);
-  OptionReader::require_range(n, "omega", o.omega, 0, 1);
-  o.eta1 = r.number("eta1", o.eta1);
-  OptionReader::require_range(n, "eta1", o.eta1, 0, 4);
-  o.eta2 = r.number("eta2", o.eta2);
-  OptionReader::require_range(n, "eta2", o.eta2, 0, 4);
-  o.max_vel = r.number("max_vel", o.max_vel);
-  OptionReader::require_range(n, "max_vel", o.max_vel, 1e-12, 1);
-  o.pso_variant = r.integer("variant", o.pso_variant);
-  OptionReader::require_range(n, "variant", static_cast<double>(o.pso_variant), 1, 6);
-  o.neighb_type = r.integer("neighb_type", o.neighb_type);
-  OptionReader::require_range(n, "neighb_type", static_cast<double>(o.neighb_type), 1, 4);
-  o.neighb_param = r.integer("neighb_param", o.neighb_param);
-  OptionReader::require_range(n, "neighb_param", static_cast<double>(o.neighb_param), 1, 1e6);
+  o.omega = r.number("omega", o.omega, 0, 1);
+  o.eta1 = r.number("eta1", o.eta1, 0, 4);
+  o.eta2 = r.number("eta2", o.eta2, 0, 4);
+  o.max_vel = r.number("max_vel", o.max_vel, 1e-12, 1);
+  o.pso_variant = r.integer("variant", o.pso_variant, 1, 6);
+  o.neighb_type = r.integer("neighb_type", o.neighb_type, 1, 4);
+  o.neighb_param = r.integer("neighb_param", o.neighb_param, 1, 1e6);
   r.finish();
   return std::make_unique<PagmoMethod>(algo, o);
 }

@@ -817,20 +817,12 @@ std::unique_ptr<Method> make(const nlohmann::json& json, Variant variant) {
   OptionReader r(name, json);
   Options o = variant == Variant::kTuned ? tuned_options() : Options{};
   auto integer = [&](const std::string& key, long fallback, long lo, long hi) {
-    const long v = r.integer(key, fallback);
-    OptionReader::require_range(name, key, static_cast<double>(v), static_cast<double>(lo),
-                                static_cast<double>(hi));
-    return static_cast<int>(v);
-  };
-  auto number = [&](const std::string& key, double fallback, double lo, double hi) {
-    const double v = r.number(key, fallback);
-    OptionReader::require_range(name, key, v, lo, hi);
-    return v;
+    return static_cast<int>(r.integer(key, fallback, static_cast<double>(lo), static_cast<double>(hi)));
   };
   o.population = integer("population", o.population, 2, 1000000);
   o.generations = integer("generations", o.generations, 0, 100000000);
-  o.crossover_probability = number("crossover_probability", o.crossover_probability, 0.0, 1.0);
-  o.mutation_probability = number("mutation_probability", o.mutation_probability, 0.0, 1.0);
+  o.crossover_probability = r.number("crossover_probability", o.crossover_probability, 0.0, 1.0);
+  o.mutation_probability = r.number("mutation_probability", o.mutation_probability, 0.0, 1.0);
   o.mutation_genes = integer("mutation_genes", o.mutation_genes, 0, 100000);
   o.elitism = integer("elitism", std::min(o.elitism, o.population - 1), 0, o.population - 1);
   o.replacement = read_choice(r, name, "replacement", o.replacement, "offspring", "clone");
@@ -841,7 +833,7 @@ std::unique_ptr<Method> make(const nlohmann::json& json, Variant variant) {
   o.digits.elevation = integer("digits_elevation", o.digits.elevation, 1, 15);
   o.digits.range_gain = integer("digits_range_gain", o.digits.range_gain, 1, 15);
   o.digits.time = integer("digits_time", o.digits.time, 1, 15);
-  o.resolution_factor = number("resolution_factor", o.resolution_factor, 0.0, 1e6);
+  o.resolution_factor = r.number("resolution_factor", o.resolution_factor, 0.0, 1e6);
   PolishOptions p;
   if (variant == Variant::kPolish) {
     p.evaluations = integer("polish_evaluations", p.evaluations, 1, 100000000);

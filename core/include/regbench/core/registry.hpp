@@ -69,6 +69,9 @@ class OptionReader {
   OptionReader(std::string method, const nlohmann::json& options);
   double number(const std::string& key, double fallback);
   long integer(const std::string& key, long fallback);
+  // The same, and the value (given or fallback) must lie in [lo, hi] (require_range).
+  double number(const std::string& key, double fallback, double lo, double hi);
+  long integer(const std::string& key, long fallback, double lo, double hi);
   bool boolean(const std::string& key, bool fallback);
   std::string text(const std::string& key, const std::string& fallback);
   // Throws if a key was given that was never read, or a number lies outside [lo, hi].
