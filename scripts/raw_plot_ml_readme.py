@@ -13,6 +13,8 @@ import math
 import os
 import sys
 
+from sweep_readme import write_readme  # same folder: on sys.path when run as a script
+
 
 def rows_of(path):
     with open(path, newline="") as f:
@@ -65,7 +67,7 @@ def main():
                 cells.append(f"{fmt(e / bound)} ({fmt(e / epoch)}; z {fmt(z)})")
             out.append(f"| {m} | " + " | ".join(cells) + f" | {len(mr) - len(ok)} |")
         out.append("")
-    open(os.path.join(root, "README.md"), "w").write("\n".join(out) + "\n")
+    write_readme(root, out)
 
 
 if __name__ == "__main__":

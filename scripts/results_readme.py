@@ -19,6 +19,8 @@ import json
 import math
 import os
 
+from sweep_readme import write_readme  # same folder: on sys.path when run as a script
+
 # Methods that minimise the paper's D (their own default objective); the others minimise another
 # objective (ML, least squares, linearised) or none (filters), so the split does not apply.
 PAPER_OBJECTIVE = ("paper-ga", "nlopt-", "pagmo-")
@@ -156,10 +158,7 @@ def main():
     for fn in sorted(os.listdir(args.dir)):
         if fn.endswith(".png"):
             out.append(f"![{fn[:-4]}]({fn})")
-    tmp = os.path.join(args.dir, "README.md.tmp")
-    with open(tmp, "w") as f:
-        f.write("\n".join(out) + "\n")
-    os.replace(tmp, os.path.join(args.dir, "README.md"))
+    write_readme(args.dir, out)
 
 
 if __name__ == "__main__":

@@ -20,6 +20,14 @@ def fmt(v):
     return f"{v:.3g}"
 
 
+def write_readme(directory, lines):
+    """Writes DIRECTORY/README.md whole or not at all (a temporary file renamed into place)."""
+    tmp = os.path.join(directory, "README.md.tmp")
+    with open(tmp, "w") as f:
+        f.write("\n".join(lines) + "\n")
+    os.replace(tmp, os.path.join(directory, "README.md"))
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("dir")
@@ -82,10 +90,7 @@ def main():
     for fn, label in (("runtime.png", "runtime"), ("anytime.png", "anytime")):
         if os.path.exists(os.path.join(args.dir, fn)):
             out.append(f"![{label}]({fn})")
-    tmp = os.path.join(args.dir, "README.md.tmp")
-    with open(tmp, "w") as f:
-        f.write("\n".join(out) + "\n")
-    os.replace(tmp, os.path.join(args.dir, "README.md"))
+    write_readme(args.dir, out)
 
 
 if __name__ == "__main__":

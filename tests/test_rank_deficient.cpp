@@ -101,8 +101,9 @@ TEST_P(RankDeficient, KeepsTheObservablePartWithinTheBoundOnColocatedRadars) {
     const Result r = method->solve(p, Budget{10000, 1}, rng);
     ASSERT_EQ(r.params.size(), truth.size()) << c.name;
     EXPECT_NE(r.termination, Termination::kFailed) << c.name << ": " << r.message;
-    if (kMustSayRankDeficient.count(name))
+    if (kMustSayRankDeficient.count(name)) {
       EXPECT_EQ(r.termination, Termination::kRankDeficient) << c.name << ": " << r.message;
+    }
     EXPECT_TRUE(p.layout().within_bounds(r.params, 1e-9)) << c.name << ": " << r.message;
     const Eigen::Map<const Eigen::VectorXd> est(r.params.data(), static_cast<Eigen::Index>(truth.size()));
     const Eigen::Map<const Eigen::VectorXd> tru(truth.data(), static_cast<Eigen::Index>(truth.size()));
@@ -122,8 +123,8 @@ TEST_P(RankDeficient, KeepsTheObservablePartWithinTheBoundOnColocatedRadars) {
 std::vector<std::string> all_methods() { return MethodRegistry::instance().names(); }
 
 INSTANTIATE_TEST_SUITE_P(EveryMethod, RankDeficient, ::testing::ValuesIn(all_methods()),
-                         [](const ::testing::TestParamInfo<std::string>& info) {
-                           std::string s = info.param;
+                         [](const ::testing::TestParamInfo<std::string>& param_info) {
+                           std::string s = param_info.param;
                            for (char& ch : s)
                              if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
                            return s;
