@@ -70,6 +70,13 @@ def ordered(methods):
     return sorted(range(len(methods)), key=lambda i: (family_of(methods[i]), methods[i]))
 
 
+def whiskers(value, lo, hi):
+    """Distances from value down to lo and up to hi, for errorbar (0 where a limit is unknown)."""
+    below = max(0.0, value - lo) if math.isfinite(lo) else 0.0
+    above = max(0.0, hi - value) if math.isfinite(hi) else 0.0
+    return below, above
+
+
 def unit_of(parameter):
     c = parameter.split(".")[-1]
     return {"range": "m", "azimuth": "°", "elevation": "°", "range_gain": "1", "time": "s"}.get(c, "")
@@ -119,9 +126,8 @@ def main():
                 xm = [x * 10 ** off for x in xs] if logx else [x + off * (max(xs) - min(xs)) for x in xs]
                 ys = [num(g["methods"][mi]["parameters"][pi]["rmse"]) for g in grid]
                 ci = [g["methods"][mi]["parameters"][pi].get("rmse_ci95") or [None, None] for g in grid]
-                lo = [max(0.0, y - num(c[0])) if math.isfinite(num(c[0])) else 0.0 for y, c in zip(ys, ci)]
-                hi = [max(0.0, num(c[1]) - y) if math.isfinite(num(c[1])) else 0.0 for y, c in zip(ys, ci)]
-                ax.errorbar(xm, ys, yerr=[lo, hi], ms=3, lw=1, capsize=2, label=m, **styles[m])
+                lo, hi = zip(*(whiskers(y, num(c[0]), num(c[1])) for y, c in zip(ys, ci)))
+                ax.errorbar(xm, ys, yerr=[list(lo), list(hi)], ms=3, lw=1, capsize=2, label=m, **styles[m])
             crlb = [num(g["methods"][0]["parameters"][pi]["crlb_sigma"]) for g in grid]
             ax.plot(xs, crlb, "k--", lw=2, label="CRLB σ")
             if logx:
@@ -147,7 +153,7 @@ def main():
                 y = num(m["parameters"][pi]["rmse"])
                 ci = m["parameters"][pi].get("rmse_ci95") or [None, None]
                 lo, hi = num(ci[0]), num(ci[1])
-                err = [[max(0.0, y - lo) if math.isfinite(lo) else 0.0], [max(0.0, hi - y) if math.isfinite(hi) else 0.0]]
+                err = [[w] for w in whiskers(y, lo, hi)]
                 st = styles[methods[mi]]
                 ax.errorbar([y], [row], xerr=err, fmt=st["marker"], color=st["color"], ms=5, capsize=2)
             c = num(g["methods"][0]["parameters"][pi]["crlb_sigma"])
@@ -172,7 +178,7 @@ def main():
     for row, mi in enumerate(order):
         rt = grid[0]["methods"][mi]["runtime_s"]
         med, q1, q3 = num(rt["median"]), num(rt["q1"]), num(rt["q3"])
-        err = [[max(0.0, med - q1) if math.isfinite(q1) else 0.0], [max(0.0, q3 - med) if math.isfinite(q3) else 0.0]]
+        err = [[w] for w in whiskers(med, q1, q3)]
         st = styles[methods[mi]]
         ax.errorbar([med], [row], xerr=err, fmt=st["marker"], color=st["color"], ms=5, capsize=2)
     ax.set_yticks(range(len(order)))
