@@ -26,6 +26,8 @@
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <map>
 #include <memory>
 #include <string>
@@ -110,6 +112,7 @@ void solve_once(benchmark::State& state, const std::string& method, const Case& 
     r = m->solve(*c.problem, Budget{budget, 1}, rng);
     benchmark::DoNotOptimize(r.params.data());
   }
+  if (std::getenv("REGBENCH_BENCH_MESSAGES")) std::fprintf(stderr, "%s: %s\n", method.c_str(), r.message.c_str());
   const Errors e = errors_of(*c.problem, r.params, c.truth);
   state.counters["evaluations"] = static_cast<double>(r.evaluations);
   state.counters["range_err_m"] = e.range_m;

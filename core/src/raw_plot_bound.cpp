@@ -1,11 +1,11 @@
 #include "regbench/core/raw_plot_bound.hpp"
 
 #include <Eigen/Dense>
-#include <Eigen/SparseCholesky>
 #include <map>
 #include <cmath>
 #include <sstream>
 
+#include "regbench/core/banded_spd.hpp"
 #include "regbench/core/raw_plots.hpp"
 
 namespace regbench {
@@ -14,52 +14,80 @@ namespace {
 // The sensor's five components as the measurement model wants them.
 std::array<double, kNumBiasComponents> components(const SensorBias& b) { return b.value; }
 
-// Accumulates one target's blocks F_bᵀF_b, F_θᵀF_b, F_θᵀF_θ. F_θᵀF_θ of a spline is banded (a plot
-// touches four consecutive points), so long splines keep it sparse and factor it by a sparse LDLᵀ.
+// Accumulates one target's blocks: per sensor s, F_bᵀF_b and F_θᵀF_b over its five components
+// (fixed-size products; scattered to the layout's free columns in schur()), and F_θᵀF_θ. F_θᵀF_θ of
+// a spline is banded (a plot touches four consecutive points): long splines keep it in banded
+// storage (banded_spd.hpp) and factor it in time and memory linear in their length.
 struct TargetBlocks {
   static constexpr int kDenseLimit = 120;  // parameters up to which F_θᵀF_θ is stored dense
-  Eigen::MatrixXd bb, tb, tt;
-  std::vector<Eigen::Triplet<double>> triplets;
   int p;
-  TargetBlocks(int P, int p_) : bb(Eigen::MatrixXd::Zero(P, P)), tb(Eigen::MatrixXd::Zero(p_, P)), p(p_) {
-    if (p <= kDenseLimit) tt = Eigen::MatrixXd::Zero(p, p);
+  bool banded;
+  Eigen::MatrixXd tt;
+  BandedSpd band;
+  std::vector<Eigen::Matrix<double, 5, 5>> bb;
+  std::vector<Eigen::MatrixXd> tb;  // p × 5 per sensor, allocated at its first plot
+  TargetBlocks(int p_, int num_sensors, int bandwidth)
+      : p(p_), banded(p_ > kDenseLimit && bandwidth > 0 && bandwidth <= 12),
+        bb(static_cast<std::size_t>(num_sensors), Eigen::Matrix<double, 5, 5>::Zero()),
+        tb(static_cast<std::size_t>(num_sensors)) {
+    if (banded)
+      band.reset(p, bandwidth);
+    else
+      tt = Eigen::MatrixXd::Zero(p, p);
   }
 
-  template <class FT, class EB>
-  void add(int off, const FT& F, const EB& Eb) {
-    const int width = static_cast<int>(F.cols());
-    bb.noalias() += Eb.transpose() * Eb;
-    tb.middleRows(off, width).noalias() += F.transpose() * Eb;
-    if (p <= kDenseLimit) {
-      tt.block(off, off, width, width).noalias() += F.transpose() * F;
-      return;
+  // One plot of `sensor`: F (3 rows, its first `width` columns used) on parameters off … off+width.
+  template <class FT>
+  void add(int sensor, int off, int width, const FT& F, const Eigen::Matrix<double, 3, 5>& Eb) {
+    const auto s = static_cast<std::size_t>(sensor);
+    bb[s].noalias() += Eb.transpose().lazyProduct(Eb);
+    if (tb[s].size() == 0) tb[s] = Eigen::MatrixXd::Zero(p, 5);
+    if constexpr (FT::ColsAtCompileTime == 12) {  // a model trajectory's plot: fixed-size products
+      const Eigen::Matrix<double, 12, 5> T = F.transpose().lazyProduct(Eb);
+      const Eigen::Matrix<double, 12, 12> G = F.transpose().lazyProduct(F);
+      tb[s].middleRows(off, width) += T.topRows(width);
+      if (banded)
+        band.add_block(off, G, width);
+      else
+        tt.block(off, off, width, width) += G.topLeftCorner(width, width);
+    } else {
+      tb[s].middleRows(off, width).noalias() += F.leftCols(width).transpose() * Eb;
+      tt.block(off, off, width, width).noalias() += F.leftCols(width).transpose() * F.leftCols(width);
     }
-    const Eigen::MatrixXd G = F.transpose() * F;
-    for (int i = 0; i < width; ++i)
-      for (int j = 0; j < width; ++j) triplets.emplace_back(off + i, off + j, G(i, j));
   }
 
-  Eigen::MatrixXd schur() const {
-    if (p == 0) return bb;
-    if (p <= kDenseLimit) {
-      Eigen::VectorXd s(p);
-      for (int i = 0; i < p; ++i) s[i] = tt(i, i) > 0.0 ? 1.0 / std::sqrt(tt(i, i)) : 1.0;
-      Eigen::MatrixXd T = s.asDiagonal() * tt * s.asDiagonal();
+  Eigen::MatrixXd schur(const BiasLayout& layout) {
+    const int P = layout.size();
+    Eigen::MatrixXd J = Eigen::MatrixXd::Zero(P, P), B = Eigen::MatrixXd::Zero(p, P);
+    for (std::size_t s = 0; s < bb.size(); ++s) {
+      if (tb[s].size() == 0) continue;
+      for (int a = 0; a < kNumBiasComponents; ++a) {
+        const int ca = layout.index_of(static_cast<int>(s), static_cast<BiasComponent>(a));
+        if (ca < 0) continue;
+        B.col(ca) = tb[s].col(a);
+        for (int e = 0; e < kNumBiasComponents; ++e) {
+          const int ce = layout.index_of(static_cast<int>(s), static_cast<BiasComponent>(e));
+          if (ce >= 0) J(ca, ce) = bb[s](a, e);
+        }
+      }
+    }
+    if (p == 0) return J;
+    Eigen::VectorXd sc(p);
+    if (!banded) {
+      for (int i = 0; i < p; ++i) sc[i] = tt(i, i) > 0.0 ? 1.0 / std::sqrt(tt(i, i)) : 1.0;
+      Eigen::MatrixXd T = sc.asDiagonal() * tt * sc.asDiagonal();
       T.diagonal().array() += 1e-12;
-      const Eigen::MatrixXd B = s.asDiagonal() * tb;
-      return bb - B.transpose() * T.ldlt().solve(B);
+      const Eigen::MatrixXd Bs = sc.asDiagonal() * B;
+      return J - Bs.transpose() * T.ldlt().solve(Bs);
     }
-    Eigen::SparseMatrix<double> T(p, p);
-    T.setFromTriplets(triplets.begin(), triplets.end());
-    Eigen::VectorXd s(p);
-    for (int i = 0; i < p; ++i) s[i] = T.coeff(i, i) > 0.0 ? 1.0 / std::sqrt(T.coeff(i, i)) : 1.0;
-    T = s.asDiagonal() * T * s.asDiagonal();
-    Eigen::SparseMatrix<double> I(p, p);
-    I.setIdentity();
-    T += 1e-12 * I;
-    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(T);
-    const Eigen::MatrixXd B = s.asDiagonal() * tb;
-    return bb - B.transpose() * ldlt.solve(B);
+    for (int i = 0; i < p; ++i) sc[i] = band.lower(i, i) > 0.0 ? 1.0 / std::sqrt(band.lower(i, i)) : 1.0;
+    band.scale(sc);
+    band.add_to_diagonal(1e-12);
+    band.factor();
+    const Eigen::MatrixXd Bs = sc.asDiagonal() * B;
+    Eigen::MatrixXd X = Bs;
+    band.solve_columns_in_place(X);
+    return J - Bs.transpose() * X;
   }
 };
 
@@ -77,25 +105,27 @@ Eigen::MatrixXd raw_plot_information(const Dataset& data, const std::vector<Sens
                                      const std::vector<LocalTrajectory>& local, int* plots_used) {
   const int P = layout.size();
   const int dim = data.dimension;
+  const int S = static_cast<int>(data.sensors.size());
   // Block index per target: spline/CV models first, then the functions (which win).
   std::map<int, std::size_t> index;
   std::vector<TargetBlocks> blocks;
+  blocks.reserve(trajectories.size() + local.size());
   for (std::size_t t = 0; t < trajectories.size(); ++t) {
     index[trajectories[t].target] = blocks.size();
-    blocks.emplace_back(P, trajectories[t].model.num_parameters());
+    const TrajectoryModel& m = trajectories[t].model;
+    blocks.emplace_back(m.num_parameters(), S, m.support() * m.dimension);
   }
   std::map<int, std::size_t> local_index;
   for (std::size_t t = 0; t < local.size(); ++t) {
     local_index[local[t].target] = t;
     index[local[t].target] = blocks.size();
-    blocks.emplace_back(P, local[t].num_parameters);
+    blocks.emplace_back(local[t].num_parameters, S, 0);
   }
   std::map<int, std::size_t> model_index;
   for (std::size_t t = 0; t < trajectories.size(); ++t) model_index[trajectories[t].target] = t;
   int used = 0;
   RawPlotLinearisation lin;
-  Eigen::MatrixXd E(3, P), F;
-  Eigen::MatrixXd dx;
+  Eigen::MatrixXd dx, F;
   for (const Plot& plot : data.plots) {
     const auto it = index.find(plot.target);
     if (it == index.end()) continue;
@@ -103,31 +133,25 @@ Eigen::MatrixXd raw_plot_information(const Dataset& data, const std::vector<Sens
     const SensorPlacement& pl = placements[static_cast<std::size_t>(plot.sensor)];
     const auto b = components(at[static_cast<std::size_t>(plot.sensor)]);
     TargetBlocks& blk = blocks[it->second];
-    int off = 0;
+    ++used;
     if (const auto li = local_index.find(plot.target); li != local_index.end()) {
       const LocalTrajectory& tr = local[li->second];
       Vec3 x, v;
       tr.at(plot.time_s - b[4], &x, &v, &dx);
       Eigen::Matrix3d WH;
       raw_plot_bias_jacobian(pl, dim, sensor.sigma, x, v, b.data(), &lin.d_bias, &WH);
-      F = -(WH * dx).topRows(dim);
-    } else {
-      const TargetTrajectory& tr = trajectories[model_index.at(plot.target)];
-      linearise_raw_plot(pl, dim, plot, sensor.sigma, tr.model, tr.params.data(), b.data(), &lin);
-      const int d = tr.model.dimension;
-      F = lin.d_points.leftCols(lin.support * d).topRows(dim);
-      off = lin.first_point * d;
+      F = -(WH * dx);
+      if (dim == 2) F.row(2).setZero();
+      blk.add(plot.sensor, 0, tr.num_parameters, F, lin.d_bias);
+      continue;
     }
-    ++used;
-    E.setZero();
-    for (BiasComponent c : kAllBiasComponents) {
-      const int col = layout.index_of(plot.sensor, c);
-      if (col >= 0) E.col(col) = lin.d_bias.col(static_cast<int>(c));
-    }
-    blk.add(off, F, E.topRows(dim));
+    const TargetTrajectory& tr = trajectories[model_index.at(plot.target)];
+    linearise_raw_plot(pl, dim, plot, sensor.sigma, tr.model, tr.params.data(), b.data(), &lin);
+    const int d = tr.model.dimension;
+    blk.add(plot.sensor, lin.first_point * d, lin.support * d, lin.d_points, lin.d_bias);
   }
   Eigen::MatrixXd J = Eigen::MatrixXd::Zero(P, P);
-  for (const auto& blk : blocks) J += blk.schur();
+  for (auto& blk : blocks) J += blk.schur(layout);
   if (plots_used) *plots_used = used;
   return 0.5 * (J + J.transpose());
 }
@@ -230,37 +254,81 @@ double normal_quantile(double p) {
 
 }  // namespace
 
-double refine_trajectory(const Problem& problem, const Biases& at, TargetTrajectory& tr, int* rows,
-                         int iterations) {
+PlotsByTarget plots_by_target(const Dataset& data) {
+  PlotsByTarget out;
+  for (std::size_t j = 0; j < data.plots.size(); ++j) out.plots[data.plots[j].target].push_back(static_cast<int>(j));
+  return out;
+}
+
+const std::vector<int>& PlotsByTarget::of(int target) const {
+  static const std::vector<int> kNone;
+  const auto it = plots.find(target);
+  return it == plots.end() ? kNone : it->second;
+}
+
+namespace {
+
+// One Gauss–Newton linearisation of a target's raw-plot residuals (biases held at `at`) at
+// tr.params: Σ‖e‖², the residual count, the step δ = −A⁻¹g (A = FᵀF + a 1e-12 relative ridge,
+// banded) and the decrease of Σ‖e‖² the linearised model predicts for it, gᵀA⁻¹g.
+struct GaussNewtonPass {
+  double chi2 = 0.0;
+  int rows = 0;
+  Eigen::VectorXd step;
+  double predicted_decrease = 0.0;
+};
+
+GaussNewtonPass gauss_newton_pass(const Problem& problem, const Biases& at, const TargetTrajectory& tr,
+                                  const std::vector<int>& plots) {
   const Dataset& data = problem.dataset();
   const int dim = data.dimension, p = tr.model.num_parameters(), d = tr.model.dimension;
+  BandedSpd A(p, tr.model.support() * d);
+  GaussNewtonPass out;
+  out.step = Eigen::VectorXd::Zero(p);
   RawPlotLinearisation lin;
+  for (const int j : plots) {
+    const Plot& plot = data.plots[static_cast<std::size_t>(j)];
+    const auto b = components(at[static_cast<std::size_t>(plot.sensor)]);
+    linearise_raw_plot(problem.placements()[static_cast<std::size_t>(plot.sensor)], dim, plot,
+                       data.sensors[static_cast<std::size_t>(plot.sensor)].sigma, tr.model,
+                       tr.params.data(), b.data(), &lin);
+    const int w = lin.support * d, off = lin.first_point * d;
+    // Row 2 of the residual and of d_points is zero in 2-D: the fixed 3 × 12 products are exact.
+    const Eigen::Matrix<double, 12, 12> G = lin.d_points.transpose().lazyProduct(lin.d_points);
+    const Eigen::Matrix<double, 12, 1> g = lin.d_points.transpose().lazyProduct(lin.residual);
+    out.chi2 += lin.residual.squaredNorm();
+    out.rows += dim;
+    A.add_block(off, G, w);
+    out.step.segment(off, w) += g.head(w);
+  }
+  if (out.rows == 0) return out;
+  const Eigen::VectorXd grad = out.step;
+  A.add_to_diagonal(1e-12 * std::max(1.0, A.max_diagonal()));
+  A.factor();
+  A.solve_in_place(out.step);
+  out.predicted_decrease = grad.dot(out.step);
+  out.step = -out.step;  // e(θ + δ) ≈ e + Fδ
+  return out;
+}
+
+}  // namespace
+
+double refine_trajectory(const Problem& problem, const Biases& at, TargetTrajectory& tr, int* rows,
+                         int iterations) {
+  return refine_trajectory(problem, at, tr, plots_by_target(problem.dataset()).of(tr.target), rows, iterations);
+}
+
+double refine_trajectory(const Problem& problem, const Biases& at, TargetTrajectory& tr,
+                         const std::vector<int>& plots, int* rows, int iterations) {
+  const int p = tr.model.num_parameters();
   double chi2 = 0.0;
   for (int it = 0; it <= iterations; ++it) {
-    Eigen::MatrixXd A = Eigen::MatrixXd::Zero(p, p);
-    Eigen::VectorXd g = Eigen::VectorXd::Zero(p);
-    chi2 = 0.0;
-    int n = 0;
-    for (const Plot& plot : data.plots) {
-      if (plot.target != tr.target) continue;
-      const auto b = components(at[static_cast<std::size_t>(plot.sensor)]);
-      linearise_raw_plot(problem.placements()[static_cast<std::size_t>(plot.sensor)], dim, plot,
-                         data.sensors[static_cast<std::size_t>(plot.sensor)].sigma, tr.model,
-                         tr.params.data(), b.data(), &lin);
-      const int w = lin.support * d, off = lin.first_point * d;
-      const auto F = lin.d_points.leftCols(w).topRows(dim);
-      const auto e = lin.residual.head(dim);
-      chi2 += e.squaredNorm();
-      n += dim;
-      A.block(off, off, w, w).noalias() += F.transpose() * F;
-      g.segment(off, w).noalias() += F.transpose() * e;
-    }
-    if (rows) *rows = n;
-    if (it == iterations || n == 0) break;
-    A.diagonal().array() += 1e-12 * std::max(1.0, A.diagonal().maxCoeff());
-    const Eigen::VectorXd step = -A.ldlt().solve(g);  // e(θ + δ) ≈ e + Fδ
-    for (int k = 0; k < p; ++k) tr.params[static_cast<std::size_t>(k)] += step[k];
-    if (step.norm() < 1e-9 * (1.0 + Eigen::Map<Eigen::VectorXd>(tr.params.data(), p).norm())) {
+    const GaussNewtonPass pass = gauss_newton_pass(problem, at, tr, plots);
+    chi2 = pass.chi2;
+    if (rows) *rows = pass.rows;
+    if (it == iterations || pass.rows == 0) break;
+    for (int k = 0; k < p; ++k) tr.params[static_cast<std::size_t>(k)] += pass.step[k];
+    if (pass.step.norm() < 1e-9 * (1.0 + Eigen::Map<Eigen::VectorXd>(tr.params.data(), p).norm())) {
       iterations = it + 1;  // one more pass for χ² at the final point
     }
   }
@@ -268,9 +336,11 @@ double refine_trajectory(const Problem& problem, const Biases& at, TargetTraject
 }
 
 std::vector<TargetTrajectory> selected_trajectories(const Problem& problem, const Biases& at,
-                                                    const ModelSelection& selection, std::string* words) {
+                                                    const ModelSelection& selection, std::string* words,
+                                                    const std::vector<TargetTrajectory>* start) {
   const double z = normal_quantile(selection.acceptance);
   const int dim = problem.dimension();
+  const PlotsByTarget by_target = plots_by_target(problem.dataset());
   std::ostringstream os;
   os.precision(4);
   os << "per target the sparsest of constant velocity and cubic B-splines of 1, 2, 4, ... intervals "
@@ -280,32 +350,74 @@ std::vector<TargetTrajectory> selected_trajectories(const Problem& problem, cons
   std::vector<TargetTrajectory> out;
   for (const CorrectedTrack& ct : corrected_tracks(problem, at)) {
     if (ct.times.size() < 2) continue;
+    const std::vector<int>& plots = by_target.of(ct.target);
     const auto [lo, hi] = std::minmax_element(ct.times.begin(), ct.times.end());
     const double densest = choose_knot_spacing(ct.times_by_sensor, KnotRule{selection.densest_plots_per_interval});
     const int max_intervals = std::max(1, static_cast<int>(std::floor((*hi - *lo) / densest + 1e-9)));
     std::vector<TrajectoryModel> candidates = {TrajectoryModel::constant_velocity(dim, *lo)};
     for (int L = 1; L <= max_intervals; L *= 2)
       candidates.push_back(TrajectoryModel::cubic_spline(dim, *lo, *hi, (*hi - *lo) / L));
-    // Fits candidate c (memoised): the trajectory and its residual χ² with the biases held at `at`.
+    const TargetTrajectory* current = nullptr;
+    if (start)
+      for (const auto& t : *start)
+        if (t.target == ct.target) current = &t;
+    // The start of candidate c: the current trajectory if it is that model, else the previous
+    // candidate's fit embedded exactly (trajectory.hpp), else the linear fit to the corrected plots.
     std::vector<TargetTrajectory> fit(candidates.size());
     std::vector<double> chi2(candidates.size(), -1.0);
     std::vector<int> rows(candidates.size(), 0);
+    auto start_of = [&](std::size_t c) {
+      TargetTrajectory t;
+      t.target = ct.target;
+      t.model = candidates[c];
+      if (current && current->model.kind == t.model.kind && current->model.num_parameters() == t.model.num_parameters())
+        t.params = embed_trajectory(current->model, current->params, t.model);
+      if (t.params.empty() && c > 0 && chi2[c - 1] >= 0.0)
+        t.params = embed_trajectory(fit[c - 1].model, fit[c - 1].params, t.model);
+      if (t.params.empty()) t.params = fit_trajectory(t.model, ct.times, ct.points);
+      return t;
+    };
+    // Fits candidate c (memoised): the trajectory and its residual χ² with the biases held at `at`.
     auto fitted = [&](std::size_t c) {
       if (chi2[c] < 0.0) {
-        fit[c].target = ct.target;
-        fit[c].model = candidates[c];
-        fit[c].params = fit_trajectory(fit[c].model, ct.times, ct.points);
-        chi2[c] = refine_trajectory(problem, at, fit[c], &rows[c]);
+        fit[c] = start_of(c);
+        chi2[c] = refine_trajectory(problem, at, fit[c], plots, &rows[c], 8);
       }
       return chi2[c];
     };
+    auto rejected = [&](std::size_t c, double x2, int n) {
+      return x2 > chi2_quantile(n - candidates[c].num_parameters(), z);
+    };
+    auto lr_threshold = [&](std::size_t c) {
+      return chi2_quantile(candidates[c + 1].num_parameters() - candidates[c].num_parameters(), z);
+    };
     std::size_t chosen = candidates.size() - 1;
-    for (std::size_t c = 0; c + 1 < candidates.size(); ++c) {
+    bool decided = false;
+    // The cheap test: when the current trajectory is a CV answer at `at` (the estimator's own), one
+    // linearisation of the 1-interval spline at its exact embedding gives the CV χ² (the same
+    // residuals) and the likelihood-ratio gain of the spline to first order (gᵀA⁻¹g, exact for
+    // a model linear in the trajectory; the plots' curvature over a step of metres is ~1e-4 of it).
+    // A clear accept (gain ≤ 0.9 × the threshold) settles it in one pass; anything else is decided
+    // by the full fits below.
+    if (current && current->model.kind == TrajectoryKind::kConstantVelocity && candidates.size() > 1) {
+      TargetTrajectory next;
+      next.target = ct.target;
+      next.model = candidates[1];
+      next.params = embed_trajectory(current->model, current->params, next.model);
+      const GaussNewtonPass pass = gauss_newton_pass(problem, at, next, plots);
+      if (!rejected(0, pass.chi2, pass.rows) && pass.predicted_decrease <= 0.9 * lr_threshold(0)) {
+        fit[0] = start_of(0);
+        chi2[0] = pass.chi2;
+        rows[0] = pass.rows;
+        chosen = 0;
+        decided = true;
+      }
+    }
+    for (std::size_t c = 0; !decided && c + 1 < candidates.size(); ++c) {
       const double x2 = fitted(c);
-      if (x2 > chi2_quantile(rows[c] - candidates[c].num_parameters(), z)) continue;  // rejected
+      if (rejected(c, x2, rows[c])) continue;
       const double gain = x2 - fitted(c + 1);
-      const double dp = candidates[c + 1].num_parameters() - candidates[c].num_parameters();
-      if (gain <= chi2_quantile(dp, z)) {  // the denser model explains nothing more
+      if (gain <= lr_threshold(c)) {  // the denser model explains nothing more
         chosen = c;
         break;
       }

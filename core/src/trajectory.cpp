@@ -1,6 +1,8 @@
 #include "regbench/core/trajectory.hpp"
 
 #include <Eigen/Dense>
+
+#include "regbench/core/banded_spd.hpp"
 #include <stdexcept>
 
 namespace regbench {
@@ -43,30 +45,67 @@ std::vector<double> fit_trajectory(const TrajectoryModel& model, const std::vect
                                    const std::vector<Vec3>& points) {
   const int n = model.num_points();
   const int d = model.dimension;
-  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(n, n);
+  BandedSpd A(n, model.support());
   Eigen::MatrixXd b = Eigen::MatrixXd::Zero(n, d);
   for (std::size_t j = 0; j < times.size(); ++j) {
     double w[4], dw[4];
     const int first = model.basis(times[j], w, dw);
     for (int a = 0; a < model.support(); ++a) {
-      for (int c = 0; c < model.support(); ++c) A(first + a, first + c) += w[a] * w[c];
+      for (int c = 0; c <= a; ++c) A.lower(first + a, first + c) += w[a] * w[c];
       for (int k = 0; k < d; ++k) b(first + a, k) += w[a] * points[j][k];
     }
   }
   if (model.kind == TrajectoryKind::kCubicSpline) {
     // Faint curvature penalty: negligible where points exist, decisive where none do.
-    const double lambda = 1e-6 * std::max(1.0, A.diagonal().maxCoeff());
-    for (int i = 0; i + 2 < n; ++i) {
-      const double c[3] = {1.0, -2.0, 1.0};
+    const double lambda = 1e-6 * std::max(1.0, A.max_diagonal());
+    const double c[3] = {1.0, -2.0, 1.0};
+    for (int i = 0; i + 2 < n; ++i)
       for (int a = 0; a < 3; ++a)
-        for (int e = 0; e < 3; ++e) A(i + a, i + e) += lambda * c[a] * c[e];
-    }
+        for (int e = 0; e <= a; ++e) A.lower(i + a, i + e) += lambda * c[a] * c[e];
   }
-  const Eigen::MatrixXd x = A.ldlt().solve(b);
+  A.factor();
+  A.solve_columns_in_place(b);
   std::vector<double> params(static_cast<std::size_t>(n * d));
   for (int i = 0; i < n; ++i)
-    for (int k = 0; k < d; ++k) params[static_cast<std::size_t>(i * d + k)] = x(i, k);
+    for (int k = 0; k < d; ++k) params[static_cast<std::size_t>(i * d + k)] = b(i, k);
   return params;
+}
+
+std::vector<double> embed_trajectory(const TrajectoryModel& from, const std::vector<double>& params,
+                                     const TrajectoryModel& to) {
+  const int d = from.dimension;
+  if (to.dimension != d || static_cast<int>(params.size()) != from.num_parameters()) return {};
+  const bool same_span = std::abs(to.t0 - from.t0) <= 1e-9 * (1.0 + std::abs(from.t0)) &&
+                         std::abs(to.num_intervals * to.knot_spacing - from.num_intervals * from.knot_spacing) <=
+                             1e-9 * (1.0 + from.num_intervals * from.knot_spacing);
+  std::vector<double> out(static_cast<std::size_t>(to.num_parameters()));
+  auto c = [&](int j, int k) { return params[static_cast<std::size_t>(j * d + k)]; };
+  auto set = [&](int j, int k, double v) { out[static_cast<std::size_t>(j * d + k)] = v; };
+  if (from.kind == to.kind && from.num_parameters() == to.num_parameters() && same_span) return params;
+  if (from.kind == TrajectoryKind::kConstantVelocity && to.kind == TrajectoryKind::kConstantVelocity) {
+    for (int k = 0; k < d; ++k) {  // the same line referred to another t0
+      set(0, k, c(0, k) + (to.t0 - from.t0) * c(1, k));
+      set(1, k, c(1, k));
+    }
+    return out;
+  }
+  if (from.kind == TrajectoryKind::kConstantVelocity && to.kind == TrajectoryKind::kCubicSpline) {
+    for (int j = 0; j < to.num_points(); ++j) {
+      const double dt = to.t0 + (j - 1) * to.knot_spacing - from.t0;
+      for (int k = 0; k < d; ++k) set(j, k, c(0, k) + dt * c(1, k));
+    }
+    return out;
+  }
+  if (from.kind == TrajectoryKind::kCubicSpline && to.kind == TrajectoryKind::kCubicSpline && same_span &&
+      to.num_intervals == 2 * from.num_intervals) {
+    const int L = from.num_intervals;
+    for (int k = 0; k < d; ++k) {
+      for (int j = 0; j <= L + 1; ++j) set(2 * j, k, 0.5 * (c(j, k) + c(j + 1, k)));
+      for (int j = 1; j <= L + 1; ++j) set(2 * j - 1, k, (c(j - 1, k) + 6.0 * c(j, k) + c(j + 1, k)) / 8.0);
+    }
+    return out;
+  }
+  return {};
 }
 
 }  // namespace regbench

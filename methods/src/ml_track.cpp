@@ -174,7 +174,8 @@ class MlTrack final : public Method {
     ModelSelection selection;
     selection.knots = o_.knots;
     for (int stage = 2; stage <= kMaxStages; ++stage) {
-      std::vector<TargetTrajectory> chosen = selected_trajectories(problem, to_biases(layout, bias), selection, nullptr);
+      std::vector<TargetTrajectory> chosen =
+          selected_trajectories(problem, to_biases(layout, bias), selection, nullptr, &tracks);
       if (same_models(chosen, tracks)) {
         msg << "; models confirmed at the estimate";
         return;
@@ -212,7 +213,8 @@ class MlTrack final : public Method {
     } else {
       tracks = fitted_spline_trajectories(problem, at, o_.knots, o_.knot_spacing_s);
     }
-    for (auto& t : tracks) refine_trajectory(problem, at, t, nullptr, 4);
+    const PlotsByTarget by_target = plots_by_target(problem.dataset());
+    for (auto& t : tracks) refine_trajectory(problem, at, t, by_target.of(t.target), nullptr, 4);
     return tracks;
   }
 

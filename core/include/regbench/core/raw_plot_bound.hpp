@@ -20,6 +20,7 @@
 // ridge of 1e-12 on the Jacobi-scaled F_tᵀF_t keeps them from breaking the solve.
 #include "regbench/core/eigen_abi.hpp"
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -91,10 +92,22 @@ std::string describe_spline_trajectories(const std::vector<TargetTrajectory>& tr
 RawPlotBound spline_raw_plot_bound(const Problem& problem, const Biases& at, const KnotRule& rule = {},
                                    double knot_spacing_s = 0.0, const ObservabilityOptions& options = {});
 
+// Each target's plots as indices into data.plots, in data order (one pass over the plots), so that
+// per-target work touches only its own plots.
+struct PlotsByTarget {
+  std::map<int, std::vector<int>> plots;
+  const std::vector<int>& of(int target) const;  // empty when the target has no plots
+};
+PlotsByTarget plots_by_target(const Dataset& data);
+
 // Gauss–Newton on one target's raw-plot residuals with the biases fixed at `at`, from tr.params;
 // returns the whitened residual sum of squares Σ‖e‖² at the end and sets *rows to the residual count.
+// The normal matrix is banded (banded_spd.hpp): each iteration is linear in the target's plots.
+// `plots`: the target's plots (plots_by_target); the first form builds that index itself.
 double refine_trajectory(const Problem& problem, const Biases& at, TargetTrajectory& tr, int* rows,
                          int iterations = 8);
+double refine_trajectory(const Problem& problem, const Biases& at, TargetTrajectory& tr,
+                         const std::vector<int>& plots, int* rows, int iterations = 8);
 
 // The trajectory model per target by the data (model selection with the biases held at `at`):
 // among the nested candidates constant velocity ⊂ cubic B-spline of 1 interval ⊂ 2 ⊂ 4 ⊂ … (halving
@@ -106,13 +119,20 @@ double refine_trajectory(const Problem& problem, const Biases& at, TargetTraject
 // else the densest. (b) keeps a manoeuvre's systematic misfit, which (a) alone can miss on long
 // tracks, out of the biases. Each candidate's fit: the linear least-squares fit to the corrected
 // plots, then Gauss–Newton on the raw plots (refine_trajectory). The words say what was chosen.
+// Each candidate starts at the previous one's fit embedded exactly (embed_trajectory), which is
+// where Gauss–Newton on the denser model begins its likelihood-ratio gain.
+// `start` (optional): trajectories at `at` already fitted by the caller (ml-track's answer). A
+// candidate of the same model starts from it; when it is CV, one linearisation of the 1-interval
+// spline at its embedding gives the CV χ² and the spline's gain to first order, and a clear accept
+// (gain ≤ 0.9 × the threshold, CV not rejected) ends the selection there in one pass over the plots.
 struct ModelSelection {
   KnotRule knots;                      // the knot rule (for reports)
   int densest_plots_per_interval = 2;  // the densest candidate: every sensor ≥ this per interval
   double acceptance = 0.99;
 };
 std::vector<TargetTrajectory> selected_trajectories(const Problem& problem, const Biases& at,
-                                                    const ModelSelection& selection, std::string* words);
+                                                    const ModelSelection& selection, std::string* words,
+                                                    const std::vector<TargetTrajectory>* start = nullptr);
 RawPlotBound selected_raw_plot_bound(const Problem& problem, const Biases& at,
                                      const ModelSelection& selection = {},
                                      const ObservabilityOptions& options = {});

@@ -108,8 +108,20 @@ double choose_knot_spacing(const std::vector<std::vector<double>>& times_by_sens
 
 // Linear least-squares fit of a model to points p_j at times t_j (unweighted), with a faint
 // second-difference penalty on the spline's control points so that intervals without points are
-// bridged smoothly instead of being undetermined. Returns the parameters.
+// bridged smoothly instead of being undetermined. Returns the parameters. The normal matrix is
+// banded (banded_spd.hpp): time and memory linear in the number of points.
 std::vector<double> fit_trajectory(const TrajectoryModel& model, const std::vector<double>& times,
                                    const std::vector<Vec3>& points);
+
+// The parameters under `to` of the trajectory `params` under `from`, exactly, where `to` contains
+// `from` (nested model selection starts each candidate at the previous one's answer):
+//  - CV → any spline: a cubic B-spline reproduces a line with c_k = x(t0 + (k − 1)Δ), since
+//    Σ_j B_j(u)·j = u + 1;
+//  - spline → the spline over the same knots' span with half the spacing (uniform subdivision,
+//    c_k tied to t0 + (k − 1)Δ): c'_{2j−1} = (c_{j−1} + 6c_j + c_{j+1})/8, c'_{2j} = (c_j + c_{j+1})/2;
+//  - CV → CV with another t0: p' = p + (t0' − t0)·v, v' = v; the same model: a copy.
+// Returns an empty vector when `to` does not contain `from` in one of these ways.
+std::vector<double> embed_trajectory(const TrajectoryModel& from, const std::vector<double>& params,
+                                     const TrajectoryModel& to);
 
 }  // namespace regbench
