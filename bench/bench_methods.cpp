@@ -13,6 +13,18 @@
 //   TwoRadars2000Plots3D/<method> ml-track and ceres-ml, default budget, on two radars × 2,000 raw
 //                                 plots each in 3-D (bench_problems.hpp: scaled(2, 3, 4000), two
 //                                 targets, 1 s scans). Target for ml-track: ≤ 20 ms. Counter: plots.
+//   MlTrackScaling/<motion>/plots:n  ml-track, default budget, two radars in 3-D with 1 s scans, n
+//                                 raw plots in all (2,000, 8,000, 32,000): `straight` = n / 2,000
+//                                 CV targets of 1,000 s (bench_problems.hpp scaled(2, 3, n)),
+//                                 `turning` = one target in a coordinated turn (0.3°/s, 200 m/s)
+//                                 for n / 2 s, so the model selection picks a long spline (one
+//                                 parameter block per control point, SPARSE_NORMAL_CHOLESKY).
+//                                 Counters: plots; s_per_plot (time / plots); bytes_per_plot = the
+//                                 peak resident memory one solve adds (free heap returned by
+//                                 malloc_trim, the kernel's peak reset by /proc/self/clear_refs,
+//                                 then VmHWM − VmRSS before: every allocator included, page
+//                                 granularity; measured on one solve before the timed loop) / n;
+//                                 intervals = the spline's knot intervals (0: CV).
 //   GaVsPagmoSga/<method>/<evals> paper-ga against pagmo-sga at equal evaluation budgets on the
 //                                 crossing trial; the error counters are means over solver seeds
 //                                 1–10 (computed before the timed loop, which uses seed 1).
@@ -22,16 +34,25 @@
 //   MonteCarloTrial/<preset>      one trial end to end: simulate, align (Problem), solve with every
 //                                 registered method (budget 2,000 each). Counter: methods.
 //
+// REGBENCH_BENCH_MESSAGES=1 in the environment prints each solve's message (stages, models) to stderr.
+//
 //   build-perf/bin/bench_methods --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
+
+#include <malloc.h>
 
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <functional>
 #include <map>
 #include <memory>
 #include <string>
 #include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "regbench/core/regbench.hpp"
 #include "regbench/scenarios/scenario.hpp"
@@ -130,6 +151,75 @@ const Case& scaled_case(int n, long m) {
   return it->second;
 }
 
+// The turning case of MlTrackScaling: two radars 60 km apart (3-D, 1 s scans, B half a scan
+// later), one target circling at 0.3°/s and 200 m/s (radius 38 km) between them for n / 2 s.
+const Case& turning_case(long plots) {
+  static std::map<long, Case> cases;
+  auto it = cases.find(plots);
+  if (it == cases.end()) {
+    auto radar = [](const char* id, double x, double phase) {
+      return nlohmann::json{{"id", id}, {"site", {x, 0.0, 100.0}},
+                            {"sigma", {{"range_m", 50}, {"azimuth_deg", 0.05}, {"elevation_deg", 0.05}}},
+                            {"bias", {{"range_m", 200}, {"azimuth_deg", 0.3}, {"elevation_deg", 0.1}}},
+                            {"scan_period_s", 1.0}, {"scan_phase_s", phase}};
+    };
+    const nlohmann::json spec = {
+        {"name", "turning-long"}, {"dimension", 3}, {"frame", "enu"},
+        {"duration_s", static_cast<double>(plots) / 2.0},
+        {"sensors", {radar("A", 0.0, 0.0), radar("B", 60000.0, 0.5)}},
+        {"targets", {{{"count", 1}, {"motion", "coordinated_turn"}, {"start", {{"x_m", 30000}, {"y_m", 0}}},
+                      {"heading_deg", 90}, {"turn_rate_deg_s", 0.3}, {"speed_mps", 200}, {"altitude_m", 9000}}}}};
+    const scenarios::Simulation sim = scenarios::simulate(scenarios::parse_scenario(spec, "bench"), 1);
+    it = cases.emplace(plots, make_case("turning", sim.dataset, sim.biases)).first;
+  }
+  return it->second;
+}
+
+long status_kb(const char* field) {
+  std::ifstream in("/proc/self/status");
+  std::string line;
+  while (std::getline(in, line))
+    if (line.rfind(field, 0) == 0) return std::stol(line.substr(std::strlen(field)));
+  return -1;
+}
+
+// Peak resident memory that f() adds, in bytes (see MlTrackScaling above); −1 if /proc says nothing.
+double peak_rss_added(const std::function<void()>& f) {
+  malloc_trim(0);
+  const long before = status_kb("VmRSS:");
+  { std::ofstream("/proc/self/clear_refs") << "5"; }
+  f();
+  const long peak = status_kb("VmHWM:");
+  return before < 0 || peak < 0 ? -1.0 : 1024.0 * static_cast<double>(peak - before);
+}
+
+void ml_track_scaling(benchmark::State& state, const Case& c) {
+  const double plots = static_cast<double>(c.problem->dataset().plots.size());
+  const char* options = std::getenv("REGBENCH_BENCH_ML_TRACK_OPTIONS");  // JSON, for experiments
+  auto m = MethodRegistry::instance().create("ml-track", options ? nlohmann::json::parse(options) : nlohmann::json::object());
+  Result r;
+  const double bytes = peak_rss_added([&] {
+    Rng rng(1);
+    c.problem->reset_evaluations();
+    r = m->solve(*c.problem, Budget{}, rng);
+  });
+  if (std::getenv("REGBENCH_BENCH_MESSAGES")) std::fprintf(stderr, "ml-track: %s\n", r.message.c_str());
+  for (auto _ : state) {
+    Rng rng(1);
+    c.problem->reset_evaluations();
+    r = m->solve(*c.problem, Budget{}, rng);
+    benchmark::DoNotOptimize(r.params.data());
+  }
+  const Errors e = errors_of(*c.problem, r.params, c.truth);
+  state.counters["plots"] = plots;
+  state.counters["s_per_plot"] = benchmark::Counter(plots, benchmark::Counter::kIsIterationInvariantRate |
+                                                               benchmark::Counter::kInvert);
+  state.counters["bytes_per_plot"] = bytes / plots;
+  state.counters["evaluations"] = static_cast<double>(r.evaluations);
+  state.counters["range_err_m"] = e.range_m;
+  state.counters["angle_err_deg"] = e.angle_deg;
+}
+
 void ga_vs_sga(benchmark::State& state, const std::string& method, long budget) {
   const Case& c = preset_case("crossing");
   auto m = MethodRegistry::instance().create(method);
@@ -214,6 +304,18 @@ void register_all() {
                                  })
         ->Unit(benchmark::kMillisecond)
         ->MinTime(0.1);
+  }
+  if (MethodRegistry::instance().find("ml-track")) {
+    for (long plots : {2000L, 8000L, 32000L}) {
+      benchmark::RegisterBenchmark(("MlTrackScaling/straight/plots:" + std::to_string(plots)).c_str(),
+                                   [plots](benchmark::State& s) { ml_track_scaling(s, scaled_case(2, plots)); })
+          ->Unit(benchmark::kMillisecond)
+          ->MinTime(0.1);
+      benchmark::RegisterBenchmark(("MlTrackScaling/turning/plots:" + std::to_string(plots)).c_str(),
+                                   [plots](benchmark::State& s) { ml_track_scaling(s, turning_case(plots)); })
+          ->Unit(benchmark::kMillisecond)
+          ->MinTime(0.1);
+    }
   }
   for (const char* m : {"paper-ga", "pagmo-sga"}) {
     if (!MethodRegistry::instance().find(m)) continue;

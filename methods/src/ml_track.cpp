@@ -18,6 +18,12 @@
 // plot with the analytic Jacobians of raw_plots.hpp (the position is linear in the points, so the
 // Jacobian is the basis weights times ∂h/∂x). Every residual touches one target block, which
 // Ceres eliminates first (DENSE_SCHUR by default; SPARSE_SCHUR, ITERATIVE_SCHUR as options).
+// A spline of more than one knot interval (a manoeuvring track) is instead one block per control
+// point, each plot touching the four of its knot interval, and that stage solves by
+// SPARSE_NORMAL_CHOLESKY (the points are banded, not an independent set to eliminate): memory and
+// time per plot then do not grow with the track's length. Without a robust loss, up to 16 plots of
+// one target, sensor (and knot interval) share a residual block, which divides Ceres' per-block
+// memory and time by up to 16; with one, every plot is its own block.
 // Start: biases at the start point (zero, clamped), each trajectory the linear least-squares fit of
 // its model to the target's plots converted to Cartesian at those biases, then Gauss–Newton on its
 // raw plots with the biases held.
@@ -36,6 +42,7 @@
 #include <map>
 #include <memory>
 #include <sstream>
+#include <tuple>
 
 #include "regbench/core/error.hpp"
 #include "regbench/core/raw_plot_bound.hpp"
@@ -64,48 +71,99 @@ struct TrackOptions {
   double max_condition = 1e12;
 };
 
-// One plot's residual with the analytic Jacobians, blocks (target points, sensor's five biases).
-class PlotCost final : public ceres::CostFunction {
+// A spline with more points than this (more than one knot interval) is split into one parameter
+// block per control point (below): a whole-block plot's Jacobian row grows with the spline.
+constexpr int kMaxWholeBlockPoints = 4;
+// Without a robust loss, up to this many plots of one target and sensor (and, split, one knot
+// interval) share a residual block: the same sum of squares, Ceres' bookkeeping per block shared.
+constexpr int kPlotsPerGroup = 16;
+
+// The residuals of a group of plots of one target seen by one sensor, with the analytic Jacobians.
+// Two layouts of the trajectory's parameters:
+//  - whole: blocks (all of the target's points, the sensor's five biases); the target's block is
+//    Schur-eliminated;
+//  - window (long splines): blocks (the 4 points of the group's knot interval, each `dimension`
+//    numbers, the biases). The model is that interval alone (a 1-interval spline on it, whose
+//    polynomial is extended when a clock-offset step moves a plot's true time past a knot: the
+//    spline is C², so the extension differs by O(jerk jump · shift³)). A plot's Jacobian is then
+//    dim × (4·dimension + 5), independent of the track's length.
+// Each plot's rows are its whitened residual e_j (raw_plots.hpp); a robust loss needs one plot per
+// group (Ceres applies ρ to a block's whole ‖e‖²).
+class PlotGroupCost final : public ceres::CostFunction {
  public:
-  PlotCost(const Problem& problem, const Plot& plot, const TrajectoryModel& model,
-           const EvaluationBudget& budget)
-      : placement_(problem.placements()[static_cast<std::size_t>(plot.sensor)]),
-        sigma_(problem.sensors()[static_cast<std::size_t>(plot.sensor)].sigma),
-        plot_(plot), model_(model), budget_(budget), dim_(problem.dimension()) {
-    set_num_residuals(dim_);
-    mutable_parameter_block_sizes()->push_back(model.num_parameters());
+  PlotGroupCost(const Problem& problem, int sensor, std::vector<const Plot*> plots, const TrajectoryModel& model,
+                bool window, const EvaluationBudget& budget)
+      : problem_(problem), plots_(std::move(plots)), model_(model), budget_(budget), sensor_(sensor),
+        dim_(problem.dimension()), window_(window) {
+    set_num_residuals(dim_ * static_cast<int>(plots_.size()));
+    if (window_) {
+      for (int j = 0; j < 4; ++j) mutable_parameter_block_sizes()->push_back(model.dimension);
+    } else {
+      mutable_parameter_block_sizes()->push_back(model.num_parameters());
+    }
     mutable_parameter_block_sizes()->push_back(kNumBiasComponents);
+  }
+
+  // The window model of the interval that holds true time tau under `model`, and its index.
+  static TrajectoryModel window_of(const TrajectoryModel& model, double tau, int* first) {
+    double w[4], dw[4];
+    *first = model.basis(tau, w, dw);
+    TrajectoryModel m = model;
+    m.t0 = model.t0 + *first * model.knot_spacing;
+    m.num_intervals = 1;
+    return m;
   }
 
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
     if (!budget_.admitted()) return false;
+    const SensorPlacement& placement = problem_.placements()[static_cast<std::size_t>(sensor_)];
+    const NoiseSigma& sigma = problem_.sensors()[static_cast<std::size_t>(sensor_)].sigma;
+    const int d = model_.dimension;
+    double local[12];
+    const double* points = parameters[0];
+    const double* bias = parameters[window_ ? 4 : 1];
+    if (window_) {
+      for (int j = 0; j < 4; ++j) std::copy(parameters[j], parameters[j] + d, local + j * d);
+      points = local;
+    }
+    const int p = window_ ? d : model_.num_parameters();  // columns of a point block's Jacobian
+    if (jacobians != nullptr && !window_ && jacobians[0] != nullptr)
+      std::fill(jacobians[0], jacobians[0] + num_residuals() * p, 0.0);
     RawPlotLinearisation lin;
-    if (jacobians == nullptr) {
-      raw_plot_residual(placement_, dim_, plot_, sigma_, model_, parameters[0], parameters[1], residuals);
-      return true;
+    for (std::size_t g = 0; g < plots_.size(); ++g) {
+      const Plot& plot = *plots_[g];
+      const int row0 = static_cast<int>(g) * dim_;
+      if (jacobians == nullptr) {
+        raw_plot_residual(placement, dim_, plot, sigma, model_, points, bias, residuals + row0);
+        continue;
+      }
+      linearise_raw_plot(placement, dim_, plot, sigma, model_, points, bias, &lin);
+      for (int i = 0; i < dim_; ++i) residuals[row0 + i] = lin.residual[i];
+      if (window_) {
+        for (int j = 0; j < 4; ++j)
+          if (jacobians[j] != nullptr)
+            for (int i = 0; i < dim_; ++i)
+              for (int k = 0; k < d; ++k) jacobians[j][(row0 + i) * d + k] = lin.d_points(i, j * d + k);
+      } else if (jacobians[0] != nullptr) {
+        const int off = lin.first_point * d, width = lin.support * d;
+        for (int i = 0; i < dim_; ++i)
+          for (int c = 0; c < width; ++c) jacobians[0][(row0 + i) * p + off + c] = lin.d_points(i, c);
+      }
+      double* jb = jacobians[window_ ? 4 : 1];
+      if (jb != nullptr)
+        for (int i = 0; i < dim_; ++i)
+          for (int c = 0; c < kNumBiasComponents; ++c) jb[(row0 + i) * kNumBiasComponents + c] = lin.d_bias(i, c);
     }
-    linearise_raw_plot(placement_, dim_, plot_, sigma_, model_, parameters[0], parameters[1], &lin);
-    for (int i = 0; i < dim_; ++i) residuals[i] = lin.residual[i];
-    const int p = model_.num_parameters(), d = model_.dimension;
-    if (jacobians[0] != nullptr) {
-      std::fill(jacobians[0], jacobians[0] + dim_ * p, 0.0);
-      const int off = lin.first_point * d, width = lin.support * d;
-      for (int i = 0; i < dim_; ++i)
-        for (int c = 0; c < width; ++c) jacobians[0][i * p + off + c] = lin.d_points(i, c);
-    }
-    if (jacobians[1] != nullptr)
-      for (int i = 0; i < dim_; ++i)
-        for (int c = 0; c < kNumBiasComponents; ++c) jacobians[1][i * kNumBiasComponents + c] = lin.d_bias(i, c);
     return true;
   }
 
  private:
-  const SensorPlacement& placement_;
-  const NoiseSigma& sigma_;
-  const Plot& plot_;
-  const TrajectoryModel& model_;
+  const Problem& problem_;
+  const std::vector<const Plot*> plots_;
+  const TrajectoryModel model_;  // the target's model, or the group's window of it
   const EvaluationBudget& budget_;
-  int dim_;
+  int sensor_, dim_;
+  bool window_;
 };
 
 struct Stage {
@@ -283,13 +341,52 @@ class MlTrack final : public Method {
     std::map<int, std::size_t> index;
     for (std::size_t t = 0; t < tracks.size(); ++t) index[tracks[t].target] = t;
     std::vector<bool> used(static_cast<std::size_t>(n), false);
+    std::vector<char> split(tracks.size(), 0);
+    bool any_split = false;
+    for (std::size_t t = 0; t < tracks.size(); ++t) {
+      split[t] = tracks[t].model.kind == TrajectoryKind::kCubicSpline && tracks[t].model.num_points() > kMaxWholeBlockPoints;
+      any_split = any_split || split[t];
+    }
+    // Groups of plots (one target, one sensor, and for a split spline one knot interval), in the
+    // order of their first plot: deterministic whatever the heap does.
+    struct Group {
+      std::size_t track;
+      int sensor, first;
+      std::vector<const Plot*> plots;
+    };
+    std::vector<Group> groups;
+    std::map<std::tuple<std::size_t, int, int>, std::size_t> open;  // key → the group being filled
+    const std::size_t per_group = o_.loss == LossKind::kNone ? kPlotsPerGroup : 1;
     for (const Plot& plot : problem.dataset().plots) {
       const auto it = index.find(plot.target);
       if (it == index.end()) continue;
-      TargetTrajectory& tr = tracks[it->second];
-      cp.AddResidualBlock(new PlotCost(problem, plot, tr.model, counter), losses.for_weight(1.0),
-                          pool.data() + offset[it->second], bias[static_cast<std::size_t>(plot.sensor)].data());
+      const std::size_t t = it->second;
+      int first = -1;
+      if (split[t]) PlotGroupCost::window_of(tracks[t].model, plot.time_s - bias[static_cast<std::size_t>(plot.sensor)][4], &first);
+      const auto key = std::make_tuple(t, plot.sensor, first);
+      auto g = open.find(key);
+      if (g == open.end() || groups[g->second].plots.size() >= per_group) {
+        groups.push_back(Group{t, plot.sensor, first, {}});
+        g = open.insert_or_assign(key, groups.size() - 1).first;
+      }
+      groups[g->second].plots.push_back(&plot);
       used[static_cast<std::size_t>(plot.sensor)] = true;
+    }
+    for (Group& g : groups) {
+      const TrajectoryModel& model = tracks[g.track].model;
+      double* b = bias[static_cast<std::size_t>(g.sensor)].data();
+      if (!split[g.track]) {
+        cp.AddResidualBlock(new PlotGroupCost(problem, g.sensor, std::move(g.plots), model, false, counter),
+                            losses.for_weight(1.0), pool.data() + offset[g.track], b);
+        continue;
+      }
+      int first = 0;
+      const TrajectoryModel window =
+          PlotGroupCost::window_of(model, model.t0 + (g.first + 0.5) * model.knot_spacing, &first);
+      double* c = pool.data() + offset[g.track] + static_cast<std::size_t>(first * model.dimension);
+      const int d = model.dimension;
+      cp.AddResidualBlock(new PlotGroupCost(problem, g.sensor, std::move(g.plots), window, true, counter),
+                          losses.for_weight(1.0), c, c + d, c + 2 * d, c + 3 * d, b);
     }
     for (int i = 0; i < n; ++i) {
       if (!used[static_cast<std::size_t>(i)]) continue;
@@ -312,6 +409,9 @@ class MlTrack final : public Method {
       else if (!fixed.empty())
         cp.SetManifold(b, new ceres::SubsetManifold(kNumBiasComponents, fixed));
     }
+    // Whole-target blocks are Schur-eliminated; a split spline's points are not an independent set
+    // (a plot touches four), so a stage with one uses sparse Cholesky on the normal equations: the
+    // band of the points plus the bias columns, linear in the plots.
     auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
     for (std::size_t t = 0; t < tracks.size(); ++t)
       if (cp.HasParameterBlock(pool.data() + offset[t])) ordering->AddElementToGroup(pool.data() + offset[t], 0);
@@ -328,8 +428,12 @@ class MlTrack final : public Method {
     ceres::Solver::Options so = ceres_methods::base_solver_options(
         ceres_methods::iterations_for_budget(limit - problem.evaluations(), o_.max_iterations),
         o_.function_tolerance, o_.parameter_tolerance);
-    so.linear_solver_type = o_.linear_solver;
-    so.linear_solver_ordering = ordering;
+    if (any_split) {
+      so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+    } else {
+      so.linear_solver_type = o_.linear_solver;
+      so.linear_solver_ordering = ordering;
+    }
     so.callbacks.push_back(&counter);
     Stage st;
     ceres::Solve(so, &cp, &st.summary);
@@ -341,6 +445,7 @@ class MlTrack final : public Method {
     scatter();
     st.termination = ceres_methods::termination_of(st.summary, counter);
     st.words = ceres_methods::summary_words(st.summary, counter);
+    if (any_split) st.words += " (a spline of more than one interval: SPARSE_NORMAL_CHOLESKY)";
     return st;
   }
 
