@@ -337,7 +337,8 @@ double refine_trajectory(const Problem& problem, const Biases& at, TargetTraject
 
 std::vector<TargetTrajectory> selected_trajectories(const Problem& problem, const Biases& at,
                                                     const ModelSelection& selection, std::string* words,
-                                                    const std::vector<TargetTrajectory>* start) {
+                                                    const std::vector<TargetTrajectory>* start,
+                                                    std::vector<char>* none_accepted) {
   const double z = normal_quantile(selection.acceptance);
   const int dim = problem.dimension();
   const PlotsByTarget by_target = plots_by_target(problem.dataset());
@@ -413,9 +414,11 @@ std::vector<TargetTrajectory> selected_trajectories(const Problem& problem, cons
         decided = true;
       }
     }
+    bool accepted = decided;
     for (std::size_t c = 0; !decided && c + 1 < candidates.size(); ++c) {
       const double x2 = fitted(c);
       if (rejected(c, x2, rows[c])) continue;
+      accepted = true;
       const double gain = x2 - fitted(c + 1);
       if (gain <= lr_threshold(c)) {  // the denser model explains nothing more
         chosen = c;
@@ -423,6 +426,8 @@ std::vector<TargetTrajectory> selected_trajectories(const Problem& problem, cons
       }
     }
     fitted(chosen);
+    if (!accepted && !rejected(chosen, chi2[chosen], rows[chosen])) accepted = true;
+    if (none_accepted) none_accepted->push_back(accepted ? 0 : 1);
     os << " target " << ct.target << ": "
        << (candidates[chosen].kind == TrajectoryKind::kConstantVelocity
                ? std::string("constant velocity")

@@ -232,8 +232,23 @@ class MlTrack final : public Method {
     ModelSelection selection;
     selection.knots = o_.knots;
     for (int stage = 2; stage <= kMaxStages; ++stage) {
+      std::vector<char> none_accepted;
       std::vector<TargetTrajectory> chosen =
-          selected_trajectories(problem, to_biases(layout, bias), selection, nullptr, &tracks);
+          selected_trajectories(problem, to_biases(layout, bias), selection, nullptr, &tracks, &none_accepted);
+      // Every candidate rejected: the biases still carry the misfit of the previous model (a turn
+      // flown as CV). The densest spline would follow that misfit at the highest cost; the knot
+      // rule's spline (8 plots of every sensor per interval) follows manoeuvres, re-estimates the
+      // biases, and the next selection starts from there.
+      bool fell_back = false;
+      for (std::size_t t = 0; t < chosen.size(); ++t) {
+        if (!none_accepted[t] || chosen[t].model.kind != TrajectoryKind::kCubicSpline) continue;
+        const TrajectoryModel& m = chosen[t].model;
+        const TrajectoryModel rule = rule_spline(problem, to_biases(layout, bias), chosen[t].target);
+        if (rule.num_intervals >= m.num_intervals) continue;
+        chosen[t] = fitted_as(problem, to_biases(layout, bias), tracks, chosen[t].target, rule);
+        fell_back = true;
+      }
+      if (fell_back) msg << "; every model rejected at the estimate, the knot rule's spline first";
       if (same_models(chosen, tracks)) {
         msg << "; models confirmed at the estimate";
         return;
@@ -255,6 +270,29 @@ class MlTrack final : public Method {
       }
       st = next;
     }
+  }
+
+  // The knot rule's spline for one target at `at` (fitted_spline_trajectories' model).
+  TrajectoryModel rule_spline(const Problem& problem, const Biases& at, int target) const {
+    for (const TargetTrajectory& t : fitted_spline_trajectories(problem, at, o_.knots, o_.knot_spacing_s))
+      if (t.target == target) return t.model;
+    return TrajectoryModel{};
+  }
+
+  // `model` for `target`, started from its current trajectory embedded when possible, else fitted
+  // to the corrected plots, then refined on the raw plots.
+  static TargetTrajectory fitted_as(const Problem& problem, const Biases& at, const std::vector<TargetTrajectory>& tracks,
+                                    int target, const TrajectoryModel& model) {
+    TargetTrajectory out;
+    out.target = target;
+    out.model = model;
+    for (const TargetTrajectory& t : tracks)
+      if (t.target == target) out.params = embed_trajectory(t.model, t.params, model);
+    if (out.params.empty())
+      for (const CorrectedTrack& ct : corrected_tracks(problem, at))
+        if (ct.target == target) out.params = fit_trajectory(model, ct.times, ct.points);
+    refine_trajectory(problem, at, out, nullptr, 4);
+    return out;
   }
 
   std::vector<TargetTrajectory> initial_trajectories(const Problem& problem, const Biases& at) const {

@@ -125,6 +125,8 @@ double refine_trajectory(const Problem& problem, const Biases& at, TargetTraject
 // candidate of the same model starts from it; when it is CV, one linearisation of the 1-interval
 // spline at its embedding gives the CV χ² and the spline's gain to first order, and a clear accept
 // (gain ≤ 0.9 × the threshold, CV not rejected) ends the selection there in one pass over the plots.
+// `none_accepted` (optional, per returned trajectory): 1 where every candidate was rejected by its
+// χ² and the densest was returned by default (a sign that the biases at `at` are still off).
 struct ModelSelection {
   KnotRule knots;                      // the knot rule (for reports)
   int densest_plots_per_interval = 2;  // the densest candidate: every sensor ≥ this per interval
@@ -132,7 +134,8 @@ struct ModelSelection {
 };
 std::vector<TargetTrajectory> selected_trajectories(const Problem& problem, const Biases& at,
                                                     const ModelSelection& selection, std::string* words,
-                                                    const std::vector<TargetTrajectory>* start = nullptr);
+                                                    const std::vector<TargetTrajectory>* start = nullptr,
+                                                    std::vector<char>* none_accepted = nullptr);
 RawPlotBound selected_raw_plot_bound(const Problem& problem, const Biases& at,
                                      const ModelSelection& selection = {},
                                      const ObservabilityOptions& options = {});
