@@ -67,6 +67,36 @@ def main():
                 cells.append(f"{fmt(e / bound)} ({fmt(e / epoch)}; z {fmt(z)})")
             out.append(f"| {m} | " + " | ".join(cells) + f" | {len(mr) - len(ok)} |")
         out.append("")
+    long_runs = [p for p in presets if os.path.exists(os.path.join(root, p + "-1000", "trials.csv"))]
+    if long_runs:
+        out += ["## ml-track over 1,000 trials: the sampling spread of a 200-trial figure", "",
+                "The same presets and base seed, ml-track alone, 1,000 trials (`regbench run PRESET "
+                "--methods ml-track --trials 1000`, in `PRESET-1000/`; its first 200 trials are the "
+                "tables' above). Per component: RMSE / raw-plot bound over all 1,000, then over the five "
+                "consecutive blocks of 200 (the spread is sampling: the χ² 95 % interval of one 200-trial "
+                "ratio is about [0.90, 1.09]); the kurtosis of error / bound (3 for a Gaussian; a heavy "
+                "tail would show here); and in how many trials a second stage ran (a spline selected at the CV estimate).", "",
+                "| preset | component | 1,000 trials | blocks of 200 | kurtosis | max \\|z\\| |", "|---|---|---|---|---|---|"]
+        for p in long_runs:
+            rows = [r for r in rows_of(os.path.join(root, p + "-1000", "trials.csv"))
+                    if r["method"] == "ml-track" and r["status"] == "ok"]
+            rows.sort(key=lambda r: int(r["trial"]))
+            params = [c[len("est_"):] for c in rows[0] if c.startswith("est_")]
+            for q in params:
+                z = [num(r["err_" + q]) / num(r["crlb_sigma_" + q]) for r in rows]
+                blocks = [rms(z[i:i + 200]) for i in range(0, len(z) - 199, 200)]
+                m2 = sum(v * v for v in z) / len(z)
+                kurt = sum(v ** 4 for v in z) / len(z) / (m2 * m2)
+                out.append(f"| {p} | {q} | {fmt(rms(z))} | " + ", ".join(fmt(b) for b in blocks) +
+                           f" | {kurt:.2f} | {max(abs(v) for v in z):.2f} |")
+            spl = sum(1 for r in rows if "; stage 2" in r["message"])
+            out.append(f"| {p} | trials with a spline stage | {spl} of {len(rows)} | | | |")
+        out.append("")
+    if os.path.exists(os.path.join(root, "solve-check.md")):
+        out += ["## `regbench solve --method ml-track` on 100 seeds per case", "",
+                "`solve-check.md` (by `scripts/check_solve_ml_track.py`, run from scripts/results.sh): "
+                "recordings written by `regbench simulate CASE --seed S` and solved by `regbench solve`, "
+                "S = 1..100, RMSE / the solve's raw-plot bound per component for the issue's check cases.", ""]
     write_readme(root, out)
 
 

@@ -3,7 +3,8 @@
 # $REGBENCH_BUILD_DIR): results/paper, results/noise-sweep, results/crossing-3d, results/triad-3d
 # results/bias-sweep and results/raw-plot-ml, each with its README. results/perf (benchmarks, ~10 minutes, needs a
 # quiet machine) only with --perf, by the commands of results/perf/README.md.
-# Usage: scripts/results.sh [--perf]     (builds first; 2 threads, a few minutes in all)
+# Usage: scripts/results.sh [--perf | --raw-plot-ml]     (builds first; 2 threads, a few minutes in
+# all; --raw-plot-ml: results/raw-plot-ml alone)
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 build=${REGBENCH_BUILD_DIR:-$root/build}
@@ -13,6 +14,29 @@ regbench="$build/bin/regbench"
 py=/usr/bin/python3
 now() { date +%s.%N; }
 since() { awk -v a="$1" -v b="$(now)" 'BEGIN { printf "%.1f", b - a }'; }
+
+# Raw-plot ML against the raw-plot bound: asynchronous 2-D, gain + clock offset, two and three 3-D
+# radars (200 trials, the preset's methods); ml-track alone over 1,000 trials (the sampling spread
+# of the 200-trial figures); `regbench solve --method ml-track` on 100 seeds per check case.
+raw_plot_ml() {
+  echo "results/raw-plot-ml"
+  local presets=(async-5-8 async-4-10 gain-clock crossing-3d triad-3d) p methods
+  for p in "${presets[@]}"; do
+    methods=()
+    case $p in crossing-3d|triad-3d) methods=(--methods ml-track,ceres-ml,gls,ekf-bias,askf,paper-objective-exact) ;; esac
+    "$regbench" run "$p" "${methods[@]}" --trials 200 --threads 2 --out "results/raw-plot-ml/$p" --force \
+      --no-progress --no-plots
+    "$regbench" run "$p" --methods ml-track --trials 1000 --threads 2 --out "results/raw-plot-ml/$p-1000" \
+      --force --no-progress --no-plots
+    rm -f "results/raw-plot-ml/$p/trace.csv" "results/raw-plot-ml/$p-1000/trace.csv"
+  done
+  "$py" scripts/check_solve_ml_track.py "$regbench" results/raw-plot-ml/solve-check --seeds 100 --threads 2 || true
+  "$py" scripts/raw_plot_ml_readme.py results/raw-plot-ml "${presets[@]}"
+}
+if [[ "${1:-}" == "--raw-plot-ml" ]]; then  # that directory alone
+  raw_plot_ml
+  exit 0
+fi
 
 echo "results/paper"
 "$regbench" paper --threads 2
@@ -38,16 +62,7 @@ run_preset crossing-3d 30
 run_preset triad-3d 30
 run_preset bias-sweep 20
 
-# Raw-plot ML against the raw-plot bound: asynchronous 2-D, gain + clock offset, three 3-D radars.
-echo "results/raw-plot-ml"
-for p in async-5-8 async-4-10 gain-clock triad-3d; do
-  methods=()
-  [ "$p" = triad-3d ] && methods=(--methods ml-track,ceres-ml,gls,ekf-bias,askf,paper-objective-exact)
-  "$regbench" run "$p" "${methods[@]}" --trials 200 --threads 2 --out "results/raw-plot-ml/$p" --force \
-    --no-progress --no-plots
-  rm -f "results/raw-plot-ml/$p/trace.csv"
-done
-"$py" scripts/raw_plot_ml_readme.py results/raw-plot-ml async-5-8 async-4-10 gain-clock triad-3d
+raw_plot_ml
 
 if [[ "${1:-}" == "--perf" ]]; then
   echo "results/perf"
