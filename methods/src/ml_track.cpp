@@ -9,7 +9,8 @@
 //  - auto (default): stage 1 with constant velocity for every target (few parameters, well
 //    conditioned, fast); then, at the estimate, the model the data select per target (core
 //    raw_plot_bound.hpp, selected_trajectories: CV ⊂ splines of 1, 2, 4, … intervals, the first
-//    not rejected by its residual χ² and not improved significantly by the next denser one), and
+//    not rejected by its residual χ² and not improved significantly by the next denser one, both
+//    at the 0.9999 quantile, `selection_acceptance`), and
 //    while that selection changes, another solve under it from the current answer (≤ 4 stages);
 //  - spline: the knot rule's spline only (`knot_spacing_s` overrides the rule);
 //  - cv: constant velocity for every target.
@@ -69,6 +70,12 @@ struct TrackOptions {
   double function_tolerance = 1e-10;
   double parameter_tolerance = 1e-10;
   double max_condition = 1e12;
+  // The quantile of the model selection's χ² and likelihood-ratio tests. Stricter than the bound's
+  // 0.99 (raw_plot_bound.hpp): the two errors cost unequally. A spline chosen by chance on a
+  // straight 3-D track frees the vertical motion, which trades off with the elevation offsets (σ
+  // of the elevation biases ×5 on crossing-3d, trial 158: errors of 10 CV-σ), while a misfit
+  // too small to pass 0.9999 (gain ≲ 27 on 6 dof) moves the biases by about a σ at most there.
+  double selection_acceptance = 0.9999;
 };
 
 // A spline with more points than this (more than one knot interval) is split into one parameter
@@ -77,6 +84,8 @@ constexpr int kMaxWholeBlockPoints = 4;
 // Without a robust loss, up to this many plots of one target and sensor (and, split, one knot
 // interval) share a residual block: the same sum of squares, Ceres' bookkeeping per block shared.
 constexpr int kPlotsPerGroup = 16;
+// Levenberg–Marquardt iterations of the CV stage in auto mode (straight targets need 3–4).
+constexpr int kStageOneIterations = 15;
 
 // The residuals of a group of plots of one target seen by one sensor, with the analytic Jacobians.
 // Two layouts of the trajectory's parameters:
@@ -195,7 +204,11 @@ class MlTrack final : public Method {
     std::ostringstream msg;
     msg << "raw-plot ML, Ceres LM " << ceres::LinearSolverTypeToString(o_.linear_solver) << ", loss "
         << ceres_methods::loss_name(o_.loss) << ": ";
-    Stage st = run_stage(problem, tracks, bias, frame, frame.limit - reserve, trace);
+    // In auto mode stage 1 is a starting point: a CV fit that has not converged in
+    // kStageOneIterations (a manoeuvring target flown as CV) goes to the model selection anyway.
+    const bool auto_models = o_.trajectory == TrajectoryChoice::kAuto;
+    Stage st = run_stage(problem, tracks, bias, frame, frame.limit - reserve, trace,
+                         auto_models ? std::min(o_.max_iterations, kStageOneIterations) : o_.max_iterations);
     msg << "stage 1 (" << model_words(tracks) << ") " << st.words;
     if (o_.trajectory == TrajectoryChoice::kAuto && st.usable) further_stages(problem, tracks, bias, frame, reserve, trace, st, msg);
     result.params = to_params(layout, bias);
@@ -231,6 +244,7 @@ class MlTrack final : public Method {
     const BiasLayout& layout = problem.layout();
     ModelSelection selection;
     selection.knots = o_.knots;
+    selection.acceptance = o_.selection_acceptance;
     for (int stage = 2; stage <= kMaxStages; ++stage) {
       std::vector<char> none_accepted;
       std::vector<TargetTrajectory> chosen =
@@ -249,10 +263,13 @@ class MlTrack final : public Method {
         fell_back = true;
       }
       if (fell_back) msg << "; every model rejected at the estimate, the knot rule's spline first";
-      if (same_models(chosen, tracks)) {
+      const bool capped = st.summary.termination_type == ceres::NO_CONVERGENCE && stage == 2 &&
+                          o_.max_iterations > kStageOneIterations;
+      if (same_models(chosen, tracks) && !capped) {
         msg << "; models confirmed at the estimate";
         return;
       }
+      if (same_models(chosen, tracks)) msg << "; models confirmed, stage 1 continued";
       if (problem.evaluations() >= frame.limit - reserve) {
         msg << "; models changed at the estimate but no budget left for another stage";
         return;
@@ -260,7 +277,7 @@ class MlTrack final : public Method {
       const auto backup_bias = bias;
       auto backup_tracks = tracks;
       tracks = std::move(chosen);
-      Stage next = run_stage(problem, tracks, bias, frame, frame.limit - reserve, trace);
+      Stage next = run_stage(problem, tracks, bias, frame, frame.limit - reserve, trace, o_.max_iterations);
       msg << "; stage " << stage << " (" << model_words(tracks) << ") " << next.words;
       if (!next.usable) {
         bias = backup_bias;
@@ -349,7 +366,8 @@ class MlTrack final : public Method {
   // Builds the Ceres problem over `tracks` and `bias` (both updated in place) and solves it.
   Stage run_stage(const Problem& problem, std::vector<TargetTrajectory>& tracks,
                   std::vector<std::array<double, kNumBiasComponents>>& bias,
-                  const ceres_methods::SolveFrame& frame, long limit, ceres_methods::BestSoFarTrace& trace) const {
+                  const ceres_methods::SolveFrame& frame, long limit, ceres_methods::BestSoFarTrace& trace,
+                  int max_iterations) const {
     const BiasLayout& layout = problem.layout();
     const int n = problem.num_sensors();
     EvaluationBudget counter(problem, limit);
@@ -464,7 +482,7 @@ class MlTrack final : public Method {
       trace.offer_iterate(problem.evaluations() - frame.start, 2.0 * it.cost, to_params(layout, bias));
     };
     ceres::Solver::Options so = ceres_methods::base_solver_options(
-        ceres_methods::iterations_for_budget(limit - problem.evaluations(), o_.max_iterations),
+        ceres_methods::iterations_for_budget(limit - problem.evaluations(), max_iterations),
         o_.function_tolerance, o_.parameter_tolerance);
     if (any_split) {
       so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
@@ -536,6 +554,7 @@ std::unique_ptr<Method> make_ml_track(const nlohmann::json& json) {
   o.loss = ceres_methods::parse_loss("ml-track", r.text("loss", "none"));
   o.loss_scale = r.number("loss_scale", o.loss_scale, 1e-9, 1e9);
   o.max_iterations = static_cast<int>(r.integer("max_iterations", o.max_iterations, 1, 100000));
+  o.selection_acceptance = r.number("selection_acceptance", o.selection_acceptance, 0.5, 1.0 - 1e-12);
   o.linear_solver = parse_solver(r.text("linear_solver", "dense_schur"));
   o.function_tolerance = r.number("function_tolerance", o.function_tolerance, 0.0, 1.0);
   o.parameter_tolerance = r.number("parameter_tolerance", o.parameter_tolerance, 0.0, 1.0);
@@ -555,6 +574,8 @@ REGBENCH_REGISTER_METHOD(MethodInfo{
     "(CV or splines of 1, 2, 4, ... intervals: chi-square and likelihood-ratio tests) and further "
     "solves while the selection changes (at most 4); spline = the knot rule's spline only; cv\n"
     "min_plots_per_interval (8): knot rule: plots of every sensor per knot interval, on average\n"
+    "selection_acceptance (0.9999): quantile of the model selection's chi-square and likelihood-ratio "
+    "tests (a spline chosen by chance costs the 3-D elevation offsets much information)\n"
     "knot_spacing_s (0): > 0 overrides the knot rule\n"
     "loss (none): robust loss on each plot's whitened residual: none, huber, cauchy\n"
     "loss_scale (3): robust-loss threshold in sigma units\n"
