@@ -37,7 +37,7 @@ double chi2_quantile(double dof, double z) {
 struct Tally {
   std::vector<std::string> names;
   std::vector<double> sum_z2;
-  double nees = 0.0;
+  double nees = 0.0, max_abs_z = 0.0;
   int trials = 0, nees_trials = 0, params = 0;
 };
 
@@ -66,6 +66,7 @@ Tally run_trials(const nlohmann::json& spec_json, int trials, const nlohmann::js
       e[p] = r.params[static_cast<std::size_t>(p)] - truth[static_cast<std::size_t>(p)];
       const double z = e[p] / bound.information.crlb_sigma[static_cast<std::size_t>(p)];
       t.sum_z2[static_cast<std::size_t>(p)] += z * z;
+      t.max_abs_z = std::max(t.max_abs_z, std::abs(z));
     }
     if (r.covariance) {
       t.nees += e.dot(r.covariance->ldlt().solve(e));
@@ -140,4 +141,16 @@ TEST(MlTrack, EfficientOnThreeRadars3d) {
                                     {"altitude_m", {6000, 11000}}}}}};
   for (auto& sn : s["sensors"]) sn["bias"]["elevation_deg"] = {{"plus_minus", {0.05, 0.2}}};
   expect_efficient_and_consistent(run_trials(s, 60));
+}
+
+// Two 3-D radars (the crossing-3d preset: 10 s scans, Mode S noise), 1,000 trials: no heavy tail.
+// A spline chosen by chance on the straight track frees its vertical motion, which trades off with
+// the elevation offsets (their σ ×5); at the bound's 0.99 selection level one trial in a thousand
+// or so came out 10 σ off. If the errors are N(0, σ²) the largest |z| of 1,000 × 6 is above 5 with
+// probability 6,000 · 5.7e-7 ≈ 3e-3.
+TEST(MlTrack, NoHeavyTailOnTwoRadars3d) {
+  const Tally t = run_trials(to_json(load_preset("crossing-3d")), 1000);
+  expect_efficient_and_consistent(t);
+  std::cout << "  largest |error| / bound " << t.max_abs_z << "\n";
+  EXPECT_LE(t.max_abs_z, 5.0);
 }
