@@ -328,6 +328,13 @@ double refine_trajectory(const Problem& problem, const Biases& at, TargetTraject
     if (rows) *rows = pass.rows;
     if (it == iterations || pass.rows == 0) break;
     for (int k = 0; k < p; ++k) tr.params[static_cast<std::size_t>(k)] += pass.step[k];
+    // Converged when the step can lower Σ‖e‖² by less than 1e-4 (the tests that use it compare
+    // χ² differences against quantiles ≥ 6): the linearised decrease is then exact to far below
+    // that (the plots' curvature over a step of millimetres), so χ² − decrease is the final χ².
+    if (pass.predicted_decrease < 1e-4) {
+      chi2 = pass.chi2 - pass.predicted_decrease;
+      break;
+    }
     if (pass.step.norm() < 1e-9 * (1.0 + Eigen::Map<Eigen::VectorXd>(tr.params.data(), p).norm())) {
       iterations = it + 1;  // one more pass for χ² at the final point
     }

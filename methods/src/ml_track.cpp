@@ -84,8 +84,8 @@ constexpr int kMaxWholeBlockPoints = 4;
 // Without a robust loss, up to this many plots of one target and sensor (and, split, one knot
 // interval) share a residual block: the same sum of squares, Ceres' bookkeeping per block shared.
 constexpr int kPlotsPerGroup = 16;
-// Levenberg–Marquardt iterations of the CV stage in auto mode (straight targets need 3–4).
-constexpr int kStageOneIterations = 15;
+// Levenberg–Marquardt iterations of the CV stage in auto mode (the straight presets need 3–4).
+constexpr int kStageOneIterations = 8;
 
 // The residuals of a group of plots of one target seen by one sensor, with the analytic Jacobians.
 // Two layouts of the trajectory's parameters:
