@@ -10,6 +10,9 @@
 //   CeresOnTwoRadars3D/<method>   each registered ceres-* method, default budget, on two radars ×
 //                                 2,000 epochs in 3-D (bench_problems.hpp: two_radars_3d). Target
 //                                 for ceres-ml: ≤ 20 ms.
+//   CeresMlForm/<form>/M:<m>      ceres-ml in its projected (default) and joint forms, default
+//                                 budget, on two radars × m epochs in 3-D (two_radars_3d(m)), m =
+//                                 2,000, 8,000, 32,000: time per plot against the form. Counter: plots.
 //   TwoRadars2000Plots3D/<method> ml-track and ceres-ml, default budget, on two radars × 2,000 raw
 //                                 plots each in 3-D (bench_problems.hpp: scaled(2, 3, 4000), two
 //                                 targets, 1 s scans). Target for ml-track: ≤ 20 ms. Counter: plots.
@@ -28,6 +31,7 @@
 #include <cmath>
 #include <map>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -101,8 +105,9 @@ Errors errors_of(const Problem& p, const std::vector<double>& est, const std::ve
   return {nr ? std::sqrt(sr / nr) : 0.0, na ? std::sqrt(sa / na) : 0.0};
 }
 
-void solve_once(benchmark::State& state, const std::string& method, const Case& c, long budget) {
-  auto m = MethodRegistry::instance().create(method);
+void solve_once(benchmark::State& state, const std::string& method, const Case& c, long budget,
+                const nlohmann::json& options = nlohmann::json::object()) {
+  auto m = MethodRegistry::instance().create(method, options);
   Result r;
   for (auto _ : state) {
     Rng rng(1);
@@ -115,6 +120,16 @@ void solve_once(benchmark::State& state, const std::string& method, const Case& 
   state.counters["range_err_m"] = e.range_m;
   state.counters["angle_err_deg"] = e.angle_deg;
   state.counters["M"] = c.problem->num_epochs();
+}
+
+const Case& two_radars_epochs_case(int epochs) {
+  static std::map<int, Case> cases;
+  auto it = cases.find(epochs);
+  if (it == cases.end()) {
+    Synthetic s = two_radars_3d(epochs);
+    it = cases.emplace(epochs, make_case("two-radars-3d", std::move(s.data), s.truth)).first;
+  }
+  return it->second;
 }
 
 const Case& scaled_case(int n, long m) {
@@ -201,6 +216,17 @@ void register_all() {
         ->Unit(benchmark::kMillisecond)
         ->MinTime(0.1);
   }
+  for (const char* form : {"projected", "joint"})
+    for (int epochs : {2000, 8000, 32000}) {
+      benchmark::RegisterBenchmark(("CeresMlForm/" + std::string(form) + "/M:" + std::to_string(epochs)).c_str(),
+                                   [f = std::string(form), epochs](benchmark::State& s) {
+                                     const Case& c = two_radars_epochs_case(epochs);
+                                     solve_once(s, "ceres-ml", c, Budget{}.max_evaluations, {{"form", f}});
+                                     s.counters["plots"] = static_cast<double>(c.problem->dataset().plots.size());
+                                   })
+          ->Unit(benchmark::kMillisecond)
+          ->MinTime(0.1);
+    }
   for (const char* m : {"ml-track", "ceres-ml"}) {
     if (!MethodRegistry::instance().find(m)) continue;
     benchmark::RegisterBenchmark(("TwoRadars2000Plots3D/" + std::string(m)).c_str(),

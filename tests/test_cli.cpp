@@ -485,6 +485,53 @@ TEST(Cli, ASensorWithoutPlotsNullsOnlyItsOwnBound) {
               1e-6 * r2["crlb"]["sigma"]["A"]["range_m"].get<double>());
 }
 
+// ceres-ml on the same three sensors: C's σ are null, A's and B's are stated (issue 11 item 5).
+TEST(Cli, CeresMlStatesTheSigmaOfEverySensorWithPlots) {
+  const Recorded rec = tiny_dataset();
+  const fs::path three = sensors_with(rec, "three_ml.json", [](nlohmann::json& s) {
+    nlohmann::json c = s["sensors"][1];
+    c["id"] = "C";
+    c["site"] = {30000.0, 50000.0, 0.0};
+    s["sensors"].push_back(c);
+  });
+  for (const char* options : {"{}", "{\"form\": \"joint\"}"}) {
+    const fs::path result = dir() / "RESULT_three_ml.json";
+    const Outcome o = run("solve --sensors " + three.string() + " --plots " + rec.plots.string() +
+                          " --method ceres-ml --options 'ceres-ml=" + options + "' --out " + result.string());
+    ASSERT_EQ(o.status, 0) << o.err;
+    const nlohmann::json r = nlohmann::json::parse(slurp(result));
+    const nlohmann::json& m = r["methods"][0];
+    ASSERT_TRUE(m["ok"].get<bool>()) << m.dump();
+    ASSERT_TRUE(m.contains("sigma")) << m.dump();
+    for (const char* id : {"A", "B"})
+      for (const char* k : {"range_m", "azimuth_deg"}) {
+        ASSERT_TRUE(m["sigma"][id][k].is_number()) << id << " " << k << ": " << m.dump();
+        EXPECT_GT(m["sigma"][id][k].get<double>(), 0.0);
+      }
+    EXPECT_TRUE(m["sigma"]["C"]["range_m"].is_null()) << m.dump();
+    EXPECT_TRUE(m["sigma"]["C"]["azimuth_deg"].is_null()) << m.dump();
+    EXPECT_NE(m["message"].get<std::string>().find("sigma unknown for C"), std::string::npos) << m.dump();
+  }
+}
+
+// --options is read as strictly as every JSON input: a key given twice in one object, or options
+// given twice for one method, is an error naming it (exit 2, nothing written).
+TEST(Cli, OptionsJsonRefusesDuplicateKeys) {
+  const Recorded rec = tiny_dataset();
+  const fs::path result = dir() / "RESULT_dup.json";
+  const std::string base = "solve --sensors " + rec.sensors.string() + " --plots " + rec.plots.string() +
+                           " --method ceres-ml --out " + result.string();
+  expect_input_error(run(base + " --options 'ceres-ml={\"loss\": \"huber\", \"loss\": \"cauchy\"}'"),
+                     {"--options", "ceres-ml", "loss", "twice"}, result);
+  expect_input_error(run(base + " --options 'ceres-ml={\"max_iterations\": 5, \"x\": {\"a\": 1, \"a\": 2}}'"),
+                     {"--options", "x.a", "twice"}, result);
+  expect_input_error(run(base + " --options 'ceres-ml={\"loss\": \"huber\"}' --options 'ceres-ml={}'"),
+                     {"--options", "ceres-ml", "given twice"}, result);
+  expect_input_error(run(base + " --options 'ceres-ml={\"loss\": '"), {"--options", "ceres-ml"}, result);
+  // The same keys once each are fine.
+  ASSERT_EQ(run(base + " --options 'ceres-ml={\"loss\": \"huber\"}'").status, 0);
+}
+
 // Outputs destroy nothing: a symbolic link stays a link and its target gets the result, a FIFO gets
 // the bytes, /dev/null stays a device, a directory is refused, "-" is standard output.
 TEST(Cli, OutputsFollowLinksAndNeverReplaceWhatIsNotARegularFile) {

@@ -1,6 +1,7 @@
-// Hostile finite inputs through the methods that factorise an information matrix (`ceres-ml`
-// with both covariance paths, `askf`): a site at 1e155 m or a σ of 1e-160 makes squares overflow
-// and products underflow, and ceres::Covariance's SVD of such a matrix crashed the process.
+// Hostile finite inputs through the methods that factorise an information matrix (`ceres-ml` in
+// both forms, both covariance paths and with a robust loss; `askf`): a site at 1e155 m or a σ of
+// 1e-160 makes squares overflow and products underflow, and ceres::Covariance's SVD of such a
+// matrix crashed the process.
 // Such a run must end in a Result (termination `failed`, or finite numbers), never in a signal,
 // and scenarios::run_method must record it as a failed run and let the caller go on.
 #include <gtest/gtest.h>
@@ -62,7 +63,9 @@ TEST_P(HostileInput, EndsInAResultNotASignal) {
   }
   scenarios::MethodSpec spec;
   spec.name = method.substr(0, method.find(':'));
-  if (method == "ceres-ml:full") spec.options = {{"covariance", "full"}};
+  if (method == "ceres-ml:full") spec.options = {{"form", "joint"}, {"covariance", "full"}};
+  if (method == "ceres-ml:joint") spec.options = {{"form", "joint"}};
+  if (method == "ceres-ml:huber") spec.options = {{"loss", "huber"}};
   spec.label = method;
   const scenarios::MethodRun run = scenarios::run_method(*problem, spec, 2000, 5);
   if (run.ok) {
@@ -82,6 +85,7 @@ INSTANTIATE_TEST_SUITE_P(
                                          Hostile::kTinyAzimuthSigma, Hostile::kHugeSigma),
                        ::testing::Values(2, 3),
                        ::testing::Values(std::string("ceres-ml"), std::string("ceres-ml:full"),
+                                         std::string("ceres-ml:joint"), std::string("ceres-ml:huber"),
                                          std::string("askf"))));
 
 }  // namespace

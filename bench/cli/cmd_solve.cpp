@@ -3,6 +3,7 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <set>
 
 #include "cli.hpp"
 #include "regbench/core/error.hpp"
@@ -63,20 +64,25 @@ std::vector<MethodSpec> solve_methods(const Args& a) {
       methods.push_back(m);
     }
   if (methods.empty()) methods.push_back({"paper-ga", nlohmann::json::object(), ""});
+  std::set<std::string> given;  // methods whose --options came already
   for (const auto& o : a.all("--options")) {
     const auto eq = o.find('=');
     if (eq == std::string::npos) throw InputError("", 0, "--options", "expected NAME=JSON, got '" + excerpt(o) + "'");
     const std::string name = o.substr(0, eq);
+    // Strict, as every JSON reader: a key given twice is an error naming it (not "last wins").
     nlohmann::json j;
     try {
-      j = nlohmann::json::parse(o.substr(eq + 1));
-    } catch (const nlohmann::json::exception& e) {
-      throw InputError("", 0, "--options", excerpt(name) + ": not JSON: " + excerpt(e.what(), 200));
+      j = parse_json_document(o.substr(eq + 1), "").value;
+    } catch (const InputError& e) {
+      const std::string where = e.field().empty() ? "" : " key '" + excerpt(e.field()) + "'";
+      throw InputError("", 0, "--options", excerpt(name) + where + ": " + excerpt(e.message(), 200));
     }
     if (!j.is_object()) throw InputError("", 0, "--options", excerpt(name) + ": must be a JSON object");
     bool found = false;
     for (auto& m : methods)
       if (m.name == name) {
+        if (!given.insert(name).second)
+          throw InputError("", 0, "--options", "options for '" + excerpt(name) + "' given twice");
         m.options = j;
         found = true;
       }

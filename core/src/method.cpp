@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "regbench/core/covariance.hpp"
+
 namespace regbench {
 
 std::vector<double> Method::stated_resolution(const Problem& problem) const {
@@ -60,7 +62,7 @@ void finalise_result(const Problem& problem, Result& result, long evaluations_at
     result.termination = Termination::kFailed;
     result.message += result.message.empty() ? "" : "; ";
     result.message += "non-finite or missing parameters";
-  } else if (result.covariance && !result.covariance->allFinite()) {
+  } else if (result.covariance && !covariance_usable(*result.covariance)) {  // NaN rows: unknown
     result.covariance.reset();
     result.message += "; covariance not finite, dropped";
   }

@@ -129,6 +129,18 @@ void epoch_velocities(const Problem& problem, const std::vector<double>& points,
   }
 }
 
+// The whitened residual of sensor `sensor` at epoch `epoch` under the problem's clock model:
+// clock_residual with the epoch's velocity (D numbers), or MlResiduals when velocity is nullptr.
+template <class T>
+void epoch_residual(const MlResiduals& ml, const double* velocity, int sensor, int epoch, const T* x,
+                    const T* bias5, T* r) {
+  if (velocity == nullptr) {
+    ml.residual(sensor, epoch, x, bias5, r);
+  } else {
+    clock_residual(ml.problem(), sensor, epoch, velocity, x, bias5, r);
+  }
+}
+
 // The residual block of sensor `sensor` at epoch `epoch`: D whitened residuals of the target block
 // (D numbers) and the sensor's five bias components, differentiated with Jets (forward mode, as
 // AutoDiffCostFunction does). The blocks live in one std::deque owned by the solve (Ceres does not
@@ -176,11 +188,7 @@ class MlBlockCost final : public ceres::SizedCostFunction<D, D, kNumBiasComponen
  private:
   template <class T>
   void residual(const T* x, const T* bias5, T* r) const {
-    if (velocity_ == nullptr) {
-      ml_->residual(sensor_, epoch_, x, bias5, r);
-    } else {
-      clock_residual(ml_->problem(), sensor_, epoch_, velocity_, x, bias5, r);
-    }
+    epoch_residual(*ml_, velocity_, sensor_, epoch_, x, bias5, r);
   }
 
   const MlResiduals* ml_;
@@ -189,6 +197,242 @@ class MlBlockCost final : public ceres::SizedCostFunction<D, D, kNumBiasComponen
   const double* velocity_;
   int sensor_;
   int epoch_;
+};
+
+// ---- the projected form (variable projection) -----------------------------------------------
+//
+// Ceres sees the bias blocks only. For biases b every epoch's target sits at its conditional
+// optimum x̂_k(b) = argmin_x Σ_i ρ(‖r_ik(x, b)‖²), found inside the cost by Gauss–Newton (IRLS
+// weights ρ′ with a robust loss) from the previous evaluation's x̂_k, so the objective Ceres
+// minimises is the joint one with the targets profiled out: F(b) = Σ_k min_x Σ_i ρ(‖r_ik‖²), the
+// same minimum as the joint problem's. Its Gauss–Newton model per epoch, with A = ∂r/∂x and
+// B = ∂r/∂b (rows of the sensors present, scaled by √ρ′), is the one the joint problem's Schur
+// elimination forms (Golub–Pereyra/Kaufman; the implicit-function theorem at x̂):
+//     N_k = BᵀB − BᵀA (AᵀA)⁻¹ AᵀB,   g_k = Bᵀr − BᵀA (AᵀA)⁻¹ Aᵀr,
+// the projected Jacobian P⊥B with P⊥ = I − A(AᵀA)⁻¹Aᵀ. A chunk of epochs sums N, g and its cost c
+// and hands Ceres an equivalent residual block of 5U + 1 numbers (U bias blocks): u with RᵀR = N,
+// Rᵀu = g (from the eigen-decomposition of the Jacobi-scaled N), and t = √(c − ‖u‖²) with a zero
+// Jacobian row, so that ½‖(u, t)‖² = ½c, the gradient is g and the Gauss–Newton matrix is N —
+// everything a Levenberg–Marquardt step uses. Memory: D numbers per epoch for the warm starts,
+// a few p × p matrices per chunk; no per-epoch parameter or residual block exists.
+
+// Per-solve scratch shared by the chunks (Ceres evaluates on one thread).
+struct ChunkSystem {
+  Eigen::MatrixXd N;    // p × p, p = 5 U
+  Eigen::VectorXd g;    // p
+  double cost = 0.0;    // Σ ρ(‖r‖²) over the chunk's (epoch, sensor) blocks
+  Eigen::MatrixXd AtB;  // D × p, one epoch's
+  Eigen::MatrixXd X;    // D × p, (AᵀA)⁻¹ AᵀB
+};
+
+template <int D>
+class ProjectedChunk final : public ceres::CostFunction {
+ public:
+  static constexpr int kMaxInner = 10;  // Gauss–Newton steps per epoch and evaluation, at most
+
+  // slot: sensor → index of its bias block among the chunk's parameter blocks (−1: none);
+  // targets: the warm starts, D per epoch (updated by every evaluation); velocity: D per epoch
+  // for the clock model, or nullptr.
+  ProjectedChunk(const MlResiduals& ml, const EvaluationBudget& budget, LossFactory& losses,
+                 const std::vector<int>& slot, int num_blocks, int first_epoch, int num_epochs,
+                 double* targets, const double* velocity, ChunkSystem& scratch)
+      : ml_(&ml), budget_(&budget), losses_(&losses), slot_(&slot), scratch_(&scratch),
+        targets_(targets), velocity_(velocity), first_(first_epoch), count_(num_epochs),
+        p_(kNumBiasComponents * num_blocks) {
+    set_num_residuals(p_ + 1);
+    for (int u = 0; u < num_blocks; ++u) mutable_parameter_block_sizes()->push_back(kNumBiasComponents);
+  }
+
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+    if (!budget_->admitted()) return false;
+    const bool want_j = jacobians != nullptr;
+    ChunkSystem& s = *scratch_;
+    if (!system(parameters, want_j, s)) return false;
+    if (!want_j) {
+      std::fill(residuals, residuals + p_, 0.0);
+      residuals[p_] = std::sqrt(s.cost);
+      return ceres_methods::plausible(residuals[p_]);
+    }
+    return factor(s, residuals, jacobians);
+  }
+
+  // The chunk's cost and, with_terms, its N and g at the biases `bias` (one pointer per block),
+  // each target moved to its conditional optimum. false when a residual is not plausible or an
+  // epoch's normal matrix is singular (the epoch's warm start is then left as it was).
+  bool system(double const* const* bias, bool with_terms, ChunkSystem& s) const {
+    s.cost = 0.0;
+    if (with_terms) {
+      s.N.setZero(p_, p_);
+      s.g.setZero(p_);
+      s.AtB.resize(D, p_);
+      s.X.resize(D, p_);
+    }
+    for (int k = first_; k < first_ + count_; ++k)
+      if (!epoch(k, bias, with_terms, s)) return false;
+    return ceres_methods::plausible(s.cost) && (!with_terms || ceres_methods::all_plausible(s.N));
+  }
+
+ private:
+  using MatD = Eigen::Matrix<double, D, D>;
+  using VecD = Eigen::Matrix<double, D, 1>;
+
+  const double* velocity_at(int k) const {
+    return velocity_ == nullptr ? nullptr : velocity_ + static_cast<std::size_t>(k) * D;
+  }
+
+  // (ρ, ρ′) of the block's squared norm s2 under the epoch's loss (s2, 1 without one).
+  static void robust(ceres::LossFunction* loss, double s2, double* rho) {
+    rho[0] = s2;
+    rho[1] = 1.0;
+    rho[2] = 0.0;
+    if (loss != nullptr) loss->Evaluate(s2, rho);
+    rho[1] = std::max(rho[1], 0.0);
+  }
+
+  // AᵀA, Aᵀr (weighted by ρ′) and the cost of epoch k at target x.
+  bool gauss_newton_terms(int k, double const* const* bias, const double* x, ceres::LossFunction* loss,
+                          MatD& H, VecD& g, double& cost) const {
+    using J = ceres::Jet<double, D>;
+    const AlignedData& a = ml_->problem().aligned();
+    J xj[D], r[D], bj[kNumBiasComponents];
+    for (int c = 0; c < D; ++c) xj[c] = J(x[c], c);
+    H.setZero();
+    g.setZero();
+    cost = 0.0;
+    for (int i = 0; i < static_cast<int>(slot_->size()); ++i) {
+      if (a.sensors[i].present[k] == 0.0) continue;
+      const double* b = bias[(*slot_)[i]];
+      for (int c = 0; c < kNumBiasComponents; ++c) bj[c] = J(b[c]);
+      epoch_residual(*ml_, velocity_at(k), i, k, xj, bj, r);
+      if (!ceres_methods::all_plausible(r, D)) return false;
+      double s2 = 0.0, rho[3];
+      for (int q = 0; q < D; ++q) s2 += r[q].a * r[q].a;
+      robust(loss, s2, rho);
+      cost += rho[0];
+      for (int q = 0; q < D; ++q) {
+        const VecD aq = r[q].v;
+        H.noalias() += rho[1] * aq * aq.transpose();
+        g.noalias() += rho[1] * r[q].a * aq;
+      }
+    }
+    return true;
+  }
+
+  // Epoch k's projected terms at target x (added into s.N, s.g) and its cost.
+  bool projected_terms(int k, double const* const* bias, const double* x, ceres::LossFunction* loss,
+                       ChunkSystem& s, double& cost) const {
+    constexpr int B5 = kNumBiasComponents;
+    using J = ceres::Jet<double, D + B5>;
+    const AlignedData& a = ml_->problem().aligned();
+    J xj[D], r[D], bj[B5];
+    for (int c = 0; c < D; ++c) xj[c] = J(x[c], c);
+    MatD AtA = MatD::Zero();
+    VecD Atr = VecD::Zero();
+    s.AtB.setZero();
+    cost = 0.0;
+    for (int i = 0; i < static_cast<int>(slot_->size()); ++i) {
+      if (a.sensors[i].present[k] == 0.0) continue;
+      const int col = B5 * (*slot_)[i];
+      const double* b = bias[(*slot_)[i]];
+      for (int c = 0; c < B5; ++c) bj[c] = J(b[c], D + c);
+      epoch_residual(*ml_, velocity_at(k), i, k, xj, bj, r);
+      if (!ceres_methods::all_plausible(r, D)) return false;
+      double s2 = 0.0, rho[3];
+      for (int q = 0; q < D; ++q) s2 += r[q].a * r[q].a;
+      robust(loss, s2, rho);
+      cost += rho[0];
+      for (int q = 0; q < D; ++q) {
+        const VecD aq = r[q].v.template head<D>();
+        const Eigen::Matrix<double, B5, 1> bq = r[q].v.template tail<B5>();
+        AtA.noalias() += rho[1] * aq * aq.transpose();
+        Atr.noalias() += rho[1] * r[q].a * aq;
+        s.AtB.middleCols(col, B5).noalias() += rho[1] * aq * bq.transpose();
+        s.N.block(col, col, B5, B5).noalias() += rho[1] * bq * bq.transpose();
+        s.g.segment(col, B5).noalias() += rho[1] * r[q].a * bq;
+      }
+    }
+    const Eigen::LDLT<MatD> ldlt(AtA);
+    if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0.0)) return false;
+    s.X = ldlt.solve(s.AtB);
+    s.N.noalias() -= s.AtB.transpose() * s.X;
+    s.g.noalias() -= s.X.transpose() * Atr;  // (AᵀB)ᵀ (AᵀA)⁻¹ Aᵀr, AᵀA symmetric
+    return true;
+  }
+
+  // Moves epoch k's target to its conditional optimum and adds its cost (and terms) into s.
+  bool epoch(int k, double const* const* bias, bool with_terms, ChunkSystem& s) const {
+    ceres::LossFunction* loss = losses_->for_weight(ml_->problem().aligned().info_weight[k]);
+    double* xk = targets_ + static_cast<std::size_t>(k) * D;
+    VecD x = Eigen::Map<const VecD>(xk);
+    MatD H;
+    VecD g;
+    double cost = 0.0;
+    bool converged = false;
+    for (int iter = 0; !converged && iter < kMaxInner; ++iter) {
+      if (!gauss_newton_terms(k, bias, x.data(), loss, H, g, cost)) return false;
+      const Eigen::LDLT<MatD> ldlt(H);
+      if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0.0)) return false;
+      const VecD step = -ldlt.solve(g);
+      if (!step.allFinite()) return false;
+      x += step;
+      converged = step.norm() <= 1e-10 * (1.0 + x.norm());
+    }
+    // The cost (and terms) at the final x.
+    if (with_terms) {
+      if (!projected_terms(k, bias, x.data(), loss, s, cost)) return false;
+    } else if (!gauss_newton_terms(k, bias, x.data(), loss, H, g, cost)) {
+      return false;
+    }
+    for (int c = 0; c < D; ++c) xk[c] = x[c];
+    s.cost += cost;
+    return true;
+  }
+
+  // (u, t) and the Jacobian rows (R, 0) of the chunk from N, g and the cost (see the section's
+  // comment). The eigen-decomposition is of the Jacobi-scaled N: columns without information
+  // (components the model does not use, e.g. elevation in 2-D) and eigenvalues below 1e-14 of the
+  // largest carry nothing.
+  bool factor(const ChunkSystem& s, double* residuals, double** jacobians) const {
+    const Eigen::VectorXd d = s.N.diagonal();
+    Eigen::VectorXd scale(p_);
+    for (int c = 0; c < p_; ++c) scale[c] = d[c] > 0.0 ? 1.0 / std::sqrt(d[c]) : 0.0;
+    const Eigen::MatrixXd scaled = scale.asDiagonal() * s.N * scale.asDiagonal();
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(scaled);
+    if (eig.info() != Eigen::Success) return false;
+    const Eigen::VectorXd& lambda = eig.eigenvalues();
+    const double floor = 1e-14 * std::max(lambda.maxCoeff(), 0.0);
+    Eigen::VectorXd root = Eigen::VectorXd::Zero(p_), inv_root = Eigen::VectorXd::Zero(p_);
+    for (int c = 0; c < p_; ++c)
+      if (lambda[c] > floor && lambda[c] > 0.0) {
+        root[c] = std::sqrt(lambda[c]);
+        inv_root[c] = 1.0 / root[c];
+      }
+    // N = S⁻¹ V Λ Vᵀ S⁻¹ (S = diag(scale) on the informed columns): R = Λ^½ Vᵀ S⁻¹, u = Λ^-½ Vᵀ S g.
+    Eigen::VectorXd unscale(p_);
+    for (int c = 0; c < p_; ++c) unscale[c] = scale[c] > 0.0 ? 1.0 / scale[c] : 0.0;
+    const Eigen::MatrixXd R = root.asDiagonal() * eig.eigenvectors().transpose() * unscale.asDiagonal();
+    const Eigen::VectorXd u = inv_root.asDiagonal() * (eig.eigenvectors().transpose() * scale.cwiseProduct(s.g));
+    Eigen::Map<Eigen::VectorXd>(residuals, p_) = u;
+    residuals[p_] = std::sqrt(std::max(0.0, s.cost - u.squaredNorm()));
+    if (!ceres_methods::all_plausible(residuals, p_ + 1) || !ceres_methods::all_plausible(R)) return false;
+    using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, kNumBiasComponents, Eigen::RowMajor>;
+    for (int u_block = 0; u_block * kNumBiasComponents < p_; ++u_block) {
+      if (jacobians[u_block] == nullptr) continue;
+      Eigen::Map<RowMajor> jac(jacobians[u_block], p_ + 1, kNumBiasComponents);
+      jac.topRows(p_) = R.middleCols(u_block * kNumBiasComponents, kNumBiasComponents);
+      jac.row(p_).setZero();
+    }
+    return true;
+  }
+
+  const MlResiduals* ml_;
+  const EvaluationBudget* budget_;
+  LossFactory* losses_;
+  const std::vector<int>* slot_;
+  ChunkSystem* scratch_;
+  double* targets_;
+  const double* velocity_;
+  int first_, count_, p_;
 };
 
 // r = L (b − b̂) over the stacked five-component bias blocks: a quadratic with information LᵀL.
@@ -223,6 +467,9 @@ class InformationCost final : public ceres::CostFunction {
 enum class CovarianceMethod { kNone, kSchur, kFull };
 
 struct MlOptions {
+  // true: the projected form (Ceres sees the bias blocks only); false: the joint bundle adjustment
+  // (a target block per epoch), kept to compare and for `covariance: full`.
+  bool projected = true;
   LossKind loss = LossKind::kNone;
   double loss_scale = 3.0;  // in units of the whitened residual block norm (σ)
   int max_iterations = 50;
@@ -247,12 +494,20 @@ struct MlModel {
   std::vector<BiasBlock> bias;
   std::vector<double> targets;  // epoch k at [D k, D k + D)
   std::vector<double> velocity;  // epoch k at [D k, D k + D); empty without the clock model
-  std::deque<MlBlockCost<D>> costs;
+  std::deque<MlBlockCost<D>> costs;       // the joint form's residual blocks
+  std::deque<ProjectedChunk<D>> chunks;   // the projected form's
+  std::vector<int> blocks;                // projected: the sensors whose bias blocks the chunks take
+  std::vector<int> slot;                  // projected: sensor → index in blocks (−1: none)
+  ChunkSystem scratch;                    // projected: shared by the chunks
   std::vector<bool> used;
   std::vector<std::vector<int>> fixed_of;
-  bool all_free_used = true;  // every sensor with free components has a residual block
 
   double* target(int k) { return targets.data() + static_cast<std::size_t>(k) * D; }
+  std::vector<const double*> block_values() const {
+    std::vector<const double*> v;
+    for (int i : blocks) v.push_back(bias[i].data());
+    return v;
+  }
   std::vector<double> params(const BiasLayout& layout) const {
     std::vector<double> x(static_cast<std::size_t>(layout.size()));
     for (int p = 0; p < layout.size(); ++p) {
@@ -298,14 +553,15 @@ class CeresMl final : public Method {
     const auto ordering = build_model(problem, result.params, ml, counter, losses, cp, model);
 
     // The last accepted iterate (biases and targets), and the anytime trace.
+    // (The projected form keeps no targets: they follow from the biases.)
     std::vector<double> best_params = result.params;
-    std::vector<double> best_targets = model.targets;
+    std::vector<double> best_targets = options_.projected ? std::vector<double>{} : model.targets;
     std::vector<BiasBlock> best_bias = model.bias;
     double best_cost = std::numeric_limits<double>::quiet_NaN();
     ceres_methods::BestSoFarTrace trace;
     counter.on_iteration = [&](const ceres::IterationSummary& it) {
       best_params = model.params(layout);
-      best_targets = model.targets;
+      if (!options_.projected) best_targets = model.targets;
       best_bias = model.bias;
       best_cost = 2.0 * it.cost;
       trace.offer_iterate(problem.evaluations() - start, best_cost, best_params);
@@ -314,15 +570,19 @@ class CeresMl final : public Method {
     ceres::Solver::Options so = ceres_methods::base_solver_options(
         ceres_methods::iterations_for_budget(max_evals - reserve, options_.max_iterations),
         options_.function_tolerance, options_.parameter_tolerance);
-    so.linear_solver_type = options_.linear_solver;
-    so.linear_solver_ordering = ordering;
+    // Projected: a dense QR of the chunks' (5U + 1)-row blocks over the bias components.
+    so.linear_solver_type = options_.projected ? ceres::DENSE_QR : options_.linear_solver;
+    if (ordering) so.linear_solver_ordering = ordering;
     so.callbacks.push_back(&counter);
     ceres::Solver::Summary summary;
     ceres::Solve(so, &cp, &summary);
     // With the clock model, the velocities came from the fused points at the start biases; a
     // second solve from the answer uses the velocities of the fitted targets instead.
+    // (Projected: the targets of the answer come from one more counted pass.)
     const bool refit = !model.velocity.empty() && summary.IsSolutionUsable() &&
-                       counter.iterations_seen() > 0 && problem.evaluations() + 2 < counter.limit();
+                       counter.iterations_seen() > 0 &&
+                       problem.evaluations() + (options_.projected ? 3 : 2) < counter.limit() &&
+                       (!options_.projected || project_targets(model, counter));
     if (refit) {
       epoch_velocities(problem, model.targets, D, options_.velocity_half_window_s, model.velocity);
       so.max_num_iterations = ceres_methods::iterations_for_budget(
@@ -337,7 +597,7 @@ class CeresMl final : public Method {
     } else {
       // Put the last accepted iterate back (the blocks may hold a refused trial point).
       model.bias = best_bias;
-      model.targets = best_targets;
+      if (!options_.projected) model.targets = best_targets;
     }
     best_targets = {};
     result.params = best_params;
@@ -346,7 +606,10 @@ class CeresMl final : public Method {
     result.termination = ceres_methods::termination_of(summary, counter);
 
     std::ostringstream msg;
-    msg << "Ceres LM, " << ceres::LinearSolverTypeToString(options_.linear_solver) << ", loss "
+    msg << "Ceres LM, "
+        << (options_.projected ? std::string("projected (targets in closed form per epoch)")
+                               : std::string("joint, ") + ceres::LinearSolverTypeToString(options_.linear_solver))
+        << ", loss "
         << ceres_methods::loss_name(options_.loss) << ": "
         << ceres_methods::summary_words(summary, counter);
     if (refit) msg << " (second solve, velocities of the fitted targets)";
@@ -389,20 +652,15 @@ class CeresMl final : public Method {
       epoch_velocities(problem, model.targets, D, options_.velocity_half_window_s, model.velocity);
     model.used.assign(static_cast<std::size_t>(n), false);
     for (int k = 0; k < m; ++k)
-      for (int i = 0; i < n; ++i) {
-        if (a.sensors[i].present[k] == 0.0) continue;
-        ceres::LossFunction* loss = losses.for_weight(a.info_weight[k]);
-        const double* v = model.velocity.empty() ? nullptr : model.velocity.data() + static_cast<std::size_t>(k) * D;
-        model.costs.emplace_back(ml, counter, i, k, loss, v);
-        cp.AddResidualBlock(&model.costs.back(), loss, model.target(k), model.bias[i].data());
-        model.used[i] = true;
-      }
+      for (int i = 0; i < n; ++i) model.used[i] = model.used[i] || a.sensors[i].present[k] != 0.0;
+    if (options_.projected) {
+      add_chunks(problem, ml, counter, losses, cp, model);
+    } else {
+      add_joint_blocks(problem, ml, counter, losses, cp, model);
+    }
     model.fixed_of.assign(static_cast<std::size_t>(n), {});
     for (int i = 0; i < n; ++i) {
-      if (!model.used[i]) {
-        for (BiasComponent c : kAllBiasComponents) model.all_free_used &= layout.index_of(i, c) < 0;
-        continue;
-      }
+      if (!model.used[i]) continue;
       std::vector<int>& fixed = model.fixed_of[i];
       for (BiasComponent c : kAllBiasComponents) {
         const int p = layout.index_of(i, c);
@@ -423,6 +681,7 @@ class CeresMl final : public Method {
         cp.SetManifold(model.bias[i].data(), new ceres::SubsetManifold(kNumBiasComponents, fixed));
       }
     }
+    if (options_.projected) return nullptr;
     auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
     for (int k = 0; k < m; ++k) ordering->AddElementToGroup(model.target(k), 0);
     for (int i = 0; i < n; ++i)
@@ -430,27 +689,80 @@ class CeresMl final : public Method {
     return ordering;
   }
 
+  // The joint form: one residual block per epoch and sensor present (target block, bias block).
+  template <int D>
+  static void add_joint_blocks(const Problem& problem, const MlResiduals& ml, const EvaluationBudget& counter,
+                               LossFactory& losses, ceres::Problem& cp, MlModel<D>& model) {
+    const AlignedData& a = problem.aligned();
+    for (int k = 0; k < problem.num_epochs(); ++k)
+      for (int i = 0; i < problem.num_sensors(); ++i) {
+        if (a.sensors[i].present[k] == 0.0) continue;
+        ceres::LossFunction* loss = losses.for_weight(a.info_weight[k]);
+        const double* v = model.velocity.empty() ? nullptr : model.velocity.data() + static_cast<std::size_t>(k) * D;
+        model.costs.emplace_back(ml, counter, i, k, loss, v);
+        cp.AddResidualBlock(&model.costs.back(), loss, model.target(k), model.bias[i].data());
+      }
+  }
+
+  // The projected form: one residual block per chunk of kChunkEpochs epochs, on the bias blocks of
+  // every sensor with plots in the aligned window.
+  static constexpr int kChunkEpochs = 2048;
+  template <int D>
+  static void add_chunks(const Problem& problem, const MlResiduals& ml, const EvaluationBudget& counter,
+                         LossFactory& losses, ceres::Problem& cp, MlModel<D>& model) {
+    const int n = problem.num_sensors(), m = problem.num_epochs();
+    model.slot.assign(static_cast<std::size_t>(n), -1);
+    for (int i = 0; i < n; ++i)
+      if (model.used[i]) {
+        model.slot[i] = static_cast<int>(model.blocks.size());
+        model.blocks.push_back(i);
+      }
+    std::vector<double*> ptrs;
+    for (int i : model.blocks) ptrs.push_back(model.bias[i].data());
+    const double* v = model.velocity.empty() ? nullptr : model.velocity.data();
+    for (int k0 = 0; k0 < m; k0 += kChunkEpochs) {
+      model.chunks.emplace_back(ml, counter, losses, model.slot, static_cast<int>(model.blocks.size()), k0,
+                                std::min(kChunkEpochs, m - k0), model.targets.data(), v, model.scratch);
+      cp.AddResidualBlock(&model.chunks.back(), nullptr, ptrs);
+    }
+  }
+
+  // Projected form: every target at its conditional optimum for the current biases (one counted
+  // pass, made here rather than by Ceres); false when the budget refuses it or an epoch fails.
+  template <int D>
+  static bool project_targets(MlModel<D>& model, EvaluationBudget& counter) {
+    if (!counter.admit_manual()) return false;
+    const std::vector<const double*> values = model.block_values();
+    for (const ProjectedChunk<D>& c : model.chunks)
+      if (!c.system(values.data(), false, model.scratch)) return false;
+    return true;
+  }
+
   // Fills result.covariance where it can be had, and returns the words for the message.
   template <int D>
   std::string covariance_of(const Problem& problem, Result& result, MlModel<D>& model,
                             ceres::Problem& cp, EvaluationBudget& counter) const {
     const BiasLayout& layout = problem.layout();
-    if (!model.all_free_used)
-      return "not available, a sensor with free components has no plots in the aligned window "
-             "(rank deficient)";
     if (result.termination == Termination::kFailed) return "not computed, the solve failed";
+    if (known_parameters(layout, model).empty())
+      return "not available, no sensor with free components has plots in the aligned window";
     if (problem.evaluations() >= counter.limit()) return "skipped, evaluation budget spent";
     const bool schur = options_.covariance == CovarianceMethod::kSchur;
     std::string why;
     std::optional<Eigen::MatrixXd> C = schur ? schur_covariance(model, layout, counter, &why)
                                              : full_covariance(cp, model, layout, &why);
     if (C) {
+      // A sensor with free components but no plots in the aligned window: nothing is known of its
+      // biases (its rows and columns are NaN, "unknown"); the others' covariance stands.
+      const std::vector<int> known = known_parameters(layout, model);
       double cond = 0.0;
-      if (ceres_methods::well_conditioned(*C, options_.max_condition, &cond)) {
+      if (ceres_methods::well_conditioned(submatrix(*C, known), options_.max_condition, &cond)) {
         std::ostringstream w;
         w << "ceres::Covariance "
           << (schur ? "DENSE_SVD on the Schur-reduced bias information" : "SPARSE_QR on the full problem")
-          << " (scaled condition " << cond << ")" << wider_than_bounds_words(layout, *C);
+          << " (scaled condition " << cond << ")" << wider_than_bounds_words(layout, *C)
+          << unknown_words(problem, model);
+        mark_unknown(*C, known);
         result.covariance = std::move(*C);
         return w.str();
       }
@@ -463,6 +775,44 @@ class CeresMl final : public Method {
     return words;
   }
 
+  // The layout indices of the parameters of sensors with plots in the aligned window.
+  template <int D>
+  static std::vector<int> known_parameters(const BiasLayout& layout, const MlModel<D>& model) {
+    std::vector<int> known;
+    for (int p = 0; p < layout.size(); ++p)
+      if (model.used[layout.parameter(p).sensor]) known.push_back(p);
+    return known;
+  }
+  static Eigen::MatrixXd submatrix(const Eigen::MatrixXd& C, const std::vector<int>& idx) {
+    const int n = static_cast<int>(idx.size());
+    Eigen::MatrixXd out(n, n);
+    for (int a = 0; a < n; ++a)
+      for (int b = 0; b < n; ++b) out(a, b) = C(idx[a], idx[b]);
+    return out;
+  }
+  // NaN in the rows and columns of the parameters not in `known`.
+  static void mark_unknown(Eigen::MatrixXd& C, const std::vector<int>& known) {
+    std::vector<bool> is_known(static_cast<std::size_t>(C.rows()), false);
+    for (int p : known) is_known[p] = true;
+    for (int p = 0; p < C.rows(); ++p)
+      if (!is_known[p]) {
+        C.row(p).setConstant(std::numeric_limits<double>::quiet_NaN());
+        C.col(p).setConstant(std::numeric_limits<double>::quiet_NaN());
+      }
+  }
+  // "; sigma unknown for C (no plots in the aligned window)" for sensors with free components
+  // and no plots; empty when there is none.
+  template <int D>
+  static std::string unknown_words(const Problem& problem, const MlModel<D>& model) {
+    std::string ids;
+    for (int i = 0; i < problem.num_sensors(); ++i) {
+      bool free = false;
+      for (BiasComponent c : kAllBiasComponents) free |= problem.layout().index_of(i, c) >= 0;
+      if (free && !model.used[i]) ids += (ids.empty() ? "" : ", ") + problem.sensors()[i].id;
+    }
+    return ids.empty() ? "" : "; sigma unknown for " + ids + " (no plots in the aligned window)";
+  }
+
   // "; σ beyond the search interval: B.time (σ 9.2, half-width 2): not determined by the data"
   // for every free component whose stated σ exceeds half the width of its bounds: there the
   // estimate is the bounds' choice, and σ is the curvature of an objective the bounds cut off.
@@ -473,7 +823,7 @@ class CeresMl final : public Method {
       const auto& par = layout.parameter(p);
       const double half = 0.5 * (par.bounds.upper - par.bounds.lower);
       const double sigma = std::sqrt(C(p, p));
-      if (!(sigma > half)) continue;
+      if (!(sigma > half)) continue;  // (NaN: unknown, said elsewhere)
       w << (count++ == 0 ? "; sigma beyond the search interval: " : ", ") << par.name
         << " (sigma " << sigma << ", half-width " << half << ")";
     }
@@ -535,7 +885,9 @@ class CeresMl final : public Method {
       *why = "evaluation budget spent";
       return std::nullopt;
     }
-    std::optional<Eigen::MatrixXd> S = schur_information(model, slot, U, why);
+    std::optional<Eigen::MatrixXd> S =
+        model.chunks.empty() && !model.costs.empty() ? schur_information(model, slot, U, why)
+                                                     : projected_information(model, sensors, why);
     if (!S) return std::nullopt;
     Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(*S);
     const Eigen::VectorXd lambda = eig.eigenvalues().cwiseMax(0.0);
@@ -567,6 +919,35 @@ class CeresMl final : public Method {
       return std::nullopt;
     }
     return tangent_blocks(cov, blocks, sensors, layout, why);
+  }
+
+  // The same S from the projected form: Σ over chunks of N at the answer (each target at its
+  // conditional optimum), restricted to the bias blocks of `sensors` in order.
+  template <int D>
+  static std::optional<Eigen::MatrixXd> projected_information(MlModel<D>& model, const std::vector<int>& sensors,
+                                                              std::string* why) {
+    constexpr int B5 = kNumBiasComponents;
+    const int p = B5 * static_cast<int>(model.blocks.size());
+    Eigen::MatrixXd all = Eigen::MatrixXd::Zero(p, p);
+    const std::vector<const double*> values = model.block_values();
+    for (const ProjectedChunk<D>& c : model.chunks) {
+      if (!c.system(values.data(), true, model.scratch)) {
+        *why = "an epoch failed to evaluate (not finite, beyond the plausible range, or a target not determined)";
+        return std::nullopt;
+      }
+      all += model.scratch.N;
+    }
+    const int U = static_cast<int>(sensors.size());
+    Eigen::MatrixXd S(B5 * U, B5 * U);
+    for (int u = 0; u < U; ++u)
+      for (int v = 0; v < U; ++v)
+        S.block(B5 * u, B5 * v, B5, B5) = all.block(B5 * model.slot[sensors[u]], B5 * model.slot[sensors[v]], B5, B5);
+    S = 0.5 * (S + S.transpose()).eval();
+    if (!ceres_methods::all_plausible(S)) {
+      *why = "the bias information is not finite (or beyond the plausible range)";
+      return std::nullopt;
+    }
+    return S;
   }
 
   // S = Σ_k S_k (see schur_covariance) over the used sensors with free components (slot ≥ 0), in
@@ -670,6 +1051,13 @@ ceres::LinearSolverType parse_linear_solver(const std::string& word) {
 std::unique_ptr<Method> make_ceres_ml(const nlohmann::json& json) {
   OptionReader r("ceres-ml", json);
   MlOptions o;
+  const std::string form = r.text("form", "projected");
+  if (form != "projected" && form != "joint")
+    throw InputError("ceres-ml: option 'form': unknown form '" + form + "' (projected, joint)");
+  o.projected = form == "projected";
+  if (o.projected && json.contains("linear_solver"))
+    throw InputError("ceres-ml: option 'linear_solver': only with form 'joint' (the projected form "
+                     "has no target blocks to eliminate)");
   o.loss = ceres_methods::parse_loss("ceres-ml", r.text("loss", "none"));
   o.loss_scale = r.number("loss_scale", o.loss_scale, 1e-9, 1e9);
   o.max_iterations = static_cast<int>(r.integer("max_iterations", o.max_iterations, 1, 100000));
@@ -678,6 +1066,9 @@ std::unique_ptr<Method> make_ceres_ml(const nlohmann::json& json) {
   if (cov == "schur") {
     o.covariance = CovarianceMethod::kSchur;
   } else if (cov == "full") {
+    if (o.projected)
+      throw InputError("ceres-ml: option 'covariance': 'full' needs form 'joint' (it factorises the "
+                       "joint problem's Jacobian)");
     o.covariance = CovarianceMethod::kFull;
   } else if (cov == "none") {
     o.covariance = CovarianceMethod::kNone;
@@ -704,13 +1095,18 @@ REGBENCH_REGISTER_METHOD(MethodInfo{
     "sigma-whitened polar residuals, a free clock offset moving the target by b_t times its "
     "velocity, Ceres LM with Schur elimination (bundle-adjustment structure), bias covariance from "
     "ceres::Covariance (the pseudo-likelihood's curvature)",
+    "form (projected): projected = Ceres sees the bias blocks only, every epoch's target solved in "
+    "closed form (Gauss-Newton) inside the cost (variable projection; D numbers per epoch); joint = "
+    "a target parameter block per epoch and Schur elimination (the same objective and minimum, "
+    "about 1.2 kB more per plot)\n"
     "loss (none): robust loss on each (epoch, sensor) residual block: none, huber, cauchy\n"
     "loss_scale (3): robust-loss threshold in sigma units of the whitened residual block\n"
     "max_iterations (50): Levenberg-Marquardt iterations at most (also capped by the budget)\n"
-    "linear_solver (dense_schur): dense_schur, sparse_schur or iterative_schur (targets eliminated)\n"
+    "linear_solver (dense_schur): form joint only: dense_schur, sparse_schur or iterative_schur "
+    "(targets eliminated)\n"
     "covariance (schur): bias covariance by ceres::Covariance: schur = DENSE_SVD on the bias "
     "information with the targets marginalised (fast, one evaluation), full = SPARSE_QR on the whole "
-    "problem (slow, one evaluation), none\n"
+    "joint problem (form joint only; slow, one evaluation), none\n"
     "function_tolerance (1e-8): Ceres relative cost-change tolerance\n"
     "parameter_tolerance (1e-10): Ceres relative step tolerance\n"
     "clock (velocity): model of a free clock offset: velocity = each sensor keeps its stored "

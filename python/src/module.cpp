@@ -36,12 +36,9 @@ struct Source {
   std::string name;   // what results and errors call it
 };
 
+// Strict, as the CLI's readers: syntax errors and a key given twice are InputErrors naming them.
 nlohmann::json parse_json_text(const std::string& text, const std::string& name) {
-  try {
-    return nlohmann::json::parse(text);
-  } catch (const nlohmann::json::exception& e) {
-    throw InputError(name, 0, "", std::string("not JSON: ") + e.what());
-  }
+  return parse_json_document(text, name).value;
 }
 
 // The CLI's --method / --options handling (regbench solve).

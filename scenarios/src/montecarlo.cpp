@@ -17,6 +17,7 @@
 #include <sstream>
 #include <thread>
 
+#include "regbench/core/covariance.hpp"
 #include "regbench/core/error.hpp"
 #include "regbench/core/metrics.hpp"
 #include "regbench/core/registry.hpp"
@@ -509,7 +510,7 @@ MethodRun run_method(const Problem& problem, const MethodSpec& method, long max_
     // An infinite objective (D = inf) is no answer; NaN means "not evaluated at the answer" (no
     // budget left for it). A covariance must be finite where there is one.
     const bool objective_bad = std::isinf(run.result.objective);
-    const bool covariance_bad = run.result.covariance && !run.result.covariance->allFinite();
+    const bool covariance_bad = run.result.covariance && !covariance_usable(*run.result.covariance);
     if (is_ok(run.result.termination) && (objective_bad || covariance_bad)) {
       run.result.termination = Termination::kFailed;
       run.result.message += std::string(run.result.message.empty() ? "" : "; ") +
@@ -608,8 +609,10 @@ JobRows run_job(const GridPoint& point, int trial, const RunConfig& config, cons
         after = pair_figures(*problem, r.biases, 0, 1);
         have_after = true;
       }
-      if (r.covariance && r.covariance->rows() == np && r.covariance->cols() == np)
-        for (int k = 0; k < np; ++k) sd[k] = std::sqrt(std::max(0.0, (*r.covariance)(k, k)));
+      if (r.covariance && r.covariance->rows() == np && r.covariance->cols() == np) {
+        const std::vector<double> s = covariance_sigmas(*r.covariance);  // NaN where unknown
+        for (int k = 0; k < np; ++k) sd[k] = s[static_cast<std::size_t>(k)];
+      }
     }
     if (!ok) ++out.failures;
     auto num = [&](double v) { row.push_back(cell(v)); };

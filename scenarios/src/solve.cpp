@@ -4,6 +4,7 @@
 #include <cmath>
 #include <optional>
 
+#include "regbench/core/covariance.hpp"
 #include "regbench/core/error.hpp"
 #include "regbench/core/metrics.hpp"
 #include "regbench/core/observability.hpp"
@@ -91,10 +92,7 @@ nlohmann::json method_json(const Problem& P, const MethodSpec& m, const MethodRu
   if (!run.ok) return r;
   r["biases"] = biases_to_json(P.sensors(), res.biases);
   if (res.covariance && res.covariance->rows() == P.num_parameters()) {
-    std::vector<double> sd(static_cast<std::size_t>(P.num_parameters()));
-    for (int k = 0; k < P.num_parameters(); ++k)
-      sd[static_cast<std::size_t>(k)] = std::sqrt(std::max(0.0, (*res.covariance)(k, k)));
-    r["sigma"] = per_sensor(P, sd);
+    r["sigma"] = per_sensor(P, covariance_sigmas(*res.covariance));  // null where unknown
   } else {
     r["sigma_note"] = "the method gives no covariance here (see message)";
   }
