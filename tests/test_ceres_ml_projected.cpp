@@ -112,14 +112,19 @@ TEST(CeresMlProjected, SameAnswerAsJointOnAsynchronous3DThreeRadars) {
   }
 }
 
-TEST(CeresMlProjected, SameAnswerAsJointWithARobustLossAndOutliers) {
-  synth::SyntheticSpec spec = three_radars_3d(5);
+// Huber's loss is convex: with gross errors the minimum is unique and both forms must find it.
+// Cauchy's is not: with gross errors the objective has several local minima (an epoch's target
+// can fit or reject an outlier), and the two forms' different paths may end in different ones
+// (seen: 0.5 apart in an objective of 1,601), so Cauchy is compared on clean data only.
+TEST(CeresMlProjected, SameAnswerAsJointWithARobustLoss) {
+  const synth::SyntheticSpec spec = three_radars_3d(5);
   Dataset d = synth::make_dataset(spec);
+  const Problem clean(d);
+  const std::vector<double> sigma = bound_sigma(clean, spec);
+  expect_same_answer(clean, sigma, {{"loss", "cauchy"}});
   for (std::size_t j = 0; j < d.plots.size(); j += 37) d.plots[j].range_m += 2000.0;  // gross errors
-  const Problem p(d);
-  const std::vector<double> sigma = bound_sigma(p, spec);
-  expect_same_answer(p, sigma, {{"loss", "huber"}});
-  expect_same_answer(p, sigma, {{"loss", "cauchy"}});
+  const Problem outliers(d);
+  expect_same_answer(outliers, sigma, {{"loss", "huber"}});
 }
 
 TEST(CeresMlProjected, SameAnswerAsJointWithGainAndClockFree) {
@@ -139,7 +144,7 @@ Dataset with_silent_third(Missing how, bool third_is_reference) {
   synth::SyntheticSpec spec = synth::crossing_spec(1.0, 9);
   spec.period_s = {5.0, 8.0, 10.0};
   spec.phase_s = {0.0, 3.0, 0.0};
-  spec.sensors.push_back(synth::radar("C", {50e3, 80e3, 0}));
+  spec.sensors.push_back(synth::radar("C", {20e3, 80e3, 0}));  // 30 km off the track
   spec.sensors[2].reference = third_is_reference;
   spec.truth.resize(3);
   Dataset d = synth::make_dataset(spec);

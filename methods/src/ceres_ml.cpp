@@ -12,14 +12,21 @@
 // A free clock offset b_t moves the target, not the samples (clock_residual: z_ik ⊖ h_i(x_k −
 // b_t·v_k), v_k from a local straight-line fit; option `clock: spline` keeps MlResiduals' spline
 // re-evaluation at τ + b_t, whose σ comes from the noise's slope — see clock_residual).
-// One residual block per (epoch, sensor present) (MlBlockCost: MlResiduals::residual<T> with
-// forward-mode Jets; the blocks are held in one deque, not owned by Ceres one by one); its
-// parameter blocks are the epoch's target position (2 or 3 numbers) and the sensor's five bias
-// components (b_r, b_θ, b_φ, g, b_t). Components the layout fixes are held at zero by a
-// ceres::SubsetManifold, a sensor without free components (a reference) is a constant block, and
-// the free components carry the layout's bounds. The target blocks are eliminated first
-// (ordering: targets group 0, biases group 1) by a Schur-type linear solver (DENSE_SCHUR by
-// default), so a Levenberg–Marquardt iteration costs O(epochs) plus a tiny reduced system.
+// The objective is Σ_k Σ_i ρ(‖r_ik‖²) over the biases and every epoch's target x_k. Two forms
+// minimise it (option `form`); both have the same minimum, estimate and covariance:
+//  - `projected` (default; variable projection): Ceres sees the five-component bias blocks only.
+//    Inside the cost every target is moved to its conditional optimum x̂_k(b) by Gauss–Newton
+//    (warm-started from the last evaluation), and each chunk of 2,048 epochs gives Ceres one
+//    residual block whose Jacobian and residual reproduce the chunk's Schur-complemented normal
+//    equations (ProjectedChunk, below). Memory: D numbers per epoch besides the Problem.
+//  - `joint`: a bundle adjustment, one residual block per (epoch, sensor present) (MlBlockCost:
+//    forward-mode Jets; the blocks held in one deque, not owned by Ceres one by one) on the
+//    epoch's target block (2 or 3 numbers) and the sensor's bias block; the targets eliminated
+//    first (ordering: targets group 0, biases group 1) by a Schur-type linear solver (DENSE_SCHUR
+//    by default). About 1.2 kB more per plot in Ceres's structures.
+// In both, components the layout fixes are held at zero by a ceres::SubsetManifold, a sensor
+// without free components (a reference) is a constant block, and the free components carry the
+// layout's bounds.
 //
 // Start: biases at zero (no registration; clamped into the bounds where zero lies outside), every
 // target at the mean of the sensors' corrected points at that epoch (Problem::fused_point).
@@ -28,19 +35,22 @@
 // of squares without a robust loss); the covariance of the biases in layout order. The residuals are
 // whitened by the true σ, so (JᵀJ)⁻¹ is the covariance without any rescaling — at the optimum of a
 // well-posed problem it is the CRLB evaluated at the estimate. Two ways, both by ceres::Covariance:
-//  - `covariance: schur` (default): one Jacobian pass over the residual blocks, the targets
-//    marginalised per epoch (the Schur complement the DENSE_SCHUR solver forms), and
-//    ceres::Covariance DENSE_SVD on a reduced problem whose one residual block carries that bias
-//    information. Mathematically the same bias block as the full covariance, at O(epochs) cost.
-//  - `covariance: full`: ceres::Covariance SPARSE_QR (SuiteSparseQR, rank-revealing) on the full
-//    problem, targets included. Exact but slow (a sparse QR of the whole Jacobian).
+//  - `covariance: schur` (default): one Jacobian pass, the targets marginalised per epoch (the
+//    Schur complement S = Σ_k S_k: the projected form's normal matrix, the one DENSE_SCHUR forms in
+//    the joint form), and ceres::Covariance DENSE_SVD on a reduced problem whose one residual block
+//    carries that bias information. S⁻¹ is the bias block of the joint problem's covariance.
+//  - `covariance: full` (form joint only): ceres::Covariance SPARSE_QR (SuiteSparseQR,
+//    rank-revealing) on the joint problem, targets included. Exact but slow.
+// A sensor with free components but no plots in the aligned window has no information: its rows
+// and columns of the covariance are NaN (unknown; core/covariance.hpp), the others' are stated.
 // When the information is rank deficient (e.g. co-located radars: the common range offset and the
 // common rotation are unobservable) ceres::Covariance refuses it or the Jacobi-scaled covariance has
 // condition > 1e12; then no covariance is returned and the message names the unobservable
 // directions (core observability analysis).
 //
 // Evaluations: every Ceres residual pass (with or without Jacobians; the covariance's Jacobian
-// pass too) is counted once on the Problem; see ceres_common.hpp for how the budget is enforced.
+// pass too; in the projected form the inner Gauss–Newton steps are part of the pass, and the
+// velocity refit's pass that moves the targets to the first answer) is counted once on the Problem; see ceres_common.hpp for how the budget is enforced.
 // Ceres runs on one thread whatever Budget::threads says (bit-identical results).
 #include <ceres/ceres.h>
 
@@ -1091,10 +1101,11 @@ std::unique_ptr<Method> make_ceres_ml(const nlohmann::json& json) {
 REGBENCH_REGISTER_METHOD(MethodInfo{
     "ceres-ml",
     "pseudo-likelihood on aligned (interpolated) epochs (the ML of Zhou/Leung 1997, Okello/Ristic "
-    "2003 where all sensors share epochs): per-epoch target positions as nuisance blocks, "
+    "2003 where all sensors share epochs): per-epoch target positions as nuisance, "
     "sigma-whitened polar residuals, a free clock offset moving the target by b_t times its "
-    "velocity, Ceres LM with Schur elimination (bundle-adjustment structure), bias covariance from "
-    "ceres::Covariance (the pseudo-likelihood's curvature)",
+    "velocity, Ceres LM on the biases with every target solved in closed form inside the cost "
+    "(variable projection; form joint: target blocks and Schur elimination, bundle-adjustment "
+    "structure), bias covariance from ceres::Covariance (the pseudo-likelihood's curvature)",
     "form (projected): projected = Ceres sees the bias blocks only, every epoch's target solved in "
     "closed form (Gauss-Newton) inside the cost (variable projection; D numbers per epoch); joint = "
     "a target parameter block per epoch and Schur elimination (the same objective and minimum, "
