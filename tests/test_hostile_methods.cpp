@@ -19,7 +19,15 @@
 namespace regbench {
 namespace {
 
-enum class Hostile { kFarSite, kTinyRangeSigma, kTinyAzimuthSigma, kHugeSigma };
+// The first four are beyond the plausible ranges (refused at input since issue 11; kept so that a
+// wider range cannot bring the crash back); the others lie inside them and must reach the method:
+// a site at the 10,000 km edge, the smallest σ, the largest σ, a plot at the radar's own site
+// (range 0: the azimuth's derivative is singular) and a plot at 100,000 km.
+enum class Hostile {
+  kFarSite, kTinyRangeSigma, kTinyAzimuthSigma, kHugeSigma,
+  kEdgeSite, kSmallestSigmas, kLargestSigmas, kPlotAtSite, kFarPlot
+};
+bool within_plausible_ranges(Hostile kind) { return static_cast<int>(kind) >= static_cast<int>(Hostile::kEdgeSite); }
 
 // Plots made for the sane geometry, then one field of sensor B made hostile (the plots no longer
 // fit it, as in a fuzzed SENSORS.json).
@@ -37,6 +45,17 @@ Dataset hostile_dataset(Hostile kind, int dimension) {
     case Hostile::kTinyRangeSigma: b.sigma.range_m = 1e-160; break;
     case Hostile::kTinyAzimuthSigma: b.sigma.azimuth_deg = 1e-155; break;
     case Hostile::kHugeSigma: b.sigma.range_m = 1e160; break;
+    case Hostile::kEdgeSite: b.site.enu = {1e7, -1e7, 0.0}; break;
+    case Hostile::kSmallestSigmas: b.sigma = {1e-6, 1e-9, 1e-9}; break;
+    case Hostile::kLargestSigmas: b.sigma = {1e5, 10.0, 10.0}; break;
+    case Hostile::kPlotAtSite:
+    case Hostile::kFarPlot:
+      for (Plot& p : d.plots)
+        if (p.sensor == 1) {
+          p.range_m = kind == Hostile::kPlotAtSite ? 0.0 : 1e8;
+          break;
+        }
+      break;
   }
   return d;
 }
@@ -57,8 +76,8 @@ TEST_P(HostileInput, EndsInAResultNotASignal) {
   std::unique_ptr<Problem> problem;
   try {
     problem = std::make_unique<Problem>(hostile_dataset(kind, dimension));
-  } catch (const InputError&) {
-    SUCCEED() << "refused at input";
+  } catch (const InputError& e) {
+    EXPECT_FALSE(within_plausible_ranges(kind)) << "refused a plausible input: " << e.what();
     return;
   }
   scenarios::MethodSpec spec;
@@ -82,7 +101,10 @@ TEST_P(HostileInput, EndsInAResultNotASignal) {
 INSTANTIATE_TEST_SUITE_P(
     Methods, HostileInput,
     ::testing::Combine(::testing::Values(Hostile::kFarSite, Hostile::kTinyRangeSigma,
-                                         Hostile::kTinyAzimuthSigma, Hostile::kHugeSigma),
+                                         Hostile::kTinyAzimuthSigma, Hostile::kHugeSigma,
+                                         Hostile::kEdgeSite, Hostile::kSmallestSigmas,
+                                         Hostile::kLargestSigmas, Hostile::kPlotAtSite,
+                                         Hostile::kFarPlot),
                        ::testing::Values(2, 3),
                        ::testing::Values(std::string("ceres-ml"), std::string("ceres-ml:full"),
                                          std::string("ceres-ml:joint"), std::string("ceres-ml:huber"),

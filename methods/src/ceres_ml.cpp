@@ -241,12 +241,13 @@ class ProjectedChunk final : public ceres::CostFunction {
   static constexpr int kMaxInner = 10;  // Gauss–Newton steps per epoch and evaluation, at most
 
   // slot: sensor → index of its bias block among the chunk's parameter blocks (−1: none);
-  // targets: the warm starts, D per epoch (updated by every evaluation); velocity: D per epoch
-  // for the clock model, or nullptr.
+  // free: per column of the stacked blocks, 1 for a component the layout frees (read at
+  // evaluation); targets: the warm starts, D per epoch (updated by every evaluation); velocity:
+  // D per epoch for the clock model, or nullptr.
   ProjectedChunk(const MlResiduals& ml, const EvaluationBudget& budget, LossFactory& losses,
-                 const std::vector<int>& slot, int num_blocks, int first_epoch, int num_epochs,
-                 double* targets, const double* velocity, ChunkSystem& scratch)
-      : ml_(&ml), budget_(&budget), losses_(&losses), slot_(&slot), scratch_(&scratch),
+                 const std::vector<int>& slot, const std::vector<char>& free, int num_blocks, int first_epoch,
+                 int num_epochs, double* targets, const double* velocity, ChunkSystem& scratch)
+      : ml_(&ml), budget_(&budget), losses_(&losses), slot_(&slot), free_(&free), scratch_(&scratch),
         targets_(targets), velocity_(velocity), first_(first_epoch), count_(num_epochs),
         p_(kNumBiasComponents * num_blocks) {
     set_num_residuals(p_ + 1);
@@ -370,42 +371,56 @@ class ProjectedChunk final : public ceres::CostFunction {
   }
 
   // Moves epoch k's target to its conditional optimum and adds its cost (and terms) into s.
+  // Gauss–Newton with step halving: a step is taken only when it lowers the epoch's cost, so the
+  // target never leaves its warm start for a worse point (a gross outlier or a trial bias far off
+  // cannot throw it away); at most kMaxInner steps, ended when the next full step is below 1e-10
+  // of |x| (x is then within that of the optimum: the cost is off in the second order only).
   bool epoch(int k, double const* const* bias, bool with_terms, ChunkSystem& s) const {
     ceres::LossFunction* loss = losses_->for_weight(ml_->problem().aligned().info_weight[k]);
     double* xk = targets_ + static_cast<std::size_t>(k) * D;
     VecD x = Eigen::Map<const VecD>(xk);
-    MatD H;
-    VecD g;
-    double cost = 0.0;
-    bool converged = false;
-    for (int iter = 0; !converged && iter < kMaxInner; ++iter) {
-      if (!gauss_newton_terms(k, bias, x.data(), loss, H, g, cost)) return false;
+    MatD H, H_trial;
+    VecD g, g_trial;
+    double cost = 0.0, cost_trial = 0.0;
+    if (!gauss_newton_terms(k, bias, x.data(), loss, H, g, cost)) return false;
+    for (int iter = 0; iter < kMaxInner; ++iter) {
       const Eigen::LDLT<MatD> ldlt(H);
-      if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0.0)) return false;
+      if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0.0)) {
+        if (iter == 0) return false;  // the target is not determined at this epoch
+        break;
+      }
       const VecD step = -ldlt.solve(g);
-      if (!step.allFinite()) return false;
-      x += step;
-      converged = step.norm() <= 1e-10 * (1.0 + x.norm());
+      if (!step.allFinite() || step.norm() <= 1e-10 * (1.0 + x.norm())) break;
+      bool lowered = false;
+      double t = 1.0;
+      for (int halving = 0; halving < 20; ++halving, t *= 0.5) {
+        const VecD trial = x + t * step;
+        if (gauss_newton_terms(k, bias, trial.data(), loss, H_trial, g_trial, cost_trial) && cost_trial <= cost) {
+          x = trial;
+          lowered = true;
+          break;
+        }
+      }
+      if (!lowered) break;
+      H = H_trial;
+      g = g_trial;
+      cost = cost_trial;
     }
-    // The cost (and terms) at the final x.
-    if (with_terms) {
-      if (!projected_terms(k, bias, x.data(), loss, s, cost)) return false;
-    } else if (!gauss_newton_terms(k, bias, x.data(), loss, H, g, cost)) {
-      return false;
-    }
+    if (with_terms && !projected_terms(k, bias, x.data(), loss, s, cost)) return false;
     for (int c = 0; c < D; ++c) xk[c] = x[c];
     s.cost += cost;
     return true;
   }
 
   // (u, t) and the Jacobian rows (R, 0) of the chunk from N, g and the cost (see the section's
-  // comment). The eigen-decomposition is of the Jacobi-scaled N: columns without information
-  // (components the model does not use, e.g. elevation in 2-D) and eigenvalues below 1e-14 of the
-  // largest carry nothing.
+  // comment), on the free components only: a fixed component's column (its manifold drops it)
+  // would otherwise mix into the factor — a fixed range gain is nearly collinear with the range
+  // offset. The eigen-decomposition is of the Jacobi-scaled N: columns without information and
+  // eigenvalues below 1e-14 of the largest carry nothing.
   bool factor(const ChunkSystem& s, double* residuals, double** jacobians) const {
     const Eigen::VectorXd d = s.N.diagonal();
     Eigen::VectorXd scale(p_);
-    for (int c = 0; c < p_; ++c) scale[c] = d[c] > 0.0 ? 1.0 / std::sqrt(d[c]) : 0.0;
+    for (int c = 0; c < p_; ++c) scale[c] = (*free_)[c] != 0 && d[c] > 0.0 ? 1.0 / std::sqrt(d[c]) : 0.0;
     const Eigen::MatrixXd scaled = scale.asDiagonal() * s.N * scale.asDiagonal();
     const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(scaled);
     if (eig.info() != Eigen::Success) return false;
@@ -439,6 +454,7 @@ class ProjectedChunk final : public ceres::CostFunction {
   const EvaluationBudget* budget_;
   LossFactory* losses_;
   const std::vector<int>* slot_;
+  const std::vector<char>* free_;
   ChunkSystem* scratch_;
   double* targets_;
   const double* velocity_;
@@ -508,6 +524,7 @@ struct MlModel {
   std::deque<ProjectedChunk<D>> chunks;   // the projected form's
   std::vector<int> blocks;                // projected: the sensors whose bias blocks the chunks take
   std::vector<int> slot;                  // projected: sensor → index in blocks (−1: none)
+  std::vector<char> free_columns;         // projected: 1 per free component of the stacked blocks
   ChunkSystem scratch;                    // projected: shared by the chunks
   std::vector<bool> used;
   std::vector<std::vector<int>> fixed_of;
@@ -582,6 +599,11 @@ class CeresMl final : public Method {
         options_.function_tolerance, options_.parameter_tolerance);
     // Projected: a dense QR of the chunks' (5U + 1)-row blocks over the bias components.
     so.linear_solver_type = options_.projected ? ceres::DENSE_QR : options_.linear_solver;
+    // The projected form starts with Ceres' own default radius, not the near-Gauss–Newton 1e8 of
+    // base_solver_options: from the unregistered start a full Gauss–Newton step in the biases alone
+    // can cross the ridge of a curved, nearly unobservable valley (3-D, common range and
+    // elevation) into another local minimum, which the joint form's damping of the targets avoids.
+    if (options_.projected) so.initial_trust_region_radius = 1e4;
     if (ordering) so.linear_solver_ordering = ordering;
     so.callbacks.push_back(&counter);
     ceres::Solver::Summary summary;
@@ -621,7 +643,7 @@ class CeresMl final : public Method {
                                : std::string("joint, ") + ceres::LinearSolverTypeToString(options_.linear_solver))
         << ", loss "
         << ceres_methods::loss_name(options_.loss) << ": "
-        << ceres_methods::summary_words(summary, counter);
+        << ceres_methods::summary_words(summary, counter) << " (" << summary.message << ")";
     if (refit) msg << " (second solve, velocities of the fitted targets)";
     if (!usable) msg << "; solution not usable (" << summary.message << "), last accepted iterate kept";
     if (const std::string on = ceres_methods::on_bounds_words(layout, result.params); !on.empty())
@@ -729,10 +751,14 @@ class CeresMl final : public Method {
       }
     std::vector<double*> ptrs;
     for (int i : model.blocks) ptrs.push_back(model.bias[i].data());
+    for (int i : model.blocks)
+      for (BiasComponent c : kAllBiasComponents)
+        model.free_columns.push_back(problem.layout().index_of(i, c) >= 0 ? 1 : 0);
     const double* v = model.velocity.empty() ? nullptr : model.velocity.data();
     for (int k0 = 0; k0 < m; k0 += kChunkEpochs) {
-      model.chunks.emplace_back(ml, counter, losses, model.slot, static_cast<int>(model.blocks.size()), k0,
-                                std::min(kChunkEpochs, m - k0), model.targets.data(), v, model.scratch);
+      model.chunks.emplace_back(ml, counter, losses, model.slot, model.free_columns,
+                                static_cast<int>(model.blocks.size()), k0, std::min(kChunkEpochs, m - k0),
+                                model.targets.data(), v, model.scratch);
       cp.AddResidualBlock(&model.chunks.back(), nullptr, ptrs);
     }
   }
