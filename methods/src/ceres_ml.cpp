@@ -251,6 +251,7 @@ class ProjectedChunk final : public ceres::CostFunction {
         targets_(targets), velocity_(velocity), first_(first_epoch), count_(num_epochs),
         p_(kNumBiasComponents * num_blocks) {
     set_num_residuals(p_ + 1);
+    last_bias_.assign(static_cast<std::size_t>(p_), 0.0);
     for (int u = 0; u < num_blocks; ++u) mutable_parameter_block_sizes()->push_back(kNumBiasComponents);
   }
 
@@ -270,6 +271,9 @@ class ProjectedChunk final : public ceres::CostFunction {
   // The chunk's cost and, with_terms, its N and g at the biases `bias` (one pointer per block),
   // each target moved to its conditional optimum. false when a residual is not plausible or an
   // epoch's normal matrix is singular (the epoch's warm start is then left as it was).
+  // When the previous pass was at the same biases and every target settled there (the usual
+  // Jacobian pass after an accepted step: same point as its trial pass), the targets are reused
+  // as they are and only the terms are formed.
   bool system(double const* const* bias, bool with_terms, ChunkSystem& s) const {
     s.cost = 0.0;
     if (with_terms) {
@@ -278,14 +282,43 @@ class ProjectedChunk final : public ceres::CostFunction {
       s.AtB.resize(D, p_);
       s.X.resize(D, p_);
     }
-    for (int k = first_; k < first_ + count_; ++k)
-      if (!epoch(k, bias, with_terms, s)) return false;
+    const bool reuse = settled_ && same_biases(bias);
+    settled_ = false;
+    bool settled = true;
+    for (int k = first_; k < first_ + count_; ++k) {
+      ceres::LossFunction* loss = losses_->for_weight(ml_->problem().aligned().info_weight[k]);
+      if (reuse) {
+        double cost = 0.0;
+        if (with_terms && !projected_terms(k, bias, targets_ + static_cast<std::size_t>(k) * D, loss, s, cost))
+          return false;
+        if (!with_terms) {
+          MatD H;
+          VecD g;
+          if (!gauss_newton_terms(k, bias, targets_ + static_cast<std::size_t>(k) * D, loss, H, g, cost)) return false;
+        }
+        s.cost += cost;
+      } else if (!epoch(k, bias, loss, with_terms, s, settled)) {
+        return false;
+      }
+    }
+    if (!reuse) {
+      for (int u = 0; u * kNumBiasComponents < p_; ++u)
+        for (int c = 0; c < kNumBiasComponents; ++c) last_bias_[u * kNumBiasComponents + c] = bias[u][c];
+    }
+    settled_ = reuse || settled;
     return ceres_methods::plausible(s.cost) && (!with_terms || ceres_methods::all_plausible(s.N));
   }
 
  private:
   using MatD = Eigen::Matrix<double, D, D>;
   using VecD = Eigen::Matrix<double, D, 1>;
+
+  bool same_biases(double const* const* bias) const {
+    for (int u = 0; u * kNumBiasComponents < p_; ++u)
+      for (int c = 0; c < kNumBiasComponents; ++c)
+        if (!(last_bias_[u * kNumBiasComponents + c] == bias[u][c])) return false;
+    return true;
+  }
 
   const double* velocity_at(int k) const {
     return velocity_ == nullptr ? nullptr : velocity_ + static_cast<std::size_t>(k) * D;
@@ -298,6 +331,23 @@ class ProjectedChunk final : public ceres::CostFunction {
     rho[2] = 0.0;
     if (loss != nullptr) loss->Evaluate(s2, rho);
     rho[1] = std::max(rho[1], 0.0);
+  }
+
+  // The cost of epoch k at target x (plain doubles); false when a residual is not plausible.
+  bool cost_at(int k, double const* const* bias, const double* x, ceres::LossFunction* loss, double& cost) const {
+    const AlignedData& a = ml_->problem().aligned();
+    double r[D];
+    cost = 0.0;
+    for (int i = 0; i < static_cast<int>(slot_->size()); ++i) {
+      if (a.sensors[i].present[k] == 0.0) continue;
+      epoch_residual(*ml_, velocity_at(k), i, k, x, bias[(*slot_)[i]], r);
+      if (!ceres_methods::all_plausible(r, D)) return false;
+      double s2 = 0.0, rho[3];
+      for (int q = 0; q < D; ++q) s2 += r[q] * r[q];
+      robust(loss, s2, rho);
+      cost += rho[0];
+    }
+    return true;
   }
 
   // AᵀA, Aᵀr (weighted by ρ′) and the cost of epoch k at target x.
@@ -371,41 +421,45 @@ class ProjectedChunk final : public ceres::CostFunction {
   }
 
   // Moves epoch k's target to its conditional optimum and adds its cost (and terms) into s.
-  // Gauss–Newton with step halving: a step is taken only when it lowers the epoch's cost, so the
-  // target never leaves its warm start for a worse point (a gross outlier or a trial bias far off
-  // cannot throw it away); at most kMaxInner steps, ended when the next full step is below 1e-10
-  // of |x| (x is then within that of the optimum: the cost is off in the second order only).
-  bool epoch(int k, double const* const* bias, bool with_terms, ChunkSystem& s) const {
-    ceres::LossFunction* loss = losses_->for_weight(ml_->problem().aligned().info_weight[k]);
+  // Gauss–Newton with step halving: a step is taken only when it lowers the epoch's cost (a plain
+  // evaluation), so the target never leaves its warm start for a worse point (a gross outlier or
+  // a trial bias far off cannot throw it away). Gauss–Newton converges quadratically with an error
+  // after a step s of about |s|²/|x| (the curvature of the polar map is 1/range), so the steps end
+  // after one below 1e-5·|x| (what is left is below 1e-10·|x|) or one that is not needed (below
+  // 1e-10·|x|), at most kMaxInner; `settled` is cleared when they run out first.
+  bool epoch(int k, double const* const* bias, ceres::LossFunction* loss, bool with_terms, ChunkSystem& s,
+             bool& settled) const {
     double* xk = targets_ + static_cast<std::size_t>(k) * D;
     VecD x = Eigen::Map<const VecD>(xk);
-    MatD H, H_trial;
-    VecD g, g_trial;
+    MatD H;
+    VecD g;
     double cost = 0.0, cost_trial = 0.0;
-    if (!gauss_newton_terms(k, bias, x.data(), loss, H, g, cost)) return false;
-    for (int iter = 0; iter < kMaxInner; ++iter) {
+    int iter = 0;
+    for (; iter < kMaxInner; ++iter) {
+      if (!gauss_newton_terms(k, bias, x.data(), loss, H, g, cost)) return false;
       const Eigen::LDLT<MatD> ldlt(H);
       if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0.0)) {
         if (iter == 0) return false;  // the target is not determined at this epoch
         break;
       }
       const VecD step = -ldlt.solve(g);
-      if (!step.allFinite() || step.norm() <= 1e-10 * (1.0 + x.norm())) break;
+      const double scale = 1.0 + x.norm();
+      if (!step.allFinite() || step.norm() <= 1e-10 * scale) break;
       bool lowered = false;
       double t = 1.0;
       for (int halving = 0; halving < 20; ++halving, t *= 0.5) {
         const VecD trial = x + t * step;
-        if (gauss_newton_terms(k, bias, trial.data(), loss, H_trial, g_trial, cost_trial) && cost_trial <= cost) {
+        if (cost_at(k, bias, trial.data(), loss, cost_trial) && cost_trial <= cost) {
           x = trial;
+          cost = cost_trial;
           lowered = true;
           break;
         }
       }
       if (!lowered) break;
-      H = H_trial;
-      g = g_trial;
-      cost = cost_trial;
+      if (t == 1.0 && step.norm() <= 1e-5 * scale) break;
     }
+    if (iter == kMaxInner) settled = false;
     if (with_terms && !projected_terms(k, bias, x.data(), loss, s, cost)) return false;
     for (int c = 0; c < D; ++c) xk[c] = x[c];
     s.cost += cost;
@@ -456,6 +510,8 @@ class ProjectedChunk final : public ceres::CostFunction {
   const std::vector<int>* slot_;
   const std::vector<char>* free_;
   ChunkSystem* scratch_;
+  mutable std::vector<double> last_bias_;  // the biases of the previous pass
+  mutable bool settled_ = false;           // every target settled at last_bias_
   double* targets_;
   const double* velocity_;
   int first_, count_, p_;
