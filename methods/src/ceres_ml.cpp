@@ -568,9 +568,10 @@ struct MlOptions {
 
 using BiasBlock = std::array<double, kNumBiasComponents>;
 
-// The Ceres problem of one solve: its parameter blocks (biases per sensor, a target position per
-// epoch), its residual blocks (one per epoch and sensor present, in epoch order) and which
-// sensors' blocks are used, and the components each holds fixed.
+// The Ceres problem of one solve: its parameter blocks (biases per sensor; in the joint form a
+// target position per epoch, in the projected form the targets are the cost's warm starts), its
+// residual blocks (joint: one per epoch and sensor present, in epoch order; projected: one per
+// chunk of epochs), which sensors' blocks are used, and the components each holds fixed.
 template <int D>
 struct MlModel {
   std::vector<BiasBlock> bias;
