@@ -28,17 +28,23 @@ struct SolveOptions {
   long budget = 10000;
   int threads = 1;
   PlotsReadOptions plots;
+  AlignmentMode alignment = AlignmentMode::kAuto;
 };
 
 const char* kSolveHelp =
     "usage: regbench solve --sensors SENSORS.json --plots PLOTS.csv [--method NAME]...\n"
     "                      [--options NAME=JSON]... [--out RESULT.json|-] [--seed S]\n"
-    "                      [--max-evaluations E] [--threads T] [--gate-implausible] [--verbose]\n\n"
+    "                      [--max-evaluations E] [--threads T] [--gate-implausible]\n"
+    "                      [--alignment auto|spline|short-track] [--verbose]\n\n"
     "Registers recorded plots (formats: scenarios/FORMAT.md). Every --method runs on the same\n"
     "time-aligned problem (default: paper-ga; a method named twice is an error); --options gives a\n"
     "method JSON options, e.g. --options 'paper-ga={\"generations\": 400}'. Without --out, or with\n"
     "--out -, the result goes to standard output. --out through a symbolic link writes its target;\n"
     "onto a device or FIFO it streams; a directory is refused.\n\n"
+    "--alignment: the time alignment (default auto: per target splines where two sensors have\n"
+    "three or more plots sharing a window, else short-track: plots carried to common times by the\n"
+    "reported velocity (ground_speed_mps, heading_deg) and a constant-velocity fit, the propagation\n"
+    "error in the epoch weights). RESULT.json's alignment and alignment_notes say which was used.\n\n"
     "Values outside their plausible range (scenarios/FORMAT.md) are errors. Plot rows no radar\n"
     "produces (range beyond 1,000 km, elevation below -10 deg, a plot more than a day from the rest of\n"
     "its track) are warned about; --gate-implausible drops them, and the rows outside the plausible\n"
@@ -99,6 +105,7 @@ SolveOptions solve_options(const Args& a) {
   o.plots_path = a.get("--plots");
   o.out = a.get("--out", "-");
   o.plots.gate_implausible = a.has("--gate-implausible");
+  if (a.has("--alignment")) o.alignment = parse_alignment_mode(a.get("--alignment"), "--alignment");
   return o;
 }
 
@@ -123,7 +130,8 @@ int cmd_solve(int argc, char** argv) {
   const Args a = parse_args(argc, argv, 2,
                             {{"--sensors", true}, {"--plots", true}, {"--method", true, true},
                              {"--options", true, true}, {"--out", true}, {"--seed", true},
-                             {"--max-evaluations", true}, {"--threads", true}, {"--gate-implausible", false}});
+                             {"--max-evaluations", true}, {"--threads", true}, {"--gate-implausible", false},
+                             {"--alignment", true}});
   if (a.help) {
     std::cout << kSolveHelp;
     return 0;
@@ -131,8 +139,10 @@ int cmd_solve(int argc, char** argv) {
   const SolveOptions o = solve_options(a);
   RecordedData rec = read_recorded(o.sensors_path, o.plots_path, o.plots);
   warn_implausible(rec.implausible, o.plots_path, o.plots.gate_implausible);
-  const SolveOutcome solved = solve_recorded(
-      std::move(rec.dataset), {o.methods, o.budget, o.seed, o.threads, o.sensors_path, o.plots_path, rec.implausible});
+  SolveRequest request{o.methods, o.budget, o.seed, o.threads, o.sensors_path, o.plots_path, rec.implausible, {}};
+  request.alignment.mode = o.alignment;
+  request.alignment.short_track.reported = reported_velocities(rec.kinematics);
+  const SolveOutcome solved = solve_recorded(std::move(rec.dataset), request);
   AtomicFile file(o.out);
   file.stream() << solved.result.dump(2) << "\n";
   file.commit();

@@ -136,7 +136,7 @@ void append_epoch(AlignedData& out, int dimension, const std::vector<TrackSpline
 
 }  // namespace
 
-AlignedData align(const Dataset& data, const AlignmentOptions& options) {
+AlignedData align_splines(const Dataset& data, const AlignmentOptions& options) {
   const int n = static_cast<int>(data.sensors.size());
   AlignedData out;
   out.dimension = data.dimension;

@@ -84,8 +84,9 @@ std::string solve(const Source& sensors, const Source& plots, const std::vector<
   SolveOutcome solved;
   {
     py::gil_scoped_release release;
-    solved = solve_recorded(std::move(rec.dataset),
-                            {methods, max_evaluations, seed, threads, sensors.name, plots.name, rec.implausible});
+    SolveRequest request{methods, max_evaluations, seed, threads, sensors.name, plots.name, rec.implausible, {}};
+    request.alignment.short_track.reported = reported_velocities(rec.kinematics);
+    solved = solve_recorded(std::move(rec.dataset), request);
   }
   return solved.result.dump(2) + "\n";
 }

@@ -556,6 +556,7 @@ RecordedData assemble_recorded(SensorsFile sf, PlotsFile pf, const std::string& 
   out.dataset.plots = std::move(pf.plots);
   out.target_names = std::move(pf.target_names);
   out.implausible = std::move(pf.implausible);
+  out.kinematics = std::move(pf.kinematics);
   try {
     out.dataset.validate();
   } catch (const InputError& e) {

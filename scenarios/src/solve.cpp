@@ -112,11 +112,42 @@ nlohmann::json method_json(const Problem& P, const MethodSpec& m, const MethodRu
 
 }  // namespace
 
+std::vector<ReportedVelocity> reported_velocities(const std::vector<PlotKinematics>& kinematics) {
+  std::vector<ReportedVelocity> out;
+  bool any = false;
+  for (const PlotKinematics& k : kinematics) {
+    ReportedVelocity v;
+    if (k.ground_speed_mps && k.heading_deg) {
+      v.ground_speed_mps = *k.ground_speed_mps;
+      v.heading_deg = *k.heading_deg;
+      any = true;
+    }
+    out.push_back(v);
+  }
+  if (!any) out.clear();
+  return out;
+}
+
+AlignmentMode parse_alignment_mode(const std::string& word, const std::string& field) {
+  if (word == "auto") return AlignmentMode::kAuto;
+  if (word == "spline") return AlignmentMode::kSpline;
+  if (word == "short-track") return AlignmentMode::kShortTrack;
+  throw InputError("", 0, field, "unknown alignment '" + word + "' (auto, spline, short-track)");
+}
+
+std::string alignment_mode_name(AlignmentMode mode) {
+  switch (mode) {
+    case AlignmentMode::kSpline: return "spline";
+    case AlignmentMode::kShortTrack: return "short-track";
+    default: return "auto";
+  }
+}
+
 SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request) {
   const std::size_t num_plots = dataset.plots.size();
   std::optional<Problem> problem;
   try {
-    problem.emplace(std::move(dataset));
+    problem.emplace(std::move(dataset), request.alignment);
   } catch (const InputError& e) {
     throw e.at(request.plots_file);
   }
@@ -131,6 +162,9 @@ SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request) {
   out["plots"] = num_plots;
   out["aligned_epochs"] = P.num_epochs();
   out["alignment_notes"] = P.aligned().notes;
+  out["alignment"] = {{"mode", alignment_mode_name(request.alignment.mode)},
+                      {"used", P.aligned().mode_used},
+                      {"reported_velocities", !request.alignment.short_track.reported.empty()}};
   nlohmann::json names = nlohmann::json::array();
   for (const auto& p : P.layout().parameters()) names.push_back(p.name);
   out["parameters"] = names;

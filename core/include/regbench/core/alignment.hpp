@@ -19,13 +19,23 @@
 #include <vector>
 
 #include "regbench/core/sensor.hpp"
+#include "regbench/core/short_track_options.hpp"
 #include "regbench/core/spline.hpp"
 
 namespace regbench {
 
+// Which alignment builds the epochs (align() below): the spline alignment of this header, the
+// short-track alignment (short_track_alignment.hpp), or per target the one its plots allow (auto:
+// spline where at least two sensors have spline_min_plots plots of the target with a common
+// window, short-track for the rest). AlignedData::notes says which was used and why.
+enum class AlignmentMode { kAuto, kSpline, kShortTrack };
+
 struct AlignmentOptions {
   double max_gap_s = 60.0;  // longest node interval a spline may bridge
   int min_nodes = 2;        // a sensor with fewer nodes in a window does not take part in it
+  AlignmentMode mode = AlignmentMode::kAuto;
+  int spline_min_plots = 3;  // auto: plots per sensor a target needs for the spline alignment
+  ShortTrackOptions short_track;
 };
 
 // One sensor's splines on one target's window (time in that sensor's own clock).
@@ -64,12 +74,20 @@ struct AlignedData {
   std::vector<TargetWindow> windows;
   std::vector<std::vector<TrackSplines>> splines;  // [window][sensor]
   std::vector<std::string> notes;  // what was skipped and why, for reports
+  // Per epoch the largest propagation σ (m, per axis) of its carried samples; empty when no
+  // epoch comes from the short-track alignment, 0 at spline epochs.
+  std::vector<double> propagation_sigma_m;
+  std::string mode_used = "spline";  // "spline", "short-track" or "mixed"
 
   int num_epochs() const { return static_cast<int>(time_s.size()); }
 };
 
-// Throws InputError when no target has a window shared by two or more sensors.
-// notes says what was left out and why (sensors without overlap, repeated time stamps, gaps).
+// The alignment options.mode selects (alignment_mode.cpp); with every target fit for splines,
+// auto gives exactly align_splines(). Throws InputError when no target has a window shared by
+// two or more sensors. notes says what was left out and why, and which alignment was used.
 AlignedData align(const Dataset& data, const AlignmentOptions& options = {});
+// The spline alignment described at the top of this header.
+// notes says what was left out and why (sensors without overlap, repeated time stamps, gaps).
+AlignedData align_splines(const Dataset& data, const AlignmentOptions& options = {});
 
 }  // namespace regbench

@@ -90,6 +90,7 @@ struct RecordedData {
   Dataset dataset;  // validated
   std::map<int, std::string> target_names;
   std::vector<ImplausibleRow> implausible;  // see PlotsFile
+  std::vector<PlotKinematics> kinematics;   // parallel to dataset.plots; empty without the columns
 };
 
 // Reads both files and validates the Dataset; an error of validation names the file and line of

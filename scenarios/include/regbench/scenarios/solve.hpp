@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "regbench/core/alignment.hpp"
 #include "regbench/core/sensor.hpp"
 #include "regbench/scenarios/montecarlo.hpp"
 #include "regbench/scenarios/recorded.hpp"
@@ -27,7 +28,15 @@ struct SolveRequest {
   std::string sensors_file;  // written into the result, and named by errors about the plots
   std::string plots_file;
   std::vector<ImplausibleRow> implausible;  // the reader's warnings, counted in implausible_rows
+  AlignmentOptions alignment;  // mode, short-track options and the plots' reported velocities
 };
+
+// The plots' reported velocities (PLOTS.csv ground_speed_mps, heading_deg) for the short-track
+// alignment; empty when the file has no such columns.
+std::vector<ReportedVelocity> reported_velocities(const std::vector<PlotKinematics>& kinematics);
+// "auto", "spline", "short-track" → the mode; throws InputError naming `field` otherwise.
+AlignmentMode parse_alignment_mode(const std::string& word, const std::string& field);
+std::string alignment_mode_name(AlignmentMode mode);
 
 struct SolveOutcome {
   nlohmann::json result;  // the RESULT.json content
