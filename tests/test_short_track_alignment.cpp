@@ -25,7 +25,7 @@ namespace regbench {
 namespace {
 
 // Four radars around a 200 km area, 40 level or climbing aircraft, 6.2 s of data: every radar has
-// two plots of each aircraft (scans 4.0, 4.5, 5.0, 5.5 s; phases 0.0, 1.1, 2.3, 0.6 s).
+// two plots of each aircraft (scans 4.0, 4.5, 5.0, 5.5 s; phases 0.0, 1.1, 1.0, 0.6 s).
 synth::SyntheticSpec sparse_spec(double noise, unsigned long seed, double climb_mps = 5.0) {
   synth::SyntheticSpec s;
   s.dimension = 3;
@@ -45,7 +45,7 @@ synth::SyntheticSpec sparse_spec(double noise, unsigned long seed, double climb_
                          {speed * std::sin(heading), speed * std::cos(heading), (k % 3 == 0) ? climb_mps : 0.0}});
   }
   s.period_s = {4.0, 4.5, 5.0, 5.5};
-  s.phase_s = {0.0, 1.1, 2.3, 0.6};
+  s.phase_s = {0.0, 1.1, 1.0, 0.6};
   s.duration_s = 6.2;
   s.noise_scale = noise;
   s.seed = seed;
@@ -187,8 +187,9 @@ TEST(ShortTrackAlignment, CeresMlIsUnbiasedWithHonestSigmaOnSparse3dPlots) {
       mean_z[k] += z / kTrials;
       sum_z2 += z * z;
       ++n;
-      if (bound.information.full_rank)
+      if (bound.information.full_rank) {
         EXPECT_GE(sigma, 0.95 * bound.information.crlb_sigma[k]) << "stated sigma below the raw-plot bound, k=" << k;
+      }
     }
   }
   // χ²(128) 99.9 % quantile: 181.99.

@@ -52,6 +52,7 @@ struct Velocity {
   Vec3 v = Vec3::Zero();
   Mat3 cov = Mat3::Zero();
   std::string source;  // "fit", "reported", "fit+reported"
+  double observed_acceleration = 0.0;  // m/s², from one sensor's successive reported velocities
 };
 
 // Pooled within-sensor straight-line slope of the window's plots (header, step 2).
@@ -89,18 +90,31 @@ Velocity reported_velocity(const Dataset& data, const std::vector<std::vector<Pl
   Vec3 sum = Vec3::Zero();
   Mat3 horiz = Mat3::Zero();
   int n = 0;
-  for (const auto& plots : by_sensor)
+  double accel = 0.0;
+  for (const auto& plots : by_sensor) {
+    const Placed* first = nullptr;
+    Vec3 first_v = Vec3::Zero();
     for (const Placed& q : plots) {
       if (o.reported.empty()) continue;
       const ReportedVelocity& rv = o.reported[static_cast<std::size_t>(q.index)];
       if (!rv.valid()) continue;
       const double h = deg_to_rad(rv.heading_deg);
       const Mat3 R = local_to_common(data, q.p);
-      sum += R * Vec3(rv.ground_speed_mps * std::sin(h), rv.ground_speed_mps * std::cos(h), 0.0);
+      const Vec3 vq = R * Vec3(rv.ground_speed_mps * std::sin(h), rv.ground_speed_mps * std::cos(h), 0.0);
+      sum += vq;
       horiz += R * Vec3(1.0, 1.0, 0.0).asDiagonal() * R.transpose();
       ++n;
+      // One tracker's change of velocity between its reports: the aircraft's acceleration (a turn).
+      if (!first) {
+        first = &q;
+        first_v = vq;
+      } else if (q.plot->time_s > first->plot->time_s) {
+        accel = std::max(accel, (vq - first_v).norm() / (q.plot->time_s - first->plot->time_s));
+      }
     }
+  }
   Velocity v;
+  v.observed_acceleration = accel;
   if (n == 0) return v;
   v.ok = true;
   v.v = sum / n;
@@ -119,6 +133,7 @@ Velocity window_velocity(const Dataset& data, const std::vector<std::vector<Plac
   Velocity fit = fit_velocity(by_sensor, dim);
   Mat3 rep_info = Mat3::Zero();
   Velocity rep = o.velocity == VelocitySource::kFit ? Velocity{} : reported_velocity(data, by_sensor, o, &rep_info);
+  fit.observed_acceleration = rep.observed_acceleration;
   if (o.velocity == VelocitySource::kFit || (!rep.ok && o.velocity == VelocitySource::kAuto)) return fit;
   if (!rep.ok) return rep;
   Mat3 fit_info = Mat3::Zero();
@@ -138,6 +153,7 @@ Velocity window_velocity(const Dataset& data, const std::vector<std::vector<Plac
   const Mat3 info = fit_info + rep_info;
   Velocity v;
   v.ok = true;
+  v.observed_acceleration = rep.observed_acceleration;
   v.cov = info.inverse();
   v.v = v.cov * (fit_info * fit_v + rep_info * rep.v);
   if (dim == 2) v.v.z() = 0.0, v.cov.row(2).setZero(), v.cov.col(2).setZero();
@@ -252,7 +268,9 @@ class Builder {
     const double tau = owner.plot->time_s;
     std::vector<char> present(n, 0);
     int count = 0;
-    double factor = 1.0, worst_sigma = 0.0;
+    double factor_sum = 0.0, worst_sigma = 0.0;
+    int factor_terms = 0;
+    const double sigma_a = std::max(o_.acceleration_sigma_mps2, v.observed_acceleration);
     for (int i = 0; i < n; ++i) {
       const SensorModel& m = models[i];
       if (!m.active) continue;
@@ -263,21 +281,21 @@ class Builder {
       ++count;
       // Propagation covariance (header): velocity error over τ − t̄, acceleration over the carry.
       const double dt = tau - m.mean_t;
-      const double accel = 0.5 * o_.acceleration_sigma_mps2 * farthest * farthest;
+      const double accel = 0.5 * sigma_a * farthest * farthest;
       Mat3 P = v.cov * dt * dt + accel * accel * Mat3::Identity();
       if (dim == 2) P.row(2).setZero(), P.col(2).setZero();
       worst_sigma = std::max(worst_sigma, std::sqrt(std::max(0.0, P.diagonal().head(dim).maxCoeff())));
       const Vec3 var = measurement_variance(placements_[i], dim, m.at(v.v, tau), P);
       const NoiseSigma& s = data_.sensors[i].sigma;
       const double s2[3] = {s.range_m * s.range_m, s.azimuth_deg * s.azimuth_deg, s.elevation_deg * s.elevation_deg};
-      for (int c = 0; c < dim; ++c) factor = std::min(factor, s2[c] / (s2[c] + var[c]));
+      for (int c = 0; c < dim; ++c) factor_sum += s2[c] / (s2[c] + var[c]), ++factor_terms;
     }
     if (count < 2) return;
     out_.time_s.push_back(tau);
     out_.window.push_back(window_index);
     out_.owner.push_back(owner.plot->sensor);
     out_.num_present.push_back(count);
-    out_.info_weight.push_back(factor / count);
+    out_.info_weight.push_back(factor_sum / factor_terms / count);
     out_.propagation_sigma_m.push_back(worst_sigma);
     for (int j = 0; j < n; ++j) {
       SensorSamples& s = out_.sensors[j];

@@ -27,17 +27,22 @@
 //
 // Propagation error. The carried sample misses the true position by
 //     δ = δv̂ (τ − t̄_s) + mean_j ½ a (τ − t_j)²,
-// so per sample its position covariance is P = Cov(v̂)·(τ − t̄_s)² + (½ σ_a max_j (τ − t_j)²)² I.
+// so per sample its position covariance is P = Cov(v̂)·(τ − t̄_s)² + (½ σ_a max_j (τ − t_j)²)² I,
+// σ_a the larger of acceleration_sigma_mps2 and the acceleration the reports show (the largest
+// change of one sensor's reported velocity between its reports in the window, over their time
+// difference: a turning aircraft).
 // Projected on the sensor's measurement directions it is a variance per coordinate
 // (range: u_rᵀ P u_r; azimuth: u_θᵀ P u_θ / ρ²; elevation: u_φᵀ P u_φ / r², ρ the ground range).
 // The methods whiten by one σ per sensor and weight each epoch by info_weight, so the propagation
 // error enters as a per-epoch factor of the weight:
-//     info_weight_k = f_k / num_present_k,   f_k = min over present sensors and coordinates of
+//     info_weight_k = f_k / num_present_k,   f_k = mean over present sensors and coordinates of
 //                                             σ_c² / (σ_c² + var_c),
-// i.e. the epoch counts as if every sample had the noise of its worst carried coordinate — an
-// inflation that is exact for the worst sample and conservative for the others (the stated σ of a
-// method can only grow by it). AlignedData::propagation_sigma_m keeps the largest per-axis
-// propagation σ of each epoch for reports.
+// the scalar that keeps the trace of the epoch's whitened information (Σ 1/(σ_c² + var_c) in σ_c²
+// units) — exact when the samples' inflations are equal, between the best and the worst sample's
+// otherwise. It counts each sample's propagation error as independent; the part common to all
+// sensors of an epoch (one v̂ carries them all, in the same direction) is absorbed by the epoch's
+// free target position, so the stated σ of a method errs on the large side.
+// AlignedData::propagation_sigma_m keeps the largest per-axis propagation σ of each epoch.
 //
 // Clock offsets. t_meas = t_true + b_t: a sensor's plot stamped t_j was taken at true time t_j − b_t,
 // so its value at true time τ is its model at its own-clock time τ + b_t, exactly as for splines.
