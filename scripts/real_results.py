@@ -382,7 +382,7 @@ def long_tracks(rows, sites):
     for r in rows:
         if r["sensor"] in sites:
             by.setdefault((r["sensor"], r["target"]), []).append(r)
-    tracks, loo_r, loo_x, periods = [], [], [], []
+    tracks, loo_r, loo_x, loo_turn, periods = [], [], [], [], []
     for (sid, tg), rs in by.items():
         rs.sort(key=lambda r: float(r["time_s"]))
         t = np.array([float(r["time_s"]) for r in rs])
@@ -391,15 +391,29 @@ def long_tracks(rows, sites):
         rho = np.array([float(r["range_m"]) for r in rs])[keep]
         az = np.unwrap(np.radians([float(r["azimuth_deg"]) for r in rs]))[keep]
         hdg = np.array([num(r.get("heading_deg")) for r in rs])[keep]
+        fl = np.array([num(r.get("flight_level")) for r in rs])[keep]
+        gs = np.array([num(r.get("ground_speed_mps")) for r in rs])[keep]
         dt = np.diff(t)
         periods.extend(dt.tolist())
         rec = {"sensor": sid, "target": tg, "plots": int(t.size), "span_s": float(t[-1] - t[0]) if t.size else 0.0,
-               "dt": dt}
+               "dt": dt, "range_km": [round(float(rho.min()) / 1e3, 1), round(float(rho.max()) / 1e3, 1)]}
+        if np.isfinite(fl).any():
+            rec["flight_level"] = [float(np.nanmin(fl)), float(np.nanmax(fl))]
+        if np.isfinite(gs).any():
+            rec["ground_speed_mps"] = [round(float(np.nanmin(gs)), 1), round(float(np.nanmax(gs)), 1)]
+        turn_rate = np.zeros(t.size)
         if np.isfinite(hdg).sum() >= 2:
-            h = np.unwrap(np.radians(hdg[np.isfinite(hdg)]))
-            th = t[np.isfinite(hdg)]
+            fin = np.isfinite(hdg)
+            h = np.unwrap(np.radians(hdg[fin]))
+            th = t[fin]
             rates = np.degrees(np.abs(np.diff(h)) / np.maximum(np.diff(th), 1e-3))
-            rec["max_turn_deg_s"] = float(np.max(rates)) if rates.size else 0.0
+            rec["max_turn_deg_s"] = round(float(np.max(rates)), 2) if rates.size else 0.0
+            rec["total_heading_change_deg"] = round(float(np.degrees(np.sum(np.abs(np.diff(h))))), 0)
+            rec["scans_turning_over_1_deg_s"] = int(np.sum(rates > 1.0))
+            full = np.zeros(fin.sum())
+            full[1:] = rates
+            full[:-1] = np.maximum(full[:-1], rates)
+            turn_rate[fin] = full
         tracks.append(rec)
         if t.size >= 6:
             for i in range(2, t.size - 2):
@@ -408,12 +422,13 @@ def long_tracks(rows, sites):
                 cr, ca = CubicSpline(t[m], rho[m]), CubicSpline(t[m], az[m])
                 loo_r.append(float(cr(t[i]) - rho[i]))
                 loo_x.append(float(rho[i] * (ca(t[i]) - az[i])))
+                loo_turn.append(bool(turn_rate[i] > 1.0) or bool(np.max(dt[i - 1:i + 1]) > 1.5 * np.median(dt)))
     period = float(np.median(periods)) if periods else float("nan")
     for rec in tracks:
         rec["gaps"] = int(np.sum(rec["dt"] > 1.5 * period))
         rec["longest_gap_s"] = float(np.max(rec["dt"])) if rec["dt"].size else 0.0
         del rec["dt"]
-    return tracks, period, np.array(loo_r), np.array(loo_x)
+    return tracks, period, np.array(loo_r), np.array(loo_x), np.array(loo_turn, dtype=bool)
 
 
 def quantiles(v):
@@ -470,6 +485,34 @@ def figures(out, plots, sites, summary_rows):
     ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(os.path.join(out, "disagreement.png"), dpi=120, metadata={"Software": None})
+    plt.close(fig)
+
+
+def figure_bds30(out, rows, sites):
+    """The long one-radar tracks in the radar's local east/north (km), by the independent model."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    plt.rcParams["svg.hashsalt"] = "regbench"
+    fig, ax = plt.subplots(figsize=(6, 6))
+    for sid, site in sites.items():
+        for tg in sorted({r["target"] for r in rows if r["sensor"] == sid}):
+            rs = [r for r in rows if r["sensor"] == sid and r["target"] == tg and r.get("flight_level")]
+            rs.sort(key=lambda r: float(r["time_s"]))
+            rho = np.array([float(r["range_m"]) for r in rs])
+            az = np.array([float(r["azimuth_deg"]) for r in rs])
+            p = site.point(rho, az, mode_c_height([float(r["flight_level"]) for r in rs]))
+            enu = (p - site.ecef) @ site.axes
+            ax.plot(enu[:, 0] / 1e3, enu[:, 1] / 1e3, ".-", ms=2, lw=0.5, label=f"{tg} ({len(rs)} plots)")
+        ax.plot(0, 0, "^", color="tab:red", ms=8)
+        ax.annotate(sid, (0, 0), textcoords="offset points", xytext=(4, 4), fontsize=8)
+    ax.set_xlabel("east of the radar (km)")
+    ax.set_ylabel("north of the radar (km)")
+    ax.set_aspect("equal")
+    ax.set_title("068test_bds30: 79 minutes, one radar")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "bds30_tracks.png"), dpi=120, metadata={"Software": None})
     plt.close(fig)
 
 
@@ -556,8 +599,8 @@ def write_readme(out, summary, validation, full, bias_report, bds):
             continue
         L.append(f"| {rec['sensor']} | {rb['value']:.4f} | {fmt(rb.get('sigma'), 4)} | {rb['raw']} | {ab['value']:.4f} | "
                  f"{fmt(ab.get('sigma'), 4)} | {ab['raw']} |")
-    L += ["", "## The one-radar recording: long real tracks (`bds30_tracks.json`)", "",
-          f"`068test_bds30.gps`: {bds['plots']} plots of one radar ({', '.join(bds['radars'])}) in {bds['tracks']} tracks, "
+    L += ["", "## The one-radar recording: long real tracks (`bds30_tracks.json`, `bds30_tracks.png`)", "",
+          f"`068test_bds30.gps`: {bds['plots']} plots of one radar ({', '.join(bds['radars'])}) of {bds['tracks']} aircraft, "
           f"median scan period {bds['median_scan_period_s']} s. Track span median {bds['track_span_s']['median']} s, "
           f"90th percentile {bds['track_span_s']['p90']} s, longest {bds['track_span_s']['max']} s; "
           f"{bds['track_span_s']['tracks_over_300_s']} tracks longer than 300 s; plots per track median "
@@ -573,7 +616,19 @@ def write_readme(out, summary, validation, full, bias_report, bds):
           f"cross-range median {bds['spline_leave_one_out_cross_range_m'].get('median_abs')} m, 90th percentile "
           f"{bds['spline_leave_one_out_cross_range_m'].get('p90_abs')} m, RMS {bds['spline_leave_one_out_cross_range_m'].get('rms')} m "
           f"({bds['spline_leave_one_out_range_m'].get('n')} plots). It contains the plot noise (twice over: the left-out "
-          "plot's and the interpolant's) and the motion the spline does not follow.", "",
+          "plot's and the interpolant's) and the motion the spline does not follow. On straight flight "
+          f"(turn rate at most 1°/s, no gap) cross-range median {bds['spline_leave_one_out_straight']['cross_range_m'].get('median_abs')} m "
+          f"(n = {bds['spline_leave_one_out_straight']['cross_range_m'].get('n')}); in turns or next to a gap "
+          f"{bds['spline_leave_one_out_turning_or_gap']['cross_range_m'].get('median_abs')} m, 90th percentile "
+          f"{bds['spline_leave_one_out_turning_or_gap']['cross_range_m'].get('p90_abs')} m "
+          f"(n = {bds['spline_leave_one_out_turning_or_gap']['cross_range_m'].get('n')}).", "",
+          "| aircraft | plots | span (s) | range (km) | flight level | ground speed (m/s) | heading change (°, total) | scans turning > 1°/s | longest gap (s) |",
+          "|---|---|---|---|---|---|---|---|---|"] + [
+          f"| {t['target']} | {t['plots']} | {t['span_s']:.0f} | {t['range_km'][0]}–{t['range_km'][1]} | "
+          f"{t.get('flight_level', ['—', '—'])[0]}–{t.get('flight_level', ['—', '—'])[1]} | "
+          f"{t.get('ground_speed_mps', ['—', '—'])[0]}–{t.get('ground_speed_mps', ['—', '—'])[1]} | "
+          f"{t.get('total_heading_change_deg', '—')} | {t.get('scans_turning_over_1_deg_s', '—')} | {t['longest_gap_s']:.1f} |"
+          for t in bds["per_track"]] + ["",
           f"Registration: {bds['registration']}", "",
           "## What this data cannot show", "",
           "- The paper's exact experiment — two radars following one common aircraft over a long track — needs",
@@ -698,7 +753,7 @@ def main():
     with open(os.path.join(a.bds30, "SENSORS.json")) as f:
         bds_ids = [s["id"] for s in json.load(f)["sensors"]]
     bds_rows, _ = read_plots(os.path.join(a.bds30, "PLOTS.csv"))
-    tracks, period, loo_r, loo_x = long_tracks(bds_rows, {i: sites[i] for i in bds_ids if i in sites})
+    tracks, period, loo_r, loo_x, loo_turn = long_tracks(bds_rows, {i: sites[i] for i in bds_ids if i in sites})
     code, _, err = run([a.regbench, "solve", "--sensors", os.path.join(a.bds30, "SENSORS.json"), "--plots",
                         os.path.join(a.bds30, "PLOTS.csv"), "--method", "ceres-ml", "--out", os.path.join(tmp, "bds.json")])
     spans = np.array([t["span_s"] for t in tracks])
@@ -715,13 +770,18 @@ def main():
            "tracks_turning_over_1_deg_s": int(np.sum(turns > 1.0)),
            "spline_leave_one_out_range_m": quantiles(loo_r),
            "spline_leave_one_out_cross_range_m": quantiles(loo_x),
-           "registration": f"not possible with one radar; regbench solve exits {code}: {err.strip().splitlines()[-1] if err.strip() else ''}"}
+           "spline_leave_one_out_straight": {"range_m": quantiles(loo_r[~loo_turn]), "cross_range_m": quantiles(loo_x[~loo_turn])},
+           "spline_leave_one_out_turning_or_gap": {"range_m": quantiles(loo_r[loo_turn]), "cross_range_m": quantiles(loo_x[loo_turn])},
+           "per_track": tracks,
+           "registration": "not possible with one radar; regbench solve exits " + str(code) + ": " +
+                           (err.strip().splitlines()[-1].replace(a.bds30, "bds30") if err.strip() else "")}
     with open(os.path.join(a.out, "bds30_tracks.json"), "w") as f:
         json.dump(bds, f, indent=1)
         f.write("\n")
 
     # 5. figures and summary
     figures(a.out, plots, radar_sites, pair_rows)
+    figure_bds30(a.out, bds_rows, {i: sites[i] for i in bds_ids if i in sites})
     summary = {"data": report, "alignment": full.get("alignment"), "alignment_notes": full.get("alignment_notes"),
                "aligned_epochs": full.get("aligned_epochs"), "methods": [m["method"] for m in full["methods"]],
                "methods_ok": [m["method"] for m in full["methods"] if m["ok"]],

@@ -49,6 +49,10 @@ for p in async-5-8 async-4-10 gain-clock triad-3d; do
 done
 "$py" scripts/raw_plot_ml_readme.py results/raw-plot-ml async-5-8 async-4-10 gain-clock triad-3d
 
+# Registration on the real recordings (import, every method, held-out validation, CAT063 report).
+echo "results/real"
+bash "$root/scripts/real_results.sh" "$build" >/dev/null
+
 if [[ "${1:-}" == "--perf" ]]; then
   echo "results/perf"
   for b in objectives alignment methods; do
