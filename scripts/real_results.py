@@ -33,7 +33,10 @@ import subprocess
 import sys
 import tempfile
 
-import numpy as np
+# One BLAS thread: a threaded least-squares solve is not bit-reproducible.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ[_var] = "1"
+import numpy as np  # noqa: E402
 
 # ---- WGS-84 and the standard atmosphere (own formulas) -------------------------------------------
 WGS84_A = 6378137.0
@@ -296,7 +299,10 @@ def independent_ls(plots, pairs, radars, prior_range_m=1000.0, prior_az_deg=1.0)
         params = params + dx
         if np.max(np.abs(dx / steps)) < 1e-3:
             break
-    return biases_of(params)
+    # Rounded far below any figure reported (0.1 mm, 1e-8 deg): the BLAS's last bits depend on the
+    # arrays' alignment, and the committed files are to be the same on every run.
+    return {r: {"range_m": round(b["range_m"], 4), "azimuth_deg": round(b["azimuth_deg"], 8)}
+            for r, b in biases_of(params).items()}
 
 
 # ---- regbench --------------------------------------------------------------------------------------------
@@ -323,6 +329,19 @@ def solve(regbench, sensors, plots_csv, methods, out, extra=()):
         raise SystemExit(f"real_results: regbench solve failed ({code}): {err.strip()}")
     with open(out) as f:
         return json.load(f)
+
+
+def stable_result(path, names):
+    """RESULT.json as committed: input paths by their role, without the wall times (which differ
+    between runs)."""
+    with open(path) as f:
+        r = json.load(f)
+    r["sensors_file"], r["plots_file"] = names
+    for m in r.get("methods", []):
+        m.pop("seconds", None)
+    with open(path, "w") as f:
+        json.dump(r, f, indent=2)
+        f.write("\n")
 
 
 def method_biases(result, method):
@@ -521,7 +540,7 @@ def fmt(v, nd=1):
     return "—" if v is None else f"{v:.{nd}f}"
 
 
-def write_readme(out, summary, validation, full, bias_report, bds):
+def write_readme(out, summary, validation, full, reports, bds, time_ref, full_model):
     L = []
     d = summary["data"]
     L += ["# Registration on real recordings (`results/real/`)", "",
@@ -589,16 +608,39 @@ def write_readme(out, summary, validation, full, bias_report, bds):
           "ceres-ml on all aircraft, in the units and resolutions of ASTERIX CAT063 (edition 1.6):",
           "I063/070 time stamping bias (16-bit signed, LSB 1 ms), I063/080 SSR/Mode S range gain (LSB 1e-5)",
           "and range bias (LSB 1/128 NM), I063/081 SSR/Mode S azimuth bias (LSB 360/2^16 °). CAT063 corrects",
-          "ρ_corr = (ρ − bias)/(1 + gain) and θ_corr = θ − bias: the same sign as regbench's bias. The",
-          "range gain and the time stamping bias are not estimated here (six seconds of data cannot",
-          "separate them from the range and azimuth biases): reported as not estimated.", "",
-          "| radar | range bias (NM) | σ (NM) | raw (LSB) | azimuth bias (°) | σ (°) | raw (LSB) |", "|---|---|---|---|---|---|---|"]
-    for rec in bias_report:
+          "ρ_corr = (ρ − bias)/(1 + gain) and θ_corr = θ − bias: the same sign as regbench's bias (the",
+          "sign of I063/070 is not fixed by the specification's text; here t_stamped = t_true + bias).",
+          "Value, its σ, and the 16-bit field (raw, in LSB). Two models:", "",
+          "**Range and azimuth bias** (the validation's model; gain and time not estimated):", "",
+          "| radar | SRB range bias (NM) | σ | raw | azimuth bias (°) | σ | raw |", "|---|---|---|---|---|---|---|"]
+    for rec in reports["range_azimuth"]:
         rb, ab = rec["I063/080_SRB_range_bias_nm"], rec["I063/081_azimuth_bias_deg"]
         if rb is None or ab is None:
             continue
         L.append(f"| {rec['sensor']} | {rb['value']:.4f} | {fmt(rb.get('sigma'), 4)} | {rb['raw']} | {ab['value']:.4f} | "
                  f"{fmt(ab.get('sigma'), 4)} | {ab['raw']} |")
+    L += ["", f"**Range bias, range gain, azimuth bias, time stamping bias relative to {time_ref}** (`RESULT_gain_time.json`; "
+          "a clock offset common to all radars is unobservable between radars, so one radar's clock is the reference):", "",
+          "| radar | I063/070 time bias (ms) | σ | SRG range gain | σ | SRB range bias (NM) | σ | I063/081 azimuth (°) | σ |",
+          "|---|---|---|---|---|---|---|---|---|"]
+    for rec in reports["gain_time"]:
+        tb, g = rec["I063/070_time_stamping_bias_ms"], rec["I063/080_SRG_range_gain"]
+        rb, ab = rec["I063/080_SRB_range_bias_nm"], rec["I063/081_azimuth_bias_deg"]
+        if rb is None or ab is None or g is None:
+            continue
+        tcell = f"{tb['value']:.0f} | {fmt(tb.get('sigma'), 0)}" if tb else "0 (reference) | —"
+        L.append(f"| {rec['sensor']} | {tcell} | {g['value']:.1e} | {g.get('sigma', 0):.1e} | {rb['value']:.4f} | "
+                 f"{fmt(rb.get('sigma'), 4)} | {ab['value']:.4f} | {fmt(ab.get('sigma'), 4)} |")
+    gains = [(rec["I063/080_SRG_range_gain"]["value"], rec["I063/080_SRG_range_gain"].get("sigma"))
+             for rec in reports["gain_time"] if rec["I063/080_SRG_range_gain"]]
+    if gains and all(g > 0 for g, _ in gains):
+        L += ["", f"Every radar's range gain is positive ({min(g for g, _ in gains):.1e} to {max(g for g, _ in gains):.1e}, "
+              f"{min(g / sg for g, sg in gains if sg):.1f} to {max(g / sg for g, sg in gains if sg):.1f} σ each): a gain common "
+              "to all radars of that size is what the air's refractivity (n − 1 of order 1e-4 along the path) gives to ranges "
+              "timed with the speed of light in vacuum. The data cannot tell it from other common errors (the Mode C heights)."]
+    L += ["", "ml-track (raw plots, no alignment) on the same model, for comparison: " +
+          "; ".join(f"{sid}: gain {b.get('range_gain', 0):.1e}, time {1000 * b.get('time_s', 0):.0f} ms"
+                    for sid, b in sorted((method_biases(full_model, 'ml-track')[0] or {}).items())) + "."]
     L += ["", "## The one-radar recording: long real tracks (`bds30_tracks.json`, `bds30_tracks.png`)", "",
           f"`068test_bds30.gps`: {bds['plots']} plots of one radar ({', '.join(bds['radars'])}) of {bds['tracks']} aircraft, "
           f"median scan period {bds['median_scan_period_s']} s. Track span median {bds['track_span_s']['median']} s, "
@@ -681,6 +723,7 @@ def main():
     methods = [ln.split("\t")[0] for ln in listing.splitlines() if "\t" in ln]
     tmp = tempfile.mkdtemp(prefix="real_results_")
     full = solve(a.regbench, sensors_json, os.path.join(a.rrd3, "PLOTS.csv"), methods, os.path.join(a.out, "RESULT.json"))
+    stable_result(os.path.join(a.out, "RESULT.json"), ["rrd3/SENSORS.json", "rrd3/PLOTS.csv"])
     rows_out = []
     for m in full["methods"]:
         for sid in radars:
@@ -727,27 +770,48 @@ def main():
         json.dump(validation, f, indent=1, sort_keys=True)
         f.write("\n")
 
-    # 3. CAT063 report from ceres-ml on all aircraft
-    b_all, s_all = method_biases(full, "ceres-ml")
-    bias_report = cat063(b_all or {}, s_all)
+    # 3. CAT063 report from ceres-ml on all aircraft: the range/azimuth model of the validation, and
+    # the full model (range gain of every radar, time stamping bias relative to the first radar,
+    # whose clock is the reference: a common clock offset is unobservable in relative registration)
+    with open(sensors_json) as f:
+        full_sensors = json.load(f)
+    time_ref = radars[0]
+    for sj in full_sensors["sensors"]:
+        if not sj.get("reference"):
+            sj["estimate"] = ["range", "azimuth", "range_gain"] + (["time"] if sj["id"] != time_ref else [])
+    full_sensors_path = os.path.join(tmp, "SENSORS_full.json")
+    with open(full_sensors_path, "w") as f:
+        json.dump(full_sensors, f, indent=1)
+    full_model = solve(a.regbench, full_sensors_path, os.path.join(a.rrd3, "PLOTS.csv"), ["ceres-ml", "ml-track"],
+                       os.path.join(a.out, "RESULT_gain_time.json"))
+    stable_result(os.path.join(a.out, "RESULT_gain_time.json"),
+                  ["rrd3/SENSORS.json with range_gain and time estimated", "rrd3/PLOTS.csv"])
+    models = {"range_azimuth": method_biases(full, "ceres-ml"), "gain_time": method_biases(full_model, "ceres-ml")}
+    reports = {name: cat063(b or {}, sg) for name, (b, sg) in models.items()}
+    bias_report = reports["range_azimuth"]
     with open(os.path.join(a.out, "cat063.json"), "w") as f:
-        json.dump({"method": "ceres-ml, all aircraft", "convention": "measured = true + bias (CAT063's correction "
-                   "rho_corr = (rho - bias)/(1 + gain), theta_corr = theta - bias)", "lsb": LSB, "sensors": bias_report},
-                  f, indent=1)
+        json.dump({"method": "ceres-ml, all aircraft",
+                   "models": {"range_azimuth": "range and azimuth bias per radar (the validation's model)",
+                              "gain_time": "range bias, range gain and azimuth bias per radar, time stamping bias "
+                                           f"relative to {time_ref} (its clock is the reference)"},
+                   "convention": "measured = true + bias (CAT063's correction rho_corr = (rho - bias)/(1 + gain), "
+                                 "theta_corr = theta - bias)", "lsb": LSB, "reports": reports}, f, indent=1)
         f.write("\n")
     with open(os.path.join(a.out, "cat063.csv"), "w", newline="") as f:
         w = csv.writer(f, lineterminator="\n")
-        w.writerow(["sensor", "field", "value", "unit", "raw_lsb", "sigma", "sigma_lsb"])
+        w.writerow(["model", "sensor", "field", "value", "unit", "raw_lsb", "sigma", "sigma_lsb"])
         units = {"I063/070_time_stamping_bias_ms": "ms", "I063/080_SRG_range_gain": "1",
                  "I063/080_SRB_range_bias_nm": "NM", "I063/081_azimuth_bias_deg": "deg"}
-        for rec in bias_report:
-            for fld, unit in units.items():
-                e = rec[fld]
-                if e is None:
-                    w.writerow([rec["sensor"], fld, "not estimated", unit, "", "", ""])
-                else:
-                    w.writerow([rec["sensor"], fld, f"{e['value']:.6g}", unit, e["raw"], f"{e.get('sigma', float('nan')):.3g}",
-                                e.get("sigma_lsb", "")])
+        for name, rep in reports.items():
+            for rec in rep:
+                for fld, unit in units.items():
+                    e = rec[fld]
+                    if e is None:
+                        note = "reference clock (0)" if name == "gain_time" and fld.startswith("I063/070") else "not estimated"
+                        w.writerow([name, rec["sensor"], fld, note, unit, "", "", ""])
+                    else:
+                        w.writerow([name, rec["sensor"], fld, f"{e['value']:.6g}", unit, e["raw"],
+                                    f"{e.get('sigma', float('nan')):.3g}", e.get("sigma_lsb", "")])
 
     # 4. the one-radar recording
     with open(os.path.join(a.bds30, "SENSORS.json")) as f:
@@ -792,7 +856,7 @@ def main():
     with open(os.path.join(a.out, "SUMMARY.json"), "w") as f:
         json.dump(summary, f, indent=1)
         f.write("\n")
-    write_readme(a.out, summary, validation, full, bias_report, bds)
+    write_readme(a.out, summary, validation, full, reports, bds, time_ref, full_model)
     print(json.dumps(summary["held_out_k2_per_fold"], indent=1))
 
 

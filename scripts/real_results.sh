@@ -7,8 +7,10 @@ set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 build=${1:-$root/build}
 regbench=$build/bin/regbench
-data=$root/scenarios/data/realdata
-out=$root/results/real
+data=scenarios/data/realdata   # relative, so that IMPORT.json names the files the same everywhere
+out=results/real
+cd "$root"
+export OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1
 [[ -x $regbench ]] || { echo "real_results.sh: $regbench not built" >&2; exit 2; }
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
@@ -21,5 +23,5 @@ cp "$tmp/rrd3/IMPORT.json" "$out/IMPORT_rrd3.json"
 cp "$tmp/bds30/IMPORT.json" "$out/IMPORT_bds30.json"
 cp "$tmp/rrd3/SENSORS.json" "$out/SENSORS_rrd3.json"
 grep -h "warning" "$tmp/rrd3.log" "$tmp/bds30.log" > "$out/import_warnings.txt" || true
-/usr/bin/python3 "$root/scripts/real_results.py" --regbench "$regbench" --sites "$data/sites.json" \
+/usr/bin/python3 scripts/real_results.py --regbench "$regbench" --sites "$data/sites.json" \
   --rrd3 "$tmp/rrd3" --bds30 "$tmp/bds30" --out "$out"
