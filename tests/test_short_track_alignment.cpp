@@ -16,6 +16,7 @@
 #include <cstdio>
 #include <random>
 
+#include "regbench/core/observability.hpp"
 #include "regbench/core/raw_plot_bound.hpp"
 #include "regbench/core/registry.hpp"
 #include "regbench/core/short_track_alignment.hpp"
@@ -104,6 +105,39 @@ TEST(ShortTrackAlignment, NoiseFreeSamplesAreTheTruthAtTheEpochByTheFit) {
       EXPECT_NEAR(a.sensors[i].azimuth_deg[k], q.azimuth_deg, 1e-7);
       EXPECT_NEAR(a.sensors[i].elevation_deg[k], q.elevation_deg, 1e-7);
     }
+}
+
+TEST(ShortTrackAlignment, TwoDimensionalSamplesAreTheTruthToo) {
+  synth::SyntheticSpec s = without_bias(sparse_spec(0.0, 1, 0.0));
+  s.dimension = 2;
+  for (auto& t : s.targets) t.start.z() = 0.0;
+  const Dataset d = synth::make_dataset(s);
+  const AlignedData a = align(d);
+  ASSERT_EQ(a.mode_used, "short-track");
+  for (int k = 0; k < a.num_epochs(); ++k)
+    for (int i = 0; i < 4; ++i) {
+      if (a.sensors[i].present[k] == 0.0) continue;
+      const Polar q = truth_measurement(s, d, i, a.windows[a.window[k]].target, a.time_s[k]);
+      EXPECT_NEAR(a.sensors[i].range_m[k], q.range_m, 1e-3);
+      EXPECT_NEAR(a.sensors[i].azimuth_deg[k], q.azimuth_deg, 1e-7);
+      EXPECT_EQ(a.sensors[i].elevation_deg[k], 0.0);
+    }
+}
+
+TEST(ShortTrackAlignment, CoLocatedRadarsStayRankDeficient) {
+  // B at A's site: only the differences of their biases are observable, with short tracks as with
+  // long ones (DESIGN.md §3); the alignment must not invent information.
+  synth::SyntheticSpec s = sparse_spec(1.0, 3);
+  s.sensors.resize(2);
+  s.truth.resize(2);
+  s.period_s.resize(2);
+  s.phase_s.resize(2);
+  s.sensors[1].site.enu = s.sensors[0].site.enu;
+  const Problem p(synth::make_dataset(s));
+  ASSERT_EQ(p.aligned().mode_used, "short-track");
+  const Observability obs = analyse_observability(p, Biases(2));
+  EXPECT_FALSE(obs.full_rank);
+  EXPECT_EQ(obs.rank, 2);
 }
 
 TEST(ShortTrackAlignment, ReportedVelocityCarriesSinglePlotsExactly) {
