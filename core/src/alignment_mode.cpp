@@ -1,5 +1,9 @@
 // align(): the choice between the spline alignment (alignment.hpp) and the short-track alignment
 // (short_track_alignment.hpp), per target in auto mode, and the merge of both into one AlignedData.
+// Auto: spline for a target that two sensors see with spline_min_plots plots sharing a window;
+// short-track for the others; back to spline for a target the short-track alignment cannot use
+// (no window with two sensors, no velocity), so that data the spline alignment handled before
+// (two plots per sensor far apart in time, say) keeps its epochs.
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -91,22 +95,37 @@ AlignedData align(const Dataset& data, const AlignmentOptions& options) {
   }
   // Every target fit for splines (or none seen at all): exactly the spline alignment.
   if (short_targets.empty()) return align_splines(data, options);
-  std::ostringstream why;
-  why << "alignment: auto: " << spline_targets.size() << " target(s) with two or more sensors of >= "
-      << std::max(2, options.spline_min_plots) << " plots sharing a window -> spline; " << short_targets.size()
-      << " target(s) without -> short-track";
-  if (spline_targets.empty()) {
-    AlignedData a = align_short_tracks(data, options, &short_targets);
-    a.notes.insert(a.notes.begin(), why.str());
-    return a;
-  }
-  AlignedData a = align_splines(with_targets(data, spline_targets), options);
+  // The others go to the short-track alignment; a target it cannot use (one sensor per window, no
+  // velocity) goes back to the spline alignment, which may still pair its plots.
   AlignedData b;
   try {
     b = align_short_tracks(data, options, &short_targets);
   } catch (const InputError&) {
-    a.notes.insert(a.notes.begin(), why.str() + " (none of which gave an epoch)");
-    return a;
+    return align_splines(data, options);  // nothing short-track: exactly the spline alignment
+  }
+  std::set<int> kept;
+  for (const TargetWindow& w : b.windows) kept.insert(w.target);
+  std::size_t back = 0;
+  for (int t : short_targets) {
+    int seen = 0;
+    for (const auto& tt : times[t]) seen += tt.empty() ? 0 : 1;
+    if (!kept.count(t) && seen >= 2) spline_targets.insert(t), ++back;
+  }
+  std::ostringstream why;
+  why << "alignment: auto: " << kept.size() << " target(s) without two sensors of >= "
+      << std::max(2, options.spline_min_plots) << " plots sharing a window -> short-track; "
+      << spline_targets.size() << " -> spline (" << back
+      << " of them because the short-track alignment could not use them)";
+  if (spline_targets.empty()) {
+    b.notes.insert(b.notes.begin(), why.str());
+    return b;
+  }
+  AlignedData a;
+  try {
+    a = align_splines(with_targets(data, spline_targets), options);
+  } catch (const InputError&) {
+    b.notes.insert(b.notes.begin(), why.str() + "; the spline alignment found no epoch for them either");
+    return b;
   }
   append(a, std::move(b));
   a.mode_used = "mixed";
