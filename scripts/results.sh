@@ -64,6 +64,10 @@ run_preset bias-sweep 20
 
 raw_plot_ml
 
+# Registration on the real recordings (import, every method, held-out validation, CAT063 report).
+echo "results/real"
+bash "$root/scripts/real_results.sh" "$build" >/dev/null
+
 if [[ "${1:-}" == "--perf" ]]; then
   echo "results/perf"
   for b in objectives alignment methods; do
