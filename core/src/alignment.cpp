@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "regbench/core/error.hpp"
+#include "regbench/core/measurement_model.hpp"
 #include "regbench/core/units.hpp"
 
 namespace regbench {
@@ -16,7 +17,8 @@ struct RawTrack {
 };
 
 // Sorts one sensor's plots of one target by time, drops repeated time stamps, unwraps azimuth.
-RawTrack make_track(std::vector<const Plot*> plots, int* dropped) {
+// el holds the sensor's third coordinate (elevation or height).
+RawTrack make_track(std::vector<const Plot*> plots, MeasurementKind kind, int* dropped) {
   std::stable_sort(plots.begin(), plots.end(),
                    [](const Plot* a, const Plot* b) { return a->time_s < b->time_s; });
   RawTrack tr;
@@ -30,7 +32,7 @@ RawTrack make_track(std::vector<const Plot*> plots, int* dropped) {
     tr.t.push_back(p->time_s);
     tr.r.push_back(p->range_m);
     tr.az.push_back(az);
-    tr.el.push_back(p->elevation_deg);
+    tr.el.push_back(third_coordinate(*p, kind));
   }
   return tr;
 }
@@ -81,7 +83,7 @@ std::vector<Span> usable_spans(const Dataset& data, const std::vector<std::vecto
   const int min_nodes = std::max(2, options.min_nodes);
   for (int i = 0; i < static_cast<int>(data.sensors.size()); ++i) {
     if (static_cast<int>(per_sensor[i].size()) < min_nodes) continue;
-    tracks[i] = make_track(per_sensor[i], dropped);
+    tracks[i] = make_track(per_sensor[i], data.sensors[i].measurement, dropped);
     const RawTrack& tr = tracks[i];
     if (static_cast<int>(tr.t.size()) < min_nodes) continue;
     const Sensor& s = data.sensors[i];
@@ -108,8 +110,9 @@ std::string left_out_note(const Dataset& data, const TargetWindow& w, const std:
 }
 
 // Appends one aligned epoch: every present sensor's splines evaluated at `time`.
-void append_epoch(AlignedData& out, int dimension, const std::vector<TrackSplines>& splines,
-                  const std::vector<char>& present, int count, double time, int window, int owner) {
+void append_epoch(AlignedData& out, int dimension, const std::vector<SensorPlacement>& placements,
+                  const std::vector<TrackSplines>& splines, const std::vector<char>& present,
+                  int count, double time, int window, int owner) {
   out.time_s.push_back(time);
   out.window.push_back(window);
   out.owner.push_back(owner);
@@ -121,7 +124,15 @@ void append_epoch(AlignedData& out, int dimension, const std::vector<TrackSpline
     if (present[j]) {
       r = splines[j].range_m.evaluate(time);
       az = splines[j].azimuth_deg.evaluate(time);
-      el = dimension == 3 ? splines[j].elevation_deg.evaluate(time) : 0.0;
+      if (s.measures_height) {
+        const double h = splines[j].height_m.evaluate(time);
+        s.height_m.push_back(h);
+        el = rad_to_deg(std::asin(sin_elevation_from_height(placements[j], r, deg_to_rad(az), h)));
+      } else {
+        el = dimension == 3 ? splines[j].elevation_deg.evaluate(time) : 0.0;
+      }
+    } else if (s.measures_height) {
+      s.height_m.push_back(0.0);
     }
     s.range_m.push_back(r);
     s.azimuth_deg.push_back(az);
@@ -142,6 +153,8 @@ AlignedData align(const Dataset& data, const AlignmentOptions& options) {
   out.dimension = data.dimension;
   out.num_sensors = n;
   out.sensors.resize(n);
+  for (int i = 0; i < n; ++i) out.sensors[i].measures_height = data.sensors[i].measures_height();
+  const std::vector<SensorPlacement> placements = data.placements();
 
   // target → sensor → plots
   std::map<int, std::vector<std::vector<const Plot*>>> by_target;
@@ -190,9 +203,10 @@ AlignedData align(const Dataset& data, const AlignmentOptions& options) {
     for (int i : w.sensors) {
       RawTrack& tr = tracks[i];
       splines[i].active = true;
+      splines[i].measures_height = data.sensors[i].measures_height();
       splines[i].range_m = CubicSpline(tr.t, tr.r);
       splines[i].azimuth_deg = CubicSpline(tr.t, tr.az);
-      splines[i].elevation_deg = CubicSpline(tr.t, tr.el);
+      (splines[i].measures_height ? splines[i].height_m : splines[i].elevation_deg) = CubicSpline(tr.t, tr.el);
       nodes[i] = std::move(tr.t);
     }
     // Each sensor keeps its own nodes inside the window: M = Σ M_i epochs.
@@ -220,7 +234,7 @@ AlignedData align(const Dataset& data, const AlignmentOptions& options) {
         ++gap_dropped;
         continue;
       }
-      append_epoch(out, data.dimension, splines, present, count, e.time, window_index, e.owner);
+      append_epoch(out, data.dimension, placements, splines, present, count, e.time, window_index, e.owner);
     }
     if (gap_dropped > 0)
       out.notes.push_back("target " + std::to_string(target) + ": " + std::to_string(gap_dropped) +

@@ -1,5 +1,6 @@
 #include "regbench/core/geometry.hpp"
 
+#include <GeographicLib/Constants.hpp>
 #include <GeographicLib/Geocentric.hpp>
 #include <GeographicLib/LocalCartesian.hpp>
 #include <cmath>
@@ -79,6 +80,26 @@ std::vector<SensorPlacement> place_sensors(FrameKind frame, const std::vector<Si
     out[i].identity_rotation = (out[i].rotation - Mat3::Identity()).cwiseAbs().maxCoeff() < 1e-15;
   }
   return out;
+}
+
+void place_height_geometry(FrameKind frame, const Site& site, double earth_radius_factor,
+                           SensorPlacement* pl) {
+  pl->kind = MeasurementKind::kSlantRangeAzimuthHeight;
+  if (frame == FrameKind::kFlatEnu) {
+    pl->flat_earth = true;
+    pl->site_height_m = site.enu.z();
+    return;
+  }
+  // WGS-84 principal radii at the site's latitude: M = a(1 − e²)/W³, N = a/W, W = √(1 − e² sin²φ).
+  const double a = GeographicLib::Constants::WGS84_a();
+  const double f = GeographicLib::Constants::WGS84_f();
+  const double e2 = f * (2.0 - f);
+  const double s = std::sin(deg_to_rad(site.geodetic.lat_deg));
+  const double w = std::sqrt(1.0 - e2 * s * s);
+  pl->flat_earth = false;
+  pl->site_height_m = site.geodetic.height_m;
+  pl->meridian_radius_m = earth_radius_factor * a * (1.0 - e2) / (w * w * w);
+  pl->normal_radius_m = earth_radius_factor * a / w;
 }
 
 }  // namespace regbench

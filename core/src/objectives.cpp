@@ -19,10 +19,11 @@ struct SensorCoefficients {
   double inv_gain;      // 1 / (1 + g)
   double cos_az, sin_az;  // of b_θ
   double cos_el, sin_el;  // of b_φ
-  bool shifted;         // b_t ≠ 0: take the direct path
+  bool shifted;         // b_t ≠ 0 or a range–azimuth–height sensor: take the direct path
 };
 
-SensorCoefficients coefficients(const BiasLayout& layout, int sensor, const double* x) {
+SensorCoefficients coefficients(const Problem& p, int sensor, const double* x) {
+  const BiasLayout& layout = p.layout();
   SensorCoefficients c{};
   for (BiasComponent comp : kAllBiasComponents) {
     const int k = layout.index_of(sensor, comp);
@@ -33,7 +34,8 @@ SensorCoefficients coefficients(const BiasLayout& layout, int sensor, const doub
   c.sin_az = std::sin(deg_to_rad(c.bias[1]));
   c.cos_el = std::cos(deg_to_rad(c.bias[2]));
   c.sin_el = std::sin(deg_to_rad(c.bias[2]));
-  c.shifted = c.bias[4] != 0.0;
+  // A height sensor's elevation depends on the corrected range: no precomputed sines for it.
+  c.shifted = c.bias[4] != 0.0 || (p.dimension() == 3 && p.sensors()[sensor].measures_height());
   return c;
 }
 
@@ -85,7 +87,7 @@ void corrected_block_dispatch(const Problem& p, int sensor, const SensorCoeffici
                               int len, double* X, double* Y, double* Z) {
   const SensorSamples& s = p.aligned().sensors[sensor];
   const SensorPlacement& pl = p.placements()[sensor];
-  if (c.shifted) {  // the clock offset moves the sample off the node: spline + trig per point
+  if (c.shifted) {  // off the node (clock offset) or a height sensor: samples + trig per point
     for (int k = 0; k < len; ++k) {
       if (s.present[k0 + k] == 0.0) {
         X[k] = Y[k] = Z[k] = 0.0;
@@ -248,7 +250,7 @@ double PaperObjective::mean_distance(const double* x) const {
   const int m = problem_.num_epochs();
   const AlignedData& a = problem_.aligned();
   std::vector<SensorCoefficients> c(n);
-  for (int i = 0; i < n; ++i) c[i] = coefficients(problem_.layout(), i, x);
+  for (int i = 0; i < n; ++i) c[i] = coefficients(problem_, i, x);
   if (n == 2 && !c[0].shifted && !c[1].shifted)
     return two_sensor_dispatch(problem_, c[0], c[1]) / total_pairs_;
   thread_local std::vector<double> buffer;
@@ -323,9 +325,7 @@ PairwiseResiduals::PairwiseResiduals(const Problem& problem, Options options)
       const Sensor& s = problem.sensors()[i];
       const auto b = full_bias(problem.layout(), i, zero.data());
       const PointJacobian J = point_jacobian(problem, i, k, b.data());
-      const Eigen::Vector3d var(s.sigma.range_m * s.sigma.range_m,
-                                s.sigma.azimuth_deg * s.sigma.azimuth_deg,
-                                dim == 3 ? s.sigma.elevation_deg * s.sigma.elevation_deg : 0.0);
+      const Eigen::Vector3d var = s.measurement_variance(dim);
       cov.push_back(J.d_meas * var.asDiagonal() * J.d_meas.transpose());
     }
     const int rows = dim * (np - 1);
@@ -435,7 +435,7 @@ double PairwiseResiduals::sum_of_squares(const double* x) const {
   const int m = problem_.num_epochs();
   const AlignedData& a = problem_.aligned();
   std::vector<SensorCoefficients> c(n);
-  for (int i = 0; i < n; ++i) c[i] = coefficients(problem_.layout(), i, x);
+  for (int i = 0; i < n; ++i) c[i] = coefficients(problem_, i, x);
   thread_local std::vector<double> buffer;
   buffer.resize(static_cast<std::size_t>(3 * n * kBlock + 4 * kBlock));
   double* sx = buffer.data() + 3 * n * kBlock;

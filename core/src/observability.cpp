@@ -103,11 +103,12 @@ Observability analyse_observability(const Problem& problem, const Biases& at,
       H.block(r0, 0, dim, dim) = Hi.topLeftCorner(dim, dim);
       W[r0] = 1.0 / (sensor.sigma.range_m * sensor.sigma.range_m);
       W[r0 + 1] = 1.0 / (sensor.sigma.azimuth_deg * sensor.sigma.azimuth_deg);
-      if (dim == 3) W[r0 + 2] = 1.0 / (sensor.sigma.elevation_deg * sensor.sigma.elevation_deg);
+      if (dim == 3) W[r0 + 2] = 1.0 / (sensor.third_sigma() * sensor.third_sigma());
       auto col = [&](BiasComponent c) { return layout.index_of(i, c); };
       if (int c = col(BiasComponent::kRange); c >= 0) E(r0, c) = 1.0;
       if (int c = col(BiasComponent::kAzimuth); c >= 0) E(r0 + 1, c) = 1.0;
-      if (int c = col(BiasComponent::kElevation); c >= 0 && dim == 3) E(r0 + 2, c) = 1.0;
+      if (int c = col(BiasComponent::kElevation); c >= 0 && dim == 3 && !sensor.measures_height())
+        E(r0 + 2, c) = 1.0;
       if (int c = col(BiasComponent::kRangeGain); c >= 0) E(r0, c) = rho;
       if (int c = col(BiasComponent::kTime); c >= 0) {
         // t_meas = t_true + b_t: the stamped value at τ + b_t is the truth at τ, so
@@ -116,7 +117,7 @@ Observability analyse_observability(const Problem& problem, const Biases& at,
         const double t = a.time_s[k] + at[i].time_s();
         E(r0, c) = -sp.range_m.derivative(t);
         E(r0 + 1, c) = -sp.azimuth_deg.derivative(t);
-        if (dim == 3) E(r0 + 2, c) = -sp.elevation_deg.derivative(t);
+        if (dim == 3) E(r0 + 2, c) = -sp.third().derivative(t);
       }
     }
     const Eigen::MatrixXd WH = W.asDiagonal() * H;

@@ -157,7 +157,8 @@ std::vector<CorrectedTrack> corrected_tracks(const Problem& problem, const Biase
     tr.times.push_back(t);
     tr.points.push_back(corrected_point_direct(problem.placements()[static_cast<std::size_t>(plot.sensor)],
                                                data.dimension, plot.range_m, plot.azimuth_deg,
-                                               plot.elevation_deg, b.data()));
+                                               third_coordinate(plot, data.sensors[static_cast<std::size_t>(plot.sensor)].measurement),
+                                               b.data()));
   }
   std::vector<CorrectedTrack> out;
   for (auto& [id, tr] : tracks) out.push_back(std::move(tr));

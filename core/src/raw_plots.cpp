@@ -3,6 +3,24 @@
 #include <cmath>
 
 namespace regbench {
+namespace {
+
+// ∂h/∂l of height_of_local (measurement_model.hpp): flat (0, 0, 1); on the sphere, with
+// c = (0, 0, −R_s), d = |l − c| and h = d − R(θ),
+//   ∂h/∂l = (l − c)/d + ((l_z + R_s)/d − 1) · dR/dθ · ∂θ/∂l,   ∂θ/∂l = (l_y, −l_x, 0)/(l_x² + l_y²).
+Vec3 height_gradient(const SensorPlacement& pl, const Vec3& l) {
+  if (pl.flat_earth) return Vec3(0.0, 0.0, 1.0);
+  const double az = std::atan2(l.x(), l.y());
+  const double R = earth_radius_along(pl, az);
+  const double Rs = R + pl.site_height_m;
+  const Vec3 q(l.x(), l.y(), l.z() + Rs);
+  const double d = q.norm();
+  const double h2 = l.x() * l.x() + l.y() * l.y();
+  const double dR_daz = R * R * std::sin(2.0 * az) * (1.0 / pl.meridian_radius_m - 1.0 / pl.normal_radius_m);
+  return q / d + (q.z() / d - 1.0) * dR_daz * Vec3(l.y() / h2, -l.x() / h2, 0.0);
+}
+
+}  // namespace
 
 Eigen::Matrix3d measurement_jacobian(const SensorPlacement& pl, int dim, const Vec3& x, double gain,
                                      double* rho_out) {
@@ -21,7 +39,9 @@ Eigen::Matrix3d measurement_jacobian(const SensorPlacement& pl, int dim, const V
   }
   J.row(0) *= 1.0 + gain;
   J.row(1) << l.y() / h2 * kDegPerRad, -l.x() / h2 * kDegPerRad, 0.0;
-  if (dim == 3) {
+  if (dim == 3 && pl.measures_height()) {
+    J.row(2) = height_gradient(pl, l).transpose();
+  } else if (dim == 3) {
     const double r2 = rho * rho;
     J.row(2) << -l.x() * l.z() / (r2 * h) * kDegPerRad, -l.y() * l.z() / (r2 * h) * kDegPerRad,
         h / r2 * kDegPerRad;
@@ -35,13 +55,14 @@ void raw_plot_bias_jacobian(const SensorPlacement& placement, int dim, const Noi
                             Eigen::Matrix<double, 3, 5>* d_bias, Eigen::Matrix3d* whitened_h) {
   double rho = 0.0;
   const Eigen::Matrix3d H = measurement_jacobian(placement, dim, x, bias[3], &rho);
+  const bool height = placement.measures_height();
   const Vec3 inv_sigma(1.0 / sigma.range_m, 1.0 / sigma.azimuth_deg,
-                       dim == 3 ? 1.0 / sigma.elevation_deg : 0.0);
+                       dim == 3 ? 1.0 / (height ? sigma.height_m : sigma.elevation_deg) : 0.0);
   // ∂ĥ/∂b, then e = W^{½}(z − ĥ) turns it into −W^{½}·∂ĥ/∂b.
   Eigen::Matrix<double, 3, 5> dh = Eigen::Matrix<double, 3, 5>::Zero();
   dh(0, 0) = 1.0;
   dh(1, 1) = 1.0;
-  if (dim == 3) dh(2, 2) = 1.0;
+  if (dim == 3 && !height) dh(2, 2) = 1.0;  // a height has no bias of its own
   dh(0, 3) = rho;
   dh.col(4) = -H * v;
   *d_bias = -(inv_sigma.asDiagonal() * dh);

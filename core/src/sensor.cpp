@@ -49,6 +49,13 @@ BiasComponent parse_component(std::string_view name) {
                    "' (expected range, azimuth, elevation, range_gain or time)");
 }
 
+MeasurementKind parse_measurement_kind(std::string_view name) {
+  for (MeasurementKind k : {MeasurementKind::kSlantRangeAzimuthElevation, MeasurementKind::kSlantRangeAzimuthHeight})
+    if (name == measurement_kind_name(k)) return k;
+  throw InputError("unknown measurement '" + std::string(name) +
+                   "' (expected range_azimuth_elevation or range_azimuth_height)");
+}
+
 Bounds default_bounds(BiasComponent c) {
   switch (c) {
     case BiasComponent::kRange: return {-500.0, 500.0};
@@ -67,6 +74,11 @@ double Sensor::sigma_of(BiasComponent c) const {
     case BiasComponent::kElevation: return sigma.elevation_deg;
     default: return 0.0;
   }
+}
+
+Eigen::Vector3d Sensor::measurement_variance(int dimension) const {
+  const double third = dimension == 3 ? third_sigma() : 0.0;
+  return {sigma.range_m * sigma.range_m, sigma.azimuth_deg * sigma.azimuth_deg, third * third};
 }
 
 namespace {
@@ -94,11 +106,31 @@ void check_site(const Sensor& s, FrameKind frame, const std::string& where) {
 void check_sigma(const Sensor& s, int dimension, const std::string& where) {
   const double sig[3] = {s.sigma.range_m, s.sigma.azimuth_deg, s.sigma.elevation_deg};
   const char* names[3] = {".sigma.range_m", ".sigma.azimuth_deg", ".sigma.elevation_deg"};
+  const bool height = s.measures_height();
   for (int k = 0; k < (dimension == 3 ? 3 : 2); ++k) {
+    if (k == 2 && height) continue;
     require_finite(sig[k], where + names[k]);
     if (!(sig[k] > 0.0)) throw InputError("", 0, where + names[k], "noise sigma must be > 0");
     plausible::require(sig[k], k == 0 ? plausible::kSigmaRange : plausible::kSigmaAngle, where + names[k]);
   }
+  if (!height) return;
+  const std::string f = where + ".sigma.height_m";
+  require_finite(s.sigma.height_m, f);
+  if (!(s.sigma.height_m > 0.0)) throw InputError("", 0, f, "noise sigma must be > 0");
+  plausible::require(s.sigma.height_m, plausible::kSigmaHeight, f);
+}
+
+void check_measurement_kind(const Sensor& s, int dimension, const std::string& where) {
+  if (!s.measures_height()) return;
+  if (dimension != 3)
+    throw InputError("", 0, where + ".measurement",
+                     "range_azimuth_height needs dimension 3 (the height is a 3-D coordinate)");
+  if (s.is_free(BiasComponent::kElevation))
+    throw InputError("", 0, where + ".estimate",
+                     "elevation cannot be estimated for a range_azimuth_height sensor: it measures "
+                     "no elevation, so there is no elevation bias");
+  require_finite(s.earth_radius_factor, where + ".earth_radius_factor");
+  plausible::require(s.earth_radius_factor, plausible::kEarthRadiusFactor, where + ".earth_radius_factor");
 }
 
 void check_bounds(const Sensor& s, const std::string& where) {
@@ -113,10 +145,21 @@ void check_bounds(const Sensor& s, const std::string& where) {
   }
 }
 
-void check_plot(const Plot& p, std::size_t n_sensors, const std::string& where) {
+void check_plot(const Plot& p, const std::vector<Sensor>& sensors, const std::string& where) {
   using namespace plausible;
-  if (p.sensor < 0 || p.sensor >= static_cast<int>(n_sensors))
+  if (p.sensor < 0 || p.sensor >= static_cast<int>(sensors.size()))
     throw InputError("", 0, where + ".sensor", "names no known sensor");
+  if (sensors[static_cast<std::size_t>(p.sensor)].measures_height()) {
+    if (std::isnan(p.height_m))
+      throw InputError("", 0, where + ".height_m",
+                       "missing: sensor '" + sensors[static_cast<std::size_t>(p.sensor)].id +
+                           "' measures range, azimuth and height");
+    require_finite(p.height_m, where + ".height_m");
+    require(p.height_m, kPlotHeight, where + ".height_m");
+  } else if (!std::isnan(p.height_m)) {
+    require_finite(p.height_m, where + ".height_m");
+    require(p.height_m, kPlotHeight, where + ".height_m");
+  }
   require_finite(p.time_s, where + ".time_s");
   require_finite(p.range_m, where + ".range_m");
   require_finite(p.azimuth_deg, where + ".azimuth_deg");
@@ -161,11 +204,12 @@ void Dataset::validate() const {
     check_site(s, frame, where);
     check_sigma(s, dimension, where);
     check_bounds(s, where);
+    check_measurement_kind(s, dimension, where);
     if (dimension == 2 && s.is_free(BiasComponent::kElevation))
       throw InputError("", 0, where + ".estimate", "elevation cannot be estimated in 2-D");
   }
   for (std::size_t i = 0; i < plots.size(); ++i)
-    check_plot(plots[i], sensors.size(), "plots[" + std::to_string(i) + "]");
+    check_plot(plots[i], sensors, "plots[" + std::to_string(i) + "]");
 }
 
 std::vector<SensorPlacement> Dataset::placements() const {
@@ -173,6 +217,9 @@ std::vector<SensorPlacement> Dataset::placements() const {
   sites.reserve(sensors.size());
   for (const Sensor& s : sensors) sites.push_back(s.site);
   auto out = place_sensors(frame, sites, has_common_origin ? &common_origin : nullptr);
+  for (std::size_t i = 0; i < sensors.size(); ++i)
+    if (sensors[i].measures_height())
+      place_height_geometry(frame, sensors[i].site, sensors[i].earth_radius_factor, &out[i]);
   if (dimension == 2) {
     for (auto& p : out) {
       p.origin.z() = 0.0;

@@ -16,6 +16,9 @@ struct SyntheticTarget {
 
 struct SyntheticSpec {
   int dimension = 2;
+  // WGS-84: sensors' sites geodetic, targets in the common ENU frame at the first site; a
+  // range–azimuth–height sensor's height is then the target's exact geodetic height (GeographicLib).
+  FrameKind frame = FrameKind::kFlatEnu;
   std::vector<Sensor> sensors;
   std::vector<SensorBias> truth;  // per sensor
   std::vector<SyntheticTarget> targets;
@@ -29,6 +32,7 @@ struct SyntheticSpec {
 inline Dataset make_dataset(const SyntheticSpec& spec) {
   Dataset d;
   d.dimension = spec.dimension;
+  d.frame = spec.frame;
   d.sensors = spec.sensors;
   const auto placements = d.placements();
   std::mt19937_64 rng(spec.seed);
@@ -56,6 +60,13 @@ inline Dataset make_dataset(const SyntheticSpec& spec) {
         plot.elevation_deg = spec.dimension == 3 ? p.elevation_deg + b.elevation_deg() +
                                                        spec.noise_scale * s.sigma.elevation_deg * gauss(rng)
                                                  : 0.0;
+        if (spec.dimension == 3 && s.measures_height()) {
+          const double h = spec.frame == FrameKind::kWgs84
+                               ? common_enu_to_geodetic(spec.sensors.front().site.geodetic, x).height_m
+                               : x.z();
+          plot.elevation_deg = 0.0;
+          plot.height_m = h + spec.noise_scale * s.sigma.height_m * gauss(rng);
+        }
         d.plots.push_back(plot);
       }
     }

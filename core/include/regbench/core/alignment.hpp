@@ -28,10 +28,14 @@ struct AlignmentOptions {
   int min_nodes = 2;        // a sensor with fewer nodes in a window does not take part in it
 };
 
-// One sensor's splines on one target's window (time in that sensor's own clock).
+// One sensor's splines on one target's window (time in that sensor's own clock). The third
+// coordinate is the elevation, or the height for a range–azimuth–height sensor (then elevation_deg
+// is left empty); third() is whichever the sensor measures.
 struct TrackSplines {
   bool active = false;
-  CubicSpline range_m, azimuth_deg, elevation_deg;  // azimuth unwrapped
+  bool measures_height = false;
+  CubicSpline range_m, azimuth_deg, elevation_deg, height_m;  // azimuth unwrapped
+  const CubicSpline& third() const { return measures_height ? height_m : elevation_deg; }
 };
 
 struct TargetWindow {
@@ -44,10 +48,17 @@ struct TargetWindow {
 
 // Structure-of-arrays samples of one sensor at every aligned epoch. The sines and cosines of the
 // measured angles are precomputed here once, so that objectives need no trigonometry per point.
+// A range–azimuth–height sensor's samples carry the measured height (height_m); its elevation_deg
+// (and sin_el, cos_el) is the elevation that height gives at zero bias (measurement_model.hpp), for
+// initialisations and displays only: with a range bias the elevation moves, so the objectives
+// correct such a sensor's points by the direct formula from (r, θ, h). third() is what it measured.
 struct SensorSamples {
+  bool measures_height = false;
   std::vector<double> range_m, azimuth_deg, elevation_deg;  // measured, at the epoch time
+  std::vector<double> height_m;  // range–azimuth–height sensors only (else empty)
   std::vector<double> sin_az, cos_az, sin_el, cos_el;
   std::vector<double> present;  // 1.0 where the sensor has a value at the epoch, else 0.0
+  const std::vector<double>& third() const { return measures_height ? height_m : elevation_deg; }
 };
 
 struct AlignedData {

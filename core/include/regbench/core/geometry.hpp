@@ -12,9 +12,15 @@
 //    rotates a site's local ENU into ECEF (GeographicLib's LocalCartesian rotation), and o_i is the
 //    site's position in the common ENU frame. Refraction and the Earth's curvature along the ray are
 //    not modelled: a plot is a straight line of sight in its own local ENU.
+//
+// A range–azimuth–height sensor (measurement_kind.hpp) needs the Earth's curvature at its site to
+// turn (r, h) into an elevation: SensorPlacement carries the site's height and the WGS-84 principal
+// radii of curvature there (measurement_model.hpp uses them; see earth_radius_along()).
 #include "regbench/core/eigen_abi.hpp"
 #include <string>
 #include <vector>
+
+#include "regbench/core/measurement_kind.hpp"
 
 namespace regbench {
 
@@ -40,7 +46,24 @@ struct SensorPlacement {
   Mat3 rotation = Mat3::Identity();  // R_i
   Vec3 origin = Vec3::Zero();        // o_i, the site in the common frame
   bool identity_rotation = true;     // lets hot paths skip the 3×3 product
+  // What the sensor measures as its third coordinate (elevation or target height).
+  MeasurementKind kind = MeasurementKind::kSlantRangeAzimuthElevation;
+  // Range–azimuth–height sensors only. flat_earth: the flat frame (R = ∞, h is the common up
+  // coordinate). Otherwise the antenna's height above the ellipsoid h_s and the WGS-84 meridional
+  // and prime-vertical radii of curvature M, N at the site, both already multiplied by the sensor's
+  // effective-Earth factor k (Sensor::earth_radius_factor, 1 = geometric).
+  bool flat_earth = true;
+  double site_height_m = 0.0;
+  double meridian_radius_m = 0.0;
+  double normal_radius_m = 0.0;
+
+  bool measures_height() const { return kind == MeasurementKind::kSlantRangeAzimuthHeight; }
 };
+
+// Sets placement's range–azimuth–height fields for a site (flat frame: h_s = the site's up
+// coordinate; WGS-84: h_s its geodetic height, M and N at its latitude, times factor k).
+void place_height_geometry(FrameKind frame, const Site& site, double earth_radius_factor,
+                           SensorPlacement* placement);
 
 // Measurement → local ENU, in the units of the interface (metres, degrees).
 Vec3 polar_to_enu(double range_m, double azimuth_deg, double elevation_deg);

@@ -32,9 +32,13 @@ inline constexpr Range kPlotTime{-1e10, 1e10, "s"};       // ±317 years about a
 inline constexpr Range kPlotRange{0.0, 1e8, "m"};         // 100,000 km (beyond geostationary)
 inline constexpr Range kPlotAzimuth{-360.0, 360.0, "deg"};
 inline constexpr Range kPlotElevation{-90.0, 90.0, "deg"};
+// Target height (m above the ellipsoid, or flat up): from the Dead Sea to beyond geostationary.
+inline constexpr Range kPlotHeight{-1e4, 1e8, "m"};
 // Instrumented limits (warnings; gated on request).
 inline constexpr Range kInstrumentedRange{0.0, 1e6, "m"};          // 1,000 km
 inline constexpr Range kInstrumentedElevation{-10.0, 90.0, "deg"};
+// Mode C reaches FL1266 (≈ 38.6 km); −1,000 ft is its lowest code. Anything else is not an aircraft.
+inline constexpr Range kInstrumentedHeight{-500.0, 40e3, "m"};
 inline constexpr double kMaxIsolation_s = 86400.0;  // a plot this far from every other of its track
 
 // ---- sensors --------------------------------------------------------------------------------------
@@ -44,6 +48,9 @@ inline constexpr Range kLatitude{-90.0, 90.0, "deg"};
 inline constexpr Range kLongitude{-180.0, 360.0, "deg"};
 inline constexpr Range kSigmaRange{1e-6, 1e5, "m"};
 inline constexpr Range kSigmaAngle{1e-9, 10.0, "deg"};   // azimuth and elevation
+inline constexpr Range kSigmaHeight{1e-6, 1e5, "m"};
+// Effective-Earth factor of a range–azimuth–height sensor (1 geometric, 4/3 standard refraction).
+inline constexpr Range kEarthRadiusFactor{0.5, 4.0, ""};
 // Search bounds (and true biases of a scenario), per bias component.
 inline constexpr Range kBiasRange{-1e5, 1e5, "m"};
 inline constexpr Range kBiasAzimuth{-180.0, 180.0, "deg"};

@@ -11,6 +11,11 @@
 // ∂p/∂(b_r, b_θ, b_φ) = −∂p/∂z, ∂p/∂g = −ρ/(1 + g)·R u (u the unit line of sight), and
 // ∂p/∂b_t = ∂p/∂z · ż (the spline's rate; zero unless the sensor's clock offset is free).
 // Angles per degree. In 2-D the z row is zero.
+//
+// A range–azimuth–height sensor (measurement_model.hpp): z = (r, θ°, h) and p = R · l(ρ, θ − b_θ, h) + o
+// with the elevation a function of ρ, θ and h, so ∂p/∂r and ∂p/∂g carry the elevation's change with
+// ρ, ∂p/∂h (column 2 of d_meas, per metre) propagates the height noise σ_h into the point
+// covariance, and ∂p/∂b_φ = 0.
 #include "regbench/core/eigen_abi.hpp"
 #include <Eigen/Core>
 

@@ -11,6 +11,9 @@
 //     ∂e/∂b_t = +W^{½} H ẋ(τ)        (the true time moves back by b_t),
 //     ∂e/∂c_{i,k} = −W^{½} H_{:,k} w_i(τ)   (position linear in the trajectory's points).
 // The bound (raw_plot_bound.hpp) and the estimator ml-track use exactly these functions.
+// A range–azimuth–height sensor (measurement_kind.hpp) has the height as third row:
+// e_h = (h_j − ĥ(x))/σ_h with ĥ the height above the sensor's sphere (measurement_model.hpp); it
+// takes no bias (∂e_h/∂b = 0 but for the clock offset's W^{½}H ẋ).
 #include "regbench/core/eigen_abi.hpp"
 #include <Eigen/Core>
 
@@ -20,7 +23,7 @@
 
 namespace regbench {
 
-// ∂h/∂x (rows r in m, θ in °, φ in °; columns the common frame) of a sensor for a target at x, with
+// ∂h/∂x (rows r in m, θ in °, φ in ° or h in m; columns the common frame) of a sensor for a target at x, with
 // range gain g; *rho_out receives the true range ρ (horizontal in 2-D). Row 2 is zero in 2-D.
 Eigen::Matrix3d measurement_jacobian(const SensorPlacement& placement, int dimension, const Vec3& x,
                                      double gain, double* rho_out);
@@ -38,7 +41,12 @@ void raw_plot_residual(const SensorPlacement& placement, int dimension, const Pl
   predict_measurement(placement, dimension, x, bias, z);
   residual[0] = (T(plot.range_m) - z[0]) / T(sigma.range_m);
   residual[1] = azimuth_difference(T(plot.azimuth_deg), z[1]) / T(sigma.azimuth_deg);
-  if (dimension == 3) residual[2] = (T(plot.elevation_deg) - z[2]) / T(sigma.elevation_deg);
+  if (dimension == 3) {
+    if (placement.measures_height())
+      residual[2] = (T(plot.height_m) - z[2]) / T(sigma.height_m);
+    else
+      residual[2] = (T(plot.elevation_deg) - z[2]) / T(sigma.elevation_deg);
+  }
 }
 
 // The residual and its analytic Jacobians at one plot.

@@ -4,6 +4,7 @@
 #include "regbench/core/bias.hpp"
 #include "regbench/core/error.hpp"
 #include "regbench/core/geometry.hpp"
+#include "regbench/core/measurement_kind.hpp"
 #include "regbench/core/measurement_model.hpp"
 #include "regbench/core/method.hpp"
 #include "regbench/core/metrics.hpp"
