@@ -217,3 +217,46 @@ TEST(HeightGeometry, InputRulesNameTheField) {
   bad_sigma.sensors[2].sigma.height_m = -1.0;
   EXPECT_NE(message(bad_sigma).find("sensors[2].sigma.height_m"), std::string::npos) << message(bad_sigma);
 }
+
+// The objectives' trig-free kernel for height sensors (objectives.cpp) against the direct formula,
+// on WGS-84 (rotated sites) and flat problems, two sensors (the fused two-sensor path is bypassed)
+// and three, with random biases.
+TEST(HeightGeometry, FastObjectiveKernelEqualsTheDirectFormula) {
+  for (FrameKind frame : {FrameKind::kWgs84, FrameKind::kFlatEnu})
+    for (std::size_t n : {2u, 3u}) {
+      synth::SyntheticSpec spec;
+      spec.dimension = 3;
+      spec.frame = frame;
+      spec.sensors = {ssr("A", {40.4, -3.7, 700}), ssr("B", {41.3, -2.1, 250}), ssr("C", {42.0, -4.0, 1200})};
+      spec.sensors[1].site.enu = {90e3, 20e3, 250};
+      spec.sensors[2].site.enu = {-30e3, 80e3, 1200};
+      spec.sensors[0].site.enu = {0, 0, 700};
+      spec.sensors.resize(n);
+      spec.truth.resize(n);
+      spec.targets = {{{60e3, 70e3, 9000}, {-180, 40, 2}}, {{-30e3, 120e3, 11000}, {150, -160, 0}}};
+      spec.period_s = {5.0, 8.0, 11.0};
+      spec.duration_s = 300.0;
+      spec.noise_scale = 1.0;
+      const Problem p(synth::make_dataset(spec));
+      const PaperObjective f(p);
+      const PairwiseResiduals ls(p);
+      std::mt19937_64 rng(5);
+      std::uniform_real_distribution<double> u(-1.0, 1.0);
+      for (int trial = 0; trial < 5; ++trial) {
+        std::vector<double> x(static_cast<std::size_t>(p.num_parameters()));
+        for (int k = 0; k < p.num_parameters(); ++k)
+          x[static_cast<std::size_t>(k)] =
+              p.layout().parameter(k).component == BiasComponent::kRange ? 300 * u(rng) : 0.5 * u(rng);
+        const double fast = f.mean_distance(x), direct = f.mean_distance_direct(x.data());
+        EXPECT_NEAR(fast, direct, 1e-9 * direct) << "n " << n << " trial " << trial;
+        const Biases b = p.layout().to_biases(x);
+        double sum = 0.0;
+        for (int k = 0; k < p.num_epochs(); ++k)
+          for (int i = 0; i < p.num_sensors(); ++i)
+            for (int j = i + 1; j < p.num_sensors(); ++j)
+              if (p.aligned().sensors[i].present[k] != 0.0 && p.aligned().sensors[j].present[k] != 0.0)
+                sum += (p.corrected_point(i, k, b[i]) - p.corrected_point(j, k, b[j])).squaredNorm();
+        EXPECT_NEAR(ls.sum_of_squares(x.data()), sum, 1e-9 * sum);
+      }
+    }
+}

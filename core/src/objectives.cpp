@@ -19,7 +19,8 @@ struct SensorCoefficients {
   double inv_gain;      // 1 / (1 + g)
   double cos_az, sin_az;  // of b_θ
   double cos_el, sin_el;  // of b_φ
-  bool shifted;         // b_t ≠ 0 or a range–azimuth–height sensor: take the direct path
+  bool shifted;         // b_t ≠ 0: take the direct path
+  bool height;          // a range–azimuth–height sensor in 3-D: corrected_height_block
 };
 
 SensorCoefficients coefficients(const Problem& p, int sensor, const double* x) {
@@ -34,8 +35,8 @@ SensorCoefficients coefficients(const Problem& p, int sensor, const double* x) {
   c.sin_az = std::sin(deg_to_rad(c.bias[1]));
   c.cos_el = std::cos(deg_to_rad(c.bias[2]));
   c.sin_el = std::sin(deg_to_rad(c.bias[2]));
-  // A height sensor's elevation depends on the corrected range: no precomputed sines for it.
-  c.shifted = c.bias[4] != 0.0 || (p.dimension() == 3 && p.sensors()[sensor].measures_height());
+  c.shifted = c.bias[4] != 0.0;
+  c.height = p.dimension() == 3 && p.sensors()[sensor].measures_height();
   return c;
 }
 
@@ -83,6 +84,52 @@ void corrected_block(const SensorSamples& s, const SensorPlacement& pl, const Se
   }
 }
 
+// The same for a range–azimuth–height sensor (measurement_model.hpp), still trig-free: the
+// azimuth's sine and cosine by angle addition give Euler's radius R(θ − b_θ) = 1/(cos²/M + sin²/N),
+// then sin φ = ((h − h_s)(2R + h + h_s) − ρ²)/(2ρ(R + h_s)) (flat: (h − h_s)/ρ), clamped as there.
+template <bool Flat, bool Rotate>
+void corrected_height_block(const SensorSamples& s, const SensorPlacement& pl, const SensorCoefficients& c,
+                            int k0, int len, double* __restrict X, double* __restrict Y, double* __restrict Z) {
+  const double* __restrict r = s.range_m.data() + k0;
+  const double* __restrict saz = s.sin_az.data() + k0;
+  const double* __restrict caz = s.cos_az.data() + k0;
+  const double* __restrict hgt = s.height_m.data() + k0;
+  const double br = c.bias[0], ig = c.inv_gain, cb = c.cos_az, sb = c.sin_az;
+  const double hs = pl.site_height_m;
+  const double inv_m = Flat ? 0.0 : 1.0 / pl.meridian_radius_m, inv_n = Flat ? 0.0 : 1.0 / pl.normal_radius_m;
+  constexpr double kMax = 1.0 - 1e-12;
+  const double ox = pl.origin[0], oy = pl.origin[1], oz = pl.origin[2];
+  const Mat3& R = pl.rotation;
+  const double r00 = R(0, 0), r01 = R(0, 1), r02 = R(0, 2), r10 = R(1, 0), r11 = R(1, 1),
+               r12 = R(1, 2), r20 = R(2, 0), r21 = R(2, 1), r22 = R(2, 2);
+#pragma omp simd
+  for (int k = 0; k < len; ++k) {
+    const double rho = (r[k] - br) * ig;
+    const double sa = saz[k] * cb - caz[k] * sb;  // sin(θ − b_θ)
+    const double ca = caz[k] * cb + saz[k] * sb;  // cos(θ − b_θ)
+    const double dh = hgt[k] - hs;
+    double se;
+    if constexpr (Flat) {
+      se = dh / rho;
+    } else {
+      const double radius = 1.0 / (ca * ca * inv_m + sa * sa * inv_n);
+      se = (dh * (2.0 * radius + hgt[k] + hs) - rho * rho) / (2.0 * rho * (radius + hs));
+    }
+    se = std::min(kMax, std::max(-kMax, se));
+    const double hz = rho * std::sqrt(1.0 - se * se);
+    const double lx = hz * sa, ly = hz * ca, lz = rho * se;
+    if constexpr (Rotate) {
+      X[k] = r00 * lx + r01 * ly + r02 * lz + ox;
+      Y[k] = r10 * lx + r11 * ly + r12 * lz + oy;
+      Z[k] = r20 * lx + r21 * ly + r22 * lz + oz;
+    } else {
+      X[k] = lx + ox;
+      Y[k] = ly + oy;
+      Z[k] = lz + oz;
+    }
+  }
+}
+
 void corrected_block_dispatch(const Problem& p, int sensor, const SensorCoefficients& c, int k0,
                               int len, double* X, double* Y, double* Z) {
   const SensorSamples& s = p.aligned().sensors[sensor];
@@ -103,6 +150,15 @@ void corrected_block_dispatch(const Problem& p, int sensor, const SensorCoeffici
     return;
   }
   const bool rot = !pl.identity_rotation;
+  if (c.height) {
+    if (pl.flat_earth)
+      rot ? corrected_height_block<true, true>(s, pl, c, k0, len, X, Y, Z)
+          : corrected_height_block<true, false>(s, pl, c, k0, len, X, Y, Z);
+    else
+      rot ? corrected_height_block<false, true>(s, pl, c, k0, len, X, Y, Z)
+          : corrected_height_block<false, false>(s, pl, c, k0, len, X, Y, Z);
+    return;
+  }
   if (p.dimension() == 3) {
     rot ? corrected_block<3, true>(s, pl, c, k0, len, X, Y, Z)
         : corrected_block<3, false>(s, pl, c, k0, len, X, Y, Z);
@@ -251,7 +307,7 @@ double PaperObjective::mean_distance(const double* x) const {
   const AlignedData& a = problem_.aligned();
   std::vector<SensorCoefficients> c(n);
   for (int i = 0; i < n; ++i) c[i] = coefficients(problem_, i, x);
-  if (n == 2 && !c[0].shifted && !c[1].shifted)
+  if (n == 2 && !c[0].shifted && !c[1].shifted && !c[0].height && !c[1].height)
     return two_sensor_dispatch(problem_, c[0], c[1]) / total_pairs_;
   thread_local std::vector<double> buffer;
   buffer.resize(static_cast<std::size_t>(3 * n * kBlock));
