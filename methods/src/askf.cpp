@@ -75,6 +75,7 @@ namespace {
 
 using Jet11 = ceres::Jet<double, 11>;  // position (3), velocity (3), bias (5)
 using Jet5 = ceres::Jet<double, 5>;
+using Jet3 = ceres::Jet<double, 3>;  // the plot's measured coordinates
 
 struct AskfOptions {
   PriorKind prior = PriorKind::kUniform;
@@ -148,9 +149,8 @@ class AskfFilter {
   }
   std::array<double, 3> noise_variances(int sensor) const {
     const Sensor& sensor_ = problem_.sensors()[sensor];
-    return {sensor_.sigma.range_m * sensor_.sigma.range_m,
-            sensor_.sigma.azimuth_deg * sensor_.sigma.azimuth_deg,
-            sensor_.sigma.elevation_deg * sensor_.sigma.elevation_deg};
+    const Eigen::Vector3d v = sensor_.measurement_variance(3);  // third: elevation or height
+    return {v[0], v[1], v[2]};
   }
 
   // Initialises the target's block from this plot (corrected point, exact linearised covariance).
@@ -160,8 +160,15 @@ class AskfFilter {
     const std::array<double, 5> bv = bias5(s_, i);
     Jet5 b[5];
     for (int c = 0; c < 5; ++c) b[c] = Jet5(bv[c], c);
-    const Vec3T<Jet5> p = corrected_point_direct(problem_.placements()[i], d, Jet5(plot.range_m),
-                                                 Jet5(plot.azimuth_deg), Jet5(plot.elevation_deg), b);
+    const SensorPlacement& pl = problem_.placements()[i];
+    const double third = third_coordinate(plot, problem_.sensors()[i].measurement);
+    const Vec3T<Jet5> p = corrected_point_direct(pl, d, Jet5(plot.range_m), Jet5(plot.azimuth_deg),
+                                                 Jet5(third), b);
+    // ∂p/∂z by its own pass: for a height sensor ∂p/∂h is not −∂p/∂b_φ (which is zero).
+    Jet3 bz[5];
+    for (int c = 0; c < 5; ++c) bz[c] = Jet3(bv[c]);
+    const Vec3T<Jet3> pz = corrected_point_direct(pl, d, Jet3(plot.range_m, 0), Jet3(plot.azimuth_deg, 1),
+                                                  Jet3(third, 2), bz);
     Eigen::MatrixXd Gb = Eigen::MatrixXd::Zero(bs_, P_);  // wrt the bias block
     Eigen::MatrixXd Gz = Eigen::MatrixXd::Zero(bs_, d);   // wrt the plot's measured coordinates
     Eigen::VectorXd x0 = Eigen::VectorXd::Zero(bs_);
@@ -169,7 +176,7 @@ class AskfFilter {
       x0[r] = p[r].a;
       for (int c = 0; c < 5; ++c)
         if (col_[i][c] >= 0) Gb(r, col_[i][c]) = p[r].v[c];
-      for (int c = 0; c < d; ++c) Gz(r, c) = -p[r].v[c];
+      for (int c = 0; c < d; ++c) Gz(r, c) = pz[r].v[c];
     }
     if (!x0.allFinite() || !Gb.allFinite() || !Gz.allFinite()) return false;  // try the next plot
     s_.segment(t0, bs_) = x0;
@@ -230,7 +237,8 @@ class AskfFilter {
     const std::array<double, 3> sig2 = noise_variances(i);
     Eigen::MatrixXd R = Eigen::MatrixXd::Zero(m, m);
     for (int c = 0; c < m; ++c) R(c, c) = sig2[c];
-    const double zmeas[3] = {plot.range_m, plot.azimuth_deg, plot.elevation_deg};
+    const double zmeas[3] = {plot.range_m, plot.azimuth_deg,
+                             third_coordinate(plot, problem_.sensors()[i].measurement)};
 
     const Eigen::VectorXd& s_prior = s_;
     Eigen::VectorXd sj = s_;

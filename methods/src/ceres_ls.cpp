@@ -125,8 +125,8 @@ double auto_loss_scale(const Problem& problem, bool whiten) {
       const double rho = a.sensors[i].range_m[k];
       const double st = rho * deg_to_rad(s.sigma.azimuth_deg);
       tr += s.sigma.range_m * s.sigma.range_m + st * st;
-      if (d == 3) {
-        const double sp = rho * deg_to_rad(s.sigma.elevation_deg);
+      if (d == 3) {  // a height's σ_h moves the point by about σ_h (elevation: ρ σ_φ)
+        const double sp = s.measures_height() ? s.sigma.height_m : rho * deg_to_rad(s.sigma.elevation_deg);
         tr += sp * sp;
       }
     }

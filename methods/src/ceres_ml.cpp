@@ -92,7 +92,7 @@ void clock_residual(const Problem& problem, int sensor, int epoch, const double*
   const double w = std::sqrt(problem.aligned().info_weight[epoch]);
   r[0] = (T(z.range_m[epoch]) - h[0]) * T(w / s.sigma.range_m);
   r[1] = azimuth_difference(T(z.azimuth_deg[epoch]), h[1]) * T(w / s.sigma.azimuth_deg);
-  if (dim == 3) r[2] = (T(z.elevation_deg[epoch]) - h[2]) * T(w / s.sigma.elevation_deg);
+  if (dim == 3) r[2] = (T(z.third()[epoch]) - h[2]) * T(w / s.third_sigma());
 }
 
 // Per epoch (D numbers each, into v) the target velocity: the slope of a straight-line

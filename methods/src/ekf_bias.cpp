@@ -298,7 +298,7 @@ bool EkfBias::update(const Problem& problem, int k, const std::vector<int>& pres
     const Sensor& sen = problem.sensors()[present[s]];
     sig2[dz * s] = sen.sigma.range_m * sen.sigma.range_m;
     sig2[dz * s + 1] = sen.sigma.azimuth_deg * sen.sigma.azimuth_deg;
-    if (dz == 3) sig2[dz * s + 2] = sen.sigma.elevation_deg * sen.sigma.elevation_deg;
+    if (dz == 3) sig2[dz * s + 2] = sen.third_sigma() * sen.third_sigma();
   }
   const double inflation = o_.inflate ? 1.0 / problem.aligned().info_weight[k] : 1.0;
   const Eigen::VectorXd x_prior = f.x;

@@ -41,11 +41,7 @@ EpochSystem epoch_system(const Problem& problem, int epoch, const Biases& b, Con
     }
     if (with_covariance) {
       const Sensor& sensor = problem.sensors()[i];
-      Eigen::Vector3d var(sensor.sigma.range_m * sensor.sigma.range_m,
-                          sensor.sigma.azimuth_deg * sensor.sigma.azimuth_deg,
-                          problem.dimension() == 3
-                              ? sensor.sigma.elevation_deg * sensor.sigma.elevation_deg
-                              : 0.0);
+      const Eigen::Vector3d var = sensor.measurement_variance(problem.dimension());
       const Eigen::Matrix3d D = pj.d_meas;
       const Eigen::Matrix3d C = D * var.asDiagonal() * D.transpose();
       cov[s] = C.topLeftCorner(dim, dim);
