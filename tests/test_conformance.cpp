@@ -11,10 +11,13 @@
 //   - Result::biases is the layout's decoding of Result::params.
 #include <gtest/gtest.h>
 
+#include <Eigen/Dense>
+
 #include <algorithm>
 #include <cmath>
 #include <set>
 
+#include "regbench/core/raw_plot_bound.hpp"
 #include "regbench/core/regbench.hpp"
 #include "support/synthetic.hpp"
 
@@ -70,6 +73,75 @@ const Problem& second_problem() {
   return problem;
 }
 
+// Altitude-aided radars: 3-D WGS-84, three SSR / Mode S radars measuring slant range, azimuth and
+// the target's height (range_azimuth_height; the first declared a reference), asynchronous scans
+// (4.7, 6 and 8 s), B's range gain and C's clock offset free besides range and azimuth. The plots'
+// heights are the targets' exact geodetic heights (GeographicLib), so the sphere model's error is
+// in the data.
+Sensor ssr(const std::string& id, Geodetic site) {
+  Sensor s;
+  s.id = id;
+  s.site.geodetic = site;
+  s.measurement = MeasurementKind::kSlantRangeAzimuthHeight;
+  s.sigma.range_m = 40.0;
+  s.sigma.azimuth_deg = 0.05;
+  s.sigma.height_m = 25.0;
+  return s;
+}
+
+synth::SyntheticSpec altitude_spec(double noise_scale, unsigned long seed = 1) {
+  synth::SyntheticSpec s;
+  s.dimension = 3;
+  s.frame = FrameKind::kWgs84;
+  s.sensors = {ssr("REF", {40.40, -3.70, 700}), ssr("B", {40.95, -2.95, 300}), ssr("C", {39.85, -2.75, 900})};
+  s.sensors[0].reference = true;
+  s.sensors[1].free[static_cast<int>(BiasComponent::kRangeGain)] = true;
+  s.sensors[2].free[static_cast<int>(BiasComponent::kTime)] = true;
+  s.truth.resize(3);
+  s.truth[1][BiasComponent::kRange] = 210.0;
+  s.truth[1][BiasComponent::kAzimuth] = 0.42;
+  s.truth[1][BiasComponent::kRangeGain] = 2e-4;
+  s.truth[2][BiasComponent::kRange] = -160.0;
+  s.truth[2][BiasComponent::kAzimuth] = -0.31;
+  s.truth[2][BiasComponent::kTime] = 0.6;
+  s.targets = {{{30e3, -60e3, 9500}, {40, 220, 2}},
+               {{-40e3, 50e3, 11000}, {210, -30, 0}},
+               {{90e3, 60e3, 8000}, {-180, -150, -3}}};
+  s.period_s = {4.7, 6.0, 8.0};
+  s.phase_s = {0.0, 1.9, 4.3};
+  s.duration_s = 600.0;
+  s.noise_scale = noise_scale;
+  s.seed = seed;
+  return s;
+}
+
+const Problem& altitude_problem() {
+  static const Problem problem(synth::make_dataset(altitude_spec(0.0)));
+  return problem;
+}
+
+// σ of every free parameter by the raw-plot bound (raw_plot_bound.hpp) at the truth, the targets'
+// straight lines as trajectories (exactly the synthetic motion): what the noise of one trial allows.
+std::vector<double> altitude_bound_sigmas() {
+  const synth::SyntheticSpec spec = altitude_spec(1.0);
+  const Dataset d = synth::make_dataset(spec);
+  const BiasLayout layout(d.sensors);
+  std::vector<TargetTrajectory> cv;
+  for (std::size_t t = 0; t < spec.targets.size(); ++t) {
+    TargetTrajectory tr;
+    tr.target = static_cast<int>(t);
+    tr.model = TrajectoryModel::constant_velocity(3, 0.0);
+    for (const Vec3* q : {&spec.targets[t].start, &spec.targets[t].velocity})
+      for (int k = 0; k < 3; ++k) tr.params.push_back((*q)[k]);
+    cv.push_back(tr);
+  }
+  const Eigen::MatrixXd J = raw_plot_information(d, d.placements(), layout, spec.truth, cv);
+  const Eigen::MatrixXd C = J.inverse();
+  std::vector<double> s;
+  for (int k = 0; k < layout.size(); ++k) s.push_back(std::sqrt(C(k, k)));
+  return s;
+}
+
 Result solve(const std::string& name, const Problem& problem, long budget, int threads,
              unsigned long seed) {
   auto method = MethodRegistry::instance().create(name);
@@ -97,6 +169,40 @@ TEST_P(Conformance, RecoversTheNoiseFreeCaseWithinItsStatedResolution) {
 
 TEST_P(Conformance, RecoversASecondNoiseFree3DAsynchronousProblemWithinItsStatedResolution) {
   expect_recovery(GetParam(), second_problem(), second_problem().layout().to_params(second_spec(0.0).truth));
+}
+
+// Noise-free, the estimate's error is the model's own (the sphere against the ellipsoid, the
+// splines' interpolation): it must stay below one bound σ of the noisy problem (+ the method's
+// stated resolution, its quantum). With noise (two seeds), within kAltitudeSigmas bound σ + the
+// resolution: the CRLB is what an efficient estimator reaches; the methods on aligned points are
+// less efficient, and kAltitudeSigmas = 6 leaves a 3× efficiency loss a 2σ margin, while a σ_h
+// ignored or a height read as an elevation moves the estimates by hundreds of σ. The budget is
+// 30,000 evaluations: with the range gain free, MLSL's local runs need more than 10,000 to reach
+// the resolution it promises here (checked: it does with 30,000).
+constexpr double kAltitudeSigmas = 6.0;
+constexpr long kAltitudeBudget = 30000;
+
+TEST_P(Conformance, EstimatesAltitudeAidedRadarsWithinBoundSigmas) {
+  static const std::vector<double> sigma = altitude_bound_sigmas();
+  const Problem& p = altitude_problem();
+  const std::vector<double> truth = p.layout().to_params(altitude_spec(0.0).truth);
+  const std::vector<double> res = MethodRegistry::instance().create(GetParam())->stated_resolution(p);
+  ASSERT_EQ(sigma.size(), truth.size());
+  const Result r = solve(GetParam(), p, kAltitudeBudget, 1, 42);
+  ASSERT_EQ(r.params.size(), truth.size());
+  for (std::size_t k = 0; k < truth.size(); ++k)
+    EXPECT_LE(std::abs(r.params[k] - truth[k]), sigma[k] + res[k])
+        << "noise-free, " << p.layout().parameter(static_cast<int>(k)).name << ": estimate " << r.params[k]
+        << ", truth " << truth[k] << ", bound sigma " << sigma[k] << " (" << r.message << ")";
+  for (unsigned long seed : {11UL, 12UL}) {
+    const Problem noisy(synth::make_dataset(altitude_spec(1.0, seed)));
+    const Result rn = solve(GetParam(), noisy, kAltitudeBudget, 1, 42);
+    EXPECT_NE(rn.termination, Termination::kFailed) << rn.message;
+    for (std::size_t k = 0; k < truth.size(); ++k)
+      EXPECT_LE(std::abs(rn.params[k] - truth[k]), kAltitudeSigmas * sigma[k] + res[k])
+          << "seed " << seed << ", " << noisy.layout().parameter(static_cast<int>(k)).name << ": estimate "
+          << rn.params[k] << ", truth " << truth[k] << ", bound sigma " << sigma[k] << " (" << rn.message << ")";
+  }
 }
 
 TEST_P(Conformance, TerminatesWithOneOfTheFiveAndNotFailedOnWellPosedProblems) {

@@ -52,15 +52,41 @@ Sensor radar(const std::string& id, Vec3 enu, double sr, double sa) {
 }
 
 // The independent measurement: polar of a common-frame point in the sensor's local frame, biased.
-Eigen::Vector3d measure(const SensorPlacement& pl, int dim, const Vec3& x, const double* b) {
+// A range–azimuth–height sensor's third coordinate is the point's distance from the centre of the
+// sphere of Euler's radius R(θ) = 1/(cos²θ/M + sin²θ/N) below the antenna, minus R (M, N of WGS-84
+// at the site's latitude, written out here), or the common up coordinate in the flat frame.
+Eigen::Vector3d measure(const Sensor& sensor, FrameKind frame, const SensorPlacement& pl, int dim,
+                        const Vec3& x, const double* b) {
   Vec3 d = x - pl.origin;
   Vec3 l = pl.rotation.transpose() * d;
   if (dim == 2) l.z() = 0.0;
   const double horiz = std::hypot(l.x(), l.y());
   const double rho = std::sqrt(horiz * horiz + l.z() * l.z());
   const double deg = 180.0 / M_PI;
-  return {(1.0 + b[3]) * rho + b[0], std::atan2(l.x(), l.y()) * deg + b[1],
-          std::atan2(l.z(), horiz) * deg + b[2]};
+  const double az = std::atan2(l.x(), l.y());
+  double third = std::atan2(l.z(), horiz) * deg + b[2];
+  if (dim == 3 && sensor.measures_height()) {
+    if (frame == FrameKind::kFlatEnu) {
+      third = x.z();
+    } else {
+      const double a = 6378137.0, f = 1.0 / 298.257223563, e2 = f * (2 - f);
+      const double sl = std::sin(sensor.site.geodetic.lat_deg / deg), w2 = 1 - e2 * sl * sl;
+      const double M = a * (1 - e2) / (w2 * std::sqrt(w2)), N = a / std::sqrt(w2);
+      const double R = 1.0 / (std::cos(az) * std::cos(az) / M + std::sin(az) * std::sin(az) / N);
+      third = (l + Vec3(0, 0, R + sensor.site.geodetic.height_m)).norm() - R;
+    }
+  }
+  return {(1.0 + b[3]) * rho + b[0], az * deg + b[1], third};
+}
+
+Sensor ssr(const std::string& id, double sr, double sa, double sh) {
+  Sensor s;
+  s.id = id;
+  s.measurement = MeasurementKind::kSlantRangeAzimuthHeight;
+  s.sigma.range_m = sr;
+  s.sigma.azimuth_deg = sa;
+  s.sigma.height_m = sh;
+  return s;
 }
 
 Dataset make_data(const Case& c) {
@@ -78,16 +104,19 @@ Dataset make_data(const Case& c) {
       for (double tau = c.phases[s]; tau <= tg.t_end; tau += c.periods[s], ++k) {
         if (c.drop_every > 0 && k % c.drop_every == c.drop_every - 1) continue;
         const Vec3 x = tg.p0 + tau * tg.v + 0.5 * tau * tau * tg.a;
-        Eigen::Vector3d z = measure(pl[s], c.dimension, x, c.truth[s].value.data());
+        Eigen::Vector3d z = measure(c.sensors[s], c.frame, pl[s], c.dimension, x, c.truth[s].value.data());
         z += Eigen::Vector3d(noise(c.sensors[s].sigma.range_m), noise(c.sensors[s].sigma.azimuth_deg),
-                             noise(c.sensors[s].sigma.elevation_deg));
+                             noise(c.sensors[s].third_sigma()));
         Plot p;
         p.sensor = static_cast<int>(s);
         p.target = tg.id;
         p.time_s = tau + c.truth[s].time_s();
         p.range_m = z[0];
         p.azimuth_deg = z[1] < 0 ? z[1] + 360.0 : z[1];
-        p.elevation_deg = c.dimension == 3 ? z[2] : 0.0;
+        if (c.sensors[s].measures_height())
+          p.height_m = z[2];
+        else
+          p.elevation_deg = c.dimension == 3 ? z[2] : 0.0;
         d.plots.push_back(p);
       }
     }
@@ -114,14 +143,16 @@ Eigen::VectorXd residuals(const Dataset& d, const BiasLayout& layout, const std:
     }
     const SensorBias& sb = b[static_cast<std::size_t>(p.sensor)];
     const double tau = p.time_s - sb.time_s();
-    const Eigen::Vector3d z = measure(pl[static_cast<std::size_t>(p.sensor)], dim, p0 + tau * v, sb.value.data());
-    const NoiseSigma& s = d.sensors[static_cast<std::size_t>(p.sensor)].sigma;
+    const Sensor& sensor = d.sensors[static_cast<std::size_t>(p.sensor)];
+    const Eigen::Vector3d z = measure(sensor, d.frame, pl[static_cast<std::size_t>(p.sensor)], dim, p0 + tau * v,
+                                      sb.value.data());
+    const NoiseSigma& s = sensor.sigma;
     double daz = p.azimuth_deg - z[1];
     daz -= 360.0 * std::round(daz / 360.0);
     const int r = static_cast<int>(j) * dim;
     e[r] = (p.range_m - z[0]) / s.range_m;
     e[r + 1] = daz / s.azimuth_deg;
-    if (dim == 3) e[r + 2] = (p.elevation_deg - z[2]) / s.elevation_deg;
+    if (dim == 3) e[r + 2] = (third_coordinate(p, sensor.measurement) - z[2]) / sensor.third_sigma();
   }
   return e;
 }
@@ -323,6 +354,39 @@ TEST(RawPlotBound, MatchesFiniteDifferencesWgs84) {
   c.truth[2][BiasComponent::kElevation] = 0.1;
   free_gain_and_clock(c, 1);
   c.targets = {{3, {-20000, 50000, 10000}, {200, -50, 0}, 600.0}};
+  check_against_finite_differences(c);
+}
+
+// Altitude-aided radars (range, azimuth, height) in WGS-84 with a gain and a clock offset free, one
+// elevation-measuring reference: the bound of the height model against finite differences.
+TEST(RawPlotBound, MatchesFiniteDifferencesWgs84RangeAzimuthHeight) {
+  Case c;
+  c.dimension = 3;
+  c.frame = FrameKind::kWgs84;
+  c.sensors = {radar("A", {}, 50, 0.05), ssr("B", 60, 0.05, 25), ssr("C", 40, 0.06, 15)};
+  c.sensors[0].reference = true;
+  c.sensors[0].site.geodetic = {48.0, 11.0, 500};
+  c.sensors[1].site.geodetic = {48.3, 11.6, 300};
+  c.sensors[2].site.geodetic = {47.7, 11.5, 800};
+  c.periods = {4.0, 10.0, 5.0};
+  c.phases = {0.0, 3.0, 1.0};
+  c.truth.resize(3);
+  c.truth[1][BiasComponent::kAzimuth] = -0.3;
+  c.truth[2][BiasComponent::kRange] = 150;
+  free_gain_and_clock(c, 1);
+  c.targets = {{3, {-20000, 50000, 10000}, {200, -50, 3}, 600.0}, {4, {60000, -10000, 7000}, {-150, 120, 0}, 500.0}};
+  check_against_finite_differences(c);
+}
+
+TEST(RawPlotBound, MatchesFiniteDifferencesFlatRangeAzimuthHeight) {
+  Case c = three_radars_3d();
+  for (int i : {1, 2}) {
+    Sensor s = ssr(c.sensors[static_cast<std::size_t>(i)].id, 60, 0.05, 20);
+    s.site = c.sensors[static_cast<std::size_t>(i)].site;
+    c.sensors[static_cast<std::size_t>(i)] = s;
+  }
+  c.truth[2][BiasComponent::kElevation] = 0.0;
+  free_gain_and_clock(c, 2);
   check_against_finite_differences(c);
 }
 
