@@ -71,6 +71,19 @@ Sensor parse_sensor_fields(FieldReader& r, int dimension, FrameKind frame) {
       f.fail("a sensor id must not contain a comma, a quote or a line break");
   }
   s.site = parse_site(r.at("site"), dimension, frame);
+  if (auto m = r.find("measurement")) {
+    try {
+      s.measurement = parse_measurement_kind(m->as_string());
+    } catch (const InputError& err) {
+      m->fail(err.message());
+    }
+    if (s.measures_height() && dimension != 3)
+      m->fail("range_azimuth_height needs dimension 3 (the height is a 3-D coordinate)");
+  }
+  if (auto k = r.find("earth_radius_factor")) {
+    if (!s.measures_height()) k->fail("only a range_azimuth_height sensor has an earth_radius_factor");
+    s.earth_radius_factor = k->as_number_in(plausible::kEarthRadiusFactor);
+  }
   {
     FieldReader sig = r.at("sigma");
     if (!sig.is_object()) sig.fail("expected {\"range_m\", \"azimuth_deg\", \"elevation_deg\"}");
@@ -80,15 +93,19 @@ Sensor parse_sensor_fields(FieldReader& r, int dimension, FrameKind frame) {
     };
     s.sigma.range_m = sigma(sig.at("range_m"), plausible::kSigmaRange);
     s.sigma.azimuth_deg = sigma(sig.at("azimuth_deg"), plausible::kSigmaAngle);
-    if (dimension == 3) {
+    if (dimension == 3 && !s.measures_height()) {
       s.sigma.elevation_deg = sigma(sig.at("elevation_deg"), plausible::kSigmaAngle);
     } else if (auto e = sig.find("elevation_deg")) {
       s.sigma.elevation_deg = sigma(*e, plausible::kSigmaAngle);
     }
+    if (auto h = sig.find("height_m")) {
+      if (!s.measures_height()) h->fail("only a range_azimuth_height sensor has a height sigma");
+      s.sigma.height_m = sigma(*h, plausible::kSigmaHeight);
+    }
     sig.done();
   }
   s.reference = r.value_or("reference", false);
-  s.free = {true, true, dimension == 3, false, false};
+  s.free = {true, true, dimension == 3 && !s.measures_height(), false, false};
   if (auto est = r.find("estimate")) {
     if (s.reference) est->fail("a reference sensor is unbiased: it estimates nothing");
     s.free = {false, false, false, false, false};
@@ -102,6 +119,9 @@ Sensor parse_sensor_fields(FieldReader& r, int dimension, FrameKind frame) {
       if (s.free[static_cast<int>(c)]) e.fail("component '" + e.as_string() + "' listed twice");
       if (c == BiasComponent::kElevation && dimension == 2)
         e.fail("elevation cannot be estimated in 2-D");
+      if (c == BiasComponent::kElevation && s.measures_height())
+        e.fail("elevation cannot be estimated for a range_azimuth_height sensor: it measures no "
+               "elevation, so there is no elevation bias");
       s.free[static_cast<int>(c)] = true;
     }
   }
@@ -138,9 +158,14 @@ nlohmann::json sensor_fields_to_json(const Sensor& s, int dimension, FrameKind f
                  {"lon_deg", s.site.geodetic.lon_deg},
                  {"height_m", s.site.geodetic.height_m}};
   }
+  if (s.measures_height()) {
+    j["measurement"] = std::string(measurement_kind_name(s.measurement));
+    if (s.earth_radius_factor != 1.0) j["earth_radius_factor"] = s.earth_radius_factor;
+  }
   j["sigma"] = {{"range_m", s.sigma.range_m}, {"azimuth_deg", s.sigma.azimuth_deg}};
-  if (dimension == 3 || s.sigma.elevation_deg != NoiseSigma{}.elevation_deg)
+  if ((dimension == 3 && !s.measures_height()) || s.sigma.elevation_deg != NoiseSigma{}.elevation_deg)
     j["sigma"]["elevation_deg"] = s.sigma.elevation_deg;
+  if (s.measures_height()) j["sigma"]["height_m"] = s.sigma.height_m;
   j["reference"] = s.reference;
   if (!s.reference) {
     nlohmann::json est = nlohmann::json::array();
@@ -300,12 +325,12 @@ bool read_line(std::istream& in, std::string& line) {
   return true;
 }
 
-const char* const kColumns[] = {"sensor",        "target",       "time_s",           "range_m",    "azimuth_deg",
-                                "elevation_deg", "flight_level", "ground_speed_mps", "heading_deg"};
-enum { kSensor, kTarget, kTime, kRange, kAzimuth, kElevation, kFlightLevel, kGroundSpeed, kHeading, kNumColumns };
+const char* const kColumns[] = {"sensor",        "target",       "time_s",           "range_m",     "azimuth_deg",
+                                "elevation_deg", "flight_level", "ground_speed_mps", "heading_deg", "height_m"};
+enum { kSensor, kTarget, kTime, kRange, kAzimuth, kElevation, kFlightLevel, kGroundSpeed, kHeading, kHeight, kNumColumns };
 
 std::vector<int> parse_header(const std::vector<std::string>& fields, const std::string& file, long line_no,
-                              int dimension) {
+                              int dimension, const std::vector<Sensor>& sensors) {
   std::vector<int> col(kNumColumns, -1);
   for (std::size_t k = 0; k < fields.size(); ++k) {
     int which = -1;
@@ -314,14 +339,19 @@ std::vector<int> parse_header(const std::vector<std::string>& fields, const std:
     if (which < 0)
       throw InputError(file, line_no, fields[k].empty() ? "header" : fields[k],
                        "unknown column (expected sensor,target,time_s,range_m,azimuth_deg"
-                       "[,elevation_deg][,flight_level,ground_speed_mps,heading_deg])");
+                       "[,elevation_deg][,flight_level,ground_speed_mps,heading_deg][,height_m])");
     if (col[which] >= 0) throw InputError(file, line_no, fields[k], "column appears twice");
     col[which] = static_cast<int>(k);
   }
   for (int c = 0; c < kElevation; ++c)
     if (col[c] < 0) throw InputError(file, line_no, kColumns[c], "missing column in the header");
-  if (dimension == 3 && col[kElevation] < 0)
+  const bool any_height = std::any_of(sensors.begin(), sensors.end(), [](const Sensor& s) { return s.measures_height(); });
+  const bool any_elevation = std::any_of(sensors.begin(), sensors.end(), [](const Sensor& s) { return !s.measures_height(); });
+  if (dimension == 3 && any_elevation && col[kElevation] < 0)
     throw InputError(file, line_no, "elevation_deg", "missing column in the header (the sensors are 3-D)");
+  if (dimension == 3 && any_height && col[kHeight] < 0)
+    throw InputError(file, line_no, "height_m",
+                     "missing column in the header (a sensor measures range, azimuth and height)");
   return col;
 }
 
@@ -330,6 +360,7 @@ struct Row {
   int sensor;
   std::string target;
   double t, r, az, el;
+  double height = std::numeric_limits<double>::quiet_NaN();  // empty cell or no column: none
   PlotKinematics kin;
   bool drop = false;
 };
@@ -374,7 +405,15 @@ Row parse_row(const std::vector<std::string>& fields, const std::vector<int>& co
   if (row.r < 0.0) throw InputError(file, line_no, "range_m", "negative range");
   row.az = parse_double(fields[col[kAzimuth]], file, line_no, "azimuth_deg");
   row.el = 0.0;
-  if (col[kElevation] >= 0) row.el = parse_double(fields[col[kElevation]], file, line_no, "elevation_deg");
+  // A range–azimuth–height sensor's row may leave the elevation empty; every other row names it.
+  const bool height_sensor = sensors[static_cast<std::size_t>(row.sensor)].measures_height();
+  const bool has_el = col[kElevation] >= 0 && !(height_sensor && fields[col[kElevation]].empty());
+  if (has_el) row.el = parse_double(fields[col[kElevation]], file, line_no, "elevation_deg");
+  if (col[kHeight] >= 0 && !fields[col[kHeight]].empty())
+    row.height = parse_double(fields[col[kHeight]], file, line_no, "height_m");
+  else if (height_sensor)
+    throw InputError(file, line_no, "height_m",
+                     "empty: sensor '" + excerpt(id) + "' measures range, azimuth and height");
   // Optional kinematic columns: empty where absent.
   auto optional_cell = [&](int c) -> std::optional<double> {
     if (col[c] < 0 || fields[col[c]].empty()) return std::nullopt;
@@ -391,9 +430,12 @@ Row parse_row(const std::vector<std::string>& fields, const std::vector<int>& co
                       options, implausible);
   keep &= check_value(row.az, fields[col[kAzimuth]], kPlotAzimuth, nullptr, "azimuth_deg", line_no, file,
                       options, implausible);
-  if (col[kElevation] >= 0)
+  if (has_el)
     keep &= check_value(row.el, fields[col[kElevation]], kPlotElevation, &kInstrumentedElevation,
                         "elevation_deg", line_no, file, options, implausible);
+  if (!std::isnan(row.height))
+    keep &= check_value(row.height, fields[col[kHeight]], kPlotHeight, &kInstrumentedHeight, "height_m",
+                        line_no, file, options, implausible);
   row.drop = !keep;
   return row;
 }
@@ -457,7 +499,7 @@ PlotsFile parse_plots_csv(std::istream& in, const std::string& file, const std::
     if (!have_header) {
       have_header = true;
       num_fields = fields.size();
-      col = parse_header(fields, file, line_no, dimension);
+      col = parse_header(fields, file, line_no, dimension, sensors);
       continue;
     }
     if (fields.size() != num_fields)
@@ -512,6 +554,7 @@ PlotsFile parse_plots_csv(std::istream& in, const std::string& file, const std::
     p.range_m = r.r;
     p.azimuth_deg = r.az;
     p.elevation_deg = r.el;
+    p.height_m = r.height;
     out.plots.push_back(p);
     out.lines.push_back(r.line);
     if (out.has_kinematics) out.kinematics.push_back(r.kin);
@@ -600,7 +643,10 @@ std::string csv_field(const std::string& s) {
 
 void write_plots_csv(const Dataset& data, std::ostream& out, const std::map<int, std::string>* target_names) {
   const bool el = data.dimension == 3;
-  out << "sensor,target,time_s,range_m,azimuth_deg" << (el ? ",elevation_deg" : "") << "\n";
+  const bool height = el && std::any_of(data.sensors.begin(), data.sensors.end(),
+                                         [](const Sensor& s) { return s.measures_height(); });
+  out << "sensor,target,time_s,range_m,azimuth_deg" << (el ? ",elevation_deg" : "")
+      << (height ? ",height_m" : "") << "\n";
   for (const Plot& p : data.plots) {
     std::string target = std::to_string(p.target);
     if (target_names) {
@@ -610,7 +656,9 @@ void write_plots_csv(const Dataset& data, std::ostream& out, const std::map<int,
     out << csv_field(data.sensors.at(p.sensor).id) << ',' << csv_field(target) << ','
         << format_number(p.time_s) << ',' << format_number(p.range_m) << ','
         << format_number(p.azimuth_deg);
-    if (el) out << ',' << format_number(p.elevation_deg);
+    const bool height_sensor = data.sensors.at(p.sensor).measures_height();
+    if (el) out << ',' << (height_sensor ? std::string() : format_number(p.elevation_deg));
+    if (height) out << ',' << (std::isnan(p.height_m) ? std::string() : format_number(p.height_m));
     out << '\n';
   }
 }

@@ -131,6 +131,7 @@ SensorSpec parse_sensor_spec(FieldReader r, int dimension, FrameKind frame) {
     s.outliers.range_m = o->value_or("range_m", s.outliers.range_m);
     s.outliers.azimuth_deg = o->value_or("azimuth_deg", s.outliers.azimuth_deg);
     s.outliers.elevation_deg = o->value_or("elevation_deg", s.outliers.elevation_deg);
+    s.outliers.height_m = o->value_or("height_m", s.outliers.height_m);
     o->done();
   }
   s.max_range_m = r.value_or("max_range_m", s.max_range_m);
@@ -374,12 +375,22 @@ void validate_scenario(const ScenarioSpec& s) {
       ck.plausible(sn.site.geodetic.lon_deg, plausible::kLongitude, at + ".site.lon_deg");
       ck.plausible(sn.site.geodetic.height_m, plausible::kSiteUp, at + ".site.height_m");
     }
-    const double sig[3] = {sn.sigma.range_m, sn.sigma.azimuth_deg, sn.sigma.elevation_deg};
-    const char* sig_names[3] = {".sigma.range_m", ".sigma.azimuth_deg", ".sigma.elevation_deg"};
+    const bool height = sn.measures_height();
+    const double sig[3] = {sn.sigma.range_m, sn.sigma.azimuth_deg, height ? sn.sigma.height_m : sn.sigma.elevation_deg};
+    const char* sig_names[3] = {".sigma.range_m", ".sigma.azimuth_deg", height ? ".sigma.height_m" : ".sigma.elevation_deg"};
     for (int k = 0; k < (s.dimension == 3 ? 3 : 2); ++k) {
       if (!(std::isfinite(sig[k]) && sig[k] > 0.0)) ck.fail(at + sig_names[k], "noise sigma must be > 0");
-      ck.plausible(sig[k], k == 0 ? plausible::kSigmaRange : plausible::kSigmaAngle, at + sig_names[k]);
+      ck.plausible(sig[k], k == 0 || (k == 2 && height) ? plausible::kSigmaRange : plausible::kSigmaAngle,
+                   at + sig_names[k]);
     }
+    if (height && sn.is_free(BiasComponent::kElevation))
+      ck.fail(at + ".estimate", "elevation cannot be estimated for a range_azimuth_height sensor");
+    if (height && !ss.bias_of(BiasComponent::kElevation).is_zero())
+      ck.fail(at + ".bias.elevation_deg",
+              "a range_azimuth_height sensor measures no elevation: it has no elevation bias");
+    if (!(std::isfinite(ss.outliers.height_m) && ss.outliers.height_m >= 0.0))
+      ck.fail(at + ".outliers.height_m", "must be >= 0");
+    ck.plausible(ss.outliers.height_m, plausible::kOutlierBox, at + ".outliers.height_m");
     if (s.dimension == 2 && sn.is_free(BiasComponent::kElevation))
       ck.fail(at + ".estimate", "elevation cannot be estimated in 2-D");
     for (BiasComponent c : kAllBiasComponents) {
@@ -502,6 +513,7 @@ nlohmann::json to_json(const ScenarioSpec& s) {
                      {"range_m", ss.outliers.range_m},
                      {"azimuth_deg", ss.outliers.azimuth_deg},
                      {"elevation_deg", ss.outliers.elevation_deg}};
+    if (ss.sensor.measures_height()) e["outliers"]["height_m"] = ss.outliers.height_m;
     if (std::isfinite(ss.max_range_m)) e["max_range_m"] = ss.max_range_m;
     j["sensors"].push_back(e);
   }

@@ -244,6 +244,15 @@ Simulation simulate(const ScenarioSpec& spec, std::uint64_t trial_seed, double m
         p.target = tg.id;
         p.time_s = t + b.time_s();
         const bool outlier = u_outlier < s.outliers.fraction;
+        // A range–azimuth–height sensor's third coordinate: the target's exact height (geodetic,
+        // GeographicLib, in WGS-84; the up coordinate in the flat frame) plus noise σ_h — not the
+        // model's sphere, so that a registration on these plots also carries the sphere's error.
+        const bool height = dim == 3 && s.sensor.measures_height();
+        if (height) {
+          const double h_true = spec.frame == FrameKind::kWgs84 ? common_enu_to_geodetic(origin, x).height_m : x.z();
+          p.height_m = outlier ? h_true + (2.0 * o_e - 1.0) * s.outliers.height_m
+                               : h_true + s.sensor.sigma.height_m * n_e;
+        }
         if (outlier) {
           p.range_m = truth.range_m + (2.0 * o_r - 1.0) * s.outliers.range_m;
           p.azimuth_deg = truth.azimuth_deg + (2.0 * o_a - 1.0) * s.outliers.azimuth_deg;
@@ -253,6 +262,7 @@ Simulation simulate(const ScenarioSpec& spec, std::uint64_t trial_seed, double m
           p.azimuth_deg = truth.azimuth_deg + b.azimuth_deg() + s.sensor.sigma.azimuth_deg * n_a;
           p.elevation_deg =
               dim == 3 ? truth.elevation_deg + b.elevation_deg() + s.sensor.sigma.elevation_deg * n_e : 0.0;
+          if (height) p.elevation_deg = 0.0;  // not measured
         }
         if (!(p.range_m > 0.0)) continue;
         p.azimuth_deg = wrap_deg_360(p.azimuth_deg);

@@ -139,6 +139,7 @@ void apply_parameter(ScenarioSpec& spec, const std::string& parameter, const nlo
       ss.sensor.sigma.range_m *= s;
       ss.sensor.sigma.azimuth_deg *= s;
       ss.sensor.sigma.elevation_deg *= s;
+      ss.sensor.sigma.height_m *= s;
     }
   } else if (parameter == "bias_scale") {
     const double s = number_of(spec, value, field, parameter);

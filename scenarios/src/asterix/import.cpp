@@ -408,8 +408,9 @@ ImportResult import_reports(const std::vector<FileContents>& files, const std::v
         s.sigma = {opt.adsb_sigma_range_m, opt.adsb_sigma_azimuth_deg, opt.adsb_sigma_elevation_deg};
         s.free = {false, false, false, false, false};
       } else {
-        s.sigma = {opt.sigma_range_m, opt.sigma_azimuth_deg, opt.sigma_elevation_deg};
+        s.sigma = {opt.sigma_range_m, opt.sigma_azimuth_deg, opt.sigma_elevation_deg, opt.sigma_height_m};
         s.free = {true, true, false, false, false};
+        if (!opt.derive_elevation) s.measurement = MeasurementKind::kSlantRangeAzimuthHeight;
       }
       new_index[i] = static_cast<int>(d.sensors.size());
       d.sensors.push_back(s);
@@ -429,7 +430,8 @@ ImportResult import_reports(const std::vector<FileContents>& files, const std::v
     p.time_s = c->t;
     p.range_m = c->range_m;
     p.azimuth_deg = c->azimuth_deg;
-    p.elevation_deg = c->elevation_deg;
+    p.elevation_deg = c->elevation_deg;  // derived (radars) or exact (ADS-B); a height sensor ignores it
+    if (d.sensors[static_cast<std::size_t>(p.sensor)].measures_height()) p.height_m = *c->height_m;
     d.plots.push_back(p);
     out.extras.push_back(c->extras);
     if (c->address && !sensors[static_cast<std::size_t>(c->sensor)].reference) radars_of_address[c->target].insert(p.sensor);
@@ -495,7 +497,9 @@ ImportResult import_reports(const std::vector<FileContents>& files, const std::v
   j["targets"] = target_id.size();
   j["mode_s_addresses_seen_by_two_or_more_radars"] = multi;
   j["height"] = {{"own_mode_c", own_height}, {"from_another_report_of_the_aircraft", borrowed_height},
-                 {"model", "ISA pressure altitude FL*30.48 m + geoid_m (" + format_number(opt.geoid_m) + "), no QNH or temperature correction"}};
+                 {"model", "ISA pressure altitude FL*30.48 m + geoid_m (" + format_number(opt.geoid_m) + "), no QNH or temperature correction"},
+                 {"radars", opt.derive_elevation ? "elevation derived from the height (--derive-elevation)"
+                                                 : "range_azimuth_height, sigma_height_m " + format_number(opt.sigma_height_m)}};
   j["gate"] = {{"speed_mps", opt.gate_speed_mps}, {"distance_m", opt.gate_distance_m}, {"window_s", opt.gate_window_s},
                {"rejected", gate_rejected}};
   if (!d.plots.empty())
@@ -506,7 +510,7 @@ ImportResult import_reports(const std::vector<FileContents>& files, const std::v
 
 void write_import_plots_csv(const ImportResult& r, const std::string& path) {
   std::ostringstream o;
-  o << "sensor,target,time_s,range_m,azimuth_deg,elevation_deg,flight_level,ground_speed_mps,heading_deg\n";
+  o << "sensor,target,time_s,range_m,azimuth_deg,elevation_deg,flight_level,ground_speed_mps,heading_deg,height_m\n";
   auto opt = [](const std::optional<double>& v) { return v ? format_number(*v) : std::string(); };
   for (std::size_t i = 0; i < r.dataset.plots.size(); ++i) {
     const Plot& p = r.dataset.plots[i];
@@ -514,8 +518,9 @@ void write_import_plots_csv(const ImportResult& r, const std::string& path) {
     o << csv_escape(r.dataset.sensors[static_cast<std::size_t>(p.sensor)].id) << ','
       << csv_escape(r.target_names.at(p.target)) << ',' << format_number(p.time_s) << ','
       << format_number(p.range_m) << ',' << format_number(p.azimuth_deg) << ','
-      << format_number(p.elevation_deg) << ',' << opt(e.flight_level) << ',' << opt(e.ground_speed_mps) << ','
-      << opt(e.heading_deg) << '\n';
+      << (std::isnan(p.height_m) ? format_number(p.elevation_deg) : std::string()) << ',' << opt(e.flight_level)
+      << ',' << opt(e.ground_speed_mps) << ',' << opt(e.heading_deg) << ','
+      << (std::isnan(p.height_m) ? std::string() : format_number(p.height_m)) << '\n';
   }
   write_file_atomically(path, o.str());
 }

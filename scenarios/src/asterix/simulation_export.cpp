@@ -1,6 +1,8 @@
 // A simulated trial → ASTERIX blocks (see simulation_export.hpp).
 #include "regbench/scenarios/asterix/simulation_export.hpp"
 
+#include "regbench/core/measurement_model.hpp"
+
 #include <algorithm>
 #include <cmath>
 
@@ -77,7 +79,9 @@ ExportResult export_simulation(const Simulation& sim, const ScenarioSpec& spec, 
         r.descriptor = {0xA0};
         r.position = PolarPosition{p.range_m / kMetresPerNm, p.azimuth_deg};
         r.mode3a = m3a;
-        r.flight_level = FlightLevel{false, false, true_height / 30.48};
+        // Mode C: a range–azimuth–height sensor's measured (noisy) height, else the true one.
+        const double mode_c_m = s.measures_height() ? p.height_m : true_height;
+        r.flight_level = FlightLevel{false, false, mode_c_m / 30.48};
         r.address = simulated_address(p.target);
         r.track_number = (p.target + 1) & 0x0FFF;
         r.velocity = PolarVelocity{speed / kMetresPerNm, heading};
@@ -85,7 +89,9 @@ ExportResult export_simulation(const Simulation& sim, const ScenarioSpec& spec, 
         ++out.cat048;
       } else {
         const SensorPlacement& pl = place[static_cast<std::size_t>(p.sensor)];
-        const Vec3 common = pl.rotation * polar_to_enu(p.range_m, p.azimuth_deg, p.elevation_deg) + pl.origin;
+        const double zero[5] = {0, 0, 0, 0, 0};
+        const Vec3 common = corrected_point_direct(pl, 3, p.range_m, p.azimuth_deg,
+                                                   third_coordinate(p, s.measurement), zero);
         const Geodetic g = common_enu_to_geodetic(origin, common);
         Cat021Report r;
         r.source = src;

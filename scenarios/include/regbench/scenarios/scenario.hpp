@@ -50,12 +50,14 @@ struct Drawn {
 };
 
 // Gross outliers: a fraction of the detected plots is replaced by a plot drawn uniformly in a box
-// of ±range_m, ±azimuth_deg, ±elevation_deg around the target's true polar position.
+// of ±range_m, ±azimuth_deg, ±elevation_deg (a range–azimuth–height sensor: ±height_m) around the
+// target's true polar position (and height).
 struct OutlierSpec {
   double fraction = 0.0;
   double range_m = 5000.0;
   double azimuth_deg = 5.0;
   double elevation_deg = 2.0;
+  double height_m = 1000.0;
 };
 
 struct SensorSpec {

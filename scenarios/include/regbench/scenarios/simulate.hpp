@@ -9,7 +9,11 @@
 //    plane is flat (z = 0, range horizontal).
 //  - Plots beyond max_range_m, or below the horizon in 3-D (true elevation < 0), are not produced.
 //  - measured = true + bias + noise: r = (1 + g)·r_true + b_r + σ_r·n, θ = θ_true + b_θ + σ_θ·n,
-//    φ = φ_true + b_φ + σ_φ·n, t_meas = t_true + b_t; n standard normal.
+//    φ = φ_true + b_φ + σ_φ·n, t_meas = t_true + b_t; n standard normal. A range–azimuth–height
+//    sensor ("measurement": "range_azimuth_height") gets no elevation but h = h_true + σ_h·n, h_true
+//    the target's exact height: geodetic (GeographicLib, WGS-84) or the flat frame's up coordinate,
+//    so that its plots differ from the model's sphere (measurement_model.hpp) as real ones do; its
+//    outliers draw ±outliers.height_m instead of ±elevation_deg (the same random numbers).
 //  - With probability outliers.fraction a detected plot is replaced by a gross outlier, uniform in
 //    the box ±range_m, ±azimuth_deg (, ±elevation_deg) around the true polar position (no bias,
 //    no noise). A plot whose measured range would be ≤ 0 is dropped.

@@ -16,15 +16,19 @@
 // of the stream, so 86399.9 → 0.1 continues as 86400.1). Target = the Mode S address (six hex
 // digits), else "A<Mode 3/A octal>/T<track number>@<site>", else the report has no identity.
 //
-// Height. A radar measures no elevation. The core's 3-D model needs one, so the elevation is
-// derived from the aircraft's height: the flight level (Mode C, I048/090, valid and not garbled)
-// taken as pressure altitude in the ICAO standard atmosphere (height = FL · 30.48 m, no QNH or
-// temperature correction) plus `geoid_m`, and the elevation is the angle at which the straight
-// line of slant range r from the antenna reaches that ellipsoidal height (the core's geometry:
-// straight lines, no refraction). A report without a valid flight level takes the one of the
-// same aircraft nearest in time (any radar, or ADS-B) within height_window_s; else it is left out
-// (issue 12 item 3, altitude-aided measurements, will lift this). The elevation is not estimated
-// (sigma_elevation_deg expresses the height's uncertainty as an angle).
+// Height. A radar measures no elevation: it becomes a range–azimuth–height sensor (core
+// measurement_kind.hpp; SENSORS.json "measurement": "range_azimuth_height", sigma.height_m =
+// sigma_height_m) whose plots carry the aircraft's height: the flight level (Mode C, I048/090, valid
+// and not garbled) taken as pressure altitude in the ICAO standard atmosphere (height = FL · 30.48 m,
+// no QNH or temperature correction) plus `geoid_m`. A report without a valid flight level takes
+// the one of the same aircraft nearest in time (any radar, or ADS-B) within height_window_s; else it
+// is left out. The gate below also needs a position: the elevation at which the straight line of
+// slant range r from the antenna reaches that ellipsoidal height (a report for which none does is
+// left out). With derive_elevation (--derive-elevation, the behaviour before altitude-aided
+// measurements) the radars are range–azimuth–elevation sensors instead, with that derived
+// elevation as their measured elevation, not estimated (sigma_elevation_deg expresses the height's
+// uncertainty as an angle). ADS-B stays an elevation-measuring reference: its elevation is an
+// exact change of coordinates of the reported position, not a derived one.
 //
 // Gate. For each target, plots (all sensors) closer in time than gate_window_s are compared: two
 // are consistent when their distance ≤ gate_speed_mps · |Δt| + gate_distance_m (the allowance
@@ -65,7 +69,9 @@ nlohmann::json sites_to_json(const std::vector<RadarSite>& sites, const std::str
 struct ImportOptions {
   double sigma_range_m = 50.0;
   double sigma_azimuth_deg = 0.05;
-  double sigma_elevation_deg = 0.1;
+  double sigma_elevation_deg = 0.1;   // --derive-elevation only
+  double sigma_height_m = 25.0;       // the radars' height σ (Mode C: see NoiseSigma::height_m)
+  bool derive_elevation = false;
   double adsb_sigma_range_m = 20.0;
   double adsb_sigma_azimuth_deg = 0.01;
   double adsb_sigma_elevation_deg = 0.01;
@@ -97,7 +103,8 @@ bool elevation_for_height(const Geodetic& site, double range_m, double azimuth_d
                           double& elevation_deg);
 
 // PLOTS.csv with the columns sensor,target,time_s,range_m,azimuth_deg,elevation_deg,
-// flight_level,ground_speed_mps,heading_deg.
+// flight_level,ground_speed_mps,heading_deg,height_m (a height sensor's elevation cell is empty,
+// the others' height cell).
 void write_import_plots_csv(const ImportResult& r, const std::string& path);
 // DIR/SENSORS.json, DIR/PLOTS.csv, DIR/IMPORT.json.
 void write_import(const ImportResult& r, const std::string& dir);
