@@ -397,6 +397,36 @@ TEST(AsterixImport, RealRecordingsReadBackAsRecordedData) {
   fs::remove_all(dir);
 }
 
+// An altitude-aided scenario (ssr-3d): the export writes each radar plot's measured height as its
+// Mode C, the import reads it back as height_m within half the Mode C step (0.125 FL = 3.81 m); with
+// --derive-elevation the radars are elevation sensors again.
+TEST(AsterixRoundTrip, AltitudeAidedRadarsKeepTheirMeasuredHeight) {
+  const ScenarioSpec spec = load_preset("ssr-3d");
+  const Simulation sim = simulate(spec, 4);
+  const ExportResult ex = export_simulation(sim, spec, {});
+  const FileContents fc = decode_bytes(make_gps(ex.blocks), "sim.gps", {});
+  const ImportResult r = import_reports({fc}, ex.sites, {});
+  std::map<std::tuple<std::string, std::string, long>, const Plot*> imported;
+  for (const Plot& p : r.dataset.plots)
+    imported[{r.dataset.sensors[static_cast<std::size_t>(p.sensor)].id, r.target_names.at(p.target),
+              std::lround(p.time_s * 128.0)}] = &p;
+  long matched = 0;
+  for (const Plot& p : sim.dataset.plots) {
+    const Sensor& s = sim.dataset.sensors[static_cast<std::size_t>(p.sensor)];
+    auto it = imported.find({s.id, address_hex(simulated_address(p.target)), std::lround((ExportOptions{}.base_time_of_day_s + p.time_s) * 128.0)});
+    if (it == imported.end()) continue;  // left out by the gate or not encodable
+    ++matched;
+    EXPECT_NEAR(it->second->height_m, p.height_m, 0.125 * 30.48 + 1e-3);
+  }
+  EXPECT_GT(matched, static_cast<long>(sim.dataset.plots.size()) * 9 / 10);
+  for (const Sensor& s : r.dataset.sensors) EXPECT_EQ(s.measures_height(), !s.reference) << s.id;
+  ImportOptions derive;
+  derive.derive_elevation = true;
+  const ImportResult rd = import_reports({fc}, ex.sites, derive);
+  for (const Sensor& s : rd.dataset.sensors) EXPECT_FALSE(s.measures_height()) << s.id;
+  for (const Plot& p : rd.dataset.plots) EXPECT_TRUE(std::isnan(p.height_m));
+}
+
 // Simulate → encode → GPS container → decode → import: the same plots within the LSBs (range
 // 1/256 NM, azimuth 360/2^16 °, time 1/128 s: half a step each, rounding), across midnight; the
 // reference sensor's CAT021 positions come back within their LSBs (180/2^30 °, 6.25 ft).
@@ -452,6 +482,9 @@ TEST(AsterixRoundTrip, SimulateEncodeImport) {
                                                                     polar_to_enu(q.range_m, q.azimuth_deg, q.elevation_deg)).height_m;
       const double true_h = common_enu_to_geodetic(origin, sim.truth[k].position).height_m;
       EXPECT_NEAR(h, true_h, 0.125 * 30.48 + 1e-3);
+      // Imported as an altitude-aided radar: the Mode C height itself.
+      EXPECT_TRUE(r.dataset.sensors[static_cast<std::size_t>(q.sensor)].measures_height());
+      EXPECT_NEAR(q.height_m, true_h, 0.125 * 30.48 + 1e-3);
     } else {
       // Position steps: 180/2^30 ° (< 2.1 cm) horizontally, height 6.25 ft / 2 = 0.95 m.
       const double pos_tol = 0.021 + 0.9525 + 1e-3;

@@ -1,6 +1,7 @@
 // Recorded data: SENSORS.json + PLOTS.csv → Dataset, the writers, and the error paths.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -77,8 +78,13 @@ void expect_same_dataset(const Dataset& a, const Dataset& b) {
     EXPECT_EQ(s.free, t.free);
     EXPECT_EQ(s.sigma.range_m, t.sigma.range_m);
     EXPECT_EQ(s.sigma.azimuth_deg, t.sigma.azimuth_deg);
-    if (a.dimension == 3) {
+    EXPECT_EQ(s.measurement, t.measurement);
+    if (a.dimension == 3 && !s.measures_height()) {
       EXPECT_EQ(s.sigma.elevation_deg, t.sigma.elevation_deg);
+    }
+    if (s.measures_height()) {
+      EXPECT_EQ(s.sigma.height_m, t.sigma.height_m);
+      EXPECT_EQ(s.earth_radius_factor, t.earth_radius_factor);
     }
     if (a.frame == FrameKind::kFlatEnu) {
       EXPECT_EQ(s.site.enu, t.site.enu);
@@ -102,6 +108,11 @@ void expect_same_dataset(const Dataset& a, const Dataset& b) {
     ASSERT_EQ(p.azimuth_deg, q.azimuth_deg) << k;
     if (a.dimension == 3) {
       ASSERT_EQ(p.elevation_deg, q.elevation_deg) << k;
+    }
+    if (a.sensors[static_cast<std::size_t>(p.sensor)].measures_height()) {
+      ASSERT_EQ(p.height_m, q.height_m) << k;
+    } else {
+      ASSERT_TRUE(std::isnan(q.height_m)) << k;
     }
   }
 }
@@ -266,7 +277,8 @@ TEST(RecordedIo, SensorsJsonErrorsNameTheField) {
 
 TEST(RecordedIo, RoundTripOfSimulatedScenarios) {
   TempDir dir;
-  for (const std::string& name : {std::string("paper-table1"), std::string("network-3d"), std::string("adsb-reference")}) {
+  for (const std::string& name : {std::string("paper-table1"), std::string("network-3d"), std::string("adsb-reference"),
+                                  std::string("ssr-3d")}) {
     SCOPED_TRACE(name);
     const Simulation sim = simulate(load_preset(name), derive_seed(5, 0, 1));
     const std::string sj = dir.path(name + "_SENSORS.json"), pc = dir.path(name + "_PLOTS.csv");
