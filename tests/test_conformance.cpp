@@ -8,7 +8,9 @@
 //   - the answer lies within the bounds, also when the truth lies outside them;
 //   - the same seed gives the same result; the methods that evaluate in parallel
 //     (kParallelMethods) give bit-identical results with 1, 2 and 3 threads;
-//   - Result::biases is the layout's decoding of Result::params.
+//   - Result::biases is the layout's decoding of Result::params;
+//   - altitude-aided radars (range, azimuth, height; 3-D WGS-84, asynchronous, gain and clock
+//     free): noise-free within one raw-plot-bound σ, noisy within six (the bound, not the method).
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
