@@ -46,6 +46,7 @@ void append(AlignedData& a, AlignedData b) {
     SensorSamples& x = a.sensors[i];
     const SensorSamples& y = b.sensors[i];
     cat(x.range_m, y.range_m), cat(x.azimuth_deg, y.azimuth_deg), cat(x.elevation_deg, y.elevation_deg);
+    cat(x.height_m, y.height_m);
     cat(x.sin_az, y.sin_az), cat(x.cos_az, y.cos_az), cat(x.sin_el, y.sin_el), cat(x.cos_el, y.cos_el);
     cat(x.present, y.present);
   }

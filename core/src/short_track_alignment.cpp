@@ -24,17 +24,31 @@ struct Placed {
 
 const double kZeroBias[kNumBiasComponents] = {0.0, 0.0, 0.0, 0.0, 0.0};
 
+// The elevation (rad) of a plot at zero bias: measured, or for a range–azimuth–height sensor the
+// one its height gives (measurement_model.hpp).
+double plot_elevation_rad(const SensorPlacement& pl, int dim, const Plot& p) {
+  if (dim == 2) return 0.0;
+  if (!pl.measures_height()) return deg_to_rad(p.elevation_deg);
+  return std::asin(sin_elevation_from_height(pl, p.range_m, deg_to_rad(p.azimuth_deg), p.height_m));
+}
+
 // Position covariance of a measurement (r, θ, φ) with σ (σ_r, σ_θ, σ_φ), in the common frame:
-// R G diag(σ²) Gᵀ Rᵀ, G = ∂(x, y, z)/∂(r, θ, φ) of the ENU map (DESIGN.md §2).
-Mat3 position_covariance(const SensorPlacement& pl, int dim, const Plot& p, const NoiseSigma& s) {
-  const double th = deg_to_rad(p.azimuth_deg), ph = dim == 3 ? deg_to_rad(p.elevation_deg) : 0.0;
+// R G diag(σ²) Gᵀ Rᵀ, G = ∂(x, y, z)/∂(r, θ, φ) of the ENU map (DESIGN.md §2). For a
+// range–azimuth–height sensor σ_φ is the height's, σ_h / (r cos φ) (the vertical through the
+// target taken as the sensor's up: the tilt over 250 km is 2°, a weighting detail).
+Mat3 position_covariance(const SensorPlacement& pl, int dim, const Plot& p, const Sensor& sensor) {
+  const NoiseSigma& s = sensor.sigma;
+  const double th = deg_to_rad(p.azimuth_deg), ph = plot_elevation_rad(pl, dim, p);
   const double r = p.range_m;
+  const double sigma_el_deg = pl.measures_height()
+                                  ? rad_to_deg(s.height_m / std::max(r * std::cos(ph), 1.0))
+                                  : s.elevation_deg;
   Mat3 G;
   G.col(0) << std::cos(ph) * std::sin(th), std::cos(ph) * std::cos(th), std::sin(ph);
   G.col(1) << r * std::cos(ph) * std::cos(th), -r * std::cos(ph) * std::sin(th), 0.0;
   G.col(2) << -r * std::sin(ph) * std::sin(th), -r * std::sin(ph) * std::cos(th), r * std::cos(ph);
   const Vec3 var(s.range_m * s.range_m, std::pow(deg_to_rad(s.azimuth_deg), 2),
-                 dim == 3 ? std::pow(deg_to_rad(s.elevation_deg), 2) : 0.0);
+                 dim == 3 ? std::pow(deg_to_rad(sigma_el_deg), 2) : 0.0);
   Mat3 c = G * var.asDiagonal() * G.transpose();
   if (dim == 2) c.row(2).setZero(), c.col(2).setZero();
   return pl.rotation * c * pl.rotation.transpose();
@@ -161,7 +175,7 @@ Velocity window_velocity(const Dataset& data, const std::vector<std::vector<Plac
   return v;
 }
 
-// Variance per measured coordinate (range m², azimuth deg², elevation deg²) of a common-frame
+// Variance per measured coordinate (range m², azimuth deg², elevation deg² or height m²) of a common-frame
 // position covariance P at the common-frame point x seen from sensor placement pl.
 Vec3 measurement_variance(const SensorPlacement& pl, int dim, const Vec3& x, const Mat3& P) {
   const Vec3 local = pl.rotation.transpose() * (x - pl.origin);
@@ -173,7 +187,8 @@ Vec3 measurement_variance(const SensorPlacement& pl, int dim, const Vec3& x, con
   const Vec3 ut(std::cos(th), -std::sin(th), 0.0);
   const Vec3 up(-std::sin(ph) * std::sin(th), -std::sin(ph) * std::cos(th), std::cos(ph));
   const double k = rad_to_deg(1.0);
-  return {ur.dot(Pl * ur), ut.dot(Pl * ut) / (rho * rho) * k * k, dim == 3 ? up.dot(Pl * up) / (r * r) * k * k : 0.0};
+  const double third = dim == 2 ? 0.0 : pl.measures_height() ? Pl(2, 2) : up.dot(Pl * up) / (r * r) * k * k;
+  return {ur.dot(Pl * ur), ut.dot(Pl * ut) / (rho * rho) * k * k, third};
 }
 
 // One sensor's constant-velocity model in one window (header, step 3).
@@ -202,9 +217,10 @@ TrackSplines model_splines(const SensorPlacement& pl, int dim, const SensorModel
   }
   TrackSplines s;
   s.active = true;
+  s.measures_height = pl.measures_height();
   s.range_m = CubicSpline(t, r);
   s.azimuth_deg = CubicSpline(t, az);
-  s.elevation_deg = CubicSpline(t, el);
+  (s.measures_height ? s.height_m : s.elevation_deg) = CubicSpline(t, el);
   return s;
 }
 
@@ -286,8 +302,10 @@ class Builder {
       if (dim == 2) P.row(2).setZero(), P.col(2).setZero();
       worst_sigma = std::max(worst_sigma, std::sqrt(std::max(0.0, P.diagonal().head(dim).maxCoeff())));
       const Vec3 var = measurement_variance(placements_[i], dim, m.at(v.v, tau), P);
-      const NoiseSigma& s = data_.sensors[i].sigma;
-      const double s2[3] = {s.range_m * s.range_m, s.azimuth_deg * s.azimuth_deg, s.elevation_deg * s.elevation_deg};
+      const Sensor& sensor = data_.sensors[i];
+      const double s2[3] = {sensor.sigma.range_m * sensor.sigma.range_m,
+                            sensor.sigma.azimuth_deg * sensor.sigma.azimuth_deg,
+                            sensor.third_sigma() * sensor.third_sigma()};
       for (int c = 0; c < dim; ++c) factor_sum += s2[c] / (s2[c] + var[c]), ++factor_terms;
     }
     if (count < 2) return;
@@ -303,7 +321,15 @@ class Builder {
       if (present[j]) {
         r = splines[j].range_m.evaluate(tau);
         az = wrap_deg_360(splines[j].azimuth_deg.evaluate(tau));
-        el = dim == 3 ? splines[j].elevation_deg.evaluate(tau) : 0.0;
+        if (s.measures_height) {
+          const double h = splines[j].height_m.evaluate(tau);
+          s.height_m.push_back(h);
+          el = rad_to_deg(std::asin(sin_elevation_from_height(placements_[j], r, deg_to_rad(az), h)));
+        } else {
+          el = dim == 3 ? splines[j].elevation_deg.evaluate(tau) : 0.0;
+        }
+      } else if (s.measures_height) {
+        s.height_m.push_back(0.0);
       }
       s.range_m.push_back(r);
       s.azimuth_deg.push_back(az);
@@ -372,6 +398,7 @@ AlignedData align_short_tracks(const Dataset& data, const AlignmentOptions& opti
   out.num_sensors = n;
   out.sensors.resize(n);
   out.mode_used = "short-track";
+  for (int i = 0; i < n; ++i) out.sensors[i].measures_height = data.sensors[i].measures_height();
   const std::vector<SensorPlacement> placements = data.placements();
   std::set<int> wanted;
   if (targets) wanted.insert(targets->begin(), targets->end());
@@ -383,9 +410,10 @@ AlignedData align_short_tracks(const Dataset& data, const AlignmentOptions& opti
     Placed q;
     q.plot = &p;
     q.index = static_cast<int>(k);
-    const Vec3 x = corrected_point_direct(pl, data.dimension, p.range_m, p.azimuth_deg, p.elevation_deg, kZeroBias);
+    const Vec3 x = corrected_point_direct(pl, data.dimension, p.range_m, p.azimuth_deg,
+                                          third_coordinate(p, data.sensors[p.sensor].measurement), kZeroBias);
     q.p = x;
-    q.cov = position_covariance(pl, data.dimension, p, data.sensors[p.sensor].sigma);
+    q.cov = position_covariance(pl, data.dimension, p, data.sensors[p.sensor]);
     by_target[p.target].push_back(q);
   }
   Builder builder(data, options, out);
