@@ -107,6 +107,36 @@ TEST(ShortTrackAlignment, NoiseFreeSamplesAreTheTruthAtTheEpochByTheFit) {
     }
 }
 
+// The same four radars as Mode S radars with Mode C heights (range–azimuth–height, σ_h 25 m).
+synth::SyntheticSpec with_height_radars(synth::SyntheticSpec s) {
+  for (Sensor& sensor : s.sensors) {
+    sensor.measurement = MeasurementKind::kSlantRangeAzimuthHeight;
+    sensor.sigma.height_m = 25.0;
+  }
+  return s;
+}
+
+TEST(ShortTrackAlignment, HeightRadarsCarryTheTruthHeight) {
+  const synth::SyntheticSpec s = with_height_radars(without_bias(sparse_spec(0.0, 1)));
+  const Dataset d = synth::make_dataset(s);
+  const AlignedData a = align(d);
+  ASSERT_EQ(a.mode_used, "short-track");
+  ASSERT_EQ(a.num_epochs(), 40 * 8);
+  for (int k = 0; k < a.num_epochs(); ++k)
+    for (int i = 0; i < 4; ++i) {
+      ASSERT_TRUE(a.sensors[i].measures_height);
+      ASSERT_EQ(a.sensors[i].height_m.size(), a.sensors[i].range_m.size());
+      if (a.sensors[i].present[k] == 0.0) continue;
+      const int target = a.windows[a.window[k]].target;
+      const Polar q = truth_measurement(s, d, i, target, a.time_s[k]);
+      const Vec3 x = s.targets[target].start + a.time_s[k] * s.targets[target].velocity;
+      EXPECT_NEAR(a.sensors[i].range_m[k], q.range_m, 1e-3);
+      EXPECT_NEAR(a.sensors[i].azimuth_deg[k], q.azimuth_deg, 1e-7);
+      EXPECT_NEAR(a.sensors[i].height_m[k], x.z(), 1e-3);  // the flat frame's height is its up
+      EXPECT_NEAR(a.sensors[i].elevation_deg[k], q.elevation_deg, 1e-6);
+    }
+}
+
 TEST(ShortTrackAlignment, TwoDimensionalSamplesAreTheTruthToo) {
   synth::SyntheticSpec s = without_bias(sparse_spec(0.0, 1, 0.0));
   s.dimension = 2;
@@ -197,13 +227,14 @@ TEST(ShortTrackAlignment, ClockSplineRateIsTheTruthRangeRate) {
 // 4/√T (a 4-sigma test of unbiasedness when σ_stated is right or conservative), Σz²/(T·8) below
 // the χ²(T·8) 99.9 % quantile / (T·8) times 1.3 (the pseudo-likelihood's allowance, as in
 // test_ceres_ml_clock), and σ_stated never below the raw-plot bound's σ.
-TEST(ShortTrackAlignment, CeresMlIsUnbiasedWithHonestSigmaOnSparse3dPlots) {
+void expect_unbiased_with_honest_sigma(bool height_radars) {
   constexpr int kTrials = 16;
   double sum_z2 = 0.0;
   int n = 0;
   std::vector<double> mean_z(8, 0.0);
   for (int t = 0; t < kTrials; ++t) {
-    const synth::SyntheticSpec spec = sparse_spec(1.0, 200 + t);
+    const synth::SyntheticSpec spec =
+        height_radars ? with_height_radars(sparse_spec(1.0, 200 + t)) : sparse_spec(1.0, 200 + t);
     const Problem p(synth::make_dataset(spec));
     ASSERT_EQ(p.aligned().mode_used, "short-track");
     auto m = MethodRegistry::instance().create("ceres-ml", nlohmann::json::object());
@@ -230,6 +261,12 @@ TEST(ShortTrackAlignment, CeresMlIsUnbiasedWithHonestSigmaOnSparse3dPlots) {
   std::printf("short-track ceres-ml: sum z^2 / n = %.3f over %d components\n", sum_z2 / n, n);
   EXPECT_LT(sum_z2, 1.3 * 181.99);
   for (int k = 0; k < 8; ++k) EXPECT_LT(std::abs(mean_z[k]), 4.0 / std::sqrt(static_cast<double>(kTrials))) << k;
+}
+
+TEST(ShortTrackAlignment, CeresMlIsUnbiasedWithHonestSigmaOnSparse3dPlots) { expect_unbiased_with_honest_sigma(false); }
+
+TEST(ShortTrackAlignment, CeresMlIsUnbiasedWithHonestSigmaOnSparseHeightRadars) {
+  expect_unbiased_with_honest_sigma(true);
 }
 
 }  // namespace
