@@ -553,6 +553,10 @@ def write_readme(out, summary, validation, full, reports, bds, time_ref, full_mo
           f"by two or more radars ({d['plots_with_height']} plots have a Mode C height, {d['heights_borrowed']} of them "
           "borrowed from the same aircraft's nearest report). SIC 7 has no site and is left out by the import "
           "(`import_warnings.txt`). Each aircraft has one or two plots per radar.", "",
+          f"Measurement kind of the radars (`SENSORS_rrd3.json`): **{summary.get('measurement_kind')}** — "
+          "slant range, azimuth and the Mode C height (ISA) with its own σ; no elevation is measured, so no "
+          "elevation bias is estimated (`regbench import asterix --derive-elevation` gives the older "
+          "elevation-from-height form).", "",
           f"Alignment used by `solve`: **{(summary.get('alignment') or {}).get('used')}** "
           f"({summary.get('aligned_epochs')} aligned epochs); its notes:", ""]
     for n in (summary.get("alignment_notes") or [])[:6]:
@@ -846,7 +850,10 @@ def main():
     # 5. figures and summary
     figures(a.out, plots, radar_sites, pair_rows)
     figure_bds30(a.out, bds_rows, {i: sites[i] for i in bds_ids if i in sites})
-    summary = {"data": report, "alignment": full.get("alignment"), "alignment_notes": full.get("alignment_notes"),
+    with open(os.path.join(a.rrd3, "SENSORS.json")) as f:
+        kinds = sorted({s.get("measurement", "range_azimuth_elevation") for s in json.load(f)["sensors"]
+                        if not s.get("reference")})
+    summary = {"data": report, "measurement_kind": ", ".join(kinds), "alignment": full.get("alignment"), "alignment_notes": full.get("alignment_notes"),
                "aligned_epochs": full.get("aligned_epochs"), "methods": [m["method"] for m in full["methods"]],
                "methods_ok": [m["method"] for m in full["methods"] if m["ok"]],
                "held_out_k2": {key: validation["k2"][key]["all"] for key in ("before", "ceres_ml", "ls")},
