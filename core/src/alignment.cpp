@@ -118,34 +118,38 @@ void append_epoch(AlignedData& out, int dimension, const std::vector<SensorPlace
   out.owner.push_back(owner);
   out.num_present.push_back(count);
   out.info_weight.push_back(1.0 / count);
-  for (int j = 0; j < out.num_sensors; ++j) {
-    SensorSamples& s = out.sensors[j];
-    double r = 0.0, az = 0.0, el = 0.0;
-    if (present[j]) {
-      r = splines[j].range_m.evaluate(time);
-      az = splines[j].azimuth_deg.evaluate(time);
-      if (s.measures_height) {
-        const double h = splines[j].height_m.evaluate(time);
-        s.height_m.push_back(h);
-        el = rad_to_deg(std::asin(sin_elevation_from_height(placements[j], r, deg_to_rad(az), h)));
-      } else {
-        el = dimension == 3 ? splines[j].elevation_deg.evaluate(time) : 0.0;
-      }
-    } else if (s.measures_height) {
-      s.height_m.push_back(0.0);
-    }
-    s.range_m.push_back(r);
-    s.azimuth_deg.push_back(az);
-    s.elevation_deg.push_back(el);
-    s.sin_az.push_back(std::sin(deg_to_rad(az)));
-    s.cos_az.push_back(std::cos(deg_to_rad(az)));
-    s.sin_el.push_back(std::sin(deg_to_rad(el)));
-    s.cos_el.push_back(std::cos(deg_to_rad(el)));
-    s.present.push_back(present[j] ? 1.0 : 0.0);
-  }
+  for (int j = 0; j < out.num_sensors; ++j)
+    append_sample(out.sensors[j], dimension, placements[j], present[j] ? &splines[j] : nullptr, time, false);
 }
 
 }  // namespace
+
+void append_sample(SensorSamples& s, int dimension, const SensorPlacement& placement,
+                   const TrackSplines* splines, double time, bool wrap_azimuth) {
+  double r = 0.0, az = 0.0, el = 0.0;
+  if (splines) {
+    r = splines->range_m.evaluate(time);
+    az = splines->azimuth_deg.evaluate(time);
+    if (wrap_azimuth) az = wrap_deg_360(az);
+    if (s.measures_height) {
+      const double h = splines->height_m.evaluate(time);
+      s.height_m.push_back(h);
+      el = rad_to_deg(std::asin(sin_elevation_from_height(placement, r, deg_to_rad(az), h)));
+    } else {
+      el = dimension == 3 ? splines->elevation_deg.evaluate(time) : 0.0;
+    }
+  } else if (s.measures_height) {
+    s.height_m.push_back(0.0);
+  }
+  s.range_m.push_back(r);
+  s.azimuth_deg.push_back(az);
+  s.elevation_deg.push_back(el);
+  s.sin_az.push_back(std::sin(deg_to_rad(az)));
+  s.cos_az.push_back(std::cos(deg_to_rad(az)));
+  s.sin_el.push_back(std::sin(deg_to_rad(el)));
+  s.cos_el.push_back(std::cos(deg_to_rad(el)));
+  s.present.push_back(splines ? 1.0 : 0.0);
+}
 
 AlignedData align_splines(const Dataset& data, const AlignmentOptions& options) {
   const int n = static_cast<int>(data.sensors.size());

@@ -315,31 +315,8 @@ class Builder {
     out_.num_present.push_back(count);
     out_.info_weight.push_back(factor_sum / factor_terms / count);
     out_.propagation_sigma_m.push_back(worst_sigma);
-    for (int j = 0; j < n; ++j) {
-      SensorSamples& s = out_.sensors[j];
-      double r = 0.0, az = 0.0, el = 0.0;
-      if (present[j]) {
-        r = splines[j].range_m.evaluate(tau);
-        az = wrap_deg_360(splines[j].azimuth_deg.evaluate(tau));
-        if (s.measures_height) {
-          const double h = splines[j].height_m.evaluate(tau);
-          s.height_m.push_back(h);
-          el = rad_to_deg(std::asin(sin_elevation_from_height(placements_[j], r, deg_to_rad(az), h)));
-        } else {
-          el = dim == 3 ? splines[j].elevation_deg.evaluate(tau) : 0.0;
-        }
-      } else if (s.measures_height) {
-        s.height_m.push_back(0.0);
-      }
-      s.range_m.push_back(r);
-      s.azimuth_deg.push_back(az);
-      s.elevation_deg.push_back(el);
-      s.sin_az.push_back(std::sin(deg_to_rad(az)));
-      s.cos_az.push_back(std::cos(deg_to_rad(az)));
-      s.sin_el.push_back(std::sin(deg_to_rad(el)));
-      s.cos_el.push_back(std::cos(deg_to_rad(el)));
-      s.present.push_back(present[j] ? 1.0 : 0.0);
-    }
+    for (int j = 0; j < n; ++j)
+      append_sample(out_.sensors[j], dim, placements_[j], present[j] ? &splines[j] : nullptr, tau, true);
   }
 
   const Dataset& data_;

@@ -71,6 +71,13 @@ struct SensorSamples {
   const std::vector<double>& third() const { return measures_height ? height_m : elevation_deg; }
 };
 
+// Appends one sensor's sample at `time` to s: its splines evaluated (the azimuth wrapped into
+// [0°, 360°) when wrap_azimuth), for a range–azimuth–height sensor the height and the elevation it
+// gives at zero bias, and the sines and cosines; an absent sample (zeros, present 0) when splines is
+// null. Shared by the spline and the short-track alignment.
+void append_sample(SensorSamples& s, int dimension, const SensorPlacement& placement,
+                   const TrackSplines* splines, double time, bool wrap_azimuth);
+
 struct AlignedData {
   int dimension = 2;
   int num_sensors = 0;
