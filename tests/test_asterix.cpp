@@ -3,6 +3,7 @@
 // height, gate) and the round trip simulate → encode → decode → import within the items' LSBs.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -357,7 +358,8 @@ TEST(AsterixImport, MidnightGateHeightsAndSites) {
     const Geodetic site = r.dataset.sensors[static_cast<std::size_t>(p.sensor)].site.geodetic;
     const Geodetic g = ecef_to_geodetic(geodetic_to_ecef(site) + enu_to_ecef_rotation(site) *
                                                                    polar_to_enu(p.range_m, p.azimuth_deg, p.elevation_deg));
-    EXPECT_NEAR(g.height_m, 9144.0, 1e-3);
+    const double r_isa = 6356766.0, h_fl300 = 9144.0;  // FL 300's geopotential, as geometric height
+    EXPECT_NEAR(g.height_m, r_isa * h_fl300 / (r_isa - h_fl300), 1e-3);
     EXPECT_NEAR(g.lat_deg, 40.5, 1e-4);
   }
 }
@@ -416,7 +418,9 @@ TEST(AsterixRoundTrip, AltitudeAidedRadarsKeepTheirMeasuredHeight) {
     auto it = imported.find({s.id, address_hex(simulated_address(p.target)), std::lround((ExportOptions{}.base_time_of_day_s + p.time_s) * 128.0)});
     if (it == imported.end()) continue;  // left out by the gate or not encodable
     ++matched;
-    EXPECT_NEAR(it->second->height_m, p.height_m, 0.125 * 30.48 + 1e-3);
+    // Half a Mode C step (1/4 FL) in pressure altitude, stretched by the ISA's geometric conversion
+    // (dh/dH = (R/(R − H))² ≤ 1.0064 below 20 km; core/barometric.hpp).
+    EXPECT_NEAR(it->second->height_m, p.height_m, 0.125 * 30.48 * 1.0064 + 1e-3);
   }
   EXPECT_GT(matched, static_cast<long>(sim.dataset.plots.size()) * 9 / 10);
   for (const Sensor& s : r.dataset.sensors) EXPECT_EQ(s.measures_height(), !s.reference) << s.id;
@@ -563,5 +567,50 @@ TEST(AsterixCli, SolveAcceptsTheFiveRadarRecording) {
   const nlohmann::json r = read_json_file((dir / "RESULT.json").string());
   EXPECT_EQ(r["methods"][0]["biases"].size(), 4u);  // four radars with sites
   EXPECT_GT(r["aligned_epochs"].get<long>(), 0);
+  fs::remove_all(dir);
+}
+
+// --qnh-hpa lifts every Mode C height by R·T(H)/(g·QNH) per hPa (the model of core/barometric.hpp,
+// derived there): between 6.2 m/hPa at the tropopause and 8.4 m/hPa at sea level. An impossible
+// QNH is refused before anything is read.
+TEST(AsterixCli, QnhLiftsModeCHeightsByTheHydrostaticSlope) {
+  const fs::path dir = fs::temp_directory_path() / "regbench_asterix_qnh";
+  fs::remove_all(dir);
+  const std::string d = dir.string();
+  auto run = [&](const std::string& args) {
+    const int rc = std::system((kBinary + " " + args + " >/dev/null 2>/dev/null").c_str());
+    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+  };
+  const std::string in = "import asterix " + kData + "068test_rrd3.gps --sites " + kData + "sites.json";
+  ASSERT_EQ(run(in + " --out " + d + "/std"), 0);
+  ASSERT_EQ(run(in + " --qnh-hpa 1023.25 --out " + d + "/qnh"), 0);
+  EXPECT_EQ(run(in + " --qnh-hpa 2000 --out " + d + "/bad"), 2);
+  EXPECT_FALSE(fs::exists(dir / "bad"));
+  auto heights = [](const fs::path& csv) {
+    std::ifstream f(csv);
+    std::string line;
+    std::getline(f, line);
+    std::vector<std::string> header;
+    for (std::stringstream ss(line); std::getline(ss, line, ',');) header.push_back(line);
+    const auto col = std::find(header.begin(), header.end(), "height_m") - header.begin();
+    std::vector<double> h;
+    while (std::getline(f, line)) {
+      std::vector<std::string> cells;
+      std::stringstream ss(line);
+      for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
+      h.push_back(static_cast<std::size_t>(col) < cells.size() && !cells[col].empty() ? std::stod(cells[col]) : NAN);
+    }
+    return h;
+  };
+  const std::vector<double> a = heights(dir / "std" / "PLOTS.csv"), b = heights(dir / "qnh" / "PLOTS.csv");
+  ASSERT_EQ(a.size(), b.size());
+  int compared = 0;
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    if (std::isnan(a[k])) continue;
+    EXPECT_GE(b[k] - a[k], 10 * 6.1) << k;
+    EXPECT_LE(b[k] - a[k], 10 * 8.5) << k;
+    ++compared;
+  }
+  EXPECT_GT(compared, 500);
   fs::remove_all(dir);
 }

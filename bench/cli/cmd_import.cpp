@@ -33,14 +33,16 @@ void print_help() {
       "         [--container auto|raw|pcap|gps] [--skip-bad-blocks]\n"
       "         [--sigma-range-m 50] [--sigma-azimuth-deg 0.05] [--sigma-elevation-deg 0.1]\n"
       "         [--gate-speed-mps 400] [--gate-distance-m 3000] [--gate-window-s 60]\n"
-      "         [--height-window-s 30] [--geoid-m 0] [--sigma-height-m 25] [--derive-elevation]\n\n"
+      "         [--height-window-s 30] [--geoid-m 0] [--qnh-hpa 1013.25] [--isa-deviation-k 0]\n"
+      "         [--sigma-height-m 25] [--derive-elevation]\n\n"
       "Decodes ASTERIX CAT048 (+ CAT034 north markers, CAT021 ADS-B; CAT001/002 are decoded and\n"
       "counted) and writes DIR/SENSORS.json and DIR/PLOTS.csv in the formats `regbench solve`\n"
       "reads (WGS-84, 3-D), and DIR/IMPORT.json: what was read, kept and why not.\n"
       "Sensor id = the site's id (SAC/SIC looked up in SITES.json); radars without a site are left\n"
       "out with a warning. Target = Mode S address (6 hex digits), else A<Mode 3/A>/T<track>@<site>.\n"
       "Radars measure range, azimuth and height (range_azimuth_height): the height is the flight\n"
-      "level (ISA, + geoid-m) with sigma-height-m; --derive-elevation instead derives an elevation\n"
+      "level (its ISA pressure, as a height in the ISA with sea-level pressure qnh-hpa and\n"
+      "temperatures offset by isa-deviation-k, + geoid-m) with sigma-height-m; --derive-elevation instead derives an elevation\n"
       "from it (not estimated, sigma-elevation-deg). ADS-B becomes a reference sensor. A plot inconsistent with most of its aircraft's other plots within the\n"
       "gate window (distance > speed * dt + distance allowance) is rejected and counted.\n"
       "A truncated or corrupt block is an error naming the file and byte offset; --skip-bad-blocks\n"
@@ -55,6 +57,7 @@ int cmd_import(int argc, char** argv) {
                              {"--sigma-range-m", true}, {"--sigma-azimuth-deg", true}, {"--sigma-elevation-deg", true},
                              {"--gate-speed-mps", true}, {"--gate-distance-m", true}, {"--gate-window-s", true},
                              {"--height-window-s", true}, {"--geoid-m", true}, {"--sigma-height-m", true},
+                             {"--qnh-hpa", true}, {"--isa-deviation-k", true},
                              {"--derive-elevation", false}});
   if (a.help) {
     print_help();
@@ -78,6 +81,10 @@ int cmd_import(int argc, char** argv) {
   io.height_window_s = number_option(a, "--height-window-s", io.height_window_s, 0.0);
   io.geoid_m = number_option(a, "--geoid-m", io.geoid_m, -1000.0);
   io.sigma_height_m = number_option(a, "--sigma-height-m", io.sigma_height_m, 1e-6);
+  io.qnh_hpa = number_option(a, "--qnh-hpa", io.qnh_hpa, 870.0);  // below the lowest sea-level pressure seen
+  if (io.qnh_hpa > 1090.0) throw InputError("", 0, "--qnh-hpa", "must be <= 1090 (hPa)");
+  io.isa_deviation_k = number_option(a, "--isa-deviation-k", io.isa_deviation_k, -80.0);
+  if (io.isa_deviation_k > 60.0) throw InputError("", 0, "--isa-deviation-k", "must be <= 60 (K)");
   io.derive_elevation = a.has("--derive-elevation");
 
   const std::vector<RadarSite> sites = read_sites_json(a.get("--sites"));

@@ -6,6 +6,7 @@
 #include <set>
 #include <sstream>
 
+#include "regbench/core/barometric.hpp"
 #include "regbench/core/error.hpp"
 #include "regbench/scenarios/csv_table.hpp"
 #include "regbench/scenarios/json_fields.hpp"
@@ -61,7 +62,9 @@ struct SensorEntry {
 };
 
 
-std::optional<double> height_from_fl(double fl, double geoid_m) { return fl * 100.0 * kMetresPerFoot + geoid_m; }
+std::optional<double> height_from_fl(double fl, const ImportOptions& opt) {
+  return height_from_flight_level(fl, {opt.qnh_hpa, opt.isa_deviation_k, opt.geoid_m});
+}
 
 }  // namespace
 
@@ -248,7 +251,7 @@ ImportResult import_reports(const std::vector<FileContents>& files, const std::v
         }
         if (r.flight_level && !r.flight_level->v && !r.flight_level->g) {
           c.extras.flight_level = r.flight_level->fl;
-          c.height_m = height_from_fl(r.flight_level->fl, opt.geoid_m);
+          c.height_m = height_from_fl(r.flight_level->fl, opt);
         }
         if (r.velocity) {
           c.extras.ground_speed_mps = r.velocity->ground_speed_nm_s * kMetresPerNm;
@@ -281,7 +284,7 @@ ImportResult import_reports(const std::vector<FileContents>& files, const std::v
         }
         std::optional<double> h;
         if (r.geometric_height_ft) h = *r.geometric_height_ft * kMetresPerFoot;
-        else if (r.flight_level) h = height_from_fl(*r.flight_level, opt.geoid_m);
+        else if (r.flight_level) h = height_from_fl(*r.flight_level, opt);
         if (!h) { leave_out(ps, "no height (I021/140, I021/145)"); continue; }
         c.height_m = h;
         // Polar about the station's site; range < 0 is impossible here.
@@ -497,7 +500,7 @@ ImportResult import_reports(const std::vector<FileContents>& files, const std::v
   j["targets"] = target_id.size();
   j["mode_s_addresses_seen_by_two_or_more_radars"] = multi;
   j["height"] = {{"own_mode_c", own_height}, {"from_another_report_of_the_aircraft", borrowed_height},
-                 {"model", "ISA pressure altitude FL*30.48 m + geoid_m (" + format_number(opt.geoid_m) + "), no QNH or temperature correction"},
+                 {"model", "flight level -> pressure (ISA) -> geopotential height in the ISA with QNH " + format_number(opt.qnh_hpa) + " hPa and ISA deviation " + format_number(opt.isa_deviation_k) + " K -> geometric height, + geoid_m " + format_number(opt.geoid_m) + " (core/barometric.hpp)"},
                  {"radars", opt.derive_elevation ? "elevation derived from the height (--derive-elevation)"
                                                  : "range_azimuth_height, sigma_height_m " + format_number(opt.sigma_height_m)}};
   j["gate"] = {{"speed_mps", opt.gate_speed_mps}, {"distance_m", opt.gate_distance_m}, {"window_s", opt.gate_window_s},

@@ -1,6 +1,7 @@
 // A simulated trial → ASTERIX blocks (see simulation_export.hpp).
 #include "regbench/scenarios/asterix/simulation_export.hpp"
 
+#include "regbench/core/barometric.hpp"
 #include "regbench/core/measurement_model.hpp"
 
 #include <algorithm>
@@ -81,7 +82,7 @@ ExportResult export_simulation(const Simulation& sim, const ScenarioSpec& spec, 
         r.mode3a = m3a;
         // Mode C: a range–azimuth–height sensor's measured (noisy) height, else the true one.
         const double mode_c_m = s.measures_height() ? p.height_m : true_height;
-        r.flight_level = FlightLevel{false, false, mode_c_m / 30.48};
+        r.flight_level = FlightLevel{false, false, flight_level_from_height(mode_c_m, {})};
         r.address = simulated_address(p.target);
         r.track_number = (p.target + 1) & 0x0FFF;
         r.velocity = PolarVelocity{speed / kMetresPerNm, heading};
@@ -103,7 +104,7 @@ ExportResult export_simulation(const Simulation& sim, const ScenarioSpec& spec, 
         r.position_hr_deg = std::array<double, 2>{g.lat_deg, g.lon_deg};
         r.address = simulated_address(p.target);
         r.geometric_height_ft = g.height_m / 0.3048;
-        r.flight_level = true_height / 30.48;
+        r.flight_level = flight_level_from_height(true_height, {});
         r.quality = {0x4E};
         r.mode3a = m3a;
         r.ground_vector = PolarVelocity{speed / kMetresPerNm, heading};

@@ -19,8 +19,9 @@
 // Height. A radar measures no elevation: it becomes a range–azimuth–height sensor (core
 // measurement_kind.hpp; SENSORS.json "measurement": "range_azimuth_height", sigma.height_m =
 // sigma_height_m) whose plots carry the aircraft's height: the flight level (Mode C, I048/090, valid
-// and not garbled) taken as pressure altitude in the ICAO standard atmosphere (height = FL · 30.48 m,
-// no QNH or temperature correction) plus `geoid_m`. A report without a valid flight level takes
+// and not garbled) converted by core/barometric.hpp: the pressure of that ISA pressure altitude,
+// its geopotential height in the ISA with sea-level pressure `qnh_hpa` and temperatures offset by
+// `isa_deviation_k` (defaults: the ISA itself), geometric, plus `geoid_m`. A report without a valid flight level takes
 // the one of the same aircraft nearest in time (any radar, or ADS-B) within height_window_s; else it
 // is left out. The gate below also needs a position: the elevation at which the straight line of
 // slant range r from the antenna reaches that ellipsoidal height (a report for which none does is
@@ -76,6 +77,8 @@ struct ImportOptions {
   double adsb_sigma_azimuth_deg = 0.01;
   double adsb_sigma_elevation_deg = 0.01;
   double geoid_m = 0.0;
+  double qnh_hpa = 1013.25;     // the local atmosphere for Mode C heights (barometric.hpp)
+  double isa_deviation_k = 0.0;
   double height_window_s = 30.0;
   double gate_speed_mps = 400.0;
   double gate_distance_m = 3000.0;
