@@ -224,6 +224,13 @@ class MlTrack final : public Method {
   }
 
  private:
+  static bool has_spline_of_at_least(const std::vector<TargetTrajectory>& tracks, int target, int intervals) {
+    for (const TargetTrajectory& t : tracks)
+      if (t.target == target)
+        return t.model.kind == TrajectoryKind::kCubicSpline && t.model.num_intervals >= intervals;
+    return false;
+  }
+
   static bool same_models(const std::vector<TargetTrajectory>& a, const std::vector<TargetTrajectory>& b) {
     if (a.size() != b.size()) return false;
     for (std::size_t t = 0; t < a.size(); ++t)
@@ -259,6 +266,9 @@ class MlTrack final : public Method {
         const TrajectoryModel& m = chosen[t].model;
         const TrajectoryModel rule = rule_spline(problem, to_biases(layout, bias), chosen[t].target);
         if (rule.num_intervals >= m.num_intervals) continue;
+        // Once a target has flown the knot rule's spline (or denser) and every model is still
+        // rejected, the rule cannot follow its manoeuvre: the densest candidate it is.
+        if (has_spline_of_at_least(tracks, chosen[t].target, rule.num_intervals)) continue;
         chosen[t] = fitted_as(problem, to_biases(layout, bias), tracks, chosen[t].target, rule);
         fell_back = true;
       }
