@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Regenerates every committed results directory from the Release build in build/ (or
 # $REGBENCH_BUILD_DIR): results/paper, results/noise-sweep, results/crossing-3d, results/triad-3d
-# results/bias-sweep and results/raw-plot-ml, each with its README. results/perf (benchmarks, ~10 minutes, needs a
+# results/bias-sweep, results/ssr-3d and results/raw-plot-ml, each with its README. results/perf (benchmarks, ~10 minutes, needs a
 # quiet machine) only with --perf, by the commands of results/perf/README.md.
 # Usage: scripts/results.sh [--perf | --raw-plot-ml]     (builds first; 2 threads, a few minutes in
 # all; --raw-plot-ml: results/raw-plot-ml alone)
@@ -61,6 +61,7 @@ run_preset() {  # name trials
 run_preset crossing-3d 30
 run_preset triad-3d 30
 run_preset bias-sweep 20
+run_preset ssr-3d 30
 
 raw_plot_ml
 
