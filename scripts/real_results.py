@@ -214,11 +214,12 @@ def pairings(plots, targets):
     return out
 
 
-def disagreement(plots, pairs, biases):
-    """Per pairing the 3-D distance (m) between a and B brought to a's time."""
+def pair_differences(plots, pairs, biases):
+    """Per pairing the 3-D vector (m) from B brought to a's time to a: B's position interpolated
+    between its two plots, carried by its reported velocity, or by the slope of its plots."""
     idx = np.arange(plots.t.size)
     pos, t = plots.positions(biases, idx)
-    d = np.empty(len(pairs))
+    out = np.empty((len(pairs), 3))
     for k, (_, _, _, a, kind, b1, b2) in enumerate(pairs):
         if kind == "interp":
             w = (t[a] - t[b1]) / (t[b2] - t[b1])
@@ -229,8 +230,13 @@ def disagreement(plots, pairs, biases):
             v = (pos[b2] - pos[b1]) / (t[b2] - t[b1])
             near = b1 if abs(t[b1] - t[a]) < abs(t[b2] - t[a]) else b2
             pb = pos[near] + v * (t[a] - t[near])
-        d[k] = np.linalg.norm(pos[a] - pb)
-    return d
+        out[k] = pos[a] - pb
+    return out
+
+
+def disagreement(plots, pairs, biases):
+    """Per pairing the 3-D distance (m) between a and B brought to a's time."""
+    return np.linalg.norm(pair_differences(plots, pairs, biases), axis=1)
 
 
 def per_aircraft_pair(pairs, d):
@@ -269,23 +275,10 @@ def independent_ls(plots, pairs, radars, prior_range_m=1000.0, prior_az_deg=1.0)
         return {r: {"range_m": x[2 * i], "azimuth_deg": x[2 * i + 1]} for i, r in enumerate(radars)}
 
     def residuals(x):
-        idx = np.arange(plots.t.size)
-        pos, t = plots.positions(biases_of(x), idx)
-        res = []
-        for (_, _, _, a, kind, b1, b2) in pairs:
-            if kind == "interp":
-                w = (t[a] - t[b1]) / (t[b2] - t[b1])
-                pb = pos[b1] + w * (pos[b2] - pos[b1])
-            elif kind == "velocity":
-                pb = pos[b1] + plots.velocity_ecef(b1, pos[b1]) * (t[a] - t[b1])
-            else:
-                v = (pos[b2] - pos[b1]) / (t[b2] - t[b1])
-                near = b1 if abs(t[b1] - t[a]) < abs(t[b2] - t[a]) else b2
-                pb = pos[near] + v * (t[a] - t[near])
-            res.append(pos[a] - pb)
+        res = pair_differences(plots, pairs, biases_of(x)).ravel()
         prior = np.concatenate([[x[2 * i] / prior_range_m * 50.0, x[2 * i + 1] / prior_az_deg * 50.0]
                                 for i in range(len(radars))])
-        return np.concatenate([np.concatenate(res), prior])
+        return np.concatenate([res, prior])
 
     steps = np.array([1.0, 1e-3] * len(radars))
     for _ in range(6):
