@@ -148,6 +148,28 @@ TEST(MlTrack, EfficientOnThreeRadars3d) {
 // the elevation offsets (their σ ×5); at the bound's 0.99 selection level one trial in a thousand
 // or so came out 10 σ off. If the errors are N(0, σ²) the largest |z| of 1,000 × 6 is above 5 with
 // probability 6,000 · 5.7e-7 ≈ 3e-3.
+// Four altitude-aided radars with two fast-turning targets (ssr-3d, trial 12 of base seed 1): every
+// model is rejected for the turning targets at the CV estimate, and again at the knot rule's spline,
+// whose misfit once kept B's gain and C's clock 15-20 bound σ off while "converged". The densest
+// candidate must follow the turn: every component within 5 bound σ.
+TEST(MlTrack, TurningTargetsLeaveTheKnotRuleWhenItIsRejected) {
+  const ScenarioSpec spec = parse_scenario(to_json(load_preset("ssr-3d")), "ssr-3d");
+  const Simulation sim = simulate(spec, derive_seed(1, 0, 12));
+  const Problem problem(sim.dataset, spec.alignment);
+  const RawPlotBound bound = truth_raw_plot_bound(problem, sim);
+  ASSERT_TRUE(bound.information.full_rank);
+  Budget budget;
+  Rng rng(1);
+  const Result r = MethodRegistry::instance().create("ml-track", nlohmann::json::object())->solve(problem, budget, rng);
+  ASSERT_TRUE(is_ok(r.termination)) << r.message;
+  const auto truth = problem.layout().to_params(sim.biases);
+  for (int p = 0; p < problem.num_parameters(); ++p) {
+    const double z = (r.params[static_cast<std::size_t>(p)] - truth[static_cast<std::size_t>(p)]) /
+                     bound.information.crlb_sigma[static_cast<std::size_t>(p)];
+    EXPECT_LE(std::abs(z), 5.0) << problem.layout().parameters()[static_cast<std::size_t>(p)].name << "\n" << r.message;
+  }
+}
+
 TEST(MlTrack, NoHeavyTailOnTwoRadars3d) {
   const Tally t = run_trials(to_json(load_preset("crossing-3d")), 1000);
   expect_efficient_and_consistent(t);
