@@ -236,338 +236,6 @@ SensorsFile read_sensors_json(const std::string& path) {
 // ---------------------------------------------------------------------------------------------
 // PLOTS.csv
 
-namespace {
-
-std::string trim(std::string_view s) {
-  std::size_t a = 0, b = s.size();
-  while (a < b && (s[a] == ' ' || s[a] == '\t')) ++a;
-  while (b > a && (s[b - 1] == ' ' || s[b - 1] == '\t' || s[b - 1] == '\r')) --b;
-  return std::string(s.substr(a, b - a));
-}
-
-// Splits one CSV line; fields may be double-quoted ("" inside quotes is a quote).
-std::vector<std::string> split_csv(const std::string& line, const std::string& file, long line_no) {
-  std::vector<std::string> out;
-  std::string cur;
-  bool quoted = false, was_quoted = false;
-  for (std::size_t i = 0; i < line.size(); ++i) {
-    const char ch = line[i];
-    if (quoted) {
-      if (ch == '"') {
-        if (i + 1 < line.size() && line[i + 1] == '"') {
-          cur += '"';
-          ++i;
-        } else {
-          quoted = false;
-        }
-      } else {
-        cur += ch;
-      }
-    } else if (ch == '"') {
-      if (!trim(cur).empty()) throw InputError(file, line_no, "", "stray quote inside a field");
-      cur.clear();
-      quoted = was_quoted = true;
-    } else if (ch == ',') {
-      out.push_back(was_quoted ? cur : trim(cur));
-      cur.clear();
-      was_quoted = false;
-    } else {
-      if (was_quoted && ch != ' ' && ch != '\t' && ch != '\r')
-        throw InputError(file, line_no, "", "text after a closing quote");
-      if (!was_quoted) cur += ch;
-    }
-  }
-  if (quoted) throw InputError(file, line_no, "", "unterminated quote");
-  out.push_back(was_quoted ? cur : trim(cur));
-  return out;
-}
-
-double parse_double(const std::string& text, const std::string& file, long line, const std::string& field) {
-  if (text.empty()) throw InputError(file, line, field, "empty value (expected a number)");
-  double v = 0.0;
-  const char* first = text.data();
-  if (*first == '+') ++first;
-  auto res = std::from_chars(first, text.data() + text.size(), v);
-  if (res.ec == std::errc::result_out_of_range)
-    throw InputError(file, line, field, "number out of range: '" + excerpt(text) + "'");
-  if (res.ec != std::errc() || res.ptr != text.data() + text.size())
-    throw InputError(file, line, field, "not a number: '" + excerpt(text) + "'");
-  if (!std::isfinite(v)) throw InputError(file, line, field, "not a finite number: '" + excerpt(text) + "'");
-  return v;
-}
-
-bool parse_int_exact(const std::string& text, long& out) {
-  if (text.empty()) return false;
-  const char* first = text.data();
-  auto res = std::from_chars(first, text.data() + text.size(), out);
-  return res.ec == std::errc() && res.ptr == text.data() + text.size() &&
-         out >= -2147483647L && out <= 2147483647L;
-}
-
-// One line, ended by \n, \r\n or a lone \r (old Mac files); false at the end of the input.
-bool read_line(std::istream& in, std::string& line) {
-  line.clear();
-  std::streambuf* sb = in.rdbuf();
-  using Traits = std::char_traits<char>;
-  int c = sb->sbumpc();
-  if (c == Traits::eof()) {
-    in.setstate(std::ios::eofbit);
-    return false;
-  }
-  for (; c != Traits::eof(); c = sb->sbumpc()) {
-    if (c == '\n') return true;
-    if (c == '\r') {
-      if (sb->sgetc() == '\n') sb->sbumpc();
-      return true;
-    }
-    line.push_back(static_cast<char>(c));
-  }
-  return true;
-}
-
-const char* const kColumns[] = {"sensor",        "target",       "time_s",           "range_m",     "azimuth_deg",
-                                "elevation_deg", "flight_level", "ground_speed_mps", "heading_deg", "height_m"};
-enum { kSensor, kTarget, kTime, kRange, kAzimuth, kElevation, kFlightLevel, kGroundSpeed, kHeading, kHeight, kNumColumns };
-
-std::vector<int> parse_header(const std::vector<std::string>& fields, const std::string& file, long line_no,
-                              int dimension, const std::vector<Sensor>& sensors) {
-  std::vector<int> col(kNumColumns, -1);
-  for (std::size_t k = 0; k < fields.size(); ++k) {
-    int which = -1;
-    for (int c = 0; c < kNumColumns; ++c)
-      if (fields[k] == kColumns[c]) which = c;
-    if (which < 0)
-      throw InputError(file, line_no, fields[k].empty() ? "header" : fields[k],
-                       "unknown column (expected sensor,target,time_s,range_m,azimuth_deg"
-                       "[,elevation_deg][,flight_level,ground_speed_mps,heading_deg][,height_m])");
-    if (col[which] >= 0) throw InputError(file, line_no, fields[k], "column appears twice");
-    col[which] = static_cast<int>(k);
-  }
-  for (int c = 0; c < kElevation; ++c)
-    if (col[c] < 0) throw InputError(file, line_no, kColumns[c], "missing column in the header");
-  const bool any_height = std::any_of(sensors.begin(), sensors.end(), [](const Sensor& s) { return s.measures_height(); });
-  const bool any_elevation = std::any_of(sensors.begin(), sensors.end(), [](const Sensor& s) { return !s.measures_height(); });
-  if (dimension == 3 && any_elevation && col[kElevation] < 0)
-    throw InputError(file, line_no, "elevation_deg", "missing column in the header (the sensors are 3-D)");
-  if (dimension == 3 && any_height && col[kHeight] < 0)
-    throw InputError(file, line_no, "height_m",
-                     "missing column in the header (a sensor measures range, azimuth and height)");
-  return col;
-}
-
-struct Row {
-  long line;
-  int sensor;
-  std::string target;
-  double t, r, az, el;
-  double height = std::numeric_limits<double>::quiet_NaN();  // empty cell or no column: none
-  PlotKinematics kin;
-  bool drop = false;
-};
-
-// Checks one number of a row against its plausible range (an error, or gated) and its
-// instrumented range (a warning, or gated). Returns false when the row is to be dropped.
-bool check_value(double v, const std::string& text, const plausible::Range& hard, const plausible::Range* soft,
-                 const char* field, long line, const std::string& file, const PlotsReadOptions& options,
-                 std::vector<ImplausibleRow>& out) {
-  if (!hard.contains(v)) {
-    if (!options.gate_implausible) plausible::require(v, hard, field, file, line, text);
-    out.push_back({line, field, excerpt(text), "outside the plausible range " + plausible::describe(hard), true});
-    return false;
-  }
-  if (soft && !soft->contains(v)) {
-    out.push_back({line, field, excerpt(text),
-                   "outside the instrumented range " + plausible::describe(*soft), options.gate_implausible});
-    return !options.gate_implausible;
-  }
-  return true;
-}
-
-Row parse_row(const std::vector<std::string>& fields, const std::vector<int>& col, long line_no,
-              const std::string& file, const std::map<std::string, int>& sensor_of,
-              const std::vector<Sensor>& sensors, const PlotsReadOptions& options,
-              std::vector<ImplausibleRow>& implausible) {
-  Row row;
-  row.line = line_no;
-  const std::string& id = fields[col[kSensor]];
-  auto it = sensor_of.find(id);
-  if (it == sensor_of.end()) {
-    std::string known;
-    for (const Sensor& s : sensors) known += (known.empty() ? "" : ", ") + s.id;
-    throw InputError(file, line_no, "sensor",
-                     "unknown sensor id '" + excerpt(id) + "' (known: " + excerpt(known) + ")");
-  }
-  row.sensor = it->second;
-  row.target = fields[col[kTarget]];
-  if (row.target.empty()) throw InputError(file, line_no, "target", "empty target id");
-  row.t = parse_double(fields[col[kTime]], file, line_no, "time_s");
-  row.r = parse_double(fields[col[kRange]], file, line_no, "range_m");
-  if (row.r < 0.0) throw InputError(file, line_no, "range_m", "negative range");
-  row.az = parse_double(fields[col[kAzimuth]], file, line_no, "azimuth_deg");
-  row.el = 0.0;
-  // A range–azimuth–height sensor's row may leave the elevation empty; every other row names it.
-  const bool height_sensor = sensors[static_cast<std::size_t>(row.sensor)].measures_height();
-  const bool has_el = col[kElevation] >= 0 && !(height_sensor && fields[col[kElevation]].empty());
-  if (has_el) row.el = parse_double(fields[col[kElevation]], file, line_no, "elevation_deg");
-  if (col[kHeight] >= 0 && !fields[col[kHeight]].empty())
-    row.height = parse_double(fields[col[kHeight]], file, line_no, "height_m");
-  else if (height_sensor)
-    throw InputError(file, line_no, "height_m",
-                     "empty: sensor '" + excerpt(id) + "' measures range, azimuth and height");
-  // Optional kinematic columns: empty where absent.
-  auto optional_cell = [&](int c) -> std::optional<double> {
-    if (col[c] < 0 || fields[col[c]].empty()) return std::nullopt;
-    return parse_double(fields[col[c]], file, line_no, kColumns[c]);
-  };
-  row.kin.flight_level = optional_cell(kFlightLevel);
-  row.kin.ground_speed_mps = optional_cell(kGroundSpeed);
-  row.kin.heading_deg = optional_cell(kHeading);
-  if (row.kin.ground_speed_mps && *row.kin.ground_speed_mps < 0.0)
-    throw InputError(file, line_no, "ground_speed_mps", "negative speed");
-  using namespace plausible;
-  bool keep = check_value(row.t, fields[col[kTime]], kPlotTime, nullptr, "time_s", line_no, file, options, implausible);
-  keep &= check_value(row.r, fields[col[kRange]], kPlotRange, &kInstrumentedRange, "range_m", line_no, file,
-                      options, implausible);
-  keep &= check_value(row.az, fields[col[kAzimuth]], kPlotAzimuth, nullptr, "azimuth_deg", line_no, file,
-                      options, implausible);
-  if (has_el)
-    keep &= check_value(row.el, fields[col[kElevation]], kPlotElevation, &kInstrumentedElevation,
-                        "elevation_deg", line_no, file, options, implausible);
-  if (!std::isnan(row.height))
-    keep &= check_value(row.height, fields[col[kHeight]], kPlotHeight, &kInstrumentedHeight, "height_m",
-                        line_no, file, options, implausible);
-  row.drop = !keep;
-  return row;
-}
-
-// Plots more than kMaxIsolation_s from every other plot of their track (sensor, target): a time
-// stamp that jumped. Reported, and dropped when gating.
-void flag_isolated(std::vector<Row>& rows, const std::vector<Sensor>& sensors, const PlotsReadOptions& options,
-                   std::vector<ImplausibleRow>& implausible) {
-  std::map<std::pair<int, std::string>, std::vector<std::size_t>> tracks;
-  for (std::size_t i = 0; i < rows.size(); ++i)
-    if (!rows[i].drop) tracks[{rows[i].sensor, rows[i].target}].push_back(i);
-  for (auto& [key, idx] : tracks) {
-    if (idx.size() < 2) continue;
-    std::sort(idx.begin(), idx.end(), [&](std::size_t a, std::size_t b) { return rows[a].t < rows[b].t; });
-    for (std::size_t k = 0; k < idx.size(); ++k) {
-      double gap = std::numeric_limits<double>::infinity();
-      if (k > 0) gap = std::min(gap, rows[idx[k]].t - rows[idx[k - 1]].t);
-      if (k + 1 < idx.size()) gap = std::min(gap, rows[idx[k + 1]].t - rows[idx[k]].t);
-      if (!(gap > plausible::kMaxIsolation_s)) continue;
-      Row& r = rows[idx[k]];
-      implausible.push_back({r.line, "time_s", format_number(r.t),
-                             "a time jump: " + format_number(gap) + " s from every other plot of its track (sensor '" +
-                                 excerpt(sensors[r.sensor].id) + "', target '" + excerpt(r.target) + "'; at most " +
-                                 format_number(plausible::kMaxIsolation_s) + " s)",
-                             options.gate_implausible});
-    }
-  }
-  if (options.gate_implausible)
-    for (const auto& w : implausible)
-      if (w.field == "time_s" && w.gated)
-        for (Row& r : rows)
-          if (r.line == w.line) r.drop = true;
-}
-
-}  // namespace
-
-long PlotsFile::gated() const {
-  std::set<long> lines_dropped;
-  for (const auto& r : implausible)
-    if (r.gated) lines_dropped.insert(r.line);
-  return static_cast<long>(lines_dropped.size());
-}
-
-PlotsFile parse_plots_csv(std::istream& in, const std::string& file, const std::vector<Sensor>& sensors,
-                          int dimension, const PlotsReadOptions& options) {
-  std::string line;
-  long line_no = 0;
-  std::vector<int> col;
-  std::size_t num_fields = 0;
-  bool have_header = false;
-  PlotsFile out;
-  std::vector<Row> rows;
-  std::map<std::string, int> sensor_of;
-  for (std::size_t i = 0; i < sensors.size(); ++i) sensor_of[sensors[i].id] = static_cast<int>(i);
-
-  while (read_line(in, line)) {
-    ++line_no;
-    if (line_no == 1 && line.size() >= 3 && line.compare(0, 3, "\xEF\xBB\xBF") == 0) line.erase(0, 3);
-    if (trim(line).empty()) continue;
-    std::vector<std::string> fields = split_csv(line, file, line_no);
-    if (!have_header) {
-      have_header = true;
-      num_fields = fields.size();
-      col = parse_header(fields, file, line_no, dimension, sensors);
-      continue;
-    }
-    if (fields.size() != num_fields)
-      throw InputError(file, line_no, "",
-                       "malformed row: expected " + std::to_string(num_fields) + " fields, got " +
-                           std::to_string(fields.size()));
-    rows.push_back(parse_row(fields, col, line_no, file, sensor_of, sensors, options, out.implausible));
-  }
-  if (!have_header) throw InputError(file, line_no, "header", "empty file: no header line");
-  if (in.bad()) throw InputError(file, line_no, "", "read error");
-  flag_isolated(rows, sensors, options, out.implausible);
-  std::sort(out.implausible.begin(), out.implausible.end(),
-            [](const ImplausibleRow& a, const ImplausibleRow& b) { return a.line < b.line; });
-
-  out.has_elevation = col[kElevation] >= 0;
-  out.has_kinematics = col[kFlightLevel] >= 0 || col[kGroundSpeed] >= 0 || col[kHeading] >= 0;
-  // Target ids: keep integers when every id is one, else number the strings by first appearance.
-  bool all_int = true;
-  for (const Row& r : rows) {
-    long v;
-    if (!parse_int_exact(r.target, v)) {
-      all_int = false;
-      break;
-    }
-  }
-  std::map<std::string, int> target_of;
-  std::map<std::tuple<int, int, double>, long> seen;
-  out.plots.reserve(rows.size());
-  for (const Row& r : rows) {
-    int target;
-    if (all_int) {
-      long v = 0;
-      parse_int_exact(r.target, v);
-      target = static_cast<int>(v);
-      out.target_names.emplace(target, r.target);  // the first spelling wins ("7" vs "07")
-    } else {
-      auto [pos, inserted] = target_of.emplace(r.target, static_cast<int>(target_of.size()));
-      target = pos->second;
-      if (inserted) out.target_names[target] = r.target;
-    }
-    if (r.drop) continue;
-    auto [prev, fresh] = seen.emplace(std::make_tuple(r.sensor, target, r.t), r.line);
-    if (!fresh)
-      throw InputError(file, r.line, "time_s",
-                       "duplicate plot: sensor '" + excerpt(sensors[r.sensor].id) + "', target '" +
-                           excerpt(r.target) + "' already has a plot at this time (line " +
-                           std::to_string(prev->second) + ")");
-    Plot p;
-    p.sensor = r.sensor;
-    p.target = target;
-    p.time_s = r.t;
-    p.range_m = r.r;
-    p.azimuth_deg = r.az;
-    p.elevation_deg = r.el;
-    p.height_m = r.height;
-    out.plots.push_back(p);
-    out.lines.push_back(r.line);
-    if (out.has_kinematics) out.kinematics.push_back(r.kin);
-  }
-  return out;
-}
-
-PlotsFile read_plots_csv(const std::string& path, const std::vector<Sensor>& sensors, int dimension,
-                         const PlotsReadOptions& options) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, 0, "", "cannot open file");
-  return parse_plots_csv(in, path, sensors, dimension, options);
-}
 
 namespace {
 // "plots[12].range_m" → 12 and "range_m"; false for any other field.
@@ -635,39 +303,69 @@ void write_sensors_json(const Dataset& data, const std::string& path) {
 
 namespace {
 std::string csv_field(const std::string& s) {
-  if (s.find_first_of(",\"\n\r") == std::string::npos && trim(s) == s) return s;
+  const bool padded = !s.empty() && (s.front() == ' ' || s.front() == '\t' || s.back() == ' ' || s.back() == '\t');
+  if (s.find_first_of(",\"\n\r") == std::string::npos && !padded) return s;
   std::string q = "\"";
   for (char c : s) q += (c == '"') ? std::string("\"\"") : std::string(1, c);
   return q + "\"";
 }
 }  // namespace
 
+// Rows are formatted into a buffer with std::to_chars (the shortest round-trip form, as
+// format_number) and handed to the stream in large pieces: a day of a network is tens of millions
+// of rows.
 void write_plots_csv(const Dataset& data, std::ostream& out, const std::map<int, std::string>* target_names) {
   const bool el = data.dimension == 3;
   const bool height = el && std::any_of(data.sensors.begin(), data.sensors.end(),
                                          [](const Sensor& s) { return s.measures_height(); });
-  out << "sensor,target,time_s,range_m,azimuth_deg" << (el ? ",elevation_deg" : "")
-      << (height ? ",height_m" : "") << "\n";
+  std::string buf = std::string("sensor,target,time_s,range_m,azimuth_deg") + (el ? ",elevation_deg" : "") +
+                    (height ? ",height_m" : "") + "\n";
+  std::vector<std::string> sensor_ids;
+  for (const Sensor& s : data.sensors) sensor_ids.push_back(csv_field(s.id));
+  auto number = [&buf](double v) {
+    char tmp[64];
+    buf.append(tmp, std::to_chars(tmp, tmp + sizeof tmp, v).ptr);
+  };
+  constexpr std::size_t kFlush = 1 << 20;
+  int last_target = 0;
+  std::string target;
   for (const Plot& p : data.plots) {
-    std::string target = std::to_string(p.target);
-    if (target_names) {
-      auto it = target_names->find(p.target);
-      if (it != target_names->end()) target = it->second;
+    if (target.empty() || p.target != last_target) {
+      last_target = p.target;
+      target = std::to_string(p.target);
+      if (target_names)
+        if (auto it = target_names->find(p.target); it != target_names->end()) target = it->second;
+      target = csv_field(target);
     }
-    out << csv_field(data.sensors.at(p.sensor).id) << ',' << csv_field(target) << ','
-        << format_number(p.time_s) << ',' << format_number(p.range_m) << ','
-        << format_number(p.azimuth_deg);
-    const bool height_sensor = data.sensors.at(p.sensor).measures_height();
-    if (el) out << ',' << (height_sensor ? std::string() : format_number(p.elevation_deg));
-    if (height) out << ',' << (std::isnan(p.height_m) ? std::string() : format_number(p.height_m));
-    out << '\n';
+    const std::size_t s = static_cast<std::size_t>(p.sensor);
+    buf.append(sensor_ids.at(s)).append(1, ',').append(target).append(1, ',');
+    number(p.time_s);
+    buf.push_back(',');
+    number(p.range_m);
+    buf.push_back(',');
+    number(p.azimuth_deg);
+    const bool height_sensor = data.sensors[s].measures_height();
+    if (el) {
+      buf.push_back(',');
+      if (!height_sensor) number(p.elevation_deg);
+    }
+    if (height) {
+      buf.push_back(',');
+      if (!std::isnan(p.height_m)) number(p.height_m);
+    }
+    buf.push_back('\n');
+    if (buf.size() >= kFlush) {
+      out.write(buf.data(), static_cast<std::streamsize>(buf.size()));
+      buf.clear();
+    }
   }
+  out.write(buf.data(), static_cast<std::streamsize>(buf.size()));
 }
 
 void write_plots_csv(const Dataset& data, const std::string& path, const std::map<int, std::string>* target_names) {
-  std::ostringstream ss;
-  write_plots_csv(data, ss, target_names);
-  write_file_atomically(path, ss.str());
+  AtomicFile file(path);
+  write_plots_csv(data, file.stream(), target_names);
+  file.commit();
 }
 
 nlohmann::json biases_to_json(const std::vector<Sensor>& sensors, const Biases& biases) {
