@@ -4,6 +4,8 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <set>
+#include <thread>
+#include <algorithm>
 
 #include "cli.hpp"
 #include "regbench/core/error.hpp"
@@ -107,7 +109,8 @@ SolveOptions solve_options(const Args& a) {
   o.methods = solve_methods(a);
   o.seed = a.unsigned_integer("--seed", 1);
   o.budget = a.integer("--max-evaluations", 10000, 1, 1L << 40);
-  o.threads = static_cast<int>(a.integer("--threads", 1, 1, 4096));
+  // Default: every core; methods promise the same answer for every thread count.
+  o.threads = static_cast<int>(a.integer("--threads", std::clamp<long>(std::thread::hardware_concurrency(), 1, 4096), 1, 4096));
   o.sensors_path = a.get("--sensors");
   o.plots_path = a.get("--plots");
   o.out = a.get("--out", "-");

@@ -1,6 +1,12 @@
 #include "regbench/core/raw_plot_bound.hpp"
 
 #include <Eigen/Dense>
+#include <algorithm>
+#include <atomic>
+#include <exception>
+#include <functional>
+#include <mutex>
+#include <thread>
 #include <map>
 #include <cmath>
 #include <sstream>
@@ -343,13 +349,157 @@ double refine_trajectory(const Problem& problem, const Biases& at, TargetTraject
   return chi2;
 }
 
+namespace {
+
+// The model selection of one target (selected_trajectories): its chosen trajectory, whether any
+// candidate was accepted, and the words for it.
+struct SelectedModel {
+  TargetTrajectory fit;
+  bool accepted = false;
+  std::string words;
+};
+
+SelectedModel select_model(const Problem& problem, const Biases& at, const ModelSelection& selection, double z,
+                           const CorrectedTrack& ct, const std::vector<int>& plots, const TargetTrajectory* current) {
+  const int dim = problem.dimension();
+  const auto [lo, hi] = std::minmax_element(ct.times.begin(), ct.times.end());
+  const double densest = choose_knot_spacing(ct.times_by_sensor, KnotRule{selection.densest_plots_per_interval});
+  const int max_intervals = std::max(1, static_cast<int>(std::floor((*hi - *lo) / densest + 1e-9)));
+  std::vector<TrajectoryModel> candidates = {TrajectoryModel::constant_velocity(dim, *lo)};
+  for (int L = 1; L <= max_intervals; L *= 2)
+    candidates.push_back(TrajectoryModel::cubic_spline(dim, *lo, *hi, (*hi - *lo) / L));
+  // The start of candidate c: the current trajectory if it is that model, else the previous
+  // candidate's fit embedded exactly (trajectory.hpp), else the linear fit to the corrected plots.
+  std::vector<TargetTrajectory> fit(candidates.size());
+  std::vector<double> chi2(candidates.size(), -1.0);
+  std::vector<int> rows(candidates.size(), 0);
+  auto start_of = [&](std::size_t c) {
+    TargetTrajectory t;
+    t.target = ct.target;
+    t.model = candidates[c];
+    if (current && current->model.kind == t.model.kind && current->model.num_parameters() == t.model.num_parameters())
+      t.params = embed_trajectory(current->model, current->params, t.model);
+    if (t.params.empty() && c > 0 && chi2[c - 1] >= 0.0)
+      t.params = embed_trajectory(fit[c - 1].model, fit[c - 1].params, t.model);
+    if (t.params.empty()) t.params = fit_trajectory(t.model, ct.times, ct.points);
+    return t;
+  };
+  // Fits candidate c (memoised): the trajectory and its residual χ² with the biases held at `at`.
+  auto fitted = [&](std::size_t c) {
+    if (chi2[c] < 0.0) {
+      fit[c] = start_of(c);
+      chi2[c] = refine_trajectory(problem, at, fit[c], plots, &rows[c], 8);
+    }
+    return chi2[c];
+  };
+  auto rejected = [&](std::size_t c, double x2, int n) {
+    return x2 > chi2_quantile(n - candidates[c].num_parameters(), z);
+  };
+  auto lr_threshold = [&](std::size_t c) {
+    return chi2_quantile(candidates[c + 1].num_parameters() - candidates[c].num_parameters(), z);
+  };
+  std::size_t chosen = candidates.size() - 1;
+  bool decided = false;
+  // The cheap test: when the current trajectory is a CV answer at `at` (the estimator's own), one
+  // linearisation of the 1-interval spline at its exact embedding gives the CV χ² (the same
+  // residuals) and the likelihood-ratio gain of the spline to first order (gᵀA⁻¹g, exact for
+  // a model linear in the trajectory; the plots' curvature over a step of metres is ~1e-4 of it).
+  // A clear accept (gain ≤ 0.9 × the threshold) settles it in one pass; anything else is decided
+  // by the full fits below.
+  if (current && current->model.kind == TrajectoryKind::kConstantVelocity && candidates.size() > 1) {
+    TargetTrajectory next;
+    next.target = ct.target;
+    next.model = candidates[1];
+    next.params = embed_trajectory(current->model, current->params, next.model);
+    const GaussNewtonPass pass = gauss_newton_pass(problem, at, next, plots);
+    if (!rejected(0, pass.chi2, pass.rows) && pass.predicted_decrease <= 0.9 * lr_threshold(0)) {
+      fit[0] = start_of(0);
+      chi2[0] = pass.chi2;
+      rows[0] = pass.rows;
+      chosen = 0;
+      decided = true;
+    }
+  }
+  // Fits are nested, so χ² falls with density: when even the densest candidate's χ² is above the
+  // sparsest's threshold (the largest), every candidate is rejected, and the walk below would fit
+  // them all to return the densest.
+  if (selection.probe_densest_first && !decided && candidates.size() > 1) {
+    const std::size_t last = candidates.size() - 1;
+    if (fitted(last) > chi2_quantile(rows[last] - candidates[0].num_parameters(), z)) decided = true;
+  }
+  bool accepted = decided && chosen == 0;
+  for (std::size_t c = 0; !decided && c + 1 < candidates.size(); ++c) {
+    const double x2 = fitted(c);
+    if (rejected(c, x2, rows[c])) continue;
+    accepted = true;
+    const double gain = x2 - fitted(c + 1);
+    if (gain <= lr_threshold(c)) {  // the denser model explains nothing more
+      chosen = c;
+      break;
+    }
+  }
+  fitted(chosen);
+  if (!accepted && !rejected(chosen, chi2[chosen], rows[chosen])) accepted = true;
+  std::ostringstream os;
+  os.precision(4);
+  os << " target " << ct.target << ": "
+     << (candidates[chosen].kind == TrajectoryKind::kConstantVelocity
+             ? std::string("constant velocity")
+             : "cubic B-spline, " + std::to_string(candidates[chosen].num_intervals) + " intervals of " +
+                   std::to_string(candidates[chosen].knot_spacing) + " s")
+     << " (chi-square " << chi2[chosen] << ", " << rows[chosen] - candidates[chosen].num_parameters() << " dof);";
+  return {std::move(fit[chosen]), accepted, os.str()};
+}
+
+// Runs job(i) for i in [0, n) on `threads` threads (the caller's among them); every job writes only
+// its own slot, so the outcome does not depend on the schedule. The first exception is rethrown.
+void parallel_for(int n, int threads, const std::function<void(int)>& job) {
+  threads = std::clamp(threads, 1, std::max(1, n));
+  if (threads == 1) {
+    for (int i = 0; i < n; ++i) job(i);
+    return;
+  }
+  std::atomic<int> next{0};
+  std::exception_ptr error;
+  std::mutex error_mutex;
+  auto work = [&] {
+    for (int i = next.fetch_add(1); i < n; i = next.fetch_add(1)) {
+      try {
+        job(i);
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(error_mutex);
+        if (!error) error = std::current_exception();
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
+  work();
+  for (auto& th : pool) th.join();
+  if (error) std::rethrow_exception(error);
+}
+
+}  // namespace
+
 std::vector<TargetTrajectory> selected_trajectories(const Problem& problem, const Biases& at,
                                                     const ModelSelection& selection, std::string* words,
                                                     const std::vector<TargetTrajectory>* start,
                                                     std::vector<char>* none_accepted) {
   const double z = normal_quantile(selection.acceptance);
-  const int dim = problem.dimension();
   const PlotsByTarget by_target = plots_by_target(problem.dataset());
+  std::vector<CorrectedTrack> tracks = corrected_tracks(problem, at);
+  tracks.erase(std::remove_if(tracks.begin(), tracks.end(), [](const CorrectedTrack& ct) { return ct.times.size() < 2; }),
+               tracks.end());
+  std::map<int, const TargetTrajectory*> current;
+  if (start)
+    for (const auto& t : *start) current[t.target] = &t;
+  std::vector<SelectedModel> chosen(tracks.size());
+  parallel_for(static_cast<int>(tracks.size()), selection.threads, [&](int k) {
+    const CorrectedTrack& ct = tracks[static_cast<std::size_t>(k)];
+    const auto it = current.find(ct.target);
+    chosen[static_cast<std::size_t>(k)] = select_model(problem, at, selection, z, ct, by_target.of(ct.target),
+                                                       it == current.end() ? nullptr : it->second);
+  });
   std::ostringstream os;
   os.precision(4);
   os << "per target the sparsest of constant velocity and cubic B-splines of 1, 2, 4, ... intervals "
@@ -357,101 +507,20 @@ std::vector<TargetTrajectory> selected_trajectories(const Problem& problem, cons
      << "that the plots do not reject (residual chi-square) and that the next denser one does not "
      << "improve significantly (likelihood ratio), both at the " << selection.acceptance << " quantile; chosen:";
   std::vector<TargetTrajectory> out;
-  for (const CorrectedTrack& ct : corrected_tracks(problem, at)) {
-    if (ct.times.size() < 2) continue;
-    const std::vector<int>& plots = by_target.of(ct.target);
-    const auto [lo, hi] = std::minmax_element(ct.times.begin(), ct.times.end());
-    const double densest = choose_knot_spacing(ct.times_by_sensor, KnotRule{selection.densest_plots_per_interval});
-    const int max_intervals = std::max(1, static_cast<int>(std::floor((*hi - *lo) / densest + 1e-9)));
-    std::vector<TrajectoryModel> candidates = {TrajectoryModel::constant_velocity(dim, *lo)};
-    for (int L = 1; L <= max_intervals; L *= 2)
-      candidates.push_back(TrajectoryModel::cubic_spline(dim, *lo, *hi, (*hi - *lo) / L));
-    const TargetTrajectory* current = nullptr;
-    if (start)
-      for (const auto& t : *start)
-        if (t.target == ct.target) current = &t;
-    // The start of candidate c: the current trajectory if it is that model, else the previous
-    // candidate's fit embedded exactly (trajectory.hpp), else the linear fit to the corrected plots.
-    std::vector<TargetTrajectory> fit(candidates.size());
-    std::vector<double> chi2(candidates.size(), -1.0);
-    std::vector<int> rows(candidates.size(), 0);
-    auto start_of = [&](std::size_t c) {
-      TargetTrajectory t;
-      t.target = ct.target;
-      t.model = candidates[c];
-      if (current && current->model.kind == t.model.kind && current->model.num_parameters() == t.model.num_parameters())
-        t.params = embed_trajectory(current->model, current->params, t.model);
-      if (t.params.empty() && c > 0 && chi2[c - 1] >= 0.0)
-        t.params = embed_trajectory(fit[c - 1].model, fit[c - 1].params, t.model);
-      if (t.params.empty()) t.params = fit_trajectory(t.model, ct.times, ct.points);
-      return t;
-    };
-    // Fits candidate c (memoised): the trajectory and its residual χ² with the biases held at `at`.
-    auto fitted = [&](std::size_t c) {
-      if (chi2[c] < 0.0) {
-        fit[c] = start_of(c);
-        chi2[c] = refine_trajectory(problem, at, fit[c], plots, &rows[c], 8);
-      }
-      return chi2[c];
-    };
-    auto rejected = [&](std::size_t c, double x2, int n) {
-      return x2 > chi2_quantile(n - candidates[c].num_parameters(), z);
-    };
-    auto lr_threshold = [&](std::size_t c) {
-      return chi2_quantile(candidates[c + 1].num_parameters() - candidates[c].num_parameters(), z);
-    };
-    std::size_t chosen = candidates.size() - 1;
-    bool decided = false;
-    // The cheap test: when the current trajectory is a CV answer at `at` (the estimator's own), one
-    // linearisation of the 1-interval spline at its exact embedding gives the CV χ² (the same
-    // residuals) and the likelihood-ratio gain of the spline to first order (gᵀA⁻¹g, exact for
-    // a model linear in the trajectory; the plots' curvature over a step of metres is ~1e-4 of it).
-    // A clear accept (gain ≤ 0.9 × the threshold) settles it in one pass; anything else is decided
-    // by the full fits below.
-    if (current && current->model.kind == TrajectoryKind::kConstantVelocity && candidates.size() > 1) {
-      TargetTrajectory next;
-      next.target = ct.target;
-      next.model = candidates[1];
-      next.params = embed_trajectory(current->model, current->params, next.model);
-      const GaussNewtonPass pass = gauss_newton_pass(problem, at, next, plots);
-      if (!rejected(0, pass.chi2, pass.rows) && pass.predicted_decrease <= 0.9 * lr_threshold(0)) {
-        fit[0] = start_of(0);
-        chi2[0] = pass.chi2;
-        rows[0] = pass.rows;
-        chosen = 0;
-        decided = true;
-      }
-    }
-    bool accepted = decided;
-    for (std::size_t c = 0; !decided && c + 1 < candidates.size(); ++c) {
-      const double x2 = fitted(c);
-      if (rejected(c, x2, rows[c])) continue;
-      accepted = true;
-      const double gain = x2 - fitted(c + 1);
-      if (gain <= lr_threshold(c)) {  // the denser model explains nothing more
-        chosen = c;
-        break;
-      }
-    }
-    fitted(chosen);
-    if (!accepted && !rejected(chosen, chi2[chosen], rows[chosen])) accepted = true;
-    if (none_accepted) none_accepted->push_back(accepted ? 0 : 1);
-    os << " target " << ct.target << ": "
-       << (candidates[chosen].kind == TrajectoryKind::kConstantVelocity
-               ? std::string("constant velocity")
-               : "cubic B-spline, " + std::to_string(candidates[chosen].num_intervals) + " intervals of " +
-                     std::to_string(candidates[chosen].knot_spacing) + " s")
-       << " (chi-square " << chi2[chosen] << ", " << rows[chosen] - candidates[chosen].num_parameters() << " dof);";
-    out.push_back(std::move(fit[chosen]));
+  for (SelectedModel& m : chosen) {
+    if (none_accepted) none_accepted->push_back(m.accepted ? 0 : 1);
+    os << m.words;
+    out.push_back(std::move(m.fit));
   }
   if (words) *words = os.str();
   return out;
 }
 
 RawPlotBound selected_raw_plot_bound(const Problem& problem, const Biases& at,
-                                     const ModelSelection& selection, const ObservabilityOptions& options) {
+                                     const ModelSelection& selection, const ObservabilityOptions& options,
+                                     const std::vector<TargetTrajectory>* start) {
   std::string words;
-  auto trajectories = selected_trajectories(problem, at, selection, &words);
+  auto trajectories = selected_trajectories(problem, at, selection, &words, start);
   return raw_plot_bound(problem, at, std::move(trajectories), std::move(words), options);
 }
 

@@ -172,6 +172,7 @@ SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request) {
 
   nlohmann::json mj = nlohmann::json::array();
   std::optional<Biases> first_estimate;
+  std::shared_ptr<const std::vector<TargetTrajectory>> first_trajectories;
   std::string crlb_at = "zero biases (every method failed)";
   bool any_ok = false;
   for (const auto& m : request.methods) {
@@ -181,13 +182,16 @@ SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request) {
     if (run.ok && !first_estimate) {
       any_ok = true;
       first_estimate = run.result.biases;
+      first_trajectories = run.result.trajectories;
       crlb_at = "the estimate of " + m.id() + " (the first method that succeeded)";
     }
   }
   const Biases& at = first_estimate ? *first_estimate : zero;
   // The bound of the raw plots with each target's trajectory as nuisance (raw_plot_bound.hpp), under
   // the sparsest model the plots do not reject; beside it the knot rule's spline and the epoch model.
-  const RawPlotBound raw = selected_raw_plot_bound(P, at);
+  ModelSelection selection;
+  selection.threads = request.threads;
+  const RawPlotBound raw = selected_raw_plot_bound(P, at, selection, {}, first_trajectories.get());
   const RawPlotBound spline = spline_raw_plot_bound(P, at);
   const Observability epoch = analyse_observability(P, at);
   const Observability& obs = raw.information;

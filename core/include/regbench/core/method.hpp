@@ -6,6 +6,7 @@
 #include "regbench/core/eigen_abi.hpp"
 #include <cstdint>
 #include <limits>
+#include <memory>
 #include <optional>
 #include <random>
 #include <string>
@@ -14,6 +15,8 @@
 #include "regbench/core/problem.hpp"
 
 namespace regbench {
+
+struct TargetTrajectory;  // raw_plot_bound.hpp
 
 // The one random engine of regbench: the same seed gives the same stream on every platform.
 using Rng = std::mt19937_64;
@@ -59,6 +62,9 @@ struct Result {
   Termination termination = Termination::kFailed;  // set by every method
   std::string message;
   std::vector<TracePoint> trace;
+  // The nuisance a method estimated beside the biases, where it has one: every target's trajectory
+  // at the answer (ml-track). The raw-plot bound's model selection at that answer starts from it.
+  std::shared_ptr<const std::vector<TargetTrajectory>> trajectories;
 };
 
 class Method {

@@ -131,13 +131,20 @@ struct ModelSelection {
   KnotRule knots;                      // the knot rule (for reports)
   int densest_plots_per_interval = 2;  // the densest candidate: every sensor ≥ this per interval
   double acceptance = 0.99;
+  int threads = 1;                     // targets selected in parallel; the outcome is the same
+  // Fit the densest candidate first and return it at once when its χ² exceeds the sparsest
+  // candidate's threshold (then every candidate is rejected: the fits are nested). The same
+  // choice; faster where most targets are rejected (biases far off), slower where they are not.
+  bool probe_densest_first = false;
 };
 std::vector<TargetTrajectory> selected_trajectories(const Problem& problem, const Biases& at,
                                                     const ModelSelection& selection, std::string* words,
                                                     const std::vector<TargetTrajectory>* start = nullptr,
                                                     std::vector<char>* none_accepted = nullptr);
+// `start` (optional): trajectories at `at` (an estimator's own), where the selection starts.
 RawPlotBound selected_raw_plot_bound(const Problem& problem, const Biases& at,
                                      const ModelSelection& selection = {},
-                                     const ObservabilityOptions& options = {});
+                                     const ObservabilityOptions& options = {},
+                                     const std::vector<TargetTrajectory>* start = nullptr);
 
 }  // namespace regbench

@@ -1,0 +1,419 @@
+#include "regbench/methods/raw_plot_lm.hpp"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <unordered_map>
+
+#include "regbench/core/banded_spd.hpp"
+#include "regbench/core/raw_plots.hpp"
+#include "regbench/methods/evaluation_pool.hpp"
+
+namespace regbench::raw_plot_lm {
+namespace {
+
+constexpr int kC = kNumBiasComponents;
+// Ceres' LevenbergMarquardtStrategy and TrustRegionMinimizer defaults.
+constexpr double kInitialRadius = 1e4, kMaxRadius = 1e16, kMinRadius = 1e-32;
+constexpr double kMinDiagonal = 1e-6, kMaxDiagonal = 1e32;
+constexpr double kMinRelativeDecrease = 1e-3;
+// Plots per chunk of targets, about: enough to share the two cores, few enough that the chunks'
+// reduced systems (P × P each) stay small.
+constexpr int kTargetChunks = 64;
+
+struct LossValue {
+  double rho = 0.0, weight = 1.0;  // ρ(s) and ρ'(s)
+};
+
+LossValue loss_at(const Options& o, double s) {
+  const double a2 = o.loss_scale * o.loss_scale;
+  switch (o.loss) {
+    case Loss::kHuber:
+      if (s <= a2) return {s, 1.0};
+      return {2.0 * o.loss_scale * std::sqrt(s) - a2, o.loss_scale / std::sqrt(s)};
+    case Loss::kCauchy: return {a2 * std::log1p(s / a2), 1.0 / (1.0 + s / a2)};
+    default: return {s, 1.0};
+  }
+}
+
+double damping_of(double diagonal) { return std::clamp(diagonal, kMinDiagonal, kMaxDiagonal); }
+
+// One target's normal equations at the current point, its damped factor and its eliminated
+// blocks (Y = M⁻¹A_tb, z = M⁻¹g_t with M = A_tt + D/μ).
+struct TargetSystem {
+  std::vector<int> sensors;  // the sensors that see it, ascending; slot a ↔ columns 5a … 5a+4
+  BandedSpd att, factor;
+  Eigen::MatrixXd atb, y;
+  Eigen::VectorXd gt, z, step;
+  std::vector<double> trial;
+};
+
+// What a chunk of targets adds to the sums over all of them.
+struct ChunkSums {
+  double cost = 0.0;
+  std::vector<Eigen::Matrix<double, kC, kC>> bb;  // per sensor: Σ EᵀE
+  std::vector<Eigen::Matrix<double, kC, 1>> gb;   // per sensor: Σ Eᵀe
+  Eigen::MatrixXd s;                              // −Σ A_bt Y over the free columns
+  Eigen::VectorXd r;                              // −Σ A_bt z
+  double g_dot_step = 0.0, damped_step = 0.0, step_norm2 = 0.0, x_norm2 = 0.0, max_gradient = 0.0;
+  bool finite = true;
+};
+
+class Solver {
+ public:
+  Solver(const Problem& problem, const std::vector<std::vector<int>>& plots, std::vector<TargetTrajectory>& tracks,
+         std::vector<std::array<double, kC>>& bias, const Options& options)
+      : problem_(problem), data_(problem.dataset()), layout_(problem.layout()), plots_(plots), tracks_(tracks),
+        bias_(bias), o_(options), P_(layout_.size()), S_(problem.num_sensors()),
+        systems_(tracks.size()), pool_(std::max(1, options.threads)) {
+    cut_chunks();
+    for (std::size_t t = 0; t < tracks_.size(); ++t) {
+      std::vector<int>& s = systems_[t].sensors;
+      for (int j : plots_[t]) s.push_back(data_.plots[static_cast<std::size_t>(j)].sensor);
+      std::sort(s.begin(), s.end());
+      s.erase(std::unique(s.begin(), s.end()), s.end());
+    }
+  }
+
+  Summary run(long limit, const std::function<void(double)>& on_iteration) {
+    Summary sum;
+    double radius = kInitialRadius, decrease_factor = 2.0;
+    if (!admit(limit, sum)) return stopped(sum, Stop::kBudget, "the evaluation budget allows no pass");
+    double cost = linearise();
+    sum.initial_cost = sum.final_cost = cost;
+    if (!std::isfinite(cost)) return stopped(sum, Stop::kFailed, "the cost at the start is not finite");
+    while (true) {
+      if (max_gradient_ <= o_.gradient_tolerance) return stopped(sum, Stop::kConverged, "gradient tolerance");
+      if (sum.iterations >= o_.max_iterations) return stopped(sum, Stop::kIterations, "maximum iterations");
+      ++sum.iterations;
+      const Step step = propose(1.0 / radius);
+      if (!step.finite) return stopped(sum, Stop::kFailed, "the step is not finite");
+      if (std::sqrt(step.step_norm2) <= o_.parameter_tolerance * (std::sqrt(step.x_norm2) + o_.parameter_tolerance))
+        return stopped(sum, Stop::kConverged, "parameter tolerance");
+      if (!admit(limit, sum)) return stopped(sum, Stop::kBudget, "the evaluation budget");
+      const double trial_cost = cost_at_trial();
+      const double ratio = (cost - trial_cost) / step.model_decrease;
+      if (std::isfinite(trial_cost) && step.model_decrease > 0.0 && ratio > kMinRelativeDecrease) {
+        const double decrease = cost - trial_cost;
+        accept_trial();
+        ++sum.successful_steps;
+        sum.final_cost = trial_cost;
+        if (on_iteration) on_iteration(trial_cost);
+        radius = std::min(kMaxRadius, radius / std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * ratio - 1.0, 3)));
+        decrease_factor = 2.0;
+        if (std::abs(decrease) <= o_.function_tolerance * cost) {
+          cost = trial_cost;
+          return stopped(sum, Stop::kConverged, "function tolerance");
+        }
+        if (!admit(limit, sum)) return stopped(sum, Stop::kBudget, "the evaluation budget");
+        cost = linearise();
+        if (!std::isfinite(cost)) return stopped(sum, Stop::kFailed, "the cost at an accepted point is not finite");
+      } else {
+        radius /= decrease_factor;
+        decrease_factor *= 2.0;
+        if (radius < kMinRadius) return stopped(sum, Stop::kConverged, "minimum trust region radius");
+      }
+    }
+  }
+
+ private:
+  struct Step {
+    double model_decrease = 0.0, step_norm2 = 0.0, x_norm2 = 0.0;
+    bool finite = true;
+  };
+
+  static Summary stopped(Summary s, Stop stop, const char* reason) {
+    s.stop = stop;
+    s.reason = reason;
+    return s;
+  }
+
+  bool admit(long limit, Summary& sum) const {
+    if (problem_.evaluations() + 1 > limit) return false;
+    problem_.count_evaluations(1);
+    ++sum.passes;
+    return true;
+  }
+
+  // Chunks of consecutive targets with about equal plots.
+  void cut_chunks() {
+    std::size_t total = 0;
+    for (const auto& p : plots_) total += p.size();
+    const std::size_t per_chunk = std::max<std::size_t>(1, total / kTargetChunks);
+    chunk_begin_.push_back(0);
+    std::size_t in_chunk = 0;
+    for (std::size_t t = 0; t < tracks_.size(); ++t) {
+      in_chunk += plots_[t].size();
+      if (in_chunk >= per_chunk && t + 1 < tracks_.size()) {
+        chunk_begin_.push_back(t + 1);
+        in_chunk = 0;
+      }
+    }
+    chunk_begin_.push_back(tracks_.size());
+    chunks_.resize(chunk_begin_.size() - 1);
+  }
+
+  int num_chunks() const { return static_cast<int>(chunks_.size()); }
+
+  void for_each_chunk(const std::function<void(int chunk, std::size_t t)>& job) {
+    pool_.run(num_chunks(), [&](int c) {
+      for (std::size_t t = chunk_begin_[static_cast<std::size_t>(c)]; t < chunk_begin_[static_cast<std::size_t>(c) + 1]; ++t)
+        job(c, t);
+    });
+  }
+
+  // ---- linearisation: every target's normal equations and the bias blocks ---------------------
+  double linearise() {
+    for (ChunkSums& c : chunks_) {
+      c.cost = 0.0;
+      c.bb.assign(static_cast<std::size_t>(S_), Eigen::Matrix<double, kC, kC>::Zero());
+      c.gb.assign(static_cast<std::size_t>(S_), Eigen::Matrix<double, kC, 1>::Zero());
+      c.max_gradient = 0.0;
+    }
+    for_each_chunk([&](int c, std::size_t t) { linearise_target(chunks_[static_cast<std::size_t>(c)], t); });
+    bb_.assign(static_cast<std::size_t>(S_), Eigen::Matrix<double, kC, kC>::Zero());
+    gb_.assign(static_cast<std::size_t>(S_), Eigen::Matrix<double, kC, 1>::Zero());
+    double cost = 0.0;
+    max_gradient_ = 0.0;
+    for (const ChunkSums& c : chunks_) {
+      cost += c.cost;
+      max_gradient_ = std::max(max_gradient_, c.max_gradient);
+      for (int s = 0; s < S_; ++s) {
+        bb_[static_cast<std::size_t>(s)] += c.bb[static_cast<std::size_t>(s)];
+        gb_[static_cast<std::size_t>(s)] += c.gb[static_cast<std::size_t>(s)];
+      }
+    }
+    for (int k = 0; k < P_; ++k) max_gradient_ = std::max(max_gradient_, std::abs(free_gradient(k)));
+    return cost;
+  }
+
+  double free_gradient(int k) const {
+    const auto& par = layout_.parameter(k);
+    return gb_[static_cast<std::size_t>(par.sensor)](static_cast<int>(par.component));
+  }
+
+  void linearise_target(ChunkSums& c, std::size_t t) {
+    TargetSystem& sys = systems_[t];
+    const TargetTrajectory& tr = tracks_[t];
+    const int p = tr.model.num_parameters(), d = tr.model.dimension, dim = data_.dimension;
+    const int k = static_cast<int>(sys.sensors.size());
+    sys.att.reset(p, tr.model.support() * d);
+    sys.atb.setZero(p, kC * k);
+    sys.gt.setZero(p);
+    RawPlotLinearisation lin;
+    for (int j : plots_[t]) {
+      const Plot& plot = data_.plots[static_cast<std::size_t>(j)];
+      const auto s = static_cast<std::size_t>(plot.sensor);
+      linearise_raw_plot(problem_.placements()[s], dim, plot, data_.sensors[s].sigma, tr.model, tr.params.data(),
+                         bias_[s].data(), &lin);
+      const LossValue l = loss_at(o_, lin.residual.squaredNorm());
+      c.cost += 0.5 * l.rho;
+      const int slot = static_cast<int>(std::lower_bound(sys.sensors.begin(), sys.sensors.end(), plot.sensor) -
+                                        sys.sensors.begin());
+      const int off = lin.first_point * d, w = lin.support * d;
+      const Eigen::Matrix<double, 12, 12> G = l.weight * lin.d_points.transpose().lazyProduct(lin.d_points);
+      const Eigen::Matrix<double, 12, kC> T = l.weight * lin.d_points.transpose().lazyProduct(lin.d_bias);
+      const Eigen::Matrix<double, 12, 1> g = l.weight * lin.d_points.transpose().lazyProduct(lin.residual);
+      sys.att.add_block(off, G, w);
+      sys.atb.block(off, kC * slot, w, kC) += T.topRows(w);
+      sys.gt.segment(off, w) += g.head(w);
+      c.bb[s].noalias() += l.weight * lin.d_bias.transpose().lazyProduct(lin.d_bias);
+      c.gb[s].noalias() += l.weight * lin.d_bias.transpose().lazyProduct(lin.residual);
+    }
+    if (p > 0) c.max_gradient = std::max(c.max_gradient, sys.gt.cwiseAbs().maxCoeff());
+    if (!std::isfinite(c.cost)) c.finite = false;
+  }
+
+  // ---- the damped step ------------------------------------------------------------------------
+  Step propose(double damping) {
+    for (ChunkSums& c : chunks_) {
+      c.s.setZero(P_, P_);
+      c.r.setZero(P_);
+      c.finite = true;
+    }
+    for_each_chunk([&](int c, std::size_t t) { eliminate_target(chunks_[static_cast<std::size_t>(c)], t, damping); });
+    Eigen::MatrixXd S = Eigen::MatrixXd::Zero(P_, P_);
+    Eigen::VectorXd r = Eigen::VectorXd::Zero(P_), diag = Eigen::VectorXd::Zero(P_);
+    for (int a = 0; a < P_; ++a) {
+      const auto& pa = layout_.parameter(a);
+      const auto s = static_cast<std::size_t>(pa.sensor);
+      r[a] = gb_[s](static_cast<int>(pa.component));
+      for (int b = 0; b < P_; ++b) {
+        const auto& pb = layout_.parameter(b);
+        if (pb.sensor == pa.sensor) S(a, b) = bb_[s](static_cast<int>(pa.component), static_cast<int>(pb.component));
+      }
+      diag[a] = damping_of(S(a, a)) * damping;
+    }
+    for (const ChunkSums& c : chunks_) {
+      S += c.s;
+      r += c.r;
+    }
+    S.diagonal() += diag;
+    Step step;
+    bias_step_ = Eigen::VectorXd::Zero(P_);
+    if (P_ > 0) bias_step_ = -S.ldlt().solve(r);
+    if (!bias_step_.allFinite()) {
+      step.finite = false;
+      return step;
+    }
+    for (ChunkSums& c : chunks_) c.g_dot_step = c.damped_step = c.step_norm2 = c.x_norm2 = 0.0;
+    for_each_chunk([&](int c, std::size_t t) { back_substitute(chunks_[static_cast<std::size_t>(c)], t, damping); });
+    double g_dot = 0.0, damped = 0.0;
+    for (int a = 0; a < P_; ++a) {
+      const auto& pa = layout_.parameter(a);
+      g_dot += gb_[static_cast<std::size_t>(pa.sensor)](static_cast<int>(pa.component)) * bias_step_[a];
+      damped += diag[a] * bias_step_[a] * bias_step_[a];
+      step.step_norm2 += bias_step_[a] * bias_step_[a];
+      const double x = bias_[static_cast<std::size_t>(pa.sensor)][static_cast<std::size_t>(pa.component)];
+      step.x_norm2 += x * x;
+    }
+    for (const ChunkSums& c : chunks_) {
+      g_dot += c.g_dot_step;
+      damped += c.damped_step;
+      step.step_norm2 += c.step_norm2;
+      step.x_norm2 += c.x_norm2;
+      step.finite = step.finite && c.finite;
+    }
+    // m(δ) = cost + gᵀδ + ½δᵀAδ with (A + D/μ)δ = −g: the predicted decrease −gᵀδ − ½δᵀAδ equals
+    // ½(−gᵀδ + δᵀ(D/μ)δ).
+    step.model_decrease = 0.5 * (-g_dot + damped);
+    return step;
+  }
+
+  // The bias columns of slot a, component c, in the layout (−1 for a fixed component).
+  int column(const TargetSystem& sys, int col) const {
+    return layout_.index_of(sys.sensors[static_cast<std::size_t>(col / kC)], static_cast<BiasComponent>(col % kC));
+  }
+
+  void eliminate_target(ChunkSums& c, std::size_t t, double damping) {
+    TargetSystem& sys = systems_[t];
+    const int p = sys.att.size();
+    if (p == 0) return;
+    sys.factor = sys.att;
+    for (int i = 0; i < p; ++i) sys.factor.lower(i, i) += damping_of(sys.att.lower(i, i)) * damping;
+    sys.factor.factor();
+    sys.y = sys.atb;
+    sys.factor.solve_columns_in_place(sys.y);
+    sys.z = sys.gt;
+    sys.factor.solve_in_place(sys.z);
+    const Eigen::MatrixXd sub = sys.atb.transpose() * sys.y;
+    const Eigen::VectorXd rsub = sys.atb.transpose() * sys.z;
+    const int n = static_cast<int>(sub.rows());
+    for (int a = 0; a < n; ++a) {
+      const int ca = column(sys, a);
+      if (ca < 0) continue;
+      c.r[ca] -= rsub[a];
+      for (int b = 0; b < n; ++b) {
+        const int cb = column(sys, b);
+        if (cb >= 0) c.s(ca, cb) -= sub(a, b);
+      }
+    }
+  }
+
+  void back_substitute(ChunkSums& c, std::size_t t, double damping) {
+    TargetSystem& sys = systems_[t];
+    const TargetTrajectory& tr = tracks_[t];
+    const int p = sys.att.size();
+    sys.trial = tr.params;
+    if (p == 0) return;
+    Eigen::VectorXd db = Eigen::VectorXd::Zero(sys.atb.cols());
+    for (int a = 0; a < db.size(); ++a)
+      if (const int ca = column(sys, a); ca >= 0) db[a] = bias_step_[ca];
+    sys.step = -(sys.z + sys.y * db);
+    if (!sys.step.allFinite()) c.finite = false;
+    for (int i = 0; i < p; ++i) {
+      const double s = sys.step[i];
+      c.g_dot_step += sys.gt[i] * s;
+      c.damped_step += damping_of(sys.att.lower(i, i)) * damping * s * s;
+      c.step_norm2 += s * s;
+      const double x = tr.params[static_cast<std::size_t>(i)];
+      c.x_norm2 += x * x;
+      sys.trial[static_cast<std::size_t>(i)] = x + s;
+    }
+  }
+
+  // ---- the trial point ------------------------------------------------------------------------
+  std::vector<std::array<double, kC>> trial_biases() const {
+    std::vector<std::array<double, kC>> b = bias_;
+    for (int a = 0; a < P_; ++a) {
+      const auto& pa = layout_.parameter(a);
+      double& v = b[static_cast<std::size_t>(pa.sensor)][static_cast<std::size_t>(pa.component)];
+      v += bias_step_[a];
+      if (pa.bounds.lower < pa.bounds.upper) v = std::clamp(v, pa.bounds.lower, pa.bounds.upper);
+    }
+    return b;
+  }
+
+  double cost_at_trial() {
+    trial_bias_ = trial_biases();
+    for (ChunkSums& c : chunks_) c.cost = 0.0;
+    const int dim = data_.dimension;
+    for_each_chunk([&](int c, std::size_t t) {
+      const TrajectoryModel& model = tracks_[t].model;
+      const double* params = systems_[t].trial.data();
+      double sum = 0.0;
+      for (int j : plots_[t]) {
+        const Plot& plot = data_.plots[static_cast<std::size_t>(j)];
+        const auto s = static_cast<std::size_t>(plot.sensor);
+        double e[3] = {0.0, 0.0, 0.0};
+        raw_plot_residual(problem_.placements()[s], dim, plot, data_.sensors[s].sigma, model, params,
+                          trial_bias_[s].data(), e);
+        sum += 0.5 * loss_at(o_, e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).rho;
+      }
+      chunks_[static_cast<std::size_t>(c)].cost += sum;
+    });
+    double cost = 0.0;
+    for (const ChunkSums& c : chunks_) cost += c.cost;
+    return cost;
+  }
+
+  void accept_trial() {
+    bias_ = trial_bias_;
+    for (std::size_t t = 0; t < tracks_.size(); ++t)
+      if (!systems_[t].trial.empty()) tracks_[t].params = systems_[t].trial;
+  }
+
+  const Problem& problem_;
+  const Dataset& data_;
+  const BiasLayout& layout_;
+  const std::vector<std::vector<int>>& plots_;
+  std::vector<TargetTrajectory>& tracks_;
+  std::vector<std::array<double, kC>>& bias_;
+  const Options& o_;
+  const int P_, S_;
+  std::vector<TargetSystem> systems_;
+  std::vector<std::size_t> chunk_begin_;
+  std::vector<ChunkSums> chunks_;
+  std::vector<Eigen::Matrix<double, kC, kC>> bb_;
+  std::vector<Eigen::Matrix<double, kC, 1>> gb_;
+  double max_gradient_ = 0.0;
+  Eigen::VectorXd bias_step_;
+  std::vector<std::array<double, kC>> trial_bias_;
+  EvaluationPool pool_;
+};
+
+}  // namespace
+
+std::vector<std::vector<int>> plots_of_tracks(const Dataset& data, const std::vector<TargetTrajectory>& tracks) {
+  int max_id = -1;
+  for (const auto& t : tracks) max_id = std::max(max_id, t.target);
+  std::vector<std::vector<int>> out(tracks.size());
+  if (max_id < 0) return out;
+  // Target ids are small and dense in practice (a recording numbers its tracks); a map keeps
+  // hostile ids from sizing a table.
+  std::unordered_map<int, std::size_t> index;
+  for (std::size_t t = 0; t < tracks.size(); ++t) index.emplace(tracks[t].target, t);
+  for (std::size_t j = 0; j < data.plots.size(); ++j)
+    if (const auto it = index.find(data.plots[j].target); it != index.end()) out[it->second].push_back(static_cast<int>(j));
+  return out;
+}
+
+Summary solve(const Problem& problem, const std::vector<std::vector<int>>& plots,
+              std::vector<TargetTrajectory>& tracks, std::vector<std::array<double, 5>>& bias,
+              const Options& options, long limit, const std::function<void(double cost)>& on_iteration) {
+  Solver solver(problem, plots, tracks, bias, options);
+  return solver.run(limit, on_iteration);
+}
+
+}  // namespace regbench::raw_plot_lm
