@@ -61,6 +61,7 @@ std::string_view motion_name(Motion m) {
     case Motion::kConstantVelocity: return "constant_velocity";
     case Motion::kCoordinatedTurn: return "coordinated_turn";
     case Motion::kWaypoints: return "waypoints";
+    case Motion::kFlight: return "flight";
   }
   return "?";
 }
@@ -141,9 +142,35 @@ SensorSpec parse_sensor_spec(FieldReader r, int dimension, FrameKind frame) {
 
 Motion parse_motion(FieldReader r) {
   const std::string m = r.as_string();
-  for (Motion x : {Motion::kConstantVelocity, Motion::kCoordinatedTurn, Motion::kWaypoints})
+  for (Motion x : {Motion::kConstantVelocity, Motion::kCoordinatedTurn, Motion::kWaypoints, Motion::kFlight})
     if (m == motion_name(x)) return x;
-  r.fail("unknown motion '" + excerpt(m) + "' (expected constant_velocity, coordinated_turn or waypoints)");
+  r.fail("unknown motion '" + excerpt(m) + "' (expected constant_velocity, coordinated_turn, waypoints or flight)");
+}
+
+FlightSpec parse_flight(FieldReader r) {
+  if (!r.is_object())
+    r.fail("expected {\"duration_s\", \"low_altitude_m\", \"descent_mps\", \"leg_s\", \"turn_deg\"}");
+  FlightSpec f;
+  f.duration_s = drawn_or(r, "duration_s", f.duration_s);
+  f.low_altitude_m = drawn_or(r, "low_altitude_m", f.low_altitude_m);
+  f.descent_mps = drawn_or(r, "descent_mps", f.descent_mps);
+  f.leg_s = drawn_or(r, "leg_s", f.leg_s);
+  f.turn_deg = drawn_or(r, "turn_deg", f.turn_deg);
+  r.done();
+  return f;
+}
+
+// The keys only motion 'flight' reads, and those it does not (its departure is drawn per target).
+void parse_flight_keys(FieldReader& r, TargetGroupSpec& g, int dimension) {
+  if (g.motion != Motion::kFlight) {
+    if (r.has("flight")) r.at("flight").fail("only used by motion 'flight'");
+    return;
+  }
+  if (dimension != 3) r.at("motion").fail("motion 'flight' needs dimension 3 (it climbs and descends)");
+  for (const char* k : {"start_s", "end_s"})
+    if (r.has(k)) r.at(k).fail("not used by motion 'flight' (each flight draws its departure; see flight.duration_s)");
+  if (auto f = r.find("flight")) g.flight = parse_flight(*f);
+  g.climb_mps = parse_drawn(r.at("climb_mps"));
 }
 
 TargetGroupSpec parse_target_group(FieldReader r, int dimension) {
@@ -170,10 +197,10 @@ TargetGroupSpec parse_target_group(FieldReader r, int dimension) {
     g.y_m = parse_drawn(st.at("y_m"));
     st.done();
     g.heading_deg = drawn_or(r, "heading_deg", g.heading_deg);
-    if (g.motion == Motion::kCoordinatedTurn) {
+    if (g.motion == Motion::kCoordinatedTurn || g.motion == Motion::kFlight) {
       g.turn_rate_deg_s = parse_drawn(r.at("turn_rate_deg_s"));
     } else if (r.has("turn_rate_deg_s")) {
-      r.at("turn_rate_deg_s").fail("only used by motion 'coordinated_turn'");
+      r.at("turn_rate_deg_s").fail("only used by motions 'coordinated_turn' and 'flight'");
     }
   }
   g.speed_mps = drawn_or(r, "speed_mps", g.speed_mps);
@@ -188,6 +215,7 @@ TargetGroupSpec parse_target_group(FieldReader r, int dimension) {
   } else {
     g.altitude_m = drawn_or(r, "altitude_m", g.altitude_m);
   }
+  parse_flight_keys(r, g, dimension);
   g.climb_mps = drawn_or(r, "climb_mps", g.climb_mps);
   g.start_s = r.value_or("start_s", g.start_s);
   if (auto e = r.find("end_s")) g.end_s = e->as_number();
@@ -336,6 +364,35 @@ struct Checker {
 
 std::string fmt(double v) { return format_number(v); }
 
+// A drawn value whose every draw must be > 0 (≥ 0 with zero_ok) and inside a plausible range.
+void drawn_positive(const Checker& ck, const Drawn& d, const plausible::Range& r, const std::string& field,
+                    bool zero_ok = false) {
+  ck.drawn_finite(d, field);
+  if (zero_ok ? d.min_value() < 0.0 : !(d.min_value() > 0.0)) ck.fail(field, zero_ok ? "must be >= 0" : "must be > 0");
+  ck.drawn_plausible(d, r, field);
+}
+
+void validate_flight(const Checker& ck, const TargetGroupSpec& g, const std::string& at, int dimension) {
+  if (dimension != 3) ck.fail(at + ".motion", "motion 'flight' needs dimension 3 (it climbs and descends)");
+  if (g.start_s != 0.0 || g.end_s)
+    ck.fail(at + (g.end_s ? ".end_s" : ".start_s"), "not used by motion 'flight' (each flight draws its departure)");
+  if (!(g.speed_mps.min_value() > 0.0)) ck.fail(at + ".speed_mps", "a flight needs a speed > 0");
+  if (!(g.climb_mps.min_value() > 0.0)) ck.fail(at + ".climb_mps", "a flight's climb rate must be > 0");
+  const Drawn& w = g.turn_rate_deg_s;
+  const bool zero_rate = w.kind == Drawn::Kind::kPlusMinus ? !(w.lo > 0.0) : w.min_value() <= 0.0 && w.max_value() >= 0.0;
+  if (zero_rate) ck.fail(at + ".turn_rate_deg_s", "a flight's turns need a rate that cannot be 0");
+  const FlightSpec& f = g.flight;
+  drawn_positive(ck, f.duration_s, plausible::kDuration, at + ".flight.duration_s");
+  ck.drawn_finite(f.low_altitude_m, at + ".flight.low_altitude_m");
+  ck.drawn_plausible(f.low_altitude_m, plausible::kSiteUp, at + ".flight.low_altitude_m");
+  if (g.altitude_m.min_value() < f.low_altitude_m.max_value())
+    ck.fail(at + ".altitude_m", "the cruise altitude can be below flight.low_altitude_m (" +
+                                    fmt(g.altitude_m.min_value()) + " < " + fmt(f.low_altitude_m.max_value()) + ")");
+  drawn_positive(ck, f.descent_mps, plausible::kClimb, at + ".flight.descent_mps");
+  drawn_positive(ck, f.leg_s, plausible::kDuration, at + ".flight.leg_s");
+  drawn_positive(ck, f.turn_deg, plausible::kHeading, at + ".flight.turn_deg", true);
+}
+
 }  // namespace
 
 void validate_scenario(const ScenarioSpec& s) {
@@ -451,6 +508,7 @@ void validate_scenario(const ScenarioSpec& s) {
     ck.drawn_plausible(g.heading_deg, plausible::kHeading, at + ".heading_deg");
     ck.drawn_plausible(g.turn_rate_deg_s, plausible::kTurnRate, at + ".turn_rate_deg_s");
     ck.drawn_plausible(g.climb_mps, plausible::kClimb, at + ".climb_mps");
+    if (g.motion == Motion::kFlight) validate_flight(ck, g, at, s.dimension);
     if (g.motion == Motion::kWaypoints) {
       if (g.waypoints.size() < 2) ck.fail(at + ".waypoints", "needs at least two waypoints");
       if (g.waypoint_has_altitude.size() != g.waypoints.size())
@@ -534,12 +592,19 @@ nlohmann::json to_json(const ScenarioSpec& s) {
     } else {
       e["start"] = {{"x_m", g.x_m.to_json()}, {"y_m", g.y_m.to_json()}};
       e["heading_deg"] = g.heading_deg.to_json();
-      if (g.motion == Motion::kCoordinatedTurn) e["turn_rate_deg_s"] = g.turn_rate_deg_s.to_json();
+      if (g.motion == Motion::kCoordinatedTurn || g.motion == Motion::kFlight)
+        e["turn_rate_deg_s"] = g.turn_rate_deg_s.to_json();
+    }
+    if (g.motion == Motion::kFlight) {
+      const FlightSpec& f = g.flight;
+      e["flight"] = {{"duration_s", f.duration_s.to_json()}, {"low_altitude_m", f.low_altitude_m.to_json()},
+                     {"descent_mps", f.descent_mps.to_json()}, {"leg_s", f.leg_s.to_json()},
+                     {"turn_deg", f.turn_deg.to_json()}};
     }
     e["speed_mps"] = g.speed_mps.to_json();
     e["altitude_m"] = g.altitude_m.to_json();
     e["climb_mps"] = g.climb_mps.to_json();
-    e["start_s"] = g.start_s;
+    if (g.motion != Motion::kFlight) e["start_s"] = g.start_s;
     if (g.end_s) e["end_s"] = *g.end_s;
     j["targets"].push_back(e);
   }

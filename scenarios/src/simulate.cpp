@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <cmath>
 
+#include <GeographicLib/Geocentric.hpp>
+#include <GeographicLib/LocalCartesian.hpp>
+
 #include "regbench/core/geometry.hpp"
 #include "regbench/core/units.hpp"
 #include "regbench/core/error.hpp"
@@ -49,8 +52,39 @@ std::uint64_t derive_seed(std::uint64_t base_seed, std::uint64_t grid_point, std
 
 // ---------------------------------------------------------------------------------------------
 
+namespace {
+
+// Displacement per unit speed after dt on a path of heading psi (rad) turning at w (rad/s).
+Vec3 unit_displacement(double psi, double w, double dt) {
+  if (w == 0.0) return {dt * std::sin(psi), dt * std::cos(psi), 0.0};
+  return {(std::cos(psi) - std::cos(psi + w * dt)) / w, (std::sin(psi + w * dt) - std::sin(psi)) / w, 0.0};
+}
+
+// A flight's x, y and altitude τ = t − departure after departure: the segment holding τ, carried
+// from the flight's own frame (relative heading, unit speed) to the common one.
+Vec3 flight_state(const TargetTruth& f, double t) {
+  const double tau = t - f.departure_s;
+  auto it = std::upper_bound(f.path.begin(), f.path.end(), tau,
+                             [](double x, const FlightSegment& s) { return x < s.tau_s; });
+  const FlightSegment& seg = *std::prev(it == f.path.begin() ? std::next(it) : it);
+  const Vec3 d = unit_displacement(deg_to_rad(seg.heading_deg), deg_to_rad(seg.turn_rate_deg_s), tau - seg.tau_s);
+  const double e = seg.east_s + d.x(), n = seg.north_s + d.y();
+  const double h0 = deg_to_rad(f.heading_deg), c = std::cos(h0), s = std::sin(h0);
+  return {f.start.x() + f.speed_mps * (e * c + n * s), f.start.y() + f.speed_mps * (n * c - e * s),
+          f.flight_altitude(tau)};
+}
+
+}  // namespace
+
+double TargetTruth::flight_altitude(double tau) const {
+  const double climb = start.z() + climb_mps * tau;
+  const double descent = start.z() + descent_mps * (flight_duration_s - tau);
+  return std::min({cruise_altitude_m, climb, descent});
+}
+
 Vec3 TargetTruth::horizontal_state(double t) const {
   t = std::clamp(t, start_s, end_s);
+  if (motion == Motion::kFlight) return flight_state(*this, t);
   const double dt = t - start_s;
   if (motion == Motion::kWaypoints) {
     const std::size_t n = waypoints.size();
@@ -83,8 +117,9 @@ Vec3 TargetTruth::horizontal_state(double t) const {
   return p;
 }
 
-Vec3 TargetTruth::position(double t) const {
-  Vec3 p = horizontal_state(t);
+Vec3 TargetTruth::position(double t) const { return position_of(horizontal_state(t)); }
+
+Vec3 TargetTruth::position_of(const Vec3& p) const {
   if (dimension == 2) return {p.x(), p.y(), 0.0};
   if (!wgs84) return p;
   Geodetic g = common_enu_to_geodetic(origin, Vec3(p.x(), p.y(), 0.0));
@@ -114,6 +149,57 @@ Dataset dataset_skeleton(const ScenarioSpec& spec) {
 
 namespace {
 std::string num(double v) { return format_number(v); }
+
+// The longest time a flight of the group is alive: its longest flight, cut to the scenario.
+double longest_flight(const ScenarioSpec& spec, const TargetGroupSpec& g) {
+  return std::min(g.flight.duration_s.max_value(), spec.duration_s);
+}
+
+// Upper bound of a flight's path segments: a leg and a turn per shortest leg.
+double flight_segments(const TargetGroupSpec& g) {
+  return 2.0 * (std::floor(g.flight.duration_s.max_value() / g.flight.leg_s.min_value()) + 1.0);
+}
+
+void add_flight_segments(const ScenarioSpec& spec, SizeEstimate& e) {
+  double largest = -1.0;
+  for (std::size_t g = 0; g < spec.targets.size(); ++g) {
+    const TargetGroupSpec& tg = spec.targets[g];
+    if (tg.motion != Motion::kFlight) continue;
+    const double term = tg.count * flight_segments(tg);
+    e.segments += term;
+    if (term > largest) largest = term, e.segments_field = "targets[" + std::to_string(g) + "].flight.leg_s";
+  }
+}
+
+// The field to name and the words for one group's term (sensor i, its scans in the window).
+void describe_term(const ScenarioSpec& spec, std::size_t i, std::size_t g, double scans, SizeEstimate& e) {
+  const TargetGroupSpec& tg = spec.targets[g];
+  const double period = spec.sensors[i].scan_period_s;
+  const std::string group = "targets[" + std::to_string(g) + "]";
+  const std::string sensor = "sensors[" + std::to_string(i) + "]";
+  const std::string head = sensor + " ('" + excerpt(spec.sensors[i].id()) + "'): " + num(scans) + " scans of " +
+                           sensor + ".scan_period_s = " + num(period) + " s ";
+  const std::string tail = " (duration_s = " + num(spec.duration_s) + ") x " + group + ".count = " +
+                           std::to_string(tg.count);
+  if (tg.motion == Motion::kFlight) {
+    const bool by_flight = tg.flight.duration_s.max_value() < spec.duration_s;
+    e.field = tg.count >= scans ? group + ".count" : by_flight ? group + ".flight.duration_s" : "duration_s";
+    e.detail = head + "in a flight of up to " + num(longest_flight(spec, tg)) + " s (" + group +
+               ".flight.duration_s)" + tail + " flights";
+    return;
+  }
+  const double end = std::min(tg.end_or(spec.duration_s), spec.duration_s);
+  e.field = tg.count >= scans ? group + ".count" : tg.end_s ? group + ".end_s" : "duration_s";
+  e.detail = head + "over [" + num(tg.start_s) + ", " + num(end) + "] s" + tail + " targets";
+}
+
+// Scans of a sensor of this period within one target's window: at most ⌊window / period⌋ + 1.
+double scans_in_window(const ScenarioSpec& spec, const TargetGroupSpec& tg, double period) {
+  if (tg.motion == Motion::kFlight) return std::floor(longest_flight(spec, tg) / period) + 1.0;
+  const double end = std::min(tg.end_or(spec.duration_s), spec.duration_s);
+  return end >= tg.start_s ? std::floor((end - tg.start_s) / period) + 1.0 : 0.0;
+}
+
 }  // namespace
 
 SizeEstimate estimate_size(const ScenarioSpec& spec) {
@@ -123,22 +209,15 @@ SizeEstimate estimate_size(const ScenarioSpec& spec) {
     const double period = spec.sensors[i].scan_period_s;
     e.scans += std::floor(spec.duration_s / period) + 1.0;
     for (std::size_t g = 0; g < spec.targets.size(); ++g) {
-      const TargetGroupSpec& tg = spec.targets[g];
-      const double end = std::min(tg.end_or(spec.duration_s), spec.duration_s);
-      const double scans = end >= tg.start_s ? std::floor((end - tg.start_s) / period) + 1.0 : 0.0;
-      const double term = scans * tg.count;
+      const double scans = scans_in_window(spec, spec.targets[g], period);
+      const double term = scans * spec.targets[g].count;
       e.plots += term;
       if (term <= largest) continue;
       largest = term;
-      const std::string group = "targets[" + std::to_string(g) + "]";
-      const std::string sensor = "sensors[" + std::to_string(i) + "]";
-      e.field = tg.count >= scans ? group + ".count" : tg.end_s ? group + ".end_s" : "duration_s";
-      e.detail = sensor + " ('" + excerpt(spec.sensors[i].id()) + "'): " + num(scans) + " scans of " +
-                 sensor + ".scan_period_s = " + num(period) + " s over [" + num(tg.start_s) + ", " +
-                 num(end) + "] s (duration_s = " + num(spec.duration_s) + ") x " + group +
-                 ".count = " + std::to_string(tg.count) + " targets";
+      describe_term(spec, i, g, scans, e);
     }
   }
+  add_flight_segments(spec, e);
   return e;
 }
 
@@ -152,7 +231,151 @@ void check_size(const ScenarioSpec& spec, double max_plots) {
     throw InputError(spec.file, line_of(spec.lines.get(), "duration_s"), "duration_s",
                      "one trial walks through " + num(e.scans) + " scans (duration_s / scan_period_s, summed over "
                      "the sensors), beyond the limit of " + num(max_plots) + " (--max-plots)");
+  if (e.segments > max_plots)
+    throw InputError(spec.file, line_of(spec.lines.get(), e.segments_field), e.segments_field,
+                     "the flights' paths need up to " + num(e.segments) + " legs and turns (flight.duration_s / "
+                     "flight.leg_s, twice, per flight), beyond the limit of " + num(max_plots) + " (--max-plots)");
 }
+
+namespace {
+
+// A flight's path: legs and turns, drawn in turn, until it covers the flight (simulate.hpp).
+std::vector<FlightSegment> draw_flight_path(const FlightSpec& f, const Drawn& turn_rate, double duration_s,
+                                            Rng& rng) {
+  std::vector<FlightSegment> path;
+  FlightSegment seg;
+  for (;;) {
+    seg.turn_rate_deg_s = 0.0;
+    path.push_back(seg);
+    const double leg = draw(f.leg_s, rng);
+    seg.east_s += leg * std::sin(deg_to_rad(seg.heading_deg));
+    seg.north_s += leg * std::cos(deg_to_rad(seg.heading_deg));
+    seg.tau_s += leg;
+    if (seg.tau_s >= duration_s) break;
+    seg.turn_rate_deg_s = draw(turn_rate, rng);
+    const double span = draw(f.turn_deg, rng) / std::abs(seg.turn_rate_deg_s);
+    path.push_back(seg);
+    const Vec3 d = unit_displacement(deg_to_rad(seg.heading_deg), deg_to_rad(seg.turn_rate_deg_s), span);
+    seg.east_s += d.x();
+    seg.north_s += d.y();
+    seg.heading_deg += seg.turn_rate_deg_s * span;
+    seg.tau_s += span;
+    if (seg.tau_s >= duration_s) break;
+  }
+  return path;
+}
+
+// A flight target's draws after x, y (in the order of simulate.hpp).
+void draw_flight(const TargetGroupSpec& g, double scenario_s, Rng& rng, TargetTruth& t) {
+  t.cruise_altitude_m = draw(g.altitude_m, rng);
+  t.speed_mps = draw(g.speed_mps, rng);
+  t.heading_deg = draw(g.heading_deg, rng);
+  t.climb_mps = draw(g.climb_mps, rng);
+  t.flight_duration_s = draw(g.flight.duration_s, rng);
+  t.departure_s = uniform(rng, -t.flight_duration_s, scenario_s);
+  t.start.z() = draw(g.flight.low_altitude_m, rng);
+  t.descent_mps = draw(g.flight.descent_mps, rng);
+  t.path = draw_flight_path(g.flight, g.turn_rate_deg_s, t.flight_duration_s, rng);
+  t.start_s = std::max(t.departure_s, 0.0);
+  t.end_s = std::min(t.departure_s + t.flight_duration_s, scenario_s);
+}
+
+// One target of group g, its values drawn in the order of simulate.hpp.
+TargetTruth draw_target(const ScenarioSpec& spec, const TargetGroupSpec& g, Rng& rng) {
+  TargetTruth t;
+  t.motion = g.motion;
+  t.start.x() = draw(g.x_m, rng);
+  t.start.y() = draw(g.y_m, rng);
+  if (g.motion == Motion::kFlight) {
+    draw_flight(g, spec.duration_s, rng, t);
+    return t;
+  }
+  t.start.z() = draw(g.altitude_m, rng);
+  t.speed_mps = draw(g.speed_mps, rng);
+  t.heading_deg = draw(g.heading_deg, rng);
+  t.turn_rate_deg_s = draw(g.turn_rate_deg_s, rng);
+  t.climb_mps = draw(g.climb_mps, rng);
+  t.start_s = g.start_s;
+  t.end_s = std::min(g.end_or(spec.duration_s), spec.duration_s);
+  if (g.motion == Motion::kWaypoints) {
+    double time = g.start_s;
+    for (std::size_t w = 0; w < g.waypoints.size(); ++w) {
+      const auto& p = g.waypoints[w];
+      const Vec3 v(p[0], p[1], g.waypoint_has_altitude[w] ? p[2] : t.start.z());
+      if (w > 0) time += (v - t.waypoints.back()).norm() / t.speed_mps;
+      t.waypoints.push_back(v);
+      t.waypoint_times.push_back(time);
+    }
+    t.start = t.waypoints.front();
+    t.end_s = std::min(t.end_s, t.waypoint_times.back());
+  }
+  return t;
+}
+
+// The common frame's WGS-84 conversions with one LocalCartesian for the whole simulation: the
+// same arithmetic as TargetTruth::position_of (core geometry builds the same one per call).
+class CommonFrame {
+ public:
+  CommonFrame(const Geodetic& o, bool wgs84)
+      : wgs84_(wgs84), origin_height_(o.height_m),
+        lc_(o.lat_deg, o.lon_deg, o.height_m, GeographicLib::Geocentric::WGS84()) {}
+
+  Vec3 position(const TargetTruth& tg, const Vec3& h) const {
+    if (!wgs84_ || tg.dimension == 2) return tg.position_of(h);
+    double lat, lon, height, x, y, z;
+    lc_.Reverse(h.x(), h.y(), 0.0, lat, lon, height);
+    lc_.Forward(lat, lon, h.z(), x, y, z);
+    return {x, y, z};
+  }
+  double height(const Vec3& x) const {
+    double lat, lon, height;
+    lc_.Reverse(x.x(), x.y(), x.z(), lat, lon, height);
+    return height;
+  }
+  // True only when the target at horizontal state h (x, y, altitude) is certainly farther than
+  // max_range from o. The target lies on the ellipsoid normal through the tangent-plane point
+  // T = (x, y, 0), |h − h_T| from it, and T's own height is at most |origin height| + d²/(2 R)
+  // (d = |(x, y)|, R ≤ the ellipsoid's smallest radius of curvature, b²/a): the ellipsoid holds
+  // the sphere of that radius tangent below the origin. A kilometre more covers rounding.
+  bool surely_beyond(const Vec3& h, const Vec3& o, double max_range) const {
+    if (!wgs84_ || !std::isfinite(max_range)) return false;
+    constexpr double kSmallestRadius = 6.3e6;  // b²/a = 6,335,439 m for WGS-84
+    const double d2 = h.x() * h.x() + h.y() * h.y();
+    const double slack = std::abs(h.z()) + std::abs(origin_height_) + d2 / (2.0 * kSmallestRadius) + 1000.0;
+    return (Vec3(h.x(), h.y(), 0.0) - o).norm() - slack > max_range;
+  }
+
+ private:
+  bool wgs84_;
+  double origin_height_;
+  GeographicLib::LocalCartesian lc_;
+};
+
+// The targets alive at the scan times of one sensor, which only increase: entered once their
+// start_s ≤ t, dropped once t > end_s, kept in id order (the order of the random numbers).
+class AliveTargets {
+ public:
+  explicit AliveTargets(const std::vector<TargetTruth>& targets) : targets_(targets) {
+    by_start_.resize(targets.size());
+    for (std::size_t k = 0; k < targets.size(); ++k) by_start_[k] = static_cast<int>(k);
+    std::stable_sort(by_start_.begin(), by_start_.end(),
+                     [&](int a, int b) { return targets[a].start_s < targets[b].start_s; });
+  }
+  const std::vector<int>& at(double t) {
+    for (; next_ < by_start_.size() && !(t < targets_[by_start_[next_]].start_s); ++next_)
+      alive_.insert(std::lower_bound(alive_.begin(), alive_.end(), by_start_[next_]), by_start_[next_]);
+    std::erase_if(alive_, [&](int k) { return t > targets_[k].end_s; });
+    return alive_;
+  }
+
+ private:
+  const std::vector<TargetTruth>& targets_;
+  std::vector<int> by_start_;
+  std::size_t next_ = 0;
+  std::vector<int> alive_;
+};
+
+}  // namespace
 
 Simulation simulate(const ScenarioSpec& spec, std::uint64_t trial_seed, double max_plots) {
   validate_scenario(spec);
@@ -185,55 +408,37 @@ Simulation simulate(const ScenarioSpec& spec, std::uint64_t trial_seed, double m
   for (std::size_t gi = 0; gi < spec.targets.size(); ++gi) {
     const TargetGroupSpec& g = spec.targets[gi];
     for (int k = 0; k < g.count; ++k) {
-      TargetTruth t;
+      TargetTruth t = draw_target(spec, g, rng);
       t.id = id++;
       t.group = static_cast<int>(gi);
-      t.motion = g.motion;
       t.dimension = dim;
       t.wgs84 = spec.frame == FrameKind::kWgs84;
       t.origin = origin;
-      t.start.x() = draw(g.x_m, rng);
-      t.start.y() = draw(g.y_m, rng);
-      t.start.z() = draw(g.altitude_m, rng);
-      t.speed_mps = draw(g.speed_mps, rng);
-      t.heading_deg = draw(g.heading_deg, rng);
-      t.turn_rate_deg_s = draw(g.turn_rate_deg_s, rng);
-      t.climb_mps = draw(g.climb_mps, rng);
-      t.start_s = g.start_s;
-      t.end_s = std::min(g.end_or(spec.duration_s), spec.duration_s);
-      if (g.motion == Motion::kWaypoints) {
-        double time = g.start_s;
-        for (std::size_t w = 0; w < g.waypoints.size(); ++w) {
-          const auto& p = g.waypoints[w];
-          const Vec3 v(p[0], p[1], g.waypoint_has_altitude[w] ? p[2] : t.start.z());
-          if (w > 0) time += (v - t.waypoints.back()).norm() / t.speed_mps;
-          t.waypoints.push_back(v);
-          t.waypoint_times.push_back(time);
-        }
-        t.start = t.waypoints.front();
-        t.end_s = std::min(t.end_s, t.waypoint_times.back());
-      }
       sim.targets.push_back(std::move(t));
     }
   }
 
   // 3. Plots, sensor by sensor, scan by scan, target by target.
   const std::vector<SensorPlacement> placements = sim.dataset.placements();
+  const CommonFrame frame(origin, spec.frame == FrameKind::kWgs84);
   for (int i = 0; i < ns; ++i) {
     const SensorSpec& s = spec.sensors[i];
     const SensorPlacement& pl = placements[i];
     const SensorBias& b = sim.biases[i];
+    AliveTargets alive(sim.targets);
     for (long k = 0;; ++k) {
       const double t = sim.scan_phase_s[i] + static_cast<double>(k) * s.scan_period_s;
       if (t >= spec.duration_s) break;  // scans in [0, duration)
-      for (const TargetTruth& tg : sim.targets) {
-        if (t < tg.start_s || t > tg.end_s) continue;
+      for (const int id_alive : alive.at(t)) {
+        const TargetTruth& tg = sim.targets[static_cast<std::size_t>(id_alive)];
         const double u_detect = uniform01(rng);
         const double u_outlier = uniform01(rng);
         const double n_r = standard_normal(rng), n_a = standard_normal(rng), n_e = standard_normal(rng);
         const double o_r = uniform01(rng), o_a = uniform01(rng), o_e = uniform01(rng);
         if (!(u_detect < s.detection_probability)) continue;
-        const Vec3 x = tg.position(t);
+        const Vec3 h = tg.horizontal_state(t);
+        if (frame.surely_beyond(h, pl.origin, s.max_range_m)) continue;
+        const Vec3 x = frame.position(tg, h);
         Vec3 local = pl.identity_rotation ? Vec3(x - pl.origin) : Vec3(pl.rotation.transpose() * (x - pl.origin));
         if (dim == 2) local.z() = 0.0;
         const Polar truth = enu_to_polar(local);
@@ -249,7 +454,7 @@ Simulation simulate(const ScenarioSpec& spec, std::uint64_t trial_seed, double m
         // model's sphere, so that a registration on these plots also carries the sphere's error.
         const bool height = dim == 3 && s.sensor.measures_height();
         if (height) {
-          const double h_true = spec.frame == FrameKind::kWgs84 ? common_enu_to_geodetic(origin, x).height_m : x.z();
+          const double h_true = spec.frame == FrameKind::kWgs84 ? frame.height(x) : x.z();
           p.height_m = outlier ? h_true + (2.0 * o_e - 1.0) * s.outliers.height_m
                                : h_true + s.sensor.sigma.height_m * n_e;
         }

@@ -79,8 +79,26 @@ struct SensorSpec {
   const Drawn& bias_of(BiasComponent c) const { return bias[static_cast<int>(c)]; }
 };
 
-enum class Motion { kConstantVelocity, kCoordinatedTurn, kWaypoints };
-std::string_view motion_name(Motion m);  // "constant_velocity", "coordinated_turn", "waypoints"
+enum class Motion { kConstantVelocity, kCoordinatedTurn, kWaypoints, kFlight };
+// "constant_velocity", "coordinated_turn", "waypoints", "flight"
+std::string_view motion_name(Motion m);
+
+// A flight (motion "flight", 3-D only): each target departs at its own time, climbs, cruises and
+// descends, and is alive only while airborne. Horizontally it flies at its constant speed_mps
+// from its start point (x_m, y_m) on heading_deg: straight legs of leg_s separated by coordinated
+// turns at turn_rate_deg_s (the sign gives the side) through turn_deg, leg after turn until
+// the flight's end. Vertically, τ seconds after departure of a flight of duration T:
+//   h(τ) = min(cruise, low + climb·τ, low + descent·(T − τ)),
+// cruise = altitude_m, climb = climb_mps (both of the group): continuous, within [low, cruise].
+// Departure uniform in [−T, duration_s): every flight is airborne at some time of [0, duration_s],
+// and as many are airborne at t = 0 as near the end (steady traffic).
+struct FlightSpec {
+  Drawn duration_s = Drawn::uniform(1200.0, 7200.0);  // flight duration T
+  Drawn low_altitude_m = Drawn::fixed(1000.0);        // at departure and at landing
+  Drawn descent_mps = Drawn::uniform(5.0, 12.0);      // > 0
+  Drawn leg_s = Drawn::uniform(300.0, 1500.0);        // straight leg between turns, > 0
+  Drawn turn_deg = Drawn::uniform(15.0, 120.0);       // heading change of a turn, >= 0
+};
 
 // A group of `count` targets that share one description; each target of the group draws its own
 // values. Positions are in the common ENU frame (metres east, north of the common origin: the
@@ -88,17 +106,19 @@ std::string_view motion_name(Motion m);  // "constant_velocity", "coordinated_tu
 struct TargetGroupSpec {
   int count = 1;
   Motion motion = Motion::kConstantVelocity;
-  Drawn x_m, y_m;                       // start position (CV, CT)
-  Drawn altitude_m;                     // 3-D: up in flat ENU, height above the ellipsoid in WGS-84
+  Drawn x_m, y_m;                       // start position (CV, CT); departure point (flight)
+  Drawn altitude_m;                     // 3-D: up in flat ENU, height above the ellipsoid in WGS-84;
+                                        // flight: the cruise altitude
   Drawn speed_mps = Drawn::fixed(250.0);
-  Drawn heading_deg;                    // CV, CT: initial heading
-  Drawn turn_rate_deg_s;                // CT: + turns right (heading increases)
-  Drawn climb_mps;                      // vertical rate (3-D)
+  Drawn heading_deg;                    // CV, CT, flight: initial heading
+  Drawn turn_rate_deg_s;                // CT, flight (each turn): + turns right (heading increases)
+  Drawn climb_mps;                      // vertical rate (3-D); flight: the climb rate, > 0
+  FlightSpec flight;                    // flight only
   // Waypoints: [x, y] or [x, y, altitude]; flown at speed_mps from start_s, the target ends at the
   // last waypoint. Without a third element a waypoint's altitude is altitude_m.
   std::vector<std::array<double, 3>> waypoints;
   std::vector<bool> waypoint_has_altitude;
-  double start_s = 0.0;
+  double start_s = 0.0;          // not used by flight (each flight draws its departure)
   std::optional<double> end_s;  // default: the scenario's duration
 
   double end_or(double duration_s) const { return end_s ? *end_s : duration_s; }

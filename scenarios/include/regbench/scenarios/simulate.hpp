@@ -21,7 +21,11 @@
 // Determinism: everything is drawn from one regbench::Rng (std::mt19937_64) seeded with the trial
 // seed, in a fixed order: per sensor its bias components (range, azimuth, elevation, gain, time)
 // then its scan phase; per target (groups in order) x, y, altitude, speed, heading, turn rate,
-// climb; then per sensor, per scan, per alive target exactly eight numbers (detection, outlier,
+// climb — a flight target instead x, y, cruise altitude, speed, heading, climb, then flight
+// duration T, departure (uniform in [−T, duration), one number), low altitude, descent rate, then
+// its path: a leg's duration, and while the path is shorter than T a turn's rate and turn angle,
+// again and again until the path covers T (the last segment may end after the landing); then per
+// sensor, per scan, per alive target exactly eight numbers (detection, outlier,
 // three noises, three outlier offsets) whether or not they are used, so that a plot's noise does not
 // depend on whether an earlier plot was detected. Fixed values draw nothing. Uniform and normal
 // variates are computed here from the engine's raw 64-bit outputs (not with the standard library's
@@ -50,19 +54,35 @@ std::uint64_t splitmix64(std::uint64_t x);
 std::uint64_t derive_seed(std::uint64_t base_seed, std::uint64_t grid_point, std::uint64_t trial);
 
 // ---- truth ----------------------------------------------------------------------------------
+// One segment of a flight's horizontal path, in the flight's own frame: times after departure,
+// headings relative to the initial heading, and the displacement per unit speed (metres per m/s)
+// from the start point, so that the start, speed and initial heading can change without it.
+struct FlightSegment {
+  double tau_s = 0.0;          // begins this long after departure
+  double heading_deg = 0.0;    // heading at its beginning, relative to TargetTruth::heading_deg
+  double turn_rate_deg_s = 0.0;  // 0 on a straight leg
+  double east_s = 0.0, north_s = 0.0;  // displacement at its beginning / speed
+};
+
 // One realised target: its drawn parameters and its trajectory.
 struct TargetTruth {
   int id = 0;     // Plot::target
   int group = 0;  // index into ScenarioSpec::targets
   Motion motion = Motion::kConstantVelocity;
   double start_s = 0.0, end_s = 0.0;  // alive in [start_s, end_s]
-  Vec3 start = Vec3::Zero();          // CV/CT: x, y (common ENU) and altitude at start_s
+  Vec3 start = Vec3::Zero();          // CV/CT: x, y (common ENU) and altitude at start_s;
+                                      // flight: x, y and the low altitude at departure
   double speed_mps = 0.0;             // horizontal speed (CV/CT); along the path (waypoints)
   double heading_deg = 0.0;
   double turn_rate_deg_s = 0.0;
   double climb_mps = 0.0;
   std::vector<Vec3> waypoints;        // x, y, altitude
   std::vector<double> waypoint_times; // arrival time at each waypoint
+  // Flight: alive in [start_s, end_s] = [departure, departure + duration] ∩ [0, scenario duration];
+  // climb_mps is the climb rate, start.z() the low altitude (scenario.hpp, FlightSpec).
+  double departure_s = 0.0, flight_duration_s = 0.0;
+  double cruise_altitude_m = 0.0, descent_mps = 0.0;
+  std::vector<FlightSegment> path;    // in time order, the first at τ = 0
   // How altitude maps to the common frame.
   int dimension = 2;
   bool wgs84 = false;
@@ -73,6 +93,10 @@ struct TargetTruth {
   // Common-frame position at time t: z = altitude in flat ENU, the point at height `altitude`
   // above the ellipsoid in WGS-84, z = 0 in 2-D.
   Vec3 position(double t) const;
+  // position(t) from horizontal_state(t).
+  Vec3 position_of(const Vec3& horizontal) const;
+  // A flight's altitude τ seconds after departure (the profile of FlightSpec).
+  double flight_altitude(double tau) const;
 };
 
 // Truth behind one plot (parallel to Dataset::plots).
@@ -103,9 +127,14 @@ Dataset dataset_skeleton(const ScenarioSpec& spec);
 // What one trial of a spec asks for, estimated before anything is allocated: an upper bound of its
 // plots, Σ_sensors Σ_groups count × (scans of the sensor within the group's time window), and of
 // the scans the simulator walks through, Σ_sensors (duration / period + 1).
+//   A flight group's term counts each target alive for its longest flight (min(max of
+// flight.duration_s, duration_s)); its path has at most 2·(T / min leg_s + 1) segments a flight
+// (`segments`, held to the same limit).
 struct SizeEstimate {
   double plots = 0.0;
   double scans = 0.0;
+  double segments = 0.0;
+  std::string segments_field;  // the flight group with the most: "targets[g].flight.leg_s"
   std::string field;   // the field that contributes most: "targets[g].count", "duration_s", …
   std::string detail;  // the largest term in words
 };
