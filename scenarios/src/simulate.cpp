@@ -184,8 +184,9 @@ void describe_term(const ScenarioSpec& spec, std::size_t i, std::size_t g, doubl
   if (tg.motion == Motion::kFlight) {
     const bool by_flight = tg.flight.duration_s.max_value() < spec.duration_s;
     e.field = tg.count >= scans ? group + ".count" : by_flight ? group + ".flight.duration_s" : "duration_s";
-    e.detail = head + "in a flight of up to " + num(longest_flight(spec, tg)) + " s (" + group +
-               ".flight.duration_s)" + tail + " flights";
+    e.detail = head + "in a flight of up to " + num(longest_flight(spec, tg)) + " s (the longest " + group +
+               ".flight.duration_s, at most duration_s = " + num(spec.duration_s) + ") x " + group +
+               ".count = " + std::to_string(tg.count) + " flights";
     return;
   }
   const double end = std::min(tg.end_or(spec.duration_s), spec.duration_s);
