@@ -12,6 +12,7 @@
 #include "regbench/core/units.hpp"
 #include "regbench/scenarios/scenario.hpp"
 #include "regbench/scenarios/simulate.hpp"
+#include "regbench/scenarios/truth_bound.hpp"
 
 using namespace regbench;
 using namespace regbench::scenarios;
@@ -462,4 +463,27 @@ TEST(NetworkPresets, HourHoldsHalfAMillionPlotsOfAFewHundredAircraft) {
     EXPECT_LE(airborne, 600) << t;
   }
   for (int n : sim.plots_per_sensor()) EXPECT_GT(n, 10000);
+}
+
+TEST(FlightMotion, TruthTrajectoryDifferentiatesTheFlightsParameters) {
+  // Flat frame: x = start + v·R(ψ0)·g(τ), so ∂x/∂(start x, y) are the unit vectors, ∂x/∂v = (x − start)/v
+  // horizontally, and the altitude depends on low altitude, climb, cruise and descent only.
+  for (const TargetTruth& f : whole_flights(16)) {
+    const LocalTrajectory tr = truth_trajectory(f);
+    ASSERT_EQ(tr.num_parameters, 8);
+    for (double tau : {0.1 * f.flight_duration_s, 0.5 * f.flight_duration_s, 0.9 * f.flight_duration_s}) {
+      Vec3 x, v;
+      Eigen::MatrixXd d;
+      tr.at(f.departure_s + tau, &x, &v, &d);
+      EXPECT_EQ(x, f.position(f.departure_s + tau));
+      EXPECT_NEAR(d(0, 0), 1.0, 1e-6);
+      EXPECT_NEAR(d(1, 1), 1.0, 1e-6);
+      EXPECT_NEAR(d(0, 3), (x.x() - f.start.x()) / f.speed_mps, 1e-3);
+      EXPECT_NEAR(std::hypot(v.x(), v.y()), f.speed_mps, 1e-3 * f.speed_mps);
+      double vertical = 0.0;
+      for (int k : {2, 5, 6, 7}) vertical += std::abs(d(2, k));
+      EXPECT_GT(vertical, 0.5);  // the altitude follows one of its four parameters
+      for (int k : {0, 1, 3, 4}) EXPECT_NEAR(d(2, k), 0.0, 1e-9);
+    }
+  }
 }

@@ -29,6 +29,10 @@ std::vector<Knob> knobs(const TargetTruth& t) {
       k.push_back({[](TargetTruth& x) -> double& { return x.turn_rate_deg_s; }, 1e-6});
   }
   if (three) k.push_back({[](TargetTruth& x) -> double& { return x.climb_mps; }, 1e-3});
+  if (three && t.motion == Motion::kFlight) {
+    k.push_back({[](TargetTruth& x) -> double& { return x.cruise_altitude_m; }, 1.0});
+    k.push_back({[](TargetTruth& x) -> double& { return x.descent_mps; }, 1e-3});
+  }
   return k;
 }
 

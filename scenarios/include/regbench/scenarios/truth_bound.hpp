@@ -6,8 +6,10 @@
 //  - Anything else — a coordinated turn, waypoints, and CV in WGS-84 (a constant height above the
 //    ellipsoid is curved in the common ENU frame) — the simulated trajectory's own parameters
 //    (TargetTruth: start x, y, altitude, speed, heading, turn rate, climb; or every waypoint's
-//    coordinates and the climb, the waypoint times held), ∂x/∂θ and ẋ by central differences of
-//    TargetTruth::position. In 2-D altitude and climb do not take part.
+//    coordinates and the climb, the waypoint times held; a flight's start x, y, low altitude,
+//    speed, heading, climb, cruise altitude and descent rate, its departure and path held), ∂x/∂θ
+//    and ẋ by central differences of TargetTruth::position. In 2-D altitude and climb do not take
+//    part.
 // Derivatives at the true biases and the true trajectory.
 #include "regbench/core/raw_plot_bound.hpp"
 #include "regbench/scenarios/simulate.hpp"
