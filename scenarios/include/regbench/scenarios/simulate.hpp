@@ -8,6 +8,10 @@
 //    geometry: local = R_iᵀ (x − o_i) (Dataset::placements()), enu_to_polar(local). In 2-D the
 //    plane is flat (z = 0, range horizontal).
 //  - Plots beyond max_range_m, or below the horizon in 3-D (true elevation < 0), are not produced.
+//    In WGS-84 a target certainly beyond max_range_m (a bound from its x, y and altitude alone) is
+//    skipped before its geodetic conversion; its random numbers are drawn all the same.
+//  - A flight (motion "flight", scenario.hpp FlightSpec) is alive while airborne within
+//    [0, duration): [start_s, end_s] = [departure, departure + T] ∩ [0, duration].
 //  - measured = true + bias + noise: r = (1 + g)·r_true + b_r + σ_r·n, θ = θ_true + b_θ + σ_θ·n,
 //    φ = φ_true + b_φ + σ_φ·n, t_meas = t_true + b_t; n standard normal. A range–azimuth–height
 //    sensor ("measurement": "range_azimuth_height") gets no elevation but h = h_true + σ_h·n, h_true
@@ -127,9 +131,9 @@ Dataset dataset_skeleton(const ScenarioSpec& spec);
 // What one trial of a spec asks for, estimated before anything is allocated: an upper bound of its
 // plots, Σ_sensors Σ_groups count × (scans of the sensor within the group's time window), and of
 // the scans the simulator walks through, Σ_sensors (duration / period + 1).
-//   A flight group's term counts each target alive for its longest flight (min(max of
-// flight.duration_s, duration_s)); its path has at most 2·(T / min leg_s + 1) segments a flight
-// (`segments`, held to the same limit).
+// A flight group's term counts each target alive for its longest flight (min(max of
+// flight.duration_s, duration_s)); a flight's path has at most 2·(max T / min leg_s + 1)
+// segments (`segments`, held to the same limit).
 struct SizeEstimate {
   double plots = 0.0;
   double scans = 0.0;
