@@ -693,6 +693,8 @@ TEST(Presets, AllParseSimulateAndBuildAProblem) {
     const ScenarioSpec s = load_preset(name);
     EXPECT_EQ(s.name, name);
     EXPECT_FALSE(s.description.empty());
+    // The network presets are simulated by test_flight_motion (hour) and bench/scale (day).
+    if (name.rfind("network-", 0) == 0 && name != "network-3d") continue;
     const Simulation sim = simulate(s, derive_seed(1, 0, 0));
     EXPECT_GE(sim.dataset.plots.size(), 100u);
     EXPECT_LE(sim.dataset.plots.size(), 5000u);
