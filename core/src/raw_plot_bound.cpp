@@ -432,6 +432,18 @@ SelectedModel select_model(const Problem& problem, const Biases& at, const Model
     const double x2 = fitted(c);
     if (rejected(c, x2, rows[c])) continue;
     accepted = true;
+    // The same first-order test as above, at candidate c's fit embedded in c + 1: a clear accept
+    // spares the full fit of c + 1.
+    if (chi2[c + 1] < 0.0) {
+      TargetTrajectory next;
+      next.target = ct.target;
+      next.model = candidates[c + 1];
+      next.params = embed_trajectory(fit[c].model, fit[c].params, next.model);
+      if (!next.params.empty() && gauss_newton_pass(problem, at, next, plots).predicted_decrease <= 0.9 * lr_threshold(c)) {
+        chosen = c;
+        break;
+      }
+    }
     const double gain = x2 - fitted(c + 1);
     if (gain <= lr_threshold(c)) {  // the denser model explains nothing more
       chosen = c;

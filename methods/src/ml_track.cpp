@@ -201,7 +201,7 @@ class MlTrack final : public Method {
       std::vector<char> none_accepted;
       // After the CV stage the biases still carry the misfit of every manoeuvre: most targets reject
       // every model there.
-      selection.probe_densest_first = stage == 2;
+      selection.probe_densest_first = true;
       std::vector<TargetTrajectory> chosen =
           selected_trajectories(problem, to_biases(layout, bias), selection, nullptr, &tracks, &none_accepted);
       // Every candidate rejected: the biases still carry the misfit of the previous model (a turn
@@ -249,9 +249,19 @@ class MlTrack final : public Method {
     }
   }
 
+  // Stage 1's model: CV (auto, cv), or the knot rule's spline (spline; and auto on WGS-84 sites,
+  // where a target at constant height is no straight line of the common frame: over a minute at
+  // cruise speed it falls below its tangent by about (v·T)²/(8R) ≈ 25 m, so CV is rejected for any
+  // track of a few minutes and its stage only drags the biases away).
+  bool starts_with_splines(const Problem& problem) const {
+    if (o_.trajectory == TrajectoryChoice::kSpline) return true;
+    return o_.trajectory == TrajectoryChoice::kAuto && problem.dataset().frame == FrameKind::kWgs84 &&
+           problem.dimension() == 3;
+  }
+
   std::vector<TargetTrajectory> initial_trajectories(const Problem& problem, const Biases& at) const {
     std::vector<TargetTrajectory> tracks;
-    if (o_.trajectory != TrajectoryChoice::kSpline) {
+    if (!starts_with_splines(problem)) {
       for (const CorrectedTrack& ct : corrected_tracks(problem, at)) {
         TargetTrajectory t;
         t.target = ct.target;

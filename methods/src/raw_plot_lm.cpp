@@ -15,7 +15,7 @@ namespace {
 
 constexpr int kC = kNumBiasComponents;
 // Ceres' LevenbergMarquardtStrategy and TrustRegionMinimizer defaults.
-constexpr double kInitialRadius = 1e4, kMaxRadius = 1e16, kMinRadius = 1e-32;
+constexpr double kInitialRadius = 1e10, kMaxRadius = 1e16, kMinRadius = 1e-32;
 constexpr double kMinDiagonal = 1e-6, kMaxDiagonal = 1e32;
 constexpr double kMinRelativeDecrease = 1e-3;
 // Plots per chunk of targets, about: enough to share the two cores, few enough that the chunks'
@@ -243,12 +243,15 @@ class Solver {
         const auto& pb = layout_.parameter(b);
         if (pb.sensor == pa.sensor) S(a, b) = bb_[s](static_cast<int>(pa.component), static_cast<int>(pb.component));
       }
-      diag[a] = damping_of(S(a, a)) * damping;
     }
     for (const ChunkSums& c : chunks_) {
       S += c.s;
       r += c.r;
     }
+    // The biases are damped on the scale of their reduced system: what the plots say about them
+    // once the trajectories are eliminated is a small part of Σ EᵀE, and damping by the latter
+    // would hold every step back.
+    for (int a = 0; a < P_; ++a) diag[a] = damping_of(S(a, a)) * damping;
     S.diagonal() += diag;
     Step step;
     bias_step_ = Eigen::VectorXd::Zero(P_);
