@@ -1,7 +1,13 @@
-// Containers of ASTERIX blocks: raw, pcap, GPS recorder; detection; reading a file.
+// Containers of ASTERIX blocks: raw, pcap, GPS recorder; detection; reading a file in chunks.
 #include "regbench/scenarios/asterix/container.hpp"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
 #include <fstream>
 #include <iterator>
 
@@ -13,39 +19,104 @@ namespace {
 
 constexpr std::size_t kGpsHeader = 2200;
 constexpr std::size_t kGpsTrailer = 10;
+constexpr int kDetectBlocks = 64;
+// Enough for the detection's walks: 64 blocks of the largest LEN, with trailers, after the header.
+constexpr std::size_t kDetectPrefix = kGpsHeader + kDetectBlocks * (65535 + kGpsTrailer) + 4;
 
 std::string at_offset(std::size_t offset, const std::string& what) {
   return "byte offset " + std::to_string(offset) + ": " + what;
 }
 
-// A region of the file that holds data blocks back to back.
-struct Chunk {
-  std::size_t offset = 0;
-  std::size_t length = 0;
+// The bytes of a file, or of a buffer, as the readers ask for them: a sliding window read in
+// chunks, so that a file's length does not decide the memory held. Positions asked for never go
+// back before an earlier request's start, and never past the end of the file.
+class Window {
+ public:
+  Window(const std::uint8_t* data, std::size_t size) : data_(data), size_(size) {}
+  Window(int fd, std::size_t size, const ReadOptions& o, std::string file)
+      : fd_(fd), size_(size), chunk_(std::max<std::size_t>(o.chunk_bytes, 1)), progress_(o.progress),
+        file_(std::move(file)) {}
+
+  std::size_t size() const { return size_; }
+
+  // Bytes [pos, pos + n); needs pos + n <= size().
+  const std::uint8_t* at(std::size_t pos, std::size_t n) {
+    if (data_) return data_ + pos;
+    if (pos < base_ || pos + n > base_ + len_) fill(pos, n);
+    return buf_.data() + (pos - base_);
+  }
+
+ private:
+  void fill(std::size_t pos, std::size_t n) {
+    if (pos < base_ + len_) {  // keep the part still needed
+      const std::size_t keep = base_ + len_ - pos;
+      std::memmove(buf_.data(), buf_.data() + (pos - base_), keep);
+      len_ = keep;
+    } else {
+      if (pos > base_ + len_ && ::lseek(fd_, static_cast<off_t>(pos), SEEK_SET) < 0)
+        throw InputError(file_, 0, "", "read error (seek)");
+      len_ = 0;
+    }
+    base_ = pos;
+    while (len_ < n) {
+      const std::size_t want = std::min(chunk_, size_ - (base_ + len_));
+      if (buf_.size() < len_ + want) buf_.resize(std::max(len_ + want, buf_.size() * 2));
+      const ssize_t r = ::read(fd_, buf_.data() + len_, want);
+      if (r < 0 && errno == EINTR) continue;
+      if (r <= 0) throw InputError(file_, 0, "", r == 0 ? "the file became shorter while read" : "read error");
+      len_ += static_cast<std::size_t>(r);
+      if (progress_) progress_(static_cast<long>(base_ + len_), static_cast<long>(size_));
+    }
+  }
+
+  const std::uint8_t* data_ = nullptr;  // a buffer: everything is there
+  int fd_ = -1;
+  std::size_t size_ = 0;
+  std::size_t chunk_ = 1;
+  std::function<void(long, long)> progress_;
+  std::string file_;
+  std::vector<std::uint8_t> buf_;
+  std::size_t base_ = 0, len_ = 0;  // buf_ holds the file's bytes [base_, base_ + len_)
+};
+
+// What a reading of one file accumulates, and where its blocks go.
+struct Reader {
+  Window& w;
+  const std::string& file;
+  const ReadOptions& opt;
+  const std::function<void(DecodedBlock&)>& sink;
+  ReadStats& st;
+
+  void note_skip(std::size_t offset, const std::string& what) {
+    ++st.bad_blocks_skipped;
+    if (st.skipped_reasons.size() < 10) st.skipped_reasons.push_back(at_offset(offset, what));
+  }
 };
 
 // How many consistent block headers a walk from `start` meets (stride LEN + trailer), up to `limit`;
-// `complete` when it ends exactly at the end of the file.
-int walk(const std::vector<std::uint8_t>& b, std::size_t start, std::size_t trailer, int limit, bool& complete) {
+// `complete` when it ends exactly at the end of the file. `b` holds the file's first bytes
+// (kDetectPrefix of them, or all), `total` is the file's length.
+int walk(const std::uint8_t* b, std::size_t total, std::size_t start, std::size_t trailer, int limit,
+         bool& complete) {
   int n = 0;
   std::size_t pos = start;
   complete = false;
   while (n < limit) {
-    if (pos == b.size()) {
+    if (pos == total) {
       complete = n > 0;
       break;
     }
-    if (pos + 4 > b.size()) break;
+    if (pos + 4 > total) break;
     const std::size_t len = (static_cast<std::size_t>(b[pos + 1]) << 8) | b[pos + 2];
-    if (b[pos] == 0 || len < 4 || pos + len + trailer > b.size() || b[pos + 3] == 0) break;
+    if (b[pos] == 0 || len < 4 || pos + len + trailer > total || b[pos + 3] == 0) break;
     pos += len + trailer;
     ++n;
   }
   return n;
 }
 
-bool is_pcap_magic(const std::vector<std::uint8_t>& b, bool& swapped, bool& nanos) {
-  if (b.size() < 4) return false;
+bool is_pcap_magic(const std::uint8_t* b, std::size_t size, bool& swapped, bool& nanos) {
+  if (size < 4) return false;
   const std::uint32_t le = b[0] | (b[1] << 8) | (b[2] << 16) | (static_cast<std::uint32_t>(b[3]) << 24);
   const std::uint32_t be = (static_cast<std::uint32_t>(b[0]) << 24) | (b[1] << 16) | (b[2] << 8) | b[3];
   for (std::uint32_t magic : {0xa1b2c3d4u, 0xa1b23c4du}) {
@@ -55,112 +126,207 @@ bool is_pcap_magic(const std::vector<std::uint8_t>& b, bool& swapped, bool& nano
   return false;
 }
 
-std::vector<Chunk> pcap_chunks(const std::vector<std::uint8_t>& b, const std::string& file, ReadStats& st) {
-  bool big = false, nanos = false;
-  is_pcap_magic(b, big, nanos);
-  auto u32 = [&](std::size_t at) -> std::uint32_t {
-    return big ? (static_cast<std::uint32_t>(b[at]) << 24) | (b[at + 1] << 16) | (b[at + 2] << 8) | b[at + 3]
-               : b[at] | (b[at + 1] << 8) | (b[at + 2] << 16) | (static_cast<std::uint32_t>(b[at + 3]) << 24);
-  };
-  auto be16 = [&](std::size_t at) -> std::size_t { return (static_cast<std::size_t>(b[at]) << 8) | b[at + 1]; };
-  if (b.size() < 24) throw InputError(file, 0, "pcap", at_offset(0, "pcap header truncated"));
-  const std::uint32_t linktype = u32(20);
-  std::vector<Chunk> out;
-  std::size_t pos = 24;
-  while (pos < b.size()) {
-    if (pos + 16 > b.size())
-      throw InputError(file, 0, "pcap", at_offset(pos, "pcap record header truncated"));
-    const std::size_t incl = u32(pos + 8);
-    const std::size_t rec = pos + 16;
-    if (rec + incl > b.size())
-      throw InputError(file, 0, "pcap", at_offset(pos, "pcap record of " + std::to_string(incl) +
-                                                           " octets runs past the end of the file (truncated)"));
-    ++st.packets;
-    pos = rec + incl;
-    const std::size_t end = rec + incl;
-    // Link layer → network protocol and the start of the IP header.
-    std::size_t ip = rec;
-    int proto = 0;  // 4 or 6
-    auto ether_proto = [&](std::size_t type) { return type == 0x0800 ? 4 : type == 0x86DD ? 6 : 0; };
-    if (linktype == 1) {
-      if (rec + 14 > end) { ++st.packets_skipped; continue; }
-      std::size_t type = be16(rec + 12);
-      ip = rec + 14;
-      while ((type == 0x8100 || type == 0x88A8) && ip + 4 <= end) {
-        type = be16(ip + 2);
-        ip += 4;
-      }
-      proto = ether_proto(type);
-    } else if (linktype == 113) {
-      if (rec + 16 > end) { ++st.packets_skipped; continue; }
-      proto = ether_proto(be16(rec + 14));
-      ip = rec + 16;
-    } else if (linktype == 276) {
-      if (rec + 20 > end) { ++st.packets_skipped; continue; }
-      proto = ether_proto(be16(rec));
-      ip = rec + 20;
-    } else if (linktype == 0 || linktype == 108) {
-      if (rec + 4 > end) { ++st.packets_skipped; continue; }
-      ip = rec + 4;
-      proto = ip < end ? (b[ip] >> 4) : 0;
-    } else if (linktype == 101 || linktype == 12 || linktype == 14) {
-      proto = rec < end ? (b[rec] >> 4) : 0;
-    } else {
-      throw InputError(file, 0, "pcap", "link type " + std::to_string(linktype) +
-                                            " is not read (Ethernet, Linux cooked, loopback, raw IP are)");
-    }
-    std::size_t udp = 0;
-    if (proto == 4 && ip + 20 <= end && (b[ip] >> 4) == 4) {
-      const std::size_t ihl = static_cast<std::size_t>(b[ip] & 15) * 4;
-      const std::size_t frag = be16(ip + 6);
-      if (b[ip + 9] != 17 || ihl < 20 || (frag & 0x3FFF) != 0) { ++st.packets_skipped; continue; }
-      udp = ip + ihl;
-    } else if (proto == 6 && ip + 40 <= end && (b[ip] >> 4) == 6) {
-      if (b[ip + 6] != 17) { ++st.packets_skipped; continue; }
-      udp = ip + 40;
-    } else {
-      ++st.packets_skipped;
-      continue;
-    }
-    if (udp + 8 > end) { ++st.packets_skipped; continue; }
-    const std::size_t ulen = be16(udp + 4);
-    const std::size_t payload = udp + 8;
-    const std::size_t payload_end = std::min(end, udp + std::max<std::size_t>(ulen, 8));
-    if (payload_end > payload) out.push_back({payload, payload_end - payload});
-  }
-  return out;
+Container detect(Window& w) {
+  const std::uint8_t* b = w.at(0, std::min(w.size(), kDetectPrefix));
+  bool swapped = false, nanos = false;
+  if (is_pcap_magic(b, w.size(), swapped, nanos)) return Container::kPcap;
+  bool raw_complete = false, gps_complete = false;
+  const int raw = walk(b, w.size(), 0, 0, kDetectBlocks, raw_complete);
+  const int gps = w.size() > kGpsHeader ? walk(b, w.size(), kGpsHeader, kGpsTrailer, kDetectBlocks, gps_complete) : 0;
+  if (raw_complete || raw >= kDetectBlocks) return Container::kRaw;
+  if (gps_complete || gps >= kDetectBlocks) return Container::kGps;
+  return gps > raw ? Container::kGps : Container::kRaw;
 }
 
-std::vector<Chunk> gps_chunks(const std::vector<std::uint8_t>& b, const std::string& file,
-                              const ReadOptions& opt, ReadStats& st) {
-  std::vector<Chunk> out;
-  if (b.size() < kGpsHeader) throw InputError(file, 0, "gps", at_offset(0, "GPS header truncated"));
+// Decodes the data blocks back to back in [pos, end) (a raw file, a GPS block, a datagram).
+void decode_region(Reader& r, std::size_t pos, std::size_t end) {
+  while (pos < end) {
+    const std::size_t left = end - pos;
+    const std::uint8_t* p = r.w.at(pos, std::min<std::size_t>(left, 3));
+    const std::size_t len = left >= 3 ? ((static_cast<std::size_t>(p[1]) << 8) | p[2]) : 0;
+    p = r.w.at(pos, std::min(left, std::max<std::size_t>(len, 3)));
+    try {
+      DecodedBlock b = decode_block(p, left, pos);
+      ++r.st.blocks;
+      ++r.st.blocks_per_category[b.category];
+      if (b.known_category) r.st.records_per_category[b.category] += b.records;
+      pos += b.length;
+      r.sink(b);
+    } catch (const DecodeError& e) {
+      if (!r.opt.skip_bad_blocks) throw InputError(r.file, 0, e.field, at_offset(e.offset, e.what));
+      r.note_skip(e.offset, e.field + ": " + e.what);
+      // Skip the block by its LEN when that is possible, else the rest of the stream.
+      const std::size_t skip = (len >= 3 && len <= left) ? len : left;
+      r.st.bytes_skipped += static_cast<long>(skip);
+      pos += skip;
+    }
+  }
+}
+
+// The start of the IP header and its version (4, 6; 0 when the frame is not IP) of one pcap
+// record's frame [rec, end) of link type `linktype`; -1 when the frame is too short.
+int pcap_ip(const std::uint8_t* f, std::size_t len, std::uint32_t linktype, std::size_t& ip,
+            const std::string& file) {
+  auto be16 = [&](std::size_t at) -> std::size_t { return (static_cast<std::size_t>(f[at]) << 8) | f[at + 1]; };
+  auto ether_proto = [](std::size_t type) { return type == 0x0800 ? 4 : type == 0x86DD ? 6 : 0; };
+  if (linktype == 1) {
+    if (14 > len) return -1;
+    std::size_t type = be16(12);
+    ip = 14;
+    while ((type == 0x8100 || type == 0x88A8) && ip + 4 <= len) {
+      type = be16(ip + 2);
+      ip += 4;
+    }
+    return ether_proto(type);
+  }
+  if (linktype == 113) {
+    if (16 > len) return -1;
+    ip = 16;
+    return ether_proto(be16(14));
+  }
+  if (linktype == 276) {
+    if (20 > len) return -1;
+    ip = 20;
+    return ether_proto(be16(0));
+  }
+  if (linktype == 0 || linktype == 108) {
+    if (4 > len) return -1;
+    ip = 4;
+    return ip < len ? (f[ip] >> 4) : 0;
+  }
+  if (linktype == 101 || linktype == 12 || linktype == 14) {
+    ip = 0;
+    return len > 0 ? (f[0] >> 4) : 0;
+  }
+  throw InputError(file, 0, "pcap", "link type " + std::to_string(linktype) +
+                                        " is not read (Ethernet, Linux cooked, loopback, raw IP are)");
+}
+
+// The UDP payload [payload, payload_end) of one frame of `len` octets, relative to the frame (it
+// may be empty); false when the frame is not an unfragmented UDP datagram.
+bool pcap_udp_payload(const std::uint8_t* f, std::size_t len, std::uint32_t linktype, const std::string& file,
+                      std::size_t& payload, std::size_t& payload_end) {
+  auto be16 = [&](std::size_t at) -> std::size_t { return (static_cast<std::size_t>(f[at]) << 8) | f[at + 1]; };
+  std::size_t ip = 0;
+  const int proto = pcap_ip(f, len, linktype, ip, file);
+  std::size_t udp = 0;
+  if (proto == 4 && ip + 20 <= len && (f[ip] >> 4) == 4) {
+    const std::size_t ihl = static_cast<std::size_t>(f[ip] & 15) * 4;
+    const std::size_t frag = be16(ip + 6);
+    if (f[ip + 9] != 17 || ihl < 20 || (frag & 0x3FFF) != 0) return false;
+    udp = ip + ihl;
+  } else if (proto == 6 && ip + 40 <= len && (f[ip] >> 4) == 6) {
+    if (f[ip + 6] != 17) return false;
+    udp = ip + 40;
+  } else {
+    return false;
+  }
+  if (udp + 8 > len) return false;
+  payload = udp + 8;
+  payload_end = std::max(payload, std::min(len, udp + std::max<std::size_t>(be16(udp + 4), 8)));
+  return true;
+}
+
+void read_pcap(Reader& r) {
+  Window& w = r.w;
+  const std::size_t size = w.size();
+  bool big = false, nanos = false;
+  if (!is_pcap_magic(w.at(0, std::min<std::size_t>(size, 4)), size, big, nanos))
+    throw InputError(r.file, 0, "pcap", at_offset(0, "not a pcap file (no magic number)"));
+  if (size < 24) throw InputError(r.file, 0, "pcap", at_offset(0, "pcap header truncated"));
+  auto u32 = [&](const std::uint8_t* b) -> std::uint32_t {
+    return big ? (static_cast<std::uint32_t>(b[0]) << 24) | (b[1] << 16) | (b[2] << 8) | b[3]
+               : b[0] | (b[1] << 8) | (b[2] << 16) | (static_cast<std::uint32_t>(b[3]) << 24);
+  };
+  const std::uint32_t linktype = u32(w.at(20, 4));
+  std::size_t pos = 24;
+  while (pos < size) {
+    if (pos + 16 > size) throw InputError(r.file, 0, "pcap", at_offset(pos, "pcap record header truncated"));
+    const std::size_t incl = u32(w.at(pos, 16) + 8);
+    const std::size_t rec = pos + 16;
+    if (rec + incl > size)
+      throw InputError(r.file, 0, "pcap", at_offset(pos, "pcap record of " + std::to_string(incl) +
+                                                             " octets runs past the end of the file (truncated)"));
+    ++r.st.packets;
+    pos = rec + incl;
+    std::size_t payload = 0, payload_end = 0;
+    if (!pcap_udp_payload(w.at(rec, incl), incl, linktype, r.file, payload, payload_end)) {
+      ++r.st.packets_skipped;
+      continue;
+    }
+    decode_region(r, rec + payload, rec + payload_end);
+  }
+}
+
+void read_gps(Reader& r) {
+  Window& w = r.w;
+  const std::size_t size = w.size();
+  if (size < kGpsHeader) throw InputError(r.file, 0, "gps", at_offset(0, "GPS header truncated"));
   std::size_t pos = kGpsHeader;
-  while (pos < b.size()) {
+  while (pos < size) {
     std::string problem;
     std::size_t len = 0;
-    if (pos + 3 > b.size()) {
+    if (pos + 3 > size) {
       problem = "data block header truncated";
     } else {
-      len = (static_cast<std::size_t>(b[pos + 1]) << 8) | b[pos + 2];
+      const std::uint8_t* b = w.at(pos, 3);
+      len = (static_cast<std::size_t>(b[1]) << 8) | b[2];
       if (len < 3) problem = "data block LEN " + std::to_string(len) + " < 3";
-      else if (pos + len > b.size())
-        problem = "data block of CAT" + std::to_string(b[pos]) + " declares " + std::to_string(len) +
-                  " octets, only " + std::to_string(b.size() - pos) + " remain (truncated)";
-      else if (pos + len + kGpsTrailer > b.size())
+      else if (pos + len > size)
+        problem = "data block of CAT" + std::to_string(b[0]) + " declares " + std::to_string(len) +
+                  " octets, only " + std::to_string(size - pos) + " remain (truncated)";
+      else if (pos + len + kGpsTrailer > size)
         problem = "the recorder's 10 octets after the block are missing (truncated)";
     }
     if (!problem.empty()) {
-      if (!opt.skip_bad_blocks) throw InputError(file, 0, "block", at_offset(pos, problem));
-      ++st.bad_blocks_skipped;
-      st.bytes_skipped += static_cast<long>(b.size() - pos);
-      if (st.skipped_reasons.size() < 10) st.skipped_reasons.push_back(at_offset(pos, problem));
+      if (!r.opt.skip_bad_blocks) throw InputError(r.file, 0, "block", at_offset(pos, problem));
+      // Listed first, as when the framing was checked before any block was decoded.
+      ++r.st.bad_blocks_skipped;
+      r.st.bytes_skipped += static_cast<long>(size - pos);
+      r.st.skipped_reasons.insert(r.st.skipped_reasons.begin(), at_offset(pos, problem));
+      if (r.st.skipped_reasons.size() > 10) r.st.skipped_reasons.pop_back();
       break;
     }
-    out.push_back({pos, len});
+    decode_region(r, pos, pos + len);
     pos += len + kGpsTrailer;
   }
-  return out;
+}
+
+FileContents stream_window(Window& w, const std::string& name, const ReadOptions& opt,
+                           const std::function<void(DecodedBlock&)>& sink) {
+  FileContents fc;
+  fc.file = name;
+  fc.stats.bytes = static_cast<long>(w.size());
+  const std::uint8_t* head = w.at(0, std::min<std::size_t>(w.size(), 4));
+  if (w.size() >= 4 && head[0] == 0x0A && head[1] == 0x0D && head[2] == 0x0D && head[3] == 0x0A)
+    throw InputError(name, 0, "", "pcapng is not read; convert it with `editcap -F pcap IN OUT`");
+  fc.container = opt.container == Container::kAuto ? detect(w) : opt.container;
+  Reader r{w, name, opt, sink, fc.stats};
+  switch (fc.container) {
+    case Container::kPcap: read_pcap(r); break;
+    case Container::kGps: read_gps(r); break;
+    default: decode_region(r, 0, w.size()); break;
+  }
+  return fc;
+}
+
+// Closes a file descriptor on every way out.
+struct Fd {
+  int fd;
+  ~Fd() { if (fd >= 0) ::close(fd); }
+};
+
+// The rest of a file that is not a regular one (a pipe): its length is known only at its end.
+std::vector<std::uint8_t> read_all(int fd, const std::string& path) {
+  std::vector<std::uint8_t> b;
+  std::uint8_t buf[1 << 16];
+  for (;;) {
+    const ssize_t n = ::read(fd, buf, sizeof buf);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) throw InputError(path, 0, "", "read error");
+    if (n == 0) return b;
+    b.insert(b.end(), buf, buf + n);
+  }
 }
 
 }  // namespace
@@ -190,65 +356,42 @@ std::vector<std::uint8_t> read_file_bytes(const std::string& path) {
 }
 
 Container detect_container(const std::vector<std::uint8_t>& bytes) {
-  bool swapped = false, nanos = false;
-  if (is_pcap_magic(bytes, swapped, nanos)) return Container::kPcap;
-  constexpr int kLimit = 64;
-  bool raw_complete = false, gps_complete = false;
-  const int raw = walk(bytes, 0, 0, kLimit, raw_complete);
-  const int gps = bytes.size() > kGpsHeader ? walk(bytes, kGpsHeader, kGpsTrailer, kLimit, gps_complete) : 0;
-  if (raw_complete || raw >= kLimit) return Container::kRaw;
-  if (gps_complete || gps >= kLimit) return Container::kGps;
-  return gps > raw ? Container::kGps : Container::kRaw;
+  Window w(bytes.data(), bytes.size());
+  return detect(w);
+}
+
+FileContents stream_bytes(const std::uint8_t* data, std::size_t size, const std::string& name,
+                          const ReadOptions& options, const BlockSink& sink) {
+  Window w(data, size);
+  return stream_window(w, name, options, [&](DecodedBlock& b) { sink(b); });
 }
 
 FileContents decode_bytes(const std::vector<std::uint8_t>& bytes, const std::string& name,
                           const ReadOptions& opt) {
-  FileContents fc;
-  fc.file = name;
-  fc.stats.bytes = static_cast<long>(bytes.size());
-  if (bytes.size() >= 4 && bytes[0] == 0x0A && bytes[1] == 0x0D && bytes[2] == 0x0D && bytes[3] == 0x0A)
-    throw InputError(name, 0, "", "pcapng is not read; convert it with `editcap -F pcap IN OUT`");
-  fc.container = opt.container == Container::kAuto ? detect_container(bytes) : opt.container;
-  std::vector<Chunk> chunks;
-  switch (fc.container) {
-    case Container::kPcap: {
-      bool s = false, n = false;
-      if (!is_pcap_magic(bytes, s, n)) throw InputError(name, 0, "pcap", at_offset(0, "not a pcap file (no magic number)"));
-      chunks = pcap_chunks(bytes, name, fc.stats);
-      break;
-    }
-    case Container::kGps: chunks = gps_chunks(bytes, name, opt, fc.stats); break;
-    default: chunks.push_back({0, bytes.size()}); break;
-  }
-  for (const Chunk& c : chunks) {
-    std::size_t pos = c.offset;
-    const std::size_t end = c.offset + c.length;
-    while (pos < end) {
-      try {
-        DecodedBlock b = decode_block(bytes.data() + pos, end - pos, pos);
-        ++fc.stats.blocks;
-        ++fc.stats.blocks_per_category[b.category];
-        if (b.known_category) fc.stats.records_per_category[b.category] += b.records;
-        pos += b.length;
-        fc.blocks.push_back(std::move(b));
-      } catch (const DecodeError& e) {
-        if (!opt.skip_bad_blocks) throw InputError(name, 0, e.field, at_offset(e.offset, e.what));
-        ++fc.stats.bad_blocks_skipped;
-        if (fc.stats.skipped_reasons.size() < 10)
-          fc.stats.skipped_reasons.push_back(at_offset(e.offset, e.field + ": " + e.what));
-        // Skip the block by its LEN when that is possible, else the rest of the stream.
-        const std::size_t len = end - pos >= 3 ? ((static_cast<std::size_t>(bytes[pos + 1]) << 8) | bytes[pos + 2]) : 0;
-        const std::size_t skip = (len >= 3 && pos + len <= end) ? len : end - pos;
-        fc.stats.bytes_skipped += static_cast<long>(skip);
-        pos += skip;
-      }
-    }
-  }
+  std::vector<DecodedBlock> blocks;
+  Window w(bytes.data(), bytes.size());
+  FileContents fc = stream_window(w, name, opt, [&](DecodedBlock& b) { blocks.push_back(std::move(b)); });
+  fc.blocks = std::move(blocks);
   return fc;
 }
 
+FileContents stream_asterix_file(const std::string& path, const ReadOptions& options, const BlockSink& sink) {
+  Fd f{::open(path.c_str(), O_RDONLY | O_CLOEXEC)};
+  if (f.fd < 0) throw InputError(path, 0, "", "cannot open file");
+  struct stat st {};
+  if (::fstat(f.fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+    const std::vector<std::uint8_t> bytes = read_all(f.fd, path);
+    return stream_bytes(bytes.data(), bytes.size(), path, options, sink);
+  }
+  Window w(f.fd, static_cast<std::size_t>(st.st_size), options, path);
+  return stream_window(w, path, options, [&](DecodedBlock& b) { sink(b); });
+}
+
 FileContents read_asterix_file(const std::string& path, const ReadOptions& options) {
-  return decode_bytes(read_file_bytes(path), path, options);
+  std::vector<DecodedBlock> blocks;
+  FileContents fc = stream_asterix_file(path, options, [&](const DecodedBlock& b) { blocks.push_back(b); });
+  fc.blocks = std::move(blocks);
+  return fc;
 }
 
 std::vector<std::uint8_t> make_pcap(const std::vector<std::vector<std::uint8_t>>& payloads, int port,

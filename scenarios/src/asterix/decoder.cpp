@@ -4,7 +4,6 @@
 #include "regbench/scenarios/asterix/decoder.hpp"
 
 #include <cstdio>
-#include <map>
 #include <utility>
 
 namespace regbench::scenarios::asterix {
@@ -94,12 +93,16 @@ const Uap& uap001_track() {
   return u;
 }
 
-const Uap& uap021() {
+std::vector<Format> ages021() {
   std::vector<Format> age;
   for (const char* s : {"AOS", "TRD", "M3A", "QI", "TI", "MAM", "GH", "FL", "ISA", "FSA", "AS",
                         "TAS", "MH", "BVR", "GVR", "GV", "TAR", "TI", "TS", "MET", "ROA", "ARA",
                         "SCC"})
     age.push_back(fixed(s, 1));
+  return age;
+}
+
+const Uap& uap021() {
   static const Uap u = {
       fixed("I021/010", 2), extended("I021/040"), fixed("I021/161", 2), fixed("I021/015", 1),
       fixed("I021/071", 3), fixed("I021/130", 6), fixed("I021/131", 8),
@@ -114,7 +117,7 @@ const Uap& uap021() {
       fixed("I021/146", 2), fixed("I021/148", 2),
       compound("I021/110", {extended("TIS"), repetitive("TID", 15)}), fixed("I021/016", 1),
       fixed("I021/008", 1), extended("I021/271"), fixed("I021/132", 1), repetitive("I021/250", 8),
-      fixed("I021/260", 7), fixed("I021/400", 1), compound("I021/295", age),
+      fixed("I021/260", 7), fixed("I021/400", 1), compound("I021/295", ages021()),
       spare(), spare(), spare(), spare(), spare(), explicit_("I021/RE"), explicit_("I021/SP")};
   return u;
 }
@@ -131,12 +134,18 @@ struct Span {
   throw DecodeError{offset, std::move(field), std::move(what)};
 }
 
-// Length of one item of format f starting at s.p[at], not beyond s.size.
-std::size_t item_length(const Format& f, const Span& s, std::size_t at, const std::string& name) {
+// The name of an item for errors: "I048/130", or "I048/130 SRL" for a subfield.
+std::string item_name(const Format& f, const Format* parent) {
+  return parent ? parent->name + " " + f.name : f.name;
+}
+
+// Length of one item of format f starting at s.p[at], not beyond s.size (parent: the compound
+// item f is a subfield of, for the name in errors).
+std::size_t item_length(const Format& f, const Span& s, std::size_t at, const Format* parent = nullptr) {
   const std::size_t avail = s.size - at;
   auto need = [&](std::size_t n) {
     if (n > avail)
-      fail(s.offset + at, name,
+      fail(s.offset + at, item_name(f, parent),
            "item needs " + std::to_string(n) + " octets, the record has " + std::to_string(avail) +
                " left (truncated or corrupt)");
   };
@@ -161,77 +170,90 @@ std::size_t item_length(const Format& f, const Span& s, std::size_t at, const st
     case Kind::kExplicit: {
       need(1);
       const std::size_t n = s.p[at];
-      if (n == 0) fail(s.offset + at, name, "explicit length 0 (must count its own octet)");
+      if (n == 0) fail(s.offset + at, item_name(f, parent), "explicit length 0 (must count its own octet)");
       need(n);
       return n;
     }
     case Kind::kCompound: {
       std::size_t primary = 0;
-      std::vector<int> present;
       do {
         need(primary + 1);
-        const std::uint8_t b = s.p[at + primary];
-        for (int bit = 0; bit < 7; ++bit)
-          if (b & (0x80 >> bit)) present.push_back(static_cast<int>(primary) * 7 + bit);
         ++primary;
       } while (s.p[at + primary - 1] & 1);
       std::size_t n = primary;
-      for (int k : present) {
-        if (k >= static_cast<int>(f.sub.size()) || f.sub[static_cast<std::size_t>(k)].kind == Kind::kSpare)
-          fail(s.offset + at, name,
-               "subfield " + std::to_string(k + 1) + " is not defined (its length is unknown)");
-        const Format& sf = f.sub[static_cast<std::size_t>(k)];
-        n += item_length(sf, s, at + n, name + " " + sf.name);
-      }
+      for (std::size_t octet = 0; octet < primary; ++octet)
+        for (int bit = 0; bit < 7; ++bit) {
+          if (!(s.p[at + octet] & (0x80 >> bit))) continue;
+          const std::size_t k = octet * 7 + static_cast<std::size_t>(bit);
+          if (k >= f.sub.size() || f.sub[k].kind == Kind::kSpare)
+            fail(s.offset + at, item_name(f, parent),
+                 "subfield " + std::to_string(k + 1) + " is not defined (its length is unknown)");
+          n += item_length(f.sub[k], s, at + n, &f);
+        }
       return n;
     }
     case Kind::kRfs:
-      fail(s.offset + at, name, "Random Field Sequencing is not supported (the record cannot be parsed)");
+      fail(s.offset + at, item_name(f, parent), "Random Field Sequencing is not supported (the record cannot be parsed)");
     case Kind::kSpare:
       break;
   }
-  fail(s.offset + at, name, "undefined item (its length is unknown)");
+  fail(s.offset + at, item_name(f, parent), "undefined item (its length is unknown)");
 }
 
-// The items of one record: (FRN, bytes), in FSPEC order.
-struct Item {
-  int frn = 0;
-  Span bytes;
+// The FRNs an FSPEC names: FRN 1–63 as bits of `mask` (bit k−1 for FRN k), and the first FRN
+// beyond 63 (no UAP defines one: an error when reached), 0 when none.
+struct Fspec {
+  std::uint64_t mask = 0;
+  int beyond = 0;
+  bool has(int frn) const { return frn <= 63 && ((mask >> (frn - 1)) & 1); }
 };
-using Items = std::map<int, Span>;
 
-// Reads the FSPEC at s.p[at]; returns the present FRNs and advances `at` past it.
-std::vector<int> read_fspec(const Span& s, std::size_t& at) {
-  std::vector<int> frns;
+// The items of one record, by FRN: presence in the FSPEC's mask, bytes here.
+struct Items {
+  std::uint64_t mask = 0;
+  std::array<Span, 64> at;  // only the present ones are set
+};
+
+// Reads the FSPEC at s.p[at] and advances `at` past it.
+Fspec read_fspec(const Span& s, std::size_t& at) {
+  Fspec f;
   std::size_t octet = 0;
   const std::size_t start = at;
   do {
     if (at >= s.size) fail(s.offset + start, "FSPEC", "FSPEC runs past the end of the block");
     const std::uint8_t b = s.p[at];
-    for (int bit = 0; bit < 7; ++bit)
-      if (b & (0x80 >> bit)) frns.push_back(static_cast<int>(octet) * 7 + bit + 1);
+    for (int bit = 0; bit < 7; ++bit) {
+      if (!(b & (0x80 >> bit))) continue;
+      const int frn = static_cast<int>(octet) * 7 + bit + 1;
+      if (frn <= 63) f.mask |= std::uint64_t{1} << (frn - 1);
+      else if (f.beyond == 0) f.beyond = frn;
+    }
     ++octet;
     ++at;
   } while (s.p[at - 1] & 1);
-  if (frns.empty()) fail(s.offset + start, "FSPEC", "empty FSPEC (a record with no items)");
-  return frns;
+  if (f.mask == 0 && f.beyond == 0) fail(s.offset + start, "FSPEC", "empty FSPEC (a record with no items)");
+  return f;
 }
 
-Items read_items(const Uap& uap, const std::vector<int>& frns, const Span& s, std::size_t& at,
-                 int category) {
-  Items items;
-  for (int frn : frns) {
-    char cat[8];
-    std::snprintf(cat, sizeof cat, "%03d", category);
+[[noreturn]] void undefined_frn(int frn, int category, std::size_t offset) {
+  char cat[8];
+  std::snprintf(cat, sizeof cat, "%03d", category);
+  fail(offset, std::string("CAT") + cat + " FRN " + std::to_string(frn),
+       "FSPEC names a field that the UAP leaves undefined (its length is unknown)");
+}
+
+void read_items(const Uap& uap, const Fspec& fs, const Span& s, std::size_t& at, int category, Items& items) {
+  items.mask = fs.mask;
+  for (std::uint64_t m = fs.mask; m != 0; m &= m - 1) {
+    const int frn = __builtin_ctzll(m) + 1;
     if (frn > static_cast<int>(uap.size()) || uap[static_cast<std::size_t>(frn - 1)].kind == Kind::kSpare)
-      fail(s.offset + at, std::string("CAT") + cat + " FRN " + std::to_string(frn),
-           "FSPEC names a field that the UAP leaves undefined (its length is unknown)");
+      undefined_frn(frn, category, s.offset + at);
     const Format& f = uap[static_cast<std::size_t>(frn - 1)];
-    const std::size_t n = item_length(f, s, at, f.name);
-    items[frn] = Span{s.p + at, n, s.offset + at};
+    const std::size_t n = item_length(f, s, at);
+    items.at[static_cast<std::size_t>(frn)] = Span{s.p + at, n, s.offset + at};
     at += n;
   }
-  return items;
+  if (fs.beyond != 0) undefined_frn(fs.beyond, category, s.offset + at);
 }
 
 // ---- field helpers ------------------------------------------------------------------------------
@@ -248,8 +270,7 @@ double sign(std::uint64_t v, int bits) {
   return static_cast<double>(static_cast<std::int64_t>(v ^ m) - static_cast<std::int64_t>(m));
 }
 const Span* find(const Items& it, int frn) {
-  auto i = it.find(frn);
-  return i == it.end() ? nullptr : &i->second;
+  return ((it.mask >> (frn - 1)) & 1) ? &it.at[static_cast<std::size_t>(frn)] : nullptr;
 }
 DataSource source_of(const Span& s) { return {s.p[0], s.p[1]}; }
 double time_of_day(const Span& s) { return u(s, 0, 3) / 128.0; }
@@ -302,14 +323,12 @@ Cat048Report interpret048(const Items& it) {
   if (auto s = find(it, 7)) {
     PlotCharacteristics pc;
     std::size_t primary = 0;
-    std::vector<int> present;
-    do {
-      for (int bit = 0; bit < 7; ++bit)
-        if (s->p[primary] & (0x80 >> bit)) present.push_back(static_cast<int>(primary) * 7 + bit);
-      ++primary;
-    } while (s->p[primary - 1] & 1);
+    while (s->p[primary++] & 1) {
+    }
     std::size_t at = primary;
-    for (int k : present) {  // every subfield is one octet (checked by item_length)
+    for (std::size_t bitno = 0; bitno < primary * 7; ++bitno) {  // every subfield is one octet
+      if (!(s->p[bitno / 7] & (0x80 >> (bitno % 7)))) continue;
+      const int k = static_cast<int>(bitno);
       const std::uint8_t b = s->p[at++];
       const auto sb = static_cast<int>(static_cast<std::int8_t>(b));
       switch (k) {
@@ -450,6 +469,7 @@ DecodedBlock decode_block(const std::uint8_t* data, std::size_t size, std::size_
   b.known_category = category_known(b.category);
   if (!b.known_category) return b;
   const Span s{data, b.length, offset};
+  Items items;  // reused: only the present items are read
   std::size_t at = 3;
   while (at < b.length) {
     // Trailing zero padding after the last record (some recorders pad blocks): an FSPEC of 0
@@ -459,8 +479,7 @@ DecodedBlock decode_block(const std::uint8_t* data, std::size_t size, std::size_
       while (k < b.length && data[k] == 0) ++k;
       if (k == b.length) break;
     }
-    const std::size_t record_start = at;
-    const std::vector<int> frns = read_fspec(s, at);
+    const Fspec fs = read_fspec(s, at);
     const Uap* uap = nullptr;
     bool track = false;
     switch (b.category) {
@@ -470,20 +489,14 @@ DecodedBlock decode_block(const std::uint8_t* data, std::size_t size, std::size_
       case 21: uap = &uap021(); break;
       case 1: {
         // TYP of I001/020 (FRN 2, after the 2 octets of I001/010 when present) picks the UAP.
-        bool has1 = false, has2 = false;
-        for (int f : frns) {
-          has1 = has1 || f == 1;
-          has2 = has2 || f == 2;
-        }
-        const std::size_t p020 = at + (has1 ? 2 : 0);
-        if (has2 && p020 < b.length) track = (data[p020] & 0x80) != 0;
+        const std::size_t p020 = at + (fs.has(1) ? 2 : 0);
+        if (fs.has(2) && p020 < b.length) track = (data[p020] & 0x80) != 0;
         uap = track ? &uap001_track() : &uap001_plot();
         break;
       }
       default: break;
     }
-    const Items items = read_items(*uap, frns, s, at, b.category);
-    (void)record_start;
+    read_items(*uap, fs, s, at, b.category, items);
     ++b.records;
     switch (b.category) {
       case 48: b.cat048.push_back(interpret048(items)); break;

@@ -1,5 +1,5 @@
 #pragma once
-// Containers of ASTERIX data blocks, and reading a whole file of them.
+// Containers of ASTERIX data blocks, and reading a file of them block by block.
 //
 //   raw   data blocks back to back (what a UDP feed carries, concatenated);
 //   pcap  classic libpcap capture (µs or ns, either byte order): the payload of every UDP
@@ -18,7 +18,13 @@
 // the byte offset. With skip_bad_blocks a block that does not decode is skipped by its LEN and
 // counted; when its LEN itself is impossible the rest of that stream (the raw file, the GPS file,
 // or the datagram) cannot be resynchronised and is skipped and counted.
+//
+// Streaming. A file is read in chunks of ReadOptions::chunk_bytes and decoded block by block:
+// the memory held is a chunk plus the largest block (or pcap record), whatever the file's length.
+// Blocks go to a sink in file order; the first problem in file order is the error.
+#include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -34,6 +40,9 @@ Container parse_container(const std::string& name);  // "auto", "raw", "pcap", "
 struct ReadOptions {
   Container container = Container::kAuto;
   bool skip_bad_blocks = false;
+  std::size_t chunk_bytes = std::size_t{1} << 20;  // read size (tests make it tiny)
+  // Called after every chunk read with the bytes read so far and the file's length.
+  std::function<void(long done, long total)> progress;
 };
 
 struct ReadStats {
@@ -59,6 +68,14 @@ Container detect_container(const std::vector<std::uint8_t>& bytes);
 FileContents decode_bytes(const std::vector<std::uint8_t>& bytes, const std::string& name,
                           const ReadOptions& options);
 FileContents read_asterix_file(const std::string& path, const ReadOptions& options);
+
+// Every decoded block, in file order; the block lives only for the call.
+using BlockSink = std::function<void(const DecodedBlock&)>;
+// Streams the file (or the bytes) to `sink`; returns the file's name, container and statistics,
+// without blocks. Errors as decode_bytes.
+FileContents stream_asterix_file(const std::string& path, const ReadOptions& options, const BlockSink& sink);
+FileContents stream_bytes(const std::uint8_t* data, std::size_t size, const std::string& name,
+                          const ReadOptions& options, const BlockSink& sink);
 
 // A classic pcap (µs, little-endian) holding one UDP datagram per payload, to `port`, over
 // Ethernet (linktype 1) or Linux cooked capture (linktype 113).
