@@ -2,9 +2,15 @@
 #include "regbench/scenarios/asterix/import.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
+#include <filesystem>
+#include <limits>
 #include <set>
 #include <sstream>
+#include <streambuf>
+#include <thread>
+#include <unordered_map>
 
 #include "regbench/core/barometric.hpp"
 #include "regbench/core/error.hpp"
@@ -44,14 +50,15 @@ class TimeUnroller {
 
 struct Candidate {
   int sensor = 0;  // index into the sensor list
-  std::string target;
+  int key = 0;     // index into the target names (Mode S address or identity)
   std::optional<std::uint32_t> address;
   double t = 0.0;
   double range_m = 0.0, azimuth_deg = 0.0, elevation_deg = 0.0;
   std::optional<double> height_m;  // ellipsoidal
   PlotExtras extras;
   Vec3 ecef = Vec3::Zero();
-  std::string reason;  // why it is left out; empty = kept
+  const char* reason = nullptr;  // why it is left out; null = kept
+  bool kept() const { return reason == nullptr; }
 };
 
 struct SensorEntry {
@@ -127,13 +134,20 @@ nlohmann::json sites_to_json(const std::vector<RadarSite>& sites, const std::str
 
 bool elevation_for_height(const Geodetic& site, double range_m, double azimuth_deg, double height_m,
                           double& elevation_deg) {
-  const Vec3 o = geodetic_to_ecef(site);
-  const Mat3 R = enu_to_ecef_rotation(site);
+  return elevation_for_height(geodetic_to_ecef(site), enu_to_ecef_rotation(site), site, range_m, azimuth_deg,
+                              height_m, elevation_deg);
+}
+
+bool elevation_for_height(const Vec3& o, const Mat3& R, const Geodetic& site, double range_m, double azimuth_deg,
+                          double height_m, double& elevation_deg) {
   auto height_at = [&](double e) { return ecef_to_geodetic(o + R * polar_to_enu(range_m, azimuth_deg, e)).height_m; };
   // The height grows with elevation along a straight line of fixed length: bisection on a bracket,
   // started from the spherical-Earth answer.
   double lo = -90.0, hi = 90.0;
-  if (height_m < height_at(lo) || height_m > height_at(hi)) return false;
+  // Straight down and straight up the heights are the site's ∓ r (to far below a millimetre):
+  // the exact check only near those ends.
+  const bool inside = height_m > site.height_m - range_m + 1e-3 && height_m < site.height_m + range_m - 1e-3;
+  if (!inside && (height_m < height_at(lo) || height_m > height_at(hi))) return false;
   const double re = 6371000.0, hs = site.height_m;
   const double s = ((re + height_m) * (re + height_m) - (re + hs) * (re + hs) - range_m * range_m) /
                    (2.0 * range_m * (re + hs));
@@ -154,246 +168,404 @@ bool elevation_for_height(const Geodetic& site, double range_m, double azimuth_d
 
 // ---- import ----------------------------------------------------------------------------------
 
-ImportResult import_reports(const std::vector<FileContents>& files, const std::vector<RadarSite>& sites,
-                            const ImportOptions& opt) {
-  ImportResult out;
-  std::map<DataSource, const RadarSite*> site_of;
-  for (const RadarSite& s : sites) site_of[{s.sac, s.sic}] = &s;
+namespace {
 
-  std::vector<SensorEntry> sensors;
-  std::map<std::pair<int, DataSource>, int> sensor_index;  // (0 radar | 1 ADS-B, source) → index
-  std::vector<Candidate> cands;
+struct PerSource {
+  long reports = 0, with_position = 0, kept = 0, north_markers = 0;
   std::map<std::string, long> left_out;
-  struct PerSource {
-    long reports = 0, with_position = 0, kept = 0, north_markers = 0;
-    std::map<std::string, long> left_out;
-    std::vector<double> marker_times;
-  };
-  std::map<std::pair<int, DataSource>, PerSource> per_source;
+  std::vector<double> marker_times;
+};
+
+using SourceKey = std::pair<int, DataSource>;  // (0 radar | 1 ADS-B, source)
+
+// Runs f(lo, hi) over [0, n) on up to two threads: the per-plot geometry is independent plot by
+// plot, and the harness runs on two cores.
+template <class F>
+void in_parallel(std::size_t n, const F& f) {
+  if (n < 20000 || std::thread::hardware_concurrency() < 2) {
+    f(std::size_t{0}, n);
+    return;
+  }
+  std::thread other([&] { f(n / 2, n); });
+  f(0, n / 2);
+  other.join();
+}
+
+// The six upper-case hex digits of a Mode S address, without a formatting call per plot.
+std::string hex6(std::uint32_t a) {
+  static const char* kDigits = "0123456789ABCDEF";
+  std::string s(6, '0');
+  for (int k = 5; k >= 0; --k, a >>= 4) s[static_cast<std::size_t>(k)] = kDigits[a & 15];
+  return s;
+}
+
+}  // namespace
+
+// What pass 1 gathers over the blocks, and the later passes over the candidates.
+struct ReportImporter::State {
+  std::vector<RadarSite> sites;
+  ImportOptions opt;
+  std::map<DataSource, const RadarSite*> site_of;
+  std::vector<SensorEntry> sensors;
+  std::map<SourceKey, int> sensor_index;
+  std::vector<Candidate> cands;
+  std::vector<std::string> names;             // by Candidate::key
+  std::unordered_map<std::string, int> key_of;
+  std::unordered_map<std::uint32_t, int> key_of_address;
+  std::map<std::string, long> left_out;
+  std::map<SourceKey, PerSource> per_source;
   long cat048 = 0, cat021 = 0, cat034 = 0, cat002 = 0, cat001 = 0, no_position = 0;
   TimeUnroller unroll;
   const RadarSite* first_site = nullptr;
+  // The last source looked up: blocks hold one source's reports, so most lookups repeat.
+  SourceKey last_key{-1, {}};
+  PerSource* last_ps = nullptr;
 
-  auto sensor_for = [&](int kind, const DataSource& src, const RadarSite* site) {
-    auto key = std::make_pair(kind, src);
-    auto it = sensor_index.find(key);
-    if (it != sensor_index.end()) return it->second;
-    SensorEntry e;
-    e.source = src;
-    e.reference = kind == 1;
-    if (site) {
-      e.id = site->id;
-      e.site = site->antenna();
-    } else {  // ADS-B station without a site: placed at the first radar's site (any point would do)
-      e.id = "adsb-" + std::to_string(src.sac) + "-" + std::to_string(src.sic);
-      e.site = first_site ? first_site->antenna() : Geodetic{};
+  PerSource& source(int kind, const DataSource& src) {
+    const SourceKey k{kind, src};
+    if (!last_ps || !(last_key == k)) {
+      last_ps = &per_source[k];
+      last_key = k;
     }
-    if (kind == 1 && site) e.id = site->id;
-    sensors.push_back(e);
-    return sensor_index[key] = static_cast<int>(sensors.size() - 1);
-  };
-  auto leave_out = [&](PerSource& ps, const std::string& why) {
+    return *last_ps;
+  }
+  void leave_out(PerSource& ps, const std::string& why) {
     ++ps.left_out[why];
     ++left_out[why];
-  };
+  }
+  int key(const std::string& target) {
+    auto [it, fresh] = key_of.emplace(target, static_cast<int>(names.size()));
+    if (fresh) names.push_back(target);
+    return it->second;
+  }
+  int address_key(std::uint32_t address) {
+    auto it = key_of_address.find(address);
+    if (it != key_of_address.end()) return it->second;
+    const int k = key(hex6(address & 0xFFFFFFu));
+    key_of_address.emplace(address, k);
+    return k;
+  }
+  // Heights of flight levels, which come in quarters: computed once each.
+  std::vector<double> height_of_quarter_fl;
+  std::optional<double> height(double fl);
+  int sensor_for(int kind, const DataSource& src, const RadarSite* site);
+  void add_service(const ServiceMessage& m);
+  void add_048(const Cat048Report& r);
+  void add_021(const Cat021Report& r);
+  nlohmann::json summary(const std::vector<FileContents>& files, const Dataset& d, std::size_t targets, long multi,
+                         std::pair<long, long> heights, long gate_rejected,
+                         const std::vector<std::string>& warnings) const;
+};
 
-  // Pass 1: candidates in file order (time unrolled in that order).
-  for (const FileContents& fc : files)
-    for (const DecodedBlock& b : fc.blocks) {
-      cat001 += static_cast<long>(b.cat001.size());
-      for (const ServiceMessage& m : b.service) {
-        if (m.category == 2) {
-          ++cat002;
-          continue;
+std::optional<double> ReportImporter::State::height(double fl) {
+  constexpr double kQuarters = 65536.0;
+  const double q = fl * 4.0 + kQuarters / 2;
+  if (!(q >= 0.0 && q < kQuarters && q == std::floor(q))) return height_from_fl(fl, opt);
+  if (height_of_quarter_fl.empty())
+    height_of_quarter_fl.assign(static_cast<std::size_t>(kQuarters), std::numeric_limits<double>::quiet_NaN());
+  double& h = height_of_quarter_fl[static_cast<std::size_t>(q)];
+  if (std::isnan(h)) h = *height_from_fl(fl, opt);
+  return h;
+}
+
+int ReportImporter::State::sensor_for(int kind, const DataSource& src, const RadarSite* site) {
+  auto key = std::make_pair(kind, src);
+  auto it = sensor_index.find(key);
+  if (it != sensor_index.end()) return it->second;
+  SensorEntry e;
+  e.source = src;
+  e.reference = kind == 1;
+  if (site) {
+    e.id = site->id;
+    e.site = site->antenna();
+  } else {  // ADS-B station without a site: placed at the first radar's site (any point would do)
+    e.id = "adsb-" + std::to_string(src.sac) + "-" + std::to_string(src.sic);
+    e.site = first_site ? first_site->antenna() : Geodetic{};
+  }
+  if (kind == 1 && site) e.id = site->id;
+  sensors.push_back(e);
+  return sensor_index[key] = static_cast<int>(sensors.size() - 1);
+}
+
+void ReportImporter::State::add_service(const ServiceMessage& m) {
+  if (m.category == 2) {
+    ++cat002;
+    return;
+  }
+  ++cat034;
+  double t = m.time_of_day_s ? unroll(*m.time_of_day_s) : 0.0;
+  if (m.source && m.message_type && *m.message_type == 1 && m.time_of_day_s) {
+    PerSource& ps = source(0, *m.source);
+    ++ps.north_markers;
+    ps.marker_times.push_back(t);
+  }
+}
+
+void ReportImporter::State::add_048(const Cat048Report& r) {
+  ++cat048;
+  const double t = r.time_of_day_s ? unroll(*r.time_of_day_s) : 0.0;
+  if (!r.source) {
+    ++left_out["no data source (I048/010)"];
+    return;
+  }
+  PerSource& ps = source(0, *r.source);
+  ++ps.reports;
+  if (!r.position) {
+    ++no_position;
+    return;
+  }
+  ++ps.with_position;
+  if (!r.time_of_day_s) return leave_out(ps, "no time of day (I048/140)");
+  if (r.typ() == 0) return leave_out(ps, "no detection (I048/020 TYP 0)");
+  if (!r.descriptor.empty() && (r.descriptor[0] & 0x10)) return leave_out(ps, "simulated target (I048/020 SIM)");
+  auto sit = site_of.find(*r.source);
+  if (sit == site_of.end()) return leave_out(ps, "radar without a site");
+  if (!first_site) first_site = sit->second;
+  Candidate c;
+  c.sensor = sensor_for(0, *r.source, sit->second);
+  c.t = t;
+  c.range_m = r.position->rho_nm * kMetresPerNm;
+  c.azimuth_deg = r.position->theta_deg;
+  if (r.address) {
+    c.address = r.address;
+    c.key = address_key(*r.address);
+  } else if (r.track_number) {
+    c.key = key((r.mode3a ? "A" + mode3a_octal(r.mode3a->code) : std::string()) + "/T" +
+                std::to_string(*r.track_number) + "@" + sit->second->id);
+  } else {
+    return leave_out(ps, "no identity (no Mode S address, no track number)");
+  }
+  if (r.flight_level && !r.flight_level->v && !r.flight_level->g) {
+    c.extras.flight_level = r.flight_level->fl;
+    c.height_m = height(r.flight_level->fl);
+  }
+  if (r.velocity) {
+    c.extras.ground_speed_mps = r.velocity->ground_speed_nm_s * kMetresPerNm;
+    c.extras.heading_deg = r.velocity->heading_deg;
+  }
+  cands.push_back(c);
+}
+
+void ReportImporter::State::add_021(const Cat021Report& r) {
+  ++cat021;
+  const auto tod = r.position_time_s();
+  const double t = tod ? unroll(*tod) : 0.0;
+  if (!r.source) {
+    ++left_out["no data source (I021/010)"];
+    return;
+  }
+  PerSource& ps = source(1, *r.source);
+  ++ps.reports;
+  const auto pos = r.best_position_deg();
+  if (!pos) {
+    ++no_position;
+    return;
+  }
+  ++ps.with_position;
+  if (!tod) return leave_out(ps, "no time of position (I021/071, I021/073)");
+  if (!r.address) return leave_out(ps, "no identity (no I021/080 address)");
+  auto sit = site_of.find(*r.source);
+  Candidate c;
+  c.sensor = sensor_for(1, *r.source, sit == site_of.end() ? nullptr : sit->second);
+  c.t = t;
+  c.address = r.address;
+  c.key = address_key(*r.address);
+  if (r.flight_level) c.extras.flight_level = *r.flight_level;
+  if (r.ground_vector) {
+    c.extras.ground_speed_mps = r.ground_vector->ground_speed_nm_s * kMetresPerNm;
+    c.extras.heading_deg = r.ground_vector->heading_deg;
+  }
+  std::optional<double> h;
+  if (r.geometric_height_ft) h = *r.geometric_height_ft * kMetresPerFoot;
+  else if (r.flight_level) h = height(*r.flight_level);
+  if (!h) return leave_out(ps, "no height (I021/140, I021/145)");
+  c.height_m = h;
+  // Polar about the station's site; range < 0 is impossible here.
+  c.range_m = -1.0;
+  c.ecef = geodetic_to_ecef({(*pos)[0], (*pos)[1], *h});
+  cands.push_back(c);
+}
+
+ReportImporter::ReportImporter(std::vector<RadarSite> sites, const ImportOptions& options)
+    : s_(std::make_unique<State>()) {
+  s_->sites = std::move(sites);
+  s_->opt = options;
+  for (const RadarSite& site : s_->sites) s_->site_of[{site.sac, site.sic}] = &site;
+}
+
+ReportImporter::~ReportImporter() = default;
+
+void ReportImporter::reserve_for_bytes(std::uintmax_t bytes) {
+  // A plot takes 14 octets at the least, 25 in a plain Mode S report; the cap keeps the
+  // reservation (address space, not yet memory) moderate for a day's file.
+  constexpr std::uintmax_t kCap = std::uintmax_t{1} << 23;
+  s_->cands.reserve(s_->cands.size() + static_cast<std::size_t>(std::min(bytes / 20, kCap)));
+}
+
+void ReportImporter::add(const DecodedBlock& b) {
+  State& st = *s_;
+  st.cat001 += static_cast<long>(b.cat001.size());
+  for (const ServiceMessage& m : b.service) st.add_service(m);
+  for (const Cat048Report& r : b.cat048) st.add_048(r);
+  for (const Cat021Report& r : b.cat021) st.add_021(r);
+}
+
+namespace {
+
+// Height of reports without their own: the same aircraft's nearest in time (by address).
+// Returns (own, borrowed) counts.
+std::pair<long, long> borrow_heights(std::vector<Candidate>& cands, std::size_t targets, double window_s) {
+  long own_height = 0, borrowed_height = 0;
+  std::vector<std::vector<std::pair<double, double>>> heights(targets);  // key → (t, h)
+  for (const Candidate& c : cands)
+    if (c.height_m) heights[static_cast<std::size_t>(c.key)].push_back({c.t, *c.height_m});
+  for (auto& v : heights) std::sort(v.begin(), v.end());
+  for (Candidate& c : cands) {
+    if (c.height_m) {
+      if (c.range_m >= 0) ++own_height;
+      continue;
+    }
+    const auto& v = heights[static_cast<std::size_t>(c.key)];
+    if (!v.empty()) {
+      auto j = std::lower_bound(v.begin(), v.end(), std::make_pair(c.t, -1e300));
+      double best = 1e300, h = 0.0;
+      for (auto k : {j, j == v.begin() ? j : j - 1})
+        if (k != v.end() && std::abs(k->first - c.t) < best) {
+          best = std::abs(k->first - c.t);
+          h = k->second;
         }
-        ++cat034;
-        double t = m.time_of_day_s ? unroll(*m.time_of_day_s) : 0.0;
-        if (m.source && m.message_type && *m.message_type == 1 && m.time_of_day_s) {
-          PerSource& ps = per_source[{0, *m.source}];
-          ++ps.north_markers;
-          ps.marker_times.push_back(t);
-        }
-      }
-      for (const Cat048Report& r : b.cat048) {
-        ++cat048;
-        const double t = r.time_of_day_s ? unroll(*r.time_of_day_s) : 0.0;
-        if (!r.source) {
-          ++left_out["no data source (I048/010)"];
-          continue;
-        }
-        PerSource& ps = per_source[{0, *r.source}];
-        ++ps.reports;
-        if (!r.position) {
-          ++no_position;
-          continue;
-        }
-        ++ps.with_position;
-        if (!r.time_of_day_s) { leave_out(ps, "no time of day (I048/140)"); continue; }
-        if (r.typ() == 0) { leave_out(ps, "no detection (I048/020 TYP 0)"); continue; }
-        if (!r.descriptor.empty() && (r.descriptor[0] & 0x10)) { leave_out(ps, "simulated target (I048/020 SIM)"); continue; }
-        auto sit = site_of.find(*r.source);
-        if (sit == site_of.end()) { leave_out(ps, "radar without a site"); continue; }
-        if (!first_site) first_site = sit->second;
-        Candidate c;
-        c.sensor = sensor_for(0, *r.source, sit->second);
-        c.t = t;
-        c.range_m = r.position->rho_nm * kMetresPerNm;
-        c.azimuth_deg = r.position->theta_deg;
-        if (r.address) {
-          c.address = r.address;
-          c.target = address_hex(*r.address);
-        } else if (r.track_number) {
-          c.target = (r.mode3a ? "A" + mode3a_octal(r.mode3a->code) : std::string()) + "/T" +
-                     std::to_string(*r.track_number) + "@" + sit->second->id;
-        } else {
-          leave_out(ps, "no identity (no Mode S address, no track number)");
-          continue;
-        }
-        if (r.flight_level && !r.flight_level->v && !r.flight_level->g) {
-          c.extras.flight_level = r.flight_level->fl;
-          c.height_m = height_from_fl(r.flight_level->fl, opt);
-        }
-        if (r.velocity) {
-          c.extras.ground_speed_mps = r.velocity->ground_speed_nm_s * kMetresPerNm;
-          c.extras.heading_deg = r.velocity->heading_deg;
-        }
-        cands.push_back(c);
-      }
-      for (const Cat021Report& r : b.cat021) {
-        ++cat021;
-        const auto tod = r.position_time_s();
-        const double t = tod ? unroll(*tod) : 0.0;
-        if (!r.source) { ++left_out["no data source (I021/010)"]; continue; }
-        PerSource& ps = per_source[{1, *r.source}];
-        ++ps.reports;
-        const auto pos = r.best_position_deg();
-        if (!pos) { ++no_position; continue; }
-        ++ps.with_position;
-        if (!tod) { leave_out(ps, "no time of position (I021/071, I021/073)"); continue; }
-        if (!r.address) { leave_out(ps, "no identity (no I021/080 address)"); continue; }
-        auto sit = site_of.find(*r.source);
-        Candidate c;
-        c.sensor = sensor_for(1, *r.source, sit == site_of.end() ? nullptr : sit->second);
-        c.t = t;
-        c.address = r.address;
-        c.target = address_hex(*r.address);
-        if (r.flight_level) c.extras.flight_level = *r.flight_level;
-        if (r.ground_vector) {
-          c.extras.ground_speed_mps = r.ground_vector->ground_speed_nm_s * kMetresPerNm;
-          c.extras.heading_deg = r.ground_vector->heading_deg;
-        }
-        std::optional<double> h;
-        if (r.geometric_height_ft) h = *r.geometric_height_ft * kMetresPerFoot;
-        else if (r.flight_level) h = height_from_fl(*r.flight_level, opt);
-        if (!h) { leave_out(ps, "no height (I021/140, I021/145)"); continue; }
+      if (best <= window_s) {
         c.height_m = h;
-        // Polar about the station's site; range < 0 is impossible here.
-        c.range_m = -1.0;
-        c.ecef = geodetic_to_ecef({(*pos)[0], (*pos)[1], *h});
-        cands.push_back(c);
+        ++borrowed_height;
+        continue;
       }
     }
+    c.reason = "no height (no valid Mode C, none of the same aircraft within the window)";
+  }
+  return {own_height, borrowed_height};
+}
+
+// Elevation (radars) or polar coordinates (ADS-B), and the ECEF position for the gate.
+void locate(std::vector<Candidate>& cands, const std::vector<SensorEntry>& sensors) {
+  std::vector<Vec3> origin;
+  std::vector<Mat3> rotation;
+  for (const SensorEntry& s : sensors) {
+    origin.push_back(geodetic_to_ecef(s.site));
+    rotation.push_back(enu_to_ecef_rotation(s.site));
+  }
+  in_parallel(cands.size(), [&](std::size_t lo, std::size_t hi) {
+    for (std::size_t i = lo; i < hi; ++i) {
+      Candidate& c = cands[i];
+      if (!c.kept()) continue;
+      const std::size_t k = static_cast<std::size_t>(c.sensor);
+      const SensorEntry& s = sensors[k];
+      if (s.reference) {
+        const Polar p = enu_to_polar(geodetic_to_common_enu(s.site, ecef_to_geodetic(c.ecef)));
+        c.range_m = p.range_m;
+        c.azimuth_deg = p.azimuth_deg;
+        c.elevation_deg = p.elevation_deg;
+      } else if (!elevation_for_height(origin[k], rotation[k], s.site, c.range_m, c.azimuth_deg, *c.height_m,
+                                       c.elevation_deg)) {
+        c.reason = "height inconsistent with the slant range";
+      } else {
+        c.ecef = origin[k] + rotation[k] * polar_to_enu(c.range_m, c.azimuth_deg, c.elevation_deg);
+      }
+    }
+  });
+}
+
+// The gate over one target's plots `idx` (all sensors, sorted by time): a plot consistent with
+// fewer than half of its neighbours in time is marked 1.
+void gate_target(const std::vector<Candidate>& cands, const std::vector<std::size_t>& idx, const ImportOptions& opt,
+                 std::vector<char>& mark) {
+  std::size_t lo = 0;
+  for (std::size_t a = 0; a < idx.size(); ++a) {
+    const Candidate& ca = cands[idx[a]];
+    while (cands[idx[lo]].t < ca.t - opt.gate_window_s) ++lo;
+    int neighbours = 0, consistent = 0;
+    for (std::size_t b = lo; b < idx.size() && cands[idx[b]].t <= ca.t + opt.gate_window_s; ++b) {
+      if (b == a) continue;
+      const Candidate& cb = cands[idx[b]];
+      ++neighbours;
+      if ((ca.ecef - cb.ecef).norm() <= opt.gate_speed_mps * std::abs(ca.t - cb.t) + opt.gate_distance_m)
+        ++consistent;
+    }
+    if (neighbours > 0 && 2 * consistent < neighbours) mark[idx[a]] = 1;
+  }
+}
+
+// Duplicates among one target's plots not rejected by the gate (one sensor, one time): the first
+// in file order is kept, the others marked 2. `idx` is sorted by time, file order among equal times.
+void mark_duplicates(const std::vector<Candidate>& cands, const std::vector<std::size_t>& idx, std::vector<char>& mark) {
+  for (std::size_t a = 0; a < idx.size();) {
+    std::size_t end = a + 1;
+    while (end < idx.size() && cands[idx[end]].t == cands[idx[a]].t) ++end;
+    for (std::size_t i = a; i < end; ++i) {
+      if (mark[idx[i]] != 0) continue;
+      for (std::size_t j = i + 1; j < end; ++j)
+        if (mark[idx[j]] == 0 && cands[idx[j]].sensor == cands[idx[i]].sensor) mark[idx[j]] = 2;
+    }
+    a = end;
+  }
+}
+
+// The gate and the duplicates, target by target (both concern one target's plots only).
+// Returns how many the gate rejected.
+long gate_and_duplicates(std::vector<Candidate>& cands, std::size_t targets, const ImportOptions& opt) {
+  std::vector<std::vector<std::size_t>> by_target(targets);
+  for (std::size_t i = 0; i < cands.size(); ++i)
+    if (cands[i].kept()) by_target[static_cast<std::size_t>(cands[i].key)].push_back(i);
+  std::vector<char> mark(cands.size(), 0);
+  in_parallel(targets, [&](std::size_t lo, std::size_t hi) {
+    for (std::size_t tk = lo; tk < hi; ++tk) {
+      std::vector<std::size_t>& idx = by_target[tk];
+      std::stable_sort(idx.begin(), idx.end(), [&](std::size_t a, std::size_t b) { return cands[a].t < cands[b].t; });
+      gate_target(cands, idx, opt, mark);
+      mark_duplicates(cands, idx, mark);
+    }
+  });
+  long rejected = 0;
+  for (std::size_t i = 0; i < cands.size(); ++i) {
+    if (mark[i] == 1) {
+      cands[i].reason = "rejected by the gate (implied speed)";
+      ++rejected;
+    } else if (mark[i] == 2) {
+      cands[i].reason = "duplicate (same sensor, target and time)";
+    }
+  }
+  return rejected;
+}
+
+}  // namespace
+
+ImportResult ReportImporter::finish(const std::vector<FileContents>& files) {
+  State& st = *s_;
+  const ImportOptions& opt = st.opt;
+  std::vector<Candidate>& cands = st.cands;
+  std::vector<SensorEntry>& sensors = st.sensors;
+  auto& per_source = st.per_source;
+  const auto& site_of = st.site_of;
+  ImportResult out;
   // ADS-B stations placed before the first radar was seen are moved to it.
   for (SensorEntry& e : sensors)
-    if (e.reference && e.id.rfind("adsb-", 0) == 0 && first_site) e.site = first_site->antenna();
+    if (e.reference && e.id.rfind("adsb-", 0) == 0 && st.first_site) e.site = st.first_site->antenna();
 
-  // Height of reports without their own: the same aircraft's nearest in time (by address).
-  long own_height = 0, borrowed_height = 0;
-  {
-    std::map<std::string, std::vector<std::pair<double, double>>> heights;  // target → (t, h)
-    for (const Candidate& c : cands)
-      if (c.height_m) heights[c.target].push_back({c.t, *c.height_m});
-    for (auto& [k, v] : heights) std::sort(v.begin(), v.end());
-    for (Candidate& c : cands) {
-      if (c.height_m) {
-        if (c.range_m >= 0) ++own_height;
-        continue;
-      }
-      auto it = heights.find(c.target);
-      if (it != heights.end()) {
-        const auto& v = it->second;
-        auto j = std::lower_bound(v.begin(), v.end(), std::make_pair(c.t, -1e300));
-        double best = 1e300, h = 0.0;
-        for (auto k : {j, j == v.begin() ? j : j - 1})
-          if (k != v.end() && std::abs(k->first - c.t) < best) {
-            best = std::abs(k->first - c.t);
-            h = k->second;
-          }
-        if (best <= opt.height_window_s) {
-          c.height_m = h;
-          ++borrowed_height;
-          continue;
-        }
-      }
-      c.reason = "no height (no valid Mode C, none of the same aircraft within the window)";
-    }
-  }
-
-  // Elevation (radars) or polar coordinates (ADS-B), and the ECEF position for the gate.
-  for (Candidate& c : cands) {
-    if (!c.reason.empty()) continue;
-    const SensorEntry& s = sensors[static_cast<std::size_t>(c.sensor)];
-    if (s.reference) {
-      const Polar p = enu_to_polar(geodetic_to_common_enu(s.site, ecef_to_geodetic(c.ecef)));
-      c.range_m = p.range_m;
-      c.azimuth_deg = p.azimuth_deg;
-      c.elevation_deg = p.elevation_deg;
-    } else {
-      if (!elevation_for_height(s.site, c.range_m, c.azimuth_deg, *c.height_m, c.elevation_deg)) {
-        c.reason = "height inconsistent with the slant range";
-        continue;
-      }
-      c.ecef = geodetic_to_ecef(s.site) +
-               enu_to_ecef_rotation(s.site) * polar_to_enu(c.range_m, c.azimuth_deg, c.elevation_deg);
-    }
-  }
-
-  // Gate, per target over all sensors.
-  long gate_rejected = 0;
-  {
-    std::map<std::string, std::vector<std::size_t>> by_target;
-    for (std::size_t i = 0; i < cands.size(); ++i)
-      if (cands[i].reason.empty()) by_target[cands[i].target].push_back(i);
-    std::vector<std::size_t> reject;
-    for (auto& [target, idx] : by_target) {
-      std::sort(idx.begin(), idx.end(), [&](std::size_t a, std::size_t b) { return cands[a].t < cands[b].t; });
-      std::size_t lo = 0;
-      for (std::size_t a = 0; a < idx.size(); ++a) {
-        const Candidate& ca = cands[idx[a]];
-        while (cands[idx[lo]].t < ca.t - opt.gate_window_s) ++lo;
-        int neighbours = 0, consistent = 0;
-        for (std::size_t b = lo; b < idx.size() && cands[idx[b]].t <= ca.t + opt.gate_window_s; ++b) {
-          if (b == a) continue;
-          const Candidate& cb = cands[idx[b]];
-          ++neighbours;
-          if ((ca.ecef - cb.ecef).norm() <= opt.gate_speed_mps * std::abs(ca.t - cb.t) + opt.gate_distance_m)
-            ++consistent;
-        }
-        if (neighbours > 0 && 2 * consistent < neighbours) reject.push_back(idx[a]);
-      }
-    }
-    for (std::size_t i : reject) cands[i].reason = "rejected by the gate (implied speed)";
-    gate_rejected = static_cast<long>(reject.size());
-  }
-
-  // Duplicates.
-  {
-    std::set<std::tuple<int, std::string, double>> seen;
-    for (Candidate& c : cands)
-      if (c.reason.empty() && !seen.insert({c.sensor, c.target, c.t}).second)
-        c.reason = "duplicate (same sensor, target and time)";
-  }
+  const std::size_t targets = st.names.size();
+  const auto [own_height, borrowed_height] = borrow_heights(cands, targets, opt.height_window_s);
+  locate(cands, sensors);
+  const long gate_rejected = gate_and_duplicates(cands, targets, opt);
 
   // Sensors with kept plots, in the order radars then ADS-B, each by first appearance.
   std::vector<long> kept_per_sensor(sensors.size(), 0);
+  std::vector<PerSource*> ps_of;
+  for (const SensorEntry& s : sensors) ps_of.push_back(&per_source[{s.reference ? 1 : 0, s.source}]);
   for (Candidate& c : cands) {
-    const SensorEntry& s = sensors[static_cast<std::size_t>(c.sensor)];
-    PerSource& ps = per_source[{s.reference ? 1 : 0, s.source}];
-    if (c.reason.empty()) {
+    PerSource& ps = *ps_of[static_cast<std::size_t>(c.sensor)];
+    if (c.kept()) {
       ++kept_per_sensor[static_cast<std::size_t>(c.sensor)];
       ++ps.kept;
     } else {
-      leave_out(ps, c.reason);
+      st.leave_out(ps, c.reason);
     }
   }
   std::vector<int> new_index(sensors.size(), -1);
@@ -420,16 +592,22 @@ ImportResult import_reports(const std::vector<FileContents>& files, const std::v
     }
   std::vector<const Candidate*> kept;
   for (const Candidate& c : cands)
-    if (c.reason.empty()) kept.push_back(&c);
+    if (c.kept()) kept.push_back(&c);
   std::stable_sort(kept.begin(), kept.end(), [](const Candidate* a, const Candidate* b) { return a->t < b->t; });
-  std::map<std::string, int> target_id;
-  std::map<std::string, std::set<int>> radars_of_address;
+  std::vector<int> target_id(targets, -1);
+  int next_target = 0;
+  std::vector<std::set<int>> radars_of_address(targets);
+  d.plots.reserve(kept.size());
+  out.extras.reserve(kept.size());
   for (const Candidate* c : kept) {
-    auto [it, fresh] = target_id.emplace(c->target, static_cast<int>(target_id.size()));
-    if (fresh) out.target_names[it->second] = c->target;
+    int& id = target_id[static_cast<std::size_t>(c->key)];
+    if (id < 0) {
+      id = next_target++;
+      out.target_names[id] = st.names[static_cast<std::size_t>(c->key)];
+    }
     Plot p;
     p.sensor = new_index[static_cast<std::size_t>(c->sensor)];
-    p.target = it->second;
+    p.target = id;
     p.time_s = c->t;
     p.range_m = c->range_m;
     p.azimuth_deg = c->azimuth_deg;
@@ -437,8 +615,12 @@ ImportResult import_reports(const std::vector<FileContents>& files, const std::v
     if (d.sensors[static_cast<std::size_t>(p.sensor)].measures_height()) p.height_m = *c->height_m;
     d.plots.push_back(p);
     out.extras.push_back(c->extras);
-    if (c->address && !sensors[static_cast<std::size_t>(c->sensor)].reference) radars_of_address[c->target].insert(p.sensor);
+    if (c->address && !sensors[static_cast<std::size_t>(c->sensor)].reference)
+      radars_of_address[static_cast<std::size_t>(c->key)].insert(p.sensor);
   }
+  // What the plots do not need any more: the summary needs only counts.
+  std::vector<Candidate>().swap(cands);
+  std::vector<const Candidate*>().swap(kept);
 
   // Warnings and summary.
   for (const auto& [key, ps] : per_source)
@@ -446,18 +628,25 @@ ImportResult import_reports(const std::vector<FileContents>& files, const std::v
       out.warnings.push_back("radar SAC " + std::to_string(key.second.sac) + " / SIC " +
                              std::to_string(key.second.sic) + " has no site in the sites file: its " +
                              std::to_string(ps.with_position) + " plots are left out");
-  if (cat001 > 0)
-    out.warnings.push_back(std::to_string(cat001) +
+  if (st.cat001 > 0)
+    out.warnings.push_back(std::to_string(st.cat001) +
                            " CAT001 reports decoded but not imported (no Mode S address to associate them; "
                            "truncated time of day)");
-  const long radars = static_cast<long>(std::count_if(d.sensors.begin(), d.sensors.end(), [](const Sensor& s) { return !s.reference; }));
   if (d.sensors.size() < 2)
     out.warnings.push_back("only " + std::to_string(d.sensors.size()) +
                            " sensor with plots: `regbench solve` needs at least two");
   long multi = 0;
-  for (const auto& [a, s] : radars_of_address) multi += s.size() >= 2;
+  for (const auto& s : radars_of_address) multi += s.size() >= 2;
+  out.summary = st.summary(files, d, static_cast<std::size_t>(next_target), multi, {own_height, borrowed_height},
+                           gate_rejected, out.warnings);
+  return out;
+}
 
-  nlohmann::json& j = out.summary;
+nlohmann::json ReportImporter::State::summary(const std::vector<FileContents>& files, const Dataset& d,
+                                              std::size_t targets, long multi, std::pair<long, long> heights,
+                                              long gate_rejected, const std::vector<std::string>& warnings) const {
+  const long radars = static_cast<long>(std::count_if(d.sensors.begin(), d.sensors.end(), [](const Sensor& s) { return !s.reference; }));
+  nlohmann::json j;
   j["files"] = nlohmann::json::array();
   for (const FileContents& fc : files) {
     nlohmann::json f = {{"file", fc.file}, {"container", container_name(fc.container)}, {"bytes", fc.stats.bytes},
@@ -497,9 +686,9 @@ ImportResult import_reports(const std::vector<FileContents>& files, const std::v
   j["left_out"] = left_out;
   j["kept_plots"] = d.plots.size();
   j["sensors"] = {{"radars", radars}, {"references", static_cast<long>(d.sensors.size()) - radars}};
-  j["targets"] = target_id.size();
+  j["targets"] = targets;
   j["mode_s_addresses_seen_by_two_or_more_radars"] = multi;
-  j["height"] = {{"own_mode_c", own_height}, {"from_another_report_of_the_aircraft", borrowed_height},
+  j["height"] = {{"own_mode_c", heights.first}, {"from_another_report_of_the_aircraft", heights.second},
                  {"model", "flight level -> pressure (ISA) -> geopotential height in the ISA with QNH " + format_number(opt.qnh_hpa) + " hPa and ISA deviation " + format_number(opt.isa_deviation_k) + " K -> geometric height, + geoid_m " + format_number(opt.geoid_m) + " (core/barometric.hpp)"},
                  {"radars", opt.derive_elevation ? "elevation derived from the height (--derive-elevation)"
                                                  : "range_azimuth_height, sigma_height_m " + format_number(opt.sigma_height_m)}};
@@ -507,25 +696,148 @@ ImportResult import_reports(const std::vector<FileContents>& files, const std::v
                {"rejected", gate_rejected}};
   if (!d.plots.empty())
     j["time"] = {{"first_s", d.plots.front().time_s}, {"last_s", d.plots.back().time_s}, {"midnight_rollovers", unroll.rollovers}};
-  j["warnings"] = out.warnings;
-  return out;
+  j["warnings"] = warnings;
+  return j;
+}
+
+ImportResult import_reports(const std::vector<FileContents>& files, const std::vector<RadarSite>& sites,
+                            const ImportOptions& opt) {
+  ReportImporter importer(sites, opt);
+  for (const FileContents& fc : files)
+    for (const DecodedBlock& b : fc.blocks) importer.add(b);
+  return importer.finish(files);
+}
+
+ImportResult import_asterix_files(const std::vector<std::string>& paths, const std::vector<RadarSite>& sites,
+                                  const ReadOptions& read, const ImportOptions& options) {
+  ReportImporter importer(sites, options);
+  std::vector<FileContents> files;
+  for (const std::string& path : paths) {
+    std::error_code ec;
+    const std::uintmax_t bytes = std::filesystem::file_size(path, ec);
+    importer.reserve_for_bytes(ec ? 0 : bytes);
+    files.push_back(stream_asterix_file(path, read, [&](const DecodedBlock& b) { importer.add(b); }));
+  }
+  return importer.finish(files);
+}
+
+namespace {
+
+constexpr const char* kPlotsHeader =
+    "sensor,target,time_s,range_m,azimuth_deg,elevation_deg,flight_level,ground_speed_mps,heading_deg,height_m\n";
+
+// PLOTS.csv rows of an import appended to a buffer: numbers by to_chars (the shortest round-trip
+// form, as format_number), ids escaped once, no string per cell.
+class PlotRows {
+ public:
+  explicit PlotRows(const ImportResult& r) : r_(r) {
+    for (const Sensor& s : r.dataset.sensors) sensors_.push_back(csv_escape(s.id));
+    for (const auto& [id, name] : r.target_names) {
+      if (static_cast<std::size_t>(id) >= targets_.size()) targets_.resize(static_cast<std::size_t>(id) + 1);
+      targets_[static_cast<std::size_t>(id)] = csv_escape(name);
+    }
+  }
+  std::size_t size() const { return r_.dataset.plots.size(); }
+
+  void append(std::string& o, std::size_t i) const {
+    const Plot& p = r_.dataset.plots[i];
+    const PlotExtras& e = r_.extras[i];
+    const bool height = !std::isnan(p.height_m);
+    o += sensors_[static_cast<std::size_t>(p.sensor)];
+    o += ',';
+    o += targets_.at(static_cast<std::size_t>(p.target));
+    for (double v : {p.time_s, p.range_m, p.azimuth_deg}) {
+      o += ',';
+      number(o, v);
+    }
+    o += ',';
+    if (!height) number(o, p.elevation_deg);
+    for (const std::optional<double>& v : {e.flight_level, e.ground_speed_mps, e.heading_deg}) {
+      o += ',';
+      if (v) number(o, *v);
+    }
+    o += ',';
+    if (height) number(o, p.height_m);
+    o += '\n';
+  }
+
+ private:
+  static void number(std::string& o, double v) {
+    char tmp[64];
+    const auto res = std::to_chars(tmp, tmp + sizeof tmp, v);
+    o.append(tmp, res.ptr);
+  }
+  const ImportResult& r_;
+  std::vector<std::string> sensors_, targets_;
+};
+
+constexpr std::size_t kRowsBuffer = std::size_t{1} << 20;
+
+// PLOTS.csv produced a buffer at a time as it is read.
+class PlotsCsvBuf : public std::streambuf {
+ public:
+  explicit PlotsCsvBuf(const ImportResult& r) : rows_(r) { buf_ = kPlotsHeader; }
+
+ protected:
+  int_type underflow() override {
+    if (gptr() != nullptr && gptr() < egptr()) return traits_type::to_int_type(*gptr());
+    if (started_) {
+      buf_.clear();
+      while (next_ < rows_.size() && buf_.size() < kRowsBuffer / 16) rows_.append(buf_, next_++);
+    }
+    started_ = true;
+    if (buf_.empty()) return traits_type::eof();
+    setg(buf_.data(), buf_.data(), buf_.data() + buf_.size());
+    return traits_type::to_int_type(*gptr());
+  }
+
+ private:
+  PlotRows rows_;
+  std::string buf_;
+  std::size_t next_ = 0;
+  bool started_ = false;
+};
+
+class PlotsCsvStream : public std::istream {
+ public:
+  explicit PlotsCsvStream(const ImportResult& r) : std::istream(nullptr), buf_(r) { rdbuf(&buf_); }
+
+ private:
+  PlotsCsvBuf buf_;
+};
+
+}  // namespace
+
+void write_import_plots_csv(const ImportResult& r, std::ostream& out) {
+  const PlotRows rows(r);
+  std::string buf = kPlotsHeader;
+  buf.reserve(kRowsBuffer + 4096);
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    rows.append(buf, i);
+    if (buf.size() >= kRowsBuffer) {
+      out.write(buf.data(), static_cast<std::streamsize>(buf.size()));
+      buf.clear();
+    }
+  }
+  out.write(buf.data(), static_cast<std::streamsize>(buf.size()));
 }
 
 void write_import_plots_csv(const ImportResult& r, const std::string& path) {
-  std::ostringstream o;
-  o << "sensor,target,time_s,range_m,azimuth_deg,elevation_deg,flight_level,ground_speed_mps,heading_deg,height_m\n";
-  auto opt = [](const std::optional<double>& v) { return v ? format_number(*v) : std::string(); };
-  for (std::size_t i = 0; i < r.dataset.plots.size(); ++i) {
-    const Plot& p = r.dataset.plots[i];
-    const PlotExtras& e = r.extras[i];
-    o << csv_escape(r.dataset.sensors[static_cast<std::size_t>(p.sensor)].id) << ','
-      << csv_escape(r.target_names.at(p.target)) << ',' << format_number(p.time_s) << ','
-      << format_number(p.range_m) << ',' << format_number(p.azimuth_deg) << ','
-      << (std::isnan(p.height_m) ? format_number(p.elevation_deg) : std::string()) << ',' << opt(e.flight_level)
-      << ',' << opt(e.ground_speed_mps) << ',' << opt(e.heading_deg) << ','
-      << (std::isnan(p.height_m) ? std::string() : format_number(p.height_m)) << '\n';
-  }
-  write_file_atomically(path, o.str());
+  AtomicFile file(path);
+  write_import_plots_csv(r, file.stream());
+  file.commit();
+}
+
+std::unique_ptr<std::istream> import_plots_csv_stream(const ImportResult& r) {
+  return std::make_unique<PlotsCsvStream>(r);
+}
+
+RecordedData import_as_recorded(const ImportResult& r, const std::string& sensors_name,
+                                const std::string& plots_name, const PlotsReadOptions& options) {
+  SensorsFile sf = parse_sensors_json(sensors_to_json(r.dataset), sensors_name);
+  const std::unique_ptr<std::istream> csv = import_plots_csv_stream(r);
+  PlotsFile pf = parse_plots_csv(*csv, plots_name, sf.sensors, sf.dimension, options);
+  return assemble_recorded(std::move(sf), std::move(pf), sensors_name, plots_name);
 }
 
 void write_import(const ImportResult& r, const std::string& dir) {

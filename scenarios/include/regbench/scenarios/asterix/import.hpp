@@ -37,7 +37,10 @@
 // its neighbours is rejected (garbled plot, wrong address); a plot without neighbours is kept.
 //
 // Duplicates (one sensor, one target, one time) keep the first.
+#include <cstdint>
+#include <iosfwd>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -97,18 +100,53 @@ struct ImportResult {
   std::vector<std::string> warnings;
 };
 
+// The import block by block, so that a recording need not be held: add() every decoded block in
+// file order (the times are unrolled in that order), then finish() once with the files' names and
+// statistics (their blocks are not used). What it holds is the candidate plots.
+class ReportImporter {
+ public:
+  ReportImporter(std::vector<RadarSite> sites, const ImportOptions& options);
+  ~ReportImporter();
+  ReportImporter(const ReportImporter&) = delete;
+  ReportImporter& operator=(const ReportImporter&) = delete;
+  // Room for the plots of a recording of that many bytes (a hint: it saves growing the storage).
+  void reserve_for_bytes(std::uintmax_t bytes);
+  void add(const DecodedBlock& block);
+  ImportResult finish(const std::vector<FileContents>& files);
+
+ private:
+  struct State;
+  std::unique_ptr<State> s_;
+};
+
+// The blocks of files already decoded.
 ImportResult import_reports(const std::vector<FileContents>& files, const std::vector<RadarSite>& sites,
                             const ImportOptions& options);
+// The recordings read in chunks and imported block by block: what `regbench import asterix`
+// writes and `regbench solve --asterix` solves.
+ImportResult import_asterix_files(const std::vector<std::string>& paths, const std::vector<RadarSite>& sites,
+                                  const ReadOptions& read, const ImportOptions& options);
 
 // The elevation (degrees) at which a straight line of slant range r from `site`, at azimuth θ,
 // reaches ellipsoidal height h; false when no elevation in [−90°, 90°] does.
 bool elevation_for_height(const Geodetic& site, double range_m, double azimuth_deg, double height_m,
                           double& elevation_deg);
+// The same with the site's ECEF position and ENU → ECEF rotation computed once by the caller.
+bool elevation_for_height(const Vec3& site_ecef, const Mat3& enu_to_ecef, const Geodetic& site, double range_m,
+                          double azimuth_deg, double height_m, double& elevation_deg);
 
 // PLOTS.csv with the columns sensor,target,time_s,range_m,azimuth_deg,elevation_deg,
 // flight_level,ground_speed_mps,heading_deg,height_m (a height sensor's elevation cell is empty,
 // the others' height cell).
 void write_import_plots_csv(const ImportResult& r, const std::string& path);
+void write_import_plots_csv(const ImportResult& r, std::ostream& out);
+// The same text as a stream produced while it is read (the import must outlive it).
+std::unique_ptr<std::istream> import_plots_csv_stream(const ImportResult& r);
+// The import as `regbench solve` reads SENSORS.json and PLOTS.csv after `regbench import`: the
+// same parsers, checks and warnings on the same text (errors name the two given names; the
+// lines are those of the PLOTS.csv import would write), without writing a file.
+RecordedData import_as_recorded(const ImportResult& r, const std::string& sensors_name,
+                                const std::string& plots_name, const PlotsReadOptions& options = {});
 // DIR/SENSORS.json, DIR/PLOTS.csv, DIR/IMPORT.json.
 void write_import(const ImportResult& r, const std::string& dir);
 
