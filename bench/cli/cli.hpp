@@ -70,12 +70,20 @@ int cmd_import(int argc, char** argv);
 namespace regbench::scenarios {
 struct Simulation;
 struct ScenarioSpec;
+namespace asterix {
+struct ImportResult;
+}
 }  // namespace regbench::scenarios
 
 namespace regbench::cli {
 // `regbench simulate … --asterix FILE`: writes FILE and DIR/SITES.json (cmd_import.cpp).
 void write_simulation_asterix(const Args& a, const scenarios::Simulation& sim, const scenarios::ScenarioSpec& spec,
                               const std::string& dir);
+// The options of `regbench import asterix` that `regbench solve --asterix` takes too (all but --out).
+std::vector<OptionDef> asterix_import_options();
+// The recordings read and imported with a's options, the warnings and the summary on standard
+// error (cmd_import.cpp): one path for import and solve --asterix.
+scenarios::asterix::ImportResult import_asterix(const Args& a, const std::vector<std::string>& files);
 
 // `regbench run` with its jobs executed by `executor` (null: threads in this process); the
 // configuration every process of an MPI run builds alike from the same arguments.

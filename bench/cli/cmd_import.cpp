@@ -1,8 +1,13 @@
 // regbench import asterix: ASTERIX recordings (raw blocks, pcap, GPS recorder) → SENSORS.json,
 // PLOTS.csv and IMPORT.json (what was read, kept and why not). Nothing is written when a file
 // does not decode (exit 2), unless --skip-bad-blocks.
+#include <unistd.h>
+
+#include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <iostream>
 
 #include "cli.hpp"
@@ -30,7 +35,7 @@ double number_option(const Args& a, const std::string& name, double fallback, do
 void print_help() {
   std::cout <<
       "usage: regbench import asterix FILE... --sites SITES.json --out DIR\n"
-      "         [--container auto|raw|pcap|gps] [--skip-bad-blocks]\n"
+      "         [--container auto|raw|pcap|gps] [--skip-bad-blocks] [--progress]\n"
       "         [--sigma-range-m 50] [--sigma-azimuth-deg 0.05] [--sigma-elevation-deg 0.1]\n"
       "         [--gate-speed-mps 400] [--gate-distance-m 3000] [--gate-window-s 60]\n"
       "         [--height-window-s 30] [--geoid-m 0] [--qnh-hpa 1013.25] [--isa-deviation-k 0]\n"
@@ -46,31 +51,44 @@ void print_help() {
       "from it (not estimated, sigma-elevation-deg). ADS-B becomes a reference sensor. A plot inconsistent with most of its aircraft's other plots within the\n"
       "gate window (distance > speed * dt + distance allowance) is rejected and counted.\n"
       "A truncated or corrupt block is an error naming the file and byte offset; --skip-bad-blocks\n"
-      "skips such blocks and counts them. See scenarios/FORMAT.md.\n";
+      "skips such blocks and counts them. See scenarios/FORMAT.md.\n"
+      "The files are read in chunks, decoded block by block; on a terminal (or with --progress) the\n"
+      "bytes read and the rate are shown on standard error while a file takes longer than a second.\n"
+      "`regbench solve --asterix FILE --sites SITES.json` takes the same options and solves the\n"
+      "import without writing it.\n";
 }
 
-}  // namespace
-
-int cmd_import(int argc, char** argv) {
-  const Args a = parse_args(argc, argv, 2,
-                            {{"--sites", true}, {"--out", true}, {"--container", true}, {"--skip-bad-blocks", false},
-                             {"--sigma-range-m", true}, {"--sigma-azimuth-deg", true}, {"--sigma-elevation-deg", true},
-                             {"--gate-speed-mps", true}, {"--gate-distance-m", true}, {"--gate-window-s", true},
-                             {"--height-window-s", true}, {"--geoid-m", true}, {"--sigma-height-m", true},
-                             {"--qnh-hpa", true}, {"--isa-deviation-k", true},
-                             {"--derive-elevation", false}});
-  if (a.help) {
-    print_help();
-    return 0;
+// Bytes read, of the total, and the rate, once a second on standard error: on a terminal one
+// line rewritten and erased at the end, else (--progress into a file) a line each time.
+class Progress {
+ public:
+  Progress(bool on, std::string file) : on_(on), tty_(::isatty(2) != 0), file_(std::move(file)) {}
+  ~Progress() {
+    if (shown_ && tty_) std::cerr << "\r\033[K" << std::flush;
   }
-  if (a.positional.empty() || a.positional[0] != "asterix")
-    throw InputError("", 0, "FORMAT", "the only import format is 'asterix' (regbench import asterix FILE...)");
-  if (a.positional.size() < 2) throw InputError("", 0, "FILE", "give at least one ASTERIX file");
-  if (!a.has("--sites")) throw InputError("", 0, "--sites", "missing");
-  if (!a.has("--out")) throw InputError("", 0, "--out", "missing");
-  ReadOptions ro;
-  ro.container = parse_container(a.get("--container", "auto"));
-  ro.skip_bad_blocks = a.has("--skip-bad-blocks");
+  void operator()(long done, long total) {
+    if (!on_) return;
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last_ < std::chrono::seconds(1)) return;
+    last_ = now;
+    const double s = std::chrono::duration<double>(now - start_).count();
+    const double mb = static_cast<double>(done) / 1e6, total_mb = static_cast<double>(total) / 1e6;
+    char line[256];
+    std::snprintf(line, sizeof line, "regbench: %s: %.1f of %.1f MB (%.0f%%), %.1f MB/s", file_.c_str(), mb, total_mb,
+                  total > 0 ? 100.0 * mb / total_mb : 100.0, s > 0 ? mb / s : 0.0);
+    std::cerr << (tty_ ? "\r" : "") << line << (tty_ ? "\033[K" : "\n") << std::flush;
+    shown_ = true;
+  }
+
+ private:
+  bool on_, tty_;
+  std::string file_;
+  bool shown_ = false;
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+  std::chrono::steady_clock::time_point last_ = start_;  // nothing in the first second
+};
+
+ImportOptions import_options(const Args& a) {
   ImportOptions io;
   io.sigma_range_m = number_option(a, "--sigma-range-m", io.sigma_range_m, 1e-9);
   io.sigma_azimuth_deg = number_option(a, "--sigma-azimuth-deg", io.sigma_azimuth_deg, 1e-12);
@@ -86,21 +104,19 @@ int cmd_import(int argc, char** argv) {
   io.isa_deviation_k = number_option(a, "--isa-deviation-k", io.isa_deviation_k, -80.0);
   if (io.isa_deviation_k > 60.0) throw InputError("", 0, "--isa-deviation-k", "must be <= 60 (K)");
   io.derive_elevation = a.has("--derive-elevation");
+  return io;
+}
 
-  const std::vector<RadarSite> sites = read_sites_json(a.get("--sites"));
-  std::vector<FileContents> files;
-  for (std::size_t k = 1; k < a.positional.size(); ++k) files.push_back(read_asterix_file(a.positional[k], ro));
-  const ImportResult r = import_reports(files, sites, io);
-  if (r.dataset.plots.empty()) throw InputError(a.positional[1], 0, "", "no plot could be imported (see the reasons above)");
-  const std::string dir = a.get("--out");
-  write_import(r, dir);
-
+void print_import_summary(const ImportResult& r) {
   for (const std::string& w : r.warnings) std::cerr << "regbench: warning: " << w << "\n";
-  for (const FileContents& fc : files)
-    std::cerr << "regbench: " << fc.file << ": " << container_name(fc.container) << ", " << fc.stats.blocks
-              << " blocks" << (fc.stats.bad_blocks_skipped ? ", " + std::to_string(fc.stats.bad_blocks_skipped) +
-                                                                 " bad blocks skipped (" + std::to_string(fc.stats.bytes_skipped) + " bytes)"
-                                                           : std::string()) << "\n";
+  for (const auto& f : r.summary["files"]) {
+    const long bad = f["bad_blocks_skipped"].get<long>();
+    std::cerr << "regbench: " << f["file"].get<std::string>() << ": " << f["container"].get<std::string>() << ", "
+              << f["blocks"] << " blocks"
+              << (bad ? ", " + std::to_string(bad) + " bad blocks skipped (" + f["bytes_skipped"].dump() + " bytes)"
+                      : std::string())
+              << "\n";
+  }
   const auto& s = r.summary;
   std::cerr << "regbench: " << s["reports"]["cat048"] << " CAT048, " << s["reports"]["cat021"] << " CAT021, "
             << s["reports"]["cat034"] << " CAT034 reports; kept " << s["kept_plots"] << " plots of "
@@ -108,6 +124,58 @@ int cmd_import(int argc, char** argv) {
             << s["mode_s_addresses_seen_by_two_or_more_radars"] << " addresses seen by two or more radars); gate rejected "
             << s["gate"]["rejected"] << "\n";
   for (const auto& [why, n] : s["left_out"].items()) std::cerr << "regbench:   left out " << n << ": " << why << "\n";
+}
+
+}  // namespace
+
+std::vector<OptionDef> asterix_import_options() {
+  return {{"--sites", true}, {"--container", true}, {"--skip-bad-blocks", false}, {"--progress", false},
+          {"--sigma-range-m", true}, {"--sigma-azimuth-deg", true}, {"--sigma-elevation-deg", true},
+          {"--gate-speed-mps", true}, {"--gate-distance-m", true}, {"--gate-window-s", true},
+          {"--height-window-s", true}, {"--geoid-m", true}, {"--sigma-height-m", true},
+          {"--qnh-hpa", true}, {"--isa-deviation-k", true}, {"--derive-elevation", false}};
+}
+
+ImportResult import_asterix(const Args& a, const std::vector<std::string>& files) {
+  if (!a.has("--sites")) throw InputError("", 0, "--sites", "missing");
+  ReadOptions ro;
+  ro.container = parse_container(a.get("--container", "auto"));
+  ro.skip_bad_blocks = a.has("--skip-bad-blocks");
+  const ImportOptions io = import_options(a);
+  const std::vector<RadarSite> sites = read_sites_json(a.get("--sites"));
+  ReportImporter importer(sites, io);
+  std::vector<FileContents> read;
+  for (const std::string& f : files) {
+    std::error_code ec;
+    const std::uintmax_t bytes = std::filesystem::file_size(f, ec);
+    importer.reserve_for_bytes(ec ? 0 : bytes);
+    Progress progress(a.has("--progress") || ::isatty(2), f);
+    ro.progress = [&](long done, long total) { progress(done, total); };
+    read.push_back(stream_asterix_file(f, ro, [&](const DecodedBlock& b) { importer.add(b); }));
+  }
+  ImportResult r = importer.finish(read);
+  if (r.dataset.plots.empty()) throw InputError(files.at(0), 0, "", "no plot could be imported (see the reasons above)");
+  print_import_summary(r);
+  return r;
+}
+
+int cmd_import(int argc, char** argv) {
+  std::vector<OptionDef> defs = asterix_import_options();
+  defs.push_back({"--out", true});
+  const Args a = parse_args(argc, argv, 2, defs);
+  if (a.help) {
+    print_help();
+    return 0;
+  }
+  if (a.positional.empty() || a.positional[0] != "asterix")
+    throw InputError("", 0, "FORMAT", "the only import format is 'asterix' (regbench import asterix FILE...)");
+  if (a.positional.size() < 2) throw InputError("", 0, "FILE", "give at least one ASTERIX file");
+  if (!a.has("--sites")) throw InputError("", 0, "--sites", "missing");
+  if (!a.has("--out")) throw InputError("", 0, "--out", "missing");
+  const std::string dir = a.get("--out");
+  const std::vector<std::string> files(a.positional.begin() + 1, a.positional.end());
+  const ImportResult r = import_asterix(a, files);
+  write_import(r, dir);
   std::cerr << "regbench: wrote " << dir << "/SENSORS.json, PLOTS.csv, IMPORT.json\n";
   return 0;
 }

@@ -1,4 +1,5 @@
-// regbench solve: register recorded data (SENSORS.json + PLOTS.csv) with one or more methods.
+// regbench solve: register recorded data (SENSORS.json + PLOTS.csv, or an ASTERIX recording) with
+// one or more methods.
 #include <cmath>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -11,6 +12,7 @@
 #include "regbench/core/observability.hpp"
 #include "regbench/core/problem.hpp"
 #include "regbench/core/registry.hpp"
+#include "regbench/scenarios/asterix/import.hpp"
 #include "regbench/scenarios/json_fields.hpp"
 #include "regbench/scenarios/montecarlo.hpp"
 #include "regbench/scenarios/recorded.hpp"
@@ -24,6 +26,7 @@ namespace {
 
 struct SolveOptions {
   std::string sensors_path, plots_path, out;
+  std::string asterix;  // the recording, when it is read directly
   std::vector<MethodSpec> methods;
   std::uint64_t seed = 1;
   long budget = 10000;
@@ -36,8 +39,14 @@ const char* kSolveHelp =
     "usage: regbench solve --sensors SENSORS.json --plots PLOTS.csv [--method NAME]...\n"
     "                      [--options NAME=JSON]... [--out RESULT.json|-] [--seed S]\n"
     "                      [--max-evaluations E] [--threads T] [--gate-implausible]\n"
-    "                      [--alignment auto|spline|short-track] [--verbose]\n\n"
-    "Registers recorded plots (formats: scenarios/FORMAT.md). Every --method runs on the same\n"
+    "                      [--alignment auto|spline|short-track] [--verbose]\n"
+    "       regbench solve --asterix FILE --sites SITES.json [import options] [the options above]\n\n"
+    "Registers recorded plots (formats: scenarios/FORMAT.md). --asterix reads an ASTERIX recording\n"
+    "directly, as `regbench import asterix FILE --sites SITES.json` with the same options\n"
+    "(--container, --skip-bad-blocks, --progress, the sigma, gate and height options; see\n"
+    "`regbench import --help`) would import it, and solves the import without writing it: the same\n"
+    "result as import + solve (the lines named in messages are those of the PLOTS.csv import would\n"
+    "write). --asterix cannot be combined with --sensors or --plots. Every --method runs on the same\n"
     "time-aligned problem (default: paper-ga; a method named twice is an error); --options gives a\n"
     "method JSON options, e.g. --options 'paper-ga={\"generations\": 400}'. Without --out, or with\n"
     "--out -, the result goes to standard output. --out through a symbolic link writes its target;\n"
@@ -99,17 +108,35 @@ std::vector<MethodSpec> solve_methods(const Args& a) {
   return methods;
 }
 
-SolveOptions solve_options(const Args& a) {
+// The input: SENSORS.json + PLOTS.csv, or a recording with the import's options (which need it).
+void check_input_options(const Args& a) {
+  if (a.has("--asterix")) {
+    for (const char* name : {"--sensors", "--plots"})
+      if (a.has(name))
+        throw InputError("", 0, "--asterix",
+                         std::string("cannot be combined with ") + name +
+                             ": give the recording (--asterix FILE --sites SITES.json) or the imported "
+                             "--sensors SENSORS.json --plots PLOTS.csv");
+    if (!a.has("--sites")) throw InputError("", 0, "--sites", "missing (--asterix needs it; see --help)");
+    return;
+  }
+  for (const OptionDef& d : asterix_import_options())
+    if (a.has(d.name)) throw InputError("", 0, d.name, "only with --asterix FILE (see --help)");
   if (!a.has("--sensors")) throw InputError("", 0, "--sensors", "missing (see --help)");
   if (!a.has("--plots")) throw InputError("", 0, "--plots", "missing (see --help)");
+}
+
+SolveOptions solve_options(const Args& a) {
+  check_input_options(a);
   if (!a.positional.empty()) throw InputError("", 0, excerpt(a.positional[0]), "unexpected argument");
   SolveOptions o;
   o.methods = solve_methods(a);
   o.seed = a.unsigned_integer("--seed", 1);
   o.budget = a.integer("--max-evaluations", 10000, 1, 1L << 40);
   o.threads = static_cast<int>(a.integer("--threads", 1, 1, 4096));
-  o.sensors_path = a.get("--sensors");
-  o.plots_path = a.get("--plots");
+  o.asterix = a.get("--asterix");
+  o.sensors_path = o.asterix.empty() ? a.get("--sensors") : a.get("--sites");
+  o.plots_path = o.asterix.empty() ? a.get("--plots") : o.asterix;
   o.out = a.get("--out", "-");
   o.plots.gate_implausible = a.has("--gate-implausible");
   if (a.has("--alignment")) o.alignment = parse_alignment_mode(a.get("--alignment"), "--alignment");
@@ -131,20 +158,29 @@ void warn_implausible(const std::vector<ImplausibleRow>& rows, const std::string
     std::cerr << "regbench: warning: no radar produces such rows; --gate-implausible drops them\n";
 }
 
+// The recorded data: read from SENSORS.json + PLOTS.csv, or imported from the recording in memory
+// (sensors named by the sites file, plots by the recording).
+RecordedData recorded_input(const Args& a, const SolveOptions& o) {
+  if (o.asterix.empty()) return read_recorded(o.sensors_path, o.plots_path, o.plots);
+  const asterix::ImportResult imported = import_asterix(a, {o.asterix});
+  return asterix::import_as_recorded(imported, o.sensors_path, o.plots_path, o.plots);
+}
+
 }  // namespace
 
 int cmd_solve(int argc, char** argv) {
-  const Args a = parse_args(argc, argv, 2,
-                            {{"--sensors", true}, {"--plots", true}, {"--method", true, true},
-                             {"--options", true, true}, {"--out", true}, {"--seed", true},
-                             {"--max-evaluations", true}, {"--threads", true}, {"--gate-implausible", false},
-                             {"--alignment", true}});
+  std::vector<OptionDef> defs = {{"--sensors", true}, {"--plots", true}, {"--asterix", true},
+                                 {"--method", true, true}, {"--options", true, true}, {"--out", true},
+                                 {"--seed", true}, {"--max-evaluations", true}, {"--threads", true},
+                                 {"--gate-implausible", false}, {"--alignment", true}};
+  for (const OptionDef& d : asterix_import_options()) defs.push_back(d);
+  const Args a = parse_args(argc, argv, 2, defs);
   if (a.help) {
     std::cout << kSolveHelp;
     return 0;
   }
   const SolveOptions o = solve_options(a);
-  RecordedData rec = read_recorded(o.sensors_path, o.plots_path, o.plots);
+  RecordedData rec = recorded_input(a, o);
   warn_implausible(rec.implausible, o.plots_path, o.plots.gate_implausible);
   SolveRequest request{o.methods, o.budget, o.seed, o.threads, o.sensors_path, o.plots_path, rec.implausible, {}};
   request.alignment.mode = o.alignment;
