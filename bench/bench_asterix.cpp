@@ -1,0 +1,88 @@
+// Throughput of the ASTERIX import (bytes of recording per second, SetBytesProcessed): the ssr-3d
+// preset with more targets (one in ten straight, the others turning, so that they stay in
+// coverage) over an hour, simulated and encoded in memory as a GPS recording (no file).
+//
+//   BM_Decode   the streaming reader and decoder alone (the blocks go to a sink that drops them);
+//   BM_Import   reader, decoder, import (heights, elevations, gate, duplicates) and PLOTS.csv
+//               written to memory: what `regbench import asterix` does but the file system.
+// Counters: MB (the recording), plots (kept), bytes_per_second.
+//
+//   build/bin/bench_asterix --benchmark_min_time=2
+#include <benchmark/benchmark.h>
+
+#include <map>
+#include <sstream>
+
+#include "regbench/scenarios/asterix/container.hpp"
+#include "regbench/scenarios/asterix/import.hpp"
+#include "regbench/scenarios/asterix/simulation_export.hpp"
+#include "regbench/scenarios/scenario.hpp"
+#include "regbench/scenarios/simulate.hpp"
+
+namespace regbench::bench {
+namespace {
+
+using namespace regbench::scenarios;
+using namespace regbench::scenarios::asterix;
+
+struct Recording {
+  std::vector<std::uint8_t> bytes;
+  std::vector<RadarSite> sites;
+};
+
+const Recording& recording(int targets) {
+  static std::map<int, Recording> cache;
+  auto it = cache.find(targets);
+  if (it != cache.end()) return it->second;
+  ScenarioSpec spec = load_preset("ssr-3d");
+  spec.duration_s = 3600.0;
+  spec.targets.at(0).count = std::max(1, targets / 10);
+  spec.targets.at(1).count = std::max(1, targets - targets / 10);
+  validate_scenario(spec);
+  const Simulation sim = simulate(spec, 1);
+  const ExportResult ex = export_simulation(sim, spec, {});
+  Recording r{make_gps(ex.blocks), ex.sites};
+  return cache.emplace(targets, std::move(r)).first->second;
+}
+
+void counters(benchmark::State& state, const Recording& r, std::size_t plots) {
+  state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations()) * static_cast<std::int64_t>(r.bytes.size()));
+  state.counters["MB"] = static_cast<double>(r.bytes.size()) / 1e6;
+  state.counters["plots"] = static_cast<double>(plots);
+}
+
+void BM_Decode(benchmark::State& state) {
+  const Recording& r = recording(static_cast<int>(state.range(0)));
+  long records = 0;
+  for (auto _ : state) {
+    records = 0;
+    const FileContents fc = stream_bytes(r.bytes.data(), r.bytes.size(), "bench.gps", {},
+                                         [&](const DecodedBlock& b) { records += b.records; });
+    benchmark::DoNotOptimize(fc.stats.blocks);
+  }
+  counters(state, r, static_cast<std::size_t>(records));
+}
+
+void BM_Import(benchmark::State& state) {
+  const Recording& r = recording(static_cast<int>(state.range(0)));
+  std::size_t plots = 0;
+  for (auto _ : state) {
+    ReportImporter importer(r.sites, {});
+    const FileContents fc = stream_bytes(r.bytes.data(), r.bytes.size(), "bench.gps", {},
+                                         [&](const DecodedBlock& b) { importer.add(b); });
+    const ImportResult result = importer.finish({fc});
+    std::ostringstream csv;
+    write_import_plots_csv(result, csv);
+    plots = result.dataset.plots.size();
+    benchmark::DoNotOptimize(csv.tellp());
+  }
+  counters(state, r, plots);
+}
+
+BENCHMARK(BM_Decode)->ArgName("targets")->Arg(40)->Arg(400)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Import)->ArgName("targets")->Arg(40)->Arg(400)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace
+}  // namespace regbench::bench
+
+BENCHMARK_MAIN();
