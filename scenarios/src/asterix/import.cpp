@@ -1,9 +1,12 @@
 // ASTERIX reports → SENSORS.json + PLOTS.csv (see import.hpp for the model).
 #include "regbench/scenarios/asterix/import.hpp"
 
+#include <sys/mman.h>
+
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
 #include <limits>
 #include <set>
@@ -189,6 +192,21 @@ void in_parallel(std::size_t n, const F& f) {
   std::thread other([&] { f(n / 2, n); });
   f(0, n / 2);
   other.join();
+}
+
+// Asks for transparent huge pages on a large buffer about to be filled: a page fault per 4 KiB
+// costs more than writing the page. Only a hint (the aligned part of the buffer).
+void advise_huge_pages(const void* p, std::size_t bytes) {
+  constexpr std::uintptr_t kHuge = std::uintptr_t{2} << 20;
+  const auto at = reinterpret_cast<std::uintptr_t>(p);
+  const std::uintptr_t begin = (at + kHuge - 1) & ~(kHuge - 1), end = (at + bytes) & ~(kHuge - 1);
+  if (end > begin) ::madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+}
+
+template <class T>
+void reserve_huge(std::vector<T>& v, std::size_t n) {
+  v.reserve(n);
+  advise_huge_pages(v.data(), v.capacity() * sizeof(T));
 }
 
 // The six upper-case hex digits of a Mode S address, without a formatting call per plot.
@@ -399,7 +417,7 @@ void ReportImporter::reserve_for_bytes(std::uintmax_t bytes) {
   // A plot takes 14 octets at the least, 25 in a plain Mode S report; the cap keeps the
   // reservation (address space, not yet memory) moderate for a day's file.
   constexpr std::uintmax_t kCap = std::uintmax_t{1} << 23;
-  s_->cands.reserve(s_->cands.size() + static_cast<std::size_t>(std::min(bytes / 20, kCap)));
+  reserve_huge(s_->cands, s_->cands.size() + static_cast<std::size_t>(std::min(bytes / 20, kCap)));
 }
 
 void ReportImporter::add(const DecodedBlock& b) {
@@ -475,19 +493,26 @@ void locate(std::vector<Candidate>& cands, const std::vector<SensorEntry>& senso
 }
 
 // The gate over one target's plots `idx` (all sensors, sorted by time): a plot consistent with
-// fewer than half of its neighbours in time is marked 1.
+// fewer than half of its neighbours in time is marked 1. Times and positions are copied next to
+// each other first: the neighbours are read many times each.
 void gate_target(const std::vector<Candidate>& cands, const std::vector<std::size_t>& idx, const ImportOptions& opt,
                  std::vector<char>& mark) {
+  struct Point {
+    double t;
+    Vec3 ecef;
+  };
+  std::vector<Point> pts;
+  pts.reserve(idx.size());
+  for (std::size_t i : idx) pts.push_back({cands[i].t, cands[i].ecef});
   std::size_t lo = 0;
-  for (std::size_t a = 0; a < idx.size(); ++a) {
-    const Candidate& ca = cands[idx[a]];
-    while (cands[idx[lo]].t < ca.t - opt.gate_window_s) ++lo;
+  for (std::size_t a = 0; a < pts.size(); ++a) {
+    const Point& pa = pts[a];
+    while (pts[lo].t < pa.t - opt.gate_window_s) ++lo;
     int neighbours = 0, consistent = 0;
-    for (std::size_t b = lo; b < idx.size() && cands[idx[b]].t <= ca.t + opt.gate_window_s; ++b) {
+    for (std::size_t b = lo; b < pts.size() && pts[b].t <= pa.t + opt.gate_window_s; ++b) {
       if (b == a) continue;
-      const Candidate& cb = cands[idx[b]];
       ++neighbours;
-      if ((ca.ecef - cb.ecef).norm() <= opt.gate_speed_mps * std::abs(ca.t - cb.t) + opt.gate_distance_m)
+      if ((pa.ecef - pts[b].ecef).norm() <= opt.gate_speed_mps * std::abs(pa.t - pts[b].t) + opt.gate_distance_m)
         ++consistent;
     }
     if (neighbours > 0 && 2 * consistent < neighbours) mark[idx[a]] = 1;
@@ -597,8 +622,8 @@ ImportResult ReportImporter::finish(const std::vector<FileContents>& files) {
   std::vector<int> target_id(targets, -1);
   int next_target = 0;
   std::vector<std::set<int>> radars_of_address(targets);
-  d.plots.reserve(kept.size());
-  out.extras.reserve(kept.size());
+  reserve_huge(d.plots, kept.size());
+  reserve_huge(out.extras, kept.size());
   for (const Candidate* c : kept) {
     int& id = target_id[static_cast<std::size_t>(c->key)];
     if (id < 0) {
@@ -809,17 +834,27 @@ class PlotsCsvStream : public std::istream {
 }  // namespace
 
 void write_import_plots_csv(const ImportResult& r, std::ostream& out) {
+  out << kPlotsHeader;
   const PlotRows rows(r);
-  std::string buf = kPlotsHeader;
-  buf.reserve(kRowsBuffer + 4096);
-  for (std::size_t i = 0; i < rows.size(); ++i) {
-    rows.append(buf, i);
-    if (buf.size() >= kRowsBuffer) {
-      out.write(buf.data(), static_cast<std::streamsize>(buf.size()));
-      buf.clear();
+  // Rows a batch at a time, each batch formatted in two halves side by side, written in order.
+  constexpr std::size_t kBatch = 32768;
+  std::string half[2];
+  for (std::size_t lo = 0; lo < rows.size(); lo += kBatch) {
+    const std::size_t hi = std::min(rows.size(), lo + kBatch), mid = lo + (hi - lo) / 2;
+    auto format = [&](int part) {
+      half[part].clear();
+      for (std::size_t i = part == 0 ? lo : mid; i < (part == 0 ? mid : hi); ++i) rows.append(half[part], i);
+    };
+    if (hi - lo == kBatch && std::thread::hardware_concurrency() >= 2) {
+      std::thread other(format, 1);
+      format(0);
+      other.join();
+    } else {
+      format(0);
+      format(1);
     }
+    for (const std::string& o : half) out.write(o.data(), static_cast<std::streamsize>(o.size()));
   }
-  out.write(buf.data(), static_cast<std::streamsize>(buf.size()));
 }
 
 void write_import_plots_csv(const ImportResult& r, const std::string& path) {
