@@ -270,6 +270,10 @@ struct ReportImporter::State {
   void add_service(const ServiceMessage& m);
   void add_048(const Cat048Report& r);
   void add_021(const Cat021Report& r);
+  std::vector<long> count_kept();
+  std::vector<int> make_sensors(const std::vector<long>& kept, Dataset& d) const;
+  long make_plots(const std::vector<int>& index_of, ImportResult& out) const;
+  std::vector<std::string> warnings(const Dataset& d) const;
   nlohmann::json summary(const std::vector<FileContents>& files, const Dataset& d, std::size_t targets, long multi,
                          std::pair<long, long> heights, long gate_rejected,
                          const std::vector<std::string>& warnings) const;
@@ -563,43 +567,30 @@ long gate_and_duplicates(std::vector<Candidate>& cands, std::size_t targets, con
 
 }  // namespace
 
-ImportResult ReportImporter::finish(const std::vector<FileContents>& files) {
-  State& st = *s_;
-  const ImportOptions& opt = st.opt;
-  std::vector<Candidate>& cands = st.cands;
-  std::vector<SensorEntry>& sensors = st.sensors;
-  auto& per_source = st.per_source;
-  const auto& site_of = st.site_of;
-  ImportResult out;
-  // ADS-B stations placed before the first radar was seen are moved to it.
-  for (SensorEntry& e : sensors)
-    if (e.reference && e.id.rfind("adsb-", 0) == 0 && st.first_site) e.site = st.first_site->antenna();
-
-  const std::size_t targets = st.names.size();
-  const auto [own_height, borrowed_height] = borrow_heights(cands, targets, opt.height_window_s);
-  locate(cands, sensors);
-  const long gate_rejected = gate_and_duplicates(cands, targets, opt);
-
-  // Sensors with kept plots, in the order radars then ADS-B, each by first appearance.
-  std::vector<long> kept_per_sensor(sensors.size(), 0);
+// Counts kept and left-out plots per source; returns the kept plots per sensor.
+std::vector<long> ReportImporter::State::count_kept() {
+  std::vector<long> kept(sensors.size(), 0);
   std::vector<PerSource*> ps_of;
   for (const SensorEntry& s : sensors) ps_of.push_back(&per_source[{s.reference ? 1 : 0, s.source}]);
-  for (Candidate& c : cands) {
+  for (const Candidate& c : cands) {
     PerSource& ps = *ps_of[static_cast<std::size_t>(c.sensor)];
     if (c.kept()) {
-      ++kept_per_sensor[static_cast<std::size_t>(c.sensor)];
+      ++kept[static_cast<std::size_t>(c.sensor)];
       ++ps.kept;
     } else {
-      st.leave_out(ps, c.reason);
+      leave_out(ps, c.reason);
     }
   }
-  std::vector<int> new_index(sensors.size(), -1);
-  Dataset& d = out.dataset;
-  d.dimension = 3;
-  d.frame = FrameKind::kWgs84;
+  return kept;
+}
+
+// The sensors with kept plots, in the order radars then ADS-B, each by first appearance; returns
+// each entry's index among them (-1: none).
+std::vector<int> ReportImporter::State::make_sensors(const std::vector<long>& kept, Dataset& d) const {
+  std::vector<int> index(sensors.size(), -1);
   for (int pass = 0; pass < 2; ++pass)
     for (std::size_t i = 0; i < sensors.size(); ++i) {
-      if (kept_per_sensor[i] == 0 || sensors[i].reference != (pass == 1)) continue;
+      if (kept[i] == 0 || sensors[i].reference != (pass == 1)) continue;
       Sensor s;
       s.id = sensors[i].id;
       s.site.geodetic = sensors[i].site;
@@ -612,26 +603,33 @@ ImportResult ReportImporter::finish(const std::vector<FileContents>& files) {
         s.free = {true, true, false, false, false};
         if (!opt.derive_elevation) s.measurement = MeasurementKind::kSlantRangeAzimuthHeight;
       }
-      new_index[i] = static_cast<int>(d.sensors.size());
+      index[i] = static_cast<int>(d.sensors.size());
       d.sensors.push_back(s);
     }
+  return index;
+}
+
+// The kept plots in time order (file order among equal times), targets numbered by first
+// appearance; returns how many Mode S addresses two or more radars saw.
+long ReportImporter::State::make_plots(const std::vector<int>& index_of, ImportResult& out) const {
+  Dataset& d = out.dataset;
   std::vector<const Candidate*> kept;
   for (const Candidate& c : cands)
     if (c.kept()) kept.push_back(&c);
   std::stable_sort(kept.begin(), kept.end(), [](const Candidate* a, const Candidate* b) { return a->t < b->t; });
-  std::vector<int> target_id(targets, -1);
+  std::vector<int> target_id(names.size(), -1);
   int next_target = 0;
-  std::vector<std::set<int>> radars_of_address(targets);
+  std::vector<std::set<int>> radars_of_address(names.size());
   reserve_huge(d.plots, kept.size());
   reserve_huge(out.extras, kept.size());
   for (const Candidate* c : kept) {
     int& id = target_id[static_cast<std::size_t>(c->key)];
     if (id < 0) {
       id = next_target++;
-      out.target_names[id] = st.names[static_cast<std::size_t>(c->key)];
+      out.target_names[id] = names[static_cast<std::size_t>(c->key)];
     }
     Plot p;
-    p.sensor = new_index[static_cast<std::size_t>(c->sensor)];
+    p.sensor = index_of[static_cast<std::size_t>(c->sensor)];
     p.target = id;
     p.time_s = c->t;
     p.range_m = c->range_m;
@@ -643,27 +641,42 @@ ImportResult ReportImporter::finish(const std::vector<FileContents>& files) {
     if (c->address && !sensors[static_cast<std::size_t>(c->sensor)].reference)
       radars_of_address[static_cast<std::size_t>(c->key)].insert(p.sensor);
   }
-  // What the plots do not need any more: the summary needs only counts.
-  std::vector<Candidate>().swap(cands);
-  std::vector<const Candidate*>().swap(kept);
+  long multi = 0;
+  for (const auto& r : radars_of_address) multi += r.size() >= 2;
+  return multi;
+}
 
-  // Warnings and summary.
+std::vector<std::string> ReportImporter::State::warnings(const Dataset& d) const {
+  std::vector<std::string> w;
   for (const auto& [key, ps] : per_source)
     if (key.first == 0 && ps.with_position > 0 && !site_of.count(key.second))
-      out.warnings.push_back("radar SAC " + std::to_string(key.second.sac) + " / SIC " +
-                             std::to_string(key.second.sic) + " has no site in the sites file: its " +
-                             std::to_string(ps.with_position) + " plots are left out");
-  if (st.cat001 > 0)
-    out.warnings.push_back(std::to_string(st.cat001) +
-                           " CAT001 reports decoded but not imported (no Mode S address to associate them; "
-                           "truncated time of day)");
+      w.push_back("radar SAC " + std::to_string(key.second.sac) + " / SIC " + std::to_string(key.second.sic) +
+                  " has no site in the sites file: its " + std::to_string(ps.with_position) + " plots are left out");
+  if (cat001 > 0)
+    w.push_back(std::to_string(cat001) +
+                " CAT001 reports decoded but not imported (no Mode S address to associate them; truncated time of day)");
   if (d.sensors.size() < 2)
-    out.warnings.push_back("only " + std::to_string(d.sensors.size()) +
-                           " sensor with plots: `regbench solve` needs at least two");
-  long multi = 0;
-  for (const auto& s : radars_of_address) multi += s.size() >= 2;
-  out.summary = st.summary(files, d, static_cast<std::size_t>(next_target), multi, {own_height, borrowed_height},
-                           gate_rejected, out.warnings);
+    w.push_back("only " + std::to_string(d.sensors.size()) + " sensor with plots: `regbench solve` needs at least two");
+  return w;
+}
+
+ImportResult ReportImporter::finish(const std::vector<FileContents>& files) {
+  State& st = *s_;
+  // ADS-B stations placed before the first radar was seen are moved to it.
+  for (SensorEntry& e : st.sensors)
+    if (e.reference && e.id.rfind("adsb-", 0) == 0 && st.first_site) e.site = st.first_site->antenna();
+  const std::size_t targets = st.names.size();
+  const std::pair<long, long> heights = borrow_heights(st.cands, targets, st.opt.height_window_s);
+  locate(st.cands, st.sensors);
+  const long gate_rejected = gate_and_duplicates(st.cands, targets, st.opt);
+  ImportResult out;
+  out.dataset.dimension = 3;
+  out.dataset.frame = FrameKind::kWgs84;
+  const std::vector<int> sensor_index = st.make_sensors(st.count_kept(), out.dataset);
+  const long multi = st.make_plots(sensor_index, out);
+  std::vector<Candidate>().swap(st.cands);  // the summary needs only counts
+  out.warnings = st.warnings(out.dataset);
+  out.summary = st.summary(files, out.dataset, out.target_names.size(), multi, heights, gate_rejected, out.warnings);
   return out;
 }
 
