@@ -4,14 +4,16 @@
 //
 //   BM_Decode   the streaming reader and decoder alone (the blocks go to a sink that drops them);
 //   BM_Import   reader, decoder, import (heights, elevations, gate, duplicates) and PLOTS.csv
-//               written to memory: what `regbench import asterix` does but the file system.
+//               formatted (into a stream that only counts): `regbench import asterix` but the
+//               file system.
 // Counters: MB (the recording), plots (kept), bytes_per_second.
 //
 //   build/bin/bench_asterix --benchmark_min_time=2
 #include <benchmark/benchmark.h>
 
 #include <map>
-#include <sstream>
+#include <ostream>
+#include <streambuf>
 
 #include "regbench/scenarios/asterix/container.hpp"
 #include "regbench/scenarios/asterix/import.hpp"
@@ -45,6 +47,22 @@ const Recording& recording(int targets) {
   return cache.emplace(targets, std::move(r)).first->second;
 }
 
+// Counts what is written and keeps nothing: the CSV's formatting without a file system.
+class CountingBuf : public std::streambuf {
+ public:
+  std::streamsize written = 0;
+
+ protected:
+  std::streamsize xsputn(const char*, std::streamsize n) override {
+    written += n;
+    return n;
+  }
+  int_type overflow(int_type c) override {
+    ++written;
+    return c;
+  }
+};
+
 void counters(benchmark::State& state, const Recording& r, std::size_t plots) {
   state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations()) * static_cast<std::int64_t>(r.bytes.size()));
   state.counters["MB"] = static_cast<double>(r.bytes.size()) / 1e6;
@@ -68,13 +86,15 @@ void BM_Import(benchmark::State& state) {
   std::size_t plots = 0;
   for (auto _ : state) {
     ReportImporter importer(r.sites, {});
+    importer.reserve_for_bytes(r.bytes.size());  // as the CLI does
     const FileContents fc = stream_bytes(r.bytes.data(), r.bytes.size(), "bench.gps", {},
                                          [&](const DecodedBlock& b) { importer.add(b); });
     const ImportResult result = importer.finish({fc});
-    std::ostringstream csv;
+    CountingBuf buf;
+    std::ostream csv(&buf);
     write_import_plots_csv(result, csv);
     plots = result.dataset.plots.size();
-    benchmark::DoNotOptimize(csv.tellp());
+    benchmark::DoNotOptimize(buf.written);
   }
   counters(state, r, plots);
 }
