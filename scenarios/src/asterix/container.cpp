@@ -32,7 +32,7 @@ std::string at_offset(std::size_t offset, const std::string& what) {
 // back before an earlier request's start, and never past the end of the file.
 class Window {
  public:
-  Window(const std::uint8_t* data, std::size_t size) : data_(data), size_(size) {}
+  Window(const std::uint8_t* data, std::size_t size) : memory_(true), data_(data), size_(size) {}
   Window(int fd, std::size_t size, const ReadOptions& o, std::string file)
       : fd_(fd), size_(size), chunk_(std::max<std::size_t>(o.chunk_bytes, 1)), progress_(o.progress),
         file_(std::move(file)) {}
@@ -41,7 +41,7 @@ class Window {
 
   // Bytes [pos, pos + n); needs pos + n <= size().
   const std::uint8_t* at(std::size_t pos, std::size_t n) {
-    if (data_) return data_ + pos;
+    if (memory_) return data_ + pos;
     if (pos < base_ || pos + n > base_ + len_) fill(pos, n);
     return buf_.data() + (pos - base_);
   }
@@ -69,7 +69,8 @@ class Window {
     }
   }
 
-  const std::uint8_t* data_ = nullptr;  // a buffer: everything is there
+  bool memory_ = false;  // a buffer: everything is there
+  const std::uint8_t* data_ = nullptr;
   int fd_ = -1;
   std::size_t size_ = 0;
   std::size_t chunk_ = 1;
