@@ -181,17 +181,24 @@ struct PerSource {
 
 using SourceKey = std::pair<int, DataSource>;  // (0 radar | 1 ADS-B, source)
 
-// Runs f(lo, hi) over [0, n) on up to two threads: the per-plot geometry is independent plot by
-// plot, and the harness runs on two cores.
-template <class F>
-void in_parallel(std::size_t n, const F& f) {
-  if (n < 20000 || std::thread::hardware_concurrency() < 2) {
-    f(std::size_t{0}, n);
+// Runs a and b, side by side when there is enough work (the harness runs on two cores).
+template <class A, class B>
+void side_by_side(bool enough_work, const A& a, const B& b) {
+  if (!enough_work || std::thread::hardware_concurrency() < 2) {
+    a();
+    b();
     return;
   }
-  std::thread other([&] { f(n / 2, n); });
-  f(0, n / 2);
+  std::thread other([&] { b(); });
+  a();
   other.join();
+}
+
+// Runs f(lo, hi) over [0, n) in two halves, side by side when there is enough work: the
+// per-plot geometry is independent plot by plot, the gate target by target.
+template <class F>
+void in_parallel(std::size_t n, bool enough_work, const F& f) {
+  side_by_side(enough_work, [&] { f(std::size_t{0}, n / 2); }, [&] { f(n / 2, n); });
 }
 
 // Asks for transparent huge pages on a large buffer about to be filled: a page fault per 4 KiB
@@ -475,7 +482,7 @@ void locate(std::vector<Candidate>& cands, const std::vector<SensorEntry>& senso
     origin.push_back(geodetic_to_ecef(s.site));
     rotation.push_back(enu_to_ecef_rotation(s.site));
   }
-  in_parallel(cands.size(), [&](std::size_t lo, std::size_t hi) {
+  in_parallel(cands.size(), cands.size() >= 20000, [&](std::size_t lo, std::size_t hi) {
     for (std::size_t i = lo; i < hi; ++i) {
       Candidate& c = cands[i];
       if (!c.kept()) continue;
@@ -545,7 +552,7 @@ long gate_and_duplicates(std::vector<Candidate>& cands, std::size_t targets, con
   for (std::size_t i = 0; i < cands.size(); ++i)
     if (cands[i].kept()) by_target[static_cast<std::size_t>(cands[i].key)].push_back(i);
   std::vector<char> mark(cands.size(), 0);
-  in_parallel(targets, [&](std::size_t lo, std::size_t hi) {
+  in_parallel(targets, cands.size() >= 20000, [&](std::size_t lo, std::size_t hi) {
     for (std::size_t tk = lo; tk < hi; ++tk) {
       std::vector<std::size_t>& idx = by_target[tk];
       std::stable_sort(idx.begin(), idx.end(), [&](std::size_t a, std::size_t b) { return cands[a].t < cands[b].t; });
@@ -563,6 +570,28 @@ long gate_and_duplicates(std::vector<Candidate>& cands, std::size_t targets, con
     }
   }
   return rejected;
+}
+
+}  // namespace
+
+namespace {
+
+struct TimeIndex {
+  double t;
+  std::size_t i;
+  bool operator<(const TimeIndex& o) const { return t < o.t || (t == o.t && i < o.i); }
+};
+
+// The kept candidates by time, file order among equal times (a stable sort by time): keys side by
+// side rather than behind pointers, the halves sorted on two threads and merged.
+std::vector<TimeIndex> kept_in_time_order(const std::vector<Candidate>& cands) {
+  std::vector<TimeIndex> keys;
+  for (std::size_t i = 0; i < cands.size(); ++i)
+    if (cands[i].kept()) keys.push_back({cands[i].t, i});
+  const auto mid = keys.begin() + static_cast<long>(keys.size() / 2);
+  side_by_side(keys.size() >= 20000, [&] { std::sort(keys.begin(), mid); }, [&] { std::sort(mid, keys.end()); });
+  std::inplace_merge(keys.begin(), mid, keys.end());
+  return keys;
 }
 
 }  // namespace
@@ -614,9 +643,7 @@ std::vector<int> ReportImporter::State::make_sensors(const std::vector<long>& ke
 long ReportImporter::State::make_plots(const std::vector<int>& index_of, ImportResult& out) const {
   Dataset& d = out.dataset;
   std::vector<const Candidate*> kept;
-  for (const Candidate& c : cands)
-    if (c.kept()) kept.push_back(&c);
-  std::stable_sort(kept.begin(), kept.end(), [](const Candidate* a, const Candidate* b) { return a->t < b->t; });
+  for (const TimeIndex& k : kept_in_time_order(cands)) kept.push_back(&cands[k.i]);
   std::vector<int> target_id(names.size(), -1);
   int next_target = 0;
   std::vector<std::set<int>> radars_of_address(names.size());
@@ -858,14 +885,7 @@ void write_import_plots_csv(const ImportResult& r, std::ostream& out) {
       half[part].clear();
       for (std::size_t i = part == 0 ? lo : mid; i < (part == 0 ? mid : hi); ++i) rows.append(half[part], i);
     };
-    if (hi - lo == kBatch && std::thread::hardware_concurrency() >= 2) {
-      std::thread other(format, 1);
-      format(0);
-      other.join();
-    } else {
-      format(0);
-      format(1);
-    }
+    side_by_side(hi - lo == kBatch, [&] { format(0); }, [&] { format(1); });
     for (const std::string& o : half) out.write(o.data(), static_cast<std::streamsize>(o.size()));
   }
 }
