@@ -10,7 +10,8 @@
 #include <filesystem>
 #include <limits>
 #include <set>
-#include <sstream>
+#include <istream>
+#include <ostream>
 #include <streambuf>
 #include <thread>
 #include <unordered_map>
