@@ -4,7 +4,11 @@
 // `regbench solve --asterix` gives the RESULT.json of import + solve.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdlib>
+#include <cstring>
+#include <limits>
+#include <random>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -17,6 +21,7 @@
 #include "regbench/scenarios/asterix/import.hpp"
 #include "regbench/scenarios/asterix/simulation_export.hpp"
 #include "regbench/scenarios/json_fields.hpp"
+#include "regbench/scenarios/recorded.hpp"
 #include "regbench/scenarios/scenario.hpp"
 
 using namespace regbench;
@@ -210,6 +215,32 @@ TEST(AsterixStream, ImportInChunksWritesTheSameFiles) {
     std::ostringstream streamed;
     streamed << in->rdbuf();
     EXPECT_EQ(streamed.str(), expected.str());
+  }
+}
+
+// PLOTS.csv's numbers: append_shortest writes format_number's text, on the 2^-16 grid of the
+// ASTERIX items (its own path) and off it, at every magnitude.
+TEST(AsterixStream, ShortestNumbersAsFormatNumber) {
+  std::mt19937_64 rng(7);
+  std::vector<double> values = {0.0, -0.0, 1.0, -1.0, 0.5, 1.5, 1e15, 1e16, 123456789012.5, 300000.0,
+                                1.0 / 65536, 1 + 1.0 / 65536, 99999999999.9990234375, 1e300, -2.5e-300,
+                                std::numeric_limits<double>::infinity(), std::numeric_limits<double>::quiet_NaN(),
+                                std::numeric_limits<double>::denorm_min(), std::numeric_limits<double>::max()};
+  for (int k = 0; k < 400000; ++k) {
+    const int bits = static_cast<int>(rng() % 60);
+    const auto n = static_cast<double>(rng() >> (64 - std::max(bits, 1)));
+    const double v = std::ldexp(n, -static_cast<int>(rng() % 24)) * ((rng() & 1) ? -1.0 : 1.0);
+    values.push_back(v);
+    values.push_back(std::nextafter(v, 1e308));
+    std::uint64_t u = rng();
+    double r;
+    std::memcpy(&r, &u, sizeof r);
+    values.push_back(r);
+  }
+  for (double v : values) {
+    std::string s;
+    append_shortest(s, v);
+    ASSERT_EQ(s, format_number(v)) << std::hexfloat << v;
   }
 }
 

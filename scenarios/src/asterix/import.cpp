@@ -789,6 +789,46 @@ ImportResult import_asterix_files(const std::vector<std::string>& paths, const s
 
 namespace {
 
+// v as [-]I.F when v = N / 2^16 exactly, |v| >= 1, not an integer, with at most 15 significant
+// digits: then the exact decimal is the shortest form that reads back (any other decimal of as
+// many digits is more than half an ulp away) and the fixed form is shorter than the scientific
+// one. False otherwise.
+bool append_dyadic(std::string& o, double v) {
+  constexpr double kScale = 65536.0, kLimit = 9007199254740992.0;  // 2^16, 2^53
+  const double scaled = std::abs(v) * kScale;
+  if (!(scaled < kLimit) || scaled != std::floor(scaled)) return false;
+  const auto n = static_cast<std::uint64_t>(scaled);
+  const std::uint64_t whole = n >> 16, frac = n & 0xFFFF;
+  if (whole == 0 || frac == 0) return false;
+  std::uint64_t digits = frac * 152587890625ULL;  // frac / 2^16 = frac · 5^16 / 10^16
+  int fraction_digits = 16;
+  while (digits % 10 == 0) {
+    digits /= 10;
+    --fraction_digits;
+  }
+  char w[24];
+  const auto wr = std::to_chars(w, w + sizeof w, whole);
+  if ((wr.ptr - w) + fraction_digits > 15) return false;
+  if (v < 0) o += '-';
+  o.append(w, wr.ptr);
+  o += '.';
+  char f[24];
+  for (int k = fraction_digits - 1; k >= 0; --k, digits /= 10) f[k] = static_cast<char>('0' + digits % 10);
+  o.append(f, static_cast<std::size_t>(fraction_digits));
+  return true;
+}
+
+}  // namespace
+
+void append_shortest(std::string& o, double v) {
+  if (append_dyadic(o, v)) return;
+  char tmp[64];
+  const auto res = std::to_chars(tmp, tmp + sizeof tmp, v);
+  o.append(tmp, res.ptr);
+}
+
+namespace {
+
 constexpr const char* kPlotsHeader =
     "sensor,target,time_s,range_m,azimuth_deg,elevation_deg,flight_level,ground_speed_mps,heading_deg,height_m\n";
 
@@ -828,11 +868,7 @@ class PlotRows {
   }
 
  private:
-  static void number(std::string& o, double v) {
-    char tmp[64];
-    const auto res = std::to_chars(tmp, tmp + sizeof tmp, v);
-    o.append(tmp, res.ptr);
-  }
+  static void number(std::string& o, double v) { append_shortest(o, v); }
   const ImportResult& r_;
   std::vector<std::string> sensors_, targets_;
 };

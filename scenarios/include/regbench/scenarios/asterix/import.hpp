@@ -140,6 +140,9 @@ bool elevation_for_height(const Vec3& site_ecef, const Mat3& enu_to_ecef, const 
 // the others' height cell).
 void write_import_plots_csv(const ImportResult& r, const std::string& path);
 void write_import_plots_csv(const ImportResult& r, std::ostream& out);
+// Appends the shortest round-trip form of v (format_number's), without its general algorithm for
+// the values ASTERIX items give (multiples of 2^-16: times, ranges, angles, speeds).
+void append_shortest(std::string& out, double v);
 // The same text as a stream produced while it is read (the import must outlive it).
 std::unique_ptr<std::istream> import_plots_csv_stream(const ImportResult& r);
 // The import as `regbench solve` reads SENSORS.json and PLOTS.csv after `regbench import`: the
