@@ -647,7 +647,9 @@ long ReportImporter::State::make_plots(const std::vector<int>& index_of, ImportR
   for (const TimeIndex& k : kept_in_time_order(cands)) kept.push_back(&cands[k.i]);
   std::vector<int> target_id(names.size(), -1);
   int next_target = 0;
-  std::vector<std::set<int>> radars_of_address(names.size());
+  std::vector<std::vector<int>> radars_of_address(names.size());  // a few radars each
+  std::vector<char> measures_height;
+  for (const Sensor& s : d.sensors) measures_height.push_back(s.measures_height());
   reserve_huge(d.plots, kept.size());
   reserve_huge(out.extras, kept.size());
   for (const Candidate* c : kept) {
@@ -663,11 +665,13 @@ long ReportImporter::State::make_plots(const std::vector<int>& index_of, ImportR
     p.range_m = c->range_m;
     p.azimuth_deg = c->azimuth_deg;
     p.elevation_deg = c->elevation_deg;  // derived (radars) or exact (ADS-B); a height sensor ignores it
-    if (d.sensors[static_cast<std::size_t>(p.sensor)].measures_height()) p.height_m = *c->height_m;
+    if (measures_height[static_cast<std::size_t>(p.sensor)]) p.height_m = *c->height_m;
     d.plots.push_back(p);
     out.extras.push_back(c->extras);
-    if (c->address && !sensors[static_cast<std::size_t>(c->sensor)].reference)
-      radars_of_address[static_cast<std::size_t>(c->key)].insert(p.sensor);
+    if (c->address && !sensors[static_cast<std::size_t>(c->sensor)].reference) {
+      std::vector<int>& seen = radars_of_address[static_cast<std::size_t>(c->key)];
+      if (std::find(seen.begin(), seen.end(), p.sensor) == seen.end()) seen.push_back(p.sensor);
+    }
   }
   long multi = 0;
   for (const auto& r : radars_of_address) multi += r.size() >= 2;
