@@ -117,6 +117,7 @@ void check_input_options(const Args& a) {
                          std::string("cannot be combined with ") + name +
                              ": give the recording (--asterix FILE --sites SITES.json) or the imported "
                              "--sensors SENSORS.json --plots PLOTS.csv");
+    if (a.get("--asterix").empty()) throw InputError("", 0, "--asterix", "empty file name");
     if (!a.has("--sites")) throw InputError("", 0, "--sites", "missing (--asterix needs it; see --help)");
     return;
   }
