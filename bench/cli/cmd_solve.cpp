@@ -53,6 +53,8 @@ const char* kSolveHelp =
     "method JSON options, e.g. --options 'paper-ga={\"generations\": 400}'. Without --out, or with\n"
     "--out -, the result goes to standard output. --out through a symbolic link writes its target;\n"
     "onto a device or FIFO it streams; a directory is refused.\n\n"
+    "--threads T: threads for the methods and the bounds (default: every core of the machine);\n"
+    "the answer is the same for every count.\n\n"
     "--alignment: the time alignment (default auto: per target splines where two sensors have\n"
     "three or more plots sharing a window, else short-track: plots carried to common times by the\n"
     "reported velocity (ground_speed_mps, heading_deg) and a constant-velocity fit, the propagation\n"
