@@ -417,6 +417,6 @@ REGBENCH_REGISTER_METHOD(MethodInfo{
     "max_iterations (100): Levenberg-Marquardt iterations per stage at most (also capped by the budget)\n"
     "function_tolerance (1e-10), parameter_tolerance (1e-10): relative cost decrease and step size "
     "that end a solve",
-    make_ml_track});
+    make_ml_track, /*uses_aligned_epochs=*/false});
 
 }  // namespace regbench

@@ -10,6 +10,7 @@
 #include "regbench/core/observability.hpp"
 #include "regbench/core/raw_plot_bound.hpp"
 #include "regbench/core/problem.hpp"
+#include "regbench/core/registry.hpp"
 #include "regbench/scenarios/json_fields.hpp"
 #include "regbench/scenarios/recorded.hpp"
 
@@ -102,6 +103,7 @@ nlohmann::json method_json(const Problem& P, const MethodSpec& m, const MethodRu
     r["objective"] = res.objective;
   else
     r["objective_note"] = "not evaluated at the answer (no budget left)";
+  if (!P.alignment_built()) return r;  // the epoch figures need the aligned epochs
   r["residual_rms_after_m"] = num(residual_rms(P, res.biases));
   if (P.num_sensors() >= 2) r["pair_figures_after"] = figures_json(pair_figures(P, res.biases, 0, 1));
   return r;
@@ -141,11 +143,40 @@ std::string alignment_mode_name(AlignmentMode mode) {
   }
 }
 
+namespace {
+
+// True when no requested method reads the aligned epochs: the solve then neither aligns nor
+// reports the epoch model's figures.
+bool raw_plots_only(const std::vector<MethodSpec>& methods) {
+  for (const MethodSpec& m : methods) {
+    const MethodInfo* info = MethodRegistry::instance().find(m.name);
+    if (!info || info->uses_aligned_epochs) return false;
+  }
+  return !methods.empty();
+}
+
+// What RESULT.json says of the time alignment and the epoch model's figures before registration.
+void alignment_json(const Problem& P, const SolveRequest& request, const Biases& zero, nlohmann::json& out) {
+  if (!P.alignment_built()) {
+    out["epoch_model"] = "not built: every method registered the raw plots, so the plots were not aligned in "
+                         "time; the epoch figures (aligned_epochs, residual RMS, pair figures, epoch_crlb) come "
+                         "with a method that uses the aligned epochs";
+    return;
+  }
+  out["aligned_epochs"] = P.num_epochs();
+  out["alignment_notes"] = P.aligned().notes;
+  out["alignment"] = {{"mode", alignment_mode_name(request.alignment.mode)},
+                      {"used", P.aligned().mode_used},
+                      {"reported_velocities", !request.alignment.short_track.reported.empty()}};
+}
+
+}  // namespace
+
 SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request) {
   const std::size_t num_plots = dataset.plots.size();
   std::optional<Problem> problem;
   try {
-    problem.emplace(std::move(dataset), request.alignment);
+    problem.emplace(std::move(dataset), request.alignment, raw_plots_only(request.methods));
   } catch (const InputError& e) {
     throw e.at(request.plots_file);
   }
@@ -158,17 +189,13 @@ SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request) {
   out["convention"] = "bias: measured = true + bias; corrected = measured - bias (the paper's Delta = -bias)";
   out["dimension"] = P.dimension();
   out["plots"] = num_plots;
-  out["aligned_epochs"] = P.num_epochs();
-  out["alignment_notes"] = P.aligned().notes;
-  out["alignment"] = {{"mode", alignment_mode_name(request.alignment.mode)},
-                      {"used", P.aligned().mode_used},
-                      {"reported_velocities", !request.alignment.short_track.reported.empty()}};
+  alignment_json(P, request, zero, out);
   nlohmann::json names = nlohmann::json::array();
   for (const auto& p : P.layout().parameters()) names.push_back(p.name);
   out["parameters"] = names;
-  out["residual_rms_before_m"] = num(residual_rms(P, zero));
+  if (P.alignment_built()) out["residual_rms_before_m"] = num(residual_rms(P, zero));
   out["implausible_rows"] = implausible_json(request.implausible);
-  if (P.num_sensors() >= 2) out["pair_figures_before"] = figures_json(pair_figures(P, zero, 0, 1));
+  if (P.alignment_built() && P.num_sensors() >= 2) out["pair_figures_before"] = figures_json(pair_figures(P, zero, 0, 1));
 
   nlohmann::json mj = nlohmann::json::array();
   std::optional<Biases> first_estimate;
@@ -193,7 +220,6 @@ SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request) {
   selection.threads = request.threads;
   const RawPlotBound raw = selected_raw_plot_bound(P, at, selection, {}, first_trajectories.get());
   const RawPlotBound spline = spline_raw_plot_bound(P, at);
-  const Observability epoch = analyse_observability(P, at);
   const Observability& obs = raw.information;
   // On a rank-deficient problem an answer holds on the observable subspace only: say so per method.
   if (!obs.full_rank)
@@ -217,10 +243,11 @@ SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request) {
       bound_json(P, spline.information, crlb_at,
                  "raw plots under the knot rule's cubic B-spline (never below crlb when the motion is "
                  "CV): " + spline.model);
-  out["epoch_crlb"] = bound_json(P, epoch, crlb_at,
-                                 "the epoch model (aligned epochs, a free target position per epoch, "
-                                 "1/n_present weights): a pseudo-likelihood's figure, below the "
-                                 "raw-plot bound on asynchronous scans; for comparison only");
+  if (P.alignment_built())
+    out["epoch_crlb"] = bound_json(P, analyse_observability(P, at), crlb_at,
+                                   "the epoch model (aligned epochs, a free target position per epoch, "
+                                   "1/n_present weights): a pseudo-likelihood's figure, below the "
+                                   "raw-plot bound on asynchronous scans; for comparison only");
   return {out, any_ok};
 }
 

@@ -2,10 +2,16 @@
 // Problem: the model every method sees. It is built once from a Dataset (validated, placed in one
 // frame, time-aligned) and owns the parameter layout. Solving is a separate step (method.hpp).
 //
+// The time alignment (the epochs) serves the methods and figures of the epoch model; methods on
+// the raw plots never use it. A Problem built with defer_alignment aligns on the first call that
+// needs the epochs (aligned(), num_epochs(), corrected_point(), fused_point()), once, safely from
+// any thread; an alignment error then surfaces there instead of in the constructor.
+//
 // Objective evaluations are counted here, on the problem, so that a method cannot under-report them
 // and every searcher is charged the same way.
 #include <atomic>
 #include <memory>
+#include <mutex>
 
 #include "regbench/core/alignment.hpp"
 #include "regbench/core/bias.hpp"
@@ -14,19 +20,20 @@ namespace regbench {
 
 class Problem {
  public:
-  Problem(Dataset data, AlignmentOptions options = {});
+  explicit Problem(Dataset data, AlignmentOptions options = {}, bool defer_alignment = false);
   Problem(const Problem& other);
   Problem& operator=(const Problem&) = delete;
 
   const Dataset& dataset() const { return data_; }
   const std::vector<Sensor>& sensors() const { return data_.sensors; }
   const std::vector<SensorPlacement>& placements() const { return placements_; }
-  const AlignedData& aligned() const { return aligned_; }
+  const AlignedData& aligned() const;
+  bool alignment_built() const { return aligned_ready_->load(std::memory_order_acquire); }
   const BiasLayout& layout() const { return layout_; }
   const AlignmentOptions& alignment_options() const { return options_; }
   int dimension() const { return data_.dimension; }
   int num_sensors() const { return static_cast<int>(data_.sensors.size()); }
-  int num_epochs() const { return aligned_.num_epochs(); }
+  int num_epochs() const { return aligned().num_epochs(); }
   int num_parameters() const { return layout_.size(); }
 
   // Common-frame position of sensor i's measurement at epoch k corrected by bias b (direct
@@ -44,7 +51,9 @@ class Problem {
   Dataset data_;
   AlignmentOptions options_;
   std::vector<SensorPlacement> placements_;
-  AlignedData aligned_;
+  mutable AlignedData aligned_;
+  std::unique_ptr<std::once_flag> align_once_ = std::make_unique<std::once_flag>();
+  std::unique_ptr<std::atomic<bool>> aligned_ready_ = std::make_unique<std::atomic<bool>>(false);
   BiasLayout layout_;
   std::unique_ptr<std::atomic<long>> evaluations_;
 };

@@ -26,6 +26,9 @@ struct MethodInfo {
   std::string description;   // one line: what it is and where it comes from
   std::string options_help;  // one line per option: "name (default): meaning"
   std::function<std::unique_ptr<Method>(const nlohmann::json& options)> make;
+  // Whether the method reads the time-aligned epochs (Problem::aligned()); a method on the raw
+  // plots alone lets a solve skip the alignment and the epoch figures.
+  bool uses_aligned_epochs = true;
 };
 
 class MethodRegistry {
