@@ -386,7 +386,7 @@ TEST(Cli, ScenarioSizeAndRangesAreCheckedBeforeAnyWork) {
       {"duration", "/duration_s", 1e12, "duration_s", "plausible range [0.001, 1e+08] s"},
       {"period", "/sensors/0/scan_period_s", 1e-9, "sensors[0].scan_period_s", "plausible range"},
       {"count", "/targets/0/count", 1e9, "targets[0].count", "plausible range [1, 1e+06]"},
-      {"size", "/targets/0/count", 100000, "targets[0].count", "beyond the limit of 1e+07 (--max-plots)"},
+      {"size", "/targets/0/count", 1000000, "targets[0].count", "beyond the limit of 3e+07 (--max-plots)"},
   };
   for (const Case& c : cases) {
     SCOPED_TRACE(c.name);

@@ -435,16 +435,23 @@ TEST(NetworkPresets, ParseWithTheStatedLayoutAndSize) {
     for (const TargetGroupSpec& g : s.targets) EXPECT_EQ(g.motion, Motion::kFlight);
     EXPECT_EQ(s.run.at("trials"), 1);
   }
-  // network-hour runs under the default limit; network-day's bound fits the documented
-  // --max-plots 2e8 and is above what a day holds (10-20 M).
+  // Both presets pass the default limit before the trial: a flight group's plot bound (every
+  // sensor sees every flight throughout) is above what a day holds (10-20 M) and is left to the
+  // simulator's own count; the day's scans and path segments are within the limit.
   const SizeEstimate hour = estimate_size(load_preset("network-hour"));
   EXPECT_GE(hour.plots, 5e5);
   EXPECT_LE(hour.plots, kDefaultMaxPlots);
   const SizeEstimate day = estimate_size(load_preset("network-day"));
   EXPECT_GE(day.plots, 2e7);
-  EXPECT_LE(day.plots, 2e8);
-  EXPECT_THROW(check_size(load_preset("network-day")), InputError);
-  EXPECT_NO_THROW(check_size(load_preset("network-day"), 2e8));
+  EXPECT_NO_THROW(check_size(load_preset("network-day")));
+  // The simulator's own count stops a trial at the limit, naming the flight group.
+  try {
+    simulate(load_preset("network-hour"), 1, 1000);
+    ADD_FAILURE() << "no limit";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "targets[0].count");
+    EXPECT_NE(std::string(e.what()).find("more than 1000 plots"), std::string::npos) << e.what();
+  }
 }
 
 TEST(NetworkPresets, HourHoldsHalfAMillionPlotsOfAFewHundredAircraft) {

@@ -428,7 +428,18 @@ SelectedModel select_model(const Problem& problem, const Biases& at, const Model
     if (fitted(last) > chi2_quantile(rows[last] - candidates[0].num_parameters(), z)) decided = true;
   }
   bool accepted = decided && chosen == 0;
-  for (std::size_t c = 0; !decided && c + 1 < candidates.size(); ++c) {
+  // Where the current trajectory is one of the splines (the estimator's own choice), the walk can
+  // start there: when the next sparser candidate's χ² is above the sparsest's threshold, every
+  // sparser candidate is rejected (nested fits), and the walk would only have fitted them.
+  std::size_t first = 0;
+  if (!decided && current && current->model.kind == TrajectoryKind::kCubicSpline)
+    for (std::size_t c = 2; c < candidates.size(); ++c)
+      if (candidates[c].num_parameters() == current->model.num_parameters() &&
+          fitted(c - 1) > chi2_quantile(rows[c - 1] - candidates[0].num_parameters(), z)) {
+        first = c;
+        break;
+      }
+  for (std::size_t c = first; !decided && c + 1 < candidates.size(); ++c) {
     const double x2 = fitted(c);
     if (rejected(c, x2, rows[c])) continue;
     accepted = true;

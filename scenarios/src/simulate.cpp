@@ -222,9 +222,20 @@ SizeEstimate estimate_size(const ScenarioSpec& spec) {
   return e;
 }
 
+namespace {
+// The plot bound of the groups whose bound is tight (every motion but flights).
+double firm_plot_bound(const ScenarioSpec& spec) {
+  double plots = 0.0;
+  for (const SensorSpec& s : spec.sensors)
+    for (const TargetGroupSpec& tg : spec.targets)
+      if (tg.motion != Motion::kFlight) plots += scans_in_window(spec, tg, s.scan_period_s) * tg.count;
+  return plots;
+}
+}  // namespace
+
 void check_size(const ScenarioSpec& spec, double max_plots) {
   const SizeEstimate e = estimate_size(spec);
-  if (e.plots > max_plots)
+  if (e.plots > max_plots && firm_plot_bound(spec) > max_plots)
     throw InputError(spec.file, line_of(spec.lines.get(), e.field), e.field,
                      "one trial asks for up to " + num(e.plots) + " plots, beyond the limit of " +
                          num(max_plots) + " (--max-plots); the largest term: " + e.detail);
@@ -378,6 +389,16 @@ class AliveTargets {
 
 }  // namespace
 
+namespace {
+[[noreturn]] void refuse_plots(const ScenarioSpec& spec, double max_plots) {
+  std::string field = "duration_s";
+  for (std::size_t g = 0; g < spec.targets.size(); ++g)
+    if (spec.targets[g].motion == Motion::kFlight) field = "targets[" + std::to_string(g) + "].count";
+  throw InputError(spec.file, line_of(spec.lines.get(), field), field,
+                   "the trial produces more than " + num(max_plots) + " plots, the limit (--max-plots)");
+}
+}  // namespace
+
 Simulation simulate(const ScenarioSpec& spec, std::uint64_t trial_seed, double max_plots) {
   validate_scenario(spec);
   check_size(spec, max_plots);
@@ -473,6 +494,7 @@ Simulation simulate(const ScenarioSpec& spec, std::uint64_t trial_seed, double m
         if (!(p.range_m > 0.0)) continue;
         p.azimuth_deg = wrap_deg_360(p.azimuth_deg);
         p.elevation_deg = std::clamp(p.elevation_deg, -89.999, 89.999);
+        if (static_cast<double>(sim.dataset.plots.size()) >= max_plots) refuse_plots(spec, max_plots);
         sim.dataset.plots.push_back(p);
         PlotTruth pt;
         pt.time_s = t;

@@ -144,12 +144,17 @@ struct SizeEstimate {
 };
 SizeEstimate estimate_size(const ScenarioSpec& spec);
 // The default limit of plots (and scans) per trial; `regbench run|simulate --max-plots` changes it.
-inline constexpr double kDefaultMaxPlots = 1e7;
-// InputError naming the field and the size when a trial of the spec would exceed max_plots.
+// A day of a national network holds 10-20 M plots; a plot and its truth take about 130 bytes.
+inline constexpr double kDefaultMaxPlots = 3e7;
+// InputError naming the field and the size when a trial of the spec would exceed max_plots. A
+// flight group's bound assumes every sensor sees every flight for its whole length, an order of
+// magnitude above what coverage lets through; it is therefore not refused on its plots here, and
+// simulate() stops instead at the plot that would exceed the limit (the memory is bounded the
+// same way, the error names the same field).
 void check_size(const ScenarioSpec& spec, double max_plots = kDefaultMaxPlots);
 
 // Simulates one trial. Throws InputError when the spec is invalid, or asks for more than
-// max_plots plots or scans (check_size).
+// max_plots plots or scans (check_size), or produces more than max_plots plots.
 Simulation simulate(const ScenarioSpec& spec, std::uint64_t trial_seed, double max_plots = kDefaultMaxPlots);
 
 }  // namespace regbench::scenarios
