@@ -10,7 +10,7 @@
 // whitened residual r_ik = √w_k · ((z_ik − b_i) − h_i(x_k)) / σ_i (range, azimuth wrapped, and in
 // 3-D elevation), w_k = 1/num_present the core's information weight (every raw plot counted once).
 // A free clock offset b_t moves the target, not the samples (clock_residual: z_ik ⊖ h_i(x_k −
-// b_t·v_k), v_k from a local straight-line fit; option `clock: spline` keeps MlResiduals' spline
+// b_t·v_k), v_k from a local cubic fit; option `clock: spline` keeps MlResiduals' spline
 // re-evaluation at τ + b_t, whose σ comes from the noise's slope — see clock_residual).
 // The objective is Σ_k Σ_i ρ(‖r_ik‖²) over the biases and every epoch's target x_k. Two forms
 // minimise it (option `form`); both have the same minimum, estimate and covariance:
@@ -87,7 +87,7 @@ using ceres_methods::LossKind;
 // epoch (the spline at τ_k in its own clock, as without a clock offset), which it took at true
 // time τ_k − b_t, when the target was at x_k − b_t·v_k (exact for constant velocity):
 //     r_ik = √w_k · (z_ik ⊖ h_i(x_k − b_t,i · v_k, b_i)) / σ_i,
-// with v_k the target's velocity at the epoch from a local straight-line fit of the fused points
+// with v_k the target's velocity at the epoch from a local cubic fit of the fused points
 // (epoch_velocities), so that ∂r/∂b_t = −H·v_k is geometry alone.
 template <class T>
 void clock_residual(const Problem& problem, int sensor, int epoch, const double* velocity, const T* x,
@@ -105,36 +105,60 @@ void clock_residual(const Problem& problem, int sensor, int epoch, const double*
   if (dim == 3) r[2] = (T(z.third()[epoch]) - h[2]) * T(w / s.third_sigma());
 }
 
-// Per epoch (D numbers each, into v) the target velocity: the slope of a straight-line
-// least-squares fit to `points` (D numbers per epoch: the fused points at the start, the fitted
-// targets afterwards) of the epochs of the same window within ±half_window_s. The fit averages
-// the plots' noise out of the velocity; zero where fewer than two distinct times fall in the span.
+// The slope at t = 0 of a least-squares polynomial in t of degree min(3, points − 1) through
+// (t_j, x_j) (D numbers each), written into v; false when no slope is determined (fewer than two
+// distinct times). A cubic, because a straight line through a turning target's track is biased:
+// its slope over ±h shrinks by about (ωh)²/10 in the middle of a track and takes the curvature
+// in at its ends, and b_t·v then carries that shrinkage into the clock offset; a cubic leaves a
+// relative error of order (ωh)⁴ and none from the curvature.
+bool local_slope(const std::vector<double>& t, const std::vector<Vec3>& x, int D, double scale, double* v) {
+  const int n = static_cast<int>(t.size());
+  for (int degree = std::min(3, n - 1); degree >= 1; --degree) {
+    const int q = degree + 1;
+    Eigen::Matrix4d M = Eigen::Matrix4d::Zero();
+    Eigen::Matrix<double, 4, 3> rhs = Eigen::Matrix<double, 4, 3>::Zero();
+    for (int j = 0; j < n; ++j) {
+      const double u = t[j] / scale;  // scaled so that M stays well conditioned
+      const Eigen::Vector4d row(1.0, u, u * u, u * u * u);
+      M.topLeftCorner(q, q).noalias() += row.head(q) * row.head(q).transpose();
+      rhs.topRows(q).noalias() += row.head(q) * x[j].transpose();
+    }
+    const Eigen::LDLT<Eigen::MatrixXd> ldlt(M.topLeftCorner(q, q));
+    if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 1e-9 * ldlt.vectorD().maxCoeff()))
+      continue;
+    const Eigen::MatrixXd c = ldlt.solve(Eigen::MatrixXd(rhs.topRows(q)));
+    for (int d = 0; d < D; ++d) v[d] = c(1, d) / scale;
+    return true;
+  }
+  return false;
+}
+
+// Per epoch (D numbers each, into v) the target velocity: the slope at the epoch of a local cubic
+// least-squares fit (local_slope) to `points` (D numbers per epoch: the fused points at the start,
+// the fitted targets afterwards) of the epochs of the same window within ±half_window_s. The fit
+// averages the plots' noise out of the velocity; zero where fewer than two distinct times fall in
+// the span.
 void epoch_velocities(const Problem& problem, const std::vector<double>& points, int D,
                       double half_window_s, std::vector<double>& v) {
   const AlignedData& a = problem.aligned();
-  const int m = problem.num_epochs();
-  std::vector<Vec3> fused(static_cast<std::size_t>(m), Vec3::Zero());
-  for (int k = 0; k < m; ++k)
-    for (int c = 0; c < D; ++c) fused[k][c] = points[static_cast<std::size_t>(k) * D + c];
-  v.assign(static_cast<std::size_t>(m) * D, 0.0);
+  v.assign(static_cast<std::size_t>(problem.num_epochs()) * D, 0.0);
+  std::vector<double> t;
+  std::vector<Vec3> x;
   for (const TargetWindow& w : a.windows) {
     const int first = w.first_epoch, last = w.first_epoch + w.num_epochs;
     int lo = first, hi = first;
     for (int k = first; k < last; ++k) {
       while (a.time_s[lo] < a.time_s[k] - half_window_s) ++lo;
       while (hi < last && a.time_s[hi] <= a.time_s[k] + half_window_s) ++hi;
-      double st = 0.0, stt = 0.0;
-      const double n = hi - lo;
-      for (int j = lo; j < hi; ++j) st += a.time_s[j] - a.time_s[k];
-      const double mean_t = st / n;
-      Vec3 sx = Vec3::Zero();
+      t.clear();
+      x.clear();
       for (int j = lo; j < hi; ++j) {
-        const double dt = a.time_s[j] - a.time_s[k] - mean_t;
-        stt += dt * dt;
-        sx += dt * fused[j];
+        t.push_back(a.time_s[j] - a.time_s[k]);
+        Vec3 p = Vec3::Zero();
+        for (int c = 0; c < D; ++c) p[c] = points[static_cast<std::size_t>(j) * D + c];
+        x.push_back(p);
       }
-      if (!(stt > 0.0)) continue;
-      for (int c = 0; c < D; ++c) v[static_cast<std::size_t>(k) * D + c] = sx[c] / stt;
+      local_slope(t, x, D, half_window_s, v.data() + static_cast<std::size_t>(k) * D);
     }
   }
 }
@@ -563,7 +587,7 @@ struct MlOptions {
   // Free clock offsets: true → clock_residual (stored samples, target moved by b_t·v); false →
   // MlResiduals (the sensor's spline re-evaluated at τ + b_t; kept to compare).
   bool clock_by_velocity = true;
-  double velocity_half_window_s = 60.0;  // span of the local fit of epoch_velocities
+  double velocity_half_window_s = 30.0;  // half-span of the local cubic fit of epoch_velocities
 };
 
 using BiasBlock = std::array<double, kNumBiasComponents>;
@@ -1204,10 +1228,11 @@ REGBENCH_REGISTER_METHOD(MethodInfo{
     "function_tolerance (1e-8): Ceres relative cost-change tolerance\n"
     "parameter_tolerance (1e-10): Ceres relative step tolerance\n"
     "clock (velocity): model of a free clock offset: velocity = each sensor keeps its stored "
-    "samples and the target moves by b_t times its velocity (local straight-line fit, refitted "
-    "after a first solve); spline = the sensor's spline re-evaluated at t + b_t (its sigma comes "
+    "samples and the target moves by b_t times its velocity (local cubic fit, refitted after a "
+    "first solve); spline = the sensor's spline re-evaluated at t + b_t (its sigma comes "
     "from the noise's slope between the nodes and is too small)\n"
-    "velocity_half_window_s (60): half-span of the local velocity fit, s",
+    "velocity_half_window_s (30): half-span of the local velocity fit (a cubic, so that a turning "
+    "target's velocity is not shrunk), s",
     make_ceres_ml});
 
 }  // namespace regbench
