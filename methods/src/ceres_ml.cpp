@@ -56,6 +56,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <Eigen/QR>
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -243,7 +244,10 @@ class MlBlockCost final : public ceres::SizedCostFunction<D, D, kNumBiasComponen
 // B = ∂r/∂b (rows of the sensors present, scaled by √ρ′), is the one the joint problem's Schur
 // elimination forms (Golub–Pereyra/Kaufman; the implicit-function theorem at x̂):
 //     N_k = BᵀB − BᵀA (AᵀA)⁻¹ AᵀB,   g_k = Bᵀr − BᵀA (AᵀA)⁻¹ Aᵀr,
-// the projected Jacobian P⊥B with P⊥ = I − A(AᵀA)⁻¹Aᵀ. A chunk of epochs sums N, g and its cost c
+// the projected Jacobian P⊥B with P⊥ = I − A(AᵀA)⁻¹Aᵀ. Both the target's Gauss–Newton step and
+// P⊥ come from a QR factorisation of the stacked rows A, not from AᵀA: a target nearly above a
+// radar has that radar's azimuth rows ∝ 1/(ground range), and AᵀA's condition (the square of
+// A's) then exceeds what a double holds, so a Cholesky/LDLT of it finds a negative pivot. A chunk of epochs sums N, g and its cost c
 // and hands Ceres an equivalent residual block of 5U + 1 numbers (U bias blocks): u with RᵀR = N,
 // Rᵀu = g (from the eigen-decomposition of the Jacobi-scaled N), and t = √(c − ‖u‖²) with a zero
 // Jacobian row, so that ½‖(u, t)‖² = ½c, the gradient is g and the Gauss–Newton matrix is N —
@@ -255,8 +259,12 @@ struct ChunkSystem {
   Eigen::MatrixXd N;    // p × p, p = 5 U
   Eigen::VectorXd g;    // p
   double cost = 0.0;    // Σ ρ(‖r‖²) over the chunk's (epoch, sensor) blocks
-  Eigen::MatrixXd AtB;  // D × p, one epoch's
-  Eigen::MatrixXd X;    // D × p, (AᵀA)⁻¹ AᵀB
+  // One epoch's stacked rows (D per sensor present, scaled by √ρ′): A = ∂r/∂x, r, and B = ∂r/∂b
+  // over the five components of each sensor present, in the order present.
+  Eigen::MatrixXd A;
+  Eigen::VectorXd r;
+  Eigen::MatrixXd B;
+  std::vector<int> present;  // the sensors of B's column groups
 };
 
 template <int D>
@@ -303,8 +311,6 @@ class ProjectedChunk final : public ceres::CostFunction {
     if (with_terms) {
       s.N.setZero(p_, p_);
       s.g.setZero(p_);
-      s.AtB.resize(D, p_);
-      s.X.resize(D, p_);
     }
     const bool reuse = settled_ && same_biases(bias);
     settled_ = false;
@@ -315,11 +321,7 @@ class ProjectedChunk final : public ceres::CostFunction {
         double cost = 0.0;
         if (with_terms && !projected_terms(k, bias, targets_ + static_cast<std::size_t>(k) * D, loss, s, cost))
           return false;
-        if (!with_terms) {
-          MatD H;
-          VecD g;
-          if (!gauss_newton_terms(k, bias, targets_ + static_cast<std::size_t>(k) * D, loss, H, g, cost)) return false;
-        }
+        if (!with_terms && !cost_at(k, bias, targets_ + static_cast<std::size_t>(k) * D, loss, cost)) return false;
         s.cost += cost;
       } else if (!epoch(k, bias, loss, with_terms, s, settled)) {
         return false;
@@ -334,7 +336,6 @@ class ProjectedChunk final : public ceres::CostFunction {
   }
 
  private:
-  using MatD = Eigen::Matrix<double, D, D>;
   using VecD = Eigen::Matrix<double, D, 1>;
 
   bool same_biases(double const* const* bias) const {
@@ -374,73 +375,71 @@ class ProjectedChunk final : public ceres::CostFunction {
     return true;
   }
 
-  // AᵀA, Aᵀr (weighted by ρ′) and the cost of epoch k at target x.
-  bool gauss_newton_terms(int k, double const* const* bias, const double* x, ceres::LossFunction* loss,
-                          MatD& H, VecD& g, double& cost) const {
-    using J = ceres::Jet<double, D>;
+  // The stacked rows of epoch k at target x into s (A and r; with_b also B and s.present), each
+  // sensor's D rows scaled by √ρ′, and the epoch's cost.
+  template <bool with_b>
+  bool epoch_rows(int k, double const* const* bias, const double* x, ceres::LossFunction* loss, ChunkSystem& s,
+                  double& cost) const {
+    constexpr int B5 = kNumBiasComponents;
+    using J = ceres::Jet<double, with_b ? D + B5 : D>;
     const AlignedData& a = ml_->problem().aligned();
-    J xj[D], r[D], bj[kNumBiasComponents];
+    s.present.clear();
+    for (int i = 0; i < static_cast<int>(slot_->size()); ++i)
+      if (a.sensors[i].present[k] != 0.0) s.present.push_back(i);
+    const int m = D * static_cast<int>(s.present.size());
+    s.A.resize(m, D);
+    s.r.resize(m);
+    if constexpr (with_b) s.B.setZero(m, B5 * static_cast<int>(s.present.size()));
+    J xj[D], r[D], bj[B5];
     for (int c = 0; c < D; ++c) xj[c] = J(x[c], c);
-    H.setZero();
-    g.setZero();
     cost = 0.0;
-    for (int i = 0; i < static_cast<int>(slot_->size()); ++i) {
-      if (a.sensors[i].present[k] == 0.0) continue;
+    for (int q = 0; q < static_cast<int>(s.present.size()); ++q) {
+      const int i = s.present[q];
       const double* b = bias[(*slot_)[i]];
-      for (int c = 0; c < kNumBiasComponents; ++c) bj[c] = J(b[c]);
+      for (int c = 0; c < B5; ++c) {
+        if constexpr (with_b) {
+          bj[c] = J(b[c], D + c);
+        } else {
+          bj[c] = J(b[c]);
+        }
+      }
       epoch_residual(*ml_, velocity_at(k), i, k, xj, bj, r);
       if (!ceres_methods::all_plausible(r, D)) return false;
       double s2 = 0.0, rho[3];
-      for (int q = 0; q < D; ++q) s2 += r[q].a * r[q].a;
+      for (int d = 0; d < D; ++d) s2 += r[d].a * r[d].a;
       robust(loss, s2, rho);
       cost += rho[0];
-      for (int q = 0; q < D; ++q) {
-        const VecD aq = r[q].v;
-        H.noalias() += rho[1] * aq * aq.transpose();
-        g.noalias() += rho[1] * r[q].a * aq;
+      const double w = std::sqrt(rho[1]);
+      for (int d = 0; d < D; ++d) {
+        const int row = D * q + d;
+        s.r[row] = w * r[d].a;
+        for (int c = 0; c < D; ++c) s.A(row, c) = w * r[d].v[c];
+        if constexpr (with_b)
+          for (int c = 0; c < B5; ++c) s.B(row, B5 * q + c) = w * r[d].v[D + c];
       }
     }
     return true;
   }
 
-  // Epoch k's projected terms at target x (added into s.N, s.g) and its cost.
+  // Epoch k's projected terms at target x (added into s.N, s.g) and its cost: P⊥B and P⊥r from
+  // the least-squares solutions of A against B and r (QR), N_k = (P⊥B)ᵀ P⊥B, g_k = (P⊥B)ᵀ P⊥r.
   bool projected_terms(int k, double const* const* bias, const double* x, ceres::LossFunction* loss,
                        ChunkSystem& s, double& cost) const {
     constexpr int B5 = kNumBiasComponents;
-    using J = ceres::Jet<double, D + B5>;
-    const AlignedData& a = ml_->problem().aligned();
-    J xj[D], r[D], bj[B5];
-    for (int c = 0; c < D; ++c) xj[c] = J(x[c], c);
-    MatD AtA = MatD::Zero();
-    VecD Atr = VecD::Zero();
-    s.AtB.setZero();
-    cost = 0.0;
-    for (int i = 0; i < static_cast<int>(slot_->size()); ++i) {
-      if (a.sensors[i].present[k] == 0.0) continue;
-      const int col = B5 * (*slot_)[i];
-      const double* b = bias[(*slot_)[i]];
-      for (int c = 0; c < B5; ++c) bj[c] = J(b[c], D + c);
-      epoch_residual(*ml_, velocity_at(k), i, k, xj, bj, r);
-      if (!ceres_methods::all_plausible(r, D)) return false;
-      double s2 = 0.0, rho[3];
-      for (int q = 0; q < D; ++q) s2 += r[q].a * r[q].a;
-      robust(loss, s2, rho);
-      cost += rho[0];
-      for (int q = 0; q < D; ++q) {
-        const VecD aq = r[q].v.template head<D>();
-        const Eigen::Matrix<double, B5, 1> bq = r[q].v.template tail<B5>();
-        AtA.noalias() += rho[1] * aq * aq.transpose();
-        Atr.noalias() += rho[1] * r[q].a * aq;
-        s.AtB.middleCols(col, B5).noalias() += rho[1] * aq * bq.transpose();
-        s.N.block(col, col, B5, B5).noalias() += rho[1] * bq * bq.transpose();
-        s.g.segment(col, B5).noalias() += rho[1] * r[q].a * bq;
-      }
+    if (!epoch_rows<true>(k, bias, x, loss, s, cost)) return false;
+    const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(s.A);
+    if (qr.rank() < D) return false;
+    const Eigen::MatrixXd PB = s.B - s.A * qr.solve(s.B);
+    const Eigen::VectorXd Pr = s.r - s.A * qr.solve(s.r);
+    const Eigen::MatrixXd N = PB.transpose() * PB;
+    const Eigen::VectorXd g = PB.transpose() * Pr;
+    const int n = static_cast<int>(s.present.size());
+    for (int q = 0; q < n; ++q) {
+      const int cq = B5 * (*slot_)[s.present[q]];
+      s.g.segment(cq, B5) += g.segment(B5 * q, B5);
+      for (int u = 0; u < n; ++u)
+        s.N.block(cq, B5 * (*slot_)[s.present[u]], B5, B5) += N.block(B5 * q, B5 * u, B5, B5);
     }
-    const Eigen::LDLT<MatD> ldlt(AtA);
-    if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0.0)) return false;
-    s.X = ldlt.solve(s.AtB);
-    s.N.noalias() -= s.AtB.transpose() * s.X;
-    s.g.noalias() -= s.X.transpose() * Atr;  // (AᵀB)ᵀ (AᵀA)⁻¹ Aᵀr, AᵀA symmetric
     return true;
   }
 
@@ -455,18 +454,16 @@ class ProjectedChunk final : public ceres::CostFunction {
              bool& settled) const {
     double* xk = targets_ + static_cast<std::size_t>(k) * D;
     VecD x = Eigen::Map<const VecD>(xk);
-    MatD H;
-    VecD g;
     double cost = 0.0, cost_trial = 0.0;
     int iter = 0;
     for (; iter < kMaxInner; ++iter) {
-      if (!gauss_newton_terms(k, bias, x.data(), loss, H, g, cost)) return false;
-      const Eigen::LDLT<MatD> ldlt(H);
-      if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0.0)) {
+      if (!epoch_rows<false>(k, bias, x.data(), loss, s, cost)) return false;
+      const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(s.A);
+      if (qr.rank() < D) {
         if (iter == 0) return false;  // the target is not determined at this epoch
         break;
       }
-      const VecD step = -ldlt.solve(g);
+      const VecD step = -qr.solve(s.r);
       const double scale = 1.0 + x.norm();
       if (!step.allFinite() || step.norm() <= 1e-10 * scale) break;
       bool lowered = false;
