@@ -48,6 +48,7 @@
 #include "regbench/core/registry.hpp"
 #include "regbench/methods/search_resolution.hpp"
 #include "regbench/methods/stopwatch.hpp"
+#include "regbench/methods/work_limit.hpp"
 
 namespace regbench {
 namespace {
@@ -165,6 +166,7 @@ struct NloptOptions {
   double local_xtol_rel = 1e-10;
   bool polish = false;
   double polish_share = 0.2;
+  double max_epoch_evaluations = work_limit::kDefaultEpochEvaluations;
 };
 
 class NloptGlobal : public Method {
@@ -182,6 +184,7 @@ class NloptGlobal : public Method {
     const Stopwatch clock;
     const long start = problem.evaluations();
     const long limit = std::max<long>(1, budget.max_evaluations);
+    work_limit::require_epoch_evaluations(name(), limit, problem.num_epochs(), o_.max_epoch_evaluations);
     Result result;
     TraceRecorder trace;
     std::ostringstream msg;
@@ -339,6 +342,7 @@ struct ExactOptions {
   int rounds = 6;           // BOBYQA + Nelder–Mead rounds per start at most
   double xtol_rel = 1e-12;  // of each local run
   std::string start_method = "gls";
+  double max_epoch_evaluations = work_limit::kDefaultEpochEvaluations;
 };
 
 class PaperObjectiveExact : public Method {
@@ -350,6 +354,7 @@ class PaperObjectiveExact : public Method {
     const Stopwatch clock;
     const long start = problem.evaluations();
     const long limit = std::max<long>(1, budget.max_evaluations);
+    work_limit::require_epoch_evaluations(name(), limit, problem.num_epochs(), o_.max_epoch_evaluations);
     const BiasLayout& layout = problem.layout();
     const PaperObjective paper(problem);
     TraceRecorder trace;
@@ -481,6 +486,7 @@ std::unique_ptr<Method> make_exact(const nlohmann::json& json) {
   o.xtol_rel = r.number("xtol_rel", o.xtol_rel, 0.0, 1.0);
   o.start_method = r.text("start_method", o.start_method);
   if (o.start_method == "none") o.start_method.clear();
+  o.max_epoch_evaluations = r.number("max_epoch_evaluations", o.max_epoch_evaluations, 0.0, 1e300);
   r.finish();
   return std::make_unique<PaperObjectiveExact>(std::move(o));
 }
@@ -518,6 +524,7 @@ std::unique_ptr<Method> make(const AlgorithmSpec& spec, const nlohmann::json& js
     }
     o.local_xtol_rel = r.number("local_xtol_rel", o.local_xtol_rel, 0.0, 1.0);
   }
+  o.max_epoch_evaluations = r.number("max_epoch_evaluations", o.max_epoch_evaluations, 0.0, 1e300);
   r.finish();
   return std::make_unique<NloptGlobal>(spec, std::move(o));
 }
@@ -529,7 +536,8 @@ std::string options_help(bool mlsl) {
       "population (0): population / initial points of CRS2, ISRES, ESCH, MLSL (0 = NLopt's "
       "default)\n"
       "polish (false): local BOBYQA from the global answer (on 'ls' when the objective is 'paper')\n"
-      "polish_share (0.2): share of the budget reserved for the polish (at most 0.5)";
+      "polish_share (0.2): share of the budget reserved for the polish (at most 0.5)\n" +
+      std::string(work_limit::kEpochEvaluationsHelp);
   if (mlsl) {
     s +=
         "\nlocal (bobyqa): MLSL's local optimiser, 'bobyqa', 'neldermead' or 'sbplx'\n"
@@ -571,7 +579,8 @@ REGBENCH_REGISTER_METHOD(MethodInfo{
     "rounds (6): BOBYQA + Nelder-Mead rounds per start at most (stops when a round does not lower D)\n"
     "xtol_rel (1e-12): relative x tolerance of each local run\n"
     "start_method (gls): the consistent estimator whose answer is the first start (gets a tenth "
-    "of the budget), or 'none'",
+    "of the budget), or 'none'\n" +
+        std::string(work_limit::kEpochEvaluationsHelp),
     make_exact});
 
 REGBENCH_REGISTER_METHOD(MethodInfo{kDirectL.name, kDirectL.description, options_help(false),

@@ -49,6 +49,7 @@
 #include "regbench/methods/evaluation_pool.hpp"
 #include "regbench/methods/search_resolution.hpp"
 #include "regbench/methods/stopwatch.hpp"
+#include "regbench/methods/work_limit.hpp"
 
 namespace regbench {
 namespace {
@@ -125,6 +126,7 @@ struct PagmoOptions {
   std::string objective = "paper";  // paper | ls
   long population = 0;              // 0: the algorithm's default
   long generations = 0;             // 0: as many as the budget allows
+  double max_epoch_evaluations = work_limit::kDefaultEpochEvaluations;
   // sga
   double cr = 0.9, eta_c = 1.0, m = 0.0, param_m = 20.0;  // m 0: 1 / parameters
   long param_s = 2;
@@ -186,6 +188,8 @@ class PagmoMethod : public Method {
     const Stopwatch clock;
     const long at_start = problem.evaluations();
     const int d = problem.num_parameters();
+    work_limit::require_epoch_evaluations(name(), std::max(0L, budget.max_evaluations), problem.num_epochs(),
+                                          o_.max_epoch_evaluations);
     const std::shared_ptr<FitnessState> state = make_state(problem, budget);
     // Both seeds are drawn whatever happens next, so the caller's stream advances the same way.
     const auto pop_seed = static_cast<unsigned>(rng() >> 32);
@@ -320,6 +324,7 @@ PagmoOptions read_common(OptionReader& r, const std::string& method) {
     throw InputError("", 0, method + ".objective", "must be \"paper\" or \"ls\"");
   o.population = r.integer("population", o.population, 0, 1e6);
   o.generations = r.integer("generations", o.generations, 0, 1e8);
+  o.max_epoch_evaluations = r.number("max_epoch_evaluations", o.max_epoch_evaluations, 0.0, 1e300);
   return o;
 }
 
@@ -402,7 +407,8 @@ const std::string kCommonHelp =
     "pairwise least-squares sum\n"
     "population (0): 0 picks the default below\n"
     "generations (0): 0 uses the whole budget, floor(budget / population) - 1 (the initial "
-    "population counts)\n";
+    "population counts)\n" +
+    std::string(work_limit::kEpochEvaluationsHelp) + "\n";
 
 }  // namespace
 

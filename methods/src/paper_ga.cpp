@@ -37,6 +37,7 @@
 #include "regbench/methods/evaluation_pool.hpp"
 #include "regbench/methods/search_resolution.hpp"
 #include "regbench/methods/stopwatch.hpp"
+#include "regbench/methods/work_limit.hpp"
 
 namespace regbench::paper_ga {
 
@@ -667,6 +668,8 @@ class PaperGa final : public Method {
     const long max_evals = std::max(0L, budget.max_evaluations);
     const long reserve = polishes() ? std::min(polish_options_.evaluations, max_evals / 2) : 0;
     require_budget(max_evals - reserve, reserve);
+    work_limit::require_epoch_evaluations(name(), std::min(max_evals, planned_evaluations(options_) + reserve),
+                                          problem.num_epochs(), options_.max_epoch_evaluations);
     TraceRecorder trace;
     const RunOutput ga = run(problem, options_, max_evals - reserve, budget.threads, rng, &trace, start);
 
@@ -795,7 +798,8 @@ std::string options_help(Variant variant) {
     << "digits_time (4): decimal digits of a clock offset (on +-2 s: 0.4 ms); every component "
        "spans its bounds from the problem, asymmetric bounds about their centre\n"
     << "resolution_factor (" << o.resolution_factor << "): stated resolution = factor x encoding "
-       "quantum, on 2-D problems; 0, and 3-D problems: the bounds' width (no promise)";
+       "quantum, on 2-D problems; 0, and 3-D problems: the bounds' width (no promise)\n"
+    << work_limit::kEpochEvaluationsHelp;
   if (variant == Variant::kPolish) {
     s << "\npolish_evaluations (100): evaluations reserved for the Ceres polish (at most half the "
          "budget; the GA runs on the rest and leaves the polish what it does not use)\n"
@@ -834,6 +838,7 @@ std::unique_ptr<Method> make(const nlohmann::json& json, Variant variant) {
   o.digits.range_gain = integer("digits_range_gain", o.digits.range_gain, 1, 15);
   o.digits.time = integer("digits_time", o.digits.time, 1, 15);
   o.resolution_factor = r.number("resolution_factor", o.resolution_factor, 0.0, 1e6);
+  o.max_epoch_evaluations = r.number("max_epoch_evaluations", o.max_epoch_evaluations, 0.0, 1e300);
   PolishOptions p;
   if (variant == Variant::kPolish) {
     p.evaluations = integer("polish_evaluations", p.evaluations, 1, 100000000);

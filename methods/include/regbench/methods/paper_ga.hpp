@@ -157,6 +157,8 @@ struct Options {
   // the literal reading does not (resolution_factor 0: nothing finer than the bounds' width); in
   // 3-D the elevation genes stall at such cliffs for both, so 3-D problems get the bounds' width.
   double resolution_factor = 0.0;
+  // Refuse a problem where budget × aligned epochs exceeds this (work_limit.hpp).
+  double max_epoch_evaluations = 2e8;
 };
 
 // The tuned set (`paper-ga-tuned`): elitism 5, mutation_probability 1, mutation_scope "all",
