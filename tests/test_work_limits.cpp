@@ -54,5 +54,24 @@ TEST(WorkLimits, SearchMethodsRunWithinTheLimit) {
   }
 }
 
+// askf: plots × (state size)² against max_covariance_work, before any plot is filtered.
+TEST(WorkLimits, AskfRefusesBeyondMaxCovarianceWork) {
+  const Problem problem(synth::make_dataset(synth::conformance_spec()));
+  const double n = 2.0 * problem.dimension() * 2 + problem.num_parameters();  // two targets
+  const double work = static_cast<double>(problem.dataset().plots.size()) * n * n;
+  Budget budget;
+  Rng rng(1);
+  const long before = problem.evaluations();
+  try {
+    MethodRegistry::instance().create("askf", {{"max_covariance_work", 0.99 * work}})->solve(problem, budget, rng);
+    ADD_FAILURE() << "askf did not refuse";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("max_covariance_work"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(problem.evaluations(), before);
+  const Result r = MethodRegistry::instance().create("askf", {{"max_covariance_work", 1.01 * work}})->solve(problem, budget, rng);
+  EXPECT_TRUE(is_ok(r.termination)) << r.message;
+}
+
 }  // namespace
 }  // namespace regbench

@@ -84,7 +84,23 @@ struct AskfOptions {
   double init_speed_sigma = 500.0; // m/s per axis
   int iterations = 3;
   bool trace_every = false;  // log-spaced by default: a trace per plot grows with the data
+  // Refuse when plots × (state size)² exceeds this: every update touches the whole covariance.
+  double max_covariance_work = 1e10;
 };
+
+// Throws InputError when the filter's covariance work, plots × n² (n = 2·dim·targets + biases),
+// exceeds the option: it would take minutes, and a windowed or per-target method fits such data.
+void require_covariance_work(const Problem& problem, int targets, double limit) {
+  const double n = 2.0 * problem.dimension() * targets + problem.num_parameters();
+  const double plots = static_cast<double>(problem.dataset().plots.size());
+  if (!(plots * n * n > limit)) return;
+  std::ostringstream os;
+  os << "askf: option 'max_covariance_work': " << plots << " plots x state size " << n << "^2 (" << targets
+     << " targets) = " << plots * n * n << " > " << limit
+     << " (every plot updates the whole state covariance: minutes); use ekf-bias, ceres-ml or ml-track for "
+        "data of this size, a time window of the data (fewer targets at once), or raise max_covariance_work";
+  throw InputError(os.str());
+}
 
 class Askf final : public Method {
  public:
@@ -321,6 +337,7 @@ Result Askf::solve(const Problem& problem, const Budget& budget, Rng& /*rng*/) {
   for (const Plot& p : data.plots) block_of.emplace(p.target, 0);
   int T = 0;
   for (auto& [id, b] : block_of) b = T++;
+  require_covariance_work(problem, T, o_.max_covariance_work);
   std::vector<int> order(data.plots.size());
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(), [&](int i, int j) {
@@ -398,7 +415,12 @@ std::string askf_options_help() {
          "constant-velocity model\n"
          "init_speed_sigma (500): prior sigma of a new target's velocity per axis, m/s\n"
          "iterations (3): iterated-EKF relinearisations per plot (1 = plain EKF)\n"
-         "trace (log): 'log'-spaced plots (TraceRecorder, as the other methods) or 'every' plot";
+         "trace (log): 'log'-spaced plots (TraceRecorder, as the other methods) or 'every' plot\n"
+         "max_covariance_work (1e10): refuse (InputError, before filtering) when plots x (state "
+         "size)^2 exceeds this, state size = 2 x dimension x targets + biases: every plot updates the "
+         "whole covariance, so the filter would take minutes; use ekf-bias, ceres-ml or ml-track, a "
+         "time window of the data, or raise this limit. A budget below the number of plots stops the "
+         "filter there (termination budget; the estimate and covariance are those of the plots used)";
 }
 
 std::unique_ptr<Method> make_askf(const nlohmann::json& options) {
@@ -413,6 +435,7 @@ std::unique_ptr<Method> make_askf(const nlohmann::json& options) {
   if (trace != "every" && trace != "log")
     throw InputError("", 0, "trace", "askf: unknown trace '" + trace + "'; known: every, log");
   o.trace_every = trace == "every";
+  o.max_covariance_work = r.number("max_covariance_work", o.max_covariance_work, 0.0, 1e300);
   r.finish();
   return std::make_unique<Askf>(o);
 }
