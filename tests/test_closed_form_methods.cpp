@@ -16,6 +16,31 @@
 namespace regbench {
 namespace {
 
+// ls-linear's sandwich meat Gᵀ Cov(d) G per epoch without the pairs' covariance matrix
+// (contrast_sandwich) equals the product with it, on every epoch of a three-radar problem in 2-D
+// and four radars in 3-D (an algebraic identity: agreement to rounding).
+TEST(Linearised, ContrastSandwichEqualsTheDenseProduct) {
+  for (int dim : {2, 3}) {
+    synth::SyntheticSpec spec = synth::conformance_spec();
+    spec.dimension = dim;
+    if (dim == 3) {
+      spec.sensors.push_back(synth::radar("D", {-40e3, -30e3, 0}));
+      spec.truth.resize(4);
+      for (auto& t : spec.targets) t.start.z() = 9000.0;
+    }
+    const Problem problem(synth::make_dataset(spec));
+    const Biases b = problem.layout().to_biases(std::vector<double>(problem.num_parameters(), 0.0));
+    for (int k = 0; k < problem.num_epochs(); ++k) {
+      const linearised::EpochSystem sys =
+          linearised::epoch_system(problem, k, b, linearised::Contrasts::kAllPairs, true);
+      if (sys.d.size() == 0) continue;
+      const Eigen::MatrixXd dense = sys.G.transpose() * sys.covariance * sys.G;
+      const Eigen::MatrixXd fast = linearised::contrast_sandwich(sys);
+      ASSERT_LE((dense - fast).norm(), 1e-9 * dense.norm()) << "dim " << dim << " epoch " << k;
+    }
+  }
+}
+
 const std::vector<std::string> kMethods = {"rtqc", "ls-linear", "gls", "median"};
 
 Result run(const std::string& name, const Problem& problem, long budget = 10000,

@@ -161,10 +161,10 @@ class LinearMethod : public Method {
       case Kind::kLs: {
         normal.meat = Eigen::MatrixXd::Zero(n, n);
         for (int k = 0; k < problem.num_epochs(); ++k) {
-          const EpochSystem sys = epoch_system(problem, k, b, o_.pairs, true);
+          const EpochSystem sys = epoch_system(problem, k, b, o_.pairs, true, false);
           if (sys.d.size() == 0) continue;
           normal.add(sys.d, sys.G, Eigen::MatrixXd());
-          normal.meat.noalias() += sys.G.transpose() * sys.covariance * sys.G / sys.weight;
+          normal.meat.noalias() += contrast_sandwich(sys) / sys.weight;
         }
         break;
       }

@@ -16,7 +16,7 @@
 namespace regbench::linearised {
 
 EpochSystem epoch_system(const Problem& problem, int epoch, const Biases& b, Contrasts contrasts,
-                         bool with_covariance) {
+                         bool with_covariance, bool full_covariance) {
   const AlignedData& a = problem.aligned();
   const BiasLayout& layout = problem.layout();
   const int dim = problem.dimension() == 2 ? 2 : 3;
@@ -69,20 +69,40 @@ EpochSystem epoch_system(const Problem& problem, int epoch, const Biases& b, Con
     out.G.middleRows(row, dim) = jac[s] - jac[t];
   }
   if (with_covariance) {
+    out.point_covariance = cov;
+    out.local_pairs = local;
+  }
+  if (with_covariance && full_covariance) {
     out.covariance = Eigen::MatrixXd::Zero(m, m);
     for (std::size_t c = 0; c < local.size(); ++c) {
       for (std::size_t e = 0; e < local.size(); ++e) {
         const auto [i, j] = local[c];
         const auto [k, l] = local[e];
-        Eigen::MatrixXd block = Eigen::MatrixXd::Zero(dim, dim);
+        auto block = out.covariance.block(static_cast<int>(c) * dim, static_cast<int>(e) * dim, dim, dim);
         if (i == k) block += cov[i];
         if (i == l) block -= cov[i];
         if (j == k) block -= cov[j];
         if (j == l) block += cov[j];
-        out.covariance.block(static_cast<int>(c) * dim, static_cast<int>(e) * dim, dim, dim) = block;
       }
     }
   }
+  return out;
+}
+
+Eigen::MatrixXd contrast_sandwich(const EpochSystem& sys) {
+  const int n = static_cast<int>(sys.G.cols());
+  const int np = static_cast<int>(sys.point_covariance.size());
+  if (np == 0) return Eigen::MatrixXd::Zero(n, n);
+  const int dim = static_cast<int>(sys.point_covariance.front().rows());
+  std::vector<Eigen::MatrixXd> M(static_cast<std::size_t>(np), Eigen::MatrixXd::Zero(dim, n));
+  for (std::size_t c = 0; c < sys.local_pairs.size(); ++c) {
+    const auto [s, t] = sys.local_pairs[c];
+    const auto rows = sys.G.middleRows(static_cast<int>(c) * dim, dim);
+    M[s] += rows;  // d_c = p_s − p_t
+    M[t] -= rows;
+  }
+  Eigen::MatrixXd out = Eigen::MatrixXd::Zero(n, n);
+  for (int s = 0; s < np; ++s) out.noalias() += M[s].transpose() * sys.point_covariance[s] * M[s];
   return out;
 }
 

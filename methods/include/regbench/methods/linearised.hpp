@@ -51,9 +51,20 @@ struct EpochSystem {
   Eigen::MatrixXd G;                       // ∂d/∂x, rows × num_parameters
   Eigen::MatrixXd covariance;              // of d, from the sensors' σ (rows × rows)
   double weight = 1.0;                     // the epoch's information weight w_k (alignment.hpp)
+  // With covariance: each present sensor's point covariance C_i (dim × dim, in the order present)
+  // and each contrast's (first, second) index into that order.
+  std::vector<Eigen::MatrixXd> point_covariance;
+  std::vector<std::pair<int, int>> local_pairs;
 };
+// with_covariance: fills point_covariance and local_pairs, and `covariance` too unless
+// full_covariance is false (all pairs of N sensors make it (3N(N−1)/2)² numbers per epoch).
 EpochSystem epoch_system(const Problem& problem, int epoch, const Biases& b, Contrasts contrasts,
-                         bool with_covariance);
+                         bool with_covariance, bool full_covariance = true);
+
+// Gᵀ Cov(d) G of an epoch system built with covariance, without forming Cov(d): with K the
+// contrast matrix, Cov(d) = (K⊗I) blockdiag(C_i) (K⊗I)ᵀ, so Gᵀ Cov G = Σ_i M_iᵀ C_i M_i with
+// M_i = Σ_c K_ci G_c (the contrast rows summed per sensor, signed). Linear in the contrasts.
+Eigen::MatrixXd contrast_sandwich(const EpochSystem& sys);
 
 // Normal equations Σ Gᵀ W G δ = −Σ Gᵀ W d of a set of equations.
 struct Normal {
