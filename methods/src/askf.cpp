@@ -391,7 +391,9 @@ Result Askf::solve(const Problem& problem, const Budget& budget, Rng& /*rng*/) {
   msg << "processed " << processed << " of " << data.plots.size() << " plots (" << T
       << " target(s), " << updates << " updates)";
   if (stopped_by_budget)
-    msg << " (stopped: budget of " << budget.max_evaluations << " evaluations reached)";
+    msg << " (stopped: budget of " << budget.max_evaluations << " evaluations reached; the estimate and "
+        << "covariance are those of these plots only: a budget of " << data.plots.size()
+        << " evaluations uses them all)";
   msg << "; mean NIS/dof " << mean_nis;
   if (skipped > 0)
     msg << "; " << skipped

@@ -15,7 +15,9 @@
 //
 // One Ceres residual block per epoch (PairwiseResiduals::evaluate_epoch, analytic Jacobian) on one
 // parameter block, the free biases in layout order, with the layout's bounds
-// (SetParameterLowerBound/UpperBound; trust-region Levenberg–Marquardt, DENSE_QR). Robust losses
+// (SetParameterLowerBound/UpperBound; trust-region Levenberg–Marquardt, DENSE_NORMAL_CHOLESKY:
+// one small parameter block, so JᵀJ is P × P, where DENSE_QR would copy the whole Jacobian, every
+// residual row × P, into a dense matrix and factor that). Robust losses
 // (Huber, Cauchy) act on each epoch's block.
 //
 // Start: zero bias (no registration; the bound's centre where zero lies outside the bounds).
@@ -258,7 +260,7 @@ Result CeresLs::solve(const Problem& problem, const Budget& budget, Rng& /*rng*/
   ceres::Solver::Options so = ceres_methods::base_solver_options(
       ceres_methods::iterations_for_budget(max_evals - reserve, options_.max_iterations),
       options_.function_tolerance, options_.parameter_tolerance);
-  so.linear_solver_type = ceres::DENSE_QR;
+  so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;  // see the header comment
   so.callbacks.push_back(&counter);
   ceres::Solver::Summary summary;
   ceres::Solve(so, &cp, &summary);
@@ -278,7 +280,7 @@ Result CeresLs::solve(const Problem& problem, const Budget& budget, Rng& /*rng*/
     result.termination = Termination::kRankDeficient;
 
   std::ostringstream msg;
-  msg << "Ceres LM, DENSE_QR, " << (options_.whiten ? "whitened (GLS)" : "unwhitened")
+  msg << "Ceres LM, DENSE_NORMAL_CHOLESKY, " << (options_.whiten ? "whitened (GLS)" : "unwhitened")
       << ", loss " << ceres_methods::loss_name(options_.loss);
   if (options_.loss != LossKind::kNone) msg << " (scale " << scale << ")";
   msg << ": " << ceres_methods::summary_words(summary, counter);

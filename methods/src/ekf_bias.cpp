@@ -410,7 +410,8 @@ Result EkfBias::solve(const Problem& problem, const Budget& budget, Rng& /*rng*/
   std::ostringstream msg;
   msg << "processed " << f.processed << " of " << M << " epochs";
   if (stopped_by_budget)
-    msg << " (stopped: budget of " << budget.max_evaluations << " evaluations reached)";
+    msg << " (stopped: budget of " << budget.max_evaluations << " evaluations reached; the estimate and "
+        << "covariance are those of these epochs only: a budget of " << M << " evaluations uses them all)";
   msg << "; mean NIS/dof " << result.objective;
   if (f.skipped > 0) msg << "; " << f.skipped << " epoch(s) skipped: innovation covariance not positive";
   if (was_clamped) msg << "; estimate clamped into the bounds";
