@@ -113,7 +113,10 @@ class LinearMethod : public Method {
     GaussNewton gn = gauss_newton(layout, subspace, x0, steps, assemble);
     std::ostringstream msg;
     msg << name() << ": " << gn.passes << " linearisation pass" << (gn.passes == 1 ? "" : "es")
-        << (gn.converged ? " (converged)" : "");
+        << (gn.converged ? " (converged)"
+            : gn.passes == steps ? " (stopped at the pass limit, option 'iterations' or the budget, before "
+                                   "the steps fell below 1e-9 of the bounds' width)"
+                                 : "");
     Normal final_normal = gn.normal;
     NormalSolution final_solution = gn.solution;
     bool final_at_answer = false;
