@@ -421,24 +421,29 @@ class ProjectedChunk final : public ceres::CostFunction {
     return true;
   }
 
-  // Epoch k's projected terms at target x (added into s.N, s.g) and its cost: P⊥B and P⊥r from
-  // the least-squares solutions of A against B and r (QR), N_k = (P⊥B)ᵀ P⊥B, g_k = (P⊥B)ᵀ P⊥r.
+  // Epoch k's projected terms at target x (added into s.N, s.g) and its cost. With A = QR (the
+  // first D columns of Q span A's range), BᵀA(AᵀA)⁻¹AᵀB = WᵀW with W = QᵀB's first D rows, so
+  // N_k = BᵀB − WᵀW and g_k = Bᵀr − Wᵀ(Qᵀr)_D: a rank-D update, the QR's accuracy where AᵀA's
+  // condition is beyond a double, and BᵀB block-diagonal (each sensor's bias moves its own rows).
   bool projected_terms(int k, double const* const* bias, const double* x, ceres::LossFunction* loss,
                        ChunkSystem& s, double& cost) const {
     constexpr int B5 = kNumBiasComponents;
     if (!epoch_rows<true>(k, bias, x, loss, s, cost)) return false;
     const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(s.A);
     if (qr.rank() < D) return false;
-    const Eigen::MatrixXd PB = s.B - s.A * qr.solve(s.B);
-    const Eigen::VectorXd Pr = s.r - s.A * qr.solve(s.r);
-    const Eigen::MatrixXd N = PB.transpose() * PB;
-    const Eigen::VectorXd g = PB.transpose() * Pr;
+    const auto Qt = qr.householderQ().transpose();
+    const Eigen::MatrixXd W = (Qt * s.B).topRows(D);
+    const Eigen::VectorXd w = (Qt * s.r).head(D);
     const int n = static_cast<int>(s.present.size());
     for (int q = 0; q < n; ++q) {
       const int cq = B5 * (*slot_)[s.present[q]];
-      s.g.segment(cq, B5) += g.segment(B5 * q, B5);
+      const auto Bq = s.B.block(D * q, B5 * q, D, B5);  // sensor q's rows and columns
+      s.N.block(cq, cq, B5, B5).noalias() += Bq.transpose() * Bq;
+      s.g.segment(cq, B5).noalias() += Bq.transpose() * s.r.segment(D * q, D);
+      s.g.segment(cq, B5).noalias() -= W.middleCols(B5 * q, B5).transpose() * w;
       for (int u = 0; u < n; ++u)
-        s.N.block(cq, B5 * (*slot_)[s.present[u]], B5, B5) += N.block(B5 * q, B5 * u, B5, B5);
+        s.N.block(cq, B5 * (*slot_)[s.present[u]], B5, B5).noalias() -=
+            W.middleCols(B5 * q, B5).transpose() * W.middleCols(B5 * u, B5);
     }
     return true;
   }
