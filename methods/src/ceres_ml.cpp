@@ -10,7 +10,7 @@
 // whitened residual r_ik = √w_k · ((z_ik − b_i) − h_i(x_k)) / σ_i (range, azimuth wrapped, and in
 // 3-D elevation), w_k = 1/num_present the core's information weight (every raw plot counted once).
 // A free clock offset b_t moves the target, not the samples (clock_residual: z_ik ⊖ h_i(x_k −
-// b_t·v_k), v_k from a local straight-line fit; option `clock: spline` keeps MlResiduals' spline
+// b_t·v_k), v_k from a local cubic fit; option `clock: spline` keeps MlResiduals' spline
 // re-evaluation at τ + b_t, whose σ comes from the noise's slope — see clock_residual).
 // The objective is Σ_k Σ_i ρ(‖r_ik‖²) over the biases and every epoch's target x_k. Two forms
 // minimise it (option `form`); both have the same minimum, estimate and covariance:
@@ -56,6 +56,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <Eigen/QR>
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -87,7 +88,7 @@ using ceres_methods::LossKind;
 // epoch (the spline at τ_k in its own clock, as without a clock offset), which it took at true
 // time τ_k − b_t, when the target was at x_k − b_t·v_k (exact for constant velocity):
 //     r_ik = √w_k · (z_ik ⊖ h_i(x_k − b_t,i · v_k, b_i)) / σ_i,
-// with v_k the target's velocity at the epoch from a local straight-line fit of the fused points
+// with v_k the target's velocity at the epoch from a local cubic fit of the fused points
 // (epoch_velocities), so that ∂r/∂b_t = −H·v_k is geometry alone.
 template <class T>
 void clock_residual(const Problem& problem, int sensor, int epoch, const double* velocity, const T* x,
@@ -105,36 +106,60 @@ void clock_residual(const Problem& problem, int sensor, int epoch, const double*
   if (dim == 3) r[2] = (T(z.third()[epoch]) - h[2]) * T(w / s.third_sigma());
 }
 
-// Per epoch (D numbers each, into v) the target velocity: the slope of a straight-line
-// least-squares fit to `points` (D numbers per epoch: the fused points at the start, the fitted
-// targets afterwards) of the epochs of the same window within ±half_window_s. The fit averages
-// the plots' noise out of the velocity; zero where fewer than two distinct times fall in the span.
+// The slope at t = 0 of a least-squares polynomial in t of degree min(3, points − 1) through
+// (t_j, x_j) (D numbers each), written into v; false when no slope is determined (fewer than two
+// distinct times). A cubic, because a straight line through a turning target's track is biased:
+// its slope over ±h shrinks by about (ωh)²/10 in the middle of a track and takes the curvature
+// in at its ends, and b_t·v then carries that shrinkage into the clock offset; a cubic leaves a
+// relative error of order (ωh)⁴ and none from the curvature.
+bool local_slope(const std::vector<double>& t, const std::vector<Vec3>& x, int D, double scale, double* v) {
+  const int n = static_cast<int>(t.size());
+  for (int degree = std::min(3, n - 1); degree >= 1; --degree) {
+    const int q = degree + 1;
+    Eigen::Matrix4d M = Eigen::Matrix4d::Zero();
+    Eigen::Matrix<double, 4, 3> rhs = Eigen::Matrix<double, 4, 3>::Zero();
+    for (int j = 0; j < n; ++j) {
+      const double u = t[j] / scale;  // scaled so that M stays well conditioned
+      const Eigen::Vector4d row(1.0, u, u * u, u * u * u);
+      M.topLeftCorner(q, q).noalias() += row.head(q) * row.head(q).transpose();
+      rhs.topRows(q).noalias() += row.head(q) * x[j].transpose();
+    }
+    const Eigen::LDLT<Eigen::MatrixXd> ldlt(M.topLeftCorner(q, q));
+    if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 1e-9 * ldlt.vectorD().maxCoeff()))
+      continue;
+    const Eigen::MatrixXd c = ldlt.solve(Eigen::MatrixXd(rhs.topRows(q)));
+    for (int d = 0; d < D; ++d) v[d] = c(1, d) / scale;
+    return true;
+  }
+  return false;
+}
+
+// Per epoch (D numbers each, into v) the target velocity: the slope at the epoch of a local cubic
+// least-squares fit (local_slope) to `points` (D numbers per epoch: the fused points at the start,
+// the fitted targets afterwards) of the epochs of the same window within ±half_window_s. The fit
+// averages the plots' noise out of the velocity; zero where fewer than two distinct times fall in
+// the span.
 void epoch_velocities(const Problem& problem, const std::vector<double>& points, int D,
                       double half_window_s, std::vector<double>& v) {
   const AlignedData& a = problem.aligned();
-  const int m = problem.num_epochs();
-  std::vector<Vec3> fused(static_cast<std::size_t>(m), Vec3::Zero());
-  for (int k = 0; k < m; ++k)
-    for (int c = 0; c < D; ++c) fused[k][c] = points[static_cast<std::size_t>(k) * D + c];
-  v.assign(static_cast<std::size_t>(m) * D, 0.0);
+  v.assign(static_cast<std::size_t>(problem.num_epochs()) * D, 0.0);
+  std::vector<double> t;
+  std::vector<Vec3> x;
   for (const TargetWindow& w : a.windows) {
     const int first = w.first_epoch, last = w.first_epoch + w.num_epochs;
     int lo = first, hi = first;
     for (int k = first; k < last; ++k) {
       while (a.time_s[lo] < a.time_s[k] - half_window_s) ++lo;
       while (hi < last && a.time_s[hi] <= a.time_s[k] + half_window_s) ++hi;
-      double st = 0.0, stt = 0.0;
-      const double n = hi - lo;
-      for (int j = lo; j < hi; ++j) st += a.time_s[j] - a.time_s[k];
-      const double mean_t = st / n;
-      Vec3 sx = Vec3::Zero();
+      t.clear();
+      x.clear();
       for (int j = lo; j < hi; ++j) {
-        const double dt = a.time_s[j] - a.time_s[k] - mean_t;
-        stt += dt * dt;
-        sx += dt * fused[j];
+        t.push_back(a.time_s[j] - a.time_s[k]);
+        Vec3 p = Vec3::Zero();
+        for (int c = 0; c < D; ++c) p[c] = points[static_cast<std::size_t>(j) * D + c];
+        x.push_back(p);
       }
-      if (!(stt > 0.0)) continue;
-      for (int c = 0; c < D; ++c) v[static_cast<std::size_t>(k) * D + c] = sx[c] / stt;
+      local_slope(t, x, D, half_window_s, v.data() + static_cast<std::size_t>(k) * D);
     }
   }
 }
@@ -219,7 +244,10 @@ class MlBlockCost final : public ceres::SizedCostFunction<D, D, kNumBiasComponen
 // B = ∂r/∂b (rows of the sensors present, scaled by √ρ′), is the one the joint problem's Schur
 // elimination forms (Golub–Pereyra/Kaufman; the implicit-function theorem at x̂):
 //     N_k = BᵀB − BᵀA (AᵀA)⁻¹ AᵀB,   g_k = Bᵀr − BᵀA (AᵀA)⁻¹ Aᵀr,
-// the projected Jacobian P⊥B with P⊥ = I − A(AᵀA)⁻¹Aᵀ. A chunk of epochs sums N, g and its cost c
+// the projected Jacobian P⊥B with P⊥ = I − A(AᵀA)⁻¹Aᵀ. Both the target's Gauss–Newton step and
+// P⊥ come from a QR factorisation of the stacked rows A, not from AᵀA: a target nearly above a
+// radar has that radar's azimuth rows ∝ 1/(ground range), and AᵀA's condition (the square of
+// A's) then exceeds what a double holds, so a Cholesky/LDLT of it finds a negative pivot. A chunk of epochs sums N, g and its cost c
 // and hands Ceres an equivalent residual block of 5U + 1 numbers (U bias blocks): u with RᵀR = N,
 // Rᵀu = g (from the eigen-decomposition of the Jacobi-scaled N), and t = √(c − ‖u‖²) with a zero
 // Jacobian row, so that ½‖(u, t)‖² = ½c, the gradient is g and the Gauss–Newton matrix is N —
@@ -231,8 +259,12 @@ struct ChunkSystem {
   Eigen::MatrixXd N;    // p × p, p = 5 U
   Eigen::VectorXd g;    // p
   double cost = 0.0;    // Σ ρ(‖r‖²) over the chunk's (epoch, sensor) blocks
-  Eigen::MatrixXd AtB;  // D × p, one epoch's
-  Eigen::MatrixXd X;    // D × p, (AᵀA)⁻¹ AᵀB
+  // One epoch's stacked rows (D per sensor present, scaled by √ρ′): A = ∂r/∂x, r, and B = ∂r/∂b
+  // over the five components of each sensor present, in the order present.
+  Eigen::MatrixXd A;
+  Eigen::VectorXd r;
+  Eigen::MatrixXd B;
+  std::vector<int> present;  // the sensors of B's column groups
 };
 
 template <int D>
@@ -279,8 +311,6 @@ class ProjectedChunk final : public ceres::CostFunction {
     if (with_terms) {
       s.N.setZero(p_, p_);
       s.g.setZero(p_);
-      s.AtB.resize(D, p_);
-      s.X.resize(D, p_);
     }
     const bool reuse = settled_ && same_biases(bias);
     settled_ = false;
@@ -291,11 +321,7 @@ class ProjectedChunk final : public ceres::CostFunction {
         double cost = 0.0;
         if (with_terms && !projected_terms(k, bias, targets_ + static_cast<std::size_t>(k) * D, loss, s, cost))
           return false;
-        if (!with_terms) {
-          MatD H;
-          VecD g;
-          if (!gauss_newton_terms(k, bias, targets_ + static_cast<std::size_t>(k) * D, loss, H, g, cost)) return false;
-        }
+        if (!with_terms && !cost_at(k, bias, targets_ + static_cast<std::size_t>(k) * D, loss, cost)) return false;
         s.cost += cost;
       } else if (!epoch(k, bias, loss, with_terms, s, settled)) {
         return false;
@@ -310,7 +336,6 @@ class ProjectedChunk final : public ceres::CostFunction {
   }
 
  private:
-  using MatD = Eigen::Matrix<double, D, D>;
   using VecD = Eigen::Matrix<double, D, 1>;
 
   bool same_biases(double const* const* bias) const {
@@ -350,73 +375,76 @@ class ProjectedChunk final : public ceres::CostFunction {
     return true;
   }
 
-  // AᵀA, Aᵀr (weighted by ρ′) and the cost of epoch k at target x.
-  bool gauss_newton_terms(int k, double const* const* bias, const double* x, ceres::LossFunction* loss,
-                          MatD& H, VecD& g, double& cost) const {
-    using J = ceres::Jet<double, D>;
+  // The stacked rows of epoch k at target x into s (A and r; with_b also B and s.present), each
+  // sensor's D rows scaled by √ρ′, and the epoch's cost.
+  template <bool with_b>
+  bool epoch_rows(int k, double const* const* bias, const double* x, ceres::LossFunction* loss, ChunkSystem& s,
+                  double& cost) const {
+    constexpr int B5 = kNumBiasComponents;
+    using J = ceres::Jet<double, with_b ? D + B5 : D>;
     const AlignedData& a = ml_->problem().aligned();
-    J xj[D], r[D], bj[kNumBiasComponents];
+    s.present.clear();
+    for (int i = 0; i < static_cast<int>(slot_->size()); ++i)
+      if (a.sensors[i].present[k] != 0.0) s.present.push_back(i);
+    const int m = D * static_cast<int>(s.present.size());
+    s.A.resize(m, D);
+    s.r.resize(m);
+    if constexpr (with_b) s.B.setZero(m, B5 * static_cast<int>(s.present.size()));
+    J xj[D], r[D], bj[B5];
     for (int c = 0; c < D; ++c) xj[c] = J(x[c], c);
-    H.setZero();
-    g.setZero();
     cost = 0.0;
-    for (int i = 0; i < static_cast<int>(slot_->size()); ++i) {
-      if (a.sensors[i].present[k] == 0.0) continue;
+    for (int q = 0; q < static_cast<int>(s.present.size()); ++q) {
+      const int i = s.present[q];
       const double* b = bias[(*slot_)[i]];
-      for (int c = 0; c < kNumBiasComponents; ++c) bj[c] = J(b[c]);
+      for (int c = 0; c < B5; ++c) {
+        if constexpr (with_b) {
+          bj[c] = J(b[c], D + c);
+        } else {
+          bj[c] = J(b[c]);
+        }
+      }
       epoch_residual(*ml_, velocity_at(k), i, k, xj, bj, r);
       if (!ceres_methods::all_plausible(r, D)) return false;
       double s2 = 0.0, rho[3];
-      for (int q = 0; q < D; ++q) s2 += r[q].a * r[q].a;
+      for (int d = 0; d < D; ++d) s2 += r[d].a * r[d].a;
       robust(loss, s2, rho);
       cost += rho[0];
-      for (int q = 0; q < D; ++q) {
-        const VecD aq = r[q].v;
-        H.noalias() += rho[1] * aq * aq.transpose();
-        g.noalias() += rho[1] * r[q].a * aq;
+      const double w = std::sqrt(rho[1]);
+      for (int d = 0; d < D; ++d) {
+        const int row = D * q + d;
+        s.r[row] = w * r[d].a;
+        for (int c = 0; c < D; ++c) s.A(row, c) = w * r[d].v[c];
+        if constexpr (with_b)
+          for (int c = 0; c < B5; ++c) s.B(row, B5 * q + c) = w * r[d].v[D + c];
       }
     }
     return true;
   }
 
-  // Epoch k's projected terms at target x (added into s.N, s.g) and its cost.
+  // Epoch k's projected terms at target x (added into s.N, s.g) and its cost. With A = QR (the
+  // first D columns of Q span A's range), BᵀA(AᵀA)⁻¹AᵀB = WᵀW with W = QᵀB's first D rows, so
+  // N_k = BᵀB − WᵀW and g_k = Bᵀr − Wᵀ(Qᵀr)_D: a rank-D update, the QR's accuracy where AᵀA's
+  // condition is beyond a double, and BᵀB block-diagonal (each sensor's bias moves its own rows).
   bool projected_terms(int k, double const* const* bias, const double* x, ceres::LossFunction* loss,
                        ChunkSystem& s, double& cost) const {
     constexpr int B5 = kNumBiasComponents;
-    using J = ceres::Jet<double, D + B5>;
-    const AlignedData& a = ml_->problem().aligned();
-    J xj[D], r[D], bj[B5];
-    for (int c = 0; c < D; ++c) xj[c] = J(x[c], c);
-    MatD AtA = MatD::Zero();
-    VecD Atr = VecD::Zero();
-    s.AtB.setZero();
-    cost = 0.0;
-    for (int i = 0; i < static_cast<int>(slot_->size()); ++i) {
-      if (a.sensors[i].present[k] == 0.0) continue;
-      const int col = B5 * (*slot_)[i];
-      const double* b = bias[(*slot_)[i]];
-      for (int c = 0; c < B5; ++c) bj[c] = J(b[c], D + c);
-      epoch_residual(*ml_, velocity_at(k), i, k, xj, bj, r);
-      if (!ceres_methods::all_plausible(r, D)) return false;
-      double s2 = 0.0, rho[3];
-      for (int q = 0; q < D; ++q) s2 += r[q].a * r[q].a;
-      robust(loss, s2, rho);
-      cost += rho[0];
-      for (int q = 0; q < D; ++q) {
-        const VecD aq = r[q].v.template head<D>();
-        const Eigen::Matrix<double, B5, 1> bq = r[q].v.template tail<B5>();
-        AtA.noalias() += rho[1] * aq * aq.transpose();
-        Atr.noalias() += rho[1] * r[q].a * aq;
-        s.AtB.middleCols(col, B5).noalias() += rho[1] * aq * bq.transpose();
-        s.N.block(col, col, B5, B5).noalias() += rho[1] * bq * bq.transpose();
-        s.g.segment(col, B5).noalias() += rho[1] * r[q].a * bq;
-      }
+    if (!epoch_rows<true>(k, bias, x, loss, s, cost)) return false;
+    const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(s.A);
+    if (qr.rank() < D) return false;
+    const auto Qt = qr.householderQ().transpose();
+    const Eigen::MatrixXd W = (Qt * s.B).topRows(D);
+    const Eigen::VectorXd w = (Qt * s.r).head(D);
+    const int n = static_cast<int>(s.present.size());
+    for (int q = 0; q < n; ++q) {
+      const int cq = B5 * (*slot_)[s.present[q]];
+      const auto Bq = s.B.block(D * q, B5 * q, D, B5);  // sensor q's rows and columns
+      s.N.block(cq, cq, B5, B5).noalias() += Bq.transpose() * Bq;
+      s.g.segment(cq, B5).noalias() += Bq.transpose() * s.r.segment(D * q, D);
+      s.g.segment(cq, B5).noalias() -= W.middleCols(B5 * q, B5).transpose() * w;
+      for (int u = 0; u < n; ++u)
+        s.N.block(cq, B5 * (*slot_)[s.present[u]], B5, B5).noalias() -=
+            W.middleCols(B5 * q, B5).transpose() * W.middleCols(B5 * u, B5);
     }
-    const Eigen::LDLT<MatD> ldlt(AtA);
-    if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0.0)) return false;
-    s.X = ldlt.solve(s.AtB);
-    s.N.noalias() -= s.AtB.transpose() * s.X;
-    s.g.noalias() -= s.X.transpose() * Atr;  // (AᵀB)ᵀ (AᵀA)⁻¹ Aᵀr, AᵀA symmetric
     return true;
   }
 
@@ -431,18 +459,16 @@ class ProjectedChunk final : public ceres::CostFunction {
              bool& settled) const {
     double* xk = targets_ + static_cast<std::size_t>(k) * D;
     VecD x = Eigen::Map<const VecD>(xk);
-    MatD H;
-    VecD g;
     double cost = 0.0, cost_trial = 0.0;
     int iter = 0;
     for (; iter < kMaxInner; ++iter) {
-      if (!gauss_newton_terms(k, bias, x.data(), loss, H, g, cost)) return false;
-      const Eigen::LDLT<MatD> ldlt(H);
-      if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0.0)) {
+      if (!epoch_rows<false>(k, bias, x.data(), loss, s, cost)) return false;
+      const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(s.A);
+      if (qr.rank() < D) {
         if (iter == 0) return false;  // the target is not determined at this epoch
         break;
       }
-      const VecD step = -ldlt.solve(g);
+      const VecD step = -qr.solve(s.r);
       const double scale = 1.0 + x.norm();
       if (!step.allFinite() || step.norm() <= 1e-10 * scale) break;
       bool lowered = false;
@@ -563,7 +589,7 @@ struct MlOptions {
   // Free clock offsets: true → clock_residual (stored samples, target moved by b_t·v); false →
   // MlResiduals (the sensor's spline re-evaluated at τ + b_t; kept to compare).
   bool clock_by_velocity = true;
-  double velocity_half_window_s = 60.0;  // span of the local fit of epoch_velocities
+  double velocity_half_window_s = 30.0;  // half-span of the local cubic fit of epoch_velocities
 };
 
 using BiasBlock = std::array<double, kNumBiasComponents>;
@@ -1204,10 +1230,11 @@ REGBENCH_REGISTER_METHOD(MethodInfo{
     "function_tolerance (1e-8): Ceres relative cost-change tolerance\n"
     "parameter_tolerance (1e-10): Ceres relative step tolerance\n"
     "clock (velocity): model of a free clock offset: velocity = each sensor keeps its stored "
-    "samples and the target moves by b_t times its velocity (local straight-line fit, refitted "
-    "after a first solve); spline = the sensor's spline re-evaluated at t + b_t (its sigma comes "
+    "samples and the target moves by b_t times its velocity (local cubic fit, refitted after a "
+    "first solve); spline = the sensor's spline re-evaluated at t + b_t (its sigma comes "
     "from the noise's slope between the nodes and is too small)\n"
-    "velocity_half_window_s (60): half-span of the local velocity fit, s",
+    "velocity_half_window_s (30): half-span of the local velocity fit (a cubic, so that a turning "
+    "target's velocity is not shrunk), s",
     make_ceres_ml});
 
 }  // namespace regbench

@@ -113,7 +113,10 @@ class LinearMethod : public Method {
     GaussNewton gn = gauss_newton(layout, subspace, x0, steps, assemble);
     std::ostringstream msg;
     msg << name() << ": " << gn.passes << " linearisation pass" << (gn.passes == 1 ? "" : "es")
-        << (gn.converged ? " (converged)" : "");
+        << (gn.converged ? " (converged)"
+            : gn.passes == steps ? " (stopped at the pass limit, option 'iterations' or the budget, before "
+                                   "the steps fell below 1e-9 of the bounds' width)"
+                                 : "");
     Normal final_normal = gn.normal;
     NormalSolution final_solution = gn.solution;
     bool final_at_answer = false;
@@ -161,10 +164,10 @@ class LinearMethod : public Method {
       case Kind::kLs: {
         normal.meat = Eigen::MatrixXd::Zero(n, n);
         for (int k = 0; k < problem.num_epochs(); ++k) {
-          const EpochSystem sys = epoch_system(problem, k, b, o_.pairs, true);
+          const EpochSystem sys = epoch_system(problem, k, b, o_.pairs, true, false);
           if (sys.d.size() == 0) continue;
           normal.add(sys.d, sys.G, Eigen::MatrixXd());
-          normal.meat.noalias() += sys.G.transpose() * sys.covariance * sys.G / sys.weight;
+          normal.meat.noalias() += contrast_sandwich(sys) / sys.weight;
         }
         break;
       }
