@@ -532,6 +532,18 @@ TEST(Cli, OptionsJsonRefusesDuplicateKeys) {
   ASSERT_EQ(run(base + " --options 'ceres-ml={\"loss\": \"huber\"}'").status, 0);
 }
 
+// A method that refuses the problem (beyond its size limit) makes the solve an input error: exit 2,
+// the method and its option named, no RESULT.json, and the other methods do not run.
+TEST(Cli, AMethodsRefusalIsAnInputErrorOfTheSolve) {
+  const Recorded rec = tiny_dataset();
+  const fs::path result = dir() / "RESULT_refused.json";
+  const std::string base = "solve --sensors " + rec.sensors.string() + " --plots " + rec.plots.string() +
+                           " --method ls-linear --method paper-ga --out " + result.string();
+  expect_input_error(run(base + " --options 'paper-ga={\"max_epoch_evaluations\": 1}'"),
+                     {"paper-ga", "max_epoch_evaluations"}, result);
+  ASSERT_EQ(run(base + " " + kGaSmall).status, 0);
+}
+
 // Outputs destroy nothing: a symbolic link stays a link and its target gets the result, a FIFO gets
 // the bytes, /dev/null stays a device, a directory is refused, "-" is standard output.
 TEST(Cli, OutputsFollowLinksAndNeverReplaceWhatIsNotARegularFile) {

@@ -524,6 +524,7 @@ MethodRun run_method(const Problem& problem, const MethodSpec& method, long max_
     run.result = Result{};
     run.result.termination = Termination::kFailed;
     run.result.message = e.what();
+    if (dynamic_cast<const InputError*>(&e)) run.refused = std::current_exception();
   }
   run.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return run;

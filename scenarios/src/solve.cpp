@@ -205,6 +205,9 @@ SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request) {
   for (const auto& m : request.methods) {
     // threads > 1 lets a method evaluate in parallel; methods promise the same result.
     const MethodRun run = run_method(P, m, request.max_evaluations, request.seed, request.threads);
+    // A method that refuses the input (too large for it, an option it cannot honour) is an input
+    // error of the solve: exit status 2, nothing written.
+    if (run.refused) std::rethrow_exception(run.refused);
     mj.push_back(method_json(P, m, run));
     if (run.ok && !first_estimate) {
       any_ok = true;

@@ -37,6 +37,7 @@
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <exception>
 #include <string>
 #include <vector>
 
@@ -154,6 +155,10 @@ struct MethodRun {
   bool ok = false;  // false: the method threw or its termination is `failed` (message says why)
   Result result;
   double wall_s = 0.0;
+  // Set when the method refused its input (an InputError: a size limit, an option it cannot
+  // honour): `regbench solve` turns it into exit status 2; the Monte Carlo driver records the
+  // trial as failed with the message.
+  std::exception_ptr refused;
 };
 // Creates and runs one method on a problem (problem.reset_evaluations() first, Budget::threads =
 // threads), catching what it throws; a result with the wrong number of parameters, or with
