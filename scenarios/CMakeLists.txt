@@ -7,6 +7,7 @@ if(NOT REGBENCH_SCENARIO_SOURCES)  # while the library is being written
 endif()
 add_library(regbench_scenarios STATIC ${REGBENCH_SCENARIO_SOURCES})
 add_library(regbench::scenarios ALIAS regbench_scenarios)
-target_link_libraries(regbench_scenarios PUBLIC regbench::core PRIVATE regbench_warnings)
+# GeographicLib: the simulator converts every target position with one LocalCartesian.
+target_link_libraries(regbench_scenarios PUBLIC regbench::core PRIVATE ${GeographicLib_LIBRARIES} regbench_warnings)
 target_include_directories(regbench_scenarios PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

@@ -446,11 +446,11 @@ TEST(NetworkPresets, ParseWithTheStatedLayoutAndSize) {
   EXPECT_NO_THROW(check_size(load_preset("network-day")));
   // The simulator's own count stops a trial at the limit, naming the flight group.
   try {
-    simulate(load_preset("network-hour"), 1, 1000);
+    simulate(load_preset("network-hour"), 1, 50000);
     ADD_FAILURE() << "no limit";
   } catch (const InputError& e) {
     EXPECT_EQ(e.field(), "targets[0].count");
-    EXPECT_NE(std::string(e.what()).find("more than 1000 plots"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("more than 50000 plots"), std::string::npos) << e.what();
   }
 }
 

@@ -848,13 +848,13 @@ TEST(Simulate, SizeIsEstimatedBeforeAllocating) {
   EXPECT_THROW(check_size(s, e.plots - 1), InputError);
   EXPECT_THROW(simulate(s, 1, 50.0), InputError);
   // Many targets: the count is named, with the size.
-  j["targets"][0]["count"] = 100000;
+  j["targets"][0]["count"] = 1000000;
   s = parse_scenario(j, "spec.json");
   try {
     check_size(s);
     FAIL() << "no error";
   } catch (const InputError& e2) {
     EXPECT_EQ(e2.field(), "targets[0].count") << e2.what();
-    EXPECT_NE(std::string(e2.what()).find("11200000 plots"), std::string::npos) << e2.what();
+    EXPECT_NE(std::string(e2.what()).find("1.12e+08 plots"), std::string::npos) << e2.what();
   }
 }
