@@ -6,9 +6,12 @@
 # Writes OUT/scale.csv (one row per size and method) and, with /usr/bin/python3, OUT/scale.png.
 #
 #   bash bench/scale.sh [--out DIR] [--methods M1,M2] [--durations S1,S2,...] [--threads T]
+#                       [--preset NAME] [--append]
 #
-# Defaults: results/scale, ml-track and ceres-ml, 60,300,900,3600 s (about 10 k to 0.5 M plots),
-# every core. A day is `--durations 86400` (10-20 M plots; simulating it takes minutes and a few GB).
+# Defaults: results/scale, ml-track and ceres-ml, 60,300,900,3600 s (about 15 k to 0.5 M plots),
+# every core, the network-hour preset (its 800 flights over every span). A day is
+# `--preset network-day --durations 86400 --methods ml-track --append` (12 M plots; simulating it
+# takes minutes and a few GB). --append adds the rows to OUT/scale.csv instead of replacing it.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 build=${REGBENCH_BUILD_DIR:-$root/build}
@@ -18,12 +21,16 @@ out=$root/results/scale
 methods=ml-track,ceres-ml
 durations=60,300,900,3600
 threads=$(nproc)
+preset=network-hour
+append=0
 while (($#)); do
   case $1 in
     --out) out=$2; shift 2 ;;
     --methods) methods=$2; shift 2 ;;
     --durations) durations=$2; shift 2 ;;
     --threads) threads=$2; shift 2 ;;
+    --preset) preset=$2; shift 2 ;;
+    --append) append=1; shift ;;
     *) echo "bench/scale.sh: unknown argument '$1'" >&2; exit 2 ;;
   esac
 done
@@ -31,11 +38,11 @@ mkdir -p "$out"
 scratch=$(mktemp -d)
 trap 'rm -rf "$scratch"' EXIT
 csv=$scratch/scale.csv
-echo "duration_s,plots,method,termination,wall_s,cpu_s,peak_kb,method_s,max_abs_error_over_sigma,sigma_kind" >"$csv"
+echo "preset,duration_s,plots,method,termination,wall_s,cpu_s,peak_kb,method_s,max_abs_error_over_sigma,sigma_kind" >"$csv"
 
 for d in ${durations//,/ }; do
   spec=$scratch/network-$d.json
-  "$py" - "$root/scenarios/presets/network-hour.json" "$d" "$spec" <<'PY'
+  "$py" - "$root/scenarios/presets/$preset.json" "$d" "$spec" <<'PY'
 import json, sys
 s = json.load(open(sys.argv[1]))
 s["duration_s"] = float(sys.argv[2])
@@ -73,10 +80,10 @@ PY
     else
       term="error: $(head -c 120 "$scratch/err" | tr ',\n' ';  ')"; msec=nan; worst=nan; kind=
     fi
-    echo "$d,$plots,$m,$term,$wall,$cpu,$peak,$msec,$worst,$kind" >>"$csv"
+    echo "$preset,$d,$plots,$m,$term,$wall,$cpu,$peak,$msec,$worst,$kind" >>"$csv"
     echo "scale: $d s, $plots plots, $m: $term, ${wall} s wall, ${cpu} s CPU, ${peak} kB, max |error/sigma| $worst" >&2
   done
   rm -rf "$data"
 done
-cp "$csv" "$out/scale.csv"
+if ((append)) && [ -s "$out/scale.csv" ]; then tail -n +2 "$csv" >>"$out/scale.csv"; else cp "$csv" "$out/scale.csv"; fi
 "$py" "$root/scripts/scale_report.py" "$out" || echo "bench/scale.sh: no figure (scripts/scale_report.py failed)" >&2
