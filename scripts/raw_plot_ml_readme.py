@@ -11,6 +11,7 @@ error / stated sigma per component (1 = honest; '–' where the method states no
 import csv
 import math
 import os
+import re
 import sys
 
 from sweep_readme import write_readme  # same folder: on sys.path when run as a script
@@ -89,7 +90,8 @@ def main():
                 kurt = sum(v ** 4 for v in z) / len(z) / (m2 * m2)
                 out.append(f"| {p} | {q} | {fmt(rms(z))} | " + ", ".join(fmt(b) for b in blocks) +
                            f" | {kurt:.2f} | {max(abs(v) for v in z):.2f} |")
-            spl = sum(1 for r in rows if "; stage 2" in r["message"])
+            # A stage whose model words count a spline (a stage may also continue CV at its cap).
+            spl = sum(1 for r in rows if re.search(r"stage \d+ \(\d+ CV, [1-9]\d* spline", r["message"]))
             out.append(f"| {p} | trials with a spline stage | {spl} of {len(rows)} | | | |")
         out.append("")
     if os.path.exists(os.path.join(root, "solve-check.md")):

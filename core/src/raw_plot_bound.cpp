@@ -423,9 +423,13 @@ SelectedModel select_model(const Problem& problem, const Biases& at, const Model
   // Fits are nested, so χ² falls with density: when even the densest candidate's χ² is above the
   // sparsest's threshold (the largest), every candidate is rejected, and the walk below would fit
   // them all to return the densest.
+  // The sparsest candidate is fitted too (CV: cheap): a densest fit that has not converged would
+  // otherwise pass for a rejection of every candidate.
   if (selection.probe_densest_first && !decided && candidates.size() > 1) {
     const std::size_t last = candidates.size() - 1;
-    if (fitted(last) > chi2_quantile(rows[last] - candidates[0].num_parameters(), z)) decided = true;
+    const double cv = fitted(0);  // sets rows[0]
+    const double threshold = chi2_quantile(rows[0] - candidates[0].num_parameters(), z);
+    if (cv > threshold && fitted(last) > threshold) decided = true;
   }
   bool accepted = decided && chosen == 0;
   // Where the current trajectory is one of the splines (the estimator's own choice), the walk can
