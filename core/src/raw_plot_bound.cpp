@@ -2,16 +2,13 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
-#include <atomic>
-#include <exception>
-#include <functional>
-#include <mutex>
-#include <thread>
 #include <map>
 #include <cmath>
+#include <optional>
 #include <sstream>
 
 #include "regbench/core/banded_spd.hpp"
+#include "regbench/core/evaluation_pool.hpp"
 #include "regbench/core/raw_plots.hpp"
 
 namespace regbench {
@@ -395,6 +392,12 @@ SelectedModel select_model(const Problem& problem, const Biases& at, const Model
   auto rejected = [&](std::size_t c, double x2, int n) {
     return x2 > chi2_quantile(n - candidates[c].num_parameters(), z);
   };
+  // The largest χ² threshold, the sparsest candidate's: every candidate has the same residual rows
+  // (those of the target's plots), known once any candidate was fitted.
+  auto sparsest_threshold = [&] {
+    const int n = *std::max_element(rows.begin(), rows.end());
+    return chi2_quantile(n - candidates[0].num_parameters(), z);
+  };
   auto lr_threshold = [&](std::size_t c) {
     return chi2_quantile(candidates[c + 1].num_parameters() - candidates[c].num_parameters(), z);
   };
@@ -406,13 +409,20 @@ SelectedModel select_model(const Problem& problem, const Biases& at, const Model
   // a model linear in the trajectory; the plots' curvature over a step of metres is ~1e-4 of it).
   // A clear accept (gain ≤ 0.9 × the threshold) settles it in one pass; anything else is decided
   // by the full fits below.
-  if (current && current->model.kind == TrajectoryKind::kConstantVelocity && candidates.size() > 1) {
+  // One Gauss–Newton pass of candidate c + 1 at the trajectory `from` (a fit of c) embedded in it.
+  auto pass_at_embedding = [&](const TargetTrajectory& from, std::size_t c) {
     TargetTrajectory next;
     next.target = ct.target;
-    next.model = candidates[1];
-    next.params = embed_trajectory(current->model, current->params, next.model);
-    const GaussNewtonPass pass = gauss_newton_pass(problem, at, next, plots);
-    if (!rejected(0, pass.chi2, pass.rows) && pass.predicted_decrease <= 0.9 * lr_threshold(0)) {
+    next.model = candidates[c + 1];
+    next.params = embed_trajectory(from.model, from.params, next.model);
+    return next.params.empty() ? std::optional<GaussNewtonPass>() : gauss_newton_pass(problem, at, next, plots);
+  };
+  auto clear_accept = [&](const GaussNewtonPass& pass, std::size_t c) {
+    return pass.predicted_decrease <= 0.9 * lr_threshold(c);
+  };
+  if (current && current->model.kind == TrajectoryKind::kConstantVelocity && candidates.size() > 1) {
+    const GaussNewtonPass pass = *pass_at_embedding(*current, 0);
+    if (!rejected(0, pass.chi2, pass.rows) && clear_accept(pass, 0)) {
       fit[0] = start_of(0);
       chi2[0] = pass.chi2;
       rows[0] = pass.rows;
@@ -427,9 +437,8 @@ SelectedModel select_model(const Problem& problem, const Biases& at, const Model
   // otherwise pass for a rejection of every candidate.
   if (selection.probe_densest_first && !decided && candidates.size() > 1) {
     const std::size_t last = candidates.size() - 1;
-    const double cv = fitted(0);  // sets rows[0]
-    const double threshold = chi2_quantile(rows[0] - candidates[0].num_parameters(), z);
-    if (cv > threshold && fitted(last) > threshold) decided = true;
+    const double cv = fitted(0);  // before the threshold, which needs its rows
+    if (cv > sparsest_threshold() && fitted(last) > sparsest_threshold()) decided = true;
   }
   bool accepted = decided && chosen == 0;
   // Where the current trajectory is one of the splines (the estimator's own choice), the walk can
@@ -437,28 +446,23 @@ SelectedModel select_model(const Problem& problem, const Biases& at, const Model
   // sparser candidate is rejected (nested fits), and the walk would only have fitted them.
   std::size_t first = 0;
   if (!decided && current && current->model.kind == TrajectoryKind::kCubicSpline)
-    for (std::size_t c = 2; c < candidates.size(); ++c)
-      if (candidates[c].num_parameters() == current->model.num_parameters() &&
-          fitted(c - 1) > chi2_quantile(rows[c - 1] - candidates[0].num_parameters(), z)) {
-        first = c;
-        break;
-      }
+    for (std::size_t c = 2; c < candidates.size(); ++c) {
+      if (candidates[c].num_parameters() != current->model.num_parameters()) continue;
+      const double sparser = fitted(c - 1);  // before the threshold, which needs its rows
+      if (sparser > sparsest_threshold()) first = c;
+      break;
+    }
   for (std::size_t c = first; !decided && c + 1 < candidates.size(); ++c) {
     const double x2 = fitted(c);
     if (rejected(c, x2, rows[c])) continue;
     accepted = true;
     // The same first-order test as above, at candidate c's fit embedded in c + 1: a clear accept
     // spares the full fit of c + 1.
-    if (chi2[c + 1] < 0.0) {
-      TargetTrajectory next;
-      next.target = ct.target;
-      next.model = candidates[c + 1];
-      next.params = embed_trajectory(fit[c].model, fit[c].params, next.model);
-      if (!next.params.empty() && gauss_newton_pass(problem, at, next, plots).predicted_decrease <= 0.9 * lr_threshold(c)) {
+    if (chi2[c + 1] < 0.0)
+      if (const auto pass = pass_at_embedding(fit[c], c); pass && clear_accept(*pass, c)) {
         chosen = c;
         break;
       }
-    }
     const double gain = x2 - fitted(c + 1);
     if (gain <= lr_threshold(c)) {  // the denser model explains nothing more
       chosen = c;
@@ -478,34 +482,6 @@ SelectedModel select_model(const Problem& problem, const Biases& at, const Model
   return {std::move(fit[chosen]), accepted, os.str()};
 }
 
-// Runs job(i) for i in [0, n) on `threads` threads (the caller's among them); every job writes only
-// its own slot, so the outcome does not depend on the schedule. The first exception is rethrown.
-void parallel_for(int n, int threads, const std::function<void(int)>& job) {
-  threads = std::clamp(threads, 1, std::max(1, n));
-  if (threads == 1) {
-    for (int i = 0; i < n; ++i) job(i);
-    return;
-  }
-  std::atomic<int> next{0};
-  std::exception_ptr error;
-  std::mutex error_mutex;
-  auto work = [&] {
-    for (int i = next.fetch_add(1); i < n; i = next.fetch_add(1)) {
-      try {
-        job(i);
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(error_mutex);
-        if (!error) error = std::current_exception();
-      }
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
-  work();
-  for (auto& th : pool) th.join();
-  if (error) std::rethrow_exception(error);
-}
-
 }  // namespace
 
 std::vector<TargetTrajectory> selected_trajectories(const Problem& problem, const Biases& at,
@@ -521,7 +497,8 @@ std::vector<TargetTrajectory> selected_trajectories(const Problem& problem, cons
   if (start)
     for (const auto& t : *start) current[t.target] = &t;
   std::vector<SelectedModel> chosen(tracks.size());
-  parallel_for(static_cast<int>(tracks.size()), selection.threads, [&](int k) {
+  EvaluationPool pool(std::clamp(selection.threads, 1, std::max(1, static_cast<int>(tracks.size()))));
+  pool.run(static_cast<int>(tracks.size()), [&](int k) {
     const CorrectedTrack& ct = tracks[static_cast<std::size_t>(k)];
     const auto it = current.find(ct.target);
     chosen[static_cast<std::size_t>(k)] = select_model(problem, at, selection, z, ct, by_target.of(ct.target),

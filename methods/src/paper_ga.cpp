@@ -34,7 +34,7 @@
 #include "regbench/core/objectives.hpp"
 #include "regbench/core/registry.hpp"
 #include "regbench/core/units.hpp"
-#include "regbench/methods/evaluation_pool.hpp"
+#include "regbench/core/evaluation_pool.hpp"
 #include "regbench/methods/search_resolution.hpp"
 #include "regbench/methods/stopwatch.hpp"
 #include "regbench/methods/work_limit.hpp"

@@ -8,7 +8,7 @@
 
 #include "regbench/core/banded_spd.hpp"
 #include "regbench/core/raw_plots.hpp"
-#include "regbench/methods/evaluation_pool.hpp"
+#include "regbench/core/evaluation_pool.hpp"
 
 namespace regbench::raw_plot_lm {
 namespace {
@@ -18,8 +18,8 @@ constexpr int kC = kNumBiasComponents;
 constexpr double kInitialRadius = 1e10, kMaxRadius = 1e16, kMinRadius = 1e-32;
 constexpr double kMinDiagonal = 1e-6, kMaxDiagonal = 1e32;
 constexpr double kMinRelativeDecrease = 1e-3;
-// Plots per chunk of targets, about: enough to share the two cores, few enough that the chunks'
-// reduced systems (P × P each) stay small.
+// How many chunks the targets are cut into (by their plots): enough to share the cores, few enough
+// that the chunks' reduced systems (P × P each) stay small.
 constexpr int kTargetChunks = 64;
 
 struct LossValue {
@@ -222,7 +222,6 @@ class Solver {
       c.gb[s].noalias() += l.weight * lin.d_bias.transpose().lazyProduct(lin.residual);
     }
     if (p > 0) c.max_gradient = std::max(c.max_gradient, sys.gt.cwiseAbs().maxCoeff());
-    if (!std::isfinite(c.cost)) c.finite = false;
   }
 
   // ---- the damped step ------------------------------------------------------------------------

@@ -1,6 +1,6 @@
 #pragma once
-// Parallel evaluation for the population methods (paper-ga and its variants, pagmo-pso-gen): a
-// pool of Budget::threads − 1 workers that lives for one run; the calling thread works too.
+// Parallel evaluation: a pool of threads − 1 workers that lives for one run (of a population
+// method, ml-track's solver, a model selection); the calling thread works too.
 // Workers take indices by an atomic counter and each job writes only its own slot, so the outcome
 // does not depend on the schedule; the caller consumes the slots in index order. An exception in a
 // job is rethrown on the calling thread after the round.
