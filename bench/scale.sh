@@ -59,21 +59,19 @@ PY
     read -r wall user sys peak <"$scratch/time"
     cpu=$(awk -v u="$user" -v s="$sys" 'BEGIN { printf "%.2f", u + s }')
     if [ -s "$result" ]; then
-      "$py" - "$result" "$data/TRUTH.json" "$m" >"$scratch/fig" <<'PY'
+      "$py" - "$result" "$data/TRUTH.json" "$m" "$root/scripts" >"$scratch/fig" <<'PY'
 import json, sys
+sys.path.insert(0, sys.argv[4])
+from compare_truth import component_rows  # one comparison with the truth
 res, truth, name = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))["biases"], sys.argv[3]
 m = next(x for x in res["methods"] if x["method"] == name)
 if not m.get("ok"):
     print(f"{m['termination']},nan,,")
     sys.exit()
 own = "sigma" in m
-sig = m["sigma"] if own else res["crlb"]["sigma"]
-worst = 0.0
-for sensor, comps in m["biases"].items():
-    for comp, value in comps.items():
-        s = (sig.get(sensor) or {}).get(comp)
-        if s and s > 0:
-            worst = max(worst, abs(value - truth[sensor][comp]) / s)
+rows = component_rows(m, truth, res.get("crlb", {}).get("sigma"))
+worst = max((abs(err / (s_own if own else s_bound)) for _, _, err, s_own, s_bound in rows
+             if (s_own if own else s_bound)), default=0.0)
 print(f"{m['termination']},{m.get('seconds', float('nan')):.3f},{worst:.3f},{'own' if own else 'bound'}")
 PY
       IFS=, read -r term msec worst kind <"$scratch/fig"

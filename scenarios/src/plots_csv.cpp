@@ -369,6 +369,17 @@ std::vector<int> group_rows(const Rows& rows, const std::vector<long>& key, long
   return order;
 }
 
+// The kept rows grouped by track, (sensor, index[the row's spelling]) with `num` indices, in that
+// order (group_rows).
+std::vector<int> group_tracks(const Rows& rows, const std::vector<int>& index, long num, long num_sensors,
+                              std::vector<long>* starts) {
+  std::vector<long> key(rows.size(), -1);
+  for (std::size_t i = 0; i < rows.size(); ++i)
+    if (!rows.drop[i])
+      key[i] = static_cast<long>(rows.plots[i].sensor) * num + index[static_cast<std::size_t>(rows.plots[i].target)];
+  return group_rows(rows, key, num_sensors * num, starts);
+}
+
 // Plots more than kMaxIsolation_s from every other plot of their track (sensor, target as
 // written): a time stamp that jumped. Reported in the order of the tracks (sensor, then the
 // target's spelling) and of time, and dropped when gating.
@@ -382,12 +393,8 @@ void flag_isolated(Rows& rows, const std::vector<Sensor>& sensors, const PlotsRe
     std::sort(by_text.begin(), by_text.end(), [&](int a, int b) { return rows.spellings[a] < rows.spellings[b]; });
     for (int r = 0; r < num_spellings; ++r) rank[static_cast<std::size_t>(by_text[r])] = r;
   }
-  std::vector<long> key(rows.size(), -1);
-  for (std::size_t i = 0; i < rows.size(); ++i)
-    if (!rows.drop[i])
-      key[i] = static_cast<long>(rows.plots[i].sensor) * num_spellings + rank[static_cast<std::size_t>(rows.plots[i].target)];
   std::vector<long> start;
-  const std::vector<int> order = group_rows(rows, key, static_cast<long>(sensors.size()) * num_spellings, &start);
+  const std::vector<int> order = group_tracks(rows, rank, num_spellings, static_cast<long>(sensors.size()), &start);
   std::vector<int> isolated;
   for (std::size_t g = 0; g + 1 < start.size(); ++g) {
     const long b = start[g], e = start[g + 1];
@@ -437,12 +444,8 @@ void refuse_duplicates(const Rows& rows, const std::vector<int>& id, const std::
   for (std::size_t s = 0; s < id.size(); ++s)
     dense[s] = index.try_emplace(id[s], static_cast<int>(index.size())).first->second;
   const long num_targets = static_cast<long>(index.size());
-  std::vector<long> key(rows.size(), -1);
-  for (std::size_t i = 0; i < rows.size(); ++i)
-    if (!rows.drop[i])
-      key[i] = static_cast<long>(rows.plots[i].sensor) * num_targets + dense[static_cast<std::size_t>(rows.plots[i].target)];
   std::vector<long> start;
-  const std::vector<int> order = group_rows(rows, key, static_cast<long>(sensors.size()) * num_targets, &start);
+  const std::vector<int> order = group_tracks(rows, dense, num_targets, static_cast<long>(sensors.size()), &start);
   long worst = -1, first = -1;
   std::size_t worst_row = 0;
   for (std::size_t g = 0; g + 1 < start.size(); ++g)

@@ -156,7 +156,7 @@ bool raw_plots_only(const std::vector<MethodSpec>& methods) {
 }
 
 // What RESULT.json says of the time alignment and the epoch model's figures before registration.
-void alignment_json(const Problem& P, const SolveRequest& request, const Biases& zero, nlohmann::json& out) {
+void alignment_json(const Problem& P, const SolveRequest& request, nlohmann::json& out) {
   if (!P.alignment_built()) {
     out["epoch_model"] = "not built: every method registered the raw plots, so the plots were not aligned in "
                          "time; the epoch figures (aligned_epochs, residual RMS, pair figures, epoch_crlb) come "
@@ -189,7 +189,7 @@ SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request) {
   out["convention"] = "bias: measured = true + bias; corrected = measured - bias (the paper's Delta = -bias)";
   out["dimension"] = P.dimension();
   out["plots"] = num_plots;
-  alignment_json(P, request, zero, out);
+  alignment_json(P, request, out);
   nlohmann::json names = nlohmann::json::array();
   for (const auto& p : P.layout().parameters()) names.push_back(p.name);
   out["parameters"] = names;
