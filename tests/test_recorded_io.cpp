@@ -438,3 +438,78 @@ TEST(RecordedIo, AtomicFileLeavesNothingBehindOnFailure) {
   EXPECT_THROW(write_file_atomically("/dev/full", "x"), InputError);    // streamed, and it fails
   EXPECT_TRUE(fs::is_character_file("/dev/full"));
 }
+
+namespace {
+
+// A PLOTS.csv text of `rows` rows (several pieces of the parallel reader), with every kind of line
+// break, blank lines and target ids that first appear late in the file.
+std::string many_rows(int rows) {
+  std::ostringstream os;
+  os << "\xEF\xBB\xBF" << "sensor,target,time_s,range_m,azimuth_deg\r\n";
+  const char* breaks[] = {"\n", "\r\n", "\r"};
+  for (int i = 0; i < rows; ++i) {
+    os << (i % 2 ? "B" : "A") << ",T" << (i * 7919) % (1 + i / 100) << "," << i / 2 << "." << i % 7 << ","
+       << 50000 + i % 1000 << "," << (i % 360) << breaks[i % 3];
+    if (i % 97 == 0) os << "  \n";
+  }
+  return os.str();
+}
+
+PlotsFile parse_with(const std::string& text, int threads) {
+  std::vector<Sensor> sensors(2);
+  sensors[0].id = "A";
+  sensors[1].id = "B";
+  std::istringstream in(text);
+  PlotsReadOptions o;
+  o.threads = threads;
+  return parse_plots_csv(in, "P.csv", sensors, 2, o);
+}
+
+}  // namespace
+
+// The file read in parallel pieces gives the serial read's rows, lines, target ids and names.
+TEST(RecordedIo, ParallelReadIsTheSerialRead) {
+  const std::string text = many_rows(40000);
+  ASSERT_GT(text.size(), 4u << 16);  // enough for four pieces
+  const PlotsFile one = parse_with(text, 1);
+  ASSERT_EQ(one.plots.size(), 40000u);
+  for (int threads : {2, 3, 4}) {
+    const PlotsFile many = parse_with(text, threads);
+    ASSERT_EQ(many.plots.size(), one.plots.size());
+    EXPECT_EQ(many.lines, one.lines);
+    EXPECT_EQ(many.target_names, one.target_names);
+    for (std::size_t k = 0; k < one.plots.size(); ++k) {
+      ASSERT_EQ(many.plots[k].target, one.plots[k].target) << k;
+      ASSERT_EQ(many.plots[k].time_s, one.plots[k].time_s) << k;
+    }
+  }
+  // Line numbers count every break kind once (\r\n included) and the blank lines.
+  EXPECT_EQ(one.lines.front(), 2);
+  const long blanks_before_last = 39999 / 97 + 1;
+  EXPECT_EQ(one.lines.back(), 2 + 39999 + blanks_before_last);
+}
+
+// The first error in file order is reported, with its line, however many pieces found one.
+TEST(RecordedIo, ParallelReadReportsTheFirstError) {
+  std::string text = many_rows(40000);
+  auto line_start = [&](long line) {
+    std::size_t pos = 0;
+    for (long l = 1; l < line; ++l) {
+      pos = text.find_first_of("\r\n", pos);
+      pos += (text[pos] == '\r' && text[pos + 1] == '\n') ? 2 : 1;
+    }
+    return pos;
+  };
+  const std::size_t late = line_start(38000), early = line_start(30000);
+  text.replace(late, 1, "Z");   // an unknown sensor, late
+  text.replace(early, 1, "Q");  // and one earlier, in another piece
+  for (int threads : {1, 2, 4}) {
+    try {
+      parse_with(text, threads);
+      FAIL() << "no error";
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.line(), 30000) << threads;
+      EXPECT_EQ(e.field(), "sensor");
+    }
+  }
+}

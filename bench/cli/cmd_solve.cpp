@@ -53,7 +53,7 @@ const char* kSolveHelp =
     "method JSON options, e.g. --options 'paper-ga={\"generations\": 400}'. Without --out, or with\n"
     "--out -, the result goes to standard output. --out through a symbolic link writes its target;\n"
     "onto a device or FIFO it streams; a directory is refused.\n\n"
-    "--threads T: threads for the methods and the bounds (default: every core of the machine);\n"
+    "--threads T: threads for reading PLOTS.csv, the methods and the bounds (default: every core of the machine);\n"
     "the answer is the same for every count.\n\n"
     "--alignment: the time alignment (default auto: per target splines where two sensors have\n"
     "three or more plots sharing a window, else short-track: plots carried to common times by the\n"
@@ -145,6 +145,7 @@ SolveOptions solve_options(const Args& a) {
   o.plots_path = o.asterix.empty() ? a.get("--plots") : o.asterix;
   o.out = a.get("--out", "-");
   o.plots.gate_implausible = a.has("--gate-implausible");
+  o.plots.threads = o.threads;
   if (a.has("--alignment")) o.alignment = parse_alignment_mode(a.get("--alignment"), "--alignment");
   return o;
 }

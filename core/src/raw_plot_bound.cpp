@@ -98,73 +98,117 @@ struct TargetBlocks {
 
 Eigen::MatrixXd raw_plot_information(const Dataset& data, const std::vector<SensorPlacement>& placements,
                                      const BiasLayout& layout, const Biases& at,
-                                     const std::vector<TargetTrajectory>& trajectories, int* plots_used) {
-  return raw_plot_information(data, placements, layout, at, trajectories, {}, plots_used);
+                                     const std::vector<TargetTrajectory>& trajectories, int* plots_used, int threads) {
+  return raw_plot_information(data, placements, layout, at, trajectories, {}, plots_used, threads);
 }
 
-Eigen::MatrixXd raw_plot_information(const Dataset& data, const std::vector<SensorPlacement>& placements,
-                                     const BiasLayout& layout, const Biases& at,
-                                     const std::vector<TargetTrajectory>& trajectories,
-                                     const std::vector<LocalTrajectory>& local, int* plots_used) {
-  const int P = layout.size();
+namespace {
+
+// Where one target's information comes from: a model trajectory or a function (which wins).
+struct InformationSource {
+  const TargetTrajectory* model = nullptr;
+  const LocalTrajectory* local = nullptr;
+  std::vector<int> plots;  // indices into data.plots, in data order
+};
+
+// Every target with a trajectory and its plots, in the order the sums are taken: the model
+// trajectories in their order, then the functions (a target in both counts once, as a function).
+std::vector<InformationSource> information_sources(const Dataset& data,
+                                                   const std::vector<TargetTrajectory>& trajectories,
+                                                   const std::vector<LocalTrajectory>& local) {
+  std::map<int, std::size_t> of_target;
+  std::vector<InformationSource> out;
+  out.reserve(trajectories.size() + local.size());
+  std::map<int, const LocalTrajectory*> functions;
+  for (const LocalTrajectory& l : local) functions[l.target] = &l;
+  for (const TargetTrajectory& t : trajectories) {
+    if (functions.count(t.target)) continue;
+    if (const auto it = of_target.find(t.target); it != of_target.end()) {
+      out[it->second].model = &t;  // the last of a target's trajectories, as a map would keep
+      continue;
+    }
+    of_target[t.target] = out.size();
+    out.push_back({&t, nullptr, {}});
+  }
+  for (const LocalTrajectory& l : local) {
+    if (functions.at(l.target) != &l || of_target.count(l.target)) continue;
+    of_target[l.target] = out.size();
+    out.push_back({nullptr, &l, {}});
+  }
+  for (std::size_t j = 0; j < data.plots.size(); ++j)
+    if (const auto it = of_target.find(data.plots[j].target); it != of_target.end())
+      out[it->second].plots.push_back(static_cast<int>(j));
+  return out;
+}
+
+// One target's term of J_b: F_bᵀF_b − F_bᵀF_θ (F_θᵀF_θ)⁻¹ F_θᵀF_b over its plots.
+Eigen::MatrixXd target_information(const Dataset& data, const std::vector<SensorPlacement>& placements,
+                                   const BiasLayout& layout, const Biases& at, const InformationSource& src) {
   const int dim = data.dimension;
   const int S = static_cast<int>(data.sensors.size());
-  // Block index per target: spline/CV models first, then the functions (which win).
-  std::map<int, std::size_t> index;
-  std::vector<TargetBlocks> blocks;
-  blocks.reserve(trajectories.size() + local.size());
-  for (std::size_t t = 0; t < trajectories.size(); ++t) {
-    index[trajectories[t].target] = blocks.size();
-    const TrajectoryModel& m = trajectories[t].model;
-    blocks.emplace_back(m.num_parameters(), S, m.support() * m.dimension);
-  }
-  std::map<int, std::size_t> local_index;
-  for (std::size_t t = 0; t < local.size(); ++t) {
-    local_index[local[t].target] = t;
-    index[local[t].target] = blocks.size();
-    blocks.emplace_back(local[t].num_parameters, S, 0);
-  }
-  std::map<int, std::size_t> model_index;
-  for (std::size_t t = 0; t < trajectories.size(); ++t) model_index[trajectories[t].target] = t;
-  int used = 0;
+  const int p = src.local ? src.local->num_parameters : src.model->model.num_parameters();
+  TargetBlocks blk(p, S, src.local ? 0 : src.model->model.support() * src.model->model.dimension);
   RawPlotLinearisation lin;
   Eigen::MatrixXd dx, F;
-  for (const Plot& plot : data.plots) {
-    const auto it = index.find(plot.target);
-    if (it == index.end()) continue;
+  for (const int j : src.plots) {
+    const Plot& plot = data.plots[static_cast<std::size_t>(j)];
     const Sensor& sensor = data.sensors[static_cast<std::size_t>(plot.sensor)];
     const SensorPlacement& pl = placements[static_cast<std::size_t>(plot.sensor)];
     const auto b = components(at[static_cast<std::size_t>(plot.sensor)]);
-    TargetBlocks& blk = blocks[it->second];
-    ++used;
-    if (const auto li = local_index.find(plot.target); li != local_index.end()) {
-      const LocalTrajectory& tr = local[li->second];
+    if (src.local) {
       Vec3 x, v;
-      tr.at(plot.time_s - b[4], &x, &v, &dx);
+      src.local->at(plot.time_s - b[4], &x, &v, &dx);
       Eigen::Matrix3d WH;
       raw_plot_bias_jacobian(pl, dim, sensor.sigma, x, v, b.data(), &lin.d_bias, &WH);
       F = -(WH * dx);
       if (dim == 2) F.row(2).setZero();
-      blk.add(plot.sensor, 0, tr.num_parameters, F, lin.d_bias);
+      blk.add(plot.sensor, 0, p, F, lin.d_bias);
       continue;
     }
-    const TargetTrajectory& tr = trajectories[model_index.at(plot.target)];
+    const TargetTrajectory& tr = *src.model;
     linearise_raw_plot(pl, dim, plot, sensor.sigma, tr.model, tr.params.data(), b.data(), &lin);
     const int d = tr.model.dimension;
     blk.add(plot.sensor, lin.first_point * d, lin.support * d, lin.d_points, lin.d_bias);
   }
+  return blk.schur(layout);
+}
+
+}  // namespace
+
+Eigen::MatrixXd raw_plot_information(const Dataset& data, const std::vector<SensorPlacement>& placements,
+                                     const BiasLayout& layout, const Biases& at,
+                                     const std::vector<TargetTrajectory>& trajectories,
+                                     const std::vector<LocalTrajectory>& local, int* plots_used, int threads) {
+  const int P = layout.size();
+  const std::vector<InformationSource> sources = information_sources(data, trajectories, local);
+  // Targets in parallel, a batch at a time (each term is P × P); the terms are summed in target
+  // order, so J_b is the same for every thread count.
+  constexpr std::size_t kBatch = 256;
+  EvaluationPool pool(std::max(1, threads));
+  std::vector<Eigen::MatrixXd> terms(std::min(kBatch, sources.size()));
   Eigen::MatrixXd J = Eigen::MatrixXd::Zero(P, P);
-  for (auto& blk : blocks) J += blk.schur(layout);
+  int used = 0;
+  for (std::size_t first = 0; first < sources.size(); first += kBatch) {
+    const std::size_t n = std::min(kBatch, sources.size() - first);
+    pool.run(static_cast<int>(n), [&](int k) {
+      terms[static_cast<std::size_t>(k)] = target_information(data, placements, layout, at, sources[first + static_cast<std::size_t>(k)]);
+    });
+    for (std::size_t k = 0; k < n; ++k) {
+      J += terms[k];
+      used += static_cast<int>(sources[first + k].plots.size());
+    }
+  }
   if (plots_used) *plots_used = used;
   return 0.5 * (J + J.transpose());
 }
 
 RawPlotBound raw_plot_bound(const Problem& problem, const Biases& at,
                             std::vector<TargetTrajectory> trajectories, std::string model_words,
-                            const ObservabilityOptions& options, const std::vector<LocalTrajectory>& local) {
+                            const ObservabilityOptions& options, const std::vector<LocalTrajectory>& local,
+                            int threads) {
   RawPlotBound out;
   Eigen::MatrixXd J = raw_plot_information(problem.dataset(), problem.placements(), problem.layout(), at,
-                                           trajectories, local, &out.plots_used);
+                                           trajectories, local, &out.plots_used, threads);
   out.information = analyse_information(std::move(J), problem.layout(), problem.sensors(), options);
   out.trajectories = std::move(trajectories);
   out.model = std::move(model_words);
@@ -193,18 +237,21 @@ std::vector<CorrectedTrack> corrected_tracks(const Problem& problem, const Biase
 }
 
 std::vector<TargetTrajectory> fitted_spline_trajectories(const Problem& problem, const Biases& at,
-                                                         const KnotRule& rule, double knot_spacing_s) {
-  std::vector<TargetTrajectory> out;
-  for (const CorrectedTrack& tr : corrected_tracks(problem, at)) {
-    if (tr.times.empty()) continue;
+                                                         const KnotRule& rule, double knot_spacing_s, int threads) {
+  std::vector<CorrectedTrack> tracks = corrected_tracks(problem, at);
+  tracks.erase(std::remove_if(tracks.begin(), tracks.end(), [](const CorrectedTrack& ct) { return ct.times.empty(); }),
+               tracks.end());
+  std::vector<TargetTrajectory> out(tracks.size());
+  EvaluationPool pool(std::max(1, threads));
+  pool.run(static_cast<int>(tracks.size()), [&](int k) {
+    const CorrectedTrack& tr = tracks[static_cast<std::size_t>(k)];
     const auto [lo, hi] = std::minmax_element(tr.times.begin(), tr.times.end());
     const double spacing = knot_spacing_s > 0.0 ? knot_spacing_s : choose_knot_spacing(tr.times_by_sensor, rule);
-    TargetTrajectory t;
+    TargetTrajectory& t = out[static_cast<std::size_t>(k)];
     t.target = tr.target;
     t.model = TrajectoryModel::cubic_spline(problem.dimension(), *lo, *hi, spacing);
     t.params = fit_trajectory(t.model, tr.times, tr.points);
-    out.push_back(std::move(t));
-  }
+  });
   return out;
 }
 
@@ -226,10 +273,10 @@ std::string describe_spline_trajectories(const std::vector<TargetTrajectory>& tr
 }
 
 RawPlotBound spline_raw_plot_bound(const Problem& problem, const Biases& at, const KnotRule& rule,
-                                   double knot_spacing_s, const ObservabilityOptions& options) {
-  auto trajectories = fitted_spline_trajectories(problem, at, rule, knot_spacing_s);
+                                   double knot_spacing_s, const ObservabilityOptions& options, int threads) {
+  auto trajectories = fitted_spline_trajectories(problem, at, rule, knot_spacing_s, threads);
   std::string words = describe_spline_trajectories(trajectories, rule, knot_spacing_s);
-  return raw_plot_bound(problem, at, std::move(trajectories), std::move(words), options);
+  return raw_plot_bound(problem, at, std::move(trajectories), std::move(words), options, {}, threads);
 }
 
 }  // namespace regbench
@@ -525,7 +572,7 @@ RawPlotBound selected_raw_plot_bound(const Problem& problem, const Biases& at,
                                      const std::vector<TargetTrajectory>* start) {
   std::string words;
   auto trajectories = selected_trajectories(problem, at, selection, &words, start);
-  return raw_plot_bound(problem, at, std::move(trajectories), std::move(words), options);
+  return raw_plot_bound(problem, at, std::move(trajectories), std::move(words), options, {}, selection.threads);
 }
 
 }  // namespace regbench

@@ -38,6 +38,7 @@
 #include <tuple>
 
 #include "regbench/core/error.hpp"
+#include "regbench/core/evaluation_pool.hpp"
 #include "regbench/core/raw_plot_bound.hpp"
 #include "regbench/core/raw_plots.hpp"
 #include "regbench/core/registry.hpp"
@@ -271,10 +272,14 @@ class MlTrack final : public Method {
         tracks.push_back(std::move(t));
       }
     } else {
-      tracks = fitted_spline_trajectories(problem, at, o_.knots, o_.knot_spacing_s);
+      tracks = fitted_spline_trajectories(problem, at, o_.knots, o_.knot_spacing_s, threads_);
     }
     const PlotsByTarget by_target = plots_by_target(problem.dataset());
-    for (auto& t : tracks) refine_trajectory(problem, at, t, by_target.of(t.target), nullptr, 4);
+    EvaluationPool pool(threads_);
+    pool.run(static_cast<int>(tracks.size()), [&](int k) {
+      TargetTrajectory& t = tracks[static_cast<std::size_t>(k)];
+      refine_trajectory(problem, at, t, by_target.of(t.target), nullptr, 4);
+    });
     return tracks;
   }
 
@@ -357,7 +362,7 @@ class MlTrack final : public Method {
     problem.count_evaluations(1);
     const Biases at = problem.layout().to_biases(result.params);
     const Observability info = analyse_information(
-        raw_plot_information(problem.dataset(), problem.placements(), problem.layout(), at, tracks),
+        raw_plot_information(problem.dataset(), problem.placements(), problem.layout(), at, tracks, nullptr, threads_),
         problem.layout(), problem.sensors());
     double cond = 0.0;
     if (info.full_rank && ceres_methods::well_conditioned(info.crlb, o_.max_condition, &cond)) {

@@ -9,11 +9,13 @@
 #include <istream>
 #include <fstream>
 #include <limits>
+#include <optional>
 #include <set>
 #include <string_view>
 #include <unordered_map>
 
 #include "regbench/core/error.hpp"
+#include "regbench/core/evaluation_pool.hpp"
 #include "regbench/core/plausible.hpp"
 #include "regbench/scenarios/recorded.hpp"
 
@@ -74,48 +76,37 @@ std::vector<std::string> split_csv(const std::string& line, const std::string& f
   return out;
 }
 
-// The lines of a stream, read in blocks: each a view into the block, valid until the next call.
-// A line ends at \n, \r\n or a lone \r (old Mac files); a last line without its break counts.
-class LineSource {
+// A stream read in blocks that end at a line break (the last block at the stream's end): each a view
+// valid until the next call, empty at the end. A line ends at \n, \r\n or a lone \r (old Mac files);
+// a last line without its break counts.
+class BlockReader {
  public:
-  explicit LineSource(std::istream& in) : in_(in), buf_(kBlock) {}
+  explicit BlockReader(std::istream& in) : in_(in), buf_(kBlock) {}
 
-  bool next(std::string_view& line) {
+  std::string_view next() {
+    std::copy(buf_.begin() + static_cast<long>(cut_), buf_.begin() + static_cast<long>(end_), buf_.begin());
+    end_ -= cut_;
+    cut_ = 0;
     for (;;) {
-      const char* b = buf_.data() + begin_;
-      const char* e = buf_.data() + end_;
-      const char* brk = std::find_if(b, e, [](char c) { return c == '\n' || c == '\r'; });
-      // A \r at the end of the block may be the first half of \r\n: see the next byte first.
-      if (brk != e && !(*brk == '\r' && brk + 1 == e && !eof_)) {
-        line = std::string_view(b, static_cast<std::size_t>(brk - b));
-        std::size_t skip = 1;
-        if (*brk == '\r' && brk + 1 < e && brk[1] == '\n') skip = 2;
-        begin_ = static_cast<std::size_t>(brk - buf_.data()) + skip;
-        return true;
-      }
+      if (!eof_) fill();
       if (eof_) {
-        if (begin_ == end_) return false;
-        line = std::string_view(b, end_ - begin_);
-        begin_ = end_;
-        return true;
+        cut_ = end_;
+        return {buf_.data(), end_};
       }
-      refill();
+      // The last \n, or else the last \r that is not the block's final byte (it may be half of \r\n).
+      for (std::size_t k = end_; k-- > 0 && cut_ == 0;)
+        if (buf_[k] == '\n' || (buf_[k] == '\r' && k + 1 < end_)) cut_ = k + 1;
+      if (cut_ > 0) return {buf_.data(), cut_};
+      buf_.resize(buf_.size() * 2);  // a line longer than the block
     }
   }
 
   bool bad() const { return in_.bad(); }
 
  private:
-  static constexpr std::size_t kBlock = 1 << 22;
+  static constexpr std::size_t kBlock = 1 << 24;
 
-  // Moves the unread tail to the front and appends the next block (growing for a line longer than
-  // the block).
-  void refill() {
-    const std::size_t tail = end_ - begin_;
-    std::copy(buf_.begin() + static_cast<long>(begin_), buf_.begin() + static_cast<long>(end_), buf_.begin());
-    begin_ = 0;
-    end_ = tail;
-    if (buf_.size() - end_ < kBlock / 2) buf_.resize(buf_.size() * 2);
+  void fill() {
     in_.read(buf_.data() + end_, static_cast<std::streamsize>(buf_.size() - end_));
     end_ += static_cast<std::size_t>(in_.gcount());
     if (!in_) eof_ = true;
@@ -123,9 +114,47 @@ class LineSource {
 
   std::istream& in_;
   std::vector<char> buf_;
-  std::size_t begin_ = 0, end_ = 0;
+  std::size_t cut_ = 0, end_ = 0;
   bool eof_ = false;
 };
+
+bool is_break(char c) { return c == '\n' || c == '\r'; }
+
+// The lines of a text one at a time, as views into it.
+class LineCursor {
+ public:
+  explicit LineCursor(std::string_view text) : text_(text) {}
+  bool next(std::string_view& line) {
+    if (pos_ >= text_.size()) return false;
+    const char* b = text_.data() + pos_;
+    const char* e = text_.data() + text_.size();
+    const char* brk = std::find_if(b, e, is_break);
+    line = std::string_view(b, static_cast<std::size_t>(brk - b));
+    pos_ = static_cast<std::size_t>(brk - text_.data());
+    if (brk != e) pos_ += (*brk == '\r' && brk + 1 < e && brk[1] == '\n') ? 2 : 1;
+    return true;
+  }
+  std::size_t position() const { return pos_; }
+
+ private:
+  std::string_view text_;
+  std::size_t pos_ = 0;
+};
+
+// How many line breaks a text holds (\r\n counts once).
+long count_breaks(std::string_view text) {
+  long n = 0;
+  for (std::size_t k = 0; k < text.size(); ++k)
+    if (text[k] == '\n' || (text[k] == '\r' && (k + 1 == text.size() || text[k + 1] != '\n'))) ++n;
+  return n;
+}
+
+// The first position at or after `pos` that follows a line break (or the text's end).
+std::size_t next_line_start(std::string_view text, std::size_t pos) {
+  while (pos < text.size() && !is_break(text[pos])) ++pos;
+  if (pos < text.size()) pos += (text[pos] == '\r' && pos + 1 < text.size() && text[pos + 1] == '\n') ? 2 : 1;
+  return pos;
+}
 
 // A line's fields as views: into the line when it holds no quote (the common case), else into the
 // strings of split_csv's RFC 4180 reading.
@@ -493,38 +522,129 @@ long PlotsFile::gated() const {
   return static_cast<long>(lines_dropped.size());
 }
 
-PlotsFile parse_plots_csv(std::istream& in, const std::string& file, const std::vector<Sensor>& sensors,
-                          int dimension, const PlotsReadOptions& options) {
-  LineSource source(in);
-  FieldSplitter splitter;
-  std::string_view line;
-  long line_no = 0;
+namespace {
+
+// What every piece of the file's rows is parsed with, fixed by the header.
+struct RowFormat {
   std::vector<int> col;
   std::size_t num_fields = 0;
-  PlotsFile out;
+  bool kinematics = false;
+};
+
+// The rows of one piece of the file (whole lines, numbered from first_line + 1), or its first error.
+struct Piece {
   Rows rows;
-  std::optional<RowParser> parser;
-  while (source.next(line)) {
+  std::vector<ImplausibleRow> implausible;
+  std::exception_ptr error;
+};
+
+void parse_piece(std::string_view text, long first_line, const RowFormat& format, const std::string& file,
+                 const std::vector<Sensor>& sensors, const PlotsReadOptions& options, Piece& out) {
+  try {
+    RowParser parser(format.col, file, sensors, options, format.kinematics);
+    FieldSplitter splitter;
+    LineCursor lines(text);
+    std::string_view line;
+    for (long line_no = first_line + 1; lines.next(line); ++line_no) {
+      if (trim_view(line).empty()) continue;
+      const std::vector<std::string_view>& fields = splitter.split(line, file, line_no);
+      if (fields.size() != format.num_fields)
+        throw InputError(file, line_no, "",
+                         "malformed row: expected " + std::to_string(format.num_fields) + " fields, got " +
+                             std::to_string(fields.size()));
+      parser.parse(fields, line_no, out.rows, out.implausible);
+    }
+  } catch (...) {
+    out.error = std::current_exception();
+  }
+}
+
+// Appends a piece's rows, its target spellings renumbered into the file's first-appearance order.
+void append_piece(Piece& piece, Rows& rows, SpellingIndex& spellings, std::vector<ImplausibleRow>& implausible) {
+  std::vector<int> global(piece.rows.spellings.size());
+  for (std::size_t k = 0; k < global.size(); ++k) global[k] = spellings.of(piece.rows.spellings[k], rows.spellings);
+  for (Plot p : piece.rows.plots) {
+    p.target = global[static_cast<std::size_t>(p.target)];
+    rows.plots.push_back(p);
+  }
+  rows.lines.insert(rows.lines.end(), piece.rows.lines.begin(), piece.rows.lines.end());
+  rows.drop.insert(rows.drop.end(), piece.rows.drop.begin(), piece.rows.drop.end());
+  rows.kinematics.insert(rows.kinematics.end(), piece.rows.kinematics.begin(), piece.rows.kinematics.end());
+  implausible.insert(implausible.end(), piece.implausible.begin(), piece.implausible.end());
+}
+
+// Reads the header from the first non-blank line of `block` (line_no counts the lines passed);
+// returns the rest of the block, or nothing when the block holds no header yet.
+std::optional<RowFormat> read_header(std::string_view& block, long& line_no, const std::string& file, int dimension,
+                                     const std::vector<Sensor>& sensors, PlotsFile& out) {
+  LineCursor lines(block);
+  std::string_view line;
+  FieldSplitter splitter;
+  while (lines.next(line)) {
     ++line_no;
     if (line_no == 1 && line.substr(0, 3) == "\xEF\xBB\xBF") line.remove_prefix(3);
     if (trim_view(line).empty()) continue;
     const std::vector<std::string_view>& fields = splitter.split(line, file, line_no);
-    if (!parser) {
-      num_fields = fields.size();
-      col = parse_header(fields, file, line_no, dimension, sensors);
-      out.has_elevation = col[kElevation] >= 0;
-      out.has_kinematics = col[kFlightLevel] >= 0 || col[kGroundSpeed] >= 0 || col[kHeading] >= 0;
-      parser.emplace(col, file, sensors, options, out.has_kinematics);
-      continue;
-    }
-    if (fields.size() != num_fields)
-      throw InputError(file, line_no, "",
-                       "malformed row: expected " + std::to_string(num_fields) + " fields, got " +
-                           std::to_string(fields.size()));
-    parser->parse(fields, line_no, rows, out.implausible);
+    RowFormat format;
+    format.num_fields = fields.size();
+    format.col = parse_header(fields, file, line_no, dimension, sensors);
+    out.has_elevation = format.col[kElevation] >= 0;
+    out.has_kinematics = format.col[kFlightLevel] >= 0 || format.col[kGroundSpeed] >= 0 || format.col[kHeading] >= 0;
+    format.kinematics = out.has_kinematics;
+    block.remove_prefix(lines.position());
+    return format;
   }
-  if (!parser) throw InputError(file, line_no, "header", "empty file: no header line");
-  if (source.bad()) throw InputError(file, line_no, "", "read error");
+  block = {};
+  return std::nullopt;
+}
+
+// Every row of the file: each block of lines cut into pieces parsed in parallel and appended in
+// file order, so the rows, the spellings' order and the first error are those of a serial read.
+Rows read_rows(std::istream& in, const std::string& file, const std::vector<Sensor>& sensors, int dimension,
+               const PlotsReadOptions& options, PlotsFile& out) {
+  BlockReader reader(in);
+  Rows rows;
+  SpellingIndex spellings;
+  std::optional<RowFormat> format;
+  long line_no = 0;
+  const int threads = std::max(1, options.threads);
+  EvaluationPool pool(threads);
+  for (std::string_view block = reader.next(); !block.empty(); block = reader.next()) {
+    if (!format) format = read_header(block, line_no, file, dimension, sensors, out);
+    if (block.empty()) continue;
+    constexpr std::size_t kMinPiece = 1 << 16;
+    const std::size_t num_pieces = std::clamp<std::size_t>(block.size() / kMinPiece, 1, static_cast<std::size_t>(threads));
+    std::vector<std::string_view> text;
+    std::vector<long> first_line;
+    for (std::size_t k = 0, begin = 0; k < num_pieces; ++k) {
+      const std::size_t end = k + 1 == num_pieces ? block.size() : next_line_start(block, block.size() * (k + 1) / num_pieces);
+      text.push_back(block.substr(begin, std::max(begin, end) - begin));
+      first_line.push_back(line_no);
+      line_no += count_breaks(text.back());
+      begin = std::max(begin, end);
+    }
+    if (!block.empty() && !is_break(block.back())) ++line_no;  // the stream's last line, without a break
+    std::vector<Piece> pieces(num_pieces);
+    pool.run(static_cast<int>(num_pieces), [&](int k) {
+      const auto i = static_cast<std::size_t>(k);
+      parse_piece(text[i], first_line[i], *format, file, sensors, options, pieces[i]);
+    });
+    for (Piece& piece : pieces) {
+      if (piece.error) std::rethrow_exception(piece.error);
+      append_piece(piece, rows, spellings, out.implausible);
+    }
+  }
+  if (!format) throw InputError(file, line_no, "header", "empty file: no header line");
+  if (reader.bad()) throw InputError(file, line_no, "", "read error");
+  return rows;
+}
+
+}  // namespace
+
+PlotsFile parse_plots_csv(std::istream& in, const std::string& file, const std::vector<Sensor>& sensors,
+                          int dimension, const PlotsReadOptions& options) {
+  PlotsFile out;
+  Rows rows = read_rows(in, file, sensors, dimension, options, out);
   flag_isolated(rows, sensors, options, out.implausible);
   std::sort(out.implausible.begin(), out.implausible.end(),
             [](const ImplausibleRow& a, const ImplausibleRow& b) { return a.line < b.line; });

@@ -222,7 +222,7 @@ SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request) {
   ModelSelection selection;
   selection.threads = request.threads;
   const RawPlotBound raw = selected_raw_plot_bound(P, at, selection, {}, first_trajectories.get());
-  const RawPlotBound spline = spline_raw_plot_bound(P, at);
+  const RawPlotBound spline = spline_raw_plot_bound(P, at, {}, 0.0, {}, request.threads);
   const Observability& obs = raw.information;
   // On a rank-deficient problem an answer holds on the observable subspace only: say so per method.
   if (!obs.full_rank)

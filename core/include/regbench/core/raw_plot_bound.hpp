@@ -53,21 +53,23 @@ struct RawPlotBound {
 };
 
 // J_b of the raw plots of `data` (placements from data.placements()) under `trajectories`.
+// `threads`: targets in parallel; the terms are summed in target order, the same J_b for any count.
 Eigen::MatrixXd raw_plot_information(const Dataset& data, const std::vector<SensorPlacement>& placements,
                                      const BiasLayout& layout, const Biases& at,
                                      const std::vector<TargetTrajectory>& trajectories,
-                                     int* plots_used = nullptr);
+                                     int* plots_used = nullptr, int threads = 1);
 
 // The same for trajectories given as functions; a target in both lists is taken from `local`.
 Eigen::MatrixXd raw_plot_information(const Dataset& data, const std::vector<SensorPlacement>& placements,
                                      const BiasLayout& layout, const Biases& at,
                                      const std::vector<TargetTrajectory>& trajectories,
-                                     const std::vector<LocalTrajectory>& local, int* plots_used = nullptr);
+                                     const std::vector<LocalTrajectory>& local, int* plots_used = nullptr,
+                                     int threads = 1);
 
 RawPlotBound raw_plot_bound(const Problem& problem, const Biases& at,
                             std::vector<TargetTrajectory> trajectories, std::string model_words,
                             const ObservabilityOptions& options = {},
-                            const std::vector<LocalTrajectory>& local = {});
+                            const std::vector<LocalTrajectory>& local = {}, int threads = 1);
 
 // Each target's plots, corrected by `at` (range, angles, gain and the clock offset: true time
 // t − b_t), in the common frame: the data a trajectory is fitted to.
@@ -83,14 +85,15 @@ std::vector<CorrectedTrack> corrected_tracks(const Problem& problem, const Biase
 // to the target's corrected plots. knot_spacing_s > 0 overrides the rule.
 std::vector<TargetTrajectory> fitted_spline_trajectories(const Problem& problem, const Biases& at,
                                                          const KnotRule& rule = {},
-                                                         double knot_spacing_s = 0.0);
+                                                         double knot_spacing_s = 0.0, int threads = 1);
 // The words for the knot rule and the spacings chosen, for reports.
 std::string describe_spline_trajectories(const std::vector<TargetTrajectory>& trajectories,
                                          const KnotRule& rule, double knot_spacing_s = 0.0);
 
 // The raw-plot bound under the fitted spline model (what `regbench solve` reports as `crlb`).
 RawPlotBound spline_raw_plot_bound(const Problem& problem, const Biases& at, const KnotRule& rule = {},
-                                   double knot_spacing_s = 0.0, const ObservabilityOptions& options = {});
+                                   double knot_spacing_s = 0.0, const ObservabilityOptions& options = {},
+                                   int threads = 1);
 
 // Each target's plots as indices into data.plots, in data order (one pass over the plots), so that
 // per-target work touches only its own plots.

@@ -58,6 +58,8 @@ struct PlotsReadOptions {
   // Drop plot rows outside the plausible or instrumented ranges (instead of an error for the
   // former and a warning for the latter); they are listed in PlotsFile::implausible.
   bool gate_implausible = false;
+  // Pieces of the file parsed in parallel; the rows and the first error are a serial read's.
+  int threads = 1;
 };
 
 // A plot row that no radar can produce.
