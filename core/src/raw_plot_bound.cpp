@@ -6,6 +6,7 @@
 #include <cmath>
 #include <optional>
 #include <sstream>
+#include <type_traits>
 
 #include "regbench/core/banded_spd.hpp"
 #include "regbench/core/evaluation_pool.hpp"
@@ -45,9 +46,10 @@ struct TargetBlocks {
     const auto s = static_cast<std::size_t>(sensor);
     bb[s].noalias() += Eb.transpose().lazyProduct(Eb);
     if (tb[s].size() == 0) tb[s] = Eigen::MatrixXd::Zero(p, 5);
-    if constexpr (FT::ColsAtCompileTime == 12) {  // a model trajectory's plot: fixed-size products
-      const Eigen::Matrix<double, 12, 5> T = F.transpose().lazyProduct(Eb);
-      const Eigen::Matrix<double, 12, 12> G = F.transpose().lazyProduct(F);
+    if constexpr (FT::ColsAtCompileTime != Eigen::Dynamic) {  // a model trajectory's plot: fixed-size products
+      constexpr int W = FT::ColsAtCompileTime;
+      const Eigen::Matrix<double, W, 5> T = F.transpose().lazyProduct(Eb);
+      const Eigen::Matrix<double, W, W> G = F.transpose().lazyProduct(F);
       tb[s].middleRows(off, width) += T.topRows(width);
       if (banded)
         band.add_block(off, G, width);
@@ -167,8 +169,12 @@ Eigen::MatrixXd target_information(const Dataset& data, const std::vector<Sensor
     }
     const TargetTrajectory& tr = *src.model;
     linearise_raw_plot(pl, dim, plot, sensor.sigma, tr.model, tr.params.data(), b.data(), &lin);
-    const int d = tr.model.dimension;
-    blk.add(plot.sensor, lin.first_point * d, lin.support * d, lin.d_points, lin.d_bias);
+    const int d = tr.model.dimension, w = lin.support * d;
+    // A CV plot depends on six parameters at most: its products without the zero columns.
+    if (w <= 6)
+      blk.add(plot.sensor, lin.first_point * d, w, lin.d_points.leftCols<6>(), lin.d_bias);
+    else
+      blk.add(plot.sensor, lin.first_point * d, w, lin.d_points, lin.d_bias);
   }
   return blk.schur(layout);
 }
@@ -344,13 +350,21 @@ GaussNewtonPass gauss_newton_pass(const Problem& problem, const Biases& at, cons
                        data.sensors[static_cast<std::size_t>(plot.sensor)].sigma, tr.model,
                        tr.params.data(), b.data(), &lin);
     const int w = lin.support * d, off = lin.first_point * d;
-    // Row 2 of the residual and of d_points is zero in 2-D: the fixed 3 × 12 products are exact.
-    const Eigen::Matrix<double, 12, 12> G = lin.d_points.transpose().lazyProduct(lin.d_points);
-    const Eigen::Matrix<double, 12, 1> g = lin.d_points.transpose().lazyProduct(lin.residual);
+    // Row 2 of the residual and of d_points is zero in 2-D: the fixed-size products are exact; a CV
+    // plot's (six parameters at most) leave the zero columns out.
+    auto accumulate = [&](const auto& D) {
+      constexpr int W = std::decay_t<decltype(D)>::ColsAtCompileTime;
+      const Eigen::Matrix<double, W, W> G = D.transpose().lazyProduct(D);
+      const Eigen::Matrix<double, W, 1> g = D.transpose().lazyProduct(lin.residual);
+      A.add_block(off, G, w);
+      out.step.segment(off, w) += g.head(w);
+    };
+    if (w <= 6)
+      accumulate(lin.d_points.leftCols<6>());
+    else
+      accumulate(lin.d_points);
     out.chi2 += lin.residual.squaredNorm();
     out.rows += dim;
-    A.add_block(off, G, w);
-    out.step.segment(off, w) += g.head(w);
   }
   if (out.rows == 0) return out;
   const Eigen::VectorXd grad = out.step;

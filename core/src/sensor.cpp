@@ -145,30 +145,33 @@ void check_bounds(const Sensor& s, const std::string& where) {
   }
 }
 
-void check_plot(const Plot& p, const std::vector<Sensor>& sensors, const std::string& where) {
+// The field names are built only for an error: a recording holds millions of plots.
+void check_plot(const Plot& p, const std::vector<Sensor>& sensors, std::size_t index) {
   using namespace plausible;
+  auto field = [&](const char* name) { return "plots[" + std::to_string(index) + "]." + name; };
+  auto number = [&](double v, const Range& r, const char* name) {
+    if (!std::isfinite(v)) require_finite(v, field(name));
+    if (!r.contains(v)) require(v, r, field(name));
+  };
   if (p.sensor < 0 || p.sensor >= static_cast<int>(sensors.size()))
-    throw InputError("", 0, where + ".sensor", "names no known sensor");
+    throw InputError("", 0, field("sensor"), "names no known sensor");
   if (sensors[static_cast<std::size_t>(p.sensor)].measures_height()) {
     if (std::isnan(p.height_m))
-      throw InputError("", 0, where + ".height_m",
+      throw InputError("", 0, field("height_m"),
                        "missing: sensor '" + sensors[static_cast<std::size_t>(p.sensor)].id +
                            "' measures range, azimuth and height");
-    require_finite(p.height_m, where + ".height_m");
-    require(p.height_m, kPlotHeight, where + ".height_m");
+    number(p.height_m, kPlotHeight, "height_m");
   } else if (!std::isnan(p.height_m)) {
-    require_finite(p.height_m, where + ".height_m");
-    require(p.height_m, kPlotHeight, where + ".height_m");
+    number(p.height_m, kPlotHeight, "height_m");
   }
-  require_finite(p.time_s, where + ".time_s");
-  require_finite(p.range_m, where + ".range_m");
-  require_finite(p.azimuth_deg, where + ".azimuth_deg");
-  require_finite(p.elevation_deg, where + ".elevation_deg");
-  if (p.range_m < 0.0) throw InputError("", 0, where + ".range_m", "range is negative");
-  require(p.time_s, kPlotTime, where + ".time_s");
-  require(p.range_m, kPlotRange, where + ".range_m");
-  require(p.azimuth_deg, kPlotAzimuth, where + ".azimuth_deg");
-  require(p.elevation_deg, kPlotElevation, where + ".elevation_deg");
+  for (auto [v, name] : {std::pair{p.time_s, "time_s"}, {p.range_m, "range_m"}, {p.azimuth_deg, "azimuth_deg"},
+                         {p.elevation_deg, "elevation_deg"}})
+    if (!std::isfinite(v)) require_finite(v, field(name));
+  if (p.range_m < 0.0) throw InputError("", 0, field("range_m"), "range is negative");
+  number(p.time_s, kPlotTime, "time_s");
+  number(p.range_m, kPlotRange, "range_m");
+  number(p.azimuth_deg, kPlotAzimuth, "azimuth_deg");
+  number(p.elevation_deg, kPlotElevation, "elevation_deg");
 }
 }  // namespace
 
@@ -209,7 +212,7 @@ void Dataset::validate() const {
       throw InputError("", 0, where + ".estimate", "elevation cannot be estimated in 2-D");
   }
   for (std::size_t i = 0; i < plots.size(); ++i)
-    check_plot(plots[i], sensors, "plots[" + std::to_string(i) + "]");
+    check_plot(plots[i], sensors, i);
 }
 
 std::vector<SensorPlacement> Dataset::placements() const {

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <type_traits>
 #include <unordered_map>
 
 #include "regbench/core/banded_spd.hpp"
@@ -212,12 +213,20 @@ class Solver {
       const int slot = static_cast<int>(std::lower_bound(sys.sensors.begin(), sys.sensors.end(), plot.sensor) -
                                         sys.sensors.begin());
       const int off = lin.first_point * d, w = lin.support * d;
-      const Eigen::Matrix<double, 12, 12> G = l.weight * lin.d_points.transpose().lazyProduct(lin.d_points);
-      const Eigen::Matrix<double, 12, kC> T = l.weight * lin.d_points.transpose().lazyProduct(lin.d_bias);
-      const Eigen::Matrix<double, 12, 1> g = l.weight * lin.d_points.transpose().lazyProduct(lin.residual);
-      sys.att.add_block(off, G, w);
-      sys.atb.block(off, kC * slot, w, kC) += T.topRows(w);
-      sys.gt.segment(off, w) += g.head(w);
+      // A CV plot depends on six parameters at most: its products without the zero columns.
+      auto accumulate = [&](const auto& D) {
+        constexpr int W = std::decay_t<decltype(D)>::ColsAtCompileTime;
+        const Eigen::Matrix<double, W, W> G = l.weight * D.transpose().lazyProduct(D);
+        const Eigen::Matrix<double, W, kC> T = l.weight * D.transpose().lazyProduct(lin.d_bias);
+        const Eigen::Matrix<double, W, 1> g = l.weight * D.transpose().lazyProduct(lin.residual);
+        sys.att.add_block(off, G, w);
+        sys.atb.block(off, kC * slot, w, kC) += T.topRows(w);
+        sys.gt.segment(off, w) += g.head(w);
+      };
+      if (w <= 6)
+        accumulate(lin.d_points.leftCols<6>());
+      else
+        accumulate(lin.d_points);
       c.bb[s].noalias() += l.weight * lin.d_bias.transpose().lazyProduct(lin.d_bias);
       c.gb[s].noalias() += l.weight * lin.d_bias.transpose().lazyProduct(lin.residual);
     }
