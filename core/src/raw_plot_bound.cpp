@@ -581,12 +581,35 @@ std::vector<TargetTrajectory> selected_trajectories(const Problem& problem, cons
   return out;
 }
 
+namespace {
+
+bool same_trajectories(const std::vector<TargetTrajectory>& a, const std::vector<TargetTrajectory>& b) {
+  if (a.size() != b.size()) return false;
+  for (std::size_t t = 0; t < a.size(); ++t)
+    if (a[t].target != b[t].target || a[t].model.kind != b[t].model.kind ||
+        a[t].model.num_parameters() != b[t].model.num_parameters() || a[t].model.t0 != b[t].model.t0 || a[t].model.num_intervals != b[t].model.num_intervals ||
+        a[t].model.knot_spacing != b[t].model.knot_spacing || a[t].params != b[t].params)
+      return false;
+  return true;
+}
+
+}  // namespace
+
 RawPlotBound selected_raw_plot_bound(const Problem& problem, const Biases& at,
                                      const ModelSelection& selection, const ObservabilityOptions& options,
-                                     const std::vector<TargetTrajectory>* start) {
+                                     const std::vector<TargetTrajectory>* start,
+                                     const Eigen::MatrixXd* start_information) {
   std::string words;
   auto trajectories = selected_trajectories(problem, at, selection, &words, start);
-  return raw_plot_bound(problem, at, std::move(trajectories), std::move(words), options, {}, selection.threads);
+  if (!start || !start_information || !same_trajectories(trajectories, *start))
+    return raw_plot_bound(problem, at, std::move(trajectories), std::move(words), options, {}, selection.threads);
+  RawPlotBound out;
+  out.information = analyse_information(*start_information, problem.layout(), problem.sensors(), options);
+  const PlotsByTarget by_target = plots_by_target(problem.dataset());
+  for (const TargetTrajectory& t : trajectories) out.plots_used += static_cast<int>(by_target.of(t.target).size());
+  out.trajectories = std::move(trajectories);
+  out.model = std::move(words);
+  return out;
 }
 
 }  // namespace regbench

@@ -361,9 +361,10 @@ class MlTrack final : public Method {
     }
     problem.count_evaluations(1);
     const Biases at = problem.layout().to_biases(result.params);
-    const Observability info = analyse_information(
-        raw_plot_information(problem.dataset(), problem.placements(), problem.layout(), at, tracks, nullptr, threads_),
-        problem.layout(), problem.sensors());
+    auto information = std::make_shared<const Eigen::MatrixXd>(
+        raw_plot_information(problem.dataset(), problem.placements(), problem.layout(), at, tracks, nullptr, threads_));
+    const Observability info = analyse_information(*information, problem.layout(), problem.sensors());
+    result.information = std::move(information);
     double cond = 0.0;
     if (info.full_rank && ceres_methods::well_conditioned(info.crlb, o_.max_condition, &cond)) {
       result.covariance = info.crlb;

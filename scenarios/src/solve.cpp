@@ -200,6 +200,7 @@ SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request) {
   nlohmann::json mj = nlohmann::json::array();
   std::optional<Biases> first_estimate;
   std::shared_ptr<const std::vector<TargetTrajectory>> first_trajectories;
+  std::shared_ptr<const Eigen::MatrixXd> first_information;
   std::string crlb_at = "zero biases (every method failed)";
   bool any_ok = false;
   for (const auto& m : request.methods) {
@@ -213,6 +214,7 @@ SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request) {
       any_ok = true;
       first_estimate = run.result.biases;
       first_trajectories = run.result.trajectories;
+      first_information = run.result.information;
       crlb_at = "the estimate of " + m.id() + " (the first method that succeeded)";
     }
   }
@@ -221,7 +223,8 @@ SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request) {
   // the sparsest model the plots do not reject; beside it the knot rule's spline and the epoch model.
   ModelSelection selection;
   selection.threads = request.threads;
-  const RawPlotBound raw = selected_raw_plot_bound(P, at, selection, {}, first_trajectories.get());
+  const RawPlotBound raw =
+      selected_raw_plot_bound(P, at, selection, {}, first_trajectories.get(), first_information.get());
   const RawPlotBound spline = spline_raw_plot_bound(P, at, {}, 0.0, {}, request.threads);
   const Observability& obs = raw.information;
   // On a rank-deficient problem an answer holds on the observable subspace only: say so per method.

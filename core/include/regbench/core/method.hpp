@@ -65,6 +65,10 @@ struct Result {
   // The nuisance a method estimated beside the biases, where it has one: every target's trajectory
   // at the answer (ml-track). The raw-plot bound's model selection at that answer starts from it.
   std::shared_ptr<const std::vector<TargetTrajectory>> trajectories;
+  // J_b, the raw-plot information of the free biases at `biases` under `trajectories`, where the
+  // method computed it (raw_plot_bound.hpp): a bound whose selection keeps those trajectories
+  // takes it instead of another pass over the plots.
+  std::shared_ptr<const Eigen::MatrixXd> information;
 };
 
 class Method {

@@ -144,10 +144,13 @@ std::vector<TargetTrajectory> selected_trajectories(const Problem& problem, cons
                                                     const ModelSelection& selection, std::string* words,
                                                     const std::vector<TargetTrajectory>* start = nullptr,
                                                     std::vector<char>* none_accepted = nullptr);
-// `start` (optional): trajectories at `at` (an estimator's own), where the selection starts.
+// `start` (optional): trajectories at `at` (an estimator's own), where the selection starts;
+// `start_information` (optional): J_b at `at` under `start`, used when the selection returns
+// `start` itself (the same models and parameters for every target).
 RawPlotBound selected_raw_plot_bound(const Problem& problem, const Biases& at,
                                      const ModelSelection& selection = {},
                                      const ObservabilityOptions& options = {},
-                                     const std::vector<TargetTrajectory>* start = nullptr);
+                                     const std::vector<TargetTrajectory>* start = nullptr,
+                                     const Eigen::MatrixXd* start_information = nullptr);
 
 }  // namespace regbench
