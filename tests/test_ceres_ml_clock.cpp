@@ -84,7 +84,7 @@ std::vector<Spread> spread_of(const nlohmann::json& options) {
 // (n−1)·ratio ~ χ²(n−1) when the stated σ is right; the 0.1 % and 99.9 % quantiles of χ²(29)
 // are 11.59 and 58.30. The upper limit allows a further factor 1.3 in variance: the aligned
 // epochs reuse and correlate the plots (interpolation), which the pseudo-likelihood's curvature
-// does not see (DESIGN.md §3).
+// does not see (docs/bounds.md §2).
 constexpr double kRatioLow = 11.59 / 29.0;
 constexpr double kRatioHigh = 1.3 * 58.30 / 29.0;
 

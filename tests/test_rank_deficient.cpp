@@ -1,6 +1,6 @@
 // Rank-deficient problems keep their observable part (issue 10 item 2), stamped over every
 // registered method: on co-located radars only the differences between the sensors are
-// identifiable (DESIGN.md §3). Whatever a method does along the unobservable directions, its error
+// identifiable (docs/bounds.md §1). Whatever a method does along the unobservable directions, its error
 // projected on the observable subspace must be as small as on a full-rank problem, its answer
 // within the bounds and its termination not `failed`.
 //

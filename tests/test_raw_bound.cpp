@@ -2,7 +2,7 @@
 // Gaussian likelihood as J = FᵀF of the stacked whitened residual vector, F by central differences
 // over every parameter (biases and each target's CV position and velocity), the trajectories then
 // eliminated by a Schur complement. Nothing of raw_plots.hpp or raw_plot_bound.hpp is used for it:
-// the residual is written out here from DESIGN.md §2 (measured = true + bias, t_meas = t_true + b_t,
+// the residual is written out here from docs/conventions.md §4 (measured = true + bias, t_meas = t_true + b_t,
 // r = (1 + g)ρ + b_r), with the placements of geometry.hpp for the frames only.
 //
 // Tolerance. The plots are noise-free, the residual is smooth; central differences with steps h

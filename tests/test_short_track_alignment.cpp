@@ -156,7 +156,7 @@ TEST(ShortTrackAlignment, TwoDimensionalSamplesAreTheTruthToo) {
 
 TEST(ShortTrackAlignment, CoLocatedRadarsStayRankDeficient) {
   // B at A's site: only the differences of their biases are observable, with short tracks as with
-  // long ones (DESIGN.md §3); the alignment must not invent information.
+  // long ones (docs/bounds.md §1); the alignment must not invent information.
   synth::SyntheticSpec s = sparse_spec(1.0, 3);
   s.sensors.resize(2);
   s.truth.resize(2);

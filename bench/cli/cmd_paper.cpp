@@ -6,7 +6,7 @@
 // registration (zero biases) and after spatial registration (each method's estimate). The figures
 // are the paper's Eq. 19–20 for radar A against radar B about A's site over the time-aligned epochs:
 // the signed mean of r_A − r_B and of θ_A − θ_B (the paper's −715.12 m is negative, so its printed
-// figure is a signed mean though Eq. 19 is written as an RMS; DESIGN.md §1); the RMS is printed
+// figure is a signed mean though Eq. 19 is written as an RMS; docs/paper.md §4); the RMS is printed
 // below. Each figure is the median over trials. Writes OUT (default results/paper/): the run
 // (trials.csv, trace.csv, summary.json/.md), table1.md, table1.json, points.csv (the aligned points
 // of trial 0 before and after paper-ga's registration, for the paper's Fig. 4/5) and the figures.

@@ -10,7 +10,7 @@
 //   - network3d_like(): 4 radars on WGS-84 sites 100–250 km apart, 3-D, 6 targets at cruise
 //     altitude, asynchronous 4/6/8/12 s scans, detection probability 0.95, like `network-3d`.
 // Plots are made from the truth through the core's own geometry (local = R_iᵀ (x − o_i)), with
-// measured = true + bias + noise (DESIGN.md §2). Noise uses std::normal_distribution: benchmarks need
+// measured = true + bias + noise (docs/conventions.md §4). Noise uses std::normal_distribution: benchmarks need
 // reproducible sizes, not bit-identical data across standard libraries.
 #include <algorithm>
 #include <cmath>
@@ -80,7 +80,7 @@ inline Sensor radar(const std::string& id, double sigma_r, double sigma_az, doub
   return s;
 }
 
-// Biases of DESIGN.md §6 magnitudes, alternating in sign from sensor to sensor.
+// Biases of docs/conventions.md §7 magnitudes, alternating in sign from sensor to sensor.
 inline SensorBias typical_bias(int i, int dimension) {
   SensorBias b;
   const double sign = i % 2 == 0 ? 1.0 : -1.0;

@@ -33,7 +33,7 @@ double plot_elevation_rad(const SensorPlacement& pl, int dim, const Plot& p) {
 }
 
 // Position covariance of a measurement (r, θ, φ) with σ (σ_r, σ_θ, σ_φ), in the common frame:
-// R G diag(σ²) Gᵀ Rᵀ, G = ∂(x, y, z)/∂(r, θ, φ) of the ENU map (DESIGN.md §2). For a
+// R G diag(σ²) Gᵀ Rᵀ, G = ∂(x, y, z)/∂(r, θ, φ) of the ENU map (docs/conventions.md §2). For a
 // range–azimuth–height sensor σ_φ is the height's, σ_h / (r cos φ) (the vertical through the
 // target taken as the sensor's up: the tilt over 250 km is 2°, a weighting detail).
 Mat3 position_covariance(const SensorPlacement& pl, int dim, const Plot& p, const Sensor& sensor) {

@@ -3,7 +3,7 @@
 // counterpart of the linearised LS of Leung, Blanchette & Zhou (1994) and, whitened, of the GLS of
 // Dana (1990) (those two are `ls-linear` and `gls`).
 //
-// Objective (DESIGN.md §4, core PairwiseResiduals): Σ_k w_k Σ_{i<j} ‖p_ik − p_jk‖² over the aligned
+// Objective (docs/models.md §7, core PairwiseResiduals): Σ_k w_k Σ_{i<j} ‖p_ik − p_jk‖² over the aligned
 // epochs, p_ik sensor i's measurement at epoch k corrected by its bias and placed in the common
 // frame. Option `whiten` (GLS) whitens the n_k − 1 contrasts of an epoch against its first sensor
 // present jointly, r_k = L_k⁻¹ d_k with L_k L_kᵀ their joint covariance from the measurement

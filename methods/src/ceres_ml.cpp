@@ -3,10 +3,10 @@
 // Ceres as a bundle adjustment. It is a pseudo-likelihood: the aligned epochs are interpolated
 // (cubic splines of each sensor's plots at the other sensors' nodes), so they reuse and correlate
 // the raw plots, and its likelihood is exact only when every sensor measures at the same epochs
-// (DESIGN.md §3). Its curvature (the stated covariance) ignores that correlation; on asynchronous
+// (docs/bounds.md §2). Its curvature (the stated covariance) ignores that correlation; on asynchronous
 // scans the spread over trials can exceed it somewhat. The ML on the raw plots is `ml-track`.
 //
-// Model (DESIGN.md §4, core MlResiduals): for every epoch k and every sensor i present at k, the
+// Model (docs/models.md §7, core MlResiduals): for every epoch k and every sensor i present at k, the
 // whitened residual r_ik = √w_k · ((z_ik − b_i) − h_i(x_k)) / σ_i (range, azimuth wrapped, and in
 // 3-D elevation), w_k = 1/num_present the core's information weight (every raw plot counted once).
 // A free clock offset b_t moves the target, not the samples (clock_residual: z_ik ⊖ h_i(x_k −

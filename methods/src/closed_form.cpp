@@ -1,4 +1,4 @@
-// Closed-form classics of radar registration on the linearised model (DESIGN.md §4,
+// Closed-form classics of radar registration on the linearised model (docs/methods.md §8,
 // regbench/methods/linearised.hpp): every contrast of corrected common-frame points of two sensors
 // at one epoch, d = p_i − p_j, is linear in the biases to first order, d(b̂ + δ) ≈ d(b̂) + G δ. In
 // the classic 2-D two-radar case this is x′₁ − x′₂ ≈ A_k β (Leung 1994; Dana 1990).

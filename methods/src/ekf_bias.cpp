@@ -23,7 +23,7 @@
 // d = 2 rows per pair in 2-D (east, north), 3 in 3-D. Differences against one pivot carry all the
 // information of the epoch: the other pairs are linear combinations of these (an all-pairs stack with
 // its exact covariance is singular), and eliminating the target position by differencing gives, to
-// first order, exactly the Schur-complement information of DESIGN.md §3.
+// first order, exactly the Schur-complement information of docs/bounds.md §2.
 // H_k = ∂y/∂b from the per-sensor Jacobian ∂p_i/∂b_i of the core (point_jacobian.hpp).
 // Since p_i depends on the measurement z_i = (r, θ, φ) only through z_i − b_i (range through
 // (r − b_r)/(1 + g)), ∂p_i/∂z_i = −∂p_i/∂(b_r, b_θ, b_φ) (per degree), and the noise covariance is

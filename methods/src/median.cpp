@@ -1,4 +1,4 @@
-// `median`: a robust registration estimator (DESIGN.md §4, "Median (robust)").
+// `median`: a robust registration estimator (docs/methods.md §8).
 //
 // The aligned epochs are split into windows of `window` epochs. On each window the biases are
 // estimated by a small linearised generalised least squares (the `gls` model of closed_form.cpp
@@ -305,7 +305,7 @@ std::unique_ptr<Method> make(const nlohmann::json& json) {
 REGBENCH_REGISTER_METHOD(MethodInfo{
     "median",
     "Robust registration: linearised GLS on small windows of epochs (chi-square gate on gross "
-    "errors), then the component-wise median of the window estimates (DESIGN.md 4)",
+    "errors), then the component-wise median of the window estimates (docs/methods.md §8)",
     "window (10): epochs per window estimate\n"
     "iterations (5): linearisation passes per window fit\n"
     "gate (3.5): standard-normal level of the per-epoch chi-square gate (Wilson-Hilferty); 0 = off\n"

@@ -1,4 +1,4 @@
-// NLopt global search (Johnson, The NLopt nonlinear-optimization package; DESIGN.md §4): one adapter
+// NLopt global search (Johnson, The NLopt nonlinear-optimization package; docs/methods.md §7): one adapter
 // for five derivative-free global algorithms on the same objective, bounds and evaluation budget as
 // the paper's GA:
 //   nlopt-direct-l  GN_DIRECT_L  locally biased DIRECT (Gablonsky & Kelley 2001), deterministic;

@@ -1,5 +1,5 @@
 // The paper's genetic algorithm (Tang & Ling 2021, §2.3), methods `paper-ga` and `paper-ga+polish`.
-// See regbench/methods/paper_ga.hpp for the encoding and the operators, and DESIGN.md §1.
+// See regbench/methods/paper_ga.hpp for the encoding and the operators, and docs/paper.md §3.
 //
 // One generation:
 //   1. evaluate the individuals whose genes changed (fitness = PaperObjective::fitness = 1/D̄);

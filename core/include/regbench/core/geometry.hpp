@@ -2,7 +2,7 @@
 // Geometry: sensor-local polar measurements, sensor-local ENU, and the one common Cartesian frame in
 // which every sensor's points are compared.
 //
-// Sensor-local ENU (DESIGN.md §2): azimuth θ clockwise from north, elevation φ above the local
+// Sensor-local ENU (docs/conventions.md §2): azimuth θ clockwise from north, elevation φ above the local
 // horizontal, slant range r:
 //     x = r cosφ sinθ (east),  y = r cosφ cosθ (north),  z = r sinφ (up).
 // Each sensor i maps its local ENU into the common frame by p = R_i · p_local + o_i.

@@ -1,7 +1,7 @@
 #pragma once
 // The method interface. A method is a small object with its own options (pagmo2's algorithms); it
 // receives the model (Problem) and solves it. All methods return biases in the one convention of
-// DESIGN.md §2 (measured = true + bias) and are charged the same budget, counted in objective
+// docs/conventions.md §4 (measured = true + bias) and are charged the same budget, counted in objective
 // evaluations on the Problem.
 #include "regbench/core/eigen_abi.hpp"
 #include <cstdint>
@@ -34,7 +34,7 @@ struct TracePoint {
   std::vector<double> params;
 };
 
-// Why a method stopped: one vocabulary, one meaning for every method (README "Termination").
+// Why a method stopped: one vocabulary, one meaning for every method (docs/methods.md §2).
 //   kConverged     the method's own convergence test held: a step, gradient or objective tolerance
 //                  of an iterative solver, a closed form or Gauss-Newton on a full-rank system, a
 //                  filter that used every epoch, a population whose spread fell below tolerance.

@@ -1,5 +1,5 @@
 #pragma once
-// Metrics (DESIGN.md §5): bias error, error on the observable subspace, residual RMS, and the paper's
+// Metrics (docs/bounds.md §5): bias error, error on the observable subspace, residual RMS, and the paper's
 // Table 1 figures (Eq. 19–20).
 #include <vector>
 

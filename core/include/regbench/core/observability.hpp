@@ -1,5 +1,5 @@
 #pragma once
-// What can be known at all (DESIGN.md §3).
+// What can be known at all (docs/bounds.md §1–§2).
 //
 // Fisher information of the free biases with the unknown target positions as nuisance, by the
 // Schur complement over each epoch's target:

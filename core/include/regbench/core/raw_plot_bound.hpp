@@ -1,5 +1,5 @@
 #pragma once
-// The raw-plot bound (DESIGN.md §3): the Fisher information of the free biases b from the raw plots,
+// The raw-plot bound (docs/bounds.md §3): the Fisher information of the free biases b from the raw plots,
 // with every target's trajectory parameters θ_t as nuisance.
 //
 // With the whitened residuals e_j of raw_plots.hpp (unit Gaussian noise), F_b = ∂e/∂b and

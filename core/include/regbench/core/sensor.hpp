@@ -11,7 +11,7 @@
 
 namespace regbench {
 
-// The systematic-error components of one sensor (DESIGN.md §2), in interface units:
+// The systematic-error components of one sensor (docs/conventions.md §4), in interface units:
 //   kRange      b_r  metres        r_meas = (1 + g)·r_true + b_r
 //   kAzimuth    b_θ  degrees       θ_meas = θ_true + b_θ
 //   kElevation  b_φ  degrees       φ_meas = φ_true + b_φ
@@ -41,7 +41,7 @@ struct Bounds {
 };
 
 // Default search bounds per component: the paper's ±500 m and ±2°, ±2° for elevation, ±1e-3 for the
-// range gain (ten times the typical 1e-4 of DESIGN.md §6), ±2 s for the clock offset.
+// range gain (ten times the typical 1e-4 of docs/conventions.md §7), ±2 s for the clock offset.
 Bounds default_bounds(BiasComponent c);
 // The plausible range of a bias of component c, and of its search bounds (plausible.hpp).
 const plausible::Range& plausible_bias(BiasComponent c);

@@ -1,5 +1,5 @@
 #pragma once
-// Units at every interface are metres, seconds and degrees (DESIGN.md §2); radians live only inside
+// Units at every interface are metres, seconds and degrees (docs/conventions.md §1); radians live only inside
 // the maths. These helpers are the one place where the conversion is written.
 #include <cmath>
 #include <numbers>

@@ -30,7 +30,7 @@ struct BiasPrior {
 BiasPrior make_bias_prior(const BiasLayout& layout, PriorKind kind, double scale = 1.0);
 
 // A direction of parameter space along which the posterior variance is still a large fraction of the
-// prior's: the data said (almost) nothing there (DESIGN.md §3: an unobservable direction keeps its
+// prior's: the data said (almost) nothing there (docs/bounds.md §1: an unobservable direction keeps its
 // prior uncertainty in a filter).
 struct UnresolvedDirection {
   Eigen::VectorXd vector;      // unit vector in parameter space (layout order)

@@ -1,6 +1,6 @@
 #pragma once
 // The linearised registration model shared by the closed-form classics (rtqc, ls-linear, gls) and
-// the median estimator (DESIGN.md §4).
+// the median estimator (docs/methods.md §8).
 //
 // Classic 2-D form (Leung 1994, Dana 1990): with x′_i the measured (uncorrected) Cartesian point of
 // radar i and β = (Δr₁, Δθ₁, Δr₂, Δθ₂) the biases,

@@ -1,6 +1,6 @@
 #pragma once
-// The observable subspace of a problem, and how a method keeps to it (DESIGN.md §3; issue 10
-// item 2). Shared by the linearised classics, the median and ceres-ls.
+// The observable subspace of a problem, and how a method keeps to it (docs/bounds.md §1,
+// docs/methods.md §10). Shared by the linearised classics, the median and ceres-ls.
 //
 // Why. On a rank-deficient problem (co-located radars: the common range offset and the common
 // rotation) a contrast-based method's own system is not exactly singular on noisy data: the noise

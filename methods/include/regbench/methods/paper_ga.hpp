@@ -1,5 +1,5 @@
 #pragma once
-// The paper's genetic algorithm (Tang & Ling 2021, §2.3; DESIGN.md §1), exposed for tests.
+// The paper's genetic algorithm (Tang & Ling 2021, §2.3; docs/paper.md §3), exposed for tests.
 //
 // Encoding (Eq. 9–12): every gene is a decimal digit 0–9. A parameter p with L digits d_1 … d_L
 // (most significant first) decodes as

@@ -1,7 +1,7 @@
 #pragma once
 // The simulator: a scenario spec and a trial seed → a Dataset plus the truth behind it.
 //
-// Model (all in one common frame, DESIGN.md §2):
+// Model (all in one common frame, docs/conventions.md §3):
 //  - Sensor i scans at true times t = phase_i + k·period_i (k = 0, 1, …, t < duration). At each
 //    scan every target alive at t (its [start_s, end_s]) is detected with probability Pd_i.
 //  - The true polar coordinates come from the target's common-frame position x through the core's
