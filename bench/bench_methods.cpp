@@ -1,4 +1,4 @@
-// Every registered method's solve, and the end-to-end cost of one Monte Carlo trial (issue 6).
+// Every registered method's solve, and the end-to-end cost of one Monte Carlo trial.
 // Benchmarks are registered at run time from MethodRegistry::instance().names(), so a new method is
 // benchmarked the moment it is compiled in.
 //

@@ -1,4 +1,4 @@
-// Cost curves of the objectives (issue 6), 3-D, N = 2, 4, 8 sensors, M = 100 … 100,000 aligned
+// Cost curves of the objectives, 3-D, N = 2, 4, 8 sensors, M = 100 … 100,000 aligned
 // epochs (bench/support/bench_problems.hpp: scaled()):
 //
 //   PaperMeanDistance        PaperObjective::mean_distance, the trig-free hot path

@@ -1,4 +1,4 @@
-// Benchmark of the paper's GA (issue 3): one default `paper-ga` run on two radars × 2,000 aligned
+// Benchmark of the paper's GA: one default `paper-ga` run on two radars × 2,000 aligned
 // epochs in 3-D, and the objective it spends its time in (PaperObjective::mean_distance, the
 // trig-free hot path) against the direct per-point formula.
 //

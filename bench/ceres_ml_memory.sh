@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Peak memory of `ceres-ml` against the number of plots (issue 11 item 6). Simulates two radars
+# Peak memory of `ceres-ml` against the number of plots. Simulates two radars
 # 100 km apart with asynchronous 5 s / 8 s scans and N constant-velocity tracks of 1,000 s (325
 # plots per track; the async-5-8 preset with more targets) at three sizes, and runs
 # `regbench solve` on each under GNU time (peak RSS, %M) with

@@ -1,12 +1,12 @@
 #!/usr/bin/python3
-"""`regbench solve --method ml-track` on simulated recordings, as the independent check of issue 14
-runs it: for each case, seeds 1..N (`regbench simulate CASE --seed S`, trial 0), one solve each;
+"""`regbench solve --method ml-track` on simulated recordings, an end-to-end check of the raw-plot
+ML: for each case, seeds 1..N (`regbench simulate CASE --seed S`, trial 0), one solve each;
 per free component the RMSE of the estimate against TRUTH.json, divided by the RMS over seeds of
 the solve's own `crlb` sigma (the raw-plot bound: every plot once, each target's trajectory as
 nuisance under the model the plots select, at the estimate; on these straight constant-velocity
 targets the CV bound, which equals the bound under the simulated motion within rounding — test
 RawPlotBound.TruthFunctionFormOfACvTargetGivesTheCvBound). Also z = RMS of error / the method's
-stated sigma. The issue's acceptance: ratio <= 1.2 for every component over 100 seeds.
+stated sigma. Acceptance: ratio <= 1.2 for every component over 100 seeds.
 
 Usage: check_solve_ml_track.py REGBENCH OUT_PREFIX [--seeds N] [--threads T] [CASE ...]
 Writes OUT_PREFIX.json and OUT_PREFIX.md; exit status 1 if a ratio exceeds 1.2 or a solve failed.
@@ -95,7 +95,7 @@ def main():
              "`regbench solve --sensors DIR/SENSORS.json --plots DIR/PLOTS.csv --method ml-track`. "
              "Ratio = RMSE over seeds / RMS of the solve's `crlb` sigma (the raw-plot bound under the "
              "selected model at the estimate: CV on these straight targets); z = RMS of error / the "
-             f"method's own sigma. Acceptance (issue 14): ratio <= {LIMIT}. With {a.seeds} seeds the 95 % "
+             f"method's own sigma. Acceptance: ratio <= {LIMIT}. With {a.seeds} seeds the 95 % "
              f"chi-square interval of a ratio of 1 is about [{math.sqrt(1 - 1.96 * math.sqrt(2 / a.seeds)):.2f}, "
              f"{math.sqrt(1 + 1.96 * math.sqrt(2 / a.seeds)):.2f}].\n"]
     for case, s in summary.items():

@@ -98,7 +98,7 @@ def main():
         out += ["## `regbench solve --method ml-track` on 100 seeds per case", "",
                 "`solve-check.md` (by `scripts/check_solve_ml_track.py`, run from scripts/results.sh): "
                 "recordings written by `regbench simulate CASE --seed S` and solved by `regbench solve`, "
-                "S = 1..100, RMSE / the solve's raw-plot bound per component for the issue's check cases.", ""]
+                "S = 1..100, RMSE / the solve's raw-plot bound per component for the check cases.", ""]
     write_readme(root, out)
 
 

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Registration on the real recordings (issue 12 item 6): results/real/.
+"""Registration on the real recordings: results/real/.
 
 Called by scripts/real_results.sh after `regbench import asterix`. It
 

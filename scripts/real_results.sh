@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Regenerates results/real/ (issue 12 item 6) from the committed recordings and sites:
+# Regenerates results/real/ from the committed recordings and sites:
 # imports both recordings, then scripts/real_results.py solves, validates on held-out aircraft,
 # writes the CAT063 bias report, describes the long one-radar tracks and draws the figures.
 # Usage: scripts/real_results.sh [BUILD_DIR]   (default build/; regbench at BUILD_DIR/bin/regbench)

@@ -1,4 +1,4 @@
-// ceres-ml with a free range gain and a free clock offset on asynchronous scans (issue 10 item 11):
+// ceres-ml with a free range gain and a free clock offset on asynchronous scans:
 // two radars 100 km apart, 5 s / 8 s scans, a track crossing the baseline, B with a range gain of
 // 2e-4 and a clock offset of 0.8 s, both free. On a straight track the clock offset trades
 // against a common rotation, so its information is weak and comes from geometry only; the stated

@@ -485,7 +485,7 @@ TEST(Cli, ASensorWithoutPlotsNullsOnlyItsOwnBound) {
               1e-6 * r2["crlb"]["sigma"]["A"]["range_m"].get<double>());
 }
 
-// ceres-ml on the same three sensors: C's σ are null, A's and B's are stated (issue 11 item 5).
+// ceres-ml on the same three sensors: C's σ are null, A's and B's are stated.
 TEST(Cli, CeresMlStatesTheSigmaOfEverySensorWithPlots) {
   const Recorded rec = tiny_dataset();
   const fs::path three = sensors_with(rec, "three_ml.json", [](nlohmann::json& s) {

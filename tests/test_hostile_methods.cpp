@@ -19,7 +19,7 @@
 namespace regbench {
 namespace {
 
-// The first four are beyond the plausible ranges (refused at input since issue 11; kept so that a
+// The first four are beyond the plausible ranges (now refused at input; kept so that a
 // wider range cannot bring the crash back); the others lie inside them and must reach the method:
 // a site at the 10,000 km edge, the smallest σ, the largest σ, a plot at the radar's own site
 // (range 0: the azimuth's derivative is singular) and a plot at 100,000 km.

@@ -1,4 +1,4 @@
-// Rank-deficient problems keep their observable part (issue 10 item 2), stamped over every
+// Rank-deficient problems keep their observable part (docs/methods.md §10), stamped over every
 // registered method: on co-located radars only the differences between the sensors are
 // identifiable (docs/bounds.md §1). Whatever a method does along the unobservable directions, its error
 // projected on the observable subspace must be as small as on a full-rank problem, its answer
@@ -34,7 +34,7 @@ constexpr double kSigmas = 6.0;
 // passes.
 const std::set<std::string> kExcluded = {};
 
-// The methods of issue 10 item 2 (and ekf-bias) that must also say `rank_deficient` themselves
+// The methods that step in the observable subspace (and ekf-bias) that must also say `rank_deficient` themselves
 // (the harness says it for every ok result on a rank-deficient problem).
 const std::set<std::string> kMustSayRankDeficient = {"ceres-ls", "gls", "ls-linear", "rtqc",
                                                      "median", "ekf-bias"};

@@ -1,4 +1,4 @@
-// A sensor drops out, not the target (issue 10 item 4): a third radar that sees a target only
+// A sensor drops out, not the target: a third radar that sees a target only
 // outside the window shared by the other two leaves that target's window; the alignment keeps the
 // largest set of sensors with a common window and says in its notes what it left out. Tested on
 // the alignment itself, on a registration through it, and through `regbench solve`.

@@ -1,4 +1,4 @@
-// `ceres-ls` with `whiten` is generalised least squares for any number of sensors (issue 10 item 3):
+// `ceres-ls` with `whiten` is generalised least squares for any number of sensors:
 // the contrasts of an epoch share plots, so they are whitened jointly (core PairwiseResiduals).
 // On three radars in 3-D (nine free biases, synchronous scans, where the epoch-form CRLB is the
 // bound of the raw plots):

@@ -23,7 +23,8 @@
 //    forward-mode Jets; the blocks held in one deque, not owned by Ceres one by one) on the
 //    epoch's target block (2 or 3 numbers) and the sensor's bias block; the targets eliminated
 //    first (ordering: targets group 0, biases group 1) by a Schur-type linear solver (DENSE_SCHUR
-//    by default). About 1.2 kB more per plot in Ceres's structures.
+//    by default). Ceres's per-block structures make it several times the projected form's memory
+//    per plot.
 // In both, components the layout fixes are held at zero by a ceres::SubsetManifold, a sensor
 // without free components (a reference) is a constant block, and the free components carry the
 // layout's bounds.
@@ -1218,7 +1219,7 @@ REGBENCH_REGISTER_METHOD(MethodInfo{
     "form (projected): projected = Ceres sees the bias blocks only, every epoch's target solved in "
     "closed form (Gauss-Newton) inside the cost (variable projection; D numbers per epoch); joint = "
     "a target parameter block per epoch and Schur elimination (the same objective and minimum, "
-    "about 1.2 kB more per plot)\n"
+    "several times the memory per plot)\n"
     "loss (none): robust loss on each (epoch, sensor) residual block: none, huber, cauchy\n"
     "loss_scale (3): robust-loss threshold in sigma units of the whitened residual block\n"
     "max_iterations (50): Levenberg-Marquardt iterations at most (also capped by the budget)\n"

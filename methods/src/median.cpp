@@ -17,11 +17,11 @@
 // Windows (option `windows`):
 //  - "interleaved" (default): with W = M / window windows, window w takes epochs w, w + W, w + 2W,
 //    ... — every window sees the whole geometry, so each window estimate is a GLS estimate on 1/W
-//    of the data and the median costs only the median's efficiency (2/π asymptotically): measured
-//    on the crossing scenario (σ 50 m / 0.1°, 10 trials) 14 m RMSE against GLS's 12 m.
+//    of the data and the median costs only the median's efficiency (2/π asymptotically), so its
+//    error stays close to GLS's on clean data.
 //  - "consecutive": runs of `window` consecutive epochs of one target (a short arc each; the
 //    classic form, which also survives bursts of bad plots). Each short arc sees almost nothing of
-//    the common modes, so the window estimates are poor: 285 m RMSE on the same trials.
+//    the common modes, so the window estimates, and their median, are far poorer than GLS.
 //
 // Cost: every window pass over its epochs is charged as a fraction of one full pass over the
 // problem; the total (rounded up) is counted on the problem, plus one pass for the objective (the
@@ -312,8 +312,8 @@ REGBENCH_REGISTER_METHOD(MethodInfo{
     "max_drop_fraction (0.5): at most this fraction of a window's epochs is dropped by the gate\n"
     "windows (interleaved): 'interleaved' = window w of W takes every W-th epoch, so that every "
     "window sees the whole geometry; 'consecutive' = runs of consecutive epochs of one target "
-    "(robust to bursts of outliers, but each window sees a short arc: about 20 times the GLS "
-    "error on the crossing scenario)",
+    "(robust to bursts of outliers, but each window sees a short arc and little of the common "
+    "modes: far poorer than GLS)",
     [](const nlohmann::json& o) { return make(o); }});
 
 }  // namespace regbench

@@ -1,6 +1,6 @@
 // libFuzzer target: a scenario spec (scenarios::load_scenario, validate_scenario, and the JSON it
 // writes back, parsed again). Accepted or InputError; nothing else. It does not simulate: the
-// size of what a spec asks for is bounded elsewhere (issue 11 item 3), not by the reader.
+// size of what a spec asks for is bounded elsewhere (the scenario size limits), not by the reader.
 #include <string>
 
 #include "fuzz_input.hpp"
