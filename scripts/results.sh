@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Regenerates every committed results directory from the Release build in build/ (or
 # $REGBENCH_BUILD_DIR): results/paper, results/noise-sweep, results/crossing-3d, results/triad-3d
-# results/bias-sweep, results/ssr-3d and results/raw-plot-ml, each with its README. results/perf (benchmarks, ~10 minutes, needs a
-# quiet machine) only with --perf, by the commands of results/perf/README.md.
+# results/bias-sweep, results/ssr-3d, results/raw-plot-ml and results/real, each with its README, then
+# the index results/README.md. results/perf (benchmarks: long, and they need a quiet machine) only
+# with --perf, by the commands of results/perf/README.md.
 # Usage: scripts/results.sh [--perf | --raw-plot-ml]     (builds first; 2 threads, a few minutes in
 # all; --raw-plot-ml: results/raw-plot-ml alone)
 set -euo pipefail
@@ -78,4 +79,6 @@ if [[ "${1:-}" == "--perf" ]]; then
   "$root/scripts/perf_harness.sh" results/perf
   "$py" scripts/perf_report.py --dir results/perf
 fi
+# The index of every directory (results/README.md), rebuilt from their READMEs.
+"$py" scripts/results_index.py >/dev/null
 echo "done: git status results/ shows what moved"
