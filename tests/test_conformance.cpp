@@ -27,8 +27,8 @@ using namespace regbench;
 
 namespace {
 
-// The methods that evaluate their population on Budget::threads threads (docs/methods.md §1 lists the
-// same): the paper's GA in its three forms and pagmo's generational PSO (pso_gen, the one pagmo
+// The methods that evaluate their population on Budget::threads threads (docs/methods.md §1):
+// the paper's GA in its three forms and pagmo's generational PSO (pso_gen, the one pagmo
 // algorithm here that takes a batch evaluator). The others evaluate serially: NLopt's algorithms
 // call the objective one point at a time, pagmo's sga, de, cmaes and pso evaluate inside libpagmo's
 // evolve(), paper-objective-exact runs its local searches one after another, and the
