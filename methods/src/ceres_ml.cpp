@@ -3,10 +3,10 @@
 // Ceres as a bundle adjustment. It is a pseudo-likelihood: the aligned epochs are interpolated
 // (cubic splines of each sensor's plots at the other sensors' nodes), so they reuse and correlate
 // the raw plots, and its likelihood is exact only when every sensor measures at the same epochs
-// (DESIGN.md §3). Its curvature (the stated covariance) ignores that correlation; on asynchronous
+// (docs/bounds.md §2). Its curvature (the stated covariance) ignores that correlation; on asynchronous
 // scans the spread over trials can exceed it somewhat. The ML on the raw plots is `ml-track`.
 //
-// Model (DESIGN.md §4, core MlResiduals): for every epoch k and every sensor i present at k, the
+// Model (docs/models.md §7, core MlResiduals): for every epoch k and every sensor i present at k, the
 // whitened residual r_ik = √w_k · ((z_ik − b_i) − h_i(x_k)) / σ_i (range, azimuth wrapped, and in
 // 3-D elevation), w_k = 1/num_present the core's information weight (every raw plot counted once).
 // A free clock offset b_t moves the target, not the samples (clock_residual: z_ik ⊖ h_i(x_k −
@@ -23,7 +23,8 @@
 //    forward-mode Jets; the blocks held in one deque, not owned by Ceres one by one) on the
 //    epoch's target block (2 or 3 numbers) and the sensor's bias block; the targets eliminated
 //    first (ordering: targets group 0, biases group 1) by a Schur-type linear solver (DENSE_SCHUR
-//    by default). About 1.2 kB more per plot in Ceres's structures.
+//    by default). Ceres's per-block structures make it several times the projected form's memory
+//    per plot.
 // In both, components the layout fixes are held at zero by a ceres::SubsetManifold, a sensor
 // without free components (a reference) is a constant block, and the free components carry the
 // layout's bounds.
@@ -1218,7 +1219,7 @@ REGBENCH_REGISTER_METHOD(MethodInfo{
     "form (projected): projected = Ceres sees the bias blocks only, every epoch's target solved in "
     "closed form (Gauss-Newton) inside the cost (variable projection; D numbers per epoch); joint = "
     "a target parameter block per epoch and Schur elimination (the same objective and minimum, "
-    "about 1.2 kB more per plot)\n"
+    "several times the memory per plot)\n"
     "loss (none): robust loss on each (epoch, sensor) residual block: none, huber, cauchy\n"
     "loss_scale (3): robust-loss threshold in sigma units of the whitened residual block\n"
     "max_iterations (50): Levenberg-Marquardt iterations at most (also capped by the budget)\n"
