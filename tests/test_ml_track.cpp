@@ -176,3 +176,39 @@ TEST(MlTrack, NoHeavyTailOnTwoRadars3d) {
   std::cout << "  largest |error| / bound " << t.max_abs_z << "\n";
   EXPECT_LE(t.max_abs_z, 5.0);
 }
+
+// The knot floor: every target whose selected model is a spline of two or more intervals ends with
+// knots at most max_knot_spacing_s apart; CV and one-interval targets keep their selected model,
+// and 0 turns the floor off.
+TEST(MlTrack, ManoeuvringTargetsGetTheKnotFloor) {
+  const ScenarioSpec spec = parse_scenario(to_json(load_preset("ssr-3d")), "ssr-3d");
+  const Simulation sim = simulate(spec, derive_seed(1, 0, 12));
+  const Problem problem(sim.dataset, spec.alignment);
+  auto solve = [&](const nlohmann::json& options) {
+    Budget budget;
+    Rng rng(1);
+    const Result r = MethodRegistry::instance().create("ml-track", options)->solve(problem, budget, rng);
+    EXPECT_TRUE(is_ok(r.termination)) << r.message;
+    return r;
+  };
+  const double floor_s = 25.0;
+  const Result off = solve({{"max_knot_spacing_s", 0}});
+  const Result on = solve({{"max_knot_spacing_s", floor_s}});
+  ASSERT_TRUE(off.trajectories && on.trajectories);
+  ASSERT_EQ(off.trajectories->size(), on.trajectories->size());
+  int floored = 0;
+  for (std::size_t t = 0; t < off.trajectories->size(); ++t) {
+    const TrajectoryModel& before = (*off.trajectories)[t].model;
+    const TrajectoryModel& after = (*on.trajectories)[t].model;
+    if (before.kind == TrajectoryKind::kCubicSpline && before.num_intervals >= 2 && before.knot_spacing > floor_s) {
+      EXPECT_EQ(after.kind, TrajectoryKind::kCubicSpline);
+      EXPECT_LE(after.knot_spacing, floor_s * (1 + 1e-12)) << "target " << (*on.trajectories)[t].target;
+      ++floored;
+    } else if (before.kind != TrajectoryKind::kCubicSpline || before.num_intervals < 2) {
+      EXPECT_EQ(after.kind, before.kind);
+      EXPECT_EQ(after.num_parameters(), before.num_parameters());
+    }
+  }
+  EXPECT_GT(floored, 0) << "no manoeuvring target in the fixture: the test tests nothing";
+  EXPECT_NE(on.message.find("knot floor"), std::string::npos) << on.message;
+}

@@ -68,6 +68,9 @@ struct TrackOptions {
   // of the elevation biases ×5 on crossing-3d, trial 158: errors of 10 CV-σ), while a misfit
   // too small to pass 0.9999 (gain ≲ 27 on 6 dof) moves the biases by about a σ at most there.
   double selection_acceptance = 0.9999;
+  // Auto mode: the largest knot spacing of a target whose selected model is a spline of two or more
+  // intervals (dense_floor_stage); 0 turns the floor off.
+  double max_knot_spacing_s = 40.0;
 };
 
 // Levenberg–Marquardt iterations of the CV stage in auto mode (the straight presets need 3–4).
@@ -161,7 +164,10 @@ class MlTrack final : public Method {
     Stage st = run_stage(problem, tracks, bias, frame, frame.limit - reserve, trace,
                          auto_models ? std::min(o_.max_iterations, kStageOneIterations) : o_.max_iterations);
     msg << "stage 1 (" << model_words(tracks) << ") " << st.words;
-    if (o_.trajectory == TrajectoryChoice::kAuto && st.usable) further_stages(problem, tracks, bias, frame, reserve, trace, st, msg);
+    if (o_.trajectory == TrajectoryChoice::kAuto && st.usable) {
+      further_stages(problem, tracks, bias, frame, reserve, trace, st, msg);
+      dense_floor_stage(problem, tracks, bias, frame, reserve, trace, st, msg);
+    }
     result.params = to_params(layout, bias);
     layout.clamp(result.params);
     result.termination = st.termination;
@@ -248,6 +254,51 @@ class MlTrack final : public Method {
       }
       st = next;
     }
+  }
+
+  // The selection tests each target on its own: a misfit too small to reject any one target's model
+  // (a turn's onset smoothed by knots far apart) is the same on many targets, and over a network's
+  // hours it moves the clock offsets and ranges by several σ. A target whose selected model is a
+  // spline of two or more intervals has shown a manoeuvre: its knots are halved (an exact
+  // embedding) until at most max_knot_spacing_s apart, and one more solve starts from the answer.
+  void dense_floor_stage(const Problem& problem, std::vector<TargetTrajectory>& tracks,
+                         std::vector<std::array<double, kNumBiasComponents>>& bias,
+                         const ceres_methods::SolveFrame& frame, long reserve, ceres_methods::BestSoFarTrace& trace,
+                         Stage& st, std::ostringstream& msg) const {
+    if (!(o_.max_knot_spacing_s > 0.0)) return;
+    std::vector<TargetTrajectory> dense = tracks;
+    int changed = 0;
+    for (TargetTrajectory& t : dense) {
+      if (t.model.kind != TrajectoryKind::kCubicSpline || t.model.num_intervals < 2) continue;
+      bool refined = false;
+      while (t.model.knot_spacing > o_.max_knot_spacing_s) {
+        const TrajectoryModel finer = TrajectoryModel::cubic_spline(
+            t.model.dimension, t.model.t0, t.model.t0 + t.model.num_intervals * t.model.knot_spacing,
+            t.model.knot_spacing / 2.0);
+        std::vector<double> params = embed_trajectory(t.model, t.params, finer);
+        if (params.empty()) break;
+        t.model = finer;
+        t.params = std::move(params);
+        refined = true;
+      }
+      changed += refined ? 1 : 0;
+    }
+    if (changed == 0) return;
+    if (problem.evaluations() >= frame.limit - reserve) {
+      msg << "; no budget left for the knot floor's solve";
+      return;
+    }
+    const auto backup_bias = bias;
+    Stage next = run_stage(problem, dense, bias, frame, frame.limit - reserve, trace, o_.max_iterations);
+    msg << "; knot floor (" << changed << " manoeuvring targets' knots at most " << o_.max_knot_spacing_s
+        << " s apart) " << next.words;
+    if (!next.usable) {
+      bias = backup_bias;
+      msg << "; not usable, the previous stage kept";
+      return;
+    }
+    tracks = std::move(dense);
+    st = next;
   }
 
   // Stage 1's model: CV (auto, cv), or the knot rule's spline (spline; and auto on WGS-84 sites,
@@ -396,6 +447,7 @@ std::unique_ptr<Method> make_ml_track(const nlohmann::json& json) {
   o.loss_scale = r.number("loss_scale", o.loss_scale, 1e-9, 1e9);
   o.max_iterations = static_cast<int>(r.integer("max_iterations", o.max_iterations, 1, 100000));
   o.selection_acceptance = r.number("selection_acceptance", o.selection_acceptance, 0.5, 1.0 - 1e-12);
+  o.max_knot_spacing_s = r.number("max_knot_spacing_s", o.max_knot_spacing_s, 0.0, 1e9);
   o.function_tolerance = r.number("function_tolerance", o.function_tolerance, 0.0, 1.0);
   o.parameter_tolerance = r.number("parameter_tolerance", o.parameter_tolerance, 0.0, 1.0);
   r.finish();
@@ -417,7 +469,10 @@ REGBENCH_REGISTER_METHOD(MethodInfo{
     "min_plots_per_interval (8): knot rule: plots of every sensor per knot interval, on average\n"
     "selection_acceptance (0.9999): quantile of the model selection's chi-square and likelihood-ratio "
     "tests (a spline chosen by chance costs the 3-D elevation offsets much information)\n"
-    "knot_spacing_s (0): > 0 overrides the knot rule\n"
+    "max_knot_spacing_s (40): auto: a target whose selected model is a spline of 2 or more intervals "
+    "(a manoeuvre) gets its knots halved until at most this far apart, then one more solve (per-target "
+    "tests miss a misfit shared by many targets, which moves clock offsets and ranges over hours); 0 = off\n"
+        "knot_spacing_s (0): > 0 overrides the knot rule\n"
     "loss (none): robust loss on each plot's whitened residual: none, huber, cauchy\n"
     "loss_scale (3): robust-loss threshold in sigma units\n"
     "max_iterations (100): Levenberg-Marquardt iterations per stage at most (also capped by the budget)\n"
