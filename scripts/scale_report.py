@@ -82,10 +82,13 @@ def write_readme(out, rows, target_lines):
             "(or the raw-plot bound's where the method gives none).", "",
             "![time and memory per plot](scale.png)", ""] + rows + ["", "Against the targets:", ""] + \
         target_lines + [""]
-    try:
-        text += open(f"{out}/peer.md").read().replace("# ", "## ", 1).splitlines()
-    except FileNotFoundError:
-        pass
+    # The other scripts' sections, where they have run: the peer comparison, the trajectory model's
+    # own bias, the import's speed, the benchmark family's time per plot.
+    for part in ("peer.md", "model_bias.md", "import.md", "bench_scale.md"):
+        try:
+            text += [""] + open(f"{out}/{part}").read().replace("# ", "## ", 1).splitlines()
+        except FileNotFoundError:
+            pass
     open(f"{out}/README.md", "w").write("\n".join(text) + "\n")
 
 
