@@ -170,6 +170,74 @@ bool elevation_for_height(const Vec3& o, const Mat3& R, const Geodetic& site, do
   return true;
 }
 
+namespace {
+constexpr double kWgs84A = 6378137.0, kWgs84F = 1.0 / 298.257223563;
+constexpr double kWgs84E2 = kWgs84F * (2.0 - kWgs84F), kWgs84B = kWgs84A * (1.0 - kWgs84F);
+constexpr double kWgs84Ep2 = kWgs84E2 / ((1.0 - kWgs84F) * (1.0 - kWgs84F));  // e'^2
+// Nearer the polar axis than this the Bowring step loses accuracy: the exact inversion there.
+constexpr double kNearAxisM = 100000.0;
+}  // namespace
+
+HeightLocator::HeightLocator(const Geodetic& site)
+    : site_(site), origin_(geodetic_to_ecef(site)), rotation_(enu_to_ecef_rotation(site)) {
+  const double s = std::sin(site.lat_deg * M_PI / 180.0), w = std::sqrt(1.0 - kWgs84E2 * s * s);
+  meridian_radius_m_ = kWgs84A * (1.0 - kWgs84E2) / (w * w * w);
+  normal_radius_m_ = kWgs84A / w;
+}
+
+bool HeightLocator::height_at(const Vec3& p, double& height_m, Vec3& normal) const {
+  const double pxy = std::sqrt(p.x() * p.x() + p.y() * p.y());
+  if (pxy < kNearAxisM) return false;
+  // Bowring: the parametric latitude's tangent, then the geodetic latitude's sine and cosine.
+  const double t = (kWgs84A * p.z()) / (kWgs84B * pxy);
+  const double cb = 1.0 / std::sqrt(1.0 + t * t), sb = t * cb;
+  const double num = p.z() + kWgs84Ep2 * kWgs84B * sb * sb * sb, den = pxy - kWgs84E2 * kWgs84A * cb * cb * cb;
+  const double inv = 1.0 / std::sqrt(num * num + den * den);
+  const double c = den * inv, s = num * inv;
+  height_m = pxy * c + p.z() * s - kWgs84A * std::sqrt(1.0 - kWgs84E2 * s * s);
+  normal = {c * p.x() / pxy, c * p.y() / pxy, s};
+  return true;
+}
+
+bool HeightLocator::locate(double range_m, double azimuth_deg, double height_m, double& elevation_deg,
+                           Vec3& ecef) const {
+  const double hs = site_.height_m;
+  if (!(height_m > hs - range_m + 1e-3 && height_m < hs + range_m - 1e-3)) {  // near the ends: as before
+    if (!elevation_for_height(origin_, rotation_, site_, range_m, azimuth_deg, height_m, elevation_deg)) return false;
+    ecef = origin_ + rotation_ * polar_to_enu(range_m, azimuth_deg, elevation_deg);
+    return true;
+  }
+  const double az = azimuth_deg * M_PI / 180.0;
+  // The start: the answer on the sphere of the ellipsoid's radius of curvature along the azimuth.
+  const double sa = std::sin(az), ca = std::cos(az);
+  const double re = 1.0 / (ca * ca / meridian_radius_m_ + sa * sa / normal_radius_m_);
+  double e = std::asin(std::clamp(((re + height_m) * (re + height_m) - (re + hs) * (re + hs) - range_m * range_m) /
+                                      (2.0 * range_m * (re + hs)), -1.0, 1.0));
+  const Vec3 horizontal = rotation_ * Vec3(sa, ca, 0.0), up = rotation_.col(2);
+  double lo = -M_PI / 2, hi = M_PI / 2;
+  for (int it = 0; it < 60; ++it) {
+    const double se = std::sin(e), ce = std::cos(e);
+    ecef = origin_ + range_m * (ce * horizontal + se * up);
+    double h = 0.0;
+    Vec3 normal;
+    if (!height_at(ecef, h, normal)) break;
+    const double f = h - height_m;
+    if (std::abs(f) < 1e-7) {
+      elevation_deg = e * 180.0 / M_PI;
+      return true;
+    }
+    (f > 0 ? hi : lo) = e;
+    const double slope = range_m * normal.dot(ce * up - se * horizontal);
+    double next = slope > 0.0 ? e - f / slope : 0.5 * (lo + hi);
+    if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
+    e = next;
+  }
+  // Near the polar axis, or no convergence: the exact form.
+  if (!elevation_for_height(origin_, rotation_, site_, range_m, azimuth_deg, height_m, elevation_deg)) return false;
+  ecef = origin_ + rotation_ * polar_to_enu(range_m, azimuth_deg, elevation_deg);
+  return true;
+}
+
 // ---- import ----------------------------------------------------------------------------------
 
 namespace {
@@ -476,12 +544,14 @@ std::pair<long, long> borrow_heights(std::vector<Candidate>& cands, std::size_t 
 }
 
 // Elevation (radars) or polar coordinates (ADS-B), and the ECEF position for the gate.
-void locate(std::vector<Candidate>& cands, const std::vector<SensorEntry>& sensors) {
+void locate(std::vector<Candidate>& cands, const std::vector<SensorEntry>& sensors, bool derive_elevation) {
   std::vector<Vec3> origin;
   std::vector<Mat3> rotation;
+  std::vector<HeightLocator> locator;
   for (const SensorEntry& s : sensors) {
     origin.push_back(geodetic_to_ecef(s.site));
     rotation.push_back(enu_to_ecef_rotation(s.site));
+    locator.emplace_back(s.site);
   }
   in_parallel(cands.size(), cands.size() >= 20000, [&](std::size_t lo, std::size_t hi) {
     for (std::size_t i = lo; i < hi; ++i) {
@@ -494,6 +564,9 @@ void locate(std::vector<Candidate>& cands, const std::vector<SensorEntry>& senso
         c.range_m = p.range_m;
         c.azimuth_deg = p.azimuth_deg;
         c.elevation_deg = p.elevation_deg;
+      } else if (!derive_elevation) {
+        if (!locator[k].locate(c.range_m, c.azimuth_deg, *c.height_m, c.elevation_deg, c.ecef))
+          c.reason = "height inconsistent with the slant range";
       } else if (!elevation_for_height(origin[k], rotation[k], s.site, c.range_m, c.azimuth_deg, *c.height_m,
                                        c.elevation_deg)) {
         c.reason = "height inconsistent with the slant range";
@@ -506,7 +579,9 @@ void locate(std::vector<Candidate>& cands, const std::vector<SensorEntry>& senso
 
 // The gate over one target's plots `idx` (all sensors, sorted by time): a plot consistent with
 // fewer than half of its neighbours in time is marked 1. Times and positions are copied next to
-// each other first: the neighbours are read many times each.
+// each other first: the neighbours are read many times each. Consistency is symmetric, so each pair
+// is tested once, from its earlier plot; the windows are each plot's own, [t − window, t + window]
+// as rounded, so that a pair at the edge counts as before for each of its two plots.
 void gate_target(const std::vector<Candidate>& cands, const std::vector<std::size_t>& idx, const ImportOptions& opt,
                  std::vector<char>& mark) {
   struct Point {
@@ -516,19 +591,28 @@ void gate_target(const std::vector<Candidate>& cands, const std::vector<std::siz
   std::vector<Point> pts;
   pts.reserve(idx.size());
   for (std::size_t i : idx) pts.push_back({cands[i].t, cands[i].ecef});
-  std::size_t lo = 0;
+  std::vector<int> neighbours(pts.size(), 0), consistent(pts.size(), 0);
+  const double w = opt.gate_window_s;
   for (std::size_t a = 0; a < pts.size(); ++a) {
     const Point& pa = pts[a];
-    while (pts[lo].t < pa.t - opt.gate_window_s) ++lo;
-    int neighbours = 0, consistent = 0;
-    for (std::size_t b = lo; b < pts.size() && pts[b].t <= pa.t + opt.gate_window_s; ++b) {
-      if (b == a) continue;
-      ++neighbours;
-      if ((pa.ecef - pts[b].ecef).norm() <= opt.gate_speed_mps * std::abs(pa.t - pts[b].t) + opt.gate_distance_m)
-        ++consistent;
+    const double a_until = pa.t + w;
+    for (std::size_t b = a + 1; b < pts.size(); ++b) {
+      const Point& pb = pts[b];
+      const bool in_a = pb.t <= a_until, in_b = pa.t >= pb.t - w;  // b in a's window, a in b's
+      if (!in_a && !in_b) break;
+      const bool ok = (pa.ecef - pb.ecef).norm() <= opt.gate_speed_mps * std::abs(pa.t - pb.t) + opt.gate_distance_m;
+      if (in_a) {
+        ++neighbours[a];
+        consistent[a] += ok;
+      }
+      if (in_b) {
+        ++neighbours[b];
+        consistent[b] += ok;
+      }
     }
-    if (neighbours > 0 && 2 * consistent < neighbours) mark[idx[a]] = 1;
   }
+  for (std::size_t a = 0; a < pts.size(); ++a)
+    if (neighbours[a] > 0 && 2 * consistent[a] < neighbours[a]) mark[idx[a]] = 1;
 }
 
 // Duplicates among one target's plots not rejected by the gate (one sensor, one time): the first
@@ -699,14 +783,14 @@ ImportResult ReportImporter::finish(const std::vector<FileContents>& files) {
     if (e.reference && e.id.rfind("adsb-", 0) == 0 && st.first_site) e.site = st.first_site->antenna();
   const std::size_t targets = st.names.size();
   const std::pair<long, long> heights = borrow_heights(st.cands, targets, st.opt.height_window_s);
-  locate(st.cands, st.sensors);
+  locate(st.cands, st.sensors, st.opt.derive_elevation);
   const long gate_rejected = gate_and_duplicates(st.cands, targets, st.opt);
   ImportResult out;
   out.dataset.dimension = 3;
   out.dataset.frame = FrameKind::kWgs84;
   const std::vector<int> sensor_index = st.make_sensors(st.count_kept(), out.dataset);
   const long multi = st.make_plots(sensor_index, out);
-  std::vector<Candidate>().swap(st.cands);  // the summary needs only counts
+  std::vector<Candidate>().swap(st.cands);
   out.warnings = st.warnings(out.dataset);
   out.summary = st.summary(files, out.dataset, out.target_names.size(), multi, heights, gate_rejected, out.warnings);
   return out;

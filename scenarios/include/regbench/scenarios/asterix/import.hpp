@@ -135,6 +135,26 @@ bool elevation_for_height(const Geodetic& site, double range_m, double azimuth_d
 bool elevation_for_height(const Vec3& site_ecef, const Mat3& enu_to_ecef, const Geodetic& site, double range_m,
                           double azimuth_deg, double height_m, double& elevation_deg);
 
+// The position of a range–azimuth–height radar's plot (what the gate needs of it): the elevation at
+// which the line of slant range r reaches ellipsoidal height h, and that point in ECEF. Newton steps
+// on the exact slope (the ellipsoid's normal), the height of each trial point from one Bowring step
+// for its latitude: the height is stationary in the latitude, so that step's error does not reach
+// it. Heights agree with the exact inversion's to far below a micrometre, but the elevation is not
+// elevation_for_height's to the last bit: --derive-elevation, which writes it, keeps that one.
+class HeightLocator {
+ public:
+  explicit HeightLocator(const Geodetic& site);
+  // False when no elevation in [-90°, 90°] reaches the height (as elevation_for_height).
+  bool locate(double range_m, double azimuth_deg, double height_m, double& elevation_deg, Vec3& ecef) const;
+
+ private:
+  bool height_at(const Vec3& p, double& height_m, Vec3& normal) const;
+  Geodetic site_;
+  Vec3 origin_;
+  Mat3 rotation_;
+  double meridian_radius_m_ = 0.0, normal_radius_m_ = 0.0;  // at the site
+};
+
 // PLOTS.csv with the columns sensor,target,time_s,range_m,azimuth_deg,elevation_deg,
 // flight_level,ground_speed_mps,heading_deg,height_m (a height sensor's elevation cell is empty,
 // the others' height cell).
