@@ -5,7 +5,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <functional>
 #include <random>
+#include <sstream>
 
 #include "regbench/core/error.hpp"
 #include "regbench/core/geometry.hpp"
@@ -66,4 +70,170 @@ TEST(AsterixPipeline, HeightLocatorRefusesUnreachableHeights) {
   EXPECT_FALSE(locator.locate(1000.0, 10.0, 700.0 - 1500.0, e, ecef));
   EXPECT_TRUE(locator.locate(1000.0, 10.0, 700.0 + 999.0, e, ecef));
   EXPECT_NEAR(e, 90.0, 3.0);
+}
+
+namespace {
+
+using Bytes = std::vector<std::uint8_t>;
+
+// A scratch directory removed at the end of the test.
+struct TempDir {
+  fs::path path;
+  explicit TempDir(const std::string& name) : path(fs::temp_directory_path() / name) {
+    fs::remove_all(path);
+    fs::create_directories(path);
+  }
+  ~TempDir() { fs::remove_all(path); }
+  std::string file(const std::string& name, const Bytes& bytes) const {
+    const fs::path p = path / name;
+    std::ofstream o(p, std::ios::binary);
+    o.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+    return p.string();
+  }
+};
+
+// A recording of several MB (many batches of the reading thread, which then waits for room):
+// ssr-3d with more targets over an hour, as the benchmark's, GPS or raw.
+struct Recording {
+  std::vector<Bytes> blocks;
+  std::vector<RadarSite> sites;
+};
+const Recording& recording() {
+  static const Recording r = [] {
+    ScenarioSpec spec = load_preset("ssr-3d");
+    spec.duration_s = 1800.0;
+    spec.targets.at(0).count = 10;
+    spec.targets.at(1).count = 90;
+    validate_scenario(spec);
+    const ExportResult ex = export_simulation(simulate(spec, 5), spec, {});
+    return Recording{ex.blocks, ex.sites};
+  }();
+  return r;
+}
+
+Bytes raw_of(const std::vector<Bytes>& blocks) {
+  Bytes raw;
+  for (const Bytes& b : blocks) raw.insert(raw.end(), b.begin(), b.end());
+  return raw;
+}
+
+// What an import gave: PLOTS.csv, SENSORS.json's dataset and IMPORT.json; or the error.
+std::string outcome(const std::function<ImportResult()>& import) {
+  try {
+    const ImportResult r = import();
+    std::ostringstream o;
+    write_import_plots_csv(r, o);
+    return o.str() + r.summary.dump() + "\n" + std::to_string(r.dataset.sensors.size());
+  } catch (const InputError& e) {
+    return std::string("error: ") + e.what();
+  }
+}
+
+ImportOptions with_threads(unsigned n) {
+  ImportOptions o;
+  o.threads = n;
+  return o;
+}
+
+}  // namespace
+
+// Two files, read on a thread of their own in batches while the reports are imported: the files
+// written are those of every block imported in file order, for one thread or several, whatever
+// the chunk size.
+TEST(AsterixPipeline, PipelinedImportEqualsBlocksInFileOrder) {
+  const TempDir dir("regbench_asterix_pipeline");
+  const Recording& rec = recording();
+  const std::size_t half = rec.blocks.size() / 2;
+  const std::vector<Bytes> first(rec.blocks.begin(), rec.blocks.begin() + static_cast<long>(half)),
+      second(rec.blocks.begin() + static_cast<long>(half), rec.blocks.end());
+  const std::vector<std::string> paths = {dir.file("a.gps", make_gps(first)), dir.file("b.raw", raw_of(second))};
+  // More batches than wait at once: the reader waits for room.
+  ASSERT_GT(fs::file_size(paths[0]) + fs::file_size(paths[1]), std::uintmax_t{2} << 20);
+  const std::string expected = outcome([&] {
+    return import_reports({read_asterix_file(paths[0], {}), read_asterix_file(paths[1], {})}, rec.sites, {});
+  });
+  ASSERT_EQ(expected.rfind("sensor,", 0), 0u) << expected.substr(0, 200);
+  for (unsigned threads : {1u, 2u, 3u})
+    for (std::size_t chunk : {std::size_t{4093}, std::size_t{1} << 20}) {
+      ReadOptions ro;
+      ro.chunk_bytes = chunk;
+      EXPECT_EQ(outcome([&] { return import_asterix_files(paths, rec.sites, ro, with_threads(threads)); }), expected)
+          << threads << " threads, chunk " << chunk;
+    }
+}
+
+// Errors through the pipelined path: a file cut inside a block far into it (after many batches),
+// a corrupt block, each as the first or the second file: the error of the file decoded whole
+// (its name, the byte offset), for any number of threads; with --skip-bad-blocks the same import.
+TEST(AsterixPipeline, ErrorsAtTheirByteOffsetThroughThePipeline) {
+  const TempDir dir("regbench_asterix_pipeline_errors");
+  const Recording& rec = recording();
+  const Bytes gps = make_gps(rec.blocks);
+  const FileContents all = decode_bytes(gps, "whole", {});
+  const DecodedBlock& late = all.blocks.at(all.blocks.size() - 3);
+  const Bytes cut(gps.begin(), gps.begin() + static_cast<long>(late.offset + late.length / 2));
+  std::size_t i = all.blocks.size() / 2;
+  while (all.blocks.at(i).category != 48) ++i;
+  const std::size_t at = all.blocks.at(i).offset;
+  Bytes corrupt = gps;
+  for (std::size_t k = 3; k < 7; ++k) corrupt[at + k] = 0x01;
+  corrupt[at + 6] = 0x03;
+  corrupt[at + 7] = 0x80;
+  const std::string good = dir.file("good.gps", gps);
+  for (const Bytes* file : {&cut, static_cast<const Bytes*>(&corrupt)}) {
+    const Bytes& bytes = *file;
+    const std::string path = dir.file("bad.gps", bytes);
+    std::string whole_error;  // the file decoded whole: the first problem in file order
+    try {
+      decode_bytes(bytes, path, {});
+    } catch (const InputError& e) {
+      whole_error = e.what();
+    }
+    const std::size_t offset = file == &cut ? late.offset : at;  // the cut block's, the corrupt record's block
+    ASSERT_NE(whole_error.find("byte offset"), std::string::npos) << whole_error;
+    EXPECT_GE(std::stoul(whole_error.substr(whole_error.find("byte offset") + 12)), offset) << whole_error;
+    EXPECT_LT(std::stoul(whole_error.substr(whole_error.find("byte offset") + 12)), offset + 65536) << whole_error;
+    for (const std::vector<std::string>& paths : {std::vector<std::string>{path, good}, std::vector<std::string>{good, path}})
+      for (bool skip : {false, true}) {
+        ReadOptions ro;
+        ro.skip_bad_blocks = skip;
+        const std::string expected = outcome([&] { return import_asterix_files(paths, rec.sites, ro, with_threads(1)); });
+        if (skip) EXPECT_EQ(expected.rfind("sensor,", 0), 0u) << expected.substr(0, 300);
+        else EXPECT_EQ(expected, "error: " + whole_error);
+        for (unsigned threads : {2u, 4u})
+          EXPECT_EQ(outcome([&] { return import_asterix_files(paths, rec.sites, ro, with_threads(threads)); }), expected)
+              << threads << " threads, skip " << skip;
+      }
+  }
+  EXPECT_NE(late.offset, at);
+}
+
+// The progress callback: every file by its path, in order, the bytes read growing to its length.
+TEST(AsterixPipeline, ProgressNamesEachFile) {
+  const TempDir dir("regbench_asterix_pipeline_progress");
+  const Recording& rec = recording();
+  const std::vector<std::string> paths = {dir.file("a.gps", make_gps(rec.blocks)), dir.file("b.raw", raw_of(rec.blocks))};
+  for (unsigned threads : {1u, 2u}) {
+    ReadOptions ro;
+    ro.chunk_bytes = 1 << 16;
+    std::vector<std::string> seen;
+    long last = 0, last_total = 0;
+    ro.progress = [&](const std::string& file, long done, long total) {
+      if (seen.empty() || seen.back() != file) {
+        if (!seen.empty()) {
+          EXPECT_EQ(last, last_total);
+        }
+        seen.push_back(file);
+        last = 0;
+      }
+      EXPECT_GE(done, last);
+      EXPECT_LE(done, total);
+      last = done;
+      last_total = total;
+    };
+    import_asterix_files(paths, rec.sites, ro, with_threads(threads));
+    EXPECT_EQ(seen, paths);
+    EXPECT_EQ(last, last_total);
+    EXPECT_EQ(last_total, static_cast<long>(fs::file_size(paths[1])));
+  }
 }

@@ -200,7 +200,8 @@ TEST(AsterixStream, ImportInChunksWritesTheSameFiles) {
     ReadOptions o;
     o.chunk_bytes = chunk;
     long calls = 0;
-    o.progress = [&](long done, long total) {
+    o.progress = [&](const std::string& file, long done, long total) {
+      EXPECT_EQ(file, path);
       EXPECT_LE(done, total);
       ++calls;
     };

@@ -7,7 +7,6 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <filesystem>
 #include <iostream>
 
 #include "cli.hpp"
@@ -39,7 +38,7 @@ void print_help() {
       "         [--sigma-range-m 50] [--sigma-azimuth-deg 0.05] [--sigma-elevation-deg 0.1]\n"
       "         [--gate-speed-mps 400] [--gate-distance-m 3000] [--gate-window-s 60]\n"
       "         [--height-window-s 30] [--geoid-m 0] [--qnh-hpa 1013.25] [--isa-deviation-k 0]\n"
-      "         [--sigma-height-m 25] [--derive-elevation]\n\n"
+      "         [--sigma-height-m 25] [--derive-elevation] [--threads N]\n\n"
       "Decodes ASTERIX CAT048 (+ CAT034 north markers, CAT021 ADS-B; CAT001/002 are decoded and\n"
       "counted) and writes DIR/SENSORS.json and DIR/PLOTS.csv in the formats `regbench solve`\n"
       "reads (WGS-84, 3-D), and DIR/IMPORT.json: what was read, kept and why not.\n"
@@ -54,21 +53,27 @@ void print_help() {
       "skips such blocks and counts them. See scenarios/FORMAT.md.\n"
       "The files are read in chunks, decoded block by block; on a terminal (or with --progress) the\n"
       "bytes read and the rate are shown on standard error while a file takes longer than a second.\n"
+      "With two or more threads (default: every core) the files are read and decoded on one while\n"
+      "the reports are imported on another; the files written are the same for any --threads.\n"
       "`regbench solve --asterix FILE --sites SITES.json` takes the same options and solves the\n"
       "import without writing it.\n";
 }
 
-// Bytes read, of the total, and the rate, once a second on standard error: on a terminal one
-// line rewritten and erased at the end, else (--progress into a file) a line each time.
+// Bytes read of each file, of its length, and the rate, once a second on standard error: on a
+// terminal one line rewritten and erased at the end, else (--progress into a file) a line each time.
 class Progress {
  public:
-  Progress(bool on, std::string file) : on_(on), tty_(::isatty(2) != 0), file_(std::move(file)) {}
+  explicit Progress(bool on) : on_(on), tty_(::isatty(2) != 0) {}
   ~Progress() {
     if (shown_ && tty_) std::cerr << "\r\033[K" << std::flush;
   }
-  void operator()(long done, long total) {
+  void operator()(const std::string& file, long done, long total) {
     if (!on_) return;
     const auto now = std::chrono::steady_clock::now();
+    if (file != file_) {  // a new file: its own second before the first line, its own rate
+      file_ = file;
+      start_ = last_ = now;
+    }
     if (now - last_ < std::chrono::seconds(1)) return;
     last_ = now;
     const double s = std::chrono::duration<double>(now - start_).count();
@@ -84,8 +89,7 @@ class Progress {
   bool on_, tty_;
   std::string file_;
   bool shown_ = false;
-  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
-  std::chrono::steady_clock::time_point last_ = start_;  // nothing in the first second
+  std::chrono::steady_clock::time_point start_, last_;
 };
 
 ImportOptions import_options(const Args& a) {
@@ -104,6 +108,8 @@ ImportOptions import_options(const Args& a) {
   io.isa_deviation_k = number_option(a, "--isa-deviation-k", io.isa_deviation_k, -80.0);
   if (io.isa_deviation_k > 60.0) throw InputError("", 0, "--isa-deviation-k", "must be <= 60 (K)");
   io.derive_elevation = a.has("--derive-elevation");
+  // solve's --threads, or import's own: the import's threads (the result does not depend on them).
+  if (a.has("--threads")) io.threads = static_cast<unsigned>(a.integer("--threads", 1, 1, 4096));
   return io;
 }
 
@@ -143,17 +149,9 @@ ImportResult import_asterix(const Args& a, const std::vector<std::string>& files
   ro.skip_bad_blocks = a.has("--skip-bad-blocks");
   const ImportOptions io = import_options(a);
   const std::vector<RadarSite> sites = read_sites_json(a.get("--sites"));
-  ReportImporter importer(sites, io);
-  std::vector<FileContents> read;
-  for (const std::string& f : files) {
-    std::error_code ec;
-    const std::uintmax_t bytes = std::filesystem::file_size(f, ec);
-    importer.reserve_for_bytes(ec ? 0 : bytes);
-    Progress progress(a.has("--progress") || ::isatty(2), f);
-    ro.progress = [&](long done, long total) { progress(done, total); };
-    read.push_back(stream_asterix_file(f, ro, [&](const DecodedBlock& b) { importer.add(b); }));
-  }
-  ImportResult r = importer.finish(read);
+  Progress progress(a.has("--progress") || ::isatty(2));
+  ro.progress = [&](const std::string& file, long done, long total) { progress(file, done, total); };
+  ImportResult r = import_asterix_files(files, sites, ro, io);
   if (r.dataset.plots.empty()) throw InputError(files.at(0), 0, "", "no plot could be imported (see the reasons above)");
   print_import_summary(r);
   return r;
@@ -162,6 +160,7 @@ ImportResult import_asterix(const Args& a, const std::vector<std::string>& files
 int cmd_import(int argc, char** argv) {
   std::vector<OptionDef> defs = asterix_import_options();
   defs.push_back({"--out", true});
+  defs.push_back({"--threads", true});
   const Args a = parse_args(argc, argv, 2, defs);
   if (a.help) {
     print_help();

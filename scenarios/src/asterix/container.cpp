@@ -65,7 +65,7 @@ class Window {
       if (r < 0 && errno == EINTR) continue;
       if (r <= 0) throw InputError(file_, 0, "", r == 0 ? "the file became shorter while read" : "read error");
       len_ += static_cast<std::size_t>(r);
-      if (progress_) progress_(static_cast<long>(base_ + len_), static_cast<long>(size_));
+      if (progress_) progress_(file_, static_cast<long>(base_ + len_), static_cast<long>(size_));
     }
   }
 
@@ -74,7 +74,7 @@ class Window {
   int fd_ = -1;
   std::size_t size_ = 0;
   std::size_t chunk_ = 1;
-  std::function<void(long, long)> progress_;
+  std::function<void(const std::string&, long, long)> progress_;
   std::string file_;
   std::vector<std::uint8_t> buf_;
   std::size_t base_ = 0, len_ = 0;  // buf_ holds the file's bytes [base_, base_ + len_)
@@ -364,7 +364,7 @@ Container detect_container(const std::vector<std::uint8_t>& bytes) {
 FileContents stream_bytes(const std::uint8_t* data, std::size_t size, const std::string& name,
                           const ReadOptions& options, const BlockSink& sink) {
   Window w(data, size);
-  return stream_window(w, name, options, [&](DecodedBlock& b) { sink(b); });
+  return stream_window(w, name, options, sink);
 }
 
 FileContents decode_bytes(const std::vector<std::uint8_t>& bytes, const std::string& name,
@@ -385,7 +385,7 @@ FileContents stream_asterix_file(const std::string& path, const ReadOptions& opt
     return stream_bytes(bytes.data(), bytes.size(), path, options, sink);
   }
   Window w(f.fd, static_cast<std::size_t>(st.st_size), options, path);
-  return stream_window(w, path, options, [&](DecodedBlock& b) { sink(b); });
+  return stream_window(w, path, options, sink);
 }
 
 FileContents read_asterix_file(const std::string& path, const ReadOptions& options) {

@@ -13,6 +13,10 @@
 #include <istream>
 #include <ostream>
 #include <streambuf>
+#include <condition_variable>
+#include <deque>
+#include <exception>
+#include <mutex>
 #include <thread>
 #include <unordered_map>
 
@@ -253,7 +257,7 @@ using SourceKey = std::pair<int, DataSource>;  // (0 radar | 1 ADS-B, source)
 // Runs a and b, side by side when there is enough work (the harness runs on two cores).
 template <class A, class B>
 void side_by_side(bool enough_work, const A& a, const B& b) {
-  if (!enough_work || std::thread::hardware_concurrency() < 2) {
+  if (!enough_work) {
     a();
     b();
     return;
@@ -262,6 +266,13 @@ void side_by_side(bool enough_work, const A& a, const B& b) {
   a();
   other.join();
 }
+
+unsigned threads_of(const ImportOptions& o) {
+  return o.threads > 0 ? o.threads : std::max(1u, std::thread::hardware_concurrency());
+}
+
+// Whether n items are worth two threads, and two are allowed.
+bool split(const ImportOptions& o, std::size_t n) { return n >= 20000 && threads_of(o) >= 2; }
 
 // Runs f(lo, hi) over [0, n) in two halves, side by side when there is enough work: the
 // per-plot geometry is independent plot by plot, the gate target by target.
@@ -544,7 +555,7 @@ std::pair<long, long> borrow_heights(std::vector<Candidate>& cands, std::size_t 
 }
 
 // Elevation (radars) or polar coordinates (ADS-B), and the ECEF position for the gate.
-void locate(std::vector<Candidate>& cands, const std::vector<SensorEntry>& sensors, bool derive_elevation) {
+void locate(std::vector<Candidate>& cands, const std::vector<SensorEntry>& sensors, const ImportOptions& opt) {
   std::vector<Vec3> origin;
   std::vector<Mat3> rotation;
   std::vector<HeightLocator> locator;
@@ -553,7 +564,7 @@ void locate(std::vector<Candidate>& cands, const std::vector<SensorEntry>& senso
     rotation.push_back(enu_to_ecef_rotation(s.site));
     locator.emplace_back(s.site);
   }
-  in_parallel(cands.size(), cands.size() >= 20000, [&](std::size_t lo, std::size_t hi) {
+  in_parallel(cands.size(), split(opt, cands.size()), [&](std::size_t lo, std::size_t hi) {
     for (std::size_t i = lo; i < hi; ++i) {
       Candidate& c = cands[i];
       if (!c.kept()) continue;
@@ -564,7 +575,7 @@ void locate(std::vector<Candidate>& cands, const std::vector<SensorEntry>& senso
         c.range_m = p.range_m;
         c.azimuth_deg = p.azimuth_deg;
         c.elevation_deg = p.elevation_deg;
-      } else if (!derive_elevation) {
+      } else if (!opt.derive_elevation) {
         if (!locator[k].locate(c.range_m, c.azimuth_deg, *c.height_m, c.elevation_deg, c.ecef))
           c.reason = "height inconsistent with the slant range";
       } else if (!elevation_for_height(origin[k], rotation[k], s.site, c.range_m, c.azimuth_deg, *c.height_m,
@@ -637,7 +648,7 @@ long gate_and_duplicates(std::vector<Candidate>& cands, std::size_t targets, con
   for (std::size_t i = 0; i < cands.size(); ++i)
     if (cands[i].kept()) by_target[static_cast<std::size_t>(cands[i].key)].push_back(i);
   std::vector<char> mark(cands.size(), 0);
-  in_parallel(targets, cands.size() >= 20000, [&](std::size_t lo, std::size_t hi) {
+  in_parallel(targets, split(opt, cands.size()), [&](std::size_t lo, std::size_t hi) {
     for (std::size_t tk = lo; tk < hi; ++tk) {
       std::vector<std::size_t>& idx = by_target[tk];
       std::stable_sort(idx.begin(), idx.end(), [&](std::size_t a, std::size_t b) { return cands[a].t < cands[b].t; });
@@ -669,12 +680,12 @@ struct TimeIndex {
 
 // The kept candidates by time, file order among equal times (a stable sort by time): keys side by
 // side rather than behind pointers, the halves sorted on two threads and merged.
-std::vector<TimeIndex> kept_in_time_order(const std::vector<Candidate>& cands) {
+std::vector<TimeIndex> kept_in_time_order(const std::vector<Candidate>& cands, const ImportOptions& opt) {
   std::vector<TimeIndex> keys;
   for (std::size_t i = 0; i < cands.size(); ++i)
     if (cands[i].kept()) keys.push_back({cands[i].t, i});
   const auto mid = keys.begin() + static_cast<long>(keys.size() / 2);
-  side_by_side(keys.size() >= 20000, [&] { std::sort(keys.begin(), mid); }, [&] { std::sort(mid, keys.end()); });
+  side_by_side(split(opt, keys.size()), [&] { std::sort(keys.begin(), mid); }, [&] { std::sort(mid, keys.end()); });
   std::inplace_merge(keys.begin(), mid, keys.end());
   return keys;
 }
@@ -728,7 +739,7 @@ std::vector<int> ReportImporter::State::make_sensors(const std::vector<long>& ke
 long ReportImporter::State::make_plots(const std::vector<int>& index_of, ImportResult& out) const {
   Dataset& d = out.dataset;
   std::vector<const Candidate*> kept;
-  for (const TimeIndex& k : kept_in_time_order(cands)) kept.push_back(&cands[k.i]);
+  for (const TimeIndex& k : kept_in_time_order(cands, opt)) kept.push_back(&cands[k.i]);
   std::vector<int> target_id(names.size(), -1);
   int next_target = 0;
   std::vector<std::vector<int>> radars_of_address(names.size());  // a few radars each
@@ -783,7 +794,7 @@ ImportResult ReportImporter::finish(const std::vector<FileContents>& files) {
     if (e.reference && e.id.rfind("adsb-", 0) == 0 && st.first_site) e.site = st.first_site->antenna();
   const std::size_t targets = st.names.size();
   const std::pair<long, long> heights = borrow_heights(st.cands, targets, st.opt.height_window_s);
-  locate(st.cands, st.sensors, st.opt.derive_elevation);
+  locate(st.cands, st.sensors, st.opt);
   const long gate_rejected = gate_and_duplicates(st.cands, targets, st.opt);
   ImportResult out;
   out.dataset.dimension = 3;
@@ -862,16 +873,123 @@ ImportResult import_reports(const std::vector<FileContents>& files, const std::v
   return importer.finish(files);
 }
 
+namespace {
+
+// Batches of decoded blocks handed from the reading thread to the importing one. At most
+// kInFlight batches wait: when the reading runs ahead it waits, so that the memory held does not
+// grow with the file.
+class BlockQueue {
+ public:
+  static constexpr std::size_t kInFlight = 4;
+  // The reader's side: false once the importer has given up (the reader then stops).
+  bool push(std::vector<DecodedBlock>&& batch) {
+    std::unique_lock<std::mutex> lock(m_);
+    room_.wait(lock, [&] { return q_.size() < kInFlight || cancelled_; });
+    if (cancelled_) return false;
+    q_.push_back(std::move(batch));
+    ready_.notify_one();
+    return true;
+  }
+  // The reader's end, with what stopped it (null: the end of the files).
+  void close(std::exception_ptr error) {
+    std::lock_guard<std::mutex> lock(m_);
+    closed_ = true;
+    error_ = std::move(error);
+    ready_.notify_one();
+  }
+  // The importer's side: false when every batch has been taken and the reader has ended.
+  bool pop(std::vector<DecodedBlock>& batch) {
+    std::unique_lock<std::mutex> lock(m_);
+    ready_.wait(lock, [&] { return !q_.empty() || closed_; });
+    if (q_.empty()) return false;
+    batch = std::move(q_.front());
+    q_.pop_front();
+    room_.notify_one();
+    return true;
+  }
+  void cancel() {
+    std::lock_guard<std::mutex> lock(m_);
+    cancelled_ = true;
+    room_.notify_one();
+  }
+  std::exception_ptr error() const { return error_; }  // after the reader has ended
+
+ private:
+  std::mutex m_;
+  std::condition_variable ready_, room_;
+  std::deque<std::vector<DecodedBlock>> q_;
+  bool closed_ = false, cancelled_ = false;
+  std::exception_ptr error_;
+};
+
+struct Cancelled {};
+
+// The reading thread: every file's blocks, in file order, in batches of about kBatchBytes.
+void read_into(const std::vector<std::string>& paths, const ReadOptions& read, BlockQueue& queue,
+               std::vector<FileContents>& files) {
+  constexpr std::size_t kBatchBytes = std::size_t{1} << 18;
+  std::vector<DecodedBlock> batch;
+  std::size_t bytes = 0;
+  auto flush = [&] {
+    if (!batch.empty() && !queue.push(std::move(batch))) throw Cancelled{};
+    batch = {};
+    bytes = 0;
+  };
+  try {
+    for (const std::string& path : paths) {
+      files.push_back(stream_asterix_file(path, read, [&](DecodedBlock& b) {
+        bytes += b.length;
+        batch.push_back(std::move(b));
+        if (bytes >= kBatchBytes) flush();
+      }));
+      flush();
+    }
+    queue.close(nullptr);
+  } catch (const Cancelled&) {
+    queue.close(nullptr);
+  } catch (...) {
+    queue.close(std::current_exception());
+  }
+}
+
+// Reading and decoding on a second thread while this one imports: the blocks reach the importer
+// in file order, as without it; the reader's error (the first problem in file order) is thrown
+// once the blocks before it are imported.
+std::vector<FileContents> read_beside(const std::vector<std::string>& paths, const ReadOptions& read,
+                                      ReportImporter& importer) {
+  BlockQueue queue;
+  std::vector<FileContents> files;
+  std::thread reader([&] { read_into(paths, read, queue, files); });
+  try {
+    std::vector<DecodedBlock> batch;
+    while (queue.pop(batch))
+      for (DecodedBlock& b : batch) importer.add(b);
+  } catch (...) {
+    queue.cancel();
+    reader.join();
+    throw;
+  }
+  reader.join();
+  if (queue.error()) std::rethrow_exception(queue.error());
+  return files;
+}
+
+}  // namespace
+
 ImportResult import_asterix_files(const std::vector<std::string>& paths, const std::vector<RadarSite>& sites,
                                   const ReadOptions& read, const ImportOptions& options) {
   ReportImporter importer(sites, options);
-  std::vector<FileContents> files;
+  std::uintmax_t total = 0;
   for (const std::string& path : paths) {
     std::error_code ec;
     const std::uintmax_t bytes = std::filesystem::file_size(path, ec);
-    importer.reserve_for_bytes(ec ? 0 : bytes);
-    files.push_back(stream_asterix_file(path, read, [&](const DecodedBlock& b) { importer.add(b); }));
+    total += ec ? 0 : bytes;
   }
+  importer.reserve_for_bytes(total);
+  if (threads_of(options) >= 2) return importer.finish(read_beside(paths, read, importer));
+  std::vector<FileContents> files;
+  for (const std::string& path : paths)
+    files.push_back(stream_asterix_file(path, read, [&](const DecodedBlock& b) { importer.add(b); }));
   return importer.finish(files);
 }
 
@@ -1010,7 +1128,7 @@ void write_import_plots_csv(const ImportResult& r, std::ostream& out) {
       half[part].clear();
       for (std::size_t i = part == 0 ? lo : mid; i < (part == 0 ? mid : hi); ++i) rows.append(half[part], i);
     };
-    side_by_side(hi - lo == kBatch, [&] { format(0); }, [&] { format(1); });
+    side_by_side(hi - lo == kBatch && std::thread::hardware_concurrency() >= 2, [&] { format(0); }, [&] { format(1); });
     for (const std::string& o : half) out.write(o.data(), static_cast<std::streamsize>(o.size()));
   }
 }

@@ -41,8 +41,9 @@ struct ReadOptions {
   Container container = Container::kAuto;
   bool skip_bad_blocks = false;
   std::size_t chunk_bytes = std::size_t{1} << 20;  // read size (tests make it tiny)
-  // Called after every chunk read with the bytes read so far and the file's length.
-  std::function<void(long done, long total)> progress;
+  // Called after every chunk read with the file's path, the bytes read so far and its length, on
+  // the thread that reads (import_asterix_files reads on a thread of its own).
+  std::function<void(const std::string& file, long done, long total)> progress;
 };
 
 struct ReadStats {
@@ -69,8 +70,9 @@ FileContents decode_bytes(const std::vector<std::uint8_t>& bytes, const std::str
                           const ReadOptions& options);
 FileContents read_asterix_file(const std::string& path, const ReadOptions& options);
 
-// Every decoded block, in file order; the block lives only for the call.
-using BlockSink = std::function<void(const DecodedBlock&)>;
+// Every decoded block, in file order; the block lives only for the call, but the sink may move it
+// away (the pipelined import hands it to another thread).
+using BlockSink = std::function<void(DecodedBlock&)>;
 // Streams the file (or the bytes) to `sink`; returns the file's name, container and statistics,
 // without blocks. Errors as decode_bytes.
 FileContents stream_asterix_file(const std::string& path, const ReadOptions& options, const BlockSink& sink);

@@ -86,6 +86,9 @@ struct ImportOptions {
   double gate_speed_mps = 400.0;
   double gate_distance_m = 3000.0;
   double gate_window_s = 60.0;
+  // Threads for the import (0: the machine's cores). With two or more, the files are read and
+  // decoded on a thread of their own while the reports are imported; the result is the same.
+  unsigned threads = 0;
 };
 
 // The optional kinematic columns of PLOTS.csv (recorded.hpp): flight level (Mode C, or ADS-B
