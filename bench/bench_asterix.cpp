@@ -4,13 +4,20 @@
 //
 //   BM_Decode   the streaming reader and decoder alone (the blocks go to a sink that drops them);
 //   BM_Import   reader, decoder, import (heights, elevations, gate, duplicates) and PLOTS.csv
-//               formatted (into a stream that only counts): `regbench import asterix` but the
-//               file system.
-// Counters: MB (the recording), plots (kept), bytes_per_second.
+//               formatted (into a stream that only counts), one thread, from memory;
+//   BM_ImportFile  what `regbench import asterix --threads T` does but the writing: the recording
+//               read from a file (in the page cache) by import_asterix_files, decoded on a thread
+//               of its own when T >= 2 while the reports are imported, and PLOTS.csv formatted.
+// Counters: file_MB (the recording), plots (kept), MB (the recording's MB per second of real time),
+// bytes_per_second.
 //
-//   build/bin/bench_asterix --benchmark_min_time=2
+//   build/bin/bench_asterix --benchmark_min_time=2 --benchmark_repetitions=5
 #include <benchmark/benchmark.h>
 
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
 #include <map>
 #include <ostream>
 #include <streambuf>
@@ -64,9 +71,31 @@ class CountingBuf : public std::streambuf {
 };
 
 void counters(benchmark::State& state, const Recording& r, std::size_t plots) {
+  const double mb = static_cast<double>(r.bytes.size()) / 1e6;
   state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations()) * static_cast<std::int64_t>(r.bytes.size()));
-  state.counters["MB"] = static_cast<double>(r.bytes.size()) / 1e6;
+  state.counters["file_MB"] = mb;
   state.counters["plots"] = static_cast<double>(plots);
+  state.counters["MB"] = benchmark::Counter(mb, benchmark::Counter::kIsIterationInvariantRate);  // per second
+}
+
+// The recording as a file in the temporary directory (one per size, removed at exit).
+const std::string& recording_file(int targets) {
+  struct Files {
+    std::map<int, std::string> paths;
+    ~Files() {
+      for (const auto& [t, p] : paths) std::filesystem::remove(p);
+    }
+  };
+  static Files files;
+  auto it = files.paths.find(targets);
+  if (it != files.paths.end()) return it->second;
+  const Recording& r = recording(targets);
+  const std::string path = (std::filesystem::temp_directory_path() /
+                            ("bench_asterix_" + std::to_string(::getpid()) + "_" + std::to_string(targets) + ".gps"))
+                               .string();
+  std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(r.bytes.data()),
+                                             static_cast<std::streamsize>(r.bytes.size()));
+  return files.paths.emplace(targets, path).first->second;
 }
 
 void BM_Decode(benchmark::State& state) {
@@ -99,8 +128,31 @@ void BM_Import(benchmark::State& state) {
   counters(state, r, plots);
 }
 
+void BM_ImportFile(benchmark::State& state) {
+  const int targets = static_cast<int>(state.range(0));
+  const Recording& r = recording(targets);
+  const std::string& path = recording_file(targets);
+  ImportOptions options;
+  options.threads = static_cast<unsigned>(state.range(1));
+  std::size_t plots = 0;
+  for (auto _ : state) {
+    const ImportResult result = import_asterix_files({path}, r.sites, {}, options);
+    CountingBuf buf;
+    std::ostream csv(&buf);
+    write_import_plots_csv(result, csv);
+    plots = result.dataset.plots.size();
+    benchmark::DoNotOptimize(buf.written);
+  }
+  counters(state, r, plots);
+}
+
 BENCHMARK(BM_Decode)->ArgName("targets")->Arg(40)->Arg(400)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Import)->ArgName("targets")->Arg(40)->Arg(400)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_ImportFile)
+    ->ArgNames({"targets", "threads"})
+    ->ArgsProduct({{40, 400}, {1, 2}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 }  // namespace
 }  // namespace regbench::bench

@@ -4,9 +4,11 @@
 #include <sys/mman.h>
 
 #include <algorithm>
+#include <bit>
 #include <charconv>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <limits>
 #include <set>
@@ -1006,21 +1008,21 @@ bool append_dyadic(std::string& o, double v) {
   const auto n = static_cast<std::uint64_t>(scaled);
   const std::uint64_t whole = n >> 16, frac = n & 0xFFFF;
   if (whole == 0 || frac == 0) return false;
-  std::uint64_t digits = frac * 152587890625ULL;  // frac / 2^16 = frac · 5^16 / 10^16
-  int fraction_digits = 16;
-  while (digits % 10 == 0) {
-    digits /= 10;
-    --fraction_digits;
-  }
-  char w[24];
-  const auto wr = std::to_chars(w, w + sizeof w, whole);
-  if ((wr.ptr - w) + fraction_digits > 15) return false;
-  if (v < 0) o += '-';
-  o.append(w, wr.ptr);
-  o += '.';
-  char f[24];
-  for (int k = fraction_digits - 1; k >= 0; --k, digits /= 10) f[k] = static_cast<char>('0' + digits % 10);
-  o.append(f, static_cast<std::size_t>(fraction_digits));
+  // frac / 2^16 = m / 2^d with m odd: exactly d decimals, m · 5^d, the last one a 5.
+  static constexpr std::uint64_t kPow5[17] = {1, 5, 25, 125, 625, 3125, 15625, 78125, 390625, 1953125, 9765625,
+                                              48828125, 244140625, 1220703125, 6103515625, 30517578125,
+                                              152587890625};
+  const int shift = std::countr_zero(frac);
+  const int fraction_digits = 16 - shift;
+  std::uint64_t digits = (frac >> shift) * kPow5[fraction_digits];
+  char text[48];
+  char* p = text;
+  if (v < 0) *p++ = '-';
+  p = std::to_chars(p, text + 24, whole).ptr;
+  if ((p - text) - (v < 0) + fraction_digits > 15) return false;
+  *p++ = '.';
+  for (int k = fraction_digits - 1; k >= 0; --k, digits /= 10) p[k] = static_cast<char>('0' + digits % 10);
+  o.append(text, static_cast<std::size_t>(p - text + fraction_digits));
   return true;
 }
 
@@ -1038,6 +1040,38 @@ namespace {
 constexpr const char* kPlotsHeader =
     "sensor,target,time_s,range_m,azimuth_deg,elevation_deg,flight_level,ground_speed_mps,heading_deg,height_m\n";
 
+// The text of values that repeat, formatted once each: the heights, which come from a flight level's
+// quarters (or ADS-B's 6.25 ft steps), take the longest to format. A direct-mapped table by the
+// value's bits; a miss formats the value and replaces the entry.
+class RepeatedNumbers {
+ public:
+  void append(std::string& o, double v) {
+    std::uint64_t bits = 0;
+    std::memcpy(&bits, &v, sizeof bits);
+    Entry& e = table_[static_cast<std::size_t>(((bits ^ (bits >> 31)) * 0x9E3779B97F4A7C15ull) >> (64 - kBits))];
+    if (!e.used || e.bits != bits) {
+      const std::size_t at = o.size();
+      append_shortest(o, v);
+      e.used = true;
+      e.bits = bits;
+      e.len = static_cast<std::uint8_t>(o.size() - at);
+      std::memcpy(e.text, o.data() + at, e.len);
+      return;
+    }
+    o.append(e.text, e.len);
+  }
+
+ private:
+  static constexpr int kBits = 12;
+  struct Entry {
+    std::uint64_t bits = 0;
+    bool used = false;
+    std::uint8_t len = 0;
+    char text[32];  // append_shortest writes at most 24 characters
+  };
+  std::vector<Entry> table_ = std::vector<Entry>(std::size_t{1} << kBits);
+};
+
 // PLOTS.csv rows of an import appended to a buffer: numbers by to_chars (the shortest round-trip
 // form, as format_number), ids escaped once, no string per cell.
 class PlotRows {
@@ -1051,7 +1085,7 @@ class PlotRows {
   }
   std::size_t size() const { return r_.dataset.plots.size(); }
 
-  void append(std::string& o, std::size_t i) const {
+  void append(std::string& o, std::size_t i, RepeatedNumbers& heights) const {
     const Plot& p = r_.dataset.plots[i];
     const PlotExtras& e = r_.extras[i];
     const bool height = !std::isnan(p.height_m);
@@ -1069,7 +1103,7 @@ class PlotRows {
       if (v) number(o, *v);
     }
     o += ',';
-    if (height) number(o, p.height_m);
+    if (height) heights.append(o, p.height_m);
     o += '\n';
   }
 
@@ -1091,7 +1125,7 @@ class PlotsCsvBuf : public std::streambuf {
     if (gptr() != nullptr && gptr() < egptr()) return traits_type::to_int_type(*gptr());
     if (started_) {
       buf_.clear();
-      while (next_ < rows_.size() && buf_.size() < kRowsBuffer / 16) rows_.append(buf_, next_++);
+      while (next_ < rows_.size() && buf_.size() < kRowsBuffer / 16) rows_.append(buf_, next_++, heights_);
     }
     started_ = true;
     if (buf_.empty()) return traits_type::eof();
@@ -1101,6 +1135,7 @@ class PlotsCsvBuf : public std::streambuf {
 
  private:
   PlotRows rows_;
+  RepeatedNumbers heights_;
   std::string buf_;
   std::size_t next_ = 0;
   bool started_ = false;
@@ -1122,11 +1157,12 @@ void write_import_plots_csv(const ImportResult& r, std::ostream& out) {
   // Rows a batch at a time, each batch formatted in two halves side by side, written in order.
   constexpr std::size_t kBatch = 32768;
   std::string half[2];
+  RepeatedNumbers heights[2];
   for (std::size_t lo = 0; lo < rows.size(); lo += kBatch) {
     const std::size_t hi = std::min(rows.size(), lo + kBatch), mid = lo + (hi - lo) / 2;
     auto format = [&](int part) {
       half[part].clear();
-      for (std::size_t i = part == 0 ? lo : mid; i < (part == 0 ? mid : hi); ++i) rows.append(half[part], i);
+      for (std::size_t i = part == 0 ? lo : mid; i < (part == 0 ? mid : hi); ++i) rows.append(half[part], i, heights[part]);
     };
     side_by_side(hi - lo == kBatch && std::thread::hardware_concurrency() >= 2, [&] { format(0); }, [&] { format(1); });
     for (const std::string& o : half) out.write(o.data(), static_cast<std::streamsize>(o.size()));
