@@ -1,10 +1,13 @@
 // The import's fast paths: the height radars' positions (HeightLocator) against the exact
-// inversion; the pipelined import (decoding on one thread, the reports' conversion on another)
-// against the blocks imported one after the other, whatever the threads, with the errors of a
-// truncated or corrupt file at their byte offsets.
+// inversion; the pipelined import (reading and decoding on one thread, importing the reports on
+// another) against the blocks imported one after the other, whatever the threads, with the errors
+// of a truncated or corrupt file at their byte offsets; the progress callback; the command.
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
+
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -235,5 +238,56 @@ TEST(AsterixPipeline, ProgressNamesEachFile) {
     EXPECT_EQ(seen, paths);
     EXPECT_EQ(last, last_total);
     EXPECT_EQ(last_total, static_cast<long>(fs::file_size(paths[1])));
+  }
+}
+
+namespace {
+
+const std::string kBinary = std::string(REGBENCH_BINARY_DIR) + "/bin/regbench";
+
+int run(const std::string& args, const fs::path& err) {
+  const int rc = std::system((kBinary + " " + args + " >/dev/null 2>" + err.string()).c_str());
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+std::string text_of(const fs::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+}
+
+}  // namespace
+
+// `regbench import asterix --threads N`: the same three files for one thread, two and four; a
+// truncated recording is the same error (exit 2) whatever the threads, and nothing is written.
+TEST(AsterixPipeline, ImportCommandWritesTheSameBytesForAnyThreads) {
+  const TempDir dir("regbench_asterix_pipeline_cli");
+  const Recording& rec = recording();
+  const std::string path = dir.file("rec.gps", make_gps(rec.blocks));
+  const std::string sites = (dir.path / "SITES.json").string();
+  std::ofstream(sites) << sites_to_json(rec.sites, "test").dump(1);
+  const fs::path err = dir.path / "err";
+  std::string first;
+  for (int threads : {1, 2, 4}) {
+    const fs::path out = dir.path / ("out" + std::to_string(threads));
+    ASSERT_EQ(run("import asterix " + path + " --sites " + sites + " --threads " + std::to_string(threads) +
+                      " --progress --out " + out.string(), err), 0) << text_of(err);
+    const std::string files = text_of(out / "SENSORS.json") + text_of(out / "PLOTS.csv") + text_of(out / "IMPORT.json");
+    if (first.empty()) first = files;
+    EXPECT_EQ(files, first) << threads << " threads";
+  }
+  const Bytes gps = make_gps(rec.blocks);
+  const std::string cut = dir.file("cut.gps", Bytes(gps.begin(), gps.end() - 7));
+  std::string error;
+  for (int threads : {1, 2}) {
+    const fs::path out = dir.path / ("cut" + std::to_string(threads));
+    fs::create_directories(out);
+    EXPECT_EQ(run("import asterix " + cut + " --sites " + sites + " --threads " + std::to_string(threads) + " --out " +
+                      out.string(), err), 2);
+    const std::string e = text_of(err);
+    EXPECT_NE(e.find("cut.gps"), std::string::npos) << e;
+    EXPECT_NE(e.find("byte offset"), std::string::npos) << e;
+    if (error.empty()) error = e;
+    EXPECT_EQ(e, error);
+    EXPECT_TRUE(fs::is_empty(out));
   }
 }

@@ -328,6 +328,24 @@ struct ReportImporter::State {
   SourceKey last_key{-1, {}};
   PerSource* last_ps = nullptr;
 
+  // The last radar's site and sensor, for the same reason.
+  DataSource last_radar{-1, -1};
+  const RadarSite* last_radar_site = nullptr;
+  int last_radar_sensor = -1;
+  const RadarSite* radar_site(const DataSource& src) {
+    if (!(src == last_radar)) {
+      auto it = site_of.find(src);
+      last_radar = src;
+      last_radar_site = it == site_of.end() ? nullptr : it->second;
+      last_radar_sensor = -1;
+    }
+    return last_radar_site;
+  }
+  int radar_sensor(const DataSource& src, const RadarSite* site) {  // after radar_site(src)
+    if (last_radar_sensor < 0) last_radar_sensor = sensor_for(0, src, site);
+    return last_radar_sensor;
+  }
+
   PerSource& source(int kind, const DataSource& src) {
     const SourceKey k{kind, src};
     if (!last_ps || !(last_key == k)) {
@@ -429,11 +447,11 @@ void ReportImporter::State::add_048(const Cat048Report& r) {
   if (!r.time_of_day_s) return leave_out(ps, "no time of day (I048/140)");
   if (r.typ() == 0) return leave_out(ps, "no detection (I048/020 TYP 0)");
   if (!r.descriptor.empty() && (r.descriptor[0] & 0x10)) return leave_out(ps, "simulated target (I048/020 SIM)");
-  auto sit = site_of.find(*r.source);
-  if (sit == site_of.end()) return leave_out(ps, "radar without a site");
-  if (!first_site) first_site = sit->second;
+  const RadarSite* site = radar_site(*r.source);
+  if (!site) return leave_out(ps, "radar without a site");
+  if (!first_site) first_site = site;
   Candidate c;
-  c.sensor = sensor_for(0, *r.source, sit->second);
+  c.sensor = radar_sensor(*r.source, site);
   c.t = t;
   c.range_m = r.position->rho_nm * kMetresPerNm;
   c.azimuth_deg = r.position->theta_deg;
@@ -442,7 +460,7 @@ void ReportImporter::State::add_048(const Cat048Report& r) {
     c.key = address_key(*r.address);
   } else if (r.track_number) {
     c.key = key((r.mode3a ? "A" + mode3a_octal(r.mode3a->code) : std::string()) + "/T" +
-                std::to_string(*r.track_number) + "@" + sit->second->id);
+                std::to_string(*r.track_number) + "@" + site->id);
   } else {
     return leave_out(ps, "no identity (no Mode S address, no track number)");
   }
@@ -740,8 +758,7 @@ std::vector<int> ReportImporter::State::make_sensors(const std::vector<long>& ke
 // appearance; returns how many Mode S addresses two or more radars saw.
 long ReportImporter::State::make_plots(const std::vector<int>& index_of, ImportResult& out) const {
   Dataset& d = out.dataset;
-  std::vector<const Candidate*> kept;
-  for (const TimeIndex& k : kept_in_time_order(cands, opt)) kept.push_back(&cands[k.i]);
+  const std::vector<TimeIndex> kept = kept_in_time_order(cands, opt);
   std::vector<int> target_id(names.size(), -1);
   int next_target = 0;
   std::vector<std::vector<int>> radars_of_address(names.size());  // a few radars each
@@ -749,7 +766,8 @@ long ReportImporter::State::make_plots(const std::vector<int>& index_of, ImportR
   for (const Sensor& s : d.sensors) measures_height.push_back(s.measures_height());
   reserve_huge(d.plots, kept.size());
   reserve_huge(out.extras, kept.size());
-  for (const Candidate* c : kept) {
+  for (const TimeIndex& k : kept) {
+    const Candidate* c = &cands[k.i];
     int& id = target_id[static_cast<std::size_t>(c->key)];
     if (id < 0) {
       id = next_target++;

@@ -126,7 +126,9 @@ class ReportImporter {
 ImportResult import_reports(const std::vector<FileContents>& files, const std::vector<RadarSite>& sites,
                             const ImportOptions& options);
 // The recordings read in chunks and imported block by block: what `regbench import asterix`
-// writes and `regbench solve --asterix` solves.
+// writes and `regbench solve --asterix` solves. With two or more threads the reading and decoding
+// run on a thread of their own, a few batches of blocks ahead of the import at most; the blocks
+// are imported in file order, and the first problem in file order is the error, as on one thread.
 ImportResult import_asterix_files(const std::vector<std::string>& paths, const std::vector<RadarSite>& sites,
                                   const ReadOptions& read, const ImportOptions& options);
 
