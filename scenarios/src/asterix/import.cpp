@@ -545,9 +545,15 @@ namespace {
 // Returns (own, borrowed) counts.
 std::pair<long, long> borrow_heights(std::vector<Candidate>& cands, std::size_t targets, double window_s) {
   long own_height = 0, borrowed_height = 0;
-  std::vector<std::vector<std::pair<double, double>>> heights(targets);  // key → (t, h)
+  // The heights of only the aircraft that have a report without one (usually few or none).
+  std::vector<char> lacking(targets, 0);
   for (const Candidate& c : cands)
-    if (c.height_m) heights[static_cast<std::size_t>(c.key)].push_back({c.t, *c.height_m});
+    if (!c.height_m) lacking[static_cast<std::size_t>(c.key)] = 1;
+  std::vector<std::vector<std::pair<double, double>>> heights(targets);  // key → (t, h)
+  for (const Candidate& c : cands) {
+    const auto k = static_cast<std::size_t>(c.key);
+    if (c.height_m && lacking[k]) heights[k].push_back({c.t, *c.height_m});
+  }
   for (auto& v : heights) std::sort(v.begin(), v.end());
   for (Candidate& c : cands) {
     if (c.height_m) {
