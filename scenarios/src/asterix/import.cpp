@@ -614,42 +614,43 @@ void locate(std::vector<Candidate>& cands, const std::vector<SensorEntry>& senso
   });
 }
 
+// The plots of [lo, hi) consistent with the plot at (t, x, y, z): closer than speed · |Δt| +
+// distance, compared squared so that the loop vectorises (an exact square root would not).
+int count_consistent(const double* ts, const double* xs, const double* ys, const double* zs, std::size_t lo,
+                     std::size_t hi, double t, double x, double y, double z, const ImportOptions& opt) {
+  int n = 0;
+  for (std::size_t b = lo; b < hi; ++b) {
+    const double dx = x - xs[b], dy = y - ys[b], dz = z - zs[b];
+    const double allowed = opt.gate_speed_mps * std::abs(t - ts[b]) + opt.gate_distance_m;
+    n += dx * dx + dy * dy + dz * dz <= allowed * allowed;
+  }
+  return n;
+}
+
 // The gate over one target's plots `idx` (all sensors, sorted by time): a plot consistent with
-// fewer than half of its neighbours in time is marked 1. Times and positions are copied next to
-// each other first: the neighbours are read many times each. Consistency is symmetric, so each pair
-// is tested once, from its earlier plot; the windows are each plot's own, [t − window, t + window]
-// as rounded, so that a pair at the edge counts as before for each of its two plots.
+// fewer than half of its neighbours within the window in time is marked 1. Times and positions
+// are copied into one array each first: the neighbours are read many times each.
 void gate_target(const std::vector<Candidate>& cands, const std::vector<std::size_t>& idx, const ImportOptions& opt,
                  std::vector<char>& mark) {
-  struct Point {
-    double t;
-    Vec3 ecef;
-  };
-  std::vector<Point> pts;
-  pts.reserve(idx.size());
-  for (std::size_t i : idx) pts.push_back({cands[i].t, cands[i].ecef});
-  std::vector<int> neighbours(pts.size(), 0), consistent(pts.size(), 0);
-  const double w = opt.gate_window_s;
-  for (std::size_t a = 0; a < pts.size(); ++a) {
-    const Point& pa = pts[a];
-    const double a_until = pa.t + w;
-    for (std::size_t b = a + 1; b < pts.size(); ++b) {
-      const Point& pb = pts[b];
-      const bool in_a = pb.t <= a_until, in_b = pa.t >= pb.t - w;  // b in a's window, a in b's
-      if (!in_a && !in_b) break;
-      const bool ok = (pa.ecef - pb.ecef).norm() <= opt.gate_speed_mps * std::abs(pa.t - pb.t) + opt.gate_distance_m;
-      if (in_a) {
-        ++neighbours[a];
-        consistent[a] += ok;
-      }
-      if (in_b) {
-        ++neighbours[b];
-        consistent[b] += ok;
-      }
-    }
+  const std::size_t n = idx.size();
+  std::vector<double> col(4 * n);
+  double *ts = col.data(), *xs = ts + n, *ys = xs + n, *zs = ys + n;
+  for (std::size_t k = 0; k < n; ++k) {
+    const Candidate& c = cands[idx[k]];
+    ts[k] = c.t;
+    xs[k] = c.ecef.x();
+    ys[k] = c.ecef.y();
+    zs[k] = c.ecef.z();
   }
-  for (std::size_t a = 0; a < pts.size(); ++a)
-    if (neighbours[a] > 0 && 2 * consistent[a] < neighbours[a]) mark[idx[a]] = 1;
+  std::size_t lo = 0, hi = 0;
+  for (std::size_t a = 0; a < n; ++a) {
+    while (ts[lo] < ts[a] - opt.gate_window_s) ++lo;
+    while (hi < n && ts[hi] <= ts[a] + opt.gate_window_s) ++hi;
+    const int neighbours = static_cast<int>(hi - lo) - 1;
+    const int consistent = count_consistent(ts, xs, ys, zs, lo, a, ts[a], xs[a], ys[a], zs[a], opt) +
+                           count_consistent(ts, xs, ys, zs, a + 1, hi, ts[a], xs[a], ys[a], zs[a], opt);
+    if (neighbours > 0 && 2 * consistent < neighbours) mark[idx[a]] = 1;
+  }
 }
 
 // Duplicates among one target's plots not rejected by the gate (one sensor, one time): the first
