@@ -2,7 +2,9 @@
 # The speed and memory of `regbench import asterix` on network-size recordings: each preset
 # simulated once as an ASTERIX recording (kept in DATA, so that a day is simulated only once), then
 # imported RUNS times, each import its own process under GNU time (wall seconds, peak RSS). Writes
-# OUT (a Markdown table: file, MB, plots, median seconds, MB/s, peak MB, bytes per plot) and checks
+# OUT (a Markdown table: file, MB, plots, median wall seconds, MB/s, the median CPU seconds (user
+# + system, which other work on the machine changes less than the wall time), peak MB, bytes per
+# plot) and the load average before and after, and checks
 # that the files written with one thread and with two are the same bytes. With --baseline BIN the
 # same imports by another build of regbench, and whether it wrote the same bytes.
 #
@@ -39,31 +41,34 @@ IFS=, read -r -a run_counts <<<"$runs"
 # median of the numbers on standard input
 median() { sort -g | awk '{ v[NR] = $1 } END { print (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2 }'; }
 
-# import BIN FILE SITES DIR THREADS: one import under GNU time; prints "wall peak_kb"
+# import BIN FILE SITES DIR THREADS: one import under GNU time; prints "wall user sys peak_kb"
 import_once() {
   local bin=$1 file=$2 sites=$3 dir=$4 threads=$5 extra=()
   rm -rf "$dir" && mkdir -p "$dir"
   [[ -n $threads ]] && extra=(--threads "$threads")
-  /usr/bin/time -f "%e %M" -o "$scratch/time" "$bin" import asterix "$file" --sites "$sites" --out "$dir" \
+  /usr/bin/time -f "%e %U %S %M" -o "$scratch/time" "$bin" import asterix "$file" --sites "$sites" --out "$dir" \
     "${extra[@]}" >/dev/null 2>"$scratch/err" || { cat "$scratch/err" >&2; exit 1; }
   cat "$scratch/time"
 }
 
 # row LABEL NAME BIN FILE SITES RUNS THREADS: RUNS imports, the median wall time and the largest peak
 row() {
-  local label=$1 name=$2 bin=$3 file=$4 sites=$5 n=$6 threads=$7 walls=() peak=0
+  local label=$1 name=$2 bin=$3 file=$4 sites=$5 n=$6 threads=$7 walls=() cpus=() peak=0
   for ((k = 0; k < n; k++)); do
-    read -r wall kb < <(import_once "$bin" "$file" "$sites" "$scratch/out-$label" "$threads")
+    read -r wall user sys kb < <(import_once "$bin" "$file" "$sites" "$scratch/out-$label" "$threads")
     [[ -n ${kb:-} ]] || { echo "bench/import_speed.sh: $label: the import failed" >&2; exit 1; }
     walls+=("$wall")
+    cpus+=("$(awk -v u="$user" -v s="$sys" 'BEGIN { print u + s }')")
     ((kb > peak)) && peak=$kb
   done
-  local s mb plots
+  local s cpu mb plots
   s=$(printf '%s\n' "${walls[@]}" | median)
+  cpu=$(printf '%s\n' "${cpus[@]}" | median)
   mb=$(awk -v b="$(stat -L -c %s "$file")" 'BEGIN { printf "%.1f", b / 1e6 }')
   plots=$(($(wc -l <"$scratch/out-$label/PLOTS.csv") - 1))
-  awk -v f="$(basename "$file")" -v l="$name" -v mb="$mb" -v p="$plots" -v s="$s" -v kb="$peak" -v n="$n" \
-    'BEGIN { printf "| %s | %s | %.1f | %d | %d | %.2f | %.1f | %.0f | %.0f |\n", f, l, mb, p, n, s, mb / s, kb / 1024, kb * 1024 / p }' \
+  awk -v f="$(basename "$file")" -v l="$name" -v mb="$mb" -v p="$plots" -v s="$s" -v c="$cpu" -v kb="$peak" \
+    -v n="$n" 'BEGIN { printf "| %s | %s | %.1f | %d | %d | %.2f | %.1f | %.2f | %.0f | %.0f |\n", f, l, mb, p, n, s, mb / s, c,
+                       kb / 1024, kb * 1024 / p }' \
     >>"$scratch/rows"
 }
 
@@ -72,6 +77,7 @@ same() { cmp -s "$1/PLOTS.csv" "$2/PLOTS.csv" && cmp -s "$1/SENSORS.json" "$2/SE
 
 : >"$scratch/rows"
 : >"$scratch/checks"
+load_before=$(cut -d' ' -f1-3 /proc/loadavg)
 i=0
 for p in ${presets//,/ }; do
   n=${run_counts[$i]:-${run_counts[-1]}}
@@ -96,13 +102,13 @@ done
   echo "# ASTERIX import: speed and memory"
   echo
   echo "Written by \`bash bench/import_speed.sh\` ($(date -u +%Y-%m-%d), $(nproc) cores, load average" \
-    "$(cut -d' ' -f1-3 /proc/loadavg) when it ended). Each import is its own process" \
+    "$load_before when it started, $(cut -d' ' -f1-3 /proc/loadavg) when it ended: other work shares the cores). Each import is its own process" \
     "(\`regbench import asterix FILE --sites SITES.json --out DIR\`, writing SENSORS.json, PLOTS.csv" \
-    "and IMPORT.json), timed by GNU time; seconds are the median of the runs, peak the largest RSS." \
+    "and IMPORT.json), timed by GNU time; wall and CPU seconds are medians of the runs, peak the largest RSS." \
     "$([[ -n $baseline ]] && echo "The baseline is the build given as --baseline ($baseline).")"
   echo
-  echo "| file | build | MB | plots | runs | s | MB/s | peak MB | peak bytes/plot |"
-  echo "|---|---|---|---|---|---|---|---|---|"
+  echo "| file | build | MB | plots | runs | wall s | MB/s | CPU s | peak MB | peak bytes/plot |"
+  echo "|---|---|---|---|---|---|---|---|---|---|"
   cat "$scratch/rows"
   echo
   cat "$scratch/checks"
