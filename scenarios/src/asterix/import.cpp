@@ -306,6 +306,28 @@ std::string hex6(std::uint32_t a) {
   return s;
 }
 
+// A radar's site as the location of its plots needs it, computed once.
+struct SiteGeometry {
+  explicit SiteGeometry(const Geodetic& site)
+      : origin(geodetic_to_ecef(site)), rotation(enu_to_ecef_rotation(site)), locator(site) {}
+  Vec3 origin;
+  Mat3 rotation;
+  HeightLocator locator;
+};
+
+// A radar plot's elevation and ECEF position from its range, azimuth and height; or why not.
+void locate_radar_plot(Candidate& c, const Geodetic& site, const SiteGeometry& g, bool derive_elevation) {
+  if (!derive_elevation) {
+    if (!g.locator.locate(c.range_m, c.azimuth_deg, *c.height_m, c.elevation_deg, c.ecef))
+      c.reason = "height inconsistent with the slant range";
+  } else if (!elevation_for_height(g.origin, g.rotation, site, c.range_m, c.azimuth_deg, *c.height_m,
+                                   c.elevation_deg)) {
+    c.reason = "height inconsistent with the slant range";
+  } else {
+    c.ecef = g.origin + g.rotation * polar_to_enu(c.range_m, c.azimuth_deg, c.elevation_deg);
+  }
+}
+
 }  // namespace
 
 // What pass 1 gathers over the blocks, and the later passes over the candidates.
@@ -314,6 +336,7 @@ struct ReportImporter::State {
   ImportOptions opt;
   std::map<DataSource, const RadarSite*> site_of;
   std::vector<SensorEntry> sensors;
+  std::vector<SiteGeometry> geometry;  // by sensor
   std::map<SourceKey, int> sensor_index;
   std::vector<Candidate> cands;
   std::vector<std::string> names;             // by Candidate::key
@@ -413,6 +436,7 @@ int ReportImporter::State::sensor_for(int kind, const DataSource& src, const Rad
   }
   if (kind == 1 && site) e.id = site->id;
   sensors.push_back(e);
+  geometry.emplace_back(e.site);  // final for a radar (an ADS-B station's may move; not used for it)
   return sensor_index[key] = static_cast<int>(sensors.size() - 1);
 }
 
@@ -472,6 +496,11 @@ void ReportImporter::State::add_048(const Cat048Report& r) {
     c.extras.ground_speed_mps = r.velocity->ground_speed_nm_s * kMetresPerNm;
     c.extras.heading_deg = r.velocity->heading_deg;
   }
+  // Located now (the reading runs on the other thread), unless the height must be borrowed: then
+  // the elevation stays NaN until finish() has it.
+  const auto k = static_cast<std::size_t>(c.sensor);
+  if (c.height_m) locate_radar_plot(c, sensors[k].site, geometry[k], opt.derive_elevation);
+  else c.elevation_deg = std::numeric_limits<double>::quiet_NaN();
   cands.push_back(c);
 }
 
@@ -580,16 +609,10 @@ std::pair<long, long> borrow_heights(std::vector<Candidate>& cands, std::size_t 
   return {own_height, borrowed_height};
 }
 
-// Elevation (radars) or polar coordinates (ADS-B), and the ECEF position for the gate.
-void locate(std::vector<Candidate>& cands, const std::vector<SensorEntry>& sensors, const ImportOptions& opt) {
-  std::vector<Vec3> origin;
-  std::vector<Mat3> rotation;
-  std::vector<HeightLocator> locator;
-  for (const SensorEntry& s : sensors) {
-    origin.push_back(geodetic_to_ecef(s.site));
-    rotation.push_back(enu_to_ecef_rotation(s.site));
-    locator.emplace_back(s.site);
-  }
+// Elevation (radars) or polar coordinates (ADS-B), and the ECEF position for the gate, of the
+// plots not located when added (the radars' with a borrowed height, ADS-B's).
+void locate(std::vector<Candidate>& cands, const std::vector<SensorEntry>& sensors,
+            const std::vector<SiteGeometry>& geometry, const ImportOptions& opt) {
   in_parallel(cands.size(), split(opt, cands.size()), [&](std::size_t lo, std::size_t hi) {
     for (std::size_t i = lo; i < hi; ++i) {
       Candidate& c = cands[i];
@@ -601,14 +624,8 @@ void locate(std::vector<Candidate>& cands, const std::vector<SensorEntry>& senso
         c.range_m = p.range_m;
         c.azimuth_deg = p.azimuth_deg;
         c.elevation_deg = p.elevation_deg;
-      } else if (!opt.derive_elevation) {
-        if (!locator[k].locate(c.range_m, c.azimuth_deg, *c.height_m, c.elevation_deg, c.ecef))
-          c.reason = "height inconsistent with the slant range";
-      } else if (!elevation_for_height(origin[k], rotation[k], s.site, c.range_m, c.azimuth_deg, *c.height_m,
-                                       c.elevation_deg)) {
-        c.reason = "height inconsistent with the slant range";
-      } else {
-        c.ecef = origin[k] + rotation[k] * polar_to_enu(c.range_m, c.azimuth_deg, c.elevation_deg);
+      } else if (std::isnan(c.elevation_deg)) {
+        locate_radar_plot(c, s.site, geometry[k], opt.derive_elevation);
       }
     }
   });
@@ -821,7 +838,7 @@ ImportResult ReportImporter::finish(const std::vector<FileContents>& files) {
     if (e.reference && e.id.rfind("adsb-", 0) == 0 && st.first_site) e.site = st.first_site->antenna();
   const std::size_t targets = st.names.size();
   const std::pair<long, long> heights = borrow_heights(st.cands, targets, st.opt.height_window_s);
-  locate(st.cands, st.sensors, st.opt);
+  locate(st.cands, st.sensors, st.geometry, st.opt);
   const long gate_rejected = gate_and_duplicates(st.cands, targets, st.opt);
   ImportResult out;
   out.dataset.dimension = 3;
