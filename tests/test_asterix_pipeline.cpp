@@ -152,17 +152,22 @@ TEST(AsterixPipeline, PipelinedImportEqualsBlocksInFileOrder) {
   const std::vector<std::string> paths = {dir.file("a.gps", make_gps(first)), dir.file("b.raw", raw_of(second))};
   // More batches than wait at once: the reader waits for room.
   ASSERT_GT(fs::file_size(paths[0]) + fs::file_size(paths[1]), std::uintmax_t{2} << 20);
-  const std::string expected = outcome([&] {
-    return import_reports({read_asterix_file(paths[0], {}), read_asterix_file(paths[1], {})}, rec.sites, {});
-  });
-  ASSERT_EQ(expected.rfind("sensor,", 0), 0u) << expected.substr(0, 200);
-  for (unsigned threads : {1u, 2u, 3u})
-    for (std::size_t chunk : {std::size_t{4093}, std::size_t{1} << 20}) {
-      ReadOptions ro;
-      ro.chunk_bytes = chunk;
-      EXPECT_EQ(outcome([&] { return import_asterix_files(paths, rec.sites, ro, with_threads(threads)); }), expected)
-          << threads << " threads, chunk " << chunk;
-    }
+  for (bool derive : {false, true}) {  // the height radars' fast location, and the exact one
+    ImportOptions io;
+    io.derive_elevation = derive;
+    const std::string expected = outcome([&] {
+      return import_reports({read_asterix_file(paths[0], {}), read_asterix_file(paths[1], {})}, rec.sites, io);
+    });
+    ASSERT_EQ(expected.rfind("sensor,", 0), 0u) << expected.substr(0, 200);
+    for (unsigned threads : {1u, 2u, 3u})
+      for (std::size_t chunk : {std::size_t{4093}, std::size_t{1} << 20}) {
+        ReadOptions ro;
+        ro.chunk_bytes = chunk;
+        io.threads = threads;
+        EXPECT_EQ(outcome([&] { return import_asterix_files(paths, rec.sites, ro, io); }), expected)
+            << threads << " threads, chunk " << chunk << ", derive " << derive;
+      }
+  }
 }
 
 // Errors through the pipelined path: a file cut inside a block far into it (after many batches),
