@@ -554,9 +554,10 @@ ReportImporter::ReportImporter(std::vector<RadarSite> sites, const ImportOptions
 ReportImporter::~ReportImporter() = default;
 
 void ReportImporter::reserve_for_bytes(std::uintmax_t bytes) {
-  // A plot takes 14 octets at the least, 25 in a plain Mode S report; the cap keeps the
-  // reservation (address space, not yet memory) moderate for a day's file.
-  constexpr std::uintmax_t kCap = std::uintmax_t{1} << 23;
+  // A plot takes 14 octets at the least, 25 in a plain Mode S report. The reservation is address
+  // space, not yet memory: large enough that a day of a national network is never copied to grow
+  // (which touched the old and the new storage both), capped for longer files.
+  constexpr std::uintmax_t kCap = std::uintmax_t{1} << 25;
   reserve_huge(s_->cands, s_->cands.size() + static_cast<std::size_t>(std::min(bytes / 20, kCap)));
 }
 
@@ -726,6 +727,8 @@ struct TimeIndex {
 // side rather than behind pointers, the halves sorted on two threads and merged.
 std::vector<TimeIndex> kept_in_time_order(const std::vector<Candidate>& cands, const ImportOptions& opt) {
   std::vector<TimeIndex> keys;
+  reserve_huge(keys, static_cast<std::size_t>(
+                         std::count_if(cands.begin(), cands.end(), [](const Candidate& c) { return c.kept(); })));
   for (std::size_t i = 0; i < cands.size(); ++i)
     if (cands[i].kept()) keys.push_back({cands[i].t, i});
   const auto mid = keys.begin() + static_cast<long>(keys.size() / 2);
