@@ -4,15 +4,21 @@
 #include <sys/mman.h>
 
 #include <algorithm>
+#include <bit>
 #include <charconv>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <limits>
 #include <set>
 #include <istream>
 #include <ostream>
 #include <streambuf>
+#include <condition_variable>
+#include <deque>
+#include <exception>
+#include <mutex>
 #include <thread>
 #include <unordered_map>
 
@@ -170,6 +176,74 @@ bool elevation_for_height(const Vec3& o, const Mat3& R, const Geodetic& site, do
   return true;
 }
 
+namespace {
+constexpr double kWgs84A = 6378137.0, kWgs84F = 1.0 / 298.257223563;
+constexpr double kWgs84E2 = kWgs84F * (2.0 - kWgs84F), kWgs84B = kWgs84A * (1.0 - kWgs84F);
+constexpr double kWgs84Ep2 = kWgs84E2 / ((1.0 - kWgs84F) * (1.0 - kWgs84F));  // e'^2
+// Nearer the polar axis than this the Bowring step loses accuracy: the exact inversion there.
+constexpr double kNearAxisM = 100000.0;
+}  // namespace
+
+HeightLocator::HeightLocator(const Geodetic& site)
+    : site_(site), origin_(geodetic_to_ecef(site)), rotation_(enu_to_ecef_rotation(site)) {
+  const double s = std::sin(site.lat_deg * M_PI / 180.0), w = std::sqrt(1.0 - kWgs84E2 * s * s);
+  meridian_radius_m_ = kWgs84A * (1.0 - kWgs84E2) / (w * w * w);
+  normal_radius_m_ = kWgs84A / w;
+}
+
+bool HeightLocator::height_at(const Vec3& p, double& height_m, Vec3& normal) const {
+  const double pxy = std::sqrt(p.x() * p.x() + p.y() * p.y());
+  if (pxy < kNearAxisM) return false;
+  // Bowring: the parametric latitude's tangent, then the geodetic latitude's sine and cosine.
+  const double t = (kWgs84A * p.z()) / (kWgs84B * pxy);
+  const double cb = 1.0 / std::sqrt(1.0 + t * t), sb = t * cb;
+  const double num = p.z() + kWgs84Ep2 * kWgs84B * sb * sb * sb, den = pxy - kWgs84E2 * kWgs84A * cb * cb * cb;
+  const double inv = 1.0 / std::sqrt(num * num + den * den);
+  const double c = den * inv, s = num * inv;
+  height_m = pxy * c + p.z() * s - kWgs84A * std::sqrt(1.0 - kWgs84E2 * s * s);
+  normal = {c * p.x() / pxy, c * p.y() / pxy, s};
+  return true;
+}
+
+bool HeightLocator::locate(double range_m, double azimuth_deg, double height_m, double& elevation_deg,
+                           Vec3& ecef) const {
+  const double hs = site_.height_m;
+  if (!(height_m > hs - range_m + 1e-3 && height_m < hs + range_m - 1e-3)) {  // near the ends: as before
+    if (!elevation_for_height(origin_, rotation_, site_, range_m, azimuth_deg, height_m, elevation_deg)) return false;
+    ecef = origin_ + rotation_ * polar_to_enu(range_m, azimuth_deg, elevation_deg);
+    return true;
+  }
+  const double az = azimuth_deg * M_PI / 180.0;
+  // The start: the answer on the sphere of the ellipsoid's radius of curvature along the azimuth.
+  const double sa = std::sin(az), ca = std::cos(az);
+  const double re = 1.0 / (ca * ca / meridian_radius_m_ + sa * sa / normal_radius_m_);
+  double e = std::asin(std::clamp(((re + height_m) * (re + height_m) - (re + hs) * (re + hs) - range_m * range_m) /
+                                      (2.0 * range_m * (re + hs)), -1.0, 1.0));
+  const Vec3 horizontal = rotation_ * Vec3(sa, ca, 0.0), up = rotation_.col(2);
+  double lo = -M_PI / 2, hi = M_PI / 2;
+  for (int it = 0; it < 60; ++it) {
+    const double se = std::sin(e), ce = std::cos(e);
+    ecef = origin_ + range_m * (ce * horizontal + se * up);
+    double h = 0.0;
+    Vec3 normal;
+    if (!height_at(ecef, h, normal)) break;
+    const double f = h - height_m;
+    if (std::abs(f) < 1e-7) {
+      elevation_deg = e * 180.0 / M_PI;
+      return true;
+    }
+    (f > 0 ? hi : lo) = e;
+    const double slope = range_m * normal.dot(ce * up - se * horizontal);
+    double next = slope > 0.0 ? e - f / slope : 0.5 * (lo + hi);
+    if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
+    e = next;
+  }
+  // Near the polar axis, or no convergence: the exact form.
+  if (!elevation_for_height(origin_, rotation_, site_, range_m, azimuth_deg, height_m, elevation_deg)) return false;
+  ecef = origin_ + rotation_ * polar_to_enu(range_m, azimuth_deg, elevation_deg);
+  return true;
+}
+
 // ---- import ----------------------------------------------------------------------------------
 
 namespace {
@@ -185,7 +259,7 @@ using SourceKey = std::pair<int, DataSource>;  // (0 radar | 1 ADS-B, source)
 // Runs a and b, side by side when there is enough work (the harness runs on two cores).
 template <class A, class B>
 void side_by_side(bool enough_work, const A& a, const B& b) {
-  if (!enough_work || std::thread::hardware_concurrency() < 2) {
+  if (!enough_work) {
     a();
     b();
     return;
@@ -194,6 +268,13 @@ void side_by_side(bool enough_work, const A& a, const B& b) {
   a();
   other.join();
 }
+
+unsigned threads_of(const ImportOptions& o) {
+  return o.threads > 0 ? o.threads : std::max(1u, std::thread::hardware_concurrency());
+}
+
+// Whether n items are worth two threads, and two are allowed.
+bool split(const ImportOptions& o, std::size_t n) { return n >= 20000 && threads_of(o) >= 2; }
 
 // Runs f(lo, hi) over [0, n) in two halves, side by side when there is enough work: the
 // per-plot geometry is independent plot by plot, the gate target by target.
@@ -225,6 +306,28 @@ std::string hex6(std::uint32_t a) {
   return s;
 }
 
+// A radar's site as the location of its plots needs it, computed once.
+struct SiteGeometry {
+  explicit SiteGeometry(const Geodetic& site)
+      : origin(geodetic_to_ecef(site)), rotation(enu_to_ecef_rotation(site)), locator(site) {}
+  Vec3 origin;
+  Mat3 rotation;
+  HeightLocator locator;
+};
+
+// A radar plot's elevation and ECEF position from its range, azimuth and height; or why not.
+void locate_radar_plot(Candidate& c, const Geodetic& site, const SiteGeometry& g, bool derive_elevation) {
+  if (!derive_elevation) {
+    if (!g.locator.locate(c.range_m, c.azimuth_deg, *c.height_m, c.elevation_deg, c.ecef))
+      c.reason = "height inconsistent with the slant range";
+  } else if (!elevation_for_height(g.origin, g.rotation, site, c.range_m, c.azimuth_deg, *c.height_m,
+                                   c.elevation_deg)) {
+    c.reason = "height inconsistent with the slant range";
+  } else {
+    c.ecef = g.origin + g.rotation * polar_to_enu(c.range_m, c.azimuth_deg, c.elevation_deg);
+  }
+}
+
 }  // namespace
 
 // What pass 1 gathers over the blocks, and the later passes over the candidates.
@@ -233,6 +336,7 @@ struct ReportImporter::State {
   ImportOptions opt;
   std::map<DataSource, const RadarSite*> site_of;
   std::vector<SensorEntry> sensors;
+  std::vector<SiteGeometry> geometry;  // by sensor
   std::map<SourceKey, int> sensor_index;
   std::vector<Candidate> cands;
   std::vector<std::string> names;             // by Candidate::key
@@ -246,6 +350,24 @@ struct ReportImporter::State {
   // The last source looked up: blocks hold one source's reports, so most lookups repeat.
   SourceKey last_key{-1, {}};
   PerSource* last_ps = nullptr;
+
+  // The last radar's site and sensor, for the same reason.
+  DataSource last_radar{-1, -1};
+  const RadarSite* last_radar_site = nullptr;
+  int last_radar_sensor = -1;
+  const RadarSite* radar_site(const DataSource& src) {
+    if (!(src == last_radar)) {
+      auto it = site_of.find(src);
+      last_radar = src;
+      last_radar_site = it == site_of.end() ? nullptr : it->second;
+      last_radar_sensor = -1;
+    }
+    return last_radar_site;
+  }
+  int radar_sensor(const DataSource& src, const RadarSite* site) {  // after radar_site(src)
+    if (last_radar_sensor < 0) last_radar_sensor = sensor_for(0, src, site);
+    return last_radar_sensor;
+  }
 
   PerSource& source(int kind, const DataSource& src) {
     const SourceKey k{kind, src};
@@ -314,6 +436,7 @@ int ReportImporter::State::sensor_for(int kind, const DataSource& src, const Rad
   }
   if (kind == 1 && site) e.id = site->id;
   sensors.push_back(e);
+  geometry.emplace_back(e.site);  // final for a radar (an ADS-B station's may move; not used for it)
   return sensor_index[key] = static_cast<int>(sensors.size() - 1);
 }
 
@@ -348,11 +471,11 @@ void ReportImporter::State::add_048(const Cat048Report& r) {
   if (!r.time_of_day_s) return leave_out(ps, "no time of day (I048/140)");
   if (r.typ() == 0) return leave_out(ps, "no detection (I048/020 TYP 0)");
   if (!r.descriptor.empty() && (r.descriptor[0] & 0x10)) return leave_out(ps, "simulated target (I048/020 SIM)");
-  auto sit = site_of.find(*r.source);
-  if (sit == site_of.end()) return leave_out(ps, "radar without a site");
-  if (!first_site) first_site = sit->second;
+  const RadarSite* site = radar_site(*r.source);
+  if (!site) return leave_out(ps, "radar without a site");
+  if (!first_site) first_site = site;
   Candidate c;
-  c.sensor = sensor_for(0, *r.source, sit->second);
+  c.sensor = radar_sensor(*r.source, site);
   c.t = t;
   c.range_m = r.position->rho_nm * kMetresPerNm;
   c.azimuth_deg = r.position->theta_deg;
@@ -361,7 +484,7 @@ void ReportImporter::State::add_048(const Cat048Report& r) {
     c.key = address_key(*r.address);
   } else if (r.track_number) {
     c.key = key((r.mode3a ? "A" + mode3a_octal(r.mode3a->code) : std::string()) + "/T" +
-                std::to_string(*r.track_number) + "@" + sit->second->id);
+                std::to_string(*r.track_number) + "@" + site->id);
   } else {
     return leave_out(ps, "no identity (no Mode S address, no track number)");
   }
@@ -373,6 +496,11 @@ void ReportImporter::State::add_048(const Cat048Report& r) {
     c.extras.ground_speed_mps = r.velocity->ground_speed_nm_s * kMetresPerNm;
     c.extras.heading_deg = r.velocity->heading_deg;
   }
+  // Located now (the reading runs on the other thread), unless the height must be borrowed: then
+  // the elevation stays NaN until finish() has it.
+  const auto k = static_cast<std::size_t>(c.sensor);
+  if (c.height_m) locate_radar_plot(c, sensors[k].site, geometry[k], opt.derive_elevation);
+  else c.elevation_deg = std::numeric_limits<double>::quiet_NaN();
   cands.push_back(c);
 }
 
@@ -426,9 +554,10 @@ ReportImporter::ReportImporter(std::vector<RadarSite> sites, const ImportOptions
 ReportImporter::~ReportImporter() = default;
 
 void ReportImporter::reserve_for_bytes(std::uintmax_t bytes) {
-  // A plot takes 14 octets at the least, 25 in a plain Mode S report; the cap keeps the
-  // reservation (address space, not yet memory) moderate for a day's file.
-  constexpr std::uintmax_t kCap = std::uintmax_t{1} << 23;
+  // A plot takes 14 octets at the least, 25 in a plain Mode S report. The reservation is address
+  // space, not yet memory: large enough that a day of a national network is never copied to grow
+  // (which touched the old and the new storage both), capped for longer files.
+  constexpr std::uintmax_t kCap = std::uintmax_t{1} << 25;
   reserve_huge(s_->cands, s_->cands.size() + static_cast<std::size_t>(std::min(bytes / 20, kCap)));
 }
 
@@ -446,9 +575,15 @@ namespace {
 // Returns (own, borrowed) counts.
 std::pair<long, long> borrow_heights(std::vector<Candidate>& cands, std::size_t targets, double window_s) {
   long own_height = 0, borrowed_height = 0;
-  std::vector<std::vector<std::pair<double, double>>> heights(targets);  // key → (t, h)
+  // The heights of only the aircraft that have a report without one (usually few or none).
+  std::vector<char> lacking(targets, 0);
   for (const Candidate& c : cands)
-    if (c.height_m) heights[static_cast<std::size_t>(c.key)].push_back({c.t, *c.height_m});
+    if (!c.height_m) lacking[static_cast<std::size_t>(c.key)] = 1;
+  std::vector<std::vector<std::pair<double, double>>> heights(targets);  // key → (t, h)
+  for (const Candidate& c : cands) {
+    const auto k = static_cast<std::size_t>(c.key);
+    if (c.height_m && lacking[k]) heights[k].push_back({c.t, *c.height_m});
+  }
   for (auto& v : heights) std::sort(v.begin(), v.end());
   for (Candidate& c : cands) {
     if (c.height_m) {
@@ -475,15 +610,11 @@ std::pair<long, long> borrow_heights(std::vector<Candidate>& cands, std::size_t 
   return {own_height, borrowed_height};
 }
 
-// Elevation (radars) or polar coordinates (ADS-B), and the ECEF position for the gate.
-void locate(std::vector<Candidate>& cands, const std::vector<SensorEntry>& sensors) {
-  std::vector<Vec3> origin;
-  std::vector<Mat3> rotation;
-  for (const SensorEntry& s : sensors) {
-    origin.push_back(geodetic_to_ecef(s.site));
-    rotation.push_back(enu_to_ecef_rotation(s.site));
-  }
-  in_parallel(cands.size(), cands.size() >= 20000, [&](std::size_t lo, std::size_t hi) {
+// Elevation (radars) or polar coordinates (ADS-B), and the ECEF position for the gate, of the
+// plots not located when added (the radars' with a borrowed height, ADS-B's).
+void locate(std::vector<Candidate>& cands, const std::vector<SensorEntry>& sensors,
+            const std::vector<SiteGeometry>& geometry, const ImportOptions& opt) {
+  in_parallel(cands.size(), split(opt, cands.size()), [&](std::size_t lo, std::size_t hi) {
     for (std::size_t i = lo; i < hi; ++i) {
       Candidate& c = cands[i];
       if (!c.kept()) continue;
@@ -494,39 +625,48 @@ void locate(std::vector<Candidate>& cands, const std::vector<SensorEntry>& senso
         c.range_m = p.range_m;
         c.azimuth_deg = p.azimuth_deg;
         c.elevation_deg = p.elevation_deg;
-      } else if (!elevation_for_height(origin[k], rotation[k], s.site, c.range_m, c.azimuth_deg, *c.height_m,
-                                       c.elevation_deg)) {
-        c.reason = "height inconsistent with the slant range";
-      } else {
-        c.ecef = origin[k] + rotation[k] * polar_to_enu(c.range_m, c.azimuth_deg, c.elevation_deg);
+      } else if (std::isnan(c.elevation_deg)) {
+        locate_radar_plot(c, s.site, geometry[k], opt.derive_elevation);
       }
     }
   });
 }
 
+// The plots of [lo, hi) consistent with the plot at (t, x, y, z): closer than speed · |Δt| +
+// distance, compared squared so that the loop vectorises (an exact square root would not).
+int count_consistent(const double* ts, const double* xs, const double* ys, const double* zs, std::size_t lo,
+                     std::size_t hi, double t, double x, double y, double z, const ImportOptions& opt) {
+  int n = 0;
+  for (std::size_t b = lo; b < hi; ++b) {
+    const double dx = x - xs[b], dy = y - ys[b], dz = z - zs[b];
+    const double allowed = opt.gate_speed_mps * std::abs(t - ts[b]) + opt.gate_distance_m;
+    n += dx * dx + dy * dy + dz * dz <= allowed * allowed;
+  }
+  return n;
+}
+
 // The gate over one target's plots `idx` (all sensors, sorted by time): a plot consistent with
-// fewer than half of its neighbours in time is marked 1. Times and positions are copied next to
-// each other first: the neighbours are read many times each.
+// fewer than half of its neighbours within the window in time is marked 1. Times and positions
+// are copied into one array each first: the neighbours are read many times each.
 void gate_target(const std::vector<Candidate>& cands, const std::vector<std::size_t>& idx, const ImportOptions& opt,
                  std::vector<char>& mark) {
-  struct Point {
-    double t;
-    Vec3 ecef;
-  };
-  std::vector<Point> pts;
-  pts.reserve(idx.size());
-  for (std::size_t i : idx) pts.push_back({cands[i].t, cands[i].ecef});
-  std::size_t lo = 0;
-  for (std::size_t a = 0; a < pts.size(); ++a) {
-    const Point& pa = pts[a];
-    while (pts[lo].t < pa.t - opt.gate_window_s) ++lo;
-    int neighbours = 0, consistent = 0;
-    for (std::size_t b = lo; b < pts.size() && pts[b].t <= pa.t + opt.gate_window_s; ++b) {
-      if (b == a) continue;
-      ++neighbours;
-      if ((pa.ecef - pts[b].ecef).norm() <= opt.gate_speed_mps * std::abs(pa.t - pts[b].t) + opt.gate_distance_m)
-        ++consistent;
-    }
+  const std::size_t n = idx.size();
+  std::vector<double> col(4 * n);
+  double *ts = col.data(), *xs = ts + n, *ys = xs + n, *zs = ys + n;
+  for (std::size_t k = 0; k < n; ++k) {
+    const Candidate& c = cands[idx[k]];
+    ts[k] = c.t;
+    xs[k] = c.ecef.x();
+    ys[k] = c.ecef.y();
+    zs[k] = c.ecef.z();
+  }
+  std::size_t lo = 0, hi = 0;
+  for (std::size_t a = 0; a < n; ++a) {
+    while (ts[lo] < ts[a] - opt.gate_window_s) ++lo;
+    while (hi < n && ts[hi] <= ts[a] + opt.gate_window_s) ++hi;
+    const int neighbours = static_cast<int>(hi - lo) - 1;
+    const int consistent = count_consistent(ts, xs, ys, zs, lo, a, ts[a], xs[a], ys[a], zs[a], opt) +
+                           count_consistent(ts, xs, ys, zs, a + 1, hi, ts[a], xs[a], ys[a], zs[a], opt);
     if (neighbours > 0 && 2 * consistent < neighbours) mark[idx[a]] = 1;
   }
 }
@@ -553,7 +693,7 @@ long gate_and_duplicates(std::vector<Candidate>& cands, std::size_t targets, con
   for (std::size_t i = 0; i < cands.size(); ++i)
     if (cands[i].kept()) by_target[static_cast<std::size_t>(cands[i].key)].push_back(i);
   std::vector<char> mark(cands.size(), 0);
-  in_parallel(targets, cands.size() >= 20000, [&](std::size_t lo, std::size_t hi) {
+  in_parallel(targets, split(opt, cands.size()), [&](std::size_t lo, std::size_t hi) {
     for (std::size_t tk = lo; tk < hi; ++tk) {
       std::vector<std::size_t>& idx = by_target[tk];
       std::stable_sort(idx.begin(), idx.end(), [&](std::size_t a, std::size_t b) { return cands[a].t < cands[b].t; });
@@ -585,12 +725,14 @@ struct TimeIndex {
 
 // The kept candidates by time, file order among equal times (a stable sort by time): keys side by
 // side rather than behind pointers, the halves sorted on two threads and merged.
-std::vector<TimeIndex> kept_in_time_order(const std::vector<Candidate>& cands) {
+std::vector<TimeIndex> kept_in_time_order(const std::vector<Candidate>& cands, const ImportOptions& opt) {
   std::vector<TimeIndex> keys;
+  reserve_huge(keys, static_cast<std::size_t>(
+                         std::count_if(cands.begin(), cands.end(), [](const Candidate& c) { return c.kept(); })));
   for (std::size_t i = 0; i < cands.size(); ++i)
     if (cands[i].kept()) keys.push_back({cands[i].t, i});
   const auto mid = keys.begin() + static_cast<long>(keys.size() / 2);
-  side_by_side(keys.size() >= 20000, [&] { std::sort(keys.begin(), mid); }, [&] { std::sort(mid, keys.end()); });
+  side_by_side(split(opt, keys.size()), [&] { std::sort(keys.begin(), mid); }, [&] { std::sort(mid, keys.end()); });
   std::inplace_merge(keys.begin(), mid, keys.end());
   return keys;
 }
@@ -643,8 +785,7 @@ std::vector<int> ReportImporter::State::make_sensors(const std::vector<long>& ke
 // appearance; returns how many Mode S addresses two or more radars saw.
 long ReportImporter::State::make_plots(const std::vector<int>& index_of, ImportResult& out) const {
   Dataset& d = out.dataset;
-  std::vector<const Candidate*> kept;
-  for (const TimeIndex& k : kept_in_time_order(cands)) kept.push_back(&cands[k.i]);
+  const std::vector<TimeIndex> kept = kept_in_time_order(cands, opt);
   std::vector<int> target_id(names.size(), -1);
   int next_target = 0;
   std::vector<std::vector<int>> radars_of_address(names.size());  // a few radars each
@@ -652,7 +793,8 @@ long ReportImporter::State::make_plots(const std::vector<int>& index_of, ImportR
   for (const Sensor& s : d.sensors) measures_height.push_back(s.measures_height());
   reserve_huge(d.plots, kept.size());
   reserve_huge(out.extras, kept.size());
-  for (const Candidate* c : kept) {
+  for (const TimeIndex& k : kept) {
+    const Candidate* c = &cands[k.i];
     int& id = target_id[static_cast<std::size_t>(c->key)];
     if (id < 0) {
       id = next_target++;
@@ -699,14 +841,14 @@ ImportResult ReportImporter::finish(const std::vector<FileContents>& files) {
     if (e.reference && e.id.rfind("adsb-", 0) == 0 && st.first_site) e.site = st.first_site->antenna();
   const std::size_t targets = st.names.size();
   const std::pair<long, long> heights = borrow_heights(st.cands, targets, st.opt.height_window_s);
-  locate(st.cands, st.sensors);
+  locate(st.cands, st.sensors, st.geometry, st.opt);
   const long gate_rejected = gate_and_duplicates(st.cands, targets, st.opt);
   ImportResult out;
   out.dataset.dimension = 3;
   out.dataset.frame = FrameKind::kWgs84;
   const std::vector<int> sensor_index = st.make_sensors(st.count_kept(), out.dataset);
   const long multi = st.make_plots(sensor_index, out);
-  std::vector<Candidate>().swap(st.cands);  // the summary needs only counts
+  std::vector<Candidate>().swap(st.cands);
   out.warnings = st.warnings(out.dataset);
   out.summary = st.summary(files, out.dataset, out.target_names.size(), multi, heights, gate_rejected, out.warnings);
   return out;
@@ -778,16 +920,123 @@ ImportResult import_reports(const std::vector<FileContents>& files, const std::v
   return importer.finish(files);
 }
 
+namespace {
+
+// Batches of decoded blocks handed from the reading thread to the importing one. At most
+// kInFlight batches wait: when the reading runs ahead it waits, so that the memory held does not
+// grow with the file.
+class BlockQueue {
+ public:
+  static constexpr std::size_t kInFlight = 4;
+  // The reader's side: false once the importer has given up (the reader then stops).
+  bool push(std::vector<DecodedBlock>&& batch) {
+    std::unique_lock<std::mutex> lock(m_);
+    room_.wait(lock, [&] { return q_.size() < kInFlight || cancelled_; });
+    if (cancelled_) return false;
+    q_.push_back(std::move(batch));
+    ready_.notify_one();
+    return true;
+  }
+  // The reader's end, with what stopped it (null: the end of the files).
+  void close(std::exception_ptr error) {
+    std::lock_guard<std::mutex> lock(m_);
+    closed_ = true;
+    error_ = std::move(error);
+    ready_.notify_one();
+  }
+  // The importer's side: false when every batch has been taken and the reader has ended.
+  bool pop(std::vector<DecodedBlock>& batch) {
+    std::unique_lock<std::mutex> lock(m_);
+    ready_.wait(lock, [&] { return !q_.empty() || closed_; });
+    if (q_.empty()) return false;
+    batch = std::move(q_.front());
+    q_.pop_front();
+    room_.notify_one();
+    return true;
+  }
+  void cancel() {
+    std::lock_guard<std::mutex> lock(m_);
+    cancelled_ = true;
+    room_.notify_one();
+  }
+  std::exception_ptr error() const { return error_; }  // after the reader has ended
+
+ private:
+  std::mutex m_;
+  std::condition_variable ready_, room_;
+  std::deque<std::vector<DecodedBlock>> q_;
+  bool closed_ = false, cancelled_ = false;
+  std::exception_ptr error_;
+};
+
+struct Cancelled {};
+
+// The reading thread: every file's blocks, in file order, in batches of about kBatchBytes.
+void read_into(const std::vector<std::string>& paths, const ReadOptions& read, BlockQueue& queue,
+               std::vector<FileContents>& files) {
+  constexpr std::size_t kBatchBytes = std::size_t{1} << 18;
+  std::vector<DecodedBlock> batch;
+  std::size_t bytes = 0;
+  auto flush = [&] {
+    if (!batch.empty() && !queue.push(std::move(batch))) throw Cancelled{};
+    batch = {};
+    bytes = 0;
+  };
+  try {
+    for (const std::string& path : paths) {
+      files.push_back(stream_asterix_file(path, read, [&](DecodedBlock& b) {
+        bytes += b.length;
+        batch.push_back(std::move(b));
+        if (bytes >= kBatchBytes) flush();
+      }));
+      flush();
+    }
+    queue.close(nullptr);
+  } catch (const Cancelled&) {
+    queue.close(nullptr);
+  } catch (...) {
+    queue.close(std::current_exception());
+  }
+}
+
+// Reading and decoding on a second thread while this one imports: the blocks reach the importer
+// in file order, as without it; the reader's error (the first problem in file order) is thrown
+// once the blocks before it are imported.
+std::vector<FileContents> read_beside(const std::vector<std::string>& paths, const ReadOptions& read,
+                                      ReportImporter& importer) {
+  BlockQueue queue;
+  std::vector<FileContents> files;
+  std::thread reader([&] { read_into(paths, read, queue, files); });
+  try {
+    std::vector<DecodedBlock> batch;
+    while (queue.pop(batch))
+      for (DecodedBlock& b : batch) importer.add(b);
+  } catch (...) {
+    queue.cancel();
+    reader.join();
+    throw;
+  }
+  reader.join();
+  if (queue.error()) std::rethrow_exception(queue.error());
+  return files;
+}
+
+}  // namespace
+
 ImportResult import_asterix_files(const std::vector<std::string>& paths, const std::vector<RadarSite>& sites,
                                   const ReadOptions& read, const ImportOptions& options) {
   ReportImporter importer(sites, options);
-  std::vector<FileContents> files;
+  std::uintmax_t total = 0;
   for (const std::string& path : paths) {
     std::error_code ec;
     const std::uintmax_t bytes = std::filesystem::file_size(path, ec);
-    importer.reserve_for_bytes(ec ? 0 : bytes);
-    files.push_back(stream_asterix_file(path, read, [&](const DecodedBlock& b) { importer.add(b); }));
+    total += ec ? 0 : bytes;
   }
+  importer.reserve_for_bytes(total);
+  if (threads_of(options) >= 2) return importer.finish(read_beside(paths, read, importer));
+  std::vector<FileContents> files;
+  for (const std::string& path : paths)
+    files.push_back(stream_asterix_file(path, read, [&](const DecodedBlock& b) { importer.add(b); }));
   return importer.finish(files);
 }
 
@@ -804,21 +1053,21 @@ bool append_dyadic(std::string& o, double v) {
   const auto n = static_cast<std::uint64_t>(scaled);
   const std::uint64_t whole = n >> 16, frac = n & 0xFFFF;
   if (whole == 0 || frac == 0) return false;
-  std::uint64_t digits = frac * 152587890625ULL;  // frac / 2^16 = frac · 5^16 / 10^16
-  int fraction_digits = 16;
-  while (digits % 10 == 0) {
-    digits /= 10;
-    --fraction_digits;
-  }
-  char w[24];
-  const auto wr = std::to_chars(w, w + sizeof w, whole);
-  if ((wr.ptr - w) + fraction_digits > 15) return false;
-  if (v < 0) o += '-';
-  o.append(w, wr.ptr);
-  o += '.';
-  char f[24];
-  for (int k = fraction_digits - 1; k >= 0; --k, digits /= 10) f[k] = static_cast<char>('0' + digits % 10);
-  o.append(f, static_cast<std::size_t>(fraction_digits));
+  // frac / 2^16 = m / 2^d with m odd: exactly d decimals, m · 5^d, the last one a 5.
+  static constexpr std::uint64_t kPow5[17] = {1, 5, 25, 125, 625, 3125, 15625, 78125, 390625, 1953125, 9765625,
+                                              48828125, 244140625, 1220703125, 6103515625, 30517578125,
+                                              152587890625};
+  const int shift = std::countr_zero(frac);
+  const int fraction_digits = 16 - shift;
+  std::uint64_t digits = (frac >> shift) * kPow5[fraction_digits];
+  char text[48];
+  char* p = text;
+  if (v < 0) *p++ = '-';
+  p = std::to_chars(p, text + 24, whole).ptr;
+  if ((p - text) - (v < 0) + fraction_digits > 15) return false;
+  *p++ = '.';
+  for (int k = fraction_digits - 1; k >= 0; --k, digits /= 10) p[k] = static_cast<char>('0' + digits % 10);
+  o.append(text, static_cast<std::size_t>(p - text + fraction_digits));
   return true;
 }
 
@@ -836,6 +1085,38 @@ namespace {
 constexpr const char* kPlotsHeader =
     "sensor,target,time_s,range_m,azimuth_deg,elevation_deg,flight_level,ground_speed_mps,heading_deg,height_m\n";
 
+// The text of values that repeat, formatted once each: the heights, which come from a flight level's
+// quarters (or ADS-B's 6.25 ft steps), take the longest to format. A direct-mapped table by the
+// value's bits; a miss formats the value and replaces the entry.
+class RepeatedNumbers {
+ public:
+  void append(std::string& o, double v) {
+    std::uint64_t bits = 0;
+    std::memcpy(&bits, &v, sizeof bits);
+    Entry& e = table_[static_cast<std::size_t>(((bits ^ (bits >> 31)) * 0x9E3779B97F4A7C15ull) >> (64 - kBits))];
+    if (!e.used || e.bits != bits) {
+      const std::size_t at = o.size();
+      append_shortest(o, v);
+      e.used = true;
+      e.bits = bits;
+      e.len = static_cast<std::uint8_t>(o.size() - at);
+      std::memcpy(e.text, o.data() + at, e.len);
+      return;
+    }
+    o.append(e.text, e.len);
+  }
+
+ private:
+  static constexpr int kBits = 12;
+  struct Entry {
+    std::uint64_t bits = 0;
+    bool used = false;
+    std::uint8_t len = 0;
+    char text[32];  // append_shortest writes at most 24 characters
+  };
+  std::vector<Entry> table_ = std::vector<Entry>(std::size_t{1} << kBits);
+};
+
 // PLOTS.csv rows of an import appended to a buffer: numbers by to_chars (the shortest round-trip
 // form, as format_number), ids escaped once, no string per cell.
 class PlotRows {
@@ -849,7 +1130,7 @@ class PlotRows {
   }
   std::size_t size() const { return r_.dataset.plots.size(); }
 
-  void append(std::string& o, std::size_t i) const {
+  void append(std::string& o, std::size_t i, RepeatedNumbers& heights) const {
     const Plot& p = r_.dataset.plots[i];
     const PlotExtras& e = r_.extras[i];
     const bool height = !std::isnan(p.height_m);
@@ -867,7 +1148,7 @@ class PlotRows {
       if (v) number(o, *v);
     }
     o += ',';
-    if (height) number(o, p.height_m);
+    if (height) heights.append(o, p.height_m);
     o += '\n';
   }
 
@@ -889,7 +1170,7 @@ class PlotsCsvBuf : public std::streambuf {
     if (gptr() != nullptr && gptr() < egptr()) return traits_type::to_int_type(*gptr());
     if (started_) {
       buf_.clear();
-      while (next_ < rows_.size() && buf_.size() < kRowsBuffer / 16) rows_.append(buf_, next_++);
+      while (next_ < rows_.size() && buf_.size() < kRowsBuffer / 16) rows_.append(buf_, next_++, heights_);
     }
     started_ = true;
     if (buf_.empty()) return traits_type::eof();
@@ -899,6 +1180,7 @@ class PlotsCsvBuf : public std::streambuf {
 
  private:
   PlotRows rows_;
+  RepeatedNumbers heights_;
   std::string buf_;
   std::size_t next_ = 0;
   bool started_ = false;
@@ -920,13 +1202,14 @@ void write_import_plots_csv(const ImportResult& r, std::ostream& out) {
   // Rows a batch at a time, each batch formatted in two halves side by side, written in order.
   constexpr std::size_t kBatch = 32768;
   std::string half[2];
+  RepeatedNumbers heights[2];
   for (std::size_t lo = 0; lo < rows.size(); lo += kBatch) {
     const std::size_t hi = std::min(rows.size(), lo + kBatch), mid = lo + (hi - lo) / 2;
     auto format = [&](int part) {
       half[part].clear();
-      for (std::size_t i = part == 0 ? lo : mid; i < (part == 0 ? mid : hi); ++i) rows.append(half[part], i);
+      for (std::size_t i = part == 0 ? lo : mid; i < (part == 0 ? mid : hi); ++i) rows.append(half[part], i, heights[part]);
     };
-    side_by_side(hi - lo == kBatch, [&] { format(0); }, [&] { format(1); });
+    side_by_side(hi - lo == kBatch && std::thread::hardware_concurrency() >= 2, [&] { format(0); }, [&] { format(1); });
     for (const std::string& o : half) out.write(o.data(), static_cast<std::streamsize>(o.size()));
   }
 }
