@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # What the trajectory model alone costs ml-track in bias: network-hour with every sigma scaled by
 # 0.01 (noise_scale; the weights scale with it, so the estimate is the same weighted fit with the
-# noise almost gone), solved with the knot floor off, at its default and with uniform splines.
+# noise almost gone), solved by default (the knot floor off), with the floor at 40 s and with
+# uniform 20 s splines.
 # What is left of each error is the model's misfit; divided by the sigma of the real noise (the
 # run's own sigma x 100) it says how many sigma that misfit moves a bias at network-hour's size
 # (and about sqrt(span ratio) times more over longer spans). Writes OUT/model_bias.md.
@@ -31,8 +32,8 @@ json.dump(spec, open(sys.argv[2], "w"), indent=1)
 PY
 "$regbench" simulate "$scratch/quiet.json" --out "$scratch/data" >/dev/null
 declare -A options=(
-  [floor-off]='{"max_knot_spacing_s": 0}'
-  [floor-40s]='{}'
+  [floor-off]='{}'
+  [floor-40s]='{"max_knot_spacing_s": 40}'
   [uniform-20s]='{"trajectory": "spline", "knot_spacing_s": 20}'
 )
 for name in floor-off floor-40s uniform-20s; do
@@ -43,7 +44,7 @@ done
 import json, sys
 scratch, out = sys.argv[1], sys.argv[2]
 truth = json.load(open(f"{scratch}/data/TRUTH.json"))["biases"]
-runs = {"floor-off": "knot floor off (`max_knot_spacing_s` 0)", "floor-40s": "default (knot floor 40 s)",
+runs = {"floor-off": "default (auto, knot floor off)", "floor-40s": "knot floor 40 s (`max_knot_spacing_s` 40)",
         "uniform-20s": "uniform 20 s splines (`trajectory` spline, `knot_spacing_s` 20)"}
 comps = ("range_m", "azimuth_deg", "range_gain", "time_s")
 lines = ["# The trajectory model's own bias (ml-track, network-hour, noise x 0.01)", "",

@@ -69,8 +69,9 @@ struct TrackOptions {
   // too small to pass 0.9999 (gain ≲ 27 on 6 dof) moves the biases by about a σ at most there.
   double selection_acceptance = 0.9999;
   // Auto mode: the largest knot spacing of a target whose selected model is a spline of two or more
-  // intervals (dense_floor_stage); 0 turns the floor off.
-  double max_knot_spacing_s = 40.0;
+  // intervals (dense_floor_stage); 0, the default, turns the floor off: its solve from the answer
+  // still converges slowly at a day's size (results/scale, model_bias.md).
+  double max_knot_spacing_s = 0.0;
 };
 
 // Levenberg–Marquardt iterations of the CV stage in auto mode (the straight presets need 3–4).
@@ -267,11 +268,15 @@ class MlTrack final : public Method {
                          Stage& st, std::ostringstream& msg) const {
     if (!(o_.max_knot_spacing_s > 0.0)) return;
     std::vector<TargetTrajectory> dense = tracks;
+    const std::vector<std::vector<int>> plots = raw_plot_lm::plots_of_tracks(problem.dataset(), tracks);
     int changed = 0;
-    for (TargetTrajectory& t : dense) {
+    for (std::size_t k = 0; k < dense.size(); ++k) {
+      TargetTrajectory& t = dense[k];
       if (t.model.kind != TrajectoryKind::kCubicSpline || t.model.num_intervals < 2) continue;
       bool refined = false;
-      while (t.model.knot_spacing > o_.max_knot_spacing_s) {
+      // Never more intervals than the target has plots: a tiny floor cannot multiply the work.
+      while (t.model.knot_spacing > o_.max_knot_spacing_s &&
+             2 * static_cast<std::size_t>(t.model.num_intervals) <= plots[k].size()) {
         const TrajectoryModel finer = TrajectoryModel::cubic_spline(
             t.model.dimension, t.model.t0, t.model.t0 + t.model.num_intervals * t.model.knot_spacing,
             t.model.knot_spacing / 2.0);
@@ -448,6 +453,8 @@ std::unique_ptr<Method> make_ml_track(const nlohmann::json& json) {
   o.max_iterations = static_cast<int>(r.integer("max_iterations", o.max_iterations, 1, 100000));
   o.selection_acceptance = r.number("selection_acceptance", o.selection_acceptance, 0.5, 1.0 - 1e-12);
   o.max_knot_spacing_s = r.number("max_knot_spacing_s", o.max_knot_spacing_s, 0.0, 1e9);
+  if (o.max_knot_spacing_s > 0.0 && o.max_knot_spacing_s < 1.0)
+    throw InputError("", 0, "ml-track.max_knot_spacing_s", "must be 0 (off) or at least 1 s");
   o.function_tolerance = r.number("function_tolerance", o.function_tolerance, 0.0, 1.0);
   o.parameter_tolerance = r.number("parameter_tolerance", o.parameter_tolerance, 0.0, 1.0);
   r.finish();
@@ -469,9 +476,10 @@ REGBENCH_REGISTER_METHOD(MethodInfo{
     "min_plots_per_interval (8): knot rule: plots of every sensor per knot interval, on average\n"
     "selection_acceptance (0.9999): quantile of the model selection's chi-square and likelihood-ratio "
     "tests (a spline chosen by chance costs the 3-D elevation offsets much information)\n"
-    "max_knot_spacing_s (40): auto: a target whose selected model is a spline of 2 or more intervals "
-    "(a manoeuvre) gets its knots halved until at most this far apart, then one more solve (per-target "
-    "tests miss a misfit shared by many targets, which moves clock offsets and ranges over hours); 0 = off\n"
+    "max_knot_spacing_s (0 = off): auto: a target whose selected model is a spline of 2 or more intervals "
+    "(a manoeuvre) gets its knots halved until at most this far apart, then one more solve from the answer "
+    "(per-target tests miss a misfit shared by many targets, which moves clock offsets and ranges over "
+    "hours; 40 removes most of it on network traffic at the cost of more iterations)\n"
         "knot_spacing_s (0): > 0 overrides the knot rule\n"
     "loss (none): robust loss on each plot's whitened residual: none, huber, cauchy\n"
     "loss_scale (3): robust-loss threshold in sigma units\n"
