@@ -1,6 +1,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <csignal>
 #include <cstdlib>
@@ -219,7 +220,7 @@ void require_empty_directory(const std::string& dir, bool force, const std::stri
 
 int default_threads() {
   const unsigned hw = std::thread::hardware_concurrency();
-  return hw == 0 ? 1 : static_cast<int>(hw);
+  return static_cast<int>(std::clamp<unsigned>(hw, 1, kMaxThreads));
 }
 
 }  // namespace regbench::cli

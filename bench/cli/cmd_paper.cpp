@@ -88,7 +88,7 @@ RunConfig paper_config(const Args& a) {
   c.trials = static_cast<int>(a.integer("--trials", 20, 1, 1000000));
   c.seed = a.unsigned_integer("--seed", 1);
   c.max_evaluations = a.integer("--max-evaluations", 10000, 1, 1L << 40);
-  c.threads = static_cast<int>(a.integer("--threads", default_threads(), 1, 4096));
+  c.threads = static_cast<int>(a.integer("--threads", default_threads(), 1, kMaxThreads));
   c.out_dir = a.get("--out", "results/paper");
   c.overwrite = true;
   c.progress = a.has("--progress") ? 1 : a.has("--no-progress") ? 0 : -1;

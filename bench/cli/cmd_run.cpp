@@ -106,7 +106,7 @@ RunConfig run_config_from(const Args& a) {
   c.trials = static_cast<int>(a.integer("--trials", c.trials, 1, 100000000));
   c.seed = a.unsigned_integer("--seed", c.seed);
   c.max_evaluations = a.integer("--max-evaluations", c.max_evaluations, 1, 1L << 40);
-  c.threads = static_cast<int>(a.integer("--threads", default_threads(), 1, 4096));
+  c.threads = static_cast<int>(a.integer("--threads", default_threads(), 1, kMaxThreads));
   if (a.has("--shard")) parse_shard(a.get("--shard"), c.shard_index, c.shard_count);
   c.resume = a.has("--resume");
   c.overwrite = a.has("--force");

@@ -139,7 +139,7 @@ SolveOptions solve_options(const Args& a) {
   o.seed = a.unsigned_integer("--seed", 1);
   o.budget = a.integer("--max-evaluations", 10000, 1, 1L << 40);
   // Default: every core; methods promise the same answer for every thread count.
-  o.threads = static_cast<int>(a.integer("--threads", std::clamp<long>(std::thread::hardware_concurrency(), 1, 4096), 1, 4096));
+  o.threads = static_cast<int>(a.integer("--threads", default_threads(), 1, kMaxThreads));
   o.asterix = a.get("--asterix");
   o.sensors_path = o.asterix.empty() ? a.get("--sensors") : a.get("--sites");
   o.plots_path = o.asterix.empty() ? a.get("--plots") : o.asterix;

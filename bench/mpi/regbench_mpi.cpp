@@ -187,7 +187,7 @@ int coordinate(int argc, char** argv, int ranks) {
   // Rank 0 computes jobs too, on as many local threads as --threads asks (default 1: the other
   // ranks usually fill the other cores).
   const regbench::cli::Args args = regbench::cli::parse_run_args(argc, argv);
-  const int local = static_cast<int>(args.integer("--threads", 1, 1, 4096));
+  const int local = static_cast<int>(args.integer("--threads", 1, 1, regbench::kMaxThreads));
   MpiExecutor executor(ranks, local);
   try {
     status = regbench::cli::cmd_run_with(argc, argv, &executor);

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "regbench/core/covariance.hpp"
+#include "regbench/core/error.hpp"
 
 namespace regbench {
 
@@ -41,6 +42,12 @@ void TraceRecorder::finish(long evaluations, double best_objective,
     return;
   }
   points_.push_back({evaluations, best_objective, best_params});
+}
+
+void require_thread_count(long threads, const std::string& field) {
+  if (threads >= 1 && threads <= kMaxThreads) return;
+  throw InputError("", 0, field,
+                   "must lie in [1, " + std::to_string(kMaxThreads) + "], not " + std::to_string(threads));
 }
 
 const char* termination_name(Termination t) {

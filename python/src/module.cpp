@@ -6,6 +6,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
@@ -64,9 +65,9 @@ std::vector<MethodSpec> solve_methods(const std::vector<std::string>& names, con
 }
 
 std::string solve(const Source& sensors, const Source& plots, const std::vector<std::string>& method_names,
-                  const std::string& options_json, long max_evaluations, std::uint64_t seed, int threads) {
+                  const std::string& options_json, long max_evaluations, std::uint64_t seed, long threads) {
   if (max_evaluations < 1) throw InputError("", 0, "max_evaluations", "must be at least 1");
-  if (threads < 1) throw InputError("", 0, "threads", "must be at least 1");
+  require_thread_count(threads, "threads");
   const std::vector<MethodSpec> methods = solve_methods(method_names, options_json);
   SensorsFile sf = sensors.is_path ? read_sensors_json(sensors.value)
                                    : parse_sensors_json(parse_json_text(sensors.value, sensors.name), sensors.name);
@@ -81,7 +82,8 @@ std::string solve(const Source& sensors, const Source& plots, const std::vector<
   SolveOutcome solved;
   {
     py::gil_scoped_release release;
-    SolveRequest request{methods, max_evaluations, seed, threads, sensors.name, plots.name, rec.implausible, {}};
+    SolveRequest request{methods, max_evaluations, seed, static_cast<int>(threads), sensors.name, plots.name,
+                         rec.implausible, {}};
     request.alignment.short_track.reported = reported_velocities(rec.kinematics);
     solved = solve_recorded(std::move(rec.dataset), request);
   }
@@ -113,7 +115,7 @@ py::tuple simulate_trial(bool is_json, const std::string& value, std::uint64_t b
 }
 
 // `regbench run` into out_dir (the Python side reads trials.csv and summary.json back).
-void run(bool is_json, const std::string& value, std::optional<int> trials, std::optional<int> threads,
+void run(bool is_json, const std::string& value, std::optional<int> trials, std::optional<long> threads,
          std::optional<std::vector<std::string>> methods, std::optional<std::uint64_t> seed,
          std::optional<long> max_evaluations, const std::string& out_dir) {
   RunConfig c;
@@ -130,9 +132,10 @@ void run(bool is_json, const std::string& value, std::optional<int> trials, std:
   if (seed) c.seed = *seed;
   if (max_evaluations) c.max_evaluations = *max_evaluations;
   const unsigned hw = std::thread::hardware_concurrency();
-  c.threads = threads ? *threads : (hw == 0 ? 1 : static_cast<int>(hw));
+  const long t = threads ? *threads : std::clamp<long>(hw, 1, kMaxThreads);
+  require_thread_count(t, "threads");
+  c.threads = static_cast<int>(t);
   if (c.trials < 1) throw InputError("", 0, "trials", "must be at least 1");
-  if (c.threads < 1) throw InputError("", 0, "threads", "must be at least 1");
   if (c.max_evaluations < 1) throw InputError("", 0, "max_evaluations", "must be at least 1");
   c.overwrite = true;
   c.out_dir = out_dir;
@@ -176,7 +179,7 @@ PYBIND11_MODULE(_regbench, m) {
       "solve",
       [](bool sensors_is_path, const std::string& sensors, const std::string& sensors_name, bool plots_is_path,
          const std::string& plots, const std::string& plots_name, const std::vector<std::string>& methods,
-         const std::string& options_json, long max_evaluations, std::uint64_t seed, int threads) {
+         const std::string& options_json, long max_evaluations, std::uint64_t seed, long threads) {
         return solve({sensors_is_path, sensors, sensors_name}, {plots_is_path, plots, plots_name}, methods,
                      options_json, max_evaluations, seed, threads);
       });

@@ -742,7 +742,7 @@ RunStats run_monte_carlo(const RunConfig& config) {
   if (dir.empty()) throw InputError("", 0, "--out", "no output directory");
   if (config.methods.empty()) throw InputError("", 0, "--methods", "no method to run");
   if (config.trials < 1) throw InputError("", 0, "--trials", "must be >= 1");
-  if (config.threads < 1) throw InputError("", 0, "--threads", "must be >= 1");
+  require_thread_count(config.threads, "--threads");
   if (config.max_evaluations < 1) throw InputError("", 0, "max_evaluations", "must be >= 1");
   if (config.shard_count < 1 || config.shard_index < 1 || config.shard_index > config.shard_count)
     throw InputError("", 0, "--shard", "must be K/N with 1 <= K <= N");

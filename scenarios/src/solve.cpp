@@ -173,6 +173,7 @@ void alignment_json(const Problem& P, const SolveRequest& request, nlohmann::jso
 }  // namespace
 
 SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request) {
+  require_thread_count(request.threads, "threads");
   const std::size_t num_plots = dataset.plots.size();
   std::optional<Problem> problem;
   try {

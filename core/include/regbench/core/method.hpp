@@ -26,6 +26,12 @@ struct Budget {
   int threads = 1;               // a method may evaluate in parallel; results must not change
 };
 
+// The most threads any interface (CLI, Python, MPI, the library's solve and run) starts: far above
+// any core count, and low enough that a slip (threads=10**6) cannot fill the machine's thread table.
+inline constexpr int kMaxThreads = 4096;
+// Throws InputError naming `field` unless 1 <= threads <= kMaxThreads.
+void require_thread_count(long threads, const std::string& field);
+
 // One point of the anytime trace: the best objective so far and its parameters, at log-spaced
 // evaluation counts (1, 2, 5, 10, 20, 50, ...). The harness turns params into bias errors.
 struct TracePoint {

@@ -1,0 +1,107 @@
+// Hostile but fair use of the interfaces: every limit and check sits in the library code that the
+// CLI, Python, MPI and scenario runs share, so each is tested there, and once through the CLI for
+// its exit status and the files it must not leave.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "regbench/core/error.hpp"
+#include "regbench/core/method.hpp"
+#include "regbench/core/problem.hpp"
+#include "regbench/core/registry.hpp"
+#include "regbench/scenarios/csv_table.hpp"
+#include "regbench/scenarios/montecarlo.hpp"
+#include "regbench/scenarios/recorded.hpp"
+#include "regbench/scenarios/scenario.hpp"
+#include "regbench/scenarios/simulate.hpp"
+#include "regbench/scenarios/solve.hpp"
+
+namespace fs = std::filesystem;
+using namespace regbench;
+using namespace regbench::scenarios;
+
+namespace {
+
+const std::string kBinary = std::string(REGBENCH_BINARY_DIR) + "/bin/regbench";
+
+fs::path scratch(const std::string& name) {
+  const fs::path p = fs::temp_directory_path() / ("regbench_test_hostile_" + std::to_string(::getpid())) / name;
+  fs::remove_all(p);
+  fs::create_directories(p.parent_path());
+  return p;
+}
+
+struct Outcome {
+  int status = -1;
+  std::string err;
+};
+
+Outcome run_cli(const std::string& args) {
+  const fs::path e = scratch("stderr.txt");
+  const std::string cmd = kBinary + " " + args + " >/dev/null 2>" + e.string();
+  const int rc = std::system(cmd.c_str());
+  std::ifstream in(e);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, ss.str()};
+}
+
+// Trial 0 of the crossing preset (what `regbench simulate crossing` writes): two radars, range
+// and azimuth free, one target.
+Dataset crossing() { return simulate(resolve_scenario("crossing"), derive_seed(1, 0, 0)).dataset; }
+
+SolveRequest request(std::vector<MethodSpec> methods, int threads = 1) {
+  SolveRequest r;
+  r.methods = std::move(methods);
+  r.max_evaluations = 3000;
+  r.threads = threads;
+  r.sensors_file = "SENSORS.json";
+  r.plots_file = "PLOTS.csv";
+  return r;
+}
+
+// The error's field, or "" when `f` threw none.
+template <class F>
+std::string input_error_field(F f) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    return e.field().empty() ? "(no field) " + e.message() : e.field();
+  }
+  return "";
+}
+
+const nlohmann::json& method_entry(const nlohmann::json& result, const std::string& id) {
+  for (const auto& m : result.at("methods"))
+    if (m.at("method") == id) return m;
+  throw std::runtime_error("no method " + id + " in the result");
+}
+
+}  // namespace
+
+// One limit for the thread count, on the library entry points every interface calls.
+TEST(HostileInterfaces, ThreadCountIsBoundedOnEveryEntryPoint) {
+  EXPECT_NO_THROW(require_thread_count(kMaxThreads, "threads"));
+  for (long t : {0L, -1L, static_cast<long>(kMaxThreads) + 1, 1000000L})
+    EXPECT_EQ(input_error_field([&] { require_thread_count(t, "threads"); }), "threads") << t;
+
+  EXPECT_EQ(input_error_field([] { solve_recorded(crossing(), request({{"gls", {}, ""}}, kMaxThreads + 1)); }),
+            "threads");
+  RunConfig c;
+  c.spec = resolve_scenario("crossing");
+  c.methods = {{"gls", {}, ""}};
+  c.trials = 1;
+  c.threads = kMaxThreads + 1;
+  c.out_dir = scratch("threads").string();
+  c.progress = 0;
+  EXPECT_EQ(input_error_field([&] { run_monte_carlo(c); }), "--threads");
+  EXPECT_FALSE(fs::exists(c.out_dir)) << "nothing is written before the check";
+}
+
