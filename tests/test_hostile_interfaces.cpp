@@ -105,3 +105,35 @@ TEST(HostileInterfaces, ThreadCountIsBoundedOnEveryEntryPoint) {
   EXPECT_FALSE(fs::exists(c.out_dir)) << "nothing is written before the check";
 }
 
+// A job whose trace rows reached the journal but whose trials rows did not (interrupted between
+// the two writes) is not done: resume runs it again, and the directory equals an uninterrupted run.
+TEST(HostileInterfaces, ResumeRerunsAJobWithTraceRowsOnly) {
+  RunConfig c;
+  c.spec = resolve_scenario("crossing");
+  c.scenario_source = "crossing";
+  c.methods = {{"ls-linear", {}, ""}, {"gls", {}, ""}};
+  c.trials = 3;
+  c.progress = 0;
+  const fs::path whole = scratch("whole"), cut = scratch("cut");
+  c.out_dir = whole.string();
+  run_monte_carlo(c);
+
+  fs::create_directories(cut);
+  fs::copy_file(whole / "run.json", cut / "run.json");
+  const CsvTable trials = read_csv_file((whole / "trials.csv").string());
+  const int trial = trials.column("trial");
+  CsvTable partial{trials.header, {}, false};
+  for (const auto& row : trials.rows)
+    if (row[static_cast<std::size_t>(trial)] != "2") partial.rows.push_back(row);
+  std::ofstream(cut / "trials.partial.csv") << partial.text();
+  fs::copy_file(whole / "trace.csv", cut / "trace.partial.csv");  // every job's trace rows
+
+  c.out_dir = cut.string();
+  c.resume = true;
+  const RunStats s = run_monte_carlo(c);
+  EXPECT_EQ(s.jobs_skipped, 2);
+  EXPECT_EQ(s.jobs_run, 1);
+  const Comparison cmp = compare_runs(whole.string(), cut.string());
+  EXPECT_TRUE(cmp.identical) << (cmp.differences.empty() ? "" : cmp.differences.front());
+}
+

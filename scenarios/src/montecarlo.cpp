@@ -190,8 +190,10 @@ struct JobRecords {
 };
 using JobIndex = std::map<JobKey, JobRecords>;
 
+// A job is done when each method has its one trials row; trace rows alone (the journal gets them
+// first) are the remains of an interrupted job.
 bool complete(const JobRecords& r) {
-  if (r.unknown_method) return false;
+  if (r.unknown_method || r.rows_per_method.empty()) return false;
   for (int n : r.rows_per_method)
     if (n != 1) return false;
   return true;

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # regbench-mpi under `mpirun -n 2` gives the same directory as a one-process run (timing columns
-# aside), also when it resumes an interrupted (here: smaller) run, and a bad argument is exit 2 on
-# every rank without a hang.
+# aside), also when it resumes an interrupted (here: smaller) run or one whose last job has trace
+# rows only, and a bad argument is exit 2 on every rank without a hang.
 #   mpi_equals_local.sh BIN_DIR MPIEXEC
 set -euo pipefail
 bin=$1
@@ -19,6 +19,14 @@ timeout 300 "$mpiexec" -n 2 "$bin/regbench-mpi" run crossing --methods "$methods
 timeout 300 "$mpiexec" -n 2 "$bin/regbench-mpi" run crossing --methods "$methods" --trials 8 --resume \
   --out "$work/resumed" --no-plots --no-progress
 "$bin/regbench" compare "$work/resumed" "$work/local"
+# Interrupted between a job's trace rows and its trials rows: the job is run again on resume.
+mkdir "$work/torn"
+cp "$work/local/run.json" "$work/torn/"
+awk -F, 'NR == 1 || $2 != 7' "$work/local/trials.csv" >"$work/torn/trials.partial.csv"
+cp "$work/local/trace.csv" "$work/torn/trace.partial.csv"
+timeout 300 "$mpiexec" -n 2 "$bin/regbench-mpi" run crossing --methods "$methods" --trials 8 --resume \
+  --out "$work/torn" --no-plots --no-progress
+"$bin/regbench" compare "$work/torn" "$work/local"
 set +e
 timeout 120 "$mpiexec" -n 2 "$bin/regbench-mpi" run crossing --methods no-such-method --out "$work/bad" \
   --no-plots >/dev/null 2>&1
