@@ -105,6 +105,57 @@ TEST(HostileInterfaces, ThreadCountIsBoundedOnEveryEntryPoint) {
   EXPECT_FALSE(fs::exists(c.out_dir)) << "nothing is written before the check";
 }
 
+// Reported velocities no aircraft flies are errors of the reader, naming file, line and column.
+TEST(HostileInterfaces, KinematicColumnsOutsideTheirPlausibleRangeAreErrors) {
+  const Dataset d = crossing();
+  const fs::path dir = scratch("kinematics");
+  fs::create_directories(dir);
+  write_sensors_json(d, (dir / "SENSORS.json").string());
+  write_plots_csv(d, (dir / "PLOTS.csv").string());
+  std::ifstream in(dir / "PLOTS.csv");
+  std::string header, first, rest, line;
+  std::getline(in, header);
+  std::getline(in, first);
+  while (std::getline(in, line)) rest += line + ",,,\n";
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"ground_speed_mps", ",,1e308,0"}, {"heading_deg", ",,200,1e308"}, {"flight_level", ",1e308,,"},
+      {"ground_speed_mps", ",,-1,0"}};
+  for (const auto& [field, cells] : cases) {
+    const fs::path plots = dir / "PLOTS_kin.csv", result = dir / "RESULT.json";
+    std::ofstream(plots) << header << ",flight_level,ground_speed_mps,heading_deg\n" << first << cells << "\n" << rest;
+    const Outcome o = run_cli("solve --sensors " + (dir / "SENSORS.json").string() + " --plots " + plots.string() +
+                              " --method gls --alignment short-track --out " + result.string());
+    EXPECT_EQ(o.status, 2) << field << ": " << o.err;
+    EXPECT_NE(o.err.find("PLOTS_kin.csv:2"), std::string::npos) << o.err;
+    EXPECT_NE(o.err.find(field), std::string::npos) << o.err;
+    EXPECT_FALSE(fs::exists(result));
+  }
+}
+
+// A value that overflows the model makes every objective evaluation non-finite: whatever the
+// search reports, the shared method runner says failed. Built past the reader (which refuses such
+// values) so that the rule itself is what is tested.
+TEST(HostileInterfaces, AMethodWhoseEveryEvaluationFailedIsFailed) {
+  AlignmentOptions alignment;
+  alignment.mode = AlignmentMode::kShortTrack;
+  Dataset d = crossing();
+  ReportedVelocity overflowing;
+  overflowing.ground_speed_mps = 1e308;
+  overflowing.heading_deg = 0.0;
+  alignment.short_track.reported.assign(d.plots.size(), overflowing);
+  const Problem broken(d, alignment);
+  const Problem healthy(d);
+  const std::vector<MethodSpec> methods = {
+      {"paper-ga", {{"population", 16}, {"generations", 40}}, ""}, {"pagmo-de", {}, ""}, {"pagmo-cmaes", {}, ""},
+      {"nlopt-direct-l", {}, ""}, {"paper-objective-exact", {}, ""}, {"gls", {}, ""}, {"ls-linear", {}, ""}};
+  for (const MethodSpec& m : methods) {
+    const MethodRun run = run_method(broken, m, 2000, 1);
+    EXPECT_FALSE(run.ok) << m.name << ": " << termination_name(run.result.termination) << ", " << run.result.message;
+    EXPECT_EQ(run.result.termination, Termination::kFailed) << m.name;
+    EXPECT_TRUE(run_method(healthy, m, 2000, 1).ok) << m.name << " on the same plots, not overflowed";
+  }
+}
+
 // A job whose trace rows reached the journal but whose trials rows did not (interrupted between
 // the two writes) is not done: resume runs it again, and the directory equals an uninterrupted run.
 TEST(HostileInterfaces, ResumeRerunsAJobWithTraceRowsOnly) {

@@ -308,7 +308,7 @@ double PaperObjective::mean_distance(const double* x) const {
   std::vector<SensorCoefficients> c(n);
   for (int i = 0; i < n; ++i) c[i] = coefficients(problem_, i, x);
   if (n == 2 && !c[0].shifted && !c[1].shifted && !c[0].height && !c[1].height)
-    return two_sensor_dispatch(problem_, c[0], c[1]) / total_pairs_;
+    return problem_.checked(two_sensor_dispatch(problem_, c[0], c[1]) / total_pairs_);
   thread_local std::vector<double> buffer;
   buffer.resize(static_cast<std::size_t>(3 * n * kBlock));
   double total = 0.0;
@@ -334,7 +334,7 @@ double PaperObjective::mean_distance(const double* x) const {
     }
     total += block;
   }
-  return total / total_pairs_;
+  return problem_.checked(total / total_pairs_);
 }
 
 double PaperObjective::mean_distance_direct(const double* x) const {
@@ -352,7 +352,7 @@ double PaperObjective::mean_distance_direct(const double* x) const {
         if (a.sensors[i].present[k] != 0.0 && a.sensors[j].present[k] != 0.0)
           total += (p[i] - p[j]).norm();
   }
-  return total / total_pairs_;
+  return problem_.checked(total / total_pairs_);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -468,6 +468,9 @@ void PairwiseResiduals::evaluate(const double* x, double* residuals, double* jac
   for (int k = 0; k < problem_.num_epochs(); ++k)
     evaluate_epoch(k, x, residuals + offsets_[k],
                    jacobian ? jacobian + static_cast<std::size_t>(offsets_[k]) * np : nullptr);
+  double squares = 0.0;  // only to count the evaluation failed when a residual is not finite
+  for (int i = 0; i < num_residuals_; ++i) squares += residuals[i] * residuals[i];
+  problem_.checked(squares);
 }
 
 double PairwiseResiduals::sum_of_squares(const double* x) const {
@@ -483,7 +486,7 @@ double PairwiseResiduals::sum_of_squares(const double* x) const {
       }
       total += block;
     }
-    return total;
+    return problem_.checked(total);
   }
   // Unwhitened: the trig-free kernel of the paper objective, then per epoch
   // Σ_{i<j} ‖p_i − p_j‖² = n Σ_i ‖p_i − p̄‖², O(N) per epoch.
@@ -539,7 +542,7 @@ double PairwiseResiduals::sum_of_squares(const double* x) const {
     }
     total += block;
   }
-  return total;
+  return problem_.checked(total);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -561,7 +564,7 @@ double MlResiduals::sum_of_squares(const double* params, const std::vector<doubl
       residual(i, k, targets.data() + static_cast<std::size_t>(k) * d, bias[i].data(), r);
       total += r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
     }
-  return total;
+  return problem_.checked(total);
 }
 
 double MlResiduals::profile_sum_of_squares(const double* params) const {
@@ -613,7 +616,7 @@ double MlResiduals::profile_sum_of_squares(const double* params) const {
     }
     total += std::min(fin, cost);
   }
-  return total;
+  return problem_.checked(total);
 }
 
 }  // namespace regbench

@@ -95,6 +95,7 @@ class LinearMethod : public Method {
       problem.count_evaluations(1);
       ++passes_made;
       Normal normal = assemble_at(problem, windows, x);
+      problem.checked(normal.cost);
       if (normal.cost < best_cost) {
         best_cost = normal.cost;
         best_x = x;

@@ -513,10 +513,15 @@ MethodRun run_method(const Problem& problem, const MethodSpec& method, long max_
     // budget left for it). A covariance must be finite where there is one.
     const bool objective_bad = std::isinf(run.result.objective);
     const bool covariance_bad = run.result.covariance && !covariance_usable(*run.result.covariance);
-    if (is_ok(run.result.termination) && (objective_bad || covariance_bad)) {
+    // Whatever the search made of them, evaluations that all failed tell nothing about the biases.
+    const bool all_failed = problem.evaluations() > 0 && problem.failed_evaluations() >= problem.evaluations();
+    if (is_ok(run.result.termination) && (objective_bad || covariance_bad || all_failed)) {
       run.result.termination = Termination::kFailed;
       run.result.message += std::string(run.result.message.empty() ? "" : "; ") +
-                            (objective_bad ? "non-finite objective" : "non-finite covariance");
+                            (all_failed       ? "every objective evaluation (" + std::to_string(problem.evaluations()) +
+                                                    ") was not finite: the model cannot be evaluated on this input"
+                             : objective_bad ? "non-finite objective"
+                                             : "non-finite covariance");
     }
     run.ok = is_ok(run.result.termination);
     if (run.ok && observability && !observability->full_rank)

@@ -342,8 +342,12 @@ class RowParser {
     kin.flight_level = cell(kFlightLevel);
     kin.ground_speed_mps = cell(kGroundSpeed);
     kin.heading_deg = cell(kHeading);
-    if (kin.ground_speed_mps && *kin.ground_speed_mps < 0.0)
-      throw InputError(file_, line_no, "ground_speed_mps", "negative speed");
+    auto check = [&](const std::optional<double>& v, int c, const plausible::Range& range) {
+      if (v) plausible::require(*v, range, kColumns[c], file_, line_no, std::string(f[col_[c]]));
+    };
+    check(kin.flight_level, kFlightLevel, plausible::kFlightLevel);
+    check(kin.ground_speed_mps, kGroundSpeed, plausible::kGroundSpeed);
+    check(kin.heading_deg, kHeading, plausible::kReportedHeading);
     return kin;
   }
 

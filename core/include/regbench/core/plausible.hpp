@@ -40,6 +40,11 @@ inline constexpr Range kInstrumentedElevation{-10.0, 90.0, "deg"};
 // Mode C reaches FL1266 (≈ 38.6 km); −1,000 ft is its lowest code. Anything else is not an aircraft.
 inline constexpr Range kInstrumentedHeight{-500.0, 40e3, "m"};
 inline constexpr double kMaxIsolation_s = 86400.0;  // a plot this far from every other of its track
+// The optional kinematic columns: a reported ground speed beyond orbital speed, a heading of
+// more than ten turns, a flight level outside kPlotHeight (in hundreds of feet) is no report.
+inline constexpr Range kGroundSpeed{0.0, 1e4, "m/s"};
+inline constexpr Range kReportedHeading{-3600.0, 3600.0, "deg"};
+inline constexpr Range kFlightLevel{-300.0, 3e6, "FL"};
 
 // ---- sensors --------------------------------------------------------------------------------------
 inline constexpr Range kSiteHorizontal{-1e7, 1e7, "m"};  // flat ENU x, y: 10,000 km

@@ -10,6 +10,7 @@
 // Objective evaluations are counted here, on the problem, so that a method cannot under-report them
 // and every searcher is charged the same way.
 #include <atomic>
+#include <cmath>
 #include <memory>
 #include <mutex>
 
@@ -45,7 +46,19 @@ class Problem {
 
   long evaluations() const { return evaluations_->load(std::memory_order_relaxed); }
   void count_evaluations(long n) const { evaluations_->fetch_add(n, std::memory_order_relaxed); }
-  void reset_evaluations() const { evaluations_->store(0); }
+  void reset_evaluations() const {
+    evaluations_->store(0);
+    failed_evaluations_->store(0);
+  }
+  // Evaluations whose value was not finite: the model cannot be evaluated there (an input value
+  // that overflows it). A method none of whose evaluations succeeded has no answer, whatever its
+  // search reports (scenarios::run_method).
+  long failed_evaluations() const { return failed_evaluations_->load(std::memory_order_relaxed); }
+  // `value`, counted as a failed evaluation when it is not finite; an objective returns through it.
+  double checked(double value) const {
+    if (!std::isfinite(value)) failed_evaluations_->fetch_add(1, std::memory_order_relaxed);
+    return value;
+  }
 
  private:
   Dataset data_;
@@ -56,6 +69,7 @@ class Problem {
   std::unique_ptr<std::atomic<bool>> aligned_ready_ = std::make_unique<std::atomic<bool>>(false);
   BiasLayout layout_;
   std::unique_ptr<std::atomic<long>> evaluations_;
+  std::unique_ptr<std::atomic<long>> failed_evaluations_ = std::make_unique<std::atomic<long>>(0);
 };
 
 }  // namespace regbench
