@@ -156,6 +156,23 @@ TEST(HostileInterfaces, AMethodWhoseEveryEvaluationFailedIsFailed) {
   }
 }
 
+// Both clock offsets free: a common clock offset is not observable under straight flight. Each
+// method's termination is judged at its own estimate, so it is the same alone and after another.
+TEST(HostileInterfaces, TerminationDoesNotDependOnTheOtherMethods) {
+  Dataset d = crossing();
+  for (Sensor& s : d.sensors) s.free[static_cast<int>(BiasComponent::kTime)] = true;
+  const std::vector<std::string> names = {"gls", "askf", "ls-linear"};
+  for (const std::string& a : names)
+    for (const std::string& b : names) {
+      if (a == b) continue;
+      const nlohmann::json alone = solve_recorded(d, request({{b, {}, ""}})).result;
+      const nlohmann::json after = solve_recorded(d, request({{a, {}, ""}, {b, {}, ""}})).result;
+      EXPECT_EQ(method_entry(alone, b).at("termination"), method_entry(after, b).at("termination"))
+          << b << " alone and after " << a;
+      EXPECT_EQ(method_entry(alone, b).at("biases"), method_entry(after, b).at("biases")) << b;
+    }
+}
+
 // A job whose trace rows reached the journal but whose trials rows did not (interrupted between
 // the two writes) is not done: resume runs it again, and the directory equals an uninterrupted run.
 TEST(HostileInterfaces, ResumeRerunsAJobWithTraceRowsOnly) {

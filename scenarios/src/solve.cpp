@@ -170,6 +170,32 @@ void alignment_json(const Problem& P, const SolveRequest& request, nlohmann::jso
                       {"reported_velocities", !request.alignment.short_track.reported.empty()}};
 }
 
+// A successful method's answer, as the rank verdict of its termination needs it.
+struct Estimate {
+  std::size_t entry;  // its entry of RESULT.json's methods
+  std::string label;
+  std::vector<double> params;
+  Biases biases;
+  std::shared_ptr<const std::vector<TargetTrajectory>> trajectories;
+  std::shared_ptr<const Eigen::MatrixXd> information;  // the method's own J_b, where it has one
+};
+
+// An answer on a rank-deficient problem holds on the observable subspace only: each method's
+// termination says so from the raw-plot bound at its own estimate (`first_obs` at the first's), so
+// that it depends on that method's run alone, not on which methods ran before it.
+void mark_rank_deficient(const Problem& P, const ModelSelection& selection, const std::vector<Estimate>& estimates,
+                         const Observability& first_obs, nlohmann::json& mj) {
+  for (const Estimate& e : estimates) {
+    const Estimate& first = estimates.front();
+    const bool same = e.params == first.params && e.trajectories == first.trajectories;
+    const bool full_rank =
+        same ? first_obs.full_rank
+             : selected_raw_plot_bound(P, e.biases, selection, {}, e.trajectories.get(), e.information.get())
+                   .information.full_rank;
+    if (!full_rank) mj[e.entry]["termination"] = termination_name(Termination::kRankDeficient);
+  }
+}
+
 }  // namespace
 
 SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request) {
@@ -199,11 +225,7 @@ SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request) {
   if (P.alignment_built() && P.num_sensors() >= 2) out["pair_figures_before"] = figures_json(pair_figures(P, zero, 0, 1));
 
   nlohmann::json mj = nlohmann::json::array();
-  std::optional<Biases> first_estimate;
-  std::shared_ptr<const std::vector<TargetTrajectory>> first_trajectories;
-  std::shared_ptr<const Eigen::MatrixXd> first_information;
-  std::string crlb_at = "zero biases (every method failed)";
-  bool any_ok = false;
+  std::vector<Estimate> estimates;  // of the methods that succeeded, in the order they ran
   for (const auto& m : request.methods) {
     // threads > 1 lets a method evaluate in parallel; methods promise the same result.
     const MethodRun run = run_method(P, m, request.max_evaluations, request.seed, request.threads);
@@ -211,27 +233,25 @@ SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request) {
     // error of the solve: exit status 2, nothing written.
     if (run.refused) std::rethrow_exception(run.refused);
     mj.push_back(method_json(P, m, run));
-    if (run.ok && !first_estimate) {
-      any_ok = true;
-      first_estimate = run.result.biases;
-      first_trajectories = run.result.trajectories;
-      first_information = run.result.information;
-      crlb_at = "the estimate of " + m.id() + " (the first method that succeeded)";
-    }
+    if (run.ok)
+      estimates.push_back({mj.size() - 1, m.id(), run.result.params, run.result.biases, run.result.trajectories,
+                           run.result.information});
   }
-  const Biases& at = first_estimate ? *first_estimate : zero;
+  const bool any_ok = !estimates.empty();
+  const Biases& at = any_ok ? estimates.front().biases : zero;
+  const std::string crlb_at = any_ok ? "the estimate of " + estimates.front().label + " (the first method that succeeded)"
+                                     : "zero biases (every method failed)";
   // The bound of the raw plots with each target's trajectory as nuisance (raw_plot_bound.hpp), under
   // the sparsest model the plots do not reject; beside it the knot rule's spline and the epoch model.
   ModelSelection selection;
   selection.threads = request.threads;
   const RawPlotBound raw =
-      selected_raw_plot_bound(P, at, selection, {}, first_trajectories.get(), first_information.get());
+      any_ok ? selected_raw_plot_bound(P, at, selection, {}, estimates.front().trajectories.get(),
+                                       estimates.front().information.get())
+             : selected_raw_plot_bound(P, at, selection);
   const RawPlotBound spline = spline_raw_plot_bound(P, at, {}, 0.0, {}, request.threads);
   const Observability& obs = raw.information;
-  // On a rank-deficient problem an answer holds on the observable subspace only: say so per method.
-  if (!obs.full_rank)
-    for (auto& r : mj)
-      if (r.at("ok").get<bool>()) r["termination"] = termination_name(Termination::kRankDeficient);
+  mark_rank_deficient(P, selection, estimates, obs, mj);
   out["methods"] = mj;
   nlohmann::json oj;
   oj["rank"] = obs.rank;

@@ -8,6 +8,8 @@
 // method gives a covariance, evaluations, seconds, termination and the residual RMS after; once:
 // the residual RMS before, the observability and the CRLB sigma per sensor and component,
 // evaluated at the first successful method's estimate (at zero biases when every method failed).
+// A method's termination says rank_deficient when the raw-plot bound at its own estimate is
+// singular: it does not depend on which other methods ran, nor on their order.
 #include <cstdint>
 #include <nlohmann/json.hpp>
 #include <string>
