@@ -205,3 +205,51 @@ TEST(HostileInterfaces, ResumeRerunsAJobWithTraceRowsOnly) {
   EXPECT_TRUE(cmp.identical) << (cmp.differences.empty() ? "" : cmp.differences.front());
 }
 
+// An option a method cannot honour is an InputError before the method answers: at creation when
+// the option alone decides it, at the start of the solve when the data do.
+TEST(HostileInterfaces, ImpossibleOptionsAreInputErrors) {
+  for (const char* name : {"pagmo-sga", "pagmo-de", "pagmo-cmaes", "pagmo-pso", "pagmo-pso-gen"}) {
+    EXPECT_EQ(input_error_field([&] { MethodRegistry::instance().create(name, {{"population", 1}}); }),
+              std::string(name) + ".population");
+    EXPECT_NO_THROW(MethodRegistry::instance().create(name, {{"population", 0}}));
+  }
+  // Crossing: four free parameters.
+  const std::vector<std::tuple<std::string, nlohmann::json, std::string>> refused = {
+      {"nlopt-crs2-lm", {{"population", 4}}, "nlopt-crs2-lm.population"},
+      {"median", {{"window", 1}}, "median.window"},
+      {"ml-track", {{"trajectory", "spline"}, {"knot_spacing_s", 1}}, "ml-track.knot_spacing_s"},
+      {"ml-track", {{"knot_spacing_s", 1e-4}}, "ml-track.knot_spacing_s"}};
+  for (const auto& [name, options, field] : refused) {
+    EXPECT_EQ(input_error_field([&] { solve_recorded(crossing(), request({{"gls", {}, ""}, {name, options, ""}})); }),
+              field)
+        << options.dump();
+  }
+  const std::vector<std::pair<std::string, nlohmann::json>> honoured = {
+      {"nlopt-crs2-lm", {{"population", 5}}}, {"median", {{"window", 2}}},
+      {"ml-track", {{"trajectory", "spline"}, {"knot_spacing_s", 40}}}};
+  for (const auto& [name, options] : honoured) {
+    const nlohmann::json r = solve_recorded(crossing(), request({{name, options, ""}})).result;
+    EXPECT_TRUE(method_entry(r, name).at("ok").get<bool>()) << name << " " << options.dump();
+  }
+}
+
+// Through the CLI: exit status 2 and no RESULT.json, also beside a method that succeeds.
+TEST(HostileInterfaces, CliRefusesAnImpossibleOptionWithStatus2) {
+  const Dataset d = crossing();
+  const fs::path dir = scratch("options");
+  fs::create_directories(dir);
+  write_sensors_json(d, (dir / "SENSORS.json").string());
+  write_plots_csv(d, (dir / "PLOTS.csv").string());
+  const fs::path result = dir / "RESULT.json";
+  const std::string input = "solve --sensors " + (dir / "SENSORS.json").string() + " --plots " +
+                            (dir / "PLOTS.csv").string() + " --out " + result.string() + " --method gls ";
+  for (const std::string& method : {std::string("--method median --options 'median={\"window\": 1}'"),
+                                    std::string("--method ml-track --options 'ml-track={\"knot_spacing_s\": 1e-4}'")}) {
+    const Outcome o = run_cli(input + method);
+    EXPECT_EQ(o.status, 2) << o.err;
+    EXPECT_NE(o.err.find(method.find("median") != std::string::npos ? "median.window" : "ml-track.knot_spacing_s"),
+              std::string::npos)
+        << o.err;
+    EXPECT_FALSE(fs::exists(result));
+  }
+}

@@ -204,6 +204,20 @@ class MedianMethod : public Method {
     return solve_observable(subspace, normal);
   }
 
+  // A window of fewer equations (dimension × (sensors present − 1) per epoch) than observable
+  // parameters cannot be fitted on any epochs: the option is refused before any work.
+  void require_window_can_fit(const Problem& problem, int rank) const {
+    int most_present = 0;
+    for (int n : problem.aligned().num_present) most_present = std::max(most_present, n);
+    const long rows = static_cast<long>(problem.dimension()) * std::max(0, most_present - 1);
+    if (static_cast<long>(o_.window) * rows >= rank) return;
+    throw InputError("", 0, "median.window",
+                     std::to_string(o_.window) + " epochs give at most " + std::to_string(o_.window * rows) +
+                         " equations, fewer than the " + std::to_string(rank) +
+                         " observable bias parameters: no window could be fitted" +
+                         (rows > 0 ? "; at least " + std::to_string((rank + rows - 1) / rows) + " epochs" : ""));
+  }
+
   MedianOptions o_;
 };
 
@@ -230,6 +244,7 @@ Result MedianMethod::solve(const Problem& problem, const Budget& budget, Rng& /*
   std::vector<double> x0(static_cast<std::size_t>(n), 0.0);
   layout.clamp(x0);
   const observable::Subspace subspace = observable::of_problem(problem, x0);
+  require_window_can_fit(problem, subspace.rank());
   double epoch_passes = 0.0;  // Σ (epochs in a pass) over all window passes
   std::vector<std::vector<double>> full_rank, deficient;
   int dropped_total = 0, windows_gated = 0;
@@ -250,6 +265,9 @@ Result MedianMethod::solve(const Problem& problem, const Budget& budget, Rng& /*
         << " windows";
   }
   msg << ")";
+  // On a full-rank problem a median of deficient windows holds nothing but their start point.
+  const bool no_answer = full_rank.empty() && subspace.full_rank();
+  if (no_answer) msg << "; every window's normal equations are rank-deficient: no estimate (a larger window)";
   const auto& pool = full_rank.empty() ? deficient : full_rank;
   if (pool.empty()) {
     result.params = x0;
@@ -259,8 +277,9 @@ Result MedianMethod::solve(const Problem& problem, const Budget& budget, Rng& /*
     if (full_rank.empty()) msg << "; every window is rank-deficient: median of minimum-norm window estimates";
   }
   const observable::BoundsMove moved = observable::into_bounds(layout, subspace, result.params);
-  result.termination = full_rank.empty() || !subspace.full_rank() ? Termination::kRankDeficient
-                                                                  : Termination::kConverged;
+  result.termination = no_answer                                   ? Termination::kFailed
+                       : full_rank.empty() || !subspace.full_rank() ? Termination::kRankDeficient
+                                                                    : Termination::kConverged;
   if (final_pass) {
     const NormalSolution s = whole_problem(problem, subspace, result.params, &result.objective);
     msg << "; whole problem: normal equations " << describe_rank(problem, subspace, s);

@@ -128,6 +128,28 @@ class FallbackContext {
   std::map<int, CorrectedTrack> corrected_;
 };
 
+// A knot spacing finer than the model selection's densest candidate (that many plots of every
+// sensor per interval) leaves the splines undetermined by the plots, so the trajectories absorb the
+// biases, and a fine enough one cannot even be allocated: refused before any work.
+void require_determined_knots(const Problem& problem, double spacing) {
+  if (!(spacing > 0.0)) return;
+  std::map<int, std::map<int, std::vector<double>>> times;  // target → sensor → plot times
+  for (const Plot& p : problem.dataset().plots) times[p.target][p.sensor].push_back(p.time_s);
+  KnotRule densest;
+  densest.min_plots_per_interval = ModelSelection{}.densest_plots_per_interval;
+  for (auto& [target, by_sensor] : times) {
+    std::vector<std::vector<double>> t;
+    for (auto& [sensor, v] : by_sensor) t.push_back(std::move(v));
+    const double least = choose_knot_spacing(t, densest);
+    if (spacing >= least) continue;
+    std::ostringstream os;
+    os << spacing << " s leaves target " << target << " fewer than " << densest.min_plots_per_interval
+       << " plots of each sensor per knot interval: its spline would not be determined by its plots; at least "
+       << least << " s on these plots, or 0 for the knot rule";
+    throw InputError("", 0, "ml-track.knot_spacing_s", os.str());
+  }
+}
+
 struct Stage {
   raw_plot_lm::Summary summary;
   Termination termination = Termination::kFailed;
@@ -142,6 +164,7 @@ class MlTrack final : public Method {
 
   Result solve(const Problem& problem, const Budget& budget, Rng& /*rng*/) override {
     threads_ = std::max(1, budget.threads);
+    if (o_.trajectory != TrajectoryChoice::kCv) require_determined_knots(problem, o_.knot_spacing_s);
     ceres_methods::SolveFrame frame(problem, budget);
     if (frame.trivial()) return frame.finish(frame.result);
     Result& result = frame.result;

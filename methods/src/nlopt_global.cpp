@@ -152,7 +152,7 @@ std::string run(nlopt::opt& opt, std::vector<double> x, const Evaluator& e, Term
     *t = Termination::kStalled;
     return "roundoff-limited (best point so far kept)";
   } catch (const std::exception& ex) {
-    *t = Termination::kStalled;
+    *t = Termination::kFailed;  // kStalled when it evaluated a point first (global_search)
     return std::string("NLopt error: ") + ex.what() + " (best point so far kept)";
   }
 }
@@ -185,6 +185,7 @@ class NloptGlobal : public Method {
     const long start = problem.evaluations();
     const long limit = std::max<long>(1, budget.max_evaluations);
     work_limit::require_epoch_evaluations(name(), limit, problem.num_epochs(), o_.max_epoch_evaluations);
+    require_population(problem.num_parameters());
     Result result;
     TraceRecorder trace;
     std::ostringstream msg;
@@ -288,14 +289,24 @@ class NloptGlobal : public Method {
       msg << spec_.name << ": NLopt set-up failed: " << ex.what();
     }
     if (ev.best_x.empty()) {
-      // Nothing evaluated (no budget or set-up failure): the centre of the bounds.
+      // Nothing evaluated: no budget leaves the centre of the bounds; an NLopt error, no answer.
       result.params = x0;
-      result.termination = Termination::kBudget;
+      if (result.termination != Termination::kFailed) result.termination = Termination::kBudget;
       msg << "; no evaluation, centre of the bounds returned";
     } else {
       result.params = ev.best_x;
       result.objective = ev.best;
+      if (result.termination == Termination::kFailed) result.termination = Termination::kStalled;
     }
+  }
+
+  // CRS2 draws its first simplex from the population: with fewer than n + 1 points NLopt refuses
+  // to start, and the bounds' centre would be all there is.
+  void require_population(int n) const {
+    if (spec_.algorithm != nlopt::GN_CRS2_LM || o_.population == 0 || o_.population > n) return;
+    throw InputError("", 0, spec_.name + std::string(".population"),
+                     "must be 0 (the default) or at least the free parameters + 1 = " + std::to_string(n + 1) +
+                         " on this problem; not " + std::to_string(o_.population));
   }
 
   // A local BOBYQA run from x on pe's objective; sets result.termination.
@@ -316,6 +327,8 @@ class NloptGlobal : public Method {
       for (unsigned p = 0; p < n; ++p) step[p] = 1e-3 * (hi[p] - lo[p]);
       local.set_initial_step(step);
       account = run(local, x, pe, &result.termination);
+      // The global search's best point stands when the polish fails.
+      if (result.termination == Termination::kFailed) result.termination = Termination::kStalled;
     } catch (const std::exception& ex) {
       account = std::string("set-up failed: ") + ex.what();
     }

@@ -317,12 +317,18 @@ class PagmoMethod : public Method {
   PagmoOptions o_;
 };
 
-PagmoOptions read_common(OptionReader& r, const std::string& method) {
+PagmoOptions read_common(OptionReader& r, Algo algo) {
+  const std::string method = algo_name(algo);
   PagmoOptions o;
   o.objective = r.text("objective", o.objective);
   if (o.objective != "paper" && o.objective != "ls")
     throw InputError("", 0, method + ".objective", "must be \"paper\" or \"ls\"");
   o.population = r.integer("population", o.population, 0, 1e6);
+  // Below it pagmo cannot evolve at all: the bounds' centre would come back as an answer.
+  if (o.population != 0 && o.population < minimum_population(algo))
+    throw InputError("", 0, method + ".population",
+                     "must be 0 (the default) or at least " + std::to_string(minimum_population(algo)) +
+                         ", the smallest population " + method + " evolves; not " + std::to_string(o.population));
   o.generations = r.integer("generations", o.generations, 0, 1e8);
   o.max_epoch_evaluations = r.number("max_epoch_evaluations", o.max_epoch_evaluations, 0.0, 1e300);
   return o;
@@ -339,7 +345,7 @@ void check_text(const std::string& method, const std::string& key, const std::st
 std::unique_ptr<Method> make_sga(const nlohmann::json& j) {
   const std::string n = "pagmo-sga";
   OptionReader r(n, j);
-  PagmoOptions o = read_common(r, n);
+  PagmoOptions o = read_common(r, Algo::kSga);
   o.cr = r.number("cr", o.cr, 0, 1);
   o.eta_c = r.number("eta_c", o.eta_c, 1, 100);
   o.m = r.number("m", o.m, 0, 1);
@@ -363,7 +369,7 @@ std::unique_ptr<Method> make_sga(const nlohmann::json& j) {
 std::unique_ptr<Method> make_de(const nlohmann::json& j) {
   const std::string n = "pagmo-de";
   OptionReader r(n, j);
-  PagmoOptions o = read_common(r, n);
+  PagmoOptions o = read_common(r, Algo::kDe);
   o.F = r.number("F", o.F, 0, 1);
   o.CR = r.number("CR", o.CR, 0, 1);
   o.variant = r.integer("variant", o.variant, 1, 10);
@@ -376,7 +382,7 @@ std::unique_ptr<Method> make_de(const nlohmann::json& j) {
 std::unique_ptr<Method> make_cmaes(const nlohmann::json& j) {
   const std::string n = "pagmo-cmaes";
   OptionReader r(n, j);
-  PagmoOptions o = read_common(r, n);
+  PagmoOptions o = read_common(r, Algo::kCmaes);
   o.sigma0 = r.number("sigma0", o.sigma0, 1e-12, 1);
   o.ftol = r.number("ftol", o.ftol, 0, 1e300);
   o.xtol = r.number("xtol", o.xtol, 0, 1e300);
@@ -387,7 +393,7 @@ std::unique_ptr<Method> make_cmaes(const nlohmann::json& j) {
 std::unique_ptr<Method> make_pso_variant(const nlohmann::json& j, Algo algo) {
   const std::string n = algo_name(algo);
   OptionReader r(n, j);
-  PagmoOptions o = read_common(r, n);
+  PagmoOptions o = read_common(r, algo);
   o.omega = r.number("omega", o.omega, 0, 1);
   o.eta1 = r.number("eta1", o.eta1, 0, 4);
   o.eta2 = r.number("eta2", o.eta2, 0, 4);
