@@ -147,7 +147,8 @@ TEST(HostileInterfaces, AMethodWhoseEveryEvaluationFailedIsFailed) {
   const Problem healthy(d);
   const std::vector<MethodSpec> methods = {
       {"paper-ga", {{"population", 16}, {"generations", 40}}, ""}, {"pagmo-de", {}, ""}, {"pagmo-cmaes", {}, ""},
-      {"nlopt-direct-l", {}, ""}, {"paper-objective-exact", {}, ""}, {"gls", {}, ""}, {"ls-linear", {}, ""}};
+      {"nlopt-direct-l", {}, ""}, {"paper-objective-exact", {}, ""}, {"gls", {}, ""}, {"ls-linear", {}, ""},
+      {"rtqc", {}, ""}, {"median", {}, ""}, {"ceres-ls", {}, ""}};
   for (const MethodSpec& m : methods) {
     const MethodRun run = run_method(broken, m, 2000, 1);
     EXPECT_FALSE(run.ok) << m.name << ": " << termination_name(run.result.termination) << ", " << run.result.message;

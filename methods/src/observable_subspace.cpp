@@ -5,6 +5,7 @@
 #include <Eigen/QR>
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 #include "regbench/core/observability.hpp"
 #include "regbench/core/row_reduce.hpp"
@@ -28,6 +29,9 @@ Subspace full(int num_parameters) {
 Subspace of_problem(const Problem& problem, const std::vector<double>& at) {
   const int P = problem.num_parameters();
   const Observability obs = analyse_observability(problem, problem.layout().to_biases(at));
+  // Not a rank-0 problem but none: a value of the input overflows the model (the method fails).
+  if (!obs.fisher.allFinite())
+    throw std::runtime_error("the bias information is not finite: the model cannot be evaluated on this input");
   if (obs.full_rank || P == 0) return full(P);
   Subspace s;
   s.basis = obs.observable_basis;
