@@ -254,3 +254,18 @@ TEST(HostileInterfaces, CliRefusesAnImpossibleOptionWithStatus2) {
     EXPECT_FALSE(fs::exists(result));
   }
 }
+
+// A run checks its methods on its first trial: an option no trial can honour is an InputError
+// before any file, not a directory of failed rows.
+TEST(HostileInterfaces, RunRefusesAnOptionItsTrialsCannotHonourBeforeWriting) {
+  RunConfig c;
+  c.spec = resolve_scenario("crossing");
+  c.methods = {{"gls", {}, ""}, {"median", {{"window", 1}}, ""}};
+  c.trials = 2;
+  c.progress = 0;
+  c.out_dir = scratch("run-options").string();
+  EXPECT_EQ(input_error_field([&] { run_monte_carlo(c); }), "median.window");
+  EXPECT_FALSE(fs::exists(c.out_dir));
+  c.methods[1].options = {{"window", 2}};
+  EXPECT_EQ(run_monte_carlo(c).failures, 0);
+}

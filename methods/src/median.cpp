@@ -122,6 +122,11 @@ class MedianMethod : public Method {
   explicit MedianMethod(MedianOptions o) : o_(o) {}
   std::string name() const override { return "median"; }
   Result solve(const Problem& problem, const Budget& budget, Rng& /*deterministic*/) override;
+  void check(const Problem& problem, const Budget& /*budget*/) const override {
+    std::vector<double> x0(static_cast<std::size_t>(problem.num_parameters()), 0.0);
+    problem.layout().clamp(x0);
+    require_window_can_fit(problem, observable::of_problem(problem, x0).rank());
+  }
 
  private:
   // Windows as lists of epochs: interleaved (window w of W takes epochs w, w + W, w + 2W, ...,
@@ -244,7 +249,6 @@ Result MedianMethod::solve(const Problem& problem, const Budget& budget, Rng& /*
   std::vector<double> x0(static_cast<std::size_t>(n), 0.0);
   layout.clamp(x0);
   const observable::Subspace subspace = observable::of_problem(problem, x0);
-  require_window_can_fit(problem, subspace.rank());
   double epoch_passes = 0.0;  // Σ (epochs in a pass) over all window passes
   std::vector<std::vector<double>> full_rank, deficient;
   int dropped_total = 0, windows_gated = 0;

@@ -164,7 +164,6 @@ class MlTrack final : public Method {
 
   Result solve(const Problem& problem, const Budget& budget, Rng& /*rng*/) override {
     threads_ = std::max(1, budget.threads);
-    if (o_.trajectory != TrajectoryChoice::kCv) require_determined_knots(problem, o_.knot_spacing_s);
     ceres_methods::SolveFrame frame(problem, budget);
     if (frame.trivial()) return frame.finish(frame.result);
     Result& result = frame.result;
@@ -452,6 +451,12 @@ class MlTrack final : public Method {
     if (is_ok(result.termination)) result.termination = Termination::kRankDeficient;
   }
 
+ public:
+  void check(const Problem& problem, const Budget& /*budget*/) const override {
+    if (o_.trajectory != TrajectoryChoice::kCv) require_determined_knots(problem, o_.knot_spacing_s);
+  }
+
+ private:
   TrackOptions o_;
   int threads_ = 1;
 };

@@ -180,12 +180,21 @@ class NloptGlobal : public Method {
     return bounds_width_resolution(problem);
   }
 
+  // CRS2 draws its first simplex from the population: with fewer than n + 1 points NLopt refuses
+  // to start, and the bounds' centre would be all there is.
+  void check(const Problem& problem, const Budget& /*budget*/) const override {
+    const int n = problem.num_parameters();
+    if (spec_.algorithm != nlopt::GN_CRS2_LM || o_.population == 0 || o_.population > n) return;
+    throw InputError("", 0, spec_.name + std::string(".population"),
+                     "must be 0 (the default) or at least the free parameters + 1 = " + std::to_string(n + 1) +
+                         " on this problem; not " + std::to_string(o_.population));
+  }
+
   Result solve(const Problem& problem, const Budget& budget, Rng& rng) override {
     const Stopwatch clock;
     const long start = problem.evaluations();
     const long limit = std::max<long>(1, budget.max_evaluations);
     work_limit::require_epoch_evaluations(name(), limit, problem.num_epochs(), o_.max_epoch_evaluations);
-    require_population(problem.num_parameters());
     Result result;
     TraceRecorder trace;
     std::ostringstream msg;
@@ -298,15 +307,6 @@ class NloptGlobal : public Method {
       result.objective = ev.best;
       if (result.termination == Termination::kFailed) result.termination = Termination::kStalled;
     }
-  }
-
-  // CRS2 draws its first simplex from the population: with fewer than n + 1 points NLopt refuses
-  // to start, and the bounds' centre would be all there is.
-  void require_population(int n) const {
-    if (spec_.algorithm != nlopt::GN_CRS2_LM || o_.population == 0 || o_.population > n) return;
-    throw InputError("", 0, spec_.name + std::string(".population"),
-                     "must be 0 (the default) or at least the free parameters + 1 = " + std::to_string(n + 1) +
-                         " on this problem; not " + std::to_string(o_.population));
   }
 
   // A local BOBYQA run from x on pe's objective; sets result.termination.

@@ -500,6 +500,7 @@ MethodRun run_method(const Problem& problem, const MethodSpec& method, long max_
     budget.max_evaluations = max_evaluations;
     budget.threads = threads;
     Rng rng(method_seed(trial_seed, run.label));
+    m->check(problem, budget);
     problem.reset_evaluations();
     run.result = m->solve(problem, budget, rng);
     if (static_cast<int>(run.result.params.size()) != problem.num_parameters())
@@ -743,6 +744,33 @@ JobRows JobRunner::operator()(long job) const {
                  config_, layout_);
 }
 
+namespace {
+
+// What a method cannot honour on this experiment's data is refused before anything is written: each
+// method's check on the first trial of the first grid point (a trial that cannot be set up reports
+// that itself).
+void check_methods_on_first_trial(const GridPoint& point, const RunConfig& config) {
+  std::optional<Problem> problem;
+  try {
+    Simulation sim = simulate(point.spec, derive_seed(config.seed, static_cast<std::uint64_t>(point.index), 0),
+                              config.max_plots);
+    problem.emplace(std::move(sim.dataset), point.spec.alignment);
+  } catch (const std::exception&) {
+    return;
+  }
+  Budget budget;
+  budget.max_evaluations = config.max_evaluations;
+  for (const MethodSpec& m : config.methods) {
+    try {
+      MethodRegistry::instance().create(m.name, m.options)->check(*problem, budget);
+    } catch (const InputError& e) {
+      throw e.context("method '" + m.id() + "' on trial 0" + (point.label.empty() ? "" : " of " + excerpt(point.label)));
+    }
+  }
+}
+
+}  // namespace
+
 RunStats run_monte_carlo(const RunConfig& config) {
   const auto t0 = std::chrono::steady_clock::now();
   const std::string& dir = config.out_dir;
@@ -771,6 +799,7 @@ RunStats run_monte_carlo(const RunConfig& config) {
     }
   }
   const BiasLayout layout = common_layout(grid, config.spec.file);
+  check_methods_on_first_trial(grid.front(), config);
   const nlohmann::json run = run_json_of(config, grid, layout);
   const std::vector<std::string> labels = labels_of(run);
   const auto tcols = trial_columns(layout), rcols = trace_columns(layout);

@@ -85,6 +85,10 @@ class Method {
   // problem), keep params within the layout's bounds, and be deterministic in (problem, rng state)
   // whatever budget.threads is.
   virtual Result solve(const Problem& problem, const Budget& budget, Rng& rng) = 0;
+  // Refuses, with an InputError naming the option, what the method cannot honour on this problem
+  // and budget, before any work: scenarios::run_method calls it before solve, and a Monte Carlo
+  // run on its first trial before it writes anything. The default accepts everything.
+  virtual void check(const Problem& /*problem*/, const Budget& /*budget*/) const {}
   // How close to the truth this method promises to land on a noise-free, well-posed problem, per
   // parameter (interface units). Exact solvers keep the default; the GA states its encoding step.
   virtual std::vector<double> stated_resolution(const Problem& problem) const;
