@@ -152,7 +152,7 @@ std::string run(nlopt::opt& opt, std::vector<double> x, const Evaluator& e, Term
     *t = Termination::kStalled;
     return "roundoff-limited (best point so far kept)";
   } catch (const std::exception& ex) {
-    *t = Termination::kStalled;
+    *t = Termination::kFailed;  // kStalled when it evaluated a point first (global_search)
     return std::string("NLopt error: ") + ex.what() + " (best point so far kept)";
   }
 }
@@ -178,6 +178,16 @@ class NloptGlobal : public Method {
     // With polish, BOBYQA finishes the job.
     if (o_.polish || spec_.refines_locally) return Method::stated_resolution(problem);
     return bounds_width_resolution(problem);
+  }
+
+  // CRS2 draws its first simplex from the population: with fewer than n + 1 points NLopt refuses
+  // to start, and the bounds' centre would be all there is.
+  void check(const Problem& problem, const Budget& /*budget*/) const override {
+    const int n = problem.num_parameters();
+    if (spec_.algorithm != nlopt::GN_CRS2_LM || o_.population == 0 || o_.population > n) return;
+    throw InputError("", 0, spec_.name + std::string(".population"),
+                     "must be 0 (the default) or at least the free parameters + 1 = " + std::to_string(n + 1) +
+                         " on this problem; not " + std::to_string(o_.population));
   }
 
   Result solve(const Problem& problem, const Budget& budget, Rng& rng) override {
@@ -288,13 +298,14 @@ class NloptGlobal : public Method {
       msg << spec_.name << ": NLopt set-up failed: " << ex.what();
     }
     if (ev.best_x.empty()) {
-      // Nothing evaluated (no budget or set-up failure): the centre of the bounds.
+      // Nothing evaluated: no budget leaves the centre of the bounds; an NLopt error, no answer.
       result.params = x0;
-      result.termination = Termination::kBudget;
+      if (result.termination != Termination::kFailed) result.termination = Termination::kBudget;
       msg << "; no evaluation, centre of the bounds returned";
     } else {
       result.params = ev.best_x;
       result.objective = ev.best;
+      if (result.termination == Termination::kFailed) result.termination = Termination::kStalled;
     }
   }
 
@@ -316,6 +327,8 @@ class NloptGlobal : public Method {
       for (unsigned p = 0; p < n; ++p) step[p] = 1e-3 * (hi[p] - lo[p]);
       local.set_initial_step(step);
       account = run(local, x, pe, &result.termination);
+      // The global search's best point stands when the polish fails.
+      if (result.termination == Termination::kFailed) result.termination = Termination::kStalled;
     } catch (const std::exception& ex) {
       account = std::string("set-up failed: ") + ex.what();
     }

@@ -190,8 +190,10 @@ struct JobRecords {
 };
 using JobIndex = std::map<JobKey, JobRecords>;
 
+// A job is done when each method has its one trials row; trace rows alone (the journal gets them
+// first) are the remains of an interrupted job.
 bool complete(const JobRecords& r) {
-  if (r.unknown_method) return false;
+  if (r.unknown_method || r.rows_per_method.empty()) return false;
   for (int n : r.rows_per_method)
     if (n != 1) return false;
   return true;
@@ -498,6 +500,7 @@ MethodRun run_method(const Problem& problem, const MethodSpec& method, long max_
     budget.max_evaluations = max_evaluations;
     budget.threads = threads;
     Rng rng(method_seed(trial_seed, run.label));
+    m->check(problem, budget);
     problem.reset_evaluations();
     run.result = m->solve(problem, budget, rng);
     if (static_cast<int>(run.result.params.size()) != problem.num_parameters())
@@ -511,10 +514,15 @@ MethodRun run_method(const Problem& problem, const MethodSpec& method, long max_
     // budget left for it). A covariance must be finite where there is one.
     const bool objective_bad = std::isinf(run.result.objective);
     const bool covariance_bad = run.result.covariance && !covariance_usable(*run.result.covariance);
-    if (is_ok(run.result.termination) && (objective_bad || covariance_bad)) {
+    // Whatever the search made of them, evaluations that all failed tell nothing about the biases.
+    const bool all_failed = problem.evaluations() > 0 && problem.failed_evaluations() >= problem.evaluations();
+    if (is_ok(run.result.termination) && (objective_bad || covariance_bad || all_failed)) {
       run.result.termination = Termination::kFailed;
       run.result.message += std::string(run.result.message.empty() ? "" : "; ") +
-                            (objective_bad ? "non-finite objective" : "non-finite covariance");
+                            (all_failed       ? "every objective evaluation (" + std::to_string(problem.evaluations()) +
+                                                    ") was not finite: the model cannot be evaluated on this input"
+                             : objective_bad ? "non-finite objective"
+                                             : "non-finite covariance");
     }
     run.ok = is_ok(run.result.termination);
     if (run.ok && observability && !observability->full_rank)
@@ -736,13 +744,40 @@ JobRows JobRunner::operator()(long job) const {
                  config_, layout_);
 }
 
+namespace {
+
+// What a method cannot honour on this experiment's data is refused before anything is written: each
+// method's check on the first trial of the first grid point (a trial that cannot be set up reports
+// that itself).
+void check_methods_on_first_trial(const GridPoint& point, const RunConfig& config) {
+  std::optional<Problem> problem;
+  try {
+    Simulation sim = simulate(point.spec, derive_seed(config.seed, static_cast<std::uint64_t>(point.index), 0),
+                              config.max_plots);
+    problem.emplace(std::move(sim.dataset), point.spec.alignment);
+  } catch (const std::exception&) {
+    return;
+  }
+  Budget budget;
+  budget.max_evaluations = config.max_evaluations;
+  for (const MethodSpec& m : config.methods) {
+    try {
+      MethodRegistry::instance().create(m.name, m.options)->check(*problem, budget);
+    } catch (const InputError& e) {
+      throw e.context("method '" + m.id() + "' on trial 0" + (point.label.empty() ? "" : " of " + excerpt(point.label)));
+    }
+  }
+}
+
+}  // namespace
+
 RunStats run_monte_carlo(const RunConfig& config) {
   const auto t0 = std::chrono::steady_clock::now();
   const std::string& dir = config.out_dir;
   if (dir.empty()) throw InputError("", 0, "--out", "no output directory");
   if (config.methods.empty()) throw InputError("", 0, "--methods", "no method to run");
   if (config.trials < 1) throw InputError("", 0, "--trials", "must be >= 1");
-  if (config.threads < 1) throw InputError("", 0, "--threads", "must be >= 1");
+  require_thread_count(config.threads, "--threads");
   if (config.max_evaluations < 1) throw InputError("", 0, "max_evaluations", "must be >= 1");
   if (config.shard_count < 1 || config.shard_index < 1 || config.shard_index > config.shard_count)
     throw InputError("", 0, "--shard", "must be K/N with 1 <= K <= N");
@@ -764,6 +799,7 @@ RunStats run_monte_carlo(const RunConfig& config) {
     }
   }
   const BiasLayout layout = common_layout(grid, config.spec.file);
+  check_methods_on_first_trial(grid.front(), config);
   const nlohmann::json run = run_json_of(config, grid, layout);
   const std::vector<std::string> labels = labels_of(run);
   const auto tcols = trial_columns(layout), rcols = trace_columns(layout);

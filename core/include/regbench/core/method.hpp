@@ -26,6 +26,12 @@ struct Budget {
   int threads = 1;               // a method may evaluate in parallel; results must not change
 };
 
+// The most threads any interface (CLI, Python, MPI, the library's solve and run) starts: far above
+// any core count, and low enough that a slip (threads=10**6) cannot fill the machine's thread table.
+inline constexpr int kMaxThreads = 4096;
+// Throws InputError naming `field` unless 1 <= threads <= kMaxThreads.
+void require_thread_count(long threads, const std::string& field);
+
 // One point of the anytime trace: the best objective so far and its parameters, at log-spaced
 // evaluation counts (1, 2, 5, 10, 20, 50, ...). The harness turns params into bias errors.
 struct TracePoint {
@@ -79,6 +85,10 @@ class Method {
   // problem), keep params within the layout's bounds, and be deterministic in (problem, rng state)
   // whatever budget.threads is.
   virtual Result solve(const Problem& problem, const Budget& budget, Rng& rng) = 0;
+  // Refuses, with an InputError naming the option, what the method cannot honour on this problem
+  // and budget, before any work: scenarios::run_method calls it before solve, and a Monte Carlo
+  // run on its first trial before it writes anything. The default accepts everything.
+  virtual void check(const Problem& /*problem*/, const Budget& /*budget*/) const {}
   // How close to the truth this method promises to land on a noise-free, well-posed problem, per
   // parameter (interface units). Exact solvers keep the default; the GA states its encoding step.
   virtual std::vector<double> stated_resolution(const Problem& problem) const;
