@@ -72,11 +72,13 @@ std::string solve(const Source& sensors, const Source& plots, const std::vector<
   SensorsFile sf = sensors.is_path ? read_sensors_json(sensors.value)
                                    : parse_sensors_json(parse_json_text(sensors.value, sensors.name), sensors.name);
   PlotsFile pf;
+  PlotsReadOptions read;
+  read.threads = static_cast<int>(threads);  // as the CLI: the file read in parallel pieces, the same rows
   if (plots.is_path) {
-    pf = read_plots_csv(plots.value, sf.sensors, sf.dimension);
+    pf = read_plots_csv(plots.value, sf.sensors, sf.dimension, read);
   } else {
     std::istringstream in(plots.value);
-    pf = parse_plots_csv(in, plots.name, sf.sensors, sf.dimension);
+    pf = parse_plots_csv(in, plots.name, sf.sensors, sf.dimension, read);
   }
   RecordedData rec = assemble_recorded(std::move(sf), std::move(pf), sensors.name, plots.name);
   SolveOutcome solved;
