@@ -1,6 +1,8 @@
 // Every registered method's solve, and the end-to-end cost of one Monte Carlo trial.
 // Benchmarks are registered at run time from MethodRegistry::instance().names(), so a new method is
-// benchmarked the moment it is compiled in.
+// benchmarked the moment it is compiled in. The paper's GA refuses a budget its generations do not
+// fit, so wherever a family fixes the budget, paper-ga* run with their generations cut to fit it
+// (ga_options_within; every other option as registered).
 //
 //   Solve/<method>/<problem>      one solve, budget 2,000 evaluations, 1 thread, seed 1, on one
 //                                 simulated trial of the `crossing` and `network-3d` presets
@@ -29,8 +31,9 @@
 //                                 granularity; measured on one solve before the timed loop) / n;
 //                                 intervals = the spline's knot intervals (0: CV).
 //   GaVsPagmoSga/<method>/<evals> paper-ga against pagmo-sga at equal evaluation budgets on the
-//                                 crossing trial; the error counters are means over solver seeds
-//                                 1–10 (computed before the timed loop, which uses seed 1).
+//                                 crossing trial (paper-ga's generations cut to fit the budget);
+//                                 the error counters are means over solver seeds 1–10 (computed
+//                                 before the timed loop, which uses seed 1).
 //   Scaling/<method>/N:n/M:m      one solve (budget 1,000, seed 1) on the synthetic 3-D problem of
 //                                 bench_objectives (scaled()) at N = 2 with M = 500, 2,000, 8,000
 //                                 and at M = 2,000 with N = 4: time against M and N per method.
@@ -38,35 +41,56 @@
 //                                 registered method (budget 2,000 each). Counter: methods.
 //
 // REGBENCH_BENCH_MESSAGES=1 in the environment prints each solve's message (stages, models) to stderr.
+// --smoke registers only the smallest size of every family, one iteration each (the ctest smoke
+// runs). A benchmark that throws reports the error and the others still run.
 //
 //   build-perf/bin/bench_methods --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
 #include <malloc.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <functional>
+#include <initializer_list>
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <utility>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
 #include "regbench/core/regbench.hpp"
+#include "regbench/methods/paper_ga.hpp"
 #include "regbench/scenarios/scenario.hpp"
 #include "regbench/scenarios/simulate.hpp"
 #include "support/bench_problems.hpp"
+#include "support/guarded.hpp"
 
 namespace regbench::bench {
 namespace {
 
 constexpr long kBudget = 2000;
+
+bool smoke = false;  // --smoke
+
+// The paper's GA variants with their generations cut so that the run fits `budget` (the polish's
+// reserve included); the other methods' options unchanged (empty).
+nlohmann::json ga_options_within(const std::string& method, long budget) {
+  if (method.rfind("paper-ga", 0) != 0) return nlohmann::json::object();
+  paper_ga::Options o = method == "paper-ga-tuned" ? paper_ga::tuned_options() : paper_ga::Options{};
+  const long reserve = method == "paper-ga+polish" ? std::min(100L, budget / 2) : 0L;
+  paper_ga::Options none = o;
+  none.generations = 0;
+  const long initial = paper_ga::planned_evaluations(none);
+  const long per_generation = o.population - paper_ga::kept_per_generation(o);
+  const long fit = per_generation > 0 ? (budget - reserve - initial) / per_generation : o.generations;
+  return {{"generations", std::clamp(fit, 0L, static_cast<long>(o.generations))}};
+}
 
 struct Case {
   std::string name;
@@ -237,7 +261,7 @@ void ml_track_scaling(benchmark::State& state, const Case& c) {
 
 void ga_vs_sga(benchmark::State& state, const std::string& method, long budget) {
   const Case& c = preset_case("crossing");
-  auto m = MethodRegistry::instance().create(method);
+  auto m = MethodRegistry::instance().create(method, ga_options_within(method, budget));
   Errors mean;
   double objective = 0.0;
   constexpr int kSeeds = 10;
@@ -269,7 +293,7 @@ void monte_carlo_trial(benchmark::State& state, const std::string& preset) {
   const scenarios::ScenarioSpec spec = scenarios::load_preset(preset);
   const std::vector<std::string> names = MethodRegistry::instance().names();
   std::vector<std::unique_ptr<Method>> methods;
-  for (const auto& n : names) methods.push_back(MethodRegistry::instance().create(n));
+  for (const auto& n : names) methods.push_back(MethodRegistry::instance().create(n, ga_options_within(n, kBudget)));
   std::uint64_t trial = 0;
   int epochs = 0;
   for (auto _ : state) {
@@ -288,95 +312,92 @@ void monte_carlo_trial(benchmark::State& state, const std::string& preset) {
   state.counters["M"] = epochs;
 }
 
+// Registers `body` under `name`: its unit, its minimum time (one iteration with --smoke) and the
+// error report instead of an abort when it throws.
+template <class Body>
+void add(const std::string& name, double min_time, Body body) {
+  benchmark::internal::Benchmark* b = benchmark::RegisterBenchmark(name.c_str(), guarded(std::move(body)));
+  b->Unit(benchmark::kMillisecond);
+  if (smoke) {
+    b->Iterations(1);
+  } else {
+    b->MinTime(min_time);
+  }
+}
+
+// The sizes a family runs: all of them, or with --smoke the first (the smallest).
+template <class T>
+std::vector<T> sizes(std::initializer_list<T> all) {
+  return smoke ? std::vector<T>{*all.begin()} : std::vector<T>(all);
+}
+
 void register_all() {
   const std::vector<std::string> names = MethodRegistry::instance().names();
-  for (const char* preset : {"crossing", "network-3d"}) {
-    for (const auto& n : names) {
-      benchmark::RegisterBenchmark(("Solve/" + n + "/" + preset).c_str(),
-                                   [n, p = std::string(preset)](benchmark::State& s) {
-                                     solve_once(s, n, preset_case(p), kBudget);
-                                   })
-          ->Unit(benchmark::kMillisecond)
-          ->MinTime(0.05);
-    }
-  }
+  for (const char* preset : {"crossing", "network-3d"})
+    for (const auto& n : names)
+      add("Solve/" + n + "/" + preset, 0.05, [n, p = std::string(preset)](benchmark::State& s) {
+        solve_once(s, n, preset_case(p), kBudget, ga_options_within(n, kBudget));
+      });
   for (const auto& n : names) {
     if (n.rfind("ceres", 0) != 0) continue;
-    benchmark::RegisterBenchmark(("CeresOnTwoRadars3D/" + n).c_str(),
-                                 [n](benchmark::State& s) {
-                                   solve_once(s, n, two_radars_case(), Budget{}.max_evaluations);
-                                 })
-        ->Unit(benchmark::kMillisecond)
-        ->MinTime(0.1);
+    add("CeresOnTwoRadars3D/" + n, 0.1, [n](benchmark::State& s) {
+      solve_once(s, n, two_radars_case(), Budget{}.max_evaluations);
+    });
   }
   for (const char* form : {"projected", "joint"})
-    for (int epochs : {2000, 8000, 32000}) {
-      benchmark::RegisterBenchmark(("CeresMlForm/" + std::string(form) + "/M:" + std::to_string(epochs)).c_str(),
-                                   [f = std::string(form), epochs](benchmark::State& s) {
-                                     const Case& c = two_radars_epochs_case(epochs);
-                                     solve_once(s, "ceres-ml", c, Budget{}.max_evaluations, {{"form", f}});
-                                     s.counters["plots"] = static_cast<double>(c.problem->dataset().plots.size());
-                                   })
-          ->Unit(benchmark::kMillisecond)
-          ->MinTime(0.1);
-    }
+    for (int epochs : sizes({2000, 8000, 32000}))
+      add("CeresMlForm/" + std::string(form) + "/M:" + std::to_string(epochs), 0.1,
+          [f = std::string(form), epochs](benchmark::State& s) {
+            const Case& c = two_radars_epochs_case(epochs);
+            solve_once(s, "ceres-ml", c, Budget{}.max_evaluations, {{"form", f}});
+            s.counters["plots"] = static_cast<double>(c.problem->dataset().plots.size());
+          });
   for (const char* m : {"ml-track", "ceres-ml"}) {
     if (!MethodRegistry::instance().find(m)) continue;
-    benchmark::RegisterBenchmark(("TwoRadars2000Plots3D/" + std::string(m)).c_str(),
-                                 [n = std::string(m)](benchmark::State& s) {
-                                   const Case& c = two_radars_2000_plots_case();
-                                   solve_once(s, n, c, Budget{}.max_evaluations);
-                                   s.counters["plots"] = static_cast<double>(c.problem->dataset().plots.size());
-                                 })
-        ->Unit(benchmark::kMillisecond)
-        ->MinTime(0.1);
+    add("TwoRadars2000Plots3D/" + std::string(m), 0.1, [n = std::string(m)](benchmark::State& s) {
+      const Case& c = two_radars_2000_plots_case();
+      solve_once(s, n, c, Budget{}.max_evaluations);
+      s.counters["plots"] = static_cast<double>(c.problem->dataset().plots.size());
+    });
   }
   if (MethodRegistry::instance().find("ml-track")) {
-    for (long plots : {2000L, 8000L, 32000L}) {
-      benchmark::RegisterBenchmark(("MlTrackScaling/straight/plots:" + std::to_string(plots)).c_str(),
-                                   [plots](benchmark::State& s) { ml_track_scaling(s, scaled_case(2, plots)); })
-          ->Unit(benchmark::kMillisecond)
-          ->MinTime(0.1);
-      benchmark::RegisterBenchmark(("MlTrackScaling/turning/plots:" + std::to_string(plots)).c_str(),
-                                   [plots](benchmark::State& s) { ml_track_scaling(s, turning_case(plots)); })
-          ->Unit(benchmark::kMillisecond)
-          ->MinTime(0.1);
+    for (long plots : sizes({2000L, 8000L, 32000L})) {
+      add("MlTrackScaling/straight/plots:" + std::to_string(plots), 0.1,
+          [plots](benchmark::State& s) { ml_track_scaling(s, scaled_case(2, plots)); });
+      add("MlTrackScaling/turning/plots:" + std::to_string(plots), 0.1,
+          [plots](benchmark::State& s) { ml_track_scaling(s, turning_case(plots)); });
     }
   }
   for (const char* m : {"paper-ga", "pagmo-sga"}) {
     if (!MethodRegistry::instance().find(m)) continue;
-    for (long budget : {2000L, 10000L}) {
-      benchmark::RegisterBenchmark(
-          ("GaVsPagmoSga/" + std::string(m) + "/evals:" + std::to_string(budget)).c_str(),
-          [n = std::string(m), budget](benchmark::State& s) { ga_vs_sga(s, n, budget); })
-          ->Unit(benchmark::kMillisecond)
-          ->MinTime(0.1);
-    }
+    for (long budget : sizes({2000L, 10000L}))
+      add("GaVsPagmoSga/" + std::string(m) + "/evals:" + std::to_string(budget), 0.1,
+          [n = std::string(m), budget](benchmark::State& s) { ga_vs_sga(s, n, budget); });
   }
-  const std::pair<int, long> sizes[] = {{2, 500}, {2, 2000}, {2, 8000}, {4, 2000}, {8, 2000}};
-  for (const auto& n : names) {
-    for (const auto& [ns, ms] : sizes) {
-      benchmark::RegisterBenchmark(
-          ("Scaling/" + n + "/N:" + std::to_string(ns) + "/M:" + std::to_string(ms)).c_str(),
-          [n, ns = ns, ms = ms](benchmark::State& s) { solve_once(s, n, scaled_case(ns, ms), 1000); })
-          ->Unit(benchmark::kMillisecond)
-          ->MinTime(0.02);
-    }
-  }
-  for (const char* preset : {"crossing", "network-3d"}) {
-    benchmark::RegisterBenchmark(("MonteCarloTrial/" + std::string(preset)).c_str(),
-                                 [p = std::string(preset)](benchmark::State& s) {
-                                   monte_carlo_trial(s, p);
-                                 })
-        ->Unit(benchmark::kMillisecond)
-        ->MinTime(0.2);
-  }
+  for (const auto& n : names)
+    for (const auto& [ns, ms] : sizes<std::pair<int, long>>({{2, 500}, {2, 2000}, {2, 8000}, {4, 2000}, {8, 2000}}))
+      add("Scaling/" + n + "/N:" + std::to_string(ns) + "/M:" + std::to_string(ms), 0.02,
+          [n, ns = ns, ms = ms](benchmark::State& s) {
+            solve_once(s, n, scaled_case(ns, ms), 1000, ga_options_within(n, 1000));
+          });
+  for (const char* preset : {"crossing", "network-3d"})
+    add("MonteCarloTrial/" + std::string(preset), 0.2,
+        [p = std::string(preset)](benchmark::State& s) { monte_carlo_trial(s, p); });
 }
 
 }  // namespace
 }  // namespace regbench::bench
 
 int main(int argc, char** argv) {
+  int kept = 1;
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--smoke") == 0) {
+      regbench::bench::smoke = true;
+    } else {
+      argv[kept++] = argv[i];
+    }
+  }
+  argc = kept;
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   regbench::bench::register_all();

@@ -18,6 +18,7 @@
 #include "regbench/core/objectives.hpp"
 #include "regbench/core/registry.hpp"
 #include "regbench/core/units.hpp"
+#include "support/guarded.hpp"
 
 namespace regbench {
 namespace {
@@ -87,7 +88,7 @@ void set_pair_counters(benchmark::State& state, double seconds, double evaluatio
   state.counters["ns_per_point_pair_per_eval"] = 1e9 * seconds / (evaluations * pairs);
 }
 
-void BM_PaperGaDefaultRun(benchmark::State& state) {
+void paper_ga_default_run(benchmark::State& state) {
   const Problem& problem = bench_problem();
   const double pairs = point_pairs(problem);
   auto method = MethodRegistry::instance().create(state.range(1) ? "paper-ga+polish" : "paper-ga");
@@ -110,6 +111,7 @@ void BM_PaperGaDefaultRun(benchmark::State& state) {
   state.counters["evaluations"] = static_cast<double>(last);
   state.counters["epochs"] = problem.num_epochs();
 }
+void BM_PaperGaDefaultRun(benchmark::State& state) { bench::guarded(paper_ga_default_run)(state); }
 // One thread: the main thread's CPU time (robust on a loaded machine). Two threads: wall time.
 BENCHMARK(BM_PaperGaDefaultRun)
     ->ArgNames({"threads", "polish"})

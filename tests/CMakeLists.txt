@@ -19,4 +19,30 @@ if(TARGET regbench-mpi AND MPIEXEC_EXECUTABLE)
   set_tests_properties(Mpi.EqualsLocalRunAndResumes PROPERTIES TIMEOUT 900)
 endif()
 
+# One smoke run per Google Benchmark family, at its smallest size, so that a benchmark that aborts
+# or reports an error (guarded.hpp) fails the suite. bench_methods registers the smallest sizes
+# itself (--smoke, one iteration each); the others pick theirs by filter, with a short minimum time
+# where the family sets none.
+if(REGBENCH_BUILD_BENCH)
+  function(regbench_bench_smoke exe family)
+    add_test(NAME BenchSmoke.${exe}.${family} COMMAND ${exe} ${ARGN} --benchmark_min_time=0.01)
+    set_tests_properties(BenchSmoke.${exe}.${family} PROPERTIES TIMEOUT 600 LABELS smoke
+      FAIL_REGULAR_EXPRESSION "ERROR OCCURRED;Failed to match any benchmarks")
+  endfunction()
+  foreach(family Solve CeresOnTwoRadars3D CeresMlForm TwoRadars2000Plots3D MlTrackScaling GaVsPagmoSga
+                 Scaling MonteCarloTrial)
+    regbench_bench_smoke(bench_methods ${family} --smoke --benchmark_filter=^${family}/)
+  endforeach()
+  foreach(family PaperMeanDistance PaperMeanDistanceDirect PairwiseSumOfSquares PairwiseJacobian
+                 MlSumOfSquares MlProfile)
+    regbench_bench_smoke(bench_objectives ${family} --benchmark_filter=^BM_${family}/N:2/M:100/)
+  endforeach()
+  regbench_bench_smoke(bench_alignment Align --benchmark_filter=^BM_Align/N:2/M:100/)
+  regbench_bench_smoke(bench_paper_ga PaperGaDefaultRun --benchmark_filter=^BM_PaperGaDefaultRun/)
+  regbench_bench_smoke(bench_paper_ga MeanDistance --benchmark_filter=^BM_MeanDistance$)
+  regbench_bench_smoke(bench_paper_ga MeanDistanceDirect --benchmark_filter=^BM_MeanDistanceDirect$)
+  regbench_bench_smoke(bench_asterix Decode --benchmark_filter=^BM_Decode/targets:40/)
+  regbench_bench_smoke(bench_asterix Import --benchmark_filter=^BM_Import/targets:40/)
+endif()
+
 add_subdirectory(install)
