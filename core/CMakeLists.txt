@@ -13,3 +13,32 @@ target_link_libraries(regbench_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann
 # The objective's inner loops: sqrt must vectorise (no errno), nothing else is relaxed.
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/objectives.cpp PROPERTIES
   COMPILE_OPTIONS "-O3;-fno-math-errno;-fopenmp-simd")
+
+# The version and the git commit at configure time, in one generated file (only it recompiles when
+# the commit moves). The commit re-configures the build: CMake watches HEAD and the branch it names.
+set(REGBENCH_GIT_COMMIT unknown)
+find_package(Git QUIET)
+if(GIT_FOUND)
+  execute_process(COMMAND ${GIT_EXECUTABLE} rev-parse HEAD WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+    OUTPUT_VARIABLE regbench_head OUTPUT_STRIP_TRAILING_WHITESPACE RESULT_VARIABLE regbench_git_status
+    ERROR_QUIET)
+  if(regbench_git_status EQUAL 0 AND regbench_head MATCHES "^[0-9a-f]+$")
+    set(REGBENCH_GIT_COMMIT ${regbench_head})
+    foreach(ref HEAD "")
+      if(ref STREQUAL "")
+        execute_process(COMMAND ${GIT_EXECUTABLE} symbolic-ref -q HEAD WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+          OUTPUT_VARIABLE ref OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+      endif()
+      if(NOT ref STREQUAL "")
+        execute_process(COMMAND ${GIT_EXECUTABLE} rev-parse --path-format=absolute --git-path ${ref}
+          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} OUTPUT_VARIABLE ref_path OUTPUT_STRIP_TRAILING_WHITESPACE
+          ERROR_QUIET)
+        if(EXISTS "${ref_path}")
+          set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${ref_path}")
+        endif()
+      endif()
+    endforeach()
+  endif()
+endif()
+configure_file(${CMAKE_CURRENT_SOURCE_DIR}/src/version.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/version.cpp @ONLY)
+target_sources(regbench_core PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/version.cpp)

@@ -16,6 +16,7 @@
 #include <string>
 
 #include "regbench/core/registry.hpp"
+#include "regbench/core/version.hpp"
 #include "regbench/scenarios/recorded.hpp"
 #include "regbench/scenarios/scenario.hpp"
 #include "regbench/scenarios/simulate.hpp"
@@ -179,6 +180,17 @@ TEST(Cli, SolveRegistersARecordedDataset) {
   EXPECT_GT(r["crlb"]["sigma"]["A"]["range_m"].get<double>(), 0.0);
   EXPECT_GT(r["crlb"]["sigma"]["B"]["azimuth_deg"].get<double>(), 0.0);
   EXPECT_NE(r["crlb"]["at"].get<std::string>().find("paper-ga"), std::string::npos);
+  EXPECT_EQ(r["regbench"], build_identity());
+}
+
+TEST(Cli, VersionNamesTheProjectVersionAndTheCommit) {
+  const Outcome o = run("--version");
+  ASSERT_EQ(o.status, 0) << o.err;
+  EXPECT_EQ(o.out, std::string("regbench ") + version() + " (commit " + git_commit() + ")\n");
+  const std::string commit = git_commit();
+  EXPECT_TRUE(commit == "unknown" ||
+              (commit.size() == 40 && commit.find_first_not_of("0123456789abcdef") == std::string::npos))
+      << commit;
 }
 
 TEST(Cli, SolveErrorPathsNameFileLineAndFieldAndWriteNothing) {
@@ -270,6 +282,7 @@ TEST(Cli, RunMergeCompareOnATinyScenario) {
   const std::string base = "run " + spec.string() + " --no-plots --no-progress";
   ASSERT_EQ(run(base + " --threads 2 --out " + a.string()).status, 0);
   EXPECT_TRUE(fs::exists(a / "summary.md"));
+  EXPECT_EQ(nlohmann::json::parse(slurp(a / "run.json"))["regbench"], build_identity());
   EXPECT_FALSE(fs::exists(a / "trials.partial.csv"));
   // A second run into the same directory refuses without --resume / --force.
   const Outcome again = run(base + " --out " + a.string());

@@ -12,6 +12,7 @@
 
 #include "cli.hpp"
 #include "regbench/core/error.hpp"
+#include "regbench/core/version.hpp"
 
 namespace {
 void print_usage(std::ostream& out) {
@@ -27,7 +28,8 @@ void print_usage(std::ostream& out) {
          "  import     ASTERIX recordings (raw, pcap, GPS recorder) -> SENSORS.json + PLOTS.csv\n"
          "  methods    list the registered registration methods\n"
          "  help       regbench help METHOD: a method's description and options\n\n"
-         "--verbose (with any command) lets the libraries' own log messages (Ceres, glog) through.\n";
+         "--verbose (with any command) lets the libraries' own log messages (Ceres, glog) through.\n"
+         "--version prints the version and the git commit of the build.\n";
 }
 
 // Removes every "--verbose" from argv; true when there was one.
@@ -65,6 +67,10 @@ int main(int argc, char** argv) {
   try {
     if (cmd == "--help" || cmd == "-h") {
       print_usage(std::cout);
+      return 0;
+    }
+    if (cmd == "--version") {
+      std::cout << "regbench " << regbench::version() << " (commit " << regbench::git_commit() << ")\n";
       return 0;
     }
     if (cmd == "methods") return cmd_methods(argc, argv);

@@ -21,6 +21,7 @@
 #include "regbench/core/error.hpp"
 #include "regbench/core/metrics.hpp"
 #include "regbench/core/registry.hpp"
+#include "regbench/core/version.hpp"
 #include "regbench/scenarios/json_fields.hpp"
 #include "regbench/scenarios/recorded.hpp"
 #include "regbench/scenarios/report.hpp"
@@ -127,6 +128,7 @@ nlohmann::json run_json_of(const RunConfig& c, const std::vector<GridPoint>& gri
   j["grid_points"] = grid_json(grid);
   j["reference_method"] = kReferenceMethod;
   j["max_plots"] = c.max_plots;
+  j["regbench"] = build_identity();  // not part of identity_of: a run resumes across builds
   return j;
 }
 

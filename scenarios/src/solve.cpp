@@ -11,6 +11,7 @@
 #include "regbench/core/raw_plot_bound.hpp"
 #include "regbench/core/problem.hpp"
 #include "regbench/core/registry.hpp"
+#include "regbench/core/version.hpp"
 #include "regbench/scenarios/json_fields.hpp"
 #include "regbench/scenarios/recorded.hpp"
 
@@ -186,6 +187,7 @@ SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request) {
   nlohmann::json out;
   out["sensors_file"] = request.sensors_file;
   out["plots_file"] = request.plots_file;
+  out["regbench"] = build_identity();
   out["convention"] = "bias: measured = true + bias; corrected = measured - bias (the paper's Delta = -bias)";
   out["dimension"] = P.dimension();
   out["plots"] = num_plots;
