@@ -1,13 +1,26 @@
 #!/usr/bin/env bash
 # Fresh machine to the paper's Table 1: installs dependencies, builds in Release, runs the main job.
+# The run goes to the build directory (build/paper/ unless --out is given), not over the committed
+# results/paper/ (scripts/results.sh regenerates that), so the clone stays as it was checked out:
+# the run's timings, thread count and build identity differ from the committed ones on every run.
+# A run with the default settings is then compared with the committed table, timings excepted.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
+build=${REGBENCH_BUILD_DIR:-$root/build}
 "$root/scripts/setup.sh"
 "$root/scripts/build.sh"
 cd "$root"
-if build/bin/regbench paper --help >/dev/null 2>&1; then
-  build/bin/regbench paper "$@"
-else
-  build/bin/regbench --help
-  build/bin/regbench methods
+regbench="$build/bin/regbench"
+if ! "$regbench" paper --help >/dev/null 2>&1; then
+  "$regbench" --help
+  "$regbench" methods
+  exit 0
+fi
+out=(--out "$build/paper")
+for arg in "$@"; do
+  if [[ $arg == --out ]]; then out=(); fi
+done
+"$regbench" paper "${out[@]}" "$@"
+if [[ $# -eq 0 ]]; then
+  /usr/bin/python3 "$root/scripts/compare_table1.py" "$root/results/paper/table1.json" "$build/paper/table1.json"
 fi
