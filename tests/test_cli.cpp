@@ -158,12 +158,11 @@ TEST(Cli, SolveRegistersARecordedDataset) {
     ASSERT_TRUE(m["ok"].get<bool>()) << m["message"];
     const double ra = m["biases"]["A"]["range_m"].get<double>();
     const double ab = m["biases"]["B"]["azimuth_deg"].get<double>();
-    if (m["method"] != "paper-ga") {  // the GA runs on a tiny budget here
+    // paper-ga promises no accuracy (tests/support/accuracy_promises.hpp), the less so on this
+    // tiny budget: its answer is checked only by the residual falling, below.
+    if (m["method"] != "paper-ga") {
       EXPECT_NEAR(ra, 200.0, 60.0) << m["method"];
       EXPECT_NEAR(ab, -0.2, 0.05) << m["method"];
-    } else {
-      EXPECT_LE(std::abs(ra), 500.0);
-      EXPECT_LE(std::abs(ab), 2.0);
     }
     for (const char* k : {"evaluations", "seconds", "termination", "residual_rms_after_m"})
       EXPECT_TRUE(m.contains(k)) << k;

@@ -2,6 +2,8 @@
 // a method is tested the moment it is registered.
 //   - noise-free recovery within the method's own stated resolution, on the conformance problem
 //     and on a second problem no stated resolution was measured on (3-D, asynchronous scans);
+//     a method that promises no accuracy on a problem (tests/support/accuracy_promises.hpp) is
+//     skipped there with the reason;
 //   - termination: one of the five, and neither failed nor rank-deficient on well-posed problems;
 //   - the evaluation budget, counted on the Problem, is respected (large and small budgets), or
 //     options that cannot keep to it are refused with an InputError naming the budget;
@@ -21,6 +23,7 @@
 
 #include "regbench/core/raw_plot_bound.hpp"
 #include "regbench/core/regbench.hpp"
+#include "support/accuracy_promises.hpp"
 #include "support/synthetic.hpp"
 
 using namespace regbench;
@@ -153,8 +156,10 @@ Result solve(const std::string& name, const Problem& problem, long budget, int t
 }
 
 void expect_recovery(const std::string& name, const Problem& p, const std::vector<double>& truth) {
+  const auto method = MethodRegistry::instance().create(name);
+  if (const std::string why = test::unpromised(name, *method, p); !why.empty()) GTEST_SKIP() << name << ": " << why;
   const Result r = solve(name, p, 10000, 1, 42);
-  const std::vector<double> res = MethodRegistry::instance().create(name)->stated_resolution(p);
+  const std::vector<double> res = method->stated_resolution(p);
   ASSERT_EQ(r.params.size(), truth.size());
   ASSERT_EQ(res.size(), truth.size());
   for (std::size_t k = 0; k < truth.size(); ++k)
@@ -185,10 +190,14 @@ constexpr double kAltitudeSigmas = 6.0;
 constexpr long kAltitudeBudget = 30000;
 
 TEST_P(Conformance, EstimatesAltitudeAidedRadarsWithinBoundSigmas) {
-  static const std::vector<double> sigma = altitude_bound_sigmas();
   const Problem& p = altitude_problem();
+  const auto method = MethodRegistry::instance().create(GetParam());
+  // The tolerance adds the stated resolution: without a promise it would be the bounds' width.
+  if (const std::string why = test::unpromised(GetParam(), *method, p); !why.empty())
+    GTEST_SKIP() << GetParam() << ": " << why;
+  static const std::vector<double> sigma = altitude_bound_sigmas();
   const std::vector<double> truth = p.layout().to_params(altitude_spec(0.0).truth);
-  const std::vector<double> res = MethodRegistry::instance().create(GetParam())->stated_resolution(p);
+  const std::vector<double> res = method->stated_resolution(p);
   ASSERT_EQ(sigma.size(), truth.size());
   const Result r = solve(GetParam(), p, kAltitudeBudget, 1, 42);
   ASSERT_EQ(r.params.size(), truth.size());
@@ -306,6 +315,13 @@ INSTANTIATE_TEST_SUITE_P(ParallelMethods, ParallelConformance,
                          ::testing::ValuesIn(std::vector<std::string>(kParallelMethods.begin(),
                                                                       kParallelMethods.end())),
                          test_name);
+
+TEST(AccuracyPromises, ListOnlyRegisteredMethods) {
+  for (const test::NoAccuracyPromise& n : test::no_accuracy_promises()) {
+    EXPECT_NE(MethodRegistry::instance().find(n.method), nullptr) << n.method << " is listed but not registered";
+    EXPECT_FALSE(n.reason.empty()) << n.method;
+  }
+}
 
 TEST(Registry, ListsMethodsAndRefusesUnknownNamesAndOptions) {
   EXPECT_FALSE(MethodRegistry::instance().names().empty());

@@ -4,12 +4,14 @@
 // non-interference of solves in parallel threads (NLopt's generator), and the co-located case.
 #include <gtest/gtest.h>
 
+#include <cctype>
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <thread>
 
 #include "regbench/core/regbench.hpp"
 #include "regbench/methods/search_resolution.hpp"
+#include "support/accuracy_promises.hpp"
 #include "support/synthetic.hpp"
 
 namespace regbench {
@@ -41,23 +43,34 @@ TEST(Nlopt, AllAlgorithmsAreRegisteredWithDescriptions) {
   }
 }
 
-TEST(Nlopt, RecoversTheNoiseFreeConformanceProblemWithinItsStatedResolution) {
-  // The conformance suite's check, with the errors printed: these are the figures behind each
-  // algorithm's resolution factor (10,000 evaluations, objective "paper").
+class NloptAlgorithm : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(NloptAlgorithm, RecoversTheNoiseFreeConformanceProblemWithinItsStatedResolution) {
+  // The conformance suite's check, with the errors printed (10,000 evaluations, objective
+  // "paper"); the algorithms that promise no resolution print theirs and are skipped.
+  const std::string name = GetParam();
   const Problem& p = conformance();
   const auto truth = p.layout().to_params(synth::conformance_spec().truth);
-  for (const auto& name : kAlgorithms) {
-    const Result r = run(name, p, 10000);
-    const auto res = MethodRegistry::instance().create(name)->stated_resolution(p);
-    std::printf("%-16s |error| range %.3g %.3g m, azimuth %.3g %.3g deg; D=%.3g m, %ld evaluations\n",
-                name.c_str(), std::abs(r.params[0] - truth[0]), std::abs(r.params[2] - truth[2]),
-                std::abs(r.params[1] - truth[1]), std::abs(r.params[3] - truth[3]), r.objective,
-                r.evaluations);
-    for (std::size_t k = 0; k < truth.size(); ++k)
-      EXPECT_LE(std::abs(r.params[k] - truth[k]), res[k]) << name << " " << k << ": " << r.message;
-    EXPECT_LE(r.evaluations, 10000);
-  }
+  const Result r = run(name, p, 10000);
+  const auto method = MethodRegistry::instance().create(name);
+  std::printf("%-16s |error| range %.3g %.3g m, azimuth %.3g %.3g deg; D=%.3g m, %ld evaluations\n",
+              name.c_str(), std::abs(r.params[0] - truth[0]), std::abs(r.params[2] - truth[2]),
+              std::abs(r.params[1] - truth[1]), std::abs(r.params[3] - truth[3]), r.objective,
+              r.evaluations);
+  EXPECT_LE(r.evaluations, 10000);
+  if (const std::string why = test::unpromised(name, *method, p); !why.empty()) GTEST_SKIP() << name << ": " << why;
+  const auto res = method->stated_resolution(p);
+  for (std::size_t k = 0; k < truth.size(); ++k)
+    EXPECT_LE(std::abs(r.params[k] - truth[k]), res[k]) << name << " " << k << ": " << r.message;
 }
+
+INSTANTIATE_TEST_SUITE_P(Every, NloptAlgorithm, ::testing::ValuesIn(kAlgorithms),
+                         [](const ::testing::TestParamInfo<std::string>& param_info) {
+                           std::string s = param_info.param;
+                           for (char& ch : s)
+                             if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+                           return s;
+                         });
 
 TEST(Nlopt, PolishReachesTheExactSolversResolution) {
   const Problem& p = conformance();

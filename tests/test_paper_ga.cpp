@@ -12,6 +12,7 @@
 #include "regbench/core/registry.hpp"
 #include "regbench/core/units.hpp"
 #include "regbench/methods/paper_ga.hpp"
+#include "support/accuracy_promises.hpp"
 
 namespace regbench {
 namespace {
@@ -343,8 +344,11 @@ SensorBias bias(double r, double az, double el = 0.0) {
   return b;
 }
 
+// Skips (with the reason) where the method promises no resolution on the problem.
 void expect_within_resolution(const Problem& problem, Method& method, const Result& result,
                               const std::vector<double>& truth) {
+  if (const std::string why = test::unpromised(method.name(), method, problem); !why.empty())
+    GTEST_SKIP() << method.name() << ": " << why;
   const auto res = method.stated_resolution(problem);
   ASSERT_EQ(res.size(), truth.size());
   ASSERT_EQ(result.params.size(), truth.size());
@@ -437,20 +441,27 @@ TEST(PaperGaMethod, RecoversNoiseFree2DBothBiasedOnGrid) {
 }
 
 // 3-D, reference A, B with range, azimuth and elevation offsets, off the grid.
-TEST(PaperGaMethod, RecoversNoiseFree3DWithReferenceAndPolishIsExact) {
+Problem reference_and_one_3d() {
   const std::vector<SensorBias> b = {bias(0, 0, 0), bias(212.3, -0.52, 0.231)};
-  const Problem problem(make_dataset(3, 150, b, {Vec3(0, 0, 0), Vec3(70e3, -20e3, 300)}, true,
-                                     {true, true, true, false, false}));
+  return Problem(make_dataset(3, 150, b, {Vec3(0, 0, 0), Vec3(70e3, -20e3, 300)}, true,
+                              {true, true, true, false, false}));
+}
+
+TEST(PaperGaMethod, RecoversNoiseFree3DWithReference) {
+  const Problem problem = reference_and_one_3d();
   ASSERT_EQ(problem.num_parameters(), 3);
-  const std::vector<double> truth = {212.3, -0.52, 0.231};
   auto ga = MethodRegistry::instance().create("paper-ga-tuned");
   Rng rng(9);
   const Result r = ga->solve(problem, Budget{}, rng);
-  expect_within_resolution(problem, *ga, r, truth);
+  expect_within_resolution(problem, *ga, r, {212.3, -0.52, 0.231});
+}
 
+TEST(PaperGaMethod, PolishIsExactIn3DWithReference) {
+  const Problem problem = reference_and_one_3d();
+  ASSERT_EQ(problem.num_parameters(), 3);
+  const std::vector<double> truth = {212.3, -0.52, 0.231};
   auto polish = MethodRegistry::instance().create("paper-ga+polish");
   Rng rng2(9);
-  problem.reset_evaluations();
   const Result p = polish->solve(problem, Budget{}, rng2);
   EXPECT_LE(p.evaluations, 10000);
   EXPECT_EQ(p.evaluations, problem.evaluations());

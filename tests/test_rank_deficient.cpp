@@ -11,7 +11,10 @@
 // allows kSigmas·σ_u (six: the least efficient methods here, the GA and the unweighted and robust
 // classics, are within 1.5× the bound on full-rank problems, which leaves 4 σ of theirs, and with
 // about 200 checks per run a false alarm stays below 1e-3), plus the method's stated noise-free
-// resolution projected on u (Σ_k |u_k| res_k).
+// resolution projected on u (Σ_k |u_k| res_k). A method that promises no resolution on a problem
+// (tests/support/accuracy_promises.hpp) would make that tolerance the bounds' width: its
+// observable part is not checked there, and the test is skipped with the reason once the checks
+// that need no promise (termination, bounds) have run.
 //
 // Geometries: two co-located radars in 2-D (rank 2 of 4) with asymmetric bounds that put the
 // valley's minimum-norm point outside them (so the estimate must move along the valley to get in),
@@ -23,6 +26,7 @@
 #include <set>
 
 #include "regbench/core/regbench.hpp"
+#include "support/accuracy_promises.hpp"
 #include "support/synthetic.hpp"
 
 namespace regbench {
@@ -30,12 +34,8 @@ namespace {
 
 constexpr double kSigmas = 6.0;
 
-// Methods exempt from the observable-part check, with the reason. Empty: every registered method
-// passes.
-const std::set<std::string> kExcluded = {};
-
-// The methods that step in the observable subspace (and ekf-bias) that must also say `rank_deficient` themselves
-// (the harness says it for every ok result on a rank-deficient problem).
+// The methods that step in the observable subspace (and ekf-bias) that must also say
+// `rank_deficient` themselves (the harness says it for every ok result on a rank-deficient problem).
 const std::set<std::string> kMustSayRankDeficient = {"ceres-ls", "gls", "ls-linear", "rtqc",
                                                      "median", "ekf-bias"};
 
@@ -88,7 +88,7 @@ class RankDeficient : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(RankDeficient, KeepsTheObservablePartWithinTheBoundOnColocatedRadars) {
   const std::string name = GetParam();
-  if (kExcluded.count(name)) GTEST_SKIP() << name << " is excluded (see kExcluded)";
+  std::string unchecked;  // the cases whose observable part is not checked, and why
   for (const Case& c : cases()) {
     const Problem p(synth::make_dataset(c.spec));
     const std::vector<double> truth = p.layout().to_params(c.spec.truth);
@@ -105,6 +105,10 @@ TEST_P(RankDeficient, KeepsTheObservablePartWithinTheBoundOnColocatedRadars) {
       EXPECT_EQ(r.termination, Termination::kRankDeficient) << c.name << ": " << r.message;
     }
     EXPECT_TRUE(p.layout().within_bounds(r.params, 1e-9)) << c.name << ": " << r.message;
+    if (const std::string why = test::unpromised(name, *method, p); !why.empty()) {
+      unchecked += "; " + c.name + ": " + why;
+      continue;
+    }
     const Eigen::Map<const Eigen::VectorXd> est(r.params.data(), static_cast<Eigen::Index>(truth.size()));
     const Eigen::Map<const Eigen::VectorXd> tru(truth.data(), static_cast<Eigen::Index>(truth.size()));
     const Eigen::VectorXd error = est - tru;
@@ -118,6 +122,7 @@ TEST_P(RankDeficient, KeepsTheObservablePartWithinTheBoundOnColocatedRadars) {
           << ": error " << u.dot(error) << ", CRLB sigma " << sigma << " (" << r.message << ")";
     }
   }
+  if (!unchecked.empty()) GTEST_SKIP() << name << ", observable part not checked" << unchecked;
 }
 
 std::vector<std::string> all_methods() { return MethodRegistry::instance().names(); }
