@@ -31,11 +31,22 @@ raw_plot_ml() {
       --force --no-progress --no-plots
     rm -f "results/raw-plot-ml/$p/trace.csv" "results/raw-plot-ml/$p-1000/trace.csv"
   done
-  "$py" scripts/check_solve_ml_track.py "$regbench" results/raw-plot-ml/solve-check --seeds 100 --threads 2 || true
+  # The acceptance check fails the script at the end (check_failed), after the README that
+  # reports it and the other directories have been written.
+  "$py" scripts/check_solve_ml_track.py "$regbench" results/raw-plot-ml/solve-check --seeds 100 --threads 2 ||
+    check_failed=1
   "$py" scripts/raw_plot_ml_readme.py results/raw-plot-ml "${presets[@]}"
+}
+check_failed=0
+fail_if_check_failed() {
+  if ((check_failed)); then
+    echo "results.sh: the ml-track solve check failed (results/raw-plot-ml/solve-check.md)" >&2
+    exit 1
+  fi
 }
 if [[ "${1:-}" == "--raw-plot-ml" ]]; then  # that directory alone
   raw_plot_ml
+  fail_if_check_failed
   exit 0
 fi
 
@@ -81,4 +92,5 @@ if [[ "${1:-}" == "--perf" ]]; then
 fi
 # The index of every directory (results/README.md), rebuilt from their READMEs.
 "$py" scripts/results_index.py >/dev/null
+fail_if_check_failed
 echo "done: git status results/ shows what moved"
