@@ -36,7 +36,7 @@
 //                                 before the timed loop, which uses seed 1).
 //   Scaling/<method>/N:n/M:m      one solve (budget 1,000, seed 1) on the synthetic 3-D problem of
 //                                 bench_objectives (scaled()) at N = 2 with M = 500, 2,000, 8,000
-//                                 and at M = 2,000 with N = 4: time against M and N per method.
+//                                 and at M = 2,000 with N = 4 and 8: time against M and N per method.
 //   MonteCarloTrial/<preset>      one trial end to end: simulate, align (Problem), solve with every
 //                                 registered method (budget 2,000 each). Counter: methods.
 //
@@ -78,18 +78,23 @@ constexpr long kBudget = 2000;
 
 bool smoke = false;  // --smoke
 
-// The paper's GA variants with their generations cut so that the run fits `budget` (the polish's
-// reserve included); the other methods' options unchanged (empty).
+// The paper's GA variants with their generations cut so that the run fits `budget`; the other
+// methods' options unchanged (empty). The polish's reserve is stated here, so that the sum holds
+// whatever the method's default.
 nlohmann::json ga_options_within(const std::string& method, long budget) {
   if (method.rfind("paper-ga", 0) != 0) return nlohmann::json::object();
-  paper_ga::Options o = method == "paper-ga-tuned" ? paper_ga::tuned_options() : paper_ga::Options{};
-  const long reserve = method == "paper-ga+polish" ? std::min(100L, budget / 2) : 0L;
+  constexpr long kPolishReserve = 100;
+  const bool polish = method == "paper-ga+polish";
+  const paper_ga::Options o = method == "paper-ga-tuned" ? paper_ga::tuned_options() : paper_ga::Options{};
+  const long reserve = polish ? std::min(kPolishReserve, budget / 2) : 0L;
   paper_ga::Options none = o;
   none.generations = 0;
   const long initial = paper_ga::planned_evaluations(none);
   const long per_generation = o.population - paper_ga::kept_per_generation(o);
   const long fit = per_generation > 0 ? (budget - reserve - initial) / per_generation : o.generations;
-  return {{"generations", std::clamp(fit, 0L, static_cast<long>(o.generations))}};
+  nlohmann::json options = {{"generations", std::clamp(fit, 0L, static_cast<long>(o.generations))}};
+  if (polish) options["polish_evaluations"] = kPolishReserve;
+  return options;
 }
 
 struct Case {

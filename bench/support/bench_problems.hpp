@@ -33,7 +33,11 @@ struct Synthetic {
 };
 
 // Plots of every target in `targets` by every sensor, scans at phase_i + k·period_i in
-// [0, duration_s], each detected with probability pd.
+// [0, duration_s], each detected with probability pd. A radar reports nothing almost straight above
+// it (its cone of silence): a plot steeper than kMaxElevationDeg is dropped after its noise is
+// drawn (the other plots keep theirs), which keeps every elevation inside the plausible ±90°.
+constexpr double kMaxElevationDeg = 85.0;
+
 inline void add_plots(Synthetic& s, const std::vector<Target>& targets,
                       const std::vector<double>& period_s, const std::vector<double>& phase_s,
                       double duration_s, double noise_scale, double pd, unsigned long seed) {
@@ -65,6 +69,7 @@ inline void add_plots(Synthetic& s, const std::vector<Target>& targets,
             dim == 3 ? p.elevation_deg + b.elevation_deg() +
                            noise_scale * sensor.sigma.elevation_deg * gauss(rng)
                      : 0.0;
+        if (p.elevation_deg > kMaxElevationDeg) continue;
         s.data.plots.push_back(plot);
       }
     }
