@@ -19,23 +19,32 @@ set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/objectives.cpp PROPE
 set(REGBENCH_GIT_COMMIT unknown)
 find_package(Git QUIET)
 if(GIT_FOUND)
-  execute_process(COMMAND ${GIT_EXECUTABLE} rev-parse HEAD WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
-    OUTPUT_VARIABLE regbench_head OUTPUT_STRIP_TRAILING_WHITESPACE RESULT_VARIABLE regbench_git_status
+  # Only the source tree's own checkout counts, not a repository it was unpacked inside.
+  execute_process(COMMAND ${GIT_EXECUTABLE} rev-parse --show-toplevel HEAD WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+    OUTPUT_VARIABLE regbench_git OUTPUT_STRIP_TRAILING_WHITESPACE RESULT_VARIABLE regbench_git_status
     ERROR_QUIET)
-  if(regbench_git_status EQUAL 0 AND regbench_head MATCHES "^[0-9a-f]+$")
+  string(REPLACE "\n" ";" regbench_git "${regbench_git}")
+  list(LENGTH regbench_git regbench_git_lines)
+  set(regbench_head "")
+  if(regbench_git_status EQUAL 0 AND regbench_git_lines EQUAL 2)
+    list(GET regbench_git 0 regbench_toplevel)
+    list(GET regbench_git 1 regbench_head)
+    file(REAL_PATH "${regbench_toplevel}" regbench_toplevel)
+    file(REAL_PATH "${CMAKE_SOURCE_DIR}" regbench_source)
+    if(NOT regbench_toplevel STREQUAL regbench_source)
+      set(regbench_head "")
+    endif()
+  endif()
+  if(regbench_head MATCHES "^[0-9a-f]+$")
     set(REGBENCH_GIT_COMMIT ${regbench_head})
-    foreach(ref HEAD "")
-      if(ref STREQUAL "")
-        execute_process(COMMAND ${GIT_EXECUTABLE} symbolic-ref -q HEAD WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
-          OUTPUT_VARIABLE ref OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-      endif()
-      if(NOT ref STREQUAL "")
-        execute_process(COMMAND ${GIT_EXECUTABLE} rev-parse --path-format=absolute --git-path ${ref}
-          WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} OUTPUT_VARIABLE ref_path OUTPUT_STRIP_TRAILING_WHITESPACE
-          ERROR_QUIET)
-        if(EXISTS "${ref_path}")
-          set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${ref_path}")
-        endif()
+    execute_process(COMMAND ${GIT_EXECUTABLE} symbolic-ref -q HEAD WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+      OUTPUT_VARIABLE regbench_branch OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+    foreach(ref IN ITEMS HEAD ${regbench_branch})
+      execute_process(COMMAND ${GIT_EXECUTABLE} rev-parse --path-format=absolute --git-path ${ref}
+        WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} OUTPUT_VARIABLE ref_path OUTPUT_STRIP_TRAILING_WHITESPACE
+        ERROR_QUIET)
+      if(EXISTS "${ref_path}")
+        set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${ref_path}")
       endif()
     endforeach()
   endif()
