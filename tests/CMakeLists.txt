@@ -43,6 +43,12 @@ if(REGBENCH_BUILD_BENCH)
   regbench_bench_smoke(bench_paper_ga MeanDistanceDirect --benchmark_filter=^BM_MeanDistanceDirect$)
   regbench_bench_smoke(bench_asterix Decode --benchmark_filter=^BM_Decode/targets:40/)
   regbench_bench_smoke(bench_asterix Import --benchmark_filter=^BM_Import/targets:40/)
+  # A benchmark that throws (here: an option ml-track refuses) is reported, and the binary goes on.
+  add_test(NAME BenchGuard.bench_methods.ReportsAThrowingBenchmark
+    COMMAND bench_methods --smoke --benchmark_filter=^MlTrackScaling/straight/)
+  set_tests_properties(BenchGuard.bench_methods.ReportsAThrowingBenchmark PROPERTIES TIMEOUT 60
+    ENVIRONMENT "REGBENCH_BENCH_ML_TRACK_OPTIONS={\"no_such_option\": 1}"
+    PASS_REGULAR_EXPRESSION "ERROR OCCURRED: 'field 'ml-track.no_such_option'")
 endif()
 
 add_subdirectory(install)
