@@ -474,7 +474,7 @@ def main():
             lines.append(f"| {n.split('/')[1]} | {e['methods']:.0f} | {e['M']:.0f} | {fmt(ms(e))} | "
                          f"{fmt(ms(e, 'real_time'))} |")
         lines.append("")
-    notes = os.path.join(d, "notes.md")
+    notes = os.path.join(d, "run_notes.md")
     if os.path.exists(notes):
         with open(notes) as f:
             lines += [f.read().rstrip(), ""]
