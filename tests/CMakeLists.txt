@@ -43,6 +43,9 @@ if(REGBENCH_BUILD_BENCH)
   regbench_bench_smoke(bench_paper_ga MeanDistanceDirect --benchmark_filter=^BM_MeanDistanceDirect$)
   regbench_bench_smoke(bench_asterix Decode --benchmark_filter=^BM_Decode/targets:40/)
   regbench_bench_smoke(bench_asterix Import --benchmark_filter=^BM_Import/targets:40/)
+  foreach(method ml-track ceres-ml)
+    regbench_bench_smoke(bench_scale SolveNetwork.${method} --benchmark_filter=^BM_SolveNetwork/${method}/10000/)
+  endforeach()
   # A benchmark that throws (here: an option ml-track refuses) is reported, and the binary goes on.
   add_test(NAME BenchGuard.bench_methods.ReportsAThrowingBenchmark
     COMMAND bench_methods --smoke --benchmark_filter=^MlTrackScaling/straight/)
