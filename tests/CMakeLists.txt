@@ -19,4 +19,40 @@ if(TARGET regbench-mpi AND MPIEXEC_EXECUTABLE)
   set_tests_properties(Mpi.EqualsLocalRunAndResumes PROPERTIES TIMEOUT 900)
 endif()
 
+# One smoke run per Google Benchmark family, at its smallest size, so that a benchmark that aborts
+# or reports an error (guarded.hpp) fails the suite. bench_methods registers the smallest sizes
+# itself (--smoke, one iteration each); the others pick theirs by filter, with a short minimum time
+# where the family sets none.
+if(REGBENCH_BUILD_BENCH)
+  function(regbench_bench_smoke exe family)
+    add_test(NAME BenchSmoke.${exe}.${family} COMMAND ${exe} ${ARGN} --benchmark_min_time=0.01)
+    set_tests_properties(BenchSmoke.${exe}.${family} PROPERTIES TIMEOUT 600 LABELS smoke
+      FAIL_REGULAR_EXPRESSION "ERROR OCCURRED;Failed to match any benchmarks")
+  endfunction()
+  foreach(family Solve CeresOnTwoRadars3D CeresMlForm TwoRadars2000Plots3D MlTrackScaling GaVsPagmoSga
+                 Scaling MonteCarloTrial)
+    regbench_bench_smoke(bench_methods ${family} --smoke --benchmark_filter=^${family}/)
+  endforeach()
+  foreach(family PaperMeanDistance PaperMeanDistanceDirect PairwiseSumOfSquares PairwiseJacobian
+                 MlSumOfSquares MlProfile)
+    regbench_bench_smoke(bench_objectives ${family} --benchmark_filter=^BM_${family}/N:2/M:100/)
+  endforeach()
+  regbench_bench_smoke(bench_alignment Align --benchmark_filter=^BM_Align/N:2/M:100/)
+  regbench_bench_smoke(bench_paper_ga PaperGaDefaultRun --benchmark_filter=^BM_PaperGaDefaultRun/)
+  regbench_bench_smoke(bench_paper_ga MeanDistance --benchmark_filter=^BM_MeanDistance$)
+  regbench_bench_smoke(bench_paper_ga MeanDistanceDirect --benchmark_filter=^BM_MeanDistanceDirect$)
+  regbench_bench_smoke(bench_asterix Decode --benchmark_filter=^BM_Decode/targets:40/)
+  regbench_bench_smoke(bench_asterix Import --benchmark_filter=^BM_Import/targets:40/)
+  regbench_bench_smoke(bench_asterix ImportFile --benchmark_filter=^BM_ImportFile/targets:40/)
+  foreach(method ml-track ceres-ml)
+    regbench_bench_smoke(bench_scale SolveNetwork.${method} --benchmark_filter=^BM_SolveNetwork/${method}/10000/)
+  endforeach()
+  # A benchmark that throws (here: an option ml-track refuses) is reported, and the binary goes on.
+  add_test(NAME BenchGuard.bench_methods.ReportsAThrowingBenchmark
+    COMMAND bench_methods --smoke --benchmark_filter=^MlTrackScaling/straight/)
+  set_tests_properties(BenchGuard.bench_methods.ReportsAThrowingBenchmark PROPERTIES TIMEOUT 60
+    ENVIRONMENT "REGBENCH_BENCH_ML_TRACK_OPTIONS={\"no_such_option\": 1}"
+    PASS_REGULAR_EXPRESSION "ERROR OCCURRED: 'field 'ml-track.no_such_option'")
+endif()
+
 add_subdirectory(install)

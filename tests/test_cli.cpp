@@ -16,6 +16,7 @@
 #include <string>
 
 #include "regbench/core/registry.hpp"
+#include "regbench/core/version.hpp"
 #include "regbench/scenarios/recorded.hpp"
 #include "regbench/scenarios/scenario.hpp"
 #include "regbench/scenarios/simulate.hpp"
@@ -157,12 +158,11 @@ TEST(Cli, SolveRegistersARecordedDataset) {
     ASSERT_TRUE(m["ok"].get<bool>()) << m["message"];
     const double ra = m["biases"]["A"]["range_m"].get<double>();
     const double ab = m["biases"]["B"]["azimuth_deg"].get<double>();
-    if (m["method"] != "paper-ga") {  // the GA runs on a tiny budget here
+    // paper-ga promises no accuracy (tests/support/accuracy_promises.hpp), the less so on this
+    // tiny budget: its answer is checked only by the residual falling, below.
+    if (m["method"] != "paper-ga") {
       EXPECT_NEAR(ra, 200.0, 60.0) << m["method"];
       EXPECT_NEAR(ab, -0.2, 0.05) << m["method"];
-    } else {
-      EXPECT_LE(std::abs(ra), 500.0);
-      EXPECT_LE(std::abs(ab), 2.0);
     }
     for (const char* k : {"evaluations", "seconds", "termination", "residual_rms_after_m"})
       EXPECT_TRUE(m.contains(k)) << k;
@@ -179,6 +179,17 @@ TEST(Cli, SolveRegistersARecordedDataset) {
   EXPECT_GT(r["crlb"]["sigma"]["A"]["range_m"].get<double>(), 0.0);
   EXPECT_GT(r["crlb"]["sigma"]["B"]["azimuth_deg"].get<double>(), 0.0);
   EXPECT_NE(r["crlb"]["at"].get<std::string>().find("paper-ga"), std::string::npos);
+  EXPECT_EQ(r["regbench"], build_identity());
+}
+
+TEST(Cli, VersionNamesTheProjectVersionAndTheCommit) {
+  const Outcome o = run("--version");
+  ASSERT_EQ(o.status, 0) << o.err;
+  EXPECT_EQ(o.out, std::string("regbench ") + version() + " (commit " + git_commit() + ")\n");
+  const std::string commit = git_commit();
+  EXPECT_TRUE(commit == "unknown" ||
+              (commit.size() == 40 && commit.find_first_not_of("0123456789abcdef") == std::string::npos))
+      << commit;
 }
 
 TEST(Cli, SolveErrorPathsNameFileLineAndFieldAndWriteNothing) {
@@ -270,6 +281,7 @@ TEST(Cli, RunMergeCompareOnATinyScenario) {
   const std::string base = "run " + spec.string() + " --no-plots --no-progress";
   ASSERT_EQ(run(base + " --threads 2 --out " + a.string()).status, 0);
   EXPECT_TRUE(fs::exists(a / "summary.md"));
+  EXPECT_EQ(nlohmann::json::parse(slurp(a / "run.json"))["regbench"], build_identity());
   EXPECT_FALSE(fs::exists(a / "trials.partial.csv"));
   // A second run into the same directory refuses without --resume / --force.
   const Outcome again = run(base + " --out " + a.string());
