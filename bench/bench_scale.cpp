@@ -8,7 +8,7 @@
 // |error / the method's own σ| over the estimated components, against the simulation's truth).
 //
 //   build/bin/bench_scale                                  every size up to 10 M plots (minutes)
-//   build/bin/bench_scale --benchmark_filter='/10000$'     the smallest, as ctest's smoke run
+//   build/bin/bench_scale --benchmark_filter='^BM_SolveNetwork/ml-track/10000/'   the smallest (ctest's smoke run)
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
