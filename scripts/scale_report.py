@@ -2,8 +2,9 @@
 """The figure and table of bench/scale.sh: time and peak memory per plot of the whole `regbench
 solve` against the number of plots, one line per method (log-log), and a Markdown table.
 
-usage: scale_report.py DIR        (reads DIR/scale.csv and, when present, DIR/peer.md; writes
-                                  DIR/scale.png, DIR/scale.md and DIR/README.md)
+usage: scale_report.py DIR        (reads DIR/scale.csv and, when present, the sections other
+                                  scripts wrote: peer.md, model_bias.md, import.md, bench_scale.md;
+                                  writes DIR/scale.png, DIR/scale.md and DIR/README.md)
 """
 import math
 import sys

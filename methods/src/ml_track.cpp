@@ -132,21 +132,21 @@ class FallbackContext {
 // A knot spacing finer than the model selection's densest candidate (that many plots of every
 // sensor per interval) leaves the splines undetermined by the plots, so the trajectories absorb the
 // biases, and a fine enough one cannot even be allocated: refused before any work.
+// A spline is determined by all of a target's plots together (each fixes a point in 3-D): refused
+// below one plot per knot interval on average, where intervals would go without plots.
 void require_determined_knots(const Problem& problem, double spacing) {
   if (!(spacing > 0.0)) return;
-  std::map<int, std::map<int, std::vector<double>>> times;  // target → sensor → plot times
-  for (const Plot& p : problem.dataset().plots) times[p.target][p.sensor].push_back(p.time_s);
-  KnotRule densest;
-  densest.min_plots_per_interval = ModelSelection{}.densest_plots_per_interval;
-  for (auto& [target, by_sensor] : times) {
-    std::vector<std::vector<double>> t;
-    for (auto& [sensor, v] : by_sensor) t.push_back(std::move(v));
-    const double least = choose_knot_spacing(t, densest);
+  std::map<int, std::vector<double>> times;  // target → its plot times, every sensor
+  for (const Plot& p : problem.dataset().plots) times[p.target].push_back(p.time_s);
+  KnotRule one_per_interval;
+  one_per_interval.min_plots_per_interval = 1;
+  for (auto& [target, t] : times) {
+    const double least = choose_knot_spacing({t}, one_per_interval);
     if (spacing >= least) continue;
     std::ostringstream os;
-    os << spacing << " s leaves target " << target << " fewer than " << densest.min_plots_per_interval
-       << " plots of each sensor per knot interval: its spline would not be determined by its plots; at least "
-       << least << " s on these plots, or 0 for the knot rule";
+    os << spacing << " s leaves target " << target
+       << " fewer plots than knot intervals: its spline would not be determined by its plots; at least " << least
+       << " s on these plots, or 0 for the knot rule";
     throw InputError("", 0, "ml-track.knot_spacing_s", os.str());
   }
 }
