@@ -5,6 +5,7 @@
 #include <map>
 #include <cmath>
 #include <optional>
+#include <set>
 #include <sstream>
 #include <type_traits>
 
@@ -170,7 +171,8 @@ Eigen::MatrixXd target_information(const Dataset& data, const std::vector<Sensor
     const TargetTrajectory& tr = *src.model;
     linearise_raw_plot(pl, dim, plot, sensor.sigma, tr.model, tr.params.data(), b.data(), &lin);
     const int d = tr.model.dimension, w = lin.support * d;
-    // A CV plot depends on six parameters at most: its products without the zero columns.
+    // with_point_jacobian's dispatch, written out: through the helper the compiler rounds these
+    // sums differently, and every committed bound would move in its last digit.
     if (w <= 6)
       blk.add(plot.sensor, lin.first_point * d, w, lin.d_points.leftCols<6>(), lin.d_bias);
     else
@@ -350,19 +352,14 @@ GaussNewtonPass gauss_newton_pass(const Problem& problem, const Biases& at, cons
                        data.sensors[static_cast<std::size_t>(plot.sensor)].sigma, tr.model,
                        tr.params.data(), b.data(), &lin);
     const int w = lin.support * d, off = lin.first_point * d;
-    // Row 2 of the residual and of d_points is zero in 2-D: the fixed-size products are exact; a CV
-    // plot's (six parameters at most) leave the zero columns out.
-    auto accumulate = [&](const auto& D) {
+    // Row 2 of the residual and of d_points is zero in 2-D: the fixed-size products are exact.
+    with_point_jacobian(lin, w, [&](const auto& D) {
       constexpr int W = std::decay_t<decltype(D)>::ColsAtCompileTime;
       const Eigen::Matrix<double, W, W> G = D.transpose().lazyProduct(D);
       const Eigen::Matrix<double, W, 1> g = D.transpose().lazyProduct(lin.residual);
       A.add_block(off, G, w);
       out.step.segment(off, w) += g.head(w);
-    };
-    if (w <= 6)
-      accumulate(lin.d_points.leftCols<6>());
-    else
-      accumulate(lin.d_points);
+    });
     out.chi2 += lin.residual.squaredNorm();
     out.rows += dim;
   }
@@ -586,8 +583,8 @@ namespace {
 bool same_trajectories(const std::vector<TargetTrajectory>& a, const std::vector<TargetTrajectory>& b) {
   if (a.size() != b.size()) return false;
   for (std::size_t t = 0; t < a.size(); ++t)
-    if (a[t].target != b[t].target || a[t].model.kind != b[t].model.kind ||
-        a[t].model.num_parameters() != b[t].model.num_parameters() || a[t].model.t0 != b[t].model.t0 || a[t].model.num_intervals != b[t].model.num_intervals ||
+    if (a[t].target != b[t].target || a[t].model.kind != b[t].model.kind || a[t].model.dimension != b[t].model.dimension ||
+        a[t].model.t0 != b[t].model.t0 || a[t].model.num_intervals != b[t].model.num_intervals ||
         a[t].model.knot_spacing != b[t].model.knot_spacing || a[t].params != b[t].params)
       return false;
   return true;
@@ -605,8 +602,9 @@ RawPlotBound selected_raw_plot_bound(const Problem& problem, const Biases& at,
     return raw_plot_bound(problem, at, std::move(trajectories), std::move(words), options, {}, selection.threads);
   RawPlotBound out;
   out.information = analyse_information(*start_information, problem.layout(), problem.sensors(), options);
-  const PlotsByTarget by_target = plots_by_target(problem.dataset());
-  for (const TargetTrajectory& t : trajectories) out.plots_used += static_cast<int>(by_target.of(t.target).size());
+  std::set<int> targets;
+  for (const TargetTrajectory& t : trajectories) targets.insert(t.target);
+  for (const Plot& p : problem.dataset().plots) out.plots_used += targets.count(p.target) ? 1 : 0;
   out.trajectories = std::move(trajectories);
   out.model = std::move(words);
   return out;

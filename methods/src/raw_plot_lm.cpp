@@ -213,8 +213,7 @@ class Solver {
       const int slot = static_cast<int>(std::lower_bound(sys.sensors.begin(), sys.sensors.end(), plot.sensor) -
                                         sys.sensors.begin());
       const int off = lin.first_point * d, w = lin.support * d;
-      // A CV plot depends on six parameters at most: its products without the zero columns.
-      auto accumulate = [&](const auto& D) {
+      with_point_jacobian(lin, w, [&](const auto& D) {
         constexpr int W = std::decay_t<decltype(D)>::ColsAtCompileTime;
         const Eigen::Matrix<double, W, W> G = l.weight * D.transpose().lazyProduct(D);
         const Eigen::Matrix<double, W, kC> T = l.weight * D.transpose().lazyProduct(lin.d_bias);
@@ -222,11 +221,7 @@ class Solver {
         sys.att.add_block(off, G, w);
         sys.atb.block(off, kC * slot, w, kC) += T.topRows(w);
         sys.gt.segment(off, w) += g.head(w);
-      };
-      if (w <= 6)
-        accumulate(lin.d_points.leftCols<6>());
-      else
-        accumulate(lin.d_points);
+      });
       c.bb[s].noalias() += l.weight * lin.d_bias.transpose().lazyProduct(lin.d_bias);
       c.gb[s].noalias() += l.weight * lin.d_bias.transpose().lazyProduct(lin.residual);
     }

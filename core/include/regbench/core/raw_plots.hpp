@@ -59,6 +59,18 @@ struct RawPlotLinearisation {
   int support = 2;                       // how many points it depends on
 };
 
+// Calls f with the plot's point Jacobian as a fixed-size 3 × W block of d_points: W = 6 where the
+// plot depends on six parameters at most (a CV plot; its other columns are unused), else all 12,
+// so that the products a caller forms skip the zero columns. Always inlined: the callers' sums are
+// then rounded as they were when each wrote the dispatch out.
+template <class F>
+[[gnu::always_inline]] inline void with_point_jacobian(const RawPlotLinearisation& lin, int width, F&& f) {
+  if (width <= 6)
+    f(lin.d_points.template leftCols<6>());
+  else
+    f(lin.d_points);
+}
+
 // The bias Jacobian ∂e/∂b and W^{½}H (so that ∂e/∂x = −W^{½}H) of a plot whose target is at x
 // with velocity v at its true time, under any trajectory model.
 void raw_plot_bias_jacobian(const SensorPlacement& placement, int dimension, const NoiseSigma& sigma,
