@@ -118,7 +118,10 @@ class BlockReader {
   bool eof_ = false;
 };
 
-bool is_break(char c) { return c == '\n' || c == '\r'; }
+// The length of the line break at text[pos] (a break character): 2 for \r\n, else 1.
+std::size_t break_length(std::string_view text, std::size_t pos) {
+  return text[pos] == '\r' && pos + 1 < text.size() && text[pos + 1] == '\n' ? 2 : 1;
+}
 
 // The lines of a text one at a time, as views into it.
 class LineCursor {
@@ -126,12 +129,9 @@ class LineCursor {
   explicit LineCursor(std::string_view text) : text_(text) {}
   bool next(std::string_view& line) {
     if (pos_ >= text_.size()) return false;
-    const char* b = text_.data() + pos_;
-    const char* e = text_.data() + text_.size();
-    const char* brk = std::find_if(b, e, is_break);
-    line = std::string_view(b, static_cast<std::size_t>(brk - b));
-    pos_ = static_cast<std::size_t>(brk - text_.data());
-    if (brk != e) pos_ += (*brk == '\r' && brk + 1 < e && brk[1] == '\n') ? 2 : 1;
+    const std::size_t brk = std::min(text_.find_first_of("\r\n", pos_), text_.size());
+    line = text_.substr(pos_, brk - pos_);
+    pos_ = brk < text_.size() ? brk + break_length(text_, brk) : brk;
     return true;
   }
   std::size_t position() const { return pos_; }
@@ -141,19 +141,10 @@ class LineCursor {
   std::size_t pos_ = 0;
 };
 
-// How many line breaks a text holds (\r\n counts once).
-long count_breaks(std::string_view text) {
-  long n = 0;
-  for (std::size_t k = 0; k < text.size(); ++k)
-    if (text[k] == '\n' || (text[k] == '\r' && (k + 1 == text.size() || text[k + 1] != '\n'))) ++n;
-  return n;
-}
-
 // The first position at or after `pos` that follows a line break (or the text's end).
 std::size_t next_line_start(std::string_view text, std::size_t pos) {
-  while (pos < text.size() && !is_break(text[pos])) ++pos;
-  if (pos < text.size()) pos += (text[pos] == '\r' && pos + 1 < text.size() && text[pos + 1] == '\n') ? 2 : 1;
-  return pos;
+  const std::size_t brk = text.find_first_of("\r\n", pos);
+  return brk == std::string_view::npos ? text.size() : brk + break_length(text, brk);
 }
 
 // A line's fields as views: into the line when it holds no quote (the common case), else into the
@@ -535,21 +526,24 @@ struct RowFormat {
   bool kinematics = false;
 };
 
-// The rows of one piece of the file (whole lines, numbered from first_line + 1), or its first error.
+// The rows of one piece of the file (whole lines), its line count and its first error, the lines
+// numbered within the piece: read_rows shifts them to the file's once the pieces before are counted.
 struct Piece {
   Rows rows;
   std::vector<ImplausibleRow> implausible;
+  long lines = 0;
   std::exception_ptr error;
 };
 
-void parse_piece(std::string_view text, long first_line, const RowFormat& format, const std::string& file,
+void parse_piece(std::string_view text, const RowFormat& format, const std::string& file,
                  const std::vector<Sensor>& sensors, const PlotsReadOptions& options, Piece& out) {
   try {
     RowParser parser(format.col, file, sensors, options, format.kinematics);
     FieldSplitter splitter;
     LineCursor lines(text);
     std::string_view line;
-    for (long line_no = first_line + 1; lines.next(line); ++line_no) {
+    while (lines.next(line)) {
+      const long line_no = ++out.lines;
       if (trim_view(line).empty()) continue;
       const std::vector<std::string_view>& fields = splitter.split(line, file, line_no);
       if (fields.size() != format.num_fields)
@@ -563,22 +557,36 @@ void parse_piece(std::string_view text, long first_line, const RowFormat& format
   }
 }
 
-// Appends a piece's rows, its target spellings renumbered into the file's first-appearance order.
-void append_piece(Piece& piece, Rows& rows, SpellingIndex& spellings, std::vector<ImplausibleRow>& implausible) {
+// A piece's first error, its line shifted by the lines before the piece.
+[[noreturn]] void rethrow_shifted(const std::exception_ptr& error, long lines_before) {
+  try {
+    std::rethrow_exception(error);
+  } catch (const InputError& e) {
+    throw InputError(e.file(), e.line() > 0 ? e.line() + lines_before : 0, e.field(), e.message());
+  }
+}
+
+// Appends a piece's rows, its target spellings renumbered into the file's first-appearance order
+// and its lines shifted by the lines before it.
+void append_piece(Piece& piece, long lines_before, Rows& rows, SpellingIndex& spellings,
+                  std::vector<ImplausibleRow>& implausible) {
   std::vector<int> global(piece.rows.spellings.size());
   for (std::size_t k = 0; k < global.size(); ++k) global[k] = spellings.of(piece.rows.spellings[k], rows.spellings);
   for (Plot p : piece.rows.plots) {
     p.target = global[static_cast<std::size_t>(p.target)];
     rows.plots.push_back(p);
   }
-  rows.lines.insert(rows.lines.end(), piece.rows.lines.begin(), piece.rows.lines.end());
+  for (const long line : piece.rows.lines) rows.lines.push_back(line + lines_before);
   rows.drop.insert(rows.drop.end(), piece.rows.drop.begin(), piece.rows.drop.end());
   rows.kinematics.insert(rows.kinematics.end(), piece.rows.kinematics.begin(), piece.rows.kinematics.end());
-  implausible.insert(implausible.end(), piece.implausible.begin(), piece.implausible.end());
+  for (ImplausibleRow& r : piece.implausible) {
+    r.line += lines_before;
+    implausible.push_back(std::move(r));
+  }
 }
 
-// Reads the header from the first non-blank line of `block` (line_no counts the lines passed);
-// returns the rest of the block, or nothing when the block holds no header yet.
+// Reads the header from the first non-blank line of `block` (line_no counts the lines passed) and
+// leaves the rest of the block in `block`; nothing (and an empty block) when it holds no header.
 std::optional<RowFormat> read_header(std::string_view& block, long& line_no, const std::string& file, int dimension,
                                      const std::vector<Sensor>& sensors, PlotsFile& out) {
   LineCursor lines(block);
@@ -619,23 +627,20 @@ Rows read_rows(std::istream& in, const std::string& file, const std::vector<Sens
     constexpr std::size_t kMinPiece = 1 << 16;
     const std::size_t num_pieces = std::clamp<std::size_t>(block.size() / kMinPiece, 1, static_cast<std::size_t>(threads));
     std::vector<std::string_view> text;
-    std::vector<long> first_line;
     for (std::size_t k = 0, begin = 0; k < num_pieces; ++k) {
       const std::size_t end = k + 1 == num_pieces ? block.size() : next_line_start(block, block.size() * (k + 1) / num_pieces);
       text.push_back(block.substr(begin, std::max(begin, end) - begin));
-      first_line.push_back(line_no);
-      line_no += count_breaks(text.back());
       begin = std::max(begin, end);
     }
-    if (!block.empty() && !is_break(block.back())) ++line_no;  // the stream's last line, without a break
     std::vector<Piece> pieces(num_pieces);
     pool.run(static_cast<int>(num_pieces), [&](int k) {
       const auto i = static_cast<std::size_t>(k);
-      parse_piece(text[i], first_line[i], *format, file, sensors, options, pieces[i]);
+      parse_piece(text[i], *format, file, sensors, options, pieces[i]);
     });
     for (Piece& piece : pieces) {
-      if (piece.error) std::rethrow_exception(piece.error);
-      append_piece(piece, rows, spellings, out.implausible);
+      if (piece.error) rethrow_shifted(piece.error, line_no);
+      append_piece(piece, line_no, rows, spellings, out.implausible);
+      line_no += piece.lines;
     }
   }
   if (!format) throw InputError(file, line_no, "header", "empty file: no header line");
