@@ -129,11 +129,10 @@ class FallbackContext {
   std::map<int, CorrectedTrack> corrected_;
 };
 
-// A knot spacing finer than the model selection's densest candidate (that many plots of every
-// sensor per interval) leaves the splines undetermined by the plots, so the trajectories absorb the
-// biases, and a fine enough one cannot even be allocated: refused before any work.
-// A spline is determined by all of a target's plots together (each fixes a point in 3-D): refused
-// below one plot per knot interval on average, where intervals would go without plots.
+// A knot spacing that leaves a target fewer plots than knot intervals leaves its spline
+// undetermined (the trajectory absorbs the biases), and a fine enough one cannot even be
+// allocated: refused before any work. A spline is determined by all of a target's plots together
+// (each fixes a point in 3-D), so the rule counts every sensor's plots.
 void require_determined_knots(const Problem& problem, double spacing) {
   if (!(spacing > 0.0)) return;
   std::map<int, std::vector<double>> times;  // target → its plot times, every sensor
@@ -141,7 +140,7 @@ void require_determined_knots(const Problem& problem, double spacing) {
   KnotRule one_per_interval;
   one_per_interval.min_plots_per_interval = 1;
   for (auto& [target, t] : times) {
-    const double least = choose_knot_spacing({t}, one_per_interval);
+    const double least = choose_knot_spacing({std::move(t)}, one_per_interval);
     if (spacing >= least) continue;
     std::ostringstream os;
     os << spacing << " s leaves target " << target
@@ -508,7 +507,7 @@ REGBENCH_REGISTER_METHOD(MethodInfo{
     "(a manoeuvre) gets its knots halved until at most this far apart, then one more solve from the answer "
     "(per-target tests miss a misfit shared by many targets, which moves clock offsets and ranges over "
     "hours; 40 removes most of it on network traffic at the cost of more iterations)\n"
-        "knot_spacing_s (0): > 0 overrides the knot rule\n"
+    "knot_spacing_s (0): > 0 overrides the knot rule\n"
     "loss (none): robust loss on each plot's whitened residual: none, huber, cauchy\n"
     "loss_scale (3): robust-loss threshold in sigma units\n"
     "max_iterations (100): Levenberg-Marquardt iterations per stage at most (also capped by the budget)\n"
