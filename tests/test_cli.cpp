@@ -180,6 +180,12 @@ TEST(Cli, SolveRegistersARecordedDataset) {
   EXPECT_GT(r["crlb"]["sigma"]["B"]["azimuth_deg"].get<double>(), 0.0);
   EXPECT_NE(r["crlb"]["at"].get<std::string>().find("paper-ga"), std::string::npos);
   EXPECT_EQ(r["regbench"], build_identity());
+  // Wall seconds per phase: the method's own beside what the solve costs around it.
+  for (const char* k : {"read", "problem", "methods", "bounds"})
+    EXPECT_GE(r["seconds"][k].get<double>(), 0.0) << k;
+  double method_seconds = 0.0;
+  for (const auto& m : r["methods"]) method_seconds += m["seconds"].get<double>();
+  EXPECT_GE(r["seconds"]["methods"].get<double>(), method_seconds);
 }
 
 TEST(Cli, VersionNamesTheProjectVersionAndTheCommit) {

@@ -223,30 +223,40 @@ RawPlotBound raw_plot_bound(const Problem& problem, const Biases& at,
   return out;
 }
 
-std::vector<CorrectedTrack> corrected_tracks(const Problem& problem, const Biases& at) {
+std::vector<CorrectedTrack> corrected_tracks(const Problem& problem, const Biases& at, int threads) {
   const Dataset& data = problem.dataset();
-  std::map<int, CorrectedTrack> tracks;
-  for (const Plot& plot : data.plots) {
-    CorrectedTrack& tr = tracks[plot.target];
-    tr.target = plot.target;
-    tr.times_by_sensor.resize(data.sensors.size());
-    const auto b = components(at[static_cast<std::size_t>(plot.sensor)]);
-    const double t = plot.time_s - b[4];
-    tr.times_by_sensor[static_cast<std::size_t>(plot.sensor)].push_back(t);
-    tr.times.push_back(t);
-    tr.points.push_back(corrected_point_direct(problem.placements()[static_cast<std::size_t>(plot.sensor)],
-                                               data.dimension, plot.range_m, plot.azimuth_deg,
-                                               third_coordinate(plot, data.sensors[static_cast<std::size_t>(plot.sensor)].measurement),
-                                               b.data()));
-  }
+  const PlotsByTarget by_target = plots_by_target(data);
+  std::vector<const std::vector<int>*> plots;
   std::vector<CorrectedTrack> out;
-  for (auto& [id, tr] : tracks) out.push_back(std::move(tr));
+  for (const auto& [target, of_target] : by_target.plots) {
+    out.emplace_back().target = target;
+    plots.push_back(&of_target);
+  }
+  EvaluationPool pool(std::max(1, threads));
+  pool.run(static_cast<int>(out.size()), [&](int k) {
+    CorrectedTrack& tr = out[static_cast<std::size_t>(k)];
+    const std::vector<int>& of_target = *plots[static_cast<std::size_t>(k)];
+    tr.times_by_sensor.resize(data.sensors.size());
+    tr.times.reserve(of_target.size());
+    tr.points.reserve(of_target.size());
+    for (const int j : of_target) {
+      const Plot& plot = data.plots[static_cast<std::size_t>(j)];
+      const auto s = static_cast<std::size_t>(plot.sensor);
+      const auto b = components(at[s]);
+      const double t = plot.time_s - b[4];
+      tr.times_by_sensor[s].push_back(t);
+      tr.times.push_back(t);
+      tr.points.push_back(corrected_point_direct(problem.placements()[s], data.dimension, plot.range_m,
+                                                 plot.azimuth_deg, third_coordinate(plot, data.sensors[s].measurement),
+                                                 b.data()));
+    }
+  });
   return out;
 }
 
 std::vector<TargetTrajectory> fitted_spline_trajectories(const Problem& problem, const Biases& at,
                                                          const KnotRule& rule, double knot_spacing_s, int threads) {
-  std::vector<CorrectedTrack> tracks = corrected_tracks(problem, at);
+  std::vector<CorrectedTrack> tracks = corrected_tracks(problem, at, threads);
   tracks.erase(std::remove_if(tracks.begin(), tracks.end(), [](const CorrectedTrack& ct) { return ct.times.empty(); }),
                tracks.end());
   std::vector<TargetTrajectory> out(tracks.size());
@@ -315,7 +325,17 @@ double normal_quantile(double p) {
 
 PlotsByTarget plots_by_target(const Dataset& data) {
   PlotsByTarget out;
-  for (std::size_t j = 0; j < data.plots.size(); ++j) out.plots[data.plots[j].target].push_back(static_cast<int>(j));
+  // Recorded data come grouped by target: the previous plot's entry spares most lookups.
+  std::vector<int>* last = nullptr;
+  int last_target = 0;
+  for (std::size_t j = 0; j < data.plots.size(); ++j) {
+    const int target = data.plots[j].target;
+    if (!last || target != last_target) {
+      last = &out.plots[target];
+      last_target = target;
+    }
+    last->push_back(static_cast<int>(j));
+  }
   return out;
 }
 
@@ -548,7 +568,7 @@ std::vector<TargetTrajectory> selected_trajectories(const Problem& problem, cons
                                                     std::vector<char>* none_accepted) {
   const double z = normal_quantile(selection.acceptance);
   const PlotsByTarget by_target = plots_by_target(problem.dataset());
-  std::vector<CorrectedTrack> tracks = corrected_tracks(problem, at);
+  std::vector<CorrectedTrack> tracks = corrected_tracks(problem, at, selection.threads);
   tracks.erase(std::remove_if(tracks.begin(), tracks.end(), [](const CorrectedTrack& ct) { return ct.times.size() < 2; }),
                tracks.end());
   std::map<int, const TargetTrajectory*> current;

@@ -340,7 +340,7 @@ class MlTrack final : public Method {
   std::vector<TargetTrajectory> initial_trajectories(const Problem& problem, const Biases& at) const {
     std::vector<TargetTrajectory> tracks;
     if (!starts_with_splines(problem)) {
-      for (const CorrectedTrack& ct : corrected_tracks(problem, at)) {
+      for (const CorrectedTrack& ct : corrected_tracks(problem, at, threads_)) {
         TargetTrajectory t;
         t.target = ct.target;
         t.model = TrajectoryModel::constant_velocity(problem.dimension(),

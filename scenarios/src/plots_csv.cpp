@@ -572,11 +572,11 @@ void append_piece(Piece& piece, long lines_before, Rows& rows, SpellingIndex& sp
                   std::vector<ImplausibleRow>& implausible) {
   std::vector<int> global(piece.rows.spellings.size());
   for (std::size_t k = 0; k < global.size(); ++k) global[k] = spellings.of(piece.rows.spellings[k], rows.spellings);
-  for (Plot p : piece.rows.plots) {
-    p.target = global[static_cast<std::size_t>(p.target)];
-    rows.plots.push_back(p);
-  }
-  for (const long line : piece.rows.lines) rows.lines.push_back(line + lines_before);
+  const std::size_t first = rows.plots.size(), n = piece.rows.plots.size();
+  rows.plots.insert(rows.plots.end(), piece.rows.plots.begin(), piece.rows.plots.end());
+  for (std::size_t i = first; i < first + n; ++i) rows.plots[i].target = global[static_cast<std::size_t>(rows.plots[i].target)];
+  rows.lines.insert(rows.lines.end(), piece.rows.lines.begin(), piece.rows.lines.end());
+  for (std::size_t i = first; i < first + n; ++i) rows.lines[i] += lines_before;
   rows.drop.insert(rows.drop.end(), piece.rows.drop.begin(), piece.rows.drop.end());
   rows.kinematics.insert(rows.kinematics.end(), piece.rows.kinematics.begin(), piece.rows.kinematics.end());
   for (ImplausibleRow& r : piece.implausible) {

@@ -1,6 +1,7 @@
 #include "regbench/scenarios/solve.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <optional>
 
@@ -202,6 +203,14 @@ void mark_rank_deficient(const Problem& P, const ModelSelection& selection, cons
 SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request) {
   require_thread_count(request.threads, "threads");
   const std::size_t num_plots = dataset.plots.size();
+  // Wall seconds per phase, so that what a solve costs around its methods is in the output.
+  nlohmann::json seconds;
+  auto lap = std::chrono::steady_clock::now();
+  auto phase_done = [&](const char* name) {
+    const auto now = std::chrono::steady_clock::now();
+    seconds[name] = std::chrono::duration<double>(now - lap).count();
+    lap = now;
+  };
   std::optional<Problem> problem;
   try {
     problem.emplace(std::move(dataset), request.alignment, raw_plots_only(request.methods));
@@ -210,6 +219,7 @@ SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request) {
   }
   const Problem& P = *problem;
   const Biases zero(static_cast<std::size_t>(P.num_sensors()));
+  phase_done("problem");
 
   nlohmann::json out;
   out["sensors_file"] = request.sensors_file;
@@ -226,6 +236,7 @@ SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request) {
   out["implausible_rows"] = implausible_json(request.implausible);
   if (P.alignment_built() && P.num_sensors() >= 2) out["pair_figures_before"] = figures_json(pair_figures(P, zero, 0, 1));
 
+  phase_done("figures_before");
   nlohmann::json mj = nlohmann::json::array();
   std::vector<Estimate> estimates;  // of the methods that succeeded, in the order they ran
   for (const auto& m : request.methods) {
@@ -240,6 +251,7 @@ SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request) {
                            run.result.information});
   }
   const bool any_ok = !estimates.empty();
+  phase_done("methods");
   const Biases& at = any_ok ? estimates.front().biases : zero;
   const std::string crlb_at = any_ok ? "the estimate of " + estimates.front().label + " (the first method that succeeded)"
                                      : "zero biases (every method failed)";
@@ -277,6 +289,8 @@ SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request) {
                                    "the epoch model (aligned epochs, a free target position per epoch, "
                                    "1/n_present weights): a pseudo-likelihood's figure, below the "
                                    "raw-plot bound on asynchronous scans; for comparison only");
+  phase_done("bounds");
+  out["seconds"] = seconds;
   return {out, any_ok};
 }
 

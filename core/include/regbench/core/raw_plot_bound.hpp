@@ -79,7 +79,8 @@ struct CorrectedTrack {
   std::vector<double> times;
   std::vector<Vec3> points;
 };
-std::vector<CorrectedTrack> corrected_tracks(const Problem& problem, const Biases& at);
+// Targets converted in parallel with `threads`; the same tracks for every count.
+std::vector<CorrectedTrack> corrected_tracks(const Problem& problem, const Biases& at, int threads = 1);
 
 // A cubic B-spline per target with the knot rule of trajectory.hpp, fitted by linear least squares
 // to the target's corrected plots. knot_spacing_s > 0 overrides the rule.
