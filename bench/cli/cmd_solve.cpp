@@ -190,13 +190,12 @@ int cmd_solve(int argc, char** argv) {
   const SolveOptions o = solve_options(a);
   const auto start = std::chrono::steady_clock::now();
   RecordedData rec = recorded_input(a, o);
-  const double read_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   warn_implausible(rec.implausible, o.plots_path, o.plots.gate_implausible);
   SolveRequest request{o.methods, o.budget, o.seed, o.threads, o.sensors_path, o.plots_path, rec.implausible, {}};
   request.alignment.mode = o.alignment;
   request.alignment.short_track.reported = reported_velocities(rec.kinematics);
-  SolveOutcome solved = solve_recorded(std::move(rec.dataset), request);
-  solved.result["seconds"]["read"] = read_s;
+  request.read_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const SolveOutcome solved = solve_recorded(std::move(rec.dataset), request);
   AtomicFile file(o.out);
   file.stream() << solved.result.dump(2) << "\n";
   file.commit();

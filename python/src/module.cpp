@@ -6,6 +6,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <chrono>
 #include <algorithm>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -69,6 +70,7 @@ std::string solve(const Source& sensors, const Source& plots, const std::vector<
   if (max_evaluations < 1) throw InputError("", 0, "max_evaluations", "must be at least 1");
   require_thread_count(threads, "threads");
   const std::vector<MethodSpec> methods = solve_methods(method_names, options_json);
+  const auto start = std::chrono::steady_clock::now();
   SensorsFile sf = sensors.is_path ? read_sensors_json(sensors.value)
                                    : parse_sensors_json(parse_json_text(sensors.value, sensors.name), sensors.name);
   PlotsFile pf;
@@ -87,6 +89,7 @@ std::string solve(const Source& sensors, const Source& plots, const std::vector<
     SolveRequest request{methods, max_evaluations, seed, static_cast<int>(threads), sensors.name, plots.name,
                          rec.implausible, {}};
     request.alignment.short_track.reported = reported_velocities(rec.kinematics);
+    request.read_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     solved = solve_recorded(std::move(rec.dataset), request);
   }
   return solved.result.dump(2) + "\n";

@@ -205,6 +205,7 @@ SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request) {
   const std::size_t num_plots = dataset.plots.size();
   // Wall seconds per phase, so that what a solve costs around its methods is in the output.
   nlohmann::json seconds;
+  seconds["read"] = request.read_seconds;
   auto lap = std::chrono::steady_clock::now();
   auto phase_done = [&](const char* name) {
     const auto now = std::chrono::steady_clock::now();

@@ -31,6 +31,7 @@ struct SolveRequest {
   std::string plots_file;
   std::vector<ImplausibleRow> implausible;  // the reader's warnings, counted in implausible_rows
   AlignmentOptions alignment;  // mode, short-track options and the plots' reported velocities
+  double read_seconds = 0.0;   // the caller's reading of the inputs: RESULT.json's seconds.read
 };
 
 // The plots' reported velocities (PLOTS.csv ground_speed_mps, heading_deg) for the short-track
