@@ -9,6 +9,7 @@
 #include <istream>
 #include <fstream>
 #include <limits>
+#include <memory>
 #include <optional>
 #include <set>
 #include <string_view>
@@ -81,23 +82,23 @@ std::vector<std::string> split_csv(const std::string& line, const std::string& f
 // a last line without its break counts.
 class BlockReader {
  public:
-  explicit BlockReader(std::istream& in) : in_(in), buf_(kBlock) {}
+  explicit BlockReader(std::istream& in) : in_(in), buf_(new char[kBlock]), size_(kBlock) {}
 
   std::string_view next() {
-    std::copy(buf_.begin() + static_cast<long>(cut_), buf_.begin() + static_cast<long>(end_), buf_.begin());
+    std::copy(buf_.get() + cut_, buf_.get() + end_, buf_.get());
     end_ -= cut_;
     cut_ = 0;
     for (;;) {
       if (!eof_) fill();
       if (eof_) {
         cut_ = end_;
-        return {buf_.data(), end_};
+        return {buf_.get(), end_};
       }
       // The last \n, or else the last \r that is not the block's final byte (it may be half of \r\n).
       for (std::size_t k = end_; k-- > 0 && cut_ == 0;)
         if (buf_[k] == '\n' || (buf_[k] == '\r' && k + 1 < end_)) cut_ = k + 1;
-      if (cut_ > 0) return {buf_.data(), cut_};
-      buf_.resize(buf_.size() * 2);  // a line longer than the block
+      if (cut_ > 0) return {buf_.get(), cut_};
+      grow();  // a line longer than the block
     }
   }
 
@@ -107,14 +108,21 @@ class BlockReader {
   static constexpr std::size_t kBlock = 1 << 24;
 
   void fill() {
-    in_.read(buf_.data() + end_, static_cast<std::streamsize>(buf_.size() - end_));
+    in_.read(buf_.get() + end_, static_cast<std::streamsize>(size_ - end_));
     end_ += static_cast<std::size_t>(in_.gcount());
     if (!in_) eof_ = true;
   }
 
+  void grow() {
+    std::unique_ptr<char[]> bigger(new char[2 * size_]);
+    std::copy(buf_.get(), buf_.get() + end_, bigger.get());
+    buf_ = std::move(bigger);
+    size_ *= 2;
+  }
+
   std::istream& in_;
-  std::vector<char> buf_;
-  std::size_t cut_ = 0, end_ = 0;
+  std::unique_ptr<char[]> buf_;  // not zero-filled: only what was read is looked at
+  std::size_t size_, cut_ = 0, end_ = 0;
   bool eof_ = false;
 };
 
@@ -533,6 +541,8 @@ struct Piece {
   std::vector<ImplausibleRow> implausible;
   long lines = 0;
   std::exception_ptr error;
+  long lines_before = 0;    // the file's lines before the piece, once counted
+  std::vector<int> global;  // the file's index of each of its target spellings
 };
 
 void parse_piece(std::string_view text, const RowFormat& format, const std::string& file,
@@ -566,23 +576,44 @@ void parse_piece(std::string_view text, const RowFormat& format, const std::stri
   }
 }
 
-// Appends a piece's rows, its target spellings renumbered into the file's first-appearance order
-// and its lines shifted by the lines before it.
-void append_piece(Piece& piece, long lines_before, Rows& rows, SpellingIndex& spellings,
-                  std::vector<ImplausibleRow>& implausible) {
-  std::vector<int> global(piece.rows.spellings.size());
-  for (std::size_t k = 0; k < global.size(); ++k) global[k] = spellings.of(piece.rows.spellings[k], rows.spellings);
-  const std::size_t first = rows.plots.size(), n = piece.rows.plots.size();
-  rows.plots.insert(rows.plots.end(), piece.rows.plots.begin(), piece.rows.plots.end());
-  for (std::size_t i = first; i < first + n; ++i) rows.plots[i].target = global[static_cast<std::size_t>(rows.plots[i].target)];
-  rows.lines.insert(rows.lines.end(), piece.rows.lines.begin(), piece.rows.lines.end());
-  for (std::size_t i = first; i < first + n; ++i) rows.lines[i] += lines_before;
-  rows.drop.insert(rows.drop.end(), piece.rows.drop.begin(), piece.rows.drop.end());
-  rows.kinematics.insert(rows.kinematics.end(), piece.rows.kinematics.begin(), piece.rows.kinematics.end());
-  for (ImplausibleRow& r : piece.implausible) {
-    r.line += lines_before;
-    implausible.push_back(std::move(r));
-  }
+// Numbers a piece in the file: its target spellings among the file's (first-appearance order) and
+// its lines after those before it. Serial, in file order; the rows themselves are copied later.
+void number_piece(Piece& piece, long lines_before, Rows& rows, SpellingIndex& spellings) {
+  piece.global.resize(piece.rows.spellings.size());
+  for (std::size_t k = 0; k < piece.global.size(); ++k)
+    piece.global[k] = spellings.of(piece.rows.spellings[k], rows.spellings);
+  piece.lines_before = lines_before;
+}
+
+// Every piece's rows into `rows`, in file order: the targets renumbered, the lines shifted. The
+// pieces are copied (and freed) in parallel into storage sized once.
+void concatenate_pieces(std::vector<Piece>& pieces, bool kinematics, EvaluationPool& pool, Rows& rows,
+                        std::vector<ImplausibleRow>& implausible) {
+  std::vector<std::size_t> first(pieces.size() + 1, 0);
+  for (std::size_t k = 0; k < pieces.size(); ++k) first[k + 1] = first[k] + pieces[k].rows.size();
+  const std::size_t n = first.back();
+  rows.plots.resize(n);
+  rows.lines.resize(n);
+  rows.drop.resize(n);
+  if (kinematics) rows.kinematics.resize(n);
+  pool.run(static_cast<int>(pieces.size()), [&](int k) {
+    Piece& piece = pieces[static_cast<std::size_t>(k)];
+    const std::size_t at = first[static_cast<std::size_t>(k)];
+    for (std::size_t i = 0; i < piece.rows.size(); ++i) {
+      Plot& p = rows.plots[at + i] = piece.rows.plots[i];
+      p.target = piece.global[static_cast<std::size_t>(p.target)];
+      rows.lines[at + i] = piece.rows.lines[i] + piece.lines_before;
+    }
+    std::copy(piece.rows.drop.begin(), piece.rows.drop.end(), rows.drop.begin() + static_cast<long>(at));
+    if (kinematics)
+      std::copy(piece.rows.kinematics.begin(), piece.rows.kinematics.end(), rows.kinematics.begin() + static_cast<long>(at));
+    piece.rows = Rows{};
+  });
+  for (Piece& piece : pieces)
+    for (ImplausibleRow& r : piece.implausible) {
+      r.line += piece.lines_before;
+      implausible.push_back(std::move(r));
+    }
 }
 
 // Reads the header from the first non-blank line of `block` (line_no counts the lines passed) and
@@ -610,8 +641,9 @@ std::optional<RowFormat> read_header(std::string_view& block, long& line_no, con
   return std::nullopt;
 }
 
-// Every row of the file: each block of lines cut into pieces parsed in parallel and appended in
-// file order, so the rows, the spellings' order and the first error are those of a serial read.
+// Every row of the file: each block of lines cut into pieces parsed in parallel, numbered in file
+// order and copied into the rows at the end, so that the rows, the spellings' order and the first
+// error are those of a serial read.
 Rows read_rows(std::istream& in, const std::string& file, const std::vector<Sensor>& sensors, int dimension,
                const PlotsReadOptions& options, PlotsFile& out) {
   BlockReader reader(in);
@@ -621,6 +653,7 @@ Rows read_rows(std::istream& in, const std::string& file, const std::vector<Sens
   long line_no = 0;
   const int threads = std::max(1, options.threads);
   EvaluationPool pool(threads);
+  std::vector<Piece> pieces;
   for (std::string_view block = reader.next(); !block.empty(); block = reader.next()) {
     if (!format) format = read_header(block, line_no, file, dimension, sensors, out);
     if (block.empty()) continue;
@@ -632,19 +665,21 @@ Rows read_rows(std::istream& in, const std::string& file, const std::vector<Sens
       text.push_back(block.substr(begin, std::max(begin, end) - begin));
       begin = std::max(begin, end);
     }
-    std::vector<Piece> pieces(num_pieces);
+    const std::size_t base = pieces.size();
+    pieces.resize(base + num_pieces);
     pool.run(static_cast<int>(num_pieces), [&](int k) {
       const auto i = static_cast<std::size_t>(k);
-      parse_piece(text[i], *format, file, sensors, options, pieces[i]);
+      parse_piece(text[i], *format, file, sensors, options, pieces[base + i]);
     });
-    for (Piece& piece : pieces) {
-      if (piece.error) rethrow_shifted(piece.error, line_no);
-      append_piece(piece, line_no, rows, spellings, out.implausible);
-      line_no += piece.lines;
+    for (std::size_t i = base; i < pieces.size(); ++i) {
+      if (pieces[i].error) rethrow_shifted(pieces[i].error, line_no);
+      number_piece(pieces[i], line_no, rows, spellings);
+      line_no += pieces[i].lines;
     }
   }
   if (!format) throw InputError(file, line_no, "header", "empty file: no header line");
   if (reader.bad()) throw InputError(file, line_no, "", "read error");
+  concatenate_pieces(pieces, format->kinematics, pool, rows, out.implausible);
   return rows;
 }
 
