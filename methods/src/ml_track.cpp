@@ -61,6 +61,7 @@ struct TrackOptions {
   int max_iterations = 100;
   double function_tolerance = 1e-10;
   double parameter_tolerance = 1e-10;
+  double bias_tolerance_sigma = 1e-3;  // raw_plot_lm::Options
   double max_condition = 1e12;
   // The quantile of the model selection's χ² and likelihood-ratio tests. Stricter than the bound's
   // 0.99 (raw_plot_bound.hpp): the two errors cost unequally. A spline chosen by chance on a
@@ -403,6 +404,7 @@ class MlTrack final : public Method {
     lo.max_iterations = max_iterations;
     lo.function_tolerance = o_.function_tolerance;
     lo.parameter_tolerance = o_.parameter_tolerance;
+    lo.bias_tolerance_sigma = o_.bias_tolerance_sigma;
     lo.loss = o_.loss == LossKind::kHuber ? raw_plot_lm::Loss::kHuber
               : o_.loss == LossKind::kCauchy ? raw_plot_lm::Loss::kCauchy
                                              : raw_plot_lm::Loss::kNone;
@@ -484,6 +486,7 @@ std::unique_ptr<Method> make_ml_track(const nlohmann::json& json) {
     throw InputError("", 0, "ml-track.max_knot_spacing_s", "must be 0 (off) or at least 1 s");
   o.function_tolerance = r.number("function_tolerance", o.function_tolerance, 0.0, 1.0);
   o.parameter_tolerance = r.number("parameter_tolerance", o.parameter_tolerance, 0.0, 1.0);
+  o.bias_tolerance_sigma = r.number("bias_tolerance_sigma", o.bias_tolerance_sigma, 0.0, 1.0);
   r.finish();
   return std::make_unique<MlTrack>(o);
 }
@@ -512,7 +515,9 @@ REGBENCH_REGISTER_METHOD(MethodInfo{
     "loss_scale (3): robust-loss threshold in sigma units\n"
     "max_iterations (100): Levenberg-Marquardt iterations per stage at most (also capped by the budget)\n"
     "function_tolerance (1e-10), parameter_tolerance (1e-10): relative cost decrease and step size "
-    "that end a solve",
+    "that end a solve\n"
+    "bias_tolerance_sigma (0.001): a solve also ends when the Gauss-Newton step of the biases (with "
+    "every trajectory moving too) is below this many of their sigma; 0 = off",
     make_ml_track, /*uses_aligned_epochs=*/false});
 
 }  // namespace regbench

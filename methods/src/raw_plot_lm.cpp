@@ -19,6 +19,8 @@ constexpr int kC = kNumBiasComponents;
 constexpr double kInitialRadius = 1e10, kMaxRadius = 1e16, kMinRadius = 1e-32;
 constexpr double kMinDiagonal = 1e-6, kMaxDiagonal = 1e32;
 constexpr double kMinRelativeDecrease = 1e-3;
+// A damping 1/μ below which a step is Gauss–Newton's to within 1e-6 of each diagonal entry.
+constexpr double kUndampedBelow = 1e-6;
 // How many chunks the targets are cut into (by their plots): enough to share the cores, few enough
 // that the chunks' reduced systems (P × P each) stay small.
 constexpr int kTargetChunks = 64;
@@ -92,6 +94,8 @@ class Solver {
       if (!step.finite) return stopped(sum, Stop::kFailed, "the step is not finite");
       if (std::sqrt(step.step_norm2) <= o_.parameter_tolerance * (std::sqrt(step.x_norm2) + o_.parameter_tolerance))
         return stopped(sum, Stop::kConverged, "parameter tolerance");
+      if (step.undamped && step.bias_sigma2 <= o_.bias_tolerance_sigma * o_.bias_tolerance_sigma)
+        return stopped(sum, Stop::kConverged, "bias step tolerance");
       if (!admit(limit, sum)) return stopped(sum, Stop::kBudget, "the evaluation budget");
       const double trial_cost = cost_at_trial();
       const double ratio = (cost - trial_cost) / step.model_decrease;
@@ -121,6 +125,8 @@ class Solver {
  private:
   struct Step {
     double model_decrease = 0.0, step_norm2 = 0.0, x_norm2 = 0.0;
+    double bias_sigma2 = 0.0;  // δbᵀ S δb, S the undamped reduced system
+    bool undamped = false;     // the damping too small to shorten the step (a Gauss–Newton step)
     bool finite = true;
   };
 
@@ -255,6 +261,7 @@ class Solver {
     // once the trajectories are eliminated is a small part of Σ EᵀE, and damping by the latter
     // would hold every step back.
     for (int a = 0; a < P_; ++a) diag[a] = damping_of(S(a, a)) * damping;
+    const Eigen::MatrixXd undamped = S;
     S.diagonal() += diag;
     Step step;
     bias_step_ = Eigen::VectorXd::Zero(P_);
@@ -263,6 +270,8 @@ class Solver {
       step.finite = false;
       return step;
     }
+    step.bias_sigma2 = bias_step_.dot(undamped * bias_step_);
+    step.undamped = damping <= kUndampedBelow;
     for (ChunkSums& c : chunks_) c.g_dot_step = c.damped_step = c.step_norm2 = c.x_norm2 = 0.0;
     for_each_chunk([&](int c, std::size_t t) { back_substitute(chunks_[static_cast<std::size_t>(c)], t, damping); });
     double g_dot = 0.0, damped = 0.0;

@@ -45,6 +45,12 @@ struct Options {
   double function_tolerance = 1e-10;   // |Δcost| ≤ tol · cost on an accepted step
   double parameter_tolerance = 1e-10;  // ‖δ‖ ≤ tol · (‖x‖ + tol)
   double gradient_tolerance = 1e-14;   // max |g| over the free parameters
+  // Converged when the undamped step's bias part is below this many of its own σ: with the
+  // trajectories eliminated, δb is where the linearised model puts the biases once every trajectory
+  // has moved too, so that a trajectory still creeping (a weakly seen end of a track) no longer
+  // costs passes over every plot. ‖δb‖ in the metric of the reduced system, the biases' information.
+  // 0: off.
+  double bias_tolerance_sigma = 0.0;
   Loss loss = Loss::kNone;
   double loss_scale = 3.0;             // in units of the whitened residual
   int threads = 1;
