@@ -1,24 +1,40 @@
 #!/usr/bin/python3
-"""Plots of a regbench run directory (summary.json + trials.csv).
+"""Figures of a regbench run directory (summary.json, trials.csv, trace.csv when present).
 
-usage: /usr/bin/python3 scripts/plot_run.py RUN_DIR
+usage: /usr/bin/python3 scripts/plot_run.py RUN_DIR [--grid-point G] [--format png,pdf]
+       (what `regbench plot RUN_DIR` runs; `regbench run` and `merge` run it at the end)
 
-Writes into RUN_DIR:
-  rmse_vs_<parameter>.png  (with a sweep) RMSE of each bias component against the swept value, one
-                           line per method with its 95 % bootstrap interval, and the CRLB sigma
-                           curve (dashed black)
-  bias_rmse.png            (without a sweep) RMSE per method and component as dots with their 95 %
-                           bootstrap interval, the CRLB sigma marked
-  runtime.png              runtime per method (median and IQR over trials, dots on a log scale)
-Methods are grouped by family (one hue per family) in every figure, in the same order.
-  anytime.png              median best-so-far normalised error against objective evaluations
-  ert.png, ecdf.png        (from trace.csv) the expected running time to reach an error of tau
-                           CRLB sigma, against tau; and the ECDF over runs and targets
-                           tau in [1, 100] against evaluations (IOHanalyzer's fixed-target and
-                           fixed-budget views). As in IOHanalyzer, a run's error is its best so
-                           far, at the trace's log-spaced checkpoints.
+Writes into RUN_DIR, each as .png and .pdf (vector) unless --format says otherwise:
+  rmse_vs_<parameter>   (a sweep) RMSE of one bias component against the swept value: one line per
+                        method with its 95 % bootstrap interval, the bound σ dashed black. With more
+                        than one sweep axis, x is the axis with the most values and there is one
+                        panel per combination of the other axes' values (at most 4 panels a row).
+  bias_rmse             (one grid point) RMSE per method and component as dots with their 95 %
+                        bootstrap interval, the bound σ marked; one panel per component, wrapped.
+  efficiency            RMSE / bound σ per method and component with the bootstrap interval as a
+                        band, the bound (efficiency 1) as a line: against the swept value for a
+                        sweep (the other axes at the shown grid point), as dots otherwise.
+  runtime               wall time per trial, median and interquartile range, per method.
+  anytime               median over trials of the error of the method's incumbent (its best point by
+                        its own objective), against objective evaluations.
+  ert, ecdf             (from trace.csv) the expected running time to reach an error of τ bound σ,
+                        and the ECDF over runs and τ in [1, 100] against evaluations, up to the budget.
+A run's "best so far" is everywhere the same: the method's own incumbent (the point with the lowest
+objective it has evaluated, which is what it would return if stopped), scored by its true error. That
+error can rise when the incumbent moves: no running minimum of the error is taken, since a method
+cannot know which point it passed was closest to the truth.
+
+Methods are grouped by family (one hue per family) in every figure, in the same order. The legend of
+the anytime, ERT and ECDF figures states each method's median wall time per evaluation (what one
+"evaluation" costs differs between methods). Figures from one grid point of a sweep (runtime,
+anytime, ERT, ECDF, efficiency's other axes) say which in their title; --grid-point chooses it
+(default: the middle one). A figure whose intervals come from fewer than 20 trials per point says so.
+Bad input (no summary.json, a malformed file, a grid point that does not exist): a message naming
+the file and exit status 2.
 """
+import argparse
 import csv
+import itertools
 import json
 import math
 import os
@@ -28,6 +44,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib import ticker  # noqa: E402
 
 # Methods are grouped by family; a family has one hue, its members shades of it and their own
 # marker, so that twenty lines stay readable and a method keeps its colour in every figure.
@@ -41,6 +58,27 @@ FAMILIES = [
 ]
 MARKERS = ["o", "s", "^", "v", "D", "P", "X"]
 LINESTYLES = ["-", "--", "-.", ":"]
+MAX_COLUMNS = 4      # panels per row: four 3.1-inch panels and a legend fit a landscape page
+PANEL_W, PANEL_H = 3.1, 2.6
+FEW_TRIALS = 20      # below this a percentile bootstrap interval is unreliable (coverage < 95 %)
+DPI = 110
+
+# Sweep parameters (scenarios/FORMAT.md §3): a name and the unit of the swept value.
+SWEEP_NAMES = {
+    "noise_scale": ("noise scale", "× every σ"),
+    "bias_scale": ("bias scale", "× every true bias"),
+    "baseline": ("baseline", "m"),
+    "scans": ("scans of the first sensor", ""),
+    "targets": ("targets", ""),
+}
+UNIT_SUFFIXES = [("_mps", "m/s"), ("_deg", "°"), ("_m", "m"), ("_s", "s")]
+COMPONENT_UNITS = {"range": "m", "azimuth": "°", "elevation": "°", "range_gain": "1", "time": "s"}
+COMPONENT_NAMES = {"range": "range bias", "azimuth": "azimuth bias", "elevation": "elevation bias",
+                   "range_gain": "range gain", "time": "clock offset"}
+
+
+class InputError(Exception):
+    """Bad input: printed as 'plot_run.py: FILE: what', exit status 2."""
 
 
 def family_of(method):
@@ -66,20 +104,8 @@ def method_styles(methods):
 
 
 def ordered(methods):
-    """Methods in family order (the order of every legend and axis)."""
+    """Method indices in family order (the order of every legend and axis)."""
     return sorted(range(len(methods)), key=lambda i: (family_of(methods[i]), methods[i]))
-
-
-def whiskers(value, lo, hi):
-    """Distances from value down to lo and up to hi, for errorbar (0 where a limit is unknown)."""
-    below = max(0.0, value - lo) if math.isfinite(lo) else 0.0
-    above = max(0.0, hi - value) if math.isfinite(hi) else 0.0
-    return below, above
-
-
-def unit_of(parameter):
-    c = parameter.split(".")[-1]
-    return {"range": "m", "azimuth": "°", "elevation": "°", "range_gain": "1", "time": "s"}.get(c, "")
 
 
 def num(v):
@@ -90,156 +116,534 @@ def num(v):
     return float(v)
 
 
-def swept_values(grid):
-    xs = []
-    for g in grid:
-        vals = g.get("values", [])
-        if not vals or not isinstance(vals[0].get("value"), (int, float)):
-            return None, None
-        xs.append(float(vals[0]["value"]))
-    name = grid[0]["values"][0]["parameter"] if grid and grid[0].get("values") else None
-    return name, xs
+def whiskers(value, lo, hi):
+    """Distances from value down to lo and up to hi, for errorbar (0 where a limit is unknown)."""
+    below = max(0.0, value - lo) if math.isfinite(lo) else 0.0
+    above = max(0.0, hi - value) if math.isfinite(hi) else 0.0
+    return below, above
 
 
-def main():
-    if len(sys.argv) != 2:
-        print(__doc__, file=sys.stderr)
-        return 2
-    d = sys.argv[1]
-    with open(os.path.join(d, "summary.json")) as f:
-        s = json.load(f)
-    grid = s["grid_points"]
-    methods = s["methods"]
-    params = s["parameters"]
-    sweep_name, xs = swept_values(grid)
+# ---- names and units -------------------------------------------------------------------------------
 
-    styles = method_styles(methods)
-    order = ordered(methods)
-    if sweep_name is not None and len(grid) > 1:
-        for pi, p in enumerate(params):
-            fig, ax = plt.subplots(figsize=(8, 5.5))
-            logx = min(xs) > 0 and max(xs) / min(xs) >= 10
-            for rank, mi in enumerate(order):
-                m = methods[mi]
-                # A small sideways offset per method keeps the intervals apart.
-                off = (rank - (len(order) - 1) / 2) * 0.006
-                xm = [x * 10 ** off for x in xs] if logx else [x + off * (max(xs) - min(xs)) for x in xs]
-                ys = [num(g["methods"][mi]["parameters"][pi]["rmse"]) for g in grid]
-                ci = [g["methods"][mi]["parameters"][pi].get("rmse_ci95") or [None, None] for g in grid]
-                lo, hi = zip(*(whiskers(y, num(c[0]), num(c[1])) for y, c in zip(ys, ci)))
-                ax.errorbar(xm, ys, yerr=[list(lo), list(hi)], ms=3, lw=1, capsize=2, label=m, **styles[m])
-            crlb = [num(g["methods"][0]["parameters"][pi]["crlb_sigma"]) for g in grid]
-            ax.plot(xs, crlb, "k--", lw=2, label="CRLB σ")
-            if logx:
-                ax.set_xscale("log")
-            ax.set_xlabel(sweep_name)
-            ax.set_ylabel(f"RMSE of {p} ({unit_of(p)}), 95 % bootstrap interval")
-            ax.set_yscale("log")
-            ax.grid(True, which="both", alpha=0.3)
-            ax.legend(fontsize=7, ncol=2)
-            ax.set_title(f"{s['scenario']}: {p} error against {sweep_name}")
-            fig.tight_layout()
-            fig.savefig(os.path.join(d, f"rmse_vs_{p.replace('.', '_')}.png"), dpi=110)
-            plt.close(fig)
+def with_unit(name, unit):
+    return f"{name} ({unit})" if unit else name
+
+
+def component_label(parameter):
+    """'B.range_gain' → 'B range gain (1)'."""
+    sensor, _, comp = parameter.rpartition(".")
+    return with_unit(f"{sensor} {COMPONENT_NAMES.get(comp, comp)}", COMPONENT_UNITS.get(comp, ""))
+
+
+def component_unit(parameter):
+    return COMPONENT_UNITS.get(parameter.rpartition(".")[2], "")
+
+
+def sweep_name_unit(parameter, sensor_ids):
+    """A sweep parameter's name and unit: '/sensors/*/sigma/range_m' → ('σ range, every sensor', 'm')."""
+    if parameter in SWEEP_NAMES:
+        return SWEEP_NAMES[parameter]
+    if not parameter.startswith("/"):
+        return parameter, ""
+    parts = [p for p in parameter.split("/") if p]
+    field, unit = parts[-1], ""
+    for suffix, u in UNIT_SUFFIXES:
+        if field.endswith(suffix):
+            field, unit = field[: -len(suffix)], u
+            break
+    words = [field.replace("_", " ")]
+    if len(parts) >= 3 and parts[-2] in ("sigma", "bias"):
+        words.insert(0, "σ" if parts[-2] == "sigma" else "true bias")
+    where = ""
+    if len(parts) >= 2 and parts[0] in ("sensors", "targets"):
+        kind = "sensor" if parts[0] == "sensors" else "target group"
+        if parts[1] == "*":
+            where = f", every {kind}"
+        elif parts[0] == "sensors" and parts[1].isdigit() and int(parts[1]) < len(sensor_ids):
+            where = f", sensor {sensor_ids[int(parts[1])]}"
+        else:
+            where = f", {kind} {parts[1]}"
+    return " ".join(words) + where, unit
+
+
+def value_text(value, unit):
+    text = f"{value:g}" if isinstance(value, (int, float)) else str(value)
+    return text if unit in ("", "1") else f"{text} {unit}"
+
+
+def point_text(point, names):
+    """'noise scale = 1 × every σ, baseline = 60000 m' (the grid point's values in words)."""
+    parts = []
+    for v in point.get("values", []):
+        name, unit = names[v["parameter"]]
+        parts.append(f"{name} = {value_text(v['value'], unit)}")
+    return ", ".join(parts)
+
+
+# ---- axes ------------------------------------------------------------------------------------------
+
+def compact(v, _pos=None):
+    if v == 0:
+        return "0"
+    a = abs(v)
+    if 1e-3 <= a < 1e5:
+        return f"{v:g}"
+    return f"{v:.0e}".replace("e-0", "e-").replace("e+0", "e").replace("e+", "e")
+
+
+def log_axis(ax, which, lo=None, hi=None):
+    """A log axis with labels at 1, 2, 5 × 10^k when it spans less than three decades (so even a
+    narrow range has several labelled ticks), at the decades otherwise; plain numbers."""
+    getattr(ax, f"set_{which}scale")("log")
+    axis = ax.xaxis if which == "x" else ax.yaxis
+    if lo is None or hi is None:
+        lo, hi = (ax.get_xlim() if which == "x" else ax.get_ylim())
+    span = math.log10(hi / lo) if lo > 0 and hi > lo else 0
+    subs = (1.0, 2.0, 5.0) if span < 3 else (1.0,)
+    if span < 0.7:
+        subs = tuple(float(k) for k in range(1, 10))
+    axis.set_major_locator(ticker.LogLocator(base=10, subs=subs, numticks=30))
+    axis.set_major_formatter(ticker.FuncFormatter(compact))
+    axis.set_minor_locator(ticker.LogLocator(base=10, subs=tuple(float(k) for k in range(1, 10)), numticks=30))
+    axis.set_minor_formatter(ticker.NullFormatter())
+
+
+def finite_limits(values, pad=1.25):
+    vals = [v for v in values if math.isfinite(v) and v > 0]
+    if not vals:
+        return None
+    return min(vals) / pad, max(vals) * pad
+
+
+def panel_grid(n, share_y=False, extra_h=0.0):
+    cols = min(MAX_COLUMNS, n)
+    rows = math.ceil(n / cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(PANEL_W * cols + 2.6, PANEL_H * rows + 0.9 + extra_h),
+                             squeeze=False, sharey=share_y)
+    flat = list(axes.flat)
+    for ax in flat[n:]:
+        ax.set_visible(False)
+    return fig, flat[:n]
+
+
+def legend_outside(fig, handles, labels, title=None):
+    """One legend for the figure, right of every panel (never over data)."""
+    if handles:
+        fig.legend(handles, labels, loc="center left", bbox_to_anchor=(1.0, 0.5), fontsize=7,
+                   title=title, title_fontsize=7, frameon=False)
+
+
+def few_trials_note(fig, trials):
+    if trials < FEW_TRIALS:
+        fig.text(0.01, 0.005, f"⚠ intervals from {trials} trials per point: a percentile bootstrap "
+                 f"from fewer than {FEW_TRIALS} trials is unreliable (its coverage falls below 95 %)",
+                 fontsize=7, color="firebrick", ha="left", va="bottom")
+
+
+def save(fig, d, name, formats):
+    fig.tight_layout(rect=(0, 0.025, 1, 1))
+    for f in formats:
+        fig.savefig(os.path.join(d, f"{name}.{f}"), dpi=DPI, bbox_inches="tight")
+    plt.close(fig)
+
+
+# ---- the run -----------------------------------------------------------------------------------------
+
+class Run:
+    """summary.json of a run, its sweep axes in words, and the figures' shared choices."""
+
+    def __init__(self, d, grid_point):
+        path = os.path.join(d, "summary.json")
+        if not os.path.isfile(path):
+            raise InputError(f"{path}: missing (is {d} a finished run directory?)")
+        try:
+            with open(path) as f:
+                s = json.load(f)
+            self.grid = s["grid_points"]
+            self.methods = s["methods"]
+            self.params = s["parameters"]
+        except (ValueError, KeyError, TypeError) as e:
+            raise InputError(f"{path}: not a regbench summary ({e})")
+        if not self.grid:
+            raise InputError(f"{path}: no grid points")
+        self.d, self.s = d, s
+        self.trials = int(s.get("trials", 0))
+        self.budget = s.get("max_evaluations")
+        self.scenario = s.get("scenario") or "run"
+        sensor_ids = [p.rpartition(".")[0] for p in self.params]
+        sensor_ids = list(dict.fromkeys(sensor_ids))
+        try:
+            with open(os.path.join(d, "run.json")) as f:
+                sensor_ids = [x["id"] for x in json.load(f)["scenario"]["sensors"]]
+        except (OSError, ValueError, KeyError, TypeError):
+            pass
+        # Sweep axes in grid order, each with its distinct values in order of appearance.
+        self.axes = []
+        for v in self.grid[0].get("values", []):
+            self.axes.append(v["parameter"])
+        self.names = {a: sweep_name_unit(a, sensor_ids) for a in self.axes}
+        self.values = {a: [] for a in self.axes}
+        for g in self.grid:
+            for v in g.get("values", []):
+                if v["parameter"] in self.values and v["value"] not in self.values[v["parameter"]]:
+                    self.values[v["parameter"]].append(v["value"])
+        if grid_point is None:
+            grid_point = len(self.grid) // 2
+        if not 0 <= grid_point < len(self.grid):
+            raise InputError(f"{path}: --grid-point {grid_point}: the run has grid points 0 to {len(self.grid) - 1}")
+        self.shown = grid_point
+        self.styles = method_styles(self.methods)
+        self.order = ordered(self.methods)
+
+    def value(self, g, axis):
+        for v in self.grid[g].get("values", []):
+            if v["parameter"] == axis:
+                return v["value"]
+        return None
+
+    def shown_text(self):
+        """Which grid point a figure shows, in words (empty without a sweep)."""
+        if len(self.grid) == 1:
+            return ""
+        return f"grid point {self.shown} of {len(self.grid)}: {point_text(self.grid[self.shown], self.names)}"
+
+    def title(self, what):
+        where = self.shown_text()
+        return f"{self.scenario}: {what}" + (f"\n{where}" if where else "")
+
+    def x_axis(self):
+        """The sweep axis drawn along x: the one with the most values (the first of equals)."""
+        return max(self.axes, key=lambda a: len(self.values[a])) if self.axes else None
+
+    def numeric(self, axis):
+        return all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in self.values[axis])
+
+    def per_evaluation(self, mi, g=None):
+        """Median wall time per objective evaluation of method mi (s), from summary.json."""
+        m = self.grid[self.shown if g is None else g]["methods"][mi]
+        v = num(m.get("seconds_per_evaluation"))
+        if math.isfinite(v):
+            return v
+        rt, ev = num(m["runtime_s"]["median"]), num(m["evaluations"]["median"])
+        return rt / ev if ev > 0 else math.nan
+
+
+def seconds_text(s):
+    if not math.isfinite(s):
+        return "–"
+    for unit, f in (("s", 1), ("ms", 1e-3), ("µs", 1e-6)):
+        if s >= f:
+            return f"{s / f:.3g} {unit}"
+    return f"{s / 1e-9:.3g} ns"
+
+
+# ---- accuracy figures --------------------------------------------------------------------------------
+
+def x_positions(run, axis):
+    xs = run.values[axis]
+    if run.numeric(axis):
+        xs = [float(x) for x in xs]
+        logx = min(xs) > 0 and max(xs) / min(xs) >= 4
+        return xs, logx, None
+    return list(range(len(xs))), False, [str(x) for x in xs]
+
+
+def set_x(ax, run, axis, xs, logx, ticklabels):
+    name, unit = run.names[axis]
+    ax.set_xlabel(with_unit(name, unit), fontsize=8)
+    if ticklabels:
+        ax.set_xticks(xs)
+        ax.set_xticklabels(ticklabels, fontsize=7)
+    elif logx:
+        log_axis(ax, "x", min(xs), max(xs))
     else:
-        g = grid[0]
-        rows = list(range(len(order)))
-        fig, axes = plt.subplots(1, len(params), figsize=(4 * len(params), 0.32 * len(methods) + 2),
-                                 squeeze=False)
-        for pi, p in enumerate(params):
-            ax = axes[0][pi]
-            for row, mi in zip(rows, order):
-                m = g["methods"][mi]
-                y = num(m["parameters"][pi]["rmse"])
-                ci = m["parameters"][pi].get("rmse_ci95") or [None, None]
-                lo, hi = num(ci[0]), num(ci[1])
-                err = [[w] for w in whiskers(y, lo, hi)]
-                st = styles[methods[mi]]
-                ax.errorbar([y], [row], xerr=err, fmt=st["marker"], color=st["color"], ms=5, capsize=2)
-            c = num(g["methods"][0]["parameters"][pi]["crlb_sigma"])
-            if math.isfinite(c):
-                ax.axvline(c, color="k", ls="--", label="CRLB σ")
-                ax.legend(fontsize=8)
-            ax.set_yticks(rows)
-            ax.set_yticklabels([methods[mi] for mi in order] if pi == 0 else [""] * len(rows), fontsize=8)
-            ax.invert_yaxis()
-            # Dots on a log axis: a bar's length would depend on where the axis is cut.
-            ax.set_xscale("log")
-            ax.set_xlabel(f"RMSE ({unit_of(p)})")
-            ax.set_title(p)
-            ax.grid(True, which="both", axis="x", alpha=0.3)
-        fig.suptitle(f"{s['scenario']}: bias RMSE per method (dots, 95 % bootstrap interval)")
-        fig.tight_layout()
-        fig.savefig(os.path.join(d, "bias_rmse.png"), dpi=110)
-        plt.close(fig)
+        ax.set_xticks(xs)
+        ax.xaxis.set_major_formatter(ticker.FuncFormatter(compact))
+    ax.tick_params(labelsize=7)
 
-    # Runtime per method: median and IQR over the first grid point's trials, as dots on a log axis.
-    fig, ax = plt.subplots(figsize=(7, 0.32 * len(methods) + 1.5))
-    for row, mi in enumerate(order):
-        rt = grid[0]["methods"][mi]["runtime_s"]
+
+def facets(run, x_axis):
+    """The combinations of the other axes' values: one panel each ([] → a single panel)."""
+    others = [a for a in run.axes if a != x_axis]
+    combos = list(itertools.product(*(run.values[a] for a in others)))
+    return others, combos
+
+
+def point_at(run, x_axis, x_value, others, combo):
+    for g in range(len(run.grid)):
+        if run.value(g, x_axis) == x_value and all(run.value(g, a) == v for a, v in zip(others, combo)):
+            return g
+    return None
+
+
+def facet_title(run, others, combo):
+    return ", ".join(f"{run.names[a][0]} = {value_text(v, run.names[a][1])}" for a, v in zip(others, combo))
+
+
+def plot_sweep_rmse(run, formats):
+    x_axis = run.x_axis()
+    xs, logx, ticklabels = x_positions(run, x_axis)
+    others, combos = facets(run, x_axis)
+    for pi, p in enumerate(run.params):
+        fig, panels = panel_grid(len(combos), share_y=True)
+        handles = {}
+        ys_all = []
+        for ax, combo in zip(panels, combos):
+            points = [point_at(run, x_axis, x, others, combo) for x in run.values[x_axis]]
+            for rank, mi in enumerate(run.order):
+                m = run.methods[mi]
+                # A small sideways offset per method keeps the intervals apart.
+                off = (rank - (len(run.order) - 1) / 2) * 0.006
+                spread = (max(xs) - min(xs)) or 1.0
+                xm, ys, lo, hi = [], [], [], []
+                for x, g in zip(xs, points):
+                    if g is None:
+                        continue
+                    e = run.grid[g]["methods"][mi]["parameters"][pi]
+                    y = num(e["rmse"])
+                    ci = e.get("rmse_ci95") or [None, None]
+                    w = whiskers(y, num(ci[0]), num(ci[1]))
+                    xm.append(x * 10 ** off if logx else x + off * spread)
+                    ys.append(y)
+                    lo.append(w[0])
+                    hi.append(w[1])
+                    ys_all += [y, y - w[0], y + w[1]]
+                h = ax.errorbar(xm, ys, yerr=[lo, hi], ms=3, lw=1, capsize=2, **run.styles[m])
+                handles[m] = h
+            crlb = [num(run.grid[g]["methods"][0]["parameters"][pi]["crlb_sigma"]) if g is not None else math.nan
+                    for g in points]
+            ys_all += crlb
+            handles["bound σ (raw plots)"] = ax.plot(xs, crlb, "k--", lw=1.8)[0]
+            set_x(ax, run, x_axis, xs, logx, ticklabels)
+            if others:
+                ax.set_title(facet_title(run, others, combo), fontsize=8)
+            ax.grid(True, which="both", alpha=0.3)
+        lim = finite_limits(ys_all)
+        for ax in panels:
+            if lim:
+                ax.set_ylim(*lim)
+                log_axis(ax, "y", *lim)
+            else:
+                ax.set_yscale("log")
+        for ax in panels[:: min(MAX_COLUMNS, len(panels))]:
+            ax.set_ylabel(f"RMSE ({component_unit(p)}), 95 % bootstrap interval", fontsize=8)
+        fig.suptitle(f"{run.scenario}: error of the {component_label(p)}", fontsize=10)
+        legend_outside(fig, list(handles.values()), list(handles.keys()))
+        few_trials_note(fig, run.trials)
+        save(fig, run.d, f"rmse_vs_{p.replace('.', '_')}", formats)
+
+
+def plot_point_rmse(run, formats):
+    g = run.grid[run.shown]
+    fig, panels = panel_grid(len(run.params), extra_h=0.032 * len(run.methods) * math.ceil(len(run.params) / MAX_COLUMNS))
+    rows = list(range(len(run.order)))
+    for pi, (ax, p) in enumerate(zip(panels, run.params)):
+        vals = []
+        for row, mi in zip(rows, run.order):
+            e = g["methods"][mi]["parameters"][pi]
+            y = num(e["rmse"])
+            ci = e.get("rmse_ci95") or [None, None]
+            err = [[w] for w in whiskers(y, num(ci[0]), num(ci[1]))]
+            st = run.styles[run.methods[mi]]
+            ax.errorbar([y], [row], xerr=err, fmt=st["marker"], color=st["color"], ms=4, capsize=2)
+            vals += [y, num(ci[0]), num(ci[1])]
+        c = num(g["methods"][0]["parameters"][pi]["crlb_sigma"])
+        if math.isfinite(c):
+            ax.axvline(c, color="k", ls="--", lw=1.2)
+            vals.append(c)
+        ax.set_yticks(rows)
+        first = pi % MAX_COLUMNS == 0
+        ax.set_yticklabels([run.methods[mi] for mi in run.order] if first else [""] * len(rows), fontsize=7)
+        ax.set_ylim(len(rows) - 0.5, -0.5)
+        # Dots on a log axis: a bar's length would depend on where the axis is cut.
+        lim = finite_limits(vals)
+        if lim:
+            ax.set_xlim(*lim)
+            log_axis(ax, "x", *lim)
+        else:
+            ax.set_xscale("log")
+        ax.set_xlabel(f"RMSE ({component_unit(p)})", fontsize=8)
+        ax.set_title(component_label(p), fontsize=8)
+        ax.grid(True, which="both", axis="x", alpha=0.3)
+    fig.suptitle(run.title("bias RMSE per method (dots: 95 % bootstrap interval; dashed: the bound σ)"),
+                 fontsize=10)
+    few_trials_note(fig, run.trials)
+    save(fig, run.d, "bias_rmse", formats)
+
+
+def efficiency_of(e):
+    """Efficiency and its interval (the RMSE's bootstrap interval over the bound σ)."""
+    c = num(e.get("crlb_sigma"))
+    eff = num(e.get("efficiency"))
+    ci = e.get("rmse_ci95") or [None, None]
+    if not math.isfinite(eff) or not (c > 0):
+        return math.nan, math.nan, math.nan
+    return eff, num(ci[0]) / c, num(ci[1]) / c
+
+
+def plot_efficiency(run, formats):
+    sweep = len(run.grid) > 1 and run.axes
+    fig, panels = panel_grid(len(run.params), share_y=bool(sweep),
+                             extra_h=0 if sweep else 0.032 * len(run.methods) * math.ceil(len(run.params) / MAX_COLUMNS))
+    handles = {}
+    vals = [1.0]
+    if sweep:
+        x_axis = run.x_axis()
+        xs, logx, ticklabels = x_positions(run, x_axis)
+        others = [a for a in run.axes if a != x_axis]
+        combo = [run.value(run.shown, a) for a in others]
+        points = [point_at(run, x_axis, x, others, combo) for x in run.values[x_axis]]
+    for pi, (ax, p) in enumerate(zip(panels, run.params)):
+        for row, mi in enumerate(run.order):
+            m = run.methods[mi]
+            st = run.styles[m]
+            if sweep:
+                xv, ys, lo, hi = [], [], [], []
+                for x, g in zip(xs, points):
+                    if g is None:
+                        continue
+                    eff, a, b = efficiency_of(run.grid[g]["methods"][mi]["parameters"][pi])
+                    xv.append(x)
+                    ys.append(eff)
+                    lo.append(a)
+                    hi.append(b)
+                    vals += [eff, a, b]
+                if not any(math.isfinite(y) for y in ys):
+                    continue
+                line = ax.plot(xv, ys, lw=1, ms=3, **st)[0]
+                ax.fill_between(xv, lo, hi, color=st["color"], alpha=0.15, lw=0)
+                handles[m] = line
+            else:
+                eff, a, b = efficiency_of(run.grid[run.shown]["methods"][mi]["parameters"][pi])
+                if not math.isfinite(eff):
+                    continue
+                ax.plot([a, b], [row, row], color=st["color"], lw=5, alpha=0.35, solid_capstyle="butt")
+                ax.plot([eff], [row], st["marker"], color=st["color"], ms=4)
+                vals += [eff, a, b]
+        if sweep:
+            handles["the bound (efficiency 1)"] = ax.axhline(1.0, color="k", ls="--", lw=1.2)
+            set_x(ax, run, x_axis, xs, logx, ticklabels)
+        else:
+            ax.axvline(1.0, color="k", ls="--", lw=1.2)
+            ax.set_yticks(range(len(run.order)))
+            first = pi % MAX_COLUMNS == 0
+            ax.set_yticklabels([run.methods[mi] for mi in run.order] if first else [""] * len(run.order),
+                               fontsize=7)
+            ax.set_ylim(len(run.order) - 0.5, -0.5)
+            ax.set_xlabel("RMSE / bound σ", fontsize=8)
+        ax.set_title(component_label(p), fontsize=8)
+        ax.grid(True, which="both", alpha=0.3)
+    lim = finite_limits(vals)
+    for ax in panels:
+        if lim:
+            (ax.set_ylim if sweep else ax.set_xlim)(*lim)
+            log_axis(ax, "y" if sweep else "x", *lim)
+    if sweep:
+        for ax in panels[:: min(MAX_COLUMNS, len(panels))]:
+            ax.set_ylabel("efficiency RMSE / bound σ", fontsize=8)
+        others_text = facet_title(run, others, combo)
+        title = f"{run.scenario}: efficiency, band = 95 % bootstrap interval, dashed = the bound"
+        if others_text:
+            title += f"\nat {others_text} (grid point {run.shown})"
+        fig.suptitle(title, fontsize=10)
+        legend_outside(fig, list(handles.values()), list(handles.keys()))
+    else:
+        fig.suptitle(run.title("efficiency RMSE / bound σ (dot; band: 95 % bootstrap interval; dashed: the bound)"),
+                     fontsize=10)
+    few_trials_note(fig, run.trials)
+    save(fig, run.d, "efficiency", formats)
+
+
+# ---- cost and convergence ------------------------------------------------------------------------------
+
+def plot_runtime(run, formats):
+    g = run.grid[run.shown]
+    fig, ax = plt.subplots(figsize=(7, 0.26 * len(run.methods) + 1.6))
+    vals = []
+    for row, mi in enumerate(run.order):
+        rt = g["methods"][mi]["runtime_s"]
         med, q1, q3 = num(rt["median"]), num(rt["q1"]), num(rt["q3"])
         err = [[w] for w in whiskers(med, q1, q3)]
-        st = styles[methods[mi]]
+        st = run.styles[run.methods[mi]]
         ax.errorbar([med], [row], xerr=err, fmt=st["marker"], color=st["color"], ms=5, capsize=2)
-    ax.set_yticks(range(len(order)))
-    ax.set_yticklabels([methods[mi] for mi in order], fontsize=8)
-    ax.invert_yaxis()
-    ax.set_xscale("log")
-    ax.set_xlabel("wall time per trial (s): median, whiskers the interquartile range")
-    ax.set_title(f"{s['scenario']}: runtime per method")
+        vals += [med, q1, q3]
+    ax.set_yticks(range(len(run.order)))
+    ax.set_yticklabels([run.methods[mi] for mi in run.order], fontsize=7)
+    ax.set_ylim(len(run.order) - 0.5, -0.5)
+    lim = finite_limits(vals)
+    if lim:
+        ax.set_xlim(*lim)
+        log_axis(ax, "x", *lim)
+    ax.set_xlabel("wall time per trial (s): median, whiskers the interquartile range", fontsize=8)
+    ax.set_title(run.title("runtime per method"), fontsize=9)
     ax.grid(True, which="both", axis="x", alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(os.path.join(d, "runtime.png"), dpi=110)
-    plt.close(fig)
+    save(fig, run.d, "runtime", formats)
 
-    # Anytime convergence at the first grid point (the middle one for a sweep).
-    g = grid[len(grid) // 2]
-    fig, ax = plt.subplots(figsize=(7, 5))
-    for mi in order:
-        m = g["methods"][mi]
-        curve = m.get("anytime", [])
+
+def cost_label(run, mi):
+    return f"{run.methods[mi]} ({seconds_text(run.per_evaluation(mi))}/eval.)"
+
+
+def budget_axis(ax, run, top):
+    hi = min(x for x in (run.budget, top) if x) if (run.budget or top) else None
+    if hi and hi > 1:
+        ax.set_xlim(1, hi)
+        log_axis(ax, "x", 1, hi)
+    else:
+        ax.set_xscale("log")
+
+
+def plot_anytime(run, formats):
+    g = run.grid[run.shown]
+    fig, ax = plt.subplots(figsize=(7.5, 4.6))
+    handles, labels, vals, top = [], [], [], 1
+    for mi in run.order:
+        curve = g["methods"][mi].get("anytime", [])
         if len(curve) < 2:
             continue
-        ax.plot([c["evaluations"] for c in curve], [c["median_obs_norm_error"] for c in curve],
-                ms=3, label=m["method"], **styles[m["method"]])
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlabel("objective evaluations")
-    ax.set_ylabel("median best-so-far normalised error (CRLB σ units)")
-    ax.axhline(1.0, color="k", ls=":", lw=1)
-    lbl = g.get("label") or s["scenario"]
-    ax.set_title(f"anytime convergence ({lbl})")
+        ev = [c["evaluations"] for c in curve]
+        ys = [num(c["median_obs_norm_error"]) for c in curve]
+        handles.append(ax.plot(ev, ys, ms=3, lw=1, **run.styles[run.methods[mi]])[0])
+        labels.append(cost_label(run, mi))
+        vals += ys
+        top = max(top, max(ev))
+    handles.append(ax.axhline(1.0, color="k", ls="--", lw=1))
+    labels.append("the bound (1 σ)")
+    budget_axis(ax, run, top)
+    lim = finite_limits(vals)
+    if lim:
+        ax.set_ylim(min(lim[0], 0.8), max(lim[1], 1.25))
+        log_axis(ax, "y", *ax.get_ylim())
+    ax.set_xlabel("objective evaluations" + (f" (budget {run.budget})" if run.budget else ""), fontsize=8)
+    ax.set_ylabel("median error of the incumbent\n(observable subspace, bound σ units)", fontsize=8)
+    ax.set_title(run.title("anytime convergence"), fontsize=9)
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=7, ncol=2)
-    fig.tight_layout()
-    fig.savefig(os.path.join(d, "anytime.png"), dpi=110)
-    plt.close(fig)
-
-    runs = read_runs(os.path.join(d, "trace.csv"), grid.index(g))
-    if runs:
-        plot_ert_ecdf(d, runs, [methods[mi] for mi in order], styles, lbl, s.get("max_evaluations"))
-    return 0
+    legend_outside(fig, handles, labels, "method (wall time per evaluation)")
+    save(fig, run.d, "anytime", formats)
 
 
 def read_runs(path, grid_point):
-    """{method: [(evaluations list, best-so-far error list) per trial]} of one grid point."""
+    """{method: [(evaluations list, incumbent error list) per trial]} of one grid point: the error of
+    the method's own incumbent at each checkpoint, as trace.csv holds it (not a running minimum)."""
     if not os.path.exists(path):
         return {}
     runs = {}
     with open(path, newline="") as f:
-        for row in csv.DictReader(f):
-            if int(row["grid_point"]) != grid_point:
-                continue
+        reader = csv.DictReader(f)
+        for row in reader:
             try:
+                if int(row["grid_point"]) != grid_point:
+                    continue
                 y = float(row["obs_norm_error"])
-            except ValueError:
-                continue
+                e = int(row["evaluations"])
+            except (KeyError, TypeError, ValueError) as err:
+                raise InputError(f"{path}:{reader.line_num}: {err}")
             if not math.isfinite(y):
                 continue
             trials = runs.setdefault(row["method"], {})
-            ev, err = trials.setdefault(row["trial"], ([], []))
-            ev.append(int(row["evaluations"]))
-            err.append(min(y, err[-1]) if err else y)
+            ev, errs = trials.setdefault(row["trial"], ([], []))
+            ev.append(e)
+            errs.append(y)
     return {m: list(t.values()) for m, t in runs.items()}
 
 
@@ -250,10 +654,16 @@ def first_hit(ev, err, tau):
     return None
 
 
-def plot_ert_ecdf(d, runs, methods, styles, label, budget):
-    taus = [10 ** (k / 8) for k in range(0, 17)]  # 1 … 100 CRLB σ
-    fig, ax = plt.subplots(figsize=(7, 5))
-    for m in methods:
+def plot_ert_ecdf(run, formats):
+    runs = read_runs(os.path.join(run.d, "trace.csv"), run.shown)
+    if not runs:
+        return False
+    taus = [10 ** (k / 8) for k in range(0, 17)]  # 1 … 100 bound σ
+    idx = {m: i for i, m in enumerate(run.methods)}
+    fig, ax = plt.subplots(figsize=(7.5, 4.6))
+    handles, labels = [], []
+    for mi in run.order:
+        m = run.methods[mi]
         if m not in runs:
             continue
         ert = []
@@ -262,48 +672,86 @@ def plot_ert_ecdf(d, runs, methods, styles, label, budget):
             spent = sum(h if h is not None else ev[-1] for h, (ev, _) in zip(hits, runs[m]))
             n = sum(h is not None for h in hits)
             ert.append(spent / n if n else math.nan)
-        ax.plot(taus, ert, ms=3, label=m, **styles[m])
-    ax.set_xscale("log")
+        handles.append(ax.plot(taus, ert, ms=3, lw=1, **run.styles[m])[0])
+        labels.append(cost_label(run, idx[m]))
+    log_axis(ax, "x", 1, 100)
+    ax.set_xlim(100, 1)
     ax.set_yscale("log")
-    ax.invert_xaxis()
-    ax.set_xlabel("target: normalised error τ (CRLB σ units), harder to the right")
-    ax.set_ylabel("expected running time (objective evaluations)")
-    ax.set_title(f"ERT to reach τ ({label})")
+    ax.yaxis.set_major_formatter(ticker.FuncFormatter(compact))
+    ax.set_xlabel("target: error τ of the incumbent (bound σ units), harder to the right", fontsize=8)
+    ax.set_ylabel("expected running time (objective evaluations)", fontsize=8)
+    ax.set_title(run.title("ERT to reach τ"), fontsize=9)
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=7, ncol=2)
-    fig.tight_layout()
-    fig.savefig(os.path.join(d, "ert.png"), dpi=110)
-    plt.close(fig)
+    legend_outside(fig, handles, labels, "method (wall time per evaluation)")
+    save(fig, run.d, "ert", formats)
 
     top = max(e for m in runs for ev, _ in runs[m] for e in ev)
-    budgets = sorted({max(1, round(10 ** (k / 10))) for k in range(0, int(10 * math.log10(top)) + 2)})
-    fig, ax = plt.subplots(figsize=(7, 5))
-    for m in methods:
+    if run.budget:
+        top = min(top, int(run.budget))
+    budgets = sorted({max(1, round(10 ** (k / 10))) for k in range(0, int(10 * math.log10(max(top, 1))) + 1)}
+                     | {top})
+    fig, ax = plt.subplots(figsize=(7.5, 4.6))
+    handles, labels = [], []
+    for mi in run.order:
+        m = run.methods[mi]
         if m not in runs:
             continue
         frac = []
         for b in budgets:
             hit = 0
             for ev, err in runs[m]:
-                best = math.inf
+                now = math.inf  # the incumbent's error after b evaluations
                 for e, y in zip(ev, err):
                     if e <= b:
-                        best = y
-                hit += sum(best <= tau for tau in taus)
+                        now = y
+                hit += sum(now <= tau for tau in taus)
             frac.append(hit / (len(runs[m]) * len(taus)))
-        ax.step(budgets, frac, where="post", label=m, color=styles[m]["color"],
-                linestyle=styles[m]["linestyle"])
-    ax.set_xscale("log")
+        handles.append(ax.step(budgets, frac, where="post", color=run.styles[m]["color"],
+                               linestyle=run.styles[m]["linestyle"], lw=1)[0])
+        labels.append(cost_label(run, idx[m]))
+    budget_axis(ax, run, top)
     ax.set_ylim(0, 1.02)
-    ax.set_xlabel("objective evaluations" + (f" (budget {budget})" if budget else ""))
-    ax.set_ylabel("fraction of (run, τ) pairs reached, τ in [1, 100] CRLB σ")
-    ax.set_title(f"ECDF of the anytime error ({label})")
+    ax.set_xlabel("objective evaluations" + (f" (budget {run.budget})" if run.budget else ""), fontsize=8)
+    ax.set_ylabel("fraction of (run, τ) pairs with the incumbent's\nerror ≤ τ, τ in [1, 100] bound σ",
+                  fontsize=8)
+    ax.set_title(run.title("ECDF of the incumbent's error"), fontsize=9)
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=7, ncol=2)
-    fig.tight_layout()
-    fig.savefig(os.path.join(d, "ecdf.png"), dpi=110)
-    plt.close(fig)
+    legend_outside(fig, handles, labels, "method (wall time per evaluation)")
+    save(fig, run.d, "ecdf", formats)
+    return True
+
+
+def main(argv):
+    ap = argparse.ArgumentParser(description="Figures of a regbench run directory.")
+    ap.add_argument("run_dir")
+    ap.add_argument("--grid-point", type=int, default=None,
+                    help="the grid point of the one-point figures (default: the middle one)")
+    ap.add_argument("--format", default="png,pdf", help="comma-separated: png, pdf, svg (default png,pdf)")
+    a = ap.parse_args(argv)
+    formats = [f for f in a.format.split(",") if f]
+    bad = [f for f in formats if f not in ("png", "pdf", "svg")]
+    if bad or not formats:
+        raise InputError(f"--format {a.format}: give png, pdf and/or svg")
+    if not os.path.isdir(a.run_dir):
+        raise InputError(f"{a.run_dir}: not a directory")
+    run = Run(a.run_dir, a.grid_point)
+    if run.trials < FEW_TRIALS:
+        print(f"plot_run.py: warning: {run.trials} trials per grid point: the figures' bootstrap "
+              f"intervals are unreliable below {FEW_TRIALS}", file=sys.stderr)
+    if len(run.grid) > 1 and run.axes:
+        plot_sweep_rmse(run, formats)
+    else:
+        plot_point_rmse(run, formats)
+    plot_efficiency(run, formats)
+    plot_runtime(run, formats)
+    plot_anytime(run, formats)
+    plot_ert_ecdf(run, formats)
+    return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    try:
+        sys.exit(main(sys.argv[1:]))
+    except InputError as e:
+        print(f"plot_run.py: {e}", file=sys.stderr)
+        sys.exit(2)

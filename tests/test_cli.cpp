@@ -117,7 +117,7 @@ const std::string kGaSmall = "--options 'paper-ga={\"population\": 16, \"generat
 TEST(Cli, HelpForEveryCommand) {
   const Outcome top = run("--help");
   EXPECT_EQ(top.status, 0);
-  for (const char* c : {"paper", "run", "merge", "compare", "solve", "simulate", "methods", "help"}) {
+  for (const char* c : {"paper", "run", "merge", "compare", "plot", "solve", "simulate", "methods", "help"}) {
     EXPECT_NE(top.out.find(c), std::string::npos) << c;
     const Outcome h = run(std::string(c) + " --help");
     EXPECT_EQ(h.status, 0) << c << ": " << h.err;
@@ -290,8 +290,13 @@ TEST(Cli, RunMergeCompareOnATinyScenario) {
   ASSERT_EQ(run(base + " --shard 1/2 --out " + s1.string()).status, 0);
   ASSERT_EQ(run(base + " --shard 2/2 --out " + s2.string()).status, 0);
   ASSERT_EQ(run("merge " + m.string() + " " + s1.string() + " " + s2.string() + " --no-plots").status, 0);
-  const Outcome same = run("compare " + a.string() + " " + m.string());
+  const Outcome same = run("compare --reproduce " + a.string() + " " + m.string());
   EXPECT_EQ(same.status, 0) << same.out;
+  // As committed results are (trace.csv is not committed): trials.csv alone, and a note says so.
+  fs::remove(m / "trace.csv");
+  const Outcome committed = run("compare --reproduce " + a.string() + " " + m.string());
+  EXPECT_EQ(committed.status, 0) << committed.out << committed.err;
+  EXPECT_NE(committed.err.find("trace.csv not compared"), std::string::npos) << committed.err;
   // A bad scenario: file and field named, nothing written.
   const fs::path bad = dir() / "bad_scenario.json";
   std::ofstream(bad) << R"({"name": "x", "dimension": 2, "duration_s": 100, "sensors": [], "targetz": []})";

@@ -1,6 +1,8 @@
 // IOHprofiler export: the files are re-read the way IOHanalyzer reads them (the meta file names the
 // data file per dimension and lists the runs in order; the data file holds the runs one after
-// another, each opened by the header "evaluations raw_y") and checked against trace.csv.
+// another, each opened by the header "evaluations raw_y obs_norm_error") and checked against
+// trace.csv: the reader's best-so-far (a running minimum of raw_y) is raw_y itself and is the
+// method's own incumbent's objective; the third column is that incumbent's true error.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -40,7 +42,8 @@ ScenarioSpec sweep_spec() {
 
 struct DatRun {
   std::vector<long> evals;
-  std::vector<double> y;
+  std::vector<double> y;      // raw_y (the dat file) or the objective (trace.csv)
+  std::vector<double> error;  // obs_norm_error
 };
 
 // Splits a data file into runs at its header lines, as IOHanalyzer's reader does.
@@ -50,18 +53,19 @@ std::vector<DatRun> read_dat(const fs::path& file) {
   std::vector<DatRun> runs;
   std::string line;
   while (std::getline(in, line)) {
-    if (line == "evaluations raw_y") {
+    if (line == "evaluations raw_y obs_norm_error") {
       runs.emplace_back();
       continue;
     }
     EXPECT_FALSE(runs.empty()) << file << ": a data line before the first header";
     std::istringstream fields(line);
     long e = 0;
-    double y = 0;
-    fields >> e >> y;
-    EXPECT_TRUE(fields && fields.eof()) << file << ": not two numbers: " << line;
+    double y = 0, error = 0;
+    fields >> e >> y >> error;
+    EXPECT_TRUE(fields && fields.eof()) << file << ": not three numbers: " << line;
     runs.back().evals.push_back(e);
     runs.back().y.push_back(y);
+    runs.back().error.push_back(error);
   }
   return runs;
 }
@@ -71,7 +75,10 @@ TEST(Ioh, FilesAreWellFormedAndCarryTheTrace) {
   fs::remove_all(root);
   RunConfig c;
   c.spec = sweep_spec();
-  c.methods = {{"paper-ga", {{"population", 10}, {"generations", 12}}, ""}, {"ls-linear", nlohmann::json::object(), ""}};
+  // ekf-bias: a filter, whose trace is its running state rather than a best-so-far (left out).
+  c.methods = {{"paper-ga", {{"population", 10}, {"generations", 12}}, ""},
+               {"ls-linear", nlohmann::json::object(), ""},
+               {"ekf-bias", nlohmann::json::object(), ""}};
   c.trials = 3;
   c.seed = 3;
   c.max_evaluations = 500;
@@ -82,21 +89,25 @@ TEST(Ioh, FilesAreWellFormedAndCarryTheTrace) {
   EXPECT_EQ(s.functions, 2);
   EXPECT_EQ(s.algorithms, 2);
   EXPECT_EQ(s.runs + s.skipped_runs, 2 * 2 * 3);
+  ASSERT_EQ(s.left_out.size(), 1u);
+  EXPECT_EQ(s.left_out.begin()->first, "ekf-bias");
+  EXPECT_FALSE(fs::exists(root / "ioh" / "ekf-bias"));
 
-  // The trace, by (method, grid point, trial): evaluations and obs_norm_error.
+  // The trace, by (method, grid point, trial): evaluations, the objective and obs_norm_error.
   std::map<std::tuple<std::string, long, long>, DatRun> trace;
   {
     CsvReader in(c.out_dir + "/trace.csv");
     const int cm = in.require_column("method"), cg = in.require_column("grid_point"),
               ct = in.require_column("trial"), ce = in.require_column("evaluations"),
-              cy = in.require_column("obs_norm_error");
+              cf = in.require_column("objective"), cy = in.require_column("obs_norm_error");
     std::vector<std::string> row;
     while (in.next(row)) {
-      const double y = parse_double_cell(row[cy]);
-      if (!std::isfinite(y)) continue;
+      const double f = parse_double_cell(row[cf]);
+      if (!std::isfinite(f)) continue;
       DatRun& r = trace[{row[cm], parse_long_cell(row[cg]), parse_long_cell(row[ct])}];
       r.evals.push_back(parse_long_cell(row[ce]));
-      r.y.push_back(y);
+      r.y.push_back(f);
+      r.error.push_back(parse_double_cell(row[cy]));
     }
   }
 
@@ -108,7 +119,7 @@ TEST(Ioh, FilesAreWellFormedAndCarryTheTrace) {
       const nlohmann::json meta = read_json_file(f.path().string());
       EXPECT_EQ(meta.at("suite"), "regbench");
       EXPECT_FALSE(meta.at("maximization").get<bool>());
-      EXPECT_EQ(meta.at("attributes"), nlohmann::json({"evaluations", "raw_y"}));
+      EXPECT_EQ(meta.at("attributes"), nlohmann::json({"evaluations", "raw_y", "obs_norm_error"}));
       const std::string method = meta.at("algorithm").at("name");
       EXPECT_EQ(algo.path().filename().string(), method);
       const long fid = meta.at("function_id");
@@ -125,12 +136,22 @@ TEST(Ioh, FilesAreWellFormedAndCarryTheTrace) {
         const DatRun& want = trace.at({method, fid - 1, trial});
         EXPECT_EQ(runs[r].evals, want.evals) << method << " f" << fid << " trial " << trial;
         ASSERT_EQ(runs[r].y.size(), want.y.size());
-        for (std::size_t k = 0; k < want.y.size(); ++k) EXPECT_NEAR(runs[r].y[k], want.y[k], 1e-12 * (1 + want.y[k]));
+        double reader_best = INFINITY;  // IOHanalyzer's best-so-far: the running minimum of raw_y
+        for (std::size_t k = 0; k < want.y.size(); ++k) {
+          reader_best = std::min(reader_best, runs[r].y[k]);
+          // Monotone, so the reader's best-so-far is the row itself: nothing it did not keep ...
+          EXPECT_EQ(reader_best, runs[r].y[k]) << method << " trial " << trial << " row " << k;
+          // ... and it is the incumbent's own objective (1e-6 relative: the export's stated
+          // tolerance for a re-evaluated answer) and that incumbent's true error.
+          EXPECT_NEAR(runs[r].y[k], want.y[k], 1e-6 * std::fabs(want.y[k])) << method << " row " << k;
+          EXPECT_NEAR(runs[r].error[k], want.error[k], 1e-12 * (1 + want.error[k]));
+        }
         for (std::size_t k = 1; k < runs[r].evals.size(); ++k) EXPECT_GT(runs[r].evals[k], runs[r].evals[k - 1]);
         EXPECT_EQ(info.at("evals").get<long>(), runs[r].evals.back());
         EXPECT_LE(info.at("evals").get<long>(), c.max_evaluations);
         const auto best = std::min_element(runs[r].y.begin(), runs[r].y.end());
         EXPECT_DOUBLE_EQ(info.at("best").at("y").get<double>(), *best);
+        EXPECT_EQ(*best, runs[r].y.back());  // the final incumbent is the best
         EXPECT_EQ(info.at("best").at("evals").get<long>(), runs[r].evals[static_cast<std::size_t>(best - runs[r].y.begin())]);
       }
     }

@@ -61,6 +61,7 @@ int cmd_help(int argc, char** argv);
 int cmd_run(int argc, char** argv);
 int cmd_merge(int argc, char** argv);
 int cmd_compare(int argc, char** argv);
+int cmd_plot(int argc, char** argv);
 int cmd_paper(int argc, char** argv);
 int cmd_solve(int argc, char** argv);
 int cmd_simulate(int argc, char** argv);

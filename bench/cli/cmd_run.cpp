@@ -1,4 +1,4 @@
-// regbench run / merge / compare.
+// regbench run / merge / plot.
 #include <filesystem>
 #include <iostream>
 
@@ -14,17 +14,26 @@ using namespace regbench::scenarios;
 
 namespace {
 
-void plot_run(const std::string& dir, bool quiet) {
+// Runs scripts/plot_run.py ARGS; returns 0, the script's exit status (2: bad input, its message on
+// standard error), or 1 when the script or matplotlib is missing (said unless `quiet`).
+int plot_run(const std::vector<std::string>& args, bool quiet) {
   const std::string script = script_directory() + "/plot_run.py";
   if (!std::filesystem::exists(script)) {
     if (!quiet) std::cerr << "regbench: no plots: " << script << " not found\n";
-    return;
+    return 1;
   }
   if (!have_matplotlib()) {
     if (!quiet) std::cerr << "regbench: no plots: /usr/bin/python3 with matplotlib not found\n";
-    return;
+    return 1;
   }
-  if (run_python(script, {dir}) != 0) std::cerr << "regbench: the plot script failed (" << script << ")\n";
+  const int status = run_python(script, args);
+  if (status != 0 && status != 2) std::cerr << "regbench: the plot script failed (" << script << ")\n";
+  return status < 0 ? 1 : status;
+}
+
+void report_ioh_left_out(const IohSummary& ioh) {
+  for (const auto& [method, why] : ioh.left_out)
+    std::cerr << "regbench: IOHprofiler files: " << method << " left out: " << why << "\n";
 }
 
 }  // namespace
@@ -89,8 +98,9 @@ int cmd_run_with(int argc, char** argv, JobExecutor* executor) {
               << " grid points (" << ioh.runs << " runs";
     if (ioh.skipped_runs) std::cerr << ", " << ioh.skipped_runs << " failed runs left out";
     std::cerr << ") -> " << a.get("--ioh") << "\n";
+    report_ioh_left_out(ioh);
   }
-  if (!a.has("--no-plots") && c.shard_count == 1) plot_run(c.out_dir, false);
+  if (!a.has("--no-plots") && c.shard_count == 1) plot_run({c.out_dir}, false);
   return 0;
 }
 
@@ -146,26 +156,39 @@ int cmd_merge(int argc, char** argv) {
   if (a.has("--ioh")) {
     const IohSummary ioh = write_ioh(a.positional[0], a.get("--ioh"), a.has("--force"));
     std::cerr << "regbench: IOHprofiler files (" << ioh.runs << " runs) -> " << a.get("--ioh") << "\n";
+    report_ioh_left_out(ioh);
   }
-  if (!a.has("--no-plots")) plot_run(a.positional[0], true);
+  if (!a.has("--no-plots")) plot_run({a.positional[0]}, true);
   return 0;
 }
 
-int cmd_compare(int argc, char** argv) {
-  const Args a = parse_args(argc, argv, 2, {});
-  if (a.help || a.positional.size() != 2) {
-    std::cout << "usage: regbench compare RUN_DIR_A RUN_DIR_B\n\n"
-                 "Compares trials.csv and trace.csv of two finished runs cell by cell, except the timing\n"
-                 "columns (wall_s). Exit status 0 when identical, 1 when not.\n";
+int cmd_plot(int argc, char** argv) {
+  const Args a = parse_args(argc, argv, 2, {{"--grid-point", true}, {"--format", true}});
+  if (a.help || a.positional.size() != 1) {
+    std::cout << "usage: regbench plot RUN_DIR [--grid-point G] [--format png,pdf]\n\n"
+                 "Draws the figures of a finished run (summary.json, trials.csv; trace.csv for the ERT and\n"
+                 "ECDF figures) into RUN_DIR with scripts/plot_run.py (/usr/bin/python3 and matplotlib):\n"
+                 "rmse_vs_<component> (a sweep; a panel per value of the other sweep axes) or bias_rmse,\n"
+                 "efficiency, runtime, anytime, ert, ecdf; each as PNG and PDF. `run` and `merge` draw\n"
+                 "them at the end; this redraws them, e.g. for another grid point.\n\n"
+                 "  --grid-point G   the grid point of the one-point figures (runtime, anytime, ERT, ECDF;\n"
+                 "                   default the middle one); every such figure names the point it shows\n"
+                 "  --format LIST    comma-separated png, pdf, svg (default png,pdf)\n";
     return a.help ? 0 : 2;
   }
-  const Comparison c = compare_runs(a.positional[0], a.positional[1]);
-  if (c.identical) {
-    std::cout << "identical (timing columns excepted)\n";
-    return 0;
-  }
-  for (const auto& d : c.differences) std::cout << d << "\n";
-  return 1;
+  const std::string dir = a.positional[0];
+  if (!std::filesystem::is_regular_file(std::filesystem::path(dir) / "summary.json"))
+    throw InputError((std::filesystem::path(dir) / "summary.json").string(), 0, "RUN_DIR",
+                     "missing: not a finished run directory");
+  std::vector<std::string> args = {dir};
+  for (const char* opt : {"--grid-point", "--format"})
+    if (a.has(opt)) {
+      args.push_back(opt);
+      args.push_back(a.get(opt));
+    }
+  const int status = plot_run(args, false);
+  if (status == 0) std::cerr << "regbench: figures -> " << dir << "\n";
+  return status;
 }
 
 }  // namespace regbench::cli

@@ -22,7 +22,9 @@ void print_usage(std::ostream& out) {
          "             and write results/paper/ (tables, CSV, figures)\n"
          "  run        Monte Carlo run of a scenario (trials x methods x grid points)\n"
          "  merge      join the directories of shards (--shard K/N) into one run\n"
-         "  compare    compare two run directories cell by cell, timing columns excepted\n"
+         "  compare    compare methods on the same trials (paired: error ratio, signed-rank test);\n"
+         "             --reproduce: two run directories cell by cell, timing columns excepted\n"
+         "  plot       draw the figures of a run directory (PNG and PDF)\n"
          "  solve      register recorded data: SENSORS.json + PLOTS.csv -> RESULT.json\n"
          "  simulate   write one simulated trial as recorded data (SENSORS.json, PLOTS.csv, TRUTH.json)\n"
          "  import     ASTERIX recordings (raw, pcap, GPS recorder) -> SENSORS.json + PLOTS.csv\n"
@@ -78,6 +80,7 @@ int main(int argc, char** argv) {
     if (cmd == "run") return cmd_run(argc, argv);
     if (cmd == "merge") return cmd_merge(argc, argv);
     if (cmd == "compare") return cmd_compare(argc, argv);
+    if (cmd == "plot") return cmd_plot(argc, argv);
     if (cmd == "paper") return cmd_paper(argc, argv);
     if (cmd == "solve") return cmd_solve(argc, argv);
     if (cmd == "simulate") return cmd_simulate(argc, argv);

@@ -1,5 +1,6 @@
 #include "regbench/scenarios/ioh.hpp"
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <filesystem>
@@ -38,9 +39,18 @@ struct RunRecord {
   long trial = -1;
   long last_evals = 0;
   long best_evals = 0;
-  double best_y = 0.0;
+  double best_y = 0.0;  // the incumbent's objective (raw_y) so far: non-increasing
   bool any = false;
 };
+
+// A rise of the trace's objective within this relative size is not a change of incumbent: it is the
+// rounding of a re-evaluated answer, or the last reweighted step of an iterated GLS (which moves its
+// own objective by ~1e-9 relative). raw_y keeps the earlier value, so it equals the incumbent's
+// objective to this relative precision, far below any difference a comparison could resolve.
+constexpr double kObjectiveTolerance = 1e-6;
+bool rises(double before, double after) {
+  return after - before > kObjectiveTolerance * std::max(std::fabs(before), std::fabs(after));
+}
 
 // One (algorithm, function) pair: its data file, open while the trace streams, and its runs.
 struct Series {
@@ -76,14 +86,58 @@ std::string scenario_name(const nlohmann::json& run) {
   return "scenario";
 }
 
+// The median wall time per evaluation of each method and grid point, from summary.json (absent: empty).
+std::map<std::pair<std::string, long>, double> seconds_per_evaluation(const std::string& run_dir) {
+  std::map<std::pair<std::string, long>, double> out;
+  const fs::path path = fs::path(run_dir) / "summary.json";
+  if (!fs::exists(path)) return out;
+  const nlohmann::json s = read_json_file(path.string());
+  for (const auto& g : s.at("grid_points"))
+    for (const auto& m : g.at("methods"))
+      if (m.contains("seconds_per_evaluation") && m.at("seconds_per_evaluation").is_number())
+        out[{m.at("method").get<std::string>(), g.at("index").get<long>()}] = m.at("seconds_per_evaluation").get<double>();
+  return out;
+}
+
+// The methods whose trace is not an incumbent search: their objective rises along a run beyond
+// rounding (a filter's trace is its running state, which no objective selects).
+std::map<std::string, std::string> methods_without_incumbent(const std::string& trace_path) {
+  std::map<std::string, std::string> out;
+  CsvReader in(trace_path);
+  const int cg = in.require_column("grid_point"), ct = in.require_column("trial"),
+            cm = in.require_column("method"), cf = in.require_column("objective");
+  std::string last_key;
+  double last = 0.0;
+  bool have = false;
+  std::vector<std::string> row;
+  while (in.next(row)) {
+    const std::string key = row[cm] + "|" + row[cg] + "|" + row[ct];
+    if (key != last_key) {
+      last_key = key;
+      have = false;
+    }
+    const double f = parse_double_cell(row[cf]);
+    if (!std::isfinite(f)) continue;
+    if (have && rises(last, f) && !out.count(row[cm]))
+      out[row[cm]] = "its objective rises along a run (line " + std::to_string(in.record_line()) +
+                     " of trace.csv): its trace is not a best-so-far";
+    last = have ? std::min(last, f) : f;
+    have = true;
+  }
+  return out;
+}
+
 nlohmann::json meta_json(const nlohmann::json& run, const nlohmann::json& method, long function_id,
-                         const std::string& function_name, int dimension, const Series& s) {
+                         const std::string& function_name, int dimension, const Series& s,
+                         double seconds_per_evaluation) {
   nlohmann::json runs = nlohmann::json::array();
   for (const RunRecord& r : s.runs)
     runs.push_back({{"instance", r.trial + 1}, {"evals", r.last_evals},
                     {"best", {{"evals", r.best_evals}, {"y", r.best_y}}}});
   std::string info = "regbench method " + method.at("name").get<std::string>() + ", options " +
                      method.value("options", nlohmann::json::object()).dump();
+  if (std::isfinite(seconds_per_evaluation))
+    info += "; median wall time per evaluation " + g17(seconds_per_evaluation) + " s";
   if (s.skipped > 0) info += "; " + std::to_string(s.skipped) + " failed runs left out";
   nlohmann::json j;
   j["version"] = "0.3.5";
@@ -94,10 +148,14 @@ nlohmann::json meta_json(const nlohmann::json& run, const nlohmann::json& method
   j["algorithm"] = {{"name", method.at("label").get<std::string>()}, {"info", info}};
   j["experiment_attributes"] = nlohmann::json::array(
       {{{"scenario", scenario_name(run)}},
-       {{"raw_y", "normalised error on the observable subspace, in CRLB sigma units (lower is better)"}},
+       {{"raw_y", "the method's own objective at its incumbent, the best point it has evaluated: what it "
+                  "returns if stopped (non-increasing; objectives differ between methods)"}},
+       {{"obs_norm_error", "the true error of that incumbent: normalised error on the observable "
+                           "subspace, in CRLB sigma units (compares methods; can rise when the "
+                           "incumbent moves)"}},
        {{"seed", std::to_string(run.value("seed", 0ULL))}},
        {{"max_evaluations", std::to_string(run.value("max_evaluations", 0L))}}});
-  j["attributes"] = {"evaluations", "raw_y"};
+  j["attributes"] = {"evaluations", "raw_y", "obs_norm_error"};
   j["scenarios"] = nlohmann::json::array({{{"dimension", dimension}, {"path", s.dat_path}, {"runs", runs}}});
   return j;
 }
@@ -113,6 +171,8 @@ IohSummary write_ioh(const std::string& run_dir, const std::string& ioh_dir, boo
   const auto& methods = run.at("methods");
   const int dimension = static_cast<int>(run.at("parameters").size());
   const std::string scenario = scenario_name(run);
+  const auto left_out = methods_without_incumbent(trace_path);
+  const auto cost = seconds_per_evaluation(run_dir);
 
   const fs::path tmp = fs::path(ioh_dir).string() + ".partial";
   std::error_code ec;
@@ -146,35 +206,37 @@ IohSummary write_ioh(const std::string& run_dir, const std::string& ioh_dir, boo
   CsvReader in(trace_path);
   const int cg = in.require_column("grid_point"), ct = in.require_column("trial"),
             cm = in.require_column("method"), ce = in.require_column("evaluations"),
-            cy = in.require_column("obs_norm_error");
+            cf = in.require_column("objective"), cy = in.require_column("obs_norm_error");
   std::vector<std::string> row;
   while (in.next(row)) {
     const auto it = method_index.find(row[cm]);
     const long g = parse_long_cell(row[cg]);
     if (it == method_index.end() || g < 0 || g >= static_cast<long>(grid.size()))
       throw InputError(trace_path, in.record_line(), "method", "not a method or grid point of run.json");
+    if (left_out.count(row[cm])) continue;
     Series& s = series_of(it->second, static_cast<std::size_t>(g));
     const long trial = parse_long_cell(row[ct]), evals = parse_long_cell(row[ce]);
     if (trial != s.current.trial) {
       s.close_run();
       s.current.trial = trial;
     }
-    const double y = parse_double_cell(row[cy]);
-    if (!std::isfinite(y) || evals < 1) continue;
+    const double f = parse_double_cell(row[cf]), error = parse_double_cell(row[cy]);
+    if (!std::isfinite(f) || evals < 1) continue;
     RunRecord& r = s.current;
-    if (!r.any) *s.dat << "evaluations raw_y\n";  // a run starts at its first finite point
-    *s.dat << evals << ' ' << g17(y) << '\n';
-    r.last_evals = evals;
-    if (!r.any || y < r.best_y) {
-      r.best_y = y;
+    if (!r.any) *s.dat << "evaluations raw_y obs_norm_error\n";  // a run starts at its first finite point
+    if (!r.any || f < r.best_y) {
+      r.best_y = f;  // a rise within rounding keeps the value: raw_y never rises
       r.best_evals = evals;
     }
+    *s.dat << evals << ' ' << g17(r.best_y) << ' ' << g17(error) << '\n';
+    r.last_evals = evals;
     r.any = true;
   }
 
   IohSummary out;
   out.functions = static_cast<long>(grid.size());
-  out.algorithms = static_cast<long>(methods.size());
+  out.algorithms = static_cast<long>(methods.size() - left_out.size());
+  out.left_out = left_out;
   for (auto& [key, s] : series) {
     s.close_run();
     s.dat->close();
@@ -182,7 +244,10 @@ IohSummary write_ioh(const std::string& run_dir, const std::string& ioh_dir, boo
     out.runs += static_cast<long>(s.runs.size());
     out.skipped_runs += s.skipped;
     const auto& [m, g] = key;
-    const nlohmann::json meta = meta_json(run, methods[m], static_cast<long>(g) + 1, function_names[g], dimension, s);
+    const std::string label = methods[m].at("label").get<std::string>();
+    const auto c = cost.find({label, grid[g].at("index").get<long>()});
+    const nlohmann::json meta = meta_json(run, methods[m], static_cast<long>(g) + 1, function_names[g], dimension, s,
+                                          c == cost.end() ? std::nan("") : c->second);
     std::ofstream f(tmp / s.folder / ("IOHprofiler_" + s.function + ".json"), std::ios::binary);
     f << meta.dump(1) << "\n";
     if (!f) throw InputError(ioh_dir, 0, "--ioh", "write failed");

@@ -981,6 +981,10 @@ Comparison compare_runs(const std::string& dir_a, const std::string& dir_b) {
   };
   for (const char* f : {kTrialsCsv, kTraceCsv}) {
     const std::string pa = path_in(dir_a, f), pb = path_in(dir_b, f);
+    if (f == kTraceCsv && !(fs::exists(pa) && fs::exists(pb))) {
+      c.notes.push_back(std::string(kTraceCsv) + " not compared: absent from " + (fs::exists(pa) ? pb : pa));
+      continue;
+    }
     CsvReader a(pa), b(pb);
     auto note = [&](const std::string& s) {
       c.identical = false;

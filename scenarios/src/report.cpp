@@ -361,6 +361,10 @@ nlohmann::json summarise(const std::string& trials_csv, const std::string& trace
       "epoch_crlb_sigma: the same mean of the epoch model's figure (aligned epochs, one free target "
       "position per epoch, 1/n_present weights): a pseudo-likelihood's, below the raw-plot bound on "
       "asynchronous scans, shown for comparison only",
+      "seconds_per_evaluation: median over trials of wall_s / evaluations (what one objective "
+      "evaluation costs this method; methods evaluate different objectives)",
+      "anytime: the error of the method's incumbent (its best point by its own objective, what it "
+      "returns if stopped) at log-spaced evaluation counts; no running minimum of the error",
       "failure_rate: fraction of trials whose termination is failed (no usable answer); termination: count of each of converged, budget, stalled, rank_deficient, failed",
       "paired comparison on obs_norm_error (per-trial total normalised error on the observable "
       "subspace; scale = CRLB sigma, else the sensor's measurement sigma): win_rate = fraction of "
@@ -467,6 +471,14 @@ nlohmann::json summarise(const std::string& trials_csv, const std::string& trace
       m["runtime_s"] = {{"median", num(median(wall))}, {"q1", num(quantile(wall, 0.25))},
                         {"q3", num(quantile(wall, 0.75))}};
       const auto evals = finite(column("evaluations"));
+      // What one evaluation costs: methods evaluate different objectives (a raw-plot likelihood,
+      // the paper's epoch objective, a filter step), so a budget in evaluations is not one in time.
+      std::vector<double> per_evaluation;
+      for (std::size_t i = 0; i < column("wall_s").size(); ++i) {
+        const double w = column("wall_s")[i], e = column("evaluations")[i];
+        if (std::isfinite(w) && e > 0) per_evaluation.push_back(w / e);
+      }
+      m["seconds_per_evaluation"] = num(median(per_evaluation));
       m["evaluations"] = {{"median", num(median(evals))},
                           {"max", evals.empty() ? nlohmann::json(nullptr)
                                                 : nlohmann::json(*std::max_element(evals.begin(), evals.end()))}};
@@ -586,8 +598,8 @@ std::string summary_markdown(const nlohmann::json& s) {
       md << "\n";
     }
     md << "\n| method | failed | termination (converged / budget / stalled / rank-deficient) | "
-          "residual RMS after (m) | runtime median [IQR] (s) | evaluations | "
-          "win rate vs ref. | Wilcoxon p |\n|---|---|---|---|---|---|---|---|\n";
+          "residual RMS after (m) | runtime median [IQR] (s) | evaluations | s / evaluation | "
+          "win rate vs ref. | Wilcoxon p |\n|---|---|---|---|---|---|---|---|---|\n";
     for (const auto& m : gp.at("methods")) {
       const auto& t = m.at("termination");
       md << "| " << m.at("method").get<std::string>() << " | " << fmt(100 * jnum(m.at("failure_rate")), 3)
@@ -595,7 +607,9 @@ std::string summary_markdown(const nlohmann::json& s) {
          << t.at("stalled").get<long>() << " / " << t.at("rank_deficient").get<long>() << " | " << fmt(jnum(m.at("residual_rms_m").at("after"))) << " | "
          << fmt(jnum(m.at("runtime_s").at("median")), 3) << " [" << fmt(jnum(m.at("runtime_s").at("q1")), 3)
          << ", " << fmt(jnum(m.at("runtime_s").at("q3")), 3) << "] | "
-         << fmt(jnum(m.at("evaluations").at("median")), 6) << " | ";
+         << fmt(jnum(m.at("evaluations").at("median")), 6) << " | "
+         << (m.contains("seconds_per_evaluation") ? fmt(jnum(m.at("seconds_per_evaluation")), 3) : std::string("–"))
+         << " | ";
       if (m.contains("vs_reference")) {
         const auto& v = m["vs_reference"];
         md << fmt(jnum(v.at("win_rate")), 3) << " | " << fmt(jnum(v.at("wilcoxon_p")), 3) << " |\n";

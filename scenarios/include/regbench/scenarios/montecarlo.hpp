@@ -134,9 +134,11 @@ const std::vector<std::string>& timing_columns();
 struct Comparison {
   bool identical = true;
   std::vector<std::string> differences;  // the first few, in words
+  std::vector<std::string> notes;        // what was not compared, and why
 };
 // Compares trials.csv and trace.csv of two finished run directories cell by cell, except the
-// timing columns.
+// timing columns. trace.csv is compared only where both directories have it (committed results
+// leave it out; a note says so).
 Comparison compare_runs(const std::string& dir_a, const std::string& dir_b);
 
 // ---- the pieces of one job, public for the CLI (`paper`, `solve`) and the tests ----------------

@@ -12,12 +12,15 @@
 //    rank-deficient, and the median of the method's own σ where it reports a covariance;
 //  - the residual RMS before, after and at the truth (medians), the paper's Eq. 19–20 figures
 //    (medians of the signed figures and of their magnitudes), runtime median and IQR, evaluations,
-//    the failure rate (threw or did not converge);
+//    the wall time per evaluation (median of wall_s / evaluations), the failure rate (threw or did
+//    not converge);
 //  - against the reference method (paper-ga, when it ran): on each trial's total normalised
 //    observable error (obs_norm_error), the win rate (ties count one half), the median paired
 //    difference and the two-sided Wilcoxon signed-rank p-value;
-//  - the anytime curve: at 1, 2, 5, 10, … evaluations the median over trials of the best-so-far
-//    normalised error.
+//  - the anytime curve: at 1, 2, 5, 10, … evaluations the median over trials of the normalised
+//    error of the method's incumbent (its best point by its own objective, trace.csv's row at or
+//    before the checkpoint): the one "best so far" of the anytime, ERT and ECDF figures and the
+//    IOH export (ioh.hpp). The error itself may rise when the incumbent moves.
 #include <cstdint>
 #include <nlohmann/json.hpp>
 #include <string>
