@@ -297,6 +297,21 @@ TEST(Cli, RunMergeCompareOnATinyScenario) {
   const Outcome committed = run("compare --reproduce " + a.string() + " " + m.string());
   EXPECT_EQ(committed.status, 0) << committed.out << committed.err;
   EXPECT_NE(committed.err.find("trace.csv not compared"), std::string::npos) << committed.err;
+  // The comparison of methods needs trials.csv alone: one method, so only the reference.
+  const Outcome methods = run("compare " + m.string() + " --json");
+  EXPECT_EQ(methods.status, 0) << methods.err;
+  EXPECT_EQ(nlohmann::json::parse(methods.out).at("reference"), "paper-ga");
+  EXPECT_EQ(run("compare " + m.string() + " --reference no-such").status, 2);
+  // The figures, when /usr/bin/python3 has matplotlib (what `regbench plot` needs).
+  if (std::system("/usr/bin/python3 -c 'import matplotlib' >/dev/null 2>&1") == 0) {
+    const Outcome p = run("plot " + a.string() + " --format png");
+    EXPECT_EQ(p.status, 0) << p.err;
+    for (const char* f : {"bias_rmse.png", "efficiency.png", "runtime.png", "anytime.png", "ert.png", "ecdf.png"})
+      EXPECT_TRUE(fs::is_regular_file(a / f)) << f;
+    EXPECT_NE(p.err.find("3 trials per grid point"), std::string::npos) << p.err;  // the few-trials warning
+    EXPECT_EQ(run("plot " + a.string() + " --grid-point 5").status, 2);
+  }
+  EXPECT_EQ(run("plot " + (dir() / "no_run").string()).status, 2);
   // A bad scenario: file and field named, nothing written.
   const fs::path bad = dir() / "bad_scenario.json";
   std::ofstream(bad) << R"({"name": "x", "dimension": 2, "duration_s": 100, "sensors": [], "targetz": []})";

@@ -32,6 +32,7 @@ struct PairedTrial {
   std::size_t grid = 0;  // index into the grid points in order of first appearance
   std::vector<double> truth;
   std::map<std::string, std::vector<double>> errors;
+  std::set<std::string> ran;  // the methods with a row for this trial, answer or not
 };
 
 struct GridKey {
@@ -76,16 +77,19 @@ void read_run(const std::string& dir, RunTables& t) {
     cerr.push_back(in.require_column("err_" + p));
     ctrue.push_back(in.require_column("true_" + p));
   }
-  std::set<std::string> own;
+  // A label already taken by an earlier directory is this directory's method as label@DIR (the
+  // same method in two runs, e.g. with other options, compares too).
+  std::map<std::string, std::string> label_of;
   std::vector<std::string> row;
   while (in.next(row)) {
-    const std::string& method = row[cm];
-    if (own.insert(method).second) {
-      if (std::find(t.methods.begin(), t.methods.end(), method) != t.methods.end())
-        throw InputError(path, in.record_line(), "method",
-                         "'" + method + "' is also in an earlier run directory: compare each method once");
-      t.methods.push_back(method);
+    auto [lit, first_row] = label_of.try_emplace(row[cm], row[cm]);
+    if (first_row) {
+      if (std::find(t.methods.begin(), t.methods.end(), row[cm]) != t.methods.end()) lit->second = row[cm] + "@" + dir;
+      if (std::find(t.methods.begin(), t.methods.end(), lit->second) != t.methods.end())
+        throw InputError(path, in.record_line(), "method", "'" + lit->second + "' twice: give each run directory once");
+      t.methods.push_back(lit->second);
     }
+    const std::string& method = lit->second;
     const auto git = grid_of_index.find(parse_long_cell(row[cg]));
     if (git == grid_of_index.end())
       throw InputError(path, in.record_line(), "grid_point", "not a grid point of " + run_path);
@@ -110,6 +114,7 @@ void read_run(const std::string& dir, RunTables& t) {
                        "seed " + seed_text + " has other true biases (or grid point) than in an earlier "
                        "run: the runs are not of the same trials");
     }
+    trial.ran.insert(method);
     if (row[cst] != "ok") {
       ++t.failures[method];
       continue;
@@ -155,8 +160,16 @@ double rms_of(const std::vector<double>& v) {
 
 std::string verdict_of(const PairedComponent& c, double alpha) {
   if (c.pairs < kMinPairs) return "too few pairs";
-  if (c.p_adjusted < alpha && c.ratio_ci.hi < 1.0) return "smaller";
-  if (c.p_adjusted < alpha && c.ratio_ci.lo > 1.0) return "larger";
+  const bool typical = c.p_adjusted < alpha;  // the signed-rank test: the typical trial differs
+  const bool smaller = c.ratio_ci.hi < 1.0, larger = c.ratio_ci.lo > 1.0;  // the RMS differs
+  // The direction of the rank test: W+ (ranks of |e_m| > |e_ref|) above its null mean n(n+1)/4.
+  const bool typically_larger = c.test.w_plus > c.test.n * (c.test.n + 1) / 4.0;
+  if (typical && smaller && !typically_larger) return "smaller";
+  if (typical && larger && typically_larger) return "larger";
+  if (smaller) return "smaller RMS only (the typical trial does not differ significantly)";
+  if (larger) return "larger RMS only (the typical trial does not differ significantly)";
+  if (typical) return typically_larger ? "larger in most trials, RMS not significantly"
+                                       : "smaller in most trials, RMS not significantly";
   return "no significant difference";
 }
 
@@ -181,7 +194,8 @@ PairedMethod compare_pair(const RunTables& t, std::size_t grid, const std::strin
   const std::size_t np = t.parameters.size();
   std::vector<std::vector<double>> mine(np + 1), theirs(np + 1);
   for (const auto& [seed, trial] : t.trials) {
-    if (trial.grid != grid) continue;
+    if (trial.grid != grid || !trial.ran.count(method) || !trial.ran.count(reference)) continue;
+    ++pm.trials;
     const auto a = trial.errors.find(method), b = trial.errors.find(reference);
     if (a == trial.errors.end() || b == trial.errors.end()) {
       ++pm.unpaired;
@@ -313,7 +327,7 @@ nlohmann::json to_json(const MethodComparisonReport& r) {
                          {"ratio_ci95", {jnum(c.ratio_ci.lo), jnum(c.ratio_ci.hi)}},
                          {"wilcoxon_p", jnum(c.test.p_value)}, {"wilcoxon_exact", c.test.exact},
                          {"p_holm", jnum(c.p_adjusted)}, {"verdict", c.verdict}});
-      methods.push_back({{"method", m.method}, {"unpaired", m.unpaired}, {"components", comps}});
+      methods.push_back({{"method", m.method}, {"trials", m.trials}, {"unpaired", m.unpaired}, {"components", comps}});
     }
     points.push_back({{"index", g.index}, {"label", g.label}, {"methods", methods}});
   }
@@ -347,9 +361,10 @@ std::string comparison_markdown(const MethodComparisonReport& r) {
         for (const auto& x : v) s += (s.empty() ? "" : ", ") + x;
         return v.empty() ? std::string("none") : s;
       };
-      md << "- **" << m.method << "** against " << r.reference << ": total error " << total
+      md << "- **" << m.method << "** against " << r.reference << " on " << m.trials
+         << " common trials: total error " << total
          << "; smaller in " << list(smaller) << "; larger in " << list(larger);
-      if (m.unpaired) md << "; " << m.unpaired << " trials without an answer from one of the two left out";
+      if (m.unpaired) md << "; " << m.unpaired << " of them left out (one of the two without an answer)";
       md << ".\n";
     }
     md << "\n| method | component | pairs | ratio [95 % CI] | p (Holm) | verdict |\n|---|---|---|---|---|---|\n";

@@ -5,7 +5,8 @@
 // whatever the method), so two methods' errors on one trial are a pair: the comparison is paired,
 // and the trial-to-trial spread of the geometry and the noise, which both methods share, cancels.
 // Trials of several run directories pair by their seed, and the pair is refused unless the true
-// biases agree (the same scenario and trial).
+// biases agree (the same scenario and trial). A method label already taken by an earlier directory
+// is named label@DIR (the same method run twice, e.g. with other options, compares too).
 //
 // For each method against the reference, at each grid point, per bias component p and for the total
 // (obs_norm_error, the per-trial error on the observable subspace in bound σ units):
@@ -15,9 +16,11 @@
 //  - the two-sided Wilcoxon signed-rank test of the paired differences |e_m,t| − |e_ref,t|;
 //  - a verdict in words. The components of one method are a family of tests, so the verdict uses
 //    Holm's step-down adjustment of their p-values (the total is tested on its own): "smaller" or
-//    "larger" when the adjusted p is below alpha and the ratio's interval excludes 1, "no
-//    significant difference" otherwise, "too few pairs" below 6 pairs (the smallest n whose exact
-//    two-sided signed-rank p can fall below 0.05 is 6).
+//    "larger" when the adjusted p is below alpha, the ratio's interval excludes 1 and both point
+//    the same way; "smaller/larger RMS only" when only the interval excludes 1 (a few trials make
+//    the difference); "smaller/larger in most trials, RMS not significantly" when only the test
+//    holds; "no significant difference" otherwise; "too few pairs" below 6 pairs (the smallest n
+//    whose exact two-sided signed-rank p can fall below 0.05 is 6).
 // The default reference is the most efficient method: the smallest RMS of obs_norm_error over all
 // its trials, among the methods that never failed (all methods when every one failed somewhere).
 #include <cstdint>
@@ -42,12 +45,13 @@ struct PairedComponent {
   Interval ratio_ci;            // 95 % percentile bootstrap interval
   SignedRankTest test;          // on |e_m| − |e_ref|
   double p_adjusted = 1.0;      // Holm over the method's components (the total: its own p)
-  std::string verdict;          // "smaller", "larger", "no significant difference", "too few pairs"
+  std::string verdict;          // "smaller", "larger", "no significant difference", … (above)
 };
 
 struct PairedMethod {
   std::string method;
-  long unpaired = 0;            // trials where one of the two has no answer (left out)
+  long trials = 0;              // trials both methods ran (in any of the run directories)
+  long unpaired = 0;            // of them, those where one of the two has no answer (left out)
   std::vector<PairedComponent> components;  // the run's parameters in order, then "total"
 };
 
@@ -68,8 +72,8 @@ struct MethodComparisonReport {
 
 // Reads trials.csv of each run directory (trace.csv is not needed), pairs the trials by seed and
 // compares every method with the reference. Throws InputError for a missing or malformed file, runs
-// of different parameters, a seed whose true biases differ between runs, a method label present in
-// two runs, or an unknown reference (the message lists the methods).
+// of different parameters, a seed whose true biases differ between runs, a directory given twice,
+// or an unknown reference (the message lists the methods).
 MethodComparisonReport compare_methods(const std::vector<std::string>& run_dirs,
                                        const MethodComparisonOptions& options = {});
 
