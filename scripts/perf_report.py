@@ -28,6 +28,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import matplotlib.ticker  # noqa: E402
+from plot_axes import log_axis  # noqa: E402  (scripts/plot_axes.py)
 
 TO_MS = {"ns": 1e-6, "us": 1e-3, "ms": 1.0, "s": 1e3}
 
@@ -198,12 +199,21 @@ def plot_methods(table, path):
     fig, axes = plt.subplots(1, len(problems), figsize=(6 * len(problems), 0.32 * len(methods) + 1.5),
                              squeeze=False)
     for ax, prob in zip(axes.flat, problems):
-        vals = [ms(table[m][prob]) if prob in table[m] else 0.0 for m in methods]
-        ax.barh(methods, vals, color="tab:blue")
-        ax.set_xscale("log")
+        # Dots, not bars: a bar's length on a log axis depends on where the axis is cut.
+        rows = [(k, ms(table[m][prob])) for k, m in enumerate(methods) if prob in table[m]]
+        ax.plot([v for _, v in rows], [k for k, _ in rows], "o", color="tab:blue", ms=5)
+        ax.set_yticks(range(len(methods)))
+        ax.set_yticklabels(methods, fontsize=8)
+        ax.set_ylim(len(methods) - 0.5, -0.5)
+        vals = [v for _, v in rows if v > 0]
+        if vals:
+            lo, hi = min(vals) / 1.25, max(vals) * 1.25
+            ax.set_xlim(lo, hi)
+            log_axis(ax, "x", lo, hi)
+        else:
+            ax.set_xscale("log")
         ax.set_xlabel("median CPU ms per solve (budget 2,000 evaluations)")
         ax.set_title(prob, fontsize=10)
-        ax.invert_yaxis()
         ax.grid(True, axis="x", which="both", alpha=0.3)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
