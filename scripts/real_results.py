@@ -475,9 +475,9 @@ def figures(out, plots, sites, summary_rows):
     ax.set_ylabel("latitude (deg)")
     ax.set_title("068test_rrd3: radars (triangles) and aircraft (about 6 s each)")
     ax.set_aspect(1.0 / math.cos(math.radians(float(np.mean(lat)))))
-    ax.legend(loc="lower left", fontsize=8)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)  # off the data
     fig.tight_layout()
-    fig.savefig(os.path.join(out, "map.png"), dpi=120, metadata={"Software": None})
+    fig.savefig(os.path.join(out, "map.png"), dpi=120, metadata={"Software": None}, bbox_inches="tight")
     plt.close(fig)
 
     labels = [r["pair"] for r in summary_rows]
@@ -494,9 +494,9 @@ def figures(out, plots, sites, summary_rows):
     ax.set_xticklabels(labels, rotation=30, ha="right", fontsize=8)
     ax.set_ylabel("held-out 3-D disagreement (m)")
     ax.set_title("k = 2 by Mode S address: biases of one half applied to the other")
-    ax.legend(fontsize=8)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)  # off the data
     fig.tight_layout()
-    fig.savefig(os.path.join(out, "disagreement.png"), dpi=120, metadata={"Software": None})
+    fig.savefig(os.path.join(out, "disagreement.png"), dpi=120, metadata={"Software": None}, bbox_inches="tight")
     plt.close(fig)
 
 
@@ -522,9 +522,9 @@ def figure_bds30(out, rows, sites):
     ax.set_ylabel("north of the radar (km)")
     ax.set_aspect("equal")
     ax.set_title("068test_bds30: 79 minutes, one radar")
-    ax.legend(fontsize=8)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)  # off the data
     fig.tight_layout()
-    fig.savefig(os.path.join(out, "bds30_tracks.png"), dpi=120, metadata={"Software": None})
+    fig.savefig(os.path.join(out, "bds30_tracks.png"), dpi=120, metadata={"Software": None}, bbox_inches="tight")
     plt.close(fig)
 
 

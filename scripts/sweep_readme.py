@@ -82,12 +82,15 @@ def main():
         vs = e.get("vs_reference", {})
         out.append(f"| {e['method']} | {fmt(e['obs_norm_error_median'])} | {fmt(vs.get('win_rate'))} | "
                    f"{fmt(vs.get('wilcoxon_p'))} | {fmt(e['runtime_s']['median'])} | {fmt(e['failure_rate'])} |")
-    out += ["", "failure rate = the fraction of trials whose termination is `failed` (no usable answer); summary.md counts every termination.", "", "## Figures", ""]
+    out += ["", "failure rate = the fraction of trials whose termination is `failed` (no usable answer); summary.md counts every termination.", "", "## Figures", "",
+            "Each also as PDF (vector) beside the PNG; `regbench plot DIR --grid-point G` redraws the one-point "
+            "figures (efficiency's other axes, runtime, anytime, ERT, ECDF) for another grid point.", ""]
     for p in s["parameters"]:
         fn = "rmse_vs_" + p.replace(".", "_") + ".png"
         if os.path.exists(os.path.join(args.dir, fn)):
             out.append(f"![{p}]({fn})")
-    for fn, label in (("runtime.png", "runtime"), ("anytime.png", "anytime")):
+    for fn, label in (("efficiency.png", "efficiency"), ("runtime.png", "runtime"), ("anytime.png", "anytime"),
+                      ("ert.png", "ERT"), ("ecdf.png", "ECDF")):
         if os.path.exists(os.path.join(args.dir, fn)):
             out.append(f"![{label}]({fn})")
     write_readme(args.dir, out)

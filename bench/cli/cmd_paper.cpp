@@ -221,10 +221,11 @@ void write_readme(const RunConfig& c, const RunStats& stats, const std::string& 
             "- `points.csv`: trial 0's time-aligned points before and after paper-ga's registration.\n"
             "- `fig4_after_time_registration.png`, `fig5_after_spatial_registration.png`: the paper's Fig. 4/5 panels\n"
             "  (range-azimuth, X-Y, time-range, time-azimuth) from `points.csv`.\n"
-            "- `bias_rmse.png`, `runtime.png`, `anytime.png`: per-method accuracy against the CRLB, runtime,\n"
+            "- `bias_rmse.png`, `efficiency.png`, `runtime.png`, `anytime.png` (each also as PDF): per-method\n"
+            "  accuracy against the CRLB, efficiency with its bootstrap band, runtime,\n"
             "  and best-so-far error against objective evaluations.\n\n"
             "![Fig. 4](fig4_after_time_registration.png)\n![Fig. 5](fig5_after_spatial_registration.png)\n"
-            "![bias RMSE](bias_rmse.png)\n![runtime](runtime.png)\n![anytime](anytime.png)\n";
+            "![bias RMSE](bias_rmse.png)\n![efficiency](efficiency.png)\n![runtime](runtime.png)\n![anytime](anytime.png)\n";
   write_file_atomically(dir + "/README.md", readme.str());
 }
 
