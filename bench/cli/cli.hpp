@@ -1,6 +1,7 @@
 #pragma once
 // Shared pieces of the regbench command-line front end: option parsing, errors, helpers.
 #include <atomic>
+#include <nlohmann/json.hpp>
 #include <map>
 #include <string>
 #include <vector>
@@ -38,6 +39,10 @@ bool have_matplotlib();
 // Runs /usr/bin/python3 SCRIPT ARGS...; returns its exit status (−1 when it could not run).
 int run_python(const std::string& script, const std::vector<std::string>& args);
 std::string shell_quote(const std::string& s);
+// Rows as a plain-text table, columns padded to their widest cell, the first row the header.
+std::string text_table(const std::vector<std::vector<std::string>>& rows);
+// A number in at most `digits` significant digits ("–" for a JSON null or a non-number).
+std::string short_number(const nlohmann::json& v, int digits = 3);
 int default_threads();
 
 // SIGINT and SIGTERM: remove the temporary files of outputs not yet complete, print what was kept

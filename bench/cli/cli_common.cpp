@@ -5,6 +5,7 @@
 #include <cmath>
 #include <csignal>
 #include <cstdlib>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <stdexcept>
@@ -117,6 +118,36 @@ bool have_matplotlib() {
     return std::system("/usr/bin/python3 -c 'import matplotlib' >/dev/null 2>&1") == 0 ? 1 : 0;
   }();
   return ok == 1;
+}
+
+std::string text_table(const std::vector<std::vector<std::string>>& rows) {
+  // Widths in characters, not bytes: "–" and "σ" are one column wide.
+  auto width = [](const std::string& s) {
+    std::size_t w = 0;
+    for (unsigned char c : s) w += (c & 0xC0) != 0x80;
+    return w;
+  };
+  std::vector<std::size_t> widths;
+  for (const auto& r : rows)
+    for (std::size_t k = 0; k < r.size(); ++k) {
+      if (widths.size() <= k) widths.push_back(0);
+      widths[k] = std::max(widths[k], width(r[k]));
+    }
+  std::string out;
+  for (const auto& r : rows) {
+    std::string line;
+    for (std::size_t k = 0; k < r.size(); ++k)
+      line += r[k] + (k + 1 < r.size() ? std::string(widths[k] - width(r[k]) + 2, ' ') : "");
+    out += line + "\n";
+  }
+  return out;
+}
+
+std::string short_number(const nlohmann::json& v, int digits) {
+  if (!v.is_number()) return v.is_string() ? v.get<std::string>() : "–";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.*g", digits, v.get<double>());
+  return buf;
 }
 
 int run_python(const std::string& script, const std::vector<std::string>& args) {

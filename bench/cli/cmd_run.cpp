@@ -5,6 +5,7 @@
 #include "cli.hpp"
 #include "regbench/core/error.hpp"
 #include "regbench/scenarios/ioh.hpp"
+#include "regbench/scenarios/json_fields.hpp"
 #include "regbench/scenarios/montecarlo.hpp"
 #include "regbench/scenarios/scenario.hpp"
 
@@ -29,6 +30,37 @@ int plot_run(const std::vector<std::string>& args, bool quiet) {
   const int status = run_python(script, args);
   if (status != 0 && status != 2) std::cerr << "regbench: the plot script failed (" << script << ")\n";
   return status < 0 ? 1 : status;
+}
+
+// The run in a few lines on standard error, from summary.json: per method at one grid point (the
+// only one, else the middle one, said so) the median normalised error on the observable subspace
+// (bound σ units: 1 = efficient), the failed share, the most frequent termination, median time.
+void print_run_table(const std::string& dir) {
+  const std::string path = dir + "/summary.json";
+  if (!std::filesystem::exists(path)) return;
+  const nlohmann::json s = read_json_file(path);
+  const auto& grid = s.at("grid_points");
+  if (grid.empty()) return;
+  const auto& g = grid[grid.size() / 2];
+  if (grid.size() > 1)
+    std::cerr << "grid point " << g.at("index") << " of " << grid.size() << " (" << g.value("label", std::string())
+              << "); every point in " << dir << "/summary.md\n";
+  std::vector<std::vector<std::string>> rows = {
+      {"method", "median error (bound σ)", "failed", "termination (most frequent)", "median time (s)"}};
+  for (const auto& m : g.at("methods")) {
+    std::string term = "–";
+    long most = 0;
+    for (const auto& [name, count] : m.at("termination").items())
+      if (count.get<long>() > most) {
+        most = count.get<long>();
+        term = name + " " + std::to_string(most) + "/" + std::to_string(m.at("trials").get<long>());
+      }
+    const nlohmann::json& f = m.at("failure_rate");
+    rows.push_back({m.at("method").get<std::string>(), short_number(m.at("obs_norm_error_median")),
+                    f.is_number() ? short_number(100 * f.get<double>()) + " %" : "–", term,
+                    short_number(m.at("runtime_s").at("median"))});
+  }
+  std::cerr << text_table(rows);
 }
 
 void report_ioh_left_out(const IohSummary& ioh) {
@@ -92,6 +124,7 @@ int cmd_run_with(int argc, char** argv, JobExecutor* executor) {
   std::cerr << " (shard " << c.shard_index << "/" << c.shard_count << ", " << c.methods.size()
             << " methods, " << s.failures << " failed method runs) in " << s.seconds << " s -> "
             << c.out_dir << "\n";
+  if (c.shard_count == 1) print_run_table(c.out_dir);
   if (a.has("--ioh") && c.shard_count == 1) {
     const IohSummary ioh = write_ioh(c.out_dir, a.get("--ioh"), c.overwrite);
     std::cerr << "regbench: IOHprofiler files of " << ioh.algorithms << " methods x " << ioh.functions

@@ -173,6 +173,20 @@ RecordedData recorded_input(const Args& a, const SolveOptions& o) {
   return asterix::import_as_recorded(imported, o.sensors_path, o.plots_path, o.plots);
 }
 
+// The answer in a few lines on standard error: per method its termination, the residual RMS after
+// registration, evaluations and time (RESULT.json has everything).
+void print_solve_table(const nlohmann::json& result) {
+  std::vector<std::vector<std::string>> rows = {
+      {"method", "termination", "residual RMS after (m)", "evaluations", "time (s)"}};
+  for (const auto& m : result.at("methods"))
+    rows.push_back({m.value("method", std::string()), m.value("termination", std::string("failed")),
+                    short_number(m.value("residual_rms_after_m", nlohmann::json())),
+                    short_number(m.value("evaluations", nlohmann::json()), 6),
+                    short_number(m.value("seconds", nlohmann::json()))});
+  std::cerr << "residual RMS before registration: " << short_number(result.value("residual_rms_before_m", nlohmann::json()))
+            << " m\n" << text_table(rows);
+}
+
 }  // namespace
 
 int cmd_solve(int argc, char** argv) {
@@ -196,6 +210,7 @@ int cmd_solve(int argc, char** argv) {
   AtomicFile file(o.out);
   file.stream() << solved.result.dump(2) << "\n";
   file.commit();
+  print_solve_table(solved.result);
   if (o.out != "-") std::cerr << "regbench: wrote " << o.out << "\n";
   return solved.any_ok ? 0 : 1;
 }
