@@ -25,7 +25,10 @@ import pandas as pd
 from . import _regbench
 from ._regbench import InputError
 
-__all__ = ["InputError", "method_help", "methods", "presets", "run", "simulate", "solve"]
+__version__ = _regbench.version  # the project version of the build, as `regbench --version`
+__git_commit__ = _regbench.git_commit  # the commit the build was configured at
+
+__all__ = ["InputError", "__version__", "method_help", "methods", "presets", "run", "simulate", "solve"]
 
 
 def methods():

@@ -16,6 +16,7 @@
 
 #include "regbench/core/error.hpp"
 #include "regbench/core/registry.hpp"
+#include "regbench/core/version.hpp"
 #include "regbench/scenarios/json_fields.hpp"
 #include "regbench/scenarios/montecarlo.hpp"
 #include "regbench/scenarios/recorded.hpp"
@@ -175,6 +176,8 @@ PYBIND11_MODULE(_regbench, m) {
       PyErr_SetObject(input_error.ptr(), err.ptr());
     }
   });
+  m.attr("version") = regbench::version();
+  m.attr("git_commit") = regbench::git_commit();
   m.def("methods", [] { return MethodRegistry::instance().names(); });
   m.def("method_help", &method_help, py::arg("name"));
   m.def(

@@ -45,6 +45,13 @@ def test_methods_equal_the_cli_listing():
 
 
 @needs_cli
+def test_version_equals_the_cli():
+    out = subprocess.run([CLI, "--version"], check=True, capture_output=True, text=True).stdout
+    assert out.split()[1] == regbench.__version__
+    assert f"commit {regbench.__git_commit__})" in out
+
+
+@needs_cli
 @pytest.mark.parametrize("preset,trial", [("crossing", 3), ("network-3d", 1)])
 def test_solve_equals_the_cli_result(tmp_path, preset, trial):
     """Independent data (simulated by the CLI, read by Python), several methods with options."""

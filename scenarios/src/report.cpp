@@ -553,7 +553,8 @@ std::string summary_markdown(const nlohmann::json& s) {
     md << " Paired comparison with `" << s.at("reference_method").get<std::string>()
        << "` on the per-trial normalised observable error: win rate (the method better) and the "
           "Wilcoxon signed-rank p-value.";
-  md << "\n";
+  md << " Per component against any reference, with a verdict: `regbench compare DIR [--reference "
+        "METHOD]`.\n";
   const auto params = s.at("parameters").get<std::vector<std::string>>();
   for (const auto& gp : s.at("grid_points")) {
     const std::string label = gp.at("label").get<std::string>();
