@@ -46,7 +46,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib import ticker  # noqa: E402
 
-from plot_axes import compact, log_axis  # noqa: E402  (scripts/plot_axes.py, beside this file)
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # scripts/plot_axes.py, beside this file
+from plot_axes import compact, log_axis  # noqa: E402
 
 # Methods are grouped by family; a family has one hue, its members shades of it and their own
 # marker, so that twenty lines stay readable and a method keeps its colour in every figure.

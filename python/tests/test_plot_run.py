@@ -1,0 +1,98 @@
+"""scripts/plot_run.py on a two-axis sweep run by the CLI: one panel per value of the second axis,
+every line monotone in x (no zig-zag joining the second axis's values), axis labels in words with
+units, the shown grid point named, the ECDF within the budget, and the incumbent's error taken as
+trace.csv holds it (no running minimum)."""
+import importlib.util
+import json
+import os
+import subprocess
+
+import pytest
+
+CLI = os.environ.get("REGBENCH_TEST_CLI")
+pytestmark = pytest.mark.skipif(not CLI, reason="REGBENCH_TEST_CLI not set (ctest sets it)")
+SCRIPT = os.path.join(os.path.dirname(__file__), "..", "..", "scripts", "plot_run.py")
+
+
+def load_plot_run():
+    spec = importlib.util.spec_from_file_location("plot_run", SCRIPT)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.fixture(scope="module")
+def two_axis_run(tmp_path_factory):
+    root = tmp_path_factory.mktemp("two_axis")
+    spec = {
+        "name": "two-axis", "dimension": 2, "duration_s": 400,
+        "sensors": [
+            {"id": "A", "site": [0, 0, 0], "sigma": {"range_m": 50, "azimuth_deg": 0.05},
+             "bias": {"range_m": 150, "azimuth_deg": 0.3}, "scan_period_s": 10},
+            {"id": "B", "site": [80000, 0, 0], "sigma": {"range_m": 50, "azimuth_deg": 0.05},
+             "bias": {"range_m": -100, "azimuth_deg": -0.2}, "scan_period_s": 10}],
+        "targets": [{"count": 1, "motion": "constant_velocity", "start": {"x_m": 40000, "y_m": -30000},
+                     "heading_deg": 0, "speed_mps": 200}],
+        "sweep": {"grid": [{"parameter": "noise_scale", "values": [0.5, 1, 2]},
+                           {"parameter": "/sensors/*/sigma/range_m", "values": [30, 90]}]},
+        "run": {"trials": 4, "seed": 2, "max_evaluations": 300, "methods": ["ls-linear", "nlopt-direct-l"]},
+    }
+    path = root / "two-axis.json"
+    path.write_text(json.dumps(spec))
+    out = root / "run"
+    subprocess.run([CLI, "run", str(path), "--threads", "2", "--no-plots", "--no-progress", "--out", str(out)],
+                   check=True, capture_output=True)
+    return out
+
+
+def test_two_axis_sweep_is_faceted_and_labelled(two_axis_run):
+    pr = load_plot_run()
+    figures = {}
+    pr.save = lambda fig, d, name, formats: figures.__setitem__(name, fig)  # keep them open
+    run = pr.Run(str(two_axis_run), None)
+    assert run.x_axis() == "noise_scale"  # three values against two
+    pr.plot_sweep_rmse(run, ["png"])
+    fig = figures["rmse_vs_A_range"]
+    panels = [ax for ax in fig.axes if ax.get_visible()]
+    assert len(panels) == 2  # one per value of the range sigma
+    assert [ax.get_title() for ax in panels] == ["σ range, every sensor = 30 m", "σ range, every sensor = 90 m"]
+    for ax in panels:
+        assert ax.get_xlabel() == "noise scale (× every σ)"
+        for line in ax.get_lines():
+            xs = list(line.get_xdata())
+            if len(xs) > 1:
+                assert xs == sorted(xs) and len(set(xs)) == len(xs)  # no zig-zag
+    pr.plot_runtime(run, ["png"])
+    title = figures["runtime"].axes[0].get_title()
+    assert "grid point 3 of 6" in title and "noise scale = 1 × every σ" in title
+    pr.plot_ert_ecdf(run, ["png"])
+    lo, hi = figures["ecdf"].axes[0].get_xlim()
+    assert hi <= 300  # the budget
+
+
+def test_the_cli_draws_png_and_pdf_and_warns_on_few_trials(two_axis_run):
+    p = subprocess.run([CLI, "plot", str(two_axis_run), "--grid-point", "0"], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    assert "4 trials per grid point" in p.stderr
+    for name in ["rmse_vs_A_range", "rmse_vs_B_azimuth", "efficiency", "runtime", "anytime", "ert", "ecdf"]:
+        for ext in ("png", "pdf"):
+            assert os.path.getsize(two_axis_run / f"{name}.{ext}") > 0, name
+
+
+def test_incumbent_error_is_not_a_running_minimum(tmp_path):
+    pr = load_plot_run()
+    trace = tmp_path / "trace.csv"
+    trace.write_text("grid_point,trial,method,evaluations,objective,norm_error,obs_norm_error\n"
+                     "0,0,m,1,10,5,5\n0,0,m,2,9,2,2\n0,0,m,5,8,3,3\n")
+    (ev, err), = pr.read_runs(str(trace), 0)["m"]
+    assert ev == [1, 2, 5] and err == [5.0, 2.0, 3.0]
+    # The ERT to reach 2.5: first reached at 2 evaluations; the ECDF at 5 evaluations counts 3, not 2.
+    assert pr.first_hit(ev, err, 2.5) == 2
+
+
+def test_sweep_names():
+    pr = load_plot_run()
+    assert pr.sweep_name_unit("baseline", []) == ("baseline", "m")
+    assert pr.sweep_name_unit("/sensors/1/bias/azimuth_deg", ["A", "B"]) == ("true bias azimuth, sensor B", "°")
+    assert pr.sweep_name_unit("/targets/0/speed_mps", []) == ("speed, target group 0", "m/s")
+    assert pr.component_label("B.range_gain") == "B range gain (1)"
