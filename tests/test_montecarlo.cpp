@@ -81,11 +81,14 @@ std::string slurp(const fs::path& p) {
   return ss.str();
 }
 
-// summary.json without its timing fields.
+// summary.json without its timing fields (wall times, and the time per evaluation made of them).
 nlohmann::json summary_without_timing(const fs::path& dir) {
   nlohmann::json s = read_json_file((dir / "summary.json").string());
   for (auto& gp : s["grid_points"])
-    for (auto& m : gp["methods"]) m.erase("runtime_s");
+    for (auto& m : gp["methods"]) {
+      m.erase("runtime_s");
+      m.erase("seconds_per_evaluation");
+    }
   return s;
 }
 
