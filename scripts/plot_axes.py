@@ -9,7 +9,7 @@ def compact(v, _pos=None):
     if v == 0:
         return "0"
     a = abs(v)
-    if 1e-3 <= a < 1e5:
+    if 1e-2 <= a < 1e5:  # below, 1e-3 rather than 0.001: labels 1, 2, 5 × 10^k stay apart
         return f"{v:g}"
     return f"{v:.0e}".replace("e-0", "e-").replace("e+0", "e").replace("e+", "e")
 

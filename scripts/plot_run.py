@@ -219,8 +219,11 @@ def few_trials_note(fig, trials):
 
 def save(fig, d, name, formats):
     fig.tight_layout(rect=(0, 0.025, 1, 1))
+    # No version or date in the files: the same run gives the same bytes.
+    metadata = {"png": {"Software": None}, "pdf": {"Creator": None, "Producer": None, "CreationDate": None},
+                "svg": {"Creator": None, "Date": None}}
     for f in formats:
-        fig.savefig(os.path.join(d, f"{name}.{f}"), dpi=DPI, bbox_inches="tight")
+        fig.savefig(os.path.join(d, f"{name}.{f}"), dpi=DPI, bbox_inches="tight", metadata=metadata[f])
     plt.close(fig)
 
 
