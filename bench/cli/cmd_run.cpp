@@ -1,10 +1,11 @@
-// regbench run / merge / compare.
+// regbench run / merge / plot.
 #include <filesystem>
 #include <iostream>
 
 #include "cli.hpp"
 #include "regbench/core/error.hpp"
 #include "regbench/scenarios/ioh.hpp"
+#include "regbench/scenarios/json_fields.hpp"
 #include "regbench/scenarios/montecarlo.hpp"
 #include "regbench/scenarios/scenario.hpp"
 
@@ -14,17 +15,57 @@ using namespace regbench::scenarios;
 
 namespace {
 
-void plot_run(const std::string& dir, bool quiet) {
+// Runs scripts/plot_run.py ARGS; returns 0, the script's exit status (2: bad input, its message on
+// standard error), or 1 when the script or matplotlib is missing (said unless `quiet`).
+int plot_run(const std::vector<std::string>& args, bool quiet) {
   const std::string script = script_directory() + "/plot_run.py";
   if (!std::filesystem::exists(script)) {
     if (!quiet) std::cerr << "regbench: no plots: " << script << " not found\n";
-    return;
+    return 1;
   }
   if (!have_matplotlib()) {
     if (!quiet) std::cerr << "regbench: no plots: /usr/bin/python3 with matplotlib not found\n";
-    return;
+    return 1;
   }
-  if (run_python(script, {dir}) != 0) std::cerr << "regbench: the plot script failed (" << script << ")\n";
+  const int status = run_python(script, args);
+  if (status != 0 && status != 2) std::cerr << "regbench: the plot script failed (" << script << ")\n";
+  return status < 0 ? 1 : status;
+}
+
+// The run in a few lines on standard error, from summary.json: per method at one grid point (the
+// only one, else the middle one, said so) the median normalised error on the observable subspace
+// (bound σ units: 1 = efficient), the failed share, the most frequent termination, median time.
+void print_run_table(const std::string& dir) {
+  const std::string path = dir + "/summary.json";
+  if (!std::filesystem::exists(path)) return;
+  const nlohmann::json s = read_json_file(path);
+  const auto& grid = s.at("grid_points");
+  if (grid.empty()) return;
+  const auto& g = grid[grid.size() / 2];
+  if (grid.size() > 1)
+    std::cerr << "grid point " << g.at("index") << " of " << grid.size() << " (" << g.value("label", std::string())
+              << "); every point in " << dir << "/summary.md\n";
+  std::vector<std::vector<std::string>> rows = {
+      {"method", "median error (bound σ)", "failed", "termination (most frequent)", "median time (s)"}};
+  for (const auto& m : g.at("methods")) {
+    std::string term = "–";
+    long most = 0;
+    for (const auto& [name, count] : m.at("termination").items())
+      if (count.get<long>() > most) {
+        most = count.get<long>();
+        term = name + " " + std::to_string(most) + "/" + std::to_string(m.at("trials").get<long>());
+      }
+    const nlohmann::json& f = m.at("failure_rate");
+    rows.push_back({m.at("method").get<std::string>(), short_number(m.at("obs_norm_error_median")),
+                    f.is_number() ? short_number(100 * f.get<double>()) + " %" : "–", term,
+                    short_number(m.at("runtime_s").at("median"))});
+  }
+  std::cerr << text_table(rows);
+}
+
+void report_ioh_left_out(const IohSummary& ioh) {
+  for (const auto& [method, why] : ioh.left_out)
+    std::cerr << "regbench: IOHprofiler files: " << method << " left out: " << why << "\n";
 }
 
 }  // namespace
@@ -83,14 +124,16 @@ int cmd_run_with(int argc, char** argv, JobExecutor* executor) {
   std::cerr << " (shard " << c.shard_index << "/" << c.shard_count << ", " << c.methods.size()
             << " methods, " << s.failures << " failed method runs) in " << s.seconds << " s -> "
             << c.out_dir << "\n";
+  if (c.shard_count == 1) print_run_table(c.out_dir);
   if (a.has("--ioh") && c.shard_count == 1) {
     const IohSummary ioh = write_ioh(c.out_dir, a.get("--ioh"), c.overwrite);
     std::cerr << "regbench: IOHprofiler files of " << ioh.algorithms << " methods x " << ioh.functions
               << " grid points (" << ioh.runs << " runs";
     if (ioh.skipped_runs) std::cerr << ", " << ioh.skipped_runs << " failed runs left out";
     std::cerr << ") -> " << a.get("--ioh") << "\n";
+    report_ioh_left_out(ioh);
   }
-  if (!a.has("--no-plots") && c.shard_count == 1) plot_run(c.out_dir, false);
+  if (!a.has("--no-plots") && c.shard_count == 1) plot_run({c.out_dir}, false);
   return 0;
 }
 
@@ -146,26 +189,39 @@ int cmd_merge(int argc, char** argv) {
   if (a.has("--ioh")) {
     const IohSummary ioh = write_ioh(a.positional[0], a.get("--ioh"), a.has("--force"));
     std::cerr << "regbench: IOHprofiler files (" << ioh.runs << " runs) -> " << a.get("--ioh") << "\n";
+    report_ioh_left_out(ioh);
   }
-  if (!a.has("--no-plots")) plot_run(a.positional[0], true);
+  if (!a.has("--no-plots")) plot_run({a.positional[0]}, true);
   return 0;
 }
 
-int cmd_compare(int argc, char** argv) {
-  const Args a = parse_args(argc, argv, 2, {});
-  if (a.help || a.positional.size() != 2) {
-    std::cout << "usage: regbench compare RUN_DIR_A RUN_DIR_B\n\n"
-                 "Compares trials.csv and trace.csv of two finished runs cell by cell, except the timing\n"
-                 "columns (wall_s). Exit status 0 when identical, 1 when not.\n";
+int cmd_plot(int argc, char** argv) {
+  const Args a = parse_args(argc, argv, 2, {{"--grid-point", true}, {"--format", true}});
+  if (a.help || a.positional.size() != 1) {
+    std::cout << "usage: regbench plot RUN_DIR [--grid-point G] [--format png,pdf]\n\n"
+                 "Draws the figures of a finished run (summary.json, trials.csv; trace.csv for the ERT and\n"
+                 "ECDF figures) into RUN_DIR with scripts/plot_run.py (/usr/bin/python3 and matplotlib):\n"
+                 "rmse_vs_<component> (a sweep; a panel per value of the other sweep axes) or bias_rmse,\n"
+                 "efficiency, runtime, anytime, ert, ecdf; each as PNG and PDF. `run` and `merge` draw\n"
+                 "them at the end; this redraws them, e.g. for another grid point.\n\n"
+                 "  --grid-point G   the grid point of the one-point figures (runtime, anytime, ERT, ECDF;\n"
+                 "                   default the middle one); every such figure names the point it shows\n"
+                 "  --format LIST    comma-separated png, pdf, svg (default png,pdf)\n";
     return a.help ? 0 : 2;
   }
-  const Comparison c = compare_runs(a.positional[0], a.positional[1]);
-  if (c.identical) {
-    std::cout << "identical (timing columns excepted)\n";
-    return 0;
-  }
-  for (const auto& d : c.differences) std::cout << d << "\n";
-  return 1;
+  const std::string dir = a.positional[0];
+  if (!std::filesystem::is_regular_file(std::filesystem::path(dir) / "summary.json"))
+    throw InputError((std::filesystem::path(dir) / "summary.json").string(), 0, "RUN_DIR",
+                     "missing: not a finished run directory");
+  std::vector<std::string> args = {dir};
+  for (const char* opt : {"--grid-point", "--format"})
+    if (a.has(opt)) {
+      args.push_back(opt);
+      args.push_back(a.get(opt));
+    }
+  const int status = plot_run(args, false);
+  if (status == 0) std::cerr << "regbench: figures -> " << dir << "\n";
+  return status;
 }
 
 }  // namespace regbench::cli
