@@ -87,6 +87,7 @@ struct Reader {
   const ReadOptions& opt;
   const std::function<void(DecodedBlock&)>& sink;
   ReadStats& st;
+  DecodedBlock block{};  // decoded into block after block (the sink may swap in another's storage)
 
   void note_skip(std::size_t offset, const std::string& what) {
     ++st.bad_blocks_skipped;
@@ -95,19 +96,24 @@ struct Reader {
 };
 
 // How many consistent block headers a walk from `start` meets (stride LEN + trailer), up to `limit`;
-// `complete` when it ends exactly at the end of the file. `b` holds the file's first bytes
-// (kDetectPrefix of them, or all), `total` is the file's length.
-int walk(const std::uint8_t* b, std::size_t total, std::size_t start, std::size_t trailer, int limit,
-         bool& complete) {
+// `complete` when it ends exactly at the end of the file. `b` holds the file's first `avail`
+// bytes, `total` is the file's length; `starved` when the walk stopped because it needs bytes
+// beyond `avail` (a longer prefix then decides).
+int walk(const std::uint8_t* b, std::size_t avail, std::size_t total, std::size_t start, std::size_t trailer,
+         int limit, bool& complete, bool& starved) {
   int n = 0;
   std::size_t pos = start;
-  complete = false;
+  complete = starved = false;
   while (n < limit) {
     if (pos == total) {
       complete = n > 0;
       break;
     }
     if (pos + 4 > total) break;
+    if (pos + 4 > avail) {
+      starved = true;
+      break;
+    }
     const std::size_t len = (static_cast<std::size_t>(b[pos + 1]) << 8) | b[pos + 2];
     if (b[pos] == 0 || len < 4 || pos + len + trailer > total || b[pos + 3] == 0) break;
     pos += len + trailer;
@@ -127,27 +133,40 @@ bool is_pcap_magic(const std::uint8_t* b, std::size_t size, bool& swapped, bool&
   return false;
 }
 
+// The walks read only the prefix they need: from 64 KiB, four times longer while a walk is starved,
+// up to kDetectPrefix (which every walk fits in), so that detection does not read megabytes of a
+// file of small blocks before its first block is decoded.
 Container detect(Window& w) {
-  const std::uint8_t* b = w.at(0, std::min(w.size(), kDetectPrefix));
-  bool swapped = false, nanos = false;
-  if (is_pcap_magic(b, w.size(), swapped, nanos)) return Container::kPcap;
-  bool raw_complete = false, gps_complete = false;
-  const int raw = walk(b, w.size(), 0, 0, kDetectBlocks, raw_complete);
-  const int gps = w.size() > kGpsHeader ? walk(b, w.size(), kGpsHeader, kGpsTrailer, kDetectBlocks, gps_complete) : 0;
-  if (raw_complete || raw >= kDetectBlocks) return Container::kRaw;
-  if (gps_complete || gps >= kDetectBlocks) return Container::kGps;
-  return gps > raw ? Container::kGps : Container::kRaw;
+  std::size_t want = std::min<std::size_t>(w.size(), std::size_t{1} << 16);
+  for (;;) {
+    const std::uint8_t* b = w.at(0, want);
+    bool swapped = false, nanos = false;
+    if (is_pcap_magic(b, want, swapped, nanos)) return Container::kPcap;
+    bool raw_complete = false, gps_complete = false, raw_starved = false, gps_starved = false;
+    const int raw = walk(b, want, w.size(), 0, 0, kDetectBlocks, raw_complete, raw_starved);
+    const int gps = w.size() > kGpsHeader
+                        ? walk(b, want, w.size(), kGpsHeader, kGpsTrailer, kDetectBlocks, gps_complete, gps_starved)
+                        : 0;
+    if ((raw_starved || gps_starved) && want < std::min(w.size(), kDetectPrefix)) {
+      want = std::min({w.size(), kDetectPrefix, want * 4});
+      continue;
+    }
+    if (raw_complete || raw >= kDetectBlocks) return Container::kRaw;
+    if (gps_complete || gps >= kDetectBlocks) return Container::kGps;
+    return gps > raw ? Container::kGps : Container::kRaw;
+  }
 }
 
 // Decodes the data blocks back to back in [pos, end) (a raw file, a GPS block, a datagram).
 void decode_region(Reader& r, std::size_t pos, std::size_t end) {
+  DecodedBlock& b = r.block;
   while (pos < end) {
     const std::size_t left = end - pos;
     const std::uint8_t* p = r.w.at(pos, std::min<std::size_t>(left, 3));
     const std::size_t len = left >= 3 ? ((static_cast<std::size_t>(p[1]) << 8) | p[2]) : 0;
     p = r.w.at(pos, std::min(left, std::max<std::size_t>(len, 3)));
     try {
-      DecodedBlock b = decode_block(p, left, pos);
+      decode_block(p, left, pos, b);
       ++r.st.blocks;
       ++r.st.blocks_per_category[b.category];
       if (b.known_category) r.st.records_per_category[b.category] += b.records;

@@ -456,8 +456,18 @@ std::string mode3a_octal(int code) {
 }
 
 DecodedBlock decode_block(const std::uint8_t* data, std::size_t size, std::size_t offset) {
-  if (size < 3) fail(offset, "block", "data block header truncated (" + std::to_string(size) + " of 3 octets)");
   DecodedBlock b;
+  decode_block(data, size, offset, b);
+  return b;
+}
+
+void decode_block(const std::uint8_t* data, std::size_t size, std::size_t offset, DecodedBlock& b) {
+  if (size < 3) fail(offset, "block", "data block header truncated (" + std::to_string(size) + " of 3 octets)");
+  b.cat048.clear();
+  b.cat001.clear();
+  b.service.clear();
+  b.cat021.clear();
+  b.records = 0;
   b.category = data[0];
   b.offset = offset;
   b.length = (static_cast<std::size_t>(data[1]) << 8) | data[2];
@@ -467,7 +477,7 @@ DecodedBlock decode_block(const std::uint8_t* data, std::size_t size, std::size_
          "data block of CAT" + std::to_string(b.category) + " declares " + std::to_string(b.length) +
              " octets, only " + std::to_string(size) + " remain (truncated)");
   b.known_category = category_known(b.category);
-  if (!b.known_category) return b;
+  if (!b.known_category) return;
   const Span s{data, b.length, offset};
   Items items;  // reused: only the present items are read
   std::size_t at = 3;
@@ -507,7 +517,6 @@ DecodedBlock decode_block(const std::uint8_t* data, std::size_t size, std::size_
       default: break;
     }
   }
-  return b;
 }
 
 }  // namespace regbench::scenarios::asterix

@@ -13,6 +13,7 @@
 #include <limits>
 #include <set>
 #include <istream>
+#include <iterator>
 #include <ostream>
 #include <streambuf>
 #include <condition_variable>
@@ -924,16 +925,22 @@ namespace {
 
 // Batches of decoded blocks handed from the reading thread to the importing one. At most
 // kInFlight batches wait: when the reading runs ahead it waits, so that the memory held does not
-// grow with the file.
+// grow with the file. The importer hands every batch back once imported, and the reader decodes
+// the next blocks into their storage: the reports' memory is then allocated once and reused on
+// one thread (freed on the importing thread, it went back to the reader's arena, which shrank and
+// grew again by system calls and page faults, batch after batch).
 class BlockQueue {
  public:
   static constexpr std::size_t kInFlight = 4;
   // The reader's side: false once the importer has given up (the reader then stops).
-  bool push(std::vector<DecodedBlock>&& batch) {
+  // The batches imported since are appended to `spent`.
+  bool push(std::vector<DecodedBlock>&& batch, std::vector<DecodedBlock>& spent) {
     std::unique_lock<std::mutex> lock(m_);
     room_.wait(lock, [&] { return q_.size() < kInFlight || cancelled_; });
     if (cancelled_) return false;
     q_.push_back(std::move(batch));
+    for (std::vector<DecodedBlock>& b : spent_) std::move(b.begin(), b.end(), std::back_inserter(spent));
+    spent_.clear();
     ready_.notify_one();
     return true;
   }
@@ -954,6 +961,11 @@ class BlockQueue {
     room_.notify_one();
     return true;
   }
+  // The importer's side: a batch imported, for the reader to free.
+  void give_back(std::vector<DecodedBlock>&& batch) {
+    std::lock_guard<std::mutex> lock(m_);
+    spent_.push_back(std::move(batch));
+  }
   void cancel() {
     std::lock_guard<std::mutex> lock(m_);
     cancelled_ = true;
@@ -965,20 +977,22 @@ class BlockQueue {
   std::mutex m_;
   std::condition_variable ready_, room_;
   std::deque<std::vector<DecodedBlock>> q_;
+  std::vector<std::vector<DecodedBlock>> spent_;
   bool closed_ = false, cancelled_ = false;
   std::exception_ptr error_;
 };
 
 struct Cancelled {};
 
-// The reading thread: every file's blocks, in file order, in batches of about kBatchBytes.
+// The reading thread: every file's blocks, in file order, in batches of about kBatchBytes of the
+// recording (decoded, a report takes some 17 times its octets: the batches in flight stay a few MB).
 void read_into(const std::vector<std::string>& paths, const ReadOptions& read, BlockQueue& queue,
                std::vector<FileContents>& files) {
-  constexpr std::size_t kBatchBytes = std::size_t{1} << 18;
-  std::vector<DecodedBlock> batch;
+  constexpr std::size_t kBatchBytes = std::size_t{1} << 16;
+  std::vector<DecodedBlock> batch, spent;  // spent: blocks imported, whose storage is decoded into
   std::size_t bytes = 0;
   auto flush = [&] {
-    if (!batch.empty() && !queue.push(std::move(batch))) throw Cancelled{};
+    if (!batch.empty() && !queue.push(std::move(batch), spent)) throw Cancelled{};
     batch = {};
     bytes = 0;
   };
@@ -987,6 +1001,10 @@ void read_into(const std::vector<std::string>& paths, const ReadOptions& read, B
       files.push_back(stream_asterix_file(path, read, [&](DecodedBlock& b) {
         bytes += b.length;
         batch.push_back(std::move(b));
+        if (!spent.empty()) {
+          b = std::move(spent.back());
+          spent.pop_back();
+        }
         if (bytes >= kBatchBytes) flush();
       }));
       flush();
@@ -1009,8 +1027,11 @@ std::vector<FileContents> read_beside(const std::vector<std::string>& paths, con
   std::thread reader([&] { read_into(paths, read, queue, files); });
   try {
     std::vector<DecodedBlock> batch;
-    while (queue.pop(batch))
+    while (queue.pop(batch)) {
       for (DecodedBlock& b : batch) importer.add(b);
+      queue.give_back(std::move(batch));
+      batch = {};
+    }
   } catch (...) {
     queue.cancel();
     reader.join();

@@ -71,7 +71,8 @@ FileContents decode_bytes(const std::vector<std::uint8_t>& bytes, const std::str
 FileContents read_asterix_file(const std::string& path, const ReadOptions& options);
 
 // Every decoded block, in file order; the block lives only for the call, but the sink may move it
-// away (the pipelined import hands it to another thread).
+// away or swap it with another block (the pipelined import hands it to another thread and gives
+// the reader back the storage of blocks imported, which the next blocks are decoded into).
 using BlockSink = std::function<void(DecodedBlock&)>;
 // Streams the file (or the bytes) to `sink`; returns the file's name, container and statistics,
 // without blocks. Errors as decode_bytes.

@@ -174,6 +174,10 @@ struct DecodeError {
 // errors). Throws DecodeError when the block is truncated or corrupt: LEN < 3 or beyond `size`,
 // a record running past the block, an undefined FRN, an FSPEC without end.
 DecodedBlock decode_block(const std::uint8_t* data, std::size_t size, std::size_t offset = 0);
+// The same into `into`, whose storage is reused (a reader decoding block after block allocates
+// then only when a block holds more reports than any before it). On a throw `into` holds part of
+// the block.
+void decode_block(const std::uint8_t* data, std::size_t size, std::size_t offset, DecodedBlock& into);
 
 // Categories with a UAP here: 1, 2, 21, 34, 48.
 bool category_known(int category);
