@@ -1063,17 +1063,26 @@ ImportResult import_asterix_files(const std::vector<std::string>& paths, const s
 
 namespace {
 
-// v as [-]I.F when v = N / 2^16 exactly, |v| >= 1, not an integer, with at most 15 significant
+// The longest text write_shortest writes (std::to_chars' shortest form of a double: 24).
+constexpr std::size_t kMaxNumber = 24;
+
+// The digits of 00 to 99, two at a time.
+constexpr char kDigitPairs[] =
+    "00010203040506070809101112131415161718192021222324252627282930313233343536373839"
+    "40414243444546474849505152535455565758596061626364656667686970717273747576777879"
+    "8081828384858687888990919293949596979899";
+
+// v as [-]I.F at p when v = N / 2^16 exactly, |v| >= 1, not an integer, with at most 15 significant
 // digits: then the exact decimal is the shortest form that reads back (any other decimal of as
 // many digits is more than half an ulp away) and the fixed form is shorter than the scientific
-// one. False otherwise.
-bool append_dyadic(std::string& o, double v) {
+// one. Returns the end, or null (nothing written that counts) otherwise.
+char* write_dyadic(char* p, double v) {
   constexpr double kScale = 65536.0, kLimit = 9007199254740992.0;  // 2^16, 2^53
   const double scaled = std::abs(v) * kScale;
-  if (!(scaled < kLimit) || scaled != std::floor(scaled)) return false;
+  if (!(scaled < kLimit) || scaled != std::floor(scaled)) return nullptr;
   const auto n = static_cast<std::uint64_t>(scaled);
   const std::uint64_t whole = n >> 16, frac = n & 0xFFFF;
-  if (whole == 0 || frac == 0) return false;
+  if (whole == 0 || frac == 0) return nullptr;
   // frac / 2^16 = m / 2^d with m odd: exactly d decimals, m · 5^d, the last one a 5.
   static constexpr std::uint64_t kPow5[17] = {1, 5, 25, 125, 625, 3125, 15625, 78125, 390625, 1953125, 9765625,
                                               48828125, 244140625, 1220703125, 6103515625, 30517578125,
@@ -1081,24 +1090,28 @@ bool append_dyadic(std::string& o, double v) {
   const int shift = std::countr_zero(frac);
   const int fraction_digits = 16 - shift;
   std::uint64_t digits = (frac >> shift) * kPow5[fraction_digits];
-  char text[48];
-  char* p = text;
+  char* const start = p;
   if (v < 0) *p++ = '-';
-  p = std::to_chars(p, text + 24, whole).ptr;
-  if ((p - text) - (v < 0) + fraction_digits > 15) return false;
+  p = std::to_chars(p, p + 20, whole).ptr;
+  if ((p - start) - (v < 0) + fraction_digits > 15) return nullptr;
   *p++ = '.';
-  for (int k = fraction_digits - 1; k >= 0; --k, digits /= 10) p[k] = static_cast<char>('0' + digits % 10);
-  o.append(text, static_cast<std::size_t>(p - text + fraction_digits));
-  return true;
+  int k = fraction_digits;
+  for (; k >= 2; k -= 2, digits /= 100) std::memcpy(p + k - 2, kDigitPairs + 2 * (digits % 100), 2);
+  if (k == 1) p[0] = static_cast<char>('0' + digits);
+  return p + fraction_digits;
+}
+
+// The shortest round-trip form of v at p (at most kMaxNumber characters); returns the end.
+char* write_shortest(char* p, double v) {
+  if (char* end = write_dyadic(p, v)) return end;
+  return std::to_chars(p, p + kMaxNumber, v).ptr;
 }
 
 }  // namespace
 
 void append_shortest(std::string& o, double v) {
-  if (append_dyadic(o, v)) return;
-  char tmp[64];
-  const auto res = std::to_chars(tmp, tmp + sizeof tmp, v);
-  o.append(tmp, res.ptr);
+  char tmp[kMaxNumber];
+  o.append(tmp, write_shortest(tmp, v));
 }
 
 namespace {
@@ -1111,20 +1124,20 @@ constexpr const char* kPlotsHeader =
 // value's bits; a miss formats the value and replaces the entry.
 class RepeatedNumbers {
  public:
-  void append(std::string& o, double v) {
+  char* write(char* p, double v) {
     std::uint64_t bits = 0;
     std::memcpy(&bits, &v, sizeof bits);
     Entry& e = table_[static_cast<std::size_t>(((bits ^ (bits >> 31)) * 0x9E3779B97F4A7C15ull) >> (64 - kBits))];
     if (!e.used || e.bits != bits) {
-      const std::size_t at = o.size();
-      append_shortest(o, v);
+      char* end = write_shortest(p, v);
       e.used = true;
       e.bits = bits;
-      e.len = static_cast<std::uint8_t>(o.size() - at);
-      std::memcpy(e.text, o.data() + at, e.len);
-      return;
+      e.len = static_cast<std::uint8_t>(end - p);
+      std::memcpy(e.text, p, e.len);
+      return end;
     }
-    o.append(e.text, e.len);
+    std::memcpy(p, e.text, kMaxNumber);  // the whole entry: a fixed-size copy (the row has room)
+    return p + e.len;
   }
 
  private:
@@ -1133,13 +1146,14 @@ class RepeatedNumbers {
     std::uint64_t bits = 0;
     bool used = false;
     std::uint8_t len = 0;
-    char text[32];  // append_shortest writes at most 24 characters
+    char text[kMaxNumber];
   };
   std::vector<Entry> table_ = std::vector<Entry>(std::size_t{1} << kBits);
 };
 
-// PLOTS.csv rows of an import appended to a buffer: numbers by to_chars (the shortest round-trip
-// form, as format_number), ids escaped once, no string per cell.
+// PLOTS.csv rows of an import written into a buffer: numbers by write_shortest (the shortest
+// round-trip form, as format_number), ids escaped once, no string per cell and no bounds check per
+// character (a row's length is bounded: max_row()).
 class PlotRows {
  public:
   explicit PlotRows(const ImportResult& r) : r_(r) {
@@ -1148,35 +1162,52 @@ class PlotRows {
       if (static_cast<std::size_t>(id) >= targets_.size()) targets_.resize(static_cast<std::size_t>(id) + 1);
       targets_[static_cast<std::size_t>(id)] = csv_escape(name);
     }
+    std::size_t ids = 0, names = 0;
+    for (const std::string& id : sensors_) ids = std::max(ids, id.size());
+    for (const std::string& name : targets_) names = std::max(names, name.size());
+    max_row_ = ids + names + 8 * kMaxNumber + 10;  // 8 numbers, 9 commas, the line break
   }
   std::size_t size() const { return r_.dataset.plots.size(); }
+  std::size_t max_row() const { return max_row_; }
 
-  void append(std::string& o, std::size_t i, RepeatedNumbers& heights) const {
-    const Plot& p = r_.dataset.plots[i];
-    const PlotExtras& e = r_.extras[i];
-    const bool height = !std::isnan(p.height_m);
-    o += sensors_[static_cast<std::size_t>(p.sensor)];
-    o += ',';
-    o += targets_.at(static_cast<std::size_t>(p.target));
-    for (double v : {p.time_s, p.range_m, p.azimuth_deg}) {
-      o += ',';
-      number(o, v);
-    }
-    o += ',';
-    if (!height) number(o, p.elevation_deg);
-    for (const std::optional<double>& v : {e.flight_level, e.ground_speed_mps, e.heading_deg}) {
-      o += ',';
-      if (v) number(o, *v);
-    }
-    o += ',';
-    if (height) heights.append(o, p.height_m);
-    o += '\n';
+  // Rows [lo, hi) appended to o.
+  void append(std::string& o, std::size_t lo, std::size_t hi, RepeatedNumbers& heights) const {
+    const std::size_t at = o.size();
+    o.resize(at + (hi - lo) * max_row_);
+    char* p = o.data() + at;
+    for (std::size_t i = lo; i < hi; ++i) p = write(p, i, heights);
+    o.resize(static_cast<std::size_t>(p - o.data()));
   }
 
  private:
-  static void number(std::string& o, double v) { append_shortest(o, v); }
+  char* write(char* p, std::size_t i, RepeatedNumbers& heights) const {
+    const Plot& pl = r_.dataset.plots[i];
+    const PlotExtras& e = r_.extras[i];
+    const bool height = !std::isnan(pl.height_m);
+    const std::string& sensor = sensors_[static_cast<std::size_t>(pl.sensor)];
+    const std::string& target = targets_.at(static_cast<std::size_t>(pl.target));
+    p = std::copy(sensor.begin(), sensor.end(), p);
+    *p++ = ',';
+    p = std::copy(target.begin(), target.end(), p);
+    for (double v : {pl.time_s, pl.range_m, pl.azimuth_deg}) {
+      *p++ = ',';
+      p = write_shortest(p, v);
+    }
+    *p++ = ',';
+    if (!height) p = write_shortest(p, pl.elevation_deg);
+    for (const std::optional<double>& v : {e.flight_level, e.ground_speed_mps, e.heading_deg}) {
+      *p++ = ',';
+      if (v) p = write_shortest(p, *v);
+    }
+    *p++ = ',';
+    if (height) p = heights.write(p, pl.height_m);
+    *p++ = '\n';
+    return p;
+  }
+
   const ImportResult& r_;
   std::vector<std::string> sensors_, targets_;
+  std::size_t max_row_ = 0;
 };
 
 constexpr std::size_t kRowsBuffer = std::size_t{1} << 20;
@@ -1191,7 +1222,10 @@ class PlotsCsvBuf : public std::streambuf {
     if (gptr() != nullptr && gptr() < egptr()) return traits_type::to_int_type(*gptr());
     if (started_) {
       buf_.clear();
-      while (next_ < rows_.size() && buf_.size() < kRowsBuffer / 16) rows_.append(buf_, next_++, heights_);
+      const std::size_t n = std::max<std::size_t>(1, kRowsBuffer / 16 / rows_.max_row());
+      const std::size_t hi = std::min(rows_.size(), next_ + n);
+      rows_.append(buf_, next_, hi, heights_);
+      next_ = hi;
     }
     started_ = true;
     if (buf_.empty()) return traits_type::eof();
@@ -1228,7 +1262,7 @@ void write_import_plots_csv(const ImportResult& r, std::ostream& out) {
     const std::size_t hi = std::min(rows.size(), lo + kBatch), mid = lo + (hi - lo) / 2;
     auto format = [&](int part) {
       half[part].clear();
-      for (std::size_t i = part == 0 ? lo : mid; i < (part == 0 ? mid : hi); ++i) rows.append(half[part], i, heights[part]);
+      rows.append(half[part], part == 0 ? lo : mid, part == 0 ? mid : hi, heights[part]);
     };
     side_by_side(hi - lo == kBatch && std::thread::hardware_concurrency() >= 2, [&] { format(0); }, [&] { format(1); });
     for (const std::string& o : half) out.write(o.data(), static_cast<std::streamsize>(o.size()));
