@@ -614,3 +614,134 @@ TEST(AsterixCli, QnhLiftsModeCHeightsByTheHydrostaticSlope) {
   EXPECT_GT(compared, 500);
   fs::remove_all(dir);
 }
+
+namespace {
+
+// An aircraft flying east at FL 300 seen by both radars of two_sites(), every 4 s.
+std::vector<Cat048Report> cruising_aircraft(const std::vector<RadarSite>& sites) {
+  std::vector<Cat048Report> reports;
+  for (int k = 0; k < 12; ++k) {
+    const Geodetic g{40.5, -3.2 + 200.0 * 4.0 * k / 85000.0, 300 * 30.48};
+    reports.push_back(report_of(sites[static_cast<std::size_t>(k % 2)], g, 36000.0 + 4.0 * k, 0x3C660C, 300.0));
+  }
+  return reports;
+}
+
+Cat021Report adsb_report(const DataSource& source, double lat_deg, double lon_deg, double t, std::uint32_t address) {
+  Cat021Report r;
+  r.source = source;
+  r.time_applicability_position_s = t;
+  r.position_hr_deg = std::array<double, 2>{lat_deg, lon_deg};
+  r.geometric_height_ft = 30000.0;
+  r.flight_level = 300.0;
+  r.address = address;
+  return r;
+}
+
+FileContents contents_of(const std::vector<Cat048Report>& radar, const std::vector<Cat021Report>& adsb) {
+  std::vector<Bytes> blocks;
+  for (const Cat048Report& r : radar) blocks.push_back(make_block(48, {encode_record(r)}));
+  for (const Cat021Report& r : adsb) blocks.push_back(make_block(21, {encode_record(r)}));
+  return decode_bytes(make_gps(blocks), "synthetic.gps", {});
+}
+
+// What `regbench solve` reads of the import: SENSORS.json and PLOTS.csv through their parsers.
+void reads_back(const ImportResult& r) {
+  EXPECT_NO_THROW(import_as_recorded(r, "SENSORS.json", "PLOTS.csv"));
+  for (const Plot& p : r.dataset.plots) {
+    EXPECT_TRUE(std::isnan(p.height_m) ? std::isfinite(p.elevation_deg) : plausible::kPlotHeight.contains(p.height_m))
+        << p.height_m;
+    EXPECT_TRUE(std::isfinite(p.range_m) && std::isfinite(p.azimuth_deg));
+  }
+  for (const PlotExtras& e : r.extras) {
+    EXPECT_TRUE(!e.flight_level || plausible::kFlightLevel.contains(*e.flight_level)) << *e.flight_level;
+  }
+}
+
+}  // namespace
+
+// A flight level of -2,048 (the lowest I048/090 code) is no aircraft's: it gives no height (nor a
+// flight_level cell), so the plot borrows one or is left out, never a height of -61,816 m that
+// PLOTS.csv's reader refuses.
+TEST(AsterixImport, ImplausibleFlightLevelsGiveNoHeight) {
+  const auto sites = two_sites();
+  std::vector<Cat048Report> reports = cruising_aircraft(sites);
+  reports.push_back(report_of(sites[0], {40.0, -2.0, 9000.0}, 36010.0, 0x4CA123, -2048.0));
+  const ImportResult r = import_reports({contents_of(reports)}, sites, {});
+  EXPECT_EQ(r.dataset.plots.size(), 12u);
+  EXPECT_EQ(r.summary["left_out"].value("no height (no valid Mode C, none of the same aircraft within the window)", 0), 1)
+      << r.summary["left_out"].dump();
+  reads_back(r);
+}
+
+// A CAT021 latitude of 100° (I021/131 holds up to ±180°) is left out with its reason, not
+// written as a row of NaN.
+TEST(AsterixImport, AdsbPositionsOutsideTheGlobeAreLeftOut) {
+  const auto sites = two_sites();
+  const DataSource station{20, 9};
+  const std::vector<Cat021Report> adsb = {adsb_report(station, 40.5, -3.2, 36000.5, 0x3C660C),
+                                          adsb_report(station, 100.0, -3.2, 36004.5, 0x3C660C)};
+  const ImportResult r = import_reports({contents_of(cruising_aircraft(sites), adsb)}, sites, {});
+  EXPECT_EQ(r.summary["left_out"].value("position outside the latitudes and longitudes (I021/130, I021/131)", 0), 1)
+      << r.summary["left_out"].dump();
+  EXPECT_EQ(r.dataset.plots.size(), 13u);
+  reads_back(r);
+}
+
+// An ADS-B ground station reporting with a radar's SAC/SIC (one site for both) is a sensor of
+// its own, "<site>-adsb": SENSORS.json's ids stay unique.
+TEST(AsterixImport, AdsbStationSharingARadarsSourceHasItsOwnId) {
+  const auto sites = two_sites();
+  const DataSource shared{sites[0].sac, sites[0].sic};
+  const std::vector<Cat021Report> adsb = {adsb_report(shared, 40.5, -3.2, 36000.5, 0x3C660C),
+                                          adsb_report(shared, 40.5, -3.19, 36004.5, 0x3C660C)};
+  const ImportResult r = import_reports({contents_of(cruising_aircraft(sites), adsb)}, sites, {});
+  std::set<std::string> ids;
+  for (const Sensor& s : r.dataset.sensors) EXPECT_TRUE(ids.insert(s.id).second) << s.id;
+  EXPECT_EQ(ids, (std::set<std::string>{"north", "south", "north-adsb"}));
+  reads_back(r);
+}
+
+// Import options and SITES.json fields that become SENSORS.json fields are held to SENSORS.json's
+// plausible ranges (core/plausible.hpp), and a file of the three that cannot be written leaves
+// none of them behind.
+TEST(AsterixCli, ImportRefusesWhatItsReaderWouldRefuse) {
+  const fs::path dir = fs::temp_directory_path() / "regbench_asterix_plausible";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string d = dir.string();
+  auto run = [&](const std::string& args) {
+    const int rc = std::system((kBinary + " " + args + " >/dev/null 2>" + d + "/err").c_str());
+    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+  };
+  auto err = [&] {
+    std::ifstream e(dir / "err");
+    return std::string((std::istreambuf_iterator<char>(e)), std::istreambuf_iterator<char>());
+  };
+  const std::string rec = kData + "068test_rrd3.gps";
+  const std::string in = "import asterix " + rec + " --sites " + kData + "sites.json";
+  for (const std::string option : {"--sigma-azimuth-deg 100", "--sigma-range-m 1e9", "--sigma-height-m 0",
+                                    "--geoid-m 5000"}) {
+    EXPECT_EQ(run(in + " " + option + " --out " + d + "/bad"), 2) << option;
+    EXPECT_NE(err().find(option.substr(0, option.find(' '))), std::string::npos) << err();
+    EXPECT_FALSE(fs::exists(dir / "bad")) << option;
+  }
+  // SITES.json: a site height, an antenna height and a rotation period out of range.
+  nlohmann::json sites = read_json_file(kData + "sites.json");
+  for (const auto& [field, value] : {std::pair<std::string, double>{"ground_height_m", 1e9},
+                                     {"antenna_height_m", -1e6}, {"rotation_period_s", -4.0}}) {
+    nlohmann::json s = sites;
+    s["sites"][0][field] = value;
+    std::ofstream(dir / "sites.json") << s.dump(1);
+    EXPECT_EQ(run("import asterix " + rec + " --sites " + d + "/sites.json --out " + d + "/bad"), 2) << field;
+    EXPECT_NE(err().find(field), std::string::npos) << err();
+    EXPECT_FALSE(fs::exists(dir / "bad")) << field;
+  }
+  // PLOTS.csv cannot be written (a directory of that name): no SENSORS.json nor IMPORT.json either.
+  fs::create_directories(dir / "out" / "PLOTS.csv");
+  EXPECT_EQ(run(in + " --out " + d + "/out"), 2);
+  EXPECT_NE(err().find("PLOTS.csv"), std::string::npos) << err();
+  EXPECT_FALSE(fs::exists(dir / "out" / "SENSORS.json"));
+  EXPECT_FALSE(fs::exists(dir / "out" / "IMPORT.json"));
+  fs::remove_all(dir);
+}

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <iostream>
+#include <limits>
 
 #include "cli.hpp"
 #include "regbench/core/error.hpp"
@@ -28,6 +29,14 @@ double number_option(const Args& a, const std::string& name, double fallback, do
   const double v = std::strtod(s.c_str(), &end);
   if (s.empty() || *end != '\0' || !std::isfinite(v)) throw InputError("", 0, name, "not a number: '" + s + "'");
   if (v < lo) throw InputError("", 0, name, "must be >= " + std::to_string(lo));
+  return v;
+}
+
+// A number option inside its plausible range (core/plausible.hpp), the same as the field it
+// becomes in SENSORS.json is checked against.
+double number_option_in(const Args& a, const std::string& name, double fallback, const plausible::Range& range) {
+  const double v = number_option(a, name, fallback, -std::numeric_limits<double>::infinity());
+  plausible::require(v, range, name);
   return v;
 }
 
@@ -94,15 +103,15 @@ class Progress {
 
 ImportOptions import_options(const Args& a) {
   ImportOptions io;
-  io.sigma_range_m = number_option(a, "--sigma-range-m", io.sigma_range_m, 1e-9);
-  io.sigma_azimuth_deg = number_option(a, "--sigma-azimuth-deg", io.sigma_azimuth_deg, 1e-12);
-  io.sigma_elevation_deg = number_option(a, "--sigma-elevation-deg", io.sigma_elevation_deg, 1e-12);
+  io.sigma_range_m = number_option_in(a, "--sigma-range-m", io.sigma_range_m, plausible::kSigmaRange);
+  io.sigma_azimuth_deg = number_option_in(a, "--sigma-azimuth-deg", io.sigma_azimuth_deg, plausible::kSigmaAngle);
+  io.sigma_elevation_deg = number_option_in(a, "--sigma-elevation-deg", io.sigma_elevation_deg, plausible::kSigmaAngle);
   io.gate_speed_mps = number_option(a, "--gate-speed-mps", io.gate_speed_mps, 0.0);
   io.gate_distance_m = number_option(a, "--gate-distance-m", io.gate_distance_m, 0.0);
   io.gate_window_s = number_option(a, "--gate-window-s", io.gate_window_s, 0.0);
   io.height_window_s = number_option(a, "--height-window-s", io.height_window_s, 0.0);
-  io.geoid_m = number_option(a, "--geoid-m", io.geoid_m, -1000.0);
-  io.sigma_height_m = number_option(a, "--sigma-height-m", io.sigma_height_m, 1e-6);
+  io.geoid_m = number_option_in(a, "--geoid-m", io.geoid_m, plausible::kGeoidHeight);
+  io.sigma_height_m = number_option_in(a, "--sigma-height-m", io.sigma_height_m, plausible::kSigmaHeight);
   io.qnh_hpa = number_option(a, "--qnh-hpa", io.qnh_hpa, 870.0);  // below the lowest sea-level pressure seen
   if (io.qnh_hpa > 1090.0) throw InputError("", 0, "--qnh-hpa", "must be <= 1090 (hPa)");
   io.isa_deviation_k = number_option(a, "--isa-deviation-k", io.isa_deviation_k, -80.0);

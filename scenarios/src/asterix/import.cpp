@@ -84,6 +84,16 @@ std::optional<double> height_from_fl(double fl, const ImportOptions& opt) {
   return height_from_flight_level(fl, {opt.qnh_hpa, opt.isa_deviation_k, opt.geoid_m});
 }
 
+// A reported flight level or height as PLOTS.csv accepts it (core/plausible.hpp), else none: a
+// code outside those ranges (FL -2,048, a geometric height of -60 km) is no aircraft's, and a
+// plot written with it would be refused by the reader of the file.
+std::optional<double> plausible_flight_level(double fl) {
+  return plausible::kFlightLevel.contains(fl) ? std::optional<double>(fl) : std::nullopt;
+}
+std::optional<double> plausible_height(std::optional<double> h) {
+  return h && plausible::kPlotHeight.contains(*h) ? h : std::nullopt;
+}
+
 }  // namespace
 
 // ---- sites -----------------------------------------------------------------------------------
@@ -108,9 +118,13 @@ std::vector<RadarSite> parse_sites_json(const nlohmann::json& j, const std::stri
     if (std::abs(r.lat_deg) > 90.0) s.at("lat_deg").fail("must be in [-90, 90]");
     r.lon_deg = s.at("lon_deg").as_number();
     if (std::abs(r.lon_deg) > 180.0) s.at("lon_deg").fail("must be in [-180, 180]");
-    r.ground_height_m = s.at("ground_height_m").as_number();
-    r.antenna_height_m = s.value_or("antenna_height_m", 0.0);
-    r.rotation_period_s = s.value_or("rotation_period_s", 0.0);
+    // The antenna is a sensor's site (SENSORS.json's ranges: plausible.hpp).
+    r.ground_height_m = s.at("ground_height_m").as_number_in(plausible::kSiteUp);
+    if (auto a = s.find("antenna_height_m")) r.antenna_height_m = a->as_number_in(plausible::kSiteUp);
+    if (!plausible::kSiteUp.contains(r.antenna().height_m))
+      s.at("ground_height_m").fail("ground_height_m + antenna_height_m = " + format_number(r.antenna().height_m) +
+                                   " m outside the plausible site heights " + plausible::describe(plausible::kSiteUp));
+    if (auto p = s.find("rotation_period_s")) r.rotation_period_s = p->as_number_in(plausible::kScanPeriod);
     r.type = s.value_or("type", std::string());
     s.done();
     if (!seen.insert({r.sac, r.sic}).second)
@@ -398,6 +412,7 @@ struct ReportImporter::State {
   std::vector<double> height_of_quarter_fl;
   std::optional<double> height(double fl);
   int sensor_for(int kind, const DataSource& src, const RadarSite* site);
+  void distinct_adsb_ids();
   void add_service(const ServiceMessage& m);
   void add_048(const Cat048Report& r);
   void add_021(const Cat021Report& r);
@@ -413,12 +428,12 @@ struct ReportImporter::State {
 std::optional<double> ReportImporter::State::height(double fl) {
   constexpr double kQuarters = 65536.0;
   const double q = fl * 4.0 + kQuarters / 2;
-  if (!(q >= 0.0 && q < kQuarters && q == std::floor(q))) return height_from_fl(fl, opt);
+  if (!(q >= 0.0 && q < kQuarters && q == std::floor(q))) return plausible_height(height_from_fl(fl, opt));
   if (height_of_quarter_fl.empty())
     height_of_quarter_fl.assign(static_cast<std::size_t>(kQuarters), std::numeric_limits<double>::quiet_NaN());
   double& h = height_of_quarter_fl[static_cast<std::size_t>(q)];
   if (std::isnan(h)) h = *height_from_fl(fl, opt);
-  return h;
+  return plausible_height(h);
 }
 
 int ReportImporter::State::sensor_for(int kind, const DataSource& src, const RadarSite* site) {
@@ -439,6 +454,25 @@ int ReportImporter::State::sensor_for(int kind, const DataSource& src, const Rad
   sensors.push_back(e);
   geometry.emplace_back(e.site);  // final for a radar (an ADS-B station's may move; not used for it)
   return sensor_index[key] = static_cast<int>(sensors.size() - 1);
+}
+
+// An ADS-B station named after a site that a radar also reports from (one SAC/SIC for both), or
+// whose "adsb-SAC-SIC" is a site's id, takes "-adsb" after its name: sensor ids are unique.
+void ReportImporter::State::distinct_adsb_ids() {
+  std::set<std::string> taken;
+  for (const SensorEntry& e : sensors)
+    if (!e.reference) taken.insert(e.id);
+  for (const RadarSite& s : sites) taken.insert(s.id);
+  for (SensorEntry& e : sensors) {
+    if (!e.reference) continue;
+    const bool own_site = site_of.count(e.source) && site_of.at(e.source)->id == e.id &&
+                          !std::any_of(sensors.begin(), sensors.end(), [&](const SensorEntry& r) {
+                            return !r.reference && r.id == e.id;
+                          });
+    if (!own_site)
+      while (taken.count(e.id)) e.id += "-adsb";
+    taken.insert(e.id);
+  }
 }
 
 void ReportImporter::State::add_service(const ServiceMessage& m) {
@@ -490,8 +524,8 @@ void ReportImporter::State::add_048(const Cat048Report& r) {
     return leave_out(ps, "no identity (no Mode S address, no track number)");
   }
   if (r.flight_level && !r.flight_level->v && !r.flight_level->g) {
-    c.extras.flight_level = r.flight_level->fl;
-    c.height_m = height(r.flight_level->fl);
+    c.extras.flight_level = plausible_flight_level(r.flight_level->fl);
+    if (c.extras.flight_level) c.height_m = height(r.flight_level->fl);
   }
   if (r.velocity) {
     c.extras.ground_speed_mps = r.velocity->ground_speed_nm_s * kMetresPerNm;
@@ -523,20 +557,22 @@ void ReportImporter::State::add_021(const Cat021Report& r) {
   ++ps.with_position;
   if (!tod) return leave_out(ps, "no time of position (I021/071, I021/073)");
   if (!r.address) return leave_out(ps, "no identity (no I021/080 address)");
+  if (!plausible::kLatitude.contains((*pos)[0]) || !plausible::kLongitude.contains((*pos)[1]))
+    return leave_out(ps, "position outside the latitudes and longitudes (I021/130, I021/131)");
   auto sit = site_of.find(*r.source);
   Candidate c;
   c.sensor = sensor_for(1, *r.source, sit == site_of.end() ? nullptr : sit->second);
   c.t = t;
   c.address = r.address;
   c.key = address_key(*r.address);
-  if (r.flight_level) c.extras.flight_level = *r.flight_level;
+  if (r.flight_level) c.extras.flight_level = plausible_flight_level(*r.flight_level);
   if (r.ground_vector) {
     c.extras.ground_speed_mps = r.ground_vector->ground_speed_nm_s * kMetresPerNm;
     c.extras.heading_deg = r.ground_vector->heading_deg;
   }
   std::optional<double> h;
-  if (r.geometric_height_ft) h = *r.geometric_height_ft * kMetresPerFoot;
-  else if (r.flight_level) h = height(*r.flight_level);
+  if (r.geometric_height_ft) h = plausible_height(*r.geometric_height_ft * kMetresPerFoot);
+  if (!h && c.extras.flight_level) h = height(*c.extras.flight_level);
   if (!h) return leave_out(ps, "no height (I021/140, I021/145)");
   c.height_m = h;
   // Polar about the station's site; range < 0 is impossible here.
@@ -840,6 +876,7 @@ ImportResult ReportImporter::finish(const std::vector<FileContents>& files) {
   // ADS-B stations placed before the first radar was seen are moved to it.
   for (SensorEntry& e : st.sensors)
     if (e.reference && e.id.rfind("adsb-", 0) == 0 && st.first_site) e.site = st.first_site->antenna();
+  st.distinct_adsb_ids();
   const std::size_t targets = st.names.size();
   const std::pair<long, long> heights = borrow_heights(st.cands, targets, st.opt.height_window_s);
   locate(st.cands, st.sensors, st.geometry, st.opt);
@@ -1288,9 +1325,13 @@ RecordedData import_as_recorded(const ImportResult& r, const std::string& sensor
 }
 
 void write_import(const ImportResult& r, const std::string& dir) {
-  write_sensors_json(r.dataset, dir + "/SENSORS.json");
-  write_import_plots_csv(r, dir + "/PLOTS.csv");
-  write_file_atomically(dir + "/IMPORT.json", r.summary.dump(2) + "\n");
+  // The three files are written (to temporary files) before any replaces its target: a file that
+  // cannot be written leaves none of them behind.
+  AtomicFile sensors(dir + "/SENSORS.json"), plots(dir + "/PLOTS.csv"), summary(dir + "/IMPORT.json");
+  sensors.stream() << sensors_to_json(r.dataset).dump(2) << "\n";  // as write_sensors_json
+  write_import_plots_csv(r, plots.stream());
+  summary.stream() << r.summary.dump(2) << "\n";
+  for (AtomicFile* f : {&sensors, &plots, &summary}) f->commit();
 }
 
 }  // namespace regbench::scenarios::asterix

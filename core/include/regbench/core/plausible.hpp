@@ -56,6 +56,9 @@ inline constexpr Range kSigmaAngle{1e-9, 10.0, "deg"};   // azimuth and elevatio
 inline constexpr Range kSigmaHeight{1e-6, 1e5, "m"};
 // Effective-Earth factor of a range–azimuth–height sensor (1 geometric, 4/3 standard refraction).
 inline constexpr Range kEarthRadiusFactor{0.5, 4.0, ""};
+// The geoid's height above the WGS-84 ellipsoid (ASTERIX import --geoid-m): -106 m to +85 m on
+// Earth, with room for a local or approximate model.
+inline constexpr Range kGeoidHeight{-200.0, 200.0, "m"};
 // Search bounds (and true biases of a scenario), per bias component.
 inline constexpr Range kBiasRange{-1e5, 1e5, "m"};
 inline constexpr Range kBiasAzimuth{-180.0, 180.0, "deg"};
