@@ -13,6 +13,7 @@
 #include <limits>
 #include <set>
 #include <istream>
+#include <iterator>
 #include <ostream>
 #include <streambuf>
 #include <condition_variable>
@@ -83,6 +84,16 @@ std::optional<double> height_from_fl(double fl, const ImportOptions& opt) {
   return height_from_flight_level(fl, {opt.qnh_hpa, opt.isa_deviation_k, opt.geoid_m});
 }
 
+// A reported flight level or height as PLOTS.csv accepts it (core/plausible.hpp), else none: a
+// code outside those ranges (FL -2,048, a geometric height of -60 km) is no aircraft's, and a
+// plot written with it would be refused by the reader of the file.
+std::optional<double> plausible_flight_level(double fl) {
+  return plausible::kFlightLevel.contains(fl) ? std::optional<double>(fl) : std::nullopt;
+}
+std::optional<double> plausible_height(std::optional<double> h) {
+  return h && plausible::kPlotHeight.contains(*h) ? h : std::nullopt;
+}
+
 }  // namespace
 
 // ---- sites -----------------------------------------------------------------------------------
@@ -107,9 +118,13 @@ std::vector<RadarSite> parse_sites_json(const nlohmann::json& j, const std::stri
     if (std::abs(r.lat_deg) > 90.0) s.at("lat_deg").fail("must be in [-90, 90]");
     r.lon_deg = s.at("lon_deg").as_number();
     if (std::abs(r.lon_deg) > 180.0) s.at("lon_deg").fail("must be in [-180, 180]");
-    r.ground_height_m = s.at("ground_height_m").as_number();
-    r.antenna_height_m = s.value_or("antenna_height_m", 0.0);
-    r.rotation_period_s = s.value_or("rotation_period_s", 0.0);
+    // The antenna is a sensor's site (SENSORS.json's ranges: plausible.hpp).
+    r.ground_height_m = s.at("ground_height_m").as_number_in(plausible::kSiteUp);
+    if (auto a = s.find("antenna_height_m")) r.antenna_height_m = a->as_number_in(plausible::kSiteUp);
+    if (!plausible::kSiteUp.contains(r.antenna().height_m))
+      s.at("ground_height_m").fail("ground_height_m + antenna_height_m = " + format_number(r.antenna().height_m) +
+                                   " m outside the plausible site heights " + plausible::describe(plausible::kSiteUp));
+    if (auto p = s.find("rotation_period_s")) r.rotation_period_s = p->as_number_in(plausible::kScanPeriod);
     r.type = s.value_or("type", std::string());
     s.done();
     if (!seen.insert({r.sac, r.sic}).second)
@@ -397,6 +412,7 @@ struct ReportImporter::State {
   std::vector<double> height_of_quarter_fl;
   std::optional<double> height(double fl);
   int sensor_for(int kind, const DataSource& src, const RadarSite* site);
+  void distinct_adsb_ids();
   void add_service(const ServiceMessage& m);
   void add_048(const Cat048Report& r);
   void add_021(const Cat021Report& r);
@@ -412,12 +428,12 @@ struct ReportImporter::State {
 std::optional<double> ReportImporter::State::height(double fl) {
   constexpr double kQuarters = 65536.0;
   const double q = fl * 4.0 + kQuarters / 2;
-  if (!(q >= 0.0 && q < kQuarters && q == std::floor(q))) return height_from_fl(fl, opt);
+  if (!(q >= 0.0 && q < kQuarters && q == std::floor(q))) return plausible_height(height_from_fl(fl, opt));
   if (height_of_quarter_fl.empty())
     height_of_quarter_fl.assign(static_cast<std::size_t>(kQuarters), std::numeric_limits<double>::quiet_NaN());
   double& h = height_of_quarter_fl[static_cast<std::size_t>(q)];
   if (std::isnan(h)) h = *height_from_fl(fl, opt);
-  return h;
+  return plausible_height(h);
 }
 
 int ReportImporter::State::sensor_for(int kind, const DataSource& src, const RadarSite* site) {
@@ -438,6 +454,25 @@ int ReportImporter::State::sensor_for(int kind, const DataSource& src, const Rad
   sensors.push_back(e);
   geometry.emplace_back(e.site);  // final for a radar (an ADS-B station's may move; not used for it)
   return sensor_index[key] = static_cast<int>(sensors.size() - 1);
+}
+
+// An ADS-B station named after a site that a radar also reports from (one SAC/SIC for both), or
+// whose "adsb-SAC-SIC" is a site's id, takes "-adsb" after its name: sensor ids are unique.
+void ReportImporter::State::distinct_adsb_ids() {
+  std::set<std::string> taken;
+  for (const SensorEntry& e : sensors)
+    if (!e.reference) taken.insert(e.id);
+  for (const RadarSite& s : sites) taken.insert(s.id);
+  for (SensorEntry& e : sensors) {
+    if (!e.reference) continue;
+    const bool own_site = site_of.count(e.source) && site_of.at(e.source)->id == e.id &&
+                          !std::any_of(sensors.begin(), sensors.end(), [&](const SensorEntry& r) {
+                            return !r.reference && r.id == e.id;
+                          });
+    if (!own_site)
+      while (taken.count(e.id)) e.id += "-adsb";
+    taken.insert(e.id);
+  }
 }
 
 void ReportImporter::State::add_service(const ServiceMessage& m) {
@@ -489,8 +524,8 @@ void ReportImporter::State::add_048(const Cat048Report& r) {
     return leave_out(ps, "no identity (no Mode S address, no track number)");
   }
   if (r.flight_level && !r.flight_level->v && !r.flight_level->g) {
-    c.extras.flight_level = r.flight_level->fl;
-    c.height_m = height(r.flight_level->fl);
+    c.extras.flight_level = plausible_flight_level(r.flight_level->fl);
+    if (c.extras.flight_level) c.height_m = height(r.flight_level->fl);
   }
   if (r.velocity) {
     c.extras.ground_speed_mps = r.velocity->ground_speed_nm_s * kMetresPerNm;
@@ -522,20 +557,22 @@ void ReportImporter::State::add_021(const Cat021Report& r) {
   ++ps.with_position;
   if (!tod) return leave_out(ps, "no time of position (I021/071, I021/073)");
   if (!r.address) return leave_out(ps, "no identity (no I021/080 address)");
+  if (!plausible::kLatitude.contains((*pos)[0]) || !plausible::kLongitude.contains((*pos)[1]))
+    return leave_out(ps, "position outside the latitudes and longitudes (I021/130, I021/131)");
   auto sit = site_of.find(*r.source);
   Candidate c;
   c.sensor = sensor_for(1, *r.source, sit == site_of.end() ? nullptr : sit->second);
   c.t = t;
   c.address = r.address;
   c.key = address_key(*r.address);
-  if (r.flight_level) c.extras.flight_level = *r.flight_level;
+  if (r.flight_level) c.extras.flight_level = plausible_flight_level(*r.flight_level);
   if (r.ground_vector) {
     c.extras.ground_speed_mps = r.ground_vector->ground_speed_nm_s * kMetresPerNm;
     c.extras.heading_deg = r.ground_vector->heading_deg;
   }
   std::optional<double> h;
-  if (r.geometric_height_ft) h = *r.geometric_height_ft * kMetresPerFoot;
-  else if (r.flight_level) h = height(*r.flight_level);
+  if (r.geometric_height_ft) h = plausible_height(*r.geometric_height_ft * kMetresPerFoot);
+  if (!h && c.extras.flight_level) h = height(*c.extras.flight_level);
   if (!h) return leave_out(ps, "no height (I021/140, I021/145)");
   c.height_m = h;
   // Polar about the station's site; range < 0 is impossible here.
@@ -839,6 +876,7 @@ ImportResult ReportImporter::finish(const std::vector<FileContents>& files) {
   // ADS-B stations placed before the first radar was seen are moved to it.
   for (SensorEntry& e : st.sensors)
     if (e.reference && e.id.rfind("adsb-", 0) == 0 && st.first_site) e.site = st.first_site->antenna();
+  st.distinct_adsb_ids();
   const std::size_t targets = st.names.size();
   const std::pair<long, long> heights = borrow_heights(st.cands, targets, st.opt.height_window_s);
   locate(st.cands, st.sensors, st.geometry, st.opt);
@@ -924,16 +962,22 @@ namespace {
 
 // Batches of decoded blocks handed from the reading thread to the importing one. At most
 // kInFlight batches wait: when the reading runs ahead it waits, so that the memory held does not
-// grow with the file.
+// grow with the file. The importer hands every batch back once imported, and the reader decodes
+// the next blocks into their storage: the reports' memory is then allocated once and reused on
+// one thread (freed on the importing thread, it went back to the reader's arena, which shrank and
+// grew again by system calls and page faults, batch after batch).
 class BlockQueue {
  public:
   static constexpr std::size_t kInFlight = 4;
   // The reader's side: false once the importer has given up (the reader then stops).
-  bool push(std::vector<DecodedBlock>&& batch) {
+  // The batches imported since are appended to `spent`.
+  bool push(std::vector<DecodedBlock>&& batch, std::vector<DecodedBlock>& spent) {
     std::unique_lock<std::mutex> lock(m_);
     room_.wait(lock, [&] { return q_.size() < kInFlight || cancelled_; });
     if (cancelled_) return false;
     q_.push_back(std::move(batch));
+    for (std::vector<DecodedBlock>& b : spent_) std::move(b.begin(), b.end(), std::back_inserter(spent));
+    spent_.clear();
     ready_.notify_one();
     return true;
   }
@@ -954,6 +998,11 @@ class BlockQueue {
     room_.notify_one();
     return true;
   }
+  // The importer's side: a batch imported, for the reader to free.
+  void give_back(std::vector<DecodedBlock>&& batch) {
+    std::lock_guard<std::mutex> lock(m_);
+    spent_.push_back(std::move(batch));
+  }
   void cancel() {
     std::lock_guard<std::mutex> lock(m_);
     cancelled_ = true;
@@ -965,20 +1014,22 @@ class BlockQueue {
   std::mutex m_;
   std::condition_variable ready_, room_;
   std::deque<std::vector<DecodedBlock>> q_;
+  std::vector<std::vector<DecodedBlock>> spent_;
   bool closed_ = false, cancelled_ = false;
   std::exception_ptr error_;
 };
 
 struct Cancelled {};
 
-// The reading thread: every file's blocks, in file order, in batches of about kBatchBytes.
+// The reading thread: every file's blocks, in file order, in batches of about kBatchBytes of the
+// recording (decoded, a report takes some 17 times its octets: the batches in flight stay a few MB).
 void read_into(const std::vector<std::string>& paths, const ReadOptions& read, BlockQueue& queue,
                std::vector<FileContents>& files) {
-  constexpr std::size_t kBatchBytes = std::size_t{1} << 18;
-  std::vector<DecodedBlock> batch;
+  constexpr std::size_t kBatchBytes = std::size_t{1} << 16;
+  std::vector<DecodedBlock> batch, spent;  // spent: blocks imported, whose storage is decoded into
   std::size_t bytes = 0;
   auto flush = [&] {
-    if (!batch.empty() && !queue.push(std::move(batch))) throw Cancelled{};
+    if (!batch.empty() && !queue.push(std::move(batch), spent)) throw Cancelled{};
     batch = {};
     bytes = 0;
   };
@@ -987,6 +1038,10 @@ void read_into(const std::vector<std::string>& paths, const ReadOptions& read, B
       files.push_back(stream_asterix_file(path, read, [&](DecodedBlock& b) {
         bytes += b.length;
         batch.push_back(std::move(b));
+        if (!spent.empty()) {
+          b = std::move(spent.back());
+          spent.pop_back();
+        }
         if (bytes >= kBatchBytes) flush();
       }));
       flush();
@@ -1009,8 +1064,11 @@ std::vector<FileContents> read_beside(const std::vector<std::string>& paths, con
   std::thread reader([&] { read_into(paths, read, queue, files); });
   try {
     std::vector<DecodedBlock> batch;
-    while (queue.pop(batch))
+    while (queue.pop(batch)) {
       for (DecodedBlock& b : batch) importer.add(b);
+      queue.give_back(std::move(batch));
+      batch = {};
+    }
   } catch (...) {
     queue.cancel();
     reader.join();
@@ -1042,17 +1100,26 @@ ImportResult import_asterix_files(const std::vector<std::string>& paths, const s
 
 namespace {
 
-// v as [-]I.F when v = N / 2^16 exactly, |v| >= 1, not an integer, with at most 15 significant
+// The longest text write_shortest writes (std::to_chars' shortest form of a double: 24).
+constexpr std::size_t kMaxNumber = 24;
+
+// The digits of 00 to 99, two at a time.
+constexpr char kDigitPairs[] =
+    "00010203040506070809101112131415161718192021222324252627282930313233343536373839"
+    "40414243444546474849505152535455565758596061626364656667686970717273747576777879"
+    "8081828384858687888990919293949596979899";
+
+// v as [-]I.F at p when v = N / 2^16 exactly, |v| >= 1, not an integer, with at most 15 significant
 // digits: then the exact decimal is the shortest form that reads back (any other decimal of as
 // many digits is more than half an ulp away) and the fixed form is shorter than the scientific
-// one. False otherwise.
-bool append_dyadic(std::string& o, double v) {
+// one. Returns the end, or null (nothing written that counts) otherwise.
+char* write_dyadic(char* p, double v) {
   constexpr double kScale = 65536.0, kLimit = 9007199254740992.0;  // 2^16, 2^53
   const double scaled = std::abs(v) * kScale;
-  if (!(scaled < kLimit) || scaled != std::floor(scaled)) return false;
+  if (!(scaled < kLimit) || scaled != std::floor(scaled)) return nullptr;
   const auto n = static_cast<std::uint64_t>(scaled);
   const std::uint64_t whole = n >> 16, frac = n & 0xFFFF;
-  if (whole == 0 || frac == 0) return false;
+  if (whole == 0 || frac == 0) return nullptr;
   // frac / 2^16 = m / 2^d with m odd: exactly d decimals, m · 5^d, the last one a 5.
   static constexpr std::uint64_t kPow5[17] = {1, 5, 25, 125, 625, 3125, 15625, 78125, 390625, 1953125, 9765625,
                                               48828125, 244140625, 1220703125, 6103515625, 30517578125,
@@ -1060,24 +1127,28 @@ bool append_dyadic(std::string& o, double v) {
   const int shift = std::countr_zero(frac);
   const int fraction_digits = 16 - shift;
   std::uint64_t digits = (frac >> shift) * kPow5[fraction_digits];
-  char text[48];
-  char* p = text;
+  char* const start = p;
   if (v < 0) *p++ = '-';
-  p = std::to_chars(p, text + 24, whole).ptr;
-  if ((p - text) - (v < 0) + fraction_digits > 15) return false;
+  p = std::to_chars(p, p + 20, whole).ptr;
+  if ((p - start) - (v < 0) + fraction_digits > 15) return nullptr;
   *p++ = '.';
-  for (int k = fraction_digits - 1; k >= 0; --k, digits /= 10) p[k] = static_cast<char>('0' + digits % 10);
-  o.append(text, static_cast<std::size_t>(p - text + fraction_digits));
-  return true;
+  int k = fraction_digits;
+  for (; k >= 2; k -= 2, digits /= 100) std::memcpy(p + k - 2, kDigitPairs + 2 * (digits % 100), 2);
+  if (k == 1) p[0] = static_cast<char>('0' + digits);
+  return p + fraction_digits;
+}
+
+// The shortest round-trip form of v at p (at most kMaxNumber characters); returns the end.
+char* write_shortest(char* p, double v) {
+  if (char* end = write_dyadic(p, v)) return end;
+  return std::to_chars(p, p + kMaxNumber, v).ptr;
 }
 
 }  // namespace
 
 void append_shortest(std::string& o, double v) {
-  if (append_dyadic(o, v)) return;
-  char tmp[64];
-  const auto res = std::to_chars(tmp, tmp + sizeof tmp, v);
-  o.append(tmp, res.ptr);
+  char tmp[kMaxNumber];
+  o.append(tmp, write_shortest(tmp, v));
 }
 
 namespace {
@@ -1090,20 +1161,20 @@ constexpr const char* kPlotsHeader =
 // value's bits; a miss formats the value and replaces the entry.
 class RepeatedNumbers {
  public:
-  void append(std::string& o, double v) {
+  char* write(char* p, double v) {
     std::uint64_t bits = 0;
     std::memcpy(&bits, &v, sizeof bits);
     Entry& e = table_[static_cast<std::size_t>(((bits ^ (bits >> 31)) * 0x9E3779B97F4A7C15ull) >> (64 - kBits))];
     if (!e.used || e.bits != bits) {
-      const std::size_t at = o.size();
-      append_shortest(o, v);
+      char* end = write_shortest(p, v);
       e.used = true;
       e.bits = bits;
-      e.len = static_cast<std::uint8_t>(o.size() - at);
-      std::memcpy(e.text, o.data() + at, e.len);
-      return;
+      e.len = static_cast<std::uint8_t>(end - p);
+      std::memcpy(e.text, p, e.len);
+      return end;
     }
-    o.append(e.text, e.len);
+    std::memcpy(p, e.text, kMaxNumber);  // the whole entry: a fixed-size copy (the row has room)
+    return p + e.len;
   }
 
  private:
@@ -1112,13 +1183,14 @@ class RepeatedNumbers {
     std::uint64_t bits = 0;
     bool used = false;
     std::uint8_t len = 0;
-    char text[32];  // append_shortest writes at most 24 characters
+    char text[kMaxNumber];
   };
   std::vector<Entry> table_ = std::vector<Entry>(std::size_t{1} << kBits);
 };
 
-// PLOTS.csv rows of an import appended to a buffer: numbers by to_chars (the shortest round-trip
-// form, as format_number), ids escaped once, no string per cell.
+// PLOTS.csv rows of an import written into a buffer: numbers by write_shortest (the shortest
+// round-trip form, as format_number), ids escaped once, no string per cell and no bounds check per
+// character (a row's length is bounded: max_row()).
 class PlotRows {
  public:
   explicit PlotRows(const ImportResult& r) : r_(r) {
@@ -1127,35 +1199,52 @@ class PlotRows {
       if (static_cast<std::size_t>(id) >= targets_.size()) targets_.resize(static_cast<std::size_t>(id) + 1);
       targets_[static_cast<std::size_t>(id)] = csv_escape(name);
     }
+    std::size_t ids = 0, names = 0;
+    for (const std::string& id : sensors_) ids = std::max(ids, id.size());
+    for (const std::string& name : targets_) names = std::max(names, name.size());
+    max_row_ = ids + names + 8 * kMaxNumber + 10;  // 8 numbers, 9 commas, the line break
   }
   std::size_t size() const { return r_.dataset.plots.size(); }
+  std::size_t max_row() const { return max_row_; }
 
-  void append(std::string& o, std::size_t i, RepeatedNumbers& heights) const {
-    const Plot& p = r_.dataset.plots[i];
-    const PlotExtras& e = r_.extras[i];
-    const bool height = !std::isnan(p.height_m);
-    o += sensors_[static_cast<std::size_t>(p.sensor)];
-    o += ',';
-    o += targets_.at(static_cast<std::size_t>(p.target));
-    for (double v : {p.time_s, p.range_m, p.azimuth_deg}) {
-      o += ',';
-      number(o, v);
-    }
-    o += ',';
-    if (!height) number(o, p.elevation_deg);
-    for (const std::optional<double>& v : {e.flight_level, e.ground_speed_mps, e.heading_deg}) {
-      o += ',';
-      if (v) number(o, *v);
-    }
-    o += ',';
-    if (height) heights.append(o, p.height_m);
-    o += '\n';
+  // Rows [lo, hi) appended to o.
+  void append(std::string& o, std::size_t lo, std::size_t hi, RepeatedNumbers& heights) const {
+    const std::size_t at = o.size();
+    o.resize(at + (hi - lo) * max_row_);
+    char* p = o.data() + at;
+    for (std::size_t i = lo; i < hi; ++i) p = write(p, i, heights);
+    o.resize(static_cast<std::size_t>(p - o.data()));
   }
 
  private:
-  static void number(std::string& o, double v) { append_shortest(o, v); }
+  char* write(char* p, std::size_t i, RepeatedNumbers& heights) const {
+    const Plot& pl = r_.dataset.plots[i];
+    const PlotExtras& e = r_.extras[i];
+    const bool height = !std::isnan(pl.height_m);
+    const std::string& sensor = sensors_[static_cast<std::size_t>(pl.sensor)];
+    const std::string& target = targets_.at(static_cast<std::size_t>(pl.target));
+    p = std::copy(sensor.begin(), sensor.end(), p);
+    *p++ = ',';
+    p = std::copy(target.begin(), target.end(), p);
+    for (double v : {pl.time_s, pl.range_m, pl.azimuth_deg}) {
+      *p++ = ',';
+      p = write_shortest(p, v);
+    }
+    *p++ = ',';
+    if (!height) p = write_shortest(p, pl.elevation_deg);
+    for (const std::optional<double>& v : {e.flight_level, e.ground_speed_mps, e.heading_deg}) {
+      *p++ = ',';
+      if (v) p = write_shortest(p, *v);
+    }
+    *p++ = ',';
+    if (height) p = heights.write(p, pl.height_m);
+    *p++ = '\n';
+    return p;
+  }
+
   const ImportResult& r_;
   std::vector<std::string> sensors_, targets_;
+  std::size_t max_row_ = 0;
 };
 
 constexpr std::size_t kRowsBuffer = std::size_t{1} << 20;
@@ -1170,7 +1259,10 @@ class PlotsCsvBuf : public std::streambuf {
     if (gptr() != nullptr && gptr() < egptr()) return traits_type::to_int_type(*gptr());
     if (started_) {
       buf_.clear();
-      while (next_ < rows_.size() && buf_.size() < kRowsBuffer / 16) rows_.append(buf_, next_++, heights_);
+      const std::size_t n = std::max<std::size_t>(1, kRowsBuffer / 16 / rows_.max_row());
+      const std::size_t hi = std::min(rows_.size(), next_ + n);
+      rows_.append(buf_, next_, hi, heights_);
+      next_ = hi;
     }
     started_ = true;
     if (buf_.empty()) return traits_type::eof();
@@ -1207,7 +1299,7 @@ void write_import_plots_csv(const ImportResult& r, std::ostream& out) {
     const std::size_t hi = std::min(rows.size(), lo + kBatch), mid = lo + (hi - lo) / 2;
     auto format = [&](int part) {
       half[part].clear();
-      for (std::size_t i = part == 0 ? lo : mid; i < (part == 0 ? mid : hi); ++i) rows.append(half[part], i, heights[part]);
+      rows.append(half[part], part == 0 ? lo : mid, part == 0 ? mid : hi, heights[part]);
     };
     side_by_side(hi - lo == kBatch && std::thread::hardware_concurrency() >= 2, [&] { format(0); }, [&] { format(1); });
     for (const std::string& o : half) out.write(o.data(), static_cast<std::streamsize>(o.size()));
@@ -1233,9 +1325,13 @@ RecordedData import_as_recorded(const ImportResult& r, const std::string& sensor
 }
 
 void write_import(const ImportResult& r, const std::string& dir) {
-  write_sensors_json(r.dataset, dir + "/SENSORS.json");
-  write_import_plots_csv(r, dir + "/PLOTS.csv");
-  write_file_atomically(dir + "/IMPORT.json", r.summary.dump(2) + "\n");
+  // The three files are written (to temporary files) before any replaces its target: a file that
+  // cannot be written leaves none of them behind.
+  AtomicFile sensors(dir + "/SENSORS.json"), plots(dir + "/PLOTS.csv"), summary(dir + "/IMPORT.json");
+  sensors.stream() << sensors_to_json(r.dataset).dump(2) << "\n";  // as write_sensors_json
+  write_import_plots_csv(r, plots.stream());
+  summary.stream() << r.summary.dump(2) << "\n";
+  for (AtomicFile* f : {&sensors, &plots, &summary}) f->commit();
 }
 
 }  // namespace regbench::scenarios::asterix
