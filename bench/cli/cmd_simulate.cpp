@@ -25,7 +25,8 @@ int cmd_simulate(int argc, char** argv) {
         "                         [--force] [--max-plots P]\n\n"
         "Writes trial T of grid point G (defaults 0, 0; base seed S, default 1: the same trial as\n"
         "`regbench run SCENARIO --seed S`) as recorded data: DIR/SENSORS.json, DIR/PLOTS.csv and\n"
-        "DIR/TRUTH.json (the true biases per sensor, convention measured = true + bias, and the seed).\n"
+        "DIR/TRUTH.json (the true biases per sensor, convention measured = true + bias, and the seed;\n"
+        "where a bias varies in time, its b(t): parameters and a sampled series).\n"
         "DIR must be new or empty unless --force. A trial of more than P plots (default 1e7) is refused\n"
         "before anything is allocated.\n"
         "Then: regbench solve --sensors DIR/SENSORS.json --plots DIR/PLOTS.csv\n\n"
@@ -51,11 +52,8 @@ int cmd_simulate(int argc, char** argv) {
   if (a.has("--asterix")) write_simulation_asterix(a, sim, grid[static_cast<std::size_t>(g)].spec, dir);
   write_sensors_json(sim.dataset, dir + "/SENSORS.json");
   write_plots_csv(sim.dataset, dir + "/PLOTS.csv");
-  nlohmann::json truth = {{"scenario", spec.name}, {"grid_point", g}, {"grid_label", grid[static_cast<std::size_t>(g)].label},
-                          {"trial", t}, {"base_seed", base}, {"trial_seed", seed},
-                          {"convention", "measured = true + bias"},
-                          {"biases", biases_to_json(sim.dataset.sensors, sim.biases)},
-                          {"plots", sim.dataset.plots.size()}, {"outliers", sim.num_outliers()}};
+  const GridPoint& point = grid[static_cast<std::size_t>(g)];
+  const nlohmann::json truth = truth_json(sim, {spec.name, g, point.label, t, base}, point.spec.duration_s);
   write_file_atomically(dir + "/TRUTH.json", truth.dump(2) + "\n");
   std::cerr << "regbench: wrote " << dir << "/SENSORS.json, PLOTS.csv (" << sim.dataset.plots.size()
             << " plots), TRUTH.json\n";

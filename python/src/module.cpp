@@ -108,11 +108,7 @@ py::tuple simulate_trial(bool is_json, const std::string& value, std::uint64_t b
   const Simulation sim = simulate(point.spec, seed);
   std::ostringstream csv;
   write_plots_csv(sim.dataset, csv);
-  const nlohmann::json truth = {{"scenario", spec.name}, {"grid_point", grid_point}, {"grid_label", point.label},
-                                {"trial", trial}, {"base_seed", base}, {"trial_seed", seed},
-                                {"convention", "measured = true + bias"},
-                                {"biases", biases_to_json(sim.dataset.sensors, sim.biases)},
-                                {"plots", sim.dataset.plots.size()}, {"outliers", sim.num_outliers()}};
+  const nlohmann::json truth = truth_json(sim, {spec.name, grid_point, point.label, trial, base}, point.spec.duration_s);
   return py::make_tuple(sensors_to_json(sim.dataset).dump(), csv.str(), truth.dump());
 }
 

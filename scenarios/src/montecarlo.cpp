@@ -540,11 +540,14 @@ MethodRun run_method(const Problem& problem, const MethodSpec& method, long max_
   return run;
 }
 
-std::vector<std::string> trial_columns(const BiasLayout& layout) {
+std::vector<std::string> trial_columns(const BiasLayout& layout, bool varying) {
   std::vector<std::string> c = fixed_trial_columns();
   for (const auto& p : layout.parameters())
     for (const char* pre : {"true_", "est_", "err_", "obs_err_", "crlb_sigma_", "epoch_crlb_sigma_", "sd_"})
       c.push_back(pre + p.name);
+  if (varying)
+    for (const auto& p : layout.parameters())
+      for (const char* pre : {"true_min_", "true_max_"}) c.push_back(pre + p.name);
   c.push_back("message");
   return c;
 }
@@ -561,7 +564,12 @@ const std::vector<std::string>& timing_columns() {
   return c;
 }
 
-JobRows run_job(const GridPoint& point, int trial, const RunConfig& config, const BiasLayout& layout) {
+bool bias_varies(const std::vector<GridPoint>& grid) {
+  return std::any_of(grid.begin(), grid.end(), [](const GridPoint& g) { return g.spec.has_bias_variation(); });
+}
+
+JobRows run_job(const GridPoint& point, int trial, const RunConfig& config, const BiasLayout& layout,
+                bool varying) {
   JobRows out;
   const std::uint64_t seed =
       derive_seed(config.seed, static_cast<std::uint64_t>(point.index), static_cast<std::uint64_t>(trial));
@@ -573,6 +581,7 @@ JobRows run_job(const GridPoint& point, int trial, const RunConfig& config, cons
   std::string setup_error;
   // crlb: the raw-plot bound under the simulated motion; epoch_crlb: the epoch model's figure.
   std::vector<double> truth = nan_params, crlb = nan_params, epoch_crlb = nan_params, scales;
+  std::vector<double> truth_min = nan_params, truth_max = nan_params;  // of b(t), when it varies
   std::optional<Observability> obs;
   double rms_before = kNaN, rms_truth = kNaN;
   PairFigures before;
@@ -580,6 +589,10 @@ JobRows run_job(const GridPoint& point, int trial, const RunConfig& config, cons
     Simulation sim = simulate(point.spec, seed, config.max_plots);
     problem.emplace(std::move(sim.dataset), point.spec.alignment);
     truth = problem->layout().to_params(sim.biases);
+    if (varying) {
+      truth_min = problem->layout().to_params(sim.biases_vary() ? sim.bias_min : sim.biases);
+      truth_max = problem->layout().to_params(sim.biases_vary() ? sim.bias_max : sim.biases);
+    }
     obs = truth_raw_plot_bound(*problem, sim).information;
     crlb = obs->crlb_sigma;
     epoch_crlb = analyse_observability(*problem, sim.biases).crlb_sigma;
@@ -662,6 +675,11 @@ JobRows run_job(const GridPoint& point, int trial, const RunConfig& config, cons
       num(epoch_crlb[k]);
       num(sd[k]);
     }
+    if (varying)
+      for (int k = 0; k < np; ++k) {
+        num(truth_min[k]);
+        num(truth_max[k]);
+      }
     std::string msg = r.message;
     std::replace(msg.begin(), msg.end(), '\n', ' ');
     row.push_back(msg);
@@ -736,14 +754,15 @@ class ThreadExecutor final : public JobExecutor {
 }  // namespace
 
 JobRunner::JobRunner(const RunConfig& config)
-    : config_(config), grid_(expand_sweep(config.spec)), layout_(common_layout(grid_, config.spec.file)) {
+    : config_(config), grid_(expand_sweep(config.spec)), layout_(common_layout(grid_, config.spec.file)),
+      bias_varies_(bias_varies(grid_)) {
   config_.executor = nullptr;
 }
 
 JobRows JobRunner::operator()(long job) const {
   if (job < 0 || job >= num_jobs()) throw std::out_of_range("job " + std::to_string(job) + " out of range");
   return run_job(grid_[static_cast<std::size_t>(job / config_.trials)], static_cast<int>(job % config_.trials),
-                 config_, layout_);
+                 config_, layout_, bias_varies_);
 }
 
 namespace {
@@ -804,7 +823,8 @@ RunStats run_monte_carlo(const RunConfig& config) {
   check_methods_on_first_trial(grid.front(), config);
   const nlohmann::json run = run_json_of(config, grid, layout);
   const std::vector<std::string> labels = labels_of(run);
-  const auto tcols = trial_columns(layout), rcols = trace_columns(layout);
+  const bool varies = bias_varies(grid);
+  const auto tcols = trial_columns(layout, varies), rcols = trace_columns(layout);
 
   std::error_code ec;
   fs::create_directories(dir, ec);
@@ -896,7 +916,7 @@ RunStats run_monte_carlo(const RunConfig& config) {
   };
   auto run_one = [&](long j) {
     return run_job(grid[static_cast<std::size_t>(j / config.trials)], static_cast<int>(j % config.trials),
-                   config, layout);
+                   config, layout, varies);
   };
   ThreadExecutor threads(config.threads);
   try {

@@ -66,6 +66,14 @@ std::string_view motion_name(Motion m) {
   return "?";
 }
 
+bool SensorSpec::varies() const {
+  return std::any_of(variation.begin(), variation.end(), [](const BiasVariationSpec& v) { return v.any(); });
+}
+
+bool ScenarioSpec::has_bias_variation() const {
+  return std::any_of(sensors.begin(), sensors.end(), [](const SensorSpec& s) { return s.varies(); });
+}
+
 int ScenarioSpec::num_targets() const {
   int n = 0;
   for (const auto& g : targets) n += g.count;
@@ -114,6 +122,35 @@ Drawn drawn_or(FieldReader& r, std::string_view key, Drawn fallback) {
   return f ? parse_drawn(*f) : fallback;
 }
 
+// One component's "bias_variation" entry (scenario.hpp BiasVariationSpec).
+BiasVariationSpec parse_variation(FieldReader r) {
+  if (!r.is_object()) r.fail("expected {\"drift_rate\", \"step\": {\"size\", \"time_s\"}, \"daily\": {\"amplitude\", \"phase_deg\", \"period_s\"}}");
+  BiasVariationSpec v;
+  v.drift_rate = drawn_or(r, "drift_rate", v.drift_rate);
+  if (auto st = r.find("step")) {
+    if (!st->is_object()) st->fail("expected {\"size\": s, \"time_s\": t}");
+    v.step_size = parse_drawn(st->at("size"));
+    v.step_time_s = parse_drawn(st->at("time_s"));
+    st->done();
+  }
+  if (auto d = r.find("daily")) {
+    if (!d->is_object()) d->fail("expected {\"amplitude\": A, \"phase_deg\": phi, \"period_s\": P}");
+    v.daily_amplitude = parse_drawn(d->at("amplitude"));
+    v.daily_phase_deg = drawn_or(*d, "phase_deg", v.daily_phase_deg);
+    v.daily_period_s = d->value_or("period_s", v.daily_period_s);
+    d->done();
+  }
+  r.done();
+  return v;
+}
+
+nlohmann::json variation_to_json(const BiasVariationSpec& v) {
+  return {{"drift_rate", v.drift_rate.to_json()},
+          {"step", {{"size", v.step_size.to_json()}, {"time_s", v.step_time_s.to_json()}}},
+          {"daily", {{"amplitude", v.daily_amplitude.to_json()}, {"phase_deg", v.daily_phase_deg.to_json()},
+                     {"period_s", v.daily_period_s}}}};
+}
+
 SensorSpec parse_sensor_spec(FieldReader r, int dimension, FrameKind frame) {
   SensorSpec s;
   s.sensor = parse_sensor_fields(r, dimension, frame);
@@ -122,6 +159,12 @@ SensorSpec parse_sensor_spec(FieldReader r, int dimension, FrameKind frame) {
     for (BiasComponent c : kAllBiasComponents)
       if (auto f = b->find(component_field(c))) s.bias_of(c) = parse_drawn(*f);
     b->done();
+  }
+  if (auto v = r.find("bias_variation")) {
+    if (!v->is_object()) v->fail("expected an object of bias components (range_m, azimuth_deg, …)");
+    for (BiasComponent c : kAllBiasComponents)
+      if (auto f = v->find(component_field(c))) s.variation[static_cast<int>(c)] = parse_variation(*f);
+    v->done();
   }
   s.scan_period_s = r.value_or("scan_period_s", s.scan_period_s);
   s.scan_phase_s = drawn_or(r, "scan_phase_s", s.scan_phase_s);
@@ -393,6 +436,39 @@ void validate_flight(const Checker& ck, const TargetGroupSpec& g, const std::str
   drawn_positive(ck, f.turn_deg, plausible::kHeading, at + ".flight.turn_deg", true);
 }
 
+// One component's variation: finite, a rate >= 0, a step within the scenario, a period > 0; none
+// where the component has no bias (reference sensor, elevation in 2-D or of a height sensor); and
+// the constant bias with the step and the sinusoid at their largest inside the search bounds (the
+// walk is unbounded: a long drift can leave them, which the estimate's bounds then show).
+void validate_variation(const Checker& ck, const SensorSpec& ss, BiasComponent c, const std::string& at,
+                        const ScenarioSpec& s) {
+  const BiasVariationSpec& v = ss.variation_of(c);
+  const std::string field = at + ".bias_variation." + std::string(component_field(c));
+  for (const auto& [d, name] : {std::pair{&v.drift_rate, ".drift_rate"}, {&v.step_size, ".step.size"},
+                                {&v.step_time_s, ".step.time_s"}, {&v.daily_amplitude, ".daily.amplitude"},
+                                {&v.daily_phase_deg, ".daily.phase_deg"}})
+    ck.drawn_finite(*d, field + name);
+  if (!v.any()) return;
+  if (ss.sensor.reference) ck.fail(field, "a reference sensor is unbiased by definition: its bias cannot vary");
+  if (c == BiasComponent::kElevation && (s.dimension == 2 || ss.sensor.measures_height()))
+    ck.fail(field, s.dimension == 2 ? "no elevation in 2-D" : "a range_azimuth_height sensor has no elevation bias");
+  if (v.drift_rate.min_value() < 0.0) ck.fail(field + ".drift_rate", "must be >= 0");
+  ck.drawn_plausible(v.step_size, plausible_bias(c), field + ".step.size");
+  ck.drawn_plausible(v.daily_amplitude, plausible_bias(c), field + ".daily.amplitude");
+  if (!v.step_size.is_zero() && (v.step_time_s.min_value() < 0.0 || v.step_time_s.max_value() > s.duration_s))
+    ck.fail(field + ".step.time_s", "must be within [0, duration_s = " + fmt(s.duration_s) + "]");
+  if (!(std::isfinite(v.daily_period_s) && v.daily_period_s > 0.0)) ck.fail(field + ".daily.period_s", "must be > 0");
+  const Drawn& b = ss.bias_of(c);
+  const double reach = v.step_size.max_abs() + v.daily_amplitude.max_abs();
+  const Bounds& bounds = ss.sensor.bound(c);
+  if (ss.sensor.is_free(c) && (b.min_value() - reach < bounds.lower || b.max_value() + reach > bounds.upper))
+    ck.fail(field, "the bias with its step and sinusoid can take values in [" + fmt(b.min_value() - reach) + ", " +
+                       fmt(b.max_value() + reach) + "], outside the search bounds [" + fmt(bounds.lower) + ", " +
+                       fmt(bounds.upper) + "] (" + at + ".bounds." + std::string(component_name(c)) + ")");
+  if (c == BiasComponent::kRangeGain && b.max_abs() + reach >= 0.5)
+    ck.fail(field, "a range gain with its step and sinusoid must stay within (-0.5, 0.5)");
+}
+
 }  // namespace
 
 void validate_scenario(const ScenarioSpec& s) {
@@ -471,6 +547,7 @@ void validate_scenario(const ScenarioSpec& s) {
                                 fmt(d.max_value()) + "], outside the search bounds [" + fmt(b.lower) +
                                 ", " + fmt(b.upper) + "] (" + bound_field + ")");
       if (c == BiasComponent::kRangeGain && d.max_abs() >= 0.5) ck.fail(bias_field, "a range gain must be within (-0.5, 0.5)");
+      validate_variation(ck, ss, c, at, s);
     }
     if (!(std::isfinite(ss.scan_period_s) && ss.scan_period_s > 0.0)) ck.fail(at + ".scan_period_s", "must be > 0");
     ck.plausible(ss.scan_period_s, plausible::kScanPeriod, at + ".scan_period_s");
@@ -564,6 +641,12 @@ nlohmann::json to_json(const ScenarioSpec& s) {
     nlohmann::json bias = nlohmann::json::object();
     for (BiasComponent c : kAllBiasComponents) bias[std::string(component_field(c))] = ss.bias_of(c).to_json();
     e["bias"] = bias;
+    if (ss.varies()) {  // absent otherwise, so that the canonical JSON of older specs is unchanged
+      nlohmann::json var = nlohmann::json::object();
+      for (BiasComponent c : kAllBiasComponents)
+        if (ss.variation_of(c).any()) var[std::string(component_field(c))] = variation_to_json(ss.variation_of(c));
+      e["bias_variation"] = var;
+    }
     e["scan_period_s"] = ss.scan_period_s;
     e["scan_phase_s"] = ss.scan_phase_s.to_json();
     e["detection_probability"] = ss.detection_probability;

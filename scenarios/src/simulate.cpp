@@ -131,10 +131,41 @@ int Simulation::num_outliers() const {
   return static_cast<int>(std::count_if(truth.begin(), truth.end(), [](const PlotTruth& t) { return t.outlier; }));
 }
 
+bool Simulation::biases_vary() const {
+  return std::any_of(bias_tracks.begin(), bias_tracks.end(), [](const BiasTrack& b) { return b.any(); });
+}
+
+SensorBias Simulation::bias_at(int sensor, double t) const {
+  SensorBias b = constant_biases[static_cast<std::size_t>(sensor)];
+  const BiasTrack& track = bias_tracks[static_cast<std::size_t>(sensor)];
+  if (track.any())
+    for (BiasComponent c : kAllBiasComponents) b[c] += track.at(c, t);
+  return b;
+}
+
 std::vector<int> Simulation::plots_per_sensor() const {
   std::vector<int> n(dataset.sensors.size(), 0);
   for (const Plot& p : dataset.plots) ++n[p.sensor];
   return n;
+}
+
+nlohmann::json truth_json(const Simulation& sim, const TrialOrigin& origin, double duration_s) {
+  nlohmann::json truth = {{"scenario", origin.scenario}, {"grid_point", origin.grid_point},
+                          {"grid_label", origin.grid_label}, {"trial", origin.trial},
+                          {"base_seed", origin.base_seed}, {"trial_seed", sim.seed},
+                          {"convention", "measured = true + bias"},
+                          {"biases", biases_to_json(sim.dataset.sensors, sim.biases)},
+                          {"plots", sim.dataset.plots.size()}, {"outliers", sim.num_outliers()}};
+  if (!sim.biases_vary()) return truth;
+  truth["biases_note"] = "biases: the mean of b(t) over each sensor's plots; biases_constant: b0; "
+                         "bias_variation: b(t) = b0 + walk + step + sinusoid of the sensors whose bias varies";
+  truth["biases_constant"] = biases_to_json(sim.dataset.sensors, sim.constant_biases);
+  nlohmann::json variation = nlohmann::json::object();
+  for (std::size_t i = 0; i < sim.bias_tracks.size(); ++i)
+    if (sim.bias_tracks[i].any())
+      variation[sim.dataset.sensors[i].id] = track_to_json(sim.bias_tracks[i], sim.constant_biases[i], duration_s);
+  truth["bias_variation"] = variation;
+  return truth;
 }
 
 Dataset dataset_skeleton(const ScenarioSpec& spec) {
@@ -390,6 +421,45 @@ class AliveTargets {
 }  // namespace
 
 namespace {
+
+// The mean, smallest and largest b(t) over each varying sensor's plots (Simulation::biases).
+class BiasSummary {
+ public:
+  explicit BiasSummary(const Biases& constant)
+      : sum_(constant.size()), min_(constant), max_(constant), count_(constant.size(), 0) {}
+  void add(int sensor, const SensorBias& b) {
+    const auto i = static_cast<std::size_t>(sensor);
+    for (BiasComponent c : kAllBiasComponents) {
+      sum_[i][c] += b[c];
+      min_[i][c] = count_[i] == 0 ? b[c] : std::min(min_[i][c], b[c]);
+      max_[i][c] = count_[i] == 0 ? b[c] : std::max(max_[i][c], b[c]);
+    }
+    ++count_[i];
+  }
+  // Varying components with plots get their mean; the others keep b₀ (a varying one without
+  // plots its value at t = 0).
+  void finish(Simulation& sim) {
+    for (std::size_t i = 0; i < sum_.size(); ++i) {
+      if (!sim.bias_tracks[i].any()) continue;
+      if (count_[i] == 0) {
+        sim.biases[i] = sim.bias_at(static_cast<int>(i), 0.0);
+        min_[i] = max_[i] = sim.biases[i];
+        continue;
+      }
+      for (BiasComponent c : kAllBiasComponents)  // the constant components stay exactly b₀
+        if (sim.bias_tracks[i].component[static_cast<int>(c)].any())
+          sim.biases[i][c] = sum_[i][c] / static_cast<double>(count_[i]);
+    }
+    sim.bias_min = min_;
+    sim.bias_max = max_;
+  }
+
+ private:
+  Biases sum_;
+  Biases min_, max_;
+  std::vector<long> count_;
+};
+
 [[noreturn]] void refuse_plots(const ScenarioSpec& spec, double max_plots) {
   std::string field = "duration_s";
   for (std::size_t g = 0; g < spec.targets.size(); ++g)
@@ -421,6 +491,11 @@ Simulation simulate(const ScenarioSpec& spec, std::uint64_t trial_seed, double m
     if (dim == 2) sim.biases[i][BiasComponent::kElevation] = 0.0;
     sim.scan_phase_s[i] = draw(s.scan_phase_s, rng);
   }
+  sim.constant_biases = sim.biases;
+  for (int i = 0; i < ns; ++i)
+    sim.bias_tracks.push_back(
+        realise_bias_track(spec.sensors[i], i, sim.scan_phase_s[i], spec.duration_s, dim, trial_seed));
+  BiasSummary summary(sim.constant_biases);
 
   // 2. Targets.
   const Geodetic origin = spec.has_origin ? spec.origin
@@ -446,11 +521,14 @@ Simulation simulate(const ScenarioSpec& spec, std::uint64_t trial_seed, double m
   for (int i = 0; i < ns; ++i) {
     const SensorSpec& s = spec.sensors[i];
     const SensorPlacement& pl = placements[i];
-    const SensorBias& b = sim.biases[i];
+    const BiasTrack& track = sim.bias_tracks[static_cast<std::size_t>(i)];
     AliveTargets alive(sim.targets);
     for (long k = 0;; ++k) {
       const double t = sim.scan_phase_s[i] + static_cast<double>(k) * s.scan_period_s;
       if (t >= spec.duration_s) break;  // scans in [0, duration)
+      SensorBias b = sim.constant_biases[static_cast<std::size_t>(i)];  // b(t) of this scan
+      if (track.any())
+        for (BiasComponent c : kAllBiasComponents) b[c] += track.at_scan(c, k, t);
       for (const int id_alive : alive.at(t)) {
         const TargetTruth& tg = sim.targets[static_cast<std::size_t>(id_alive)];
         const double u_detect = uniform01(rng);
@@ -496,6 +574,7 @@ Simulation simulate(const ScenarioSpec& spec, std::uint64_t trial_seed, double m
         p.elevation_deg = std::clamp(p.elevation_deg, -89.999, 89.999);
         if (static_cast<double>(sim.dataset.plots.size()) >= max_plots) refuse_plots(spec, max_plots);
         sim.dataset.plots.push_back(p);
+        if (track.any()) summary.add(i, b);
         PlotTruth pt;
         pt.time_s = t;
         pt.position = x;
@@ -505,6 +584,7 @@ Simulation simulate(const ScenarioSpec& spec, std::uint64_t trial_seed, double m
       }
     }
   }
+  summary.finish(sim);
   return sim;
 }
 

@@ -106,10 +106,14 @@ void set_path(nlohmann::json& node, const std::vector<std::string>& parts, std::
   if (node.is_object()) {
     if (key == "*") throw InputError(file, 0, field, "path " + path + ": '*' only matches array elements");
     if (!node.contains(key)) {
-      if (!last) throw InputError(file, 0, field, "path " + path + ": no key '" + key + "'");
-      node[key] = value;  // a new last key; the re-parse rejects unknown keys
-      ++*hits;
-      return;
+      // A new key (e.g. a bias_variation the canonical JSON leaves out while it is off): an object
+      // on the way, the value at the end; the re-parse rejects the keys the format does not know.
+      if (last) {
+        node[key] = value;
+        ++*hits;
+        return;
+      }
+      node[key] = nlohmann::json::object();
     }
     set_path(node[key], parts, k + 1, value, path, file, field, hits);
     return;

@@ -169,8 +169,10 @@ MethodRun run_method(const Problem& problem, const MethodSpec& method, long max_
                      std::uint64_t trial_seed, int threads = 1,
                      const Observability* observability = nullptr);
 
-// The columns of trials.csv for a parameter layout (names "A.range", …), in order.
-std::vector<std::string> trial_columns(const BiasLayout& layout);
+// The columns of trials.csv for a parameter layout (names "A.range", …), in order. Where some
+// grid point's biases vary in time (`bias_varies`), true_ is the mean of b(t) over the sensor's
+// plots and true_min_, true_max_ (its extremes over them) follow the per-parameter columns.
+std::vector<std::string> trial_columns(const BiasLayout& layout, bool bias_varies = false);
 std::vector<std::string> trace_columns(const BiasLayout& layout);
 
 // The rows of one job (all methods), as CSV text for trials.csv and trace.csv.
@@ -180,7 +182,9 @@ struct JobRows {
   long failures = 0;
 };
 JobRows run_job(const GridPoint& point, int trial, const RunConfig& config,
-                const BiasLayout& layout);
+                const BiasLayout& layout, bool bias_varies = false);
+// Whether some grid point has a time-varying bias (the columns of trial_columns).
+bool bias_varies(const std::vector<GridPoint>& grid);
 
 // Job j of a configuration, as run_monte_carlo computes it (for executors that run jobs in other
 // processes: every process builds one from the same configuration).
@@ -194,6 +198,7 @@ class JobRunner {
   RunConfig config_;
   std::vector<GridPoint> grid_;
   BiasLayout layout_;
+  bool bias_varies_ = false;
 };
 
 }  // namespace regbench::scenarios

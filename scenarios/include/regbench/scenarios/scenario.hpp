@@ -60,12 +60,31 @@ struct OutlierSpec {
   double height_m = 1000.0;
 };
 
+// How one bias component varies in time on top of its constant value (bias_variation.hpp has the
+// model b(t) = b₀ + w(t) + s·[t ≥ t_s] + A·sin(2π t / P + φ)). JSON, per sensor:
+//   "bias_variation": {"azimuth_deg": {"drift_rate": q, "step": {"size": s, "time_s": t_s},
+//                                      "daily": {"amplitude": A, "phase_deg": φ, "period_s": P}}}
+// every key optional; q, s, t_s, A and φ are Drawn. Units: the component's (per √s for q).
+struct BiasVariationSpec {
+  Drawn drift_rate;       // >= 0
+  Drawn step_size;
+  Drawn step_time_s;      // within [0, duration_s]
+  Drawn daily_amplitude;
+  Drawn daily_phase_deg;
+  double daily_period_s = 86400.0;
+
+  // Whether any part can be non-zero (a spec without one writes no "bias_variation").
+  bool any() const { return !drift_rate.is_zero() || !step_size.is_zero() || !daily_amplitude.is_zero(); }
+};
+
 struct SensorSpec {
   // What the Dataset sees: id, site (enu in the flat frame, geodetic in WGS-84), sigma, which
   // components are estimated, bounds, reference flag.
   Sensor sensor;
   // The true bias, per component (index = BiasComponent). A reference sensor has none.
   std::array<Drawn, kNumBiasComponents> bias;
+  // Its variation in time, per component (none by default).
+  std::array<BiasVariationSpec, kNumBiasComponents> variation;
   // Scan times t_true = phase + k·period, k = 0, 1, … within [0, duration).
   double scan_period_s = 10.0;
   Drawn scan_phase_s;  // default 0
@@ -77,6 +96,8 @@ struct SensorSpec {
   const std::string& id() const { return sensor.id; }
   Drawn& bias_of(BiasComponent c) { return bias[static_cast<int>(c)]; }
   const Drawn& bias_of(BiasComponent c) const { return bias[static_cast<int>(c)]; }
+  const BiasVariationSpec& variation_of(BiasComponent c) const { return variation[static_cast<int>(c)]; }
+  bool varies() const;  // some component has a variation
 };
 
 enum class Motion { kConstantVelocity, kCoordinatedTurn, kWaypoints, kFlight };
@@ -157,6 +178,7 @@ struct ScenarioSpec {
   nlohmann::json run;
 
   int num_targets() const;
+  bool has_bias_variation() const;  // some sensor's bias varies in time
   int sensor_index(std::string_view id) const;  // −1 when absent
 };
 

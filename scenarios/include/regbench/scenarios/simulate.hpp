@@ -22,6 +22,10 @@
 //    the box ±range_m, ±azimuth_deg (, ±elevation_deg) around the true polar position (no bias,
 //    no noise). A plot whose measured range would be ≤ 0 is dropped.
 //
+//  - A time-varying bias (SensorSpec::variation, bias_variation.hpp) replaces b by b(t) at the
+//    scan's true time t in every line above (b_t too: t_meas = t + b_t(t)); its random numbers
+//    come from engines of their own, so the stream below is the same with or without it.
+//
 // Determinism: everything is drawn from one regbench::Rng (std::mt19937_64) seeded with the trial
 // seed, in a fixed order: per sensor its bias components (range, azimuth, elevation, gain, time)
 // then its scan phase; per target (groups in order) x, y, altitude, speed, heading, turn rate,
@@ -35,12 +39,14 @@
 // variates are computed here from the engine's raw 64-bit outputs (not with the standard library's
 // distributions), so the same seed gives the same dataset with every standard library.
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
 #include "regbench/core/bias.hpp"
 #include "regbench/core/method.hpp"  // regbench::Rng
 #include "regbench/core/sensor.hpp"
+#include "regbench/scenarios/bias_variation.hpp"
 #include "regbench/scenarios/scenario.hpp"
 
 namespace regbench::scenarios {
@@ -114,15 +120,41 @@ struct PlotTruth {
 struct Simulation {
   std::uint64_t seed = 0;
   Dataset dataset;                    // sensors as the spec says, plots sorted by sensor and time
-  Biases biases;                      // the true biases, one per sensor
+  // The true biases, one per sensor: the constant ones, or where a sensor's bias varies in time
+  // (bias_variation.hpp) the mean of b(t) over that sensor's plots, the constant a whole-span
+  // estimate aims at (a sensor without plots: b at t = 0).
+  Biases biases;
+  Biases constant_biases;             // b₀, the constant part (= biases when nothing varies)
+  std::vector<BiasTrack> bias_tracks; // per sensor, b(t) − b₀ (none: BiasTrack::any() false)
+  // Where some bias varies: per sensor the smallest and largest b(t) over its plots (= biases
+  // otherwise).
+  Biases bias_min, bias_max;
   std::vector<PlotTruth> truth;       // one per plot
   std::vector<TargetTruth> targets;   // one per target id
   std::vector<double> scan_phase_s;   // per sensor, as drawn
 
   int num_outliers() const;
+  bool biases_vary() const;
+  // The true bias of sensor i at true time t: b₀ + its variation.
+  SensorBias bias_at(int sensor, double t) const;
   // Plots per sensor.
   std::vector<int> plots_per_sensor() const;
 };
+
+// Where a trial came from, for its TRUTH.json.
+struct TrialOrigin {
+  std::string scenario;
+  long grid_point = 0;
+  std::string grid_label;
+  long trial = 0;
+  std::uint64_t base_seed = 1;
+};
+// TRUTH.json of a simulated trial (regbench simulate, Python simulate()): where it came from, the
+// convention, the true biases per sensor, the plot and outlier counts; where some bias varies in
+// time also the constant part ("biases_constant") and per varying sensor its b(t)
+// ("bias_variation": parameters and a sampled series, bias_variation.hpp track_to_json), and
+// "biases" is then the mean of b(t) over each sensor's plots. `duration_s`: the scenario's.
+nlohmann::json truth_json(const Simulation& sim, const TrialOrigin& origin, double duration_s);
 
 // The Dataset of a spec without plots (sensors, frame, dimension, origin).
 Dataset dataset_skeleton(const ScenarioSpec& spec);
