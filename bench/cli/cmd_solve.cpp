@@ -35,6 +35,7 @@ struct SolveOptions {
   int threads = 1;
   PlotsReadOptions plots;
   AlignmentMode alignment = AlignmentMode::kAuto;
+  std::optional<WindowOptions> windows;  // --window, --overlap, --false-alarm
 };
 
 const char* kSolveHelp =
@@ -42,6 +43,7 @@ const char* kSolveHelp =
     "                      [--options NAME=JSON]... [--out RESULT.json|-] [--seed S]\n"
     "                      [--max-evaluations E] [--threads T] [--gate-implausible]\n"
     "                      [--alignment auto|spline|short-track] [--verbose]\n"
+    "                      [--window SECONDS [--overlap SECONDS] [--false-alarm A]]\n"
     "       regbench solve --asterix FILE --sites SITES.json [import options] [the options above]\n\n"
     "Registers recorded plots (formats: scenarios/FORMAT.md). --asterix reads an ASTERIX recording\n"
     "directly, as `regbench import asterix FILE --sites SITES.json` with the same options\n"
@@ -72,6 +74,12 @@ const char* kSolveHelp =
     "for a component the data cannot determine; crlb: raw plots, trajectories as nuisance;\n"
     "crlb_knot_rule_spline; epoch_crlb: the epoch model), evaluated at the first successful method's estimate\n"
     "(at zero biases when every method failed). `ok: true` only with finite numbers.\n"
+    "--window W: also registers the plots window by window ([t, t + W) of measured time, windows\n"
+    "stepping by W - overlap, --overlap 0 <= O < W, default 0) with every --method; RESULT.json's\n"
+    "\"windowed\" holds per window the biases with sigma (or why the window is unobservable), per\n"
+    "method their information fusion over non-overlapping windows, a chi-square consistency test of\n"
+    "the windows and a change-point test locating a step, both at false-alarm rate A (default 0.05).\n"
+    "The model and the tests: docs/models.md, windowed registration.\n\n"
     "On bad input: 'regbench: file:line: field: what', exit status 2, no RESULT.json written.\n";
 
 std::vector<MethodSpec> solve_methods(const Args& a) {
@@ -131,6 +139,37 @@ void check_input_options(const Args& a) {
   if (!a.has("--plots")) throw InputError("", 0, "--plots", "missing (see --help)");
 }
 
+// A number option (seconds, a rate), or `fallback` when absent.
+double number_option(const Args& a, const std::string& name, double fallback) {
+  if (!a.has(name)) return fallback;
+  const std::string s = a.get(name);
+  std::size_t pos = 0;
+  double v = 0.0;
+  try {
+    v = std::stod(s, &pos);
+  } catch (const std::exception&) {
+    pos = 0;
+  }
+  if (pos == 0 || pos != s.size()) throw InputError("", 0, name, "expected a number, got '" + excerpt(s) + "'");
+  return v;
+}
+
+// --window W [--overlap O] [--false-alarm A]; the values are checked where every interface checks
+// them (check_window_options).
+std::optional<WindowOptions> window_options(const Args& a) {
+  if (!a.has("--window")) {
+    for (const char* name : {"--overlap", "--false-alarm"})
+      if (a.has(name)) throw InputError("", 0, name, "only with --window (see --help)");
+    return std::nullopt;
+  }
+  WindowOptions w;
+  w.window_s = number_option(a, "--window", w.window_s);
+  w.overlap_s = number_option(a, "--overlap", w.overlap_s);
+  w.false_alarm = number_option(a, "--false-alarm", w.false_alarm);
+  check_window_options(w);
+  return w;
+}
+
 SolveOptions solve_options(const Args& a) {
   check_input_options(a);
   if (!a.positional.empty()) throw InputError("", 0, excerpt(a.positional[0]), "unexpected argument");
@@ -147,6 +186,7 @@ SolveOptions solve_options(const Args& a) {
   o.plots.gate_implausible = a.has("--gate-implausible");
   o.plots.threads = o.threads;
   if (a.has("--alignment")) o.alignment = parse_alignment_mode(a.get("--alignment"), "--alignment");
+  o.windows = window_options(a);
   return o;
 }
 
@@ -179,7 +219,8 @@ int cmd_solve(int argc, char** argv) {
   std::vector<OptionDef> defs = {{"--sensors", true}, {"--plots", true}, {"--asterix", true},
                                  {"--method", true, true}, {"--options", true, true}, {"--out", true},
                                  {"--seed", true}, {"--max-evaluations", true}, {"--threads", true},
-                                 {"--gate-implausible", false}, {"--alignment", true}};
+                                 {"--gate-implausible", false}, {"--alignment", true},
+                                 {"--window", true}, {"--overlap", true}, {"--false-alarm", true}};
   for (const OptionDef& d : asterix_import_options()) defs.push_back(d);
   const Args a = parse_args(argc, argv, 2, defs);
   if (a.help) {
@@ -189,7 +230,8 @@ int cmd_solve(int argc, char** argv) {
   const SolveOptions o = solve_options(a);
   RecordedData rec = recorded_input(a, o);
   warn_implausible(rec.implausible, o.plots_path, o.plots.gate_implausible);
-  SolveRequest request{o.methods, o.budget, o.seed, o.threads, o.sensors_path, o.plots_path, rec.implausible, {}};
+  SolveRequest request{o.methods, o.budget, o.seed, o.threads, o.sensors_path, o.plots_path, rec.implausible, {},
+                       o.windows};
   request.alignment.mode = o.alignment;
   request.alignment.short_track.reported = reported_velocities(rec.kinematics);
   const SolveOutcome solved = solve_recorded(std::move(rec.dataset), request);

@@ -72,13 +72,17 @@ def _plots_source(plots):
                     "or a dict of arrays")
 
 
-def solve(sensors, plots, methods=None, options=None, max_evaluations=10000, seed=1, threads=1):
+def solve(sensors, plots, methods=None, options=None, max_evaluations=10000, seed=1, threads=1,
+          window=None, overlap=0.0, false_alarm=0.05):
     """Registers recorded data, as ``regbench solve`` does; returns the RESULT.json content.
 
     sensors: the SENSORS.json content as a dict, or its path.
     plots: a pandas DataFrame with the PLOTS.csv columns (sensor, target, time_s, range_m,
         azimuth_deg[, elevation_deg]), a dict of such arrays, or a PLOTS.csv path.
     methods: method names (default ["paper-ga"]); options: {method name: {option: value}}.
+    window, overlap, false_alarm: as ``solve --window W --overlap O --false-alarm A`` (seconds;
+        None: no windowed solve); the result then holds "windowed" (per window biases with
+        sigma, their fusion, the consistency and change-point tests).
     """
     if isinstance(methods, str):
         methods = [methods]
@@ -86,7 +90,8 @@ def solve(sensors, plots, methods=None, options=None, max_evaluations=10000, see
     p_is_path, p_value, p_name = _plots_source(plots)
     text = _regbench.solve(s_is_path, s_value, s_name, p_is_path, p_value, p_name,
                            list(methods or []), json.dumps(options or {}), int(max_evaluations),
-                           int(seed), int(threads))
+                           int(seed), int(threads),
+                           None if window is None else float(window), float(overlap), float(false_alarm))
     return json.loads(text)
 
 

@@ -65,9 +65,11 @@ std::vector<MethodSpec> solve_methods(const std::vector<std::string>& names, con
 }
 
 std::string solve(const Source& sensors, const Source& plots, const std::vector<std::string>& method_names,
-                  const std::string& options_json, long max_evaluations, std::uint64_t seed, long threads) {
+                  const std::string& options_json, long max_evaluations, std::uint64_t seed, long threads,
+                  const std::optional<WindowOptions>& windows) {
   if (max_evaluations < 1) throw InputError("", 0, "max_evaluations", "must be at least 1");
   require_thread_count(threads, "threads");
+  if (windows) check_window_options(*windows);  // before the plots are read, as the CLI
   const std::vector<MethodSpec> methods = solve_methods(method_names, options_json);
   SensorsFile sf = sensors.is_path ? read_sensors_json(sensors.value)
                                    : parse_sensors_json(parse_json_text(sensors.value, sensors.name), sensors.name);
@@ -85,7 +87,7 @@ std::string solve(const Source& sensors, const Source& plots, const std::vector<
   {
     py::gil_scoped_release release;
     SolveRequest request{methods, max_evaluations, seed, static_cast<int>(threads), sensors.name, plots.name,
-                         rec.implausible, {}};
+                         rec.implausible, {}, windows};
     request.alignment.short_track.reported = reported_velocities(rec.kinematics);
     solved = solve_recorded(std::move(rec.dataset), request);
   }
@@ -177,9 +179,12 @@ PYBIND11_MODULE(_regbench, m) {
       "solve",
       [](bool sensors_is_path, const std::string& sensors, const std::string& sensors_name, bool plots_is_path,
          const std::string& plots, const std::string& plots_name, const std::vector<std::string>& methods,
-         const std::string& options_json, long max_evaluations, std::uint64_t seed, long threads) {
+         const std::string& options_json, long max_evaluations, std::uint64_t seed, long threads,
+         std::optional<double> window, double overlap, double false_alarm) {
+        std::optional<WindowOptions> windows;
+        if (window) windows = WindowOptions{*window, overlap, false_alarm};
         return solve({sensors_is_path, sensors, sensors_name}, {plots_is_path, plots, plots_name}, methods,
-                     options_json, max_evaluations, seed, threads);
+                     options_json, max_evaluations, seed, threads, windows);
       });
   m.def("simulate", &simulate_trial);
   m.def("run", &run);

@@ -144,10 +144,6 @@ std::string alignment_mode_name(AlignmentMode mode) {
   }
 }
 
-namespace {
-
-// True when no requested method reads the aligned epochs: the solve then neither aligns nor
-// reports the epoch model's figures.
 bool raw_plots_only(const std::vector<MethodSpec>& methods) {
   for (const MethodSpec& m : methods) {
     const MethodInfo* info = MethodRegistry::instance().find(m.name);
@@ -155,6 +151,8 @@ bool raw_plots_only(const std::vector<MethodSpec>& methods) {
   }
   return !methods.empty();
 }
+
+namespace {
 
 // What RESULT.json says of the time alignment and the epoch model's figures before registration.
 void alignment_json(const Problem& P, const SolveRequest& request, nlohmann::json& out) {
@@ -202,6 +200,11 @@ void mark_rank_deficient(const Problem& P, const ModelSelection& selection, cons
 SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request) {
   require_thread_count(request.threads, "threads");
   const std::size_t num_plots = dataset.plots.size();
+  nlohmann::json windowed;
+  if (request.windows) {
+    check_window_options(*request.windows);
+    windowed = solve_windows(dataset, request, *request.windows);
+  }
   std::optional<Problem> problem;
   try {
     problem.emplace(std::move(dataset), request.alignment, raw_plots_only(request.methods));
@@ -277,6 +280,7 @@ SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request) {
                                    "the epoch model (aligned epochs, a free target position per epoch, "
                                    "1/n_present weights): a pseudo-likelihood's figure, below the "
                                    "raw-plot bound on asynchronous scans; for comparison only");
+  if (!windowed.is_null()) out["windowed"] = windowed;
   return {out, any_ok};
 }
 

@@ -12,6 +12,7 @@
 // singular: it does not depend on which other methods ran, nor on their order.
 #include <cstdint>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -19,6 +20,7 @@
 #include "regbench/core/sensor.hpp"
 #include "regbench/scenarios/montecarlo.hpp"
 #include "regbench/scenarios/recorded.hpp"
+#include "regbench/scenarios/windowed.hpp"
 
 namespace regbench::scenarios {
 
@@ -31,7 +33,12 @@ struct SolveRequest {
   std::string plots_file;
   std::vector<ImplausibleRow> implausible;  // the reader's warnings, counted in implausible_rows
   AlignmentOptions alignment;  // mode, short-track options and the plots' reported velocities
+  std::optional<WindowOptions> windows;  // set: RESULT.json gains "windowed" (windowed.hpp)
 };
+
+// True when no requested method reads the aligned epochs: the solve then neither aligns nor
+// reports the epoch model's figures.
+bool raw_plots_only(const std::vector<MethodSpec>& methods);
 
 // The plots' reported velocities (PLOTS.csv ground_speed_mps, heading_deg) for the short-track
 // alignment; empty when the file has no such columns.
@@ -45,7 +52,8 @@ struct SolveOutcome {
   bool any_ok = false;    // some method succeeded
 };
 
-// Throws InputError (naming request.plots_file) when no problem can be built from the data.
+// Throws InputError (naming request.plots_file) when no problem can be built from the data, or
+// (check_window_options, solve_windows) when the windows cannot be.
 SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request);
 
 }  // namespace regbench::scenarios
