@@ -1,0 +1,197 @@
+// Windowed registration (windowed.hpp): the χ² distribution it tests with, the windows, fusion
+// against the whole-span solve, the consistency test's false alarms, the change point, bad input.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <iostream>
+
+#include "regbench/core/chi_square.hpp"
+#include "regbench/core/error.hpp"
+#include "regbench/scenarios/scenario.hpp"
+#include "regbench/scenarios/simulate.hpp"
+#include "regbench/scenarios/solve.hpp"
+#include "regbench/scenarios/windowed.hpp"
+
+using namespace regbench;
+using namespace regbench::scenarios;
+using nlohmann::json;
+
+namespace {
+
+// Two radars 100 km apart, four slow targets between them for 4000 s: eight 500 s windows, each
+// well determined. `step`: a step of B's azimuth bias (size, time), none when size is 0.
+ScenarioSpec scenario(double step_size = 0.0, double step_time = 0.0) {
+  json j = json::parse(R"({
+    "name": "windows", "dimension": 2, "duration_s": 4000,
+    "sensors": [
+      {"id": "A", "site": [0, 0, 0], "sigma": {"range_m": 50, "azimuth_deg": 0.1},
+       "bias": {"range_m": {"plus_minus": [100, 400]}, "azimuth_deg": {"plus_minus": [0.1, 1.0]}},
+       "scan_period_s": 10},
+      {"id": "B", "site": [100000, 0, 0], "sigma": {"range_m": 50, "azimuth_deg": 0.1},
+       "bias": {"range_m": {"plus_minus": [100, 400]}, "azimuth_deg": {"plus_minus": [0.1, 0.9]}},
+       "scan_period_s": 10, "scan_phase_s": [0, 10]}
+    ],
+    "targets": [{"count": 4, "motion": "constant_velocity",
+                 "start": {"x_m": [30000, 70000], "y_m": [-90000, -60000]},
+                 "heading_deg": [-8, 8], "speed_mps": 40}]
+  })");
+  if (step_size != 0.0)
+    j["sensors"][1]["bias_variation"] = {{"azimuth_deg", {{"step", {{"size", step_size}, {"time_s", step_time}}}}}};
+  return parse_scenario(j, "windows.json");
+}
+
+SolveRequest request(const std::string& method, WindowOptions w) {
+  SolveRequest r;
+  r.methods = {MethodSpec{method, json::object(), ""}};
+  r.windows = w;
+  return r;
+}
+
+json solve(const Dataset& d, const std::string& method, WindowOptions w) {
+  return solve_recorded(d, request(method, w)).result;
+}
+
+double field(const json& per_sensor, const std::string& sensor, const std::string& component) {
+  return per_sensor.at(sensor).at(component).get<double>();
+}
+
+std::string error_field(const Dataset& d, WindowOptions w) {
+  try {
+    solve(d, "gls", w);
+  } catch (const InputError& e) {
+    return e.field();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST(ChiSquare, TailAndQuantileMatchTheClosedForms) {
+  // k = 2: P(χ² > x) = e^{−x/2}; k = 1: erfc(√(x/2)).
+  for (double x : {0.01, 0.5, 1.0, 3.0, 10.0, 40.0}) {
+    EXPECT_NEAR(chi_square_survival(x, 2) / std::exp(-x / 2), 1.0, 1e-12) << x;
+    EXPECT_NEAR(chi_square_survival(x, 1) / std::erfc(std::sqrt(x / 2)), 1.0, 1e-10) << x;
+  }
+  EXPECT_EQ(chi_square_survival(0.0, 3), 1.0);
+  EXPECT_NEAR(chi_square_quantile(0.95, 2), -2.0 * std::log(0.05), 1e-9);
+  // The quantile inverts the tail, in both branches of the incomplete gamma function.
+  for (double k : {1.0, 4.0, 28.0, 300.0})
+    for (double p : {0.01, 0.5, 0.95, 0.9999})
+      EXPECT_NEAR(1.0 - chi_square_survival(chi_square_quantile(p, k), k), p, 1e-9) << k << " " << p;
+}
+
+TEST(Windowed, EveryWindowIsReportedAndTheOverlappingOnesAreNotFused) {
+  const Simulation sim = simulate(scenario(), derive_seed(1, 0, 0));
+  const json w = solve(sim.dataset, "gls", {500.0, 250.0, 0.05})["windowed"];
+  const json& windows = w["windows"];
+  ASSERT_EQ(windows.size(), 15u);  // starts 0, 250, …, 3500: that one reaches past the last plot
+  EXPECT_EQ(w["fused_every"], 2);
+  for (std::size_t k = 0; k < windows.size(); ++k) {
+    EXPECT_EQ(windows[k]["begin_s"], 250.0 * static_cast<double>(k));
+    EXPECT_EQ(windows[k]["fused"], k % 2 == 0);
+    EXPECT_EQ(windows[k]["status"], "solved");
+  }
+  const json& fused = w["combined"][0]["windows_fused"];
+  EXPECT_EQ(fused, json({0, 2, 4, 6, 8, 10, 12, 14}));
+}
+
+TEST(Windowed, ConstantBiasesFusedAgreeWithTheWholeSpanWithinTheirDifferencesSigma) {
+  // Both estimates use the same plots: the whole span's is the more efficient, so their
+  // difference has variance σ_fused² − σ_whole² (the windows lose only what tracks carry across
+  // window boundaries). Each difference within 4 of its σ, for every parameter of three trials.
+  for (std::uint64_t trial = 0; trial < 3; ++trial) {
+    const Simulation sim = simulate(scenario(), derive_seed(1, 0, trial));
+    const json r = solve(sim.dataset, "gls", {500.0, 0.0, 0.05});
+    const json& whole = r["methods"][0];
+    const json& fused = r["windowed"]["combined"][0];
+    ASSERT_TRUE(fused.contains("biases")) << fused.dump();
+    for (const char* s : {"A", "B"})
+      for (const char* c : {"range_m", "azimuth_deg"}) {
+        const double sf = field(fused["sigma"], s, c), sw = field(whole["sigma"], s, c);
+        const double sd = std::sqrt(std::abs(sf * sf - sw * sw));
+        EXPECT_NEAR(field(fused["biases"], s, c), field(whole["biases"], s, c), 4.0 * sd)
+            << "trial " << trial << " " << s << "." << c << " sigma " << sf << " whole " << sw;
+        EXPECT_GE(sf, sw * (1.0 - 1e-6));  // fusion cannot beat the whole span's information
+      }
+  }
+}
+
+TEST(Windowed, TheTestsFalseAlarmsOnConstantBiasesStayNearTheirRate) {
+  // 40 trials at α = 0.2: the χ² test is exact under the linearised model, so its rejections are
+  // Binomial(40, 0.2) (mean 8): within [1, 17], the 99.9 % range of that binomial. The
+  // change-point test's Bonferroni threshold bounds its false alarms by α: at most 17 too.
+  constexpr int kTrials = 40;
+  int chi2_alarms = 0, step_alarms = 0;
+  for (int t = 0; t < kTrials; ++t) {
+    const Simulation sim = simulate(scenario(), derive_seed(7, 0, static_cast<std::uint64_t>(t)));
+    const json c = solve(sim.dataset, "gls", {500.0, 0.0, 0.2})["windowed"]["combined"][0];
+    ASSERT_TRUE(c.contains("consistency")) << c.dump();
+    EXPECT_EQ(c["consistency"]["dof"], 28);  // 8 windows × 4 parameters − 4
+    chi2_alarms += c["consistency"]["varying"].get<bool>() ? 1 : 0;
+    step_alarms += c["change_point"]["detected"].get<bool>() ? 1 : 0;
+  }
+  std::cout << "false alarms in " << kTrials << " trials at 0.2: chi-square " << chi2_alarms << ", change point "
+            << step_alarms << "\n";
+  EXPECT_GE(chi2_alarms, 1);
+  EXPECT_LE(chi2_alarms, 17);
+  EXPECT_LE(step_alarms, 17);
+}
+
+TEST(Windowed, AStepInOneRadarsAzimuthIsFoundInTheRightWindow) {
+  // 0.1° against a window's σ of about 0.02-0.05°: a step of several σ of the split's difference.
+  for (double step_time : {2000.0, 2750.0}) {
+    const Simulation sim = simulate(scenario(0.1, step_time), derive_seed(3, 0, 0));
+    const json c = solve(sim.dataset, "gls", {500.0, 0.0, 0.05})["windowed"]["combined"][0];
+    const json& cp = c["change_point"];
+    ASSERT_TRUE(cp["detected"].get<bool>()) << cp.dump();
+    EXPECT_TRUE(c["consistency"]["varying"].get<bool>());
+    const double lo = cp["step_within_s"][0], hi = cp["step_within_s"][1];
+    EXPECT_LE(lo, step_time);
+    EXPECT_GE(hi, step_time);
+    if (step_time == 2000.0) {
+      EXPECT_EQ(cp["split_time_s"], 2000.0);  // on a window boundary
+    }
+    // The step estimate of B's azimuth is 0.1 within 4 of its σ.
+    EXPECT_NEAR(field(cp["step"], "B", "azimuth_deg"), 0.1, 4.0 * field(cp["step_sigma"], "B", "azimuth_deg"));
+  }
+}
+
+TEST(Windowed, AWindowWithoutCommonTargetsIsMarkedAndLeftOutOfTheFusion) {
+  Simulation sim = simulate(scenario(), derive_seed(1, 0, 0));
+  std::erase_if(sim.dataset.plots, [](const Plot& p) { return p.sensor == 1 && p.time_s >= 1000 && p.time_s < 1500; });
+  const json w = solve(sim.dataset, "gls", {500.0, 0.0, 0.05})["windowed"];
+  const json& win = w["windows"][2];
+  EXPECT_EQ(win["begin_s"], 1000.0);
+  const bool marked = win["status"] != "solved" || !win["methods"][0]["ok"].get<bool>() ||
+                      !win["methods"][0].contains("sigma");
+  EXPECT_TRUE(marked) << win.dump();
+  std::cout << "window 2: " << win.dump() << "\n";
+  const json& c = w["combined"][0];
+  ASSERT_EQ(c["windows_excluded"].size(), 1u) << c.dump();
+  EXPECT_EQ(c["windows_excluded"][0]["window"], 2);
+  EXPECT_EQ(c["windows_fused"].size(), 7u);
+}
+
+TEST(Windowed, BadWindowsAreRefusedNamingTheOption) {
+  const Simulation sim = simulate(scenario(), derive_seed(1, 0, 0));
+  EXPECT_EQ(error_field(sim.dataset, {0.0, 0.0, 0.05}), "window");
+  EXPECT_EQ(error_field(sim.dataset, {-5.0, 0.0, 0.05}), "window");
+  EXPECT_EQ(error_field(sim.dataset, {std::nan(""), 0.0, 0.05}), "window");
+  EXPECT_EQ(error_field(sim.dataset, {500.0, 500.0, 0.05}), "overlap");
+  EXPECT_EQ(error_field(sim.dataset, {500.0, -1.0, 0.05}), "overlap");
+  EXPECT_EQ(error_field(sim.dataset, {500.0, 0.0, 0.0}), "false_alarm");
+  EXPECT_EQ(error_field(sim.dataset, {500.0, 0.0, 0.7}), "false_alarm");
+  // Shorter than two revisits (10 s scans): no track has two plots of a radar in a window.
+  EXPECT_EQ(error_field(sim.dataset, {15.0, 0.0, 0.05}), "window");
+}
+
+TEST(Windowed, TheSameAnswerWhateverTheThreads) {
+  const Simulation sim = simulate(scenario(0.1, 2000.0), derive_seed(1, 0, 0));
+  SolveRequest one = request("ml-track", {500.0, 0.0, 0.05}), two = one;
+  two.threads = 2;
+  const json a = solve_recorded(sim.dataset, one).result["windowed"];
+  const json b = solve_recorded(sim.dataset, two).result["windowed"];
+  EXPECT_EQ(a["combined"], b["combined"]);
+  for (std::size_t k = 0; k < a["windows"].size(); ++k)
+    EXPECT_EQ(a["windows"][k]["methods"][0]["biases"], b["windows"][k]["methods"][0]["biases"]);
+}
