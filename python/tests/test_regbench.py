@@ -181,3 +181,49 @@ def test_solve_releases_the_gil(tmp_path):
     # workload (about 900,000 evaluations) keeps the solver busy for far longer than 10 ticks of
     # 1 ms on any machine.
     assert len(ticks) >= 10, (len(ticks), seconds)
+
+
+STEP_SPEC = {
+    "name": "step", "dimension": 2, "duration_s": 3000,
+    "sensors": [
+        {"id": "A", "site": [0, 0, 0], "sigma": {"range_m": 50, "azimuth_deg": 0.1},
+         "bias": {"range_m": 200, "azimuth_deg": -0.3}, "scan_period_s": 10},
+        {"id": "B", "site": [100000, 0, 0], "sigma": {"range_m": 50, "azimuth_deg": 0.1},
+         "bias": {"range_m": -150, "azimuth_deg": 0.4}, "scan_period_s": 10, "scan_phase_s": 4,
+         "bias_variation": {"azimuth_deg": {"step": {"size": 0.2, "time_s": 1500}}}}],
+    "targets": [{"count": 4, "motion": "constant_velocity",
+                 "start": {"x_m": [30000, 70000], "y_m": [-90000, -60000]},
+                 "heading_deg": [-8, 8], "speed_mps": 40}]}
+
+
+def test_simulate_reports_a_varying_bias_and_solve_finds_its_step():
+    sensors, plots, truth = regbench.simulate(STEP_SPEC, seed=2)
+    series = truth["bias_variation"]["B"]["azimuth_deg"]["series"]
+    assert all(v == pytest.approx(0.6 if t >= 1500 else 0.4, abs=1e-12)
+               for t, v in zip(series["time_s"], series["value"]))
+    result = regbench.solve(sensors, plots, methods=["gls"], window=500)
+    (combined,) = result["windowed"]["combined"]
+    cp = combined["change_point"]
+    assert cp["detected"] and cp["split_time_s"] == 1500
+    assert len(result["windowed"]["windows"]) == 6
+
+
+@needs_cli
+def test_windowed_solve_equals_the_cli_and_refuses_an_overlap_beyond_the_window(tmp_path):
+    (tmp_path / "spec.json").write_text(json.dumps(STEP_SPEC))
+    subprocess.run([CLI, "simulate", str(tmp_path / "spec.json"), "--seed", "2", "--out", str(tmp_path / "d")],
+                   check=True, capture_output=True)
+    sensors, plots = tmp_path / "d" / "SENSORS.json", tmp_path / "d" / "PLOTS.csv"
+    subprocess.run([CLI, "solve", "--sensors", str(sensors), "--plots", str(plots), "--method", "gls",
+                    "--window", "500", "--overlap", "100", "--out", str(tmp_path / "RESULT.json")],
+                   check=True, capture_output=True)
+    cli = json.loads((tmp_path / "RESULT.json").read_text())
+    py = regbench.solve(sensors, plots, methods=["gls"], window=500, overlap=100)
+    assert strip_timing(cli) == strip_timing(py)
+    with pytest.raises(regbench.InputError, match="overlap"):
+        regbench.solve(sensors, plots, methods=["gls"], window=500, overlap=500)
+    bad = subprocess.run([CLI, "solve", "--sensors", str(sensors), "--plots", str(plots), "--method", "gls",
+                          "--window", "500", "--overlap", "600", "--out", str(tmp_path / "BAD.json")],
+                         capture_output=True, text=True)
+    assert bad.returncode == 2 and "overlap" in bad.stderr
+    assert not (tmp_path / "BAD.json").exists()
