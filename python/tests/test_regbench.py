@@ -227,3 +227,6 @@ def test_windowed_solve_equals_the_cli_and_refuses_an_overlap_beyond_the_window(
                          capture_output=True, text=True)
     assert bad.returncode == 2 and "overlap" in bad.stderr
     assert not (tmp_path / "BAD.json").exists()
+    alone = subprocess.run([CLI, "solve", "--sensors", str(sensors), "--plots", str(plots), "--method", "gls",
+                            "--overlap", "100", "--out", str(tmp_path / "BAD.json")], capture_output=True, text=True)
+    assert alone.returncode == 2 and "only with --window" in alone.stderr
