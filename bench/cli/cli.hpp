@@ -2,6 +2,7 @@
 // Shared pieces of the regbench command-line front end: option parsing, errors, helpers.
 #include <atomic>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -49,6 +50,8 @@ void install_interrupt_handler();
 void set_interrupt_note(const std::string& before, std::atomic<long>* counter = nullptr,
                         const std::string& after = "");
 
+// The whole of s as a number (std::stod's syntax), or nothing.
+std::optional<double> parse_number(const std::string& s);
 // --max-plots P (a positive number, e.g. 2e7), else the default of simulate.hpp.
 double max_plots_option(const Args& a);
 

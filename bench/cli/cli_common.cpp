@@ -195,9 +195,7 @@ void set_interrupt_note(const std::string& before, std::atomic<long>* counter, c
   g_note.store(next);
 }
 
-double max_plots_option(const Args& a) {
-  if (!a.has("--max-plots")) return scenarios::kDefaultMaxPlots;
-  const std::string s = a.get("--max-plots");
+std::optional<double> parse_number(const std::string& s) {
   std::size_t pos = 0;
   double v = 0.0;
   try {
@@ -205,9 +203,17 @@ double max_plots_option(const Args& a) {
   } catch (const std::exception&) {
     pos = 0;
   }
-  if (pos != s.size() || !(v >= 1.0) || !std::isfinite(v))
-    throw InputError("", 0, "--max-plots", "expected a number >= 1, got '" + excerpt(s) + "'");
+  if (pos == 0 || pos != s.size()) return std::nullopt;
   return v;
+}
+
+double max_plots_option(const Args& a) {
+  if (!a.has("--max-plots")) return scenarios::kDefaultMaxPlots;
+  const std::string s = a.get("--max-plots");
+  const std::optional<double> v = parse_number(s);
+  if (!v || !(*v >= 1.0) || !std::isfinite(*v))
+    throw InputError("", 0, "--max-plots", "expected a number >= 1, got '" + excerpt(s) + "'");
+  return *v;
 }
 
 void require_empty_directory(const std::string& dir, bool force, const std::string& option) {

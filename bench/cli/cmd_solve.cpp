@@ -143,15 +143,9 @@ void check_input_options(const Args& a) {
 double number_option(const Args& a, const std::string& name, double fallback) {
   if (!a.has(name)) return fallback;
   const std::string s = a.get(name);
-  std::size_t pos = 0;
-  double v = 0.0;
-  try {
-    v = std::stod(s, &pos);
-  } catch (const std::exception&) {
-    pos = 0;
-  }
-  if (pos == 0 || pos != s.size()) throw InputError("", 0, name, "expected a number, got '" + excerpt(s) + "'");
-  return v;
+  const std::optional<double> v = parse_number(s);
+  if (!v) throw InputError("", 0, name, "expected a number, got '" + excerpt(s) + "'");
+  return *v;
 }
 
 // --window W [--overlap O] [--false-alarm A]; the values are checked where every interface checks
