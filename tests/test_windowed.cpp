@@ -117,14 +117,16 @@ TEST(Windowed, ConstantBiasesFusedAgreeWithTheWholeSpanWithinTheirDifferencesSig
 }
 
 TEST(Windowed, TheTestsFalseAlarmsOnConstantBiasesStayNearTheirRate) {
-  // 40 trials at α = 0.2: the χ² test is exact under the linearised model, so its rejections are
-  // Binomial(40, 0.2) (mean 8): within [1, 17], the 99.9 % range of that binomial. The
-  // change-point test's Bonferroni threshold bounds its false alarms by α: at most 17 too.
+  // 40 trials at α = 0.2 with ml-track, whose covariance is the raw plots' information (gls's, the
+  // epoch pseudo-likelihood's, is optimistic on asynchronous scans and inflates the rates). The
+  // χ² test is exact under the linearised model, so its rejections are Binomial(40, 0.2) (mean
+  // 8): within [1, 17], the 99.9 % range of that binomial. The change-point test's Bonferroni
+  // threshold bounds its false alarms by α: at most 17 too.
   constexpr int kTrials = 40;
   int chi2_alarms = 0, step_alarms = 0;
   for (int t = 0; t < kTrials; ++t) {
     const Simulation sim = simulate(scenario(), derive_seed(7, 0, static_cast<std::uint64_t>(t)));
-    const json c = solve(sim.dataset, "gls", {500.0, 0.0, 0.2})["windowed"]["combined"][0];
+    const json c = solve(sim.dataset, "ml-track", {500.0, 0.0, 0.2})["windowed"]["combined"][0];
     ASSERT_TRUE(c.contains("consistency")) << c.dump();
     EXPECT_EQ(c["consistency"]["dof"], 28);  // 8 windows × 4 parameters − 4
     chi2_alarms += c["consistency"]["varying"].get<bool>() ? 1 : 0;

@@ -12,8 +12,9 @@
 // a Drawn scalar, drawn anew per trial like the constant bias.
 //
 // Determinism: the variation of sensor i, component c draws from its own engine, seeded with
-// splitmix64(trial seed ⊕ a constant ⊕ 8 i + c): its drawn parameters (rate, step size, step time,
-// amplitude, phase) then one standard normal per scan for the walk. The simulator's main stream
+// splitmix64(trial seed ⊕ K ⊕ splitmix64(8 i + c)), K a fixed constant: its drawn parameters
+// (rate, step size, step time, amplitude, phase, in that order) then one standard normal per scan
+// for the walk. The simulator's main stream
 // is untouched, so the plots' noise is the same with or without a variation, and a scenario
 // without one gives exactly the plots it gave before variations existed.
 #include <array>
