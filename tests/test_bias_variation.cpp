@@ -62,6 +62,7 @@ TEST(BiasVariation, AbsentByDefaultAndRoundTripsThroughTheCanonicalJson) {
 
 TEST(BiasVariation, ImpossibleVariationsAreRefusedNamingTheField) {
   EXPECT_EQ(error_field(spec_with({{"drift_rate", -1e-3}})), "sensors[1].bias_variation.azimuth_deg.drift_rate");
+  EXPECT_EQ(error_field(spec_with({{"drift_rate", 1e6}})), "sensors[1].bias_variation.azimuth_deg.drift_rate");
   EXPECT_EQ(error_field(spec_with({{"step", {{"size", 0.1}, {"time_s", 4000}}}})),
             "sensors[1].bias_variation.azimuth_deg.step.time_s");
   EXPECT_EQ(error_field(spec_with({{"daily", {{"amplitude", 0.1}, {"period_s", 0}}}})),

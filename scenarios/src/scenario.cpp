@@ -453,6 +453,7 @@ void validate_variation(const Checker& ck, const SensorSpec& ss, BiasComponent c
   if (c == BiasComponent::kElevation && (s.dimension == 2 || ss.sensor.measures_height()))
     ck.fail(field, s.dimension == 2 ? "no elevation in 2-D" : "a range_azimuth_height sensor has no elevation bias");
   if (v.drift_rate.min_value() < 0.0) ck.fail(field + ".drift_rate", "must be >= 0");
+  ck.drawn_plausible(v.drift_rate, plausible_bias(c), field + ".drift_rate");  // per √s
   ck.drawn_plausible(v.step_size, plausible_bias(c), field + ".step.size");
   ck.drawn_plausible(v.daily_amplitude, plausible_bias(c), field + ".daily.amplitude");
   if (!v.step_size.is_zero() && (v.step_time_s.min_value() < 0.0 || v.step_time_s.max_value() > s.duration_s))
