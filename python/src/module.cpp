@@ -67,9 +67,11 @@ std::vector<MethodSpec> solve_methods(const std::vector<std::string>& names, con
 }
 
 std::string solve(const Source& sensors, const Source& plots, const std::vector<std::string>& method_names,
-                  const std::string& options_json, long max_evaluations, std::uint64_t seed, long threads) {
+                  const std::string& options_json, long max_evaluations, std::uint64_t seed, long threads,
+                  const std::optional<WindowOptions>& windows) {
   if (max_evaluations < 1) throw InputError("", 0, "max_evaluations", "must be at least 1");
   require_thread_count(threads, "threads");
+  if (windows) check_window_options(*windows);  // before the plots are read, as the CLI
   const std::vector<MethodSpec> methods = solve_methods(method_names, options_json);
   const auto start = std::chrono::steady_clock::now();
   SensorsFile sf = sensors.is_path ? read_sensors_json(sensors.value)
@@ -88,7 +90,7 @@ std::string solve(const Source& sensors, const Source& plots, const std::vector<
   {
     py::gil_scoped_release release;
     SolveRequest request{methods, max_evaluations, seed, static_cast<int>(threads), sensors.name, plots.name,
-                         rec.implausible, {}};
+                         rec.implausible, {}, windows};
     request.alignment.short_track.reported = reported_velocities(rec.kinematics);
     request.read_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     solved = solve_recorded(std::move(rec.dataset), request);
@@ -112,11 +114,7 @@ py::tuple simulate_trial(bool is_json, const std::string& value, std::uint64_t b
   const Simulation sim = simulate(point.spec, seed);
   std::ostringstream csv;
   write_plots_csv(sim.dataset, csv);
-  const nlohmann::json truth = {{"scenario", spec.name}, {"grid_point", grid_point}, {"grid_label", point.label},
-                                {"trial", trial}, {"base_seed", base}, {"trial_seed", seed},
-                                {"convention", "measured = true + bias"},
-                                {"biases", biases_to_json(sim.dataset.sensors, sim.biases)},
-                                {"plots", sim.dataset.plots.size()}, {"outliers", sim.num_outliers()}};
+  const nlohmann::json truth = truth_json(sim, {spec.name, grid_point, point.label, trial, base}, point.spec.duration_s);
   return py::make_tuple(sensors_to_json(sim.dataset).dump(), csv.str(), truth.dump());
 }
 
@@ -187,9 +185,12 @@ PYBIND11_MODULE(_regbench, m) {
       "solve",
       [](bool sensors_is_path, const std::string& sensors, const std::string& sensors_name, bool plots_is_path,
          const std::string& plots, const std::string& plots_name, const std::vector<std::string>& methods,
-         const std::string& options_json, long max_evaluations, std::uint64_t seed, long threads) {
+         const std::string& options_json, long max_evaluations, std::uint64_t seed, long threads,
+         std::optional<double> window, double overlap, double false_alarm) {
+        std::optional<WindowOptions> windows;
+        if (window) windows = WindowOptions{*window, overlap, false_alarm};
         return solve({sensors_is_path, sensors, sensors_name}, {plots_is_path, plots, plots_name}, methods,
-                     options_json, max_evaluations, seed, threads);
+                     options_json, max_evaluations, seed, threads, windows);
       });
   m.def("simulate", &simulate_trial);
   m.def("run", &run);
