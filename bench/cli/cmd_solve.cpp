@@ -240,8 +240,8 @@ int cmd_solve(int argc, char** argv) {
   const auto start = std::chrono::steady_clock::now();
   RecordedData rec = recorded_input(a, o);
   warn_implausible(rec.implausible, o.plots_path, o.plots.gate_implausible);
-  SolveRequest request{o.methods, o.budget, o.seed, o.threads, o.sensors_path, o.plots_path, rec.implausible, {},
-                       o.windows};
+  SolveRequest request{o.methods, o.budget, o.seed, o.threads, o.sensors_path, o.plots_path, rec.implausible, {}};
+  request.windows = o.windows;
   request.alignment.mode = o.alignment;
   request.alignment.short_track.reported = reported_velocities(rec.kinematics);
   request.read_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -33,8 +33,8 @@ struct SolveRequest {
   std::string plots_file;
   std::vector<ImplausibleRow> implausible;  // the reader's warnings, counted in implausible_rows
   AlignmentOptions alignment;  // mode, short-track options and the plots' reported velocities
-  double read_seconds = 0.0;   // the caller's reading of the inputs: RESULT.json's seconds.read
   std::optional<WindowOptions> windows;  // set: RESULT.json gains "windowed" (windowed.hpp)
+  double read_seconds = 0.0;   // the caller's reading of the inputs: RESULT.json's seconds.read
 };
 
 // True when no requested method reads the aligned epochs: the solve then neither aligns nor
