@@ -16,10 +16,15 @@ if ! "$regbench" paper --help >/dev/null 2>&1; then
   "$regbench" methods
   exit 0
 fi
+# build/paper is the build's own copy, replaced on each run (paper refuses a run there without
+# --force); a directory given with --out is the caller's, replaced only with their --force.
 out=(--out "$build/paper")
+force=(--force)
 for arg in "$@"; do
-  if [[ $arg == --out ]]; then out=(); fi
+  if [[ $arg == --out || $arg == --out=* ]]; then out=(); force=(); fi
+  if [[ $arg == --force ]]; then force=(); fi
 done
+out+=("${force[@]}")
 "$regbench" paper "${out[@]}" "$@"
 if [[ $# -eq 0 ]]; then
   /usr/bin/python3 "$root/scripts/compare_table1.py" "$root/results/paper/table1.json" "$build/paper/table1.json"

@@ -51,7 +51,7 @@ if [[ "${1:-}" == "--raw-plot-ml" ]]; then  # that directory alone
 fi
 
 echo "results/paper"
-"$regbench" paper --threads 2
+"$regbench" paper --threads 2 --force
 
 echo "results/noise-sweep"
 t0=$(now)

@@ -5,8 +5,10 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cstdlib>
 #include <filesystem>
+#include <functional>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -17,7 +19,9 @@
 #include "regbench/core/problem.hpp"
 #include "regbench/core/registry.hpp"
 #include "regbench/scenarios/csv_table.hpp"
+#include "regbench/scenarios/input_files.hpp"
 #include "regbench/scenarios/montecarlo.hpp"
+#include "regbench/scenarios/output_paths.hpp"
 #include "regbench/scenarios/recorded.hpp"
 #include "regbench/scenarios/scenario.hpp"
 #include "regbench/scenarios/simulate.hpp"
@@ -157,6 +161,23 @@ TEST(HostileInterfaces, AMethodWhoseEveryEvaluationFailedIsFailed) {
   }
 }
 
+// Ceres' passes whose residuals cannot be evaluated are failed evaluations of the Problem like an
+// objective's (Problem::checked), so that the runner's rule above sees them.
+TEST(HostileInterfaces, CeresPassesThatCannotBeEvaluatedAreFailedEvaluations) {
+  AlignmentOptions alignment;
+  alignment.mode = AlignmentMode::kShortTrack;
+  Dataset d = crossing();
+  ReportedVelocity overflowing;
+  overflowing.ground_speed_mps = 1e308;
+  overflowing.heading_deg = 0.0;
+  alignment.short_track.reported.assign(d.plots.size(), overflowing);
+  const Problem broken(d, alignment);
+  const MethodRun run = run_method(broken, {"ceres-ml", {}, ""}, 2000, 1);
+  EXPECT_FALSE(run.ok) << run.result.message;
+  EXPECT_GT(broken.failed_evaluations(), 0) << run.result.message;
+  EXPECT_EQ(broken.failed_evaluations(), broken.evaluations()) << "each pass counted once";
+}
+
 // Both clock offsets free: a common clock offset is not observable under straight flight. Each
 // method's termination is judged at its own estimate, so it is the same alone and after another.
 TEST(HostileInterfaces, TerminationDoesNotDependOnTheOtherMethods) {
@@ -268,4 +289,281 @@ TEST(HostileInterfaces, RunRefusesAnOptionItsTrialsCannotHonourBeforeWriting) {
   EXPECT_FALSE(fs::exists(c.out_dir));
   c.methods[1].options = {{"window", 2}};
   EXPECT_EQ(run_monte_carlo(c).failures, 0);
+}
+
+// ---- file safety ---------------------------------------------------------------------------------
+
+namespace {
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// SENSORS.json and PLOTS.csv of crossing's trial 0 in a fresh scratch directory.
+fs::path recording(const std::string& name) {
+  const Dataset d = crossing();
+  const fs::path dir = scratch(name);
+  fs::create_directories(dir);
+  write_sensors_json(d, (dir / "SENSORS.json").string());
+  write_plots_csv(d, (dir / "PLOTS.csv").string());
+  return dir;
+}
+
+}  // namespace
+
+// The rules of output_paths.hpp, on the library call every command makes.
+TEST(HostileFiles, OutputRulesCompareFilesByIdentity) {
+  const fs::path dir = recording("identity");
+  const std::string plots = (dir / "PLOTS.csv").string();
+  fs::create_symlink(dir / "PLOTS.csv", dir / "link.csv");
+  fs::create_hard_link(dir / "PLOTS.csv", dir / "hard.csv");
+  for (const std::string& out : {plots, (dir / "." / "PLOTS.csv").string(), (dir / "link.csv").string(),
+                                 (dir / "hard.csv").string()}) {
+    EXPECT_EQ(input_error_field([&] { check_output({out, "--out", OutputTarget::Kind::kFile, true, {plots}}); }),
+              "--out")
+        << out;
+  }
+  EXPECT_NO_THROW(check_output({(dir / "RESULT.json").string(), "--out", OutputTarget::Kind::kFile, false, {plots}}));
+  EXPECT_NO_THROW(check_output({"-", "--out", OutputTarget::Kind::kFile, false, {plots}}));
+  // A file that must be new; a directory that must be empty.
+  EXPECT_EQ(input_error_field([&] { check_output({plots, "--asterix", OutputTarget::Kind::kNewFile, false, {}}); }),
+            "--asterix");
+  EXPECT_NO_THROW(check_output({plots, "--asterix", OutputTarget::Kind::kNewFile, true, {}}));
+  EXPECT_EQ(input_error_field([&] { check_output({dir.string(), "--out", OutputTarget::Kind::kDirectory, false, {}}); }),
+            "--out");
+  EXPECT_NO_THROW(check_output({dir.string(), "--out", OutputTarget::Kind::kDirectory, true, {}}));
+  EXPECT_EQ(input_error_field([&] { check_output({plots, "--out", OutputTarget::Kind::kDirectory, true, {}}); }),
+            "--out");
+  EXPECT_EQ(input_error_field([&] { check_output({dir.string(), "--out", OutputTarget::Kind::kFile, true, {}}); }),
+            "--out");
+}
+
+TEST(HostileFiles, NamesThatBecomeFileNamesAreOnePathComponent) {
+  for (const std::string& bad : {std::string(""), std::string("."), std::string(".."), std::string("../../victim"),
+                                 std::string("a/b"), std::string("a\0b", 3)})
+    EXPECT_EQ(input_error_field([&] { require_path_component(bad, "f.json", "name"); }), "name") << bad;
+  for (const char* good : {"crossing", "noise sweep", "..a", "a.b", "ml-track@2"})
+    EXPECT_NO_THROW(require_path_component(good, "f.json", "name")) << good;
+}
+
+// solve never writes RESULT.json over one of its inputs, whatever the name it is given by.
+TEST(HostileFiles, SolveRefusesToOverwriteItsInput) {
+  const fs::path dir = recording("solve-own-input");
+  const std::string before = slurp(dir / "PLOTS.csv");
+  for (const std::string& out : {(dir / "PLOTS.csv").string(), (dir / "." / "PLOTS.csv").string(),
+                                 (dir / "SENSORS.json").string()}) {
+    const Outcome o = run_cli("solve --sensors " + (dir / "SENSORS.json").string() + " --plots " +
+                              (dir / "PLOTS.csv").string() + " --method ls-linear --out " + out);
+    EXPECT_EQ(o.status, 2) << o.err;
+    EXPECT_NE(o.err.find("the same file"), std::string::npos) << o.err;
+  }
+  EXPECT_EQ(slurp(dir / "PLOTS.csv"), before);
+}
+
+// paper and simulate --asterix replace nothing without --force.
+TEST(HostileFiles, PaperAndSimulateAsterixRefuseWithoutForce) {
+  const fs::path run = scratch("paper-run");
+  fs::create_directories(run);
+  std::ofstream(run / "trials.csv") << "an earlier run\n";
+  const Outcome o = run_cli("paper --trials 1 --methods paper-ga,ls-linear --no-plots --out " + run.string());
+  EXPECT_EQ(o.status, 2) << o.err;
+  EXPECT_NE(o.err.find("--force"), std::string::npos) << o.err;
+  EXPECT_EQ(slurp(run / "trials.csv"), "an earlier run\n");
+
+  const fs::path sim = scratch("simulate-asterix"), file = scratch("recording.ast");
+  std::ofstream(file) << "keep me";
+  Outcome s = run_cli("simulate ssr-3d --out " + sim.string() + " --asterix " + file.string());
+  EXPECT_EQ(s.status, 2) << s.err;
+  EXPECT_EQ(slurp(file), "keep me");
+  EXPECT_FALSE(fs::exists(sim / "PLOTS.csv"));
+  s = run_cli("simulate ssr-3d --out " + sim.string() + " --asterix " + file.string() + " --force");
+  EXPECT_EQ(s.status, 0) << s.err;
+  EXPECT_NE(slurp(file), "keep me");
+}
+
+// A scenario's name and a method's label name files: "../../victim" and ".." are refused before
+// anything is written, on every interface (the scenario parser and the run itself check them).
+TEST(HostileFiles, ScenarioNamesAndMethodLabelsCannotLeaveTheDirectory) {
+  nlohmann::json spec = to_json(resolve_scenario("crossing"));
+  spec["name"] = "../../victim";
+  EXPECT_EQ(input_error_field([&] { parse_scenario(spec, "evil.json"); }), "name");
+  spec["name"] = "fine";
+  spec["run"] = {{"methods", {{{"name", "gls"}, {"label", ".."}}}}};
+  const fs::path dir = scratch("labels");
+  fs::create_directories(dir);
+  std::ofstream(dir / "evil.json") << spec.dump(1);
+  const Outcome o = run_cli("run " + (dir / "evil.json").string() + " --trials 1 --no-plots --out " +
+                            (dir / "out").string());
+  EXPECT_EQ(o.status, 2) << o.err;
+  EXPECT_NE(o.err.find("run.methods[0].label"), std::string::npos) << o.err;
+  EXPECT_FALSE(fs::exists(dir / "out"));
+
+  RunConfig c;
+  c.spec = resolve_scenario("crossing");
+  c.methods = {{"gls", {}, ".."}};
+  c.trials = 1;
+  c.progress = 0;
+  c.out_dir = (dir / "direct").string();
+  EXPECT_EQ(input_error_field([&] { run_monte_carlo(c); }), "--methods");
+  EXPECT_FALSE(fs::exists(c.out_dir));
+}
+
+// --ioh is checked before the first trial: a destination it would refuse leaves no run behind.
+TEST(HostileFiles, IohDestinationIsCheckedBeforeTheRun) {
+  const fs::path dir = scratch("ioh-early");
+  fs::create_directories(dir / "ioh");
+  std::ofstream(dir / "ioh" / "earlier") << "x";
+  const Outcome o = run_cli("run crossing --methods ls-linear --trials 2 --no-plots --no-progress --out " +
+                            (dir / "run").string() + " --ioh " + (dir / "ioh").string());
+  EXPECT_EQ(o.status, 2) << o.err;
+  EXPECT_NE(o.err.find("--ioh"), std::string::npos) << o.err;
+  EXPECT_FALSE(fs::exists(dir / "run"));
+}
+
+// ---- work before the checks ----------------------------------------------------------------------
+
+// 1,000 sensors without a plot made the solve run for minutes on matrices the data say nothing
+// about; they are refused by the reader every interface shares, naming the first.
+TEST(HostileLimits, SensorsWithoutPlotsAreRefusedBeforeTheSolve) {
+  const fs::path dir = recording("plotless");
+  nlohmann::json sensors = nlohmann::json::parse(slurp(dir / "SENSORS.json"));
+  auto with_empty = [&](std::size_t n) {
+    nlohmann::json s = sensors;
+    for (std::size_t i = 0; i < n; ++i) {
+      nlohmann::json e = s["sensors"][1];
+      e["id"] = "empty" + std::to_string(i);
+      s["sensors"].push_back(e);
+    }
+    std::ofstream(dir / "SENSORS_empty.json") << s.dump(1);
+    return (dir / "SENSORS_empty.json").string();
+  };
+  const std::string plots = (dir / "PLOTS.csv").string();
+  EXPECT_NO_THROW(read_recorded(with_empty(kMaxSensorsWithoutPlots), plots));
+  const std::string many = with_empty(1000);
+  const auto t0 = std::chrono::steady_clock::now();
+  EXPECT_EQ(input_error_field([&] { read_recorded(many, plots); }), "sensors[2]");
+  const Outcome o = run_cli("solve --sensors " + many + " --plots " + plots + " --method ls-linear --threads 1 --out " +
+                            (dir / "RESULT.json").string());
+  EXPECT_EQ(o.status, 2) << o.err;
+  EXPECT_NE(o.err.find("1000 sensors have no plot"), std::string::npos) << o.err;
+  EXPECT_NE(o.err.find("empty0"), std::string::npos) << o.err;
+  // The reader's work only (a second on a loaded machine), not a solve of minutes.
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 30.0);
+  EXPECT_FALSE(fs::exists(dir / "RESULT.json"));
+}
+
+// A device never ends: refused by name before reading, like a directory, on every reader.
+TEST(HostileLimits, DevicesAndDirectoriesAreNotInputFiles) {
+  EXPECT_EQ(input_error_field([] { require_input_file("/dev/zero", "--plots"); }), "--plots");
+  EXPECT_EQ(input_error_field([] { require_input_file(fs::temp_directory_path().string(), "x"); }), "x");
+  const fs::path dir = recording("devices");
+  EXPECT_NO_THROW(require_input_file((dir / "PLOTS.csv").string()));
+  const std::string sensors = (dir / "SENSORS.json").string(), plots = (dir / "PLOTS.csv").string();
+  const std::string out = " --method gls --out " + (dir / "RESULT.json").string();
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"solve --sensors " + sensors + " --plots /dev/zero" + out, "/dev/zero: is a device"},
+      {"solve --sensors /dev/zero --plots " + plots + out, "/dev/zero: is a device"},
+      {"solve --sensors " + dir.string() + " --plots " + plots + out, dir.string() + ": is a directory"},
+      {"solve --sensors " + sensors + " --plots " + dir.string() + out, dir.string() + ": is a directory"},
+      {"import asterix /dev/zero --sites " + sensors + " --out " + (dir / "imp").string(), "/dev/zero: is a device"},
+      {"run /dev/zero --trials 1 --out " + (dir / "run").string(), "'/dev/zero'"}};
+  for (const auto& [args, what] : cases) {
+    const Outcome o = run_cli(args);
+    EXPECT_EQ(o.status, 2) << args << ": " << o.err;
+    EXPECT_NE(o.err.find(what), std::string::npos) << args << ": " << o.err;
+  }
+  EXPECT_FALSE(fs::exists(dir / "RESULT.json"));
+}
+
+// A sweep's size is known from its axes: 1,000 x 1,000 grid points are refused when the scenario
+// is read, before a million specs are built; grid points x trials is limited as well.
+TEST(HostileLimits, SweepsAndTrialCountsAreRefusedBeforeAllocation) {
+  nlohmann::json spec = to_json(resolve_scenario("crossing"));
+  nlohmann::json values = nlohmann::json::array();
+  for (int i = 0; i < 1000; ++i) values.push_back(1.0 + i * 1e-3);
+  spec["sweep"] = {{"grid", {{{"parameter", "noise_scale"}, {"values", values}},
+                             {{"parameter", "bias_scale"}, {"values", values}}}}};
+  EXPECT_EQ(input_error_field([&] { parse_scenario(spec, "big.json"); }), "sweep");
+  spec["sweep"]["grid"][1]["values"] = {1.0, 2.0};
+  RunConfig c;
+  c.spec = parse_scenario(spec, "two_thousand.json");
+  c.methods = {{"gls", {}, ""}};
+  c.trials = static_cast<int>(kMaxJobs / 1000);  // 2,000 grid points: twice the jobs allowed
+  c.progress = 0;
+  c.out_dir = scratch("jobs").string();
+  EXPECT_EQ(input_error_field([&] { run_monte_carlo(c); }), "--trials");
+  EXPECT_FALSE(fs::exists(c.out_dir));
+}
+
+// run.trials of 2^32 + 1 became 1 through an int; every value out of range is an error.
+TEST(HostileLimits, RunSectionCountsAreRangeChecked) {
+  for (const nlohmann::json& trials : {nlohmann::json(4294967297LL), nlohmann::json(0), nlohmann::json(-3),
+                                       nlohmann::json(kMaxTrials + 1), nlohmann::json(18446744073709551615ULL)}) {
+    RunConfig c;
+    c.spec = resolve_scenario("crossing");
+    c.spec.run = {{"trials", trials}};
+    EXPECT_EQ(input_error_field([&] { apply_run_section(c); }), "run.trials") << trials.dump();
+  }
+  RunConfig c;
+  c.spec = resolve_scenario("crossing");
+  c.spec.run = {{"max_evaluations", 0}};
+  EXPECT_EQ(input_error_field([&] { apply_run_section(c); }), "run.max_evaluations");
+  c.spec.run = {{"trials", 7}};
+  apply_run_section(c);
+  EXPECT_EQ(c.trials, 7);
+}
+
+// ---- errors that name the file and the field -----------------------------------------------------
+
+// A damaged run.json (a field missing, a label not a string) is an InputError naming the file and
+// the field, for resume, merge and the IOH export alike.
+TEST(HostileErrors, ADamagedRunJsonNamesTheFileAndField) {
+  RunConfig c;
+  c.spec = resolve_scenario("crossing");
+  c.scenario_source = "crossing";
+  c.methods = {{"ls-linear", {}, ""}};
+  c.trials = 1;
+  c.progress = 0;
+  const fs::path dir = scratch("damaged");
+  c.out_dir = dir.string();
+  run_monte_carlo(c);
+  const nlohmann::json good = nlohmann::json::parse(slurp(dir / "run.json"));
+  const std::vector<std::pair<std::function<void(nlohmann::json&)>, std::string>> damage = {
+      {[](nlohmann::json& j) { j.erase("scenario"); }, "scenario"},
+      {[](nlohmann::json& j) { j["methods"][0]["label"] = 7; }, "methods[0].label"},
+      {[](nlohmann::json& j) { j["methods"][0]["label"] = ".."; }, "methods[0].label"},
+      {[](nlohmann::json& j) { j["trials"] = "many"; }, "trials"},
+      {[](nlohmann::json& j) { j.erase("grid_points"); }, "grid_points"}};
+  for (const auto& [edit, field] : damage) {
+    nlohmann::json j = good;
+    edit(j);
+    std::ofstream(dir / "run.json") << j.dump(1);
+    EXPECT_EQ(input_error_field([&] { read_run_json((dir / "run.json").string()); }), field) << j.dump();
+    const Outcome o = run_cli("merge " + scratch("merged").string() + " " + dir.string() + " --no-plots");
+    EXPECT_EQ(o.status, 2) << o.err;
+    EXPECT_NE(o.err.find("run.json"), std::string::npos) << o.err;
+    EXPECT_NE(o.err.find(field), std::string::npos) << o.err;
+  }
+}
+
+// A label in a scenario's run section that is not a string: an error naming the field, not
+// nlohmann's type_error.
+TEST(HostileErrors, ANumericMethodLabelNamesTheField) {
+  nlohmann::json spec = to_json(resolve_scenario("crossing"));
+  spec["run"] = {{"methods", {{{"name", "gls"}, {"label", 7}}}}};
+  RunConfig c;
+  c.spec = parse_scenario(spec, "label.json");
+  EXPECT_EQ(input_error_field([&] { apply_run_section(c); }), "run.methods[0].label");
+}
+
+// A NUL in a sensor id would cut messages and file names at it.
+TEST(HostileErrors, ANulInASensorIdIsRefused) {
+  const fs::path dir = recording("nul-id");
+  nlohmann::json s = nlohmann::json::parse(slurp(dir / "SENSORS.json"));
+  s["sensors"][0]["id"] = std::string("A\0B", 3);
+  std::ofstream(dir / "SENSORS.json") << s.dump(1);
+  EXPECT_EQ(input_error_field([&] { read_sensors_json((dir / "SENSORS.json").string()); }), "sensors[0].id");
 }

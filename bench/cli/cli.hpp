@@ -52,9 +52,6 @@ void set_interrupt_note(const std::string& before, std::atomic<long>* counter = 
 // --max-plots P (a positive number, e.g. 2e7), else the default of simulate.hpp.
 double max_plots_option(const Args& a);
 
-// Refuses (InputError naming `option`) a directory that exists and is not empty, unless `force`.
-void require_empty_directory(const std::string& dir, bool force, const std::string& option);
-
 // Subcommands: each returns the exit status.
 int cmd_methods(int argc, char** argv);
 int cmd_help(int argc, char** argv);

@@ -210,14 +210,6 @@ double max_plots_option(const Args& a) {
   return v;
 }
 
-void require_empty_directory(const std::string& dir, bool force, const std::string& option) {
-  std::error_code ec;
-  if (force || !std::filesystem::exists(dir, ec)) return;
-  if (!std::filesystem::is_directory(dir, ec)) throw InputError(dir, 0, option, "exists and is not a directory");
-  if (!std::filesystem::is_empty(dir, ec))
-    throw InputError(dir, 0, option, "is not empty; use --force to write into it anyway");
-}
-
 int default_threads() {
   const unsigned hw = std::thread::hardware_concurrency();
   return static_cast<int>(std::clamp<unsigned>(hw, 1, kMaxThreads));

@@ -13,7 +13,9 @@
 #include "regbench/core/error.hpp"
 #include "regbench/scenarios/asterix/import.hpp"
 #include "regbench/scenarios/asterix/simulation_export.hpp"
+#include "regbench/scenarios/input_files.hpp"
 #include "regbench/scenarios/json_fields.hpp"
+#include "regbench/scenarios/output_paths.hpp"
 
 namespace regbench::cli {
 
@@ -148,6 +150,7 @@ ImportResult import_asterix(const Args& a, const std::vector<std::string>& files
   ro.container = parse_container(a.get("--container", "auto"));
   ro.skip_bad_blocks = a.has("--skip-bad-blocks");
   const ImportOptions io = import_options(a);
+  for (const std::string& f : files) scenarios::require_input_file(f);
   const std::vector<RadarSite> sites = read_sites_json(a.get("--sites"));
   Progress progress(a.has("--progress") || ::isatty(2));
   ro.progress = [&](const std::string& file, long done, long total) { progress(file, done, total); };
@@ -173,6 +176,10 @@ int cmd_import(int argc, char** argv) {
   if (!a.has("--out")) throw InputError("", 0, "--out", "missing");
   const std::string dir = a.get("--out");
   const std::vector<std::string> files(a.positional.begin() + 1, a.positional.end());
+  std::vector<std::string> inputs = files;
+  inputs.push_back(a.get("--sites"));
+  for (const char* name : {"SENSORS.json", "PLOTS.csv", "IMPORT.json"})
+    scenarios::check_output({dir + "/" + name, "--out", scenarios::OutputTarget::Kind::kFile, false, inputs});
   const ImportResult r = import_asterix(a, files);
   write_import(r, dir);
   std::cerr << "regbench: wrote " << dir << "/SENSORS.json, PLOTS.csv, IMPORT.json\n";

@@ -23,6 +23,7 @@
 #include "regbench/scenarios/csv_table.hpp"
 #include "regbench/scenarios/json_fields.hpp"
 #include "regbench/scenarios/montecarlo.hpp"
+#include "regbench/scenarios/output_paths.hpp"
 #include "regbench/scenarios/scenario.hpp"
 #include "regbench/scenarios/simulate.hpp"
 
@@ -87,10 +88,11 @@ RunConfig paper_config(const Args& a) {
   if (!has_ga) throw InputError("", 0, "--methods", "the paper's table needs paper-ga");
   c.trials = static_cast<int>(a.integer("--trials", 20, 1, 1000000));
   c.seed = a.unsigned_integer("--seed", 1);
-  c.max_evaluations = a.integer("--max-evaluations", 10000, 1, 1L << 40);
+  c.max_evaluations = a.integer("--max-evaluations", 10000, 1, kMaxEvaluations);
   c.threads = static_cast<int>(a.integer("--threads", default_threads(), 1, kMaxThreads));
   c.out_dir = a.get("--out", "results/paper");
-  c.overwrite = true;
+  c.overwrite = a.has("--force");
+  check_output({c.out_dir, "--out", OutputTarget::Kind::kDirectory, c.overwrite, {}});
   c.progress = a.has("--progress") ? 1 : a.has("--no-progress") ? 0 : -1;
   return c;
 }
@@ -245,18 +247,20 @@ int cmd_paper(int argc, char** argv) {
   const Args a = parse_args(argc, argv, 2,
                             {{"--trials", true}, {"--seed", true}, {"--threads", true},
                              {"--methods", true}, {"--out", true}, {"--max-evaluations", true},
-                             {"--no-plots", false}, {"--progress", false}, {"--no-progress", false}});
+                             {"--no-plots", false}, {"--progress", false}, {"--no-progress", false},
+                             {"--force", false}});
   if (a.help) {
     std::cout <<
         "usage: regbench paper [--trials N] [--seed S] [--threads T] [--methods a,b,...] [--out DIR]\n"
-        "                      [--max-evaluations E] [--no-plots]\n\n"
+        "                      [--max-evaluations E] [--no-plots] [--force]\n\n"
         "Reproduces Table 1 of Tang & Ling (2021): preset paper-table1 (two radars, 2-D), the paper's GA\n"
         "(paper-ga: population 50, 200 generations) and, on the same trials, every other method\n"
         "(default: all registered). Prints the table (Eq. 19-20 figures of radar A against radar B\n"
         "about A's site; medians over trials) with the paper's figures beside ours, and writes DIR\n"
         "(default results/paper): table1.md, table1.json, the run (trials.csv, trace.csv, summary.*),\n"
         "points.csv (trial 0 before/after paper-ga) and figures (scripts/plot_paper.py, plot_run.py;\n"
-        "needs /usr/bin/python3 with matplotlib).\n\n"
+        "needs /usr/bin/python3 with matplotlib). DIR must be new or empty unless --force (which\n"
+        "replaces the run there).\n\n"
         "  --trials N           trials (default 20)\n"
         "  --seed S             base seed (default 1)\n"
         "  --max-evaluations E  budget per method and trial (default 10000 = 50 x 200)\n"

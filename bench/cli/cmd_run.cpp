@@ -77,6 +77,7 @@ int cmd_run_with(int argc, char** argv, JobExecutor* executor) {
   set_interrupt_note("regbench: interrupted: ", &jobs_done,
                      " trials of this shard are kept in " + c.out_dir +
                          "/trials.partial.csv (the journal); continue with:\n  " + again);
+  if (a.has("--ioh") && c.shard_count == 1) check_ioh_destination(a.get("--ioh"), c.overwrite);
   const RunStats s = run_monte_carlo(c);
   std::cerr << "regbench: " << s.jobs_run << " trials run";
   if (s.jobs_skipped) std::cerr << ", " << s.jobs_skipped << " already done";
@@ -103,9 +104,9 @@ RunConfig run_config_from(const Args& a) {
   apply_run_section(c);
   if (c.methods.empty()) c.methods = all_methods();
   if (a.has("--methods")) c.methods = parse_method_list(a.get("--methods"));
-  c.trials = static_cast<int>(a.integer("--trials", c.trials, 1, 100000000));
+  c.trials = static_cast<int>(a.integer("--trials", c.trials, 1, kMaxTrials));
   c.seed = a.unsigned_integer("--seed", c.seed);
-  c.max_evaluations = a.integer("--max-evaluations", c.max_evaluations, 1, 1L << 40);
+  c.max_evaluations = a.integer("--max-evaluations", c.max_evaluations, 1, kMaxEvaluations);
   c.threads = static_cast<int>(a.integer("--threads", default_threads(), 1, kMaxThreads));
   if (a.has("--shard")) parse_shard(a.get("--shard"), c.shard_index, c.shard_count);
   c.resume = a.has("--resume");
@@ -139,6 +140,7 @@ int cmd_merge(int argc, char** argv) {
   const std::vector<std::string> dirs(a.positional.begin() + 1, a.positional.end());
   set_interrupt_note("regbench: interrupted; " + a.positional[0] +
                      " may hold some of the merged files: run the merge again with --force");
+  if (a.has("--ioh")) check_ioh_destination(a.get("--ioh"), a.has("--force"));
   const long missing = merge_runs(a.positional[0], dirs, a.has("--force"));
   if (missing > 0)
     std::cerr << "regbench: warning: " << missing << " trials are in none of the directories\n";

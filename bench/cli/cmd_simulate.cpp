@@ -5,6 +5,7 @@
 #include "cli.hpp"
 #include "regbench/core/error.hpp"
 #include "regbench/scenarios/json_fields.hpp"
+#include "regbench/scenarios/output_paths.hpp"
 #include "regbench/scenarios/recorded.hpp"
 #include "regbench/scenarios/scenario.hpp"
 #include "regbench/scenarios/simulate.hpp"
@@ -26,7 +27,7 @@ int cmd_simulate(int argc, char** argv) {
         "Writes trial T of grid point G (defaults 0, 0; base seed S, default 1: the same trial as\n"
         "`regbench run SCENARIO --seed S`) as recorded data: DIR/SENSORS.json, DIR/PLOTS.csv and\n"
         "DIR/TRUTH.json (the true biases per sensor, convention measured = true + bias, and the seed).\n"
-        "DIR must be new or empty unless --force. A trial of more than P plots (default 1e7) is refused\n"
+        "DIR must be new or empty, and --asterix FILE new, unless --force. A trial of more than P plots (default 1e7) is refused\n"
         "before anything is allocated.\n"
         "Then: regbench solve --sensors DIR/SENSORS.json --plots DIR/PLOTS.csv\n\n"
         "--asterix FILE also writes the trial as an ASTERIX recording (CAT048 plots, CAT034 north\n"
@@ -38,7 +39,10 @@ int cmd_simulate(int argc, char** argv) {
   }
   if (a.positional.size() != 1) throw InputError("", 0, "SCENARIO", "give one scenario file or preset name");
   if (!a.has("--out")) throw InputError("", 0, "--out", "missing");
-  require_empty_directory(a.get("--out"), a.has("--force"), "--out");
+  const bool force = a.has("--force");
+  check_output({a.get("--out"), "--out", OutputTarget::Kind::kDirectory, force, {a.positional[0]}});
+  if (a.has("--asterix"))
+    check_output({a.get("--asterix"), "--asterix", OutputTarget::Kind::kNewFile, force, {a.positional[0]}});
   const double max_plots = max_plots_option(a);
   const ScenarioSpec spec = resolve_scenario(a.positional[0]);
   const std::vector<GridPoint> grid = expand_sweep(spec);

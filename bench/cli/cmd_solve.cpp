@@ -17,6 +17,7 @@
 #include "regbench/scenarios/asterix/import.hpp"
 #include "regbench/scenarios/json_fields.hpp"
 #include "regbench/scenarios/montecarlo.hpp"
+#include "regbench/scenarios/output_paths.hpp"
 #include "regbench/scenarios/recorded.hpp"
 #include "regbench/scenarios/solve.hpp"
 
@@ -52,7 +53,8 @@ const char* kSolveHelp =
     "time-aligned problem (default: paper-ga; a method named twice is an error); --options gives a\n"
     "method JSON options, e.g. --options 'paper-ga={\"generations\": 400}'. Without --out, or with\n"
     "--out -, the result goes to standard output. --out through a symbolic link writes its target;\n"
-    "onto a device or FIFO it streams; a directory is refused.\n\n"
+    "onto a device or FIFO it streams; a directory, and one of the input files (by identity, not\n"
+    "name), are refused.\n\n"
     "--threads T: threads for reading PLOTS.csv, the methods and the bounds (default: every core\n"
     "of the machine); the answer is the same for every count.\n\n"
     "--alignment: the time alignment (default auto: per target splines where two sensors have\n"
@@ -77,12 +79,8 @@ const char* kSolveHelp =
 std::vector<MethodSpec> solve_methods(const Args& a) {
   std::vector<MethodSpec> methods;
   for (const auto& n : a.all("--method"))
-    for (const auto& m : parse_method_list(n)) {
-      for (const auto& seen : methods)
-        if (seen.name == m.name)
-          throw InputError("", 0, "--method", "method '" + excerpt(m.name) + "' given twice");
-      methods.push_back(m);
-    }
+    for (const auto& m : parse_method_list(n)) methods.push_back(m);
+  require_distinct_methods(methods, "--method");
   if (methods.empty()) methods.push_back({"paper-ga", nlohmann::json::object(), ""});
   std::set<std::string> given;  // methods whose --options came already
   for (const auto& o : a.all("--options")) {
@@ -137,7 +135,7 @@ SolveOptions solve_options(const Args& a) {
   SolveOptions o;
   o.methods = solve_methods(a);
   o.seed = a.unsigned_integer("--seed", 1);
-  o.budget = a.integer("--max-evaluations", 10000, 1, 1L << 40);
+  o.budget = a.integer("--max-evaluations", 10000, 1, kMaxEvaluations);
   // Default: every core; methods promise the same answer for every thread count.
   o.threads = static_cast<int>(a.integer("--threads", default_threads(), 1, kMaxThreads));
   o.asterix = a.get("--asterix");
@@ -147,6 +145,7 @@ SolveOptions solve_options(const Args& a) {
   o.plots.gate_implausible = a.has("--gate-implausible");
   o.plots.threads = o.threads;
   if (a.has("--alignment")) o.alignment = parse_alignment_mode(a.get("--alignment"), "--alignment");
+  check_output({o.out, "--out", OutputTarget::Kind::kFile, false, {o.sensors_path, o.plots_path}});
   return o;
 }
 

@@ -57,10 +57,16 @@ void EvaluationBudget::PrepareForEvaluation(bool /*evaluate_jacobians*/,
     problem_.count_evaluations(1);
     ++passes_;
     admitted_ = true;
+    pass_failed_.store(false);
   } else {
     ++refused_;
     admitted_ = false;
   }
+}
+
+bool EvaluationBudget::counted(bool ok) const {
+  if (!ok && !pass_failed_.exchange(true)) problem_.checked(std::numeric_limits<double>::quiet_NaN());
+  return ok;
 }
 
 bool EvaluationBudget::admit_manual() {

@@ -74,6 +74,10 @@ class EpochCost final : public ceres::CostFunction {
   }
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
     if (!budget_.admitted()) return false;
+    return budget_.counted(evaluate_admitted(parameters, residuals, jacobians));  // a failed pass counts
+  }
+
+  bool evaluate_admitted(double const* const* parameters, double* residuals, double** jacobians) const {
     double* jac = jacobians != nullptr ? jacobians[0] : nullptr;
     residuals_.evaluate_epoch(epoch_, parameters[0], residuals, jac);
     const int rows = num_residuals();

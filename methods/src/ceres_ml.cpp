@@ -195,6 +195,10 @@ class MlBlockCost final : public ceres::SizedCostFunction<D, D, kNumBiasComponen
 
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
     if (!budget_->admitted()) return false;
+    return budget_->counted(evaluate_admitted(parameters, residuals, jacobians));  // a failed pass counts
+  }
+
+  bool evaluate_admitted(double const* const* parameters, double* residuals, double** jacobians) const {
     const bool want_x = jacobians != nullptr && jacobians[0] != nullptr;
     const bool want_b = jacobians != nullptr && jacobians[1] != nullptr;
     if (!want_x && !want_b) {
@@ -290,6 +294,10 @@ class ProjectedChunk final : public ceres::CostFunction {
 
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
     if (!budget_->admitted()) return false;
+    return budget_->counted(evaluate_admitted(parameters, residuals, jacobians));  // a failed pass counts
+  }
+
+  bool evaluate_admitted(double const* const* parameters, double* residuals, double** jacobians) const {
     const bool want_j = jacobians != nullptr;
     ChunkSystem& s = *scratch_;
     if (!system(parameters, want_j, s)) return false;

@@ -81,7 +81,8 @@ class Solver {
     Summary sum;
     double radius = kInitialRadius, decrease_factor = 2.0;
     if (!admit(limit, sum)) return stopped(sum, Stop::kBudget, "the evaluation budget allows no pass");
-    double cost = linearise();
+    // Each pass's cost goes through Problem::checked: a non-finite one is a failed evaluation.
+    double cost = problem_.checked(linearise());
     sum.initial_cost = sum.final_cost = cost;
     if (!std::isfinite(cost)) return stopped(sum, Stop::kFailed, "the cost at the start is not finite");
     while (true) {
@@ -93,7 +94,7 @@ class Solver {
       if (std::sqrt(step.step_norm2) <= o_.parameter_tolerance * (std::sqrt(step.x_norm2) + o_.parameter_tolerance))
         return stopped(sum, Stop::kConverged, "parameter tolerance");
       if (!admit(limit, sum)) return stopped(sum, Stop::kBudget, "the evaluation budget");
-      const double trial_cost = cost_at_trial();
+      const double trial_cost = problem_.checked(cost_at_trial());
       const double ratio = (cost - trial_cost) / step.model_decrease;
       if (std::isfinite(trial_cost) && step.model_decrease > 0.0 && ratio > kMinRelativeDecrease) {
         const double decrease = cost - trial_cost;
@@ -108,7 +109,7 @@ class Solver {
           return stopped(sum, Stop::kConverged, "function tolerance");
         }
         if (!admit(limit, sum)) return stopped(sum, Stop::kBudget, "the evaluation budget");
-        cost = linearise();
+        cost = problem_.checked(linearise());
         if (!std::isfinite(cost)) return stopped(sum, Stop::kFailed, "the cost at an accepted point is not finite");
       } else {
         radius /= decrease_factor;

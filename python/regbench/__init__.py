@@ -124,7 +124,7 @@ def run(preset_or_spec, trials=None, threads=None, methods=None, seed=None, max_
     is_json, value = _scenario(preset_or_spec)
 
     def go(directory):
-        _regbench.run(is_json, value, trials, threads, list(methods) if methods else None, seed,
+        _regbench.run(is_json, value, trials, threads, list(methods) if methods is not None else None, seed,
                       max_evaluations, directory)
         with open(os.path.join(directory, "summary.json")) as f:
             summary = json.load(f)

@@ -7,6 +7,9 @@
 #include <pybind11/stl.h>
 
 #include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <future>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
@@ -47,6 +50,7 @@ std::vector<MethodSpec> solve_methods(const std::vector<std::string>& names, con
   std::vector<MethodSpec> methods;
   for (const auto& n : names)
     for (const auto& m : parse_method_list(n)) methods.push_back(m);
+  require_distinct_methods(methods, "methods");
   if (methods.empty()) methods.push_back({"paper-ga", nlohmann::json::object(), ""});
   const nlohmann::json options = parse_json_text(options_json, "options");
   if (!options.is_object()) throw InputError("", 0, "options", "must be a dict of method name → options");
@@ -66,7 +70,7 @@ std::vector<MethodSpec> solve_methods(const std::vector<std::string>& names, con
 
 std::string solve(const Source& sensors, const Source& plots, const std::vector<std::string>& method_names,
                   const std::string& options_json, long max_evaluations, std::uint64_t seed, long threads) {
-  if (max_evaluations < 1) throw InputError("", 0, "max_evaluations", "must be at least 1");
+  require_evaluation_budget(max_evaluations, "max_evaluations");
   require_thread_count(threads, "threads");
   const std::vector<MethodSpec> methods = solve_methods(method_names, options_json);
   SensorsFile sf = sensors.is_path ? read_sensors_json(sensors.value)
@@ -117,7 +121,7 @@ py::tuple simulate_trial(bool is_json, const std::string& value, std::uint64_t b
 }
 
 // `regbench run` into out_dir (the Python side reads trials.csv and summary.json back).
-void run(bool is_json, const std::string& value, std::optional<int> trials, std::optional<long> threads,
+void run(bool is_json, const std::string& value, std::optional<long> trials, std::optional<long> threads,
          std::optional<std::vector<std::string>> methods, std::optional<std::uint64_t> seed,
          std::optional<long> max_evaluations, const std::string& out_dir) {
   RunConfig c;
@@ -126,24 +130,53 @@ void run(bool is_json, const std::string& value, std::optional<int> trials, std:
   apply_run_section(c);
   if (c.methods.empty()) c.methods = all_methods();
   if (methods) {
+    if (methods->empty()) throw InputError("", 0, "methods", "no method named (None runs the default methods)");
     c.methods.clear();
     for (const auto& n : *methods)
       for (const auto& m : parse_method_list(n)) c.methods.push_back(m);
   }
-  if (trials) c.trials = *trials;
+  if (trials) {
+    require_trial_count(*trials, "trials");  // before the narrowing: 2**32 + 1 is not 1
+    c.trials = static_cast<int>(*trials);
+  }
   if (seed) c.seed = *seed;
   if (max_evaluations) c.max_evaluations = *max_evaluations;
   const unsigned hw = std::thread::hardware_concurrency();
   const long t = threads ? *threads : std::clamp<long>(hw, 1, kMaxThreads);
   require_thread_count(t, "threads");
   c.threads = static_cast<int>(t);
-  if (c.trials < 1) throw InputError("", 0, "trials", "must be at least 1");
-  if (c.max_evaluations < 1) throw InputError("", 0, "max_evaluations", "must be at least 1");
+  require_trial_count(c.trials, "trials");
+  require_evaluation_budget(c.max_evaluations, "max_evaluations");
   c.overwrite = true;
   c.out_dir = out_dir;
   c.progress = 0;
-  py::gil_scoped_release release;
-  run_monte_carlo(c);
+  // The run goes on a thread of its own while this one, holding the GIL only to look, checks for
+  // a signal (Ctrl-C) every 50 ms: then no further trial starts, and the signal's exception
+  // (KeyboardInterrupt) is raised once the trials running have finished.
+  std::atomic<bool> cancel{false};
+  c.cancel = &cancel;
+  std::optional<py::error_already_set> interrupt;
+  std::exception_ptr failure;
+  {
+    py::gil_scoped_release release;
+    auto running = std::async(std::launch::async, [&] { run_monte_carlo(c); });
+    while (running.wait_for(std::chrono::milliseconds(50)) != std::future_status::ready) {
+      if (cancel.load()) continue;
+      py::gil_scoped_acquire acquire;
+      if (PyErr_CheckSignals() != 0) {
+        interrupt.emplace();  // takes the pending exception
+        cancel = true;
+      }
+    }
+    try {
+      running.get();
+    } catch (const RunCancelled&) {
+    } catch (...) {
+      failure = std::current_exception();
+    }
+  }
+  if (interrupt) throw *interrupt;
+  if (failure) std::rethrow_exception(failure);
 }
 
 std::string method_help(const std::string& name) {

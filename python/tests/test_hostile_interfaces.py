@@ -48,3 +48,54 @@ def test_an_option_a_method_cannot_honour_is_an_input_error(method, options, fie
     with pytest.raises(regbench.InputError) as e:
         regbench.solve(sensors, plots, methods=["gls", method], options={method: options})
     assert e.value.field == field
+
+
+def test_solve_refuses_a_method_given_twice():
+    sensors, plots, _ = regbench.simulate("crossing")
+    with pytest.raises(regbench.InputError) as e:
+        regbench.solve(sensors, plots, methods=["gls", "gls"])
+    assert e.value.field == "methods" and "given twice" in e.value.message
+
+
+def test_run_refuses_an_empty_method_list():
+    with pytest.raises(regbench.InputError) as e:
+        regbench.run("crossing", trials=1, methods=[])
+    assert e.value.field == "methods"
+
+
+@pytest.mark.parametrize("trials", [0, 2**32 + 1, 2**40])
+def test_run_refuses_a_trial_count_out_of_range(trials):
+    with pytest.raises(regbench.InputError) as e:
+        regbench.run("crossing", trials=trials, methods=["gls"])
+    assert e.value.field == "trials"
+
+
+def test_ctrl_c_interrupts_a_long_run():
+    """SIGINT during a run of many trials: KeyboardInterrupt once the trials running finish,
+    not at the end of the run."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import textwrap
+    child = textwrap.dedent("""
+        import sys, regbench
+        print("started", flush=True)
+        try:
+            regbench.run("crossing", trials=20000, threads=1, methods=["gls"])
+        except KeyboardInterrupt:
+            print("interrupted", flush=True)
+            sys.exit(0)
+        print("finished", flush=True)
+    """)
+    p = subprocess.Popen([sys.executable, "-c", child], stdout=subprocess.PIPE, text=True,
+                         env=dict(os.environ))
+    assert p.stdout.readline().strip() == "started"
+    time.sleep(2.0)
+    start = time.monotonic()
+    p.send_signal(signal.SIGINT)
+    out, _ = p.communicate(timeout=60)
+    assert out.strip() == "interrupted"
+    assert p.returncode == 0
+    # One gls trial of crossing takes well under a second; the whole run would take minutes.
+    assert time.monotonic() - start < 30

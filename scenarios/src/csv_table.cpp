@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "regbench/core/error.hpp"
+#include "regbench/scenarios/input_files.hpp"
 #include "regbench/scenarios/recorded.hpp"
 
 namespace regbench::scenarios {
@@ -52,6 +53,7 @@ std::string CsvTable::text() const {
 CsvReader::CsvReader(const std::string& path, bool tolerate_truncated_tail)
     : owned_(std::make_unique<std::ifstream>(path, std::ios::binary)), in_(owned_.get()),
       name_(path), tolerate_(tolerate_truncated_tail) {
+  require_input_file(path);  // opening a directory or a device succeeds; reading it does not
   if (!*owned_) throw InputError(path, 0, "", "cannot open file");
   open();
 }

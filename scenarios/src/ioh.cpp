@@ -13,6 +13,8 @@
 #include "regbench/core/error.hpp"
 #include "regbench/scenarios/csv_table.hpp"
 #include "regbench/scenarios/json_fields.hpp"
+#include "regbench/scenarios/montecarlo.hpp"
+#include "regbench/scenarios/output_paths.hpp"
 
 namespace regbench::scenarios {
 
@@ -21,9 +23,11 @@ namespace fs = std::filesystem;
 namespace {
 
 // IOHanalyzer takes function and algorithm names into file names: letters, digits, '-', '_', '.'.
+// "." and ".." (a label of dots) would name this folder or its parent: they become underscores.
 std::string file_safe(const std::string& s) {
   std::string out;
   for (char c : s) out += (std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '.') ? c : '_';
+  if (out.find_first_not_of('.') == std::string::npos) out = std::string(out.size(), '_');
   return out.empty() ? std::string("_") : out;
 }
 
@@ -60,16 +64,6 @@ struct Series {
   }
 };
 
-void check_destination(const std::string& ioh_dir, bool replace) {
-  std::error_code ec;
-  const fs::file_status st = fs::symlink_status(ioh_dir, ec);
-  if (!fs::exists(st)) return;
-  if (!fs::is_directory(st))
-    throw InputError(ioh_dir, 0, "--ioh", "exists and is not a directory; nothing was replaced");
-  if (!fs::is_empty(ioh_dir) && !replace)
-    throw InputError(ioh_dir, 0, "--ioh", "is not empty; use --force to replace an earlier export");
-}
-
 std::string scenario_name(const nlohmann::json& run) {
   const auto it = run.find("scenario");
   if (it != run.end() && it->is_object()) return it->value("name", std::string("scenario"));
@@ -104,9 +98,17 @@ nlohmann::json meta_json(const nlohmann::json& run, const nlohmann::json& method
 
 }  // namespace
 
+void check_ioh_destination(const std::string& ioh_dir, bool replace) {
+  std::error_code ec;
+  // A symbolic link in its place would be replaced by the rename of the finished export.
+  if (fs::is_symlink(fs::symlink_status(ioh_dir, ec)))
+    throw InputError(ioh_dir, 0, "--ioh", "exists and is not a directory; nothing was replaced");
+  check_output({ioh_dir, "--ioh", OutputTarget::Kind::kDirectory, replace, {}});
+}
+
 IohSummary write_ioh(const std::string& run_dir, const std::string& ioh_dir, bool replace) {
-  check_destination(ioh_dir, replace);
-  const nlohmann::json run = read_json_file((fs::path(run_dir) / "run.json").string());
+  check_ioh_destination(ioh_dir, replace);
+  const nlohmann::json run = read_run_json((fs::path(run_dir) / "run.json").string());
   const std::string trace_path = (fs::path(run_dir) / "trace.csv").string();
   if (!fs::exists(trace_path)) throw InputError(trace_path, 0, "", "missing: the run is not finished");
   const auto& grid = run.at("grid_points");

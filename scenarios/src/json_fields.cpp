@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include "regbench/core/error.hpp"
+#include "regbench/scenarios/input_files.hpp"
 
 namespace regbench::scenarios {
 
@@ -343,6 +344,7 @@ JsonDocument parse_json_document(const std::string& text, const std::string& fil
 }
 
 JsonDocument read_json_document(const std::string& path) {
+  require_input_file(path);
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path, 0, "", "cannot open file");
   std::ostringstream ss;

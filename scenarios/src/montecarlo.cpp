@@ -23,6 +23,7 @@
 #include "regbench/core/registry.hpp"
 #include "regbench/core/version.hpp"
 #include "regbench/scenarios/json_fields.hpp"
+#include "regbench/scenarios/output_paths.hpp"
 #include "regbench/scenarios/recorded.hpp"
 #include "regbench/scenarios/report.hpp"
 #include "regbench/scenarios/truth_bound.hpp"
@@ -84,6 +85,41 @@ std::vector<std::string> labels_of(const nlohmann::json& run) {
   for (const auto& m : run.at("methods")) l.push_back(m.at("label").get<std::string>());
   return l;
 }
+
+}  // namespace
+
+nlohmann::json read_run_json(const std::string& path) {
+  const JsonDocument doc = read_json_document(path);
+  FieldReader root = doc.root();
+  if (!root.is_object()) root.fail("a run.json must be a JSON object");
+  parse_scenario(root.at("scenario").json(), path, nullptr);  // the spec's own errors
+  for (FieldReader m : root.at("methods").items()) {
+    if (!m.is_object()) m.fail("expected an object with name, label and options");
+    m.at("name").as_string();
+    require_path_component(m.at("label").as_string(), path, m.child_path("label"));
+    if (auto o = m.find("options"); o && !o->is_object() && !o->json().is_null()) o->fail("must be an object");
+  }
+  {
+    FieldReader t = root.at("trials");
+    try {
+      require_trial_count(t.as_integer(), t.path());
+    } catch (const InputError& e) {
+      throw e.at(path, t.line());
+    }
+  }
+  if (!root.at("seed").json().is_number_unsigned()) root.at("seed").fail("must be a non-negative integer");
+  root.at("max_evaluations").as_integer();
+  for (FieldReader p : root.at("parameters").items()) p.as_string();
+  for (FieldReader g : root.at("grid_points").items()) {
+    if (!g.is_object()) g.fail("expected an object with index, label and values");
+    g.at("index").as_int();
+    g.at("label").as_string();
+    g.at("values").items();
+  }
+  return doc.value;
+}
+
+namespace {
 
 // The parts of run.json that must agree for two directories to hold the same experiment.
 nlohmann::json identity_of(const nlohmann::json& run) {
@@ -363,6 +399,13 @@ std::vector<MethodSpec> parse_method_list(const std::string& list) {
   return out;
 }
 
+void require_distinct_methods(const std::vector<MethodSpec>& methods, const std::string& field) {
+  std::set<std::string> ids;
+  for (const auto& m : methods)
+    if (!ids.insert(m.id()).second)
+      throw InputError("", 0, field, "method '" + excerpt(m.id()) + "' given twice (give one a label)");
+}
+
 std::vector<MethodSpec> parse_method_json(const nlohmann::json& j, const std::string& file,
                                           const std::string& field) {
   if (!j.is_array()) throw InputError(file, 0, field, "must be an array of method names or objects");
@@ -383,7 +426,11 @@ std::vector<MethodSpec> parse_method_json(const nlohmann::json& j, const std::st
         if (!j[i]["options"].is_object()) throw InputError(file, 0, f + ".options", "must be an object");
         m.options = j[i]["options"];
       }
-      if (j[i].contains("label")) m.label = j[i]["label"].get<std::string>();
+      if (j[i].contains("label")) {
+        if (!j[i]["label"].is_string()) throw InputError(file, 0, f + ".label", "must be a string");
+        m.label = j[i]["label"].get<std::string>();
+        require_path_component(m.label, file, f + ".label");
+      }
     } else {
       throw InputError(file, 0, f, "must be a method name or an object");
     }
@@ -425,13 +472,16 @@ void apply_run_keys(RunConfig& c) {
     const std::string field = "run." + k;
     const auto& v = it.value();
     if (k == "trials") {
-      if (!v.is_number_integer() || v.get<long>() < 1) throw InputError(file, 0, field, "must be an integer >= 1");
-      c.trials = v.get<int>();
+      if (!v.is_number_integer()) throw InputError(file, 0, field, "must be an integer");
+      // An unsigned beyond a long reads as negative: refused by the range check like any other.
+      require_trial_count(v.get<long>(), field);
+      c.trials = static_cast<int>(v.get<long>());
     } else if (k == "seed") {
       if (!v.is_number_unsigned()) throw InputError(file, 0, field, "must be a non-negative integer");
       c.seed = v.get<std::uint64_t>();
     } else if (k == "max_evaluations") {
-      if (!v.is_number_integer() || v.get<long>() < 1) throw InputError(file, 0, field, "must be an integer >= 1");
+      if (!v.is_number_integer()) throw InputError(file, 0, field, "must be an integer");
+      require_evaluation_budget(v.get<long>(), field);
       c.max_evaluations = v.get<long>();
     } else if (k == "methods") {
       c.methods = parse_method_json(v, file, field);
@@ -439,6 +489,25 @@ void apply_run_keys(RunConfig& c) {
       throw InputError(file, 0, field, "unknown key (trials, seed, max_evaluations, methods)");
     }
   }
+}
+
+void require_trial_count(long trials, const std::string& field) {
+  if (trials < 1 || trials > kMaxTrials)
+    throw InputError("", 0, field, "must be an integer in [1, " + std::to_string(kMaxTrials) + "], not " +
+                                       std::to_string(trials));
+}
+
+void require_evaluation_budget(long evaluations, const std::string& field) {
+  if (evaluations < 1 || evaluations > kMaxEvaluations)
+    throw InputError("", 0, field, "must be an integer in [1, " + std::to_string(kMaxEvaluations) + "], not " +
+                                       std::to_string(evaluations));
+}
+
+void require_job_count(long grid_points, long trials) {
+  if (grid_points > kMaxJobs / std::max(trials, 1L))
+    throw InputError("", 0, "--trials",
+                     std::to_string(grid_points) + " grid points x " + std::to_string(trials) + " trials exceed " +
+                         std::to_string(kMaxJobs) + " jobs per run; split the sweep or use fewer trials");
 }
 
 void parse_shard(const std::string& text, int& k, int& n) {
@@ -778,19 +847,17 @@ RunStats run_monte_carlo(const RunConfig& config) {
   const std::string& dir = config.out_dir;
   if (dir.empty()) throw InputError("", 0, "--out", "no output directory");
   if (config.methods.empty()) throw InputError("", 0, "--methods", "no method to run");
-  if (config.trials < 1) throw InputError("", 0, "--trials", "must be >= 1");
+  require_trial_count(config.trials, "--trials");
   require_thread_count(config.threads, "--threads");
-  if (config.max_evaluations < 1) throw InputError("", 0, "max_evaluations", "must be >= 1");
+  require_evaluation_budget(config.max_evaluations, "--max-evaluations");
+  require_job_count(grid_size(config.spec), config.trials);
   if (config.shard_count < 1 || config.shard_index < 1 || config.shard_index > config.shard_count)
     throw InputError("", 0, "--shard", "must be K/N with 1 <= K <= N");
-  {
-    std::set<std::string> labels;
-    for (const auto& m : config.methods) {
-      MethodRegistry::instance().create(m.name, m.options);  // option errors before any file
-      if (!labels.insert(m.id()).second)
-        throw InputError("", 0, "--methods", "method '" + m.id() + "' named twice (give a label)");
-    }
+  for (const auto& m : config.methods) {
+    MethodRegistry::instance().create(m.name, m.options);  // option errors before any file
+    require_path_component(m.id(), "", "--methods");         // a label names IOH folders
   }
+  require_distinct_methods(config.methods, "--methods");
   const std::vector<GridPoint> grid = expand_sweep(config.spec);
   for (const GridPoint& g : grid) {
     try {
@@ -820,7 +887,7 @@ RunStats run_monte_carlo(const RunConfig& config) {
   JobIndex done_index;
   if (config.resume && (has_journal || has_finished)) {
     if (!fs::exists(run_path)) throw InputError(run_path, 0, "", "missing: cannot resume");
-    const nlohmann::json old = read_json_file(run_path);
+    const nlohmann::json old = read_run_json(run_path);
     if (identity_of(old) != identity_of(run))
       throw InputError(run_path, 0, "",
                        "the directory holds a different experiment (scenario, methods, seed or "
@@ -895,6 +962,7 @@ RunStats run_monte_carlo(const RunConfig& config) {
     progress.step();
   };
   auto run_one = [&](long j) {
+    if (config.cancel && config.cancel->load()) throw RunCancelled();
     return run_job(grid[static_cast<std::size_t>(j / config.trials)], static_cast<int>(j % config.trials),
                    config, layout);
   };
@@ -935,7 +1003,7 @@ long merge_runs(const std::string& out_dir, const std::vector<std::string>& run_
   for (const auto& d : run_dirs) {
     const std::string rp = path_in(d, kRunJson);
     if (!fs::exists(rp)) throw InputError(rp, 0, "", "missing: not a run directory");
-    const nlohmann::json r = read_json_file(rp);
+    const nlohmann::json r = read_run_json(rp);
     if (fs::exists(path_in(d, kTrialsJournal)) || !fs::exists(path_in(d, kTrialsCsv)))
       throw InputError(d, 0, "", "the run is not finished (resume it first)");
     const std::string tp = path_in(d, kTrialsCsv), rq = path_in(d, kTraceCsv);

@@ -17,6 +17,7 @@
 #include "regbench/core/error.hpp"
 #include "regbench/core/evaluation_pool.hpp"
 #include "regbench/core/plausible.hpp"
+#include "regbench/scenarios/input_files.hpp"
 #include "regbench/scenarios/recorded.hpp"
 
 namespace regbench::scenarios {
@@ -665,6 +666,7 @@ PlotsFile parse_plots_csv(std::istream& in, const std::string& file, const std::
 
 PlotsFile read_plots_csv(const std::string& path, const std::vector<Sensor>& sensors, int dimension,
                          const PlotsReadOptions& options) {
+  require_input_file(path);
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path, 0, "", "cannot open file");
   return parse_plots_csv(in, path, sensors, dimension, options);

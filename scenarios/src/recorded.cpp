@@ -67,8 +67,9 @@ Sensor parse_sensor_fields(FieldReader& r, int dimension, FrameKind frame) {
     FieldReader f = r.at("id");
     s.id = f.as_string();
     if (s.id.empty()) f.fail("is empty");
-    if (s.id.find_first_of(",\"\n\r") != std::string::npos)
-      f.fail("a sensor id must not contain a comma, a quote or a line break");
+    // NUL too: C strings (messages, file names) would cut the id there.
+    if (s.id.find_first_of(std::string_view(",\"\n\r\0", 5)) != std::string::npos)
+      f.fail("a sensor id must not contain a comma, a quote, a NUL or a line break");
   }
   s.site = parse_site(r.at("site"), dimension, frame);
   if (auto m = r.find("measurement")) {
@@ -276,6 +277,18 @@ RecordedData assemble_recorded(SensorsFile sf, PlotsFile pf, const std::string& 
     if (split_plot_field(e.field(), k, rest))
       throw InputError(plots_csv_path, k < pf.lines.size() ? pf.lines[k] : 0, rest, e.message());
     throw e.at(sensors_json_path, line_of(sf.lines.get(), e.field()));
+  }
+  std::vector<char> seen(out.dataset.sensors.size(), 0);
+  for (const Plot& p : out.dataset.plots) seen[static_cast<std::size_t>(p.sensor)] = 1;
+  const auto without = static_cast<std::size_t>(std::count(seen.begin(), seen.end(), 0));
+  if (without > kMaxSensorsWithoutPlots) {
+    const auto first = static_cast<std::size_t>(std::find(seen.begin(), seen.end(), 0) - seen.begin());
+    const std::string field = "sensors[" + std::to_string(first) + "]";
+    throw InputError(sensors_json_path, line_of(sf.lines.get(), field), field,
+                     std::to_string(without) + " sensors have no plot in " + plots_csv_path + " (the first: '" +
+                         excerpt(out.dataset.sensors[first].id) + "'); at most " +
+                         std::to_string(kMaxSensorsWithoutPlots) +
+                         " are accepted (the data say nothing of them): remove them from SENSORS.json");
   }
   return out;
 }

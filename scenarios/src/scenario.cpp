@@ -10,6 +10,7 @@
 #include "regbench/core/locations.hpp"
 #include "regbench/core/plausible.hpp"
 #include "regbench/scenarios/json_fields.hpp"
+#include "regbench/scenarios/output_paths.hpp"
 #include "regbench/scenarios/recorded.hpp"
 
 namespace regbench::scenarios {
@@ -272,6 +273,11 @@ ScenarioSpec parse_scenario(const nlohmann::json& j, const std::string& file,
   s.file = file;
   s.lines = lines;
   s.name = root.value_or("name", stem_of(file));
+  try {
+    require_path_component(s.name, file, "name");  // it names the default run directory
+  } catch (const InputError& e) {
+    throw e.at(file, line_of(lines.get(), "name"));
+  }
   s.description = root.value_or("description", std::string());
   {
     FieldReader f = root.at("dimension");
@@ -542,6 +548,13 @@ void validate_scenario(const ScenarioSpec& s) {
       const std::string at = "sweep.grid[" + std::to_string(i) + "]";
       if (s.sweep->axes[i].parameter.empty()) ck.fail(at + ".parameter", "is empty");
       if (s.sweep->axes[i].values.empty()) ck.fail(at + ".values", "needs at least one value");
+    }
+    long points = 1;
+    for (const SweepAxis& a : s.sweep->axes) {
+      points *= std::max<long>(1, static_cast<long>(a.values.size()));
+      if (points > kMaxGridPoints)
+        ck.fail("sweep", "more than " + std::to_string(kMaxGridPoints) +
+                             " grid points (the product of the axes' lengths); split the sweep");
     }
   }
 }

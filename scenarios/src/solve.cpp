@@ -201,6 +201,8 @@ void mark_rank_deficient(const Problem& P, const ModelSelection& selection, cons
 
 SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request) {
   require_thread_count(request.threads, "threads");
+  require_evaluation_budget(request.max_evaluations, "max_evaluations");
+  require_distinct_methods(request.methods, "methods");
   const std::size_t num_plots = dataset.plots.size();
   std::optional<Problem> problem;
   try {

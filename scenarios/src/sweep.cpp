@@ -203,7 +203,8 @@ int grid_size(const ScenarioSpec& spec) {
   long n = 1;
   for (const SweepAxis& a : spec.sweep->axes) {
     n *= static_cast<long>(a.values.size());
-    if (n > 1000000) throw InputError(spec.file, 0, "sweep", "more than a million grid points");
+    if (n > kMaxGridPoints)
+      throw InputError(spec.file, 0, "sweep", "more than " + std::to_string(kMaxGridPoints) + " grid points");
   }
   return static_cast<int>(n);
 }

@@ -15,6 +15,7 @@
 // Threads. Ceres sums cost and gradient over residual blocks per thread and the Schur eliminator
 // accumulates the reduced system across threads, so results are not bit-identical between thread
 // counts; the methods always run Ceres on one thread and ignore Budget::threads.
+#include <atomic>
 #include <ceres/ceres.h>
 
 #include <Eigen/Core>
@@ -69,6 +70,11 @@ class EvaluationBudget final : public ceres::EvaluationCallback, public ceres::I
 
   // Whether the current pass was admitted; cost functions return false when not.
   bool admitted() const { return admitted_; }
+  // `ok`, after counting an admitted pass that a cost function could not evaluate (ok false: its
+  // residuals or Jacobian not plausible) once as a failed evaluation of the Problem
+  // (Problem::checked), so that a method none of whose passes could be evaluated is `failed`
+  // (scenarios::run_method) whatever Ceres reports. Thread-safe (cost functions run in parallel).
+  bool counted(bool ok) const;
   long passes() const { return passes_; }
   long refused() const { return refused_; }
   bool stopped_by_budget() const { return stopped_; }
@@ -86,6 +92,7 @@ class EvaluationBudget final : public ceres::EvaluationCallback, public ceres::I
   const Problem& problem_;
   long limit_;
   bool admitted_ = true;
+  mutable std::atomic<bool> pass_failed_{false};
   long passes_ = 0;
   long refused_ = 0;
   bool stopped_ = false;

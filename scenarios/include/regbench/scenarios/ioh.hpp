@@ -32,5 +32,8 @@ struct IohSummary {
 // or be an empty directory, unless `replace` (then an earlier export there is replaced). The files
 // are written into a temporary sibling directory and renamed into place when complete.
 IohSummary write_ioh(const std::string& run_dir, const std::string& ioh_dir, bool replace);
+// The destination rule of write_ioh alone (InputError naming --ioh), for a front end to check
+// before the run that will be exported starts.
+void check_ioh_destination(const std::string& ioh_dir, bool replace);
 
 }  // namespace regbench::scenarios

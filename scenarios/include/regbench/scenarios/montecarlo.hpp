@@ -38,6 +38,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <exception>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -65,6 +66,9 @@ std::vector<MethodSpec> parse_method_json(const nlohmann::json& j, const std::st
                                           const std::string& field);
 // Every registered method with default options, sorted by name.
 std::vector<MethodSpec> all_methods();
+// InputError naming `field` when two methods have the same id (name, or label when given): their
+// rows, seeds and IOH folders would be one. Every interface checks it (solve, run, Python, MPI).
+void require_distinct_methods(const std::vector<MethodSpec>& methods, const std::string& field);
 
 struct JobRows;
 
@@ -100,7 +104,33 @@ struct RunConfig {
   // When set, holds the number of this shard's jobs in the journal as the run goes (for a
   // front end's interrupt message).
   std::atomic<long>* jobs_done = nullptr;
+  // When set and true, no further job starts: the jobs running finish into the journal and
+  // run_monte_carlo throws RunCancelled (a front end's interrupt, e.g. Python's Ctrl-C; the
+  // directory can then be resumed).
+  const std::atomic<bool>* cancel = nullptr;
 };
+
+struct RunCancelled : std::runtime_error {
+  RunCancelled() : std::runtime_error("the run was cancelled; its journal is kept for a resume") {}
+};
+
+// The size of a run, checked on every interface (CLI, Python, MPI, a scenario's "run" section)
+// before anything is allocated: trials per grid point, jobs (grid points × trials, each of which
+// the driver indexes and journals), and the evaluation budget per method and trial.
+inline constexpr long kMaxTrials = 100000000;
+inline constexpr long kMaxJobs = 100000000;
+inline constexpr long kMaxEvaluations = 1L << 40;
+// InputError naming `field` unless 1 <= trials <= kMaxTrials.
+void require_trial_count(long trials, const std::string& field);
+// InputError naming `field` unless 1 <= evaluations <= kMaxEvaluations.
+void require_evaluation_budget(long evaluations, const std::string& field);
+// InputError (field "--trials") unless grid_points × trials <= kMaxJobs.
+void require_job_count(long grid_points, long trials);
+
+// Reads a run directory's run.json and checks every field the driver, merge, reports and the IOH
+// export read (scenario parsed as a spec, methods, trials, seed, budget, parameters, grid points):
+// a damaged or hand-edited file is an InputError naming it, the line and the field.
+nlohmann::json read_run_json(const std::string& path);
 
 // Applies a spec's "run" section: {"trials", "seed", "methods", "max_evaluations"} (all optional).
 // Unknown keys are an InputError naming spec.file and "run.<key>".

@@ -95,12 +95,19 @@ struct RecordedData {
   std::vector<PlotKinematics> kinematics;   // parallel to dataset.plots; empty without the columns
 };
 
+// A sensor of SENSORS.json without a plot in PLOTS.csv adds its free components to every dense
+// matrix of the solve (information, covariance, observability) while the data say nothing about
+// them (RESULT.json gives them null). A few are accepted; more are refused before any work, since
+// each costs the solve cubically in the parameter count for nothing (1,000 took minutes).
+inline constexpr std::size_t kMaxSensorsWithoutPlots = 8;
+
 // Reads both files and validates the Dataset; an error of validation names the file and line of
 // the offending field. (A dataset whose sensors never overlap in time is valid here; building a
 // Problem from it throws.)
 RecordedData read_recorded(const std::string& sensors_json_path, const std::string& plots_csv_path,
                            const PlotsReadOptions& options = {});
-// The same from parsed contents (errors name the two given file names).
+// The same from parsed contents (errors name the two given file names). Both refuse more than
+// kMaxSensorsWithoutPlots sensors without plots.
 RecordedData assemble_recorded(SensorsFile sensors, PlotsFile plots, const std::string& sensors_json_path,
                                const std::string& plots_csv_path);
 

@@ -132,7 +132,9 @@ struct SweepAxis {
   std::string parameter;
   std::vector<nlohmann::json> values;
 };
-// The grid is the Cartesian product of the axes, the first axis varying slowest.
+// The grid is the Cartesian product of the axes, the first axis varying slowest. Every grid point
+// is a whole spec in memory (a few kB), so the product is limited, and checked before expansion.
+inline constexpr long kMaxGridPoints = 10000;
 struct SweepSpec {
   std::vector<SweepAxis> axes;
 };
