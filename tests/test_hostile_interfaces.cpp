@@ -61,6 +61,19 @@ Outcome run_cli(const std::string& args) {
 // and azimuth free, one target.
 Dataset crossing() { return simulate(resolve_scenario("crossing"), derive_seed(1, 0, 0)).dataset; }
 
+// Crossing under the short-track alignment with a reported ground speed of 1e308 m/s on every
+// plot: every evaluation of the epoch model overflows. Built past the reader, which refuses it.
+Problem overflowed_short_track() {
+  AlignmentOptions alignment;
+  alignment.mode = AlignmentMode::kShortTrack;
+  Dataset d = crossing();
+  ReportedVelocity overflowing;
+  overflowing.ground_speed_mps = 1e308;
+  overflowing.heading_deg = 0.0;
+  alignment.short_track.reported.assign(d.plots.size(), overflowing);
+  return Problem(d, alignment);
+}
+
 SolveRequest request(std::vector<MethodSpec> methods, int threads = 1) {
   SolveRequest r;
   r.methods = std::move(methods);
@@ -140,15 +153,8 @@ TEST(HostileInterfaces, KinematicColumnsOutsideTheirPlausibleRangeAreErrors) {
 // search reports, the shared method runner says failed. Built past the reader (which refuses such
 // values) so that the rule itself is what is tested.
 TEST(HostileInterfaces, AMethodWhoseEveryEvaluationFailedIsFailed) {
-  AlignmentOptions alignment;
-  alignment.mode = AlignmentMode::kShortTrack;
-  Dataset d = crossing();
-  ReportedVelocity overflowing;
-  overflowing.ground_speed_mps = 1e308;
-  overflowing.heading_deg = 0.0;
-  alignment.short_track.reported.assign(d.plots.size(), overflowing);
-  const Problem broken(d, alignment);
-  const Problem healthy(d);
+  const Problem broken = overflowed_short_track();
+  const Problem healthy(crossing());
   const std::vector<MethodSpec> methods = {
       {"paper-ga", {{"population", 16}, {"generations", 40}}, ""}, {"pagmo-de", {}, ""}, {"pagmo-cmaes", {}, ""},
       {"nlopt-direct-l", {}, ""}, {"paper-objective-exact", {}, ""}, {"gls", {}, ""}, {"ls-linear", {}, ""},
@@ -164,14 +170,7 @@ TEST(HostileInterfaces, AMethodWhoseEveryEvaluationFailedIsFailed) {
 // Ceres' passes whose residuals cannot be evaluated are failed evaluations of the Problem like an
 // objective's (Problem::checked), so that the runner's rule above sees them.
 TEST(HostileInterfaces, CeresPassesThatCannotBeEvaluatedAreFailedEvaluations) {
-  AlignmentOptions alignment;
-  alignment.mode = AlignmentMode::kShortTrack;
-  Dataset d = crossing();
-  ReportedVelocity overflowing;
-  overflowing.ground_speed_mps = 1e308;
-  overflowing.heading_deg = 0.0;
-  alignment.short_track.reported.assign(d.plots.size(), overflowing);
-  const Problem broken(d, alignment);
+  const Problem broken = overflowed_short_track();
   const MethodRun run = run_method(broken, {"ceres-ml", {}, ""}, 2000, 1);
   EXPECT_FALSE(run.ok) << run.result.message;
   EXPECT_GT(broken.failed_evaluations(), 0) << run.result.message;
@@ -566,4 +565,37 @@ TEST(HostileErrors, ANulInASensorIdIsRefused) {
   s["sensors"][0]["id"] = std::string("A\0B", 3);
   std::ofstream(dir / "SENSORS.json") << s.dump(1);
   EXPECT_EQ(input_error_field([&] { read_sensors_json((dir / "SENSORS.json").string()); }), "sensors[0].id");
+}
+
+// Clock-offset bounds of ±499 s shrink every 1,000 s track to nothing: the error says that the
+// bounds did it (SENSORS.json bounds.time), not only that the plots share no time.
+TEST(HostileErrors, ClockBoundsThatLeaveNoOverlapAreNamed) {
+  Dataset d = crossing();
+  for (Sensor& s : d.sensors) {
+    s.free[static_cast<int>(BiasComponent::kTime)] = true;
+    s.bounds[static_cast<int>(BiasComponent::kTime)] = {-499.0, 499.0};
+  }
+  try {
+    solve_recorded(d, request({{"gls", {}, ""}}));
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(e.message().find("clock-offset bounds"), std::string::npos) << e.what();
+    EXPECT_NE(e.message().find("bounds.time"), std::string::npos) << e.what();
+  }
+}
+
+// The filters keep their prior for a sensor without plots; RESULT.json promises null σ there.
+TEST(HostileErrors, FiltersGiveNullSigmaForASensorWithoutPlots) {
+  Dataset d = crossing();
+  Sensor c = d.sensors[1];
+  c.id = "C";
+  d.sensors.push_back(c);
+  const nlohmann::json r = solve_recorded(d, request({{"askf", {}, ""}, {"ekf-bias", {}, ""}})).result;
+  for (const char* name : {"askf", "ekf-bias"}) {
+    const nlohmann::json& m = method_entry(r, name);
+    ASSERT_TRUE(m.contains("sigma")) << m.dump();
+    EXPECT_TRUE(m["sigma"]["C"]["range_m"].is_null()) << name << ": " << m["sigma"].dump();
+    EXPECT_TRUE(m["sigma"]["C"]["azimuth_deg"].is_null()) << name;
+    EXPECT_TRUE(m["sigma"]["A"]["range_m"].is_number()) << name << ": " << m["sigma"].dump();
+  }
 }

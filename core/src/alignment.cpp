@@ -95,6 +95,25 @@ std::vector<Span> usable_spans(const Dataset& data, const std::vector<std::vecto
   return spans;
 }
 
+// When the spans overlap before their clock-offset bounds shrink them and not after: says so and
+// names the bounds (else ""), so that the error points at SENSORS.json's bounds.time, not the plots.
+std::string clock_bounds_note(const Dataset& data, const std::vector<Span>& spans) {
+  std::vector<Span> whole = spans;
+  std::ostringstream bounds;
+  for (Span& sp : whole) {
+    const Sensor& s = data.sensors[static_cast<std::size_t>(sp.sensor)];
+    if (!s.is_free(BiasComponent::kTime)) continue;
+    const Bounds& b = s.bound(BiasComponent::kTime);
+    sp.start += std::min(b.lower, 0.0);
+    sp.end += std::max(b.upper, 0.0);
+    bounds << (bounds.tellp() > 0 ? ", " : "") << "'" << s.id << "' [" << b.lower << ", " << b.upper << "] s";
+  }
+  if (bounds.tellp() == 0 || largest_overlapping(whole).size() < 2) return "";
+  return " once each sensor's span is shrunk by its clock-offset bounds (SENSORS.json bounds.time: " +
+         bounds.str() + "), so that no evaluation extrapolates; the spans overlap without them: narrow the "
+         "bounds";
+}
+
 // "target 3: C [600, 1000] s shares no time window with ... (A [..], B [..]); left out of ..."
 std::string left_out_note(const Dataset& data, const TargetWindow& w, const std::vector<Span>& spans,
                           const std::vector<Span>& chosen) {
@@ -190,7 +209,7 @@ AlignedData align_splines(const Dataset& data, const AlignmentOptions& options) 
     if (chosen.size() < 2) {
       std::string msg = "target " + std::to_string(target) + ": ";
       msg += spans.size() < 2 ? "seen by fewer than two sensors"
-                              : "no two sensors that see it share a time window";
+                              : "no two sensors that see it share a time window" + clock_bounds_note(data, spans);
       out.notes.push_back(msg + "; not used");
       why_none << "\n  " << msg;
       continue;

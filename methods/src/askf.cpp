@@ -381,7 +381,14 @@ Result Askf::solve(const Problem& problem, const Budget& budget, Rng& /*rng*/) {
   const bool finite = filter.finite();
   result.params = filter.clamped_bias();
   const Eigen::MatrixXd Pb = filter.bias_covariance();
-  if (finite) result.covariance = Pb;
+  if (finite) {
+    // A sensor without plots kept its prior: unknown, not the prior's σ.
+    std::vector<char> observed(static_cast<std::size_t>(problem.num_sensors()), 0);
+    for (const Plot& p : problem.dataset().plots) observed[static_cast<std::size_t>(p.sensor)] = 1;
+    Eigen::MatrixXd C = Pb;
+    forget_unobserved_sensors(problem, observed, C);
+    result.covariance = std::move(C);
+  }
   result.objective = mean_nis;
   result.termination = updates == 0 || !finite ? Termination::kFailed
                        : stopped_by_budget     ? Termination::kBudget

@@ -63,6 +63,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <limits>
 #include <cmath>
 #include <numeric>
 #include <sstream>
@@ -104,6 +105,16 @@ BiasPrior make_bias_prior(const BiasLayout& layout, PriorKind kind, double scale
     prior.mean[k] = std::clamp(0.0, b.lower, b.upper);
   }
   return prior;
+}
+
+void forget_unobserved_sensors(const Problem& problem, const std::vector<char>& observed,
+                               Eigen::MatrixXd& covariance) {
+  const BiasLayout& layout = problem.layout();
+  for (int k = 0; k < layout.size(); ++k)
+    if (!observed[static_cast<std::size_t>(layout.parameter(k).sensor)]) {
+      covariance.row(k).setConstant(std::numeric_limits<double>::quiet_NaN());
+      covariance.col(k).setConstant(std::numeric_limits<double>::quiet_NaN());
+    }
 }
 
 std::vector<UnresolvedDirection> unresolved_directions(const Problem& problem,
@@ -397,6 +408,13 @@ Result EkfBias::solve(const Problem& problem, const Budget& budget, Rng& /*rng*/
   result.params = clamped(f.x);
   const bool was_clamped = std::vector<double>(f.x.data(), f.x.data() + f.x.size()) != result.params;
   result.covariance = f.Pm;
+  {
+    // A sensor present at no aligned epoch kept its prior: unknown, not the prior's σ.
+    std::vector<char> observed(static_cast<std::size_t>(problem.num_sensors()), 0);
+    for (int i = 0; i < problem.num_sensors(); ++i)
+      for (double p : problem.aligned().sensors[static_cast<std::size_t>(i)].present) observed[i] |= p != 0.0;
+    forget_unobserved_sensors(problem, observed, *result.covariance);
+  }
   result.objective = f.mean_nis();
   const std::vector<UnresolvedDirection> unresolved = unresolved_directions(problem, prior, f.Pm);
   // The prior makes the filter's own information full rank; whether the data's is, the problem's

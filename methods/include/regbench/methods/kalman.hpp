@@ -60,6 +60,12 @@ std::vector<UnresolvedDirection> unresolved_directions(const Problem& problem,
 std::vector<double> prior_shrinkage_resolution(const Problem& problem, const BiasPrior& prior,
                                                const std::vector<double>& base, double factor);
 
+// NaN ("unknown") in the rows and columns of the parameters of every sensor whose `observed` entry
+// is 0: a filter keeps its prior there, which is no knowledge of that sensor (RESULT.json's σ is
+// null for it, as for every method). observed: one entry per sensor.
+void forget_unobserved_sensors(const Problem& problem, const std::vector<char>& observed,
+                               Eigen::MatrixXd& covariance);
+
 // One line for Result::message: "unresolved by the data (posterior/prior variance ≥ 0.5): ...".
 std::string describe_unresolved(const std::vector<UnresolvedDirection>& directions);
 
