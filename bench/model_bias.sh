@@ -32,8 +32,8 @@ json.dump(spec, open(sys.argv[2], "w"), indent=1)
 PY
 "$regbench" simulate "$scratch/quiet.json" --out "$scratch/data" >/dev/null
 declare -A options=(
-  [floor-off]='{}'
-  [floor-40s]='{"max_knot_spacing_s": 40}'
+  [floor-off]='{"max_knot_spacing_s": 0}'
+  [floor-40s]='{}'
   [uniform-20s]='{"trajectory": "spline", "knot_spacing_s": 20}'
 )
 for name in floor-off floor-40s uniform-20s; do
@@ -44,7 +44,7 @@ done
 import json, sys
 scratch, out = sys.argv[1], sys.argv[2]
 truth = json.load(open(f"{scratch}/data/TRUTH.json"))["biases"]
-runs = {"floor-off": "default (auto, knot floor off)", "floor-40s": "knot floor 40 s (`max_knot_spacing_s` 40)",
+runs = {"floor-off": "knot floor off (`max_knot_spacing_s` 0)", "floor-40s": "default (auto, knot floor 40 s)",
         "uniform-20s": "uniform 20 s splines (`trajectory` spline, `knot_spacing_s` 20)"}
 comps = ("range_m", "azimuth_deg", "range_gain", "time_s")
 lines = ["# The trajectory model's own bias (ml-track, network-hour, noise x 0.01)", "",

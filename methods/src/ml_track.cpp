@@ -70,9 +70,8 @@ struct TrackOptions {
   // too small to pass 0.9999 (gain ≲ 27 on 6 dof) moves the biases by about a σ at most there.
   double selection_acceptance = 0.9999;
   // Auto mode: the largest knot spacing of a target whose selected model is a spline of two or more
-  // intervals (dense_floor_stage); 0, the default, turns the floor off: its solve from the answer
-  // still converges slowly at a day's size (results/scale, model_bias.md).
-  double max_knot_spacing_s = 0.0;
+  // intervals (dense_floor_stage); 0 turns the floor off.
+  double max_knot_spacing_s = 40.0;
 };
 
 // Levenberg–Marquardt iterations of the CV stage in auto mode (the straight presets need 3–4).
@@ -506,10 +505,10 @@ REGBENCH_REGISTER_METHOD(MethodInfo{
     "min_plots_per_interval (8): knot rule: plots of every sensor per knot interval, on average\n"
     "selection_acceptance (0.9999): quantile of the model selection's chi-square and likelihood-ratio "
     "tests (a spline chosen by chance costs the 3-D elevation offsets much information)\n"
-    "max_knot_spacing_s (0 = off): auto: a target whose selected model is a spline of 2 or more intervals "
+    "max_knot_spacing_s (40; 0 = off): auto: a target whose selected model is a spline of 2 or more intervals "
     "(a manoeuvre) gets its knots halved until at most this far apart, then one more solve from the answer "
     "(per-target tests miss a misfit shared by many targets, which moves clock offsets and ranges over "
-    "hours; 40 removes most of it on network traffic at the cost of more iterations)\n"
+    "hours; 40 removes most of it on network traffic)\n"
     "knot_spacing_s (0): > 0 overrides the knot rule\n"
     "loss (none): robust loss on each plot's whitened residual: none, huber, cauchy\n"
     "loss_scale (3): robust-loss threshold in sigma units\n"
