@@ -21,6 +21,7 @@
 #include "regbench/scenarios/json_fields.hpp"
 #include "regbench/scenarios/recorded.hpp"
 #include "regbench/scenarios/scenario.hpp"
+#include "support/scratch.hpp"
 
 using namespace regbench;
 using namespace regbench::scenarios;
@@ -259,7 +260,7 @@ TEST(AsterixContainers, TruncationNamesTheByteOffsetAndSkippingCounts) {
 
 // The CLI: a truncated recording is exit status 2, the offset named, nothing written.
 TEST(AsterixCli, TruncatedRecordingWritesNothing) {
-  const fs::path dir = fs::temp_directory_path() / "regbench_asterix_cli";
+  const fs::path dir = regbench::test_support::scratch_path("regbench_asterix_cli");
   fs::remove_all(dir);
   fs::create_directories(dir);
   const Bytes full = read_file_bytes(kData + "068test_rrd3.gps");
@@ -366,7 +367,7 @@ TEST(AsterixImport, MidnightGateHeightsAndSites) {
 
 TEST(AsterixImport, RealRecordingsReadBackAsRecordedData) {
   const std::vector<RadarSite> sites = read_sites_json(kData + "sites.json");
-  const fs::path dir = fs::temp_directory_path() / "regbench_asterix_real";
+  const fs::path dir = regbench::test_support::scratch_path("regbench_asterix_real");
   for (const char* name : {"068test_rrd3.gps", "068test_bds30.gps"}) {
     const FileContents fc = read_asterix_file(kData + name, {});
     const ImportResult r = import_reports({fc}, sites, {});
@@ -532,7 +533,7 @@ TEST(AsterixPlotsCsv, OptionalKinematicColumns) {
 
 // simulate --asterix (pcap) → import → solve through the CLI; a flat scenario cannot be encoded.
 TEST(AsterixCli, SimulateImportSolve) {
-  const fs::path dir = fs::temp_directory_path() / "regbench_asterix_sim";
+  const fs::path dir = regbench::test_support::scratch_path("regbench_asterix_sim");
   fs::remove_all(dir);
   auto run = [&](const std::string& args) {
     const int rc = std::system((kBinary + " " + args + " >/dev/null 2>" + (dir / "err").string()).c_str());
@@ -554,7 +555,7 @@ TEST(AsterixCli, SimulateImportSolve) {
 // `regbench solve` accepts the imported five-radar recording (its tracks are one or two plots per
 // radar: the spline alignment keeps only the targets with at least two plots on two radars).
 TEST(AsterixCli, SolveAcceptsTheFiveRadarRecording) {
-  const fs::path dir = fs::temp_directory_path() / "regbench_asterix_rrd3";
+  const fs::path dir = regbench::test_support::scratch_path("regbench_asterix_rrd3");
   fs::remove_all(dir);
   const std::string d = dir.string();
   auto run = [&](const std::string& args) {
@@ -574,7 +575,7 @@ TEST(AsterixCli, SolveAcceptsTheFiveRadarRecording) {
 // derived there): between 6.2 m/hPa at the tropopause and 8.4 m/hPa at sea level. An impossible
 // QNH is refused before anything is read.
 TEST(AsterixCli, QnhLiftsModeCHeightsByTheHydrostaticSlope) {
-  const fs::path dir = fs::temp_directory_path() / "regbench_asterix_qnh";
+  const fs::path dir = regbench::test_support::scratch_path("regbench_asterix_qnh");
   fs::remove_all(dir);
   const std::string d = dir.string();
   auto run = [&](const std::string& args) {
@@ -706,7 +707,7 @@ TEST(AsterixImport, AdsbStationSharingARadarsSourceHasItsOwnId) {
 // plausible ranges (core/plausible.hpp), and a file of the three that cannot be written leaves
 // none of them behind.
 TEST(AsterixCli, ImportRefusesWhatItsReaderWouldRefuse) {
-  const fs::path dir = fs::temp_directory_path() / "regbench_asterix_plausible";
+  const fs::path dir = regbench::test_support::scratch_path("regbench_asterix_plausible");
   fs::remove_all(dir);
   fs::create_directories(dir);
   const std::string d = dir.string();

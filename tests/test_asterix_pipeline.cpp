@@ -20,6 +20,7 @@
 #include "regbench/scenarios/asterix/import.hpp"
 #include "regbench/scenarios/asterix/simulation_export.hpp"
 #include "regbench/scenarios/scenario.hpp"
+#include "support/scratch.hpp"
 
 using namespace regbench;
 using namespace regbench::scenarios;
@@ -82,7 +83,7 @@ using Bytes = std::vector<std::uint8_t>;
 // A scratch directory removed at the end of the test.
 struct TempDir {
   fs::path path;
-  explicit TempDir(const std::string& name) : path(fs::temp_directory_path() / name) {
+  explicit TempDir(const std::string& name) : path(regbench::test_support::scratch_path(name)) {
     fs::remove_all(path);
     fs::create_directories(path);
   }

@@ -23,6 +23,7 @@
 #include "regbench/scenarios/json_fields.hpp"
 #include "regbench/scenarios/recorded.hpp"
 #include "regbench/scenarios/scenario.hpp"
+#include "support/scratch.hpp"
 
 using namespace regbench;
 using namespace regbench::scenarios;
@@ -37,7 +38,7 @@ const std::string kBinary = std::string(REGBENCH_BINARY_DIR) + "/bin/regbench";
 // A scratch directory removed at the end of the test.
 struct TempDir {
   fs::path path;
-  explicit TempDir(const std::string& name) : path(fs::temp_directory_path() / name) {
+  explicit TempDir(const std::string& name) : path(regbench::test_support::scratch_path(name)) {
     fs::remove_all(path);
     fs::create_directories(path);
   }

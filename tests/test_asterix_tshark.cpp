@@ -25,6 +25,7 @@
 
 #include "regbench/scenarios/asterix/container.hpp"
 #include "regbench/scenarios/asterix/encoder.hpp"
+#include "support/scratch.hpp"
 
 using namespace regbench::scenarios::asterix;
 using nlohmann::json;
@@ -265,7 +266,7 @@ void compare(const json& msg, const std::vector<Expect>& ex, const std::string& 
 }
 
 json run_tshark(const std::vector<std::vector<std::uint8_t>>& blocks, const std::string& name) {
-  const std::filesystem::path pcap = std::filesystem::temp_directory_path() / ("regbench_tshark_" + name + ".pcap");
+  const std::filesystem::path pcap = regbench::test_support::scratch_path("tshark_" + name + ".pcap");
   const auto bytes = make_pcap(blocks, 8600);
   std::ofstream(pcap, std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
   const std::string cmd = "tshark -r '" + pcap.string() +

@@ -13,6 +13,7 @@
 #include "regbench/scenarios/scenario.hpp"
 #include "regbench/scenarios/simulate.hpp"
 #include "regbench/scenarios/truth_bound.hpp"
+#include "support/scratch.hpp"
 
 using namespace regbench;
 using namespace regbench::scenarios;
@@ -384,7 +385,7 @@ TEST(FlightMotion, StrictFields) {
 }
 
 TEST(FlightMotion, ErrorsNameTheLine) {
-  const auto path = std::filesystem::temp_directory_path() / "regbench_flight_line.json";
+  const auto path = regbench::test_support::scratch_path("flight_line.json");
   json j = flight_spec();
   j["targets"][0]["flight"]["descent_mps"] = -3;
   {

@@ -19,6 +19,7 @@
 #include "regbench/scenarios/simulate.hpp"
 #include "regbench/scenarios/sweep.hpp"
 #include "regbench/scenarios/json_fields.hpp"
+#include "support/scratch.hpp"
 
 using namespace regbench;
 using namespace regbench::scenarios;
@@ -252,7 +253,7 @@ TEST(ScenarioParse, ErrorsNameTheField) {
 }
 
 TEST(ScenarioParse, JsonSyntaxErrorNamesTheLine) {
-  const auto path = std::filesystem::temp_directory_path() / "regbench_test_bad_scenario.json";
+  const auto path = regbench::test_support::scratch_path("bad_scenario.json");
   {
     std::ofstream out(path);
     out << "{\n  \"dimension\": 2,\n  \"frame\": \"enu\"\n  \"duration_s\": 5\n}\n";
@@ -818,7 +819,7 @@ TEST(ScenarioParse, ImplausibleValuesAreRefusedWithTheirRange) {
 }
 
 TEST(ScenarioParse, FieldErrorsOfAFileNameTheLine) {
-  const auto path = std::filesystem::temp_directory_path() / "regbench_test_line_scenario.json";
+  const auto path = regbench::test_support::scratch_path("line_scenario.json");
   json j = base_spec();
   j["sensors"][1]["sigma"]["range_m"] = 1e-151;
   const std::string text = j.dump(2);
