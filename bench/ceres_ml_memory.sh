@@ -10,11 +10,7 @@
 # size, which leaves out the fixed cost of the process).
 #   bash bench/ceres_ml_memory.sh [TRACKS...]      (default: 138 277 554 ≈ 45 k, 90 k, 180 k plots)
 set -euo pipefail
-root=$(cd "$(dirname "$0")/.." && pwd)
-build=${REGBENCH_BUILD_DIR:-$root/build}
-regbench="$build/bin/regbench"
-scratch=$(mktemp -d)
-trap 'rm -rf "$scratch"' EXIT
+source "$(dirname "$0")/common.sh"
 tracks=("$@")
 [ ${#tracks[@]} -gt 0 ] || tracks=(138 277 554)
 

@@ -14,9 +14,7 @@
 # --runs gives each preset's number of imports (the last number for the rest). A network-day
 # recording is 312 MB; simulating it takes minutes and its import a few GB.
 set -euo pipefail
-root=$(cd "$(dirname "$0")/.." && pwd)
-build=${REGBENCH_BUILD_DIR:-$root/build}
-regbench="$build/bin/regbench"
+source "$(dirname "$0")/common.sh"
 data=
 presets=network-hour,network-day
 runs=5,1
@@ -32,8 +30,6 @@ while (($#)); do
     *) echo "bench/import_speed.sh: unknown argument '$1'" >&2; exit 2 ;;
   esac
 done
-scratch=$(mktemp -d)
-trap 'rm -rf "$scratch"' EXIT
 [[ -n $data ]] || data=$scratch/data
 mkdir -p "$data" "$(dirname "$out")"
 IFS=, read -r -a run_counts <<<"$runs"

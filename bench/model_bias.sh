@@ -9,10 +9,7 @@
 #
 #   bash bench/model_bias.sh [--out DIR]      (default results/scale)
 set -euo pipefail
-root=$(cd "$(dirname "$0")/.." && pwd)
-build=${REGBENCH_BUILD_DIR:-$root/build}
-regbench="$build/bin/regbench"
-py=/usr/bin/python3
+source "$(dirname "$0")/common.sh"
 out=$root/results/scale
 while (($#)); do
   case $1 in
@@ -21,8 +18,6 @@ while (($#)); do
   esac
 done
 mkdir -p "$out"
-scratch=$(mktemp -d)
-trap 'rm -rf "$scratch"' EXIT
 "$py" - "$root/scenarios/presets/network-hour.json" "$scratch/quiet.json" <<'PY'
 import json, sys
 spec = json.load(open(sys.argv[1]))

@@ -7,10 +7,7 @@
 #
 #   bash bench/peer_compare.sh [--out DIR] [--repeats N]      (defaults: results/scale, 3)
 set -euo pipefail
-root=$(cd "$(dirname "$0")/.." && pwd)
-build=${REGBENCH_BUILD_DIR:-$root/build}
-regbench="$build/bin/regbench"
-py=/usr/bin/python3
+source "$(dirname "$0")/common.sh"
 out=$root/results/scale
 repeats=3
 while (($#)); do
@@ -21,8 +18,6 @@ while (($#)); do
   esac
 done
 mkdir -p "$out"
-scratch=$(mktemp -d)
-trap 'rm -rf "$scratch"' EXIT
 "$regbench" simulate "$root/bench/scenarios/straight-network.json" --out "$scratch/data" >/dev/null
 plots=$(($(wc -l <"$scratch/data/PLOTS.csv") - 1))
 echo "run,tool,wall_s,cpu_s,peak_kb" >"$scratch/peer.csv"

@@ -13,10 +13,7 @@
 # `--preset network-day --durations 86400 --methods ml-track --append` (12 M plots; simulating it
 # takes minutes and a few GB). --append adds the rows to OUT/scale.csv instead of replacing it.
 set -euo pipefail
-root=$(cd "$(dirname "$0")/.." && pwd)
-build=${REGBENCH_BUILD_DIR:-$root/build}
-regbench="$build/bin/regbench"
-py=/usr/bin/python3
+source "$(dirname "$0")/common.sh"
 out=$root/results/scale
 methods=ml-track,ceres-ml
 durations=60,300,900,3600
@@ -35,8 +32,6 @@ while (($#)); do
   esac
 done
 mkdir -p "$out"
-scratch=$(mktemp -d)
-trap 'rm -rf "$scratch"' EXIT
 csv=$scratch/scale.csv
 echo "preset,duration_s,plots,method,termination,wall_s,cpu_s,peak_kb,method_s,max_abs_error_over_sigma,sigma_kind" >"$csv"
 

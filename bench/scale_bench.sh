@@ -4,8 +4,7 @@
 #
 #   bash bench/scale_bench.sh [--out DIR] [--filter REGEX]     (defaults: results/scale, every size)
 set -euo pipefail
-root=$(cd "$(dirname "$0")/.." && pwd)
-build=${REGBENCH_BUILD_DIR:-$root/build}
+source "$(dirname "$0")/common.sh"
 out=$root/results/scale
 filter=.
 while (($#)); do

@@ -9,10 +9,7 @@
 #
 #   bash bench/window_test_rates.sh [--out DIR] [--trials N]    (default results/drift, 200)
 set -euo pipefail
-root=$(cd "$(dirname "$0")/.." && pwd)
-build=${REGBENCH_BUILD_DIR:-$root/build}
-regbench="$build/bin/regbench"
-py=/usr/bin/python3
+source "$(dirname "$0")/common.sh"
 out=$root/results/drift
 trials=200
 while (($#)); do
@@ -23,8 +20,6 @@ while (($#)); do
   esac
 done
 mkdir -p "$out"
-scratch=$(mktemp -d)
-trap 'rm -rf "$scratch"' EXIT
 
 # One case: METHOD STEP_SIZE_DEG STEP_TIME_S → a table row.
 measure() {
