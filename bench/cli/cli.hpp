@@ -26,6 +26,8 @@ struct Args {
   std::string get(const std::string& name, const std::string& fallback = "") const;
   std::vector<std::string> all(const std::string& name) const;
   long integer(const std::string& name, long fallback, long lo, long hi) const;
+  // A finite number (std::stod's syntax, the whole value), or `fallback` when absent.
+  double number(const std::string& name, double fallback) const;
   unsigned long long unsigned_integer(const std::string& name, unsigned long long fallback) const;
 };
 
@@ -55,8 +57,6 @@ void install_interrupt_handler();
 void set_interrupt_note(const std::string& before, std::atomic<long>* counter = nullptr,
                         const std::string& after = "");
 
-// The whole of s as a number (std::stod's syntax), or nothing.
-std::optional<double> parse_number(const std::string& s);
 // --max-plots P (a positive number, e.g. 2e7), else the default of simulate.hpp.
 double max_plots_option(const Args& a);
 

@@ -29,6 +29,21 @@ std::vector<std::string> Args::all(const std::string& name) const {
   return it == values.end() ? std::vector<std::string>{} : it->second;
 }
 
+double Args::number(const std::string& name, double fallback) const {
+  if (!has(name)) return fallback;
+  const std::string s = get(name);
+  double v = 0.0;
+  std::size_t pos = 0;
+  try {
+    v = std::stod(s, &pos);
+  } catch (const std::exception&) {
+    pos = 0;
+  }
+  if (pos == 0 || pos != s.size() || !std::isfinite(v))
+    throw InputError("", 0, name, "not a number: '" + excerpt(s) + "'");
+  return v;
+}
+
 long Args::integer(const std::string& name, long fallback, long lo, long hi) const {
   if (!has(name)) return fallback;
   const std::string s = get(name);
@@ -226,25 +241,12 @@ void set_interrupt_note(const std::string& before, std::atomic<long>* counter, c
   g_note.store(next);
 }
 
-std::optional<double> parse_number(const std::string& s) {
-  std::size_t pos = 0;
-  double v = 0.0;
-  try {
-    v = std::stod(s, &pos);
-  } catch (const std::exception&) {
-    pos = 0;
-  }
-  if (pos == 0 || pos != s.size()) return std::nullopt;
-  return v;
-}
-
 double max_plots_option(const Args& a) {
   if (!a.has("--max-plots")) return scenarios::kDefaultMaxPlots;
-  const std::string s = a.get("--max-plots");
-  const std::optional<double> v = parse_number(s);
-  if (!v || !(*v >= 1.0) || !std::isfinite(*v))
-    throw InputError("", 0, "--max-plots", "expected a number >= 1, got '" + excerpt(s) + "'");
-  return *v;
+  const double v = a.number("--max-plots", scenarios::kDefaultMaxPlots);
+  if (!(v >= 1.0))
+    throw InputError("", 0, "--max-plots", "expected a number >= 1, got '" + excerpt(a.get("--max-plots")) + "'");
+  return v;
 }
 
 int default_threads() {

@@ -25,11 +25,7 @@ using namespace regbench::scenarios::asterix;
 namespace {
 
 double number_option(const Args& a, const std::string& name, double fallback, double lo) {
-  if (!a.has(name)) return fallback;
-  const std::string s = a.get(name);
-  char* end = nullptr;
-  const double v = std::strtod(s.c_str(), &end);
-  if (s.empty() || *end != '\0' || !std::isfinite(v)) throw InputError("", 0, name, "not a number: '" + s + "'");
+  const double v = a.number(name, fallback);
   if (v < lo) throw InputError("", 0, name, "must be >= " + std::to_string(lo));
   return v;
 }

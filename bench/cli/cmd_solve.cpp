@@ -138,15 +138,6 @@ void check_input_options(const Args& a) {
   if (!a.has("--plots")) throw InputError("", 0, "--plots", "missing (see --help)");
 }
 
-// A number option (seconds, a rate), or `fallback` when absent.
-double number_option(const Args& a, const std::string& name, double fallback) {
-  if (!a.has(name)) return fallback;
-  const std::string s = a.get(name);
-  const std::optional<double> v = parse_number(s);
-  if (!v) throw InputError("", 0, name, "expected a number, got '" + excerpt(s) + "'");
-  return *v;
-}
-
 // --window W [--overlap O] [--false-alarm A]; the values are checked where every interface checks
 // them (check_window_options).
 std::optional<WindowOptions> window_options(const Args& a) {
@@ -156,9 +147,9 @@ std::optional<WindowOptions> window_options(const Args& a) {
     return std::nullopt;
   }
   WindowOptions w;
-  w.window_s = number_option(a, "--window", w.window_s);
-  w.overlap_s = number_option(a, "--overlap", w.overlap_s);
-  w.false_alarm = number_option(a, "--false-alarm", w.false_alarm);
+  w.window_s = a.number("--window", w.window_s);
+  w.overlap_s = a.number("--overlap", w.overlap_s);
+  w.false_alarm = a.number("--false-alarm", w.false_alarm);
   check_window_options(w);
   return w;
 }

@@ -224,8 +224,12 @@ RawPlotBound raw_plot_bound(const Problem& problem, const Biases& at,
 }
 
 std::vector<CorrectedTrack> corrected_tracks(const Problem& problem, const Biases& at, int threads) {
+  return corrected_tracks(problem, at, plots_by_target(problem.dataset()), threads);
+}
+
+std::vector<CorrectedTrack> corrected_tracks(const Problem& problem, const Biases& at, const PlotsByTarget& by_target,
+                                             int threads) {
   const Dataset& data = problem.dataset();
-  const PlotsByTarget by_target = plots_by_target(data);
   std::vector<const std::vector<int>*> plots;
   std::vector<CorrectedTrack> out;
   for (const auto& [target, of_target] : by_target.plots) {
@@ -568,7 +572,7 @@ std::vector<TargetTrajectory> selected_trajectories(const Problem& problem, cons
                                                     std::vector<char>* none_accepted) {
   const double z = normal_quantile(selection.acceptance);
   const PlotsByTarget by_target = plots_by_target(problem.dataset());
-  std::vector<CorrectedTrack> tracks = corrected_tracks(problem, at, selection.threads);
+  std::vector<CorrectedTrack> tracks = corrected_tracks(problem, at, by_target, selection.threads);
   tracks.erase(std::remove_if(tracks.begin(), tracks.end(), [](const CorrectedTrack& ct) { return ct.times.size() < 2; }),
                tracks.end());
   std::map<int, const TargetTrajectory*> current;

@@ -85,7 +85,7 @@ class FallbackContext {
                   const TrackOptions& o)
       : problem_(problem), at_(std::move(at)), by_target_(plots_by_target(problem.dataset())) {
     for (const TargetTrajectory& t : tracks) current_.emplace(t.target, &t);
-    for (CorrectedTrack& ct : corrected_tracks(problem, at_)) {
+    for (CorrectedTrack& ct : corrected_tracks(problem, at_, by_target_)) {
       if (ct.times.empty()) continue;
       const auto [lo, hi] = std::minmax_element(ct.times.begin(), ct.times.end());
       const double spacing = o.knot_spacing_s > 0.0 ? o.knot_spacing_s : choose_knot_spacing(ct.times_by_sensor, o.knots);
@@ -339,8 +339,9 @@ class MlTrack final : public Method {
 
   std::vector<TargetTrajectory> initial_trajectories(const Problem& problem, const Biases& at) const {
     std::vector<TargetTrajectory> tracks;
+    const PlotsByTarget by_target = plots_by_target(problem.dataset());
     if (!starts_with_splines(problem)) {
-      for (const CorrectedTrack& ct : corrected_tracks(problem, at, threads_)) {
+      for (const CorrectedTrack& ct : corrected_tracks(problem, at, by_target, threads_)) {
         TargetTrajectory t;
         t.target = ct.target;
         t.model = TrajectoryModel::constant_velocity(problem.dimension(),
@@ -351,7 +352,6 @@ class MlTrack final : public Method {
     } else {
       tracks = fitted_spline_trajectories(problem, at, o_.knots, o_.knot_spacing_s, threads_);
     }
-    const PlotsByTarget by_target = plots_by_target(problem.dataset());
     EvaluationPool pool(threads_);
     pool.run(static_cast<int>(tracks.size()), [&](int k) {
       TargetTrajectory& t = tracks[static_cast<std::size_t>(k)];

@@ -262,7 +262,6 @@ class Solver {
     // once the trajectories are eliminated is a small part of Σ EᵀE, and damping by the latter
     // would hold every step back.
     for (int a = 0; a < P_; ++a) diag[a] = damping_of(S(a, a)) * damping;
-    const Eigen::MatrixXd undamped = S;
     S.diagonal() += diag;
     Step step;
     bias_step_ = Eigen::VectorXd::Zero(P_);
@@ -271,7 +270,8 @@ class Solver {
       step.finite = false;
       return step;
     }
-    step.bias_sigma2 = bias_step_.dot(undamped * bias_step_);
+    // δbᵀ(S − D/μ)δb: the step in the metric of the undamped reduced system.
+    step.bias_sigma2 = bias_step_.dot(S * bias_step_) - bias_step_.dot(diag.cwiseProduct(bias_step_));
     step.undamped = damping <= kUndampedBelow;
     for (ChunkSums& c : chunks_) c.g_dot_step = c.damped_step = c.step_norm2 = c.x_norm2 = 0.0;
     for_each_chunk([&](int c, std::size_t t) { back_substitute(chunks_[static_cast<std::size_t>(c)], t, damping); });

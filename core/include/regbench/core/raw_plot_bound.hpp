@@ -71,6 +71,14 @@ RawPlotBound raw_plot_bound(const Problem& problem, const Biases& at,
                             const ObservabilityOptions& options = {},
                             const std::vector<LocalTrajectory>& local = {}, int threads = 1);
 
+// Each target's plots as indices into data.plots, in data order (one pass over the plots), so that
+// per-target work touches only its own plots.
+struct PlotsByTarget {
+  std::map<int, std::vector<int>> plots;
+  const std::vector<int>& of(int target) const;  // empty when the target has no plots
+};
+PlotsByTarget plots_by_target(const Dataset& data);
+
 // Each target's plots, corrected by `at` (range, angles, gain and the clock offset: true time
 // t − b_t), in the common frame: the data a trajectory is fitted to.
 struct CorrectedTrack {
@@ -79,7 +87,10 @@ struct CorrectedTrack {
   std::vector<double> times;
   std::vector<Vec3> points;
 };
-// Targets converted in parallel with `threads`; the same tracks for every count.
+// Targets converted in parallel with `threads`; the same tracks for every count. `by_target`: the
+// dataset's plots_by_target, where the caller has it.
+std::vector<CorrectedTrack> corrected_tracks(const Problem& problem, const Biases& at, const PlotsByTarget& by_target,
+                                             int threads = 1);
 std::vector<CorrectedTrack> corrected_tracks(const Problem& problem, const Biases& at, int threads = 1);
 
 // A cubic B-spline per target with the knot rule of trajectory.hpp, fitted by linear least squares
@@ -95,14 +106,6 @@ std::string describe_spline_trajectories(const std::vector<TargetTrajectory>& tr
 RawPlotBound spline_raw_plot_bound(const Problem& problem, const Biases& at, const KnotRule& rule = {},
                                    double knot_spacing_s = 0.0, const ObservabilityOptions& options = {},
                                    int threads = 1);
-
-// Each target's plots as indices into data.plots, in data order (one pass over the plots), so that
-// per-target work touches only its own plots.
-struct PlotsByTarget {
-  std::map<int, std::vector<int>> plots;
-  const std::vector<int>& of(int target) const;  // empty when the target has no plots
-};
-PlotsByTarget plots_by_target(const Dataset& data);
 
 // Gauss–Newton on one target's raw-plot residuals with the biases fixed at `at`, from tr.params;
 // returns the whitened residual sum of squares Σ‖e‖² at the end and sets *rows to the residual count.
