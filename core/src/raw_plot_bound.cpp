@@ -24,7 +24,9 @@ std::array<double, kNumBiasComponents> components(const SensorBias& b) { return 
 // a spline is banded (a plot touches four consecutive points): long splines keep it in banded
 // storage (banded_spd.hpp) and factor it in time and memory linear in their length.
 struct TargetBlocks {
-  static constexpr int kDenseLimit = 120;  // parameters up to which F_θᵀF_θ is stored dense
+  // Parameters up to which F_θᵀF_θ is stored dense: CV and a spline of a few intervals, where the band
+  // is most of the matrix; beyond, a dense factor costs p³ against the band's p·b².
+  static constexpr int kDenseLimit = 24;
   int p;
   bool banded;
   Eigen::MatrixXd tt;
@@ -227,9 +229,34 @@ std::vector<CorrectedTrack> corrected_tracks(const Problem& problem, const Biase
   return corrected_tracks(problem, at, plots_by_target(problem.dataset()), threads);
 }
 
+namespace {
+
+// One target's plots corrected by `at`: their true times (per sensor too) and, with `points`, their
+// positions in the common frame.
+void correct_track(const Problem& problem, const Biases& at, const std::vector<int>& of_target, bool points,
+                   CorrectedTrack& tr) {
+  const Dataset& data = problem.dataset();
+  tr.times_by_sensor.resize(data.sensors.size());
+  tr.times.reserve(of_target.size());
+  if (points) tr.points.reserve(of_target.size());
+  for (const int j : of_target) {
+    const Plot& plot = data.plots[static_cast<std::size_t>(j)];
+    const auto s = static_cast<std::size_t>(plot.sensor);
+    const auto b = components(at[s]);
+    const double t = plot.time_s - b[4];
+    tr.times_by_sensor[s].push_back(t);
+    tr.times.push_back(t);
+    if (points)
+      tr.points.push_back(corrected_point_direct(problem.placements()[s], data.dimension, plot.range_m,
+                                                 plot.azimuth_deg, third_coordinate(plot, data.sensors[s].measurement),
+                                                 b.data()));
+  }
+}
+
+}  // namespace
+
 std::vector<CorrectedTrack> corrected_tracks(const Problem& problem, const Biases& at, const PlotsByTarget& by_target,
                                              int threads) {
-  const Dataset& data = problem.dataset();
   std::vector<const std::vector<int>*> plots;
   std::vector<CorrectedTrack> out;
   for (const auto& [target, of_target] : by_target.plots) {
@@ -238,40 +265,36 @@ std::vector<CorrectedTrack> corrected_tracks(const Problem& problem, const Biase
   }
   EvaluationPool pool(std::max(1, threads));
   pool.run(static_cast<int>(out.size()), [&](int k) {
-    CorrectedTrack& tr = out[static_cast<std::size_t>(k)];
-    const std::vector<int>& of_target = *plots[static_cast<std::size_t>(k)];
-    tr.times_by_sensor.resize(data.sensors.size());
-    tr.times.reserve(of_target.size());
-    tr.points.reserve(of_target.size());
-    for (const int j : of_target) {
-      const Plot& plot = data.plots[static_cast<std::size_t>(j)];
-      const auto s = static_cast<std::size_t>(plot.sensor);
-      const auto b = components(at[s]);
-      const double t = plot.time_s - b[4];
-      tr.times_by_sensor[s].push_back(t);
-      tr.times.push_back(t);
-      tr.points.push_back(corrected_point_direct(problem.placements()[s], data.dimension, plot.range_m,
-                                                 plot.azimuth_deg, third_coordinate(plot, data.sensors[s].measurement),
-                                                 b.data()));
-    }
+    correct_track(problem, at, *plots[static_cast<std::size_t>(k)], true, out[static_cast<std::size_t>(k)]);
   });
   return out;
 }
 
 std::vector<TargetTrajectory> fitted_spline_trajectories(const Problem& problem, const Biases& at,
-                                                         const KnotRule& rule, double knot_spacing_s, int threads) {
-  std::vector<CorrectedTrack> tracks = corrected_tracks(problem, at, threads);
-  tracks.erase(std::remove_if(tracks.begin(), tracks.end(), [](const CorrectedTrack& ct) { return ct.times.empty(); }),
-               tracks.end());
-  std::vector<TargetTrajectory> out(tracks.size());
+                                                         const KnotRule& rule, double knot_spacing_s, int threads,
+                                                         const std::vector<TargetTrajectory>* start) {
+  const PlotsByTarget by_target = plots_by_target(problem.dataset());
+  std::map<int, const TargetTrajectory*> current;
+  if (start)
+    for (const TargetTrajectory& t : *start) current[t.target] = &t;
+  std::vector<std::pair<int, const std::vector<int>*>> targets;
+  for (const auto& [target, of_target] : by_target.plots)
+    if (!of_target.empty()) targets.emplace_back(target, &of_target);
+  std::vector<TargetTrajectory> out(targets.size());
   EvaluationPool pool(std::max(1, threads));
-  pool.run(static_cast<int>(tracks.size()), [&](int k) {
-    const CorrectedTrack& tr = tracks[static_cast<std::size_t>(k)];
+  pool.run(static_cast<int>(targets.size()), [&](int k) {
+    const auto& [target, of_target] = targets[static_cast<std::size_t>(k)];
+    CorrectedTrack tr;
+    correct_track(problem, at, *of_target, false, tr);
     const auto [lo, hi] = std::minmax_element(tr.times.begin(), tr.times.end());
     const double spacing = knot_spacing_s > 0.0 ? knot_spacing_s : choose_knot_spacing(tr.times_by_sensor, rule);
     TargetTrajectory& t = out[static_cast<std::size_t>(k)];
-    t.target = tr.target;
+    t.target = target;
     t.model = TrajectoryModel::cubic_spline(problem.dimension(), *lo, *hi, spacing);
+    if (const auto it = current.find(target); it != current.end())
+      t.params = embed_trajectory(it->second->model, it->second->params, t.model);
+    if (!t.params.empty()) return;
+    correct_track(problem, at, *of_target, true, tr = CorrectedTrack{});
     t.params = fit_trajectory(t.model, tr.times, tr.points);
   });
   return out;
@@ -295,8 +318,9 @@ std::string describe_spline_trajectories(const std::vector<TargetTrajectory>& tr
 }
 
 RawPlotBound spline_raw_plot_bound(const Problem& problem, const Biases& at, const KnotRule& rule,
-                                   double knot_spacing_s, const ObservabilityOptions& options, int threads) {
-  auto trajectories = fitted_spline_trajectories(problem, at, rule, knot_spacing_s, threads);
+                                   double knot_spacing_s, const ObservabilityOptions& options, int threads,
+                                   const std::vector<TargetTrajectory>* start) {
+  auto trajectories = fitted_spline_trajectories(problem, at, rule, knot_spacing_s, threads, start);
   std::string words = describe_spline_trajectories(trajectories, rule, knot_spacing_s);
   return raw_plot_bound(problem, at, std::move(trajectories), std::move(words), options, {}, threads);
 }
@@ -399,6 +423,12 @@ GaussNewtonPass gauss_newton_pass(const Problem& problem, const Biases& at, cons
 
 }  // namespace
 
+double gauss_newton_step(const Problem& problem, const Biases& at, TargetTrajectory& tr, const std::vector<int>& plots) {
+  const GaussNewtonPass pass = gauss_newton_pass(problem, at, tr, plots);
+  for (std::size_t k = 0; k < tr.params.size(); ++k) tr.params[k] += pass.step[static_cast<Eigen::Index>(k)];
+  return pass.chi2;
+}
+
 double refine_trajectory(const Problem& problem, const Biases& at, TargetTrajectory& tr, int* rows,
                          int iterations) {
   return refine_trajectory(problem, at, tr, plots_by_target(problem.dataset()).of(tr.target), rows, iterations);
@@ -431,15 +461,39 @@ double refine_trajectory(const Problem& problem, const Biases& at, TargetTraject
 namespace {
 
 // The model selection of one target (selected_trajectories): its chosen trajectory, whether any
-// candidate was accepted, and the words for it.
+// candidate was accepted, the words for it and the passes it made at embeddings.
 struct SelectedModel {
   TargetTrajectory fit;
   bool accepted = false;
   std::string words;
+  std::vector<SelectionPasses::Entry> passes;
 };
 
+bool same_model(const TrajectoryModel& a, const TrajectoryModel& b) {
+  return a.kind == b.kind && a.dimension == b.dimension && a.t0 == b.t0 && a.num_intervals == b.num_intervals &&
+         a.knot_spacing == b.knot_spacing;
+}
+
+bool same_biases(const Biases& a, const Biases& b) {
+  if (a.size() != b.size()) return false;
+  for (std::size_t s = 0; s < a.size(); ++s)
+    if (a[s].value != b[s].value) return false;
+  return true;
+}
+
+// The recorded pass of `target` at `from` embedded in `to`, if one matches exactly.
+const SelectionPasses::Entry* recorded_pass(const std::vector<SelectionPasses::Entry>* entries,
+                                            const TargetTrajectory& from, const TrajectoryModel& to) {
+  if (!entries) return nullptr;
+  for (const SelectionPasses::Entry& e : *entries)
+    if (same_model(e.from, from.model) && same_model(e.to, to) && e.params == from.params) return &e;
+  return nullptr;
+}
+
 SelectedModel select_model(const Problem& problem, const Biases& at, const ModelSelection& selection, double z,
-                           const CorrectedTrack& ct, const std::vector<int>& plots, const TargetTrajectory* current) {
+                           const CorrectedTrack& ct, const std::vector<int>& plots, const TargetTrajectory* current,
+                           const std::vector<SelectionPasses::Entry>* recorded) {
+  std::vector<SelectionPasses::Entry> passes;
   const int dim = problem.dimension();
   const auto [lo, hi] = std::minmax_element(ct.times.begin(), ct.times.end());
   const double densest = choose_knot_spacing(ct.times_by_sensor, KnotRule{selection.densest_plots_per_interval});
@@ -447,23 +501,40 @@ SelectedModel select_model(const Problem& problem, const Biases& at, const Model
   std::vector<TrajectoryModel> candidates = {TrajectoryModel::constant_velocity(dim, *lo)};
   for (int L = 1; L <= max_intervals; L *= 2)
     candidates.push_back(TrajectoryModel::cubic_spline(dim, *lo, *hi, (*hi - *lo) / L));
-  // The start of candidate c: the current trajectory if it is that model, else the previous
-  // candidate's fit embedded exactly (trajectory.hpp), else the linear fit to the corrected plots.
-  std::vector<TargetTrajectory> fit(candidates.size());
-  std::vector<double> chi2(candidates.size(), -1.0);
-  std::vector<int> rows(candidates.size(), 0);
+  const std::size_t n = candidates.size();
+  // Per candidate c: its fit and residual χ² (−1: not yet known); gain[c] (−1: not yet known), the
+  // decrease of χ² that one Gauss–Newton step of c + 1 from c's fit embedded exactly in it predicts
+  // (the likelihood-ratio gain to first order); one_step[c + 1], the point that step reaches and
+  // the χ² it predicts there, where the walk takes c + 1's fit from.
+  std::vector<TargetTrajectory> fit(n);
+  std::vector<double> chi2(n, -1.0), gain(n, -1.0), predicted_chi2(n, -1.0);
+  std::vector<std::vector<double>> one_step(n);
+  std::vector<int> rows(n, 0);
+  // The corrected positions, for a linear fit: most candidates start from an embedding instead.
+  std::vector<Vec3> corrected;
+  auto points = [&]() -> const std::vector<Vec3>& {
+    if (corrected.empty()) {
+      CorrectedTrack full;
+      correct_track(problem, at, plots, true, full);
+      corrected = std::move(full.points);
+    }
+    return corrected;
+  };
   auto start_of = [&](std::size_t c) {
     TargetTrajectory t;
     t.target = ct.target;
     t.model = candidates[c];
-    if (current && current->model.kind == t.model.kind && current->model.num_parameters() == t.model.num_parameters())
+    t.params = one_step[c];
+    if (t.params.empty() && current && current->model.kind == t.model.kind &&
+        current->model.num_parameters() == t.model.num_parameters())
       t.params = embed_trajectory(current->model, current->params, t.model);
     if (t.params.empty() && c > 0 && chi2[c - 1] >= 0.0)
       t.params = embed_trajectory(fit[c - 1].model, fit[c - 1].params, t.model);
-    if (t.params.empty()) t.params = fit_trajectory(t.model, ct.times, ct.points);
+    if (t.params.empty()) t.params = fit_trajectory(t.model, ct.times, points());
     return t;
   };
-  // Fits candidate c (memoised): the trajectory and its residual χ² with the biases held at `at`.
+  // Fits candidate c (memoised) by Gauss–Newton to convergence: the trajectory and its residual χ²
+  // with the biases held at `at`.
   auto fitted = [&](std::size_t c) {
     if (chi2[c] < 0.0) {
       fit[c] = start_of(c);
@@ -471,56 +542,80 @@ SelectedModel select_model(const Problem& problem, const Biases& at, const Model
     }
     return chi2[c];
   };
-  auto rejected = [&](std::size_t c, double x2, int n) {
-    return x2 > chi2_quantile(n - candidates[c].num_parameters(), z);
+  auto rejected = [&](std::size_t c, double x2, int rows_c) {
+    return x2 > chi2_quantile(rows_c - candidates[c].num_parameters(), z);
   };
   // The largest χ² threshold, the sparsest candidate's: every candidate has the same residual rows
   // (those of the target's plots), known once any candidate was fitted.
   auto sparsest_threshold = [&] {
-    const int n = *std::max_element(rows.begin(), rows.end());
-    return chi2_quantile(n - candidates[0].num_parameters(), z);
+    const int r = *std::max_element(rows.begin(), rows.end());
+    return chi2_quantile(r - candidates[0].num_parameters(), z);
   };
   auto lr_threshold = [&](std::size_t c) {
     return chi2_quantile(candidates[c + 1].num_parameters() - candidates[c].num_parameters(), z);
   };
-  std::size_t chosen = candidates.size() - 1;
-  bool decided = false;
-  // The cheap test: when the current trajectory is a CV answer at `at` (the estimator's own), one
-  // linearisation of the 1-interval spline at its exact embedding gives the CV χ² (the same
-  // residuals) and the likelihood-ratio gain of the spline to first order (gᵀA⁻¹g, exact for
-  // a model linear in the trajectory; the plots' curvature over a step of metres is ~1e-4 of it).
-  // A clear accept (gain ≤ 0.9 × the threshold) settles it in one pass; anything else is decided
-  // by the full fits below.
-  // One Gauss–Newton pass of candidate c + 1 at the trajectory `from` (a fit of c) embedded in it.
+  // One Gauss–Newton pass of candidate c + 1 at the trajectory `from` (a fit of c) embedded in it:
+  // the residuals are c's (the embedding is exact), so the pass gives c's χ² at `from`, and its
+  // step the first-order gain of c + 1 (gᵀA⁻¹g, exact for a model linear in the trajectory; the
+  // plots' curvature over a step of metres is ~1e-4 of it).
   auto pass_at_embedding = [&](const TargetTrajectory& from, std::size_t c) {
     TargetTrajectory next;
     next.target = ct.target;
     next.model = candidates[c + 1];
     next.params = embed_trajectory(from.model, from.params, next.model);
-    return next.params.empty() ? std::optional<GaussNewtonPass>() : gauss_newton_pass(problem, at, next, plots);
+    std::optional<std::pair<GaussNewtonPass, std::vector<double>>> out;
+    if (next.params.empty()) return out;
+    if (const SelectionPasses::Entry* e = recorded_pass(recorded, from, next.model)) {
+      out.emplace(GaussNewtonPass{e->chi2, e->rows, e->step, e->predicted_decrease}, std::move(next.params));
+    } else {
+      out.emplace(gauss_newton_pass(problem, at, next, plots), std::move(next.params));
+    }
+    if (selection.record) {
+      const GaussNewtonPass& p = out->first;
+      passes.push_back({from.model, next.model, from.params, p.chi2, p.rows, p.predicted_decrease, p.step});
+    }
+    return out;
   };
-  auto clear_accept = [&](const GaussNewtonPass& pass, std::size_t c) {
-    return pass.predicted_decrease <= 0.9 * lr_threshold(c);
+  auto clear_accept = [&](double predicted_gain, std::size_t c) { return predicted_gain <= 0.9 * lr_threshold(c); };
+  // The walk's step (c < n − 1): candidate c's fit (from the walk's one step when it has one, and
+  // refined to convergence when the step's prediction of its χ² was off) and the pass at its
+  // embedding in c + 1, which gives c's χ², its gain and c + 1's one-step point.
+  auto visit = [&](std::size_t c) {
+    if (gain[c] >= 0.0) return;
+    if (fit[c].params.empty()) {
+      if (one_step[c].empty()) fitted(c);
+      else fit[c] = start_of(c);
+    }
+    auto pass = pass_at_embedding(fit[c], c);
+    if (!pass) return (void)fitted(c);
+    // A step whose χ² the linear model did not predict (a strongly nonlinear start) is refined.
+    if (!one_step[c].empty() && chi2[c] < 0.0 &&
+        pass->first.chi2 > predicted_chi2[c] + std::max(1e-2, 1e-3 * std::abs(predicted_chi2[c]))) {
+      chi2[c] = refine_trajectory(problem, at, fit[c], plots, &rows[c], 8);
+      pass = pass_at_embedding(fit[c], c);
+      if (!pass) return;
+    }
+    const GaussNewtonPass& p = pass->first;
+    chi2[c] = p.chi2;
+    rows[c] = p.rows;
+    gain[c] = std::max(0.0, p.predicted_decrease);
+    one_step[c + 1] = std::move(pass->second);
+    for (std::size_t k = 0; k < one_step[c + 1].size(); ++k) one_step[c + 1][k] += p.step[static_cast<Eigen::Index>(k)];
+    predicted_chi2[c + 1] = p.chi2 - p.predicted_decrease;
   };
-  if (current && current->model.kind == TrajectoryKind::kConstantVelocity && candidates.size() > 1) {
-    const GaussNewtonPass pass = *pass_at_embedding(*current, 0);
-    if (!rejected(0, pass.chi2, pass.rows) && clear_accept(pass, 0)) {
-      fit[0] = start_of(0);
-      chi2[0] = pass.chi2;
-      rows[0] = pass.rows;
+  std::size_t chosen = n - 1;
+  bool decided = false;
+  // The cheap test: when the current trajectory is a CV answer at `at` (the estimator's own), one
+  // linearisation of the 1-interval spline at its exact embedding gives the CV χ² and the gain; a
+  // clear accept (gain ≤ 0.9 × the threshold) settles it in one pass.
+  if (current && current->model.kind == TrajectoryKind::kConstantVelocity && n > 1) {
+    fit[0] = start_of(0);
+    chi2[0] = -1.0;
+    visit(0);
+    if (gain[0] >= 0.0 && !rejected(0, chi2[0], rows[0]) && clear_accept(gain[0], 0)) {
       chosen = 0;
       decided = true;
     }
-  }
-  // Fits are nested, so χ² falls with density: when even the densest candidate's χ² is above the
-  // sparsest's threshold (the largest), every candidate is rejected, and the walk below would fit
-  // them all to return the densest.
-  // The sparsest candidate is fitted too (CV: cheap): a densest fit that has not converged would
-  // otherwise pass for a rejection of every candidate.
-  if (selection.probe_densest_first && !decided && candidates.size() > 1) {
-    const std::size_t last = candidates.size() - 1;
-    const double cv = fitted(0);  // before the threshold, which needs its rows
-    if (cv > sparsest_threshold() && fitted(last) > sparsest_threshold()) decided = true;
   }
   bool accepted = decided && chosen == 0;
   // Where the current trajectory is one of the splines (the estimator's own choice), the walk can
@@ -528,25 +623,25 @@ SelectedModel select_model(const Problem& problem, const Biases& at, const Model
   // sparser candidate is rejected (nested fits), and the walk would only have fitted them.
   std::size_t first = 0;
   if (!decided && current && current->model.kind == TrajectoryKind::kCubicSpline)
-    for (std::size_t c = 2; c < candidates.size(); ++c) {
+    for (std::size_t c = 2; c < n; ++c) {
       if (candidates[c].num_parameters() != current->model.num_parameters()) continue;
       const double sparser = fitted(c - 1);  // before the threshold, which needs its rows
       if (sparser > sparsest_threshold()) first = c;
       break;
     }
-  for (std::size_t c = first; !decided && c + 1 < candidates.size(); ++c) {
-    const double x2 = fitted(c);
-    if (rejected(c, x2, rows[c])) continue;
+  // The walk: one pass per candidate (visit), each candidate's fit the one Gauss–Newton step from
+  // the previous fit's embedding, its χ² measured by the next pass.
+  for (std::size_t c = first; !decided && c + 1 < n; ++c) {
+    visit(c);
+    if (rejected(c, chi2[c], rows[c])) continue;
     accepted = true;
-    // The same first-order test as above, at candidate c's fit embedded in c + 1: a clear accept
-    // spares the full fit of c + 1.
-    if (chi2[c + 1] < 0.0)
-      if (const auto pass = pass_at_embedding(fit[c], c); pass && clear_accept(*pass, c)) {
-        chosen = c;
-        break;
-      }
-    const double gain = x2 - fitted(c + 1);
-    if (gain <= lr_threshold(c)) {  // the denser model explains nothing more
+    if (gain[c] >= 0.0 && clear_accept(gain[c], c)) {
+      chosen = c;
+      break;
+    }
+    if (c + 2 < n) visit(c + 1);
+    const double x2_next = c + 2 < n ? chi2[c + 1] : fitted(c + 1);
+    if (chi2[c] - x2_next <= lr_threshold(c)) {  // the denser model explains nothing more
       chosen = c;
       break;
     }
@@ -561,7 +656,7 @@ SelectedModel select_model(const Problem& problem, const Biases& at, const Model
              : "cubic B-spline, " + std::to_string(candidates[chosen].num_intervals) + " intervals of " +
                    std::to_string(candidates[chosen].knot_spacing) + " s")
      << " (chi-square " << chi2[chosen] << ", " << rows[chosen] - candidates[chosen].num_parameters() << " dof);";
-  return {std::move(fit[chosen]), accepted, os.str()};
+  return {std::move(fit[chosen]), accepted, os.str(), std::move(passes)};
 }
 
 }  // namespace
@@ -572,19 +667,35 @@ std::vector<TargetTrajectory> selected_trajectories(const Problem& problem, cons
                                                     std::vector<char>* none_accepted) {
   const double z = normal_quantile(selection.acceptance);
   const PlotsByTarget by_target = plots_by_target(problem.dataset());
-  std::vector<CorrectedTrack> tracks = corrected_tracks(problem, at, by_target, selection.threads);
+  // The corrected times of every target (its candidates' spans and knot rule); select_model
+  // corrects positions only for a target that needs a linear fit.
+  std::vector<CorrectedTrack> tracks;
+  std::vector<const std::vector<int>*> of_target;
+  for (const auto& [target, plots] : by_target.plots) {
+    tracks.emplace_back().target = target;
+    of_target.push_back(&plots);
+  }
+  EvaluationPool times_pool(std::max(1, selection.threads));
+  times_pool.run(static_cast<int>(tracks.size()), [&](int k) {
+    correct_track(problem, at, *of_target[static_cast<std::size_t>(k)], false, tracks[static_cast<std::size_t>(k)]);
+  });
   tracks.erase(std::remove_if(tracks.begin(), tracks.end(), [](const CorrectedTrack& ct) { return ct.times.size() < 2; }),
                tracks.end());
   std::map<int, const TargetTrajectory*> current;
   if (start)
     for (const auto& t : *start) current[t.target] = &t;
+  const bool reusable = selection.reuse && same_biases(selection.reuse->at, at);
   std::vector<SelectedModel> chosen(tracks.size());
   EvaluationPool pool(std::clamp(selection.threads, 1, std::max(1, static_cast<int>(tracks.size()))));
   pool.run(static_cast<int>(tracks.size()), [&](int k) {
     const CorrectedTrack& ct = tracks[static_cast<std::size_t>(k)];
     const auto it = current.find(ct.target);
+    const std::vector<SelectionPasses::Entry>* recorded = nullptr;
+    if (reusable)
+      if (const auto r = selection.reuse->by_target.find(ct.target); r != selection.reuse->by_target.end())
+        recorded = &r->second;
     chosen[static_cast<std::size_t>(k)] = select_model(problem, at, selection, z, ct, by_target.of(ct.target),
-                                                       it == current.end() ? nullptr : it->second);
+                                                       it == current.end() ? nullptr : it->second, recorded);
   });
   std::ostringstream os;
   os.precision(4);
@@ -593,7 +704,12 @@ std::vector<TargetTrajectory> selected_trajectories(const Problem& problem, cons
      << "that the plots do not reject (residual chi-square) and that the next denser one does not "
      << "improve significantly (likelihood ratio), both at the " << selection.acceptance << " quantile; chosen:";
   std::vector<TargetTrajectory> out;
+  if (selection.record) {
+    selection.record->at = at;
+    selection.record->by_target.clear();
+  }
   for (SelectedModel& m : chosen) {
+    if (selection.record && !m.passes.empty()) selection.record->by_target[m.fit.target] = std::move(m.passes);
     if (none_accepted) none_accepted->push_back(m.accepted ? 0 : 1);
     os << m.words;
     out.push_back(std::move(m.fit));
@@ -607,9 +723,7 @@ namespace {
 bool same_trajectories(const std::vector<TargetTrajectory>& a, const std::vector<TargetTrajectory>& b) {
   if (a.size() != b.size()) return false;
   for (std::size_t t = 0; t < a.size(); ++t)
-    if (a[t].target != b[t].target || a[t].model.kind != b[t].model.kind || a[t].model.dimension != b[t].model.dimension ||
-        a[t].model.t0 != b[t].model.t0 || a[t].model.num_intervals != b[t].model.num_intervals ||
-        a[t].model.knot_spacing != b[t].model.knot_spacing || a[t].params != b[t].params)
+    if (a[t].target != b[t].target || !same_model(a[t].model, b[t].model) || a[t].params != b[t].params)
       return false;
   return true;
 }

@@ -19,8 +19,9 @@
 // held, free ones clamped into the layout's bounds; time and memory per iteration linear in the
 // plots, bit-identical for every thread count (Budget::threads: targets in parallel).
 // Start: biases at the start point (zero, clamped), each trajectory the linear least-squares fit of
-// its model to the target's plots converted to Cartesian at those biases, then Gauss–Newton on its
-// raw plots with the biases held.
+// its model to the target's plots converted to Cartesian at those biases, then one Gauss–Newton step
+// on its raw plots with the biases held (the plots' weights: range σ ≪ cross-range σ); the solve
+// moves every trajectory jointly with the biases from there.
 //
 // Covariance: the inverse of the raw-plot Fisher information of the biases with the trajectories
 // as nuisance (per-target Schur complement, raw_plot_bound.hpp) at the estimate, under the final
@@ -28,7 +29,8 @@
 // names the model. With a robust loss it is the plain-Gaussian figure (no IRLS weights). Refused
 // (none) when the Jacobi-scaled covariance has condition > 1e12.
 // Evaluations: every pass over the plots (a linearisation, or the cost at a trial point) is counted
-// on the Problem; the covariance costs one more pass.
+// on the Problem. The covariance comes from the last stage's normal equations at the answer
+// (raw_plot_lm::Summary::information); with a robust loss it costs one more pass.
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -107,7 +109,7 @@ class FallbackContext {
   }
 
   // `model` for `target`, started from its current trajectory embedded when possible, else fitted
-  // to the corrected plots, then refined on the raw plots.
+  // to the corrected plots, then one Gauss-Newton step on the raw plots (the next stage refines it jointly).
   TargetTrajectory fitted_as(int target, const TrajectoryModel& model) const {
     TargetTrajectory out;
     out.target = target;
@@ -116,7 +118,7 @@ class FallbackContext {
       out.params = embed_trajectory(it->second->model, it->second->params, model);
     if (const auto it = corrected_.find(target); out.params.empty() && it != corrected_.end())
       out.params = fit_trajectory(model, it->second.times, it->second.points);
-    refine_trajectory(problem_, at_, out, by_target_.of(target), nullptr, 4);
+    gauss_newton_step(problem_, at_, out, by_target_.of(target));
     return out;
   }
 
@@ -187,15 +189,21 @@ class MlTrack final : public Method {
                          auto_models ? std::min(o_.max_iterations, kStageOneIterations) : o_.max_iterations);
     msg << "stage 1 (" << model_words(tracks) << ") " << st.words;
     if (o_.trajectory == TrajectoryChoice::kAuto && st.usable) {
-      further_stages(problem, tracks, bias, frame, reserve, trace, st, msg);
+      auto passes = std::make_shared<SelectionPasses>();
+      further_stages(problem, tracks, bias, frame, reserve, trace, st, msg, *passes);
+      result.selection_passes = std::move(passes);
       dense_floor_stage(problem, tracks, bias, frame, reserve, trace, st, msg);
     }
     result.params = to_params(layout, bias);
+    const std::vector<double> unclamped = result.params;
     layout.clamp(result.params);
     result.termination = st.termination;
     result.objective = 2.0 * st.summary.final_cost;
     if (const std::string on = ceres_methods::on_bounds_words(layout, result.params); !on.empty()) msg << "; " << on;
-    covariance(problem, tracks, frame.limit, result, msg);
+    // The last stage's normal equations give the information at the answer unless clamping moved it.
+    const Eigen::MatrixXd* at_answer =
+        result.params == unclamped && st.summary.information.size() > 0 ? &st.summary.information : nullptr;
+    covariance(problem, tracks, frame.limit, at_answer, result, msg);
     result.message = msg.str();
     if (std::isfinite(result.objective)) trace.finish(problem.evaluations() - frame.start, result.objective, result.params);
     result.trace = trace.take();
@@ -219,18 +227,16 @@ class MlTrack final : public Method {
   void further_stages(const Problem& problem, std::vector<TargetTrajectory>& tracks,
                       std::vector<std::array<double, kNumBiasComponents>>& bias,
                       const ceres_methods::SolveFrame& frame, long reserve, ceres_methods::BestSoFarTrace& trace,
-                      Stage& st, std::ostringstream& msg) const {
+                      Stage& st, std::ostringstream& msg, SelectionPasses& passes) const {
     constexpr int kMaxStages = 4;
     const BiasLayout& layout = problem.layout();
     ModelSelection selection;
     selection.knots = o_.knots;
     selection.acceptance = o_.selection_acceptance;
     selection.threads = threads_;
+    selection.record = &passes;  // the last selection's, for the bound at the answer
     for (int stage = 2; stage <= kMaxStages; ++stage) {
       std::vector<char> none_accepted;
-      // After the CV stage the biases still carry the misfit of every manoeuvre: most targets reject
-      // every model there.
-      selection.probe_densest_first = true;
       std::vector<TargetTrajectory> chosen =
           selected_trajectories(problem, to_biases(layout, bias), selection, nullptr, &tracks, &none_accepted);
       // Every candidate rejected: the biases still carry the misfit of the previous model (a turn
@@ -355,7 +361,7 @@ class MlTrack final : public Method {
     EvaluationPool pool(threads_);
     pool.run(static_cast<int>(tracks.size()), [&](int k) {
       TargetTrajectory& t = tracks[static_cast<std::size_t>(k)];
-      refine_trajectory(problem, at, t, by_target.of(t.target), nullptr, 4);
+      gauss_newton_step(problem, at, t, by_target.of(t.target));
     });
     return tracks;
   }
@@ -430,17 +436,23 @@ class MlTrack final : public Method {
     return st;
   }
 
-  // The bias covariance: the inverse raw-plot information under the final model (one counted pass).
+  // The bias covariance: the inverse raw-plot information under the final model, from the last
+  // stage's normal equations (`at_answer`) or else one counted pass.
   void covariance(const Problem& problem, const std::vector<TargetTrajectory>& tracks, long limit,
-                  Result& result, std::ostringstream& msg) const {
-    if (problem.evaluations() >= limit) {
-      msg << "; covariance: skipped, evaluation budget spent";
-      return;
+                  const Eigen::MatrixXd* at_answer, Result& result, std::ostringstream& msg) const {
+    std::shared_ptr<const Eigen::MatrixXd> information;
+    if (at_answer) {
+      information = std::make_shared<const Eigen::MatrixXd>(*at_answer);
+    } else {
+      if (problem.evaluations() >= limit) {
+        msg << "; covariance: skipped, evaluation budget spent";
+        return;
+      }
+      problem.count_evaluations(1);
+      const Biases at = problem.layout().to_biases(result.params);
+      information = std::make_shared<const Eigen::MatrixXd>(
+          raw_plot_information(problem.dataset(), problem.placements(), problem.layout(), at, tracks, nullptr, threads_));
     }
-    problem.count_evaluations(1);
-    const Biases at = problem.layout().to_biases(result.params);
-    auto information = std::make_shared<const Eigen::MatrixXd>(
-        raw_plot_information(problem.dataset(), problem.placements(), problem.layout(), at, tracks, nullptr, threads_));
     const Observability info = analyse_information(*information, problem.layout(), problem.sensors());
     result.information = std::move(information);
     double cond = 0.0;

@@ -42,24 +42,42 @@ LossValue loss_at(const Options& o, double s) {
 
 double damping_of(double diagonal) { return std::clamp(diagonal, kMinDiagonal, kMaxDiagonal); }
 
-// One target's normal equations at the current point, its damped factor and its eliminated
-// blocks (Y = M⁻¹A_tb, z = M⁻¹g_t with M = A_tt + D/μ).
+// One target's damped factor and its eliminated blocks (Y = M⁻¹A_tb, z = M⁻¹g_t with
+// M = A_tt + D/μ), and its trajectory at the trial point.
 struct TargetSystem {
   std::vector<int> sensors;  // the sensors that see it, ascending; slot a ↔ columns 5a … 5a+4
-  BandedSpd att, factor;
-  Eigen::MatrixXd atb, y;
-  Eigen::VectorXd gt, z, step;
+  BandedSpd factor;
+  Eigen::MatrixXd y;
+  Eigen::VectorXd z, step;
   std::vector<double> trial;
 };
 
-// What a chunk of targets adds to the sums over all of them.
-struct ChunkSums {
+// What one pass over a chunk of targets adds to the sums over all of them.
+struct PassSums {
   double cost = 0.0;
   std::vector<Eigen::Matrix<double, kC, kC>> bb;  // per sensor: Σ EᵀE
   std::vector<Eigen::Matrix<double, kC, 1>> gb;   // per sensor: Σ Eᵀe
-  Eigen::MatrixXd s;                              // −Σ A_bt Y over the free columns
-  Eigen::VectorXd r;                              // −Σ A_bt z
-  double g_dot_step = 0.0, damped_step = 0.0, step_norm2 = 0.0, x_norm2 = 0.0, max_gradient = 0.0;
+  double max_gradient = 0.0;
+};
+
+// The normal equations at one point: per target A_tt (banded), A_tb and g_t; per sensor the bias
+// blocks. The solver holds two, the current point's and the trial's: a trial is linearised where
+// its cost is evaluated, so that an accepted one is the current point without another pass.
+struct Normals {
+  std::vector<BandedSpd> att;
+  std::vector<Eigen::MatrixXd> atb;
+  std::vector<Eigen::VectorXd> gt;
+  std::vector<PassSums> chunks;
+  std::vector<Eigen::Matrix<double, kC, kC>> bb;
+  std::vector<Eigen::Matrix<double, kC, 1>> gb;
+  double max_gradient = 0.0;
+};
+
+// What a chunk of targets adds to the reduced system and to the step's norms.
+struct ChunkSums {
+  Eigen::MatrixXd s;  // −Σ A_bt Y over the free columns
+  Eigen::VectorXd r;  // −Σ A_bt z
+  double g_dot_step = 0.0, damped_step = 0.0, step_norm2 = 0.0, x_norm2 = 0.0;
   bool finite = true;
 };
 
@@ -84,11 +102,11 @@ class Solver {
     double radius = kInitialRadius, decrease_factor = 2.0;
     if (!admit(limit, sum)) return stopped(sum, Stop::kBudget, "the evaluation budget allows no pass");
     // Each pass's cost goes through Problem::checked: a non-finite one is a failed evaluation.
-    double cost = problem_.checked(linearise());
+    double cost = problem_.checked(linearise(point_, bias_, [&](std::size_t t) { return tracks_[t].params.data(); }));
     sum.initial_cost = sum.final_cost = cost;
     if (!std::isfinite(cost)) return stopped(sum, Stop::kFailed, "the cost at the start is not finite");
     while (true) {
-      if (max_gradient_ <= o_.gradient_tolerance) return stopped(sum, Stop::kConverged, "gradient tolerance");
+      if (point_.max_gradient <= o_.gradient_tolerance) return stopped(sum, Stop::kConverged, "gradient tolerance");
       if (sum.iterations >= o_.max_iterations) return stopped(sum, Stop::kIterations, "maximum iterations");
       ++sum.iterations;
       const Step step = propose(1.0 / radius);
@@ -98,7 +116,9 @@ class Solver {
       if (step.undamped && step.bias_sigma2 <= o_.bias_tolerance_sigma * o_.bias_tolerance_sigma)
         return stopped(sum, Stop::kConverged, "bias step tolerance");
       if (!admit(limit, sum)) return stopped(sum, Stop::kBudget, "the evaluation budget");
-      const double trial_cost = problem_.checked(cost_at_trial());
+      trial_bias_ = trial_biases();
+      const double trial_cost =
+          problem_.checked(linearise(trial_, trial_bias_, [&](std::size_t t) { return systems_[t].trial.data(); }));
       const double ratio = (cost - trial_cost) / step.model_decrease;
       if (std::isfinite(trial_cost) && step.model_decrease > 0.0 && ratio > kMinRelativeDecrease) {
         const double decrease = cost - trial_cost;
@@ -108,13 +128,9 @@ class Solver {
         if (on_iteration) on_iteration(trial_cost);
         radius = std::min(kMaxRadius, radius / std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * ratio - 1.0, 3)));
         decrease_factor = 2.0;
-        if (std::abs(decrease) <= o_.function_tolerance * cost) {
-          cost = trial_cost;
-          return stopped(sum, Stop::kConverged, "function tolerance");
-        }
-        if (!admit(limit, sum)) return stopped(sum, Stop::kBudget, "the evaluation budget");
-        cost = problem_.checked(linearise());
-        if (!std::isfinite(cost)) return stopped(sum, Stop::kFailed, "the cost at an accepted point is not finite");
+        const bool small = std::abs(decrease) <= o_.function_tolerance * cost;
+        cost = trial_cost;
+        if (small) return stopped(sum, Stop::kConverged, "function tolerance");
       } else {
         radius /= decrease_factor;
         decrease_factor *= 2.0;
@@ -172,49 +188,59 @@ class Solver {
   }
 
   // ---- linearisation: every target's normal equations and the bias blocks ---------------------
-  double linearise() {
-    for (ChunkSums& c : chunks_) {
+  // One pass at the biases `bias` and each target's parameters params(t), into `n`; returns the cost.
+  template <class Params>
+  double linearise(Normals& n, const std::vector<std::array<double, kC>>& bias, const Params& params) {
+    n.att.resize(tracks_.size());
+    n.atb.resize(tracks_.size());
+    n.gt.resize(tracks_.size());
+    n.chunks.resize(chunks_.size());
+    for (PassSums& c : n.chunks) {
       c.cost = 0.0;
       c.bb.assign(static_cast<std::size_t>(S_), Eigen::Matrix<double, kC, kC>::Zero());
       c.gb.assign(static_cast<std::size_t>(S_), Eigen::Matrix<double, kC, 1>::Zero());
       c.max_gradient = 0.0;
     }
-    for_each_chunk([&](int c, std::size_t t) { linearise_target(chunks_[static_cast<std::size_t>(c)], t); });
-    bb_.assign(static_cast<std::size_t>(S_), Eigen::Matrix<double, kC, kC>::Zero());
-    gb_.assign(static_cast<std::size_t>(S_), Eigen::Matrix<double, kC, 1>::Zero());
+    for_each_chunk([&](int c, std::size_t t) {
+      linearise_target(n, n.chunks[static_cast<std::size_t>(c)], t, params(t), bias);
+    });
+    n.bb.assign(static_cast<std::size_t>(S_), Eigen::Matrix<double, kC, kC>::Zero());
+    n.gb.assign(static_cast<std::size_t>(S_), Eigen::Matrix<double, kC, 1>::Zero());
     double cost = 0.0;
-    max_gradient_ = 0.0;
-    for (const ChunkSums& c : chunks_) {
+    n.max_gradient = 0.0;
+    for (const PassSums& c : n.chunks) {
       cost += c.cost;
-      max_gradient_ = std::max(max_gradient_, c.max_gradient);
+      n.max_gradient = std::max(n.max_gradient, c.max_gradient);
       for (int s = 0; s < S_; ++s) {
-        bb_[static_cast<std::size_t>(s)] += c.bb[static_cast<std::size_t>(s)];
-        gb_[static_cast<std::size_t>(s)] += c.gb[static_cast<std::size_t>(s)];
+        n.bb[static_cast<std::size_t>(s)] += c.bb[static_cast<std::size_t>(s)];
+        n.gb[static_cast<std::size_t>(s)] += c.gb[static_cast<std::size_t>(s)];
       }
     }
-    for (int k = 0; k < P_; ++k) max_gradient_ = std::max(max_gradient_, std::abs(free_gradient(k)));
+    for (int k = 0; k < P_; ++k) {
+      const auto& par = layout_.parameter(k);
+      const double g = n.gb[static_cast<std::size_t>(par.sensor)](static_cast<int>(par.component));
+      n.max_gradient = std::max(n.max_gradient, std::abs(g));
+    }
     return cost;
   }
 
-  double free_gradient(int k) const {
-    const auto& par = layout_.parameter(k);
-    return gb_[static_cast<std::size_t>(par.sensor)](static_cast<int>(par.component));
-  }
-
-  void linearise_target(ChunkSums& c, std::size_t t) {
-    TargetSystem& sys = systems_[t];
-    const TargetTrajectory& tr = tracks_[t];
-    const int p = tr.model.num_parameters(), d = tr.model.dimension, dim = data_.dimension;
+  void linearise_target(Normals& n, PassSums& c, std::size_t t, const double* params,
+                        const std::vector<std::array<double, kC>>& bias) {
+    const TargetSystem& sys = systems_[t];
+    const TrajectoryModel& model = tracks_[t].model;
+    const int p = model.num_parameters(), d = model.dimension, dim = data_.dimension;
     const int k = static_cast<int>(sys.sensors.size());
-    sys.att.reset(p, tr.model.support() * d);
-    sys.atb.setZero(p, kC * k);
-    sys.gt.setZero(p);
+    BandedSpd& att = n.att[t];
+    Eigen::MatrixXd& atb = n.atb[t];
+    Eigen::VectorXd& gt = n.gt[t];
+    att.reset(p, model.support() * d);
+    atb.setZero(p, kC * k);
+    gt.setZero(p);
     RawPlotLinearisation lin;
     for (int j : plots_[t]) {
       const Plot& plot = data_.plots[static_cast<std::size_t>(j)];
       const auto s = static_cast<std::size_t>(plot.sensor);
-      linearise_raw_plot(problem_.placements()[s], dim, plot, data_.sensors[s].sigma, tr.model, tr.params.data(),
-                         bias_[s].data(), &lin);
+      linearise_raw_plot(problem_.placements()[s], dim, plot, data_.sensors[s].sigma, model, params, bias[s].data(), &lin);
       const LossValue l = loss_at(o_, lin.residual.squaredNorm());
       c.cost += 0.5 * l.rho;
       const int slot = static_cast<int>(std::lower_bound(sys.sensors.begin(), sys.sensors.end(), plot.sensor) -
@@ -225,14 +251,70 @@ class Solver {
         const Eigen::Matrix<double, W, W> G = l.weight * D.transpose().lazyProduct(D);
         const Eigen::Matrix<double, W, kC> T = l.weight * D.transpose().lazyProduct(lin.d_bias);
         const Eigen::Matrix<double, W, 1> g = l.weight * D.transpose().lazyProduct(lin.residual);
-        sys.att.add_block(off, G, w);
-        sys.atb.block(off, kC * slot, w, kC) += T.topRows(w);
-        sys.gt.segment(off, w) += g.head(w);
+        att.add_block(off, G, w);
+        atb.block(off, kC * slot, w, kC) += T.topRows(w);
+        gt.segment(off, w) += g.head(w);
       });
       c.bb[s].noalias() += l.weight * lin.d_bias.transpose().lazyProduct(lin.d_bias);
       c.gb[s].noalias() += l.weight * lin.d_bias.transpose().lazyProduct(lin.residual);
     }
-    if (p > 0) c.max_gradient = std::max(c.max_gradient, sys.gt.cwiseAbs().maxCoeff());
+    if (p > 0) c.max_gradient = std::max(c.max_gradient, gt.cwiseAbs().maxCoeff());
+  }
+
+ public:
+  // The plain-Gaussian J_b at the current point (Summary::information); empty with a robust loss.
+  Eigen::MatrixXd information_at_point() {
+    if (o_.loss != Loss::kNone) return {};
+    for (ChunkSums& c : chunks_) c.s.setZero(P_, P_);
+    for_each_chunk([&](int c, std::size_t t) { marginalise_target(chunks_[static_cast<std::size_t>(c)], t); });
+    Eigen::MatrixXd J = bias_block();
+    for (const ChunkSums& c : chunks_) J += c.s;
+    return 0.5 * (J + J.transpose());
+  }
+
+ private:
+  // Σ EᵀE over the layout's free components (the sensors' blocks, nothing between sensors).
+  Eigen::MatrixXd bias_block() const {
+    Eigen::MatrixXd S = Eigen::MatrixXd::Zero(P_, P_);
+    for (int a = 0; a < P_; ++a) {
+      const auto& pa = layout_.parameter(a);
+      const auto s = static_cast<std::size_t>(pa.sensor);
+      for (int b = 0; b < P_; ++b) {
+        const auto& pb = layout_.parameter(b);
+        if (pb.sensor == pa.sensor) S(a, b) = point_.bb[s](static_cast<int>(pa.component), static_cast<int>(pb.component));
+      }
+    }
+    return S;
+  }
+
+  // −A_bt A_tt⁻¹ A_tb of one target into c.s, undamped: A_tt Jacobi-scaled with a relative ridge of
+  // 1e-12, as raw_plot_information does, so that a direction no plot determines carries no information.
+  void marginalise_target(ChunkSums& c, std::size_t t) const {
+    const TargetSystem& sys = systems_[t];
+    const BandedSpd& att = point_.att[t];
+    const int p = att.size();
+    if (p == 0) return;
+    Eigen::VectorXd sc(p);
+    for (int i = 0; i < p; ++i) sc[i] = att.lower(i, i) > 0.0 ? 1.0 / std::sqrt(att.lower(i, i)) : 1.0;
+    BandedSpd f = att;
+    f.scale(sc);
+    f.add_to_diagonal(1e-12);
+    f.factor();
+    const Eigen::MatrixXd bs = sc.asDiagonal() * point_.atb[t];
+    Eigen::MatrixXd x = bs;
+    f.solve_columns_in_place(x);
+    subtract_scattered(c.s, sys, bs.transpose() * x);
+  }
+
+  // s −= sub over the free columns of the target's sensors.
+  void subtract_scattered(Eigen::MatrixXd& s, const TargetSystem& sys, const Eigen::MatrixXd& sub) const {
+    const int n = static_cast<int>(sub.rows());
+    for (int a = 0; a < n; ++a) {
+      const int ca = column(sys, a);
+      if (ca < 0) continue;
+      for (int b = 0; b < n; ++b)
+        if (const int cb = column(sys, b); cb >= 0) s(ca, cb) -= sub(a, b);
+    }
   }
 
   // ---- the damped step ------------------------------------------------------------------------
@@ -243,16 +325,11 @@ class Solver {
       c.finite = true;
     }
     for_each_chunk([&](int c, std::size_t t) { eliminate_target(chunks_[static_cast<std::size_t>(c)], t, damping); });
-    Eigen::MatrixXd S = Eigen::MatrixXd::Zero(P_, P_);
+    Eigen::MatrixXd S = bias_block();
     Eigen::VectorXd r = Eigen::VectorXd::Zero(P_), diag = Eigen::VectorXd::Zero(P_);
     for (int a = 0; a < P_; ++a) {
       const auto& pa = layout_.parameter(a);
-      const auto s = static_cast<std::size_t>(pa.sensor);
-      r[a] = gb_[s](static_cast<int>(pa.component));
-      for (int b = 0; b < P_; ++b) {
-        const auto& pb = layout_.parameter(b);
-        if (pb.sensor == pa.sensor) S(a, b) = bb_[s](static_cast<int>(pa.component), static_cast<int>(pb.component));
-      }
+      r[a] = point_.gb[static_cast<std::size_t>(pa.sensor)](static_cast<int>(pa.component));
     }
     for (const ChunkSums& c : chunks_) {
       S += c.s;
@@ -278,7 +355,7 @@ class Solver {
     double g_dot = 0.0, damped = 0.0;
     for (int a = 0; a < P_; ++a) {
       const auto& pa = layout_.parameter(a);
-      g_dot += gb_[static_cast<std::size_t>(pa.sensor)](static_cast<int>(pa.component)) * bias_step_[a];
+      g_dot += point_.gb[static_cast<std::size_t>(pa.sensor)](static_cast<int>(pa.component)) * bias_step_[a];
       damped += diag[a] * bias_step_[a] * bias_step_[a];
       step.step_norm2 += bias_step_[a] * bias_step_[a];
       const double x = bias_[static_cast<std::size_t>(pa.sensor)][static_cast<std::size_t>(pa.component)];
@@ -304,44 +381,39 @@ class Solver {
 
   void eliminate_target(ChunkSums& c, std::size_t t, double damping) {
     TargetSystem& sys = systems_[t];
-    const int p = sys.att.size();
+    const BandedSpd& att = point_.att[t];
+    const Eigen::MatrixXd& atb = point_.atb[t];
+    const int p = att.size();
     if (p == 0) return;
-    sys.factor = sys.att;
-    for (int i = 0; i < p; ++i) sys.factor.lower(i, i) += damping_of(sys.att.lower(i, i)) * damping;
+    sys.factor = att;
+    for (int i = 0; i < p; ++i) sys.factor.lower(i, i) += damping_of(att.lower(i, i)) * damping;
     sys.factor.factor();
-    sys.y = sys.atb;
+    sys.y = atb;
     sys.factor.solve_columns_in_place(sys.y);
-    sys.z = sys.gt;
+    sys.z = point_.gt[t];
     sys.factor.solve_in_place(sys.z);
-    const Eigen::MatrixXd sub = sys.atb.transpose() * sys.y;
-    const Eigen::VectorXd rsub = sys.atb.transpose() * sys.z;
-    const int n = static_cast<int>(sub.rows());
-    for (int a = 0; a < n; ++a) {
-      const int ca = column(sys, a);
-      if (ca < 0) continue;
-      c.r[ca] -= rsub[a];
-      for (int b = 0; b < n; ++b) {
-        const int cb = column(sys, b);
-        if (cb >= 0) c.s(ca, cb) -= sub(a, b);
-      }
-    }
+    const Eigen::VectorXd rsub = atb.transpose() * sys.z;
+    for (int a = 0; a < static_cast<int>(rsub.size()); ++a)
+      if (const int ca = column(sys, a); ca >= 0) c.r[ca] -= rsub[a];
+    subtract_scattered(c.s, sys, atb.transpose() * sys.y);
   }
 
   void back_substitute(ChunkSums& c, std::size_t t, double damping) {
     TargetSystem& sys = systems_[t];
     const TargetTrajectory& tr = tracks_[t];
-    const int p = sys.att.size();
+    const BandedSpd& att = point_.att[t];
+    const int p = att.size();
     sys.trial = tr.params;
     if (p == 0) return;
-    Eigen::VectorXd db = Eigen::VectorXd::Zero(sys.atb.cols());
+    Eigen::VectorXd db = Eigen::VectorXd::Zero(point_.atb[t].cols());
     for (int a = 0; a < db.size(); ++a)
       if (const int ca = column(sys, a); ca >= 0) db[a] = bias_step_[ca];
     sys.step = -(sys.z + sys.y * db);
     if (!sys.step.allFinite()) c.finite = false;
     for (int i = 0; i < p; ++i) {
       const double s = sys.step[i];
-      c.g_dot_step += sys.gt[i] * s;
-      c.damped_step += damping_of(sys.att.lower(i, i)) * damping * s * s;
+      c.g_dot_step += point_.gt[t][i] * s;
+      c.damped_step += damping_of(att.lower(i, i)) * damping * s * s;
       c.step_norm2 += s * s;
       const double x = tr.params[static_cast<std::size_t>(i)];
       c.x_norm2 += x * x;
@@ -361,30 +433,8 @@ class Solver {
     return b;
   }
 
-  double cost_at_trial() {
-    trial_bias_ = trial_biases();
-    for (ChunkSums& c : chunks_) c.cost = 0.0;
-    const int dim = data_.dimension;
-    for_each_chunk([&](int c, std::size_t t) {
-      const TrajectoryModel& model = tracks_[t].model;
-      const double* params = systems_[t].trial.data();
-      double sum = 0.0;
-      for (int j : plots_[t]) {
-        const Plot& plot = data_.plots[static_cast<std::size_t>(j)];
-        const auto s = static_cast<std::size_t>(plot.sensor);
-        double e[3] = {0.0, 0.0, 0.0};
-        raw_plot_residual(problem_.placements()[s], dim, plot, data_.sensors[s].sigma, model, params,
-                          trial_bias_[s].data(), e);
-        sum += 0.5 * loss_at(o_, e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).rho;
-      }
-      chunks_[static_cast<std::size_t>(c)].cost += sum;
-    });
-    double cost = 0.0;
-    for (const ChunkSums& c : chunks_) cost += c.cost;
-    return cost;
-  }
-
   void accept_trial() {
+    std::swap(point_, trial_);
     bias_ = trial_bias_;
     for (std::size_t t = 0; t < tracks_.size(); ++t)
       if (!systems_[t].trial.empty()) tracks_[t].params = systems_[t].trial;
@@ -401,9 +451,7 @@ class Solver {
   std::vector<TargetSystem> systems_;
   std::vector<std::size_t> chunk_begin_;
   std::vector<ChunkSums> chunks_;
-  std::vector<Eigen::Matrix<double, kC, kC>> bb_;
-  std::vector<Eigen::Matrix<double, kC, 1>> gb_;
-  double max_gradient_ = 0.0;
+  Normals point_, trial_;  // the normal equations at the current point and at the trial
   Eigen::VectorXd bias_step_;
   std::vector<std::array<double, kC>> trial_bias_;
   EvaluationPool pool_;
@@ -429,7 +477,9 @@ Summary solve(const Problem& problem, const std::vector<std::vector<int>>& plots
               std::vector<TargetTrajectory>& tracks, std::vector<std::array<double, 5>>& bias,
               const Options& options, long limit, const std::function<void(double cost)>& on_iteration) {
   Solver solver(problem, plots, tracks, bias, options);
-  return solver.run(limit, on_iteration);
+  Summary summary = solver.run(limit, on_iteration);
+  if (summary.usable()) summary.information = solver.information_at_point();
+  return summary;
 }
 
 }  // namespace regbench::raw_plot_lm

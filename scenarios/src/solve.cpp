@@ -178,6 +178,7 @@ struct Estimate {
   Biases biases;
   std::shared_ptr<const std::vector<TargetTrajectory>> trajectories;
   std::shared_ptr<const Eigen::MatrixXd> information;  // the method's own J_b, where it has one
+  std::shared_ptr<const SelectionPasses> selection_passes;  // its last model selection's passes
 };
 
 // An answer on a rank-deficient problem holds on the observable subspace only: each method's
@@ -187,10 +188,12 @@ void mark_rank_deficient(const Problem& P, const ModelSelection& selection, cons
                          const Observability& first_obs, nlohmann::json& mj) {
   for (const Estimate& e : estimates) {
     const Estimate& first = estimates.front();
+    ModelSelection own = selection;
+    own.reuse = e.selection_passes.get();
     const bool same = e.params == first.params && e.trajectories == first.trajectories;
     const bool full_rank =
         same ? first_obs.full_rank
-             : selected_raw_plot_bound(P, e.biases, selection, {}, e.trajectories.get(), e.information.get())
+             : selected_raw_plot_bound(P, e.biases, own, {}, e.trajectories.get(), e.information.get())
                    .information.full_rank;
     if (!full_rank) mj[e.entry]["termination"] = termination_name(Termination::kRankDeficient);
   }
@@ -255,7 +258,7 @@ SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request) {
     mj.push_back(method_json(P, m, run));
     if (run.ok)
       estimates.push_back({mj.size() - 1, m.id(), run.result.params, run.result.biases, run.result.trajectories,
-                           run.result.information});
+                           run.result.information, run.result.selection_passes});
   }
   const bool any_ok = !estimates.empty();
   phase_done("methods");
@@ -266,11 +269,12 @@ SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request) {
   // the sparsest model the plots do not reject; beside it the knot rule's spline and the epoch model.
   ModelSelection selection;
   selection.threads = request.threads;
+  if (any_ok) selection.reuse = estimates.front().selection_passes.get();
   const RawPlotBound raw =
       any_ok ? selected_raw_plot_bound(P, at, selection, {}, estimates.front().trajectories.get(),
                                        estimates.front().information.get())
              : selected_raw_plot_bound(P, at, selection);
-  const RawPlotBound spline = spline_raw_plot_bound(P, at, {}, 0.0, {}, request.threads);
+  const RawPlotBound spline = spline_raw_plot_bound(P, at, {}, 0.0, {}, request.threads, &raw.trajectories);
   const Observability& obs = raw.information;
   mark_rank_deficient(P, selection, estimates, obs, mj);
   out["methods"] = mj;

@@ -17,6 +17,7 @@
 namespace regbench {
 
 struct TargetTrajectory;  // raw_plot_bound.hpp
+struct SelectionPasses;   // raw_plot_bound.hpp
 
 // The one random engine of regbench: the same seed gives the same stream on every platform.
 using Rng = std::mt19937_64;
@@ -75,6 +76,9 @@ struct Result {
   // method computed it (raw_plot_bound.hpp): a bound whose selection keeps those trajectories
   // takes it instead of another pass over the plots.
   std::shared_ptr<const Eigen::MatrixXd> information;
+  // The passes of the method's last model selection (raw_plot_bound.hpp), which the bound's
+  // selection at the same answer takes instead of passing over the plots again.
+  std::shared_ptr<const SelectionPasses> selection_passes;
 };
 
 class Method {

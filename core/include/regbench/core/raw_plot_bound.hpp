@@ -94,18 +94,22 @@ std::vector<CorrectedTrack> corrected_tracks(const Problem& problem, const Biase
 std::vector<CorrectedTrack> corrected_tracks(const Problem& problem, const Biases& at, int threads = 1);
 
 // A cubic B-spline per target with the knot rule of trajectory.hpp, fitted by linear least squares
-// to the target's corrected plots. knot_spacing_s > 0 overrides the rule.
+// to the target's corrected plots. knot_spacing_s > 0 overrides the rule. `start` (optional):
+// trajectories at `at` (an estimator's); a target whose trajectory the spline contains exactly
+// (embed_trajectory: constant velocity, or a spline the rule's subdivides) takes it instead of the fit.
 std::vector<TargetTrajectory> fitted_spline_trajectories(const Problem& problem, const Biases& at,
                                                          const KnotRule& rule = {},
-                                                         double knot_spacing_s = 0.0, int threads = 1);
+                                                         double knot_spacing_s = 0.0, int threads = 1,
+                                                         const std::vector<TargetTrajectory>* start = nullptr);
 // The words for the knot rule and the spacings chosen, for reports.
 std::string describe_spline_trajectories(const std::vector<TargetTrajectory>& trajectories,
                                          const KnotRule& rule, double knot_spacing_s = 0.0);
 
-// The raw-plot bound under the fitted spline model (what `regbench solve` reports as `crlb`).
+// The raw-plot bound under the knot rule's spline (what `regbench solve` reports as
+// `crlb_knot_rule_spline`), at fitted_spline_trajectories(…, start).
 RawPlotBound spline_raw_plot_bound(const Problem& problem, const Biases& at, const KnotRule& rule = {},
                                    double knot_spacing_s = 0.0, const ObservabilityOptions& options = {},
-                                   int threads = 1);
+                                   int threads = 1, const std::vector<TargetTrajectory>* start = nullptr);
 
 // Gauss–Newton on one target's raw-plot residuals with the biases fixed at `at`, from tr.params;
 // returns the whitened residual sum of squares Σ‖e‖² at the end and sets *rows to the residual count.
@@ -116,6 +120,29 @@ double refine_trajectory(const Problem& problem, const Biases& at, TargetTraject
 double refine_trajectory(const Problem& problem, const Biases& at, TargetTrajectory& tr,
                          const std::vector<int>& plots, int* rows, int iterations = 8);
 
+// One Gauss–Newton step of the same (one pass over the target's plots, no χ² after it): where a
+// joint solve follows, which moves every trajectory with the biases, one step from a linear fit to
+// the corrected plots is start enough. Returns Σ‖e‖² before the step.
+double gauss_newton_step(const Problem& problem, const Biases& at, TargetTrajectory& tr, const std::vector<int>& plots);
+
+// The passes a model selection made at the embedding of a target's fit in the next candidate
+// (selected_trajectories), kept so that a second selection at the same biases from the same
+// trajectories — the bound's, at its own quantile, after the estimator's — takes them instead of
+// passing over the plots again. An entry matches on the target, both models and the parameters
+// exactly; the biases must be equal too. A miss costs only the pass it would have spared.
+struct SelectionPasses {
+  struct Entry {
+    TrajectoryModel from, to;
+    std::vector<double> params;  // of `from`, where the pass was taken
+    double chi2 = 0.0;           // Σ‖e‖² there
+    int rows = 0;
+    double predicted_decrease = 0.0;
+    Eigen::VectorXd step;        // the Gauss–Newton step of `to` from the embedding
+  };
+  Biases at;
+  std::map<int, std::vector<Entry>> by_target;
+};
+
 // The trajectory model per target by the data (model selection with the biases held at `at`):
 // among the nested candidates constant velocity ⊂ cubic B-spline of 1 interval ⊂ 2 ⊂ 4 ⊂ … (halving
 // the knot spacing keeps the old knots, so each contains the previous), down to
@@ -124,10 +151,13 @@ double refine_trajectory(const Problem& problem, const Biases& at, TargetTraject
 //   (b) the next denser candidate does not improve significantly: the drop of Σ‖e‖² ≤
 //       χ²_{Δparams}(acceptance) (the likelihood-ratio test of nested Gaussian models),
 // else the densest. (b) keeps a manoeuvre's systematic misfit, which (a) alone can miss on long
-// tracks, out of the biases. Each candidate's fit: the linear least-squares fit to the corrected
-// plots, then Gauss–Newton on the raw plots (refine_trajectory). The words say what was chosen.
-// Each candidate starts at the previous one's fit embedded exactly (embed_trajectory), which is
-// where Gauss–Newton on the denser model begins its likelihood-ratio gain.
+// tracks, out of the biases. The words say what was chosen. The walk costs one pass over a
+// target's plots per candidate: one Gauss–Newton linearisation of c + 1 at c's fit embedded exactly
+// (embed_trajectory) gives c's Σ‖e‖² there (the same residuals), the first-order gain of c + 1
+// (gᵀA⁻¹g) and its step, whose point is c + 1's fit, measured by the next pass; a step whose
+// measured Σ‖e‖² misses the predicted one, and the densest candidate, are refined to convergence
+// (refine_trajectory). A candidate with neither a start nor an embedding starts from the linear
+// least-squares fit to the corrected plots.
 // `start` (optional): trajectories at `at` already fitted by the caller (ml-track's answer). A
 // candidate of the same model starts from it; when it is CV, one linearisation of the 1-interval
 // spline at its embedding gives the CV χ² and the spline's gain to first order, and a clear accept
@@ -139,10 +169,8 @@ struct ModelSelection {
   int densest_plots_per_interval = 2;  // the densest candidate: every sensor ≥ this per interval
   double acceptance = 0.99;
   int threads = 1;                     // targets selected in parallel; the outcome is the same
-  // Fit the densest candidate first and return it at once when its χ² exceeds the sparsest
-  // candidate's threshold (then every candidate is rejected: the fits are nested). The same
-  // choice; faster where most targets are rejected (biases far off), slower where they are not.
-  bool probe_densest_first = false;
+  const SelectionPasses* reuse = nullptr;  // optional: passes of an earlier selection to take
+  SelectionPasses* record = nullptr;       // optional: where this selection's passes are kept
 };
 std::vector<TargetTrajectory> selected_trajectories(const Problem& problem, const Biases& at,
                                                     const ModelSelection& selection, std::string* words,

@@ -25,9 +25,10 @@
 // only); each chunk's sums are formed on its own and the chunks are added in order, so the answer
 // is bit-identical for every thread count.
 //
-// Evaluations: each pass over the plots (a linearisation, or the cost at a trial point) counts one
-// on the Problem; a pass that would exceed the limit is not made, and the solve stops there with
-// the last accepted point.
+// Evaluations: each pass over the plots counts one on the Problem. A trial point is linearised
+// where its cost is evaluated (one pass), so that an accepted step needs no second pass; a rejected
+// one wastes the Jacobians, which is rare on these nearly quadratic problems. A pass that would
+// exceed the limit is not made, and the solve stops there with the last accepted point.
 #include <array>
 #include <functional>
 #include <string>
@@ -66,6 +67,12 @@ struct Summary {
   double final_cost = 0.0;
   long passes = 0;             // evaluations counted on the Problem
   std::string reason;          // which test ended it, in words
+  // J_b over the layout's free components at the answer, with the plain Gaussian loss: the
+  // raw-plot information under `tracks` (raw_plot_bound.hpp: the same Jacobi-scaled Schur
+  // complement per target) from the normal equations the solver holds at its answer, without
+  // another pass over the plots. Empty with a robust loss (its weights are not the information's)
+  // and when the solve failed.
+  Eigen::MatrixXd information;
   bool usable() const { return stop != Stop::kFailed; }
 };
 
