@@ -115,7 +115,6 @@ void BM_Import(benchmark::State& state) {
   std::size_t plots = 0;
   for (auto _ : state) {
     ReportImporter importer(r.sites, {});
-    importer.reserve_for_bytes(r.bytes.size());  // as the CLI does
     const FileContents fc = stream_bytes(r.bytes.data(), r.bytes.size(), "bench.gps", {},
                                          [&](const DecodedBlock& b) { importer.add(b); });
     const ImportResult result = importer.finish({fc});

@@ -4,6 +4,8 @@
 #include <sys/mman.h>
 
 #include <algorithm>
+#include <array>
+#include <atomic>
 #include <bit>
 #include <charconv>
 #include <cmath>
@@ -11,6 +13,8 @@
 #include <cstring>
 #include <filesystem>
 #include <limits>
+#include <new>
+#include <type_traits>
 #include <set>
 #include <istream>
 #include <iterator>
@@ -59,17 +63,88 @@ class TimeUnroller {
   double last_ = 0.0;
 };
 
+// Why a candidate is left out (kReasons' text); 0: kept.
+enum class Reason : std::uint8_t { kKept, kHeightInconsistent, kNoHeight, kGate, kDuplicate };
+constexpr const char* kReasons[] = {
+    "", "height inconsistent with the slant range",
+    "no height (no valid Mode C, none of the same aircraft within the window)",
+    "rejected by the gate (implied speed)", "duplicate (same sensor, target and time)"};
+
+// A report that may become a plot. Absent values are NaN (no decoded value is one): the record is
+// 104 bytes, and a day of a national network holds some ten million of them.
 struct Candidate {
-  int sensor = 0;  // index into the sensor list
-  int key = 0;     // index into the target names (Mode S address or identity)
-  std::optional<std::uint32_t> address;
+  static constexpr double kNone = std::numeric_limits<double>::quiet_NaN();
   double t = 0.0;
   double range_m = 0.0, azimuth_deg = 0.0, elevation_deg = 0.0;
-  std::optional<double> height_m;  // ellipsoidal
-  PlotExtras extras;
+  double height_m = kNone;  // ellipsoidal
+  double flight_level = kNone, ground_speed_mps = kNone, heading_deg = kNone;  // PlotExtras
   Vec3 ecef = Vec3::Zero();
-  const char* reason = nullptr;  // why it is left out; null = kept
-  bool kept() const { return reason == nullptr; }
+  int sensor = 0;  // index into the sensor list
+  int key = 0;     // index into the target names (Mode S address or identity)
+  bool address = false;  // the key is a Mode S address
+  Reason reason = Reason::kKept;
+  bool kept() const { return reason == Reason::kKept; }
+  bool has_height() const { return !std::isnan(height_m); }
+  PlotExtras extras() const {
+    auto opt = [](double v) { return std::isnan(v) ? std::nullopt : std::optional<double>(v); };
+    return {opt(flight_level), opt(ground_speed_mps), opt(heading_deg)};
+  }
+};
+static_assert(sizeof(Candidate) == 104);
+static_assert(std::is_trivially_destructible_v<Candidate>);
+
+// The candidates in blocks of 2^16, each its own mapping: the storage grows without copying what
+// it holds, and a block whose kept candidates have all become plots goes back to the system at
+// once. A recording comes roughly in time order, and the plots are made in time order, so the
+// blocks are given back one after the other while the plots grow: the memory held beyond the
+// plots stays that of a few blocks (the blocks of a recording out of order are given back later).
+class CandidateStore {
+ public:
+  static constexpr int kShift = 16;
+  static constexpr std::size_t kBlock = std::size_t{1} << kShift;
+  CandidateStore() = default;
+  CandidateStore(const CandidateStore&) = delete;
+  CandidateStore& operator=(const CandidateStore&) = delete;
+  ~CandidateStore() { clear(); }
+
+  std::size_t size() const { return n_; }
+  std::size_t blocks() const { return blocks_.size(); }
+  static std::size_t block_of(std::size_t i) { return i >> kShift; }
+  Candidate& operator[](std::size_t i) { return blocks_[i >> kShift][i & (kBlock - 1)]; }
+  const Candidate& operator[](std::size_t i) const { return blocks_[i >> kShift][i & (kBlock - 1)]; }
+  void push_back(const Candidate& c) {
+    if ((n_ & (kBlock - 1)) == 0) blocks_.push_back(map_block());
+    new (&blocks_.back()[n_ & (kBlock - 1)]) Candidate(c);
+    ++n_;
+  }
+  // Block b's storage given back (its candidates are not read again).
+  void release(std::size_t b) {
+    if (blocks_[b]) ::munmap(blocks_[b], kBytes);
+    blocks_[b] = nullptr;
+  }
+  void clear() {
+    for (std::size_t b = 0; b < blocks_.size(); ++b) release(b);
+    blocks_.clear();
+    n_ = 0;
+  }
+
+ private:
+  static constexpr std::size_t kBytes = kBlock * sizeof(Candidate);
+  static Candidate* map_block() {
+    void* p = ::mmap(nullptr, kBytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    if (p == MAP_FAILED) throw std::bad_alloc();
+    ::madvise(p, kBytes, MADV_HUGEPAGE);  // a hint: fewer page faults
+    return static_cast<Candidate*>(p);
+  }
+  std::vector<Candidate*> blocks_;
+  std::size_t n_ = 0;
+};
+
+// A kept candidate's time and index: the keys of the plots' time order.
+struct TimeIndex {
+  double t;
+  std::size_t i;
+  bool operator<(const TimeIndex& o) const { return t < o.t || (t == o.t && i < o.i); }
 };
 
 struct SensorEntry {
@@ -333,11 +408,11 @@ struct SiteGeometry {
 // A radar plot's elevation and ECEF position from its range, azimuth and height; or why not.
 void locate_radar_plot(Candidate& c, const Geodetic& site, const SiteGeometry& g, bool derive_elevation) {
   if (!derive_elevation) {
-    if (!g.locator.locate(c.range_m, c.azimuth_deg, *c.height_m, c.elevation_deg, c.ecef))
-      c.reason = "height inconsistent with the slant range";
-  } else if (!elevation_for_height(g.origin, g.rotation, site, c.range_m, c.azimuth_deg, *c.height_m,
+    if (!g.locator.locate(c.range_m, c.azimuth_deg, c.height_m, c.elevation_deg, c.ecef))
+      c.reason = Reason::kHeightInconsistent;
+  } else if (!elevation_for_height(g.origin, g.rotation, site, c.range_m, c.azimuth_deg, c.height_m,
                                    c.elevation_deg)) {
-    c.reason = "height inconsistent with the slant range";
+    c.reason = Reason::kHeightInconsistent;
   } else {
     c.ecef = g.origin + g.rotation * polar_to_enu(c.range_m, c.azimuth_deg, c.elevation_deg);
   }
@@ -353,8 +428,8 @@ struct ReportImporter::State {
   std::vector<SensorEntry> sensors;
   std::vector<SiteGeometry> geometry;  // by sensor
   std::map<SourceKey, int> sensor_index;
-  std::vector<Candidate> cands;
-  std::vector<std::string> names;             // by Candidate::key
+  CandidateStore cands;
+  std::vector<std::string> names;            // by Candidate::key
   std::unordered_map<std::string, int> key_of;
   std::unordered_map<std::uint32_t, int> key_of_address;
   std::map<std::string, long> left_out;
@@ -418,7 +493,9 @@ struct ReportImporter::State {
   void add_021(const Cat021Report& r);
   std::vector<long> count_kept();
   std::vector<int> make_sensors(const std::vector<long>& kept, Dataset& d) const;
-  long make_plots(const std::vector<int>& index_of, ImportResult& out) const;
+  long number_targets(const std::vector<TimeIndex>& kept, std::vector<int>& target_id, ImportResult& out) const;
+  void make_plots(const std::vector<TimeIndex>& kept, const std::vector<int>& index_of,
+                  const std::vector<int>& target_id, ImportResult& out);
   std::vector<std::string> warnings(const Dataset& d) const;
   nlohmann::json summary(const std::vector<FileContents>& files, const Dataset& d, std::size_t targets, long multi,
                          std::pair<long, long> heights, long gate_rejected,
@@ -515,7 +592,7 @@ void ReportImporter::State::add_048(const Cat048Report& r) {
   c.range_m = r.position->rho_nm * kMetresPerNm;
   c.azimuth_deg = r.position->theta_deg;
   if (r.address) {
-    c.address = r.address;
+    c.address = true;
     c.key = address_key(*r.address);
   } else if (r.track_number) {
     c.key = key((r.mode3a ? "A" + mode3a_octal(r.mode3a->code) : std::string()) + "/T" +
@@ -524,18 +601,18 @@ void ReportImporter::State::add_048(const Cat048Report& r) {
     return leave_out(ps, "no identity (no Mode S address, no track number)");
   }
   if (r.flight_level && !r.flight_level->v && !r.flight_level->g) {
-    c.extras.flight_level = plausible_flight_level(r.flight_level->fl);
-    if (c.extras.flight_level) c.height_m = height(r.flight_level->fl);
+    if (plausible_flight_level(r.flight_level->fl)) {
+      c.flight_level = r.flight_level->fl;
+      c.height_m = height(r.flight_level->fl).value_or(Candidate::kNone);
+    }
   }
   if (r.velocity) {
-    c.extras.ground_speed_mps = r.velocity->ground_speed_nm_s * kMetresPerNm;
-    c.extras.heading_deg = r.velocity->heading_deg;
+    c.ground_speed_mps = r.velocity->ground_speed_nm_s * kMetresPerNm;
+    c.heading_deg = r.velocity->heading_deg;
   }
-  // Located now (the reading runs on the other thread), unless the height must be borrowed: then
-  // the elevation stays NaN until finish() has it.
-  const auto k = static_cast<std::size_t>(c.sensor);
-  if (c.height_m) locate_radar_plot(c, sensors[k].site, geometry[k], opt.derive_elevation);
-  else c.elevation_deg = std::numeric_limits<double>::quiet_NaN();
+  // Located by finish(), on every thread, once the heights that must be borrowed are known (this
+  // thread, which adds every report in file order, is the slower of the two that read).
+  c.elevation_deg = std::numeric_limits<double>::quiet_NaN();
   cands.push_back(c);
 }
 
@@ -563,18 +640,19 @@ void ReportImporter::State::add_021(const Cat021Report& r) {
   Candidate c;
   c.sensor = sensor_for(1, *r.source, sit == site_of.end() ? nullptr : sit->second);
   c.t = t;
-  c.address = r.address;
+  c.address = true;
   c.key = address_key(*r.address);
-  if (r.flight_level) c.extras.flight_level = plausible_flight_level(*r.flight_level);
+  const std::optional<double> fl = r.flight_level ? plausible_flight_level(*r.flight_level) : std::nullopt;
+  if (fl) c.flight_level = *fl;
   if (r.ground_vector) {
-    c.extras.ground_speed_mps = r.ground_vector->ground_speed_nm_s * kMetresPerNm;
-    c.extras.heading_deg = r.ground_vector->heading_deg;
+    c.ground_speed_mps = r.ground_vector->ground_speed_nm_s * kMetresPerNm;
+    c.heading_deg = r.ground_vector->heading_deg;
   }
   std::optional<double> h;
   if (r.geometric_height_ft) h = plausible_height(*r.geometric_height_ft * kMetresPerFoot);
-  if (!h && c.extras.flight_level) h = height(*c.extras.flight_level);
+  if (!h && fl) h = height(*fl);
   if (!h) return leave_out(ps, "no height (I021/140, I021/145)");
-  c.height_m = h;
+  c.height_m = *h;
   // Polar about the station's site; range < 0 is impossible here.
   c.range_m = -1.0;
   c.ecef = geodetic_to_ecef({(*pos)[0], (*pos)[1], *h});
@@ -590,14 +668,6 @@ ReportImporter::ReportImporter(std::vector<RadarSite> sites, const ImportOptions
 
 ReportImporter::~ReportImporter() = default;
 
-void ReportImporter::reserve_for_bytes(std::uintmax_t bytes) {
-  // A plot takes 14 octets at the least, 25 in a plain Mode S report. The reservation is address
-  // space, not yet memory: large enough that a day of a national network is never copied to grow
-  // (which touched the old and the new storage both), capped for longer files.
-  constexpr std::uintmax_t kCap = std::uintmax_t{1} << 25;
-  reserve_huge(s_->cands, s_->cands.size() + static_cast<std::size_t>(std::min(bytes / 20, kCap)));
-}
-
 void ReportImporter::add(const DecodedBlock& b) {
   State& st = *s_;
   st.cat001 += static_cast<long>(b.cat001.size());
@@ -610,23 +680,31 @@ namespace {
 
 // Height of reports without their own: the same aircraft's nearest in time (by address).
 // Returns (own, borrowed) counts.
-std::pair<long, long> borrow_heights(std::vector<Candidate>& cands, std::size_t targets, double window_s) {
+std::pair<long, long> borrow_heights(CandidateStore& cands, std::size_t targets, double window_s) {
   long own_height = 0, borrowed_height = 0;
   // The heights of only the aircraft that have a report without one (usually few or none).
   std::vector<char> lacking(targets, 0);
-  for (const Candidate& c : cands)
-    if (!c.height_m) lacking[static_cast<std::size_t>(c.key)] = 1;
+  bool any_lacking = false;
+  for (std::size_t i = 0; i < cands.size(); ++i) {
+    const Candidate& c = cands[i];
+    if (!c.has_height()) {
+      lacking[static_cast<std::size_t>(c.key)] = 1;
+      any_lacking = true;
+    } else if (c.range_m >= 0) {
+      ++own_height;
+    }
+  }
+  if (!any_lacking) return {own_height, 0};
   std::vector<std::vector<std::pair<double, double>>> heights(targets);  // key → (t, h)
-  for (const Candidate& c : cands) {
+  for (std::size_t i = 0; i < cands.size(); ++i) {
+    const Candidate& c = cands[i];
     const auto k = static_cast<std::size_t>(c.key);
-    if (c.height_m && lacking[k]) heights[k].push_back({c.t, *c.height_m});
+    if (c.has_height() && lacking[k]) heights[k].push_back({c.t, c.height_m});
   }
   for (auto& v : heights) std::sort(v.begin(), v.end());
-  for (Candidate& c : cands) {
-    if (c.height_m) {
-      if (c.range_m >= 0) ++own_height;
-      continue;
-    }
+  for (std::size_t i = 0; i < cands.size(); ++i) {
+    Candidate& c = cands[i];
+    if (c.has_height()) continue;
     const auto& v = heights[static_cast<std::size_t>(c.key)];
     if (!v.empty()) {
       auto j = std::lower_bound(v.begin(), v.end(), std::make_pair(c.t, -1e300));
@@ -642,15 +720,15 @@ std::pair<long, long> borrow_heights(std::vector<Candidate>& cands, std::size_t 
         continue;
       }
     }
-    c.reason = "no height (no valid Mode C, none of the same aircraft within the window)";
+    c.reason = Reason::kNoHeight;
   }
   return {own_height, borrowed_height};
 }
 
 // Elevation (radars) or polar coordinates (ADS-B), and the ECEF position for the gate, of the
-// plots not located when added (the radars' with a borrowed height, ADS-B's).
-void locate(std::vector<Candidate>& cands, const std::vector<SensorEntry>& sensors,
-            const std::vector<SiteGeometry>& geometry, const ImportOptions& opt) {
+// plots kept so far, in two halves side by side.
+void locate(CandidateStore& cands, const std::vector<SensorEntry>& sensors, const std::vector<SiteGeometry>& geometry,
+            const ImportOptions& opt) {
   in_parallel(cands.size(), split(opt, cands.size()), [&](std::size_t lo, std::size_t hi) {
     for (std::size_t i = lo; i < hi; ++i) {
       Candidate& c = cands[i];
@@ -682,13 +760,13 @@ int count_consistent(const double* ts, const double* xs, const double* ys, const
   return n;
 }
 
-// The gate over one target's plots `idx` (all sensors, sorted by time): a plot consistent with
-// fewer than half of its neighbours within the window in time is marked 1. Times and positions
-// are copied into one array each first: the neighbours are read many times each.
-void gate_target(const std::vector<Candidate>& cands, const std::vector<std::size_t>& idx, const ImportOptions& opt,
-                 std::vector<char>& mark) {
-  const std::size_t n = idx.size();
-  std::vector<double> col(4 * n);
+// The gate over one target's plots idx[0, n) (all sensors, sorted by time): a plot consistent
+// with fewer than half of its neighbours within the window in time is rejected; returns how many.
+// Times and positions are copied into one array each first (`col`, reused): the neighbours are
+// read many times each.
+long gate_target(CandidateStore& cands, const std::size_t* idx, std::size_t n, const ImportOptions& opt,
+                 std::vector<double>& col) {
+  col.resize(4 * n);
   double *ts = col.data(), *xs = ts + n, *ys = xs + n, *zs = ys + n;
   for (std::size_t k = 0; k < n; ++k) {
     const Candidate& c = cands[idx[k]];
@@ -697,6 +775,7 @@ void gate_target(const std::vector<Candidate>& cands, const std::vector<std::siz
     ys[k] = c.ecef.y();
     zs[k] = c.ecef.z();
   }
+  long rejected = 0;
   std::size_t lo = 0, hi = 0;
   for (std::size_t a = 0; a < n; ++a) {
     while (ts[lo] < ts[a] - opt.gate_window_s) ++lo;
@@ -704,72 +783,85 @@ void gate_target(const std::vector<Candidate>& cands, const std::vector<std::siz
     const int neighbours = static_cast<int>(hi - lo) - 1;
     const int consistent = count_consistent(ts, xs, ys, zs, lo, a, ts[a], xs[a], ys[a], zs[a], opt) +
                            count_consistent(ts, xs, ys, zs, a + 1, hi, ts[a], xs[a], ys[a], zs[a], opt);
-    if (neighbours > 0 && 2 * consistent < neighbours) mark[idx[a]] = 1;
+    if (neighbours > 0 && 2 * consistent < neighbours) {
+      cands[idx[a]].reason = Reason::kGate;
+      ++rejected;
+    }
   }
+  return rejected;
 }
 
-// Duplicates among one target's plots not rejected by the gate (one sensor, one time): the first
-// in file order is kept, the others marked 2. `idx` is sorted by time, file order among equal times.
-void mark_duplicates(const std::vector<Candidate>& cands, const std::vector<std::size_t>& idx, std::vector<char>& mark) {
-  for (std::size_t a = 0; a < idx.size();) {
+// Duplicates among one target's plots idx[0, n) not rejected by the gate (one sensor, one time):
+// the first in file order is kept. `idx` is sorted by time, file order among equal times.
+void mark_duplicates(CandidateStore& cands, const std::size_t* idx, std::size_t n) {
+  for (std::size_t a = 0; a < n;) {
     std::size_t end = a + 1;
-    while (end < idx.size() && cands[idx[end]].t == cands[idx[a]].t) ++end;
+    while (end < n && cands[idx[end]].t == cands[idx[a]].t) ++end;
     for (std::size_t i = a; i < end; ++i) {
-      if (mark[idx[i]] != 0) continue;
+      if (!cands[idx[i]].kept()) continue;
       for (std::size_t j = i + 1; j < end; ++j)
-        if (mark[idx[j]] == 0 && cands[idx[j]].sensor == cands[idx[i]].sensor) mark[idx[j]] = 2;
+        if (cands[idx[j]].kept() && cands[idx[j]].sensor == cands[idx[i]].sensor)
+          cands[idx[j]].reason = Reason::kDuplicate;
     }
     a = end;
   }
 }
 
-// The gate and the duplicates, target by target (both concern one target's plots only).
-// Returns how many the gate rejected.
-long gate_and_duplicates(std::vector<Candidate>& cands, std::size_t targets, const ImportOptions& opt) {
-  std::vector<std::vector<std::size_t>> by_target(targets);
+// The gate and the duplicates, target by target (both concern one target's plots only; a
+// candidate's reason is written by the thread of its target). Returns how many the gate rejected.
+long gate_and_duplicates(CandidateStore& cands, std::size_t targets, const ImportOptions& opt) {
+  // The kept candidates of each target, in file order: target k's are at [start[k], start[k + 1]).
+  std::vector<std::size_t> start(targets + 1, 0);
   for (std::size_t i = 0; i < cands.size(); ++i)
-    if (cands[i].kept()) by_target[static_cast<std::size_t>(cands[i].key)].push_back(i);
-  std::vector<char> mark(cands.size(), 0);
+    if (cands[i].kept()) ++start[static_cast<std::size_t>(cands[i].key) + 1];
+  for (std::size_t k = 0; k < targets; ++k) start[k + 1] += start[k];
+  std::vector<std::size_t> by_target(start[targets]);
+  {
+    std::vector<std::size_t> next(start.begin(), start.end() - 1);
+    for (std::size_t i = 0; i < cands.size(); ++i)
+      if (cands[i].kept()) by_target[next[static_cast<std::size_t>(cands[i].key)]++] = i;
+  }
+  long rejected[2] = {0, 0};
   in_parallel(targets, split(opt, cands.size()), [&](std::size_t lo, std::size_t hi) {
+    std::vector<double> col;
+    long& r = rejected[lo == 0 ? 0 : 1];
     for (std::size_t tk = lo; tk < hi; ++tk) {
-      std::vector<std::size_t>& idx = by_target[tk];
-      std::stable_sort(idx.begin(), idx.end(), [&](std::size_t a, std::size_t b) { return cands[a].t < cands[b].t; });
-      gate_target(cands, idx, opt, mark);
-      mark_duplicates(cands, idx, mark);
+      std::size_t* idx = by_target.data() + start[tk];
+      const std::size_t n = start[tk + 1] - start[tk];
+      std::stable_sort(idx, idx + n, [&](std::size_t a, std::size_t b) { return cands[a].t < cands[b].t; });
+      r += gate_target(cands, idx, n, opt, col);
+      mark_duplicates(cands, idx, n);
     }
   });
-  long rejected = 0;
-  for (std::size_t i = 0; i < cands.size(); ++i) {
-    if (mark[i] == 1) {
-      cands[i].reason = "rejected by the gate (implied speed)";
-      ++rejected;
-    } else if (mark[i] == 2) {
-      cands[i].reason = "duplicate (same sensor, target and time)";
-    }
-  }
-  return rejected;
+  return rejected[0] + rejected[1];
 }
 
 }  // namespace
 
 namespace {
 
-struct TimeIndex {
-  double t;
-  std::size_t i;
-  bool operator<(const TimeIndex& o) const { return t < o.t || (t == o.t && i < o.i); }
-};
-
 // The kept candidates by time, file order among equal times (a stable sort by time): keys side by
-// side rather than behind pointers, the halves sorted on two threads and merged.
-std::vector<TimeIndex> kept_in_time_order(const std::vector<Candidate>& cands, const ImportOptions& opt) {
+// side rather than behind pointers, gathered and sorted in halves on two threads and merged.
+std::vector<TimeIndex> kept_in_time_order(const CandidateStore& cands, const ImportOptions& opt) {
+  const std::size_t n = cands.size(), mid_c = n / 2;
+  const bool two = split(opt, n);
+  std::size_t count[2] = {0, 0};
+  in_parallel(n, two, [&](std::size_t lo, std::size_t hi) {
+    std::size_t k = 0;
+    for (std::size_t i = lo; i < hi; ++i) k += cands[i].kept();
+    count[lo == 0 ? 0 : 1] = k;
+  });
   std::vector<TimeIndex> keys;
-  reserve_huge(keys, static_cast<std::size_t>(
-                         std::count_if(cands.begin(), cands.end(), [](const Candidate& c) { return c.kept(); })));
-  for (std::size_t i = 0; i < cands.size(); ++i)
-    if (cands[i].kept()) keys.push_back({cands[i].t, i});
-  const auto mid = keys.begin() + static_cast<long>(keys.size() / 2);
-  side_by_side(split(opt, keys.size()), [&] { std::sort(keys.begin(), mid); }, [&] { std::sort(mid, keys.end()); });
+  reserve_huge(keys, count[0] + count[1]);
+  keys.resize(count[0] + count[1]);
+  in_parallel(n, two, [&](std::size_t lo, std::size_t hi) {
+    TimeIndex* out = keys.data() + (lo == 0 ? 0 : count[0]);
+    for (std::size_t i = lo; i < hi; ++i)
+      if (cands[i].kept()) *out++ = {cands[i].t, i};
+  });
+  (void)mid_c;
+  const auto mid = keys.begin() + static_cast<long>(count[0]);
+  side_by_side(two, [&] { std::sort(keys.begin(), mid); }, [&] { std::sort(mid, keys.end()); });
   std::inplace_merge(keys.begin(), mid, keys.end());
   return keys;
 }
@@ -779,16 +871,21 @@ std::vector<TimeIndex> kept_in_time_order(const std::vector<Candidate>& cands, c
 // Counts kept and left-out plots per source; returns the kept plots per sensor.
 std::vector<long> ReportImporter::State::count_kept() {
   std::vector<long> kept(sensors.size(), 0);
-  std::vector<PerSource*> ps_of;
-  for (const SensorEntry& s : sensors) ps_of.push_back(&per_source[{s.reference ? 1 : 0, s.source}]);
-  for (const Candidate& c : cands) {
-    PerSource& ps = *ps_of[static_cast<std::size_t>(c.sensor)];
-    if (c.kept()) {
-      ++kept[static_cast<std::size_t>(c.sensor)];
-      ++ps.kept;
-    } else {
-      leave_out(ps, c.reason);
-    }
+  // by sensor and reason, then into the per-source and overall maps
+  std::vector<std::array<long, std::size(kReasons)>> by_reason(sensors.size());
+  for (std::size_t i = 0; i < cands.size(); ++i) {
+    const Candidate& c = cands[i];
+    ++by_reason[static_cast<std::size_t>(c.sensor)][static_cast<std::size_t>(c.reason)];
+  }
+  for (std::size_t k = 0; k < sensors.size(); ++k) {
+    PerSource& ps = per_source[{sensors[k].reference ? 1 : 0, sensors[k].source}];
+    kept[k] = by_reason[k][0];
+    ps.kept += kept[k];
+    for (std::size_t r = 1; r < std::size(kReasons); ++r)
+      if (by_reason[k][r] > 0) {
+        ps.left_out[kReasons[r]] += by_reason[k][r];
+        left_out[kReasons[r]] += by_reason[k][r];
+      }
   }
   return kept;
 }
@@ -818,43 +915,76 @@ std::vector<int> ReportImporter::State::make_sensors(const std::vector<long>& ke
   return index;
 }
 
-// The kept plots in time order (file order among equal times), targets numbered by first
-// appearance; returns how many Mode S addresses two or more radars saw.
-long ReportImporter::State::make_plots(const std::vector<int>& index_of, ImportResult& out) const {
-  Dataset& d = out.dataset;
-  const std::vector<TimeIndex> kept = kept_in_time_order(cands, opt);
-  std::vector<int> target_id(names.size(), -1);
+// The target ids, numbered by first appearance in time order (`kept`), into target_id (by key)
+// and out.target_names; returns how many Mode S addresses two or more radars saw.
+long ReportImporter::State::number_targets(const std::vector<TimeIndex>& kept, std::vector<int>& target_id,
+                                           ImportResult& out) const {
+  target_id.assign(names.size(), -1);
   int next_target = 0;
   std::vector<std::vector<int>> radars_of_address(names.size());  // a few radars each
-  std::vector<char> measures_height;
-  for (const Sensor& s : d.sensors) measures_height.push_back(s.measures_height());
-  reserve_huge(d.plots, kept.size());
-  reserve_huge(out.extras, kept.size());
   for (const TimeIndex& k : kept) {
-    const Candidate* c = &cands[k.i];
-    int& id = target_id[static_cast<std::size_t>(c->key)];
+    const Candidate& c = cands[k.i];
+    const auto key = static_cast<std::size_t>(c.key);
+    int& id = target_id[key];
     if (id < 0) {
       id = next_target++;
-      out.target_names[id] = names[static_cast<std::size_t>(c->key)];
+      out.target_names[id] = names[key];
     }
-    Plot p;
-    p.sensor = index_of[static_cast<std::size_t>(c->sensor)];
-    p.target = id;
-    p.time_s = c->t;
-    p.range_m = c->range_m;
-    p.azimuth_deg = c->azimuth_deg;
-    p.elevation_deg = c->elevation_deg;  // derived (radars) or exact (ADS-B); a height sensor ignores it
-    if (measures_height[static_cast<std::size_t>(p.sensor)]) p.height_m = *c->height_m;
-    d.plots.push_back(p);
-    out.extras.push_back(c->extras);
-    if (c->address && !sensors[static_cast<std::size_t>(c->sensor)].reference) {
-      std::vector<int>& seen = radars_of_address[static_cast<std::size_t>(c->key)];
-      if (std::find(seen.begin(), seen.end(), p.sensor) == seen.end()) seen.push_back(p.sensor);
+    if (c.address && !sensors[static_cast<std::size_t>(c.sensor)].reference) {
+      std::vector<int>& seen = radars_of_address[key];
+      if (std::find(seen.begin(), seen.end(), c.sensor) == seen.end()) seen.push_back(c.sensor);
     }
   }
   long multi = 0;
   for (const auto& r : radars_of_address) multi += r.size() >= 2;
   return multi;
+}
+
+// The kept plots in time order (file order among equal times), in halves on two threads. The
+// candidates' blocks are given back as their last kept candidate becomes a plot.
+void ReportImporter::State::make_plots(const std::vector<TimeIndex>& kept, const std::vector<int>& index_of,
+                                       const std::vector<int>& target_id, ImportResult& out) {
+  Dataset& d = out.dataset;
+  std::vector<char> measures_height;
+  for (const Sensor& s : d.sensors) measures_height.push_back(s.measures_height());
+  // How many of each block's kept candidates are still to become plots.
+  std::vector<std::atomic<std::size_t>> left(cands.blocks());
+  for (const TimeIndex& k : kept) left[CandidateStore::block_of(k.i)].fetch_add(1, std::memory_order_relaxed);
+  for (std::size_t b = 0; b < left.size(); ++b)
+    if (left[b].load(std::memory_order_relaxed) == 0) cands.release(b);
+  auto used = [&](std::size_t b, std::size_t n) {
+    if (left[b].fetch_sub(n, std::memory_order_acq_rel) == n) cands.release(b);
+  };
+  // A batch at a time: the plots' storage grows as the candidates' shrinks.
+  constexpr std::size_t kBatch = std::size_t{1} << 20;
+  for (std::size_t from = 0; from < kept.size(); from += kBatch) {
+    const std::size_t to = std::min(kept.size(), from + kBatch);
+    d.plots.resize(to);
+    out.extras.resize(to);
+    in_parallel(to - from, split(opt, to - from), [&](std::size_t lo, std::size_t hi) {
+      std::size_t block = 0, run = 0;  // the run of consecutive plots from one block
+      for (std::size_t j = from + lo; j < from + hi; ++j) {
+        const Candidate& c = cands[kept[j].i];
+        Plot& p = d.plots[j];
+        p.sensor = index_of[static_cast<std::size_t>(c.sensor)];
+        p.target = target_id[static_cast<std::size_t>(c.key)];
+        p.time_s = c.t;
+        p.range_m = c.range_m;
+        p.azimuth_deg = c.azimuth_deg;
+        p.elevation_deg = c.elevation_deg;  // derived (radars) or exact (ADS-B); a height sensor ignores it
+        if (measures_height[static_cast<std::size_t>(p.sensor)]) p.height_m = c.height_m;
+        out.extras[j] = c.extras();
+        const std::size_t b = CandidateStore::block_of(kept[j].i);
+        if (run > 0 && b != block) {
+          used(block, run);
+          run = 0;
+        }
+        block = b;
+        ++run;
+      }
+      if (run > 0) used(block, run);
+    });
+  }
 }
 
 std::vector<std::string> ReportImporter::State::warnings(const Dataset& d) const {
@@ -885,8 +1015,13 @@ ImportResult ReportImporter::finish(const std::vector<FileContents>& files) {
   out.dataset.dimension = 3;
   out.dataset.frame = FrameKind::kWgs84;
   const std::vector<int> sensor_index = st.make_sensors(st.count_kept(), out.dataset);
-  const long multi = st.make_plots(sensor_index, out);
-  std::vector<Candidate>().swap(st.cands);
+  const std::vector<TimeIndex> kept = kept_in_time_order(st.cands, st.opt);
+  std::vector<int> target_id;
+  const long multi = st.number_targets(kept, target_id, out);
+  reserve_huge(out.dataset.plots, kept.size());
+  reserve_huge(out.extras, kept.size());
+  st.make_plots(kept, sensor_index, target_id, out);
+  st.cands.clear();
   out.warnings = st.warnings(out.dataset);
   out.summary = st.summary(files, out.dataset, out.target_names.size(), multi, heights, gate_rejected, out.warnings);
   return out;
@@ -1084,13 +1219,6 @@ std::vector<FileContents> read_beside(const std::vector<std::string>& paths, con
 ImportResult import_asterix_files(const std::vector<std::string>& paths, const std::vector<RadarSite>& sites,
                                   const ReadOptions& read, const ImportOptions& options) {
   ReportImporter importer(sites, options);
-  std::uintmax_t total = 0;
-  for (const std::string& path : paths) {
-    std::error_code ec;
-    const std::uintmax_t bytes = std::filesystem::file_size(path, ec);
-    total += ec ? 0 : bytes;
-  }
-  importer.reserve_for_bytes(total);
   if (threads_of(options) >= 2) return importer.finish(read_beside(paths, read, importer));
   std::vector<FileContents> files;
   for (const std::string& path : paths)

@@ -105,15 +105,14 @@ struct ImportResult {
 
 // The import block by block, so that a recording need not be held: add() every decoded block in
 // file order (the times are unrolled in that order), then finish() once with the files' names and
-// statistics (their blocks are not used). What it holds is the candidate plots.
+// statistics (their blocks are not used). What it holds is the candidate plots (a hundred bytes
+// each, in blocks given back to the system as finish() turns them into plots).
 class ReportImporter {
  public:
   ReportImporter(std::vector<RadarSite> sites, const ImportOptions& options);
   ~ReportImporter();
   ReportImporter(const ReportImporter&) = delete;
   ReportImporter& operator=(const ReportImporter&) = delete;
-  // Room for the plots of a recording of that many bytes (a hint: it saves growing the storage).
-  void reserve_for_bytes(std::uintmax_t bytes);
   void add(const DecodedBlock& block);
   ImportResult finish(const std::vector<FileContents>& files);
 
