@@ -129,12 +129,19 @@ class CandidateStore {
   }
 
  private:
-  static constexpr std::size_t kBytes = kBlock * sizeof(Candidate);
+  // A block's mapping: whole huge pages (2 MiB), aligned to one, so that filling it faults a page
+  // per 2 MiB rather than per 4 KiB at its ends (each fault is costly under a hypervisor).
+  static constexpr std::size_t kHuge = std::size_t{2} << 20;
+  static constexpr std::size_t kBytes = (kBlock * sizeof(Candidate) + kHuge - 1) / kHuge * kHuge;
   static Candidate* map_block() {
-    void* p = ::mmap(nullptr, kBytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    void* p = ::mmap(nullptr, kBytes + kHuge, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
     if (p == MAP_FAILED) throw std::bad_alloc();
-    ::madvise(p, kBytes, MADV_HUGEPAGE);  // a hint: fewer page faults
-    return static_cast<Candidate*>(p);
+    const auto at = reinterpret_cast<std::uintptr_t>(p), aligned = (at + kHuge - 1) & ~(kHuge - 1);
+    if (aligned > at) ::munmap(p, aligned - at);  // the slack before and after the aligned part
+    if (aligned + kBytes < at + kBytes + kHuge) ::munmap(reinterpret_cast<void*>(aligned + kBytes), at + kHuge - aligned);
+    void* block = reinterpret_cast<void*>(aligned);
+    ::madvise(block, kBytes, MADV_HUGEPAGE);  // a hint
+    return static_cast<Candidate*>(block);
   }
   std::vector<Candidate*> blocks_;
   std::size_t n_ = 0;
@@ -843,7 +850,7 @@ namespace {
 // The kept candidates by time, file order among equal times (a stable sort by time): keys side by
 // side rather than behind pointers, gathered and sorted in halves on two threads and merged.
 std::vector<TimeIndex> kept_in_time_order(const CandidateStore& cands, const ImportOptions& opt) {
-  const std::size_t n = cands.size(), mid_c = n / 2;
+  const std::size_t n = cands.size();
   const bool two = split(opt, n);
   std::size_t count[2] = {0, 0};
   in_parallel(n, two, [&](std::size_t lo, std::size_t hi) {
@@ -859,7 +866,6 @@ std::vector<TimeIndex> kept_in_time_order(const CandidateStore& cands, const Imp
     for (std::size_t i = lo; i < hi; ++i)
       if (cands[i].kept()) *out++ = {cands[i].t, i};
   });
-  (void)mid_c;
   const auto mid = keys.begin() + static_cast<long>(count[0]);
   side_by_side(two, [&] { std::sort(keys.begin(), mid); }, [&] { std::sort(mid, keys.end()); });
   std::inplace_merge(keys.begin(), mid, keys.end());
@@ -1416,22 +1422,69 @@ class PlotsCsvStream : public std::istream {
 
 }  // namespace
 
+namespace {
+
+// PLOTS.csv's rows written a batch at a time by two threads (this one and one more): each writes
+// the next batch in row order when it is formatted and no thread is writing, and otherwise formats
+// the next batch not yet formatted into a free buffer of the ring. Writing (the copy into the file)
+// costs as much as formatting: side by side, the one overlaps the other.
+void write_rows(const PlotRows& rows, std::ostream& out, bool two_threads) {
+  constexpr std::size_t kBatch = 16384, kSlots = 4;
+  const std::size_t batches = (rows.size() + kBatch - 1) / kBatch;
+  struct Slot {
+    std::string text;
+    bool ready = false;
+  };
+  Slot slots[kSlots];
+  std::mutex m;
+  std::condition_variable changed;
+  std::size_t next_format = 0, next_write = 0;
+  bool writing = false;
+  std::exception_ptr error;
+  auto work = [&] {
+    RepeatedNumbers heights;  // each thread its own (a cache: the text does not depend on it)
+    std::unique_lock<std::mutex> lock(m);
+    while (next_write < batches && !error) {
+      Slot& w = slots[next_write % kSlots];
+      if (!writing && w.ready) {
+        writing = true;
+        lock.unlock();
+        out.write(w.text.data(), static_cast<std::streamsize>(w.text.size()));
+        lock.lock();
+        w.ready = false;
+        ++next_write;
+        writing = false;
+      } else if (next_format < batches && next_format < next_write + kSlots) {
+        const std::size_t k = next_format++;
+        Slot& f = slots[k % kSlots];
+        lock.unlock();
+        try {
+          f.text.clear();
+          rows.append(f.text, k * kBatch, std::min(rows.size(), (k + 1) * kBatch), heights);
+        } catch (...) {
+          lock.lock();
+          error = std::current_exception();
+          break;
+        }
+        lock.lock();
+        f.ready = true;
+      } else {
+        changed.wait(lock);
+        continue;
+      }
+      changed.notify_all();
+    }
+    changed.notify_all();
+  };
+  side_by_side(two_threads && batches >= 2, work, work);
+  if (error) std::rethrow_exception(error);
+}
+
+}  // namespace
+
 void write_import_plots_csv(const ImportResult& r, std::ostream& out) {
   out << kPlotsHeader;
-  const PlotRows rows(r);
-  // Rows a batch at a time, each batch formatted in two halves side by side, written in order.
-  constexpr std::size_t kBatch = 32768;
-  std::string half[2];
-  RepeatedNumbers heights[2];
-  for (std::size_t lo = 0; lo < rows.size(); lo += kBatch) {
-    const std::size_t hi = std::min(rows.size(), lo + kBatch), mid = lo + (hi - lo) / 2;
-    auto format = [&](int part) {
-      half[part].clear();
-      rows.append(half[part], part == 0 ? lo : mid, part == 0 ? mid : hi, heights[part]);
-    };
-    side_by_side(hi - lo == kBatch && std::thread::hardware_concurrency() >= 2, [&] { format(0); }, [&] { format(1); });
-    for (const std::string& o : half) out.write(o.data(), static_cast<std::streamsize>(o.size()));
-  }
+  write_rows(PlotRows(r), out, std::thread::hardware_concurrency() >= 2);
 }
 
 void write_import_plots_csv(const ImportResult& r, const std::string& path) {
