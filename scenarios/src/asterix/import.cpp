@@ -93,15 +93,19 @@ struct Candidate {
 static_assert(sizeof(Candidate) == 104);
 static_assert(std::is_trivially_destructible_v<Candidate>);
 
-// The candidates in blocks of 2^16, each its own mapping: the storage grows without copying what
+// The candidates in blocks of 8 MiB, each its own mapping: the storage grows without copying what
 // it holds, and a block whose kept candidates have all become plots goes back to the system at
 // once. A recording comes roughly in time order, and the plots are made in time order, so the
 // blocks are given back one after the other while the plots grow: the memory held beyond the
 // plots stays that of a few blocks (the blocks of a recording out of order are given back later).
 class CandidateStore {
  public:
-  static constexpr int kShift = 16;
-  static constexpr std::size_t kBlock = std::size_t{1} << kShift;
+  // A block's mapping: whole huge pages (2 MiB), aligned to one, so that filling it faults a page
+  // per 2 MiB rather than per 4 KiB (each fault is costly under a hypervisor), and filled: the
+  // memory held is that of the candidates.
+  static constexpr std::size_t kHuge = std::size_t{2} << 20;
+  static constexpr std::size_t kBytes = 4 * kHuge;
+  static constexpr std::size_t kBlock = kBytes / sizeof(Candidate);
   CandidateStore() = default;
   CandidateStore(const CandidateStore&) = delete;
   CandidateStore& operator=(const CandidateStore&) = delete;
@@ -109,12 +113,12 @@ class CandidateStore {
 
   std::size_t size() const { return n_; }
   std::size_t blocks() const { return blocks_.size(); }
-  static std::size_t block_of(std::size_t i) { return i >> kShift; }
-  Candidate& operator[](std::size_t i) { return blocks_[i >> kShift][i & (kBlock - 1)]; }
-  const Candidate& operator[](std::size_t i) const { return blocks_[i >> kShift][i & (kBlock - 1)]; }
+  static std::size_t block_of(std::size_t i) { return i / kBlock; }
+  Candidate& operator[](std::size_t i) { return blocks_[i / kBlock][i % kBlock]; }
+  const Candidate& operator[](std::size_t i) const { return blocks_[i / kBlock][i % kBlock]; }
   void push_back(const Candidate& c) {
-    if ((n_ & (kBlock - 1)) == 0) blocks_.push_back(map_block());
-    new (&blocks_.back()[n_ & (kBlock - 1)]) Candidate(c);
+    if (n_ % kBlock == 0) blocks_.push_back(map_block());
+    new (&blocks_.back()[n_ % kBlock]) Candidate(c);
     ++n_;
   }
   // Block b's storage given back (its candidates are not read again).
@@ -129,16 +133,12 @@ class CandidateStore {
   }
 
  private:
-  // A block's mapping: whole huge pages (2 MiB), aligned to one, so that filling it faults a page
-  // per 2 MiB rather than per 4 KiB at its ends (each fault is costly under a hypervisor).
-  static constexpr std::size_t kHuge = std::size_t{2} << 20;
-  static constexpr std::size_t kBytes = (kBlock * sizeof(Candidate) + kHuge - 1) / kHuge * kHuge;
   static Candidate* map_block() {
     void* p = ::mmap(nullptr, kBytes + kHuge, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
     if (p == MAP_FAILED) throw std::bad_alloc();
     const auto at = reinterpret_cast<std::uintptr_t>(p), aligned = (at + kHuge - 1) & ~(kHuge - 1);
     if (aligned > at) ::munmap(p, aligned - at);  // the slack before and after the aligned part
-    if (aligned + kBytes < at + kBytes + kHuge) ::munmap(reinterpret_cast<void*>(aligned + kBytes), at + kHuge - aligned);
+    ::munmap(reinterpret_cast<void*>(aligned + kBytes), at + kHuge - aligned);
     void* block = reinterpret_cast<void*>(aligned);
     ::madvise(block, kBytes, MADV_HUGEPAGE);  // a hint
     return static_cast<Candidate*>(block);
