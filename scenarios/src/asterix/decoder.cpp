@@ -312,11 +312,29 @@ std::string identification(const Span& s) {
 
 // ---- categories ---------------------------------------------------------------------------------
 
-Cat048Report interpret048(const Items& it) {
-  Cat048Report r;
+// The report of `v` at n to decode into: an earlier block's when the storage holds one (a block is
+// decoded into the storage of blocks already imported), its values reset but its vectors' memory
+// kept: else every report's items cost allocations, and freeing them, as many.
+Cat048Report& report_at(std::vector<Cat048Report>& v, std::size_t n) {
+  if (n == v.size()) return v.emplace_back();
+  Cat048Report& r = v[n];
+  std::vector<std::uint8_t> descriptor = std::move(r.descriptor), status = std::move(r.track_status);
+  std::vector<std::array<std::uint8_t, 8>> mb = std::move(r.mode_s_mb);
+  r = Cat048Report{};
+  descriptor.clear();
+  status.clear();
+  mb.clear();
+  r.descriptor = std::move(descriptor);
+  r.track_status = std::move(status);
+  r.mode_s_mb = std::move(mb);
+  return r;
+}
+
+// Into r, reset (report_at).
+void interpret048(const Items& it, Cat048Report& r) {
   if (auto s = find(it, 1)) r.source = source_of(*s);
   if (auto s = find(it, 2)) r.time_of_day_s = time_of_day(*s);
-  if (auto s = find(it, 3)) r.descriptor = raw(*s);
+  if (auto s = find(it, 3)) r.descriptor.assign(s->p, s->p + s->size);
   if (auto s = find(it, 4)) r.position = polar(*s, 1.0 / 256.0);
   if (auto s = find(it, 5)) r.mode3a = mode3a(*s, true);
   if (auto s = find(it, 6)) r.flight_level = flight_level(*s);
@@ -357,7 +375,7 @@ Cat048Report interpret048(const Items& it) {
     r.cartesian_nm = std::array<double, 2>{static_cast<double>(sign(u(*s, 0, 2), 16)) / 128.0,
                                            static_cast<double>(sign(u(*s, 2, 2), 16)) / 128.0};
   if (auto s = find(it, 13)) r.velocity = polar_velocity(*s);
-  if (auto s = find(it, 14)) r.track_status = raw(*s);
+  if (auto s = find(it, 14)) r.track_status.assign(s->p, s->p + s->size);
   if (auto s = find(it, 21)) {
     const std::uint32_t v = u(*s, 0, 2);
     CommsCapability c;
@@ -371,7 +389,6 @@ Cat048Report interpret048(const Items& it) {
     c.b1b = static_cast<int>(v & 15);
     r.comms = c;
   }
-  return r;
 }
 
 Cat001Report interpret001(const Items& it, bool track) {
@@ -463,7 +480,7 @@ DecodedBlock decode_block(const std::uint8_t* data, std::size_t size, std::size_
 
 void decode_block(const std::uint8_t* data, std::size_t size, std::size_t offset, DecodedBlock& b) {
   if (size < 3) fail(offset, "block", "data block header truncated (" + std::to_string(size) + " of 3 octets)");
-  b.cat048.clear();
+  std::size_t cat048 = 0;  // the reports decoded (b.cat048 is resized to them at the end)
   b.cat001.clear();
   b.service.clear();
   b.cat021.clear();
@@ -477,7 +494,10 @@ void decode_block(const std::uint8_t* data, std::size_t size, std::size_t offset
          "data block of CAT" + std::to_string(b.category) + " declares " + std::to_string(b.length) +
              " octets, only " + std::to_string(size) + " remain (truncated)");
   b.known_category = category_known(b.category);
-  if (!b.known_category) return;
+  if (!b.known_category) {
+    b.cat048.clear();
+    return;
+  }
   const Span s{data, b.length, offset};
   Items items;  // reused: only the present items are read
   std::size_t at = 3;
@@ -509,7 +529,7 @@ void decode_block(const std::uint8_t* data, std::size_t size, std::size_t offset
     read_items(*uap, fs, s, at, b.category, items);
     ++b.records;
     switch (b.category) {
-      case 48: b.cat048.push_back(interpret048(items)); break;
+      case 48: interpret048(items, report_at(b.cat048, cat048++)); break;
       case 1: b.cat001.push_back(interpret001(items, track)); break;
       case 2:
       case 34: b.service.push_back(interpret_service(items, b.category)); break;
@@ -517,6 +537,7 @@ void decode_block(const std::uint8_t* data, std::size_t size, std::size_t offset
       default: break;
     }
   }
+  b.cat048.resize(cat048);
 }
 
 }  // namespace regbench::scenarios::asterix
