@@ -831,11 +831,16 @@ long gate_and_duplicates(CandidateStore& cands, std::size_t targets, const Impor
   long rejected[2] = {0, 0};
   in_parallel(targets, split(opt, cands.size()), [&](std::size_t lo, std::size_t hi) {
     std::vector<double> col;
+    std::vector<TimeIndex> order;  // one target's (t, index), sorted: the keys beside each other
     long& r = rejected[lo == 0 ? 0 : 1];
     for (std::size_t tk = lo; tk < hi; ++tk) {
       std::size_t* idx = by_target.data() + start[tk];
       const std::size_t n = start[tk + 1] - start[tk];
-      std::stable_sort(idx, idx + n, [&](std::size_t a, std::size_t b) { return cands[a].t < cands[b].t; });
+      // By time, file order among equal times (the indices are in file order).
+      order.resize(n);
+      for (std::size_t k = 0; k < n; ++k) order[k] = {cands[idx[k]].t, idx[k]};
+      std::sort(order.begin(), order.end());
+      for (std::size_t k = 0; k < n; ++k) idx[k] = order[k].i;
       r += gate_target(cands, idx, n, opt, col);
       mark_duplicates(cands, idx, n);
     }
@@ -847,28 +852,71 @@ long gate_and_duplicates(CandidateStore& cands, std::size_t targets, const Impor
 
 namespace {
 
-// The kept candidates by time, file order among equal times (a stable sort by time): keys side by
-// side rather than behind pointers, gathered and sorted in halves on two threads and merged.
+// The kept candidates by time, file order among equal times (a stable sort by time), as (t, index)
+// keys. A counting sort by time buckets first, from the candidates straight into place (a bucket
+// spans 1/n_buckets of the times: a few dozen keys in a recording of steady traffic), then each
+// bucket sorted; the keys' order is total, so the result is a full sort's. Every pass in two
+// halves side by side.
 std::vector<TimeIndex> kept_in_time_order(const CandidateStore& cands, const ImportOptions& opt) {
   const std::size_t n = cands.size();
   const bool two = split(opt, n);
+  auto half = [](std::size_t lo) { return lo == 0 ? 0 : 1; };
+  double tmin[2] = {0, 0}, tmax[2] = {0, 0};
   std::size_t count[2] = {0, 0};
   in_parallel(n, two, [&](std::size_t lo, std::size_t hi) {
+    double a = std::numeric_limits<double>::infinity(), b = -a;
     std::size_t k = 0;
-    for (std::size_t i = lo; i < hi; ++i) k += cands[i].kept();
-    count[lo == 0 ? 0 : 1] = k;
-  });
-  std::vector<TimeIndex> keys;
-  reserve_huge(keys, count[0] + count[1]);
-  keys.resize(count[0] + count[1]);
-  in_parallel(n, two, [&](std::size_t lo, std::size_t hi) {
-    TimeIndex* out = keys.data() + (lo == 0 ? 0 : count[0]);
     for (std::size_t i = lo; i < hi; ++i)
-      if (cands[i].kept()) *out++ = {cands[i].t, i};
+      if (cands[i].kept()) {
+        a = std::min(a, cands[i].t);
+        b = std::max(b, cands[i].t);
+        ++k;
+      }
+    tmin[half(lo)] = a;
+    tmax[half(lo)] = b;
+    count[half(lo)] = k;
   });
-  const auto mid = keys.begin() + static_cast<long>(count[0]);
-  side_by_side(two, [&] { std::sort(keys.begin(), mid); }, [&] { std::sort(mid, keys.end()); });
-  std::inplace_merge(keys.begin(), mid, keys.end());
+  const std::size_t kept = count[0] + count[1];
+  const double t0 = std::min(tmin[0], tmin[1]), span = std::max(tmax[0], tmax[1]) - t0;
+  const std::size_t buckets = kept / 32 + 1;
+  const double scale = span > 0 && std::isfinite(span) ? static_cast<double>(buckets) / span : 0.0;
+  // The bucket of t: non-decreasing in t (so equal times share one).
+  auto bucket = [&](double t) {
+    const double x = (t - t0) * scale;
+    return x < static_cast<double>(buckets) ? static_cast<std::size_t>(x) : buckets - 1;
+  };
+  std::vector<std::size_t> at[2] = {std::vector<std::size_t>(buckets + 1, 0), std::vector<std::size_t>(buckets + 1, 0)};
+  in_parallel(n, two, [&](std::size_t lo, std::size_t hi) {
+    std::vector<std::size_t>& c = at[half(lo)];
+    for (std::size_t i = lo; i < hi; ++i)
+      if (cands[i].kept()) ++c[bucket(cands[i].t)];
+  });
+  // Where each half's keys of each bucket go: bucket b holds the first half's, then the second's.
+  std::vector<std::size_t> first(buckets + 1, 0);
+  for (std::size_t b = 0, next = 0; b < buckets; ++b) {
+    first[b] = next;
+    const std::size_t c0 = at[0][b], c1 = at[1][b];
+    at[0][b] = next;
+    at[1][b] = next + c0;
+    next += c0 + c1;
+  }
+  first[buckets] = kept;
+  std::vector<TimeIndex> keys;
+  reserve_huge(keys, kept);
+  keys.resize(kept);
+  in_parallel(n, two, [&](std::size_t lo, std::size_t hi) {
+    std::vector<std::size_t>& next = at[half(lo)];
+    for (std::size_t i = lo; i < hi; ++i)
+      if (cands[i].kept()) keys[next[bucket(cands[i].t)]++] = {cands[i].t, i};
+  });
+  // The buckets sorted, split between the threads where the keys are halved.
+  const std::size_t mid = static_cast<std::size_t>(
+      std::upper_bound(first.begin(), first.end() - 1, kept / 2) - first.begin());
+  auto sort_buckets = [&](std::size_t b0, std::size_t b1) {
+    for (std::size_t b = b0; b < b1; ++b) std::sort(keys.begin() + static_cast<long>(first[b]),
+                                                    keys.begin() + static_cast<long>(first[b + 1]));
+  };
+  side_by_side(two, [&] { sort_buckets(0, mid); }, [&] { sort_buckets(mid, buckets); });
   return keys;
 }
 
