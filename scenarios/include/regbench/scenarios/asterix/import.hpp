@@ -87,7 +87,8 @@ struct ImportOptions {
   double gate_distance_m = 3000.0;
   double gate_window_s = 60.0;
   // Threads for the import (0: the machine's cores). With two or more, the files are read and
-  // decoded on a thread of their own while the reports are imported; the result is the same.
+  // decoded on a thread of their own while the reports are imported, and finish() runs its passes
+  // in two halves side by side; the result is the same.
   unsigned threads = 0;
 };
 
