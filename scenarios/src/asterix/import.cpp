@@ -1389,13 +1389,13 @@ class PlotRows {
   std::size_t size() const { return r_.dataset.plots.size(); }
   std::size_t max_row() const { return max_row_; }
 
-  // Rows [lo, hi) appended to o.
-  void append(std::string& o, std::size_t lo, std::size_t hi, RepeatedNumbers& heights) const {
-    const std::size_t at = o.size();
-    o.resize(at + (hi - lo) * max_row_);
-    char* p = o.data() + at;
+  // Rows [lo, hi) written at the start of buf, grown when it has not room for them (a buffer
+  // reused batch after batch is then not cleared each time); returns their length.
+  std::size_t write(std::string& buf, std::size_t lo, std::size_t hi, RepeatedNumbers& heights) const {
+    if (buf.size() < (hi - lo) * max_row_) buf.resize((hi - lo) * max_row_);
+    char* p = buf.data();
     for (std::size_t i = lo; i < hi; ++i) p = write(p, i, heights);
-    o.resize(static_cast<std::size_t>(p - o.data()));
+    return static_cast<std::size_t>(p - buf.data());
   }
 
  private:
@@ -1439,16 +1439,16 @@ class PlotsCsvBuf : public std::streambuf {
  protected:
   int_type underflow() override {
     if (gptr() != nullptr && gptr() < egptr()) return traits_type::to_int_type(*gptr());
+    std::size_t len = buf_.size();  // the header, first
     if (started_) {
-      buf_.clear();
       const std::size_t n = std::max<std::size_t>(1, kRowsBuffer / 16 / rows_.max_row());
       const std::size_t hi = std::min(rows_.size(), next_ + n);
-      rows_.append(buf_, next_, hi, heights_);
+      len = rows_.write(buf_, next_, hi, heights_);
       next_ = hi;
     }
     started_ = true;
-    if (buf_.empty()) return traits_type::eof();
-    setg(buf_.data(), buf_.data(), buf_.data() + buf_.size());
+    if (len == 0) return traits_type::eof();
+    setg(buf_.data(), buf_.data(), buf_.data() + len);
     return traits_type::to_int_type(*gptr());
   }
 
@@ -1480,7 +1480,8 @@ void write_rows(const PlotRows& rows, std::ostream& out, bool two_threads) {
   constexpr std::size_t kBatch = 16384, kSlots = 4;
   const std::size_t batches = (rows.size() + kBatch - 1) / kBatch;
   struct Slot {
-    std::string text;
+    std::string text;  // its first `used` characters
+    std::size_t used = 0;
     bool ready = false;
   };
   Slot slots[kSlots];
@@ -1497,7 +1498,7 @@ void write_rows(const PlotRows& rows, std::ostream& out, bool two_threads) {
       if (!writing && w.ready) {
         writing = true;
         lock.unlock();
-        out.write(w.text.data(), static_cast<std::streamsize>(w.text.size()));
+        out.write(w.text.data(), static_cast<std::streamsize>(w.used));
         lock.lock();
         w.ready = false;
         ++next_write;
@@ -1507,8 +1508,7 @@ void write_rows(const PlotRows& rows, std::ostream& out, bool two_threads) {
         Slot& f = slots[k % kSlots];
         lock.unlock();
         try {
-          f.text.clear();
-          rows.append(f.text, k * kBatch, std::min(rows.size(), (k + 1) * kBatch), heights);
+          f.used = rows.write(f.text, k * kBatch, std::min(rows.size(), (k + 1) * kBatch), heights);
         } catch (...) {
           lock.lock();
           error = std::current_exception();
