@@ -117,7 +117,15 @@ class CandidateStore {
   Candidate& operator[](std::size_t i) { return blocks_[i / kBlock][i % kBlock]; }
   const Candidate& operator[](std::size_t i) const { return blocks_[i / kBlock][i % kBlock]; }
   void push_back(const Candidate& c) {
-    if (n_ % kBlock == 0) blocks_.push_back(map_block());
+    if (n_ % kBlock == 0) {
+      Candidate* b = map_block();
+      try {
+        blocks_.push_back(b);
+      } catch (...) {
+        ::munmap(b, kBytes);
+        throw;
+      }
+    }
     new (&blocks_.back()[n_ % kBlock]) Candidate(c);
     ++n_;
   }
@@ -1498,7 +1506,13 @@ void write_rows(const PlotRows& rows, std::ostream& out, bool two_threads) {
       if (!writing && w.ready) {
         writing = true;
         lock.unlock();
-        out.write(w.text.data(), static_cast<std::streamsize>(w.used));
+        try {
+          out.write(w.text.data(), static_cast<std::streamsize>(w.used));
+        } catch (...) {  // a stream that throws
+          lock.lock();
+          error = std::current_exception();
+          break;
+        }
         lock.lock();
         w.ready = false;
         ++next_write;
