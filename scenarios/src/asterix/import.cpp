@@ -387,6 +387,11 @@ template <class F>
 void in_parallel(std::size_t n, bool enough_work, const F& f) {
   side_by_side(enough_work, [&] { f(std::size_t{0}, n / 2); }, [&] { f(n / 2, n); });
 }
+// The same with the half's number (0, 1) first, for what each half gathers on its own.
+template <class F>
+void in_halves(std::size_t n, bool enough_work, const F& f) {
+  side_by_side(enough_work, [&] { f(0, std::size_t{0}, n / 2); }, [&] { f(1, n / 2, n); });
+}
 
 // Asks for transparent huge pages on a large buffer about to be filled: a page fault per 4 KiB
 // costs more than writing the page. Only a hint (the aligned part of the buffer).
@@ -825,22 +830,33 @@ void mark_duplicates(CandidateStore& cands, const std::size_t* idx, std::size_t 
 // The gate and the duplicates, target by target (both concern one target's plots only; a
 // candidate's reason is written by the thread of its target). Returns how many the gate rejected.
 long gate_and_duplicates(CandidateStore& cands, std::size_t targets, const ImportOptions& opt) {
-  // The kept candidates of each target, in file order: target k's are at [start[k], start[k + 1]).
+  // The kept candidates of each target, in file order: target k's are at [start[k], start[k + 1]),
+  // the first half's candidates before the second's (counted and placed by halves side by side).
+  const bool two = split(opt, cands.size());
+  std::vector<std::size_t> next[2] = {std::vector<std::size_t>(targets, 0), std::vector<std::size_t>(targets, 0)};
+  in_halves(cands.size(), two, [&](int h, std::size_t lo, std::size_t hi) {
+    std::vector<std::size_t>& count = next[h];
+    for (std::size_t i = lo; i < hi; ++i)
+      if (cands[i].kept()) ++count[static_cast<std::size_t>(cands[i].key)];
+  });
   std::vector<std::size_t> start(targets + 1, 0);
-  for (std::size_t i = 0; i < cands.size(); ++i)
-    if (cands[i].kept()) ++start[static_cast<std::size_t>(cands[i].key) + 1];
-  for (std::size_t k = 0; k < targets; ++k) start[k + 1] += start[k];
-  std::vector<std::size_t> by_target(start[targets]);
-  {
-    std::vector<std::size_t> next(start.begin(), start.end() - 1);
-    for (std::size_t i = 0; i < cands.size(); ++i)
-      if (cands[i].kept()) by_target[next[static_cast<std::size_t>(cands[i].key)]++] = i;
+  for (std::size_t k = 0; k < targets; ++k) {
+    const std::size_t n0 = next[0][k], n1 = next[1][k];
+    next[0][k] = start[k];
+    next[1][k] = start[k] + n0;
+    start[k + 1] = start[k] + n0 + n1;
   }
+  std::vector<std::size_t> by_target(start[targets]);
+  in_halves(cands.size(), two, [&](int h, std::size_t lo, std::size_t hi) {
+    std::vector<std::size_t>& at = next[h];
+    for (std::size_t i = lo; i < hi; ++i)
+      if (cands[i].kept()) by_target[at[static_cast<std::size_t>(cands[i].key)]++] = i;
+  });
   long rejected[2] = {0, 0};
-  in_parallel(targets, split(opt, cands.size()), [&](std::size_t lo, std::size_t hi) {
+  in_halves(targets, two, [&](int h, std::size_t lo, std::size_t hi) {
     std::vector<double> col;
     std::vector<TimeIndex> order;  // one target's (t, index), sorted: the keys beside each other
-    long& r = rejected[lo == 0 ? 0 : 1];
+    long& r = rejected[h];
     for (std::size_t tk = lo; tk < hi; ++tk) {
       std::size_t* idx = by_target.data() + start[tk];
       const std::size_t n = start[tk + 1] - start[tk];
@@ -868,11 +884,11 @@ namespace {
 std::vector<TimeIndex> kept_in_time_order(const CandidateStore& cands, const ImportOptions& opt) {
   const std::size_t n = cands.size();
   const bool two = split(opt, n);
-  auto half = [](std::size_t lo) { return lo == 0 ? 0 : 1; };
-  double tmin[2] = {0, 0}, tmax[2] = {0, 0};
+  const double inf = std::numeric_limits<double>::infinity();
+  double tmin[2] = {inf, inf}, tmax[2] = {-inf, -inf};
   std::size_t count[2] = {0, 0};
-  in_parallel(n, two, [&](std::size_t lo, std::size_t hi) {
-    double a = std::numeric_limits<double>::infinity(), b = -a;
+  in_halves(n, two, [&](int h, std::size_t lo, std::size_t hi) {
+    double a = inf, b = -inf;
     std::size_t k = 0;
     for (std::size_t i = lo; i < hi; ++i)
       if (cands[i].kept()) {
@@ -880,9 +896,9 @@ std::vector<TimeIndex> kept_in_time_order(const CandidateStore& cands, const Imp
         b = std::max(b, cands[i].t);
         ++k;
       }
-    tmin[half(lo)] = a;
-    tmax[half(lo)] = b;
-    count[half(lo)] = k;
+    tmin[h] = a;
+    tmax[h] = b;
+    count[h] = k;
   });
   const std::size_t kept = count[0] + count[1];
   const double t0 = std::min(tmin[0], tmin[1]), span = std::max(tmax[0], tmax[1]) - t0;
@@ -891,11 +907,12 @@ std::vector<TimeIndex> kept_in_time_order(const CandidateStore& cands, const Imp
   // The bucket of t: non-decreasing in t (so equal times share one).
   auto bucket = [&](double t) {
     const double x = (t - t0) * scale;
+    if (!(x > 0)) return std::size_t{0};
     return x < static_cast<double>(buckets) ? static_cast<std::size_t>(x) : buckets - 1;
   };
   std::vector<std::size_t> at[2] = {std::vector<std::size_t>(buckets + 1, 0), std::vector<std::size_t>(buckets + 1, 0)};
-  in_parallel(n, two, [&](std::size_t lo, std::size_t hi) {
-    std::vector<std::size_t>& c = at[half(lo)];
+  in_halves(n, two, [&](int h, std::size_t lo, std::size_t hi) {
+    std::vector<std::size_t>& c = at[h];
     for (std::size_t i = lo; i < hi; ++i)
       if (cands[i].kept()) ++c[bucket(cands[i].t)];
   });
@@ -912,8 +929,8 @@ std::vector<TimeIndex> kept_in_time_order(const CandidateStore& cands, const Imp
   std::vector<TimeIndex> keys;
   reserve_huge(keys, kept);
   keys.resize(kept);
-  in_parallel(n, two, [&](std::size_t lo, std::size_t hi) {
-    std::vector<std::size_t>& next = at[half(lo)];
+  in_halves(n, two, [&](int h, std::size_t lo, std::size_t hi) {
+    std::vector<std::size_t>& next = at[h];
     for (std::size_t i = lo; i < hi; ++i)
       if (cands[i].kept()) keys[next[bucket(cands[i].t)]++] = {cands[i].t, i};
   });
@@ -934,11 +951,16 @@ std::vector<TimeIndex> kept_in_time_order(const CandidateStore& cands, const Imp
 std::vector<long> ReportImporter::State::count_kept() {
   std::vector<long> kept(sensors.size(), 0);
   // by sensor and reason, then into the per-source and overall maps
-  std::vector<std::array<long, std::size(kReasons)>> by_reason(sensors.size());
-  for (std::size_t i = 0; i < cands.size(); ++i) {
-    const Candidate& c = cands[i];
-    ++by_reason[static_cast<std::size_t>(c.sensor)][static_cast<std::size_t>(c.reason)];
-  }
+  using Counts = std::vector<std::array<long, std::size(kReasons)>>;
+  Counts halves[2] = {Counts(sensors.size()), Counts(sensors.size())};
+  in_halves(cands.size(), split(opt, cands.size()), [&](int h, std::size_t lo, std::size_t hi) {
+    Counts& by_reason = halves[h];
+    for (std::size_t i = lo; i < hi; ++i)
+      ++by_reason[static_cast<std::size_t>(cands[i].sensor)][static_cast<std::size_t>(cands[i].reason)];
+  });
+  Counts& by_reason = halves[0];
+  for (std::size_t k = 0; k < sensors.size(); ++k)
+    for (std::size_t r = 0; r < std::size(kReasons); ++r) by_reason[k][r] += halves[1][k][r];
   for (std::size_t k = 0; k < sensors.size(); ++k) {
     PerSource& ps = per_source[{sensors[k].reference ? 1 : 0, sensors[k].source}];
     kept[k] = by_reason[k][0];
