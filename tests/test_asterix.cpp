@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -314,6 +315,54 @@ FileContents contents_of(const std::vector<Cat048Report>& reports) {
 }
 
 }  // namespace
+
+// A feed of more candidates than the importer keeps in one block of its storage (three blocks),
+// in an order that scatters the times over the whole file (report k of the file is the p(k)-th in
+// time, p a permutation): the plots come out in time order, every one of them, each with its own
+// sensor and target, on one thread and on two. The times are distinct multiples of 1/128 s (the
+// LSB of I048/140), so the time order is the plots' only order; the aircraft stand still, so
+// that the gate keeps them all.
+TEST(AsterixImport, ScatteredFeedLargerThanTheStorageBlocksComesOutInTimeOrder) {
+  const auto sites = two_sites();
+  constexpr std::size_t kReports = 200000, kStride = 7919;  // 7919 is prime to 200,000
+  constexpr std::uint32_t kAircraft = 400, kFirstAddress = 0x100000;
+  auto time_of = [](std::size_t j) { return 1000.0 + static_cast<double>(j) / 128.0; };
+  auto address_of = [&](std::size_t j) { return kFirstAddress + static_cast<std::uint32_t>(j % kAircraft); };
+  std::vector<Cat048Report> reports;
+  reports.reserve(kReports);
+  for (std::size_t k = 0; k < kReports; ++k) {
+    const std::size_t j = k * kStride % kReports;
+    const std::uint32_t a = address_of(j) - kFirstAddress;
+    const Geodetic g{40.5 + 0.002 * (a % 20), -3.2 + 0.002 * (a / 20), 300 * 30.48};
+    reports.push_back(report_of(sites[j % 2], g, time_of(j), address_of(j), 300.0));
+  }
+  const FileContents fc = contents_of(reports);
+  std::vector<Plot> first;
+  for (unsigned threads : {1u, 2u}) {
+    ImportOptions o;
+    o.threads = threads;
+    const ImportResult r = import_reports({fc}, sites, o);
+    ASSERT_EQ(r.dataset.plots.size(), kReports) << r.summary.dump();
+    for (std::size_t j = 0; j < kReports; ++j) {
+      const Plot& p = r.dataset.plots[j];
+      ASSERT_EQ(p.time_s, time_of(j)) << "plot " << j;
+      ASSERT_EQ(r.dataset.sensors[static_cast<std::size_t>(p.sensor)].id, sites[j % 2].id) << "plot " << j;
+      char name[8];
+      std::snprintf(name, sizeof name, "%06X", address_of(j));
+      ASSERT_EQ(r.target_names.at(p.target), name) << "plot " << j;
+    }
+    if (first.empty()) {
+      first = r.dataset.plots;
+      continue;
+    }
+    for (std::size_t j = 0; j < kReports; ++j) {
+      const Plot &a = first[j], &b = r.dataset.plots[j];
+      ASSERT_TRUE(a.sensor == b.sensor && a.target == b.target && a.range_m == b.range_m &&
+                  a.azimuth_deg == b.azimuth_deg && a.height_m == b.height_m)
+          << "plot " << j;
+    }
+  }
+}
 
 // Midnight, identities, sites, height borrowing and the gate on a hand-made feed.
 TEST(AsterixImport, MidnightGateHeightsAndSites) {
