@@ -18,6 +18,14 @@ if(TARGET regbench-mpi AND MPIEXEC_EXECUTABLE)
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi/mpi_equals_local.sh ${CMAKE_BINARY_DIR}/bin ${MPIEXEC_EXECUTABLE})
   set_tests_properties(Mpi.EqualsLocalRunAndResumes PROPERTIES TIMEOUT 900)
 endif()
+# A windowed solve: one process = the Slurm array's parts and merge = regbench-mpi (with MPI).
+if(TARGET regbench-mpi AND MPIEXEC_EXECUTABLE)
+  set(REGBENCH_WINDOWED_MPI ${MPIEXEC_EXECUTABLE})
+endif()
+add_test(NAME Windowed.SolveEqualEverywhere
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi/windowed_solve_everywhere.sh ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/bin
+    ${REGBENCH_WINDOWED_MPI})
+set_tests_properties(Windowed.SolveEqualEverywhere PROPERTIES TIMEOUT 900)
 
 # One smoke run per Google Benchmark family, at its smallest size, so that a benchmark that aborts
 # or reports an error (guarded.hpp) fails the suite. bench_methods registers the smallest sizes

@@ -2,7 +2,10 @@
 // against the whole-span solve, the consistency test's false alarms, the change point, bad input.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <iostream>
 
 #include "regbench/core/chi_square.hpp"
@@ -10,7 +13,9 @@
 #include "regbench/scenarios/scenario.hpp"
 #include "regbench/scenarios/simulate.hpp"
 #include "regbench/scenarios/solve.hpp"
+#include "regbench/scenarios/window_parts.hpp"
 #include "regbench/scenarios/windowed.hpp"
+#include "support/scratch.hpp"
 
 using namespace regbench;
 using namespace regbench::scenarios;
@@ -196,4 +201,134 @@ TEST(Windowed, TheSameAnswerWhateverTheThreads) {
   EXPECT_EQ(a["combined"], b["combined"]);
   for (std::size_t k = 0; k < a["windows"].size(); ++k)
     EXPECT_EQ(a["windows"][k]["methods"][0]["biases"], b["windows"][k]["methods"][0]["biases"]);
+}
+
+namespace {
+
+// A RESULT.json without its timing fields ("seconds" at every level).
+json untimed(json j) {
+  if (j.is_object()) {
+    j.erase("seconds");
+    for (auto& [key, value] : j.items()) value = untimed(value);
+  } else if (j.is_array()) {
+    for (auto& value : j) value = untimed(value);
+  }
+  return j;
+}
+
+// Solves the windows in reverse order, as another process might (any order must do).
+class ReverseExecutor final : public WindowExecutor {
+ public:
+  void execute(const std::vector<long>& windows, const std::function<std::string(long)>& solve,
+               const std::function<void(const std::string&)>& sink) override {
+    for (auto w = windows.rbegin(); w != windows.rend(); ++w) sink(solve(*w));
+  }
+};
+
+// Block K/N of the windows as a part file; its path.
+std::string write_part(const Dataset& d, SolveRequest r, int k, int n, const std::string& name) {
+  r.window_shard = WindowShard{k, n};
+  const std::string path = regbench::test_support::scratch_path(name).string();
+  std::ofstream(path) << solve_recorded(d, r).result.dump(2);
+  return path;
+}
+
+}  // namespace
+
+TEST(Windowed, PartsAndAnyOrderOfTheWindowsGiveTheOneProcessResult) {
+  // A step, two methods, overlapping windows: the same RESULT.json (timing aside) from the
+  // windows solved in order, in reverse order, and from three part files merged in any order.
+  const Simulation sim = simulate(scenario(0.3, 1700.0), derive_seed(1, 0, 0));
+  SolveRequest r = request("ml-track", {500.0, 100.0, 0.05});
+  r.methods.push_back(MethodSpec{"gls", json::object(), ""});
+  const json direct = untimed(solve_recorded(sim.dataset, r).result);
+  ASSERT_EQ(direct["windowed"]["windows"].size(), 10u);
+  ReverseExecutor reverse;
+  SolveRequest reversed = r;
+  reversed.window_executor = &reverse;
+  EXPECT_EQ(untimed(solve_recorded(sim.dataset, reversed).result).dump(), direct.dump());
+  std::vector<std::string> paths;
+  for (int k = 1; k <= 3; ++k) paths.push_back(write_part(sim.dataset, r, k, 3, "part" + std::to_string(k) + ".json"));
+  SolveRequest merged = r;
+  for (int k : {2, 0, 1}) merged.window_parts.push_back(read_window_part(paths[static_cast<std::size_t>(k)]));
+  EXPECT_EQ(untimed(solve_recorded(sim.dataset, merged).result).dump(), direct.dump());
+  // Blocks hold every window once, also with more blocks than windows.
+  const WindowedSolve windows(sim.dataset, r, *r.windows);
+  for (int n : {1, 3, 7, 25}) {
+    std::vector<long> all;
+    for (int k = 1; k <= n; ++k)
+      for (long w : windows.shard_windows({k, n})) all.push_back(w);
+    EXPECT_EQ(all.size(), 10u) << n;
+    EXPECT_TRUE(std::is_sorted(all.begin(), all.end()) && std::adjacent_find(all.begin(), all.end()) == all.end());
+  }
+  for (const std::string& p : paths) std::filesystem::remove(p);
+}
+
+TEST(Windowed, APartOfAnotherSolveOrAMissingBlockIsRefusedByField) {
+  const Simulation sim = simulate(scenario(), derive_seed(1, 0, 0));
+  const SolveRequest r = request("gls", {500.0, 0.0, 0.05});
+  SolveRequest other_seed = r;
+  other_seed.seed = 2;
+  const std::string one = write_part(sim.dataset, r, 1, 2, "one.json");
+  const std::string other = write_part(sim.dataset, other_seed, 2, 2, "other.json");
+  auto refusal = [&](const std::vector<std::string>& parts) {
+    SolveRequest m = r;
+    for (const std::string& p : parts) m.window_parts.push_back(read_window_part(p));
+    try {
+      solve_recorded(sim.dataset, m);
+    } catch (const InputError& e) {
+      return e.field();
+    }
+    return std::string("accepted");
+  };
+  EXPECT_EQ(refusal({one, other}), "window_part.request.seed");
+  EXPECT_EQ(refusal({one}), "window parts");  // block 2/2 missing
+  EXPECT_EQ(refusal({one, one}), "window_part.shard");
+  SolveRequest both = r;
+  both.window_shard = WindowShard{1, 2};
+  both.window_parts.push_back(read_window_part(one));
+  EXPECT_THROW(solve_recorded(sim.dataset, both), InputError);
+  EXPECT_THROW(parse_window_shard("3/2", "window_shard"), InputError);
+  std::filesystem::remove(one);
+  std::filesystem::remove(other);
+}
+
+TEST(Windowed, ARunWithAWindowReportsEachTrialsWindowTestsAsSolveDoes) {
+  // run.window: per trial and method the window tests' columns, the same numbers as solve --window
+  // on that trial's plots (derive_seed(S, g, t)), the same computation on the same data.
+  RunConfig c;
+  c.spec = scenario(0.3, 1700.0);
+  c.methods = {MethodSpec{"gls", json::object(), ""}};
+  c.trials = 3;
+  c.seed = 5;
+  c.threads = 2;
+  c.progress = 0;
+  c.write_summary = false;
+  c.overwrite = true;
+  c.out_dir = regbench::test_support::scratch_path("run-window").string();
+  c.window = WindowOptions{500.0, 0.0, 0.05};
+  run_monte_carlo(c);
+  CsvReader trials(c.out_dir + "/trials.csv");
+  std::vector<std::string> row;
+  int rows = 0;
+  while (trials.next(row)) {
+    const int t = std::stoi(row[static_cast<std::size_t>(trials.require_column("trial"))]);
+    auto column = [&](const char* name) {
+      return parse_double_cell(row[static_cast<std::size_t>(trials.require_column(name))]);
+    };
+    const std::uint64_t seed = derive_seed(c.seed, 0, static_cast<std::uint64_t>(t));
+    const Simulation sim = simulate(c.spec, seed);
+    SolveRequest r = request("gls", *c.window);
+    r.seed = seed;  // a trial's methods are seeded from the trial seed
+    const json combined = solve_recorded(sim.dataset, r).result["windowed"]["combined"][0];
+    // trials.csv writes the shortest text that reads back exactly: equal to the last bit.
+    EXPECT_EQ(column("window_p_value"), combined["consistency"]["p_value"].get<double>()) << t;
+    EXPECT_EQ(column("window_change_statistic"), combined["change_point"]["statistic"].get<double>()) << t;
+    EXPECT_EQ(column("window_change_detected"), combined["change_point"]["detected"].get<bool>() ? 1.0 : 0.0) << t;
+    EXPECT_EQ(column("window_change_time_s"), combined["change_point"]["split_time_s"].get<double>()) << t;
+    EXPECT_EQ(column("windows_fused"), 8.0);
+    ++rows;
+  }
+  EXPECT_EQ(rows, 3);
+  std::filesystem::remove_all(c.out_dir);
 }

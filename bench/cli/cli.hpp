@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "regbench/scenarios/montecarlo.hpp"
+#include "regbench/scenarios/solve.hpp"
 
 namespace regbench::cli {
 
@@ -59,6 +60,10 @@ void set_interrupt_note(const std::string& before, std::atomic<long>* counter = 
 
 // --max-plots P (a positive number, e.g. 2e7), else the default of simulate.hpp.
 double max_plots_option(const Args& a);
+// --window W [--overlap O] [--false-alarm A] of solve and run (nullopt without --window; --overlap,
+// --false-alarm, --window-shard or --window-part without it is an error), checked as every
+// interface checks them (check_window_options).
+std::optional<scenarios::WindowOptions> window_options(const Args& a);
 
 // Subcommands: each returns the exit status.
 int cmd_methods(int argc, char** argv);
@@ -96,5 +101,15 @@ scenarios::asterix::ImportResult import_asterix(const Args& a, const std::vector
 int cmd_run_with(int argc, char** argv, scenarios::JobExecutor* executor);
 Args parse_run_args(int argc, char** argv);
 scenarios::RunConfig run_config_from(const Args& args);
+
+// `regbench solve` with its windows solved by `executor` (null: in order in this process).
+int cmd_solve_with(int argc, char** argv, scenarios::WindowExecutor* executor);
+// The data and the request of `regbench solve`'s arguments, as every process of a spread windowed
+// solve builds them alike (the inputs read and checked as the solve reads them).
+struct SolveInput {
+  Dataset dataset;
+  scenarios::SolveRequest request;
+};
+SolveInput solve_input(int argc, char** argv);
 
 }  // namespace regbench::cli

@@ -254,4 +254,20 @@ int default_threads() {
   return static_cast<int>(std::clamp<unsigned>(hw, 1, kMaxThreads));
 }
 
+// --window W [--overlap O] [--false-alarm A]; the values are checked where every interface checks
+// them (check_window_options).
+std::optional<scenarios::WindowOptions> window_options(const Args& a) {
+  if (!a.has("--window")) {
+    for (const char* name : {"--overlap", "--false-alarm", "--window-shard", "--window-part"})
+      if (a.has(name)) throw InputError("", 0, name, "only with --window (see --help)");
+    return std::nullopt;
+  }
+  scenarios::WindowOptions w;
+  w.window_s = a.number("--window", w.window_s);
+  w.overlap_s = a.number("--overlap", w.overlap_s);
+  w.false_alarm = a.number("--false-alarm", w.false_alarm);
+  scenarios::check_window_options(w);
+  return w;
+}
+
 }  // namespace regbench::cli

@@ -79,7 +79,7 @@ int cmd_run_with(int argc, char** argv, JobExecutor* executor) {
         "usage: regbench run SCENARIO [--methods a,b,...] [--trials N] [--seed S] [--threads T]\n"
         "                    [--shard K/N] [--resume] [--force] [--out DIR] [--max-evaluations E]\n"
         "                    [--progress|--no-progress] [--no-plots] [--max-plots P] [--ioh DIR]\n"
-        "                    [--verbose]\n\n"
+        "                    [--window W [--overlap O] [--false-alarm A]] [--verbose]\n\n"
         "SCENARIO is a scenario JSON file or the name of a preset (scenarios/presets/*.json).\n"
         "Runs trials x methods x grid points (the scenario's sweep). Trial t of grid point g has the seed\n"
         "derive_seed(S, g, t): results do not depend on --threads or --shard.\n\n"
@@ -100,7 +100,11 @@ int cmd_run_with(int argc, char** argv, JobExecutor* executor) {
         "                       per method, one function per grid point, raw_y = the anytime error in\n"
         "                       CRLB sigma units); with --shard, export the merged run instead\n"
         "  --max-plots P        refuse a scenario whose trials would hold more than P plots or scans\n"
-        "                       (default 1e7; the size is estimated before anything is allocated)\n\n"
+        "                       (default 1e7; the size is estimated before anything is allocated)\n"
+        "  --window W           also register every trial window by window with each method (as solve\n"
+        "                       --window; --overlap O, --false-alarm A), trials.csv gaining the window\n"
+        "                       tests' columns (window_varying, window_change_detected, ...), so that\n"
+        "                       their rates can be swept (default: the scenario's run.window)\n\n"
         "Interrupted (Ctrl-C), a run keeps the trials finished so far and says how to resume.\n"
         "--resume with fewer --trials than the directory holds is refused (the summary would mix them).\n\n"
         "Files: run.json; trials.partial.csv + trace.partial.csv (the journal, appended and flushed as\n"
@@ -113,7 +117,8 @@ int cmd_run_with(int argc, char** argv, JobExecutor* executor) {
   static std::atomic<long> jobs_done{0};
   c.jobs_done = &jobs_done;
   std::string again = "regbench run " + shell_quote(c.scenario_source) + " --out " + shell_quote(c.out_dir) + " --resume";
-  for (const char* opt : {"--methods", "--trials", "--seed", "--max-evaluations", "--shard", "--max-plots"})
+  for (const char* opt : {"--methods", "--trials", "--seed", "--max-evaluations", "--shard", "--max-plots", "--window",
+                          "--overlap", "--false-alarm"})
     if (a.has(opt)) again += std::string(" ") + opt + " " + shell_quote(a.get(opt));
   set_interrupt_note("regbench: interrupted: ", &jobs_done,
                      " trials of this shard are kept in " + c.out_dir +
@@ -157,6 +162,7 @@ RunConfig run_config_from(const Args& a) {
   c.out_dir = a.get("--out", "runs/" + (c.spec.name.empty() ? std::string("run") : c.spec.name));
   c.progress = a.has("--progress") ? 1 : a.has("--no-progress") ? 0 : -1;
   c.max_plots = max_plots_option(a);
+  if (auto w = window_options(a)) c.window = w;  // else the scenario's run.window, if any
   return c;
 }
 
@@ -166,7 +172,8 @@ Args parse_run_args(int argc, char** argv) {
                      {"--threads", true}, {"--shard", true}, {"--resume", false},
                      {"--force", false}, {"--out", true}, {"--max-evaluations", true},
                      {"--progress", false}, {"--no-progress", false}, {"--no-plots", false},
-                     {"--max-plots", true}, {"--ioh", true}});
+                     {"--max-plots", true}, {"--ioh", true}, {"--window", true}, {"--overlap", true},
+                     {"--false-alarm", true}});
 }
 
 int cmd_merge(int argc, char** argv) {

@@ -38,6 +38,8 @@ struct SolveOptions {
   PlotsReadOptions plots;
   AlignmentMode alignment = AlignmentMode::kAuto;
   std::optional<WindowOptions> windows;  // --window, --overlap, --false-alarm
+  std::optional<WindowShard> window_shard;  // --window-shard K/N
+  std::vector<std::string> window_parts;    // --window-part FILE…
 };
 
 const char* kSolveHelp =
@@ -45,7 +47,8 @@ const char* kSolveHelp =
     "                      [--options NAME=JSON]... [--out RESULT.json|-] [--seed S]\n"
     "                      [--max-evaluations E] [--threads T] [--gate-implausible]\n"
     "                      [--alignment auto|spline|short-track] [--verbose]\n"
-    "                      [--window SECONDS [--overlap SECONDS] [--false-alarm A]]\n"
+    "                      [--window SECONDS [--overlap SECONDS] [--false-alarm A]\n"
+    "                       [--window-shard K/N | --window-part PART.json...]]\n"
     "       regbench solve --asterix FILE --sites SITES.json [import options] [the options above]\n\n"
     "Registers recorded plots (formats: scenarios/FORMAT.md). --asterix reads an ASTERIX recording\n"
     "directly, as `regbench import asterix FILE --sites SITES.json` with the same options\n"
@@ -82,7 +85,14 @@ const char* kSolveHelp =
     "\"windowed\" holds per window the biases with sigma (or why the window is unobservable), per\n"
     "method their information fusion over non-overlapping windows, a chi-square consistency test of\n"
     "the windows and a change-point test locating a step, both at false-alarm rate A (default 0.05).\n"
-    "The model and the tests: docs/models.md, windowed registration.\n\n"
+    "The model and the tests: docs/models.md, windowed registration.\n"
+    "--window-shard K/N: solve only block K of N of the windows (contiguous) and write that part\n"
+    "(the windows' records and what they depend on) to --out instead of RESULT.json, e.g. one task\n"
+    "of a Slurm job array (scripts/slurm/windows.sbatch). --window-part PART.json (repeated, every\n"
+    "block 1..N of one N): take the windows from the parts instead of solving them; with the same\n"
+    "data, methods and window options the RESULT.json is the one a single solve writes (timing\n"
+    "aside); a part of other data or options is refused, naming the field. regbench-mpi solve\n"
+    "spreads the windows over MPI ranks, with the same result.\n\n"
     "On bad input: 'regbench: file:line: field: what', exit status 2, no RESULT.json written.\n";
 
 std::vector<MethodSpec> solve_methods(const Args& a) {
@@ -138,22 +148,6 @@ void check_input_options(const Args& a) {
   if (!a.has("--plots")) throw InputError("", 0, "--plots", "missing (see --help)");
 }
 
-// --window W [--overlap O] [--false-alarm A]; the values are checked where every interface checks
-// them (check_window_options).
-std::optional<WindowOptions> window_options(const Args& a) {
-  if (!a.has("--window")) {
-    for (const char* name : {"--overlap", "--false-alarm"})
-      if (a.has(name)) throw InputError("", 0, name, "only with --window (see --help)");
-    return std::nullopt;
-  }
-  WindowOptions w;
-  w.window_s = a.number("--window", w.window_s);
-  w.overlap_s = a.number("--overlap", w.overlap_s);
-  w.false_alarm = a.number("--false-alarm", w.false_alarm);
-  check_window_options(w);
-  return w;
-}
-
 SolveOptions solve_options(const Args& a) {
   check_input_options(a);
   if (!a.positional.empty()) throw InputError("", 0, excerpt(a.positional[0]), "unexpected argument");
@@ -171,7 +165,13 @@ SolveOptions solve_options(const Args& a) {
   o.plots.threads = o.threads;
   if (a.has("--alignment")) o.alignment = parse_alignment_mode(a.get("--alignment"), "--alignment");
   o.windows = window_options(a);
-  check_output({o.out, "--out", OutputTarget::Kind::kFile, false, {o.sensors_path, o.plots_path}});
+  if (a.has("--window-shard")) o.window_shard = parse_window_shard(a.get("--window-shard"), "--window-shard");
+  o.window_parts = a.all("--window-part");
+  if (o.window_shard && !o.window_parts.empty())
+    throw InputError("", 0, "--window-part", "not with --window-shard: a block is solved, parts are merged");
+  std::vector<std::string> inputs = {o.sensors_path, o.plots_path};
+  inputs.insert(inputs.end(), o.window_parts.begin(), o.window_parts.end());
+  check_output({o.out, "--out", OutputTarget::Kind::kFile, false, inputs});
   return o;
 }
 
@@ -212,36 +212,67 @@ void print_solve_table(const nlohmann::json& result) {
             << " m\n" << text_table(rows);
 }
 
-}  // namespace
-
-int cmd_solve(int argc, char** argv) {
+Args parse_solve_args(int argc, char** argv) {
   std::vector<OptionDef> defs = {{"--sensors", true}, {"--plots", true}, {"--asterix", true},
                                  {"--method", true, true}, {"--options", true, true}, {"--out", true},
                                  {"--seed", true}, {"--max-evaluations", true}, {"--threads", true},
                                  {"--gate-implausible", false}, {"--alignment", true},
-                                 {"--window", true}, {"--overlap", true}, {"--false-alarm", true}};
+                                 {"--window", true}, {"--overlap", true}, {"--false-alarm", true},
+                                 {"--window-shard", true}, {"--window-part", true, true}};
   for (const OptionDef& d : asterix_import_options()) defs.push_back(d);
-  const Args a = parse_args(argc, argv, 2, defs);
+  return parse_args(argc, argv, 2, defs);
+}
+
+// The data and the request of a parsed command line (the reading's warnings on standard error).
+SolveInput solve_input(const Args& a, const SolveOptions& o) {
+  std::vector<WindowPart> parts;  // read first: a bad part fails before a large recording is read
+  for (const std::string& part : o.window_parts) parts.push_back(read_window_part(part));
+  const auto start = std::chrono::steady_clock::now();
+  RecordedData rec = recorded_input(a, o);
+  SolveInput in{std::move(rec.dataset), {}};
+  SolveRequest& r = in.request;
+  r.methods = o.methods, r.max_evaluations = o.budget, r.seed = o.seed, r.threads = o.threads;
+  r.sensors_file = o.sensors_path, r.plots_file = o.plots_path, r.implausible = rec.implausible;
+  r.windows = o.windows;
+  r.window_shard = o.window_shard;
+  r.window_parts = std::move(parts);
+  r.alignment.mode = o.alignment;
+  r.alignment.short_track.reported = reported_velocities(rec.kinematics);
+  r.read_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return in;
+}
+
+}  // namespace
+
+SolveInput solve_input(int argc, char** argv) {
+  const Args a = parse_solve_args(argc, argv);
+  return solve_input(a, solve_options(a));
+}
+
+int cmd_solve_with(int argc, char** argv, WindowExecutor* executor) {
+  const Args a = parse_solve_args(argc, argv);
   if (a.help) {
     std::cout << kSolveHelp;
     return 0;
   }
   const SolveOptions o = solve_options(a);
-  const auto start = std::chrono::steady_clock::now();
-  RecordedData rec = recorded_input(a, o);
-  warn_implausible(rec.implausible, o.plots_path, o.plots.gate_implausible);
-  SolveRequest request{o.methods, o.budget, o.seed, o.threads, o.sensors_path, o.plots_path, rec.implausible, {}};
-  request.windows = o.windows;
-  request.alignment.mode = o.alignment;
-  request.alignment.short_track.reported = reported_velocities(rec.kinematics);
-  request.read_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  const SolveOutcome solved = solve_recorded(std::move(rec.dataset), request);
+  SolveInput in = solve_input(a, o);
+  warn_implausible(in.request.implausible, o.plots_path, o.plots.gate_implausible);
+  in.request.window_executor = executor;
+  const SolveOutcome solved = solve_recorded(std::move(in.dataset), in.request);
   AtomicFile file(o.out);
   file.stream() << solved.result.dump(2) << "\n";
   file.commit();
+  if (o.window_shard) {
+    std::cerr << "regbench: wrote block " << o.window_shard->index << "/" << o.window_shard->count
+              << " of the windows to " << o.out << "\n";
+    return 0;
+  }
   print_solve_table(solved.result);
   if (o.out != "-") std::cerr << "regbench: wrote " << o.out << "\n";
   return solved.any_ok ? 0 : 1;
 }
+
+int cmd_solve(int argc, char** argv) { return cmd_solve_with(argc, argv, nullptr); }
 
 }  // namespace regbench::cli

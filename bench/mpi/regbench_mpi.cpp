@@ -1,23 +1,29 @@
-// regbench-mpi — `regbench run` with its trials shared among MPI ranks.
+// regbench-mpi — `regbench run` with its trials, or `regbench solve --window` with its windows,
+// shared among MPI ranks.
 //
 //   mpirun -n R build/bin/regbench-mpi run SCENARIO [the options of regbench run]
+//   mpirun -n R build/bin/regbench-mpi solve --window W [the options of regbench solve]
 //
-// Rank 0 does everything `regbench run` does (checks, run.json, the journal, --resume, the finish
-// and the summary) and hands out the jobs one at a time to whichever rank asks next (dynamic load
-// balancing: methods differ a hundredfold in cost, so a static split would leave ranks idle). Rank
-// 0 also computes jobs itself on --threads local threads, between messages. Every other rank builds
-// the same configuration from the same arguments and computes the jobs it is sent. Rows reach the
-// journal as they come; the finish puts them in job order, so the output directory is identical to
-// a one-process run's apart from the timing columns.
+// Rank 0 does everything `regbench run` (or `solve`) does (checks, run.json, the journal,
+// --resume, the finish and the summary; for solve the whole-span solve, the fusion and the tests)
+// and hands out the jobs (trials × methods, or windows) one at a time to whichever rank asks next
+// (dynamic load balancing: methods differ a hundredfold in cost, and windows in their plots, so a
+// static split would leave ranks idle). Rank 0 also computes jobs itself on --threads local threads
+// (solve: one), between messages. Every other rank builds the same configuration from the same
+// arguments (solve: reads the same files), when its first job comes, and computes the jobs it is
+// sent. A job's result is text (journal rows; a window's record, windowed.hpp); rank 0 puts them in
+// job order, so the output is identical to a one-process run's apart from the timing fields.
 //
 // Protocol (all messages to or from rank 0): a worker sends kReady once, then kRows (the job's
-// journal rows) after each job; rank 0 answers each with kJob (the job number) or kStop. A worker
-// whose job throws sends kError with the message; rank 0 then stops the run (the journal stays for
+// result) after each job; rank 0 answers each with kJob (the job number) or kStop. A worker whose
+// job throws sends kError with the message; rank 0 then stops (a run's journal stays for
 // --resume) and every worker is sent kStop.
 #include <mpi.h>
 
 #include <cstdio>
 #include <exception>
+#include <functional>
+#include <memory>
 #include <iostream>
 #include <mutex>
 #include <stdexcept>
@@ -28,11 +34,13 @@
 #include "../cli/cli.hpp"
 #include "regbench/core/error.hpp"
 #include "regbench/scenarios/montecarlo.hpp"
+#include "regbench/scenarios/windowed.hpp"
 
 namespace {
 
 using regbench::scenarios::JobExecutor;
 using regbench::scenarios::JobRows;
+using regbench::scenarios::WindowExecutor;
 
 enum Tag : int { kReady = 1, kRows = 2, kError = 3, kJob = 4, kStop = 5 };
 
@@ -67,16 +75,16 @@ void send(int dest, Tag tag, const std::string& text) {
   MPI_Send(text.data(), static_cast<int>(text.size()), MPI_CHAR, dest, tag, MPI_COMM_WORLD);
 }
 
-// Rank 0's executor: the pending jobs go, in order, to the next rank that asks, and to rank 0's own
-// local threads. Only this (the main) thread calls MPI.
-class MpiExecutor final : public JobExecutor {
+// Rank 0's farm: the pending jobs go, in order, to the next rank that asks, and to rank 0's own
+// local threads; a job's result is text. Only this (the main) thread calls MPI.
+class MpiFarm {
  public:
-  MpiExecutor(int ranks, int local_threads) : stopped_(static_cast<std::size_t>(ranks), false), local_(local_threads) {
+  MpiFarm(int ranks, int local_threads) : stopped_(static_cast<std::size_t>(ranks), false), local_(local_threads) {
     stopped_[0] = true;
   }
 
-  void execute(const std::vector<long>& pending, const std::function<JobRows(long)>& run,
-               const std::function<void(const JobRows&)>& sink) override {
+  void execute(const std::vector<long>& pending, const std::function<std::string(long)>& run,
+               const std::function<void(const std::string&)>& sink) {
     std::size_t next = 0;
     std::mutex mutex;
     std::exception_ptr failure;
@@ -114,7 +122,7 @@ class MpiExecutor final : public JobExecutor {
     for (std::size_t r = 1; r < stopped_.size(); ++r) {
       if (stopped_[r]) continue;
       MPI_Status status;
-      receive(static_cast<int>(r), status);  // its kReady, or the rows of a job now discarded
+      receive(static_cast<int>(r), status);  // its kReady, or the result of a job now discarded
       send(static_cast<int>(r), kStop, "");
       stopped_[r] = true;
     }
@@ -130,7 +138,7 @@ class MpiExecutor final : public JobExecutor {
       const int worker = status.MPI_SOURCE;
       if (status.MPI_TAG == kRows && !failure) {
         try {
-          sink(decode(text));
+          sink(text);
         } catch (...) {
           failure = std::current_exception();
         }
@@ -158,39 +166,89 @@ class MpiExecutor final : public JobExecutor {
   int local_;
 };
 
-// A worker rank: computes the jobs rank 0 sends until told to stop.
-void serve_jobs(int argc, char** argv) {
-  std::string setup_error;
-  std::unique_ptr<regbench::scenarios::JobRunner> runner;
-  try {
-    runner = std::make_unique<regbench::scenarios::JobRunner>(
-        regbench::cli::run_config_from(regbench::cli::parse_run_args(argc, argv)));
-  } catch (const std::exception& e) {
-    setup_error = e.what();  // rank 0 fails the same way and reports it; wait for its kStop
+// The farm as a run's executor (journal rows as text) and as a solve's window executor.
+class MpiJobExecutor final : public JobExecutor {
+ public:
+  explicit MpiJobExecutor(MpiFarm& farm) : farm_(farm) {}
+  void execute(const std::vector<long>& pending, const std::function<JobRows(long)>& run,
+               const std::function<void(const JobRows&)>& sink) override {
+    farm_.execute(pending, [&](long job) { return encode(run(job)); },
+                  [&](const std::string& text) { sink(decode(text)); });
   }
+
+ private:
+  MpiFarm& farm_;
+};
+
+class MpiWindowExecutor final : public WindowExecutor {
+ public:
+  explicit MpiWindowExecutor(MpiFarm& farm) : farm_(farm) {}
+  void execute(const std::vector<long>& windows, const std::function<std::string(long)>& solve,
+               const std::function<void(const std::string&)>& sink) override {
+    farm_.execute(windows, solve, sink);
+  }
+
+ private:
+  MpiFarm& farm_;
+};
+
+// What a worker computes: job number → its result as text.
+using JobFunction = std::function<std::string(long)>;
+
+// A run's jobs: the journal rows of job j.
+JobFunction run_jobs(int argc, char** argv) {
+  auto runner = std::make_shared<regbench::scenarios::JobRunner>(
+      regbench::cli::run_config_from(regbench::cli::parse_run_args(argc, argv)));
+  return [runner](long job) { return encode((*runner)(job)); };
+}
+
+// A windowed solve's jobs: the record of window w.
+JobFunction solve_windows(int argc, char** argv) {
+  auto input = std::make_shared<regbench::cli::SolveInput>(regbench::cli::solve_input(argc, argv));
+  if (!input->request.windows) throw std::runtime_error("no --window: a solve has no windows to share");
+  auto windows = std::make_shared<regbench::scenarios::WindowedSolve>(input->dataset, input->request,
+                                                                      *input->request.windows);
+  return [input, windows](long w) { return windows->solve(w); };
+}
+
+// A worker rank: computes the jobs rank 0 sends until told to stop, setting up (`setup`: reading
+// the configuration or the data) when the first job comes, so that a rank sent none reads nothing.
+void serve_jobs(const std::function<JobFunction()>& setup) {
+  std::string setup_error;
+  JobFunction job;
   send(0, kReady, "");
   for (;;) {
     MPI_Status status;
     const std::string text = receive(0, status);
     if (status.MPI_TAG == kStop) return;
     try {
-      if (!runner) throw std::runtime_error(setup_error);
-      send(0, kRows, encode((*runner)(std::stol(text))));
+      if (!job && setup_error.empty()) try {
+          job = setup();
+        } catch (const std::exception& e) {
+          setup_error = e.what();  // rank 0 fails the same way and reports it
+        }
+      if (!job) throw std::runtime_error(setup_error);
+      send(0, kRows, job(std::stol(text)));
     } catch (const std::exception& e) {
       send(0, kError, e.what());
     }
   }
 }
 
-int coordinate(int argc, char** argv, int ranks) {
+// Rank 0: the command with its jobs farmed out; 2 for bad input, as the command's own status.
+int coordinate(const std::string& command, int argc, char** argv, int ranks) {
   int status = 0;
-  // Rank 0 computes jobs too, on as many local threads as --threads asks (default 1: the other
-  // ranks usually fill the other cores).
-  const regbench::cli::Args args = regbench::cli::parse_run_args(argc, argv);
-  const int local = static_cast<int>(args.integer("--threads", 1, 1, regbench::kMaxThreads));
-  MpiExecutor executor(ranks, local);
+  // Rank 0 computes jobs too: a run on as many local threads as --threads asks (default 1: the
+  // other ranks usually fill the other cores), a solve on one (each window's methods use --threads).
+  int local = 1;
+  if (command == "run")
+    local = static_cast<int>(regbench::cli::parse_run_args(argc, argv).integer("--threads", 1, 1, regbench::kMaxThreads));
+  MpiFarm farm(ranks, local);
+  MpiJobExecutor jobs(farm);
+  MpiWindowExecutor windows(farm);
   try {
-    status = regbench::cli::cmd_run_with(argc, argv, &executor);
+    status = command == "run" ? regbench::cli::cmd_run_with(argc, argv, &jobs)
+                              : regbench::cli::cmd_solve_with(argc, argv, &windows);
   } catch (const regbench::InputError& e) {
     std::cerr << "regbench-mpi: " << e.what() << "\n";
     status = 2;
@@ -198,7 +256,7 @@ int coordinate(int argc, char** argv, int ranks) {
     std::cerr << "regbench-mpi: " << e.what() << "\n";
     status = 1;
   }
-  executor.release_workers();
+  farm.release_workers();
   return status;
 }
 
@@ -211,19 +269,22 @@ int main(int argc, char** argv) {
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
   MPI_Comm_size(MPI_COMM_WORLD, &ranks);
   int status = 0;
-  if (argc < 2 || std::string(argv[1]) != "run") {
-    if (rank == 0) std::cerr << "usage: mpirun -n R regbench-mpi run SCENARIO [regbench run options]\n";
+  const std::string command = argc >= 2 ? argv[1] : "";
+  if (command != "run" && command != "solve") {
+    if (rank == 0)
+      std::cerr << "usage: mpirun -n R regbench-mpi run SCENARIO [regbench run options]\n"
+                   "       mpirun -n R regbench-mpi solve --window W [regbench solve options]\n";
     status = 2;
   } else if (rank == 0) {
     try {
-      status = coordinate(argc, argv, ranks);
+      status = coordinate(command, argc, argv, ranks);
     } catch (const regbench::InputError& e) {  // the arguments themselves
       std::cerr << "regbench-mpi: " << e.what() << "\n";
-      MpiExecutor(ranks, 0).release_workers();
+      MpiFarm(ranks, 0).release_workers();
       status = 2;
     }
   } else {
-    serve_jobs(argc, argv);
+    serve_jobs([&] { return command == "run" ? run_jobs(argc, argv) : solve_windows(argc, argv); });
   }
   // Every rank returns rank 0's status, so that mpirun's exit status is the run's.
   MPI_Bcast(&status, 1, MPI_INT, 0, MPI_COMM_WORLD);

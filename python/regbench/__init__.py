@@ -76,7 +76,7 @@ def _plots_source(plots):
 
 
 def solve(sensors, plots, methods=None, options=None, max_evaluations=10000, seed=1, threads=1,
-          window=None, overlap=0.0, false_alarm=0.05):
+          window=None, overlap=0.0, false_alarm=0.05, window_shard=None, window_parts=None):
     """Registers recorded data, as ``regbench solve`` does; returns the RESULT.json content.
 
     sensors: the SENSORS.json content as a dict, or its path.
@@ -86,6 +86,10 @@ def solve(sensors, plots, methods=None, options=None, max_evaluations=10000, see
     window, overlap, false_alarm: as ``solve --window W --overlap O --false-alarm A`` (seconds;
         None: no windowed solve); the result then holds "windowed" (per window biases with
         sigma, their fusion, the consistency and change-point tests).
+    window_shard: "K/N", as ``--window-shard K/N``: only block K of N of the windows is solved and
+        the result is that part (a dict; save it as JSON for the merge).
+    window_parts: paths of part files, as ``--window-part``: the windows are taken from them (every
+        block 1..N of one N, of the same data, methods and window options) instead of solved.
     """
     if isinstance(methods, str):
         methods = [methods]
@@ -94,7 +98,9 @@ def solve(sensors, plots, methods=None, options=None, max_evaluations=10000, see
     text = _regbench.solve(s_is_path, s_value, s_name, p_is_path, p_value, p_name,
                            list(methods or []), json.dumps(options or {}), int(max_evaluations),
                            int(seed), int(threads),
-                           None if window is None else float(window), float(overlap), float(false_alarm))
+                           None if window is None else float(window), float(overlap), float(false_alarm),
+                           None if window_shard is None else str(window_shard),
+                           [os.fspath(p) for p in (window_parts or [])])
     return json.loads(text)
 
 
@@ -120,12 +126,15 @@ def simulate(preset_or_spec, seed=1, trial=0, grid_point=0):
 
 
 def run(preset_or_spec, trials=None, threads=None, methods=None, seed=None, max_evaluations=None,
-        out=None):
+        out=None, window=None, overlap=0.0, false_alarm=0.05):
     """A Monte Carlo run, as ``regbench run`` (without plots): (trials DataFrame, summary dict).
 
     Defaults come from the scenario's run section, else 20 trials, every method, seed 1, 10,000
     evaluations; threads default to the number of cores. out: keep the run directory there
-    (replaced if present); otherwise a temporary one is used and removed.
+    (replaced if present); otherwise a temporary one is used and removed. window, overlap,
+    false_alarm: as ``run --window W --overlap O --false-alarm A`` (None: the scenario's
+    run.window, if any): every trial is also registered window by window, and the trials gain the
+    window tests' columns (window_varying, window_change_detected, ...).
     """
     if isinstance(methods, str):
         methods = [methods]
@@ -133,7 +142,8 @@ def run(preset_or_spec, trials=None, threads=None, methods=None, seed=None, max_
 
     def go(directory):
         _regbench.run(is_json, value, trials, threads, list(methods) if methods is not None else None, seed,
-                      max_evaluations, directory)
+                      max_evaluations, directory, None if window is None else float(window), float(overlap),
+                      float(false_alarm))
         with open(os.path.join(directory, "summary.json")) as f:
             summary = json.load(f)
         frame = pd.read_csv(os.path.join(directory, "trials.csv"), float_precision="round_trip")

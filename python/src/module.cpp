@@ -72,10 +72,15 @@ std::vector<MethodSpec> solve_methods(const std::vector<std::string>& names, con
 
 std::string solve(const Source& sensors, const Source& plots, const std::vector<std::string>& method_names,
                   const std::string& options_json, long max_evaluations, std::uint64_t seed, long threads,
-                  const std::optional<WindowOptions>& windows) {
+                  const std::optional<WindowOptions>& windows, const std::optional<std::string>& window_shard,
+                  const std::vector<std::string>& window_parts) {
   require_evaluation_budget(max_evaluations, "max_evaluations");
   require_thread_count(threads, "threads");
-  if (windows) check_window_options(*windows);  // before the plots are read, as the CLI
+  SolveRequest checked;  // the window fields, checked before the plots are read, as by the CLI
+  checked.windows = windows;
+  if (window_shard) checked.window_shard = parse_window_shard(*window_shard, "window_shard");
+  for (const std::string& part : window_parts) checked.window_parts.push_back(read_window_part(part));
+  check_window_request(checked);
   const std::vector<MethodSpec> methods = solve_methods(method_names, options_json);
   const auto start = std::chrono::steady_clock::now();
   SensorsFile sf = sensors.is_path ? read_sensors_json(sensors.value)
@@ -93,8 +98,10 @@ std::string solve(const Source& sensors, const Source& plots, const std::vector<
   SolveOutcome solved;
   {
     py::gil_scoped_release release;
-    SolveRequest request{methods, max_evaluations, seed, static_cast<int>(threads), sensors.name, plots.name,
-                         rec.implausible, {}, windows};
+    SolveRequest request = std::move(checked);  // its window fields
+    request.methods = methods, request.max_evaluations = max_evaluations, request.seed = seed;
+    request.threads = static_cast<int>(threads), request.implausible = rec.implausible;
+    request.sensors_file = sensors.name, request.plots_file = plots.name;
     request.alignment.short_track.reported = reported_velocities(rec.kinematics);
     request.read_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     solved = solve_recorded(std::move(rec.dataset), request);
@@ -125,7 +132,8 @@ py::tuple simulate_trial(bool is_json, const std::string& value, std::uint64_t b
 // `regbench run` into out_dir (the Python side reads trials.csv and summary.json back).
 void run(bool is_json, const std::string& value, std::optional<long> trials, std::optional<long> threads,
          std::optional<std::vector<std::string>> methods, std::optional<std::uint64_t> seed,
-         std::optional<long> max_evaluations, const std::string& out_dir) {
+         std::optional<long> max_evaluations, const std::string& out_dir, std::optional<double> window, double overlap,
+         double false_alarm) {
   RunConfig c;
   c.scenario_source = is_json ? "<spec>" : value;
   c.spec = scenario_from(is_json, value);
@@ -143,6 +151,10 @@ void run(bool is_json, const std::string& value, std::optional<long> trials, std
   }
   if (seed) c.seed = *seed;
   if (max_evaluations) c.max_evaluations = *max_evaluations;
+  if (window) {
+    c.window = WindowOptions{*window, overlap, false_alarm};
+    check_window_options(*c.window);
+  }
   const unsigned hw = std::thread::hardware_concurrency();
   const long t = threads ? *threads : std::clamp<long>(hw, 1, kMaxThreads);
   require_thread_count(t, "threads");
@@ -219,11 +231,12 @@ PYBIND11_MODULE(_regbench, m) {
       [](bool sensors_is_path, const std::string& sensors, const std::string& sensors_name, bool plots_is_path,
          const std::string& plots, const std::string& plots_name, const std::vector<std::string>& methods,
          const std::string& options_json, long max_evaluations, std::uint64_t seed, long threads,
-         std::optional<double> window, double overlap, double false_alarm) {
+         std::optional<double> window, double overlap, double false_alarm, std::optional<std::string> window_shard,
+         const std::vector<std::string>& window_parts) {
         std::optional<WindowOptions> windows;
         if (window) windows = WindowOptions{*window, overlap, false_alarm};
         return solve({sensors_is_path, sensors, sensors_name}, {plots_is_path, plots, plots_name}, methods,
-                     options_json, max_evaluations, seed, threads, windows);
+                     options_json, max_evaluations, seed, threads, windows, window_shard, window_parts);
       });
   m.def("simulate", &simulate_trial);
   m.def("run", &run);

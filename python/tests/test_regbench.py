@@ -216,6 +216,25 @@ def test_simulate_reports_a_varying_bias_and_solve_finds_its_step():
     assert len(result["windowed"]["windows"]) == 6
 
 
+def test_windowed_solve_in_parts_equals_one_solve_and_refuses_a_part_of_another(tmp_path):
+    sensors, plots, _ = regbench.simulate(STEP_SPEC, seed=2)
+    one = regbench.solve(sensors, plots, methods=["gls"], window=500)
+    paths = []
+    for k in (1, 2):
+        part = regbench.solve(sensors, plots, methods=["gls"], window=500, window_shard=f"{k}/2")
+        assert "methods" not in part and part["window_part"]["shard"] == f"{k}/2"
+        paths.append(tmp_path / f"part-{k}.json")
+        paths[-1].write_text(json.dumps(part))
+    merged = regbench.solve(sensors, plots, methods=["gls"], window=500, window_parts=paths[::-1])
+    assert strip_timing(merged) == strip_timing(one)
+    with pytest.raises(regbench.InputError, match="window_part.request.window_s"):
+        regbench.solve(sensors, plots, methods=["gls"], window=400, window_parts=paths)
+    with pytest.raises(regbench.InputError, match="block 2/2 missing"):
+        regbench.solve(sensors, plots, methods=["gls"], window=500, window_parts=paths[:1])
+    with pytest.raises(regbench.InputError, match="window_shard"):
+        regbench.solve(sensors, plots, methods=["gls"], window_shard="1/2")
+
+
 @needs_cli
 def test_windowed_solve_equals_the_cli_and_refuses_an_overlap_beyond_the_window(tmp_path):
     (tmp_path / "spec.json").write_text(json.dumps(STEP_SPEC))

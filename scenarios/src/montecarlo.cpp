@@ -123,8 +123,10 @@ namespace {
 
 // The parts of run.json that must agree for two directories to hold the same experiment.
 nlohmann::json identity_of(const nlohmann::json& run) {
-  return {{"scenario", run.at("scenario")}, {"methods", run.at("methods")},
-          {"seed", run.at("seed")}, {"max_evaluations", run.at("max_evaluations")}};
+  nlohmann::json id = {{"scenario", run.at("scenario")}, {"methods", run.at("methods")},
+                       {"seed", run.at("seed")}, {"max_evaluations", run.at("max_evaluations")}};
+  if (run.contains("window")) id["window"] = run.at("window");  // only where set: older runs are unchanged
+  return id;
 }
 
 BiasLayout layout_of(const ScenarioSpec& spec) { return BiasLayout(dataset_skeleton(spec).sensors); }
@@ -164,6 +166,7 @@ nlohmann::json run_json_of(const RunConfig& c, const std::vector<GridPoint>& gri
   j["grid_points"] = grid_json(grid);
   j["reference_method"] = kReferenceMethod;
   j["max_plots"] = c.max_plots;
+  if (c.window) j["window"] = window_options_json(*c.window);
   j["regbench"] = build_identity();  // not part of identity_of: a run resumes across builds
   return j;
 }
@@ -485,8 +488,10 @@ void apply_run_keys(RunConfig& c) {
       c.max_evaluations = v.get<long>();
     } else if (k == "methods") {
       c.methods = parse_method_json(v, file, field);
+    } else if (k == "window") {
+      c.window = parse_window_options(v, field);
     } else {
-      throw InputError(file, 0, field, "unknown key (trials, seed, max_evaluations, methods)");
+      throw InputError(file, 0, field, "unknown key (trials, seed, max_evaluations, methods, window)");
     }
   }
 }
@@ -510,9 +515,9 @@ void require_job_count(long grid_points, long trials) {
                          std::to_string(kMaxJobs) + " jobs per run; split the sweep or use fewer trials");
 }
 
-void parse_shard(const std::string& text, int& k, int& n) {
+void parse_shard(const std::string& text, int& k, int& n, const std::string& field) {
   const auto slash = text.find('/');
-  auto bad = [&] { return InputError("", 0, "--shard", "must be K/N with 1 <= K <= N, not '" + text + "'"); };
+  auto bad = [&] { return InputError("", 0, field, "must be K/N with 1 <= K <= N, not '" + excerpt(text) + "'"); };
   if (slash == std::string::npos) throw bad();
   try {
     std::size_t p1 = 0, p2 = 0;
@@ -609,7 +614,7 @@ MethodRun run_method(const Problem& problem, const MethodSpec& method, long max_
   return run;
 }
 
-std::vector<std::string> trial_columns(const BiasLayout& layout, bool varying) {
+std::vector<std::string> trial_columns(const BiasLayout& layout, bool varying, bool windowed) {
   std::vector<std::string> c = fixed_trial_columns();
   for (const auto& p : layout.parameters())
     for (const char* pre : {"true_", "est_", "err_", "obs_err_", "crlb_sigma_", "epoch_crlb_sigma_", "sd_"})
@@ -617,6 +622,7 @@ std::vector<std::string> trial_columns(const BiasLayout& layout, bool varying) {
   if (varying)
     for (const auto& p : layout.parameters())
       for (const char* pre : {"true_min_", "true_max_"}) c.push_back(pre + p.name);
+  if (windowed) c.insert(c.end(), window_test_columns().begin(), window_test_columns().end());
   c.push_back("message");
   return c;
 }
@@ -750,6 +756,13 @@ JobRows run_job(const GridPoint& point, int trial, const RunConfig& config, cons
         num(truth_max[k]);
       }
     std::string msg = r.message;
+    if (config.window) {
+      const WindowTests tests = problem ? window_tests(problem->dataset(), m, point.spec.alignment, *config.window,
+                                                       config.max_evaluations, seed)
+                                        : WindowTests{std::vector<double>(window_test_columns().size(), kNaN), ""};
+      for (double v : tests.values) num(v);
+      if (!tests.note.empty()) msg += (msg.empty() ? "" : "; ") + tests.note;
+    }
     std::replace(msg.begin(), msg.end(), '\n', ' ');
     row.push_back(msg);
     out.trials += csv_line(row);
@@ -891,7 +904,7 @@ RunStats run_monte_carlo(const RunConfig& config) {
   const nlohmann::json run = run_json_of(config, grid, layout);
   const std::vector<std::string> labels = labels_of(run);
   const bool varies = bias_varies(grid);
-  const auto tcols = trial_columns(layout, varies), rcols = trace_columns(layout);
+  const auto tcols = trial_columns(layout, varies, config.window.has_value()), rcols = trace_columns(layout);
 
   std::error_code ec;
   fs::create_directories(dir, ec);

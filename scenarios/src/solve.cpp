@@ -198,6 +198,16 @@ void mark_rank_deficient(const Problem& P, const ModelSelection& selection, cons
 
 }  // namespace
 
+void check_window_request(const SolveRequest& request) {
+  if (request.windows) check_window_options(*request.windows);
+  if (!request.windows && request.window_shard)
+    throw InputError("", 0, "window_shard", "only with a window (the block of which windows?)");
+  if (!request.windows && !request.window_parts.empty())
+    throw InputError("", 0, "window_parts", "only with a window (the parts of which windows?)");
+  if (request.window_shard && !request.window_parts.empty())
+    throw InputError("", 0, "window_parts", "not with window_shard: a block is solved, parts are merged");
+}
+
 SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request) {
   require_thread_count(request.threads, "threads");
   require_evaluation_budget(request.max_evaluations, "max_evaluations");
@@ -212,9 +222,13 @@ SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request) {
     seconds[name] = std::chrono::duration<double>(now - lap).count();
     lap = now;
   };
+  check_window_request(request);
+  if (request.window_shard) {
+    const WindowedSolve windows(dataset, request, *request.windows);
+    return {solve_window_part(windows, dataset, request, *request.window_shard), true};
+  }
   nlohmann::json windowed;
   if (request.windows) {
-    check_window_options(*request.windows);
     windowed = solve_windows(dataset, request, *request.windows);
     phase_done("windows");
   }

@@ -47,6 +47,7 @@
 #include "regbench/core/problem.hpp"
 #include "regbench/scenarios/csv_table.hpp"
 #include "regbench/scenarios/scenario.hpp"
+#include "regbench/scenarios/windowed.hpp"
 #include "regbench/scenarios/simulate.hpp"
 #include "regbench/scenarios/sweep.hpp"
 
@@ -101,6 +102,9 @@ struct RunConfig {
   bool write_summary = true;
   JobExecutor* executor = nullptr;  // null: threads in this process
   double max_plots = kDefaultMaxPlots;  // per trial (check_size, simulate.hpp)
+  // Set: each method is also run window by window on every trial, and trials.csv gains the window
+  // tests' columns (window_tests, windowed.hpp); the scenario's run.window or `run --window`.
+  std::optional<WindowOptions> window;
   // When set, holds the number of this shard's jobs in the journal as the run goes (for a
   // front end's interrupt message).
   std::atomic<long>* jobs_done = nullptr;
@@ -136,7 +140,7 @@ nlohmann::json read_run_json(const std::string& path);
 // Unknown keys are an InputError naming spec.file and "run.<key>".
 void apply_run_section(RunConfig& config);
 // Parses "K/N" (1 ≤ K ≤ N). InputError otherwise.
-void parse_shard(const std::string& text, int& k, int& n);
+void parse_shard(const std::string& text, int& k, int& n, const std::string& field = "--shard");
 
 struct RunStats {
   long jobs_total = 0;    // jobs of this shard
@@ -203,8 +207,10 @@ MethodRun run_method(const Problem& problem, const MethodSpec& method, long max_
 
 // The columns of trials.csv for a parameter layout (names "A.range", …), in order. Where some
 // grid point's biases vary in time (`bias_varies`), true_ is the mean of b(t) over the sensor's
-// plots and true_min_, true_max_ (its extremes over them) follow the per-parameter columns.
-std::vector<std::string> trial_columns(const BiasLayout& layout, bool bias_varies = false);
+// plots and true_min_, true_max_ (its extremes over them) follow the per-parameter columns; with a
+// window (`windowed`), the window tests' columns (window_test_columns, windowed.hpp) come last
+// before the message.
+std::vector<std::string> trial_columns(const BiasLayout& layout, bool bias_varies = false, bool windowed = false);
 std::vector<std::string> trace_columns(const BiasLayout& layout);
 
 // The rows of one job (all methods), as CSV text for trials.csv and trace.csv.

@@ -20,6 +20,7 @@
 #include "regbench/core/sensor.hpp"
 #include "regbench/scenarios/montecarlo.hpp"
 #include "regbench/scenarios/recorded.hpp"
+#include "regbench/scenarios/window_parts.hpp"
 #include "regbench/scenarios/windowed.hpp"
 
 namespace regbench::scenarios {
@@ -34,6 +35,11 @@ struct SolveRequest {
   std::vector<ImplausibleRow> implausible;  // the reader's warnings, counted in implausible_rows
   AlignmentOptions alignment;  // mode, short-track options and the plots' reported velocities
   std::optional<WindowOptions> windows;  // set: RESULT.json gains "windowed" (windowed.hpp)
+  // With windows: solve only block K/N of them and return its part file instead of RESULT.json
+  // (window_parts.hpp), or take every window from parts instead of solving them.
+  std::optional<WindowShard> window_shard;
+  std::vector<WindowPart> window_parts;
+  WindowExecutor* window_executor = nullptr;  // who solves the windows (null: in order here)
   double read_seconds = 0.0;   // the caller's reading of the inputs: RESULT.json's seconds.read
 };
 
@@ -54,7 +60,12 @@ struct SolveOutcome {
 };
 
 // Throws InputError (naming request.plots_file) when no problem can be built from the data, or
-// (check_window_options, solve_windows) when the windows cannot be.
+// (check_window_request, solve_windows) when the windows cannot be. With a window shard the
+// result is the part file of that block alone (no whole-span solve).
 SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request);
+
+// The one check of a request's window fields, for every interface: the options, a shard or parts
+// only with windows, not both (InputError naming "window_shard" or "window_parts").
+void check_window_request(const SolveRequest& request);
 
 }  // namespace regbench::scenarios

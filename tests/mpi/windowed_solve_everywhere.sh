@@ -1,0 +1,81 @@
+#!/usr/bin/env bash
+# A windowed solve gives the same RESULT.json (timing aside) whoever solves the windows: one
+# process; regbench-mpi under `mpirun -n 1` and `-n 2`; the Slurm job array's tasks
+# (scripts/slurm/windows.sbatch, run here with the array's environment by hand) and their merge
+# (windows_merge.sbatch), with the parts given in any order. A bad window is exit 2 on every rank.
+#   windowed_solve_everywhere.sh SOURCE_DIR BIN_DIR [MPIEXEC]
+set -euo pipefail
+src=$1
+bin=$2
+mpiexec=${3:-}
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+# The scenario of tests/test_windowed.cpp with a 0.3 deg step of B's azimuth at 1700 s.
+cat >"$work/spec.json" <<'JSON'
+{"name": "windows", "dimension": 2, "duration_s": 4000,
+ "sensors": [
+  {"id": "A", "site": [0, 0, 0], "sigma": {"range_m": 50, "azimuth_deg": 0.1},
+   "bias": {"range_m": {"plus_minus": [100, 400]}, "azimuth_deg": {"plus_minus": [0.1, 1.0]}}, "scan_period_s": 10},
+  {"id": "B", "site": [100000, 0, 0], "sigma": {"range_m": 50, "azimuth_deg": 0.1},
+   "bias": {"range_m": {"plus_minus": [100, 400]}, "azimuth_deg": {"plus_minus": [0.1, 0.9]}},
+   "scan_period_s": 10, "scan_phase_s": [0, 10],
+   "bias_variation": {"azimuth_deg": {"step": {"size": 0.3, "time_s": 1700}}}}],
+ "targets": [{"count": 4, "motion": "constant_velocity", "start": {"x_m": [30000, 70000], "y_m": [-90000, -60000]},
+              "heading_deg": [-8, 8], "speed_mps": 40}]}
+JSON
+"$bin/regbench" simulate "$work/spec.json" --out "$work/data" >/dev/null 2>&1
+data=(--sensors "$work/data/SENSORS.json" --plots "$work/data/PLOTS.csv")
+solve=(--method ml-track --method gls --window 500 --overlap 100)
+"$bin/regbench" solve "${data[@]}" "${solve[@]}" --threads 1 --out "$work/local.json" 2>/dev/null
+# The text of a RESULT.json without its timing fields ("seconds" everywhere).
+untimed() {
+  /usr/bin/python3 -c '
+import json, sys
+def strip(x):
+    if isinstance(x, dict): return {k: strip(v) for k, v in x.items() if k != "seconds"}
+    if isinstance(x, list): return [strip(v) for v in x]
+    return x
+print(json.dumps(strip(json.load(open(sys.argv[1]))), indent=1, sort_keys=True))' "$1"
+}
+same() {
+  cmp -s <(untimed "$work/local.json") <(untimed "$1") ||
+    { echo "$2 differs from the one-process windowed solve:" >&2; diff <(untimed "$work/local.json") <(untimed "$1") | head -20 >&2; exit 1; }
+}
+# The job array of four tasks (more blocks than some windows: 11 windows in 4 blocks), then the merge.
+for k in 3 4 5 6; do
+  SLURM_ARRAY_TASK_ID=$k SLURM_ARRAY_TASK_COUNT=4 SLURM_ARRAY_TASK_MIN=3 SLURM_CPUS_PER_TASK=1 REGBENCH=$bin/regbench \
+    bash "$src/scripts/slurm/windows.sbatch" "$work/data/SENSORS.json" "$work/data/PLOTS.csv" "$work/array" \
+    "${solve[@]}" 2>/dev/null
+done
+REGBENCH=$bin/regbench bash "$src/scripts/slurm/windows_merge.sbatch" "$work/data/SENSORS.json" \
+  "$work/data/PLOTS.csv" "$work/array" "${solve[@]}" 2>/dev/null
+same "$work/array/RESULT.json" "the Slurm array's merge"
+"$bin/regbench" solve "${data[@]}" "${solve[@]}" --out "$work/reversed.json" \
+  --window-part "$work/array/part-4-of-4.json" --window-part "$work/array/part-2-of-4.json" \
+  --window-part "$work/array/part-3-of-4.json" --window-part "$work/array/part-1-of-4.json" 2>/dev/null
+same "$work/reversed.json" "the merge of the parts in reverse order"
+# A part of another solve (another window) is refused, naming the field; nothing is written.
+"$bin/regbench" solve "${data[@]}" --method ml-track --method gls --window 400 --overlap 100 --window-shard 1/1 --threads 1 \
+  --out "$work/other.json" 2>/dev/null
+set +e
+message=$("$bin/regbench" solve "${data[@]}" "${solve[@]}" --window-part "$work/other.json" --out "$work/bad.json" 2>&1)
+status=$?
+set -e
+[ "$status" -eq 2 ] && [[ $message == *"window_part.request.window_s"* ]] ||
+  { echo "a part of another window gave status $status: $message" >&2; exit 1; }
+[ ! -e "$work/bad.json" ] || { echo "a refused merge left bad.json behind" >&2; exit 1; }
+if [ -n "$mpiexec" ]; then
+  for n in 1 2; do
+    timeout 300 "$mpiexec" -n "$n" "$bin/regbench-mpi" solve "${data[@]}" "${solve[@]}" --out "$work/mpi$n.json" 2>/dev/null
+    same "$work/mpi$n.json" "regbench-mpi solve under mpirun -n $n"
+  done
+  set +e
+  timeout 120 "$mpiexec" -n 2 "$bin/regbench-mpi" solve "${data[@]}" --method gls --window 500 --overlap 600 \
+    --out "$work/bad.json" >/dev/null 2>&1
+  status=$?
+  set -e
+  [ "$status" -eq 2 ] || { echo "regbench-mpi solve with a bad overlap gave exit status $status, expected 2" >&2; exit 1; }
+  [ ! -e "$work/bad.json" ] || { echo "a refused MPI solve left bad.json behind" >&2; exit 1; }
+fi
+echo "windowed solve: one process = Slurm array + merge = parts in any order${mpiexec:+ = mpirun -n 1 = -n 2}"
