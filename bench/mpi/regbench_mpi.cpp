@@ -242,7 +242,8 @@ int coordinate(const std::string& command, int argc, char** argv, int ranks) {
   // other ranks usually fill the other cores), a solve on one (each window's methods use --threads).
   int local = 1;
   if (command == "run")
-    local = static_cast<int>(regbench::cli::parse_run_args(argc, argv).integer("--threads", 1, 1, regbench::kMaxThreads));
+    local = static_cast<int>(
+        regbench::cli::parse_run_args(argc, argv).integer("--threads", 1, 1, regbench::kMaxThreads));
   MpiFarm farm(ranks, local);
   MpiJobExecutor jobs(farm);
   MpiWindowExecutor windows(farm);

@@ -212,7 +212,8 @@ WindowEstimate method_estimate(FieldReader r, const MethodSpec& spec, int np, nl
   for (int a = 0; a < np; ++a) {
     p[a] = exact_value(values[static_cast<std::size_t>(a)]);
     const std::vector<FieldReader> row = rows[static_cast<std::size_t>(a)].items();
-    if (row.size() != static_cast<std::size_t>(np)) rows[static_cast<std::size_t>(a)].fail("expected " + std::to_string(np) + " entries");
+    if (row.size() != static_cast<std::size_t>(np))
+      rows[static_cast<std::size_t>(a)].fail("expected " + std::to_string(np) + " entries");
     for (int b = 0; b < np; ++b) c(a, b) = exact_value(row[static_cast<std::size_t>(b)]);
   }
   return estimate_from(c, p);
@@ -337,6 +338,32 @@ struct WindowRecord {
   std::vector<WindowEstimate> estimates;  // per method of the request
 };
 
+// One method's entry of a window record: as RESULT.json shows it, and where the method gave a
+// covariance of every parameter its "params" and "covariance" (written exactly) for the fusion.
+nlohmann::json method_record(const Problem& problem, const MethodSpec& spec, const MethodRun& run) {
+  const int np = problem.num_parameters();
+  nlohmann::json r = {{"method", spec.id()}, {"ok", run.ok}, {"message", run.result.message},
+                      {"termination", termination_name(run.ok ? run.result.termination : Termination::kFailed)}};
+  if (run.refused) r["refused"] = true;  // the window's data, not the solve's input: reported here
+  if (!run.ok) return r;
+  r["biases"] = biases_to_json(problem.sensors(), run.result.biases);
+  if (!run.result.covariance || run.result.covariance->rows() != np) return r;
+  const MatrixXd& c = *run.result.covariance;
+  r["sigma"] = per_parameter(problem.layout(), problem.sensors(),
+                             Eigen::Map<const VectorXd>(covariance_sigmas(c).data(), np));
+  if (static_cast<int>(run.result.params.size()) != np) return r;
+  nlohmann::json params = nlohmann::json::array(), cov = nlohmann::json::array();
+  for (int a = 0; a < np; ++a) {
+    params.push_back(exact(run.result.params[static_cast<std::size_t>(a)]));
+    nlohmann::json row = nlohmann::json::array();
+    for (int b = 0; b < np; ++b) row.push_back(exact(c(a, b)));
+    cov.push_back(row);
+  }
+  r["params"] = params;
+  r["covariance"] = cov;
+  return r;
+}
+
 }  // namespace
 
 WindowShard parse_window_shard(const std::string& text, const std::string& field) {
@@ -361,14 +388,12 @@ std::vector<long> WindowedSolve::shard_windows(const WindowShard& shard) const {
   return out;
 }
 
-// The record: the window's RESULT.json entry, each method's entry carrying its parameters and
-// covariance ("params", "covariance", written exactly) where it gave one for fusion.
+// The record: the window's RESULT.json entry, its methods' entries as method_record writes them.
 std::string WindowedSolve::solve(long index) const {
   const Window& w = windows_.at(static_cast<std::size_t>(index));
   WindowData data = window_data(dataset_, request_, w);
   nlohmann::json j = {{"index", w.index}, {"begin_s", w.begin_s}, {"end_s", w.end_s}, {"fused", w.fused},
                       {"plots", data.dataset.plots.size()}, {"targets", data.targets.size()}};
-  const int np = layout_.size();
   auto mark = [&](const std::string& status, const std::string& reason) {
     j["status"] = status;
     j["reason"] = reason;
@@ -384,33 +409,7 @@ std::string WindowedSolve::solve(long index) const {
   nlohmann::json methods = nlohmann::json::array();
   for (const MethodSpec& spec : request_.methods) {
     const MethodRun run = run_method(*problem, spec, request_.max_evaluations, request_.seed, request_.threads);
-    nlohmann::json r = {{"method", spec.id()}, {"ok", run.ok}, {"message", run.result.message},
-                        {"termination", termination_name(run.ok ? run.result.termination : Termination::kFailed)}};
-    if (run.refused) r["refused"] = true;  // the window's data, not the solve's input: reported here
-    if (!run.ok) {
-      methods.push_back(r);
-      continue;
-    }
-    r["biases"] = biases_to_json(problem->sensors(), run.result.biases);
-    if (!run.result.covariance || run.result.covariance->rows() != np) {
-      methods.push_back(r);
-      continue;
-    }
-    const MatrixXd& c = *run.result.covariance;
-    r["sigma"] = per_parameter(problem->layout(), problem->sensors(),
-                               Eigen::Map<const VectorXd>(covariance_sigmas(c).data(), np));
-    if (static_cast<int>(run.result.params.size()) == np) {
-      nlohmann::json params = nlohmann::json::array(), cov = nlohmann::json::array();
-      for (int a = 0; a < np; ++a) {
-        params.push_back(exact(run.result.params[static_cast<std::size_t>(a)]));
-        nlohmann::json row = nlohmann::json::array();
-        for (int b = 0; b < np; ++b) row.push_back(exact(c(a, b)));
-        cov.push_back(row);
-      }
-      r["params"] = params;
-      r["covariance"] = cov;
-    }
-    methods.push_back(r);
+    methods.push_back(method_record(*problem, spec, run));
   }
   j["status"] = "solved";
   j["methods"] = methods;
@@ -426,7 +425,8 @@ WindowRecord read_record(FieldReader r, const std::vector<Window>& windows, cons
   FieldReader index = r.at("index");
   out.index = index.as_integer();
   if (out.index < 0 || out.index >= static_cast<long>(windows.size()))
-    index.fail("no window " + std::to_string(out.index) + " in this solve (it has " + std::to_string(windows.size()) + ")");
+    index.fail("no window " + std::to_string(out.index) + " in this solve (it has " +
+               std::to_string(windows.size()) + ")");
   const Window& w = windows[static_cast<std::size_t>(out.index)];
   if (r.at("begin_s").as_number() != w.begin_s || r.at("end_s").as_number() != w.end_s ||
       r.at("fused").as_bool() != w.fused)
@@ -543,7 +543,8 @@ nlohmann::json window_options_json(const WindowOptions& o) {
 }
 
 WindowOptions parse_window_options(const nlohmann::json& j, const std::string& field) {
-  if (!j.is_object()) throw InputError("", 0, field, "must be an object {\"window_s\", \"overlap_s\", \"false_alarm\"}");
+  if (!j.is_object())
+    throw InputError("", 0, field, "must be an object {\"window_s\", \"overlap_s\", \"false_alarm\"}");
   WindowOptions o;
   for (const auto& [key, value] : j.items()) {
     double* target = key == "window_s" ? &o.window_s : key == "overlap_s" ? &o.overlap_s
@@ -581,7 +582,8 @@ std::vector<std::string> solve_records(const WindowedSolve& solve, const std::ve
 
 nlohmann::json solve_windows(const Dataset& dataset, const SolveRequest& request, const WindowOptions& options) {
   const WindowedSolve solve(dataset, request, options);
-  if (!request.window_parts.empty()) return solve.combine(records_from_parts(request.window_parts, solve, dataset, request));
+  if (!request.window_parts.empty())
+    return solve.combine(records_from_parts(request.window_parts, solve, dataset, request));
   std::vector<long> all(static_cast<std::size_t>(solve.count()));
   for (long w = 0; w < solve.count(); ++w) all[static_cast<std::size_t>(w)] = w;
   return solve.combine(solve_records(solve, all, request.window_executor));
