@@ -349,4 +349,8 @@ TEST(KalmanMethods, ProcessNoiseOptionsWidenTheCovariance) {
           << c.name << " " << k;
     }
   }
+  // ekf-bias states its bias model when it has a random walk, and only then.
+  EXPECT_NE(run("ekf-bias", p, 10000, {{"process_noise", 1e-3}}).message.find("bias model: random walk"),
+            std::string::npos);
+  EXPECT_EQ(run("ekf-bias", p, 10000, {{"process_noise", 0.0}}).message.find("bias model"), std::string::npos);
 }

@@ -431,6 +431,12 @@ Result EkfBias::solve(const Problem& problem, const Budget& budget, Rng& /*rng*/
     msg << " (stopped: budget of " << budget.max_evaluations << " evaluations reached; the estimate and "
         << "covariance are those of these epochs only: a budget of " << M << " evaluations uses them all)";
   msg << "; mean NIS/dof " << result.objective;
+  if (o_.process_noise > 0.0) {  // the bias model, stated: a random walk of q·σ0 per √s per parameter
+    msg << "; bias model: random walk, sigma per sqrt(s) " << o_.process_noise << " x prior sigma (";
+    for (int c = 0; c < P; ++c)
+      msg << (c ? ", " : "") << layout.parameter(c).name << " " << o_.process_noise * prior.sigma[c];
+    msg << ")";
+  }
   if (f.skipped > 0) msg << "; " << f.skipped << " epoch(s) skipped: innovation covariance not positive";
   if (was_clamped) msg << "; estimate clamped into the bounds";
   if (!unresolved.empty()) msg << "; " << describe_unresolved(unresolved);
