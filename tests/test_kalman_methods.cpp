@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
+#include "regbench/core/chi_square.hpp"
 #include "regbench/core/regbench.hpp"
 #include "regbench/methods/kalman.hpp"
 #include "support/synthetic.hpp"
@@ -27,13 +28,6 @@ Result run(const std::string& name, const Problem& p, long budget = 10000,
 
 std::vector<double> truth_of(const Problem& p, const synth::SyntheticSpec& spec) {
   return p.layout().to_params(spec.truth);
-}
-
-// χ²(k) quantile by Wilson–Hilferty (accurate to < 0.1 % for k in the hundreds).
-double chi2_quantile(double k, double z) {
-  const double a = 2.0 / (9.0 * k);
-  const double c = 1.0 - a + z * std::sqrt(a);
-  return k * c * c * c;
 }
 
 struct Nees {
@@ -61,8 +55,8 @@ Nees monte_carlo_nees(const std::string& name, Make make, int trials,
   Nees out;
   out.mean = sum / trials;
   out.mean_nis = nis / trials;
-  out.lo = chi2_quantile(static_cast<double>(trials * P), -1.959964) / trials;
-  out.hi = chi2_quantile(static_cast<double>(trials * P), 1.959964) / trials;
+  out.lo = chi_square_quantile_at_z(-1.959964, static_cast<double>(trials * P)) / trials;
+  out.hi = chi_square_quantile_at_z(1.959964, static_cast<double>(trials * P)) / trials;
   return out;
 }
 

@@ -8,7 +8,7 @@
 // α = 1e-3 per component (a Bonferroni family of ≤ 9 components per case keeps the family's
 // false-alarm rate below 1 %) and n = 100 trials that interval is about [0.76, 1.24] on the ratio.
 // NEES: Σ_trials eᵀ C⁻¹ e with the method's own covariance C ~ χ²_{nP}, checked at α = 1e-3.
-// The χ² quantiles are the Wilson–Hilferty approximation (relative error < 1e-3 at these dof).
+// The χ² quantiles are exact (core's chi_square_quantile_at_z).
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
@@ -16,6 +16,7 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
+#include "regbench/core/chi_square.hpp"
 #include "regbench/core/regbench.hpp"
 #include "regbench/scenarios/scenario.hpp"
 #include "regbench/scenarios/simulate.hpp"
@@ -27,12 +28,6 @@ using namespace regbench::scenarios;
 namespace {
 
 constexpr double kZ = 3.2905;  // two-sided α = 1e-3
-
-double chi2_quantile(double dof, double z) {
-  const double a = 2.0 / (9.0 * dof);
-  const double c = 1.0 - a + z * std::sqrt(a);
-  return dof * c * c * c;
-}
 
 struct Tally {
   std::vector<std::string> names;
@@ -79,7 +74,7 @@ Tally run_trials(const nlohmann::json& spec_json, int trials, const nlohmann::js
 
 void expect_efficient_and_consistent(const Tally& t) {
   const double n = t.trials;
-  const double lo = chi2_quantile(n, -kZ) / n, hi = chi2_quantile(n, kZ) / n;
+  const double lo = chi_square_quantile_at_z(-kZ, n) / n, hi = chi_square_quantile_at_z(kZ, n) / n;
   for (std::size_t p = 0; p < t.names.size(); ++p) {
     const double ratio2 = t.sum_z2[p] / n;
     std::cout << "  " << t.names[p] << " RMSE/raw-plot bound " << std::sqrt(ratio2) << "\n";
@@ -89,8 +84,8 @@ void expect_efficient_and_consistent(const Tally& t) {
   ASSERT_EQ(t.nees_trials, t.trials) << "every trial should give a covariance";
   const double dof = n * t.params;
   std::cout << "  NEES per trial " << t.nees / n << " (expected " << t.params << ")\n";
-  EXPECT_GE(t.nees, chi2_quantile(dof, -kZ)) << "NEES per trial " << t.nees / n;
-  EXPECT_LE(t.nees, chi2_quantile(dof, kZ)) << "NEES per trial " << t.nees / n;
+  EXPECT_GE(t.nees, chi_square_quantile_at_z(-kZ, dof)) << "NEES per trial " << t.nees / n;
+  EXPECT_LE(t.nees, chi_square_quantile_at_z(kZ, dof)) << "NEES per trial " << t.nees / n;
 }
 
 nlohmann::json radar(const std::string& id, std::vector<double> site, double period, double sr, double sa) {

@@ -9,12 +9,13 @@
 //     counts shared plots twice and reports σ 6–23 % below the bound;
 //   - over Monte Carlo trials the empirical RMSE of each component agrees with the reported σ and
 //     with the CRLB σ within the sampling interval of a variance estimate: with T trials,
-//     T·s²/σ² ~ χ²_T, so s/σ lies in [√(χ²_T(lo)/T), √(χ²_T(hi)/T)] (Wilson–Hilferty quantiles at
+//     T·s²/σ² ~ χ²_T, so s/σ lies in [√(χ²_T(lo)/T), √(χ²_T(hi)/T)] (exact quantiles at
 //     ±3.5 standard-normal units: a false alarm about 5e-4 per check, under 1e-2 over the 18).
 #include <gtest/gtest.h>
 
 #include <cmath>
 
+#include "regbench/core/chi_square.hpp"
 #include "regbench/core/regbench.hpp"
 #include "support/synthetic.hpp"
 
@@ -48,13 +49,6 @@ Result solve_whitened(const Problem& p) {
   Rng rng(1);
   p.reset_evaluations();
   return method->solve(p, Budget{10000, 1}, rng);
-}
-
-// Wilson–Hilferty χ² quantile with k degrees of freedom at standard-normal level z.
-double chi2_quantile(double k, double z) {
-  const double a = 2.0 / (9.0 * k);
-  const double c = 1.0 - a + z * std::sqrt(a);
-  return k * c * c * c;
 }
 
 TEST(WhitenedLs, ReportedCovarianceIsTheCrlbWithThreeRadarsIn3D) {
@@ -94,8 +88,8 @@ TEST(WhitenedLs, MonteCarloSpreadAgreesWithReportedSigmaAndTheCrlb) {
     for (int k = 0; k < P; ++k) var[static_cast<std::size_t>(k)] += (*r.covariance)(k, k);
   }
   ASSERT_EQ(with_covariance, kTrials);
-  const double lo = std::sqrt(chi2_quantile(kTrials, -3.5) / kTrials);
-  const double hi = std::sqrt(chi2_quantile(kTrials, 3.5) / kTrials);
+  const double lo = std::sqrt(chi_square_quantile_at_z(-3.5, kTrials) / kTrials);
+  const double hi = std::sqrt(chi_square_quantile_at_z(3.5, kTrials) / kTrials);
   for (int k = 0; k < P; ++k) {
     const auto q = static_cast<std::size_t>(k);
     const double rmse = std::sqrt(sq[q] / kTrials);

@@ -80,6 +80,26 @@ TEST(ChiSquare, TailAndQuantileMatchTheClosedForms) {
       EXPECT_NEAR(1.0 - chi_square_survival(chi_square_quantile(p, k), k), p, 1e-9) << k << " " << p;
 }
 
+TEST(ChiSquare, QuantileAtANormalLevelKeepsItsTailAndWilsonHilfertyApproachesIt) {
+  // k = 2: the quantile with upper tail q is −2 ln q, q = Φ(−z) = erfc(z/√2)/2.
+  for (double z : {-2.0, 0.0, 1.5, 3.5, 8.0, 20.0})
+    EXPECT_NEAR(chi_square_quantile_at_z(z, 2) / (-2.0 * std::log(0.5 * std::erfc(z / std::sqrt(2.0)))),
+                1.0, 1e-10) << z;
+  EXPECT_TRUE(std::isinf(chi_square_quantile_at_z(40.0, 3)));  // the tail underflows: never exceeded
+  // Wilson–Hilferty's relative error falls as k^(−3/2) (its cube-root normal matches the first
+  // terms of the Cornish–Fisher expansion): it shrinks with k, and at k = 1e5 (k^(−3/2) ≈ 3e-8)
+  // 1e-6 leaves a constant of 30 for the level's polynomial factor at |z| <= 3.5.
+  for (double z : {-3.5, -1.0, 1.0, 3.5}) {
+    double previous = 1.0;
+    for (double k : {10.0, 100.0, 1000.0, 1e5}) {
+      const double error = std::abs(chi_square_quantile_wilson_hilferty(z, k) / chi_square_quantile_at_z(z, k) - 1.0);
+      EXPECT_LT(error, previous) << k << " " << z;
+      previous = error;
+    }
+    EXPECT_LT(previous, 1e-6) << z;
+  }
+}
+
 TEST(Windowed, EveryWindowIsReportedAndTheOverlappingOnesAreNotFused) {
   const Simulation sim = simulate(scenario(), derive_seed(1, 0, 0));
   const json w = solve(sim.dataset, "gls", {500.0, 250.0, 0.05})["windowed"];

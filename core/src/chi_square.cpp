@@ -48,20 +48,41 @@ double upper_gamma(double a, double x) {
   return x < a + 1.0 ? 1.0 - lower_series(a, x) : upper_fraction(a, x);
 }
 
+// The x with P(χ²_k > x) = tail, for tail in (0, 1).
+double upper_quantile(double tail, double k) {
+  double lo = 0.0, hi = k + 10.0;
+  while (upper_gamma(0.5 * k, 0.5 * hi) > tail) hi *= 2.0;
+  for (int i = 0; i < 200 && hi - lo > 1e-12 * hi; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (upper_gamma(0.5 * k, 0.5 * mid) > tail ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
 }  // namespace
 
 double chi_square_survival(double x, double k) { return upper_gamma(0.5 * k, 0.5 * x); }
 
 double chi_square_quantile(double p, double k) {
   if (!(p > 0.0 && p < 1.0) || !(k > 0.0)) return std::numeric_limits<double>::quiet_NaN();
-  const double tail = 1.0 - p;
-  double lo = 0.0, hi = k + 10.0;
-  while (chi_square_survival(hi, k) > tail) hi *= 2.0;
-  for (int i = 0; i < 200 && hi - lo > 1e-12 * hi; ++i) {
-    const double mid = 0.5 * (lo + hi);
-    (chi_square_survival(mid, k) > tail ? lo : hi) = mid;
+  return upper_quantile(1.0 - p, k);
+}
+
+double chi_square_quantile_at_z(double z, double k) {
+  if (!(k > 0.0) || std::isnan(z)) return std::numeric_limits<double>::quiet_NaN();
+  if (z > 0.0) {
+    const double tail = 0.5 * std::erfc(z / std::sqrt(2.0));
+    return tail > 0.0 ? upper_quantile(tail, k) : std::numeric_limits<double>::infinity();
   }
-  return 0.5 * (lo + hi);
+  const double p = 0.5 * std::erfc(-z / std::sqrt(2.0));
+  return p > 0.0 ? chi_square_quantile(p, k) : 0.0;
+}
+
+double chi_square_quantile_wilson_hilferty(double z, double k) {
+  if (k <= 0) return 0.0;
+  const double a = 2.0 / (9.0 * k);
+  const double c = 1.0 - a + z * std::sqrt(a);
+  return k * c * c * c;
 }
 
 }  // namespace regbench

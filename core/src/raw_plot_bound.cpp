@@ -10,6 +10,7 @@
 #include <type_traits>
 
 #include "regbench/core/banded_spd.hpp"
+#include "regbench/core/chi_square.hpp"
 #include "regbench/core/evaluation_pool.hpp"
 #include "regbench/core/raw_plots.hpp"
 
@@ -306,14 +307,6 @@ RawPlotBound spline_raw_plot_bound(const Problem& problem, const Biases& at, con
 namespace regbench {
 namespace {
 
-// Wilson–Hilferty approximation of the χ² quantile for `dof` degrees of freedom at normal z.
-double chi2_quantile(double dof, double z) {
-  if (dof <= 0) return 0.0;
-  const double a = 2.0 / (9.0 * dof);
-  const double c = 1.0 - a + z * std::sqrt(a);
-  return dof * c * c * c;
-}
-
 // The normal quantile of p.
 double normal_quantile(double p) {
   // Bisection on erfc: exact to 1e-10, a few dozen evaluations.
@@ -472,16 +465,17 @@ SelectedModel select_model(const Problem& problem, const Biases& at, const Model
     return chi2[c];
   };
   auto rejected = [&](std::size_t c, double x2, int n) {
-    return x2 > chi2_quantile(n - candidates[c].num_parameters(), z);
+    return x2 > chi_square_quantile_wilson_hilferty(z, n - candidates[c].num_parameters());
   };
   // The largest χ² threshold, the sparsest candidate's: every candidate has the same residual rows
   // (those of the target's plots), known once any candidate was fitted.
   auto sparsest_threshold = [&] {
     const int n = *std::max_element(rows.begin(), rows.end());
-    return chi2_quantile(n - candidates[0].num_parameters(), z);
+    return chi_square_quantile_wilson_hilferty(z, n - candidates[0].num_parameters());
   };
   auto lr_threshold = [&](std::size_t c) {
-    return chi2_quantile(candidates[c + 1].num_parameters() - candidates[c].num_parameters(), z);
+    return chi_square_quantile_wilson_hilferty(
+        z, candidates[c + 1].num_parameters() - candidates[c].num_parameters());
   };
   std::size_t chosen = candidates.size() - 1;
   bool decided = false;

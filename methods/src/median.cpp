@@ -5,7 +5,7 @@
 // restricted to the window, relinearised `iterations` times from zero). A gross error in one plot
 // spoils the epochs that use it; to keep one bad plot from spoiling its whole window, each window
 // fit is followed by a χ² gate: while the largest per-epoch statistic dᵀ Cov⁻¹ d (at the window's
-// estimate) exceeds the Wilson–Hilferty χ² quantile at the standard-normal level `gate`, that epoch
+// estimate) exceeds the χ² quantile at the standard-normal level `gate`, that epoch
 // is dropped and the window refitted from zero, at most max_drop_fraction of its epochs (gate = 0
 // turns the gate off). The answer is the component-wise median of the window estimates whose
 // normal equations are full rank: up to half of the windows may be arbitrarily wrong without
@@ -34,6 +34,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/QR>
 
+#include "regbench/core/chi_square.hpp"
 #include "regbench/core/error.hpp"
 #include "regbench/core/registry.hpp"
 #include "regbench/methods/linearised.hpp"
@@ -70,15 +71,6 @@ Whitened whiten(const EpochSystem& sys) {
   out.chi2 = sys.d.dot(inv * sys.d);
   out.W = sys.weight * inv;
   return out;
-}
-
-// Wilson–Hilferty approximation of the χ² quantile with `dof` degrees of freedom at the
-// standard-normal level z.
-double chi2_quantile(int dof, double z) {
-  const double k = static_cast<double>(dof);
-  const double a = 2.0 / (9.0 * k);
-  const double c = 1.0 - a + z * std::sqrt(a);
-  return k * c * c * c;
 }
 
 double median_of(std::vector<double> v) {
@@ -156,6 +148,14 @@ class MedianMethod : public Method {
     const int n = problem.num_parameters();
     WindowFit fit;
     GaussNewton gn;
+    // The gate's χ² threshold per epoch size (memoised: an epoch has one of a few sizes).
+    std::vector<double> thresholds;
+    auto gate_threshold = [&](int dof) {
+      if (thresholds.size() <= static_cast<std::size_t>(dof)) thresholds.resize(static_cast<std::size_t>(dof) + 1, -1.0);
+      double& t = thresholds[static_cast<std::size_t>(dof)];
+      if (t < 0.0) t = chi_square_quantile_at_z(o_.gate, dof);
+      return t;
+    };
     while (true) {
       auto assemble = [&](const std::vector<double>& x) {
         *epoch_passes += static_cast<double>(active.size());
@@ -179,7 +179,7 @@ class MedianMethod : public Method {
         const EpochSystem sys = epoch_system(problem, active[a], b, Contrasts::kFirst, true);
         if (sys.d.size() == 0) continue;
         const double ratio =
-            whiten(sys).chi2 / chi2_quantile(static_cast<int>(sys.d.size()), o_.gate);
+            whiten(sys).chi2 / gate_threshold(static_cast<int>(sys.d.size()));
         if (ratio > worst_ratio) {
           worst_ratio = ratio;
           worst_at = a;
@@ -331,7 +331,7 @@ REGBENCH_REGISTER_METHOD(MethodInfo{
     "errors), then the component-wise median of the window estimates (docs/methods.md §8)",
     "window (10): epochs per window estimate\n"
     "iterations (5): linearisation passes per window fit\n"
-    "gate (3.5): standard-normal level of the per-epoch chi-square gate (Wilson-Hilferty); 0 = off\n"
+    "gate (3.5): standard-normal level of the per-epoch chi-square gate; 0 = off\n"
     "max_drop_fraction (0.5): at most this fraction of a window's epochs is dropped by the gate\n"
     "windows (interleaved): 'interleaved' = window w of W takes every W-th epoch, so that every "
     "window sees the whole geometry; 'consecutive' = runs of consecutive epochs of one target "
