@@ -14,6 +14,7 @@
 #include "regbench/core/metrics.hpp"
 #include "regbench/core/observability.hpp"
 #include "regbench/core/problem.hpp"
+#include "regbench/core/statistics.hpp"
 #include "regbench/core/units.hpp"
 #include "regbench/scenarios/scenario.hpp"
 #include "regbench/scenarios/simulate.hpp"
@@ -75,11 +76,6 @@ double stddev(const std::vector<double>& v) {
   double s = 0;
   for (double x : v) s += (x - m) * (x - m);
   return std::sqrt(s / static_cast<double>(v.size() - 1));
-}
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  const std::size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
 }  // namespace

@@ -37,6 +37,7 @@
 #include "regbench/core/chi_square.hpp"
 #include "regbench/core/error.hpp"
 #include "regbench/core/registry.hpp"
+#include "regbench/core/statistics.hpp"
 #include "regbench/methods/linearised.hpp"
 #include "regbench/methods/stopwatch.hpp"
 
@@ -73,12 +74,6 @@ Whitened whiten(const EpochSystem& sys) {
   return out;
 }
 
-double median_of(std::vector<double> v) {
-  const std::size_t n = v.size();
-  std::sort(v.begin(), v.end());
-  return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
 // One window's fit: its estimate, whether its own normal equations were full rank on the observable
 // subspace, and the epochs the gate dropped.
 struct WindowFit {
@@ -103,7 +98,7 @@ std::vector<double> median_point(const observable::Subspace& s, const std::vecto
   for (std::size_t j = 0; j < s.pivots.size(); ++j) {
     std::vector<double> v;
     for (const auto& c : coords) v.push_back(c[s.pivots[j]]);
-    y[static_cast<Eigen::Index>(j)] = median_of(std::move(v));
+    y[static_cast<Eigen::Index>(j)] = median(std::move(v));
   }
   const Eigen::VectorXd x = origin + s.coordinates * y;
   return std::vector<double>(x.data(), x.data() + P);

@@ -15,6 +15,12 @@
 
 namespace regbench::scenarios {
 
+nlohmann::json json_number(double v) {
+  if (std::isnan(v)) return nullptr;
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  return v;
+}
+
 long line_of(const JsonLines* lines, std::string path) {
   if (!lines) return 0;
   while (!path.empty()) {

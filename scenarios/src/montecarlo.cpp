@@ -36,15 +36,6 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-std::uint64_t fnv1a(const std::string& s) {
-  std::uint64_t h = 1469598103934665603ULL;
-  for (unsigned char c : s) {
-    h ^= c;
-    h *= 1099511628211ULL;
-  }
-  return h;
-}
-
 const char* kTrialsCsv = "trials.csv";
 const char* kTraceCsv = "trace.csv";
 const char* kTrialsJournal = "trials.partial.csv";

@@ -10,6 +10,7 @@
 
 #include "regbench/core/error.hpp"
 #include "regbench/core/method.hpp"
+#include "regbench/scenarios/json_fields.hpp"
 #include "regbench/scenarios/simulate.hpp"
 
 namespace regbench::scenarios {
@@ -29,20 +30,6 @@ std::string unit_of_parameter(const std::string& name) {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-nlohmann::json num(double v) {
-  if (std::isnan(v)) return nullptr;
-  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
-  return v;
-}
-
-std::uint64_t fnv1a(const std::string& s) {
-  std::uint64_t h = 1469598103934665603ULL;
-  for (unsigned char c : s) {
-    h ^= c;
-    h *= 1099511628211ULL;
-  }
-  return h;
-}
 
 std::vector<double> finite(const std::vector<double>& v) {
   std::vector<double> out;
@@ -83,17 +70,6 @@ double jnum(const nlohmann::json& j) {
 }  // namespace
 
 // ---- statistics ---------------------------------------------------------------------------------
-
-double quantile(std::vector<double> v, double q) {
-  if (v.empty()) return kNaN;
-  std::sort(v.begin(), v.end());
-  const double h = q * static_cast<double>(v.size() - 1);
-  const auto lo = static_cast<std::size_t>(std::floor(h));
-  const std::size_t hi = std::min(lo + 1, v.size() - 1);
-  return v[lo] + (h - static_cast<double>(lo)) * (v[hi] - v[lo]);
-}
-
-double median(std::vector<double> v) { return quantile(std::move(v), 0.5); }
 
 double rms(const std::vector<double>& v) {
   if (v.empty()) return kNaN;
@@ -426,14 +402,14 @@ nlohmann::json summarise(const std::string& trials_csv, const std::string& trace
         e["parameter"] = p;
         e["n"] = err.size();
         const double rmse = rms(err);
-        e["rmse"] = num(rmse);
+        e["rmse"] = json_number(rmse);
         const Interval ci = bootstrap_rms_interval(
             err, derive_seed(0xB0075712A9ULL, static_cast<std::uint64_t>(g), fnv1a(label + "|" + p)));
-        e["rmse_ci95"] = {num(ci.lo), num(ci.hi)};
-        e["mean_error"] = num(mean(err));
+        e["rmse_ci95"] = {json_number(ci.lo), json_number(ci.hi)};
+        e["mean_error"] = json_number(mean(err));
         const double crlb_sigma = group.crlb[pk].rms();
-        e["crlb_sigma"] = num(crlb_sigma);
-        e["epoch_crlb_sigma"] = num(group.epoch_crlb[pk].rms());
+        e["crlb_sigma"] = json_number(crlb_sigma);
+        e["epoch_crlb_sigma"] = json_number(group.epoch_crlb[pk].rms());
         // A bound wider than the search interval says nothing about an estimate held inside it.
         const double half = half_width(gi < observability.size() ? observability[gi] : nlohmann::json(), p);
         if (crlb_sigma > half) {
@@ -441,18 +417,18 @@ nlohmann::json summarise(const std::string& trials_csv, const std::string& trace
           e["efficiency_note"] = "the bound exceeds the search half-width (" + std::to_string(half) +
                                  "): no efficiency figure";
         } else {
-          e["efficiency"] = num(rmse / crlb_sigma);
+          e["efficiency"] = json_number(rmse / crlb_sigma);
         }
-        if (any_deficient) e["observable_rmse"] = num(group.observable_error[pk].rms());
-        e["method_sigma_median"] = num(median(sd));
+        if (any_deficient) e["observable_rmse"] = json_number(group.observable_error[pk].rms());
+        e["method_sigma_median"] = json_number(median(sd));
         pj.push_back(e);
       }
       m["parameters"] = pj;
-      m["norm_error_median"] = num(median(finite(column("norm_error"))));
-      m["obs_norm_error_median"] = num(median(finite(column("obs_norm_error"))));
-      m["residual_rms_m"] = {{"before", num(median(finite(column("residual_rms_before_m"))))},
-                             {"after", num(median(finite(column("residual_rms_after_m"))))},
-                             {"truth", num(median(finite(column("residual_rms_truth_m"))))}};
+      m["norm_error_median"] = json_number(median(finite(column("norm_error"))));
+      m["obs_norm_error_median"] = json_number(median(finite(column("obs_norm_error"))));
+      m["residual_rms_m"] = {{"before", json_number(median(finite(column("residual_rms_before_m"))))},
+                             {"after", json_number(median(finite(column("residual_rms_after_m"))))},
+                             {"truth", json_number(median(finite(column("residual_rms_truth_m"))))}};
       nlohmann::json pf;
       for (const char* stage : {"before", "after"}) {
         nlohmann::json s, a;
@@ -460,16 +436,16 @@ nlohmann::json summarise(const std::string& trials_csv, const std::string& trace
           const auto v = finite(column(std::string(stage) + "_" + f));
           std::vector<double> absv;
           for (double x : v) absv.push_back(std::fabs(x));
-          s[f] = num(median(v));
-          a[f] = num(median(absv));
+          s[f] = json_number(median(v));
+          a[f] = json_number(median(absv));
         }
         pf[stage] = s;
         pf[std::string(stage) + "_abs"] = a;
       }
       m["pair_figures_median"] = pf;
       const auto wall = finite(column("wall_s"));
-      m["runtime_s"] = {{"median", num(median(wall))}, {"q1", num(quantile(wall, 0.25))},
-                        {"q3", num(quantile(wall, 0.75))}};
+      m["runtime_s"] = {{"median", json_number(median(wall))}, {"q1", json_number(quantile(wall, 0.25))},
+                        {"q3", json_number(quantile(wall, 0.75))}};
       const auto evals = finite(column("evaluations"));
       // What one evaluation costs: methods evaluate different objectives (a raw-plot likelihood,
       // the paper's epoch objective, a filter step), so a budget in evaluations is not one in time.
@@ -478,8 +454,8 @@ nlohmann::json summarise(const std::string& trials_csv, const std::string& trace
         const double w = column("wall_s")[i], e = column("evaluations")[i];
         if (std::isfinite(w) && e > 0) per_evaluation.push_back(w / e);
       }
-      m["seconds_per_evaluation"] = num(median(per_evaluation));
-      m["evaluations"] = {{"median", num(median(evals))},
+      m["seconds_per_evaluation"] = json_number(median(per_evaluation));
+      m["evaluations"] = {{"median", json_number(median(evals))},
                           {"max", evals.empty() ? nlohmann::json(nullptr)
                                                 : nlohmann::json(*std::max_element(evals.begin(), evals.end()))}};
       // Paired comparison with the reference.
@@ -499,7 +475,7 @@ nlohmann::json summarise(const std::string& trials_csv, const std::string& trace
             {"reference", reference},
             {"pairs", diffs.size()},
             {"win_rate", diffs.empty() ? nlohmann::json(nullptr) : nlohmann::json(wins / static_cast<double>(diffs.size()))},
-            {"median_difference", num(median(diffs))},
+            {"median_difference", json_number(median(diffs))},
             {"wilcoxon_w_plus", w.w_plus},
             {"wilcoxon_n", w.n},
             {"wilcoxon_p", w.p_value},

@@ -10,6 +10,7 @@
 #include "regbench/core/metrics.hpp"
 #include "regbench/core/observability.hpp"
 #include "regbench/core/raw_plot_bound.hpp"
+#include "regbench/scenarios/json_fields.hpp"
 #include "regbench/core/problem.hpp"
 #include "regbench/core/registry.hpp"
 #include "regbench/core/version.hpp"
@@ -20,12 +21,6 @@ namespace regbench::scenarios {
 
 namespace {
 
-nlohmann::json num(double v) {
-  if (std::isnan(v)) return nullptr;
-  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
-  return v;
-}
-
 // Per sensor id, per free component field: values from a parameter vector (null where NaN).
 nlohmann::json per_sensor(const Problem& problem, const std::vector<double>& values) {
   nlohmann::json j = nlohmann::json::object();
@@ -34,7 +29,7 @@ nlohmann::json per_sensor(const Problem& problem, const std::vector<double>& val
     nlohmann::json s = nlohmann::json::object();
     for (BiasComponent c : kAllBiasComponents) {
       const int k = layout.index_of(i, c);
-      if (k >= 0) s[std::string(component_field(c))] = num(values[static_cast<std::size_t>(k)]);
+      if (k >= 0) s[std::string(component_field(c))] = json_number(values[static_cast<std::size_t>(k)]);
     }
     j[problem.sensors()[i].id] = s;
   }
@@ -77,8 +72,8 @@ nlohmann::json implausible_json(const std::vector<ImplausibleRow>& rows) {
 }
 
 nlohmann::json figures_json(const PairFigures& f) {
-  return {{"epochs", f.epochs}, {"range_mean_m", num(f.range_mean_m)}, {"range_rms_m", num(f.range_rms_m)},
-          {"azimuth_mean_deg", num(f.azimuth_mean_deg)}, {"azimuth_rms_deg", num(f.azimuth_rms_deg)}};
+  return {{"epochs", f.epochs}, {"range_mean_m", json_number(f.range_mean_m)}, {"range_rms_m", json_number(f.range_rms_m)},
+          {"azimuth_mean_deg", json_number(f.azimuth_mean_deg)}, {"azimuth_rms_deg", json_number(f.azimuth_rms_deg)}};
 }
 
 // One method's entry of RESULT.json. Only finite numbers go with ok: a method without a
@@ -106,7 +101,7 @@ nlohmann::json method_json(const Problem& P, const MethodSpec& m, const MethodRu
   else
     r["objective_note"] = "not evaluated at the answer (no budget left)";
   if (!P.alignment_built()) return r;  // the epoch figures need the aligned epochs
-  r["residual_rms_after_m"] = num(residual_rms(P, res.biases));
+  r["residual_rms_after_m"] = json_number(residual_rms(P, res.biases));
   if (P.num_sensors() >= 2) r["pair_figures_after"] = figures_json(pair_figures(P, res.biases, 0, 1));
   return r;
 }
@@ -239,7 +234,7 @@ SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request) {
   nlohmann::json names = nlohmann::json::array();
   for (const auto& p : P.layout().parameters()) names.push_back(p.name);
   out["parameters"] = names;
-  if (P.alignment_built()) out["residual_rms_before_m"] = num(residual_rms(P, zero));
+  if (P.alignment_built()) out["residual_rms_before_m"] = json_number(residual_rms(P, zero));
   out["implausible_rows"] = implausible_json(request.implausible);
   if (P.alignment_built() && P.num_sensors() >= 2) out["pair_figures_before"] = figures_json(pair_figures(P, zero, 0, 1));
 
@@ -278,10 +273,10 @@ SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request) {
   oj["rank"] = obs.rank;
   oj["parameters"] = obs.num_parameters;
   oj["full_rank"] = obs.full_rank;
-  oj["condition"] = num(obs.condition);
+  oj["condition"] = json_number(obs.condition);
   nlohmann::json un = nlohmann::json::array(), weak = nlohmann::json::array();
   for (const auto& d : obs.unobservable) un.push_back(d.words);
-  for (const auto& d : obs.weak) weak.push_back({{"direction", d.words}, {"crlb_sigma", num(d.sigma)}});
+  for (const auto& d : obs.weak) weak.push_back({{"direction", d.words}, {"crlb_sigma", json_number(d.sigma)}});
   oj["unobservable"] = un;
   oj["weak"] = weak;
   oj["summary"] = obs.summary();

@@ -27,6 +27,9 @@
 
 namespace regbench::scenarios {
 
+// A number as the outputs write it: NaN as null, ±infinity as "inf" / "-inf" (JSON has neither).
+nlohmann::json json_number(double v);
+
 // The line (1-based) of every field path of a document: "sensors[1].sigma.range_m" → 14.
 using JsonLines = std::map<std::string, long>;
 // The line of `path`, or of its nearest enclosing field; 0 when unknown (no map, or the root).

@@ -26,14 +26,13 @@
 #include <string>
 #include <vector>
 
+#include "regbench/core/statistics.hpp"
 #include "regbench/scenarios/csv_table.hpp"
 
 namespace regbench::scenarios {
 
 // ---- statistics ---------------------------------------------------------------------------------
-// Quantile with linear interpolation between order statistics (R type 7); NaN when empty.
-double quantile(std::vector<double> values, double q);
-double median(std::vector<double> values);
+// quantile and median: regbench/core/statistics.hpp.
 double rms(const std::vector<double>& values);
 
 struct Interval {
