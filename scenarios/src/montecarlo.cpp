@@ -852,8 +852,11 @@ void check_methods_on_first_trial(const GridPoint& point, const RunConfig& confi
 
 }  // namespace
 
-RunStats run_monte_carlo(const RunConfig& config) {
-  const auto t0 = std::chrono::steady_clock::now();
+namespace {
+
+// The run's own checks, before anything is simulated or written: counts, budget, shard, and every
+// method's options and name.
+void check_run_config(const RunConfig& config) {
   const std::string& dir = config.out_dir;
   if (dir.empty()) throw InputError("", 0, "--out", "no output directory");
   if (config.methods.empty()) throw InputError("", 0, "--methods", "no method to run");
@@ -868,7 +871,10 @@ RunStats run_monte_carlo(const RunConfig& config) {
     require_path_component(m.id(), "", "--methods");         // a label names IOH folders
   }
   require_distinct_methods(config.methods, "--methods");
-  const std::vector<GridPoint> grid = expand_sweep(config.spec);
+}
+
+// Every grid point's trial size against --max-plots, naming the sweep point that is too large.
+void check_grid_sizes(const std::vector<GridPoint>& grid, const RunConfig& config) {
   for (const GridPoint& g : grid) {
     try {
       check_size(g.spec, config.max_plots);
@@ -877,13 +883,14 @@ RunStats run_monte_carlo(const RunConfig& config) {
       throw e.context("at sweep point " + std::to_string(g.index) + " (" + excerpt(g.label) + ")");
     }
   }
-  const BiasLayout layout = common_layout(grid, config.spec.file);
-  check_methods_on_first_trial(grid.front(), config);
-  const nlohmann::json run = run_json_of(config, grid, layout);
-  const std::vector<std::string> labels = labels_of(run);
-  const bool varies = bias_varies(grid);
-  const auto tcols = trial_columns(layout, varies), rcols = trace_columns(layout);
+}
 
+// Creates the directory and the journal: new (after removing a replaced run's files) or, with
+// --resume, rewritten with the complete jobs already there in job order. Returns those jobs.
+std::set<JobKey> open_journal(const RunConfig& config, const nlohmann::json& run,
+                              const std::vector<std::string>& labels, const std::vector<std::string>& tcols,
+                              const std::vector<std::string>& rcols) {
+  const std::string& dir = config.out_dir;
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec || !fs::is_directory(dir)) throw InputError(dir, 0, "--out", "cannot create the directory");
@@ -939,10 +946,14 @@ RunStats run_monte_carlo(const RunConfig& config) {
   std::set<JobKey> done;
   for (const auto& [key, records] : done_index) done.insert(key);
   done_index.clear();
+  return done;
+}
 
+// The jobs of this shard not yet done, in job order; counts them into stats.
+std::vector<long> pending_jobs(const RunConfig& config, std::size_t grid_points, const std::set<JobKey>& done,
+                               RunStats& stats) {
   std::vector<long> pending;
-  RunStats stats;
-  const long total = static_cast<long>(grid.size()) * config.trials;
+  const long total = static_cast<long>(grid_points) * config.trials;
   for (long j = 0; j < total; ++j) {
     if (j % config.shard_count != config.shard_index - 1) continue;
     ++stats.jobs_total;
@@ -953,7 +964,14 @@ RunStats run_monte_carlo(const RunConfig& config) {
     }
     pending.push_back(j);
   }
+  return pending;
+}
 
+// Runs the pending jobs on the executor, appending each job's rows to the journal as it finishes
+// (trace first: a job counts as done once its trial rows are in).
+void run_into_journal(const RunConfig& config, const std::vector<GridPoint>& grid, const BiasLayout& layout,
+                      bool varies, const std::vector<long>& pending, RunStats& stats) {
+  const std::string tj = path_in(config.out_dir, kTrialsJournal), rj = path_in(config.out_dir, kTraceJournal);
   std::ofstream tout(tj, std::ios::app | std::ios::binary), rout(rj, std::ios::app | std::ios::binary);
   if (!tout || !rout) throw InputError(tj, 0, "", "cannot append to the journal");
   if (config.jobs_done) config.jobs_done->store(stats.jobs_skipped);
@@ -987,7 +1005,28 @@ RunStats run_monte_carlo(const RunConfig& config) {
   progress.finish();
   tout.close();
   rout.close();
+}
 
+}  // namespace
+
+RunStats run_monte_carlo(const RunConfig& config) {
+  const auto t0 = std::chrono::steady_clock::now();
+  check_run_config(config);
+  const std::vector<GridPoint> grid = expand_sweep(config.spec);
+  check_grid_sizes(grid, config);
+  const BiasLayout layout = common_layout(grid, config.spec.file);
+  check_methods_on_first_trial(grid.front(), config);
+  const nlohmann::json run = run_json_of(config, grid, layout);
+  const std::vector<std::string> labels = labels_of(run);
+  const bool varies = bias_varies(grid);
+  const auto tcols = trial_columns(layout, varies), rcols = trace_columns(layout);
+  const std::set<JobKey> done = open_journal(config, run, labels, tcols, rcols);
+  RunStats stats;
+  const std::vector<long> pending = pending_jobs(config, grid.size(), done, stats);
+  run_into_journal(config, grid, layout, varies, pending, stats);
+
+  const std::string& dir = config.out_dir;
+  const std::string tj = path_in(dir, kTrialsJournal), rj = path_in(dir, kTraceJournal);
   JobIndex index;
   index_file(index, 0, tj, true, tcols, labels, false);
   index_file(index, 0, rj, false, rcols, labels, false);
