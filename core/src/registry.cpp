@@ -164,6 +164,16 @@ std::string OptionReader::text(const std::string& key, const std::string& fallba
   return v->get<std::string>();
 }
 
+std::size_t OptionReader::choice(const std::string& key, const std::string& fallback,
+                                 const std::vector<std::string>& words) {
+  const std::string word = text(key, fallback);
+  for (std::size_t i = 0; i < words.size(); ++i)
+    if (words[i] == word) return i;
+  std::string known;
+  for (const auto& w : words) known += (known.empty() ? "" : ", ") + w;
+  throw InputError("", 0, method_ + "." + key, "unknown value '" + word + "' (one of: " + known + ")");
+}
+
 void OptionReader::finish() const {
   for (auto it = options_.begin(); it != options_.end(); ++it) {
     if (std::find(read_.begin(), read_.end(), it.key()) == read_.end())

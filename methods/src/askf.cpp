@@ -435,15 +435,12 @@ std::string askf_options_help() {
 std::unique_ptr<Method> make_askf(const nlohmann::json& options) {
   OptionReader r("askf", options);
   AskfOptions o;
-  o.prior = parse_prior_kind("askf", r.text("prior", "uniform"));
+  o.prior = kalman::read_prior_kind(r);
   o.prior_scale = r.number("prior_scale", 1.0, 1e-6, 1e6);
   o.accel_noise = r.number("accel_noise", 1.0, 0.0, 1e3);
   o.init_speed_sigma = r.number("init_speed_sigma", 500.0, 1e-3, 1e5);
   o.iterations = static_cast<int>(r.integer("iterations", 3, 1, 100));
-  const std::string trace = r.text("trace", "log");
-  if (trace != "every" && trace != "log")
-    throw InputError("", 0, "trace", "askf: unknown trace '" + trace + "'; known: every, log");
-  o.trace_every = trace == "every";
+  o.trace_every = r.choice<bool>("trace", "log", {{"every", true}, {"log", false}});
   o.max_covariance_work = r.number("max_covariance_work", o.max_covariance_work, 0.0, 1e300);
   r.finish();
   return std::make_unique<Askf>(o);

@@ -12,11 +12,9 @@
 
 namespace regbench::ceres_methods {
 
-LossKind parse_loss(const std::string& method, const std::string& word) {
-  if (word == "none") return LossKind::kNone;
-  if (word == "huber") return LossKind::kHuber;
-  if (word == "cauchy") return LossKind::kCauchy;
-  throw InputError(method + ": option 'loss': unknown loss '" + word + "' (none, huber, cauchy)");
+LossKind read_loss(OptionReader& options) {
+  return options.choice<LossKind>("loss", "none",
+                                  {{"none", LossKind::kNone}, {"huber", LossKind::kHuber}, {"cauchy", LossKind::kCauchy}});
 }
 
 std::string_view loss_name(LossKind kind) {

@@ -323,7 +323,7 @@ std::unique_ptr<Method> make_ceres_ls(const nlohmann::json& json) {
   OptionReader r("ceres-ls", json);
   LsOptions o;
   o.whiten = r.boolean("whiten", o.whiten);
-  o.loss = ceres_methods::parse_loss("ceres-ls", r.text("loss", "none"));
+  o.loss = ceres_methods::read_loss(r);
   o.loss_scale = r.number("loss_scale", o.loss_scale, 0.0, 1e12);
   o.max_iterations = static_cast<int>(r.integer("max_iterations", o.max_iterations, 1, 100000));
   o.covariance = r.boolean("covariance", o.covariance);

@@ -755,47 +755,28 @@ class CeresMl final : public Method {
   MlOptions options_;
 };
 
-ceres::LinearSolverType parse_linear_solver(const std::string& word) {
-  if (word == "dense_schur") return ceres::DENSE_SCHUR;
-  if (word == "sparse_schur") return ceres::SPARSE_SCHUR;
-  if (word == "iterative_schur") return ceres::ITERATIVE_SCHUR;
-  throw InputError("ceres-ml: option 'linear_solver': unknown solver '" + word +
-                   "' (dense_schur, sparse_schur, iterative_schur)");
-}
-
 std::unique_ptr<Method> make_ceres_ml(const nlohmann::json& json) {
   OptionReader r("ceres-ml", json);
   MlOptions o;
-  const std::string form = r.text("form", "projected");
-  if (form != "projected" && form != "joint")
-    throw InputError("ceres-ml: option 'form': unknown form '" + form + "' (projected, joint)");
-  o.projected = form == "projected";
+  o.projected = r.choice<bool>("form", "projected", {{"projected", true}, {"joint", false}});
   if (o.projected && json.contains("linear_solver"))
     throw InputError("ceres-ml: option 'linear_solver': only with form 'joint' (the projected form "
                      "has no target blocks to eliminate)");
-  o.loss = ceres_methods::parse_loss("ceres-ml", r.text("loss", "none"));
+  o.loss = ceres_methods::read_loss(r);
   o.loss_scale = r.number("loss_scale", o.loss_scale, 1e-9, 1e9);
   o.max_iterations = static_cast<int>(r.integer("max_iterations", o.max_iterations, 1, 100000));
-  o.linear_solver = parse_linear_solver(r.text("linear_solver", "dense_schur"));
-  const std::string cov = r.text("covariance", "schur");
-  if (cov == "schur") {
-    o.covariance = CovarianceMethod::kSchur;
-  } else if (cov == "full") {
-    if (o.projected)
-      throw InputError("ceres-ml: option 'covariance': 'full' needs form 'joint' (it factorises the "
-                       "joint problem's Jacobian)");
-    o.covariance = CovarianceMethod::kFull;
-  } else if (cov == "none") {
-    o.covariance = CovarianceMethod::kNone;
-  } else {
-    throw InputError("ceres-ml: option 'covariance': unknown method '" + cov + "' (schur, full, none)");
-  }
+  o.linear_solver = r.choice<ceres::LinearSolverType>(
+      "linear_solver", "dense_schur",
+      {{"dense_schur", ceres::DENSE_SCHUR}, {"sparse_schur", ceres::SPARSE_SCHUR}, {"iterative_schur", ceres::ITERATIVE_SCHUR}});
+  o.covariance = r.choice<CovarianceMethod>(
+      "covariance", "schur",
+      {{"schur", CovarianceMethod::kSchur}, {"full", CovarianceMethod::kFull}, {"none", CovarianceMethod::kNone}});
+  if (o.projected && o.covariance == CovarianceMethod::kFull)
+    throw InputError("ceres-ml: option 'covariance': 'full' needs form 'joint' (it factorises the "
+                     "joint problem's Jacobian)");
   o.function_tolerance = r.number("function_tolerance", o.function_tolerance, 0.0, 1.0);
   o.parameter_tolerance = r.number("parameter_tolerance", o.parameter_tolerance, 0.0, 1.0);
-  const std::string clock = r.text("clock", "velocity");
-  if (clock != "velocity" && clock != "spline")
-    throw InputError("ceres-ml: option 'clock': unknown model '" + clock + "' (velocity, spline)");
-  o.clock_by_velocity = clock == "velocity";
+  o.clock_by_velocity = r.choice<bool>("clock", "velocity", {{"velocity", true}, {"spline", false}});
   o.velocity_half_window_s = r.number("velocity_half_window_s", o.velocity_half_window_s, 1.0, 1e5);
   r.finish();
   return std::make_unique<CeresMl>(o);

@@ -82,11 +82,9 @@ namespace regbench::kalman {
 // ---------------------------------------------------------------------------------------------
 // Shared with askf.cpp (declared in kalman.hpp).
 
-PriorKind parse_prior_kind(const std::string& method, const std::string& word) {
-  if (word == "uniform") return PriorKind::kUniform;
-  if (word == "three-sigma") return PriorKind::kThreeSigma;
-  throw InputError("", 0, "prior",
-                   method + ": unknown prior '" + word + "'; known: uniform, three-sigma");
+PriorKind read_prior_kind(OptionReader& options) {
+  return options.choice<PriorKind>("prior", "uniform",
+                                   {{"uniform", PriorKind::kUniform}, {"three-sigma", PriorKind::kThreeSigma}});
 }
 
 BiasPrior make_bias_prior(const BiasLayout& layout, PriorKind kind, double scale) {
@@ -454,15 +452,12 @@ std::string ekf_options_help() {
 std::unique_ptr<Method> make_ekf(const nlohmann::json& options) {
   OptionReader r("ekf-bias", options);
   EkfOptions o;
-  o.prior = parse_prior_kind("ekf-bias", r.text("prior", "uniform"));
+  o.prior = kalman::read_prior_kind(r);
   o.prior_scale = r.number("prior_scale", 1.0, 1e-6, 1e6);
   o.iterations = static_cast<int>(r.integer("iterations", 3, 1, 100));
   o.inflate = r.boolean("inflate", true);
   o.process_noise = r.number("process_noise", 0.0, 0.0, 1e3);
-  const std::string trace = r.text("trace", "every");
-  if (trace != "every" && trace != "log")
-    throw InputError("", 0, "trace", "ekf-bias: unknown trace '" + trace + "'; known: every, log");
-  o.trace_every = trace == "every";
+  o.trace_every = r.choice<bool>("trace", "every", {{"every", true}, {"log", false}});
   r.finish();
   return std::make_unique<EkfBias>(o);
 }

@@ -307,12 +307,7 @@ std::unique_ptr<Method> make(const nlohmann::json& json) {
   o.iterations = static_cast<int>(it);
   o.gate = r.number("gate", o.gate, 0.0, 100.0);
   o.max_drop_fraction = r.number("max_drop_fraction", o.max_drop_fraction);
-  const std::string windows = r.text("windows", "interleaved");
-  if (windows != "consecutive" && windows != "interleaved") {
-    throw InputError("", 0, name + ".windows",
-                     "must be 'consecutive' or 'interleaved', not '" + windows + "'");
-  }
-  o.interleaved = windows == "interleaved";
+  o.interleaved = r.choice<bool>("windows", "interleaved", {{"interleaved", true}, {"consecutive", false}});
   OptionReader::require_range(name, "max_drop_fraction", o.max_drop_fraction, 0.0, 0.9);
   r.finish();
   return std::make_unique<MedianMethod>(o);

@@ -476,7 +476,7 @@ std::unique_ptr<Method> make_ml_track(const nlohmann::json& json) {
   else throw InputError("ml-track: option 'trajectory': unknown model '" + traj + "' (auto, spline, cv)");
   o.knots.min_plots_per_interval = static_cast<int>(r.integer("min_plots_per_interval", o.knots.min_plots_per_interval, 1, 100000));
   o.knot_spacing_s = r.number("knot_spacing_s", 0.0, 0.0, 1e9);
-  o.loss = ceres_methods::parse_loss("ml-track", r.text("loss", "none"));
+  o.loss = ceres_methods::read_loss(r);
   o.loss_scale = r.number("loss_scale", o.loss_scale, 1e-9, 1e9);
   o.max_iterations = static_cast<int>(r.integer("max_iterations", o.max_iterations, 1, 100000));
   o.selection_acceptance = r.number("selection_acceptance", o.selection_acceptance, 0.5, 1.0 - 1e-12);

@@ -15,6 +15,7 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "regbench/core/method.hpp"
@@ -77,6 +78,17 @@ class OptionReader {
   long integer(const std::string& key, long fallback, double lo, double hi);
   bool boolean(const std::string& key, bool fallback);
   std::string text(const std::string& key, const std::string& fallback);
+  // A word from a fixed list: the index in `words` of the value given (or of `fallback`). Any other
+  // word is refused with one message for every method: field "method.key", the words listed.
+  std::size_t choice(const std::string& key, const std::string& fallback, const std::vector<std::string>& words);
+  // The same, each word naming a value: {{"none", LossKind::kNone}, {"huber", LossKind::kHuber}}.
+  template <class T>
+  T choice(const std::string& key, const std::string& fallback,
+           const std::vector<std::pair<std::string, T>>& words) {
+    std::vector<std::string> names;
+    for (const auto& w : words) names.push_back(w.first);
+    return words[choice(key, fallback, names)].second;
+  }
   // Throws if a key was given that was never read, or a number lies outside [lo, hi].
   void finish() const;
   static void require_range(const std::string& method, const std::string& key, double v, double lo,

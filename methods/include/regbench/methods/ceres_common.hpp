@@ -28,6 +28,7 @@
 #include <string_view>
 #include <vector>
 
+#include "regbench/core/registry.hpp"
 #include "regbench/core/method.hpp"
 #include "regbench/core/problem.hpp"
 #include "regbench/methods/stopwatch.hpp"
@@ -36,8 +37,8 @@ namespace regbench::ceres_methods {
 
 enum class LossKind { kNone, kHuber, kCauchy };
 
-// "none" | "huber" | "cauchy"; throws InputError naming the method and the word.
-LossKind parse_loss(const std::string& method, const std::string& word);
+// Option "loss": "none" (default) | "huber" | "cauchy" (OptionReader::choice).
+LossKind read_loss(OptionReader& options);
 std::string_view loss_name(LossKind kind);
 
 // Robust losses for residual blocks whose residuals are premultiplied by √w (the epoch's information

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "regbench/core/registry.hpp"
 #include "regbench/core/problem.hpp"
 
 namespace regbench::kalman {
@@ -18,8 +19,8 @@ namespace regbench::kalman {
 // The mean is zero (no bias expected) clamped into the bounds.
 enum class PriorKind { kUniform, kThreeSigma };
 
-// "uniform" or "three-sigma"; throws InputError naming the method and the option otherwise.
-PriorKind parse_prior_kind(const std::string& method, const std::string& word);
+// Option "prior": "uniform" (default) or "three-sigma" (OptionReader::choice).
+PriorKind read_prior_kind(OptionReader& options);
 
 struct BiasPrior {
   Eigen::VectorXd mean;   // layout order, interface units
