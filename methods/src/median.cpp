@@ -5,7 +5,7 @@
 // restricted to the window, relinearised `iterations` times from zero). A gross error in one plot
 // spoils the epochs that use it; to keep one bad plot from spoiling its whole window, each window
 // fit is followed by a χ² gate: while the largest per-epoch statistic dᵀ Cov⁻¹ d (at the window's
-// estimate) exceeds the Wilson–Hilferty χ² quantile at the standard-normal level `gate`, that epoch
+// estimate) exceeds the χ² quantile at the standard-normal level `gate`, that epoch
 // is dropped and the window refitted from zero, at most max_drop_fraction of its epochs (gate = 0
 // turns the gate off). The answer is the component-wise median of the window estimates whose
 // normal equations are full rank: up to half of the windows may be arbitrarily wrong without
@@ -34,8 +34,10 @@
 #include <Eigen/Cholesky>
 #include <Eigen/QR>
 
+#include "regbench/core/chi_square.hpp"
 #include "regbench/core/error.hpp"
 #include "regbench/core/registry.hpp"
+#include "regbench/core/statistics.hpp"
 #include "regbench/methods/linearised.hpp"
 #include "regbench/methods/stopwatch.hpp"
 
@@ -72,21 +74,6 @@ Whitened whiten(const EpochSystem& sys) {
   return out;
 }
 
-// Wilson–Hilferty approximation of the χ² quantile with `dof` degrees of freedom at the
-// standard-normal level z.
-double chi2_quantile(int dof, double z) {
-  const double k = static_cast<double>(dof);
-  const double a = 2.0 / (9.0 * k);
-  const double c = 1.0 - a + z * std::sqrt(a);
-  return k * c * c * c;
-}
-
-double median_of(std::vector<double> v) {
-  const std::size_t n = v.size();
-  std::sort(v.begin(), v.end());
-  return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
 // One window's fit: its estimate, whether its own normal equations were full rank on the observable
 // subspace, and the epochs the gate dropped.
 struct WindowFit {
@@ -111,7 +98,7 @@ std::vector<double> median_point(const observable::Subspace& s, const std::vecto
   for (std::size_t j = 0; j < s.pivots.size(); ++j) {
     std::vector<double> v;
     for (const auto& c : coords) v.push_back(c[s.pivots[j]]);
-    y[static_cast<Eigen::Index>(j)] = median_of(std::move(v));
+    y[static_cast<Eigen::Index>(j)] = median(std::move(v));
   }
   const Eigen::VectorXd x = origin + s.coordinates * y;
   return std::vector<double>(x.data(), x.data() + P);
@@ -156,6 +143,14 @@ class MedianMethod : public Method {
     const int n = problem.num_parameters();
     WindowFit fit;
     GaussNewton gn;
+    // The gate's χ² threshold per epoch size (memoised: an epoch has one of a few sizes).
+    std::vector<double> thresholds;
+    auto gate_threshold = [&](int dof) {
+      if (thresholds.size() <= static_cast<std::size_t>(dof)) thresholds.resize(static_cast<std::size_t>(dof) + 1, -1.0);
+      double& t = thresholds[static_cast<std::size_t>(dof)];
+      if (t < 0.0) t = chi_square_quantile_at_z(o_.gate, dof);
+      return t;
+    };
     while (true) {
       auto assemble = [&](const std::vector<double>& x) {
         *epoch_passes += static_cast<double>(active.size());
@@ -179,7 +174,7 @@ class MedianMethod : public Method {
         const EpochSystem sys = epoch_system(problem, active[a], b, Contrasts::kFirst, true);
         if (sys.d.size() == 0) continue;
         const double ratio =
-            whiten(sys).chi2 / chi2_quantile(static_cast<int>(sys.d.size()), o_.gate);
+            whiten(sys).chi2 / gate_threshold(static_cast<int>(sys.d.size()));
         if (ratio > worst_ratio) {
           worst_ratio = ratio;
           worst_at = a;
@@ -312,12 +307,7 @@ std::unique_ptr<Method> make(const nlohmann::json& json) {
   o.iterations = static_cast<int>(it);
   o.gate = r.number("gate", o.gate, 0.0, 100.0);
   o.max_drop_fraction = r.number("max_drop_fraction", o.max_drop_fraction);
-  const std::string windows = r.text("windows", "interleaved");
-  if (windows != "consecutive" && windows != "interleaved") {
-    throw InputError("", 0, name + ".windows",
-                     "must be 'consecutive' or 'interleaved', not '" + windows + "'");
-  }
-  o.interleaved = windows == "interleaved";
+  o.interleaved = r.choice<bool>("windows", "interleaved", {{"interleaved", true}, {"consecutive", false}});
   OptionReader::require_range(name, "max_drop_fraction", o.max_drop_fraction, 0.0, 0.9);
   r.finish();
   return std::make_unique<MedianMethod>(o);
@@ -331,7 +321,7 @@ REGBENCH_REGISTER_METHOD(MethodInfo{
     "errors), then the component-wise median of the window estimates (docs/methods.md §8)",
     "window (10): epochs per window estimate\n"
     "iterations (5): linearisation passes per window fit\n"
-    "gate (3.5): standard-normal level of the per-epoch chi-square gate (Wilson-Hilferty); 0 = off\n"
+    "gate (3.5): standard-normal level of the per-epoch chi-square gate; 0 = off\n"
     "max_drop_fraction (0.5): at most this fraction of a window's epochs is dropped by the gate\n"
     "windows (interleaved): 'interleaved' = window w of W takes every W-th epoch, so that every "
     "window sees the whole geometry; 'consecutive' = runs of consecutive epochs of one target "
