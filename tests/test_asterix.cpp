@@ -9,6 +9,8 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <iterator>
+#include <map>
 #include <sys/wait.h>
 #include <set>
 #include <sstream>
@@ -59,6 +61,28 @@ std::optional<DecodeError> decode_error(const Bytes& b) {
   }
   return std::nullopt;
 }
+
+// The CLI run in a fresh scratch directory: exit status, standard error kept in DIR/err.
+class ScratchCli {
+ public:
+  explicit ScratchCli(const std::string& name) : dir_(regbench::test_support::scratch_path(name)) {
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  ~ScratchCli() { fs::remove_all(dir_); }
+  const fs::path& dir() const { return dir_; }
+  int operator()(const std::string& args) const {
+    const int rc = std::system((kBinary + " " + args + " >/dev/null 2>" + (dir_ / "err").string()).c_str());
+    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+  }
+  std::string err() const {
+    std::ifstream e(dir_ / "err");
+    return std::string((std::istreambuf_iterator<char>(e)), std::istreambuf_iterator<char>());
+  }
+
+ private:
+  fs::path dir_;
+};
 
 std::string input_error(const std::function<void()>& f) {
   try {
@@ -707,18 +731,10 @@ TEST(AsterixImport, AdsbStationSharingARadarsSourceHasItsOwnId) {
 // plausible ranges (core/plausible.hpp), and a file of the three that cannot be written leaves
 // none of them behind.
 TEST(AsterixCli, ImportRefusesWhatItsReaderWouldRefuse) {
-  const fs::path dir = regbench::test_support::scratch_path("regbench_asterix_plausible");
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const ScratchCli run("regbench_asterix_plausible");
+  const fs::path& dir = run.dir();
   const std::string d = dir.string();
-  auto run = [&](const std::string& args) {
-    const int rc = std::system((kBinary + " " + args + " >/dev/null 2>" + d + "/err").c_str());
-    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-  };
-  auto err = [&] {
-    std::ifstream e(dir / "err");
-    return std::string((std::istreambuf_iterator<char>(e)), std::istreambuf_iterator<char>());
-  };
+  auto err = [&] { return run.err(); };
   const std::string rec = kData + "068test_rrd3.gps";
   const std::string in = "import asterix " + rec + " --sites " + kData + "sites.json";
   for (const std::string option : {"--sigma-azimuth-deg 100", "--sigma-range-m 1e9", "--sigma-height-m 0",
@@ -744,5 +760,94 @@ TEST(AsterixCli, ImportRefusesWhatItsReaderWouldRefuse) {
   EXPECT_NE(err().find("PLOTS.csv"), std::string::npos) << err();
   EXPECT_FALSE(fs::exists(dir / "out" / "SENSORS.json"));
   EXPECT_FALSE(fs::exists(dir / "out" / "IMPORT.json"));
-  fs::remove_all(dir);
+}
+
+// simulate --asterix writes ESTIMATE.json; the import given it (or the same lists by --estimate)
+// estimates what ssr-3d does — B's range gain, C's clock offset — and solve then finds no lack in
+// the model, while the plain import (range and azimuth only) is warned about by model_check.
+// Bad --estimate values and files are input errors that write nothing.
+TEST(AsterixCli, EstimateKeepsTheScenariosRangeGainAndClockOffset) {
+  const ScratchCli run("regbench_asterix_estimate");
+  const fs::path& dir = run.dir();
+  const std::string d = dir.string();
+  auto err = [&] { return run.err(); };
+  ASSERT_EQ(run("simulate ssr-3d --out " + d + "/sim --asterix " + d + "/sim.ast"), 0) << err();
+  const std::string import = "import asterix " + d + "/sim.ast --sites " + d + "/sim/SITES.json ";
+  ASSERT_EQ(run(import + "--out " + d + "/plain"), 0) << err();
+  ASSERT_EQ(run(import + "--estimate-file " + d + "/sim/ESTIMATE.json --out " + d + "/kept"), 0) << err();
+  ASSERT_EQ(run(import + "--estimate B=range,azimuth,range_gain --estimate C=range,azimuth,time --out " + d + "/opts"),
+            0)
+      << err();
+  const nlohmann::json kept = read_json_file(d + "/kept/SENSORS.json");
+  EXPECT_EQ(kept, read_json_file(d + "/opts/SENSORS.json"));
+  std::map<std::string, nlohmann::json> estimate;
+  for (const auto& s : kept["sensors"]) estimate[s["id"].get<std::string>()] = s["estimate"];
+  EXPECT_EQ(estimate["A"], nlohmann::json({"range", "azimuth"}));
+  EXPECT_EQ(estimate["B"], nlohmann::json({"range", "azimuth", "range_gain"}));
+  EXPECT_EQ(estimate["C"], nlohmann::json({"range", "azimuth", "time"}));
+
+  const nlohmann::json truth = read_json_file(d + "/sim/TRUTH.json");
+  auto solve = [&](const std::string& in) {
+    EXPECT_EQ(run("solve --sensors " + d + "/" + in + "/SENSORS.json --plots " + d + "/" + in +
+                  "/PLOTS.csv --method ml-track --threads 2 --out " + d + "/" + in + "/RESULT.json"),
+              0)
+        << err();
+    return read_json_file(d + "/" + in + "/RESULT.json");
+  };
+  const nlohmann::json with = solve("kept");
+  EXPECT_TRUE(with["model_check"]["warnings"].empty()) << with["model_check"].dump(1);
+  // C's clock offset and B's gain are estimated within 5 of ml-track's own sigma of the truth.
+  const auto& m = with["methods"][0];
+  for (const auto& [sensor, field] : {std::pair<std::string, std::string>{"C", "time_s"}, {"B", "range_gain"},
+                                      {"C", "range_m"}}) {
+    const double e = m["biases"][sensor][field].get<double>() - truth["biases"][sensor][field].get<double>();
+    EXPECT_LE(std::abs(e), 5.0 * m["sigma"][sensor][field].get<double>()) << sensor << "." << field;
+  }
+  const nlohmann::json without = solve("plain");
+  EXPECT_TRUE(without["model_check"]["sensors"]["C"]["exceeds"].get<bool>()) << without["model_check"].dump(1);
+  EXPECT_FALSE(without["model_check"]["warnings"].empty());
+  EXPECT_NE(err().find("warning: sensor C"), std::string::npos) << err();
+
+  // Bad values: exit status 2, the option or the file's field named, nothing written.
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {"--estimate Z=range", "no sensor 'Z'"},
+      {"--estimate B=range,elevation", "range_azimuth_height"},
+      {"--estimate B=range,range", "listed twice"},
+      {"--estimate B", "expected SENSOR=COMPONENT"},
+      {"--estimate B=gain", "unknown bias component"},
+  };
+  for (const auto& [args, what] : bad) {
+    EXPECT_EQ(run(import + args + " --out " + d + "/bad"), 2) << args;
+    EXPECT_NE(err().find(what), std::string::npos) << args << ": " << err();
+    EXPECT_NE(err().find("--estimate"), std::string::npos) << err();
+    EXPECT_FALSE(fs::exists(dir / "bad")) << args;
+  }
+  std::ofstream(dir / "typo.json") << "{\"sensors\": [\n {\"id\": \"B\", \"estmate\": [\"range\"]}]}\n";
+  EXPECT_EQ(run(import + "--estimate-file " + d + "/typo.json --out " + d + "/bad"), 2);
+  EXPECT_NE(err().find(d + "/typo.json:2"), std::string::npos) << err();
+  EXPECT_NE(err().find("estmate"), std::string::npos) << err();
+  EXPECT_FALSE(fs::exists(dir / "bad"));
+}
+
+// A raw recording whose first block is corrupt: whichever container the detection guesses, the
+// error names byte offset 0 (the first invalid block of the raw reading), not a later offset of
+// another container's reading of the same bytes, and says how to choose the container.
+TEST(AsterixContainers, ACorruptFirstBlockIsNamedAtItsOffset) {
+  const Bytes gps = read_file_bytes(kData + "068test_rrd3.gps");
+  const FileContents all = decode_bytes(gps, "rrd3", {});
+  Bytes raw;
+  for (const DecodedBlock& b : all.blocks)
+    raw.insert(raw.end(), gps.begin() + static_cast<long>(b.offset),
+               gps.begin() + static_cast<long>(b.offset + b.length));
+  ASSERT_EQ(decode_bytes(raw, "raw", {}).blocks.size(), all.blocks.size());
+  for (const std::uint8_t len : {0, 2}) {  // LEN 2 < 3; LEN 0
+    Bytes bad = raw;
+    bad[1] = 0;
+    bad[2] = len;
+    const std::string msg = input_error([&] { decode_bytes(bad, "bad.raw", {}); });
+    EXPECT_NE(msg.find("byte offset 0"), std::string::npos) << msg;
+    // Read as raw, the error is at offset 0 itself; read as another container (a guess), the
+    // guess is said and --container offered.
+    if (msg.find("byte offset 0:") == std::string::npos) EXPECT_NE(msg.find("--container"), std::string::npos) << msg;
+  }
 }

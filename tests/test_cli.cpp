@@ -17,6 +17,7 @@
 
 #include "regbench/core/registry.hpp"
 #include "regbench/core/version.hpp"
+#include "regbench/scenarios/json_fields.hpp"
 #include "regbench/scenarios/recorded.hpp"
 #include "regbench/scenarios/scenario.hpp"
 #include "regbench/scenarios/simulate.hpp"
@@ -690,3 +691,48 @@ class Cleanup : public ::testing::Environment {
 };
 [[maybe_unused]] ::testing::Environment* const kCleanup = ::testing::AddGlobalTestEnvironment(new Cleanup);
 }  // namespace
+
+namespace {
+
+// The cell of trials.csv in the row of (trial, method) and the column named `column`.
+std::string trials_cell(const fs::path& csv, long trial, const std::string& method, const std::string& column) {
+  std::ifstream in(csv);
+  std::string line;
+  std::getline(in, line);
+  auto split = [](const std::string& s) {
+    std::vector<std::string> cells;
+    std::stringstream ss(s);
+    for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
+    return cells;
+  };
+  const std::vector<std::string> header = split(line);
+  const auto col = [&](const std::string& name) {
+    return static_cast<std::size_t>(std::find(header.begin(), header.end(), name) - header.begin());
+  };
+  while (std::getline(in, line)) {
+    const std::vector<std::string> cells = split(line);
+    if (cells.at(col("trial")) == std::to_string(trial) && cells.at(col("method")) == method)
+      return cells.at(col(column));
+  }
+  return "";
+}
+
+}  // namespace
+
+// `simulate` takes the scenario's run.seed by default, as `run` does: its trial T is run's trial T
+// (the same true biases), and --seed still overrides it.
+TEST(Cli, SimulateIsSeededAsRunIs) {
+  nlohmann::json spec = read_json_file(std::string(REGBENCH_SOURCE_DIR) + "/scenarios/presets/crossing.json");
+  spec["name"] = "seeded";
+  spec["run"] = {{"seed", 7}, {"trials", 2}};
+  const fs::path file = dir() / "seeded.json", runs = dir() / "seeded_run";
+  std::ofstream(file) << spec.dump(1);
+  ASSERT_EQ(run("run " + file.string() + " --methods ls-linear --no-plots --no-progress --out " + runs.string()).status, 0);
+  ASSERT_EQ(run("simulate " + file.string() + " --trial 1 --out " + (dir() / "seeded_t1").string()).status, 0);
+  const nlohmann::json truth = read_json_file((dir() / "seeded_t1" / "TRUTH.json").string());
+  const std::string cell = trials_cell(runs / "trials.csv", 1, "ls-linear", "true_A.range");
+  ASSERT_FALSE(cell.empty());
+  EXPECT_EQ(std::stod(cell), truth["biases"]["A"]["range_m"].get<double>());
+  ASSERT_EQ(run("simulate " + file.string() + " --trial 1 --seed 1 --out " + (dir() / "seeded_s1").string()).status, 0);
+  EXPECT_NE(read_json_file((dir() / "seeded_s1" / "TRUTH.json").string())["biases"], truth["biases"]);
+}

@@ -2,12 +2,16 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <sys/stat.h>
+#include <thread>
 
 #include "regbench/core/error.hpp"
 #include "regbench/core/problem.hpp"
+#include "regbench/scenarios/input_files.hpp"
 #include "regbench/scenarios/recorded.hpp"
 #include "regbench/scenarios/scenario.hpp"
 #include "regbench/scenarios/simulate.hpp"
@@ -231,6 +235,25 @@ TEST(RecordedIo, CsvErrorsNameFileLineAndField) {
   EXPECT_EQ(read_error(sensors, dir.path("missing.csv")).file(), dir.path("missing.csv"));
 }
 
+// One PLOTS.csv specification: every column the reader knows is in it, and the documents a user
+// reads (FORMAT.md, the README, docs/running.md) and the unknown-column error quote it as it is.
+TEST(RecordedIo, PlotsCsvColumnsAreSpecifiedOnce) {
+  const std::string spec = plots_csv_columns();
+  for (const char* column : {"sensor", "target", "time_s", "range_m", "azimuth_deg", "elevation_deg", "height_m",
+                             "flight_level", "ground_speed_mps", "heading_deg"})
+    EXPECT_NE(spec.find(column), std::string::npos) << column;
+  for (const char* doc : {"scenarios/FORMAT.md", "README.md", "docs/running.md"}) {
+    std::ifstream in(std::string(REGBENCH_SOURCE_DIR) + "/" + doc);
+    ASSERT_TRUE(in) << doc;
+    std::stringstream text;
+    text << in.rdbuf();
+    EXPECT_NE(text.str().find(spec), std::string::npos) << doc << " does not quote " << spec;
+  }
+  TempDir dir;
+  const InputError e = read_error(dir.file("SENSORS.json", kSensors2d), dir.file("PLOTS.csv", "sensor,snr\n"));
+  EXPECT_NE(e.message().find("expected " + spec), std::string::npos) << e.what();
+}
+
 TEST(RecordedIo, SensorsJsonErrorsNameTheField) {
   TempDir dir;
   const std::string plots = dir.file("PLOTS.csv", std::string(kPlotsHeader) + "A,1,0,1000,1\n");
@@ -362,6 +385,19 @@ TEST(RecordedIo, LongValuesAreCutInMessages) {
   EXPECT_NE(cut_long.find("(200000 bytes)"), std::string::npos);
   EXPECT_LT(cut_long.size(), kMaxEcho + 30);
   EXPECT_EQ(excerpt("short"), "short");
+  // A NUL is shown, not passed on (a terminal or a C string would end the message there): in the
+  // value, in a field name, and counted in the length of a long one.
+  EXPECT_EQ(excerpt(std::string("A\0B", 3)), "A\\0B");
+  const InputError nul("f.csv", 2, std::string("id\0x", 4), "bad " + excerpt(std::string("\0", 1)));
+  EXPECT_EQ(std::string(nul.what()), "f.csv:2: field 'id\\0x': bad \\0");
+  EXPECT_EQ(std::strlen(nul.what()), std::string(nul.what()).size());
+  const std::string nuls = excerpt(std::string(200, '\0'));
+  EXPECT_EQ(nuls.substr(0, 2 * kMaxEcho), [] {
+    std::string shown;
+    for (std::size_t i = 0; i < kMaxEcho; ++i) shown += "\\0";
+    return shown;
+  }());
+  EXPECT_NE(nuls.find("(200 bytes)"), std::string::npos);
   // Never cuts a UTF-8 sequence: 'é' is two bytes.
   std::string accents = "a";  // then two-byte characters from byte 1: byte kMaxEcho is inside one
   for (int i = 0; i < 100; ++i) accents += "\xC3\xA9";
@@ -512,4 +548,52 @@ TEST(RecordedIo, ParallelReadReportsTheFirstError) {
       EXPECT_EQ(e.field(), "sensor");
     }
   }
+}
+
+namespace {
+
+// A stream of PLOTS.csv rows that never ends (a header, then one plot a second forever).
+class EndlessPlots : public std::streambuf {
+ protected:
+  int_type underflow() override {
+    line_ = row_ == 0 ? std::string(kPlotsHeader) : "A,1," + std::to_string(row_) + ",80000,10\n";
+    ++row_;
+    setg(line_.data(), line_.data(), line_.data() + line_.size());
+    return traits_type::to_int_type(line_[0]);
+  }
+
+ private:
+  std::string line_;
+  long row_ = 0;
+};
+
+}  // namespace
+
+// A pipe's data may never end: a reader stops at its limit of bytes with an error naming it
+// (read_plots_csv sets kMaxPipeBytes for a pipe; here a small limit shows the mechanism on an
+// endless stream), and a pipe of finite data is read as the file would be.
+TEST(RecordedIo, AnEndlessPipeIsRefusedAtTheByteLimit) {
+  TempDir dir;
+  const SensorsFile sf = read_sensors_json(dir.file("SENSORS.json", kSensors2d));
+  EndlessPlots endless;
+  std::istream in(&endless);
+  PlotsReadOptions options;
+  options.max_bytes = 1 << 20;
+  try {
+    parse_plots_csv(in, "<(feed)", sf.sensors, sf.dimension, options);
+    FAIL() << "an endless stream was read to its end";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), "<(feed)");
+    EXPECT_NE(e.message().find("more than"), std::string::npos) << e.what();
+  }
+  // A FIFO with an end is read like the file.
+  const std::string fifo = dir.path("plots.fifo");
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  EXPECT_TRUE(is_pipe(fifo));
+  EXPECT_FALSE(is_pipe(dir.file("plain.csv", "x")));
+  std::thread writer([&] { std::ofstream(fifo) << kPlotsHeader << "A,1,0,80000,10\nB,1,0,70000,20\n"; });
+  const PlotsFile pf = read_plots_csv(fifo, sf.sensors, sf.dimension);
+  writer.join();
+  EXPECT_EQ(pf.plots.size(), 2u);
+  EXPECT_GT(kMaxPipeBytes, std::uintmax_t{1} << 30);  // a day of a national network fits
 }

@@ -14,6 +14,7 @@
 #include "regbench/core/error.hpp"
 #include "regbench/scenarios/asterix/import.hpp"
 #include "regbench/scenarios/asterix/simulation_export.hpp"
+#include "regbench/scenarios/estimated_components.hpp"
 #include "regbench/scenarios/input_files.hpp"
 #include "regbench/scenarios/json_fields.hpp"
 #include "regbench/scenarios/output_paths.hpp"
@@ -45,7 +46,8 @@ void print_help() {
       "         [--sigma-range-m 50] [--sigma-azimuth-deg 0.05] [--sigma-elevation-deg 0.1]\n"
       "         [--gate-speed-mps 400] [--gate-distance-m 3000] [--gate-window-s 60]\n"
       "         [--height-window-s 30] [--geoid-m 0] [--qnh-hpa 1013.25] [--isa-deviation-k 0]\n"
-      "         [--sigma-height-m 25] [--derive-elevation] [--threads N]\n\n"
+      "         [--sigma-height-m 25] [--derive-elevation] [--threads N]\n"
+      "         [--estimate-file ESTIMATE.json] [--estimate SENSOR=COMPONENT,...]...\n\n"
       "Decodes ASTERIX CAT048 (+ CAT034 north markers, CAT021 ADS-B; CAT001/002 are decoded and\n"
       "counted) and writes DIR/SENSORS.json and DIR/PLOTS.csv in the formats `regbench solve`\n"
       "reads (WGS-84, 3-D), and DIR/IMPORT.json: what was read, kept and why not.\n"
@@ -58,6 +60,10 @@ void print_help() {
       "gate window (distance > speed * dt + distance allowance) is rejected and counted.\n"
       "A truncated or corrupt block is an error naming the file and byte offset; --skip-bad-blocks\n"
       "skips such blocks and counts them. See scenarios/FORMAT.md.\n"
+      "Each radar estimates range and azimuth unless told otherwise: --estimate-file FILE takes the\n"
+      "estimated components (and bounds) per sensor id from an ESTIMATE.json (`regbench simulate\n"
+      "--asterix` writes one), then each --estimate B=range,azimuth,range_gain replaces one sensor's\n"
+      "list (components: range, azimuth, range_gain, time; elevation only with --derive-elevation).\n"
       "The files are read in chunks, decoded block by block; on a terminal (or with --progress) the\n"
       "bytes read and the rate are shown on standard error while a file takes longer than a second.\n"
       "With two or more threads (default: every core) the files are read and decoded on one while\n"
@@ -146,7 +152,8 @@ std::vector<OptionDef> asterix_import_options() {
           {"--sigma-range-m", true}, {"--sigma-azimuth-deg", true}, {"--sigma-elevation-deg", true},
           {"--gate-speed-mps", true}, {"--gate-distance-m", true}, {"--gate-window-s", true},
           {"--height-window-s", true}, {"--geoid-m", true}, {"--sigma-height-m", true},
-          {"--qnh-hpa", true}, {"--isa-deviation-k", true}, {"--derive-elevation", false}};
+          {"--qnh-hpa", true}, {"--isa-deviation-k", true}, {"--derive-elevation", false},
+          {"--estimate-file", true}, {"--estimate", true, true}};
 }
 
 ImportResult import_asterix(const Args& a, const std::vector<std::string>& files) {
@@ -156,11 +163,14 @@ ImportResult import_asterix(const Args& a, const std::vector<std::string>& files
   ro.skip_bad_blocks = a.has("--skip-bad-blocks");
   const ImportOptions io = import_options(a);
   for (const std::string& f : files) scenarios::require_input_file(f);
+  if (a.has("--estimate-file")) scenarios::require_input_file(a.get("--estimate-file"));
   const std::vector<RadarSite> sites = read_sites_json(a.get("--sites"));
   Progress progress(a.has("--progress") || ::isatty(2));
   ro.progress = [&](const std::string& file, long done, long total) { progress(file, done, total); };
   ImportResult r = import_asterix_files(files, sites, ro, io);
   if (r.dataset.plots.empty()) throw InputError(files.at(0), 0, "", "no plot could be imported (see the reasons above)");
+  if (a.has("--estimate-file")) scenarios::apply_estimate_file(a.get("--estimate-file"), r.dataset.sensors, r.dataset.dimension);
+  for (const std::string& e : a.all("--estimate")) scenarios::apply_estimate_option(e, r.dataset.sensors, r.dataset.dimension);
   print_import_summary(r);
   return r;
 }
@@ -183,6 +193,7 @@ int cmd_import(int argc, char** argv) {
   const std::vector<std::string> files(a.positional.begin() + 1, a.positional.end());
   std::vector<std::string> inputs = files;
   inputs.push_back(a.get("--sites"));
+  if (a.has("--estimate-file")) inputs.push_back(a.get("--estimate-file"));
   for (const char* name : {"SENSORS.json", "PLOTS.csv", "IMPORT.json"})
     scenarios::check_output({dir + "/" + name, "--out", scenarios::OutputTarget::Kind::kFile, false, inputs});
   const ImportResult r = import_asterix(a, files);
@@ -211,9 +222,16 @@ void write_simulation_asterix(const Args& a, const scenarios::Simulation& sim, c
   scenarios::write_file_atomically(
       dir + "/SITES.json",
       sites_to_json(ex.sites, "sites of simulated scenario '" + spec.name + "' (regbench simulate --asterix)").dump(1) + "\n");
+  scenarios::write_file_atomically(
+      dir + "/ESTIMATE.json",
+      scenarios::estimate_template(sim.dataset.sensors,
+                                   "what scenario '" + spec.name + "' estimates, for `regbench import asterix " + path +
+                                       " --sites " + dir + "/SITES.json --estimate-file " + dir + "/ESTIMATE.json`")
+              .dump(1) + "\n");
   std::cerr << "regbench: wrote " << path << " (" << container_name(c) << ": " << ex.cat048 << " CAT048, "
             << ex.cat034 << " CAT034, " << ex.cat021 << " CAT021 records; " << ex.not_encodable
-            << " plots beyond the items' ranges not encoded) and " << dir << "/SITES.json\n";
+            << " plots beyond the items' ranges not encoded), " << dir << "/SITES.json and " << dir
+            << "/ESTIMATE.json\n";
 }
 
 }  // namespace regbench::cli

@@ -24,8 +24,9 @@ int cmd_simulate(int argc, char** argv) {
     std::cout <<
         "usage: regbench simulate SCENARIO [--seed S] [--trial T] [--grid-point G] --out DIR\n"
         "                         [--force] [--max-plots P]\n\n"
-        "Writes trial T of grid point G (defaults 0, 0; base seed S, default 1: the same trial as\n"
-        "`regbench run SCENARIO --seed S`) as recorded data: DIR/SENSORS.json, DIR/PLOTS.csv and\n"
+        "Writes trial T of grid point G (defaults 0, 0; base seed S, default the scenario's run.seed,\n"
+        "else 1, as for `regbench run`: the same trial as `regbench run SCENARIO --seed S`) as\n"
+        "recorded data: DIR/SENSORS.json, DIR/PLOTS.csv and\n"
         "DIR/TRUTH.json (the true biases per sensor, convention measured = true + bias, and the seed;\n"
         "where a bias varies in time, its b(t): parameters and a sampled series).\n"
         "DIR must be new or empty, and --asterix FILE new, unless --force. A trial of more than P plots (default 1e7) is refused\n"
@@ -33,7 +34,8 @@ int cmd_simulate(int argc, char** argv) {
         "Then: regbench solve --sensors DIR/SENSORS.json --plots DIR/PLOTS.csv\n\n"
         "--asterix FILE also writes the trial as an ASTERIX recording (CAT048 plots, CAT034 north\n"
         "markers, CAT021 for reference sensors; 3-D WGS-84 scenarios) and its sites as\n"
-        "DIR/SITES.json, for `regbench import asterix FILE --sites DIR/SITES.json`.\n"
+        "DIR/SITES.json, and what the scenario estimates as DIR/ESTIMATE.json, for\n"
+        "`regbench import asterix FILE --sites DIR/SITES.json --estimate-file DIR/ESTIMATE.json`.\n"
         "--asterix-container raw|pcap|gps (default raw); --time-of-day S: the time of day of t = 0\n"
         "(default 0).\n";
     return 0;
@@ -49,7 +51,7 @@ int cmd_simulate(int argc, char** argv) {
   const std::vector<GridPoint> grid = expand_sweep(spec);
   const long g = a.integer("--grid-point", 0, 0, static_cast<long>(grid.size()) - 1);
   const long t = a.integer("--trial", 0, 0, 1L << 40);
-  const std::uint64_t base = a.unsigned_integer("--seed", 1);
+  const std::uint64_t base = a.unsigned_integer("--seed", run_seed(spec));
   const std::uint64_t seed = derive_seed(base, static_cast<std::uint64_t>(g), static_cast<std::uint64_t>(t));
   const Simulation sim = simulate(grid[static_cast<std::size_t>(g)].spec, seed, max_plots);
   const std::string dir = a.get("--out");

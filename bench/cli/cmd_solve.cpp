@@ -77,6 +77,10 @@ const char* kSolveHelp =
     "for a component the data cannot determine; crlb: raw plots, trajectories as nuisance;\n"
     "crlb_knot_rule_spline; epoch_crlb: the epoch model), evaluated at the first successful method's estimate\n"
     "(at zero biases when every method failed). `ok: true` only with finite numbers.\n"
+    "model_check: per sensor the chi-square of its whitened residuals at that estimate against the\n"
+    "chi-square quantile of its rows (false-alarm rate 0.01 over all sensors): a sensor above it is\n"
+    "warned about, since the model lacks something for it (a range gain or clock offset not\n"
+    "estimated, a sigma too small).\n"
     "--window W: also registers the plots window by window ([t, t + W) of measured time, windows\n"
     "stepping by W - overlap, --overlap 0 <= O < W, default 0) with every --method; RESULT.json's\n"
     "\"windowed\" holds per window the biases with sigma (or why the window is unobservable), per\n"
@@ -171,7 +175,9 @@ SolveOptions solve_options(const Args& a) {
   o.plots.threads = o.threads;
   if (a.has("--alignment")) o.alignment = parse_alignment_mode(a.get("--alignment"), "--alignment");
   o.windows = window_options(a);
-  check_output({o.out, "--out", OutputTarget::Kind::kFile, false, {o.sensors_path, o.plots_path}});
+  std::vector<std::string> inputs = {o.sensors_path, o.plots_path};
+  if (a.has("--estimate-file")) inputs.push_back(a.get("--estimate-file"));
+  check_output({o.out, "--out", OutputTarget::Kind::kFile, false, inputs});
   return o;
 }
 
@@ -210,6 +216,9 @@ void print_solve_table(const nlohmann::json& result) {
                     short_number(m.value("seconds", nlohmann::json()))});
   std::cerr << "residual RMS before registration: " << short_number(result.value("residual_rms_before_m", nlohmann::json()))
             << " m\n" << text_table(rows);
+  if (result.contains("model_check"))
+    for (const auto& w : result["model_check"]["warnings"])
+      std::cerr << "regbench: warning: " << w.get<std::string>() << " (RESULT.json model_check)\n";
 }
 
 }  // namespace

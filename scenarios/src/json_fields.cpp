@@ -1,6 +1,7 @@
 #include "regbench/scenarios/json_fields.hpp"
 
 #include <atomic>
+#include <cstdint>
 #include <cmath>
 #include <cstdio>
 #include <iostream>
@@ -347,10 +348,15 @@ JsonDocument read_json_document(const std::string& path) {
   require_input_file(path);
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path, 0, "", "cannot open file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
+  std::string text;
+  const std::uintmax_t limit = is_pipe(path) ? kMaxPipeBytes : UINTMAX_MAX;
+  char chunk[1 << 16];
+  while (in.read(chunk, sizeof chunk) || in.gcount() > 0) {
+    text.append(chunk, static_cast<std::size_t>(in.gcount()));
+    if (text.size() > limit) refuse_endless_pipe(path);
+  }
   if (in.bad()) throw InputError(path, 0, "", "read error");
-  return parse_json_document(ss.str(), path);
+  return parse_json_document(text, path);
 }
 
 nlohmann::json read_json_file(const std::string& path) { return read_json_document(path).value; }

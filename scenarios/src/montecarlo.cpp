@@ -462,6 +462,13 @@ void apply_run_section(RunConfig& c) {
   }
 }
 
+std::uint64_t run_seed(const ScenarioSpec& spec) {
+  RunConfig c;
+  c.spec = spec;
+  apply_run_section(c);
+  return c.seed;
+}
+
 void apply_run_keys(RunConfig& c) {
   const nlohmann::json& run = c.spec.run;
   if (run.is_null()) return;

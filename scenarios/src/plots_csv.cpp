@@ -83,7 +83,9 @@ std::vector<std::string> split_csv(const std::string& line, const std::string& f
 // a last line without its break counts.
 class BlockReader {
  public:
-  explicit BlockReader(std::istream& in) : in_(in), buf_(new char[kBlock]), size_(kBlock) {}
+  // More than max_bytes (0: no limit) read is refuse_endless_pipe(file).
+  BlockReader(std::istream& in, std::string file, std::uintmax_t max_bytes)
+      : in_(in), buf_(new char[kBlock]), size_(kBlock), file_(std::move(file)), max_bytes_(max_bytes) {}
 
   std::string_view next() {
     std::copy(buf_.get() + cut_, buf_.get() + end_, buf_.get());
@@ -111,6 +113,8 @@ class BlockReader {
   void fill() {
     in_.read(buf_.get() + end_, static_cast<std::streamsize>(size_ - end_));
     end_ += static_cast<std::size_t>(in_.gcount());
+    read_ += static_cast<std::uintmax_t>(in_.gcount());
+    if (max_bytes_ > 0 && read_ > max_bytes_) refuse_endless_pipe(file_);
     if (!in_) eof_ = true;
   }
 
@@ -125,6 +129,8 @@ class BlockReader {
   std::unique_ptr<char[]> buf_;  // not zero-filled: only what was read is looked at
   std::size_t size_, cut_ = 0, end_ = 0;
   bool eof_ = false;
+  std::string file_;
+  std::uintmax_t max_bytes_ = 0, read_ = 0;
 };
 
 // The length of the line break at text[pos] (a break character): 2 for \r\n, else 1.
@@ -207,6 +213,17 @@ const char* const kColumns[] = {"sensor",        "target",       "time_s",      
                                 "elevation_deg", "flight_level", "ground_speed_mps", "heading_deg", "height_m"};
 enum { kSensor, kTarget, kTime, kRange, kAzimuth, kElevation, kFlightLevel, kGroundSpeed, kHeading, kHeight, kNumColumns };
 
+}  // namespace
+
+std::string plots_csv_columns() {
+  std::string spec;
+  for (int c = 0; c < kElevation; ++c) spec += (c ? "," : "") + std::string(kColumns[c]);
+  for (int c : {kElevation, kHeight, kFlightLevel, kGroundSpeed, kHeading}) spec += "[," + std::string(kColumns[c]) + "]";
+  return spec;
+}
+
+namespace {
+
 std::vector<int> parse_header(const std::vector<std::string_view>& fields, const std::string& file, long line_no,
                               int dimension, const std::vector<Sensor>& sensors) {
   std::vector<int> col(kNumColumns, -1);
@@ -216,8 +233,7 @@ std::vector<int> parse_header(const std::vector<std::string_view>& fields, const
       if (fields[k] == kColumns[c]) which = c;
     if (which < 0)
       throw InputError(file, line_no, fields[k].empty() ? std::string("header") : std::string(fields[k]),
-                       "unknown column (expected sensor,target,time_s,range_m,azimuth_deg"
-                       "[,elevation_deg][,flight_level,ground_speed_mps,heading_deg][,height_m])");
+                       "unknown column (expected " + plots_csv_columns() + ": scenarios/FORMAT.md, PLOTS.csv)");
     if (col[which] >= 0) throw InputError(file, line_no, std::string(fields[k]), "column appears twice");
     col[which] = static_cast<int>(k);
   }
@@ -647,7 +663,7 @@ std::optional<RowFormat> read_header(std::string_view& block, long& line_no, con
 // error are those of a serial read.
 Rows read_rows(std::istream& in, const std::string& file, const std::vector<Sensor>& sensors, int dimension,
                const PlotsReadOptions& options, PlotsFile& out) {
-  BlockReader reader(in);
+  BlockReader reader(in, file, options.max_bytes);
   Rows rows;
   SpellingIndex spellings;
   std::optional<RowFormat> format;
@@ -704,7 +720,9 @@ PlotsFile read_plots_csv(const std::string& path, const std::vector<Sensor>& sen
   require_input_file(path);
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path, 0, "", "cannot open file");
-  return parse_plots_csv(in, path, sensors, dimension, options);
+  PlotsReadOptions read = options;
+  if (is_pipe(path)) read.max_bytes = kMaxPipeBytes;
+  return parse_plots_csv(in, path, sensors, dimension, read);
 }
 
 }  // namespace regbench::scenarios

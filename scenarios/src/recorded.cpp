@@ -60,6 +60,51 @@ Geodetic parse_geodetic(FieldReader r) {
 
 }  // namespace
 
+void check_estimable(BiasComponent c, const Sensor& s, int dimension) {
+  if (s.reference) throw InputError("a reference sensor is unbiased: it estimates nothing");
+  if (c == BiasComponent::kElevation && dimension == 2) throw InputError("elevation cannot be estimated in 2-D");
+  if (c == BiasComponent::kElevation && s.measures_height())
+    throw InputError("elevation cannot be estimated for a range_azimuth_height sensor: it measures no "
+                     "elevation, so there is no elevation bias");
+}
+
+std::array<bool, kNumBiasComponents> parse_estimate_field(const FieldReader& est, const Sensor& s, int dimension) {
+  std::array<bool, kNumBiasComponents> free = {false, false, false, false, false};
+  for (const FieldReader& e : est.items()) {
+    BiasComponent c;
+    try {
+      c = parse_component(e.as_string());
+      check_estimable(c, s, dimension);
+    } catch (const InputError& err) {
+      e.fail(err.message());
+    }
+    if (free[static_cast<int>(c)]) e.fail("component '" + e.as_string() + "' listed twice");
+    free[static_cast<int>(c)] = true;
+  }
+  return free;
+}
+
+void parse_bounds_field(const FieldReader& b, Sensor& s) {
+  if (!b.is_object()) b.fail("expected {\"range\": [lo, hi], …}");
+  for (auto it = b.json().begin(); it != b.json().end(); ++it) {
+    FieldReader f = b.sibling(it.value(), b.child_path(it.key()));
+    BiasComponent c;
+    try {
+      c = parse_component(it.key());
+    } catch (const InputError& err) {
+      f.fail(err.message());
+    }
+    const auto [lo, hi] = f.as_interval(true);
+    try {
+      plausible::require(lo, plausible_bias(c), f.path());
+      plausible::require(hi, plausible_bias(c), f.path());
+    } catch (const InputError& e) {
+      f.fail(e.message());
+    }
+    s.bounds[static_cast<int>(c)] = {lo, hi};
+  }
+}
+
 Sensor parse_sensor_fields(FieldReader& r, int dimension, FrameKind frame) {
   if (!r.is_object()) r.fail("expected a sensor object");
   Sensor s;
@@ -109,43 +154,9 @@ Sensor parse_sensor_fields(FieldReader& r, int dimension, FrameKind frame) {
   s.free = {true, true, dimension == 3 && !s.measures_height(), false, false};
   if (auto est = r.find("estimate")) {
     if (s.reference) est->fail("a reference sensor is unbiased: it estimates nothing");
-    s.free = {false, false, false, false, false};
-    for (const FieldReader& e : est->items()) {
-      BiasComponent c;
-      try {
-        c = parse_component(e.as_string());
-      } catch (const InputError& err) {
-        e.fail(err.message());
-      }
-      if (s.free[static_cast<int>(c)]) e.fail("component '" + e.as_string() + "' listed twice");
-      if (c == BiasComponent::kElevation && dimension == 2)
-        e.fail("elevation cannot be estimated in 2-D");
-      if (c == BiasComponent::kElevation && s.measures_height())
-        e.fail("elevation cannot be estimated for a range_azimuth_height sensor: it measures no "
-               "elevation, so there is no elevation bias");
-      s.free[static_cast<int>(c)] = true;
-    }
+    s.free = parse_estimate_field(*est, s, dimension);
   }
-  if (auto b = r.find("bounds")) {
-    if (!b->is_object()) b->fail("expected {\"range\": [lo, hi], …}");
-    for (auto it = b->json().begin(); it != b->json().end(); ++it) {
-      FieldReader f = b->sibling(it.value(), b->child_path(it.key()));
-      BiasComponent c;
-      try {
-        c = parse_component(it.key());
-      } catch (const InputError& err) {
-        f.fail(err.message());
-      }
-      const auto [lo, hi] = f.as_interval(true);
-      try {
-        plausible::require(lo, plausible_bias(c), f.path());
-        plausible::require(hi, plausible_bias(c), f.path());
-      } catch (const InputError& e) {
-        f.fail(e.message());
-      }
-      s.bounds[static_cast<int>(c)] = {lo, hi};
-    }
-  }
+  if (auto b = r.find("bounds")) parse_bounds_field(*b, s);
   return s;
 }
 

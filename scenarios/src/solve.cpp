@@ -14,6 +14,7 @@
 #include "regbench/core/registry.hpp"
 #include "regbench/core/version.hpp"
 #include "regbench/scenarios/json_fields.hpp"
+#include "regbench/scenarios/model_check.hpp"
 #include "regbench/scenarios/recorded.hpp"
 
 namespace regbench::scenarios {
@@ -298,6 +299,8 @@ SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request) {
                                    "raw-plot bound on asynchronous scans; for comparison only");
   if (!windowed.is_null()) out["windowed"] = windowed;
   phase_done("bounds");
+  out["model_check"] = model_check_json(check_model(P, at, raw.trajectories, request.threads), crlb_at);
+  phase_done("model_check");
   out["seconds"] = seconds;
   return {out, any_ok};
 }

@@ -12,6 +12,7 @@
 #include <iterator>
 
 #include "regbench/core/error.hpp"
+#include "regbench/scenarios/input_files.hpp"
 
 namespace regbench::scenarios::asterix {
 
@@ -100,7 +101,7 @@ struct Reader {
 // bytes, `total` is the file's length; `starved` when the walk stopped because it needs bytes
 // beyond `avail` (a longer prefix then decides).
 int walk(const std::uint8_t* b, std::size_t avail, std::size_t total, std::size_t start, std::size_t trailer,
-         int limit, bool& complete, bool& starved) {
+         int limit, bool& complete, bool& starved, std::size_t* stop = nullptr) {
   int n = 0;
   std::size_t pos = start;
   complete = starved = false;
@@ -119,6 +120,7 @@ int walk(const std::uint8_t* b, std::size_t avail, std::size_t total, std::size_
     pos += len + trailer;
     ++n;
   }
+  if (stop) *stop = pos;  // where the walk ended: the first block it did not take
   return n;
 }
 
@@ -136,14 +138,17 @@ bool is_pcap_magic(const std::uint8_t* b, std::size_t size, bool& swapped, bool&
 // The walks read only the prefix they need: from 64 KiB, four times longer while a walk is starved,
 // up to kDetectPrefix (which every walk fits in), so that detection does not read megabytes of a
 // file of small blocks before its first block is decoded.
-Container detect(Window& w) {
+// `guess` (optional) is set when no walk was convincing (none reached the end or kDetectBlocks): the
+// words for an error of the reading, with the byte offset where a raw reading's first blocks stop.
+Container detect(Window& w, std::string* guess = nullptr) {
   std::size_t want = std::min<std::size_t>(w.size(), std::size_t{1} << 16);
   for (;;) {
     const std::uint8_t* b = w.at(0, want);
     bool swapped = false, nanos = false;
     if (is_pcap_magic(b, want, swapped, nanos)) return Container::kPcap;
     bool raw_complete = false, gps_complete = false, raw_starved = false, gps_starved = false;
-    const int raw = walk(b, want, w.size(), 0, 0, kDetectBlocks, raw_complete, raw_starved);
+    std::size_t raw_stop = 0;
+    const int raw = walk(b, want, w.size(), 0, 0, kDetectBlocks, raw_complete, raw_starved, &raw_stop);
     const int gps = w.size() > kGpsHeader
                         ? walk(b, want, w.size(), kGpsHeader, kGpsTrailer, kDetectBlocks, gps_complete, gps_starved)
                         : 0;
@@ -153,6 +158,10 @@ Container detect(Window& w) {
     }
     if (raw_complete || raw >= kDetectBlocks) return Container::kRaw;
     if (gps_complete || gps >= kDetectBlocks) return Container::kGps;
+    if (guess)
+      *guess = "the container was guessed (" + std::to_string(raw) + " valid raw blocks, " + std::to_string(gps) +
+               " GPS blocks from the start): as a raw recording, the block at byte offset " +
+               std::to_string(raw_stop) + " is the first that is not valid; give --container raw|pcap|gps";
     return gps > raw ? Container::kGps : Container::kRaw;
   }
 }
@@ -320,12 +329,19 @@ FileContents stream_window(Window& w, const std::string& name, const ReadOptions
   const std::uint8_t* head = w.at(0, std::min<std::size_t>(w.size(), 4));
   if (w.size() >= 4 && head[0] == 0x0A && head[1] == 0x0D && head[2] == 0x0D && head[3] == 0x0A)
     throw InputError(name, 0, "", "pcapng is not read; convert it with `editcap -F pcap IN OUT`");
-  fc.container = opt.container == Container::kAuto ? detect(w) : opt.container;
+  std::string guess;
+  fc.container = opt.container == Container::kAuto ? detect(w, &guess) : opt.container;
   Reader r{w, name, opt, sink, fc.stats};
-  switch (fc.container) {
-    case Container::kPcap: read_pcap(r); break;
-    case Container::kGps: read_gps(r); break;
-    default: decode_region(r, 0, w.size()); break;
+  try {
+    switch (fc.container) {
+      case Container::kPcap: read_pcap(r); break;
+      case Container::kGps: read_gps(r); break;
+      default: decode_region(r, 0, w.size()); break;
+    }
+  } catch (const InputError& e) {
+    if (guess.empty()) throw;
+    throw InputError(e.file(), e.line(), e.field(),
+                     e.message() + " (read as " + container_name(fc.container) + "; " + guess + ")");
   }
   return fc;
 }
@@ -346,6 +362,7 @@ std::vector<std::uint8_t> read_all(int fd, const std::string& path) {
     if (n < 0) throw InputError(path, 0, "", "read error");
     if (n == 0) return b;
     b.insert(b.end(), buf, buf + n);
+    if (b.size() > kMaxPipeBytes) refuse_endless_pipe(path);
   }
 }
 

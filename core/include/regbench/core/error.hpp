@@ -19,12 +19,24 @@ namespace regbench {
 inline constexpr std::size_t kMaxEcho = 80;
 
 // `text` when short; else its first kMaxEcho bytes, "…" and its length ("abc… (200000 bytes)").
-// Never cuts a UTF-8 sequence in two.
+// Never cuts a UTF-8 sequence in two. A NUL byte is shown as the two characters "\0": printed as
+// such it would end the message early on a terminal, in a log or in a C string.
 inline std::string excerpt(std::string_view text, std::size_t max = kMaxEcho) {
-  if (text.size() <= max) return std::string(text);
-  std::size_t cut = max;
-  while (cut > 0 && (static_cast<unsigned char>(text[cut]) & 0xC0) == 0x80) --cut;
-  return std::string(text.substr(0, cut)) + "\u2026 (" + std::to_string(text.size()) + " bytes)";
+  std::size_t cut = text.size();
+  if (cut > max) {
+    cut = max;
+    while (cut > 0 && (static_cast<unsigned char>(text[cut]) & 0xC0) == 0x80) --cut;
+  }
+  std::string out;
+  out.reserve(cut + 24);
+  for (const char c : text.substr(0, cut)) {
+    if (c == '\0')
+      out += "\\0";
+    else
+      out += c;
+  }
+  if (cut < text.size()) out += "\u2026 (" + std::to_string(text.size()) + " bytes)";
+  return out;
 }
 
 class InputError : public std::runtime_error {

@@ -135,6 +135,9 @@ nlohmann::json read_run_json(const std::string& path);
 // Applies a spec's "run" section: {"trials", "seed", "methods", "max_evaluations"} (all optional).
 // Unknown keys are an InputError naming spec.file and "run.<key>".
 void apply_run_section(RunConfig& config);
+// The base seed `regbench run` uses for a spec: its run.seed, else 1. `simulate` (CLI, Python)
+// defaults to it, so that "trial t of grid point g" is the same trial for both.
+std::uint64_t run_seed(const ScenarioSpec& spec);
 // Parses "K/N" (1 ≤ K ≤ N). InputError otherwise.
 void parse_shard(const std::string& text, int& k, int& n);
 

@@ -9,7 +9,7 @@
 //   `estimate` defaults to range and azimuth, plus elevation in 3-D; `bounds` default to the
 //   core's default_bounds (±500 m, ±2°, ±1e-3, ±2 s).
 // PLOTS.csv
-//   header sensor,target,time_s,range_m,azimuth_deg[,elevation_deg] (columns in any order), one
+//   header plots_csv_columns() (below; columns in any order), one
 //   plot a row, rows in any order; lines end in \n, \r\n or a lone \r. Optional columns
 //   flight_level, ground_speed_mps, heading_deg (cells may be empty) are read into
 //   PlotsFile::kinematics. Target ids are integers or arbitrary strings; strings are mapped to
@@ -19,6 +19,7 @@
 // plausible range (core/plausible.hpp) are errors; plot rows that no radar produces (beyond the
 // instrumented range, an elevation below −10°, a plot a day from the rest of its track) are
 // reported in PlotsFile::implausible, and dropped with PlotsReadOptions::gate_implausible.
+#include <cstdint>
 #include <iosfwd>
 #include <map>
 #include <memory>
@@ -42,6 +43,11 @@ struct SensorsFile {
   std::vector<Sensor> sensors;
 };
 
+// PLOTS.csv's columns, required then [optional] ones:
+// "sensor,target,time_s,range_m,azimuth_deg[,elevation_deg][,height_m][,flight_level]…": the one
+// specification, quoted by scenarios/FORMAT.md, the README, docs/running.md and the errors.
+std::string plots_csv_columns();
+
 SensorsFile parse_sensors_json(const nlohmann::json& j, const std::string& file);
 SensorsFile parse_sensors_json(FieldReader root);
 SensorsFile read_sensors_json(const std::string& path);
@@ -60,6 +66,9 @@ struct PlotsReadOptions {
   bool gate_implausible = false;
   // Pieces of the file parsed in parallel; the rows and the first error are a serial read's.
   int threads = 1;
+  // More bytes than this are an error (0: no limit); read_plots_csv sets kMaxPipeBytes
+  // (input_files.hpp) for a pipe.
+  std::uintmax_t max_bytes = 0;
 };
 
 // A plot row that no radar can produce.
@@ -129,6 +138,13 @@ nlohmann::json biases_to_json(const std::vector<Sensor>& sensors, const Biases& 
 // reference. Reads them from the object `r` (leaving other keys for the caller, who calls
 // r.done()).
 Sensor parse_sensor_fields(FieldReader& r, int dimension, FrameKind frame);
+// Whether sensor s can have component c estimated (not a reference sensor, no elevation in 2-D or
+// for a range_azimuth_height sensor); an InputError without a location when not.
+void check_estimable(BiasComponent c, const Sensor& s, int dimension);
+// A sensor's "estimate" list as Sensor::free (unknown, repeated or inestimable components are
+// errors naming the element); its "bounds" object into s.bounds (each inside plausible_bias).
+std::array<bool, kNumBiasComponents> parse_estimate_field(const FieldReader& est, const Sensor& s, int dimension);
+void parse_bounds_field(const FieldReader& b, Sensor& s);
 nlohmann::json sensor_fields_to_json(const Sensor& s, int dimension, FrameKind frame);
 
 // Shortest round-trip decimal form of a double ("0.1", "-715.12", "1e-05").
