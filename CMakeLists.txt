@@ -126,6 +126,10 @@ install(TARGETS regbench_core regbench_methods_archive regbench_methods regbench
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(TARGETS regbench RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+if(TARGET regbench-mpi)  # beside regbench, finding the libraries, presets and modules the same way
+  set_target_properties(regbench-mpi PROPERTIES INSTALL_RPATH "$ORIGIN/${REGBENCH_BIN_TO_LIB}")
+  install(TARGETS regbench-mpi RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()
 set(REGBENCH_HAVE_PAGMO OFF)
 if(TARGET regbench_pagmo)
   set(REGBENCH_HAVE_PAGMO ON)
@@ -153,4 +157,7 @@ endif()
 
 if(REGBENCH_BUILD_TESTS OR REGBENCH_FUZZ)
   add_subdirectory(tests/fuzz)
+endif()
+if(REGBENCH_BUILD_TESTS)
+  add_subdirectory(examples)
 endif()

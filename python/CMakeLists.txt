@@ -10,8 +10,23 @@ target_link_libraries(regbench_python PRIVATE regbench::methods regbench::scenar
   regbench_warnings)
 # The package's Python half, linked so that an edit needs no rebuild.
 file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/python/regbench)
-file(CREATE_LINK ${CMAKE_CURRENT_SOURCE_DIR}/regbench/__init__.py
-  ${CMAKE_BINARY_DIR}/python/regbench/__init__.py SYMBOLIC)
+file(GLOB REGBENCH_PYTHON_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/regbench/*.py)
+foreach(source ${REGBENCH_PYTHON_SOURCES})
+  get_filename_component(name ${source} NAME)
+  file(CREATE_LINK ${source} ${CMAKE_BINARY_DIR}/python/regbench/${name} SYMBOLIC)
+endforeach()
+
+# Installed as <prefix>/lib/python3.X/dist-packages/regbench (on Debian's python3 path for the
+# prefixes /usr/local and /usr; elsewhere PYTHONPATH=<prefix>/lib/python3.X/dist-packages). The
+# module finds regbench's libraries, presets and the pagmo module relative to itself.
+set(REGBENCH_PYTHON_INSTALL_DIR
+  "lib/python${Python_VERSION_MAJOR}.${Python_VERSION_MINOR}/dist-packages" CACHE STRING
+  "Where `cmake --install` puts the regbench Python package, relative to the prefix")
+file(RELATIVE_PATH REGBENCH_PYTHON_TO_LIB ${CMAKE_INSTALL_PREFIX}/${REGBENCH_PYTHON_INSTALL_DIR}/regbench
+  ${CMAKE_INSTALL_FULL_LIBDIR})
+set_target_properties(regbench_python PROPERTIES INSTALL_RPATH "$ORIGIN/${REGBENCH_PYTHON_TO_LIB}")
+install(TARGETS regbench_python LIBRARY DESTINATION ${REGBENCH_PYTHON_INSTALL_DIR}/regbench)
+install(FILES ${REGBENCH_PYTHON_SOURCES} DESTINATION ${REGBENCH_PYTHON_INSTALL_DIR}/regbench)
 
 if(REGBENCH_BUILD_TESTS)
   add_test(NAME python.pytest

@@ -9,6 +9,7 @@ The same library as the ``regbench`` command line, so results agree with it exac
     result = regbench.solve(sensors, plots, methods=["ceres-ml", "paper-ga"],
                             options={"paper-ga": {"generations": 100}})
     trials, summary = regbench.run("crossing", trials=10, threads=2)
+    run = regbench.load("runs/crossing")        # tidy DataFrames: run.trials, run.summary, …
 
 Conventions as everywhere in regbench: metres, seconds, degrees; every figure is a bias,
 measured = true + bias. Bad input raises ``regbench.InputError`` (a ``ValueError``) whose message is
@@ -24,11 +25,13 @@ import pandas as pd
 
 from . import _regbench
 from ._regbench import InputError
+from .tidy import Run, load
 
 __version__ = _regbench.version  # the project version of the build, as `regbench --version`
 __git_commit__ = _regbench.git_commit  # the commit the build was configured at
 
-__all__ = ["InputError", "__version__", "method_help", "methods", "presets", "run", "simulate", "solve"]
+__all__ = ["InputError", "Run", "__version__", "load", "method_help", "methods", "presets", "run", "simulate",
+           "solve"]
 
 
 def methods():
@@ -80,8 +83,8 @@ def solve(sensors, plots, methods=None, options=None, max_evaluations=10000, see
     """Registers recorded data, as ``regbench solve`` does; returns the RESULT.json content.
 
     sensors: the SENSORS.json content as a dict, or its path.
-    plots: a pandas DataFrame with the PLOTS.csv columns (sensor, target, time_s, range_m,
-        azimuth_deg[, elevation_deg]), a dict of such arrays, or a PLOTS.csv path.
+    plots: a pandas DataFrame with the PLOTS.csv columns (scenarios/FORMAT.md §4), a dict of
+        such arrays, or a PLOTS.csv path.
     methods: method names (default ["paper-ga"]); options: {method name: {option: value}}.
     window, overlap, false_alarm: as ``solve --window W --overlap O --false-alarm A`` (seconds;
         None: no windowed solve); the result then holds "windowed" (per window biases with
@@ -106,40 +109,45 @@ def _scenario(preset_or_spec):
     raise TypeError("a preset name, a scenario file path, or a scenario spec as a dict")
 
 
-def simulate(preset_or_spec, seed=1, trial=0, grid_point=0):
+def simulate(preset_or_spec, seed=None, trial=0, grid_point=0):
     """One simulated trial, as ``regbench simulate`` writes it: (sensors, plots, truth).
 
     sensors: the SENSORS.json content (dict); plots: a DataFrame with the PLOTS.csv columns;
     truth: the TRUTH.json content (true biases per sensor, seeds). The trial is the one
-    ``regbench run`` runs for the same seed, trial and grid point.
+    ``regbench run`` runs for the same seed, trial and grid point; seed None is the scenario's
+    run.seed, else 1, as for ``run``.
     """
     is_json, value = _scenario(preset_or_spec)
-    sensors, csv, truth = _regbench.simulate(is_json, value, int(seed), int(trial), int(grid_point))
+    sensors, csv, truth = _regbench.simulate(is_json, value, None if seed is None else int(seed), int(trial),
+                                             int(grid_point))
     plots = pd.read_csv(io.StringIO(csv), float_precision="round_trip", dtype={"sensor": str})
     return json.loads(sensors), plots, json.loads(truth)
 
 
 def run(preset_or_spec, trials=None, threads=None, methods=None, seed=None, max_evaluations=None,
-        out=None):
+        out=None, options=None, force=False):
     """A Monte Carlo run, as ``regbench run`` (without plots): (trials DataFrame, summary dict).
 
     Defaults come from the scenario's run section, else 20 trials, every method, seed 1, 10,000
-    evaluations; threads default to the number of cores. out: keep the run directory there
-    (replaced if present); otherwise a temporary one is used and removed.
+    evaluations; threads default to the number of cores. options: {method name: {option: value}}
+    for methods of the run, as in ``solve``. out: keep the run directory there (``load(out)`` reads
+    it as tidy frames); as ``regbench run --out``, a directory that is not empty, or a file, there
+    is refused unless force=True (then a run in it is replaced; a file never is). Without out a
+    temporary directory is used and removed.
     """
     if isinstance(methods, str):
         methods = [methods]
     is_json, value = _scenario(preset_or_spec)
 
-    def go(directory):
+    def go(directory, replace):
         _regbench.run(is_json, value, trials, threads, list(methods) if methods is not None else None, seed,
-                      max_evaluations, directory)
+                      max_evaluations, json.dumps(options or {}), directory, bool(replace))
         with open(os.path.join(directory, "summary.json")) as f:
             summary = json.load(f)
         frame = pd.read_csv(os.path.join(directory, "trials.csv"), float_precision="round_trip")
         return frame, summary
 
     if out is not None:
-        return go(os.fspath(out))
+        return go(os.fspath(out), force)
     with tempfile.TemporaryDirectory(prefix="regbench-run-") as tmp:
-        return go(os.path.join(tmp, "run"))
+        return go(os.path.join(tmp, "run"), False)

@@ -23,6 +23,7 @@
 #include "regbench/core/version.hpp"
 #include "regbench/scenarios/json_fields.hpp"
 #include "regbench/scenarios/montecarlo.hpp"
+#include "regbench/scenarios/output_paths.hpp"
 #include "regbench/scenarios/recorded.hpp"
 #include "regbench/scenarios/scenario.hpp"
 #include "regbench/scenarios/simulate.hpp"
@@ -47,13 +48,9 @@ nlohmann::json parse_json_text(const std::string& text, const std::string& name)
   return parse_json_document(text, name).value;
 }
 
-// The CLI's --method / --options handling (regbench solve).
-std::vector<MethodSpec> solve_methods(const std::vector<std::string>& names, const std::string& options_json) {
-  std::vector<MethodSpec> methods;
-  for (const auto& n : names)
-    for (const auto& m : parse_method_list(n)) methods.push_back(m);
-  require_distinct_methods(methods, "methods");
-  if (methods.empty()) methods.push_back({"paper-ga", nlohmann::json::object(), ""});
+// {method name: {option: value}} onto `methods`, as the CLI's --options: a name not among them, or
+// an option its method refuses, is an InputError before anything runs.
+void apply_method_options(std::vector<MethodSpec>& methods, const std::string& options_json) {
   const nlohmann::json options = parse_json_text(options_json, "options");
   if (!options.is_object()) throw InputError("", 0, "options", "must be a dict of method name → options");
   for (const auto& [name, j] : options.items()) {
@@ -67,6 +64,16 @@ std::vector<MethodSpec> solve_methods(const std::vector<std::string>& names, con
     if (!found) throw InputError("", 0, "options", "no method named '" + name + "'");
   }
   for (const auto& m : methods) MethodRegistry::instance().create(m.name, m.options);  // option errors
+}
+
+// The CLI's --method / --options handling (regbench solve).
+std::vector<MethodSpec> solve_methods(const std::vector<std::string>& names, const std::string& options_json) {
+  std::vector<MethodSpec> methods;
+  for (const auto& n : names)
+    for (const auto& m : parse_method_list(n)) methods.push_back(m);
+  require_distinct_methods(methods, "methods");
+  if (methods.empty()) methods.push_back({"paper-ga", nlohmann::json::object(), ""});
+  apply_method_options(methods, options_json);
   return methods;
 }
 
@@ -107,8 +114,10 @@ ScenarioSpec scenario_from(bool is_json, const std::string& value) {
 }
 
 // One trial as `regbench simulate` writes it: SENSORS.json, PLOTS.csv and TRUTH.json contents.
-py::tuple simulate_trial(bool is_json, const std::string& value, std::uint64_t base, long trial, long grid_point) {
+py::tuple simulate_trial(bool is_json, const std::string& value, std::optional<std::uint64_t> base_seed, long trial,
+                         long grid_point) {
   const ScenarioSpec spec = scenario_from(is_json, value);
+  const std::uint64_t base = base_seed ? *base_seed : run_seed(spec);
   const std::vector<GridPoint> grid = expand_sweep(spec);
   if (grid_point < 0 || grid_point >= static_cast<long>(grid.size()))
     throw InputError("", 0, "grid_point", "must lie in [0, " + std::to_string(grid.size() - 1) + "]");
@@ -125,7 +134,12 @@ py::tuple simulate_trial(bool is_json, const std::string& value, std::uint64_t b
 // `regbench run` into out_dir (the Python side reads trials.csv and summary.json back).
 void run(bool is_json, const std::string& value, std::optional<long> trials, std::optional<long> threads,
          std::optional<std::vector<std::string>> methods, std::optional<std::uint64_t> seed,
-         std::optional<long> max_evaluations, const std::string& out_dir) {
+         std::optional<long> max_evaluations, const std::string& options_json, const std::string& out_dir,
+         bool force) {
+  // As `regbench run --out DIR`: an existing directory that is not empty, or anything else that
+  // exists there, is never replaced without force; nor is the scenario file.
+  check_output({out_dir, "out", OutputTarget::Kind::kDirectory, force, is_json ? std::vector<std::string>{}
+                                                                               : std::vector<std::string>{value}});
   RunConfig c;
   c.scenario_source = is_json ? "<spec>" : value;
   c.spec = scenario_from(is_json, value);
@@ -141,6 +155,7 @@ void run(bool is_json, const std::string& value, std::optional<long> trials, std
     require_trial_count(*trials, "trials");  // before the narrowing: 2**32 + 1 is not 1
     c.trials = static_cast<int>(*trials);
   }
+  apply_method_options(c.methods, options_json);
   if (seed) c.seed = *seed;
   if (max_evaluations) c.max_evaluations = *max_evaluations;
   const unsigned hw = std::thread::hardware_concurrency();
@@ -149,7 +164,7 @@ void run(bool is_json, const std::string& value, std::optional<long> trials, std
   c.threads = static_cast<int>(t);
   require_trial_count(c.trials, "trials");
   require_evaluation_budget(c.max_evaluations, "max_evaluations");
-  c.overwrite = true;
+  c.overwrite = force;
   c.out_dir = out_dir;
   c.progress = 0;
   // The run goes on a thread of its own while this one, holding the GIL only to look, checks for

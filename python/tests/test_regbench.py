@@ -72,7 +72,8 @@ def test_solve_equals_the_cli_result(tmp_path, preset, trial):
     got = regbench.solve(str(sensors_path), str(plots_path), methods=methods, options=options,
                          max_evaluations=3000, seed=5)
     assert strip_timing(got) == strip_timing(expected)
-    assert set(got["seconds"]) == set(expected["seconds"]) == {"read", "problem", "figures_before", "methods", "bounds"}
+    assert set(got["seconds"]) == set(expected["seconds"]) == {"read", "problem", "figures_before", "methods", "bounds",
+                                                                   "model_check"}
 
     # Content: a dict and a DataFrame (and a dict of NumPy arrays) give the same numbers.
     sensors = json.loads(sensors_path.read_text())

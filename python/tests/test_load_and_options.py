@@ -1,0 +1,96 @@
+"""regbench.load (tidy frames with units), method options in run(), run(out=...)'s output check,
+and simulate seeded as run is."""
+import json
+import math
+import os
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import regbench
+
+METHODS = ["ls-linear", "paper-ga"]
+GA_SMALL = {"paper-ga": {"population": 16, "generations": 10}}
+
+
+@pytest.fixture(scope="module")
+def small_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("run") / "noise"
+    trials, summary = regbench.run("noise-sweep", trials=2, threads=1, methods=METHODS, options=GA_SMALL, out=out)
+    return out, trials, summary
+
+
+def test_load_gives_one_row_per_trial_method_and_parameter_with_units(small_run):
+    out, wide, summary = small_run
+    run = regbench.load(out)
+    parameters = run.config["parameters"]
+    grid = len(run.config["grid_points"])
+    assert len(run.trials) == grid * 2 * len(METHODS) * len(parameters)
+    assert set(run.trials.unit) == {"m", "deg"}  # noise-sweep estimates range and azimuth
+    assert (run.trials.loc[run.trials.component == "range", "unit"] == "m").all()
+    # The long frame holds the wide file's numbers, exactly.
+    for p in parameters:
+        rows = run.trials[run.trials.parameter == p].sort_values(["grid_point", "trial", "method"])
+        ref = wide.sort_values(["grid_point", "trial", "method"])
+        np.testing.assert_array_equal(rows.estimate.to_numpy(), ref["est_" + p].to_numpy())
+        np.testing.assert_array_equal(rows.error.to_numpy(), ref["err_" + p].to_numpy())
+    # The sweep axis is a column of its own, the same value on every row of a grid point.
+    assert "noise_scale" in run.trials.columns
+    assert run.trials.groupby("grid_point").noise_scale.nunique().eq(1).all()
+    assert run.outcomes.attrs["units"]["wall_s"] == "s"
+    assert len(run.outcomes) == grid * 2 * len(METHODS)
+    # summary: per grid point, method and parameter, with the interval around the RMSE.
+    assert len(run.summary) == grid * len(METHODS) * len(parameters)
+    ok = run.summary.dropna(subset=["rmse_low", "rmse_high"])
+    assert (ok.rmse_low <= ok.rmse).all() and (ok.rmse <= ok.rmse_high).all()
+    ratio = run.summary.rmse / run.summary.crlb_sigma
+    np.testing.assert_allclose(ratio, run.summary.efficiency, rtol=1e-12)
+
+
+def test_run_options_reach_the_method(small_run):
+    out, _, _ = small_run
+    config = json.loads((out / "run.json").read_text())
+    ga = [m for m in config["methods"] if m["name"] == "paper-ga"][0]
+    assert ga["options"] == GA_SMALL["paper-ga"]
+    # 16 × (10 + 1) evaluations at most: the budget of those options, not the default's.
+    run = regbench.load(out)
+    assert run.outcomes[run.outcomes.method == "paper-ga"].evaluations.max() <= 16 * 11
+
+
+def test_run_options_for_a_method_not_in_the_run_are_an_error():
+    with pytest.raises(regbench.InputError, match="no method named 'gls'"):
+        regbench.run("crossing", trials=1, threads=1, methods=["ls-linear"], options={"gls": {}})
+    with pytest.raises(regbench.InputError, match="paper-ga.population"):
+        regbench.run("crossing", trials=1, threads=1, methods=["paper-ga"], options={"paper-ga": {"population": 1}})
+
+
+def test_run_out_never_replaces_a_file_or_a_non_empty_directory(tmp_path):
+    victim = tmp_path / "victim.txt"
+    victim.write_text("keep me")
+    with pytest.raises(regbench.InputError, match="not a directory"):
+        regbench.run("crossing", trials=1, threads=1, methods=["ls-linear"], out=victim)
+    with pytest.raises(regbench.InputError, match="not a directory"):
+        regbench.run("crossing", trials=1, threads=1, methods=["ls-linear"], out=victim, force=True)
+    assert victim.read_text() == "keep me"
+    full = tmp_path / "full"
+    full.mkdir()
+    (full / "notes.txt").write_text("mine")
+    with pytest.raises(regbench.InputError, match="not empty"):
+        regbench.run("crossing", trials=1, threads=1, methods=["ls-linear"], out=full)
+    assert sorted(os.listdir(full)) == ["notes.txt"]
+    regbench.run("crossing", trials=1, threads=1, methods=["ls-linear"], out=full, force=True)
+    assert (full / "trials.csv").exists() and (full / "notes.txt").read_text() == "mine"
+
+
+def test_simulate_defaults_to_the_scenarios_run_seed():
+    with open(os.path.join(os.path.dirname(regbench.__file__), "..", "..", "share", "regbench",
+                           "presets", "crossing.json")) as f:
+        spec = json.load(f)
+    spec["run"] = {"seed": 7}
+    _, p_default, t_default = regbench.simulate(spec)
+    _, p_seven, t_seven = regbench.simulate(spec, seed=7)
+    _, p_one, _ = regbench.simulate(spec, seed=1)
+    pd.testing.assert_frame_equal(p_default, p_seven, check_exact=True)
+    assert t_default == t_seven
+    assert not p_default.equals(p_one)
