@@ -15,7 +15,8 @@ namespace {
 // One target's share of each sensor's statistic: Σ‖e‖², its rows, and its trajectory parameters
 // apportioned to the sensors by their rows.
 struct TargetShare {
-  std::vector<double> chi_square, parameters;
+  std::vector<std::array<double, 3>> chi_square;  // per sensor, per residual row
+  std::vector<double> parameters;
   std::vector<long> rows;
 };
 
@@ -23,7 +24,8 @@ TargetShare target_share(const Problem& problem, const Biases& at, const TargetT
                          const std::vector<int>& plots) {
   const Dataset& data = problem.dataset();
   const std::size_t n = data.sensors.size();
-  TargetShare share{std::vector<double>(n, 0.0), std::vector<double>(n, 0.0), std::vector<long>(n, 0)};
+  TargetShare share{std::vector<std::array<double, 3>>(n, {0.0, 0.0, 0.0}), std::vector<double>(n, 0.0),
+                    std::vector<long>(n, 0)};
   const int dim = data.dimension;
   double e[3] = {0.0, 0.0, 0.0};
   for (const int j : plots) {
@@ -31,7 +33,7 @@ TargetShare target_share(const Problem& problem, const Biases& at, const TargetT
     const auto s = static_cast<std::size_t>(plot.sensor);
     raw_plot_residual(problem.placements()[s], dim, plot, data.sensors[s].sigma, tr.model, tr.params.data(),
                       at[s].value.data(), e);
-    for (int k = 0; k < dim; ++k) share.chi_square[s] += e[k] * e[k];
+    for (int k = 0; k < dim; ++k) share.chi_square[s][static_cast<std::size_t>(k)] += e[k] * e[k];
     share.rows[s] += dim;
   }
   long total = 0;
@@ -68,10 +70,11 @@ ModelCheck check_model(const Problem& problem, const Biases& at, const std::vect
     double fitted = 0.0;  // the sensor's free biases and its share of the trajectories
     for (BiasComponent c : kAllBiasComponents) fitted += data.sensors[s].is_free(c) ? 1.0 : 0.0;
     for (const TargetShare& t : shares) {  // in target order: the same sums for any thread count
-      all[s].chi_square += t.chi_square[s];
+      for (std::size_t k = 0; k < 3; ++k) all[s].by_row[k] += t.chi_square[s][k];
       all[s].rows += t.rows[s];
       fitted += t.parameters[s];
     }
+    all[s].chi_square = all[s].by_row[0] + all[s].by_row[1] + all[s].by_row[2];
     all[s].expected = std::max(0.0, static_cast<double>(all[s].rows) - fitted);
     if (all[s].rows > 0) check.sensors.push_back(all[s]);
   }
@@ -86,7 +89,8 @@ ModelCheck check_model(const Problem& problem, const Biases& at, const std::vect
           "sensor " + f.id + ": the residuals' chi-square " + fixed(f.chi_square, 1) + " exceeds its threshold " +
           fixed(f.threshold, 1) + " (" + std::to_string(f.rows) + " rows, about " + fixed(f.expected, 0) +
           " expected): the model lacks something for this sensor (a component not estimated, such as a range "
-          "gain or a clock offset; a sigma too small; a wrong site)");
+          "gain or a clock offset; a sigma too small; a wrong site) or for the targets it sees (a trajectory "
+          "model too sparse for their motion: then most sensors exceed; chi_square_by_row says which rows)");
   }
   return check;
 }
@@ -94,8 +98,13 @@ ModelCheck check_model(const Problem& problem, const Biases& at, const std::vect
 nlohmann::json model_check_json(const ModelCheck& check, const std::string& at) {
   nlohmann::json sensors = nlohmann::json::object();
   for (const ModelCheck::SensorFigures& f : check.sensors)
-    sensors[f.id] = {{"chi_square", f.chi_square}, {"rows", f.rows},          {"expected", f.expected},
-                     {"threshold", f.threshold},   {"p_value", f.p_value},    {"exceeds", f.exceeds}};
+    sensors[f.id] = {{"chi_square", f.chi_square},
+                     {"chi_square_by_row", {{"range", f.by_row[0]}, {"azimuth", f.by_row[1]}, {"elevation_or_height", f.by_row[2]}}},
+                     {"rows", f.rows},
+                     {"expected", f.expected},
+                     {"threshold", f.threshold},
+                     {"p_value", f.p_value},
+                     {"exceeds", f.exceeds}};
   return {{"test", "per sensor: chi_square = the sum of its squared whitened raw-plot residuals at the biases and "
                    "fitted trajectories; exceeds when above the chi-square quantile of its rows at 1 - "
                    "false_alarm / sensors (Bonferroni): on a right model, a warning with probability at most "

@@ -13,7 +13,13 @@
 // linear model; the fit's nonlinearity is small at the answer). Its expected value under the model,
 // R_s − Σ_{j∈s} h_jj, is about R_s − (s's free biases) − (s's share of its targets' trajectory
 // parameters): that figure is reported as `expected` beside S_s, for a reader to judge by how much a
-// sensor exceeds it.
+// sensor exceeds it, and S_s is split by residual row (range, azimuth, elevation or height).
+//
+// What the test cannot tell apart: a lack in the sensor's model from a lack in the trajectories of
+// the targets it sees. The trajectories are the raw-plot bound's selected models (raw_plot_bound.hpp);
+// where they cannot follow the targets' motion (network-hour's simulated flights), most sensors
+// exceed, whatever the biases.
+#include <array>
 #include <string>
 #include <vector>
 
@@ -30,6 +36,7 @@ struct ModelCheck {
   struct SensorFigures {
     std::string id;
     double chi_square = 0.0;  // S_s
+    std::array<double, 3> by_row = {0.0, 0.0, 0.0};  // S_s of the range, azimuth, elevation/height rows
     long rows = 0;            // R_s
     double expected = 0.0;    // R_s minus the sensor's share of the fitted parameters
     double threshold = 0.0;   // χ²_{R_s}(1 − α/m)
