@@ -84,14 +84,30 @@ ModelCheck check_model(const Problem& problem, const Biases& at, const std::vect
     f.threshold = chi_square_quantile(1.0 - per_sensor, k);
     f.p_value = chi_square_survival(f.chi_square, k);
     f.exceeds = f.chi_square > f.threshold;
+  }
+  // Most sensors over their thresholds point at what they share, the targets' trajectory model, not
+  // at each sensor: one warning says so; a few point at those sensors' own models.
+  const auto exceeding = std::count_if(check.sensors.begin(), check.sensors.end(),
+                                       [](const ModelCheck::SensorFigures& f) { return f.exceeds; });
+  if (exceeding >= 2 && 2 * static_cast<std::size_t>(exceeding) > check.sensors.size()) {
+    double worst = 0.0;
+    for (const ModelCheck::SensorFigures& f : check.sensors)
+      if (f.expected > 0.0) worst = std::max(worst, f.chi_square / f.expected);
+    check.warnings.push_back(
+        std::to_string(exceeding) + " of " + std::to_string(check.sensors.size()) +
+        " sensors' residual chi-squares exceed their thresholds (up to " + fixed(worst, 2) +
+        " times the value expected): the trajectory model does not follow the targets' motion everywhere "
+        "(manoeuvre onsets between knots), or every sigma is too small; the biases may still be right "
+        "(compare a denser model: ml-track max_knot_spacing_s); sensors.*.chi_square_by_row says which rows");
+    return check;
+  }
+  for (const ModelCheck::SensorFigures& f : check.sensors)
     if (f.exceeds)
       check.warnings.push_back(
           "sensor " + f.id + ": the residuals' chi-square " + fixed(f.chi_square, 1) + " exceeds its threshold " +
           fixed(f.threshold, 1) + " (" + std::to_string(f.rows) + " rows, about " + fixed(f.expected, 0) +
           " expected): the model lacks something for this sensor (a component not estimated, such as a range "
-          "gain or a clock offset; a sigma too small; a wrong site) or for the targets it sees (a trajectory "
-          "model too sparse for their motion: then most sensors exceed; chi_square_by_row says which rows)");
-  }
+          "gain or a clock offset; a sigma too small; a wrong site); chi_square_by_row says which rows");
   return check;
 }
 
