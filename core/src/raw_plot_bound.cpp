@@ -416,12 +416,6 @@ GaussNewtonPass gauss_newton_pass(const Problem& problem, const Biases& at, cons
 
 }  // namespace
 
-double gauss_newton_step(const Problem& problem, const Biases& at, TargetTrajectory& tr, const std::vector<int>& plots) {
-  const GaussNewtonPass pass = gauss_newton_pass(problem, at, tr, plots);
-  for (std::size_t k = 0; k < tr.params.size(); ++k) tr.params[k] += pass.step[static_cast<Eigen::Index>(k)];
-  return pass.chi2;
-}
-
 double refine_trajectory(const Problem& problem, const Biases& at, TargetTrajectory& tr, int* rows,
                          int iterations) {
   return refine_trajectory(problem, at, tr, plots_by_target(problem.dataset()).of(tr.target), rows, iterations);

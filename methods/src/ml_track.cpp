@@ -19,9 +19,9 @@
 // held, free ones clamped into the layout's bounds; time and memory per iteration linear in the
 // plots, bit-identical for every thread count (Budget::threads: targets in parallel).
 // Start: biases at the start point (zero, clamped), each trajectory the linear least-squares fit of
-// its model to the target's plots converted to Cartesian at those biases, then one Gauss–Newton step
-// on its raw plots with the biases held (the plots' weights: range σ ≪ cross-range σ); the solve
-// moves every trajectory jointly with the biases from there.
+// its model to the target's plots converted to Cartesian at those biases, then Gauss–Newton on its
+// raw plots with the biases held (one step alone costs stage 1 more iterations on long spline tracks
+// than the refinement does: 5 -> 8 on a 2-hour cut of network-day).
 //
 // Covariance: the inverse of the raw-plot Fisher information of the biases with the trajectories
 // as nuisance (per-target Schur complement, raw_plot_bound.hpp) at the estimate, under the final
@@ -109,7 +109,7 @@ class FallbackContext {
   }
 
   // `model` for `target`, started from its current trajectory embedded when possible, else fitted
-  // to the corrected plots, then one Gauss-Newton step on the raw plots (the next stage refines it jointly).
+  // to the corrected plots, then refined on the raw plots.
   TargetTrajectory fitted_as(int target, const TrajectoryModel& model) const {
     TargetTrajectory out;
     out.target = target;
@@ -118,7 +118,7 @@ class FallbackContext {
       out.params = embed_trajectory(it->second->model, it->second->params, model);
     if (const auto it = corrected_.find(target); out.params.empty() && it != corrected_.end())
       out.params = fit_trajectory(model, it->second.times, it->second.points);
-    gauss_newton_step(problem_, at_, out, by_target_.of(target));
+    refine_trajectory(problem_, at_, out, by_target_.of(target), nullptr, 4);
     return out;
   }
 
@@ -361,7 +361,7 @@ class MlTrack final : public Method {
     EvaluationPool pool(threads_);
     pool.run(static_cast<int>(tracks.size()), [&](int k) {
       TargetTrajectory& t = tracks[static_cast<std::size_t>(k)];
-      gauss_newton_step(problem, at, t, by_target.of(t.target));
+      refine_trajectory(problem, at, t, by_target.of(t.target), nullptr, 4);
     });
     return tracks;
   }

@@ -120,11 +120,6 @@ double refine_trajectory(const Problem& problem, const Biases& at, TargetTraject
 double refine_trajectory(const Problem& problem, const Biases& at, TargetTrajectory& tr,
                          const std::vector<int>& plots, int* rows, int iterations = 8);
 
-// One Gauss–Newton step of the same (one pass over the target's plots, no χ² after it): where a
-// joint solve follows, which moves every trajectory with the biases, one step from a linear fit to
-// the corrected plots is start enough. Returns Σ‖e‖² before the step.
-double gauss_newton_step(const Problem& problem, const Biases& at, TargetTrajectory& tr, const std::vector<int>& plots);
-
 // The passes a model selection made at the embedding of a target's fit in the next candidate
 // (selected_trajectories), kept so that a second selection at the same biases from the same
 // trajectories — the bound's, at its own quantile, after the estimator's — takes them instead of
