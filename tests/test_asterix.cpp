@@ -902,14 +902,14 @@ TEST(AsterixContainers, ACorruptFirstBlockIsNamedAtItsOffset) {
 }
 
 // A recording of which only one sensor has plots (here: a sites file naming one of its radars) is
-// refused by the import before anything is written, as SENSORS.json's reader would refuse it.
-TEST(AsterixCli, ImportOfOneSensorIsRefused) {
+// written for inspection (results/real inspects one), with the import's warning that solve needs two.
+TEST(AsterixCli, ImportOfOneSensorWarns) {
   const ScratchCli run("regbench_asterix_one_sensor");
   nlohmann::json sites = read_json_file(kData + "sites.json");
   sites["sites"] = nlohmann::json::array({sites["sites"][0]});
   std::ofstream(run.dir() / "one.json") << sites.dump(1);
   const std::string d = run.dir().string();
-  EXPECT_EQ(run("import asterix " + kData + "068test_rrd3.gps --sites " + d + "/one.json --out " + d + "/out"), 2);
-  EXPECT_NE(run.err().find("registration needs at least two"), std::string::npos) << run.err();
-  EXPECT_FALSE(fs::exists(run.dir() / "out"));
+  EXPECT_EQ(run("import asterix " + kData + "068test_rrd3.gps --sites " + d + "/one.json --out " + d + "/out"), 0);
+  EXPECT_NE(run.err().find("needs at least two"), std::string::npos) << run.err();
+  EXPECT_TRUE(fs::exists(run.dir() / "out" / "PLOTS.csv"));
 }

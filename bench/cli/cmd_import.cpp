@@ -169,10 +169,6 @@ ImportResult import_asterix(const Args& a, const std::vector<std::string>& files
   ro.progress = [&](const std::string& file, long done, long total) { progress(file, done, total); };
   ImportResult r = import_asterix_files(files, sites, ro, io);
   if (r.dataset.plots.empty()) throw InputError(files.at(0), 0, "", "no plot could be imported (see the reasons above)");
-  // As SENSORS.json's reader refuses it: an import that solve would refuse is not written.
-  if (r.dataset.sensors.size() < 2)
-    throw InputError(files.at(0), 0, "", "plots of only one sensor (" + r.dataset.sensors.front().id +
-                                             ") could be imported; registration needs at least two");
   if (a.has("--estimate-file")) scenarios::apply_estimate_file(a.get("--estimate-file"), r.dataset.sensors, r.dataset.dimension);
   for (const std::string& e : a.all("--estimate")) scenarios::apply_estimate_option(e, r.dataset.sensors, r.dataset.dimension);
   print_import_summary(r);
