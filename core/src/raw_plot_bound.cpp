@@ -254,10 +254,9 @@ void correct_track(const Problem& problem, const Biases& at, const std::vector<i
   }
 }
 
-}  // namespace
-
-std::vector<CorrectedTrack> corrected_tracks(const Problem& problem, const Biases& at, const PlotsByTarget& by_target,
-                                             int threads) {
+// Every target's corrected track (correct_track), targets in parallel; `points`: with positions.
+std::vector<CorrectedTrack> correct_tracks(const Problem& problem, const Biases& at, const PlotsByTarget& by_target,
+                                           int threads, bool points) {
   std::vector<const std::vector<int>*> plots;
   std::vector<CorrectedTrack> out;
   for (const auto& [target, of_target] : by_target.plots) {
@@ -266,9 +265,16 @@ std::vector<CorrectedTrack> corrected_tracks(const Problem& problem, const Biase
   }
   EvaluationPool pool(std::max(1, threads));
   pool.run(static_cast<int>(out.size()), [&](int k) {
-    correct_track(problem, at, *plots[static_cast<std::size_t>(k)], true, out[static_cast<std::size_t>(k)]);
+    correct_track(problem, at, *plots[static_cast<std::size_t>(k)], points, out[static_cast<std::size_t>(k)]);
   });
   return out;
+}
+
+}  // namespace
+
+std::vector<CorrectedTrack> corrected_tracks(const Problem& problem, const Biases& at, const PlotsByTarget& by_target,
+                                             int threads) {
+  return correct_tracks(problem, at, by_target, threads, true);
 }
 
 std::vector<TargetTrajectory> fitted_spline_trajectories(const Problem& problem, const Biases& at,
@@ -657,16 +663,7 @@ std::vector<TargetTrajectory> selected_trajectories(const Problem& problem, cons
   const PlotsByTarget by_target = plots_by_target(problem.dataset());
   // The corrected times of every target (its candidates' spans and knot rule); select_model
   // corrects positions only for a target that needs a linear fit.
-  std::vector<CorrectedTrack> tracks;
-  std::vector<const std::vector<int>*> of_target;
-  for (const auto& [target, plots] : by_target.plots) {
-    tracks.emplace_back().target = target;
-    of_target.push_back(&plots);
-  }
-  EvaluationPool times_pool(std::max(1, selection.threads));
-  times_pool.run(static_cast<int>(tracks.size()), [&](int k) {
-    correct_track(problem, at, *of_target[static_cast<std::size_t>(k)], false, tracks[static_cast<std::size_t>(k)]);
-  });
+  std::vector<CorrectedTrack> tracks = correct_tracks(problem, at, by_target, selection.threads, false);
   tracks.erase(std::remove_if(tracks.begin(), tracks.end(), [](const CorrectedTrack& ct) { return ct.times.size() < 2; }),
                tracks.end());
   std::map<int, const TargetTrajectory*> current;
