@@ -44,25 +44,30 @@ struct TargetBlocks {
       tt = Eigen::MatrixXd::Zero(p, p);
   }
 
-  // One plot of `sensor`: F (3 rows, its first `width` columns used) on parameters off … off+width.
-  template <class FT>
-  void add(int sensor, int off, int width, const FT& F, const Eigen::Matrix<double, 3, 5>& Eb) {
+  // One plot of `sensor` on a model trajectory (d coordinates per point) from parameter `off` on,
+  // its point Jacobian in factors (raw_plots.hpp).
+  void add(int sensor, int off, int d, const RawPlotLinearisation& lin) {
+    const auto s = static_cast<std::size_t>(sensor);
+    bb[s].noalias() += lin.d_bias.transpose().lazyProduct(lin.d_bias);
+    if (tb[s].size() == 0) tb[s] = Eigen::MatrixXd::Zero(p, 5);
+    with_point_products(lin, d, 1.0, [&](const auto& pp) {
+      constexpr int W = std::decay_t<decltype(pp)>::W;
+      tb[s].template middleRows<W>(off) += pp.rows(lin.d_bias);
+      const Eigen::Matrix<double, W, W> G = pp.information();
+      if (banded)
+        band.add_block(off, G, W);
+      else
+        tt.template block<W, W>(off, off) += G;
+    });
+  }
+
+  // One plot of `sensor` on a trajectory given as a function: F (3 × p) on every parameter.
+  void add(int sensor, const Eigen::MatrixXd& F, const Eigen::Matrix<double, 3, 5>& Eb) {
     const auto s = static_cast<std::size_t>(sensor);
     bb[s].noalias() += Eb.transpose().lazyProduct(Eb);
     if (tb[s].size() == 0) tb[s] = Eigen::MatrixXd::Zero(p, 5);
-    if constexpr (FT::ColsAtCompileTime != Eigen::Dynamic) {  // a model trajectory's plot: fixed-size products
-      constexpr int W = FT::ColsAtCompileTime;
-      const Eigen::Matrix<double, W, 5> T = F.transpose().lazyProduct(Eb);
-      const Eigen::Matrix<double, W, W> G = F.transpose().lazyProduct(F);
-      tb[s].middleRows(off, width) += T.topRows(width);
-      if (banded)
-        band.add_block(off, G, width);
-      else
-        tt.block(off, off, width, width) += G.topLeftCorner(width, width);
-    } else {
-      tb[s].middleRows(off, width).noalias() += F.leftCols(width).transpose() * Eb;
-      tt.block(off, off, width, width).noalias() += F.leftCols(width).transpose() * F.leftCols(width);
-    }
+    tb[s].noalias() += F.transpose() * Eb;
+    tt.noalias() += F.transpose() * F;
   }
 
   Eigen::MatrixXd schur(const BiasLayout& layout) {
@@ -168,18 +173,12 @@ Eigen::MatrixXd target_information(const Dataset& data, const std::vector<Sensor
       raw_plot_bias_jacobian(pl, dim, sensor.sigma, x, v, b.data(), &lin.d_bias, &WH);
       F = -(WH * dx);
       if (dim == 2) F.row(2).setZero();
-      blk.add(plot.sensor, 0, p, F, lin.d_bias);
+      blk.add(plot.sensor, F, lin.d_bias);
       continue;
     }
     const TargetTrajectory& tr = *src.model;
     linearise_raw_plot(pl, dim, plot, sensor.sigma, tr.model, tr.params.data(), b.data(), &lin);
-    const int d = tr.model.dimension, w = lin.support * d;
-    // with_point_jacobian's dispatch, written out: through the helper the compiler rounds these
-    // sums differently, and every committed bound would move in its last digit.
-    if (w <= 6)
-      blk.add(plot.sensor, lin.first_point * d, w, lin.d_points.leftCols<6>(), lin.d_bias);
-    else
-      blk.add(plot.sensor, lin.first_point * d, w, lin.d_points, lin.d_bias);
+    blk.add(plot.sensor, lin.first_point * tr.model.dimension, tr.model.dimension, lin);
   }
   return blk.schur(layout);
 }
@@ -398,14 +397,12 @@ GaussNewtonPass gauss_newton_pass(const Problem& problem, const Biases& at, cons
     linearise_raw_plot(problem.placements()[static_cast<std::size_t>(plot.sensor)], dim, plot,
                        data.sensors[static_cast<std::size_t>(plot.sensor)].sigma, tr.model,
                        tr.params.data(), b.data(), &lin);
-    const int w = lin.support * d, off = lin.first_point * d;
-    // Row 2 of the residual and of d_points is zero in 2-D: the fixed-size products are exact.
-    with_point_jacobian(lin, w, [&](const auto& D) {
-      constexpr int W = std::decay_t<decltype(D)>::ColsAtCompileTime;
-      const Eigen::Matrix<double, W, W> G = D.transpose().lazyProduct(D);
-      const Eigen::Matrix<double, W, 1> g = D.transpose().lazyProduct(lin.residual);
-      A.add_block(off, G, w);
-      out.step.segment(off, w) += g.head(w);
+    const int off = lin.first_point * d;
+    // Row 2 of the residual and of W½H is zero in 2-D: the fixed-size products are exact.
+    with_point_products(lin, d, 1.0, [&](const auto& pp) {
+      constexpr int W = std::decay_t<decltype(pp)>::W;
+      A.add_block(off, pp.information(), W);
+      out.step.template segment<W>(off) += pp.rows(lin.residual);
     });
     out.chi2 += lin.residual.squaredNorm();
     out.rows += dim;
@@ -427,11 +424,16 @@ double refine_trajectory(const Problem& problem, const Biases& at, TargetTraject
   return refine_trajectory(problem, at, tr, plots_by_target(problem.dataset()).of(tr.target), rows, iterations);
 }
 
-double refine_trajectory(const Problem& problem, const Biases& at, TargetTrajectory& tr,
-                         const std::vector<int>& plots, int* rows, int iterations) {
+namespace {
+
+// Gauss–Newton passes on tr.params; returns the χ² of the last pass (its linearised decrease taken
+// off when it converged), or −1 when `measure_final` is false and the last step was not measured.
+double gauss_newton(const Problem& problem, const Biases& at, TargetTrajectory& tr, const std::vector<int>& plots,
+                    int* rows, int iterations, bool measure_final) {
   const int p = tr.model.num_parameters();
   double chi2 = 0.0;
   for (int it = 0; it <= iterations; ++it) {
+    if (it == iterations && !measure_final) return -1.0;
     const GaussNewtonPass pass = gauss_newton_pass(problem, at, tr, plots);
     chi2 = pass.chi2;
     if (rows) *rows = pass.rows;
@@ -449,6 +451,18 @@ double refine_trajectory(const Problem& problem, const Biases& at, TargetTraject
     }
   }
   return chi2;
+}
+
+}  // namespace
+
+double refine_trajectory(const Problem& problem, const Biases& at, TargetTrajectory& tr,
+                         const std::vector<int>& plots, int* rows, int iterations) {
+  return gauss_newton(problem, at, tr, plots, rows, iterations, true);
+}
+
+void improve_trajectory(const Problem& problem, const Biases& at, TargetTrajectory& tr,
+                        const std::vector<int>& plots, int steps) {
+  gauss_newton(problem, at, tr, plots, nullptr, steps, false);
 }
 
 namespace {

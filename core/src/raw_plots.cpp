@@ -164,10 +164,8 @@ void linearise_raw_plot(const SensorPlacement& placement, int dim, const Plot& p
   dh.col(4) = -H * v;
   out->d_bias = -(inv_sigma.asDiagonal() * dh);
   if (dim == 2) out->d_bias.row(2).setZero();
-  const Eigen::Matrix3d WH = inv_sigma.asDiagonal() * H;
-  out->d_points.setZero();
-  for (int j = 0; j < out->support; ++j)
-    for (int k = 0; k < d; ++k) out->d_points.col(j * d + k) = -w[j] * WH.col(k);
+  out->whitened_h = inv_sigma.asDiagonal() * H;
+  for (int j = 0; j < 4; ++j) out->weights[j] = j < out->support ? w[j] : 0.0;
 }
 
 }  // namespace regbench

@@ -118,7 +118,7 @@ class FallbackContext {
       out.params = embed_trajectory(it->second->model, it->second->params, model);
     if (const auto it = corrected_.find(target); out.params.empty() && it != corrected_.end())
       out.params = fit_trajectory(model, it->second.times, it->second.points);
-    refine_trajectory(problem_, at_, out, by_target_.of(target), nullptr, 4);
+    improve_trajectory(problem_, at_, out, by_target_.of(target), 4);
     return out;
   }
 
@@ -361,7 +361,7 @@ class MlTrack final : public Method {
     EvaluationPool pool(threads_);
     pool.run(static_cast<int>(tracks.size()), [&](int k) {
       TargetTrajectory& t = tracks[static_cast<std::size_t>(k)];
-      refine_trajectory(problem, at, t, by_target.of(t.target), nullptr, 4);
+      improve_trajectory(problem, at, t, by_target.of(t.target), 4);
     });
     return tracks;
   }

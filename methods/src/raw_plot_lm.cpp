@@ -245,15 +245,12 @@ class Solver {
       c.cost += 0.5 * l.rho;
       const int slot = static_cast<int>(std::lower_bound(sys.sensors.begin(), sys.sensors.end(), plot.sensor) -
                                         sys.sensors.begin());
-      const int off = lin.first_point * d, w = lin.support * d;
-      with_point_jacobian(lin, w, [&](const auto& D) {
-        constexpr int W = std::decay_t<decltype(D)>::ColsAtCompileTime;
-        const Eigen::Matrix<double, W, W> G = l.weight * D.transpose().lazyProduct(D);
-        const Eigen::Matrix<double, W, kC> T = l.weight * D.transpose().lazyProduct(lin.d_bias);
-        const Eigen::Matrix<double, W, 1> g = l.weight * D.transpose().lazyProduct(lin.residual);
-        att.add_block(off, G, w);
-        atb.block(off, kC * slot, w, kC) += T.topRows(w);
-        gt.segment(off, w) += g.head(w);
+      const int off = lin.first_point * d;
+      with_point_products(lin, d, l.weight, [&](const auto& pp) {
+        constexpr int W = std::decay_t<decltype(pp)>::W;
+        att.add_block(off, pp.information(), W);
+        atb.template block<W, kC>(off, kC * slot) += pp.rows(lin.d_bias);
+        gt.template segment<W>(off) += pp.rows(lin.residual);
       });
       c.bb[s].noalias() += l.weight * lin.d_bias.transpose().lazyProduct(lin.d_bias);
       c.gb[s].noalias() += l.weight * lin.d_bias.transpose().lazyProduct(lin.residual);

@@ -119,6 +119,10 @@ double refine_trajectory(const Problem& problem, const Biases& at, TargetTraject
                          int iterations = 8);
 double refine_trajectory(const Problem& problem, const Biases& at, TargetTrajectory& tr,
                          const std::vector<int>& plots, int* rows, int iterations = 8);
+// refine_trajectory's steps (at most `steps`, fewer once converged) for a start, where the final χ²
+// is not wanted: without the pass that would only measure it.
+void improve_trajectory(const Problem& problem, const Biases& at, TargetTrajectory& tr,
+                        const std::vector<int>& plots, int steps);
 
 // The passes a model selection made at the embedding of a target's fit in the next candidate
 // (selected_trajectories), kept so that a second selection at the same biases from the same

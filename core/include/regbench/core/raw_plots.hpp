@@ -49,26 +49,61 @@ void raw_plot_residual(const SensorPlacement& placement, int dimension, const Pl
   }
 }
 
-// The residual and its analytic Jacobians at one plot.
+// The residual and its analytic Jacobians at one plot. The point Jacobian is kept in its factors,
+// ∂e/∂c_{i,k} = −w_i (W^{½}H)_{:,k} (point first_point + i, coordinate k): the products the normal
+// equations need follow from small ones (PointProducts).
 struct RawPlotLinearisation {
   int rows = 2;                          // the dimension: 2 or 3
   Eigen::Vector3d residual = Eigen::Vector3d::Zero();
   Eigen::Matrix<double, 3, 5> d_bias;    // ∂e/∂(b_r, b_θ, b_φ, g, b_t)
-  Eigen::Matrix<double, 3, 12> d_points; // ∂e/∂(point first + j, coordinate k), column j·dim + k
+  Eigen::Matrix3d whitened_h;            // W^{½}H, H = ∂h/∂x (row 2 zero in 2-D)
+  double weights[4] = {0.0, 0.0, 0.0, 0.0};  // the trajectory's basis weights w_i at the plot's true time
   int first_point = 0;                   // first trajectory point the plot depends on
   int support = 2;                       // how many points it depends on
 };
 
-// Calls f with the plot's point Jacobian as a fixed-size 3 × W block of d_points: W = 6 where the
-// plot depends on six parameters at most (a CV plot; its other columns are unused), else all 12,
-// so that the products a caller forms skip the zero columns. Always inlined: the callers' sums are
-// then rounded as they were when each wrote the dispatch out.
+// The products of one plot's point Jacobian F (3 × W, W = support · d, d the trajectory's
+// dimension) that the normal equations need, from its factors: with Ŵ = W^{½}H (its first d columns),
+//     (FᵀF)_{(i,k),(j,l)} = w_i w_j (ŴᵀŴ)_kl,     (FᵀV)_{(i,k),:} = −w_i (ŴᵀV)_{k,:},
+// d²·3 products for ŴᵀŴ and one per entry, instead of W²·3 for F's dense product.
+template <int S, int D>
+struct PointProducts {
+  static constexpr int W = S * D;
+  const RawPlotLinearisation& lin;
+  Eigen::Matrix<double, D, 3> ht;  // scale · Ŵᵀ
+
+  PointProducts(const RawPlotLinearisation& l, double scale)
+      : lin(l), ht(scale * l.whitened_h.template leftCols<D>().transpose()) {}
+
+  // scale · FᵀF (every block; callers that store a triangle read its lower part).
+  Eigen::Matrix<double, W, W> information() const {
+    const Eigen::Matrix<double, D, D> M = ht.lazyProduct(lin.whitened_h.template leftCols<D>());
+    Eigen::Matrix<double, W, W> G;
+    for (int i = 0; i < S; ++i)
+      for (int j = 0; j < S; ++j) G.template block<D, D>(i * D, j * D) = (lin.weights[i] * lin.weights[j]) * M;
+    return G;
+  }
+
+  // scale · FᵀV for V of 3 rows (∂e/∂b, or the residual).
+  template <class V>
+  Eigen::Matrix<double, W, V::ColsAtCompileTime> rows(const V& v) const {
+    const Eigen::Matrix<double, D, V::ColsAtCompileTime> N = ht.lazyProduct(v);
+    Eigen::Matrix<double, W, V::ColsAtCompileTime> out;
+    for (int i = 0; i < S; ++i) out.template middleRows<D>(i * D) = (-lin.weights[i]) * N;
+    return out;
+  }
+};
+
+// Calls f(products) with the PointProducts of the plot's shape: support 2 (CV) or 4 (cubic
+// B-spline), dimension 2 or 3, all fixed at compile time.
 template <class F>
-[[gnu::always_inline]] inline void with_point_jacobian(const RawPlotLinearisation& lin, int width, F&& f) {
-  if (width <= 6)
-    f(lin.d_points.template leftCols<6>());
-  else
-    f(lin.d_points);
+[[gnu::always_inline]] inline void with_point_products(const RawPlotLinearisation& lin, int d, double scale, F&& f) {
+  if (lin.support == 4) {
+    if (d == 3) return f(PointProducts<4, 3>(lin, scale));
+    return f(PointProducts<4, 2>(lin, scale));
+  }
+  if (d == 3) return f(PointProducts<2, 3>(lin, scale));
+  return f(PointProducts<2, 2>(lin, scale));
 }
 
 // The bias Jacobian ∂e/∂b and W^{½}H (so that ∂e/∂x = −W^{½}H) of a plot whose target is at x
