@@ -358,10 +358,15 @@ class MlTrack final : public Method {
     } else {
       tracks = fitted_spline_trajectories(problem, at, o_.knots, o_.knot_spacing_s, threads_);
     }
+    // Gauss–Newton steps on the raw plots from the linear fit to the corrected positions (unweighted):
+    // a CV trajectory is linear in its parameters, so one step reaches the weighted fit but for the
+    // plots' curvature, which the joint solve removes in the same iterations it needs for the
+    // biases. A long spline's first step is far from its fit (the fit's faint curvature penalty, the
+    // intervals with few plots): stopping there costs the joint solve more iterations than the steps.
     EvaluationPool pool(threads_);
     pool.run(static_cast<int>(tracks.size()), [&](int k) {
       TargetTrajectory& t = tracks[static_cast<std::size_t>(k)];
-      improve_trajectory(problem, at, t, by_target.of(t.target), 4);
+      improve_trajectory(problem, at, t, by_target.of(t.target), t.model.kind == TrajectoryKind::kConstantVelocity ? 1 : 4);
     });
     return tracks;
   }
