@@ -719,11 +719,21 @@ std::vector<TargetTrajectory> selected_trajectories(const Problem& problem, cons
 
 namespace {
 
-bool same_trajectories(const std::vector<TargetTrajectory>& a, const std::vector<TargetTrajectory>& b) {
-  if (a.size() != b.size()) return false;
-  for (std::size_t t = 0; t < a.size(); ++t)
-    if (a[t].target != b[t].target || !same_model(a[t].model, b[t].model) || a[t].params != b[t].params)
-      return false;
+bool same_trajectory(const TargetTrajectory& a, const TargetTrajectory& b) {
+  return a.target == b.target && same_model(a.model, b.model) && a.params == b.params;
+}
+
+// The targets whose selected trajectory differs from the start's, as (start, selected) lists;
+// false when the two lists do not hold the same targets in the same order.
+bool changed_trajectories(const std::vector<TargetTrajectory>& start, const std::vector<TargetTrajectory>& selected,
+                          std::vector<TargetTrajectory>& was, std::vector<TargetTrajectory>& now) {
+  if (start.size() != selected.size()) return false;
+  for (std::size_t t = 0; t < start.size(); ++t) {
+    if (start[t].target != selected[t].target) return false;
+    if (same_trajectory(start[t], selected[t])) continue;
+    was.push_back(start[t]);
+    now.push_back(selected[t]);
+  }
   return true;
 }
 
@@ -735,10 +745,17 @@ RawPlotBound selected_raw_plot_bound(const Problem& problem, const Biases& at,
                                      const Eigen::MatrixXd* start_information) {
   std::string words;
   auto trajectories = selected_trajectories(problem, at, selection, &words, start);
-  if (!start || !start_information || !same_trajectories(trajectories, *start))
+  std::vector<TargetTrajectory> was, now;
+  if (!start || !start_information || !changed_trajectories(*start, trajectories, was, now))
     return raw_plot_bound(problem, at, std::move(trajectories), std::move(words), options, {}, selection.threads);
+  Eigen::MatrixXd J = *start_information;
+  if (!now.empty()) {
+    const Dataset& data = problem.dataset();
+    J -= raw_plot_information(data, problem.placements(), problem.layout(), at, was, nullptr, selection.threads);
+    J += raw_plot_information(data, problem.placements(), problem.layout(), at, now, nullptr, selection.threads);
+  }
   RawPlotBound out;
-  out.information = analyse_information(*start_information, problem.layout(), problem.sensors(), options);
+  out.information = analyse_information(std::move(J), problem.layout(), problem.sensors(), options);
   std::set<int> targets;
   for (const TargetTrajectory& t : trajectories) targets.insert(t.target);
   for (const Plot& p : problem.dataset().plots) out.plots_used += targets.count(p.target) ? 1 : 0;

@@ -176,8 +176,9 @@ std::vector<TargetTrajectory> selected_trajectories(const Problem& problem, cons
                                                     const std::vector<TargetTrajectory>* start = nullptr,
                                                     std::vector<char>* none_accepted = nullptr);
 // `start` (optional): trajectories at `at` (an estimator's own), where the selection starts;
-// `start_information` (optional): J_b at `at` under `start`, used when the selection returns
-// `start` itself (the same models and parameters for every target).
+// `start_information` (optional): J_b at `at` under `start`. J_b is a sum over targets, so where the
+// selection keeps `start` for most targets, only the others' terms are taken again:
+// J_b = start_information − Σ_changed J_t(start) + Σ_changed J_t(selected).
 RawPlotBound selected_raw_plot_bound(const Problem& problem, const Biases& at,
                                      const ModelSelection& selection = {},
                                      const ObservabilityOptions& options = {},
