@@ -434,6 +434,31 @@ TEST(RawPlotBound, SelectedModelIsCvOnStraightTargetsAndASplineOnAcceleratingOne
   EXPECT_TRUE(any_spline) << sel2.model;
 }
 
+// The bound at an estimator's answer takes the estimator's J_b and replaces only the terms of the
+// targets whose selected trajectory differs (J_b is a sum over targets): the same J_b as a pass over
+// every plot. One accelerating target leaves CV, the straight ones keep their start.
+TEST(RawPlotBound, SelectedBoundFromAStartsInformationEqualsTheFullPass) {
+  Case c = three_radars_3d();
+  c.noise_seed = 11;
+  c.targets[0].a = Vec3(0.5, 0.3, 0.0);
+  Problem turning(make_data(c));
+  const std::vector<TargetTrajectory> start = cv_trajectories(c);
+  const Eigen::MatrixXd start_information = raw_plot_information(
+      turning.dataset(), turning.placements(), turning.layout(), c.truth, start);
+  const ModelSelection selection;
+  const RawPlotBound full = selected_raw_plot_bound(turning, c.truth, selection, {}, &start, nullptr);
+  const RawPlotBound reused = selected_raw_plot_bound(turning, c.truth, selection, {}, &start, &start_information);
+  int kept = 0, changed = 0;
+  for (std::size_t t = 0; t < start.size(); ++t)
+    (reused.trajectories[t].params == start[t].params ? kept : changed) += 1;
+  ASSERT_GT(kept, 0);
+  ASSERT_GT(changed, 0);
+  ASSERT_TRUE(full.information.full_rank && reused.information.full_rank);
+  // Both sums are of the same terms, in another order: equal to rounding (J_b's entries ~1e4–1e10).
+  for (int k = 0; k < turning.num_parameters(); ++k)
+    EXPECT_NEAR(reused.information.crlb_sigma[k] / full.information.crlb_sigma[k], 1.0, 1e-9);
+}
+
 // The knot rule's spline is never tighter than CV on a straight target (it contains CV).
 TEST(RawPlotBound, KnotRuleSplineBoundIsNeverBelowTheCvBound) {
   Case c = three_radars_3d();
