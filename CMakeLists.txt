@@ -83,9 +83,10 @@ endif()
 # Position-independent code throughout: the core is a shared library and the static archives also
 # go into the Python module. -fno-semantic-interposition keeps the inlining of -fPIE (a public
 # function may still be inlined within its file), so the code, and every result, stays as it was.
-set_target_properties(regbench_methods_archive regbench_scenarios PROPERTIES
+set(REGBENCH_SCENARIO_PARTS regbench_scenarios_io regbench_scenarios_solve regbench_scenarios_experiment)
+set_target_properties(regbench_methods_archive ${REGBENCH_SCENARIO_PARTS} PROPERTIES
   POSITION_INDEPENDENT_CODE ON)
-foreach(t regbench_core regbench_methods_archive regbench_scenarios)
+foreach(t regbench_core regbench_methods_archive ${REGBENCH_SCENARIO_PARTS})
   target_compile_options(${t} PRIVATE -fno-semantic-interposition)
 endforeach()
 if(TARGET regbench_pagmo)
@@ -118,11 +119,10 @@ endif()
 set_target_properties(regbench_core PROPERTIES EXPORT_NAME core)
 set_target_properties(regbench_methods_archive PROPERTIES EXPORT_NAME methods_archive)
 set_target_properties(regbench_methods PROPERTIES EXPORT_NAME methods)
-set_target_properties(regbench_scenarios PROPERTIES EXPORT_NAME scenarios)
 set_target_properties(regbench_warnings PROPERTIES EXPORT_NAME warnings)
 set_target_properties(regbench PROPERTIES INSTALL_RPATH "$ORIGIN/${REGBENCH_BIN_TO_LIB}")
 install(TARGETS regbench_core regbench_methods_archive regbench_methods regbench_scenarios
-    regbench_warnings EXPORT regbenchTargets
+    ${REGBENCH_SCENARIO_PARTS} regbench_warnings EXPORT regbenchTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(TARGETS regbench RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
@@ -135,7 +135,8 @@ if(TARGET regbench_pagmo)
   set(REGBENCH_HAVE_PAGMO ON)
   install(TARGETS regbench_pagmo LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/regbench)
 endif()
-install(DIRECTORY core/include/ methods/include/ scenarios/include/
+install(DIRECTORY core/include/ methods/include/ scenarios/io/include/ scenarios/solve/include/
+    scenarios/experiment/include/
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(DIRECTORY scenarios/presets DESTINATION ${CMAKE_INSTALL_DATADIR}/regbench)
 file(GLOB REGBENCH_PLOT_SCRIPTS ${CMAKE_SOURCE_DIR}/scripts/*.py)

@@ -22,11 +22,11 @@
 #include <ostream>
 #include <streambuf>
 
-#include "regbench/scenarios/asterix/container.hpp"
-#include "regbench/scenarios/asterix/import.hpp"
-#include "regbench/scenarios/asterix/simulation_export.hpp"
-#include "regbench/scenarios/scenario.hpp"
-#include "regbench/scenarios/simulate.hpp"
+#include "regbench/scenarios/io/asterix/container.hpp"
+#include "regbench/scenarios/io/asterix/import.hpp"
+#include "regbench/scenarios/experiment/asterix_export.hpp"
+#include "regbench/scenarios/experiment/scenario.hpp"
+#include "regbench/scenarios/experiment/simulate.hpp"
 
 namespace regbench::bench {
 namespace {

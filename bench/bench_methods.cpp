@@ -66,8 +66,8 @@
 
 #include "regbench/core/regbench.hpp"
 #include "regbench/methods/paper_ga.hpp"
-#include "regbench/scenarios/scenario.hpp"
-#include "regbench/scenarios/simulate.hpp"
+#include "regbench/scenarios/experiment/scenario.hpp"
+#include "regbench/scenarios/experiment/simulate.hpp"
 #include "support/bench_problems.hpp"
 #include "support/guarded.hpp"
 

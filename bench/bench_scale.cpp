@@ -18,9 +18,9 @@
 #include <thread>
 
 #include "regbench/core/registry.hpp"
-#include "regbench/scenarios/scenario.hpp"
-#include "regbench/scenarios/simulate.hpp"
-#include "regbench/scenarios/solve.hpp"
+#include "regbench/scenarios/experiment/scenario.hpp"
+#include "regbench/scenarios/experiment/simulate.hpp"
+#include "regbench/scenarios/solve/solve.hpp"
 
 namespace regbench::bench {
 namespace {

@@ -1,13 +1,31 @@
-# scenarios: scenario specs, the simulator, the Monte Carlo driver, recorded-data I/O and reports.
-file(GLOB REGBENCH_SCENARIO_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/src/asterix/*.cpp)
-if(NOT REGBENCH_SCENARIO_SOURCES)  # while the library is being written
-  set(REGBENCH_SCENARIO_SOURCES ${CMAKE_CURRENT_BINARY_DIR}/empty.cpp)
-  file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/empty.cpp "")
-endif()
-add_library(regbench_scenarios STATIC ${REGBENCH_SCENARIO_SOURCES})
-add_library(regbench::scenarios ALIAS regbench_scenarios)
+# scenarios: three libraries, one per job, and an umbrella target that links them all.
+#   io          data in and out: the strict JSON reader, CSV tables, SENSORS.json / PLOTS.csv,
+#               estimate files, output paths, ASTERIX (decode, containers, import).
+#   solve       the recorded-data solve: RESULT.json, windows and their parts, the model check.
+#   experiment  the experiment: scenario specs, the simulator, sweeps, the Monte Carlo driver,
+#               reports, method comparisons, the IOH export, simulations as ASTERIX recordings.
+# Users link regbench::scenarios (all three), or one part when that is all they need.
+function(regbench_scenarios_part part)
+  file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/src/*.cpp)
+  add_library(regbench_scenarios_${part} STATIC ${sources})
+  add_library(regbench::scenarios_${part} ALIAS regbench_scenarios_${part})
+  target_link_libraries(regbench_scenarios_${part} PUBLIC regbench::core PRIVATE regbench_warnings)
+  target_include_directories(regbench_scenarios_${part} PUBLIC
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/${part}/include>)
+  set_target_properties(regbench_scenarios_${part} PROPERTIES EXPORT_NAME scenarios_${part})
+endfunction()
+regbench_scenarios_part(io)
+regbench_scenarios_part(solve)
+regbench_scenarios_part(experiment)
+# solve runs the methods with the Monte Carlo driver's run_method, and `run --window` solves each
+# trial window by window: the two static libraries depend on each other.
+target_link_libraries(regbench_scenarios_solve PUBLIC regbench_scenarios_io regbench_scenarios_experiment)
 # GeographicLib: the simulator converts every target position with one LocalCartesian.
-target_link_libraries(regbench_scenarios PUBLIC regbench::core PRIVATE ${GeographicLib_LIBRARIES} regbench_warnings)
-target_include_directories(regbench_scenarios PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_link_libraries(regbench_scenarios_experiment PUBLIC regbench_scenarios_io regbench_scenarios_solve
+  PRIVATE ${GeographicLib_LIBRARIES})
+
+add_library(regbench_scenarios INTERFACE)
+add_library(regbench::scenarios ALIAS regbench_scenarios)
+target_link_libraries(regbench_scenarios INTERFACE regbench_scenarios_io regbench_scenarios_solve
+  regbench_scenarios_experiment)
+set_target_properties(regbench_scenarios PROPERTIES EXPORT_NAME scenarios)

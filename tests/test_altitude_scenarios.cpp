@@ -9,9 +9,9 @@
 
 #include "regbench/core/error.hpp"
 #include "regbench/core/problem.hpp"
-#include "regbench/scenarios/recorded.hpp"
-#include "regbench/scenarios/scenario.hpp"
-#include "regbench/scenarios/simulate.hpp"
+#include "regbench/scenarios/io/recorded.hpp"
+#include "regbench/scenarios/experiment/scenario.hpp"
+#include "regbench/scenarios/experiment/simulate.hpp"
 
 using namespace regbench;
 using namespace regbench::scenarios;

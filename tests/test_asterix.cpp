@@ -17,13 +17,13 @@
 #include <sstream>
 
 #include "regbench/core/error.hpp"
-#include "regbench/scenarios/asterix/container.hpp"
-#include "regbench/scenarios/asterix/encoder.hpp"
-#include "regbench/scenarios/asterix/import.hpp"
-#include "regbench/scenarios/asterix/simulation_export.hpp"
-#include "regbench/scenarios/json_fields.hpp"
-#include "regbench/scenarios/recorded.hpp"
-#include "regbench/scenarios/scenario.hpp"
+#include "regbench/scenarios/io/asterix/container.hpp"
+#include "regbench/scenarios/io/asterix/encoder.hpp"
+#include "regbench/scenarios/io/asterix/import.hpp"
+#include "regbench/scenarios/experiment/asterix_export.hpp"
+#include "regbench/scenarios/io/json_fields.hpp"
+#include "regbench/scenarios/io/recorded.hpp"
+#include "regbench/scenarios/experiment/scenario.hpp"
 #include "support/scratch.hpp"
 
 using namespace regbench;

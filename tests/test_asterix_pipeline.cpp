@@ -16,10 +16,10 @@
 
 #include "regbench/core/error.hpp"
 #include "regbench/core/geometry.hpp"
-#include "regbench/scenarios/asterix/container.hpp"
-#include "regbench/scenarios/asterix/import.hpp"
-#include "regbench/scenarios/asterix/simulation_export.hpp"
-#include "regbench/scenarios/scenario.hpp"
+#include "regbench/scenarios/io/asterix/container.hpp"
+#include "regbench/scenarios/io/asterix/import.hpp"
+#include "regbench/scenarios/experiment/asterix_export.hpp"
+#include "regbench/scenarios/experiment/scenario.hpp"
 #include "support/scratch.hpp"
 
 using namespace regbench;

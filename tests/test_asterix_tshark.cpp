@@ -23,8 +23,8 @@
 #include <variant>
 #include <vector>
 
-#include "regbench/scenarios/asterix/container.hpp"
-#include "regbench/scenarios/asterix/encoder.hpp"
+#include "regbench/scenarios/io/asterix/container.hpp"
+#include "regbench/scenarios/io/asterix/encoder.hpp"
 #include "support/scratch.hpp"
 
 using namespace regbench::scenarios::asterix;

@@ -6,10 +6,10 @@
 
 #include "regbench/core/error.hpp"
 #include "regbench/core/units.hpp"
-#include "regbench/scenarios/bias_variation.hpp"
-#include "regbench/scenarios/scenario.hpp"
-#include "regbench/scenarios/simulate.hpp"
-#include "regbench/scenarios/sweep.hpp"
+#include "regbench/scenarios/experiment/bias_variation.hpp"
+#include "regbench/scenarios/experiment/scenario.hpp"
+#include "regbench/scenarios/experiment/simulate.hpp"
+#include "regbench/scenarios/experiment/sweep.hpp"
 
 using namespace regbench;
 using namespace regbench::scenarios;

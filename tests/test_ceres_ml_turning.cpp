@@ -16,8 +16,8 @@
 #include <nlohmann/json.hpp>
 
 #include "regbench/core/regbench.hpp"
-#include "regbench/scenarios/scenario.hpp"
-#include "regbench/scenarios/simulate.hpp"
+#include "regbench/scenarios/experiment/scenario.hpp"
+#include "regbench/scenarios/experiment/simulate.hpp"
 
 using namespace regbench;
 using namespace regbench::scenarios;

@@ -17,10 +17,10 @@
 
 #include "regbench/core/registry.hpp"
 #include "regbench/core/version.hpp"
-#include "regbench/scenarios/json_fields.hpp"
-#include "regbench/scenarios/recorded.hpp"
-#include "regbench/scenarios/scenario.hpp"
-#include "regbench/scenarios/simulate.hpp"
+#include "regbench/scenarios/io/json_fields.hpp"
+#include "regbench/scenarios/io/recorded.hpp"
+#include "regbench/scenarios/experiment/scenario.hpp"
+#include "regbench/scenarios/experiment/simulate.hpp"
 
 namespace fs = std::filesystem;
 using namespace regbench;

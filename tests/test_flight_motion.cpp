@@ -10,9 +10,9 @@
 #include "regbench/core/error.hpp"
 #include "regbench/core/geometry.hpp"
 #include "regbench/core/units.hpp"
-#include "regbench/scenarios/scenario.hpp"
-#include "regbench/scenarios/simulate.hpp"
-#include "regbench/scenarios/truth_bound.hpp"
+#include "regbench/scenarios/experiment/scenario.hpp"
+#include "regbench/scenarios/experiment/simulate.hpp"
+#include "regbench/scenarios/experiment/truth_bound.hpp"
 #include "support/scratch.hpp"
 
 using namespace regbench;

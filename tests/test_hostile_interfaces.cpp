@@ -18,14 +18,14 @@
 #include "regbench/core/method.hpp"
 #include "regbench/core/problem.hpp"
 #include "regbench/core/registry.hpp"
-#include "regbench/scenarios/csv_table.hpp"
-#include "regbench/scenarios/input_files.hpp"
-#include "regbench/scenarios/montecarlo.hpp"
-#include "regbench/scenarios/output_paths.hpp"
-#include "regbench/scenarios/recorded.hpp"
-#include "regbench/scenarios/scenario.hpp"
-#include "regbench/scenarios/simulate.hpp"
-#include "regbench/scenarios/solve.hpp"
+#include "regbench/scenarios/io/csv_table.hpp"
+#include "regbench/scenarios/io/input_files.hpp"
+#include "regbench/scenarios/experiment/montecarlo.hpp"
+#include "regbench/scenarios/io/output_paths.hpp"
+#include "regbench/scenarios/io/recorded.hpp"
+#include "regbench/scenarios/experiment/scenario.hpp"
+#include "regbench/scenarios/experiment/simulate.hpp"
+#include "regbench/scenarios/solve/solve.hpp"
 
 namespace fs = std::filesystem;
 using namespace regbench;

@@ -13,7 +13,7 @@
 
 #include "regbench/core/error.hpp"
 #include "regbench/core/registry.hpp"
-#include "regbench/scenarios/montecarlo.hpp"
+#include "regbench/scenarios/experiment/montecarlo.hpp"
 #include "support/synthetic.hpp"
 
 namespace regbench {

@@ -10,7 +10,7 @@
 #include <unistd.h>
 
 #include "regbench/core/error.hpp"
-#include "regbench/scenarios/method_comparison.hpp"
+#include "regbench/scenarios/experiment/method_comparison.hpp"
 
 namespace fs = std::filesystem;
 using namespace regbench;

@@ -18,9 +18,9 @@
 
 #include "regbench/core/chi_square.hpp"
 #include "regbench/core/regbench.hpp"
-#include "regbench/scenarios/scenario.hpp"
-#include "regbench/scenarios/simulate.hpp"
-#include "regbench/scenarios/truth_bound.hpp"
+#include "regbench/scenarios/experiment/scenario.hpp"
+#include "regbench/scenarios/experiment/simulate.hpp"
+#include "regbench/scenarios/experiment/truth_bound.hpp"
 
 using namespace regbench;
 using namespace regbench::scenarios;

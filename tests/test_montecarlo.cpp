@@ -9,12 +9,12 @@
 
 #include "regbench/core/error.hpp"
 #include "regbench/core/registry.hpp"
-#include "regbench/scenarios/csv_table.hpp"
-#include "regbench/scenarios/json_fields.hpp"
-#include "regbench/scenarios/montecarlo.hpp"
-#include "regbench/scenarios/report.hpp"
-#include "regbench/scenarios/scenario.hpp"
-#include "regbench/scenarios/simulate.hpp"
+#include "regbench/scenarios/io/csv_table.hpp"
+#include "regbench/scenarios/io/json_fields.hpp"
+#include "regbench/scenarios/experiment/montecarlo.hpp"
+#include "regbench/scenarios/experiment/report.hpp"
+#include "regbench/scenarios/experiment/scenario.hpp"
+#include "regbench/scenarios/experiment/simulate.hpp"
 
 namespace fs = std::filesystem;
 using namespace regbench;

@@ -19,7 +19,7 @@
 
 #include "regbench/core/regbench.hpp"
 #include "regbench/core/raw_plot_bound.hpp"
-#include "regbench/scenarios/truth_bound.hpp"
+#include "regbench/scenarios/experiment/truth_bound.hpp"
 
 using namespace regbench;
 

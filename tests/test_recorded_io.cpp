@@ -11,10 +11,10 @@
 
 #include "regbench/core/error.hpp"
 #include "regbench/core/problem.hpp"
-#include "regbench/scenarios/input_files.hpp"
-#include "regbench/scenarios/recorded.hpp"
-#include "regbench/scenarios/scenario.hpp"
-#include "regbench/scenarios/simulate.hpp"
+#include "regbench/scenarios/io/input_files.hpp"
+#include "regbench/scenarios/io/recorded.hpp"
+#include "regbench/scenarios/experiment/scenario.hpp"
+#include "regbench/scenarios/experiment/simulate.hpp"
 
 using namespace regbench;
 using namespace regbench::scenarios;

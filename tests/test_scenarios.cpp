@@ -16,10 +16,10 @@
 #include "regbench/core/problem.hpp"
 #include "regbench/core/statistics.hpp"
 #include "regbench/core/units.hpp"
-#include "regbench/scenarios/scenario.hpp"
-#include "regbench/scenarios/simulate.hpp"
-#include "regbench/scenarios/sweep.hpp"
-#include "regbench/scenarios/json_fields.hpp"
+#include "regbench/scenarios/experiment/scenario.hpp"
+#include "regbench/scenarios/experiment/simulate.hpp"
+#include "regbench/scenarios/experiment/sweep.hpp"
+#include "regbench/scenarios/io/json_fields.hpp"
 #include "support/scratch.hpp"
 
 using namespace regbench;

@@ -13,7 +13,7 @@
 #include <sstream>
 
 #include "regbench/core/regbench.hpp"
-#include "regbench/scenarios/recorded.hpp"
+#include "regbench/scenarios/io/recorded.hpp"
 #include "support/synthetic.hpp"
 
 namespace fs = std::filesystem;

@@ -10,11 +10,11 @@
 
 #include "regbench/core/chi_square.hpp"
 #include "regbench/core/error.hpp"
-#include "regbench/scenarios/scenario.hpp"
-#include "regbench/scenarios/simulate.hpp"
-#include "regbench/scenarios/solve.hpp"
-#include "regbench/scenarios/window_parts.hpp"
-#include "regbench/scenarios/windowed.hpp"
+#include "regbench/scenarios/experiment/scenario.hpp"
+#include "regbench/scenarios/experiment/simulate.hpp"
+#include "regbench/scenarios/solve/solve.hpp"
+#include "regbench/scenarios/solve/window_parts.hpp"
+#include "regbench/scenarios/solve/windowed.hpp"
 #include "support/scratch.hpp"
 
 using namespace regbench;

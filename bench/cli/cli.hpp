@@ -7,8 +7,8 @@
 #include <string>
 #include <vector>
 
-#include "regbench/scenarios/montecarlo.hpp"
-#include "regbench/scenarios/solve.hpp"
+#include "regbench/scenarios/experiment/montecarlo.hpp"
+#include "regbench/scenarios/solve/solve.hpp"
 
 namespace regbench::cli {
 

@@ -14,8 +14,8 @@
 #include "cli.hpp"
 #include "regbench/core/locations.hpp"
 #include "regbench/core/error.hpp"
-#include "regbench/scenarios/json_fields.hpp"
-#include "regbench/scenarios/simulate.hpp"
+#include "regbench/scenarios/io/json_fields.hpp"
+#include "regbench/scenarios/experiment/simulate.hpp"
 
 namespace regbench::cli {
 

@@ -4,8 +4,8 @@
 
 #include "cli.hpp"
 #include "regbench/core/error.hpp"
-#include "regbench/scenarios/method_comparison.hpp"
-#include "regbench/scenarios/montecarlo.hpp"
+#include "regbench/scenarios/experiment/method_comparison.hpp"
+#include "regbench/scenarios/experiment/montecarlo.hpp"
 
 namespace regbench::cli {
 

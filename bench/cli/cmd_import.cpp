@@ -12,12 +12,12 @@
 
 #include "cli.hpp"
 #include "regbench/core/error.hpp"
-#include "regbench/scenarios/asterix/import.hpp"
-#include "regbench/scenarios/asterix/simulation_export.hpp"
-#include "regbench/scenarios/estimated_components.hpp"
-#include "regbench/scenarios/input_files.hpp"
-#include "regbench/scenarios/json_fields.hpp"
-#include "regbench/scenarios/output_paths.hpp"
+#include "regbench/scenarios/io/asterix/import.hpp"
+#include "regbench/scenarios/experiment/asterix_export.hpp"
+#include "regbench/scenarios/io/estimated_components.hpp"
+#include "regbench/scenarios/io/input_files.hpp"
+#include "regbench/scenarios/io/json_fields.hpp"
+#include "regbench/scenarios/io/output_paths.hpp"
 
 namespace regbench::cli {
 

@@ -4,10 +4,10 @@
 
 #include "cli.hpp"
 #include "regbench/core/error.hpp"
-#include "regbench/scenarios/ioh.hpp"
-#include "regbench/scenarios/json_fields.hpp"
-#include "regbench/scenarios/montecarlo.hpp"
-#include "regbench/scenarios/scenario.hpp"
+#include "regbench/scenarios/experiment/ioh.hpp"
+#include "regbench/scenarios/io/json_fields.hpp"
+#include "regbench/scenarios/experiment/montecarlo.hpp"
+#include "regbench/scenarios/experiment/scenario.hpp"
 
 namespace regbench::cli {
 

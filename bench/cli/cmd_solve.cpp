@@ -15,12 +15,12 @@
 #include "regbench/core/observability.hpp"
 #include "regbench/core/problem.hpp"
 #include "regbench/core/registry.hpp"
-#include "regbench/scenarios/asterix/import.hpp"
-#include "regbench/scenarios/json_fields.hpp"
-#include "regbench/scenarios/montecarlo.hpp"
-#include "regbench/scenarios/output_paths.hpp"
-#include "regbench/scenarios/recorded.hpp"
-#include "regbench/scenarios/solve.hpp"
+#include "regbench/scenarios/io/asterix/import.hpp"
+#include "regbench/scenarios/io/json_fields.hpp"
+#include "regbench/scenarios/experiment/montecarlo.hpp"
+#include "regbench/scenarios/io/output_paths.hpp"
+#include "regbench/scenarios/io/recorded.hpp"
+#include "regbench/scenarios/solve/solve.hpp"
 
 namespace regbench::cli {
 

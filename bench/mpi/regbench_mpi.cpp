@@ -33,8 +33,8 @@
 
 #include "../cli/cli.hpp"
 #include "regbench/core/error.hpp"
-#include "regbench/scenarios/montecarlo.hpp"
-#include "regbench/scenarios/windowed.hpp"
+#include "regbench/scenarios/experiment/montecarlo.hpp"
+#include "regbench/scenarios/solve/windowed.hpp"
 
 namespace {
 

@@ -10,8 +10,8 @@
 
 #include "regbench/core/error.hpp"
 #include "regbench/core/registry.hpp"
-#include "regbench/scenarios/montecarlo.hpp"
-#include "regbench/scenarios/scenario.hpp"
+#include "regbench/scenarios/experiment/montecarlo.hpp"
+#include "regbench/scenarios/experiment/scenario.hpp"
 
 int main(int argc, char** argv) {
   using namespace regbench;

@@ -21,14 +21,14 @@
 #include "regbench/core/error.hpp"
 #include "regbench/core/registry.hpp"
 #include "regbench/core/version.hpp"
-#include "regbench/scenarios/json_fields.hpp"
-#include "regbench/scenarios/montecarlo.hpp"
-#include "regbench/scenarios/output_paths.hpp"
-#include "regbench/scenarios/recorded.hpp"
-#include "regbench/scenarios/scenario.hpp"
-#include "regbench/scenarios/simulate.hpp"
-#include "regbench/scenarios/solve.hpp"
-#include "regbench/scenarios/sweep.hpp"
+#include "regbench/scenarios/io/json_fields.hpp"
+#include "regbench/scenarios/experiment/montecarlo.hpp"
+#include "regbench/scenarios/io/output_paths.hpp"
+#include "regbench/scenarios/io/recorded.hpp"
+#include "regbench/scenarios/experiment/scenario.hpp"
+#include "regbench/scenarios/experiment/simulate.hpp"
+#include "regbench/scenarios/solve/solve.hpp"
+#include "regbench/scenarios/experiment/sweep.hpp"
 
 namespace py = pybind11;
 using namespace regbench;

@@ -7,8 +7,8 @@
 #include <vector>
 
 #include "regbench/core/error.hpp"
-#include "regbench/scenarios/asterix/container.hpp"
-#include "regbench/scenarios/asterix/import.hpp"
+#include "regbench/scenarios/io/asterix/container.hpp"
+#include "regbench/scenarios/io/asterix/import.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace regbench::scenarios::asterix;

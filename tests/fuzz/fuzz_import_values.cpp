@@ -16,9 +16,9 @@
 
 #include "fuzz_input.hpp"
 #include "regbench/core/error.hpp"
-#include "regbench/scenarios/asterix/container.hpp"
-#include "regbench/scenarios/asterix/encoder.hpp"
-#include "regbench/scenarios/asterix/import.hpp"
+#include "regbench/scenarios/io/asterix/container.hpp"
+#include "regbench/scenarios/io/asterix/encoder.hpp"
+#include "regbench/scenarios/io/asterix/import.hpp"
 
 namespace {
 

@@ -8,9 +8,9 @@
 
 #include "fuzz_input.hpp"
 #include "regbench/core/registry.hpp"
-#include "regbench/scenarios/json_fields.hpp"
-#include "regbench/scenarios/montecarlo.hpp"
-#include "regbench/scenarios/scenario.hpp"
+#include "regbench/scenarios/io/json_fields.hpp"
+#include "regbench/scenarios/experiment/montecarlo.hpp"
+#include "regbench/scenarios/experiment/scenario.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace regbench;

@@ -5,7 +5,7 @@
 
 #include "fuzz_input.hpp"
 #include "regbench/core/problem.hpp"
-#include "regbench/scenarios/recorded.hpp"
+#include "regbench/scenarios/io/recorded.hpp"
 
 namespace {
 

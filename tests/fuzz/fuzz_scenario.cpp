@@ -4,7 +4,7 @@
 #include <string>
 
 #include "fuzz_input.hpp"
-#include "regbench/scenarios/scenario.hpp"
+#include "regbench/scenarios/experiment/scenario.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace regbench;

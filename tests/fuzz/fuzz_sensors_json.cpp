@@ -4,7 +4,7 @@
 #include <string>
 
 #include "fuzz_input.hpp"
-#include "regbench/scenarios/recorded.hpp"
+#include "regbench/scenarios/io/recorded.hpp"
 
 namespace {
 

@@ -12,8 +12,8 @@
 
 #include "fuzz_input.hpp"
 #include "regbench/core/problem.hpp"
-#include "regbench/scenarios/montecarlo.hpp"
-#include "regbench/scenarios/recorded.hpp"
+#include "regbench/scenarios/experiment/montecarlo.hpp"
+#include "regbench/scenarios/io/recorded.hpp"
 
 namespace {
 

@@ -8,10 +8,10 @@
 #include <string>
 
 #include "regbench/core/registry.hpp"
-#include "regbench/scenarios/recorded.hpp"
-#include "regbench/scenarios/scenario.hpp"
-#include "regbench/scenarios/simulate.hpp"
-#include "regbench/scenarios/solve.hpp"
+#include "regbench/scenarios/io/recorded.hpp"
+#include "regbench/scenarios/experiment/scenario.hpp"
+#include "regbench/scenarios/experiment/simulate.hpp"
+#include "regbench/scenarios/solve/solve.hpp"
 
 int main(int argc, char** argv) {
   using namespace regbench;

@@ -1,0 +1,321 @@
+#include "regbench/scenarios/solve/solve.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <optional>
+
+#include "regbench/core/covariance.hpp"
+#include "regbench/core/error.hpp"
+#include "regbench/core/metrics.hpp"
+#include "regbench/core/observability.hpp"
+#include "regbench/core/raw_plot_bound.hpp"
+#include "regbench/scenarios/io/json_fields.hpp"
+#include "regbench/core/problem.hpp"
+#include "regbench/core/registry.hpp"
+#include "regbench/core/version.hpp"
+#include "regbench/scenarios/io/json_fields.hpp"
+#include "regbench/scenarios/solve/model_check.hpp"
+#include "regbench/scenarios/io/recorded.hpp"
+
+namespace regbench::scenarios {
+
+namespace {
+
+// Per sensor id, per free component field: values from a parameter vector (null where NaN).
+nlohmann::json per_sensor(const Problem& problem, const std::vector<double>& values) {
+  nlohmann::json j = nlohmann::json::object();
+  const auto& layout = problem.layout();
+  for (int i = 0; i < problem.num_sensors(); ++i) {
+    nlohmann::json s = nlohmann::json::object();
+    for (BiasComponent c : kAllBiasComponents) {
+      const int k = layout.index_of(i, c);
+      if (k >= 0) s[std::string(component_field(c))] = json_number(values[static_cast<std::size_t>(k)]);
+    }
+    j[problem.sensors()[i].id] = s;
+  }
+  return j;
+}
+
+// One bound as RESULT.json reports it: σ per sensor and component, the model in words, and the
+// components whose σ exceeds their search half-width (an efficiency against it would mean nothing).
+nlohmann::json bound_json(const Problem& problem, const Observability& obs, const std::string& at,
+                          const std::string& model) {
+  nlohmann::json j = {{"at", at}, {"model", model}, {"rank", obs.rank}, {"full_rank", obs.full_rank},
+                      {"note", obs.full_rank ? "sigma = sqrt(diag J_b^-1), the Cramer-Rao bound of each free component"
+                                             : "J_b is rank-deficient: no per-component bound (null); see observability"},
+                      {"sigma", per_sensor(problem, obs.crlb_sigma)}};
+  nlohmann::json wide = nlohmann::json::array();
+  for (int k = 0; k < problem.num_parameters(); ++k) {
+    const auto& p = problem.layout().parameter(k);
+    const double half = 0.5 * (p.bounds.upper - p.bounds.lower);
+    if (k < static_cast<int>(obs.crlb_sigma.size()) && obs.crlb_sigma[static_cast<std::size_t>(k)] > half)
+      wide.push_back(p.name + ": bound " + std::to_string(obs.crlb_sigma[static_cast<std::size_t>(k)]) +
+                     " exceeds the search half-width " + std::to_string(half) +
+                     "; the data cannot place it inside the interval, no efficiency figure");
+  }
+  if (!wide.empty()) j["exceeds_search_interval"] = wide;
+  return j;
+}
+
+// Plot rows no radar produces: how many, how many were dropped (gated), and the first few.
+nlohmann::json implausible_json(const std::vector<ImplausibleRow>& rows) {
+  constexpr std::size_t kShown = 10;
+  long gated = 0;
+  nlohmann::json first = nlohmann::json::array();
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    gated += rows[i].gated ? 1 : 0;
+    if (i < kShown)
+      first.push_back({{"line", rows[i].line}, {"field", rows[i].field}, {"value", rows[i].value},
+                       {"reason", rows[i].reason}, {"gated", rows[i].gated}});
+  }
+  return {{"count", rows.size()}, {"gated", gated}, {"first", first}};
+}
+
+nlohmann::json figures_json(const PairFigures& f) {
+  return {{"epochs", f.epochs}, {"range_mean_m", json_number(f.range_mean_m)}, {"range_rms_m", json_number(f.range_rms_m)},
+          {"azimuth_mean_deg", json_number(f.azimuth_mean_deg)}, {"azimuth_rms_deg", json_number(f.azimuth_rms_deg)}};
+}
+
+// One method's entry of RESULT.json. Only finite numbers go with ok: a method without a
+// covariance has no "sigma" (sigma_note says so), one whose objective was not evaluated at the
+// answer has no "objective".
+nlohmann::json method_json(const Problem& P, const MethodSpec& m, const MethodRun& run) {
+  const Result& res = run.result;
+  nlohmann::json r;
+  r["method"] = m.id();
+  if (!m.options.empty()) r["options"] = m.options;
+  r["ok"] = run.ok;
+  r["message"] = res.message;
+  r["termination"] = termination_name(run.ok ? res.termination : Termination::kFailed);
+  if (!run.ok) return r;
+  r["biases"] = biases_to_json(P.sensors(), res.biases);
+  if (res.covariance && res.covariance->rows() == P.num_parameters()) {
+    r["sigma"] = per_sensor(P, covariance_sigmas(*res.covariance));  // null where unknown
+  } else {
+    r["sigma_note"] = "the method gives no covariance here (see message)";
+  }
+  r["evaluations"] = res.evaluations;
+  r["seconds"] = res.seconds > 0 ? res.seconds : run.wall_s;
+  if (std::isfinite(res.objective))
+    r["objective"] = res.objective;
+  else
+    r["objective_note"] = "not evaluated at the answer (no budget left)";
+  if (!P.alignment_built()) return r;  // the epoch figures need the aligned epochs
+  r["residual_rms_after_m"] = json_number(residual_rms(P, res.biases));
+  if (P.num_sensors() >= 2) r["pair_figures_after"] = figures_json(pair_figures(P, res.biases, 0, 1));
+  return r;
+}
+
+
+}  // namespace
+
+std::vector<ReportedVelocity> reported_velocities(const std::vector<PlotKinematics>& kinematics) {
+  std::vector<ReportedVelocity> out;
+  bool any = false;
+  for (const PlotKinematics& k : kinematics) {
+    ReportedVelocity v;
+    if (k.ground_speed_mps && k.heading_deg) {
+      v.ground_speed_mps = *k.ground_speed_mps;
+      v.heading_deg = *k.heading_deg;
+      any = true;
+    }
+    out.push_back(v);
+  }
+  if (!any) out.clear();
+  return out;
+}
+
+AlignmentMode parse_alignment_mode(const std::string& word, const std::string& field) {
+  if (word == "auto") return AlignmentMode::kAuto;
+  if (word == "spline") return AlignmentMode::kSpline;
+  if (word == "short-track") return AlignmentMode::kShortTrack;
+  throw InputError("", 0, field, "unknown alignment '" + word + "' (auto, spline, short-track)");
+}
+
+std::string alignment_mode_name(AlignmentMode mode) {
+  switch (mode) {
+    case AlignmentMode::kSpline: return "spline";
+    case AlignmentMode::kShortTrack: return "short-track";
+    default: return "auto";
+  }
+}
+
+bool raw_plots_only(const std::vector<MethodSpec>& methods) {
+  for (const MethodSpec& m : methods) {
+    const MethodInfo* info = MethodRegistry::instance().find(m.name);
+    if (!info || info->uses_aligned_epochs) return false;
+  }
+  return !methods.empty();
+}
+
+namespace {
+
+// What RESULT.json says of the time alignment and the epoch model's figures before registration.
+void alignment_json(const Problem& P, const SolveRequest& request, nlohmann::json& out) {
+  if (!P.alignment_built()) {
+    out["epoch_model"] = "not built: every method registered the raw plots, so the plots were not aligned in "
+                         "time; the epoch figures (aligned_epochs, residual RMS, pair figures, epoch_crlb) come "
+                         "with a method that uses the aligned epochs";
+    return;
+  }
+  out["aligned_epochs"] = P.num_epochs();
+  out["alignment_notes"] = P.aligned().notes;
+  out["alignment"] = {{"mode", alignment_mode_name(request.alignment.mode)},
+                      {"used", P.aligned().mode_used},
+                      {"reported_velocities", !request.alignment.short_track.reported.empty()}};
+}
+
+// A successful method's answer, as the rank verdict of its termination needs it.
+struct Estimate {
+  std::size_t entry;  // its entry of RESULT.json's methods
+  std::string label;
+  std::vector<double> params;
+  Biases biases;
+  std::shared_ptr<const std::vector<TargetTrajectory>> trajectories;
+  std::shared_ptr<const Eigen::MatrixXd> information;  // the method's own J_b, where it has one
+  std::shared_ptr<const SelectionPasses> selection_passes;  // its last model selection's passes
+};
+
+// An answer on a rank-deficient problem holds on the observable subspace only: each method's
+// termination says so from the raw-plot bound at its own estimate (`first_obs` at the first's), so
+// that it depends on that method's run alone, not on which methods ran before it.
+void mark_rank_deficient(const Problem& P, const ModelSelection& selection, const std::vector<Estimate>& estimates,
+                         const Observability& first_obs, nlohmann::json& mj) {
+  for (const Estimate& e : estimates) {
+    const Estimate& first = estimates.front();
+    ModelSelection own = selection;
+    own.reuse = e.selection_passes.get();
+    const bool same = e.params == first.params && e.trajectories == first.trajectories;
+    const bool full_rank =
+        same ? first_obs.full_rank
+             : selected_raw_plot_bound(P, e.biases, own, {}, e.trajectories.get(), e.information.get())
+                   .information.full_rank;
+    if (!full_rank) mj[e.entry]["termination"] = termination_name(Termination::kRankDeficient);
+  }
+}
+
+}  // namespace
+
+void check_window_request(const SolveRequest& request) {
+  if (request.windows) check_window_options(*request.windows);
+  if (!request.windows && request.window_shard)
+    throw InputError("", 0, "window_shard", "only with a window (the block of which windows?)");
+  if (!request.windows && !request.window_parts.empty())
+    throw InputError("", 0, "window_parts", "only with a window (the parts of which windows?)");
+  if (request.window_shard && !request.window_parts.empty())
+    throw InputError("", 0, "window_parts", "not with window_shard: a block is solved, parts are merged");
+}
+
+SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request) {
+  require_thread_count(request.threads, "threads");
+  require_evaluation_budget(request.max_evaluations, "max_evaluations");
+  require_distinct_methods(request.methods, "methods");
+  const std::size_t num_plots = dataset.plots.size();
+  // Wall seconds per phase, so that what a solve costs around its methods is in the output.
+  nlohmann::json seconds;
+  seconds["read"] = request.read_seconds;
+  auto lap = std::chrono::steady_clock::now();
+  auto phase_done = [&](const char* name) {
+    const auto now = std::chrono::steady_clock::now();
+    seconds[name] = std::chrono::duration<double>(now - lap).count();
+    lap = now;
+  };
+  check_window_request(request);
+  if (request.window_shard) {
+    const WindowedSolve windows(dataset, request, *request.windows);
+    return {solve_window_part(windows, dataset, request, *request.window_shard), true};
+  }
+  nlohmann::json windowed;
+  if (request.windows) {
+    windowed = solve_windows(dataset, request, *request.windows);
+    phase_done("windows");
+  }
+  std::optional<Problem> problem;
+  try {
+    problem.emplace(std::move(dataset), request.alignment, raw_plots_only(request.methods));
+  } catch (const InputError& e) {
+    throw e.at(request.plots_file);
+  }
+  const Problem& P = *problem;
+  const Biases zero(static_cast<std::size_t>(P.num_sensors()));
+  phase_done("problem");
+
+  nlohmann::json out;
+  out["sensors_file"] = request.sensors_file;
+  out["plots_file"] = request.plots_file;
+  out["regbench"] = build_identity();
+  out["convention"] = "bias: measured = true + bias; corrected = measured - bias (the paper's Delta = -bias)";
+  out["dimension"] = P.dimension();
+  out["plots"] = num_plots;
+  alignment_json(P, request, out);
+  nlohmann::json names = nlohmann::json::array();
+  for (const auto& p : P.layout().parameters()) names.push_back(p.name);
+  out["parameters"] = names;
+  if (P.alignment_built()) out["residual_rms_before_m"] = json_number(residual_rms(P, zero));
+  out["implausible_rows"] = implausible_json(request.implausible);
+  if (P.alignment_built() && P.num_sensors() >= 2) out["pair_figures_before"] = figures_json(pair_figures(P, zero, 0, 1));
+
+  phase_done("figures_before");
+  nlohmann::json mj = nlohmann::json::array();
+  std::vector<Estimate> estimates;  // of the methods that succeeded, in the order they ran
+  for (const auto& m : request.methods) {
+    // threads > 1 lets a method evaluate in parallel; methods promise the same result.
+    const MethodRun run = run_method(P, m, request.max_evaluations, request.seed, request.threads);
+    // A method that refuses the input (too large for it, an option it cannot honour) is an input
+    // error of the solve: exit status 2, nothing written.
+    if (run.refused) std::rethrow_exception(run.refused);
+    mj.push_back(method_json(P, m, run));
+    if (run.ok)
+      estimates.push_back({mj.size() - 1, m.id(), run.result.params, run.result.biases, run.result.trajectories,
+                           run.result.information, run.result.selection_passes});
+  }
+  const bool any_ok = !estimates.empty();
+  phase_done("methods");
+  const Biases& at = any_ok ? estimates.front().biases : zero;
+  const std::string crlb_at = any_ok ? "the estimate of " + estimates.front().label + " (the first method that succeeded)"
+                                     : "zero biases (every method failed)";
+  // The bound of the raw plots with each target's trajectory as nuisance (raw_plot_bound.hpp), under
+  // the sparsest model the plots do not reject; beside it the knot rule's spline and the epoch model.
+  ModelSelection selection;
+  selection.threads = request.threads;
+  if (any_ok) selection.reuse = estimates.front().selection_passes.get();
+  const RawPlotBound raw =
+      any_ok ? selected_raw_plot_bound(P, at, selection, {}, estimates.front().trajectories.get(),
+                                       estimates.front().information.get())
+             : selected_raw_plot_bound(P, at, selection);
+  const RawPlotBound spline = spline_raw_plot_bound(P, at, {}, 0.0, {}, request.threads, &raw.trajectories);
+  const Observability& obs = raw.information;
+  mark_rank_deficient(P, selection, estimates, obs, mj);
+  out["methods"] = mj;
+  nlohmann::json oj;
+  oj["rank"] = obs.rank;
+  oj["parameters"] = obs.num_parameters;
+  oj["full_rank"] = obs.full_rank;
+  oj["condition"] = json_number(obs.condition);
+  nlohmann::json un = nlohmann::json::array(), weak = nlohmann::json::array();
+  for (const auto& d : obs.unobservable) un.push_back(d.words);
+  for (const auto& d : obs.weak) weak.push_back({{"direction", d.words}, {"crlb_sigma", json_number(d.sigma)}});
+  oj["unobservable"] = un;
+  oj["weak"] = weak;
+  oj["summary"] = obs.summary();
+  out["observability"] = oj;
+  out["crlb"] = bound_json(P, obs, crlb_at, "raw plots, every plot once, trajectories as nuisance: " + raw.model);
+  out["crlb_knot_rule_spline"] =
+      bound_json(P, spline.information, crlb_at,
+                 "raw plots under the knot rule's cubic B-spline (never below crlb when the motion is "
+                 "CV): " + spline.model);
+  if (P.alignment_built())
+    out["epoch_crlb"] = bound_json(P, analyse_observability(P, at), crlb_at,
+                                   "the epoch model (aligned epochs, a free target position per epoch, "
+                                   "1/n_present weights): a pseudo-likelihood's figure, below the "
+                                   "raw-plot bound on asynchronous scans; for comparison only");
+  if (!windowed.is_null()) out["windowed"] = windowed;
+  phase_done("bounds");
+  out["model_check"] = model_check_json(check_model(P, at, raw.trajectories, request.threads), crlb_at);
+  phase_done("model_check");
+  out["seconds"] = seconds;
+  return {out, any_ok};
+}
+
+}  // namespace regbench::scenarios
