@@ -484,7 +484,7 @@ std::string many_rows(int rows) {
   os << "\xEF\xBB\xBF" << "sensor,target,time_s,range_m,azimuth_deg\r\n";
   const char* breaks[] = {"\n", "\r\n", "\r"};
   for (int i = 0; i < rows; ++i) {
-    os << (i % 2 ? "B" : "A") << ",T" << (i * 7919) % (1 + i / 100) << "," << i / 2 << "." << i % 7 << ","
+    os << (i % 2 ? "B" : "A") << ",T" << (i * 7919L) % (1 + i / 100) << "," << i / 2 << "." << i % 7 << ","
        << 50000 + i % 1000 << "," << (i % 360) << breaks[i % 3];
     if (i % 97 == 0) os << "  \n";
   }
@@ -523,6 +523,35 @@ TEST(RecordedIo, ParallelReadIsTheSerialRead) {
   EXPECT_EQ(one.lines.front(), 2);
   const long blanks_before_last = 39999 / 97 + 1;
   EXPECT_EQ(one.lines.back(), 2 + 39999 + blanks_before_last);
+}
+
+// A regular file is read where it is mapped, in blocks of 16 MiB that end at a line break: the same
+// rows and lines as the stream, for a file of more than one block and for a last line without its
+// break.
+TEST(RecordedIo, MappedFileReadIsTheStreamRead) {
+  TempDir dir;
+  std::vector<Sensor> sensors(2);
+  sensors[0].id = "A";
+  sensors[1].id = "B";
+  PlotsReadOptions o;
+  o.threads = 2;
+  std::string text = many_rows(720000);
+  ASSERT_GT(text.size(), std::size_t{1} << 24);  // more than one block
+  for (const bool trailing_break : {true, false}) {
+    SCOPED_TRACE(trailing_break ? "last line ends" : "last line without its break");
+    if (!trailing_break) text.erase(text.find_last_not_of("\r\n ") + 1);
+    const std::string path = dir.file(trailing_break ? "P1.csv" : "P2.csv", text);
+    const PlotsFile mapped = read_plots_csv(path, sensors, 2, o);
+    const PlotsFile streamed = parse_with(text, 2);
+    ASSERT_EQ(mapped.plots.size(), streamed.plots.size());
+    EXPECT_EQ(mapped.lines, streamed.lines);
+    EXPECT_EQ(mapped.target_names, streamed.target_names);
+    for (std::size_t k = 0; k < mapped.plots.size(); ++k) {
+      ASSERT_EQ(mapped.plots[k].target, streamed.plots[k].target) << k;
+      ASSERT_EQ(mapped.plots[k].time_s, streamed.plots[k].time_s) << k;
+      ASSERT_EQ(mapped.plots[k].azimuth_deg, streamed.plots[k].azimuth_deg) << k;
+    }
+  }
 }
 
 // The first error in file order is reported, with its line, however many pieces found one.

@@ -5,6 +5,7 @@
 // ordered maps: time and memory linear in the rows.
 #include <algorithm>
 #include <charconv>
+#include <cstdint>
 #include <cmath>
 #include <istream>
 #include <fstream>
@@ -14,6 +15,11 @@
 #include <set>
 #include <string_view>
 #include <unordered_map>
+
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include "regbench/core/error.hpp"
 #include "regbench/core/evaluation_pool.hpp"
@@ -78,16 +84,79 @@ std::vector<std::string> split_csv(const std::string& line, const std::string& f
   return out;
 }
 
-// A stream read in blocks that end at a line break (the last block at the stream's end): each a view
+// A regular file mapped read-only, so that its text is parsed where the page cache holds it
+// instead of being copied into a buffer first. release() gives back the pages of text already
+// parsed: the file's length costs no memory beyond a block.
+class MappedFile {
+ public:
+  explicit MappedFile(const std::string& path) {
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) throw InputError(path, 0, "", "cannot open file");
+    struct stat st {};
+    if (::fstat(fd, &st) != 0) {
+      ::close(fd);
+      throw InputError(path, 0, "", "cannot open file");
+    }
+    size_ = static_cast<std::size_t>(st.st_size);
+    if (size_ > 0) {
+      void* p = ::mmap(nullptr, size_, PROT_READ, MAP_PRIVATE, fd, 0);
+      if (p == MAP_FAILED) {
+        ::close(fd);
+        throw InputError(path, 0, "", "cannot map file");
+      }
+      data_ = static_cast<const char*>(p);
+      ::madvise(const_cast<char*>(data_), size_, MADV_SEQUENTIAL);
+    }
+    ::close(fd);
+  }
+  ~MappedFile() {
+    if (data_) ::munmap(const_cast<char*>(data_), size_);
+  }
+  MappedFile(const MappedFile&) = delete;
+  MappedFile& operator=(const MappedFile&) = delete;
+
+  std::string_view text() const { return {data_, size_}; }
+
+  // The whole pages inside `done` (a part of text()) are dropped from memory.
+  void release(std::string_view done) const {
+    const std::size_t page = static_cast<std::size_t>(::sysconf(_SC_PAGESIZE));
+    const auto begin = reinterpret_cast<std::uintptr_t>(done.data());
+    const std::uintptr_t first = (begin + page - 1) / page * page, last = (begin + done.size()) / page * page;
+    if (last > first) ::madvise(reinterpret_cast<void*>(first), last - first, MADV_DONTNEED);
+  }
+
+ private:
+  const char* data_ = nullptr;
+  std::size_t size_ = 0;
+};
+
+// A text read in blocks that end at a line break (the last block at the text's end): each a view
 // valid until the next call, empty at the end. A line ends at \n, \r\n or a lone \r (old Mac files);
-// a last line without its break counts.
+// a last line without its break counts. The text is a stream (copied into a buffer block by block)
+// or a mapped file (blocks are views into it).
 class BlockReader {
  public:
   // More than max_bytes (0: no limit) read is refuse_endless_pipe(file).
   BlockReader(std::istream& in, std::string file, std::uintmax_t max_bytes)
-      : in_(in), buf_(new char[kBlock]), size_(kBlock), file_(std::move(file)), max_bytes_(max_bytes) {}
+      : in_(&in), buf_(new char[kBlock]), size_(kBlock), file_(std::move(file)), max_bytes_(max_bytes) {}
+  explicit BlockReader(const MappedFile& mapped) : mapped_(&mapped) {}
 
-  std::string_view next() {
+  std::string_view next() { return mapped_ ? next_mapped() : next_buffered(); }
+
+  bool bad() const { return in_ && in_->bad(); }
+
+ private:
+  static constexpr std::size_t kBlock = 1 << 24;
+
+  // The block's end: after its last \n, or else its last \r that is not the block's final byte (it
+  // may be half of \r\n); 0 when the block holds no line break.
+  static std::size_t cut_after_last_break(const char* text, std::size_t size) {
+    for (std::size_t k = size; k-- > 0;)
+      if (text[k] == '\n' || (text[k] == '\r' && k + 1 < size)) return k + 1;
+    return 0;
+  }
+
+  std::string_view next_buffered() {
     std::copy(buf_.get() + cut_, buf_.get() + end_, buf_.get());
     end_ -= cut_;
     cut_ = 0;
@@ -97,25 +166,36 @@ class BlockReader {
         cut_ = end_;
         return {buf_.get(), end_};
       }
-      // The last \n, or else the last \r that is not the block's final byte (it may be half of \r\n).
-      for (std::size_t k = end_; k-- > 0 && cut_ == 0;)
-        if (buf_[k] == '\n' || (buf_[k] == '\r' && k + 1 < end_)) cut_ = k + 1;
+      cut_ = cut_after_last_break(buf_.get(), end_);
       if (cut_ > 0) return {buf_.get(), cut_};
       grow();  // a line longer than the block
     }
   }
 
-  bool bad() const { return in_.bad(); }
-
- private:
-  static constexpr std::size_t kBlock = 1 << 24;
+  std::string_view next_mapped() {
+    const std::string_view text = mapped_->text();
+    mapped_->release(text.substr(released_, pos_ - released_));
+    released_ = pos_;
+    if (pos_ >= text.size()) return {};
+    std::size_t length = 0;
+    for (std::size_t want = kBlock; length == 0; want *= 2) {
+      if (want >= text.size() - pos_) {
+        length = text.size() - pos_;
+      } else {
+        length = cut_after_last_break(text.data() + pos_, want);  // 0: a line longer than the block
+      }
+    }
+    const std::string_view block = text.substr(pos_, length);
+    pos_ += length;
+    return block;
+  }
 
   void fill() {
-    in_.read(buf_.get() + end_, static_cast<std::streamsize>(size_ - end_));
-    end_ += static_cast<std::size_t>(in_.gcount());
-    read_ += static_cast<std::uintmax_t>(in_.gcount());
+    in_->read(buf_.get() + end_, static_cast<std::streamsize>(size_ - end_));
+    end_ += static_cast<std::size_t>(in_->gcount());
+    read_ += static_cast<std::uintmax_t>(in_->gcount());
     if (max_bytes_ > 0 && read_ > max_bytes_) refuse_endless_pipe(file_);
-    if (!in_) eof_ = true;
+    if (!*in_) eof_ = true;
   }
 
   void grow() {
@@ -125,9 +205,11 @@ class BlockReader {
     size_ *= 2;
   }
 
-  std::istream& in_;
+  std::istream* in_ = nullptr;
+  const MappedFile* mapped_ = nullptr;
+  std::size_t pos_ = 0, released_ = 0;  // mapped: where the next block starts, what was given back
   std::unique_ptr<char[]> buf_;  // not zero-filled: only what was read is looked at
-  std::size_t size_, cut_ = 0, end_ = 0;
+  std::size_t size_ = 0, cut_ = 0, end_ = 0;
   bool eof_ = false;
   std::string file_;
   std::uintmax_t max_bytes_ = 0, read_ = 0;
@@ -141,10 +223,12 @@ std::size_t break_length(std::string_view text, std::size_t pos) {
 // The lines of a text one at a time, as views into it.
 class LineCursor {
  public:
-  explicit LineCursor(std::string_view text) : text_(text) {}
+  // A text without \r (the common case) is cut at each \n by memchr.
+  explicit LineCursor(std::string_view text)
+      : text_(text), has_cr_(text.find('\r') != std::string_view::npos) {}
   bool next(std::string_view& line) {
     if (pos_ >= text_.size()) return false;
-    const std::size_t brk = std::min(text_.find_first_of("\r\n", pos_), text_.size());
+    const std::size_t brk = std::min(has_cr_ ? text_.find_first_of("\r\n", pos_) : text_.find('\n', pos_), text_.size());
     line = text_.substr(pos_, brk - pos_);
     pos_ = brk < text_.size() ? brk + break_length(text_, brk) : brk;
     return true;
@@ -153,6 +237,7 @@ class LineCursor {
 
  private:
   std::string_view text_;
+  bool has_cr_ = false;
   std::size_t pos_ = 0;
 };
 
@@ -257,6 +342,12 @@ struct Rows {
   std::vector<PlotKinematics> kinematics;  // when the file has a kinematic column
   std::vector<std::string> spellings;      // distinct target ids, by first appearance
   std::size_t size() const { return plots.size(); }
+  void reserve(std::size_t n, bool with_kinematics) {
+    plots.reserve(n);
+    lines.reserve(n);
+    drop.reserve(n);
+    if (with_kinematics) kinematics.reserve(n);
+  }
 };
 
 // The index of a target's spelling among the distinct ones (first appearance order).
@@ -566,6 +657,9 @@ void parse_piece(std::string_view text, const RowFormat& format, const std::stri
                  const std::vector<Sensor>& sensors, const PlotsReadOptions& options, Piece& out) {
   try {
     RowParser parser(format.col, file, sensors, options, format.kinematics);
+    // Room for every line at once (a row per line at most): no regrowth copies of the rows.
+    const auto lines_at_most = static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n')) + 1;
+    out.rows.reserve(lines_at_most, format.kinematics);
     FieldSplitter splitter;
     LineCursor lines(text);
     std::string_view line;
@@ -661,9 +755,8 @@ std::optional<RowFormat> read_header(std::string_view& block, long& line_no, con
 // Every row of the file: each block of lines cut into pieces parsed in parallel, numbered in file
 // order and copied into the rows at the end, so that the rows, the spellings' order and the first
 // error are those of a serial read.
-Rows read_rows(std::istream& in, const std::string& file, const std::vector<Sensor>& sensors, int dimension,
+Rows read_rows(BlockReader& reader, const std::string& file, const std::vector<Sensor>& sensors, int dimension,
                const PlotsReadOptions& options, PlotsFile& out) {
-  BlockReader reader(in, file, options.max_bytes);
   Rows rows;
   SpellingIndex spellings;
   std::optional<RowFormat> format;
@@ -700,12 +793,10 @@ Rows read_rows(std::istream& in, const std::string& file, const std::vector<Sens
   return rows;
 }
 
-}  // namespace
-
-PlotsFile parse_plots_csv(std::istream& in, const std::string& file, const std::vector<Sensor>& sensors,
-                          int dimension, const PlotsReadOptions& options) {
+PlotsFile parse_plots(BlockReader& reader, const std::string& file, const std::vector<Sensor>& sensors,
+                      int dimension, const PlotsReadOptions& options) {
   PlotsFile out;
-  Rows rows = read_rows(in, file, sensors, dimension, options, out);
+  Rows rows = read_rows(reader, file, sensors, dimension, options, out);
   flag_isolated(rows, sensors, options, out.implausible);
   std::sort(out.implausible.begin(), out.implausible.end(),
             [](const ImplausibleRow& a, const ImplausibleRow& b) { return a.line < b.line; });
@@ -715,9 +806,23 @@ PlotsFile parse_plots_csv(std::istream& in, const std::string& file, const std::
   return out;
 }
 
+}  // namespace
+
+PlotsFile parse_plots_csv(std::istream& in, const std::string& file, const std::vector<Sensor>& sensors,
+                          int dimension, const PlotsReadOptions& options) {
+  BlockReader reader(in, file, options.max_bytes);
+  return parse_plots(reader, file, sensors, dimension, options);
+}
+
 PlotsFile read_plots_csv(const std::string& path, const std::vector<Sensor>& sensors, int dimension,
                          const PlotsReadOptions& options) {
   require_input_file(path);
+  if (!is_pipe(path)) {
+    const MappedFile mapped(path);
+    BlockReader reader(mapped);
+    // A file whose size says nothing (procfs) is read as a stream.
+    if (!mapped.text().empty()) return parse_plots(reader, path, sensors, dimension, options);
+  }
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path, 0, "", "cannot open file");
   PlotsReadOptions read = options;
