@@ -8,7 +8,7 @@ Writes into RUN_DIR, each as .png and .pdf (vector) unless --format says otherwi
   rmse_vs_<parameter>   (a sweep) RMSE of one bias component against the swept value: one line per
                         method with its 95 % bootstrap interval, the bound σ dashed black. With more
                         than one sweep axis, x is the axis with the most values and there is one
-                        panel per combination of the other axes' values (at most 4 panels a row).
+                        panel per combination of the other axes' values, wrapped to the page.
   bias_rmse             (one grid point) RMSE per method and component as dots with their 95 %
                         bootstrap interval, the bound σ marked; one panel per component, wrapped.
   efficiency            RMSE / bound σ per method and component with the bootstrap interval as a
@@ -28,7 +28,8 @@ Methods are grouped by family (one hue per family) in every figure, in the same 
 the anytime, ERT and ECDF figures states each method's median wall time per evaluation (what one
 "evaluation" costs differs between methods). Figures from one grid point of a sweep (runtime,
 anytime, ERT, ECDF, efficiency's other axes) say which in their title; --grid-point chooses it
-(default: the middle one). A figure whose intervals come from fewer than 20 trials per point says so.
+(default: the middle one). Every figure follows the rules of docs/running.md §13 (scripts/plot_axes.py:
+a page wide, legends below, readable log ticks, a warning on intervals from fewer than 20 trials).
 Bad input (no summary.json, a malformed file, a grid point that does not exist): a message naming
 the file and exit status 2.
 """
@@ -44,27 +45,10 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib import ticker  # noqa: E402
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # scripts/plot_axes.py, beside this file
-from plot_axes import compact, log_axis  # noqa: E402
-
-# Methods are grouped by family; a family has one hue, its members shades of it and their own
-# marker, so that twenty lines stay readable and a method keeps its colour in every figure.
-FAMILIES = [
-    ("paper GA", ("paper-ga", "paper-objective"), plt.cm.Reds),
-    ("pagmo2", ("pagmo-",), plt.cm.Oranges),
-    ("NLopt", ("nlopt-",), plt.cm.Greens),
-    ("Ceres LS / ML", ("ceres-", "ml-track"), plt.cm.Blues),
-    ("linearised", ("rtqc", "ls-linear", "gls", "median"), plt.cm.Purples),
-    ("Kalman", ("ekf-", "askf"), plt.cm.Greys),
-]
-MARKERS = ["o", "s", "^", "v", "D", "P", "X"]
-LINESTYLES = ["-", "--", "-.", ":"]
-MAX_COLUMNS = 4      # panels per row: four 3.1-inch panels and a legend fit a landscape page
-PANEL_W, PANEL_H = 3.1, 2.6
-FEW_TRIALS = 20      # below this a percentile bootstrap interval is unreliable (coverage < 95 %)
-DPI = 110
+from plot_axes import (FEW_TRIALS, PAGE_W, few_trials_note, legend_below, log_axis, method_styles,  # noqa: E402
+                       ordered, panel_grid, save, time_unit, value_ticks)
 
 # Sweep parameters (scenarios/FORMAT.md §3): a name and the unit of the swept value.
 SWEEP_NAMES = {
@@ -82,33 +66,6 @@ COMPONENT_NAMES = {"range": "range bias", "azimuth": "azimuth bias", "elevation"
 
 class InputError(Exception):
     """Bad input: printed as 'plot_run.py: FILE: what', exit status 2."""
-
-
-def family_of(method):
-    for i, (_, prefixes, _) in enumerate(FAMILIES):
-        if method.startswith(prefixes):
-            return i
-    return len(FAMILIES)
-
-
-def method_styles(methods):
-    """Colour, marker and line style per method, by family and rank within the family."""
-    members = {}
-    for m in sorted(methods, key=lambda m: (family_of(m), m)):
-        members.setdefault(family_of(m), []).append(m)
-    styles = {}
-    for f, ms in members.items():
-        cmap = FAMILIES[f][2] if f < len(FAMILIES) else plt.cm.copper
-        for k, m in enumerate(ms):
-            shade = 0.9 - 0.45 * k / max(1, len(ms) - 1) if len(ms) > 1 else 0.7
-            styles[m] = {"color": cmap(shade), "marker": MARKERS[k % len(MARKERS)],
-                         "linestyle": LINESTYLES[k % len(LINESTYLES)]}
-    return styles
-
-
-def ordered(methods):
-    """Method indices in family order (the order of every legend and axis)."""
-    return sorted(range(len(methods)), key=lambda i: (family_of(methods[i]), methods[i]))
 
 
 def num(v):
@@ -190,41 +147,6 @@ def finite_limits(values, pad=1.25):
     if not vals:
         return None
     return min(vals) / pad, max(vals) * pad
-
-
-def panel_grid(n, share_y=False, extra_h=0.0):
-    cols = min(MAX_COLUMNS, n)
-    rows = math.ceil(n / cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(PANEL_W * cols + 2.6, PANEL_H * rows + 0.9 + extra_h),
-                             squeeze=False, sharey=share_y)
-    flat = list(axes.flat)
-    for ax in flat[n:]:
-        ax.set_visible(False)
-    return fig, flat[:n]
-
-
-def legend_outside(fig, handles, labels, title=None):
-    """One legend for the figure, right of every panel (never over data)."""
-    if handles:
-        fig.legend(handles, labels, loc="center left", bbox_to_anchor=(1.0, 0.5), fontsize=7,
-                   title=title, title_fontsize=7, frameon=False)
-
-
-def few_trials_note(fig, trials):
-    if trials < FEW_TRIALS:
-        fig.text(0.01, 0.005, f"⚠ intervals from {trials} trials per point: a percentile bootstrap "
-                 f"from fewer than {FEW_TRIALS} trials is unreliable (its coverage falls below 95 %)",
-                 fontsize=7, color="firebrick", ha="left", va="bottom")
-
-
-def save(fig, d, name, formats):
-    fig.tight_layout(rect=(0, 0.025, 1, 1))
-    # No version or date in the files: the same run gives the same bytes.
-    metadata = {"png": {"Software": None}, "pdf": {"Creator": None, "Producer": None, "CreationDate": None},
-                "svg": {"Creator": None, "Date": None}}
-    for f in formats:
-        fig.savefig(os.path.join(d, f"{name}.{f}"), dpi=DPI, bbox_inches="tight", metadata=metadata[f])
-    plt.close(fig)
 
 
 # ---- the run -----------------------------------------------------------------------------------------
@@ -329,17 +251,24 @@ def x_positions(run, axis):
 
 
 def set_x(ax, run, axis, xs, logx, ticklabels):
+    """The sweep axis along x: its name and unit, ticks at the swept values, a margin for the dodge."""
     name, unit = run.names[axis]
     ax.set_xlabel(with_unit(name, unit), fontsize=8)
     if ticklabels:
         ax.set_xticks(xs)
         ax.set_xticklabels(ticklabels, fontsize=7)
-    elif logx:
-        log_axis(ax, "x", min(xs), max(xs))
+        ax.set_xlim(min(xs) - 0.5, max(xs) + 0.5)
+        return
+    if logx:
+        log_axis(ax, "x", min(xs) / 1.3, max(xs) * 1.3)
     else:
-        ax.set_xticks(xs)
-        ax.xaxis.set_major_formatter(ticker.FuncFormatter(compact))
-    ax.tick_params(labelsize=7)
+        pad = 0.08 * ((max(xs) - min(xs)) or 1.0)
+        ax.set_xlim(min(xs) - pad, max(xs) + pad)
+    value_ticks(ax, "x", xs)
+
+
+def first_column(panels):
+    return [ax for ax in panels if ax.get_subplotspec().is_first_col()]
 
 
 def facets(run, x_axis):
@@ -365,7 +294,8 @@ def plot_sweep_rmse(run, formats):
     xs, logx, ticklabels = x_positions(run, x_axis)
     others, combos = facets(run, x_axis)
     for pi, p in enumerate(run.params):
-        fig, panels = panel_grid(len(combos), share_y=True)
+        fig, panels = panel_grid(len(combos), share_y=True, legend=run.methods + ["bound σ (raw plots)"],
+                                 note=run.trials < FEW_TRIALS)
         handles = {}
         ys_all = []
         for ax, combo in zip(panels, combos):
@@ -373,7 +303,7 @@ def plot_sweep_rmse(run, formats):
             for rank, mi in enumerate(run.order):
                 m = run.methods[mi]
                 # A small sideways offset per method keeps the intervals apart.
-                off = (rank - (len(run.order) - 1) / 2) * 0.006
+                off = (rank - (len(run.order) - 1) / 2) * 0.004
                 spread = (max(xs) - min(xs)) or 1.0
                 xm, ys, lo, hi = [], [], [], []
                 for x, g in zip(xs, points):
@@ -405,17 +335,23 @@ def plot_sweep_rmse(run, formats):
                 log_axis(ax, "y", *lim)
             else:
                 ax.set_yscale("log")
-        for ax in panels[:: min(MAX_COLUMNS, len(panels))]:
+        for ax in first_column(panels):
             ax.set_ylabel(f"RMSE ({component_unit(p)}), 95 % bootstrap interval", fontsize=8)
         fig.suptitle(f"{run.scenario}: error of the {component_label(p)}", fontsize=10)
-        legend_outside(fig, list(handles.values()), list(handles.keys()))
+        legend_below(fig, list(handles.values()), list(handles.keys()))
         few_trials_note(fig, run.trials)
         save(fig, run.d, f"rmse_vs_{p.replace('.', '_')}", formats)
 
 
+def method_rows_grid(run):
+    """One panel per component, one row per method (its name on the first column's axis)."""
+    return panel_grid(len(run.params), panel_h=0.09 * len(run.methods) + 0.6, min_panel_w=1.3, label_w=1.1,
+                      note=run.trials < FEW_TRIALS)
+
+
 def plot_point_rmse(run, formats):
     g = run.grid[run.shown]
-    fig, panels = panel_grid(len(run.params), extra_h=0.032 * len(run.methods) * math.ceil(len(run.params) / MAX_COLUMNS))
+    fig, panels = method_rows_grid(run)
     rows = list(range(len(run.order)))
     for pi, (ax, p) in enumerate(zip(panels, run.params)):
         vals = []
@@ -432,7 +368,7 @@ def plot_point_rmse(run, formats):
             ax.axvline(c, color="k", ls="--", lw=1.2)
             vals.append(c)
         ax.set_yticks(rows)
-        first = pi % MAX_COLUMNS == 0
+        first = ax.get_subplotspec().is_first_col()
         ax.set_yticklabels([run.methods[mi] for mi in run.order] if first else [""] * len(rows), fontsize=7)
         ax.set_ylim(len(rows) - 0.5, -0.5)
         # Dots on a log axis: a bar's length would depend on where the axis is cut.
@@ -463,8 +399,11 @@ def efficiency_of(e):
 
 def plot_efficiency(run, formats):
     sweep = len(run.grid) > 1 and run.axes
-    fig, panels = panel_grid(len(run.params), share_y=bool(sweep),
-                             extra_h=0 if sweep else 0.032 * len(run.methods) * math.ceil(len(run.params) / MAX_COLUMNS))
+    if sweep:
+        fig, panels = panel_grid(len(run.params), share_y=True, note=run.trials < FEW_TRIALS,
+                                 legend=run.methods + ["the bound (efficiency 1)"])
+    else:
+        fig, panels = method_rows_grid(run)
     handles = {}
     vals = [1.0]
     if sweep:
@@ -491,7 +430,8 @@ def plot_efficiency(run, formats):
                 if not any(math.isfinite(y) for y in ys):
                     continue
                 line = ax.plot(xv, ys, lw=1, ms=3, **st)[0]
-                ax.fill_between(xv, lo, hi, color=st["color"], alpha=0.15, lw=0)
+                # Light enough that twenty overlapping bands still show the lines through them.
+                ax.fill_between(xv, lo, hi, color=st["color"], alpha=min(0.2, 1.2 / len(run.methods)), lw=0)
                 handles[m] = line
             else:
                 eff, a, b = efficiency_of(run.grid[run.shown]["methods"][mi]["parameters"][pi])
@@ -506,7 +446,7 @@ def plot_efficiency(run, formats):
         else:
             ax.axvline(1.0, color="k", ls="--", lw=1.2)
             ax.set_yticks(range(len(run.order)))
-            first = pi % MAX_COLUMNS == 0
+            first = ax.get_subplotspec().is_first_col()
             ax.set_yticklabels([run.methods[mi] for mi in run.order] if first else [""] * len(run.order),
                                fontsize=7)
             ax.set_ylim(len(run.order) - 0.5, -0.5)
@@ -519,14 +459,14 @@ def plot_efficiency(run, formats):
             (ax.set_ylim if sweep else ax.set_xlim)(*lim)
             log_axis(ax, "y" if sweep else "x", *lim)
     if sweep:
-        for ax in panels[:: min(MAX_COLUMNS, len(panels))]:
+        for ax in first_column(panels):
             ax.set_ylabel("efficiency RMSE / bound σ", fontsize=8)
         others_text = facet_title(run, others, combo)
         title = f"{run.scenario}: efficiency, band = 95 % bootstrap interval, dashed = the bound"
         if others_text:
             title += f"\nat {others_text} (grid point {run.shown})"
         fig.suptitle(title, fontsize=10)
-        legend_outside(fig, list(handles.values()), list(handles.keys()))
+        legend_below(fig, list(handles.values()), list(handles.keys()))
     else:
         fig.suptitle(run.title("efficiency RMSE / bound σ (dot; band: 95 % bootstrap interval; dashed: the bound)"),
                      fontsize=10)
@@ -538,11 +478,12 @@ def plot_efficiency(run, formats):
 
 def plot_runtime(run, formats):
     g = run.grid[run.shown]
-    fig, ax = plt.subplots(figsize=(7, 0.26 * len(run.methods) + 1.6))
+    fig, ax = plt.subplots(figsize=(PAGE_W, 0.16 * len(run.methods) + 1.2))
+    factor, unit = time_unit([num(g["methods"][mi]["runtime_s"]["median"]) for mi in run.order])
     vals = []
     for row, mi in enumerate(run.order):
         rt = g["methods"][mi]["runtime_s"]
-        med, q1, q3 = num(rt["median"]), num(rt["q1"]), num(rt["q3"])
+        med, q1, q3 = (factor * num(rt[k]) for k in ("median", "q1", "q3"))
         err = [[w] for w in whiskers(med, q1, q3)]
         st = run.styles[run.methods[mi]]
         ax.errorbar([med], [row], xerr=err, fmt=st["marker"], color=st["color"], ms=5, capsize=2)
@@ -554,7 +495,7 @@ def plot_runtime(run, formats):
     if lim:
         ax.set_xlim(*lim)
         log_axis(ax, "x", *lim)
-    ax.set_xlabel("wall time per trial (s): median, whiskers the interquartile range", fontsize=8)
+    ax.set_xlabel(f"wall time per trial ({unit}): median, whiskers the interquartile range", fontsize=8)
     ax.set_title(run.title("runtime per method"), fontsize=9)
     ax.grid(True, which="both", axis="x", alpha=0.3)
     save(fig, run.d, "runtime", formats)
@@ -575,7 +516,7 @@ def budget_axis(ax, run, top):
 
 def plot_anytime(run, formats):
     g = run.grid[run.shown]
-    fig, ax = plt.subplots(figsize=(7.5, 4.6))
+    fig, ax = plt.subplots(figsize=(PAGE_W, 3.4))
     handles, labels, vals, top = [], [], [], 1
     for mi in run.order:
         curve = g["methods"][mi].get("anytime", [])
@@ -598,7 +539,7 @@ def plot_anytime(run, formats):
     ax.set_ylabel("median error of the incumbent\n(observable subspace, bound σ units)", fontsize=8)
     ax.set_title(run.title("anytime convergence"), fontsize=9)
     ax.grid(True, which="both", alpha=0.3)
-    legend_outside(fig, handles, labels, "method (wall time per evaluation)")
+    legend_below(fig, handles, labels, "method (wall time per evaluation)")
     save(fig, run.d, "anytime", formats)
 
 
@@ -640,7 +581,7 @@ def plot_ert_ecdf(run, formats):
         return False
     taus = [10 ** (k / 8) for k in range(0, 17)]  # 1 … 100 bound σ
     idx = {m: i for i, m in enumerate(run.methods)}
-    fig, ax = plt.subplots(figsize=(7.5, 4.6))
+    fig, ax = plt.subplots(figsize=(PAGE_W, 3.4))
     handles, labels = [], []
     for mi in run.order:
         m = run.methods[mi]
@@ -656,13 +597,14 @@ def plot_ert_ecdf(run, formats):
         labels.append(cost_label(run, idx[m]))
     log_axis(ax, "x", 1, 100)
     ax.set_xlim(100, 1)
-    ax.set_yscale("log")
-    ax.yaxis.set_major_formatter(ticker.FuncFormatter(compact))
+    finite = [y for line in handles for y in line.get_ydata() if math.isfinite(y) and y > 0]
+    if finite:
+        log_axis(ax, "y", min(finite) / 1.3, max(finite) * 1.3)
     ax.set_xlabel("target: error τ of the incumbent (bound σ units), harder to the right", fontsize=8)
     ax.set_ylabel("expected running time (objective evaluations)", fontsize=8)
     ax.set_title(run.title("ERT to reach τ"), fontsize=9)
     ax.grid(True, which="both", alpha=0.3)
-    legend_outside(fig, handles, labels, "method (wall time per evaluation)")
+    legend_below(fig, handles, labels, "method (wall time per evaluation)")
     save(fig, run.d, "ert", formats)
 
     top = max(e for m in runs for ev, _ in runs[m] for e in ev)
@@ -670,7 +612,7 @@ def plot_ert_ecdf(run, formats):
         top = min(top, int(run.budget))
     budgets = sorted({max(1, round(10 ** (k / 10))) for k in range(0, int(10 * math.log10(max(top, 1))) + 1)}
                      | {top})
-    fig, ax = plt.subplots(figsize=(7.5, 4.6))
+    fig, ax = plt.subplots(figsize=(PAGE_W, 3.4))
     handles, labels = [], []
     for mi in run.order:
         m = run.methods[mi]
@@ -696,7 +638,7 @@ def plot_ert_ecdf(run, formats):
                   fontsize=8)
     ax.set_title(run.title("ECDF of the incumbent's error"), fontsize=9)
     ax.grid(True, which="both", alpha=0.3)
-    legend_outside(fig, handles, labels, "method (wall time per evaluation)")
+    legend_below(fig, handles, labels, "method (wall time per evaluation)")
     save(fig, run.d, "ecdf", formats)
     return True
 

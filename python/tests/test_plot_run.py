@@ -4,7 +4,9 @@ units, the shown grid point named, the ECDF within the budget, and the incumbent
 trace.csv holds it (no running minimum)."""
 import importlib.util
 import json
+import math
 import os
+import struct
 import subprocess
 
 import pytest
@@ -14,11 +16,15 @@ pytestmark = pytest.mark.skipif(not CLI, reason="REGBENCH_TEST_CLI not set (ctes
 SCRIPT = os.path.join(os.path.dirname(__file__), "..", "..", "scripts", "plot_run.py")
 
 
-def load_plot_run():
-    spec = importlib.util.spec_from_file_location("plot_run", SCRIPT)
+def load_module(name):
+    spec = importlib.util.spec_from_file_location(name, os.path.join(os.path.dirname(SCRIPT), f"{name}.py"))
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
+
+
+def load_plot_run():
+    return load_module("plot_run")
 
 
 @pytest.fixture(scope="module")
@@ -71,12 +77,45 @@ def test_two_axis_sweep_is_faceted_and_labelled(two_axis_run):
 
 
 def test_the_cli_draws_png_and_pdf_and_warns_on_few_trials(two_axis_run):
+    pa = load_module("plot_axes")
     p = subprocess.run([CLI, "plot", str(two_axis_run), "--grid-point", "0"], capture_output=True, text=True)
     assert p.returncode == 0, p.stderr
     assert "4 trials per grid point" in p.stderr
+    assert "larger than a page" not in p.stderr
     for name in ["rmse_vs_A_range", "rmse_vs_B_azimuth", "efficiency", "runtime", "anytime", "ert", "ecdf"]:
         for ext in ("png", "pdf"):
             assert os.path.getsize(two_axis_run / f"{name}.{ext}") > 0, name
+        # A page wide at most: PAGE_W inches and bbox_inches="tight"'s pad of 0.1 in on each side.
+        with open(two_axis_run / f"{name}.png", "rb") as f:
+            width, height = struct.unpack(">II", f.read(24)[16:24])
+        assert width <= (pa.PAGE_W + 0.2) * pa.DPI + 1 and height <= (pa.PAGE_H + 0.2) * pa.DPI + 1, name
+    # One threshold for every interval: the summary written by the C++ harness states the same rule.
+    summary = (two_axis_run / "summary.md").read_text()
+    assert f"intervals from 4 trials per point: an interval from fewer than {pa.FEW_TRIALS} trials" in summary
+
+
+def test_figures_with_intervals_from_few_trials_say_so(two_axis_run):
+    pr = load_plot_run()
+    figures = {}
+    pr.save = lambda fig, d, name, formats: figures.__setitem__(name, fig)
+    run = pr.Run(str(two_axis_run), None)
+    pr.plot_sweep_rmse(run, ["png"])
+    pr.plot_efficiency(run, ["png"])
+    for name in ["rmse_vs_A_range", "efficiency"]:
+        assert any("intervals from 4 trials" in t.get_text() for t in figures[name].texts), name
+
+
+def test_log_axes_label_at_least_two_ticks_and_no_more_than_fit():
+    pa = load_module("plot_axes")
+    for lo, hi in [(0.9, 1.6), (3e-4, 2e-3), (1e-3, 1e2), (1, 1e7)]:
+        fig = pa.plt.figure(figsize=(1.5, 1.5))
+        ax = fig.add_axes([0.1, 0.1, 0.8, 0.8])  # 1.2 in long
+        pa.log_axis(ax, "x", lo, hi)
+        labelled = [t for t in ax.xaxis.get_major_locator()() if lo <= t <= hi]
+        assert len(labelled) >= 2, (lo, hi, labelled)
+        gaps = [math.log10(b / a) for a, b in zip(labelled, labelled[1:])]
+        assert min(gaps) / math.log10(hi / lo) * 1.2 >= pa.LABEL_SPACING - 1e-9, (lo, hi, labelled)
+        pa.plt.close(fig)
 
 
 def test_incumbent_error_is_not_a_running_minimum(tmp_path):
