@@ -27,9 +27,9 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-import matplotlib.ticker  # noqa: E402
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # scripts/plot_axes.py, beside this file
-from plot_axes import log_axis  # noqa: E402
+from plot_axes import (PAGE_W, legend_below, log_axis_of_data, method_styles, ordered,  # noqa: E402
+                       panel_grid, save, value_ticks)
 
 TO_MS = {"ns": 1e-6, "us": 1e-3, "ms": 1.0, "s": 1e3}
 
@@ -109,52 +109,55 @@ def objective_grid(med):
 
 def plot_objectives_vs_m(grid, path):
     fams = [o for o in OBJECTIVES if o[0] in grid]
-    cols = 3
-    rows = (len(fams) + cols - 1) // cols
-    fig, axes = plt.subplots(rows, cols, figsize=(5 * cols, 3.8 * rows), squeeze=False)
-    for ax, (fam, label, counter, unit) in zip(axes.flat, fams):
+    n_values = sorted({n for fam, _, _, _ in fams for (n, _) in grid[fam]})
+    fig, panels = panel_grid(len(fams), legend=[f"N = {n}" for n in n_values])
+    handles = {}
+    for ax, (fam, label, counter, unit) in zip(panels, fams):
         by_n = defaultdict(list)
         for (n, _), e in grid[fam].items():
             by_n[n].append((e["M"], e[counter]))
         for n in sorted(by_n):
             pts = sorted(by_n[n])
-            ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", label=f"N = {n}")
-        ax.set_xscale("log")
-        ax.set_yscale("log")
+            handles[f"N = {n}"] = ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", ms=3,
+                                          color=plt.cm.viridis(n_values.index(n) / max(1, len(n_values) - 1) * 0.8))[0]
+        log_axis_of_data(ax, "x")
+        log_axis_of_data(ax, "y")
         ax.set_xlabel("aligned epochs M")
         ax.set_ylabel(unit + " (CPU)")
-        ax.set_title(label, fontsize=9)
+        ax.set_title(label)
         ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=8)
-    for ax in list(axes.flat)[len(fams):]:
-        ax.axis("off")
     fig.suptitle("Objective cost per evaluation, 3-D (median CPU time per unit)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    legend_below(fig, list(handles.values()), list(handles.keys()))
+    save(fig, *split(path))
+
+
+def split(path):
+    """(directory, name, formats) of a .png path, for plot_axes.save."""
+    d, f = os.path.split(path)
+    return d, os.path.splitext(f)[0], ["png"]
 
 
 def plot_objectives_vs_n(grid, path, m_fixed):
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+    fig, ax = plt.subplots(figsize=(PAGE_W, 3.2))
+    handles, labels = [], []
     for fam, label, _, _ in OBJECTIVES:
         if fam not in grid:
             continue
         pts = sorted((n, e["ns_per_sensor_epoch"]) for (n, m), e in grid[fam].items() if m == m_fixed)
         if len(pts) < 2:
             continue
-        ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", label=label)
+        handles.append(ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", ms=3)[0])
+        labels.append(label)
     ax.set_xscale("log", base=2)
-    ax.set_yscale("log")
-    ax.set_xticks([2, 4, 8])
-    ax.set_xticklabels(["2", "4", "8"])
+    ax.set_xlim(1.7, 9.4)
+    value_ticks(ax, "x", [2, 4, 8])
+    log_axis_of_data(ax, "y")
     ax.set_xlabel("sensors N")
     ax.set_ylabel("ns / sensor-epoch (CPU)")
-    ax.set_title(f"Cost per sensor-epoch against N at M = {m_fixed:,}: flat = linear in N", fontsize=10)
+    ax.set_title(f"Cost per sensor-epoch against N at M = {m_fixed:,}: flat = linear in N")
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    legend_below(fig, handles, labels)
+    save(fig, *split(path))
 
 
 def plot_alignment(med, path):
@@ -165,20 +168,20 @@ def plot_alignment(med, path):
             by_n[n].append((e["M"], e["ns_per_plot"]))
     if not by_n:
         return False
-    fig, ax = plt.subplots(figsize=(6.5, 4.2))
+    fig, ax = plt.subplots(figsize=(PAGE_W, 3.2))
+    handles, labels = [], []
     for n in sorted(by_n):
         pts = sorted(by_n[n])
-        ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", label=f"N = {n}")
-    ax.set_xscale("log")
-    ax.set_yscale("log")
+        handles.append(ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", ms=3)[0])
+        labels.append(f"N = {n}")
+    log_axis_of_data(ax, "x")
+    log_axis_of_data(ax, "y")
     ax.set_xlabel("aligned epochs M")
     ax.set_ylabel("ns / raw plot (CPU)")
-    ax.set_title("Time alignment (core align()), 3-D", fontsize=10)
+    ax.set_title("Time alignment (core align()), 3-D")
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    legend_below(fig, handles, labels)
+    save(fig, *split(path))
     return True
 
 
@@ -194,31 +197,24 @@ def solve_table(med):
 
 def plot_methods(table, path):
     problems = sorted({p for v in table.values() for p in v})
-    methods = sorted(table)
+    methods = [sorted(table)[i] for i in ordered(sorted(table))]  # by family, as in every figure
     if not methods:
         return False
-    fig, axes = plt.subplots(1, len(problems), figsize=(6 * len(problems), 0.32 * len(methods) + 1.5),
-                             squeeze=False)
-    for ax, prob in zip(axes.flat, problems):
+    styles = method_styles(methods)
+    fig, panels = panel_grid(len(problems), panel_h=0.1 * len(methods) + 0.6, min_panel_w=2.4, label_w=1.1)
+    for ax, prob in zip(panels, problems):
         # Dots, not bars: a bar's length on a log axis depends on where the axis is cut.
-        rows = [(k, ms(table[m][prob])) for k, m in enumerate(methods) if prob in table[m]]
-        ax.plot([v for _, v in rows], [k for k, _ in rows], "o", color="tab:blue", ms=5)
+        for k, m in enumerate(methods):
+            if prob in table[m]:
+                ax.plot([ms(table[m][prob])], [k], styles[m]["marker"], color=styles[m]["color"], ms=4)
         ax.set_yticks(range(len(methods)))
-        ax.set_yticklabels(methods, fontsize=8)
+        ax.set_yticklabels(methods if ax.get_subplotspec().is_first_col() else [""] * len(methods))
         ax.set_ylim(len(methods) - 0.5, -0.5)
-        vals = [v for _, v in rows if v > 0]
-        if vals:
-            lo, hi = min(vals) / 1.25, max(vals) * 1.25
-            ax.set_xlim(lo, hi)
-            log_axis(ax, "x", lo, hi)
-        else:
-            ax.set_xscale("log")
+        log_axis_of_data(ax, "x")
         ax.set_xlabel("median CPU ms per solve (budget 2,000 evaluations)")
-        ax.set_title(prob, fontsize=10)
+        ax.set_title(prob)
         ax.grid(True, axis="x", which="both", alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save(fig, *split(path))
     return True
 
 
@@ -235,35 +231,39 @@ def scaling_table(med):
 def plot_scaling(table, path):
     if not table:
         return False
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(13, 5.5))
-    cmap = plt.get_cmap("tab20")
-    styles = ["-", "--", ":"]
-    for i, meth in enumerate(sorted(table)):
+    methods = [sorted(table)[i] for i in ordered(sorted(table))]
+    styles = method_styles(methods)
+    fig, (a1, a2) = panel_grid(2, panel_h=3.0, legend=methods)
+    handles = []
+    for meth in methods:
         pts = table[meth]
-        kw = dict(color=cmap(i % 20), linestyle=styles[(i // 10) % 3], marker="o", ms=3, label=meth)
+        kw = dict(ms=3, lw=1, **styles[meth])
         vm = sorted((e["M"], ms(e)) for (n, _), e in pts.items() if n == 2)
         if vm:
-            a1.plot([p[0] for p in vm], [p[1] for p in vm], **kw)
+            handles.append(a1.plot([p[0] for p in vm], [p[1] for p in vm], **kw)[0])
         m_ref = 2000
         vn = sorted((n, ms(e)) for (n, m), e in pts.items() if m == m_ref)
         if vn:
-            a2.plot([p[0] for p in vn], [p[1] for p in vn], **kw)
+            line = a2.plot([p[0] for p in vn], [p[1] for p in vn], **kw)[0]
+            if not vm:
+                handles.append(line)
+    ms_values = sorted({e["M"] for v in table.values() for (n, _), e in v.items() if n == 2})
     a1.set_xscale("log")
-    a1.set_yscale("log")
+    a1.set_xlim(ms_values[0] / 1.3, ms_values[-1] * 1.3)
+    value_ticks(a1, "x", ms_values)
     a1.set_xlabel("aligned epochs M (N = 2)")
     a1.set_ylabel("median CPU ms per solve (budget 1,000)")
+    ns = sorted({n for v in table.values() for (n, _) in v})
     a2.set_xscale("log", base=2)
-    a2.set_yscale("log")
+    a2.set_xlim(ns[0] / 1.15, ns[-1] * 1.15)
+    value_ticks(a2, "x", ns)
     a2.set_xlabel("sensors N (M = 2,000)")
-    a2.set_xticks(sorted({n for v in table.values() for (n, _) in v}))
-    a2.get_xaxis().set_major_formatter(matplotlib.ticker.ScalarFormatter())
     for a in (a1, a2):
+        log_axis_of_data(a, "y")
         a.grid(True, which="both", alpha=0.3)
-    a2.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
     fig.suptitle("Every registered method on the synthetic 3-D problem: time against M and N")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    legend_below(fig, handles, methods)
+    save(fig, *split(path))
     return True
 
 

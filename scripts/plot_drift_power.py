@@ -14,13 +14,8 @@ import math
 import os
 import sys
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from plot_run import save  # noqa: E402
+from plot_axes import few_trials_note, legend_below, panel_grid, save  # noqa: E402
 
 Z95 = 1.959963984540054  # the standard normal's 97.5 % quantile
 
@@ -54,7 +49,9 @@ def rates(directory, kind):
 def main():
     directory, method, trials, commit = sys.argv[1], sys.argv[2], int(sys.argv[3]), sys.argv[4]
     step, drift = rates(directory, "step"), rates(directory, "drift")
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8), sharey=True)
+    least = min(t[1] for t in step + drift)  # the fewest trials behind one interval
+    labels = ["χ² consistency test", "change-point test", "α = 0.05"]
+    fig, axes = panel_grid(2, panel_h=2.6, legend=labels, share_y=True, note=least < 20)
     panels = [(axes[0], step, "step of B's azimuth bias at 2000 s (°)"),
               (axes[1], drift, "random-walk rate of B's azimuth bias (° / √s)")]
     for ax, table, xlabel in panels:
@@ -64,13 +61,15 @@ def main():
             # The Wilson interval holds k / n; max() only guards the rounding at k = 0 or k = n.
             lo = [max(0.0, t[col] / t[1] - wilson(t[col], t[1])[0]) if t[1] else math.nan for t in table]
             hi = [max(0.0, wilson(t[col], t[1])[1] - t[col] / t[1]) if t[1] else math.nan for t in table]
-            ax.errorbar(x, y, yerr=[lo, hi], marker="o", capsize=3, label=label, color=colour)
+            ax.errorbar(x, y, yerr=[lo, hi], marker="o", ms=3, capsize=2, label=label, color=colour)
         ax.axhline(0.05, color="grey", linestyle="--", linewidth=1, label="α = 0.05")
         ax.set_xlabel(xlabel)
         ax.set_ylim(0, 1.02)
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("fraction of trials flagged")
-    axes[1].legend(loc="lower right", fontsize=8)
+    handles, names = axes[0].get_legend_handles_labels()
+    legend_below(fig, handles, names)
+    few_trials_note(fig, least)
     fig.suptitle(f"{method}, 500 s windows, {trials} trials per point (bars: 95 % Wilson intervals)", fontsize=10)
     save(fig, directory, "power", ["png", "pdf"])
 

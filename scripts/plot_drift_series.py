@@ -10,17 +10,11 @@ Per radar and component (range offset, azimuth offset): each window's estimate w
 |window estimate − truth| / σ over the windows).
 """
 import json
-import math
 import os
 import sys
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from plot_run import save  # noqa: E402
+from plot_axes import legend_below, panel_grid, save  # noqa: E402
 
 COMPONENTS = {"azimuth": ("azimuth_deg", "azimuth offset (°)"), "range": ("range_m", "range offset (m)")}
 
@@ -60,35 +54,33 @@ def main():
     sensors = list(whole["biases"].keys())
     worst = {}
     for name, (field, label) in COMPONENTS.items():
-        cols = 4
-        rows = math.ceil(len(sensors) / cols)
-        fig, axes = plt.subplots(rows, cols, figsize=(4 * cols, 2.6 * rows), sharex=True, squeeze=False)
-        for ax, sensor in zip(axes.flat, sensors):
+        legend = ["window estimate ± 2σ", "true b (or b(t))", "whole span"]
+        fig, panels = panel_grid(len(sensors), panel_h=1.7, legend=legend, share_x=True)
+        for ax, sensor in zip(panels, sensors):
             var = truth["bias_variation"].get(sensor, {}).get(field)
             constant = truth["biases_constant"][sensor][field]
             series = var["series"] if var else None
             pts = window_series(windowed, sensor, field)
             for mid, est, sig, b, e in pts:
-                ax.fill_between([b, e], est - 2 * sig, est + 2 * sig, color="tab:blue", alpha=0.25, linewidth=0)
-                ax.plot([b, e], [est, est], color="tab:blue", linewidth=1.5)
+                band = ax.fill_between([b, e], est - 2 * sig, est + 2 * sig, color="tab:blue", alpha=0.25, linewidth=0)
+                line = ax.plot([b, e], [est, est], color="tab:blue", linewidth=1.5)[0]
                 z = abs(est - truth_at(series, constant, mid)) / sig
                 worst[(sensor, field)] = max(worst.get((sensor, field), 0.0), z)
             if series:
-                ax.plot(series["time_s"], series["value"], color="black", linewidth=1, label="true b(t)")
+                true = ax.plot(series["time_s"], series["value"], color="black", linewidth=1)[0]
             else:
-                ax.axhline(constant, color="black", linewidth=1, label="true b")
+                true = ax.axhline(constant, color="black", linewidth=1)
             w = whole["biases"][sensor][field]
-            ax.axhline(w, color="tab:red", linestyle="--", linewidth=1, label="whole span")
+            span = ax.axhline(w, color="tab:red", linestyle="--", linewidth=1)
             ax.set_title(sensor + (" (moves)" if var else ""), fontsize=9)
             ax.tick_params(labelsize=7)
             ax.grid(alpha=0.3)
-        for ax in axes.flat[len(sensors):]:
-            ax.set_visible(False)
-        for ax in axes[-1]:
-            ax.set_xlabel("time (s)", fontsize=8)
-        for ax in axes[:, 0]:
-            ax.set_ylabel(label, fontsize=8)
-        axes[0][0].legend(fontsize=7, loc="best")
+        for ax in panels:
+            if ax.get_subplotspec().is_last_row() or ax is panels[-1]:
+                ax.set_xlabel("time (s)", fontsize=8)
+            if ax.get_subplotspec().is_first_col():
+                ax.set_ylabel(label, fontsize=8)
+        legend_below(fig, [(band, line), true, span], legend)
         fig.suptitle(f"ml-track, {window:g} s windows (blue: estimate ± 2σ per window), network-hour × {hours:g}",
                      fontsize=10)
         save(fig, directory, f"series_{name}", ["png", "pdf"])

@@ -13,10 +13,8 @@ import csv
 import os
 import sys
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # scripts/plot_axes.py, beside this file
+from plot_axes import legend_below, panel_grid, save  # noqa: E402
 
 
 def load(path):
@@ -33,29 +31,28 @@ def load(path):
     return data
 
 
-def figure(data, stage, title, out):
+def figure(data, stage, title, out_dir, name):
     sensors = sorted({s for (st, s) in data if st == stage})
-    fig, axes = plt.subplots(2, 2, figsize=(10, 8))
+    fig, axes = panel_grid(4, panel_h=2.5, min_panel_w=3.0, legend=[f"radar {s}" for s in sensors])
     panels = [
-        (axes[0][0], "az", "r", "azimuth (°)", "range (km)", "range–azimuth"),
-        (axes[0][1], "x", "y", "X east (km)", "Y north (km)", "X–Y"),
-        (axes[1][0], "t", "r", "time (s)", "range (km)", "time–range"),
-        (axes[1][1], "t", "az", "time (s)", "azimuth (°)", "time–azimuth"),
+        (axes[0], "az", "r", "azimuth (°)", "range (km)", "range–azimuth"),
+        (axes[1], "x", "y", "X east (km)", "Y north (km)", "X–Y"),
+        (axes[2], "t", "r", "time (s)", "range (km)", "time–range"),
+        (axes[3], "t", "az", "time (s)", "azimuth (°)", "time–azimuth"),
     ]
     styles = ["o", "x", "^", "s"]
-    for ax, kx, ky, lx, ly, name in panels:
+    for ax, kx, ky, lx, ly, panel in panels:
         for i, s in enumerate(sensors):
             d = data[(stage, s)]
             ax.plot(d[kx], d[ky], styles[i % len(styles)], ms=3, label=f"radar {s}", alpha=0.8)
         ax.set_xlabel(lx)
         ax.set_ylabel(ly)
-        ax.set_title(name)
+        ax.set_title(panel)
         ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8)
+    handles, labels = axes[0].get_legend_handles_labels()
+    legend_below(fig, handles, labels)
     fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
+    save(fig, out_dir, name, ["png"])
 
 
 def main():
@@ -65,9 +62,9 @@ def main():
     d = sys.argv[1]
     data = load(os.path.join(d, "points.csv"))
     figure(data, "before", "After time registration (paper Fig. 4): both radars about A's site",
-           os.path.join(d, "fig4_after_time_registration.png"))
+           d, "fig4_after_time_registration")
     figure(data, "after", "After spatial registration by paper-ga (paper Fig. 5)",
-           os.path.join(d, "fig5_after_spatial_registration.png"))
+           d, "fig5_after_spatial_registration")
     return 0
 
 

@@ -453,15 +453,20 @@ def quantiles(v):
 
 
 # ---- figures -----------------------------------------------------------------------------------------------
+def figure_rules():
+    """scripts/plot_axes.py (the figure rules every regbench figure follows), imported on first use."""
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    import plot_axes
+    return plot_axes
+
+
 def figures(out, plots, sites, summary_rows):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    plt.rcParams["svg.hashsalt"] = "regbench"
+    rules = figure_rules()
+    plt = rules.plt
     idx = np.where(plots.ok)[0]
     pos, _ = plots.positions({}, idx)
     lat, lon, _ = ecef_to_geodetic(pos)
-    fig, ax = plt.subplots(figsize=(7, 6))
+    fig, ax = plt.subplots(figsize=(rules.PAGE_W, 5.0))
     for tg in np.unique(plots.target[idx]):
         m = plots.target[idx] == tg
         o = np.argsort(plots.t[idx][m])
@@ -475,14 +480,12 @@ def figures(out, plots, sites, summary_rows):
     ax.set_ylabel("latitude (deg)")
     ax.set_title("068test_rrd3: radars (triangles) and aircraft (about 6 s each)")
     ax.set_aspect(1.0 / math.cos(math.radians(float(np.mean(lat)))))
-    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)  # off the data
-    fig.tight_layout()
-    fig.savefig(os.path.join(out, "map.png"), dpi=120, metadata={"Software": None}, bbox_inches="tight")
-    plt.close(fig)
+    rules.legend_below(fig, *ax.get_legend_handles_labels())
+    rules.save(fig, out, "map", ["png"])
 
     labels = [r["pair"] for r in summary_rows]
     x = np.arange(len(labels))
-    fig, ax = plt.subplots(figsize=(max(6, 0.9 * len(labels) + 2), 4))
+    fig, ax = plt.subplots(figsize=(rules.PAGE_W, 3.4))
     series = [("before", "before", "0.5"), ("ceres-ml", "ceres_ml", "tab:blue"), ("independent LS", "ls", "tab:orange")]
     for k, (name, key, color) in enumerate(series):
         med = [r[key]["median_m"] or 0 for r in summary_rows]
@@ -494,19 +497,14 @@ def figures(out, plots, sites, summary_rows):
     ax.set_xticklabels(labels, rotation=30, ha="right", fontsize=8)
     ax.set_ylabel("held-out 3-D disagreement (m)")
     ax.set_title("k = 2 by Mode S address: biases of one half applied to the other")
-    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)  # off the data
-    fig.tight_layout()
-    fig.savefig(os.path.join(out, "disagreement.png"), dpi=120, metadata={"Software": None}, bbox_inches="tight")
-    plt.close(fig)
+    rules.legend_below(fig, *ax.get_legend_handles_labels())
+    rules.save(fig, out, "disagreement", ["png"])
 
 
 def figure_bds30(out, rows, sites):
     """The long one-radar tracks in the radar's local east/north (km), by the independent model."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    plt.rcParams["svg.hashsalt"] = "regbench"
-    fig, ax = plt.subplots(figsize=(6, 6))
+    rules = figure_rules()
+    fig, ax = rules.plt.subplots(figsize=(rules.PAGE_W, 4.2))
     for sid, site in sites.items():
         for tg in sorted({r["target"] for r in rows if r["sensor"] == sid}):
             rs = [r for r in rows if r["sensor"] == sid and r["target"] == tg and r.get("flight_level")]
@@ -517,15 +515,13 @@ def figure_bds30(out, rows, sites):
             enu = (p - site.ecef) @ site.axes
             ax.plot(enu[:, 0] / 1e3, enu[:, 1] / 1e3, ".-", ms=2, lw=0.5, label=f"{tg} ({len(rs)} plots)")
         ax.plot(0, 0, "^", color="tab:red", ms=8)
-        ax.annotate(sid, (0, 0), textcoords="offset points", xytext=(4, 4), fontsize=8)
+        ax.annotate(sid, (0, 0), textcoords="offset points", xytext=(-6, -4), ha="right", va="top", fontsize=7)
     ax.set_xlabel("east of the radar (km)")
     ax.set_ylabel("north of the radar (km)")
     ax.set_aspect("equal")
     ax.set_title("068test_bds30: 79 minutes, one radar")
-    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)  # off the data
-    fig.tight_layout()
-    fig.savefig(os.path.join(out, "bds30_tracks.png"), dpi=120, metadata={"Software": None}, bbox_inches="tight")
-    plt.close(fig)
+    rules.legend_below(fig, *ax.get_legend_handles_labels())
+    rules.save(fig, out, "bds30_tracks", ["png"])
 
 
 # ---- README ------------------------------------------------------------------------------------------------

@@ -7,13 +7,13 @@ usage: scale_report.py DIR        (reads DIR/scale.csv and, when present, the se
                                   writes DIR/scale.png, DIR/scale.md and DIR/README.md)
 """
 import math
+import os
 import sys
 
-import matplotlib
+import pandas as pd
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import pandas as pd  # noqa: E402
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # scripts/plot_axes.py, beside this file
+from plot_axes import legend_below, log_axis_of_data, method_styles, panel_grid, save  # noqa: E402
 
 
 def main():
@@ -22,21 +22,25 @@ def main():
     t["us_per_plot"] = 1e6 * t["wall_s"] / t["plots"]
     t["cpu_us_per_plot"] = 1e6 * t["cpu_s"] / t["plots"]
     t["kb_per_plot"] = t["peak_kb"] / t["plots"]
-    fig, ax = plt.subplots(1, 2, figsize=(10, 4), constrained_layout=True)
+    methods = sorted(t["method"].unique())
+    styles = method_styles(methods)
+    fig, ax = panel_grid(2, panel_h=2.8, legend=methods)
+    handles = []
     for name, g in t.groupby("method"):
         g = g.sort_values("plots")
-        ax[0].plot(g["plots"], g["cpu_us_per_plot"], "o-", label=name)
-        ax[1].plot(g["plots"], g["kb_per_plot"], "o-", label=name)
+        kw = dict(ms=3, lw=1, **styles[name])
+        handles.append(ax[0].plot(g["plots"], g["cpu_us_per_plot"], **kw)[0])
+        ax[1].plot(g["plots"], g["kb_per_plot"], **kw)
     ax[0].set_ylabel("CPU time per plot (µs)")
     ax[1].set_ylabel("peak memory per plot (kB)")
     for a in ax:
-        a.set_xscale("log")
-        a.set_yscale("log")
+        log_axis_of_data(a, "x")
+        log_axis_of_data(a, "y")
         a.set_xlabel("plots")
         a.grid(True, which="both", alpha=0.3)
-        a.legend(loc="upper right", fontsize=8)
-    fig.suptitle("regbench solve on the network presets (process totals: reading, method, bounds, report; 2 cores)")
-    fig.savefig(f"{out}/scale.png", dpi=120)
+    legend_below(fig, handles, list(t.groupby("method").groups))
+    fig.suptitle("regbench solve on the network presets\n(process totals: reading, method, bounds, report; 2 cores)")
+    save(fig, out, "scale", ["png"])
     rows = ["| preset | span (s) | plots | method | termination | wall (s) | CPU (s) | peak (MB) | kB/plot | max abs(error/σ) |",
             "|---|---:|---:|---|---|---:|---:|---:|---:|---:|"]
     for _, r in t.sort_values(["plots", "method"]).iterrows():
