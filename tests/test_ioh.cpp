@@ -120,6 +120,11 @@ TEST(Ioh, FilesAreWellFormedAndCarryTheTrace) {
       EXPECT_EQ(meta.at("suite"), "regbench");
       EXPECT_FALSE(meta.at("maximization").get<bool>());
       EXPECT_EQ(meta.at("attributes"), nlohmann::json({"evaluations", "raw_y", "obs_norm_error"}));
+      // Every meta file names the methods left out, so that no reader of it takes the comparison as whole.
+      std::string left_out;
+      for (const auto& a : meta.at("experiment_attributes"))
+        if (a.contains("methods_left_out")) left_out = a.at("methods_left_out").get<std::string>();
+      EXPECT_EQ(left_out.rfind("ekf-bias: its objective rises along a run", 0), 0u) << left_out;
       const std::string method = meta.at("algorithm").at("name");
       EXPECT_EQ(algo.path().filename().string(), method);
       const long fid = meta.at("function_id");

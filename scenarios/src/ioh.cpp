@@ -121,9 +121,20 @@ std::map<std::string, std::string> methods_without_incumbent(const std::string& 
   return out;
 }
 
+// The methods left out of the export and why, for every meta file (a reader of one algorithm's files
+// learns that the comparison lacks them).
+std::string left_out_text(const std::map<std::string, std::string>& left_out) {
+  if (left_out.empty()) return "none";
+  std::string text;
+  for (const auto& [method, why] : left_out) text += (text.empty() ? "" : "; ") + method + ": " + why;
+  return text + " (no best-so-far by its own objective, e.g. a Kalman filter, whose trace is its "
+                "running state; its error against evaluations is in regbench's anytime, ERT and ECDF "
+                "figures)";
+}
+
 nlohmann::json meta_json(const nlohmann::json& run, const nlohmann::json& method, long function_id,
                          const std::string& function_name, int dimension, const Series& s,
-                         double seconds_per_evaluation) {
+                         double seconds_per_evaluation, const std::string& left_out) {
   nlohmann::json runs = nlohmann::json::array();
   for (const RunRecord& r : s.runs)
     runs.push_back({{"instance", r.trial + 1}, {"evals", r.last_evals},
@@ -148,7 +159,8 @@ nlohmann::json meta_json(const nlohmann::json& run, const nlohmann::json& method
                            "subspace, in CRLB sigma units (compares methods; can rise when the "
                            "incumbent moves)"}},
        {{"seed", std::to_string(run.value("seed", 0ULL))}},
-       {{"max_evaluations", std::to_string(run.value("max_evaluations", 0L))}}});
+       {{"max_evaluations", std::to_string(run.value("max_evaluations", 0L))}},
+       {{"methods_left_out", left_out}}});
   j["attributes"] = {"evaluations", "raw_y", "obs_norm_error"};
   j["scenarios"] = nlohmann::json::array({{{"dimension", dimension}, {"path", s.dat_path}, {"runs", runs}}});
   return j;
@@ -249,7 +261,7 @@ IohSummary write_ioh(const std::string& run_dir, const std::string& ioh_dir, boo
     const std::string label = methods[m].at("label").get<std::string>();
     const auto c = cost.find({label, grid[g].at("index").get<long>()});
     const nlohmann::json meta = meta_json(run, methods[m], static_cast<long>(g) + 1, function_names[g], dimension, s,
-                                          c == cost.end() ? std::nan("") : c->second);
+                                          c == cost.end() ? std::nan("") : c->second, left_out_text(left_out));
     std::ofstream f(tmp / s.folder / ("IOHprofiler_" + s.function + ".json"), std::ios::binary);
     f << meta.dump(1) << "\n";
     if (!f) throw InputError(ioh_dir, 0, "--ioh", "write failed");

@@ -343,6 +343,10 @@ std::string comparison_markdown(const MethodComparisonReport& r) {
         "smaller), 95 % bootstrap interval of the pairs; p: Wilcoxon signed-rank on |e| − |e_ref|, "
         "Holm-adjusted over the components (total: the normalised error on the observable "
         "subspace, tested alone); verdict at 5 %.\n";
+  long fewest = kFewTrials;
+  for (const auto& g : r.grid_points)
+    for (const auto& m : g.methods) fewest = std::min(fewest, m.trials);
+  if (const std::string w = few_trials_warning(fewest); !w.empty()) md << "\n" << w << "\n";
   for (const auto& g : r.grid_points) {
     md << "\n## Grid point " << g.index << (g.label.empty() ? "" : ": " + g.label) << "\n\n";
     for (const auto& m : g.methods) {

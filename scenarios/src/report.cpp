@@ -516,12 +516,19 @@ nlohmann::json summarise(const std::string& trials_csv, const std::string& trace
   return out;
 }
 
+std::string few_trials_warning(long trials) {
+  if (trials >= kFewTrials) return "";
+  return "⚠ intervals from " + std::to_string(trials) + " trials per point: an interval from fewer than " +
+         std::to_string(kFewTrials) + " trials is unreliable (its coverage falls below 95 %).";
+}
+
 std::string summary_markdown(const nlohmann::json& s) {
   std::ostringstream md;
   md << "# Monte Carlo summary: " << s.value("scenario", std::string()) << "\n\n";
   md << "Source `" << s.value("scenario_source", std::string()) << "`, " << s.at("trials")
      << " trials per grid point, base seed " << s.at("seed") << ", budget "
      << s.at("max_evaluations") << " objective evaluations per method and trial.\n\n";
+  if (const std::string w = few_trials_warning(s.at("trials").get<long>()); !w.empty()) md << w << "\n\n";
   md << "Errors are estimate − truth (bias convention measured = true + bias). RMSE with a 95 % "
         "bootstrap interval; CRLB σ at the true biases; efficiency = RMSE / CRLB σ (1 = "
         "efficient).";

@@ -38,6 +38,14 @@ double rms(const std::vector<double>& values);
 struct Interval {
   double lo = 0.0, hi = 0.0;
 };
+// An interval from fewer trials than this is flagged wherever one is shown: summary.md, compare's
+// report and every figure (scripts/plot_axes.py's FEW_TRIALS is the same number; the rule is in
+// docs/running.md §13). A percentile bootstrap from so few trials covers less than its nominal
+// 95 % (the resamples hold few distinct values) and its width is itself uncertain.
+inline constexpr long kFewTrials = 20;
+// The warning for intervals from `trials` trials; empty from kFewTrials on.
+std::string few_trials_warning(long trials);
+
 // Percentile bootstrap interval (1 − alpha) of the RMS of `values`.
 Interval bootstrap_rms_interval(const std::vector<double>& values, std::uint64_t seed,
                                 int resamples = 2000, double alpha = 0.05);
