@@ -595,13 +595,18 @@ def plot_ert_ecdf(run, formats):
             ert.append(spent / n if n else math.nan)
         handles.append(ax.plot(taus, ert, ms=3, lw=1, **run.styles[m])[0])
         labels.append(cost_label(run, idx[m]))
+    if run.budget:
+        # ERT counts the evaluations of failed runs too, so it can exceed one run's budget.
+        handles.append(ax.axhline(float(run.budget), color="0.45", ls=":", lw=1))
+        labels.append(f"one run's budget ({run.budget})")
     log_axis(ax, "x", 1, 100)
     ax.set_xlim(100, 1)
     finite = [y for line in handles for y in line.get_ydata() if math.isfinite(y) and y > 0]
     if finite:
         log_axis(ax, "y", min(finite) / 1.3, max(finite) * 1.3)
     ax.set_xlabel("target: error τ of the incumbent (bound σ units), harder to the right", fontsize=8)
-    ax.set_ylabel("expected running time (objective evaluations)", fontsize=8)
+    ax.set_ylabel("expected running time (objective evaluations)\nabove one run's budget: most runs fail",
+                  fontsize=8)
     ax.set_title(run.title("ERT to reach τ"), fontsize=9)
     ax.grid(True, which="both", alpha=0.3)
     legend_below(fig, handles, labels, "method (wall time per evaluation)")

@@ -124,8 +124,13 @@ TEST(MethodComparison, VerdictsOnKnownPairs) {
             "smaller");
   EXPECT_THROW(compare_methods({(root / "a").string()}, {"nope"}), InputError);
   write_run(root / "c", {{"good", 0, 1.0}, {"bad", 0, 2.0}, {"good", 1, 1.0}, {"bad", 1, 2.0}});
-  EXPECT_EQ(compare_methods({(root / "c").string()}).grid_points[0].methods[0].components[0].verdict,
-            "too few pairs");
+  const MethodComparisonReport few = compare_methods({(root / "c").string()});
+  EXPECT_EQ(few.grid_points[0].methods[0].components[0].verdict, "too few pairs");
+  // Intervals from fewer than kFewTrials trials carry the warning; from n = 20 they do not.
+  EXPECT_NE(comparison_markdown(few).find(few_trials_warning(2)), std::string::npos);
+  EXPECT_FALSE(few_trials_warning(2).empty());
+  EXPECT_TRUE(few_trials_warning(kFewTrials).empty());
+  EXPECT_EQ(comparison_markdown(r).find("⚠"), std::string::npos);
   // The same seed with other true biases is not the same trial: refused, naming the file.
   write_run(root / "d", other, 5.0);
   try {
