@@ -207,11 +207,21 @@ class Run:
         """Which grid point a figure shows, in words (empty without a sweep)."""
         if len(self.grid) == 1:
             return ""
-        return f"grid point {self.shown} of {len(self.grid)}: {point_text(self.grid[self.shown], self.names)}"
+        return f"grid point {self.shown} (of 0–{len(self.grid) - 1}): {point_text(self.grid[self.shown], self.names)}"
+
+    def failed(self, points):
+        """The methods without a finite RMSE at any of these grid points: no answer in any trial."""
+        return [m for mi, m in enumerate(self.methods)
+                if not any(math.isfinite(num(e["rmse"])) for g in points for e in self.grid[g]["methods"][mi]["parameters"])]
+
+    def failed_text(self, points):
+        """A title line naming the methods a figure cannot show (empty when it shows every one)."""
+        failed = self.failed(points)
+        return "\nnot shown, no answer in any trial: " + ", ".join(failed) if failed else ""
 
     def title(self, what):
         where = self.shown_text()
-        return f"{self.scenario}: {what}" + (f"\n{where}" if where else "")
+        return f"{self.scenario}: {what}" + (f"\n{where}" if where else "") + self.failed_text([self.shown])
 
     def x_axis(self):
         """The sweep axis drawn along x: the one with the most values (the first of equals)."""
@@ -293,6 +303,7 @@ def plot_sweep_rmse(run, formats):
     x_axis = run.x_axis()
     xs, logx, ticklabels = x_positions(run, x_axis)
     others, combos = facets(run, x_axis)
+    failed = run.failed(range(len(run.grid)))
     for pi, p in enumerate(run.params):
         fig, panels = panel_grid(len(combos), share_y=True, legend=run.methods + ["bound σ (raw plots)"],
                                  note=run.trials < FEW_TRIALS)
@@ -302,6 +313,8 @@ def plot_sweep_rmse(run, formats):
             points = [point_at(run, x_axis, x, others, combo) for x in run.values[x_axis]]
             for rank, mi in enumerate(run.order):
                 m = run.methods[mi]
+                if m in failed:
+                    continue
                 # A small sideways offset per method keeps the intervals apart.
                 off = (rank - (len(run.order) - 1) / 2) * 0.004
                 spread = (max(xs) - min(xs)) or 1.0
@@ -337,7 +350,8 @@ def plot_sweep_rmse(run, formats):
                 ax.set_yscale("log")
         for ax in first_column(panels):
             ax.set_ylabel(f"RMSE ({component_unit(p)}), 95 % bootstrap interval", fontsize=8)
-        fig.suptitle(f"{run.scenario}: error of the {component_label(p)}", fontsize=10)
+        fig.suptitle(f"{run.scenario}: error of the {component_label(p)}" + run.failed_text(range(len(run.grid))),
+                     fontsize=10)
         legend_below(fig, list(handles.values()), list(handles.keys()))
         few_trials_note(fig, run.trials)
         save(fig, run.d, f"rmse_vs_{p.replace('.', '_')}", formats)
@@ -358,6 +372,8 @@ def plot_point_rmse(run, formats):
         for row, mi in zip(rows, run.order):
             e = g["methods"][mi]["parameters"][pi]
             y = num(e["rmse"])
+            if not math.isfinite(y):
+                continue  # no answer in any trial: named in the title
             ci = e.get("rmse_ci95") or [None, None]
             err = [[w] for w in whiskers(y, num(ci[0]), num(ci[1]))]
             st = run.styles[run.methods[mi]]
@@ -465,6 +481,7 @@ def plot_efficiency(run, formats):
         title = f"{run.scenario}: efficiency, band = 95 % bootstrap interval, dashed = the bound"
         if others_text:
             title += f"\nat {others_text} (grid point {run.shown})"
+        title += run.failed_text([g for g in points if g is not None])
         fig.suptitle(title, fontsize=10)
         legend_below(fig, list(handles.values()), list(handles.keys()))
     else:
@@ -484,6 +501,8 @@ def plot_runtime(run, formats):
     for row, mi in enumerate(run.order):
         rt = g["methods"][mi]["runtime_s"]
         med, q1, q3 = (factor * num(rt[k]) for k in ("median", "q1", "q3"))
+        if not math.isfinite(med):
+            continue
         err = [[w] for w in whiskers(med, q1, q3)]
         st = run.styles[run.methods[mi]]
         ax.errorbar([med], [row], xerr=err, fmt=st["marker"], color=st["color"], ms=5, capsize=2)

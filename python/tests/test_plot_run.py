@@ -70,7 +70,7 @@ def test_two_axis_sweep_is_faceted_and_labelled(two_axis_run):
                 assert xs == sorted(xs) and len(set(xs)) == len(xs)  # no zig-zag
     pr.plot_runtime(run, ["png"])
     title = figures["runtime"].axes[0].get_title()
-    assert "grid point 3 of 6" in title and "noise scale = 1 × every σ" in title
+    assert "grid point 3 (of 0–5)" in title and "noise scale = 1 × every σ" in title
     pr.plot_ert_ecdf(run, ["png"])
     lo, hi = figures["ecdf"].axes[0].get_xlim()
     assert hi <= 300  # the budget
