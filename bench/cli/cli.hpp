@@ -93,8 +93,10 @@ void write_simulation_asterix(const Args& a, const scenarios::Simulation& sim, c
 // The options of `regbench import asterix` that `regbench solve --asterix` takes too (all but --out).
 std::vector<OptionDef> asterix_import_options();
 // The recordings read and imported with a's options, the warnings and the summary on standard
-// error (cmd_import.cpp): one path for import and solve --asterix.
-scenarios::asterix::ImportResult import_asterix(const Args& a, const std::vector<std::string>& files);
+// error (cmd_import.cpp): one path for import and solve --asterix. `report` false: no progress and
+// no summary (the other ranks of regbench-mpi, whose rank 0 has said it once).
+scenarios::asterix::ImportResult import_asterix(const Args& a, const std::vector<std::string>& files,
+                                                bool report = true);
 
 // `regbench run` with its jobs executed by `executor` (null: threads in this process); the
 // configuration every process of an MPI run builds alike from the same arguments.
@@ -105,11 +107,12 @@ scenarios::RunConfig run_config_from(const Args& args);
 // `regbench solve` with its windows solved by `executor` (null: in order in this process).
 int cmd_solve_with(int argc, char** argv, scenarios::WindowExecutor* executor);
 // The data and the request of `regbench solve`'s arguments, as every process of a spread windowed
-// solve builds them alike (the inputs read and checked as the solve reads them).
+// solve builds them alike (the inputs read and checked as the solve reads them). `report` as for
+// import_asterix: false on the ranks that only solve windows.
 struct SolveInput {
   Dataset dataset;
   scenarios::SolveRequest request;
 };
-SolveInput solve_input(int argc, char** argv);
+SolveInput solve_input(int argc, char** argv, bool report = true);
 
 }  // namespace regbench::cli

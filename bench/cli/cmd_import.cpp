@@ -156,7 +156,7 @@ std::vector<OptionDef> asterix_import_options() {
           {"--estimate-file", true}, {"--estimate", true, true}};
 }
 
-ImportResult import_asterix(const Args& a, const std::vector<std::string>& files) {
+ImportResult import_asterix(const Args& a, const std::vector<std::string>& files, bool report) {
   if (!a.has("--sites")) throw InputError("", 0, "--sites", "missing");
   ReadOptions ro;
   ro.container = parse_container(a.get("--container", "auto"));
@@ -165,13 +165,13 @@ ImportResult import_asterix(const Args& a, const std::vector<std::string>& files
   for (const std::string& f : files) scenarios::require_input_file(f);
   if (a.has("--estimate-file")) scenarios::require_input_file(a.get("--estimate-file"));
   const std::vector<RadarSite> sites = read_sites_json(a.get("--sites"));
-  Progress progress(a.has("--progress") || ::isatty(2));
+  Progress progress(report && (a.has("--progress") || ::isatty(2)));
   ro.progress = [&](const std::string& file, long done, long total) { progress(file, done, total); };
   ImportResult r = import_asterix_files(files, sites, ro, io);
   if (r.dataset.plots.empty()) throw InputError(files.at(0), 0, "", "no plot could be imported (see the reasons above)");
   if (a.has("--estimate-file")) scenarios::apply_estimate_file(a.get("--estimate-file"), r.dataset.sensors, r.dataset.dimension);
   for (const std::string& e : a.all("--estimate")) scenarios::apply_estimate_option(e, r.dataset.sensors, r.dataset.dimension);
-  print_import_summary(r);
+  if (report) print_import_summary(r);
   return r;
 }
 

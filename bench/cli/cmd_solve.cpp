@@ -197,9 +197,9 @@ void warn_implausible(const std::vector<ImplausibleRow>& rows, const std::string
 
 // The recorded data: read from SENSORS.json + PLOTS.csv, or imported from the recording in memory
 // (sensors named by the sites file, plots by the recording).
-RecordedData recorded_input(const Args& a, const SolveOptions& o) {
+RecordedData recorded_input(const Args& a, const SolveOptions& o, bool report) {
   if (o.asterix.empty()) return read_recorded(o.sensors_path, o.plots_path, o.plots);
-  const asterix::ImportResult imported = import_asterix(a, {o.asterix});
+  const asterix::ImportResult imported = import_asterix(a, {o.asterix}, report);
   return asterix::import_as_recorded(imported, o.sensors_path, o.plots_path, o.plots);
 }
 
@@ -232,11 +232,11 @@ Args parse_solve_args(int argc, char** argv) {
 }
 
 // The data and the request of a parsed command line (the reading's warnings on standard error).
-SolveInput solve_input(const Args& a, const SolveOptions& o) {
+SolveInput solve_input(const Args& a, const SolveOptions& o, bool report) {
   std::vector<WindowPart> parts;  // read first: a bad part fails before a large recording is read
   for (const std::string& part : o.window_parts) parts.push_back(read_window_part(part));
   const auto start = std::chrono::steady_clock::now();
-  RecordedData rec = recorded_input(a, o);
+  RecordedData rec = recorded_input(a, o, report);
   SolveInput in{std::move(rec.dataset), {}};
   SolveRequest& r = in.request;
   r.methods = o.methods, r.max_evaluations = o.budget, r.seed = o.seed, r.threads = o.threads;
@@ -252,9 +252,9 @@ SolveInput solve_input(const Args& a, const SolveOptions& o) {
 
 }  // namespace
 
-SolveInput solve_input(int argc, char** argv) {
+SolveInput solve_input(int argc, char** argv, bool report) {
   const Args a = parse_solve_args(argc, argv);
-  return solve_input(a, solve_options(a));
+  return solve_input(a, solve_options(a), report);
 }
 
 int cmd_solve_with(int argc, char** argv, WindowExecutor* executor) {
@@ -264,7 +264,7 @@ int cmd_solve_with(int argc, char** argv, WindowExecutor* executor) {
     return 0;
   }
   const SolveOptions o = solve_options(a);
-  SolveInput in = solve_input(a, o);
+  SolveInput in = solve_input(a, o, true);
   warn_implausible(in.request.implausible, o.plots_path, o.plots.gate_implausible);
   in.request.window_executor = executor;
   const SolveOutcome solved = solve_recorded(std::move(in.dataset), in.request);

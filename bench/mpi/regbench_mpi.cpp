@@ -202,9 +202,10 @@ JobFunction run_jobs(int argc, char** argv) {
   return [runner](long job) { return encode((*runner)(job)); };
 }
 
-// A windowed solve's jobs: the record of window w.
+// A windowed solve's jobs: the record of window w. The data read without a word (an --asterix
+// import's progress and summary): rank 0 has reported them once.
 JobFunction solve_windows(int argc, char** argv) {
-  auto input = std::make_shared<regbench::cli::SolveInput>(regbench::cli::solve_input(argc, argv));
+  auto input = std::make_shared<regbench::cli::SolveInput>(regbench::cli::solve_input(argc, argv, false));
   if (!input->request.windows) throw std::runtime_error("no --window: a solve has no windows to share");
   auto windows = std::make_shared<regbench::scenarios::WindowedSolve>(input->dataset, input->request,
                                                                       *input->request.windows);

@@ -77,5 +77,12 @@ if [ -n "$mpiexec" ]; then
   set -e
   [ "$status" -eq 2 ] || { echo "regbench-mpi solve with a bad overlap gave exit status $status, expected 2" >&2; exit 1; }
   [ ! -e "$work/bad.json" ] || { echo "a refused MPI solve left bad.json behind" >&2; exit 1; }
+  # An ASTERIX recording (of a 3-D WGS-84 preset: a flat scenario has none) read by every rank:
+  # the import's summary is said once (rank 0), not per rank.
+  "$bin/regbench" simulate ssr-3d --asterix "$work/rec.ast" --out "$work/ast" >/dev/null 2>&1
+  timeout 300 "$mpiexec" -n 2 "$bin/regbench-mpi" solve --asterix "$work/rec.ast" --sites "$work/ast/SITES.json" \
+    --method gls --window 300 --out "$work/ast.json" 2>"$work/ast.err" >/dev/null
+  said=$(grep -c 'CAT048' "$work/ast.err" || true)
+  [ "$said" -eq 1 ] || { echo "regbench-mpi solve --asterix under -n 2 printed the import summary $said times:" >&2; cat "$work/ast.err" >&2; exit 1; }
 fi
 echo "windowed solve: one process = Slurm array + merge = parts in any order${mpiexec:+ = mpirun -n 1 = -n 2}"
