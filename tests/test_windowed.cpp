@@ -7,15 +7,18 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <map>
 
 #include "regbench/core/chi_square.hpp"
 #include "regbench/core/error.hpp"
+#include "regbench/scenarios/report.hpp"
 #include "regbench/scenarios/scenario.hpp"
 #include "regbench/scenarios/simulate.hpp"
 #include "regbench/scenarios/solve.hpp"
 #include "regbench/scenarios/window_parts.hpp"
 #include "regbench/scenarios/windowed.hpp"
 #include "support/scratch.hpp"
+#include "support/two_radars.hpp"
 
 using namespace regbench;
 using namespace regbench::scenarios;
@@ -26,20 +29,7 @@ namespace {
 // Two radars 100 km apart, four slow targets between them for 4000 s: eight 500 s windows, each
 // well determined. `step`: a step of B's azimuth bias (size, time), none when size is 0.
 ScenarioSpec scenario(double step_size = 0.0, double step_time = 0.0) {
-  json j = json::parse(R"({
-    "name": "windows", "dimension": 2, "duration_s": 4000,
-    "sensors": [
-      {"id": "A", "site": [0, 0, 0], "sigma": {"range_m": 50, "azimuth_deg": 0.1},
-       "bias": {"range_m": {"plus_minus": [100, 400]}, "azimuth_deg": {"plus_minus": [0.1, 1.0]}},
-       "scan_period_s": 10},
-      {"id": "B", "site": [100000, 0, 0], "sigma": {"range_m": 50, "azimuth_deg": 0.1},
-       "bias": {"range_m": {"plus_minus": [100, 400]}, "azimuth_deg": {"plus_minus": [0.1, 0.9]}},
-       "scan_period_s": 10, "scan_phase_s": [0, 10]}
-    ],
-    "targets": [{"count": 4, "motion": "constant_velocity",
-                 "start": {"x_m": [30000, 70000], "y_m": [-90000, -60000]},
-                 "heading_deg": [-8, 8], "speed_mps": 40}]
-  })");
+  json j = test_support::two_radars_four_targets("windows", 4000);
   if (step_size != 0.0)
     j["sensors"][1]["bias_variation"] = {{"azimuth_deg", {{"step", {{"size", step_size}, {"time_s", step_time}}}}}};
   return parse_scenario(j, "windows.json");
@@ -323,7 +313,6 @@ TEST(Windowed, ARunWithAWindowReportsEachTrialsWindowTestsAsSolveDoes) {
   c.seed = 5;
   c.threads = 2;
   c.progress = 0;
-  c.write_summary = false;
   c.overwrite = true;
   c.out_dir = regbench::test_support::scratch_path("run-window").string();
   c.window = WindowOptions{500.0, 0.0, 0.05};
@@ -331,11 +320,18 @@ TEST(Windowed, ARunWithAWindowReportsEachTrialsWindowTestsAsSolveDoes) {
   CsvReader trials(c.out_dir + "/trials.csv");
   std::vector<std::string> row;
   int rows = 0;
+  long varying = 0, detected = 0;
+  std::map<double, long> detected_at;
   while (trials.next(row)) {
     const int t = std::stoi(row[static_cast<std::size_t>(trials.require_column("trial"))]);
     auto column = [&](const char* name) {
       return parse_double_cell(row[static_cast<std::size_t>(trials.require_column(name))]);
     };
+    varying += column("window_varying") == 1.0;
+    if (column("window_change_detected") == 1.0) {
+      ++detected;
+      ++detected_at[column("window_change_time_s")];
+    }
     const std::uint64_t seed = derive_seed(c.seed, 0, static_cast<std::uint64_t>(t));
     const Simulation sim = simulate(c.spec, seed);
     SolveRequest r = request("gls", *c.window);
@@ -350,5 +346,30 @@ TEST(Windowed, ARunWithAWindowReportsEachTrialsWindowTestsAsSolveDoes) {
     ++rows;
   }
   EXPECT_EQ(rows, 3);
+  // summary.json counts the same verdicts: the tests' rates per run and the alarms per split time.
+  std::ifstream in(c.out_dir + "/summary.json");
+  const json tests = json::parse(in)["grid_points"][0]["methods"][0]["window_tests"];
+  EXPECT_EQ(tests["chi2"]["trials"], 3);
+  EXPECT_EQ(tests["chi2"]["alarms"], varying);
+  EXPECT_EQ(tests["change_point"]["alarms"], detected);
+  EXPECT_DOUBLE_EQ(tests["change_point"]["rate"].get<double>(), detected / 3.0);
+  std::map<double, long> summary_at;
+  for (const json& a : tests["change_point"]["by_split_time"]) summary_at[a["split_time_s"]] = a["alarms"];
+  EXPECT_EQ(summary_at, detected_at);
   std::filesystem::remove_all(c.out_dir);
+}
+
+TEST(Windowed, TheAlarmRatesIntervalIsWilsons) {
+  // The score interval solved by hand: k = 0 of n = 10 gives [0, z²/(n + z²)] = [0, 0.2775];
+  // k = n, its mirror; k = 5 of 10, symmetric about 1/2 with half-width
+  // z √(n/4 + z²/4) / (n + z²) = 0.2683 (z = 1.96).
+  const Interval none = wilson_interval(0, 10), all = wilson_interval(10, 10), half = wilson_interval(5, 10);
+  const double z = 1.959963984540054, top = z * z / (10 + z * z);
+  EXPECT_EQ(none.lo, 0.0);
+  EXPECT_NEAR(none.hi, top, 1e-15);
+  EXPECT_NEAR(all.lo, 1 - top, 1e-15);
+  EXPECT_EQ(all.hi, 1.0);
+  EXPECT_NEAR(half.lo + half.hi, 1.0, 1e-15);
+  EXPECT_NEAR(half.hi - 0.5, z * std::sqrt(10 / 4.0 + z * z / 4) / (10 + z * z), 1e-15);
+  EXPECT_TRUE(std::isnan(wilson_interval(0, 0).lo));
 }

@@ -101,6 +101,16 @@ Interval bootstrap_rms_interval(const std::vector<double>& values, std::uint64_t
   return iv;
 }
 
+Interval wilson_interval(long k, long n) {
+  if (n <= 0) return {kNaN, kNaN};
+  const double z = 1.959963984540054;  // the standard normal's 97.5 % quantile
+  const double nn = static_cast<double>(n), p = static_cast<double>(k) / nn, z2 = z * z;
+  const double centre = (p + z2 / (2 * nn)) / (1 + z2 / nn);
+  const double half = z * std::sqrt(p * (1 - p) / nn + z2 / (4 * nn * nn)) / (1 + z2 / nn);
+  // Exactly 0 at k = 0 and 1 at k = n (the formula's, up to rounding).
+  return {k == 0 ? 0.0 : centre - half, k == n ? 1.0 : centre + half};
+}
+
 SignedRankTest wilcoxon_signed_rank(const std::vector<double>& differences) {
   SignedRankTest t;
   std::vector<double> d;
@@ -215,6 +225,48 @@ struct SumOfSquares {
   double rms() const { return n == 0 ? kNaN : std::sqrt(sum / static_cast<double>(n)); }
 };
 
+// The window tests' verdicts of one (grid point, method) over its trials (trials.csv's window_*
+// columns; a trial whose test had no answer, NaN, is not counted for that test).
+struct WindowAlarms {
+  long chi2_trials = 0, chi2_alarms = 0, change_trials = 0, change_alarms = 0;
+  std::map<double, long> change_alarms_at;  // detected split time → trials
+  std::vector<double> fused;                // windows fused per trial
+
+  void add(double varying, double detected, double split_time_s, double windows_fused) {
+    if (std::isfinite(varying)) {
+      ++chi2_trials;
+      chi2_alarms += varying != 0.0 ? 1 : 0;
+    }
+    if (std::isfinite(detected)) {
+      ++change_trials;
+      if (detected != 0.0) {
+        ++change_alarms;
+        if (std::isfinite(split_time_s)) ++change_alarms_at[split_time_s];
+      }
+    }
+    if (std::isfinite(windows_fused)) fused.push_back(windows_fused);
+  }
+};
+
+// summary.json's "window_tests" of one method: the measured rates with their intervals.
+nlohmann::json window_alarm_rates(const WindowAlarms& w) {
+  auto rate = [](long k, long n) { return n == 0 ? nlohmann::json(nullptr) : json_number(static_cast<double>(k) / static_cast<double>(n)); };
+  auto interval = [](long k, long n) {
+    const Interval ci = wilson_interval(k, n);
+    return nlohmann::json::array({json_number(ci.lo), json_number(ci.hi)});
+  };
+  nlohmann::json at = nlohmann::json::array();
+  for (const auto& [time, k] : w.change_alarms_at)
+    at.push_back({{"split_time_s", time}, {"alarms", k}, {"rate", rate(k, w.change_trials)}});
+  return {{"chi2", {{"trials", w.chi2_trials}, {"alarms", w.chi2_alarms}, {"rate", rate(w.chi2_alarms, w.chi2_trials)},
+                    {"rate_ci95", interval(w.chi2_alarms, w.chi2_trials)}}},
+          {"change_point", {{"trials", w.change_trials}, {"alarms", w.change_alarms},
+                            {"rate", rate(w.change_alarms, w.change_trials)},
+                            {"rate_ci95", interval(w.change_alarms, w.change_trials)},
+                            {"by_split_time", at}}},
+          {"windows_fused_median", json_number(median(w.fused))}};
+}
+
 // What the summary keeps of one (grid point, method): counts, running sums where a mean of squares
 // is all a statistic needs, and for each trial whose method did not throw the cells that medians,
 // bootstrap intervals and the paired test need as samples: (2P + 15) doubles per trial, against the
@@ -227,6 +279,7 @@ struct MethodSamples {
   std::vector<std::vector<double>> columns;  // [sample column][ok row]
   std::vector<SumOfSquares> crlb, epoch_crlb, observable_error;  // per parameter
   std::map<long, TrialCurve> curves;                  // by trial, from trace.csv
+  WindowAlarms windows;
 };
 
 // The search half-width of parameter p recorded with the grid point's observability (+inf if absent).
@@ -260,6 +313,7 @@ nlohmann::json summarise(const std::string& trials_csv, const std::string& trace
   for (std::size_t k = 0; k < sample_names.size(); ++k) sample_index[sample_names[k]] = k;
 
   std::map<std::pair<long, std::string>, MethodSamples> groups;
+  bool windowed = false;
   {
     CsvReader in(trials_csv);
     const int cg = in.require_column("grid_point"), ct = in.require_column("trial"),
@@ -272,10 +326,17 @@ nlohmann::json summarise(const std::string& trials_csv, const std::string& trace
       epoch_crlb_cols.push_back(in.column("epoch_crlb_sigma_" + p));  // absent in older runs
       observable_cols.push_back(in.require_column("obs_err_" + p));
     }
+    // The window tests' columns, in runs with windows (window_test_columns, windowed.hpp).
+    const int cw_varying = in.column("window_varying"), cw_detected = in.column("window_change_detected"),
+              cw_time = in.column("window_change_time_s"), cw_fused = in.column("windows_fused");
+    windowed = cw_varying >= 0 && cw_detected >= 0 && cw_time >= 0 && cw_fused >= 0;
     const auto trials_per_point = static_cast<std::size_t>(std::max(0, run.at("trials").get<int>()));
     std::vector<std::string> row;
     while (in.next(row)) {
       MethodSamples& g = groups[{parse_long_cell(row[cg]), row[cm]}];
+      if (windowed)  // the windows are solved whether or not the whole-span solve threw
+        g.windows.add(parse_double_cell(row[cw_varying]), parse_double_cell(row[cw_detected]),
+                      parse_double_cell(row[cw_time]), parse_double_cell(row[cw_fused]));
       if (g.columns.empty()) {
         g.columns.resize(sample_names.size());
         for (auto& c : g.columns) c.reserve(trials_per_point);
@@ -348,6 +409,12 @@ nlohmann::json summarise(const std::string& trials_csv, const std::string& trace
       "two-sided p-value (exact for n <= 50)",
       "pair figures: the paper's Eq. 19-20 for sensors 0 and 1 about sensor 0's site; "
       "range_mean_m / azimuth_mean_deg are signed means, *_rms the RMS"};
+  if (windowed)
+    out["notes"].push_back(
+        "window_tests: per method the fraction of trials whose chi-square test flags varying biases and "
+        "whose change-point test detects a step (the false-alarm rate on constant biases, the power on "
+        "varying ones), with a 95 % Wilson interval; by_split_time: the trials detecting the step at each "
+        "window boundary");
   nlohmann::json points = nlohmann::json::array();
   const auto& grid = run.at("grid_points");
   for (std::size_t gi = 0; gi < grid.size(); ++gi) {
@@ -507,6 +574,7 @@ nlohmann::json summarise(const std::string& trials_csv, const std::string& trace
         }
         m["anytime"] = curve;
       }
+      if (windowed) m["window_tests"] = window_alarm_rates(group.windows);
       methods.push_back(m);
     }
     gp["methods"] = methods;
@@ -515,6 +583,35 @@ nlohmann::json summarise(const std::string& trials_csv, const std::string& trace
   out["grid_points"] = points;
   return out;
 }
+
+namespace {
+
+// "k / n = rate [lo, hi]" of a rate in window_tests.
+std::string alarm_cell(const nlohmann::json& t) {
+  std::ostringstream c;
+  c << t.at("alarms").get<long>() << " / " << t.at("trials").get<long>() << " = " << fmt(jnum(t.at("rate")), 3)
+    << " [" << fmt(jnum(t.at("rate_ci95")[0]), 3) << ", " << fmt(jnum(t.at("rate_ci95")[1]), 3) << "]";
+  return c.str();
+}
+
+// The window tests' table of one grid point (runs with windows only).
+void window_alarms_markdown(const nlohmann::json& methods, std::ostringstream& md) {
+  if (methods.empty() || !methods.at(0).contains("window_tests")) return;
+  md << "\nWindow tests (measured over the trials, 95 % Wilson interval):\n\n"
+        "| method | χ² test: varying | change point: detected | windows fused (median) | "
+        "detected split times (s): trials |\n|---|---|---|---|---|\n";
+  for (const auto& m : methods) {
+    const auto& w = m.at("window_tests");
+    std::ostringstream at;
+    for (const auto& a : w.at("change_point").at("by_split_time"))
+      at << (at.tellp() > 0 ? ", " : "") << fmt(jnum(a.at("split_time_s"))) << ": " << a.at("alarms").get<long>();
+    md << "| " << m.at("method").get<std::string>() << " | " << alarm_cell(w.at("chi2")) << " | "
+       << alarm_cell(w.at("change_point")) << " | " << fmt(jnum(w.at("windows_fused_median"))) << " | "
+       << (at.tellp() > 0 ? at.str() : std::string("–")) << " |\n";
+  }
+}
+
+}  // namespace
 
 std::string summary_markdown(const nlohmann::json& s) {
   std::ostringstream md;
@@ -594,6 +691,7 @@ std::string summary_markdown(const nlohmann::json& s) {
         md << "– | – |\n";
       }
     }
+    window_alarms_markdown(gp.at("methods"), md);
   }
   return md.str();
 }

@@ -20,7 +20,13 @@
 //  - the anytime curve: at 1, 2, 5, 10, … evaluations the median over trials of the normalised
 //    error of the method's incumbent (its best point by its own objective, trace.csv's row at or
 //    before the checkpoint): the one "best so far" of the anytime, ERT and ECDF figures and the
-//    IOH export (ioh.hpp). The error itself may rise when the incumbent moves.
+//    IOH export (ioh.hpp). The error itself may rise when the incumbent moves;
+//  - with windows (`run --window`, trials.csv's window_* columns): the window tests' measured
+//    rates (`window_tests`), per run the fraction of trials in which the χ² test flags varying
+//    biases and in which the change-point test detects a step, each with its Wilson interval, and
+//    per window boundary the fraction of trials whose detected split lies there (where the step
+//    was put), so that a sweep over drift or step sizes reports the tests' false-alarm rate and
+//    power directly. Absent from runs without windows.
 #include <cstdint>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -41,6 +47,11 @@ struct Interval {
 // Percentile bootstrap interval (1 − alpha) of the RMS of `values`.
 Interval bootstrap_rms_interval(const std::vector<double>& values, std::uint64_t seed,
                                 int resamples = 2000, double alpha = 0.05);
+
+// The 95 % Wilson score interval of a binomial proportion k / n (NaN for n = 0): the interval of
+// a measured alarm rate, which unlike p ± 1.96 √(p(1−p)/n) stays inside [0, 1] and is not empty
+// at k = 0 or k = n.
+Interval wilson_interval(long k, long n);
 
 struct SignedRankTest {
   int n = 0;            // non-zero differences
