@@ -13,7 +13,9 @@
 //     F = [I  Δt·I; 0  I],   Q = q [Δt³/3·I  Δt²/2·I; Δt²/2·I  Δt·I]
 // (continuous white-noise acceleration, Bar-Shalom, Li & Kirubarajan 2001 §6.2.2; q = accel_noise²
 // in m²/s³), applied to the target's rows and columns of P (cross-covariances included). Biases are
-// constant.
+// constant by default; with `process_noise` or `walk_*` (kalman.hpp BiasWalk) they follow a random
+// walk, P_bb += Q Δt whenever the plots' time advances by Δt (every target's cross-covariance
+// with b is unchanged: the walk's increment is independent of everything before it).
 //
 // Prior on b: as ekf-bias (kalman.hpp): zero mean clamped into the bounds, σ0² = range²/12 by default.
 //
@@ -83,6 +85,7 @@ struct AskfOptions {
   double accel_noise = 1.0;        // √q, m/s²/√Hz
   double init_speed_sigma = 500.0; // m/s per axis
   int iterations = 3;
+  BiasWalk walk;             // process_noise and walk_*: constant biases by default
   bool trace_every = false;  // log-spaced by default: a trace per plot grows with the data
   // Refuse when plots × (state size)² exceeds this: every update touches the whole covariance.
   double max_covariance_work = 1e10;
@@ -131,6 +134,7 @@ class AskfFilter {
         started_(static_cast<std::size_t>(targets), 0), col_(problem.num_sensors()) {
     s_.tail(P_) = prior.mean;
     Pm_.bottomRightCorner(P_, P_) = prior.sigma.array().square().matrix().asDiagonal();
+    walk_ = o.walk.variance_per_second(problem.layout(), prior, problem.sensors());
     for (int i = 0; i < problem.num_sensors(); ++i)
       for (int c = 0; c < 5; ++c) col_[i][c] = problem.layout().index_of(i, static_cast<BiasComponent>(c));
   }
@@ -138,6 +142,7 @@ class AskfFilter {
   // Processes one plot of target block t: starts the block or propagates and updates it. False
   // when the plot was skipped (innovation covariance not positive, or not finite).
   bool process(const Plot& plot, int t) {
+    walk_bias_to(plot.time_s);
     if (!started_[t]) return start_target(plot, t);
     propagate(t, plot.time_s);
     return update(plot, t);
@@ -215,6 +220,15 @@ class AskfFilter {
     started_[t] = 1;
     target_time_[t] = plot.time_s;
     return true;
+  }
+
+  // The bias random walk from the previous plot's time to `time_s`: P_bb += Q Δt (nothing for
+  // constant biases, the first plot, or a plot at the same time).
+  void walk_bias_to(double time_s) {
+    if (o_.walk.any() && walked_ && time_s > bias_time_)
+      Pm_.bottomRightCorner(P_, P_).diagonal() += walk_ * (time_s - bias_time_);
+    if (!walked_ || time_s > bias_time_) bias_time_ = time_s;
+    walked_ = true;
   }
 
   // x_t ← F x_t and P ← F P Fᵀ + Q on the target's rows and columns, to time `time_s`.
@@ -323,6 +337,9 @@ class AskfFilter {
   std::vector<double> target_time_;
   std::vector<char> started_;
   std::vector<std::array<int, 5>> col_;  // per sensor and component: layout index or −1
+  Eigen::VectorXd walk_;                   // Q's diagonal (per second), layout order
+  double bias_time_ = 0.0;                 // the time the bias block's covariance is at
+  bool walked_ = false;                    // bias_time_ set (a plot was processed)
   double nis_sum_ = 0.0;
   long dof_sum_ = 0;
 };
@@ -402,6 +419,7 @@ Result Askf::solve(const Problem& problem, const Budget& budget, Rng& /*rng*/) {
         << "covariance are those of these plots only: a budget of " << data.plots.size()
         << " evaluations uses them all)";
   msg << "; mean NIS/dof " << mean_nis;
+  if (o_.walk.any()) msg << "; " << o_.walk.describe(problem.layout(), prior, problem.sensors());
   if (skipped > 0)
     msg << "; " << skipped
         << " plot(s) skipped: innovation covariance not positive, or linearisation not finite";
@@ -423,7 +441,8 @@ std::string askf_options_help() {
          "accel_noise (1): white-acceleration intensity sqrt(q), m/s^2/sqrt(Hz), of each target's "
          "constant-velocity model\n"
          "init_speed_sigma (500): prior sigma of a new target's velocity per axis, m/s\n"
-         "iterations (3): iterated-EKF relinearisations per plot (1 = plain EKF)\n"
+         "iterations (3): iterated-EKF relinearisations per plot (1 = plain EKF)\n" +
+         bias_walk_help() +
          "trace (log): 'log'-spaced plots (TraceRecorder, as the other methods) or 'every' plot\n"
          "max_covariance_work (1e10): refuse (InputError, before filtering) when plots x (state "
          "size)^2 exceeds this, state size = 2 x dimension x targets + biases: every plot updates the "
@@ -440,6 +459,7 @@ std::unique_ptr<Method> make_askf(const nlohmann::json& options) {
   o.accel_noise = r.number("accel_noise", 1.0, 0.0, 1e3);
   o.init_speed_sigma = r.number("init_speed_sigma", 500.0, 1e-3, 1e5);
   o.iterations = static_cast<int>(r.integer("iterations", 3, 1, 100));
+  o.walk = read_bias_walk(r, "askf");
   o.trace_every = r.choice<bool>("trace", "log", {{"every", true}, {"log", false}});
   o.max_covariance_work = r.number("max_covariance_work", o.max_covariance_work, 0.0, 1e300);
   r.finish();

@@ -6,8 +6,9 @@
 // target, so the target itself never enters the state.
 //
 // State: b, the free biases in BiasLayout order (interface units m, °, 1, s). Constant: no process
-// noise by default; `process_noise` q adds a random walk Q = (q·σ0)² Δt per parameter (σ0 the prior
-// σ, Δt the time since the previous epoch in seconds).
+// noise by default; `process_noise` and `walk_*` add a random walk, P += Q Δt before each epoch
+// (kalman.hpp BiasWalk: Q from a fraction of the prior σ and per-component rates per √s; Δt the
+// time since the previous epoch in seconds).
 //
 // Prior (see kalman.hpp): b ~ N(0 clamped into the bounds, diag σ0²), σ0² = range²/12 (the uniform
 // variance of the bounds) by default or (range/6)² (`prior = three-sigma`); `prior_scale` scales σ0.
@@ -85,6 +86,65 @@ namespace regbench::kalman {
 PriorKind read_prior_kind(OptionReader& options) {
   return options.choice<PriorKind>("prior", "uniform",
                                    {{"uniform", PriorKind::kUniform}, {"three-sigma", PriorKind::kThreeSigma}});
+}
+
+bool BiasWalk::any() const {
+  return fraction_of_prior > 0.0 || std::any_of(rate.begin(), rate.end(), [](double r) { return r > 0.0; });
+}
+
+Eigen::VectorXd BiasWalk::variance_per_second(const BiasLayout& layout, const BiasPrior& prior,
+                                              const std::vector<Sensor>& all) const {
+  std::vector<char> walks(all.size(), sensors.empty() ? 1 : 0);
+  for (const std::string& id : sensors) {
+    const auto it = std::find_if(all.begin(), all.end(), [&](const Sensor& s) { return s.id == id; });
+    if (it == all.end()) throw InputError("", 0, method + ".walk_sensors", "no sensor '" + excerpt(id) + "' in the data");
+    walks[static_cast<std::size_t>(it - all.begin())] = 1;
+  }
+  Eigen::VectorXd q(layout.size());
+  for (int k = 0; k < layout.size(); ++k) {
+    const auto& p = layout.parameter(k);
+    const double f = fraction_of_prior * prior.sigma[k];
+    const double r = walks[static_cast<std::size_t>(p.sensor)] ? rate[static_cast<std::size_t>(p.component)] : 0.0;
+    q[k] = f * f + r * r;
+  }
+  return q;
+}
+
+std::string BiasWalk::describe(const BiasLayout& layout, const BiasPrior& prior, const std::vector<Sensor>& all) const {
+  if (!any()) return "";
+  std::ostringstream msg;
+  const bool rates = std::any_of(rate.begin(), rate.end(), [](double r) { return r > 0.0; });
+  msg << "bias model: random walk, sigma per sqrt(s) ";
+  if (!rates) msg << fraction_of_prior << " x prior sigma ";
+  msg << "(";
+  const Eigen::VectorXd q = variance_per_second(layout, prior, all);
+  for (int c = 0; c < layout.size(); ++c) msg << (c ? ", " : "") << layout.parameter(c).name << " " << std::sqrt(q[c]);
+  msg << ")";
+  return msg.str();
+}
+
+BiasWalk read_bias_walk(OptionReader& options, const std::string& method) {
+  BiasWalk w;
+  w.method = method;
+  w.fraction_of_prior = options.number("process_noise", 0.0, 0.0, 1e3);
+  const char* keys[kNumBiasComponents] = {"walk_range_m", "walk_azimuth_deg", "walk_elevation_deg", "walk_gain",
+                                          "walk_clock_s"};
+  for (int c = 0; c < kNumBiasComponents; ++c) w.rate[static_cast<std::size_t>(c)] = options.number(keys[c], 0.0, 0.0, 1e6);
+  std::stringstream ids(options.text("walk_sensors", ""));
+  for (std::string id; std::getline(ids, id, ',');) {
+    if (id.empty()) throw InputError("", 0, method + ".walk_sensors", "an empty sensor id (give ids as A,B)");
+    w.sensors.push_back(id);
+  }
+  return w;
+}
+
+std::string bias_walk_help() {
+  return "process_noise (0): random walk on the biases, sigma per sqrt(s) as a fraction of the "
+         "prior sigma\n"
+         "walk_range_m, walk_azimuth_deg, walk_elevation_deg, walk_gain, walk_clock_s (0): random walk "
+         "of that component, sigma per sqrt(s) in its unit (the generator's drift_rate); added to "
+         "process_noise's variance\n"
+         "walk_sensors (all): the sensor ids, comma-separated, whose components walk_* applies to\n";
 }
 
 BiasPrior make_bias_prior(const BiasLayout& layout, PriorKind kind, double scale) {
@@ -204,7 +264,7 @@ struct EkfOptions {
   double prior_scale = 1.0;
   int iterations = 3;
   bool inflate = true;
-  double process_noise = 0.0;
+  BiasWalk walk;  // process_noise and walk_*
   bool trace_every = true;
 };
 
@@ -353,6 +413,7 @@ Result EkfBias::solve(const Problem& problem, const Budget& budget, Rng& /*rng*/
   const int M = problem.num_epochs();
 
   const BiasPrior prior = make_bias_prior(layout, o_.prior, o_.prior_scale);
+  const Eigen::VectorXd walk = o_.walk.variance_per_second(layout, prior, problem.sensors());  // Q's diagonal
   FilterState f;
   f.x = prior.mean;
   f.Pm = prior.sigma.array().square().matrix().asDiagonal();
@@ -383,12 +444,9 @@ Result EkfBias::solve(const Problem& problem, const Budget& budget, Rng& /*rng*/
     problem.count_evaluations(1);
     ++f.processed;
     if (present.size() < 2 || P == 0) continue;  // nothing to learn (alignment drops such epochs)
-    if (o_.process_noise > 0.0) {
+    if (o_.walk.any()) {
       const double dt = std::max(0.0, a.time_s[k] - last_time);
-      for (int c = 0; c < P; ++c) {
-        const double q = o_.process_noise * prior.sigma[c];
-        f.Pm(c, c) += q * q * dt;
-      }
+      f.Pm.diagonal() += walk * dt;
     }
     last_time = a.time_s[k];
     if (!update(problem, k, present, pivot, prior.sigma, f)) ++f.skipped;
@@ -429,12 +487,7 @@ Result EkfBias::solve(const Problem& problem, const Budget& budget, Rng& /*rng*/
     msg << " (stopped: budget of " << budget.max_evaluations << " evaluations reached; the estimate and "
         << "covariance are those of these epochs only: a budget of " << M << " evaluations uses them all)";
   msg << "; mean NIS/dof " << result.objective;
-  if (o_.process_noise > 0.0) {  // the bias model, stated: a random walk of q·σ0 per √s per parameter
-    msg << "; bias model: random walk, sigma per sqrt(s) " << o_.process_noise << " x prior sigma (";
-    for (int c = 0; c < P; ++c)
-      msg << (c ? ", " : "") << layout.parameter(c).name << " " << o_.process_noise * prior.sigma[c];
-    msg << ")";
-  }
+  if (o_.walk.any()) msg << "; " << o_.walk.describe(layout, prior, problem.sensors());  // the bias model, stated
   if (f.skipped > 0) msg << "; " << f.skipped << " epoch(s) skipped: innovation covariance not positive";
   if (was_clamped) msg << "; estimate clamped into the bounds";
   if (!unresolved.empty()) msg << "; " << describe_unresolved(unresolved);
@@ -450,8 +503,7 @@ std::string ekf_options_help() {
          "iterations (3): iterated-EKF relinearisations per epoch (1 = plain EKF)\n"
          "inflate (true): divide the measurement covariance by the epoch's information weight "
          "1/num_present (interpolated epochs reuse every plot)\n"
-         "process_noise (0): random walk on the biases, sigma per sqrt(s) as a fraction of the "
-         "prior sigma\n"
+         + bias_walk_help() +
          "trace (every): 'every' epoch or 'log'-spaced epochs";
 }
 
@@ -462,7 +514,7 @@ std::unique_ptr<Method> make_ekf(const nlohmann::json& options) {
   o.prior_scale = r.number("prior_scale", 1.0, 1e-6, 1e6);
   o.iterations = static_cast<int>(r.integer("iterations", 3, 1, 100));
   o.inflate = r.boolean("inflate", true);
-  o.process_noise = r.number("process_noise", 0.0, 0.0, 1e3);
+  o.walk = read_bias_walk(r, "ekf-bias");
   o.trace_every = r.choice<bool>("trace", "every", {{"every", true}, {"log", false}});
   r.finish();
   return std::make_unique<EkfBias>(o);

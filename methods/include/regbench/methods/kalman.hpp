@@ -3,6 +3,7 @@
 // methods/src/askf.cpp), exposed for their tests: the Gaussian prior on the biases derived from the
 // bounds, and the directions in which a filter's posterior has learnt (almost) nothing.
 #include <Eigen/Core>
+#include <array>
 #include <string>
 #include <vector>
 
@@ -29,6 +30,32 @@ struct BiasPrior {
 
 // scale multiplies every σ (prior_scale option).
 BiasPrior make_bias_prior(const BiasLayout& layout, PriorKind kind, double scale = 1.0);
+
+// The filters' random-walk bias model (the generator's drift, models.md §9; the posterior bound of
+// docs/bounds.md §7): between two filter steps Δt seconds apart the bias covariance grows by Q Δt,
+// Q diagonal with, for free parameter k of component c,
+//     Q_kk = (process_noise · σ0_k)² + walk_c²,
+// σ0 the prior σ and walk_c the option walk_range_m, walk_azimuth_deg, walk_elevation_deg,
+// walk_gain or walk_clock_s: the walk's σ per √s in interface units, for that component of every
+// sensor, or of the sensors `walk_sensors` names ("A,B"; a filter need not know which radar
+// drifts). All zero (the default): constant biases.
+struct BiasWalk {
+  double fraction_of_prior = 0.0;                     // process_noise
+  std::array<double, kNumBiasComponents> rate = {};  // walk_*, per √s
+  std::vector<std::string> sensors;                   // walk_sensors: the ids walk_* applies to (empty: all)
+  std::string method;                                 // the filter's name, for the errors
+
+  bool any() const;
+  // Q's diagonal, per second, in layout order. InputError naming the option when walk_sensors
+  // names no sensor of `sensors`.
+  Eigen::VectorXd variance_per_second(const BiasLayout& layout, const BiasPrior& prior,
+                                      const std::vector<Sensor>& sensors) const;
+  // The model stated for Result::message ("" for constant biases).
+  std::string describe(const BiasLayout& layout, const BiasPrior& prior, const std::vector<Sensor>& sensors) const;
+};
+// `method` names the filter in the errors of walk_sensors.
+BiasWalk read_bias_walk(OptionReader& options, const std::string& method);
+std::string bias_walk_help();  // the options' lines of `regbench help`
 
 // A direction of parameter space along which the posterior variance is still a large fraction of the
 // prior's: the data said (almost) nothing there (docs/bounds.md §1: an unobservable direction keeps its
