@@ -6,3 +6,17 @@ regbench="$build/bin/regbench"
 py=/usr/bin/python3
 scratch=$(mktemp -d)
 trap 'rm -rf "$scratch"' EXIT
+
+# The options of the scripts that take only --out DIR and --trials N: `out_and_trials NAME "$@"`
+# sets $out and $trials (their defaults set before) and refuses anything else, naming script NAME.
+out_and_trials() {
+  local name=$1
+  shift
+  while (($#)); do
+    case $1 in
+      --out) out=$2; shift 2 ;;
+      --trials) trials=$2; shift 2 ;;
+      *) echo "bench/$name: unknown argument '$1'" >&2; exit 2 ;;
+    esac
+  done
+}

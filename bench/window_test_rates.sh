@@ -12,13 +12,7 @@ set -euo pipefail
 source "$(dirname "$0")/common.sh"
 out=$root/results/drift
 trials=200
-while (($#)); do
-  case $1 in
-    --out) out=$2; shift 2 ;;
-    --trials) trials=$2; shift 2 ;;
-    *) echo "bench/window_test_rates.sh: unknown argument '$1'" >&2; exit 2 ;;
-  esac
-done
+out_and_trials window_test_rates.sh "$@"
 mkdir -p "$out"
 
 # One case: METHOD STEP_SIZE_DEG STEP_TIME_S → a table row.
@@ -79,5 +73,13 @@ PY
   measure ml-track 0 0
   for size in 0.01 0.02 0.04; do measure ml-track "$size" 2000; done
   measure ml-track 0.04 2250
+  echo
+  echo "## Beside this table"
+  echo
+  echo "- [power.md](power.md): both tests' power against step size and drift rate (\`bash bench/drift_power.sh\`);"
+  echo "- [series.md](series.md): a network's bias time series with σ bands (\`bash bench/drift_series.sh\`);"
+  echo "- [tracking.md](tracking.md): sequential (askf, ekf-bias told the walk) and windowed estimators of a"
+  echo "  drifting bias against the posterior Cramér–Rao bound of the random walk, per time"
+  echo "  (\`bash bench/drift_tracking.sh\`, docs/bounds.md §7)."
 } > "$out/README.md"
 echo "bench/window_test_rates.sh: wrote $out/README.md"

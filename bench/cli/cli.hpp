@@ -76,6 +76,7 @@ int cmd_paper(int argc, char** argv);
 int cmd_solve(int argc, char** argv);
 int cmd_simulate(int argc, char** argv);
 int cmd_import(int argc, char** argv);
+int cmd_track(int argc, char** argv);
 }  // namespace regbench::cli
 
 namespace regbench::scenarios {

@@ -28,6 +28,7 @@ void print_usage(std::ostream& out) {
          "  solve      register recorded data: SENSORS.json + PLOTS.csv -> RESULT.json\n"
          "  simulate   write one simulated trial as recorded data (SENSORS.json, PLOTS.csv, TRUTH.json)\n"
          "  import     ASTERIX recordings (raw, pcap, GPS recorder) -> SENSORS.json + PLOTS.csv\n"
+         "  track      drifting biases tracked window by window against the posterior bound\n"
          "  methods    list the registered registration methods\n"
          "  help       regbench help METHOD: a method's description and options\n\n"
          "--verbose (with any command) lets the libraries' own log messages (Ceres, glog) through.\n"
@@ -85,6 +86,7 @@ int main(int argc, char** argv) {
     if (cmd == "solve") return cmd_solve(argc, argv);
     if (cmd == "simulate") return cmd_simulate(argc, argv);
     if (cmd == "import") return cmd_import(argc, argv);
+    if (cmd == "track") return cmd_track(argc, argv);
     std::cerr << "regbench: unknown command '" << cmd << "' (see regbench --help)\n";
     return 2;
   } catch (const regbench::InputError& e) {
