@@ -30,6 +30,11 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from plot_run import save  # noqa: E402
 
 
+# One colour per method; grey and black are the bounds'.
+COLOURS = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown", "tab:pink", "tab:olive",
+           "tab:cyan"]
+
+
 def number(text):
     try:
         return float(text)
@@ -92,20 +97,20 @@ def main():
     for i, p in enumerate(drifting):
         ax_rms, ax_eff = axes[i]
         first = series[(labels[0], "window", p)]
-        ax_rms.plot([f["time"] for f in first], [f["spread"] for f in first], "k-", linewidth=2,
+        ax_rms.plot([f["time"] for f in first], [f["spread"] for f in first], "k-", linewidth=2.5,
                     label="posterior bound, each window's information spread over it")
-        ax_rms.plot([f["time"] for f in first], [f["bound"] for f in first], "-", color="grey", linewidth=2,
+        ax_rms.plot([f["time"] for f in first], [f["bound"] for f in first], "k-.", linewidth=1.5,
                     label="the same, placed at each window's end")
         ax_rms.plot([f["time"] for f in first], [f["alone"] for f in first], "k:", label="bound of the window alone")
-        for method in labels:
+        for method, colour in zip(labels, COLOURS):  # one colour per method, a line style per mode
             for mode, style in [("window", "--"), ("to_date", "-")]:
                 s = series[(method, mode, p)]
                 t = [f["time"] for f in s]
-                line = ax_rms.plot(t, [f["rms"] for f in s], style, marker="o", markersize=3,
-                                   label=f"{method} ({mode.replace('_', ' ')})")[0]
+                ax_rms.plot(t, [f["rms"] for f in s], style, marker="o", markersize=3, color=colour,
+                            label=f"{method} ({mode.replace('_', ' ')})")
                 ax_eff.errorbar(t, [f["eff"] for f in s],
                                 yerr=[[f["eff"] - f["lo"] for f in s], [f["hi"] - f["eff"] for f in s]],
-                                linestyle=style, marker="o", markersize=3, capsize=2, color=line.get_color())
+                                linestyle=style, marker="o", markersize=3, capsize=2, color=colour)
         ax_eff.axhline(1.0, color="grey", linewidth=1)
         ax_rms.set_yscale("log")
         ax_eff.set_yscale("log")
@@ -114,7 +119,10 @@ def main():
             ax.grid(alpha=0.3, which="both")
         ax_rms.set_ylabel(f"RMS error of {p} at t_k")
         ax_eff.set_ylabel("RMS / posterior bound (spread)")
-        ax_rms.legend(fontsize=7)
+        if i == 0:
+            handles, names = ax_rms.get_legend_handles_labels()
+            fig.legend(handles, names, loc="center left", bbox_to_anchor=(1.0, 0.5), fontsize=8,
+                       title="window: dashed, to date: solid", title_fontsize=8)
     fig.suptitle(f"{run['trials']} trials, {run['window_s']:g} s windows: error of b(t_k) against the posterior "
                  "Cramér–Rao bound of the random walk (bars: 95 % χ² intervals)", fontsize=10)
     save(fig, directory, "tracking", ["png", "pdf"])
