@@ -7,9 +7,9 @@
 
 #include "regbench/core/chi_square.hpp"
 #include "regbench/core/error.hpp"
-#include "regbench/scenarios/drift_tracking.hpp"
-#include "regbench/scenarios/scenario.hpp"
-#include "regbench/scenarios/simulate.hpp"
+#include "regbench/scenarios/experiment/drift_tracking.hpp"
+#include "regbench/scenarios/experiment/scenario.hpp"
+#include "regbench/scenarios/experiment/simulate.hpp"
 #include "support/two_radars.hpp"
 
 using namespace regbench;

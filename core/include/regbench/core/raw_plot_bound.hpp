@@ -119,6 +119,10 @@ double refine_trajectory(const Problem& problem, const Biases& at, TargetTraject
                          int iterations = 8);
 double refine_trajectory(const Problem& problem, const Biases& at, TargetTrajectory& tr,
                          const std::vector<int>& plots, int* rows, int iterations = 8);
+// refine_trajectory's steps (at most `steps`, fewer once converged) for a start, where the final χ²
+// is not wanted: without the pass that would only measure it.
+void improve_trajectory(const Problem& problem, const Biases& at, TargetTrajectory& tr,
+                        const std::vector<int>& plots, int steps);
 
 // The passes a model selection made at the embedding of a target's fit in the next candidate
 // (selected_trajectories), kept so that a second selection at the same biases from the same
@@ -172,8 +176,9 @@ std::vector<TargetTrajectory> selected_trajectories(const Problem& problem, cons
                                                     const std::vector<TargetTrajectory>* start = nullptr,
                                                     std::vector<char>* none_accepted = nullptr);
 // `start` (optional): trajectories at `at` (an estimator's own), where the selection starts;
-// `start_information` (optional): J_b at `at` under `start`, used when the selection returns
-// `start` itself (the same models and parameters for every target).
+// `start_information` (optional): J_b at `at` under `start`. J_b is a sum over targets, so where the
+// selection keeps `start` for most targets, only the others' terms are taken again:
+// J_b = start_information − Σ_changed J_t(start) + Σ_changed J_t(selected).
 RawPlotBound selected_raw_plot_bound(const Problem& problem, const Biases& at,
                                      const ModelSelection& selection = {},
                                      const ObservabilityOptions& options = {},
