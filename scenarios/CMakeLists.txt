@@ -1,7 +1,8 @@
 # scenarios: three libraries, one per job, and an umbrella target that links them all.
 #   io          data in and out: the strict JSON reader, CSV tables, SENSORS.json / PLOTS.csv,
 #               estimate files, output paths, ASTERIX (decode, containers, import).
-#   solve       the recorded-data solve: RESULT.json, windows and their parts, the model check.
+#   solve       the recorded-data solve: seeds and running a method (shared with the experiment),
+#               RESULT.json, windows and their parts, the model check.
 #   experiment  the experiment: scenario specs, the simulator, sweeps, the Monte Carlo driver,
 #               reports, method comparisons, the IOH export, simulations as ASTERIX recordings.
 # Users link regbench::scenarios (all three), or one part when that is all they need.
@@ -17,9 +18,9 @@ endfunction()
 regbench_scenarios_part(io)
 regbench_scenarios_part(solve)
 regbench_scenarios_part(experiment)
-# solve runs the methods with the Monte Carlo driver's run_method, and `run --window` solves each
-# trial window by window: the two static libraries depend on each other.
-target_link_libraries(regbench_scenarios_solve PUBLIC regbench_scenarios_io regbench_scenarios_experiment)
+# One way: io <- solve <- experiment. The experiment runs its methods with the solve's run_method
+# and seeds (method_run.hpp), and `run --window` solves each trial window by window.
+target_link_libraries(regbench_scenarios_solve PUBLIC regbench_scenarios_io)
 # GeographicLib: the simulator converts every target position with one LocalCartesian.
 target_link_libraries(regbench_scenarios_experiment PUBLIC regbench_scenarios_io regbench_scenarios_solve
   PRIVATE ${GeographicLib_LIBRARIES})

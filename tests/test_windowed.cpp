@@ -10,6 +10,7 @@
 
 #include "regbench/core/chi_square.hpp"
 #include "regbench/core/error.hpp"
+#include "regbench/scenarios/experiment/montecarlo.hpp"
 #include "regbench/scenarios/experiment/scenario.hpp"
 #include "regbench/scenarios/experiment/simulate.hpp"
 #include "regbench/scenarios/solve/solve.hpp"

@@ -372,80 +372,6 @@ class Progress {
 
 }  // namespace
 
-// ---- methods ------------------------------------------------------------------------------------
-
-std::vector<MethodSpec> parse_method_list(const std::string& list) {
-  std::vector<MethodSpec> out;
-  std::stringstream ss(list);
-  std::string name;
-  while (std::getline(ss, name, ',')) {
-    const auto b = name.find_first_not_of(' '), e = name.find_last_not_of(' ');
-    if (b == std::string::npos) continue;
-    name = name.substr(b, e - b + 1);
-    if (name == "all") {
-      for (auto& m : all_methods()) out.push_back(m);
-      continue;
-    }
-    if (!MethodRegistry::instance().find(name)) MethodRegistry::instance().create(name);  // throws
-    out.push_back({name, nlohmann::json::object(), ""});
-  }
-  if (out.empty()) throw InputError("", 0, "--methods", "no method named");
-  return out;
-}
-
-void require_distinct_methods(const std::vector<MethodSpec>& methods, const std::string& field) {
-  std::set<std::string> ids;
-  for (const auto& m : methods)
-    if (!ids.insert(m.id()).second)
-      throw InputError("", 0, field, "method '" + excerpt(m.id()) + "' given twice (give one a label)");
-}
-
-std::vector<MethodSpec> parse_method_json(const nlohmann::json& j, const std::string& file,
-                                          const std::string& field) {
-  if (!j.is_array()) throw InputError(file, 0, field, "must be an array of method names or objects");
-  std::vector<MethodSpec> out;
-  for (std::size_t i = 0; i < j.size(); ++i) {
-    const std::string f = field + "[" + std::to_string(i) + "]";
-    MethodSpec m;
-    if (j[i].is_string()) {
-      m.name = j[i].get<std::string>();
-    } else if (j[i].is_object()) {
-      for (auto it = j[i].begin(); it != j[i].end(); ++it)
-        if (it.key() != "name" && it.key() != "options" && it.key() != "label")
-          throw InputError(file, 0, f + "." + it.key(), "unknown key (name, options, label)");
-      if (!j[i].contains("name") || !j[i]["name"].is_string())
-        throw InputError(file, 0, f + ".name", "missing method name");
-      m.name = j[i]["name"].get<std::string>();
-      if (j[i].contains("options")) {
-        if (!j[i]["options"].is_object()) throw InputError(file, 0, f + ".options", "must be an object");
-        m.options = j[i]["options"];
-      }
-      if (j[i].contains("label")) {
-        if (!j[i]["label"].is_string()) throw InputError(file, 0, f + ".label", "must be a string");
-        m.label = j[i]["label"].get<std::string>();
-        require_path_component(m.label, file, f + ".label");
-      }
-    } else {
-      throw InputError(file, 0, f, "must be a method name or an object");
-    }
-    if (!MethodRegistry::instance().find(m.name)) {
-      try {
-        MethodRegistry::instance().create(m.name);
-      } catch (const InputError& e) {
-        throw e.at(file).in_field(f);
-      }
-    }
-    out.push_back(m);
-  }
-  return out;
-}
-
-std::vector<MethodSpec> all_methods() {
-  std::vector<MethodSpec> out;
-  for (const auto* m : MethodRegistry::instance().list()) out.push_back({m->name, nlohmann::json::object(), ""});
-  return out;
-}
-
 void apply_run_keys(RunConfig& c);
 
 void apply_run_section(RunConfig& c) {
@@ -500,12 +426,6 @@ void require_trial_count(long trials, const std::string& field) {
                                        std::to_string(trials));
 }
 
-void require_evaluation_budget(long evaluations, const std::string& field) {
-  if (evaluations < 1 || evaluations > kMaxEvaluations)
-    throw InputError("", 0, field, "must be an integer in [1, " + std::to_string(kMaxEvaluations) + "], not " +
-                                       std::to_string(evaluations));
-}
-
 void require_job_count(long grid_points, long trials) {
   if (grid_points > kMaxJobs / std::max(trials, 1L))
     throw InputError("", 0, "--trials",
@@ -513,26 +433,7 @@ void require_job_count(long grid_points, long trials) {
                          std::to_string(kMaxJobs) + " jobs per run; split the sweep or use fewer trials");
 }
 
-void parse_shard(const std::string& text, int& k, int& n, const std::string& field) {
-  const auto slash = text.find('/');
-  auto bad = [&] { return InputError("", 0, field, "must be K/N with 1 <= K <= N, not '" + excerpt(text) + "'"); };
-  if (slash == std::string::npos) throw bad();
-  try {
-    std::size_t p1 = 0, p2 = 0;
-    k = std::stoi(text.substr(0, slash), &p1);
-    n = std::stoi(text.substr(slash + 1), &p2);
-    if (p1 != slash || p2 != text.size() - slash - 1) throw bad();
-  } catch (const std::logic_error&) {
-    throw bad();
-  }
-  if (n < 1 || k < 1 || k > n) throw bad();
-}
-
 // ---- one job --------------------------------------------------------------------------------------
-
-std::uint64_t method_seed(std::uint64_t trial_seed, const std::string& label) {
-  return derive_seed(trial_seed, fnv1a(label), 0x6d6574686f64ULL);
-}
 
 std::vector<double> error_scales(const Problem& problem, const std::vector<double>& crlb_sigma) {
   std::vector<double> s;
@@ -561,55 +462,6 @@ double normalised_error(const std::vector<double>& error, const std::vector<doub
   double sum = 0.0;
   for (std::size_t k = 0; k < error.size(); ++k) sum += (error[k] / scales[k]) * (error[k] / scales[k]);
   return std::sqrt(sum / static_cast<double>(error.size()));
-}
-
-MethodRun run_method(const Problem& problem, const MethodSpec& method, long max_evaluations,
-                     std::uint64_t trial_seed, int threads, const Observability* observability) {
-  MethodRun run;
-  run.label = method.id();
-  const auto t0 = std::chrono::steady_clock::now();
-  try {
-    auto m = MethodRegistry::instance().create(method.name, method.options);
-    Budget budget;
-    budget.max_evaluations = max_evaluations;
-    budget.threads = threads;
-    Rng rng(method_seed(trial_seed, run.label));
-    m->check(problem, budget);
-    problem.reset_evaluations();
-    run.result = m->solve(problem, budget, rng);
-    if (static_cast<int>(run.result.params.size()) != problem.num_parameters())
-      throw std::runtime_error("returned " + std::to_string(run.result.params.size()) +
-                               " parameters, expected " + std::to_string(problem.num_parameters()));
-    if (run.result.biases.size() != static_cast<std::size_t>(problem.num_sensors()))
-      run.result.biases = problem.layout().to_biases(run.result.params);
-    for (double v : run.result.params)
-      if (!std::isfinite(v)) run.result.termination = Termination::kFailed;
-    // An infinite objective (D = inf) is no answer; NaN means "not evaluated at the answer" (no
-    // budget left for it). A covariance must be finite where there is one.
-    const bool objective_bad = std::isinf(run.result.objective);
-    const bool covariance_bad = run.result.covariance && !covariance_usable(*run.result.covariance);
-    // Whatever the search made of them, evaluations that all failed tell nothing about the biases.
-    const bool all_failed = problem.evaluations() > 0 && problem.failed_evaluations() >= problem.evaluations();
-    if (is_ok(run.result.termination) && (objective_bad || covariance_bad || all_failed)) {
-      run.result.termination = Termination::kFailed;
-      run.result.message += std::string(run.result.message.empty() ? "" : "; ") +
-                            (all_failed       ? "every objective evaluation (" + std::to_string(problem.evaluations()) +
-                                                    ") was not finite: the model cannot be evaluated on this input"
-                             : objective_bad ? "non-finite objective"
-                                             : "non-finite covariance");
-    }
-    run.ok = is_ok(run.result.termination);
-    if (run.ok && observability && !observability->full_rank)
-      run.result.termination = Termination::kRankDeficient;
-  } catch (const std::exception& e) {
-    run.ok = false;
-    run.result = Result{};
-    run.result.termination = Termination::kFailed;
-    run.result.message = e.what();
-    if (dynamic_cast<const InputError*>(&e)) run.refused = std::current_exception();
-  }
-  run.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  return run;
 }
 
 std::vector<std::string> trial_columns(const BiasLayout& layout, bool varying, bool windowed) {

@@ -36,29 +36,6 @@ double draw(const Drawn& d, Rng& rng) {
   return d.value;
 }
 
-std::uint64_t splitmix64(std::uint64_t x) {
-  x += 0x9E3779B97F4A7C15ULL;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ULL;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBULL;
-  return x ^ (x >> 31);
-}
-
-std::uint64_t fnv1a(const std::string& name) {
-  std::uint64_t h = 1469598103934665603ULL;
-  for (unsigned char c : name) {
-    h ^= c;
-    h *= 1099511628211ULL;
-  }
-  return h;
-}
-
-std::uint64_t derive_seed(std::uint64_t base_seed, std::uint64_t grid_point, std::uint64_t trial) {
-  std::uint64_t h = splitmix64(base_seed);
-  h = splitmix64(h ^ splitmix64(grid_point + 0x632BE59BD9B4E019ULL));
-  h = splitmix64(h ^ splitmix64(trial + 0x85157AF5ULL));
-  return h;
-}
-
 // ---------------------------------------------------------------------------------------------
 
 namespace {

@@ -2,12 +2,13 @@
 // The Monte Carlo driver: trials × methods × grid points (a spec's sweep).
 //
 // Jobs. One job is one (grid point g, trial t), numbered j = g·trials + t. Its seed is
-// derive_seed(base seed, g, t) (simulate.hpp) and nothing else, so a job gives the same rows
+// derive_seed(base seed, g, t) (solve/method_run.hpp) and nothing else, so a job gives the same rows
 // whatever the thread count, the shard or the order of execution. A job simulates the trial,
 // builds the core Problem, analyses observability at the true biases (the CRLB), then runs every
 // method on the same problem with its own Rng seeded by method_seed(trial seed, method label) — by
 // label rather than position, so that `--methods a` reproduces a's rows of `--methods a,b` — and
-// a budget of max_evaluations objective evaluations and one thread (parallelism is over jobs).
+// a budget of max_evaluations objective evaluations and one thread (parallelism is over jobs):
+// run_method, the same call as `regbench solve` makes (solve/method_run.hpp).
 //
 // Shards. `shard K/N` runs the jobs with j % N == K − 1; `merge_runs` joins the shards' directories
 // into one, identical (timing columns aside) to a run of all jobs in one process.
@@ -47,29 +48,12 @@
 #include "regbench/core/problem.hpp"
 #include "regbench/scenarios/io/csv_table.hpp"
 #include "regbench/scenarios/experiment/scenario.hpp"
+#include "regbench/scenarios/solve/method_run.hpp"
 #include "regbench/scenarios/solve/windowed.hpp"
 #include "regbench/scenarios/experiment/simulate.hpp"
 #include "regbench/scenarios/experiment/sweep.hpp"
 
 namespace regbench::scenarios {
-
-struct MethodSpec {
-  std::string name;                                   // registry name
-  nlohmann::json options = nlohmann::json::object();  // the method's options
-  std::string label;                                  // column value; default: name
-  const std::string& id() const { return label.empty() ? name : label; }
-};
-
-// "a,b,c" → methods with default options. Every name must be registered (InputError otherwise).
-std::vector<MethodSpec> parse_method_list(const std::string& list);
-// JSON: ["a", {"name": "b", "options": {...}, "label": "b-fast"}]. `field` names it in errors.
-std::vector<MethodSpec> parse_method_json(const nlohmann::json& j, const std::string& file,
-                                          const std::string& field);
-// Every registered method with default options, sorted by name.
-std::vector<MethodSpec> all_methods();
-// InputError naming `field` when two methods have the same id (name, or label when given): their
-// rows, seeds and IOH folders would be one. Every interface checks it (solve, run, Python, MPI).
-void require_distinct_methods(const std::vector<MethodSpec>& methods, const std::string& field);
 
 struct JobRows;
 
@@ -123,11 +107,8 @@ struct RunCancelled : std::runtime_error {
 // the driver indexes and journals), and the evaluation budget per method and trial.
 inline constexpr long kMaxTrials = 100000000;
 inline constexpr long kMaxJobs = 100000000;
-inline constexpr long kMaxEvaluations = 1L << 40;
 // InputError naming `field` unless 1 <= trials <= kMaxTrials.
 void require_trial_count(long trials, const std::string& field);
-// InputError naming `field` unless 1 <= evaluations <= kMaxEvaluations.
-void require_evaluation_budget(long evaluations, const std::string& field);
 // InputError (field "--trials") unless grid_points × trials <= kMaxJobs.
 void require_job_count(long grid_points, long trials);
 
@@ -142,8 +123,6 @@ void apply_run_section(RunConfig& config);
 // The base seed `regbench run` uses for a spec: its run.seed, else 1. `simulate` (CLI, Python)
 // defaults to it, so that "trial t of grid point g" is the same trial for both.
 std::uint64_t run_seed(const ScenarioSpec& spec);
-// Parses "K/N" (1 ≤ K ≤ N). InputError otherwise.
-void parse_shard(const std::string& text, int& k, int& n, const std::string& field = "--shard");
 
 struct RunStats {
   long jobs_total = 0;    // jobs of this shard
@@ -180,33 +159,11 @@ Comparison compare_runs(const std::string& dir_a, const std::string& dir_b);
 
 // ---- the pieces of one job, public for the CLI (`paper`, `solve`) and the tests ----------------
 
-// The seed of method `label` in the trial with seed `trial_seed`.
-std::uint64_t method_seed(std::uint64_t trial_seed, const std::string& label);
-
 // Per-parameter scale used for the normalised error: the CRLB σ where finite, else the sensor's
 // measurement σ of the component (range, azimuth, elevation), 1e-4 for a gain, 0.1 s for time.
 std::vector<double> error_scales(const Problem& problem, const std::vector<double>& crlb_sigma);
 // sqrt(mean_k (e_k / scale_k)²).
 double normalised_error(const std::vector<double>& error, const std::vector<double>& scales);
-
-struct MethodRun {
-  std::string label;
-  bool ok = false;  // false: the method threw or its termination is `failed` (message says why)
-  Result result;
-  double wall_s = 0.0;
-  // Set when the method refused its input (an InputError: a size limit, an option it cannot
-  // honour): `regbench solve` turns it into exit status 2; the Monte Carlo driver records the
-  // trial as failed with the message.
-  std::exception_ptr refused;
-};
-// Creates and runs one method on a problem (problem.reset_evaluations() first, Budget::threads =
-// threads), catching what it throws; a result with the wrong number of parameters, or with
-// non-finite parameters, an infinite objective or a non-finite covariance, is `failed` (an ok
-// result's numbers are finite; a NaN objective means it was not evaluated at the answer). Where `observability` says the problem is rank deficient, an ok
-// result's termination becomes `rank_deficient` (its numbers hold on the observable subspace).
-MethodRun run_method(const Problem& problem, const MethodSpec& method, long max_evaluations,
-                     std::uint64_t trial_seed, int threads = 1,
-                     const Observability* observability = nullptr);
 
 // The columns of trials.csv for a parameter layout (names "A.range", …), in order. Where some
 // grid point's biases vary in time (`bias_varies`), true_ is the mean of b(t) over the sensor's

@@ -48,6 +48,7 @@
 #include "regbench/core/sensor.hpp"
 #include "regbench/scenarios/experiment/bias_variation.hpp"
 #include "regbench/scenarios/experiment/scenario.hpp"
+#include "regbench/scenarios/solve/method_run.hpp"  // the seeds
 
 namespace regbench::scenarios {
 
@@ -56,14 +57,6 @@ double uniform01(Rng& rng);                       // [0, 1), 53 random bits, one
 double uniform(Rng& rng, double lo, double hi);   // [lo, hi)
 double standard_normal(Rng& rng);                 // Box–Muller, exactly two engine outputs
 double draw(const Drawn& d, Rng& rng);            // fixed: none; uniform: one; ±: one or two
-
-// ---- seeds ----------------------------------------------------------------------------------
-std::uint64_t splitmix64(std::uint64_t x);
-// The seed of one trial: a SplitMix64 mix of (base seed, grid point, trial). Depends on nothing
-// else (not on thread count, shard or order of execution).
-std::uint64_t derive_seed(std::uint64_t base_seed, std::uint64_t grid_point, std::uint64_t trial);
-// The 64-bit FNV-1a hash of a name (a method, a label): the part of a derived seed that a name gives.
-std::uint64_t fnv1a(const std::string& name);
 
 // ---- truth ----------------------------------------------------------------------------------
 // One segment of a flight's horizontal path, in the flight's own frame: times after departure,

@@ -18,8 +18,8 @@
 
 #include "regbench/core/alignment.hpp"
 #include "regbench/core/sensor.hpp"
-#include "regbench/scenarios/experiment/montecarlo.hpp"
 #include "regbench/scenarios/io/recorded.hpp"
+#include "regbench/scenarios/solve/method_run.hpp"
 #include "regbench/scenarios/solve/window_parts.hpp"
 #include "regbench/scenarios/solve/windowed.hpp"
 

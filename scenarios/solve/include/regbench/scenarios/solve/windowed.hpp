@@ -49,7 +49,7 @@
 namespace regbench::scenarios {
 
 struct SolveRequest;  // solve.hpp, which holds a WindowOptions
-struct MethodSpec;    // montecarlo.hpp
+struct MethodSpec;    // method_run.hpp
 
 // The options of a windowed solve (regbench solve --window, Python solve(window=…)).
 struct WindowOptions {
