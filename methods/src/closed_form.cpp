@@ -216,18 +216,13 @@ class LinearMethod : public Method {
   LinearOptions o_;
 };
 
-Contrasts parse_pairs(const std::string& method, const std::string& v) {
-  if (v == "all") return Contrasts::kAllPairs;
-  if (v == "first") return Contrasts::kFirst;
-  throw InputError("", 0, method + ".pairs", "must be 'all' or 'first', not '" + v + "'");
-}
-
 std::unique_ptr<Method> make(Kind kind, const std::string& name, const nlohmann::json& json) {
   OptionReader r(name, json);
   LinearOptions o;
   const long it = r.integer("iterations", o.iterations, 1, 1000);
   o.iterations = static_cast<int>(it);
-  if (kind != Kind::kGls) o.pairs = parse_pairs(name, r.text("pairs", "all"));
+  if (kind != Kind::kGls)
+    o.pairs = r.choice<Contrasts>("pairs", "all", {{"all", Contrasts::kAllPairs}, {"first", Contrasts::kFirst}});
   if (kind == Kind::kRtqc) {
     const long w = r.integer("window", o.window, 1, 1e9);
     o.window = static_cast<int>(w);

@@ -508,33 +508,21 @@ std::unique_ptr<Method> make(const AlgorithmSpec& spec, const nlohmann::json& js
   const std::string name = spec.name;
   OptionReader r(name, json);
   NloptOptions o;
-  o.objective_name = r.text("objective", "paper");
-  if (o.objective_name == "paper") {
-    o.objective = ObjectiveKind::kPaper;
-  } else if (o.objective_name == "ls") {
-    o.objective = ObjectiveKind::kLs;
-  } else if (o.objective_name == "ml") {
-    o.objective = ObjectiveKind::kMl;
-  } else {
-    throw InputError("", 0, name + ".objective",
-                     "must be 'paper', 'ls' or 'ml', not '" + o.objective_name + "'");
-  }
+  const std::vector<std::pair<std::string, ObjectiveKind>> objectives = {
+      {"paper", ObjectiveKind::kPaper}, {"ls", ObjectiveKind::kLs}, {"ml", ObjectiveKind::kMl}};
+  const std::size_t objective = r.choice("objective", o.objective_name, {"paper", "ls", "ml"});
+  o.objective_name = objectives[objective].first;
+  o.objective = objectives[objective].second;
   const long pop = r.integer("population", 0, 0, 1e7);
   o.population = static_cast<int>(pop);
   o.polish = r.boolean("polish", false);
   o.polish_share = r.number("polish_share", o.polish_share, 0.0, 0.5);
   if (spec.algorithm == nlopt::G_MLSL_LDS) {
-    o.local_name = r.text("local", "bobyqa");
-    if (o.local_name == "bobyqa") {
-      o.local = nlopt::LN_BOBYQA;
-    } else if (o.local_name == "neldermead") {
-      o.local = nlopt::LN_NELDERMEAD;
-    } else if (o.local_name == "sbplx") {
-      o.local = nlopt::LN_SBPLX;
-    } else {
-      throw InputError("", 0, name + ".local",
-                       "must be 'bobyqa', 'neldermead' or 'sbplx', not '" + o.local_name + "'");
-    }
+    const std::vector<std::pair<std::string, nlopt::algorithm>> locals = {
+        {"bobyqa", nlopt::LN_BOBYQA}, {"neldermead", nlopt::LN_NELDERMEAD}, {"sbplx", nlopt::LN_SBPLX}};
+    const std::size_t local = r.choice("local", o.local_name, {"bobyqa", "neldermead", "sbplx"});
+    o.local_name = locals[local].first;
+    o.local = locals[local].second;
     o.local_xtol_rel = r.number("local_xtol_rel", o.local_xtol_rel, 0.0, 1.0);
   }
   o.max_epoch_evaluations = r.number("max_epoch_evaluations", o.max_epoch_evaluations, 0.0, 1e300);

@@ -320,9 +320,7 @@ class PagmoMethod : public Method {
 PagmoOptions read_common(OptionReader& r, Algo algo) {
   const std::string method = algo_name(algo);
   PagmoOptions o;
-  o.objective = r.text("objective", o.objective);
-  if (o.objective != "paper" && o.objective != "ls")
-    throw InputError("", 0, method + ".objective", "must be \"paper\" or \"ls\"");
+  o.objective = r.word("objective", o.objective, {"paper", "ls"});
   o.population = r.integer("population", o.population, 0, 1e6);
   // Below it pagmo cannot evolve at all: the bounds' centre would come back as an answer.
   if (o.population != 0 && o.population < minimum_population(algo))
@@ -334,14 +332,6 @@ PagmoOptions read_common(OptionReader& r, Algo algo) {
   return o;
 }
 
-void check_text(const std::string& method, const std::string& key, const std::string& v,
-                const std::vector<std::string>& allowed) {
-  if (std::find(allowed.begin(), allowed.end(), v) != allowed.end()) return;
-  std::string list;
-  for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
-  throw InputError("", 0, method + "." + key, "'" + v + "' is not one of " + list);
-}
-
 std::unique_ptr<Method> make_sga(const nlohmann::json& j) {
   const std::string n = "pagmo-sga";
   OptionReader r(n, j);
@@ -351,17 +341,14 @@ std::unique_ptr<Method> make_sga(const nlohmann::json& j) {
   o.m = r.number("m", o.m, 0, 1);
   o.param_m = r.number("param_m", o.param_m);
   o.param_s = r.integer("param_s", o.param_s, 1, 1e6);
-  o.crossover = r.text("crossover", o.crossover);
-  check_text(n, "crossover", o.crossover, {"exponential", "binomial", "single", "sbx"});
-  o.mutation = r.text("mutation", o.mutation);
-  check_text(n, "mutation", o.mutation, {"polynomial", "gaussian", "uniform"});
+  o.crossover = r.word("crossover", o.crossover, {"exponential", "binomial", "single", "sbx"});
+  o.mutation = r.word("mutation", o.mutation, {"polynomial", "gaussian", "uniform"});
   if (o.mutation == "polynomial") {
     OptionReader::require_range(n, "param_m", o.param_m, 1, 100);
   } else {
     OptionReader::require_range(n, "param_m", o.param_m, 0, 1);
   }
-  o.selection = r.text("selection", o.selection);
-  check_text(n, "selection", o.selection, {"tournament", "truncated"});
+  o.selection = r.word("selection", o.selection, {"tournament", "truncated"});
   r.finish();
   return std::make_unique<PagmoMethod>(Algo::kSga, o);
 }

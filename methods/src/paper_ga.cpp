@@ -808,14 +808,6 @@ std::string options_help(Variant variant) {
   return s.str();
 }
 
-std::string read_choice(OptionReader& r, const std::string& method, const std::string& key,
-                        const std::string& fallback, const std::string& a, const std::string& b) {
-  const std::string v = r.text(key, fallback);
-  if (v != a && v != b)
-    throw InputError(method + ": option '" + key + "' must be '" + a + "' or '" + b + "', not '" + v + "'");
-  return v;
-}
-
 std::unique_ptr<Method> make(const nlohmann::json& json, Variant variant) {
   const std::string name = variant_name(variant);
   OptionReader r(name, json);
@@ -829,9 +821,9 @@ std::unique_ptr<Method> make(const nlohmann::json& json, Variant variant) {
   o.mutation_probability = r.number("mutation_probability", o.mutation_probability, 0.0, 1.0);
   o.mutation_genes = integer("mutation_genes", o.mutation_genes, 0, 100000);
   o.elitism = integer("elitism", std::min(o.elitism, o.population - 1), 0, o.population - 1);
-  o.replacement = read_choice(r, name, "replacement", o.replacement, "offspring", "clone");
-  o.mutation_scope = read_choice(r, name, "mutation_scope", o.mutation_scope, "all", "offspring");
-  o.answer = read_choice(r, name, "answer", o.answer, "final", "best_ever");
+  o.replacement = r.word("replacement", o.replacement, {"offspring", "clone"});
+  o.mutation_scope = r.word("mutation_scope", o.mutation_scope, {"all", "offspring"});
+  o.answer = r.word("answer", o.answer, {"final", "best_ever"});
   o.digits.range = integer("digits_range", o.digits.range, 1, 15);
   o.digits.azimuth = integer("digits_azimuth", o.digits.azimuth, 1, 15);
   o.digits.elevation = integer("digits_elevation", o.digits.elevation, 1, 15);

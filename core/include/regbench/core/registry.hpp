@@ -89,6 +89,10 @@ class OptionReader {
     for (const auto& w : words) names.push_back(w.first);
     return words[choice(key, fallback, names)].second;
   }
+  // The same, for an option kept as its word: the word given (or `fallback`), one of `words`.
+  std::string word(const std::string& key, const std::string& fallback, const std::vector<std::string>& words) {
+    return words[choice(key, fallback, words)];
+  }
   // Throws if a key was given that was never read, or a number lies outside [lo, hi].
   void finish() const;
   static void require_range(const std::string& method, const std::string& key, double v, double lo,
