@@ -513,9 +513,9 @@ std::unique_ptr<Method> make(const AlgorithmSpec& spec, const nlohmann::json& js
   const std::size_t objective = r.choice("objective", o.objective_name, {"paper", "ls", "ml"});
   o.objective_name = objectives[objective].first;
   o.objective = objectives[objective].second;
-  const long pop = r.integer("population", 0, 0, 1e7);
+  const long pop = r.integer("population", o.population, 0, 1e7);
   o.population = static_cast<int>(pop);
-  o.polish = r.boolean("polish", false);
+  o.polish = r.boolean("polish", o.polish);
   o.polish_share = r.number("polish_share", o.polish_share, 0.0, 0.5);
   if (spec.algorithm == nlopt::G_MLSL_LDS) {
     const std::vector<std::pair<std::string, nlopt::algorithm>> locals = {
@@ -530,21 +530,38 @@ std::unique_ptr<Method> make(const AlgorithmSpec& spec, const nlohmann::json& js
   return std::make_unique<NloptGlobal>(spec, std::move(o));
 }
 
+// The options' help, each default taken from NloptOptions.
 std::string options_help(bool mlsl) {
-  std::string s =
-      "objective (paper): 'paper' = mean distance D of Eq. 13-15 (the GA's objective), 'ls' = "
-      "pairwise least squares, 'ml' = profile likelihood\n"
-      "population (0): population / initial points of CRS2, ISRES, ESCH, MLSL (0 = NLopt's "
-      "default)\n"
-      "polish (false): local BOBYQA from the global answer (on 'ls' when the objective is 'paper')\n"
-      "polish_share (0.2): share of the budget reserved for the polish (at most 0.5)\n" +
-      std::string(work_limit::kEpochEvaluationsHelp);
+  const NloptOptions d;
+  std::ostringstream s;
+  s << "objective (" << d.objective_name << "): 'paper' = mean distance D of Eq. 13-15 (the GA's objective), "
+       "'ls' = pairwise least squares, 'ml' = profile likelihood\n"
+    << "population (" << d.population << "): population / initial points of CRS2, ISRES, ESCH, MLSL (0 = "
+       "NLopt's default)\n"
+    << "polish (" << std::boolalpha << d.polish << "): local BOBYQA from the global answer (on 'ls' when the "
+       "objective is 'paper')\n"
+    << "polish_share (" << d.polish_share << "): share of the budget reserved for the polish (at most 0.5)\n"
+    << work_limit::kEpochEvaluationsHelp;
   if (mlsl) {
-    s +=
-        "\nlocal (bobyqa): MLSL's local optimiser, 'bobyqa', 'neldermead' or 'sbplx'\n"
-        "local_xtol_rel (1e-10): relative x tolerance of each local run";
+    s << "\nlocal (" << d.local_name << "): MLSL's local optimiser, 'bobyqa', 'neldermead' or 'sbplx'\n"
+      << "local_xtol_rel (" << d.local_xtol_rel << "): relative x tolerance of each local run";
   }
-  return s;
+  return s.str();
+}
+
+// The same for paper-objective-exact, from ExactOptions.
+std::string exact_options_help() {
+  const ExactOptions d;
+  std::ostringstream s;
+  s << "random_starts (" << d.random_starts << "): uniformly drawn starts after the gls answer and the "
+       "bounds' centre\n"
+    << "rounds (" << d.rounds << "): BOBYQA + Nelder-Mead rounds per start at most (stops when a round "
+       "does not lower D)\n"
+    << "xtol_rel (" << d.xtol_rel << "): relative x tolerance of each local run\n"
+    << "start_method (" << d.start_method << "): the consistent estimator whose answer is the first start "
+       "(gets a tenth of the budget), or 'none'\n"
+    << work_limit::kEpochEvaluationsHelp;
+  return s.str();
 }
 
 const AlgorithmSpec kDirectL{"nlopt-direct-l", nlopt::GN_DIRECT_L,
@@ -576,13 +593,7 @@ REGBENCH_REGISTER_METHOD(MethodInfo{
     "The exact minimiser of the paper's objective D (Eq. 13-15): multistart BOBYQA / Nelder-Mead "
     "from a consistent estimator's answer (gls), the bounds' centre and random points; the best "
     "point kept. The reference that splits a method's error into objective error and search error",
-    "random_starts (4): uniformly drawn starts after the gls answer and the bounds' centre\n"
-    "rounds (6): BOBYQA + Nelder-Mead rounds per start at most (stops when a round does not lower D)\n"
-    "xtol_rel (1e-12): relative x tolerance of each local run\n"
-    "start_method (gls): the consistent estimator whose answer is the first start (gets a tenth "
-    "of the budget), or 'none'\n" +
-        std::string(work_limit::kEpochEvaluationsHelp),
-    make_exact});
+    exact_options_help(), make_exact});
 
 REGBENCH_REGISTER_METHOD(MethodInfo{kDirectL.name, kDirectL.description, options_help(false),
                                     [](const nlohmann::json& o) { return make(kDirectL, o); }});
