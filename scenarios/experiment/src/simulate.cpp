@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
+#include <utility>
 
 #include <GeographicLib/Geocentric.hpp>
 #include <GeographicLib/LocalCartesian.hpp>
@@ -453,6 +455,139 @@ class BiasSummary {
   throw InputError(spec.file, line_of(spec.lines.get(), field), field,
                    "the trial produces more than " + num(max_plots) + " plots, the limit (--max-plots)");
 }
+
+// Stage 1: the biases and scan phases, sensor by sensor (each component's draw in turn, then the
+// phase), and each sensor's b(t) − b₀ from its own stream (bias_variation.hpp).
+void draw_biases(const ScenarioSpec& spec, Rng& rng, Simulation& sim) {
+  const int ns = static_cast<int>(spec.sensors.size());
+  sim.biases.resize(ns);
+  sim.scan_phase_s.resize(ns);
+  for (int i = 0; i < ns; ++i) {
+    const SensorSpec& s = spec.sensors[i];
+    for (BiasComponent c : kAllBiasComponents) {
+      const double v = draw(s.bias_of(c), rng);
+      sim.biases[i][c] = s.sensor.reference ? 0.0 : v;
+    }
+    if (spec.dimension == 2) sim.biases[i][BiasComponent::kElevation] = 0.0;
+    sim.scan_phase_s[i] = draw(s.scan_phase_s, rng);
+  }
+  sim.constant_biases = sim.biases;
+  for (int i = 0; i < ns; ++i)
+    sim.bias_tracks.push_back(
+        realise_bias_track(spec.sensors[i], i, sim.scan_phase_s[i], spec.duration_s, spec.dimension, sim.seed));
+}
+
+// The origin of the common frame: the spec's, else (WGS-84) the first sensor's site.
+Geodetic frame_origin(const ScenarioSpec& spec) {
+  if (spec.has_origin) return spec.origin;
+  return spec.frame == FrameKind::kWgs84 ? spec.sensors.front().sensor.site.geodetic : Geodetic{};
+}
+
+// Stage 2: the targets, group by group, numbered in that order.
+void draw_targets(const ScenarioSpec& spec, const Geodetic& origin, Rng& rng, Simulation& sim) {
+  int id = 0;
+  for (std::size_t gi = 0; gi < spec.targets.size(); ++gi) {
+    const TargetGroupSpec& g = spec.targets[gi];
+    for (int k = 0; k < g.count; ++k) {
+      TargetTruth t = draw_target(spec, g, rng);
+      t.id = id++;
+      t.group = static_cast<int>(gi);
+      t.dimension = spec.dimension;
+      t.wgs84 = spec.frame == FrameKind::kWgs84;
+      t.origin = origin;
+      sim.targets.push_back(std::move(t));
+    }
+  }
+}
+
+// What one sensor's scans share.
+struct SensorView {
+  const ScenarioSpec& spec;
+  const SensorSpec& sensor;
+  const SensorPlacement& placement;
+  const CommonFrame& frame;
+  int index = 0;
+};
+
+// One target seen by one scan at time t with bias b: its plot and the plot's truth, or nothing
+// (not detected, beyond the range, below the horizon, a non-positive range). The eight random
+// numbers are drawn first, whatever happens, so that the stream does not depend on the geometry.
+std::optional<std::pair<Plot, PlotTruth>> observe(const SensorView& v, const TargetTruth& tg, double t,
+                                                  const SensorBias& b, Rng& rng) {
+  const SensorSpec& s = v.sensor;
+  const int dim = v.spec.dimension;
+  const double u_detect = uniform01(rng);
+  const double u_outlier = uniform01(rng);
+  const double n_r = standard_normal(rng), n_a = standard_normal(rng), n_e = standard_normal(rng);
+  const double o_r = uniform01(rng), o_a = uniform01(rng), o_e = uniform01(rng);
+  if (!(u_detect < s.detection_probability)) return std::nullopt;
+  const Vec3 h = tg.horizontal_state(t);
+  if (v.frame.surely_beyond(h, v.placement.origin, s.max_range_m)) return std::nullopt;
+  const Vec3 x = v.frame.position(tg, h);
+  const SensorPlacement& pl = v.placement;
+  Vec3 local = pl.identity_rotation ? Vec3(x - pl.origin) : Vec3(pl.rotation.transpose() * (x - pl.origin));
+  if (dim == 2) local.z() = 0.0;
+  const Polar truth = enu_to_polar(local);
+  if (dim == 3 && truth.elevation_deg < 0.0) return std::nullopt;
+  if (truth.range_m > s.max_range_m) return std::nullopt;
+  Plot p;
+  p.sensor = v.index;
+  p.target = tg.id;
+  p.time_s = t + b.time_s();
+  const bool outlier = u_outlier < s.outliers.fraction;
+  // A range–azimuth–height sensor's third coordinate: the target's exact height (geodetic,
+  // GeographicLib, in WGS-84; the up coordinate in the flat frame) plus noise σ_h — not the
+  // model's sphere, so that a registration on these plots also carries the sphere's error.
+  const bool height = dim == 3 && s.sensor.measures_height();
+  if (height) {
+    const double h_true = v.spec.frame == FrameKind::kWgs84 ? v.frame.height(x) : x.z();
+    p.height_m = outlier ? h_true + (2.0 * o_e - 1.0) * s.outliers.height_m
+                         : h_true + s.sensor.sigma.height_m * n_e;
+  }
+  if (outlier) {
+    p.range_m = truth.range_m + (2.0 * o_r - 1.0) * s.outliers.range_m;
+    p.azimuth_deg = truth.azimuth_deg + (2.0 * o_a - 1.0) * s.outliers.azimuth_deg;
+    p.elevation_deg = dim == 3 ? truth.elevation_deg + (2.0 * o_e - 1.0) * s.outliers.elevation_deg : 0.0;
+  } else {
+    p.range_m = (1.0 + b.range_gain()) * truth.range_m + b.range_m() + s.sensor.sigma.range_m * n_r;
+    p.azimuth_deg = truth.azimuth_deg + b.azimuth_deg() + s.sensor.sigma.azimuth_deg * n_a;
+    p.elevation_deg =
+        dim == 3 ? truth.elevation_deg + b.elevation_deg() + s.sensor.sigma.elevation_deg * n_e : 0.0;
+    if (height) p.elevation_deg = 0.0;  // not measured
+  }
+  if (!(p.range_m > 0.0)) return std::nullopt;
+  p.azimuth_deg = wrap_deg_360(p.azimuth_deg);
+  p.elevation_deg = std::clamp(p.elevation_deg, -89.999, 89.999);
+  PlotTruth pt;
+  pt.time_s = t;
+  pt.position = x;
+  pt.polar = truth;
+  pt.outlier = outlier;
+  return std::make_pair(p, pt);
+}
+
+// Stage 3 for one sensor: its scans in [0, duration), each over the targets alive then, in id order.
+void scan_sensor(const SensorView& v, double max_plots, Rng& rng, BiasSummary& summary, Simulation& sim) {
+  const SensorSpec& s = v.sensor;
+  const BiasTrack& track = sim.bias_tracks[static_cast<std::size_t>(v.index)];
+  AliveTargets alive(sim.targets);
+  for (long k = 0;; ++k) {
+    const double t = sim.scan_phase_s[v.index] + static_cast<double>(k) * s.scan_period_s;
+    if (t >= v.spec.duration_s) break;  // scans in [0, duration)
+    SensorBias b = sim.constant_biases[static_cast<std::size_t>(v.index)];  // b(t) of this scan
+    if (track.any())
+      for (BiasComponent c : kAllBiasComponents) b[c] += track.at_scan(c, k, t);
+    for (const int id_alive : alive.at(t)) {
+      auto plot = observe(v, sim.targets[static_cast<std::size_t>(id_alive)], t, b, rng);
+      if (!plot) continue;
+      if (static_cast<double>(sim.dataset.plots.size()) >= max_plots) refuse_plots(v.spec, max_plots);
+      sim.dataset.plots.push_back(plot->first);
+      if (track.any()) summary.add(v.index, b);
+      sim.truth.push_back(plot->second);
+    }
+  }
+}
+
 }  // namespace
 
 Simulation simulate(const ScenarioSpec& spec, std::uint64_t trial_seed, double max_plots) {
@@ -462,114 +597,15 @@ Simulation simulate(const ScenarioSpec& spec, std::uint64_t trial_seed, double m
   sim.seed = trial_seed;
   sim.dataset = dataset_skeleton(spec);
   Rng rng(trial_seed);
-  const int ns = static_cast<int>(spec.sensors.size());
-  const int dim = spec.dimension;
-
-  // 1. Biases and scan phases, sensor by sensor.
-  sim.biases.resize(ns);
-  sim.scan_phase_s.resize(ns);
-  for (int i = 0; i < ns; ++i) {
-    const SensorSpec& s = spec.sensors[i];
-    for (BiasComponent c : kAllBiasComponents) {
-      const double v = draw(s.bias_of(c), rng);
-      sim.biases[i][c] = s.sensor.reference ? 0.0 : v;
-    }
-    if (dim == 2) sim.biases[i][BiasComponent::kElevation] = 0.0;
-    sim.scan_phase_s[i] = draw(s.scan_phase_s, rng);
-  }
-  sim.constant_biases = sim.biases;
-  for (int i = 0; i < ns; ++i)
-    sim.bias_tracks.push_back(
-        realise_bias_track(spec.sensors[i], i, sim.scan_phase_s[i], spec.duration_s, dim, trial_seed));
+  draw_biases(spec, rng, sim);
   BiasSummary summary(sim.constant_biases);
-
-  // 2. Targets.
-  const Geodetic origin = spec.has_origin ? spec.origin
-                          : (spec.frame == FrameKind::kWgs84 ? spec.sensors.front().sensor.site.geodetic
-                                                             : Geodetic{});
-  int id = 0;
-  for (std::size_t gi = 0; gi < spec.targets.size(); ++gi) {
-    const TargetGroupSpec& g = spec.targets[gi];
-    for (int k = 0; k < g.count; ++k) {
-      TargetTruth t = draw_target(spec, g, rng);
-      t.id = id++;
-      t.group = static_cast<int>(gi);
-      t.dimension = dim;
-      t.wgs84 = spec.frame == FrameKind::kWgs84;
-      t.origin = origin;
-      sim.targets.push_back(std::move(t));
-    }
-  }
-
-  // 3. Plots, sensor by sensor, scan by scan, target by target.
+  const Geodetic origin = frame_origin(spec);
+  draw_targets(spec, origin, rng, sim);
+  // Plots, sensor by sensor, scan by scan, target by target.
   const std::vector<SensorPlacement> placements = sim.dataset.placements();
   const CommonFrame frame(origin, spec.frame == FrameKind::kWgs84);
-  for (int i = 0; i < ns; ++i) {
-    const SensorSpec& s = spec.sensors[i];
-    const SensorPlacement& pl = placements[i];
-    const BiasTrack& track = sim.bias_tracks[static_cast<std::size_t>(i)];
-    AliveTargets alive(sim.targets);
-    for (long k = 0;; ++k) {
-      const double t = sim.scan_phase_s[i] + static_cast<double>(k) * s.scan_period_s;
-      if (t >= spec.duration_s) break;  // scans in [0, duration)
-      SensorBias b = sim.constant_biases[static_cast<std::size_t>(i)];  // b(t) of this scan
-      if (track.any())
-        for (BiasComponent c : kAllBiasComponents) b[c] += track.at_scan(c, k, t);
-      for (const int id_alive : alive.at(t)) {
-        const TargetTruth& tg = sim.targets[static_cast<std::size_t>(id_alive)];
-        const double u_detect = uniform01(rng);
-        const double u_outlier = uniform01(rng);
-        const double n_r = standard_normal(rng), n_a = standard_normal(rng), n_e = standard_normal(rng);
-        const double o_r = uniform01(rng), o_a = uniform01(rng), o_e = uniform01(rng);
-        if (!(u_detect < s.detection_probability)) continue;
-        const Vec3 h = tg.horizontal_state(t);
-        if (frame.surely_beyond(h, pl.origin, s.max_range_m)) continue;
-        const Vec3 x = frame.position(tg, h);
-        Vec3 local = pl.identity_rotation ? Vec3(x - pl.origin) : Vec3(pl.rotation.transpose() * (x - pl.origin));
-        if (dim == 2) local.z() = 0.0;
-        const Polar truth = enu_to_polar(local);
-        if (dim == 3 && truth.elevation_deg < 0.0) continue;
-        if (truth.range_m > s.max_range_m) continue;
-        Plot p;
-        p.sensor = i;
-        p.target = tg.id;
-        p.time_s = t + b.time_s();
-        const bool outlier = u_outlier < s.outliers.fraction;
-        // A range–azimuth–height sensor's third coordinate: the target's exact height (geodetic,
-        // GeographicLib, in WGS-84; the up coordinate in the flat frame) plus noise σ_h — not the
-        // model's sphere, so that a registration on these plots also carries the sphere's error.
-        const bool height = dim == 3 && s.sensor.measures_height();
-        if (height) {
-          const double h_true = spec.frame == FrameKind::kWgs84 ? frame.height(x) : x.z();
-          p.height_m = outlier ? h_true + (2.0 * o_e - 1.0) * s.outliers.height_m
-                               : h_true + s.sensor.sigma.height_m * n_e;
-        }
-        if (outlier) {
-          p.range_m = truth.range_m + (2.0 * o_r - 1.0) * s.outliers.range_m;
-          p.azimuth_deg = truth.azimuth_deg + (2.0 * o_a - 1.0) * s.outliers.azimuth_deg;
-          p.elevation_deg = dim == 3 ? truth.elevation_deg + (2.0 * o_e - 1.0) * s.outliers.elevation_deg : 0.0;
-        } else {
-          p.range_m = (1.0 + b.range_gain()) * truth.range_m + b.range_m() + s.sensor.sigma.range_m * n_r;
-          p.azimuth_deg = truth.azimuth_deg + b.azimuth_deg() + s.sensor.sigma.azimuth_deg * n_a;
-          p.elevation_deg =
-              dim == 3 ? truth.elevation_deg + b.elevation_deg() + s.sensor.sigma.elevation_deg * n_e : 0.0;
-          if (height) p.elevation_deg = 0.0;  // not measured
-        }
-        if (!(p.range_m > 0.0)) continue;
-        p.azimuth_deg = wrap_deg_360(p.azimuth_deg);
-        p.elevation_deg = std::clamp(p.elevation_deg, -89.999, 89.999);
-        if (static_cast<double>(sim.dataset.plots.size()) >= max_plots) refuse_plots(spec, max_plots);
-        sim.dataset.plots.push_back(p);
-        if (track.any()) summary.add(i, b);
-        PlotTruth pt;
-        pt.time_s = t;
-        pt.position = x;
-        pt.polar = truth;
-        pt.outlier = outlier;
-        sim.truth.push_back(pt);
-      }
-    }
-  }
+  for (int i = 0; i < static_cast<int>(spec.sensors.size()); ++i)
+    scan_sensor({spec, spec.sensors[i], placements[i], frame, i}, max_plots, rng, summary, sim);
   summary.finish(sim);
   return sim;
 }
