@@ -16,6 +16,7 @@
 #include "regbench/scenarios/io/json_fields.hpp"
 #include "regbench/scenarios/experiment/montecarlo.hpp"
 #include "regbench/scenarios/io/output_paths.hpp"
+#include "regbench/scenarios/experiment/trial_columns.hpp"
 
 namespace regbench::scenarios {
 
@@ -98,8 +99,8 @@ std::map<std::pair<std::string, long>, double> seconds_per_evaluation(const std:
 std::map<std::string, std::string> methods_without_incumbent(const std::string& trace_path) {
   std::map<std::string, std::string> out;
   CsvReader in(trace_path);
-  const int cg = in.require_column("grid_point"), ct = in.require_column("trial"),
-            cm = in.require_column("method"), cf = in.require_column("objective");
+  const int cg = in.require_column(columns::kGridPoint), ct = in.require_column(columns::kTrial),
+            cm = in.require_column(columns::kMethod), cf = in.require_column(columns::kObjective);
   std::string last_key;
   double last = 0.0;
   bool have = false;
@@ -206,9 +207,9 @@ IohSummary write_ioh(const std::string& run_dir, const std::string& ioh_dir, boo
   };
 
   CsvReader in(trace_path);
-  const int cg = in.require_column("grid_point"), ct = in.require_column("trial"),
-            cm = in.require_column("method"), ce = in.require_column("evaluations"),
-            cf = in.require_column("objective"), cy = in.require_column("obs_norm_error");
+  const int cg = in.require_column(columns::kGridPoint), ct = in.require_column(columns::kTrial),
+            cm = in.require_column(columns::kMethod), ce = in.require_column(columns::kEvaluations),
+            cf = in.require_column(columns::kObjective), cy = in.require_column(columns::kObsNormError);
   std::vector<std::string> row;
   while (in.next(row)) {
     const auto it = method_index.find(row[cm]);

@@ -15,6 +15,7 @@
 #include "regbench/scenarios/io/json_fields.hpp"
 #include "regbench/scenarios/experiment/montecarlo.hpp"
 #include "regbench/scenarios/experiment/simulate.hpp"
+#include "regbench/scenarios/experiment/trial_columns.hpp"
 
 namespace regbench::scenarios {
 
@@ -69,13 +70,13 @@ void read_run(const std::string& dir, RunTables& t) {
   const std::string path = path_in(dir, "trials.csv");
   if (!fs::exists(path)) throw InputError(path, 0, "", "missing: not a finished run directory");
   CsvReader in(path);
-  const int cg = in.require_column("grid_point"), cs = in.require_column("seed"),
-            cm = in.require_column("method"), cst = in.require_column("status"),
-            cn = in.require_column("obs_norm_error");
+  const int cg = in.require_column(columns::kGridPoint), cs = in.require_column(columns::kSeed),
+            cm = in.require_column(columns::kMethod), cst = in.require_column(columns::kStatus),
+            cn = in.require_column(columns::kObsNormError);
   std::vector<int> cerr, ctrue;
   for (const auto& p : params) {
-    cerr.push_back(in.require_column("err_" + p));
-    ctrue.push_back(in.require_column("true_" + p));
+    cerr.push_back(in.require_column(columns::kErr + p));
+    ctrue.push_back(in.require_column(columns::kTrue + p));
   }
   // A label already taken by an earlier directory is this directory's method as label@DIR (the
   // same method in two runs, e.g. with other options, compares too).
@@ -92,7 +93,7 @@ void read_run(const std::string& dir, RunTables& t) {
     const std::string& method = lit->second;
     const auto git = grid_of_index.find(parse_long_cell(row[cg]));
     if (git == grid_of_index.end())
-      throw InputError(path, in.record_line(), "grid_point", "not a grid point of " + run_path);
+      throw InputError(path, in.record_line(), columns::kGridPoint, "not a grid point of " + run_path);
     const std::string& seed_text = row[cs];
     std::uint64_t seed = 0;
     try {
@@ -110,7 +111,7 @@ void read_run(const std::string& dir, RunTables& t) {
       trial.grid = git->second;
       trial.truth = truth;
     } else if (trial.grid != git->second || trial.truth != truth) {
-      throw InputError(path, in.record_line(), "true_" + params.front(),
+      throw InputError(path, in.record_line(), columns::kTrue + params.front(),
                        "seed " + seed_text + " has other true biases (or grid point) than in an earlier "
                        "run: the runs are not of the same trials");
     }

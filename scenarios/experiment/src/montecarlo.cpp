@@ -27,6 +27,7 @@
 #include "regbench/scenarios/io/recorded.hpp"
 #include "regbench/scenarios/experiment/report.hpp"
 #include "regbench/scenarios/experiment/truth_bound.hpp"
+#include "regbench/scenarios/experiment/trial_columns.hpp"
 
 namespace regbench::scenarios {
 
@@ -48,13 +49,15 @@ std::string path_in(const std::string& dir, const char* name) { return (fs::path
 
 // Fixed columns of trials.csv, before the per-parameter ones.
 const std::vector<std::string>& fixed_trial_columns() {
-  static const std::vector<std::string> c = {
-      "grid_point", "trial", "seed", "method", "status", "termination", "evaluations", "wall_s",
-      "objective", "rank", "full_rank", "condition", "norm_error", "obs_norm_error",
-      "residual_rms_before_m", "residual_rms_after_m", "residual_rms_truth_m", "pair_epochs",
-      "before_range_mean_m", "before_range_rms_m", "before_azimuth_mean_deg",
-      "before_azimuth_rms_deg", "after_range_mean_m", "after_range_rms_m", "after_azimuth_mean_deg",
-      "after_azimuth_rms_deg"};
+  using namespace columns;
+  static const std::vector<std::string> c = [] {
+    std::vector<std::string> v = {kGridPoint, kTrial, kSeed, kMethod, kStatus, kTermination, kEvaluations,
+                                  kWallS, kObjective, kRank, kFullRank, kCondition, kNormError, kObsNormError,
+                                  kResidualRmsBefore, kResidualRmsAfter, kResidualRmsTruth, kPairEpochs};
+    for (const char* stage : kPairStages)
+      for (const char* figure : kPairFigures) v.push_back(std::string(stage) + "_" + figure);
+    return v;
+  }();
   return c;
 }
 
@@ -246,8 +249,8 @@ void index_file(JobIndex& index, std::size_t file, const std::string& path, bool
   CsvReader in(path, tolerate_truncated_tail);
   if (in.header() != columns)
     throw InputError(path, 1, "", "columns differ from this run's (another version or experiment)");
-  const int cg = in.require_column("grid_point"), ct = in.require_column("trial"),
-            cm = in.require_column("method");
+  const int cg = in.require_column(columns::kGridPoint), ct = in.require_column(columns::kTrial),
+            cm = in.require_column(columns::kMethod);
   std::map<std::string, std::size_t> label_index;
   for (std::size_t i = 0; i < labels.size(); ++i) label_index[labels[i]] = i;
   std::vector<std::string> row;
@@ -467,25 +470,26 @@ double normalised_error(const std::vector<double>& error, const std::vector<doub
 std::vector<std::string> trial_columns(const BiasLayout& layout, bool varying, bool windowed) {
   std::vector<std::string> c = fixed_trial_columns();
   for (const auto& p : layout.parameters())
-    for (const char* pre : {"true_", "est_", "err_", "obs_err_", "crlb_sigma_", "epoch_crlb_sigma_", "sd_"})
+    for (const char* pre : {columns::kTrue, columns::kEst, columns::kErr, columns::kObsErr, columns::kCrlbSigma,
+                            columns::kEpochCrlbSigma, columns::kSd})
       c.push_back(pre + p.name);
   if (varying)
     for (const auto& p : layout.parameters())
-      for (const char* pre : {"true_min_", "true_max_"}) c.push_back(pre + p.name);
+      for (const char* pre : {columns::kTrueMin, columns::kTrueMax}) c.push_back(pre + p.name);
   if (windowed) c.insert(c.end(), window_test_columns().begin(), window_test_columns().end());
-  c.push_back("message");
+  c.push_back(columns::kMessage);
   return c;
 }
 
 std::vector<std::string> trace_columns(const BiasLayout& layout) {
-  std::vector<std::string> c = {"grid_point", "trial", "method", "evaluations", "objective",
-                                "norm_error", "obs_norm_error"};
-  for (const auto& p : layout.parameters()) c.push_back("err_" + p.name);
+  using namespace columns;
+  std::vector<std::string> c = {kGridPoint, kTrial, kMethod, kEvaluations, kObjective, kNormError, kObsNormError};
+  for (const auto& p : layout.parameters()) c.push_back(kErr + p.name);
   return c;
 }
 
 const std::vector<std::string>& timing_columns() {
-  static const std::vector<std::string> c = {"wall_s"};
+  static const std::vector<std::string> c = {columns::kWallS};
   return c;
 }
 
@@ -493,149 +497,195 @@ bool bias_varies(const std::vector<GridPoint>& grid) {
   return std::any_of(grid.begin(), grid.end(), [](const GridPoint& g) { return g.spec.has_bias_variation(); });
 }
 
+namespace {
+
+// Everything of a trial that does not depend on the method; NaN where the trial could not be set
+// up (`error` says why, and `problem` is empty).
+struct TrialSetup {
+  std::optional<Problem> problem;
+  std::string error;
+  // crlb: the raw-plot bound under the simulated motion; epoch_crlb: the epoch model's figure.
+  std::vector<double> truth, crlb, epoch_crlb, scales;
+  std::vector<double> truth_min, truth_max;  // of b(t), when it varies
+  std::optional<Observability> obs;
+  double rms_before = kNaN, rms_truth = kNaN;
+  PairFigures before;
+};
+
+// Stage 1 of a job: simulate the trial, build its Problem and score the truth (the bounds, the
+// residuals before registration and at the true biases).
+TrialSetup set_up_trial(const GridPoint& point, std::uint64_t seed, const RunConfig& config, int np, bool varying) {
+  TrialSetup t;
+  const std::vector<double> nan_params(static_cast<std::size_t>(np), kNaN);
+  t.truth = t.crlb = t.epoch_crlb = t.truth_min = t.truth_max = nan_params;
+  try {
+    Simulation sim = simulate(point.spec, seed, config.max_plots);
+    t.problem.emplace(std::move(sim.dataset), point.spec.alignment);
+    const Problem& problem = *t.problem;
+    t.truth = problem.layout().to_params(sim.biases);
+    if (varying) {
+      t.truth_min = problem.layout().to_params(sim.biases_vary() ? sim.bias_min : sim.biases);
+      t.truth_max = problem.layout().to_params(sim.biases_vary() ? sim.bias_max : sim.biases);
+    }
+    t.obs = truth_raw_plot_bound(problem, sim).information;
+    t.crlb = t.obs->crlb_sigma;
+    t.epoch_crlb = analyse_observability(problem, sim.biases).crlb_sigma;
+    t.scales = error_scales(problem, t.crlb);
+    const Biases zero(static_cast<std::size_t>(problem.num_sensors()));
+    t.rms_before = residual_rms(problem, zero);
+    t.rms_truth = residual_rms(problem, sim.biases);
+    if (problem.num_sensors() >= 2) t.before = pair_figures(problem, zero, 0, 1);
+  } catch (const std::exception& e) {
+    t.problem.reset();
+    t.error = std::string("trial set-up failed: ") + e.what();
+  }
+  return t;
+}
+
+// A method's answer against the truth; NaN unless the method succeeded.
+struct MethodScore {
+  std::vector<double> est, err, oerr, sd;
+  double norm = kNaN, onorm = kNaN, rms_after = kNaN;
+  PairFigures after;
+  bool have_after = false;
+};
+
+// Stage 2 of a job, per method: the errors (all, and on the observable subspace), the residuals
+// after registration, the pair figures and the method's own σ.
+MethodScore score_method(const TrialSetup& t, const MethodRun& run, int np) {
+  const std::vector<double> nan_params(static_cast<std::size_t>(np), kNaN);
+  MethodScore s;
+  s.est = run.ok ? run.result.params : nan_params;
+  s.err = s.oerr = s.sd = nan_params;
+  if (!run.ok) return s;
+  const Result& r = run.result;
+  const Problem& problem = *t.problem;
+  s.err = parameter_error(s.est, t.truth);
+  s.oerr = observable_error(*t.obs, s.err);
+  s.norm = normalised_error(s.err, t.scales);
+  s.onorm = normalised_error(s.oerr, t.scales);
+  s.rms_after = residual_rms(problem, r.biases);
+  if (problem.num_sensors() >= 2) {
+    s.after = pair_figures(problem, r.biases, 0, 1);
+    s.have_after = true;
+  }
+  if (r.covariance && r.covariance->rows() == np && r.covariance->cols() == np) {
+    const std::vector<double> sd = covariance_sigmas(*r.covariance);  // NaN where unknown
+    for (int k = 0; k < np; ++k) s.sd[k] = sd[static_cast<std::size_t>(k)];
+  }
+  return s;
+}
+
+// Stage 3, per method: its trials.csv row (the columns of trial_columns, in order).
+std::string trial_row(const GridPoint& point, int trial, std::uint64_t seed, const TrialSetup& t,
+                      const MethodRun& run, const MethodScore& s, bool varying,
+                      const std::optional<WindowTests>& window) {
+  const int np = static_cast<int>(s.est.size());
+  const bool ok = run.ok;
+  const Result& r = run.result;
+  const bool have_problem = t.problem.has_value();
+  const std::optional<Observability>& obs = t.obs;
+  std::vector<std::string> row;
+  row.reserve(fixed_trial_columns().size() + static_cast<std::size_t>(7 * np) + 1);
+  auto num = [&](double v) { row.push_back(cell(v)); };
+  row.push_back(cell(point.index));
+  row.push_back(cell(trial));
+  row.push_back(cell(seed));
+  row.push_back(run.label);
+  row.push_back(ok ? "ok" : "error");
+  row.push_back(termination_name(ok ? r.termination : Termination::kFailed));
+  row.push_back(cell(ok ? r.evaluations : 0L));
+  num(run.wall_s);
+  num(ok ? r.objective : kNaN);
+  row.push_back(obs ? cell(obs->rank) : "nan");
+  row.push_back(obs ? cell(obs->full_rank) : "nan");
+  num(obs ? obs->condition : kNaN);
+  num(s.norm);
+  num(s.onorm);
+  num(t.rms_before);
+  num(s.rms_after);
+  num(t.rms_truth);
+  row.push_back(cell(t.before.epochs));
+  num(have_problem ? t.before.range_mean_m : kNaN);
+  num(have_problem ? t.before.range_rms_m : kNaN);
+  num(have_problem ? t.before.azimuth_mean_deg : kNaN);
+  num(have_problem ? t.before.azimuth_rms_deg : kNaN);
+  num(s.have_after ? s.after.range_mean_m : kNaN);
+  num(s.have_after ? s.after.range_rms_m : kNaN);
+  num(s.have_after ? s.after.azimuth_mean_deg : kNaN);
+  num(s.have_after ? s.after.azimuth_rms_deg : kNaN);
+  for (int k = 0; k < np; ++k) {
+    num(t.truth[k]);
+    num(s.est[k]);
+    num(s.err[k]);
+    num(s.oerr[k]);
+    num(t.crlb[k]);
+    num(t.epoch_crlb[k]);
+    num(s.sd[k]);
+  }
+  if (varying)
+    for (int k = 0; k < np; ++k) {
+      num(t.truth_min[k]);
+      num(t.truth_max[k]);
+    }
+  std::string msg = r.message;
+  if (window) {
+    for (double v : window->values) num(v);
+    if (!window->note.empty()) msg += (msg.empty() ? "" : "; ") + window->note;
+  }
+  std::replace(msg.begin(), msg.end(), '\n', ' ');
+  row.push_back(msg);
+  return csv_line(row);
+}
+
+// Stage 3, per successful method: its trace.csv rows, in order of evaluations (stable), as the
+// finished trace.csv promises.
+std::string trace_rows(const GridPoint& point, int trial, const TrialSetup& t, const MethodRun& run, int np) {
+  std::string out;
+  std::vector<const TracePoint*> trace;
+  for (const TracePoint& tp : run.result.trace) trace.push_back(&tp);
+  std::stable_sort(trace.begin(), trace.end(), [](const TracePoint* a, const TracePoint* b) {
+    return a->evaluations < b->evaluations;
+  });
+  for (const TracePoint* in_order : trace) {
+    const TracePoint& tp = *in_order;
+    if (static_cast<int>(tp.params.size()) != np) continue;
+    const auto te = parameter_error(tp.params, t.truth);
+    const auto to = observable_error(*t.obs, te);
+    std::vector<std::string> row = {cell(point.index), cell(trial), run.label, cell(tp.evaluations),
+                                    cell(tp.objective), cell(normalised_error(te, t.scales)),
+                                    cell(normalised_error(to, t.scales))};
+    for (double e : te) row.push_back(cell(e));
+    out += csv_line(row);
+  }
+  return out;
+}
+
+}  // namespace
+
 JobRows run_job(const GridPoint& point, int trial, const RunConfig& config, const BiasLayout& layout,
                 bool varying) {
   JobRows out;
   const std::uint64_t seed =
       derive_seed(config.seed, static_cast<std::uint64_t>(point.index), static_cast<std::uint64_t>(trial));
   const int np = layout.size();
-  const std::vector<double> nan_params(static_cast<std::size_t>(np), kNaN);
-
-  // Everything that does not depend on the method; stays NaN when the trial cannot be set up.
-  std::optional<Problem> problem;
-  std::string setup_error;
-  // crlb: the raw-plot bound under the simulated motion; epoch_crlb: the epoch model's figure.
-  std::vector<double> truth = nan_params, crlb = nan_params, epoch_crlb = nan_params, scales;
-  std::vector<double> truth_min = nan_params, truth_max = nan_params;  // of b(t), when it varies
-  std::optional<Observability> obs;
-  double rms_before = kNaN, rms_truth = kNaN;
-  PairFigures before;
-  try {
-    Simulation sim = simulate(point.spec, seed, config.max_plots);
-    problem.emplace(std::move(sim.dataset), point.spec.alignment);
-    truth = problem->layout().to_params(sim.biases);
-    if (varying) {
-      truth_min = problem->layout().to_params(sim.biases_vary() ? sim.bias_min : sim.biases);
-      truth_max = problem->layout().to_params(sim.biases_vary() ? sim.bias_max : sim.biases);
-    }
-    obs = truth_raw_plot_bound(*problem, sim).information;
-    crlb = obs->crlb_sigma;
-    epoch_crlb = analyse_observability(*problem, sim.biases).crlb_sigma;
-    scales = error_scales(*problem, crlb);
-    const Biases zero(static_cast<std::size_t>(problem->num_sensors()));
-    rms_before = residual_rms(*problem, zero);
-    rms_truth = residual_rms(*problem, sim.biases);
-    if (problem->num_sensors() >= 2) before = pair_figures(*problem, zero, 0, 1);
-  } catch (const std::exception& e) {
-    problem.reset();
-    setup_error = std::string("trial set-up failed: ") + e.what();
-  }
-
+  const TrialSetup setup = set_up_trial(point, seed, config, np, varying);
   for (const MethodSpec& m : config.methods) {
-    std::vector<std::string> row;
-    row.reserve(fixed_trial_columns().size() + static_cast<std::size_t>(7 * np) + 1);
     MethodRun run;
     run.label = m.id();
-    if (problem) {
-      run = run_method(*problem, m, config.max_evaluations, seed, 1, &*obs);
+    if (setup.problem) {
+      run = run_method(*setup.problem, m, config.max_evaluations, seed, 1, &*setup.obs);
     } else {
-      run.result.message = setup_error;
+      run.result.message = setup.error;
     }
-    const bool ok = run.ok;
-    const Result& r = run.result;
-    std::vector<double> est = ok ? r.params : nan_params;
-    std::vector<double> err = nan_params, oerr = nan_params, sd = nan_params;
-    double norm = kNaN, onorm = kNaN, rms_after = kNaN;
-    PairFigures after;
-    bool have_after = false;
-    if (ok) {
-      err = parameter_error(est, truth);
-      oerr = observable_error(*obs, err);
-      norm = normalised_error(err, scales);
-      onorm = normalised_error(oerr, scales);
-      rms_after = residual_rms(*problem, r.biases);
-      if (problem->num_sensors() >= 2) {
-        after = pair_figures(*problem, r.biases, 0, 1);
-        have_after = true;
-      }
-      if (r.covariance && r.covariance->rows() == np && r.covariance->cols() == np) {
-        const std::vector<double> s = covariance_sigmas(*r.covariance);  // NaN where unknown
-        for (int k = 0; k < np; ++k) sd[k] = s[static_cast<std::size_t>(k)];
-      }
-    }
-    if (!ok) ++out.failures;
-    auto num = [&](double v) { row.push_back(cell(v)); };
-    row.push_back(cell(point.index));
-    row.push_back(cell(trial));
-    row.push_back(cell(seed));
-    row.push_back(run.label);
-    row.push_back(ok ? "ok" : "error");
-    row.push_back(termination_name(ok ? r.termination : Termination::kFailed));
-    row.push_back(cell(ok ? r.evaluations : 0L));
-    num(run.wall_s);
-    num(ok ? r.objective : kNaN);
-    row.push_back(obs ? cell(obs->rank) : "nan");
-    row.push_back(obs ? cell(obs->full_rank) : "nan");
-    num(obs ? obs->condition : kNaN);
-    num(norm);
-    num(onorm);
-    num(rms_before);
-    num(rms_after);
-    num(rms_truth);
-    row.push_back(cell(before.epochs));
-    num(problem ? before.range_mean_m : kNaN);
-    num(problem ? before.range_rms_m : kNaN);
-    num(problem ? before.azimuth_mean_deg : kNaN);
-    num(problem ? before.azimuth_rms_deg : kNaN);
-    num(have_after ? after.range_mean_m : kNaN);
-    num(have_after ? after.range_rms_m : kNaN);
-    num(have_after ? after.azimuth_mean_deg : kNaN);
-    num(have_after ? after.azimuth_rms_deg : kNaN);
-    for (int k = 0; k < np; ++k) {
-      num(truth[k]);
-      num(est[k]);
-      num(err[k]);
-      num(oerr[k]);
-      num(crlb[k]);
-      num(epoch_crlb[k]);
-      num(sd[k]);
-    }
-    if (varying)
-      for (int k = 0; k < np; ++k) {
-        num(truth_min[k]);
-        num(truth_max[k]);
-      }
-    std::string msg = r.message;
-    if (config.window) {
-      const WindowTests tests = problem ? window_tests(problem->dataset(), m, point.spec.alignment, *config.window,
-                                                       config.max_evaluations, seed)
-                                        : WindowTests{std::vector<double>(window_test_columns().size(), kNaN), ""};
-      for (double v : tests.values) num(v);
-      if (!tests.note.empty()) msg += (msg.empty() ? "" : "; ") + tests.note;
-    }
-    std::replace(msg.begin(), msg.end(), '\n', ' ');
-    row.push_back(msg);
-    out.trials += csv_line(row);
-
-    if (ok) {
-      // In order of evaluations (stable), as the finished trace.csv promises.
-      std::vector<const TracePoint*> trace;
-      for (const TracePoint& tp : r.trace) trace.push_back(&tp);
-      std::stable_sort(trace.begin(), trace.end(), [](const TracePoint* a, const TracePoint* b) {
-        return a->evaluations < b->evaluations;
-      });
-      for (const TracePoint* in_order : trace) {
-        const TracePoint& tp = *in_order;
-        if (static_cast<int>(tp.params.size()) != np) continue;
-        const auto te = parameter_error(tp.params, truth);
-        const auto to = observable_error(*obs, te);
-        std::vector<std::string> t = {cell(point.index), cell(trial), run.label, cell(tp.evaluations),
-                                      cell(tp.objective), cell(normalised_error(te, scales)),
-                                      cell(normalised_error(to, scales))};
-        for (double e : te) t.push_back(cell(e));
-        out.trace += csv_line(t);
-      }
-    }
+    if (!run.ok) ++out.failures;
+    std::optional<WindowTests> window;
+    if (config.window)
+      window = setup.problem ? window_tests(setup.problem->dataset(), m, point.spec.alignment, *config.window,
+                                            config.max_evaluations, seed)
+                             : WindowTests{std::vector<double>(window_test_columns().size(), kNaN), ""};
+    out.trials += trial_row(point, trial, seed, setup, run, score_method(setup, run, np), varying, window);
+    if (run.ok) out.trace += trace_rows(point, trial, setup, run, np);
   }
   return out;
 }

@@ -12,6 +12,7 @@
 #include "regbench/core/method.hpp"
 #include "regbench/scenarios/io/json_fields.hpp"
 #include "regbench/scenarios/experiment/simulate.hpp"
+#include "regbench/scenarios/experiment/trial_columns.hpp"
 
 namespace regbench::scenarios {
 
@@ -249,12 +250,12 @@ nlohmann::json summarise(const std::string& trials_csv, const std::string& trace
   // The columns kept per trial.
   std::vector<std::string> sample_names;
   for (const auto& p : params)
-    for (const char* pre : {"err_", "sd_"}) sample_names.push_back(pre + p);
-  for (const char* c : {"norm_error", "obs_norm_error", "residual_rms_before_m", "residual_rms_after_m",
-                        "residual_rms_truth_m", "wall_s", "evaluations"})
+    for (const char* pre : {columns::kErr, columns::kSd}) sample_names.push_back(pre + p);
+  for (const char* c : {columns::kNormError, columns::kObsNormError, columns::kResidualRmsBefore,
+                        columns::kResidualRmsAfter, columns::kResidualRmsTruth, columns::kWallS, columns::kEvaluations})
     sample_names.push_back(c);
-  for (const char* stage : {"before", "after"})
-    for (const char* f : {"range_mean_m", "range_rms_m", "azimuth_mean_deg", "azimuth_rms_deg"})
+  for (const char* stage : columns::kPairStages)
+    for (const char* f : columns::kPairFigures)
       sample_names.push_back(std::string(stage) + "_" + f);
   std::map<std::string, std::size_t> sample_index;
   for (std::size_t k = 0; k < sample_names.size(); ++k) sample_index[sample_names[k]] = k;
@@ -262,15 +263,15 @@ nlohmann::json summarise(const std::string& trials_csv, const std::string& trace
   std::map<std::pair<long, std::string>, MethodSamples> groups;
   {
     CsvReader in(trials_csv);
-    const int cg = in.require_column("grid_point"), ct = in.require_column("trial"),
-              cm = in.require_column("method"), cs = in.require_column("status"),
-              cc = in.require_column("termination"), cf = in.require_column("full_rank");
+    const int cg = in.require_column(columns::kGridPoint), ct = in.require_column(columns::kTrial),
+              cm = in.require_column(columns::kMethod), cs = in.require_column(columns::kStatus),
+              cc = in.require_column(columns::kTermination), cf = in.require_column(columns::kFullRank);
     std::vector<int> sample_cols, crlb_cols, epoch_crlb_cols, observable_cols;
     for (const auto& n : sample_names) sample_cols.push_back(in.require_column(n));
     for (const auto& p : params) {
-      crlb_cols.push_back(in.require_column("crlb_sigma_" + p));
-      epoch_crlb_cols.push_back(in.column("epoch_crlb_sigma_" + p));  // absent in older runs
-      observable_cols.push_back(in.require_column("obs_err_" + p));
+      crlb_cols.push_back(in.require_column(columns::kCrlbSigma + p));
+      epoch_crlb_cols.push_back(in.column(columns::kEpochCrlbSigma + p));  // absent in older runs
+      observable_cols.push_back(in.require_column(columns::kObsErr + p));
     }
     const auto trials_per_point = static_cast<std::size_t>(std::max(0, run.at("trials").get<int>()));
     std::vector<std::string> row;
@@ -303,9 +304,9 @@ nlohmann::json summarise(const std::string& trials_csv, const std::string& trace
   }
   {
     CsvReader in(trace_csv);
-    const int cg = in.require_column("grid_point"), ct = in.require_column("trial"),
-              cm = in.require_column("method"), ce = in.require_column("evaluations"),
-              cn = in.require_column("obs_norm_error");
+    const int cg = in.require_column(columns::kGridPoint), ct = in.require_column(columns::kTrial),
+              cm = in.require_column(columns::kMethod), ce = in.require_column(columns::kEvaluations),
+              cn = in.require_column(columns::kObsNormError);
     std::vector<std::string> row;
     while (in.next(row)) {
       TrialCurve& c = groups[{parse_long_cell(row[cg]), row[cm]}].curves[parse_long_cell(row[ct])];
@@ -363,7 +364,7 @@ nlohmann::json summarise(const std::string& trials_csv, const std::string& trace
       const MethodSamples& ref = groups[{g, reference}];
       if (!ref.columns.empty())
         for (std::size_t i = 0; i < ref.trial.size(); ++i)
-          ref_error[ref.trial[i]] = ref.columns[sample_index.at("obs_norm_error")][i];
+          ref_error[ref.trial[i]] = ref.columns[sample_index.at(columns::kObsNormError)][i];
     }
 
     nlohmann::json methods = nlohmann::json::array();
@@ -396,8 +397,8 @@ nlohmann::json summarise(const std::string& trials_csv, const std::string& trace
       nlohmann::json pj = nlohmann::json::array();
       for (std::size_t pk = 0; pk < params.size(); ++pk) {
         const std::string& p = params[pk];
-        const auto err = finite(column("err_" + p));
-        const auto sd = finite(column("sd_" + p));
+        const auto err = finite(column(columns::kErr + p));
+        const auto sd = finite(column(columns::kSd + p));
         nlohmann::json e;
         e["parameter"] = p;
         e["n"] = err.size();
@@ -424,11 +425,11 @@ nlohmann::json summarise(const std::string& trials_csv, const std::string& trace
         pj.push_back(e);
       }
       m["parameters"] = pj;
-      m["norm_error_median"] = json_number(median(finite(column("norm_error"))));
-      m["obs_norm_error_median"] = json_number(median(finite(column("obs_norm_error"))));
-      m["residual_rms_m"] = {{"before", json_number(median(finite(column("residual_rms_before_m"))))},
-                             {"after", json_number(median(finite(column("residual_rms_after_m"))))},
-                             {"truth", json_number(median(finite(column("residual_rms_truth_m"))))}};
+      m["norm_error_median"] = json_number(median(finite(column(columns::kNormError))));
+      m["obs_norm_error_median"] = json_number(median(finite(column(columns::kObsNormError))));
+      m["residual_rms_m"] = {{"before", json_number(median(finite(column(columns::kResidualRmsBefore))))},
+                             {"after", json_number(median(finite(column(columns::kResidualRmsAfter))))},
+                             {"truth", json_number(median(finite(column(columns::kResidualRmsTruth))))}};
       nlohmann::json pf;
       for (const char* stage : {"before", "after"}) {
         nlohmann::json s, a;
@@ -443,15 +444,15 @@ nlohmann::json summarise(const std::string& trials_csv, const std::string& trace
         pf[std::string(stage) + "_abs"] = a;
       }
       m["pair_figures_median"] = pf;
-      const auto wall = finite(column("wall_s"));
+      const auto wall = finite(column(columns::kWallS));
       m["runtime_s"] = {{"median", json_number(median(wall))}, {"q1", json_number(quantile(wall, 0.25))},
                         {"q3", json_number(quantile(wall, 0.75))}};
-      const auto evals = finite(column("evaluations"));
+      const auto evals = finite(column(columns::kEvaluations));
       // What one evaluation costs: methods evaluate different objectives (a raw-plot likelihood,
       // the paper's epoch objective, a filter step), so a budget in evaluations is not one in time.
       std::vector<double> per_evaluation;
-      for (std::size_t i = 0; i < column("wall_s").size(); ++i) {
-        const double w = column("wall_s")[i], e = column("evaluations")[i];
+      for (std::size_t i = 0; i < column(columns::kWallS).size(); ++i) {
+        const double w = column(columns::kWallS)[i], e = column(columns::kEvaluations)[i];
         if (std::isfinite(w) && e > 0) per_evaluation.push_back(w / e);
       }
       m["seconds_per_evaluation"] = json_number(median(per_evaluation));
@@ -462,7 +463,7 @@ nlohmann::json summarise(const std::string& trials_csv, const std::string& trace
       if (has_reference && label != reference) {
         std::vector<double> diffs;
         double wins = 0.0;
-        const auto& own_error = column("obs_norm_error");
+        const auto& own_error = column(columns::kObsNormError);
         for (std::size_t i = 0; i < group.trial.size(); ++i) {
           auto it = ref_error.find(group.trial[i]);
           const double e = own_error[i];
