@@ -11,6 +11,7 @@
 
 #include "regbench/core/chi_square.hpp"
 #include "regbench/core/error.hpp"
+#include "regbench/scenarios/experiment/montecarlo.hpp"
 #include "regbench/scenarios/experiment/report.hpp"
 #include "regbench/scenarios/experiment/scenario.hpp"
 #include "regbench/scenarios/experiment/simulate.hpp"
