@@ -453,8 +453,9 @@ TEST(AsterixImport, RealRecordingsReadBackAsRecordedData) {
     fs::remove_all(dir);
     fs::create_directories(dir);
     write_import(r, dir.string());
-    if (r.dataset.sensors.size() < 2) {  // the one-radar recording: said so
-      EXPECT_NE(r.warnings.back().find("at least two"), std::string::npos);
+    if (r.dataset.sensors.size() < 2) {  // the one-radar recording: said so, and read back
+      EXPECT_NE(r.warnings.back().find("relative biases need two"), std::string::npos);
+      EXPECT_EQ(read_sensors_json((dir / "SENSORS.json").string()).sensors.size(), 1u) << name;
       continue;
     }
     const SensorsFile sf = read_sensors_json((dir / "SENSORS.json").string());
@@ -902,14 +903,46 @@ TEST(AsterixContainers, ACorruptFirstBlockIsNamedAtItsOffset) {
 }
 
 // A recording of which only one sensor has plots (here: a sites file naming one of its radars) is
-// written for inspection (results/real inspects one), with the import's warning that solve needs two.
-TEST(AsterixCli, ImportOfOneSensorWarns) {
+// written for inspection (results/real inspects one), with the import's warning that solve can
+// estimate nothing from it. Its SENSORS.json reads back, and solve, a degenerate problem rather
+// than an error, writes a RESULT.json that says every free component is unobservable, with no
+// method claiming an answer: exit status 1 (no method has one), as when every method fails.
+TEST(AsterixCli, ImportOfOneSensorWarnsAndSolveSaysNothingIsObservable) {
   const ScratchCli run("regbench_asterix_one_sensor");
   nlohmann::json sites = read_json_file(kData + "sites.json");
   sites["sites"] = nlohmann::json::array({sites["sites"][0]});
   std::ofstream(run.dir() / "one.json") << sites.dump(1);
   const std::string d = run.dir().string();
   EXPECT_EQ(run("import asterix " + kData + "068test_rrd3.gps --sites " + d + "/one.json --out " + d + "/out"), 0);
-  EXPECT_NE(run.err().find("needs at least two"), std::string::npos) << run.err();
-  EXPECT_TRUE(fs::exists(run.dir() / "out" / "PLOTS.csv"));
+  EXPECT_NE(run.err().find("relative biases need two"), std::string::npos) << run.err();
+  ASSERT_TRUE(fs::exists(run.dir() / "out" / "PLOTS.csv"));
+
+  const std::string data = " --sensors " + d + "/out/SENSORS.json --plots " + d + "/out/PLOTS.csv";
+  const std::vector<std::string> methods = {"ml-track", "gls", "askf", "paper-ga", "median"};
+  std::string args = "solve" + data + " --threads 1 --out " + d + "/RESULT.json";
+  for (const std::string& m : methods) args += " --method " + m;
+  EXPECT_EQ(run(args), 1) << run.err();
+  const nlohmann::json result = read_json_file(d + "/RESULT.json");
+  ASSERT_EQ(result.at("methods").size(), methods.size());
+  for (const auto& m : result.at("methods")) {
+    EXPECT_FALSE(m.at("ok").get<bool>()) << m;
+    EXPECT_EQ(m.at("termination"), "failed") << m;
+    EXPECT_NE(m.at("message").get<std::string>().find("one sensor"), std::string::npos) << m;
+    EXPECT_FALSE(m.contains("biases")) << m;
+  }
+  const std::size_t free = result.at("parameters").size();
+  ASSERT_GT(free, 0u);
+  const auto& obs = result.at("observability");
+  EXPECT_EQ(obs.at("rank"), 0);
+  EXPECT_EQ(obs.at("parameters"), free);
+  EXPECT_FALSE(obs.at("full_rank").get<bool>());
+  EXPECT_EQ(obs.at("unobservable").size(), free);  // every free component, in words
+  for (const auto& [id, components] : result.at("crlb").at("sigma").items())
+    for (const auto& [c, sigma] : components.items()) EXPECT_TRUE(sigma.is_null()) << id << " " << c;
+  EXPECT_NE(result.at("single_sensor").get<std::string>().find("add a second sensor"), std::string::npos);
+
+  // A window shard has no part to write: refused as input, nothing written.
+  EXPECT_EQ(run("solve" + data + " --method gls --window 600 --window-shard 1/2 --out " + d + "/part.json"), 2);
+  EXPECT_NE(run.err().find("one sensor"), std::string::npos) << run.err();
+  EXPECT_FALSE(fs::exists(run.dir() / "part.json"));
 }

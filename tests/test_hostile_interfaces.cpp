@@ -447,11 +447,17 @@ TEST(HostileLimits, SensorsWithoutPlotsAreRefusedBeforeTheSolve) {
   const Outcome o = run_cli("solve --sensors " + many + " --plots " + plots + " --method ls-linear --threads 1 --out " +
                             (dir / "RESULT.json").string());
   EXPECT_EQ(o.status, 2) << o.err;
-  EXPECT_NE(o.err.find("1000 sensors have no plot"), std::string::npos) << o.err;
+  EXPECT_NE(o.err.find("1000 sensors with free components have no plot"), std::string::npos) << o.err;
+  EXPECT_NE(o.err.find("\"estimate\": []"), std::string::npos) << o.err;  // what to do
   EXPECT_NE(o.err.find("empty0"), std::string::npos) << o.err;
   // The reader's work only (a second on a loaded machine), not a solve of minutes.
   EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 30.0);
   EXPECT_FALSE(fs::exists(dir / "RESULT.json"));
+  // Sensors with nothing to estimate cost the solve nothing: not counted, in any number.
+  nlohmann::json fixed = nlohmann::json::parse(slurp(many));
+  for (std::size_t i = 2; i < fixed["sensors"].size(); ++i) fixed["sensors"][i]["estimate"] = nlohmann::json::array();
+  std::ofstream(dir / "SENSORS_fixed.json") << fixed.dump(1);
+  EXPECT_EQ(read_recorded((dir / "SENSORS_fixed.json").string(), plots).dataset.sensors.size(), 1002u);
 }
 
 // A device never ends: refused by name before reading, like a directory, on every reader.

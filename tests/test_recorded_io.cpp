@@ -281,11 +281,13 @@ TEST(RecordedIo, SensorsJsonErrorsNameTheField) {
        "sensors[1].bounds.range", "lo < hi"},
       {wrap1 + a + R"(, {"id": "B", "site": [0, 0], "sigma": {"range_m": 5, "azimuth_deg": 0.05}, "reference": "yes"}]})",
        "sensors[1].reference", "true or false"},
-      {wrap1 + a + "]}", "sensors", "at least two"},
+      {R"({"dimension": 2, "frame": "enu", "sensors": []})", "sensors", "lists no sensor"},
       {R"({"dimension": 2, "frame": "wgs84", "sensors": []})", "frame", "dimension 3"},
       {R"({"dimension": 2, "frame": "enu", "sensors": [], "version": 1})", "version", "unknown key"},
       {R"({"frame": "enu", "sensors": []})", "dimension", "missing"},
   };
+  // One sensor is a degenerate registration, not an error: read (solve says nothing is estimable).
+  EXPECT_EQ(read_recorded(dir.file("SENSORS.json", wrap1 + a + "]}"), plots).dataset.sensors.size(), 1u);
   for (const Case& c : cases) {
     SCOPED_TRACE(c.json);
     const InputError e = err(c.json);

@@ -97,7 +97,11 @@ const char* kSolveHelp =
     "data, methods and window options the RESULT.json is the one a single solve writes (timing\n"
     "aside); a part of other data or options is refused, naming the field. regbench-mpi solve\n"
     "spreads the windows over MPI ranks, with the same result.\n\n"
-    "On bad input: 'regbench: file:line: field: what', exit status 2, no RESULT.json written.\n";
+    "One sensor is not an error: RESULT.json says nothing can be estimated (every free component\n"
+    "unobservable, no method run).\n\n"
+    "Exit status 0 when some method has an answer, 1 when none has (RESULT.json written, each\n"
+    "method's message saying why). On bad input: 'regbench: file:line: field: what', exit status\n"
+    "2, no RESULT.json written.\n";
 
 std::vector<MethodSpec> solve_methods(const Args& a) {
   std::vector<MethodSpec> methods;

@@ -191,7 +191,8 @@ void Dataset::validate() const {
   if (dimension == 2 && frame == FrameKind::kWgs84)
     throw InputError("", 0, "frame",
                      "WGS-84 sites need dimension 3 (a 2-D problem lives in one flat ENU plane)");
-  if (sensors.size() < 2) throw InputError("", 0, "sensors", "registration needs at least two sensors");
+  // One sensor is a degenerate registration (nothing to estimate), not an error: the solve says so.
+  if (sensors.empty()) throw InputError("", 0, "sensors", "lists no sensor");
   if (frame == FrameKind::kWgs84 && has_common_origin) {
     plausible::require(common_origin.lat_deg, plausible::kLatitude, "origin.lat_deg");
     plausible::require(common_origin.lon_deg, plausible::kLongitude, "origin.lon_deg");

@@ -99,3 +99,39 @@ def test_ctrl_c_interrupts_a_long_run():
     assert p.returncode == 0
     # One gls trial of crossing takes well under a second; the whole run would take minutes.
     assert time.monotonic() - start < 30
+
+
+def test_one_sensor_is_a_degenerate_problem_not_an_error():
+    # As `regbench solve`: a SENSORS.json of one sensor is read, and the result says that nothing
+    # can be estimated (every free component unobservable, no bound), with no method claiming an
+    # answer, instead of an error or a method's start point reported as converged.
+    sensors, plots, _ = regbench.simulate("crossing")
+    lone = sensors["sensors"][0]["id"]
+    sensors["sensors"] = sensors["sensors"][:1]
+    plots = plots[plots["sensor"] == lone].reset_index(drop=True)
+    result = regbench.solve(sensors, plots, methods=["ml-track", "gls", "ekf-bias"])
+    assert [m["termination"] for m in result["methods"]] == ["failed"] * 3
+    assert not any(m["ok"] for m in result["methods"])
+    assert all("one sensor" in m["message"] for m in result["methods"])
+    free = len(result["parameters"])
+    assert free > 0
+    assert result["observability"]["rank"] == 0
+    assert len(result["observability"]["unobservable"]) == free
+    assert all(v is None for v in result["crlb"]["sigma"][lone].values())
+
+
+def test_sensors_without_plots_are_limited_as_on_the_cli():
+    # The reader every interface shares (scenarios::assemble_recorded): more than 8 sensors with
+    # free components and no plot are refused, naming the first; ones with nothing to estimate
+    # ("estimate": []) cost nothing and are accepted in any number.
+    sensors, plots, _ = regbench.simulate("crossing")
+    template = sensors["sensors"][1]
+    many = dict(sensors, sensors=sensors["sensors"] + [dict(template, id=f"empty{i}") for i in range(9)])
+    with pytest.raises(regbench.InputError) as e:
+        regbench.solve(many, plots, methods=["gls"])
+    assert e.value.field == "sensors[2]"
+    assert "9 sensors with free components have no plot" in e.value.message and "empty0" in e.value.message
+    fixed = dict(sensors, sensors=sensors["sensors"] +
+                 [dict(template, id=f"empty{i}", estimate=[]) for i in range(20)])
+    result = regbench.solve(fixed, plots, methods=["gls"])
+    assert result["methods"][0]["ok"]

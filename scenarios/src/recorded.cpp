@@ -234,7 +234,8 @@ SensorsFile parse_sensors_json(FieldReader root) {
     out.sensors.push_back(std::move(sensor));
   }
   root.done();
-  if (out.sensors.size() < 2) sensors.fail("registration needs at least two sensors");
+  // One sensor is accepted: `solve` reports that nothing can be estimated (a degenerate problem).
+  if (out.sensors.empty()) sensors.fail("lists no sensor");
   return out;
 }
 
@@ -289,17 +290,28 @@ RecordedData assemble_recorded(SensorsFile sf, PlotsFile pf, const std::string& 
       throw InputError(plots_csv_path, k < pf.lines.size() ? pf.lines[k] : 0, rest, e.message());
     throw e.at(sensors_json_path, line_of(sf.lines.get(), e.field()));
   }
-  std::vector<char> seen(out.dataset.sensors.size(), 0);
-  for (const Plot& p : out.dataset.plots) seen[static_cast<std::size_t>(p.sensor)] = 1;
-  const auto without = static_cast<std::size_t>(std::count(seen.begin(), seen.end(), 0));
-  if (without > kMaxSensorsWithoutPlots) {
-    const auto first = static_cast<std::size_t>(std::find(seen.begin(), seen.end(), 0) - seen.begin());
-    const std::string field = "sensors[" + std::to_string(first) + "]";
+  const std::vector<std::size_t> without = free_sensors_without_plots(out.dataset);
+  if (without.size() > kMaxSensorsWithoutPlots) {
+    const std::string field = "sensors[" + std::to_string(without.front()) + "]";
     throw InputError(sensors_json_path, line_of(sf.lines.get(), field), field,
-                     std::to_string(without) + " sensors have no plot in " + plots_csv_path + " (the first: '" +
-                         excerpt(out.dataset.sensors[first].id) + "'); at most " +
-                         std::to_string(kMaxSensorsWithoutPlots) +
-                         " are accepted (the data say nothing of them): remove them from SENSORS.json");
+                     std::to_string(without.size()) + " sensors with free components have no plot in " +
+                         plots_csv_path + " (the first: '" + excerpt(out.dataset.sensors[without.front()].id) +
+                         "'); the data say nothing of them, and each adds its components to every matrix of "
+                         "the solve, so at most " + std::to_string(kMaxSensorsWithoutPlots) +
+                         " are accepted: remove them from SENSORS.json, or give them \"estimate\": []");
+  }
+  return out;
+}
+
+std::vector<std::size_t> free_sensors_without_plots(const Dataset& data) {
+  std::vector<char> seen(data.sensors.size(), 0);
+  for (const Plot& p : data.plots) seen[static_cast<std::size_t>(p.sensor)] = 1;
+  std::vector<std::size_t> out;
+  for (std::size_t i = 0; i < data.sensors.size(); ++i) {
+    const Sensor& s = data.sensors[i];
+    const bool any_free = std::any_of(kAllBiasComponents.begin(), kAllBiasComponents.end(),
+                                      [&](BiasComponent c) { return s.is_free(c); });
+    if (!seen[i] && any_free) out.push_back(i);
   }
   return out;
 }

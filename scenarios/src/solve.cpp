@@ -195,6 +195,66 @@ void mark_rank_deficient(const Problem& P, const ModelSelection& selection, cons
   }
 }
 
+// RESULT.json's observability: rank, condition, the unobservable and the weak directions in words.
+nlohmann::json observability_json(const Observability& obs) {
+  nlohmann::json un = nlohmann::json::array(), weak = nlohmann::json::array();
+  for (const auto& d : obs.unobservable) un.push_back(d.words);
+  for (const auto& d : obs.weak) weak.push_back({{"direction", d.words}, {"crlb_sigma", json_number(d.sigma)}});
+  return {{"rank", obs.rank}, {"parameters", obs.num_parameters}, {"full_rank", obs.full_rank},
+          {"condition", json_number(obs.condition)}, {"unobservable", un}, {"weak", weak}, {"summary", obs.summary()}};
+}
+
+// The head of RESULT.json: the files, the build, the convention, the data's size and parameters.
+nlohmann::json result_head(const Problem& P, const SolveRequest& request, std::size_t num_plots) {
+  nlohmann::json out;
+  out["sensors_file"] = request.sensors_file;
+  out["plots_file"] = request.plots_file;
+  out["regbench"] = build_identity();
+  out["convention"] = "bias: measured = true + bias; corrected = measured - bias (the paper's Delta = -bias)";
+  out["dimension"] = P.dimension();
+  out["plots"] = num_plots;
+  nlohmann::json names = nlohmann::json::array();
+  for (const auto& p : P.layout().parameters()) names.push_back(p.name);
+  out["parameters"] = names;
+  return out;
+}
+
+// One sensor: a degenerate problem, not an error. Registration estimates each sensor's biases from
+// the other sensors' views of the same targets; a lone sensor has none, and what its biases do to
+// its own tracks the unknown trajectories absorb. So the information of its free components is
+// zero: the observability analysis of that zero matrix names each of them unobservable, the bound
+// is null, and no method runs (each `failed`, ok false, its message saying why), rather than
+// methods reporting start points or track-shape artefacts as estimates. With --window-shard there
+// is no part to write: an InputError, since a merge could not use one.
+SolveOutcome solve_single_sensor(Dataset dataset, const SolveRequest& request) {
+  const std::size_t num_plots = dataset.plots.size();
+  if (request.window_shard)
+    throw InputError(request.sensors_file, 0, "sensors",
+                     "one sensor: nothing is estimated, so there are no windows to solve in blocks "
+                     "(solve without --window-shard for the RESULT.json that says so)");
+  const Problem P(std::move(dataset), request.alignment, true);
+  const std::string why = "not run: one sensor ('" + excerpt(P.sensors().front().id) +
+                          "'); its biases are relative to other sensors' views of the same targets, "
+                          "and there are none, so nothing can be estimated (add a second sensor)";
+  nlohmann::json out = result_head(P, request, num_plots);
+  out["single_sensor"] = why.substr(std::string("not run: ").size());
+  out["implausible_rows"] = implausible_json(request.implausible);
+  nlohmann::json mj = nlohmann::json::array();
+  for (const MethodSpec& m : request.methods) {
+    MethodRun skipped;
+    skipped.result.message = why;
+    mj.push_back(method_json(P, m, skipped));
+  }
+  out["methods"] = mj;
+  const int n = P.num_parameters();
+  const Observability obs = analyse_information(Eigen::MatrixXd::Zero(n, n), P.layout(), P.sensors());
+  out["observability"] = observability_json(obs);
+  out["crlb"] = bound_json(P, obs, "no estimate (one sensor)", "none: one sensor gives no information on its biases");
+  if (request.windows) out["windowed"] = {{"note", "not solved: one sensor (see single_sensor)"}};
+  out["seconds"] = {{"read", request.read_seconds}};
+  return {out, false};
+}
+
 }  // namespace
 
 void check_window_request(const SolveRequest& request) {
@@ -222,6 +282,7 @@ SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request) {
     lap = now;
   };
   check_window_request(request);
+  if (dataset.sensors.size() < 2) return solve_single_sensor(std::move(dataset), request);
   if (request.window_shard) {
     const WindowedSolve windows(dataset, request, *request.windows);
     return {solve_window_part(windows, dataset, request, *request.window_shard), true};
@@ -241,17 +302,8 @@ SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request) {
   const Biases zero(static_cast<std::size_t>(P.num_sensors()));
   phase_done("problem");
 
-  nlohmann::json out;
-  out["sensors_file"] = request.sensors_file;
-  out["plots_file"] = request.plots_file;
-  out["regbench"] = build_identity();
-  out["convention"] = "bias: measured = true + bias; corrected = measured - bias (the paper's Delta = -bias)";
-  out["dimension"] = P.dimension();
-  out["plots"] = num_plots;
+  nlohmann::json out = result_head(P, request, num_plots);
   alignment_json(P, request, out);
-  nlohmann::json names = nlohmann::json::array();
-  for (const auto& p : P.layout().parameters()) names.push_back(p.name);
-  out["parameters"] = names;
   if (P.alignment_built()) out["residual_rms_before_m"] = json_number(residual_rms(P, zero));
   out["implausible_rows"] = implausible_json(request.implausible);
   if (P.alignment_built() && P.num_sensors() >= 2) out["pair_figures_before"] = figures_json(pair_figures(P, zero, 0, 1));
@@ -288,18 +340,7 @@ SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request) {
   const Observability& obs = raw.information;
   mark_rank_deficient(P, selection, estimates, obs, mj);
   out["methods"] = mj;
-  nlohmann::json oj;
-  oj["rank"] = obs.rank;
-  oj["parameters"] = obs.num_parameters;
-  oj["full_rank"] = obs.full_rank;
-  oj["condition"] = json_number(obs.condition);
-  nlohmann::json un = nlohmann::json::array(), weak = nlohmann::json::array();
-  for (const auto& d : obs.unobservable) un.push_back(d.words);
-  for (const auto& d : obs.weak) weak.push_back({{"direction", d.words}, {"crlb_sigma", json_number(d.sigma)}});
-  oj["unobservable"] = un;
-  oj["weak"] = weak;
-  oj["summary"] = obs.summary();
-  out["observability"] = oj;
+  out["observability"] = observability_json(obs);
   out["crlb"] = bound_json(P, obs, crlb_at, "raw plots, every plot once, trajectories as nuisance: " + raw.model);
   out["crlb_knot_rule_spline"] =
       bound_json(P, spline.information, crlb_at,

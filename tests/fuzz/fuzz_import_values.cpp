@@ -5,8 +5,8 @@
 // an item's range is left out, as the encoder refuses it), decoded and imported. The property:
 // whatever the import keeps, its own reader accepts (SENSORS.json and PLOTS.csv read back through
 // the same parsers and checks as `regbench solve`); an InputError there is a finding, as is any
-// exception but the import's own InputError. (An import of fewer than two sensors is refused by
-// `regbench import` itself, before anything is written.)
+// exception but the import's own InputError. (An import of one sensor is written, with a warning,
+// and read back: solve says nothing can be estimated from it.)
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
@@ -114,8 +114,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     imported = import_reports({decode_bytes(file, "fuzz", o)}, sites, {});
     ok = true;
   });
-  // Nothing, or one sensor only: `regbench import` refuses to write those (bench/cli/cmd_import.cpp).
-  if (!ok || imported.dataset.plots.empty() || imported.dataset.sensors.size() < 2) return 0;
+  // No plot: `regbench import` refuses to write that (bench/cli/cmd_import.cpp).
+  if (!ok || imported.dataset.plots.empty()) return 0;
   try {
     (void)import_as_recorded(imported, "SENSORS.json", "PLOTS.csv");
   } catch (const regbench::InputError& e) {

@@ -3,7 +3,7 @@
 // PLOTS.csv of a crossing track seen by A and B (5 s / 8 s scans), build the Problem, run each
 // method through scenarios::run_method with a small budget. Besides the readers' contract
 // (accepted or InputError), a method run must end (no signal) and, when it says ok, with finite
-// numbers.
+// numbers. One sensor goes through solve_recorded, which runs no method on it and must say so.
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -14,6 +14,7 @@
 #include "regbench/core/problem.hpp"
 #include "regbench/scenarios/montecarlo.hpp"
 #include "regbench/scenarios/recorded.hpp"
+#include "regbench/scenarios/solve.hpp"
 
 namespace {
 
@@ -59,6 +60,15 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::string sensors = fuzz::write_scratch("SENSORS.json", data, size);
   return fuzz::expect_success_or_input_error([&] {
     scenarios::RecordedData rec = scenarios::read_recorded(sensors, plots);
+    if (rec.dataset.sensors.size() < 2) {  // solve's degenerate path: a result, no method run
+      scenarios::SolveRequest request;
+      request.methods = {{"ceres-ml", {}, ""}, {"askf", {}, ""}};
+      if (scenarios::solve_recorded(std::move(rec.dataset), request).any_ok) {
+        std::fprintf(stderr, "fuzz: a method says ok on one sensor\n");
+        std::abort();
+      }
+      return;
+    }
     const Problem problem(std::move(rec.dataset));
     check_run(problem, "ceres-ml");
     check_run(problem, "askf");

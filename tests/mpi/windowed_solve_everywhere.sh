@@ -77,5 +77,22 @@ if [ -n "$mpiexec" ]; then
   set -e
   [ "$status" -eq 2 ] || { echo "regbench-mpi solve with a bad overlap gave exit status $status, expected 2" >&2; exit 1; }
   [ ! -e "$work/bad.json" ] || { echo "a refused MPI solve left bad.json behind" >&2; exit 1; }
+  # One sensor (A alone): a degenerate problem, not an error. Every rank ends; the RESULT.json is
+  # the one-process one (nothing estimated, no method ok) with the same exit status, 1.
+  /usr/bin/python3 -c '
+import json, sys
+s = json.load(open(sys.argv[1])); s["sensors"] = s["sensors"][:1]
+json.dump(s, open(sys.argv[2], "w"))' "$work/data/SENSORS.json" "$work/one.json"
+  awk -F, 'NR == 1 || $1 == "A"' "$work/data/PLOTS.csv" >"$work/one.csv"
+  one=(--sensors "$work/one.json" --plots "$work/one.csv" "${solve[@]}")
+  set +e
+  "$bin/regbench" solve "${one[@]}" --threads 1 --out "$work/local.json" 2>/dev/null
+  local_status=$?
+  timeout 120 "$mpiexec" -n 2 "$bin/regbench-mpi" solve "${one[@]}" --out "$work/mpi-one.json" >/dev/null 2>&1
+  status=$?
+  set -e
+  [ "$local_status" -eq 1 ] && [ "$status" -eq 1 ] ||
+    { echo "one sensor: exit status $local_status (one process), $status (regbench-mpi), expected 1" >&2; exit 1; }
+  same "$work/mpi-one.json" "regbench-mpi solve of one sensor"
 fi
 echo "windowed solve: one process = Slurm array + merge = parts in any order${mpiexec:+ = mpirun -n 1 = -n 2}"

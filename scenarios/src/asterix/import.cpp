@@ -1081,7 +1081,8 @@ std::vector<std::string> ReportImporter::State::warnings(const Dataset& d) const
     w.push_back(std::to_string(cat001) +
                 " CAT001 reports decoded but not imported (no Mode S address to associate them; truncated time of day)");
   if (d.sensors.size() < 2)
-    w.push_back("only " + std::to_string(d.sensors.size()) + " sensor with plots: `regbench solve` needs at least two");
+    w.push_back("only " + std::to_string(d.sensors.size()) +
+                " sensor with plots: `regbench solve` can estimate nothing from it (relative biases need two)");
   return w;
 }
 

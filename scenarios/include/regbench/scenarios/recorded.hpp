@@ -107,8 +107,12 @@ struct RecordedData {
 // A sensor of SENSORS.json without a plot in PLOTS.csv adds its free components to every dense
 // matrix of the solve (information, covariance, observability) while the data say nothing about
 // them (RESULT.json gives them null). A few are accepted; more are refused before any work, since
-// each costs the solve cubically in the parameter count for nothing (1,000 took minutes).
+// each costs the solve cubically in the parameter count for nothing (1,000 took minutes). A sensor
+// with nothing to estimate (reference, or "estimate": []) costs nothing and is not counted. The
+// decision and its reasons: docs/decisions.md.
 inline constexpr std::size_t kMaxSensorsWithoutPlots = 8;
+// The sensors (indices) with a free component and no plot, in order.
+std::vector<std::size_t> free_sensors_without_plots(const Dataset& data);
 
 // Reads both files and validates the Dataset; an error of validation names the file and line of
 // the offending field. (A dataset whose sensors never overlap in time is valid here; building a
