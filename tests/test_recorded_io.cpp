@@ -1,12 +1,16 @@
 // Recorded data: SENSORS.json + PLOTS.csv → Dataset, the writers, and the error paths.
 #include <gtest/gtest.h>
 
+#include <cerrno>
 #include <cmath>
+#include <csignal>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <fcntl.h>
 #include <sys/stat.h>
+#include <unistd.h>
 #include <thread>
 
 #include "regbench/core/error.hpp"
@@ -598,4 +602,49 @@ TEST(RecordedIo, AnEndlessPipeIsRefusedAtTheByteLimit) {
   writer.join();
   EXPECT_EQ(pf.plots.size(), 2u);
   EXPECT_GT(kMaxPipeBytes, std::uintmax_t{1} << 30);  // a day of a national network fits
+}
+
+// The real limit, on a real FIFO, without 2 GiB on disk or in memory: a writer thread streams a
+// header and then blank lines of spaces (which the reader skips, keeping nothing) until the reader
+// gives up. read_plots_csv must refuse the pipe after kMaxPipeBytes, not before (every byte up to
+// the limit is read) and not much after (at most one block of the reader, 16 MiB, beyond it).
+TEST(RecordedIo, AFifoIsRefusedAfterKMaxPipeBytes) {
+  TempDir dir;
+  const SensorsFile sf = read_sensors_json(dir.file("SENSORS.json", kSensors2d));
+  const std::string fifo = dir.path("endless.fifo");
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  std::signal(SIGPIPE, SIG_IGN);  // the writer learns of the reader's end from EPIPE
+  std::uintmax_t written = 0;
+  std::thread writer([&] {
+    const int fd = ::open(fifo.c_str(), O_WRONLY);
+    if (fd < 0) return;
+    std::string chunk(1 << 20, ' ');
+    for (std::size_t k = 4095; k < chunk.size(); k += 4096) chunk[k] = '\n';
+    const std::string header = kPlotsHeader;
+    for (const std::string* piece = &header;; piece = &chunk) {
+      std::size_t done = 0;
+      while (done < piece->size()) {
+        const ssize_t n = ::write(fd, piece->data() + done, piece->size() - done);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) {
+          ::close(fd);
+          return;
+        }
+        done += static_cast<std::size_t>(n);
+        written += static_cast<std::uintmax_t>(n);
+      }
+    }
+  });
+  try {
+    read_plots_csv(fifo, sf.sensors, sf.dimension);
+    ADD_FAILURE() << "an endless FIFO was read to its end";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), fifo);
+    EXPECT_NE(e.message().find(std::to_string(kMaxPipeBytes >> 20) + " MiB"), std::string::npos) << e.what();
+  }
+  ::close(::open(fifo.c_str(), O_RDONLY | O_NONBLOCK));  // unblocks a writer still opening, if any
+  writer.join();
+  std::signal(SIGPIPE, SIG_DFL);
+  EXPECT_GT(written, kMaxPipeBytes);
+  EXPECT_LT(written, kMaxPipeBytes + (std::uintmax_t{64} << 20));  // the reader's block and the pipe's buffer
 }
