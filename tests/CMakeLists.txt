@@ -27,6 +27,11 @@ add_test(NAME Windowed.SolveEqualEverywhere
     ${REGBENCH_WINDOWED_MPI})
 set_tests_properties(Windowed.SolveEqualEverywhere PROPERTIES TIMEOUT 900)
 
+# The hostile probe's findings replayed through the binary (and the Python module): each must be
+# a clear error or a right answer (tests/hostile_replay.py lists them).
+add_test(NAME Hostile.Replay COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/hostile_replay.py ${CMAKE_BINARY_DIR}/bin)
+set_tests_properties(Hostile.Replay PROPERTIES TIMEOUT 600 ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python")
+
 # One smoke run per Google Benchmark family, at its smallest size, so that a benchmark that aborts
 # or reports an error (guarded.hpp) fails the suite. bench_methods registers the smallest sizes
 # itself (--smoke, one iteration each); the others pick theirs by filter, with a short minimum time
