@@ -922,6 +922,7 @@ TEST(AsterixCli, ImportOfOneSensorWarnsAndSolveSaysNothingIsObservable) {
   std::string args = "solve" + data + " --threads 1 --out " + d + "/RESULT.json";
   for (const std::string& m : methods) args += " --method " + m;
   EXPECT_EQ(run(args), 1) << run.err();
+  EXPECT_NE(run.err().find("nothing can be estimated"), std::string::npos) << run.err();  // said, not only in the file
   const nlohmann::json result = read_json_file(d + "/RESULT.json");
   ASSERT_EQ(result.at("methods").size(), methods.size());
   for (const auto& m : result.at("methods")) {

@@ -219,6 +219,8 @@ void print_solve_table(const nlohmann::json& result) {
                     short_number(m.value("seconds", nlohmann::json()))});
   std::cerr << "residual RMS before registration: " << short_number(result.value("residual_rms_before_m", nlohmann::json()))
             << " m\n" << text_table(rows);
+  if (result.contains("single_sensor"))
+    std::cerr << "regbench: " << result["single_sensor"].get<std::string>() << " (RESULT.json single_sensor)\n";
   if (result.contains("model_check"))
     for (const auto& w : result["model_check"]["warnings"])
       std::cerr << "regbench: warning: " << w.get<std::string>() << " (RESULT.json model_check)\n";

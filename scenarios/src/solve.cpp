@@ -233,16 +233,16 @@ SolveOutcome solve_single_sensor(Dataset dataset, const SolveRequest& request) {
                      "one sensor: nothing is estimated, so there are no windows to solve in blocks "
                      "(solve without --window-shard for the RESULT.json that says so)");
   const Problem P(std::move(dataset), request.alignment, true);
-  const std::string why = "not run: one sensor ('" + excerpt(P.sensors().front().id) +
+  const std::string why = "one sensor ('" + excerpt(P.sensors().front().id) +
                           "'); its biases are relative to other sensors' views of the same targets, "
                           "and there are none, so nothing can be estimated (add a second sensor)";
   nlohmann::json out = result_head(P, request, num_plots);
-  out["single_sensor"] = why.substr(std::string("not run: ").size());
+  out["single_sensor"] = why;
   out["implausible_rows"] = implausible_json(request.implausible);
   nlohmann::json mj = nlohmann::json::array();
   for (const MethodSpec& m : request.methods) {
     MethodRun skipped;
-    skipped.result.message = why;
+    skipped.result.message = "not run: " + why;
     mj.push_back(method_json(P, m, skipped));
   }
   out["methods"] = mj;
