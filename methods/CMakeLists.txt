@@ -30,7 +30,11 @@ if(Pagmo_FOUND)
   target_include_directories(regbench_pagmo PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/include)
   target_link_libraries(regbench_pagmo PRIVATE regbench::core Pagmo::pagmo regbench_warnings)
   # A symbol the module needs but does not link is a build error here, not a dlopen error later.
-  target_link_options(regbench_pagmo PRIVATE -Wl,--no-undefined)
+  # Not under sanitizers or libFuzzer: their runtimes come with the executable that loads the
+  # module (clang links them statically into executables only), so the module leaves them undefined.
+  if(NOT REGBENCH_SANITIZE AND NOT REGBENCH_FUZZ)
+    target_link_options(regbench_pagmo PRIVATE -Wl,--no-undefined)
+  endif()
 
   # The listing: the module's own registrations, written out as placeholders.
   add_executable(regbench_list_module tools/list_module.cpp)
