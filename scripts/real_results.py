@@ -304,6 +304,14 @@ def run(cmd, **kw):
     return p.returncode, p.stdout, p.stderr
 
 
+def single_sensor_note(result_path, err):
+    """What solve said of a one-sensor recording: RESULT.json's single_sensor, else its last error line."""
+    if os.path.exists(result_path):
+        with open(result_path) as f:
+            return json.load(f).get("single_sensor", "")
+    return err.strip().splitlines()[-1] if err.strip() else ""
+
+
 def write_plots_subset(rows, header, targets, path):
     with open(path, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=header, lineterminator="\n")
@@ -815,6 +823,7 @@ def main():
         bds_ids = [s["id"] for s in json.load(f)["sensors"]]
     bds_rows, _ = read_plots(os.path.join(a.bds30, "PLOTS.csv"))
     tracks, period, loo_r, loo_x, loo_turn = long_tracks(bds_rows, {i: sites[i] for i in bds_ids if i in sites})
+    # One radar: solve writes a RESULT.json that says why nothing is estimated (single_sensor).
     code, _, err = run([a.regbench, "solve", "--sensors", os.path.join(a.bds30, "SENSORS.json"), "--plots",
                         os.path.join(a.bds30, "PLOTS.csv"), "--method", "ceres-ml", "--out", os.path.join(tmp, "bds.json")])
     spans = np.array([t["span_s"] for t in tracks])
@@ -835,7 +844,7 @@ def main():
            "spline_leave_one_out_turning_or_gap": {"range_m": quantiles(loo_r[loo_turn]), "cross_range_m": quantiles(loo_x[loo_turn])},
            "per_track": tracks,
            "registration": "not possible with one radar; regbench solve exits " + str(code) + ": " +
-                           (err.strip().splitlines()[-1].replace(a.bds30, "bds30") if err.strip() else "")}
+                           single_sensor_note(os.path.join(tmp, "bds.json"), err).replace(a.bds30, "bds30")}
     with open(os.path.join(a.out, "bds30_tracks.json"), "w") as f:
         json.dump(bds, f, indent=1)
         f.write("\n")
