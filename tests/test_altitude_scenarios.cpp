@@ -49,8 +49,8 @@ TEST(AltitudeScenarios, SimulatedHeightsAreGeodeticHeightsWithSigmaHNoise) {
     ++n;
   }
   ASSERT_GT(n, 500);
-  EXPECT_LE(std::abs(sum / n), 4.0 / std::sqrt(static_cast<double>(n)));
-  EXPECT_NEAR(sum2, static_cast<double>(n), 4.0 * std::sqrt(2.0 * n));
+  EXPECT_LE(std::abs(sum / static_cast<double>(n)), 4.0 / std::sqrt(static_cast<double>(n)));
+  EXPECT_NEAR(sum2, static_cast<double>(n), 4.0 * std::sqrt(2.0 * static_cast<double>(n)));
   EXPECT_NO_THROW(Problem p(sim.dataset));
 }
 

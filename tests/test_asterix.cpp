@@ -890,7 +890,7 @@ TEST(AsterixContainers, ACorruptFirstBlockIsNamedAtItsOffset) {
     raw.insert(raw.end(), gps.begin() + static_cast<long>(b.offset),
                gps.begin() + static_cast<long>(b.offset + b.length));
   ASSERT_EQ(decode_bytes(raw, "raw", {}).blocks.size(), all.blocks.size());
-  for (const std::uint8_t len : {0, 2}) {  // LEN 2 < 3; LEN 0
+  for (const std::uint8_t len : {std::uint8_t{0}, std::uint8_t{2}}) {  // LEN 2 < 3; LEN 0
     Bytes bad = raw;
     bad[1] = 0;
     bad[2] = len;
@@ -898,7 +898,9 @@ TEST(AsterixContainers, ACorruptFirstBlockIsNamedAtItsOffset) {
     EXPECT_NE(msg.find("byte offset 0"), std::string::npos) << msg;
     // Read as raw, the error is at offset 0 itself; read as another container (a guess), the
     // guess is said and --container offered.
-    if (msg.find("byte offset 0:") == std::string::npos) EXPECT_NE(msg.find("--container"), std::string::npos) << msg;
+    if (msg.find("byte offset 0:") == std::string::npos) {
+      EXPECT_NE(msg.find("--container"), std::string::npos) << msg;
+    }
   }
 }
 

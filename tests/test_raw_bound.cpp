@@ -16,9 +16,11 @@
 #include <cmath>
 #include <iostream>
 #include <random>
+#include <type_traits>
 
 #include "regbench/core/regbench.hpp"
 #include "regbench/core/raw_plot_bound.hpp"
+#include "regbench/core/raw_plots.hpp"
 #include "regbench/scenarios/experiment/truth_bound.hpp"
 
 using namespace regbench;
@@ -388,6 +390,37 @@ TEST(RawPlotBound, MatchesFiniteDifferencesFlatRangeAzimuthHeight) {
   c.truth[2][BiasComponent::kElevation] = 0.0;
   free_gain_and_clock(c, 2);
   check_against_finite_differences(c);
+}
+
+// The normal equations' products from the point Jacobian's factors (PointProducts) are those of
+// the dense Jacobian F, F_{:,(i,k)} = −w_i Ŵ_{:,k}, for every plot shape (CV and spline, 2-D and 3-D).
+template <int S, int D>
+void check_point_products() {
+  RawPlotLinearisation lin;
+  lin.support = S;
+  lin.whitened_h = Eigen::Matrix3d::Random();
+  if (D == 2) lin.whitened_h.row(2).setZero();
+  lin.d_bias = Eigen::Matrix<double, 3, 5>::Random();
+  lin.residual = Eigen::Vector3d::Random();
+  for (int i = 0; i < S; ++i) lin.weights[i] = 0.1 + 0.3 * i;
+  Eigen::MatrixXd F(3, S * D);
+  for (int i = 0; i < S; ++i)
+    for (int k = 0; k < D; ++k) F.col(i * D + k) = -lin.weights[i] * lin.whitened_h.col(k);
+  const double scale = 0.7;
+  with_point_products(lin, D, scale, [&](const auto& pp) {
+    ASSERT_EQ(std::decay_t<decltype(pp)>::W, S * D);
+    // Entries of order one: rounding of a few products.
+    EXPECT_LT((Eigen::MatrixXd(pp.information()) - scale * F.transpose() * F).cwiseAbs().maxCoeff(), 1e-14);
+    EXPECT_LT((Eigen::MatrixXd(pp.rows(lin.d_bias)) - scale * F.transpose() * lin.d_bias).cwiseAbs().maxCoeff(), 1e-14);
+    EXPECT_LT((Eigen::MatrixXd(pp.rows(lin.residual)) - scale * F.transpose() * lin.residual).cwiseAbs().maxCoeff(), 1e-14);
+  });
+}
+
+TEST(RawPlotBound, PointProductsFromFactorsAreTheDenseProducts) {
+  check_point_products<2, 2>();
+  check_point_products<2, 3>();
+  check_point_products<4, 2>();
+  check_point_products<4, 3>();
 }
 
 // The bug being fixed: on 4 s / 10 s scans the epoch model's bound is below the raw plots' bound
