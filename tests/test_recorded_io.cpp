@@ -507,6 +507,18 @@ PlotsFile parse_with(const std::string& text, int threads) {
   return parse_plots_csv(in, "P.csv", sensors, 2, o);
 }
 
+// Two reads of one text give the same rows, lines, target ids and names.
+void expect_same_rows(const PlotsFile& a, const PlotsFile& b) {
+  ASSERT_EQ(a.plots.size(), b.plots.size());
+  EXPECT_EQ(a.lines, b.lines);
+  EXPECT_EQ(a.target_names, b.target_names);
+  for (std::size_t k = 0; k < a.plots.size(); ++k) {
+    ASSERT_EQ(a.plots[k].target, b.plots[k].target) << k;
+    ASSERT_EQ(a.plots[k].time_s, b.plots[k].time_s) << k;
+    ASSERT_EQ(a.plots[k].azimuth_deg, b.plots[k].azimuth_deg) << k;
+  }
+}
+
 }  // namespace
 
 // The file read in parallel pieces gives the serial read's rows, lines, target ids and names.
@@ -516,14 +528,8 @@ TEST(RecordedIo, ParallelReadIsTheSerialRead) {
   const PlotsFile one = parse_with(text, 1);
   ASSERT_EQ(one.plots.size(), 40000u);
   for (int threads : {2, 3, 4}) {
-    const PlotsFile many = parse_with(text, threads);
-    ASSERT_EQ(many.plots.size(), one.plots.size());
-    EXPECT_EQ(many.lines, one.lines);
-    EXPECT_EQ(many.target_names, one.target_names);
-    for (std::size_t k = 0; k < one.plots.size(); ++k) {
-      ASSERT_EQ(many.plots[k].target, one.plots[k].target) << k;
-      ASSERT_EQ(many.plots[k].time_s, one.plots[k].time_s) << k;
-    }
+    SCOPED_TRACE(threads);
+    expect_same_rows(parse_with(text, threads), one);
   }
   // Line numbers count every break kind once (\r\n included) and the blank lines.
   EXPECT_EQ(one.lines.front(), 2);
@@ -547,16 +553,7 @@ TEST(RecordedIo, MappedFileReadIsTheStreamRead) {
     SCOPED_TRACE(trailing_break ? "last line ends" : "last line without its break");
     if (!trailing_break) text.erase(text.find_last_not_of("\r\n ") + 1);
     const std::string path = dir.file(trailing_break ? "P1.csv" : "P2.csv", text);
-    const PlotsFile mapped = read_plots_csv(path, sensors, 2, o);
-    const PlotsFile streamed = parse_with(text, 2);
-    ASSERT_EQ(mapped.plots.size(), streamed.plots.size());
-    EXPECT_EQ(mapped.lines, streamed.lines);
-    EXPECT_EQ(mapped.target_names, streamed.target_names);
-    for (std::size_t k = 0; k < mapped.plots.size(); ++k) {
-      ASSERT_EQ(mapped.plots[k].target, streamed.plots[k].target) << k;
-      ASSERT_EQ(mapped.plots[k].time_s, streamed.plots[k].time_s) << k;
-      ASSERT_EQ(mapped.plots[k].azimuth_deg, streamed.plots[k].azimuth_deg) << k;
-    }
+    expect_same_rows(read_plots_csv(path, sensors, 2, o), parse_with(text, 2));
   }
 }
 
