@@ -817,7 +817,8 @@ PlotsFile parse_plots_csv(std::istream& in, const std::string& file, const std::
 PlotsFile read_plots_csv(const std::string& path, const std::vector<Sensor>& sensors, int dimension,
                          const PlotsReadOptions& options) {
   require_input_file(path);
-  if (!is_pipe(path)) {
+  const bool pipe = is_pipe(path);
+  if (!pipe) {
     const MappedFile mapped(path);
     BlockReader reader(mapped);
     // A file whose size says nothing (procfs) is read as a stream.
@@ -826,7 +827,7 @@ PlotsFile read_plots_csv(const std::string& path, const std::vector<Sensor>& sen
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path, 0, "", "cannot open file");
   PlotsReadOptions read = options;
-  if (is_pipe(path)) read.max_bytes = kMaxPipeBytes;
+  if (pipe) read.max_bytes = kMaxPipeBytes;
   return parse_plots_csv(in, path, sensors, dimension, read);
 }
 
