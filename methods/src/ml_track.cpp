@@ -12,6 +12,8 @@
 //    not rejected by its residual χ² and not improved significantly by the next denser one, both
 //    at the 0.9999 quantile, `selection_acceptance`), and
 //    while that selection changes, another solve under it from the current answer (≤ 4 stages);
+//    a solve that cannot be the last (the knot floor would refine its models) stops at a looser
+//    bias step (selection_stage_tolerance_sigma), the last one at bias_tolerance_sigma;
 //  - spline: the knot rule's spline only (`knot_spacing_s` overrides the rule);
 //  - cv: constant velocity for every target.
 // Solver (raw_plot_lm.hpp): Levenberg–Marquardt with each target's trajectory eliminated on its
@@ -64,6 +66,14 @@ struct TrackOptions {
   double function_tolerance = 1e-10;
   double parameter_tolerance = 1e-10;
   double bias_tolerance_sigma = 1e-3;  // raw_plot_lm::Options
+  // Auto mode: a stage that cannot be the last solve (the knot floor would refine its models, so
+  // that a selection or the floor's solve follows) ends at a bias step of this many σ times
+  // max(1, √(T/4)), T the targets; the last solve, under the final models, goes to
+  // bias_tolerance_sigma. The selection tests each target at the estimate: a bias error of k σ
+  // (k² = δbᵀJδb, J = Σ_t J_t the biases' information, a sum over targets) shifts target t's χ² by
+  // about 2√(δbᵀJ_tδb) ≈ 2k/√T, so that k = ½√(T/4) keeps the shift near ½, far inside the
+  // tests' margins; the solves that follow start from the answer.
+  double selection_stage_tolerance_sigma = 0.5;
   double max_condition = 1e12;
   // The quantile of the model selection's χ² and likelihood-ratio tests. Stricter than the bound's
   // 0.99 (raw_plot_bound.hpp): the two errors cost unequally. A spline chosen by chance on a
@@ -157,6 +167,9 @@ struct Stage {
   Termination termination = Termination::kFailed;
   std::string words;
   bool usable = false;
+  // False when the solve ended short of the method's own tests (a selection stage's looser bias
+  // tolerance, stage 1's iteration cap): the answer needs one more solve if it is the last.
+  bool settled = true;
 };
 
 class MlTrack final : public Method {
@@ -186,13 +199,15 @@ class MlTrack final : public Method {
     // kStageOneIterations (a manoeuvring target flown as CV) goes to the model selection anyway.
     const bool auto_models = o_.trajectory == TrajectoryChoice::kAuto;
     Stage st = run_stage(problem, tracks, bias, frame, frame.limit - reserve, trace,
-                         auto_models ? std::min(o_.max_iterations, kStageOneIterations) : o_.max_iterations);
+                         auto_models ? std::min(o_.max_iterations, kStageOneIterations) : o_.max_iterations,
+                         auto_models);
     msg << "stage 1 (" << model_words(tracks) << ") " << st.words;
-    if (o_.trajectory == TrajectoryChoice::kAuto && st.usable) {
+    if (auto_models && st.usable) {
       auto passes = std::make_shared<SelectionPasses>();
       further_stages(problem, tracks, bias, frame, reserve, trace, st, msg, *passes);
       result.selection_passes = std::move(passes);
       dense_floor_stage(problem, tracks, bias, frame, reserve, trace, st, msg);
+      if (!st.settled) finish_stage(problem, tracks, bias, frame, reserve, trace, st, msg);
     }
     result.params = to_params(layout, bias);
     const std::vector<double> unclamped = result.params;
@@ -258,13 +273,10 @@ class MlTrack final : public Method {
         fell_back = true;
       }
       if (fell_back) msg << "; every model rejected at the estimate, the knot rule's spline first";
-      const bool capped = st.summary.stop == raw_plot_lm::Stop::kIterations && stage == 2 &&
-                          o_.max_iterations > kStageOneIterations;
-      if (same_models(chosen, tracks) && !capped) {
+      if (same_models(chosen, tracks)) {
         msg << "; models confirmed at the estimate";
         return;
       }
-      if (same_models(chosen, tracks)) msg << "; models confirmed, stage 1 continued";
       if (problem.evaluations() >= frame.limit - reserve) {
         msg << "; models changed at the estimate but no budget left for another stage";
         return;
@@ -272,7 +284,7 @@ class MlTrack final : public Method {
       const auto backup_bias = bias;
       auto backup_tracks = tracks;
       tracks = std::move(chosen);
-      Stage next = run_stage(problem, tracks, bias, frame, frame.limit - reserve, trace, o_.max_iterations);
+      Stage next = run_stage(problem, tracks, bias, frame, frame.limit - reserve, trace, o_.max_iterations, true);
       msg << "; stage " << stage << " (" << model_words(tracks) << ") " << next.words;
       if (!next.usable) {
         bias = backup_bias;
@@ -299,11 +311,9 @@ class MlTrack final : public Method {
     int changed = 0;
     for (std::size_t k = 0; k < dense.size(); ++k) {
       TargetTrajectory& t = dense[k];
-      if (t.model.kind != TrajectoryKind::kCubicSpline || t.model.num_intervals < 2) continue;
       bool refined = false;
       // Never more intervals than the target has plots: a tiny floor cannot multiply the work.
-      while (t.model.knot_spacing > o_.max_knot_spacing_s &&
-             2 * static_cast<std::size_t>(t.model.num_intervals) <= plots[k].size()) {
+      while (floor_refines(t.model, plots[k].size())) {
         const TrajectoryModel finer = TrajectoryModel::cubic_spline(
             t.model.dimension, t.model.t0, t.model.t0 + t.model.num_intervals * t.model.knot_spacing,
             t.model.knot_spacing / 2.0);
@@ -321,7 +331,7 @@ class MlTrack final : public Method {
       return;
     }
     const auto backup_bias = bias;
-    Stage next = run_stage(problem, dense, bias, frame, frame.limit - reserve, trace, o_.max_iterations);
+    Stage next = run_stage(problem, dense, bias, frame, frame.limit - reserve, trace, o_.max_iterations, false);
     msg << "; knot floor (" << changed << " manoeuvring targets' knots at most " << o_.max_knot_spacing_s
         << " s apart) " << next.words;
     if (!next.usable) {
@@ -331,6 +341,47 @@ class MlTrack final : public Method {
     }
     tracks = std::move(dense);
     st = next;
+  }
+
+  // The last stage under the final models, when it ended short of the method's own tests: solved
+  // on from its answer.
+  void finish_stage(const Problem& problem, std::vector<TargetTrajectory>& tracks,
+                    std::vector<std::array<double, kNumBiasComponents>>& bias, const ceres_methods::SolveFrame& frame,
+                    long reserve, ceres_methods::BestSoFarTrace& trace, Stage& st, std::ostringstream& msg) const {
+    if (problem.evaluations() >= frame.limit - reserve) {
+      msg << "; no budget left to finish the last stage";
+      return;
+    }
+    const auto backup_bias = bias;
+    auto backup_tracks = tracks;
+    Stage next = run_stage(problem, tracks, bias, frame, frame.limit - reserve, trace, o_.max_iterations, false);
+    msg << "; the same models solved on " << next.words;
+    if (!next.usable) {
+      bias = backup_bias;
+      tracks = std::move(backup_tracks);
+      msg << "; not usable, the previous answer kept";
+      return;
+    }
+    st = next;
+  }
+
+  // Whether the knot floor refines target t's model (a spline of two or more intervals whose knots
+  // are further apart than max_knot_spacing_s, with plots for twice its intervals).
+  bool floor_refines(const TrajectoryModel& m, std::size_t plots) const {
+    return o_.max_knot_spacing_s > 0.0 && m.kind == TrajectoryKind::kCubicSpline && m.num_intervals >= 2 &&
+           m.knot_spacing > o_.max_knot_spacing_s && 2 * static_cast<std::size_t>(m.num_intervals) <= plots;
+  }
+
+  // A stage's bias tolerance: the looser one when a selection follows and the knot floor would
+  // refine its models, so that it cannot be the last solve.
+  double stage_tolerance(const std::vector<TargetTrajectory>& tracks, const std::vector<std::vector<int>>& plots,
+                         bool selection_follows) const {
+    if (!selection_follows) return o_.bias_tolerance_sigma;
+    const double per_targets = std::max(1.0, std::sqrt(static_cast<double>(tracks.size()) / 4.0));
+    for (std::size_t k = 0; k < tracks.size(); ++k)
+      if (floor_refines(tracks[k].model, plots[k].size()))
+        return std::max(o_.bias_tolerance_sigma, o_.selection_stage_tolerance_sigma * per_targets);
+    return o_.bias_tolerance_sigma;
   }
 
   // Stage 1's model: CV (auto, cv), or the knot rule's spline (spline; and auto on WGS-84 sites,
@@ -394,11 +445,13 @@ class MlTrack final : public Method {
     for (const auto& t : tracks) (t.model.kind == TrajectoryKind::kConstantVelocity ? cv : spline) += 1;
     std::ostringstream os;
     os << cv << " CV, " << spline << " spline";
-    if (spline > 0) {
-      os << " (knots";
-      for (const auto& t : tracks)
-        if (t.model.kind == TrajectoryKind::kCubicSpline) os << " " << std::lround(t.model.knot_spacing) << " s";
-      os << ")";
+    std::vector<double> spacing;
+    for (const auto& t : tracks)
+      if (t.model.kind == TrajectoryKind::kCubicSpline) spacing.push_back(t.model.knot_spacing);
+    if (!spacing.empty()) {
+      std::sort(spacing.begin(), spacing.end());
+      os << " (knots " << std::lround(spacing.front()) << "-" << std::lround(spacing.back()) << " s apart, median "
+         << std::lround(spacing[spacing.size() / 2]) << " s)";
     }
     return os.str();
   }
@@ -408,19 +461,19 @@ class MlTrack final : public Method {
   Stage run_stage(const Problem& problem, std::vector<TargetTrajectory>& tracks,
                   std::vector<std::array<double, kNumBiasComponents>>& bias,
                   const ceres_methods::SolveFrame& frame, long limit, ceres_methods::BestSoFarTrace& trace,
-                  int max_iterations) const {
+                  int max_iterations, bool selection_follows) const {
     const BiasLayout& layout = problem.layout();
     raw_plot_lm::Options lo;
     lo.max_iterations = max_iterations;
     lo.function_tolerance = o_.function_tolerance;
     lo.parameter_tolerance = o_.parameter_tolerance;
-    lo.bias_tolerance_sigma = o_.bias_tolerance_sigma;
     lo.loss = o_.loss == LossKind::kHuber ? raw_plot_lm::Loss::kHuber
               : o_.loss == LossKind::kCauchy ? raw_plot_lm::Loss::kCauchy
                                              : raw_plot_lm::Loss::kNone;
     lo.loss_scale = o_.loss_scale;
     lo.threads = threads_;
     const std::vector<std::vector<int>> plots = raw_plot_lm::plots_of_tracks(problem.dataset(), tracks);
+    lo.bias_tolerance_sigma = stage_tolerance(tracks, plots, selection_follows);
     auto on_iteration = [&](double cost) {
       trace.offer_iterate(problem.evaluations() - frame.start, 2.0 * cost, to_params(layout, bias));
     };
@@ -433,10 +486,13 @@ class MlTrack final : public Method {
       case raw_plot_lm::Stop::kBudget: st.termination = Termination::kBudget; break;
       default: st.termination = st.summary.successful_steps > 0 ? Termination::kStalled : Termination::kFailed;
     }
+    st.settled = st.summary.final_bias_step_sigma <= o_.bias_tolerance_sigma &&
+                 !(st.summary.stop == raw_plot_lm::Stop::kIterations && max_iterations < o_.max_iterations);
     std::ostringstream words;
     words << st.summary.iterations << " iterations (" << st.summary.successful_steps << " successful), "
-          << termination_name(st.termination) << " (" << st.summary.reason << "), " << st.summary.passes
-          << " evaluations";
+          << termination_name(st.termination) << " (" << st.summary.reason;
+    if (st.summary.final_bias_step_sigma >= 0.0) words << " " << lo.bias_tolerance_sigma << " sigma";
+    words << "), " << st.summary.passes << " evaluations";
     st.words = words.str();
     return st;
   }
@@ -503,6 +559,8 @@ std::unique_ptr<Method> make_ml_track(const nlohmann::json& json) {
   o.function_tolerance = r.number("function_tolerance", o.function_tolerance, 0.0, 1.0);
   o.parameter_tolerance = r.number("parameter_tolerance", o.parameter_tolerance, 0.0, 1.0);
   o.bias_tolerance_sigma = r.number("bias_tolerance_sigma", o.bias_tolerance_sigma, 0.0, 1.0);
+  o.selection_stage_tolerance_sigma =
+      r.number("selection_stage_tolerance_sigma", o.selection_stage_tolerance_sigma, 0.0, 10.0);
   r.finish();
   return std::make_unique<MlTrack>(o);
 }
@@ -533,7 +591,10 @@ REGBENCH_REGISTER_METHOD(MethodInfo{
     "function_tolerance (1e-10), parameter_tolerance (1e-10): relative cost decrease and step size "
     "that end a solve\n"
     "bias_tolerance_sigma (0.001): a solve also ends when the Gauss-Newton step of the biases (with "
-    "every trajectory moving too) is below this many of their sigma; 0 = off",
+    "every trajectory moving too) is below this many of their sigma; 0 = off\n"
+    "selection_stage_tolerance_sigma (0.5): auto: the same, times max(1, sqrt(targets/4)), for a solve "
+    "that cannot be the last (the models are selected again or the knot floor refines them; the "
+    "selection needs the biases only roughly); the last solve uses bias_tolerance_sigma",
     make_ml_track, /*uses_aligned_epochs=*/false});
 
 }  // namespace regbench

@@ -113,8 +113,10 @@ class Solver {
       if (!step.finite) return stopped(sum, Stop::kFailed, "the step is not finite");
       if (std::sqrt(step.step_norm2) <= o_.parameter_tolerance * (std::sqrt(step.x_norm2) + o_.parameter_tolerance))
         return stopped(sum, Stop::kConverged, "parameter tolerance");
-      if (step.undamped && step.bias_sigma2 <= o_.bias_tolerance_sigma * o_.bias_tolerance_sigma)
+      if (step.undamped && step.bias_sigma2 <= o_.bias_tolerance_sigma * o_.bias_tolerance_sigma) {
+        sum.final_bias_step_sigma = std::sqrt(std::max(0.0, step.bias_sigma2));
         return stopped(sum, Stop::kConverged, "bias step tolerance");
+      }
       if (!admit(limit, sum)) return stopped(sum, Stop::kBudget, "the evaluation budget");
       trial_bias_ = trial_biases();
       const double trial_cost =

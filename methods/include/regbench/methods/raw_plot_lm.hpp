@@ -67,6 +67,9 @@ struct Summary {
   double final_cost = 0.0;
   long passes = 0;             // evaluations counted on the Problem
   std::string reason;          // which test ended it, in words
+  // The Gauss–Newton bias step (in σ, the metric of bias_tolerance_sigma) that ended the solve by
+  // bias_tolerance_sigma; −1 when another test ended it.
+  double final_bias_step_sigma = -1.0;
   // J_b over the layout's free components at the answer, with the plain Gaussian loss: the
   // raw-plot information under `tracks` (raw_plot_bound.hpp: the same Jacobi-scaled Schur
   // complement per target) from the normal equations the solver holds at its answer, without
