@@ -22,6 +22,11 @@ Problem::Problem(const Problem& other)
   }
 }
 
+const PlotsByTarget& Problem::plots_by_target() const {
+  std::call_once(*by_target_once_, [this] { by_target_ = regbench::plots_by_target(data_); });
+  return by_target_;
+}
+
 const AlignedData& Problem::aligned() const {
   std::call_once(*align_once_, [this] {
     aligned_ = align(data_, options_);

@@ -107,24 +107,18 @@ struct TargetBlocks {
 
 }  // namespace
 
-Eigen::MatrixXd raw_plot_information(const Dataset& data, const std::vector<SensorPlacement>& placements,
-                                     const BiasLayout& layout, const Biases& at,
-                                     const std::vector<TargetTrajectory>& trajectories, int* plots_used, int threads) {
-  return raw_plot_information(data, placements, layout, at, trajectories, {}, plots_used, threads);
-}
-
 namespace {
 
 // Where one target's information comes from: a model trajectory or a function (which wins).
 struct InformationSource {
   const TargetTrajectory* model = nullptr;
   const LocalTrajectory* local = nullptr;
-  std::vector<int> plots;  // indices into data.plots, in data order
+  const std::vector<int>* plots = nullptr;  // indices into data.plots, in data order
 };
 
 // Every target with a trajectory and its plots, in the order the sums are taken: the model
 // trajectories in their order, then the functions (a target in both counts once, as a function).
-std::vector<InformationSource> information_sources(const Dataset& data,
+std::vector<InformationSource> information_sources(const PlotsByTarget& by_target,
                                                    const std::vector<TargetTrajectory>& trajectories,
                                                    const std::vector<LocalTrajectory>& local) {
   std::map<int, std::size_t> of_target;
@@ -139,16 +133,13 @@ std::vector<InformationSource> information_sources(const Dataset& data,
       continue;
     }
     of_target[t.target] = out.size();
-    out.push_back({&t, nullptr, {}});
+    out.push_back({&t, nullptr, &by_target.of(t.target)});
   }
   for (const LocalTrajectory& l : local) {
     if (functions.at(l.target) != &l || of_target.count(l.target)) continue;
     of_target[l.target] = out.size();
-    out.push_back({nullptr, &l, {}});
+    out.push_back({nullptr, &l, &by_target.of(l.target)});
   }
-  for (std::size_t j = 0; j < data.plots.size(); ++j)
-    if (const auto it = of_target.find(data.plots[j].target); it != of_target.end())
-      out[it->second].plots.push_back(static_cast<int>(j));
   return out;
 }
 
@@ -161,7 +152,7 @@ Eigen::MatrixXd target_information(const Dataset& data, const std::vector<Sensor
   TargetBlocks blk(p, S, src.local ? 0 : src.model->model.support() * src.model->model.dimension);
   RawPlotLinearisation lin;
   Eigen::MatrixXd dx, F;
-  for (const int j : src.plots) {
+  for (const int j : *src.plots) {
     const Plot& plot = data.plots[static_cast<std::size_t>(j)];
     const Sensor& sensor = data.sensors[static_cast<std::size_t>(plot.sensor)];
     const SensorPlacement& pl = placements[static_cast<std::size_t>(plot.sensor)];
@@ -183,14 +174,12 @@ Eigen::MatrixXd target_information(const Dataset& data, const std::vector<Sensor
   return blk.schur(layout);
 }
 
-}  // namespace
-
-Eigen::MatrixXd raw_plot_information(const Dataset& data, const std::vector<SensorPlacement>& placements,
-                                     const BiasLayout& layout, const Biases& at,
-                                     const std::vector<TargetTrajectory>& trajectories,
-                                     const std::vector<LocalTrajectory>& local, int* plots_used, int threads) {
+Eigen::MatrixXd information_of(const Dataset& data, const std::vector<SensorPlacement>& placements,
+                               const BiasLayout& layout, const Biases& at, const PlotsByTarget& by_target,
+                               const std::vector<TargetTrajectory>& trajectories,
+                               const std::vector<LocalTrajectory>& local, int* plots_used, int threads) {
   const int P = layout.size();
-  const std::vector<InformationSource> sources = information_sources(data, trajectories, local);
+  const std::vector<InformationSource> sources = information_sources(by_target, trajectories, local);
   // Targets in parallel, a batch at a time (each term is P × P); the terms are summed in target
   // order, so J_b is the same for every thread count.
   constexpr std::size_t kBatch = 256;
@@ -205,11 +194,33 @@ Eigen::MatrixXd raw_plot_information(const Dataset& data, const std::vector<Sens
     });
     for (std::size_t k = 0; k < n; ++k) {
       J += terms[k];
-      used += static_cast<int>(sources[first + k].plots.size());
+      used += static_cast<int>(sources[first + k].plots->size());
     }
   }
   if (plots_used) *plots_used = used;
   return 0.5 * (J + J.transpose());
+}
+
+}  // namespace
+
+Eigen::MatrixXd raw_plot_information(const Dataset& data, const std::vector<SensorPlacement>& placements,
+                                     const BiasLayout& layout, const Biases& at,
+                                     const std::vector<TargetTrajectory>& trajectories, int* plots_used, int threads) {
+  return information_of(data, placements, layout, at, plots_by_target(data), trajectories, {}, plots_used, threads);
+}
+
+Eigen::MatrixXd raw_plot_information(const Dataset& data, const std::vector<SensorPlacement>& placements,
+                                     const BiasLayout& layout, const Biases& at,
+                                     const std::vector<TargetTrajectory>& trajectories,
+                                     const std::vector<LocalTrajectory>& local, int* plots_used, int threads) {
+  return information_of(data, placements, layout, at, plots_by_target(data), trajectories, local, plots_used, threads);
+}
+
+Eigen::MatrixXd raw_plot_information(const Problem& problem, const Biases& at,
+                                     const std::vector<TargetTrajectory>& trajectories,
+                                     const std::vector<LocalTrajectory>& local, int* plots_used, int threads) {
+  return information_of(problem.dataset(), problem.placements(), problem.layout(), at, problem.plots_by_target(),
+                        trajectories, local, plots_used, threads);
 }
 
 RawPlotBound raw_plot_bound(const Problem& problem, const Biases& at,
@@ -217,8 +228,7 @@ RawPlotBound raw_plot_bound(const Problem& problem, const Biases& at,
                             const ObservabilityOptions& options, const std::vector<LocalTrajectory>& local,
                             int threads) {
   RawPlotBound out;
-  Eigen::MatrixXd J = raw_plot_information(problem.dataset(), problem.placements(), problem.layout(), at,
-                                           trajectories, local, &out.plots_used, threads);
+  Eigen::MatrixXd J = raw_plot_information(problem, at, trajectories, local, &out.plots_used, threads);
   out.information = analyse_information(std::move(J), problem.layout(), problem.sensors(), options);
   out.trajectories = std::move(trajectories);
   out.model = std::move(model_words);
@@ -226,7 +236,7 @@ RawPlotBound raw_plot_bound(const Problem& problem, const Biases& at,
 }
 
 std::vector<CorrectedTrack> corrected_tracks(const Problem& problem, const Biases& at, int threads) {
-  return corrected_tracks(problem, at, plots_by_target(problem.dataset()), threads);
+  return corrected_tracks(problem, at, problem.plots_by_target(), threads);
 }
 
 namespace {
@@ -279,7 +289,7 @@ std::vector<CorrectedTrack> corrected_tracks(const Problem& problem, const Biase
 std::vector<TargetTrajectory> fitted_spline_trajectories(const Problem& problem, const Biases& at,
                                                          const KnotRule& rule, double knot_spacing_s, int threads,
                                                          const std::vector<TargetTrajectory>* start) {
-  const PlotsByTarget by_target = plots_by_target(problem.dataset());
+  const PlotsByTarget& by_target = problem.plots_by_target();
   std::map<int, const TargetTrajectory*> current;
   if (start)
     for (const TargetTrajectory& t : *start) current[t.target] = &t;
@@ -349,28 +359,6 @@ double normal_quantile(double p) {
 
 }  // namespace
 
-PlotsByTarget plots_by_target(const Dataset& data) {
-  PlotsByTarget out;
-  // Recorded data come grouped by target: the previous plot's entry spares most lookups.
-  std::vector<int>* last = nullptr;
-  int last_target = 0;
-  for (std::size_t j = 0; j < data.plots.size(); ++j) {
-    const int target = data.plots[j].target;
-    if (!last || target != last_target) {
-      last = &out.plots[target];
-      last_target = target;
-    }
-    last->push_back(static_cast<int>(j));
-  }
-  return out;
-}
-
-const std::vector<int>& PlotsByTarget::of(int target) const {
-  static const std::vector<int> kNone;
-  const auto it = plots.find(target);
-  return it == plots.end() ? kNone : it->second;
-}
-
 namespace {
 
 // One Gauss–Newton linearisation of a target's raw-plot residuals (biases held at `at`) at
@@ -421,7 +409,7 @@ GaussNewtonPass gauss_newton_pass(const Problem& problem, const Biases& at, cons
 
 double refine_trajectory(const Problem& problem, const Biases& at, TargetTrajectory& tr, int* rows,
                          int iterations) {
-  return refine_trajectory(problem, at, tr, plots_by_target(problem.dataset()).of(tr.target), rows, iterations);
+  return refine_trajectory(problem, at, tr, problem.plots_by_target().of(tr.target), rows, iterations);
 }
 
 namespace {
@@ -674,7 +662,7 @@ std::vector<TargetTrajectory> selected_trajectories(const Problem& problem, cons
                                                     const std::vector<TargetTrajectory>* start,
                                                     std::vector<char>* none_accepted) {
   const double z = normal_quantile(selection.acceptance);
-  const PlotsByTarget by_target = plots_by_target(problem.dataset());
+  const PlotsByTarget& by_target = problem.plots_by_target();
   // The corrected times of every target (its candidates' spans and knot rule); select_model
   // corrects positions only for a target that needs a linear fit.
   std::vector<CorrectedTrack> tracks = correct_tracks(problem, at, by_target, selection.threads, false);
@@ -750,9 +738,8 @@ RawPlotBound selected_raw_plot_bound(const Problem& problem, const Biases& at,
     return raw_plot_bound(problem, at, std::move(trajectories), std::move(words), options, {}, selection.threads);
   Eigen::MatrixXd J = *start_information;
   if (!now.empty()) {
-    const Dataset& data = problem.dataset();
-    J -= raw_plot_information(data, problem.placements(), problem.layout(), at, was, nullptr, selection.threads);
-    J += raw_plot_information(data, problem.placements(), problem.layout(), at, now, nullptr, selection.threads);
+    J -= raw_plot_information(problem, at, was, {}, nullptr, selection.threads);
+    J += raw_plot_information(problem, at, now, {}, nullptr, selection.threads);
   }
   RawPlotBound out;
   out.information = analyse_information(std::move(J), problem.layout(), problem.sensors(), options);

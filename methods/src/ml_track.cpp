@@ -95,7 +95,7 @@ class FallbackContext {
  public:
   FallbackContext(const Problem& problem, Biases at, const std::vector<TargetTrajectory>& tracks,
                   const TrackOptions& o)
-      : problem_(problem), at_(std::move(at)), by_target_(plots_by_target(problem.dataset())) {
+      : problem_(problem), at_(std::move(at)), by_target_(problem.plots_by_target()) {
     for (const TargetTrajectory& t : tracks) current_.emplace(t.target, &t);
     for (CorrectedTrack& ct : corrected_tracks(problem, at_, by_target_)) {
       if (ct.times.empty()) continue;
@@ -135,7 +135,7 @@ class FallbackContext {
  private:
   const Problem& problem_;
   const Biases at_;
-  const PlotsByTarget by_target_;
+  const PlotsByTarget& by_target_;
   std::map<int, const TargetTrajectory*> current_;
   std::map<int, TrajectoryModel> rule_;
   std::map<int, CorrectedTrack> corrected_;
@@ -307,7 +307,7 @@ class MlTrack final : public Method {
                          Stage& st, std::ostringstream& msg) const {
     if (!(o_.max_knot_spacing_s > 0.0)) return;
     std::vector<TargetTrajectory> dense = tracks;
-    const std::vector<std::vector<int>> plots = raw_plot_lm::plots_of_tracks(problem.dataset(), tracks);
+    const std::vector<std::vector<int>> plots = raw_plot_lm::plots_of_tracks(problem, tracks);
     int changed = 0;
     for (std::size_t k = 0; k < dense.size(); ++k) {
       TargetTrajectory& t = dense[k];
@@ -396,7 +396,7 @@ class MlTrack final : public Method {
 
   std::vector<TargetTrajectory> initial_trajectories(const Problem& problem, const Biases& at) const {
     std::vector<TargetTrajectory> tracks;
-    const PlotsByTarget by_target = plots_by_target(problem.dataset());
+    const PlotsByTarget& by_target = problem.plots_by_target();
     if (!starts_with_splines(problem)) {
       for (const CorrectedTrack& ct : corrected_tracks(problem, at, by_target, threads_)) {
         TargetTrajectory t;
@@ -472,7 +472,7 @@ class MlTrack final : public Method {
                                              : raw_plot_lm::Loss::kNone;
     lo.loss_scale = o_.loss_scale;
     lo.threads = threads_;
-    const std::vector<std::vector<int>> plots = raw_plot_lm::plots_of_tracks(problem.dataset(), tracks);
+    const std::vector<std::vector<int>> plots = raw_plot_lm::plots_of_tracks(problem, tracks);
     lo.bias_tolerance_sigma = stage_tolerance(tracks, plots, selection_follows);
     auto on_iteration = [&](double cost) {
       trace.offer_iterate(problem.evaluations() - frame.start, 2.0 * cost, to_params(layout, bias));
@@ -512,7 +512,7 @@ class MlTrack final : public Method {
       problem.count_evaluations(1);
       const Biases at = problem.layout().to_biases(result.params);
       information = std::make_shared<const Eigen::MatrixXd>(
-          raw_plot_information(problem.dataset(), problem.placements(), problem.layout(), at, tracks, nullptr, threads_));
+          raw_plot_information(problem, at, tracks, {}, nullptr, threads_));
     }
     const Observability info = analyse_information(*information, problem.layout(), problem.sensors());
     result.information = std::move(information);

@@ -6,6 +6,7 @@
 #include <limits>
 #include <type_traits>
 #include <unordered_map>
+#include <unordered_set>
 
 #include "regbench/core/banded_spd.hpp"
 #include "regbench/core/raw_plots.hpp"
@@ -458,17 +459,12 @@ class Solver {
 
 }  // namespace
 
-std::vector<std::vector<int>> plots_of_tracks(const Dataset& data, const std::vector<TargetTrajectory>& tracks) {
-  int max_id = -1;
-  for (const auto& t : tracks) max_id = std::max(max_id, t.target);
+std::vector<std::vector<int>> plots_of_tracks(const Problem& problem, const std::vector<TargetTrajectory>& tracks) {
+  const PlotsByTarget& by_target = problem.plots_by_target();
   std::vector<std::vector<int>> out(tracks.size());
-  if (max_id < 0) return out;
-  // Target ids are small and dense in practice (a recording numbers its tracks); a map keeps
-  // hostile ids from sizing a table.
-  std::unordered_map<int, std::size_t> index;
-  for (std::size_t t = 0; t < tracks.size(); ++t) index.emplace(tracks[t].target, t);
-  for (std::size_t j = 0; j < data.plots.size(); ++j)
-    if (const auto it = index.find(data.plots[j].target); it != index.end()) out[it->second].push_back(static_cast<int>(j));
+  std::unordered_set<int> seen;  // a target's plots go to its first track only
+  for (std::size_t t = 0; t < tracks.size(); ++t)
+    if (seen.insert(tracks[t].target).second) out[t] = by_target.of(tracks[t].target);
   return out;
 }
 

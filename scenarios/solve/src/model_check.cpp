@@ -55,7 +55,7 @@ ModelCheck check_model(const Problem& problem, const Biases& at, const std::vect
                        int threads, double false_alarm) {
   const Dataset& data = problem.dataset();
   const std::size_t n = data.sensors.size();
-  const PlotsByTarget by_target = plots_by_target(data);
+  const PlotsByTarget& by_target = problem.plots_by_target();
   std::vector<TargetShare> shares(trajectories.size());
   EvaluationPool pool(std::max(1, threads));
   pool.run(static_cast<int>(trajectories.size()), [&](int i) {

@@ -16,6 +16,7 @@
 
 #include "regbench/core/alignment.hpp"
 #include "regbench/core/bias.hpp"
+#include "regbench/core/plots_by_target.hpp"
 
 namespace regbench {
 
@@ -36,6 +37,8 @@ class Problem {
   int num_sensors() const { return static_cast<int>(data_.sensors.size()); }
   int num_epochs() const { return aligned().num_epochs(); }
   int num_parameters() const { return layout_.size(); }
+  // Each target's plots (built at the first call, once, whatever the threads asking).
+  const PlotsByTarget& plots_by_target() const;
 
   // Common-frame position of sensor i's measurement at epoch k corrected by bias b (direct
   // formula; uses the shifted spline when b.time_s() != 0). Requires the sensor present at k.
@@ -67,6 +70,8 @@ class Problem {
   mutable AlignedData aligned_;
   std::unique_ptr<std::once_flag> align_once_ = std::make_unique<std::once_flag>();
   std::unique_ptr<std::atomic<bool>> aligned_ready_ = std::make_unique<std::atomic<bool>>(false);
+  mutable PlotsByTarget by_target_;
+  std::unique_ptr<std::once_flag> by_target_once_ = std::make_unique<std::once_flag>();
   BiasLayout layout_;
   std::unique_ptr<std::atomic<long>> evaluations_;
   std::unique_ptr<std::atomic<long>> failed_evaluations_ = std::make_unique<std::atomic<long>>(0);

@@ -66,18 +66,17 @@ Eigen::MatrixXd raw_plot_information(const Dataset& data, const std::vector<Sens
                                      const std::vector<LocalTrajectory>& local, int* plots_used = nullptr,
                                      int threads = 1);
 
+// The same over a Problem's dataset, with its per-target plot lists (Problem::plots_by_target).
+Eigen::MatrixXd raw_plot_information(const Problem& problem, const Biases& at,
+                                     const std::vector<TargetTrajectory>& trajectories,
+                                     const std::vector<LocalTrajectory>& local = {}, int* plots_used = nullptr,
+                                     int threads = 1);
+
 RawPlotBound raw_plot_bound(const Problem& problem, const Biases& at,
                             std::vector<TargetTrajectory> trajectories, std::string model_words,
                             const ObservabilityOptions& options = {},
                             const std::vector<LocalTrajectory>& local = {}, int threads = 1);
 
-// Each target's plots as indices into data.plots, in data order (one pass over the plots), so that
-// per-target work touches only its own plots.
-struct PlotsByTarget {
-  std::map<int, std::vector<int>> plots;
-  const std::vector<int>& of(int target) const;  // empty when the target has no plots
-};
-PlotsByTarget plots_by_target(const Dataset& data);
 
 // Each target's plots, corrected by `at` (range, angles, gain and the clock offset: true time
 // t − b_t), in the common frame: the data a trajectory is fitted to.

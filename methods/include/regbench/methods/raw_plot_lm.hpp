@@ -80,8 +80,8 @@ struct Summary {
 };
 
 // The plots of each track as indices into the dataset's plots (one list per track, in the order
-// of `tracks`), built once per solve.
-std::vector<std::vector<int>> plots_of_tracks(const Dataset& data, const std::vector<TargetTrajectory>& tracks);
+// of `tracks`; a target's plots go to its first track only), copied from the Problem's lists.
+std::vector<std::vector<int>> plots_of_tracks(const Problem& problem, const std::vector<TargetTrajectory>& tracks);
 
 // Solves from `tracks` and `bias` (the five components of every sensor; the layout says which
 // move), both updated in place to the answer. `limit`: problem.evaluations() never exceeds it.
