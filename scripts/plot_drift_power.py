@@ -15,6 +15,7 @@ import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import trial_columns as col  # noqa: E402
 from plot_axes import few_trials_note, legend_below, panel_grid, save  # noqa: E402
 
 Z95 = 1.959963984540054  # the standard normal's 97.5 % quantile
@@ -37,7 +38,7 @@ def rates(directory, kind):
     counts = {g: [0, 0, 0] for g in values}
     with open(os.path.join(directory, f"power_{kind}.trials.csv"), newline="") as f:
         for row in csv.DictReader(f):
-            c = counts[int(row["grid_point"])]
+            c = counts[int(row[col.GRID_POINT])]
             if row["window_varying"] in ("", "nan"):
                 continue  # no test in this trial (its message says why): not counted
             c[0] += 1

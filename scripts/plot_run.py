@@ -47,6 +47,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # scripts/plot_axes.py, beside this file
+import trial_columns as col  # noqa: E402  (scripts/, beside this file)
 from plot_axes import (FEW_TRIALS, PAGE_W, few_trials_note, legend_below, log_axis, method_styles,  # noqa: E402
                        ordered, panel_grid, save, time_unit, value_ticks)
 
@@ -572,16 +573,16 @@ def read_runs(path, grid_point):
         reader = csv.DictReader(f)
         for row in reader:
             try:
-                if int(row["grid_point"]) != grid_point:
+                if int(row[col.GRID_POINT]) != grid_point:
                     continue
-                y = float(row["obs_norm_error"])
-                e = int(row["evaluations"])
+                y = float(row[col.OBS_NORM_ERROR])
+                e = int(row[col.EVALUATIONS])
             except (KeyError, TypeError, ValueError) as err:
                 raise InputError(f"{path}:{reader.line_num}: {err}")
             if not math.isfinite(y):
                 continue
-            trials = runs.setdefault(row["method"], {})
-            ev, errs = trials.setdefault(row["trial"], ([], []))
+            trials = runs.setdefault(row[col.METHOD], {})
+            ev, errs = trials.setdefault(row[col.TRIAL], ([], []))
             ev.append(e)
             errs.append(y)
     return {m: list(t.values()) for m, t in runs.items()}

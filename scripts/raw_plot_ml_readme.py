@@ -15,6 +15,7 @@ import re
 import sys
 
 from sweep_readme import write_readme  # same folder: on sys.path when run as a script
+import trial_columns as col  # the same folder
 
 
 def rows_of(path):
@@ -51,20 +52,20 @@ def main():
            "covariance is honest). 200 trials: an RMSE ratio has a sampling spread of about ±5 % (1σ).", ""]
     for p in presets:
         rows = rows_of(os.path.join(root, p, "trials.csv"))
-        params = [c[len("est_"):] for c in rows[0] if c.startswith("est_")]
-        methods = list(dict.fromkeys(r["method"] for r in rows))
+        params = col.parameters(rows[0])
+        methods = list(dict.fromkeys(r[col.METHOD] for r in rows))
         out += [f"## {p}", "", "| method | " + " | ".join(params) + " | failed |",
                 "|---|" + "---|" * (len(params) + 1)]
         for m in methods:
-            mr = [r for r in rows if r["method"] == m]
-            ok = [r for r in mr if r["status"] == "ok"]
+            mr = [r for r in rows if r[col.METHOD] == m]
+            ok = [r for r in mr if r[col.STATUS] == "ok"]
             cells = []
             for q in params:
-                err = [num(r["err_" + q]) for r in ok]
+                err = [num(r[col.ERR + q]) for r in ok]
                 e = rms(err)
-                bound = rms([num(r["crlb_sigma_" + q]) for r in ok])
-                epoch = rms([num(r.get("epoch_crlb_sigma_" + q)) for r in ok])
-                z = rms([num(r["err_" + q]) / num(r["sd_" + q]) for r in ok if num(r["sd_" + q]) > 0])
+                bound = rms([num(r[col.CRLB_SIGMA + q]) for r in ok])
+                epoch = rms([num(r.get(col.EPOCH_CRLB_SIGMA + q)) for r in ok])
+                z = rms([num(r[col.ERR + q]) / num(r[col.SD + q]) for r in ok if num(r[col.SD + q]) > 0])
                 cells.append(f"{fmt(e / bound)} ({fmt(e / epoch)}; z {fmt(z)})")
             out.append(f"| {m} | " + " | ".join(cells) + f" | {len(mr) - len(ok)} |")
         out.append("")
@@ -80,18 +81,18 @@ def main():
                 "| preset | component | 1,000 trials | blocks of 200 | kurtosis | max \\|z\\| |", "|---|---|---|---|---|---|"]
         for p in long_runs:
             rows = [r for r in rows_of(os.path.join(root, p + "-1000", "trials.csv"))
-                    if r["method"] == "ml-track" and r["status"] == "ok"]
-            rows.sort(key=lambda r: int(r["trial"]))
-            params = [c[len("est_"):] for c in rows[0] if c.startswith("est_")]
+                    if r[col.METHOD] == "ml-track" and r[col.STATUS] == "ok"]
+            rows.sort(key=lambda r: int(r[col.TRIAL]))
+            params = col.parameters(rows[0])
             for q in params:
-                z = [num(r["err_" + q]) / num(r["crlb_sigma_" + q]) for r in rows]
+                z = [num(r[col.ERR + q]) / num(r[col.CRLB_SIGMA + q]) for r in rows]
                 blocks = [rms(z[i:i + 200]) for i in range(0, len(z) - 199, 200)]
                 m2 = sum(v * v for v in z) / len(z)
                 kurt = sum(v ** 4 for v in z) / len(z) / (m2 * m2)
                 out.append(f"| {p} | {q} | {fmt(rms(z))} | " + ", ".join(fmt(b) for b in blocks) +
                            f" | {kurt:.2f} | {max(abs(v) for v in z):.2f} |")
             # A stage whose model words count a spline (a stage may also continue CV at its cap).
-            spl = sum(1 for r in rows if re.search(r"stage \d+ \(\d+ CV, [1-9]\d* spline", r["message"]))
+            spl = sum(1 for r in rows if re.search(r"stage \d+ \(\d+ CV, [1-9]\d* spline", r[col.MESSAGE]))
             out.append(f"| {p} | trials with a spline stage | {spl} of {len(rows)} | | | |")
         out.append("")
     if os.path.exists(os.path.join(root, "solve-check.md")):

@@ -20,6 +20,7 @@ import math
 import os
 
 from sweep_readme import write_readme  # same folder: on sys.path when run as a script
+import trial_columns as col  # the same folder
 
 # Methods that minimise the paper's D (their own default objective); the others minimise another
 # objective (ML, least squares, linearised) or none (filters), so the split does not apply.
@@ -54,20 +55,20 @@ def split_table(rows, params):
     """Objective error and search error per paper-objective method (one grid point's rows)."""
     by_trial = {}
     for r in rows:
-        by_trial.setdefault(r["trial"], {})[r["method"]] = r
+        by_trial.setdefault(r[col.TRIAL], {})[r[col.METHOD]] = r
     methods = []
     for r in rows:
-        if r["method"] not in methods:
-            methods.append(r["method"])
+        if r[col.METHOD] not in methods:
+            methods.append(r[col.METHOD])
     if not any(EXACT in d for d in by_trial.values()):
         return []
 
     def norm(r, p, ref=None):
-        s = float(r[f"crlb_sigma_{p}"])
+        s = float(r[col.CRLB_SIGMA + p])
         if not (s > 0):
             return None
-        est = float(r[f"est_{p}"])
-        other = float(ref[f"est_{p}"]) if ref is not None else float(r[f"true_{p}"])
+        est = float(r[col.EST + p])
+        other = float(ref[col.EST + p]) if ref is not None else float(r[col.TRUE + p])
         return (est - other) / s
 
     def rms(v):
@@ -79,14 +80,14 @@ def split_table(rows, params):
     for m in methods:
         total, objective, search, excess = [], [], [], []
         for d in by_trial.values():
-            if m not in d or EXACT not in d or d[m]["status"] != "ok" or d[EXACT]["status"] != "ok":
+            if m not in d or EXACT not in d or d[m][col.STATUS] != "ok" or d[EXACT][col.STATUS] != "ok":
                 continue
             for p in params:
                 total.append(norm(d[m], p))
                 objective.append(norm(d[EXACT], p))
                 search.append(norm(d[m], p, d[EXACT]))
             try:
-                excess.append(float(d[m]["objective"]) - float(d[EXACT]["objective"]))
+                excess.append(float(d[m][col.OBJECTIVE]) - float(d[EXACT][col.OBJECTIVE]))
             except ValueError:
                 pass
         paper = (m == EXACT or m.startswith(PAPER_OBJECTIVE)) and m != "paper-ga+polish"
@@ -152,7 +153,7 @@ def main():
             out += [f"Observability at the truth of trial 0: rank {obs.get('rank')} of "
                     f"{obs.get('parameters', len(params))}, condition {fmt(obs.get('condition'))}.", ""]
         out += ["### Efficiency (RMSE / CRLB σ)", ""] + efficiency_table(p, params) + [""]
-        split = split_table([r for r in rows if int(r["grid_point"]) == p["index"]], params)
+        split = split_table([r for r in rows if int(r[col.GRID_POINT]) == p["index"]], params)
         if split:
             out += ["### Objective error and search error (CRLB σ units)", ""] + split + [""]
     for fn in sorted(os.listdir(args.dir)):

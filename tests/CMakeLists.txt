@@ -32,6 +32,10 @@ set_tests_properties(Windowed.SolveEqualEverywhere PROPERTIES TIMEOUT 900)
 add_test(NAME Hostile.Replay COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/hostile_replay.py ${CMAKE_BINARY_DIR}/bin)
 set_tests_properties(Hostile.Replay PROPERTIES TIMEOUT 600 ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python")
 
+# The scripts' trials.csv column names (scripts/trial_columns.py) and the Python package's
+# (python/regbench/tidy.py) against trial_columns.hpp, which the writer uses.
+add_test(NAME Scripts.TrialColumns COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_trial_columns.py)
+
 # One smoke run per Google Benchmark family, at its smallest size, so that a benchmark that aborts
 # or reports an error (guarded.hpp) fails the suite. bench_methods registers the smallest sizes
 # itself (--smoke, one iteration each); the others pick theirs by filter, with a short minimum time

@@ -2,8 +2,9 @@
 // The columns of trials.csv and trace.csv, each named once. The Monte Carlo driver writes them in
 // the order of trial_columns() and trace_columns() (montecarlo.hpp); every C++ reader (the summary,
 // merge and resume, the method comparison, the IOH export) looks them up by these names. The
-// scripts and the Python package read the same names (their units: python/regbench/tidy.py; what
-// they hold: docs/running.md §2).
+// scripts take the same names from scripts/trial_columns.py, the Python package its prefixes and
+// units from python/regbench/tidy.py; tests/test_trial_columns.py fails when either differs from
+// this file. What they hold: docs/running.md §2.
 // A per-parameter column is a prefix and the parameter's name ("err_" + "A.range").
 
 namespace regbench::scenarios::columns {
