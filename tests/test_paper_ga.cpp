@@ -8,6 +8,7 @@
 
 #include "regbench/core/error.hpp"
 #include "regbench/core/geometry.hpp"
+#include "regbench/core/measurement_model.hpp"
 #include "regbench/core/objectives.hpp"
 #include "regbench/core/registry.hpp"
 #include "regbench/core/units.hpp"
@@ -302,21 +303,20 @@ Dataset make_dataset(const Scene& scene) {
     s.reference = scene.reference_first && i == 0;
     d.sensors.push_back(s);
   }
+  const auto placements = d.placements();
   for (int k = 0; k < scene.scans; ++k) {
     const double t = scene.scan_s * k;
     const Vec3 p = scene.start + scene.velocity * t;
     for (std::size_t i = 0; i < scene.sites.size(); ++i) {
-      Vec3 local = p - scene.sites[i];
-      if (scene.dimension == 2) local.z() = 0.0;
-      const Polar z = enu_to_polar(local);
-      const SensorBias& b = scene.biases[i];
+      const Polar z = biased_polar(true_polar(placements[i], scene.dimension, p), scene.biases[i].value.data(),
+                                   scene.dimension);
       Plot plot;
       plot.sensor = static_cast<int>(i);
       plot.target = 0;
       plot.time_s = t;
-      plot.range_m = (1.0 + b.range_gain()) * z.range_m + b.range_m();
-      plot.azimuth_deg = wrap_deg_360(z.azimuth_deg + b.azimuth_deg());
-      plot.elevation_deg = scene.dimension == 3 ? z.elevation_deg + b.elevation_deg() : 0.0;
+      plot.range_m = z.range_m;
+      plot.azimuth_deg = wrap_deg_360(z.azimuth_deg);
+      plot.elevation_deg = z.elevation_deg;
       d.plots.push_back(plot);
     }
   }

@@ -54,6 +54,9 @@ Sensor radar(const std::string& id, Vec3 enu, double sr, double sa) {
 }
 
 // The independent measurement: polar of a common-frame point in the sensor's local frame, biased.
+// Written out here on purpose, not taken from measurement_model.hpp (which the simulator, the test
+// and benchmark data and the estimators share): the bound's check is against a second, independent
+// statement of the model, so a slip in the shared one cannot hide by appearing on both sides.
 // A range–azimuth–height sensor's third coordinate is the point's distance from the centre of the
 // sphere of Euler's radius R(θ) = 1/(cos²θ/M + sin²θ/N) below the antenna, minus R (M, N of WGS-84
 // at the site's latitude, written out here), or the common up coordinate in the flat frame.

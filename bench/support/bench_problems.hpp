@@ -54,21 +54,15 @@ inline void add_plots(Synthetic& s, const std::vector<Target>& targets,
         if (pd < 1.0 && u01(rng) > pd) continue;
         Vec3 x = targets[t].start + tt * targets[t].velocity;
         if (dim == 2) x.z() = 0.0;
-        Vec3 local = placements[i].rotation.transpose() * (x - placements[i].origin);
-        if (dim == 2) local.z() = 0.0;
-        const Polar p = enu_to_polar(local);
+        const Polar p = true_polar(placements[i], dim, x);
+        const Polar z = biased_polar(p, b.value.data(), dim);
         Plot plot;
         plot.sensor = static_cast<int>(i);
         plot.target = static_cast<int>(t);
         plot.time_s = tt + b.time_s();
-        plot.range_m = (1.0 + b.range_gain()) * p.range_m + b.range_m() +
-                       noise_scale * sensor.sigma.range_m * gauss(rng);
-        plot.azimuth_deg = wrap_deg_360(p.azimuth_deg + b.azimuth_deg() +
-                                        noise_scale * sensor.sigma.azimuth_deg * gauss(rng));
-        plot.elevation_deg =
-            dim == 3 ? p.elevation_deg + b.elevation_deg() +
-                           noise_scale * sensor.sigma.elevation_deg * gauss(rng)
-                     : 0.0;
+        plot.range_m = z.range_m + noise_scale * sensor.sigma.range_m * gauss(rng);
+        plot.azimuth_deg = wrap_deg_360(z.azimuth_deg + noise_scale * sensor.sigma.azimuth_deg * gauss(rng));
+        plot.elevation_deg = dim == 3 ? z.elevation_deg + noise_scale * sensor.sigma.elevation_deg * gauss(rng) : 0.0;
         if (p.elevation_deg > kMaxElevationDeg) continue;
         s.data.plots.push_back(plot);
       }

@@ -1,7 +1,7 @@
 #pragma once
 // Small synthetic problems for the tests, written without the scenario library so that core tests
 // depend on core only: radars at given sites, straight-line targets, scans at a period and phase,
-// plots made from the truth through the core's own geometry with a given bias and Gaussian noise.
+// plots made from the truth through the core's forward model (measurement_model.hpp) with a given bias and Gaussian noise.
 #include <random>
 #include <vector>
 
@@ -46,20 +46,15 @@ inline Dataset make_dataset(const SyntheticSpec& spec) {
       for (double tt = phase; tt <= spec.duration_s + 1e-9; tt += period) {
         Vec3 x = spec.targets[t].start + tt * spec.targets[t].velocity;
         if (spec.dimension == 2) x.z() = 0.0;
-        Vec3 local = placements[i].rotation.transpose() * (x - placements[i].origin);
-        if (spec.dimension == 2) local.z() = 0.0;
-        const Polar p = enu_to_polar(local);
+        const Polar z = biased_polar(true_polar(placements[i], spec.dimension, x), b.value.data(), spec.dimension);
         Plot plot;
         plot.sensor = static_cast<int>(i);
         plot.target = static_cast<int>(t);
         plot.time_s = tt + b.time_s();
-        plot.range_m = (1.0 + b.range_gain()) * p.range_m + b.range_m() +
-                       spec.noise_scale * s.sigma.range_m * gauss(rng);
-        plot.azimuth_deg = wrap_deg_360(p.azimuth_deg + b.azimuth_deg() +
-                                        spec.noise_scale * s.sigma.azimuth_deg * gauss(rng));
-        plot.elevation_deg = spec.dimension == 3 ? p.elevation_deg + b.elevation_deg() +
-                                                       spec.noise_scale * s.sigma.elevation_deg * gauss(rng)
-                                                 : 0.0;
+        plot.range_m = z.range_m + spec.noise_scale * s.sigma.range_m * gauss(rng);
+        plot.azimuth_deg = wrap_deg_360(z.azimuth_deg + spec.noise_scale * s.sigma.azimuth_deg * gauss(rng));
+        plot.elevation_deg =
+            spec.dimension == 3 ? z.elevation_deg + spec.noise_scale * s.sigma.elevation_deg * gauss(rng) : 0.0;
         if (spec.dimension == 3 && s.measures_height()) {
           const double h = spec.frame == FrameKind::kWgs84
                                ? common_enu_to_geodetic(spec.sensors.front().site.geodetic, x).height_m

@@ -9,6 +9,7 @@
 #include <GeographicLib/LocalCartesian.hpp>
 
 #include "regbench/core/geometry.hpp"
+#include "regbench/core/measurement_model.hpp"
 #include "regbench/core/units.hpp"
 #include "regbench/core/error.hpp"
 #include "regbench/scenarios/io/json_fields.hpp"
@@ -524,10 +525,7 @@ std::optional<std::pair<Plot, PlotTruth>> observe(const SensorView& v, const Tar
   const Vec3 h = tg.horizontal_state(t);
   if (v.frame.surely_beyond(h, v.placement.origin, s.max_range_m)) return std::nullopt;
   const Vec3 x = v.frame.position(tg, h);
-  const SensorPlacement& pl = v.placement;
-  Vec3 local = pl.identity_rotation ? Vec3(x - pl.origin) : Vec3(pl.rotation.transpose() * (x - pl.origin));
-  if (dim == 2) local.z() = 0.0;
-  const Polar truth = enu_to_polar(local);
+  const Polar truth = true_polar(v.placement, dim, x);
   if (dim == 3 && truth.elevation_deg < 0.0) return std::nullopt;
   if (truth.range_m > s.max_range_m) return std::nullopt;
   Plot p;
@@ -549,10 +547,10 @@ std::optional<std::pair<Plot, PlotTruth>> observe(const SensorView& v, const Tar
     p.azimuth_deg = truth.azimuth_deg + (2.0 * o_a - 1.0) * s.outliers.azimuth_deg;
     p.elevation_deg = dim == 3 ? truth.elevation_deg + (2.0 * o_e - 1.0) * s.outliers.elevation_deg : 0.0;
   } else {
-    p.range_m = (1.0 + b.range_gain()) * truth.range_m + b.range_m() + s.sensor.sigma.range_m * n_r;
-    p.azimuth_deg = truth.azimuth_deg + b.azimuth_deg() + s.sensor.sigma.azimuth_deg * n_a;
-    p.elevation_deg =
-        dim == 3 ? truth.elevation_deg + b.elevation_deg() + s.sensor.sigma.elevation_deg * n_e : 0.0;
+    const Polar z = biased_polar(truth, b.value.data(), dim);
+    p.range_m = z.range_m + s.sensor.sigma.range_m * n_r;
+    p.azimuth_deg = z.azimuth_deg + s.sensor.sigma.azimuth_deg * n_a;
+    p.elevation_deg = dim == 3 ? z.elevation_deg + s.sensor.sigma.elevation_deg * n_e : 0.0;
     if (height) p.elevation_deg = 0.0;  // not measured
   }
   if (!(p.range_m > 0.0)) return std::nullopt;

@@ -133,6 +133,29 @@ void predict_measurement(const SensorPlacement& placement, int dimension, const 
     z[2] = atan2(local[2], horizontal) * T(kDegPerRad) + bias[2];
 }
 
+// The forward model on the truth, as the simulator and the tests' and benchmarks' synthetic data
+// apply it. true_polar: the target's true polar coordinates seen by the sensor, local = Rᵀ(x − o)
+// (flat in 2-D), azimuth in [0°, 360°) as the truth files record it. biased_polar: the noise-free
+// measurement r = (1 + g)·ρ + b_r, θ = θ_true + b_θ, φ = φ_true + b_φ (0 in 2-D), to which the caller
+// adds its noise and then wraps θ. predict_measurement above is the same equations for the
+// estimators, on any scalar type and from the common point in one step. A range–azimuth–height
+// sensor's height is not made here: simulated data take the target's exact height, not this
+// model's sphere, so that a registration on them also carries the sphere's error.
+inline Polar true_polar(const SensorPlacement& pl, int dimension, const Vec3& x) {
+  Vec3 local = pl.identity_rotation ? Vec3(x - pl.origin) : Vec3(pl.rotation.transpose() * (x - pl.origin));
+  if (dimension == 2) local.z() = 0.0;
+  return enu_to_polar(local);
+}
+
+// bias: the sensor's five components, as in corrected_point_direct.
+inline Polar biased_polar(const Polar& truth, const double* bias, int dimension) {
+  Polar z;
+  z.range_m = (1.0 + bias[3]) * truth.range_m + bias[0];
+  z.azimuth_deg = truth.azimuth_deg + bias[1];
+  z.elevation_deg = dimension == 3 ? truth.elevation_deg + bias[2] : 0.0;
+  return z;
+}
+
 // Residual of a measured azimuth against a predicted one, wrapped into (−180°, 180°].
 template <class T>
 T azimuth_difference(const T& measured_deg, const T& predicted_deg) {

@@ -5,8 +5,8 @@
 //  - Sensor i scans at true times t = phase_i + k·period_i (k = 0, 1, …, t < duration). At each
 //    scan every target alive at t (its [start_s, end_s]) is detected with probability Pd_i.
 //  - The true polar coordinates come from the target's common-frame position x through the core's
-//    geometry: local = R_iᵀ (x − o_i) (Dataset::placements()), enu_to_polar(local). In 2-D the
-//    plane is flat (z = 0, range horizontal).
+//    forward model (true_polar and biased_polar in measurement_model.hpp): local = R_iᵀ (x − o_i)
+//    (Dataset::placements()), its polar coordinates. In 2-D the plane is flat (z = 0, range horizontal).
 //  - Plots beyond max_range_m, or below the horizon in 3-D (true elevation < 0), are not produced.
 //    In WGS-84 a target certainly beyond max_range_m (a bound from its x, y and altitude alone) is
 //    skipped before its geodetic conversion; its random numbers are drawn all the same.
