@@ -281,6 +281,17 @@ struct MethodSamples {
   std::vector<SumOfSquares> crlb, epoch_crlb, observable_error;  // per parameter
   std::map<long, TrialCurve> curves;                  // by trial, from trace.csv
   WindowAlarms windows;
+
+  // Sized for `samples` columns and `params` parameters (once, before the first row).
+  void prepare(std::size_t samples, std::size_t params, std::size_t trials_per_point) {
+    if (!columns.empty()) return;
+    columns.resize(samples);
+    for (auto& c : columns) c.reserve(trials_per_point);
+    trial.reserve(trials_per_point);
+    crlb.resize(params);
+    epoch_crlb.resize(params);
+    observable_error.resize(params);
+  }
 };
 
 // The search half-width of parameter p recorded with the grid point's observability (+inf if absent).
@@ -290,104 +301,111 @@ double half_width(const nlohmann::json& observability, const std::string& p) {
   return h.contains(p) ? h.at(p).get<double>() : INFINITY;
 }
 
-}  // namespace
-
-nlohmann::json summarise(const std::string& trials_csv, const std::string& trace_csv,
-                         const nlohmann::json& run, const std::vector<nlohmann::json>& observability) {
-  std::vector<std::string> labels;
-  for (const auto& m : run.at("methods")) labels.push_back(m.at("label").get<std::string>());
-  std::vector<std::string> params = run.at("parameters").get<std::vector<std::string>>();
-  const std::string reference = run.value("reference_method", std::string(kReferenceMethod));
-  const bool has_reference = std::find(labels.begin(), labels.end(), reference) != labels.end();
-
-  // The columns kept per trial.
-  std::vector<std::string> sample_names;
-  for (const auto& p : params)
-    for (const char* pre : {columns::kErr, columns::kSd}) sample_names.push_back(pre + p);
-  for (const char* c : {columns::kNormError, columns::kObsNormError, columns::kResidualRmsBefore,
-                        columns::kResidualRmsAfter, columns::kResidualRmsTruth, columns::kWallS, columns::kEvaluations})
-    sample_names.push_back(c);
-  for (const char* stage : columns::kPairStages)
-    for (const char* f : columns::kPairFigures)
-      sample_names.push_back(std::string(stage) + "_" + f);
+// What the summary takes from run.json, and the trials.csv columns it keeps per trial
+// (MethodSamples::columns, in `samples` order): err_ and sd_ of each parameter, the normalised
+// errors, residuals, timing and evaluations, the pair figures.
+struct SummaryLayout {
+  std::vector<std::string> labels, params;
+  std::string reference;
+  bool has_reference = false;
+  std::vector<std::string> samples;
   std::map<std::string, std::size_t> sample_index;
-  for (std::size_t k = 0; k < sample_names.size(); ++k) sample_index[sample_names[k]] = k;
 
-  std::map<std::pair<long, std::string>, MethodSamples> groups;
-  bool windowed = false;
-  {
-    CsvReader in(trials_csv);
-    const int cg = in.require_column(columns::kGridPoint), ct = in.require_column(columns::kTrial),
-              cm = in.require_column(columns::kMethod), cs = in.require_column(columns::kStatus),
-              cc = in.require_column(columns::kTermination), cf = in.require_column(columns::kFullRank);
-    std::vector<int> sample_cols, crlb_cols, epoch_crlb_cols, observable_cols;
-    for (const auto& n : sample_names) sample_cols.push_back(in.require_column(n));
-    for (const auto& p : params) {
-      crlb_cols.push_back(in.require_column(columns::kCrlbSigma + p));
-      epoch_crlb_cols.push_back(in.column(columns::kEpochCrlbSigma + p));  // absent in older runs
-      observable_cols.push_back(in.require_column(columns::kObsErr + p));
+  explicit SummaryLayout(const nlohmann::json& run) {
+    for (const auto& m : run.at("methods")) labels.push_back(m.at("label").get<std::string>());
+    params = run.at("parameters").get<std::vector<std::string>>();
+    reference = run.value("reference_method", std::string(kReferenceMethod));
+    has_reference = std::find(labels.begin(), labels.end(), reference) != labels.end();
+    for (const auto& p : params)
+      for (const char* pre : {columns::kErr, columns::kSd}) samples.push_back(pre + p);
+    for (const char* c : {columns::kNormError, columns::kObsNormError, columns::kResidualRmsBefore,
+                          columns::kResidualRmsAfter, columns::kResidualRmsTruth, columns::kWallS,
+                          columns::kEvaluations})
+      samples.push_back(c);
+    for (const char* stage : columns::kPairStages)
+      for (const char* f : columns::kPairFigures) samples.push_back(std::string(stage) + "_" + f);
+    for (std::size_t k = 0; k < samples.size(); ++k) sample_index[samples[k]] = k;
+  }
+  const std::vector<double>& column(const MethodSamples& g, const std::string& name) const {
+    return g.columns[sample_index.at(name)];
+  }
+};
+
+using SampleGroups = std::map<std::pair<long, std::string>, MethodSamples>;  // by (grid point, method)
+
+// Stage 1: trials.csv into the groups, row by row; returns whether the run has window tests.
+bool read_trials(const std::string& trials_csv, const nlohmann::json& run, const SummaryLayout& layout,
+                 SampleGroups& groups) {
+  CsvReader in(trials_csv);
+  const int cg = in.require_column(columns::kGridPoint), ct = in.require_column(columns::kTrial),
+            cm = in.require_column(columns::kMethod), cs = in.require_column(columns::kStatus),
+            cc = in.require_column(columns::kTermination), cf = in.require_column(columns::kFullRank);
+  std::vector<int> sample_cols, crlb_cols, epoch_crlb_cols, observable_cols;
+  for (const auto& n : layout.samples) sample_cols.push_back(in.require_column(n));
+  for (const auto& p : layout.params) {
+    crlb_cols.push_back(in.require_column(columns::kCrlbSigma + p));
+    epoch_crlb_cols.push_back(in.column(columns::kEpochCrlbSigma + p));  // absent in older runs
+    observable_cols.push_back(in.require_column(columns::kObsErr + p));
+  }
+  // The window tests' columns, in runs with windows (window_test_columns, windowed.hpp).
+  const int cw_varying = in.column("window_varying"), cw_detected = in.column("window_change_detected"),
+            cw_time = in.column("window_change_time_s"), cw_fused = in.column("windows_fused");
+  const bool windowed = cw_varying >= 0 && cw_detected >= 0 && cw_time >= 0 && cw_fused >= 0;
+  const auto trials_per_point = static_cast<std::size_t>(std::max(0, run.at("trials").get<int>()));
+  std::vector<std::string> row;
+  while (in.next(row)) {
+    MethodSamples& g = groups[{parse_long_cell(row[cg]), row[cm]}];
+    if (windowed)  // the windows are solved whether or not the whole-span solve threw
+      g.windows.add(parse_double_cell(row[cw_varying]), parse_double_cell(row[cw_detected]),
+                    parse_double_cell(row[cw_time]), parse_double_cell(row[cw_fused]));
+    g.prepare(layout.samples.size(), layout.params.size(), trials_per_point);
+    ++g.rows;
+    ++g.terminations[row[cs] == "ok" ? row[cc] : std::string("failed")];
+    if (row[cs] != "ok") {
+      ++g.errors;
+      continue;
     }
-    // The window tests' columns, in runs with windows (window_test_columns, windowed.hpp).
-    const int cw_varying = in.column("window_varying"), cw_detected = in.column("window_change_detected"),
-              cw_time = in.column("window_change_time_s"), cw_fused = in.column("windows_fused");
-    windowed = cw_varying >= 0 && cw_detected >= 0 && cw_time >= 0 && cw_fused >= 0;
-    const auto trials_per_point = static_cast<std::size_t>(std::max(0, run.at("trials").get<int>()));
-    std::vector<std::string> row;
-    while (in.next(row)) {
-      MethodSamples& g = groups[{parse_long_cell(row[cg]), row[cm]}];
-      if (windowed)  // the windows are solved whether or not the whole-span solve threw
-        g.windows.add(parse_double_cell(row[cw_varying]), parse_double_cell(row[cw_detected]),
-                      parse_double_cell(row[cw_time]), parse_double_cell(row[cw_fused]));
-      if (g.columns.empty()) {
-        g.columns.resize(sample_names.size());
-        for (auto& c : g.columns) c.reserve(trials_per_point);
-        g.trial.reserve(trials_per_point);
-        g.crlb.resize(params.size());
-        g.epoch_crlb.resize(params.size());
-        g.observable_error.resize(params.size());
-      }
-      ++g.rows;
-      ++g.terminations[row[cs] == "ok" ? row[cc] : std::string("failed")];
-      if (row[cs] != "ok") {
-        ++g.errors;
-        continue;
-      }
-      if (parse_double_cell(row[cf]) == 0.0) g.any_deficient = true;
-      g.trial.push_back(parse_long_cell(row[ct]));
-      for (std::size_t k = 0; k < sample_cols.size(); ++k)
-        g.columns[k].push_back(parse_double_cell(row[sample_cols[k]]));
-      for (std::size_t k = 0; k < params.size(); ++k) {
-        g.crlb[k].add(parse_double_cell(row[crlb_cols[k]]));
-        if (epoch_crlb_cols[k] >= 0) g.epoch_crlb[k].add(parse_double_cell(row[epoch_crlb_cols[k]]));
-        g.observable_error[k].add(parse_double_cell(row[observable_cols[k]]));
-      }
+    if (parse_double_cell(row[cf]) == 0.0) g.any_deficient = true;
+    g.trial.push_back(parse_long_cell(row[ct]));
+    for (std::size_t k = 0; k < sample_cols.size(); ++k)
+      g.columns[k].push_back(parse_double_cell(row[sample_cols[k]]));
+    for (std::size_t k = 0; k < layout.params.size(); ++k) {
+      g.crlb[k].add(parse_double_cell(row[crlb_cols[k]]));
+      if (epoch_crlb_cols[k] >= 0) g.epoch_crlb[k].add(parse_double_cell(row[epoch_crlb_cols[k]]));
+      g.observable_error[k].add(parse_double_cell(row[observable_cols[k]]));
     }
   }
-  {
-    CsvReader in(trace_csv);
-    const int cg = in.require_column(columns::kGridPoint), ct = in.require_column(columns::kTrial),
-              cm = in.require_column(columns::kMethod), ce = in.require_column(columns::kEvaluations),
-              cn = in.require_column(columns::kObsNormError);
-    std::vector<std::string> row;
-    while (in.next(row)) {
-      TrialCurve& c = groups[{parse_long_cell(row[cg]), row[cm]}].curves[parse_long_cell(row[ct])];
-      const long e = parse_long_cell(row[ce]);
-      if (e < c.max_evaluations)
-        throw InputError(trace_csv, in.record_line(), "evaluations",
-                         "the trace of a trial must be in order of evaluations");
-      c.add(e, parse_double_cell(row[cn]));
-    }
-  }
+  return windowed;
+}
 
+// Stage 2: trace.csv into each trial's anytime curve.
+void read_traces(const std::string& trace_csv, SampleGroups& groups) {
+  CsvReader in(trace_csv);
+  const int cg = in.require_column(columns::kGridPoint), ct = in.require_column(columns::kTrial),
+            cm = in.require_column(columns::kMethod), ce = in.require_column(columns::kEvaluations),
+            cn = in.require_column(columns::kObsNormError);
+  std::vector<std::string> row;
+  while (in.next(row)) {
+    TrialCurve& c = groups[{parse_long_cell(row[cg]), row[cm]}].curves[parse_long_cell(row[ct])];
+    const long e = parse_long_cell(row[ce]);
+    if (e < c.max_evaluations)
+      throw InputError(trace_csv, in.record_line(), "evaluations",
+                       "the trace of a trial must be in order of evaluations");
+    c.add(e, parse_double_cell(row[cn]));
+  }
+}
+
+// Stage 3: the summary's head: the run's identity and the notes that say what every figure is.
+nlohmann::json summary_head(const nlohmann::json& run, const SummaryLayout& layout, bool windowed) {
   nlohmann::json out;
   out["scenario"] = run.at("scenario").value("name", std::string());
   out["scenario_source"] = run.value("scenario_source", std::string());
   out["trials"] = run.at("trials");
   out["seed"] = run.at("seed");
   out["max_evaluations"] = run.at("max_evaluations");
-  out["methods"] = labels;
-  out["parameters"] = params;
-  out["reference_method"] = has_reference ? nlohmann::json(reference) : nlohmann::json(nullptr);
+  out["methods"] = layout.labels;
+  out["parameters"] = layout.params;
+  out["reference_method"] = layout.has_reference ? nlohmann::json(layout.reference) : nlohmann::json(nullptr);
   out["notes"] = {
       "RMSE over trials whose method did not throw; CI: 95 % percentile bootstrap (2000 resamples, "
       "fixed seed)",
@@ -416,168 +434,209 @@ nlohmann::json summarise(const std::string& trials_csv, const std::string& trace
         "whose change-point test detects a step (the false-alarm rate on constant biases, the power on "
         "varying ones), with a 95 % Wilson interval; by_split_time: the trials detecting the step at each "
         "window boundary");
+  return out;
+}
+
+// One method's counts: trials, errors, each termination, the failure rate.
+void add_counts(const MethodSamples& group, nlohmann::json& m) {
+  m["trials"] = group.rows;
+  m["errors"] = group.errors;
+  nlohmann::json terms = nlohmann::json::object();
+  for (const char* t : {"converged", "budget", "stalled", "rank_deficient", "failed"}) {
+    const auto it = group.terminations.find(t);
+    terms[t] = it == group.terminations.end() ? 0L : it->second;
+  }
+  m["termination"] = terms;
+  // Failure = no usable answer (termination `failed`); the other four are reported above.
+  m["failure_rate"] = group.rows == 0 ? nlohmann::json(nullptr)
+                                      : nlohmann::json(static_cast<double>(group.errors) /
+                                                       static_cast<double>(group.rows));
+}
+
+// Per parameter: RMSE with its bootstrap interval, mean error, the bounds, efficiency, the
+// observable RMSE on rank-deficient trials, the method's own σ.
+nlohmann::json parameter_figures(const MethodSamples& group, const SummaryLayout& layout, long g,
+                                 const std::string& label, const nlohmann::json& observability) {
+  nlohmann::json pj = nlohmann::json::array();
+  for (std::size_t pk = 0; pk < layout.params.size(); ++pk) {
+    const std::string& p = layout.params[pk];
+    const auto err = finite(layout.column(group, columns::kErr + p));
+    const auto sd = finite(layout.column(group, columns::kSd + p));
+    nlohmann::json e;
+    e["parameter"] = p;
+    e["n"] = err.size();
+    const double rmse = rms(err);
+    e["rmse"] = json_number(rmse);
+    const Interval ci = bootstrap_rms_interval(
+        err, derive_seed(0xB0075712A9ULL, static_cast<std::uint64_t>(g), fnv1a(label + "|" + p)));
+    e["rmse_ci95"] = {json_number(ci.lo), json_number(ci.hi)};
+    e["mean_error"] = json_number(mean(err));
+    const double crlb_sigma = group.crlb[pk].rms();
+    e["crlb_sigma"] = json_number(crlb_sigma);
+    e["epoch_crlb_sigma"] = json_number(group.epoch_crlb[pk].rms());
+    // A bound wider than the search interval says nothing about an estimate held inside it.
+    const double half = half_width(observability, p);
+    if (crlb_sigma > half) {
+      e["efficiency"] = nullptr;
+      e["efficiency_note"] = "the bound exceeds the search half-width (" + std::to_string(half) +
+                             "): no efficiency figure";
+    } else {
+      e["efficiency"] = json_number(rmse / crlb_sigma);
+    }
+    if (group.any_deficient) e["observable_rmse"] = json_number(group.observable_error[pk].rms());
+    e["method_sigma_median"] = json_number(median(sd));
+    pj.push_back(e);
+  }
+  return pj;
+}
+
+// The medians over trials: normalised errors, residuals, the pair figures (signed and absolute).
+void add_medians(const MethodSamples& group, const SummaryLayout& layout, nlohmann::json& m) {
+  auto column_median = [&](const char* c) { return json_number(median(finite(layout.column(group, c)))); };
+  m["norm_error_median"] = column_median(columns::kNormError);
+  m["obs_norm_error_median"] = column_median(columns::kObsNormError);
+  m["residual_rms_m"] = {{"before", column_median(columns::kResidualRmsBefore)},
+                         {"after", column_median(columns::kResidualRmsAfter)},
+                         {"truth", column_median(columns::kResidualRmsTruth)}};
+  nlohmann::json pf;
+  for (const char* stage : columns::kPairStages) {
+    nlohmann::json s, a;
+    for (const char* f : columns::kPairFigures) {
+      const auto v = finite(layout.column(group, std::string(stage) + "_" + f));
+      std::vector<double> absv;
+      for (double x : v) absv.push_back(std::fabs(x));
+      s[f] = json_number(median(v));
+      a[f] = json_number(median(absv));
+    }
+    pf[stage] = s;
+    pf[std::string(stage) + "_abs"] = a;
+  }
+  m["pair_figures_median"] = pf;
+}
+
+// Wall time, the cost of one evaluation and the evaluations used.
+void add_costs(const MethodSamples& group, const SummaryLayout& layout, nlohmann::json& m) {
+  const auto& wall_s = layout.column(group, columns::kWallS);
+  const auto& evaluations = layout.column(group, columns::kEvaluations);
+  const auto wall = finite(wall_s);
+  m["runtime_s"] = {{"median", json_number(median(wall))}, {"q1", json_number(quantile(wall, 0.25))},
+                    {"q3", json_number(quantile(wall, 0.75))}};
+  const auto evals = finite(evaluations);
+  // What one evaluation costs: methods evaluate different objectives (a raw-plot likelihood,
+  // the paper's epoch objective, a filter step), so a budget in evaluations is not one in time.
+  std::vector<double> per_evaluation;
+  for (std::size_t i = 0; i < wall_s.size(); ++i) {
+    const double w = wall_s[i], e = evaluations[i];
+    if (std::isfinite(w) && e > 0) per_evaluation.push_back(w / e);
+  }
+  m["seconds_per_evaluation"] = json_number(median(per_evaluation));
+  m["evaluations"] = {{"median", json_number(median(evals))},
+                      {"max", evals.empty() ? nlohmann::json(nullptr)
+                                            : nlohmann::json(*std::max_element(evals.begin(), evals.end()))}};
+}
+
+// The reference method's obs_norm_error by trial at one grid point (empty without a reference).
+std::map<long, double> reference_errors(SampleGroups& groups, const SummaryLayout& layout, long g) {
+  std::map<long, double> ref_error;
+  if (!layout.has_reference) return ref_error;
+  const MethodSamples& ref = groups[{g, layout.reference}];
+  if (!ref.columns.empty())
+    for (std::size_t i = 0; i < ref.trial.size(); ++i)
+      ref_error[ref.trial[i]] = layout.column(ref, columns::kObsNormError)[i];
+  return ref_error;
+}
+
+// The paired comparison with the reference on the trials both have: win rate, Wilcoxon test.
+nlohmann::json paired_comparison(const MethodSamples& group, const SummaryLayout& layout,
+                                 const std::map<long, double>& ref_error) {
+  std::vector<double> diffs;
+  double wins = 0.0;
+  const auto& own_error = layout.column(group, columns::kObsNormError);
+  for (std::size_t i = 0; i < group.trial.size(); ++i) {
+    auto it = ref_error.find(group.trial[i]);
+    const double e = own_error[i];
+    if (it == ref_error.end() || !std::isfinite(e) || !std::isfinite(it->second)) continue;
+    diffs.push_back(e - it->second);
+    wins += e < it->second ? 1.0 : (e == it->second ? 0.5 : 0.0);
+  }
+  const SignedRankTest w = wilcoxon_signed_rank(diffs);
+  return {{"reference", layout.reference},
+          {"pairs", diffs.size()},
+          {"win_rate", diffs.empty() ? nlohmann::json(nullptr) : nlohmann::json(wins / static_cast<double>(diffs.size()))},
+          {"median_difference", json_number(median(diffs))},
+          {"wilcoxon_w_plus", w.w_plus},
+          {"wilcoxon_n", w.n},
+          {"wilcoxon_p", w.p_value},
+          {"wilcoxon_exact", w.exact}};
+}
+
+// The anytime curve: the incumbent's normalised error over trials at log-spaced evaluation counts,
+// up to the largest count of any trial.
+nlohmann::json anytime_curve(const std::map<long, TrialCurve>& per_trial) {
+  long max_eval = 0;
+  for (const auto& [trial, c] : per_trial) max_eval = std::max(max_eval, c.max_evaluations);
+  nlohmann::json curve = nlohmann::json::array();
+  if (per_trial.empty()) return curve;
+  std::vector<long> checkpoints;
+  for (long decade = 1; decade <= max_eval; decade *= 10)
+    for (long s : {1L, 2L, 5L})
+      if (s * decade <= max_eval) checkpoints.push_back(s * decade);
+  if (checkpoints.empty() || checkpoints.back() != max_eval) checkpoints.push_back(max_eval);
+  for (std::size_t k = 0; k < checkpoints.size(); ++k) {
+    const long c = checkpoints[k];
+    std::vector<double> v;
+    for (const auto& [trial, curve_of_trial] : per_trial) {
+      const double last = curve_of_trial.value(c, k);
+      if (std::isfinite(last)) v.push_back(last);
+    }
+    if (v.empty()) continue;
+    curve.push_back({{"evaluations", c}, {"median_obs_norm_error", median(v)},
+                     {"q1", quantile(v, 0.25)}, {"q3", quantile(v, 0.75)}, {"trials", v.size()}});
+  }
+  return curve;
+}
+
+// Stage 4: one method at one grid point, every figure of summary.json's "methods" entry.
+nlohmann::json method_summary(MethodSamples& group, const SummaryLayout& layout, long g, const std::string& label,
+                              const nlohmann::json& observability, const std::map<long, double>& ref_error,
+                              bool windowed) {
+  group.prepare(layout.samples.size(), layout.params.size(), 0);  // a method with no row at this point
+  nlohmann::json m;
+  m["method"] = label;
+  add_counts(group, m);
+  m["parameters"] = parameter_figures(group, layout, g, label, observability);
+  add_medians(group, layout, m);
+  add_costs(group, layout, m);
+  if (layout.has_reference && label != layout.reference)
+    m["vs_reference"] = paired_comparison(group, layout, ref_error);
+  m["anytime"] = anytime_curve(group.curves);
+  if (windowed) m["window_tests"] = window_alarm_rates(group.windows);
+  return m;
+}
+
+}  // namespace
+
+nlohmann::json summarise(const std::string& trials_csv, const std::string& trace_csv,
+                         const nlohmann::json& run, const std::vector<nlohmann::json>& observability) {
+  const SummaryLayout layout(run);
+  SampleGroups groups;
+  const bool windowed = read_trials(trials_csv, run, layout, groups);
+  read_traces(trace_csv, groups);
+  nlohmann::json out = summary_head(run, layout, windowed);
   nlohmann::json points = nlohmann::json::array();
   const auto& grid = run.at("grid_points");
   for (std::size_t gi = 0; gi < grid.size(); ++gi) {
     const long g = grid[gi].at("index").get<long>();
+    const nlohmann::json point_observability = gi < observability.size() ? observability[gi] : nlohmann::json();
     nlohmann::json gp;
     gp["index"] = g;
     gp["label"] = grid[gi].at("label");
     gp["values"] = grid[gi].at("values");
     if (gi < observability.size()) gp["observability"] = observability[gi];
-    // Per-trial normalised errors of the reference, for the paired comparison.
-    std::map<long, double> ref_error;
-    if (has_reference) {
-      const MethodSamples& ref = groups[{g, reference}];
-      if (!ref.columns.empty())
-        for (std::size_t i = 0; i < ref.trial.size(); ++i)
-          ref_error[ref.trial[i]] = ref.columns[sample_index.at(columns::kObsNormError)][i];
-    }
-
+    const std::map<long, double> ref_error = reference_errors(groups, layout, g);
     nlohmann::json methods = nlohmann::json::array();
-    for (const auto& label : labels) {
-      MethodSamples& group = groups[{g, label}];
-      if (group.columns.empty()) {
-        group.columns.resize(sample_names.size());
-        group.crlb.resize(params.size());
-        group.epoch_crlb.resize(params.size());
-        group.observable_error.resize(params.size());
-      }
-      nlohmann::json m;
-      m["method"] = label;
-      m["trials"] = group.rows;
-      m["errors"] = group.errors;
-      nlohmann::json terms = nlohmann::json::object();
-      for (const char* t : {"converged", "budget", "stalled", "rank_deficient", "failed"}) {
-        const auto it = group.terminations.find(t);
-        terms[t] = it == group.terminations.end() ? 0L : it->second;
-      }
-      m["termination"] = terms;
-      // Failure = no usable answer (termination `failed`); the other four are reported above.
-      m["failure_rate"] = group.rows == 0 ? nlohmann::json(nullptr)
-                                          : nlohmann::json(static_cast<double>(group.errors) /
-                                                           static_cast<double>(group.rows));
-      auto column = [&](const std::string& col) -> const std::vector<double>& {
-        return group.columns[sample_index.at(col)];
-      };
-      const bool any_deficient = group.any_deficient;
-      nlohmann::json pj = nlohmann::json::array();
-      for (std::size_t pk = 0; pk < params.size(); ++pk) {
-        const std::string& p = params[pk];
-        const auto err = finite(column(columns::kErr + p));
-        const auto sd = finite(column(columns::kSd + p));
-        nlohmann::json e;
-        e["parameter"] = p;
-        e["n"] = err.size();
-        const double rmse = rms(err);
-        e["rmse"] = json_number(rmse);
-        const Interval ci = bootstrap_rms_interval(
-            err, derive_seed(0xB0075712A9ULL, static_cast<std::uint64_t>(g), fnv1a(label + "|" + p)));
-        e["rmse_ci95"] = {json_number(ci.lo), json_number(ci.hi)};
-        e["mean_error"] = json_number(mean(err));
-        const double crlb_sigma = group.crlb[pk].rms();
-        e["crlb_sigma"] = json_number(crlb_sigma);
-        e["epoch_crlb_sigma"] = json_number(group.epoch_crlb[pk].rms());
-        // A bound wider than the search interval says nothing about an estimate held inside it.
-        const double half = half_width(gi < observability.size() ? observability[gi] : nlohmann::json(), p);
-        if (crlb_sigma > half) {
-          e["efficiency"] = nullptr;
-          e["efficiency_note"] = "the bound exceeds the search half-width (" + std::to_string(half) +
-                                 "): no efficiency figure";
-        } else {
-          e["efficiency"] = json_number(rmse / crlb_sigma);
-        }
-        if (any_deficient) e["observable_rmse"] = json_number(group.observable_error[pk].rms());
-        e["method_sigma_median"] = json_number(median(sd));
-        pj.push_back(e);
-      }
-      m["parameters"] = pj;
-      m["norm_error_median"] = json_number(median(finite(column(columns::kNormError))));
-      m["obs_norm_error_median"] = json_number(median(finite(column(columns::kObsNormError))));
-      m["residual_rms_m"] = {{"before", json_number(median(finite(column(columns::kResidualRmsBefore))))},
-                             {"after", json_number(median(finite(column(columns::kResidualRmsAfter))))},
-                             {"truth", json_number(median(finite(column(columns::kResidualRmsTruth))))}};
-      nlohmann::json pf;
-      for (const char* stage : {"before", "after"}) {
-        nlohmann::json s, a;
-        for (const char* f : {"range_mean_m", "range_rms_m", "azimuth_mean_deg", "azimuth_rms_deg"}) {
-          const auto v = finite(column(std::string(stage) + "_" + f));
-          std::vector<double> absv;
-          for (double x : v) absv.push_back(std::fabs(x));
-          s[f] = json_number(median(v));
-          a[f] = json_number(median(absv));
-        }
-        pf[stage] = s;
-        pf[std::string(stage) + "_abs"] = a;
-      }
-      m["pair_figures_median"] = pf;
-      const auto wall = finite(column(columns::kWallS));
-      m["runtime_s"] = {{"median", json_number(median(wall))}, {"q1", json_number(quantile(wall, 0.25))},
-                        {"q3", json_number(quantile(wall, 0.75))}};
-      const auto evals = finite(column(columns::kEvaluations));
-      // What one evaluation costs: methods evaluate different objectives (a raw-plot likelihood,
-      // the paper's epoch objective, a filter step), so a budget in evaluations is not one in time.
-      std::vector<double> per_evaluation;
-      for (std::size_t i = 0; i < column(columns::kWallS).size(); ++i) {
-        const double w = column(columns::kWallS)[i], e = column(columns::kEvaluations)[i];
-        if (std::isfinite(w) && e > 0) per_evaluation.push_back(w / e);
-      }
-      m["seconds_per_evaluation"] = json_number(median(per_evaluation));
-      m["evaluations"] = {{"median", json_number(median(evals))},
-                          {"max", evals.empty() ? nlohmann::json(nullptr)
-                                                : nlohmann::json(*std::max_element(evals.begin(), evals.end()))}};
-      // Paired comparison with the reference.
-      if (has_reference && label != reference) {
-        std::vector<double> diffs;
-        double wins = 0.0;
-        const auto& own_error = column(columns::kObsNormError);
-        for (std::size_t i = 0; i < group.trial.size(); ++i) {
-          auto it = ref_error.find(group.trial[i]);
-          const double e = own_error[i];
-          if (it == ref_error.end() || !std::isfinite(e) || !std::isfinite(it->second)) continue;
-          diffs.push_back(e - it->second);
-          wins += e < it->second ? 1.0 : (e == it->second ? 0.5 : 0.0);
-        }
-        const SignedRankTest w = wilcoxon_signed_rank(diffs);
-        m["vs_reference"] = {
-            {"reference", reference},
-            {"pairs", diffs.size()},
-            {"win_rate", diffs.empty() ? nlohmann::json(nullptr) : nlohmann::json(wins / static_cast<double>(diffs.size()))},
-            {"median_difference", json_number(median(diffs))},
-            {"wilcoxon_w_plus", w.w_plus},
-            {"wilcoxon_n", w.n},
-            {"wilcoxon_p", w.p_value},
-            {"wilcoxon_exact", w.exact}};
-      }
-      // Anytime curve: best-so-far normalised error at log-spaced evaluation counts.
-      {
-        const auto& per_trial = group.curves;
-        long max_eval = 0;
-        for (const auto& [trial, c] : per_trial) max_eval = std::max(max_eval, c.max_evaluations);
-        nlohmann::json curve = nlohmann::json::array();
-        if (!per_trial.empty()) {
-          std::vector<long> checkpoints;
-          for (long decade = 1; decade <= max_eval; decade *= 10)
-            for (long s : {1L, 2L, 5L})
-              if (s * decade <= max_eval) checkpoints.push_back(s * decade);
-          if (checkpoints.empty() || checkpoints.back() != max_eval) checkpoints.push_back(max_eval);
-          for (std::size_t k = 0; k < checkpoints.size(); ++k) {
-            const long c = checkpoints[k];
-            std::vector<double> v;
-            for (const auto& [trial, curve_of_trial] : per_trial) {
-              const double last = curve_of_trial.value(c, k);
-              if (std::isfinite(last)) v.push_back(last);
-            }
-            if (v.empty()) continue;
-            curve.push_back({{"evaluations", c}, {"median_obs_norm_error", median(v)},
-                             {"q1", quantile(v, 0.25)}, {"q3", quantile(v, 0.75)}, {"trials", v.size()}});
-          }
-        }
-        m["anytime"] = curve;
-      }
-      if (windowed) m["window_tests"] = window_alarm_rates(group.windows);
-      methods.push_back(m);
-    }
+    for (const auto& label : layout.labels)
+      methods.push_back(method_summary(groups[{g, label}], layout, g, label, point_observability, ref_error, windowed));
     gp["methods"] = methods;
     points.push_back(gp);
   }
