@@ -11,11 +11,11 @@
 // Objective (option `objective`): "paper" = the paper's mean distance D̄ of Eq. 13–15
 // (PaperObjective::mean_distance, minimised; the GA maximises 1/D̄, the same optimum), "ls" = the
 // pairwise least squares Σ‖p_i − p_j‖² (PairwiseResiduals::sum_of_squares), "ml" = the profile
-// likelihood (MlResiduals::profile_sum_of_squares). Every call of the objective is one evaluation on
-// the problem; the callback refuses to evaluate beyond Budget::max_evaluations (it stops NLopt with
-// forced_stop), so the budget holds whatever NLopt's own counting does (MLSL's local runs included).
-// The answer is the best point evaluated, tracked by the callback, which also feeds the anytime
-// trace.
+// likelihood (MlResiduals::profile_sum_of_squares), through the black-box adapter the pagmo methods
+// share (regbench/methods/black_box_objective.hpp: counting, refusal beyond the budget, bounds,
+// penalty, best so far, trace). A call beyond Budget::max_evaluations is refused and stops NLopt
+// with forced_stop, so the budget holds whatever NLopt's own counting does (MLSL's local runs
+// included). The answer is the best point evaluated.
 //
 // Optional `polish`: a local LN_BOBYQA run from the global answer on a smooth objective (the pairwise
 // least squares when the objective is "paper", whose minimum is a cone at zero noise; else the
@@ -46,6 +46,7 @@
 #include "regbench/core/error.hpp"
 #include "regbench/core/objectives.hpp"
 #include "regbench/core/registry.hpp"
+#include "regbench/methods/black_box_objective.hpp"
 #include "regbench/methods/search_resolution.hpp"
 #include "regbench/methods/stopwatch.hpp"
 #include "regbench/methods/work_limit.hpp"
@@ -53,7 +54,7 @@
 namespace regbench {
 namespace {
 
-enum class ObjectiveKind { kPaper, kLs, kMl };
+using ObjectiveKind = BlackBoxObjective::Kind;
 
 struct AlgorithmSpec {
   const char* name;
@@ -66,50 +67,15 @@ struct AlgorithmSpec {
   bool refines_locally;
 };
 
-// Evaluates the chosen objective within the budget and tracks the best point.
-struct Evaluator {
-  const Problem* problem = nullptr;
-  ObjectiveKind kind = ObjectiveKind::kPaper;
-  const PaperObjective* paper = nullptr;
-  const PairwiseResiduals* ls = nullptr;
-  const MlResiduals* ml = nullptr;
-  long* used = nullptr;  // shared by the global and the polish phase
-  long limit = 0;        // this phase stops when *used reaches it
-  long start = 0;        // problem evaluations at the start of solve
-  TraceRecorder* trace = nullptr;  // null: not traced (the polish on another objective)
-  bool budget_hit = false;
-  double best = std::numeric_limits<double>::infinity();
-  std::vector<double> best_x;
-  std::vector<double> scratch;
-
-  double value(const double* x) const {
-    switch (kind) {
-      case ObjectiveKind::kPaper: return paper->mean_distance(x);
-      case ObjectiveKind::kLs: return ls->sum_of_squares(x);
-      case ObjectiveKind::kMl: return ml->profile_sum_of_squares(x);
-    }
-    return std::numeric_limits<double>::quiet_NaN();
-  }
-};
-
+// NLopt's objective: a call beyond the budget is refused and stops the search.
 double objective_callback(unsigned n, const double* x, double* grad, void* data) {
-  auto* e = static_cast<Evaluator*>(data);
+  auto* e = static_cast<BlackBoxObjective*>(data);
   if (grad) std::fill(grad, grad + n, 0.0);  // derivative-free algorithms never ask
-  if (*e->used >= e->limit) {
-    e->budget_hit = true;
+  if (e->exhausted()) {
+    e->refuse();
     throw nlopt::forced_stop();
   }
-  e->scratch.assign(x, x + n);
-  e->problem->layout().clamp(e->scratch);  // NLopt keeps to the bounds; this only guards roundoff
-  double f = e->value(e->scratch.data());
-  ++*e->used;
-  if (!std::isfinite(f)) f = std::numeric_limits<double>::max();
-  if (f < e->best) {
-    e->best = f;
-    e->best_x = e->scratch;
-  }
-  if (e->trace) e->trace->offer(e->problem->evaluations() - e->start, e->best, e->best_x);
-  return f;
+  return e->evaluate(x);
 }
 
 std::string result_name(nlopt::result r) {
@@ -139,15 +105,16 @@ Termination termination_of(nlopt::result r) {
 }
 
 // Runs opt from x; returns a one-line account and sets *t. Never throws NLopt's exceptions.
-std::string run(nlopt::opt& opt, std::vector<double> x, const Evaluator& e, Termination* t) {
+std::string run(nlopt::opt& opt, std::vector<double> x, const BlackBoxObjective& e, Termination* t) {
   double f = 0.0;
   try {
     const nlopt::result r = opt.optimize(x, f);
     *t = termination_of(r);
     return result_name(r);
   } catch (const nlopt::forced_stop&) {
-    *t = e.budget_hit ? Termination::kBudget : Termination::kStalled;
-    return e.budget_hit ? "stopped at the evaluation budget" : "forced stop";
+    const bool budget_hit = e.refused() > 0;
+    *t = budget_hit ? Termination::kBudget : Termination::kStalled;
+    return budget_hit ? "stopped at the evaluation budget" : "forced stop";
   } catch (const nlopt::roundoff_limited&) {
     *t = Termination::kStalled;
     return "roundoff-limited (best point so far kept)";
@@ -198,46 +165,34 @@ class NloptGlobal : public Method {
     Result result;
     TraceRecorder trace;
     std::ostringstream msg;
-    Objectives objectives(problem);
     const ObjectiveKind polish_kind =
         o_.objective == ObjectiveKind::kPaper ? ObjectiveKind::kLs : o_.objective;
     const bool final_eval = o_.polish && polish_kind != o_.objective;
-
-    // The polish's share: BOBYQA needs 2n + 1 points for its first model; below that, no polish.
-    long reserve = 0;
-    if (o_.polish) {
-      const long n = static_cast<long>(problem.layout().size());
-      reserve = std::max<long>(static_cast<long>(std::llround(o_.polish_share * static_cast<double>(limit))),
-                               2 * n + 2 + (final_eval ? 1 : 0));
-      if (reserve > limit / 2) reserve = 0;
-    }
-    long used = 0;
-    Evaluator ev = objectives.evaluator(o_.objective, &used, limit - reserve, start, &trace);
-    global_search(problem, ev, rng, result, msg);
+    const long reserve = polish_reserve(problem, limit, final_eval);
+    BlackBoxObjective global(problem, o_.objective, start, limit - reserve, &trace);
+    global_search(problem, global, rng, result, msg);
 
     if (o_.polish && reserve == 0) {
       msg << "; polish skipped (budget too small)";
-    } else if (o_.polish && !ev.best_x.empty()) {
-      Evaluator pe = objectives.evaluator(polish_kind, &used, limit - (final_eval ? 1 : 0), start,
-                                          final_eval ? nullptr : &trace);
-      if (!final_eval) {  // the same objective: continue from the global best
-        pe.best = ev.best;
-        pe.best_x = ev.best_x;
-      }
-      polish(problem, ev.best_x, pe, result, msg);
-      if (!pe.best_x.empty()) {
-        result.params = pe.best_x;
-        if (final_eval) {  // D̄ at the point polished on least squares
-          result.objective = ev.value(result.params.data());
-          ++used;
-        } else {
-          result.objective = pe.best;
+    } else if (o_.polish && global.has_best()) {
+      const std::vector<double> from = global.best_x();
+      if (final_eval) {  // on the smooth least squares, then D̄ at the polished point
+        BlackBoxObjective smooth(problem, polish_kind, start, limit - 1, nullptr);
+        polish(problem, from, smooth, result, msg);
+        if (smooth.has_best()) {
+          result.params = smooth.best_x();
+          result.objective = global.value(result.params);
         }
+      } else {  // the same objective: the rest of the budget, from the global best
+        global.set_limit(limit);
+        polish(problem, from, global, result, msg);
+        result.params = global.best_x();
+        result.objective = global.best();
       }
     }
-    msg << "; " << used << " evaluations in all";
+    msg << "; " << problem.evaluations() - start << " evaluations in all";
     problem.layout().clamp(result.params);
-    if (!ev.best_x.empty()) trace.finish(problem.evaluations() - start, result.objective, result.params);
+    if (global.has_best()) trace.finish(problem.evaluations() - start, result.objective, result.params);
     result.trace = trace.take();
     result.message = msg.str();
     finalise_result(problem, result, start, clock.seconds());
@@ -245,34 +200,18 @@ class NloptGlobal : public Method {
   }
 
  private:
-  // The objectives of one solve, each constructed when first asked for (each call counts one
-  // evaluation on the problem).
-  struct Objectives {
-    explicit Objectives(const Problem& p) : problem(p) {}
-    Evaluator evaluator(ObjectiveKind k, long* used, long limit, long start, TraceRecorder* trace) {
-      if (k == ObjectiveKind::kPaper && !paper) paper = std::make_unique<PaperObjective>(problem);
-      if (k == ObjectiveKind::kLs && !ls) ls = std::make_unique<PairwiseResiduals>(problem);
-      if (k == ObjectiveKind::kMl && !ml) ml = std::make_unique<MlResiduals>(problem);
-      Evaluator e;
-      e.problem = &problem;
-      e.kind = k;
-      e.paper = paper.get();
-      e.ls = ls.get();
-      e.ml = ml.get();
-      e.used = used;
-      e.limit = limit;
-      e.start = start;
-      e.trace = trace;
-      return e;
-    }
-    const Problem& problem;
-    std::unique_ptr<PaperObjective> paper;
-    std::unique_ptr<PairwiseResiduals> ls;
-    std::unique_ptr<MlResiduals> ml;
-  };
+  // The polish's share of the budget: BOBYQA needs 2n + 1 points for its first model; below that,
+  // or without polish, none.
+  long polish_reserve(const Problem& problem, long limit, bool final_eval) const {
+    if (!o_.polish) return 0;
+    const long n = static_cast<long>(problem.layout().size());
+    const long reserve = std::max<long>(static_cast<long>(std::llround(o_.polish_share * static_cast<double>(limit))),
+                                        2 * n + 2 + (final_eval ? 1 : 0));
+    return reserve > limit / 2 ? 0 : reserve;
+  }
 
   // The global algorithm from the bounds' centre; its best point (or the centre) into result.
-  void global_search(const Problem& problem, Evaluator& ev, Rng& rng, Result& result,
+  void global_search(const Problem& problem, BlackBoxObjective& ev, Rng& rng, Result& result,
                      std::ostringstream& msg) const {
     const BiasLayout& layout = problem.layout();
     const auto n = static_cast<unsigned>(layout.size());
@@ -284,7 +223,7 @@ class NloptGlobal : public Method {
       opt.set_lower_bounds(layout.lower());
       opt.set_upper_bounds(layout.upper());
       opt.set_min_objective(objective_callback, &ev);
-      opt.set_maxeval(static_cast<int>(std::min<long>(ev.limit, std::numeric_limits<int>::max())));
+      opt.set_maxeval(static_cast<int>(std::min<long>(ev.limit(), std::numeric_limits<int>::max())));
       if (o_.population > 0) opt.set_population(static_cast<unsigned>(o_.population));
       if (spec_.algorithm == nlopt::G_MLSL_LDS) {
         nlopt::opt local(o_.local, n);
@@ -293,24 +232,24 @@ class NloptGlobal : public Method {
         opt.set_local_optimizer(local);
       }
       msg << spec_.name << " (" << opt.get_algorithm_name() << ") on objective '" << o_.objective_name
-          << "': " << run(opt, x0, ev, &result.termination) << ", " << *ev.used << " evaluations";
+          << "': " << run(opt, x0, ev, &result.termination) << ", " << ev.used() << " evaluations";
     } catch (const std::exception& ex) {  // set-up errors (e.g. invalid arguments)
       msg << spec_.name << ": NLopt set-up failed: " << ex.what();
     }
-    if (ev.best_x.empty()) {
+    if (!ev.has_best()) {
       // Nothing evaluated: no budget leaves the centre of the bounds; an NLopt error, no answer.
       result.params = x0;
       if (result.termination != Termination::kFailed) result.termination = Termination::kBudget;
       msg << "; no evaluation, centre of the bounds returned";
     } else {
-      result.params = ev.best_x;
-      result.objective = ev.best;
+      result.params = ev.best_x();
+      result.objective = ev.best();
       if (result.termination == Termination::kFailed) result.termination = Termination::kStalled;
     }
   }
 
   // A local BOBYQA run from x on pe's objective; sets result.termination.
-  void polish(const Problem& problem, const std::vector<double>& x, Evaluator& pe, Result& result,
+  void polish(const Problem& problem, const std::vector<double>& x, BlackBoxObjective& pe, Result& result,
               std::ostringstream& msg) const {
     const BiasLayout& layout = problem.layout();
     const auto n = static_cast<unsigned>(layout.size());
@@ -320,7 +259,7 @@ class NloptGlobal : public Method {
       local.set_lower_bounds(layout.lower());
       local.set_upper_bounds(layout.upper());
       local.set_min_objective(objective_callback, &pe);
-      local.set_maxeval(static_cast<int>(std::min<long>(pe.limit - *pe.used, std::numeric_limits<int>::max())));
+      local.set_maxeval(static_cast<int>(std::min<long>(pe.remaining(), std::numeric_limits<int>::max())));
       local.set_xtol_rel(1e-12);
       std::vector<double> step(n);
       const auto lo = layout.lower(), hi = layout.upper();
@@ -332,7 +271,7 @@ class NloptGlobal : public Method {
     } catch (const std::exception& ex) {
       account = std::string("set-up failed: ") + ex.what();
     }
-    msg << "; BOBYQA polish on '" << (pe.kind == ObjectiveKind::kLs ? "ls" : o_.objective_name)
+    msg << "; BOBYQA polish on '" << (pe.kind() == ObjectiveKind::kLs ? "ls" : o_.objective_name)
         << "': " << account;
   }
 
@@ -369,17 +308,8 @@ class PaperObjectiveExact : public Method {
     const long limit = std::max<long>(1, budget.max_evaluations);
     work_limit::require_epoch_evaluations(name(), limit, problem.num_epochs(), o_.max_epoch_evaluations);
     const BiasLayout& layout = problem.layout();
-    const PaperObjective paper(problem);
     TraceRecorder trace;
-    long used = 0;
-    Evaluator ev;
-    ev.problem = &problem;
-    ev.kind = ObjectiveKind::kPaper;
-    ev.paper = &paper;
-    ev.used = &used;
-    ev.limit = limit;
-    ev.start = start;
-    ev.trace = &trace;
+    BlackBoxObjective ev(problem, ObjectiveKind::kPaper, start, limit, &trace);
 
     std::ostringstream msg;
     std::vector<std::vector<double>> starts = start_points(problem, budget, rng, msg);
@@ -387,27 +317,26 @@ class PaperObjectiveExact : public Method {
     double best_before = std::numeric_limits<double>::infinity();
     int runs = 0;
     for (const auto& x0 : starts) {
-      used = problem.evaluations() - start;
-      if (used >= limit) break;
+      if (ev.exhausted()) break;
       const Termination t = descend(problem, x0, ev);
       ++runs;
-      if (ev.best < best_before) best_end = t;  // this start found the best point so far
-      best_before = ev.best;
+      if (ev.best() < best_before) best_end = t;  // this start found the best point so far
+      best_before = ev.best();
     }
     Result result;
-    if (ev.best_x.empty()) {
+    if (!ev.has_best()) {
       result.params = layout.centre();
       result.termination = Termination::kBudget;
       msg << "; no evaluation, centre of the bounds returned";
     } else {
-      result.params = ev.best_x;
-      result.objective = ev.best;
-      result.termination = ev.budget_hit ? Termination::kBudget : best_end;
+      result.params = ev.best_x();
+      result.objective = ev.best();
+      result.termination = ev.refused() > 0 ? Termination::kBudget : best_end;
     }
     layout.clamp(result.params);
     msg << "; " << runs << " of " << starts.size() << " starts descended, best D=" << result.objective
         << " m, " << problem.evaluations() - start << " evaluations";
-    if (!ev.best_x.empty()) trace.finish(problem.evaluations() - start, result.objective, result.params);
+    if (ev.has_best()) trace.finish(problem.evaluations() - start, result.objective, result.params);
     result.trace = trace.take();
     result.message = "paper-objective-exact: " + msg.str();
     finalise_result(problem, result, start, clock.seconds());
@@ -448,21 +377,21 @@ class PaperObjectiveExact : public Method {
 
   // BOBYQA and Nelder–Mead in turn from x0 until a round does not lower the best D̄; returns how
   // the last local run ended.
-  Termination descend(const Problem& problem, std::vector<double> x, Evaluator& ev) const {
+  Termination descend(const Problem& problem, std::vector<double> x, BlackBoxObjective& ev) const {
     const BiasLayout& layout = problem.layout();
     const unsigned n = static_cast<unsigned>(layout.size());
     const auto lo = layout.lower(), hi = layout.upper();
     Termination t = Termination::kStalled;
     double level = std::numeric_limits<double>::infinity();  // this start's best D̄
     double here = level;
-    for (int round = 0; round < o_.rounds && !ev.budget_hit; ++round) {
+    for (int round = 0; round < o_.rounds && ev.refused() == 0; ++round) {
       for (const nlopt::algorithm a : {nlopt::LN_BOBYQA, nlopt::LN_NELDERMEAD}) {
-        if (*ev.used >= ev.limit) break;
+        if (ev.exhausted()) break;
         nlopt::opt local(a, n);
         local.set_lower_bounds(lo);
         local.set_upper_bounds(hi);
         local.set_min_objective(objective_callback, &ev);
-        local.set_maxeval(static_cast<int>(std::min<long>(ev.limit - *ev.used, std::numeric_limits<int>::max())));
+        local.set_maxeval(static_cast<int>(std::min<long>(ev.remaining(), std::numeric_limits<int>::max())));
         local.set_xtol_rel(o_.xtol_rel);
         std::vector<double> step(n);
         const double scale = round == 0 ? 1e-2 : 1e-4;  // a fresh simplex / trust region each run

@@ -3,14 +3,16 @@
 //
 // Same problem as `paper-ga`: the same objective (PaperObjective::mean_distance D̄, minimised; or the
 // pairwise least-squares sum with objective "ls"), the same bounds (the layout's lower/upper) and
-// the same budget in objective evaluations, counted on the Problem by the objective itself.
+// the same budget in objective evaluations, counted on the Problem by the objective itself, through
+// the black-box adapter the NLopt methods share (regbench/methods/black_box_objective.hpp: counting,
+// refusal beyond the budget, bounds, penalty, best so far, trace).
 //
 // Budget: every one of these algorithms evaluates the initial population once (pagmo::population's
 // constructor) and then `population` new individuals per generation, so a run costs at most
 // population × (generations + 1) evaluations. The population defaults per algorithm (below); the
 // generations default to the most the budget allows, floor(budget / population) − 1. DE and CMA-ES
 // stop earlier on their own ftol/xtol criteria. A fitness call that would exceed the budget is
-// refused (it returns +max without evaluating), which none of the chosen sizes ever triggers.
+// refused (the adapter's penalty without evaluating), which none of the chosen sizes ever triggers.
 //
 // Determinism: pagmo's own engines (std::mt19937 in pagmo) are seeded with two 32-bit draws from
 // the caller's Rng (population, then algorithm). Parallel evaluation: sga, de, cmaes and pso
@@ -23,7 +25,6 @@
 // destructor frees: both must use one allocator, which the project's Eigen settings guarantee
 // (core/include/regbench/core/eigen_abi.hpp); tests/test_pagmo_methods.cpp runs CMA-ES under the
 // sanitizer build (scripts/test_sanitized.sh) to catch a mismatch.
-// The anytime trace (best so far) is recorded from inside the fitness.
 #include <pagmo/algorithm.hpp>
 #include <pagmo/algorithms/cmaes.hpp>
 #include <pagmo/algorithms/de.hpp>
@@ -47,6 +48,7 @@
 #include "regbench/core/objectives.hpp"
 #include "regbench/core/registry.hpp"
 #include "regbench/core/evaluation_pool.hpp"
+#include "regbench/methods/black_box_objective.hpp"
 #include "regbench/methods/search_resolution.hpp"
 #include "regbench/methods/stopwatch.hpp"
 #include "regbench/methods/work_limit.hpp"
@@ -58,15 +60,10 @@ enum class Algo { kSga, kDe, kCmaes, kPso, kPsoGen };
 
 // What the fitness shares with the method across pagmo's copies of the problem.
 struct FitnessState {
-  const Problem* problem = nullptr;
-  std::unique_ptr<PaperObjective> paper;
-  std::unique_ptr<PairwiseResiduals> ls;
-  long start = 0;  // problem evaluations when the run began
-  long limit = 0;  // budget of this run
-  long refused = 0;
-  double best = std::numeric_limits<double>::infinity();
-  std::vector<double> best_x;
+  FitnessState(const Problem& problem, BlackBoxObjective::Kind kind, long limit)
+      : objective(problem, kind, problem.evaluations(), limit, &trace) {}
   TraceRecorder trace;
+  BlackBoxObjective objective;
 };
 
 // The pagmo user-defined problem: a thin view on FitnessState (pagmo copies UDPs freely).
@@ -75,27 +72,8 @@ struct RegistrationUdp {
   pagmo::vector_double lower, upper;
 
   pagmo::vector_double fitness(const pagmo::vector_double& x) const {
-    FitnessState& s = *state;
-    if (s.problem->evaluations() - s.start >= s.limit) {
-      ++s.refused;
-      return {std::numeric_limits<double>::max()};
-    }
-    return {record(x.data(), value(x.data()), s.problem->evaluations() - s.start)};
-  }
-  // The objective alone: thread-safe (one evaluation, counted atomically on the problem).
-  double value(const double* x) const {
-    return state->ls ? state->ls->sum_of_squares(x) : state->paper->mean_distance(x);
-  }
-  // Best-so-far and trace after the evaluation numbered `count`; on the calling thread only.
-  double record(const double* x, double f, long count) const {
-    FitnessState& s = *state;
-    const double v = std::isfinite(f) ? f : std::numeric_limits<double>::max();
-    if (v < s.best || s.best_x.empty()) {
-      s.best = v;
-      s.best_x.assign(x, x + lower.size());
-    }
-    s.trace.offer(count, s.best, s.best_x);
-    return v;
+    BlackBoxObjective& f = state->objective;
+    return {f.exhausted() ? f.refuse() : f.evaluate(x.data())};
   }
   std::pair<pagmo::vector_double, pagmo::vector_double> get_bounds() const { return {lower, upper}; }
   std::string get_name() const { return "regbench registration"; }
@@ -107,16 +85,19 @@ struct RegistrationUdp {
 struct ParallelBfe {
   std::shared_ptr<EvaluationPool> pool;
   pagmo::vector_double operator()(const pagmo::problem& p, const pagmo::vector_double& dvs) const {
-    const auto* udp = p.extract<RegistrationUdp>();
-    FitnessState& s = *udp->state;
+    BlackBoxObjective& objective = p.extract<RegistrationUdp>()->state->objective;
     const std::size_t dim = p.get_nx(), n = dim > 0 ? dvs.size() / dim : 0;
-    const long used = s.problem->evaluations() - s.start;
-    const auto allowed = static_cast<std::size_t>(std::clamp<long>(s.limit - used, 0, static_cast<long>(n)));
-    pagmo::vector_double f(n, std::numeric_limits<double>::max());
-    pool->run(static_cast<int>(allowed), [&](int i) { f[static_cast<std::size_t>(i)] = udp->value(dvs.data() + static_cast<std::size_t>(i) * dim); });
-    for (std::size_t i = 0; i < allowed; ++i)
-      f[i] = udp->record(dvs.data() + i * dim, f[i], used + static_cast<long>(i) + 1);
-    s.refused += static_cast<long>(n - allowed);
+    const long used = objective.used();
+    const auto allowed = static_cast<std::size_t>(std::min<long>(objective.remaining(), static_cast<long>(n)));
+    std::vector<std::vector<double>> points(allowed);
+    pagmo::vector_double f(n, BlackBoxObjective::kPenalty);
+    pool->run(static_cast<int>(allowed), [&](int i) {
+      const auto k = static_cast<std::size_t>(i);
+      points[k] = objective.in_bounds(dvs.data() + k * dim);
+      f[k] = objective.value(points[k]);
+    });
+    for (std::size_t i = 0; i < allowed; ++i) f[i] = objective.record(points[i], f[i], used + static_cast<long>(i) + 1);
+    for (std::size_t i = allowed; i < n; ++i) objective.refuse();
     return f;
   }
   std::string get_name() const { return "regbench parallel batch evaluator"; }
@@ -194,28 +175,29 @@ class PagmoMethod : public Method {
     // Both seeds are drawn whatever happens next, so the caller's stream advances the same way.
     const auto pop_seed = static_cast<unsigned>(rng() >> 32);
     const auto algo_seed = static_cast<unsigned>(rng() >> 32);
+    const BlackBoxObjective& objective = state->objective;
     const long pop = std::min(o_.population > 0 ? o_.population : default_population(algo_, d),
-                              state->limit);
-    if (d == 0 || pop < minimum_population(algo_)) return centre_answer(problem, *state, clock);
-    const long max_gens = state->limit / pop - 1;
+                              objective.limit());
+    if (d == 0 || pop < minimum_population(algo_)) return centre_answer(problem, objective, at_start, clock);
+    const long max_gens = objective.limit() / pop - 1;
     const long gens = o_.generations > 0 ? std::min(o_.generations, max_gens) : max_gens;
 
     evolve(problem, state, pop, static_cast<unsigned>(gens), pop_seed, algo_seed, budget.threads);
 
     Result result;
-    result.params = state->best_x;
+    result.params = objective.best_x();
     problem.layout().clamp(result.params);
-    result.objective = state->best;
+    result.objective = objective.best();
     // DE and CMA-ES stop early when their ftol/xtol tests hold (fewer evaluations than the plan);
     // otherwise the evolution ran its generations (SGA and PSO have no convergence test).
     const long planned = pop * (gens + 1);
     const long used = problem.evaluations() - at_start;
     const bool tolerance_met = (algo_ == Algo::kDe || algo_ == Algo::kCmaes) && used < planned &&
-                               state->refused == 0;
+                               objective.refused() == 0;
     result.termination = tolerance_met ? Termination::kConverged : Termination::kBudget;
     result.message = std::string(algo_name(algo_)) + ": population " + std::to_string(pop) +
                      ", generations " + std::to_string(gens) + ", objective " + o_.objective +
-                     (state->refused > 0 ? ", " + std::to_string(state->refused) + " calls refused"
+                     (objective.refused() > 0 ? ", " + std::to_string(objective.refused()) + " calls refused"
                                          : "");
     finalise_result(problem, result, at_start, clock.seconds());
     state->trace.finish(result.evaluations, result.objective, result.params);
@@ -233,32 +215,22 @@ class PagmoMethod : public Method {
 
  private:
   std::shared_ptr<FitnessState> make_state(const Problem& problem, const Budget& budget) const {
-    auto state = std::make_shared<FitnessState>();
-    state->problem = &problem;
-    if (o_.objective == "ls") {
-      state->ls = std::make_unique<PairwiseResiduals>(problem);
-    } else {
-      state->paper = std::make_unique<PaperObjective>(problem);
-    }
-    state->start = problem.evaluations();
-    state->limit = std::max(0L, budget.max_evaluations);
-    return state;
+    const auto kind = o_.objective == "ls" ? BlackBoxObjective::Kind::kLs : BlackBoxObjective::Kind::kPaper;
+    return std::make_shared<FitnessState>(problem, kind, std::max(0L, budget.max_evaluations));
   }
 
   // No free parameters, or a budget below the smallest population: the bounds' centre.
-  Result centre_answer(const Problem& problem, const FitnessState& state, const Stopwatch& clock) const {
+  Result centre_answer(const Problem& problem, const BlackBoxObjective& objective, long start,
+                       const Stopwatch& clock) const {
     Result result;
     const int d = problem.num_parameters();
     result.params = problem.layout().centre();
-    if (d > 0 && state.limit > 0) {
-      result.objective = state.ls ? state.ls->sum_of_squares(result.params.data())
-                                  : state.paper->mean_distance(result.params.data());
-    }
+    if (d > 0 && objective.limit() > 0) result.objective = objective.value(result.params);
     result.message = d == 0 ? "no free parameters"
                             : "budget below the minimum population of " +
                                   std::to_string(minimum_population(algo_)) + ": bounds' centre";
     result.termination = d == 0 ? Termination::kConverged : Termination::kBudget;
-    finalise_result(problem, result, state.start, clock.seconds());
+    finalise_result(problem, result, start, clock.seconds());
     return result;
   }
 
