@@ -19,8 +19,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <set>
 
+#include "regbench/core/option_help.hpp"
 #include "regbench/core/raw_plot_bound.hpp"
 #include "regbench/core/regbench.hpp"
 #include "support/accuracy_promises.hpp"
@@ -321,6 +323,27 @@ TEST(AccuracyPromises, ListOnlyRegisteredMethods) {
     EXPECT_NE(MethodRegistry::instance().find(n.method), nullptr) << n.method << " is listed but not registered";
     EXPECT_FALSE(n.reason.empty()) << n.method;
   }
+}
+
+// The help's defaults (option_help.hpp): the shortest form that reads back to the same double,
+// exponents unpadded; the word of a value from the table the reader uses.
+TEST(Registry, HelpPrintsEachDefaultAsTheValueItReadsBackTo) {
+  EXPECT_EQ(format_default(20.0), "20");
+  EXPECT_EQ(format_default(0.7298), "0.7298");
+  EXPECT_EQ(format_default(1e-6), "1e-6");
+  EXPECT_EQ(format_default(2e8), "2e8");
+  EXPECT_EQ(format_default(0.0), "0");
+  for (double v : {0.1, 1.0 / 3.0, 2.05, 1e-12, 6.02214076e23, -4.5e-300, 1e300})
+    EXPECT_EQ(std::strtod(format_default(v).c_str(), nullptr), v) << format_default(v);
+  EXPECT_EQ(option_line("gate", 3.5, "level"), "gate (3.5): level");
+  EXPECT_EQ(option_line("whiten", false, "GLS"), "whiten (false): GLS");
+  EXPECT_EQ(help_lines({"a (1): x", "b (2): y"}), "a (1): x\nb (2): y");
+  const std::vector<std::pair<std::string, int>> words = {{"one", 1}, {"two", 2}};
+  EXPECT_EQ(word_for(words, 2), "two");
+  // A default the help prints is the one the reader falls back on: both come from the struct.
+  const MethodInfo* median = MethodRegistry::instance().find("median");
+  ASSERT_NE(median, nullptr);
+  EXPECT_NE(median->options_help.find("gate (3.5)"), std::string::npos) << median->options_help;
 }
 
 TEST(Registry, ListsMethodsAndRefusesUnknownNamesAndOptions) {

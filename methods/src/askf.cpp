@@ -67,6 +67,7 @@
 #include <sstream>
 
 #include "regbench/core/error.hpp"
+#include "regbench/core/option_help.hpp"
 #include "regbench/core/measurement_model.hpp"
 #include "regbench/core/registry.hpp"
 #include "regbench/methods/kalman.hpp"
@@ -434,33 +435,38 @@ Result Askf::solve(const Problem& problem, const Budget& budget, Rng& /*rng*/) {
   return result;
 }
 
+// The options' help, each default taken from AskfOptions.
 std::string askf_options_help() {
-  return "prior (uniform): bias prior from the bounds, 'uniform' sigma = range/sqrt(12) or "
-         "'three-sigma' sigma = range/6, zero mean\n"
-         "prior_scale (1): multiplies the prior sigmas\n"
-         "accel_noise (1): white-acceleration intensity sqrt(q), m/s^2/sqrt(Hz), of each target's "
-         "constant-velocity model\n"
-         "init_speed_sigma (500): prior sigma of a new target's velocity per axis, m/s\n"
-         "iterations (3): iterated-EKF relinearisations per plot (1 = plain EKF)\n" +
-         bias_walk_help() +
-         "trace (log): 'log'-spaced plots (TraceRecorder, as the other methods) or 'every' plot\n"
-         "max_covariance_work (1e10): refuse (InputError, before filtering) when plots x (state "
-         "size)^2 exceeds this, state size = 2 x dimension x targets + biases: every plot updates the "
-         "whole covariance, so the filter would take minutes; use ekf-bias, ceres-ml or ml-track, a "
-         "time window of the data, or raise this limit. A budget below the number of plots stops the "
-         "filter there (termination budget; the estimate and covariance are those of the plots used)";
+  const AskfOptions d;
+  return help_lines({prior_help(d.prior), option_line("prior_scale", d.prior_scale, "multiplies the prior sigmas"),
+                     option_line("accel_noise", d.accel_noise,
+                                 "white-acceleration intensity sqrt(q), m/s^2/sqrt(Hz), of each target's "
+                                 "constant-velocity model"),
+                     option_line("init_speed_sigma", d.init_speed_sigma,
+                                 "prior sigma of a new target's velocity per axis, m/s"),
+                     option_line("iterations", d.iterations, "iterated-EKF relinearisations per plot (1 = plain EKF)")}) +
+         "\n" + bias_walk_help() +
+         help_lines({option_line("trace", trace_word(d.trace_every),
+                                 "'log'-spaced plots (TraceRecorder, as the other methods) or 'every' plot"),
+                     option_line("max_covariance_work", d.max_covariance_work,
+                                 "refuse (InputError, before filtering) when plots x (state size)^2 exceeds this, "
+                                 "state size = 2 x dimension x targets + biases: every plot updates the whole "
+                                 "covariance, so the filter would take minutes; use ekf-bias, ceres-ml or ml-track, "
+                                 "a time window of the data, or raise this limit. A budget below the number of "
+                                 "plots stops the filter there (termination budget; the estimate and covariance "
+                                 "are those of the plots used)")});
 }
 
 std::unique_ptr<Method> make_askf(const nlohmann::json& options) {
   OptionReader r("askf", options);
   AskfOptions o;
-  o.prior = kalman::read_prior_kind(r);
-  o.prior_scale = r.number("prior_scale", 1.0, 1e-6, 1e6);
-  o.accel_noise = r.number("accel_noise", 1.0, 0.0, 1e3);
-  o.init_speed_sigma = r.number("init_speed_sigma", 500.0, 1e-3, 1e5);
-  o.iterations = static_cast<int>(r.integer("iterations", 3, 1, 100));
+  o.prior = kalman::read_prior_kind(r, o.prior);
+  o.prior_scale = r.number("prior_scale", o.prior_scale, 1e-6, 1e6);
+  o.accel_noise = r.number("accel_noise", o.accel_noise, 0.0, 1e3);
+  o.init_speed_sigma = r.number("init_speed_sigma", o.init_speed_sigma, 1e-3, 1e5);
+  o.iterations = static_cast<int>(r.integer("iterations", o.iterations, 1, 100));
   o.walk = read_bias_walk(r, "askf");
-  o.trace_every = r.choice<bool>("trace", "log", {{"every", true}, {"log", false}});
+  o.trace_every = read_trace_every(r, o.trace_every);
   o.max_covariance_work = r.number("max_covariance_work", o.max_covariance_work, 0.0, 1e300);
   r.finish();
   return std::make_unique<Askf>(o);

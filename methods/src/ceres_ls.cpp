@@ -51,6 +51,7 @@
 #include <sstream>
 
 #include "regbench/core/error.hpp"
+#include "regbench/core/option_help.hpp"
 #include "regbench/core/objectives.hpp"
 #include "regbench/core/registry.hpp"
 #include "regbench/core/units.hpp"
@@ -333,6 +334,23 @@ std::unique_ptr<Method> make_ceres_ls(const nlohmann::json& json) {
   return std::make_unique<CeresLs>(o);
 }
 
+// The options' help, each default taken from LsOptions.
+std::string options_help() {
+  const LsOptions d;
+  return help_lines({
+      option_line("whiten", d.whiten, "GLS, whiten each pair difference by its propagated measurement covariance"),
+      option_line("loss", std::string(ceres_methods::loss_name(d.loss)),
+                  "robust loss on each epoch's residual block: none, huber, cauchy"),
+      option_line("loss_scale", d.loss_scale,
+                  "robust-loss threshold in residual units (m unwhitened, sigma whitened); 0 = auto, 3x the "
+                  "median expected block norm under the noise model"),
+      option_line("max_iterations", d.max_iterations,
+                  "Levenberg-Marquardt iterations at most (also capped by the budget)"),
+      option_line("covariance", d.covariance, "compute the covariance with ceres::Covariance (one evaluation)"),
+      option_line("function_tolerance", d.function_tolerance, "Ceres relative cost-change tolerance"),
+      option_line("parameter_tolerance", d.parameter_tolerance, "Ceres relative step tolerance")});
+}
+
 }  // namespace
 
 REGBENCH_REGISTER_METHOD(MethodInfo{
@@ -340,14 +358,6 @@ REGBENCH_REGISTER_METHOD(MethodInfo{
     "pairwise least squares over corrected Cartesian points, the nonlinear counterpart of Leung 1994's "
     "LS (and, with whiten=true, of Dana 1990's GLS); Ceres LM within the bounds, covariance from "
     "ceres::Covariance",
-    "whiten (false): GLS, whiten each pair difference by its propagated measurement covariance\n"
-    "loss (none): robust loss on each epoch's residual block: none, huber, cauchy\n"
-    "loss_scale (0 = auto): robust-loss threshold in residual units (m unwhitened, sigma whitened); "
-    "auto is 3x the median expected block norm under the noise model\n"
-    "max_iterations (100): Levenberg-Marquardt iterations at most (also capped by the budget)\n"
-    "covariance (true): compute the covariance with ceres::Covariance (one evaluation)\n"
-    "function_tolerance (1e-12): Ceres relative cost-change tolerance\n"
-    "parameter_tolerance (1e-12): Ceres relative step tolerance",
-    make_ceres_ls});
+    options_help(), make_ceres_ls});
 
 }  // namespace regbench

@@ -67,6 +67,7 @@
 #include <sstream>
 
 #include "regbench/core/error.hpp"
+#include "regbench/core/option_help.hpp"
 #include "regbench/core/measurement_model.hpp"
 #include "regbench/core/objectives.hpp"
 #include "regbench/core/registry.hpp"
@@ -755,31 +756,67 @@ class CeresMl final : public Method {
   MlOptions options_;
 };
 
+// The words of the options kept as values.
+const std::vector<std::pair<std::string, bool>> kForms = {{"projected", true}, {"joint", false}};
+const std::vector<std::pair<std::string, ceres::LinearSolverType>> kLinearSolvers = {
+    {"dense_schur", ceres::DENSE_SCHUR}, {"sparse_schur", ceres::SPARSE_SCHUR}, {"iterative_schur", ceres::ITERATIVE_SCHUR}};
+const std::vector<std::pair<std::string, CovarianceMethod>> kCovariances = {
+    {"schur", CovarianceMethod::kSchur}, {"full", CovarianceMethod::kFull}, {"none", CovarianceMethod::kNone}};
+const std::vector<std::pair<std::string, bool>> kClocks = {{"velocity", true}, {"spline", false}};
+
 std::unique_ptr<Method> make_ceres_ml(const nlohmann::json& json) {
   OptionReader r("ceres-ml", json);
   MlOptions o;
-  o.projected = r.choice<bool>("form", "projected", {{"projected", true}, {"joint", false}});
+  o.projected = r.choice<bool>("form", word_for(kForms, o.projected), kForms);
   if (o.projected && json.contains("linear_solver"))
     throw InputError("ceres-ml: option 'linear_solver': only with form 'joint' (the projected form "
                      "has no target blocks to eliminate)");
   o.loss = ceres_methods::read_loss(r);
   o.loss_scale = r.number("loss_scale", o.loss_scale, 1e-9, 1e9);
   o.max_iterations = static_cast<int>(r.integer("max_iterations", o.max_iterations, 1, 100000));
-  o.linear_solver = r.choice<ceres::LinearSolverType>(
-      "linear_solver", "dense_schur",
-      {{"dense_schur", ceres::DENSE_SCHUR}, {"sparse_schur", ceres::SPARSE_SCHUR}, {"iterative_schur", ceres::ITERATIVE_SCHUR}});
-  o.covariance = r.choice<CovarianceMethod>(
-      "covariance", "schur",
-      {{"schur", CovarianceMethod::kSchur}, {"full", CovarianceMethod::kFull}, {"none", CovarianceMethod::kNone}});
+  o.linear_solver = r.choice("linear_solver", word_for(kLinearSolvers, o.linear_solver), kLinearSolvers);
+  o.covariance = r.choice("covariance", word_for(kCovariances, o.covariance), kCovariances);
   if (o.projected && o.covariance == CovarianceMethod::kFull)
     throw InputError("ceres-ml: option 'covariance': 'full' needs form 'joint' (it factorises the "
                      "joint problem's Jacobian)");
   o.function_tolerance = r.number("function_tolerance", o.function_tolerance, 0.0, 1.0);
   o.parameter_tolerance = r.number("parameter_tolerance", o.parameter_tolerance, 0.0, 1.0);
-  o.clock_by_velocity = r.choice<bool>("clock", "velocity", {{"velocity", true}, {"spline", false}});
+  o.clock_by_velocity = r.choice("clock", word_for(kClocks, o.clock_by_velocity), kClocks);
   o.velocity_half_window_s = r.number("velocity_half_window_s", o.velocity_half_window_s, 1.0, 1e5);
   r.finish();
   return std::make_unique<CeresMl>(o);
+}
+
+// The options' help, each default taken from MlOptions.
+std::string options_help() {
+  const MlOptions d;
+  return help_lines({
+      option_line("form", word_for(kForms, d.projected),
+                  "projected = Ceres sees the bias blocks only, every epoch's target solved in closed form "
+                  "(Gauss-Newton) inside the cost (variable projection; D numbers per epoch); joint = a target "
+                  "parameter block per epoch and Schur elimination (the same objective and minimum, several "
+                  "times the memory per plot)"),
+      option_line("loss", std::string(ceres_methods::loss_name(d.loss)),
+                  "robust loss on each (epoch, sensor) residual block: none, huber, cauchy"),
+      option_line("loss_scale", d.loss_scale, "robust-loss threshold in sigma units of the whitened residual block"),
+      option_line("max_iterations", d.max_iterations,
+                  "Levenberg-Marquardt iterations at most (also capped by the budget)"),
+      option_line("linear_solver", word_for(kLinearSolvers, d.linear_solver),
+                  "form joint only: dense_schur, sparse_schur or iterative_schur (targets eliminated)"),
+      option_line("covariance", word_for(kCovariances, d.covariance),
+                  "bias covariance by ceres::Covariance: schur = DENSE_SVD on the bias information with the "
+                  "targets marginalised (fast, one evaluation), full = SPARSE_QR on the whole joint problem "
+                  "(form joint only; slow, one evaluation), none"),
+      option_line("function_tolerance", d.function_tolerance, "Ceres relative cost-change tolerance"),
+      option_line("parameter_tolerance", d.parameter_tolerance, "Ceres relative step tolerance"),
+      option_line("clock", word_for(kClocks, d.clock_by_velocity),
+                  "model of a free clock offset: velocity = each sensor keeps its stored samples and the target "
+                  "moves by b_t times its velocity (local cubic fit, refitted after a first solve); spline = the "
+                  "sensor's spline re-evaluated at t + b_t (its sigma comes from the noise's slope between the "
+                  "nodes and is too small)"),
+      option_line("velocity_half_window_s", d.velocity_half_window_s,
+                  "half-span of the local velocity fit (a cubic, so that a turning target's velocity is not "
+                  "shrunk), s")});
 }
 
 }  // namespace
@@ -792,26 +829,6 @@ REGBENCH_REGISTER_METHOD(MethodInfo{
     "velocity, Ceres LM on the biases with every target solved in closed form inside the cost "
     "(variable projection; form joint: target blocks and Schur elimination, bundle-adjustment "
     "structure), bias covariance from ceres::Covariance (the pseudo-likelihood's curvature)",
-    "form (projected): projected = Ceres sees the bias blocks only, every epoch's target solved in "
-    "closed form (Gauss-Newton) inside the cost (variable projection; D numbers per epoch); joint = "
-    "a target parameter block per epoch and Schur elimination (the same objective and minimum, "
-    "several times the memory per plot)\n"
-    "loss (none): robust loss on each (epoch, sensor) residual block: none, huber, cauchy\n"
-    "loss_scale (3): robust-loss threshold in sigma units of the whitened residual block\n"
-    "max_iterations (50): Levenberg-Marquardt iterations at most (also capped by the budget)\n"
-    "linear_solver (dense_schur): form joint only: dense_schur, sparse_schur or iterative_schur "
-    "(targets eliminated)\n"
-    "covariance (schur): bias covariance by ceres::Covariance: schur = DENSE_SVD on the bias "
-    "information with the targets marginalised (fast, one evaluation), full = SPARSE_QR on the whole "
-    "joint problem (form joint only; slow, one evaluation), none\n"
-    "function_tolerance (1e-8): Ceres relative cost-change tolerance\n"
-    "parameter_tolerance (1e-10): Ceres relative step tolerance\n"
-    "clock (velocity): model of a free clock offset: velocity = each sensor keeps its stored "
-    "samples and the target moves by b_t times its velocity (local cubic fit, refitted after a "
-    "first solve); spline = the sensor's spline re-evaluated at t + b_t (its sigma comes "
-    "from the noise's slope between the nodes and is too small)\n"
-    "velocity_half_window_s (30): half-span of the local velocity fit (a cubic, so that a turning "
-    "target's velocity is not shrunk), s",
-    make_ceres_ml});
+    options_help(), make_ceres_ml});
 
 }  // namespace regbench

@@ -36,6 +36,7 @@
 #include <sstream>
 
 #include "regbench/core/error.hpp"
+#include "regbench/core/option_help.hpp"
 #include "regbench/core/registry.hpp"
 #include "regbench/methods/linearised.hpp"
 #include "regbench/methods/stopwatch.hpp"
@@ -216,13 +217,16 @@ class LinearMethod : public Method {
   LinearOptions o_;
 };
 
+const char* pairs_word(Contrasts c) { return c == Contrasts::kAllPairs ? "all" : "first"; }
+
 std::unique_ptr<Method> make(Kind kind, const std::string& name, const nlohmann::json& json) {
   OptionReader r(name, json);
   LinearOptions o;
   const long it = r.integer("iterations", o.iterations, 1, 1000);
   o.iterations = static_cast<int>(it);
   if (kind != Kind::kGls)
-    o.pairs = r.choice<Contrasts>("pairs", "all", {{"all", Contrasts::kAllPairs}, {"first", Contrasts::kFirst}});
+    o.pairs = r.choice<Contrasts>("pairs", pairs_word(o.pairs),
+                                  {{"all", Contrasts::kAllPairs}, {"first", Contrasts::kFirst}});
   if (kind == Kind::kRtqc) {
     const long w = r.integer("window", o.window, 1, 1e9);
     o.window = static_cast<int>(w);
@@ -231,12 +235,21 @@ std::unique_ptr<Method> make(Kind kind, const std::string& name, const nlohmann:
   return std::make_unique<LinearMethod>(kind, o);
 }
 
-const std::string kIterationsHelp =
-    "iterations (5): linearisation passes (Gauss-Newton); 1 = the classic one-shot estimate with "
-    "the Jacobian at the measured points; one more pass evaluates the objective at the answer";
-const std::string kPairsHelp =
-    "pairs (all): 'all' = contrasts of every sensor pair; 'first' = every sensor against the first "
-    "one present";
+// The options' help of each kind, each default taken from LinearOptions.
+std::string options_help(Kind kind) {
+  const LinearOptions d;
+  std::string s = option_line("iterations", d.iterations,
+                              "linearisation passes (Gauss-Newton); 1 = the classic one-shot estimate with the "
+                              "Jacobian at the measured points; one more pass evaluates the objective at the answer");
+  if (kind != Kind::kGls)
+    s += "\n" + option_line("pairs", pairs_word(d.pairs),
+                            "'all' = contrasts of every sensor pair; 'first' = every sensor against the first one "
+                            "present");
+  if (kind == Kind::kRtqc)
+    s += "\n" + option_line("window", d.window,
+                            "consecutive epochs (of one target) averaged into one equation per sensor pair");
+  return s;
+}
 
 }  // namespace
 
@@ -244,22 +257,18 @@ REGBENCH_REGISTER_METHOD(MethodInfo{
     "ls-linear",
     "Linearised least squares of the pairwise position differences x'1 - x'2 = A_k b (Leung et al. "
     "1994), N sensors, 2-D/3-D, relinearised (Gauss-Newton); sandwich covariance",
-    kIterationsHelp + "\n" + kPairsHelp,
-    [](const nlohmann::json& o) { return make(Kind::kLs, "ls-linear", o); }});
+    options_help(Kind::kLs), [](const nlohmann::json& o) { return make(Kind::kLs, "ls-linear", o); }});
 
 REGBENCH_REGISTER_METHOD(MethodInfo{
     "gls",
     "Generalised least squares of the position differences weighted by their measurement "
     "covariance R_k = J1 S1 J1' + J2 S2 J2' (Dana 1990), relinearised; covariance (A'WA)^-1",
-    kIterationsHelp,
-    [](const nlohmann::json& o) { return make(Kind::kGls, "gls", o); }});
+    options_help(Kind::kGls), [](const nlohmann::json& o) { return make(Kind::kGls, "gls", o); }});
 
 REGBENCH_REGISTER_METHOD(MethodInfo{
     "rtqc",
     "Real-time quality control (FAA RTQC, as compared by Leung et al. 1994): least squares on "
     "position differences and Jacobians averaged over windows of consecutive epochs, relinearised",
-    kIterationsHelp + "\n" + kPairsHelp +
-        "\nwindow (10): consecutive epochs (of one target) averaged into one equation per sensor pair",
-    [](const nlohmann::json& o) { return make(Kind::kRtqc, "rtqc", o); }});
+    options_help(Kind::kRtqc), [](const nlohmann::json& o) { return make(Kind::kRtqc, "rtqc", o); }});
 
 }  // namespace regbench

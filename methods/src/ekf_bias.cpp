@@ -70,6 +70,7 @@
 #include <sstream>
 
 #include "regbench/core/error.hpp"
+#include "regbench/core/option_help.hpp"
 #include "regbench/core/measurement_model.hpp"
 #include "regbench/core/objectives.hpp"
 #include "regbench/core/observability.hpp"
@@ -83,9 +84,37 @@ namespace regbench::kalman {
 // ---------------------------------------------------------------------------------------------
 // Shared with askf.cpp (declared in kalman.hpp).
 
-PriorKind read_prior_kind(OptionReader& options) {
-  return options.choice<PriorKind>("prior", "uniform",
-                                   {{"uniform", PriorKind::kUniform}, {"three-sigma", PriorKind::kThreeSigma}});
+namespace {
+
+// The words of options "prior" and "trace". Functions' statics: askf's help asks for them while
+// its own file's registrations are initialised, which may come before this file's.
+const std::vector<std::pair<std::string, PriorKind>>& prior_words() {
+  static const std::vector<std::pair<std::string, PriorKind>> words = {{"uniform", PriorKind::kUniform},
+                                                                       {"three-sigma", PriorKind::kThreeSigma}};
+  return words;
+}
+
+const std::vector<std::pair<std::string, bool>>& trace_words() {
+  static const std::vector<std::pair<std::string, bool>> words = {{"every", true}, {"log", false}};
+  return words;
+}
+
+}  // namespace
+
+PriorKind read_prior_kind(OptionReader& options, PriorKind fallback) {
+  return options.choice("prior", word_for(prior_words(), fallback), prior_words());
+}
+
+bool read_trace_every(OptionReader& options, bool fallback) {
+  return options.choice("trace", trace_word(fallback), trace_words());
+}
+
+std::string trace_word(bool every) { return word_for(trace_words(), every); }
+
+std::string prior_help(PriorKind fallback) {
+  return option_line("prior", word_for(prior_words(), fallback),
+                     "bias prior from the bounds, 'uniform' sigma = range/sqrt(12) or 'three-sigma' sigma = "
+                     "range/6, zero mean");
 }
 
 bool BiasWalk::any() const {
@@ -496,26 +525,27 @@ Result EkfBias::solve(const Problem& problem, const Budget& budget, Rng& /*rng*/
   return result;
 }
 
+// The options' help, each default taken from EkfOptions.
 std::string ekf_options_help() {
-  return "prior (uniform): bias prior from the bounds, 'uniform' sigma = range/sqrt(12) or "
-         "'three-sigma' sigma = range/6, zero mean\n"
-         "prior_scale (1): multiplies the prior sigmas\n"
-         "iterations (3): iterated-EKF relinearisations per epoch (1 = plain EKF)\n"
-         "inflate (true): divide the measurement covariance by the epoch's information weight "
-         "1/num_present (interpolated epochs reuse every plot)\n"
-         + bias_walk_help() +
-         "trace (every): 'every' epoch or 'log'-spaced epochs";
+  const EkfOptions d;
+  return help_lines({prior_help(d.prior), option_line("prior_scale", d.prior_scale, "multiplies the prior sigmas"),
+                     option_line("iterations", d.iterations, "iterated-EKF relinearisations per epoch (1 = plain EKF)"),
+                     option_line("inflate", d.inflate,
+                                 "divide the measurement covariance by the epoch's information weight 1/num_present "
+                                 "(interpolated epochs reuse every plot)")}) +
+         "\n" + bias_walk_help() +
+         option_line("trace", trace_word(d.trace_every), "'every' epoch or 'log'-spaced epochs");
 }
 
 std::unique_ptr<Method> make_ekf(const nlohmann::json& options) {
   OptionReader r("ekf-bias", options);
   EkfOptions o;
-  o.prior = kalman::read_prior_kind(r);
-  o.prior_scale = r.number("prior_scale", 1.0, 1e-6, 1e6);
-  o.iterations = static_cast<int>(r.integer("iterations", 3, 1, 100));
-  o.inflate = r.boolean("inflate", true);
+  o.prior = kalman::read_prior_kind(r, o.prior);
+  o.prior_scale = r.number("prior_scale", o.prior_scale, 1e-6, 1e6);
+  o.iterations = static_cast<int>(r.integer("iterations", o.iterations, 1, 100));
+  o.inflate = r.boolean("inflate", o.inflate);
   o.walk = read_bias_walk(r, "ekf-bias");
-  o.trace_every = r.choice<bool>("trace", "every", {{"every", true}, {"log", false}});
+  o.trace_every = read_trace_every(r, o.trace_every);
   r.finish();
   return std::make_unique<EkfBias>(o);
 }

@@ -36,6 +36,7 @@
 
 #include "regbench/core/chi_square.hpp"
 #include "regbench/core/error.hpp"
+#include "regbench/core/option_help.hpp"
 #include "regbench/core/registry.hpp"
 #include "regbench/core/statistics.hpp"
 #include "regbench/methods/linearised.hpp"
@@ -307,10 +308,27 @@ std::unique_ptr<Method> make(const nlohmann::json& json) {
   o.iterations = static_cast<int>(it);
   o.gate = r.number("gate", o.gate, 0.0, 100.0);
   o.max_drop_fraction = r.number("max_drop_fraction", o.max_drop_fraction);
-  o.interleaved = r.choice<bool>("windows", "interleaved", {{"interleaved", true}, {"consecutive", false}});
+  o.interleaved = r.choice<bool>("windows", o.interleaved ? "interleaved" : "consecutive",
+                                 {{"interleaved", true}, {"consecutive", false}});
   OptionReader::require_range(name, "max_drop_fraction", o.max_drop_fraction, 0.0, 0.9);
   r.finish();
   return std::make_unique<MedianMethod>(o);
+}
+
+// The options' help, each default taken from MedianOptions.
+std::string options_help() {
+  const MedianOptions d;
+  return help_lines({
+      option_line("window", d.window, "epochs per window estimate"),
+      option_line("iterations", d.iterations, "linearisation passes per window fit"),
+      option_line("gate", d.gate, "standard-normal level of the per-epoch chi-square gate; 0 = off"),
+      option_line("max_drop_fraction", d.max_drop_fraction,
+                  "at most this fraction of a window's epochs is dropped by the gate"),
+      option_line("windows", d.interleaved ? "interleaved" : "consecutive",
+                  "'interleaved' = window w of W takes every W-th epoch, so that every window sees the whole "
+                  "geometry; 'consecutive' = runs of consecutive epochs of one target (robust to bursts of "
+                  "outliers, but each window sees a short arc and little of the common modes: far poorer "
+                  "than GLS)")});
 }
 
 }  // namespace
@@ -319,14 +337,6 @@ REGBENCH_REGISTER_METHOD(MethodInfo{
     "median",
     "Robust registration: linearised GLS on small windows of epochs (chi-square gate on gross "
     "errors), then the component-wise median of the window estimates (docs/methods.md §8)",
-    "window (10): epochs per window estimate\n"
-    "iterations (5): linearisation passes per window fit\n"
-    "gate (3.5): standard-normal level of the per-epoch chi-square gate; 0 = off\n"
-    "max_drop_fraction (0.5): at most this fraction of a window's epochs is dropped by the gate\n"
-    "windows (interleaved): 'interleaved' = window w of W takes every W-th epoch, so that every "
-    "window sees the whole geometry; 'consecutive' = runs of consecutive epochs of one target "
-    "(robust to bursts of outliers, but each window sees a short arc and little of the common "
-    "modes: far poorer than GLS)",
-    [](const nlohmann::json& o) { return make(o); }});
+    options_help(), [](const nlohmann::json& o) { return make(o); }});
 
 }  // namespace regbench

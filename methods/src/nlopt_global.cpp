@@ -470,7 +470,7 @@ std::string options_help(bool mlsl) {
     << "polish (" << std::boolalpha << d.polish << "): local BOBYQA from the global answer (on 'ls' when the "
        "objective is 'paper')\n"
     << "polish_share (" << d.polish_share << "): share of the budget reserved for the polish (at most 0.5)\n"
-    << work_limit::kEpochEvaluationsHelp;
+    << work_limit::epoch_evaluations_help(d.max_epoch_evaluations);
   if (mlsl) {
     s << "\nlocal (" << d.local_name << "): MLSL's local optimiser, 'bobyqa', 'neldermead' or 'sbplx'\n"
       << "local_xtol_rel (" << d.local_xtol_rel << "): relative x tolerance of each local run";
@@ -489,7 +489,7 @@ std::string exact_options_help() {
     << "xtol_rel (" << d.xtol_rel << "): relative x tolerance of each local run\n"
     << "start_method (" << d.start_method << "): the consistent estimator whose answer is the first start "
        "(gets a tenth of the budget), or 'none'\n"
-    << work_limit::kEpochEvaluationsHelp;
+    << work_limit::epoch_evaluations_help(d.max_epoch_evaluations);
   return s.str();
 }
 

@@ -46,6 +46,7 @@
 
 #include "regbench/core/error.hpp"
 #include "regbench/core/objectives.hpp"
+#include "regbench/core/option_help.hpp"
 #include "regbench/core/registry.hpp"
 #include "regbench/core/evaluation_pool.hpp"
 #include "regbench/methods/black_box_objective.hpp"
@@ -367,13 +368,75 @@ std::unique_ptr<Method> make_pso_variant(const nlohmann::json& j, Algo algo) {
 std::unique_ptr<Method> make_pso(const nlohmann::json& j) { return make_pso_variant(j, Algo::kPso); }
 std::unique_ptr<Method> make_pso_gen(const nlohmann::json& j) { return make_pso_variant(j, Algo::kPsoGen); }
 
-const std::string kCommonHelp =
-    "objective (paper): \"paper\" minimises the paper's mean distance D̄ (as paper-ga), \"ls\" the "
-    "pairwise least-squares sum\n"
-    "population (0): 0 picks the default below\n"
-    "generations (0): 0 uses the whole budget, floor(budget / population) - 1 (the initial "
-    "population counts)\n" +
-    std::string(work_limit::kEpochEvaluationsHelp) + "\n";
+// The options' help, each default taken from PagmoOptions.
+std::string common_help(const std::string& default_population) {
+  const PagmoOptions d;
+  return help_lines({
+      option_line("objective", d.objective,
+                  "\"paper\" minimises the paper's mean distance D̄ (as paper-ga), \"ls\" the pairwise least-squares sum"),
+      option_line("population", d.population, "0 picks the default below"),
+      option_line("generations", d.generations,
+                  "0 uses the whole budget, floor(budget / population) - 1 (the initial population counts)"),
+      work_limit::epoch_evaluations_help(d.max_epoch_evaluations), "  default population " + default_population});
+}
+
+std::string sga_help() {
+  const PagmoOptions d;
+  return help_lines({
+      common_help(std::to_string(default_population(Algo::kSga, 1)) + " (the paper's)"), option_line("cr", d.cr, "crossover probability"),
+      option_line("eta_c", d.eta_c, "SBX distribution index"),
+      option_line("m", d.m,
+                  "mutation probability per gene; 0 means 1 / parameters (pagmo's own default 0.02 leaves it "
+                  "10-40x coarser on these problems)"),
+      option_line("param_m", d.param_m,
+                  "polynomial distribution index [1, 100] (Deb's 20; pagmo's default 1 is far coarser), or "
+                  "gaussian width / inactive [0, 1]"),
+      option_line("param_s", d.param_s, "tournament size, or the number kept by truncated selection"),
+      option_line("crossover", d.crossover, "exponential | binomial | single | sbx"),
+      option_line("mutation", d.mutation, "polynomial | gaussian | uniform"),
+      option_line("selection", d.selection, "tournament | truncated")});
+}
+
+std::string de_help() {
+  const PagmoOptions d;
+  return help_lines({
+      common_help("10 x parameters, in [20, 60]"), option_line("F", d.F, "differential weight"),
+      option_line("CR", d.CR, "crossover probability"),
+      option_line("variant", d.variant, "1 best/1/exp, 2 rand/1/exp, ... 10 rand/2/bin (pagmo's numbering)"),
+      option_line("ftol", d.ftol, "stop when the population's objective spread falls below this"),
+      option_line("xtol", d.xtol, "stop when the population's parameter spread falls below this")});
+}
+
+std::string cmaes_help() {
+  const PagmoOptions d;
+  return help_lines({
+      common_help("max(8, 4 + floor(3 ln parameters))"),
+      option_line("sigma0", d.sigma0, "initial step size, as a fraction of the bounds' width"),
+      option_line("ftol", d.ftol, "stop when the objective changes less than this"),
+      option_line("xtol", d.xtol, "stop when the step falls below this")});
+}
+
+std::string pso_help() {
+  const PagmoOptions d;
+  return help_lines({
+      common_help(std::to_string(default_population(Algo::kPso, 1))), option_line("omega", d.omega, "inertia weight or constriction factor"),
+      option_line("eta1", d.eta1, "pull towards a particle's own best"),
+      option_line("eta2", d.eta2, "pull towards the neighbourhood's best"),
+      option_line("max_vel", d.max_vel, "maximum velocity as a fraction of the bounds' width"),
+      option_line("variant", d.pso_variant, "pagmo's variant 1 ... 6"),
+      option_line("neighb_type", d.neighb_type, "1 gbest, 2 lbest, 3 von Neumann, 4 adaptive random"),
+      option_line("neighb_param", d.neighb_param, "neighbourhood size (lbest, adaptive random)")});
+}
+
+std::string pso_gen_help() {
+  const PagmoOptions d;
+  const auto v = [](double x) { return format_default(x); };
+  return help_lines({common_help(std::to_string(default_population(Algo::kPsoGen, 1))),
+                     "omega (" + v(d.omega) + "), eta1 (" + v(d.eta1) + "), eta2 (" + v(d.eta2) + "), max_vel (" +
+                         v(d.max_vel) + "), variant (" + std::to_string(d.pso_variant) + "), neighb_type (" +
+                         std::to_string(d.neighb_type) + "), neighb_param (" + std::to_string(d.neighb_param) +
+                         "): as pagmo-pso"});
+}
 
 }  // namespace
 
@@ -381,67 +444,30 @@ REGBENCH_REGISTER_METHOD(MethodInfo{
     "pagmo-sga",
     "pagmo2's simple genetic algorithm (real-coded, tournament selection, elitist reinsertion) on "
     "the paper-ga objective, bounds and budget",
-    kCommonHelp +
-        "  default population 50 (the paper's)\n"
-        "cr (0.9): crossover probability\n"
-        "eta_c (1): SBX distribution index\n"
-        "m (0): mutation probability per gene; 0 means 1 / parameters (pagmo's own default 0.02 "
-        "leaves it 10-40x coarser on these problems)\n"
-        "param_m (20): polynomial distribution index [1, 100] (Deb's 20; pagmo's default 1 is far "
-        "coarser), or gaussian width / inactive [0, 1]\n"
-        "param_s (2): tournament size, or the number kept by truncated selection\n"
-        "crossover (exponential): exponential | binomial | single | sbx\n"
-        "mutation (polynomial): polynomial | gaussian | uniform\n"
-        "selection (tournament): tournament | truncated",
-    make_sga});
+    sga_help(), make_sga});
 
 REGBENCH_REGISTER_METHOD(MethodInfo{
     "pagmo-de",
     "pagmo2's differential evolution (Storn & Price 1997) on the paper-ga objective, bounds and "
     "budget",
-    kCommonHelp +
-        "  default population 10 x parameters, in [20, 60]\n"
-        "F (0.8): differential weight\n"
-        "CR (0.9): crossover probability\n"
-        "variant (2): 1 best/1/exp, 2 rand/1/exp, ... 10 rand/2/bin (pagmo's numbering)\n"
-        "ftol (1e-6): stop when the population's objective spread falls below this\n"
-        "xtol (1e-6): stop when the population's parameter spread falls below this",
-    make_de});
+    de_help(), make_de});
 
 REGBENCH_REGISTER_METHOD(MethodInfo{
     "pagmo-cmaes",
     "pagmo2's covariance matrix adaptation evolution strategy (Hansen) with bounds enforced, on the "
     "paper-ga objective, bounds and budget",
-    kCommonHelp +
-        "  default population max(8, 4 + floor(3 ln parameters))\n"
-        "sigma0 (0.5): initial step size, as a fraction of the bounds' width\n"
-        "ftol (1e-6): stop when the objective changes less than this\n"
-        "xtol (1e-6): stop when the step falls below this",
-    make_cmaes});
+    cmaes_help(), make_cmaes});
 
 REGBENCH_REGISTER_METHOD(MethodInfo{
     "pagmo-pso",
     "pagmo2's particle swarm optimisation (canonical constriction variant, lbest ring) on the "
     "paper-ga objective, bounds and budget",
-    kCommonHelp +
-        "  default population 20\n"
-        "omega (0.7298): inertia weight or constriction factor\n"
-        "eta1 (2.05): pull towards a particle's own best\n"
-        "eta2 (2.05): pull towards the neighbourhood's best\n"
-        "max_vel (0.5): maximum velocity as a fraction of the bounds' width\n"
-        "variant (5): pagmo's variant 1 ... 6\n"
-        "neighb_type (2): 1 gbest, 2 lbest, 3 von Neumann, 4 adaptive random\n"
-        "neighb_param (4): neighbourhood size (lbest, adaptive random)",
-    make_pso});
+    pso_help(), make_pso});
 
 REGBENCH_REGISTER_METHOD(MethodInfo{
     "pagmo-pso-gen",
     "pagmo2's generational particle swarm (pso_gen: the whole swarm moves, then is evaluated as one "
     "batch, on Budget::threads threads) on the paper-ga objective, bounds and budget",
-    kCommonHelp +
-        "  default population 20\n"
-        "omega (0.7298), eta1 (2.05), eta2 (2.05), max_vel (0.5), variant (5), neighb_type (2), "
-        "neighb_param (4): as pagmo-pso",
-    make_pso_gen});
+    pso_gen_help(), make_pso_gen});
 
 }  // namespace regbench

@@ -30,6 +30,7 @@
 #include <stdexcept>
 
 #include "regbench/core/error.hpp"
+#include "regbench/core/option_help.hpp"
 #include "regbench/core/geometry.hpp"
 #include "regbench/core/objectives.hpp"
 #include "regbench/core/registry.hpp"
@@ -791,19 +792,24 @@ std::string options_help(Variant variant) {
        "and mutation (at most population-1; the paper names none)\n"
     << "answer (" << o.answer << "): 'final' = best individual of the final population (the paper); "
        "'best_ever' = best individual evaluated\n"
-    << "digits_range (5): decimal digits of a range offset (1-15; on +-500 m: 0.01 m)\n"
-    << "digits_azimuth (3): decimal digits of an azimuth offset (on +-2 deg: 0.004 deg)\n"
-    << "digits_elevation (3): decimal digits of an elevation offset (on +-2 deg: 0.004 deg)\n"
-    << "digits_range_gain (4): decimal digits of a range gain (on +-1e-3: 2e-7)\n"
-    << "digits_time (4): decimal digits of a clock offset (on +-2 s: 0.4 ms); every component "
-       "spans its bounds from the problem, asymmetric bounds about their centre\n"
+    << "digits_range (" << o.digits.range << "): decimal digits of a range offset (1-15; the paper's 5 on +-500 m: "
+       "0.01 m)\n"
+    << "digits_azimuth (" << o.digits.azimuth << "): decimal digits of an azimuth offset (the paper's 3 on +-2 deg: "
+       "0.004 deg)\n"
+    << "digits_elevation (" << o.digits.elevation << "): decimal digits of an elevation offset (the paper's 3 on "
+       "+-2 deg: 0.004 deg)\n"
+    << "digits_range_gain (" << o.digits.range_gain << "): decimal digits of a range gain (4 on +-1e-3: "
+       "2e-7)\n"
+    << "digits_time (" << o.digits.time << "): decimal digits of a clock offset (4 on +-2 s: 0.4 ms); "
+       "every component spans its bounds from the problem, asymmetric bounds about their centre\n"
     << "resolution_factor (" << o.resolution_factor << "): stated resolution = factor x encoding "
        "quantum, on 2-D problems; 0, and 3-D problems: the bounds' width (no promise)\n"
-    << work_limit::kEpochEvaluationsHelp;
+    << work_limit::epoch_evaluations_help(o.max_epoch_evaluations);
   if (variant == Variant::kPolish) {
-    s << "\npolish_evaluations (100): evaluations reserved for the Ceres polish (at most half the "
+    const PolishOptions p;
+    s << "\npolish_evaluations (" << p.evaluations << "): evaluations reserved for the Ceres polish (at most half the "
          "budget; the GA runs on the rest and leaves the polish what it does not use)\n"
-         "polish_iterations (50): Ceres trust-region (Levenberg-Marquardt) iterations at most";
+         "polish_iterations (" << p.iterations << "): Ceres trust-region (Levenberg-Marquardt) iterations at most";
   }
   return s.str();
 }

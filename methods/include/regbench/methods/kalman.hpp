@@ -20,8 +20,14 @@ namespace regbench::kalman {
 // The mean is zero (no bias expected) clamped into the bounds.
 enum class PriorKind { kUniform, kThreeSigma };
 
-// Option "prior": "uniform" (default) or "three-sigma" (OptionReader::choice).
-PriorKind read_prior_kind(OptionReader& options);
+// Option "prior": "uniform" or "three-sigma" (OptionReader::choice), `fallback` when not given;
+// prior_help is its line of `regbench help`.
+PriorKind read_prior_kind(OptionReader& options, PriorKind fallback);
+std::string prior_help(PriorKind fallback);
+// Option "trace": "every" step (true) or "log"-spaced (false), `fallback` when not given; the word of
+// a value for the help.
+bool read_trace_every(OptionReader& options, bool fallback);
+std::string trace_word(bool every);
 
 struct BiasPrior {
   Eigen::VectorXd mean;   // layout order, interface units

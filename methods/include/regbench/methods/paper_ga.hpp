@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "regbench/core/method.hpp"
+#include "regbench/methods/work_limit.hpp"
 
 namespace regbench::paper_ga {
 
@@ -158,7 +159,7 @@ struct Options {
   // 3-D the elevation genes stall at such cliffs for both, so 3-D problems get the bounds' width.
   double resolution_factor = 0.0;
   // Refuse a problem where budget × aligned epochs exceeds this (work_limit.hpp).
-  double max_epoch_evaluations = 2e8;
+  double max_epoch_evaluations = work_limit::kDefaultEpochEvaluations;
 };
 
 // The tuned set (`paper-ga-tuned`): elitism 5, mutation_probability 1, mutation_scope "all",

@@ -10,17 +10,21 @@
 #include <string>
 
 #include "regbench/core/error.hpp"
+#include "regbench/core/option_help.hpp"
 
 namespace regbench::work_limit {
 
 // Default of option `max_epoch_evaluations`: evaluations × aligned epochs. A search at this size takes
 // tens of seconds on one core; the conformance and toy problems stay two orders below.
-inline constexpr double kDefaultEpochEvaluations = 2e8;  // paper_ga::Options holds the same
-inline const char* const kEpochEvaluationsHelp =
-    "max_epoch_evaluations (2e8): refuse (InputError, before any evaluation) when the evaluation "
-    "budget times the aligned epochs exceeds this: every evaluation walks every epoch, so the search "
-    "would take minutes; use gls, ceres-ml or ml-track on such data, a time window of it, a smaller "
-    "--max-evaluations, or raise this limit";
+inline constexpr double kDefaultEpochEvaluations = 2e8;
+// The help line of option `max_epoch_evaluations`, its default the method's own.
+inline std::string epoch_evaluations_help(double default_limit) {
+  return option_line("max_epoch_evaluations", default_limit,
+                     "refuse (InputError, before any evaluation) when the evaluation budget times the aligned "
+                     "epochs exceeds this: every evaluation walks every epoch, so the search would take "
+                     "minutes; use gls, ceres-ml or ml-track on such data, a time window of it, a smaller "
+                     "--max-evaluations, or raise this limit");
+}
 
 // Throws when evaluations × epochs > limit.
 inline void require_epoch_evaluations(const std::string& method, long evaluations, long epochs, double limit) {
