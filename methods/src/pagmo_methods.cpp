@@ -3,14 +3,16 @@
 //
 // Same problem as `paper-ga`: the same objective (PaperObjective::mean_distance D̄, minimised; or the
 // pairwise least-squares sum with objective "ls"), the same bounds (the layout's lower/upper) and
-// the same budget in objective evaluations, counted on the Problem by the objective itself.
+// the same budget in objective evaluations, counted on the Problem by the objective itself, through
+// the black-box adapter the NLopt methods share (regbench/methods/black_box_objective.hpp: counting,
+// refusal beyond the budget, bounds, penalty, best so far, trace).
 //
 // Budget: every one of these algorithms evaluates the initial population once (pagmo::population's
 // constructor) and then `population` new individuals per generation, so a run costs at most
 // population × (generations + 1) evaluations. The population defaults per algorithm (below); the
 // generations default to the most the budget allows, floor(budget / population) − 1. DE and CMA-ES
 // stop earlier on their own ftol/xtol criteria. A fitness call that would exceed the budget is
-// refused (it returns +max without evaluating), which none of the chosen sizes ever triggers.
+// refused (the adapter's penalty without evaluating), which none of the chosen sizes ever triggers.
 //
 // Determinism: pagmo's own engines (std::mt19937 in pagmo) are seeded with two 32-bit draws from
 // the caller's Rng (population, then algorithm). Parallel evaluation: sga, de, cmaes and pso
@@ -23,7 +25,6 @@
 // destructor frees: both must use one allocator, which the project's Eigen settings guarantee
 // (core/include/regbench/core/eigen_abi.hpp); tests/test_pagmo_methods.cpp runs CMA-ES under the
 // sanitizer build (scripts/test_sanitized.sh) to catch a mismatch.
-// The anytime trace (best so far) is recorded from inside the fitness.
 #include <pagmo/algorithm.hpp>
 #include <pagmo/algorithms/cmaes.hpp>
 #include <pagmo/algorithms/de.hpp>
@@ -45,8 +46,10 @@
 
 #include "regbench/core/error.hpp"
 #include "regbench/core/objectives.hpp"
+#include "regbench/core/option_help.hpp"
 #include "regbench/core/registry.hpp"
 #include "regbench/core/evaluation_pool.hpp"
+#include "regbench/methods/black_box_objective.hpp"
 #include "regbench/methods/search_resolution.hpp"
 #include "regbench/methods/stopwatch.hpp"
 #include "regbench/methods/work_limit.hpp"
@@ -58,15 +61,10 @@ enum class Algo { kSga, kDe, kCmaes, kPso, kPsoGen };
 
 // What the fitness shares with the method across pagmo's copies of the problem.
 struct FitnessState {
-  const Problem* problem = nullptr;
-  std::unique_ptr<PaperObjective> paper;
-  std::unique_ptr<PairwiseResiduals> ls;
-  long start = 0;  // problem evaluations when the run began
-  long limit = 0;  // budget of this run
-  long refused = 0;
-  double best = std::numeric_limits<double>::infinity();
-  std::vector<double> best_x;
+  FitnessState(const Problem& problem, BlackBoxObjective::Kind kind, long limit)
+      : objective(problem, kind, problem.evaluations(), limit, &trace) {}
   TraceRecorder trace;
+  BlackBoxObjective objective;
 };
 
 // The pagmo user-defined problem: a thin view on FitnessState (pagmo copies UDPs freely).
@@ -75,27 +73,8 @@ struct RegistrationUdp {
   pagmo::vector_double lower, upper;
 
   pagmo::vector_double fitness(const pagmo::vector_double& x) const {
-    FitnessState& s = *state;
-    if (s.problem->evaluations() - s.start >= s.limit) {
-      ++s.refused;
-      return {std::numeric_limits<double>::max()};
-    }
-    return {record(x.data(), value(x.data()), s.problem->evaluations() - s.start)};
-  }
-  // The objective alone: thread-safe (one evaluation, counted atomically on the problem).
-  double value(const double* x) const {
-    return state->ls ? state->ls->sum_of_squares(x) : state->paper->mean_distance(x);
-  }
-  // Best-so-far and trace after the evaluation numbered `count`; on the calling thread only.
-  double record(const double* x, double f, long count) const {
-    FitnessState& s = *state;
-    const double v = std::isfinite(f) ? f : std::numeric_limits<double>::max();
-    if (v < s.best || s.best_x.empty()) {
-      s.best = v;
-      s.best_x.assign(x, x + lower.size());
-    }
-    s.trace.offer(count, s.best, s.best_x);
-    return v;
+    BlackBoxObjective& f = state->objective;
+    return {f.exhausted() ? f.refuse() : f.evaluate(x.data())};
   }
   std::pair<pagmo::vector_double, pagmo::vector_double> get_bounds() const { return {lower, upper}; }
   std::string get_name() const { return "regbench registration"; }
@@ -107,16 +86,19 @@ struct RegistrationUdp {
 struct ParallelBfe {
   std::shared_ptr<EvaluationPool> pool;
   pagmo::vector_double operator()(const pagmo::problem& p, const pagmo::vector_double& dvs) const {
-    const auto* udp = p.extract<RegistrationUdp>();
-    FitnessState& s = *udp->state;
+    BlackBoxObjective& objective = p.extract<RegistrationUdp>()->state->objective;
     const std::size_t dim = p.get_nx(), n = dim > 0 ? dvs.size() / dim : 0;
-    const long used = s.problem->evaluations() - s.start;
-    const auto allowed = static_cast<std::size_t>(std::clamp<long>(s.limit - used, 0, static_cast<long>(n)));
-    pagmo::vector_double f(n, std::numeric_limits<double>::max());
-    pool->run(static_cast<int>(allowed), [&](int i) { f[static_cast<std::size_t>(i)] = udp->value(dvs.data() + static_cast<std::size_t>(i) * dim); });
-    for (std::size_t i = 0; i < allowed; ++i)
-      f[i] = udp->record(dvs.data() + i * dim, f[i], used + static_cast<long>(i) + 1);
-    s.refused += static_cast<long>(n - allowed);
+    const long used = objective.used();
+    const auto allowed = static_cast<std::size_t>(std::min<long>(objective.remaining(), static_cast<long>(n)));
+    std::vector<std::vector<double>> points(allowed);
+    pagmo::vector_double f(n, BlackBoxObjective::kPenalty);
+    pool->run(static_cast<int>(allowed), [&](int i) {
+      const auto k = static_cast<std::size_t>(i);
+      points[k] = objective.in_bounds(dvs.data() + k * dim);
+      f[k] = objective.value(points[k]);
+    });
+    for (std::size_t i = 0; i < allowed; ++i) f[i] = objective.record(points[i], f[i], used + static_cast<long>(i) + 1);
+    for (std::size_t i = allowed; i < n; ++i) objective.refuse();
     return f;
   }
   std::string get_name() const { return "regbench parallel batch evaluator"; }
@@ -194,28 +176,29 @@ class PagmoMethod : public Method {
     // Both seeds are drawn whatever happens next, so the caller's stream advances the same way.
     const auto pop_seed = static_cast<unsigned>(rng() >> 32);
     const auto algo_seed = static_cast<unsigned>(rng() >> 32);
+    const BlackBoxObjective& objective = state->objective;
     const long pop = std::min(o_.population > 0 ? o_.population : default_population(algo_, d),
-                              state->limit);
-    if (d == 0 || pop < minimum_population(algo_)) return centre_answer(problem, *state, clock);
-    const long max_gens = state->limit / pop - 1;
+                              objective.limit());
+    if (d == 0 || pop < minimum_population(algo_)) return centre_answer(problem, objective, at_start, clock);
+    const long max_gens = objective.limit() / pop - 1;
     const long gens = o_.generations > 0 ? std::min(o_.generations, max_gens) : max_gens;
 
     evolve(problem, state, pop, static_cast<unsigned>(gens), pop_seed, algo_seed, budget.threads);
 
     Result result;
-    result.params = state->best_x;
+    result.params = objective.best_x();
     problem.layout().clamp(result.params);
-    result.objective = state->best;
+    result.objective = objective.best();
     // DE and CMA-ES stop early when their ftol/xtol tests hold (fewer evaluations than the plan);
     // otherwise the evolution ran its generations (SGA and PSO have no convergence test).
     const long planned = pop * (gens + 1);
     const long used = problem.evaluations() - at_start;
     const bool tolerance_met = (algo_ == Algo::kDe || algo_ == Algo::kCmaes) && used < planned &&
-                               state->refused == 0;
+                               objective.refused() == 0;
     result.termination = tolerance_met ? Termination::kConverged : Termination::kBudget;
     result.message = std::string(algo_name(algo_)) + ": population " + std::to_string(pop) +
                      ", generations " + std::to_string(gens) + ", objective " + o_.objective +
-                     (state->refused > 0 ? ", " + std::to_string(state->refused) + " calls refused"
+                     (objective.refused() > 0 ? ", " + std::to_string(objective.refused()) + " calls refused"
                                          : "");
     finalise_result(problem, result, at_start, clock.seconds());
     state->trace.finish(result.evaluations, result.objective, result.params);
@@ -233,32 +216,22 @@ class PagmoMethod : public Method {
 
  private:
   std::shared_ptr<FitnessState> make_state(const Problem& problem, const Budget& budget) const {
-    auto state = std::make_shared<FitnessState>();
-    state->problem = &problem;
-    if (o_.objective == "ls") {
-      state->ls = std::make_unique<PairwiseResiduals>(problem);
-    } else {
-      state->paper = std::make_unique<PaperObjective>(problem);
-    }
-    state->start = problem.evaluations();
-    state->limit = std::max(0L, budget.max_evaluations);
-    return state;
+    const auto kind = o_.objective == "ls" ? BlackBoxObjective::Kind::kLs : BlackBoxObjective::Kind::kPaper;
+    return std::make_shared<FitnessState>(problem, kind, std::max(0L, budget.max_evaluations));
   }
 
   // No free parameters, or a budget below the smallest population: the bounds' centre.
-  Result centre_answer(const Problem& problem, const FitnessState& state, const Stopwatch& clock) const {
+  Result centre_answer(const Problem& problem, const BlackBoxObjective& objective, long start,
+                       const Stopwatch& clock) const {
     Result result;
     const int d = problem.num_parameters();
     result.params = problem.layout().centre();
-    if (d > 0 && state.limit > 0) {
-      result.objective = state.ls ? state.ls->sum_of_squares(result.params.data())
-                                  : state.paper->mean_distance(result.params.data());
-    }
+    if (d > 0 && objective.limit() > 0) result.objective = objective.value(result.params);
     result.message = d == 0 ? "no free parameters"
                             : "budget below the minimum population of " +
                                   std::to_string(minimum_population(algo_)) + ": bounds' centre";
     result.termination = d == 0 ? Termination::kConverged : Termination::kBudget;
-    finalise_result(problem, result, state.start, clock.seconds());
+    finalise_result(problem, result, start, clock.seconds());
     return result;
   }
 
@@ -395,13 +368,75 @@ std::unique_ptr<Method> make_pso_variant(const nlohmann::json& j, Algo algo) {
 std::unique_ptr<Method> make_pso(const nlohmann::json& j) { return make_pso_variant(j, Algo::kPso); }
 std::unique_ptr<Method> make_pso_gen(const nlohmann::json& j) { return make_pso_variant(j, Algo::kPsoGen); }
 
-const std::string kCommonHelp =
-    "objective (paper): \"paper\" minimises the paper's mean distance D̄ (as paper-ga), \"ls\" the "
-    "pairwise least-squares sum\n"
-    "population (0): 0 picks the default below\n"
-    "generations (0): 0 uses the whole budget, floor(budget / population) - 1 (the initial "
-    "population counts)\n" +
-    std::string(work_limit::kEpochEvaluationsHelp) + "\n";
+// The options' help, each default taken from PagmoOptions.
+std::string common_help(const std::string& default_population) {
+  const PagmoOptions d;
+  return help_lines({
+      option_line("objective", d.objective,
+                  "\"paper\" minimises the paper's mean distance D̄ (as paper-ga), \"ls\" the pairwise least-squares sum"),
+      option_line("population", d.population, "0 picks the default below"),
+      option_line("generations", d.generations,
+                  "0 uses the whole budget, floor(budget / population) - 1 (the initial population counts)"),
+      work_limit::epoch_evaluations_help(d.max_epoch_evaluations), "  default population " + default_population});
+}
+
+std::string sga_help() {
+  const PagmoOptions d;
+  return help_lines({
+      common_help(std::to_string(default_population(Algo::kSga, 1)) + " (the paper's)"), option_line("cr", d.cr, "crossover probability"),
+      option_line("eta_c", d.eta_c, "SBX distribution index"),
+      option_line("m", d.m,
+                  "mutation probability per gene; 0 means 1 / parameters (pagmo's own default 0.02 leaves it "
+                  "10-40x coarser on these problems)"),
+      option_line("param_m", d.param_m,
+                  "polynomial distribution index [1, 100] (Deb's 20; pagmo's default 1 is far coarser), or "
+                  "gaussian width / inactive [0, 1]"),
+      option_line("param_s", d.param_s, "tournament size, or the number kept by truncated selection"),
+      option_line("crossover", d.crossover, "exponential | binomial | single | sbx"),
+      option_line("mutation", d.mutation, "polynomial | gaussian | uniform"),
+      option_line("selection", d.selection, "tournament | truncated")});
+}
+
+std::string de_help() {
+  const PagmoOptions d;
+  return help_lines({
+      common_help("10 x parameters, in [20, 60]"), option_line("F", d.F, "differential weight"),
+      option_line("CR", d.CR, "crossover probability"),
+      option_line("variant", d.variant, "1 best/1/exp, 2 rand/1/exp, ... 10 rand/2/bin (pagmo's numbering)"),
+      option_line("ftol", d.ftol, "stop when the population's objective spread falls below this"),
+      option_line("xtol", d.xtol, "stop when the population's parameter spread falls below this")});
+}
+
+std::string cmaes_help() {
+  const PagmoOptions d;
+  return help_lines({
+      common_help("max(8, 4 + floor(3 ln parameters))"),
+      option_line("sigma0", d.sigma0, "initial step size, as a fraction of the bounds' width"),
+      option_line("ftol", d.ftol, "stop when the objective changes less than this"),
+      option_line("xtol", d.xtol, "stop when the step falls below this")});
+}
+
+std::string pso_help() {
+  const PagmoOptions d;
+  return help_lines({
+      common_help(std::to_string(default_population(Algo::kPso, 1))), option_line("omega", d.omega, "inertia weight or constriction factor"),
+      option_line("eta1", d.eta1, "pull towards a particle's own best"),
+      option_line("eta2", d.eta2, "pull towards the neighbourhood's best"),
+      option_line("max_vel", d.max_vel, "maximum velocity as a fraction of the bounds' width"),
+      option_line("variant", d.pso_variant, "pagmo's variant 1 ... 6"),
+      option_line("neighb_type", d.neighb_type, "1 gbest, 2 lbest, 3 von Neumann, 4 adaptive random"),
+      option_line("neighb_param", d.neighb_param, "neighbourhood size (lbest, adaptive random)")});
+}
+
+std::string pso_gen_help() {
+  const PagmoOptions d;
+  const auto v = [](double x) { return format_default(x); };
+  return help_lines({common_help(std::to_string(default_population(Algo::kPsoGen, 1))),
+                     "omega (" + v(d.omega) + "), eta1 (" + v(d.eta1) + "), eta2 (" + v(d.eta2) + "), max_vel (" +
+                         v(d.max_vel) + "), variant (" + std::to_string(d.pso_variant) + "), neighb_type (" +
+                         std::to_string(d.neighb_type) + "), neighb_param (" + std::to_string(d.neighb_param) +
+                         "): as pagmo-pso"});
+}
 
 }  // namespace
 
@@ -409,67 +444,30 @@ REGBENCH_REGISTER_METHOD(MethodInfo{
     "pagmo-sga",
     "pagmo2's simple genetic algorithm (real-coded, tournament selection, elitist reinsertion) on "
     "the paper-ga objective, bounds and budget",
-    kCommonHelp +
-        "  default population 50 (the paper's)\n"
-        "cr (0.9): crossover probability\n"
-        "eta_c (1): SBX distribution index\n"
-        "m (0): mutation probability per gene; 0 means 1 / parameters (pagmo's own default 0.02 "
-        "leaves it 10-40x coarser on these problems)\n"
-        "param_m (20): polynomial distribution index [1, 100] (Deb's 20; pagmo's default 1 is far "
-        "coarser), or gaussian width / inactive [0, 1]\n"
-        "param_s (2): tournament size, or the number kept by truncated selection\n"
-        "crossover (exponential): exponential | binomial | single | sbx\n"
-        "mutation (polynomial): polynomial | gaussian | uniform\n"
-        "selection (tournament): tournament | truncated",
-    make_sga});
+    sga_help(), make_sga});
 
 REGBENCH_REGISTER_METHOD(MethodInfo{
     "pagmo-de",
     "pagmo2's differential evolution (Storn & Price 1997) on the paper-ga objective, bounds and "
     "budget",
-    kCommonHelp +
-        "  default population 10 x parameters, in [20, 60]\n"
-        "F (0.8): differential weight\n"
-        "CR (0.9): crossover probability\n"
-        "variant (2): 1 best/1/exp, 2 rand/1/exp, ... 10 rand/2/bin (pagmo's numbering)\n"
-        "ftol (1e-6): stop when the population's objective spread falls below this\n"
-        "xtol (1e-6): stop when the population's parameter spread falls below this",
-    make_de});
+    de_help(), make_de});
 
 REGBENCH_REGISTER_METHOD(MethodInfo{
     "pagmo-cmaes",
     "pagmo2's covariance matrix adaptation evolution strategy (Hansen) with bounds enforced, on the "
     "paper-ga objective, bounds and budget",
-    kCommonHelp +
-        "  default population max(8, 4 + floor(3 ln parameters))\n"
-        "sigma0 (0.5): initial step size, as a fraction of the bounds' width\n"
-        "ftol (1e-6): stop when the objective changes less than this\n"
-        "xtol (1e-6): stop when the step falls below this",
-    make_cmaes});
+    cmaes_help(), make_cmaes});
 
 REGBENCH_REGISTER_METHOD(MethodInfo{
     "pagmo-pso",
     "pagmo2's particle swarm optimisation (canonical constriction variant, lbest ring) on the "
     "paper-ga objective, bounds and budget",
-    kCommonHelp +
-        "  default population 20\n"
-        "omega (0.7298): inertia weight or constriction factor\n"
-        "eta1 (2.05): pull towards a particle's own best\n"
-        "eta2 (2.05): pull towards the neighbourhood's best\n"
-        "max_vel (0.5): maximum velocity as a fraction of the bounds' width\n"
-        "variant (5): pagmo's variant 1 ... 6\n"
-        "neighb_type (2): 1 gbest, 2 lbest, 3 von Neumann, 4 adaptive random\n"
-        "neighb_param (4): neighbourhood size (lbest, adaptive random)",
-    make_pso});
+    pso_help(), make_pso});
 
 REGBENCH_REGISTER_METHOD(MethodInfo{
     "pagmo-pso-gen",
     "pagmo2's generational particle swarm (pso_gen: the whole swarm moves, then is evaluated as one "
     "batch, on Budget::threads threads) on the paper-ga objective, bounds and budget",
-    kCommonHelp +
-        "  default population 20\n"
-        "omega (0.7298), eta1 (2.05), eta2 (2.05), max_vel (0.5), variant (5), neighb_type (2), "
-        "neighb_param (4): as pagmo-pso",
-    make_pso_gen});
+    pso_gen_help(), make_pso_gen});
 
 }  // namespace regbench
