@@ -477,6 +477,7 @@ TEST(RawPlotBound, SelectedBoundFromAStartsInformationEqualsTheFullPass) {
   Case c = three_radars_3d();
   c.noise_seed = 11;
   c.targets[0].a = Vec3(0.5, 0.3, 0.0);
+  c.targets.push_back({3, {10000, 20000, 8000}, {100, 120, 0}, 1500.0});  // straight: most plots kept
   Problem turning(make_data(c));
   const std::vector<TargetTrajectory> start = cv_trajectories(c);
   const Eigen::MatrixXd start_information = raw_plot_information(
@@ -485,10 +486,17 @@ TEST(RawPlotBound, SelectedBoundFromAStartsInformationEqualsTheFullPass) {
   const RawPlotBound full = selected_raw_plot_bound(turning, c.truth, selection, {}, &start, nullptr);
   const RawPlotBound reused = selected_raw_plot_bound(turning, c.truth, selection, {}, &start, &start_information);
   int kept = 0, changed = 0;
-  for (std::size_t t = 0; t < start.size(); ++t)
-    (reused.trajectories[t].params == start[t].params ? kept : changed) += 1;
+  std::size_t changed_plots = 0;
+  for (std::size_t t = 0; t < start.size(); ++t) {
+    const bool same = reused.trajectories[t].params == start[t].params;
+    (same ? kept : changed) += 1;
+    if (!same) changed_plots += turning.plots_by_target().of(start[t].target).size();
+  }
   ASSERT_GT(kept, 0);
   ASSERT_GT(changed, 0);
+  // The exchange is taken only where the changed targets hold fewer than half the plots (else one
+  // full pass is cheaper): this case must take it.
+  ASSERT_LT(2 * changed_plots, turning.dataset().plots.size());
   ASSERT_TRUE(full.information.full_rank && reused.information.full_rank);
   // Both sums are of the same terms, in another order: equal to rounding (J_b's entries ~1e4–1e10).
   for (int k = 0; k < turning.num_parameters(); ++k)

@@ -725,6 +725,13 @@ bool changed_trajectories(const std::vector<TargetTrajectory>& start, const std:
   return true;
 }
 
+// The plots of the targets of `tracks`.
+std::size_t plots_of(const Problem& problem, const std::vector<TargetTrajectory>& tracks) {
+  std::size_t n = 0;
+  for (const TargetTrajectory& t : tracks) n += problem.plots_by_target().of(t.target).size();
+  return n;
+}
+
 }  // namespace
 
 RawPlotBound selected_raw_plot_bound(const Problem& problem, const Biases& at,
@@ -734,7 +741,10 @@ RawPlotBound selected_raw_plot_bound(const Problem& problem, const Biases& at,
   std::string words;
   auto trajectories = selected_trajectories(problem, at, selection, &words, start);
   std::vector<TargetTrajectory> was, now;
-  if (!start || !start_information || !changed_trajectories(*start, trajectories, was, now))
+  // Exchanging a target's term costs two of its passes (the old term off, the new one on): where
+  // the changed targets hold more than half the plots, one pass over every target costs less.
+  if (!start || !start_information || !changed_trajectories(*start, trajectories, was, now) ||
+      2 * plots_of(problem, now) > problem.dataset().plots.size())
     return raw_plot_bound(problem, at, std::move(trajectories), std::move(words), options, {}, selection.threads);
   Eigen::MatrixXd J = *start_information;
   if (!now.empty()) {

@@ -176,7 +176,7 @@ std::vector<TargetTrajectory> selected_trajectories(const Problem& problem, cons
                                                     std::vector<char>* none_accepted = nullptr);
 // `start` (optional): trajectories at `at` (an estimator's own), where the selection starts;
 // `start_information` (optional): J_b at `at` under `start`. J_b is a sum over targets, so where the
-// selection keeps `start` for most targets, only the others' terms are taken again:
+// selection keeps `start` for targets holding most of the plots, only the others' terms are taken again:
 // J_b = start_information − Σ_changed J_t(start) + Σ_changed J_t(selected).
 RawPlotBound selected_raw_plot_bound(const Problem& problem, const Biases& at,
                                      const ModelSelection& selection = {},
