@@ -68,8 +68,10 @@ def draw(run, figure):
     lo = min(0.1, float(z.min()) / 1.5) if len(z) else 0.1
     hi = max(3.0, float(z.max()) * 1.5) if len(z) else 3.0
 
-    fig, panels = pa.panel_grid(len(parameters), min_panel_w=1.6, label_w=0.3, legend=drawn + ["", ""],
-                                share_y=True, note=True)
+    labels = drawn + ["open: error < 0 (filled: > 0)", "1: an efficient method's RMS",
+                      "≤ 2: 95 % of an efficient method's trials"]
+    fig, panels = pa.panel_grid(len(parameters), min_panel_w=1.6, label_w=0.3, legend=labels, share_y=True,
+                                note=True)
     for ax, p in zip(panels, parameters):
         ax.axhspan(lo, 2.0, color="0.92", zorder=0)
         ax.axhline(1.0, color="black", linestyle="--", linewidth=0.8)
@@ -93,8 +95,6 @@ def draw(run, figure):
     handles += [Line2D([], [], linestyle="none", marker="o", markerfacecolor="none", markeredgecolor="0.3", ms=4),
                 Line2D([], [], color="black", linestyle="--", linewidth=0.8),
                 Patch(color="0.92")]
-    labels = drawn + ["open: error < 0 (filled: > 0)", "1: an efficient method's RMS",
-                      "≤ 2: 95 % of an efficient method's trials"]
     pa.legend_below(fig, handles, labels)
     trials = int(t.groupby("method").trial.nunique().min()) if len(t) else 0
     pa.few_trials_note(fig, trials)
