@@ -7,7 +7,9 @@
 # far as a growing window that takes the bias as constant); ekf-bias and askf told the walk of B's
 # azimuth (walk_azimuth_deg = q, walk_sensors = B: the model of the truth); askf told a walk of q
 # on both radars' azimuths (it does not know which radar drifts); askf with constant biases. Writes OUT/tracking.md, OUT/tracking.png and .pdf
-# (scripts/plot_drift_tracking.py) and keeps tracking.csv and run.json (as tracking.run.json) there.
+# (scripts/plot_drift_tracking.py) and keeps there run.json (as tracking.run.json) and the per-time
+# figures behind them (tracking_by_time.csv); the per-trial tracking.csv (megabytes) stays in the
+# scratch directory, removed at the end: the same command regenerates it.
 #
 #   bash bench/drift_tracking.sh [--out DIR] [--trials N]   (default results/drift, 100)
 set -euo pipefail
@@ -41,8 +43,8 @@ json.dump(spec, open(sys.argv[1], "w"), indent=1)
 PY
 nice -n 10 "$regbench" track "$scratch/drift.json" --window 500 --trials "$trials" --out "$scratch/run" --force
 mkdir -p "$out"
-cp "$scratch/run/tracking.csv" "$out/tracking.csv"
 cp "$scratch/run/run.json" "$out/tracking.run.json"
 commit=$(git -C "$root" rev-parse --short HEAD)
-"$py" "$root/scripts/plot_drift_tracking.py" "$out" "bash bench/drift_tracking.sh --trials $trials" "$commit"
+"$py" "$root/scripts/plot_drift_tracking.py" "$out" "bash bench/drift_tracking.sh --trials $trials" "$commit" \
+  "$scratch/run/tracking.csv"
 echo "bench/drift_tracking.sh: wrote $out/tracking.md, tracking.png, tracking.pdf"
