@@ -26,6 +26,11 @@ add_test(NAME Windowed.SolveEqualEverywhere
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi/windowed_solve_everywhere.sh ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/bin
     ${REGBENCH_WINDOWED_MPI})
 set_tests_properties(Windowed.SolveEqualEverywhere PROPERTIES TIMEOUT 900)
+# A tracking run: the CLI = Python = regbench-mpi track under mpirun -n 1 and -n 2 (with MPI).
+add_test(NAME Track.EqualEverywhere
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi/track_everywhere.sh ${CMAKE_BINARY_DIR}/bin ${CMAKE_BINARY_DIR}/python
+    ${REGBENCH_WINDOWED_MPI})
+set_tests_properties(Track.EqualEverywhere PROPERTIES TIMEOUT 900)
 
 # The hostile probe's findings replayed through the binary (and the Python module): each must be
 # a clear error or a right answer (tests/hostile_replay.py lists them).

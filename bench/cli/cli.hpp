@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "regbench/scenarios/experiment/montecarlo.hpp"
+#include "regbench/scenarios/experiment/tracking_run.hpp"
 #include "regbench/scenarios/solve/solve.hpp"
 
 namespace regbench::cli {
@@ -115,5 +116,11 @@ struct SolveInput {
   scenarios::SolveRequest request;
 };
 SolveInput solve_input(int argc, char** argv, bool report = true);
+
+// `regbench track` with its trials computed by `executor` (null: in order in this process), and
+// the run every process of a spread track builds alike from the same arguments (tracking_run.hpp).
+int cmd_track_with(int argc, char** argv, scenarios::WindowExecutor* executor);
+Args parse_track_args(int argc, char** argv);
+scenarios::TrackingRun tracking_run_from(const Args& args);
 
 }  // namespace regbench::cli

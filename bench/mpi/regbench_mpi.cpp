@@ -1,15 +1,17 @@
-// regbench-mpi — `regbench run` with its trials, or `regbench solve --window` with its windows,
-// shared among MPI ranks.
+// regbench-mpi — `regbench run` or `regbench track` with its trials, or `regbench solve --window`
+// with its windows, shared among MPI ranks.
 //
 //   mpirun -n R build/bin/regbench-mpi run SCENARIO [the options of regbench run]
 //   mpirun -n R build/bin/regbench-mpi solve --window W [the options of regbench solve]
+//   mpirun -n R build/bin/regbench-mpi track SCENARIO --window W [the options of regbench track]
 //
-// Rank 0 does everything `regbench run` (or `solve`) does (checks, run.json, the journal,
-// --resume, the finish and the summary; for solve the whole-span solve, the fusion and the tests)
-// and hands out the jobs (trials × methods, or windows) one at a time to whichever rank asks next
+// Rank 0 does everything `regbench run` (or `solve`, `track`) does (checks, run.json, the journal,
+// --resume, the finish and the summary; for solve the whole-span solve, the fusion and the tests;
+// for track the tables' assembly) and hands out the jobs (trials × methods, windows, or a track's
+// trials) one at a time to whichever rank asks next
 // (dynamic load balancing: methods differ a hundredfold in cost, and windows in their plots, so a
 // static split would leave ranks idle). Rank 0 also computes jobs itself on --threads local threads
-// (solve: one), between messages. Every other rank builds the same configuration from the same
+// (solve, track: one), between messages. Every other rank builds the same configuration from the same
 // arguments (solve: reads the same files), when its first job comes, and computes the jobs it is
 // sent. A job's result is text (journal rows; a window's record, windowed.hpp); rank 0 puts them in
 // job order, so the output is identical to a one-process run's apart from the timing fields.
@@ -166,7 +168,8 @@ class MpiFarm {
   int local_;
 };
 
-// The farm as a run's executor (journal rows as text) and as a solve's window executor.
+// The farm as a run's executor (journal rows as text) and as the text-job executor of a solve's
+// windows or a track's trials.
 class MpiJobExecutor final : public JobExecutor {
  public:
   explicit MpiJobExecutor(MpiFarm& farm) : farm_(farm) {}
@@ -212,6 +215,13 @@ JobFunction solve_windows(int argc, char** argv) {
   return [input, windows](long w) { return windows->solve(w); };
 }
 
+// A track's jobs: the rows of trial j (tracking_run.hpp).
+JobFunction track_trials(int argc, char** argv) {
+  auto jobs = std::make_shared<regbench::scenarios::TrackingJobs>(
+      regbench::cli::tracking_run_from(regbench::cli::parse_track_args(argc, argv)));
+  return [jobs](long job) { return (*jobs)(job); };
+}
+
 // A worker rank: computes the jobs rank 0 sends until told to stop, setting up (`setup`: reading
 // the configuration or the data) when the first job comes, so that a rank sent none reads nothing.
 void serve_jobs(const std::function<JobFunction()>& setup) {
@@ -249,8 +259,9 @@ int coordinate(const std::string& command, int argc, char** argv, int ranks) {
   MpiJobExecutor jobs(farm);
   MpiWindowExecutor windows(farm);
   try {
-    status = command == "run" ? regbench::cli::cmd_run_with(argc, argv, &jobs)
-                              : regbench::cli::cmd_solve_with(argc, argv, &windows);
+    status = command == "run"     ? regbench::cli::cmd_run_with(argc, argv, &jobs)
+             : command == "track" ? regbench::cli::cmd_track_with(argc, argv, &windows)
+                                  : regbench::cli::cmd_solve_with(argc, argv, &windows);
   } catch (const regbench::InputError& e) {
     std::cerr << "regbench-mpi: " << e.what() << "\n";
     status = 2;
@@ -272,10 +283,11 @@ int main(int argc, char** argv) {
   MPI_Comm_size(MPI_COMM_WORLD, &ranks);
   int status = 0;
   const std::string command = argc >= 2 ? argv[1] : "";
-  if (command != "run" && command != "solve") {
+  if (command != "run" && command != "solve" && command != "track") {
     if (rank == 0)
       std::cerr << "usage: mpirun -n R regbench-mpi run SCENARIO [regbench run options]\n"
-                   "       mpirun -n R regbench-mpi solve --window W [regbench solve options]\n";
+                   "       mpirun -n R regbench-mpi solve --window W [regbench solve options]\n"
+                   "       mpirun -n R regbench-mpi track SCENARIO --window W [regbench track options]\n";
     status = 2;
   } else if (rank == 0) {
     try {
@@ -286,7 +298,11 @@ int main(int argc, char** argv) {
       status = 2;
     }
   } else {
-    serve_jobs([&] { return command == "run" ? run_jobs(argc, argv) : solve_windows(argc, argv); });
+    serve_jobs([&] {
+      return command == "run"     ? run_jobs(argc, argv)
+             : command == "track" ? track_trials(argc, argv)
+                                  : solve_windows(argc, argv);
+    });
   }
   // Every rank returns rank 0's status, so that mpirun's exit status is the run's.
   MPI_Bcast(&status, 1, MPI_INT, 0, MPI_COMM_WORLD);

@@ -10,6 +10,7 @@ The same library as the ``regbench`` command line, so results agree with it exac
                             options={"paper-ga": {"generations": 100}})
     trials, summary = regbench.run("crossing", trials=10, threads=2)
     run = regbench.load("runs/crossing")        # tidy DataFrames: run.trials, run.summary, …
+    rows, info = regbench.track(spec, window=500, trials=10)   # drifting biases against the bound
 
 Conventions as everywhere in regbench: metres, seconds, degrees; every figure is a bias,
 measured = true + bias. Bad input raises ``regbench.InputError`` (a ``ValueError``) whose message is
@@ -31,7 +32,7 @@ __version__ = _regbench.version  # the project version of the build, as `regbenc
 __git_commit__ = _regbench.git_commit  # the commit the build was configured at
 
 __all__ = ["InputError", "Run", "__version__", "load", "method_help", "methods", "presets", "run", "simulate",
-           "solve"]
+           "solve", "track"]
 
 
 def methods():
@@ -161,3 +162,35 @@ def run(preset_or_spec, trials=None, threads=None, methods=None, seed=None, max_
         return go(os.fspath(out), force)
     with tempfile.TemporaryDirectory(prefix="regbench-run-") as tmp:
         return go(os.path.join(tmp, "run"), False)
+
+
+def track(preset_or_spec, window, trials=None, methods=None, seed=None, max_evaluations=None, max_plots=None,
+          out=None, options=None, force=False):
+    """Drifting biases tracked window by window, as ``regbench track``: (tracking DataFrame, run dict).
+
+    window: the windows' length in seconds (``--window W``). Every method (None: the scenario's
+    run.methods, else all) estimates b(t_k) at the end t_k of each window from the window's plots
+    alone (mode "window") and from every plot before t_k (mode "to_date"), set against the
+    posterior Cramér–Rao bound of the trial's random walk (docs/bounds.md §7). The frame is
+    tracking.csv (one row per trial, window, method and mode), the dict run.json. trials, seed,
+    max_evaluations, options as for ``run``; max_plots as ``--max-plots``. out: keep the directory
+    there; a directory that is not empty, or a file, is refused unless force=True. Without out a
+    temporary directory is used and removed. The file is the CLI's byte for byte.
+    """
+    if isinstance(methods, str):
+        methods = [methods]
+    is_json, value = _scenario(preset_or_spec)
+
+    def go(directory, replace):
+        _regbench.track(is_json, value, float(window), trials, list(methods) if methods is not None else None, seed,
+                        max_evaluations, None if max_plots is None else float(max_plots), json.dumps(options or {}),
+                        directory, bool(replace))
+        with open(os.path.join(directory, "run.json")) as f:
+            info = json.load(f)
+        frame = pd.read_csv(os.path.join(directory, "tracking.csv"), float_precision="round_trip")
+        return frame, info
+
+    if out is not None:
+        return go(os.fspath(out), force)
+    with tempfile.TemporaryDirectory(prefix="regbench-track-") as tmp:
+        return go(os.path.join(tmp, "track"), False)

@@ -29,6 +29,7 @@
 #include "regbench/scenarios/experiment/simulate.hpp"
 #include "regbench/scenarios/solve/solve.hpp"
 #include "regbench/scenarios/experiment/sweep.hpp"
+#include "regbench/scenarios/experiment/tracking_run.hpp"
 
 namespace py = pybind11;
 using namespace regbench;
@@ -138,15 +139,12 @@ py::tuple simulate_trial(bool is_json, const std::string& value, std::optional<s
   return py::make_tuple(sensors_to_json(sim.dataset).dump(), csv.str(), truth.dump());
 }
 
-// `regbench run` into out_dir (the Python side reads trials.csv and summary.json back).
-void run(bool is_json, const std::string& value, std::optional<long> trials, std::optional<long> threads,
-         std::optional<std::vector<std::string>> methods, std::optional<std::uint64_t> seed,
-         std::optional<long> max_evaluations, const std::string& options_json, const std::string& out_dir,
-         bool force, std::optional<double> window, double overlap, double false_alarm) {
-  // As `regbench run --out DIR`: an existing directory that is not empty, or anything else that
-  // exists there, is never replaced without force; nor is the scenario file.
-  check_output({out_dir, "out", OutputTarget::Kind::kDirectory, force, is_json ? std::vector<std::string>{}
-                                                                               : std::vector<std::string>{value}});
+// The scenario, its run section and the arguments run() and track() share, as the CLI's
+// run_config_from reads them: methods (None: the run section's, else all), options, trials, seed,
+// budget.
+RunConfig experiment_config(bool is_json, const std::string& value, std::optional<long> trials,
+                            std::optional<std::vector<std::string>> methods, std::optional<std::uint64_t> seed,
+                            std::optional<long> max_evaluations, const std::string& options_json) {
   RunConfig c;
   c.scenario_source = is_json ? "<spec>" : value;
   c.spec = scenario_from(is_json, value);
@@ -165,6 +163,23 @@ void run(bool is_json, const std::string& value, std::optional<long> trials, std
   apply_method_options(c.methods, options_json);
   if (seed) c.seed = *seed;
   if (max_evaluations) c.max_evaluations = *max_evaluations;
+  return c;
+}
+
+// As `regbench run --out DIR` or `track --out DIR`: an existing directory that is not empty, or
+// anything else that exists there, is never replaced without force; nor is the scenario file.
+void check_out_directory(bool is_json, const std::string& value, const std::string& out_dir, bool force) {
+  check_output({out_dir, "out", OutputTarget::Kind::kDirectory, force, is_json ? std::vector<std::string>{}
+                                                                               : std::vector<std::string>{value}});
+}
+
+// `regbench run` into out_dir (the Python side reads trials.csv and summary.json back).
+void run(bool is_json, const std::string& value, std::optional<long> trials, std::optional<long> threads,
+         std::optional<std::vector<std::string>> methods, std::optional<std::uint64_t> seed,
+         std::optional<long> max_evaluations, const std::string& options_json, const std::string& out_dir,
+         bool force, std::optional<double> window, double overlap, double false_alarm) {
+  check_out_directory(is_json, value, out_dir, force);
+  RunConfig c = experiment_config(is_json, value, trials, methods, seed, max_evaluations, options_json);
   if (window) {
     c.window = WindowOptions{*window, overlap, false_alarm};
     check_window_options(*c.window);
@@ -205,6 +220,28 @@ void run(bool is_json, const std::string& value, std::optional<long> trials, std
   }
   if (interrupt) throw *interrupt;
   if (failure) std::rethrow_exception(failure);
+}
+
+// `regbench track` into out_dir (the Python side reads tracking.csv and run.json back); the run
+// checked as on every interface (check_tracking_run).
+void track(bool is_json, const std::string& value, double window, std::optional<long> trials,
+           std::optional<std::vector<std::string>> methods, std::optional<std::uint64_t> seed,
+           std::optional<long> max_evaluations, std::optional<double> max_plots, const std::string& options_json,
+           const std::string& out_dir, bool force) {
+  const RunConfig c = experiment_config(is_json, value, trials, methods, seed, max_evaluations, options_json);
+  TrackingRun run;
+  run.spec = c.spec;
+  run.scenario_source = c.scenario_source;
+  run.methods = c.methods;
+  run.trials = c.trials;
+  run.seed = c.seed;
+  run.options.window_s = window;
+  run.options.max_evaluations = c.max_evaluations;
+  if (max_plots) run.options.max_plots = *max_plots;
+  const TrackingJobs jobs(std::move(run));
+  check_out_directory(is_json, value, out_dir, force);
+  py::gil_scoped_release release;
+  write_tracking_run(jobs, out_dir, nullptr);
 }
 
 std::string method_help(const std::string& name) {
@@ -254,5 +291,6 @@ PYBIND11_MODULE(_regbench, m) {
       });
   m.def("simulate", &simulate_trial);
   m.def("run", &run);
+  m.def("track", &track);
   m.def("preset_names", &preset_names);
 }
