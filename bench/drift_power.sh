@@ -7,7 +7,8 @@
 #     walk's spread is q √4000 ≈ 63 q),
 # N trials per point. Per point the fraction of trials in which the χ² test flags varying biases
 # and the change point is detected, with a 95 % Wilson interval (binomial). Writes OUT/power.md,
-# OUT/power.png and .pdf (scripts/plot_drift_power.py) and keeps the runs' trials.csv there.
+# OUT/power.png and .pdf (scripts/plot_drift_power.py, from the runs' summary.json: their
+# window_tests) and keeps the runs' trials.csv, run.json and summary.json there.
 #
 #   bash bench/drift_power.sh [--out DIR] [--trials N] [--method M]   (default results/drift, 100, ml-track)
 set -euo pipefail
@@ -60,6 +61,7 @@ for kind in step drift; do
     --force --no-plots --no-progress >/dev/null
   cp "$scratch/$kind/trials.csv" "$out/power_$kind.trials.csv"
   cp "$scratch/$kind/run.json" "$out/power_$kind.run.json"
+  cp "$scratch/$kind/summary.json" "$out/power_$kind.summary.json"
 done
 commit=$(git -C "$root" rev-parse --short HEAD)
 "$py" "$root/scripts/plot_drift_power.py" "$out" "$method" "$trials" "$commit"

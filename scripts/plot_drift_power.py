@@ -3,12 +3,12 @@
 
     /usr/bin/python3 scripts/plot_drift_power.py DIR METHOD TRIALS COMMIT
 
-Reads DIR/power_step.{run.json,trials.csv} and DIR/power_drift.{...}; per grid point (the swept
-step size or drift rate) the fraction of trials in which the chi-square test flags varying biases
-(window_varying) and the change point is detected (window_change_detected), with a 95 % Wilson
-score interval for a binomial proportion; writes DIR/power.md and DIR/power.png / .pdf.
+Reads DIR/power_step.{run.json,summary.json} and DIR/power_drift.{...}: per grid point (the swept
+step size or drift rate) the run's own window_tests (summary.json, `regbench run --window`): the
+trials in which the chi-square test flags varying biases and in which the change point is
+detected, out of the trials whose test gave an answer, with their 95 % Wilson score intervals;
+writes DIR/power.md and DIR/power.png / .pdf.
 """
-import csv
 import json
 import math
 import os
@@ -17,50 +17,48 @@ import sys
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from plot_axes import few_trials_note, legend_below, panel_grid, save  # noqa: E402
 
-Z95 = 1.959963984540054  # the standard normal's 97.5 % quantile
-
-
-def wilson(k, n):
-    """The 95 % Wilson score interval of a binomial proportion k / n."""
-    if n == 0:
-        return math.nan, math.nan
-    p = k / n
-    centre = (p + Z95 ** 2 / (2 * n)) / (1 + Z95 ** 2 / n)
-    half = Z95 * math.sqrt(p * (1 - p) / n + Z95 ** 2 / (4 * n * n)) / (1 + Z95 ** 2 / n)
-    return centre - half, centre + half
-
-
-def rates(directory, kind):
-    """Per grid point: (swept value, trials, chi-square alarms, change points detected)."""
+def rates(directory, kind, method):
+    """Per grid point (in index order): (swept value, chi-square test, change-point test), each test
+    {trials, alarms, rate_ci95} as summary.json's window_tests of `method` holds it."""
     run = json.load(open(os.path.join(directory, f"power_{kind}.run.json")))
+    summary = json.load(open(os.path.join(directory, f"power_{kind}.summary.json")))
     values = {g["index"]: g["values"][0]["value"] for g in run["grid_points"]}
-    counts = {g: [0, 0, 0] for g in values}
-    with open(os.path.join(directory, f"power_{kind}.trials.csv"), newline="") as f:
-        for row in csv.DictReader(f):
-            c = counts[int(row["grid_point"])]
-            if row["window_varying"] in ("", "nan"):
-                continue  # no test in this trial (its message says why): not counted
-            c[0] += 1
-            c[1] += float(row["window_varying"]) == 1
-            c[2] += float(row["window_change_detected"]) == 1
-    return [(values[g], *counts[g]) for g in sorted(values)]
+    tests = {}
+    for g in summary["grid_points"]:
+        found = [m["window_tests"] for m in g["methods"] if m["method"] == method]
+        if not found:
+            sys.exit(f"plot_drift_power.py: power_{kind}.summary.json: grid point {g['index']} has no window_tests "
+                     f"of {method}")
+        tests[g["index"]] = found[0]
+    return [(values[g], tests[g]["chi2"], tests[g]["change_point"]) for g in sorted(values)]
+
+
+def fraction(test):
+    """alarms / trials of one test (NaN without trials)."""
+    return test["alarms"] / test["trials"] if test["trials"] else math.nan
+
+
+def trials_cell(chi, cp):
+    """The trials behind both tests: one number, or both when a test had no answer in some trials."""
+    return f"{chi['trials']}" if chi["trials"] == cp["trials"] else f"{chi['trials']} / {cp['trials']}"
 
 
 def main():
     directory, method, trials, commit = sys.argv[1], sys.argv[2], int(sys.argv[3]), sys.argv[4]
-    step, drift = rates(directory, "step"), rates(directory, "drift")
-    least = min(t[1] for t in step + drift)  # the fewest trials behind one interval
+    step, drift = rates(directory, "step", method), rates(directory, "drift", method)
+    least = min(min(t[1]["trials"], t[2]["trials"]) for t in step + drift)  # the fewest behind one interval
     labels = ["χ² consistency test", "change-point test", "α = 0.05"]
     fig, axes = panel_grid(2, panel_h=2.6, legend=labels, share_y=True, note=least < 20)
     panels = [(axes[0], step, "step of B's azimuth bias at 2000 s (°)"),
               (axes[1], drift, "random-walk rate of B's azimuth bias (° / √s)")]
     for ax, table, xlabel in panels:
         x = [t[0] for t in table]
-        for col, label, colour in [(2, "χ² consistency test", "tab:blue"), (3, "change-point test", "tab:orange")]:
-            y = [t[col] / t[1] if t[1] else math.nan for t in table]
+        for col, label, colour in [(1, "χ² consistency test", "tab:blue"), (2, "change-point test", "tab:orange")]:
+            tests = [t[col] for t in table]
+            y = [fraction(c) for c in tests]
             # The Wilson interval holds k / n; max() only guards the rounding at k = 0 or k = n.
-            lo = [max(0.0, t[col] / t[1] - wilson(t[col], t[1])[0]) if t[1] else math.nan for t in table]
-            hi = [max(0.0, wilson(t[col], t[1])[1] - t[col] / t[1]) if t[1] else math.nan for t in table]
+            lo = [max(0.0, fraction(c) - c["rate_ci95"][0]) if c["trials"] else math.nan for c in tests]
+            hi = [max(0.0, c["rate_ci95"][1] - fraction(c)) if c["trials"] else math.nan for c in tests]
             ax.errorbar(x, y, yerr=[lo, hi], marker="o", ms=3, capsize=2, label=label, color=colour)
         ax.axhline(0.05, color="grey", linestyle="--", linewidth=1, label="α = 0.05")
         ax.set_xlabel(xlabel)
@@ -78,15 +76,15 @@ def main():
              "`regbench run --window 500` sweeps of the scenario in the script's header (two radars, four "
              "tracks, 4000 s in eight 500 s windows, α = 0.05), B's azimuth bias stepping at 2000 s by the "
              "swept size, or drifting as a random walk of the swept rate. Fractions of trials flagged, with a "
-             "95 % Wilson interval; the walk's rate 0 (constant biases) gives the false-alarm rates. The runs' `trials.csv` and `run.json` "
-             "are beside this file; the figure is `power.png`.", ""]
+             "95 % Wilson interval; the walk's rate 0 (constant biases) gives the false-alarm rates. The runs' `trials.csv`, `run.json` and "
+             "`summary.json` (whose `window_tests` these rates are) are beside this file; the figure is `power.png`.", ""]
     for title, table, unit in [("Step", step, "step (°)"), ("Random walk", drift, "rate (° / √s)")]:
         lines += [f"## {title}", "", f"| {unit} | trials | χ² alarms | 95 % interval | change point | 95 % interval |",
                   "|---|---|---|---|---|---|"]
-        for value, n, chi, cp in table:
-            (a, b), (c, d) = wilson(chi, n), wilson(cp, n)
-            lines.append(f"| {value:g} | {n} | {chi} ({chi / n:.2f}) | {a:.2f}–{b:.2f} | {cp} ({cp / n:.2f}) | "
-                         f"{c:.2f}–{d:.2f} |")
+        for value, chi, cp in table:
+            (a, b), (c, d) = chi["rate_ci95"], cp["rate_ci95"]
+            lines.append(f"| {value:g} | {trials_cell(chi, cp)} | {chi['alarms']} ({fraction(chi):.2f}) | {a:.2f}–{b:.2f} | "
+                         f"{cp['alarms']} ({fraction(cp):.2f}) | {c:.2f}–{d:.2f} |")
         lines.append("")
     open(os.path.join(directory, "power.md"), "w").write("\n".join(lines))
 
