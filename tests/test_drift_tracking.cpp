@@ -127,6 +127,70 @@ TEST(DriftTracking, NoEstimatorBeatsTheBoundAndAFilterToldTheWalkKnowsItsError) 
   EXPECT_LT(attained, high);
 }
 
+TEST(DriftTracking, AShortWindowBeatsItsBoundOnlyThroughTheSearchBoundsOrAFiltersPrior) {
+  // A 250 s window at the start of the targets' passage (far from both radars: a range bound that
+  // is a sizeable fraction of the gap between true range biases up to ±400 m and the default
+  // search bounds of ±500 m). The
+  // raw-plot bound is that of an unconstrained estimator; ml-track's estimate is confined to the
+  // search bounds, and where it would leave them it stops on them, closer to the truth than the
+  // unconstrained estimate: the window's RMS then falls below its bound. With bounds ten times
+  // wider nothing is cut, and ml-track attains the bound (mean of error² / bound² within the
+  // two-sided 0.1 % range of χ²_N / N, Bonferroni over the four parameters); with the default
+  // bounds some trials stop on a bound, and every trial that does not gives the wide run's
+  // estimate: the two runs differ only by the cut. A filter beats the bound there for another
+  // reason: its Gaussian prior from the bounds (σ = 289 m, uniform's variance, kalman.hpp) is
+  // information the bound, without a prior, does not have; with the prior 100 times wider the
+  // filter no longer beats it (its mean square above the one-sided 0.1 % quantile), and with its
+  // default prior its mean square is the smaller.
+  const int n = 100;
+  json narrow = test_support::two_radars_four_targets("short-window", 250);
+  json wide = narrow;
+  for (auto& s : wide["sensors"]) s["bounds"] = {{"range", {-5000, 5000}}, {"azimuth", {-10, 10}}};
+  const std::vector<MethodSpec> ml = {method("ml-track", "ml-track")};
+  const std::vector<MethodSpec> with_filters = {method("ml-track", "ml-track"), method("askf", "askf"),
+                                                method("askf", "askf-wide-prior", {{"prior_scale", 100}})};
+  std::vector<TrialTracking> cut, wide_run;
+  for (int t = 0; t < n; ++t) {
+    cut.push_back(track_trial(parse_scenario(narrow, "narrow.json"), derive_seed(11, 0, t), with_filters, {250.0}));
+    wide_run.push_back(track_trial(parse_scenario(wide, "wide.json"), derive_seed(11, 0, t), ml, {250.0}));
+  }
+  const std::vector<std::string>& names = cut[0].parameters;
+  const std::size_t np = names.size();
+  const double alpha = 1e-3 / static_cast<double>(np);
+  const double low = chi_square_quantile(alpha / 2, n) / n, high = chi_square_quantile(1 - alpha / 2, n) / n;
+  std::vector<double> free_ms(np, 0.0), cut_ms(np, 0.0), prior_ms(np, 0.0), wide_prior_ms(np, 0.0);
+  int on_bound = 0;
+  for (int t = 0; t < n; ++t) {
+    ASSERT_EQ(cut[t].windows.size(), 1u);
+    const TrackingWindow &c = cut[t].windows[0], &f = wide_run[t].windows[0];
+    const TrackingEstimate &ce = find(c, "ml-track", "window"), &fe = find(f, "ml-track", "window");
+    bool stopped = false;
+    for (std::size_t k = 0; k < np; ++k) {
+      ASSERT_TRUE(std::isfinite(ce.error[k]) && std::isfinite(fe.error[k])) << ce.message << fe.message;
+      const double limit = names[k].find("range") != std::string::npos ? 500.0 : 2.0;
+      stopped = stopped || std::abs(std::abs(c.truth[k] + ce.error[k]) - limit) < 1e-9 * limit;
+      free_ms[k] += fe.error[k] * fe.error[k] / (f.window_sigma[k] * f.window_sigma[k]) / n;
+      cut_ms[k] += ce.error[k] * ce.error[k] / (c.window_sigma[k] * c.window_sigma[k]) / n;
+      const double prior_err = find(c, "askf", "window").error[k], wide_err = find(c, "askf-wide-prior", "window").error[k];
+      prior_ms[k] += prior_err * prior_err / (c.window_sigma[k] * c.window_sigma[k]) / n;
+      wide_prior_ms[k] += wide_err * wide_err / (c.window_sigma[k] * c.window_sigma[k]) / n;
+    }
+    on_bound += stopped ? 1 : 0;
+    if (!stopped) {  // the same estimate, up to the solver's tolerance (a thousandth of the bound)
+      for (std::size_t k = 0; k < np; ++k)
+        EXPECT_NEAR(ce.error[k], fe.error[k], 1e-3 * c.window_sigma[k]) << names[k] << " trial " << t;
+    }
+  }
+  EXPECT_GT(on_bound, 0);
+  for (std::size_t k = 0; k < np; ++k) {
+    EXPECT_GT(free_ms[k], low) << names[k];
+    EXPECT_LT(free_ms[k], high) << names[k];
+    EXPECT_LT(cut_ms[k], free_ms[k]) << names[k] << ": the cut estimates are the closer";
+    EXPECT_GT(wide_prior_ms[k], chi_square_quantile(alpha, n) / n) << names[k];
+    EXPECT_LT(prior_ms[k], wide_prior_ms[k]) << names[k] << ": the prior's information";
+  }
+}
+
 TEST(DriftTracking, AWalkOnASensorTheDataLackIsRefusedNamingTheOption) {
   const Simulation sim = simulate(drifting(), derive_seed(5, 0, 0));
   const Problem problem(sim.dataset);
