@@ -46,16 +46,7 @@ TrackingRun tracking_run_from(const Args& a) {
   if (!a.has("--window")) throw InputError("", 0, "--window", "missing (the windows' length in seconds)");
   if (!a.has("--out")) throw InputError("", 0, "--out", "missing");
   const RunConfig c = run_config_from(a);
-  TrackingRun run;
-  run.spec = c.spec;
-  run.scenario_source = c.scenario_source;
-  run.methods = c.methods;
-  run.trials = c.trials;
-  run.seed = c.seed;
-  run.options.window_s = c.window->window_s;
-  run.options.max_evaluations = c.max_evaluations;
-  run.options.max_plots = c.max_plots;
-  return run;
+  return tracking_run_of(c, c.window->window_s);
 }
 
 int cmd_track_with(int argc, char** argv, WindowExecutor* executor) {

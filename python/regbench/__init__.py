@@ -153,15 +153,24 @@ def run(preset_or_spec, trials=None, threads=None, methods=None, seed=None, max_
         _regbench.run(is_json, value, trials, threads, list(methods) if methods is not None else None, seed,
                       max_evaluations, json.dumps(options or {}), directory, bool(replace),
                       None if window is None else float(window), float(overlap), float(false_alarm))
-        with open(os.path.join(directory, "summary.json")) as f:
-            summary = json.load(f)
-        frame = pd.read_csv(os.path.join(directory, "trials.csv"), float_precision="round_trip")
-        return frame, summary
+
+    return _run_in(out, force, "run", go, "trials.csv", "summary.json")
+
+
+def _run_in(out, force, name, go, table, info):
+    """go(directory, replace) into out (or a temporary directory, removed after), then
+    (directory/table as a DataFrame, directory/info as a dict)."""
+    def read(directory):
+        with open(os.path.join(directory, info)) as f:
+            content = json.load(f)
+        return pd.read_csv(os.path.join(directory, table), float_precision="round_trip"), content
 
     if out is not None:
-        return go(os.fspath(out), force)
-    with tempfile.TemporaryDirectory(prefix="regbench-run-") as tmp:
-        return go(os.path.join(tmp, "run"), False)
+        go(os.fspath(out), force)
+        return read(os.fspath(out))
+    with tempfile.TemporaryDirectory(prefix=f"regbench-{name}-") as tmp:
+        go(os.path.join(tmp, name), False)
+        return read(os.path.join(tmp, name))
 
 
 def track(preset_or_spec, window, trials=None, methods=None, seed=None, max_evaluations=None, max_plots=None,
@@ -185,12 +194,5 @@ def track(preset_or_spec, window, trials=None, methods=None, seed=None, max_eval
         _regbench.track(is_json, value, float(window), trials, list(methods) if methods is not None else None, seed,
                         max_evaluations, None if max_plots is None else float(max_plots), json.dumps(options or {}),
                         directory, bool(replace))
-        with open(os.path.join(directory, "run.json")) as f:
-            info = json.load(f)
-        frame = pd.read_csv(os.path.join(directory, "tracking.csv"), float_precision="round_trip")
-        return frame, info
 
-    if out is not None:
-        return go(os.fspath(out), force)
-    with tempfile.TemporaryDirectory(prefix="regbench-track-") as tmp:
-        return go(os.path.join(tmp, "track"), False)
+    return _run_in(out, force, "track", go, "tracking.csv", "run.json")

@@ -228,17 +228,9 @@ void track(bool is_json, const std::string& value, double window, std::optional<
            std::optional<std::vector<std::string>> methods, std::optional<std::uint64_t> seed,
            std::optional<long> max_evaluations, std::optional<double> max_plots, const std::string& options_json,
            const std::string& out_dir, bool force) {
-  const RunConfig c = experiment_config(is_json, value, trials, methods, seed, max_evaluations, options_json);
-  TrackingRun run;
-  run.spec = c.spec;
-  run.scenario_source = c.scenario_source;
-  run.methods = c.methods;
-  run.trials = c.trials;
-  run.seed = c.seed;
-  run.options.window_s = window;
-  run.options.max_evaluations = c.max_evaluations;
-  if (max_plots) run.options.max_plots = *max_plots;
-  const TrackingJobs jobs(std::move(run));
+  RunConfig c = experiment_config(is_json, value, trials, methods, seed, max_evaluations, options_json);
+  if (max_plots) c.max_plots = *max_plots;
+  const TrackingJobs jobs(tracking_run_of(c, window));
   check_out_directory(is_json, value, out_dir, force);
   py::gil_scoped_release release;
   write_tracking_run(jobs, out_dir, nullptr);

@@ -9,24 +9,11 @@ set -euo pipefail
 bin=$1
 pydir=$2
 mpiexec=${3:-}
-export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
-# Two radars, four tracks, 1000 s in four 250 s windows, B's azimuth walking; a batch method and a
-# filter told the walk.
-cat >"$work/spec.json" <<'JSON'
-{"name": "track", "dimension": 2, "duration_s": 1000,
- "sensors": [
-  {"id": "A", "site": [0, 0, 0], "sigma": {"range_m": 50, "azimuth_deg": 0.1},
-   "bias": {"range_m": {"plus_minus": [100, 400]}, "azimuth_deg": {"plus_minus": [0.1, 1.0]}}, "scan_period_s": 10},
-  {"id": "B", "site": [100000, 0, 0], "sigma": {"range_m": 50, "azimuth_deg": 0.1},
-   "bias": {"range_m": {"plus_minus": [100, 400]}, "azimuth_deg": {"plus_minus": [0.1, 0.9]}},
-   "scan_period_s": 10, "scan_phase_s": [0, 10], "bias_variation": {"azimuth_deg": {"drift_rate": 1e-3}}}],
- "targets": [{"count": 4, "motion": "constant_velocity", "start": {"x_m": [30000, 70000], "y_m": [-90000, -60000]},
-              "heading_deg": [-8, 8], "speed_mps": 40}],
- "run": {"seed": 3, "methods": ["gls", {"name": "askf", "options": {"walk_azimuth_deg": 1e-3, "walk_sensors": "B"},
-                                        "label": "askf-walk-B"}]}}
-JSON
+source "$(dirname "$0")/two_radars.sh"
+# 1000 s in four 250 s windows, B's azimuth walking; a batch method and a filter told the walk.
+two_radars_spec track 1000 '{"azimuth_deg": {"drift_rate": 1e-3}}' \
+  '{"seed": 3, "methods": ["gls", {"name": "askf", "options": {"walk_azimuth_deg": 1e-3, "walk_sensors": "B"},
+                                   "label": "askf-walk-B"}]}' >"$work/spec.json"
 args=("$work/spec.json" --window 250 --trials 3 --max-evaluations 2000)
 "$bin/regbench" track "${args[@]}" --out "$work/cli" 2>/dev/null
 same() {  # DIR WHAT: DIR's files equal the CLI's

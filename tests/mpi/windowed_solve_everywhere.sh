@@ -8,22 +8,9 @@ set -euo pipefail
 src=$1
 bin=$2
 mpiexec=${3:-}
-export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
+source "$(dirname "$0")/two_radars.sh"
 # The scenario of tests/test_windowed.cpp with a 0.3 deg step of B's azimuth at 1700 s.
-cat >"$work/spec.json" <<'JSON'
-{"name": "windows", "dimension": 2, "duration_s": 4000,
- "sensors": [
-  {"id": "A", "site": [0, 0, 0], "sigma": {"range_m": 50, "azimuth_deg": 0.1},
-   "bias": {"range_m": {"plus_minus": [100, 400]}, "azimuth_deg": {"plus_minus": [0.1, 1.0]}}, "scan_period_s": 10},
-  {"id": "B", "site": [100000, 0, 0], "sigma": {"range_m": 50, "azimuth_deg": 0.1},
-   "bias": {"range_m": {"plus_minus": [100, 400]}, "azimuth_deg": {"plus_minus": [0.1, 0.9]}},
-   "scan_period_s": 10, "scan_phase_s": [0, 10],
-   "bias_variation": {"azimuth_deg": {"step": {"size": 0.3, "time_s": 1700}}}}],
- "targets": [{"count": 4, "motion": "constant_velocity", "start": {"x_m": [30000, 70000], "y_m": [-90000, -60000]},
-              "heading_deg": [-8, 8], "speed_mps": 40}]}
-JSON
+two_radars_spec windows 4000 '{"azimuth_deg": {"step": {"size": 0.3, "time_s": 1700}}}' >"$work/spec.json"
 "$bin/regbench" simulate "$work/spec.json" --out "$work/data" >/dev/null 2>&1
 data=(--sensors "$work/data/SENSORS.json" --plots "$work/data/PLOTS.csv")
 solve=(--method ml-track --method gls --window 500 --overlap 100)

@@ -44,6 +44,19 @@ JobText decode(const std::string& text) {
 
 }  // namespace
 
+TrackingRun tracking_run_of(const RunConfig& config, double window_s) {
+  TrackingRun run;
+  run.spec = config.spec;
+  run.scenario_source = config.scenario_source;
+  run.methods = config.methods;
+  run.trials = config.trials;
+  run.seed = config.seed;
+  run.options.window_s = window_s;
+  run.options.max_evaluations = config.max_evaluations;
+  run.options.max_plots = config.max_plots;
+  return run;
+}
+
 void check_tracking_run(const TrackingRun& run) {
   check_window_options({run.options.window_s, 0.0, 0.05});
   require_trial_count(run.trials, "trials");

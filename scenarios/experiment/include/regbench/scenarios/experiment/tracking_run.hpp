@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "regbench/scenarios/experiment/drift_tracking.hpp"
+#include "regbench/scenarios/experiment/montecarlo.hpp"
 #include "regbench/scenarios/experiment/sweep.hpp"
 #include "regbench/scenarios/solve/windowed.hpp"
 
@@ -27,6 +28,11 @@ struct TrackingRun {
   std::uint64_t seed = 1;
   TrackingOptions options;
 };
+
+// A tracking run of a run's configuration (what `regbench run` would run: spec, methods, trials,
+// seed, budget, plot limit) with windows of window_s: the front ends read their arguments as for
+// `run` and make the run here.
+TrackingRun tracking_run_of(const RunConfig& config, double window_s);
 
 // The one check of a tracking run, for every interface, before anything is simulated:
 // InputError naming "window", "trials", "max_evaluations", "max_plots" or "methods" (no method,
