@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The bias time series of a network registered window by window, with σ bands for every radar:
-# network-hour (twelve altitude-aided radars, about 0.5 M plots per hour; --hours H repeats the
-# preset's traffic over H hours, the preset's duration_s scaled) with biases that move — alcolea's
+# network-hour (twelve altitude-aided radars, about 0.5 M plots in its hour; --hours H scales the
+# preset's duration_s to H hours and keeps its 800 flights, spread over the longer span: about
+# 0.7 M plots in 2 h, 1.1 M in 24 h — not network-day's traffic) with biases that move — alcolea's
 # azimuth steps by 0.05° at mid-span, erillas' azimuth drifts as a random walk of 2e-4 °/√s,
 # valladolid's range steps by 60 m at a third of the span — solved by `regbench solve --window W`
 # with ml-track (regbench-mpi under mpirun -n 2 when it is built, else one process: the same
