@@ -10,7 +10,7 @@ The same library as the ``regbench`` command line, so results agree with it exac
                             options={"paper-ga": {"generations": 100}})
     trials, summary = regbench.run("crossing", trials=10, threads=2)
     run = regbench.load("runs/crossing")        # tidy DataFrames: run.trials, run.summary, …
-    rows, info = regbench.track(spec, window=500, trials=10)   # drifting biases against the bound
+    rows, info = regbench.track("crossing", window=200, trials=5)   # biases per window vs the bound
 
 Conventions as everywhere in regbench: metres, seconds, degrees; every figure is a bias,
 measured = true + bias. Bad input raises ``regbench.InputError`` (a ``ValueError``) whose message is
