@@ -29,7 +29,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 from scipy.stats import chi2  # noqa: E402
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from plot_run import save  # noqa: E402
+from plot_axes import legend_below, log_axis, log_axis_of_data, panel_grid, save  # noqa: E402
 
 
 # One colour per method; grey and black are the bounds'.
@@ -118,9 +118,11 @@ def main():
     if not drifting:
         sys.exit("plot_drift_tracking.py: no parameter drifts in tracking_by_time.csv (walk rate 0 everywhere)")
     labels = [m["label"] for m in run["methods"]]
-    fig, axes = plt.subplots(len(drifting), 2, figsize=(11, 3.8 * len(drifting)), squeeze=False)
+    legend = (["posterior bound, each window's information spread over it", "the same, placed at each window's end",
+               "bound of the window alone"] + [f"{m} ({mode})" for m in labels for mode in ("window", "to date")])
+    fig, panels = panel_grid(2 * len(drifting), panel_h=2.6, min_panel_w=3.0, legend=legend)
     for i, p in enumerate(drifting):
-        ax_rms, ax_eff = axes[i]
+        ax_rms, ax_eff = panels[2 * i], panels[2 * i + 1]
         first = series[(labels[0], "window", p)]
         ax_rms.plot([f["time"] for f in first], [f["spread"] for f in first], "k-", linewidth=2.5,
                     label="posterior bound, each window's information spread over it")
@@ -137,19 +139,20 @@ def main():
                                 yerr=[[f["eff"] - f["lo"] for f in s], [f["hi"] - f["eff"] for f in s]],
                                 linestyle=style, marker="o", markersize=3, capsize=2, color=colour)
         ax_eff.axhline(1.0, color="grey", linewidth=1)
-        ax_rms.set_yscale("log")
+        log_axis_of_data(ax_rms, "y")
         ax_eff.set_yscale("log")
+        log_axis(ax_eff, "y")  # over the autoscaled range, which holds the error bars
         for ax in (ax_rms, ax_eff):
             ax.set_xlabel("window end t_k (s)")
             ax.grid(alpha=0.3, which="both")
         ax_rms.set_ylabel(f"RMS error of {p} at t_k")
         ax_eff.set_ylabel("RMS / posterior bound (spread)")
-        if i == 0:
-            handles, names = ax_rms.get_legend_handles_labels()
-            fig.legend(handles, names, loc="center left", bbox_to_anchor=(1.0, 0.5), fontsize=8,
-                       title="window: dashed, to date: solid", title_fontsize=8)
-    fig.suptitle(f"{run['trials']} trials, {run['window_s']:g} s windows: error of b(t_k) against the posterior "
-                 "Cramér–Rao bound of the random walk (bars: 95 % χ² intervals)", fontsize=10)
+        ax_eff.set_title(p, fontsize=9)
+        ax_rms.set_title(p, fontsize=9)
+    handles, names = panels[0].get_legend_handles_labels()
+    legend_below(fig, handles, names, title="window alone: dashed, to date: solid")
+    fig.suptitle(f"{run['trials']} trials, {run['window_s']:g} s windows: error of b(t_k) against the posterior\n"
+                 "Cramér–Rao bound of the random walk (bars: 95 % χ² intervals)", fontsize=9)
     save(fig, directory, "tracking", ["png", "pdf"])
 
     lines = ["# Drifting biases: sequential and windowed estimators against the posterior bound", "",
