@@ -31,7 +31,6 @@ while (($#)); do
 done
 spec_file=$root/scenarios/presets/$preset.json
 [ -f "$spec_file" ] || { echo "bench/drift_series.sh: no preset '$preset' ($spec_file)" >&2; exit 2; }
-mkdir -p "$out"
 hours=$("$py" - "$spec_file" "$hours" "$scratch/spec.json" <<'PY'
 import json, sys
 spec = json.load(open(sys.argv[1]))
@@ -54,6 +53,7 @@ json.dump(spec, open(sys.argv[3], "w"), indent=1)
 print(f"{duration / 3600:g}")
 PY
 )
+mkdir -p "$out"
 nice -n 10 "$regbench" simulate "$scratch/spec.json" --seed 7 --out "$scratch/data" >/dev/null
 solve=(solve --sensors "$scratch/data/SENSORS.json" --plots "$scratch/data/PLOTS.csv" --method ml-track
        --window "$window" --out "$scratch/RESULT.json")

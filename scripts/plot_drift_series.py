@@ -104,6 +104,17 @@ def worst_z(rows):
     return worst
 
 
+def constant_tails(rows, truth):
+    """The constant biases' window values beyond 2σ and 3σ (a normal gives 4.6 % and 0.27 %), and the
+    windows (hour of begin) that hold those beyond 3σ."""
+    z = [((est - true) / sig, b) for b, _e, sensor, field, est, sig, true in rows
+         if field not in truth["bias_variation"].get(sensor, {})]
+    beyond3 = sorted({int(b // 3600) for v, b in z if abs(v) > 3})
+    return (f"Constant biases: {sum(abs(v) > 2 for v, _ in z)} of {len(z)} window values beyond 2σ "
+            f"(a normal gives {0.0455 * len(z):.0f}), {sum(abs(v) > 3 for v, _ in z)} beyond 3σ "
+            f"(a normal gives {0.0027 * len(z):.1f}), in the windows beginning at hour {beyond3}.")
+
+
 def write_md(directory, data, sensors, rows, words, command, commit, how):
     combined = data["windowed"]["combined"][0]
     chi, cp = combined.get("consistency", {}), combined.get("change_point", {})
@@ -117,6 +128,7 @@ def write_md(directory, data, sensors, rows, words, command, commit, how):
              f"- change point: statistic {cp.get('statistic', float('nan')):.1f} against the threshold "
              f"{cp.get('threshold', float('nan')):.1f}, detected: {cp.get('detected')}, split at "
              f"{cp.get('split_time_s')} s, the step within {cp.get('step_within_s')} s", "",
+             constant_tails(rows, data["truth"]), "",
              "Largest |window estimate − b(mid-window)| / σ over the windows (b(t) moves inside a window, so a "
              "moving bias's figure also holds what the window averages over):", "",
              "| radar | azimuth | range |", "|---|---|---|"]
