@@ -77,7 +77,8 @@ PY
   echo "## Beside this table"
   echo
   echo "- [power.md](power.md): both tests' power against step size and drift rate (\`bash bench/drift_power.sh\`);"
-  echo "- [series.md](series.md): a network's bias time series with σ bands (\`bash bench/drift_series.sh\`);"
+  echo "- [series.md](series.md): network-day's bias time series with σ bands for every radar (one day,"
+  echo "  12 M plots, hourly windows; \`bash bench/drift_series.sh\`);"
   echo "- [tracking.md](tracking.md): sequential (askf, ekf-bias told the walk) and windowed estimators of a"
   echo "  drifting bias against the posterior Cramér–Rao bound of the random walk, per time"
   echo "  (\`bash bench/drift_tracking.sh\`, docs/bounds.md §7)."
