@@ -43,6 +43,7 @@
 
 #include "regbench/core/error.hpp"
 #include "regbench/core/evaluation_pool.hpp"
+#include "regbench/core/option_help.hpp"
 #include "regbench/core/raw_plot_bound.hpp"
 #include "regbench/core/raw_plots.hpp"
 #include "regbench/core/registry.hpp"
@@ -55,6 +56,8 @@ namespace {
 using ceres_methods::LossKind;
 
 enum class TrajectoryChoice { kAuto, kSpline, kCv };
+const std::vector<std::pair<std::string, TrajectoryChoice>> kTrajectories = {
+    {"auto", TrajectoryChoice::kAuto}, {"spline", TrajectoryChoice::kSpline}, {"cv", TrajectoryChoice::kCv}};
 
 struct TrackOptions {
   TrajectoryChoice trajectory = TrajectoryChoice::kAuto;
@@ -542,13 +545,9 @@ class MlTrack final : public Method {
 std::unique_ptr<Method> make_ml_track(const nlohmann::json& json) {
   OptionReader r("ml-track", json);
   TrackOptions o;
-  const std::string traj = r.text("trajectory", "auto");
-  if (traj == "auto") o.trajectory = TrajectoryChoice::kAuto;
-  else if (traj == "spline") o.trajectory = TrajectoryChoice::kSpline;
-  else if (traj == "cv") o.trajectory = TrajectoryChoice::kCv;
-  else throw InputError("ml-track: option 'trajectory': unknown model '" + traj + "' (auto, spline, cv)");
+  o.trajectory = r.choice("trajectory", word_for(kTrajectories, o.trajectory), kTrajectories);
   o.knots.min_plots_per_interval = static_cast<int>(r.integer("min_plots_per_interval", o.knots.min_plots_per_interval, 1, 100000));
-  o.knot_spacing_s = r.number("knot_spacing_s", 0.0, 0.0, 1e9);
+  o.knot_spacing_s = r.number("knot_spacing_s", o.knot_spacing_s, 0.0, 1e9);
   o.loss = ceres_methods::read_loss(r);
   o.loss_scale = r.number("loss_scale", o.loss_scale, 1e-9, 1e9);
   o.max_iterations = static_cast<int>(r.integer("max_iterations", o.max_iterations, 1, 100000));
@@ -565,6 +564,42 @@ std::unique_ptr<Method> make_ml_track(const nlohmann::json& json) {
   return std::make_unique<MlTrack>(o);
 }
 
+// The options' help, each default taken from TrackOptions.
+std::string options_help() {
+  const TrackOptions d;
+  return help_lines({
+      option_line("trajectory", word_for(kTrajectories, d.trajectory),
+                  "auto = CV first (the knot rule's spline on WGS-84 sites in 3-D), then per target the model "
+                  "the data select at the estimate (CV or splines of 1, 2, 4, ... intervals: chi-square and "
+                  "likelihood-ratio tests) and further solves while the selection changes (at most 4); spline = "
+                  "the knot rule's spline only; cv"),
+      option_line("min_plots_per_interval", d.knots.min_plots_per_interval,
+                  "knot rule: plots of every sensor per knot interval, on average"),
+      option_line("selection_acceptance", d.selection_acceptance,
+                  "quantile of the model selection's chi-square and likelihood-ratio tests (a spline chosen by "
+                  "chance costs the 3-D elevation offsets much information)"),
+      option_line("max_knot_spacing_s", d.max_knot_spacing_s,
+                  "0 = off; auto: a target whose selected model is a spline of 2 or more intervals (a "
+                  "manoeuvre) gets its knots halved until at most this far apart, then one more solve from the "
+                  "answer (per-target tests miss a misfit shared by many targets, which moves clock offsets and "
+                  "ranges over hours)"),
+      option_line("knot_spacing_s", d.knot_spacing_s, "> 0 overrides the knot rule"),
+      option_line("loss", std::string(ceres_methods::loss_name(d.loss)),
+                  "robust loss on each plot's whitened residual: none, huber, cauchy"),
+      option_line("loss_scale", d.loss_scale, "robust-loss threshold in sigma units"),
+      option_line("max_iterations", d.max_iterations,
+                  "Levenberg-Marquardt iterations per stage at most (also capped by the budget)"),
+      option_line("function_tolerance", d.function_tolerance, "relative cost decrease that ends a solve"),
+      option_line("parameter_tolerance", d.parameter_tolerance, "relative step size that ends a solve"),
+      option_line("bias_tolerance_sigma", d.bias_tolerance_sigma,
+                  "a solve also ends when the Gauss-Newton step of the biases (with every trajectory moving "
+                  "too) is below this many of their sigma; 0 = off"),
+      option_line("selection_stage_tolerance_sigma", d.selection_stage_tolerance_sigma,
+                  "auto: the same, times max(1, sqrt(targets/4)), for a solve that cannot be the last (the "
+                  "knot floor would refine its models; the selection needs the biases only roughly); the last "
+                  "solve uses bias_tolerance_sigma")});
+}
+
 }  // namespace
 
 REGBENCH_REGISTER_METHOD(MethodInfo{
@@ -574,27 +609,7 @@ REGBENCH_REGISTER_METHOD(MethodInfo{
     "and clock offset, no alignment or interpolation; Levenberg-Marquardt with the trajectories "
     "eliminated per target (threads: targets in parallel, the same answer for every count); "
     "covariance = the raw-plot bound under its own model",
-    "trajectory (auto): auto = CV first, then per target the model the data select at the estimate "
-    "(CV or splines of 1, 2, 4, ... intervals: chi-square and likelihood-ratio tests) and further "
-    "solves while the selection changes (at most 4); spline = the knot rule's spline only; cv\n"
-    "min_plots_per_interval (8): knot rule: plots of every sensor per knot interval, on average\n"
-    "selection_acceptance (0.9999): quantile of the model selection's chi-square and likelihood-ratio "
-    "tests (a spline chosen by chance costs the 3-D elevation offsets much information)\n"
-    "max_knot_spacing_s (40; 0 = off): auto: a target whose selected model is a spline of 2 or more intervals "
-    "(a manoeuvre) gets its knots halved until at most this far apart, then one more solve from the answer "
-    "(per-target tests miss a misfit shared by many targets, which moves clock offsets and ranges over "
-    "hours; 40 removes most of it on network traffic)\n"
-    "knot_spacing_s (0): > 0 overrides the knot rule\n"
-    "loss (none): robust loss on each plot's whitened residual: none, huber, cauchy\n"
-    "loss_scale (3): robust-loss threshold in sigma units\n"
-    "max_iterations (100): Levenberg-Marquardt iterations per stage at most (also capped by the budget)\n"
-    "function_tolerance (1e-10), parameter_tolerance (1e-10): relative cost decrease and step size "
-    "that end a solve\n"
-    "bias_tolerance_sigma (0.001): a solve also ends when the Gauss-Newton step of the biases (with "
-    "every trajectory moving too) is below this many of their sigma; 0 = off\n"
-    "selection_stage_tolerance_sigma (0.5): auto: the same, times max(1, sqrt(targets/4)), for a solve "
-    "that cannot be the last (the models are selected again or the knot floor refines them; the "
-    "selection needs the biases only roughly); the last solve uses bias_tolerance_sigma",
+    options_help(),
     make_ml_track, /*uses_aligned_epochs=*/false});
 
 }  // namespace regbench
