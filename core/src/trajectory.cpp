@@ -28,14 +28,19 @@ TrajectoryModel TrajectoryModel::cubic_spline(int dimension, double t_begin, dou
 }
 
 double choose_knot_spacing(const std::vector<std::vector<double>>& times_by_sensor, const KnotRule& rule) {
-  double lo = INFINITY, hi = -INFINITY, widest_gap = 0.0;
+  double lo = INFINITY, hi = -INFINITY, widest_gap = 0.0, widest_counted_gap = 0.0;
+  const std::size_t counted = static_cast<std::size_t>(std::max(2, rule.min_plots_to_count));
   for (const auto& t : times_by_sensor) {
     if (t.empty()) continue;
     const auto [mn, mx] = std::minmax_element(t.begin(), t.end());
     lo = std::min(lo, *mn);
     hi = std::max(hi, *mx);
-    if (t.size() >= 2) widest_gap = std::max(widest_gap, (*mx - *mn) / static_cast<double>(t.size() - 1));
+    if (t.size() < 2) continue;
+    const double gap = (*mx - *mn) / static_cast<double>(t.size() - 1);
+    widest_gap = std::max(widest_gap, gap);
+    if (t.size() >= counted) widest_counted_gap = std::max(widest_counted_gap, gap);
   }
+  if (widest_counted_gap > 0.0) widest_gap = widest_counted_gap;
   const double span = hi > lo ? hi - lo : 1.0;
   if (!(widest_gap > 0.0)) return span;
   return std::min(span, rule.min_plots_per_interval * widest_gap);

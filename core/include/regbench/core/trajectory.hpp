@@ -20,9 +20,12 @@
 // Knot rule (choose_knot_spacing). The spacing is no denser than the data support and the scan
 // periods allow: every sensor that sees the target has on average at least `min_plots_per_interval`
 // plots in a knot interval, Δ = min_plots_per_interval · max_s (span_s / (n_s − 1)) over the
-// sensors s with n_s ≥ 2 plots of the target in span_s. With that, every interval is determined by
-// each sensor on its own, the spline cannot follow one sensor's noise, and the extra freedom costs
-// the biases little information. It is no sparser than the track: Δ ≤ the track's span (one
+// sensors s with n_s ≥ min_plots_to_count plots of the target in span_s (else over those with
+// n_s ≥ 2). With that, every interval is determined by each such sensor on its own, the spline
+// cannot follow one sensor's noise, and the extra freedom costs the biases little information. A
+// sensor with only a few plots of the target (at the edge of its coverage) cannot fill an interval
+// anyway: its plots ride on the trajectory the others determine, and counting it would hold a
+// turning track of many plots to one interval. It is no sparser than the track: Δ ≤ the track's span (one
 // interval at least). The rule assumes the acceleration changes little over Δ; manoeuvring targets
 // need denser knots — pass a smaller spacing, or let the data choose (raw_plot_bound.hpp,
 // selected_trajectories: nested CV and spline candidates down to 2 plots of every sensor per
@@ -101,6 +104,7 @@ struct TrajectoryModel {
 
 struct KnotRule {
   int min_plots_per_interval = 8;  // per sensor that sees the target, on average
+  int min_plots_to_count = 8;      // a sensor with fewer plots of the target does not set Δ
 };
 
 // Δ of the knot rule above for one target; `times_by_sensor` holds each sensor's plot times of it.
