@@ -5,7 +5,6 @@
 #include <map>
 #include <cmath>
 #include <optional>
-#include <set>
 #include <sstream>
 #include <type_traits>
 
@@ -753,9 +752,7 @@ RawPlotBound selected_raw_plot_bound(const Problem& problem, const Biases& at,
   }
   RawPlotBound out;
   out.information = analyse_information(std::move(J), problem.layout(), problem.sensors(), options);
-  std::set<int> targets;
-  for (const TargetTrajectory& t : trajectories) targets.insert(t.target);
-  for (const Plot& p : problem.dataset().plots) out.plots_used += targets.count(p.target) ? 1 : 0;
+  out.plots_used = static_cast<int>(plots_of(problem, trajectories));
   out.trajectories = std::move(trajectories);
   out.model = std::move(words);
   return out;

@@ -284,18 +284,8 @@ class MlTrack final : public Method {
         msg << "; models changed at the estimate but no budget left for another stage";
         return;
       }
-      const auto backup_bias = bias;
-      auto backup_tracks = tracks;
-      tracks = std::move(chosen);
-      Stage next = run_stage(problem, tracks, bias, frame, frame.limit - reserve, trace, o_.max_iterations, true);
-      msg << "; stage " << stage << " (" << model_words(tracks) << ") " << next.words;
-      if (!next.usable) {
-        bias = backup_bias;
-        tracks = std::move(backup_tracks);
-        msg << "; not usable, the previous stage kept";
-        return;
-      }
-      st = next;
+      const std::string words = "stage " + std::to_string(stage) + " (" + model_words(chosen) + ")";
+      if (!solve_under(problem, std::move(chosen), tracks, bias, frame, reserve, trace, true, words, st, msg)) return;
     }
   }
 
@@ -310,13 +300,11 @@ class MlTrack final : public Method {
                          Stage& st, std::ostringstream& msg) const {
     if (!(o_.max_knot_spacing_s > 0.0)) return;
     std::vector<TargetTrajectory> dense = tracks;
-    const std::vector<std::vector<int>> plots = raw_plot_lm::plots_of_tracks(problem, tracks);
     int changed = 0;
-    for (std::size_t k = 0; k < dense.size(); ++k) {
-      TargetTrajectory& t = dense[k];
+    for (TargetTrajectory& t : dense) {
       bool refined = false;
       // Never more intervals than the target has plots: a tiny floor cannot multiply the work.
-      while (floor_refines(t.model, plots[k].size())) {
+      while (floor_refines(t.model, problem.plots_by_target().of(t.target).size())) {
         const TrajectoryModel finer = TrajectoryModel::cubic_spline(
             t.model.dimension, t.model.t0, t.model.t0 + t.model.num_intervals * t.model.knot_spacing,
             t.model.knot_spacing / 2.0);
@@ -333,17 +321,10 @@ class MlTrack final : public Method {
       msg << "; no budget left for the knot floor's solve";
       return;
     }
-    const auto backup_bias = bias;
-    Stage next = run_stage(problem, dense, bias, frame, frame.limit - reserve, trace, o_.max_iterations, false);
-    msg << "; knot floor (" << changed << " manoeuvring targets' knots at most " << o_.max_knot_spacing_s
-        << " s apart) " << next.words;
-    if (!next.usable) {
-      bias = backup_bias;
-      msg << "; not usable, the previous stage kept";
-      return;
-    }
-    tracks = std::move(dense);
-    st = next;
+    std::ostringstream words;
+    words << "knot floor (" << changed << " manoeuvring targets' knots at most " << o_.max_knot_spacing_s
+          << " s apart)";
+    solve_under(problem, std::move(dense), tracks, bias, frame, reserve, trace, false, words.str(), st, msg);
   }
 
   // The last stage under the final models, when it ended short of the method's own tests: solved
@@ -355,17 +336,28 @@ class MlTrack final : public Method {
       msg << "; no budget left to finish the last stage";
       return;
     }
+    solve_under(problem, tracks, tracks, bias, frame, reserve, trace, false, "the same models solved on", st, msg);
+  }
+
+  // One more solve under `models`, from the current answer: on success they become `tracks` and
+  // the solve `st`; a solve that is not usable leaves tracks, bias and st as they were. `words`
+  // name the solve in the message. Returns whether it was usable.
+  bool solve_under(const Problem& problem, std::vector<TargetTrajectory> models, std::vector<TargetTrajectory>& tracks,
+                   std::vector<std::array<double, kNumBiasComponents>>& bias, const ceres_methods::SolveFrame& frame,
+                   long reserve, ceres_methods::BestSoFarTrace& trace, bool selection_follows, const std::string& words,
+                   Stage& st, std::ostringstream& msg) const {
     const auto backup_bias = bias;
-    auto backup_tracks = tracks;
-    Stage next = run_stage(problem, tracks, bias, frame, frame.limit - reserve, trace, o_.max_iterations, false);
-    msg << "; the same models solved on " << next.words;
+    Stage next = run_stage(problem, models, bias, frame, frame.limit - reserve, trace, o_.max_iterations,
+                           selection_follows);
+    msg << "; " << words << " " << next.words;
     if (!next.usable) {
       bias = backup_bias;
-      tracks = std::move(backup_tracks);
-      msg << "; not usable, the previous answer kept";
-      return;
+      msg << "; not usable, the previous stage kept";
+      return false;
     }
+    tracks = std::move(models);
     st = next;
+    return true;
   }
 
   // Whether the knot floor refines target t's model (a spline of two or more intervals whose knots

@@ -5,7 +5,6 @@
 #include <cmath>
 #include <limits>
 #include <type_traits>
-#include <unordered_map>
 #include <unordered_set>
 
 #include "regbench/core/banded_spd.hpp"
