@@ -141,9 +141,9 @@ ImportOptions with_threads(unsigned n) {
 
 }  // namespace
 
-// Two files, read on a thread of their own in batches while the reports are imported: the files
-// written are those of every block imported in file order, for one thread or several, whatever
-// the chunk size.
+// Two files read in chunks, the plots located on a second thread while the reports are imported
+// (in runs, as they come): the files written are those of every block imported in file order on
+// one thread, for one thread or several, whatever the chunk size.
 TEST(AsterixPipeline, PipelinedImportEqualsBlocksInFileOrder) {
   const TempDir dir("regbench_asterix_pipeline");
   const Recording& rec = recording();
@@ -151,11 +151,12 @@ TEST(AsterixPipeline, PipelinedImportEqualsBlocksInFileOrder) {
   const std::vector<Bytes> first(rec.blocks.begin(), rec.blocks.begin() + static_cast<long>(half)),
       second(rec.blocks.begin() + static_cast<long>(half), rec.blocks.end());
   const std::vector<std::string> paths = {dir.file("a.gps", make_gps(first)), dir.file("b.raw", raw_of(second))};
-  // More batches than wait at once: the reader waits for room.
+  // Many runs of plots for the second thread (the store's block boundaries: test_asterix.cpp's ScatteredFeed test).
   ASSERT_GT(fs::file_size(paths[0]) + fs::file_size(paths[1]), std::uintmax_t{2} << 20);
   for (bool derive : {false, true}) {  // the height radars' fast location, and the exact one
     ImportOptions io;
     io.derive_elevation = derive;
+    io.threads = 1;
     const std::string expected = outcome([&] {
       return import_reports({read_asterix_file(paths[0], {}), read_asterix_file(paths[1], {})}, rec.sites, io);
     });

@@ -1,8 +1,6 @@
 // ASTERIX reports → SENSORS.json + PLOTS.csv (see import.hpp for the model).
 #include "regbench/scenarios/io/asterix/import.hpp"
 
-#include <sys/mman.h>
-
 #include <algorithm>
 #include <array>
 #include <atomic>
@@ -32,6 +30,7 @@
 #include "regbench/scenarios/io/csv_table.hpp"
 #include "regbench/scenarios/io/json_fields.hpp"
 #include "regbench/scenarios/io/recorded.hpp"
+#include "huge_pages.hpp"
 
 namespace regbench::scenarios::asterix {
 
@@ -93,65 +92,40 @@ struct Candidate {
 static_assert(sizeof(Candidate) == 104);
 static_assert(std::is_trivially_destructible_v<Candidate>);
 
-// The candidates in blocks of 8 MiB, each its own mapping: the storage grows without copying what
-// it holds, and a block whose kept candidates have all become plots goes back to the system at
-// once. A recording comes roughly in time order, and the plots are made in time order, so the
-// blocks are given back one after the other while the plots grow: the memory held beyond the
-// plots stays that of a few blocks (the blocks of a recording out of order are given back later).
+// The candidates in blocks of 8 MiB, each its own mapping of huge pages (a fault per 2 MiB while
+// it fills, huge_pages.hpp): the storage grows without copying what it holds, and a block whose
+// kept candidates have all become plots goes back to the system at once. A recording comes
+// roughly in time order, and the plots are made in time order, so the blocks are given back one
+// after the other while the plots grow: the memory held beyond the plots stays that of a few
+// blocks (the blocks of a recording out of order are given back later).
 class CandidateStore {
  public:
-  // A block's mapping: whole huge pages (2 MiB), aligned to one, so that filling it faults a page
-  // per 2 MiB rather than per 4 KiB (each fault is costly under a hypervisor), and filled: the
-  // memory held is that of the candidates.
-  static constexpr std::size_t kHuge = std::size_t{2} << 20;
-  static constexpr std::size_t kBytes = 4 * kHuge;
+  static constexpr std::size_t kBytes = 4 * huge_pages::kHuge;
   static constexpr std::size_t kBlock = kBytes / sizeof(Candidate);
   CandidateStore() = default;
   CandidateStore(const CandidateStore&) = delete;
   CandidateStore& operator=(const CandidateStore&) = delete;
-  ~CandidateStore() { clear(); }
 
   std::size_t size() const { return n_; }
   std::size_t blocks() const { return blocks_.size(); }
   static std::size_t block_of(std::size_t i) { return i / kBlock; }
-  Candidate& operator[](std::size_t i) { return blocks_[i / kBlock][i % kBlock]; }
-  const Candidate& operator[](std::size_t i) const { return blocks_[i / kBlock][i % kBlock]; }
+  Candidate& operator[](std::size_t i) { return block(i / kBlock)[i % kBlock]; }
+  const Candidate& operator[](std::size_t i) const { return block(i / kBlock)[i % kBlock]; }
   void push_back(const Candidate& c) {
-    if (n_ % kBlock == 0) {
-      Candidate* b = map_block();
-      try {
-        blocks_.push_back(b);
-      } catch (...) {
-        ::munmap(b, kBytes);
-        throw;
-      }
-    }
-    new (&blocks_.back()[n_ % kBlock]) Candidate(c);
+    if (n_ % kBlock == 0) blocks_.emplace_back(kBytes);
+    new (&block(blocks_.size() - 1)[n_ % kBlock]) Candidate(c);
     ++n_;
   }
   // Block b's storage given back (its candidates are not read again).
-  void release(std::size_t b) {
-    if (blocks_[b]) ::munmap(blocks_[b], kBytes);
-    blocks_[b] = nullptr;
-  }
+  void release(std::size_t b) { blocks_[b].release(); }
   void clear() {
-    for (std::size_t b = 0; b < blocks_.size(); ++b) release(b);
     blocks_.clear();
     n_ = 0;
   }
 
  private:
-  static Candidate* map_block() {
-    void* p = ::mmap(nullptr, kBytes + kHuge, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
-    if (p == MAP_FAILED) throw std::bad_alloc();
-    const auto at = reinterpret_cast<std::uintptr_t>(p), aligned = (at + kHuge - 1) & ~(kHuge - 1);
-    if (aligned > at) ::munmap(p, aligned - at);  // the slack before and after the aligned part
-    ::munmap(reinterpret_cast<void*>(aligned + kBytes), at + kHuge - aligned);
-    void* block = reinterpret_cast<void*>(aligned);
-    ::madvise(block, kBytes, MADV_HUGEPAGE);  // a hint
-    return static_cast<Candidate*>(block);
-  }
-  std::vector<Candidate*> blocks_;
+  Candidate* block(std::size_t b) const { return reinterpret_cast<Candidate*>(blocks_[b].data()); }
+  std::vector<huge_pages::Mapping> blocks_;
   std::size_t n_ = 0;
 };
 
@@ -393,21 +367,6 @@ void in_halves(std::size_t n, bool enough_work, const F& f) {
   side_by_side(enough_work, [&] { f(0, std::size_t{0}, n / 2); }, [&] { f(1, n / 2, n); });
 }
 
-// Asks for transparent huge pages on a large buffer about to be filled: a page fault per 4 KiB
-// costs more than writing the page. Only a hint (the aligned part of the buffer).
-void advise_huge_pages(const void* p, std::size_t bytes) {
-  constexpr std::uintptr_t kHuge = std::uintptr_t{2} << 20;
-  const auto at = reinterpret_cast<std::uintptr_t>(p);
-  const std::uintptr_t begin = (at + kHuge - 1) & ~(kHuge - 1), end = (at + bytes) & ~(kHuge - 1);
-  if (end > begin) ::madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
-}
-
-template <class T>
-void reserve_huge(std::vector<T>& v, std::size_t n) {
-  v.reserve(n);
-  advise_huge_pages(v.data(), v.capacity() * sizeof(T));
-}
-
 // The six upper-case hex digits of a Mode S address, without a formatting call per plot.
 std::string hex6(std::uint32_t a) {
   static const char* kDigits = "0123456789ABCDEF";
@@ -437,6 +396,78 @@ void locate_radar_plot(Candidate& c, const Geodetic& site, const SiteGeometry& g
     c.ecef = g.origin + g.rotation * polar_to_enu(c.range_m, c.azimuth_deg, c.elevation_deg);
   }
 }
+
+// Locates radar candidates on a thread of its own while the recording is read: the reading, the
+// decoding and the import stay on one thread, the reports in its cache (decoded on one thread and
+// imported on another, they crossed between the cores and cost more than the decoding), and the
+// geometry, which depends only on the candidate and its sensor's site, runs beside them. The
+// importer hands over runs of candidates it will not touch again before finish(), with the sensors
+// that appeared since: the thread keeps its own copy of them, as the importer's list grows.
+class BackgroundLocator {
+ public:
+  struct Sensor {
+    bool reference = false;
+    Geodetic site;
+    SiteGeometry geometry;
+  };
+  explicit BackgroundLocator(bool derive_elevation) : derive_elevation_(derive_elevation), thread_([this] { run(); }) {}
+  BackgroundLocator(const BackgroundLocator&) = delete;
+  BackgroundLocator& operator=(const BackgroundLocator&) = delete;
+  ~BackgroundLocator() { finish(); }
+
+  // c[0, n) to locate, after the work posted before; `added`: the sensors that appeared since.
+  void post(Candidate* c, std::size_t n, std::vector<Sensor> added) {
+    {
+      std::lock_guard<std::mutex> lock(m_);
+      queue_.push_back({c, n, std::move(added)});
+      posted_ += n;
+    }
+    changed_.notify_one();
+  }
+  // Waits for everything posted; returns how many candidates were (the first of the store).
+  std::size_t finish() {
+    {
+      std::lock_guard<std::mutex> lock(m_);
+      done_ = true;
+    }
+    changed_.notify_one();
+    if (thread_.joinable()) thread_.join();
+    return posted_;
+  }
+
+ private:
+  struct Work {
+    Candidate* c;
+    std::size_t n;
+    std::vector<Sensor> added;
+  };
+  void run() {
+    std::vector<Sensor> sensors;
+    for (;;) {
+      Work w;
+      {
+        std::unique_lock<std::mutex> lock(m_);
+        changed_.wait(lock, [&] { return !queue_.empty() || done_; });
+        if (queue_.empty()) return;
+        w = std::move(queue_.front());
+        queue_.pop_front();
+      }
+      std::move(w.added.begin(), w.added.end(), std::back_inserter(sensors));
+      for (std::size_t i = 0; i < w.n; ++i) {
+        Candidate& c = w.c[i];
+        const Sensor& s = sensors[static_cast<std::size_t>(c.sensor)];
+        if (!s.reference && c.has_height()) locate_radar_plot(c, s.site, s.geometry, derive_elevation_);
+      }
+    }
+  }
+  const bool derive_elevation_;
+  std::mutex m_;
+  std::condition_variable changed_;
+  std::deque<Work> queue_;
+  bool done_ = false;
+  std::size_t posted_ = 0;
+  std::thread thread_;  // last: it starts once the rest is constructed
+};
 
 }  // namespace
 
@@ -503,6 +534,12 @@ struct ReportImporter::State {
     key_of_address.emplace(address, k);
     return k;
   }
+  // With two threads, the candidates are located on the second as they come (BackgroundLocator):
+  // [0, posted) have been handed to it, and the sensors [0, sensors_posted).
+  bool locate_beside = false;  // two or more threads
+  std::unique_ptr<BackgroundLocator> locator;
+  std::size_t posted = 0, sensors_posted = 0;
+  void push(const Candidate& c);
   // Heights of flight levels, which come in quarters: computed once each.
   std::vector<double> height_of_quarter_fl;
   std::optional<double> height(double fl);
@@ -633,7 +670,7 @@ void ReportImporter::State::add_048(const Cat048Report& r) {
   // Located by finish(), on every thread, once the heights that must be borrowed are known (this
   // thread, which adds every report in file order, is the slower of the two that read).
   c.elevation_deg = std::numeric_limits<double>::quiet_NaN();
-  cands.push_back(c);
+  push(c);
 }
 
 void ReportImporter::State::add_021(const Cat021Report& r) {
@@ -676,13 +713,29 @@ void ReportImporter::State::add_021(const Cat021Report& r) {
   // Polar about the station's site; range < 0 is impossible here.
   c.range_m = -1.0;
   c.ecef = geodetic_to_ecef({(*pos)[0], (*pos)[1], *h});
+  push(c);
+}
+
+// Adds a candidate; with two threads, hands the candidates over to the locator in runs of
+// kRun, or to the end of a store block (a run is within one block: its storage does not move).
+void ReportImporter::State::push(const Candidate& c) {
   cands.push_back(c);
+  constexpr std::size_t kRun = 4096;
+  const std::size_t n = cands.size();
+  if (!locate_beside || (n - posted < kRun && n % CandidateStore::kBlock != 0)) return;
+  if (!locator) locator = std::make_unique<BackgroundLocator>(opt.derive_elevation);
+  std::vector<BackgroundLocator::Sensor> added;
+  for (; sensors_posted < sensors.size(); ++sensors_posted)
+    added.push_back({sensors[sensors_posted].reference, sensors[sensors_posted].site, geometry[sensors_posted]});
+  locator->post(&cands[posted], n - posted, std::move(added));
+  posted = n;
 }
 
 ReportImporter::ReportImporter(std::vector<RadarSite> sites, const ImportOptions& options)
     : s_(std::make_unique<State>()) {
   s_->sites = std::move(sites);
   s_->opt = options;
+  s_->locate_beside = threads_of(options) >= 2;
   for (const RadarSite& site : s_->sites) s_->site_of[{site.sac, site.sic}] = &site;
 }
 
@@ -746,10 +799,13 @@ std::pair<long, long> borrow_heights(CandidateStore& cands, std::size_t targets,
 }
 
 // Elevation (radars) or polar coordinates (ADS-B), and the ECEF position for the gate, of the
-// plots kept so far, in two halves side by side.
+// plots kept so far and not located yet, in two halves side by side. The first `ahead` candidates
+// were located while the recording was read (but those whose height was borrowed, and ADS-B's):
+// the halves split what is left.
 void locate(CandidateStore& cands, const std::vector<SensorEntry>& sensors, const std::vector<SiteGeometry>& geometry,
-            const ImportOptions& opt) {
-  in_parallel(cands.size(), split(opt, cands.size()), [&](std::size_t lo, std::size_t hi) {
+            const ImportOptions& opt, std::size_t ahead) {
+  const std::size_t n = cands.size(), mid = ahead + (n - ahead) / 2;
+  auto located = [&](std::size_t lo, std::size_t hi) {
     for (std::size_t i = lo; i < hi; ++i) {
       Candidate& c = cands[i];
       if (!c.kept()) continue;
@@ -764,7 +820,8 @@ void locate(CandidateStore& cands, const std::vector<SensorEntry>& sensors, cons
         locate_radar_plot(c, s.site, geometry[k], opt.derive_elevation);
       }
     }
-  });
+  };
+  side_by_side(split(opt, n - ahead), [&] { located(0, mid); }, [&] { located(mid, n); });
 }
 
 // The plots of [lo, hi) consistent with the plot at (t, x, y, z): closer than speed · |Δt| +
@@ -846,17 +903,16 @@ long gate_and_duplicates(CandidateStore& cands, std::size_t targets, const Impor
     next[1][k] = start[k] + n0;
     start[k + 1] = start[k] + n0 + n1;
   }
-  std::vector<std::size_t> by_target(start[targets]);
+  huge_pages::Array<std::size_t> by_target(start[targets]);
   in_halves(cands.size(), two, [&](int h, std::size_t lo, std::size_t hi) {
     std::vector<std::size_t>& at = next[h];
     for (std::size_t i = lo; i < hi; ++i)
       if (cands[i].kept()) by_target[at[static_cast<std::size_t>(cands[i].key)]++] = i;
   });
-  long rejected[2] = {0, 0};
-  in_halves(targets, two, [&](int h, std::size_t lo, std::size_t hi) {
+  auto gate_targets = [&](std::size_t lo, std::size_t hi) {
     std::vector<double> col;
     std::vector<TimeIndex> order;  // one target's (t, index), sorted: the keys beside each other
-    long& r = rejected[h];
+    long rejected = 0;
     for (std::size_t tk = lo; tk < hi; ++tk) {
       std::size_t* idx = by_target.data() + start[tk];
       const std::size_t n = start[tk + 1] - start[tk];
@@ -865,10 +921,16 @@ long gate_and_duplicates(CandidateStore& cands, std::size_t targets, const Impor
       for (std::size_t k = 0; k < n; ++k) order[k] = {cands[idx[k]].t, idx[k]};
       std::sort(order.begin(), order.end());
       for (std::size_t k = 0; k < n; ++k) idx[k] = order[k].i;
-      r += gate_target(cands, idx, n, opt, col);
+      rejected += gate_target(cands, idx, n, opt, col);
       mark_duplicates(cands, idx, n);
     }
-  });
+    return rejected;
+  };
+  // The targets split where their plots are halved: a target's cost grows with its plots.
+  const std::size_t mid = static_cast<std::size_t>(
+      std::lower_bound(start.begin(), start.end() - 1, start[targets] / 2) - start.begin());
+  long rejected[2] = {0, 0};
+  side_by_side(two, [&] { rejected[0] = gate_targets(0, mid); }, [&] { rejected[1] = gate_targets(mid, targets); });
   return rejected[0] + rejected[1];
 }
 
@@ -927,7 +989,7 @@ std::vector<TimeIndex> kept_in_time_order(const CandidateStore& cands, const Imp
   }
   first[buckets] = kept;
   std::vector<TimeIndex> keys;
-  reserve_huge(keys, kept);
+  huge_pages::reserve(keys, kept);
   keys.resize(kept);
   in_halves(n, two, [&](int h, std::size_t lo, std::size_t hi) {
     std::vector<std::size_t>& next = at[h];
@@ -1043,8 +1105,8 @@ void ReportImporter::State::make_plots(const std::vector<TimeIndex>& kept, const
   constexpr std::size_t kBatch = std::size_t{1} << 20;
   for (std::size_t from = 0; from < kept.size(); from += kBatch) {
     const std::size_t to = std::min(kept.size(), from + kBatch);
-    d.plots.resize(to);
-    out.extras.resize(to);
+    // Their storage (reserved) is first written here: the two side by side.
+    side_by_side(split(opt, to - from), [&] { d.plots.resize(to); }, [&] { out.extras.resize(to); });
     in_parallel(to - from, split(opt, to - from), [&](std::size_t lo, std::size_t hi) {
       std::size_t block = 0, run = 0;  // the run of consecutive plots from one block
       for (std::size_t j = from + lo; j < from + hi; ++j) {
@@ -1094,7 +1156,9 @@ ImportResult ReportImporter::finish(const std::vector<FileContents>& files) {
   st.distinct_adsb_ids();
   const std::size_t targets = st.names.size();
   const std::pair<long, long> heights = borrow_heights(st.cands, targets, st.opt.height_window_s);
-  locate(st.cands, st.sensors, st.geometry, st.opt);
+  const std::size_t located = st.locator ? st.locator->finish() : 0;
+  st.locator.reset();
+  locate(st.cands, st.sensors, st.geometry, st.opt, located);
   const long gate_rejected = gate_and_duplicates(st.cands, targets, st.opt);
   ImportResult out;
   out.dataset.dimension = 3;
@@ -1103,8 +1167,8 @@ ImportResult ReportImporter::finish(const std::vector<FileContents>& files) {
   const std::vector<TimeIndex> kept = kept_in_time_order(st.cands, st.opt);
   std::vector<int> target_id;
   const long multi = st.number_targets(kept, target_id, out);
-  reserve_huge(out.dataset.plots, kept.size());
-  reserve_huge(out.extras, kept.size());
+  huge_pages::reserve(out.dataset.plots, kept.size());
+  huge_pages::reserve(out.extras, kept.size());
   st.make_plots(kept, sensor_index, target_id, out);
   st.cands.clear();
   out.warnings = st.warnings(out.dataset);
@@ -1178,133 +1242,9 @@ ImportResult import_reports(const std::vector<FileContents>& files, const std::v
   return importer.finish(files);
 }
 
-namespace {
-
-// Batches of decoded blocks handed from the reading thread to the importing one. At most
-// kInFlight batches wait: when the reading runs ahead it waits, so that the memory held does not
-// grow with the file. The importer hands every batch back once imported, and the reader decodes
-// the next blocks into their storage: the reports' memory is then allocated once and reused on
-// one thread (freed on the importing thread, it went back to the reader's arena, which shrank and
-// grew again by system calls and page faults, batch after batch).
-class BlockQueue {
- public:
-  static constexpr std::size_t kInFlight = 4;
-  // The reader's side: false once the importer has given up (the reader then stops).
-  // The batches imported since are appended to `spent`.
-  bool push(std::vector<DecodedBlock>&& batch, std::vector<DecodedBlock>& spent) {
-    std::unique_lock<std::mutex> lock(m_);
-    room_.wait(lock, [&] { return q_.size() < kInFlight || cancelled_; });
-    if (cancelled_) return false;
-    q_.push_back(std::move(batch));
-    for (std::vector<DecodedBlock>& b : spent_) std::move(b.begin(), b.end(), std::back_inserter(spent));
-    spent_.clear();
-    ready_.notify_one();
-    return true;
-  }
-  // The reader's end, with what stopped it (null: the end of the files).
-  void close(std::exception_ptr error) {
-    std::lock_guard<std::mutex> lock(m_);
-    closed_ = true;
-    error_ = std::move(error);
-    ready_.notify_one();
-  }
-  // The importer's side: false when every batch has been taken and the reader has ended.
-  bool pop(std::vector<DecodedBlock>& batch) {
-    std::unique_lock<std::mutex> lock(m_);
-    ready_.wait(lock, [&] { return !q_.empty() || closed_; });
-    if (q_.empty()) return false;
-    batch = std::move(q_.front());
-    q_.pop_front();
-    room_.notify_one();
-    return true;
-  }
-  // The importer's side: a batch imported, for the reader to free.
-  void give_back(std::vector<DecodedBlock>&& batch) {
-    std::lock_guard<std::mutex> lock(m_);
-    spent_.push_back(std::move(batch));
-  }
-  void cancel() {
-    std::lock_guard<std::mutex> lock(m_);
-    cancelled_ = true;
-    room_.notify_one();
-  }
-  std::exception_ptr error() const { return error_; }  // after the reader has ended
-
- private:
-  std::mutex m_;
-  std::condition_variable ready_, room_;
-  std::deque<std::vector<DecodedBlock>> q_;
-  std::vector<std::vector<DecodedBlock>> spent_;
-  bool closed_ = false, cancelled_ = false;
-  std::exception_ptr error_;
-};
-
-struct Cancelled {};
-
-// The reading thread: every file's blocks, in file order, in batches of about kBatchBytes of the
-// recording (decoded, a report takes some 17 times its octets: the batches in flight stay a few MB).
-void read_into(const std::vector<std::string>& paths, const ReadOptions& read, BlockQueue& queue,
-               std::vector<FileContents>& files) {
-  constexpr std::size_t kBatchBytes = std::size_t{1} << 16;
-  std::vector<DecodedBlock> batch, spent;  // spent: blocks imported, whose storage is decoded into
-  std::size_t bytes = 0;
-  auto flush = [&] {
-    if (!batch.empty() && !queue.push(std::move(batch), spent)) throw Cancelled{};
-    batch = {};
-    bytes = 0;
-  };
-  try {
-    for (const std::string& path : paths) {
-      files.push_back(stream_asterix_file(path, read, [&](DecodedBlock& b) {
-        bytes += b.length;
-        batch.push_back(std::move(b));
-        if (!spent.empty()) {
-          b = std::move(spent.back());
-          spent.pop_back();
-        }
-        if (bytes >= kBatchBytes) flush();
-      }));
-      flush();
-    }
-    queue.close(nullptr);
-  } catch (const Cancelled&) {
-    queue.close(nullptr);
-  } catch (...) {
-    queue.close(std::current_exception());
-  }
-}
-
-// Reading and decoding on a second thread while this one imports: the blocks reach the importer
-// in file order, as without it; the reader's error (the first problem in file order) is thrown
-// once the blocks before it are imported.
-std::vector<FileContents> read_beside(const std::vector<std::string>& paths, const ReadOptions& read,
-                                      ReportImporter& importer) {
-  BlockQueue queue;
-  std::vector<FileContents> files;
-  std::thread reader([&] { read_into(paths, read, queue, files); });
-  try {
-    std::vector<DecodedBlock> batch;
-    while (queue.pop(batch)) {
-      for (DecodedBlock& b : batch) importer.add(b);
-      queue.give_back(std::move(batch));
-      batch = {};
-    }
-  } catch (...) {
-    queue.cancel();
-    reader.join();
-    throw;
-  }
-  reader.join();
-  if (queue.error()) std::rethrow_exception(queue.error());
-  return files;
-}
-
-}  // namespace
-
 ImportResult import_asterix_files(const std::vector<std::string>& paths, const std::vector<RadarSite>& sites,
                                   const ReadOptions& read, const ImportOptions& options) {
   ReportImporter importer(sites, options);
-  if (threads_of(options) >= 2) return importer.finish(read_beside(paths, read, importer));
   std::vector<FileContents> files;
   for (const std::string& path : paths)
     files.push_back(stream_asterix_file(path, read, [&](const DecodedBlock& b) { importer.add(b); }));
@@ -1420,10 +1360,11 @@ class PlotRows {
   std::size_t size() const { return r_.dataset.plots.size(); }
   std::size_t max_row() const { return max_row_; }
 
-  // Rows [lo, hi) written at the start of buf, grown when it has not room for them (a buffer
-  // reused batch after batch is then not cleared each time); returns their length.
-  std::size_t write(std::string& buf, std::size_t lo, std::size_t hi, RepeatedNumbers& heights) const {
-    if (buf.size() < (hi - lo) * max_row_) buf.resize((hi - lo) * max_row_);
+  // Rows [lo, hi) written at the start of buf, replaced by a larger one when it has not room for
+  // them (a buffer reused batch after batch is neither cleared nor faulted again); returns their
+  // length.
+  std::size_t write(huge_pages::Mapping& buf, std::size_t lo, std::size_t hi, RepeatedNumbers& heights) const {
+    if (buf.bytes() < (hi - lo) * max_row_) buf = huge_pages::Mapping((hi - lo) * max_row_);
     char* p = buf.data();
     for (std::size_t i = lo; i < hi; ++i) p = write(p, i, heights);
     return static_cast<std::size_t>(p - buf.data());
@@ -1465,28 +1406,31 @@ constexpr std::size_t kRowsBuffer = std::size_t{1} << 20;
 // PLOTS.csv produced a buffer at a time as it is read.
 class PlotsCsvBuf : public std::streambuf {
  public:
-  explicit PlotsCsvBuf(const ImportResult& r) : rows_(r) { buf_ = kPlotsHeader; }
+  explicit PlotsCsvBuf(const ImportResult& r) : rows_(r), header_(kPlotsHeader) {}
 
  protected:
   int_type underflow() override {
     if (gptr() != nullptr && gptr() < egptr()) return traits_type::to_int_type(*gptr());
-    std::size_t len = buf_.size();  // the header, first
+    char* text = header_.data();  // the header, first
+    std::size_t len = header_.size();
     if (started_) {
       const std::size_t n = std::max<std::size_t>(1, kRowsBuffer / 16 / rows_.max_row());
       const std::size_t hi = std::min(rows_.size(), next_ + n);
       len = rows_.write(buf_, next_, hi, heights_);
+      text = buf_.data();
       next_ = hi;
     }
     started_ = true;
     if (len == 0) return traits_type::eof();
-    setg(buf_.data(), buf_.data(), buf_.data() + len);
+    setg(text, text, text + len);
     return traits_type::to_int_type(*gptr());
   }
 
  private:
   PlotRows rows_;
   RepeatedNumbers heights_;
-  std::string buf_;
+  std::string header_;
+  huge_pages::Mapping buf_;
   std::size_t next_ = 0;
   bool started_ = false;
 };
@@ -1511,7 +1455,7 @@ void write_rows(const PlotRows& rows, std::ostream& out, bool two_threads) {
   constexpr std::size_t kBatch = 16384, kSlots = 4;
   const std::size_t batches = (rows.size() + kBatch - 1) / kBatch;
   struct Slot {
-    std::string text;  // its first `used` characters
+    huge_pages::Mapping text;  // its first `used` characters
     std::size_t used = 0;
     bool ready = false;
   };

@@ -86,9 +86,9 @@ struct ImportOptions {
   double gate_speed_mps = 400.0;
   double gate_distance_m = 3000.0;
   double gate_window_s = 60.0;
-  // Threads for the import (0: the machine's cores). With two or more, the files are read and
-  // decoded on a thread of their own while the reports are imported, and finish() runs its passes
-  // in two halves side by side; the result is the same.
+  // Threads for the import (0: the machine's cores). With two or more, the plots' geometry is
+  // computed on a second thread while the reports are read, decoded and imported on the first,
+  // and finish() runs its passes in two halves side by side; the result is the same.
   unsigned threads = 0;
 };
 
@@ -125,10 +125,9 @@ class ReportImporter {
 // The blocks of files already decoded.
 ImportResult import_reports(const std::vector<FileContents>& files, const std::vector<RadarSite>& sites,
                             const ImportOptions& options);
-// The recordings read in chunks and imported block by block: what `regbench import asterix`
-// writes and `regbench solve --asterix` solves. With two or more threads the reading and decoding
-// run on a thread of their own, a few batches of blocks ahead of the import at most; the blocks
-// are imported in file order, and the first problem in file order is the error, as on one thread.
+// The recordings read in chunks and imported block by block, in file order (the first problem in
+// file order is the error): what `regbench import asterix` writes and `regbench solve --asterix`
+// solves.
 ImportResult import_asterix_files(const std::vector<std::string>& paths, const std::vector<RadarSite>& sites,
                                   const ReadOptions& read, const ImportOptions& options);
 
