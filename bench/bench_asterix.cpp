@@ -6,8 +6,9 @@
 //   BM_Import   reader, decoder, import (heights, elevations, gate, duplicates) and PLOTS.csv
 //               formatted (into a stream that only counts), one thread, from memory;
 //   BM_ImportFile  what `regbench import asterix --threads T` does but the writing: the recording
-//               read from a file (in the page cache) by import_asterix_files, decoded on a thread
-//               of its own when T >= 2 while the reports are imported, and PLOTS.csv formatted.
+//               read from a file (in the page cache) by import_asterix_files (with T >= 2 the
+//               plots located on a second thread while the reports are imported), and PLOTS.csv
+//               formatted.
 // Counters: file_MB (the recording), plots (kept), MB (the recording's MB per second of real time),
 // bytes_per_second.
 //
