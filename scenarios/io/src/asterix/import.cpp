@@ -413,7 +413,7 @@ class BackgroundLocator {
   explicit BackgroundLocator(bool derive_elevation) : derive_elevation_(derive_elevation), thread_([this] { run(); }) {}
   BackgroundLocator(const BackgroundLocator&) = delete;
   BackgroundLocator& operator=(const BackgroundLocator&) = delete;
-  ~BackgroundLocator() { finish(); }
+  ~BackgroundLocator() { stop(); }
 
   // c[0, n) to locate, after the work posted before; `added`: the sensors that appeared since.
   void post(Candidate* c, std::size_t n, std::vector<Sensor> added) {
@@ -424,11 +424,15 @@ class BackgroundLocator {
     }
     changed_.notify_one();
   }
-  // Waits for everything posted; returns how many candidates were (the first of the store).
-  std::size_t finish() {
+  // Stops once the run in hand is located; returns how many candidates, from the first, are
+  // located. The runs not begun are left to the caller (finish() locates them on two threads
+  // rather than wait for this one).
+  std::size_t stop() {
     {
       std::lock_guard<std::mutex> lock(m_);
       done_ = true;
+      for (const Work& w : queue_) posted_ -= w.n;
+      queue_.clear();
     }
     changed_.notify_one();
     if (thread_.joinable()) thread_.join();
@@ -1156,7 +1160,7 @@ ImportResult ReportImporter::finish(const std::vector<FileContents>& files) {
   st.distinct_adsb_ids();
   const std::size_t targets = st.names.size();
   const std::pair<long, long> heights = borrow_heights(st.cands, targets, st.opt.height_window_s);
-  const std::size_t located = st.locator ? st.locator->finish() : 0;
+  const std::size_t located = st.locator ? st.locator->stop() : 0;
   st.locator.reset();
   locate(st.cands, st.sensors, st.geometry, st.opt, located);
   const long gate_rejected = gate_and_duplicates(st.cands, targets, st.opt);
