@@ -50,6 +50,13 @@ std::string text_table(const std::vector<std::vector<std::string>>& rows);
 std::string short_number(const nlohmann::json& v, int digits = 3);
 int default_threads();
 
+// Keeps freed memory in the process for reuse, for a command line that allocates and frees
+// arrays of the data's size pass after pass: under a hypervisor every page the system hands out
+// afresh costs a fault of several microseconds, more than writing it. Blocks of 64 MiB and more
+// are still mapped on their own (and given back when freed); the heap is given back beyond 512
+// MiB free at its top. For the executables' main() only (not a library's: it sets the process's
+// allocator).
+void keep_freed_memory_for_reuse();
 // SIGINT and SIGTERM: remove the temporary files of outputs not yet complete, print what was kept
 // and how to go on (the note a command set), exit with 130. Until a command sets a note, the note
 // says that nothing was written.

@@ -61,6 +61,7 @@ void quiet_libraries(bool verbose) {
 int main(int argc, char** argv) {
   using namespace regbench::cli;
   quiet_libraries(take_verbose(argc, argv));
+  keep_freed_memory_for_reuse();
   install_interrupt_handler();
   if (argc < 2) {
     print_usage(std::cerr);

@@ -26,6 +26,7 @@
 #include "regbench/core/plausible.hpp"
 #include "regbench/scenarios/io/input_files.hpp"
 #include "regbench/scenarios/io/recorded.hpp"
+#include "huge_pages.hpp"
 
 namespace regbench::scenarios {
 
@@ -117,6 +118,16 @@ class MappedFile {
 
   std::string_view text() const { return {data_, size_}; }
 
+  // The pages of `part` (of text()) mapped at once, before they are read: one system call instead
+  // of a page fault per few pages (each costly under a hypervisor). Only a hint.
+  void populate(std::string_view part) const {
+#ifdef MADV_POPULATE_READ
+    const std::size_t page = static_cast<std::size_t>(::sysconf(_SC_PAGESIZE));
+    const auto begin = reinterpret_cast<std::uintptr_t>(part.data()) / page * page;
+    ::madvise(reinterpret_cast<void*>(begin), reinterpret_cast<std::uintptr_t>(part.data()) + part.size() - begin,
+              MADV_POPULATE_READ);
+#endif
+  }
   // The whole pages inside `done` (a part of text()) are dropped from memory.
   void release(std::string_view done) const {
     const std::size_t page = static_cast<std::size_t>(::sysconf(_SC_PAGESIZE));
@@ -187,6 +198,7 @@ class BlockReader {
     }
     const std::string_view block = text.substr(pos_, length);
     pos_ += length;
+    mapped_->populate(block);
     return block;
   }
 
@@ -343,10 +355,10 @@ struct Rows {
   std::vector<std::string> spellings;      // distinct target ids, by first appearance
   std::size_t size() const { return plots.size(); }
   void reserve(std::size_t n, bool with_kinematics) {
-    plots.reserve(n);
-    lines.reserve(n);
-    drop.reserve(n);
-    if (with_kinematics) kinematics.reserve(n);
+    huge_pages::reserve(plots, n);
+    huge_pages::reserve(lines, n);
+    huge_pages::reserve(drop, n);
+    if (with_kinematics) huge_pages::reserve(kinematics, n);
   }
 };
 
@@ -703,10 +715,14 @@ void concatenate_pieces(std::vector<Piece>& pieces, bool kinematics, EvaluationP
   std::vector<std::size_t> first(pieces.size() + 1, 0);
   for (std::size_t k = 0; k < pieces.size(); ++k) first[k + 1] = first[k] + pieces[k].rows.size();
   const std::size_t n = first.back();
-  rows.plots.resize(n);
-  rows.lines.resize(n);
-  rows.drop.resize(n);
-  if (kinematics) rows.kinematics.resize(n);
+  rows.reserve(n, kinematics);
+  // Each array first written on its own thread (the writing faults its pages in).
+  pool.run(4, [&](int k) {
+    if (k == 0) rows.plots.resize(n);
+    if (k == 1) rows.lines.resize(n);
+    if (k == 2) rows.drop.resize(n);
+    if (k == 3 && kinematics) rows.kinematics.resize(n);
+  });
   pool.run(static_cast<int>(pieces.size()), [&](int k) {
     Piece& piece = pieces[static_cast<std::size_t>(k)];
     const std::size_t at = first[static_cast<std::size_t>(k)];

@@ -30,7 +30,7 @@
 #include "regbench/scenarios/io/csv_table.hpp"
 #include "regbench/scenarios/io/json_fields.hpp"
 #include "regbench/scenarios/io/recorded.hpp"
-#include "huge_pages.hpp"
+#include "../huge_pages.hpp"
 
 namespace regbench::scenarios::asterix {
 

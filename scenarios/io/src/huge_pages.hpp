@@ -1,7 +1,7 @@
 #pragma once
-// Memory for the import's large buffers in transparent huge pages (2 MiB). Under a hypervisor a
+// Memory for the readers' large buffers (the ASTERIX import, PLOTS.csv) in transparent huge pages (2 MiB). Under a hypervisor a
 // page fault is costly: filling a buffer of 4 KiB pages faults once per page, and the faults cost
-// more than writing the bytes. A huge page faults once per 2 MiB. Internal to the import.
+// more than writing the bytes. A huge page faults once per 2 MiB. Internal to scenarios/io.
 #include <sys/mman.h>
 
 #include <cstddef>
@@ -10,7 +10,7 @@
 #include <utility>
 #include <vector>
 
-namespace regbench::scenarios::asterix::huge_pages {
+namespace regbench::scenarios::huge_pages {
 
 constexpr std::size_t kHuge = std::size_t{2} << 20;
 
@@ -21,12 +21,23 @@ inline void advise(const void* p, std::size_t bytes) {
   if (end > begin) ::madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
 }
 
-// v.reserve(n) with its storage advised (the vector's storage is not aligned: its first and last
-// partial huge pages stay small ones).
+// The pages of [p, p + bytes) faulted in at once, as for writing, by one system call rather than a
+// fault each (a hint: nothing where the system cannot). What they hold does not change.
+inline void populate(const void* p, std::size_t bytes) {
+#ifdef MADV_POPULATE_WRITE
+  const std::uintptr_t page = 4096, at = reinterpret_cast<std::uintptr_t>(p) & ~(page - 1);
+  const std::uintptr_t end = (reinterpret_cast<std::uintptr_t>(p) + bytes + page - 1) & ~(page - 1);
+  if (bytes > 0) ::madvise(reinterpret_cast<void*>(at), end - at, MADV_POPULATE_WRITE);
+#endif
+}
+
+// v.reserve(n) with its storage advised and faulted in at once (the vector's storage is not
+// aligned: its first and last partial huge pages are small ones, populated by one call too).
 template <class T>
 void reserve(std::vector<T>& v, std::size_t n) {
   v.reserve(n);
   advise(v.data(), v.capacity() * sizeof(T));
+  populate(v.data(), v.capacity() * sizeof(T));
 }
 
 // An anonymous mapping of whole huge pages, aligned to one, not initialised (the system gives
@@ -71,7 +82,7 @@ class Mapping {
   std::size_t bytes_ = 0;
 };
 
-// n values of a trivially copyable T in a Mapping, not initialised: for the import's index arrays,
+// n values of a trivially copyable T in a Mapping, not initialised: for index arrays,
 // which are written before they are read.
 template <class T>
 class Array {
@@ -87,4 +98,4 @@ class Array {
   std::size_t n_ = 0;
 };
 
-}  // namespace regbench::scenarios::asterix::huge_pages
+}  // namespace regbench::scenarios::huge_pages
