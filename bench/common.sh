@@ -20,3 +20,13 @@ out_and_trials() {
     esac
   done
 }
+
+# How this script's processes were scheduled, for the figures' notes: under SCHED_FIFO
+# (`chrt -f 10 bash bench/X.sh`) other work on a shared machine does not take the cores from them.
+scheduling_note() {
+  if chrt -p $$ 2>/dev/null | grep -q SCHED_FIFO; then
+    echo "run under SCHED_FIFO (chrt -f): other work on the machine did not take the cores"
+  else
+    echo "normal scheduling: other work on the machine shares the cores"
+  fi
+}

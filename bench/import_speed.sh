@@ -98,7 +98,7 @@ done
   echo "# ASTERIX import: speed and memory"
   echo
   echo "Written by \`bash bench/import_speed.sh\` ($(date -u +%Y-%m-%d), $(nproc) cores, load average" \
-    "$load_before when it started, $(cut -d' ' -f1-3 /proc/loadavg) when it ended: other work shares the cores). Each import is its own process" \
+    "$load_before when it started, $(cut -d' ' -f1-3 /proc/loadavg) when it ended; $(scheduling_note)). Each import is its own process" \
     "(\`regbench import asterix FILE --sites SITES.json --out DIR\`, writing SENSORS.json, PLOTS.csv" \
     "and IMPORT.json), timed by GNU time; wall and CPU seconds are medians of the runs, peak the largest RSS." \
     "$([[ -n $baseline ]] && echo "The baseline is the build given as --baseline ($baseline).")"

@@ -32,7 +32,7 @@ for r in $(seq 1 "$repeats"); do
   echo "$r,scipy,$w,$(awk -v u="$u" -v s="$s" 'BEGIN { print u + s }'),$m" >>"$scratch/peer.csv"
 done
 cp "$scratch/peer.csv" "$out/peer.csv"
-"$py" - "$scratch/peer.csv" "$scratch/regbench.json" "$scratch/peer.json" "$scratch/data/TRUTH.json" "$plots" \
+"$py" - "$scratch/peer.csv" "$scratch/regbench.json" "$scratch/peer.json" "$scratch/data/TRUTH.json" "$plots" "$(scheduling_note)" \
   >"$out/peer.md" <<'PY'
 import json, sys
 import pandas as pd
@@ -43,7 +43,7 @@ med = t.groupby("tool")[["wall_s", "cpu_s", "peak_kb"]].median()
 print(f"# regbench solve against a scipy sparse raw-plot ML\n")
 print(f"Data: `bench/scenarios/straight-network.json`, {plots:,} plots (eight radars, 200 straight flights, "
       f"one hour, flat frame). Each tool is a separate process (reading the files included); medians of "
-      f"{t['run'].nunique()} runs in one session (`bash bench/peer_compare.sh`).\n")
+      f"{t['run'].nunique()} runs in one session (`bash bench/peer_compare.sh`; {sys.argv[6]}).\n")
 print("| tool | wall (s) | CPU (s) | peak (MB) |\n|---|---:|---:|---:|")
 for tool in ["regbench", "scipy"]:
     r = med.loc[tool]
