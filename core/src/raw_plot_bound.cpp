@@ -484,174 +484,223 @@ const SelectionPasses::Entry* recorded_pass(const std::vector<SelectionPasses::E
   return nullptr;
 }
 
-SelectedModel select_model(const Problem& problem, const Biases& at, const ModelSelection& selection, double z,
-                           const CorrectedTrack& ct, const std::vector<int>& plots, const TargetTrajectory* current,
-                           const std::vector<SelectionPasses::Entry>* recorded) {
-  std::vector<SelectionPasses::Entry> passes;
-  const int dim = problem.dimension();
-  const auto [lo, hi] = std::minmax_element(ct.times.begin(), ct.times.end());
-  const double densest = choose_knot_spacing(ct.times_by_sensor, KnotRule{selection.densest_plots_per_interval});
-  const int max_intervals = std::max(1, static_cast<int>(std::floor((*hi - *lo) / densest + 1e-9)));
-  std::vector<TrajectoryModel> candidates = {TrajectoryModel::constant_velocity(dim, *lo)};
-  for (int L = 1; L <= max_intervals; L *= 2)
-    candidates.push_back(TrajectoryModel::cubic_spline(dim, *lo, *hi, (*hi - *lo) / L));
-  const std::size_t n = candidates.size();
-  // Per candidate c: its fit and residual χ² (−1: not yet known); gain[c] (−1: not yet known), the
-  // decrease of χ² that one Gauss–Newton step of c + 1 from c's fit embedded exactly in it predicts
-  // (the likelihood-ratio gain to first order); one_step[c + 1], the point that step reaches and
-  // the χ² it predicts there, where the walk takes c + 1's fit from.
-  std::vector<TargetTrajectory> fit(n);
-  std::vector<double> chi2(n, -1.0), gain(n, -1.0), predicted_chi2(n, -1.0);
-  std::vector<std::vector<double>> one_step(n);
-  std::vector<int> rows(n, 0);
-  // The corrected positions, for a linear fit: most candidates start from an embedding instead.
-  std::vector<Vec3> corrected;
-  auto points = [&]() -> const std::vector<Vec3>& {
-    if (corrected.empty()) {
-      CorrectedTrack full;
-      correct_track(problem, at, plots, true, full);
-      corrected = std::move(full.points);
+// The walk over one target's candidate models, sparsest first (select_model): each candidate's
+// fit is memoised, and most are reached by one Gauss–Newton step from the previous fit's exact
+// embedding rather than fitted to convergence.
+class ModelWalk {
+ public:
+  ModelWalk(const Problem& problem, const Biases& at, const ModelSelection& selection, double z,
+            const CorrectedTrack& ct, const std::vector<int>& plots, const TargetTrajectory* current,
+            const std::vector<SelectionPasses::Entry>* recorded)
+      : problem_(problem), at_(at), selection_(selection), z_(z), ct_(ct), plots_(plots), current_(current),
+        recorded_(recorded) {
+    const int dim = problem.dimension();
+    const auto [lo, hi] = std::minmax_element(ct.times.begin(), ct.times.end());
+    const double densest = choose_knot_spacing(ct.times_by_sensor, KnotRule{selection.densest_plots_per_interval});
+    const int max_intervals = std::max(1, static_cast<int>(std::floor((*hi - *lo) / densest + 1e-9)));
+    candidates_ = {TrajectoryModel::constant_velocity(dim, *lo)};
+    for (int L = 1; L <= max_intervals; L *= 2)
+      candidates_.push_back(TrajectoryModel::cubic_spline(dim, *lo, *hi, (*hi - *lo) / L));
+    const std::size_t n = candidates_.size();
+    fit_.resize(n);
+    chi2_.assign(n, -1.0);
+    gain_.assign(n, -1.0);
+    predicted_chi2_.assign(n, -1.0);
+    one_step_.resize(n);
+    rows_.assign(n, 0);
+  }
+
+  SelectedModel select() {
+    const std::size_t n = candidates_.size();
+    std::size_t chosen = n - 1;
+    bool decided = false;
+    // The cheap test: when the current trajectory is a CV answer at `at` (the estimator's own), one
+    // linearisation of the 1-interval spline at its exact embedding gives the CV χ² and the gain; a
+    // clear accept (gain ≤ 0.9 × the threshold) settles it in one pass.
+    if (current_ && current_->model.kind == TrajectoryKind::kConstantVelocity && n > 1) {
+      fit_[0] = start_of(0);
+      chi2_[0] = -1.0;
+      visit(0);
+      if (gain_[0] >= 0.0 && !rejected(0) && clear_accept(0)) {
+        chosen = 0;
+        decided = true;
+      }
     }
-    return corrected;
-  };
-  auto start_of = [&](std::size_t c) {
+    bool accepted = decided && chosen == 0;
+    // The walk: one pass per candidate (visit), each candidate's fit the one Gauss–Newton step from
+    // the previous fit's embedding, its χ² measured by the next pass.
+    for (std::size_t c = decided ? n : first_to_visit(); c + 1 < n; ++c) {
+      visit(c);
+      if (rejected(c)) continue;
+      accepted = true;
+      if (gain_[c] >= 0.0 && clear_accept(c)) {
+        chosen = c;
+        break;
+      }
+      if (c + 2 < n) visit(c + 1);
+      const double x2_next = c + 2 < n ? chi2_[c + 1] : fitted(c + 1);
+      if (chi2_[c] - x2_next <= lr_threshold(c)) {  // the denser model explains nothing more
+        chosen = c;
+        break;
+      }
+    }
+    fitted(chosen);
+    if (!accepted && !rejected(chosen)) accepted = true;
+    return {std::move(fit_[chosen]), accepted, words(chosen), std::move(passes_)};
+  }
+
+ private:
+  // Where the current trajectory is one of the splines (the estimator's own choice), the walk can
+  // start there: when the next sparser candidate's χ² is above the sparsest's threshold, every
+  // sparser candidate is rejected (nested fits), and the walk would only have fitted them.
+  std::size_t first_to_visit() {
+    if (!current_ || current_->model.kind != TrajectoryKind::kCubicSpline) return 0;
+    for (std::size_t c = 2; c < candidates_.size(); ++c) {
+      if (candidates_[c].num_parameters() != current_->model.num_parameters()) continue;
+      const double sparser = fitted(c - 1);  // before the threshold, which needs its rows
+      return sparser > sparsest_threshold() ? c : 0;
+    }
+    return 0;
+  }
+
+  // The corrected positions, for a linear fit: most candidates start from an embedding instead.
+  const std::vector<Vec3>& points() {
+    if (corrected_.empty()) {
+      CorrectedTrack full;
+      correct_track(problem_, at_, plots_, true, full);
+      corrected_ = std::move(full.points);
+    }
+    return corrected_;
+  }
+
+  TargetTrajectory start_of(std::size_t c) {
     TargetTrajectory t;
-    t.target = ct.target;
-    t.model = candidates[c];
-    t.params = one_step[c];
-    if (t.params.empty() && current && current->model.kind == t.model.kind &&
-        current->model.num_parameters() == t.model.num_parameters())
-      t.params = embed_trajectory(current->model, current->params, t.model);
-    if (t.params.empty() && c > 0 && chi2[c - 1] >= 0.0)
-      t.params = embed_trajectory(fit[c - 1].model, fit[c - 1].params, t.model);
-    if (t.params.empty()) t.params = fit_trajectory(t.model, ct.times, points());
+    t.target = ct_.target;
+    t.model = candidates_[c];
+    t.params = one_step_[c];
+    if (t.params.empty() && current_ && current_->model.kind == t.model.kind &&
+        current_->model.num_parameters() == t.model.num_parameters())
+      t.params = embed_trajectory(current_->model, current_->params, t.model);
+    if (t.params.empty() && c > 0 && chi2_[c - 1] >= 0.0)
+      t.params = embed_trajectory(fit_[c - 1].model, fit_[c - 1].params, t.model);
+    if (t.params.empty()) t.params = fit_trajectory(t.model, ct_.times, points());
     return t;
-  };
+  }
+
   // Fits candidate c (memoised) by Gauss–Newton to convergence: the trajectory and its residual χ²
   // with the biases held at `at`.
-  auto fitted = [&](std::size_t c) {
-    if (chi2[c] < 0.0) {
-      fit[c] = start_of(c);
-      chi2[c] = refine_trajectory(problem, at, fit[c], plots, &rows[c], 8);
+  double fitted(std::size_t c) {
+    if (chi2_[c] < 0.0) {
+      fit_[c] = start_of(c);
+      chi2_[c] = refine_trajectory(problem_, at_, fit_[c], plots_, &rows_[c], 8);
     }
-    return chi2[c];
-  };
-  auto rejected = [&](std::size_t c, double x2, int rows_c) {
-    return x2 > chi_square_quantile_wilson_hilferty(z, rows_c - candidates[c].num_parameters());
-  };
+    return chi2_[c];
+  }
+
+  bool rejected(std::size_t c) const {
+    return chi2_[c] > chi_square_quantile_wilson_hilferty(z_, rows_[c] - candidates_[c].num_parameters());
+  }
   // The largest χ² threshold, the sparsest candidate's: every candidate has the same residual rows
   // (those of the target's plots), known once any candidate was fitted.
-  auto sparsest_threshold = [&] {
-    const int r = *std::max_element(rows.begin(), rows.end());
-    return chi_square_quantile_wilson_hilferty(z, r - candidates[0].num_parameters());
-  };
-  auto lr_threshold = [&](std::size_t c) {
+  double sparsest_threshold() const {
+    const int r = *std::max_element(rows_.begin(), rows_.end());
+    return chi_square_quantile_wilson_hilferty(z_, r - candidates_[0].num_parameters());
+  }
+  double lr_threshold(std::size_t c) const {
     return chi_square_quantile_wilson_hilferty(
-        z, candidates[c + 1].num_parameters() - candidates[c].num_parameters());
-  };
+        z_, candidates_[c + 1].num_parameters() - candidates_[c].num_parameters());
+  }
+  bool clear_accept(std::size_t c) const { return gain_[c] <= 0.9 * lr_threshold(c); }
+
   // One Gauss–Newton pass of candidate c + 1 at the trajectory `from` (a fit of c) embedded in it:
   // the residuals are c's (the embedding is exact), so the pass gives c's χ² at `from`, and its
   // step the first-order gain of c + 1 (gᵀA⁻¹g, exact for a model linear in the trajectory; the
   // plots' curvature over a step of metres is ~1e-4 of it).
-  auto pass_at_embedding = [&](const TargetTrajectory& from, std::size_t c) {
+  std::optional<std::pair<GaussNewtonPass, std::vector<double>>> pass_at_embedding(const TargetTrajectory& from,
+                                                                                   std::size_t c) {
     TargetTrajectory next;
-    next.target = ct.target;
-    next.model = candidates[c + 1];
+    next.target = ct_.target;
+    next.model = candidates_[c + 1];
     next.params = embed_trajectory(from.model, from.params, next.model);
     std::optional<std::pair<GaussNewtonPass, std::vector<double>>> out;
     if (next.params.empty()) return out;
-    if (const SelectionPasses::Entry* e = recorded_pass(recorded, from, next.model)) {
+    if (const SelectionPasses::Entry* e = recorded_pass(recorded_, from, next.model)) {
       out.emplace(GaussNewtonPass{e->chi2, e->rows, e->step, e->predicted_decrease}, std::move(next.params));
     } else {
-      out.emplace(gauss_newton_pass(problem, at, next, plots), std::move(next.params));
+      out.emplace(gauss_newton_pass(problem_, at_, next, plots_), std::move(next.params));
     }
-    if (selection.record) {
+    if (selection_.record) {
       const GaussNewtonPass& p = out->first;
-      passes.push_back({from.model, next.model, from.params, p.chi2, p.rows, p.predicted_decrease, p.step});
+      passes_.push_back({from.model, next.model, from.params, p.chi2, p.rows, p.predicted_decrease, p.step});
     }
     return out;
-  };
-  auto clear_accept = [&](double predicted_gain, std::size_t c) { return predicted_gain <= 0.9 * lr_threshold(c); };
+  }
+
   // The walk's step (c < n − 1): candidate c's fit (from the walk's one step when it has one, and
   // refined to convergence when the step's prediction of its χ² was off) and the pass at its
   // embedding in c + 1, which gives c's χ², its gain and c + 1's one-step point.
-  auto visit = [&](std::size_t c) {
-    if (gain[c] >= 0.0) return;
-    if (fit[c].params.empty()) {
-      if (one_step[c].empty()) fitted(c);
-      else fit[c] = start_of(c);
+  void visit(std::size_t c) {
+    if (gain_[c] >= 0.0) return;
+    if (fit_[c].params.empty()) {
+      if (one_step_[c].empty()) fitted(c);
+      else fit_[c] = start_of(c);
     }
-    auto pass = pass_at_embedding(fit[c], c);
+    auto pass = pass_at_embedding(fit_[c], c);
     if (!pass) return (void)fitted(c);
     // A step whose χ² the linear model did not predict (a strongly nonlinear start) is refined.
-    if (!one_step[c].empty() && chi2[c] < 0.0 &&
-        pass->first.chi2 > predicted_chi2[c] + std::max(1e-2, 1e-3 * std::abs(predicted_chi2[c]))) {
-      chi2[c] = refine_trajectory(problem, at, fit[c], plots, &rows[c], 8);
-      pass = pass_at_embedding(fit[c], c);
+    if (!one_step_[c].empty() && chi2_[c] < 0.0 &&
+        pass->first.chi2 > predicted_chi2_[c] + std::max(1e-2, 1e-3 * std::abs(predicted_chi2_[c]))) {
+      chi2_[c] = refine_trajectory(problem_, at_, fit_[c], plots_, &rows_[c], 8);
+      pass = pass_at_embedding(fit_[c], c);
       if (!pass) return;
     }
     const GaussNewtonPass& p = pass->first;
-    chi2[c] = p.chi2;
-    rows[c] = p.rows;
-    gain[c] = std::max(0.0, p.predicted_decrease);
-    one_step[c + 1] = std::move(pass->second);
-    for (std::size_t k = 0; k < one_step[c + 1].size(); ++k) one_step[c + 1][k] += p.step[static_cast<Eigen::Index>(k)];
-    predicted_chi2[c + 1] = p.chi2 - p.predicted_decrease;
-  };
-  std::size_t chosen = n - 1;
-  bool decided = false;
-  // The cheap test: when the current trajectory is a CV answer at `at` (the estimator's own), one
-  // linearisation of the 1-interval spline at its exact embedding gives the CV χ² and the gain; a
-  // clear accept (gain ≤ 0.9 × the threshold) settles it in one pass.
-  if (current && current->model.kind == TrajectoryKind::kConstantVelocity && n > 1) {
-    fit[0] = start_of(0);
-    chi2[0] = -1.0;
-    visit(0);
-    if (gain[0] >= 0.0 && !rejected(0, chi2[0], rows[0]) && clear_accept(gain[0], 0)) {
-      chosen = 0;
-      decided = true;
-    }
+    chi2_[c] = p.chi2;
+    rows_[c] = p.rows;
+    gain_[c] = std::max(0.0, p.predicted_decrease);
+    one_step_[c + 1] = std::move(pass->second);
+    for (std::size_t k = 0; k < one_step_[c + 1].size(); ++k) one_step_[c + 1][k] += p.step[static_cast<Eigen::Index>(k)];
+    predicted_chi2_[c + 1] = p.chi2 - p.predicted_decrease;
   }
-  bool accepted = decided && chosen == 0;
-  // Where the current trajectory is one of the splines (the estimator's own choice), the walk can
-  // start there: when the next sparser candidate's χ² is above the sparsest's threshold, every
-  // sparser candidate is rejected (nested fits), and the walk would only have fitted them.
-  std::size_t first = 0;
-  if (!decided && current && current->model.kind == TrajectoryKind::kCubicSpline)
-    for (std::size_t c = 2; c < n; ++c) {
-      if (candidates[c].num_parameters() != current->model.num_parameters()) continue;
-      const double sparser = fitted(c - 1);  // before the threshold, which needs its rows
-      if (sparser > sparsest_threshold()) first = c;
-      break;
-    }
-  // The walk: one pass per candidate (visit), each candidate's fit the one Gauss–Newton step from
-  // the previous fit's embedding, its χ² measured by the next pass.
-  for (std::size_t c = first; !decided && c + 1 < n; ++c) {
-    visit(c);
-    if (rejected(c, chi2[c], rows[c])) continue;
-    accepted = true;
-    if (gain[c] >= 0.0 && clear_accept(gain[c], c)) {
-      chosen = c;
-      break;
-    }
-    if (c + 2 < n) visit(c + 1);
-    const double x2_next = c + 2 < n ? chi2[c + 1] : fitted(c + 1);
-    if (chi2[c] - x2_next <= lr_threshold(c)) {  // the denser model explains nothing more
-      chosen = c;
-      break;
-    }
+
+  std::string words(std::size_t chosen) const {
+    std::ostringstream os;
+    os.precision(4);
+    const TrajectoryModel& m = candidates_[chosen];
+    os << " target " << ct_.target << ": "
+       << (m.kind == TrajectoryKind::kConstantVelocity
+               ? std::string("constant velocity")
+               : "cubic B-spline, " + std::to_string(m.num_intervals) + " intervals of " +
+                     std::to_string(m.knot_spacing) + " s")
+       << " (chi-square " << chi2_[chosen] << ", " << rows_[chosen] - m.num_parameters() << " dof);";
+    return os.str();
   }
-  fitted(chosen);
-  if (!accepted && !rejected(chosen, chi2[chosen], rows[chosen])) accepted = true;
-  std::ostringstream os;
-  os.precision(4);
-  os << " target " << ct.target << ": "
-     << (candidates[chosen].kind == TrajectoryKind::kConstantVelocity
-             ? std::string("constant velocity")
-             : "cubic B-spline, " + std::to_string(candidates[chosen].num_intervals) + " intervals of " +
-                   std::to_string(candidates[chosen].knot_spacing) + " s")
-     << " (chi-square " << chi2[chosen] << ", " << rows[chosen] - candidates[chosen].num_parameters() << " dof);";
-  return {std::move(fit[chosen]), accepted, os.str(), std::move(passes)};
+
+  const Problem& problem_;
+  const Biases& at_;
+  const ModelSelection& selection_;
+  const double z_;
+  const CorrectedTrack& ct_;
+  const std::vector<int>& plots_;
+  const TargetTrajectory* current_;
+  const std::vector<SelectionPasses::Entry>* recorded_;
+  std::vector<TrajectoryModel> candidates_;
+  // Per candidate c: its fit and residual χ² (−1: not yet known); gain[c] (−1: not yet known), the
+  // decrease of χ² that one Gauss–Newton step of c + 1 from c's fit embedded exactly in it predicts
+  // (the likelihood-ratio gain to first order); one_step[c + 1], the point that step reaches and
+  // the χ² it predicts there, where the walk takes c + 1's fit from.
+  std::vector<TargetTrajectory> fit_;
+  std::vector<double> chi2_, gain_, predicted_chi2_;
+  std::vector<std::vector<double>> one_step_;
+  std::vector<int> rows_;
+  std::vector<Vec3> corrected_;
+  std::vector<SelectionPasses::Entry> passes_;
+};
+
+SelectedModel select_model(const Problem& problem, const Biases& at, const ModelSelection& selection, double z,
+                           const CorrectedTrack& ct, const std::vector<int>& plots, const TargetTrajectory* current,
+                           const std::vector<SelectionPasses::Entry>* recorded) {
+  return ModelWalk(problem, at, selection, z, ct, plots, current, recorded).select();
 }
 
 }  // namespace
