@@ -267,75 +267,55 @@ void check_window_request(const SolveRequest& request) {
     throw InputError("", 0, "window_parts", "not with window_shard: a block is solved, parts are merged");
 }
 
-SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request) {
-  require_thread_count(request.threads, "threads");
-  require_evaluation_budget(request.max_evaluations, "max_evaluations");
-  require_distinct_methods(request.methods, "methods");
-  const std::size_t num_plots = dataset.plots.size();
-  // Wall seconds per phase, so that what a solve costs around its methods is in the output.
-  nlohmann::json seconds;
-  seconds["read"] = request.read_seconds;
-  auto lap = std::chrono::steady_clock::now();
-  auto phase_done = [&](const char* name) {
+namespace {
+
+// Wall seconds per phase, so that what a solve costs around its methods is in the output.
+class PhaseClock {
+ public:
+  explicit PhaseClock(double read_seconds) { seconds_["read"] = read_seconds; }
+  void done(const char* phase) {
     const auto now = std::chrono::steady_clock::now();
-    seconds[name] = std::chrono::duration<double>(now - lap).count();
-    lap = now;
-  };
-  check_window_request(request);
-  if (dataset.sensors.size() < 2) return solve_single_sensor(std::move(dataset), request);
-  if (request.window_shard) {
-    const WindowedSolve windows(dataset, request, *request.windows);
-    return {solve_window_part(windows, dataset, request, *request.window_shard), true};
+    seconds_[phase] = std::chrono::duration<double>(now - lap_).count();
+    lap_ = now;
   }
-  nlohmann::json windowed;
-  if (request.windows) {
-    windowed = solve_windows(dataset, request, *request.windows);
-    phase_done("windows");
-  }
-  std::optional<Problem> problem;
-  try {
-    problem.emplace(std::move(dataset), request.alignment, raw_plots_only(request.methods));
-  } catch (const InputError& e) {
-    throw e.at(request.plots_file);
-  }
-  const Problem& P = *problem;
-  const Biases zero(static_cast<std::size_t>(P.num_sensors()));
-  phase_done("problem");
+  const nlohmann::json& seconds() const { return seconds_; }
 
-  nlohmann::json out = result_head(P, request, num_plots);
-  alignment_json(P, request, out);
-  if (P.alignment_built()) out["residual_rms_before_m"] = json_number(residual_rms(P, zero));
-  out["implausible_rows"] = implausible_json(request.implausible);
-  if (P.alignment_built() && P.num_sensors() >= 2) out["pair_figures_before"] = figures_json(pair_figures(P, zero, 0, 1));
+ private:
+  nlohmann::json seconds_;
+  std::chrono::steady_clock::time_point lap_ = std::chrono::steady_clock::now();
+};
 
-  phase_done("figures_before");
+// Every requested method on P, in order: their RESULT.json entries, and the estimates of those that
+// succeeded. A method that refuses the input (too large for it, an option it cannot honour) is an
+// input error of the solve: exit status 2, nothing written.
+nlohmann::json run_methods(const Problem& P, const SolveRequest& request, std::vector<Estimate>& estimates) {
   nlohmann::json mj = nlohmann::json::array();
-  std::vector<Estimate> estimates;  // of the methods that succeeded, in the order they ran
   for (const auto& m : request.methods) {
     // threads > 1 lets a method evaluate in parallel; methods promise the same result.
     const MethodRun run = run_method(P, m, request.max_evaluations, request.seed, request.threads);
-    // A method that refuses the input (too large for it, an option it cannot honour) is an input
-    // error of the solve: exit status 2, nothing written.
     if (run.refused) std::rethrow_exception(run.refused);
     mj.push_back(method_json(P, m, run));
     if (run.ok)
       estimates.push_back({mj.size() - 1, m.id(), run.result.params, run.result.biases, run.result.trajectories,
                            run.result.information, run.result.selection_passes});
   }
+  return mj;
+}
+
+// The bounds at `at` (the first estimate, else zero biases) into out: the raw plots with each
+// target's trajectory as nuisance (raw_plot_bound.hpp), under the sparsest model the plots do not
+// reject; beside it the knot rule's spline and the epoch model; the observability, and the methods'
+// entries marked where the information is rank-deficient. Returns the bound's trajectories.
+std::vector<TargetTrajectory> bounds_json(const Problem& P, const SolveRequest& request, const Biases& at,
+                                          const std::string& crlb_at, const std::vector<Estimate>& estimates,
+                                          nlohmann::json& mj, nlohmann::json& out) {
   const bool any_ok = !estimates.empty();
-  phase_done("methods");
-  const Biases& at = any_ok ? estimates.front().biases : zero;
-  const std::string crlb_at = any_ok ? "the estimate of " + estimates.front().label + " (the first method that succeeded)"
-                                     : "zero biases (every method failed)";
-  // The bound of the raw plots with each target's trajectory as nuisance (raw_plot_bound.hpp), under
-  // the sparsest model the plots do not reject; beside it the knot rule's spline and the epoch model.
   ModelSelection selection;
   selection.threads = request.threads;
   if (any_ok) selection.reuse = estimates.front().selection_passes.get();
-  const RawPlotBound raw =
-      any_ok ? selected_raw_plot_bound(P, at, selection, {}, estimates.front().trajectories.get(),
-                                       estimates.front().information.get())
-             : selected_raw_plot_bound(P, at, selection);
+  RawPlotBound raw = any_ok ? selected_raw_plot_bound(P, at, selection, {}, estimates.front().trajectories.get(),
+                                                      estimates.front().information.get())
+                            : selected_raw_plot_bound(P, at, selection);
   const RawPlotBound spline = spline_raw_plot_bound(P, at, {}, 0.0, {}, request.threads, &raw.trajectories);
   const Observability& obs = raw.information;
   mark_rank_deficient(P, selection, estimates, obs, mj);
@@ -351,11 +331,58 @@ SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request) {
                                    "the epoch model (aligned epochs, a free target position per epoch, "
                                    "1/n_present weights): a pseudo-likelihood's figure, below the "
                                    "raw-plot bound on asynchronous scans; for comparison only");
+  return std::move(raw.trajectories);
+}
+
+}  // namespace
+
+SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request) {
+  require_thread_count(request.threads, "threads");
+  require_evaluation_budget(request.max_evaluations, "max_evaluations");
+  require_distinct_methods(request.methods, "methods");
+  const std::size_t num_plots = dataset.plots.size();
+  PhaseClock clock(request.read_seconds);
+  check_window_request(request);
+  if (dataset.sensors.size() < 2) return solve_single_sensor(std::move(dataset), request);
+  if (request.window_shard) {
+    const WindowedSolve windows(dataset, request, *request.windows);
+    return {solve_window_part(windows, dataset, request, *request.window_shard), true};
+  }
+  nlohmann::json windowed;
+  if (request.windows) {
+    windowed = solve_windows(dataset, request, *request.windows);
+    clock.done("windows");
+  }
+  std::optional<Problem> problem;
+  try {
+    problem.emplace(std::move(dataset), request.alignment, raw_plots_only(request.methods));
+  } catch (const InputError& e) {
+    throw e.at(request.plots_file);
+  }
+  const Problem& P = *problem;
+  const Biases zero(static_cast<std::size_t>(P.num_sensors()));
+  clock.done("problem");
+
+  nlohmann::json out = result_head(P, request, num_plots);
+  alignment_json(P, request, out);
+  if (P.alignment_built()) out["residual_rms_before_m"] = json_number(residual_rms(P, zero));
+  out["implausible_rows"] = implausible_json(request.implausible);
+  if (P.alignment_built() && P.num_sensors() >= 2) out["pair_figures_before"] = figures_json(pair_figures(P, zero, 0, 1));
+  clock.done("figures_before");
+
+  std::vector<Estimate> estimates;  // of the methods that succeeded, in the order they ran
+  nlohmann::json mj = run_methods(P, request, estimates);
+  const bool any_ok = !estimates.empty();
+  clock.done("methods");
+  const Biases& at = any_ok ? estimates.front().biases : zero;
+  const std::string crlb_at = any_ok ? "the estimate of " + estimates.front().label + " (the first method that succeeded)"
+                                     : "zero biases (every method failed)";
+  const std::vector<TargetTrajectory> trajectories = bounds_json(P, request, at, crlb_at, estimates, mj, out);
   if (!windowed.is_null()) out["windowed"] = windowed;
-  phase_done("bounds");
-  out["model_check"] = model_check_json(check_model(P, at, raw.trajectories, request.threads), crlb_at);
-  phase_done("model_check");
-  out["seconds"] = seconds;
+  clock.done("bounds");
+  out["model_check"] = model_check_json(check_model(P, at, trajectories, request.threads), crlb_at);
+  clock.done("model_check");
+  out["seconds"] = clock.seconds();
   return {out, any_ok};
 }
 
