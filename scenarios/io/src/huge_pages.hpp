@@ -31,12 +31,20 @@ inline void populate(const void* p, std::size_t bytes) {
 #endif
 }
 
-// v.reserve(n) with its storage advised and faulted in at once (the vector's storage is not
-// aligned: its first and last partial huge pages are small ones, populated by one call too).
+// v.reserve(n) with its storage advised (the vector's storage is not aligned: its first and last
+// partial huge pages stay small ones). For storage filled over time, while other memory is given
+// back: its pages are taken as they are written.
 template <class T>
 void reserve(std::vector<T>& v, std::size_t n) {
   v.reserve(n);
   advise(v.data(), v.capacity() * sizeof(T));
+}
+
+// The same, the storage faulted in at once (its partial huge pages too, by one call): for storage
+// about to be filled whole.
+template <class T>
+void reserve_faulted_in(std::vector<T>& v, std::size_t n) {
+  reserve(v, n);
   populate(v.data(), v.capacity() * sizeof(T));
 }
 

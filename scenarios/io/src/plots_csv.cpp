@@ -355,10 +355,10 @@ struct Rows {
   std::vector<std::string> spellings;      // distinct target ids, by first appearance
   std::size_t size() const { return plots.size(); }
   void reserve(std::size_t n, bool with_kinematics) {
-    huge_pages::reserve(plots, n);
-    huge_pages::reserve(lines, n);
-    huge_pages::reserve(drop, n);
-    if (with_kinematics) huge_pages::reserve(kinematics, n);
+    huge_pages::reserve_faulted_in(plots, n);
+    huge_pages::reserve_faulted_in(lines, n);
+    huge_pages::reserve_faulted_in(drop, n);
+    if (with_kinematics) huge_pages::reserve_faulted_in(kinematics, n);
   }
 };
 

@@ -993,7 +993,7 @@ std::vector<TimeIndex> kept_in_time_order(const CandidateStore& cands, const Imp
   }
   first[buckets] = kept;
   std::vector<TimeIndex> keys;
-  huge_pages::reserve(keys, kept);
+  huge_pages::reserve_faulted_in(keys, kept);
   keys.resize(kept);
   in_halves(n, two, [&](int h, std::size_t lo, std::size_t hi) {
     std::vector<std::size_t>& next = at[h];
