@@ -141,6 +141,131 @@ void append_epoch(AlignedData& out, int dimension, const std::vector<SensorPlace
     append_sample(out.sensors[j], dimension, placements[j], present[j] ? &splines[j] : nullptr, time, false);
 }
 
+// target → sensor → its plots.
+std::map<int, std::vector<std::vector<const Plot*>>> plots_by_target_and_sensor(const Dataset& data) {
+  const std::size_t n = data.sensors.size();
+  std::map<int, std::vector<std::vector<const Plot*>>> by_target;
+  for (const Plot& p : data.plots) {
+    auto& per_sensor = by_target[p.target];
+    if (per_sensor.empty()) per_sensor.resize(n);
+    per_sensor[p.sensor].push_back(&p);
+  }
+  return by_target;
+}
+
+// The target's window: the intersection of the chosen sensors' spans, its sensors in index order.
+TargetWindow window_of(int target, const std::vector<Span>& chosen) {
+  TargetWindow w;
+  w.target = target;
+  w.start_s = -INFINITY;
+  w.end_s = INFINITY;
+  for (const Span& sp : chosen) {
+    w.start_s = std::max(w.start_s, sp.start);
+    w.end_s = std::min(w.end_s, sp.end);
+    w.sensors.push_back(sp.sensor);
+  }
+  std::sort(w.sensors.begin(), w.sensors.end());
+  return w;
+}
+
+// The splines of each of the window's sensors through its plots; the plot times become its nodes.
+void fit_window_splines(const Dataset& data, const TargetWindow& w, std::vector<RawTrack>& tracks,
+                        std::vector<TrackSplines>& splines, std::vector<std::vector<double>>& nodes) {
+  for (int i : w.sensors) {
+    RawTrack& tr = tracks[i];
+    splines[i].active = true;
+    splines[i].measures_height = data.sensors[i].measures_height();
+    splines[i].range_m = CubicSpline(tr.t, tr.r);
+    splines[i].azimuth_deg = CubicSpline(tr.t, tr.az);
+    (splines[i].measures_height ? splines[i].height_m : splines[i].elevation_deg) = CubicSpline(tr.t, tr.el);
+    nodes[i] = std::move(tr.t);
+  }
+}
+
+struct EpochTime {
+  double time;
+  int owner;  // the sensor whose node it is
+};
+
+// Each sensor keeps its own nodes inside the window: M = Σ M_i epochs, in time order (ties by owner).
+std::vector<EpochTime> epoch_times(const TargetWindow& w, const std::vector<std::vector<double>>& nodes) {
+  std::vector<EpochTime> times;
+  for (int i : w.sensors)
+    for (double t : nodes[i])
+      if (t >= w.start_s && t <= w.end_s) times.push_back({t, i});
+  std::stable_sort(times.begin(), times.end(), [](const EpochTime& a, const EpochTime& b) {
+    return a.time < b.time || (a.time == b.time && a.owner < b.owner);
+  });
+  return times;
+}
+
+// Appends the window's epochs: at each time, the sensors with a node there or no gap longer than
+// max_gap_s around it. Returns how many epochs were dropped because fewer than two sensors remained.
+int append_window_epochs(AlignedData& out, const Dataset& data, const std::vector<SensorPlacement>& placements,
+                         const TargetWindow& w, const std::vector<TrackSplines>& splines,
+                         const std::vector<std::vector<double>>& nodes, double max_gap_s, int window_index) {
+  const int n = static_cast<int>(data.sensors.size());
+  int gap_dropped = 0;
+  for (const EpochTime& e : epoch_times(w, nodes)) {
+    std::vector<char> present(n, 0);
+    int count = 0;
+    for (int j : w.sensors) {
+      const bool own = std::binary_search(nodes[j].begin(), nodes[j].end(), e.time);
+      if (own || splines[j].range_m.gap_at(e.time) <= max_gap_s) {
+        present[j] = 1;
+        ++count;
+      }
+    }
+    if (count < 2) {
+      ++gap_dropped;
+      continue;
+    }
+    append_epoch(out, data.dimension, placements, splines, present, count, e.time, window_index, e.owner);
+  }
+  return gap_dropped;
+}
+
+// One target: its usable spans, the window of the largest set of sensors that overlap, the splines
+// and the epochs; notes for what was left out. A target without a window is noted in `why_none`.
+void align_target(AlignedData& out, const Dataset& data, const std::vector<SensorPlacement>& placements,
+                  const AlignmentOptions& options, int target,
+                  const std::vector<std::vector<const Plot*>>& per_sensor, std::ostringstream& why_none) {
+  const int n = static_cast<int>(data.sensors.size());
+  std::vector<RawTrack> tracks(n);
+  int dropped = 0;
+  const std::vector<Span> spans = usable_spans(data, per_sensor, options, tracks, &dropped);
+  if (dropped > 0)
+    out.notes.push_back("target " + std::to_string(target) + ": " + std::to_string(dropped) +
+                        " plot(s) with a repeated time stamp ignored");
+  // A sensor without overlap leaves this target's window, not the target: the window is the
+  // common window of the largest set of sensors that have one.
+  const std::vector<Span> chosen = largest_overlapping(spans);
+  if (chosen.size() < 2) {
+    std::string msg = "target " + std::to_string(target) + ": ";
+    msg += spans.size() < 2 ? "seen by fewer than two sensors"
+                            : "no two sensors that see it share a time window" + clock_bounds_note(data, spans);
+    out.notes.push_back(msg + "; not used");
+    why_none << "\n  " << msg;
+    return;
+  }
+  TargetWindow w = window_of(target, chosen);
+  if (chosen.size() < spans.size()) out.notes.push_back(left_out_note(data, w, spans, chosen));
+  std::vector<TrackSplines> splines(n);
+  std::vector<std::vector<double>> nodes(n);
+  fit_window_splines(data, w, tracks, splines, nodes);
+  const int window_index = static_cast<int>(out.windows.size());
+  w.first_epoch = out.num_epochs();
+  const int gap_dropped =
+      append_window_epochs(out, data, placements, w, splines, nodes, options.max_gap_s, window_index);
+  if (gap_dropped > 0)
+    out.notes.push_back("target " + std::to_string(target) + ": " + std::to_string(gap_dropped) +
+                        " epoch(s) dropped: a gap longer than max_gap_s left fewer than two sensors");
+  w.num_epochs = out.num_epochs() - w.first_epoch;
+  if (w.num_epochs == 0) return;
+  out.windows.push_back(std::move(w));
+  out.splines.push_back(std::move(splines));
+}
+
 }  // namespace
 
 void append_sample(SensorSamples& s, int dimension, const SensorPlacement& placement,
@@ -178,95 +303,10 @@ AlignedData align_splines(const Dataset& data, const AlignmentOptions& options) 
   out.sensors.resize(n);
   for (int i = 0; i < n; ++i) out.sensors[i].measures_height = data.sensors[i].measures_height();
   const std::vector<SensorPlacement> placements = data.placements();
-
-  // target → sensor → plots
-  std::map<int, std::vector<std::vector<const Plot*>>> by_target;
-  for (const Plot& p : data.plots) {
-    auto& per_sensor = by_target[p.target];
-    if (per_sensor.empty()) per_sensor.resize(n);
-    per_sensor[p.sensor].push_back(&p);
-  }
-
-  struct Pending {
-    double time;
-    int owner;
-  };
+  const auto by_target = plots_by_target_and_sensor(data);
   std::ostringstream why_none;
-  for (auto& [target, per_sensor] : by_target) {
-    TargetWindow w;
-    w.target = target;
-    std::vector<TrackSplines> splines(n);
-    std::vector<std::vector<double>> nodes(n);
-    std::vector<RawTrack> tracks(n);
-    int dropped = 0;
-    const std::vector<Span> spans = usable_spans(data, per_sensor, options, tracks, &dropped);
-    if (dropped > 0)
-      out.notes.push_back("target " + std::to_string(target) + ": " + std::to_string(dropped) +
-                          " plot(s) with a repeated time stamp ignored");
-    // A sensor without overlap leaves this target's window, not the target: the window is the
-    // common window of the largest set of sensors that have one.
-    const std::vector<Span> chosen = largest_overlapping(spans);
-    if (chosen.size() < 2) {
-      std::string msg = "target " + std::to_string(target) + ": ";
-      msg += spans.size() < 2 ? "seen by fewer than two sensors"
-                              : "no two sensors that see it share a time window" + clock_bounds_note(data, spans);
-      out.notes.push_back(msg + "; not used");
-      why_none << "\n  " << msg;
-      continue;
-    }
-    w.start_s = -INFINITY;
-    w.end_s = INFINITY;
-    for (const Span& sp : chosen) {
-      w.start_s = std::max(w.start_s, sp.start);
-      w.end_s = std::min(w.end_s, sp.end);
-      w.sensors.push_back(sp.sensor);
-    }
-    std::sort(w.sensors.begin(), w.sensors.end());
-    if (chosen.size() < spans.size()) out.notes.push_back(left_out_note(data, w, spans, chosen));
-    for (int i : w.sensors) {
-      RawTrack& tr = tracks[i];
-      splines[i].active = true;
-      splines[i].measures_height = data.sensors[i].measures_height();
-      splines[i].range_m = CubicSpline(tr.t, tr.r);
-      splines[i].azimuth_deg = CubicSpline(tr.t, tr.az);
-      (splines[i].measures_height ? splines[i].height_m : splines[i].elevation_deg) = CubicSpline(tr.t, tr.el);
-      nodes[i] = std::move(tr.t);
-    }
-    // Each sensor keeps its own nodes inside the window: M = Σ M_i epochs.
-    std::vector<Pending> pending;
-    for (int i : w.sensors)
-      for (double t : nodes[i])
-        if (t >= w.start_s && t <= w.end_s) pending.push_back({t, i});
-    std::stable_sort(pending.begin(), pending.end(), [](const Pending& a, const Pending& b) {
-      return a.time < b.time || (a.time == b.time && a.owner < b.owner);
-    });
-    const int window_index = static_cast<int>(out.windows.size());
-    w.first_epoch = out.num_epochs();
-    int gap_dropped = 0;
-    for (const Pending& e : pending) {
-      std::vector<char> present(n, 0);
-      int count = 0;
-      for (int j : w.sensors) {
-        const bool own = std::binary_search(nodes[j].begin(), nodes[j].end(), e.time);
-        if (own || splines[j].range_m.gap_at(e.time) <= options.max_gap_s) {
-          present[j] = 1;
-          ++count;
-        }
-      }
-      if (count < 2) {
-        ++gap_dropped;
-        continue;
-      }
-      append_epoch(out, data.dimension, placements, splines, present, count, e.time, window_index, e.owner);
-    }
-    if (gap_dropped > 0)
-      out.notes.push_back("target " + std::to_string(target) + ": " + std::to_string(gap_dropped) +
-                          " epoch(s) dropped: a gap longer than max_gap_s left fewer than two sensors");
-    w.num_epochs = out.num_epochs() - w.first_epoch;
-    if (w.num_epochs == 0) continue;
-    out.windows.push_back(std::move(w));
-    out.splines.push_back(std::move(splines));
-  }
+  for (const auto& [target, per_sensor] : by_target)
+    align_target(out, data, placements, options, target, per_sensor, why_none);
   if (out.num_epochs() == 0) {
     std::string detail = why_none.str();
     if (by_target.empty()) detail = "\n  there are no plots";

@@ -130,6 +130,94 @@ Observability analyse_observability(const Problem& problem, const Biases& at,
   return analyse_information(std::move(obs.fisher), layout, problem.sensors(), options);
 }
 
+namespace {
+
+// The Fisher information's spectrum after Jacobi scaling S = D F D, D = diag(1/√F_kk): eigenvalues
+// at or below rank_tolerance × the largest span the null space.
+struct ScaledSpectrum {
+  Eigen::VectorXd scale;  // D's diagonal
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig;
+  Eigen::VectorXd lambda;  // ascending
+  double lmax = 0.0;
+  std::vector<int> null_idx;
+};
+
+ScaledSpectrum scaled_spectrum(const Eigen::MatrixXd& fisher, double rank_tolerance) {
+  const int P = static_cast<int>(fisher.rows());
+  ScaledSpectrum sp;
+  sp.scale.resize(P);
+  for (int k = 0; k < P; ++k) sp.scale[k] = fisher(k, k) > 0.0 ? 1.0 / std::sqrt(fisher(k, k)) : 1.0;
+  const Eigen::MatrixXd S = sp.scale.asDiagonal() * fisher * sp.scale.asDiagonal();
+  sp.eig.compute(S);
+  sp.lambda = sp.eig.eigenvalues();
+  sp.lmax = std::max(sp.lambda.maxCoeff(), 0.0);
+  for (int k = 0; k < P; ++k)
+    if (!(sp.lambda[k] > rank_tolerance * sp.lmax)) sp.null_idx.push_back(k);
+  return sp;
+}
+
+// Rank deficient: the bound J⁺ = D (Σ over observable eigenpairs of u uᵀ/λ) D, and the σ of each
+// parameter that stays estimable.
+void pseudo_inverse_bound(Observability& obs, const ScaledSpectrum& sp, double rank_tolerance) {
+  const int P = obs.num_parameters;
+  Eigen::MatrixXd pinv = Eigen::MatrixXd::Zero(P, P);
+  for (int k = 0; k < P; ++k)
+    if (sp.lambda[k] > rank_tolerance * sp.lmax)
+      pinv += sp.eig.eigenvectors().col(k) * sp.eig.eigenvectors().col(k).transpose() / sp.lambda[k];
+  obs.crlb = sp.scale.asDiagonal() * pinv * sp.scale.asDiagonal();
+  // A single parameter keeps its bound where it is estimable, i.e. its unit vector is orthogonal
+  // to the null space (a sensor without plots leaves only its own parameters unknown); then
+  // e_kᵀ J⁺ e_k is its bound. The null space of J is D·null(S), so e_k ⊥ it iff u_k = 0 for every
+  // null eigenvector u of S.
+  obs.crlb_sigma.assign(P, std::numeric_limits<double>::quiet_NaN());
+  for (int k = 0; k < P; ++k) {
+    double leak = 0.0;
+    for (int idx : sp.null_idx) leak = std::max(leak, std::abs(sp.eig.eigenvectors()(k, idx)));
+    if (leak < 1e-6) obs.crlb_sigma[k] = std::sqrt(std::max(0.0, obs.crlb(k, k)));
+  }
+}
+
+// The null directions in parameter space, v = D u (a sparse basis by row reduction, each described),
+// and the observable subspace: their orthogonal complement.
+void null_space(Observability& obs, const ScaledSpectrum& sp, const BiasLayout& layout,
+                const std::vector<Sensor>& sensors) {
+  const int P = obs.num_parameters;
+  Eigen::MatrixXd N(sp.null_idx.size(), P);
+  for (std::size_t r = 0; r < sp.null_idx.size(); ++r)
+    N.row(static_cast<int>(r)) = (sp.scale.asDiagonal() * sp.eig.eigenvectors().col(sp.null_idx[r])).transpose();
+  row_reduce(N);
+  for (int r = 0; r < N.rows(); ++r) {
+    Direction d;
+    d.vector = N.row(r).transpose().normalized();
+    d.eigenvalue = 0.0;
+    d.sigma = std::numeric_limits<double>::infinity();
+    d.words = describe_direction(layout, sensors, d.vector);
+    obs.unobservable.push_back(d);
+  }
+  Eigen::MatrixXd Nt = N.transpose();
+  Eigen::HouseholderQR<Eigen::MatrixXd> qr(Nt);
+  const Eigen::MatrixXd Q = qr.householderQ() * Eigen::MatrixXd::Identity(P, P);
+  obs.observable_basis = Q.rightCols(P - static_cast<int>(N.rows()));
+}
+
+// The weakest observable directions: the smallest eigenvalue always, and any below weak_ratio.
+void weak_directions(Observability& obs, const ScaledSpectrum& sp, const ObservabilityOptions& options,
+                     const BiasLayout& layout, const std::vector<Sensor>& sensors) {
+  for (int k = 0; k < obs.num_parameters; ++k) {
+    if (!(sp.lambda[k] > options.rank_tolerance * sp.lmax)) continue;
+    const bool weakest = k == static_cast<int>(sp.null_idx.size());
+    if (!weakest && sp.lambda[k] >= options.weak_ratio * sp.lmax) continue;
+    Direction d;
+    d.vector = (sp.scale.asDiagonal() * sp.eig.eigenvectors().col(k)).normalized();
+    d.eigenvalue = sp.lambda[k];
+    d.sigma = std::sqrt(d.vector.dot(obs.crlb * d.vector));
+    d.words = describe_direction(layout, sensors, d.vector);
+    obs.weak.push_back(d);
+  }
+}
+
+}  // namespace
+
 Observability analyse_information(Eigen::MatrixXd fisher, const BiasLayout& layout,
                                   const std::vector<Sensor>& sensors,
                                   const ObservabilityOptions& options) {
@@ -143,71 +231,19 @@ Observability analyse_information(Eigen::MatrixXd fisher, const BiasLayout& layo
     obs.observable_basis = Eigen::MatrixXd::Zero(0, 0);
     return obs;
   }
-
-  Eigen::VectorXd scale(P);
-  for (int k = 0; k < P; ++k) scale[k] = obs.fisher(k, k) > 0.0 ? 1.0 / std::sqrt(obs.fisher(k, k)) : 1.0;
-  const Eigen::MatrixXd S = scale.asDiagonal() * obs.fisher * scale.asDiagonal();
-  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(S);
-  const Eigen::VectorXd lambda = eig.eigenvalues();  // ascending
-  const double lmax = std::max(lambda.maxCoeff(), 0.0);
-  std::vector<int> null_idx;
-  for (int k = 0; k < P; ++k)
-    if (!(lambda[k] > options.rank_tolerance * lmax)) null_idx.push_back(k);
-  obs.rank = P - static_cast<int>(null_idx.size());
+  const ScaledSpectrum sp = scaled_spectrum(obs.fisher, options.rank_tolerance);
+  obs.rank = P - static_cast<int>(sp.null_idx.size());
   obs.full_rank = obs.rank == P;
-  obs.condition = obs.full_rank ? lmax / lambda[0] : std::numeric_limits<double>::infinity();
-
+  obs.condition = obs.full_rank ? sp.lmax / sp.lambda[0] : std::numeric_limits<double>::infinity();
   if (obs.full_rank) {
     obs.crlb = obs.fisher.inverse();
     for (int k = 0; k < P; ++k) obs.crlb_sigma.push_back(std::sqrt(obs.crlb(k, k)));
     obs.observable_basis = Eigen::MatrixXd::Identity(P, P);
   } else {
-    Eigen::MatrixXd pinv = Eigen::MatrixXd::Zero(P, P);
-    for (int k = 0; k < P; ++k)
-      if (lambda[k] > options.rank_tolerance * lmax)
-        pinv += eig.eigenvectors().col(k) * eig.eigenvectors().col(k).transpose() / lambda[k];
-    obs.crlb = scale.asDiagonal() * pinv * scale.asDiagonal();
-    // A single parameter keeps its bound where it is estimable, i.e. its unit vector is orthogonal
-    // to the null space (a sensor without plots leaves only its own parameters unknown); then
-    // e_kᵀ J⁺ e_k is its bound. The null space of J is D·null(S), so e_k ⊥ it iff u_k = 0 for every
-    // null eigenvector u of S.
-    obs.crlb_sigma.assign(P, std::numeric_limits<double>::quiet_NaN());
-    for (int k = 0; k < P; ++k) {
-      double leak = 0.0;
-      for (int idx : null_idx) leak = std::max(leak, std::abs(eig.eigenvectors()(k, idx)));
-      if (leak < 1e-6) obs.crlb_sigma[k] = std::sqrt(std::max(0.0, obs.crlb(k, k)));
-    }
-    // Null directions in parameter space: v = D^{-1/2} u; a sparse basis by row reduction.
-    Eigen::MatrixXd N(null_idx.size(), P);
-    for (std::size_t r = 0; r < null_idx.size(); ++r)
-      N.row(static_cast<int>(r)) = (scale.asDiagonal() * eig.eigenvectors().col(null_idx[r])).transpose();
-    row_reduce(N);
-    for (int r = 0; r < N.rows(); ++r) {
-      Direction d;
-      d.vector = N.row(r).transpose().normalized();
-      d.eigenvalue = 0.0;
-      d.sigma = std::numeric_limits<double>::infinity();
-      d.words = describe_direction(layout, sensors, d.vector);
-      obs.unobservable.push_back(d);
-    }
-    // Observable subspace: the orthogonal complement of the null space in parameter coordinates.
-    Eigen::MatrixXd Nt = N.transpose();
-    Eigen::HouseholderQR<Eigen::MatrixXd> qr(Nt);
-    const Eigen::MatrixXd Q = qr.householderQ() * Eigen::MatrixXd::Identity(P, P);
-    obs.observable_basis = Q.rightCols(P - static_cast<int>(N.rows()));
+    pseudo_inverse_bound(obs, sp, options.rank_tolerance);
+    null_space(obs, sp, layout, sensors);
   }
-  // The weakest observable directions: the smallest eigenvalue always, and any below weak_ratio.
-  for (int k = 0; k < P; ++k) {
-    if (!(lambda[k] > options.rank_tolerance * lmax)) continue;
-    const bool weakest = k == static_cast<int>(null_idx.size());
-    if (!weakest && lambda[k] >= options.weak_ratio * lmax) continue;
-    Direction d;
-    d.vector = (scale.asDiagonal() * eig.eigenvectors().col(k)).normalized();
-    d.eigenvalue = lambda[k];
-    d.sigma = std::sqrt(d.vector.dot(obs.crlb * d.vector));
-    d.words = describe_direction(layout, sensors, d.vector);
-    obs.weak.push_back(d);
-  }
+  weak_directions(obs, sp, options, layout, sensors);
   return obs;
 }
 

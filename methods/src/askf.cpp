@@ -345,85 +345,93 @@ class AskfFilter {
   long dof_sum_ = 0;
 };
 
-Result Askf::solve(const Problem& problem, const Budget& budget, Rng& /*rng*/) {
-  const Stopwatch clock;
-  const long evals0 = problem.evaluations();
-  const Dataset& data = problem.dataset();
-
-  // Targets (one state block each, ascending id) and the plots in time order.
-  std::map<int, int> block_of;  // target id → block index
+// Target id → its state block (ascending id).
+std::map<int, int> target_blocks(const Dataset& data) {
+  std::map<int, int> block_of;
   for (const Plot& p : data.plots) block_of.emplace(p.target, 0);
   int T = 0;
   for (auto& [id, b] : block_of) b = T++;
-  require_covariance_work(problem, T, o_.max_covariance_work);
+  return block_of;
+}
+
+// The plots' indices in time order (stable: one time stamp keeps the file's order).
+std::vector<int> plots_in_time_order(const Dataset& data) {
   std::vector<int> order(data.plots.size());
   std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(), [&](int i, int j) {
-    return data.plots[i].time_s < data.plots[j].time_s;
-  });
+  std::stable_sort(order.begin(), order.end(), [&](int i, int j) { return data.plots[i].time_s < data.plots[j].time_s; });
+  return order;
+}
 
-  const BiasPrior prior = make_bias_prior(problem.layout(), o_.prior, o_.prior_scale);
-  AskfFilter filter(problem, o_, prior, T);
-  Result result;
-  TraceRecorder recorder;
-  const long limit = std::max(0L, budget.max_evaluations);
+struct PlotRun {
   long processed = 0, updates = 0, skipped = 0;
   bool stopped_by_budget = false;
-  for (int pi : order) {
-    if (processed >= limit) {
-      stopped_by_budget = true;
+};
+
+// The plots in time order through the filter, one evaluation each, up to `limit` plots.
+PlotRun run_plots(const Problem& problem, AskfFilter& filter, const std::map<int, int>& block_of, long limit,
+                  FilterTrace& trace) {
+  const Dataset& data = problem.dataset();
+  PlotRun run;
+  for (int pi : plots_in_time_order(data)) {
+    if (run.processed >= limit) {
+      run.stopped_by_budget = true;
       break;
     }
     const Plot& plot = data.plots[pi];
     const int t = block_of.at(plot.target);
     const bool an_update = filter.started(t);
     if (filter.process(plot, t)) {
-      updates += an_update ? 1 : 0;
+      run.updates += an_update ? 1 : 0;
     } else {
-      ++skipped;
+      ++run.skipped;
     }
     problem.count_evaluations(1);
-    ++processed;
+    ++run.processed;
     const double nis = filter.mean_nis();
-    if (o_.trace_every) {
-      result.trace.push_back({processed, std::isnan(nis) ? 0.0 : nis, filter.clamped_bias()});
-    } else {
-      recorder.offer(processed, std::isnan(nis) ? 0.0 : nis, filter.clamped_bias());
-    }
+    trace.offer(run.processed, std::isnan(nis) ? 0.0 : nis, filter.clamped_bias());
   }
+  return run;
+}
+
+Result Askf::solve(const Problem& problem, const Budget& budget, Rng& /*rng*/) {
+  const Stopwatch clock;
+  const long evals0 = problem.evaluations();
+  const Dataset& data = problem.dataset();
+
+  const std::map<int, int> block_of = target_blocks(data);
+  const int T = static_cast<int>(block_of.size());
+  require_covariance_work(problem, T, o_.max_covariance_work);
+  const BiasPrior prior = make_bias_prior(problem.layout(), o_.prior, o_.prior_scale);
+  AskfFilter filter(problem, o_, prior, T);
+  FilterTrace trace(o_.trace_every);
+  const PlotRun run = run_plots(problem, filter, block_of, std::max(0L, budget.max_evaluations), trace);
   const double mean_nis = filter.mean_nis();
-  if (!o_.trace_every) {
-    recorder.finish(processed, mean_nis, filter.clamped_bias());
-    result.trace = recorder.take();
-  }
+  Result result;
+  result.trace = trace.finish(run.processed, mean_nis, filter.clamped_bias());
   const bool finite = filter.finite();
   result.params = filter.clamped_bias();
   const Eigen::MatrixXd Pb = filter.bias_covariance();
   if (finite) {
     // A sensor without plots kept its prior: unknown, not the prior's σ.
     std::vector<char> observed(static_cast<std::size_t>(problem.num_sensors()), 0);
-    for (const Plot& p : problem.dataset().plots) observed[static_cast<std::size_t>(p.sensor)] = 1;
+    for (const Plot& p : data.plots) observed[static_cast<std::size_t>(p.sensor)] = 1;
     Eigen::MatrixXd C = Pb;
     forget_unobserved_sensors(problem, observed, C);
     result.covariance = std::move(C);
   }
   result.objective = mean_nis;
-  result.termination = updates == 0 || !finite ? Termination::kFailed
-                       : stopped_by_budget     ? Termination::kBudget
-                       : skipped > 0           ? Termination::kStalled
-                                               : Termination::kConverged;
+  result.termination = run.updates == 0 || !finite ? Termination::kFailed
+                       : run.stopped_by_budget     ? Termination::kBudget
+                       : run.skipped > 0           ? Termination::kStalled
+                                                   : Termination::kConverged;
   std::ostringstream msg;
-  msg << "processed " << processed << " of " << data.plots.size() << " plots (" << T
-      << " target(s), " << updates << " updates)";
-  if (stopped_by_budget)
-    msg << " (stopped: budget of " << budget.max_evaluations << " evaluations reached; the estimate and "
-        << "covariance are those of these plots only: a budget of " << data.plots.size()
-        << " evaluations uses them all)";
+  msg << "processed " << run.processed << " of " << data.plots.size() << " plots (" << T << " target(s), "
+      << run.updates << " updates)";
+  if (run.stopped_by_budget) msg << budget_stop_words(budget.max_evaluations, "plots", data.plots.size());
   msg << "; mean NIS/dof " << mean_nis;
   if (o_.walk.any()) msg << "; " << o_.walk.describe(problem.layout(), prior, problem.sensors());
-  if (skipped > 0)
-    msg << "; " << skipped
-        << " plot(s) skipped: innovation covariance not positive, or linearisation not finite";
+  if (run.skipped > 0)
+    msg << "; " << run.skipped << " plot(s) skipped: innovation covariance not positive, or linearisation not finite";
   if (!finite) msg << "; filter state not finite";
   if (filter.raw_bias() != result.params) msg << "; estimate clamped into the bounds";
   if (finite) {

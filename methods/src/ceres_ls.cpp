@@ -213,13 +213,57 @@ void constrain_block(ceres::Problem& cp, std::vector<double>& x, const BiasLayou
   }
 }
 
+// LM (DENSE_NORMAL_CHOLESKY, see the header comment) within `evaluations` passes.
+void solve_within(ceres::Problem& cp, EvaluationBudget& counter, long evaluations, const LsOptions& o,
+                  ceres::Solver::Summary& summary) {
+  ceres::Solver::Options so = ceres_methods::base_solver_options(
+      ceres_methods::iterations_for_budget(evaluations, o.max_iterations), o.function_tolerance,
+      o.parameter_tolerance);
+  so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
+  so.callbacks.push_back(&counter);
+  ceres::Solve(so, &cp, &summary);
+}
+
+// One residual block per epoch with two or more sensors, weighted by its information weight.
+void add_epoch_blocks(ceres::Problem& cp, const Problem& problem, const PairwiseResiduals& residuals,
+                      EvaluationBudget& counter, LossFactory& losses, std::vector<double>& x) {
+  const AlignedData& a = problem.aligned();
+  for (int k = 0; k < problem.num_epochs(); ++k) {
+    if (residuals.epoch_size(k) == 0) continue;
+    const double w = a.info_weight[k];
+    cp.AddResidualBlock(new EpochCost(residuals, counter, k, std::sqrt(w)), losses.for_weight(w), x.data());
+  }
+}
+
+// The result's message: the solver and its options, how it ended, what the rank and the bounds did.
+void describe_solve(std::ostringstream& msg, const LsOptions& o, double scale, const ceres::Solver::Summary& summary,
+                    const EvaluationBudget& counter, bool usable, const observable::Subspace& subspace,
+                    const observable::BoundsMove& moved, const BiasLayout& layout, const std::vector<double>& params) {
+  msg << "Ceres LM, DENSE_NORMAL_CHOLESKY, " << (o.whiten ? "whitened (GLS)" : "unwhitened")
+      << ", loss " << ceres_methods::loss_name(o.loss);
+  if (o.loss != LossKind::kNone) msg << " (scale " << scale << ")";
+  msg << ": " << ceres_methods::summary_words(summary, counter);
+  if (!usable) msg << "; solution not usable (" << summary.message << "), last accepted iterate kept";
+  if (!subspace.full_rank()) {
+    // The pairwise objective is not flat where the problem is rank deficient (a common range offset
+    // of co-located radars shrinks every point towards the site, and with it every distance): its
+    // minimum along those directions is an artefact, so the solve stays in the observable subspace.
+    msg << "; the problem is rank " << subspace.rank() << " of " << layout.size()
+        << " (unobservable: " << subspace.words
+        << "): solved on the observable subspace, the unobservable part held at the start point's "
+           "(minimum norm) within the bounds; covariance: not available, the problem is rank deficient";
+  }
+  if (moved.along_null && !moved.clamped) msg << "; moved along the unobservable directions into the bounds";
+  if (moved.clamped) msg << "; clamped into the bounds";
+  if (const std::string on = ceres_methods::on_bounds_words(layout, params); !on.empty()) msg << "; " << on;
+}
+
 Result CeresLs::solve(const Problem& problem, const Budget& budget, Rng& /*rng*/) {
   ceres_methods::SolveFrame frame(problem, budget);
   if (frame.trivial()) return frame.finish(frame.result);
   const long start = frame.start, max_evals = frame.max_evaluations, limit = frame.limit;
   Result& result = frame.result;
   const BiasLayout& layout = problem.layout();
-  const AlignedData& a = problem.aligned();
   const observable::Subspace subspace = observable::of_problem(problem, result.params);
   if (subspace.rank() == 0) {
     result.termination = Termination::kRankDeficient;
@@ -240,12 +284,7 @@ Result CeresLs::solve(const Problem& problem, const Budget& budget, Rng& /*rng*/
   po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   po.evaluation_callback = &counter;
   ceres::Problem cp(po);
-  for (int k = 0; k < problem.num_epochs(); ++k) {
-    if (residuals.epoch_size(k) == 0) continue;
-    const double w = a.info_weight[k];
-    cp.AddResidualBlock(new EpochCost(residuals, counter, k, std::sqrt(w)), losses.for_weight(w),
-                        x.data());
-  }
+  add_epoch_blocks(cp, problem, residuals, counter, losses, x);
   if (cp.NumResidualBlocks() == 0) {
     result.termination = Termination::kStalled;
     result.message = "no epoch with two sensors: start point returned";
@@ -262,13 +301,8 @@ Result CeresLs::solve(const Problem& problem, const Budget& budget, Rng& /*rng*/
     trace.offer_iterate(problem.evaluations() - start, best_cost, best);
   };
 
-  ceres::Solver::Options so = ceres_methods::base_solver_options(
-      ceres_methods::iterations_for_budget(max_evals - reserve, options_.max_iterations),
-      options_.function_tolerance, options_.parameter_tolerance);
-  so.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;  // see the header comment
-  so.callbacks.push_back(&counter);
   ceres::Solver::Summary summary;
-  ceres::Solve(so, &cp, &summary);
+  solve_within(cp, counter, max_evals - reserve, options_, summary);
 
   const bool usable = summary.IsSolutionUsable() && counter.iterations_seen() > 0;
   if (usable) {
@@ -285,33 +319,14 @@ Result CeresLs::solve(const Problem& problem, const Budget& budget, Rng& /*rng*/
     result.termination = Termination::kRankDeficient;
 
   std::ostringstream msg;
-  msg << "Ceres LM, DENSE_NORMAL_CHOLESKY, " << (options_.whiten ? "whitened (GLS)" : "unwhitened")
-      << ", loss " << ceres_methods::loss_name(options_.loss);
-  if (options_.loss != LossKind::kNone) msg << " (scale " << scale << ")";
-  msg << ": " << ceres_methods::summary_words(summary, counter);
-  if (!usable) msg << "; solution not usable (" << summary.message << "), last accepted iterate kept";
-  if (!subspace.full_rank()) {
-    // The pairwise objective is not flat where the problem is rank deficient (a common range offset
-    // of co-located radars shrinks every point towards the site, and with it every distance): its
-    // minimum along those directions is an artefact, so the solve stays in the observable subspace.
-    msg << "; the problem is rank " << subspace.rank() << " of " << layout.size()
-        << " (unobservable: " << subspace.words
-        << "): solved on the observable subspace, the unobservable part held at the start point's "
-           "(minimum norm) within the bounds; covariance: not available, the problem is rank deficient";
-  }
-  if (moved.along_null && !moved.clamped) msg << "; moved along the unobservable directions into the bounds";
-  if (moved.clamped) msg << "; clamped into the bounds";
-  if (const std::string on = ceres_methods::on_bounds_words(layout, result.params); !on.empty())
-    msg << "; " << on;
+  describe_solve(msg, options_, scale, summary, counter, usable, subspace, moved, layout, result.params);
 
   if (options_.covariance && subspace.full_rank()) {
-    counter.set_limit(limit);
-    if (problem.evaluations() >= limit) {
+    counter.set_limit(limit);  // the pass held back
+    if (problem.evaluations() >= limit)
       msg << "; covariance: skipped, evaluation budget spent";
-    } else if (auto C = ls_covariance(problem, cp, x, best_cost, options_.whiten,
-                                      options_.max_condition, msg)) {
-      result.covariance = std::move(*C);
-    }
+    else
+      result.covariance = ls_covariance(problem, cp, x, best_cost, options_.whiten, options_.max_condition, msg);
   }
   result.message = msg.str();
   const long total = problem.evaluations() - start;

@@ -274,33 +274,11 @@ class CeresMl final : public Method {
       trace.offer_iterate(problem.evaluations() - start, best_cost, best_params);
     };
 
-    ceres::Solver::Options so = ceres_methods::base_solver_options(
-        ceres_methods::iterations_for_budget(max_evals - reserve, options_.max_iterations),
-        options_.function_tolerance, options_.parameter_tolerance);
-    // Projected: a dense QR of the chunks' (5U + 1)-row blocks over the bias components.
-    so.linear_solver_type = options_.projected ? ceres::DENSE_QR : options_.linear_solver;
-    // The projected form starts with Ceres' own default radius, not the near-Gauss–Newton 1e8 of
-    // base_solver_options: from the unregistered start a full Gauss–Newton step in the biases alone
-    // can cross the ridge of a curved, nearly unobservable valley (3-D, common range and
-    // elevation) into another local minimum, which the joint form's damping of the targets avoids.
-    if (options_.projected) so.initial_trust_region_radius = 1e4;
-    if (ordering) so.linear_solver_ordering = ordering;
+    ceres::Solver::Options so = solver_options(max_evals - reserve, ordering);
     so.callbacks.push_back(&counter);
     ceres::Solver::Summary summary;
     ceres::Solve(so, &cp, &summary);
-    // With the clock model, the velocities came from the fused points at the start biases; a
-    // second solve from the answer uses the velocities of the fitted targets instead.
-    // (Projected: the targets of the answer come from one more counted pass.)
-    const bool refit = !model.velocity.empty() && summary.IsSolutionUsable() &&
-                       counter.iterations_seen() > 0 &&
-                       problem.evaluations() + (options_.projected ? 3 : 2) < counter.limit() &&
-                       (!options_.projected || project_targets(model, counter));
-    if (refit) {
-      epoch_velocities(problem, model.targets, D, options_.velocity_half_window_s, model.velocity);
-      so.max_num_iterations = ceres_methods::iterations_for_budget(
-          counter.limit() - problem.evaluations(), options_.max_iterations);
-      ceres::Solve(so, &cp, &summary);
-    }
+    const bool refit = refit_with_fitted_velocities(problem, model, counter, so, cp, summary);
 
     const bool usable = summary.IsSolutionUsable() && counter.iterations_seen() > 0;
     if (usable) {
@@ -318,16 +296,7 @@ class CeresMl final : public Method {
     result.termination = ceres_methods::termination_of(summary, counter);
 
     std::ostringstream msg;
-    msg << "Ceres LM, "
-        << (options_.projected ? std::string("projected (targets in closed form per epoch)")
-                               : std::string("joint, ") + ceres::LinearSolverTypeToString(options_.linear_solver))
-        << ", loss "
-        << ceres_methods::loss_name(options_.loss) << ": "
-        << ceres_methods::summary_words(summary, counter) << " (" << summary.message << ")";
-    if (refit) msg << " (second solve, velocities of the fitted targets)";
-    if (!usable) msg << "; solution not usable (" << summary.message << "), last accepted iterate kept";
-    if (const std::string on = ceres_methods::on_bounds_words(layout, result.params); !on.empty())
-      msg << "; " << on;
+    describe_solve(msg, summary, counter, refit, usable, layout, result.params);
     if (options_.covariance != CovarianceMethod::kNone) {
       counter.set_limit(limit);
       msg << "; covariance: " << covariance_of(problem, result, model, cp, counter);
@@ -337,6 +306,54 @@ class CeresMl final : public Method {
     if (!std::isnan(result.objective)) trace.finish(total, result.objective, result.params);
     result.trace = trace.take();
     return frame.finish(result);
+  }
+
+  // LM within `evaluations` passes. Projected: a dense QR of the chunks' (5U + 1)-row blocks over the
+  // bias components, and Ceres' own default first radius, not the near-Gauss–Newton 1e8 of
+  // base_solver_options: from the unregistered start a full Gauss–Newton step in the biases alone
+  // can cross the ridge of a curved, nearly unobservable valley (3-D, common range and elevation)
+  // into another local minimum, which the joint form's damping of the targets avoids.
+  ceres::Solver::Options solver_options(long evaluations,
+                                        const std::shared_ptr<ceres::ParameterBlockOrdering>& ordering) const {
+    ceres::Solver::Options so = ceres_methods::base_solver_options(
+        ceres_methods::iterations_for_budget(evaluations, options_.max_iterations), options_.function_tolerance,
+        options_.parameter_tolerance);
+    so.linear_solver_type = options_.projected ? ceres::DENSE_QR : options_.linear_solver;
+    if (options_.projected) so.initial_trust_region_radius = 1e4;
+    if (ordering) so.linear_solver_ordering = ordering;
+    return so;
+  }
+
+  // With the clock model, the velocities came from the fused points at the start biases; a second
+  // solve from the answer uses the velocities of the fitted targets instead, where the first solve
+  // was usable and the budget leaves room (projected: the targets of the answer come from one more
+  // counted pass). Returns whether it was made.
+  template <int D>
+  bool refit_with_fitted_velocities(const Problem& problem, MlModel<D>& model, EvaluationBudget& counter,
+                                    ceres::Solver::Options& so, ceres::Problem& cp,
+                                    ceres::Solver::Summary& summary) const {
+    const bool refit = !model.velocity.empty() && summary.IsSolutionUsable() && counter.iterations_seen() > 0 &&
+                       problem.evaluations() + (options_.projected ? 3 : 2) < counter.limit() &&
+                       (!options_.projected || project_targets(model, counter));
+    if (!refit) return false;
+    epoch_velocities(problem, model.targets, D, options_.velocity_half_window_s, model.velocity);
+    so.max_num_iterations =
+        ceres_methods::iterations_for_budget(counter.limit() - problem.evaluations(), options_.max_iterations);
+    ceres::Solve(so, &cp, &summary);
+    return true;
+  }
+
+  // The result's message before the covariance: the form, the loss, how the solve ended.
+  void describe_solve(std::ostringstream& msg, const ceres::Solver::Summary& summary, const EvaluationBudget& counter,
+                      bool refit, bool usable, const BiasLayout& layout, const std::vector<double>& params) const {
+    msg << "Ceres LM, "
+        << (options_.projected ? std::string("projected (targets in closed form per epoch)")
+                               : std::string("joint, ") + ceres::LinearSolverTypeToString(options_.linear_solver))
+        << ", loss " << ceres_methods::loss_name(options_.loss) << ": "
+        << ceres_methods::summary_words(summary, counter) << " (" << summary.message << ")";
+    if (refit) msg << " (second solve, velocities of the fitted targets)";
+    if (!usable) msg << "; solution not usable (" << summary.message << "), last accepted iterate kept";
+    if (const std::string on = ceres_methods::on_bounds_words(layout, params); !on.empty()) msg << "; " << on;
   }
 
   // Adds the parameter blocks (start: biases at `params`, every target at the fused point of its

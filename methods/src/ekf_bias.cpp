@@ -194,6 +194,13 @@ BiasPrior make_bias_prior(const BiasLayout& layout, PriorKind kind, double scale
   return prior;
 }
 
+std::string budget_stop_words(long max_evaluations, const std::string& units, std::size_t total) {
+  std::ostringstream s;
+  s << " (stopped: budget of " << max_evaluations << " evaluations reached; the estimate and covariance are "
+    << "those of these " << units << " only: a budget of " << total << " evaluations uses them all)";
+  return s.str();
+}
+
 void forget_unobserved_sensors(const Problem& problem, const std::vector<char>& observed,
                                Eigen::MatrixXd& covariance) {
   const BiasLayout& layout = problem.layout();
@@ -383,6 +390,10 @@ class EkfBias final : public Method {
   // untouched, when the innovation covariance is not positive definite.
   bool update(const Problem& problem, int k, const std::vector<int>& present, int pivot,
               const Eigen::VectorXd& prior_sigma, FilterState& f) const;
+  // The epochs in time order through the filter, one evaluation each, the walk's growth between
+  // them, up to `limit` epochs; returns whether the limit stopped it.
+  bool filter_epochs(const Problem& problem, const BiasPrior& prior, long limit, FilterState& f,
+                     FilterTrace& trace) const;
   EkfOptions o_;
 };
 
@@ -433,73 +444,73 @@ bool EkfBias::update(const Problem& problem, int k, const std::vector<int>& pres
   return true;
 }
 
-Result EkfBias::solve(const Problem& problem, const Budget& budget, Rng& /*rng*/) {
-  const Stopwatch clock;
-  const long evals0 = problem.evaluations();
+// The aligned epochs in time order (stable: one time stamp keeps the alignment's order).
+std::vector<int> epochs_in_time_order(const AlignedData& a) {
+  std::vector<int> order(a.time_s.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](int i, int j) { return a.time_s[i] < a.time_s[j]; });
+  return order;
+}
+
+std::vector<double> clamped(const BiasLayout& layout, const Eigen::VectorXd& v) {
+  std::vector<double> p(v.data(), v.data() + v.size());
+  layout.clamp(p);
+  return p;
+}
+
+// A sensor present at no aligned epoch keeps its prior: unknown, not the prior's σ.
+std::vector<char> sensors_at_some_epoch(const Problem& problem) {
+  std::vector<char> observed(static_cast<std::size_t>(problem.num_sensors()), 0);
+  for (int i = 0; i < problem.num_sensors(); ++i)
+    for (double p : problem.aligned().sensors[static_cast<std::size_t>(i)].present) observed[i] |= p != 0.0;
+  return observed;
+}
+
+bool EkfBias::filter_epochs(const Problem& problem, const BiasPrior& prior, long limit, FilterState& f,
+                            FilterTrace& trace) const {
   const BiasLayout& layout = problem.layout();
   const AlignedData& a = problem.aligned();
-  const int P = layout.size();
-  const int M = problem.num_epochs();
-
-  const BiasPrior prior = make_bias_prior(layout, o_.prior, o_.prior_scale);
   const Eigen::VectorXd walk = o_.walk.variance_per_second(layout, prior, problem.sensors());  // Q's diagonal
-  FilterState f;
-  f.x = prior.mean;
-  f.Pm = prior.sigma.array().square().matrix().asDiagonal();
-
-  // Epochs in time order (stable: one time stamp keeps the alignment's order).
-  std::vector<int> order(static_cast<std::size_t>(M));
-  std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(),
-                   [&](int i, int j) { return a.time_s[i] < a.time_s[j]; });
-
-  Result result;
-  TraceRecorder recorder;
-  auto clamped = [&](const Eigen::VectorXd& v) {
-    std::vector<double> p(v.data(), v.data() + v.size());
-    layout.clamp(p);
-    return p;
-  };
-  const long limit = std::max(0L, budget.max_evaluations);
-  double last_time = M > 0 ? a.time_s[order[0]] : 0.0;
-  bool stopped_by_budget = false;
+  const std::vector<int> order = epochs_in_time_order(a);
+  double last_time = order.empty() ? 0.0 : a.time_s[order[0]];
   for (int k : order) {
-    if (f.processed >= limit) {
-      stopped_by_budget = true;
-      break;
-    }
+    if (f.processed >= limit) return true;
     int pivot = -1;
     const std::vector<int> present = present_at(problem, k, &pivot);
     problem.count_evaluations(1);
     ++f.processed;
-    if (present.size() < 2 || P == 0) continue;  // nothing to learn (alignment drops such epochs)
+    if (present.size() < 2 || layout.size() == 0) continue;  // nothing to learn (alignment drops such epochs)
     if (o_.walk.any()) {
       const double dt = std::max(0.0, a.time_s[k] - last_time);
       f.Pm.diagonal() += walk * dt;
     }
     last_time = a.time_s[k];
     if (!update(problem, k, present, pivot, prior.sigma, f)) ++f.skipped;
-    if (o_.trace_every) {
-      result.trace.push_back({f.processed, f.dof_sum > 0 ? f.mean_nis() : 0.0, clamped(f.x)});
-    } else {
-      recorder.offer(f.processed, f.dof_sum > 0 ? f.mean_nis() : 0.0, clamped(f.x));
-    }
+    trace.offer(f.processed, f.dof_sum > 0 ? f.mean_nis() : 0.0, clamped(layout, f.x));
   }
-  if (!o_.trace_every) {
-    recorder.finish(f.processed, f.mean_nis(), clamped(f.x));
-    result.trace = recorder.take();
-  }
+  return false;
+}
 
-  result.params = clamped(f.x);
+Result EkfBias::solve(const Problem& problem, const Budget& budget, Rng& /*rng*/) {
+  const Stopwatch clock;
+  const long evals0 = problem.evaluations();
+  const BiasLayout& layout = problem.layout();
+  const int P = layout.size();
+  const int M = problem.num_epochs();
+
+  const BiasPrior prior = make_bias_prior(layout, o_.prior, o_.prior_scale);
+  FilterState f;
+  f.x = prior.mean;
+  f.Pm = prior.sigma.array().square().matrix().asDiagonal();
+  FilterTrace trace(o_.trace_every);
+  const bool stopped_by_budget = filter_epochs(problem, prior, std::max(0L, budget.max_evaluations), f, trace);
+
+  Result result;
+  result.trace = trace.finish(f.processed, f.mean_nis(), clamped(layout, f.x));
+  result.params = clamped(layout, f.x);
   const bool was_clamped = std::vector<double>(f.x.data(), f.x.data() + f.x.size()) != result.params;
   result.covariance = f.Pm;
-  {
-    // A sensor present at no aligned epoch kept its prior: unknown, not the prior's σ.
-    std::vector<char> observed(static_cast<std::size_t>(problem.num_sensors()), 0);
-    for (int i = 0; i < problem.num_sensors(); ++i)
-      for (double p : problem.aligned().sensors[static_cast<std::size_t>(i)].present) observed[i] |= p != 0.0;
-    forget_unobserved_sensors(problem, observed, *result.covariance);
-  }
+  forget_unobserved_sensors(problem, sensors_at_some_epoch(problem), *result.covariance);
   result.objective = f.mean_nis();
   const std::vector<UnresolvedDirection> unresolved = unresolved_directions(problem, prior, f.Pm);
   // The prior makes the filter's own information full rank; whether the data's is, the problem's
@@ -512,9 +523,7 @@ Result EkfBias::solve(const Problem& problem, const Budget& budget, Rng& /*rng*/
                                            : Termination::kConverged;
   std::ostringstream msg;
   msg << "processed " << f.processed << " of " << M << " epochs";
-  if (stopped_by_budget)
-    msg << " (stopped: budget of " << budget.max_evaluations << " evaluations reached; the estimate and "
-        << "covariance are those of these epochs only: a budget of " << M << " evaluations uses them all)";
+  if (stopped_by_budget) msg << budget_stop_words(budget.max_evaluations, "epochs", static_cast<std::size_t>(M));
   msg << "; mean NIS/dof " << result.objective;
   if (o_.walk.any()) msg << "; " << o_.walk.describe(layout, prior, problem.sensors());  // the bias model, stated
   if (f.skipped > 0) msg << "; " << f.skipped << " epoch(s) skipped: innovation covariance not positive";

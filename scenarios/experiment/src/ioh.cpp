@@ -177,47 +177,55 @@ void check_ioh_destination(const std::string& ioh_dir, bool replace) {
   check_output({ioh_dir, "--ioh", OutputTarget::Kind::kDirectory, replace, {}});
 }
 
-IohSummary write_ioh(const std::string& run_dir, const std::string& ioh_dir, bool replace) {
-  check_ioh_destination(ioh_dir, replace);
-  const nlohmann::json run = read_run_json((fs::path(run_dir) / "run.json").string());
-  const std::string trace_path = (fs::path(run_dir) / "trace.csv").string();
-  if (!fs::exists(trace_path)) throw InputError(trace_path, 0, "", "missing: the run is not finished");
-  const auto& grid = run.at("grid_points");
+namespace {
+
+// The export's series, one per (method, grid point), each with its data file opened on first use
+// under the partial directory.
+class SeriesFiles {
+ public:
+  SeriesFiles(const nlohmann::json& run, fs::path tmp) : methods_(run.at("methods")), tmp_(std::move(tmp)) {
+    const auto& grid = run.at("grid_points");
+    dimension_ = static_cast<int>(run.at("parameters").size());
+    const std::string scenario = scenario_name(run);
+    for (std::size_t g = 0; g < grid.size(); ++g) {
+      const std::string label = grid[g].value("label", std::string());
+      function_names_.push_back(file_safe(label.empty() ? scenario : scenario + "_" + label));
+    }
+  }
+  int dimension() const { return dimension_; }
+  const std::string& function_name(std::size_t g) const { return function_names_[g]; }
+  std::map<std::pair<std::size_t, std::size_t>, Series>& all() { return series_; }
+
+  Series& of(std::size_t m, std::size_t g) {
+    Series& s = series_[{m, g}];
+    if (s.dat) return s;
+    const std::string id = std::to_string(g + 1);
+    s.folder = file_safe(methods_[m].at("label").get<std::string>());
+    s.function = "f" + id + "_" + function_names_[g];
+    s.dat_path = "data_" + s.function + "/IOHprofiler_f" + id + "_DIM" + std::to_string(dimension_) + ".dat";
+    const fs::path file = tmp_ / s.folder / s.dat_path;
+    fs::create_directories(file.parent_path());
+    s.dat = std::make_unique<std::ofstream>(file, std::ios::binary);
+    if (!*s.dat) throw InputError(file.string(), 0, "--ioh", "cannot write");
+    return s;
+  }
+
+ private:
+  const nlohmann::json& methods_;
+  fs::path tmp_;
+  int dimension_ = 0;
+  std::vector<std::string> function_names_;
+  std::map<std::pair<std::size_t, std::size_t>, Series> series_;  // (method, grid point)
+};
+
+// trace.csv's rows into the series: per run, the best-so-far objective (it never rises) and the
+// error at each counted evaluation, from the run's first finite point on.
+void write_trace_rows(const std::string& trace_path, const nlohmann::json& run,
+                      const std::map<std::string, std::string>& left_out, SeriesFiles& files) {
   const auto& methods = run.at("methods");
-  const int dimension = static_cast<int>(run.at("parameters").size());
-  const std::string scenario = scenario_name(run);
-  const auto left_out = methods_without_incumbent(trace_path);
-  const auto cost = seconds_per_evaluation(run_dir);
-
-  const fs::path tmp = fs::path(ioh_dir).string() + ".partial";
-  std::error_code ec;
-  fs::remove_all(tmp, ec);
-  fs::create_directories(tmp, ec);
-  if (ec) throw InputError(tmp.string(), 0, "--ioh", "cannot create the directory: " + ec.message());
-
+  const std::size_t grid_points = run.at("grid_points").size();
   std::map<std::string, std::size_t> method_index;
   for (std::size_t m = 0; m < methods.size(); ++m) method_index[methods[m].at("label").get<std::string>()] = m;
-  std::vector<std::string> function_names(grid.size());
-  for (std::size_t g = 0; g < grid.size(); ++g) {
-    const std::string label = grid[g].value("label", std::string());
-    function_names[g] = file_safe(label.empty() ? scenario : scenario + "_" + label);
-  }
-  std::map<std::pair<std::size_t, std::size_t>, Series> series;  // (method, grid point)
-  auto series_of = [&](std::size_t m, std::size_t g) -> Series& {
-    Series& s = series[{m, g}];
-    if (!s.dat) {
-      const std::string id = std::to_string(g + 1);
-      s.folder = file_safe(methods[m].at("label").get<std::string>());
-      s.function = "f" + id + "_" + function_names[g];
-      s.dat_path = "data_" + s.function + "/IOHprofiler_f" + id + "_DIM" + std::to_string(dimension) + ".dat";
-      const fs::path file = tmp / s.folder / s.dat_path;
-      fs::create_directories(file.parent_path());
-      s.dat = std::make_unique<std::ofstream>(file, std::ios::binary);
-      if (!*s.dat) throw InputError(file.string(), 0, "--ioh", "cannot write");
-    }
-    return s;
-  };
-
   CsvReader in(trace_path);
   const int cg = in.require_column(columns::kGridPoint), ct = in.require_column(columns::kTrial),
             cm = in.require_column(columns::kMethod), ce = in.require_column(columns::kEvaluations),
@@ -226,10 +234,10 @@ IohSummary write_ioh(const std::string& run_dir, const std::string& ioh_dir, boo
   while (in.next(row)) {
     const auto it = method_index.find(row[cm]);
     const long g = parse_long_cell(row[cg]);
-    if (it == method_index.end() || g < 0 || g >= static_cast<long>(grid.size()))
+    if (it == method_index.end() || g < 0 || g >= static_cast<long>(grid_points))
       throw InputError(trace_path, in.record_line(), "method", "not a method or grid point of run.json");
     if (left_out.count(row[cm])) continue;
-    Series& s = series_of(it->second, static_cast<std::size_t>(g));
+    Series& s = files.of(it->second, static_cast<std::size_t>(g));
     const long trial = parse_long_cell(row[ct]), evals = parse_long_cell(row[ce]);
     if (trial != s.current.trial) {
       s.close_run();
@@ -247,12 +255,15 @@ IohSummary write_ioh(const std::string& run_dir, const std::string& ioh_dir, boo
     r.last_evals = evals;
     r.any = true;
   }
+}
 
-  IohSummary out;
-  out.functions = static_cast<long>(grid.size());
-  out.algorithms = static_cast<long>(methods.size() - left_out.size());
-  out.left_out = left_out;
-  for (auto& [key, s] : series) {
+// Closes every series' data file and writes its meta file; counts runs into `out`.
+void finish_series(const nlohmann::json& run, const std::map<std::pair<std::string, long>, double>& cost,
+                   const std::string& ioh_dir, const fs::path& tmp,
+                   const std::map<std::string, std::string>& left_out, SeriesFiles& files, IohSummary& out) {
+  const auto& grid = run.at("grid_points");
+  const auto& methods = run.at("methods");
+  for (auto& [key, s] : files.all()) {
     s.close_run();
     s.dat->close();
     if (!*s.dat) throw InputError(s.dat_path, 0, "--ioh", "write failed");
@@ -261,12 +272,39 @@ IohSummary write_ioh(const std::string& run_dir, const std::string& ioh_dir, boo
     const auto& [m, g] = key;
     const std::string label = methods[m].at("label").get<std::string>();
     const auto c = cost.find({label, grid[g].at("index").get<long>()});
-    const nlohmann::json meta = meta_json(run, methods[m], static_cast<long>(g) + 1, function_names[g], dimension, s,
-                                          c == cost.end() ? std::nan("") : c->second, left_out_text(left_out));
+    const nlohmann::json meta = meta_json(run, methods[m], static_cast<long>(g) + 1, files.function_name(g),
+                                          files.dimension(), s, c == cost.end() ? std::nan("") : c->second,
+                                          left_out_text(left_out));
     std::ofstream f(tmp / s.folder / ("IOHprofiler_" + s.function + ".json"), std::ios::binary);
     f << meta.dump(1) << "\n";
     if (!f) throw InputError(ioh_dir, 0, "--ioh", "write failed");
   }
+}
+
+}  // namespace
+
+// Written into IOH_DIR.partial, which replaces IOH_DIR only when complete.
+IohSummary write_ioh(const std::string& run_dir, const std::string& ioh_dir, bool replace) {
+  check_ioh_destination(ioh_dir, replace);
+  const nlohmann::json run = read_run_json((fs::path(run_dir) / "run.json").string());
+  const std::string trace_path = (fs::path(run_dir) / "trace.csv").string();
+  if (!fs::exists(trace_path)) throw InputError(trace_path, 0, "", "missing: the run is not finished");
+  const fs::path tmp = fs::path(ioh_dir).string() + ".partial";
+  SeriesFiles files(run, tmp);  // opens nothing yet
+  const auto left_out = methods_without_incumbent(trace_path);
+  const auto cost = seconds_per_evaluation(run_dir);
+
+  std::error_code ec;
+  fs::remove_all(tmp, ec);
+  fs::create_directories(tmp, ec);
+  if (ec) throw InputError(tmp.string(), 0, "--ioh", "cannot create the directory: " + ec.message());
+
+  write_trace_rows(trace_path, run, left_out, files);
+  IohSummary out;
+  out.functions = static_cast<long>(run.at("grid_points").size());
+  out.algorithms = static_cast<long>(run.at("methods").size() - left_out.size());
+  out.left_out = left_out;
+  finish_series(run, cost, ioh_dir, tmp, left_out, files, out);
   if (fs::exists(ioh_dir)) fs::remove_all(ioh_dir, ec);
   fs::rename(tmp, ioh_dir, ec);
   if (ec) throw InputError(ioh_dir, 0, "--ioh", "cannot move the export into place: " + ec.message());

@@ -476,10 +476,8 @@ void validate_variation(const Checker& ck, const SensorSpec& ss, BiasComponent c
     ck.fail(field, "a range gain with its step and sinusoid must stay within (-0.5, 0.5)");
 }
 
-}  // namespace
-
-void validate_scenario(const ScenarioSpec& s) {
-  const Checker ck{s.file, s.lines.get()};
+// The scenario as a whole: dimension, frame, origin, duration, at least two sensors and a target.
+void validate_frame(const Checker& ck, const ScenarioSpec& s) {
   if (s.dimension != 2 && s.dimension != 3) ck.fail("dimension", "must be 2 or 3");
   if (s.dimension == 2 && s.frame == FrameKind::kWgs84)
     ck.fail("frame", "WGS-84 sites need dimension 3 (a 2-D problem lives in one flat ENU plane)");
@@ -494,147 +492,188 @@ void validate_scenario(const ScenarioSpec& s) {
   }
   if (s.sensors.size() < 2) ck.fail("sensors", "registration needs at least two sensors");
   if (s.targets.empty()) ck.fail("targets", "needs at least one target group");
+}
 
-  std::set<std::string> ids;
-  for (std::size_t i = 0; i < s.sensors.size(); ++i) {
-    const SensorSpec& ss = s.sensors[i];
-    const Sensor& sn = ss.sensor;
-    const std::string at = "sensors[" + std::to_string(i) + "]";
-    if (sn.id.empty()) ck.fail(at + ".id", "is empty");
-    if (!ids.insert(sn.id).second) ck.fail(at + ".id", "duplicate sensor id '" + excerpt(sn.id) + "'");
-    if (s.frame == FrameKind::kFlatEnu) {
-      for (int k = 0; k < 3; ++k) ck.finite(sn.site.enu[k], at + ".site");
-      for (int k = 0; k < 3; ++k)
-        ck.plausible(sn.site.enu[k], k < 2 ? plausible::kSiteHorizontal : plausible::kSiteUp,
-                     at + ".site[" + std::to_string(k) + "]");
-    } else {
-      ck.finite(sn.site.geodetic.lat_deg, at + ".site.lat_deg");
-      ck.finite(sn.site.geodetic.lon_deg, at + ".site.lon_deg");
-      ck.finite(sn.site.geodetic.height_m, at + ".site.height_m");
-      if (std::abs(sn.site.geodetic.lat_deg) > 90.0) ck.fail(at + ".site.lat_deg", "latitude outside [-90, 90]");
-      ck.plausible(sn.site.geodetic.lon_deg, plausible::kLongitude, at + ".site.lon_deg");
-      ck.plausible(sn.site.geodetic.height_m, plausible::kSiteUp, at + ".site.height_m");
-    }
-    const bool height = sn.measures_height();
-    const double sig[3] = {sn.sigma.range_m, sn.sigma.azimuth_deg, height ? sn.sigma.height_m : sn.sigma.elevation_deg};
-    const char* sig_names[3] = {".sigma.range_m", ".sigma.azimuth_deg", height ? ".sigma.height_m" : ".sigma.elevation_deg"};
-    for (int k = 0; k < (s.dimension == 3 ? 3 : 2); ++k) {
-      if (!(std::isfinite(sig[k]) && sig[k] > 0.0)) ck.fail(at + sig_names[k], "noise sigma must be > 0");
-      ck.plausible(sig[k], k == 0 || (k == 2 && height) ? plausible::kSigmaRange : plausible::kSigmaAngle,
-                   at + sig_names[k]);
-    }
-    if (height && sn.is_free(BiasComponent::kElevation))
-      ck.fail(at + ".estimate", "elevation cannot be estimated for a range_azimuth_height sensor");
-    if (height && !ss.bias_of(BiasComponent::kElevation).is_zero())
-      ck.fail(at + ".bias.elevation_deg",
-              "a range_azimuth_height sensor measures no elevation: it has no elevation bias");
-    if (!(std::isfinite(ss.outliers.height_m) && ss.outliers.height_m >= 0.0))
-      ck.fail(at + ".outliers.height_m", "must be >= 0");
-    ck.plausible(ss.outliers.height_m, plausible::kOutlierBox, at + ".outliers.height_m");
-    if (s.dimension == 2 && sn.is_free(BiasComponent::kElevation))
-      ck.fail(at + ".estimate", "elevation cannot be estimated in 2-D");
-    for (BiasComponent c : kAllBiasComponents) {
-      const std::string bias_field = at + ".bias." + std::string(component_field(c));
-      const std::string bound_field = at + ".bounds." + std::string(component_name(c));
-      const Drawn& d = ss.bias_of(c);
-      ck.drawn_finite(d, bias_field);
-      const Bounds& b = sn.bound(c);
-      ck.finite(b.lower, bound_field);
-      ck.finite(b.upper, bound_field);
-      ck.plausible(b.lower, plausible_bias(c), bound_field);
-      ck.plausible(b.upper, plausible_bias(c), bound_field);
-      ck.drawn_plausible(d, plausible_bias(c), bias_field);
-      if (sn.is_free(c) && !(b.lower < b.upper)) ck.fail(bound_field, "lower bound must be < upper bound");
-      if (sn.reference && !d.is_zero())
-        ck.fail(bias_field, "a reference sensor is unbiased by definition (remove the bias or the reference flag)");
-      if (s.dimension == 2 && c == BiasComponent::kElevation && !d.is_zero())
-        ck.fail(bias_field, "no elevation in 2-D");
-      if (sn.is_free(c) && (d.min_value() < b.lower || d.max_value() > b.upper))
-        ck.fail(bias_field, "the true bias can take values in [" + fmt(d.min_value()) + ", " +
-                                fmt(d.max_value()) + "], outside the search bounds [" + fmt(b.lower) +
-                                ", " + fmt(b.upper) + "] (" + bound_field + ")");
-      if (c == BiasComponent::kRangeGain && d.max_abs() >= 0.5) ck.fail(bias_field, "a range gain must be within (-0.5, 0.5)");
-      validate_variation(ck, ss, c, at, s);
-    }
-    if (!(std::isfinite(ss.scan_period_s) && ss.scan_period_s > 0.0)) ck.fail(at + ".scan_period_s", "must be > 0");
-    ck.plausible(ss.scan_period_s, plausible::kScanPeriod, at + ".scan_period_s");
-    ck.drawn_finite(ss.scan_phase_s, at + ".scan_phase_s");
-    if (ss.scan_phase_s.min_value() < 0.0) ck.fail(at + ".scan_phase_s", "must be >= 0");
-    ck.drawn_plausible(ss.scan_phase_s, plausible::kScenarioTime, at + ".scan_phase_s");
-    if (!(ss.detection_probability > 0.0 && ss.detection_probability <= 1.0))
-      ck.fail(at + ".detection_probability", "must be in (0, 1]");
-    if (!(ss.outliers.fraction >= 0.0 && ss.outliers.fraction < 1.0))
-      ck.fail(at + ".outliers.fraction", "must be in [0, 1)");
-    if (!(std::isfinite(ss.outliers.range_m) && ss.outliers.range_m >= 0.0)) ck.fail(at + ".outliers.range_m", "must be >= 0");
-    ck.plausible(ss.outliers.range_m, plausible::kOutlierBox, at + ".outliers.range_m");
-    if (!(std::isfinite(ss.outliers.azimuth_deg) && ss.outliers.azimuth_deg >= 0.0 && ss.outliers.azimuth_deg <= 180.0))
-      ck.fail(at + ".outliers.azimuth_deg", "must be in [0, 180]");
-    if (!(std::isfinite(ss.outliers.elevation_deg) && ss.outliers.elevation_deg >= 0.0 && ss.outliers.elevation_deg <= 90.0))
-      ck.fail(at + ".outliers.elevation_deg", "must be in [0, 90]");
-    if (!(ss.max_range_m > 0.0)) ck.fail(at + ".max_range_m", "must be > 0");
+// A sensor's site: finite and plausible, in the frame's coordinates.
+void validate_site(const Checker& ck, const Sensor& sn, FrameKind frame, const std::string& at) {
+  if (frame == FrameKind::kFlatEnu) {
+    for (int k = 0; k < 3; ++k) ck.finite(sn.site.enu[k], at + ".site");
+    for (int k = 0; k < 3; ++k)
+      ck.plausible(sn.site.enu[k], k < 2 ? plausible::kSiteHorizontal : plausible::kSiteUp,
+                   at + ".site[" + std::to_string(k) + "]");
+    return;
   }
+  ck.finite(sn.site.geodetic.lat_deg, at + ".site.lat_deg");
+  ck.finite(sn.site.geodetic.lon_deg, at + ".site.lon_deg");
+  ck.finite(sn.site.geodetic.height_m, at + ".site.height_m");
+  if (std::abs(sn.site.geodetic.lat_deg) > 90.0) ck.fail(at + ".site.lat_deg", "latitude outside [-90, 90]");
+  ck.plausible(sn.site.geodetic.lon_deg, plausible::kLongitude, at + ".site.lon_deg");
+  ck.plausible(sn.site.geodetic.height_m, plausible::kSiteUp, at + ".site.height_m");
+}
 
-  for (std::size_t i = 0; i < s.targets.size(); ++i) {
-    const TargetGroupSpec& g = s.targets[i];
-    const std::string at = "targets[" + std::to_string(i) + "]";
-    if (g.count < 1) ck.fail(at + ".count", "must be >= 1");
-    ck.plausible(g.count, plausible::kTargetCount, at + ".count");
-    for (const auto& [d, name] : {std::pair{&g.x_m, ".start.x_m"}, {&g.y_m, ".start.y_m"},
-                                  {&g.altitude_m, ".altitude_m"}, {&g.speed_mps, ".speed_mps"},
-                                  {&g.heading_deg, ".heading_deg"}, {&g.turn_rate_deg_s, ".turn_rate_deg_s"},
-                                  {&g.climb_mps, ".climb_mps"}})
-      ck.drawn_finite(*d, at + name);
-    if (g.speed_mps.min_value() < 0.0) ck.fail(at + ".speed_mps", "must be >= 0");
-    ck.drawn_plausible(g.x_m, plausible::kSiteHorizontal, at + ".start.x_m");
-    ck.drawn_plausible(g.y_m, plausible::kSiteHorizontal, at + ".start.y_m");
-    ck.drawn_plausible(g.altitude_m, plausible::kSiteUp, at + ".altitude_m");
-    ck.drawn_plausible(g.speed_mps, plausible::kSpeed, at + ".speed_mps");
-    ck.drawn_plausible(g.heading_deg, plausible::kHeading, at + ".heading_deg");
-    ck.drawn_plausible(g.turn_rate_deg_s, plausible::kTurnRate, at + ".turn_rate_deg_s");
-    ck.drawn_plausible(g.climb_mps, plausible::kClimb, at + ".climb_mps");
-    if (g.motion == Motion::kFlight) validate_flight(ck, g, at, s.dimension);
-    if (g.motion == Motion::kWaypoints) {
-      if (g.waypoints.size() < 2) ck.fail(at + ".waypoints", "needs at least two waypoints");
-      if (g.waypoint_has_altitude.size() != g.waypoints.size())
-        ck.fail(at + ".waypoints", "waypoint_has_altitude must have one flag per waypoint");
-      for (std::size_t k = 0; k < g.waypoints.size(); ++k)
-        for (int c = 0; c < 3; ++c) {
-          const std::string f = at + ".waypoints[" + std::to_string(k) + "]";
-          ck.finite(g.waypoints[k][c], f);
-          ck.plausible(g.waypoints[k][c], c < 2 ? plausible::kSiteHorizontal : plausible::kSiteUp, f);
-        }
-      if (!(g.speed_mps.min_value() > 0.0)) ck.fail(at + ".speed_mps", "waypoints need a speed > 0");
-    }
-    ck.finite(g.start_s, at + ".start_s");
-    if (g.start_s < 0.0) ck.fail(at + ".start_s", "must be >= 0");
-    ck.plausible(g.start_s, plausible::kScenarioTime, at + ".start_s");
-    if (g.end_s && !std::isfinite(*g.end_s)) ck.fail(at + ".end_s", "value is not a finite number");
-    if (g.end_s) ck.plausible(*g.end_s, plausible::kScenarioTime, at + ".end_s");
-    const double end = std::min(g.end_or(s.duration_s), s.duration_s);
-    if (!(end > g.start_s))
-      ck.fail(g.end_s ? at + ".end_s" : at + ".start_s",
-              "the target's time window [" + fmt(g.start_s) + ", " + fmt(end) +
-                  "] is empty (duration_s = " + fmt(s.duration_s) + ")");
+// The noise σ of each measured coordinate (> 0, plausible), and what a range–azimuth–height sensor
+// or a 2-D problem cannot have: an elevation bias or estimate, a negative height outlier box.
+void validate_noise_and_kind(const Checker& ck, const SensorSpec& ss, int dimension, const std::string& at) {
+  const Sensor& sn = ss.sensor;
+  const bool height = sn.measures_height();
+  const double sig[3] = {sn.sigma.range_m, sn.sigma.azimuth_deg, height ? sn.sigma.height_m : sn.sigma.elevation_deg};
+  const char* sig_names[3] = {".sigma.range_m", ".sigma.azimuth_deg", height ? ".sigma.height_m" : ".sigma.elevation_deg"};
+  for (int k = 0; k < (dimension == 3 ? 3 : 2); ++k) {
+    if (!(std::isfinite(sig[k]) && sig[k] > 0.0)) ck.fail(at + sig_names[k], "noise sigma must be > 0");
+    ck.plausible(sig[k], k == 0 || (k == 2 && height) ? plausible::kSigmaRange : plausible::kSigmaAngle,
+                 at + sig_names[k]);
   }
+  if (height && sn.is_free(BiasComponent::kElevation))
+    ck.fail(at + ".estimate", "elevation cannot be estimated for a range_azimuth_height sensor");
+  if (height && !ss.bias_of(BiasComponent::kElevation).is_zero())
+    ck.fail(at + ".bias.elevation_deg",
+            "a range_azimuth_height sensor measures no elevation: it has no elevation bias");
+  if (!(std::isfinite(ss.outliers.height_m) && ss.outliers.height_m >= 0.0))
+    ck.fail(at + ".outliers.height_m", "must be >= 0");
+  ck.plausible(ss.outliers.height_m, plausible::kOutlierBox, at + ".outliers.height_m");
+  if (dimension == 2 && sn.is_free(BiasComponent::kElevation))
+    ck.fail(at + ".estimate", "elevation cannot be estimated in 2-D");
+}
+
+// One bias component: the true bias (finite, plausible, inside the search bounds where estimated,
+// zero for a reference sensor and for elevation in 2-D), its bounds, and its variation.
+void validate_component(const Checker& ck, const SensorSpec& ss, BiasComponent c, const std::string& at,
+                        const ScenarioSpec& s) {
+  const Sensor& sn = ss.sensor;
+  const std::string bias_field = at + ".bias." + std::string(component_field(c));
+  const std::string bound_field = at + ".bounds." + std::string(component_name(c));
+  const Drawn& d = ss.bias_of(c);
+  ck.drawn_finite(d, bias_field);
+  const Bounds& b = sn.bound(c);
+  ck.finite(b.lower, bound_field);
+  ck.finite(b.upper, bound_field);
+  ck.plausible(b.lower, plausible_bias(c), bound_field);
+  ck.plausible(b.upper, plausible_bias(c), bound_field);
+  ck.drawn_plausible(d, plausible_bias(c), bias_field);
+  if (sn.is_free(c) && !(b.lower < b.upper)) ck.fail(bound_field, "lower bound must be < upper bound");
+  if (sn.reference && !d.is_zero())
+    ck.fail(bias_field, "a reference sensor is unbiased by definition (remove the bias or the reference flag)");
+  if (s.dimension == 2 && c == BiasComponent::kElevation && !d.is_zero())
+    ck.fail(bias_field, "no elevation in 2-D");
+  if (sn.is_free(c) && (d.min_value() < b.lower || d.max_value() > b.upper))
+    ck.fail(bias_field, "the true bias can take values in [" + fmt(d.min_value()) + ", " +
+                            fmt(d.max_value()) + "], outside the search bounds [" + fmt(b.lower) +
+                            ", " + fmt(b.upper) + "] (" + bound_field + ")");
+  if (c == BiasComponent::kRangeGain && d.max_abs() >= 0.5) ck.fail(bias_field, "a range gain must be within (-0.5, 0.5)");
+  validate_variation(ck, ss, c, at, s);
+}
+
+// The scans (period > 0, phase >= 0), the detection probability, the clutter and the coverage.
+void validate_scans_and_clutter(const Checker& ck, const SensorSpec& ss, const std::string& at) {
+  if (!(std::isfinite(ss.scan_period_s) && ss.scan_period_s > 0.0)) ck.fail(at + ".scan_period_s", "must be > 0");
+  ck.plausible(ss.scan_period_s, plausible::kScanPeriod, at + ".scan_period_s");
+  ck.drawn_finite(ss.scan_phase_s, at + ".scan_phase_s");
+  if (ss.scan_phase_s.min_value() < 0.0) ck.fail(at + ".scan_phase_s", "must be >= 0");
+  ck.drawn_plausible(ss.scan_phase_s, plausible::kScenarioTime, at + ".scan_phase_s");
+  if (!(ss.detection_probability > 0.0 && ss.detection_probability <= 1.0))
+    ck.fail(at + ".detection_probability", "must be in (0, 1]");
+  if (!(ss.outliers.fraction >= 0.0 && ss.outliers.fraction < 1.0))
+    ck.fail(at + ".outliers.fraction", "must be in [0, 1)");
+  if (!(std::isfinite(ss.outliers.range_m) && ss.outliers.range_m >= 0.0)) ck.fail(at + ".outliers.range_m", "must be >= 0");
+  ck.plausible(ss.outliers.range_m, plausible::kOutlierBox, at + ".outliers.range_m");
+  if (!(std::isfinite(ss.outliers.azimuth_deg) && ss.outliers.azimuth_deg >= 0.0 && ss.outliers.azimuth_deg <= 180.0))
+    ck.fail(at + ".outliers.azimuth_deg", "must be in [0, 180]");
+  if (!(std::isfinite(ss.outliers.elevation_deg) && ss.outliers.elevation_deg >= 0.0 && ss.outliers.elevation_deg <= 90.0))
+    ck.fail(at + ".outliers.elevation_deg", "must be in [0, 90]");
+  if (!(ss.max_range_m > 0.0)) ck.fail(at + ".max_range_m", "must be > 0");
+}
+
+// Sensor i: its id (non-empty, unique: `ids` collects them), site, noise, biases, scans.
+void validate_sensor(const Checker& ck, const ScenarioSpec& s, std::size_t i, std::set<std::string>& ids) {
+  const SensorSpec& ss = s.sensors[i];
+  const std::string at = "sensors[" + std::to_string(i) + "]";
+  if (ss.sensor.id.empty()) ck.fail(at + ".id", "is empty");
+  if (!ids.insert(ss.sensor.id).second) ck.fail(at + ".id", "duplicate sensor id '" + excerpt(ss.sensor.id) + "'");
+  validate_site(ck, ss.sensor, s.frame, at);
+  validate_noise_and_kind(ck, ss, s.dimension, at);
+  for (BiasComponent c : kAllBiasComponents) validate_component(ck, ss, c, at, s);
+  validate_scans_and_clutter(ck, ss, at);
+}
+
+// A waypoint target: at least two waypoints, one altitude flag each, finite plausible points, a speed.
+void validate_waypoints(const Checker& ck, const TargetGroupSpec& g, const std::string& at) {
+  if (g.waypoints.size() < 2) ck.fail(at + ".waypoints", "needs at least two waypoints");
+  if (g.waypoint_has_altitude.size() != g.waypoints.size())
+    ck.fail(at + ".waypoints", "waypoint_has_altitude must have one flag per waypoint");
+  for (std::size_t k = 0; k < g.waypoints.size(); ++k)
+    for (int c = 0; c < 3; ++c) {
+      const std::string f = at + ".waypoints[" + std::to_string(k) + "]";
+      ck.finite(g.waypoints[k][c], f);
+      ck.plausible(g.waypoints[k][c], c < 2 ? plausible::kSiteHorizontal : plausible::kSiteUp, f);
+    }
+  if (!(g.speed_mps.min_value() > 0.0)) ck.fail(at + ".speed_mps", "waypoints need a speed > 0");
+}
+
+// Target group i: count, start, motion, and a non-empty time window inside the scenario.
+void validate_target(const Checker& ck, const ScenarioSpec& s, std::size_t i) {
+  const TargetGroupSpec& g = s.targets[i];
+  const std::string at = "targets[" + std::to_string(i) + "]";
+  if (g.count < 1) ck.fail(at + ".count", "must be >= 1");
+  ck.plausible(g.count, plausible::kTargetCount, at + ".count");
+  for (const auto& [d, name] : {std::pair{&g.x_m, ".start.x_m"}, {&g.y_m, ".start.y_m"},
+                                {&g.altitude_m, ".altitude_m"}, {&g.speed_mps, ".speed_mps"},
+                                {&g.heading_deg, ".heading_deg"}, {&g.turn_rate_deg_s, ".turn_rate_deg_s"},
+                                {&g.climb_mps, ".climb_mps"}})
+    ck.drawn_finite(*d, at + name);
+  if (g.speed_mps.min_value() < 0.0) ck.fail(at + ".speed_mps", "must be >= 0");
+  ck.drawn_plausible(g.x_m, plausible::kSiteHorizontal, at + ".start.x_m");
+  ck.drawn_plausible(g.y_m, plausible::kSiteHorizontal, at + ".start.y_m");
+  ck.drawn_plausible(g.altitude_m, plausible::kSiteUp, at + ".altitude_m");
+  ck.drawn_plausible(g.speed_mps, plausible::kSpeed, at + ".speed_mps");
+  ck.drawn_plausible(g.heading_deg, plausible::kHeading, at + ".heading_deg");
+  ck.drawn_plausible(g.turn_rate_deg_s, plausible::kTurnRate, at + ".turn_rate_deg_s");
+  ck.drawn_plausible(g.climb_mps, plausible::kClimb, at + ".climb_mps");
+  if (g.motion == Motion::kFlight) validate_flight(ck, g, at, s.dimension);
+  if (g.motion == Motion::kWaypoints) validate_waypoints(ck, g, at);
+  ck.finite(g.start_s, at + ".start_s");
+  if (g.start_s < 0.0) ck.fail(at + ".start_s", "must be >= 0");
+  ck.plausible(g.start_s, plausible::kScenarioTime, at + ".start_s");
+  if (g.end_s && !std::isfinite(*g.end_s)) ck.fail(at + ".end_s", "value is not a finite number");
+  if (g.end_s) ck.plausible(*g.end_s, plausible::kScenarioTime, at + ".end_s");
+  const double end = std::min(g.end_or(s.duration_s), s.duration_s);
+  if (!(end > g.start_s))
+    ck.fail(g.end_s ? at + ".end_s" : at + ".start_s",
+            "the target's time window [" + fmt(g.start_s) + ", " + fmt(end) +
+                "] is empty (duration_s = " + fmt(s.duration_s) + ")");
+}
+
+// The alignment's settings and the sweep: non-empty axes, at most kMaxGridPoints grid points.
+void validate_alignment_and_sweep(const Checker& ck, const ScenarioSpec& s) {
   if (!(std::isfinite(s.alignment.max_gap_s) && s.alignment.max_gap_s > 0.0))
     ck.fail("alignment.max_gap_s", "must be > 0");
   ck.plausible(s.alignment.max_gap_s, plausible::kDuration, "alignment.max_gap_s");
   if (s.alignment.min_nodes < 2) ck.fail("alignment.min_nodes", "must be >= 2");
-  if (s.sweep) {
-    if (s.sweep->axes.empty()) ck.fail("sweep", "needs at least one axis");
-    for (std::size_t i = 0; i < s.sweep->axes.size(); ++i) {
-      const std::string at = "sweep.grid[" + std::to_string(i) + "]";
-      if (s.sweep->axes[i].parameter.empty()) ck.fail(at + ".parameter", "is empty");
-      if (s.sweep->axes[i].values.empty()) ck.fail(at + ".values", "needs at least one value");
-    }
-    long points = 1;
-    for (const SweepAxis& a : s.sweep->axes) {
-      points *= std::max<long>(1, static_cast<long>(a.values.size()));
-      if (points > kMaxGridPoints)
-        ck.fail("sweep", "more than " + std::to_string(kMaxGridPoints) +
-                             " grid points (the product of the axes' lengths); split the sweep");
-    }
+  if (!s.sweep) return;
+  if (s.sweep->axes.empty()) ck.fail("sweep", "needs at least one axis");
+  for (std::size_t i = 0; i < s.sweep->axes.size(); ++i) {
+    const std::string at = "sweep.grid[" + std::to_string(i) + "]";
+    if (s.sweep->axes[i].parameter.empty()) ck.fail(at + ".parameter", "is empty");
+    if (s.sweep->axes[i].values.empty()) ck.fail(at + ".values", "needs at least one value");
   }
+  long points = 1;
+  for (const SweepAxis& a : s.sweep->axes) {
+    points *= std::max<long>(1, static_cast<long>(a.values.size()));
+    if (points > kMaxGridPoints)
+      ck.fail("sweep", "more than " + std::to_string(kMaxGridPoints) +
+                           " grid points (the product of the axes' lengths); split the sweep");
+  }
+}
+
+}  // namespace
+
+// Checks in the order a reader meets the fields: the first failure is the one reported.
+void validate_scenario(const ScenarioSpec& s) {
+  const Checker ck{s.file, s.lines.get()};
+  validate_frame(ck, s);
+  std::set<std::string> ids;
+  for (std::size_t i = 0; i < s.sensors.size(); ++i) validate_sensor(ck, s, i, ids);
+  for (std::size_t i = 0; i < s.targets.size(); ++i) validate_target(ck, s, i);
+  validate_alignment_and_sweep(ck, s);
 }
 
 // ---------------------------------------------------------------------------------------------

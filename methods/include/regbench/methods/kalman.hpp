@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "regbench/core/method.hpp"
 #include "regbench/core/registry.hpp"
 #include "regbench/core/problem.hpp"
 
@@ -28,6 +29,34 @@ std::string prior_help(PriorKind fallback);
 // a value for the help.
 bool read_trace_every(OptionReader& options, bool fallback);
 std::string trace_word(bool every);
+
+// A filter's anytime trace: a point after every step (`every`) or at TraceRecorder's log-spaced
+// checkpoints, which alone add the final point.
+class FilterTrace {
+ public:
+  explicit FilterTrace(bool every) : every_(every) {}
+  void offer(long steps, double value, std::vector<double> params) {
+    if (every_)
+      points_.push_back({steps, value, std::move(params)});
+    else
+      recorder_.offer(steps, value, params);
+  }
+  std::vector<TracePoint> finish(long steps, double value, const std::vector<double>& params) {
+    if (every_) return std::move(points_);
+    recorder_.finish(steps, value, params);
+    return recorder_.take();
+  }
+
+ private:
+  bool every_;
+  std::vector<TracePoint> points_;
+  TraceRecorder recorder_;
+};
+
+// The message's words for a filter stopped by its budget after part of its `total` units (epochs,
+// plots): " (stopped: budget of B evaluations reached; the estimate and covariance are those of these
+// UNITS only: a budget of TOTAL evaluations uses them all)".
+std::string budget_stop_words(long max_evaluations, const std::string& units, std::size_t total);
 
 struct BiasPrior {
   Eigen::VectorXd mean;   // layout order, interface units
