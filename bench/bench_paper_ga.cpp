@@ -15,6 +15,7 @@
 #include <random>
 
 #include "regbench/core/geometry.hpp"
+#include "regbench/core/measurement_model.hpp"
 #include "regbench/core/objectives.hpp"
 #include "regbench/core/registry.hpp"
 #include "regbench/core/units.hpp"
@@ -39,7 +40,8 @@ const Problem& bench_problem() {
       s.sigma = {50.0, 0.05, 0.05};
       d.sensors.push_back(s);
     }
-    const double bias[2][3] = {{120.0, 0.4, 0.1}, {-230.0, -0.6, 0.2}};
+    const double bias[2][kNumBiasComponents] = {{120.0, 0.4, 0.1, 0.0, 0.0}, {-230.0, -0.6, 0.2, 0.0, 0.0}};
+    const auto placements = d.placements();
     std::mt19937_64 rng(2021);
     std::normal_distribution<double> gauss(0.0, 1.0);
     const Vec3 start(-60e3, 90e3, 9e3), velocity(40.0, 10.0, 0.0);
@@ -47,15 +49,15 @@ const Problem& bench_problem() {
       const double t = 4.0 * k;
       const Vec3 p = start + velocity * t;
       for (int i = 0; i < 2; ++i) {
-        const Polar z = enu_to_polar(p - sites[i]);
+        const Polar z = biased_polar(true_polar(placements[static_cast<std::size_t>(i)], 3, p), bias[i], 3);
         const NoiseSigma& sg = d.sensors[static_cast<std::size_t>(i)].sigma;
         Plot plot;
         plot.sensor = i;
         plot.target = 0;
         plot.time_s = t;
-        plot.range_m = z.range_m + bias[i][0] + 0.1 * sg.range_m * gauss(rng);
-        plot.azimuth_deg = wrap_deg_360(z.azimuth_deg + bias[i][1] + 0.1 * sg.azimuth_deg * gauss(rng));
-        plot.elevation_deg = z.elevation_deg + bias[i][2] + 0.1 * sg.elevation_deg * gauss(rng);
+        plot.range_m = z.range_m + 0.1 * sg.range_m * gauss(rng);
+        plot.azimuth_deg = wrap_deg_360(z.azimuth_deg + 0.1 * sg.azimuth_deg * gauss(rng));
+        plot.elevation_deg = z.elevation_deg + 0.1 * sg.elevation_deg * gauss(rng);
         d.plots.push_back(plot);
       }
     }

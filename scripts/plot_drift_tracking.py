@@ -29,19 +29,13 @@ import matplotlib.pyplot as plt  # noqa: E402
 from scipy.stats import chi2  # noqa: E402
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from cells import number  # noqa: E402
 from plot_axes import legend_below, log_axis, log_axis_of_data, panel_grid, save  # noqa: E402
 
 
 # One colour per method; grey and black are the bounds'.
 COLOURS = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown", "tab:pink", "tab:olive",
            "tab:cyan"]
-
-
-def number(text):
-    try:
-        return float(text)
-    except ValueError:
-        return math.nan
 
 
 BY_TIME = ["method", "mode", "parameter", "window", "end_s", "walk_rate", "trials", "rms", "bound", "spread",

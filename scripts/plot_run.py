@@ -48,6 +48,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # scripts/plot_axes.py, beside this file
 import trial_columns as col  # noqa: E402  (scripts/, beside this file)
+from cells import number as num  # noqa: E402
 from plot_axes import (FEW_TRIALS, PAGE_W, few_trials_note, legend_below, log_axis, method_styles,  # noqa: E402
                        ordered, panel_grid, save, time_unit, value_ticks)
 
@@ -67,14 +68,6 @@ COMPONENT_NAMES = {"range": "range bias", "azimuth": "azimuth bias", "elevation"
 
 class InputError(Exception):
     """Bad input: printed as 'plot_run.py: FILE: what', exit status 2."""
-
-
-def num(v):
-    if v is None:
-        return math.nan
-    if isinstance(v, str):
-        return {"inf": math.inf, "-inf": -math.inf}.get(v, math.nan)
-    return float(v)
 
 
 def whiskers(value, lo, hi):

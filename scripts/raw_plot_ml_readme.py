@@ -16,6 +16,7 @@ import sys
 
 from sweep_readme import write_readme  # same folder: on sys.path when run as a script
 import trial_columns as col  # the same folder
+from cells import number as num  # the same folder
 
 
 def rows_of(path):
@@ -26,13 +27,6 @@ def rows_of(path):
 def rms(values):
     values = [v for v in values if math.isfinite(v)]
     return math.sqrt(sum(v * v for v in values) / len(values)) if values else math.nan
-
-
-def num(s):
-    try:
-        return float(s)
-    except (TypeError, ValueError):
-        return math.nan
 
 
 def fmt(v):

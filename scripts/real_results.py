@@ -38,6 +38,9 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ[_var] = "1"
 import numpy as np  # noqa: E402
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # scripts/cells.py, beside this file
+from cells import number as num  # noqa: E402
+
 # ---- WGS-84 and the standard atmosphere (own formulas) -------------------------------------------
 WGS84_A = 6378137.0
 WGS84_F = 1.0 / 298.257223563
@@ -126,10 +129,6 @@ def read_plots(path):
         rows = list(csv.DictReader(f))
     header = list(rows[0].keys()) if rows else []
     return rows, header
-
-
-def num(v):
-    return float(v) if v not in (None, "") else float("nan")
 
 
 class Plots:

@@ -24,6 +24,7 @@
 #include "regbench/scenarios/io/json_fields.hpp"
 #include "regbench/scenarios/io/recorded.hpp"
 #include "regbench/scenarios/experiment/scenario.hpp"
+#include "support/cli_process.hpp"
 #include "support/scratch.hpp"
 
 using namespace regbench;
@@ -34,7 +35,7 @@ namespace fs = std::filesystem;
 namespace {
 
 const std::string kData = std::string(REGBENCH_SOURCE_DIR) + "/scenarios/data/realdata/";
-const std::string kBinary = std::string(REGBENCH_BINARY_DIR) + "/bin/regbench";
+const std::string kBinary = regbench::test_support::regbench_binary();
 
 Bytes hex(const std::string& s) {
   Bytes out;
@@ -73,8 +74,7 @@ class ScratchCli {
   ~ScratchCli() { fs::remove_all(dir_); }
   const fs::path& dir() const { return dir_; }
   int operator()(const std::string& args) const {
-    const int rc = std::system((kBinary + " " + args + " >/dev/null 2>" + (dir_ / "err").string()).c_str());
-    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+    return regbench::test_support::run_regbench(args, dir_ / "err");
   }
   std::string err() const {
     std::ifstream e(dir_ / "err");
@@ -610,8 +610,7 @@ TEST(AsterixCli, SimulateImportSolve) {
   const fs::path dir = regbench::test_support::scratch_path("regbench_asterix_sim");
   fs::remove_all(dir);
   auto run = [&](const std::string& args) {
-    const int rc = std::system((kBinary + " " + args + " >/dev/null 2>" + (dir / "err").string()).c_str());
-    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+    return regbench::test_support::run_regbench(args, dir / "err");
   };
   fs::create_directories(dir);
   const std::string d = dir.string();
@@ -633,8 +632,7 @@ TEST(AsterixCli, SolveAcceptsTheFiveRadarRecording) {
   fs::remove_all(dir);
   const std::string d = dir.string();
   auto run = [&](const std::string& args) {
-    const int rc = std::system((kBinary + " " + args + " >/dev/null 2>/dev/null").c_str());
-    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+    return regbench::test_support::run_regbench(args, "/dev/null");
   };
   ASSERT_EQ(run("import asterix " + kData + "068test_rrd3.gps --sites " + kData + "sites.json --out " + d), 0);
   ASSERT_EQ(run("solve --sensors " + d + "/SENSORS.json --plots " + d + "/PLOTS.csv --method ceres-ml --out " + d +
@@ -653,8 +651,7 @@ TEST(AsterixCli, QnhLiftsModeCHeightsByTheHydrostaticSlope) {
   fs::remove_all(dir);
   const std::string d = dir.string();
   auto run = [&](const std::string& args) {
-    const int rc = std::system((kBinary + " " + args + " >/dev/null 2>/dev/null").c_str());
-    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+    return regbench::test_support::run_regbench(args, "/dev/null");
   };
   const std::string in = "import asterix " + kData + "068test_rrd3.gps --sites " + kData + "sites.json";
   ASSERT_EQ(run(in + " --out " + d + "/std"), 0);

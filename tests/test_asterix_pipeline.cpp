@@ -20,6 +20,7 @@
 #include "regbench/scenarios/io/asterix/import.hpp"
 #include "regbench/scenarios/experiment/asterix_export.hpp"
 #include "regbench/scenarios/experiment/scenario.hpp"
+#include "support/cli_process.hpp"
 #include "support/scratch.hpp"
 
 using namespace regbench;
@@ -80,21 +81,7 @@ namespace {
 
 using Bytes = std::vector<std::uint8_t>;
 
-// A scratch directory removed at the end of the test.
-struct TempDir {
-  fs::path path;
-  explicit TempDir(const std::string& name) : path(regbench::test_support::scratch_path(name)) {
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~TempDir() { fs::remove_all(path); }
-  std::string file(const std::string& name, const Bytes& bytes) const {
-    const fs::path p = path / name;
-    std::ofstream o(p, std::ios::binary);
-    o.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-    return p.string();
-  }
-};
+using TempDir = regbench::test_support::ScratchDir;
 
 // A recording of several MB (many batches of the reading thread, which then waits for room):
 // ssr-3d with more targets over an hour, as the benchmark's, GPS or raw.
@@ -249,17 +236,8 @@ TEST(AsterixPipeline, ProgressNamesEachFile) {
 
 namespace {
 
-const std::string kBinary = std::string(REGBENCH_BINARY_DIR) + "/bin/regbench";
-
-int run(const std::string& args, const fs::path& err) {
-  const int rc = std::system((kBinary + " " + args + " >/dev/null 2>" + err.string()).c_str());
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-}
-
-std::string text_of(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  return std::string((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
-}
+using regbench::test_support::text_of;
+int run(const std::string& args, const fs::path& err) { return regbench::test_support::run_regbench(args, err); }
 
 }  // namespace
 

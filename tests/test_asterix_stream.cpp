@@ -23,6 +23,7 @@
 #include "regbench/scenarios/io/json_fields.hpp"
 #include "regbench/scenarios/io/recorded.hpp"
 #include "regbench/scenarios/experiment/scenario.hpp"
+#include "support/cli_process.hpp"
 #include "support/scratch.hpp"
 
 using namespace regbench;
@@ -33,23 +34,8 @@ namespace fs = std::filesystem;
 namespace {
 
 const std::string kData = std::string(REGBENCH_SOURCE_DIR) + "/scenarios/data/realdata/";
-const std::string kBinary = std::string(REGBENCH_BINARY_DIR) + "/bin/regbench";
 
-// A scratch directory removed at the end of the test.
-struct TempDir {
-  fs::path path;
-  explicit TempDir(const std::string& name) : path(regbench::test_support::scratch_path(name)) {
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~TempDir() { fs::remove_all(path); }
-  std::string file(const std::string& name, const Bytes& bytes) const {
-    const fs::path p = path / name;
-    std::ofstream o(p, std::ios::binary);
-    o.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-    return p.string();
-  }
-};
+using TempDir = regbench::test_support::ScratchDir;
 
 // What a reading gave: a line per block, and the statistics; or the error.
 std::string reading(const std::function<FileContents(const BlockSink&)>& read) {
@@ -248,15 +234,8 @@ TEST(AsterixStream, ShortestNumbersAsFormatNumber) {
 
 namespace {
 
-int run(const std::string& args, const fs::path& err) {
-  const int rc = std::system((kBinary + " " + args + " >/dev/null 2>" + err.string()).c_str());
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-}
-
-std::string text_of(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  return std::string((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
-}
+using regbench::test_support::text_of;
+int run(const std::string& args, const fs::path& err) { return regbench::test_support::run_regbench(args, err); }
 
 // RESULT.json without what differs from run to run or names the inputs.
 nlohmann::json comparable(nlohmann::json j) {

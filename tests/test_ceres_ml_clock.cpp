@@ -24,23 +24,6 @@ namespace {
 
 constexpr int kTrials = 30;
 
-// The crossing geometry with the track off the midpoint and 5° off the perpendicular (through the
-// midpoint at right angles, the clock offset is not observable at all), σ = 10 m, 0.02°.
-synth::SyntheticSpec gain_clock_spec(unsigned long seed) {
-  synth::SyntheticSpec s = synth::crossing_spec(1.0, seed);
-  s.period_s = {5.0, 8.0};
-  s.phase_s = {0.0, 3.0};
-  s.targets = {{{45e3, -100e3, 0}, {200.0 * std::sin(5.0 * M_PI / 180.0), 200.0 * std::cos(5.0 * M_PI / 180.0), 0}}};
-  for (auto& sensor : s.sensors) sensor.sigma = {10.0, 0.02, 0.02};
-  Sensor& b = s.sensors[1];
-  b.free[static_cast<int>(BiasComponent::kRangeGain)] = true;
-  b.free[static_cast<int>(BiasComponent::kTime)] = true;
-  b.bounds[static_cast<int>(BiasComponent::kTime)] = {-4.0, 4.0};
-  s.truth[1][BiasComponent::kRangeGain] = 2e-4;
-  s.truth[1][BiasComponent::kTime] = 0.8;
-  return s;
-}
-
 struct Spread {
   double variance_ratio;  // sample variance of the errors / mean stated variance
   double mean_z;          // mean error / (stated σ / √n)
@@ -51,7 +34,7 @@ std::vector<Spread> spread_of(const nlohmann::json& options) {
   const std::vector<BiasComponent> comps = {BiasComponent::kRangeGain, BiasComponent::kTime};
   std::vector<std::vector<double>> err(comps.size()), var(comps.size());
   for (int t = 0; t < kTrials; ++t) {
-    const synth::SyntheticSpec spec = gain_clock_spec(100 + t);
+    const synth::SyntheticSpec spec = synth::gain_clock_crossing_spec(100 + t);
     const Problem p(synth::make_dataset(spec));
     auto m = MethodRegistry::instance().create("ceres-ml", options);
     Rng rng(1);
@@ -107,7 +90,7 @@ TEST(CeresMlClock, TheSplineClockModelUnderstatesItsSigma) {
 }
 
 TEST(CeresMlClock, RecoversGainAndClockOnNoiseFreeData) {
-  synth::SyntheticSpec spec = gain_clock_spec(1);
+  synth::SyntheticSpec spec = synth::gain_clock_crossing_spec(1);
   spec.noise_scale = 0.0;
   const Problem p(synth::make_dataset(spec));
   auto m = MethodRegistry::instance().create("ceres-ml", nlohmann::json::object());

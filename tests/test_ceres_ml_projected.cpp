@@ -61,22 +61,6 @@ synth::SyntheticSpec three_radars_3d(unsigned long seed) {
   return s;
 }
 
-// The crossing geometry, asynchronous, with B's range gain and clock offset free.
-synth::SyntheticSpec gain_clock(unsigned long seed) {
-  synth::SyntheticSpec s = synth::crossing_spec(1.0, seed);
-  s.period_s = {5.0, 8.0};
-  s.phase_s = {0.0, 3.0};
-  s.targets = {{{45e3, -100e3, 0}, {200.0 * std::sin(5.0 * M_PI / 180.0), 200.0 * std::cos(5.0 * M_PI / 180.0), 0}}};
-  for (auto& sensor : s.sensors) sensor.sigma = {10.0, 0.02, 0.02};
-  Sensor& b = s.sensors[1];
-  b.free[static_cast<int>(BiasComponent::kRangeGain)] = true;
-  b.free[static_cast<int>(BiasComponent::kTime)] = true;
-  b.bounds[static_cast<int>(BiasComponent::kTime)] = {-4.0, 4.0};
-  s.truth[1][BiasComponent::kRangeGain] = 2e-4;
-  s.truth[1][BiasComponent::kTime] = 0.8;
-  return s;
-}
-
 // The bound's σ per parameter (the core's observability analysis at the truth).
 std::vector<double> bound_sigma(const Problem& p, const synth::SyntheticSpec& spec) {
   const Observability obs = analyse_observability(p, spec.truth);
@@ -128,7 +112,7 @@ TEST(CeresMlProjected, SameAnswerAsJointWithARobustLoss) {
 }
 
 TEST(CeresMlProjected, SameAnswerAsJointWithGainAndClockFree) {
-  const synth::SyntheticSpec spec = gain_clock(21);
+  const synth::SyntheticSpec spec = synth::gain_clock_crossing_spec(21);
   const Problem p(synth::make_dataset(spec));
   expect_same_answer(p, bound_sigma(p, spec), nlohmann::json::object());
 }

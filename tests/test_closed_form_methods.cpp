@@ -207,14 +207,14 @@ Dataset wgs84_dataset(std::vector<double>* truth_params) {
     for (std::size_t t = 0; t < targets.size(); ++t) {
       for (double tt = 0.0; tt <= 400.0; tt += 10.0) {
         const Vec3 x = targets[t].start + tt * targets[t].velocity;
-        const Polar p = enu_to_polar(placements[i].rotation.transpose() * (x - placements[i].origin));
+        const Polar p = biased_polar(true_polar(placements[i], 3, x), truth[i].value.data(), 3);
         Plot plot;
         plot.sensor = i;
         plot.target = static_cast<int>(t);
         plot.time_s = tt;
-        plot.range_m = p.range_m + truth[i].range_m();
-        plot.azimuth_deg = wrap_deg_360(p.azimuth_deg + truth[i].azimuth_deg());
-        plot.elevation_deg = p.elevation_deg + truth[i].elevation_deg();
+        plot.range_m = p.range_m;
+        plot.azimuth_deg = wrap_deg_360(p.azimuth_deg);
+        plot.elevation_deg = p.elevation_deg;
         d.plots.push_back(plot);
       }
     }

@@ -9,10 +9,12 @@
 
 #include "regbench/core/error.hpp"
 #include "regbench/core/geometry.hpp"
+#include "regbench/core/measurement_model.hpp"
 #include "regbench/core/units.hpp"
 #include "regbench/scenarios/experiment/scenario.hpp"
 #include "regbench/scenarios/experiment/simulate.hpp"
 #include "regbench/scenarios/experiment/truth_bound.hpp"
+#include "support/same_plots.hpp"
 #include "support/scratch.hpp"
 
 using namespace regbench;
@@ -280,8 +282,7 @@ TEST(FlightMotion, TheRangePreCheckDropsNoPlot) {
       for (const TargetTruth& f : sim.targets) {
         const double t = sim.scan_phase_s[i] + static_cast<double>(k) * period;
         if (t < f.start_s || t > f.end_s) continue;
-        const Vec3 local = placements[i].rotation.transpose() * (f.position(t) - placements[i].origin);
-        const Polar p = enu_to_polar(local);
+        const Polar p = true_polar(placements[i], 3, f.position(t));
         if (p.range_m <= 180000 && p.elevation_deg >= 0) ++expected;
         if (p.range_m > 180000) ++beyond;
       }
@@ -293,16 +294,8 @@ TEST(FlightMotion, TheRangePreCheckDropsNoPlot) {
 TEST(FlightMotion, SameSeedSamePlots) {
   const ScenarioSpec s = parse_scenario(flight_spec());
   const Simulation a = simulate(s, 51), b = simulate(s, 51), c = simulate(s, 52);
-  ASSERT_EQ(a.dataset.plots.size(), b.dataset.plots.size());
-  for (std::size_t k = 0; k < a.dataset.plots.size(); ++k) {
-    const Plot &p = a.dataset.plots[k], &q = b.dataset.plots[k];
-    ASSERT_EQ(p.sensor, q.sensor);
-    ASSERT_EQ(p.target, q.target);
-    ASSERT_EQ(p.time_s, q.time_s);
-    ASSERT_EQ(p.range_m, q.range_m);
-    ASSERT_EQ(p.azimuth_deg, q.azimuth_deg);
-    ASSERT_EQ(p.height_m, q.height_m);
-  }
+  test_support::expect_same_plots(a.dataset.plots, b.dataset.plots);
+  if (HasFatalFailure()) return;
   const bool differs = a.dataset.plots.size() != c.dataset.plots.size() ||
                       a.dataset.plots[0].range_m != c.dataset.plots[0].range_m;
   EXPECT_TRUE(differs);

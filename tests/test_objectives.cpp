@@ -13,7 +13,7 @@ using namespace regbench;
 namespace {
 // A plot of `sensor` at time t that puts the target at common-frame point (x, y).
 Plot plot_at(const Dataset& d, int sensor, double t, double x, double y) {
-  const Polar p = enu_to_polar(Vec3(x, y, 0.0) - d.sensors[sensor].site.enu);
+  const Polar p = true_polar(d.placements()[static_cast<std::size_t>(sensor)], 2, Vec3(x, y, 0.0));
   return {sensor, 0, t, p.range_m, p.azimuth_deg, 0.0};
 }
 
@@ -80,8 +80,7 @@ TEST(PaperObjective, TrigFreeHotPathEqualsDirectFormula) {
     const Vec3 v(150 * u(rng), 200 * u(rng), 0.0);
     for (int i = 0; i < 4; ++i)
       for (double tt = 0.3 * i; tt < 600; tt += 8.0) {
-        const Vec3 local = pl[i].rotation.transpose() * (x0 + tt * v - pl[i].origin);
-        const Polar q = enu_to_polar(local);
+        const Polar q = true_polar(pl[i], 3, x0 + tt * v);
         d.plots.push_back({i, t, tt, q.range_m + 30 * u(rng), q.azimuth_deg, q.elevation_deg});
       }
   }

@@ -20,6 +20,7 @@
 #include "regbench/scenarios/experiment/simulate.hpp"
 #include "regbench/scenarios/experiment/sweep.hpp"
 #include "regbench/scenarios/io/json_fields.hpp"
+#include "support/same_plots.hpp"
 #include "support/scratch.hpp"
 
 using namespace regbench;
@@ -327,16 +328,8 @@ TEST(Seeds, PortableDraws) {
 TEST(Simulate, SameSeedSameDatasetDifferentSeedDifferent) {
   const ScenarioSpec s = load_preset("network-3d");
   const Simulation a = simulate(s, 11), b = simulate(s, 11), c = simulate(s, 12);
-  ASSERT_EQ(a.dataset.plots.size(), b.dataset.plots.size());
-  for (std::size_t k = 0; k < a.dataset.plots.size(); ++k) {
-    const Plot &p = a.dataset.plots[k], &q = b.dataset.plots[k];
-    ASSERT_EQ(p.sensor, q.sensor);
-    ASSERT_EQ(p.target, q.target);
-    ASSERT_EQ(p.time_s, q.time_s);
-    ASSERT_EQ(p.range_m, q.range_m);
-    ASSERT_EQ(p.azimuth_deg, q.azimuth_deg);
-    ASSERT_EQ(p.elevation_deg, q.elevation_deg);
-  }
+  test_support::expect_same_plots(a.dataset.plots, b.dataset.plots);
+  if (HasFatalFailure()) return;
   for (std::size_t i = 0; i < a.biases.size(); ++i) EXPECT_EQ(a.biases[i].value, b.biases[i].value);
   EXPECT_NE(a.biases[0].value, c.biases[0].value);
   bool differ = a.dataset.plots.size() != c.dataset.plots.size();
@@ -747,7 +740,9 @@ TEST(Presets, PaperTable1BeforeFiguresReproduceThePaper) {
 
     // Independent cross-check without the core's alignment: at every plot time of either radar,
     // both radars' measurements of the true target (biased, plus this plot's noise for the owner,
-    // noise-free for the other) re-expressed about A's site.
+    // noise-free for the other) re-expressed about A's site. Its polar coordinates are written out
+    // here, not taken from measurement_model.hpp's true_polar / biased_polar or metrics'
+    // corrected_point_about, on purpose: the check is of the code that uses them.
     const auto pl = sim.dataset.placements();
     double sr = 0, saa = 0;
     int n = 0;

@@ -16,6 +16,7 @@
 #include <cstdio>
 #include <random>
 
+#include "regbench/core/measurement_model.hpp"
 #include "regbench/core/observability.hpp"
 #include "regbench/core/raw_plot_bound.hpp"
 #include "regbench/core/registry.hpp"
@@ -57,7 +58,7 @@ synth::SyntheticSpec sparse_spec(double noise, unsigned long seed, double climb_
 Polar truth_measurement(const synth::SyntheticSpec& s, const Dataset& d, int sensor, int target, double t) {
   const auto pl = d.placements();
   const Vec3 x = s.targets[target].start + t * s.targets[target].velocity;
-  return enu_to_polar(pl[sensor].rotation.transpose() * (x - pl[sensor].origin));
+  return true_polar(pl[sensor], d.dimension, x);
 }
 
 synth::SyntheticSpec without_bias(synth::SyntheticSpec s) {

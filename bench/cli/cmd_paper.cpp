@@ -36,8 +36,6 @@ namespace {
 constexpr double kPaperBeforeRange = -715.12, kPaperBeforeAzimuth = 0.8159;
 constexpr double kPaperAfterRange = -16.38, kPaperAfterAzimuth = 0.0130;
 
-double jnum(const nlohmann::json& j) { return j.is_number() ? j.get<double>() : std::nan(""); }
-
 std::string fixed(double v, int decimals) {
   if (!std::isfinite(v)) return "–";
   char buf[64];
@@ -62,8 +60,7 @@ std::string points_csv(const Problem& p, const Biases& after) {
     for (int i = 0; i < p.num_sensors(); ++i)
       for (int k = 0; k < p.num_epochs(); ++k) {
         if (p.aligned().sensors[i].present[k] == 0.0) continue;
-        Vec3 q = p.corrected_point(i, k, b[i]) - o;
-        if (p.dimension() == 2) q.z() = 0.0;
+        const Vec3 q = corrected_point_about(p, i, k, b[i], o);
         const Polar pol = enu_to_polar(q);
         s += csv_line({stage == 0 ? "before" : "after", p.sensors()[i].id, cell(k), cell(p.aligned().time_s[k]),
                        cell(pol.range_m), cell(pol.azimuth_deg), cell(q.x()), cell(q.y())});
@@ -102,31 +99,28 @@ struct PaperTable {
   std::string text;     // the printed table (table1.md, README, stdout)
 };
 
-// Table 1 from the run's summary: the paper's figures beside paper-ga's and every other method's.
-PaperTable paper_table(const nlohmann::json& summary, const RunConfig& c) {
-  const auto& gp = summary.at("grid_points").at(0);
+// The figures the table compares: ours after time registration (zero biases) and paper-ga's
+// median |figure| after spatial registration, against the paper's.
+struct TableFigures {
+  double before_range = 0.0, before_azimuth = 0.0;   // signed means, medians over trials
+  double ga_abs_range = 0.0, ga_abs_azimuth = 0.0;   // paper-ga's median |figure|
+  bool pass_range = false, pass_azimuth = false;      // paper-ga matches or beats the paper
+};
 
-  // ---- the table ------------------------------------------------------------------------------
-  const nlohmann::json* ga = nullptr;
-  for (const auto& m : gp.at("methods"))
-    if (m.at("method") == "paper-ga") ga = &m;
-  const auto& before = ga->at("pair_figures_median").at("before");
-  const double our_before_r = jnum(before.at("range_mean_m")), our_before_a = jnum(before.at("azimuth_mean_deg"));
-  nlohmann::json tj;
-  tj["description"] =
-      "Table 1 of Tang & Ling (2021): Eq. 19-20 figures of radar A against radar B about A's site over "
-      "the time-aligned epochs, after time registration (zero biases) and after spatial registration "
-      "(each method's estimate). 'range_error_m' and 'azimuth_error_deg' are signed means of "
-      "r_A - r_B and theta_A - theta_B (the paper's printed figures are signed: -715.12 m); *_rms "
-      "are the RMS of Eq. 19-20 as written. Ours: medians over trials.";
-  tj["scenario"] = "paper-table1";
-  tj["trials"] = c.trials;
-  tj["seed"] = c.seed;
-  tj["max_evaluations"] = c.max_evaluations;
-  tj["paper"] = {{"after_time_registration", {{"range_error_m", kPaperBeforeRange}, {"azimuth_error_deg", kPaperBeforeAzimuth}}},
-                 {"after_spatial_registration", {{"range_error_m", kPaperAfterRange}, {"azimuth_error_deg", kPaperAfterAzimuth}}}};
-  tj["ours_after_time_registration"] = {{"range_error_m", our_before_r}, {"azimuth_error_deg", our_before_a},
-                                        {"range_rms_m", before.at("range_rms_m")}, {"azimuth_rms_deg", before.at("azimuth_rms_deg")}};
+TableFigures table_figures(const nlohmann::json& ga) {
+  const auto& pf = ga.at("pair_figures_median");
+  TableFigures f;
+  f.before_range = number_from_json(pf.at("before").at("range_mean_m"));
+  f.before_azimuth = number_from_json(pf.at("before").at("azimuth_mean_deg"));
+  f.ga_abs_range = number_from_json(pf.at("after_abs").at("range_mean_m"));
+  f.ga_abs_azimuth = number_from_json(pf.at("after_abs").at("azimuth_mean_deg"));
+  f.pass_range = f.ga_abs_range <= std::fabs(kPaperAfterRange);
+  f.pass_azimuth = f.ga_abs_azimuth <= kPaperAfterAzimuth;
+  return f;
+}
+
+// table1.json's after_spatial_registration: one row per method.
+nlohmann::json method_rows(const nlohmann::json& gp) {
   nlohmann::json rows = nlohmann::json::array();
   for (const auto& m : gp.at("methods")) {
     const auto& af = m.at("pair_figures_median").at("after");
@@ -147,13 +141,38 @@ PaperTable paper_table(const nlohmann::json& summary, const RunConfig& c) {
     r["bias_error"] = biases;
     rows.push_back(r);
   }
-  tj["after_spatial_registration"] = rows;
-  const double ga_r = jnum(ga->at("pair_figures_median").at("after_abs").at("range_mean_m"));
-  const double ga_a = jnum(ga->at("pair_figures_median").at("after_abs").at("azimuth_mean_deg"));
-  const bool pass_r = ga_r <= std::fabs(kPaperAfterRange), pass_a = ga_a <= kPaperAfterAzimuth;
-  tj["paper_ga_matches_or_beats_paper"] = {{"median_abs_range_error_m", ga_r}, {"range", pass_r},
-                                           {"median_abs_azimuth_error_deg", ga_a}, {"azimuth", pass_a}};
+  return rows;
+}
 
+nlohmann::json table_json(const nlohmann::json& ga, const nlohmann::json& rows, const TableFigures& f,
+                          const RunConfig& c) {
+  const auto& before = ga.at("pair_figures_median").at("before");
+  nlohmann::json tj;
+  tj["description"] =
+      "Table 1 of Tang & Ling (2021): Eq. 19-20 figures of radar A against radar B about A's site over "
+      "the time-aligned epochs, after time registration (zero biases) and after spatial registration "
+      "(each method's estimate). 'range_error_m' and 'azimuth_error_deg' are signed means of "
+      "r_A - r_B and theta_A - theta_B (the paper's printed figures are signed: -715.12 m); *_rms "
+      "are the RMS of Eq. 19-20 as written. Ours: medians over trials.";
+  tj["scenario"] = "paper-table1";
+  tj["trials"] = c.trials;
+  tj["seed"] = c.seed;
+  tj["max_evaluations"] = c.max_evaluations;
+  tj["paper"] = {{"after_time_registration", {{"range_error_m", kPaperBeforeRange}, {"azimuth_error_deg", kPaperBeforeAzimuth}}},
+                 {"after_spatial_registration", {{"range_error_m", kPaperAfterRange}, {"azimuth_error_deg", kPaperAfterAzimuth}}}};
+  tj["ours_after_time_registration"] = {{"range_error_m", f.before_range}, {"azimuth_error_deg", f.before_azimuth},
+                                        {"range_rms_m", before.at("range_rms_m")}, {"azimuth_rms_deg", before.at("azimuth_rms_deg")}};
+  tj["after_spatial_registration"] = rows;
+  tj["paper_ga_matches_or_beats_paper"] = {{"median_abs_range_error_m", f.ga_abs_range}, {"range", f.pass_range},
+                                           {"median_abs_azimuth_error_deg", f.ga_abs_azimuth}, {"azimuth", f.pass_azimuth}};
+  return tj;
+}
+
+// The printed table: the paper's layout, then every method's row, then the verdict.
+std::string table_text(const nlohmann::json& ga, const nlohmann::json& rows, const TableFigures& f,
+                       const RunConfig& c) {
+  const auto& before = ga.at("pair_figures_median").at("before");
+  const auto& after = ga.at("pair_figures_median").at("after");
   std::ostringstream t;
   t << "Table 1 (Tang & Ling 2021): radar A against radar B, Eq. 19-20 about A's site over the\n"
        "time-aligned epochs; signed means of r_A - r_B and theta_A - theta_B; ours = median over "
@@ -161,33 +180,46 @@ PaperTable paper_table(const nlohmann::json& summary, const RunConfig& c) {
   const std::size_t w0 = 22, w = 14;
   t << pad("", w0) << pad("after time registration", 2 * w) << "after spatial registration\n";
   t << pad("", w0) << pad("paper", w) << pad("ours", w) << pad("paper", w) << "paper-ga (ours)\n";
-  t << pad("range error (m)", w0) << pad(fixed(kPaperBeforeRange, 2), w) << pad(fixed(our_before_r, 2), w)
-    << pad(fixed(kPaperAfterRange, 2), w) << fixed(jnum(ga->at("pair_figures_median").at("after").at("range_mean_m")), 2) << "\n";
-  t << pad("azimuth error (°)", w0) << pad(fixed(kPaperBeforeAzimuth, 4), w) << pad(fixed(our_before_a, 4), w)
-    << pad(fixed(kPaperAfterAzimuth, 4), w) << fixed(jnum(ga->at("pair_figures_median").at("after").at("azimuth_mean_deg")), 4) << "\n\n";
+  t << pad("range error (m)", w0) << pad(fixed(kPaperBeforeRange, 2), w) << pad(fixed(f.before_range, 2), w)
+    << pad(fixed(kPaperAfterRange, 2), w) << fixed(number_from_json(after.at("range_mean_m")), 2) << "\n";
+  t << pad("azimuth error (°)", w0) << pad(fixed(kPaperBeforeAzimuth, 4), w) << pad(fixed(f.before_azimuth, 4), w)
+    << pad(fixed(kPaperAfterAzimuth, 4), w) << fixed(number_from_json(after.at("azimuth_mean_deg")), 4) << "\n\n";
   t << "After spatial registration, every method on the same trials (medians over trials):\n\n";
   const std::size_t wm = 23;  // the longest method name (paper-objective-exact) and a space
   t << pad("method", wm) << pad("range err (m)", w) << pad("azimuth err (°)", 17) << pad("|range| (m)", w)
     << pad("|azimuth| (°)", w) << pad("range RMS (m)", w) << pad("az. RMS (°)", w) << "runtime (s)\n";
   t << pad("(paper: GA)", wm) << pad(fixed(kPaperAfterRange, 2), w) << pad(fixed(kPaperAfterAzimuth, 4), 17)
     << pad("16.38", w) << pad("0.0130", w) << pad("–", w) << pad("–", w) << "–\n";
-  t << pad("(before)", wm) << pad(fixed(our_before_r, 2), w) << pad(fixed(our_before_a, 4), 17)
-    << pad("", w) << pad("", w) << pad(fixed(jnum(before.at("range_rms_m")), 2), w)
-    << pad(fixed(jnum(before.at("azimuth_rms_deg")), 4), w) << "\n";
-  for (const auto& r : rows) {
-    t << pad(r.at("method").get<std::string>(), wm) << pad(fixed(jnum(r.at("range_error_m")), 2), w)
-      << pad(fixed(jnum(r.at("azimuth_error_deg")), 4), 17) << pad(fixed(jnum(r.at("range_error_abs_median_m")), 2), w)
-      << pad(fixed(jnum(r.at("azimuth_error_abs_median_deg")), 4), w) << pad(fixed(jnum(r.at("range_rms_m")), 2), w)
-      << pad(fixed(jnum(r.at("azimuth_rms_deg")), 4), w) << fixed(jnum(r.at("runtime_median_s")), 3) << "\n";
-  }
-  t << "\npaper-ga against the paper (median over trials of |figure|): range " << fixed(ga_r, 2)
-    << " m " << (pass_r ? "<=" : ">") << " 16.38 m: " << (pass_r ? "matches or beats" : "WORSE")
-    << "; azimuth " << fixed(ga_a, 4) << "° " << (pass_a ? "<=" : ">") << " 0.0130°: "
-    << (pass_a ? "matches or beats" : "WORSE") << "\n";
+  t << pad("(before)", wm) << pad(fixed(f.before_range, 2), w) << pad(fixed(f.before_azimuth, 4), 17)
+    << pad("", w) << pad("", w) << pad(fixed(number_from_json(before.at("range_rms_m")), 2), w)
+    << pad(fixed(number_from_json(before.at("azimuth_rms_deg")), 4), w) << "\n";
+  auto figure = [](const nlohmann::json& r, const char* key, int decimals) {
+    return fixed(number_from_json(r.at(key)), decimals);
+  };
+  for (const auto& r : rows)
+    t << pad(r.at("method").get<std::string>(), wm) << pad(figure(r, "range_error_m", 2), w)
+      << pad(figure(r, "azimuth_error_deg", 4), 17) << pad(figure(r, "range_error_abs_median_m", 2), w)
+      << pad(figure(r, "azimuth_error_abs_median_deg", 4), w) << pad(figure(r, "range_rms_m", 2), w)
+      << pad(figure(r, "azimuth_rms_deg", 4), w) << figure(r, "runtime_median_s", 3) << "\n";
+  t << "\npaper-ga against the paper (median over trials of |figure|): range " << fixed(f.ga_abs_range, 2)
+    << " m " << (f.pass_range ? "<=" : ">") << " 16.38 m: " << (f.pass_range ? "matches or beats" : "WORSE")
+    << "; azimuth " << fixed(f.ga_abs_azimuth, 4) << "° " << (f.pass_azimuth ? "<=" : ">") << " 0.0130°: "
+    << (f.pass_azimuth ? "matches or beats" : "WORSE") << "\n";
   t << "The RMS columns are Eq. 19-20 as written; they include the measurement noise (sigma_r = "
     << c.spec.sensors[0].sensor.sigma.range_m << " m, sigma_theta = " << c.spec.sensors[0].sensor.sigma.azimuth_deg
     << "° per radar), which no registration removes.\n";
-  return {tj, t.str()};
+  return t.str();
+}
+
+// Table 1 from the run's summary: the paper's figures beside paper-ga's and every other method's.
+PaperTable paper_table(const nlohmann::json& summary, const RunConfig& c) {
+  const auto& gp = summary.at("grid_points").at(0);
+  const nlohmann::json* ga = nullptr;
+  for (const auto& m : gp.at("methods"))
+    if (m.at("method") == "paper-ga") ga = &m;
+  const TableFigures f = table_figures(*ga);
+  const nlohmann::json rows = method_rows(gp);
+  return {table_json(*ga, rows, f, c), table_text(*ga, rows, f, c)};
 }
 
 // Trial 0 again (deterministic: the same seeds as the run), for the paper's Fig. 4/5.

@@ -5,7 +5,7 @@
 //     1 s scans with the sensors' phases staggered by 1/N s, so that after time alignment there are
 //     about M epochs (each sensor keeps its own nodes: M ≈ N × scans per sensor) — the counters
 //     report the actual M;
-//   - crossing_like(): DESIGN's crossing geometry (2 radars 100 km apart, one track crossing the
+//   - crossing_like(): the `crossing` preset's geometry (2 radars 100 km apart, one track crossing the
 //     baseline, 100 scans of 10 s, 2-D), like the `crossing` preset;
 //   - network3d_like(): 4 radars on WGS-84 sites 100–250 km apart, 3-D, 6 targets at cruise
 //     altitude, asynchronous 4/6/8/12 s scans, detection probability 0.95, like `network-3d`.
@@ -116,7 +116,7 @@ inline Synthetic scaled(int num_sensors, int dimension, long epochs, unsigned lo
   return s;
 }
 
-// DESIGN's crossing geometry, like the `crossing` preset: A at the origin, B 100 km east, one
+// The crossing geometry of the `crossing` preset: A at the origin, B 100 km east, one
 // target flying north across the baseline at 160 m/s, 100 scans of 10 s, B's phase 3.7 s, 2-D.
 inline Synthetic crossing_like(unsigned long seed = 1, double noise_scale = 1.0) {
   Synthetic s;

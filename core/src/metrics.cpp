@@ -39,6 +39,13 @@ double residual_rms(const Problem& problem, const Biases& biases) {
   return count ? std::sqrt(sum / static_cast<double>(count)) : 0.0;
 }
 
+Vec3 corrected_point_about(const Problem& problem, int sensor, int epoch, const SensorBias& bias,
+                           const Vec3& origin) {
+  Vec3 q = problem.corrected_point(sensor, epoch, bias) - origin;
+  if (problem.dimension() == 2) q.z() = 0.0;
+  return q;
+}
+
 PairFigures pair_figures(const Problem& problem, const Biases& biases, int sensor_a, int sensor_b,
                          const Vec3* origin) {
   const AlignedData& a = problem.aligned();
@@ -47,10 +54,8 @@ PairFigures pair_figures(const Problem& problem, const Biases& biases, int senso
   double sr = 0, srr = 0, sa = 0, saa = 0;
   for (int k = 0; k < problem.num_epochs(); ++k) {
     if (a.sensors[sensor_a].present[k] == 0.0 || a.sensors[sensor_b].present[k] == 0.0) continue;
-    Vec3 pa = problem.corrected_point(sensor_a, k, biases[sensor_a]) - o;
-    Vec3 pb = problem.corrected_point(sensor_b, k, biases[sensor_b]) - o;
-    if (problem.dimension() == 2) pa.z() = pb.z() = 0.0;
-    const Polar qa = enu_to_polar(pa), qb = enu_to_polar(pb);
+    const Polar qa = enu_to_polar(corrected_point_about(problem, sensor_a, k, biases[sensor_a], o));
+    const Polar qb = enu_to_polar(corrected_point_about(problem, sensor_b, k, biases[sensor_b], o));
     const double dr = qa.range_m - qb.range_m;
     const double da = wrap_deg_180(qa.azimuth_deg - qb.azimuth_deg);
     sr += dr;

@@ -2,6 +2,7 @@
 // Small synthetic problems for the tests, written without the scenario library so that core tests
 // depend on core only: radars at given sites, straight-line targets, scans at a period and phase,
 // plots made from the truth through the core's forward model (measurement_model.hpp) with a given bias and Gaussian noise.
+#include <cmath>
 #include <random>
 #include <vector>
 
@@ -79,7 +80,7 @@ inline Sensor radar(const std::string& id, Vec3 site, double sigma_r = 50.0, dou
 }
 
 // Two radars 100 km apart (A at the origin, B 100 km east), one target crossing the baseline
-// north-south at 200 m/s, 100 scans of 10 s: DESIGN's standard crossing geometry.
+// north-south at 200 m/s, 100 scans of 10 s: the standard crossing geometry (the `crossing` preset's).
 inline SyntheticSpec crossing_spec(double noise_scale, unsigned long seed) {
   SyntheticSpec s;
   s.dimension = 2;
@@ -111,6 +112,25 @@ inline SyntheticSpec conformance_spec() {
   s.truth[2][BiasComponent::kAzimuth] = -0.45;
   s.targets = {{{40e3, -60e3, 0}, {0, 220, 0}}, {{-50e3, 40e3, 0}, {230, 0, 0}}};
   s.duration_s = 600.0;
+  return s;
+}
+
+// The crossing geometry, asynchronous (scans of 5 s and 8 s, B 3 s late), the track off the
+// midpoint and 5° off the perpendicular (through the midpoint at right angles the clock offset is
+// not observable at all), σ = 10 m, 0.02°, B's range gain and clock offset free (truth 2e-4, 0.8 s).
+inline SyntheticSpec gain_clock_crossing_spec(unsigned long seed) {
+  SyntheticSpec s = crossing_spec(1.0, seed);
+  s.period_s = {5.0, 8.0};
+  s.phase_s = {0.0, 3.0};
+  const double heading = 5.0 * M_PI / 180.0;
+  s.targets = {{{45e3, -100e3, 0}, {200.0 * std::sin(heading), 200.0 * std::cos(heading), 0}}};
+  for (auto& sensor : s.sensors) sensor.sigma = {10.0, 0.02, 0.02};
+  Sensor& b = s.sensors[1];
+  b.free[static_cast<int>(BiasComponent::kRangeGain)] = true;
+  b.free[static_cast<int>(BiasComponent::kTime)] = true;
+  b.bounds[static_cast<int>(BiasComponent::kTime)] = {-4.0, 4.0};
+  s.truth[1][BiasComponent::kRangeGain] = 2e-4;
+  s.truth[1][BiasComponent::kTime] = 0.8;
   return s;
 }
 

@@ -221,12 +221,6 @@ PairedMethod compare_pair(const RunTables& t, std::size_t grid, const std::strin
   return pm;
 }
 
-nlohmann::json jnum(double v) {
-  if (std::isnan(v)) return nullptr;
-  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
-  return v;
-}
-
 std::string fmt(double v) {
   if (std::isnan(v)) return "–";
   if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
@@ -324,10 +318,10 @@ nlohmann::json to_json(const MethodComparisonReport& r) {
     for (const auto& m : g.methods) {
       nlohmann::json comps = nlohmann::json::array();
       for (const auto& c : m.components)
-        comps.push_back({{"parameter", c.parameter}, {"pairs", c.pairs}, {"ratio", jnum(c.ratio)},
-                         {"ratio_ci95", {jnum(c.ratio_ci.lo), jnum(c.ratio_ci.hi)}},
-                         {"wilcoxon_p", jnum(c.test.p_value)}, {"wilcoxon_exact", c.test.exact},
-                         {"p_holm", jnum(c.p_adjusted)}, {"verdict", c.verdict}});
+        comps.push_back({{"parameter", c.parameter}, {"pairs", c.pairs}, {"ratio", json_number(c.ratio)},
+                         {"ratio_ci95", {json_number(c.ratio_ci.lo), json_number(c.ratio_ci.hi)}},
+                         {"wilcoxon_p", json_number(c.test.p_value)}, {"wilcoxon_exact", c.test.exact},
+                         {"p_holm", json_number(c.p_adjusted)}, {"verdict", c.verdict}});
       methods.push_back({{"method", m.method}, {"trials", m.trials}, {"unpaired", m.unpaired}, {"components", comps}});
     }
     points.push_back({{"index", g.index}, {"label", g.label}, {"methods", methods}});

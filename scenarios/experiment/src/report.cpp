@@ -58,16 +58,6 @@ std::string fmt(double v, int digits = 4) {
   return buf;
 }
 
-double jnum(const nlohmann::json& j) {
-  if (j.is_number()) return j.get<double>();
-  if (j.is_string()) {
-    const auto s = j.get<std::string>();
-    if (s == "inf") return std::numeric_limits<double>::infinity();
-    if (s == "-inf") return -std::numeric_limits<double>::infinity();
-  }
-  return kNaN;
-}
-
 }  // namespace
 
 // ---- statistics ---------------------------------------------------------------------------------
@@ -655,8 +645,8 @@ namespace {
 // "k / n = rate [lo, hi]" of a rate in window_tests.
 std::string alarm_cell(const nlohmann::json& t) {
   std::ostringstream c;
-  c << t.at("alarms").get<long>() << " / " << t.at("trials").get<long>() << " = " << fmt(jnum(t.at("rate")), 3)
-    << " [" << fmt(jnum(t.at("rate_ci95")[0]), 3) << ", " << fmt(jnum(t.at("rate_ci95")[1]), 3) << "]";
+  c << t.at("alarms").get<long>() << " / " << t.at("trials").get<long>() << " = " << fmt(number_from_json(t.at("rate")), 3)
+    << " [" << fmt(number_from_json(t.at("rate_ci95")[0]), 3) << ", " << fmt(number_from_json(t.at("rate_ci95")[1]), 3) << "]";
   return c.str();
 }
 
@@ -670,17 +660,19 @@ void window_alarms_markdown(const nlohmann::json& methods, std::ostringstream& m
     const auto& w = m.at("window_tests");
     std::ostringstream at;
     for (const auto& a : w.at("change_point").at("by_split_time"))
-      at << (at.tellp() > 0 ? ", " : "") << fmt(jnum(a.at("split_time_s"))) << ": " << a.at("alarms").get<long>();
+      at << (at.tellp() > 0 ? ", " : "") << fmt(number_from_json(a.at("split_time_s"))) << ": " << a.at("alarms").get<long>();
     md << "| " << m.at("method").get<std::string>() << " | " << alarm_cell(w.at("chi2")) << " | "
-       << alarm_cell(w.at("change_point")) << " | " << fmt(jnum(w.at("windows_fused_median"))) << " | "
+       << alarm_cell(w.at("change_point")) << " | " << fmt(number_from_json(w.at("windows_fused_median"))) << " | "
        << (at.tellp() > 0 ? at.str() : std::string("–")) << " |\n";
   }
 }
 
 }  // namespace
 
-std::string summary_markdown(const nlohmann::json& s) {
-  std::ostringstream md;
+namespace {
+
+// The run in one paragraph: scenario, trials, seed, budget, and what the tables' figures are.
+void summary_header_markdown(const nlohmann::json& s, std::ostringstream& md) {
   md << "# Monte Carlo summary: " << s.value("scenario", std::string()) << "\n\n";
   md << "Source `" << s.value("scenario_source", std::string()) << "`, " << s.at("trials")
      << " trials per grid point, base seed " << s.at("seed") << ", budget "
@@ -695,69 +687,94 @@ std::string summary_markdown(const nlohmann::json& s) {
           "Wilcoxon signed-rank p-value.";
   md << " Per component against any reference, with a verdict: `regbench compare DIR [--reference "
         "METHOD]`.\n";
+}
+
+// The grid point's observability at the truth of trial 0 (or why it could not be computed).
+void observability_markdown(const nlohmann::json& o, std::ostringstream& md) {
+  if (o.contains("error")) {
+    md << "Observability (trial 0): " << o["error"].get<std::string>() << "\n\n";
+    return;
+  }
+  md << "Observability at the truth of trial 0: rank " << o.at("rank") << " of " << o.at("parameters")
+     << ", condition " << fmt(number_from_json(o.at("condition"))) << ", " << o.at("epochs") << " aligned epochs.";
+  for (const auto& w : o.at("unobservable")) md << " Unobservable: " << w.get<std::string>() << ".";
+  for (const auto& w : o.at("weak")) md << " Weak: " << w.get<std::string>() << ".";
+  if (o.contains("bound_model")) md << " Bound: " << o["bound_model"].get<std::string>();
+  md << "\n\n";
+}
+
+// Per parameter: the bounds' σ (first two rows), then each method's RMSE [95 % CI] (efficiency).
+void accuracy_table_markdown(const nlohmann::json& gp, const std::vector<std::string>& params,
+                             std::ostringstream& md) {
+  md << "| method |";
+  for (const auto& p : params) md << " " << p << " RMSE (" << unit_of_parameter(p) << ") [95 % CI] (eff.) |";
+  md << "\n|---|";
+  for (std::size_t k = 0; k < params.size(); ++k) md << "---|";
+  md << "\n";
+  bool first = true;
+  for (const auto& m : gp.at("methods")) {
+    if (first) {
+      md << "| CRLB σ (raw plots) |";
+      for (const auto& p : m.at("parameters")) md << " " << fmt(number_from_json(p.at("crlb_sigma"))) << " |";
+      md << "\n| epoch-model σ |";
+      for (const auto& p : m.at("parameters"))
+        md << " " << (p.contains("epoch_crlb_sigma") ? fmt(number_from_json(p.at("epoch_crlb_sigma"))) : std::string("-"))
+           << " |";
+      md << "\n";
+      first = false;
+    }
+    md << "| " << m.at("method").get<std::string>() << " |";
+    for (const auto& p : m.at("parameters")) {
+      md << " " << fmt(number_from_json(p.at("rmse"))) << " [" << fmt(number_from_json(p.at("rmse_ci95")[0]), 3)
+         << ", " << fmt(number_from_json(p.at("rmse_ci95")[1]), 3) << "] ("
+         << fmt(number_from_json(p.at("efficiency")), 3) << ")";
+      if (p.contains("observable_rmse")) md << " obs. " << fmt(number_from_json(p.at("observable_rmse")));
+      md << " |";
+    }
+    md << "\n";
+  }
+}
+
+// Per method: failures, terminations, residual, runtime, evaluations, and the paired comparison.
+void run_table_markdown(const nlohmann::json& gp, std::ostringstream& md) {
+  md << "\n| method | failed | termination (converged / budget / stalled / rank-deficient) | "
+        "residual RMS after (m) | runtime median [IQR] (s) | evaluations | s / evaluation | "
+        "win rate vs ref. | Wilcoxon p |\n|---|---|---|---|---|---|---|---|---|\n";
+  for (const auto& m : gp.at("methods")) {
+    const auto& t = m.at("termination");
+    const auto& runtime = m.at("runtime_s");
+    md << "| " << m.at("method").get<std::string>() << " | " << fmt(100 * number_from_json(m.at("failure_rate")), 3)
+       << " % | " << t.at("converged").get<long>() << " / " << t.at("budget").get<long>() << " / "
+       << t.at("stalled").get<long>() << " / " << t.at("rank_deficient").get<long>() << " | "
+       << fmt(number_from_json(m.at("residual_rms_m").at("after"))) << " | "
+       << fmt(number_from_json(runtime.at("median")), 3) << " [" << fmt(number_from_json(runtime.at("q1")), 3)
+       << ", " << fmt(number_from_json(runtime.at("q3")), 3) << "] | "
+       << fmt(number_from_json(m.at("evaluations").at("median")), 6) << " | "
+       << (m.contains("seconds_per_evaluation") ? fmt(number_from_json(m.at("seconds_per_evaluation")), 3)
+                                                : std::string("–"))
+       << " | ";
+    if (m.contains("vs_reference")) {
+      const auto& v = m["vs_reference"];
+      md << fmt(number_from_json(v.at("win_rate")), 3) << " | " << fmt(number_from_json(v.at("wilcoxon_p")), 3)
+         << " |\n";
+    } else {
+      md << "– | – |\n";
+    }
+  }
+}
+
+}  // namespace
+
+std::string summary_markdown(const nlohmann::json& s) {
+  std::ostringstream md;
+  summary_header_markdown(s, md);
   const auto params = s.at("parameters").get<std::vector<std::string>>();
   for (const auto& gp : s.at("grid_points")) {
     const std::string label = gp.at("label").get<std::string>();
     md << "\n## Grid point " << gp.at("index") << (label.empty() ? "" : ": " + label) << "\n\n";
-    if (gp.contains("observability")) {
-      const auto& o = gp["observability"];
-      if (o.contains("error")) {
-        md << "Observability (trial 0): " << o["error"].get<std::string>() << "\n\n";
-      } else {
-        md << "Observability at the truth of trial 0: rank " << o.at("rank") << " of "
-           << o.at("parameters") << ", condition " << fmt(jnum(o.at("condition"))) << ", "
-           << o.at("epochs") << " aligned epochs.";
-        for (const auto& w : o.at("unobservable")) md << " Unobservable: " << w.get<std::string>() << ".";
-        for (const auto& w : o.at("weak")) md << " Weak: " << w.get<std::string>() << ".";
-        if (o.contains("bound_model")) md << " Bound: " << o["bound_model"].get<std::string>();
-        md << "\n\n";
-      }
-    }
-    md << "| method |";
-    for (const auto& p : params) md << " " << p << " RMSE (" << unit_of_parameter(p) << ") [95 % CI] (eff.) |";
-    md << "\n|---|";
-    for (std::size_t k = 0; k < params.size(); ++k) md << "---|";
-    md << "\n";
-    bool first = true;
-    for (const auto& m : gp.at("methods")) {
-      if (first) {
-        md << "| CRLB σ (raw plots) |";
-        for (const auto& p : m.at("parameters")) md << " " << fmt(jnum(p.at("crlb_sigma"))) << " |";
-        md << "\n| epoch-model σ |";
-        for (const auto& p : m.at("parameters"))
-          md << " " << (p.contains("epoch_crlb_sigma") ? fmt(jnum(p.at("epoch_crlb_sigma"))) : std::string("-")) << " |";
-        md << "\n";
-        first = false;
-      }
-      md << "| " << m.at("method").get<std::string>() << " |";
-      for (const auto& p : m.at("parameters")) {
-        md << " " << fmt(jnum(p.at("rmse"))) << " [" << fmt(jnum(p.at("rmse_ci95")[0]), 3) << ", "
-           << fmt(jnum(p.at("rmse_ci95")[1]), 3) << "] (" << fmt(jnum(p.at("efficiency")), 3) << ")";
-        if (p.contains("observable_rmse")) md << " obs. " << fmt(jnum(p.at("observable_rmse")));
-        md << " |";
-      }
-      md << "\n";
-    }
-    md << "\n| method | failed | termination (converged / budget / stalled / rank-deficient) | "
-          "residual RMS after (m) | runtime median [IQR] (s) | evaluations | s / evaluation | "
-          "win rate vs ref. | Wilcoxon p |\n|---|---|---|---|---|---|---|---|---|\n";
-    for (const auto& m : gp.at("methods")) {
-      const auto& t = m.at("termination");
-      md << "| " << m.at("method").get<std::string>() << " | " << fmt(100 * jnum(m.at("failure_rate")), 3)
-         << " % | " << t.at("converged").get<long>() << " / " << t.at("budget").get<long>() << " / "
-         << t.at("stalled").get<long>() << " / " << t.at("rank_deficient").get<long>() << " | " << fmt(jnum(m.at("residual_rms_m").at("after"))) << " | "
-         << fmt(jnum(m.at("runtime_s").at("median")), 3) << " [" << fmt(jnum(m.at("runtime_s").at("q1")), 3)
-         << ", " << fmt(jnum(m.at("runtime_s").at("q3")), 3) << "] | "
-         << fmt(jnum(m.at("evaluations").at("median")), 6) << " | "
-         << (m.contains("seconds_per_evaluation") ? fmt(jnum(m.at("seconds_per_evaluation")), 3) : std::string("–"))
-         << " | ";
-      if (m.contains("vs_reference")) {
-        const auto& v = m["vs_reference"];
-        md << fmt(jnum(v.at("win_rate")), 3) << " | " << fmt(jnum(v.at("wilcoxon_p")), 3) << " |\n";
-      } else {
-        md << "– | – |\n";
-      }
-    }
+    if (gp.contains("observability")) observability_markdown(gp["observability"], md);
+    accuracy_table_markdown(gp, params, md);
+    run_table_markdown(gp, md);
     window_alarms_markdown(gp.at("methods"), md);
   }
   return md.str();

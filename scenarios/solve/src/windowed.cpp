@@ -136,20 +136,13 @@ struct WindowEstimate {
   int rank = 0;          // parameters it knows
 };
 
-// A number of a record as written: null for NaN, "inf" / "-inf", else the double itself (which
-// JSON text reads back exactly).
-nlohmann::json exact(double v) {
-  if (std::isnan(v)) return nullptr;
-  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
-  return v;
-}
-
+// A number of a record, as json_number wrote it (the double itself reads back exactly from JSON
+// text): a number, null, "inf" or "-inf"; anything else is refused.
 double exact_value(const FieldReader& r) {
   const nlohmann::json& j = r.json();
-  if (j.is_null()) return std::nan("");
-  if (j.is_string() && (j == "inf" || j == "-inf")) return j == "inf" ? HUGE_VAL : -HUGE_VAL;
-  if (!j.is_number()) r.fail("expected a number, null, \"inf\" or \"-inf\", got " + r.shown());
-  return j.get<double>();
+  if (!(j.is_null() || j.is_number() || j == "inf" || j == "-inf"))
+    r.fail("expected a number, null, \"inf\" or \"-inf\", got " + r.shown());
+  return number_from_json(j);
 }
 
 // J_w from a covariance with unknown (NaN) parameters: the inverse of the known block.
@@ -354,9 +347,9 @@ nlohmann::json method_record(const Problem& problem, const MethodSpec& spec, con
   if (static_cast<int>(run.result.params.size()) != np) return r;
   nlohmann::json params = nlohmann::json::array(), cov = nlohmann::json::array();
   for (int a = 0; a < np; ++a) {
-    params.push_back(exact(run.result.params[static_cast<std::size_t>(a)]));
+    params.push_back(json_number(run.result.params[static_cast<std::size_t>(a)]));
     nlohmann::json row = nlohmann::json::array();
-    for (int b = 0; b < np; ++b) row.push_back(exact(c(a, b)));
+    for (int b = 0; b < np; ++b) row.push_back(json_number(c(a, b)));
     cov.push_back(row);
   }
   r["params"] = params;

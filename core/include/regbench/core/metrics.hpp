@@ -18,6 +18,12 @@ std::vector<double> observable_error(const Observability& obs, const std::vector
 // RMS over epochs and sensor pairs of the distance between corrected common-frame points (m).
 double residual_rms(const Problem& problem, const Biases& biases);
 
+// Sensor i's corrected point of epoch k relative to a common-frame origin (flat in 2-D): the frame
+// of the paper's Eq. 19–20, whose polar coordinates (enu_to_polar) are taken about that origin in the
+// common frame's axes, not in any sensor's own frame (that is measurement_model.hpp's true_polar).
+Vec3 corrected_point_about(const Problem& problem, int sensor, int epoch, const SensorBias& bias,
+                           const Vec3& origin);
+
 // The paper's Eq. 19–20 for sensors a and b: both sensors' corrected points re-expressed in polar
 // coordinates about one common origin (by default the site of sensor a), then the signed mean and
 // the RMS over the aligned epochs where both are present of (r_a − r_b) and (θ_a − θ_b), the

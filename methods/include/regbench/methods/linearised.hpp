@@ -39,7 +39,7 @@ namespace regbench::linearised {
 
 // Which sensor differences form the equations of one epoch.
 enum class Contrasts {
-  kAllPairs,  // every pair i < j of the sensors present (the pairwise LS of DESIGN §4)
+  kAllPairs,  // every pair i < j of the sensors present (the pairwise least squares of docs/models.md §7)
   kFirst,     // every present sensor against the first one present (N − 1 independent contrasts)
 };
 

@@ -29,6 +29,8 @@ namespace regbench::scenarios {
 
 // A number as the outputs write it: NaN as null, ±infinity as "inf" / "-inf" (JSON has neither).
 nlohmann::json json_number(double v);
+// Its inverse, lenient: a number, "inf" or "-inf" as written; anything else (null included) → NaN.
+double number_from_json(const nlohmann::json& j);
 
 // The line (1-based) of every field path of a document: "sensors[1].sigma.range_m" → 14.
 using JsonLines = std::map<std::string, long>;
