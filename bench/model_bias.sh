@@ -7,21 +7,26 @@
 # run's own sigma x 100) it says how many sigma that misfit moves a bias at network-hour's size
 # (and about sqrt(span ratio) times more over longer spans). Writes OUT/model_bias.md.
 #
-#   bash bench/model_bias.sh [--out DIR]      (default results/scale)
+#   bash bench/model_bias.sh [--out DIR] [--duration S]      (default results/scale, the preset's 3600 s)
+# --duration S keeps the first S seconds of network-hour (its flights, as bench/scale.sh's spans).
 set -euo pipefail
 source "$(dirname "$0")/common.sh"
 out=$root/results/scale
+duration=
 while (($#)); do
   case $1 in
     --out) out=$2; shift 2 ;;
+    --duration) duration=$2; shift 2 ;;
     *) echo "bench/model_bias.sh: unknown argument '$1'" >&2; exit 2 ;;
   esac
 done
 mkdir -p "$out"
-"$py" - "$root/scenarios/presets/network-hour.json" "$scratch/quiet.json" <<'PY'
+"$py" - "$root/scenarios/presets/network-hour.json" "$scratch/quiet.json" "$duration" <<'PY'
 import json, sys
 spec = json.load(open(sys.argv[1]))
 spec["name"] = "network-hour-quiet"
+if sys.argv[3]:
+    spec["duration_s"] = float(sys.argv[3])
 spec["sweep"] = {"parameter": "noise_scale", "values": [0.01]}
 json.dump(spec, open(sys.argv[2], "w"), indent=1)
 PY

@@ -51,7 +51,8 @@ PY
     result=$scratch/result-$d-$m.json
     /usr/bin/time -f "%e %U %S %M" -o "$scratch/time" "$regbench" solve --sensors "$data/SENSORS.json" \
       --plots "$data/PLOTS.csv" --method "$m" --threads "$threads" --out "$result" >/dev/null 2>"$scratch/err" || true
-    read -r wall user sys peak <"$scratch/time"
+    # GNU time puts "Command exited with non-zero status N" before its figures when the solve fails.
+    read -r wall user sys peak < <(tail -n 1 "$scratch/time")
     cpu=$(awk -v u="$user" -v s="$sys" 'BEGIN { printf "%.2f", u + s }')
     if [ -s "$result" ]; then
       "$py" - "$result" "$data/TRUTH.json" "$m" "$root/scripts" >"$scratch/fig" <<'PY'

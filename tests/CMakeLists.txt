@@ -41,6 +41,10 @@ set_tests_properties(Hostile.Replay PROPERTIES TIMEOUT 600 ENVIRONMENT "PYTHONPA
 # (python/regbench/tidy.py) against trial_columns.hpp, which the writer uses.
 add_test(NAME Scripts.TrialColumns COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_trial_columns.py)
 
+# Every relative link of the Markdown files names a file that exists, and every "FILE.md §n" citation
+# of a docs/ page (or scenarios/FORMAT.md) a section the page has.
+add_test(NAME Docs.Links COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/scripts/check_links.py ${CMAKE_SOURCE_DIR})
+
 # One smoke run per Google Benchmark family, at its smallest size, so that a benchmark that aborts
 # or reports an error (guarded.hpp) fails the suite. bench_methods registers the smallest sizes
 # itself (--smoke, one iteration each); the others pick theirs by filter, with a short minimum time
@@ -75,6 +79,38 @@ if(REGBENCH_BUILD_BENCH)
   set_tests_properties(BenchGuard.bench_methods.ReportsAThrowingBenchmark PROPERTIES TIMEOUT 60
     ENVIRONMENT "REGBENCH_BENCH_ML_TRACK_OPTIONS={\"no_such_option\": 1}"
     PASS_REGULAR_EXPRESSION "ERROR OCCURRED: 'field 'ml-track.no_such_option'")
+endif()
+
+# One smoke run per bench/*.sh script that results/ or the README rely on, at a small size, its output
+# in a scratch directory (tests/bench_script_smoke.sh): a script that fails, writes nothing, or whose
+# own checks report a failure in its output (a solve's "error:" row, "same bytes: NO", no figure)
+# fails the suite, so that a script cannot rot unseen between regenerations of results/.
+function(regbench_script_smoke name)
+  cmake_parse_arguments(S "" "" "EXPECT;ARGS" ${ARGN})
+  set(expect)
+  foreach(f ${S_EXPECT})
+    list(APPEND expect --expect ${f})
+  endforeach()
+  add_test(NAME BenchScript.${name}
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bench_script_smoke.sh ${CMAKE_SOURCE_DIR}/bench/${name}.sh ${expect}
+            -- ${S_ARGS})
+  set_tests_properties(BenchScript.${name} PROPERTIES TIMEOUT 900 LABELS smoke
+    ENVIRONMENT "REGBENCH_BUILD_DIR=${CMAKE_BINARY_DIR}"
+    FAIL_REGULAR_EXPRESSION "error: |same bytes: NO|no figure|unknown argument")
+endfunction()
+regbench_script_smoke(ceres_ml_memory ARGS 3 6)
+regbench_script_smoke(drift_power EXPECT power.md power.png ARGS --out @OUT@ --trials 2)
+regbench_script_smoke(drift_series EXPECT series.md series.csv series.json
+  ARGS --out @OUT@ --preset network-hour --hours 0.05 --window 90)
+regbench_script_smoke(drift_tracking EXPECT tracking.md tracking.png ARGS --out @OUT@ --trials 2)
+regbench_script_smoke(import_speed EXPECT import.md ARGS --presets ssr-3d --runs 1 --out @OUT@/import.md)
+regbench_script_smoke(model_bias EXPECT model_bias.md ARGS --out @OUT@ --duration 120)
+regbench_script_smoke(peer_compare EXPECT peer.md peer.csv ARGS --out @OUT@ --repeats 1)
+regbench_script_smoke(scale EXPECT scale.csv ARGS --out @OUT@ --durations 60 --methods ml-track,ceres-ml --threads 2)
+regbench_script_smoke(startup ARGS -n 2)
+regbench_script_smoke(window_test_rates EXPECT README.md ARGS --out @OUT@ --trials 1)
+if(REGBENCH_BUILD_BENCH)
+  regbench_script_smoke(scale_bench EXPECT bench_scale.md ARGS --out @OUT@ --filter ^BM_SolveNetwork/ml-track/10000/)
 endif()
 
 add_subdirectory(install)
