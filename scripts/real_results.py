@@ -29,6 +29,7 @@ import hashlib
 import json
 import math
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -690,18 +691,8 @@ def write_readme(out, summary, validation, full, reports, bds, time_ref, full_mo
 
 
 # ---- main --------------------------------------------------------------------------------------------------
-def main():
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--regbench", required=True)
-    ap.add_argument("--sites", required=True)
-    ap.add_argument("--rrd3", required=True, help="import directory of 068test_rrd3")
-    ap.add_argument("--bds30", required=True, help="import directory of 068test_bds30")
-    ap.add_argument("--out", required=True)
-    ap.add_argument("--folds", default="2,5")
-    a = ap.parse_args()
-    os.makedirs(a.out, exist_ok=True)
-    with open(a.sites) as f:
-        sites = {s["id"]: Site(s) for s in json.load(f)["sites"]}
+def read_rrd3(a, sites):
+    """The five-radar recording: its radars with sites, its plots, and the data's description."""
     sensors_json = os.path.join(a.rrd3, "SENSORS.json")
     with open(sensors_json) as f:
         sensor_ids = [s["id"] for s in json.load(f)["sensors"] if not s.get("reference")]
@@ -717,11 +708,13 @@ def main():
               "plots_with_height": int(plots.ok.sum()), "heights_borrowed": plots.height_borrowed,
               "aircraft": len(counts), "aircraft_seen_by_two_or_more": len(shared),
               "time_span_s": round(float(plots.t.max() - plots.t.min()), 2)}
+    return sensors_json, radar_sites, rows, header, plots, radars, shared, report
 
-    # 1. every method on all aircraft
+
+def every_method(a, sensors_json, radars):
+    """1. Every registered method on all aircraft: RESULT.json and biases.csv."""
     code, listing, _ = run([a.regbench, "methods"])
     methods = [ln.split("\t")[0] for ln in listing.splitlines() if "\t" in ln]
-    tmp = tempfile.mkdtemp(prefix="real_results_")
     full = solve(a.regbench, sensors_json, os.path.join(a.rrd3, "PLOTS.csv"), methods, os.path.join(a.out, "RESULT.json"))
     stable_result(os.path.join(a.out, "RESULT.json"), ["rrd3/SENSORS.json", "rrd3/PLOTS.csv"])
     rows_out = []
@@ -737,8 +730,11 @@ def main():
         w = csv.DictWriter(f, fieldnames=list(rows_out[0].keys()), lineterminator="\n")
         w.writeheader()
         w.writerows(rows_out)
+    return full
 
-    # 2. k-fold validation on held-out aircraft
+
+def held_out_validation(a, tmp, sensors_json, rows, header, plots, radars, shared):
+    """2. k-fold validation on held-out aircraft: validation.json; the k = 2 rows for the figure."""
     validation = {}
     pair_rows = []
     for k in [int(x) for x in a.folds.split(",")]:
@@ -769,27 +765,12 @@ def main():
     with open(os.path.join(a.out, "validation.json"), "w") as f:
         json.dump(validation, f, indent=1, sort_keys=True)
         f.write("\n")
+    return validation, pair_rows
 
-    # 3. CAT063 report from ceres-ml on all aircraft: the range/azimuth model of the validation, and
-    # the full model (range gain of every radar, time stamping bias relative to the first radar,
-    # whose clock is the reference: a common clock offset is unobservable in relative registration)
-    with open(sensors_json) as f:
-        full_sensors = json.load(f)
-    time_ref = radars[0]
-    for sj in full_sensors["sensors"]:
-        if not sj.get("reference"):
-            sj["estimate"] = ["range", "azimuth", "range_gain"] + (["time"] if sj["id"] != time_ref else [])
-    full_sensors_path = os.path.join(tmp, "SENSORS_full.json")
-    with open(full_sensors_path, "w") as f:
-        json.dump(full_sensors, f, indent=1)
-    full_model = solve(a.regbench, full_sensors_path, os.path.join(a.rrd3, "PLOTS.csv"), ["ceres-ml", "ml-track"],
-                       os.path.join(a.out, "RESULT_gain_time.json"))
-    stable_result(os.path.join(a.out, "RESULT_gain_time.json"),
-                  ["rrd3/SENSORS.json with range_gain and time estimated", "rrd3/PLOTS.csv"])
-    models = {"range_azimuth": method_biases(full, "ceres-ml"), "gain_time": method_biases(full_model, "ceres-ml")}
-    reports = {name: cat063(b or {}, sg) for name, (b, sg) in models.items()}
-    bias_report = reports["range_azimuth"]
-    with open(os.path.join(a.out, "cat063.json"), "w") as f:
+
+def write_cat063(out, reports, time_ref):
+    """cat063.json and cat063.csv: the reports of both models."""
+    with open(os.path.join(out, "cat063.json"), "w") as f:
         json.dump({"method": "ceres-ml, all aircraft",
                    "models": {"range_azimuth": "range and azimuth bias per radar (the validation's model)",
                               "gain_time": "range bias, range gain and azimuth bias per radar, time stamping bias "
@@ -797,7 +778,7 @@ def main():
                    "convention": "measured = true + bias (CAT063's correction rho_corr = (rho - bias)/(1 + gain), "
                                  "theta_corr = theta - bias)", "lsb": LSB, "reports": reports}, f, indent=1)
         f.write("\n")
-    with open(os.path.join(a.out, "cat063.csv"), "w", newline="") as f:
+    with open(os.path.join(out, "cat063.csv"), "w", newline="") as f:
         w = csv.writer(f, lineterminator="\n")
         w.writerow(["model", "sensor", "field", "value", "unit", "raw_lsb", "sigma", "sigma_lsb"])
         units = {"I063/070_time_stamping_bias_ms": "ms", "I063/080_SRG_range_gain": "1",
@@ -813,7 +794,33 @@ def main():
                         w.writerow([name, rec["sensor"], fld, f"{e['value']:.6g}", unit, e["raw"],
                                     f"{e.get('sigma', float('nan')):.3g}", e.get("sigma_lsb", "")])
 
-    # 4. the one-radar recording
+
+def cat063_reports(a, tmp, sensors_json, radars, full):
+    """3. CAT063 report from ceres-ml on all aircraft: the range/azimuth model of the validation, and
+    the full model (range gain of every radar, time stamping bias relative to the first radar,
+    whose clock is the reference: a common clock offset is unobservable in relative registration)."""
+    with open(sensors_json) as f:
+        full_sensors = json.load(f)
+    time_ref = radars[0]
+    for sj in full_sensors["sensors"]:
+        if not sj.get("reference"):
+            sj["estimate"] = ["range", "azimuth", "range_gain"] + (["time"] if sj["id"] != time_ref else [])
+    full_sensors_path = os.path.join(tmp, "SENSORS_full.json")
+    with open(full_sensors_path, "w") as f:
+        json.dump(full_sensors, f, indent=1)
+    full_model = solve(a.regbench, full_sensors_path, os.path.join(a.rrd3, "PLOTS.csv"), ["ceres-ml", "ml-track"],
+                       os.path.join(a.out, "RESULT_gain_time.json"))
+    stable_result(os.path.join(a.out, "RESULT_gain_time.json"),
+                  ["rrd3/SENSORS.json with range_gain and time estimated", "rrd3/PLOTS.csv"])
+    models = {"range_azimuth": method_biases(full, "ceres-ml"), "gain_time": method_biases(full_model, "ceres-ml")}
+    reports = {name: cat063(b or {}, sg) for name, (b, sg) in models.items()}
+    write_cat063(a.out, reports, time_ref)
+    return reports, time_ref, full_model
+
+
+def one_radar_recording(a, tmp, sites):
+    """4. The one-radar recording: its long tracks, the splines' leave-one-out error, and why it
+    cannot be registered (bds30_tracks.json). Returns the description and its plots' rows."""
     with open(os.path.join(a.bds30, "SENSORS.json")) as f:
         bds_ids = [s["id"] for s in json.load(f)["sensors"]]
     bds_rows, _ = read_plots(os.path.join(a.bds30, "PLOTS.csv"))
@@ -843,10 +850,11 @@ def main():
     with open(os.path.join(a.out, "bds30_tracks.json"), "w") as f:
         json.dump(bds, f, indent=1)
         f.write("\n")
+    return bds, bds_rows, {i: sites[i] for i in bds_ids if i in sites}
 
-    # 5. figures and summary
-    figures(a.out, plots, radar_sites, pair_rows)
-    figure_bds30(a.out, bds_rows, {i: sites[i] for i in bds_ids if i in sites})
+
+def summary_of(a, report, full, validation, bds):
+    """SUMMARY.json: the data, the alignment, the methods, the held-out figures, the one-radar file."""
     with open(os.path.join(a.rrd3, "SENSORS.json")) as f:
         kinds = sorted({s.get("measurement", "range_azimuth_elevation") for s in json.load(f)["sensors"]
                         if not s.get("reference")})
@@ -860,6 +868,34 @@ def main():
     with open(os.path.join(a.out, "SUMMARY.json"), "w") as f:
         json.dump(summary, f, indent=1)
         f.write("\n")
+    return summary
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--regbench", required=True)
+    ap.add_argument("--sites", required=True)
+    ap.add_argument("--rrd3", required=True, help="import directory of 068test_rrd3")
+    ap.add_argument("--bds30", required=True, help="import directory of 068test_bds30")
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--folds", default="2,5")
+    a = ap.parse_args()
+    os.makedirs(a.out, exist_ok=True)
+    with open(a.sites) as f:
+        sites = {s["id"]: Site(s) for s in json.load(f)["sites"]}
+    sensors_json, radar_sites, rows, header, plots, radars, shared, report = read_rrd3(a, sites)
+    full = every_method(a, sensors_json, radars)
+    tmp = tempfile.mkdtemp(prefix="real_results_")
+    try:
+        validation, pair_rows = held_out_validation(a, tmp, sensors_json, rows, header, plots, radars, shared)
+        reports, time_ref, full_model = cat063_reports(a, tmp, sensors_json, radars, full)
+        bds, bds_rows, bds_sites = one_radar_recording(a, tmp, sites)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)  # the folds' plots and results
+    # 5. figures and summary
+    figures(a.out, plots, radar_sites, pair_rows)
+    figure_bds30(a.out, bds_rows, bds_sites)
+    summary = summary_of(a, report, full, validation, bds)
     write_readme(a.out, summary, validation, full, reports, bds, time_ref, full_model)
     print(json.dumps(summary["held_out_k2_per_fold"], indent=1))
 
