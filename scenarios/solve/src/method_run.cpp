@@ -10,6 +10,7 @@
 #include "regbench/core/error.hpp"
 #include "regbench/core/registry.hpp"
 #include "regbench/scenarios/io/output_paths.hpp"
+#include "regbench/scenarios/solve/fnv1a.hpp"
 
 namespace regbench::scenarios {
 
@@ -23,12 +24,9 @@ std::uint64_t splitmix64(std::uint64_t x) {
 }
 
 std::uint64_t fnv1a(const std::string& name) {
-  std::uint64_t h = 1469598103934665603ULL;
-  for (unsigned char c : name) {
-    h ^= c;
-    h *= 1099511628211ULL;
-  }
-  return h;
+  Fnv1a h;
+  h.add(name);
+  return h.value();
 }
 
 std::uint64_t derive_seed(std::uint64_t base_seed, std::uint64_t grid_point, std::uint64_t trial) {

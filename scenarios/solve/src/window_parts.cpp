@@ -8,32 +8,21 @@
 #include "regbench/core/error.hpp"
 #include "regbench/core/version.hpp"
 #include "regbench/scenarios/io/recorded.hpp"
+#include "regbench/scenarios/solve/fnv1a.hpp"
 #include "regbench/scenarios/solve/solve.hpp"
 
 namespace regbench::scenarios {
 
 namespace {
 
-// FNV-1a over bytes, fed piece by piece: a checksum of the data a part was solved on (it guards
-// against a part of other data, not against a forger).
-class Checksum {
+// FNV-1a over the data a part was solved on (fnv1a.hpp), as 16 hex digits.
+class Checksum : public Fnv1a {
  public:
-  void add(const void* bytes, std::size_t n) {
-    const auto* p = static_cast<const unsigned char*>(bytes);
-    for (std::size_t k = 0; k < n; ++k) h_ = (h_ ^ p[k]) * 1099511628211ULL;
-  }
-  template <class T>
-  void add_value(const T& v) {
-    add(&v, sizeof v);
-  }
   std::string hex() const {
     char text[17];
-    std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(h_));
+    std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(value()));
     return text;
   }
-
- private:
-  std::uint64_t h_ = 1469598103934665603ULL;
 };
 
 std::string data_checksum(const Dataset& dataset, const SolveRequest& request) {
