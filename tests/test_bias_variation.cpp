@@ -110,6 +110,41 @@ TEST(BiasVariation, NoVariationLeavesTheSimulationAsItWasAndVariationsKeepThePlo
   EXPECT_GE(b.bias_max[1].azimuth_deg(), b.biases[1].azimuth_deg());
 }
 
+TEST(BiasVariation, TheClockOffsetAndTheRangeGainVaryAsTheOtherComponentsDo) {
+  // B's clock steps by 0.5 s at 1800 s and its range gain follows a sinusoid of 2e-4 (period
+  // 1200 s): with the same noise, a plot is stamped later by b_t(t) − b_t0 and its range is longer
+  // by (g(t) − g0) ρ, ρ the true range (docs/models.md §1, §9); its azimuth does not move.
+  json varied = spec_with(nullptr);
+  varied["sensors"][1]["bias_variation"] = {{"time_s", {{"step", {{"size", 0.5}, {"time_s", 1800}}}}},
+                                            {"range_gain", {{"daily", {{"amplitude", 2e-4}, {"period_s", 1200}}}}}};
+  const Simulation a = simulate(parse(spec_with(nullptr)), 77), b = simulate(parse(varied), 77);
+  ASSERT_EQ(a.dataset.plots.size(), b.dataset.plots.size());
+  int after_step = 0;
+  for (std::size_t k = 0; k < a.dataset.plots.size(); ++k) {
+    const Plot& p = a.dataset.plots[k];
+    const Plot& q = b.dataset.plots[k];
+    EXPECT_EQ(p.azimuth_deg, q.azimuth_deg);
+    if (p.sensor == 0) {
+      EXPECT_EQ(p.time_s, q.time_s);
+      EXPECT_EQ(p.range_m, q.range_m);
+      continue;
+    }
+    const double t = b.truth[k].time_s;
+    const SensorBias now = b.bias_at(1, t);
+    const double clock = now.time_s() - b.constant_biases[1].time_s();
+    EXPECT_EQ(clock, t >= 1800.0 ? 0.5 : 0.0) << "plot " << k;
+    after_step += t >= 1800.0 ? 1 : 0;
+    EXPECT_NEAR(q.time_s - p.time_s, clock, 1e-9) << "plot " << k;
+    const double gain = now.range_gain() - b.constant_biases[1].range_gain();
+    EXPECT_NEAR(gain, 2e-4 * std::sin(2.0 * kPi * t / 1200.0), 1e-15);
+    EXPECT_NEAR(q.range_m - p.range_m, gain * b.truth[k].polar.range_m, 1e-6) << "plot " << k;
+  }
+  EXPECT_GT(after_step, 100);
+  const json truth = truth_json(b, {"variation", 0, "", 0, 1}, 3600);
+  EXPECT_TRUE(truth["bias_variation"]["B"].contains("time_s"));
+  EXPECT_TRUE(truth["bias_variation"]["B"].contains("range_gain"));
+}
+
 TEST(BiasVariation, AStepShiftsThePlotsByItsSizeFromItsTime) {
   const ScenarioSpec spec = parse(spec_with({{"step", {{"size", 0.3}, {"time_s", 1800}}}}));
   const Simulation sim = simulate(spec, 5);
