@@ -26,6 +26,13 @@ add_test(NAME Windowed.SolveEqualEverywhere
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi/windowed_solve_everywhere.sh ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/bin
     ${REGBENCH_WINDOWED_MPI})
 set_tests_properties(Windowed.SolveEqualEverywhere PROPERTIES TIMEOUT 900)
+# `solve --window` on constant, stepping and drifting biases from a simulator of the test's own
+# (numpy, not the project's generator): windows, fusion and both tests against that truth, and
+# regbench-mpi under mpirun -n 2 equal to one process (with MPI). `ctest -L independent`.
+add_test(NAME Windowed.IndependentSimulator
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/independent_drift.py ${CMAKE_BINARY_DIR}/bin
+    ${REGBENCH_WINDOWED_MPI})
+set_tests_properties(Windowed.IndependentSimulator PROPERTIES TIMEOUT 600 LABELS "independent;drift")
 # A tracking run: the CLI = Python = regbench-mpi track under mpirun -n 1 and -n 2 (with MPI).
 add_test(NAME Track.EqualEverywhere
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi/track_everywhere.sh ${CMAKE_BINARY_DIR}/bin ${CMAKE_BINARY_DIR}/python
