@@ -14,6 +14,7 @@ import csv
 import json
 import os
 import sys
+from statistics import NormalDist
 
 from matplotlib import ticker
 
@@ -115,6 +116,85 @@ def constant_tails(rows, truth):
             f"(a normal gives {0.0027 * len(z):.1f}), in the windows beginning at hour {beyond3}.")
 
 
+def constant_z(rows, truth):
+    """(window begin, radar, component, (estimate − b) / σ) of every window value of a constant bias."""
+    return [(b, sensor, field, (est - true) / sig) for b, _e, sensor, field, est, sig, true in rows
+            if field not in truth["bias_variation"].get(sensor, {})]
+
+
+def constant_distribution(rows, truth):
+    """The |error| / σ of the constant biases' window values: quantiles, the largest, and the counts
+    beyond 2, 3 and 4 σ against a normal's."""
+    z = sorted(abs(v) for *_, v in constant_z(rows, truth))
+    if not z:
+        return "No constant bias in any window."
+    q = lambda p: z[min(len(z) - 1, int(p * len(z)))]
+    tails = ", ".join(f"{sum(v > k for v in z)} beyond {k}σ (a normal gives {len(z) * 2 * NormalDist().cdf(-k):.2g})"
+                      for k in (2, 3, 4))
+    return (f"Constant biases, |window estimate − b| / σ over {len(z)} window values: median {q(0.5):.2f} (a normal "
+            f"gives 0.67), 90 % {q(0.9):.2f} (1.64), 99 % {q(0.99):.2f} (2.58), largest {z[-1]:.2f}; {tails}.")
+
+
+def window_table(data, rows):
+    """Per window: its plots, ml-track's termination, and its constant biases' largest |error| / σ."""
+    worst = {}
+    for b, sensor, field, v in constant_z(rows, data["truth"]):
+        if abs(v) > worst.get(b, (0.0, ""))[0]:
+            worst[b] = (abs(v), f"{sensor}.{field.split('_')[0]}")
+    beyond = {}
+    for b, *_, v in constant_z(rows, data["truth"]):
+        beyond[b] = beyond.get(b, 0) + (abs(v) > 2)
+    lines = ["| window (h) | plots | ml-track | largest \\|error\\|/σ of a constant bias | beyond 2σ |",
+             "|---|---|---|---|---|"]
+    for w in data["windowed"]["windows"]:
+        m = w["methods"][0] if w.get("status") == "solved" else {}
+        z, where = worst.get(w["begin_s"], (float("nan"), "–"))
+        lines.append(f"| {w['begin_s'] / 3600:g}–{w['end_s'] / 3600:g} | {w['plots']:,} | "
+                     f"{m.get('termination', w.get('status'))} | {z:.2f} ({where}) | {beyond.get(w['begin_s'], 0)} |")
+    return lines
+
+
+def marginal_change_points(data, sensors, alpha):
+    """Per radar and component, the change-point scan on that component alone: for each split k of
+    the fused windows, (b̂_R − b̂_L)² / (V_L + V_R) with each side the inverse-variance mean of the
+    windows' estimates (the diagonal of the windows' information only), against the χ²₁ quantile at
+    1 − α / (K P) (Bonferroni over the K splits and the P components). The project's test
+    (windowed.hpp) reports the one largest step over every parameter; this says where each
+    component moved most. Rows for the components detected."""
+    windows = [w for w in data["windowed"]["windows"] if w.get("fused") and w.get("status") == "solved"]
+    found, tested = [], 0
+    for sensor in sensors:
+        for field in ("azimuth_deg", "range_m"):
+            series = []
+            for w in windows:
+                m = w["methods"][0]
+                est, sig = m.get("biases", {}).get(sensor, {}).get(field), m.get("sigma", {}).get(sensor, {}).get(field)
+                if est is not None and sig:
+                    series.append((w, est, 1.0 / sig ** 2))
+            tested += 1
+            best = None
+            for k in range(1, len(series)):
+                side = lambda part: (sum(e * j for _, e, j in part) / sum(j for *_, j in part), 1.0 / sum(j for *_, j in part))
+                (bl, vl), (br, vr) = side(series[:k]), side(series[k:])
+                lr = (br - bl) ** 2 / (vl + vr)
+                if best is None or lr > best[0]:
+                    best = (lr, k, br - bl, (vl + vr) ** 0.5)
+            if best:
+                found.append((sensor, field, series, best))
+    splits = max((len(s) - 1 for *_, s, _b in found), default=1)
+    threshold = NormalDist().inv_cdf(1.0 - alpha / (2.0 * splits * tested)) ** 2
+    lines = [f"Per component, alone (the windows' σ only; χ²₁ threshold {threshold:.1f}: α = {alpha} over {splits} "
+             f"splits and {tested} components), the components whose largest split passes it:", "",
+             "| radar | component | statistic | split at (h) | step within (h) | step ± σ |", "|---|---|---|---|---|---|"]
+    for sensor, field, series, (lr, k, step, sd) in found:
+        if lr <= threshold:
+            continue
+        before, after = series[k - 1][0], series[k][0]
+        lines.append(f"| {sensor} | {field} | {lr:.1f} | {after['begin_s'] / 3600:g} | "
+                     f"[{before['begin_s'] / 3600:g}, {after['end_s'] / 3600:g}] | {step:.4g} ± {sd:.2g} |")
+    return lines
+
+
 def write_md(directory, data, sensors, rows, words, command, commit, how):
     combined = data["windowed"]["combined"][0]
     chi, cp = combined.get("consistency", {}), combined.get("change_point", {})
@@ -128,7 +208,8 @@ def write_md(directory, data, sensors, rows, words, command, commit, how):
              f"- change point: statistic {cp.get('statistic', float('nan')):.1f} against the threshold "
              f"{cp.get('threshold', float('nan')):.1f}, detected: {cp.get('detected')}, split at "
              f"{cp.get('split_time_s')} s, the step within {cp.get('step_within_s')} s", "",
-             constant_tails(rows, data["truth"]), "",
+             constant_tails(rows, data["truth"]), "", constant_distribution(rows, data["truth"]), "",
+             *window_table(data, rows), "", *marginal_change_points(data, sensors, data["windowed"]["false_alarm"]), "",
              "Largest |window estimate − b(mid-window)| / σ over the windows (b(t) moves inside a window, so a "
              "moving bias's figure also holds what the window averages over):", "",
              "| radar | azimuth | range |", "|---|---|---|"]
