@@ -353,7 +353,7 @@ TEST(Windowed, ARunWithAWindowReportsEachTrialsWindowTestsAsSolveDoes) {
   EXPECT_EQ(tests["chi2"]["trials"], 3);
   EXPECT_EQ(tests["chi2"]["alarms"], varying);
   EXPECT_EQ(tests["change_point"]["alarms"], detected);
-  EXPECT_DOUBLE_EQ(tests["change_point"]["rate"].get<double>(), detected / 3.0);
+  EXPECT_DOUBLE_EQ(tests["change_point"]["rate"].get<double>(), static_cast<double>(detected) / 3.0);
   std::map<double, long> summary_at;
   for (const json& a : tests["change_point"]["by_split_time"]) summary_at[a["split_time_s"]] = a["alarms"];
   EXPECT_EQ(summary_at, detected_at);
