@@ -66,8 +66,9 @@ void print_help() {
       "list (components: range, azimuth, range_gain, time; elevation only with --derive-elevation).\n"
       "The files are read in chunks, decoded block by block; on a terminal (or with --progress) the\n"
       "bytes read and the rate are shown on standard error while a file takes longer than a second.\n"
-      "With two or more threads (default: every core) the files are read and decoded on one while\n"
-      "the reports are imported on another; the files written are the same for any --threads.\n"
+      "With two or more threads (default: every core) the plots' geometry is computed on a second\n"
+      "thread while the reports are read, decoded and imported on the first, and the later passes\n"
+      "and the writing run on two; the files written are the same for any --threads.\n"
       "`regbench solve --asterix FILE --sites SITES.json` takes the same options and solves the\n"
       "import without writing it.\n";
 }
@@ -197,7 +198,7 @@ int cmd_import(int argc, char** argv) {
   for (const char* name : {"SENSORS.json", "PLOTS.csv", "IMPORT.json"})
     scenarios::check_output({dir + "/" + name, "--out", scenarios::OutputTarget::Kind::kFile, false, inputs});
   const ImportResult r = import_asterix(a, files);
-  write_import(r, dir);
+  write_import(r, dir, import_options(a).threads);
   std::cerr << "regbench: wrote " << dir << "/SENSORS.json, PLOTS.csv, IMPORT.json\n";
   return 0;
 }

@@ -1515,14 +1515,16 @@ void write_rows(const PlotRows& rows, std::ostream& out, bool two_threads) {
 
 }  // namespace
 
-void write_import_plots_csv(const ImportResult& r, std::ostream& out) {
+void write_import_plots_csv(const ImportResult& r, std::ostream& out, unsigned threads) {
   out << kPlotsHeader;
-  write_rows(PlotRows(r), out, std::thread::hardware_concurrency() >= 2);
+  ImportOptions o;
+  o.threads = threads;
+  write_rows(PlotRows(r), out, threads_of(o) >= 2);
 }
 
-void write_import_plots_csv(const ImportResult& r, const std::string& path) {
+void write_import_plots_csv(const ImportResult& r, const std::string& path, unsigned threads) {
   AtomicFile file(path);
-  write_import_plots_csv(r, file.stream());
+  write_import_plots_csv(r, file.stream(), threads);
   file.commit();
 }
 
@@ -1538,12 +1540,12 @@ RecordedData import_as_recorded(const ImportResult& r, const std::string& sensor
   return assemble_recorded(std::move(sf), std::move(pf), sensors_name, plots_name);
 }
 
-void write_import(const ImportResult& r, const std::string& dir) {
+void write_import(const ImportResult& r, const std::string& dir, unsigned threads) {
   // The three files are written (to temporary files) before any replaces its target: a file that
   // cannot be written leaves none of them behind.
   AtomicFile sensors(dir + "/SENSORS.json"), plots(dir + "/PLOTS.csv"), summary(dir + "/IMPORT.json");
   sensors.stream() << sensors_to_json(r.dataset).dump(2) << "\n";  // as write_sensors_json
-  write_import_plots_csv(r, plots.stream());
+  write_import_plots_csv(r, plots.stream(), threads);
   summary.stream() << r.summary.dump(2) << "\n";
   for (AtomicFile* f : {&sensors, &plots, &summary}) f->commit();
 }

@@ -162,8 +162,10 @@ class HeightLocator {
 // PLOTS.csv with the columns sensor,target,time_s,range_m,azimuth_deg,elevation_deg,
 // flight_level,ground_speed_mps,heading_deg,height_m (a height sensor's elevation cell is empty,
 // the others' height cell).
-void write_import_plots_csv(const ImportResult& r, const std::string& path);
-void write_import_plots_csv(const ImportResult& r, std::ostream& out);
+// `threads`: the rows formatted on two threads when it allows two (0: the machine's cores); the
+// text is the same for any count.
+void write_import_plots_csv(const ImportResult& r, const std::string& path, unsigned threads = 0);
+void write_import_plots_csv(const ImportResult& r, std::ostream& out, unsigned threads = 0);
 // Appends the shortest round-trip form of v (format_number's), without its general algorithm for
 // the values ASTERIX items give (multiples of 2^-16: times, ranges, angles, speeds).
 void append_shortest(std::string& out, double v);
@@ -175,6 +177,6 @@ std::unique_ptr<std::istream> import_plots_csv_stream(const ImportResult& r);
 RecordedData import_as_recorded(const ImportResult& r, const std::string& sensors_name,
                                 const std::string& plots_name, const PlotsReadOptions& options = {});
 // DIR/SENSORS.json, DIR/PLOTS.csv, DIR/IMPORT.json.
-void write_import(const ImportResult& r, const std::string& dir);
+void write_import(const ImportResult& r, const std::string& dir, unsigned threads = 0);
 
 }  // namespace regbench::scenarios::asterix
