@@ -83,7 +83,7 @@ using Bytes = std::vector<std::uint8_t>;
 
 using TempDir = regbench::test_support::ScratchDir;
 
-// A recording of several MB (many batches of the reading thread, which then waits for room):
+// A recording of several MB (many chunks read, many runs of plots for the second thread):
 // ssr-3d with more targets over an hour, as the benchmark's, GPS or raw.
 struct Recording {
   std::vector<Bytes> blocks;

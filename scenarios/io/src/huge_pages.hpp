@@ -3,6 +3,7 @@
 // page fault is costly: filling a buffer of 4 KiB pages faults once per page, and the faults cost
 // more than writing the bytes. A huge page faults once per 2 MiB. Internal to scenarios/io.
 #include <sys/mman.h>
+#include <unistd.h>
 
 #include <cstddef>
 #include <cstdint>
@@ -21,13 +22,26 @@ inline void advise(const void* p, std::size_t bytes) {
   if (end > begin) ::madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
 }
 
-// The pages of [p, p + bytes) faulted in at once, as for writing, by one system call rather than a
-// fault each (a hint: nothing where the system cannot). What they hold does not change.
+// madvise(advice) on the whole pages that [p, p + bytes) touches.
+inline void advise_pages(const void* p, std::size_t bytes, int advice) {
+  if (bytes == 0) return;
+  static const std::uintptr_t page = static_cast<std::uintptr_t>(::sysconf(_SC_PAGESIZE));
+  const std::uintptr_t at = reinterpret_cast<std::uintptr_t>(p) / page * page;
+  const std::uintptr_t end = (reinterpret_cast<std::uintptr_t>(p) + bytes + page - 1) / page * page;
+  ::madvise(reinterpret_cast<void*>(at), end - at, advice);
+}
+
+// The pages of [p, p + bytes) faulted in at once by one system call rather than a fault each, as
+// for writing (anonymous memory) or for reading (a mapped file). A hint: nothing where the system
+// cannot; what they hold does not change.
 inline void populate(const void* p, std::size_t bytes) {
 #ifdef MADV_POPULATE_WRITE
-  const std::uintptr_t page = 4096, at = reinterpret_cast<std::uintptr_t>(p) & ~(page - 1);
-  const std::uintptr_t end = (reinterpret_cast<std::uintptr_t>(p) + bytes + page - 1) & ~(page - 1);
-  if (bytes > 0) ::madvise(reinterpret_cast<void*>(at), end - at, MADV_POPULATE_WRITE);
+  advise_pages(p, bytes, MADV_POPULATE_WRITE);
+#endif
+}
+inline void populate_for_reading(const void* p, std::size_t bytes) {
+#ifdef MADV_POPULATE_READ
+  advise_pages(p, bytes, MADV_POPULATE_READ);
 #endif
 }
 

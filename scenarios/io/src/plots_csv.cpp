@@ -120,14 +120,7 @@ class MappedFile {
 
   // The pages of `part` (of text()) mapped at once, before they are read: one system call instead
   // of a page fault per few pages (each costly under a hypervisor). Only a hint.
-  void populate(std::string_view part) const {
-#ifdef MADV_POPULATE_READ
-    const std::size_t page = static_cast<std::size_t>(::sysconf(_SC_PAGESIZE));
-    const auto begin = reinterpret_cast<std::uintptr_t>(part.data()) / page * page;
-    ::madvise(reinterpret_cast<void*>(begin), reinterpret_cast<std::uintptr_t>(part.data()) + part.size() - begin,
-              MADV_POPULATE_READ);
-#endif
-  }
+  void populate(std::string_view part) const { huge_pages::populate_for_reading(part.data(), part.size()); }
   // The whole pages inside `done` (a part of text()) are dropped from memory.
   void release(std::string_view done) const {
     const std::size_t page = static_cast<std::size_t>(::sysconf(_SC_PAGESIZE));
@@ -715,8 +708,8 @@ void concatenate_pieces(std::vector<Piece>& pieces, bool kinematics, EvaluationP
   std::vector<std::size_t> first(pieces.size() + 1, 0);
   for (std::size_t k = 0; k < pieces.size(); ++k) first[k + 1] = first[k] + pieces[k].rows.size();
   const std::size_t n = first.back();
-  rows.reserve(n, kinematics);
-  // Each array first written on its own thread (the writing faults its pages in).
+  rows.reserve(n, kinematics);  // faulted in at once
+  // Each array value-initialised on its own thread.
   pool.run(4, [&](int k) {
     if (k == 0) rows.plots.resize(n);
     if (k == 1) rows.lines.resize(n);

@@ -42,7 +42,7 @@ struct ReadOptions {
   bool skip_bad_blocks = false;
   std::size_t chunk_bytes = std::size_t{1} << 20;  // read size (tests make it tiny)
   // Called after every chunk read with the file's path, the bytes read so far and its length, on
-  // the thread that reads (import_asterix_files reads on a thread of its own).
+  // the thread that reads (import_asterix_files' calling thread).
   std::function<void(const std::string& file, long done, long total)> progress;
 };
 
