@@ -415,16 +415,35 @@ namespace {
 
 // Gauss–Newton passes on tr.params; returns the χ² of the last pass (its linearised decrease taken
 // off when it converged), or −1 when `measure_final` is false and the last step was not measured.
+// A step that raised χ² (a start far from the fit, where the model is not linear in the
+// trajectory) is halved from the best point so far: undamped steps from a poor start can diverge.
 double gauss_newton(const Problem& problem, const Biases& at, TargetTrajectory& tr, const std::vector<int>& plots,
                     int* rows, int iterations, bool measure_final) {
   const int p = tr.model.num_parameters();
   double chi2 = 0.0;
+  std::vector<double> best;  // the point of least χ² measured so far, and the step last taken from it
+  double best_chi2 = 0.0;
+  Eigen::VectorXd step;
   for (int it = 0; it <= iterations; ++it) {
     if (it == iterations && !measure_final) return -1.0;
     const GaussNewtonPass pass = gauss_newton_pass(problem, at, tr, plots);
     chi2 = pass.chi2;
     if (rows) *rows = pass.rows;
-    if (it == iterations || pass.rows == 0) break;
+    if (pass.rows == 0 || (best.empty() && !std::isfinite(pass.chi2))) break;
+    if (!best.empty() && !(pass.chi2 <= best_chi2 * (1.0 + 1e-12))) {
+      if (it == iterations) {
+        tr.params = best;
+        chi2 = best_chi2;
+        break;
+      }
+      step *= 0.5;
+      for (int k = 0; k < p; ++k) tr.params[static_cast<std::size_t>(k)] = best[static_cast<std::size_t>(k)] + step[k];
+      continue;
+    }
+    best = tr.params;
+    best_chi2 = pass.chi2;
+    if (it == iterations) break;
+    step = pass.step;
     for (int k = 0; k < p; ++k) tr.params[static_cast<std::size_t>(k)] += pass.step[k];
     // Converged when the step can lower Σ‖e‖² by less than 1e-4 (the tests that use it compare
     // χ² differences against quantiles ≥ 6): the linearised decrease is then exact to far below
@@ -597,6 +616,13 @@ class ModelWalk {
     return chi2_[c];
   }
 
+  // Candidate c rejected at twice its threshold by the least χ² that the pass at its embedding in
+  // c + 1 predicts for c + 1.
+  bool clearly_rejected(std::size_t c, const GaussNewtonPass& at_embedding) const {
+    const double least = at_embedding.chi2 - std::max(0.0, at_embedding.predicted_decrease);
+    return least > 2.0 * chi_square_quantile_wilson_hilferty(z_, at_embedding.rows - candidates_[c].num_parameters());
+  }
+
   bool rejected(std::size_t c) const {
     return chi2_[c] > chi_square_quantile_wilson_hilferty(z_, rows_[c] - candidates_[c].num_parameters());
   }
@@ -647,9 +673,14 @@ class ModelWalk {
     }
     auto pass = pass_at_embedding(fit_[c], c);
     if (!pass) return (void)fitted(c);
-    // A step whose χ² the linear model did not predict (a strongly nonlinear start) is refined.
+    // A step whose χ² the linear model did not predict (a strongly nonlinear start) is refined,
+    // unless the candidate is rejected whatever its refinement: the pass's own prediction of the
+    // next, larger, model's least χ² from here (a bound below c's, the models nested) is still
+    // above twice c's threshold. A walk from a manoeuvring track's sparse candidates would
+    // otherwise converge each of them, at up to eight passes, only to reject it.
     if (!one_step_[c].empty() && chi2_[c] < 0.0 &&
-        pass->first.chi2 > predicted_chi2_[c] + std::max(1e-2, 1e-3 * std::abs(predicted_chi2_[c]))) {
+        pass->first.chi2 > predicted_chi2_[c] + std::max(1e-2, 1e-3 * std::abs(predicted_chi2_[c])) &&
+        !clearly_rejected(c, pass->first)) {
       chi2_[c] = refine_trajectory(problem_, at_, fit_[c], plots_, &rows_[c], 8);
       pass = pass_at_embedding(fit_[c], c);
       if (!pass) return;
