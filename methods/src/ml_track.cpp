@@ -484,7 +484,10 @@ class MlTrack final : public Method {
     st.settled = st.summary.final_bias_step_sigma <= o_.bias_tolerance_sigma &&
                  !(st.summary.stop == raw_plot_lm::Stop::kIterations && max_iterations < o_.max_iterations);
     std::ostringstream words;
-    words << st.summary.iterations << " iterations (" << st.summary.successful_steps << " successful), "
+    words << st.summary.iterations << " iterations (" << st.summary.successful_steps << " successful";
+    if (st.summary.refitted_targets > 0)
+      words << "; " << st.summary.refitted_targets << " trajectories re-fitted at a trial's biases";
+    words << "), "
           << termination_name(st.termination) << " (" << st.summary.reason;
     if (st.summary.final_bias_step_sigma >= 0.0) words << " " << lo.bias_tolerance_sigma << " sigma";
     words << "), " << st.summary.passes << " evaluations";

@@ -24,6 +24,13 @@ constexpr double kUndampedBelow = 1e-6;
 // How many chunks the targets are cut into (by their plots): enough to share the cores, few enough
 // that the chunks' reduced systems (P × P each) stay small.
 constexpr int kTargetChunks = 64;
+// A target spoils a trial when its cost rises by more than this share of the decrease the step's
+// model predicts for all of them (and by more than kSpoiltFloor): one target far off its linear model
+// (a few plots and many parameters, a pass a few km from a radar) then decides the acceptance of a
+// step that suits every other. Its trajectory is re-fitted at the trial's biases instead
+// (refit_at_trial_biases), in at most kRefitPasses passes over its own plots.
+constexpr double kSpoiltFraction = 0.01, kSpoiltFloor = 1.0;
+constexpr int kRefitPasses = 8;
 
 struct LossValue {
   double rho = 0.0, weight = 1.0;  // ρ(s) and ρ'(s)
@@ -67,6 +74,7 @@ struct Normals {
   std::vector<BandedSpd> att;
   std::vector<Eigen::MatrixXd> atb;
   std::vector<Eigen::VectorXd> gt;
+  std::vector<double> cost_of;  // per target: ½ Σ ρ over its plots
   std::vector<PassSums> chunks;
   std::vector<Eigen::Matrix<double, kC, kC>> bb;
   std::vector<Eigen::Matrix<double, kC, 1>> gb;
@@ -119,10 +127,14 @@ class Solver {
       }
       if (!admit(limit, sum)) return stopped(sum, Stop::kBudget, "the evaluation budget");
       trial_bias_ = trial_biases();
-      const double trial_cost =
-          problem_.checked(linearise(trial_, trial_bias_, [&](std::size_t t) { return systems_[t].trial.data(); }));
+      const auto acceptable = [&](double c) {
+        return std::isfinite(c) && step.model_decrease > 0.0 && (cost - c) / step.model_decrease > kMinRelativeDecrease;
+      };
+      double trial_cost = linearise(trial_, trial_bias_, [&](std::size_t t) { return systems_[t].trial.data(); });
+      if (!acceptable(trial_cost)) trial_cost = refit_spoilt_targets(step.model_decrease, limit, sum, trial_cost);
+      trial_cost = problem_.checked(trial_cost);
       const double ratio = (cost - trial_cost) / step.model_decrease;
-      if (std::isfinite(trial_cost) && step.model_decrease > 0.0 && ratio > kMinRelativeDecrease) {
+      if (acceptable(trial_cost)) {
         const double decrease = cost - trial_cost;
         accept_trial();
         ++sum.successful_steps;
@@ -178,6 +190,7 @@ class Solver {
     }
     chunk_begin_.push_back(tracks_.size());
     chunks_.resize(chunk_begin_.size() - 1);
+    total_plots_ = total;
   }
 
   int num_chunks() const { return static_cast<int>(chunks_.size()); }
@@ -196,16 +209,25 @@ class Solver {
     n.att.resize(tracks_.size());
     n.atb.resize(tracks_.size());
     n.gt.resize(tracks_.size());
+    n.cost_of.resize(tracks_.size());
     n.chunks.resize(chunks_.size());
-    for (PassSums& c : n.chunks) {
-      c.cost = 0.0;
-      c.bb.assign(static_cast<std::size_t>(S_), Eigen::Matrix<double, kC, kC>::Zero());
-      c.gb.assign(static_cast<std::size_t>(S_), Eigen::Matrix<double, kC, 1>::Zero());
-      c.max_gradient = 0.0;
-    }
-    for_each_chunk([&](int c, std::size_t t) {
-      linearise_target(n, n.chunks[static_cast<std::size_t>(c)], t, params(t), bias);
-    });
+    pool_.run(num_chunks(), [&](int c) { linearise_chunk(n, c, bias, params); });
+    return add_chunks(n);
+  }
+
+  template <class Params>
+  void linearise_chunk(Normals& n, int chunk, const std::vector<std::array<double, kC>>& bias, const Params& params) {
+    PassSums& c = n.chunks[static_cast<std::size_t>(chunk)];
+    c.cost = 0.0;
+    c.bb.assign(static_cast<std::size_t>(S_), Eigen::Matrix<double, kC, kC>::Zero());
+    c.gb.assign(static_cast<std::size_t>(S_), Eigen::Matrix<double, kC, 1>::Zero());
+    c.max_gradient = 0.0;
+    for (std::size_t t = chunk_begin_[static_cast<std::size_t>(chunk)]; t < chunk_begin_[static_cast<std::size_t>(chunk) + 1]; ++t)
+      n.cost_of[t] = linearise_target(n.att[t], n.atb[t], n.gt[t], &c, t, params(t), bias);
+  }
+
+  // The chunks' sums, in order, into n's bias blocks; returns the cost.
+  double add_chunks(Normals& n) const {
     n.bb.assign(static_cast<std::size_t>(S_), Eigen::Matrix<double, kC, kC>::Zero());
     n.gb.assign(static_cast<std::size_t>(S_), Eigen::Matrix<double, kC, 1>::Zero());
     double cost = 0.0;
@@ -226,25 +248,25 @@ class Solver {
     return cost;
   }
 
-  void linearise_target(Normals& n, PassSums& c, std::size_t t, const double* params,
-                        const std::vector<std::array<double, kC>>& bias) {
+  // Target t's normal equations at (params, bias) into att, atb, gt and, when c is given, its bias
+  // blocks and gradient into c; returns its cost.
+  double linearise_target(BandedSpd& att, Eigen::MatrixXd& atb, Eigen::VectorXd& gt, PassSums* c, std::size_t t,
+                          const double* params, const std::vector<std::array<double, kC>>& bias) const {
     const TargetSystem& sys = systems_[t];
     const TrajectoryModel& model = tracks_[t].model;
     const int p = model.num_parameters(), d = model.dimension, dim = data_.dimension;
     const int k = static_cast<int>(sys.sensors.size());
-    BandedSpd& att = n.att[t];
-    Eigen::MatrixXd& atb = n.atb[t];
-    Eigen::VectorXd& gt = n.gt[t];
     att.reset(p, model.support() * d);
     atb.setZero(p, kC * k);
     gt.setZero(p);
+    double cost = 0.0;
     RawPlotLinearisation lin;
     for (int j : plots_[t]) {
       const Plot& plot = data_.plots[static_cast<std::size_t>(j)];
       const auto s = static_cast<std::size_t>(plot.sensor);
       linearise_raw_plot(problem_.placements()[s], dim, plot, data_.sensors[s].sigma, model, params, bias[s].data(), &lin);
       const LossValue l = loss_at(o_, lin.residual.squaredNorm());
-      c.cost += 0.5 * l.rho;
+      cost += 0.5 * l.rho;
       const int slot = static_cast<int>(std::lower_bound(sys.sensors.begin(), sys.sensors.end(), plot.sensor) -
                                         sys.sensors.begin());
       const int off = lin.first_point * d;
@@ -254,10 +276,123 @@ class Solver {
         atb.template block<W, kC>(off, kC * slot) += pp.rows(lin.d_bias);
         gt.template segment<W>(off) += pp.rows(lin.residual);
       });
-      c.bb[s].noalias() += l.weight * lin.d_bias.transpose().lazyProduct(lin.d_bias);
-      c.gb[s].noalias() += l.weight * lin.d_bias.transpose().lazyProduct(lin.residual);
+      if (!c) continue;
+      c->cost += 0.5 * l.rho;
+      c->bb[s].noalias() += l.weight * lin.d_bias.transpose().lazyProduct(lin.d_bias);
+      c->gb[s].noalias() += l.weight * lin.d_bias.transpose().lazyProduct(lin.residual);
     }
-    if (p > 0) c.max_gradient = std::max(c.max_gradient, gt.cwiseAbs().maxCoeff());
+    if (c && p > 0) c->max_gradient = std::max(c->max_gradient, gt.cwiseAbs().maxCoeff());
+    return cost;
+  }
+
+  // ---- the spoilt targets of a trial ----------------------------------------------------------
+  // A trial the acceptance test would reject: its cost once every target that spoils it
+  // (kSpoiltFraction) has been re-fitted at the trial's biases. The trial point is then the step's
+  // biases with, for those targets, a better trajectory than the step's. The acceptance test still
+  // compares the decrease with the step's model, so the solve stays a descent; an accepted trial is
+  // never touched. The re-fits' passes over those targets' plots and the chunks linearised again
+  // are counted as evaluations by the plots they touch, rounded up.
+  double refit_spoilt_targets(double model_decrease, long limit, Summary& sum, double trial_cost) {
+    const double threshold = std::max(kSpoiltFloor, kSpoiltFraction * std::max(0.0, model_decrease));
+    std::vector<std::size_t> spoilt;
+    for (std::size_t t = 0; t < tracks_.size(); ++t)
+      if (!(trial_.cost_of[t] - point_.cost_of[t] <= threshold) && !plots_[t].empty()) spoilt.push_back(t);
+    if (spoilt.empty()) return trial_cost;
+    // The most the round can touch: every re-fit's passes and every chunk holding a spoilt target.
+    std::vector<char> dirty(chunks_.size(), 0);
+    std::size_t most = 0;
+    for (std::size_t t : spoilt) {
+      most += kRefitPasses * plots_[t].size();
+      dirty[chunk_of(t)] = 1;
+    }
+    for (std::size_t c = 0; c < dirty.size(); ++c) most += dirty[c] ? chunk_plots(c) : 0;
+    if (problem_.evaluations() + passes_for(most) > limit) return trial_cost;
+    std::vector<int> passes(spoilt.size(), 0);
+    pool_.run(static_cast<int>(spoilt.size()), [&](int i) {
+      passes[static_cast<std::size_t>(i)] = refit_at_trial_biases(spoilt[static_cast<std::size_t>(i)]);
+    });
+    std::fill(dirty.begin(), dirty.end(), 0);
+    std::size_t touched = 0;
+    for (std::size_t i = 0; i < spoilt.size(); ++i) {
+      touched += static_cast<std::size_t>(std::abs(passes[i])) * plots_[spoilt[i]].size();
+      if (passes[i] <= 0) continue;
+      dirty[chunk_of(spoilt[i])] = 1;
+      ++sum.refitted_targets;
+    }
+    pool_.run(num_chunks(), [&](int c) {
+      if (dirty[static_cast<std::size_t>(c)])
+        linearise_chunk(trial_, c, trial_bias_, [&](std::size_t t) { return systems_[t].trial.data(); });
+    });
+    for (std::size_t c = 0; c < dirty.size(); ++c) touched += dirty[c] ? chunk_plots(c) : 0;
+    const long counted = passes_for(touched);
+    problem_.count_evaluations(counted);
+    sum.passes += counted;
+    return add_chunks(trial_);
+  }
+
+  // Passes over every plot that `plots` plot linearisations make, rounded up.
+  long passes_for(std::size_t plots) const {
+    return static_cast<long>((plots + total_plots_ - 1) / std::max<std::size_t>(1, total_plots_));
+  }
+
+  std::size_t chunk_plots(std::size_t c) const {
+    std::size_t n = 0;
+    for (std::size_t t = chunk_begin_[c]; t < chunk_begin_[c + 1]; ++t) n += plots_[t].size();
+    return n;
+  }
+
+  std::size_t chunk_of(std::size_t t) const {
+    return static_cast<std::size_t>(std::upper_bound(chunk_begin_.begin(), chunk_begin_.end(), t) - chunk_begin_.begin()) - 1;
+  }
+
+  // Levenberg–Marquardt on target t's trajectory alone, the biases held at the trial's, from the
+  // better of its current parameters and the step's. Where it finds parameters of lower cost than
+  // the step's, they become the target's trial. Returns the passes it made over the target's plots,
+  // negated when it found none.
+  int refit_at_trial_biases(std::size_t t) {
+    TargetSystem& sys = systems_[t];
+    BandedSpd att;
+    Eigen::MatrixXd atb;
+    Eigen::VectorXd gt;
+    std::vector<double> best = tracks_[t].params;
+    double best_cost = linearise_target(att, atb, gt, nullptr, t, best.data(), trial_bias_);
+    int passes = 1;
+    const double step_cost = trial_.cost_of[t];
+    if (!(best_cost < step_cost)) {
+      if (!std::isfinite(step_cost)) return -passes;
+      best = sys.trial;
+      best_cost = step_cost;
+      att = trial_.att[t];
+      gt = trial_.gt[t];
+    }
+    double damping = 1e-4;
+    while (passes < kRefitPasses) {
+      BandedSpd m = att;
+      for (int i = 0; i < m.size(); ++i) m.lower(i, i) += damping_of(att.lower(i, i)) * damping;
+      m.factor();
+      Eigen::VectorXd step = gt;
+      m.solve_in_place(step);
+      std::vector<double> next = best;
+      for (int i = 0; i < m.size(); ++i) next[static_cast<std::size_t>(i)] -= step[i];
+      BandedSpd next_att;
+      Eigen::VectorXd next_gt;
+      const double next_cost = linearise_target(next_att, atb, next_gt, nullptr, t, next.data(), trial_bias_);
+      ++passes;
+      if (next_cost < best_cost) {
+        const bool small = best_cost - next_cost <= 1e-6 * best_cost;
+        best = std::move(next);
+        best_cost = next_cost;
+        att = std::move(next_att);
+        gt = std::move(next_gt);
+        damping = std::max(1e-12, damping / 10.0);
+        if (small) break;
+      } else {
+        damping *= 10.0;
+      }
+    }
+    if (!(best_cost < step_cost)) return -passes;
+    sys.trial = std::move(best);
+    return passes;
   }
 
  public:
@@ -449,6 +584,7 @@ class Solver {
   const int P_, S_;
   std::vector<TargetSystem> systems_;
   std::vector<std::size_t> chunk_begin_;
+  std::size_t total_plots_ = 0;
   std::vector<ChunkSums> chunks_;
   Normals point_, trial_;  // the normal equations at the current point and at the trial
   Eigen::VectorXd bias_step_;

@@ -17,6 +17,15 @@
 // the step is accepted when the cost falls by more than 1e-3 of the model's prediction, and μ
 // moves as in Ceres' LevenbergMarquardtStrategy. Biases leave the step clamped into their bounds.
 //
+// A target far off its linear model — a few plots and many parameters, a pass a few km from a
+// radar, a manoeuvre its spline cannot follow — can raise its own cost by more than the step
+// lowers every other's, and with one trust region for all the step is then rejected and every
+// target damped for that one. So when a trial would be rejected, each target whose cost rose by
+// more than 1 % of the step's predicted decrease has its trajectory re-fitted at the trial's biases
+// (Levenberg–Marquardt on that trajectory alone, a few passes over its own plots), and the trial is
+// judged again with them. The acceptance test is unchanged, so the solve still descends; where no
+// trial is rejected the iteration is plain Levenberg–Marquardt.
+//
 // A robust loss ρ on each plot's ‖e‖² (Huber or Cauchy, as Ceres defines them) enters as the
 // iteratively re-weighted form: weights ρ'(‖e‖²) on the plot's normal equations, cost ½Σρ; its
 // stationary points are the robust estimate's.
@@ -66,6 +75,7 @@ struct Summary {
   double initial_cost = 0.0;  // ½ Σ ρ(‖e‖²)
   double final_cost = 0.0;
   long passes = 0;             // evaluations counted on the Problem
+  int refitted_targets = 0;    // trajectories re-fitted at a trial's biases (a spoilt trial), summed over trials
   std::string reason;          // which test ended it, in words
   // The Gauss–Newton bias step (in σ, the metric of bias_tolerance_sigma) that ended the solve by
   // bias_tolerance_sigma; −1 when another test ended it.
