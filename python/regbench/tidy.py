@@ -19,6 +19,7 @@ Units follow docs/conventions.md: range m, azimuth and elevation deg, range gain
 clock offset s; errors and σ carry their parameter's unit; ``norm_error`` and ``obs_norm_error``
 are in bound σ (the error normalised by the raw-plot bound).
 """
+import csv
 import json
 import os
 from dataclasses import dataclass, field
@@ -98,6 +99,21 @@ def _summary_rows(summary):
     return pd.DataFrame(rows)
 
 
+# trials.csv's text columns; every other column is a number, "nan" where there is none.
+_TEXT_COLUMNS = ("method", "status", "termination", "message")
+
+
+def _read_trials_csv(path):
+    """trials.csv with its text read as written (a label such as "NA" stays a label) and every other
+    column numeric, a failed method's "nan" cells as NaN (not strings)."""
+    with open(path, newline="") as f:
+        header = next(csv.reader(f), [])
+    numeric = [c for c in header if c not in _TEXT_COLUMNS]
+    return pd.read_csv(path, float_precision="round_trip", keep_default_na=False,
+                       na_values={c: ["", "nan", "-nan"] for c in numeric},
+                       dtype={c: str for c in _TEXT_COLUMNS if c in header})
+
+
 def load(directory):
     """The run in DIR as a ``Run`` (trials, outcomes, summary, config); see the module's text."""
     directory = os.fspath(directory)
@@ -108,8 +124,7 @@ def load(directory):
         config = json.load(f)
     with open(os.path.join(directory, "summary.json")) as f:
         summary = json.load(f)
-    wide = pd.read_csv(os.path.join(directory, "trials.csv"), float_precision="round_trip",
-                       keep_default_na=False, na_values=[""])
+    wide = _read_trials_csv(os.path.join(directory, "trials.csv"))
     parameters = config["parameters"]
     axes = _grid_axes(config)
     keys = ["grid_point", "trial", "seed", "method", "status", "termination"]

@@ -94,3 +94,20 @@ def test_simulate_defaults_to_the_scenarios_run_seed():
     pd.testing.assert_frame_equal(p_default, p_seven, check_exact=True)
     assert t_default == t_seven
     assert not p_default.equals(p_one)
+
+
+def test_load_reads_a_failed_methods_cells_as_missing_numbers(tmp_path):
+    # paper-ga needs 50 × 197 evaluations: with a budget of 100 every one of its runs fails, and
+    # trials.csv holds "nan" in its estimate, error and σ cells.
+    out = tmp_path / "failed"
+    regbench.run("crossing", trials=2, threads=1, methods=["ls-linear", "paper-ga"], max_evaluations=100, out=out)
+    run = regbench.load(out)
+    for column in ("estimate", "error", "obs_error", "sd", "true", "crlb_sigma"):
+        assert pd.api.types.is_float_dtype(run.trials[column]), column
+    for column in ("norm_error", "obs_norm_error", "objective", "evaluations", "wall_s"):
+        assert pd.api.types.is_numeric_dtype(run.outcomes[column]), column
+    failed = run.trials[run.trials.method == "paper-ga"]
+    ok = run.trials[run.trials.method == "ls-linear"]
+    assert (run.outcomes[run.outcomes.method == "paper-ga"].termination == "failed").all()
+    assert failed.error.isna().all() and np.isfinite(ok.error).all()
+    assert (run.outcomes.message.map(type) == str).all()  # text stays text, an empty message ""
