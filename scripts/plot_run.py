@@ -224,6 +224,14 @@ class Run:
     def numeric(self, axis):
         return all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in self.values[axis])
 
+    def bound_sigma(self, g, pi):
+        """The bound σ of parameter pi at grid point g, over the trials of the method that answered
+        most of them (summary.json gives each method the bound over its own answered trials, so a
+        method that failed everywhere has none and one that failed sometimes a slightly other)."""
+        entries = [m["parameters"][pi] for m in self.grid[g]["methods"]]
+        best = max(entries, key=lambda e: (e.get("n") or 0, math.isfinite(num(e.get("crlb_sigma")))))
+        return num(best.get("crlb_sigma"))
+
     def per_evaluation(self, mi, g=None):
         """Median wall time per objective evaluation of method mi (s), from summary.json."""
         m = self.grid[self.shown if g is None else g]["methods"][mi]
@@ -327,8 +335,7 @@ def plot_sweep_rmse(run, formats):
                     ys_all += [y, y - w[0], y + w[1]]
                 h = ax.errorbar(xm, ys, yerr=[lo, hi], ms=3, lw=1, capsize=2, **run.styles[m])
                 handles[m] = h
-            crlb = [num(run.grid[g]["methods"][0]["parameters"][pi]["crlb_sigma"]) if g is not None else math.nan
-                    for g in points]
+            crlb = [run.bound_sigma(g, pi) if g is not None else math.nan for g in points]
             ys_all += crlb
             handles["bound σ (raw plots)"] = ax.plot(xs, crlb, "k--", lw=1.8)[0]
             set_x(ax, run, x_axis, xs, logx, ticklabels)
@@ -373,7 +380,7 @@ def plot_point_rmse(run, formats):
             st = run.styles[run.methods[mi]]
             ax.errorbar([y], [row], xerr=err, fmt=st["marker"], color=st["color"], ms=4, capsize=2)
             vals += [y, num(ci[0]), num(ci[1])]
-        c = num(g["methods"][0]["parameters"][pi]["crlb_sigma"])
+        c = run.bound_sigma(run.shown, pi)
         if math.isfinite(c):
             ax.axvline(c, color="k", ls="--", lw=1.2)
             vals.append(c)
@@ -511,6 +518,7 @@ def plot_runtime(run, formats):
     ax.set_xlabel(f"wall time per trial ({unit}): median, whiskers the interquartile range", fontsize=8)
     ax.set_title(run.title("runtime per method"), fontsize=9)
     ax.grid(True, which="both", axis="x", alpha=0.3)
+    few_trials_note(fig, run.trials)  # the interquartile range of so few trials is as unsure
     save(fig, run.d, "runtime", formats)
 
 

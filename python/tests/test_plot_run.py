@@ -101,8 +101,37 @@ def test_figures_with_intervals_from_few_trials_say_so(two_axis_run):
     run = pr.Run(str(two_axis_run), None)
     pr.plot_sweep_rmse(run, ["png"])
     pr.plot_efficiency(run, ["png"])
-    for name in ["rmse_vs_A_range", "efficiency"]:
+    pr.plot_runtime(run, ["png"])
+    for name in ["rmse_vs_A_range", "efficiency", "runtime"]:
         assert any("intervals from 4 trials" in t.get_text() for t in figures[name].texts), name
+
+
+def test_the_bound_line_does_not_depend_on_the_first_method_answering(two_axis_run, tmp_path):
+    # summary.json gives each method the bound over its own answered trials: a first method that
+    # failed everywhere has none. The figure's bound line comes from the method that answered most.
+    pr = load_plot_run()
+    for name in ("summary.json", "run.json"):
+        (tmp_path / name).write_text((two_axis_run / name).read_text())
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    for g in summary["grid_points"]:
+        for e in g["methods"][0]["parameters"]:
+            e.update({"n": 0, "rmse": None, "rmse_ci95": [None, None], "crlb_sigma": None, "efficiency": None})
+    (tmp_path / "summary.json").write_text(json.dumps(summary))
+    figures = {}
+    pr.save = lambda fig, d, name, formats: figures.__setitem__(name, fig)
+    run = pr.Run(str(tmp_path), None)
+    pr.plot_sweep_rmse(run, ["png"])
+    first, other = run.methods[0], run.methods[1]
+    assert first in figures["rmse_vs_A_range"]._suptitle.get_text()  # named as not shown
+    panel = [ax for ax in figures["rmse_vs_A_range"].axes if ax.get_visible()][0]
+    bound = [line for line in panel.get_lines() if line.get_linestyle() == "--" and line.get_color() == "k"]
+    assert len(bound) == 1
+    ys = list(bound[0].get_ydata())
+    x_axis = run.x_axis()
+    others, combos = pr.facets(run, x_axis)
+    points = [pr.point_at(run, x_axis, x, others, combos[0]) for x in run.values[x_axis]]
+    mi = run.methods.index(other)
+    assert ys == [summary["grid_points"][g]["methods"][mi]["parameters"][0]["crlb_sigma"] for g in points]
 
 
 def test_log_axes_label_at_least_two_ticks_and_no_more_than_fit():
