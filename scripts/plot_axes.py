@@ -13,6 +13,7 @@ plot_drift_*.py, plot_paper.py, real_results.py), so that every figure a paper m
 import math
 import os
 import sys
+import textwrap
 
 import matplotlib
 
@@ -237,9 +238,26 @@ def few_trials_note(fig, trials):
         fig.text(0.01, 1.0, text, fontsize=6.5, color="firebrick", ha="left", va="bottom")
 
 
+def wrap_to_page(text_artist, renderer):
+    """Rewraps a title (a Text) whose lines are wider than the page at its spaces, so that a long
+    title (a grid point of several sweep axes in words) does not widen the figure past the page."""
+    width = text_artist.get_window_extent(renderer).width / text_artist.figure.dpi
+    if width <= PAGE_W - 0.2:
+        return
+    lines = text_artist.get_text().split("\n")
+    longest = max(len(line) for line in lines)
+    chars = max(20, int(longest * (PAGE_W - 0.2) / width))
+    text_artist.set_text("\n".join(textwrap.fill(line, chars) for line in lines))
+
+
 def save(fig, d, name, formats):
     """Writes d/name.<format> for each format, without version or date (same data, same bytes), and
-    says on stderr when the figure came out larger than a page."""
+    says on stderr when the figure came out larger than a page. A title wider than the page is
+    wrapped first (wrap_to_page)."""
+    renderer = fig.canvas.get_renderer()
+    for title in [getattr(fig, "_suptitle", None)] + [ax.title for ax in fig.axes]:
+        if title is not None and title.get_text():
+            wrap_to_page(title, renderer)
     fig.tight_layout()
     metadata = {"png": {"Software": None}, "pdf": {"Creator": None, "Producer": None, "CreationDate": None},
                 "svg": {"Creator": None, "Date": None}}

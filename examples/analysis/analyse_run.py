@@ -24,7 +24,7 @@ sys.path.insert(0, os.path.join(HERE, "..", "..", "scripts"))  # the figure rule
 import plot_axes as pa  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
-from plot_run import COMPONENT_UNITS, component_label, first_column  # noqa: E402
+from plot_run import COMPONENT_UNITS, component_label, first_column, point_text, sweep_name_unit  # noqa: E402
 
 import regbench  # noqa: E402
 
@@ -41,8 +41,10 @@ def shown_grid_point(run):
     if len(points) <= 1:
         return 0, ""
     g = len(points) // 2
-    label = points[g].get("label") or ""
-    return g, f", grid point {g} (of 0–{len(points) - 1}){': ' + label if label else ''}"
+    sensors = [s["id"] for s in run.config.get("scenario", {}).get("sensors", [])]
+    names = {v["parameter"]: sweep_name_unit(v["parameter"], sensors) for v in points[g].get("values", [])}
+    where = point_text(points[g], names)  # the sweep's values in words with their units
+    return g, f",\ngrid point {g} (of 0–{len(points) - 1}){': ' + where if where else ''}"
 
 
 def bound_text(t, parameter):

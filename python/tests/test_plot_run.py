@@ -164,3 +164,17 @@ def test_sweep_names():
     assert pr.sweep_name_unit("/sensors/1/bias/azimuth_deg", ["A", "B"]) == ("true bias azimuth, sensor B", "°")
     assert pr.sweep_name_unit("/targets/0/speed_mps", []) == ("speed, target group 0", "m/s")
     assert pr.component_label("B.range_gain") == "B range gain (1)"
+
+
+def test_a_title_longer_than_the_page_is_wrapped_not_widening_the_figure(tmp_path, capsys):
+    pa = load_module("plot_axes")
+    fig, panels = pa.panel_grid(3)
+    for ax in panels:
+        ax.plot([1, 2], [1, 2])
+    words = ", ".join(f"σ range of sensor {k} = {50 + k} m" for k in range(12))  # some 330 characters
+    fig.suptitle(f"a scenario: efficiency at {words} (grid point 7)")
+    pa.save(fig, str(tmp_path), "long", ["png"])
+    with open(tmp_path / "long.png", "rb") as f:
+        width, _ = struct.unpack(">II", f.read(24)[16:24])
+    assert width <= (pa.PAGE_W + 0.2) * pa.DPI + 1
+    assert "larger than a page" not in capsys.readouterr().err
