@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <iomanip>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -187,6 +188,28 @@ TEST(Cli, SolveRegistersARecordedDataset) {
   double method_seconds = 0.0;
   for (const auto& m : r["methods"]) method_seconds += m["seconds"].get<double>();
   EXPECT_GE(r["seconds"]["methods"].get<double>(), method_seconds);
+}
+
+// The table solve prints: the residual RMS where the aligned epochs exist (an epoch method ran);
+// by raw-plot methods alone there are none, and the model check's fit per sensor stands instead of
+// a column of dashes.
+TEST(Cli, SolvesTableShowsAFitForEveryKindOfMethod) {
+  if (!MethodRegistry::instance().find("ml-track") || !MethodRegistry::instance().find("ls-linear"))
+    GTEST_SKIP() << "needs ml-track and ls-linear";
+  const Recorded rec = tiny_dataset();
+  const std::string data = "solve --sensors " + rec.sensors.string() + " --plots " + rec.plots.string();
+  const Outcome raw = run(data + " --method ml-track --out " + (dir() / "RAW.json").string());
+  ASSERT_EQ(raw.status, 0) << raw.err;
+  EXPECT_EQ(raw.err.find("residual RMS"), std::string::npos) << raw.err;
+  const nlohmann::json r = nlohmann::json::parse(slurp(dir() / "RAW.json"));
+  const auto& a = r["model_check"]["sensors"]["A"];
+  std::ostringstream ratio;
+  ratio << " A " << std::setprecision(3) << a["chi_square"].get<double>() / a["expected"].get<double>();
+  EXPECT_NE(raw.err.find("chi-square / expected per sensor:" + ratio.str()), std::string::npos) << raw.err;
+  const Outcome both = run(data + " --method ml-track --method ls-linear --out " + (dir() / "BOTH.json").string());
+  ASSERT_EQ(both.status, 0) << both.err;
+  EXPECT_NE(both.err.find("residual RMS before registration: "), std::string::npos) << both.err;
+  EXPECT_NE(both.err.find("residual RMS after (m)"), std::string::npos) << both.err;
 }
 
 TEST(Cli, VersionNamesTheProjectVersionAndTheCommit) {

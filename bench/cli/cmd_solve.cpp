@@ -207,18 +207,41 @@ RecordedData recorded_input(const Args& a, const SolveOptions& o, bool report) {
   return asterix::import_as_recorded(imported, o.sensors_path, o.plots_path, o.plots);
 }
 
+// The model check's fit per sensor in one line: χ² of its whitened raw-plot residuals over the value
+// expected under the model, "(exceeds)" where above its threshold (RESULT.json model_check).
+std::string model_check_line(const nlohmann::json& check) {
+  std::string line = "fit at " + check.value("at", std::string("the estimate")) + ", chi-square / expected per sensor:";
+  for (const auto& [id, s] : check.at("sensors").items()) {
+    const double expected = s.value("expected", 0.0);
+    line += " " + id + " " + short_number(expected > 0 ? nlohmann::json(s.value("chi_square", 0.0) / expected)
+                                                       : nlohmann::json()) +
+            (s.value("exceeds", false) ? " (exceeds)" : "");
+  }
+  return line;
+}
+
 // The answer in a few lines on standard error: per method its termination, the residual RMS after
-// registration, evaluations and time (RESULT.json has everything).
+// registration, evaluations and time (RESULT.json has everything). The residual RMS is taken on the
+// aligned epochs, which a solve by raw-plot methods alone does not build: then the column is left
+// out, and the model check's χ² per sensor says how well the answer fits instead.
 void print_solve_table(const nlohmann::json& result) {
-  std::vector<std::vector<std::string>> rows = {
-      {"method", "termination", "residual RMS after (m)", "evaluations", "time (s)"}};
-  for (const auto& m : result.at("methods"))
-    rows.push_back({m.value("method", std::string()), m.value("termination", std::string("failed")),
-                    short_number(m.value("residual_rms_after_m", nlohmann::json())),
-                    short_number(m.value("evaluations", nlohmann::json()), 6),
-                    short_number(m.value("seconds", nlohmann::json()))});
-  std::cerr << "residual RMS before registration: " << short_number(result.value("residual_rms_before_m", nlohmann::json()))
-            << " m\n" << text_table(rows);
+  const bool epochs = result.contains("residual_rms_before_m");
+  std::vector<std::string> head = {"method", "termination"};
+  if (epochs) head.push_back("residual RMS after (m)");
+  head.insert(head.end(), {"evaluations", "time (s)"});
+  std::vector<std::vector<std::string>> rows = {head};
+  for (const auto& m : result.at("methods")) {
+    std::vector<std::string> row = {m.value("method", std::string()), m.value("termination", std::string("failed"))};
+    if (epochs) row.push_back(short_number(m.value("residual_rms_after_m", nlohmann::json())));
+    row.insert(row.end(), {short_number(m.value("evaluations", nlohmann::json()), 6),
+                           short_number(m.value("seconds", nlohmann::json()))});
+    rows.push_back(row);
+  }
+  if (epochs)
+    std::cerr << "residual RMS before registration: " << short_number(result["residual_rms_before_m"]) << " m\n";
+  std::cerr << text_table(rows);
+  if (result.contains("model_check") && !result["model_check"].value("sensors", nlohmann::json::object()).empty())
+    std::cerr << model_check_line(result["model_check"]) << "\n";
   if (result.contains("single_sensor"))
     std::cerr << "regbench: " << result["single_sensor"].get<std::string>() << " (RESULT.json single_sensor)\n";
   if (result.contains("model_check"))
