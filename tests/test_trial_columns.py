@@ -30,12 +30,13 @@ def python_name(k_name):
 
 
 def tidy_literals():
-    """tidy.py's _PARAMETER_COLUMNS and OUTCOME_UNITS, read without importing pandas."""
+    """tidy.py's column literals (_PARAMETER_COLUMNS, OUTCOME_UNITS, _TEXT_COLUMNS, TRACE_UNITS), read
+    without importing pandas."""
     tree = ast.parse(open(os.path.join(ROOT, "python/regbench/tidy.py"), encoding="utf-8").read())
     values = {}
     for node in tree.body:
         if isinstance(node, ast.Assign) and len(node.targets) == 1 and isinstance(node.targets[0], ast.Name):
-            if node.targets[0].id in ("_PARAMETER_COLUMNS", "OUTCOME_UNITS"):
+            if node.targets[0].id in ("_PARAMETER_COLUMNS", "OUTCOME_UNITS", "_TEXT_COLUMNS", "TRACE_UNITS"):
                 values[node.targets[0].id] = ast.literal_eval(node.value)
     return values
 
@@ -66,6 +67,11 @@ def main():
                         f"the header's {sorted(prefixes)}")
     for column in sorted(set(tidy.get("OUTCOME_UNITS", {})) - scalars):
         problems.append(f"python/regbench/tidy.py: OUTCOME_UNITS names {column!r}, not a column of the header")
+    for literal in ("_TEXT_COLUMNS", "TRACE_UNITS"):
+        for column in sorted(set(tidy.get(literal, ())) - scalars):
+            problems.append(f"python/regbench/tidy.py: {literal} names {column!r}, not a column of the header")
+        if not tidy.get(literal):
+            problems.append(f"python/regbench/tidy.py: no {literal} found")
     if not tidy.get("OUTCOME_UNITS"):
         problems.append("python/regbench/tidy.py: no OUTCOME_UNITS found")
 

@@ -13,7 +13,12 @@ describes) and returns a ``Run`` with
 - ``summary``: one row per grid point, method and parameter: ``rmse`` with its bootstrap 95 %
   interval (``rmse_low``, ``rmse_high``), ``crlb_sigma``, ``efficiency`` (RMSE / bound),
   ``mean_error``, ``n`` and the ``unit``;
-- ``config``: run.json as a dict.
+- ``config``: run.json as a dict;
+- ``trace``: one row per grid point, trial, method and checkpoint of the anytime trace (trace.csv;
+  None where the directory has none, as committed results): ``evaluations``, ``objective`` (the
+  method's own objective at its incumbent, the point it would return if stopped) and that
+  incumbent's true error, ``norm_error`` and ``obs_norm_error`` in bound σ (docs/running.md §2,
+  "best so far"), units in ``trace.attrs["units"]``; the per-parameter errors stay in trace.csv.
 
 Units follow docs/conventions.md: range m, azimuth and elevation deg, range gain 1 (a ratio),
 clock offset s; errors and σ carry their parameter's unit; ``norm_error`` and ``obs_norm_error``
@@ -23,6 +28,7 @@ import csv
 import json
 import os
 from dataclasses import dataclass, field
+from typing import Optional
 
 import pandas as pd
 
@@ -51,6 +57,7 @@ class Run:
     outcomes: pd.DataFrame
     summary: pd.DataFrame
     config: dict = field(default_factory=dict)
+    trace: Optional[pd.DataFrame] = None
 
 
 def _split_parameter(name):
@@ -103,9 +110,14 @@ def _summary_rows(summary):
 _TEXT_COLUMNS = ("method", "status", "termination", "message")
 
 
+# trace.csv's scalar columns (the per-parameter err_ columns are left to the file) and their units.
+TRACE_UNITS = {"evaluations": "evaluations", "objective": "the method's objective", "norm_error": "bound sigma",
+               "obs_norm_error": "bound sigma"}
+
+
 def _read_trials_csv(path):
-    """trials.csv with its text read as written (a label such as "NA" stays a label) and every other
-    column numeric, a failed method's "nan" cells as NaN (not strings)."""
+    """trials.csv (or trace.csv) with its text read as written (a label such as "NA" stays a label)
+    and every other column numeric, a failed method's "nan" cells as NaN (not strings)."""
     with open(path, newline="") as f:
         header = next(csv.reader(f), [])
     numeric = [c for c in header if c not in _TEXT_COLUMNS]
@@ -135,4 +147,9 @@ def load(directory):
     table = _summary_rows(summary)
     if not table.empty:
         table = table.merge(axes, on="grid_point", how="left")
-    return Run(trials=trials, outcomes=outcomes, summary=table, config=config)
+    trace = None
+    if os.path.isfile(os.path.join(directory, "trace.csv")):
+        steps = _read_trials_csv(os.path.join(directory, "trace.csv"))
+        trace = steps[["grid_point", "trial", "method", *TRACE_UNITS]].merge(axes, on="grid_point", how="left")
+        trace.attrs["units"] = dict(TRACE_UNITS)
+    return Run(trials=trials, outcomes=outcomes, summary=table, config=config, trace=trace)

@@ -111,3 +111,33 @@ def test_load_reads_a_failed_methods_cells_as_missing_numbers(tmp_path):
     assert (run.outcomes[run.outcomes.method == "paper-ga"].termination == "failed").all()
     assert failed.error.isna().all() and np.isfinite(ok.error).all()
     assert (run.outcomes.message.map(type) == str).all()  # text stays text, an empty message ""
+
+
+def test_load_gives_the_anytime_trace_as_the_figures_read_it(small_run):
+    out, _, _ = small_run
+    run = regbench.load(out)
+    raw = pd.read_csv(out / "trace.csv")
+    assert len(run.trace) == len(raw)
+    assert list(run.trace.columns[:7]) == ["grid_point", "trial", "method", "evaluations", "objective",
+                                           "norm_error", "obs_norm_error"]
+    assert run.trace.attrs["units"]["obs_norm_error"] == "bound sigma"
+    assert "noise_scale" in run.trace.columns
+    # One "best so far": the incumbent's error per checkpoint, as scripts/plot_run.py draws it.
+    import importlib.util
+    spec = importlib.util.spec_from_file_location(
+        "plot_run", os.path.join(os.path.dirname(__file__), "..", "..", "scripts", "plot_run.py"))
+    plot_run = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(plot_run)
+    drawn = plot_run.read_runs(str(out / "trace.csv"), 0)
+    for method, runs in drawn.items():
+        rows = run.trace[(run.trace.grid_point == 0) & (run.trace.method == method)]
+        for trial, (ev, err) in zip(sorted(rows.trial.unique()), runs):
+            steps = rows[(rows.trial == trial) & np.isfinite(rows.obs_norm_error)]
+            assert steps.evaluations.tolist() == ev and steps.obs_norm_error.tolist() == err
+
+
+def test_load_of_a_run_without_trace_has_none(small_run, tmp_path):
+    out, _, _ = small_run
+    for name in ("run.json", "trials.csv", "summary.json"):
+        (tmp_path / name).write_bytes((out / name).read_bytes())
+    assert regbench.load(tmp_path).trace is None
