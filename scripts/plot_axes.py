@@ -222,18 +222,19 @@ def legend_below(fig, handles, labels, title=None):
                frameon=False, handlelength=2.2, columnspacing=1.0)
 
 
-def few_trials_text(trials):
+def few_trials_text(trials, detail=""):
     """The warning a figure or summary carries when its intervals come from fewer than FEW_TRIALS
     trials ('' otherwise): a percentile bootstrap (or a binomial interval) from so few trials covers
-    less than its nominal 95 %, and its width is itself uncertain."""
+    less than its nominal 95 %, and its width is itself uncertain. detail says whose intervals they
+    are when not every method's (a method that answered only some trials)."""
     if trials >= FEW_TRIALS:
         return ""
-    return (f"⚠ intervals from {trials} trials per point: an interval from fewer than {FEW_TRIALS} "
-            f"trials is unreliable (its coverage falls below 95 %)")
+    return (f"⚠ intervals from {trials} trials per point{f' ({detail})' if detail else ''}: an interval "
+            f"from fewer than {FEW_TRIALS} trials is unreliable (its coverage falls below 95 %)")
 
 
-def few_trials_note(fig, trials):
-    text = few_trials_text(trials)
+def few_trials_note(fig, trials, detail=""):
+    text = few_trials_text(trials, detail)
     if text:
         fig.text(0.01, 1.0, text, fontsize=6.5, color="firebrick", ha="left", va="bottom")
 

@@ -224,6 +224,22 @@ class Run:
     def numeric(self, axis):
         return all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in self.values[axis])
 
+    def answered(self, points):
+        """(the fewest trials behind an interval at these grid points, and whose): summary.json's n,
+        the trials a method answered, over the methods that answered any; all of them unless one
+        failed in some trials, whose intervals then rest on fewer."""
+        fewest, who = self.trials, ""
+        for g in points:
+            for m in self.grid[g]["methods"]:
+                n = min((e.get("n") or 0) for e in m["parameters"]) if m["parameters"] else 0
+                if 0 < n < fewest:
+                    where = f" at grid point {g}" if len(self.grid) > 1 else ""
+                    fewest, who = n, f"{m['method']} answered {n} of {self.trials}{where}"
+        return fewest, who
+
+    def few_answered(self, points):
+        return self.answered(points)[0] < FEW_TRIALS
+
     def bound_sigma(self, g, pi):
         """The bound σ of parameter pi at grid point g, over the trials of the method that answered
         most of them (summary.json gives each method the bound over its own answered trials, so a
@@ -308,7 +324,7 @@ def plot_sweep_rmse(run, formats):
     failed = run.failed(range(len(run.grid)))
     for pi, p in enumerate(run.params):
         fig, panels = panel_grid(len(combos), share_y=True, legend=run.methods + ["bound σ (raw plots)"],
-                                 note=run.trials < FEW_TRIALS)
+                                 note=run.few_answered(range(len(run.grid))))
         handles = {}
         ys_all = []
         for ax, combo in zip(panels, combos):
@@ -354,14 +370,14 @@ def plot_sweep_rmse(run, formats):
         fig.suptitle(f"{run.scenario}: error of the {component_label(p)}" + run.failed_text(range(len(run.grid))),
                      fontsize=10)
         legend_below(fig, list(handles.values()), list(handles.keys()))
-        few_trials_note(fig, run.trials)
+        few_trials_note(fig, *run.answered(range(len(run.grid))))
         save(fig, run.d, f"rmse_vs_{p.replace('.', '_')}", formats)
 
 
 def method_rows_grid(run):
     """One panel per component, one row per method (its name on the first column's axis)."""
     return panel_grid(len(run.params), panel_h=0.09 * len(run.methods) + 0.6, min_panel_w=1.3, label_w=1.1,
-                      note=run.trials < FEW_TRIALS)
+                      note=run.few_answered([run.shown]))
 
 
 def plot_point_rmse(run, formats):
@@ -400,7 +416,7 @@ def plot_point_rmse(run, formats):
         ax.grid(True, which="both", axis="x", alpha=0.3)
     fig.suptitle(run.title("bias RMSE per method (dots: 95 % bootstrap interval; dashed: the bound σ)"),
                  fontsize=10)
-    few_trials_note(fig, run.trials)
+    few_trials_note(fig, *run.answered([run.shown]))
     save(fig, run.d, "bias_rmse", formats)
 
 
@@ -417,7 +433,7 @@ def efficiency_of(e):
 def plot_efficiency(run, formats):
     sweep = len(run.grid) > 1 and run.axes
     if sweep:
-        fig, panels = panel_grid(len(run.params), share_y=True, note=run.trials < FEW_TRIALS,
+        fig, panels = panel_grid(len(run.params), share_y=True, note=run.few_answered(range(len(run.grid))),
                                  legend=run.methods + ["the bound (efficiency 1)"])
     else:
         fig, panels = method_rows_grid(run)
@@ -488,7 +504,7 @@ def plot_efficiency(run, formats):
     else:
         fig.suptitle(run.title("efficiency RMSE / bound σ (dot; band: 95 % bootstrap interval; dashed: the bound)"),
                      fontsize=10)
-    few_trials_note(fig, run.trials)
+    few_trials_note(fig, *run.answered([g for g in points if g is not None] if sweep else [run.shown]))
     save(fig, run.d, "efficiency", formats)
 
 
@@ -518,7 +534,7 @@ def plot_runtime(run, formats):
     ax.set_xlabel(f"wall time per trial ({unit}): median, whiskers the interquartile range", fontsize=8)
     ax.set_title(run.title("runtime per method"), fontsize=9)
     ax.grid(True, which="both", axis="x", alpha=0.3)
-    few_trials_note(fig, run.trials)  # the interquartile range of so few trials is as unsure
+    few_trials_note(fig, *run.answered([run.shown]))  # the interquartile range of so few trials is as unsure
     save(fig, run.d, "runtime", formats)
 
 

@@ -160,6 +160,21 @@ TEST_F(MonteCarlo, EstimatesAreCloseToTheTruthAndTheSummaryIsConsistent) {
   EXPECT_NE(md.find("CRLB σ"), std::string::npos);
 }
 
+// The few-trials warning counts the trials a method answered: a method that failed in most trials
+// has intervals from the rest, and summary.md names it (the figures do the same: plot_run.py).
+TEST_F(MonteCarlo, AMethodThatAnsweredFewTrialsIsNamedInTheWarning) {
+  nlohmann::json s = read_json_file((*reference_ / "summary.json").string());
+  s["trials"] = kFewTrials;
+  for (auto& gp : s["grid_points"])
+    for (auto& m : gp["methods"])
+      for (auto& p : m["parameters"]) p["n"] = kFewTrials;
+  EXPECT_EQ(summary_markdown(s).find("⚠"), std::string::npos);
+  auto& first = s["grid_points"][1]["methods"][0];
+  for (auto& p : first["parameters"]) p["n"] = 5;
+  const std::string whose = first["method"].get<std::string>() + " answered 5 of 20 at grid point 1";
+  EXPECT_NE(summary_markdown(s).find(few_trials_warning(5, whose)), std::string::npos) << summary_markdown(s);
+}
+
 TEST_F(MonteCarlo, BitIdenticalWithTwoThreads) {
   const fs::path out = scratch("two-threads");
   run_monte_carlo(config(out, 3, 2));

@@ -132,6 +132,7 @@ def test_the_bound_line_does_not_depend_on_the_first_method_answering(two_axis_r
     points = [pr.point_at(run, x_axis, x, others, combos[0]) for x in run.values[x_axis]]
     mi = run.methods.index(other)
     assert ys == [summary["grid_points"][g]["methods"][mi]["parameters"][0]["crlb_sigma"] for g in points]
+    pr.plt.close("all")
 
 
 def test_log_axes_label_at_least_two_ticks_and_no_more_than_fit():
@@ -178,3 +179,34 @@ def test_a_title_longer_than_the_page_is_wrapped_not_widening_the_figure(tmp_pat
         width, _ = struct.unpack(">II", f.read(24)[16:24])
     assert width <= (pa.PAGE_W + 0.2) * pa.DPI + 1
     assert "larger than a page" not in capsys.readouterr().err
+
+
+def test_a_method_that_answered_few_trials_has_its_intervals_flagged(two_axis_run, tmp_path):
+    # Twenty trials per point, but one method answered 5 of them at grid point 1: its intervals there
+    # rest on 5 trials, and the figures say so; with every method at 20 they carry no warning.
+    pr = load_plot_run()
+    for name in ("summary.json", "run.json"):
+        (tmp_path / name).write_text((two_axis_run / name).read_text())
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    summary["trials"] = 20
+    for g in summary["grid_points"]:
+        for m in g["methods"]:
+            for e in m["parameters"]:
+                e["n"] = 20
+    (tmp_path / "summary.json").write_text(json.dumps(summary))
+    figures = {}
+    pr.save = lambda fig, d, name, formats: figures.__setitem__(name, fig)
+    pr.plot_sweep_rmse(pr.Run(str(tmp_path), None), ["png"])
+    assert not any("⚠" in t.get_text() for t in figures["rmse_vs_A_range"].texts)
+    pr.plt.close("all")  # the kept figures
+    first = summary["grid_points"][1]["methods"][0]
+    for e in first["parameters"]:
+        e["n"] = 5
+    (tmp_path / "summary.json").write_text(json.dumps(summary))
+    run = pr.Run(str(tmp_path), 1)
+    pr.plot_sweep_rmse(run, ["png"])
+    pr.plot_runtime(run, ["png"])
+    want = f"intervals from 5 trials per point ({first['method']} answered 5 of 20 at grid point 1)"
+    for name in ("rmse_vs_A_range", "runtime"):
+        assert any(want in t.get_text() for t in figures[name].texts), name
+    pr.plt.close("all")

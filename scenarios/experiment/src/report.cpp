@@ -634,9 +634,10 @@ nlohmann::json summarise(const std::string& trials_csv, const std::string& trace
   return out;
 }
 
-std::string few_trials_warning(long trials) {
+std::string few_trials_warning(long trials, const std::string& whose) {
   if (trials >= kFewTrials) return "";
-  return "⚠ intervals from " + std::to_string(trials) + " trials per point: an interval from fewer than " +
+  return "⚠ intervals from " + std::to_string(trials) + " trials per point" +
+         (whose.empty() ? "" : " (" + whose + ")") + ": an interval from fewer than " +
          std::to_string(kFewTrials) + " trials is unreliable (its coverage falls below 95 %).";
 }
 
@@ -671,13 +672,33 @@ void window_alarms_markdown(const nlohmann::json& methods, std::ostringstream& m
 
 namespace {
 
+// The few-trials warning of the summary: the trials per point, or fewer where a method that answered
+// some trials failed in others (its intervals rest on those it answered; a method that answered none
+// has no interval). The same rule as scripts/plot_run.py's Run.answered.
+std::string fewest_answered_warning(const nlohmann::json& s) {
+  const long trials = s.at("trials").get<long>();
+  long fewest = trials;
+  std::string whose;
+  for (const auto& g : s.at("grid_points"))
+    for (const auto& m : g.at("methods")) {
+      long n = m.at("parameters").empty() ? 0 : trials;
+      for (const auto& e : m.at("parameters")) n = std::min(n, e.value("n", 0L));
+      if (n > 0 && n < fewest) {
+        fewest = n;
+        whose = m.at("method").get<std::string>() + " answered " + std::to_string(n) + " of " + std::to_string(trials) +
+                (s.at("grid_points").size() > 1 ? " at grid point " + std::to_string(g.at("index").get<long>()) : "");
+      }
+    }
+  return few_trials_warning(fewest, whose);
+}
+
 // The run in one paragraph: scenario, trials, seed, budget, and what the tables' figures are.
 void summary_header_markdown(const nlohmann::json& s, std::ostringstream& md) {
   md << "# Monte Carlo summary: " << s.value("scenario", std::string()) << "\n\n";
   md << "Source `" << s.value("scenario_source", std::string()) << "`, " << s.at("trials")
      << " trials per grid point, base seed " << s.at("seed") << ", budget "
      << s.at("max_evaluations") << " objective evaluations per method and trial.\n\n";
-  if (const std::string w = few_trials_warning(s.at("trials").get<long>()); !w.empty()) md << w << "\n\n";
+  if (const std::string w = fewest_answered_warning(s); !w.empty()) md << w << "\n\n";
   md << "Errors are estimate − truth (bias convention measured = true + bias). RMSE with a 95 % "
         "bootstrap interval; CRLB σ at the true biases; efficiency = RMSE / CRLB σ (1 = "
         "efficient).";

@@ -49,8 +49,9 @@ struct Interval {
 // docs/running.md §13). A percentile bootstrap from so few trials covers less than its nominal
 // 95 % (the resamples hold few distinct values) and its width is itself uncertain.
 inline constexpr long kFewTrials = 20;
-// The warning for intervals from `trials` trials; empty from kFewTrials on.
-std::string few_trials_warning(long trials);
+// The warning for intervals from `trials` trials; empty from kFewTrials on. `whose` names them when
+// they are not every method's ("gls answered 5 of 20 at grid point 1").
+std::string few_trials_warning(long trials, const std::string& whose = "");
 
 // Percentile bootstrap interval (1 − alpha) of the RMS of `values`.
 Interval bootstrap_rms_interval(const std::vector<double>& values, std::uint64_t seed,
