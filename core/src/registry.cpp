@@ -9,6 +9,7 @@
 
 #include "regbench/core/error.hpp"
 #include "regbench/core/locations.hpp"
+#include "regbench/core/option_help.hpp"
 
 namespace regbench {
 
@@ -185,8 +186,8 @@ void OptionReader::require_range(const std::string& method, const std::string& k
                                  double lo, double hi) {
   if (!(v >= lo && v <= hi))
     throw InputError("", 0, method + "." + key,
-                     "value " + std::to_string(v) + " outside [" + std::to_string(lo) + ", " +
-                         std::to_string(hi) + "]");
+                     "value " + format_default(v) + " outside [" + format_default(lo) + ", " +
+                         format_default(hi) + "]");
 }
 
 }  // namespace regbench

@@ -61,7 +61,7 @@ def test_run_options_reach_the_method(small_run):
 def test_run_options_for_a_method_not_in_the_run_are_an_error():
     with pytest.raises(regbench.InputError, match="no method named 'gls'"):
         regbench.run("crossing", trials=1, threads=1, methods=["ls-linear"], options={"gls": {}})
-    with pytest.raises(regbench.InputError, match="paper-ga.population"):
+    with pytest.raises(regbench.InputError, match=r"paper-ga.population.: value 1 outside \[2, 1e6\]"):
         regbench.run("crossing", trials=1, threads=1, methods=["paper-ga"], options={"paper-ga": {"population": 1}})
 
 
