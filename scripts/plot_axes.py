@@ -239,30 +239,66 @@ def few_trials_note(fig, trials, detail=""):
         fig.text(0.01, 1.0, text, fontsize=6.5, color="firebrick", ha="left", va="bottom")
 
 
-def wrap_to_page(text_artist, renderer):
-    """Rewraps a title (a Text) whose lines are wider than the page at its spaces, so that a long
-    title (a grid point of several sweep axes in words) does not widen the figure past the page."""
+def wrap_to_width(text_artist, renderer, width_in):
+    """Rewraps a title (a Text) whose lines are wider than width_in inches at its spaces, so that a
+    long title (a grid point of several sweep axes in words) neither widens the figure past the page
+    nor runs into the next panel's."""
     width = text_artist.get_window_extent(renderer).width / text_artist.figure.dpi
-    if width <= PAGE_W - 0.2:
+    if width <= width_in:
         return
     lines = text_artist.get_text().split("\n")
     longest = max(len(line) for line in lines)
-    chars = max(20, int(longest * (PAGE_W - 0.2) / width))
-    text_artist.set_text("\n".join(textwrap.fill(line, chars) for line in lines))
+    chars = max(20, int(longest * width_in / width))
+    text_artist.set_text("\n".join(wrap_at_commas(line, chars) for line in lines))
+
+
+def wrap_at_commas(line, chars):
+    """line in lines of at most chars characters, broken after its commas where it can ('noise scale =
+    1 × every σ, bias scale = 2 × every true bias' keeps each axis whole), else at spaces."""
+    out, current = [], ""
+    for part in line.split(", "):
+        joined = f"{current}, {part}" if current else part
+        if len(joined) <= chars or not current:
+            current = joined
+        else:
+            out.append(current + ",")
+            current = part
+    out.append(current)
+    return "\n".join(textwrap.fill(piece, chars) for piece in out)
+
+
+def fit_to_page(fig):
+    """Lays the figure out (tight_layout) and, where its tight box still exceeds the page (a title
+    wrapped into more lines than panel_grid allowed for), shrinks the figure by the excess and lays it
+    out again, so that the panels give way, not the page. Returns the final tight box (inches)."""
+    for _ in range(3):
+        fig.tight_layout()
+        box = fig.get_tightbbox(fig.canvas.get_renderer())  # what bbox_inches="tight" keeps, less its pad
+        over_w, over_h = box.width - PAGE_W, box.height - PAGE_H
+        if over_w <= 0.02 and over_h <= 0.02:
+            return box
+        w, h = fig.get_size_inches()
+        fig.set_size_inches(w - max(0.0, over_w + 0.03), h - max(0.0, over_h + 0.03))
+    fig.tight_layout()
+    return fig.get_tightbbox(fig.canvas.get_renderer())
 
 
 def save(fig, d, name, formats):
     """Writes d/name.<format> for each format, without version or date (same data, same bytes), and
-    says on stderr when the figure came out larger than a page. A title wider than the page is
-    wrapped first (wrap_to_page)."""
+    says on stderr when the figure came out larger than a page. A title wider than the page, or a
+    panel's wider than its panel, is wrapped first (wrap_to_width), then the figure is fitted to the
+    page (fit_to_page)."""
     renderer = fig.canvas.get_renderer()
-    for title in [getattr(fig, "_suptitle", None)] + [ax.title for ax in fig.axes]:
-        if title is not None and title.get_text():
-            wrap_to_page(title, renderer)
-    fig.tight_layout()
+    suptitle = getattr(fig, "_suptitle", None)
+    if suptitle is not None and suptitle.get_text():
+        wrap_to_width(suptitle, renderer, PAGE_W - 0.2)
+    fig_w = fig.get_size_inches()[0]
+    for ax in fig.axes:
+        if ax.get_visible() and ax.title.get_text():
+            wrap_to_width(ax.title, renderer, min(PAGE_W - 0.2, max(1.5, ax.get_position().width * fig_w + 0.2)))
+    box = fit_to_page(fig)
     metadata = {"png": {"Software": None}, "pdf": {"Creator": None, "Producer": None, "CreationDate": None},
                 "svg": {"Creator": None, "Date": None}}
-    box = fig.get_tightbbox(fig.canvas.get_renderer())  # what bbox_inches="tight" keeps, less its pad
     if box.width > PAGE_W + 0.05 or box.height > PAGE_H + 0.05:
         print(f"{os.path.basename(sys.argv[0])}: warning: {name} is {box.width:.1f} × {box.height:.1f} in, "
               f"larger than a page ({PAGE_W:g} × {PAGE_H:g} in)", file=sys.stderr)

@@ -210,3 +210,47 @@ def test_a_method_that_answered_few_trials_has_its_intervals_flagged(two_axis_ru
     for name in ("rmse_vs_A_range", "runtime"):
         assert any(want in t.get_text() for t in figures[name].texts), name
     pr.plt.close("all")
+
+
+def test_three_axis_facet_titles_fit_their_panels_and_the_page(tmp_path):
+    # x is the axis with the most values; the other two give 2 × 2 panels whose titles name both
+    # values in words: each title wraps to its panel instead of running into the next one's.
+    spec = json.loads(json.dumps({
+        "name": "three-axis", "dimension": 2, "duration_s": 300,
+        "sensors": [
+            {"id": "A", "site": [0, 0, 0], "sigma": {"range_m": 50, "azimuth_deg": 0.05},
+             "bias": {"range_m": 150, "azimuth_deg": 0.3}, "scan_period_s": 10},
+            {"id": "B", "site": [80000, 0, 0], "sigma": {"range_m": 50, "azimuth_deg": 0.05},
+             "bias": {"range_m": -100, "azimuth_deg": -0.2}, "scan_period_s": 10}],
+        "targets": [{"count": 1, "motion": "constant_velocity", "start": {"x_m": 40000, "y_m": -30000},
+                     "heading_deg": 0, "speed_mps": 200}],
+        "sweep": {"grid": [{"parameter": "noise_scale", "values": [0.5, 1, 2]},
+                           {"parameter": "bias_scale", "values": [0.5, 2]},
+                           {"parameter": "/sensors/*/sigma/range_m", "values": [30, 90]}]},
+        "run": {"trials": 2, "seed": 2, "max_evaluations": 100, "methods": ["ls-linear"]}}))
+    (tmp_path / "s.json").write_text(json.dumps(spec))
+    out = tmp_path / "run"
+    subprocess.run([CLI, "run", str(tmp_path / "s.json"), "--no-plots", "--no-progress", "--out", str(out)],
+                   check=True, capture_output=True)
+    pr = load_plot_run()
+    kept = []
+    close = pr.plt.close
+    pr.plt.close = lambda fig=None: kept.append(fig)  # keep the saved figures to measure them
+    try:
+        pr.plot_sweep_rmse(pr.Run(str(out), None), ["png"])
+    finally:
+        pr.plt.close = close
+    with open(out / "rmse_vs_B_azimuth.png", "rb") as f:
+        width, height = struct.unpack(">II", f.read(24)[16:24])
+    pa = load_module("plot_axes")
+    assert width <= (pa.PAGE_W + 0.2) * pa.DPI + 1 and height <= (pa.PAGE_H + 0.2) * pa.DPI + 1
+    fig = [f for f in kept if hasattr(f, "canvas")][-1]  # the last saved: rmse_vs_B_azimuth
+    renderer = fig.canvas.get_renderer()
+    panels = [ax for ax in fig.axes if ax.get_visible()]
+    assert len(panels) == 4
+    boxes = [ax.title.get_window_extent(renderer) for ax in panels]
+    for i, a in enumerate(boxes):
+        for b in boxes[i + 1:]:
+            assert not a.overlaps(b), (a, b)
+    assert "σ range, every sensor = 30 m" in panels[0].title.get_text().replace("\n", " ")
+    close("all")
