@@ -709,7 +709,12 @@ def main(argv):
     plot_efficiency(run, formats)
     plot_runtime(run, formats)
     plot_anytime(run, formats)
-    plot_ert_ecdf(run, formats)
+    if not plot_ert_ecdf(run, formats):
+        stale = [n for n in ("ert", "ecdf") if any(os.path.exists(os.path.join(a.run_dir, f"{n}.{f}")) for f in formats)]
+        print(f"plot_run.py: ert and ecdf not drawn: {os.path.join(a.run_dir, 'trace.csv')} is missing or holds no "
+              f"trace of grid point {run.shown} (committed results leave trace.csv out; rerun the run to draw them)"
+              + (f"; {', '.join(stale)} in {a.run_dir} are older, from the run that wrote them" if stale else ""),
+              file=sys.stderr)
     return 0
 
 

@@ -254,3 +254,17 @@ def test_three_axis_facet_titles_fit_their_panels_and_the_page(tmp_path):
             assert not a.overlaps(b), (a, b)
     assert "σ range, every sensor = 30 m" in panels[0].title.get_text().replace("\n", " ")
     close("all")
+
+
+def test_plot_without_trace_says_that_ert_and_ecdf_are_not_redrawn(two_axis_run, tmp_path):
+    # Committed results carry no trace.csv: `regbench plot` redraws the rest, and says that the ERT
+    # and ECDF figures already there are not from this drawing (e.g. of another --grid-point).
+    for name in ("summary.json", "run.json", "trials.csv"):
+        (tmp_path / name).write_bytes((two_axis_run / name).read_bytes())
+    for name in ("ert.png", "ecdf.png"):
+        (tmp_path / name).write_bytes(b"drawn by an earlier run")
+    p = subprocess.run([CLI, "plot", str(tmp_path), "--grid-point", "1"], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    assert "ert and ecdf not drawn" in p.stderr and "ert, ecdf in" in p.stderr, p.stderr
+    assert (tmp_path / "anytime.png").exists()
+    assert (tmp_path / "ert.png").read_bytes() == b"drawn by an earlier run"  # left as it was
