@@ -825,6 +825,15 @@ TEST(AsterixCli, EstimateKeepsTheScenariosRangeGainAndClockOffset) {
   ASSERT_EQ(run(import + "--estimate B=range,azimuth,range_gain --estimate C=range,azimuth,time --out " + d + "/opts"),
             0)
       << err();
+  // The import says what it estimates, and that range and azimuth alone are its default.
+  ASSERT_EQ(run(import + "--out " + d + "/plain2"), 0) << err();
+  EXPECT_NE(err().find("estimated per sensor: A, B, D, C: range, azimuth (the import's default"), std::string::npos)
+      << err();
+  ASSERT_EQ(run(import + "--estimate-file " + d + "/sim/ESTIMATE.json --out " + d + "/kept2"), 0) << err();
+  EXPECT_NE(err().find("estimated per sensor: A, D: range, azimuth; B: range, azimuth, range_gain; C: range, "
+                       "azimuth, time\n"),
+            std::string::npos)
+      << err();
   const nlohmann::json kept = read_json_file(d + "/kept/SENSORS.json");
   EXPECT_EQ(kept, read_json_file(d + "/opts/SENSORS.json"));
   std::map<std::string, nlohmann::json> estimate;

@@ -3,6 +3,7 @@
 // does not decode (exit 2), unless --skip-bad-blocks.
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -146,6 +147,33 @@ void print_import_summary(const ImportResult& r) {
   for (const auto& [why, n] : s["left_out"].items()) std::cerr << "regbench:   left out " << n << ": " << why << "\n";
 }
 
+// What the import's sensors estimate, on one line: "A, C, D: range, azimuth; B: range, azimuth,
+// range_gain" (reference sensors estimate nothing). Without --estimate-file or --estimate it also
+// says that this is the import's default, so that a range gain or clock offset the recording's
+// radars have is not left out unnoticed (the model check of `solve` would then warn).
+void print_estimated_components(const std::vector<Sensor>& sensors, bool defaulted) {
+  std::vector<std::pair<std::string, std::string>> groups;  // (components, sensor ids) in first-seen order
+  for (const Sensor& s : sensors) {
+    if (s.reference) continue;
+    std::string components;
+    for (BiasComponent c : kAllBiasComponents)
+      if (s.is_free(c)) components += (components.empty() ? "" : ", ") + std::string(component_name(c));
+    auto it = std::find_if(groups.begin(), groups.end(), [&](const auto& g) { return g.first == components; });
+    if (it == groups.end())
+      groups.push_back({components, s.id});
+    else
+      it->second += ", " + s.id;
+  }
+  std::string line;
+  for (const auto& [components, ids] : groups)
+    line += (line.empty() ? "" : "; ") + ids + ": " + (components.empty() ? "nothing" : components);
+  std::cerr << "regbench: estimated per sensor: " << line
+            << (defaulted ? " (the import's default; a range gain or clock offset needs --estimate-file or "
+                            "--estimate SENSOR=COMPONENT,...)"
+                          : "")
+            << "\n";
+}
+
 }  // namespace
 
 std::vector<OptionDef> asterix_import_options() {
@@ -172,7 +200,10 @@ ImportResult import_asterix(const Args& a, const std::vector<std::string>& files
   if (r.dataset.plots.empty()) throw InputError(files.at(0), 0, "", "no plot could be imported (see the reasons above)");
   if (a.has("--estimate-file")) scenarios::apply_estimate_file(a.get("--estimate-file"), r.dataset.sensors, r.dataset.dimension);
   for (const std::string& e : a.all("--estimate")) scenarios::apply_estimate_option(e, r.dataset.sensors, r.dataset.dimension);
-  if (report) print_import_summary(r);
+  if (report) {
+    print_import_summary(r);
+    print_estimated_components(r.dataset.sensors, !a.has("--estimate-file") && a.all("--estimate").empty());
+  }
   return r;
 }
 
