@@ -27,11 +27,10 @@ def load_plot_run():
     return load_module("plot_run")
 
 
-@pytest.fixture(scope="module")
-def two_axis_run(tmp_path_factory):
-    root = tmp_path_factory.mktemp("two_axis")
+def run_sweep(root, name, axes, run):
+    """A small two-radar scenario swept over `axes` (a sweep grid), run by the CLI without figures."""
     spec = {
-        "name": "two-axis", "dimension": 2, "duration_s": 400,
+        "name": name, "dimension": 2, "duration_s": 400,
         "sensors": [
             {"id": "A", "site": [0, 0, 0], "sigma": {"range_m": 50, "azimuth_deg": 0.05},
              "bias": {"range_m": 150, "azimuth_deg": 0.3}, "scan_period_s": 10},
@@ -39,16 +38,23 @@ def two_axis_run(tmp_path_factory):
              "bias": {"range_m": -100, "azimuth_deg": -0.2}, "scan_period_s": 10}],
         "targets": [{"count": 1, "motion": "constant_velocity", "start": {"x_m": 40000, "y_m": -30000},
                      "heading_deg": 0, "speed_mps": 200}],
-        "sweep": {"grid": [{"parameter": "noise_scale", "values": [0.5, 1, 2]},
-                           {"parameter": "/sensors/*/sigma/range_m", "values": [30, 90]}]},
-        "run": {"trials": 4, "seed": 2, "max_evaluations": 300, "methods": ["ls-linear", "nlopt-direct-l"]},
+        "sweep": {"grid": axes},
+        "run": run,
     }
-    path = root / "two-axis.json"
+    path = root / f"{name}.json"
     path.write_text(json.dumps(spec))
-    out = root / "run"
+    out = root / name
     subprocess.run([CLI, "run", str(path), "--threads", "2", "--no-plots", "--no-progress", "--out", str(out)],
                    check=True, capture_output=True)
     return out
+
+
+@pytest.fixture(scope="module")
+def two_axis_run(tmp_path_factory):
+    return run_sweep(tmp_path_factory.mktemp("two_axis"), "two-axis",
+                     [{"parameter": "noise_scale", "values": [0.5, 1, 2]},
+                      {"parameter": "/sensors/*/sigma/range_m", "values": [30, 90]}],
+                     {"trials": 4, "seed": 2, "max_evaluations": 300, "methods": ["ls-linear", "nlopt-direct-l"]})
 
 
 def test_two_axis_sweep_is_faceted_and_labelled(two_axis_run):
@@ -215,23 +221,10 @@ def test_a_method_that_answered_few_trials_has_its_intervals_flagged(two_axis_ru
 def test_three_axis_facet_titles_fit_their_panels_and_the_page(tmp_path):
     # x is the axis with the most values; the other two give 2 × 2 panels whose titles name both
     # values in words: each title wraps to its panel instead of running into the next one's.
-    spec = json.loads(json.dumps({
-        "name": "three-axis", "dimension": 2, "duration_s": 300,
-        "sensors": [
-            {"id": "A", "site": [0, 0, 0], "sigma": {"range_m": 50, "azimuth_deg": 0.05},
-             "bias": {"range_m": 150, "azimuth_deg": 0.3}, "scan_period_s": 10},
-            {"id": "B", "site": [80000, 0, 0], "sigma": {"range_m": 50, "azimuth_deg": 0.05},
-             "bias": {"range_m": -100, "azimuth_deg": -0.2}, "scan_period_s": 10}],
-        "targets": [{"count": 1, "motion": "constant_velocity", "start": {"x_m": 40000, "y_m": -30000},
-                     "heading_deg": 0, "speed_mps": 200}],
-        "sweep": {"grid": [{"parameter": "noise_scale", "values": [0.5, 1, 2]},
-                           {"parameter": "bias_scale", "values": [0.5, 2]},
-                           {"parameter": "/sensors/*/sigma/range_m", "values": [30, 90]}]},
-        "run": {"trials": 2, "seed": 2, "max_evaluations": 100, "methods": ["ls-linear"]}}))
-    (tmp_path / "s.json").write_text(json.dumps(spec))
-    out = tmp_path / "run"
-    subprocess.run([CLI, "run", str(tmp_path / "s.json"), "--no-plots", "--no-progress", "--out", str(out)],
-                   check=True, capture_output=True)
+    out = run_sweep(tmp_path, "three-axis",
+                    [{"parameter": "noise_scale", "values": [0.5, 1, 2]}, {"parameter": "bias_scale", "values": [0.5, 2]},
+                     {"parameter": "/sensors/*/sigma/range_m", "values": [30, 90]}],
+                    {"trials": 2, "seed": 2, "max_evaluations": 100, "methods": ["ls-linear"]})
     pr = load_plot_run()
     kept = []
     close = pr.plt.close
