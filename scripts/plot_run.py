@@ -699,9 +699,10 @@ def main(argv):
     if not os.path.isdir(a.run_dir):
         raise InputError(f"{a.run_dir}: not a directory")
     run = Run(a.run_dir, a.grid_point)
-    if run.trials < FEW_TRIALS:
-        print(f"plot_run.py: warning: {run.trials} trials per grid point: the figures' bootstrap "
-              f"intervals are unreliable below {FEW_TRIALS}", file=sys.stderr)
+    fewest, whose = run.answered(range(len(run.grid)))
+    if fewest < FEW_TRIALS:
+        print(f"plot_run.py: warning: {fewest} trials per grid point{f' ({whose})' if whose else ''}: the "
+              f"figures' bootstrap intervals are unreliable below {FEW_TRIALS}", file=sys.stderr)
     if len(run.grid) > 1 and run.axes:
         plot_sweep_rmse(run, formats)
     else:
