@@ -240,9 +240,9 @@ def few_trials_note(fig, trials, detail=""):
 
 
 def wrap_to_width(text_artist, renderer, width_in):
-    """Rewraps a title (a Text) whose lines are wider than width_in inches at its spaces, so that a
-    long title (a grid point of several sweep axes in words) neither widens the figure past the page
-    nor runs into the next panel's."""
+    """Rewraps a title (a Text) whose lines are wider than width_in inches (wrap_at_commas), so that
+    a long title (a grid point of several sweep axes in words) neither widens the figure past the
+    page nor runs into the next panel's."""
     width = text_artist.get_window_extent(renderer).width / text_artist.figure.dpi
     if width <= width_in:
         return
