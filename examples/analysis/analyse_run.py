@@ -3,9 +3,10 @@ parameter divided by that trial's raw-plot bound σ, a panel per parameter. An e
 method's errors scatter like N(0, 1) in those units: |error| / σ ≤ 2 about 95 % of the time, and its
 RMS is 1 (the dashed line).
 
-    PYTHONPATH=build/python /usr/bin/python3 examples/analysis/analyse_run.py RUN_DIR OUT.png
+    PYTHONPATH=build/python /usr/bin/python3 examples/analysis/analyse_run.py RUN_DIR OUT.png [GRID_POINT]
 
-OUT may end in .png or .pdf (vector). Prints, per method and parameter, the RMS of error / σ (1 = at
+OUT may end in .png or .pdf (vector). GRID_POINT chooses the grid point of a sweep (default the
+middle one, as `regbench plot`). Prints, per method and parameter, the RMS of error / σ (1 = at
 the bound) from the tidy frames of regbench.load, and the share of trials inside ±2.
 
 The figure follows the project's figure rules (docs/running.md §13, scripts/plot_axes.py): a page
@@ -35,12 +36,12 @@ def rms_table(t):
                                                     inside_2=lambda z: float(np.mean(np.abs(z) <= 2)))
 
 
-def shown_grid_point(run):
-    """The grid point drawn (the only one, or the middle one of a sweep) and its description."""
+def shown_grid_point(run, g=None):
+    """The grid point drawn (the only one, g, or the middle one of a sweep) and its description."""
     points = run.config.get("grid_points", [])
     if len(points) <= 1:
         return 0, ""
-    g = len(points) // 2
+    g = len(points) // 2 if g is None else g
     sensors = [s["id"] for s in run.config.get("scenario", {}).get("sensors", [])]
     names = {v["parameter"]: sweep_name_unit(v["parameter"], sensors) for v in points[g].get("values", [])}
     where = point_text(points[g], names)  # the sweep's values in words with their units
@@ -54,8 +55,8 @@ def bound_text(t, parameter):
     return f"median bound σ {sigma:.3g}" + ("" if unit in ("", "1") else f" {unit}")
 
 
-def draw(run, figure):
-    g, point_text = shown_grid_point(run)
+def draw(run, figure, grid_point=None):
+    g, point_text = shown_grid_point(run, grid_point)
     every = run.trials[run.trials.grid_point == g]
     t = every[every.status == "ok"].copy()
     t["z"] = t.error / t.crlb_sigma
@@ -110,13 +111,21 @@ def draw(run, figure):
 
 
 def main(argv):
-    if len(argv) != 2:
+    if len(argv) not in (2, 3):
         sys.exit(__doc__)
-    run_dir, figure = argv
+    run_dir, figure = argv[:2]
     if os.path.splitext(figure)[1] not in (".png", ".pdf"):
         print(f"analyse_run.py: {figure}: the figure must end in .png or .pdf", file=sys.stderr)
         return 2
-    draw(regbench.load(run_dir), figure)
+    run = regbench.load(run_dir)
+    points = len(run.config.get("grid_points", [])) or 1
+    grid_point = None
+    if len(argv) == 3:
+        if not (argv[2].isdigit() and int(argv[2]) < points):
+            print(f"analyse_run.py: GRID_POINT {argv[2]}: the run has grid points 0 to {points - 1}", file=sys.stderr)
+            return 2
+        grid_point = int(argv[2])
+    draw(run, figure, grid_point)
     return 0
 
 
