@@ -224,6 +224,30 @@ class Run:
     def numeric(self, axis):
         return all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in self.values[axis])
 
+    def answered(self, points):
+        """(the fewest trials behind an interval at these grid points, and whose): summary.json's n,
+        the trials a method answered, over the methods that answered any; all of them unless one
+        failed in some trials, whose intervals then rest on fewer."""
+        fewest, who = self.trials, ""
+        for g in points:
+            for m in self.grid[g]["methods"]:
+                n = min((e.get("n") or 0) for e in m["parameters"]) if m["parameters"] else 0
+                if 0 < n < fewest:
+                    where = f" at grid point {g}" if len(self.grid) > 1 else ""
+                    fewest, who = n, f"{m['method']} answered {n} of {self.trials}{where}"
+        return fewest, who
+
+    def few_answered(self, points):
+        return self.answered(points)[0] < FEW_TRIALS
+
+    def bound_sigma(self, g, pi):
+        """The bound σ of parameter pi at grid point g, over the trials of the method that answered
+        most of them (summary.json gives each method the bound over its own answered trials, so a
+        method that failed everywhere has none and one that failed sometimes a slightly other)."""
+        entries = [m["parameters"][pi] for m in self.grid[g]["methods"]]
+        best = max(entries, key=lambda e: (e.get("n") or 0, math.isfinite(num(e.get("crlb_sigma")))))
+        return num(best.get("crlb_sigma"))
+
     def per_evaluation(self, mi, g=None):
         """Median wall time per objective evaluation of method mi (s), from summary.json."""
         m = self.grid[self.shown if g is None else g]["methods"][mi]
@@ -300,7 +324,7 @@ def plot_sweep_rmse(run, formats):
     failed = run.failed(range(len(run.grid)))
     for pi, p in enumerate(run.params):
         fig, panels = panel_grid(len(combos), share_y=True, legend=run.methods + ["bound σ (raw plots)"],
-                                 note=run.trials < FEW_TRIALS)
+                                 note=run.few_answered(range(len(run.grid))))
         handles = {}
         ys_all = []
         for ax, combo in zip(panels, combos):
@@ -327,8 +351,7 @@ def plot_sweep_rmse(run, formats):
                     ys_all += [y, y - w[0], y + w[1]]
                 h = ax.errorbar(xm, ys, yerr=[lo, hi], ms=3, lw=1, capsize=2, **run.styles[m])
                 handles[m] = h
-            crlb = [num(run.grid[g]["methods"][0]["parameters"][pi]["crlb_sigma"]) if g is not None else math.nan
-                    for g in points]
+            crlb = [run.bound_sigma(g, pi) if g is not None else math.nan for g in points]
             ys_all += crlb
             handles["bound σ (raw plots)"] = ax.plot(xs, crlb, "k--", lw=1.8)[0]
             set_x(ax, run, x_axis, xs, logx, ticklabels)
@@ -347,14 +370,14 @@ def plot_sweep_rmse(run, formats):
         fig.suptitle(f"{run.scenario}: error of the {component_label(p)}" + run.failed_text(range(len(run.grid))),
                      fontsize=10)
         legend_below(fig, list(handles.values()), list(handles.keys()))
-        few_trials_note(fig, run.trials)
+        few_trials_note(fig, *run.answered(range(len(run.grid))))
         save(fig, run.d, f"rmse_vs_{p.replace('.', '_')}", formats)
 
 
 def method_rows_grid(run):
     """One panel per component, one row per method (its name on the first column's axis)."""
     return panel_grid(len(run.params), panel_h=0.09 * len(run.methods) + 0.6, min_panel_w=1.3, label_w=1.1,
-                      note=run.trials < FEW_TRIALS)
+                      note=run.few_answered([run.shown]))
 
 
 def plot_point_rmse(run, formats):
@@ -373,7 +396,7 @@ def plot_point_rmse(run, formats):
             st = run.styles[run.methods[mi]]
             ax.errorbar([y], [row], xerr=err, fmt=st["marker"], color=st["color"], ms=4, capsize=2)
             vals += [y, num(ci[0]), num(ci[1])]
-        c = num(g["methods"][0]["parameters"][pi]["crlb_sigma"])
+        c = run.bound_sigma(run.shown, pi)
         if math.isfinite(c):
             ax.axvline(c, color="k", ls="--", lw=1.2)
             vals.append(c)
@@ -393,7 +416,7 @@ def plot_point_rmse(run, formats):
         ax.grid(True, which="both", axis="x", alpha=0.3)
     fig.suptitle(run.title("bias RMSE per method (dots: 95 % bootstrap interval; dashed: the bound σ)"),
                  fontsize=10)
-    few_trials_note(fig, run.trials)
+    few_trials_note(fig, *run.answered([run.shown]))
     save(fig, run.d, "bias_rmse", formats)
 
 
@@ -410,7 +433,7 @@ def efficiency_of(e):
 def plot_efficiency(run, formats):
     sweep = len(run.grid) > 1 and run.axes
     if sweep:
-        fig, panels = panel_grid(len(run.params), share_y=True, note=run.trials < FEW_TRIALS,
+        fig, panels = panel_grid(len(run.params), share_y=True, note=run.few_answered(range(len(run.grid))),
                                  legend=run.methods + ["the bound (efficiency 1)"])
     else:
         fig, panels = method_rows_grid(run)
@@ -481,7 +504,7 @@ def plot_efficiency(run, formats):
     else:
         fig.suptitle(run.title("efficiency RMSE / bound σ (dot; band: 95 % bootstrap interval; dashed: the bound)"),
                      fontsize=10)
-    few_trials_note(fig, run.trials)
+    few_trials_note(fig, *run.answered([g for g in points if g is not None] if sweep else [run.shown]))
     save(fig, run.d, "efficiency", formats)
 
 
@@ -511,6 +534,7 @@ def plot_runtime(run, formats):
     ax.set_xlabel(f"wall time per trial ({unit}): median, whiskers the interquartile range", fontsize=8)
     ax.set_title(run.title("runtime per method"), fontsize=9)
     ax.grid(True, which="both", axis="x", alpha=0.3)
+    few_trials_note(fig, *run.answered([run.shown]))  # the interquartile range of so few trials is as unsure
     save(fig, run.d, "runtime", formats)
 
 
@@ -675,9 +699,10 @@ def main(argv):
     if not os.path.isdir(a.run_dir):
         raise InputError(f"{a.run_dir}: not a directory")
     run = Run(a.run_dir, a.grid_point)
-    if run.trials < FEW_TRIALS:
-        print(f"plot_run.py: warning: {run.trials} trials per grid point: the figures' bootstrap "
-              f"intervals are unreliable below {FEW_TRIALS}", file=sys.stderr)
+    fewest, whose = run.answered(range(len(run.grid)))
+    if fewest < FEW_TRIALS:
+        print(f"plot_run.py: warning: {fewest} trials per grid point{f' ({whose})' if whose else ''}: the "
+              f"figures' bootstrap intervals are unreliable below {FEW_TRIALS}", file=sys.stderr)
     if len(run.grid) > 1 and run.axes:
         plot_sweep_rmse(run, formats)
     else:
@@ -685,7 +710,12 @@ def main(argv):
     plot_efficiency(run, formats)
     plot_runtime(run, formats)
     plot_anytime(run, formats)
-    plot_ert_ecdf(run, formats)
+    if not plot_ert_ecdf(run, formats):
+        stale = [n for n in ("ert", "ecdf") if any(os.path.exists(os.path.join(a.run_dir, f"{n}.{f}")) for f in formats)]
+        print(f"plot_run.py: ert and ecdf not drawn: {os.path.join(a.run_dir, 'trace.csv')} is missing or holds no "
+              f"trace of grid point {run.shown} (committed results leave trace.csv out; rerun the run to draw them)"
+              + (f"; {', '.join(stale)} in {a.run_dir} are older, from the run that wrote them" if stale else ""),
+              file=sys.stderr)
     return 0
 
 

@@ -61,7 +61,7 @@ def test_run_options_reach_the_method(small_run):
 def test_run_options_for_a_method_not_in_the_run_are_an_error():
     with pytest.raises(regbench.InputError, match="no method named 'gls'"):
         regbench.run("crossing", trials=1, threads=1, methods=["ls-linear"], options={"gls": {}})
-    with pytest.raises(regbench.InputError, match="paper-ga.population"):
+    with pytest.raises(regbench.InputError, match=r"paper-ga.population.: value 1 outside \[2, 1e6\]"):
         regbench.run("crossing", trials=1, threads=1, methods=["paper-ga"], options={"paper-ga": {"population": 1}})
 
 
@@ -94,3 +94,50 @@ def test_simulate_defaults_to_the_scenarios_run_seed():
     pd.testing.assert_frame_equal(p_default, p_seven, check_exact=True)
     assert t_default == t_seven
     assert not p_default.equals(p_one)
+
+
+def test_load_reads_a_failed_methods_cells_as_missing_numbers(tmp_path):
+    # paper-ga needs 50 × 197 evaluations: with a budget of 100 every one of its runs fails, and
+    # trials.csv holds "nan" in its estimate, error and σ cells.
+    out = tmp_path / "failed"
+    regbench.run("crossing", trials=2, threads=1, methods=["ls-linear", "paper-ga"], max_evaluations=100, out=out)
+    run = regbench.load(out)
+    for column in ("estimate", "error", "obs_error", "sd", "true", "crlb_sigma"):
+        assert pd.api.types.is_float_dtype(run.trials[column]), column
+    for column in ("norm_error", "obs_norm_error", "objective", "evaluations", "wall_s"):
+        assert pd.api.types.is_numeric_dtype(run.outcomes[column]), column
+    failed = run.trials[run.trials.method == "paper-ga"]
+    ok = run.trials[run.trials.method == "ls-linear"]
+    assert (run.outcomes[run.outcomes.method == "paper-ga"].termination == "failed").all()
+    assert failed.error.isna().all() and np.isfinite(ok.error).all()
+    assert (run.outcomes.message.map(type) == str).all()  # text stays text, an empty message ""
+
+
+def test_load_gives_the_anytime_trace_as_the_figures_read_it(small_run):
+    out, _, _ = small_run
+    run = regbench.load(out)
+    raw = pd.read_csv(out / "trace.csv")
+    assert len(run.trace) == len(raw)
+    assert list(run.trace.columns[:7]) == ["grid_point", "trial", "method", "evaluations", "objective",
+                                           "norm_error", "obs_norm_error"]
+    assert run.trace.attrs["units"]["obs_norm_error"] == "bound sigma"
+    assert "noise_scale" in run.trace.columns
+    # One "best so far": the incumbent's error per checkpoint, as scripts/plot_run.py draws it.
+    import importlib.util
+    spec = importlib.util.spec_from_file_location(
+        "plot_run", os.path.join(os.path.dirname(__file__), "..", "..", "scripts", "plot_run.py"))
+    plot_run = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(plot_run)
+    drawn = plot_run.read_runs(str(out / "trace.csv"), 0)
+    for method, runs in drawn.items():
+        rows = run.trace[(run.trace.grid_point == 0) & (run.trace.method == method)]
+        for trial, (ev, err) in zip(sorted(rows.trial.unique()), runs):
+            steps = rows[(rows.trial == trial) & np.isfinite(rows.obs_norm_error)]
+            assert steps.evaluations.tolist() == ev and steps.obs_norm_error.tolist() == err
+
+
+def test_load_of_a_run_without_trace_has_none(small_run, tmp_path):
+    out, _, _ = small_run
+    for name in ("run.json", "trials.csv", "summary.json"):
+        (tmp_path / name).write_bytes((out / name).read_bytes())
+    assert regbench.load(tmp_path).trace is None
