@@ -24,11 +24,14 @@
 //
 // Covariance: ceres::Covariance (DENSE_SVD, which refuses a rank-deficient Jacobian) of the
 // parameter block, then the Jacobi-scaled condition check of ceres_common.hpp. Whitened residuals
-// are in σ units and (JᵀJ)⁻¹ is used as it is. Unwhitened residuals are in metres, so (JᵀJ)⁻¹ is
-// scaled by the residual variance s² = Σ ρ(r²) / (Σ_k w_k·dim·(n_k − 1) − P): the number of
-// independent pair differences, less the parameters — an isotropic-noise approximation (the true
-// position errors are far from isotropic: range and cross-range σ differ), so prefer `whiten` when
-// the covariance matters.
+// are in σ units and (JᵀJ)⁻¹ is used as it is. Unwhitened residuals are in metres and their errors
+// far from isotropic (range and cross-range σ differ by the range times the azimuth σ), so the
+// covariance is the sandwich H⁻¹ M H⁻¹ of the pairwise least squares: H⁻¹ = (JᵀJ)⁻¹ from Ceres,
+// M = Σ_k w_k Gᵀ Cov(d_k) G the score's variance from the sensors' σ (linearised.hpp's
+// contrast_sandwich over every pair, each epoch's points counted 1/w_k times as the epochs that
+// share its plots do), as ls-linear forms it. With a robust loss the weights are not the sandwich's:
+// (JᵀJ)⁻¹ is then scaled by the residual variance s² = Σ ρ(r²) / (Σ_k w_k·dim·(n_k − 1) − P), an
+// isotropic approximation, and the message says so.
 //
 // Rank-deficient problems (co-located radars; the core's observability analysis at the start point
 // decides, observable_subspace.hpp). The pairwise objective is not flat along the unobservable
@@ -56,6 +59,7 @@
 #include "regbench/core/registry.hpp"
 #include "regbench/core/units.hpp"
 #include "regbench/methods/ceres_common.hpp"
+#include "regbench/methods/linearised.hpp"
 #include "regbench/methods/observable_subspace.hpp"
 
 namespace regbench {
@@ -144,11 +148,33 @@ double auto_loss_scale(const Problem& problem, bool whiten) {
   return 3.0 * std::sqrt(std::max(e[e.size() / 2], 1e-12));
 }
 
+// The sandwich's meat of the unwhitened pairwise least squares at x: Σ_k w_k Gᵀ Cov(d_k) G over
+// every pair of every epoch (the file's header).
+Eigen::MatrixXd pairwise_score_variance(const Problem& problem, const std::vector<double>& x) {
+  const int P = problem.num_parameters();
+  Biases b(static_cast<std::size_t>(problem.num_sensors()));
+  const BiasLayout& layout = problem.layout();
+  for (int k = 0; k < P; ++k) {
+    const auto& par = layout.parameter(k);
+    b[static_cast<std::size_t>(par.sensor)].value[static_cast<std::size_t>(par.component)] = x[static_cast<std::size_t>(k)];
+  }
+  Eigen::MatrixXd meat = Eigen::MatrixXd::Zero(P, P);
+  for (int k = 0; k < problem.num_epochs(); ++k) {
+    const linearised::EpochSystem sys =
+        linearised::epoch_system(problem, k, b, linearised::Contrasts::kAllPairs, true, false);
+    if (sys.d.size() > 0) meat.noalias() += sys.weight * linearised::contrast_sandwich(sys);
+  }
+  return meat;
+}
+
 // Covariance of the parameter block by ceres::Covariance (DENSE_SVD), rank-checked on its
-// Jacobi-scaled form; unwhitened, scaled by the residual variance. Appends what it did to msg.
+// Jacobi-scaled form; unwhitened, the sandwich (or, with a robust loss, scaled by the residual
+// variance). Appends what it did to msg.
 std::optional<Eigen::MatrixXd> ls_covariance(const Problem& problem, ceres::Problem& cp,
-                                             std::vector<double>& x, double cost, bool whiten,
-                                             double max_condition, std::ostringstream& msg) {
+                                             std::vector<double>& x, double cost, const LsOptions& o,
+                                             std::ostringstream& msg) {
+  const bool whiten = o.whiten;
+  const double max_condition = o.max_condition;
   const int P = problem.num_parameters();
   ceres::Covariance::Options co;
   co.algorithm_type = ceres::DENSE_SVD;
@@ -173,15 +199,20 @@ std::optional<Eigen::MatrixXd> ls_covariance(const Problem& problem, ceres::Prob
         << cond << ")";
     return std::nullopt;
   }
-  if (!whiten) {
+  const char* form = "";
+  if (!whiten && o.loss == LossKind::kNone) {
+    C = (C * pairwise_score_variance(problem, x) * C).eval();
+    C = 0.5 * (C + C.transpose()).eval();
+    form = ", the sandwich (JᵀJ)⁻¹ M (JᵀJ)⁻¹ with M from the sensors' sigma";
+  } else if (!whiten) {
     const AlignedData& a = problem.aligned();
     double dof = -P;
     for (int k = 0; k < problem.num_epochs(); ++k)
       dof += a.info_weight[k] * problem.dimension() * (a.num_present[k] - 1);
     C *= dof > 0.0 ? cost / dof : std::numeric_limits<double>::quiet_NaN();
+    form = " × residual variance (isotropic: an approximation; whiten for an honest sigma)";
   }
-  msg << "; covariance: ceres::Covariance DENSE_SVD" << (whiten ? "" : " × residual variance")
-      << " (scaled condition " << cond << ")";
+  msg << "; covariance: ceres::Covariance DENSE_SVD" << form << " (scaled condition " << cond << ")";
   return C;
 }
 
@@ -326,7 +357,7 @@ Result CeresLs::solve(const Problem& problem, const Budget& budget, Rng& /*rng*/
     if (problem.evaluations() >= limit)
       msg << "; covariance: skipped, evaluation budget spent";
     else
-      result.covariance = ls_covariance(problem, cp, x, best_cost, options_.whiten, options_.max_condition, msg);
+      result.covariance = ls_covariance(problem, cp, x, best_cost, options_, msg);
   }
   result.message = msg.str();
   const long total = problem.evaluations() - start;
