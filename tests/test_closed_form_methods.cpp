@@ -284,28 +284,36 @@ TEST(ClosedForm, GlsCovarianceMatchesTheCrlbAndLsSandwichIsLarger) {
   }
 }
 
-TEST(ClosedForm, MonteCarloSpreadOfGlsAgreesWithItsCovariance) {
-  // 40 noisy trials of the crossing scenario: empirical RMSE against the reported σ.
+// 40 noisy trials of the crossing scenario: the empirical RMSE against the reported σ, for every
+// method here that reports one and for ceres-ls unwhitened (the same pairwise least squares as
+// ls-linear, solved by Ceres: its sandwich covariance). The median's σ is the Bahadur covariance of
+// the window estimates' spread (median.cpp), on seven targets.
+TEST(ClosedForm, MonteCarloSpreadAgreesWithTheReportedCovariance) {
   const int trials = 40;
-  std::vector<double> sum2(4, 0.0), var(4, 0.0);
-  for (int t = 0; t < trials; ++t) {
-    const auto spec = synth::crossing_spec(1.0, 1000 + static_cast<unsigned long>(t));
-    const Problem p(synth::make_dataset(spec));
-    const auto truth = truth_of(p, spec);
-    const Result r = run("gls", p);
-    ASSERT_TRUE(r.covariance.has_value());
-    for (int k = 0; k < 4; ++k) {
-      sum2[k] += (r.params[k] - truth[k]) * (r.params[k] - truth[k]);
-      var[k] += (*r.covariance)(k, k);
+  for (const std::string name : {"gls", "ls-linear", "ceres-ls", "median"}) {
+    std::vector<double> sum2(4, 0.0), var(4, 0.0);
+    for (int t = 0; t < trials; ++t) {
+      auto spec = synth::crossing_spec(1.0, 1000 + static_cast<unsigned long>(t));
+      // The median's covariance needs 100 window estimates: seven parallel targets give them.
+      if (name == "median")
+        for (const double x : {10e3, 20e3, 35e3, 65e3, 80e3, 90e3}) spec.targets.push_back({{x, -100e3, 0}, {0, 200, 0}});
+      const Problem p(synth::make_dataset(spec));
+      const auto truth = truth_of(p, spec);
+      const Result r = run(name, p);
+      ASSERT_TRUE(r.covariance.has_value()) << name << ": " << r.message;
+      for (int k = 0; k < 4; ++k) {
+        sum2[k] += (r.params[k] - truth[k]) * (r.params[k] - truth[k]);
+        var[k] += (*r.covariance)(k, k);
+      }
     }
-  }
-  for (int k = 0; k < 4; ++k) {
-    const double ratio = std::sqrt(sum2[k] / var[k]);
-    std::printf("gls parameter %d: empirical RMSE / reported sigma = %.3f\n", k, ratio);
-    // 40 trials: the χ² spread of the ratio is about ±0.2 (2σ); the model (interpolated epochs,
-    // information weights) is first order.
-    EXPECT_GT(ratio, 0.6);
-    EXPECT_LT(ratio, 1.5);
+    for (int k = 0; k < 4; ++k) {
+      const double ratio = std::sqrt(sum2[k] / var[k]);
+      std::printf("%s parameter %d: empirical RMSE / reported sigma = %.3f\n", name.c_str(), k, ratio);
+      // 40 trials: the χ² spread of the ratio is about ±0.2 (2σ); the model (interpolated epochs,
+      // information weights) is first order.
+      EXPECT_GT(ratio, 0.6) << name;
+      EXPECT_LT(ratio, 1.5) << name;
+    }
   }
 }
 

@@ -105,6 +105,45 @@ std::vector<double> median_point(const observable::Subspace& s, const std::vecto
   return std::vector<double>(x.data(), x.data() + P);
 }
 
+// The component-wise median's asymptotic covariance (Bahadur's representation of a sample
+// quantile): Cov(m_i, m_j) = Cov(1[x_i < m_i], 1[x_j < m_j]) / (n f_i f_j), f_i the density of
+// component i of the window estimates at its median, taken as a normal's of σ_i = 1.4826 · MAD_i
+// (for independent normal estimates: σ_i² · (π/2) / n on the diagonal, the median's 2/π
+// efficiency). Neighbouring windows are not independent: window w + 1 takes the epochs next to
+// window w's, which interpolate the same plots. So the indicators' covariance is taken by batch
+// means — the covariance of the means of √n consecutive windows, times √n — which counts the
+// correlation within a batch. Empty for fewer than kMinWindowsForCovariance estimates or a
+// component that does not vary.
+constexpr std::size_t kMinWindowsForCovariance = 100;
+
+std::optional<Eigen::MatrixXd> median_covariance(const std::vector<std::vector<double>>& pool,
+                                                 const std::vector<double>& m) {
+  const std::size_t n = pool.size(), P = m.size();
+  if (n < kMinWindowsForCovariance) return std::nullopt;
+  Eigen::MatrixXd below(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(P));
+  Eigen::VectorXd density(static_cast<Eigen::Index>(P));
+  for (std::size_t i = 0; i < P; ++i) {
+    std::vector<double> deviation;
+    for (std::size_t w = 0; w < n; ++w) {
+      deviation.push_back(std::abs(pool[w][i] - m[i]));
+      below(static_cast<Eigen::Index>(w), static_cast<Eigen::Index>(i)) = pool[w][i] < m[i] ? 1.0 : 0.0;
+    }
+    const double sigma = 1.4826 * median(std::move(deviation));
+    if (!(sigma > 0.0)) return std::nullopt;
+    density[static_cast<Eigen::Index>(i)] = 1.0 / (std::sqrt(2.0 * M_PI) * sigma);
+  }
+  const Eigen::MatrixXd centred = below.rowwise() - below.colwise().mean();
+  const std::size_t batch = static_cast<std::size_t>(std::sqrt(static_cast<double>(n)));
+  const std::size_t batches = n / batch;
+  Eigen::MatrixXd means(static_cast<Eigen::Index>(batches), static_cast<Eigen::Index>(P));
+  for (std::size_t b = 0; b < batches; ++b)
+    means.row(static_cast<Eigen::Index>(b)) =
+        centred.middleRows(static_cast<Eigen::Index>(b * batch), static_cast<Eigen::Index>(batch)).colwise().mean();
+  const Eigen::MatrixXd signs = means.transpose() * means * (static_cast<double>(batch) / static_cast<double>(batches));
+  const Eigen::VectorXd scale = density.cwiseInverse() / std::sqrt(static_cast<double>(n));
+  return scale.asDiagonal() * signs * scale.asDiagonal();
+}
+
 class MedianMethod : public Method {
  public:
   explicit MedianMethod(MedianOptions o) : o_(o) {}
@@ -275,6 +314,11 @@ Result MedianMethod::solve(const Problem& problem, const Budget& budget, Rng& /*
   } else {
     result.params = median_point(subspace, x0, pool);
     if (full_rank.empty()) msg << "; every window is rank-deficient: median of minimum-norm window estimates";
+    if (o_.interleaved && subspace.full_rank() && !full_rank.empty()) {
+      result.covariance = median_covariance(full_rank, result.params);
+      msg << (result.covariance ? "; covariance: the median's asymptotic covariance from the window estimates' spread"
+                                : "; covariance: not available (too few window estimates, or one that does not vary)");
+    }
   }
   const observable::BoundsMove moved = observable::into_bounds(layout, subspace, result.params);
   result.termination = no_answer                                   ? Termination::kFailed
