@@ -22,6 +22,8 @@
 // --resume) and every worker is sent kStop.
 #include <mpi.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <exception>
 #include <functional>
@@ -63,9 +65,39 @@ JobRows decode(const std::string& text) {
   return rows;
 }
 
+// Waiting without spinning. OpenMPI's blocking calls (MPI_Probe, MPI_Recv, MPI_Bcast) poll in a
+// busy loop: a rank waiting for its next job, or for rank 0 to finish a whole-span solve of half an
+// hour, would burn a core all that time. So every wait here polls (MPI_Iprobe, MPI_Test) and
+// sleeps between polls, the sleep doubling from 50 µs to 10 ms: a message waits at most 10 ms to
+// be noticed, against jobs of seconds. Only how long a rank waits changes, never what it receives.
+class PollingSleep {
+ public:
+  void operator()() {
+    std::this_thread::sleep_for(pause_);
+    pause_ = std::min(pause_ * 2, std::chrono::microseconds(10000));
+  }
+
+ private:
+  std::chrono::microseconds pause_{50};
+};
+
+void wait_for(MPI_Request& request) {
+  PollingSleep sleep;
+  for (int done = 0;;) {
+    MPI_Test(&request, &done, MPI_STATUS_IGNORE);
+    if (done) return;
+    sleep();
+  }
+}
+
 // Receives one message of any tag from `source` (MPI_ANY_SOURCE allowed).
 std::string receive(int source, MPI_Status& status) {
-  MPI_Probe(source, MPI_ANY_TAG, MPI_COMM_WORLD, &status);
+  PollingSleep sleep;
+  for (int arrived = 0;;) {
+    MPI_Iprobe(source, MPI_ANY_TAG, MPI_COMM_WORLD, &arrived, &status);
+    if (arrived) break;
+    sleep();
+  }
   int count = 0;
   MPI_Get_count(&status, MPI_CHAR, &count);
   std::string text(static_cast<std::size_t>(count), '\0');
@@ -305,8 +337,11 @@ int main(int argc, char** argv) {
                                   : solve_windows(argc, argv);
     });
   }
-  // Every rank returns rank 0's status, so that mpirun's exit status is the run's.
-  MPI_Bcast(&status, 1, MPI_INT, 0, MPI_COMM_WORLD);
+  // Every rank returns rank 0's status, so that mpirun's exit status is the run's. The workers
+  // reach this when their jobs run out, often long before rank 0 does: they wait without spinning.
+  MPI_Request request;
+  MPI_Ibcast(&status, 1, MPI_INT, 0, MPI_COMM_WORLD, &request);
+  wait_for(request);
   MPI_Finalize();
   return status;
 }
