@@ -146,6 +146,7 @@ TEST(Windowed, TheTestsFalseAlarmsOnConstantBiasesStayNearTheirRate) {
     ASSERT_TRUE(c.contains("consistency")) << c.dump();
     EXPECT_EQ(c["consistency"]["dof"], 28);  // 8 windows × 4 parameters − 4
     chi2_alarms += c["consistency"]["varying"].get<bool>() ? 1 : 0;
+    EXPECT_EQ(c.contains("warning"), c["consistency"]["varying"].get<bool>());  // only then
     step_alarms += c["change_point"]["detected"].get<bool>() ? 1 : 0;
   }
   std::cout << "false alarms in " << kTrials << " trials at 0.2: chi-square " << chi2_alarms << ", change point "
@@ -163,6 +164,7 @@ TEST(Windowed, AStepInOneRadarsAzimuthIsFoundInTheRightWindow) {
     const json& cp = c["change_point"];
     ASSERT_TRUE(cp["detected"].get<bool>()) << cp.dump();
     EXPECT_TRUE(c["consistency"]["varying"].get<bool>());
+    EXPECT_TRUE(c.contains("warning")) << "a varying span's combined biases carry the warning";
     const double lo = cp["step_within_s"][0], hi = cp["step_within_s"][1];
     EXPECT_LE(lo, step_time);
     EXPECT_GE(hi, step_time);

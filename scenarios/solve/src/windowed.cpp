@@ -321,6 +321,12 @@ nlohmann::json combined_json(const MethodSpec& m, const std::vector<Window>& win
   j["sigma"] = per_parameter(layout, sensors, sigmas(all.covariance));
   j["consistency"] = consistency_json(used, all, np, alpha);
   j["change_point"] = change_point_json(used, used_windows, layout, sensors, alpha);
+  // The fusion is the combination for constant biases. Where some move, a share of their movement
+  // reaches the constant components through the windows' cross-information (which differs from
+  // window to window), so those are no longer right within their σ (docs/models.md §10): say so.
+  if (j["consistency"].value("varying", false))
+    j["warning"] = "the windows disagree (varying): the combined biases assume constant ones, and where some "
+                  "move, the others' combined values take a share of that movement and can lie many sigma off";
   return j;
 }
 
