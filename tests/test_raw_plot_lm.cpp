@@ -9,7 +9,8 @@
 // - A turning target flown as constant velocity past A spoils the solver's trials (its cost rises
 //   where every other target's falls): the solver re-fits it at the trial's biases. The cost it
 //   reports must be the cost at the trajectories and biases it returns (a re-fit whose chunks kept
-//   the sums of another point would not be), to rounding: the same sums in the same order.
+//   the sums of another point would not be), to rounding: the same sums in the same order; and the
+//   same bits on three threads as on one.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -77,9 +78,10 @@ Start cv_start_at_zero(const Problem& problem) {
   return s;
 }
 
-raw_plot_lm::Summary solve(const Problem& problem, Start& s, int max_iterations = 100) {
+raw_plot_lm::Summary solve(const Problem& problem, Start& s, int max_iterations = 100, int threads = 1) {
   raw_plot_lm::Options o;
   o.max_iterations = max_iterations;
+  o.threads = threads;
   o.bias_tolerance_sigma = 1e-4;
   return raw_plot_lm::solve(problem, raw_plot_lm::plots_of_tracks(problem, s.tracks), s.tracks, s.bias, o, 10000);
 }
@@ -123,4 +125,9 @@ TEST(RawPlotLm, AnswerIsItsOwnWhereOneTargetSpoilsTheTrials) {
   Start again = s;
   const raw_plot_lm::Summary at_answer = solve(problem, again, 0);
   EXPECT_NEAR(at_answer.initial_cost, sum.final_cost, 1e-12 * sum.final_cost);
+  // The re-fits run on the pool: the answer is bit-identical for every thread count.
+  Start threaded = cv_start_at_zero(problem);
+  const raw_plot_lm::Summary t = solve(problem, threaded, 100, 3);
+  EXPECT_EQ(t.refitted_targets, sum.refitted_targets);
+  EXPECT_EQ(threaded.bias, s.bias);
 }
