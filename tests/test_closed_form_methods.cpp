@@ -290,12 +290,12 @@ TEST(ClosedForm, GlsCovarianceMatchesTheCrlbAndLsSandwichIsLarger) {
 // the window estimates' spread (median.cpp), on seven targets.
 TEST(ClosedForm, MonteCarloSpreadAgreesWithTheReportedCovariance) {
   const int trials = 40;
-  for (const std::string name : {"gls", "ls-linear", "ceres-ls", "median"}) {
+  for (const std::string name : {"gls", "ls-linear", "ceres-ls", "median", "rtqc"}) {
     std::vector<double> sum2(4, 0.0), var(4, 0.0);
     for (int t = 0; t < trials; ++t) {
       auto spec = synth::crossing_spec(1.0, 1000 + static_cast<unsigned long>(t));
       // The median's covariance needs 100 window estimates: seven parallel targets give them.
-      if (name == "median")
+      if (name == "median" || name == "rtqc")
         for (const double x : {10e3, 20e3, 35e3, 65e3, 80e3, 90e3}) spec.targets.push_back({{x, -100e3, 0}, {0, 200, 0}});
       const Problem p(synth::make_dataset(spec));
       const auto truth = truth_of(p, spec);

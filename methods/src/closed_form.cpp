@@ -67,6 +67,66 @@ Eigen::MatrixXd gls_weight(const EpochSystem& sys) {
   return sys.weight * inv;
 }
 
+// rtqc's equations of one window: per sensor pair the contrasts and their Jacobians averaged over
+// the window's epochs where the pair is present.
+std::vector<std::pair<Eigen::VectorXd, Eigen::MatrixXd>> rtqc_equations(const Problem& problem,
+                                                                       const std::pair<int, int>& window,
+                                                                       const Biases& b) {
+  const int dim = problem.dimension() == 2 ? 2 : 3, n = problem.num_parameters();
+  std::map<std::pair<int, int>, std::pair<Eigen::VectorXd, Eigen::MatrixXd>> sums;
+  std::map<std::pair<int, int>, int> counts;
+  for (int k = window.first; k < window.second; ++k) {
+    const EpochSystem sys = epoch_system(problem, k, b, Contrasts::kAllPairs, false);
+    for (std::size_t c = 0; c < sys.pairs.size(); ++c) {
+      const int row = static_cast<int>(c) * dim;
+      auto it = sums.find(sys.pairs[c]);
+      if (it == sums.end())
+        it = sums.emplace(sys.pairs[c], std::make_pair(Eigen::VectorXd::Zero(dim).eval(), Eigen::MatrixXd::Zero(dim, n).eval()))
+                 .first;
+      it->second.first += sys.d.segment(row, dim);
+      it->second.second += sys.G.middleRows(row, dim);
+      ++counts[sys.pairs[c]];
+    }
+  }
+  std::vector<std::pair<Eigen::VectorXd, Eigen::MatrixXd>> out;
+  for (const auto& [pair, sum] : sums) {
+    const double m = static_cast<double>(counts[pair]);
+    out.emplace_back(sum.first / m, sum.second / m);
+  }
+  return out;
+}
+
+// rtqc's covariance at x: the sandwich N⁺ M N⁺ with M the variance of the score Σ_w s_w,
+// s_w = Σ_pairs Ḡᵀ d̄ a window's share at the answer (its residuals), taken by batch means of √W
+// consecutive windows, which share plots at their edges. The residuals, not the sensors' σ: an
+// average over consecutive epochs of splines through the same plots has no simple covariance.
+// Empty below kMinRtqcWindows windows.
+constexpr std::size_t kMinRtqcWindows = 100;
+
+std::optional<Eigen::MatrixXd> rtqc_covariance(const Problem& problem, const std::vector<std::pair<int, int>>& windows,
+                                               const std::vector<double>& x, const Eigen::MatrixXd& pinv) {
+  const std::size_t W = windows.size();
+  if (W < kMinRtqcWindows) return std::nullopt;
+  const int n = problem.num_parameters();
+  const Biases b = biases_of(problem, x);
+  Eigen::MatrixXd scores(static_cast<Eigen::Index>(W), n);
+  for (std::size_t w = 0; w < W; ++w) {
+    Eigen::VectorXd s = Eigen::VectorXd::Zero(n);
+    for (const auto& [d, G] : rtqc_equations(problem, windows[w], b)) s.noalias() += G.transpose() * d;
+    scores.row(static_cast<Eigen::Index>(w)) = s.transpose();
+  }
+  const std::size_t batch = static_cast<std::size_t>(std::sqrt(static_cast<double>(W))), batches = W / batch;
+  const Eigen::MatrixXd centred = scores.rowwise() - scores.colwise().mean();
+  Eigen::MatrixXd meat = Eigen::MatrixXd::Zero(n, n);
+  for (std::size_t k = 0; k < batches; ++k) {
+    const Eigen::VectorXd m =
+        centred.middleRows(static_cast<Eigen::Index>(k * batch), static_cast<Eigen::Index>(batch)).colwise().mean().transpose();
+    meat.noalias() += m * m.transpose();
+  }
+  meat *= static_cast<double>(W) * static_cast<double>(batch) / static_cast<double>(batches);
+  return pinv * meat * pinv;
+}
+
 class LinearMethod : public Method {
  public:
   LinearMethod(Kind kind, LinearOptions o) : kind_(kind), o_(o) {}
@@ -142,6 +202,10 @@ class LinearMethod : public Method {
         result.covariance = final_solution.pinv;
       } else if (kind_ == Kind::kLs && final_normal.meat.size() > 0) {
         result.covariance = final_solution.pinv * final_normal.meat * final_solution.pinv;
+      } else if (kind_ == Kind::kRtqc && final_at_answer) {
+        result.covariance = rtqc_covariance(problem, windows, gn.x, final_solution.pinv);
+        msg << (result.covariance ? "; covariance: the sandwich with the windows' scores at the answer (batch means)"
+                                  : "; no covariance (fewer than 100 windows)");
       }
     }
     const std::string at_bounds = parameters_at_bounds(layout, result.params);
@@ -182,31 +246,8 @@ class LinearMethod : public Method {
         break;
       }
       case Kind::kRtqc: {
-        const int dim = problem.dimension() == 2 ? 2 : 3;
-        for (const auto& [begin, end] : windows) {
-          // Per sensor pair: sums of d and G and the number of epochs.
-          std::map<std::pair<int, int>, std::pair<Eigen::VectorXd, Eigen::MatrixXd>> sums;
-          std::map<std::pair<int, int>, int> counts;
-          for (int k = begin; k < end; ++k) {
-            const EpochSystem sys = epoch_system(problem, k, b, o_.pairs, false);
-            for (std::size_t c = 0; c < sys.pairs.size(); ++c) {
-              const int row = static_cast<int>(c) * dim;
-              auto it = sums.find(sys.pairs[c]);
-              if (it == sums.end()) {
-                it = sums.emplace(sys.pairs[c], std::make_pair(Eigen::VectorXd::Zero(dim).eval(),
-                                                               Eigen::MatrixXd::Zero(dim, n).eval()))
-                         .first;
-              }
-              it->second.first += sys.d.segment(row, dim);
-              it->second.second += sys.G.middleRows(row, dim);
-              ++counts[sys.pairs[c]];
-            }
-          }
-          for (const auto& [pair, s] : sums) {
-            const double m = static_cast<double>(counts[pair]);
-            normal.add(s.first / m, s.second / m, Eigen::MatrixXd());
-          }
-        }
+        for (const auto& window : windows)
+          for (const auto& [d, G] : rtqc_equations(problem, window, b)) normal.add(d, G, Eigen::MatrixXd());
         break;
       }
     }
