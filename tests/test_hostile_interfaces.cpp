@@ -321,23 +321,29 @@ TEST(HostileFiles, OutputRulesCompareFilesByIdentity) {
   fs::create_hard_link(dir / "PLOTS.csv", dir / "hard.csv");
   for (const std::string& out : {plots, (dir / "." / "PLOTS.csv").string(), (dir / "link.csv").string(),
                                  (dir / "hard.csv").string()}) {
-    EXPECT_EQ(input_error_field([&] { check_output({out, "--out", OutputTarget::Kind::kFile, true, {plots}}); }),
+    EXPECT_EQ(input_error_field([&] { check_output({out, "--out", OutputTarget::Kind::kFile, true, {plots}, {}}); }),
               "--out")
         << out;
   }
-  EXPECT_NO_THROW(check_output({(dir / "RESULT.json").string(), "--out", OutputTarget::Kind::kFile, false, {plots}}));
-  EXPECT_NO_THROW(check_output({"-", "--out", OutputTarget::Kind::kFile, false, {plots}}));
+  EXPECT_NO_THROW(check_output({(dir / "RESULT.json").string(), "--out", OutputTarget::Kind::kFile, false, {plots}, {}}));
+  EXPECT_NO_THROW(check_output({"-", "--out", OutputTarget::Kind::kFile, false, {plots}, {}}));
   // A file that must be new; a directory that must be empty.
-  EXPECT_EQ(input_error_field([&] { check_output({plots, "--asterix", OutputTarget::Kind::kNewFile, false, {}}); }),
+  EXPECT_EQ(input_error_field([&] { check_output({plots, "--asterix", OutputTarget::Kind::kNewFile, false, {}, {}}); }),
             "--asterix");
-  EXPECT_NO_THROW(check_output({plots, "--asterix", OutputTarget::Kind::kNewFile, true, {}}));
-  EXPECT_EQ(input_error_field([&] { check_output({dir.string(), "--out", OutputTarget::Kind::kDirectory, false, {}}); }),
+  EXPECT_NO_THROW(check_output({plots, "--asterix", OutputTarget::Kind::kNewFile, true, {}, {}}));
+  EXPECT_EQ(input_error_field([&] { check_output({dir.string(), "--out", OutputTarget::Kind::kDirectory, false, {}, {}}); }),
             "--out");
-  EXPECT_NO_THROW(check_output({dir.string(), "--out", OutputTarget::Kind::kDirectory, true, {}}));
-  EXPECT_EQ(input_error_field([&] { check_output({plots, "--out", OutputTarget::Kind::kDirectory, true, {}}); }),
+  EXPECT_NO_THROW(check_output({dir.string(), "--out", OutputTarget::Kind::kDirectory, true, {}, {}}));
+  EXPECT_EQ(input_error_field([&] { check_output({plots, "--out", OutputTarget::Kind::kDirectory, true, {}, {}}); }),
             "--out");
-  EXPECT_EQ(input_error_field([&] { check_output({dir.string(), "--out", OutputTarget::Kind::kFile, true, {}}); }),
+  EXPECT_EQ(input_error_field([&] { check_output({dir.string(), "--out", OutputTarget::Kind::kFile, true, {}, {}}); }),
             "--out");
+  // A file written into a directory is no input either, --force or not.
+  EXPECT_EQ(input_error_field([&] {
+              check_output({dir.string(), "--out", OutputTarget::Kind::kDirectory, true, {plots}, {"PLOTS.csv"}});
+            }),
+            "--out");
+  EXPECT_NO_THROW(check_output({dir.string(), "--out", OutputTarget::Kind::kDirectory, true, {plots}, {"RESULT.json"}}));
 }
 
 TEST(HostileFiles, NamesThatBecomeFileNamesAreOnePathComponent) {
@@ -381,6 +387,14 @@ TEST(HostileFiles, PaperAndSimulateAsterixRefuseWithoutForce) {
   s = run_cli("simulate ssr-3d --out " + sim.string() + " --asterix " + file.string() + " --force");
   EXPECT_EQ(s.status, 0) << s.err;
   EXPECT_NE(slurp(file), "keep me");
+  // The scenario file where simulate --force would write its PLOTS.csv: refused, the file kept.
+  const fs::path spec = sim / "PLOTS.csv";
+  std::ofstream(spec) << to_json(resolve_scenario("crossing")).dump();
+  const std::string kept = slurp(spec);
+  s = run_cli("simulate " + spec.string() + " --out " + sim.string() + " --force");
+  EXPECT_EQ(s.status, 2) << s.err;
+  EXPECT_NE(s.err.find("the same file"), std::string::npos) << s.err;
+  EXPECT_EQ(slurp(spec), kept);
 }
 
 // A scenario's name and a method's label name files: "../../victim" and ".." are refused before

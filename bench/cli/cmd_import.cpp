@@ -196,7 +196,7 @@ int cmd_import(int argc, char** argv) {
   inputs.push_back(a.get("--sites"));
   if (a.has("--estimate-file")) inputs.push_back(a.get("--estimate-file"));
   for (const char* name : {"SENSORS.json", "PLOTS.csv", "IMPORT.json"})
-    scenarios::check_output({dir + "/" + name, "--out", scenarios::OutputTarget::Kind::kFile, false, inputs});
+    scenarios::check_output({dir + "/" + name, "--out", scenarios::OutputTarget::Kind::kFile, false, inputs, {}});
   const ImportResult r = import_asterix(a, files);
   write_import(r, dir, import_options(a).threads);
   std::cerr << "regbench: wrote " << dir << "/SENSORS.json, PLOTS.csv, IMPORT.json\n";

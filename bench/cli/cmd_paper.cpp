@@ -89,7 +89,7 @@ RunConfig paper_config(const Args& a) {
   c.threads = static_cast<int>(a.integer("--threads", default_threads(), 1, kMaxThreads));
   c.out_dir = a.get("--out", "results/paper");
   c.overwrite = a.has("--force");
-  check_output({c.out_dir, "--out", OutputTarget::Kind::kDirectory, c.overwrite, {}});
+  check_output({c.out_dir, "--out", OutputTarget::Kind::kDirectory, c.overwrite, {}, {}});
   c.progress = a.has("--progress") ? 1 : a.has("--no-progress") ? 0 : -1;
   return c;
 }

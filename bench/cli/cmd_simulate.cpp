@@ -43,9 +43,10 @@ int cmd_simulate(int argc, char** argv) {
   if (a.positional.size() != 1) throw InputError("", 0, "SCENARIO", "give one scenario file or preset name");
   if (!a.has("--out")) throw InputError("", 0, "--out", "missing");
   const bool force = a.has("--force");
-  check_output({a.get("--out"), "--out", OutputTarget::Kind::kDirectory, force, {a.positional[0]}});
+  check_output({a.get("--out"), "--out", OutputTarget::Kind::kDirectory, force, {a.positional[0]},
+                {"SENSORS.json", "PLOTS.csv", "TRUTH.json", "SITES.json", "ESTIMATE.json"}});
   if (a.has("--asterix"))
-    check_output({a.get("--asterix"), "--asterix", OutputTarget::Kind::kNewFile, force, {a.positional[0]}});
+    check_output({a.get("--asterix"), "--asterix", OutputTarget::Kind::kNewFile, force, {a.positional[0]}, {}});
   const double max_plots = max_plots_option(a);
   const ScenarioSpec spec = resolve_scenario(a.positional[0]);
   const std::vector<GridPoint> grid = expand_sweep(spec);

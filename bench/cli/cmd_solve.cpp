@@ -180,7 +180,7 @@ SolveOptions solve_options(const Args& a) {
   std::vector<std::string> inputs = {o.sensors_path, o.plots_path};
   inputs.insert(inputs.end(), o.window_parts.begin(), o.window_parts.end());
   if (a.has("--estimate-file")) inputs.push_back(a.get("--estimate-file"));
-  check_output({o.out, "--out", OutputTarget::Kind::kFile, false, inputs});
+  check_output({o.out, "--out", OutputTarget::Kind::kFile, false, inputs, {}});
   return o;
 }
 

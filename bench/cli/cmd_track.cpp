@@ -57,7 +57,8 @@ int cmd_track_with(int argc, char** argv, WindowExecutor* executor) {
   }
   const TrackingJobs jobs(tracking_run_from(a));
   const std::string out = a.get("--out");
-  check_output({out, "--out", OutputTarget::Kind::kDirectory, a.has("--force"), {jobs.run().scenario_source}});
+  check_output({out, "--out", OutputTarget::Kind::kDirectory, a.has("--force"), {jobs.run().scenario_source},
+                {"tracking.csv", "run.json"}});
   std::function<void(long, long)> progress;
   if (::isatty(2))  // a count on a terminal, nothing in a log
     progress = [](long done, long total) {

@@ -174,7 +174,7 @@ void check_ioh_destination(const std::string& ioh_dir, bool replace) {
   // A symbolic link in its place would be replaced by the rename of the finished export.
   if (fs::is_symlink(fs::symlink_status(ioh_dir, ec)))
     throw InputError(ioh_dir, 0, "--ioh", "exists and is not a directory; nothing was replaced");
-  check_output({ioh_dir, "--ioh", OutputTarget::Kind::kDirectory, replace, {}});
+  check_output({ioh_dir, "--ioh", OutputTarget::Kind::kDirectory, replace, {}, {}});
 }
 
 namespace {

@@ -20,10 +20,12 @@ void check_output(const OutputTarget& t) {
   if (t.path == "-") return;
   if (t.path.empty()) throw InputError("", 0, t.option, "empty path");
   if (t.path.find('\0') != std::string::npos) throw InputError("", 0, t.option, "the path holds a NUL character");
-  for (const std::string& input : t.inputs)
-    if (same_file(t.path, input))
-      throw InputError(t.path, 0, t.option,
-                       "is the input " + input + " (the same file); write the output elsewhere");
+  std::vector<std::string> written = {t.path};
+  for (const std::string& f : t.files) written.push_back((fs::path(t.path) / f).string());
+  for (const std::string& out : written)
+    for (const std::string& input : t.inputs)
+      if (same_file(out, input))
+        throw InputError(out, 0, t.option, "is the input " + input + " (the same file); write the output elsewhere");
   std::error_code ec;
   const fs::file_status st = fs::status(t.path, ec);  // links followed
   if (!fs::exists(st)) return;

@@ -4,7 +4,8 @@
 // The rules (docs/running.md, "Outputs"):
 //  - an output never replaces one of the command's inputs: the two are compared by file identity
 //    (device and inode, symbolic links followed), so `--plots p.csv --out ./p.csv` or a link to the
-//    input is caught as well as the same name; --force does not lift this;
+//    input is caught as well as the same name; --force does not lift this; nor is a file the
+//    command writes into a directory it fills (`simulate DIR/PLOTS.csv --out DIR --force`);
 //  - a directory the command fills, when it exists and is not empty, is refused unless --force;
 //    one that exists and is not a directory is refused always;
 //  - a single file that must be new (e.g. `simulate --asterix FILE`) is refused when it exists,
@@ -28,6 +29,7 @@ struct OutputTarget {
   Kind kind = Kind::kFile;
   bool force = false;
   std::vector<std::string> inputs;   // files (or directories) the output must not be
+  std::vector<std::string> files;    // kDirectory: the names the command writes there, none an input
 };
 
 // Throws InputError(path, 0, option, why) when the target breaks one of the rules above.
