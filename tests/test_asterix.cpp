@@ -784,8 +784,12 @@ TEST(AsterixCli, ImportRefusesWhatItsReaderWouldRefuse) {
   auto err = [&] { return run.err(); };
   const std::string rec = kData + "068test_rrd3.gps";
   const std::string in = "import asterix " + rec + " --sites " + kData + "sites.json";
+  // The gate's and the height borrowing's options too: a window of 1e300 s would compare each plot
+  // with every other of its target.
   for (const std::string option : {"--sigma-azimuth-deg 100", "--sigma-range-m 1e9", "--sigma-height-m 0",
-                                    "--geoid-m 5000"}) {
+                                    "--geoid-m 5000", "--gate-speed-mps 1e300", "--gate-distance-m 1e300",
+                                    "--gate-window-s 1e300", "--height-window-s 1e300", "--qnh-hpa 2000",
+                                    "--isa-deviation-k -300"}) {
     EXPECT_EQ(run(in + " " + option + " --out " + d + "/bad"), 2) << option;
     EXPECT_NE(err().find(option.substr(0, option.find(' '))), std::string::npos) << err();
     EXPECT_FALSE(fs::exists(dir / "bad")) << option;

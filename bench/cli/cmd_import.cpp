@@ -8,7 +8,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <iostream>
-#include <limits>
 
 #include "cli.hpp"
 #include "regbench/core/error.hpp"
@@ -25,16 +24,10 @@ using namespace regbench::scenarios::asterix;
 
 namespace {
 
-double number_option(const Args& a, const std::string& name, double fallback, double lo) {
-  const double v = a.number(name, fallback);
-  if (v < lo) throw InputError("", 0, name, "must be >= " + std::to_string(lo));
-  return v;
-}
-
-// A number option inside its plausible range (core/plausible.hpp), the same as the field it
-// becomes in SENSORS.json is checked against.
+// A number option inside its plausible range (core/plausible.hpp): for a σ or a site's height the
+// range of the SENSORS.json field it becomes.
 double number_option_in(const Args& a, const std::string& name, double fallback, const plausible::Range& range) {
-  const double v = number_option(a, name, fallback, -std::numeric_limits<double>::infinity());
+  const double v = a.number(name, fallback);
   plausible::require(v, range, name);
   return v;
 }
@@ -111,16 +104,14 @@ ImportOptions import_options(const Args& a) {
   io.sigma_range_m = number_option_in(a, "--sigma-range-m", io.sigma_range_m, plausible::kSigmaRange);
   io.sigma_azimuth_deg = number_option_in(a, "--sigma-azimuth-deg", io.sigma_azimuth_deg, plausible::kSigmaAngle);
   io.sigma_elevation_deg = number_option_in(a, "--sigma-elevation-deg", io.sigma_elevation_deg, plausible::kSigmaAngle);
-  io.gate_speed_mps = number_option(a, "--gate-speed-mps", io.gate_speed_mps, 0.0);
-  io.gate_distance_m = number_option(a, "--gate-distance-m", io.gate_distance_m, 0.0);
-  io.gate_window_s = number_option(a, "--gate-window-s", io.gate_window_s, 0.0);
-  io.height_window_s = number_option(a, "--height-window-s", io.height_window_s, 0.0);
+  io.gate_speed_mps = number_option_in(a, "--gate-speed-mps", io.gate_speed_mps, plausible::kGroundSpeed);
+  io.gate_distance_m = number_option_in(a, "--gate-distance-m", io.gate_distance_m, plausible::kGateDistance);
+  io.gate_window_s = number_option_in(a, "--gate-window-s", io.gate_window_s, plausible::kImportWindow);
+  io.height_window_s = number_option_in(a, "--height-window-s", io.height_window_s, plausible::kImportWindow);
   io.geoid_m = number_option_in(a, "--geoid-m", io.geoid_m, plausible::kGeoidHeight);
   io.sigma_height_m = number_option_in(a, "--sigma-height-m", io.sigma_height_m, plausible::kSigmaHeight);
-  io.qnh_hpa = number_option(a, "--qnh-hpa", io.qnh_hpa, 870.0);  // below the lowest sea-level pressure seen
-  if (io.qnh_hpa > 1090.0) throw InputError("", 0, "--qnh-hpa", "must be <= 1090 (hPa)");
-  io.isa_deviation_k = number_option(a, "--isa-deviation-k", io.isa_deviation_k, -80.0);
-  if (io.isa_deviation_k > 60.0) throw InputError("", 0, "--isa-deviation-k", "must be <= 60 (K)");
+  io.qnh_hpa = number_option_in(a, "--qnh-hpa", io.qnh_hpa, plausible::kSeaLevelPressure);
+  io.isa_deviation_k = number_option_in(a, "--isa-deviation-k", io.isa_deviation_k, plausible::kIsaDeviation);
   io.derive_elevation = a.has("--derive-elevation");
   // solve's --threads, or import's own: the import's threads (the result does not depend on them).
   if (a.has("--threads")) io.threads = static_cast<unsigned>(a.integer("--threads", 1, 1, 4096));
@@ -206,8 +197,9 @@ int cmd_import(int argc, char** argv) {
 void write_simulation_asterix(const Args& a, const scenarios::Simulation& sim, const scenarios::ScenarioSpec& spec,
                               const std::string& dir) {
   ExportOptions eo;
-  eo.base_time_of_day_s = number_option(a, "--time-of-day", 0.0, 0.0);
-  if (eo.base_time_of_day_s >= 86400.0) throw InputError("", 0, "--time-of-day", "must be < 86400");
+  eo.base_time_of_day_s = a.number("--time-of-day", 0.0);
+  if (!(eo.base_time_of_day_s >= 0.0 && eo.base_time_of_day_s < 86400.0))
+    throw InputError("", 0, "--time-of-day", "must lie in [0, 86400) s, not " + plausible::number_text(eo.base_time_of_day_s));
   const Container c = parse_container(a.get("--asterix-container", "raw"));
   const ExportResult ex = export_simulation(sim, spec, eo);
   std::vector<std::uint8_t> bytes;

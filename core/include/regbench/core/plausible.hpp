@@ -59,6 +59,16 @@ inline constexpr Range kEarthRadiusFactor{0.5, 4.0, ""};
 // The geoid's height above the WGS-84 ellipsoid (ASTERIX import --geoid-m): -106 m to +85 m on
 // Earth, with room for a local or approximate model.
 inline constexpr Range kGeoidHeight{-200.0, 200.0, "m"};
+// The ASTERIX import's association and Mode C options (--gate-*, --height-window-s, --qnh-hpa,
+// --isa-deviation-k). The gate compares each plot with every plot of its target within the gate
+// window, so the window bounds the gate's work: an hour is sixty times the default and covers any
+// radar's scan; 0 turns the gate (or the borrowing of heights) off. A gate speed is an aircraft's
+// (kGroundSpeed); the distance allowance at most the instrumented range. The atmosphere: below the
+// lowest and above the highest sea-level pressure recorded, and ISA ± the hottest and coldest air.
+inline constexpr Range kImportWindow{0.0, 3600.0, "s"};
+inline constexpr Range kGateDistance{0.0, 1e6, "m"};
+inline constexpr Range kSeaLevelPressure{870.0, 1090.0, "hPa"};
+inline constexpr Range kIsaDeviation{-80.0, 60.0, "K"};
 // Search bounds (and true biases of a scenario), per bias component.
 inline constexpr Range kBiasRange{-1e5, 1e5, "m"};
 inline constexpr Range kBiasAzimuth{-180.0, 180.0, "deg"};
