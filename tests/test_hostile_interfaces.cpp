@@ -12,6 +12,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "regbench/core/error.hpp"
@@ -21,6 +22,7 @@
 #include "regbench/scenarios/io/csv_table.hpp"
 #include "regbench/scenarios/io/input_files.hpp"
 #include "regbench/scenarios/experiment/montecarlo.hpp"
+#include "regbench/scenarios/experiment/tracking_run.hpp"
 #include "regbench/scenarios/io/output_paths.hpp"
 #include "regbench/scenarios/io/recorded.hpp"
 #include "regbench/scenarios/experiment/scenario.hpp"
@@ -290,6 +292,24 @@ TEST(HostileInterfaces, RunRefusesAnOptionItsTrialsCannotHonourBeforeWriting) {
   EXPECT_EQ(run_monte_carlo(c).failures, 0);
 }
 
+// A tracking run (`track`, Python's track(), regbench-mpi track: one TrackingJobs) refuses the same
+// options before a trial is tracked: each had been run window by window and written as rows.
+TEST(HostileInterfaces, TrackRefusesAnOptionItsTrialsCannotHonour) {
+  TrackingRun run;
+  run.spec = resolve_scenario("gain-clock");
+  run.trials = 1;
+  run.options.window_s = 500.0;
+  for (const auto& [name, options, field] :
+       {std::tuple<std::string, nlohmann::json, std::string>{"median", {{"window", 1}}, "median.window"},
+        {"nlopt-crs2-lm", {{"population", 1}}, "nlopt-crs2-lm.population"},
+        {"ml-track", {{"knot_spacing_s", 1e-4}}, "ml-track.knot_spacing_s"}}) {
+    run.methods = {{"gls", {}, ""}, {name, options, ""}};
+    EXPECT_EQ(input_error_field([&] { TrackingJobs jobs(run); }), field) << name;
+  }
+  run.methods = {{"gls", {}, ""}, {"median", {}, ""}};
+  EXPECT_EQ(TrackingJobs(run).count(), 1);
+}
+
 // ---- file safety ---------------------------------------------------------------------------------
 
 namespace {
@@ -555,16 +575,22 @@ TEST(HostileErrors, ADamagedRunJsonNamesTheFileAndField) {
       {[](nlohmann::json& j) { j["methods"][0]["label"] = 7; }, "methods[0].label"},
       {[](nlohmann::json& j) { j["methods"][0]["label"] = ".."; }, "methods[0].label"},
       {[](nlohmann::json& j) { j["trials"] = "many"; }, "trials"},
-      {[](nlohmann::json& j) { j.erase("grid_points"); }, "grid_points"}};
+      {[](nlohmann::json& j) { j.erase("grid_points"); }, "grid_points"},
+      {[](nlohmann::json& j) { j["parameters"] = 5; }, "parameters"}};
   for (const auto& [edit, field] : damage) {
     nlohmann::json j = good;
     edit(j);
     std::ofstream(dir / "run.json") << j.dump(1);
     EXPECT_EQ(input_error_field([&] { read_run_json((dir / "run.json").string()); }), field) << j.dump();
-    const Outcome o = run_cli("merge " + scratch("merged").string() + " " + dir.string() + " --no-plots");
-    EXPECT_EQ(o.status, 2) << o.err;
-    EXPECT_NE(o.err.find("run.json"), std::string::npos) << o.err;
-    EXPECT_NE(o.err.find(field), std::string::npos) << o.err;
+    // merge reads it by this check, compare the two fields it reads (it had read them raw).
+    std::vector<std::string> commands = {"merge " + scratch("merged").string() + " " + dir.string() + " --no-plots"};
+    if (field == "grid_points" || field == "parameters") commands.push_back("compare " + dir.string());
+    for (const std::string& command : commands) {
+      const Outcome o = run_cli(command);
+      EXPECT_EQ(o.status, 2) << command << ": " << o.err;
+      EXPECT_NE(o.err.find("run.json"), std::string::npos) << o.err;
+      EXPECT_NE(o.err.find(field), std::string::npos) << o.err;
+    }
   }
 }
 

@@ -53,7 +53,7 @@ std::string path_in(const std::string& dir, const char* file) { return (fs::path
 
 void read_run(const std::string& dir, RunTables& t) {
   const std::string run_path = path_in(dir, "run.json");
-  const nlohmann::json run = read_json_file(run_path);
+  const nlohmann::json run = read_run_parameters_and_grid(run_path);  // a damaged field is named
   const auto params = run.at("parameters").get<std::vector<std::string>>();
   if (t.parameters.empty()) t.parameters = params;
   if (params != t.parameters)

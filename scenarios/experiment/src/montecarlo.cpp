@@ -82,6 +82,29 @@ std::vector<std::string> labels_of(const nlohmann::json& run) {
 
 }  // namespace
 
+namespace {
+
+// run.json's bias parameters and grid points, each field checked.
+void check_parameters_and_grid(FieldReader& root) {
+  for (FieldReader p : root.at("parameters").items()) p.as_string();
+  for (FieldReader g : root.at("grid_points").items()) {
+    if (!g.is_object()) g.fail("expected an object with index, label and values");
+    g.at("index").as_int();
+    g.at("label").as_string();
+    g.at("values").items();
+  }
+}
+
+}  // namespace
+
+nlohmann::json read_run_parameters_and_grid(const std::string& path) {
+  const JsonDocument doc = read_json_document(path);
+  FieldReader root = doc.root();
+  if (!root.is_object()) root.fail("a run.json must be a JSON object");
+  check_parameters_and_grid(root);
+  return doc.value;
+}
+
 nlohmann::json read_run_json(const std::string& path) {
   const JsonDocument doc = read_json_document(path);
   FieldReader root = doc.root();
@@ -103,13 +126,7 @@ nlohmann::json read_run_json(const std::string& path) {
   }
   if (!root.at("seed").json().is_number_unsigned()) root.at("seed").fail("must be a non-negative integer");
   root.at("max_evaluations").as_integer();
-  for (FieldReader p : root.at("parameters").items()) p.as_string();
-  for (FieldReader g : root.at("grid_points").items()) {
-    if (!g.is_object()) g.fail("expected an object with index, label and values");
-    g.at("index").as_int();
-    g.at("label").as_string();
-    g.at("values").items();
-  }
+  check_parameters_and_grid(root);
   return doc.value;
 }
 
@@ -747,23 +764,18 @@ JobRows JobRunner::operator()(long job) const {
                  config_, layout_, bias_varies_);
 }
 
-namespace {
-
-// What a method cannot honour on this experiment's data is refused before anything is written: each
-// method's check on the first trial of the first grid point (a trial that cannot be set up reports
-// that itself).
-void check_methods_on_first_trial(const GridPoint& point, const RunConfig& config) {
+void check_methods_on_first_trial(const GridPoint& point, const std::vector<MethodSpec>& methods,
+                                  std::uint64_t seed, long max_evaluations, double max_plots) {
   std::optional<Problem> problem;
   try {
-    Simulation sim = simulate(point.spec, derive_seed(config.seed, static_cast<std::uint64_t>(point.index), 0),
-                              config.max_plots);
+    Simulation sim = simulate(point.spec, derive_seed(seed, static_cast<std::uint64_t>(point.index), 0), max_plots);
     problem.emplace(std::move(sim.dataset), point.spec.alignment);
   } catch (const std::exception&) {
     return;
   }
   Budget budget;
-  budget.max_evaluations = config.max_evaluations;
-  for (const MethodSpec& m : config.methods) {
+  budget.max_evaluations = max_evaluations;
+  for (const MethodSpec& m : methods) {
     try {
       MethodRegistry::instance().create(m.name, m.options)->check(*problem, budget);
     } catch (const InputError& e) {
@@ -771,8 +783,6 @@ void check_methods_on_first_trial(const GridPoint& point, const RunConfig& confi
     }
   }
 }
-
-}  // namespace
 
 namespace {
 
@@ -937,7 +947,7 @@ RunStats run_monte_carlo(const RunConfig& config) {
   const std::vector<GridPoint> grid = expand_sweep(config.spec);
   check_grid_sizes(grid, config);
   const BiasLayout layout = common_layout(grid, config.spec.file);
-  check_methods_on_first_trial(grid.front(), config);
+  check_methods_on_first_trial(grid.front(), config.methods, config.seed, config.max_evaluations, config.max_plots);
   const nlohmann::json run = run_json_of(config, grid, layout);
   const std::vector<std::string> labels = labels_of(run);
   const bool varies = bias_varies(grid);

@@ -66,7 +66,10 @@ void check_tracking_run(const TrackingRun& run) {
     throw InputError("", 0, "max_plots", "expected a number >= 1, got " + format_number(run.options.max_plots));
   if (run.methods.empty()) throw InputError("", 0, "methods", "no method to track with");
   require_distinct_methods(run.methods, "methods");
-  for (const GridPoint& g : expand_sweep(run.spec)) check_size(g.spec, run.options.max_plots);
+  const std::vector<GridPoint> grid = expand_sweep(run.spec);
+  for (const GridPoint& g : grid) check_size(g.spec, run.options.max_plots);
+  check_methods_on_first_trial(grid.front(), run.methods, run.seed, run.options.max_evaluations,
+                               run.options.max_plots);
 }
 
 TrackingJobs::TrackingJobs(TrackingRun run) : run_(std::move(run)) {

@@ -112,10 +112,21 @@ void require_trial_count(long trials, const std::string& field);
 // InputError (field "--trials") unless grid_points × trials <= kMaxJobs.
 void require_job_count(long grid_points, long trials);
 
+// What a method cannot honour on an experiment's data is refused before anything is written: each
+// method's check (Method::check, its options against the problem and the budget) on trial 0 of
+// `point` (seed derive_seed(seed, point, 0)), an InputError naming the option. A trial that cannot
+// be set up is not refused here: its job reports that itself. `run` and `track` (CLI, Python, MPI)
+// call it, so an option is refused alike whichever runs it.
+void check_methods_on_first_trial(const GridPoint& point, const std::vector<MethodSpec>& methods,
+                                  std::uint64_t seed, long max_evaluations, double max_plots);
+
 // Reads a run directory's run.json and checks every field the driver, merge, reports and the IOH
 // export read (scenario parsed as a spec, methods, trials, seed, budget, parameters, grid points):
 // a damaged or hand-edited file is an InputError naming it, the line and the field.
 nlohmann::json read_run_json(const std::string& path);
+// Only the fields `compare` reads of it (parameters, grid_points), checked alike; the rest of the
+// file may be absent (a run.json written by another tool for the comparison).
+nlohmann::json read_run_parameters_and_grid(const std::string& path);
 
 // Applies a spec's "run" section: {"trials", "seed", "methods", "max_evaluations"} (all optional).
 // Unknown keys are an InputError naming spec.file and "run.<key>".
