@@ -508,13 +508,20 @@ TEST(HostileLimits, DevicesAndDirectoriesAreNotInputFiles) {
       {"solve --sensors " + dir.string() + " --plots " + plots + out, dir.string() + ": is a directory"},
       {"solve --sensors " + sensors + " --plots " + dir.string() + out, dir.string() + ": is a directory"},
       {"import asterix /dev/zero --sites " + sensors + " --out " + (dir / "imp").string(), "/dev/zero: is a device"},
-      {"run /dev/zero --trials 1 --out " + (dir / "run").string(), "'/dev/zero'"}};
+      {"run /dev/zero --trials 1 --out " + (dir / "run").string(), "/dev/zero: is a device"},
+      {"track " + dir.string() + " --window 300 --out " + (dir / "track").string(), dir.string() + ": is a directory"}};
   for (const auto& [args, what] : cases) {
     const Outcome o = run_cli(args);
     EXPECT_EQ(o.status, 2) << args << ": " << o.err;
     EXPECT_NE(o.err.find(what), std::string::npos) << args << ": " << o.err;
   }
   EXPECT_FALSE(fs::exists(dir / "RESULT.json"));
+  // A directory named like a preset does not hide the preset.
+  const fs::path here = fs::current_path();
+  fs::create_directories(dir / "crossing");
+  fs::current_path(dir);
+  EXPECT_EQ(resolve_scenario("crossing").name, "crossing");
+  fs::current_path(here);
 }
 
 // A sweep's size is known from its axes: 1,000 x 1,000 grid points are refused when the scenario

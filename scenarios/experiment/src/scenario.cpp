@@ -4,11 +4,13 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <optional>
 #include <set>
 
 #include "regbench/core/error.hpp"
 #include "regbench/core/locations.hpp"
 #include "regbench/core/plausible.hpp"
+#include "regbench/scenarios/io/input_files.hpp"
 #include "regbench/scenarios/io/json_fields.hpp"
 #include "regbench/scenarios/io/output_paths.hpp"
 #include "regbench/scenarios/io/recorded.hpp"
@@ -773,22 +775,40 @@ std::vector<std::string> preset_names() {
   return out;
 }
 
-ScenarioSpec load_preset(std::string_view name) {
+namespace {
+
+// A preset is named with or without ".json"; its name without, when it is one.
+std::optional<std::string> preset_named(std::string_view name) {
   std::string n(name);
   if (n.size() > 5 && n.substr(n.size() - 5) == ".json") n.resize(n.size() - 5);
   const auto names = preset_names();
-  if (std::find(names.begin(), names.end(), n) == names.end()) {
+  if (std::find(names.begin(), names.end(), n) == names.end()) return std::nullopt;
+  return n;
+}
+
+}  // namespace
+
+ScenarioSpec load_preset(std::string_view name) {
+  const std::optional<std::string> n = preset_named(name);
+  if (!n) {
     std::string known;
-    for (const auto& k : names) known += (known.empty() ? "" : ", ") + k;
+    for (const auto& k : preset_names()) known += (known.empty() ? "" : ", ") + k;
     throw InputError("", 0, "", "no scenario file or preset named '" + std::string(name) +
                                     "' (presets: " + known + ")");
   }
-  return load_scenario((std::filesystem::path(preset_directory()) / (n + ".json")).string());
+  return load_scenario((std::filesystem::path(preset_directory()) / (*n + ".json")).string());
 }
 
 ScenarioSpec resolve_scenario(const std::string& name_or_path) {
   std::error_code ec;
   if (std::filesystem::is_regular_file(name_or_path, ec)) return load_scenario(name_or_path);
+  // A path that is no preset's name: a pipe (`<(zcat spec.json.gz)`) is read; a directory or a
+  // device is refused by name, not as "no scenario file". A preset's name wins over a directory of
+  // that name (`simulate crossing --out crossing`, then `run crossing`).
+  if (!preset_named(name_or_path) && std::filesystem::exists(name_or_path, ec)) {
+    require_input_file(name_or_path);
+    return load_scenario(name_or_path);
+  }
   return load_preset(name_or_path);
 }
 

@@ -203,7 +203,9 @@ nlohmann::json to_json(const ScenarioSpec& spec);
 std::string preset_directory();
 std::vector<std::string> preset_names();  // sorted, without ".json"
 ScenarioSpec load_preset(std::string_view name);
-// An existing file path is loaded as a file; anything else must name a preset.
+// A regular file is loaded as a file, and so is a pipe; a preset's name names the preset (even
+// where a directory of that name exists); another directory or a device is an InputError naming
+// it (input_files.hpp); anything else must name a preset.
 ScenarioSpec resolve_scenario(const std::string& name_or_path);
 
 }  // namespace regbench::scenarios
