@@ -557,6 +557,9 @@ TEST(HostileLimits, RunSectionCountsAreRangeChecked) {
   c.spec = resolve_scenario("crossing");
   c.spec.run = {{"max_evaluations", 0}};
   EXPECT_EQ(input_error_field([&] { apply_run_section(c); }), "run.max_evaluations");
+  // No method is not every method (as `--methods ''`).
+  c.spec.run = {{"methods", nlohmann::json::array()}};
+  EXPECT_EQ(input_error_field([&] { apply_run_section(c); }), "run.methods");
   c.spec.run = {{"trials", 7}};
   apply_run_section(c);
   EXPECT_EQ(c.trials, 7);
@@ -618,6 +621,20 @@ TEST(HostileErrors, ANulInASensorIdIsRefused) {
   s["sensors"][0]["id"] = std::string("A\0B", 3);
   std::ofstream(dir / "SENSORS.json") << s.dump(1);
   EXPECT_EQ(input_error_field([&] { read_sensors_json((dir / "SENSORS.json").string()); }), "sensors[0].id");
+}
+
+// An unknown method's name is echoed cut short, as every value (`--method yyy…`, a scenario's
+// run.methods, Python's methods=[…]: the registry's one message).
+TEST(HostileErrors, AnUnknownMethodNameIsEchoedCutShort) {
+  const std::string name(5000, 'y');
+  try {
+    MethodRegistry::instance().create(name);
+    ADD_FAILURE() << "an unknown method was created";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "method");
+    EXPECT_NE(e.message().find("(5000 bytes)"), std::string::npos) << e.message().substr(0, 200);
+    EXPECT_EQ(e.message().find(name), std::string::npos);
+  }
 }
 
 // Clock-offset bounds of ±499 s shrink every 1,000 s track to nothing: the error says that the

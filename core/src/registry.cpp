@@ -101,7 +101,7 @@ std::unique_ptr<Method> MethodRegistry::create(const std::string& name,
   if (!info) {
     std::string known;
     for (const auto& n : names()) known += (known.empty() ? "" : ", ") + n;
-    throw InputError("", 0, "method", "unknown method '" + name + "'; known: " + known);
+    throw InputError("", 0, "method", "unknown method '" + excerpt(name) + "'; known: " + known);
   }
   if (!options.is_null() && !options.is_object())
     throw InputError("", 0, "method " + name, "options must be a JSON object");

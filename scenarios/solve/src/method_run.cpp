@@ -81,8 +81,8 @@ std::vector<MethodSpec> parse_method_json(const nlohmann::json& j, const std::st
       for (auto it = j[i].begin(); it != j[i].end(); ++it)
         if (it.key() != "name" && it.key() != "options" && it.key() != "label")
           throw InputError(file, 0, f + "." + it.key(), "unknown key (name, options, label)");
-      if (!j[i].contains("name") || !j[i]["name"].is_string())
-        throw InputError(file, 0, f + ".name", "missing method name");
+      if (!j[i].contains("name")) throw InputError(file, 0, f + ".name", "missing method name");
+      if (!j[i]["name"].is_string()) throw InputError(file, 0, f + ".name", "must be a string (a method's name)");
       m.name = j[i]["name"].get<std::string>();
       if (j[i].contains("options")) {
         if (!j[i]["options"].is_object()) throw InputError(file, 0, f + ".options", "must be an object");
@@ -105,6 +105,7 @@ std::vector<MethodSpec> parse_method_json(const nlohmann::json& j, const std::st
     }
     out.push_back(m);
   }
+  if (out.empty()) throw InputError(file, 0, field, "no method named (leave the key out for every method)");
   return out;
 }
 

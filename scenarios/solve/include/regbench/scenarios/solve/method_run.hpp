@@ -40,7 +40,8 @@ struct MethodSpec {
 
 // "a,b,c" → methods with default options. Every name must be registered (InputError otherwise).
 std::vector<MethodSpec> parse_method_list(const std::string& list);
-// JSON: ["a", {"name": "b", "options": {...}, "label": "b-fast"}]. `field` names it in errors.
+// JSON: ["a", {"name": "b", "options": {...}, "label": "b-fast"}]. `field` names it in errors; an
+// empty array names no method (an InputError, as `--methods ''`).
 std::vector<MethodSpec> parse_method_json(const nlohmann::json& j, const std::string& file,
                                           const std::string& field);
 // Every registered method with default options, sorted by name.
