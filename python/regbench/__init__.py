@@ -100,7 +100,7 @@ def solve(sensors, plots, methods=None, options=None, max_evaluations=10000, see
     s_is_path, s_value, s_name = _sensors_source(sensors)
     p_is_path, p_value, p_name = _plots_source(plots)
     text = _regbench.solve(s_is_path, s_value, s_name, p_is_path, p_value, p_name,
-                           list(methods or []), json.dumps(options or {}), int(max_evaluations),
+                           None if methods is None else list(methods), json.dumps(options or {}), int(max_evaluations),
                            int(seed), int(threads),
                            None if window is None else float(window), float(overlap), float(false_alarm),
                            None if window_shard is None else str(window_shard),

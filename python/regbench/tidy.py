@@ -25,6 +25,8 @@ from dataclasses import dataclass, field
 
 import pandas as pd
 
+from . import _regbench
+
 COMPONENT_UNITS = {"range": "m", "azimuth": "deg", "elevation": "deg", "range_gain": "1", "time": "s"}
 
 # trials.csv's per-parameter columns: prefix → the long frame's column.
@@ -104,8 +106,8 @@ def load(directory):
     for name in ("run.json", "trials.csv", "summary.json"):
         if not os.path.isfile(os.path.join(directory, name)):
             raise FileNotFoundError(f"{directory}: no {name} (not a finished regbench run directory)")
-    with open(os.path.join(directory, "run.json")) as f:
-        config = json.load(f)
+    # run.json checked as merge and compare check it: a damaged field is an InputError naming it.
+    config = json.loads(_regbench.read_run_json(os.path.join(directory, "run.json")))
     with open(os.path.join(directory, "summary.json")) as f:
         summary = json.load(f)
     wide = pd.read_csv(os.path.join(directory, "trials.csv"), float_precision="round_trip",

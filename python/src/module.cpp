@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <functional>
 #include <future>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -67,10 +68,13 @@ void apply_method_options(std::vector<MethodSpec>& methods, const std::string& o
   for (const auto& m : methods) MethodRegistry::instance().create(m.name, m.options);  // option errors
 }
 
-// The CLI's --method / --options handling (regbench solve).
-std::vector<MethodSpec> solve_methods(const std::vector<std::string>& names, const std::string& options_json) {
+// The CLI's --method / --options handling (regbench solve): no names (None) is paper-ga; an empty
+// list names no method, as `run(methods=[])` and `--methods ''`.
+std::vector<MethodSpec> solve_methods(const std::optional<std::vector<std::string>>& names,
+                                      const std::string& options_json) {
+  if (names && names->empty()) throw InputError("", 0, "methods", "no method named (None runs paper-ga)");
   std::vector<MethodSpec> methods;
-  for (const auto& n : names)
+  for (const auto& n : names.value_or(std::vector<std::string>{}))
     for (const auto& m : parse_method_list(n)) methods.push_back(m);
   require_distinct_methods(methods, "methods");
   if (methods.empty()) methods.push_back({"paper-ga", nlohmann::json::object(), ""});
@@ -78,7 +82,7 @@ std::vector<MethodSpec> solve_methods(const std::vector<std::string>& names, con
   return methods;
 }
 
-std::string solve(const Source& sensors, const Source& plots, const std::vector<std::string>& method_names,
+std::string solve(const Source& sensors, const Source& plots, const std::optional<std::vector<std::string>>& method_names,
                   const std::string& options_json, long max_evaluations, std::uint64_t seed, long threads,
                   const std::optional<WindowOptions>& windows, const std::optional<std::string>& window_shard,
                   const std::vector<std::string>& window_parts) {
@@ -168,41 +172,22 @@ RunConfig experiment_config(bool is_json, const std::string& value, std::optiona
 
 // As `regbench run --out DIR` or `track --out DIR`: an existing directory that is not empty, or
 // anything else that exists there, is never replaced without force; nor is the scenario file.
-void check_out_directory(bool is_json, const std::string& value, const std::string& out_dir, bool force) {
-  check_output({out_dir, "out", OutputTarget::Kind::kDirectory, force, is_json ? std::vector<std::string>{}
-                                                                               : std::vector<std::string>{value}});
+void check_out_directory(bool is_json, const std::string& value, const std::string& out_dir, bool force,
+                         const std::vector<std::string>& files) {
+  check_output({out_dir, "out", OutputTarget::Kind::kDirectory, force,
+                is_json ? std::vector<std::string>{} : std::vector<std::string>{value}, files});
 }
 
-// `regbench run` into out_dir (the Python side reads trials.csv and summary.json back).
-void run(bool is_json, const std::string& value, std::optional<long> trials, std::optional<long> threads,
-         std::optional<std::vector<std::string>> methods, std::optional<std::uint64_t> seed,
-         std::optional<long> max_evaluations, const std::string& options_json, const std::string& out_dir,
-         bool force, std::optional<double> window, double overlap, double false_alarm) {
-  check_out_directory(is_json, value, out_dir, force);
-  RunConfig c = experiment_config(is_json, value, trials, methods, seed, max_evaluations, options_json);
-  if (window) {
-    c.window = WindowOptions{*window, overlap, false_alarm};
-    check_window_options(*c.window);
-  }
-  const unsigned hw = std::thread::hardware_concurrency();
-  const long t = threads ? *threads : std::clamp<long>(hw, 1, kMaxThreads);
-  require_thread_count(t, "threads");
-  c.threads = static_cast<int>(t);
-  require_trial_count(c.trials, "trials");
-  require_evaluation_budget(c.max_evaluations, "max_evaluations");
-  c.overwrite = force;
-  c.out_dir = out_dir;
-  c.progress = 0;
-  // The run goes on a thread of its own while this one, holding the GIL only to look, checks for
-  // a signal (Ctrl-C) every 50 ms: then no further trial starts, and the signal's exception
-  // (KeyboardInterrupt) is raised once the trials running have finished.
-  std::atomic<bool> cancel{false};
-  c.cancel = &cancel;
+// `work` (a run, a tracking run) goes on a thread of its own while this one, holding the GIL only to
+// look, checks for a signal (Ctrl-C) every 50 ms: then `cancel` is set, so that no further trial
+// starts, and the signal's exception (KeyboardInterrupt) is raised once the trials running have
+// finished (work throws RunCancelled when it stops early).
+void interruptibly(const std::function<void()>& work, std::atomic<bool>& cancel) {
   std::optional<py::error_already_set> interrupt;
   std::exception_ptr failure;
   {
     py::gil_scoped_release release;
-    auto running = std::async(std::launch::async, [&] { run_monte_carlo(c); });
+    auto running = std::async(std::launch::async, work);
     while (running.wait_for(std::chrono::milliseconds(50)) != std::future_status::ready) {
       if (cancel.load()) continue;
       py::gil_scoped_acquire acquire;
@@ -222,6 +207,49 @@ void run(bool is_json, const std::string& value, std::optional<long> trials, std
   if (failure) std::rethrow_exception(failure);
 }
 
+// A tracking run's trials in order on this thread, none started once `cancel` is set.
+class InOrderUntilCancelled : public WindowExecutor {
+ public:
+  explicit InOrderUntilCancelled(const std::atomic<bool>& cancel) : cancel_(cancel) {}
+  void execute(const std::vector<long>& jobs, const std::function<std::string(long)>& solve,
+               const std::function<void(const std::string&)>& sink) override {
+    for (long j : jobs) {
+      if (cancel_.load()) throw RunCancelled();
+      sink(solve(j));
+    }
+  }
+
+ private:
+  const std::atomic<bool>& cancel_;
+};
+
+// `regbench run` into out_dir (the Python side reads trials.csv and summary.json back).
+void run(bool is_json, const std::string& value, std::optional<long> trials, std::optional<long> threads,
+         std::optional<std::vector<std::string>> methods, std::optional<std::uint64_t> seed,
+         std::optional<long> max_evaluations, const std::string& options_json, const std::string& out_dir,
+         bool force, std::optional<double> window, double overlap, double false_alarm) {
+  check_out_directory(is_json, value, out_dir, force,
+                      {"run.json", "trials.csv", "trace.csv", "trials.partial.csv", "trace.partial.csv", "summary.json",
+                       "summary.md"});
+  RunConfig c = experiment_config(is_json, value, trials, methods, seed, max_evaluations, options_json);
+  if (window) {
+    c.window = WindowOptions{*window, overlap, false_alarm};
+    check_window_options(*c.window);
+  }
+  const unsigned hw = std::thread::hardware_concurrency();
+  const long t = threads ? *threads : std::clamp<long>(hw, 1, kMaxThreads);
+  require_thread_count(t, "threads");
+  c.threads = static_cast<int>(t);
+  require_trial_count(c.trials, "trials");
+  require_evaluation_budget(c.max_evaluations, "max_evaluations");
+  c.overwrite = force;
+  c.out_dir = out_dir;
+  c.progress = 0;
+  std::atomic<bool> cancel{false};
+  c.cancel = &cancel;
+  interruptibly([&] { run_monte_carlo(c); }, cancel);
+}
+
 // `regbench track` into out_dir (the Python side reads tracking.csv and run.json back); the run
 // checked as on every interface (check_tracking_run).
 void track(bool is_json, const std::string& value, double window, std::optional<long> trials,
@@ -231,9 +259,10 @@ void track(bool is_json, const std::string& value, double window, std::optional<
   RunConfig c = experiment_config(is_json, value, trials, methods, seed, max_evaluations, options_json);
   if (max_plots) c.max_plots = *max_plots;
   const TrackingJobs jobs(tracking_run_of(c, window));
-  check_out_directory(is_json, value, out_dir, force);
-  py::gil_scoped_release release;
-  write_tracking_run(jobs, out_dir, nullptr);
+  check_out_directory(is_json, value, out_dir, force, {"tracking.csv", "run.json"});
+  std::atomic<bool> cancel{false};
+  InOrderUntilCancelled executor(cancel);
+  interruptibly([&] { write_tracking_run(jobs, out_dir, &executor); }, cancel);
 }
 
 std::string method_help(const std::string& name) {
@@ -272,7 +301,7 @@ PYBIND11_MODULE(_regbench, m) {
   m.def(
       "solve",
       [](bool sensors_is_path, const std::string& sensors, const std::string& sensors_name, bool plots_is_path,
-         const std::string& plots, const std::string& plots_name, const std::vector<std::string>& methods,
+         const std::string& plots, const std::string& plots_name, const std::optional<std::vector<std::string>>& methods,
          const std::string& options_json, long max_evaluations, std::uint64_t seed, long threads,
          std::optional<double> window, double overlap, double false_alarm, std::optional<std::string> window_shard,
          const std::vector<std::string>& window_parts) {
@@ -285,4 +314,6 @@ PYBIND11_MODULE(_regbench, m) {
   m.def("run", &run);
   m.def("track", &track);
   m.def("preset_names", &preset_names);
+  // run.json through the CLI's one check (a damaged field named, as by merge and compare).
+  m.def("read_run_json", [](const std::string& path) { return read_run_json(path).dump(); });
 }

@@ -63,6 +63,26 @@ def test_run_refuses_an_empty_method_list():
     assert e.value.field == "methods"
 
 
+def test_solve_refuses_an_empty_method_list():
+    # None is the default method (paper-ga); an empty list names none, as for run and `--methods ''`.
+    sensors, plots, _ = regbench.simulate("crossing")
+    with pytest.raises(regbench.InputError) as e:
+        regbench.solve(sensors, plots, methods=[])
+    assert e.value.field == "methods"
+
+
+def test_load_checks_run_json_as_merge_does(tmp_path):
+    regbench.run("crossing", trials=1, methods=["ls-linear"], out=tmp_path / "run")
+    import json
+    path = tmp_path / "run" / "run.json"
+    run = json.loads(path.read_text())
+    del run["parameters"]
+    path.write_text(json.dumps(run))
+    with pytest.raises(regbench.InputError) as e:
+        regbench.load(tmp_path / "run")
+    assert e.value.field == "parameters" and e.value.file.endswith("run.json")
+
+
 @pytest.mark.parametrize("trials", [0, 2**32 + 1, 2**40])
 def test_run_refuses_a_trial_count_out_of_range(trials):
     with pytest.raises(regbench.InputError) as e:
@@ -70,9 +90,11 @@ def test_run_refuses_a_trial_count_out_of_range(trials):
     assert e.value.field == "trials"
 
 
-def test_ctrl_c_interrupts_a_long_run():
-    """SIGINT during a run of many trials: KeyboardInterrupt once the trials running finish,
-    not at the end of the run."""
+@pytest.mark.parametrize("call", ['regbench.run("crossing", trials=20000, threads=1, methods=["gls"])',
+                                  'regbench.track("gain-clock", window=500, trials=20000, methods=["gls"])'])
+def test_ctrl_c_interrupts_a_long_run(call):
+    """SIGINT during a run (or a tracking run) of many trials: KeyboardInterrupt once the trials
+    running finish, not at the end of the run."""
     import os
     import signal
     import subprocess
@@ -82,12 +104,12 @@ def test_ctrl_c_interrupts_a_long_run():
         import sys, regbench
         print("started", flush=True)
         try:
-            regbench.run("crossing", trials=20000, threads=1, methods=["gls"])
+            CALL
         except KeyboardInterrupt:
             print("interrupted", flush=True)
             sys.exit(0)
         print("finished", flush=True)
-    """)
+    """).replace("CALL", call)
     p = subprocess.Popen([sys.executable, "-c", child], stdout=subprocess.PIPE, text=True,
                          env=dict(os.environ))
     assert p.stdout.readline().strip() == "started"
@@ -97,7 +119,8 @@ def test_ctrl_c_interrupts_a_long_run():
     out, _ = p.communicate(timeout=60)
     assert out.strip() == "interrupted"
     assert p.returncode == 0
-    # One gls trial of crossing takes well under a second; the whole run would take minutes.
+    # One gls trial of crossing (or tracked on gain-clock) takes well under a second; the whole
+    # run would take minutes (hours).
     assert time.monotonic() - start < 30
 
 
