@@ -18,8 +18,9 @@ out=${2:?usage: array.sbatch SCENARIO OUT_DIR [options]}
 shift 2
 k=${SLURM_ARRAY_TASK_ID:?not inside a Slurm job array}
 n=${SLURM_ARRAY_TASK_COUNT:?not inside a Slurm job array}
-# Array indices may start anywhere (--array=0-7 or 1-8): shard = position in the array, 1-based.
-k=$((k - ${SLURM_ARRAY_TASK_MIN:-1} + 1))
+# Array indices may start anywhere and step (0-7 or 1-8, or 1-16:2): shard = position in the array,
+# 1-based.
+k=$(((k - ${SLURM_ARRAY_TASK_MIN:-1}) / ${SLURM_ARRAY_TASK_STEP:-1} + 1))
 threads=${SLURM_CPUS_PER_TASK:-1}
 # --resume makes a requeued task continue from its journal instead of starting over.
 exec "$regbench" run "$scenario" --shard "$k/$n" --threads "$threads" --out "$out/shard-$k-of-$n" \

@@ -24,8 +24,9 @@ out=${3:?$usage}
 shift 3
 k=${SLURM_ARRAY_TASK_ID:?not inside a Slurm job array}
 n=${SLURM_ARRAY_TASK_COUNT:?not inside a Slurm job array}
-# Array indices may start anywhere (--array=0-23 or 1-24): block = position in the array, 1-based.
-k=$((k - ${SLURM_ARRAY_TASK_MIN:-1} + 1))
+# Array indices may start anywhere and step (0-23 or 1-24, or 1-16:2): block = position in the array,
+# 1-based.
+k=$(((k - ${SLURM_ARRAY_TASK_MIN:-1}) / ${SLURM_ARRAY_TASK_STEP:-1} + 1))
 threads=${SLURM_CPUS_PER_TASK:-1}
 mkdir -p "$out"
 # A requeued task solves its block again and replaces its part (written atomically).

@@ -29,9 +29,11 @@ same() {
   cmp -s <(untimed "$work/local.json") <(untimed "$1") ||
     { echo "$2 differs from the one-process windowed solve:" >&2; diff <(untimed "$work/local.json") <(untimed "$1") | head -20 >&2; exit 1; }
 }
-# The job array of four tasks (more blocks than some windows: 11 windows in 4 blocks), then the merge.
-for k in 3 4 5 6; do
-  SLURM_ARRAY_TASK_ID=$k SLURM_ARRAY_TASK_COUNT=4 SLURM_ARRAY_TASK_MIN=3 SLURM_CPUS_PER_TASK=1 REGBENCH=$bin/regbench \
+# The job array of four tasks (more blocks than some windows: 11 windows in 4 blocks), then the merge;
+# its indices start at 3 and step by 2 (--array=3-9:2), so a task's block is its position.
+for k in 3 5 7 9; do
+  SLURM_ARRAY_TASK_ID=$k SLURM_ARRAY_TASK_COUNT=4 SLURM_ARRAY_TASK_MIN=3 SLURM_ARRAY_TASK_STEP=2 SLURM_CPUS_PER_TASK=1 \
+    REGBENCH=$bin/regbench \
     bash "$src/scripts/slurm/windows.sbatch" "$work/data/SENSORS.json" "$work/data/PLOTS.csv" "$work/array" \
     "${solve[@]}" 2>/dev/null
 done
