@@ -288,7 +288,13 @@ TEST(HostileInterfaces, RunRefusesAnOptionItsTrialsCannotHonourBeforeWriting) {
   c.out_dir = scratch("run-options").string();
   EXPECT_EQ(input_error_field([&] { run_monte_carlo(c); }), "median.window");
   EXPECT_FALSE(fs::exists(c.out_dir));
+  // A window shorter than two revisits (crossing scans every 10 s), as solve --window refuses it:
+  // every trial's window tests had been NaN with a note.
   c.methods[1].options = {{"window", 2}};
+  c.window = WindowOptions{5.0, 0.0, 0.05};
+  EXPECT_EQ(input_error_field([&] { run_monte_carlo(c); }), "window");
+  EXPECT_FALSE(fs::exists(c.out_dir));
+  c.window.reset();
   EXPECT_EQ(run_monte_carlo(c).failures, 0);
 }
 
@@ -308,6 +314,8 @@ TEST(HostileInterfaces, TrackRefusesAnOptionItsTrialsCannotHonour) {
   }
   run.methods = {{"gls", {}, ""}, {"median", {}, ""}};
   EXPECT_EQ(TrackingJobs(run).count(), 1);
+  run.options.window_s = 1.0;  // shorter than two revisits of every radar
+  EXPECT_EQ(input_error_field([&] { TrackingJobs jobs(run); }), "window");
 }
 
 // ---- file safety ---------------------------------------------------------------------------------

@@ -764,8 +764,9 @@ JobRows JobRunner::operator()(long job) const {
                  config_, layout_, bias_varies_);
 }
 
-void check_methods_on_first_trial(const GridPoint& point, const std::vector<MethodSpec>& methods,
-                                  std::uint64_t seed, long max_evaluations, double max_plots) {
+void check_first_trial(const GridPoint& point, const std::vector<MethodSpec>& methods,
+                       const std::optional<WindowOptions>& window, std::uint64_t seed, long max_evaluations,
+                       double max_plots) {
   std::optional<Problem> problem;
   try {
     Simulation sim = simulate(point.spec, derive_seed(seed, static_cast<std::uint64_t>(point.index), 0), max_plots);
@@ -773,13 +774,19 @@ void check_methods_on_first_trial(const GridPoint& point, const std::vector<Meth
   } catch (const std::exception&) {
     return;
   }
+  const std::string trial = "trial 0" + (point.label.empty() ? "" : " of " + excerpt(point.label));
+  if (window) try {
+      check_window_length(problem->dataset(), *window);
+    } catch (const InputError& e) {
+      throw e.context(trial);
+    }
   Budget budget;
   budget.max_evaluations = max_evaluations;
   for (const MethodSpec& m : methods) {
     try {
       MethodRegistry::instance().create(m.name, m.options)->check(*problem, budget);
     } catch (const InputError& e) {
-      throw e.context("method '" + m.id() + "' on trial 0" + (point.label.empty() ? "" : " of " + excerpt(point.label)));
+      throw e.context("method '" + m.id() + "' on " + trial);
     }
   }
 }
@@ -947,7 +954,7 @@ RunStats run_monte_carlo(const RunConfig& config) {
   const std::vector<GridPoint> grid = expand_sweep(config.spec);
   check_grid_sizes(grid, config);
   const BiasLayout layout = common_layout(grid, config.spec.file);
-  check_methods_on_first_trial(grid.front(), config.methods, config.seed, config.max_evaluations, config.max_plots);
+  check_first_trial(grid.front(), config.methods, config.window, config.seed, config.max_evaluations, config.max_plots);
   const nlohmann::json run = run_json_of(config, grid, layout);
   const std::vector<std::string> labels = labels_of(run);
   const bool varies = bias_varies(grid);

@@ -68,8 +68,8 @@ void check_tracking_run(const TrackingRun& run) {
   require_distinct_methods(run.methods, "methods");
   const std::vector<GridPoint> grid = expand_sweep(run.spec);
   for (const GridPoint& g : grid) check_size(g.spec, run.options.max_plots);
-  check_methods_on_first_trial(grid.front(), run.methods, run.seed, run.options.max_evaluations,
-                               run.options.max_plots);
+  check_first_trial(grid.front(), run.methods, WindowOptions{run.options.window_s, 0.0, 0.05}, run.seed,
+                    run.options.max_evaluations, run.options.max_plots);
 }
 
 TrackingJobs::TrackingJobs(TrackingRun run) : run_(std::move(run)) {

@@ -70,16 +70,6 @@ std::vector<double> revisit_times(const Dataset& d) {
   return out;
 }
 
-// A window shorter than two revisits of a sensor holds no track with two of its plots.
-void check_window_length(const Dataset& d, const WindowOptions& o) {
-  const std::vector<double> revisit = revisit_times(d);
-  for (std::size_t i = 0; i < revisit.size(); ++i)
-    if (std::isfinite(revisit[i]) && o.window_s < 2.0 * revisit[i])
-      throw InputError("", 0, "window",
-                       format_number(o.window_s) + " s is shorter than two revisits of sensor '" +
-                           excerpt(d.sensors[i].id) + "' (its median time between plots of one target: " +
-                           format_number(revisit[i]) + " s): no target could have two of its plots in a window");
-}
 
 // The windows of windowed.hpp over the plots' times.
 std::vector<Window> split(const Dataset& d, const WindowOptions& o) {
@@ -358,6 +348,16 @@ nlohmann::json method_record(const Problem& problem, const MethodSpec& spec, con
 }
 
 }  // namespace
+
+void check_window_length(const Dataset& d, const WindowOptions& o) {
+  const std::vector<double> revisit = revisit_times(d);
+  for (std::size_t i = 0; i < revisit.size(); ++i)
+    if (std::isfinite(revisit[i]) && o.window_s < 2.0 * revisit[i])
+      throw InputError("", 0, "window",
+                       format_number(o.window_s) + " s is shorter than two revisits of sensor '" +
+                           excerpt(d.sensors[i].id) + "' (its median time between plots of one target: " +
+                           format_number(revisit[i]) + " s): no target could have two of its plots in a window");
+}
 
 WindowShard parse_window_shard(const std::string& text, const std::string& field) {
   WindowShard s;

@@ -112,13 +112,15 @@ void require_trial_count(long trials, const std::string& field);
 // InputError (field "--trials") unless grid_points × trials <= kMaxJobs.
 void require_job_count(long grid_points, long trials);
 
-// What a method cannot honour on an experiment's data is refused before anything is written: each
-// method's check (Method::check, its options against the problem and the budget) on trial 0 of
-// `point` (seed derive_seed(seed, point, 0)), an InputError naming the option. A trial that cannot
-// be set up is not refused here: its job reports that itself. `run` and `track` (CLI, Python, MPI)
-// call it, so an option is refused alike whichever runs it.
-void check_methods_on_first_trial(const GridPoint& point, const std::vector<MethodSpec>& methods,
-                                  std::uint64_t seed, long max_evaluations, double max_plots);
+// What an experiment's data cannot honour is refused before anything is written: on trial 0 of
+// `point` (seed derive_seed(seed, point, 0)) the window's length (check_window_length, windowed.hpp:
+// as `solve --window` on recorded data) and each method's check (Method::check, its options
+// against the problem and the budget), an InputError naming the option. A trial that cannot be set
+// up is not refused here: its job reports that itself. `run` and `track` (CLI, Python, MPI) call it,
+// so an option is refused alike whichever runs it.
+void check_first_trial(const GridPoint& point, const std::vector<MethodSpec>& methods,
+                       const std::optional<WindowOptions>& window, std::uint64_t seed, long max_evaluations,
+                       double max_plots);
 
 // Reads a run directory's run.json and checks every field the driver, merge, reports and the IOH
 // export read (scenario parsed as a spec, methods, trials, seed, budget, parameters, grid points):

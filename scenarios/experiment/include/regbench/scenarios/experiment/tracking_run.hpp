@@ -36,8 +36,9 @@ TrackingRun tracking_run_of(const RunConfig& config, double window_s);
 
 // The one check of a tracking run, for every interface, before anything is written:
 // InputError naming "window", "trials", "max_evaluations", "max_plots" or "methods" (no method,
-// two with one id), the scenario's size against max_plots (check_size), then, as `run` does, an
-// option a method cannot honour on the first trial (check_methods_on_first_trial, montecarlo.hpp).
+// two with one id), the scenario's size against max_plots (check_size), then, as `run` does, a
+// window shorter than two revisits or an option a method cannot honour on the first trial
+// (check_first_trial, montecarlo.hpp).
 void check_tracking_run(const TrackingRun& run);
 
 // The jobs of a run (checked at construction). A job's result is text: its number, the trial's

@@ -63,6 +63,11 @@ struct WindowOptions {
 // The one check of the options, for every interface: InputError naming "window", "overlap" or
 // "false_alarm".
 void check_window_options(const WindowOptions& options);
+// The window against the data: InputError naming "window" when it is shorter than two revisits of
+// some sensor (its median time between plots of one target), so that no track in a window could
+// have two of its plots. A windowed solve checks it on its data, `run --window` and `track` on
+// their first trial (check_first_trial, montecarlo.hpp).
+void check_window_length(const Dataset& dataset, const WindowOptions& options);
 
 // Block K of N of the windows (1 ≤ K ≤ N): windows [⌊n (K−1)/N⌋, ⌊n K/N⌋) of n, contiguous, so that
 // the N blocks hold every window once whatever n is (a block may be empty when N > n).
