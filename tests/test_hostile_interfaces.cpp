@@ -341,6 +341,26 @@ fs::path recording(const std::string& name) {
 
 }  // namespace
 
+// A run's files in its directory are never its scenario file, even with --force (CLI, Python, MPI:
+// run_monte_carlo): `run DIR/run.json --out DIR --force` had written run.json over the scenario.
+TEST(HostileFiles, ARunDoesNotWriteOverItsScenarioFile) {
+  const fs::path dir = scratch("run-over-spec");
+  fs::create_directories(dir);
+  const std::string spec = (dir / "run.json").string();
+  std::ofstream(spec) << to_json(resolve_scenario("crossing")).dump();
+  const std::string kept = slurp(spec);
+  RunConfig c;
+  c.spec = resolve_scenario(spec);
+  c.scenario_source = spec;
+  c.methods = {{"gls", {}, ""}};
+  c.trials = 1;
+  c.progress = 0;
+  c.overwrite = true;
+  c.out_dir = dir.string();
+  EXPECT_EQ(input_error_field([&] { run_monte_carlo(c); }), "--out");
+  EXPECT_EQ(slurp(spec), kept);
+}
+
 // The rules of output_paths.hpp, on the library call every command makes.
 TEST(HostileFiles, OutputRulesCompareFilesByIdentity) {
   const fs::path dir = recording("identity");

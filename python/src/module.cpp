@@ -228,9 +228,7 @@ void run(bool is_json, const std::string& value, std::optional<long> trials, std
          std::optional<std::vector<std::string>> methods, std::optional<std::uint64_t> seed,
          std::optional<long> max_evaluations, const std::string& options_json, const std::string& out_dir,
          bool force, std::optional<double> window, double overlap, double false_alarm) {
-  check_out_directory(is_json, value, out_dir, force,
-                      {"run.json", "trials.csv", "trace.csv", "trials.partial.csv", "trace.partial.csv", "summary.json",
-                       "summary.md"});
+  check_out_directory(is_json, value, out_dir, force, {});  // run_monte_carlo checks its files itself
   RunConfig c = experiment_config(is_json, value, trials, methods, seed, max_evaluations, options_json);
   if (window) {
     c.window = WindowOptions{*window, overlap, false_alarm};

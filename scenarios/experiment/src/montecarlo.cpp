@@ -810,6 +810,12 @@ void check_run_config(const RunConfig& config) {
     require_path_component(m.id(), "", "--methods");         // a label names IOH folders
   }
   require_distinct_methods(config.methods, "--methods");
+  // None of the run's files in DIR is its scenario file, --force or not (whether DIR may be written
+  // at all is the journal's rule: open_journal).
+  std::error_code ec;
+  if (fs::is_directory(dir, ec))
+    check_output({dir, "--out", OutputTarget::Kind::kDirectory, true, {config.scenario_source},
+                  {kRunJson, kTrialsCsv, kTraceCsv, kTrialsJournal, kTraceJournal, kSummaryJson, kSummaryMd}});
 }
 
 // Every grid point's trial size against --max-plots, naming the sweep point that is too large.
