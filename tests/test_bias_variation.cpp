@@ -67,6 +67,11 @@ TEST(BiasVariation, ImpossibleVariationsAreRefusedNamingTheField) {
             "sensors[1].bias_variation.azimuth_deg.step.time_s");
   EXPECT_EQ(error_field(spec_with({{"daily", {{"amplitude", 0.1}, {"period_s", 0}}}})),
             "sensors[1].bias_variation.azimuth_deg.daily.period_s");
+  // A period of 1e-300 s: t / period overflows over a long scenario (sin(inf) is NaN).
+  EXPECT_EQ(error_field(spec_with({{"daily", {{"amplitude", 0.1}, {"period_s", 1e-300}}}})),
+            "sensors[1].bias_variation.azimuth_deg.daily.period_s");
+  EXPECT_EQ(error_field(spec_with({{"daily", {{"amplitude", 0.1}, {"phase_deg", 1e300}}}})),
+            "sensors[1].bias_variation.azimuth_deg.daily.phase_deg");
   EXPECT_EQ(error_field(spec_with({{"step", {{"size", 0.1}}}})), "sensors[1].bias_variation.azimuth_deg.step.time_s");
   EXPECT_EQ(error_field(spec_with({{"drift", 1}})), "sensors[1].bias_variation.azimuth_deg.drift");
   // The step takes the bias outside its search bounds (the default ±2°: 0.4 + 2).

@@ -444,7 +444,8 @@ void validate_flight(const Checker& ck, const TargetGroupSpec& g, const std::str
   drawn_positive(ck, f.turn_deg, plausible::kHeading, at + ".flight.turn_deg", true);
 }
 
-// One component's variation: finite, a rate >= 0, a step within the scenario, a period > 0; none
+// One component's variation: finite, a rate >= 0, a step within the scenario, a period > 0 and
+// plausible (kDuration), a phase within kHeading; none
 // where the component has no bias (reference sensor, elevation in 2-D or of a height sensor); and
 // the constant bias with the step and the sinusoid at their largest inside the search bounds (the
 // walk is unbounded: a long drift can leave them, which the estimate's bounds then show).
@@ -467,6 +468,10 @@ void validate_variation(const Checker& ck, const SensorSpec& ss, BiasComponent c
   if (!v.step_size.is_zero() && (v.step_time_s.min_value() < 0.0 || v.step_time_s.max_value() > s.duration_s))
     ck.fail(field + ".step.time_s", "must be within [0, duration_s = " + fmt(s.duration_s) + "]");
   if (!(std::isfinite(v.daily_period_s) && v.daily_period_s > 0.0)) ck.fail(field + ".daily.period_s", "must be > 0");
+  // t / period of 1e-300 s overflows to inf over a long scenario, and sin(inf) is NaN; a phase is an
+  // angle of at most ten turns, as a heading.
+  ck.plausible(v.daily_period_s, plausible::kDuration, field + ".daily.period_s");
+  ck.drawn_plausible(v.daily_phase_deg, plausible::kHeading, field + ".daily.phase_deg");
   const Drawn& b = ss.bias_of(c);
   const double reach = v.step_size.max_abs() + v.daily_amplitude.max_abs();
   const Bounds& bounds = ss.sensor.bound(c);
