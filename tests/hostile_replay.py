@@ -196,7 +196,7 @@ def _():
 def _():
     rec, sites = recording()
     os.makedirs(path("out", "PLOTS.csv"))  # PLOTS.csv cannot be written
-    return refused(*cli("import", "asterix", rec, "--sites", sites, "--out", path("out")), "PLOTS.csv",
+    return refused(*cli("import", "asterix", rec, "--sites", sites, "--out", path("out"), "--force"), "PLOTS.csv",
                    absent=[path("out", "SENSORS.json"), path("out", "IMPORT.json")])
 
 

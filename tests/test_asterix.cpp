@@ -805,12 +805,22 @@ TEST(AsterixCli, ImportRefusesWhatItsReaderWouldRefuse) {
     EXPECT_NE(err().find(field), std::string::npos) << err();
     EXPECT_FALSE(fs::exists(dir / "bad")) << field;
   }
-  // PLOTS.csv cannot be written (a directory of that name): no SENSORS.json nor IMPORT.json either.
+  // PLOTS.csv cannot be written (a directory of that name): no SENSORS.json nor IMPORT.json either;
+  // without --force the directory, not empty, is refused first.
   fs::create_directories(dir / "out" / "PLOTS.csv");
   EXPECT_EQ(run(in + " --out " + d + "/out"), 2);
+  EXPECT_NE(err().find("--force"), std::string::npos) << err();
+  EXPECT_EQ(run(in + " --out " + d + "/out --force"), 2);
   EXPECT_NE(err().find("PLOTS.csv"), std::string::npos) << err();
   EXPECT_FALSE(fs::exists(dir / "out" / "SENSORS.json"));
   EXPECT_FALSE(fs::exists(dir / "out" / "IMPORT.json"));
+  // An earlier import is not replaced without --force.
+  ASSERT_EQ(run(in + " --out " + d + "/again"), 0) << err();
+  const std::string first = read_json_file(d + "/again/IMPORT.json").dump();
+  EXPECT_EQ(run(in + " --sigma-range-m 70 --out " + d + "/again"), 2);
+  EXPECT_NE(err().find("--force"), std::string::npos) << err();
+  EXPECT_EQ(read_json_file(d + "/again/IMPORT.json").dump(), first);
+  EXPECT_EQ(run(in + " --sigma-range-m 70 --out " + d + "/again --force"), 0) << err();
 }
 
 // simulate --asterix writes ESTIMATE.json; the import given it (or the same lists by --estimate)

@@ -34,7 +34,7 @@ double number_option_in(const Args& a, const std::string& name, double fallback,
 
 void print_help() {
   std::cout <<
-      "usage: regbench import asterix FILE... --sites SITES.json --out DIR\n"
+      "usage: regbench import asterix FILE... --sites SITES.json --out DIR [--force]\n"
       "         [--container auto|raw|pcap|gps] [--skip-bad-blocks] [--progress]\n"
       "         [--sigma-range-m 50] [--sigma-azimuth-deg 0.05] [--sigma-elevation-deg 0.1]\n"
       "         [--gate-speed-mps 400] [--gate-distance-m 3000] [--gate-window-s 60]\n"
@@ -43,7 +43,8 @@ void print_help() {
       "         [--estimate-file ESTIMATE.json] [--estimate SENSOR=COMPONENT,...]...\n\n"
       "Decodes ASTERIX CAT048 (+ CAT034 north markers, CAT021 ADS-B; CAT001/002 are decoded and\n"
       "counted) and writes DIR/SENSORS.json and DIR/PLOTS.csv in the formats `regbench solve`\n"
-      "reads (WGS-84, 3-D), and DIR/IMPORT.json: what was read, kept and why not.\n"
+      "reads (WGS-84, 3-D), and DIR/IMPORT.json: what was read, kept and why not. DIR must be new\n"
+      "or empty unless --force (which replaces those three files).\n"
       "Sensor id = the site's id (SAC/SIC looked up in SITES.json); radars without a site are left\n"
       "out with a warning. Target = Mode S address (6 hex digits), else A<Mode 3/A>/T<track>@<site>.\n"
       "Radars measure range, azimuth and height (range_azimuth_height): the height is the flight\n"
@@ -170,6 +171,7 @@ ImportResult import_asterix(const Args& a, const std::vector<std::string>& files
 int cmd_import(int argc, char** argv) {
   std::vector<OptionDef> defs = asterix_import_options();
   defs.push_back({"--out", true});
+  defs.push_back({"--force", false});
   defs.push_back({"--threads", true});
   const Args a = parse_args(argc, argv, 2, defs);
   if (a.help) {
@@ -186,7 +188,10 @@ int cmd_import(int argc, char** argv) {
   std::vector<std::string> inputs = files;
   inputs.push_back(a.get("--sites"));
   if (a.has("--estimate-file")) inputs.push_back(a.get("--estimate-file"));
-  for (const char* name : {"SENSORS.json", "PLOTS.csv", "IMPORT.json"})
+  // DIR new or empty unless --force, and none of its three files an input or a directory.
+  const std::vector<std::string> written = {"SENSORS.json", "PLOTS.csv", "IMPORT.json"};
+  scenarios::check_output({dir, "--out", scenarios::OutputTarget::Kind::kDirectory, a.has("--force"), inputs, written});
+  for (const std::string& name : written)
     scenarios::check_output({dir + "/" + name, "--out", scenarios::OutputTarget::Kind::kFile, false, inputs, {}});
   const ImportResult r = import_asterix(a, files);
   write_import(r, dir, import_options(a).threads);
