@@ -223,6 +223,15 @@ class InOrderUntilCancelled : public WindowExecutor {
   const std::atomic<bool>& cancel_;
 };
 
+// overlap and false_alarm are window options: given without a window they would be ignored, so
+// they are refused, as the CLI refuses --overlap and --false-alarm without --window.
+std::optional<WindowOptions> window_options(std::optional<double> window, double overlap, double false_alarm) {
+  if (window) return WindowOptions{*window, overlap, false_alarm};
+  if (overlap != 0.0) throw InputError("", 0, "overlap", "only with a window");
+  if (false_alarm != 0.05) throw InputError("", 0, "false_alarm", "only with a window");
+  return std::nullopt;
+}
+
 // `regbench run` into out_dir (the Python side reads trials.csv and summary.json back).
 void run(bool is_json, const std::string& value, std::optional<long> trials, std::optional<long> threads,
          std::optional<std::vector<std::string>> methods, std::optional<std::uint64_t> seed,
@@ -230,10 +239,8 @@ void run(bool is_json, const std::string& value, std::optional<long> trials, std
          bool force, std::optional<double> window, double overlap, double false_alarm) {
   check_out_directory(is_json, value, out_dir, force, {});  // run_monte_carlo checks its files itself
   RunConfig c = experiment_config(is_json, value, trials, methods, seed, max_evaluations, options_json);
-  if (window) {
-    c.window = WindowOptions{*window, overlap, false_alarm};
-    check_window_options(*c.window);
-  }
+  c.window = window_options(window, overlap, false_alarm);
+  if (c.window) check_window_options(*c.window);
   const unsigned hw = std::thread::hardware_concurrency();
   const long t = threads ? *threads : std::clamp<long>(hw, 1, kMaxThreads);
   require_thread_count(t, "threads");
@@ -303,8 +310,7 @@ PYBIND11_MODULE(_regbench, m) {
          const std::string& options_json, long max_evaluations, std::uint64_t seed, long threads,
          std::optional<double> window, double overlap, double false_alarm, std::optional<std::string> window_shard,
          const std::vector<std::string>& window_parts) {
-        std::optional<WindowOptions> windows;
-        if (window) windows = WindowOptions{*window, overlap, false_alarm};
+        const std::optional<WindowOptions> windows = window_options(window, overlap, false_alarm);
         return solve({sensors_is_path, sensors, sensors_name}, {plots_is_path, plots, plots_name}, methods,
                      options_json, max_evaluations, seed, threads, windows, window_shard, window_parts);
       });

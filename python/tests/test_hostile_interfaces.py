@@ -158,3 +158,15 @@ def test_sensors_without_plots_are_limited_as_on_the_cli():
                  [dict(template, id=f"empty{i}", estimate=[]) for i in range(20)])
     result = regbench.solve(fixed, plots, methods=["gls"])
     assert result["methods"][0]["ok"]
+
+
+@pytest.mark.parametrize("option", [{"overlap": 5.0}, {"false_alarm": 0.01}])
+def test_window_options_without_a_window_are_refused(option):
+    # As the CLI's --overlap / --false-alarm without --window: not silently ignored.
+    sensors, plots, _ = regbench.simulate("crossing")
+    with pytest.raises(regbench.InputError) as e:
+        regbench.solve(sensors, plots, methods=["gls"], **option)
+    assert e.value.field == next(iter(option))
+    with pytest.raises(regbench.InputError) as e:
+        regbench.run("crossing", trials=1, methods=["gls"], **option)
+    assert e.value.field == next(iter(option))
