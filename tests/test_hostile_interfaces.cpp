@@ -12,6 +12,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "regbench/core/error.hpp"
@@ -21,6 +22,7 @@
 #include "regbench/scenarios/io/csv_table.hpp"
 #include "regbench/scenarios/io/input_files.hpp"
 #include "regbench/scenarios/experiment/montecarlo.hpp"
+#include "regbench/scenarios/experiment/tracking_run.hpp"
 #include "regbench/scenarios/io/output_paths.hpp"
 #include "regbench/scenarios/io/recorded.hpp"
 #include "regbench/scenarios/experiment/scenario.hpp"
@@ -286,8 +288,34 @@ TEST(HostileInterfaces, RunRefusesAnOptionItsTrialsCannotHonourBeforeWriting) {
   c.out_dir = scratch("run-options").string();
   EXPECT_EQ(input_error_field([&] { run_monte_carlo(c); }), "median.window");
   EXPECT_FALSE(fs::exists(c.out_dir));
+  // A window shorter than two revisits (crossing scans every 10 s), as solve --window refuses it:
+  // every trial's window tests had been NaN with a note.
   c.methods[1].options = {{"window", 2}};
+  c.window = WindowOptions{5.0, 0.0, 0.05};
+  EXPECT_EQ(input_error_field([&] { run_monte_carlo(c); }), "window");
+  EXPECT_FALSE(fs::exists(c.out_dir));
+  c.window.reset();
   EXPECT_EQ(run_monte_carlo(c).failures, 0);
+}
+
+// A tracking run (`track`, Python's track(), regbench-mpi track: one TrackingJobs) refuses the same
+// options before a trial is tracked: each had been run window by window and written as rows.
+TEST(HostileInterfaces, TrackRefusesAnOptionItsTrialsCannotHonour) {
+  TrackingRun run;
+  run.spec = resolve_scenario("gain-clock");
+  run.trials = 1;
+  run.options.window_s = 500.0;
+  for (const auto& [name, options, field] :
+       {std::tuple<std::string, nlohmann::json, std::string>{"median", {{"window", 1}}, "median.window"},
+        {"nlopt-crs2-lm", {{"population", 1}}, "nlopt-crs2-lm.population"},
+        {"ml-track", {{"knot_spacing_s", 1e-4}}, "ml-track.knot_spacing_s"}}) {
+    run.methods = {{"gls", {}, ""}, {name, options, ""}};
+    EXPECT_EQ(input_error_field([&] { TrackingJobs jobs(run); }), field) << name;
+  }
+  run.methods = {{"gls", {}, ""}, {"median", {}, ""}};
+  EXPECT_EQ(TrackingJobs(run).count(), 1);
+  run.options.window_s = 1.0;  // shorter than two revisits of every radar
+  EXPECT_EQ(input_error_field([&] { TrackingJobs jobs(run); }), "window");
 }
 
 // ---- file safety ---------------------------------------------------------------------------------
@@ -313,6 +341,26 @@ fs::path recording(const std::string& name) {
 
 }  // namespace
 
+// A run's files in its directory are never its scenario file, even with --force (CLI, Python, MPI:
+// run_monte_carlo): `run DIR/run.json --out DIR --force` had written run.json over the scenario.
+TEST(HostileFiles, ARunDoesNotWriteOverItsScenarioFile) {
+  const fs::path dir = scratch("run-over-spec");
+  fs::create_directories(dir);
+  const std::string spec = (dir / "run.json").string();
+  std::ofstream(spec) << to_json(resolve_scenario("crossing")).dump();
+  const std::string kept = slurp(spec);
+  RunConfig c;
+  c.spec = resolve_scenario(spec);
+  c.scenario_source = spec;
+  c.methods = {{"gls", {}, ""}};
+  c.trials = 1;
+  c.progress = 0;
+  c.overwrite = true;
+  c.out_dir = dir.string();
+  EXPECT_EQ(input_error_field([&] { run_monte_carlo(c); }), "--out");
+  EXPECT_EQ(slurp(spec), kept);
+}
+
 // The rules of output_paths.hpp, on the library call every command makes.
 TEST(HostileFiles, OutputRulesCompareFilesByIdentity) {
   const fs::path dir = recording("identity");
@@ -321,23 +369,29 @@ TEST(HostileFiles, OutputRulesCompareFilesByIdentity) {
   fs::create_hard_link(dir / "PLOTS.csv", dir / "hard.csv");
   for (const std::string& out : {plots, (dir / "." / "PLOTS.csv").string(), (dir / "link.csv").string(),
                                  (dir / "hard.csv").string()}) {
-    EXPECT_EQ(input_error_field([&] { check_output({out, "--out", OutputTarget::Kind::kFile, true, {plots}}); }),
+    EXPECT_EQ(input_error_field([&] { check_output({out, "--out", OutputTarget::Kind::kFile, true, {plots}, {}}); }),
               "--out")
         << out;
   }
-  EXPECT_NO_THROW(check_output({(dir / "RESULT.json").string(), "--out", OutputTarget::Kind::kFile, false, {plots}}));
-  EXPECT_NO_THROW(check_output({"-", "--out", OutputTarget::Kind::kFile, false, {plots}}));
+  EXPECT_NO_THROW(check_output({(dir / "RESULT.json").string(), "--out", OutputTarget::Kind::kFile, false, {plots}, {}}));
+  EXPECT_NO_THROW(check_output({"-", "--out", OutputTarget::Kind::kFile, false, {plots}, {}}));
   // A file that must be new; a directory that must be empty.
-  EXPECT_EQ(input_error_field([&] { check_output({plots, "--asterix", OutputTarget::Kind::kNewFile, false, {}}); }),
+  EXPECT_EQ(input_error_field([&] { check_output({plots, "--asterix", OutputTarget::Kind::kNewFile, false, {}, {}}); }),
             "--asterix");
-  EXPECT_NO_THROW(check_output({plots, "--asterix", OutputTarget::Kind::kNewFile, true, {}}));
-  EXPECT_EQ(input_error_field([&] { check_output({dir.string(), "--out", OutputTarget::Kind::kDirectory, false, {}}); }),
+  EXPECT_NO_THROW(check_output({plots, "--asterix", OutputTarget::Kind::kNewFile, true, {}, {}}));
+  EXPECT_EQ(input_error_field([&] { check_output({dir.string(), "--out", OutputTarget::Kind::kDirectory, false, {}, {}}); }),
             "--out");
-  EXPECT_NO_THROW(check_output({dir.string(), "--out", OutputTarget::Kind::kDirectory, true, {}}));
-  EXPECT_EQ(input_error_field([&] { check_output({plots, "--out", OutputTarget::Kind::kDirectory, true, {}}); }),
+  EXPECT_NO_THROW(check_output({dir.string(), "--out", OutputTarget::Kind::kDirectory, true, {}, {}}));
+  EXPECT_EQ(input_error_field([&] { check_output({plots, "--out", OutputTarget::Kind::kDirectory, true, {}, {}}); }),
             "--out");
-  EXPECT_EQ(input_error_field([&] { check_output({dir.string(), "--out", OutputTarget::Kind::kFile, true, {}}); }),
+  EXPECT_EQ(input_error_field([&] { check_output({dir.string(), "--out", OutputTarget::Kind::kFile, true, {}, {}}); }),
             "--out");
+  // A file written into a directory is no input either, --force or not.
+  EXPECT_EQ(input_error_field([&] {
+              check_output({dir.string(), "--out", OutputTarget::Kind::kDirectory, true, {plots}, {"PLOTS.csv"}});
+            }),
+            "--out");
+  EXPECT_NO_THROW(check_output({dir.string(), "--out", OutputTarget::Kind::kDirectory, true, {plots}, {"RESULT.json"}}));
 }
 
 TEST(HostileFiles, NamesThatBecomeFileNamesAreOnePathComponent) {
@@ -381,6 +435,14 @@ TEST(HostileFiles, PaperAndSimulateAsterixRefuseWithoutForce) {
   s = run_cli("simulate ssr-3d --out " + sim.string() + " --asterix " + file.string() + " --force");
   EXPECT_EQ(s.status, 0) << s.err;
   EXPECT_NE(slurp(file), "keep me");
+  // The scenario file where simulate --force would write its PLOTS.csv: refused, the file kept.
+  const fs::path spec = sim / "PLOTS.csv";
+  std::ofstream(spec) << to_json(resolve_scenario("crossing")).dump();
+  const std::string kept = slurp(spec);
+  s = run_cli("simulate " + spec.string() + " --out " + sim.string() + " --force");
+  EXPECT_EQ(s.status, 2) << s.err;
+  EXPECT_NE(s.err.find("the same file"), std::string::npos) << s.err;
+  EXPECT_EQ(slurp(spec), kept);
 }
 
 // A scenario's name and a method's label name files: "../../victim" and ".." are refused before
@@ -474,13 +536,20 @@ TEST(HostileLimits, DevicesAndDirectoriesAreNotInputFiles) {
       {"solve --sensors " + dir.string() + " --plots " + plots + out, dir.string() + ": is a directory"},
       {"solve --sensors " + sensors + " --plots " + dir.string() + out, dir.string() + ": is a directory"},
       {"import asterix /dev/zero --sites " + sensors + " --out " + (dir / "imp").string(), "/dev/zero: is a device"},
-      {"run /dev/zero --trials 1 --out " + (dir / "run").string(), "'/dev/zero'"}};
+      {"run /dev/zero --trials 1 --out " + (dir / "run").string(), "/dev/zero: is a device"},
+      {"track " + dir.string() + " --window 300 --out " + (dir / "track").string(), dir.string() + ": is a directory"}};
   for (const auto& [args, what] : cases) {
     const Outcome o = run_cli(args);
     EXPECT_EQ(o.status, 2) << args << ": " << o.err;
     EXPECT_NE(o.err.find(what), std::string::npos) << args << ": " << o.err;
   }
   EXPECT_FALSE(fs::exists(dir / "RESULT.json"));
+  // A directory named like a preset does not hide the preset.
+  const fs::path here = fs::current_path();
+  fs::create_directories(dir / "crossing");
+  fs::current_path(dir);
+  EXPECT_EQ(resolve_scenario("crossing").name, "crossing");
+  fs::current_path(here);
 }
 
 // A sweep's size is known from its axes: 1,000 x 1,000 grid points are refused when the scenario
@@ -516,6 +585,9 @@ TEST(HostileLimits, RunSectionCountsAreRangeChecked) {
   c.spec = resolve_scenario("crossing");
   c.spec.run = {{"max_evaluations", 0}};
   EXPECT_EQ(input_error_field([&] { apply_run_section(c); }), "run.max_evaluations");
+  // No method is not every method (as `--methods ''`).
+  c.spec.run = {{"methods", nlohmann::json::array()}};
+  EXPECT_EQ(input_error_field([&] { apply_run_section(c); }), "run.methods");
   c.spec.run = {{"trials", 7}};
   apply_run_section(c);
   EXPECT_EQ(c.trials, 7);
@@ -541,16 +613,22 @@ TEST(HostileErrors, ADamagedRunJsonNamesTheFileAndField) {
       {[](nlohmann::json& j) { j["methods"][0]["label"] = 7; }, "methods[0].label"},
       {[](nlohmann::json& j) { j["methods"][0]["label"] = ".."; }, "methods[0].label"},
       {[](nlohmann::json& j) { j["trials"] = "many"; }, "trials"},
-      {[](nlohmann::json& j) { j.erase("grid_points"); }, "grid_points"}};
+      {[](nlohmann::json& j) { j.erase("grid_points"); }, "grid_points"},
+      {[](nlohmann::json& j) { j["parameters"] = 5; }, "parameters"}};
   for (const auto& [edit, field] : damage) {
     nlohmann::json j = good;
     edit(j);
     std::ofstream(dir / "run.json") << j.dump(1);
     EXPECT_EQ(input_error_field([&] { read_run_json((dir / "run.json").string()); }), field) << j.dump();
-    const Outcome o = run_cli("merge " + scratch("merged").string() + " " + dir.string() + " --no-plots");
-    EXPECT_EQ(o.status, 2) << o.err;
-    EXPECT_NE(o.err.find("run.json"), std::string::npos) << o.err;
-    EXPECT_NE(o.err.find(field), std::string::npos) << o.err;
+    // merge reads it by this check, compare the two fields it reads (it had read them raw).
+    std::vector<std::string> commands = {"merge " + scratch("merged").string() + " " + dir.string() + " --no-plots"};
+    if (field == "grid_points" || field == "parameters") commands.push_back("compare " + dir.string());
+    for (const std::string& command : commands) {
+      const Outcome o = run_cli(command);
+      EXPECT_EQ(o.status, 2) << command << ": " << o.err;
+      EXPECT_NE(o.err.find("run.json"), std::string::npos) << o.err;
+      EXPECT_NE(o.err.find(field), std::string::npos) << o.err;
+    }
   }
 }
 
@@ -571,6 +649,20 @@ TEST(HostileErrors, ANulInASensorIdIsRefused) {
   s["sensors"][0]["id"] = std::string("A\0B", 3);
   std::ofstream(dir / "SENSORS.json") << s.dump(1);
   EXPECT_EQ(input_error_field([&] { read_sensors_json((dir / "SENSORS.json").string()); }), "sensors[0].id");
+}
+
+// An unknown method's name is echoed cut short, as every value (`--method yyy…`, a scenario's
+// run.methods, Python's methods=[…]: the registry's one message).
+TEST(HostileErrors, AnUnknownMethodNameIsEchoedCutShort) {
+  const std::string name(5000, 'y');
+  try {
+    MethodRegistry::instance().create(name);
+    ADD_FAILURE() << "an unknown method was created";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "method");
+    EXPECT_NE(e.message().find("(5000 bytes)"), std::string::npos) << e.message().substr(0, 200);
+    EXPECT_EQ(e.message().find(name), std::string::npos);
+  }
 }
 
 // Clock-offset bounds of ±499 s shrink every 1,000 s track to nothing: the error says that the

@@ -4,11 +4,13 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <optional>
 #include <set>
 
 #include "regbench/core/error.hpp"
 #include "regbench/core/locations.hpp"
 #include "regbench/core/plausible.hpp"
+#include "regbench/scenarios/io/input_files.hpp"
 #include "regbench/scenarios/io/json_fields.hpp"
 #include "regbench/scenarios/io/output_paths.hpp"
 #include "regbench/scenarios/io/recorded.hpp"
@@ -442,7 +444,8 @@ void validate_flight(const Checker& ck, const TargetGroupSpec& g, const std::str
   drawn_positive(ck, f.turn_deg, plausible::kHeading, at + ".flight.turn_deg", true);
 }
 
-// One component's variation: finite, a rate >= 0, a step within the scenario, a period > 0; none
+// One component's variation: finite, a rate >= 0, a step within the scenario, a period > 0 and
+// plausible (kDuration), a phase within kHeading; none
 // where the component has no bias (reference sensor, elevation in 2-D or of a height sensor); and
 // the constant bias with the step and the sinusoid at their largest inside the search bounds (the
 // walk is unbounded: a long drift can leave them, which the estimate's bounds then show).
@@ -465,6 +468,10 @@ void validate_variation(const Checker& ck, const SensorSpec& ss, BiasComponent c
   if (!v.step_size.is_zero() && (v.step_time_s.min_value() < 0.0 || v.step_time_s.max_value() > s.duration_s))
     ck.fail(field + ".step.time_s", "must be within [0, duration_s = " + fmt(s.duration_s) + "]");
   if (!(std::isfinite(v.daily_period_s) && v.daily_period_s > 0.0)) ck.fail(field + ".daily.period_s", "must be > 0");
+  // t / period of 1e-300 s overflows to inf over a long scenario, and sin(inf) is NaN; a phase is an
+  // angle of at most ten turns, as a heading.
+  ck.plausible(v.daily_period_s, plausible::kDuration, field + ".daily.period_s");
+  ck.drawn_plausible(v.daily_phase_deg, plausible::kHeading, field + ".daily.phase_deg");
   const Drawn& b = ss.bias_of(c);
   const double reach = v.step_size.max_abs() + v.daily_amplitude.max_abs();
   const Bounds& bounds = ss.sensor.bound(c);
@@ -773,22 +780,40 @@ std::vector<std::string> preset_names() {
   return out;
 }
 
-ScenarioSpec load_preset(std::string_view name) {
+namespace {
+
+// A preset is named with or without ".json"; its name without, when it is one.
+std::optional<std::string> preset_named(std::string_view name) {
   std::string n(name);
   if (n.size() > 5 && n.substr(n.size() - 5) == ".json") n.resize(n.size() - 5);
   const auto names = preset_names();
-  if (std::find(names.begin(), names.end(), n) == names.end()) {
+  if (std::find(names.begin(), names.end(), n) == names.end()) return std::nullopt;
+  return n;
+}
+
+}  // namespace
+
+ScenarioSpec load_preset(std::string_view name) {
+  const std::optional<std::string> n = preset_named(name);
+  if (!n) {
     std::string known;
-    for (const auto& k : names) known += (known.empty() ? "" : ", ") + k;
+    for (const auto& k : preset_names()) known += (known.empty() ? "" : ", ") + k;
     throw InputError("", 0, "", "no scenario file or preset named '" + std::string(name) +
                                     "' (presets: " + known + ")");
   }
-  return load_scenario((std::filesystem::path(preset_directory()) / (n + ".json")).string());
+  return load_scenario((std::filesystem::path(preset_directory()) / (*n + ".json")).string());
 }
 
 ScenarioSpec resolve_scenario(const std::string& name_or_path) {
   std::error_code ec;
   if (std::filesystem::is_regular_file(name_or_path, ec)) return load_scenario(name_or_path);
+  // A path that is no preset's name: a pipe (`<(zcat spec.json.gz)`) is read; a directory or a
+  // device is refused by name, not as "no scenario file". A preset's name wins over a directory of
+  // that name (`simulate crossing --out crossing`, then `run crossing`).
+  if (!preset_named(name_or_path) && std::filesystem::exists(name_or_path, ec)) {
+    require_input_file(name_or_path);
+    return load_scenario(name_or_path);
+  }
   return load_preset(name_or_path);
 }
 
