@@ -156,6 +156,11 @@ class MedianMethod : public Method {
   }
 
  private:
+  // The answer from the window estimates (the median of the full-rank ones, else of the deficient
+  // ones), with its covariance where it has one.
+  void answer_from(const observable::Subspace& subspace, const std::vector<double>& x0,
+                   const std::vector<std::vector<double>>& full_rank, const std::vector<std::vector<double>>& deficient,
+                   Result& result, std::ostringstream& msg) const;
   // Windows as lists of epochs: interleaved (window w of W takes epochs w, w + W, w + 2W, ...,
   // each window spread over the whole geometry), or consecutive.
   std::vector<std::vector<int>> windows_of(const Problem& problem) const {
@@ -307,19 +312,7 @@ Result MedianMethod::solve(const Problem& problem, const Budget& budget, Rng& /*
   // On a full-rank problem a median of deficient windows holds nothing but their start point.
   const bool no_answer = full_rank.empty() && subspace.full_rank();
   if (no_answer) msg << "; every window's normal equations are rank-deficient: no estimate (a larger window)";
-  const auto& pool = full_rank.empty() ? deficient : full_rank;
-  if (pool.empty()) {
-    result.params = x0;
-    msg << "; no window could be fitted, the start point is returned";
-  } else {
-    result.params = median_point(subspace, x0, pool);
-    if (full_rank.empty()) msg << "; every window is rank-deficient: median of minimum-norm window estimates";
-    if (o_.interleaved && subspace.full_rank() && !full_rank.empty()) {
-      result.covariance = median_covariance(full_rank, result.params);
-      msg << (result.covariance ? "; covariance: the median's asymptotic covariance from the window estimates' spread"
-                                : "; covariance: not available (too few window estimates, or one that does not vary)");
-    }
-  }
+  answer_from(subspace, x0, full_rank, deficient, result, msg);
   const observable::BoundsMove moved = observable::into_bounds(layout, subspace, result.params);
   result.termination = no_answer                                   ? Termination::kFailed
                        : full_rank.empty() || !subspace.full_rank() ? Termination::kRankDeficient
@@ -340,6 +333,25 @@ Result MedianMethod::solve(const Problem& problem, const Budget& budget, Rng& /*
   result.trace = trace.take();
   finalise_result(problem, result, start, clock.seconds());
   return result;
+}
+
+void MedianMethod::answer_from(const observable::Subspace& subspace, const std::vector<double>& x0,
+                               const std::vector<std::vector<double>>& full_rank,
+                               const std::vector<std::vector<double>>& deficient, Result& result,
+                               std::ostringstream& msg) const {
+  const auto& pool = full_rank.empty() ? deficient : full_rank;
+  if (pool.empty()) {
+    result.params = x0;
+    msg << "; no window could be fitted, the start point is returned";
+    return;
+  }
+  result.params = median_point(subspace, x0, pool);
+  if (full_rank.empty()) msg << "; every window is rank-deficient: median of minimum-norm window estimates";
+  if (o_.interleaved && subspace.full_rank() && !full_rank.empty()) {
+    result.covariance = median_covariance(full_rank, result.params);
+    msg << (result.covariance ? "; covariance: the median's asymptotic covariance from the window estimates' spread"
+                              : "; covariance: not available (too few window estimates, or one that does not vary)");
+  }
 }
 
 std::unique_ptr<Method> make(const nlohmann::json& json) {
