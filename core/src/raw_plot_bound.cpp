@@ -620,17 +620,18 @@ class ModelWalk {
   // c + 1 predicts for c + 1.
   bool clearly_rejected(std::size_t c, const GaussNewtonPass& at_embedding) const {
     const double least = at_embedding.chi2 - std::max(0.0, at_embedding.predicted_decrease);
-    return least > 2.0 * chi_square_quantile_wilson_hilferty(z_, at_embedding.rows - candidates_[c].num_parameters());
+    return least > 2.0 * threshold(c, at_embedding.rows);
   }
 
-  bool rejected(std::size_t c) const {
-    return chi2_[c] > chi_square_quantile_wilson_hilferty(z_, rows_[c] - candidates_[c].num_parameters());
+  bool rejected(std::size_t c) const { return chi2_[c] > threshold(c, rows_[c]); }
+  // Candidate c's χ² threshold on `rows` residual rows.
+  double threshold(std::size_t c, int rows) const {
+    return chi_square_quantile_wilson_hilferty(z_, rows - candidates_[c].num_parameters());
   }
   // The largest χ² threshold, the sparsest candidate's: every candidate has the same residual rows
   // (those of the target's plots), known once any candidate was fitted.
   double sparsest_threshold() const {
-    const int r = *std::max_element(rows_.begin(), rows_.end());
-    return chi_square_quantile_wilson_hilferty(z_, r - candidates_[0].num_parameters());
+    return threshold(0, *std::max_element(rows_.begin(), rows_.end()));
   }
   double lr_threshold(std::size_t c) const {
     return chi_square_quantile_wilson_hilferty(

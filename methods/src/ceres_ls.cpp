@@ -152,12 +152,7 @@ double auto_loss_scale(const Problem& problem, bool whiten) {
 // every pair of every epoch (the file's header).
 Eigen::MatrixXd pairwise_score_variance(const Problem& problem, const std::vector<double>& x) {
   const int P = problem.num_parameters();
-  Biases b(static_cast<std::size_t>(problem.num_sensors()));
-  const BiasLayout& layout = problem.layout();
-  for (int k = 0; k < P; ++k) {
-    const auto& par = layout.parameter(k);
-    b[static_cast<std::size_t>(par.sensor)].value[static_cast<std::size_t>(par.component)] = x[static_cast<std::size_t>(k)];
-  }
+  const Biases b = problem.layout().to_biases(x);
   Eigen::MatrixXd meat = Eigen::MatrixXd::Zero(P, P);
   for (int k = 0; k < problem.num_epochs(); ++k) {
     const linearised::EpochSystem sys =

@@ -49,6 +49,14 @@ LossValue loss_at(const Options& o, double s) {
 
 double damping_of(double diagonal) { return std::clamp(diagonal, kMinDiagonal, kMaxDiagonal); }
 
+// The factor of a + D/μ into m (`damping` = 1/μ, D = diag a clamped by damping_of); m's storage
+// is reused.
+void damped_factor(const BandedSpd& a, double damping, BandedSpd& m) {
+  m = a;
+  for (int i = 0; i < m.size(); ++i) m.lower(i, i) += damping_of(a.lower(i, i)) * damping;
+  m.factor();
+}
+
 // One target's damped factor and its eliminated blocks (Y = M⁻¹A_tb, z = M⁻¹g_t with
 // M = A_tt + D/μ), and its trajectory at the trial point.
 struct TargetSystem {
@@ -366,10 +374,9 @@ class Solver {
       gt = trial_.gt[t];
     }
     double damping = 1e-4;
+    BandedSpd m;
     while (passes < kRefitPasses) {
-      BandedSpd m = att;
-      for (int i = 0; i < m.size(); ++i) m.lower(i, i) += damping_of(att.lower(i, i)) * damping;
-      m.factor();
+      damped_factor(att, damping, m);
       Eigen::VectorXd step = gt;
       m.solve_in_place(step);
       std::vector<double> next = best;
@@ -519,9 +526,7 @@ class Solver {
     const Eigen::MatrixXd& atb = point_.atb[t];
     const int p = att.size();
     if (p == 0) return;
-    sys.factor = att;
-    for (int i = 0; i < p; ++i) sys.factor.lower(i, i) += damping_of(att.lower(i, i)) * damping;
-    sys.factor.factor();
+    damped_factor(att, damping, sys.factor);
     sys.y = atb;
     sys.factor.solve_columns_in_place(sys.y);
     sys.z = point_.gt[t];
