@@ -1,6 +1,7 @@
 #include "regbench/core/observability.hpp"
 
 #include <Eigen/Dense>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -127,7 +128,63 @@ Observability analyse_observability(const Problem& problem, const Biases& at,
     obs.fisher += a.info_weight[k] *
                   (E.transpose() * WE - HtWE.transpose() * HtWH.ldlt().solve(HtWE));
   }
-  return analyse_information(std::move(obs.fisher), layout, problem.sensors(), options);
+  return analyse_information(std::move(obs.fisher), problem, options);
+}
+
+namespace {
+
+// Per sensor, G of known_target_information by component (BiasComponent order).
+using ComponentSums = std::array<double, kNumBiasComponents>;
+
+void add_plot(const Sensor& sensor, int dim, const Plot& p, const Plot* previous, ComponentSums& g) {
+  const double wr = 1.0 / (sensor.sigma.range_m * sensor.sigma.range_m);
+  const double wa = 1.0 / (sensor.sigma.azimuth_deg * sensor.sigma.azimuth_deg);
+  const double w3 = dim == 3 ? 1.0 / (sensor.third_sigma() * sensor.third_sigma()) : 0.0;
+  g[0] += wr;
+  g[1] += wa;
+  if (dim == 3 && !sensor.measures_height()) g[2] += w3;
+  g[3] += p.range_m * p.range_m * wr;
+  if (!previous) return;
+  const double dt = p.time_s - previous->time_s;
+  if (!(dt != 0.0)) return;
+  const double r = (p.range_m - previous->range_m) / dt;
+  const double a = azimuth_difference(p.azimuth_deg, previous->azimuth_deg) / dt;
+  double third = 0.0;
+  if (dim == 3)
+    third = (third_coordinate(p, sensor.measurement) - third_coordinate(*previous, sensor.measurement)) / dt;
+  const double rate2 = r * r * wr + a * a * wa + third * third * w3;
+  if (std::isfinite(rate2)) g[4] += rate2;
+}
+
+}  // namespace
+
+Eigen::VectorXd known_target_information(const Dataset& data, const PlotsByTarget& by_target,
+                                         const BiasLayout& layout) {
+  const std::size_t n = data.sensors.size();
+  std::vector<ComponentSums> g(n, ComponentSums{});
+  std::vector<int> last(n, -1);
+  for (const auto& [target, plots] : by_target.plots) {
+    for (const int j : plots) {
+      const Plot& p = data.plots[static_cast<std::size_t>(j)];
+      const auto s = static_cast<std::size_t>(p.sensor);
+      add_plot(data.sensors[s], data.dimension, p,
+               last[s] >= 0 ? &data.plots[static_cast<std::size_t>(last[s])] : nullptr, g[s]);
+      last[s] = j;
+    }
+    for (const int j : plots) last[static_cast<std::size_t>(data.plots[static_cast<std::size_t>(j)].sensor)] = -1;
+  }
+  Eigen::VectorXd out(layout.size());
+  for (int k = 0; k < layout.size(); ++k) {
+    const auto& par = layout.parameter(k);
+    out[k] = g[static_cast<std::size_t>(par.sensor)][static_cast<std::size_t>(par.component)];
+  }
+  return out;
+}
+
+Observability analyse_information(Eigen::MatrixXd fisher, const Problem& problem,
+                                  const ObservabilityOptions& options) {
+  return analyse_information(std::move(fisher), problem.layout(), problem.sensors(), options,
+                             known_target_information(problem.dataset(), problem.plots_by_target(), problem.layout()));
 }
 
 namespace {
@@ -216,11 +273,24 @@ void weak_directions(Observability& obs, const ScaledSpectrum& sp, const Observa
   }
 }
 
+// Zeroes the row and column of each parameter the targets' elimination leaves at rounding level
+// against what its plots would give with the targets known (the header comment).
+void zero_starved_parameters(Eigen::MatrixXd& fisher, const Eigen::VectorXd& known_target, double tolerance) {
+  if (known_target.size() != fisher.rows()) return;
+  for (int k = 0; k < fisher.rows(); ++k) {
+    const double g = known_target[k];
+    // (NaN or infinite information is not starved: left for the callers' checks to see)
+    if (!(g > 0.0 && std::isfinite(g) && fisher(k, k) <= tolerance * g)) continue;
+    fisher.row(k).setZero();
+    fisher.col(k).setZero();
+  }
+}
+
 }  // namespace
 
 Observability analyse_information(Eigen::MatrixXd fisher, const BiasLayout& layout,
                                   const std::vector<Sensor>& sensors,
-                                  const ObservabilityOptions& options) {
+                                  const ObservabilityOptions& options, const Eigen::VectorXd& known_target) {
   const int P = static_cast<int>(fisher.rows());
   Observability obs;
   obs.num_parameters = P;
@@ -231,6 +301,7 @@ Observability analyse_information(Eigen::MatrixXd fisher, const BiasLayout& layo
     obs.observable_basis = Eigen::MatrixXd::Zero(0, 0);
     return obs;
   }
+  zero_starved_parameters(obs.fisher, known_target, options.rank_tolerance);
   const ScaledSpectrum sp = scaled_spectrum(obs.fisher, options.rank_tolerance);
   obs.rank = P - static_cast<int>(sp.null_idx.size());
   obs.full_rank = obs.rank == P;

@@ -228,7 +228,7 @@ RawPlotBound raw_plot_bound(const Problem& problem, const Biases& at,
                             int threads) {
   RawPlotBound out;
   Eigen::MatrixXd J = raw_plot_information(problem, at, trajectories, local, &out.plots_used, threads);
-  out.information = analyse_information(std::move(J), problem.layout(), problem.sensors(), options);
+  out.information = analyse_information(std::move(J), problem, options);
   out.trajectories = std::move(trajectories);
   out.model = std::move(model_words);
   return out;
@@ -832,7 +832,7 @@ RawPlotBound selected_raw_plot_bound(const Problem& problem, const Biases& at,
     J += raw_plot_information(problem, at, now, {}, nullptr, selection.threads);
   }
   RawPlotBound out;
-  out.information = analyse_information(std::move(J), problem.layout(), problem.sensors(), options);
+  out.information = analyse_information(std::move(J), problem, options);
   out.plots_used = static_cast<int>(plots_of(problem, trajectories));
   out.trajectories = std::move(trajectories);
   out.model = std::move(words);

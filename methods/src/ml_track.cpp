@@ -35,6 +35,7 @@
 // (raw_plot_lm::Summary::information); with a robust loss it costs one more pass.
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <memory>
 #include <optional>
@@ -497,6 +498,30 @@ class MlTrack final : public Method {
 
   // The bias covariance: the inverse raw-plot information under the final model, from the last
   // stage's normal equations (`at_answer`) or else one counted pass.
+  // Where the information is singular, the bound of the components it determines (the
+  // pseudo-inverse's entries of the parameters orthogonal to its null space: the CRLB of an
+  // estimable function is cᵀJ⁺c); NaN in the rows and columns of the others.
+  static void estimable_covariance(const Observability& info, Result& result, std::ostringstream& msg) {
+    Eigen::MatrixXd C = info.crlb;
+    int known = 0;
+    for (int p = 0; p < C.rows(); ++p) {
+      if (std::isfinite(info.crlb_sigma[static_cast<std::size_t>(p)])) {
+        ++known;
+        continue;
+      }
+      C.row(p).setConstant(std::numeric_limits<double>::quiet_NaN());
+      C.col(p).setConstant(std::numeric_limits<double>::quiet_NaN());
+    }
+    if (known == 0) {
+      msg << "; covariance: not available, rank deficient";
+      return;
+    }
+    result.covariance = std::move(C);
+    msg << "; covariance: rank deficient (rank " << info.rank << " of " << info.num_parameters
+        << "), sigma of the " << known << " components the data determine, the raw-plot information's "
+        << "pseudo-inverse";
+  }
+
   void covariance(const Problem& problem, const std::vector<TargetTrajectory>& tracks, long limit,
                   const Eigen::MatrixXd* at_answer, Result& result, std::ostringstream& msg) const {
     std::shared_ptr<const Eigen::MatrixXd> information;
@@ -512,7 +537,7 @@ class MlTrack final : public Method {
       information = std::make_shared<const Eigen::MatrixXd>(
           raw_plot_information(problem, at, tracks, {}, nullptr, threads_));
     }
-    const Observability info = analyse_information(*information, problem.layout(), problem.sensors());
+    const Observability info = analyse_information(*information, problem);
     result.information = std::move(information);
     double cond = 0.0;
     if (info.full_rank && ceres_methods::well_conditioned(info.crlb, o_.max_condition, &cond)) {
@@ -522,7 +547,8 @@ class MlTrack final : public Method {
           << cond << ")";
       return;
     }
-    msg << "; covariance: not available, rank deficient";
+    if (!info.full_rank) estimable_covariance(info, result, msg);
+    else msg << "; covariance: not available, rank deficient";
     for (const auto& d : info.unobservable) msg << "; unobservable: " << d.words;
     if (is_ok(result.termination)) result.termination = Termination::kRankDeficient;
   }

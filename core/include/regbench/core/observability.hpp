@@ -9,6 +9,12 @@
 // in parameter units (m, °, 1, s). Rank and condition are judged on the Jacobi-scaled matrix
 // D^{-1/2} J_b D^{-1/2} (D = diag J_b) so that mixing metres and degrees does not decide them. Where
 // J_b is full rank, CRLB = J_b⁻¹ and each free component gets σ_CRLB = √(CRLB_kk).
+// Jacobi scaling alone would make a parameter that the targets' elimination leaves at rounding level
+// look healthy (its scaled diagonal is 1: a radar whose targets no other sensor sees, whose common
+// rotation the targets absorb). So each parameter's J_b,kk is first compared with the information
+// its plots would give were the targets known, G_kk = Σ (∂z/∂b_k)² / σ² over its sensor's plots:
+// below rank_tolerance · G_kk it carries none of it, and its row and column count as zero (a
+// positive semi-definite matrix with a zero diagonal entry has no coupling there).
 // The derivatives are taken at `at` biases with each epoch's target at the fused corrected point.
 #include "regbench/core/eigen_abi.hpp"
 #include <string>
@@ -51,10 +57,24 @@ Observability analyse_observability(const Problem& problem, const Biases& at,
                                     const ObservabilityOptions& options = {});
 
 // Rank, condition, CRLB, null and weak directions of a given Fisher information of the free biases
-// (any model's), judged as above on the Jacobi-scaled matrix.
+// (any model's), judged as above: against `known_target` (known_target_information; empty: the
+// comparison is skipped) and on the Jacobi-scaled matrix.
 Observability analyse_information(Eigen::MatrixXd fisher, const BiasLayout& layout,
                                   const std::vector<Sensor>& sensors,
+                                  const ObservabilityOptions& options = {},
+                                  const Eigen::VectorXd& known_target = Eigen::VectorXd());
+
+// The same, with the problem's own known_target_information.
+Observability analyse_information(Eigen::MatrixXd fisher, const Problem& problem,
                                   const ObservabilityOptions& options = {});
+
+// G_kk of the header comment for every free parameter of `layout`: range offset Σ 1/σ_r², azimuth
+// Σ 1/σ_θ², elevation Σ 1/σ_φ² (a sensor measuring it), range gain Σ (r/σ_r)², clock offset
+// Σ |ż/σ|², the rates by differences of a target's consecutive plots from the sensor. A scale,
+// not a bound: noise in the differences makes the clock's G larger, never smaller, by a factor far
+// inside the tolerance.
+Eigen::VectorXd known_target_information(const Dataset& data, const PlotsByTarget& by_target,
+                                         const BiasLayout& layout);
 
 // Describes a parameter-space direction in words, e.g. "the common range offset of A and B",
 // "the range offset difference A − B", or a weighted sum for anything else.
