@@ -171,3 +171,18 @@ TEST(RawPlotBound, ARadarSeenByNoCommonTargetKeepsOnlyWhatItsOwnTrackDetermines)
   const Problem ab(isolated_radar_dataset(false));
   expect_a_and_b_as_without_c(raw.information, selected_raw_plot_bound(ab, Biases(2)).information);
 }
+
+// ml-track on that problem says rank_deficient and gives σ for what the data determine only.
+TEST(RawPlotBound, MlTrackStatesTheSigmaOfWhatARadarSeenByNoCommonTargetDetermines) {
+  const Problem p(isolated_radar_dataset(true));
+  auto method = MethodRegistry::instance().create("ml-track");
+  Rng rng(3);
+  const Result r = method->solve(p, Budget{10000, 1}, rng);
+  EXPECT_EQ(r.termination, Termination::kRankDeficient) << r.message;
+  ASSERT_TRUE(r.covariance.has_value()) << r.message;
+  for (int k = 0; k < 5; ++k) EXPECT_TRUE((*r.covariance)(k, k) > 0.0) << k << ": " << r.message;
+  EXPECT_TRUE(std::isnan((*r.covariance)(5, 5)));
+  EXPECT_TRUE(std::isnan((*r.covariance)(6, 6)));
+  EXPECT_NE(r.message.find("unobservable: the azimuth offset (a common rotation) of C"), std::string::npos)
+      << r.message;
+}
