@@ -7,8 +7,10 @@
 
 #include <Eigen/LU>
 #include <cmath>
+#include <random>
 #include <nlohmann/json.hpp>
 
+#include "regbench/core/batch_means.hpp"
 #include "regbench/core/regbench.hpp"
 #include "regbench/methods/linearised.hpp"
 #include "support/synthetic.hpp"
@@ -506,6 +508,30 @@ TEST(Median, WindowOptionChangesTheWindows) {
   EXPECT_NE(a.params, b.params);
   EXPECT_THROW(MethodRegistry::instance().create("median", {{"window", 0}}), InputError);
   EXPECT_THROW(MethodRegistry::instance().create("median", {{"gate", -1.0}}), InputError);
+}
+
+
+// The batch-means long-run covariance (median's and rtqc's σ) of an AR(1) sequence
+// x_t = φ x_{t−1} + e_t, e_t ~ N(0, 1): lim n·Var(mean) = 1 / (1 − φ)², four times the variance of
+// one row at φ = ½. Beside it an independent column of variance 1 (long-run 1, no covariance). With
+// a = √n batches the estimate's relative standard error is about √(2 / a); the test allows four.
+TEST(BatchMeans, LongRunCovarianceOfAnAutoregressiveSequence) {
+  const int n = 250000;
+  const double phi = 0.5;
+  std::mt19937_64 rng(17);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  Eigen::MatrixXd rows(n, 2);
+  double x = 0.0;
+  for (int t = 0; t < n; ++t) {
+    x = phi * x + gauss(rng);
+    rows(t, 0) = x;
+    rows(t, 1) = gauss(rng);
+  }
+  const Eigen::MatrixXd c = batch_means_covariance(rows);
+  const double tolerance = 4.0 * std::sqrt(2.0 / std::sqrt(static_cast<double>(n)));
+  EXPECT_NEAR(c(0, 0) * (1.0 - phi) * (1.0 - phi), 1.0, tolerance);
+  EXPECT_NEAR(c(1, 1), 1.0, tolerance);
+  EXPECT_NEAR(c(0, 1) / std::sqrt(c(0, 0) * c(1, 1)), 0.0, tolerance);
 }
 
 }  // namespace

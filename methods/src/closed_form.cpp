@@ -35,6 +35,7 @@
 #include <map>
 #include <sstream>
 
+#include "regbench/core/batch_means.hpp"
 #include "regbench/core/error.hpp"
 #include "regbench/core/option_help.hpp"
 #include "regbench/core/registry.hpp"
@@ -97,8 +98,8 @@ std::vector<std::pair<Eigen::VectorXd, Eigen::MatrixXd>> rtqc_equations(const Pr
 }
 
 // rtqc's covariance at x: the sandwich N⁺ M N⁺ with M the variance of the score Σ_w s_w,
-// s_w = Σ_pairs Ḡᵀ d̄ a window's share at the answer (its residuals), taken by batch means of √W
-// consecutive windows, which share plots at their edges. The residuals, not the sensors' σ: an
+// s_w = Σ_pairs Ḡᵀ d̄ a window's share at the answer (its residuals), taken by batch means
+// (batch_means.hpp): consecutive windows share plots at their edges. The residuals, not the sensors' σ: an
 // average over consecutive epochs of splines through the same plots has no simple covariance.
 // Empty below kMinRtqcWindows windows.
 constexpr std::size_t kMinRtqcWindows = 100;
@@ -115,15 +116,7 @@ std::optional<Eigen::MatrixXd> rtqc_covariance(const Problem& problem, const std
     for (const auto& [d, G] : rtqc_equations(problem, windows[w], b)) s.noalias() += G.transpose() * d;
     scores.row(static_cast<Eigen::Index>(w)) = s.transpose();
   }
-  const std::size_t batch = static_cast<std::size_t>(std::sqrt(static_cast<double>(W))), batches = W / batch;
-  const Eigen::MatrixXd centred = scores.rowwise() - scores.colwise().mean();
-  Eigen::MatrixXd meat = Eigen::MatrixXd::Zero(n, n);
-  for (std::size_t k = 0; k < batches; ++k) {
-    const Eigen::VectorXd m =
-        centred.middleRows(static_cast<Eigen::Index>(k * batch), static_cast<Eigen::Index>(batch)).colwise().mean().transpose();
-    meat.noalias() += m * m.transpose();
-  }
-  meat *= static_cast<double>(W) * static_cast<double>(batch) / static_cast<double>(batches);
+  const Eigen::MatrixXd meat = static_cast<double>(W) * batch_means_covariance(scores);
   return pinv * meat * pinv;
 }
 

@@ -38,6 +38,7 @@
 #include "regbench/core/error.hpp"
 #include "regbench/core/option_help.hpp"
 #include "regbench/core/registry.hpp"
+#include "regbench/core/batch_means.hpp"
 #include "regbench/core/statistics.hpp"
 #include "regbench/methods/linearised.hpp"
 #include "regbench/methods/stopwatch.hpp"
@@ -111,8 +112,7 @@ std::vector<double> median_point(const observable::Subspace& s, const std::vecto
 // (for independent normal estimates: σ_i² · (π/2) / n on the diagonal, the median's 2/π
 // efficiency). Neighbouring windows are not independent: window w + 1 takes the epochs next to
 // window w's, which interpolate the same plots. So the indicators' covariance is taken by batch
-// means — the covariance of the means of √n consecutive windows, times √n — which counts the
-// correlation within a batch. Empty for fewer than kMinWindowsForCovariance estimates or a
+// means (batch_means.hpp), which counts the correlation between neighbours. Empty for fewer than kMinWindowsForCovariance estimates or a
 // component that does not vary.
 constexpr std::size_t kMinWindowsForCovariance = 100;
 
@@ -132,14 +132,7 @@ std::optional<Eigen::MatrixXd> median_covariance(const std::vector<std::vector<d
     if (!(sigma > 0.0)) return std::nullopt;
     density[static_cast<Eigen::Index>(i)] = 1.0 / (std::sqrt(2.0 * M_PI) * sigma);
   }
-  const Eigen::MatrixXd centred = below.rowwise() - below.colwise().mean();
-  const std::size_t batch = static_cast<std::size_t>(std::sqrt(static_cast<double>(n)));
-  const std::size_t batches = n / batch;
-  Eigen::MatrixXd means(static_cast<Eigen::Index>(batches), static_cast<Eigen::Index>(P));
-  for (std::size_t b = 0; b < batches; ++b)
-    means.row(static_cast<Eigen::Index>(b)) =
-        centred.middleRows(static_cast<Eigen::Index>(b * batch), static_cast<Eigen::Index>(batch)).colwise().mean();
-  const Eigen::MatrixXd signs = means.transpose() * means * (static_cast<double>(batch) / static_cast<double>(batches));
+  const Eigen::MatrixXd signs = batch_means_covariance(below);
   const Eigen::VectorXd scale = density.cwiseInverse() / std::sqrt(static_cast<double>(n));
   return scale.asDiagonal() * signs * scale.asDiagonal();
 }
