@@ -201,6 +201,51 @@ TEST_F(MonteCarlo, TwoShardsMergedAreBitIdentical) {
   EXPECT_EQ(summary_without_timing(*reference_), summary_without_timing(merged));
 }
 
+// Directories that hold the same trial must agree on it (timing columns excepted): otherwise the
+// merged result would depend on the order the directories are given in. A finished trials.csv with a
+// method's row twice is damaged, not an incomplete trial to drop.
+TEST_F(MonteCarlo, MergeRefusesOverlapsThatDisagreeAndRepeatedRows) {
+  const fs::path again = scratch("again"), other = scratch("other-result"), twice = scratch("row-twice"),
+                 overlap = scratch("overlap");
+  run_monte_carlo(config(again, 3, 2));  // the same trials, other wall times
+  EXPECT_EQ(merge_runs(overlap.string(), {reference_->string(), again.string()}), 0);
+  EXPECT_TRUE(compare_runs(reference_->string(), overlap.string()).identical);
+
+  auto altered_copy = [&](const fs::path& to, auto&& edit) {
+    fs::copy(*reference_, to, fs::copy_options::recursive);
+    CsvTable t = read_csv_file((to / "trials.csv").string());
+    edit(t);
+    std::ofstream(to / "trials.csv", std::ios::trunc) << t.text();
+  };
+  const int est = [&] {
+    const CsvTable t = read_csv_file((*reference_ / "trials.csv").string());
+    for (std::size_t k = 0; k < t.header.size(); ++k)
+      if (t.header[k].rfind("est_", 0) == 0) return static_cast<int>(k);
+    return -1;
+  }();
+  ASSERT_GE(est, 0);
+  altered_copy(other, [&](CsvTable& t) { t.rows[1][static_cast<std::size_t>(est)] = "12.5"; });
+  for (const auto& order : {std::vector<fs::path>{*reference_, other}, std::vector<fs::path>{other, *reference_}}) {
+    const fs::path out = scratch("disagree");
+    try {
+      merge_runs(out.string(), {order[0].string(), order[1].string()});
+      ADD_FAILURE() << "no error";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("trials.csv:2: field 'est_"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("other results for the same trial"), std::string::npos) << e.what();
+    }
+    EXPECT_FALSE(fs::exists(out / "trials.csv"));
+  }
+  altered_copy(twice, [](CsvTable& t) { t.rows.push_back(t.rows.front()); });
+  try {
+    merge_runs(scratch("twice-merged").string(), {twice.string()});
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("field 'method': grid point 0, trial 0: 2 rows of method"), std::string::npos)
+        << e.what();
+  }
+}
+
 TEST_F(MonteCarlo, ComparisonSeesADifferenceOutsideTimingColumns) {
   const fs::path out = scratch("other-seed");
   RunConfig c = config(out, 3, 1);

@@ -234,6 +234,7 @@ struct JobKey {
 struct Span {
   std::size_t file = 0;
   std::uint64_t begin = 0, end = 0;
+  long line = 0;  // of the first record
 };
 struct JobRecords {
   std::vector<Span> trials, trace;
@@ -251,11 +252,11 @@ bool complete(const JobRecords& r) {
   return true;
 }
 
-void extend(std::vector<Span>& spans, std::size_t file, std::uint64_t begin, std::uint64_t end) {
+void extend(std::vector<Span>& spans, std::size_t file, std::uint64_t begin, std::uint64_t end, long line) {
   if (!spans.empty() && spans.back().file == file && spans.back().end == begin)
     spans.back().end = end;
   else
-    spans.push_back({file, begin, end});
+    spans.push_back({file, begin, end, line});
 }
 
 // Adds the records of `path` (file number `file`) to `index`: trials rows when `trials`, else
@@ -282,7 +283,7 @@ void index_file(JobIndex& index, std::size_t file, const std::string& path, bool
       else
         ++r.rows_per_method[it->second];
     }
-    extend(trials ? r.trials : r.trace, file, in.record_begin(), in.record_end());
+    extend(trials ? r.trials : r.trace, file, in.record_begin(), in.record_end(), in.record_line());
   }
 }
 
@@ -981,6 +982,66 @@ RunStats run_monte_carlo(const RunConfig& config) {
   return stats;
 }
 
+namespace {
+
+// The bytes of a job's records (its spans in `sources`), as CSV text.
+std::string records_text(const std::vector<Span>& spans, const std::vector<std::string>& sources) {
+  std::string text;
+  for (const Span& sp : spans) {
+    std::ifstream in(sources[sp.file], std::ios::binary);
+    std::string part(sp.end - sp.begin, '\0');
+    in.seekg(static_cast<std::streamoff>(sp.begin));
+    if (!in.read(part.data(), static_cast<std::streamsize>(part.size())))
+      throw InputError(sources[sp.file], 0, "", "read failed");
+    text += part;
+  }
+  return text;
+}
+
+std::string job_words(const JobKey& key) {
+  return "grid point " + std::to_string(key.grid) + ", trial " + std::to_string(key.trial);
+}
+
+// A finished trials.csv has one row per method for each of its jobs: a repeated row, or a method
+// run.json does not name, is damage (an incomplete job is what an interrupted journal leaves).
+void check_finished_rows(const JobIndex& here, const std::string& path, const std::vector<std::string>& labels) {
+  for (const auto& [key, r] : here) {
+    const long line = r.trials.empty() ? 0 : r.trials.front().line;
+    if (r.unknown_method)
+      throw InputError(path, line, columns::kMethod, job_words(key) + ": a method run.json does not name");
+    for (std::size_t m = 0; m < r.rows_per_method.size(); ++m)
+      if (r.rows_per_method[m] > 1)
+        throw InputError(path, line, columns::kMethod, job_words(key) + ": " + std::to_string(r.rows_per_method[m]) +
+                                                           " rows of method " + labels[m] + " (a damaged trials.csv)");
+  }
+}
+
+// Two directories that both hold a job must hold the same results for it, timing columns excepted:
+// otherwise which copy the merge keeps would depend on the order the directories are given in.
+void check_overlap_agrees(const JobIndex& index, const JobIndex& here, const std::vector<std::string>& sources,
+                          const std::vector<std::string>& header) {
+  const auto& timing = timing_columns();
+  const int cm = static_cast<int>(std::find(header.begin(), header.end(), columns::kMethod) - header.begin());
+  for (const auto& [key, r] : here) {
+    const auto it = index.find(key);
+    if (it == index.end()) continue;
+    const Span &first = it->second.trials.front(), &now = r.trials.front();
+    const CsvTable a = parse_csv(csv_line(header) + records_text(it->second.trials, sources), sources[first.file]);
+    const CsvTable b = parse_csv(csv_line(header) + records_text(r.trials, sources), sources[now.file]);
+    for (std::size_t i = 0; i < a.rows.size() && i < b.rows.size(); ++i)
+      for (std::size_t k = 0; k < header.size(); ++k)
+        if (a.rows[i][k] != b.rows[i][k] && std::find(timing.begin(), timing.end(), header[k]) == timing.end())
+          throw InputError(sources[now.file], now.line, header[k],
+                           job_words(key) + ", method " + b.rows[i][static_cast<std::size_t>(cm)] + ": '" +
+                               excerpt(b.rows[i][k]) + "' against '" + excerpt(a.rows[i][k]) + "' in " +
+                               sources[first.file] + " (line " + std::to_string(first.line) +
+                               "): the directories hold other results for the same trial; merge the shards "
+                               "of one run, or runs of disjoint trials");
+  }
+}
+
+}  // namespace
+
 long merge_runs(const std::string& out_dir, const std::vector<std::string>& run_dirs, bool overwrite) {
   if (run_dirs.empty()) throw InputError("", 0, "merge", "no run directory given");
   for (const auto& d : run_dirs) {
@@ -1015,11 +1076,13 @@ long merge_runs(const std::string& out_dir, const std::vector<std::string>& run_
     JobIndex here;
     const std::size_t file = trials_sources.size();
     index_file(here, file, tp, true, trial_header, labels, false);
+    check_finished_rows(here, tp, labels);
     index_file(here, file, rq, false, trace_header, labels, false);
     drop_incomplete(here);
-    index.merge(here);  // keeps what `index` already has
     trials_sources.push_back(tp);
     trace_sources.push_back(rq);
+    check_overlap_agrees(index, here, trials_sources, trial_header);
+    index.merge(here);  // keeps what `index` already has (the same, timing excepted)
   }
   run["shard"] = "1/1";
   std::error_code ec;
