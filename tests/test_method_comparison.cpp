@@ -140,8 +140,25 @@ TEST(MethodComparison, VerdictsOnKnownPairs) {
     EXPECT_NE(std::string(e.what()).find("trials.csv"), std::string::npos) << e.what();
   }
   // A method in two directories is compared as label@DIR.
-  const auto twice = compare_methods({(root / "a").string(), (root / "a").string() + "/."});
-  EXPECT_EQ(twice.methods.back(), "bad@" + (root / "a").string() + "/.");
+  fs::copy(root / "a", root / "a2");
+  const auto twice = compare_methods({(root / "a").string(), (root / "a2").string()});
+  EXPECT_EQ(twice.methods.back(), "bad@" + (root / "a2").string());
+  // One directory given twice (under any spelling) would compare each method with itself: refused.
+  try {
+    compare_methods({(root / "a").string(), (root / "a").string() + "/."});
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("the same directory as"), std::string::npos) << e.what();
+  }
+  // A repeated row of one method and seed is a damaged file, not a second answer.
+  write_run(root / "e", {{"good", 0, 1.0}, {"bad", 0, 2.0}, {"good", 0, 3.0}});
+  try {
+    compare_methods({(root / "e").string()});
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("trials.csv:4: field 'method': 'good' twice"), std::string::npos)
+        << e.what();
+  }
   fs::remove_all(root);
 }
 

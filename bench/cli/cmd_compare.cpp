@@ -51,6 +51,8 @@ int cmd_compare(int argc, char** argv) {
   if (a.has("--reproduce")) return reproduce(a);
   MethodComparisonOptions o;
   o.reference = a.get("--reference");
+  if (a.has("--reference") && o.reference.empty())
+    throw InputError("", 0, "--reference", "empty: name a method of the runs (or leave the option out)");
   const MethodComparisonReport r = compare_methods(a.positional, o);
   if (a.has("--json"))
     std::cout << to_json(r).dump(1) << "\n";

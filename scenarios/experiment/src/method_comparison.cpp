@@ -115,7 +115,9 @@ void read_run(const std::string& dir, RunTables& t) {
                        "seed " + seed_text + " has other true biases (or grid point) than in an earlier "
                        "run: the runs are not of the same trials");
     }
-    trial.ran.insert(method);
+    if (!trial.ran.insert(method).second)
+      throw InputError(path, in.record_line(), "method", "'" + method + "' twice for seed " + seed_text +
+                                                             ": a damaged trials.csv");
     if (row[cst] != "ok") {
       ++t.failures[method];
       continue;
@@ -272,6 +274,13 @@ std::vector<double> holm_adjust(const std::vector<double>& p) {
 MethodComparisonReport compare_methods(const std::vector<std::string>& run_dirs,
                                        const MethodComparisonOptions& options) {
   if (run_dirs.empty()) throw InputError("", 0, "compare", "give at least one run directory");
+  for (std::size_t i = 0; i < run_dirs.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j) {
+      std::error_code ec;
+      if (fs::equivalent(run_dirs[i], run_dirs[j], ec))
+        throw InputError(run_dirs[i], 0, "RUN_DIR", "the same directory as " + run_dirs[j] +
+                                                        ": give each run directory once");
+    }
   RunTables t;
   for (const auto& d : run_dirs) read_run(d, t);
   MethodComparisonReport out;
