@@ -1,6 +1,7 @@
 #include "regbench/scenarios/io/estimated_components.hpp"
 
 #include <algorithm>
+#include <set>
 
 #include "regbench/core/error.hpp"
 #include "regbench/scenarios/io/json_fields.hpp"
@@ -51,9 +52,12 @@ void apply_estimate_file(const std::string& path, std::vector<Sensor>& sensors, 
   FieldReader root = doc.root();
   if (!root.is_object()) root.fail("expected {\"sensors\": [{\"id\", \"estimate\", \"bounds\"}, …]}");
   root.value_or("note", std::string());
+  std::set<std::string> seen;  // a sensor listed twice: which entry holds would be the file's order
   for (FieldReader r : root.at("sensors").items()) {
     if (!r.is_object()) r.fail("expected {\"id\", \"estimate\", \"bounds\"}");
     FieldReader id = r.at("id");
+    if (!seen.insert(id.as_string()).second)
+      id.fail("sensor '" + excerpt(id.as_string()) + "' listed twice: give each sensor one entry");
     Sensor* s = nullptr;
     try {
       s = sensor_of(id.as_string(), sensors);
