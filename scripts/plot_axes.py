@@ -13,6 +13,7 @@ plot_drift_*.py, plot_paper.py, real_results.py), so that every figure a paper m
 import math
 import os
 import sys
+import tempfile
 import textwrap
 
 import matplotlib
@@ -283,11 +284,31 @@ def fit_to_page(fig):
     return fig.get_tightbbox(fig.canvas.get_renderer())
 
 
+UMASK = os.umask(0o022)
+os.umask(UMASK)
+
+
+class OutputRefused(Exception):
+    """A figure's path holds something that is not a regular file (a symbolic link, a directory, a
+    pipe): a figure never replaces it, nor writes through a link to a file outside its directory."""
+
+
+def figure_path(d, name, fmt):
+    """d/name.fmt, refused (OutputRefused) when it exists and is not a regular file."""
+    path = os.path.join(d, f"{name}.{fmt}")
+    if os.path.lexists(path) and (os.path.islink(path) or not os.path.isfile(path)):
+        raise OutputRefused(f"{path}: exists and is not a regular file (a link, directory or pipe); "
+                            "remove it or draw the figures elsewhere")
+    return path
+
+
 def save(fig, d, name, formats):
     """Writes d/name.<format> for each format, without version or date (same data, same bytes), and
     says on stderr when the figure came out larger than a page. A title wider than the page, or a
     panel's wider than its panel, is wrapped first (wrap_to_width), then the figure is fitted to the
-    page (fit_to_page)."""
+    page (fit_to_page). Each file is written beside its target and renamed onto it (never left
+    half-written); a target that is not a regular file is refused first (figure_path)."""
+    paths = [figure_path(d, name, f) for f in formats]
     renderer = fig.canvas.get_renderer()
     suptitle = getattr(fig, "_suptitle", None)
     if suptitle is not None and suptitle.get_text():
@@ -302,6 +323,14 @@ def save(fig, d, name, formats):
     if box.width > PAGE_W + 0.05 or box.height > PAGE_H + 0.05:
         print(f"{os.path.basename(sys.argv[0])}: warning: {name} is {box.width:.1f} × {box.height:.1f} in, "
               f"larger than a page ({PAGE_W:g} × {PAGE_H:g} in)", file=sys.stderr)
-    for f in formats:
-        fig.savefig(os.path.join(d, f"{name}.{f}"), dpi=DPI, bbox_inches="tight", metadata=metadata[f])
+    for f, path in zip(formats, paths):
+        fd, tmp = tempfile.mkstemp(dir=d, prefix=f".{name}.", suffix=f".{f}.tmp")
+        try:
+            with os.fdopen(fd, "wb") as out:
+                fig.savefig(out, format=f, dpi=DPI, bbox_inches="tight", metadata=metadata[f])
+            os.chmod(tmp, 0o666 & ~UMASK)  # as open() would have made it
+            os.replace(tmp, path)
+        except BaseException:
+            os.unlink(tmp)
+            raise
     plt.close(fig)

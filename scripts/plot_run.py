@@ -49,8 +49,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # scripts/plot_axes.py, beside this file
 import trial_columns as col  # noqa: E402  (scripts/, beside this file)
 from cells import number as num  # noqa: E402
-from plot_axes import (FEW_TRIALS, PAGE_W, few_trials_note, legend_below, log_axis, method_styles,  # noqa: E402
-                       ordered, panel_grid, save, time_unit, value_ticks)
+from plot_axes import (FEW_TRIALS, PAGE_W, OutputRefused, few_trials_note, legend_below, log_axis,  # noqa: E402
+                       method_styles, ordered, panel_grid, save, time_unit, value_ticks)
 
 # Sweep parameters (scenarios/FORMAT.md §3): a name and the unit of the swept value.
 SWEEP_NAMES = {
@@ -698,7 +698,18 @@ def main(argv):
         raise InputError(f"--format {a.format}: give png, pdf and/or svg")
     if not os.path.isdir(a.run_dir):
         raise InputError(f"{a.run_dir}: not a directory")
-    run = Run(a.run_dir, a.grid_point)
+    try:
+        return draw(Run(a.run_dir, a.grid_point), a)
+    except (KeyError, IndexError, TypeError, ValueError, AttributeError) as e:
+        # A summary.json with a field of the wrong type, or damaged below its top-level fields: named,
+        # not a traceback.
+        raise InputError(f"{os.path.join(a.run_dir, 'summary.json')}: not a regbench summary "
+                         f"({type(e).__name__}: {e})")
+
+
+def draw(run, a):
+    """Every figure of the run (main's choices in `a`)."""
+    formats = [f for f in a.format.split(",") if f]
     fewest, whose = run.answered(range(len(run.grid)))
     if fewest < FEW_TRIALS:
         print(f"plot_run.py: warning: {fewest} trials per grid point{f' ({whose})' if whose else ''}: the "
@@ -722,6 +733,6 @@ def main(argv):
 if __name__ == "__main__":
     try:
         sys.exit(main(sys.argv[1:]))
-    except InputError as e:
+    except (InputError, OutputRefused) as e:
         print(f"plot_run.py: {e}", file=sys.stderr)
         sys.exit(2)

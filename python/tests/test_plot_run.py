@@ -261,3 +261,52 @@ def test_plot_without_trace_says_that_ert_and_ecdf_are_not_redrawn(two_axis_run,
     assert "ert and ecdf not drawn" in p.stderr and "ert, ecdf in" in p.stderr, p.stderr
     assert (tmp_path / "anytime.png").exists()
     assert (tmp_path / "ert.png").read_bytes() == b"drawn by an earlier run"  # left as it was
+
+
+def copy_run(src, dst):
+    for name in ("summary.json", "run.json", "trials.csv", "trace.csv"):
+        (dst / name).write_bytes((src / name).read_bytes())
+
+
+@pytest.mark.parametrize("kind", ["link", "directory", "pipe"])
+def test_a_figure_never_replaces_nor_writes_through_what_is_not_a_regular_file(two_axis_run, tmp_path, kind):
+    # The figure's path is a link to a file outside the run, a directory or a pipe: exit 2 naming
+    # it, the link's target untouched (matplotlib had written a PNG through the link into it), and
+    # no temporary file left behind.
+    run = tmp_path / "run"
+    run.mkdir()
+    copy_run(two_axis_run, run)
+    victim = tmp_path / "victim.txt"
+    victim.write_text("not a figure")
+    target = run / "runtime.png"
+    if kind == "link":
+        target.symlink_to(victim)
+    elif kind == "directory":
+        target.mkdir()
+    else:
+        os.mkfifo(target)
+    p = subprocess.run([CLI, "plot", str(run)], capture_output=True, text=True, timeout=300)
+    assert p.returncode == 2, p.stderr
+    assert f"{target}: exists and is not a regular file" in p.stderr and "Traceback" not in p.stderr, p.stderr
+    assert victim.read_text() == "not a figure"
+    assert not [f for f in os.listdir(run) if f.endswith(".tmp")]
+
+
+@pytest.mark.parametrize("damage", ["grid_points", "parameters", "trials", "runtime_s"])
+def test_a_damaged_summary_is_named_not_a_traceback(two_axis_run, tmp_path, damage):
+    copy_run(two_axis_run, tmp_path)
+    s = json.loads((tmp_path / "summary.json").read_text())
+    if damage == "grid_points":
+        s["grid_points"] = 5
+    elif damage == "parameters":
+        del s["grid_points"][0]["methods"][0]["parameters"]
+    elif damage == "trials":
+        s["trials"] = "many"
+    else:
+        s["grid_points"][0]["methods"][0]["runtime_s"] = None
+    (tmp_path / "summary.json").write_text(json.dumps(s))
+    p = subprocess.run([CLI, "plot", str(tmp_path), "--grid-point", "0"], capture_output=True, text=True,
+                       timeout=300)
+    assert p.returncode == 2, p.stderr
+    assert f"{tmp_path / 'summary.json'}: not a regbench summary" in p.stderr, p.stderr
+    assert "Traceback" not in p.stderr, p.stderr
