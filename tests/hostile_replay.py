@@ -464,6 +464,95 @@ def _():
     return honest and r["observability"]["rank"] == 0, json.dumps(r["methods"])[:300]
 
 
+# ---- p13: the fresh probe of the newer interfaces (session 13) -----------------------------------
+
+def small_run(name, *rest):
+    """A finished two-method run of the crossing preset (2 trials, no figures) in WORK/name."""
+    status, err = cli("run", "crossing", "--methods", "gls,ls-linear", "--trials", 2, "--threads", 1,
+                      "--no-plots", "--no-progress", "--out", path(name), *rest)
+    assert status == 0, err
+    return path(name)
+
+
+def altered_trials(src, name, edit):
+    """A copy of run directory src as WORK/name, its trials.csv rows changed by edit(rows)."""
+    shutil.copytree(src, path(name))
+    with open(path(name, "trials.csv")) as f:
+        lines = f.read().splitlines(keepends=True)
+    with open(path(name, "trials.csv"), "w") as f:
+        f.writelines(edit(lines))
+    return path(name)
+
+
+@finding("p13a", "merge keeps the first directory's copy of a trial two directories disagree on")
+def _():
+    a = small_run("a")
+    header = open(os.path.join(a, "trials.csv")).readline().rstrip("\n").split(",")
+    est = next(i for i, c in enumerate(header) if c.startswith("est_"))
+
+    def change(lines):
+        cells = lines[1].split(",")
+        cells[est] = "12.5"
+        return [lines[0], ",".join(cells)] + lines[2:]
+    b = altered_trials(a, "b", change)
+    for order in ((a, b), (b, a)):
+        status, err = cli("merge", path("m"), *order, "--no-plots")
+        ok, detail = refused(status, err, "trials.csv:2", f"field '{header[est]}'", "other results for the same trial",
+                             absent=[path("m", "trials.csv")])
+        if not ok:
+            return ok, detail
+    return True, ""
+
+
+@finding("p13b", "a finished trials.csv with a method's row twice: the trial dropped with a warning, exit 0")
+def _():
+    a = small_run("a")
+    b = altered_trials(a, "b", lambda lines: lines + [lines[1]])
+    status, err = cli("merge", path("m"), b, "--no-plots")
+    ok, detail = refused(status, err, "trials.csv:2", "field 'method'", "2 rows of method",
+                         absent=[path("m", "trials.csv")])
+    if not ok:
+        return ok, detail
+    return refused(*cli("compare", b), "trials.csv:", "twice for seed")
+
+
+@finding("p13c", "compare DIR DIR (one directory twice) compares each method with itself")
+def _():
+    a = small_run("a")
+    for second in (a, a + "/."):
+        ok, detail = refused(*cli("compare", a, second), "the same directory as", "give each run directory once")
+        if not ok:
+            return ok, detail
+    return refused(*cli("compare", a, "--reference", ""), "--reference", "empty")
+
+
+@finding("p13d", "ESTIMATE.json naming a sensor twice: the later entry silently wins")
+def _():
+    status, err = cli("simulate", "ssr-3d", "--out", path("sim"), "--asterix", path("sim.ast"))
+    assert status == 0, err
+    e = read_json(os.path.join("sim", "ESTIMATE.json"))
+    first = e["sensors"][0]
+    e["sensors"].append({"id": first["id"], "estimate": ["range"]})
+    bad = write_json("ESTIMATE.json", e)
+    status, err = cli("import", "asterix", path("sim.ast"), "--sites", path("sim", "SITES.json"),
+                      "--estimate-file", bad, "--out", path("imp"))
+    return refused(status, err, "ESTIMATE.json:", f"sensors[{len(e['sensors']) - 1}].id", "listed twice",
+                   absent=[path("imp", "SENSORS.json")])
+
+
+@finding("p13e", "merge.sbatch merges what is there when a shard of the array is missing (exit 0)")
+def _():
+    for k in (1, 3):
+        status, err = cli("run", "crossing", "--methods", "gls", "--trials", 1, "--no-plots", "--no-progress",
+                          "--shard", f"{k}/3", "--out", path("array", f"shard-{k}-of-3"))
+        assert status == 0, err
+    p = subprocess.run(["bash", os.path.join(SOURCE, "scripts", "slurm", "merge.sbatch"), path("array")],
+                       env={**os.environ, "REGBENCH": os.path.join(BIN, "regbench")}, capture_output=True,
+                       text=True, timeout=120)
+    return refused(p.returncode, p.stderr, "missing shard directories", "shard-2-of-3",
+                   absent=[path("array", "merged")])
+
+
 def main():
     global BIN, WORK, SOURCE
     if len(sys.argv) < 2 or sys.argv[1] in ("-h", "--help"):
