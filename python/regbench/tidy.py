@@ -33,6 +33,7 @@ from typing import Optional
 import pandas as pd
 
 from . import _regbench
+from ._regbench import InputError
 
 COMPONENT_UNITS = {"range": "m", "azimuth": "deg", "elevation": "deg", "range_gain": "1", "time": "s"}
 
@@ -92,6 +93,19 @@ def _parameter_rows(wide, parameters, keys):
     return pd.concat(parts, ignore_index=True)
 
 
+def _summary_table(path):
+    """summary.json's rows (_summary_rows); a file that is not JSON, or a field of the wrong type or
+    missing, is an InputError naming the file."""
+    try:
+        with open(path) as f:
+            return _summary_rows(json.load(f))
+    except (KeyError, IndexError, TypeError, ValueError, AttributeError) as e:
+        what = f"not a regbench summary ({type(e).__name__}: {e})"
+        err = InputError(f"{path}: {what}")
+        err.file, err.line, err.field, err.message = path, 0, "", what
+        raise err from None
+
+
 def _summary_rows(summary):
     rows = []
     for g in summary.get("grid_points", []):
@@ -134,10 +148,10 @@ def load(directory):
     for name in ("run.json", "trials.csv", "summary.json"):
         if not os.path.isfile(os.path.join(directory, name)):
             raise FileNotFoundError(f"{directory}: no {name} (not a finished regbench run directory)")
-    # run.json checked as merge and compare check it: a damaged field is an InputError naming it.
+    # run.json, trials.csv and trace.csv checked as merge checks them: a damaged field, a cut or
+    # malformed record, a method's row twice is an InputError naming the file, line and field.
     config = json.loads(_regbench.read_run_json(os.path.join(directory, "run.json")))
-    with open(os.path.join(directory, "summary.json")) as f:
-        summary = json.load(f)
+    _regbench.check_finished_run(directory)
     wide = _read_trials_csv(os.path.join(directory, "trials.csv"))
     parameters = config["parameters"]
     axes = _grid_axes(config)
@@ -146,7 +160,7 @@ def load(directory):
     per_parameter = {prefix + p for p in parameters for prefix, _ in _PARAMETER_COLUMNS}
     outcomes = wide[[c for c in wide.columns if c not in per_parameter]].merge(axes, on="grid_point", how="left")
     outcomes.attrs["units"] = {c: u for c, u in OUTCOME_UNITS.items() if c in outcomes.columns}
-    table = _summary_rows(summary)
+    table = _summary_table(os.path.join(directory, "summary.json"))
     if not table.empty:
         table = table.merge(axes, on="grid_point", how="left")
     trace = None

@@ -320,4 +320,6 @@ PYBIND11_MODULE(_regbench, m) {
   m.def("preset_names", &preset_names);
   // run.json through the CLI's one check (a damaged field named, as by merge and compare).
   m.def("read_run_json", [](const std::string& path) { return read_run_json(path).dump(); });
+  // trials.csv and trace.csv record by record, as merge reads them (load() checks with it first).
+  m.def("check_finished_run", &check_finished_run);
 }

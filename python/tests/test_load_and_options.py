@@ -141,3 +141,27 @@ def test_load_of_a_run_without_trace_has_none(small_run, tmp_path):
     for name in ("run.json", "trials.csv", "summary.json"):
         (tmp_path / name).write_bytes((out / name).read_bytes())
     assert regbench.load(tmp_path).trace is None
+
+
+@pytest.mark.parametrize("damage", ["cut", "row_twice", "summary"])
+def test_load_of_a_damaged_directory_is_an_input_error_naming_the_file(small_run, tmp_path, damage):
+    # A trials.csv cut mid-record had been read as far as it went (fewer trials, no error), a
+    # method's row twice counted twice, and a summary.json of the wrong shape gave a raw TypeError.
+    out, _, _ = small_run
+    for name in ("run.json", "trials.csv", "trace.csv", "summary.json"):
+        (tmp_path / name).write_bytes((out / name).read_bytes())
+    lines = (out / "trials.csv").read_text().splitlines(keepends=True)
+    if damage == "cut":
+        (tmp_path / "trials.csv").write_text("".join(lines[:3]) + lines[3][:20])
+        where, words = "trials.csv:4", "expected"
+    elif damage == "row_twice":
+        (tmp_path / "trials.csv").write_text("".join(lines + [lines[1]]))
+        where, words = "trials.csv:2", "2 rows of method"
+    else:
+        s = json.loads((out / "summary.json").read_text())
+        s["grid_points"] = 5
+        (tmp_path / "summary.json").write_text(json.dumps(s))
+        where, words = "summary.json", "not a regbench summary"
+    with pytest.raises(regbench.InputError) as e:
+        regbench.load(tmp_path)
+    assert where in str(e.value) and words in str(e.value), str(e.value)

@@ -1095,6 +1095,15 @@ long merge_runs(const std::string& out_dir, const std::vector<std::string>& run_
   return missing;
 }
 
+void check_finished_run(const std::string& dir) {
+  const std::vector<std::string> labels = labels_of(read_run_json(path_in(dir, kRunJson)));
+  const std::string tp = path_in(dir, kTrialsCsv), rq = path_in(dir, kTraceCsv);
+  JobIndex index;
+  index_file(index, 0, tp, true, CsvReader(tp).header(), labels, false);
+  check_finished_rows(index, tp, labels);
+  if (fs::exists(rq)) index_file(index, 0, rq, false, CsvReader(rq).header(), labels, false);
+}
+
 Comparison compare_runs(const std::string& dir_a, const std::string& dir_b) {
   Comparison c;
   const auto& timing = timing_columns();

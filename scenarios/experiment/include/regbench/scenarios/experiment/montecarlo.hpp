@@ -151,11 +151,19 @@ struct RunStats {
 RunStats run_monte_carlo(const RunConfig& config);
 
 // Joins the directories of shards (or of any runs of the same configuration) into out_dir: rows
-// are unioned (a job present in several is taken once, from the first), sorted, and the summary is
-// recomputed. Throws InputError when the configurations differ or a directory is incomplete.
+// are unioned (a job present in several is taken once: the directories must agree on it, timing
+// columns excepted), sorted, and the summary is recomputed. Throws InputError when the
+// configurations differ, a directory is incomplete, or a finished file is damaged (as
+// check_finished_run finds).
 // Returns the number of jobs missing from the union (0 when all shards were given). An out_dir
 // that already holds a run is refused unless `overwrite`; one of the run_dirs as out_dir always.
 long merge_runs(const std::string& out_dir, const std::vector<std::string>& run_dirs, bool overwrite = false);
+
+// Reads a finished run directory as merge does: run.json (read_run_json), trials.csv and, where
+// there, trace.csv record by record. A malformed or cut record, a row of a method run.json does not
+// name, or a method's row twice for one trial is an InputError naming the file, line and field.
+// Python's load() checks a directory with it before it reads the tables.
+void check_finished_run(const std::string& dir);
 
 // The columns that hold wall-clock times: the only ones allowed to differ between runs.
 const std::vector<std::string>& timing_columns();
