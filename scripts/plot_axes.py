@@ -10,6 +10,7 @@ plot_drift_*.py, plot_paper.py, real_results.py), so that every figure a paper m
 - methods keep one colour family, marker and order in every figure (method_styles, ordered);
 - an interval from fewer than FEW_TRIALS trials says so on the figure (few_trials_note);
 - the files carry no version or date (the same data give the same bytes) (save)."""
+import io
 import math
 import os
 import sys
@@ -289,26 +290,46 @@ os.umask(UMASK)
 
 
 class OutputRefused(Exception):
-    """A figure's path holds something that is not a regular file (a symbolic link, a directory, a
-    pipe): a figure never replaces it, nor writes through a link to a file outside its directory."""
+    """A figure's path is a directory: refused (as every regbench output is)."""
 
 
-def figure_path(d, name, fmt):
-    """d/name.fmt, refused (OutputRefused) when it exists and is not a regular file."""
+def figure_target(d, name, fmt):
+    """Where d/name.fmt is written, as every regbench output is (docs/running.md §4): a symbolic
+    link is followed (it stays a link and its target receives the file); a directory is refused."""
     path = os.path.join(d, f"{name}.{fmt}")
-    if os.path.lexists(path) and (os.path.islink(path) or not os.path.isfile(path)):
-        raise OutputRefused(f"{path}: exists and is not a regular file (a link, directory or pipe); "
-                            "remove it or draw the figures elsewhere")
-    return path
+    target = os.path.realpath(path)
+    if os.path.isdir(target):
+        raise OutputRefused(f"{path}: is a directory, not a file")
+    return target
+
+
+def write_bytes(target, data):
+    """data into target: a device or FIFO is written into, never replaced; otherwise a temporary
+    file beside the target, renamed onto it (never left half-written), with the target's
+    permissions where it exists."""
+    if os.path.exists(target) and not os.path.isfile(target):
+        with open(target, "wb") as out:
+            out.write(data)
+        return
+    mode = os.stat(target).st_mode & 0o7777 if os.path.exists(target) else 0o666 & ~UMASK
+    fd, tmp = tempfile.mkstemp(dir=os.path.dirname(target), prefix=f".{os.path.basename(target)}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as out:
+            out.write(data)
+        os.chmod(tmp, mode)
+        os.replace(tmp, target)
+    except BaseException:
+        os.unlink(tmp)
+        raise
 
 
 def save(fig, d, name, formats):
     """Writes d/name.<format> for each format, without version or date (same data, same bytes), and
     says on stderr when the figure came out larger than a page. A title wider than the page, or a
     panel's wider than its panel, is wrapped first (wrap_to_width), then the figure is fitted to the
-    page (fit_to_page). Each file is written beside its target and renamed onto it (never left
-    half-written); a target that is not a regular file is refused first (figure_path)."""
-    paths = [figure_path(d, name, f) for f in formats]
+    page (fit_to_page). Each file is written as every regbench output is (figure_target,
+    write_bytes): renamed into place, links followed, a directory refused before drawing."""
+    targets = [figure_target(d, name, f) for f in formats]
     renderer = fig.canvas.get_renderer()
     suptitle = getattr(fig, "_suptitle", None)
     if suptitle is not None and suptitle.get_text():
@@ -323,14 +344,8 @@ def save(fig, d, name, formats):
     if box.width > PAGE_W + 0.05 or box.height > PAGE_H + 0.05:
         print(f"{os.path.basename(sys.argv[0])}: warning: {name} is {box.width:.1f} × {box.height:.1f} in, "
               f"larger than a page ({PAGE_W:g} × {PAGE_H:g} in)", file=sys.stderr)
-    for f, path in zip(formats, paths):
-        fd, tmp = tempfile.mkstemp(dir=d, prefix=f".{name}.", suffix=f".{f}.tmp")
-        try:
-            with os.fdopen(fd, "wb") as out:
-                fig.savefig(out, format=f, dpi=DPI, bbox_inches="tight", metadata=metadata[f])
-            os.chmod(tmp, 0o666 & ~UMASK)  # as open() would have made it
-            os.replace(tmp, path)
-        except BaseException:
-            os.unlink(tmp)
-            raise
+    for f, target in zip(formats, targets):
+        data = io.BytesIO()
+        fig.savefig(data, format=f, dpi=DPI, bbox_inches="tight", metadata=metadata[f])
+        write_bytes(target, data.getvalue())
     plt.close(fig)

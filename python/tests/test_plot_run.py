@@ -269,27 +269,38 @@ def copy_run(src, dst):
 
 
 @pytest.mark.parametrize("kind", ["link", "directory", "pipe"])
-def test_a_figure_never_replaces_nor_writes_through_what_is_not_a_regular_file(two_axis_run, tmp_path, kind):
-    # The figure's path is a link to a file outside the run, a directory or a pipe: exit 2 naming
-    # it, the link's target untouched (matplotlib had written a PNG through the link into it), and
-    # no temporary file left behind.
+def test_figures_are_written_as_every_output_is(two_axis_run, tmp_path, kind):
+    # As docs/running.md says of every output: a link stays a link and its target receives the
+    # file (renamed into place, nothing half-written), a FIFO is written into, a directory is refused
+    # with exit 2 naming it. A directory and a FIFO had given a Python traceback and exit 1.
+    import threading
     run = tmp_path / "run"
     run.mkdir()
     copy_run(two_axis_run, run)
-    victim = tmp_path / "victim.txt"
-    victim.write_text("not a figure")
     target = run / "runtime.png"
+    received = []
     if kind == "link":
+        victim = tmp_path / "elsewhere.png"
+        victim.write_text("an older figure")
         target.symlink_to(victim)
     elif kind == "directory":
         target.mkdir()
     else:
         os.mkfifo(target)
-    p = subprocess.run([CLI, "plot", str(run)], capture_output=True, text=True, timeout=300)
-    assert p.returncode == 2, p.stderr
-    assert f"{target}: exists and is not a regular file" in p.stderr and "Traceback" not in p.stderr, p.stderr
-    assert victim.read_text() == "not a figure"
-    assert not [f for f in os.listdir(run) if f.endswith(".tmp")]
+        reader = threading.Thread(target=lambda: received.append(open(target, "rb").read()), daemon=True)
+        reader.start()
+    p = subprocess.run([CLI, "plot", str(run), "--format", "png"], capture_output=True, text=True, timeout=300)
+    assert "Traceback" not in p.stderr, p.stderr
+    if kind == "directory":
+        assert p.returncode == 2 and f"{target}: is a directory, not a file" in p.stderr, p.stderr
+    else:
+        assert p.returncode == 0, p.stderr
+    if kind == "link":
+        assert target.is_symlink() and victim.read_bytes().startswith(b"\x89PNG")
+    if kind == "pipe":
+        reader.join(60)
+        assert received and received[0].startswith(b"\x89PNG")
+    assert not [f for d in (run, tmp_path) for f in os.listdir(d) if f.endswith(".tmp")]
 
 
 @pytest.mark.parametrize("damage", ["grid_points", "parameters", "trials", "runtime_s"])
