@@ -169,6 +169,27 @@ TEST(Ioh, FilesAreWellFormedAndCarryTheTrace) {
   EXPECT_THROW(write_ioh(c.out_dir, (root / "plain.txt").string(), true), InputError);
   EXPECT_TRUE(fs::is_regular_file(root / "plain.txt"));
   EXPECT_NO_THROW(write_ioh(c.out_dir, (root / "ioh").string(), true));
+  // Replacing removes the directory: never the run's own, nor one holding it, nor one holding
+  // anything but an earlier export (these had been removed: the run, or the working directory).
+  for (const fs::path& bad : {fs::path(c.out_dir), root}) {
+    try {
+      write_ioh(c.out_dir, bad.string(), true);
+      ADD_FAILURE() << bad << " accepted";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("is or holds the run directory"), std::string::npos) << e.what();
+    }
+    EXPECT_TRUE(fs::exists(fs::path(c.out_dir) / "run.json"));
+  }
+  fs::create_directories(root / "mine");
+  std::ofstream(root / "mine" / "notes.txt") << "keep";
+  try {
+    write_ioh(c.out_dir, (root / "mine").string(), true);
+    ADD_FAILURE() << "a directory of other files replaced";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("notes.txt, which is not part of an IOH export"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_TRUE(fs::is_regular_file(root / "mine" / "notes.txt"));
   fs::remove_all(root);
 }
 

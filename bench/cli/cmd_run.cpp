@@ -123,7 +123,7 @@ int cmd_run_with(int argc, char** argv, JobExecutor* executor) {
   set_interrupt_note("regbench: interrupted: ", &jobs_done,
                      " trials of this shard are kept in " + c.out_dir +
                          "/trials.partial.csv (the journal); continue with:\n  " + again);
-  if (a.has("--ioh") && c.shard_count == 1) check_ioh_destination(a.get("--ioh"), c.overwrite);
+  if (a.has("--ioh") && c.shard_count == 1) check_ioh_destination(a.get("--ioh"), c.overwrite, {c.out_dir});
   const RunStats s = run_monte_carlo(c);
   std::cerr << "regbench: " << s.jobs_run << " trials run";
   if (s.jobs_skipped) std::cerr << ", " << s.jobs_skipped << " already done";
@@ -190,7 +190,11 @@ int cmd_merge(int argc, char** argv) {
   const std::vector<std::string> dirs(a.positional.begin() + 1, a.positional.end());
   set_interrupt_note("regbench: interrupted; " + a.positional[0] +
                      " may hold some of the merged files: run the merge again with --force");
-  if (a.has("--ioh")) check_ioh_destination(a.get("--ioh"), a.has("--force"));
+  if (a.has("--ioh")) {
+    std::vector<std::string> keep = dirs;
+    keep.push_back(a.positional[0]);
+    check_ioh_destination(a.get("--ioh"), a.has("--force"), keep);
+  }
   const long missing = merge_runs(a.positional[0], dirs, a.has("--force"));
   if (missing > 0)
     std::cerr << "regbench: warning: " << missing << " trials are in none of the directories\n";

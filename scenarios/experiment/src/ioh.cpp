@@ -169,12 +169,48 @@ nlohmann::json meta_json(const nlohmann::json& run, const nlohmann::json& method
 
 }  // namespace
 
-void check_ioh_destination(const std::string& ioh_dir, bool replace) {
+namespace {
+
+// Whether `inner` is `outer` or lies below it (both made absolute, links resolved).
+bool within(const fs::path& inner, const fs::path& outer) {
+  std::error_code ea, eb;
+  const fs::path a = fs::weakly_canonical(fs::absolute(inner), ea), b = fs::weakly_canonical(fs::absolute(outer), eb);
+  if (ea || eb) return false;
+  return std::mismatch(b.begin(), b.end(), a.begin(), a.end()).first == b.end();
+}
+
+// The first entry under dir that is not part of an IOH export (IOHprofiler_*.json / .dat regular
+// files, in directories); empty when there is none.
+std::string not_an_export(const fs::path& dir) {
+  std::error_code ec;
+  for (fs::recursive_directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    if (it->is_symlink(ec)) return it->path().string();
+    if (it->is_directory(ec)) continue;
+    const std::string name = it->path().filename().string(), ext = it->path().extension().string();
+    if (!it->is_regular_file(ec) || name.rfind("IOHprofiler_", 0) != 0 || (ext != ".json" && ext != ".dat"))
+      return it->path().string();
+  }
+  return ec ? dir.string() : std::string();
+}
+
+}  // namespace
+
+void check_ioh_destination(const std::string& ioh_dir, bool replace, const std::vector<std::string>& keep) {
   std::error_code ec;
   // A symbolic link in its place would be replaced by the rename of the finished export.
   if (fs::is_symlink(fs::symlink_status(ioh_dir, ec)))
     throw InputError(ioh_dir, 0, "--ioh", "exists and is not a directory; nothing was replaced");
+  for (const std::string& k : keep)
+    if (!ioh_dir.empty() && within(k, ioh_dir))
+      throw InputError(ioh_dir, 0, "--ioh", "is or holds the run directory " + k +
+                                                ", which the export would replace; give the export its own directory");
   check_output({ioh_dir, "--ioh", OutputTarget::Kind::kDirectory, replace, {}, {}});
+  if (replace && fs::is_directory(ioh_dir, ec)) {
+    const std::string other = not_an_export(ioh_dir);
+    if (!other.empty())
+      throw InputError(ioh_dir, 0, "--ioh", "holds " + other + ", which is not part of an IOH export: --force "
+                                            "replaces an earlier export only; give a new or empty directory");
+  }
 }
 
 namespace {
@@ -285,7 +321,7 @@ void finish_series(const nlohmann::json& run, const std::map<std::pair<std::stri
 
 // Written into IOH_DIR.partial, which replaces IOH_DIR only when complete.
 IohSummary write_ioh(const std::string& run_dir, const std::string& ioh_dir, bool replace) {
-  check_ioh_destination(ioh_dir, replace);
+  check_ioh_destination(ioh_dir, replace, {run_dir});
   const nlohmann::json run = read_run_json((fs::path(run_dir) / "run.json").string());
   const std::string trace_path = (fs::path(run_dir) / "trace.csv").string();
   if (!fs::exists(trace_path)) throw InputError(trace_path, 0, "", "missing: the run is not finished");

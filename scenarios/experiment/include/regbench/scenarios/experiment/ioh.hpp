@@ -28,6 +28,7 @@
 // finite point (the method failed) is left out and counted in the algorithm's info.
 #include <map>
 #include <string>
+#include <vector>
 
 namespace regbench::scenarios {
 
@@ -44,7 +45,11 @@ struct IohSummary {
 // are written into a temporary sibling directory and renamed into place when complete.
 IohSummary write_ioh(const std::string& run_dir, const std::string& ioh_dir, bool replace);
 // The destination rule of write_ioh alone (InputError naming --ioh), for a front end to check
-// before the run that will be exported starts.
-void check_ioh_destination(const std::string& ioh_dir, bool replace);
+// before the run that will be exported starts. Replacing removes the directory, so a non-empty
+// ioh_dir is replaced only when it holds an earlier export and nothing else (IOHprofiler_* files),
+// and ioh_dir is never one of `keep` (the run directory, merge's inputs) nor a directory holding
+// one: `run --out R --ioh R --force` had replaced the run by its export, and `merge ... --ioh .
+// --force` had emptied the working directory.
+void check_ioh_destination(const std::string& ioh_dir, bool replace, const std::vector<std::string>& keep = {});
 
 }  // namespace regbench::scenarios
