@@ -43,10 +43,17 @@ int cmd_simulate(int argc, char** argv) {
   if (a.positional.size() != 1) throw InputError("", 0, "SCENARIO", "give one scenario file or preset name");
   if (!a.has("--out")) throw InputError("", 0, "--out", "missing");
   const bool force = a.has("--force");
-  check_output({a.get("--out"), "--out", OutputTarget::Kind::kDirectory, force, {a.positional[0]},
-                {"SENSORS.json", "PLOTS.csv", "TRUTH.json", "SITES.json", "ESTIMATE.json"}});
-  if (a.has("--asterix"))
+  const std::vector<std::string> files = {"SENSORS.json", "PLOTS.csv", "TRUTH.json", "SITES.json", "ESTIMATE.json"};
+  check_output({a.get("--out"), "--out", OutputTarget::Kind::kDirectory, force, {a.positional[0]}, files});
+  if (a.has("--asterix")) {
+    std::vector<std::string> written = {a.get("--out")};
+    for (const auto& f : files) written.push_back(a.get("--out") + "/" + f);
     check_output({a.get("--asterix"), "--asterix", OutputTarget::Kind::kNewFile, force, {a.positional[0]}, {}});
+    check_distinct_outputs(a.get("--asterix"), "--asterix", written);
+  } else {
+    for (const char* name : {"--asterix-container", "--time-of-day"})
+      if (a.has(name)) throw InputError("", 0, name, "only with --asterix FILE (see --help)");
+  }
   const double max_plots = max_plots_option(a);
   const ScenarioSpec spec = resolve_scenario(a.positional[0]);
   const std::vector<GridPoint> grid = expand_sweep(spec);

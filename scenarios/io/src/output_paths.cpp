@@ -46,6 +46,15 @@ void check_output(const OutputTarget& t) {
   }
 }
 
+void check_distinct_outputs(const std::string& path, const std::string& option, const std::vector<std::string>& others) {
+  std::error_code ec;
+  const fs::path where = fs::weakly_canonical(fs::absolute(path), ec);
+  if (ec) return;
+  for (const std::string& other : others)
+    if (where == fs::weakly_canonical(fs::absolute(other), ec) && !ec)
+      throw InputError(path, 0, option, "is " + other + ", which this command writes too; give it another name");
+}
+
 void require_path_component(const std::string& name, const std::string& file, const std::string& field) {
   auto bad = [&](const std::string& why) {
     throw InputError(file, 0, field, "'" + excerpt(name) + "' " + why + " (it names files: one path component)");

@@ -36,6 +36,11 @@ struct OutputTarget {
 // "-" (standard output) is always allowed.
 void check_output(const OutputTarget& target);
 
+// Throws InputError(path, 0, option, why) when `path` is one of `others`, the paths the same
+// command also writes (existing or not; links followed): simulate --asterix DIR/PLOTS.csv would
+// have had the recording replaced by PLOTS.csv.
+void check_distinct_outputs(const std::string& path, const std::string& option, const std::vector<std::string>& others);
+
 // Whether two paths name the same existing file (device and inode; links followed).
 bool same_file(const std::string& a, const std::string& b);
 
