@@ -553,6 +553,36 @@ def _():
                    absent=[path("array", "merged")])
 
 
+@finding("p13f", "--ioh DIR --force removes DIR whatever it holds: the run itself, or the working directory")
+def _():
+    os.makedirs(path("box", "keep"))
+    write(os.path.join("box", "keep", "notes.txt"), "keep")
+    status, err = cli("run", "crossing", "--methods", "gls", "--trials", 1, "--no-plots", "--no-progress",
+                      "--out", path("box", "r"), "--ioh", path("box", "r"), "--force")
+    ok, detail = refused(status, err, "--ioh", "is or holds the run directory", absent=[path("box", "r")])
+    if not ok:
+        return ok, detail
+    a = small_run("a")
+    status, err = cli("merge", "m", a, "--no-plots", "--ioh", ".", "--force", cwd=path("box"))
+    ok, detail = refused(status, err, "--ioh", "is or holds the run directory", absent=[path("box", "m")])
+    if not ok:
+        return ok, detail
+    status, err = cli("merge", path("m"), a, "--no-plots", "--ioh", path("box"), "--force")
+    ok, detail = refused(status, err, "notes.txt, which is not part of an IOH export")
+    return ok and os.path.exists(path("box", "keep", "notes.txt")), detail or "box/keep/notes.txt removed"
+
+
+@finding("p13g", "simulate --asterix DIR/PLOTS.csv: the recording replaced by PLOTS.csv (exit 0)")
+def _():
+    for rec in (path("sim", "PLOTS.csv"), path("sim")):
+        status, err = cli("simulate", "ssr-3d", "--out", path("sim"), "--asterix", rec)
+        ok, detail = refused(status, err, "--asterix", "which this command writes too", absent=[path("sim")])
+        if not ok:
+            return ok, detail
+    return refused(*cli("simulate", "ssr-3d", "--out", path("sim"), "--time-of-day", 5), "--time-of-day",
+                   "only with --asterix", absent=[path("sim")])
+
+
 def main():
     global BIN, WORK, SOURCE
     if len(sys.argv) < 2 or sys.argv[1] in ("-h", "--help"):
