@@ -1,5 +1,7 @@
 #include "regbench/scenarios/experiment/ioh.hpp"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -325,15 +327,24 @@ IohSummary write_ioh(const std::string& run_dir, const std::string& ioh_dir, boo
   const nlohmann::json run = read_run_json((fs::path(run_dir) / "run.json").string());
   const std::string trace_path = (fs::path(run_dir) / "trace.csv").string();
   if (!fs::exists(trace_path)) throw InputError(trace_path, 0, "", "missing: the run is not finished");
-  const fs::path tmp = fs::path(ioh_dir).string() + ".partial";
+  // A sibling of this process's own (a directory of that name someone else made is not removed),
+  // removed again if the export fails.
+  const fs::path tmp = fs::path(ioh_dir).string() + ".partial." + std::to_string(::getpid());
+  std::error_code ec;
+  if (fs::exists(fs::symlink_status(tmp, ec)))
+    throw InputError(tmp.string(), 0, "--ioh", "exists (the export's temporary directory): remove it first");
+  fs::create_directories(tmp, ec);
+  if (ec) throw InputError(tmp.string(), 0, "--ioh", "cannot create the directory: " + ec.message());
+  struct RemoveUnlessMoved {
+    const fs::path& dir;
+    ~RemoveUnlessMoved() {
+      std::error_code e;
+      fs::remove_all(dir, e);  // nothing left once moved into place
+    }
+  } cleanup{tmp};
   SeriesFiles files(run, tmp);  // opens nothing yet
   const auto left_out = methods_without_incumbent(trace_path);
   const auto cost = seconds_per_evaluation(run_dir);
-
-  std::error_code ec;
-  fs::remove_all(tmp, ec);
-  fs::create_directories(tmp, ec);
-  if (ec) throw InputError(tmp.string(), 0, "--ioh", "cannot create the directory: " + ec.message());
 
   write_trace_rows(trace_path, run, left_out, files);
   IohSummary out;
