@@ -182,8 +182,9 @@ int cmd_merge(int argc, char** argv) {
     std::cout << "usage: regbench merge OUT_DIR RUN_DIR... [--force] [--no-plots] [--ioh DIR]\n\n"
                  "Joins finished run directories of one experiment (the shards of a --shard K/N run, or\n"
                  "runs of disjoint trials) into OUT_DIR: rows are unioned, sorted, and the summary is\n"
-                 "recomputed. Refuses directories of different experiments, an OUT_DIR that already holds\n"
-                 "a run (unless --force) and an OUT_DIR that is one of the RUN_DIRs.\n";
+                 "recomputed. Refuses directories of different experiments, a trial two directories hold\n"
+                 "with other results (timing columns aside), an OUT_DIR that already holds a run (unless\n"
+                 "--force) and an OUT_DIR that is one of the RUN_DIRs.\n";
     return 0;
   }
   if (a.positional.size() < 2) throw InputError("", 0, "merge", "give OUT_DIR and at least one RUN_DIR");
