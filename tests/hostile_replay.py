@@ -540,6 +540,16 @@ def _():
                    absent=[path("imp", "SENSORS.json")])
 
 
+@finding("p13h", "--estimate A=range --estimate A=azimuth: the later option silently replaces the first")
+def _():
+    status, err = cli("simulate", "ssr-3d", "--out", path("sim"), "--asterix", path("sim.ast"))
+    assert status == 0, err
+    first = read_json(os.path.join("sim", "ESTIMATE.json"))["sensors"][0]["id"]
+    status, err = cli("import", "asterix", path("sim.ast"), "--sites", path("sim", "SITES.json"), "--out", path("imp"),
+                      "--estimate", f"{first}=range", "--estimate", f"{first}=azimuth")
+    return refused(status, err, "--estimate", f"sensor '{first}' given twice", absent=[path("imp", "SENSORS.json")])
+
+
 @finding("p13e", "merge.sbatch merges what is there when a shard of the array is missing (exit 0)")
 def _():
     for k in (1, 3):

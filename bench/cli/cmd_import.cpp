@@ -191,7 +191,7 @@ ImportResult import_asterix(const Args& a, const std::vector<std::string>& files
   ImportResult r = import_asterix_files(files, sites, ro, io);
   if (r.dataset.plots.empty()) throw InputError(files.at(0), 0, "", "no plot could be imported (see the reasons above)");
   if (a.has("--estimate-file")) scenarios::apply_estimate_file(a.get("--estimate-file"), r.dataset.sensors, r.dataset.dimension);
-  for (const std::string& e : a.all("--estimate")) scenarios::apply_estimate_option(e, r.dataset.sensors, r.dataset.dimension);
+  scenarios::apply_estimate_options(a.all("--estimate"), r.dataset.sensors, r.dataset.dimension);
   if (report) {
     print_import_summary(r);
     print_estimated_components(r.dataset.sensors, !a.has("--estimate-file") && a.all("--estimate").empty());

@@ -47,6 +47,17 @@ void apply_estimate_option(const std::string& value, std::vector<Sensor>& sensor
   }
 }
 
+void apply_estimate_options(const std::vector<std::string>& values, std::vector<Sensor>& sensors, int dimension) {
+  std::set<std::string> seen;
+  for (const std::string& v : values) {
+    const std::string id = v.substr(0, v.find('='));
+    if (v.find('=') != std::string::npos && !seen.insert(id).second)
+      throw InputError("", 0, "--estimate", "sensor '" + excerpt(id) + "' given twice (" + excerpt(v) +
+                                                "): give each sensor one --estimate with its whole list");
+    apply_estimate_option(v, sensors, dimension);
+  }
+}
+
 void apply_estimate_file(const std::string& path, std::vector<Sensor>& sensors, int dimension) {
   const JsonDocument doc = read_json_document(path);
   FieldReader root = doc.root();

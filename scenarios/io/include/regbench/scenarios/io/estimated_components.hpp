@@ -16,8 +16,8 @@
 // trip simulate → import → solve estimates what the scenario does. Elevation is left out of the
 // template: the import's radars measure a height, not an elevation, and have no elevation bias.
 //
-// A sensor id the data do not have, a repeated or unknown component, and one the sensor cannot
-// have (a reference sensor's, an elevation of a range–azimuth–height sensor) are InputErrors
+// A sensor id the data do not have, a sensor given twice (in one ESTIMATE.json, or in two
+// --estimate options), a repeated or unknown component, and one the sensor cannot have (a reference sensor's, an elevation of a range–azimuth–height sensor) are InputErrors
 // naming the option or the file, line and field.
 #include <string>
 #include <vector>
@@ -29,6 +29,8 @@
 namespace regbench::scenarios {
 
 void apply_estimate_option(const std::string& value, std::vector<Sensor>& sensors, int dimension);
+// Every --estimate value in order (apply_estimate_option), no sensor twice.
+void apply_estimate_options(const std::vector<std::string>& values, std::vector<Sensor>& sensors, int dimension);
 void apply_estimate_file(const std::string& path, std::vector<Sensor>& sensors, int dimension);
 // The ESTIMATE.json of `sensors` (reference sensors and elevation left out, as above).
 nlohmann::json estimate_template(const std::vector<Sensor>& sensors, const std::string& note);
