@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Figures of a regbench run directory (summary.json, trials.csv, trace.csv when present).
+"""Figures of a regbench run directory (summary.json, and trace.csv when present).
 
 usage: /usr/bin/python3 scripts/plot_run.py RUN_DIR [--grid-point G] [--format png,pdf]
        (what `regbench plot RUN_DIR` runs; `regbench run` and `merge` run it at the end)

@@ -213,8 +213,8 @@ int cmd_plot(int argc, char** argv) {
   const Args a = parse_args(argc, argv, 2, {{"--grid-point", true}, {"--format", true}});
   if (a.help || a.positional.size() != 1) {
     std::cout << "usage: regbench plot RUN_DIR [--grid-point G] [--format png,pdf]\n\n"
-                 "Draws the figures of a finished run (summary.json, trials.csv; trace.csv for the ERT and\n"
-                 "ECDF figures) into RUN_DIR with scripts/plot_run.py (/usr/bin/python3 and matplotlib):\n"
+                 "Draws the figures of a finished run (from summary.json; trace.csv for the ERT and ECDF\n"
+                 "figures) into RUN_DIR with scripts/plot_run.py (/usr/bin/python3 and matplotlib):\n"
                  "rmse_vs_<component> (a sweep; a panel per value of the other sweep axes) or bias_rmse,\n"
                  "efficiency, runtime, anytime, ert, ecdf; each as PNG and PDF. `run` and `merge` draw\n"
                  "them at the end; this redraws them, e.g. for another grid point.\n\n"
