@@ -10,9 +10,11 @@ plot_drift_*.py, plot_paper.py, real_results.py), so that every figure a paper m
 - methods keep one colour family, marker and order in every figure (method_styles, ordered);
 - an interval from fewer than FEW_TRIALS trials says so on the figure (few_trials_note);
 - the files carry no version or date (the same data give the same bytes) (save)."""
+import io
 import math
 import os
 import sys
+import tempfile
 import textwrap
 
 import matplotlib
@@ -283,11 +285,51 @@ def fit_to_page(fig):
     return fig.get_tightbbox(fig.canvas.get_renderer())
 
 
+UMASK = os.umask(0o022)
+os.umask(UMASK)
+
+
+class OutputRefused(Exception):
+    """A figure's path is a directory: refused (as every regbench output is)."""
+
+
+def figure_target(d, name, fmt):
+    """Where d/name.fmt is written, as every regbench output is (docs/running.md §4): a symbolic
+    link is followed (it stays a link and its target receives the file); a directory is refused."""
+    path = os.path.join(d, f"{name}.{fmt}")
+    target = os.path.realpath(path)
+    if os.path.isdir(target):
+        raise OutputRefused(f"{path}: is a directory, not a file")
+    return target
+
+
+def write_bytes(target, data):
+    """data into target: a device or FIFO is written into, never replaced; otherwise a temporary
+    file beside the target, renamed onto it (never left half-written), with the target's
+    permissions where it exists."""
+    if os.path.exists(target) and not os.path.isfile(target):
+        with open(target, "wb") as out:
+            out.write(data)
+        return
+    mode = os.stat(target).st_mode & 0o7777 if os.path.exists(target) else 0o666 & ~UMASK
+    fd, tmp = tempfile.mkstemp(dir=os.path.dirname(target), prefix=f".{os.path.basename(target)}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as out:
+            out.write(data)
+        os.chmod(tmp, mode)
+        os.replace(tmp, target)
+    except BaseException:
+        os.unlink(tmp)
+        raise
+
+
 def save(fig, d, name, formats):
     """Writes d/name.<format> for each format, without version or date (same data, same bytes), and
     says on stderr when the figure came out larger than a page. A title wider than the page, or a
     panel's wider than its panel, is wrapped first (wrap_to_width), then the figure is fitted to the
-    page (fit_to_page)."""
+    page (fit_to_page). Each file is written as every regbench output is (figure_target,
+    write_bytes): renamed into place, links followed, a directory refused before drawing."""
+    targets = [figure_target(d, name, f) for f in formats]
     renderer = fig.canvas.get_renderer()
     suptitle = getattr(fig, "_suptitle", None)
     if suptitle is not None and suptitle.get_text():
@@ -302,6 +344,8 @@ def save(fig, d, name, formats):
     if box.width > PAGE_W + 0.05 or box.height > PAGE_H + 0.05:
         print(f"{os.path.basename(sys.argv[0])}: warning: {name} is {box.width:.1f} × {box.height:.1f} in, "
               f"larger than a page ({PAGE_W:g} × {PAGE_H:g} in)", file=sys.stderr)
-    for f in formats:
-        fig.savefig(os.path.join(d, f"{name}.{f}"), dpi=DPI, bbox_inches="tight", metadata=metadata[f])
+    for f, target in zip(formats, targets):
+        data = io.BytesIO()
+        fig.savefig(data, format=f, dpi=DPI, bbox_inches="tight", metadata=metadata[f])
+        write_bytes(target, data.getvalue())
     plt.close(fig)

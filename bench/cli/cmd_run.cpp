@@ -123,7 +123,7 @@ int cmd_run_with(int argc, char** argv, JobExecutor* executor) {
   set_interrupt_note("regbench: interrupted: ", &jobs_done,
                      " trials of this shard are kept in " + c.out_dir +
                          "/trials.partial.csv (the journal); continue with:\n  " + again);
-  if (a.has("--ioh") && c.shard_count == 1) check_ioh_destination(a.get("--ioh"), c.overwrite);
+  if (a.has("--ioh") && c.shard_count == 1) check_ioh_destination(a.get("--ioh"), c.overwrite, {c.out_dir});
   const RunStats s = run_monte_carlo(c);
   std::cerr << "regbench: " << s.jobs_run << " trials run";
   if (s.jobs_skipped) std::cerr << ", " << s.jobs_skipped << " already done";
@@ -182,15 +182,20 @@ int cmd_merge(int argc, char** argv) {
     std::cout << "usage: regbench merge OUT_DIR RUN_DIR... [--force] [--no-plots] [--ioh DIR]\n\n"
                  "Joins finished run directories of one experiment (the shards of a --shard K/N run, or\n"
                  "runs of disjoint trials) into OUT_DIR: rows are unioned, sorted, and the summary is\n"
-                 "recomputed. Refuses directories of different experiments, an OUT_DIR that already holds\n"
-                 "a run (unless --force) and an OUT_DIR that is one of the RUN_DIRs.\n";
+                 "recomputed. Refuses directories of different experiments, a trial two directories hold\n"
+                 "with other results (timing columns aside), an OUT_DIR that already holds a run (unless\n"
+                 "--force) and an OUT_DIR that is one of the RUN_DIRs.\n";
     return 0;
   }
   if (a.positional.size() < 2) throw InputError("", 0, "merge", "give OUT_DIR and at least one RUN_DIR");
   const std::vector<std::string> dirs(a.positional.begin() + 1, a.positional.end());
   set_interrupt_note("regbench: interrupted; " + a.positional[0] +
                      " may hold some of the merged files: run the merge again with --force");
-  if (a.has("--ioh")) check_ioh_destination(a.get("--ioh"), a.has("--force"));
+  if (a.has("--ioh")) {
+    std::vector<std::string> keep = dirs;
+    keep.push_back(a.positional[0]);
+    check_ioh_destination(a.get("--ioh"), a.has("--force"), keep);
+  }
   const long missing = merge_runs(a.positional[0], dirs, a.has("--force"));
   if (missing > 0)
     std::cerr << "regbench: warning: " << missing << " trials are in none of the directories\n";
@@ -208,8 +213,8 @@ int cmd_plot(int argc, char** argv) {
   const Args a = parse_args(argc, argv, 2, {{"--grid-point", true}, {"--format", true}});
   if (a.help || a.positional.size() != 1) {
     std::cout << "usage: regbench plot RUN_DIR [--grid-point G] [--format png,pdf]\n\n"
-                 "Draws the figures of a finished run (summary.json, trials.csv; trace.csv for the ERT and\n"
-                 "ECDF figures) into RUN_DIR with scripts/plot_run.py (/usr/bin/python3 and matplotlib):\n"
+                 "Draws the figures of a finished run (from summary.json; trace.csv for the ERT and ECDF\n"
+                 "figures) into RUN_DIR with scripts/plot_run.py (/usr/bin/python3 and matplotlib):\n"
                  "rmse_vs_<component> (a sweep; a panel per value of the other sweep axes) or bias_rmse,\n"
                  "efficiency, runtime, anytime, ert, ecdf; each as PNG and PDF. `run` and `merge` draw\n"
                  "them at the end; this redraws them, e.g. for another grid point.\n\n"

@@ -261,3 +261,63 @@ def test_plot_without_trace_says_that_ert_and_ecdf_are_not_redrawn(two_axis_run,
     assert "ert and ecdf not drawn" in p.stderr and "ert, ecdf in" in p.stderr, p.stderr
     assert (tmp_path / "anytime.png").exists()
     assert (tmp_path / "ert.png").read_bytes() == b"drawn by an earlier run"  # left as it was
+
+
+def copy_run(src, dst):
+    for name in ("summary.json", "run.json", "trials.csv", "trace.csv"):
+        (dst / name).write_bytes((src / name).read_bytes())
+
+
+@pytest.mark.parametrize("kind", ["link", "directory", "pipe"])
+def test_figures_are_written_as_every_output_is(two_axis_run, tmp_path, kind):
+    # As docs/running.md says of every output: a link stays a link and its target receives the
+    # file (renamed into place, nothing half-written), a FIFO is written into, a directory is refused
+    # with exit 2 naming it. A directory and a FIFO had given a Python traceback and exit 1.
+    import threading
+    run = tmp_path / "run"
+    run.mkdir()
+    copy_run(two_axis_run, run)
+    target = run / "runtime.png"
+    received = []
+    if kind == "link":
+        victim = tmp_path / "elsewhere.png"
+        victim.write_text("an older figure")
+        target.symlink_to(victim)
+    elif kind == "directory":
+        target.mkdir()
+    else:
+        os.mkfifo(target)
+        reader = threading.Thread(target=lambda: received.append(open(target, "rb").read()), daemon=True)
+        reader.start()
+    p = subprocess.run([CLI, "plot", str(run), "--format", "png"], capture_output=True, text=True, timeout=300)
+    assert "Traceback" not in p.stderr, p.stderr
+    if kind == "directory":
+        assert p.returncode == 2 and f"{target}: is a directory, not a file" in p.stderr, p.stderr
+    else:
+        assert p.returncode == 0, p.stderr
+    if kind == "link":
+        assert target.is_symlink() and victim.read_bytes().startswith(b"\x89PNG")
+    if kind == "pipe":
+        reader.join(60)
+        assert received and received[0].startswith(b"\x89PNG")
+    assert not [f for d in (run, tmp_path) for f in os.listdir(d) if f.endswith(".tmp")]
+
+
+@pytest.mark.parametrize("damage", ["grid_points", "parameters", "trials", "runtime_s"])
+def test_a_damaged_summary_is_named_not_a_traceback(two_axis_run, tmp_path, damage):
+    copy_run(two_axis_run, tmp_path)
+    s = json.loads((tmp_path / "summary.json").read_text())
+    if damage == "grid_points":
+        s["grid_points"] = 5
+    elif damage == "parameters":
+        del s["grid_points"][0]["methods"][0]["parameters"]
+    elif damage == "trials":
+        s["trials"] = "many"
+    else:
+        s["grid_points"][0]["methods"][0]["runtime_s"] = None
+    (tmp_path / "summary.json").write_text(json.dumps(s))
+    p = subprocess.run([CLI, "plot", str(tmp_path), "--grid-point", "0"], capture_output=True, text=True,
+                       timeout=300)
+    assert p.returncode == 2, p.stderr
+    assert f"{tmp_path / 'summary.json'}: not a regbench summary" in p.stderr, p.stderr
+    assert "Traceback" not in p.stderr, p.stderr

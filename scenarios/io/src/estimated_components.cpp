@@ -1,6 +1,7 @@
 #include "regbench/scenarios/io/estimated_components.hpp"
 
 #include <algorithm>
+#include <set>
 
 #include "regbench/core/error.hpp"
 #include "regbench/scenarios/io/json_fields.hpp"
@@ -46,14 +47,28 @@ void apply_estimate_option(const std::string& value, std::vector<Sensor>& sensor
   }
 }
 
+void apply_estimate_options(const std::vector<std::string>& values, std::vector<Sensor>& sensors, int dimension) {
+  std::set<std::string> seen;
+  for (const std::string& v : values) {
+    const std::string id = v.substr(0, v.find('='));
+    if (v.find('=') != std::string::npos && !seen.insert(id).second)
+      throw InputError("", 0, "--estimate", "sensor '" + excerpt(id) + "' given twice (" + excerpt(v) +
+                                                "): give each sensor one --estimate with its whole list");
+    apply_estimate_option(v, sensors, dimension);
+  }
+}
+
 void apply_estimate_file(const std::string& path, std::vector<Sensor>& sensors, int dimension) {
   const JsonDocument doc = read_json_document(path);
   FieldReader root = doc.root();
   if (!root.is_object()) root.fail("expected {\"sensors\": [{\"id\", \"estimate\", \"bounds\"}, …]}");
   root.value_or("note", std::string());
+  std::set<std::string> seen;  // a sensor listed twice: which entry holds would be the file's order
   for (FieldReader r : root.at("sensors").items()) {
     if (!r.is_object()) r.fail("expected {\"id\", \"estimate\", \"bounds\"}");
     FieldReader id = r.at("id");
+    if (!seen.insert(id.as_string()).second)
+      id.fail("sensor '" + excerpt(id.as_string()) + "' listed twice: give each sensor one entry");
     Sensor* s = nullptr;
     try {
       s = sensor_of(id.as_string(), sensors);
