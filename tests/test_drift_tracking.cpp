@@ -3,6 +3,7 @@
 // random-walk model (askf and ekf-bias's walk_* options, kalman.hpp) seen in their own σ.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "regbench/core/chi_square.hpp"
@@ -65,6 +66,25 @@ TEST(DriftTracking, TheBoundOfRealWindowsRecursesFromTheWindowAlone) {
   // The truth at a window's end is the simulation's b(t_k).
   const Simulation sim = simulate(drifting(), derive_seed(5, 0, 0));
   EXPECT_EQ(t.windows[2].truth[static_cast<std::size_t>(b)], sim.bias_at(1, t.windows[2].end_s).azimuth_deg());
+}
+
+// A window longer than the trial (5000 s over 2000 s) or reaching past its end (1500 s: the second
+// window) is judged at the trial's end: its plots know nothing of b(t) later.
+TEST(DriftTracking, AWindowReachingPastTheTrialIsJudgedAtItsEnd) {
+  const ScenarioSpec spec = drifting();
+  const Simulation sim = simulate(spec, derive_seed(5, 0, 0));
+  double last_plot = 0.0;
+  for (const Plot& p : sim.dataset.plots) last_plot = std::max(last_plot, p.time_s);
+  const double trial_end = std::max(spec.duration_s, last_plot);
+  for (const double window : {5000.0, 1500.0}) {
+    const TrialTracking t = track_trial(spec, derive_seed(5, 0, 0), {method("gls", "gls")}, {window});
+    const int b = index_of(t.parameters, "B.azimuth");
+    ASSERT_GE(b, 0);
+    ASSERT_FALSE(t.windows.empty());
+    const TrackingWindow& last = t.windows.back();
+    EXPECT_EQ(last.end_s, trial_end) << window;
+    EXPECT_EQ(last.truth[static_cast<std::size_t>(b)], sim.bias_at(1, trial_end).azimuth_deg()) << window;
+  }
 }
 
 TEST(DriftTracking, NoEstimatorBeatsTheBoundAndAFilterToldTheWalkKnowsItsError) {

@@ -101,19 +101,24 @@ TrialTracking track_trial(const ScenarioSpec& spec, std::uint64_t trial_seed, co
   const auto [lo, hi] = std::minmax_element(all.plots.begin(), all.plots.end(),
                                             [](const Plot& a, const Plot& b) { return a.time_s < b.time_s; });
   const double w = options.window_s, t0 = std::floor(lo->time_s / w) * w;
+  // A window reaching past the trial is judged where the trial ends: its plots say nothing of b(t)
+  // after the scenario's duration (or a last plot stamped later by a clock offset).
+  const double trial_end = std::max(spec.duration_s, hi->time_s);
 
   std::vector<RandomWalkSegment> segments;
+  std::vector<double> begins;
   for (double begin = t0; begin <= hi->time_s; begin += w) {
     TrackingWindow win;
-    win.end_s = begin + w;
-    const Dataset window = plots_between(all, begin, win.end_s);
+    win.end_s = std::min(begin + w, trial_end);
+    begins.push_back(begin);
+    const Dataset window = plots_between(all, begin, begin + w);
     win.plots = static_cast<long>(window.plots.size());
     Biases truth_now(all.sensors.size());
     for (std::size_t i = 0; i < all.sensors.size(); ++i) truth_now[i] = sim.bias_at(static_cast<int>(i), win.end_s);
     win.truth = layout.to_params(truth_now);
     segments.push_back({win.end_s, window_information(window, sim, np)});
     win.window_sigma = sigmas_of_information(segments.back().information);
-    const Dataset so_far = plots_between(all, t0, win.end_s);
+    const Dataset so_far = plots_between(all, t0, begin + w);
     for (const MethodSpec& m : methods) {
       win.estimates.push_back(estimate(window, m, "window", win.truth, spec.alignment, options, trial_seed));
       win.estimates.push_back(estimate(so_far, m, "to_date", win.truth, spec.alignment, options, trial_seed));
@@ -126,9 +131,11 @@ TrialTracking track_trial(const ScenarioSpec& spec, std::uint64_t trial_seed, co
   const PosteriorBound bound = random_walk_posterior_bound(segments, walk, none);
   // The same information spread evenly over each window: I_k / M at M times within it.
   std::vector<RandomWalkSegment> spread;
-  for (const RandomWalkSegment& seg : segments)
+  for (std::size_t k = 0; k < segments.size(); ++k) {
+    const double length = segments[k].time_s - begins[k];
     for (int m = 0; m < kSpreadSegments; ++m)
-      spread.push_back({seg.time_s - w + (m + 1) * w / kSpreadSegments, seg.information / kSpreadSegments});
+      spread.push_back({begins[k] + (m + 1) * length / kSpreadSegments, segments[k].information / kSpreadSegments});
+  }
   const PosteriorBound spread_bound = random_walk_posterior_bound(spread, walk, none);
   for (std::size_t k = 0; k < out.windows.size(); ++k) {
     out.windows[k].posterior_sigma.assign(bound.sigma[k].data(), bound.sigma[k].data() + np);

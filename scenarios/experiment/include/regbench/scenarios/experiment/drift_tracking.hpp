@@ -59,7 +59,7 @@ struct TrackingEstimate {
 inline constexpr int kSpreadSegments = 10;
 
 struct TrackingWindow {
-  double end_s = 0.0;  // t_k
+  double end_s = 0.0;  // t_k: the window's end, or the trial's where the window reaches past it
   long plots = 0;      // window k's plots
   std::vector<double> truth, posterior_sigma, spread_sigma, window_sigma;
   std::vector<TrackingEstimate> estimates;  // per method: window, then to_date
