@@ -180,7 +180,7 @@ std::vector<OptionDef> asterix_import_options() {
 ImportResult import_asterix(const Args& a, const std::vector<std::string>& files, bool report) {
   if (!a.has("--sites")) throw InputError("", 0, "--sites", "missing");
   ReadOptions ro;
-  ro.container = parse_container(a.get("--container", "auto"));
+  ro.container = parse_container(a.get("--container", "auto"), "--container");
   ro.skip_bad_blocks = a.has("--skip-bad-blocks");
   const ImportOptions io = import_options(a);
   for (const std::string& f : files) scenarios::require_input_file(f);
@@ -236,7 +236,9 @@ void write_simulation_asterix(const Args& a, const scenarios::Simulation& sim, c
   eo.base_time_of_day_s = a.number("--time-of-day", 0.0);
   if (!(eo.base_time_of_day_s >= 0.0 && eo.base_time_of_day_s < 86400.0))
     throw InputError("", 0, "--time-of-day", "must lie in [0, 86400) s, not " + plausible::number_text(eo.base_time_of_day_s));
-  const Container c = parse_container(a.get("--asterix-container", "raw"));
+  const Container c = parse_container(a.get("--asterix-container", "raw"), "--asterix-container");
+  if (c == Container::kAuto)  // a reader's choice: a recording is written in one container
+    throw InputError("", 0, "--asterix-container", "must be raw, pcap or gps (got 'auto')");
   const ExportResult ex = export_simulation(sim, spec, eo);
   std::vector<std::uint8_t> bytes;
   if (c == Container::kPcap) {

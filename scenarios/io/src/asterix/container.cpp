@@ -378,10 +378,10 @@ std::string container_name(Container c) {
   return "?";
 }
 
-Container parse_container(const std::string& name) {
+Container parse_container(const std::string& name, const std::string& field) {
   for (Container c : {Container::kAuto, Container::kRaw, Container::kPcap, Container::kGps})
     if (container_name(c) == name) return c;
-  throw InputError("", 0, "--container", "must be auto, raw, pcap or gps (got '" + name + "')");
+  throw InputError("", 0, field, "must be auto, raw, pcap or gps (got '" + excerpt(name) + "')");
 }
 
 std::vector<std::uint8_t> read_file_bytes(const std::string& path) {

@@ -35,7 +35,8 @@ namespace regbench::scenarios::asterix {
 
 enum class Container { kAuto, kRaw, kPcap, kGps };
 std::string container_name(Container c);
-Container parse_container(const std::string& name);  // "auto", "raw", "pcap", "gps"; InputError
+// "auto", "raw", "pcap", "gps"; InputError naming `field` (the interface's option) otherwise.
+Container parse_container(const std::string& name, const std::string& field);
 
 struct ReadOptions {
   Container container = Container::kAuto;
