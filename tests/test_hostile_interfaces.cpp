@@ -572,6 +572,29 @@ TEST(HostileLimits, SweepsAndTrialCountsAreRefusedBeforeAllocation) {
   EXPECT_FALSE(fs::exists(c.out_dir));
 }
 
+// Every grid point is a copy of the whole scenario, parsed again: 10,000 points of a scenario of
+// 2,000 sensors (a 440 kB file) had taken over 1.2 GB and five minutes before the first trial.
+TEST(HostileLimits, ASweepOfALargeScenarioIsRefusedBeforeItsCopies) {
+  nlohmann::json spec = to_json(resolve_scenario("crossing"));
+  const nlohmann::json sensor = spec["sensors"][0];
+  spec["sensors"] = nlohmann::json::array();
+  for (int i = 0; i < 2000; ++i) {
+    nlohmann::json s = sensor;
+    s["id"] = "S" + std::to_string(i);
+    s["site"] = {1000.0 * i, 0.0, 0.0};
+    spec["sensors"].push_back(s);
+  }
+  nlohmann::json values = nlohmann::json::array();
+  for (int i = 0; i < 100; ++i) values.push_back(1.0 + i * 1e-2);
+  spec["sweep"] = {{"grid", {{{"parameter", "noise_scale"}, {"values", values}},
+                             {{"parameter", "bias_scale"}, {"values", values}}}}};
+  EXPECT_EQ(input_error_field([&] { parse_scenario(spec, "large.json"); }), "sweep");
+  // The limit is the product: 4 points of the 2,001 sensors and target groups pass.
+  spec["sweep"]["grid"][1]["values"] = {1.0, 2.0, 3.0, 4.0};
+  spec["sweep"]["grid"][0]["values"] = nlohmann::json::array({1.0});
+  EXPECT_NO_THROW(parse_scenario(spec, "large.json"));
+}
+
 // run.trials of 2^32 + 1 became 1 through an int; every value out of range is an error.
 TEST(HostileLimits, RunSectionCountsAreRangeChecked) {
   for (const nlohmann::json& trials : {nlohmann::json(4294967297LL), nlohmann::json(0), nlohmann::json(-3),

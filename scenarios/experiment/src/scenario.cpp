@@ -669,6 +669,12 @@ void validate_alignment_and_sweep(const Checker& ck, const ScenarioSpec& s) {
       ck.fail("sweep", "more than " + std::to_string(kMaxGridPoints) +
                            " grid points (the product of the axes' lengths); split the sweep");
   }
+  const long entries = static_cast<long>(s.sensors.size() + s.targets.size());
+  if (points * entries > kMaxSweepEntries)
+    ck.fail("sweep", std::to_string(points) + " grid points x " + std::to_string(entries) +
+                         " sensors and target groups = " + std::to_string(points * entries) + " > " +
+                         std::to_string(kMaxSweepEntries) +
+                         " (every grid point is a copy of the whole scenario); split the sweep");
 }
 
 }  // namespace

@@ -154,8 +154,12 @@ struct SweepAxis {
   std::vector<nlohmann::json> values;
 };
 // The grid is the Cartesian product of the axes, the first axis varying slowest. Every grid point
-// is a whole spec in memory (a few kB), so the product is limited, and checked before expansion.
+// is a whole spec in memory, parsed and checked again (a few kB for a spec of a few sensors), so
+// the product is limited, and checked before expansion; and since a spec's size grows with its
+// sensors and target groups, so is the product of the grid points and those: at most
+// kMaxSweepEntries (100 sensors and groups at 10,000 points; the presets have at most 12).
 inline constexpr long kMaxGridPoints = 10000;
+inline constexpr long kMaxSweepEntries = 1000000;
 struct SweepSpec {
   std::vector<SweepAxis> axes;
 };
