@@ -70,8 +70,10 @@ void set_interrupt_note(const std::string& before, std::atomic<long>* counter = 
 double max_plots_option(const Args& a);
 // --window W [--overlap O] [--false-alarm A] of solve and run (nullopt without --window; --overlap,
 // --false-alarm, --window-shard or --window-part without it is an error), checked as every
-// interface checks them (check_window_options).
-std::optional<scenarios::WindowOptions> window_options(const Args& a);
+// interface checks them (check_window_options), named as on the command line: the command's own
+// option for the methods, and for window shards ("" for a command without them).
+std::optional<scenarios::WindowOptions> window_options(const Args& a, const std::string& methods_option,
+                                                       const std::string& shard_option);
 
 // Subcommands: each returns the exit status.
 int cmd_methods(int argc, char** argv);

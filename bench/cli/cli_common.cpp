@@ -262,14 +262,17 @@ int default_threads() {
 }
 
 // --window W [--overlap O] [--false-alarm A]; the values are checked where every interface checks
-// them (check_window_options).
-std::optional<scenarios::WindowOptions> window_options(const Args& a) {
+// them (check_window_options), under the command line's names.
+std::optional<scenarios::WindowOptions> window_options(const Args& a, const std::string& methods_option,
+                                                       const std::string& shard_option) {
   if (!a.has("--window")) {
     for (const char* name : {"--overlap", "--false-alarm", "--window-shard", "--window-part"})
       if (a.has(name)) throw InputError("", 0, name, "only with --window (see --help)");
     return std::nullopt;
   }
   scenarios::WindowOptions w;
+  w.names = scenarios::command_line_window_names();
+  w.names.methods = methods_option, w.names.shard = shard_option;
   w.window_s = a.number("--window", w.window_s);
   w.overlap_s = a.number("--overlap", w.overlap_s);
   w.false_alarm = a.number("--false-alarm", w.false_alarm);

@@ -75,7 +75,7 @@ RunConfig paper_config(const Args& a) {
   RunConfig c;
   c.scenario_source = "paper-table1";
   c.spec = load_preset("paper-table1");
-  c.methods = a.has("--methods") ? parse_method_list(a.get("--methods")) : all_methods();
+  c.methods = a.has("--methods") ? parse_method_list(a.get("--methods"), "--methods") : all_methods();
   bool has_ga = false;
   for (auto& m : c.methods)
     if (m.name == "paper-ga") {

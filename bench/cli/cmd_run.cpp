@@ -151,8 +151,12 @@ RunConfig run_config_from(const Args& a) {
   c.spec = resolve_scenario(a.positional[0]);
   apply_run_section(c);
   if (c.methods.empty()) c.methods = all_methods();
-  if (a.has("--methods")) c.methods = parse_method_list(a.get("--methods"));
+  if (a.has("--methods")) {
+    c.methods = parse_method_list(a.get("--methods"), "--methods");
+    require_distinct_methods(c.methods, "--methods");
+  }
   c.trials = static_cast<int>(a.integer("--trials", c.trials, 1, kMaxTrials));
+  require_job_count(grid_size(c.spec), c.trials, "--trials");  // run.trials is checked with its file
   c.seed = a.unsigned_integer("--seed", c.seed);
   c.max_evaluations = a.integer("--max-evaluations", c.max_evaluations, 1, kMaxEvaluations);
   c.threads = static_cast<int>(a.integer("--threads", default_threads(), 1, kMaxThreads));
@@ -162,7 +166,7 @@ RunConfig run_config_from(const Args& a) {
   c.out_dir = a.get("--out", "runs/" + (c.spec.name.empty() ? std::string("run") : c.spec.name));
   c.progress = a.has("--progress") ? 1 : a.has("--no-progress") ? 0 : -1;
   c.max_plots = max_plots_option(a);
-  if (auto w = window_options(a)) c.window = w;  // else the scenario's run.window, if any
+  if (auto w = window_options(a, "--methods", "")) c.window = w;  // else the scenario's run.window, if any
   return c;
 }
 

@@ -106,7 +106,7 @@ const char* kSolveHelp =
 std::vector<MethodSpec> solve_methods(const Args& a) {
   std::vector<MethodSpec> methods;
   for (const auto& n : a.all("--method"))
-    for (const auto& m : parse_method_list(n)) methods.push_back(m);
+    for (const auto& m : parse_method_list(n, "--method")) methods.push_back(m);
   require_distinct_methods(methods, "--method");
   if (methods.empty()) methods.push_back({"paper-ga", nlohmann::json::object(), ""});
   std::set<std::string> given;  // methods whose --options came already
@@ -172,7 +172,7 @@ SolveOptions solve_options(const Args& a) {
   o.plots.gate_implausible = a.has("--gate-implausible");
   o.plots.threads = o.threads;
   if (a.has("--alignment")) o.alignment = parse_alignment_mode(a.get("--alignment"), "--alignment");
-  o.windows = window_options(a);
+  o.windows = window_options(a, "--method", "--window-shard");
   if (a.has("--window-shard")) o.window_shard = parse_window_shard(a.get("--window-shard"), "--window-shard");
   o.window_parts = a.all("--window-part");
   if (o.window_shard && !o.window_parts.empty())

@@ -46,7 +46,7 @@ TrackingRun tracking_run_from(const Args& a) {
   if (!a.has("--window")) throw InputError("", 0, "--window", "missing (the windows' length in seconds)");
   if (!a.has("--out")) throw InputError("", 0, "--out", "missing");
   const RunConfig c = run_config_from(a);
-  return tracking_run_of(c, c.window->window_s);
+  return tracking_run_of(c, *c.window);
 }
 
 int cmd_track_with(int argc, char** argv, WindowExecutor* executor) {

@@ -24,7 +24,7 @@ int main(int argc, char** argv) {
     config.scenario_source = argv[1];
     config.spec = scenarios::load_preset(argv[1]);
     scenarios::apply_run_section(config);
-    config.methods = scenarios::parse_method_list("compass-search,ls-linear");
+    config.methods = scenarios::parse_method_list("compass-search,ls-linear", "methods");
     config.trials = std::atoi(argv[3]);
     scenarios::require_trial_count(config.trials, "TRIALS");
     config.out_dir = argv[2];

@@ -100,8 +100,8 @@ def solve(sensors, plots, methods=None, options=None, max_evaluations=10000, see
     s_is_path, s_value, s_name = _sensors_source(sensors)
     p_is_path, p_value, p_name = _plots_source(plots)
     text = _regbench.solve(s_is_path, s_value, s_name, p_is_path, p_value, p_name,
-                           None if methods is None else list(methods), json.dumps(options or {}), int(max_evaluations),
-                           int(seed), int(threads),
+                           None if methods is None else list(methods), json.dumps(options or {}), max_evaluations,
+                           seed, threads,
                            None if window is None else float(window), float(overlap), float(false_alarm),
                            None if window_shard is None else str(window_shard),
                            [os.fspath(p) for p in (window_parts or [])])
@@ -125,8 +125,7 @@ def simulate(preset_or_spec, seed=None, trial=0, grid_point=0):
     run.seed, else 1, as for ``run``.
     """
     is_json, value = _scenario(preset_or_spec)
-    sensors, csv, truth = _regbench.simulate(is_json, value, None if seed is None else int(seed), int(trial),
-                                             int(grid_point))
+    sensors, csv, truth = _regbench.simulate(is_json, value, seed, trial, grid_point)
     plots = pd.read_csv(io.StringIO(csv), float_precision="round_trip", dtype={"sensor": str})
     return json.loads(sensors), plots, json.loads(truth)
 

@@ -6,8 +6,8 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
-#include <chrono>
 #include <algorithm>
+#include <cmath>
 #include <atomic>
 #include <chrono>
 #include <functional>
@@ -37,6 +37,53 @@ using namespace regbench;
 using namespace regbench::scenarios;
 
 namespace {
+
+// An integer argument as Python gave it: an int (or anything with __index__, e.g. numpy's), or a
+// float with an integral value, that fits the C++ type; else InputError naming `field`, where
+// pybind11's own conversion would raise a TypeError naming no field. The value's range is the
+// shared check's (require_thread_count, require_evaluation_budget, ...), as on every interface.
+long integer_argument(const py::handle& v, const std::string& field) {
+  const std::string shown = excerpt(py::repr(v).cast<std::string>());
+  if (PyBool_Check(v.ptr())) throw InputError("", 0, field, "must be an integer, not " + shown);
+  if (PyFloat_Check(v.ptr())) {
+    const double d = PyFloat_AsDouble(v.ptr());
+    if (!(std::isfinite(d) && d == std::floor(d))) throw InputError("", 0, field, "must be an integer, not " + shown);
+    if (!(std::fabs(d) < 9.2e18)) throw InputError("", 0, field, "must be an integer within 64 bits, not " + shown);
+    return static_cast<long>(d);
+  }
+  PyObject* index = PyNumber_Index(v.ptr());
+  if (!index) {
+    PyErr_Clear();
+    throw InputError("", 0, field, "must be an integer, not " + shown);
+  }
+  int overflow = 0;
+  const long value = PyLong_AsLongAndOverflow(index, &overflow);
+  Py_DECREF(index);
+  if (overflow != 0) throw InputError("", 0, field, "must be an integer within 64 bits, not " + shown);
+  return value;
+}
+std::optional<long> optional_integer(const py::object& v, const std::string& field) {
+  if (v.is_none()) return std::nullopt;
+  return integer_argument(v, field);
+}
+// A seed: an integer in [0, 2^64).
+std::uint64_t seed_argument(const py::handle& v, const std::string& field) {
+  if (PyFloat_Check(v.ptr()) || PyBool_Check(v.ptr()))  // a float seed is a mistake: 2**64 - 1 has no float
+    throw InputError("", 0, field, "must be a non-negative integer, not " + excerpt(py::repr(v).cast<std::string>()));
+  PyObject* index = PyNumber_Index(v.ptr());
+  const unsigned long long value = index ? PyLong_AsUnsignedLongLong(index) : 0;
+  Py_XDECREF(index);
+  if (!index || PyErr_Occurred()) {
+    PyErr_Clear();
+    throw InputError("", 0, field,
+                     "must be an integer in [0, 2^64), not " + excerpt(py::repr(v).cast<std::string>()));
+  }
+  return value;
+}
+std::optional<std::uint64_t> optional_seed(const py::object& v, const std::string& field) {
+  if (v.is_none()) return std::nullopt;
+  return seed_argument(v, field);
+}
 
 // Text as given: a path to read, or the content itself under a name for messages.
 struct Source {
@@ -75,7 +122,7 @@ std::vector<MethodSpec> solve_methods(const std::optional<std::vector<std::strin
   if (names && names->empty()) throw InputError("", 0, "methods", "no method named (None runs paper-ga)");
   std::vector<MethodSpec> methods;
   for (const auto& n : names.value_or(std::vector<std::string>{}))
-    for (const auto& m : parse_method_list(n)) methods.push_back(m);
+    for (const auto& m : parse_method_list(n, "methods")) methods.push_back(m);
   require_distinct_methods(methods, "methods");
   if (methods.empty()) methods.push_back({"paper-ga", nlohmann::json::object(), ""});
   apply_method_options(methods, options_json);
@@ -158,7 +205,8 @@ RunConfig experiment_config(bool is_json, const std::string& value, std::optiona
     if (methods->empty()) throw InputError("", 0, "methods", "no method named (None runs the default methods)");
     c.methods.clear();
     for (const auto& n : *methods)
-      for (const auto& m : parse_method_list(n)) c.methods.push_back(m);
+      for (const auto& m : parse_method_list(n, "methods")) c.methods.push_back(m);
+    require_distinct_methods(c.methods, "methods");
   }
   if (trials) {
     require_trial_count(*trials, "trials");  // before the narrowing: 2**32 + 1 is not 1
@@ -240,12 +288,14 @@ void run(bool is_json, const std::string& value, std::optional<long> trials, std
   check_out_directory(is_json, value, out_dir, force, {});  // run_monte_carlo checks its files itself
   RunConfig c = experiment_config(is_json, value, trials, methods, seed, max_evaluations, options_json);
   c.window = window_options(window, overlap, false_alarm);
+  if (c.window) c.window->names.shard = "";  // a run has no window shards
   if (c.window) check_window_options(*c.window);
   const unsigned hw = std::thread::hardware_concurrency();
   const long t = threads ? *threads : std::clamp<long>(hw, 1, kMaxThreads);
   require_thread_count(t, "threads");
   c.threads = static_cast<int>(t);
   require_trial_count(c.trials, "trials");
+  require_job_count(grid_size(c.spec), c.trials, "trials");
   require_evaluation_budget(c.max_evaluations, "max_evaluations");
   c.overwrite = force;
   c.out_dir = out_dir;
@@ -263,7 +313,9 @@ void track(bool is_json, const std::string& value, double window, std::optional<
            const std::string& out_dir, bool force) {
   RunConfig c = experiment_config(is_json, value, trials, methods, seed, max_evaluations, options_json);
   if (max_plots) c.max_plots = *max_plots;
-  const TrackingJobs jobs(tracking_run_of(c, window));
+  WindowOptions windows;  // named as Python's arguments (WindowOptions::Names' defaults)
+  windows.window_s = window;
+  const TrackingJobs jobs(tracking_run_of(c, windows));
   check_out_directory(is_json, value, out_dir, force, {"tracking.csv", "run.json"});
   std::atomic<bool> cancel{false};
   InOrderUntilCancelled executor(cancel);
@@ -307,16 +359,36 @@ PYBIND11_MODULE(_regbench, m) {
       "solve",
       [](bool sensors_is_path, const std::string& sensors, const std::string& sensors_name, bool plots_is_path,
          const std::string& plots, const std::string& plots_name, const std::optional<std::vector<std::string>>& methods,
-         const std::string& options_json, long max_evaluations, std::uint64_t seed, long threads,
-         std::optional<double> window, double overlap, double false_alarm, std::optional<std::string> window_shard,
-         const std::vector<std::string>& window_parts) {
+         const std::string& options_json, const py::object& max_evaluations, const py::object& seed,
+         const py::object& threads, std::optional<double> window, double overlap, double false_alarm,
+         std::optional<std::string> window_shard, const std::vector<std::string>& window_parts) {
         const std::optional<WindowOptions> windows = window_options(window, overlap, false_alarm);
         return solve({sensors_is_path, sensors, sensors_name}, {plots_is_path, plots, plots_name}, methods,
-                     options_json, max_evaluations, seed, threads, windows, window_shard, window_parts);
+                     options_json, integer_argument(max_evaluations, "max_evaluations"), seed_argument(seed, "seed"),
+                     integer_argument(threads, "threads"), windows, window_shard, window_parts);
       });
-  m.def("simulate", &simulate_trial);
-  m.def("run", &run);
-  m.def("track", &track);
+  // The integer arguments come as Python objects and are converted here (integer_argument), so
+  // that a float such as 1e300 or an int beyond 64 bits is an InputError naming its argument.
+  m.def("simulate", [](bool is_json, const std::string& value, const py::object& seed, const py::object& trial,
+                       const py::object& grid_point) {
+    return simulate_trial(is_json, value, optional_seed(seed, "seed"), integer_argument(trial, "trial"),
+                          integer_argument(grid_point, "grid_point"));
+  });
+  m.def("run", [](bool is_json, const std::string& value, const py::object& trials, const py::object& threads,
+                  std::optional<std::vector<std::string>> methods, const py::object& seed,
+                  const py::object& max_evaluations, const std::string& options_json, const std::string& out_dir,
+                  bool force, std::optional<double> window, double overlap, double false_alarm) {
+    run(is_json, value, optional_integer(trials, "trials"), optional_integer(threads, "threads"), std::move(methods),
+        optional_seed(seed, "seed"), optional_integer(max_evaluations, "max_evaluations"), options_json, out_dir,
+        force, window, overlap, false_alarm);
+  });
+  m.def("track", [](bool is_json, const std::string& value, double window, const py::object& trials,
+                    std::optional<std::vector<std::string>> methods, const py::object& seed,
+                    const py::object& max_evaluations, std::optional<double> max_plots,
+                    const std::string& options_json, const std::string& out_dir, bool force) {
+    track(is_json, value, window, optional_integer(trials, "trials"), std::move(methods), optional_seed(seed, "seed"),
+          optional_integer(max_evaluations, "max_evaluations"), max_plots, options_json, out_dir, force);
+  });
   m.def("preset_names", &preset_names);
   // run.json through the CLI's one check (a damaged field named, as by merge and compare).
   m.def("read_run_json", [](const std::string& path) { return read_run_json(path).dump(); });

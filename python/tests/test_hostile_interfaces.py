@@ -1,5 +1,7 @@
 """Limits and checks of the Python API that the CLI has too: the same library code refuses the
 same input, with a regbench.InputError naming the argument, before any work starts."""
+import json
+import os
 import time
 
 import pytest
@@ -170,3 +172,78 @@ def test_window_options_without_a_window_are_refused(option):
     with pytest.raises(regbench.InputError) as e:
         regbench.run("crossing", trials=1, methods=["gls"], **option)
     assert e.value.field == next(iter(option))
+
+
+# Integer arguments out of a C++ integer's reach, or not integers at all, are the project's
+# InputError naming the argument (pybind11 alone raised a TypeError naming none).
+@pytest.mark.parametrize("argument,value", [
+    ("max_evaluations", 1e300), ("max_evaluations", 2.5), ("max_evaluations", 10**30),
+    ("max_evaluations", "100"), ("threads", 10**30), ("threads", True), ("seed", -1), ("seed", 2**64),
+    ("seed", 1.0),
+])
+def test_solve_names_an_integer_argument_it_cannot_take(argument, value):
+    sensors, plots, _ = regbench.simulate("crossing")
+    with pytest.raises(regbench.InputError) as e:
+        regbench.solve(sensors, plots, methods=["gls"], **{argument: value})
+    assert e.value.field == argument
+
+
+@pytest.mark.parametrize("call,field", [
+    ('regbench.run("crossing", trials=1e300, methods=["gls"])', "trials"),
+    ('regbench.run("crossing", trials=1, max_evaluations=1e300, methods=["gls"])', "max_evaluations"),
+    ('regbench.run("crossing", trials=1, threads=2.5, methods=["gls"])', "threads"),
+    ('regbench.run("crossing", trials=1, seed=-1, methods=["gls"])', "seed"),
+    ('regbench.track("crossing", window=100, trials=10**30, methods=["gls"])', "trials"),
+    ('regbench.track("crossing", window=100, trials=1, max_evaluations=1e300, methods=["gls"])', "max_evaluations"),
+    ('regbench.simulate("crossing", trial=10**30)', "trial"),
+    ('regbench.simulate("crossing", grid_point=0.5)', "grid_point"),
+])
+def test_run_track_and_simulate_name_an_integer_argument_they_cannot_take(call, field):
+    with pytest.raises(regbench.InputError) as e:
+        eval(call)
+    assert e.value.field == field
+
+
+def test_an_integral_float_is_taken_as_its_integer():
+    sensors, plots, _ = regbench.simulate("crossing")
+    a = regbench.solve(sensors, plots, methods=["gls"], max_evaluations=100.0)
+    b = regbench.solve(sensors, plots, methods=["gls"], max_evaluations=100)
+    assert a["methods"][0]["biases"] == b["methods"][0]["biases"]
+
+
+def test_run_refuses_a_method_given_twice_under_its_own_name():
+    with pytest.raises(regbench.InputError) as e:
+        regbench.run("crossing", trials=1, methods=["gls", "gls"])
+    assert e.value.field == "methods" and "given twice" in e.value.message
+    with pytest.raises(regbench.InputError) as e:
+        regbench.track("crossing", window=100, trials=1, methods=["gls,gls"])
+    assert e.value.field == "methods"
+
+
+def test_a_scenarios_repeated_method_is_named_in_the_scenario():
+    preset = os.path.join(os.path.dirname(__file__), "..", "..", "scenarios", "presets", "crossing.json")
+    with open(preset) as f:
+        scenario = json.load(f)
+    scenario["run"] = {"methods": ["gls", "gls"]}
+    with pytest.raises(regbench.InputError) as e:
+        regbench.run(scenario, trials=1)
+    assert e.value.field == "run.methods"
+
+
+def test_window_errors_name_pythons_arguments_and_the_work_limit_is_before_any_window():
+    sensors, plots, _ = regbench.simulate("crossing")
+    with pytest.raises(regbench.InputError) as e:
+        regbench.solve(sensors, plots, methods=["gls"], window=20, overlap=30)
+    assert e.value.field == "overlap"
+    # About 970,000 windows of 20 s stepping by 1 ms: refused with the figures and what to change,
+    # in Python's words, before any window (that solve had run past 120 s).
+    start = time.monotonic()
+    with pytest.raises(regbench.InputError) as e:
+        regbench.solve(sensors, plots, methods=["gls"], window=20, overlap=19.999)
+    assert e.value.field == "window"
+    assert "plot-solves" in e.value.message and "a smaller overlap" in e.value.message
+    assert "window_shard K/N" in e.value.message
+    assert time.monotonic() - start < 30, "refused before the windows were solved"
+    with pytest.raises(regbench.InputError) as e:
+        regbench.run("crossing", trials=1, methods=["gls"], window=20, overlap=19.999)
+    assert e.value.field == "window" and "window_shard" not in e.value.message

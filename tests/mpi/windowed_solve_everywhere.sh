@@ -66,6 +66,16 @@ if [ -n "$mpiexec" ]; then
   set -e
   [ "$status" -eq 2 ] || { echo "regbench-mpi solve with a bad overlap gave exit status $status, expected 2" >&2; exit 1; }
   [ ! -e "$work/bad.json" ] || { echo "a refused MPI solve left bad.json behind" >&2; exit 1; }
+  # Windows beyond the work limit (350,000 windows of 500 s stepping by 10 ms): refused on rank 0
+  # before any window is handed out, naming the command line's option; none solved for minutes.
+  set +e
+  message=$(timeout 120 "$mpiexec" -n 2 "$bin/regbench-mpi" solve "${data[@]}" --method gls --window 500 \
+    --overlap 499.99 --out "$work/bad.json" 2>&1 >/dev/null)
+  status=$?
+  set -e
+  [ "$status" -eq 2 ] && [[ $message == *"field '--window'"* ]] && [[ $message == *"--window-shard K/N"* ]] ||
+    { echo "regbench-mpi solve beyond the windows' work limit gave status $status: $message" >&2; exit 1; }
+  [ ! -e "$work/bad.json" ] || { echo "a refused MPI solve left bad.json behind" >&2; exit 1; }
   # An ASTERIX recording (of a 3-D WGS-84 preset: a flat scenario has none) read by every rank:
   # the import's summary is said once (rank 0), not per rank.
   "$bin/regbench" simulate ssr-3d --asterix "$work/rec.ast" --out "$work/ast" >/dev/null 2>&1

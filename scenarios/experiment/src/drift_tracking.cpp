@@ -87,9 +87,30 @@ std::vector<double> sigmas_of_information(const Eigen::MatrixXd& information) {
 
 }  // namespace
 
+WindowOptions TrackingOptions::windows() const {
+  WindowOptions o;
+  o.window_s = window_s;
+  o.names = window_names;
+  o.names.overlap = "", o.names.shard = "";
+  return o;
+}
+
+WindowWork tracking_work(const WindowedSolve& windows) {
+  WindowWork out;
+  double to_date = 0.0;
+  for (long k = 0; k < windows.count(); ++k) {
+    const WindowWork one = windows.work({k});
+    out.methods = one.methods;
+    to_date += one.plots;
+    out.windows += 2;
+    out.plots += one.plots + to_date;
+  }
+  return out;
+}
+
 TrialTracking track_trial(const ScenarioSpec& spec, std::uint64_t trial_seed, const std::vector<MethodSpec>& methods,
                           const TrackingOptions& options) {
-  check_window_options({options.window_s, 0.0, 0.05});
+  check_window_options(options.windows());
   const Simulation sim = simulate(spec, trial_seed, options.max_plots);
   const Dataset& all = sim.dataset;
   const BiasLayout layout(all.sensors);

@@ -28,6 +28,7 @@
 #include "regbench/scenarios/experiment/report.hpp"
 #include "regbench/scenarios/experiment/truth_bound.hpp"
 #include "regbench/scenarios/experiment/trial_columns.hpp"
+#include "regbench/scenarios/solve/solve.hpp"
 
 namespace regbench::scenarios {
 
@@ -422,6 +423,7 @@ void apply_run_keys(RunConfig& c) {
       if (!v.is_number_integer()) throw InputError(file, 0, field, "must be an integer");
       // An unsigned beyond a long reads as negative: refused by the range check like any other.
       require_trial_count(v.get<long>(), field);
+      require_job_count(grid_size(c.spec), v.get<long>(), field);
       c.trials = static_cast<int>(v.get<long>());
     } else if (k == "seed") {
       if (!v.is_number_unsigned()) throw InputError(file, 0, field, "must be a non-negative integer");
@@ -434,6 +436,7 @@ void apply_run_keys(RunConfig& c) {
       c.methods = parse_method_json(v, file, field);
     } else if (k == "window") {
       c.window = parse_window_options(v, field);
+      c.window->names.file = file, c.window->names.line = line_of(c.spec.lines.get(), field);
     } else {
       throw InputError(file, 0, field, "unknown key (trials, seed, max_evaluations, methods, window)");
     }
@@ -446,9 +449,9 @@ void require_trial_count(long trials, const std::string& field) {
                                        std::to_string(trials));
 }
 
-void require_job_count(long grid_points, long trials) {
+void require_job_count(long grid_points, long trials, const std::string& field) {
   if (grid_points > kMaxJobs / std::max(trials, 1L))
-    throw InputError("", 0, "--trials",
+    throw InputError("", 0, field,
                      std::to_string(grid_points) + " grid points x " + std::to_string(trials) + " trials exceed " +
                          std::to_string(kMaxJobs) + " jobs per run; split the sweep or use fewer trials");
 }
@@ -766,7 +769,7 @@ JobRows JobRunner::operator()(long job) const {
 
 void check_first_trial(const GridPoint& point, const std::vector<MethodSpec>& methods,
                        const std::optional<WindowOptions>& window, std::uint64_t seed, long max_evaluations,
-                       double max_plots) {
+                       double max_plots, const std::function<WindowWork(const WindowedSolve&)>& window_work) {
   std::optional<Problem> problem;
   try {
     Simulation sim = simulate(point.spec, derive_seed(seed, static_cast<std::uint64_t>(point.index), 0), max_plots);
@@ -776,7 +779,12 @@ void check_first_trial(const GridPoint& point, const std::vector<MethodSpec>& me
   }
   const std::string trial = "trial 0" + (point.label.empty() ? "" : " of " + excerpt(point.label));
   if (window) try {
-      check_window_length(problem->dataset(), *window);
+      SolveRequest request;  // what the windows' work depends on: the methods
+      request.methods = methods;
+      const WindowedSolve windows(problem->dataset(), request, *window);  // checks the window's length
+      std::vector<long> all(static_cast<std::size_t>(windows.count()));
+      for (long w = 0; w < windows.count(); ++w) all[static_cast<std::size_t>(w)] = w;
+      check_window_work(window_work ? window_work(windows) : windows.work(all), *window);
     } catch (const InputError& e) {
       throw e.context(trial);
     }
@@ -802,7 +810,7 @@ void check_run_config(const RunConfig& config) {
   require_trial_count(config.trials, "--trials");
   require_thread_count(config.threads, "--threads");
   require_evaluation_budget(config.max_evaluations, "--max-evaluations");
-  require_job_count(grid_size(config.spec), config.trials);
+  require_job_count(grid_size(config.spec), config.trials, "--trials");
   if (config.shard_count < 1 || config.shard_index < 1 || config.shard_index > config.shard_count)
     throw InputError("", 0, "--shard", "must be K/N with 1 <= K <= N");
   for (const auto& m : config.methods) {

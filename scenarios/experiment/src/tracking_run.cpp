@@ -44,23 +44,24 @@ JobText decode(const std::string& text) {
 
 }  // namespace
 
-TrackingRun tracking_run_of(const RunConfig& config, double window_s) {
+TrackingRun tracking_run_of(const RunConfig& config, const WindowOptions& window) {
   TrackingRun run;
   run.spec = config.spec;
   run.scenario_source = config.scenario_source;
   run.methods = config.methods;
   run.trials = config.trials;
   run.seed = config.seed;
-  run.options.window_s = window_s;
+  run.options.window_s = window.window_s;
+  run.options.window_names = window.names;
   run.options.max_evaluations = config.max_evaluations;
   run.options.max_plots = config.max_plots;
   return run;
 }
 
 void check_tracking_run(const TrackingRun& run) {
-  check_window_options({run.options.window_s, 0.0, 0.05});
+  check_window_options(run.options.windows());
   require_trial_count(run.trials, "trials");
-  require_job_count(grid_size(run.spec), run.trials);
+  require_job_count(grid_size(run.spec), run.trials, "trials");
   require_evaluation_budget(run.options.max_evaluations, "max_evaluations");
   if (!(run.options.max_plots >= 1.0) || !std::isfinite(run.options.max_plots))
     throw InputError("", 0, "max_plots", "expected a number >= 1, got " + format_number(run.options.max_plots));
@@ -68,8 +69,8 @@ void check_tracking_run(const TrackingRun& run) {
   require_distinct_methods(run.methods, "methods");
   const std::vector<GridPoint> grid = expand_sweep(run.spec);
   for (const GridPoint& g : grid) check_size(g.spec, run.options.max_plots);
-  check_first_trial(grid.front(), run.methods, WindowOptions{run.options.window_s, 0.0, 0.05}, run.seed,
-                    run.options.max_evaluations, run.options.max_plots);
+  check_first_trial(grid.front(), run.methods, run.options.windows(), run.seed, run.options.max_evaluations,
+                    run.options.max_plots, tracking_work);
 }
 
 TrackingJobs::TrackingJobs(TrackingRun run) : run_(std::move(run)) {

@@ -42,7 +42,7 @@ std::uint64_t method_seed(std::uint64_t trial_seed, const std::string& label) {
 
 // ---- which methods -------------------------------------------------------------------------------
 
-std::vector<MethodSpec> parse_method_list(const std::string& list) {
+std::vector<MethodSpec> parse_method_list(const std::string& list, const std::string& field) {
   std::vector<MethodSpec> out;
   std::stringstream ss(list);
   std::string name;
@@ -54,10 +54,14 @@ std::vector<MethodSpec> parse_method_list(const std::string& list) {
       for (auto& m : all_methods()) out.push_back(m);
       continue;
     }
-    if (!MethodRegistry::instance().find(name)) MethodRegistry::instance().create(name);  // throws
+    if (!MethodRegistry::instance().find(name)) try {
+        MethodRegistry::instance().create(name);  // throws
+      } catch (const InputError& e) {
+        throw e.in_field(field);
+      }
     out.push_back({name, nlohmann::json::object(), ""});
   }
-  if (out.empty()) throw InputError("", 0, "--methods", "no method named");
+  if (out.empty()) throw InputError("", 0, field, "no method named");
   return out;
 }
 
@@ -103,9 +107,21 @@ std::vector<MethodSpec> parse_method_json(const nlohmann::json& j, const std::st
         throw e.at(file).in_field(f);
       }
     }
+    try {  // the options here, so that an error names this file's key ("ml-track.x" → f.options.x)
+      MethodRegistry::instance().create(m.name, m.options);
+    } catch (const InputError& e) {
+      const std::string prefix = m.name + ".";
+      const bool own = e.field().rfind(prefix, 0) == 0;
+      throw e.at(file).in_field(f + ".options" + (own ? "." + e.field().substr(prefix.size()) : ""));
+    }
     out.push_back(m);
   }
   if (out.empty()) throw InputError(file, 0, field, "no method named (leave the key out for every method)");
+  try {
+    require_distinct_methods(out, field);
+  } catch (const InputError& e) {
+    throw e.at(file);
+  }
   return out;
 }
 

@@ -3,6 +3,7 @@
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <mutex>
 #include <optional>
@@ -19,17 +20,69 @@
 
 namespace regbench::scenarios {
 
+WindowOptions::Names command_line_window_names() {
+  WindowOptions::Names n;
+  n.window = "--window", n.overlap = "--overlap", n.false_alarm = "--false-alarm";
+  n.methods = "--method", n.shard = "--window-shard";
+  return n;
+}
+
+namespace {
+
+// An InputError about the field `field` of the options, located where they came from.
+InputError window_error(const WindowOptions& o, const std::string& field, const std::string& what) {
+  return InputError(o.names.file, o.names.line, field, what);
+}
+
+}  // namespace
+
 void check_window_options(const WindowOptions& o) {
+  const WindowOptions::Names& n = o.names;
   if (!(std::isfinite(o.window_s) && o.window_s > 0.0))
-    throw InputError("", 0, "window", "must be a duration > 0 s, got " + format_number(o.window_s));
-  if (o.window_s > 1e7) throw InputError("", 0, "window", "more than 1e7 s (116 days)");
+    throw window_error(o, n.window, "must be a duration > 0 s, got " + format_number(o.window_s));
+  if (o.window_s > 1e7) throw window_error(o, n.window, "more than 1e7 s (116 days)");
   if (!(std::isfinite(o.overlap_s) && o.overlap_s >= 0.0))
-    throw InputError("", 0, "overlap", "must be a duration >= 0 s, got " + format_number(o.overlap_s));
+    throw window_error(o, n.overlap, "must be a duration >= 0 s, got " + format_number(o.overlap_s));
   if (!(o.overlap_s < o.window_s))
-    throw InputError("", 0, "overlap", "must be shorter than the window (" + format_number(o.overlap_s) +
-                                           " s >= window " + format_number(o.window_s) + " s)");
+    throw window_error(o, n.overlap, "must be shorter than the window (" + format_number(o.overlap_s) +
+                                         " s >= window " + format_number(o.window_s) + " s)");
   if (!(o.false_alarm > 0.0 && o.false_alarm <= 0.5))
-    throw InputError("", 0, "false_alarm", "must be in (0, 0.5], got " + format_number(o.false_alarm));
+    throw window_error(o, n.false_alarm, "must be in (0, 0.5], got " + format_number(o.false_alarm));
+}
+
+namespace {
+
+// Six significant digits, for figures that are ratios ("20000", not "19999.999999975556").
+std::string rounded(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.6g", v);
+  return text;
+}
+
+}  // namespace
+
+void check_window_work(const WindowWork& work, const WindowOptions& o) {
+  const double cost = work.plot_solves();
+  if (!(cost > kMaxWindowWork)) return;
+  const WindowOptions::Names& n = o.names;
+  const double over = cost / kMaxWindowWork;
+  std::string what = "the windows would take " + format_number(cost) + " plot-solves, more than the limit of " +
+                     format_number(kMaxWindowWork) + " (" + std::to_string(work.windows) + " windows holding " +
+                     format_number(work.plots) + " plots in all, each window also costing " +
+                     format_number(kWindowFixedPlots) + " plots' worth, x " + std::to_string(work.methods) +
+                     " method(s); docs/running.md). Make it " + format_number(std::ceil(over)) +
+                     " times smaller: ";
+  std::vector<std::string> ways;
+  if (!n.overlap.empty() && o.overlap_s > 0.0)
+    ways.push_back("a longer step (a smaller " + n.overlap + ": each plot lies in window / step = " +
+                   rounded(o.window_s / o.step_s()) + " windows)");
+  else
+    ways.push_back("a longer " + n.window);
+  if (work.methods > 1) ways.push_back("fewer " + n.methods);
+  if (!n.shard.empty())
+    ways.push_back(n.shard + " K/N with N >= " + format_number(std::ceil(over)) + " (each block its share)");
+  for (std::size_t k = 0; k < ways.size(); ++k) what += (k == 0 ? "" : k + 1 == ways.size() ? " or " : ", ") + ways[k];
+  throw window_error(o, n.window, what);
 }
 
 namespace {
@@ -84,7 +137,8 @@ std::vector<Window> split(const Dataset& d, const WindowOptions& o) {
     Window win{w, t0 + w * step, t0 + w * step + o.window_s, w % every == 0};
     out.push_back(win);
     if (win.end_s > hi->time_s) break;
-    if (out.size() > 1000000) throw InputError("", 0, "window", "more than a million windows");
+    if (out.size() > 1000000)
+      throw window_error(o, o.names.window, "more than a million windows (window / step and the data's span)");
   }
   return out;
 }
@@ -96,7 +150,8 @@ struct WindowData {
   std::set<int> targets;
 };
 
-WindowData window_data(const Dataset& d, const SolveRequest& request, const Window& w) {
+// `plots`: the indices of the window's plots in d, in file order.
+WindowData window_data(const Dataset& d, const SolveRequest& request, const std::vector<std::size_t>& plots) {
   WindowData out;
   Dataset& wd = out.dataset;
   wd.dimension = d.dimension;
@@ -107,9 +162,9 @@ WindowData window_data(const Dataset& d, const SolveRequest& request, const Wind
   out.alignment = request.alignment;
   const auto& reported = request.alignment.short_track.reported;
   out.alignment.short_track.reported.clear();
-  for (std::size_t k = 0; k < d.plots.size(); ++k) {
+  wd.plots.reserve(plots.size());
+  for (const std::size_t k : plots) {
     const Plot& p = d.plots[k];
-    if (!(p.time_s >= w.begin_s && p.time_s < w.end_s)) continue;
     wd.plots.push_back(p);
     out.targets.insert(p.target);
     if (!reported.empty()) out.alignment.short_track.reported.push_back(reported[k]);
@@ -359,8 +414,8 @@ void check_window_length(const Dataset& d, const WindowOptions& o) {
   const std::vector<double> revisit = revisit_times(d);
   for (std::size_t i = 0; i < revisit.size(); ++i)
     if (std::isfinite(revisit[i]) && o.window_s < 2.0 * revisit[i])
-      throw InputError("", 0, "window",
-                       format_number(o.window_s) + " s is shorter than two revisits of sensor '" +
+      throw window_error(o, o.names.window,
+                         format_number(o.window_s) + " s is shorter than two revisits of sensor '" +
                            excerpt(d.sensors[i].id) + "' (its median time between plots of one target: " +
                            format_number(revisit[i]) + " s): no target could have two of its plots in a window");
 }
@@ -378,6 +433,30 @@ WindowedSolve::WindowedSolve(const Dataset& dataset, const SolveRequest& request
   check_window_options(options);
   check_window_length(dataset, options);
   windows_ = split(dataset, options);
+  by_time_.resize(dataset.plots.size());
+  for (std::size_t k = 0; k < by_time_.size(); ++k) by_time_[k] = k;
+  std::stable_sort(by_time_.begin(), by_time_.end(),
+                   [&](std::size_t a, std::size_t b) { return dataset.plots[a].time_s < dataset.plots[b].time_s; });
+  times_.reserve(by_time_.size());
+  for (const std::size_t k : by_time_) times_.push_back(dataset.plots[k].time_s);
+}
+
+std::pair<std::size_t, std::size_t> WindowedSolve::span(const Window& w) const {
+  const auto first = std::lower_bound(times_.begin(), times_.end(), w.begin_s);
+  const auto last = std::lower_bound(first, times_.end(), w.end_s);
+  return {static_cast<std::size_t>(first - times_.begin()), static_cast<std::size_t>(last - times_.begin())};
+}
+
+WindowWork WindowedSolve::work(const std::vector<long>& windows) const {
+  WindowWork out;
+  out.methods = static_cast<long>(request_.methods.size());
+  for (const long w : windows) {
+    const auto [first, last] = span(windows_.at(static_cast<std::size_t>(w)));
+    if (last == first) continue;  // an empty window is marked, not solved
+    ++out.windows;
+    out.plots += static_cast<double>(last - first);
+  }
+  return out;
 }
 
 std::vector<long> WindowedSolve::shard_windows(const WindowShard& shard) const {
@@ -390,7 +469,11 @@ std::vector<long> WindowedSolve::shard_windows(const WindowShard& shard) const {
 // The record: the window's RESULT.json entry, its methods' entries as method_record writes them.
 std::string WindowedSolve::solve(long index) const {
   const Window& w = windows_.at(static_cast<std::size_t>(index));
-  WindowData data = window_data(dataset_, request_, w);
+  const auto [first, last] = span(w);
+  std::vector<std::size_t> plots(by_time_.begin() + static_cast<std::ptrdiff_t>(first),
+                                 by_time_.begin() + static_cast<std::ptrdiff_t>(last));
+  std::sort(plots.begin(), plots.end());  // file order, as the whole-span solve sees them
+  WindowData data = window_data(dataset_, request_, plots);
   nlohmann::json j = {{"index", w.index}, {"begin_s", w.begin_s}, {"end_s", w.end_s}, {"fused", w.fused},
                       {"plots", data.dataset.plots.size()}, {"targets", data.targets.size()}};
   auto mark = [&](const std::string& status, const std::string& reason) {
@@ -545,6 +628,8 @@ WindowOptions parse_window_options(const nlohmann::json& j, const std::string& f
   if (!j.is_object())
     throw InputError("", 0, field, "must be an object {\"window_s\", \"overlap_s\", \"false_alarm\"}");
   WindowOptions o;
+  o.names.window = field + ".window_s", o.names.overlap = field + ".overlap_s";
+  o.names.false_alarm = field + ".false_alarm", o.names.shard = "";
   for (const auto& [key, value] : j.items()) {
     double* target = key == "window_s" ? &o.window_s : key == "overlap_s" ? &o.overlap_s
                      : key == "false_alarm" ? &o.false_alarm : nullptr;
@@ -553,17 +638,13 @@ WindowOptions parse_window_options(const nlohmann::json& j, const std::string& f
     *target = value.get<double>();
   }
   if (!j.contains("window_s")) throw InputError("", 0, field + ".window_s", "missing");
-  try {
-    check_window_options(o);
-  } catch (const InputError& e) {
-    const std::string key = e.field() == "window" ? "window_s" : e.field() == "overlap" ? "overlap_s" : e.field();
-    throw e.in_field(field + "." + key);
-  }
+  check_window_options(o);
   return o;
 }
 
 std::vector<std::string> solve_records(const WindowedSolve& solve, const std::vector<long>& windows,
                                        WindowExecutor* executor) {
+  check_window_work(solve.work(windows), solve.options());
   std::vector<std::string> records;
   std::mutex mutex;
   auto sink = [&](const std::string& record) {

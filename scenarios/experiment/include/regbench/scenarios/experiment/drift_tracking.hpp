@@ -45,7 +45,16 @@ struct TrackingOptions {
   double window_s = 0.0;       // W > 0 (check_window_options)
   long max_evaluations = 1000000;
   double max_plots = kDefaultMaxPlots;  // simulate's limit
+  WindowOptions::Names window_names;    // the interface's names of the window and the methods
+
+  // The windows as WindowOptions: W, no overlap, under window_names (no overlap, no shards).
+  WindowOptions windows() const;
 };
+
+// The work of a trial's tracking (WindowWork): every method solves each window's plots and every
+// plot up to the window's end, so the windows' solves are twice their count, and their plots the
+// windows' own and those to date, Σ_k (n_k + Σ_{j≤k} n_j): quadratic in the number of windows.
+WindowWork tracking_work(const WindowedSolve& windows);
 
 // One estimate of b(t_k): per free parameter (layout order) the error and the method's σ (NaN
 // where the method gave no estimate or no covariance; `message` says why).

@@ -109,18 +109,21 @@ inline constexpr long kMaxTrials = 100000000;
 inline constexpr long kMaxJobs = 100000000;
 // InputError naming `field` unless 1 <= trials <= kMaxTrials.
 void require_trial_count(long trials, const std::string& field);
-// InputError (field "--trials") unless grid_points × trials <= kMaxJobs.
-void require_job_count(long grid_points, long trials);
+// InputError naming `field` (the trials' field of the interface) unless grid_points × trials <=
+// kMaxJobs.
+void require_job_count(long grid_points, long trials, const std::string& field);
 
 // What an experiment's data cannot honour is refused before anything is written: on trial 0 of
 // `point` (seed derive_seed(seed, point, 0)) the window's length (check_window_length, windowed.hpp:
-// as `solve --window` on recorded data) and each method's check (Method::check, its options
-// against the problem and the budget), an InputError naming the option. A trial that cannot be set
-// up is not refused here: its job reports that itself. `run` and `track` (CLI, Python, MPI) call it,
-// so an option is refused alike whichever runs it.
+// as `solve --window` on recorded data) and the windows' work per trial (check_window_work: by
+// default a windowed solve's of every window with every method, or what `window_work` says of the
+// windows), and each method's check (Method::check, its options against the problem and the
+// budget), an InputError naming the option. A trial that cannot be set up is not refused here: its
+// job reports that itself. `run` and `track` (CLI, Python, MPI) call it, so an option is refused
+// alike whichever runs it.
 void check_first_trial(const GridPoint& point, const std::vector<MethodSpec>& methods,
                        const std::optional<WindowOptions>& window, std::uint64_t seed, long max_evaluations,
-                       double max_plots);
+                       double max_plots, const std::function<WindowWork(const WindowedSolve&)>& window_work = {});
 
 // Reads a run directory's run.json and checks every field the driver, merge, reports and the IOH
 // export read (scenario parsed as a spec, methods, trials, seed, budget, parameters, grid points):

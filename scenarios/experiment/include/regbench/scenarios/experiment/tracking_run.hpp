@@ -30,14 +30,15 @@ struct TrackingRun {
 };
 
 // A tracking run of a run's configuration (what `regbench run` would run: spec, methods, trials,
-// seed, budget, plot limit) with windows of window_s: the front ends read their arguments as for
-// `run` and make the run here.
-TrackingRun tracking_run_of(const RunConfig& config, double window_s);
+// seed, budget, plot limit) with windows of window.window_s, its errors named by window.names: the
+// front ends read their arguments as for `run` and make the run here.
+TrackingRun tracking_run_of(const RunConfig& config, const WindowOptions& window);
 
 // The one check of a tracking run, for every interface, before anything is written:
-// InputError naming "window", "trials", "max_evaluations", "max_plots" or "methods" (no method,
-// two with one id), the scenario's size against max_plots (check_size), then, as `run` does, a
-// window shorter than two revisits or an option a method cannot honour on the first trial
+// InputError naming the window (options.window_names), "trials", "max_evaluations", "max_plots"
+// or "methods" (no method, two with one id), the scenario's size against max_plots (check_size),
+// then, as `run` does, a window shorter than two revisits, the windows' work (tracking_work above
+// the limit, check_window_work) or an option a method cannot honour on the first trial
 // (check_first_trial, montecarlo.hpp).
 void check_tracking_run(const TrackingRun& run);
 

@@ -38,10 +38,12 @@ struct MethodSpec {
   const std::string& id() const { return label.empty() ? name : label; }
 };
 
-// "a,b,c" → methods with default options. Every name must be registered (InputError otherwise).
-std::vector<MethodSpec> parse_method_list(const std::string& list);
+// "a,b,c" → methods with default options. Every name must be registered, and some name given
+// (InputError naming `field`, the interface's name of the list, otherwise).
+std::vector<MethodSpec> parse_method_list(const std::string& list, const std::string& field);
 // JSON: ["a", {"name": "b", "options": {...}, "label": "b-fast"}]. `field` names it in errors; an
-// empty array names no method (an InputError, as `--methods ''`).
+// empty array names no method (an InputError, as `--methods ''`), nor may two have one id
+// (require_distinct_methods).
 std::vector<MethodSpec> parse_method_json(const nlohmann::json& j, const std::string& file,
                                           const std::string& field);
 // Every registered method with default options, sorted by name.

@@ -36,9 +36,11 @@
 // write a part file (window_parts.hpp). Every path hands the same window records (text, the
 // doubles written so that they read back exactly) to one combine(), so the "windowed" section is
 // the same byte for byte whichever path solved the windows.
+#include <cstddef>
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "regbench/core/alignment.hpp"
@@ -56,18 +58,59 @@ struct WindowOptions {
   double window_s = 0.0;      // W > 0
   double overlap_s = 0.0;     // O, 0 ≤ O < W
   double false_alarm = 0.05;  // α of both tests, in (0, 0.5]
+  // How the interface that gave the options spells them and what bears on their cost, so that
+  // every check below, wherever it runs, names the user's own field: "--overlap" on the command
+  // line (and regbench-mpi), "overlap" in Python, "run.window.overlap_s" with the file and line in
+  // a scenario. An empty `overlap` or `shard` is an interface without that field (track, run).
+  struct Names {
+    std::string window = "window", overlap = "overlap", false_alarm = "false_alarm";
+    std::string methods = "methods", shard = "window_shard";
+    std::string file;  // the file the options were read from ("" when none)
+    long line = 0;     // their line there
+  };
+  Names names;
 
   double step_s() const { return window_s - overlap_s; }
 };
 
-// The one check of the options, for every interface: InputError naming "window", "overlap" or
-// "false_alarm".
+// The names of the command line's options (regbench solve, run, track; regbench-mpi).
+WindowOptions::Names command_line_window_names();
+
+// The one check of the options, for every interface: InputError naming options.names' window,
+// overlap or false_alarm.
 void check_window_options(const WindowOptions& options);
-// The window against the data: InputError naming "window" when it is shorter than two revisits of
-// some sensor (its median time between plots of one target), so that no track in a window could
-// have two of its plots. A windowed solve checks it on its data, `run --window` and `track` on
-// their first trial (check_first_trial, montecarlo.hpp).
+// The window against the data: InputError naming options.names.window when it is shorter than
+// two revisits of some sensor (its median time between plots of one target), so that no track in a
+// window could have two of its plots. A windowed solve checks it on its data, `run --window` and
+// `track` on their first trial (check_first_trial, montecarlo.hpp).
 void check_window_length(const Dataset& dataset, const WindowOptions& options);
+
+// The work of a windowed computation, estimated before any window is solved, in plot-solves:
+// every method solves every window that holds plots, and one such solve costs the window's plots
+// plus a fixed part that no window's plots shrink (the window's problem set up, the method started
+// and run to its budget, its record written and read back at the fusion), worth kWindowFixedPlots
+// plots. So
+//   work = methods × (Σ_w plots(w) + windows × kWindowFixedPlots),
+// the sum over the windows this process solves (all of them, or one --window-shard block). A plot
+// lies in about W / s windows (W the window, s the step), so Σ_w plots(w) ≈ N W / s for N plots.
+// A plot-solve is the per-plot cost of the fastest raw-plot method (ml-track), and the fixed part
+// the cost of the default method (paper-ga at 10,000 evaluations) on a window of a few plots in
+// those units; the limit, kMaxWindowWork, is then a few minutes of one core: five methods on a
+// non-overlapping windowed solve of 10⁷ plots (docs/running.md §4 gives the measurements). Above it
+// the request is refused, before anything is solved, saying what it would cost and what to
+// change: a longer step, fewer methods, or window shards, each of which solves its block of the
+// windows (every block's work is within the limit when there are enough).
+inline constexpr double kWindowFixedPlots = 400.0;
+inline constexpr double kMaxWindowWork = 5e7;
+struct WindowWork {
+  long methods = 0;
+  long windows = 0;   // windows that hold plots, each solved by every method
+  double plots = 0;   // Σ over those windows of their plots
+  double plot_solves() const { return static_cast<double>(methods) * (plots + static_cast<double>(windows) * kWindowFixedPlots); }
+};
+// InputError naming options.names.window when work.plot_solves() > kMaxWindowWork: the figures
+// and what to change, in the interface's own words (options.names).
+void check_window_work(const WindowWork& work, const WindowOptions& options);
 
 // Block K of N of the windows (1 ≤ K ≤ N): windows [⌊n (K−1)/N⌋, ⌊n K/N⌋) of n, contiguous, so that
 // the N blocks hold every window once whatever n is (a block may be empty when N > n).
@@ -108,6 +151,9 @@ class WindowedSolve {
   const WindowOptions& options() const { return options_; }
   // The window numbers of block `shard` (WindowShard).
   std::vector<long> shard_windows(const WindowShard& shard) const;
+  // The work of solving `windows` with the request's methods (WindowWork); counted on the plots'
+  // sorted times, without solving or copying any window.
+  WindowWork work(const std::vector<long>& windows) const;
   // Window w solved with every method of the request: its record (JSON text; windowed.cpp).
   std::string solve(long w) const;
   // Checks a record read from elsewhere (a part file) field by field against this solve's windows
@@ -123,6 +169,10 @@ class WindowedSolve {
   WindowOptions options_;
   std::vector<Window> windows_;
   BiasLayout layout_;
+  std::vector<std::size_t> by_time_;  // the plots' indices in order of time (ties in file order)
+  std::vector<double> times_;         // their times, in that order
+  // The plots of window w: [first, last) of by_time_.
+  std::pair<std::size_t, std::size_t> span(const Window& w) const;
 };
 
 // The windowed solve of a dataset with the request's methods (each window as solve_recorded
@@ -144,12 +194,14 @@ const std::vector<std::string>& window_test_columns();
 WindowTests window_tests(const Dataset& dataset, const MethodSpec& method, const AlignmentOptions& alignment,
                          const WindowOptions& options, long max_evaluations, std::uint64_t seed);
 // A run's window as JSON ({"window_s", "overlap_s", "false_alarm"}) and back; reading checks the
-// keys and the values (check_window_options), InputError naming `field`.
+// keys and the values (check_window_options), InputError naming `field`.window_s etc., which are
+// also the options' names (the caller adds the file and line).
 nlohmann::json window_options_json(const WindowOptions& options);
 WindowOptions parse_window_options(const nlohmann::json& j, const std::string& field);
 
 // Windows `windows` of `solve` through `executor` (null: in order on this thread): their records,
-// in the order they came.
+// in the order they came. Every path that solves windows comes here: the work is checked first
+// (check_window_work).
 std::vector<std::string> solve_records(const WindowedSolve& solve, const std::vector<long>& windows,
                                        WindowExecutor* executor);
 
