@@ -580,7 +580,7 @@ TEST(HostileLimits, ASweepOfALargeScenarioIsRefusedBeforeItsCopies) {
   spec["sensors"] = nlohmann::json::array();
   for (int i = 0; i < 2000; ++i) {
     nlohmann::json s = sensor;
-    s["id"] = "S" + std::to_string(i);
+    s["id"] = std::string("S").append(std::to_string(i));  // (operator+ trips GCC 12's -Wrestrict)
     s["site"] = {1000.0 * i, 0.0, 0.0};
     spec["sensors"].push_back(s);
   }

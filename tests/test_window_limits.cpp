@@ -372,7 +372,7 @@ TEST(WindowNames, SharedChecksTakeTheInterfacesName) {
   EXPECT_TRUE(has(dup.err, "field '--methods'")) << dup.err;
 
   const fs::path sim = scratch.path / "sim";
-  for (const std::string& bad : {"zip", "auto"}) {
+  for (const std::string bad : {"zip", "auto"}) {
     const Outcome a = run_cli("simulate ssr-3d --out " + sim.string() + " --asterix " + sim.string() +
                               ".ast --asterix-container " + bad);
     EXPECT_EQ(a.status, 2) << bad;

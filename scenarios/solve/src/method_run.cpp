@@ -56,8 +56,8 @@ std::vector<MethodSpec> parse_method_list(const std::string& list, const std::st
     }
     if (!MethodRegistry::instance().find(name)) try {
         MethodRegistry::instance().create(name);  // throws
-      } catch (const InputError& e) {
-        throw e.in_field(field);
+      } catch (const InputError& unknown) {
+        throw unknown.in_field(field);
       }
     out.push_back({name, nlohmann::json::object(), ""});
   }

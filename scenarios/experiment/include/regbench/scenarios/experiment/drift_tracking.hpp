@@ -45,7 +45,7 @@ struct TrackingOptions {
   double window_s = 0.0;       // W > 0 (check_window_options)
   long max_evaluations = 1000000;
   double max_plots = kDefaultMaxPlots;  // simulate's limit
-  WindowOptions::Names window_names;    // the interface's names of the window and the methods
+  WindowOptions::Names window_names{};  // the interface's names of the window and the methods
 
   // The windows as WindowOptions: W, no overlap, under window_names (no overlap, no shards).
   WindowOptions windows() const;

@@ -68,7 +68,7 @@ struct WindowOptions {
     std::string file;  // the file the options were read from ("" when none)
     long line = 0;     // their line there
   };
-  Names names;
+  Names names{};
 
   double step_s() const { return window_s - overlap_s; }
 };
