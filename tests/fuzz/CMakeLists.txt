@@ -18,8 +18,8 @@ foreach(src ${REGBENCH_FUZZ_SOURCES})
   endif()
   target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(${target} PRIVATE regbench::scenarios regbench_warnings)
-  # Only the solve and options targets need the methods; the readers' targets stay small to build and fast to run.
-  if(name STREQUAL "solve" OR name STREQUAL "options")
+  # Only the targets that make or run methods need them; the readers' targets stay small to build and fast to run.
+  if(name STREQUAL "solve" OR name STREQUAL "options" OR name STREQUAL "method_values")
     target_link_libraries(${target} PRIVATE regbench::methods)
   endif()
 endforeach()

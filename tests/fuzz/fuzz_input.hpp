@@ -49,6 +49,12 @@ inline std::string write_scratch(const std::string& name, const std::string& tex
   return write_scratch(name, reinterpret_cast<const std::uint8_t*>(text.data()), text.size());
 }
 
+// A property does not hold: say which, and abort (libFuzzer saves the input).
+[[noreturn]] inline void finding(const std::string& what) {
+  std::fprintf(stderr, "fuzz: %s\n", what.c_str());
+  std::abort();
+}
+
 // Runs `body`; InputError is an accepted outcome, any other exception aborts (a finding).
 template <class F>
 int expect_success_or_input_error(F&& body) {
