@@ -1,4 +1,5 @@
 #include "regbench/scenarios/io/recorded.hpp"
+#include "regbench/scenarios/io/sensor_id.hpp"
 
 #include <algorithm>
 #include <charconv>
@@ -105,17 +106,18 @@ void parse_bounds_field(const FieldReader& b, Sensor& s) {
   }
 }
 
+std::string read_sensor_id(const FieldReader& f) {
+  std::string id = f.as_string();
+  if (id.empty()) f.fail("is empty");
+  if (id.find_first_of(std::string_view(",\"\n\r\0", 5)) != std::string::npos)
+    f.fail("a sensor id must not contain a comma, a quote, a NUL or a line break");
+  return id;
+}
+
 Sensor parse_sensor_fields(FieldReader& r, int dimension, FrameKind frame) {
   if (!r.is_object()) r.fail("expected a sensor object");
   Sensor s;
-  {
-    FieldReader f = r.at("id");
-    s.id = f.as_string();
-    if (s.id.empty()) f.fail("is empty");
-    // NUL too: C strings (messages, file names) would cut the id there.
-    if (s.id.find_first_of(std::string_view(",\"\n\r\0", 5)) != std::string::npos)
-      f.fail("a sensor id must not contain a comma, a quote, a NUL or a line break");
-  }
+  s.id = read_sensor_id(r.at("id"));
   s.site = parse_site(r.at("site"), dimension, frame);
   if (auto m = r.find("measurement")) {
     try {

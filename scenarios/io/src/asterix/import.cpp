@@ -30,6 +30,7 @@
 #include "regbench/scenarios/io/csv_table.hpp"
 #include "regbench/scenarios/io/json_fields.hpp"
 #include "regbench/scenarios/io/recorded.hpp"
+#include "regbench/scenarios/io/sensor_id.hpp"
 #include "../huge_pages.hpp"
 
 namespace regbench::scenarios::asterix {
@@ -171,9 +172,7 @@ std::vector<RadarSite> parse_sites_json(const nlohmann::json& j, const std::stri
   std::set<std::string> ids;
   for (FieldReader s : root.at("sites").items()) {
     RadarSite r;
-    r.id = s.at("id").as_string();
-    if (r.id.empty() || r.id.find_first_of(",\"\n\r") != std::string::npos)
-      s.at("id").fail("must be non-empty, without comma or quote");
+    r.id = read_sensor_id(s.at("id"));  // it becomes a sensor's id in SENSORS.json
     r.sac = s.at("sac").as_int();
     r.sic = s.at("sic").as_int();
     if (r.sac < 0 || r.sac > 255) s.at("sac").fail("must be in [0, 255]");
