@@ -219,7 +219,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   Bytes in(data, size);
   const MethodOptions& m = methods()[in.take(1) % methods().size()];
   Budget budget;
-  budget.max_evaluations = 1 + static_cast<long>(in.take(2) % 2000);
+  // At most 200 evaluations: the dearest objectives (the "ml" profile likelihood of the global
+  // searchers) cost milliseconds each under the sanitizers, and two runs must end within the
+  // fuzzer's timeout (the size of a run is a work limit checked elsewhere, not what this tests).
+  budget.max_evaluations = 1 + static_cast<long>(in.take(2) % 200);
   nlohmann::json options = nlohmann::json::object();
   bool unknown = false;
   for (int n = 0; in.more() && n < 12; ++n) {
