@@ -168,4 +168,31 @@ TEST(PagmoSpecificOptions, AreCheckedAgainstPagmosRanges) {
   EXPECT_NO_THROW(reg.create("pagmo-de", {{"variant", 7}, {"F", 0.5}, {"CR", 0.3}}));
 }
 
+
+std::string refused_field(const nlohmann::json& options) {
+  try {
+    MethodRegistry::instance().create("pagmo-sga", options);
+  } catch (const InputError& e) {
+    return e.field();
+  }
+  return "";
+}
+
+// What pagmo's SGA would throw inside evolve() (an odd population for sbx, a selection larger
+// than the population) is an option error before the run; a budget that caps the population makes
+// it one SGA evolves (even for sbx), or the bounds' centre below the smallest.
+TEST(PagmoSpecificOptions, SgaPopulationsPagmoCannotEvolveAreRefusedOrAvoided) {
+  EXPECT_EQ(refused_field({{"crossover", "sbx"}, {"population", 9}}), "pagmo-sga.population");
+  EXPECT_EQ(refused_field({{"population", 4}, {"param_s", 5}}), "pagmo-sga.param_s");
+  EXPECT_EQ(refused_field({{"param_s", 51}}), "pagmo-sga.param_s");  // the default population is 50
+  EXPECT_EQ(refused_field({{"population", 4}, {"param_s", 4}, {"crossover", "sbx"}}), "");
+  for (const long budget : {9L, 11L, 5L}) {
+    const Result r = run("pagmo-sga", crossing(), budget, 1, 3, {{"crossover", "sbx"}});
+    EXPECT_NE(r.termination, Termination::kFailed) << budget << ": " << r.message;
+    EXPECT_LE(crossing().evaluations(), budget) << r.message;
+  }
+  const Result tiny = run("pagmo-sga", crossing(), 3, 1, 3, {{"param_s", 4}});
+  EXPECT_NE(tiny.message.find("minimum population of 4"), std::string::npos) << tiny.message;
+}
+
 }  // namespace

@@ -177,9 +177,9 @@ class PagmoMethod : public Method {
     const auto pop_seed = static_cast<unsigned>(rng() >> 32);
     const auto algo_seed = static_cast<unsigned>(rng() >> 32);
     const BlackBoxObjective& objective = state->objective;
-    const long pop = std::min(o_.population > 0 ? o_.population : default_population(algo_, d),
-                              objective.limit());
-    if (d == 0 || pop < minimum_population(algo_)) return centre_answer(problem, objective, at_start, clock);
+    const long pop = usable_population(std::min(o_.population > 0 ? o_.population : default_population(algo_, d),
+                                                objective.limit()));
+    if (d == 0 || pop < smallest_population()) return centre_answer(problem, objective, at_start, clock);
     const long max_gens = objective.limit() / pop - 1;
     const long gens = o_.generations > 0 ? std::min(o_.generations, max_gens) : max_gens;
 
@@ -220,6 +220,18 @@ class PagmoMethod : public Method {
     return std::make_shared<FitnessState>(problem, kind, std::max(0L, budget.max_evaluations));
   }
 
+  // The smallest population these options evolve: pagmo's SGA also draws param_s individuals per
+  // selection and pairs them for sbx (an even size).
+  long smallest_population() const {
+    if (algo_ != Algo::kSga) return minimum_population(algo_);
+    const long least = std::max(minimum_population(algo_), o_.param_s);
+    return o_.crossover == "sbx" ? least + least % 2 : least;
+  }
+  // A budget-capped population made one these options evolve (sbx: even).
+  long usable_population(long pop) const {
+    return algo_ == Algo::kSga && o_.crossover == "sbx" ? pop - pop % 2 : pop;
+  }
+
   // No free parameters, or a budget below the smallest population: the bounds' centre.
   Result centre_answer(const Problem& problem, const BlackBoxObjective& objective, long start,
                        const Stopwatch& clock) const {
@@ -229,7 +241,7 @@ class PagmoMethod : public Method {
     if (d > 0 && objective.limit() > 0) result.objective = objective.value(result.params);
     result.message = d == 0 ? "no free parameters"
                             : "budget below the minimum population of " +
-                                  std::to_string(minimum_population(algo_)) + ": bounds' centre";
+                                  std::to_string(smallest_population()) + ": bounds' centre";
     result.termination = d == 0 ? Termination::kConverged : Termination::kBudget;
     finalise_result(problem, result, start, clock.seconds());
     return result;
@@ -305,6 +317,19 @@ PagmoOptions read_common(OptionReader& r, Algo algo) {
   return o;
 }
 
+// What pagmo's SGA refuses inside evolve(), refused before the run: a selection of more
+// individuals than the population, an odd population for sbx (it pairs them).
+void require_sga_population(const std::string& method, const PagmoOptions& o) {
+  const long pop = o.population > 0 ? o.population : default_population(Algo::kSga, 1);
+  if (o.param_s > pop)
+    throw InputError("", 0, method + ".param_s",
+                     "must not exceed the population (" + std::to_string(pop) + "): the selection draws " +
+                         std::to_string(o.param_s) + " of its individuals");
+  if (o.crossover == "sbx" && pop % 2 != 0)
+    throw InputError("", 0, method + ".population",
+                     "must be even with crossover sbx (it pairs the individuals), not " + std::to_string(pop));
+}
+
 std::unique_ptr<Method> make_sga(const nlohmann::json& j) {
   const std::string n = "pagmo-sga";
   OptionReader r(n, j);
@@ -323,6 +348,7 @@ std::unique_ptr<Method> make_sga(const nlohmann::json& j) {
   }
   o.selection = r.word("selection", o.selection, {"tournament", "truncated"});
   r.finish();
+  require_sga_population(n, o);
   return std::make_unique<PagmoMethod>(Algo::kSga, o);
 }
 
