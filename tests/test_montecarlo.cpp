@@ -244,6 +244,27 @@ TEST_F(MonteCarlo, MergeRefusesOverlapsThatDisagreeAndRepeatedRows) {
     EXPECT_NE(std::string(e.what()).find("field 'method': grid point 0, trial 0: 2 rows of method"), std::string::npos)
         << e.what();
   }
+  // A method that fails still writes its row (status "error"), so a finished file without one
+  // method's row of a trial is damaged too: refused, not dropped as an incomplete trial.
+  const fs::path lacking = scratch("row-missing");
+  altered_copy(lacking, [](CsvTable& t) { t.rows.erase(t.rows.begin() + 1); });
+  const std::string second_method = read_csv_file((*reference_ / "trials.csv").string()).rows[1][3];
+  for (const bool via_load : {false, true}) {
+    const fs::path out = scratch("missing-merged");
+    try {
+      if (via_load)
+        check_finished_run(lacking.string());
+      else
+        merge_runs(out.string(), {lacking.string()});
+      ADD_FAILURE() << "no error";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("trials.csv:2: field 'method': grid point 0, trial 0: no row of method " +
+                                           second_method),
+                std::string::npos)
+          << e.what();
+    }
+    EXPECT_FALSE(fs::exists(out / "trials.csv"));
+  }
 }
 
 TEST_F(MonteCarlo, ComparisonSeesADifferenceOutsideTimingColumns) {

@@ -1002,17 +1002,23 @@ std::string job_words(const JobKey& key) {
   return "grid point " + std::to_string(key.grid) + ", trial " + std::to_string(key.trial);
 }
 
-// A finished trials.csv has one row per method for each of its jobs: a repeated row, or a method
-// run.json does not name, is damage (an incomplete job is what an interrupted journal leaves).
+// A finished trials.csv has one row per method for each of its jobs (a method that failed writes
+// its row, status "error"): a repeated or a missing row, or a method run.json does not name, is
+// damage (an incomplete job is what an interrupted journal leaves, never a finished file).
 void check_finished_rows(const JobIndex& here, const std::string& path, const std::vector<std::string>& labels) {
   for (const auto& [key, r] : here) {
     const long line = r.trials.empty() ? 0 : r.trials.front().line;
     if (r.unknown_method)
       throw InputError(path, line, columns::kMethod, job_words(key) + ": a method run.json does not name");
-    for (std::size_t m = 0; m < r.rows_per_method.size(); ++m)
+    for (std::size_t m = 0; m < r.rows_per_method.size(); ++m) {
       if (r.rows_per_method[m] > 1)
         throw InputError(path, line, columns::kMethod, job_words(key) + ": " + std::to_string(r.rows_per_method[m]) +
                                                            " rows of method " + labels[m] + " (a damaged trials.csv)");
+      if (r.rows_per_method[m] == 0)
+        throw InputError(path, line, columns::kMethod,
+                         job_words(key) + ": no row of method " + labels[m] +
+                             " (a damaged trials.csv: a method that fails still writes its row)");
+    }
   }
 }
 

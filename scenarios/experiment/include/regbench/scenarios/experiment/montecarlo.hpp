@@ -161,7 +161,8 @@ long merge_runs(const std::string& out_dir, const std::vector<std::string>& run_
 
 // Reads a finished run directory as merge does: run.json (read_run_json), trials.csv and, where
 // there, trace.csv record by record. A malformed or cut record, a row of a method run.json does not
-// name, or a method's row twice for one trial is an InputError naming the file, line and field.
+// name, or a method's row twice or missing for one trial (a method that fails still writes its row)
+// is an InputError naming the file, line and field.
 // Python's load() checks a directory with it before it reads the tables.
 void check_finished_run(const std::string& dir);
 
