@@ -150,6 +150,27 @@ TEST(MethodComparison, VerdictsOnKnownPairs) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("the same directory as"), std::string::npos) << e.what();
   }
+  // Runs with no trial in common give no pair: no test, so no p (not p = 1, "no difference").
+  std::vector<Row> early, late;
+  for (int t = 0; t < 8; ++t) {
+    early.push_back({"good", t, 1.0});
+    late.push_back({"late", t + 8, 2.0});
+  }
+  write_run(root / "f", early);
+  write_run(root / "g", late);
+  const MethodComparisonReport apart = compare_methods({(root / "f").string(), (root / "g").string()}, {"good"});
+  const PairedMethod& none = apart.grid_points[0].methods.at(0);
+  EXPECT_EQ(none.trials, 0);
+  for (const auto& c : none.components) {
+    EXPECT_EQ(c.pairs, 0);
+    EXPECT_TRUE(std::isnan(c.test.p_value)) << c.parameter << " p " << c.test.p_value;
+    EXPECT_TRUE(std::isnan(c.p_adjusted)) << c.parameter;
+    EXPECT_EQ(c.verdict, "no pairs: no test possible");
+  }
+  EXPECT_TRUE(to_json(apart)["grid_points"][0]["methods"][0]["components"][0]["wilcoxon_p"].is_null());
+  const std::string md = comparison_markdown(apart);
+  EXPECT_NE(md.find("no trial in common"), std::string::npos) << md;
+  EXPECT_NE(md.find("| late | A.range | 0 | – [–, –] | – | no pairs: no test possible |"), std::string::npos) << md;
   // A repeated row of one method and seed is a damaged file, not a second answer.
   write_run(root / "e", {{"good", 0, 1.0}, {"bad", 0, 2.0}, {"good", 0, 3.0}});
   try {

@@ -162,6 +162,7 @@ double rms_of(const std::vector<double>& v) {
 }
 
 std::string verdict_of(const PairedComponent& c, double alpha) {
+  if (c.pairs == 0) return "no pairs: no test possible";
   if (c.pairs < kMinPairs) return "too few pairs";
   const bool typical = c.p_adjusted < alpha;  // the signed-rank test: the typical trial differs
   const bool smaller = c.ratio_ci.hi < 1.0, larger = c.ratio_ci.lo > 1.0;  // the RMS differs
@@ -186,6 +187,7 @@ PairedComponent compare_component(const std::vector<double>& mine, const std::ve
   std::vector<double> d;
   for (std::size_t i = 0; i < mine.size(); ++i) d.push_back(std::fabs(mine[i]) - std::fabs(theirs[i]));
   c.test = wilcoxon_signed_rank(d);
+  if (c.pairs == 0) c.test.p_value = kNaN;  // no pair, no test (not p = 1, "no difference")
   c.p_adjusted = c.test.p_value;
   return c;
 }
@@ -211,14 +213,18 @@ PairedMethod compare_pair(const RunTables& t, std::size_t grid, const std::strin
       }
   }
   std::vector<double> p_values;
+  std::vector<std::size_t> tested;  // the components with pairs: Holm's family
   for (std::size_t k = 0; k <= np; ++k) {
     const std::string name = k < np ? t.parameters[k] : std::string(kTotal);
     const std::uint64_t seed = method_seed(derive_seed(0xC0A1BA5EULL, grid, k), method + "|" + reference);
     pm.components.push_back(compare_component(mine[k], theirs[k], name, seed, o.resamples));
-    if (k < np) p_values.push_back(pm.components.back().test.p_value);
+    if (k < np && pm.components.back().pairs > 0) {
+      p_values.push_back(pm.components.back().test.p_value);
+      tested.push_back(k);
+    }
   }
   const std::vector<double> adjusted = holm_adjust(p_values);
-  for (std::size_t k = 0; k < np; ++k) pm.components[k].p_adjusted = adjusted[k];
+  for (std::size_t i = 0; i < tested.size(); ++i) pm.components[tested[i]].p_adjusted = adjusted[i];
   for (auto& c : pm.components) c.verdict = verdict_of(c, o.alpha);
   return pm;
 }
@@ -369,6 +375,12 @@ std::string comparison_markdown(const MethodComparisonReport& r) {
         for (const auto& x : v) s += (s.empty() ? "" : ", ") + x;
         return v.empty() ? std::string("none") : s;
       };
+      if (m.trials == 0) {
+        md << "- **" << m.method << "** against " << r.reference
+           << ": no trial in common (the runs hold other trials, or one of the two did not run): no "
+              "test possible.\n";
+        continue;
+      }
       md << "- **" << m.method << "** against " << r.reference << " on " << m.trials
          << " common trials: total error " << total
          << "; smaller in " << list(smaller) << "; larger in " << list(larger);
