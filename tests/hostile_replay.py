@@ -526,11 +526,16 @@ def _():
     return refused(*cli("compare", a, "--reference", ""), "--reference", "empty")
 
 
-@finding("p13d", "ESTIMATE.json naming a sensor twice: the later entry silently wins")
-def _():
+def ssr3d_recording():
+    """ESTIMATE.json's content of `simulate ssr-3d --asterix` (WORK/sim.ast, WORK/sim/SITES.json)."""
     status, err = cli("simulate", "ssr-3d", "--out", path("sim"), "--asterix", path("sim.ast"))
     assert status == 0, err
-    e = read_json(os.path.join("sim", "ESTIMATE.json"))
+    return read_json(os.path.join("sim", "ESTIMATE.json"))
+
+
+@finding("p13d", "ESTIMATE.json naming a sensor twice: the later entry silently wins")
+def _():
+    e = ssr3d_recording()
     first = e["sensors"][0]
     e["sensors"].append({"id": first["id"], "estimate": ["range"]})
     bad = write_json("ESTIMATE.json", e)
@@ -542,12 +547,84 @@ def _():
 
 @finding("p13h", "--estimate A=range --estimate A=azimuth: the later option silently replaces the first")
 def _():
-    status, err = cli("simulate", "ssr-3d", "--out", path("sim"), "--asterix", path("sim.ast"))
-    assert status == 0, err
-    first = read_json(os.path.join("sim", "ESTIMATE.json"))["sensors"][0]["id"]
+    first = ssr3d_recording()["sensors"][0]["id"]
     status, err = cli("import", "asterix", path("sim.ast"), "--sites", path("sim", "SITES.json"), "--out", path("imp"),
                       "--estimate", f"{first}=range", "--estimate", f"{first}=azimuth")
     return refused(status, err, "--estimate", f"sensor '{first}' given twice", absent=[path("imp", "SENSORS.json")])
+
+
+@finding("p13i", "ESTIMATE.json bounds for a component not estimated, or left fixed by --estimate: accepted silently")
+def _():
+    e = ssr3d_recording()
+    first = e["sensors"][0]
+    import_args = ["import", "asterix", path("sim.ast"), "--sites", path("sim", "SITES.json"), "--out", path("imp")]
+    e["sensors"] = [{"id": first["id"], "estimate": ["range", "azimuth"], "bounds": {"time": [-2, 2]}}]
+    status, err = cli(*import_args, "--estimate-file", write_json("ESTIMATE.json", e))
+    ok, detail = refused(status, err, "ESTIMATE.json:", "sensors[0].bounds.time", "does not estimate",
+                         absent=[path("imp", "SENSORS.json")])
+    if not ok:
+        return ok, detail
+    e["sensors"] = [{"id": first["id"], "bounds": {"range": [-300, 300]}}]
+    status, err = cli(*import_args, "--estimate-file", write_json("ESTIMATE.json", e),
+                      "--estimate", f"{first['id']}=azimuth")
+    return refused(status, err, "--estimate", "sensors[0].bounds.range' bounds it", absent=[path("imp", "SENSORS.json")])
+
+
+@finding("p13j", "nothing estimated: gls 'converged', the model check blames the trajectories or sigma")
+def _():
+    sensors, plots = crossing()
+    fixed = edited(sensors, "FIXED.json", lambda ss: [s.update(estimate=[]) for s in ss])
+    status, err = solve(fixed, plots, "--method", "gls")
+    words = ["no bias component is estimated", "RESULT.json nothing_estimated", "held at zero"]
+    if status != 1 or any(w not in err for w in words):
+        return False, f"CLI: status {status}, stderr {err.strip()[:400]}"
+    r = read_json("RESULT.json")
+    if "nothing_estimated" not in r or r["methods"][0]["termination"] != "failed":
+        return False, "RESULT.json: " + json.dumps(r["methods"])[:300]
+    if not all("held at zero" in w for w in r["model_check"]["warnings"]) or not r["model_check"]["warnings"]:
+        return False, "model_check: " + json.dumps(r["model_check"]["warnings"])
+    rb = python_module()
+    if rb is None:
+        return True, "CLI only (the Python module is not on PYTHONPATH)"
+    s, p, _ = rb.simulate("crossing")
+    for sensor in s["sensors"]:
+        sensor["estimate"] = []
+    r = rb.solve(s, p, methods=["gls"])
+    return "nothing_estimated" in r and r["methods"][0]["termination"] == "failed", json.dumps(r["methods"])[:300]
+
+
+@finding("p13k", "compare on runs with no trial in common prints p = 1 (no test was possible)")
+def _():
+    a = small_run("a")
+    b = small_run("b", "--seed", 99)
+    status = subprocess.run([os.path.join(BIN, "regbench"), "compare", a, b, "--reference", "gls"],
+                            capture_output=True, text=True, cwd=WORK)
+    out = status.stdout
+    if status.returncode != 0:
+        return False, f"status {status.returncode}: {status.stderr[:300]}"
+    rows = [line for line in out.splitlines() if line.startswith("| gls@")]  # b's gls: no trial with a's
+    ok = "no trial in common" in out and rows and all(line.endswith("| – | no pairs: no test possible |")
+                                                      for line in rows)
+    return ok, "\n".join(rows)[:600] or out[:600]
+
+
+@finding("p13l", "a finished trials.csv missing one method's row of a trial: only a 'trials missing' warning")
+def _():
+    a = small_run("a")
+    b = altered_trials(a, "b", lambda lines: [lines[0]] + lines[2:])
+    status, err = cli("merge", path("m"), b, "--no-plots")
+    ok, detail = refused(status, err, "trials.csv:2", "field 'method'", "no row of method",
+                         absent=[path("m", "trials.csv")])
+    if not ok:
+        return ok, detail
+    rb = python_module()
+    if rb is None:
+        return True, "CLI only (the Python module is not on PYTHONPATH)"
+    try:
+        rb.load(b)
+        return False, "load() accepted the damaged trials.csv"
+    except rb.InputError as e:
+        return "no row of method" in str(e), str(e)
 
 
 @finding("p13e", "merge.sbatch merges what is there when a shard of the array is missing (exit 0)")

@@ -20,6 +20,7 @@
 #include "regbench/core/problem.hpp"
 #include "regbench/core/registry.hpp"
 #include "regbench/scenarios/io/csv_table.hpp"
+#include "regbench/scenarios/io/estimated_components.hpp"
 #include "regbench/scenarios/io/input_files.hpp"
 #include "regbench/scenarios/experiment/montecarlo.hpp"
 #include "regbench/scenarios/experiment/tracking_run.hpp"
@@ -696,4 +697,70 @@ TEST(HostileErrors, FiltersGiveNullSigmaForASensorWithoutPlots) {
     EXPECT_TRUE(m["sigma"]["C"]["azimuth_deg"].is_null()) << name;
     EXPECT_TRUE(m["sigma"]["A"]["range_m"].is_number()) << name << ": " << m["sigma"].dump();
   }
+}
+
+// A bound on a component the sensor does not estimate cannot be honoured (the bias stays 0):
+// ESTIMATE.json's bounds must be on estimated components, and a later --estimate may not leave a
+// bounded component fixed. Each is refused naming the file, line and field (or the option).
+TEST(HostileErrors, EstimateBoundsOnAFixedComponentAreRefused) {
+  const Dataset d = crossing();
+  const std::string id = d.sensors.at(1).id;
+  const fs::path file = scratch("ESTIMATE.json");
+  auto write_estimate = [&](const std::string& entry) {
+    std::ofstream(file) << "{\"sensors\": [\n {\"id\": \"" << id << "\",\n" << entry << "}]}\n";
+  };
+  write_estimate(" \"estimate\": [\"range\", \"azimuth\"],\n \"bounds\": {\"range_gain\": [-1e-3, 1e-3]}");
+  std::vector<Sensor> sensors = d.sensors;
+  try {
+    apply_estimate_file(file.string(), sensors, d.dimension);
+    ADD_FAILURE() << "a bound on a fixed range gain was accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "sensors[0].bounds.range_gain") << e.what();
+    EXPECT_EQ(e.line(), 4) << e.what();
+    EXPECT_NE(e.message().find("does not estimate"), std::string::npos) << e.what();
+  }
+  // Without "estimate" the sensor's list is the import's (range, azimuth): a clock bound is refused.
+  write_estimate(" \"bounds\": {\"time\": [-2, 2]}");
+  sensors = d.sensors;
+  EXPECT_EQ(input_error_field([&] { apply_estimate_file(file.string(), sensors, d.dimension); }),
+            "sensors[0].bounds.time");
+  // A bound on an estimated component is honoured; --estimate then fixing it is refused.
+  write_estimate(" \"bounds\": {\"range\": [-300, 300]}");
+  sensors = d.sensors;
+  const std::vector<GivenBound> given = apply_estimate_file(file.string(), sensors, d.dimension);
+  ASSERT_EQ(given.size(), 1u);
+  EXPECT_EQ(sensors[1].bound(BiasComponent::kRange).upper, 300.0);
+  try {
+    apply_estimate_options({id + "=azimuth"}, sensors, d.dimension, given);
+    ADD_FAILURE() << "--estimate left a bounded range fixed";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "--estimate") << e.what();
+    EXPECT_NE(e.message().find(file.string() + ":3 field 'sensors[0].bounds.range' bounds it"), std::string::npos)
+        << e.what();
+  }
+  sensors = d.sensors;
+  apply_estimate_file(file.string(), sensors, d.dimension);
+  apply_estimate_options({id + "=range,azimuth,range_gain"}, sensors, d.dimension, given);  // keeps range
+}
+
+// Nothing estimated (every estimate list empty): no method has anything to solve for, so none runs
+// (each `failed`, saying why) instead of each saying `converged`; RESULT.json says so plainly, and
+// the model check, at the fixed zero biases, names them as a cause. Crossing's biases are hundreds
+// of metres, so both sensors exceed their thresholds.
+TEST(HostileErrors, NothingEstimatedIsSaidPlainly) {
+  Dataset d = crossing();
+  for (Sensor& s : d.sensors) s.free.fill(false);
+  const SolveOutcome solved = solve_recorded(d, request({{"gls", {}, ""}, {"ls-linear", {}, ""}}));
+  const nlohmann::json& r = solved.result;
+  EXPECT_FALSE(solved.any_ok);
+  ASSERT_TRUE(r.contains("nothing_estimated")) << r.dump(1).substr(0, 2000);
+  EXPECT_NE(r["nothing_estimated"].get<std::string>().find("no bias component is estimated"), std::string::npos);
+  for (const auto& m : r["methods"]) {
+    EXPECT_EQ(m["termination"], "failed") << m.dump();
+    EXPECT_EQ(m["message"].get<std::string>().rfind("not run: no bias component is estimated", 0), 0u) << m.dump();
+  }
+  const auto& warnings = r["model_check"]["warnings"];
+  ASSERT_FALSE(warnings.empty()) << r["model_check"].dump(1);
+  for (const auto& w : warnings) EXPECT_NE(w.get<std::string>().find("held at zero"), std::string::npos) << w;
+  EXPECT_NE(r["model_check"]["at"].get<std::string>().find("nothing is estimated"), std::string::npos);
 }

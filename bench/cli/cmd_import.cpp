@@ -190,8 +190,10 @@ ImportResult import_asterix(const Args& a, const std::vector<std::string>& files
   ro.progress = [&](const std::string& file, long done, long total) { progress(file, done, total); };
   ImportResult r = import_asterix_files(files, sites, ro, io);
   if (r.dataset.plots.empty()) throw InputError(files.at(0), 0, "", "no plot could be imported (see the reasons above)");
-  if (a.has("--estimate-file")) scenarios::apply_estimate_file(a.get("--estimate-file"), r.dataset.sensors, r.dataset.dimension);
-  scenarios::apply_estimate_options(a.all("--estimate"), r.dataset.sensors, r.dataset.dimension);
+  std::vector<scenarios::GivenBound> bounds_given;
+  if (a.has("--estimate-file"))
+    bounds_given = scenarios::apply_estimate_file(a.get("--estimate-file"), r.dataset.sensors, r.dataset.dimension);
+  scenarios::apply_estimate_options(a.all("--estimate"), r.dataset.sensors, r.dataset.dimension, bounds_given);
   if (report) {
     print_import_summary(r);
     print_estimated_components(r.dataset.sensors, !a.has("--estimate-file") && a.all("--estimate").empty());

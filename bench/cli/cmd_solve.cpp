@@ -98,7 +98,8 @@ const char* kSolveHelp =
     "aside); a part of other data or options is refused, naming the field. regbench-mpi solve\n"
     "spreads the windows over MPI ranks, with the same result.\n\n"
     "One sensor is not an error: RESULT.json says nothing can be estimated (every free component\n"
-    "unobservable, no method run).\n\n"
+    "unobservable, no method run). Nothing estimated (every estimate list empty) is not one either:\n"
+    "RESULT.json says so (nothing_estimated), no method runs, model_check tests the fixed biases.\n\n"
     "Exit status 0 when some method has an answer, 1 when none has (RESULT.json written, each\n"
     "method's message saying why). On bad input: 'regbench: file:line: field: what', exit status\n"
     "2, no RESULT.json written.\n";
@@ -242,8 +243,9 @@ void print_solve_table(const nlohmann::json& result) {
   std::cerr << text_table(rows);
   if (result.contains("model_check") && !result["model_check"].value("sensors", nlohmann::json::object()).empty())
     std::cerr << model_check_line(result["model_check"]) << "\n";
-  if (result.contains("single_sensor"))
-    std::cerr << "regbench: " << result["single_sensor"].get<std::string>() << " (RESULT.json single_sensor)\n";
+  for (const char* degenerate : {"single_sensor", "nothing_estimated"})
+    if (result.contains(degenerate))
+      std::cerr << "regbench: " << result[degenerate].get<std::string>() << " (RESULT.json " << degenerate << ")\n";
   if (result.contains("model_check"))
     for (const auto& w : result["model_check"]["warnings"])
       std::cerr << "regbench: warning: " << w.get<std::string>() << " (RESULT.json model_check)\n";

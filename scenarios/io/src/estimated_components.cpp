@@ -20,6 +20,24 @@ Sensor* sensor_of(const std::string& id, std::vector<Sensor>& sensors) {
   throw InputError("no sensor '" + excerpt(id) + "' in the data (its sensors: " + excerpt(ids) + ")");
 }
 
+std::string estimated_list(const Sensor& s) {
+  std::string list;
+  for (BiasComponent c : kAllBiasComponents)
+    if (s.is_free(c)) list += (list.empty() ? "" : ", ") + std::string(component_name(c));
+  return list.empty() ? "nothing" : list;
+}
+
+// A bound on a fixed component cannot be honoured (the bias stays at 0 whatever the bound): an
+// error, as every input that cannot be honoured is, not a bound silently ignored.
+void check_bounds_estimated(const std::string& id, const std::vector<GivenBound>& given, const Sensor& s,
+                            const std::string& option) {
+  for (const GivenBound& b : given)
+    if (b.sensor == id && !s.is_free(b.component))
+      throw InputError("", 0, option, "leaves " + std::string(component_name(b.component)) + " of '" + excerpt(id) +
+                                          "' fixed (estimated: " + estimated_list(s) + "), but " + b.where +
+                                          " bounds it: estimate it or drop the bound");
+}
+
 }  // namespace
 
 void apply_estimate_option(const std::string& value, std::vector<Sensor>& sensors, int dimension) {
@@ -47,7 +65,8 @@ void apply_estimate_option(const std::string& value, std::vector<Sensor>& sensor
   }
 }
 
-void apply_estimate_options(const std::vector<std::string>& values, std::vector<Sensor>& sensors, int dimension) {
+void apply_estimate_options(const std::vector<std::string>& values, std::vector<Sensor>& sensors, int dimension,
+                            const std::vector<GivenBound>& bounds_given) {
   std::set<std::string> seen;
   for (const std::string& v : values) {
     const std::string id = v.substr(0, v.find('='));
@@ -55,10 +74,12 @@ void apply_estimate_options(const std::vector<std::string>& values, std::vector<
       throw InputError("", 0, "--estimate", "sensor '" + excerpt(id) + "' given twice (" + excerpt(v) +
                                                 "): give each sensor one --estimate with its whole list");
     apply_estimate_option(v, sensors, dimension);
+    check_bounds_estimated(id, bounds_given, *sensor_of(id, sensors), "--estimate");
   }
 }
 
-void apply_estimate_file(const std::string& path, std::vector<Sensor>& sensors, int dimension) {
+std::vector<GivenBound> apply_estimate_file(const std::string& path, std::vector<Sensor>& sensors, int dimension) {
+  std::vector<GivenBound> given;
   const JsonDocument doc = read_json_document(path);
   FieldReader root = doc.root();
   if (!root.is_object()) root.fail("expected {\"sensors\": [{\"id\", \"estimate\", \"bounds\"}, …]}");
@@ -76,10 +97,21 @@ void apply_estimate_file(const std::string& path, std::vector<Sensor>& sensors, 
       id.fail(e.message());
     }
     if (auto est = r.find("estimate")) s->free = parse_estimate_field(*est, *s, dimension);
-    if (auto b = r.find("bounds")) parse_bounds_field(*b, *s);
+    if (auto b = r.find("bounds")) {
+      parse_bounds_field(*b, *s);
+      for (auto it = b->json().begin(); it != b->json().end(); ++it) {
+        const FieldReader f = b->sibling(it.value(), b->child_path(it.key()));
+        const BiasComponent c = parse_component(it.key());
+        if (!s->is_free(c))
+          f.fail("a bound for " + it.key() + ", which '" + excerpt(s->id) + "' does not estimate (estimated: " +
+                 estimated_list(*s) + "): add it to \"estimate\" or drop the bound");
+        given.push_back({s->id, c, f.file() + ":" + std::to_string(f.line()) + " field '" + f.path() + "'"});
+      }
+    }
     r.done();
   }
   root.done();
+  return given;
 }
 
 nlohmann::json estimate_template(const std::vector<Sensor>& sensors, const std::string& note) {

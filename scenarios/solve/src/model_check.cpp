@@ -69,6 +69,7 @@ ModelCheck check_model(const Problem& problem, const Biases& at, const std::vect
     all[s].id = data.sensors[s].id;
     double fitted = 0.0;  // the sensor's free biases and its share of the trajectories
     for (BiasComponent c : kAllBiasComponents) fitted += data.sensors[s].is_free(c) ? 1.0 : 0.0;
+    all[s].estimates_nothing = fitted == 0.0 && !data.sensors[s].reference;  // a reference is unbiased
     for (const TargetShare& t : shares) {  // in target order: the same sums for any thread count
       for (std::size_t k = 0; k < 3; ++k) all[s].by_row[k] += t.chi_square[s][k];
       all[s].rows += t.rows[s];
@@ -87,8 +88,10 @@ ModelCheck check_model(const Problem& problem, const Biases& at, const std::vect
   }
   // Most sensors over their thresholds point at what they share, the targets' trajectory model, not
   // at each sensor: one warning says so; a few point at those sensors' own models.
+  // Where nothing is estimated, the biases held fixed are as likely a cause as the trajectories or σ.
   const auto exceeding = std::count_if(check.sensors.begin(), check.sensors.end(),
                                        [](const ModelCheck::SensorFigures& f) { return f.exceeds; });
+  const bool nothing_free = problem.num_parameters() == 0;
   if (exceeding >= 2 && 2 * static_cast<std::size_t>(exceeding) > check.sensors.size()) {
     double worst = 0.0;
     for (const ModelCheck::SensorFigures& f : check.sensors)
@@ -96,9 +99,13 @@ ModelCheck check_model(const Problem& problem, const Biases& at, const std::vect
     check.warnings.push_back(
         std::to_string(exceeding) + " of " + std::to_string(check.sensors.size()) +
         " sensors' residual chi-squares exceed their thresholds (up to " + fixed(worst, 2) +
-        " times the value expected): the trajectory model does not follow the targets' motion everywhere "
-        "(manoeuvre onsets between knots), or every sigma is too small; the biases may still be right "
-        "(compare a denser model: ml-track max_knot_spacing_s); sensors.*.chi_square_by_row says which rows");
+        (nothing_free ? " times the value expected): no bias is estimated, so the sensors' biases, held at zero, "
+                        "may be the cause (estimate them); else the trajectory model does not follow the targets' "
+                        "motion everywhere, or every sigma is too small"
+                      : " times the value expected): the trajectory model does not follow the targets' motion "
+                        "everywhere (manoeuvre onsets between knots), or every sigma is too small; the biases may "
+                        "still be right (compare a denser model: ml-track max_knot_spacing_s)") +
+        "; sensors.*.chi_square_by_row says which rows");
     return check;
   }
   for (const ModelCheck::SensorFigures& f : check.sensors)
@@ -106,8 +113,10 @@ ModelCheck check_model(const Problem& problem, const Biases& at, const std::vect
       check.warnings.push_back(
           "sensor " + f.id + ": the residuals' chi-square " + fixed(f.chi_square, 1) + " exceeds its threshold " +
           fixed(f.threshold, 1) + " (" + std::to_string(f.rows) + " rows, about " + fixed(f.expected, 0) +
-          " expected): the model lacks something for this sensor (a component not estimated, such as a range "
-          "gain or a clock offset; a sigma too small; a wrong site); chi_square_by_row says which rows");
+          " expected): the model lacks something for this sensor (" +
+          (f.estimates_nothing ? "its biases, none of which is estimated (held at zero); "
+                               : "a component not estimated, such as a range gain or a clock offset; ") +
+          "a sigma too small; a wrong site); chi_square_by_row says which rows");
   return check;
 }
 

@@ -255,6 +255,20 @@ SolveOutcome solve_single_sensor(Dataset dataset, const SolveRequest& request) {
   return {out, false};
 }
 
+// No component estimated (every sensor's estimate list empty, or only reference sensors): a
+// degenerate problem too, not an error. There is nothing to solve for, so no method runs (each
+// `failed`, its message saying why, exit status 1 as for one sensor) rather than each reporting
+// `converged` on nothing; the bound and the model check are taken at the fixed biases (zero), so the
+// check tests them. The words, or "" when some component is free.
+std::string nothing_estimated_words(const Dataset& dataset) {
+  for (const Sensor& s : dataset.sensors)
+    for (BiasComponent c : kAllBiasComponents)
+      if (s.is_free(c)) return "";
+  return "no bias component is estimated (every sensor's estimate list is empty): there is nothing to "
+         "solve for, so no method ran; the biases stay fixed at zero, and model_check tests them (list "
+         "the components to estimate in SENSORS.json's estimate, or with import's --estimate)";
+}
+
 }  // namespace
 
 void check_window_request(const SolveRequest& request) {
@@ -288,9 +302,16 @@ class PhaseClock {
 // Every requested method on P, in order: their RESULT.json entries, and the estimates of those that
 // succeeded. A method that refuses the input (too large for it, an option it cannot honour) is an
 // input error of the solve: exit status 2, nothing written.
-nlohmann::json run_methods(const Problem& P, const SolveRequest& request, std::vector<Estimate>& estimates) {
+nlohmann::json run_methods(const Problem& P, const SolveRequest& request, std::vector<Estimate>& estimates,
+                           const std::string& nothing_estimated) {
   nlohmann::json mj = nlohmann::json::array();
   for (const auto& m : request.methods) {
+    if (!nothing_estimated.empty()) {
+      MethodRun skipped;
+      skipped.result.message = "not run: " + nothing_estimated;
+      mj.push_back(method_json(P, m, skipped));
+      continue;
+    }
     // threads > 1 lets a method evaluate in parallel; methods promise the same result.
     const MethodRun run = run_method(P, m, request.max_evaluations, request.seed, request.threads);
     if (run.refused) std::rethrow_exception(run.refused);
@@ -344,12 +365,18 @@ SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request) {
   PhaseClock clock(request.read_seconds);
   check_window_request(request);
   if (dataset.sensors.size() < 2) return solve_single_sensor(std::move(dataset), request);
+  const std::string nothing_estimated = nothing_estimated_words(dataset);
+  if (!nothing_estimated.empty() && request.window_shard)
+    throw InputError(request.sensors_file, 0, "estimate",
+                     "no component is estimated, so there are no windows to solve in blocks (solve "
+                     "without --window-shard for the RESULT.json that says so)");
   if (request.window_shard) {
     const WindowedSolve windows(dataset, request, *request.windows);
     return {solve_window_part(windows, dataset, request, *request.window_shard), true};
   }
   nlohmann::json windowed;
-  if (request.windows) {
+  if (request.windows && !nothing_estimated.empty()) windowed = {{"note", "not solved: " + nothing_estimated}};
+  if (request.windows && nothing_estimated.empty()) {
     windowed = solve_windows(dataset, request, *request.windows);
     clock.done("windows");
   }
@@ -364,6 +391,7 @@ SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request) {
   clock.done("problem");
 
   nlohmann::json out = result_head(P, request, num_plots);
+  if (!nothing_estimated.empty()) out["nothing_estimated"] = nothing_estimated;
   alignment_json(P, request, out);
   if (P.alignment_built()) out["residual_rms_before_m"] = json_number(residual_rms(P, zero));
   out["implausible_rows"] = implausible_json(request.implausible);
@@ -371,12 +399,13 @@ SolveOutcome solve_recorded(Dataset dataset, const SolveRequest& request) {
   clock.done("figures_before");
 
   std::vector<Estimate> estimates;  // of the methods that succeeded, in the order they ran
-  nlohmann::json mj = run_methods(P, request, estimates);
+  nlohmann::json mj = run_methods(P, request, estimates, nothing_estimated);
   const bool any_ok = !estimates.empty();
   clock.done("methods");
   const Biases& at = any_ok ? estimates.front().biases : zero;
   const std::string crlb_at = any_ok ? "the estimate of " + estimates.front().label + " (the first method that succeeded)"
-                                     : "zero biases (every method failed)";
+                              : nothing_estimated.empty() ? "zero biases (every method failed)"
+                                                          : "the fixed biases, zero (nothing is estimated)";
   const std::vector<TargetTrajectory> trajectories = bounds_json(P, request, at, crlb_at, estimates, mj, out);
   if (!windowed.is_null()) out["windowed"] = windowed;
   clock.done("bounds");

@@ -42,6 +42,7 @@ struct ModelCheck {
     double threshold = 0.0;   // χ²_{R_s}(1 − α/m)
     double p_value = 1.0;     // P(χ²_{R_s} > S_s): an upper bound of the true p-value
     bool exceeds = false;
+    bool estimates_nothing = false;  // not a reference, none of its components free: its warning names them
   };
   double false_alarm = kModelCheckFalseAlarm;
   std::vector<SensorFigures> sensors;  // those with plots of a fitted trajectory
