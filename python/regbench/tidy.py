@@ -149,7 +149,7 @@ def load(directory):
         if not os.path.isfile(os.path.join(directory, name)):
             raise FileNotFoundError(f"{directory}: no {name} (not a finished regbench run directory)")
     # run.json, trials.csv and trace.csv checked as merge checks them: a damaged field, a cut or
-    # malformed record, a method's row twice is an InputError naming the file, line and field.
+    # malformed record, a method's row twice or missing is an InputError naming the file, line and field.
     config = json.loads(_regbench.read_run_json(os.path.join(directory, "run.json")))
     _regbench.check_finished_run(directory)
     wide = _read_trials_csv(os.path.join(directory, "trials.csv"))
