@@ -617,6 +617,9 @@ def _():
                          absent=[path("m", "trials.csv")])
     if not ok:
         return ok, detail
+    ok, detail = refused(*cli("compare", b), "trials.csv:2", "no row of method")
+    if not ok:
+        return ok, "compare: " + detail
     rb = python_module()
     if rb is None:
         return True, "CLI only (the Python module is not on PYTHONPATH)"

@@ -171,6 +171,16 @@ TEST(MethodComparison, VerdictsOnKnownPairs) {
   const std::string md = comparison_markdown(apart);
   EXPECT_NE(md.find("no trial in common"), std::string::npos) << md;
   EXPECT_NE(md.find("| late | A.range | 0 | – [–, –] | – | no pairs: no test possible |"), std::string::npos) << md;
+  // A method's row missing for one trial is damage too (a method that fails writes its row).
+  write_run(root / "h", {{"good", 0, 1.0}, {"bad", 0, 2.0}, {"good", 1, 1.0}});
+  try {
+    compare_methods({(root / "h").string()});
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("trials.csv:4: field 'method': no row of method 'bad' for seed 1001"),
+              std::string::npos)
+        << e.what();
+  }
   // A repeated row of one method and seed is a damaged file, not a second answer.
   write_run(root / "e", {{"good", 0, 1.0}, {"bad", 0, 2.0}, {"good", 0, 3.0}});
   try {

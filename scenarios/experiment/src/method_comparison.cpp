@@ -81,6 +81,7 @@ void read_run(const std::string& dir, RunTables& t) {
   // A label already taken by an earlier directory is this directory's method as label@DIR (the
   // same method in two runs, e.g. with other options, compares too).
   std::map<std::string, std::string> label_of;
+  std::map<std::uint64_t, std::pair<long, std::set<std::string>>> here;  // seed: first line, methods
   std::vector<std::string> row;
   while (in.next(row)) {
     auto [lit, first_row] = label_of.try_emplace(row[cm], row[cm]);
@@ -118,6 +119,7 @@ void read_run(const std::string& dir, RunTables& t) {
     if (!trial.ran.insert(method).second)
       throw InputError(path, in.record_line(), "method", "'" + method + "' twice for seed " + seed_text +
                                                              ": a damaged trials.csv");
+    here.try_emplace(seed, in.record_line(), std::set<std::string>()).first->second.second.insert(row[cm]);
     if (row[cst] != "ok") {
       ++t.failures[method];
       continue;
@@ -127,6 +129,12 @@ void read_run(const std::string& dir, RunTables& t) {
     e.push_back(parse_double_cell(row[static_cast<std::size_t>(cn)]));
     trial.errors[method] = std::move(e);
   }
+  // Every method writes its row of every trial, failed or not: a row missing is damage too.
+  for (const auto& [seed, seen] : here)
+    for (const auto& [label, shown] : label_of)
+      if (!seen.second.count(label))
+        throw InputError(path, seen.first, "method", "no row of method '" + label + "' for seed " +
+                                                         std::to_string(seed) + ": a damaged trials.csv");
 }
 
 // The method with the smallest RMS of obs_norm_error over its answers, among those that never

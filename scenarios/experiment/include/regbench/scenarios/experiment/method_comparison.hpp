@@ -71,8 +71,8 @@ struct MethodComparisonReport {
 };
 
 // Reads trials.csv of each run directory (trace.csv is not needed), pairs the trials by seed and
-// compares every method with the reference. Throws InputError for a missing or malformed file, runs
-// of different parameters, a seed whose true biases differ between runs, a directory given twice,
+// compares every method with the reference. Throws InputError for a missing or malformed file, a
+// method's row repeated or missing for a trial (a damaged trials.csv), runs of different parameters, a seed whose true biases differ between runs, a directory given twice,
 // or an unknown reference (the message lists the methods).
 MethodComparisonReport compare_methods(const std::vector<std::string>& run_dirs,
                                        const MethodComparisonOptions& options = {});
