@@ -81,6 +81,7 @@ void read_run(const std::string& dir, RunTables& t) {
   // A label already taken by an earlier directory is this directory's method as label@DIR (the
   // same method in two runs, e.g. with other options, compares too).
   std::map<std::string, std::string> label_of;
+  std::map<std::uint64_t, std::pair<long, std::set<std::string>>> here;  // seed: first line, methods
   std::vector<std::string> row;
   while (in.next(row)) {
     auto [lit, first_row] = label_of.try_emplace(row[cm], row[cm]);
@@ -118,6 +119,7 @@ void read_run(const std::string& dir, RunTables& t) {
     if (!trial.ran.insert(method).second)
       throw InputError(path, in.record_line(), "method", "'" + method + "' twice for seed " + seed_text +
                                                              ": a damaged trials.csv");
+    here.try_emplace(seed, in.record_line(), std::set<std::string>()).first->second.second.insert(row[cm]);
     if (row[cst] != "ok") {
       ++t.failures[method];
       continue;
@@ -127,6 +129,12 @@ void read_run(const std::string& dir, RunTables& t) {
     e.push_back(parse_double_cell(row[static_cast<std::size_t>(cn)]));
     trial.errors[method] = std::move(e);
   }
+  // Every method writes its row of every trial, failed or not: a row missing is damage too.
+  for (const auto& [seed, seen] : here)
+    for (const auto& [label, shown] : label_of)
+      if (!seen.second.count(label))
+        throw InputError(path, seen.first, "method", "no row of method '" + label + "' for seed " +
+                                                         std::to_string(seed) + ": a damaged trials.csv");
 }
 
 // The method with the smallest RMS of obs_norm_error over its answers, among those that never
@@ -162,6 +170,7 @@ double rms_of(const std::vector<double>& v) {
 }
 
 std::string verdict_of(const PairedComponent& c, double alpha) {
+  if (c.pairs == 0) return "no pairs: no test possible";
   if (c.pairs < kMinPairs) return "too few pairs";
   const bool typical = c.p_adjusted < alpha;  // the signed-rank test: the typical trial differs
   const bool smaller = c.ratio_ci.hi < 1.0, larger = c.ratio_ci.lo > 1.0;  // the RMS differs
@@ -186,6 +195,7 @@ PairedComponent compare_component(const std::vector<double>& mine, const std::ve
   std::vector<double> d;
   for (std::size_t i = 0; i < mine.size(); ++i) d.push_back(std::fabs(mine[i]) - std::fabs(theirs[i]));
   c.test = wilcoxon_signed_rank(d);
+  if (c.pairs == 0) c.test.p_value = kNaN;  // no pair, no test (not p = 1, "no difference")
   c.p_adjusted = c.test.p_value;
   return c;
 }
@@ -211,14 +221,18 @@ PairedMethod compare_pair(const RunTables& t, std::size_t grid, const std::strin
       }
   }
   std::vector<double> p_values;
+  std::vector<std::size_t> tested;  // the components with pairs: Holm's family
   for (std::size_t k = 0; k <= np; ++k) {
     const std::string name = k < np ? t.parameters[k] : std::string(kTotal);
     const std::uint64_t seed = method_seed(derive_seed(0xC0A1BA5EULL, grid, k), method + "|" + reference);
     pm.components.push_back(compare_component(mine[k], theirs[k], name, seed, o.resamples));
-    if (k < np) p_values.push_back(pm.components.back().test.p_value);
+    if (k < np && pm.components.back().pairs > 0) {
+      p_values.push_back(pm.components.back().test.p_value);
+      tested.push_back(k);
+    }
   }
   const std::vector<double> adjusted = holm_adjust(p_values);
-  for (std::size_t k = 0; k < np; ++k) pm.components[k].p_adjusted = adjusted[k];
+  for (std::size_t i = 0; i < tested.size(); ++i) pm.components[tested[i]].p_adjusted = adjusted[i];
   for (auto& c : pm.components) c.verdict = verdict_of(c, o.alpha);
   return pm;
 }
@@ -369,6 +383,12 @@ std::string comparison_markdown(const MethodComparisonReport& r) {
         for (const auto& x : v) s += (s.empty() ? "" : ", ") + x;
         return v.empty() ? std::string("none") : s;
       };
+      if (m.trials == 0) {
+        md << "- **" << m.method << "** against " << r.reference
+           << ": no trial in common (the runs hold other trials, or one of the two did not run): no "
+              "test possible.\n";
+        continue;
+      }
       md << "- **" << m.method << "** against " << r.reference << " on " << m.trials
          << " common trials: total error " << total
          << "; smaller in " << list(smaller) << "; larger in " << list(larger);
