@@ -556,7 +556,7 @@ nlohmann::json paired_comparison(const MethodSamples& group, const SummaryLayout
           {"median_difference", json_number(median(diffs))},
           {"wilcoxon_w_plus", w.w_plus},
           {"wilcoxon_n", w.n},
-          {"wilcoxon_p", w.p_value},
+          {"wilcoxon_p", diffs.empty() ? nlohmann::json(nullptr) : nlohmann::json(w.p_value)},  // no pairs: no test
           {"wilcoxon_exact", w.exact}};
 }
 
