@@ -51,13 +51,8 @@ struct RunTables {
 
 std::string path_in(const std::string& dir, const char* file) { return (fs::path(dir) / file).string(); }
 
-void read_run(const std::string& dir, RunTables& t) {
-  const std::string run_path = path_in(dir, "run.json");
-  const nlohmann::json run = read_run_parameters_and_grid(run_path);  // a damaged field is named
-  const auto params = run.at("parameters").get<std::vector<std::string>>();
-  if (t.parameters.empty()) t.parameters = params;
-  if (params != t.parameters)
-    throw InputError(run_path, 0, "parameters", "the runs estimate different bias parameters; nothing to pair");
+// The run's grid points as indices into t.grid (points of the same label are one, whichever run).
+std::map<long, std::size_t> grid_indices(const nlohmann::json& run, RunTables& t) {
   std::map<long, std::size_t> grid_of_index;
   for (const auto& g : run.at("grid_points")) {
     const std::string label = g.value("label", std::string());
@@ -66,6 +61,39 @@ void read_run(const std::string& dir, RunTables& t) {
     if (k == t.grid.size()) t.grid.push_back({g.at("index").get<long>(), label});
     grid_of_index[g.at("index").get<long>()] = k;
   }
+  return grid_of_index;
+}
+
+std::uint64_t seed_cell(const std::string& path, long line, const std::string& text) {
+  try {
+    std::size_t used = 0;
+    const std::uint64_t seed = std::stoull(text, &used);
+    if (used != text.size()) throw std::invalid_argument("trailing characters");
+    return seed;
+  } catch (const std::exception&) {
+    throw InputError(path, line, "seed", "not an unsigned integer: '" + text + "'");
+  }
+}
+
+// Every method writes its row of every trial, failed or not: a row missing is damage too.
+// `rows`: per seed, its first line and the methods that have a row.
+void require_every_row(const std::string& path, const std::map<std::uint64_t, std::pair<long, std::set<std::string>>>& rows,
+                       const std::map<std::string, std::string>& label_of) {
+  for (const auto& [seed, seen] : rows)
+    for (const auto& [label, shown] : label_of)
+      if (!seen.second.count(label))
+        throw InputError(path, seen.first, "method", "no row of method '" + label + "' for seed " +
+                                                         std::to_string(seed) + ": a damaged trials.csv");
+}
+
+void read_run(const std::string& dir, RunTables& t) {
+  const std::string run_path = path_in(dir, "run.json");
+  const nlohmann::json run = read_run_parameters_and_grid(run_path);  // a damaged field is named
+  const auto params = run.at("parameters").get<std::vector<std::string>>();
+  if (t.parameters.empty()) t.parameters = params;
+  if (params != t.parameters)
+    throw InputError(run_path, 0, "parameters", "the runs estimate different bias parameters; nothing to pair");
+  const std::map<long, std::size_t> grid_of_index = grid_indices(run, t);
 
   const std::string path = path_in(dir, "trials.csv");
   if (!fs::exists(path)) throw InputError(path, 0, "", "missing: not a finished run directory");
@@ -96,14 +124,7 @@ void read_run(const std::string& dir, RunTables& t) {
     if (git == grid_of_index.end())
       throw InputError(path, in.record_line(), columns::kGridPoint, "not a grid point of " + run_path);
     const std::string& seed_text = row[cs];
-    std::uint64_t seed = 0;
-    try {
-      std::size_t used = 0;
-      seed = std::stoull(seed_text, &used);
-      if (used != seed_text.size()) throw std::invalid_argument("trailing characters");
-    } catch (const std::exception&) {
-      throw InputError(path, in.record_line(), "seed", "not an unsigned integer: '" + seed_text + "'");
-    }
+    const std::uint64_t seed = seed_cell(path, in.record_line(), seed_text);
     std::vector<double> truth;
     for (int c : ctrue) truth.push_back(parse_double_cell(row[static_cast<std::size_t>(c)]));
     auto [it, fresh] = t.trials.try_emplace(seed);
@@ -129,12 +150,7 @@ void read_run(const std::string& dir, RunTables& t) {
     e.push_back(parse_double_cell(row[static_cast<std::size_t>(cn)]));
     trial.errors[method] = std::move(e);
   }
-  // Every method writes its row of every trial, failed or not: a row missing is damage too.
-  for (const auto& [seed, seen] : here)
-    for (const auto& [label, shown] : label_of)
-      if (!seen.second.count(label))
-        throw InputError(path, seen.first, "method", "no row of method '" + label + "' for seed " +
-                                                         std::to_string(seed) + ": a damaged trials.csv");
+  require_every_row(path, here, label_of);
 }
 
 // The method with the smallest RMS of obs_norm_error over its answers, among those that never
