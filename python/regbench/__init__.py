@@ -35,6 +35,20 @@ __all__ = ["InputError", "Run", "__version__", "load", "method_help", "methods",
            "solve", "track"]
 
 
+
+def _number(value, name):
+    """value as a float, or the project's InputError naming the argument (as the module's checks do)."""
+    if not isinstance(value, bool):
+        try:
+            return float(value)
+        except (TypeError, ValueError):
+            pass
+    what = f"expected a number, not {value!r}"
+    err = InputError(f"field '{name}': {what}")
+    err.file, err.line, err.field, err.message = "", 0, name, what
+    raise err from None
+
+
 def methods():
     """The names of the registered methods, sorted."""
     return list(_regbench.methods())
@@ -102,7 +116,8 @@ def solve(sensors, plots, methods=None, options=None, max_evaluations=10000, see
     text = _regbench.solve(s_is_path, s_value, s_name, p_is_path, p_value, p_name,
                            None if methods is None else list(methods), json.dumps(options or {}), max_evaluations,
                            seed, threads,
-                           None if window is None else float(window), float(overlap), float(false_alarm),
+                           None if window is None else _number(window, 'window'), _number(overlap, 'overlap'),
+                           _number(false_alarm, 'false_alarm'),
                            None if window_shard is None else str(window_shard),
                            [os.fspath(p) for p in (window_parts or [])])
     return json.loads(text)
@@ -151,7 +166,8 @@ def run(preset_or_spec, trials=None, threads=None, methods=None, seed=None, max_
     def go(directory, replace):
         _regbench.run(is_json, value, trials, threads, list(methods) if methods is not None else None, seed,
                       max_evaluations, json.dumps(options or {}), directory, bool(replace),
-                      None if window is None else float(window), float(overlap), float(false_alarm))
+                      None if window is None else _number(window, 'window'), _number(overlap, 'overlap'),
+                      _number(false_alarm, 'false_alarm'))
 
     return _run_in(out, force, "run", go, "trials.csv", "summary.json")
 
@@ -190,8 +206,8 @@ def track(preset_or_spec, window, trials=None, methods=None, seed=None, max_eval
     is_json, value = _scenario(preset_or_spec)
 
     def go(directory, replace):
-        _regbench.track(is_json, value, float(window), trials, list(methods) if methods is not None else None, seed,
-                        max_evaluations, None if max_plots is None else float(max_plots), json.dumps(options or {}),
+        _regbench.track(is_json, value, _number(window, 'window'), trials, list(methods) if methods is not None else None, seed,
+                        max_evaluations, None if max_plots is None else _number(max_plots, 'max_plots'), json.dumps(options or {}),
                         directory, bool(replace))
 
     return _run_in(out, force, "track", go, "tracking.csv", "run.json")

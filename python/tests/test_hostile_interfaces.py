@@ -204,6 +204,18 @@ def test_run_track_and_simulate_name_an_integer_argument_they_cannot_take(call, 
     assert e.value.field == field
 
 
+@pytest.mark.parametrize("call,field", [
+    ('regbench.solve(*regbench.simulate("crossing")[:2], methods=["gls"], window="abc")', "window"),
+    ('regbench.solve(*regbench.simulate("crossing")[:2], methods=["gls"], window=100, overlap=None)', "overlap"),
+    ('regbench.run("crossing", trials=1, methods=["gls"], window=True)', "window"),
+    ('regbench.track("crossing", window="100 s", trials=1, methods=["gls"])', "window"),
+])
+def test_a_number_argument_that_is_not_a_number_is_named(call, field):
+    with pytest.raises(regbench.InputError) as e:
+        eval(call)
+    assert e.value.field == field
+
+
 def test_an_integral_float_is_taken_as_its_integer():
     sensors, plots, _ = regbench.simulate("crossing")
     a = regbench.solve(sensors, plots, methods=["gls"], max_evaluations=100.0)
