@@ -197,20 +197,13 @@ def test_solve_names_an_integer_argument_it_cannot_take(argument, value):
     ('regbench.track("crossing", window=100, trials=1, max_evaluations=1e300, methods=["gls"])', "max_evaluations"),
     ('regbench.simulate("crossing", trial=10**30)', "trial"),
     ('regbench.simulate("crossing", grid_point=0.5)', "grid_point"),
-])
-def test_run_track_and_simulate_name_an_integer_argument_they_cannot_take(call, field):
-    with pytest.raises(regbench.InputError) as e:
-        eval(call)
-    assert e.value.field == field
-
-
-@pytest.mark.parametrize("call,field", [
+    # a number argument that is not a number (the package's own conversion)
     ('regbench.solve(*regbench.simulate("crossing")[:2], methods=["gls"], window="abc")', "window"),
     ('regbench.solve(*regbench.simulate("crossing")[:2], methods=["gls"], window=100, overlap=None)', "overlap"),
     ('regbench.run("crossing", trials=1, methods=["gls"], window=True)', "window"),
     ('regbench.track("crossing", window="100 s", trials=1, methods=["gls"])', "window"),
 ])
-def test_a_number_argument_that_is_not_a_number_is_named(call, field):
+def test_run_track_simulate_and_solve_name_an_argument_they_cannot_take(call, field):
     with pytest.raises(regbench.InputError) as e:
         eval(call)
     assert e.value.field == field
