@@ -176,6 +176,16 @@ bool well_conditioned(const Eigen::MatrixXd& c, double max_condition, double* co
   return *condition < max_condition;
 }
 
+void mark_unknown(Eigen::MatrixXd& c, const std::vector<int>& known) {
+  std::vector<bool> is_known(static_cast<std::size_t>(c.rows()), false);
+  for (int p : known) is_known[static_cast<std::size_t>(p)] = true;
+  for (int p = 0; p < c.rows(); ++p)
+    if (!is_known[static_cast<std::size_t>(p)]) {
+      c.row(p).setConstant(std::numeric_limits<double>::quiet_NaN());
+      c.col(p).setConstant(std::numeric_limits<double>::quiet_NaN());
+    }
+}
+
 std::string unobservable_words(const Problem& problem, const Biases& at) {
   const Observability obs = analyse_observability(problem, at);
   if (obs.full_rank) return {};

@@ -495,7 +495,7 @@ class CeresMl final : public Method {
           << (schur ? "DENSE_SVD on the Schur-reduced bias information" : "SPARSE_QR on the full problem")
           << " (scaled condition " << cond << ")" << wider_than_bounds_words(layout, *C)
           << unknown_words(problem, model);
-        mark_unknown(*C, known);
+        ceres_methods::mark_unknown(*C, known);
         result.covariance = std::move(*C);
         return w.str();
       }
@@ -522,16 +522,6 @@ class CeresMl final : public Method {
     for (int a = 0; a < n; ++a)
       for (int b = 0; b < n; ++b) out(a, b) = C(idx[a], idx[b]);
     return out;
-  }
-  // NaN in the rows and columns of the parameters not in `known`.
-  static void mark_unknown(Eigen::MatrixXd& C, const std::vector<int>& known) {
-    std::vector<bool> is_known(static_cast<std::size_t>(C.rows()), false);
-    for (int p : known) is_known[p] = true;
-    for (int p = 0; p < C.rows(); ++p)
-      if (!is_known[p]) {
-        C.row(p).setConstant(std::numeric_limits<double>::quiet_NaN());
-        C.col(p).setConstant(std::numeric_limits<double>::quiet_NaN());
-      }
   }
   // "; sigma unknown for C (no plots in the aligned window)" for sensors with free components
   // and no plots; empty when there is none.

@@ -35,7 +35,6 @@
 // (raw_plot_lm::Summary::information); with a robust loss it costs one more pass.
 #include <algorithm>
 #include <cmath>
-#include <limits>
 #include <map>
 #include <memory>
 #include <optional>
@@ -502,23 +501,18 @@ class MlTrack final : public Method {
   // pseudo-inverse's entries of the parameters orthogonal to its null space: the CRLB of an
   // estimable function is cᵀJ⁺c); NaN in the rows and columns of the others.
   static void estimable_covariance(const Observability& info, Result& result, std::ostringstream& msg) {
-    Eigen::MatrixXd C = info.crlb;
-    int known = 0;
-    for (int p = 0; p < C.rows(); ++p) {
-      if (std::isfinite(info.crlb_sigma[static_cast<std::size_t>(p)])) {
-        ++known;
-        continue;
-      }
-      C.row(p).setConstant(std::numeric_limits<double>::quiet_NaN());
-      C.col(p).setConstant(std::numeric_limits<double>::quiet_NaN());
-    }
-    if (known == 0) {
+    std::vector<int> known;
+    for (int p = 0; p < info.num_parameters; ++p)
+      if (std::isfinite(info.crlb_sigma[static_cast<std::size_t>(p)])) known.push_back(p);
+    if (known.empty()) {
       msg << "; covariance: not available, rank deficient";
       return;
     }
+    Eigen::MatrixXd C = info.crlb;
+    ceres_methods::mark_unknown(C, known);
     result.covariance = std::move(C);
     msg << "; covariance: rank deficient (rank " << info.rank << " of " << info.num_parameters
-        << "), sigma of the " << known << " components the data determine, the raw-plot information's "
+        << "), sigma of the " << known.size() << " components the data determine, the raw-plot information's "
         << "pseudo-inverse";
   }
 

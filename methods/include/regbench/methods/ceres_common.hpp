@@ -183,6 +183,10 @@ std::vector<double> start_point(const BiasLayout& layout);
 // `max_condition`. *condition receives the condition number (inf when not positive definite).
 bool well_conditioned(const Eigen::MatrixXd& covariance, double max_condition, double* condition);
 
+// NaN in the rows and columns of the parameters not in `known`: a covariance of which only those
+// are determined (the others' σ are "unknown", not a number).
+void mark_unknown(Eigen::MatrixXd& covariance, const std::vector<int>& known);
+
 // "the common range offset of A and B; the common azimuth offset ... of A and B" from the core's
 // observability analysis at `at`, for messages about rank-deficient problems; empty when the
 // analysis finds the problem full rank.
